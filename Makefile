@@ -1,0 +1,25 @@
+# Quick start:  make demo   (set-up, then the gallery)      make test   (the whole suite)
+PY := .venv/bin/python
+export XDG_RUNTIME_DIR ?= /tmp
+
+.PHONY: setup demo test bench bench-peers clean
+
+setup:
+	@bash tools/setup.sh
+
+demo: setup
+	@$(PY) -m chiaroscuro.cli gallery -o gallery
+
+test: setup
+	@$(PY) -m pytest -q
+
+bench: setup
+	@$(PY) -m chiaroscuro.cli bench
+
+bench-peers: setup
+	@EXTRAS=test,peers bash tools/setup.sh
+	@bash benchmarks/peers/setup.sh
+	@$(PY) benchmarks/peers/run.py
+
+clean:
+	rm -rf gallery .pytest_cache

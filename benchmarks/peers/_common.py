@@ -1,0 +1,131 @@
+"""Shared plumbing for the per-peer runner scripts.
+
+Every ``run_<peer>.py`` is executed in its own subprocess by ``run.py``. It
+builds the peer scene, renders ``warmup`` untimed frames and then ``frames``
+timed frames, where each timed frame is *render + readback into a numpy
+array*. The result is printed as one line ``PEER_RESULT {json}`` on stdout.
+
+A peer whose import fails reports ``status: "not_installed"`` instead of
+crashing; any other failure reports ``status: "error"``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import sys
+import time
+import traceback
+
+import numpy as np
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+if HERE not in sys.path:
+    sys.path.insert(0, HERE)
+
+RESULT_PREFIX = "PEER_RESULT "
+NOT_INSTALLED_EXIT = 3
+
+
+def parse_args(argv=None):
+    p = argparse.ArgumentParser()
+    p.add_argument("--width", type=int, default=1024)
+    p.add_argument("--height", type=int, default=768)
+    p.add_argument("--frames", type=int, default=30)
+    p.add_argument("--warmup", type=int, default=5)
+    p.add_argument("--save", default=None, help="write the last frame to this PNG")
+    return p.parse_args(argv)
+
+
+def emit(result: dict) -> None:
+    sys.stdout.write(RESULT_PREFIX + json.dumps(result) + "\n")
+    sys.stdout.flush()
+
+
+def not_installed(peer: str, exc: BaseException) -> None:
+    emit({"peer": peer, "status": "not_installed", "error": f"{type(exc).__name__}: {exc}"})
+    sys.exit(NOT_INSTALLED_EXIT)
+
+
+def save_png(img: np.ndarray, path: str) -> None:
+    try:
+        from PIL import Image
+    except Exception:  # pragma: no cover
+        return
+    img = np.asarray(img)
+    if img.dtype != np.uint8:
+        img = np.clip(img * (255.0 if img.max() <= 1.0 else 1.0), 0, 255).astype(np.uint8)
+    Image.fromarray(np.ascontiguousarray(img)).save(path)
+
+
+def time_frames(render_and_read, frames: int, warmup: int):
+    """Call ``render_and_read()`` (must return a numpy image) warmup+frames times.
+
+    Returns (per-frame milliseconds of the timed frames, last image).
+    """
+    img = None
+    for _ in range(warmup):
+        img = render_and_read()
+    times = []
+    for _ in range(frames):
+        t0 = time.perf_counter()
+        img = render_and_read()
+        # make sure we really hold host memory (some APIs return views/memoryviews)
+        img = np.asarray(img)
+        times.append((time.perf_counter() - t0) * 1000.0)
+    return times, img
+
+
+def run_peer(peer: str, setup, args=None) -> None:
+    """Generic driver.
+
+    ``setup(scene, args)`` returns ``(render_and_read, info_dict)``; it may raise
+    ImportError (reported as not installed).
+    """
+    args = args or parse_args()
+    from peer_scene import build_peer_scene
+
+    scene = build_peer_scene(args.width, args.height)
+    try:
+        t0 = time.perf_counter()
+        render_and_read, info = setup(scene, args)
+        setup_s = time.perf_counter() - t0
+    except ImportError as exc:
+        not_installed(peer, exc)
+        return
+    except Exception as exc:  # pragma: no cover - reported, not raised
+        emit({"peer": peer, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+              "traceback": traceback.format_exc()})
+        sys.exit(1)
+    try:
+        times, img = time_frames(render_and_read, args.frames, args.warmup)
+    except Exception as exc:  # pragma: no cover
+        emit({"peer": peer, "status": "error", "error": f"{type(exc).__name__}: {exc}",
+              "traceback": traceback.format_exc()})
+        sys.exit(1)
+    img = np.asarray(img)
+    if args.save:
+        save_png(img, args.save)
+    t = np.asarray(times)
+    emit({
+        "peer": peer,
+        "status": "ok",
+        "width": args.width,
+        "height": args.height,
+        "frames": len(times),
+        "warmup": args.warmup,
+        "times_ms": [round(x, 4) for x in times],
+        "median_ms": float(np.median(t)),
+        "p10_ms": float(np.percentile(t, 10)),
+        "p90_ms": float(np.percentile(t, 90)),
+        "triangles": int(scene["triangle_count"]),
+        "image_shape": list(img.shape),
+        "image_dtype": str(img.dtype),
+        "image_mean": float(img[..., :3].mean()) if img.ndim == 3 else float(img.mean()),
+        "setup_s": round(setup_s, 3),
+        "python": sys.executable,
+        "platform": platform.platform(),
+        **info,
+    })

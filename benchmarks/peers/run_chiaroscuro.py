@@ -1,0 +1,81 @@
+"""Peer runner: chiaroscuro itself, through its public API only.
+
+Rendering: one ``cs.Mesh(vertices, faces)`` per peer-scene object (normals are
+derived by chiaroscuro from the shared-vertex geometry -- the cubes have
+unshared vertices, so they stay flat), ``cs.Material`` with the object's
+diffuse colour, specular and shininess, one ``cs.DirectionalLight`` with
+direction (-5, -10, -5), ``cs.Camera.look_at`` with the peer camera.
+
+Each timed frame is ``renderer.render(scene, camera)`` followed by
+``frame.image_array()`` (H x W x 4 uint8 sRGB numpy) -- render + readback.
+
+If the package is not installed but the repository's ``src/`` is next to this
+file (``benchmarks/peers/`` inside the repo), that ``src/`` is used.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+sys.path.insert(0, HERE)
+
+from _common import parse_args, run_peer  # noqa: E402
+
+
+def _import_chiaroscuro():
+    try:
+        import chiaroscuro as cs  # noqa: F401
+    except ImportError:
+        src = os.path.normpath(os.path.join(HERE, "..", "..", "src"))
+        if os.path.isdir(os.path.join(src, "chiaroscuro")) and src not in sys.path:
+            sys.path.insert(0, src)
+        import chiaroscuro as cs  # raises ImportError -> "not installed"
+    return cs
+
+
+def setup(scene_desc, args):
+    cs = _import_chiaroscuro()
+    import numpy as np
+
+    scene = cs.Scene()
+    for obj in scene_desc["objects"]:
+        mesh = cs.Mesh(np.ascontiguousarray(obj["vertices"], dtype=np.float32),
+                       np.ascontiguousarray(obj["faces"], dtype=np.uint32))
+        material = cs.Material(diffuse=tuple(obj["color"]), specular=tuple(obj["specular"]),
+                               shininess=float(obj["shininess"]))
+        scene.add(mesh, material=material)
+
+    light = scene_desc["light"]
+    lp, lt = np.asarray(light["position"]), np.asarray(light["target"])
+    scene.add_light(cs.DirectionalLight(direction=tuple((lt - lp).tolist()),  # (-5, -10, -5)
+                                        color=tuple(light["color"]), intensity=float(light["intensity"])))
+
+    cam = scene_desc["camera"]
+    camera = cs.Camera.look_at(eye=cam["eye"], target=cam["target"], up=cam["up"],
+                               fov_y=cam["fov_y"], near=cam["near"], far=cam["far"])
+    renderer = cs.Renderer(width=scene_desc["width"], height=scene_desc["height"])
+
+    def render_and_read():
+        frame = renderer.render(scene, camera)
+        return frame.image_array()  # (H, W, 4) uint8 sRGB
+
+    info = {"version": getattr(cs, "__version__", "?"),
+            "shading": "Blinn-Phong (cs.Material diffuse/specular/shininess)",
+            "aa": "library default",
+            "readback": "renderer.render() + frame.image_array() -> numpy RGBA uint8",
+            "module": os.path.dirname(getattr(cs, "__file__", "") or "?")}
+    try:  # optional, informational only
+        import wgpu
+
+        a = wgpu.gpu.request_adapter_sync().info
+        info["adapter"] = f"{a.get('device', '?')} ({a.get('backend_type', '?')})"
+        info["wgpu_version"] = wgpu.__version__
+    except Exception:
+        pass
+    return render_and_read, info
+
+
+if __name__ == "__main__":
+    run_peer("chiaroscuro", setup, parse_args())

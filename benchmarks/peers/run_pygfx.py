@@ -1,0 +1,92 @@
+"""Peer runner: pygfx (WebGPU through wgpu-py, same stack as chiaroscuro).
+
+Rendering: one ``gfx.Mesh`` per object (positions, the peer scene's normals,
+indices) with ``MeshPhongMaterial`` (per-fragment Blinn-Phong), one
+``DirectionalLight`` positioned at (5, 10, 5) targeting the origin, plus an
+``AmbientLight``; no shadows.
+
+Anti-aliasing is OFF: ``pixel_scale=1`` (pygfx defaults to 2x SSAA on a
+pixel-ratio-1 target), ``pixel_filter='nearest'`` and ``ppaa='none'`` (the
+default is DDAA post-processing).
+
+Offscreen: ``rendercanvas.offscreen.RenderCanvas``; ``canvas.draw()`` renders,
+copies the texture to a mappable buffer and returns an (H, W, 4) uint8 numpy
+array -- that call is the timed "render + readback". On a machine without a
+GPU wgpu-py picks Mesa's lavapipe (Vulkan on llvmpipe).
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from _common import parse_args, run_peer  # noqa: E402
+
+
+def setup(scene_desc, args):
+    import numpy as np
+    import pygfx as gfx
+    import wgpu
+
+    try:
+        from rendercanvas.offscreen import RenderCanvas
+    except ImportError:  # older stacks
+        from wgpu.gui.offscreen import WgpuCanvas as RenderCanvas
+
+    w, h = scene_desc["width"], scene_desc["height"]
+    canvas = RenderCanvas(size=(w, h), pixel_ratio=1)
+    renderer = gfx.WgpuRenderer(canvas, pixel_scale=1, pixel_filter="nearest", ppaa="none",
+                                show_fps=False, enable_events=False)
+
+    scene = gfx.Scene()
+    scene.add(gfx.Background.from_color(tuple(scene_desc["background"])))
+    for obj in scene_desc["objects"]:
+        geom = gfx.Geometry(
+            positions=np.ascontiguousarray(obj["vertices"], dtype=np.float32),
+            normals=np.ascontiguousarray(obj["normals"], dtype=np.float32),
+            indices=np.ascontiguousarray(obj["faces"], dtype=np.uint32),
+        )
+        mat = gfx.MeshPhongMaterial(color=tuple(obj["color"]), specular=tuple(obj["specular"]),
+                                    shininess=obj["shininess"])
+        scene.add(gfx.Mesh(geom, mat))
+
+    light = scene_desc["light"]
+    dl = gfx.DirectionalLight(color=tuple(light["color"]), intensity=2.0 * light["intensity"])
+    dl.local.position = tuple(light["position"])
+    dl.target.local.position = tuple(light["target"])
+    scene.add(dl)
+    scene.add(dl.target)
+    scene.add(gfx.AmbientLight(color=tuple(scene_desc["ambient"]), intensity=1.0))
+
+    cam = scene_desc["camera"]
+    # pygfx's fov is defined for the reference aspect; with aspect=1 and
+    # maintain_aspect=True on a landscape view the *vertical* fov equals `fov`.
+    camera = gfx.PerspectiveCamera(cam["fov_y"], 1.0, depth_range=(cam["near"], cam["far"]))
+    camera.world.reference_up = tuple(cam["up"])
+    camera.local.position = tuple(cam["eye"])
+    camera.look_at(tuple(cam["target"]))
+
+    canvas.request_draw(lambda: renderer.render(scene, camera))
+
+    def render_and_read():
+        return canvas.draw()  # (H, W, 4) uint8 numpy
+
+    try:
+        info = wgpu.gpu.request_adapter_sync().info  # shared adapter is the same kind
+        adapter = f"{info.get('device', '?')} ({info.get('backend_type', '?')})"
+    except Exception as exc:  # pragma: no cover
+        adapter = f"? ({exc})"
+    return render_and_read, {
+        "version": gfx.__version__,
+        "wgpu_version": wgpu.__version__,
+        "adapter": adapter,
+        "shading": "Phong (MeshPhongMaterial, per-fragment Blinn-Phong)",
+        "aa": "none (pixel_scale=1, pixel_filter=nearest, ppaa=none)",
+        "readback": "rendercanvas offscreen canvas.draw() -> numpy RGBA uint8",
+    }
+
+
+if __name__ == "__main__":
+    run_peer("pygfx", setup, parse_args())

@@ -1,0 +1,22 @@
+"""chiaroscuro: advanced real-time GPU rendering techniques on WebGPU.
+
+    import chiaroscuro as cs
+    scene = cs.demo_scene("demo")
+    frame = cs.Renderer(640, 480).render(scene, cs.Camera.look_at((0, 2, 6), (0, 0.5, 0)))
+    frame.image().save("out.png")
+"""
+
+from . import math3d
+from .errors import ChiaroscuroError, DeviceError, InputError
+from .render import TECHNIQUES, Frame, Recipe, Renderer
+from .scene import (
+    Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Camera", "ChiaroscuroError", "DeviceError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
+    "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "demo_scene", "demo_scene_names",
+    "load_mesh", "math3d",
+]

@@ -1,0 +1,96 @@
+"""`chiaroscuro bench`: per scene and technique, GPU ms per frame (timestamps),
+CPU encode ms, wall ms including the 8-bit readback, passes per frame, and
+each as a multiple of the floor (one trivial full-screen pass plus readback
+at the same size).  Medians after warm-up.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import statistics
+import time
+
+from .render import Recipe, Renderer, recipe_from_techniques
+from .scene import demo_scene
+
+#: (scene, technique names) rows; later chapters append theirs.
+BENCH_ROWS: list = [
+    ("peer", ("blinn-phong",)),
+    ("demo", ("blinn-phong",)),
+    ("demo", ("unlit",)),
+]
+
+
+def _median(xs):
+    return float(statistics.median(xs)) if xs else float("nan")
+
+
+def measure_floor(renderer: Renderer, frames: int, warmup: int = 3) -> dict:
+    walls, gpus = [], []
+    for i in range(warmup + frames):
+        t0 = time.perf_counter()
+        renderer.floor_frame()
+        wall = (time.perf_counter() - t0) * 1e3
+        if i >= warmup:
+            walls.append(wall)
+            gpus.append(sum(renderer._floor_timings.values()))
+    return {"scene": "-", "technique": "floor", "gpu_ms": _median(gpus), "cpu_encode_ms": 0.0, "wall_ms": _median(walls), "passes": 1}
+
+
+def measure(renderer: Renderer, scene, camera, recipe: Recipe, frames: int, warmup: int = 3) -> dict:
+    walls, gpus, cpus = [], [], []
+    passes = 0
+    for i in range(warmup + frames):
+        t0 = time.perf_counter()
+        frame = renderer.render(scene, camera, recipe)
+        frame.image_array()
+        wall = (time.perf_counter() - t0) * 1e3
+        if i >= warmup:
+            walls.append(wall)
+            t = frame.timings
+            gpus.append(t["gpu_ms"])
+            cpus.append(t["cpu_encode_ms"])
+            passes = len(frame.passes)
+    return {"gpu_ms": _median(gpus), "cpu_encode_ms": _median(cpus), "wall_ms": _median(walls), "passes": passes,
+            "wall_p10": sorted(walls)[len(walls) // 10], "wall_p90": sorted(walls)[(len(walls) * 9) // 10]}
+
+
+def run_bench(width=1024, height=768, frames=20, rows=None, progress=print) -> dict:
+    renderer = Renderer(width, height)
+    floor = measure_floor(renderer, frames)
+    results = [floor]
+    for scene_name, techniques in rows or BENCH_ROWS:
+        scene = demo_scene(scene_name)
+        recipe = recipe_from_techniques(techniques)
+        row = measure(renderer, scene, scene.camera, recipe, frames)
+        row.update(scene=scene_name, technique="+".join(techniques), triangles=scene.triangle_count)
+        results.append(row)
+        if progress:
+            progress(f"  measured {scene_name} / {row['technique']}")
+    for row in results:
+        row["gpu_x_floor"] = row["gpu_ms"] / floor["gpu_ms"] if floor["gpu_ms"] > 0 else float("nan")
+        row["wall_x_floor"] = row["wall_ms"] / floor["wall_ms"]
+    gpu = renderer.gpu
+    return {
+        "size": [width, height], "frames": frames, "adapter": gpu.adapter.summary, "backend": gpu.backend,
+        "machine": platform.platform(), "timestamps": gpu.has_timestamps, "rows": results,
+    }
+
+
+def format_table(report: dict) -> str:
+    lines = [
+        f"chiaroscuro bench  {report['size'][0]}x{report['size'][1]}, {report['frames']} frames (medians), {report['adapter']}",
+        f"{'scene':<8} {'technique':<14} {'tris':>7} {'passes':>6} {'GPU ms':>8} {'CPU enc':>8} {'wall ms':>8} {'GPU/floor':>9} {'wall/floor':>10}",
+    ]
+    for r in report["rows"]:
+        lines.append(
+            f"{r['scene']:<8} {r['technique']:<14} {r.get('triangles', 0):>7} {r['passes']:>6} {r['gpu_ms']:>8.2f} "
+            f"{r['cpu_encode_ms']:>8.3f} {r['wall_ms']:>8.2f} {r['gpu_x_floor']:>9.1f} {r['wall_x_floor']:>10.1f}"
+        )
+    return "\n".join(lines)
+
+
+def write_json(report: dict, path) -> None:
+    with open(path, "w", encoding="utf-8") as f:
+        json.dump(report, f, indent=2)

@@ -1,0 +1,122 @@
+"""Adapter choice, feature negotiation and the one device everything shares.
+
+Adapter order: discrete GPU, integrated GPU, then CPU (lavapipe); the
+environment variable CHIAROSCURO_ADAPTER picks the first adapter whose
+name contains the given substring (case-insensitive).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+
+import wgpu
+
+from ..errors import DeviceError
+
+#: Features we use when the adapter offers them, and why.
+OPTIONAL_FEATURES = (
+    "timestamp-query",  # per-pass GPU timings in Frame.timings and the bench
+    "float32-blendable",  # additive accumulation into rgba32float targets
+    "float32-filterable",  # linear filtering of float textures (prefiltered maps)
+    "depth32float-stencil8",  # full-precision depth together with a stencil buffer
+)
+
+_ADAPTER_RANK = {"DiscreteGPU": 0, "IntegratedGPU": 1, "VirtualGPU": 2, "CPU": 3, "Unknown": 4}
+
+_lock = threading.Lock()
+_gpu: "Gpu | None" = None
+
+
+class Gpu:
+    """The adapter, the device and what they can do."""
+
+    def __init__(self, adapter: wgpu.GPUAdapter):
+        self.adapter = adapter
+        self.features = frozenset(f for f in OPTIONAL_FEATURES if f in adapter.features)
+        limits = {
+            # Ask for the adapter's own maxima of the limits our targets depend on.
+            "max-texture-dimension-2d": adapter.limits["max-texture-dimension-2d"],
+            "max-buffer-size": adapter.limits["max-buffer-size"],
+            "max-storage-buffer-binding-size": adapter.limits["max-storage-buffer-binding-size"],
+        }
+        try:
+            self.device = adapter.request_device_sync(
+                required_features=sorted(self.features), required_limits=limits
+            )
+        except Exception as exc:  # the driver's own message is the useful part
+            raise DeviceError(f"the WebGPU adapter {adapter.summary!r} refused to create a device: {exc}") from exc
+        self.queue = self.device.queue
+        self.limits = dict(self.device.limits)
+        self.depth_stencil_format = (
+            "depth32float-stencil8" if "depth32float-stencil8" in self.features else "depth24plus-stencil8"
+        )
+        self._caches: dict = {}
+
+    # -- facts for `chiaroscuro info` ----------------------------------------
+    @property
+    def name(self) -> str:
+        return self.adapter.info.get("device", "") or self.adapter.summary
+
+    @property
+    def adapter_type(self) -> str:
+        return self.adapter.info.get("adapter_type", "Unknown")
+
+    @property
+    def backend(self) -> str:
+        return self.adapter.info.get("backend_type", "Unknown")
+
+    @property
+    def max_texture_size(self) -> int:
+        return int(self.limits["max-texture-dimension-2d"])
+
+    @property
+    def has_timestamps(self) -> bool:
+        return "timestamp-query" in self.features
+
+    def cache(self, name: str):
+        """A named per-device cache (dict) shared by the modules that build GPU objects."""
+        return self._caches.setdefault(name, {})
+
+    def describe(self) -> dict:
+        return {
+            "adapter": self.adapter.summary,
+            "adapter_type": self.adapter_type,
+            "backend": self.backend,
+            "vendor": self.adapter.info.get("vendor", ""),
+            "features": sorted(self.features),
+            "all_adapter_features": sorted(self.adapter.features),
+            "depth_stencil_format": self.depth_stencil_format,
+            "limits": {k: self.limits[k] for k in sorted(self.limits)},
+        }
+
+
+def _choose_adapter() -> wgpu.GPUAdapter:
+    try:
+        adapters = list(wgpu.gpu.enumerate_adapters_sync())
+    except Exception as exc:
+        raise DeviceError(f"no WebGPU adapter could be listed ({exc}); install a Vulkan driver, e.g. `apt-get install mesa-vulkan-drivers libvulkan1`") from exc
+    # Vulkan/Metal/D3D12 before OpenGL: the GL backend lacks features we rely on.
+    adapters = [a for a in adapters if a.info.get("backend_type", "") != "OpenGL"] or adapters
+    if not adapters:
+        raise DeviceError(
+            "no WebGPU adapter found; install a Vulkan driver (on Debian/Ubuntu: "
+            "`apt-get install mesa-vulkan-drivers libvulkan1`, which gives the lavapipe CPU driver)"
+        )
+    wanted = os.environ.get("CHIAROSCURO_ADAPTER", "").strip().lower()
+    if wanted:
+        for a in adapters:
+            if wanted in a.summary.lower():
+                return a
+        names = ", ".join(repr(a.summary) for a in adapters)
+        raise DeviceError(f"CHIAROSCURO_ADAPTER={wanted!r} matches no adapter; available: {names}")
+    return min(adapters, key=lambda a: _ADAPTER_RANK.get(a.info.get("adapter_type", "Unknown"), 4))
+
+
+def get_gpu() -> Gpu:
+    """The process-wide Gpu (created on first use)."""
+    global _gpu
+    with _lock:
+        if _gpu is None:
+            _gpu = Gpu(_choose_adapter())
+        return _gpu

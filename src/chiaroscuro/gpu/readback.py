@@ -1,0 +1,128 @@
+"""GPU textures -> numpy through persistent, reused staging buffers.
+
+Colour textures are copied straight into a MAP_READ staging buffer (rows
+padded to 256 bytes).  Depth and stencil go through a compute pass over
+aspect views into a storage buffer first (wgpu-py 0.32's
+copy_texture_to_buffer ignores the aspect of combined depth-stencil
+textures); depth is linearised on the way to eye-space distance.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import wgpu
+
+from .pipelines import bind_group_layout, compute_pipeline
+from .targets import depth_view, stencil_view
+
+BU = wgpu.BufferUsage
+SS = wgpu.ShaderStage
+
+_BYTES_PER_TEXEL = {
+    "rgba8unorm": 4, "rgba8unorm-srgb": 4, "bgra8unorm": 4, "bgra8unorm-srgb": 4,
+    "rgba16float": 8, "rgba32float": 16, "r32float": 4, "r32uint": 4, "rg32float": 8,
+    "r32sint": 4, "rgba32uint": 16,
+}
+_NUMPY = {
+    "rgba8unorm": (np.uint8, 4), "rgba8unorm-srgb": (np.uint8, 4), "bgra8unorm": (np.uint8, 4),
+    "rgba16float": (np.float16, 4), "rgba32float": (np.float32, 4), "r32float": (np.float32, 1),
+    "r32uint": (np.uint32, 1), "r32sint": (np.int32, 1), "rg32float": (np.float32, 2),
+    "rgba32uint": (np.uint32, 4),
+}
+
+DEPTH_LAYOUT = (
+    (0, SS.COMPUTE, "uniform", False),
+    (1, SS.COMPUTE, "depth-texture", None),
+    (2, SS.COMPUTE, "storage", False),
+)
+STENCIL_LAYOUT = (
+    (0, SS.COMPUTE, "uniform", False),
+    (3, SS.COMPUTE, "uint-texture", None),
+    (4, SS.COMPUTE, "storage", False),
+)
+DEPTH_MODES = {"perspective": 0, "infinite": 1, "orthographic": 2, "raw": 3}
+
+
+class Readback:
+    """Staging buffers reused from frame to frame, one per (purpose, byte size)."""
+
+    def __init__(self, gpu):
+        self.gpu = gpu
+        self._staging: dict = {}
+        self._storage: dict = {}
+        self._params = gpu.device.create_buffer(size=32, usage=BU.UNIFORM | BU.COPY_DST)
+
+    def _buffer(self, pool, key, size, usage):
+        buf = pool.get(key)
+        if buf is None or buf.size < size:
+            buf = self.gpu.device.create_buffer(size=size, usage=usage)
+            pool[key] = buf
+        return buf
+
+    def _map_copy(self, staging, nbytes) -> np.ndarray:
+        staging.map_sync(wgpu.MapMode.READ, 0, nbytes)
+        try:
+            data = np.frombuffer(staging.read_mapped(0, nbytes, copy=True), dtype=np.uint8)
+        finally:
+            staging.unmap()
+        return data
+
+    def texture(self, texture, encoder=None) -> np.ndarray:
+        """H×W×C numpy array of a colour texture (row 0 = top)."""
+        fmt = texture.format
+        w, h = texture.size[0], texture.size[1]
+        bpp = _BYTES_PER_TEXEL[fmt]
+        row = (w * bpp + 255) // 256 * 256
+        nbytes = row * h
+        staging = self._buffer(self._staging, ("texture", fmt), nbytes, BU.MAP_READ | BU.COPY_DST)
+        # An encoder passed in (e.g. holding the presentation pass) is finished and submitted here.
+        enc = encoder or self.gpu.device.create_command_encoder(label="readback")
+        enc.copy_texture_to_buffer(
+            {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+            {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": h},
+            (w, h, 1),
+        )
+        self.gpu.queue.submit([enc.finish()])
+        raw = self._map_copy(staging, nbytes).reshape(h, row)[:, : w * bpp]
+        dtype, channels = _NUMPY[fmt]
+        arr = np.ascontiguousarray(raw).view(dtype).reshape(h, w, channels)
+        return arr
+
+    def _aspect(self, texture, layout, entry, view, mode, near, far):
+        w, h = texture.size[0], texture.size[1]
+        params = np.zeros(8, np.uint32)
+        params[0], params[1], params[2] = w, h, DEPTH_MODES.get(mode, 3)
+        params[4:6] = np.array([near, far], np.float32).view(np.uint32)
+        self.gpu.queue.write_buffer(self._params, 0, params.tobytes())
+        nbytes = w * h * 4
+        storage = self._buffer(self._storage, entry, nbytes, BU.STORAGE | BU.COPY_SRC)
+        staging = self._buffer(self._staging, entry, nbytes, BU.MAP_READ | BU.COPY_DST)
+        pipeline = compute_pipeline(self.gpu, "gpu/shaders/readback.wgsl", entry, (layout,))
+        slots = [b for b, *_ in layout]
+        group = self.gpu.device.create_bind_group(
+            layout=bind_group_layout(self.gpu, layout),
+            entries=[
+                {"binding": slots[0], "resource": {"buffer": self._params, "offset": 0, "size": 32}},
+                {"binding": slots[1], "resource": view},
+                {"binding": slots[2], "resource": {"buffer": storage, "offset": 0, "size": nbytes}},
+            ],
+        )
+        enc = self.gpu.device.create_command_encoder(label=f"readback {entry}")
+        cp = enc.begin_compute_pass()
+        cp.set_pipeline(pipeline)
+        cp.set_bind_group(0, group)
+        cp.dispatch_workgroups((w + 7) // 8, (h + 7) // 8, 1)
+        cp.end()
+        enc.copy_buffer_to_buffer(storage, 0, staging, 0, nbytes)
+        self.gpu.queue.submit([enc.finish()])
+        return self._map_copy(staging, nbytes), w, h
+
+    def depth(self, texture, mode="raw", near=0.0, far=1.0) -> np.ndarray:
+        """H×W float32: raw z (mode "raw") or eye-space distance ("perspective", "infinite", "orthographic")."""
+        raw, w, h = self._aspect(texture, DEPTH_LAYOUT, "read_depth", depth_view(texture), mode, near, far)
+        return raw.view(np.float32).reshape(h, w).copy()
+
+    def stencil(self, texture) -> np.ndarray:
+        """H×W uint8 stencil values."""
+        raw, w, h = self._aspect(texture, STENCIL_LAYOUT, "read_stencil", stencil_view(texture), "raw", 0, 0)
+        return raw.view(np.uint32).reshape(h, w).astype(np.uint8)

@@ -1,0 +1,62 @@
+"""WGSL files from package data, with `#include "file.wgsl"`.
+
+A shader is named by its package path, e.g. ``"render/forward.wgsl"``.
+Includes resolve relative to the including file first, then to the shared
+folder ``render/shaders/``.  Each file is included once per module (a
+second ``#include`` of the same file is dropped), so shared structs can be
+pulled in by several includes.  Switches are WGSL ``override`` constants,
+given per pipeline, never string templates.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+from importlib import resources
+from pathlib import PurePosixPath
+
+from ..errors import ChiaroscuroError
+
+_INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
+_SHARED = PurePosixPath("render/shaders")
+
+
+def _read(path: PurePosixPath) -> str | None:
+    node = resources.files("chiaroscuro").joinpath(*path.parts)
+    return node.read_text(encoding="utf-8") if node.is_file() else None
+
+
+def _resolve(path: PurePosixPath, seen: set, stack: tuple) -> str:
+    if path in stack:
+        raise ChiaroscuroError(f"WGSL include cycle: {' -> '.join(map(str, stack + (path,)))}")
+    text = _read(path)
+    if text is None:
+        raise ChiaroscuroError(f"WGSL file not found in the package: {path}")
+    seen.add(path)
+
+    def replace(match: re.Match) -> str:
+        name = match.group(1)
+        for candidate in (path.parent / name, _SHARED / name):
+            if _read(candidate) is not None:
+                if candidate in seen:
+                    return f"// (already included: {candidate})"
+                return f"// begin {candidate}\n{_resolve(candidate, seen, stack + (path,))}\n// end {candidate}"
+        raise ChiaroscuroError(f"{path}: cannot find included WGSL file {name!r}")
+
+    return _INCLUDE.sub(replace, text)
+
+
+@lru_cache(maxsize=None)
+def load_wgsl(name: str) -> str:
+    """The full source of a package WGSL file with its includes expanded."""
+    return _resolve(PurePosixPath(name), set(), ())
+
+
+def shader_module(gpu, name: str):
+    """A compiled shader module (cached per device)."""
+    cache = gpu.cache("shader_modules")
+    module = cache.get(name)
+    if module is None:
+        module = gpu.device.create_shader_module(label=name, code=load_wgsl(name))
+        cache[name] = module
+    return module

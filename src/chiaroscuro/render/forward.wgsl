@@ -1,0 +1,93 @@
+// Forward per-pixel Blinn-Phong (the "scene" pass) and the AOV pass that
+// writes world normal, world position and object id for Frame.aov().
+#include "lighting.wgsl"
+
+// The scene's number of lights, fixed per pipeline so the light loop has a constant trip count.
+override LIGHT_COUNT: u32 = 1u;
+
+@group(0) @binding(0) var<uniform> frame: FrameUniforms;
+@group(0) @binding(1) var<storage, read> objects: array<ObjectData>;
+@group(1) @binding(0) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(1) var diffuse_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) tangent: vec4<f32>,
+    @builtin(instance_index) object: u32,
+};
+
+struct VertexOut {
+    @invariant @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) @interpolate(flat) object: u32,
+};
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    let o = objects[v.object];
+    let world = o.model * vec4<f32>(v.position, 1.0);
+    var out: VertexOut;
+    out.clip = frame.view_proj * world;
+    out.world = world.xyz / world.w;
+    out.normal = (o.normal_matrix * vec4<f32>(v.normal, 0.0)).xyz;
+    out.uv = v.uv;
+    out.object = v.object;
+    return out;
+}
+
+// Mesh uvs follow OpenGL (v = 0 at the bottom of the image); WebGPU's texture origin is the top-left.
+fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(uv.x, 1.0 - uv.y);
+}
+
+// The shading normal: interpolated, renormalised, turned towards the viewer on back faces.
+fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
+    let n = normalize(in.normal);
+    return select(-n, n, front);
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let o = objects[in.object];
+    let n = shading_normal(in, front);
+    let v = normalize(frame.eye.xyz - in.world);
+    var kd = o.diffuse.rgb;
+    if (o.diffuse.w > 0.5) {
+        kd = kd * textureSample(diffuse_texture, diffuse_sampler, texture_uv(in.uv)).rgb;
+    }
+    var color = o.emissive.rgb + o.ambient.rgb * frame.ambient.rgb;
+    for (var i = 0u; i < LIGHT_COUNT; i++) {
+        let s = sample_light(frame.lights[i], in.world);
+        color += s.radiance * blinn_phong(n, v, s.to_light, kd, o.specular.rgb, o.specular.w);
+    }
+    return vec4<f32>(color, 1.0);
+}
+
+struct AovOut {
+    @location(0) normal: vec4<f32>,
+    @location(1) position: vec4<f32>,
+    @location(2) object: i32,
+};
+
+@fragment
+fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
+    var out: AovOut;
+    out.normal = vec4<f32>(shading_normal(in, front), 1.0);
+    out.position = vec4<f32>(in.world, 1.0);
+    out.object = i32(objects[in.object].ids.x);
+    return out;
+}
+
+@fragment
+fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
+    let o = objects[in.object];
+    var kd = o.diffuse.rgb;
+    if (o.diffuse.w > 0.5) {
+        kd = kd * textureSample(diffuse_texture, diffuse_sampler, texture_uv(in.uv)).rgb;
+    }
+    return vec4<f32>(kd + o.emissive.rgb, 1.0);
+}

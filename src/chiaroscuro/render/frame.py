@@ -1,0 +1,127 @@
+"""Frame: the plain-data result of one render, read back lazily.
+
+Nothing leaves the GPU until an attribute is asked for; `image()` reads
+8-bit sRGB texels written by a presentation pass rather than converting
+floats on the CPU; staging buffers are reused from frame to frame.  A
+renderer double-buffers its targets: when a third frame needs them, the
+oldest live frame first copies what it holds (colour, 8-bit image, depth,
+timings) into numpy, so old frames stay valid.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import ChiaroscuroError, InputError
+
+AOV_NAMES = ("normal", "position", "object_id", "depth", "stencil", "visibility")
+
+
+class Frame:
+    def __init__(self, renderer, targets, scene, camera, recipe, cpu_encode_ms, passes):
+        self.width = renderer.width
+        self.height = renderer.height
+        self.camera = camera
+        self.recipe = recipe
+        self.passes = tuple(passes)
+        self._renderer = renderer
+        self._targets = targets
+        self._scene = scene
+        self._scene_version = scene.version
+        self._cpu_encode_ms = cpu_encode_ms
+        self._cache: dict = {}
+
+    # -- lazily read attributes ----------------------------------------------
+    def _live_targets(self):
+        if self._targets is None:
+            raise ChiaroscuroError("this frame's GPU targets were released; read its data before rendering more frames")
+        return self._targets
+
+    @property
+    def color(self) -> np.ndarray:
+        """H×W×4 float32 linear colour (alpha 1 where drawn and on the background)."""
+        if "color" not in self._cache:
+            t = self._live_targets()
+            self._cache["color"] = self._renderer._readback.texture(t.hdr).astype(np.float32)
+        return self._cache["color"]
+
+    def image_array(self) -> np.ndarray:
+        """H×W×4 uint8, sRGB-encoded, as written to PNG."""
+        if "image" not in self._cache:
+            t = self._live_targets()
+            self._cache["image"] = self._renderer._read_image(t)
+        return self._cache["image"]
+
+    def image(self):
+        """The frame as an 8-bit sRGB PIL image (RGBA)."""
+        from PIL import Image
+
+        return Image.fromarray(self.image_array(), mode="RGBA")
+
+    @property
+    def depth(self) -> np.ndarray:
+        """H×W float32 eye-space distance along the view axis; inf where nothing was drawn."""
+        if "depth" not in self._cache:
+            t = self._live_targets()
+            cam = self.camera
+            self._cache["depth"] = self._renderer._readback.depth(t.depth, cam.depth_mode, cam.near, cam.linear_far)
+        return self._cache["depth"]
+
+    @property
+    def depth_ndc(self) -> np.ndarray:
+        """H×W float32 raw depth-buffer values (WebGPU z in [0, 1])."""
+        if "depth_ndc" not in self._cache:
+            self._cache["depth_ndc"] = self._renderer._readback.depth(self._live_targets().depth, "raw")
+        return self._cache["depth_ndc"]
+
+    @property
+    def coverage(self) -> np.ndarray:
+        """H×W bool: where any surface was drawn."""
+        return np.isfinite(self.depth)
+
+    def aov(self, name: str, light: int | None = None) -> np.ndarray:
+        """Auxiliary outputs: "normal" / "position" (H×W×3 world, NaN where empty), "object_id"
+        (H×W int32, −1 where empty), "depth", "stencil" (H×W uint8), "visibility" (H×W in [0, 1]
+        for light `light`)."""
+        if name not in AOV_NAMES:
+            raise InputError(f"unknown AOV {name!r}; available: {', '.join(AOV_NAMES)}")
+        if name == "depth":
+            return self.depth
+        if name == "stencil":
+            if "stencil" not in self._cache:
+                self._cache["stencil"] = self._renderer._readback.stencil(self._live_targets().depth)
+            return self._cache["stencil"]
+        if name == "visibility":
+            n = len(self._scene.lights)
+            if light is None or not (0 <= int(light) < n):
+                raise InputError(f"visibility needs light=i with 0 <= i < {n} (the scene's number of lights)")
+            key = f"visibility{int(light)}"
+            if key not in self._cache:
+                # No shadow technique for this light: every drawn point sees it fully.
+                self._cache[key] = self.coverage.astype(np.float32)
+            return self._cache[key]
+        if name not in self._cache:
+            if self._scene.version != self._scene_version:
+                raise ChiaroscuroError("the scene changed after this frame was rendered; ask for AOVs before changing it")
+            self._cache.update(self._renderer._render_aovs(self._scene, self.camera))
+        return self._cache[name]
+
+    @property
+    def timings(self) -> dict:
+        """{"passes": {pass: GPU ms}, "gpu_ms": total, "cpu_encode_ms": ms}."""
+        if "timings" not in self._cache:
+            t = self._targets
+            passes = t.timer.read() if t is not None else {}
+            self._cache["timings"] = {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms}
+        return self._cache["timings"]
+
+    # -- target recycling -----------------------------------------------------
+    def _evict(self):
+        """Copy what the GPU targets hold into numpy before the renderer reuses them."""
+        if self._targets is None:
+            return
+        self.color, self.image_array(), self.depth, self.timings
+        self._targets = None
+
+    def __repr__(self):
+        return f"Frame({self.width}x{self.height}, passes={list(self.passes)})"

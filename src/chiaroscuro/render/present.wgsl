@@ -1,0 +1,23 @@
+// Presentation: linear colour -> the rgba8unorm-srgb target that image() reads
+// (the hardware applies the sRGB curve on store).
+
+@group(0) @binding(0) var hdr: texture_2d<f32>;
+
+@vertex
+fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    // One triangle that covers the whole viewport.
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
+}
+
+@fragment
+fn fs_present(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    let c = textureLoad(hdr, vec2<i32>(p.xy), 0);
+    return vec4<f32>(clamp(c.rgb, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+}
+
+@fragment
+fn fs_floor() -> @location(0) vec4<f32> {
+    // The bench's floor: the cheapest possible full-screen pass.
+    return vec4<f32>(0.5, 0.5, 0.5, 1.0);
+}

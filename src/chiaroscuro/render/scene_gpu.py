@@ -1,0 +1,156 @@
+"""The GPU side of meshes and scenes: vertex/index buffers, the object table,
+material bind groups and the recorded draw bundles.
+
+Static draw sequences are recorded once into render bundles and replayed
+every frame; they are re-recorded only when the scene's structure changes.
+Per-object data (transforms, materials) is re-uploaded only when the scene's
+version changes.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import wgpu
+
+from ..gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline, sampler
+from . import uniforms
+
+BU = wgpu.BufferUsage
+SS = wgpu.ShaderStage
+
+FRAME_LAYOUT = (
+    (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
+    (1, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),
+)
+MATERIAL_LAYOUT = (
+    (0, SS.FRAGMENT, "texture", "float"),
+    (1, SS.FRAGMENT, "sampler", "filtering"),
+)
+
+
+class GpuMesh:
+    """Interleaved vertex buffer (position, normal, uv, tangent) and index buffer of one Mesh."""
+
+    def __init__(self, gpu, mesh):
+        r = mesh.render
+        n = len(r.positions)
+        vertices = np.zeros((n, 12), np.float32)
+        vertices[:, 0:3] = r.positions
+        vertices[:, 3:6] = r.normals
+        vertices[:, 6:8] = r.uvs
+        vertices[:, 8:12] = r.tangents
+        self.vertex_buffer = gpu.device.create_buffer_with_data(data=vertices.tobytes(), usage=BU.VERTEX | BU.STORAGE)
+        indices = np.ascontiguousarray(r.indices, dtype=np.uint32).reshape(-1)
+        self.index_buffer = gpu.device.create_buffer_with_data(data=indices.tobytes(), usage=BU.INDEX | BU.STORAGE)
+        self.index_count = int(indices.size)
+
+
+def gpu_mesh(gpu, mesh) -> GpuMesh:
+    """The GpuMesh of a Mesh, created once per device and kept on the mesh object."""
+    store = mesh.__dict__.setdefault("_gpu_meshes", {})
+    g = store.get(id(gpu))
+    if g is None:
+        g = store[id(gpu)] = GpuMesh(gpu, mesh)
+    return g
+
+
+def _texture_view(gpu, texels: np.ndarray):
+    h, w = texels.shape[:2]
+    tex = gpu.device.create_texture(
+        size=(w, h, 1), format="rgba8unorm-srgb",
+        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+    )
+    gpu.queue.write_texture({"texture": tex}, np.ascontiguousarray(texels).tobytes(), {"bytes_per_row": 4 * w, "rows_per_image": h}, (w, h, 1))
+    return tex.create_view()
+
+
+class SceneGpu:
+    """Everything one scene needs on the GPU for one renderer."""
+
+    def __init__(self, gpu, scene):
+        self.gpu = gpu
+        self.scene = scene
+        self.frame_buffer = gpu.device.create_buffer(size=uniforms.FRAME_DTYPE.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
+        self.object_buffer = None
+        self.structure_version = -1
+        self.version = -1
+        self.bundles: dict = {}
+        self._white = None
+        self._texture_views: dict = {}
+
+    # -- uploads --------------------------------------------------------------
+    def sync(self):
+        """Bring buffers up to date with the scene; returns True when the structure changed."""
+        scene = self.scene
+        changed = scene.structure_version != self.structure_version
+        if changed:
+            self.meshes = [gpu_mesh(self.gpu, o.mesh) for o in scene.objects]
+            size = max(1, len(scene.objects)) * uniforms.OBJECT_DTYPE.itemsize
+            if self.object_buffer is None or self.object_buffer.size < size:
+                self.object_buffer = self.gpu.device.create_buffer(size=size, usage=BU.STORAGE | BU.COPY_DST)
+            self.frame_group = self.gpu.device.create_bind_group(
+                layout=bind_group_layout(self.gpu, FRAME_LAYOUT),
+                entries=[
+                    {"binding": 0, "resource": {"buffer": self.frame_buffer, "offset": 0, "size": self.frame_buffer.size}},
+                    {"binding": 1, "resource": {"buffer": self.object_buffer, "offset": 0, "size": size}},
+                ],
+            )
+            self.material_groups = [self._material_group(o.material) for o in scene.objects]
+            self.bundles.clear()
+            self.structure_version = scene.structure_version
+        if scene.version != self.version or changed:
+            self.gpu.queue.write_buffer(self.object_buffer, 0, uniforms.pack_objects(scene.objects).tobytes())
+            self.version = scene.version
+        return changed
+
+    def write_frame(self, camera, width, height):
+        self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
+
+    def _material_group(self, material):
+        if material.texture is None:
+            if self._white is None:
+                self._white = _texture_view(self.gpu, np.full((1, 1, 4), 255, np.uint8))
+            view = self._white
+        else:
+            key = id(material.texture)
+            view = self._texture_views.get(key)
+            if view is None:
+                view = self._texture_views[key] = _texture_view(self.gpu, material.texture)
+        s = sampler(self.gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
+        return self.gpu.device.create_bind_group(
+            layout=bind_group_layout(self.gpu, MATERIAL_LAYOUT),
+            entries=[{"binding": 0, "resource": view}, {"binding": 1, "resource": s}],
+        )
+
+    # -- recorded draws -------------------------------------------------------
+    def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=()):
+        """A render bundle drawing every object (or the given indices) with one pipeline per PassState.
+
+        `states(obj)` returns the PassState of an object (e.g. back-face culling
+        only for closed, single-sided meshes).  Recorded once per scene structure.
+        """
+        full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants)
+        b = self.bundles.get(full_key)
+        if b is not None:
+            return b
+        enc = self.gpu.device.create_render_bundle_encoder(color_formats=list(color_formats), depth_stencil_format=depth_format)
+        enc.set_bind_group(0, self.frame_group)
+        current = None
+        indices = range(len(self.scene.objects)) if objects is None else objects
+        for i in indices:
+            obj = self.scene.objects[i]
+            pipeline = render_pipeline(
+                self.gpu, shader, states(obj), tuple(color_formats), depth_format,
+                (FRAME_LAYOUT, MATERIAL_LAYOUT), fragment_entry=fragment_entry, constants=constants,
+            )
+            if pipeline is not current:
+                enc.set_pipeline(pipeline)
+                current = pipeline
+            mesh = self.meshes[i]
+            enc.set_bind_group(1, self.material_groups[i])
+            enc.set_vertex_buffer(0, mesh.vertex_buffer)
+            enc.set_index_buffer(mesh.index_buffer, "uint32")
+            enc.draw_indexed(mesh.index_count, 1, 0, 0, i)  # instance index = object index
+        b = enc.finish()
+        self.bundles[full_key] = b
+        return b

@@ -1,0 +1,14 @@
+"""What is drawn: meshes, cameras, lights, materials, scenes, loaders and demo scenes."""
+
+from .camera import Camera
+from .demos import demo_scene, demo_scene_names
+from .lights import DirectionalLight, PointLight, SpotLight
+from .loaders import load_mesh
+from .material import Material
+from .mesh import Mesh
+from .scene import Scene, SceneObject
+
+__all__ = [
+    "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight",
+    "demo_scene", "demo_scene_names", "load_mesh",
+]

@@ -1,0 +1,68 @@
+"""Blinn-Phong materials: plain data, never touching wgpu."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import InputError
+
+
+def _rgb(value, what):
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise InputError(f"{what} must be three non-negative numbers, got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
+def load_texture(value) -> np.ndarray:
+    """H×W×4 uint8 sRGB texels from a path, a PIL image or an array (float in [0,1] or uint8)."""
+    from PIL import Image
+
+    if isinstance(value, (str, Path)):
+        path = Path(value)
+        if not path.is_file():
+            raise InputError(f"no such texture file: {path}")
+        try:
+            value = Image.open(path)
+        except Exception as exc:
+            raise InputError(f"could not read texture {path}: {exc}") from None
+    if isinstance(value, Image.Image):
+        return np.asarray(value.convert("RGBA"), dtype=np.uint8).copy()
+    arr = np.asarray(value)
+    if arr.ndim == 2:
+        arr = np.repeat(arr[..., None], 3, axis=2)
+    if arr.ndim != 3 or arr.shape[2] not in (3, 4) or arr.shape[0] < 1 or arr.shape[1] < 1:
+        raise InputError(f"a texture must be an H×W×3 or H×W×4 array, got shape {arr.shape}")
+    if arr.dtype != np.uint8:
+        if not np.all(np.isfinite(arr)):
+            raise InputError("a texture must not contain NaN or infinite values")
+        arr = (np.clip(arr, 0, 1) * 255 + 0.5).astype(np.uint8)
+    if arr.shape[2] == 3:
+        arr = np.concatenate([arr, np.full(arr.shape[:2] + (1,), 255, np.uint8)], axis=2)
+    return np.ascontiguousarray(arr)
+
+
+@dataclass(frozen=True, eq=False)
+class Material:
+    """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess)."""
+
+    diffuse: tuple = (0.8, 0.8, 0.8)
+    ambient: tuple | None = None  # defaults to the diffuse colour
+    specular: tuple = (0.0, 0.0, 0.0)
+    shininess: float = 32.0
+    emissive: tuple = (0.0, 0.0, 0.0)
+    texture: object = None  # diffuse texture (sRGB): path, PIL image or array; multiplies `diffuse`
+    two_sided: bool = False  # draw back faces too (open meshes, planes seen from below)
+
+    def __post_init__(self):
+        object.__setattr__(self, "diffuse", _rgb(self.diffuse, "a material's diffuse colour"))
+        object.__setattr__(self, "ambient", _rgb(self.diffuse if self.ambient is None else self.ambient, "a material's ambient colour"))
+        object.__setattr__(self, "specular", _rgb(self.specular, "a material's specular colour"))
+        object.__setattr__(self, "emissive", _rgb(self.emissive, "a material's emissive colour"))
+        if not (np.isfinite(self.shininess) and self.shininess >= 0):
+            raise InputError(f"shininess must be a non-negative number, got {self.shininess!r}")
+        if self.texture is not None:
+            object.__setattr__(self, "texture", load_texture(self.texture))

@@ -1,0 +1,159 @@
+"""Scenes: objects (mesh + material + 4×4 transform), lights, background, ambient light.
+
+A Scene counts its changes: `structure_version` moves when objects are added
+or removed (the recorded draw bundles depend on it), `version` on any change
+(uniforms are re-uploaded only then).  Techniques cache their prepared data
+on (scene identity, version).
+"""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+
+from ..errors import InputError
+from .lights import MAX_LIGHTS, DirectionalLight, Light, PointLight, SpotLight
+from .material import Material
+from .mesh import Mesh
+
+_scene_ids = itertools.count(1)
+
+
+def _matrix(value) -> np.ndarray:
+    m = np.eye(4) if value is None else np.asarray(value, dtype=np.float64)
+    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+        raise InputError("an object's transform must be a finite 4x4 matrix")
+    if abs(np.linalg.det(m[:3, :3])) < 1e-12:
+        raise InputError("an object's transform must be invertible (its 3x3 part has determinant 0)")
+    return m
+
+
+class SceneObject:
+    """One drawable: a mesh with a material, placed by a 4×4 model matrix."""
+
+    def __init__(self, scene: "Scene", mesh, material: Material, transform, name: str, object_id: int):
+        self._scene = scene
+        self.mesh = mesh
+        self._material = material
+        self._transform = _matrix(transform)
+        self.name = name
+        self.object_id = object_id
+
+    @property
+    def transform(self) -> np.ndarray:
+        return self._transform
+
+    @transform.setter
+    def transform(self, value):
+        self._transform = _matrix(value)
+        self._scene._touch()
+
+    @property
+    def material(self) -> Material:
+        return self._material
+
+    @material.setter
+    def material(self, value: Material):
+        if not isinstance(value, Material):
+            raise InputError("an object's material must be a chiaroscuro Material")
+        structural = (value.texture is None) != (self._material.texture is None) or value.texture is not self._material.texture \
+            or value.two_sided != self._material.two_sided
+        self._material = value
+        self._scene._touch(structure=structural)
+
+    def __repr__(self):
+        return f"SceneObject({self.name!r}, {self.mesh!r})"
+
+
+class Scene:
+    def __init__(self, background=(0.05, 0.05, 0.08), ambient=(0.1, 0.1, 0.1), name: str = "scene"):
+        self.uid = next(_scene_ids)
+        self.name = name
+        self.objects: list[SceneObject] = []
+        self.lights: list[Light] = []
+        self._background = tuple(float(x) for x in background)
+        self._ambient = tuple(float(x) for x in ambient)
+        self.version = 0
+        self.structure_version = 0
+        #: A suggested view (demo scenes set one; the CLI frames the bounds otherwise).
+        self.camera = None
+
+    def _touch(self, structure: bool = False):
+        self.version += 1
+        if structure:
+            self.structure_version += 1
+
+    @property
+    def background(self):
+        return self._background
+
+    @background.setter
+    def background(self, value):
+        self._background = tuple(float(x) for x in value)
+        self._touch()
+
+    @property
+    def ambient(self):
+        return self._ambient
+
+    @ambient.setter
+    def ambient(self, value):
+        self._ambient = tuple(float(x) for x in value)
+        self._touch()
+
+    def add(self, item, material: Material | None = None, transform=None, name: str | None = None):
+        """Add a Mesh (or anything with a `to_mesh()`, e.g. a trimesh) and return its SceneObject."""
+        mesh = item
+        if not isinstance(mesh, Mesh):
+            if hasattr(item, "vertices") and hasattr(item, "faces"):
+                mesh = Mesh.from_trimesh(item)
+            else:
+                raise InputError(f"Scene.add needs a chiaroscuro Mesh, got {type(item).__name__}")
+        material = material or Material()
+        if not isinstance(material, Material):
+            raise InputError("material must be a chiaroscuro Material")
+        obj = SceneObject(self, mesh, material, transform, name or getattr(mesh, "name", None) or f"object{len(self.objects)}", len(self.objects))
+        self.objects.append(obj)
+        self._touch(structure=True)
+        return obj
+
+    def remove(self, obj: SceneObject):
+        self.objects.remove(obj)
+        for i, o in enumerate(self.objects):
+            o.object_id = i
+        self._touch(structure=True)
+
+    def add_light(self, light: Light) -> Light:
+        if not isinstance(light, (PointLight, DirectionalLight, SpotLight)):
+            raise InputError("add_light needs a PointLight, DirectionalLight or SpotLight")
+        if len(self.lights) >= MAX_LIGHTS:
+            raise InputError(f"a scene can hold at most {MAX_LIGHTS} lights")
+        self.lights.append(light)
+        self._touch()
+        return light
+
+    def set_light(self, index: int, light: Light):
+        self.lights[index] = light
+        self._touch()
+
+    @property
+    def triangle_count(self) -> int:
+        return sum(len(o.mesh.faces) for o in self.objects)
+
+    def bounds(self) -> np.ndarray:
+        """2×3 world-space bounding box of every object."""
+        if not self.objects:
+            return np.zeros((2, 3))
+        lo, hi = [], []
+        for o in self.objects:
+            b = o.mesh.bounds
+            corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
+            w = corners @ o.transform.T
+            w = w[:, :3] / w[:, 3:]
+            lo.append(w.min(0))
+            hi.append(w.max(0))
+        return np.array([np.min(lo, 0), np.max(hi, 0)])
+
+    def __repr__(self):
+        return f"Scene({self.name!r}, {len(self.objects)} objects, {len(self.lights)} lights, {self.triangle_count} triangles)"
