@@ -13,7 +13,7 @@ from chiaroscuro.gpu.shaders import load_wgsl
 from chiaroscuro.gpu.state import OPAQUE
 from chiaroscuro.gpu.targets import depth_stencil_texture
 from chiaroscuro.render import uniforms
-from chiaroscuro.render.scene_gpu import FRAME_LAYOUT, MATERIAL_LAYOUT
+from chiaroscuro.render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 
 
 def test_one_shared_device_with_negotiated_features():
@@ -40,7 +40,9 @@ def test_wgsl_include_expands_shared_files_once():
 
 def test_pipeline_cache_returns_same_object():
     gpu = get_gpu()
-    args = (gpu, "render/forward.wgsl", OPAQUE, ("rgba16float",), gpu.depth_stencil_format, (FRAME_LAYOUT, MATERIAL_LAYOUT))
+    from chiaroscuro.render.renderer import VISIBILITY_LAYOUT
+
+    args = (gpu, "render/forward.wgsl", OPAQUE, ("rgba16float",), gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT))
     assert render_pipeline(*args) is render_pipeline(*args)
 
 

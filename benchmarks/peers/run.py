@@ -121,6 +121,9 @@ def merge_rounds(runs: list) -> dict:
                    "median_ms": float(np.median(pooled)), "p10_ms": float(np.percentile(pooled, 10)),
                    "p90_ms": float(np.percentile(pooled, 90)), "rounds": len(ok),
                    "round_medians_ms": [r["median_ms"] for r in ok]})
+    failed = [r.get("error", r["status"]) for r in runs if r["status"] != "ok"]
+    if failed:
+        merged["failed_rounds"] = failed
     if all("stock_with_depth_median_ms" in r for r in ok):
         merged["stock_with_depth_median_ms"] = float(np.median([r["stock_with_depth_median_ms"] for r in ok]))
     return merged
@@ -228,6 +231,9 @@ def main(argv=None) -> int:
         print(f"target {v['target']}: {'MET' if v['met'] else 'NOT MET'} -- chiaroscuro "
               f"{v['chiaroscuro_median_ms']:.1f} ms vs {v['fastest_peer']} {v['fastest_peer_median_ms']:.1f} ms "
               f"(ratio {v['ratio']:.2f}, budget {v['budget_ms']:.1f} ms)")
+    for r in results:
+        if r.get("failed_rounds"):
+            print(f"warning: {r['peer']} failed in {len(r['failed_rounds'])} round(s): {r['failed_rounds'][0][:200]}")
     for r in results:
         if r["status"] == "ok" and r["peer"] == "pyrender" and "stock_with_depth_median_ms" in r:
             print(f"note: pyrender stock render() (colour + depth readback) median "

@@ -40,6 +40,7 @@ def setup(scene_desc, args):
     renderer = gfx.WgpuRenderer(canvas, pixel_scale=1, pixel_filter="nearest", ppaa="none",
                                 show_fps=False, enable_events=False)
 
+    cull = os.environ.get("PEERS_NO_CULL", "") not in ("1", "true", "yes")
     scene = gfx.Scene()
     scene.add(gfx.Background.from_color(tuple(scene_desc["background"])))
     for obj in scene_desc["objects"]:
@@ -50,6 +51,10 @@ def setup(scene_desc, args):
         )
         mat = gfx.MeshPhongMaterial(color=tuple(obj["color"]), specular=tuple(obj["specular"]),
                                     shininess=obj["shininess"])
+        # opaque, and back faces culled (pygfx default: side="both") as chiaroscuro
+        # does for closed meshes
+        mat.alpha_mode = "solid"
+        mat.side = "front" if cull else "both"
         scene.add(gfx.Mesh(geom, mat))
 
     light = scene_desc["light"]
@@ -84,6 +89,7 @@ def setup(scene_desc, args):
         "adapter": adapter,
         "shading": "Phong (MeshPhongMaterial, per-fragment Blinn-Phong)",
         "aa": "none (pixel_scale=1, pixel_filter=nearest, ppaa=none)",
+        "state": "alpha_mode=solid, " + ("side=front (back-face culling)" if cull else "side=both"),
         "readback": "rendercanvas offscreen canvas.draw() -> numpy RGBA uint8",
     }
 

@@ -78,11 +78,15 @@ def setup(scene_desc, args):
 
     light = scene_desc["light"]
     amb = scene_desc["ambient"]
+    cull = os.environ.get("PEERS_NO_CULL", "") not in ("1", "true", "yes")
     for obj in scene_desc["objects"]:
         md = MeshData(vertices=obj["vertices"], faces=obj["faces"])
         md._vertex_normals = obj["normals"].astype(np.float32)  # use our normals, not recomputed ones
         mesh = scene.visuals.Mesh(meshdata=md, color=tuple(obj["color"]) + (1.0,), shading="smooth",
                                   parent=view.scene)
+        # Opaque (vispy's Mesh default is the 'translucent' preset = blending on)
+        # and back-face culling, as chiaroscuro does for closed meshes.
+        mesh.set_gl_state("opaque", depth_test=True, cull_face=cull)
         sf = mesh.shading_filter
         sf.light_dir = tuple(light["direction"])  # travel direction, scene coords
         sf.diffuse_light = tuple(light["color"]) + (light["intensity"],)
@@ -116,6 +120,7 @@ def setup(scene_desc, args):
         "backend": backend,
         "shading": "Phong (vispy ShadingFilter smooth, per-fragment)",
         "aa": "none (single-sample FBO)",
+        "state": "opaque, depth test, " + ("back-face culling" if cull else "no culling"),
         "readback": "SceneCanvas.render() -> glReadPixels RGBA uint8",
         **gl_info,
     }

@@ -67,8 +67,8 @@ class Readback:
             staging.unmap()
         return data
 
-    def texture(self, texture, encoder=None) -> np.ndarray:
-        """H×W×C numpy array of a colour texture (row 0 = top)."""
+    def texture(self, texture, encoder=None, layer: int = 0) -> np.ndarray:
+        """H×W×C numpy array of a colour texture or one layer of an array texture (row 0 = top)."""
         fmt = texture.format
         w, h = texture.size[0], texture.size[1]
         bpp = _BYTES_PER_TEXEL[fmt]
@@ -78,7 +78,7 @@ class Readback:
         # An encoder passed in (e.g. holding the presentation pass) is finished and submitted here.
         enc = encoder or self.gpu.device.create_command_encoder(label="readback")
         enc.copy_texture_to_buffer(
-            {"texture": texture, "mip_level": 0, "origin": (0, 0, 0)},
+            {"texture": texture, "mip_level": 0, "origin": (0, 0, layer)},
             {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": h},
             (w, h, 1),
         )

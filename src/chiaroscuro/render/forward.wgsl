@@ -4,18 +4,29 @@
 
 // The scene's number of lights, fixed per pipeline so the light loop has a constant trip count.
 override LIGHT_COUNT: u32 = 1u;
+// Bit i set: light i is multiplied by layer i of the visibility masks (written by a shadow technique).
+override SHADOWED_LIGHTS: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
-@group(0) @binding(1) var<storage, read> objects: array<ObjectData>;
-@group(1) @binding(0) var diffuse_texture: texture_2d<f32>;
-@group(1) @binding(1) var diffuse_sampler: sampler;
+// One object's record, bound per draw with a dynamic offset: a uniform (not a
+// per-fragment storage gather), which software rasterisers load once per draw.
+@group(1) @binding(0) var<uniform> object: ObjectData;
+@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(2) var diffuse_sampler: sampler;
+@group(2) @binding(0) var visibility_masks: texture_2d_array<f32>;
+
+fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
+    if ((SHADOWED_LIGHTS & (1u << i)) == 0u) {
+        return 1.0;
+    }
+    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
+}
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) tangent: vec4<f32>,
-    @builtin(instance_index) object: u32,
 };
 
 struct VertexOut {
@@ -23,19 +34,17 @@ struct VertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) @interpolate(flat) object: u32,
 };
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
-    let o = objects[v.object];
+    let o = object;
     let world = o.model * vec4<f32>(v.position, 1.0);
     var out: VertexOut;
     out.clip = frame.view_proj * world;
     out.world = world.xyz / world.w;
     out.normal = (o.normal_matrix * vec4<f32>(v.normal, 0.0)).xyz;
     out.uv = v.uv;
-    out.object = v.object;
     return out;
 }
 
@@ -52,7 +61,7 @@ fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let o = objects[in.object];
+    let o = object;
     let n = shading_normal(in, front);
     let v = normalize(frame.eye.xyz - in.world);
     var kd = o.diffuse.rgb;
@@ -62,7 +71,8 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     var color = o.emissive.rgb + o.ambient.rgb * frame.ambient.rgb;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         let s = sample_light(frame.lights[i], in.world);
-        color += s.radiance * blinn_phong(n, v, s.to_light, kd, o.specular.rgb, o.specular.w);
+        let lit = blinn_phong(n, v, s.to_light, kd, o.specular.rgb, o.specular.w);
+        color += s.radiance * lit * light_visibility(i, in.clip.xy);
     }
     return vec4<f32>(color, 1.0);
 }
@@ -78,13 +88,13 @@ fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
     var out: AovOut;
     out.normal = vec4<f32>(shading_normal(in, front), 1.0);
     out.position = vec4<f32>(in.world, 1.0);
-    out.object = i32(objects[in.object].ids.x);
+    out.object = i32(object.ids.x);
     return out;
 }
 
 @fragment
 fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
-    let o = objects[in.object];
+    let o = object;
     var kd = o.diffuse.rgb;
     if (o.diffuse.w > 0.5) {
         kd = kd * textureSample(diffuse_texture, diffuse_sampler, texture_uv(in.uv)).rgb;

@@ -18,12 +18,16 @@ AOV_NAMES = ("normal", "position", "object_id", "depth", "stencil", "visibility"
 
 
 class Frame:
-    def __init__(self, renderer, targets, scene, camera, recipe, cpu_encode_ms, passes):
+    def __init__(self, renderer, targets, scene, camera, recipe, cpu_encode_ms, ctx):
         self.width = renderer.width
         self.height = renderer.height
         self.camera = camera
         self.recipe = recipe
-        self.passes = tuple(passes)
+        self.passes = tuple(ctx.passes)
+        self._shadowed_lights = ctx.shadowed_lights
+        self._extra_aovs = dict(ctx.extra_aovs)
+        self._skip_objects = frozenset(ctx.skip_objects)
+        self._aov_hooks = list(ctx.aov_hooks)
         self._renderer = renderer
         self._targets = targets
         self._scene = scene
@@ -82,8 +86,8 @@ class Frame:
     def aov(self, name: str, light: int | None = None) -> np.ndarray:
         """Auxiliary outputs: "normal" / "position" (H×W×3 world, NaN where empty), "object_id"
         (H×W int32, −1 where empty), "depth", "stencil" (H×W uint8), "visibility" (H×W in [0, 1]
-        for light `light`)."""
-        if name not in AOV_NAMES:
+        for light `light`, 1 on the background); techniques may publish more (e.g. debug views)."""
+        if name not in AOV_NAMES and name not in self._extra_aovs:
             raise InputError(f"unknown AOV {name!r}; available: {', '.join(AOV_NAMES)}")
         if name == "depth":
             return self.depth
@@ -97,13 +101,22 @@ class Frame:
                 raise InputError(f"visibility needs light=i with 0 <= i < {n} (the scene's number of lights)")
             key = f"visibility{int(light)}"
             if key not in self._cache:
-                # No shadow technique for this light: every drawn point sees it fully.
-                self._cache[key] = self.coverage.astype(np.float32)
+                if self._shadowed_lights & (1 << int(light)):
+                    masks = self._live_targets().masks
+                    mask = self._renderer._readback.texture(masks.texture, layer=int(light))[..., 0]
+                    self._cache[key] = np.where(self.coverage, mask, 1.0).astype(np.float32)
+                else:
+                    # No shadow technique for this light: every drawn point sees it fully.
+                    self._cache[key] = np.ones((self.height, self.width), np.float32)
             return self._cache[key]
+        if name in self._extra_aovs:
+            if name not in self._cache:
+                self._cache[name] = self._extra_aovs[name]()
+            return self._cache[name]
         if name not in self._cache:
             if self._scene.version != self._scene_version:
                 raise ChiaroscuroError("the scene changed after this frame was rendered; ask for AOVs before changing it")
-            self._cache.update(self._renderer._render_aovs(self._scene, self.camera))
+            self._cache.update(self._renderer._render_aovs(self._scene, self.camera, self._skip_objects, self._aov_hooks))
         return self._cache[name]
 
     @property
@@ -121,6 +134,9 @@ class Frame:
         if self._targets is None:
             return
         self.color, self.image_array(), self.depth, self.timings
+        for i in range(len(self._scene.lights)):
+            if self._shadowed_lights & (1 << i):
+                self.aov("visibility", light=i)
         self._targets = None
 
     def __repr__(self):

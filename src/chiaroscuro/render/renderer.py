@@ -19,17 +19,21 @@ from ..errors import InputError
 from ..gpu import get_gpu
 from ..gpu.pipelines import bind_group_layout, render_pipeline
 from ..gpu.readback import Readback
-from ..gpu.state import OPAQUE, OPAQUE_TWO_SIDED, FULLSCREEN, PassState
+from dataclasses import replace
+
+from ..gpu.state import FULLSCREEN, OPAQUE, OPAQUE_TWO_SIDED, ColorMask, Depth, PassState
 from ..gpu.targets import LDR_FORMAT, TU, check_size, color_texture, depth_stencil_texture
 from ..gpu.timing import PassTimer
 from ..scene.camera import Camera
 from ..scene.scene import Scene
+from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage_providers
 from .frame import Frame
 from .recipe import Recipe
 from .scene_gpu import SceneGpu
 
 SS = wgpu.ShaderStage
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
+VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 
 FORWARD_SHADER = "render/forward.wgsl"
@@ -41,10 +45,39 @@ def object_state(obj) -> PassState:
     return OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED
 
 
+def depth_only_state(obj) -> PassState:
+    """Depth pre-pass: the same culling as shading, depth written, colour untouched."""
+    return replace(object_state(obj), color_mask=ColorMask.NONE)
+
+
+def shade_after_depth_state(obj) -> PassState:
+    """Shading over a finished depth buffer: only the surface already there (`equal`, @invariant position)."""
+    return replace(object_state(obj), depth=Depth("equal", write=False))
+
+
+class VisibilityMasks:
+    """One r32float layer per light: the screen-space visibility the shading pass multiplies in."""
+
+    def __init__(self, gpu, width, height, layers):
+        self.layers = layers
+        self.texture = gpu.device.create_texture(
+            label="visibility masks", size=(width, height, layers), format=VISIBILITY_FORMAT,
+            usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC | TU.STORAGE_BINDING,
+        )
+        self.array_view = self.texture.create_view(dimension="2d-array")
+        self.layer_views = [
+            self.texture.create_view(dimension="2d", base_array_layer=i, array_layer_count=1) for i in range(layers)
+        ]
+        self.group = gpu.device.create_bind_group(
+            layout=bind_group_layout(gpu, VISIBILITY_LAYOUT), entries=[{"binding": 0, "resource": self.array_view}]
+        )
+
+
 class TargetSet:
-    """Colour (linear), 8-bit sRGB, depth-stencil and a pass timer for one frame in flight."""
+    """Colour (linear), 8-bit sRGB, depth-stencil, visibility masks and a pass timer for one frame in flight."""
 
     def __init__(self, gpu, width, height, color_format):
+        self.width, self.height = width, height
         self.color_format = color_format
         self.hdr = color_texture(gpu, width, height, color_format, "hdr colour")
         self.hdr_view = self.hdr.create_view()
@@ -56,8 +89,22 @@ class TargetSet:
         self.present_group = gpu.device.create_bind_group(
             layout=bind_group_layout(gpu, PRESENT_LAYOUT), entries=[{"binding": 0, "resource": self.hdr_view}]
         )
+        self.masks: VisibilityMasks | None = None
         self.owner = None  # weakref to the Frame using these targets
         self.last_used = 0
+
+    def visibility_masks(self, gpu, lights: int) -> VisibilityMasks:
+        if self.masks is None or self.masks.layers < max(1, lights):
+            self.masks = VisibilityMasks(gpu, self.width, self.height, max(1, lights))
+        return self.masks
+
+
+def _no_masks(gpu) -> VisibilityMasks:
+    """A 1×1 single-layer stand-in bound when no light is shadowed."""
+    cache = gpu.cache("render")
+    if "no_masks" not in cache:
+        cache["no_masks"] = VisibilityMasks(gpu, 1, 1, 1)
+    return cache["no_masks"]
 
 
 class Renderer:
@@ -80,19 +127,30 @@ class Renderer:
         if not isinstance(recipe, Recipe):
             raise InputError(f"recipe must be a chiaroscuro Recipe, got {type(recipe).__name__}")
         t0 = time.perf_counter()
+        stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
         targets = self._acquire_targets(recipe.color_format)
         sg = self.scene_gpu(scene)
         sg.sync()
         sg.write_frame(camera, self.width, self.height)
         targets.timer.reset()
         encoder = self.gpu.device.create_command_encoder(label="frame")
-        passes = self._encode_forward(encoder, sg, targets, scene, recipe)
+        ctx = FrameContext(self, targets, scene, sg, camera, recipe, encoder)
+        for stage in stages:
+            stage.encode(ctx)
         targets.timer.resolve(encoder)
         self.gpu.queue.submit([encoder.finish()])
         cpu_ms = (time.perf_counter() - t0) * 1e3
-        frame = Frame(self, targets, scene, camera, recipe, cpu_ms, passes)
+        frame = Frame(self, targets, scene, camera, recipe, cpu_ms, ctx)
         targets.owner = weakref.ref(frame)
         return frame
+
+    def _plan(self, recipe, scene) -> list[Stage]:
+        """The frame's stages: every provider's, a depth pre-pass if one needs depth, forward shading."""
+        stages = [st for provider in stage_providers() for st in provider(recipe, scene)]
+        if any(st.needs_depth for st in stages):
+            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass))
+        stages.append(Stage("scene", SHADE, self._encode_forward))
+        return sorted(stages, key=lambda st: st.order)
 
     def scene_gpu(self, scene: Scene) -> SceneGpu:
         sg = self._scenes.get(scene)
@@ -101,28 +159,43 @@ class Renderer:
         return sg
 
     # -- passes ---------------------------------------------------------------
-    def _encode_forward(self, encoder, sg, targets, scene, recipe) -> list[str]:
-        """Pass "scene": forward shading of every object; state per object from object_state()."""
-        bg = scene.background
-        fragment = "fs_main" if recipe.shading == "blinn-phong" else "fs_unlit"
-        rp = encoder.begin_render_pass(
-            color_attachments=[{
-                "view": targets.hdr_view, "load_op": "clear", "store_op": "store",
-                "clear_value": (bg[0], bg[1], bg[2], 1.0),
-            }],
-            depth_stencil_attachment={
-                "view": targets.depth_view,
-                "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0,
-                "stencil_load_op": "clear", "stencil_store_op": "store", "stencil_clear_value": 0,
-            },
-            timestamp_writes=targets.timer.pass_timestamps("scene"),
-        )
-        if scene.objects:
-            constants = (("LIGHT_COUNT", len(scene.lights)),) if fragment == "fs_main" else ()
-            rp.execute_bundles([sg.bundle("forward", FORWARD_SHADER, object_state, (targets.color_format,),
-                                          self.gpu.depth_stencil_format, fragment, constants=constants)])
+    def _encode_depth_prepass(self, ctx):
+        """Pass "depth": the camera's depth of every drawn object, no colour (DEPTH_ONLY state)."""
+        rp = ctx.begin_render_pass("depth", color=False)
+        objects = self._forward_objects(ctx)
+        if objects is None or objects:
+            rp.execute_bundles([ctx.scene_gpu.bundle(
+                "depth", FORWARD_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects)])
         rp.end()
-        return ["scene"]
+        ctx.depth_ready = True
+
+    def _forward_objects(self, ctx):
+        """Indices of the objects the built-in passes draw: None for all, () for none."""
+        n = len(ctx.scene.objects)
+        if not ctx.skip_objects:
+            return None if n else ()
+        return tuple(i for i in range(n) if i not in ctx.skip_objects)
+
+    def _encode_forward(self, ctx):
+        """Pass "scene": forward shading of every object; state per object from object_state(),
+        depth test `equal` when the depth is already there (pre-pass), each light × its visibility mask."""
+        scene, recipe, targets = ctx.scene, ctx.recipe, ctx.targets
+        rp = ctx.begin_render_pass("scene")
+        objects = self._forward_objects(ctx)
+        if objects is None or objects:
+            if recipe.shading == "blinn-phong":
+                fragment = "fs_main"
+                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights))
+                masks = targets.masks if ctx.shadowed_lights else _no_masks(self.gpu)
+                extra = ((VISIBILITY_LAYOUT, masks.group),)
+            else:
+                fragment, constants, extra, masks = "fs_unlit", (), (), None
+            states = shade_after_depth_state if ctx.depth_ready else object_state
+            key = ("forward", ctx.depth_ready, id(masks))
+            rp.execute_bundles([ctx.scene_gpu.bundle(
+                key, FORWARD_SHADER, states, (targets.color_format,), self.gpu.depth_stencil_format, fragment,
+                objects=objects, constants=constants, extra_groups=extra)])
+        rp.end()
 
     def _encode_present(self, encoder, targets):
         """Pass "present": linear colour -> 8-bit sRGB; FULLSCREEN state (no depth, every pixel once)."""
@@ -143,7 +216,7 @@ class Renderer:
         self._encode_present(encoder, targets)
         return self._readback.texture(targets.ldr, encoder=encoder)
 
-    def _render_aovs(self, scene, camera) -> dict:
+    def _render_aovs(self, scene, camera, skip_objects=frozenset(), hooks=()) -> dict:
         """Pass "aov": world normal, world position and object id as three float/int targets."""
         if self._aov_targets is None:
             self._aov_targets = (
@@ -167,9 +240,13 @@ class Renderer:
                 "stencil_load_op": "clear", "stencil_store_op": "store", "stencil_clear_value": 0,
             },
         )
-        if scene.objects:
-            rp.execute_bundles([sg.bundle("aov", FORWARD_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format, "fs_aov")])
+        objects = tuple(i for i in range(len(scene.objects)) if i not in skip_objects) if skip_objects else None
+        if objects is None and scene.objects or objects:
+            rp.execute_bundles([sg.bundle("aov", FORWARD_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
+                                          "fs_aov", objects=objects)])
         rp.end()
+        for hook in hooks:
+            hook(self, encoder, [c.create_view() for c in colors], depth.create_view())
         self.gpu.queue.submit([encoder.finish()])
         normal = self._readback.texture(colors[0])[..., :3].copy()
         position = self._readback.texture(colors[1])[..., :3].copy()

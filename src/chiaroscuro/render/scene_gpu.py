@@ -18,14 +18,15 @@ from . import uniforms
 BU = wgpu.BufferUsage
 SS = wgpu.ShaderStage
 
-FRAME_LAYOUT = (
-    (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
-    (1, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),
+FRAME_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "uniform", False),)
+#: Per object: its ObjectData record (dynamic offset into the object table), diffuse texture, sampler.
+OBJECT_LAYOUT = (
+    (0, SS.VERTEX | SS.FRAGMENT, "uniform", True),
+    (1, SS.FRAGMENT, "texture", "float"),
+    (2, SS.FRAGMENT, "sampler", "filtering"),
 )
-MATERIAL_LAYOUT = (
-    (0, SS.FRAGMENT, "texture", "float"),
-    (1, SS.FRAGMENT, "sampler", "filtering"),
-)
+#: Records sit at multiples of the minimum uniform-buffer offset alignment.
+OBJECT_STRIDE = 256
 
 
 class GpuMesh:
@@ -85,28 +86,29 @@ class SceneGpu:
         changed = scene.structure_version != self.structure_version
         if changed:
             self.meshes = [gpu_mesh(self.gpu, o.mesh) for o in scene.objects]
-            size = max(1, len(scene.objects)) * uniforms.OBJECT_DTYPE.itemsize
+            self.stride = max(OBJECT_STRIDE, int(self.gpu.limits["min-uniform-buffer-offset-alignment"]))
+            size = max(1, len(scene.objects)) * self.stride
             if self.object_buffer is None or self.object_buffer.size < size:
-                self.object_buffer = self.gpu.device.create_buffer(size=size, usage=BU.STORAGE | BU.COPY_DST)
+                self.object_buffer = self.gpu.device.create_buffer(size=size, usage=BU.UNIFORM | BU.STORAGE | BU.COPY_DST)
             self.frame_group = self.gpu.device.create_bind_group(
                 layout=bind_group_layout(self.gpu, FRAME_LAYOUT),
-                entries=[
-                    {"binding": 0, "resource": {"buffer": self.frame_buffer, "offset": 0, "size": self.frame_buffer.size}},
-                    {"binding": 1, "resource": {"buffer": self.object_buffer, "offset": 0, "size": size}},
-                ],
+                entries=[{"binding": 0, "resource": {"buffer": self.frame_buffer, "offset": 0, "size": self.frame_buffer.size}}],
             )
-            self.material_groups = [self._material_group(o.material) for o in scene.objects]
+            self.object_groups = [self._object_group(o.material) for o in scene.objects]
             self.bundles.clear()
             self.structure_version = scene.structure_version
         if scene.version != self.version or changed:
-            self.gpu.queue.write_buffer(self.object_buffer, 0, uniforms.pack_objects(scene.objects).tobytes())
+            records = uniforms.pack_objects(scene.objects)
+            table = np.zeros((len(records), self.stride), np.uint8)
+            table[:, : records.dtype.itemsize] = records.view(np.uint8).reshape(len(records), -1)
+            self.gpu.queue.write_buffer(self.object_buffer, 0, table.tobytes())
             self.version = scene.version
         return changed
 
     def write_frame(self, camera, width, height):
         self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
 
-    def _material_group(self, material):
+    def _object_group(self, material):
         if material.texture is None:
             if self._white is None:
                 self._white = _texture_view(self.gpu, np.full((1, 1, 4), 255, np.uint8))
@@ -117,40 +119,46 @@ class SceneGpu:
             if view is None:
                 view = self._texture_views[key] = _texture_view(self.gpu, material.texture)
         s = sampler(self.gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
+        record = {"buffer": self.object_buffer, "offset": 0, "size": uniforms.OBJECT_DTYPE.itemsize}
         return self.gpu.device.create_bind_group(
-            layout=bind_group_layout(self.gpu, MATERIAL_LAYOUT),
-            entries=[{"binding": 0, "resource": view}, {"binding": 1, "resource": s}],
+            layout=bind_group_layout(self.gpu, OBJECT_LAYOUT),
+            entries=[{"binding": 0, "resource": record}, {"binding": 1, "resource": view}, {"binding": 2, "resource": s}],
         )
 
     # -- recorded draws -------------------------------------------------------
-    def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=()):
+    def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=(),
+               extra_groups=()):
         """A render bundle drawing every object (or the given indices) with one pipeline per PassState.
 
         `states(obj)` returns the PassState of an object (e.g. back-face culling
         only for closed, single-sided meshes).  Recorded once per scene structure.
         """
         full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants)
+        # extra_groups: ((layout entries, bind group), ...) bound at groups 2, 3, ... for every draw.
         b = self.bundles.get(full_key)
         if b is not None:
             return b
         enc = self.gpu.device.create_render_bundle_encoder(color_formats=list(color_formats), depth_stencil_format=depth_format)
         enc.set_bind_group(0, self.frame_group)
+        for g, (_, group) in enumerate(extra_groups, start=2):
+            enc.set_bind_group(g, group)
+        layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(entries for entries, _ in extra_groups)
         current = None
         indices = range(len(self.scene.objects)) if objects is None else objects
         for i in indices:
             obj = self.scene.objects[i]
             pipeline = render_pipeline(
                 self.gpu, shader, states(obj), tuple(color_formats), depth_format,
-                (FRAME_LAYOUT, MATERIAL_LAYOUT), fragment_entry=fragment_entry, constants=constants,
+                layouts, fragment_entry=fragment_entry, constants=constants,
             )
             if pipeline is not current:
                 enc.set_pipeline(pipeline)
                 current = pipeline
             mesh = self.meshes[i]
-            enc.set_bind_group(1, self.material_groups[i])
+            enc.set_bind_group(1, self.object_groups[i], [i * self.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
             enc.set_index_buffer(mesh.index_buffer, "uint32")
-            enc.draw_indexed(mesh.index_count, 1, 0, 0, i)  # instance index = object index
+            enc.draw_indexed(mesh.index_count)
         b = enc.finish()
         self.bundles[full_key] = b
         return b

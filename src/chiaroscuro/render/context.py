@@ -1,0 +1,129 @@
+"""FrameContext and stages: how techniques add their passes to a frame.
+
+A frame is a list of stages run in `order`; each stage records passes into
+the frame's one command encoder (one submission per frame).  Techniques
+register a *stage provider* — a function (recipe, scene) -> [Stage] — with
+`register_stage_provider`; the renderer adds its own built-in stages (depth
+pre-pass when a stage asks for it, forward shading).
+
+Orders (smaller first):
+    LIGHT_SPACE  10  passes from lights or probes: shadow maps, dynamic cube maps
+    DEPTH        20  the camera's depth: pre-pass, image-space CSG depth
+    VISIBILITY   30  screen-space per-light visibility masks (shadow volumes, map lookups)
+    SHADE        50  forward shading (reads the visibility masks)
+    OVERLAY      60  passes drawn over shaded surfaces (planar shadows, contours)
+    POST         80  image-space post effects
+
+Attachments clear on their first use in a frame and load afterwards, so a
+stage never needs to know which stage ran before it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+LIGHT_SPACE, DEPTH, VISIBILITY, SHADE, OVERLAY, POST = 10, 20, 30, 50, 60, 80
+
+#: The visibility masks: one layer per light, 1 = fully lit.  r32float so the
+#: AOV reads back exactly what the shading pass used.
+VISIBILITY_FORMAT = "r32float"
+
+
+@dataclass
+class Stage:
+    name: str
+    order: int
+    encode: Callable  # encode(ctx) -> None
+    #: The stage needs the camera's depth before it runs (a depth pre-pass is added).
+    needs_depth: bool = False
+
+
+_PROVIDERS: list = []
+
+
+def register_stage_provider(provider: Callable) -> Callable:
+    """provider(recipe, scene) -> list[Stage]; called for every frame (keep it cheap)."""
+    _PROVIDERS.append(provider)
+    return provider
+
+
+def stage_providers() -> list:
+    return list(_PROVIDERS)
+
+
+class FrameContext:
+    """What a stage may use while encoding one frame."""
+
+    def __init__(self, renderer, targets, scene, scene_gpu, camera, recipe, encoder):
+        self.renderer = renderer
+        self.gpu = renderer.gpu
+        self.width, self.height = renderer.width, renderer.height
+        self.targets = targets
+        self.scene = scene
+        self.scene_gpu = scene_gpu
+        self.camera = camera
+        self.recipe = recipe
+        self.encoder = encoder
+        self.timer = targets.timer
+        self.passes: list[str] = []
+        #: Depth already holds the visible surfaces (shading then tests `equal`).
+        self.depth_ready = False
+        #: Bit i set: light i's visibility is in layer i of the visibility masks.
+        self.shadowed_lights = 0
+        #: Objects the built-in forward stage must not draw (drawn by a technique instead, e.g. CSG).
+        self.skip_objects: set = set()
+        #: Extra debug images a technique publishes for Frame.aov (name -> callable returning numpy).
+        self.extra_aovs: dict = {}
+        #: Techniques that draw skipped objects themselves also draw them into the AOV targets:
+        #: hook(renderer, encoder, aov_color_views, aov_depth_view) runs after the built-in AOV pass.
+        self.aov_hooks: list = []
+        self._cleared: set = set()
+
+    # -- attachments -----------------------------------------------------------
+    def _load(self, key) -> str:
+        if key in self._cleared:
+            return "load"
+        self._cleared.add(key)
+        return "clear"
+
+    def color_attachment(self) -> dict:
+        bg = self.scene.background
+        return {"view": self.targets.hdr_view, "load_op": self._load("color"), "store_op": "store",
+                "clear_value": (bg[0], bg[1], bg[2], 1.0)}
+
+    def depth_attachment(self, clear_stencil: bool = False) -> dict:
+        """The camera's depth-stencil; `clear_stencil` clears the stencil even when depth is loaded."""
+        depth_op = self._load("depth")
+        stencil_op = "clear" if (clear_stencil or depth_op == "clear") else "load"
+        return {"view": self.targets.depth_view,
+                "depth_load_op": depth_op, "depth_store_op": "store", "depth_clear_value": 1.0,
+                "stencil_load_op": stencil_op, "stencil_store_op": "store", "stencil_clear_value": 0}
+
+    def begin_render_pass(self, name: str, color: bool = True, depth: bool = True, clear_stencil: bool = False,
+                          color_attachments=None, depth_stencil_attachment=None):
+        """A render pass on the frame's targets (or the attachments given), timed under `name`."""
+        if color_attachments is None:
+            color_attachments = [self.color_attachment()] if color else []
+        if depth_stencil_attachment is None and depth:
+            depth_stencil_attachment = self.depth_attachment(clear_stencil)
+        self.passes.append(name)
+        return self.encoder.begin_render_pass(
+            color_attachments=color_attachments,
+            depth_stencil_attachment=depth_stencil_attachment,
+            timestamp_writes=self.timer.pass_timestamps(name),
+        )
+
+    def begin_compute_pass(self, name: str):
+        self.passes.append(name)
+        ts = self.timer.pass_timestamps(name)
+        return self.encoder.begin_compute_pass(timestamp_writes=ts) if ts else self.encoder.begin_compute_pass()
+
+    # -- visibility masks --------------------------------------------------------
+    def visibility_layer(self, light_index: int):
+        """A render-attachment view of light `light_index`'s visibility mask (cleared to 1 on first use)."""
+        t = self.targets.visibility_masks(self.gpu, len(self.scene.lights))
+        self.shadowed_lights |= 1 << light_index
+        key = ("visibility", light_index)
+        return {"view": t.layer_views[light_index], "load_op": self._load(key), "store_op": "store",
+                "clear_value": (1.0, 0.0, 0.0, 0.0)}

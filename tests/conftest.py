@@ -1,0 +1,16 @@
+"""Shared pytest setup."""
+
+import os
+
+import pytest
+
+# The Vulkan loader prints "XDG_RUNTIME_DIR is invalid or not set" when the
+# adapter is requested without it; set it before any test can create a device.
+os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _xdg_runtime_dir():
+    """Silence the loader's XDG_RUNTIME_DIR warning; skips nothing."""
+    os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    yield

@@ -1,0 +1,299 @@
+"""The forward renderer against independent CPU oracles (tests/oracles/).
+
+Every test renders small (≤ 128×96) on whatever adapter is present (lavapipe
+in CI) and compares against numbers computed here without chiaroscuro's
+camera, projection or shading code.  Tolerances are stated next to each
+assertion; measured errors are printed (run ``pytest -s`` to see them).
+Silhouette pixels are excluded as a one-pixel band computed from the
+ORACLE's labels (tests/oracles/raycast.silhouette_band), never from the GPU's.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import trimesh
+
+import chiaroscuro as cs
+from oracles import raycast as rc
+from oracles import shading as sh
+
+W, H = 128, 96
+FLOAT = cs.Recipe(color_format="rgba32float")
+
+
+# --------------------------------------------------------------------------- helpers (plain numpy, not math3d)
+
+
+def _translate(t):
+    m = np.eye(4)
+    m[:3, 3] = t
+    return m
+
+
+def _scale(s):
+    return np.diag([*np.broadcast_to(np.asarray(s, float), (3,)), 1.0])
+
+
+def _rotate(axis, degrees):
+    """Rodrigues rotation matrix (right-handed), written out independently of math3d."""
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    k = np.array([[0, -a[2], a[1]], [a[2], 0, -a[0]], [-a[1], a[0], 0]])
+    th = math.radians(degrees)
+    m = np.eye(4)
+    m[:3, :3] = np.eye(3) + math.sin(th) * k + (1 - math.cos(th)) * (k @ k)
+    return m
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+EYE, TARGET, UP = (0.0, 2.5, 6.0), (0.0, 0.8, 0.0), (0.0, 1.0, 0.0)
+FOV = 50.0
+
+
+def _rays(camera_kind, width=W, height=H, eye=EYE, target=TARGET, fov=FOV, ortho_height=4.0):
+    if camera_kind == "ortho":
+        return rc.orthographic_rays(eye, target, UP, ortho_height, width, height)
+    return rc.perspective_rays(eye, target, UP, fov, width, height)
+
+
+# --------------------------------------------------------------------------- depth vs analytic intersection
+
+SPHERE_C, SPHERE_R = np.array([0.3, 1.0, 0.0]), 1.0
+PLANE_HALF = 200.0  # a 400×400 ground plane: its far part is clipped by far=50, its edges visible with far=None
+
+
+@pytest.fixture(scope="module")
+def sphere_plane_scene():
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0.1, 0.1, 0.1))
+    scene.add(cs.Mesh.plane((2 * PLANE_HALF, 2 * PLANE_HALF)))  # id 0, at y = 0
+    # Subdivision 6: facets sag at most ~5e-5·r inside the sphere, i.e. < 2e-5 relative depth here.
+    scene.add(cs.Mesh.icosphere(6, SPHERE_R), transform=_translate(SPHERE_C))  # id 1
+    scene.add_light(cs.DirectionalLight(direction=(-0.3, -1, -0.4)))
+    return scene
+
+
+@pytest.mark.parametrize("camera_kind", ["finite", "infinite", "ortho"])
+def test_depth_matches_analytic_sphere_and_plane(renderer, sphere_plane_scene, camera_kind):
+    # near = 0.5: depth32float resolves eye distance d to ~2^-24·d/near relative, i.e. ≤ 2.4e-5 for
+    # the farthest plane pixels here (d ≤ 200), comfortably inside the 1e-4 tolerance.
+    near = 0.5
+    far = {"finite": 50.0, "infinite": None, "ortho": 100.0}[camera_kind]
+    cam = cs.Camera.look_at(EYE, TARGET, UP, fov_y=FOV, near=near, far=far,
+                            orthographic=camera_kind == "ortho", ortho_height=4.0)
+    o, d, fwd = _rays(camera_kind)
+    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(PLANE_HALF, PLANE_HALF))
+    t_sphere = rc.ray_sphere(o, d, SPHERE_C, SPHERE_R)
+    t, ids = rc.nearest(t_plane, t_sphere)
+    depth = rc.view_depth(o, d, t, fwd, EYE)
+    if far is not None:  # the far plane clips; the ortho rays start on the image plane through the eye
+        ids = np.where(depth > far, -1, ids)
+        depth = np.where(depth > far, np.inf, depth)
+
+    gpu = renderer.render(sphere_plane_scene, cam).depth
+    assert gpu.shape == (H, W) and gpu.dtype == np.float32
+    band = rc.silhouette_band(ids, width=1)
+    outside = ~band
+    cov_oracle, cov_gpu = np.isfinite(depth), np.isfinite(gpu)
+    mismatch = int(np.sum((cov_oracle != cov_gpu) & outside))
+    both = cov_oracle & cov_gpu & outside
+    rel = np.abs(gpu[both].astype(np.float64) - depth[both]) / depth[both]
+    frac = float(np.mean(rel < 1e-4))
+    print(f"\n[depth {camera_kind}] covered={int(cov_oracle.sum())} band={int(band.sum())} coverage mismatches "
+          f"outside band={mismatch}; rel err p50={np.median(rel):.2e} p99={np.quantile(rel, 0.99):.2e} "
+          f"max={rel.max():.2e}; frac<1e-4={frac:.4f}; max depth compared={depth[both].max():.1f}")
+    # Tolerance: coverage identical outside the one-pixel silhouette band (also at the far-clip edge).
+    assert mismatch == 0
+    # Tolerance: relative depth error < 1e-4 on >= 99 % of covered pixels outside the band.
+    assert frac >= 0.99
+    assert both.sum() > 0.5 * cov_oracle.sum()
+    # Both objects are really being compared (not just the plane).
+    assert np.sum(both & (ids == 1)) > 200 and np.sum(both & (ids == 0)) > 200
+    # Where nothing is covered (sky above the horizon / beyond the far plane) depth reads inf.
+    assert np.all(np.isinf(gpu[~cov_oracle & outside]))
+
+
+# --------------------------------------------------------------------------- object ids vs embree
+
+
+def test_object_id_matches_embree_cast(renderer):
+    items = [
+        (cs.Mesh.plane((6, 6), (3, 3)), _translate((0, 0, 0))),
+        (cs.Mesh.box((1.0, 0.6, 0.8)), _translate((1.4, 0.5, -0.5)) @ _rotate((0.3, 1, 0.2), 35) @ _scale((1.2, 1.0, 0.7))),
+        (cs.Mesh.icosphere(3, 0.7), _translate((-1.0, 0.8, 0.4)) @ _scale((1.0, 1.3, 0.9))),
+        (cs.Mesh.torus(0.6, 0.2, 32, 16), _translate((0.3, 0.9, 1.6)) @ _rotate((1, 0, 0), 60)),
+    ]
+    scene = cs.Scene()
+    for mesh, m in items:
+        scene.add(mesh, material=cs.Material(two_sided=not mesh.is_closed), transform=m)
+    scene.add_light(cs.PointLight(position=(2, 4, 3)))
+    cam = cs.Camera.look_at(EYE, TARGET, UP, fov_y=FOV, near=0.1, far=100.0)
+    gpu_ids = renderer.render(scene, cam, FLOAT).aov("object_id")
+
+    o, d, fwd = _rays("finite")
+    assert rc.have_embree(), "embreex is a chiaroscuro dependency; the oracle must use it"
+    hit = rc.cast_meshes([(mesh.to_trimesh(), m) for mesh, m in items], o, d, require_embree=True)
+    ids = hit["object"]
+    band = rc.silhouette_band(ids, width=1)
+    outside = ~band
+    agree = float(np.mean(gpu_ids[outside] == ids[outside]))
+    present = sorted(set(np.unique(ids)) - {-1})
+    print(f"\n[object_id vs embree] agreement outside band={agree:.5f} ({int(outside.sum())} px, band {int(band.sum())} px), "
+          f"ids present={present}, total disagreeing incl. band={int(np.sum(gpu_ids != ids))}")
+    assert gpu_ids.dtype == np.int32
+    assert present == [0, 1, 2, 3]  # the camera sees all four objects
+    # Tolerance: >= 99.5 % of pixels outside the one-pixel oracle silhouette band agree.
+    assert agree >= 0.995
+    # The GPU's depth agrees with the embree hit distance too (relative 1e-4 on >= 99 % of shared pixels).
+    frame = renderer.render(scene, cam, FLOAT)
+    depth_o = rc.view_depth(o, d, hit["t"], fwd, EYE)
+    both = outside & np.isfinite(depth_o) & np.isfinite(frame.depth) & (frame.aov("object_id") == ids)
+    rel = np.abs(frame.depth[both] - depth_o[both]) / depth_o[both]
+    print(f"[depth vs embree] p99 rel={np.quantile(rel, 0.99):.2e} max={rel.max():.2e}")
+    assert np.mean(rel < 1e-4) >= 0.99
+
+
+# --------------------------------------------------------------------------- Blinn-Phong colour
+#
+# Oracle choice: the ORACLE's own geometry.  Positions and normals come from the analytic
+# intersection of each pixel's ray with the true surfaces (a plane and an ellipsoid = unit sphere
+# under a rotated, non-uniformly scaled model matrix), not from the GPU's depth or aov("normal").
+# That way the test also checks the model matrix, the normal matrix (inverse transpose) and the
+# normal interpolation instead of trusting the GPU's own AOVs, which would share their bugs.
+# The price is the tessellation of the icosphere: with radial vertex normals, the interpolated
+# normal at a facet point p is exactly normalize(M^-T·p_obj), so the GPU normal and the analytic
+# one differ only because the facet point sits up to the sagitta s inside the surface along the
+# same ray: |ΔN| ≲ s·tanθ/r.  Subdivision 5 has s ≈ 2e-4·r; restricting the comparison to
+# pixels with N·V > 0.3 (tanθ < 3.2) bounds |ΔN| < 7e-4, i.e. < 1e-3 in diffuse and ≲ 3e-3 in a
+# shininess-32 highlight (|d cos^s/dθ| ≤ √s·e^-½ ≈ 3.4) at unit radiance: inside 2/255 = 7.8e-3.
+
+ELLIPSOID = _translate((0.2, 1.0, 0.0)) @ _rotate((0.2, 0.3, 1.0), 30) @ _scale((1.1, 0.8, 0.9))
+PLANE_SIZE = 4.0
+SHADE_EYE, SHADE_TARGET = (0.0, 2.2, 4.2), (0.0, 0.6, 0.0)
+TOL = 2.0 / 255.0
+
+
+def _shading_scene(lights, plane_material, sphere_material, ambient=(0.08, 0.07, 0.06)):
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=ambient)
+    scene.add(cs.Mesh.plane((PLANE_SIZE, PLANE_SIZE), (4, 4)), material=plane_material)  # id 0
+    scene.add(cs.Mesh.icosphere(5, 1.0), material=sphere_material, transform=ELLIPSOID)  # id 1
+    for light in lights:
+        scene.add_light(light)
+    return scene
+
+
+def _shading_oracle(scene, plane_material, sphere_material, texture=None):
+    """(colour H×W×3, compare-mask H×W) from the analytic geometry and the numpy formula."""
+    o, d, fwd = rc.perspective_rays(SHADE_EYE, SHADE_TARGET, UP, FOV, W, H)
+    half = PLANE_SIZE / 2
+    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(half, half))
+    t_ell, p_ell, n_ell = rc.ray_ellipsoid(o, d, ELLIPSOID)
+    t, ids = rc.nearest(t_plane, t_ell)
+    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
+    n = np.where((ids == 1)[..., None], n_ell, np.array([0.0, 1.0, 0.0]))
+    color = np.zeros((H, W, 3))
+    for k, mat in ((0, plane_material), (1, sphere_material)):
+        sel = ids == k
+        tex = None
+        if k == 0 and texture is not None:
+            uv = np.stack([p[sel][:, 0] / PLANE_SIZE + 0.5, 0.5 - p[sel][:, 2] / PLANE_SIZE], -1)  # u along +x, v along −z
+            tex = sh.sample_bilinear_repeat(texture, uv, v_up=True)
+        color[sel] = sh.blinn_phong(p[sel], n[sel], SHADE_EYE, mat, scene.lights, scene.ambient, texture_rgb=tex)
+    color[ids < 0] = scene.background
+    n_dot_v = np.einsum("...i,...i", n, -d)
+    mask = ~rc.silhouette_band(ids, width=1) & (ids >= 0) & (n_dot_v > 0.3)
+    return color, mask
+
+
+def _compare_shading(renderer, name, lights, plane_material, sphere_material, texture=None, min_range=0.05):
+    scene = _shading_scene(lights, plane_material, sphere_material)
+    cam = cs.Camera.look_at(SHADE_EYE, SHADE_TARGET, UP, fov_y=FOV, near=0.1, far=50.0)
+    gpu = renderer.render(scene, cam, FLOAT).color
+    assert gpu.dtype == np.float32 and gpu.shape == (H, W, 4)
+    oracle, mask = _shading_oracle(scene, plane_material, sphere_material, texture)
+    diff = np.abs(gpu[..., :3].astype(np.float64) - oracle)[mask]
+    worst = diff.max()
+    print(f"\n[shading {name}] compared {int(mask.sum())} px; |Δ| mean={diff.mean():.2e} p99={np.quantile(diff, 0.99):.2e} "
+          f"max={worst:.2e} (= {worst * 255:.2f}/255); oracle range {oracle[mask].min():.3f}..{oracle[mask].max():.3f}")
+    assert mask.sum() > 0.3 * W * H
+    # The scene really varies (a constant image would make the check vacuous).
+    assert np.ptp(oracle[mask]) > min_range
+    # Tolerance: |Δ| <= 2/255 in linear float colour at every compared pixel (all covered pixels
+    # outside the one-pixel silhouette band with N·V > 0.3).
+    assert worst <= TOL
+    return gpu, oracle, mask
+
+
+MAT_SPHERE = cs.Material(diffuse=(0.8, 0.35, 0.2), specular=(0.6, 0.6, 0.6), shininess=32.0, emissive=(0.02, 0.0, 0.03))
+MAT_PLANE = cs.Material(diffuse=(0.6, 0.65, 0.7), ambient=(0.3, 0.3, 0.3), specular=(0.2, 0.2, 0.2), shininess=16.0)
+
+
+def test_shading_point_light_with_attenuation(renderer):
+    lights = [cs.PointLight(position=(1.5, 2.5, 2.0), color=(1.0, 0.9, 0.8), intensity=3.0, attenuation=(1.0, 0.3, 0.25))]
+    _compare_shading(renderer, "point+attenuation", lights, MAT_PLANE, MAT_SPHERE)
+
+
+def test_shading_directional_light(renderer):
+    lights = [cs.DirectionalLight(direction=(-0.4, -1.0, -0.6), color=(0.9, 0.95, 1.0), intensity=0.9)]
+    _compare_shading(renderer, "directional", lights, MAT_PLANE, MAT_SPHERE)
+
+
+def test_shading_spot_light_cone(renderer):
+    # The cone (inner 12°, outer 24°) aimed at the plane beside the sphere: lit disc, smoothstep rim, dark outside.
+    lights = [cs.SpotLight(position=(0.8, 3.0, 1.5), direction=(-0.3, -1.0, -0.2), color=(1.0, 1.0, 0.9), intensity=2.5,
+                           inner_angle=12.0, outer_angle=24.0, attenuation=(1.0, 0.05, 0.02))]
+    gpu, oracle, mask = _compare_shading(renderer, "spot", lights, MAT_PLANE, MAT_SPHERE)
+    # The cone edge is inside the compared region: both fully lit and unlit (ambient-only) plane pixels exist.
+    lum = oracle[mask].sum(-1)
+    assert lum.max() > 1.0 and lum.min() < 0.2
+
+
+def test_shading_specular_highlight(renderer):
+    # A tight highlight (shininess 96) from a light near the mirror direction of the view.
+    sphere = cs.Material(diffuse=(0.1, 0.2, 0.6), specular=(1.0, 1.0, 1.0), shininess=96.0)
+    lights = [cs.PointLight(position=(0.5, 3.5, 3.5), color=(1, 1, 1), intensity=1.5)]
+    gpu, oracle, mask = _compare_shading(renderer, "specular", lights, MAT_PLANE, sphere)
+    assert oracle[mask].max() > 1.0  # the highlight is really there (and unclamped in the float target)
+
+
+def test_shading_many_lights(renderer):
+    lights = [
+        cs.PointLight(position=(2.0, 2.0, 2.0), color=(1.0, 0.2, 0.2), intensity=1.0, attenuation=(1.0, 0.2, 0.1)),
+        cs.PointLight(position=(-2.0, 1.5, 1.0), color=(0.2, 1.0, 0.2), intensity=1.2, attenuation=(0.5, 0.0, 0.3)),
+        cs.PointLight(position=(0.0, 0.4, 2.5), color=(0.2, 0.3, 1.0), intensity=0.8, attenuation=(1.0, 0.5, 0.0)),
+        cs.PointLight(position=(0.0, 4.0, -1.0), color=(1.0, 1.0, 1.0), intensity=0.6),
+        cs.DirectionalLight(direction=(1.0, -1.0, 0.0), color=(0.3, 0.3, 0.2), intensity=0.7),
+        cs.DirectionalLight(direction=(0.0, -0.5, -1.0), color=(0.1, 0.2, 0.3), intensity=1.0),
+        cs.DirectionalLight(direction=(-1.0, -0.2, 0.3), color=(0.4, 0.1, 0.3), intensity=0.5),
+        cs.SpotLight(position=(-1.0, 3.0, 1.0), direction=(0.3, -1.0, -0.3), color=(1.0, 0.8, 0.4), intensity=1.5,
+                     inner_angle=10.0, outer_angle=20.0, attenuation=(1.0, 0.1, 0.05)),
+        cs.SpotLight(position=(1.5, 2.0, -1.0), direction=(-0.6, -0.7, 0.4), color=(0.5, 0.9, 1.0), intensity=2.0,
+                     inner_angle=25.0, outer_angle=35.0),
+        cs.SpotLight(position=(0.0, 5.0, 0.0), direction=(0.0, -1.0, 0.0), color=(0.6, 0.6, 0.6), intensity=1.0,
+                     inner_angle=0.0, outer_angle=15.0),
+    ]
+    assert len(lights) >= 8
+    _compare_shading(renderer, f"{len(lights)} lights", lights, MAT_PLANE, MAT_SPHERE)
+
+
+def test_shading_textured_plane(renderer):
+    # An 8×8-texel checker with a coloured gradient, magnified (each texel covers ≥ ~8 px), so
+    # bilinear filtering of level 0 is what the sampler does; sRGB texels are decoded to linear
+    # before filtering (rgba8unorm-srgb).  Lavapipe's 8-bit sub-texel weights give ≤ 1/256 of the
+    # texel contrast (≤ 2.5e-3 here), inside the 2/255 tolerance.
+    n = 8
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    texels = np.zeros((n, n, 4), np.uint8)
+    texels[..., 0] = np.where((i + j) % 2 == 0, 230, 60)
+    texels[..., 1] = (40 + 25 * j).astype(np.uint8)  # varies along u (columns)
+    texels[..., 2] = (40 + 25 * i).astype(np.uint8)  # varies along rows (v): catches a flipped v
+    texels[..., 3] = 255
+    plane = cs.Material(diffuse=(1.0, 1.0, 1.0), ambient=(0.2, 0.2, 0.2), specular=(0.1, 0.1, 0.1), shininess=8.0, texture=texels)
+    lights = [cs.DirectionalLight(direction=(-0.2, -1.0, -0.3), intensity=0.8),
+              cs.PointLight(position=(-1.0, 2.0, 1.5), intensity=1.0, attenuation=(1.0, 0.0, 0.2))]
+    _compare_shading(renderer, "textured plane", lights, plane, MAT_SPHERE, texture=texels)
