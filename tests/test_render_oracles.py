@@ -297,3 +297,159 @@ def test_shading_textured_plane(renderer):
     lights = [cs.DirectionalLight(direction=(-0.2, -1.0, -0.3), intensity=0.8),
               cs.PointLight(position=(-1.0, 2.0, 1.5), intensity=1.0, attenuation=(1.0, 0.0, 0.2))]
     _compare_shading(renderer, "textured plane", lights, plane, MAT_SPHERE, texture=texels)
+
+
+# --------------------------------------------------------------------------- 8-bit sRGB image
+
+
+def test_image_is_srgb_encoding_of_clamped_color(renderer):
+    lights = [cs.PointLight(position=(1.0, 2.0, 2.0), intensity=4.0, attenuation=(1.0, 0.0, 0.3)),  # over-exposes: clamps
+              cs.DirectionalLight(direction=(0.3, -1.0, -0.2), color=(0.2, 0.3, 0.6), intensity=0.5)]
+    scene = _shading_scene(lights, MAT_PLANE, MAT_SPHERE)
+    scene.background = (0.3, 0.02, 0.6)
+    cam = cs.Camera.look_at(SHADE_EYE, SHADE_TARGET, UP, fov_y=FOV, near=0.1, far=50.0)
+    frame = renderer.render(scene, cam, FLOAT)
+    color = frame.color.astype(np.float64)
+    image = frame.image_array()
+    expected = np.round(sh.linear_to_srgb(np.clip(color[..., :3], 0.0, 1.0)) * 255.0)
+    diff = np.abs(image[..., :3].astype(np.int64) - expected)
+    print(f"\n[image vs sRGB(clamp(color))] max |Δ|={int(diff.max())} LSB, {100 * np.mean(diff > 0):.2f}% px off by 1, "
+          f"{100 * np.mean(color[..., :3] > 1):.1f}% channels > 1 (clamped)")
+    assert image.dtype == np.uint8 and image.shape == (H, W, 4)
+    assert np.mean(color[..., :3] > 1.0) > 0.01  # clamping is exercised
+    # Tolerance: every channel of every pixel within 1 LSB of the sRGB encoding of clamp(color, 0, 1).
+    assert diff.max() <= 1
+    assert np.all(image[..., 3] == 255)
+    pil = frame.image()
+    assert pil.size == (W, H) and np.array_equal(np.asarray(pil), image)
+
+
+# --------------------------------------------------------------------------- infinite projection
+
+
+def test_infinite_far_plane_keeps_far_geometry(renderer):
+    # P-infinity in WebGPU form: z_ndc = 1 − near/d, so directions (w = 0) land exactly on z_ndc = 1
+    # and every finite point in front is drawn, however far.  depth32float resolves 1 − z to
+    # 2^-24, i.e. d to ~6e-8·d/near relative: near = 10 with geometry at 1e5 gives ~6e-4 per ulp,
+    # hence the 1e-3 tolerance (the lecture's example distances; with near 0.1 this would be ~6 %).
+    near = 10.0
+    eye, target = (0.0, 0.0, 0.0), (0.0, 0.0, -1.0)
+    cam = cs.Camera.look_at(eye, target, UP, fov_y=40.0, near=near, far=None)
+    proj = cam.projection(W, H)
+    for direction in ([0.0, 0.0, -1.0, 0.0], [0.3, -0.2, -1.0, 0.0]):
+        clip = proj @ np.array(direction)
+        assert clip[3] > 0 and abs(clip[2] / clip[3] - 1.0) < 1e-12
+    clip = proj @ np.array([0.0, 0.0, -1e5, 1.0])
+    assert 0.0 < clip[2] / clip[3] < 1.0
+
+    wall_m = _translate((0.0, 0.0, -1e5)) @ _rotate((0, 1, 0), 25) @ _rotate((1, 0, 0), 90)  # faces +z, tilted 25°
+    wall_n = wall_m[:3, :3] @ np.array([0.0, 1.0, 0.0])
+    ball_c, ball_r = np.array([-150.0, 80.0, -1e3]), 120.0
+    scene = cs.Scene()
+    scene.add(cs.Mesh.plane((6e4, 6e4)), transform=wall_m)  # id 0: covers the middle of the view only
+    scene.add(cs.Mesh.icosphere(5, 1.0), transform=_translate(ball_c) @ _scale(ball_r))  # id 1
+    frame = renderer.render(scene, cam)
+    gpu = frame.depth
+
+    o, d, fwd = rc.perspective_rays(eye, target, UP, 40.0, W, H)
+    t_wall = rc.ray_plane(o, d, wall_m[:3, 3], wall_n, axes=(wall_m[:3, 0], wall_m[:3, 2]), half_extents=(3e4, 3e4))
+    t, ids = rc.nearest(t_wall, rc.ray_sphere(o, d, ball_c, ball_r))
+    depth = rc.view_depth(o, d, t, fwd, eye)
+    outside = ~rc.silhouette_band(ids)
+    assert np.array_equal(np.isfinite(gpu[outside]), np.isfinite(depth[outside]))
+    for k, name in ((0, "wall at 1e5"), (1, "sphere at 1e3")):
+        sel = outside & (ids == k)
+        rel = np.abs(gpu[sel] - depth[sel]) / depth[sel]
+        print(f"\n[infinite far, near={near}] {name}: {int(sel.sum())} px, depth {depth[sel].min():.4g}..{depth[sel].max():.4g}, "
+              f"rel err max={rel.max():.2e} p99={np.quantile(rel, 0.99):.2e}")
+        assert sel.sum() > 300
+        assert np.all(np.isfinite(gpu[sel]))
+        # Tolerance: relative depth error < 1e-3 at every covered pixel outside the silhouette band.
+        assert rel.max() < 1e-3
+    assert np.any(~np.isfinite(depth) & outside)  # background around the wall stays inf
+    # The same wall with a finite far plane (1e4) is clipped away entirely.
+    clipped = renderer.render(scene, cam.with_far(1e4)).depth
+    assert not np.any(np.isfinite(clipped[outside & (ids == 0)]))
+
+
+# --------------------------------------------------------------------------- loaders
+
+
+def _blob():
+    """An asymmetric closed blob (float32-representable vertices), so axis swaps or flips show."""
+    tm = trimesh.creation.icosphere(subdivisions=3, radius=1.0)
+    v = np.asarray(tm.vertices, np.float64)
+    v = v * np.array([1.3, 0.8, 0.9]) + 0.15 * np.sin(3.0 * v[:, [1, 2, 0]])
+    v = v.astype(np.float32).astype(np.float64)
+    return v, np.asarray(tm.faces, np.int64)
+
+
+@pytest.mark.parametrize("ext", ["obj", "ply", "stl", "glb"])
+def test_loaded_mesh_renders_like_the_original_arrays(renderer, tmp_path, ext):
+    v, f = _blob()
+    path = tmp_path / f"blob.{ext}"
+    trimesh.Trimesh(vertices=v, faces=f, process=False).export(path)
+    cam = cs.Camera.look_at((1.1, 1.3, 2.5), (0.0, 0.0, 0.0), UP, fov_y=45.0, near=0.1, far=20.0)
+
+    def depth_of(mesh):
+        scene = cs.Scene()
+        scene.add(mesh, transform=_translate((0.1, 0.0, 0.0)))
+        return renderer.render(scene, cam).depth
+
+    reference = depth_of(cs.Mesh(v, f))
+    loaded_mesh = cs.load_mesh(path)
+    loaded = depth_of(loaded_mesh)
+    same = np.isfinite(reference) & np.isfinite(loaded)
+    rel = np.abs(loaded[same] - reference[same]) / reference[same]
+    print(f"\n[load {ext}] {loaded_mesh.triangle_count} triangles, coverage mismatches={int(np.sum(np.isfinite(reference) != np.isfinite(loaded)))}, "
+          f"max rel depth diff={rel.max():.2e}")
+    assert loaded_mesh.triangle_count == len(f)
+    assert np.isfinite(reference).sum() > 0.2 * W * H
+    # Tolerance: identical coverage and max |Δdepth|/depth < 1e-5 (files store float32 or ≥ 8 decimals).
+    assert np.array_equal(np.isfinite(reference), np.isfinite(loaded))
+    assert rel.max() < 1e-5
+
+
+# --------------------------------------------------------------------------- lazy frames and double buffering
+
+
+def test_three_live_frames_each_keep_their_own_result(renderer, sphere_plane_scene):
+    cams = [cs.Camera.look_at(eye, TARGET, UP, fov_y=FOV, near=0.5, far=50.0)
+            for eye in ((0.0, 2.5, 6.0), (4.0, 1.5, 3.0), (-3.0, 4.0, 2.0))]
+    # References: each rendered and read back at once, before the next render.
+    refs = []
+    for cam in cams:
+        f = renderer.render(sphere_plane_scene, cam, FLOAT)
+        refs.append((f.depth.copy(), f.color.copy(), f.image_array().copy()))
+        del f
+    # Now render all three, keep every Frame, read only afterwards (the first is evicted by the third).
+    frames = [renderer.render(sphere_plane_scene, cam, FLOAT) for cam in cams]
+    for k, (frame, (ref_depth, ref_color, ref_image)) in enumerate(zip(frames, refs)):
+        assert np.array_equal(frame.depth, ref_depth, equal_nan=True), f"frame {k} depth"
+        assert np.array_equal(frame.color, ref_color), f"frame {k} colour"
+        assert np.array_equal(frame.image_array(), ref_image), f"frame {k} image"
+        assert "scene" in frame.timings["passes"] or not frame.timings["passes"]
+    # The three views really differ (a frame showing another's data would be caught above).
+    assert not np.array_equal(refs[0][0], refs[1][0]) and not np.array_equal(refs[1][0], refs[2][0])
+    # And each depth is the analytic one for its own camera (same oracle as the depth test, 1e-4 on 99 %).
+    for k, cam in enumerate(cams):
+        eye = cam.eye
+        o, d, fwd = rc.perspective_rays(eye, TARGET, UP, FOV, W, H)
+        t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(PLANE_HALF, PLANE_HALF))
+        t, ids = rc.nearest(t_plane, rc.ray_sphere(o, d, SPHERE_C, SPHERE_R))
+        depth = rc.view_depth(o, d, t, fwd, eye)
+        ok = ~rc.silhouette_band(ids) & np.isfinite(depth) & (depth < 50.0) & np.isfinite(frames[k].depth)
+        rel = np.abs(frames[k].depth[ok] - depth[ok]) / depth[ok]
+        print(f"\n[lazy frame {k}] {int(ok.sum())} px, rel depth err p99={np.quantile(rel, 0.99):.2e}")
+        assert np.mean(rel < 1e-4) >= 0.99
+
+
+def test_timings_report_the_scene_pass(renderer, sphere_plane_scene):
+    frame = renderer.render(sphere_plane_scene, cs.Camera.look_at(EYE, TARGET, UP))
+    timings = frame.timings
+    print(f"\n[timings] {timings}")
+    assert set(timings) >= {"passes", "gpu_ms", "cpu_encode_ms"}
+    assert "scene" in timings["passes"]
+    assert timings["passes"]["scene"] >= 0.0
+    assert timings["cpu_encode_ms"] > 0.0
+    assert timings["gpu_ms"] >= timings["passes"]["scene"] - 1e-9

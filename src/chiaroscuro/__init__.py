@@ -13,6 +13,8 @@ from .scene import (
     Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh,
 )
 
+from . import techniques  # registers every technique's stages  # noqa: E402,F401
+
 __version__ = "0.1.0"
 
 __all__ = [

@@ -13,6 +13,9 @@ from ..errors import InputError
 
 SHADING_MODELS = ("blinn-phong", "unlit")
 COLOR_FORMATS = ("rgba16float", "rgba32float")
+#: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
+SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
+CSG_ALGORITHMS = ("auto", "goldfeather", "scs")
 
 
 @dataclass(frozen=True)
@@ -22,11 +25,51 @@ class Recipe:
     #: Linear colour target format; rgba32float for exact accumulation and float tests.
     color_format: str = "rgba16float"
 
+    # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
+    #: None, a technique name for every light, or a tuple (name or None per light).
+    shadows: object = None
+    #: Shadow-map resolution (texels per side) and percentage-closer filter kernel (k×k, 1 = one compare).
+    shadow_map_size: int = 2048
+    shadow_pcf: int = 3
+    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope).
+    shadow_bias: float = 2.0
+    shadow_slope_bias: float = 2.0
+    #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light) or "gpu".
+    volume_silhouettes: str = "cpu"
+    #: Planar shadows: 1 = opaque, below 1 = semi-transparent (each pixel darkened once).
+    planar_opacity: float = 1.0
+    #: Occlusion interval maps: the sun's position t in [0, 1] along its path and its angular size dt.
+    sun_time: float = 0.5
+    sun_angular_size: float = 0.02
+
+    # -- image-space CSG (techniques/csg, TECHNIQUES.md §13) --
+    csg: str = "auto"
+
     def __post_init__(self):
         if self.shading not in SHADING_MODELS:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
         if self.color_format not in COLOR_FORMATS:
             raise InputError(f"unknown colour format {self.color_format!r}; choose one of {', '.join(COLOR_FORMATS)}")
+        names = self.shadows if isinstance(self.shadows, tuple) else (self.shadows,)
+        for name in names:
+            if name is not None and name not in SHADOW_TECHNIQUES:
+                raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(SHADOW_TECHNIQUES)}")
+        if self.volume_silhouettes not in ("cpu", "gpu"):
+            raise InputError(f"volume_silhouettes must be 'cpu' or 'gpu', got {self.volume_silhouettes!r}")
+        if not (isinstance(self.shadow_map_size, int) and 1 <= self.shadow_map_size <= 16384):
+            raise InputError(f"shadow_map_size must be a whole number of texels from 1 to 16384, got {self.shadow_map_size!r}")
+        if not (isinstance(self.shadow_pcf, int) and self.shadow_pcf >= 1 and self.shadow_pcf % 2 == 1):
+            raise InputError(f"shadow_pcf must be an odd kernel size >= 1, got {self.shadow_pcf!r}")
+        if not 0.0 <= self.planar_opacity <= 1.0:
+            raise InputError(f"planar_opacity must be in [0, 1], got {self.planar_opacity!r}")
+        if self.csg not in CSG_ALGORITHMS:
+            raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
+
+    def shadow_technique(self, light_index: int):
+        """The shadow technique of light `light_index` (None: unshadowed)."""
+        if isinstance(self.shadows, tuple):
+            return self.shadows[light_index] if light_index < len(self.shadows) else None
+        return self.shadows
 
     def with_(self, **changes) -> "Recipe":
         return replace(self, **changes)

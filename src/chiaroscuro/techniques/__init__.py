@@ -1,0 +1,4 @@
+"""One subpackage per chapter of the lecture.  Importing this package
+registers every technique's stage provider with the renderer."""
+
+from . import shadows  # noqa: F401
