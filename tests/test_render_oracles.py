@@ -142,7 +142,7 @@ def test_object_id_matches_embree_cast(renderer):
     band = rc.silhouette_band(ids, width=1)
     outside = ~band
     agree = float(np.mean(gpu_ids[outside] == ids[outside]))
-    present = sorted(set(np.unique(ids)) - {-1})
+    present = sorted(int(k) for k in set(np.unique(ids).tolist()) - {-1})
     print(f"\n[object_id vs embree] agreement outside band={agree:.5f} ({int(outside.sum())} px, band {int(band.sum())} px), "
           f"ids present={present}, total disagreeing incl. band={int(np.sum(gpu_ids != ids))}")
     assert gpu_ids.dtype == np.int32
@@ -424,6 +424,9 @@ def test_three_live_frames_each_keep_their_own_result(renderer, sphere_plane_sce
         del f
     # Now render all three, keep every Frame, read only afterwards (the first is evicted by the third).
     frames = [renderer.render(sphere_plane_scene, cam, FLOAT) for cam in cams]
+    # Guard that the eviction path is what this test exercises: two target sets per format,
+    # so the third render made the first frame copy its data out (Frame._evict).
+    assert frames[0]._targets is None and frames[2]._targets is not None
     for k, (frame, (ref_depth, ref_color, ref_image)) in enumerate(zip(frames, refs)):
         assert np.array_equal(frame.depth, ref_depth, equal_nan=True), f"frame {k} depth"
         assert np.array_equal(frame.color, ref_color), f"frame {k} colour"

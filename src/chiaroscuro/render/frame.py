@@ -97,7 +97,7 @@ class Frame:
             return self._cache["stencil"]
         if name == "visibility":
             n = len(self._scene.lights)
-            if light is None or not (0 <= int(light) < n):
+            if isinstance(light, bool) or not isinstance(light, (int, np.integer)) or not (0 <= light < n):
                 raise InputError(f"visibility needs light=i with 0 <= i < {n} (the scene's number of lights)")
             key = f"visibility{int(light)}"
             if key not in self._cache:

@@ -36,8 +36,13 @@ class Camera:
             raise InputError(f"fov_y must be between 0 and 180 degrees, got {self.fov_y}")
         if not self.near > 0.0:
             raise InputError(f"the near plane must be at a positive distance, got {self.near}")
-        if self.far is not None and math.isfinite(self.far) and not self.far > self.near:
-            raise InputError(f"the far plane ({self.far}) must be farther than the near plane ({self.near})")
+        if self.far is not None:
+            if math.isnan(self.far) or self.far == -math.inf:
+                raise InputError(f"the far plane must be a distance or None/inf for an infinite far plane, got {self.far}")
+            if math.isfinite(self.far) and not self.far > self.near:
+                raise InputError(f"the far plane ({self.far}) must be farther than the near plane ({self.near})")
+        if self.orthographic and not (math.isfinite(self.ortho_height) and self.ortho_height > 0):
+            raise InputError(f"an orthographic camera needs a positive ortho_height, got {self.ortho_height}")
 
     @staticmethod
     def look_at(eye, target, up=(0, 1, 0), fov_y=45.0, near=0.1, far=100.0, **kwargs) -> "Camera":

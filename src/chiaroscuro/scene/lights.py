@@ -16,10 +16,24 @@ def _vec3(value, what) -> tuple:
     return tuple(float(x) for x in arr)
 
 
+def _attenuation(value) -> tuple:
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.array([])
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0) or arr.sum() <= 0:
+        raise InputError("light attenuation must be three non-negative numbers (constant, linear, quadratic), not all zero")
+    return tuple(float(x) for x in arr)
+
+
 @dataclass(frozen=True)
 class Light:
     color: tuple = (1.0, 1.0, 1.0)
     intensity: float = 1.0
+
+    def _check_intensity(self):
+        if not (isinstance(self.intensity, (int, float, np.floating)) and np.isfinite(self.intensity) and self.intensity >= 0):
+            raise InputError(f"a light's intensity must be a non-negative number, got {self.intensity!r}")
 
     @property
     def radiance(self) -> np.ndarray:
@@ -35,8 +49,8 @@ class PointLight(Light):
     def __post_init__(self):
         object.__setattr__(self, "position", _vec3(self.position, "a point light's position"))
         object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
-        if any(a < 0 for a in self.attenuation) or sum(self.attenuation) <= 0:
-            raise InputError("light attenuation (constant, linear, quadratic) must be non-negative and not all zero")
+        object.__setattr__(self, "attenuation", _attenuation(self.attenuation))
+        self._check_intensity()
 
 
 @dataclass(frozen=True)
@@ -51,6 +65,7 @@ class DirectionalLight(Light):
             raise InputError("a directional light's direction must not be the zero vector")
         object.__setattr__(self, "direction", tuple(d / n))
         object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
+        self._check_intensity()
 
 
 @dataclass(frozen=True)
@@ -68,8 +83,11 @@ class SpotLight(Light):
             raise InputError("a spot light's direction must not be the zero vector")
         object.__setattr__(self, "direction", tuple(d / np.linalg.norm(d)))
         object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
-        if not 0 <= self.inner_angle <= self.outer_angle < 90:
-            raise InputError("a spot light needs 0 <= inner_angle <= outer_angle < 90 degrees")
+        object.__setattr__(self, "attenuation", _attenuation(self.attenuation))
+        self._check_intensity()
+        # inner < outer strictly: smoothstep(low, high, x) is undefined in WGSL when low >= high.
+        if not 0 <= self.inner_angle < self.outer_angle < 90:
+            raise InputError("a spot light needs 0 <= inner_angle < outer_angle < 90 degrees")
 
 
 LIGHT_KIND = {DirectionalLight: 0, PointLight: 1, SpotLight: 2}

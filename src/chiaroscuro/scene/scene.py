@@ -20,6 +20,16 @@ from .mesh import Mesh
 _scene_ids = itertools.count(1)
 
 
+def _rgb(value, what) -> tuple:
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.array([])
+    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise InputError(f"{what} must be three non-negative numbers (r, g, b), got {value!r}")
+    return tuple(float(x) for x in arr)
+
+
 def _matrix(value) -> np.ndarray:
     m = np.eye(4) if value is None else np.asarray(value, dtype=np.float64)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
@@ -72,8 +82,8 @@ class Scene:
         self.name = name
         self.objects: list[SceneObject] = []
         self.lights: list[Light] = []
-        self._background = tuple(float(x) for x in background)
-        self._ambient = tuple(float(x) for x in ambient)
+        self._background = _rgb(background, "the scene's background")
+        self._ambient = _rgb(ambient, "the scene's ambient light")
         self.version = 0
         self.structure_version = 0
         #: A suggested view (demo scenes set one; the CLI frames the bounds otherwise).
@@ -90,7 +100,7 @@ class Scene:
 
     @background.setter
     def background(self, value):
-        self._background = tuple(float(x) for x in value)
+        self._background = _rgb(value, "the scene's background")
         self._touch()
 
     @property
@@ -99,7 +109,7 @@ class Scene:
 
     @ambient.setter
     def ambient(self, value):
-        self._ambient = tuple(float(x) for x in value)
+        self._ambient = _rgb(value, "the scene's ambient light")
         self._touch()
 
     def add(self, item, material: Material | None = None, transform=None, name: str | None = None):
