@@ -126,6 +126,14 @@ class SceneGpu:
         )
 
     # -- recorded draws -------------------------------------------------------
+    def _draw_rank(self, i):
+        """Draw order: open, flat meshes (ground planes, walls) after solid objects, so the early
+        depth test rejects the receiver fragments the objects standing on it hide."""
+        mesh = self.scene.objects[i].mesh
+        lo, hi = mesh.bounds
+        flat = float(np.min(hi - lo)) <= 1e-9 * max(float(np.max(hi - lo)), 1e-30)
+        return (flat or not mesh.is_closed, i)
+
     def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=(),
                extra_groups=()):
         """A render bundle drawing every object (or the given indices) with one pipeline per PassState.
@@ -145,7 +153,7 @@ class SceneGpu:
         layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(entries for entries, _ in extra_groups)
         current = None
         indices = range(len(self.scene.objects)) if objects is None else objects
-        for i in indices:
+        for i in sorted(indices, key=self._draw_rank):
             obj = self.scene.objects[i]
             pipeline = render_pipeline(
                 self.gpu, shader, states(obj), tuple(color_formats), depth_format,
