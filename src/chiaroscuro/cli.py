@@ -109,6 +109,16 @@ def cmd_render(args) -> int:
     return 0
 
 
+def cmd_view(args) -> int:
+    from .render import recipe_from_techniques
+    from .viewer import Viewer
+
+    width, height = _size(args.size)
+    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    Viewer(scene_for(args.scene), recipe, size=(width, height), title=f"chiaroscuro — {args.scene}").run()
+    return 0
+
+
 def cmd_info(args) -> int:
     from .gpu import get_gpu
 
@@ -166,6 +176,11 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--target", help="point the camera looks at x,y,z")
     r.add_argument("-o", "--output", default="out.png", help="output image (default out.png)")
     r.set_defaults(func=cmd_render)
+    v = sub.add_parser("view", help="open a window: orbit (left drag), pan (right drag), zoom (wheel)")
+    v.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene or a mesh file")
+    v.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE", help="as for render (repeatable)")
+    v.add_argument("--size", default="960x640", help="window size WIDTHxHEIGHT")
+    v.set_defaults(func=cmd_view)
     i = sub.add_parser("info", help="the WebGPU adapter, backend, features and limits")
     i.add_argument("--json", action="store_true", help="print as JSON")
     i.set_defaults(func=cmd_info)

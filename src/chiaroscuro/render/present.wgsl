@@ -3,6 +3,16 @@
 
 @group(0) @binding(0) var hdr: texture_2d<f32>;
 
+// 1 when the target is a plain unorm format (a window surface without an -srgb
+// variant): the shader applies the sRGB curve itself.
+override ENCODE_SRGB: u32 = 0u;
+
+fn srgb_encode(c: vec3<f32>) -> vec3<f32> {
+    let lo = c * 12.92;
+    let hi = 1.055 * pow(c, vec3<f32>(1.0 / 2.4)) - 0.055;
+    return select(hi, lo, c <= vec3<f32>(0.0031308));
+}
+
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
     // One triangle that covers the whole viewport.
@@ -12,8 +22,11 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> 
 
 @fragment
 fn fs_present(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    let c = textureLoad(hdr, vec2<i32>(p.xy), 0);
-    return vec4<f32>(clamp(c.rgb, vec3<f32>(0.0), vec3<f32>(1.0)), 1.0);
+    let c = clamp(textureLoad(hdr, vec2<i32>(p.xy), 0).rgb, vec3<f32>(0.0), vec3<f32>(1.0));
+    if (ENCODE_SRGB == 1u) {
+        return vec4<f32>(srgb_encode(c), 1.0);
+    }
+    return vec4<f32>(c, 1.0);
 }
 
 @fragment

@@ -197,19 +197,29 @@ class Renderer:
                 objects=objects, constants=constants, extra_groups=extra)])
         rp.end()
 
-    def _encode_present(self, encoder, targets):
-        """Pass "present": linear colour -> 8-bit sRGB; FULLSCREEN state (no depth, every pixel once)."""
+    def _encode_present(self, encoder, targets, view=None, fmt=LDR_FORMAT):
+        """Pass "present": linear colour -> 8-bit sRGB (our image target, or a window's texture `view`
+        of format `fmt`); FULLSCREEN state (no depth, every pixel once)."""
+        encode = () if fmt.endswith("-srgb") else (("ENCODE_SRGB", 1),)
         pipeline = render_pipeline(
-            self.gpu, PRESENT_SHADER, FULLSCREEN, (LDR_FORMAT,), None, (PRESENT_LAYOUT,),
-            vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present",
+            self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (PRESENT_LAYOUT,),
+            vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present", constants=encode,
         )
         rp = encoder.begin_render_pass(
-            color_attachments=[{"view": targets.ldr_view, "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 1)}],
+            color_attachments=[{"view": view or targets.ldr_view, "load_op": "clear", "store_op": "store",
+                                "clear_value": (0, 0, 0, 1)}],
         )
         rp.set_pipeline(pipeline)
         rp.set_bind_group(0, targets.present_group)
         rp.draw(3)
         rp.end()
+
+    def present(self, frame, texture):
+        """Draw a frame's colour into another texture of this size (a window's surface texture)."""
+        targets = frame._live_targets()
+        encoder = self.gpu.device.create_command_encoder(label="present to window")
+        self._encode_present(encoder, targets, texture.create_view(), texture.format)
+        self.gpu.queue.submit([encoder.finish()])
 
     def _read_image(self, targets) -> np.ndarray:
         encoder = self.gpu.device.create_command_encoder(label="present + readback")
