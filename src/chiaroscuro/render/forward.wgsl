@@ -6,6 +6,13 @@
 override LIGHT_COUNT: u32 = 1u;
 // Bit i set: light i is multiplied by layer i of the visibility masks (written by a shadow technique).
 override SHADOWED_LIGHTS: u32 = 0u;
+// Bit i set: light i is a point light / a spot light (else directional). Known per pipeline, so the
+// unrolled light loop carries no branch on the kind.
+override POINT_LIGHTS: u32 = 0u;
+override SPOT_LIGHTS: u32 = 0u;
+// 1 when this object's material has a diffuse texture. A per-pipeline constant rather than a
+// uniform flag: software rasterisers run both sides of uniform-but-unknown branches.
+override HAS_TEXTURE: u32 = 0u;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 // One object's record, bound per draw with a dynamic offset: a uniform (not a
@@ -53,6 +60,23 @@ fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(uv.x, 1.0 - uv.y);
 }
 
+fn albedo(o: ObjectData, uv: vec2<f32>) -> vec3<f32> {
+    if (HAS_TEXTURE == 1u) {
+        return o.diffuse.rgb * textureSample(diffuse_texture, diffuse_sampler, texture_uv(uv)).rgb;
+    }
+    return o.diffuse.rgb;
+}
+
+fn kind_of_light(i: u32) -> u32 {
+    if ((SPOT_LIGHTS & (1u << i)) != 0u) {
+        return 2u;
+    }
+    if ((POINT_LIGHTS & (1u << i)) != 0u) {
+        return 1u;
+    }
+    return 0u;
+}
+
 // The shading normal: interpolated, renormalised, turned towards the viewer on back faces.
 fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
     let n = normalize(in.normal);
@@ -64,13 +88,10 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     let o = object;
     let n = shading_normal(in, front);
     let v = normalize(frame.eye.xyz - in.world);
-    var kd = o.diffuse.rgb;
-    if (o.diffuse.w > 0.5) {
-        kd = kd * textureSample(diffuse_texture, diffuse_sampler, texture_uv(in.uv)).rgb;
-    }
+    let kd = albedo(o, in.uv);
     var color = o.emissive.rgb + o.ambient.rgb * frame.ambient.rgb;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
-        let s = sample_light(frame.lights[i], in.world);
+        let s = sample_light_of_kind(frame.lights[i], in.world, kind_of_light(i));
         let lit = blinn_phong(n, v, s.to_light, kd, o.specular.rgb, o.specular.w);
         color += s.radiance * lit * light_visibility(i, in.clip.xy);
     }
@@ -95,9 +116,6 @@ fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
 @fragment
 fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
     let o = object;
-    var kd = o.diffuse.rgb;
-    if (o.diffuse.w > 0.5) {
-        kd = kd * textureSample(diffuse_texture, diffuse_sampler, texture_uv(in.uv)).rgb;
-    }
+    let kd = albedo(o, in.uv);
     return vec4<f32>(kd + o.emissive.rgb, 1.0);
 }

@@ -25,6 +25,7 @@ from ..gpu.state import FULLSCREEN, OPAQUE, OPAQUE_TWO_SIDED, ColorMask, Depth, 
 from ..gpu.targets import LDR_FORMAT, TU, check_size, color_texture, depth_stencil_texture
 from ..gpu.timing import PassTimer
 from ..scene.camera import Camera
+from ..scene.lights import PointLight, SpotLight
 from ..scene.scene import Scene
 from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage_providers
 from .frame import Frame
@@ -43,6 +44,18 @@ PRESENT_SHADER = "render/present.wgsl"
 def object_state(obj) -> PassState:
     """Back-face culling only where it cannot remove visible surfaces: closed, single-sided meshes."""
     return OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED
+
+
+def material_constants(obj) -> tuple:
+    """Per-object WGSL overrides of forward.wgsl: whether the diffuse texture is sampled at all."""
+    return (("HAS_TEXTURE", 1 if obj.material.texture is not None else 0),)
+
+
+def light_kind_constants(scene) -> tuple:
+    """POINT_LIGHTS / SPOT_LIGHTS bitmasks of forward.wgsl, so each light's kind is known when compiling."""
+    point = sum(1 << i for i, light in enumerate(scene.lights) if isinstance(light, PointLight))
+    spot = sum(1 << i for i, light in enumerate(scene.lights) if isinstance(light, SpotLight))
+    return (("POINT_LIGHTS", point), ("SPOT_LIGHTS", spot))
 
 
 def depth_only_state(obj) -> PassState:
@@ -185,7 +198,7 @@ class Renderer:
         if objects is None or objects:
             if recipe.shading == "blinn-phong":
                 fragment = "fs_main"
-                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights))
+                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) + light_kind_constants(scene)
                 masks = targets.masks if ctx.shadowed_lights else _no_masks(self.gpu)
                 extra = ((VISIBILITY_LAYOUT, masks.group),)
             else:
@@ -194,7 +207,7 @@ class Renderer:
             key = ("forward", ctx.depth_ready, id(masks))
             rp.execute_bundles([ctx.scene_gpu.bundle(
                 key, FORWARD_SHADER, states, (targets.color_format,), self.gpu.depth_stencil_format, fragment,
-                objects=objects, constants=constants, extra_groups=extra)])
+                objects=objects, constants=constants, extra_groups=extra, object_constants=material_constants)])
         rp.end()
 
     def _encode_present(self, encoder, targets, view=None, fmt=LDR_FORMAT):

@@ -135,14 +135,15 @@ class SceneGpu:
         return (flat or not mesh.is_closed, i)
 
     def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=(),
-               extra_groups=()):
+               extra_groups=(), object_constants=None):
         """A render bundle drawing every object (or the given indices) with one pipeline per PassState.
 
         `states(obj)` returns the PassState of an object (e.g. back-face culling
         only for closed, single-sided meshes).  Recorded once per scene structure.
         """
         full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants)
-        # extra_groups: ((layout entries, bind group), ...) bound at groups 2, 3, ... for every draw.
+        # extra_groups: ((layout entries, bind group), ...) bound at groups 2, 3, ... for every draw;
+        # object_constants(obj) -> more WGSL override constants for that object's pipeline.
         b = self.bundles.get(full_key)
         if b is not None:
             return b
@@ -157,7 +158,8 @@ class SceneGpu:
             obj = self.scene.objects[i]
             pipeline = render_pipeline(
                 self.gpu, shader, states(obj), tuple(color_formats), depth_format,
-                layouts, fragment_entry=fragment_entry, constants=constants,
+                layouts, fragment_entry=fragment_entry,
+                constants=constants + (object_constants(obj) if object_constants else ()),
             )
             if pipeline is not current:
                 enc.set_pipeline(pipeline)

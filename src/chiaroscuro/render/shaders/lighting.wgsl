@@ -7,9 +7,19 @@ struct LightSample {
     radiance: vec3<f32>,   // colour × intensity × attenuation × spot cone
 };
 
+// The light's kind read from its uniform record (0 directional, 1 point, 2 spot).
+fn light_kind(light: Light) -> u32 {
+    return u32(light.position.w + 0.5);
+}
+
 fn sample_light(light: Light, p: vec3<f32>) -> LightSample {
+    return sample_light_of_kind(light, p, light_kind(light));
+}
+
+// `kind` given separately so a caller that knows it at pipeline-creation time
+// (override constants) lets the compiler drop the other branches.
+fn sample_light_of_kind(light: Light, p: vec3<f32>, kind: u32) -> LightSample {
     var s: LightSample;
-    let kind = u32(light.position.w + 0.5);
     if (kind == 0u) {
         s.to_light = -normalize(light.direction.xyz);
         s.radiance = light.radiance.rgb;
