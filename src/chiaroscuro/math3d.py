@@ -188,11 +188,7 @@ def frustum(left, right, bottom, top, near, far, epsilon=0.0):
         raise InputError(f"frustum needs right > left, got left={left}, right={right}.")
     if not (top > bottom):
         raise InputError(f"frustum needs top > bottom, got bottom={bottom}, top={top}.")
-    matrix = np.zeros((4, 4))
-    matrix[0, 0] = 2.0 * near / (right - left)
-    matrix[0, 2] = (right + left) / (right - left)
-    matrix[1, 1] = 2.0 * near / (top - bottom)
-    matrix[1, 2] = (top + bottom) / (top - bottom)
+    matrix = _frustum_xy(left, right, bottom, top, near)
     if math.isinf(far):
         # P-infinity: z_ndc = 1 - n/d, and a w = 0 point lands exactly on 1.
         z_scale, z_offset = -1.0, -near
@@ -253,13 +249,19 @@ def orthographic(left, right, bottom, top, near, far):
     return matrix
 
 
-def _frustum_gl(left, right, bottom, top, near, far):
-    """OpenGL glFrustum (column vectors, view looks down -z, z_ndc in [-1, 1]); far may be inf."""
+def _frustum_xy(left, right, bottom, top, near):
+    """The x and y rows shared by every off-centre perspective (WebGPU and OpenGL alike)."""
     matrix = np.zeros((4, 4))
     matrix[0, 0] = 2.0 * near / (right - left)
     matrix[0, 2] = (right + left) / (right - left)
     matrix[1, 1] = 2.0 * near / (top - bottom)
     matrix[1, 2] = (top + bottom) / (top - bottom)
+    return matrix
+
+
+def _frustum_gl(left, right, bottom, top, near, far):
+    """OpenGL glFrustum (column vectors, view looks down -z, z_ndc in [-1, 1]); far may be inf."""
+    matrix = _frustum_xy(left, right, bottom, top, near)
     if math.isinf(far):
         matrix[2, 2], matrix[2, 3] = -1.0, -2.0 * near
     else:
