@@ -10,7 +10,7 @@ from . import math3d
 from .errors import ChiaroscuroError, DeviceError, InputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer
 from .scene import (
-    Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh,
+    Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh, load_scene,
 )
 
 from . import techniques  # registers every technique's stages  # noqa: E402,F401
@@ -20,5 +20,5 @@ __version__ = "0.1.0"
 __all__ = [
     "Camera", "ChiaroscuroError", "DeviceError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "demo_scene", "demo_scene_names",
-    "load_mesh", "math3d",
+    "load_mesh", "load_scene", "math3d",
 ]

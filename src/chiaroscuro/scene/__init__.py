@@ -3,12 +3,12 @@
 from .camera import Camera
 from .demos import demo_scene, demo_scene_names
 from .lights import DirectionalLight, PointLight, SpotLight
-from .loaders import load_mesh
+from .loaders import load_mesh, load_scene
 from .material import Material
 from .mesh import Mesh
 from .scene import Scene, SceneObject
 
 __all__ = [
     "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight",
-    "demo_scene", "demo_scene_names", "load_mesh",
+    "demo_scene", "demo_scene_names", "load_mesh", "load_scene",
 ]
