@@ -20,6 +20,8 @@ BENCH_ROWS: list = [
     ("demo", ("blinn-phong",)),
     ("demo", ("unlit",)),
 ]
+#: Figures that are not frames (bake speed, …): functions () -> {"name", "value", "unit"}; chapters append theirs.
+BENCH_FIGURES: list = []
 
 
 def _median(xs):
@@ -72,9 +74,10 @@ def run_bench(width=1024, height=768, frames=20, rows=None, progress=print) -> d
         row["gpu_x_floor"] = row["gpu_ms"] / floor["gpu_ms"] if floor["gpu_ms"] > 0 else float("nan")
         row["wall_x_floor"] = row["wall_ms"] / floor["wall_ms"]
     gpu = renderer.gpu
+    figures = [fn() for fn in BENCH_FIGURES]
     return {
         "size": [width, height], "frames": frames, "adapter": gpu.adapter.summary, "backend": gpu.backend,
-        "machine": platform.platform(), "timestamps": gpu.has_timestamps, "rows": results,
+        "machine": platform.platform(), "timestamps": gpu.has_timestamps, "rows": results, "figures": figures,
     }
 
 
@@ -88,6 +91,7 @@ def format_table(report: dict) -> str:
             f"{r['scene']:<8} {r['technique']:<14} {r.get('triangles', 0):>7} {r['passes']:>6} {r['gpu_ms']:>8.2f} "
             f"{r['cpu_encode_ms']:>8.3f} {r['wall_ms']:>8.2f} {r['gpu_x_floor']:>9.1f} {r['wall_x_floor']:>10.1f}"
         )
+    lines += [f"{f['name']}: {f['value']:.4g} {f['unit']}" for f in report.get("figures", ())]
     return "\n".join(lines)
 
 

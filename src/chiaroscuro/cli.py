@@ -45,28 +45,15 @@ def _vec3(text: str, what: str) -> tuple:
 
 
 def scene_for(source: str):
-    """A demo scene by name, or a scene built around a mesh file (with a framing camera)."""
-    from . import math3d
-    from .scene import Camera, DirectionalLight, Material, PointLight, Scene, demo_scene, demo_scene_names, load_mesh
+    """A demo scene by name, or the scene of a mesh file (its materials, default lights, a framing camera)."""
+    from .scene import demo_scene, demo_scene_names, load_scene
 
     if source in demo_scene_names():
         return demo_scene(source)
     path = Path(source)
     if not path.suffix and not path.exists():
         return demo_scene(source)  # raises the unknown-scene error listing the names
-    mesh = load_mesh(path)
-    scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
-    scene.add(mesh, material=Material(diffuse=(0.75, 0.72, 0.68), specular=(0.25, 0.25, 0.25), shininess=32, two_sided=not mesh.is_closed))
-    lo, hi = mesh.bounds
-    centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
-    fov = 40.0
-    dist = radius / math.sin(math.radians(fov / 2)) * 1.05
-    direction = np.array([0.45, 0.4, 1.0]) / np.linalg.norm([0.45, 0.4, 1.0])
-    scene.add_light(DirectionalLight(direction=(-0.5, -1.0, -0.6), intensity=0.9))
-    scene.add_light(PointLight(position=tuple(centre + direction * dist * 1.5 + np.array([0, radius, 0])), intensity=0.4))
-    scene.camera = Camera.look_at(tuple(centre + direction * dist), tuple(centre), (0, 1, 0), fov_y=fov,
-                                  near=max(dist - radius * 1.5, dist * 1e-3), far=dist + radius * 2)
-    return scene
+    return load_scene(path)
 
 
 def _save_atomically(image, out: Path):
@@ -161,6 +148,24 @@ def cmd_bench(args) -> int:
     return 0
 
 
+def cmd_bake(args) -> int:
+    from .bake.intervals import SunPath, bake_intervals
+
+    out = Path(args.output)
+    if out.suffix.lower() != ".npz":
+        raise InputError(f"the bake's output file must end in .npz, got {out.name!r}")
+    scene = scene_for(args.scene)
+    path = getattr(scene, "sun_path", None) or SunPath()
+    if args.elevation is not None or args.azimuth is not None:
+        path = SunPath(path.elevation if args.elevation is None else args.elevation,
+                       path.azimuth if args.azimuth is None else args.azimuth, path.light)
+    bake = bake_intervals(scene, args.resolution, args.steps, path=path)
+    bake.save(out)  # atomic: a temporary file renamed into place
+    how = "from the cache" if bake.from_cache else f"{bake.rays_cast:,} rays in {bake.seconds:.2f} s, {bake.rays_per_second / 1e6:.1f} M rays/s"
+    print(f"wrote {out} (occlusion intervals of {len(bake.objects)} objects, {args.resolution}² texels, {args.steps} steps; {how})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .render import TECHNIQUES
     from .scene import demo_scene_names
@@ -193,6 +198,15 @@ def build_parser() -> argparse.ArgumentParser:
     b.add_argument("--frames", type=int, default=20, help="timed frames per row after warm-up (default 20)")
     b.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
     b.set_defaults(func=cmd_bench)
+    k = sub.add_parser("bake", help="precompute a technique's textures (occlusion intervals) into an .npz file")
+    k.add_argument("kind", choices=["intervals"], help="intervals: the sun's visible intervals per texel (shadows='intervals')")
+    k.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene (e.g. sundial) or a mesh file with uvs")
+    k.add_argument("-o", "--output", required=True, help="output file (.npz)")
+    k.add_argument("--resolution", type=int, default=256, help="texels per side of each object's textures (default 256)")
+    k.add_argument("--steps", type=int, default=256, help="rays per texel, steps along the sun's path (default 256)")
+    k.add_argument("--elevation", type=float, help="the sun's highest elevation in degrees (default: the scene's sun path, else 60)")
+    k.add_argument("--azimuth", type=float, help="turn of the sun's path about y in degrees (default: the scene's, else 0)")
+    k.set_defaults(func=cmd_bake)
     return p
 
 

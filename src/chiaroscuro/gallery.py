@@ -29,6 +29,8 @@ class Card:
 
 
 CARDS: list[Card] = []
+#: Debug views chapters add: name -> fn(frame) -> H×W×3 floats in [0, 1].
+DEBUG_VIEWS: dict = {}
 
 
 def register_card(card: Card) -> Card:
@@ -60,6 +62,8 @@ def debug_image(frame, view: str) -> np.ndarray:
         hue = (ids * 0.618034) % 1.0
         rgb = np.stack([np.abs(hue * 6 - 3) - 1, 2 - np.abs(hue * 6 - 2), 2 - np.abs(hue * 6 - 4)], -1)
         img = np.where((ids >= 0)[..., None], np.clip(rgb, 0, 1) * 0.8 + 0.2, 0.0)
+    elif view in DEBUG_VIEWS:
+        img = DEBUG_VIEWS[view](frame)
     else:
         raise ValueError(view)
     return (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)

@@ -34,7 +34,8 @@ class Recipe:
     #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope).
     shadow_bias: float = 2.0
     shadow_slope_bias: float = 2.0
-    #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light) or "gpu".
+    #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light), "gpu" (the lecture's
+    #: four-vertices-per-edge vertex-shader trick) or "compute" (a compute pass building the index list).
     volume_silhouettes: str = "cpu"
     #: Planar shadows: 1 = opaque, below 1 = semi-transparent (each pixel darkened once).
     planar_opacity: float = 1.0
@@ -54,14 +55,20 @@ class Recipe:
         for name in names:
             if name is not None and name not in SHADOW_TECHNIQUES:
                 raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(SHADOW_TECHNIQUES)}")
-        if self.volume_silhouettes not in ("cpu", "gpu"):
-            raise InputError(f"volume_silhouettes must be 'cpu' or 'gpu', got {self.volume_silhouettes!r}")
+        if self.volume_silhouettes not in ("cpu", "gpu", "compute"):
+            raise InputError(f"volume_silhouettes must be 'cpu', 'gpu' or 'compute', got {self.volume_silhouettes!r}")
         if not (isinstance(self.shadow_map_size, int) and 1 <= self.shadow_map_size <= 16384):
             raise InputError(f"shadow_map_size must be a whole number of texels from 1 to 16384, got {self.shadow_map_size!r}")
         if not (isinstance(self.shadow_pcf, int) and self.shadow_pcf >= 1 and self.shadow_pcf % 2 == 1):
             raise InputError(f"shadow_pcf must be an odd kernel size >= 1, got {self.shadow_pcf!r}")
+        if not all(isinstance(b, (int, float)) and abs(b) < 1e6 for b in (self.shadow_bias, self.shadow_slope_bias)):
+            raise InputError(f"shadow_bias and shadow_slope_bias must be finite numbers, got {self.shadow_bias!r}, {self.shadow_slope_bias!r}")
         if not 0.0 <= self.planar_opacity <= 1.0:
             raise InputError(f"planar_opacity must be in [0, 1], got {self.planar_opacity!r}")
+        if not (isinstance(self.sun_time, (int, float)) and 0.0 <= self.sun_time <= 1.0):
+            raise InputError(f"sun_time must be in [0, 1] (the sun's place along its path), got {self.sun_time!r}")
+        if not (isinstance(self.sun_angular_size, (int, float)) and 0.0 < self.sun_angular_size <= 1.0):
+            raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
         if self.csg not in CSG_ALGORITHMS:
             raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
 
