@@ -36,6 +36,11 @@ def parse_args(argv=None):
     p.add_argument("--frames", type=int, default=30)
     p.add_argument("--warmup", type=int, default=5)
     p.add_argument("--save", default=None, help="write the last frame to this PNG")
+    # Shadow mode (run.py --shadows): the directional light casts shadows.
+    # "map" = shadow map (every peer); "volumes" = stencil shadow volumes
+    # (chiaroscuro only). A bare --shadows means "map".
+    p.add_argument("--shadows", nargs="?", const="map", default=None, choices=("map", "volumes"),
+                   help="the directional light casts shadows (map, or volumes for chiaroscuro)")
     return p.parse_args(argv)
 
 
@@ -125,6 +130,7 @@ def run_peer(peer: str, setup, args=None) -> None:
         "image_dtype": str(img.dtype),
         "image_mean": float(img[..., :3].mean()) if img.ndim == 3 else float(img.mean()),
         "setup_s": round(setup_s, 3),
+        "shadows": args.shadows,
         "python": sys.executable,
         "platform": platform.platform(),
         **info,

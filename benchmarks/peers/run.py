@@ -7,12 +7,21 @@ Usage::
     python benchmarks/peers/run.py [--size 1024x768] [--frames 30] [--json FILE]
                                    [--peers vispy,pygfx,pyrender,chiaroscuro]
                                    [--save-dir DIR] [--peer-python PY] [--repeat N]
-                                   [--strict] [-v]
+                                   [--shadows] [--strict] [-v]
 
 Every timed frame is *render + readback into a numpy array*; 5 warm-up frames
 (``--warmup``) are rendered first. The table lists the median, p10 and p90
 frame time, the triangle count and the ratio chiaroscuro / peer, followed by
 the verdict of the target "chiaroscuro <= 0.5 x the fastest peer".
+
+``--shadows``: the same scene with the directional light casting shadows --
+pygfx ``light.cast_shadow`` (+ ``cast_shadow``/``receive_shadow`` on every
+mesh), pyrender ``RenderFlags.SHADOWS_DIRECTIONAL``, chiaroscuro
+``Recipe(shadows="map")``; vispy has no shadow support and is reported as
+skipped. An extra row ``chiaroscuro-volumes`` (``Recipe(shadows="volumes")``,
+stencil shadow volumes) is measured for information and is not a peer. The
+target becomes "the shadow-map frame <= 0.5 x the fastest peer measured in
+the same run".
 
 Interpreters: every runner uses this interpreter (``sys.executable``) unless
 ``--peer-python`` (or the env var ``PEERS_PYTHON``) names another one for the
@@ -43,6 +52,15 @@ ALL = PEERS + ("chiaroscuro",)
 TARGET_RATIO = 0.5
 INSTALL_HINT = "not installed (pip install chiaroscuro[peers])"
 
+# --shadows mode: the rows, the runner script of each and the value of its --shadows.
+SHADOW_ROWS = ("vispy", "pygfx", "pyrender", "chiaroscuro", "chiaroscuro-volumes")
+SHADOW_RUNNERS = {"pygfx": ("pygfx", "map"), "pyrender": ("pyrender", "map"),
+                  "chiaroscuro": ("chiaroscuro", "map"), "chiaroscuro-volumes": ("chiaroscuro", "volumes")}
+#: peers without any shadow support: reported, not run
+NO_SHADOWS = {"vispy": "no shadow support (skipped)"}
+#: rows measured in --shadows mode that are not peers (information only)
+NOT_PEERS = ("chiaroscuro-volumes",)
+
 # Extra environment per runner (GL contexts differ; set before any GL import).
 PEER_ENV = {
     "vispy": {"EGL_PLATFORM": "surfaceless"},
@@ -71,13 +89,18 @@ def pick_python(peer: str, args) -> str:
     return sys.executable
 
 
-def run_one(peer: str, args, w: int, h: int, xdg_dir: str) -> dict:
+def run_one(label: str, args, w: int, h: int, xdg_dir: str) -> dict:
+    """Run one row's runner in a subprocess; `label` is the row (a peer, or chiaroscuro-volumes)."""
+    peer, shadows = SHADOW_RUNNERS[label] if args.shadows else (label, None)
     py = pick_python(peer, args)
     cmd = [py, os.path.join(HERE, f"run_{peer}.py"), "--width", str(w), "--height", str(h),
            "--frames", str(args.frames), "--warmup", str(args.warmup)]
+    if shadows:
+        cmd += ["--shadows", shadows]
     if args.save_dir:
         os.makedirs(args.save_dir, exist_ok=True)
-        cmd += ["--save", os.path.join(args.save_dir, f"{peer}.png")]
+        name = label if not shadows or label in NOT_PEERS else f"{label}-shadows"
+        cmd += ["--save", os.path.join(args.save_dir, f"{name}.png")]
     env = dict(os.environ)
     for key, value in PEER_ENV.get(peer, {}).items():
         env.setdefault(key, value)  # an explicitly exported value wins
@@ -87,10 +110,10 @@ def run_one(peer: str, args, w: int, h: int, xdg_dir: str) -> dict:
         proc = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=args.timeout,
                               cwd=REPO)
     except subprocess.TimeoutExpired:
-        return {"peer": peer, "status": "error", "error": f"timed out after {args.timeout}s",
+        return {"peer": label, "status": "error", "error": f"timed out after {args.timeout}s",
                 "python": py}
     except OSError as exc:
-        return {"peer": peer, "status": "error", "error": f"cannot start {py}: {exc}", "python": py}
+        return {"peer": label, "status": "error", "error": f"cannot start {py}: {exc}", "python": py}
     wall = time.perf_counter() - t0
     result = None
     for line in proc.stdout.splitlines():
@@ -100,7 +123,8 @@ def run_one(peer: str, args, w: int, h: int, xdg_dir: str) -> dict:
         missing = "ModuleNotFoundError" in (proc.stderr or "")
         status = "not_installed" if proc.returncode == NOT_INSTALLED_EXIT or missing else "error"
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-5:]
-        result = {"peer": peer, "status": status, "error": " | ".join(tail) or f"exit {proc.returncode}"}
+        result = {"peer": label, "status": status, "error": " | ".join(tail) or f"exit {proc.returncode}"}
+    result["peer"] = label  # chiaroscuro-volumes runs run_chiaroscuro.py
     result.setdefault("python", py)
     result["subprocess_wall_s"] = round(wall, 2)
     if args.verbose and proc.stderr.strip():
@@ -134,12 +158,15 @@ def fmt_table(results: list, cs_median):
     rows = []
     for r in results:
         if r["status"] == "ok":
-            ratio = "-" if r["peer"] == "chiaroscuro" or cs_median is None else f"{cs_median / r['median_ms']:.2f}x"
+            own = r["peer"] == "chiaroscuro" or r["peer"] in NOT_PEERS
+            ratio = "-" if own or cs_median is None else f"{cs_median / r['median_ms']:.2f}x"
             rows.append((r["peer"], f"{r['median_ms']:.1f}", f"{r['p10_ms']:.1f}", f"{r['p90_ms']:.1f}",
                          str(r["triangles"]), ratio))
         elif r["status"] == "not_installed":
             msg = INSTALL_HINT if r["peer"] != "chiaroscuro" else "not importable (pip install -e .)"
             rows.append((r["peer"], msg, "", "", "", ""))
+        elif r["status"] == "unsupported":
+            rows.append((r["peer"], r["error"], "", "", "", ""))
         else:
             rows.append((r["peer"], "error: " + str(r.get("error", "?"))[:90], "", "", "", ""))
     widths = [len(hd) for hd in header]
@@ -157,16 +184,20 @@ def fmt_table(results: list, cs_median):
     return "\n".join(lines)
 
 
-def verdict(results: list) -> dict:
+def verdict(results: list, shadows: bool = False) -> dict:
     ok = {r["peer"]: r for r in results if r["status"] == "ok"}
     peers_ok = [ok[p] for p in PEERS if p in ok]
     cs = ok.get("chiaroscuro")
+    if shadows:
+        target = f"chiaroscuro shadow-map frame <= {TARGET_RATIO} x fastest peer (same run, shadows on)"
+    else:
+        target = f"chiaroscuro <= {TARGET_RATIO} x fastest peer"
     if cs is None or not peers_ok:
         why = "chiaroscuro did not run" if cs is None else "no peer ran"
-        return {"target": f"chiaroscuro <= {TARGET_RATIO} x fastest peer", "met": None, "reason": why}
+        return {"target": target, "met": None, "reason": why}
     fastest = min(peers_ok, key=lambda r: r["median_ms"])
     ratio = cs["median_ms"] / fastest["median_ms"]
-    return {"target": f"chiaroscuro <= {TARGET_RATIO} x fastest peer", "met": bool(ratio <= TARGET_RATIO),
+    return {"target": target, "met": bool(ratio <= TARGET_RATIO),
             "fastest_peer": fastest["peer"], "fastest_peer_median_ms": fastest["median_ms"],
             "chiaroscuro_median_ms": cs["median_ms"], "ratio": ratio,
             "budget_ms": TARGET_RATIO * fastest["median_ms"]}
@@ -178,32 +209,42 @@ def main(argv=None) -> int:
     p.add_argument("--frames", type=int, default=30, help="timed frames per peer (default 30)")
     p.add_argument("--warmup", type=int, default=5, help="untimed warm-up frames (default 5)")
     p.add_argument("--json", default=None, help="write all results to this JSON file")
-    p.add_argument("--peers", default=",".join(ALL), help="comma list, default: all four")
+    p.add_argument("--peers", default=None,
+                   help="comma list, default: all four (with --shadows also chiaroscuro-volumes)")
     p.add_argument("--save-dir", default=None, help="save each peer's last frame as PNG here")
     p.add_argument("--peer-python", default=os.environ.get("PEERS_PYTHON"),
                    help="interpreter for vispy/pygfx/pyrender (default: .venv-peers if present, else this one)")
     p.add_argument("--timeout", type=float, default=600.0, help="per-peer subprocess timeout (s)")
     p.add_argument("--repeat", type=int, default=1,
                    help="run all peers this many rounds (interleaved) and pool the frame times")
+    p.add_argument("--shadows", action="store_true",
+                   help="the directional light casts shadows (shadow maps; vispy skipped; "
+                        "adds chiaroscuro-volumes)")
     p.add_argument("--strict", action="store_true", help="exit 1 if the target is not met")
     p.add_argument("-v", "--verbose", action="store_true", help="echo the runners' stderr")
     args = p.parse_args(argv)
     w, h = args.size
-    wanted = [s.strip() for s in args.peers.split(",") if s.strip()]
-    unknown = [s for s in wanted if s not in ALL]
+    rows = SHADOW_ROWS if args.shadows else ALL
+    wanted = [s.strip() for s in (args.peers or ",".join(rows)).split(",") if s.strip()]
+    unknown = [s for s in wanted if s not in rows]
     if unknown:
-        p.error(f"unknown peer(s) {unknown}; choose from {ALL}")
+        p.error(f"unknown peer(s) {unknown}; choose from {rows}")
 
-    print(f"peer scene {w}x{h}, {args.warmup} warm-up + {args.frames} timed frames "
+    mode = ", shadows on (the directional light casts shadows)" if args.shadows else ""
+    print(f"peer scene {w}x{h}{mode}, {args.warmup} warm-up + {args.frames} timed frames "
           f"(render + readback to numpy) per peer, one subprocess each", flush=True)
-    order = [x for x in ALL if x in wanted]
+    order = [x for x in rows if x in wanted]
     rounds = {peer: [] for peer in order}
+    if args.shadows:
+        for peer in [x for x in order if x in NO_SHADOWS]:
+            print(f"  {peer}: {NO_SHADOWS[peer]}", flush=True)
+            rounds[peer].append({"peer": peer, "status": "unsupported", "error": NO_SHADOWS[peer]})
     with tempfile.TemporaryDirectory(prefix="peers-xdg-") as xdg:
         os.chmod(xdg, 0o700)
         for rnd in range(max(1, args.repeat)):
             for peer in order:
-                if rnd and rounds[peer][0]["status"] != "ok":
-                    continue  # missing / broken peers are not retried
+                if (rnd and rounds[peer][0]["status"] != "ok") or (args.shadows and peer in NO_SHADOWS):
+                    continue  # missing / broken / shadowless peers are not retried
                 label = f"round {rnd + 1}: " if args.repeat > 1 else ""
                 print(f"  {label}running {peer} ...", end="", flush=True)
                 r = run_one(peer, args, w, h, xdg)
@@ -223,7 +264,7 @@ def main(argv=None) -> int:
     cs_median = cs["median_ms"] if cs else None
     print()
     print(fmt_table(results, cs_median))
-    v = verdict(results)
+    v = verdict(results, args.shadows)
     print()
     if v["met"] is None:
         print(f"target {v['target']}: n/a ({v['reason']})")
@@ -231,6 +272,10 @@ def main(argv=None) -> int:
         print(f"target {v['target']}: {'MET' if v['met'] else 'NOT MET'} -- chiaroscuro "
               f"{v['chiaroscuro_median_ms']:.1f} ms vs {v['fastest_peer']} {v['fastest_peer_median_ms']:.1f} ms "
               f"(ratio {v['ratio']:.2f}, budget {v['budget_ms']:.1f} ms)")
+    for r in results:
+        if r["status"] == "ok" and r["peer"] in NOT_PEERS and v.get("fastest_peer_median_ms"):
+            print(f"info (not a peer): {r['peer']} {r['median_ms']:.1f} ms = "
+                  f"{r['median_ms'] / v['fastest_peer_median_ms']:.2f} x {v['fastest_peer']}")
     for r in results:
         if r.get("failed_rounds"):
             print(f"warning: {r['peer']} failed in {len(r['failed_rounds'])} round(s): {r['failed_rounds'][0][:200]}")
@@ -241,6 +286,7 @@ def main(argv=None) -> int:
 
     if args.json:
         payload = {"size": [w, h], "frames": args.frames, "warmup": args.warmup, "repeat": args.repeat,
+                   "shadows": bool(args.shadows),
                    "machine": {"platform": platform.platform(), "processor": platform.processor(),
                                "cpu_count": os.cpu_count()},
                    "results": results, "verdict": v}

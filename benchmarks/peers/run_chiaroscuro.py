@@ -9,6 +9,13 @@ direction (-5, -10, -5), ``cs.Camera.look_at`` with the peer camera.
 Each timed frame is ``renderer.render(scene, camera)`` followed by
 ``frame.image_array()`` (H x W x 4 uint8 sRGB numpy) -- render + readback.
 
+``--shadows`` (= ``--shadows map``): the frame is
+``renderer.render(scene, camera, cs.Recipe(shadows="map"))`` -- a shadow map of
+the library defaults (2048 x 2048 depth32float, orthographic view fitted to the
+scene bounds, 3 x 3 PCF). ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
+-- stencil shadow volumes, z-fail with caps (reported by run.py as
+``chiaroscuro-volumes``, not counted as a peer).
+
 If the package is not installed but the repository's ``src/`` is next to this
 file (``benchmarks/peers/`` inside the repo), that ``src/`` is used.
 """
@@ -56,9 +63,18 @@ def setup(scene_desc, args):
     camera = cs.Camera.look_at(eye=cam["eye"], target=cam["target"], up=cam["up"],
                                fov_y=cam["fov_y"], near=cam["near"], far=cam["far"])
     renderer = cs.Renderer(width=scene_desc["width"], height=scene_desc["height"])
+    recipe = cs.Recipe(shadows=args.shadows) if args.shadows else None  # None: the library default
+    # chiaroscuro keeps a static scene's shadow map from frame to frame (pygfx and
+    # pyrender re-render theirs every frame). PEERS_CS_MAP_EVERY_FRAME=1 (experiment)
+    # alternates two recipes whose slope bias differs by 1e-9, which is part of the
+    # map's cache key, so the map is re-rendered on every frame with the same result.
+    every_frame = args.shadows == "map" and os.environ.get("PEERS_CS_MAP_EVERY_FRAME", "") in ("1", "true", "yes")
+    recipes = [recipe, recipe.with_(shadow_slope_bias=recipe.shadow_slope_bias + 1e-9)] if every_frame else [recipe]
+    counter = [0]
 
     def render_and_read():
-        frame = renderer.render(scene, camera)
+        counter[0] += 1
+        frame = renderer.render(scene, camera, recipes[counter[0] % len(recipes)])
         return frame.image_array()  # (H, W, 4) uint8 sRGB
 
     info = {"version": getattr(cs, "__version__", "?"),
@@ -66,6 +82,15 @@ def setup(scene_desc, args):
             "aa": "library default",
             "readback": "renderer.render() + frame.image_array() -> numpy RGBA uint8",
             "module": os.path.dirname(getattr(cs, "__file__", "") or "?")}
+    if recipe is not None:
+        if args.shadows == "map":
+            info["shadow_settings"] = (f"Recipe(shadows='map'): {recipe.shadow_map_size}x{recipe.shadow_map_size} map, "
+                                       f"{recipe.shadow_pcf}x{recipe.shadow_pcf} PCF, fitted to the scene bounds, "
+                                       + ("re-rendered every frame (PEERS_CS_MAP_EVERY_FRAME)" if every_frame
+                                          else "cached while the scene is static"))
+        else:
+            info["shadow_settings"] = (f"Recipe(shadows='volumes'): stencil shadow volumes, z-fail with caps, "
+                                       f"silhouettes on the {recipe.volume_silhouettes}")
     try:  # optional, informational only
         import wgpu
 

@@ -5,6 +5,18 @@ indices) with ``MeshPhongMaterial`` (per-fragment Blinn-Phong), one
 ``DirectionalLight`` positioned at (5, 10, 5) targeting the origin, plus an
 ``AmbientLight``; no shadows.
 
+``--shadows``: ``light.cast_shadow = True`` and every mesh
+``cast_shadow = receive_shadow = True``. pygfx's shadow map is fixed at
+1024 x 1024 depth32float (``LightRenderState.shadow_map_size``, not configurable)
+with a 17-tap PCF (``light_shadow.wgsl``), re-rendered every frame; its
+directional shadow camera is orthographic, 1000 x 1000 units by default,
+so it is fitted here to the scene (``light.shadow.camera.width/height`` =
+the diameter of the scene's bounding sphere, 14.28) -- with the default the
+spheres' shadows would be ~1 texel blobs. Defaults kept: ``shadow.bias = 0``,
+``shadow.cull_mode = 'front'`` (every caster but the ground is closed; the
+one-sided ground faces the light, so it is culled from the map and cannot
+self-shadow).
+
 Anti-aliasing is OFF: ``pixel_scale=1`` (pygfx defaults to 2x SSAA on a
 pixel-ratio-1 target), ``pixel_filter='nearest'`` and ``ppaa='none'`` (the
 default is DDAA post-processing).
@@ -55,12 +67,29 @@ def setup(scene_desc, args):
         # does for closed meshes
         mat.alpha_mode = "solid"
         mat.side = "front" if cull else "both"
-        scene.add(gfx.Mesh(geom, mat))
+        mesh = gfx.Mesh(geom, mat)
+        if args.shadows:
+            mesh.cast_shadow = True
+            mesh.receive_shadow = True
+        scene.add(mesh)
 
     light = scene_desc["light"]
     dl = gfx.DirectionalLight(color=tuple(light["color"]), intensity=2.0 * light["intensity"])
     dl.local.position = tuple(light["position"])
     dl.target.local.position = tuple(light["target"])
+    shadow_info = {}
+    if args.shadows:
+        dl.cast_shadow = True
+        # fit the orthographic shadow camera (default 1000 x 1000 units) to the scene
+        allv = np.concatenate([o["vertices"] for o in scene_desc["objects"]]).astype(np.float64)
+        centre = 0.5 * (allv.min(axis=0) + allv.max(axis=0))
+        extent = 2.0 * float(np.linalg.norm(allv - centre, axis=1).max())
+        dl.shadow.camera.width = extent
+        dl.shadow.camera.height = extent
+        shadow_info = {"shadow_settings": (f"cast_shadow on light + meshes; 1024x1024 map (pygfx fixed), "
+                                           f"17-tap PCF, ortho shadow camera {extent:.2f} x {extent:.2f} "
+                                           f"(default 1000 x 1000), bias {dl.shadow.bias}, "
+                                           f"cull_mode {dl.shadow.cull_mode}")}
     scene.add(dl)
     scene.add(dl.target)
     scene.add(gfx.AmbientLight(color=tuple(scene_desc["ambient"]), intensity=1.0))
@@ -91,6 +120,7 @@ def setup(scene_desc, args):
         "aa": "none (pixel_scale=1, pixel_filter=nearest, ppaa=none)",
         "state": "alpha_mode=solid, " + ("side=front (back-face culling)" if cull else "side=both"),
         "readback": "rendercanvas offscreen canvas.draw() -> numpy RGBA uint8",
+        **shadow_info,
     }
 
 

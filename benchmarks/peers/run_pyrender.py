@@ -7,6 +7,15 @@ glTF-style metallic/roughness BRDF), one ``DirectionalLight`` posed at
 (5, 10, 5) looking at the origin, scene ambient light; no shadows
 (``SHADOWS_*`` flags not set).
 
+``--shadows``: the flags get ``RenderFlags.SHADOWS_DIRECTIONAL``. pyrender
+then renders, every frame, a 2048 x 2048 depth map (``SHADOW_TEX_SZ`` in
+``pyrender.constants``; float depth texture) with an orthographic camera of
+half-size ``scene.scale`` (the scene's bounding-box diagonal, 14.28 here, so
+the map spans ~28.6 units) placed at ``centroid - direction * scale``, and the
+forward shader takes a 3 x 3 PCF of 2 x 2 bilinear compares (36 depth
+fetches) with a normal-dependent bias. The shadow pass is not multisampled,
+so the MSAA patch does not touch it.
+
 Compatibility patches applied here (pyrender 0.1.45 is unmaintained):
 
 * ``np.infty`` was removed in numpy 2 -> ``np.infty = np.inf``.
@@ -114,6 +123,14 @@ def setup(scene_desc, args):
 
     r = pyrender.OffscreenRenderer(viewport_width=w, viewport_height=h)
     flags = pyrender.RenderFlags.RGBA  # no SHADOWS_*, no MSAA (patched), RGBA colour
+    shadow_info = {}
+    if args.shadows:
+        from pyrender.constants import SHADOW_TEX_SZ
+
+        flags |= pyrender.RenderFlags.SHADOWS_DIRECTIONAL
+        shadow_info = {"shadow_settings": (f"RenderFlags.SHADOWS_DIRECTIONAL: {SHADOW_TEX_SZ}x{SHADOW_TEX_SZ} "
+                                           f"depth map, ortho half-size scene.scale={scene.scale:.2f}, "
+                                           f"3x3 PCF of bilinear compares")}
 
     Renderer = R.Renderer
     stock_reader = Renderer._read_main_framebuffer
@@ -146,6 +163,7 @@ def setup(scene_desc, args):
         "readback": "patched: RGBA colour only (stock render() also reads + linearises depth)",
         "stock_with_depth_median_ms": float(np.median(stock_times)),
         **gl_info,
+        **shadow_info,
     }
 
 
