@@ -20,6 +20,7 @@ bench-peers: setup
 	@EXTRAS=test,peers bash tools/setup.sh
 	@bash benchmarks/peers/setup.sh
 	@$(PY) benchmarks/peers/run.py
+	@$(PY) benchmarks/peers/run.py --shadows
 
 clean:
 	rm -rf gallery .pytest_cache

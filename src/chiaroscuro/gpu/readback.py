@@ -59,10 +59,16 @@ class Readback:
             pool[key] = buf
         return buf
 
-    def _map_copy(self, staging, nbytes) -> np.ndarray:
+    def _map_copy(self, staging, nbytes, row=None, used=None) -> np.ndarray:
+        """The first `nbytes` of a staging buffer as a new uint8 array — one copy out of the mapping;
+        with `row`/`used` the row padding is dropped in that same copy."""
         staging.map_sync(wgpu.MapMode.READ, 0, nbytes)
         try:
-            data = np.frombuffer(staging.read_mapped(0, nbytes, copy=True), dtype=np.uint8)
+            mapped = np.frombuffer(staging.read_mapped(0, nbytes, copy=False), dtype=np.uint8)
+            if row is not None and used != row:
+                data = np.ascontiguousarray(mapped.reshape(-1, row)[:, :used])
+            else:
+                data = mapped.copy()
         finally:
             staging.unmap()
         return data
@@ -83,10 +89,9 @@ class Readback:
             (w, h, 1),
         )
         self.gpu.queue.submit([enc.finish()])
-        raw = self._map_copy(staging, nbytes).reshape(h, row)[:, : w * bpp]
+        raw = self._map_copy(staging, nbytes, row, w * bpp)
         dtype, channels = _NUMPY[fmt]
-        arr = np.ascontiguousarray(raw).view(dtype).reshape(h, w, channels)
-        return arr
+        return raw.view(dtype).reshape(h, w, channels)
 
     def _aspect(self, texture, layout, entry, view, mode, near, far):
         w, h = texture.size[0], texture.size[1]
@@ -120,7 +125,7 @@ class Readback:
     def depth(self, texture, mode="raw", near=0.0, far=1.0) -> np.ndarray:
         """H×W float32: raw z (mode "raw") or eye-space distance ("perspective", "infinite", "orthographic")."""
         raw, w, h = self._aspect(texture, DEPTH_LAYOUT, "read_depth", depth_view(texture), mode, near, far)
-        return raw.view(np.float32).reshape(h, w).copy()
+        return raw.view(np.float32).reshape(h, w)
 
     def stencil(self, texture) -> np.ndarray:
         """H×W uint8 stencil values."""
