@@ -18,7 +18,7 @@ AOV_NAMES = ("normal", "position", "object_id", "depth", "stencil", "visibility"
 
 
 class Frame:
-    def __init__(self, renderer, targets, scene, camera, recipe, cpu_encode_ms, ctx):
+    def __init__(self, renderer, targets, scene, camera, recipe, cpu_times, ctx):
         self.width = renderer.width
         self.height = renderer.height
         self.camera = camera
@@ -32,7 +32,7 @@ class Frame:
         self._targets = targets
         self._scene = scene
         self._scene_version = scene.version
-        self._cpu_encode_ms = cpu_encode_ms
+        self._cpu_encode_ms, self._submit_ms = cpu_times
         self._cache: dict = {}
 
     # -- lazily read attributes ----------------------------------------------
@@ -121,11 +121,13 @@ class Frame:
 
     @property
     def timings(self) -> dict:
-        """{"passes": {pass: GPU ms}, "gpu_ms": total, "cpu_encode_ms": ms}."""
+        """{"passes": {pass: GPU ms}, "gpu_ms": total, "cpu_encode_ms": Python's ms to plan, upload and
+        encode the frame, "submit_ms": the driver's queue.submit call}."""
         if "timings" not in self._cache:
             t = self._targets
             passes = t.timer.read() if t is not None else {}
-            self._cache["timings"] = {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms}
+            self._cache["timings"] = {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms,
+                                     "submit_ms": self._submit_ms}
         return self._cache["timings"]
 
     # -- target recycling -----------------------------------------------------

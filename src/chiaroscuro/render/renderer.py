@@ -151,9 +151,13 @@ class Renderer:
         for stage in stages:
             stage.encode(ctx)
         targets.timer.resolve(encoder)
-        self.gpu.queue.submit([encoder.finish()])
-        cpu_ms = (time.perf_counter() - t0) * 1e3
-        frame = Frame(self, targets, scene, camera, recipe, cpu_ms, ctx)
+        commands = encoder.finish()
+        t1 = time.perf_counter()
+        self.gpu.queue.submit([commands])
+        # Python's share (planning, uploads, encoding) apart from the driver's submit, which on a
+        # software rasteriser may itself wait for or start GPU work.
+        cpu_ms, submit_ms = (t1 - t0) * 1e3, (time.perf_counter() - t1) * 1e3
+        frame = Frame(self, targets, scene, camera, recipe, (cpu_ms, submit_ms), ctx)
         targets.owner = weakref.ref(frame)
         return frame
 
