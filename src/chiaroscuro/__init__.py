@@ -14,6 +14,7 @@ from .scene import (
 )
 
 from . import techniques  # registers every technique's stages  # noqa: E402,F401
+from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 
 __version__ = "0.1.0"
 

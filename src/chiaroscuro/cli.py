@@ -53,6 +53,10 @@ def scene_for(source: str):
     path = Path(source)
     if not path.suffix and not path.exists():
         return demo_scene(source)  # raises the unknown-scene error listing the names
+    if path.suffix.lower() in (".csg", ".scad"):  # OpenSCAD models, drawn by image-space CSG
+        from .techniques.csg.openscad import scene_from_openscad
+
+        return scene_from_openscad(path)
     return load_scene(path)
 
 

@@ -49,6 +49,20 @@ class SceneObject:
         self._transform = _matrix(transform)
         self.name = name
         self.object_id = object_id
+        #: The CSG tree when this object is one (techniques/csg); `mesh` is then a box over its bounds.
+        self._csg = None
+
+    @property
+    def csg(self):
+        return self._csg
+
+    @csg.setter
+    def csg(self, node):
+        if not getattr(node, "is_csg_node", False):
+            raise InputError(f"an object's csg must be a CSG node (chiaroscuro.csg), got {type(node).__name__}")
+        self._csg = node
+        self.mesh = node.stand_in_mesh()
+        self._scene._touch(structure=True)
 
     @property
     def transform(self) -> np.ndarray:
@@ -113,9 +127,12 @@ class Scene:
         self._touch()
 
     def add(self, item, material: Material | None = None, transform=None, name: str | None = None):
-        """Add a Mesh (or anything with a `to_mesh()`, e.g. a trimesh) and return its SceneObject."""
+        """Add a Mesh (or anything with a `to_mesh()`, e.g. a trimesh, or a CSG node) and return its SceneObject."""
         mesh = item
-        if not isinstance(mesh, Mesh):
+        csg = item if getattr(item, "is_csg_node", False) else None
+        if csg is not None:
+            mesh = csg.stand_in_mesh()
+        elif not isinstance(mesh, Mesh):
             if hasattr(item, "vertices") and hasattr(item, "faces"):
                 mesh = Mesh.from_trimesh(item)
             else:
@@ -124,6 +141,7 @@ class Scene:
         if not isinstance(material, Material):
             raise InputError("material must be a chiaroscuro Material")
         obj = SceneObject(self, mesh, material, transform, name or getattr(mesh, "name", None) or f"object{len(self.objects)}", len(self.objects))
+        obj._csg = csg
         self.objects.append(obj)
         self._touch(structure=True)
         return obj
@@ -149,7 +167,7 @@ class Scene:
 
     @property
     def triangle_count(self) -> int:
-        return sum(len(o.mesh.faces) for o in self.objects)
+        return sum(o.csg.triangle_count if o.csg is not None else len(o.mesh.faces) for o in self.objects)
 
     def bounds(self) -> np.ndarray:
         """2×3 world-space bounding box of every object."""

@@ -1,0 +1,301 @@
+#!/usr/bin/env python
+"""chiaroscuro's image-space CSG side by side with OpenCSG (and with manifold3d booleans).
+
+    python benchmarks/peers/opencsg/run.py [--size 512] [--frames 20] [--models csg-spheres,csg-logo,csg-grid]
+                                           [--json FILE] [--save-dir DIR] [--no-manifold]
+
+1. Builds `ocsg_models` (setup.sh: apt packages + g++) unless it is there.
+2. Writes each model's primitives — the triangles chiaroscuro draws, in world space — to a file the
+   harness loads into display lists, so both libraries render identical geometry from the identical
+   view (gluPerspective(40, 1, 0.5, 20), gluLookAt(3, 2.5, 4.5)) at SIZE².
+3. Runs every OpenCSG algorithm setting (Goldfeather, SCS; with occlusion queries; with depth-complexity
+   sampling) and chiaroscuro's (goldfeather, scs), back to back, medians after 3 warm-up frames:
+   - OpenCSG "csg": OpenCSG::render() + glFinish(); "frame": that + the shading pass (depth `equal`);
+   - chiaroscuro "csg": GPU time of the CSG depth passes (timestamps); "frame": wall time of
+     renderer.render() until the GPU is done (depth, shading, the empty forward pass), no readback.
+   Ratios are chiaroscuro / OpenCSG's *best* setting for that model (target < 1.0).
+4. manifold3d: the Boolean computed as a mesh then rendered, against image-space CSG, for a first
+   frame of a new model and for an interactive edit (one subtracted primitive moved).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import struct
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parents[2]
+os.environ.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
+try:
+    import chiaroscuro as cs
+except ImportError:  # run from a checkout without installing
+    sys.path.insert(0, str(ROOT / "src"))
+    import chiaroscuro as cs
+
+from chiaroscuro.techniques.csg import stage  # noqa: E402
+
+BUILD = Path(os.environ.get("CHIAROSCURO_OPENCSG_BUILD", Path(tempfile.gettempdir()) / "chiaroscuro-opencsg"))
+
+
+def build_harness() -> Path | None:
+    exe = BUILD / "ocsg_models"
+    src = HERE / "ocsg_models.cpp"
+    if exe.is_file() and exe.stat().st_mtime >= src.stat().st_mtime:
+        return exe
+    run = subprocess.run(["bash", str(HERE / "setup.sh"), str(BUILD)], capture_output=True, text=True)
+    if run.returncode != 0 or not exe.is_file():
+        print(f"OpenCSG harness not built: {(run.stderr or run.stdout).strip()}", file=sys.stderr)
+        return None
+    return exe
+
+
+def export_model(scene, path: Path):
+    """The scene's single CSG product as the harness's primitive file (world-space render triangles)."""
+    obj = next(o for o in scene.objects if o.csg is not None)
+    nf = cs.csg.normalize(obj.csg)
+    if len(nf.products) != 1:
+        raise SystemExit(f"{scene.name}: OpenCSG renders one product per call; this model has {len(nf.products)}")
+    prod = nf.products[0]
+    items = [(i, 0) for i in prod.intersected] + [(i, 1) for i in prod.subtracted]
+    with open(path, "wb") as f:
+        f.write(b"OCSG" + struct.pack("<II", 1, len(items)))
+        for index, op in items:
+            p = nf.primitives[index]
+            m = obj.transform @ p.transform
+            r = p.mesh.render
+            pos = (r.positions @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+            nrm = (r.normals @ np.linalg.inv(m[:3, :3])).astype(np.float32)
+            idx = np.ascontiguousarray(r.indices, np.uint32)
+            f.write(struct.pack("<IIII", op, p.convexity, len(pos), len(idx)))
+            f.write(pos.tobytes() + nrm.tobytes() + idx.tobytes())
+    return len(items), sum(len(nf.primitives[i].mesh.faces) for i, _ in items)
+
+
+def run_opencsg(exe, size, frames, model_file, save_prefix=None) -> dict:
+    args = [str(exe), str(size), str(frames), str(model_file)] + ([save_prefix] if save_prefix else [])
+    env = {**os.environ, "EGL_PLATFORM": os.environ.get("EGL_PLATFORM", "surfaceless")}
+    out = subprocess.run(args, capture_output=True, text=True, timeout=900, env=env)
+    if out.returncode != 0:
+        raise RuntimeError(out.stderr.strip())
+    results = {}
+    for line in out.stdout.splitlines():
+        if line.startswith("RESULT "):
+            _, name, med, best, frame = line.split()
+            results[name] = {"csg_ms": float(med), "csg_min_ms": float(best), "frame_ms": float(frame)}
+    return results
+
+
+class _Sync:
+    """Waits until the GPU has finished everything submitted (a 16-byte buffer read)."""
+
+    def __init__(self, gpu):
+        import wgpu
+
+        self.gpu = gpu
+        self.buffer = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.COPY_SRC | wgpu.BufferUsage.COPY_DST)
+
+    def __call__(self):
+        self.gpu.queue.read_buffer(self.buffer)
+
+
+def run_chiaroscuro(renderer, scene, frames, algorithms=("scs", "goldfeather")) -> dict:
+    sync = _Sync(renderer.gpu)
+    out = {}
+    for algo in algorithms:
+        recipe = cs.Recipe(csg=algo)
+        for _ in range(3):
+            renderer.render(scene, scene.camera, recipe)
+        sync()
+        walls, csg_ms, gpu_ms = [], [], []
+        passes = ()
+        for _ in range(frames):
+            t0 = time.perf_counter()
+            frame = renderer.render(scene, scene.camera, recipe)
+            sync()
+            walls.append((time.perf_counter() - t0) * 1e3)
+            t = frame.timings
+            csg_ms.append(sum(v for k, v in t["passes"].items() if k.startswith("csg") and k != "csg shade"))
+            gpu_ms.append(t["gpu_ms"])
+            passes = frame.passes
+        out[algo] = {"csg_ms": statistics.median(csg_ms), "frame_ms": statistics.median(walls),
+                     "gpu_ms": statistics.median(gpu_ms), "passes": len(passes)}
+    return out
+
+
+def _manifold_mesh(node, world):
+    import manifold3d as m3d
+
+    def build(n):
+        if isinstance(n, cs.csg.Primitive):
+            m = world @ n.transform
+            v = n.mesh.vertices @ m[:3, :3].T + m[:3, 3]
+            return m3d.Manifold(m3d.Mesh(vert_properties=np.ascontiguousarray(v, np.float32),
+                                         tri_verts=np.ascontiguousarray(n.mesh.faces, np.uint32)))
+        parts = [build(c) for c in n.children]
+        acc = parts[0]
+        for p in parts[1:]:
+            acc = acc + p if isinstance(n, cs.csg.Union) else (acc ^ p if isinstance(n, cs.csg.Intersection) else acc - p)
+        return acc
+
+    out = build(node).to_mesh()
+    return cs.Mesh(np.asarray(out.vert_properties)[:, :3], np.asarray(out.tri_verts), name="boolean")
+
+
+def _moved(node):
+    """The same difference with its last subtracted primitive moved by 0.05 (the interactive edit)."""
+    kids = list(node.children)
+    kids[-1] = kids[-1].transformed(cs.math3d.translate((0.05, 0.03, 0.0)))
+    return cs.csg.Difference(*kids, name=node.name)
+
+
+def manifold_comparison(renderer, scene_name, repeats=5) -> dict:
+    """First frame of a new model and one interactive edit: manifold3d Boolean + render vs image-space CSG."""
+    sync = _Sync(renderer.gpu)
+    base = cs.demo_scene(scene_name)
+    obj = next(o for o in base.objects if o.csg is not None)
+    node, world, material = obj.csg, obj.transform, obj.material
+    recipe = cs.Recipe()
+
+    def fresh_scene():
+        s = cs.Scene(background=base.background, ambient=base.ambient)
+        for light in base.lights:
+            s.add_light(light)
+        return s
+
+    rows = {"manifold_first": [], "csg_first": [], "manifold_edit": [], "csg_edit": [], "manifold_boolean_only": []}
+    for _ in range(repeats):
+        # first frame of a new model (pipelines warm: the renderer drew every kind of pass before)
+        t0 = time.perf_counter()
+        mesh = _manifold_mesh(node, world)
+        rows["manifold_boolean_only"].append((time.perf_counter() - t0) * 1e3)
+        s = fresh_scene()
+        s.add(mesh, material=material)
+        renderer.render(s, base.camera, recipe)
+        sync()
+        rows["manifold_first"].append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        s2 = fresh_scene()
+        s2.add(node.transformed(np.eye(4)), material=material, transform=world)
+        renderer.render(s2, base.camera, recipe)
+        sync()
+        rows["csg_first"].append((time.perf_counter() - t0) * 1e3)
+        # interactive edit: move one subtracted primitive, draw the next frame
+        moved = _moved(node)
+        t0 = time.perf_counter()
+        mesh2 = _manifold_mesh(moved, world)
+        s.remove(s.objects[0])
+        s.add(mesh2, material=material)
+        renderer.render(s, base.camera, recipe)
+        sync()
+        rows["manifold_edit"].append((time.perf_counter() - t0) * 1e3)
+        t0 = time.perf_counter()
+        s2.objects[0].csg = moved
+        renderer.render(s2, base.camera, recipe)
+        sync()
+        rows["csg_edit"].append((time.perf_counter() - t0) * 1e3)
+    return {k: statistics.median(v) for k, v in rows.items()}
+
+
+def cold_first_frame(size, scene_name) -> float:
+    """First CSG frame in a fresh process (pipeline compilation included), measured in a subprocess."""
+    code = (
+        "import os,time,tempfile; os.environ.setdefault('XDG_RUNTIME_DIR', tempfile.gettempdir());"
+        "import chiaroscuro as cs, wgpu; r=cs.Renderer(%d,%d); s=cs.demo_scene(%r);"
+        "b=r.gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.COPY_SRC|wgpu.BufferUsage.COPY_DST);"
+        "t=time.perf_counter(); r.render(s, s.camera); r.gpu.queue.read_buffer(b); print((time.perf_counter()-t)*1e3)"
+    ) % (size, size, scene_name)
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "PYTHONPATH": str(ROOT / "src")})
+    try:
+        return float(out.stdout.strip().splitlines()[-1])
+    except (ValueError, IndexError):
+        return float("nan")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--size", type=int, default=512)
+    ap.add_argument("--frames", type=int, default=20)
+    ap.add_argument("--models", default="csg-spheres,csg-logo,csg-grid")
+    ap.add_argument("--json", help="write every figure to this file")
+    ap.add_argument("--save-dir", help="write OpenCSG's last frames (PPM) and chiaroscuro's (PNG) here")
+    ap.add_argument("--no-manifold", action="store_true", help="skip the manifold3d comparison")
+    args = ap.parse_args(argv)
+    exe = build_harness()
+    renderer = cs.Renderer(args.size, args.size)
+    report = {"size": args.size, "frames": args.frames, "adapter": renderer.gpu.adapter.summary, "models": {}}
+    save = Path(args.save_dir) if args.save_dir else None
+    if save:
+        save.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in args.models.split(","):
+            scene = cs.demo_scene(name)
+            model_file = Path(tmp) / f"{name}.bin"
+            count, tris = export_model(scene, model_file)
+            entry = {"primitives": count, "triangles": tris}
+            if exe is not None:
+                entry["opencsg"] = run_opencsg(exe, args.size, args.frames, model_file,
+                                               str(save / f"opencsg_{name}") if save else None)
+            entry["chiaroscuro"] = run_chiaroscuro(renderer, scene, args.frames)
+            if save:
+                renderer.render(scene, scene.camera, cs.Recipe()).image().save(save / f"chiaroscuro_{name}.png")
+            if not args.no_manifold:
+                entry["manifold3d"] = manifold_comparison(renderer, name)
+            report["models"][name] = entry
+            print(f"  measured {name}", file=sys.stderr, flush=True)
+    if not args.no_manifold:
+        report["cold_first_frame_ms"] = cold_first_frame(args.size, args.models.split(",")[0])
+    print(format_report(report))
+    if args.json:
+        Path(args.json).write_text(json.dumps(report, indent=2))
+        print(f"wrote {args.json}")
+    return 0
+
+
+def format_report(report) -> str:
+    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {report['adapter']}"]
+    lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'csg ms':>7} {'frame':>7} | "
+                 f"{'chiaroscuro':<12} {'csg ms':>7} {'frame':>7} | {'csg ratio':>9} {'frame ratio':>11}")
+    for name, e in report["models"].items():
+        ours = min(e["chiaroscuro"].items(), key=lambda kv: kv[1]["frame_ms"])
+        if "opencsg" in e:
+            best = min(e["opencsg"].items(), key=lambda kv: kv[1]["csg_ms"])
+            ocsg = f"{best[0]:<15} {best[1]['csg_ms']:>7.2f} {best[1]['frame_ms']:>7.2f}"
+            ratio = f"{ours[1]['csg_ms'] / best[1]['csg_ms']:>9.2f} {ours[1]['frame_ms'] / best[1]['frame_ms']:>11.2f}"
+        else:
+            ocsg, ratio = f"{'(not built)':<15} {'':>7} {'':>7}", ""
+        lines.append(f"{name:<12} {e['primitives']:>5} {e['triangles']:>6} | {ocsg} | "
+                     f"{ours[0]:<12} {ours[1]['csg_ms']:>7.2f} {ours[1]['frame_ms']:>7.2f} | {ratio}")
+    lines.append("")
+    lines.append("every setting (csg ms / frame ms):")
+    for name, e in report["models"].items():
+        parts = [f"{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e.get("opencsg", {}).items()]
+        parts += [f"chiaroscuro-{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e["chiaroscuro"].items()]
+        lines.append(f"  {name}: " + ", ".join(parts))
+    if any("manifold3d" in e for e in report["models"].values()):
+        lines.append("")
+        lines.append(f"{'model':<12} {'manifold first':>14} {'CSG first':>10} {'ratio':>6} | {'manifold edit':>13} "
+                     f"{'CSG edit':>9} {'ratio':>6} | {'boolean alone':>13}")
+        for name, e in report["models"].items():
+            m = e.get("manifold3d")
+            if m:
+                lines.append(f"{name:<12} {m['manifold_first']:>14.1f} {m['csg_first']:>10.1f} {m['csg_first'] / m['manifold_first']:>6.2f} | "
+                             f"{m['manifold_edit']:>13.1f} {m['csg_edit']:>9.1f} {m['csg_edit'] / m['manifold_edit']:>6.2f} | "
+                             f"{m['manifold_boolean_only']:>13.1f}")
+        if "cold_first_frame_ms" in report:
+            lines.append(f"(first CSG frame in a fresh process, pipeline compilation included: {report['cold_first_frame_ms']:.0f} ms)")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""Image-space CSG (TECHNIQUES.md §13): CSG trees drawn without computing the
+Boolean mesh — Goldfeather's normal form, the Goldfeather and SCS
+algorithms, OpenSCAD models.
+
+    import chiaroscuro as cs
+    part = cs.csg.box(2) - cs.csg.sphere(1.3)
+    scene.add(part, material=cs.Material(diffuse=(0.9, 0.7, 0.2)))
+    frame = cs.Renderer(512, 512).render(scene, camera, cs.Recipe(csg="scs"))
+
+`Recipe(csg=...)`: "goldfeather" (any closed primitives), "scs" (convex
+primitives only) or "auto" (SCS when every primitive is convex).
+"""
+
+from .tree import (  # noqa: F401
+    CsgNode, Difference, Intersection, Primitive, Union, box, cylinder, difference, intersection, polyhedron, solid,
+    sphere, union,
+)
+from .normalize import CsgNormalizationWarning, Normalized, Product, normalize  # noqa: F401
+from . import sequences  # noqa: F401
+from . import stage  # noqa: F401  (registers the stages)
+from .openscad import load_openscad, parse_csg  # noqa: F401
+from . import scenes  # noqa: F401  (registers demo scenes, techniques, cards and bench rows)
+
+__all__ = [
+    "CsgNode", "Primitive", "Union", "Intersection", "Difference", "box", "sphere", "cylinder", "polyhedron", "solid",
+    "union", "intersection", "difference", "normalize", "Normalized", "Product", "CsgNormalizationWarning",
+    "load_openscad", "parse_csg", "sequences",
+]

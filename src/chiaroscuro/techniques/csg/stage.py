@@ -1,0 +1,615 @@
+"""Image-space CSG in the frame: OpenCSG's rendering model on the stage mechanism.
+
+Stages (render/context.py):
+
+- "csg skip" (order 9, before any light-space pass): the CSG objects join
+  ctx.skip_objects, so built-in passes and shadow techniques that honour it
+  never draw their stand-in box;
+- "csg" (DEPTH): every product of every CSG object is rendered into a
+  scratch depth layer (SCS for convex products, Goldfeather otherwise) and
+  the layers are merged into the camera depth by a z-test (`fs_merge`,
+  depth `less`).  One SCS product into a fresh depth buffer is rendered
+  straight into it.  Afterwards the camera depth holds the CSG surfaces, so
+  ordinary objects drawn later (depth pre-pass, forward shading) composite
+  through the shared depth buffer;
+- "csg shade" (SHADE, before the forward pass): every primitive is drawn
+  again with depth `equal` — intersected solids by their front faces,
+  subtracted ones by their back faces (normals turned to the viewer) — with
+  its own material, lights and shadow visibility masks.
+
+Buffers: the camera depth gets the CSG depth (merged by `less`); its
+stencil is left cleared.  Frame.aov("normal" / "position" / "object_id")
+works through an AOV hook that repeats the depth stage into the AOV depth
+and shades with `fs_aov`; Frame.aov("csg_depth_complexity") counts the
+primitive faces under each pixel (the debug view).
+
+Per frame, screen boxes prune products (Goldfeather's geometric pruning,
+again in screen space) and pick the algorithm per product: a product whose
+primitives might hold the camera (a box crossing the near plane) goes to
+Goldfeather's general form, which classifies both faces of every primitive.
+"""
+
+from __future__ import annotations
+
+import weakref
+from dataclasses import dataclass, field
+
+import numpy as np
+import wgpu
+
+from ...errors import InputError
+from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
+from ...gpu.state import ADDITIVE, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
+from ...render import uniforms
+from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
+from ...render.scene_gpu import FRAME_LAYOUT, gpu_mesh
+from ... import math3d
+from .normalize import normalize
+
+BU = wgpu.BufferUsage
+SS = wgpu.ShaderStage
+TU = wgpu.TextureUsage
+
+SHADER = "techniques/csg/csg.wgsl"
+SCREEN_SHADER = "techniques/csg/screen.wgsl"
+PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),)
+LAYERS_LAYOUT = ((0, SS.FRAGMENT, "depth-texture", "2d-array"),)
+VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
+AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
+COUNT_FORMAT = "r32float"
+#: Scratch depth layers merged per merge pass.
+MERGE_LAYERS = 8
+#: Bias codes (csg.wgsl): none, towards the eye, away from the eye.
+BIAS_NONE, BIAS_TOWARD, BIAS_AWAY = 0, 1, 2
+#: Tie-break between coplanar faces of same-role primitives: (rank mod 3) × this, in NDC units (3 ulps near
+#: z = 1; two rasterisations of one plane differ by up to 2 ulps).  Stays below csg.wgsl's DEPTH_BIAS_NDC.
+TIE_NDC = 1.8e-7
+TIE_LEVELS = 3
+
+# -- pass states of the shared passes ------------------------------------------------
+#: z-test merge of product layers into the target depth: nearest wins (Goldfeather's product merge).
+MERGE = PassState(depth=Depth("less", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+#: Shading of intersected solids: only the surface the depth stage left (`equal`), front faces.
+SHADE_FRONT = PassState(depth=Depth("equal", write=False), cull=Cull.BACK)
+#: Shading of subtracted solids: their back faces (the inside of the cut), `equal`.
+SHADE_BACK = PassState(depth=Depth("equal", write=False), cull=Cull.FRONT)
+#: Depth-complexity view: every face of every primitive adds one, no depth test.
+COUNT_FACES = PassState(depth=None, cull=Cull.NONE, blend=ADDITIVE)
+#: Collapsed-viewport quad that sets depth where the stencil test passes (value = the viewport's depth).
+SET_DEPTH = PassState(depth=Depth("always", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+#: Quad that zeroes the stencil (depth untouched): restarting stencil references past 255.
+CLEAR_STENCIL = PassState(depth=Depth("always", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
+                          stencil=Stencil.both(StencilFace("always", "zero", "zero", "zero")))
+#: Reset to far where the stencil differs from the reference (Goldfeather parity / SCS count), stencil zeroed.
+RESET_NOT_EQUAL = PassState(depth=Depth("always", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE,
+                            stencil=Stencil.both(StencilFace("not-equal", "zero", "zero", "zero")))
+#: Reset to far where the stencil equals the reference (SCS clipping marks), stencil zeroed.
+RESET_EQUAL = PassState(depth=Depth("always", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE,
+                        stencil=Stencil.both(StencilFace("equal", "zero", "zero", "zero")))
+
+
+# --------------------------------------------------------------------------- per-scene tables
+
+
+@dataclass
+class CsgObject:
+    index: int  # into scene.objects
+    node: object
+    normalized: object
+    base: int  # first record of this object in the table
+    algorithm: str  # "scs" or "goldfeather" for recipe "auto"
+    all_convex: bool
+
+
+class SceneTables:
+    """Every CSG primitive of a scene as one record table + GPU meshes, rebuilt when the trees change."""
+
+    def __init__(self, gpu, scene):
+        self.gpu = gpu
+        self.scene = scene
+        self.key = None
+        self.version = -1
+        self.recipe_algorithm = None
+        #: SCS lens footprints by (view, pair of primitives and their placements): an edit recomputes only
+        #: the pairs of the primitives it moved.
+        self.footprints: dict = {}
+        self.buffer = None
+        self.objects: list[CsgObject] = []
+        self._normal_forms: dict = {}
+        self.plans: dict = {}
+
+    def sync(self, algorithm: str = "auto"):
+        scene = self.scene
+        key = tuple((i, id(o.csg)) for i, o in enumerate(scene.objects) if getattr(o, "csg", None) is not None)
+        if key != self.key:
+            forms = {}
+            objects, meshes, prims, owners = [], [], [], []
+            for i, _ in key:
+                node = scene.objects[i].csg
+                nf = self._normal_forms.get(id(node))
+                if nf is None or nf[0] is not node:
+                    nf = (node, normalize(node))
+                forms[id(node)] = nf
+                normalized = nf[1]
+                all_convex = all(p.convex for p in normalized.primitives)
+                objects.append(CsgObject(i, node, normalized, len(prims), "scs" if all_convex else "goldfeather", all_convex))
+                for p in normalized.primitives:
+                    prims.append(p)
+                    owners.append(i)
+                    meshes.append(gpu_mesh(self.gpu, p.mesh))
+            self._normal_forms = forms
+            self.objects, self.meshes, self.prims, self.owners = objects, meshes, prims, np.array(owners, np.int64)
+            self.convex = np.array([p.convex for p in prims], bool)
+            self.convexity = np.array([p.convexity for p in prims], np.int64)
+            self.local_corners = np.array([_corners(p.mesh.bounds) for p in prims]).reshape(-1, 8, 3)
+            size = max(1, len(prims)) * uniforms.OBJECT_DTYPE.itemsize
+            if self.buffer is None or self.buffer.size < size:
+                self.buffer = self.gpu.device.create_buffer(size=size, usage=BU.STORAGE | BU.COPY_DST, label="csg primitives")
+                self.group = self.gpu.device.create_bind_group(
+                    layout=bind_group_layout(self.gpu, PRIMITIVE_LAYOUT),
+                    entries=[{"binding": 0, "resource": {"buffer": self.buffer, "offset": 0, "size": self.buffer.size}}])
+            self.key = key
+            self.version = -1
+            self.plans.clear()
+        if scene.version != self.version or algorithm != self.recipe_algorithm:
+            self._write_records(algorithm)
+            self.version = scene.version
+            self.recipe_algorithm = algorithm
+            self.plans.clear()
+        return self
+
+    def _write_records(self, algorithm):
+        scene = self.scene
+        n = len(self.prims)
+        # Tie-break rank: the primitive's creation order within its object (not its place in the tree),
+        # so equivalent trees — (A ∪ B) ∩ C and (A ∩ C) ∪ (B ∩ C), any order of subtractions — match exactly.
+        tie = np.zeros(max(1, n))
+        for obj in self.objects:
+            algo = obj.algorithm if algorithm == "auto" else algorithm
+            prims = obj.normalized.primitives
+            rank = np.argsort(np.argsort([p.uid for p in prims]))
+            tie[obj.base:obj.base + len(prims)] = (-1.0 if algo == "scs" else 1.0) * (rank % TIE_LEVELS) * TIE_NDC
+        records = np.zeros(max(1, n), uniforms.OBJECT_DTYPE)
+        models = np.zeros((max(1, n), 4, 4))
+        for r, (p, owner) in enumerate(zip(self.prims, self.owners)):
+            obj = scene.objects[owner]
+            model = obj.transform @ p.transform
+            models[r] = model
+            m = p.material or obj.material
+            rec = records[r]
+            rec["model"] = uniforms.column_major(model)
+            nm = np.eye(4)
+            nm[:3, :3] = math3d.normal_matrix(model)
+            rec["normal_matrix"] = uniforms.column_major(nm)
+            rec["ambient"] = (*m.ambient, 0)
+            rec["diffuse"] = (*m.diffuse, 0.0)
+            rec["specular"] = (*m.specular, m.shininess)
+            rec["emissive"] = (*m.emissive, tie[r])
+            rec["ids"] = (obj.object_id, r, 0, 0)
+        self.models = models[:n]
+        world = np.einsum("rij,rkj->rki", self.models[:, :3, :3], self.local_corners) + self.models[:, None, :3, 3] if n else np.zeros((0, 8, 3))
+        self.world_corners = world
+        self.world_boxes = np.stack([world.min(axis=1), world.max(axis=1)], axis=1) if n else np.zeros((0, 2, 3))
+        # World vertices and a bounding sphere per primitive, for SCS's screen footprints and overlap tests.
+        self.world_points, self.spheres = [], np.zeros((n, 4))
+        for r, p in enumerate(self.prims):
+            w = p.mesh.vertices @ self.models[r, :3, :3].T + self.models[r, :3, 3]
+            self.world_points.append(w)
+            c = self.world_boxes[r].mean(axis=0)
+            self.spheres[r] = (*c, float(np.sqrt(((w - c) ** 2).sum(axis=1).max())))
+        self.gpu.queue.write_buffer(self.buffer, 0, records.tobytes())
+
+
+def _corners(bounds):
+    lo, hi = bounds
+    return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+
+
+_TABLES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def scene_tables(gpu, scene, algorithm: str = "auto") -> SceneTables:
+    per_gpu = _TABLES.setdefault(scene, {})
+    t = per_gpu.get(id(gpu))
+    if t is None:
+        t = per_gpu[id(gpu)] = SceneTables(gpu, scene)
+    return t.sync(algorithm)
+
+
+# --------------------------------------------------------------------------- per-frame plan
+
+
+@dataclass
+class ProductPlan:
+    algorithm: str  # "scs" | "goldfeather"
+    intersected: list
+    subtracted: list
+    rect: tuple  # x0, y0, x1, y1 (pixels, x1/y1 exclusive)
+    general: bool = False  # Goldfeather's camera-inside form: both faces of every primitive are candidates
+    detail: dict = field(default_factory=dict)
+
+
+@dataclass
+class FramePlan:
+    products: list
+    shade_draws: list  # (record, side "front"/"back", bias)
+    rects: np.ndarray
+    width: int
+    height: int
+    #: The SCS sequences were shortened by sampling (scs.sample_sequence).
+    sampled: bool = False
+
+    @property
+    def union_rect(self):
+        return _union([p.rect for p in self.products])
+
+
+def _union(rects):
+    if not rects:
+        return None
+    r = np.array(rects)
+    return (int(r[:, 0].min()), int(r[:, 1].min()), int(r[:, 2].max()), int(r[:, 3].max()))
+
+
+def _overlaps(a, b) -> bool:
+    return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
+
+
+def _intersect(a, b):
+    r = (max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3]))
+    return r if r[0] < r[2] and r[1] < r[3] else None
+
+
+def screen_boxes(tables: SceneTables, camera, width, height):
+    """Per primitive: pixel rectangle, whether its box crosses the near plane (may hold the camera),
+    whether it is invisible, and whether it crosses a finite far plane (its far faces are clipped)."""
+    n = len(tables.prims)
+    vp = camera.view_projection(width, height)
+    corners = np.concatenate([tables.world_corners, np.ones((n, 8, 1))], axis=2)
+    clip = corners @ vp.T
+    z, w = clip[..., 2], clip[..., 3]
+    near = (z < 0).any(axis=1)
+    behind = (z < 0).all(axis=1) | (z > w).all(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[..., :2] / w[..., None]
+    px = (ndc[..., 0] + 1) * 0.5 * width
+    py = (1 - ndc[..., 1]) * 0.5 * height
+    rects = np.zeros((n, 4), np.int64)
+    rects[:, 0] = np.floor(px.min(axis=1)) - 1
+    rects[:, 1] = np.floor(py.min(axis=1)) - 1
+    rects[:, 2] = np.ceil(px.max(axis=1)) + 2
+    rects[:, 3] = np.ceil(py.max(axis=1)) + 2
+    rects[near] = (0, 0, width, height)
+    rects[:, [0, 2]] = np.clip(rects[:, [0, 2]], 0, width)
+    rects[:, [1, 3]] = np.clip(rects[:, [1, 3]], 0, height)
+    empty = (rects[:, 0] >= rects[:, 2]) | (rects[:, 1] >= rects[:, 3]) | behind
+    far = (z > w).any(axis=1)
+    return rects, near, empty, far
+
+
+def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampler=None) -> FramePlan:
+    """The frame's products, algorithms, candidates and sequences (cached per view and scene version).
+
+    `sampler(product)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
+    GPU (scs.sample_sequence) — the second time a plan is used, so frames that are drawn once (an edit, a
+    moving camera) never pay for the sampling and still views get the short sequence from then on."""
+    key = (camera.view_projection(width, height).tobytes(), width, height, algorithm)
+    plan = tables.plans.get(key)
+    if plan is not None:
+        if sampler is not None and not plan.sampled:
+            plan.sampled = True
+            for p in plan.products:
+                if p.algorithm == "scs":
+                    sampler(p)
+        return plan
+    from . import goldfeather, scs
+
+    rects, near, empty, far = screen_boxes(tables, camera, width, height)
+    products = []
+    for obj in tables.objects:
+        algo = obj.algorithm if algorithm == "auto" else algorithm
+        for prod in obj.normalized.products:
+            ints = [obj.base + i for i in prod.intersected]
+            if any(empty[i] for i in ints):
+                continue
+            rect = tuple(int(v) for v in rects[ints[0]])
+            for i in ints[1:]:
+                rect = _intersect(rect, tuple(int(v) for v in rects[i]))
+                if rect is None:
+                    break
+            if rect is None:
+                continue
+            subs = [obj.base + s for s in prod.subtracted if not empty[obj.base + s] and _overlaps(rects[obj.base + s], rect)]
+            general = bool(near[ints].any() or (len(subs) and near[subs].any()))
+            clipped_far = bool(far[ints].any() or (len(subs) and far[subs].any()))
+            use = "goldfeather" if (algo == "goldfeather" or general or clipped_far) else "scs"
+            p = ProductPlan(use, ints, subs, rect, general)
+            p.detail["far"] = {r for r in ints + subs if far[r] and not near[r]}
+            if use == "scs":
+                scs.plan_product(p, tables, rects, camera, width, height)
+            else:
+                goldfeather.plan_product(p, tables, rects)
+            products.append(p)
+    shade = set()
+    for p in products:
+        for i in p.intersected:
+            shade.add((i, "front", BIAS_NONE))
+            if p.general:
+                shade.add((i, "back", BIAS_NONE))
+        for s in p.subtracted:
+            shade.add((s, "back", BIAS_AWAY))
+            if p.general:
+                shade.add((s, "front", BIAS_TOWARD))
+    plan = FramePlan(products, sorted(shade, key=lambda d: (d[1], d[0], d[2])), rects, width, height)
+    if len(tables.plans) > 8:
+        tables.plans.clear()
+    tables.plans[key] = plan
+    return plan
+
+
+# --------------------------------------------------------------------------- encoding helpers
+
+
+class PassWriter:
+    """Draws into one render pass: primitives through vs_csg, full-screen quads through vs_screen."""
+
+    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=(), extra_groups=()):
+        self.gpu, self.rp, self.tables = gpu, rp, tables
+        self.width, self.height = width, height
+        self.color_formats = tuple(color_formats)
+        self.depth_format = gpu.depth_stencil_format
+        self.layouts = (FRAME_LAYOUT, PRIMITIVE_LAYOUT) + tuple(layout for layout, _ in extra_groups)
+        self._pipeline = None
+        self._mesh = None
+        self._ref = None
+        rp.set_bind_group(0, frame_group)
+        rp.set_bind_group(1, tables.group)
+        for g, (_, group) in enumerate(extra_groups, start=2):
+            rp.set_bind_group(g, group)
+
+    def _set(self, pipeline):
+        if pipeline is not self._pipeline:
+            self.rp.set_pipeline(pipeline)
+            self._pipeline = pipeline
+
+    def use(self, state: PassState, fragment=None, constants=()):
+        self._set(render_pipeline(self.gpu, SHADER, state, self.color_formats, self.depth_format, self.layouts,
+                                  vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg", fragment_entry=fragment,
+                                  constants=constants))
+
+    def draw(self, record: int, bias: int = BIAS_NONE):
+        mesh = self.tables.meshes[record]
+        if mesh is not self._mesh:
+            self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
+            self.rp.set_index_buffer(mesh.index_buffer, "uint32")
+            self._mesh = mesh
+        self.rp.draw_indexed(mesh.index_count, 1, 0, 0, 4 * record + bias)
+
+    def ref(self, value: int):
+        if value != self._ref:
+            self.rp.set_stencil_reference(int(value))
+            self._ref = value
+
+    def scissor(self, rect):
+        x0, y0, x1, y1 = rect
+        self.rp.set_scissor_rect(x0, y0, x1 - x0, y1 - y0)
+
+    def screen(self, state: PassState, depth: float | None = None):
+        """One full-screen triangle (clipped by the scissor); `depth` collapses the viewport to that value."""
+        self._set(render_pipeline(self.gpu, SCREEN_SHADER, state, self.color_formats, self.depth_format, self.layouts,
+                                  vertex_layouts=(), vertex_entry="vs_screen", fragment_entry=None))
+        if depth is not None:
+            self.rp.set_viewport(0, 0, self.width, self.height, depth, depth)
+        self.rp.draw(3)
+        if depth is not None:
+            self.rp.set_viewport(0, 0, self.width, self.height, 0.0, 1.0)
+
+
+def _depth_attachment(view, clear: bool, clear_stencil: bool = True) -> dict:
+    return {"view": view, "depth_load_op": "clear" if clear else "load", "depth_store_op": "store", "depth_clear_value": 1.0,
+            "stencil_load_op": "clear" if (clear or clear_stencil) else "load", "stencil_store_op": "store",
+            "stencil_clear_value": 0}
+
+
+class Scratch:
+    """MERGE_LAYERS depth-stencil layers for the products, and the bind group the merge samples them by."""
+
+    def __init__(self, gpu, width, height):
+        self.texture = gpu.device.create_texture(
+            label="csg product layers", size=(width, height, MERGE_LAYERS), format=gpu.depth_stencil_format,
+            usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING)
+        self.layer_views = [self.texture.create_view(dimension="2d", base_array_layer=i, array_layer_count=1)
+                            for i in range(MERGE_LAYERS)]
+        fmt = "depth32float" if gpu.depth_stencil_format.startswith("depth32") else "depth24plus"
+        self.sample_view = self.texture.create_view(format=fmt, aspect="depth-only", dimension="2d-array")
+        self.group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, LAYERS_LAYOUT),
+                                                  entries=[{"binding": 0, "resource": self.sample_view}])
+
+
+_SCRATCH: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def scratch_for(renderer) -> Scratch:
+    s = _SCRATCH.get(renderer)
+    if s is None:
+        s = _SCRATCH[renderer] = Scratch(renderer.gpu, renderer.width, renderer.height)
+    return s
+
+
+def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scratch, target):
+    """Record the CSG depth of `plan` into the target depth.
+
+    begin(name, depth_attachment) opens a render pass; `target()` returns the
+    target's depth attachment dict (its load op says whether it is still
+    fresh this frame).  One SCS product into a fresh target is drawn straight
+    into it; everything else goes through scratch layers and the merge.
+    """
+    from . import goldfeather, scs
+
+    w, h = plan.width, plan.height
+    if not plan.products:
+        return
+    first = target()
+    if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
+        rp = begin("csg scs", first)
+        writer = PassWriter(gpu, rp, tables, frame_group, w, h)
+        scs.encode_product(writer, plan.products[0])
+        rp.end()
+        return
+    pending: list = []
+    spare = [first]  # the attachment already asked for is used by the first merge
+
+    def merge():
+        if not pending:
+            return
+        rp = begin("csg merge", spare.pop() if spare else target())
+        pipeline = render_pipeline(gpu, SCREEN_SHADER, MERGE, (), gpu.depth_stencil_format, (LAYERS_LAYOUT,),
+                                   vertex_layouts=(), vertex_entry="vs_screen", fragment_entry="fs_merge")
+        rp.set_pipeline(pipeline)
+        rp.set_bind_group(0, scratch.group)
+        x0, y0, x1, y1 = _union(pending)
+        rp.set_scissor_rect(x0, y0, x1 - x0, y1 - y0)
+        rp.draw(3, 1, 0, len(pending))
+        rp.end()
+        pending.clear()
+
+    for product in plan.products:
+        module = scs if product.algorithm == "scs" else goldfeather
+        for job in module.scratch_jobs(product):
+            rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
+            writer = PassWriter(gpu, rp, tables, frame_group, w, h)
+            job(writer)
+            rp.end()
+            pending.append(product.rect)
+            if len(pending) == MERGE_LAYERS:
+                merge()
+    merge()
+
+
+def encode_shading(gpu, rp, tables, frame_group, plan: FramePlan, color_formats, fragment, constants=(), extra_groups=()):
+    """Re-draw every primitive with depth `equal`: its own material, the normal facing the viewer."""
+    writer = PassWriter(gpu, rp, tables, frame_group, plan.width, plan.height, color_formats, extra_groups)
+    for record, side, bias in plan.shade_draws:
+        writer.use(SHADE_FRONT if side == "front" else SHADE_BACK, fragment, constants)
+        writer.draw(record, bias)
+
+
+# --------------------------------------------------------------------------- the stages
+
+
+def _csg_indices(scene):
+    return [i for i, o in enumerate(scene.objects) if getattr(o, "csg", None) is not None]
+
+
+def check_recipe(recipe, scene):
+    """csg="scs" needs convex primitives: say which primitive is not."""
+    if recipe.csg != "scs":
+        return
+    for i in _csg_indices(scene):
+        node = scene.objects[i].csg
+        for p in node.primitives:
+            if not p.convex:
+                raise InputError(
+                    f"csg='scs' needs convex primitives, but {p.label} in object {scene.objects[i].name!r} is not convex "
+                    f"(convexity {p.convexity}); use csg='goldfeather' or csg='auto'")
+
+
+def _mask_group(ctx):
+    from ...render.renderer import _no_masks
+
+    if ctx.shadowed_lights:
+        return ctx.targets.masks.group
+    return _no_masks(ctx.gpu).group
+
+
+def _stage_skip(ctx):
+    ctx.skip_objects.update(_csg_indices(ctx.scene))
+
+
+def _stage_depth(ctx, shared):
+    tables = scene_tables(ctx.gpu, ctx.scene, ctx.recipe.csg)
+    scratch = scratch_for(ctx.renderer)
+    from . import scs
+
+    def sampler(product):
+        scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
+                            ctx.width, ctx.height)
+
+    plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
+    shared["plan"] = plan
+    encode_depth(ctx.gpu, lambda name, att: ctx.begin_render_pass(name, color=False, depth_stencil_attachment=att),
+                 tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment)
+    renderer, scene, camera = ctx.renderer, ctx.scene, ctx.camera
+    algorithm = ctx.recipe.csg
+    ctx.aov_hooks.append(_aov_hook(tables, plan, scene, camera, algorithm))
+    ctx.extra_aovs["csg_depth_complexity"] = lambda: depth_complexity(renderer, scene, camera, algorithm)
+
+
+def _stage_shade(ctx, shared):
+    plan = shared.get("plan")
+    if plan is None or not plan.shade_draws:
+        return
+    tables = scene_tables(ctx.gpu, ctx.scene, ctx.recipe.csg)
+    rp = ctx.begin_render_pass("csg shade")
+    if ctx.recipe.shading == "unlit":
+        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu.frame_group, plan, (ctx.targets.color_format,), "fs_unlit")
+    else:
+        constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights))
+        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu.frame_group, plan, (ctx.targets.color_format,), "fs_shade",
+                       constants, ((VISIBILITY_LAYOUT, _mask_group(ctx)),))
+    rp.end()
+
+
+def _aov_hook(tables, plan, scene, camera, algorithm):
+    def hook(renderer, encoder, color_views, depth_view):
+        gpu = renderer.gpu
+        tables.sync(algorithm)
+        sg = renderer.scene_gpu(scene)
+
+        def begin(name, att):
+            return encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=att)
+
+        encode_depth(gpu, begin, tables, sg.frame_group, plan, scratch_for(renderer),
+                     lambda: _depth_attachment(depth_view, False))
+        rp = encoder.begin_render_pass(
+            color_attachments=[{"view": v, "load_op": "load", "store_op": "store"} for v in color_views],
+            depth_stencil_attachment=_depth_attachment(depth_view, False, clear_stencil=False))
+        encode_shading(gpu, rp, tables, sg.frame_group, plan, AOV_FORMATS, "fs_aov")
+        rp.end()
+
+    return hook
+
+
+def depth_complexity(renderer, scene, camera, algorithm: str = "auto") -> np.ndarray:
+    """H×W float32: how many faces of CSG primitives lie under each pixel (the depth-complexity debug view)."""
+    from ...gpu.targets import color_texture
+
+    gpu = renderer.gpu
+    tables = scene_tables(gpu, scene, algorithm)
+    sg = renderer.scene_gpu(scene)
+    sg.sync()
+    sg.write_frame(camera, renderer.width, renderer.height)
+    target = color_texture(gpu, renderer.width, renderer.height, COUNT_FORMAT, "csg depth complexity")
+    encoder = gpu.device.create_command_encoder(label="csg depth complexity")
+    rp = encoder.begin_render_pass(color_attachments=[{"view": target.create_view(), "load_op": "clear", "store_op": "store",
+                                                       "clear_value": (0, 0, 0, 0)}])
+    writer = PassWriter(gpu, rp, tables, sg.frame_group, renderer.width, renderer.height, (COUNT_FORMAT,))
+    writer.depth_format = None
+    for record in range(len(tables.prims)):
+        writer.use(COUNT_FACES, "fs_count")
+        writer.draw(record)
+    rp.end()
+    gpu.queue.submit([encoder.finish()])
+    return renderer._readback.texture(target)[..., 0].copy()
+
+
+def _provider(recipe, scene):
+    if not _csg_indices(scene):
+        return []
+    check_recipe(recipe, scene)
+    shared: dict = {}  # this frame's plan, from the depth stage to the shading stage
+    return [Stage("csg skip", LIGHT_SPACE - 1, _stage_skip), Stage("csg", DEPTH, lambda ctx: _stage_depth(ctx, shared)),
+            Stage("csg shade", SHADE, lambda ctx: _stage_shade(ctx, shared))]
+
+
+register_stage_provider(_provider)

@@ -1,0 +1,408 @@
+"""Image-space CSG (Goldfeather, SCS) against the exact Boolean mesh (manifold3d) ray cast with embree.
+
+Tolerance (TECHNIQUES.md §13, issue 4): outside one-pixel bands around every
+primitive's silhouette (computed from the ORACLE's ray casts of each
+primitive alone), coverage equal and eye depth within 1e-4 relative on
+≥ 99.5 % of pixels.  Run with ``pytest -s`` to see the measured figures.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro.errors import InputError
+
+from .oracle import cast_depth, compare, exact_depth
+
+W, H = 112, 96
+FOV = 40.0
+EYE, TARGET = (3.2, 2.4, 4.4), (0.0, 0.0, 0.0)
+RECIPES = {algo: cs.Recipe(csg=algo, color_format="rgba32float") for algo in ("scs", "goldfeather", "auto")}
+
+
+def _rot(axis, deg):
+    return cs.math3d.rotate(axis, deg)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+def _camera(eye=EYE, target=TARGET, near=0.5):
+    return cs.Camera.look_at(eye, target, fov_y=FOV, near=near, far=None)
+
+
+def _scene(*nodes, materials=None):
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0.2, 0.2, 0.2))
+    for k, node in enumerate(nodes):
+        scene.add(node, material=(materials or {}).get(k) or cs.Material(diffuse=(0.8, 0.6, 0.3)))
+    scene.add_light(cs.DirectionalLight(direction=(-1, -2, -1.5)))
+    return scene
+
+
+def _render(renderer, node, algo, eye=EYE, target=TARGET, near=0.5):
+    return renderer.render(_scene(node), _camera(eye, target, near), RECIPES[algo])
+
+
+def _check(renderer, node, algo, label, eye=EYE, target=TARGET, near=0.5, need=0.995):
+    frame = _render(renderer, node, algo, eye, target, near)
+    ref, band = exact_depth(node, eye, target, FOV, W, H, near=near)
+    r = compare(frame.depth, ref, band)
+    print(f"{label:>28} {algo:>11}: agree {r['agree']:.4%} coverage {r['coverage_equal']:.4%} "
+          f"max rel {r['max_rel']:.2e} (99.9% {r['p999_rel']:.2e}), {r['covered']} covered px, passes {len(frame.passes)}")
+    assert r["agree"] >= need, r
+    return frame, ref, r
+
+
+# --------------------------------------------------------------------------- random trees
+
+
+def _random_primitive(rng, convex_only):
+    kind = rng.choice(["box", "sphere", "cylinder", "cone"] + ([] if convex_only else ["torus"]))
+    m = cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.7, 0.7, 3)),
+                          _rot(rng.normal(size=3) + 1e-3, rng.uniform(0, 360)))
+    if kind == "box":
+        p = cs.csg.box(tuple(rng.uniform(0.5, 1.5, 3)))
+    elif kind == "sphere":
+        p = cs.csg.sphere(rng.uniform(0.4, 0.9), 24)
+    elif kind == "cylinder":
+        p = cs.csg.cylinder(rng.uniform(0.8, 1.8), rng.uniform(0.2, 0.6), segments=20)
+    elif kind == "cone":
+        p = cs.csg.cylinder(rng.uniform(0.8, 1.6), rng.uniform(0.3, 0.7), rng.uniform(0.0, 0.3), segments=20)
+    else:
+        p = cs.csg.solid(cs.Mesh.torus(rng.uniform(0.5, 0.7), rng.uniform(0.15, 0.25), 32, 16, name="torus"))
+    return p.transformed(m)
+
+
+def _random_tree(rng, n, convex_only):
+    nodes = [_random_primitive(rng, convex_only) for _ in range(n)]
+    ops = ["|", "&", "-"]
+    while len(nodes) > 1:
+        i = rng.integers(len(nodes) - 1)
+        a, b = nodes[i], nodes[i + 1]
+        op = ops[rng.integers(3)]
+        nodes[i:i + 2] = [a | b if op == "|" else (a & b if op == "&" else a - b)]
+    return nodes[0]
+
+
+@pytest.mark.parametrize("seed,n", [(1, 2), (2, 3), (3, 5), (4, 7), (5, 10)])
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_random_trees_match_the_exact_boolean(renderer, seed, n, algo):
+    rng = np.random.default_rng(seed)
+    # All three operators appear in every tree of 3+ primitives (re-draw until they do).
+    for _ in range(50):
+        tree = _random_tree(rng, n, convex_only=(algo == "scs") or seed % 2 == 1)
+        ops = {type(x).__name__ for x in _walk(tree)}
+        if n < 3 or {"Union", "Intersection", "Difference"} <= ops:
+            break
+    _check(renderer, tree, algo, f"seed {seed}, {n} primitives")
+
+
+def _walk(node):
+    yield node
+    for c in getattr(node, "children", ()):
+        yield from _walk(c)
+
+
+def test_non_convex_primitives_goldfeather_layers(renderer):
+    """A torus (convexity 2, computed) subtracted and intersected: Goldfeather peels it into 2 layers."""
+    torus = cs.csg.solid(cs.Mesh.torus(0.7, 0.28, 48, 24, name="torus"))
+    assert not torus.convex and torus.convexity == 2
+    tree = (cs.csg.box(1.6) - torus.transformed(_rot((1, 0, 0), 70))) | (cs.csg.sphere(0.8, 32) & torus)
+    _check(renderer, tree, "goldfeather", "box - torus | sphere & torus")
+    frame = _render(renderer, tree, "auto")
+    assert "csg goldfeather" in frame.passes and "csg scs" not in frame.passes
+
+
+# --------------------------------------------------------------------------- invariants
+
+
+def _twin(p):
+    """The same solid as a distinct primitive (so normalisation cannot simplify it away)."""
+    return cs.csg.Primitive(p.mesh, p.transform)
+
+
+A = cs.csg.box((1.6, 1.2, 1.0)).transformed(_rot((0.3, 1, 0.2), 25))
+B = cs.csg.sphere(0.8, 32).transformed(cs.math3d.translate((0.5, 0.3, 0.2)))
+C = cs.csg.cylinder(2.0, 0.45, segments=24).transformed(_rot((1, 0, 0), 60))
+D = cs.csg.sphere(0.5, 24).transformed(cs.math3d.translate((-0.5, 0.2, 0.5)))
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_a_minus_a_is_empty(renderer, algo):
+    frame = _render(renderer, A - _twin(A), algo)
+    assert not frame.coverage.any(), f"{int(frame.coverage.sum())} pixels drawn"
+    assert not _render(renderer, A - A, algo).coverage.any()
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_a_and_a_is_a_bit_identical(renderer, algo):
+    alone = _render(renderer, A, algo).depth_ndc.copy()
+    both = _render(renderer, A & _twin(A), algo).depth_ndc
+    assert np.array_equal(alone, both), f"{int((alone != both).sum())} pixels differ"
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_distributive_law(renderer, algo):
+    left = _render(renderer, (A | B) & C, algo).depth_ndc.copy()
+    right = _render(renderer, (A & C) | (B & C), algo).depth_ndc
+    assert np.array_equal(left, right), f"{int((left != right).sum())} pixels differ"
+    _check(renderer, (A | B) & C, algo, "(A | B) & C")
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_order_of_subtracted_primitives_does_not_matter(renderer, algo):
+    s = [cs.csg.sphere(0.45, 20).transformed(cs.math3d.translate(p)) for p in
+         [(0.5, 0.5, 0.5), (0.2, 0.6, 0.6), (-0.1, 0.5, 0.7), (0.5, -0.2, 0.6), (0.6, 0.3, 0.1)]]
+    body = cs.csg.box(1.6)
+    reference = _render(renderer, cs.csg.Difference(body, *s), algo).depth_ndc.copy()
+    for order in ([4, 3, 2, 1, 0], [2, 0, 4, 1, 3]):
+        other = _render(renderer, cs.csg.Difference(body, *[s[i] for i in order]), algo).depth_ndc
+        assert np.array_equal(reference, other), f"order {order}: {int((reference != other).sum())} pixels differ"
+    _check(renderer, cs.csg.Difference(body, *s), algo, "box - 5 overlapping spheres")
+
+
+# --------------------------------------------------------------------------- where OpenSCAD's preview fails
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_coplanar_faces_are_cut_cleanly(renderer, algo):
+    """A pocket flush with the top face, a slot through the whole box, a union with a shared face plane."""
+    body = cs.csg.box((2.0, 1.0, 1.6))
+    pocket = cs.csg.box((0.8, 0.4, 0.6)).transformed(cs.math3d.translate((-0.4, 0.3, 0.2)))  # top at y = 0.5
+    slot = cs.csg.box((0.3, 1.0, 1.6)).transformed(cs.math3d.translate((0.55, 0.0, 0.0)))  # flush on 4 faces
+    side = cs.csg.box((1.0, 1.0, 0.8)).transformed(cs.math3d.translate((1.0, 0.0, 0.4)))  # top/bottom coplanar
+    tree = (body - pocket - slot) | side
+    _check(renderer, tree, algo, "flush pocket, slot, union")
+    # No speckle: the union's shared top plane takes one primitive's colour on either side of a sub-pixel shift.
+    mats = [cs.Material(diffuse=(1, 0, 0)), cs.Material(diffuse=(0, 0, 1))]
+    tree2 = body.with_material(mats[0]) | side.with_material(mats[1])
+    for jitter in ((0.0, 0.0), (0.3, 0.2), (-0.25, 0.4)):
+        cam = _camera(eye=(1.5, 3.5, 3.0), target=(0.5, 0.0, 0.0)).with_jitter(*jitter)
+        frame = renderer.render(_scene(tree2), cam, RECIPES[algo].with_(shading="unlit"))
+        c = frame.color[..., :3]
+        red, blue = c[..., 0] > 0.5, c[..., 2] > 0.5
+        # Both colours drawn, no pixel mixing, and the coplanar strip (x in 0.5..1, top) is one colour:
+        assert red.any() and blue.any() and not (red & blue).any()
+        strip = _top_strip_mask(cam)
+        colours = {int(v) for v in (red[strip] * 1 + blue[strip] * 2)}
+        assert len(colours - {0}) == 1, f"jitter {jitter}: the shared face shows {colours}"
+
+
+def _top_strip_mask(camera):
+    """Pixels whose ray hits the plane y = 0.5 inside x in [0.55, 0.95], z in [0.05, 0.75] (the shared top face)."""
+    from oracles import raycast as rc
+
+    eye = camera.eye
+    target = eye + camera.forward
+    o, d, _ = rc.perspective_rays(eye, target, (0, 1, 0), FOV, W, H)
+    t = (0.5 - o[..., 1]) / d[..., 1]
+    p = o + t[..., None] * d
+    return (t > 0) & (p[..., 0] > 0.6) & (p[..., 0] < 0.9) & (p[..., 2] > 0.1) & (p[..., 2] < 0.7)
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_camera_inside_a_subtracted_solid(renderer, algo):
+    """The eye sits in a spherical hole of a slab: the picture is the hole's inside, as the exact mesh shows it."""
+    slab = cs.csg.box((6.0, 6.0, 6.0))
+    hole = cs.csg.sphere(1.5, 48)
+    tree = slab - hole - cs.csg.cylinder(8.0, 0.4, segments=24).transformed(_rot((0, 1, 0), 90))
+    _check(renderer, tree, algo, "eye inside a subtracted sphere", eye=(0.3, 0.2, 0.6), target=(-1, -0.2, -2.0), near=0.2)
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_camera_inside_an_intersected_solid(renderer, algo):
+    """The eye inside the product (a box ∩ sphere − cylinder): the first surface beyond the near plane."""
+    tree = (cs.csg.box(3.0) & cs.csg.sphere(1.9, 48)) - cs.csg.cylinder(4.0, 0.5, segments=24).transformed(
+        cs.math3d.translate((0.6, 0, 0)))
+    _check(renderer, tree, algo, "eye inside the product", eye=(-0.5, 0.3, 0.4), target=(0.8, -0.1, -1.5), near=0.1)
+
+
+def test_more_than_255_primitives_in_one_product(renderer):
+    """SCS: a tunnel of 40 overlapping spheres along the view ray (a chain of 40 subtractions: a
+    1 524-step sequence, stencil references wrap at 255 six times) and 260 intersected boxes (counts in
+    chunks); Goldfeather: the same 260 boxes, each candidate classified against 260 primitives (two chunks)."""
+    eye, target = np.array(EYE), np.array(TARGET)
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    start = target - 1.9 * axis + np.array([0.15, 0.1, 0.0])
+    # Listed far to near: the worst order for the sequence, so even the sampled sequence stays long.
+    tunnel = [cs.csg.sphere(0.22, 12).transformed(cs.math3d.translate(start + 0.1 * k * axis)) for k in range(40)][::-1]
+    drilled = cs.csg.Difference(cs.csg.box(1.6), *tunnel)
+    frame, ref, _ = _check(renderer, drilled, "scs", "box - 40-sphere tunnel")
+    assert np.isfinite(ref).sum() > 1000 and (~np.isfinite(ref)[40:56, 48:64]).any()  # the tunnel goes through
+    steps = _last_plan(renderer, frame).products[0].detail["sequence"]
+    assert len(steps) > 254, len(steps)  # the stencil references wrapped
+    facets = [cs.csg.box((1.0, 3.0, 3.0)).transformed(_rot((0, 1, 0), 360.0 * k / 260) @ cs.math3d.translate((0.3, 0, 0)))
+              for k in range(260)]
+    rounded = cs.csg.Intersection(*facets) - cs.csg.sphere(0.5, 16).transformed(cs.math3d.translate((0.3, 1.0, 0.5)))
+    for algo in ("scs", "goldfeather"):
+        _, ref, r = _check(renderer, rounded, algo, "260 intersected boxes")
+        assert r["covered"] > 300
+
+
+def test_scs_refuses_a_non_convex_primitive(renderer):
+    torus = cs.csg.solid(cs.Mesh.torus(0.7, 0.25, 32, 16, name="donut"))
+    with pytest.raises(InputError, match=r"csg='scs' needs convex primitives.*'donut' in object 'csg difference'.*convexity [2-4].*goldfeather"):
+        renderer.render(_scene(cs.csg.box(1.5) - torus), _camera(), RECIPES["scs"])
+
+
+# --------------------------------------------------------------------------- materials, AOVs, composition
+
+
+def test_each_primitive_shades_with_its_own_material_and_normal(renderer):
+    """Box − sphere cavity − tube, seen down the tube: each visible face has its own primitive's colour."""
+    from oracles import raycast as rc
+
+    red, green, blue = (cs.Material(diffuse=c) for c in ((1, 0, 0), (0, 1, 0), (0, 0, 1)))
+    body = cs.csg.box(1.6, material=red)
+    hole = cs.csg.sphere(0.75, 48, material=green)  # a cavity, seen through the tube
+    tube = cs.csg.cylinder(2.4, 0.5, segments=32, material=blue).transformed(_rot((1, 0, 0), 90))  # along y
+    tree = body - hole - tube
+    eye = (0.9, 2.6, 1.2)
+    ref, band = exact_depth(tree, eye, TARGET, FOV, W, H, near=0.5)
+    # Which surface the oracle sees: the box (|coordinate| = 0.8), the sphere (r = 0.75) or the tube (r = 0.5 about y).
+    o, d, _ = rc.perspective_rays(eye, TARGET, (0, 1, 0), FOV, W, H)
+    fwd = (np.asarray(TARGET) - eye) / np.linalg.norm(np.asarray(TARGET) - eye)
+    t = ref / (d @ fwd)
+    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
+    on_box = np.isclose(np.abs(p).max(axis=-1), 0.8, atol=2e-3)
+    on_sphere = np.isclose(np.linalg.norm(p, axis=-1), 0.75, atol=1e-2) & ~on_box
+    on_tube = np.isclose(np.hypot(p[..., 0], p[..., 2]), 0.5, atol=1e-2) & ~on_box & ~on_sphere
+    keep = np.isfinite(ref) & ~band
+    for algo in ("scs", "goldfeather"):
+        frame = renderer.render(_scene(tree), _camera(eye=eye), RECIPES[algo].with_(shading="unlit"))
+        c = frame.color[..., :3]
+        for mask, channel, name in ((on_box, 0, "box"), (on_sphere, 1, "sphere cavity"), (on_tube, 2, "tube")):
+            m = mask & keep
+            share = float((c[m].argmax(axis=-1) == channel).mean())
+            print(f"{algo}: {name} pixels {int(m.sum())}, own colour on {share:.2%}")
+            assert m.sum() > 200 and share >= 0.99
+        # Normals face the viewer: the inner faces of the subtracted solids are turned around.
+        n = frame.aov("normal")
+        facing = np.einsum("...i,...i", np.nan_to_num(n), p - np.asarray(eye))
+        assert (facing[keep] < 0).mean() >= 0.995
+        ids = frame.aov("object_id")
+        assert np.all(ids[np.isfinite(frame.depth)] == 0) and np.all(ids[~np.isfinite(frame.depth)] == -1)
+        assert np.abs(frame.aov("position")[keep] - p[keep]).max() < 2e-3
+
+
+def test_csg_composites_with_ordinary_objects_through_the_depth_buffer(renderer):
+    """A plane through the middle of a CSG object and a sphere in front: the shared depth buffer decides."""
+    tree = cs.csg.box(1.6) - cs.csg.sphere(1.0, 32)
+    scene = _scene(tree)
+    scene.add(cs.Mesh.plane((3, 3)), material=cs.Material(diffuse=(0.2, 0.9, 0.2), two_sided=True),
+              transform=cs.math3d.translate((0, 0.1, 0)))
+    ball = cs.Mesh.icosphere(4, 0.3)
+    scene.add(ball, transform=cs.math3d.translate((0.9, 0.5, 1.2)))
+    frame = renderer.render(scene, _camera(), RECIPES["auto"])
+    ref, band = exact_depth(tree, EYE, TARGET, FOV, W, H, near=0.5)
+    import trimesh
+
+    plane = trimesh.Trimesh([[-1.5, 0.1, -1.5], [1.5, 0.1, -1.5], [1.5, 0.1, 1.5], [-1.5, 0.1, 1.5]], [[0, 2, 1], [0, 3, 2]])
+    sphere_tm = trimesh.Trimesh(ball.vertices + [0.9, 0.5, 1.2], ball.faces, process=False)
+    others = np.minimum(cast_depth(plane, EYE, TARGET, FOV, W, H, 0.5), cast_depth(sphere_tm, EYE, TARGET, FOV, W, H, 0.5))
+    from oracles import raycast as rc
+
+    band |= rc.silhouette_band(np.isfinite(others), 1) | rc.silhouette_band(others < ref, 1)
+    r = compare(frame.depth, np.minimum(ref, others), band, rel_tol=2e-4)
+    print("composite:", r)
+    assert r["agree"] >= 0.995
+    ids = frame.aov("object_id")
+    front = (others < ref) & ~band
+    assert np.all(ids[(ref < others) & ~band & np.isfinite(ref)] == 0) and np.all(ids[front] > 0)
+    assert frame.passes.index("csg") < frame.passes.index("scene") if "csg" in frame.passes else True
+
+
+def test_depth_complexity_debug_view(renderer):
+    tree = cs.csg.box(1.6) - cs.csg.sphere(1.0, 32)
+    frame = renderer.render(_scene(tree), _camera(), RECIPES["scs"])
+    count = frame.aov("csg_depth_complexity")
+    # Oracle: every convex primitive a ray crosses adds exactly 2 faces.
+    prims = [(p.mesh.to_trimesh(), p.transform) for p in tree.primitives]
+    expected = sum(2 * np.isfinite(cast_depth(m.copy().apply_transform(t), EYE, TARGET, FOV, W, H)).astype(int) for m, t in prims)
+    from oracles import raycast as rc
+
+    band = np.zeros_like(expected, bool)
+    for m, t in prims:
+        band |= rc.silhouette_band(np.isfinite(cast_depth(m.copy().apply_transform(t), EYE, TARGET, FOV, W, H)), 1)
+    agree = (count[~band] == expected[~band]).mean()
+    print(f"depth complexity agrees on {agree:.3%}, max {count.max()}")
+    assert agree >= 0.995 and count.max() == 4
+
+
+def test_moving_a_primitive_is_an_edit_not_a_rebuild(renderer):
+    scene = _scene(cs.csg.box(1.6) - cs.csg.sphere(0.9, 32))
+    obj = scene.objects[0]
+    cam = _camera()
+    renderer.render(scene, cam, RECIPES["scs"])
+    moved = cs.csg.box(1.6) - cs.csg.sphere(0.9, 32).transformed(cs.math3d.translate((0.4, 0.3, 0.0)))
+    obj.csg = moved
+    frame = renderer.render(scene, cam, RECIPES["scs"])
+    ref, band = exact_depth(moved, EYE, TARGET, FOV, W, H, near=0.5)
+    assert compare(frame.depth, ref, band)["agree"] >= 0.995
+    assert scene.triangle_count == moved.triangle_count
+    lo, hi = scene.bounds()
+    assert np.allclose(lo, -0.8) and np.allclose(hi, 0.8)
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_primitives_cut_by_a_finite_far_plane(renderer, algo):
+    """A slab behind the origin, facing the camera and reaching past the far plane, cuts away the far half
+    of a box.  Its back face is clipped, so rays inside it never meet it: the product is drawn by
+    Goldfeather counting that primitive's faces in front of the surface instead of behind it."""
+    u = np.asarray(TARGET, float) - np.asarray(EYE, float)
+    u /= np.linalg.norm(u)
+    e1 = np.cross(u, (0.0, 1.0, 0.0))
+    e1 /= np.linalg.norm(e1)
+    frame_of_view = np.eye(4)
+    frame_of_view[:3, :3] = np.stack([e1, np.cross(u, e1), u], axis=1)
+    slab = cs.csg.box((60.0, 60.0, 30.0)).transformed(frame_of_view @ cs.math3d.translate((0, 0, 15.0)))
+    tree = cs.csg.box(1.6).transformed(_rot((0.2, 1, 0.1), 20)) - slab
+    frame = renderer.render(_scene(tree), cs.Camera.look_at(EYE, TARGET, fov_y=FOV, near=0.5, far=12.0), RECIPES[algo])
+    ref, band = exact_depth(tree, EYE, TARGET, FOV, W, H, near=0.5)
+    r = compare(frame.depth, ref, band)
+    print(f"slab past the far plane {algo}: {r}")
+    assert r["agree"] >= 0.995 and r["covered"] > 300 and "csg goldfeather" in frame.passes
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_the_camera_stencil_is_left_clear(renderer, algo):
+    """Techniques after the CSG stage (shadow volumes, planar shadows) find a zero stencil."""
+    tree = (cs.csg.box(1.6) & cs.csg.sphere(1.05, 32)) - cs.csg.cylinder(2.4, 0.4, segments=24)
+    frame = _render(renderer, tree, algo)
+    assert frame.coverage.sum() > 500 and not frame.aov("stencil").any()
+
+
+def _last_plan(renderer, frame):
+    from chiaroscuro.techniques.csg import stage
+
+    tables = stage.scene_tables(renderer.gpu, frame._scene, frame.recipe.csg)
+    return tables.plans[(frame.camera.view_projection(W, H).tobytes(), W, H, frame.recipe.csg)]
+
+
+def test_sampled_sequences_are_bit_exact(renderer, monkeypatch):
+    """Sampling cuts the subtraction sequence after the last step that moved any pixel (occlusion queries,
+    once per view): the picture is bit-identical to the full conservative sequence, and shorter."""
+    from chiaroscuro.techniques.csg import scs
+
+    ball = cs.csg.sphere(0.58, 20)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    cam = _camera(eye=(3.0, 2.5, 4.5))
+    scene = _scene(grid)
+    first = renderer.render(scene, cam, RECIPES["scs"]).depth_ndc.copy()  # a view's first frame: conservative
+    sampled = renderer.render(scene, cam, RECIPES["scs"])  # the same view again: the sampled sequence
+    short = len(_last_plan(renderer, sampled).products[0].detail["sequence"])
+    sampled_depth = sampled.depth_ndc.copy()
+    monkeypatch.setattr(scs, "sample_sequence", lambda *args: None)
+    full = renderer.render(_scene(grid), cam, RECIPES["scs"])
+    long = len(_last_plan(renderer, full).products[0].detail["sequence"])
+    print(f"grid of 27: {long} steps conservative, {short} sampled")
+    assert short < long and np.array_equal(sampled_depth, full.depth_ndc) and np.array_equal(first, sampled_depth)
+    ref, band = exact_depth(grid, (3.0, 2.5, 4.5), TARGET, FOV, W, H, near=0.5)
+    assert compare(full.depth, ref, band)["agree"] >= 0.995
