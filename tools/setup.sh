@@ -45,6 +45,12 @@ if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
   echo "$want" > "$stamp"
 fi
 
+# The CSG tests compare with OpenSCAD's own exact meshes: install the program when we can
+# (best effort — without it those tests skip with a reason).
+if [ "${CHIAROSCURO_SKIP_OPENSCAD:-}" = "" ] && ! command -v openscad >/dev/null 2>&1 && can_apt; then
+  apt_install openscad || echo "setup: could not install openscad; the OpenSCAD comparison tests will be skipped" >&2
+fi
+
 # A WebGPU adapter: any Vulkan/Metal/D3D12 device, else lavapipe (Mesa's software Vulkan).
 probe='import wgpu,sys; a=[x for x in wgpu.gpu.enumerate_adapters_sync() if x.info.get("backend_type")!="OpenGL"]; sys.exit(0 if a else 3)'
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
