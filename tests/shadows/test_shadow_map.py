@@ -48,7 +48,7 @@ def map_agreement(frame, scene, camera, light, size, where=None):
 def test_shadow_map_matches_ray_cast_for_directional_and_point_lights(renderer):
     scene = cs.demo_scene("shadows")
     frame = renderer.render(scene, scene.camera, cs.Recipe(shadows="map", shadow_map_size=SIZE))
-    assert "shadow map 0" in frame.passes and "shadow lookup 1" in frame.passes
+    assert "shadow map 0" in frame.steps and "shadow lookup 1" in frame.steps
     assert [p for p in frame.passes if p.startswith("shadow map 1 ")] == [f"shadow map 1 {f}" for f in shadow_map.CUBE_FACES]
     for light in (0, 1):
         agree, visible, keep = map_agreement(frame, scene, scene.camera, light, SIZE)
@@ -98,7 +98,7 @@ def test_map_is_reused_until_the_scene_changes(renderer):
     first = renderer.render(scene, scene.camera, recipe)
     assert "shadow map 0" in first.passes
     again = renderer.render(scene, scene.camera.with_jitter(0.0, 0.0), recipe)
-    assert "shadow map 0" not in again.passes and "shadow lookup 0" in again.passes  # static scene: map reused
+    assert "shadow map 0" not in again.steps and "shadow lookup 0" in again.steps  # static scene: map reused
     scene.objects[3].transform = cs.math3d.translate((-0.3, 1.0, 1.6))  # the knot moves next to the frame
     moved = renderer.render(scene, scene.camera, recipe)
     assert "shadow map 0" in moved.passes
@@ -141,9 +141,10 @@ def test_acne_pair_bias_on_and_off(renderer):
 
 @pytest.mark.parametrize("pcf", [1, 3, 5])
 def test_pcf_equals_a_cpu_filter_of_the_gpus_own_map(renderer, pcf):
-    """The mean of k×k bilinear comparisons one texel apart (the GPU gets it from ((k+1)/2)² taps),
-    recomputed on the CPU from the map readback and the camera depth readback (tolerance: the
-    sampler's sub-texel precision, 1/16 at the specification's minimum)."""
+    """The mean of k×k bilinear comparisons one texel apart (the GPU gets it from ((k+1)/2)² gathered
+    2×2 comparison blocks), recomputed on the CPU from the map readback and the camera depth readback
+    (tolerance: the sampler's sub-texel precision, 1/16 at the specification's minimum; the shader
+    weights the gathered comparisons in float precision, so also within 1e-3 of the CPU everywhere)."""
     scene = cs.demo_scene("shadows")
     size = 256
     frame = renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=size, shadow_pcf=pcf))
@@ -177,6 +178,7 @@ def test_pcf_equals_a_cpu_filter_of_the_gpus_own_map(renderer, pcf):
           f"{(~close).sum()} pixels compared ({close.sum()} with a texel within 1e-5 of the reference left out); "
           f"{((expected > 0) & (expected < 1)).sum()} in penumbrae")
     assert err.max() <= 1 / 16 and np.percentile(err, 99.9) <= 1 / 64
+    assert err.max() <= 1e-3  # float weights, not the sampler's sub-texel bits
     assert ((expected > 0) & (expected < 1)).sum() > 50  # the filter is really exercised
 
 
@@ -208,8 +210,8 @@ def test_several_lights_each_with_its_own_technique_add_up(renderer):
     scene = cs.demo_scene("shadows")
     recipe = cs.Recipe(shadows=("map", "planar"), shadow_map_size=SIZE, color_format="rgba32float")
     frame = renderer.render(scene, scene.camera, recipe)
-    assert {"shadow lookup 0", "planar shadows 1"} <= set(frame.passes)
-    assert "planar shadows 0" not in frame.passes and "shadow lookup 1" not in frame.passes
+    assert {"shadow lookup 0", "planar shadows 1"} <= set(frame.steps)
+    assert "planar shadows 0" not in frame.steps and "shadow lookup 1" not in frame.steps
     color = frame.color.copy()
     agree, _, _ = map_agreement(frame, scene, scene.camera, 0, SIZE)
     assert agree >= 0.995
@@ -222,6 +224,123 @@ def test_several_lights_each_with_its_own_technique_add_up(renderer):
     err = np.abs(color - (only_map + only_planar - unlit))[..., :3].max()
     print(f"(map, planar) frame vs map-only + planar-only - unlit: max |Δ| = {err:.2e}")
     assert err < 1e-5
+
+
+# -- the lookup inside the shading pass --------------------------------------------------------------
+def scene_with_spot():
+    """The shadows demo plus a spot light: light 0 (directional) and 2 (spot) are looked up in the
+    shading pass, light 1 (point, a cube map) by the lookup pass."""
+    scene = cs.demo_scene("shadows")
+    scene.add_light(cs.SpotLight(position=(-1.2, 4.0, -1.8), direction=(0.5, -1.0, 0.6), inner_angle=30,
+                                 outer_angle=40, intensity=0.8))
+    return scene
+
+
+def compare_with_lookup_pass(renderer, monkeypatch, scene, recipe, lights):
+    """(colour max |Δ|, fraction of pixels with |Δ| > 1e-3) between the frame with 2D maps looked up in the
+    shading pass and the one with a depth pre-pass and a lookup pass per light (whose colour is exactly its
+    visibility AOVs times the lights); checks the AOVs are identical and which passes ran."""
+    inline = renderer.render(scene, scene.camera, recipe)
+    color = inline.color.copy()
+    visibility = [inline.aov("visibility", light=i).copy() for i in range(len(scene.lights))]
+    timed = set(inline.timings["passes"])
+    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", False)
+    masked = renderer.render(scene, scene.camera, recipe)
+    assert "depth" in masked.passes and {f"shadow lookup {i}" for i in lights} <= set(masked.timings["passes"])
+    for i in range(len(scene.lights)):
+        assert np.array_equal(visibility[i], masked.aov("visibility", light=i))
+    diff = np.abs(color - masked.color)[..., :3].max(axis=-1)
+    penumbra = sum(((v > 0) & (v < 1)).sum() for v in visibility)
+    print(f"shading-pass lookup vs lookup pass: max |Δcolour| = {diff.max():.2e}, {(diff > 1e-3).sum()} pixels "
+          f"beyond 1e-3 of {diff.size} ({penumbra} penumbra pixels over all lights)")
+    return diff.max(), float((diff > 1e-3).mean()), inline, timed
+
+
+def test_lookup_in_the_shading_pass_matches_the_lookup_pass(renderer, monkeypatch):
+    """Directional and spot maps looked up inside the forward pass (light-space positions interpolated from
+    the vertices) shade like the depth pre-pass + full-screen lookup path, up to float rounding of positions."""
+    scene = scene_with_spot()
+    recipe = cs.Recipe(shadows="map", shadow_map_size=SIZE, color_format="rgba32float")
+    worst, beyond, inline, timed = compare_with_lookup_pass(renderer, monkeypatch, scene, recipe, (0, 1, 2))
+    assert {"shadow lookup 0", "shadow lookup 1", "shadow lookup 2"} <= set(inline.steps) and "depth" in inline.steps
+    assert "shadow lookup 1" in timed and not {"shadow lookup 0", "shadow lookup 2"} & timed  # inside "scene"
+    assert beyond <= 1e-3 and worst < 0.1
+
+
+def test_lookup_in_the_shading_pass_needs_no_depth_prepass(renderer, monkeypatch):
+    scene = cs.demo_scene("shadows")
+    recipe = cs.Recipe(shadows=("map", None), shadow_map_size=SIZE, color_format="rgba32float")
+    worst, beyond, inline, timed = compare_with_lookup_pass(renderer, monkeypatch, scene, recipe, (0,))
+    assert inline.steps == ("shadow map 0", "shadow lookup 0", "scene") and inline.passes == ("shadow map 0", "scene") and set(timed) == {"shadow map 0", "scene"}
+    assert beyond <= 1e-3 and worst < 0.1
+    unlit = renderer.render(scene, scene.camera, recipe.with_(shading="unlit"))
+    assert np.array_equal(unlit.aov("visibility", light=0), inline.aov("visibility", light=0))
+
+
+def test_more_2d_maps_than_the_shading_pass_takes_use_the_lookup_pass(renderer, monkeypatch):
+    scene = cs.Scene(ambient=(0.1, 0.1, 0.1))
+    scene.add(cs.Mesh.plane((8, 8)), name="ground")
+    scene.add(cs.Mesh.icosphere(3, 0.6), transform=cs.math3d.translate((0, 0.8, 0)))
+    for k in range(shadow_map.SHADED_MAPS + 1):
+        a = 2 * np.pi * k / (shadow_map.SHADED_MAPS + 1)
+        scene.add_light(cs.DirectionalLight(direction=(np.cos(a), -2.0, np.sin(a)), intensity=0.3))
+    scene.camera = cs.Camera.look_at((0, 5, 6), (0, 0.3, 0))
+    recipe = cs.Recipe(shadows="map", shadow_map_size=512, color_format="rgba32float")
+    last = shadow_map.SHADED_MAPS
+    worst, beyond, inline, timed = compare_with_lookup_pass(renderer, monkeypatch, scene, recipe, range(last + 1))
+    assert "depth" in inline.passes and f"shadow lookup {last}" in timed and "shadow lookup 0" not in timed
+    assert beyond <= 1e-3 and worst < 0.1
+
+
+def test_objects_a_technique_draws_itself_get_the_lookup_pass(renderer):
+    """When a stage takes objects out of the forward pass (ctx.skip_objects, as CSG does), they are shaded
+    elsewhere from the visibility masks, so every map light gets its lookup pass (after a depth pre-pass)."""
+    from chiaroscuro.render import context
+
+    def skip_knot(recipe, scene):
+        return [context.Stage("skip knot", context.LIGHT_SPACE - 1, lambda ctx: ctx.skip_objects.add(3))]
+
+    scene = cs.demo_scene("shadows")
+    context._PROVIDERS.append(skip_knot)
+    try:
+        frame = renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=SIZE))
+        assert {"depth", "shadow lookup 0"} <= set(frame.timings["passes"])
+        assert frame.passes.index("depth") < frame.passes.index("shadow lookup 0")
+        assert frame.aov("visibility", light=0).min() == 0.0
+    finally:
+        context._PROVIDERS.remove(skip_knot)
+
+
+def test_visibility_read_late_is_what_the_frame_was_shaded_with(renderer):
+    """A frame's visibility is computed when read: still its own after later frames re-render the map
+    (the scene changed) and after its targets are reused (the frame is evicted)."""
+    scene = cs.demo_scene("shadows")
+    recipe = cs.Recipe(shadows=("map", None), shadow_map_size=SIZE)
+    before = renderer.render(scene, scene.camera, recipe).aov("visibility", light=0).copy()
+    held = renderer.render(scene, scene.camera, recipe)
+    scene.objects[3].transform = cs.math3d.translate((-0.3, 1.0, 1.6))  # the knot moves next to the frame
+    moved = renderer.render(scene, scene.camera, recipe)
+    assert "shadow map 0" in moved.passes and held._targets is not None
+    assert np.array_equal(held.aov("visibility", light=0), before)
+    later = renderer.render(scene, scene.camera, recipe)
+    after = later.aov("visibility", light=0).copy()
+    assert not np.array_equal(after, before)
+    renderer.render(scene, scene.camera, recipe)  # both targets held (later, moved): the older is reused
+    assert moved._targets is None  # evicted by the frames after it, before its visibility was read
+    assert np.array_equal(moved.aov("visibility", light=0), after)
+    print(f"visibility changed on {(after != before).sum()} pixels when the knot moved")
+
+
+def test_a_dropped_frames_visibility_is_not_computed_into_the_next(renderer):
+    """Targets reused by a frame that shadows the light another way start with nothing deferred."""
+    scene = cs.demo_scene("shadows")
+    planar = cs.Recipe(shadows=("planar", None))
+    first = renderer.render(scene, scene.camera, planar).aov("visibility", light=0).copy()
+    mapped = renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=SIZE))
+    assert not np.array_equal(mapped.aov("visibility", light=0), first)  # the map shadows the casters too
+    renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=SIZE))  # dropped unread
+    again = renderer.render(scene, scene.camera, planar)
+    assert np.array_equal(again.aov("visibility", light=0), first)
 
 
 # -- bad input -------------------------------------------------------------------------------------

@@ -21,13 +21,25 @@ stage never needs to know which stage ran before it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, NamedTuple
 
 LIGHT_SPACE, DEPTH, VISIBILITY, SHADE, OVERLAY, POST = 10, 20, 30, 50, 60, 80
 
 #: The visibility masks: one layer per light, 1 = fully lit.  r32float so the
 #: AOV reads back exactly what the shading pass used.
 VISIBILITY_FORMAT = "r32float"
+
+
+class ShadingVariant(NamedTuple):
+    """The forward pass with some lights' visibility computed inside it: `shader`'s vs_main (the vertex
+    input of forward.wgsl) and `fragment` entry, forward.wgsl's groups 0–2 and `group` = (layout entries,
+    bind group) at group 3; `lights` is the bit mask of those lights, `constants` more WGSL overrides."""
+
+    lights: int
+    shader: str
+    fragment: str
+    constants: tuple
+    group: tuple
 
 
 @dataclass
@@ -66,11 +78,16 @@ class FrameContext:
         self.recipe = recipe
         self.encoder = encoder
         self.timer = targets.timer
+        #: The GPU passes recorded, in order; `steps` adds work done inside another pass.
         self.passes: list[str] = []
+        self.steps: list[str] = []
         #: Depth already holds the visible surfaces (shading then tests `equal`).
         self.depth_ready = False
         #: Bit i set: light i's visibility is in layer i of the visibility masks.
         self.shadowed_lights = 0
+        #: A ShadingVariant the forward pass draws with instead of forward.wgsl (set by a technique that
+        #: shadows some lights inside the shading pass itself: the shadow-map lookups).
+        self.shading_variant = None
         #: Objects the built-in forward stage must not draw (drawn by a technique instead, e.g. CSG).
         self.skip_objects: set = set()
         #: Extra debug images a technique publishes for Frame.aov (name -> callable returning numpy).
@@ -79,6 +96,8 @@ class FrameContext:
         #: hook(renderer, encoder, aov_color_views, aov_depth_view) runs after the built-in AOV pass.
         self.aov_hooks: list = []
         self._cleared: set = set()
+        if targets.masks is not None:
+            targets.masks.on_demand.clear()  # a previous frame's deferred layers are not this frame's
 
     # -- attachments -----------------------------------------------------------
     def _load(self, key) -> str:
@@ -108,14 +127,27 @@ class FrameContext:
         if depth_stencil_attachment is None and depth:
             depth_stencil_attachment = self.depth_attachment(clear_stencil)
         self.passes.append(name)
+        self.steps.append(name)
         return self.encoder.begin_render_pass(
             color_attachments=color_attachments,
             depth_stencil_attachment=depth_stencil_attachment,
             timestamp_writes=self.timer.pass_timestamps(name),
         )
 
+    def note_inline_step(self, name: str):
+        """List `name` in Frame.steps (not Frame.passes) for work a later pass does inside itself (the
+        shading pass's shadow-map lookups): it has no pass, so no timing, of its own."""
+        self.steps.append(name)
+
+    def require_depth(self):
+        """The camera's depth of every drawn object, now, for a stage that learns only while encoding that it
+        needs it (the planned pre-pass, Stage.needs_depth, is the usual way)."""
+        if not self.depth_ready:
+            self.renderer._encode_depth_prepass(self)
+
     def begin_compute_pass(self, name: str):
         self.passes.append(name)
+        self.steps.append(name)
         ts = self.timer.pass_timestamps(name)
         return self.encoder.begin_compute_pass(timestamp_writes=ts) if ts else self.encoder.begin_compute_pass()
 
@@ -127,3 +159,13 @@ class FrameContext:
         key = ("visibility", light_index)
         return {"view": t.layer_views[light_index], "load_op": self._load(key), "store_op": "store",
                 "clear_value": (1.0, 0.0, 0.0, 0.0)}
+
+    def visibility_on_demand(self, light_index: int, fill):
+        """Light `light_index`'s visibility is computed inside the shading pass; `fill(encoder, attachment)`
+        records a pass writing it (from this frame's depth) into its mask layer, run only when the frame's
+        masks are read (VisibilityMasks.texture: Frame.aov("visibility"), or before these targets are reused)."""
+        t = self.targets.visibility_masks(self.gpu, len(self.scene.lights))
+        self.shadowed_lights |= 1 << light_index
+        attachment = {"view": t.layer_views[light_index], "load_op": "clear", "store_op": "store",
+                      "clear_value": (1.0, 0.0, 0.0, 0.0)}
+        t.on_demand[light_index] = lambda encoder: fill(encoder, attachment)

@@ -1,99 +1,20 @@
 // Forward per-pixel Blinn-Phong (the "scene" pass) and the AOV pass that
 // writes world normal, world position and object id for Frame.aov().
-#include "lighting.wgsl"
-
-// The scene's number of lights, fixed per pipeline so the light loop has a constant trip count.
-override LIGHT_COUNT: u32 = 1u;
-// Bit i set: light i is multiplied by layer i of the visibility masks (written by a shadow technique).
-override SHADOWED_LIGHTS: u32 = 0u;
-// Bit i set: light i is a point light / a spot light (else directional). Known per pipeline, so the
-// unrolled light loop carries no branch on the kind.
-override POINT_LIGHTS: u32 = 0u;
-override SPOT_LIGHTS: u32 = 0u;
-// 1 when this object's material has a diffuse texture. A per-pipeline constant rather than a
-// uniform flag: software rasterisers run both sides of uniform-but-unknown branches.
-override HAS_TEXTURE: u32 = 0u;
-
-@group(0) @binding(0) var<uniform> frame: FrameUniforms;
-// One object's record, bound per draw with a dynamic offset: a uniform (not a
-// per-fragment storage gather), which software rasterisers load once per draw.
-@group(1) @binding(0) var<uniform> object: ObjectData;
-@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
-@group(1) @binding(2) var diffuse_sampler: sampler;
-@group(2) @binding(0) var visibility_masks: texture_2d_array<f32>;
-
-fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
-    if ((SHADOWED_LIGHTS & (1u << i)) == 0u) {
-        return 1.0;
-    }
-    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
-}
-
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) tangent: vec4<f32>,
-};
-
-struct VertexOut {
-    @invariant @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-};
+// Inputs, overrides and shading terms: render/shaders/forward_shading.wgsl, shared with the variant of
+// this pass that looks shadow maps up itself (techniques/shadows/shadow_map.wgsl).
+#include "forward_shading.wgsl"
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
-    let o = object;
-    let world = o.model * vec4<f32>(v.position, 1.0);
-    var out: VertexOut;
-    out.clip = frame.view_proj * world;
-    out.world = world.xyz / world.w;
-    out.normal = (o.normal_matrix * vec4<f32>(v.normal, 0.0)).xyz;
-    out.uv = v.uv;
-    return out;
-}
-
-// Mesh uvs follow OpenGL (v = 0 at the bottom of the image); WebGPU's texture origin is the top-left.
-fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
-    return vec2<f32>(uv.x, 1.0 - uv.y);
-}
-
-fn albedo(o: ObjectData, uv: vec2<f32>) -> vec3<f32> {
-    if (HAS_TEXTURE == 1u) {
-        return o.diffuse.rgb * textureSample(diffuse_texture, diffuse_sampler, texture_uv(uv)).rgb;
-    }
-    return o.diffuse.rgb;
-}
-
-fn kind_of_light(i: u32) -> u32 {
-    if ((SPOT_LIGHTS & (1u << i)) != 0u) {
-        return 2u;
-    }
-    if ((POINT_LIGHTS & (1u << i)) != 0u) {
-        return 1u;
-    }
-    return 0u;
-}
-
-// The shading normal: interpolated, renormalised, turned towards the viewer on back faces.
-fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
-    let n = normalize(in.normal);
-    return select(-n, n, front);
+    return forward_vertex(v);
 }
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let o = object;
-    let n = shading_normal(in, front);
-    let v = normalize(frame.eye.xyz - in.world);
-    let kd = albedo(o, in.uv);
-    var color = o.emissive.rgb + o.ambient.rgb * frame.ambient.rgb;
+    let s = surface(in, front);
+    var color = unlit_terms();
     for (var i = 0u; i < LIGHT_COUNT; i++) {
-        let s = sample_light_of_kind(frame.lights[i], in.world, kind_of_light(i));
-        let lit = blinn_phong(n, v, s.to_light, kd, o.specular.rgb, o.specular.w);
-        color += s.radiance * lit * light_visibility(i, in.clip.xy);
+        color += light_contribution(i, s) * light_visibility(i, in.clip.xy);
     }
     return vec4<f32>(color, 1.0);
 }

@@ -23,7 +23,10 @@ class Frame:
         self.height = renderer.height
         self.camera = camera
         self.recipe = recipe
+        #: The GPU passes of the frame, in order.
         self.passes = tuple(ctx.passes)
+        #: The passes plus the steps done inside another pass (e.g. shadow-map lookups in "scene").
+        self.steps = tuple(ctx.steps)
         self._shadowed_lights = ctx.shadowed_lights
         self._extra_aovs = dict(ctx.extra_aovs)
         self._skip_objects = frozenset(ctx.skip_objects)

@@ -72,18 +72,36 @@ class VisibilityMasks:
     """One r32float layer per light: the screen-space visibility the shading pass multiplies in."""
 
     def __init__(self, gpu, width, height, layers):
+        self.gpu = gpu
         self.layers = layers
-        self.texture = gpu.device.create_texture(
+        self._texture = gpu.device.create_texture(
             label="visibility masks", size=(width, height, layers), format=VISIBILITY_FORMAT,
             usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC | TU.STORAGE_BINDING,
         )
-        self.array_view = self.texture.create_view(dimension="2d-array")
+        #: light -> fill(encoder): layers written only when read (FrameContext.visibility_on_demand).
+        self.on_demand: dict = {}
+        self.array_view = self._texture.create_view(dimension="2d-array")
         self.layer_views = [
-            self.texture.create_view(dimension="2d", base_array_layer=i, array_layer_count=1) for i in range(layers)
+            self._texture.create_view(dimension="2d", base_array_layer=i, array_layer_count=1) for i in range(layers)
         ]
         self.group = gpu.device.create_bind_group(
             layout=bind_group_layout(gpu, VISIBILITY_LAYOUT), entries=[{"binding": 0, "resource": self.array_view}]
         )
+
+    def fill_pending(self, encoder):
+        """Record the passes of the layers still to be filled on demand."""
+        pending, self.on_demand = self.on_demand, {}
+        for fill in pending.values():
+            fill(encoder)
+
+    @property
+    def texture(self):
+        """The masks' texture for reading, with the on-demand layers filled first."""
+        if self.on_demand:
+            encoder = self.gpu.device.create_command_encoder(label="visibility on demand")
+            self.fill_pending(encoder)
+            self.gpu.queue.submit([encoder.finish()])
+        return self._texture
 
 
 class TargetSet:
@@ -195,22 +213,29 @@ class Renderer:
 
     def _encode_forward(self, ctx):
         """Pass "scene": forward shading of every object; state per object from object_state(),
-        depth test `equal` when the depth is already there (pre-pass), each light × its visibility mask."""
+        depth test `equal` when the depth is already there (pre-pass), each light × its visibility mask
+        (or × its shadow map looked up in this pass: ctx.shading_variant's lights)."""
         scene, recipe, targets = ctx.scene, ctx.recipe, ctx.targets
         rp = ctx.begin_render_pass("scene")
         objects = self._forward_objects(ctx)
         if objects is None or objects:
+            shader, variant = FORWARD_SHADER, ctx.shading_variant
             if recipe.shading == "blinn-phong":
                 fragment = "fs_main"
-                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) + light_kind_constants(scene)
-                masks = targets.masks if ctx.shadowed_lights else _no_masks(self.gpu)
+                masked = ctx.shadowed_lights & ~(variant.lights if variant else 0)  # the variant's: inside it
+                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", masked)) + light_kind_constants(scene)
+                masks = targets.masks if masked else _no_masks(self.gpu)
                 extra = ((VISIBILITY_LAYOUT, masks.group),)
+                if variant:
+                    shader, fragment = variant.shader, variant.fragment
+                    constants += variant.constants
+                    extra += (variant.group,)
             else:
-                fragment, constants, extra, masks = "fs_unlit", (), (), None
+                fragment, constants, extra, masks, variant = "fs_unlit", (), (), None, None
             states = shade_after_depth_state if ctx.depth_ready else object_state
-            key = ("forward", ctx.depth_ready, id(masks))
+            key = ("forward", ctx.depth_ready, id(masks), id(variant.group[1]) if variant else None)
             rp.execute_bundles([ctx.scene_gpu.bundle(
-                key, FORWARD_SHADER, states, (targets.color_format,), self.gpu.depth_stencil_format, fragment,
+                key, shader, states, (targets.color_format,), self.gpu.depth_stencil_format, fragment,
                 objects=objects, constants=constants, extra_groups=extra, object_constants=material_constants)])
         rp.end()
 

@@ -119,7 +119,7 @@ def _register():
                        "exactly once although the flattened triangles of each closed caster overlap at least two deep."))
     register_card(Card("shadows-map", "Shadows: shadow maps, 3×3 PCF", "shadows", ("blinn-phong", "shadow-map"),
                        "A 2048² orthographic map fitted to the scene for the sun, a six-face cube for the point light; "
-                       "slope-scaled depth bias, 3×3 PCF from four bilinear comparison taps. Casters shadow "
+                       "slope-scaled depth bias, 3×3 PCF from gathered 2×2 comparison blocks weighted in the shader; the sun's map is looked up inside the shading pass. Casters shadow "
                        "themselves and each other."))
     register_card(Card("shadows-map-debug", "Shadow map (debug view)", "shadows", ("blinn-phong", "shadow-map"),
                        "Frame.aov('shadow_map0'): the sun's depth map (near = white, nothing = blue).", "shadow_map0"))

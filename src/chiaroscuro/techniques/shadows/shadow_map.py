@@ -3,28 +3,44 @@
 Passes:
 
 1. LIGHT_SPACE, "shadow map i" (one per face): the depth of every object
-   seen from light i into a depth32float map of `Recipe.shadow_map_size`²
-   texels, with the slope-scaled depth bias `Recipe.shadow_bias` (constant,
-   in depth-format units, rounded to a whole number) and
-   `Recipe.shadow_slope_bias` (per unit of depth slope) — LIGHT_DEPTH.
-   Directional lights: an orthographic view fitted to the scene's bounds;
-   spot lights: a perspective view covering the cone; point lights: the six
-   90° faces of a cube map (Vulkan/WebGPU cube face convention).
-   The map is re-rendered only when the scene (its version), the light
-   or the map settings change; a static scene reuses it from frame to frame.
-2. VISIBILITY, "shadow lookup i": a full-screen pass (LOOKUP) that rebuilds
-   each pixel's position from the camera's depth (pre-pass; linearised
-   without cancellation, so distant points keep their precision) and
-   compares its light-space depth with the map: PCF is the mean of
-   `Recipe.shadow_pcf`² 2×2 bilinear comparisons one texel apart
-   (`textureSampleCompareLevel` with a linear comparison sampler,
-   `less-equal`: ref ≤ stored is lit), which 2D maps get exactly from
-   ((k+1)/2)² bilinear taps placed between texel pairs.  Points outside the
-   light's frustum are lit.
+   seen from light i with the slope-scaled depth bias `Recipe.shadow_bias`
+   (constant, in depth-format units, rounded to a whole number) and
+   `Recipe.shadow_slope_bias` (per unit of depth slope) — LIGHT_DEPTH — into
+   `Recipe.shadow_map_size`² depth32float texels.  Directional lights: an
+   orthographic view fitted to the scene's bounds; spot lights: a perspective
+   view covering the cone — both one layer of a 2D-array texture shared by
+   all such lights, so one binding serves them all; point lights: the six 90°
+   faces of a cube map (Vulkan/WebGPU cube face convention).
+   A map is re-rendered only when the scene (its version), the light or the
+   map settings change; a static scene reuses it from frame to frame.
+2. The lookup: each surface point in light space, compared with the map: PCF
+   is the mean of `Recipe.shadow_pcf`² 2×2 bilinear comparisons one texel
+   apart (`less-equal`: ref ≤ stored is lit).  Points outside the light's
+   frustum are lit.  2D maps read the (k+1)² texels as ((k+1)/2)² gathered
+   comparison blocks, weighted in the shader in float precision (exact, not
+   the sampler's sub-texel bits); cube maps take k² bilinear taps of a linear
+   comparison sampler, one face texel apart.
+   - Directional and spot lights (up to SHADED_MAPS of them): inside the
+     shading pass, the ShadingVariant vs_main / fs_shade of shadow_map.wgsl
+     (forward.wgsl's shading from forward_shading.wgsl, plus the lookup): the
+     light-space position is interpolated from the vertices, so no depth
+     pre-pass and no full-screen pass are needed.  Frame.steps lists
+     "shadow lookup i" for that step inside "scene".  The light's visibility
+     layer is filled only when read (Frame.aov("visibility"), or before the
+     frame's targets or maps are reused) by the lookup pass below from the
+     frame's own depth: the same PCF of the same surface points, equal to what
+     the shading used up to float rounding of the positions.
+   - Point lights, more than SHADED_MAPS 2D maps, frames where a technique
+     draws some objects itself (ctx.skip_objects, e.g. CSG, shaded outside
+     the forward pass), or LOOKUP_IN_SHADING off: VISIBILITY, "shadow lookup
+     i" every frame (LOOKUP), a full-screen pass over a depth pre-pass that
+     rebuilds each pixel's position from the camera's depth (linearised
+     without cancellation, so distant points keep their precision).
 
-Fills: light i's visibility layer.  Debug view: `Frame.aov("shadow_map{i}")`,
-the map's raw depth (S×S, or 6×S×S for a point light in the order
-+x, −x, +y, −y, +z, −z; 1 = nothing), read when asked.
+Fills: light i's visibility layer (on demand for the lights looked up in the
+shading pass).  Debug view: `Frame.aov("shadow_map{i}")`, the map's raw depth
+(S×S, or 6×S×S for a point light in the order +x, −x, +y, −y, +z, −z;
+1 = nothing), read when asked.
 
 A light inside a closed caster needs no special case here: every direction
 from it meets the caster, so everything outside is correctly in shadow.
@@ -43,9 +59,9 @@ from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import FULLSCREEN, ColorMask, Cull, Depth, PassState
 from ...gpu.targets import depth_view
-from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
+from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, ShadingVariant, Stage, register_stage_provider
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
-from ...scene.lights import DirectionalLight, SpotLight
+from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 
 SHADER = "techniques/shadows/shadow_map.wgsl"
 MAP_FORMAT = "depth32float"
@@ -57,12 +73,24 @@ LIGHT_VIEW_LAYOUT = ((0, SS.VERTEX, "uniform", True),)
 LOOKUP_LAYOUT_2D = (
     (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
     (1, SS.FRAGMENT, "depth-texture", "2d"),
-    (2, SS.FRAGMENT, "depth-texture", "2d"),
+    (2, SS.FRAGMENT, "depth-texture", "2d-array"),
     (3, SS.FRAGMENT, "comparison-sampler", None),
 )
 LOOKUP_LAYOUT_CUBE = LOOKUP_LAYOUT_2D[:2] + ((3, SS.FRAGMENT, "comparison-sampler", None),
                                              (4, SS.FRAGMENT, "depth-texture", "cube"))
+#: The shading variant's group 3 (vs_main / fs_shade): every light's MapLookup, the 2D maps, the comparison sampler.
+SHADING_LAYOUT = (
+    (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
+    (1, SS.FRAGMENT, "depth-texture", "2d-array"),
+    (2, SS.FRAGMENT, "comparison-sampler", None),
+)
 CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
+#: Directional and spot lights' maps are looked up by the shading pass itself (no depth pre-pass and no
+#: full-screen lookup pass per frame; the visibility layer is filled when read). False: the lookup pass
+#: every frame, as point lights' cube maps always have — switchable so tests and benchmarks compare both.
+LOOKUP_IN_SHADING = True
+#: At most this many lights are looked up inside the shading pass (one varying each); more use the lookup pass.
+SHADED_MAPS = 4
 
 # -- pass states (bgfx s_renderStates style) -------------------------------------------------
 #: The light's depth image: nearest surface wins whichever way it faces (a light inside a closed caster sees
@@ -70,10 +98,16 @@ CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 #: (light_depth_state) so lit surfaces do not shadow themselves (acne).
 LIGHT_DEPTH = PassState(depth=Depth("less", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: The lookup: one full-screen triangle, every camera pixel once, no depth attachment (the depth is read as a texture).
+#: (The lookup inside the shading pass runs under that pass's own states, renderer.object_state.)
 LOOKUP = FULLSCREEN
 
-LOOKUP_DTYPE = np.dtype([("to_light", "<f4", (4, 4)), ("inverse_projection", "<f4", (4, 4)), ("camera", "<f4", 4),
-                         ("linearise", "<f4", 4), ("params", "<f4", 4), ("projection", "<f4", 4)])
+#: numpy twin of MapLookup (shadow_map.wgsl), matrices column-major; exactly RECORD_STRIDE bytes.
+LOOKUP_DTYPE = np.dtype([("world_to_light", "<f4", (4, 4)), ("to_light", "<f4", (4, 4)),
+                         ("inverse_projection", "<f4", (4, 4)), ("camera", "<f4", 4), ("linearise", "<f4", 4),
+                         ("params", "<f4", 4), ("projection", "<f4", 4)])
+#: The comparison sampler of every lookup: bilinear (cube taps), clamp-to-edge (texels beyond the border repeat it).
+COMPARISON_SAMPLER = dict(mag_filter="linear", min_filter="linear", compare="less-equal", address_mode_u="clamp-to-edge",
+                          address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
 
 
 def depth_linearisation(camera) -> tuple:
@@ -170,35 +204,40 @@ def light_projection(scene, light, size: int) -> LightProjection:
 
 # -- GPU side -------------------------------------------------------------------------------
 class LightMap:
-    """One light's depth texture (2D, or six layers seen as a cube)."""
+    """One light's depth map: a layer of the shared 2D-array texture, or the six layers of its own cube."""
 
-    def __init__(self, gpu, size: int, cube: bool):
-        self.size, self.cube = size, cube
-        layers = 6 if cube else 1
-        self.texture = gpu.device.create_texture(
-            label="shadow map", size=(size, size, layers), format=MAP_FORMAT,
-            usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
-        self.layer_views = [self.texture.create_view(dimension="2d", base_array_layer=k, array_layer_count=1)
-                            for k in range(layers)]
-        self.sample_view = self.texture.create_view(dimension="cube") if cube else self.layer_views[0]
-        self.rendered = None  # key of what the texture holds
-        #: Lookup bind groups: TargetSet (camera depth) -> {uniform slot: bind group}.
+    def __init__(self, texture, first_layer: int, size: int, cube: bool, array_view=None):
+        self.texture, self.first_layer, self.size, self.cube = texture, first_layer, size, cube
+        self.layer_views = [texture.create_view(dimension="2d", base_array_layer=first_layer + k, array_layer_count=1)
+                            for k in range(6 if cube else 1)]
+        #: What the lookups sample: the cube, or the whole 2D-array (this map is layer first_layer of it).
+        self.sample_view = texture.create_view(dimension="cube") if cube else array_view
+        self.rendered = None  # key of what the layers hold
+        #: Lookup-pass bind groups: TargetSet (camera depth) -> bind group.
         self.lookup_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class ShadowMapGpu:
-    """Per (renderer, scene): maps, light-view records, lookup uniforms, bundles and bind groups."""
+    """Per (renderer, scene): maps, light-view records, lookup records, bundles and bind groups."""
 
     def __init__(self, gpu):
         self.maps: dict = {}
+        #: The 2D maps (directional, spot lights) as layers of one texture: (lights, size) it was made for.
+        self.flat_texture = self.flat_view = self.flat_key = None
         self.views_buffer = None
         self.views_group = None
-        self.lookup_buffer = gpu.device.create_buffer(size=RECORD_STRIDE * 16, usage=BU.UNIFORM | BU.COPY_DST)
+        #: Light i's MapLookup at RECORD_STRIDE·i, rewritten every frame (the camera moves): bound one record
+        #: at a time by the lookup pass, whole by the shading pass (shading_group, forward.wgsl group 3).
+        self.lookup_buffer = gpu.device.create_buffer(size=RECORD_STRIDE * MAX_LIGHTS, usage=BU.UNIFORM | BU.COPY_DST)
+        self.shading_group = None
         self.bundles: dict = {}
         self.structure_version = -1
         self.depth_views: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # TargetSet -> depth view
         self.projections_key = None
         self.projections: dict = {}
+        #: Targets of earlier frames whose on-demand visibility layers read these maps: filled before a map
+        #: is drawn over while their frame lives, so they stay what that frame's shading saw.
+        self.deferred: "weakref.WeakSet" = weakref.WeakSet()
 
 
 _GPU_STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -238,6 +277,31 @@ def _projections(ctx, st: ShadowMapGpu, lights, size) -> dict:
     return st.projections
 
 
+def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
+    """The lights' map textures: one 2D-array layer per directional/spot light, a cube per point light."""
+    device = ctx.gpu.device
+    flat = tuple(i for i in lights if not projections[i].cube)
+    if flat and st.flat_key != (flat, size):
+        if st.flat_texture is None or st.flat_texture.size != (size, size, len(flat)):
+            st.flat_texture = device.create_texture(
+                label="shadow maps (2D)", size=(size, size, len(flat)), format=MAP_FORMAT,
+                usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
+            st.flat_view = st.flat_texture.create_view(dimension="2d-array")
+            st.shading_group = device.create_bind_group(layout=bind_group_layout(ctx.gpu, SHADING_LAYOUT), entries=[
+                {"binding": 0, "resource": {"buffer": st.lookup_buffer, "offset": 0, "size": st.lookup_buffer.size}},
+                {"binding": 1, "resource": st.flat_view},
+                {"binding": 2, "resource": sampler(ctx.gpu, **COMPARISON_SAMPLER)}])
+        for layer, i in enumerate(flat):  # new LightMaps: their layers are drawn again
+            st.maps[i] = LightMap(st.flat_texture, layer, size, cube=False, array_view=st.flat_view)
+        st.flat_key = (flat, size)
+    for i in lights:
+        m = st.maps.get(i)
+        if projections[i].cube and (m is None or not m.cube or m.size != size):
+            texture = device.create_texture(label="shadow map (cube)", size=(size, size, 6), format=MAP_FORMAT,
+                                            usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
+            st.maps[i] = LightMap(texture, 0, size, cube=True)
+
+
 def _face_bundle(ctx, st: ShadowMapGpu, record: int):
     state = light_depth_state(ctx.recipe)
     key = ("light", record, state)
@@ -273,74 +337,120 @@ def encode_maps(ctx, lights: tuple):
     check_map_size(ctx.gpu, size)
     st = _state(ctx)
     projections = _projections(ctx, st, lights, size)
+    _allocate_maps(ctx, st, lights, projections, size)
+    key = (ctx.scene.version, ctx.scene.structure_version, size, int(round(recipe.shadow_bias)),
+           float(recipe.shadow_slope_bias))
+    stale = [i for i in lights if st.maps[i].rendered != key]
+    if stale:
+        for targets in list(st.deferred):  # live earlier frames' on-demand layers, before their maps change
+            if targets.owner is not None and targets.owner() is not None and targets.masks is not None:
+                targets.masks.fill_pending(ctx.encoder)
+        st.deferred = weakref.WeakSet()
+    for i in stale:
+        proj, m = projections[i], st.maps[i]
+        for k in range(len(proj.faces)):
+            name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
+            rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
+                "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0})
+            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)])])
+            rp.end()
+        m.rendered = key
     for i in lights:
-        proj = projections[i]
-        m = st.maps.get(i)
-        if m is None or m.size != size or m.cube != proj.cube:
-            m = st.maps[i] = LightMap(ctx.gpu, size, proj.cube)
-        key = (ctx.scene.version, ctx.scene.structure_version, size, int(round(recipe.shadow_bias)),
-               float(recipe.shadow_slope_bias))
-        if m.rendered != key:
-            for k in range(len(proj.faces)):
-                name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
-                rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
-                    "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0})
-                rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)])])
-                rp.end()
-            m.rendered = key
-        ctx.extra_aovs[f"shadow_map{i}"] = lambda gpu=ctx.gpu, m=m: read_map(gpu, m)
+        ctx.extra_aovs[f"shadow_map{i}"] = lambda gpu=ctx.gpu, m=st.maps[i]: read_map(gpu, m)
 
 
-def _lookup_group(ctx, st: ShadowMapGpu, slot: int, m: LightMap):
-    per_targets = m.lookup_groups.setdefault(ctx.targets, {})
-    group = per_targets.get(slot)
-    if group is None:
-        camera_depth = st.depth_views.get(ctx.targets)
-        if camera_depth is None:
-            camera_depth = st.depth_views[ctx.targets] = depth_view(ctx.targets.depth)
-        cmp = sampler(ctx.gpu, mag_filter="linear", min_filter="linear", compare="less-equal",
-                      address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
-        entries = [
-            {"binding": 0, "resource": {"buffer": st.lookup_buffer, "offset": slot * RECORD_STRIDE, "size": LOOKUP_DTYPE.itemsize}},
-            {"binding": 1, "resource": camera_depth},
-            {"binding": 4 if m.cube else 2, "resource": m.sample_view},
-            {"binding": 3, "resource": cmp},
-        ]
-        layout = LOOKUP_LAYOUT_CUBE if m.cube else LOOKUP_LAYOUT_2D
-        group = per_targets[slot] = ctx.gpu.device.create_bind_group(layout=bind_group_layout(ctx.gpu, layout), entries=entries)
-    return group
+def lookup_records(ctx, st: ShadowMapGpu, lights) -> np.ndarray:
+    """MAX_LIGHTS × RECORD_STRIDE bytes: light i's MapLookup for this frame's camera at row i."""
+    camera = ctx.camera
+    inverse_view = np.linalg.inv(camera.view)
+    perspective = not camera.orthographic
+    records = np.zeros(MAX_LIGHTS, LOOKUP_DTYPE)
+    records["inverse_projection"] = np.linalg.inv(camera.projection(ctx.width, ctx.height)).T  # column-major
+    records["camera"] = (camera.near, 0.0, float(perspective), 1.0 / (1.0 - camera.far_epsilon) if perspective else 1.0)
+    records["linearise"] = (*depth_linearisation(camera), 0.0)
+    for i in lights:
+        proj, m = st.projections[i], st.maps[i]
+        records[i]["world_to_light"] = proj.lookup.T
+        records[i]["to_light"] = (proj.lookup @ inverse_view).T  # float64 product
+        records[i]["params"] = (proj.near, proj.far, 1.0 / m.size, m.first_layer)
+        records[i]["projection"] = (proj.focal, proj.focal, 1.0 if proj.focal else 0.0, 0.0)
+    return records.view(np.uint8).reshape(MAX_LIGHTS, RECORD_STRIDE)
+
+
+def _camera_depth(st: ShadowMapGpu, targets):
+    view = st.depth_views.get(targets)
+    if view is None:
+        view = st.depth_views[targets] = depth_view(targets.depth)
+    return view
+
+
+def _lookup_pipeline(gpu, m: LightMap, pcf: int):
+    layout = LOOKUP_LAYOUT_CUBE if m.cube else LOOKUP_LAYOUT_2D
+    return render_pipeline(gpu, SHADER, LOOKUP, (VISIBILITY_FORMAT,), None, (layout,), vertex_layouts=(),
+                           vertex_entry="vs_fullscreen", fragment_entry="fs_lookup_cube" if m.cube else "fs_lookup_2d",
+                           constants=(("PCF", pcf),))
+
+
+def _lookup_group(gpu, m: LightMap, record, camera_depth):
+    """The lookup pass's bind group: light i's record (buffer, offset), the camera depth, its map."""
+    buffer, offset = record
+    entries = [
+        {"binding": 0, "resource": {"buffer": buffer, "offset": offset, "size": LOOKUP_DTYPE.itemsize}},
+        {"binding": 1, "resource": camera_depth},
+        {"binding": 4 if m.cube else 2, "resource": m.sample_view},
+        {"binding": 3, "resource": sampler(gpu, **COMPARISON_SAMPLER)},
+    ]
+    layout = LOOKUP_LAYOUT_CUBE if m.cube else LOOKUP_LAYOUT_2D
+    return gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries)
+
+
+def _on_demand_lookup(ctx, st: ShadowMapGpu, i: int, record: bytes):
+    """fill(encoder, attachment) of light i's visibility layer: the lookup pass from this frame's depth, with a
+    copy of this frame's record (the shared buffer holds later frames' by then)."""
+    gpu, m = ctx.gpu, st.maps[i]
+    camera_depth = _camera_depth(st, ctx.targets)
+    pipeline = _lookup_pipeline(gpu, m, ctx.recipe.shadow_pcf)
+
+    def fill(encoder, attachment):
+        buffer = gpu.device.create_buffer_with_data(data=record, usage=BU.UNIFORM)
+        rp = encoder.begin_render_pass(color_attachments=[attachment])
+        rp.set_pipeline(pipeline)
+        rp.set_bind_group(0, _lookup_group(gpu, m, (buffer, 0), camera_depth))
+        rp.draw(3)
+        rp.end()
+
+    return fill
 
 
 def encode_lookup(ctx, lights: tuple):
-    """VISIBILITY: each pixel's depth comparisons against light i's map -> its visibility layer."""
+    """VISIBILITY: light i's lookup inside the shading pass (2D maps), or the lookup pass -> its visibility layer."""
     st = _state(ctx)
-    camera = ctx.camera
-    inverse_view = np.linalg.inv(camera.view)
-    records = np.zeros(len(lights), LOOKUP_DTYPE)
-    records["inverse_projection"] = np.linalg.inv(camera.projection(ctx.width, ctx.height)).T  # column-major
-    perspective = not camera.orthographic
-    records["camera"] = (camera.near, 0.0, float(perspective), 1.0 / (1.0 - camera.far_epsilon) if perspective else 1.0)
-    records["linearise"] = (*depth_linearisation(camera), 0.0)
-    for slot, i in enumerate(lights):
-        proj = st.projections[i]
-        records[slot]["to_light"] = (proj.lookup @ inverse_view).T  # float64 product, column-major for WGSL
-        records[slot]["params"] = (proj.near, proj.far, 1.0 / st.maps[i].size, 0.0)
-        records[slot]["projection"] = (proj.focal, proj.focal, 1.0 if proj.focal else 0.0, 0.0)
-    table = np.zeros((len(lights), RECORD_STRIDE), np.uint8)
-    table[:, :LOOKUP_DTYPE.itemsize] = records.view(np.uint8).reshape(len(lights), -1)
+    table = lookup_records(ctx, st, lights)
     ctx.gpu.queue.write_buffer(st.lookup_buffer, 0, table.tobytes())
-    for slot, i in enumerate(lights):
+    # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks.
+    in_shading = LOOKUP_IN_SHADING and not ctx.skip_objects
+    mapped = 0
+    for i in lights:
         m = st.maps[i]
-        layout = LOOKUP_LAYOUT_CUBE if m.cube else LOOKUP_LAYOUT_2D
-        pipeline = render_pipeline(ctx.gpu, SHADER, LOOKUP, (VISIBILITY_FORMAT,), None, (layout,), vertex_layouts=(),
-                                   vertex_entry="vs_fullscreen",
-                                   fragment_entry="fs_lookup_cube" if m.cube else "fs_lookup_2d",
-                                   constants=(("PCF", ctx.recipe.shadow_pcf),))
+        if in_shading and not m.cube and bin(mapped).count("1") < SHADED_MAPS:
+            mapped |= 1 << i
+            ctx.note_inline_step(f"shadow lookup {i}")
+            ctx.visibility_on_demand(i, _on_demand_lookup(ctx, st, i, table[i].tobytes()))
+            continue
+        ctx.require_depth()
+        group = m.lookup_groups.get(ctx.targets)
+        if group is None:
+            group = m.lookup_groups[ctx.targets] = _lookup_group(
+                ctx.gpu, m, (st.lookup_buffer, i * RECORD_STRIDE), _camera_depth(st, ctx.targets))
         rp = ctx.begin_render_pass(f"shadow lookup {i}", color_attachments=[ctx.visibility_layer(i)], depth=False)
-        rp.set_pipeline(pipeline)
-        rp.set_bind_group(0, _lookup_group(ctx, st, slot, m))
+        rp.set_pipeline(_lookup_pipeline(ctx.gpu, m, ctx.recipe.shadow_pcf))
+        rp.set_bind_group(0, group)
         rp.draw(3)
         rp.end()
+    if mapped:
+        ctx.shading_variant = ShadingVariant(mapped, SHADER, "fs_shade", (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf)),
+                                             (SHADING_LAYOUT, st.shading_group))
+        st.deferred.add(ctx.targets)
 
 
 def read_map(gpu, m: LightMap) -> np.ndarray:
@@ -351,7 +461,8 @@ def read_map(gpu, m: LightMap) -> np.ndarray:
     staging = gpu.device.create_buffer(size=row * s * layers, usage=BU.MAP_READ | BU.COPY_DST)
     enc = gpu.device.create_command_encoder(label="shadow map readback")
     for k in range(layers):
-        enc.copy_texture_to_buffer({"texture": m.texture, "mip_level": 0, "origin": (0, 0, k), "aspect": "depth-only"},
+        enc.copy_texture_to_buffer({"texture": m.texture, "mip_level": 0, "origin": (0, 0, m.first_layer + k),
+                                    "aspect": "depth-only"},
                                    {"buffer": staging, "offset": k * row * s, "bytes_per_row": row, "rows_per_image": s},
                                    (s, s, 1))
     gpu.queue.submit([enc.finish()])
@@ -369,5 +480,9 @@ def shadow_map_stages(recipe, scene) -> list:
     lights = tuple(i for i in range(len(scene.lights)) if recipe.shadow_technique(i) == "map")
     if not lights:
         return []
+    # The camera depth first for the lookup pass: point lights' cubes always, 2D maps unless the shading
+    # pass looks them up (encode_lookup asks for it itself if it finds it needs the pass after all).
+    cube = any(not isinstance(scene.lights[i], (DirectionalLight, SpotLight)) for i in lights)
     return [Stage("shadow maps", LIGHT_SPACE, lambda ctx: encode_maps(ctx, lights)),
-            Stage("shadow lookup", VISIBILITY, lambda ctx: encode_lookup(ctx, lights), needs_depth=True)]
+            Stage("shadow lookup", VISIBILITY, lambda ctx: encode_lookup(ctx, lights),
+                  needs_depth=cube or not LOOKUP_IN_SHADING)]
