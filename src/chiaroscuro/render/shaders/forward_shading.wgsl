@@ -31,11 +31,12 @@ fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
     return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
 }
 
+// The mesh buffer also holds the tangent frame (location 3); the forward pass does not declare
+// what it does not use, so the vertex fetch skips it.
 struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) tangent: vec4<f32>,
 };
 
 struct VertexOut {
