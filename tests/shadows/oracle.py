@@ -13,6 +13,9 @@ point, offset by 1e-4 along the normal facing the camera, to the light:
     visible, covered, points, normals, ids = visibility_raycast(scene, camera, w, h, light_index)
     band = boundary_band(mask, width)        # pixels within `width` px of a change of `mask`
 
+`meshes` ({object index: trimesh in that object's model space}) replaces some objects' meshes, e.g.
+a CSG object's stand-in box by the exact Boolean mesh of its tree (tests/csg/oracle.boolean_mesh).
+
 `texel_band` is for shadow maps: pixels whose visibility changes when the
 hit point moves by a given world distance across the light's rays (the
 resolution of the light's depth image).
@@ -28,8 +31,9 @@ from oracles import raycast as rc
 SURFACE_OFFSET = 1e-4
 
 
-def _items(scene):
-    return [(o.mesh.to_trimesh(), o.transform) for o in scene.objects]
+def _items(scene, meshes=None):
+    meshes = meshes or {}
+    return [(meshes[i] if i in meshes else o.mesh.to_trimesh(), o.transform) for i, o in enumerate(scene.objects)]
 
 
 def _camera_rays(camera, width, height):
@@ -59,11 +63,11 @@ def _lit(items, origins, light):
     return t >= 1.0 if positional else ~np.isfinite(t)
 
 
-def visibility_raycast(scene, camera, width, height, light_index):
+def visibility_raycast(scene, camera, width, height, light_index, meshes=None):
     """(visible H×W bool — True also where nothing is hit —, covered H×W bool,
     hit points H×W×3 and camera-facing unit normals H×W×3 (NaN on misses),
-    object ids H×W int (−1 on misses))."""
-    items = _items(scene)
+    object ids H×W int (−1 on misses)); `meshes` as in the module docstring."""
+    items = _items(scene, meshes)
     origins, dirs = _camera_rays(camera, width, height)
     hit = rc.cast_meshes(items, origins, dirs, require_embree=True)
     covered = hit["object"] >= 0
@@ -81,7 +85,7 @@ def boundary_band(mask, width: int = 1) -> np.ndarray:
     return rc.silhouette_band(mask, width) if int(width) > 0 else np.zeros(np.shape(mask), bool)
 
 
-def texel_band(scene, points, normals, visible, covered, light_index, radius) -> np.ndarray:
+def texel_band(scene, points, normals, visible, covered, light_index, radius, meshes=None) -> np.ndarray:
     """H×W bool: covered pixels whose visibility changes when the hit point moves by up to `radius`
     (world units, scalar or H×W) across the light's rays, in 8 directions.
 
@@ -89,7 +93,7 @@ def texel_band(scene, points, normals, visible, covered, light_index, radius) ->
     it), so a shadow map's texel seen at a grazing angle covers the longer stretch of surface it
     really covers.  Points lit at grazing angles (|N·L| < 1e-3) are always in the band."""
     light = scene.lights[light_index]
-    items = _items(scene)
+    items = _items(scene, meshes)
     n = normals[covered]
     p = points[covered] + SURFACE_OFFSET * n
     r = np.broadcast_to(np.asarray(radius, np.float64), covered.shape)[covered]

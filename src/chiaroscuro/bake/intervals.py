@@ -21,6 +21,11 @@ draws with those coordinates (`ObjectIntervals.uvs`).
 Bakes are cached on disk under $CHIAROSCURO_CACHE (default ~/.cache/chiaroscuro), in `intervals/`,
 keyed by a hash of the scene content: every object's geometry, uvs and transform, the path, the
 resolution and the number of steps.  A second bake of the same content casts no rays.
+
+CSG objects (obj.csg; their obj.mesh is a stand-in box) cast by their exact solid
+(`render.scene_gpu.caster_mesh`, the Boolean mesh computed once per edit of the tree), which is
+also what the cache key hashes; they are never receivers (they have no uv layout to bake onto),
+so their pixels keep visibility 1 under shadows="intervals".
 """
 
 from __future__ import annotations
@@ -334,7 +339,8 @@ def scene_key(scene, path: SunPath, resolution: int, steps: int, receivers) -> s
     h.update(json.dumps([FORMAT_VERSION, resolution, steps, float(path.elevation), float(path.azimuth),
                          sorted(receivers)]).encode())
     for obj in scene.objects:
-        h.update(_mesh_digest(obj.mesh).encode())
+        mesh = _caster_mesh(obj)  # a CSG object's exact solid: its stand-in box says nothing of its holes
+        h.update(b"empty" if mesh is None else _mesh_digest(mesh).encode())
         h.update(np.ascontiguousarray(obj.transform, np.float64).tobytes())
     return h.hexdigest()[:32]
 
@@ -464,9 +470,15 @@ def _check_count(value, what: str, lo: int, hi: int) -> int:
     return int(value)
 
 
+def _caster_mesh(obj):
+    from ..render.scene_gpu import caster_mesh
+
+    return caster_mesh(obj)
+
+
 def _receiver_indices(scene, receivers) -> list:
     if receivers is None:
-        return list(range(len(scene.objects)))
+        return [i for i, o in enumerate(scene.objects) if o.csg is None]  # CSG objects: casters only
     out = []
     for item in receivers:
         if isinstance(item, str):
@@ -482,6 +494,10 @@ def _receiver_indices(scene, receivers) -> list:
             out.append(scene.objects.index(item))
         else:
             raise InputError(f"receivers must be object indices, names or the scene's objects, got {item!r}")
+    for i in out:
+        if scene.objects[i].csg is not None:
+            raise InputError(f"object {scene.objects[i].name!r} is a CSG object, which casts occlusion-interval shadows "
+                             "but cannot receive them (it has no uv layout to bake onto); leave it out of receivers=[...]")
     return sorted(set(out))
 
 
@@ -519,7 +535,10 @@ def _embree_scene(scene, centre):
 
     vertices, faces, offset = [], [], 0
     for obj in scene.objects:
-        r = obj.mesh.render
+        mesh = _caster_mesh(obj)
+        if mesh is None:
+            continue
+        r = mesh.render
         m = obj.transform
         vertices.append(np.asarray(r.positions, np.float64) @ m[:3, :3].T + m[:3, 3] - centre)
         faces.append(np.asarray(r.indices, np.int64) + offset)

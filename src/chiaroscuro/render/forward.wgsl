@@ -19,12 +19,7 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     return vec4<f32>(color, 1.0);
 }
 
-struct AovOut {
-    @location(0) normal: vec4<f32>,
-    @location(1) position: vec4<f32>,
-    @location(2) object: i32,
-};
-
+// AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).
 @fragment
 fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
     var out: AovOut;

@@ -55,6 +55,16 @@ def gpu_mesh(gpu, mesh) -> GpuMesh:
     return g
 
 
+def caster_mesh(obj):
+    """The Mesh `obj` casts shadows with, in its model space: its own mesh, or for a CSG object
+    (obj.csg set, obj.mesh a stand-in box) the exact Boolean solid of its tree — computed with
+    manifold3d the first time a shadow technique or the interval bake asks, once per edit of the tree
+    (kept on the immutable tree node, and the object's transform applies at draw time, so nothing goes
+    stale); the camera view never computes it (image-space CSG).  None when the solid is empty."""
+    node = getattr(obj, "csg", None)
+    return obj.mesh if node is None else node.exact_mesh()
+
+
 def _texture_view(gpu, texels: np.ndarray):
     h, w = texels.shape[:2]
     tex = gpu.device.create_texture(
@@ -124,6 +134,15 @@ class SceneGpu:
             layout=bind_group_layout(self.gpu, OBJECT_LAYOUT),
             entries=[{"binding": 0, "resource": record}, {"binding": 1, "resource": view}, {"binding": 2, "resource": s}],
         )
+
+    def caster_mesh(self, i):
+        """The GpuMesh object i casts shadows with: meshes[i], or a CSG object's exact solid (see the module
+        function caster_mesh; None when that solid is empty).  Drawn with object_groups[i] like meshes[i]."""
+        obj = self.scene.objects[i]
+        mesh = caster_mesh(obj)
+        if mesh is obj.mesh:
+            return self.meshes[i]
+        return None if mesh is None else gpu_mesh(self.gpu, mesh)
 
     # -- recorded draws -------------------------------------------------------
     def _draw_rank(self, i):

@@ -1,13 +1,11 @@
 // The forward pass's inputs and shading terms, shared by render/forward.wgsl (vs_main, fs_main) and
 // its variant with shadow-map lookups inside (techniques/shadows/shadow_map.wgsl, vs_main / fs_shade).
 // Bindings: group 0 the frame, group 1 the object (dynamic offset) and its diffuse texture, group 2
-// the visibility masks.
+// the visibility masks (visibility.wgsl, with LIGHT_COUNT and SHADOWED_LIGHTS; shared with the CSG passes).
 #include "lighting.wgsl"
+#include "visibility.wgsl"
+#include "mesh_io.wgsl"
 
-// The scene's number of lights, fixed per pipeline so the light loop has a constant trip count.
-override LIGHT_COUNT: u32 = 1u;
-// Bit i set: light i is multiplied by layer i of the visibility masks (written by a shadow technique).
-override SHADOWED_LIGHTS: u32 = 0u;
 // Bit i set: light i is a point light / a spot light (else directional). Known per pipeline, so the
 // unrolled light loop carries no branch on the kind.
 override POINT_LIGHTS: u32 = 0u;
@@ -22,22 +20,6 @@ override HAS_TEXTURE: u32 = 0u;
 @group(1) @binding(0) var<uniform> object: ObjectData;
 @group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
 @group(1) @binding(2) var diffuse_sampler: sampler;
-@group(2) @binding(0) var visibility_masks: texture_2d_array<f32>;
-
-fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
-    if ((SHADOWED_LIGHTS & (1u << i)) == 0u) {
-        return 1.0;
-    }
-    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
-}
-
-// The mesh buffer also holds the tangent frame (location 3); the forward pass does not declare
-// what it does not use, so the vertex fetch skips it.
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-};
 
 struct VertexOut {
     @invariant @builtin(position) clip: vec4<f32>,
@@ -82,8 +64,7 @@ fn kind_of_light(i: u32) -> u32 {
 
 // The shading normal: interpolated, renormalised, turned towards the viewer on back faces.
 fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
-    let n = normalize(in.normal);
-    return select(-n, n, front);
+    return toward_viewer(in.normal, front);
 }
 
 // What Blinn-Phong needs at one fragment, whatever the light.

@@ -9,6 +9,12 @@ algorithms, OpenSCAD models.
 
 `Recipe(csg=...)`: "goldfeather" (any closed primitives), "scs" (convex
 primitives only) or "auto" (SCS when every primitive is convex).
+
+Shadows: with any `Recipe(shadows=...)` a CSG object casts the shadow of its
+exact solid and receives shadows (planar and interval shadows fall on flat /
+baked receivers only, so not on CSG objects).  That solid is the tree's
+Boolean mesh (manifold3d, boolean.py), computed once per edit of the tree the
+first time a shadow needs it; the camera view never computes it.
 """
 
 from .tree import (  # noqa: F401

@@ -20,24 +20,18 @@
 // units) points away from the eye for Goldfeather objects (nearest wins)
 // and towards it for SCS objects (SCS keeps the furthest intersected front
 // face), so the lower record always wins and A ∩ A stays bit-identical to A.
+// Shared with the forward pass: the light loop's overrides LIGHT_COUNT / SHADOWED_LIGHTS and the
+// visibility masks at group 2 (render/shaders/visibility.wgsl), VertexIn, AovOut and toward_viewer
+// (render/shaders/mesh_io.wgsl).
 #include "lighting.wgsl"
+#include "visibility.wgsl"
+#include "mesh_io.wgsl"
 
-// Number of lights and the shadowed ones, as in render/forward.wgsl.
-override LIGHT_COUNT: u32 = 1u;
-override SHADOWED_LIGHTS: u32 = 0u;
 override DEPTH_BIAS: f32 = 2.0e-5;
 override DEPTH_BIAS_NDC: f32 = 7.2e-7;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<storage, read> primitives: array<ObjectData>;
-@group(2) @binding(0) var visibility_masks: texture_2d_array<f32>;
-
-struct VertexIn {
-    @location(0) position: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) tangent: vec4<f32>,
-};
 
 struct VertexOut {
     @invariant @builtin(position) clip: vec4<f32>,
@@ -72,24 +66,11 @@ fn vs_csg(v: VertexIn, @builtin(instance_index) draw: u32) -> VertexOut {
     return out;
 }
 
-fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
-    if ((SHADOWED_LIGHTS & (1u << i)) == 0u) {
-        return 1.0;
-    }
-    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
-}
-
-// Front faces keep their normal; back faces (the inside of a subtracted
-// solid, seen through the cut) turn theirs towards the viewer.
-fn facing_normal(in: VertexOut, front: bool) -> vec3<f32> {
-    let n = normalize(in.normal);
-    return select(-n, n, front);
-}
-
-// Blinn-Phong of the primitive's own material, each light × its visibility mask.
+// Blinn-Phong of the primitive's own material, each light × its visibility mask. Front faces keep
+// their normal; back faces (the inside of a subtracted solid, seen through the cut) turn theirs around.
 @fragment
 fn fs_shade(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let n = facing_normal(in, front);
+    let n = toward_viewer(in.normal, front);
     let v = normalize(frame.eye.xyz - in.world);
     var color = in.base;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
@@ -105,16 +86,10 @@ fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
     return vec4<f32>(in.diffuse + in.emissive, 1.0);
 }
 
-struct AovOut {
-    @location(0) normal: vec4<f32>,
-    @location(1) position: vec4<f32>,
-    @location(2) object: i32,
-};
-
 @fragment
 fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
     var out: AovOut;
-    out.normal = vec4<f32>(facing_normal(in, front), 1.0);
+    out.normal = vec4<f32>(toward_viewer(in.normal, front), 1.0);
     out.position = vec4<f32>(in.world, 1.0);
     out.object = in.object;
     return out;

@@ -158,27 +158,13 @@ def _disjoint(a, b) -> bool:
 
 
 def _boolean_mesh_primitive(node: CsgNode) -> Primitive:
-    """The exact Boolean of a subtree as one primitive (manifold3d), with the first primitive's material."""
-    import manifold3d as m3d
+    """The exact Boolean of a subtree as one primitive (manifold3d, boolean.exact_mesh), with the first
+    primitive's material."""
+    from .boolean import exact_mesh
 
-    from ...scene.mesh import Mesh
-
-    def build(n):
-        if isinstance(n, Primitive):
-            v = n.mesh.vertices @ n.transform[:3, :3].T + n.transform[:3, 3]
-            return m3d.Manifold(m3d.Mesh(vert_properties=np.ascontiguousarray(v, np.float32),
-                                         tri_verts=np.ascontiguousarray(n.mesh.faces, np.uint32)))
-        parts = [build(c) for c in n.children]
-        acc = parts[0]
-        for p in parts[1:]:
-            acc = acc + p if isinstance(n, Union) else (acc ^ p if isinstance(n, Intersection) else acc - p)
-        return acc
-
-    out = build(node).to_mesh()
-    if len(out.tri_verts) == 0:
+    mesh = exact_mesh(node)
+    if mesh is None:
         raise _EmptySubtree()
-    mesh = Mesh(np.asarray(out.vert_properties)[:, :3], np.asarray(out.tri_verts), crease_angle=30.0,
-                name=f"boolean of {node.label}")
     material = next((p.material for p in node.primitives if p.material is not None), None)
     return Primitive(mesh, material=material, name=f"boolean of {node.label}", source=node.source)
 

@@ -3,8 +3,10 @@
 Stages (render/context.py):
 
 - "csg skip" (order 9, before any light-space pass): the CSG objects join
-  ctx.skip_objects, so built-in passes and shadow techniques that honour it
-  never draw their stand-in box;
+  ctx.skip_objects, so built-in passes never draw their stand-in box; shadow
+  techniques draw their exact solid instead (render.scene_gpu.caster_mesh,
+  csg/boolean.py: the Boolean mesh, computed once per edit of the tree and
+  only when a light has shadows);
 - "csg" (DEPTH): every product of every CSG object is rendered into a
   scratch depth layer (SCS for convex products, Goldfeather otherwise) and
   the layers are merged into the camera depth by a z-test (`fs_merge`,
@@ -42,6 +44,7 @@ from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
 from ...gpu.state import ADDITIVE, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
+from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
 from ...render.scene_gpu import FRAME_LAYOUT, gpu_mesh
 from ... import math3d
 from .normalize import normalize
@@ -54,7 +57,6 @@ SHADER = "techniques/csg/csg.wgsl"
 SCREEN_SHADER = "techniques/csg/screen.wgsl"
 PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),)
 LAYERS_LAYOUT = ((0, SS.FRAGMENT, "depth-texture", "2d-array"),)
-VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 COUNT_FORMAT = "r32float"
 #: Scratch depth layers merged per merge pass.

@@ -129,6 +129,13 @@ class CsgNode:
             self.__dict__["_stand_in"] = cache
         return cache
 
+    def exact_mesh(self) -> Mesh | None:
+        """The solid's exact Boolean mesh (manifold3d) in the tree's coordinates, None when empty: what the
+        object casts shadows with (render.scene_gpu.caster_mesh).  Computed on first use, kept on the node."""
+        from .boolean import exact_mesh
+
+        return exact_mesh(self)
+
     @property
     def label(self) -> str:
         kind = type(self).__name__.lower()

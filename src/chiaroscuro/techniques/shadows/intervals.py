@@ -18,6 +18,8 @@ Pass "intervals" (order VISIBILITY, needs the depth pre-pass): every baked objec
 depth `equal` into the sun's visibility mask; the fragment fetches its texel's four rises and falls
 (nearest, textureLoad) and writes V(t) = Σ max(0, min(F_i, t+dt/2) − max(R_i, t−dt/2)) / dt, a
 box-filtered penumbra along the path.  Objects without a bake keep the mask's cleared 1 (lit).
+CSG objects cast by their exact solid in the bake and are never baked or drawn here (their stand-in
+box is not what the camera sees), so their pixels stay lit.
 Fills: the sun's visibility layer.  Reads: camera depth (not written), the interval textures.
 """
 

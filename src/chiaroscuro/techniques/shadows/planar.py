@@ -4,7 +4,10 @@ Receivers and casters: every object whose mesh is flat (all its vertices
 within 1e-5 × its size of one plane, e.g. `Mesh.plane`) is a *receiver*;
 every other object is a *caster*.  Only receivers get planar shadows (a
 caster's own shading is left unshadowed by this technique); a scene needs at
-least one receiver.
+least one receiver.  A CSG object (obj.csg) is always a caster, flattened
+from its exact solid (`render.scene_gpu.caster_mesh`: the Boolean mesh,
+computed once per edit of its tree), never from its stand-in box, and never
+a receiver (its pixels keep visibility 1, like every caster's).
 
 Passes, per light and per group of up to eight receivers (one stencil bit
 each), one render pass on the camera's depth-stencil (depth loaded from the
@@ -48,7 +51,7 @@ from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipel
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
 from ...render.renderer import FORWARD_SHADER
-from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import DirectionalLight
 
 SHADER = "techniques/shadows/planar.wgsl"
@@ -154,8 +157,10 @@ def planar_setup(scene, lights: tuple, opacity: float) -> PlanarSetup:
     cached = _SETUPS.get(scene)
     if cached is not None and cached[0] == key:
         return cached[1]
-    receivers = tuple(i for i, o in enumerate(scene.objects) if mesh_plane(o.mesh) is not None)
-    casters = tuple(i for i in range(len(scene.objects)) if i not in receivers)
+    # CSG objects: never receivers (obj.mesh is only their stand-in box); casters by their exact solid,
+    # and none at all when that solid is empty.
+    receivers = tuple(i for i, o in enumerate(scene.objects) if o.csg is None and mesh_plane(o.mesh) is not None)
+    casters = tuple(i for i, o in enumerate(scene.objects) if i not in receivers and caster_mesh(o) is not None)
     if not receivers:
         raise InputError("planar shadows need a flat receiver object (e.g. Mesh.plane) in the scene; none of its "
                          "objects is flat — add a ground plane or choose another shadow technique for this light")
@@ -166,7 +171,8 @@ def planar_setup(scene, lights: tuple, opacity: float) -> PlanarSetup:
         if L[3] == 1.0:
             for c in casters:
                 obj = scene.objects[c]
-                if obj.mesh.is_closed and abs(winding_number(obj.mesh, obj.transform, L[:3])) > 0.5:
+                mesh = caster_mesh(obj)
+                if mesh.is_closed and abs(winding_number(mesh, obj.transform, L[:3])) > 0.5:
                     raise InputError(
                         f"planar shadows: light {light_index} is inside the closed caster {obj.name!r}, whose "
                         "flattened shadow would cover only part of what it encloses; move the light out of it "
@@ -222,8 +228,7 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
                                                       depth_stencil_format=gpu.depth_stencil_format)
         enc.set_bind_group(0, sg.frame_group)
 
-        def draw(i):
-            mesh = sg.meshes[i]
+        def draw(i, mesh):
             enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
             enc.set_index_buffer(mesh.index_buffer, "uint32")
@@ -233,7 +238,7 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
             # The receiver through the forward pass's own vertex shader: @invariant positions, so `equal` holds.
             enc.set_pipeline(render_pipeline(gpu, FORWARD_SHADER, stencil_bit(RECEIVER, bit), (VISIBILITY_FORMAT,),
                                              gpu.depth_stencil_format, layouts, fragment_entry="fs_unlit"))
-            draw(r)
+            draw(r, sg.meshes[r])
             if not setup.casters:
                 continue
             enc.set_pipeline(render_pipeline(gpu, SHADER, stencil_bit(caster_base, bit), (VISIBILITY_FORMAT,),
@@ -242,7 +247,7 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
                                              fragment_entry="fs_shadow"))
             enc.set_bind_group(2, state.group, [(light_slot * len(setup.receivers) + first + bit) * RECORD_STRIDE])
             for c in setup.casters:
-                draw(c)
+                draw(c, sg.caster_mesh(c))  # a CSG object's exact solid, not its stand-in box
         bundle = state.bundles[key] = enc.finish()
     return bundle
 

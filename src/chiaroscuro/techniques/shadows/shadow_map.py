@@ -13,6 +13,9 @@ Passes:
    faces of a cube map (Vulkan/WebGPU cube face convention).
    A map is re-rendered only when the scene (its version), the light or the
    map settings change; a static scene reuses it from frame to frame.
+   A CSG object (obj.csg) is drawn by its exact solid
+   (`render.scene_gpu.caster_mesh`, the Boolean mesh computed once per edit of
+   its tree), not by its stand-in box.
 2. The lookup: each surface point in light space, compared with the map: PCF
    is the mean of `Recipe.shadow_pcf`² 2×2 bilinear comparisons one texel
    apart (`less-equal`: ref ≤ stored is lit).  Points outside the light's
@@ -35,7 +38,8 @@ Passes:
      the forward pass), or LOOKUP_IN_SHADING off: VISIBILITY, "shadow lookup
      i" every frame (LOOKUP), a full-screen pass over a depth pre-pass that
      rebuilds each pixel's position from the camera's depth (linearised
-     without cancellation, so distant points keep their precision).
+     without cancellation, so distant points keep their precision) — which
+     holds the CSG surfaces too, so CSG pixels receive their shadows.
 
 Fills: light i's visibility layer (on demand for the lights looked up in the
 shading pass).  Debug view: `Frame.aov("shadow_map{i}")`, the map's raw depth
@@ -314,7 +318,9 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int):
         enc.set_bind_group(0, sg.frame_group)
         enc.set_bind_group(2, st.views_group, [record * RECORD_STRIDE])
         for i in range(len(ctx.scene.objects)):
-            mesh = sg.meshes[i]
+            mesh = sg.caster_mesh(i)  # a CSG object's exact solid, not its stand-in box
+            if mesh is None:
+                continue
             enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
             enc.set_index_buffer(mesh.index_buffer, "uint32")

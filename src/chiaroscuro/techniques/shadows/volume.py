@@ -68,7 +68,10 @@ Fills: the visibility masks of the volume lights; Frame.aov("shadow_volume_count
 stencil count (uint8, wrap arithmetic: 255 = −1) of the lowest-numbered volume light
 (lights are processed in reverse order so that its count is what the stencil holds at the
 end).  Destroys nothing of the camera's targets.  Objects in `ctx.skip_objects` (drawn by
-another technique) neither cast nor receive.
+another technique) neither cast nor receive — except CSG objects (obj.csg), which cast and
+receive by their exact solid (`render.scene_gpu.caster_mesh`, the Boolean mesh computed once
+per edit of the tree): it goes into the private depth pre-pass and its volume is built from it,
+so the CSG surfaces the camera sees (image-space, equal to it away from silhouettes) are counted.
 """
 
 from __future__ import annotations
@@ -91,7 +94,7 @@ from ...render import uniforms
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
 from ...render.recipe import TECHNIQUES, Recipe
 from ...render.renderer import Renderer
-from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.camera import Camera
 from ...scene.demos import checker_texture, register_demo
 from ...scene.lights import DirectionalLight, PointLight
@@ -476,6 +479,13 @@ def volume_lights(recipe, scene) -> list[int]:
     return [i for i in range(len(scene.lights)) if recipe.shadow_technique(i) in VARIANTS]
 
 
+def volume_casters(scene, skip_objects) -> tuple:
+    """Indices of the objects that cast and receive: all but the skipped ones, CSG objects included (by
+    their exact solid, skipped only by the camera passes) unless that solid is empty."""
+    return tuple(j for j, obj in enumerate(scene.objects)
+                 if (j not in skip_objects or obj.csg is not None) and caster_mesh(obj) is not None)
+
+
 def _mirrored(transform) -> bool:
     return bool(np.linalg.det(np.asarray(transform, np.float64)[:3, :3]) < 0.0)
 
@@ -491,10 +501,11 @@ def _depth_bundle(ctx, state, objects):
     enc.set_bind_group(0, state.frame_group)
     for j in objects:
         obj = ctx.scene.objects[j]
-        pass_state = VOLUME_DEPTH if (obj.mesh.is_closed and not obj.material.two_sided) else VOLUME_DEPTH_TWO_SIDED
+        mesh = caster_mesh(obj)
+        pass_state = VOLUME_DEPTH if (mesh.is_closed and not obj.material.two_sided) else VOLUME_DEPTH_TWO_SIDED
         enc.set_pipeline(render_pipeline(gpu, SHADER, pass_state, (), fmt, (FRAME_LAYOUT, OBJECT_LAYOUT),
                                          vertex_layouts=(MESH_POSITION_ONLY,), vertex_entry="vs_depth", fragment_entry=None))
-        mesh = sg.meshes[j]
+        mesh = sg.caster_mesh(j)
         enc.set_bind_group(1, sg.object_groups[j], [j * sg.stride])
         enc.set_vertex_buffer(0, mesh.vertex_buffer)
         enc.set_index_buffer(mesh.index_buffer, "uint32")
@@ -515,8 +526,9 @@ def _volume_bundle(ctx, state, light_index, variant, objects):
     draws = []  # (object, topology, mesh data, index buffer, index count or indirect-argument buffer)
     for j in objects:
         obj = scene.objects[j]
-        topology = caster_topology(obj.mesh, obj.name)
-        mesh_gpu = _mesh_gpu(gpu, obj.mesh, topology)
+        mesh = caster_mesh(obj)
+        topology = caster_topology(mesh, obj.name)
+        mesh_gpu = _mesh_gpu(gpu, mesh, topology)
         if path == "gpu":
             draws.append((j, topology, mesh_gpu, None, None))
         elif path == "compute":
@@ -577,7 +589,8 @@ def _silhouette_work(gpu, state, scene, light_index, objects, encoder):
     work = []
     for j in objects:
         obj = scene.objects[j]
-        mesh_gpu = _mesh_gpu(gpu, obj.mesh, caster_topology(obj.mesh, obj.name))
+        mesh = caster_mesh(obj)
+        mesh_gpu = _mesh_gpu(gpu, mesh, caster_topology(mesh, obj.name))
         _, args, _, group = state.compute_output(light_index, j, mesh_gpu)
         encoder.clear_buffer(args, 0, 4)  # index_count = 0
         work.append((j, mesh_gpu, group))
@@ -613,7 +626,7 @@ def _check_light_outside(state, scene, light_index, objects):
         return
     for j in objects:
         obj = scene.objects[j]
-        topology = caster_topology(obj.mesh, obj.name)
+        topology = caster_topology(caster_mesh(obj), obj.name)
         local = state.object_lights[(light_index, j)]
         key = (topology, local.tobytes())
         if state.inside_checked.get((light_index, j)) == key:
@@ -635,7 +648,7 @@ def _encode(ctx):
     state = _scene_state(ctx)
     state.write_frame(ctx.camera, ctx.width, ctx.height, scene)
     state.update_lights(scene)
-    objects = tuple(j for j in range(len(scene.objects)) if j not in ctx.skip_objects)
+    objects = volume_casters(scene, ctx.skip_objects)
     for i in lights:
         _check_light_outside(state, scene, i, objects)
     texture, view, generation = entry = _private_depth(ctx)
@@ -686,8 +699,8 @@ def _encode(ctx):
 def _provider(recipe, scene):
     if not volume_lights(recipe, scene):
         return []
-    for obj in scene.objects:  # InputError before any GPU work
-        caster_topology(obj.mesh, obj.name)
+    for j in volume_casters(scene, ()):  # InputError before any GPU work
+        caster_topology(caster_mesh(scene.objects[j]), scene.objects[j].name)
     return [Stage("shadow volumes", VISIBILITY, _encode)]
 
 

@@ -1,0 +1,63 @@
+"""The exact Boolean mesh of a CSG tree (manifold3d), for the few places that need the solid itself.
+
+Image-space CSG never computes it for the camera: the camera view is drawn from the primitives
+(Goldfeather, SCS).  Two things do need the solid as triangles:
+
+- normalisation's fallback (`normalize`): a subtree whose normal form is too large is drawn from
+  its Boolean mesh as one primitive;
+- shadows: a CSG object casts (and, for shadow volumes, receives) the shadow of its exact solid,
+  not of its stand-in box — every shadow technique and the occlusion-interval bake draw or ray cast
+  `render.scene_gpu.caster_mesh(obj)`, which is this mesh for a CSG object.
+
+The trade-off: shadow casting of a CSG object costs one Boolean per edit of its tree (milliseconds
+for the demo models; seconds for trees of thousands of primitives), computed lazily the first time a
+shadow technique or the bake asks for it and cached on the tree node.  Trees are immutable, so an
+edit is a new node and the cache cannot go stale; the mesh is in the tree's own coordinates, so the
+object's transform (applied at draw time like any object's) never invalidates it.  Frames without
+shadows never compute it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import InputError
+from ...scene.mesh import Mesh
+from .tree import CsgNode, Intersection, Primitive, Union
+
+__all__ = ["manifold_of", "exact_mesh"]
+
+
+def manifold_of(node: CsgNode):
+    """The manifold3d Manifold of a tree: union +, intersection ^, difference − (primitives as placed)."""
+    import manifold3d as m3d
+
+    if isinstance(node, Primitive):
+        v = node.mesh.vertices @ node.transform[:3, :3].T + node.transform[:3, 3]
+        with np.errstate(over="ignore"):  # beyond float32's range: reported by the status below
+            v = np.ascontiguousarray(v, np.float32)
+        solid = m3d.Manifold(m3d.Mesh(vert_properties=v, tri_verts=np.ascontiguousarray(node.mesh.faces, np.uint32)))
+        if solid.status() != m3d.Error.NoError:  # else it would silently count as empty (no shadow at all)
+            raise InputError(f"manifold3d cannot use {node.label} as a solid ({solid.status().name}), so its exact "
+                             f"Boolean mesh (for shadows) cannot be computed; keep the model's coordinates within "
+                             f"float32 range and its vertices distinct in float32, or drop the shadows of its light")
+        return solid
+    parts = [manifold_of(c) for c in node.children]
+    acc = parts[0]
+    for p in parts[1:]:
+        acc = acc + p if isinstance(node, Union) else (acc ^ p if isinstance(node, Intersection) else acc - p)
+    return acc
+
+
+def exact_mesh(node: CsgNode) -> Mesh | None:
+    """The tree's Boolean solid as a closed Mesh in the tree's coordinates (None when it is empty);
+    computed once per node and kept on it."""
+    cached = node.__dict__.get("_exact_mesh")
+    if cached is None:
+        out = manifold_of(node).to_mesh()
+        mesh = None
+        if len(out.tri_verts):
+            mesh = Mesh(np.asarray(out.vert_properties)[:, :3], np.asarray(out.tri_verts), crease_angle=30.0,
+                        name=f"boolean of {node.label}")
+        cached = node.__dict__["_exact_mesh"] = (mesh,)
+    return cached[0]
