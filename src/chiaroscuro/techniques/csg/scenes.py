@@ -108,6 +108,9 @@ register_card(Card("csg-goldfeather", "CSG: Goldfeather", "csg-logo", ("blinn-ph
                    "The CSG logo by Goldfeather's algorithm: candidate faces, signed stencil counts, z-test merge."))
 register_card(Card("csg-scs", "CSG: SCS", "csg-grid", ("blinn-phong", "csg-scs"),
                    "A cube minus 27 spheres by SCS: linear intersection, a short overlap-graph subtraction sequence, clipping."))
+register_card(Card("csg-shadow-map", "CSG with shadow maps", "csg", ("blinn-phong", "csg-auto", "shadow-map"),
+                   "The same CSG models casting shadow-map shadows through their holes: the light pass draws each "
+                   "tree's exact solid (manifold3d, computed once per edit); the camera view still never computes it."))
 register_card(Card("csg-depth-complexity", "CSG: depth complexity", "csg-grid", ("blinn-phong", "csg-scs"),
                    "Frame.aov('csg_depth_complexity'): primitive faces under each pixel (black 0, white the maximum).",
                    "csg_depth_complexity"))
@@ -127,4 +130,5 @@ BENCH_ROWS.extend([
     ("csg-logo", ("csg-scs",)),
     ("csg-grid", ("csg-scs",)),
     ("csg", ("csg-auto",)),
+    ("csg", ("csg-auto", "shadow-map")),
 ])
