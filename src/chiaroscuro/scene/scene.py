@@ -127,7 +127,7 @@ class Scene:
         self._touch()
 
     def add(self, item, material: Material | None = None, transform=None, name: str | None = None):
-        """Add a Mesh (or anything with a `to_mesh()`, e.g. a trimesh, or a CSG node) and return its SceneObject."""
+        """Add a Mesh, a trimesh (anything with vertices and faces) or a CSG node; return its SceneObject."""
         mesh = item
         csg = item if getattr(item, "is_csg_node", False) else None
         if csg is not None:
