@@ -7,6 +7,7 @@ renderer asks the technique registry which passes each choice needs.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 from ..errors import InputError
@@ -46,6 +47,14 @@ class Recipe:
     # -- image-space CSG (techniques/csg, TECHNIQUES.md §13) --
     csg: str = "auto"
 
+    # -- accumulation-buffer effects (techniques/multipass, TECHNIQUES.md §14) --
+    #: Jittered sub-frames averaged for antialiasing (1 = off); depth of field: lens radius (world units,
+    #: 0 = pinhole) and the distance that stays sharp; motion blur: shutter time in seconds (0 = off).
+    samples: int = 1
+    aperture: float = 0.0
+    focus_distance: float = 5.0
+    shutter: float = 0.0
+
     def __post_init__(self):
         if self.shading not in SHADING_MODELS:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
@@ -71,6 +80,11 @@ class Recipe:
             raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
         if self.csg not in CSG_ALGORITHMS:
             raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
+        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:
+            raise InputError(f"samples must be a whole number of sub-frames from 1 to 1024, got {self.samples!r}")
+        for name, value, low in (("aperture", self.aperture, 0.0), ("focus_distance", self.focus_distance, None), ("shutter", self.shutter, 0.0)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (value < 0.0 if low is not None else value <= 0.0):
+                raise InputError(f"{name} must be a finite number {'>= 0' if low is not None else '> 0'}, got {value!r}")
 
     def shadow_technique(self, light_index: int):
         """The shadow technique of light `light_index` (None: unshadowed)."""

@@ -37,6 +37,10 @@ PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 
+#: fn(renderer, targets, scene, scene_gpu, camera, recipe, stages, encoder) -> FrameContext | None: set by
+#: techniques/multipass for accumulation-buffer frames (antialiasing, depth of field, motion blur).
+ACCUMULATOR: list = []
+
 FORWARD_SHADER = "render/forward.wgsl"
 PRESENT_SHADER = "render/present.wgsl"
 
@@ -165,9 +169,13 @@ class Renderer:
         sg.write_frame(camera, self.width, self.height)
         targets.timer.reset()
         encoder = self.gpu.device.create_command_encoder(label="frame")
-        ctx = FrameContext(self, targets, scene, sg, camera, recipe, encoder)
-        for stage in stages:
-            stage.encode(ctx)
+        # The accumulation buffer (techniques/multipass) submits its sub-frames itself and hands back the
+        # centre sample's context, recorded in `encoder`; None when the recipe does not ask for it.
+        ctx = ACCUMULATOR[0](self, targets, scene, sg, camera, recipe, stages, encoder) if ACCUMULATOR else None
+        if ctx is None:
+            ctx = FrameContext(self, targets, scene, sg, camera, recipe, encoder)
+            for stage in stages:
+                stage.encode(ctx)
         targets.timer.resolve(encoder)
         commands = encoder.finish()
         t1 = time.perf_counter()

@@ -86,6 +86,19 @@ class SceneObject:
         self._material = value
         self._scene._touch(structure=structural)
 
+    @property
+    def velocity(self) -> np.ndarray:
+        """World units per second; motion blur (techniques/multipass, Recipe.shutter) translates the object by
+        velocity × t during the shutter.  Zero by default."""
+        return getattr(self, "_velocity", np.zeros(3))
+
+    @velocity.setter
+    def velocity(self, value):
+        v = np.asarray(value, dtype=np.float64)
+        if v.shape != (3,) or not np.all(np.isfinite(v)):
+            raise InputError(f"an object's velocity must be 3 finite numbers (world units per second), got {value!r}")
+        self._velocity = v
+
     def __repr__(self):
         return f"SceneObject({self.name!r}, {self.mesh!r})"
 

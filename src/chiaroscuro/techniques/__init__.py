@@ -3,3 +3,4 @@ registers every technique's stage provider with the renderer."""
 
 from . import shadows  # noqa: F401
 from . import csg  # noqa: F401
+from . import multipass  # noqa: F401

@@ -1,0 +1,223 @@
+"""The accumulation buffer on WebGPU (TECHNIQUES.md §14).
+
+A frame whose recipe asks for it (``samples`` > 1, ``aperture`` > 0 or ``shutter`` > 0) is N sub-frames, each
+the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms,
+each added into an rgba32float accumulation target with blend constant 1/N (pass "accumulate"), then one more
+render of the centre sample — un-jittered pinhole camera at time 0 — whose depth, visibility masks and AOVs are
+the frame's, with its colour replaced by the accumulated one (pass "resolve").  So Frame.color / image() are the
+average while Frame.depth and Frame.aov(...) describe the un-jittered centre sample.
+
+Sub-frame k (N sub-frames):
+  * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
+    N in 2, 3, 4, 8, 15, 24, 66, else Halton) — Camera.with_jitter, a clip-space translation;
+  * depth of field (aperture a > 0, N >= 8): the eye moves by e = a·u_k in its lens plane (u_k from
+    math3d.poisson_disk(N)), the view translated by (−ex, −ey, 0), and the image shifted back so points at the
+    focus distance f stay put.  accFrustum's frustum shift dx = −eyedx·near/f is, in clip space, adding
+    P00·ex/f·w to clip x (NDC shift P00·ex/f, i.e. P00·ex/f·W/2 pixels of jitter; likewise y with P11, H).
+    A point at view depth d then moves by Δx_ndc = P00·ex·(1/f − 1/d): zero at d = f, a blur disk of
+    W·P00·a·|1/f − 1/d| pixels in diameter elsewhere.  Orthographic cameras have no depth of field.
+  * motion blur (shutter s > 0, N >= 8): time t_k = (k + ½)/N·s (stratified); each object's model matrix is
+    translated by velocity·t_k — only the object table is rewritten, the recorded bundles stay.
+
+The per-sample uniforms are queue.write_buffer calls between sub-frames, so a frame is N + 1 submissions
+(techniques such as shadow volumes write their own camera uniforms while encoding, which only per-sub-frame
+submissions keep ordered).  Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes)
+stay at time 0 during motion blur.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import math3d
+from ...bench import BENCH_ROWS
+from ...errors import InputError
+from ...gallery import Card, register_card
+from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.state import ACCUMULATE_CONSTANT, FULLSCREEN, PassState
+from ...gpu.targets import color_texture
+from ...render import renderer as _renderer
+from ...render.context import FrameContext
+from ...render.recipe import TECHNIQUES
+from ...render.renderer import PRESENT_LAYOUT
+from ...render import uniforms
+from ...scene.camera import Camera
+from ...scene.demos import register_demo
+from ...scene.lights import DirectionalLight, PointLight
+from ...scene.material import Material
+from ...scene.mesh import Mesh
+from ...scene.scene import Scene
+
+SHADER = "techniques/multipass/accumulate.wgsl"
+ACCUM_FORMAT = "rgba32float"  # never unorm8: N sub-frames would lose log2(N) bits (§14)
+
+#: Pass "accumulate": every pixel once, sub-frame colour × constant (1/N) added to the accumulation target.
+ACCUMULATE_STATE = PassState(depth=None, cull=FULLSCREEN.cull, blend=ACCUMULATE_CONSTANT)
+#: Pass "resolve": the accumulated average replaces the frame's colour, every pixel once.
+RESOLVE_STATE = FULLSCREEN
+
+
+def sample_count(recipe) -> int:
+    """Sub-frames of a recipe: `samples`, at least 8 with depth of field or motion blur; 1 = no accumulation."""
+    n = recipe.samples
+    if recipe.aperture > 0.0 or recipe.shutter > 0.0:
+        n = max(n, 8)
+    return n
+
+
+def pixel_jitter(n: int) -> np.ndarray:
+    """n sub-pixel offsets (pixels): the Red Book table when there is one, else Halton (2, 3)."""
+    return math3d.jitter_table(n) if n in math3d.JITTER else math3d.halton_jitter(n)
+
+
+def shutter_times(n: int, shutter: float) -> np.ndarray:
+    """Stratified shutter times t_k = (k + ½)/N · shutter, seconds."""
+    return (np.arange(n) + 0.5) / n * shutter
+
+
+def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
+    """The N sub-frame cameras: pixel jitter (samples > 1) and lens offsets with the accFrustum shift."""
+    n = sample_count(recipe)
+    jitter = pixel_jitter(n) if recipe.samples > 1 else np.zeros((n, 2))
+    base = camera.with_jitter(0.0, 0.0)
+    if recipe.aperture > 0.0:
+        if camera.orthographic:
+            raise InputError("depth of field needs a perspective camera; use aperture=0 with an orthographic camera")
+        proj = base.projection(width, height)
+        lens = recipe.aperture * math3d.poisson_disk(n)
+    else:
+        lens = np.zeros((n, 2))
+    cams = []
+    for k in range(n):
+        ex, ey = lens[k]
+        jx, jy = camera.jitter[0] + jitter[k, 0], camera.jitter[1] + jitter[k, 1]
+        view = camera.view
+        if ex or ey:
+            view = math3d.translate((-ex, -ey, 0.0)) @ camera.view
+            jx += proj[0, 0] * ex / recipe.focus_distance * width / 2.0
+            jy += proj[1, 1] * ey / recipe.focus_distance * height / 2.0
+        cams.append(Camera(view=view, fov_y=camera.fov_y, near=camera.near, far=camera.far,
+                           orthographic=camera.orthographic, ortho_height=camera.ortho_height,
+                           jitter=(float(jx), float(jy)), far_epsilon=camera.far_epsilon))
+    return cams
+
+
+def _object_table(sg, records) -> bytes:
+    table = np.zeros((len(records), sg.stride), np.uint8)
+    table[:, : records.dtype.itemsize] = records.view(np.uint8).reshape(len(records), -1)
+    return table.tobytes()
+
+
+def _accumulation_target(renderer, targets):
+    """The rgba32float accumulation texture of a target set, with the bind groups of both copy passes."""
+    acc = getattr(targets, "_accumulation", None)
+    if acc is None:
+        gpu = renderer.gpu
+        texture = color_texture(gpu, renderer.width, renderer.height, ACCUM_FORMAT, "accumulation buffer")
+        view = texture.create_view()
+        layout = bind_group_layout(gpu, PRESENT_LAYOUT)
+        acc = targets._accumulation = {
+            "view": view,
+            "read_hdr": gpu.device.create_bind_group(layout=layout, entries=[{"binding": 0, "resource": targets.hdr_view}]),
+            "read_acc": gpu.device.create_bind_group(layout=layout, entries=[{"binding": 0, "resource": view}]),
+        }
+    return acc
+
+
+def _fullscreen(ctx, name, state, fmt, group, attachment, blend_constant=None):
+    pipeline = render_pipeline(ctx.gpu, SHADER, state, (fmt,), None, (PRESENT_LAYOUT,), vertex_layouts=(),
+                               vertex_entry="vs_fullscreen", fragment_entry="fs_copy")
+    rp = ctx.begin_render_pass(name, depth=False, color_attachments=[attachment])
+    rp.set_pipeline(pipeline)
+    rp.set_bind_group(0, group)
+    if blend_constant is not None:
+        rp.set_blend_constant(blend_constant)
+    rp.draw(3)
+    rp.end()
+
+
+def accumulate_frame(renderer, targets, scene, sg, camera, recipe, stages, encoder):
+    """Renderer hook (render.renderer.ACCUMULATOR): None for an ordinary frame, else submit the N
+    sub-frames and return the centre sample's context recorded in `encoder` (the renderer submits it)."""
+    n = sample_count(recipe)
+    if n == 1:
+        return None
+    gpu = renderer.gpu
+    acc = _accumulation_target(renderer, targets)
+    cams = sample_cameras(camera, recipe, renderer.width, renderer.height)
+    moving = recipe.shutter > 0.0 and any(np.any(o.velocity != 0.0) for o in scene.objects)
+    records = uniforms.pack_objects(scene.objects) if moving else None
+    times = shutter_times(n, recipe.shutter)
+    passes, steps = [], []
+    for k in range(n):
+        sg.write_frame(cams[k], renderer.width, renderer.height)
+        if moving:
+            moved = records.copy()
+            for i, o in enumerate(scene.objects):
+                moved[i]["model"][3, :3] += (o.velocity * times[k]).astype(np.float32)  # column-major: row 3
+            gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, moved))
+        sub = gpu.device.create_command_encoder(label=f"accumulation sub-frame {k}")
+        ctx = FrameContext(renderer, targets, scene, sg, cams[k], recipe, sub)
+        for stage in stages:
+            stage.encode(ctx)
+        _fullscreen(ctx, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, acc["read_hdr"],
+                    {"view": acc["view"], "load_op": "clear" if k == 0 else "load", "store_op": "store",
+                     "clear_value": (0.0, 0.0, 0.0, 0.0)}, blend_constant=(1.0 / n,) * 4)
+        gpu.queue.submit([sub.finish()])
+        passes += ctx.passes
+        steps += ctx.steps
+    # The centre sample: the frame's own camera at time 0 gives depth, visibility masks and AOVs.
+    sg.write_frame(camera, renderer.width, renderer.height)
+    if moving:
+        gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, records))
+    ctx = FrameContext(renderer, targets, scene, sg, camera, recipe, encoder)
+    for stage in stages:
+        stage.encode(ctx)
+    _fullscreen(ctx, "resolve", RESOLVE_STATE, targets.color_format, acc["read_acc"],
+                {"view": targets.hdr_view, "load_op": "load", "store_op": "store"})
+    ctx.passes[:0] = passes
+    ctx.steps[:0] = steps
+    return ctx
+
+
+_renderer.ACCUMULATOR[:] = [accumulate_frame]
+
+TECHNIQUES["aa4"] = ("antialiasing: 4 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 4})
+TECHNIQUES["aa8"] = ("antialiasing: 8 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 8})
+TECHNIQUES["aa16"] = ("antialiasing: 16 jittered sub-frames (Halton) in an rgba32float accumulation buffer", {"samples": 16})
+TECHNIQUES["dof"] = ("depth of field: 16 Poisson-disk lens samples, aperture 0.25, focus at 6 (accFrustum)",
+                     {"aperture": 0.25, "focus_distance": 6.0, "samples": 16})
+TECHNIQUES["motion-blur"] = ("motion blur: 16 stratified shutter times over 1/4 s, objects moved by their velocity",
+                             {"shutter": 0.25, "samples": 16})
+
+
+@register_demo("multipass", "accumulation-buffer effects: five spheres at distances 3.5 to 14 (focus at 6), one moving right, on a ground plane")
+def _multipass_demo() -> Scene:
+    scene = Scene(background=(0.04, 0.045, 0.06), ambient=(0.12, 0.12, 0.14))
+    scene.add(Mesh.plane((30, 30), (1, 1), name="ground"), material=Material(diffuse=(0.5, 0.5, 0.52)))
+    colours = ((0.9, 0.3, 0.25), (0.95, 0.75, 0.2), (0.3, 0.8, 0.35), (0.25, 0.5, 0.95), (0.7, 0.35, 0.85))
+    for i, (x, z) in enumerate(((-1.2, 4.6), (-0.6, 2.0), (0.9, 0.0), (2.2, -2.5), (3.6, -5.0))):
+        scene.add(Mesh.icosphere(3, 0.6), material=Material(diffuse=colours[i], specular=(0.4, 0.4, 0.4), shininess=48),
+                  transform=math3d.translate((x, 0.6, z)), name=f"sphere {i}")
+    mover = scene.add(Mesh.box((0.8, 0.8, 0.8)), material=Material(diffuse=(0.9, 0.9, 0.9), specular=(0.3, 0.3, 0.3)),
+                      transform=math3d.translate((-1.5, 1.9, 0.0)), name="moving box")
+    mover.velocity = (6.0, 0.0, 0.0)
+    scene.add_light(DirectionalLight(direction=(-0.4, -1.0, -0.5), intensity=0.9))
+    scene.add_light(PointLight(position=(-3, 4, 6), intensity=0.4, attenuation=(1, 0.02, 0.01)))
+    scene.camera = Camera.look_at((0.0, 2.2, 8.0), (0.5, 0.6, 0.0), fov_y=45.0, near=0.5, far=60.0)
+    return scene
+
+
+register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
+                   "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8)."))
+register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
+                   "Sixteen Poisson-disk lens positions, each with the frustum shift that keeps the focus plane (distance 6) still."))
+register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),
+                   "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp."))
+
+BENCH_ROWS.extend([
+    ("multipass", ("blinn-phong",)),
+    ("multipass", ("blinn-phong", "aa8")),
+    ("multipass", ("blinn-phong", "dof")),
+    ("multipass", ("blinn-phong", "motion-blur")),
+])
