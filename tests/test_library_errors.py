@@ -126,8 +126,8 @@ def test_unknown_technique():
 
 
 def test_unknown_shading_model_and_colour_format():
-    with pytest.raises(cs.InputError, match=r"unknown shading model 'toon'; choose one of blinn-phong, unlit"):
-        cs.Recipe(shading="toon")
+    with pytest.raises(cs.InputError, match=r"unknown shading model 'watercolor'; choose one of blinn-phong, unlit, toon"):
+        cs.Recipe(shading="watercolor")
     with pytest.raises(cs.InputError, match=r"unknown colour format 'rgba8unorm'; choose one of rgba16float, rgba32float"):
         cs.Recipe(color_format="rgba8unorm")
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 from ..errors import InputError
 
-SHADING_MODELS = ("blinn-phong", "unlit")
+SHADING_MODELS = ("blinn-phong", "unlit", "toon")
 COLOR_FORMATS = ("rgba16float", "rgba32float")
 #: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
 SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
@@ -55,6 +55,21 @@ class Recipe:
     focus_distance: float = 5.0
     shutter: float = 0.0
 
+    # -- environment maps (techniques/environment, TECHNIQUES.md §0.4, §7–9) --
+    #: Use scene.environment (skybox, reflection, refraction, environment light) when the scene has one.
+    environment: bool = True
+
+    # -- non-photorealistic rendering (techniques/npr, TECHNIQUES.md §11 Sobel) --
+    #: Toon shading ("toon"): number of flat bands of N·L; Sobel edges on view depth and normals (POST):
+    #: on/off, the threshold of the edge strength, the kernel's spacing in pixels (wider = thicker lines);
+    #: silhouette contours (OVERLAY): on/off and their width in pixels.
+    toon_bands: int = 3
+    npr_edges: bool = False
+    edge_threshold: float = 0.8
+    edge_width: int = 1
+    contours: bool = False
+    contour_width: float = 2.0
+
     def __post_init__(self):
         if self.shading not in SHADING_MODELS:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
@@ -85,6 +100,18 @@ class Recipe:
         for name, value, low in (("aperture", self.aperture, 0.0), ("focus_distance", self.focus_distance, None), ("shutter", self.shutter, 0.0)):
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (value < 0.0 if low is not None else value <= 0.0):
                 raise InputError(f"{name} must be a finite number {'>= 0' if low is not None else '> 0'}, got {value!r}")
+        if not isinstance(self.environment, bool):
+            raise InputError(f"environment must be True or False, got {self.environment!r}")
+        if isinstance(self.toon_bands, bool) or not isinstance(self.toon_bands, int) or not 2 <= self.toon_bands <= 16:
+            raise InputError(f"toon_bands must be a whole number of bands from 2 to 16, got {self.toon_bands!r}")
+        if not isinstance(self.npr_edges, bool) or not isinstance(self.contours, bool):
+            raise InputError(f"npr_edges and contours must be True or False, got {self.npr_edges!r}, {self.contours!r}")
+        if isinstance(self.edge_threshold, bool) or not isinstance(self.edge_threshold, (int, float)) or not 0.0 < self.edge_threshold < 1e6:
+            raise InputError(f"edge_threshold must be a positive number (Sobel edge strength), got {self.edge_threshold!r}")
+        if isinstance(self.edge_width, bool) or not isinstance(self.edge_width, int) or not 1 <= self.edge_width <= 16:
+            raise InputError(f"edge_width must be a whole number of pixels from 1 to 16, got {self.edge_width!r}")
+        if isinstance(self.contour_width, bool) or not isinstance(self.contour_width, (int, float)) or not 0.5 <= self.contour_width <= 64:
+            raise InputError(f"contour_width must be a number of pixels from 0.5 to 64, got {self.contour_width!r}")
 
     def shadow_technique(self, light_index: int):
         """The shadow technique of light `light_index` (None: unshadowed)."""

@@ -228,7 +228,7 @@ class Renderer:
         objects = self._forward_objects(ctx)
         if objects is None or objects:
             shader, variant = FORWARD_SHADER, ctx.shading_variant
-            if recipe.shading == "blinn-phong":
+            if recipe.shading in ("blinn-phong", "toon"):  # toon: techniques/npr sets ctx.shading_variant
                 fragment = "fs_main"
                 masked = ctx.shadowed_lights & ~(variant.lights if variant else 0)  # the variant's: inside it
                 constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", masked)) + light_kind_constants(scene)

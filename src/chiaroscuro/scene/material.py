@@ -56,8 +56,27 @@ class Material:
     emissive: tuple = (0.0, 0.0, 0.0)
     texture: object = None  # diffuse texture (sRGB): path, PIL image or array; multiplies `diffuse`
     two_sided: bool = False  # draw back faces too (open meshes, planes seen from below)
+    # Environment map (techniques/environment, scene.environment): colour = (1 − r − t)·(the above +
+    # environment_lighting·(diffuse·irradiance(N) + specular·prefiltered_shininess(R))) + r·env(R) + t·env(T).
+    reflectivity: float = 0.0  # r: mirror reflection env(reflect(I, N))
+    transmission: float = 0.0  # t: refraction env(refract(I, N, 1/ior)) (total internal reflection: env(R))
+    ior: object = 1.5  # index of refraction, or three (r, g, b) for chromatic dispersion
+    environment_lighting: float = 0.0  # weight of the irradiance / prefiltered glossy environment light
+    dynamic_environment: bool = False  # reflect/refract a cube map of the scene rendered each frame from its centre
 
     def __post_init__(self):
+        for name in ("reflectivity", "transmission", "environment_lighting"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and np.isfinite(value) and 0.0 <= value):
+                raise InputError(f"a material's {name} must be a non-negative number, got {value!r}")
+        if not isinstance(self.dynamic_environment, bool):
+            raise InputError(f"a material's dynamic_environment must be True or False, got {self.dynamic_environment!r}")
+        if self.reflectivity + self.transmission > 1.0:
+            raise InputError(f"a material's reflectivity + transmission must be at most 1, got {self.reflectivity + self.transmission!r}")
+        iors = np.ravel(np.asarray(self.ior, dtype=object)) if not isinstance(self.ior, (int, float)) else [self.ior]
+        if len(iors) not in (1, 3) or not all(isinstance(v, (int, float)) and np.isfinite(v) and v > 0 for v in iors):
+            raise InputError(f"a material's ior must be a positive number or three (r, g, b), got {self.ior!r}")
+        object.__setattr__(self, "ior", float(iors[0]) if len(iors) == 1 else tuple(float(v) for v in iors))
         object.__setattr__(self, "diffuse", _rgb(self.diffuse, "a material's diffuse colour"))
         object.__setattr__(self, "ambient", _rgb(self.diffuse if self.ambient is None else self.ambient, "a material's ambient colour"))
         object.__setattr__(self, "specular", _rgb(self.specular, "a material's specular colour"))

@@ -115,6 +115,9 @@ class Scene:
         self.structure_version = 0
         #: A suggested view (demo scenes set one; the CLI frames the bounds otherwise).
         self.camera = None
+        #: A chiaroscuro.Environment cube map (techniques/environment): the background and what mirrors,
+        #: glass and environment-lit materials see; None for the flat background colour.
+        self.environment = None
 
     def _touch(self, structure: bool = False):
         self.version += 1

@@ -1,0 +1,221 @@
+"""Environment cube maps and their convolutions (TECHNIQUES.md §0.4, environment chapter of the lecture).
+
+Faces in WebGPU's order +X, −X, +Y, −Y, +Z, −Z; texel (row y, column x) of face f at face coordinates
+s = 2(x + ½)/N − 1, t = 2(y + ½)/N − 1 looks along (unnormalised) FACE_AXES[f](s, t) — the cube-map
+convention of OpenGL / Vulkan / WebGPU, which the direction-encoding test checks on the GPU.
+
+Convolutions (numpy, small sizes, cached on the Environment's identity):
+  * irradiance(n) = (1/π) Σ_texels L(ω) max(n·ω, 0) dω — so a diffuse surface's radiance is albedo × irradiance;
+    L ≡ 1 gives 1 (white furnace);
+  * prefiltered_h(r) = Σ L(ω) max(r·ω, 0)^h dω / Σ max(r·ω, 0)^h dω — the normalised Phong lobe of exponent h
+    around the reflection vector r, one exponent per mip level of the glossy map (GLOSSY_EXPONENTS).
+  dω of a texel = (4/N²) / (1 + s² + t²)^{3/2}.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import InputError
+
+FACE_AXES = (
+    lambda s, t: (np.ones_like(s), -t, -s),
+    lambda s, t: (-np.ones_like(s), -t, s),
+    lambda s, t: (s, np.ones_like(s), t),
+    lambda s, t: (s, -np.ones_like(s), -t),
+    lambda s, t: (s, -t, np.ones_like(s)),
+    lambda s, t: (-s, -t, -np.ones_like(s)),
+)
+IRRADIANCE_SIZE = 16
+#: The glossy map: mip level k of a GLOSSY_SIZE cube holds the Phong lobe of exponent GLOSSY_EXPONENTS[k].
+GLOSSY_SIZE = 32
+GLOSSY_EXPONENTS = (1024.0, 256.0, 64.0, 16.0, 4.0, 1.0)
+CONVOLVE_INPUT = 32  # the environment is box-filtered to this size before convolution
+
+
+def face_directions(n: int) -> np.ndarray:
+    """6×n×n×3 unit directions of the texel centres."""
+    c = (np.arange(n) + 0.5) / n * 2 - 1
+    s, t = np.meshgrid(c, c)  # s along columns, t along rows
+    d = np.stack([np.stack(axes(s, t), -1) for axes in FACE_AXES])
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def texel_solid_angles(n: int) -> np.ndarray:
+    """6×n×n solid angles of the texels (sum 4π up to the midpoint rule's error)."""
+    c = (np.arange(n) + 0.5) / n * 2 - 1
+    s, t = np.meshgrid(c, c)
+    w = (4.0 / n ** 2) / (1 + s * s + t * t) ** 1.5
+    return np.broadcast_to(w, (6, n, n)).copy()
+
+
+def direction_to_face(d: np.ndarray):
+    """Unit directions (...×3) -> (face index, s, t) of the cube-map convention."""
+    d = np.asarray(d, np.float64)
+    ax = np.argmax(np.abs(d), axis=-1)
+    x, y, z = d[..., 0], d[..., 1], d[..., 2]
+    m = np.take_along_axis(np.abs(d), ax[..., None], -1)[..., 0]
+    pos = np.take_along_axis(d, ax[..., None], -1)[..., 0] > 0
+    face = ax * 2 + (~pos)
+    s = np.select([face == 0, face == 1, face == 2, face == 3, face == 4, face == 5], [-z, z, x, x, x, -x])
+    t = np.select([face == 0, face == 1, face == 2, face == 3, face == 4, face == 5], [-y, -y, z, -z, -y, -y])
+    return face, s / m, t / m
+
+
+def downsample(faces: np.ndarray, n: int) -> np.ndarray:
+    """Box-filter 6×N×N×C faces to n (N a multiple of n), else return them when already small."""
+    size = faces.shape[1]
+    if size <= n:
+        return faces
+    if size % n:
+        raise InputError(f"an environment's face size {size} must be a multiple of {n} or at most {n}")
+    k = size // n
+    return faces.reshape(6, n, k, n, k, -1).mean(axis=(2, 4))
+
+
+def _convolve(faces: np.ndarray, out_dirs: np.ndarray, weight, normalise: bool) -> np.ndarray:
+    src = downsample(faces, CONVOLVE_INPUT)
+    n = src.shape[1]
+    dirs = face_directions(n).reshape(-1, 3)
+    dw = texel_solid_angles(n).reshape(-1)
+    L = src.reshape(-1, src.shape[-1]).astype(np.float64)
+    out = np.empty((len(out_dirs), L.shape[1]))
+    for a in range(0, len(out_dirs), 512):
+        w = weight(np.maximum(out_dirs[a:a + 512] @ dirs.T, 0.0)) * dw
+        out[a:a + 512] = w @ L
+        if normalise:
+            out[a:a + 512] /= w.sum(axis=1, keepdims=True)
+    return out
+
+
+def irradiance_map(faces: np.ndarray, size: int = IRRADIANCE_SIZE) -> np.ndarray:
+    """6×size×size×3 cosine-convolved map divided by π (albedo × it = a diffuse surface's radiance)."""
+    out_dirs = face_directions(size).reshape(-1, 3)
+    return (_convolve(faces, out_dirs, lambda c: c, False) / np.pi).reshape(6, size, size, -1).astype(np.float32)
+
+
+def prefiltered_map(faces: np.ndarray, exponent: float, size: int) -> np.ndarray:
+    """6×size×size×3 normalised cos^exponent lobe around each texel's direction."""
+    if not (np.isfinite(exponent) and exponent >= 0):
+        raise InputError(f"a prefilter exponent must be a non-negative number, got {exponent!r}")
+    out_dirs = face_directions(size).reshape(-1, 3)
+    return _convolve(faces, out_dirs, lambda c: c ** exponent, True).reshape(6, size, size, -1).astype(np.float32)
+
+
+def glossy_levels(faces: np.ndarray) -> list:
+    """The glossy map's mip chain: level k (GLOSSY_SIZE >> k) prefiltered with GLOSSY_EXPONENTS[k]."""
+    return [prefiltered_map(faces, h, GLOSSY_SIZE >> k) for k, h in enumerate(GLOSSY_EXPONENTS)]
+
+
+def glossy_lod(shininess: float) -> float:
+    """The glossy map's (fractional) mip level for a Phong exponent: log4(1024 / h), clamped to the chain."""
+    return float(np.clip(np.log(GLOSSY_EXPONENTS[0] / max(shininess, 1e-6)) / np.log(4.0), 0, len(GLOSSY_EXPONENTS) - 1))
+
+
+class Environment:
+    """A linear-radiance cube map: ``scene.environment = cs.Environment(...)``.
+
+    Build it from ``faces`` (6×N×N×3 array, WebGPU face order +X −X +Y −Y +Z −Z), with
+    Environment.from_images (six images), .from_equirect (a 2:1 latitude–longitude image, +Y up, u = 0 at −Z
+    turning towards +X), .from_function (fn(directions ...×3) -> radiance ...×3) or .direction_encoding(N)
+    (every texel holds its own unit direction: the test oracle). `format` is the cube texture's
+    (rgba16float, filterable everywhere, or rgba32float, then sampled without filtering)."""
+
+    FORMATS = ("rgba16float", "rgba32float")
+
+    def __init__(self, faces, format: str = "rgba16float", name: str = "environment"):
+        faces = np.asarray(faces, dtype=np.float32)
+        if faces.ndim != 4 or faces.shape[0] != 6 or faces.shape[1] != faces.shape[2] or faces.shape[3] not in (3, 4):
+            raise InputError(f"environment faces must be an array 6×N×N×3, got shape {faces.shape}")
+        if faces.shape[1] < 1 or not np.all(np.isfinite(faces)):
+            raise InputError("environment faces must be finite numbers with N >= 1")
+        if format not in self.FORMATS:
+            raise InputError(f"environment format must be one of {', '.join(self.FORMATS)}, got {format!r}")
+        self.faces = np.ascontiguousarray(faces[..., :3])
+        self.faces.setflags(write=False)
+        self.size = faces.shape[1]
+        self.format = format
+        self.name = name
+        self._derived: dict = {}
+
+    @classmethod
+    def from_function(cls, fn, size: int = 64, **kwargs) -> "Environment":
+        """A procedural sky: fn(unit directions 6×N×N×3) -> linear radiance (same shape, or broadcastable)."""
+        if not callable(fn):
+            raise InputError(f"Environment.from_function needs a callable fn(directions) -> radiance, got {type(fn).__name__}")
+        size = _size(size)
+        d = face_directions(size)
+        values = np.broadcast_to(np.asarray(fn(d), np.float32), d.shape)
+        return cls(values, **kwargs)
+
+    @classmethod
+    def direction_encoding(cls, size: int = 64) -> "Environment":
+        """Every texel stores its own unit direction (TECHNIQUES.md §0.4): reads back the lookup vector."""
+        return cls(face_directions(_size(size)), name="direction encoding")
+
+    @classmethod
+    def constant(cls, radiance=(1.0, 1.0, 1.0), size: int = 8) -> "Environment":
+        return cls.from_function(lambda d: np.asarray(radiance, np.float32), size, name="constant")
+
+    @classmethod
+    def from_equirect(cls, image, size: int | None = None, **kwargs) -> "Environment":
+        """A latitude–longitude image (H×W×3 linear floats, W = 2H; or a path/PIL image, sRGB-decoded)."""
+        img = _load_linear(image)
+        if img.ndim != 3 or img.shape[1] != 2 * img.shape[0]:
+            raise InputError(f"an equirectangular environment must be 2:1 (W = 2H), got {img.shape[1]}×{img.shape[0]}")
+        size = _size(size or max(8, img.shape[0] // 2))
+        d = face_directions(size)
+        u = (np.arctan2(d[..., 0], -d[..., 2]) / (2 * np.pi)) % 1.0
+        v = np.arccos(np.clip(d[..., 1], -1, 1)) / np.pi
+        h, w = img.shape[:2]
+        x = np.clip((u * w).astype(int), 0, w - 1)
+        y = np.clip((v * h).astype(int), 0, h - 1)
+        return cls(img[y, x, :3], **kwargs)
+
+    @classmethod
+    def from_images(cls, images, **kwargs) -> "Environment":
+        """Six square images in the order +X −X +Y −Y +Z −Z (arrays of linear floats, or paths/PIL images)."""
+        images = list(images)
+        if len(images) != 6:
+            raise InputError(f"Environment.from_images needs six images (+X −X +Y −Y +Z −Z), got {len(images)}")
+        faces = [_load_linear(im) for im in images]
+        if len({f.shape for f in faces}) != 1:
+            raise InputError(f"the six environment images must share one square size, got {[f.shape[:2] for f in faces]}")
+        return cls(np.stack([f[..., :3] for f in faces]), **kwargs)
+
+    # -- derived maps, cached on this object ------------------------------------------------
+    def irradiance(self) -> np.ndarray:
+        if "irradiance" not in self._derived:
+            self._derived["irradiance"] = irradiance_map(self.faces)
+        return self._derived["irradiance"]
+
+    def glossy(self) -> list:
+        if "glossy" not in self._derived:
+            self._derived["glossy"] = glossy_levels(self.faces)
+        return self._derived["glossy"]
+
+    def lookup(self, directions) -> np.ndarray:
+        """Nearest-texel radiance along unit directions (numpy, for tests and tools)."""
+        f, s, t = direction_to_face(directions)
+        n = self.size
+        x = np.clip(((s + 1) / 2 * n).astype(int), 0, n - 1)
+        y = np.clip(((t + 1) / 2 * n).astype(int), 0, n - 1)
+        return self.faces[f, y, x]
+
+    def __repr__(self):
+        return f"Environment({self.name!r}, {self.size}×{self.size}, {self.format})"
+
+
+def _size(size) -> int:
+    if not isinstance(size, (int, np.integer)) or size < 1 or size > 4096:
+        raise InputError(f"an environment face size must be an integer from 1 to 4096, got {size!r}")
+    return int(size)
+
+
+def _load_linear(image) -> np.ndarray:
+    if isinstance(image, np.ndarray) and image.dtype.kind == "f":
+        return image.astype(np.float32)
+    from ...scene.material import load_texture
+
+    srgb = np.asarray(load_texture(image), np.float32)[..., :3] / 255.0
+    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4).astype(np.float32)

@@ -1,0 +1,142 @@
+"""Dynamic cube maps: a material with ``dynamic_environment=True`` (one object per scene) reflects and refracts
+the scene itself, rendered every frame into a cube target from the centre of that object's bounds — six passes
+"dynamic cube +x" … "dynamic cube -z" of the environment shading pass (environment.wgsl fs_env: reflections,
+refraction and environment light of scene.environment; direct lights unshadowed) over every other object, then the skybox of scene.environment behind them.  The lookups stay direction-only (the cube is
+treated as infinitely far: nearby objects show parallax error in proportion to the object's size).
+
+A cube face is left-handed: face f's camera looks along its axis with screen x = +s and y = −t of
+cubemap.FACE_AXES, a view matrix of determinant −1, so triangles keep their winding only with front_face cw.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import wgpu
+
+from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...render import uniforms
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...scene.camera import Camera
+
+TU = wgpu.TextureUsage
+BU = wgpu.BufferUsage
+DYNAMIC_SIZE = 128
+DYNAMIC_FORMAT = "rgba16float"
+NEAR = 0.05
+FAR = 1000.0
+#: (forward, screen right = +s, screen up = −t) per face, from cubemap.FACE_AXES.
+FACE_FRAMES = (
+    ((1, 0, 0), (0, 0, -1), (0, 1, 0)), ((-1, 0, 0), (0, 0, 1), (0, 1, 0)),
+    ((0, 1, 0), (1, 0, 0), (0, 0, -1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)),
+    ((0, 0, 1), (1, 0, 0), (0, 1, 0)), ((0, 0, -1), (-1, 0, 0), (0, 1, 0)),
+)
+FACE_NAMES = ("+x", "-x", "+y", "-y", "+z", "-z")
+
+
+def dynamic_object(scene):
+    """Index of the object whose material asks for a dynamic cube map (the first), else None."""
+    for i, o in enumerate(scene.objects):
+        if o.material.dynamic_environment:
+            return i
+    return None
+
+
+def face_cameras(centre) -> list:
+    """The six 90° cameras of the cube faces at `centre` (left-handed views, see the module docstring)."""
+    cams = []
+    for forward, right, up in FACE_FRAMES:
+        view = np.eye(4)
+        view[0, :3], view[1, :3], view[2, :3] = right, up, -np.asarray(forward, float)
+        view[:3, 3] = -view[:3, :3] @ np.asarray(centre, float)
+        cams.append(Camera(view=view, fov_y=90.0, near=NEAR, far=FAR))
+    return cams
+
+
+def face_state(obj):
+    """The object's own PassState (culling as in the camera's pass) with the mirrored winding of a cube face."""
+    from ...render.renderer import object_state
+
+    return replace(object_state(obj), front_face="cw")
+
+
+class DynamicCube:
+    """The cube target (colour + depth) and per-face uniforms of one scene's dynamic object (a 1×1 stand-in
+    cube when the scene has none)."""
+
+    def __init__(self, gpu, env_gpu, index):
+        self.index = index
+        size = DYNAMIC_SIZE if index is not None else 1
+        self.texture = gpu.device.create_texture(label="dynamic cube", size=(size, size, 6), format=DYNAMIC_FORMAT,
+                                                 usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
+        self.view = self.texture.create_view(dimension="cube")
+        if index is None:
+            return
+        from .stage import sky_layout
+
+        self.face_views = [self.texture.create_view(dimension="2d", base_array_layer=k, array_layer_count=1) for k in range(6)]
+        depth = gpu.device.create_texture(label="dynamic cube depth", size=(size, size, 6), format=gpu.depth_stencil_format,
+                                          usage=TU.RENDER_ATTACHMENT)
+        self.depth_views = [depth.create_view(dimension="2d", base_array_layer=k, array_layer_count=1) for k in range(6)]
+        self.frame_buffers = [gpu.device.create_buffer(size=uniforms.FRAME_DTYPE.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
+                              for _ in range(6)]
+        self.frame_groups = [gpu.device.create_bind_group(layout=bind_group_layout(gpu, FRAME_LAYOUT),
+                                                          entries=[{"binding": 0, "resource": {"buffer": b}}])
+                             for b in self.frame_buffers]
+        self.sky_buffers = [gpu.device.create_buffer(size=80, usage=BU.UNIFORM | BU.COPY_DST) for _ in range(6)]
+        self.sky_groups = [gpu.device.create_bind_group(layout=bind_group_layout(gpu, sky_layout(env_gpu.env)), entries=[
+            {"binding": 0, "resource": {"buffer": b}}, {"binding": 1, "resource": env_gpu.view},
+            {"binding": 2, "resource": env_gpu.env_sampler}]) for b in self.sky_buffers]
+        self.env_gpu = env_gpu
+
+    def centre(self, scene) -> np.ndarray:
+        o = scene.objects[self.index]
+        lo, hi = o.mesh.bounds
+        c = (np.asarray(lo) + np.asarray(hi)) / 2
+        return (o.transform @ np.append(c, 1.0))[:3]
+
+    def encode(self, ctx, scene_env):
+        """Six passes: the other objects (environment.wgsl's fs_env, direct lights unshadowed), then the skybox."""
+        if self.index is None:
+            return
+        from ...render.renderer import _no_masks, light_kind_constants, material_constants, VISIBILITY_LAYOUT
+        from .stage import SHADER, SKY_SHADER, SKYBOX_STATE, sky_layout
+
+        gpu, scene, sg = ctx.gpu, ctx.scene, ctx.scene_gpu
+        masks = _no_masks(gpu)
+        constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", 0)) + light_kind_constants(scene)
+        layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT, scene_env.layout)
+        sky = render_pipeline(gpu, SKY_SHADER, SKYBOX_STATE, (DYNAMIC_FORMAT,), gpu.depth_stencil_format,
+                              (sky_layout(self.env_gpu.env),), vertex_layouts=(), vertex_entry="vs_sky", fragment_entry="fs_sky")
+        bg = scene.background
+        for k, cam in enumerate(face_cameras(self.centre(scene))):
+            gpu.queue.write_buffer(self.frame_buffers[k], 0, uniforms.pack_frame(cam, DYNAMIC_SIZE, DYNAMIC_SIZE, scene).tobytes())
+            data = np.zeros(20, np.float32)
+            data[:16] = np.linalg.inv(cam.view_projection(DYNAMIC_SIZE, DYNAMIC_SIZE)).T.reshape(-1)
+            data[16:18] = DYNAMIC_SIZE
+            gpu.queue.write_buffer(self.sky_buffers[k], 0, data.tobytes())
+            rp = ctx.begin_render_pass(
+                f"dynamic cube {FACE_NAMES[k]}",
+                color_attachments=[{"view": self.face_views[k], "load_op": "clear", "store_op": "store",
+                                    "clear_value": (bg[0], bg[1], bg[2], 1.0)}],
+                depth_stencil_attachment={"view": self.depth_views[k], "depth_load_op": "clear", "depth_store_op": "store",
+                                          "depth_clear_value": 1.0, "stencil_load_op": "clear", "stencil_store_op": "store",
+                                          "stencil_clear_value": 0})
+            rp.set_bind_group(0, self.frame_groups[k])
+            rp.set_bind_group(2, masks.group)
+            rp.set_bind_group(3, scene_env.cube_group)
+            for i, obj in enumerate(scene.objects):
+                if i == self.index or i in ctx.skip_objects:
+                    continue
+                rp.set_pipeline(render_pipeline(gpu, SHADER, face_state(obj), (DYNAMIC_FORMAT,), gpu.depth_stencil_format,
+                                                layouts, fragment_entry="fs_env", constants=constants + material_constants(obj)))
+                mesh = sg.meshes[i]
+                rp.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
+                rp.set_vertex_buffer(0, mesh.vertex_buffer)
+                rp.set_index_buffer(mesh.index_buffer, "uint32")
+                rp.draw_indexed(mesh.index_count)
+            rp.set_pipeline(sky)
+            rp.set_bind_group(0, self.sky_groups[k])
+            rp.draw(3)
+            rp.end()

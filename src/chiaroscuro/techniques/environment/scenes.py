@@ -1,0 +1,67 @@
+"""The "environment" demo scene, its gallery cards and bench rows."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ... import math3d
+from ...bench import BENCH_ROWS
+from ...gallery import Card, register_card
+from ...scene.camera import Camera
+from ...scene.demos import register_demo
+from ...scene.lights import DirectionalLight
+from ...scene.material import Material
+from ...scene.mesh import Mesh
+from ...scene.scene import Scene
+from .cubemap import Environment
+
+SUN = np.array([0.35, 0.6, -0.72]) / np.linalg.norm([0.35, 0.6, -0.72])
+
+
+def sky(d: np.ndarray) -> np.ndarray:
+    """A procedural sky (linear radiance): blue zenith to pale horizon, a warm sun, a dark-brown ground."""
+    y = d[..., 1:2]
+    zenith, horizon, ground = np.array([0.18, 0.35, 0.85]), np.array([0.85, 0.9, 1.0]), np.array([0.25, 0.2, 0.15])
+    up = np.clip(y, 0, 1) ** 0.5
+    c = np.where(y >= 0, horizon * (1 - up) + zenith * up, ground + (horizon - ground) * np.exp(8 * np.minimum(y, 0)))
+    sun = np.maximum(d @ SUN, 0.0)[..., None]
+    return (c + np.array([12.0, 10.0, 7.0]) * sun ** 800 + 0.3 * sun ** 8).astype(np.float32)
+
+
+_SKY: list = []
+
+
+def sky_environment() -> Environment:
+    """The demo's sky, built once per process (its convolutions are cached on it)."""
+    if not _SKY:
+        _SKY.append(Environment.from_function(sky, 128, name="procedural sky"))
+    return _SKY[0]
+
+
+@register_demo("environment", "environment maps: a dynamic-cube-map mirror, a glass (dispersive) and a diffuse + glossy sphere under a procedural sky")
+def _environment_demo() -> Scene:
+    scene = Scene(background=(0.5, 0.6, 0.8), ambient=(0.0, 0.0, 0.0))
+    scene.environment = sky_environment()
+    scene.add(Mesh.plane((12, 12), (1, 1), name="ground"),
+              material=Material(diffuse=(0.45, 0.42, 0.38), environment_lighting=1.0))
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0, 0, 0), reflectivity=0.95, dynamic_environment=True),
+              transform=math3d.translate((-2.1, 0.9, 0)), name="mirror sphere")
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0, 0, 0), transmission=0.9, reflectivity=0.08,
+                                                         ior=(1.50, 1.53, 1.56)),
+              transform=math3d.translate((0.0, 0.9, 0)), name="glass sphere")
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0.8, 0.3, 0.25), specular=(0.3, 0.3, 0.3), shininess=64,
+                                                         environment_lighting=1.0),
+              transform=math3d.translate((2.1, 0.9, 0)), name="diffuse sphere")
+    scene.add_light(DirectionalLight(direction=tuple(-SUN), intensity=1.0))
+    scene.camera = Camera.look_at((0.0, 2.0, 6.5), (0.0, 0.8, 0.0), fov_y=45.0, near=0.3, far=50.0)
+    return scene
+
+
+register_card(Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
+                   "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
+                   "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps."))
+
+BENCH_ROWS.extend([
+    ("environment", ("blinn-phong", "no-environment")),
+    ("environment", ("blinn-phong", "environment")),
+])

@@ -1,0 +1,26 @@
+// The environment as the background (pass "skybox"): a full-screen triangle at depth 1 tested
+// less-equal against the scene's depth, so it covers only pixels nothing was drawn on; each pixel looks
+// the cube up along its camera ray (world space), computed from the inverse view-projection.
+struct SkyFrame {
+    inverse_view_proj: mat4x4<f32>,
+    viewport: vec4<f32>,  // x = width, y = height
+};
+
+@group(0) @binding(0) var<uniform> sky: SkyFrame;
+@group(0) @binding(1) var environment: texture_cube<f32>;
+@group(0) @binding(2) var env_sampler: sampler;
+
+@vertex
+fn vs_sky(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
+    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
+    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);
+}
+
+@fragment
+fn fs_sky(@builtin(position) pixel: vec4<f32>) -> @location(0) vec4<f32> {
+    let ndc = vec2<f32>(pixel.x / sky.viewport.x * 2.0 - 1.0, 1.0 - pixel.y / sky.viewport.y * 2.0);
+    let a = sky.inverse_view_proj * vec4<f32>(ndc, 0.0, 1.0);
+    let b = sky.inverse_view_proj * vec4<f32>(ndc, 0.5, 1.0);
+    let d = normalize(b.xyz / b.w - a.xyz / a.w);
+    return vec4<f32>(textureSampleLevel(environment, env_sampler, d, 0.0).rgb, 1.0);
+}

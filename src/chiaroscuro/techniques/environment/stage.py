@@ -1,0 +1,208 @@
+"""Environment mapping on WebGPU (TECHNIQUES.md §0.4; the lecture's environment-map chapter).
+
+A scene with ``scene.environment = cs.Environment(...)`` gets two more things in its frame:
+  * the forward pass becomes the ShadingVariant fs_env of environment.wgsl (forward_shading.wgsl's direct
+    Blinn-Phong lights × their visibility masks, plus mirror reflection env(reflect(I, N)), single-interface
+    refraction env(refract(I, N, η)) with per-channel iors for dispersion, and environment lighting from the
+    cosine-convolved irradiance map and the cos^h prefiltered glossy mip chain — cubemap.py) — stage
+    "environment" (order VISIBILITY + 5) sets it; shadow-map lookups the shading pass would have done
+    itself are filled into their visibility masks first so the direct lights stay shadowed;
+  * pass "skybox" (OVERLAY − 5): the environment behind everything, where the depth is still 1.
+
+Cube textures (environment, irradiance 16², glossy 32² with 6 mips) are uploaded once per Environment and
+cached on it (its identity); the per-object table (reflectivity, transmission, …) once per scene version.
+Lookups use textureSampleLevel(…, 0): no mip filtering of the environment itself (it aliases when minified).
+"""
+
+from __future__ import annotations
+
+import weakref
+
+import numpy as np
+import wgpu
+
+from ...errors import InputError
+from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
+from ...gpu.state import Cull, Depth, PassState
+from ...render.recipe import TECHNIQUES
+from ...render.context import OVERLAY, VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from .cubemap import Environment, glossy_lod
+from .dynamic import DynamicCube, dynamic_object
+
+SS = wgpu.ShaderStage
+TU = wgpu.TextureUsage
+BU = wgpu.BufferUsage
+SHADER = "techniques/environment/environment.wgsl"
+SKY_SHADER = "techniques/environment/skybox.wgsl"
+
+#: Pass "skybox": every pixel once, kept only where nothing was drawn (depth still the cleared 1), no depth write.
+SKYBOX_STATE = PassState(depth=Depth("less-equal", write=False), cull=Cull.NONE)
+
+ENV_OBJECT_DTYPE = np.dtype([("mix", "<f4", 4), ("ior", "<f4", 4), ("flags", "<f4", 4)])
+
+
+def _env_entry(binding, env):
+    """rgba32float cube maps are not filterable without a device feature: unfilterable, nearest sampler."""
+    if env.format == "rgba32float":
+        return (binding, SS.FRAGMENT, "unfilterable-texture", "cube"), (binding + 1, SS.FRAGMENT, "sampler", "non-filtering")
+    return (binding, SS.FRAGMENT, "cube-texture", None), (binding + 1, SS.FRAGMENT, "sampler", None)
+
+
+def env_layout(env) -> tuple:
+    tex, smp = _env_entry(1, env)
+    return ((0, SS.FRAGMENT, "read-only-storage", False), tex, smp,
+            (3, SS.FRAGMENT, "cube-texture", None), (4, SS.FRAGMENT, "cube-texture", None),
+            (5, SS.FRAGMENT, "sampler", None), (6, SS.FRAGMENT, "cube-texture", None))
+
+
+def sky_layout(env) -> tuple:
+    tex, smp = _env_entry(1, env)
+    return ((0, SS.FRAGMENT, "uniform", False), tex, smp)
+
+
+def _cube_texture(gpu, levels, fmt, label):
+    """A cube texture from a list of mip levels (each 6×n×n×3 float)."""
+    n = levels[0].shape[1]
+    tex = gpu.device.create_texture(label=label, size=(n, n, 6), format=fmt, mip_level_count=len(levels),
+                                    usage=TU.TEXTURE_BINDING | TU.COPY_DST | TU.COPY_SRC)
+    dtype, bpp = (np.float16, 8) if fmt == "rgba16float" else (np.float32, 16)
+    for level, faces in enumerate(levels):
+        m = faces.shape[1]
+        rgba = np.concatenate([faces, np.ones(faces.shape[:3] + (1,), faces.dtype)], -1).astype(dtype)
+        gpu.queue.write_texture({"texture": tex, "mip_level": level}, np.ascontiguousarray(rgba).tobytes(),
+                                {"bytes_per_row": bpp * m, "rows_per_image": m}, (m, m, 6))
+    return tex, tex.create_view(dimension="cube")
+
+
+class EnvGpu:
+    """One Environment's cube textures and samplers on one device (cached on the Environment)."""
+
+    def __init__(self, gpu, env: Environment):
+        self.env = env
+        self.texture, self.view = _cube_texture(gpu, [env.faces], env.format, f"environment {env.name}")
+        self.irradiance, self.irradiance_view = _cube_texture(gpu, [env.irradiance()], "rgba16float", "irradiance")
+        self.glossy, self.glossy_view = _cube_texture(gpu, env.glossy(), "rgba16float", "glossy prefiltered")
+        nearest = env.format == "rgba32float"
+        self.env_sampler = sampler(gpu, mag_filter="nearest" if nearest else "linear",
+                                   min_filter="nearest" if nearest else "linear")
+        self.map_sampler = sampler(gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear")
+        self.sky_buffer = gpu.device.create_buffer(size=80, usage=BU.UNIFORM | BU.COPY_DST)
+        self.sky_group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, sky_layout(env)), entries=[
+            {"binding": 0, "resource": {"buffer": self.sky_buffer}},
+            {"binding": 1, "resource": self.view}, {"binding": 2, "resource": self.env_sampler}])
+
+
+def env_gpu(gpu, env) -> EnvGpu:
+    cache = env._derived.setdefault("gpu", weakref.WeakKeyDictionary())
+    g = cache.get(gpu)
+    if g is None:
+        g = cache[gpu] = EnvGpu(gpu, env)
+    return g
+
+
+def object_table(scene) -> np.ndarray:
+    """The per-object EnvObject records of environment.wgsl, in scene order (object.ids.x)."""
+    table = np.zeros(max(1, len(scene.objects)), ENV_OBJECT_DTYPE)
+    for i, o in enumerate(scene.objects):
+        m = o.material
+        ior = m.ior if isinstance(m.ior, tuple) else (m.ior,) * 3
+        table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, glossy_lod(m.shininess))
+        table[i]["ior"] = (*ior, 1.0 if len(set(ior)) > 1 else 0.0)
+        table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, 0.0, 0.0, 0.0)
+    return table
+
+
+class SceneEnv:
+    """The per-object table and the group-3 bind group of one scene under one environment."""
+
+    def __init__(self, gpu, scene, g: EnvGpu, dynamic_index):
+        self.env_gpu, self.count, self.version = g, max(1, len(scene.objects)), None
+        self.dynamic = DynamicCube(gpu, g, dynamic_index)
+        self.buffer = gpu.device.create_buffer(size=self.count * ENV_OBJECT_DTYPE.itemsize, usage=BU.STORAGE | BU.COPY_DST)
+        self.layout = env_layout(g.env)
+        self.group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, self.layout), entries=[
+            {"binding": 0, "resource": {"buffer": self.buffer}},
+            {"binding": 1, "resource": g.view}, {"binding": 2, "resource": g.env_sampler},
+            {"binding": 3, "resource": g.irradiance_view}, {"binding": 4, "resource": g.glossy_view},
+            {"binding": 5, "resource": g.map_sampler}, {"binding": 6, "resource": self.dynamic.view}])
+        # The dynamic cube's own passes shade the other objects with fs_env too, against a stand-in for
+        # binding 6 (a pass cannot sample the cube it renders; only the excluded object looks it up).
+        self.cube_group = self.group if self.dynamic.index is None else gpu.device.create_bind_group(
+            layout=bind_group_layout(gpu, self.layout), entries=[
+                {"binding": 0, "resource": {"buffer": self.buffer}},
+                {"binding": 1, "resource": g.view}, {"binding": 2, "resource": g.env_sampler},
+                {"binding": 3, "resource": g.irradiance_view}, {"binding": 4, "resource": g.glossy_view},
+                {"binding": 5, "resource": g.map_sampler},
+                {"binding": 6, "resource": DynamicCube(gpu, g, None).view}])
+
+    def sync(self, gpu, scene):
+        if self.version != scene.version:
+            gpu.queue.write_buffer(self.buffer, 0, object_table(scene).tobytes())
+            self.version = scene.version
+
+
+#: SceneGpu -> {(environment id, object count): SceneEnv}, gone with the SceneGpu.
+_SCENE_ENVS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def scene_env(ctx) -> SceneEnv:
+    env = ctx.scene.environment
+    g = env_gpu(ctx.gpu, env)
+    cache = _SCENE_ENVS.setdefault(ctx.scene_gpu, {})
+    key = (id(env), max(1, len(ctx.scene.objects)), dynamic_object(ctx.scene))
+    se = cache.get(key)
+    if se is None or se.env_gpu is not g:
+        cache.clear()
+        se = cache[key] = SceneEnv(ctx.gpu, ctx.scene, g, key[2])
+    se.sync(ctx.gpu, ctx.scene)
+    return se
+
+
+def encode_environment(ctx):
+    """Stage "environment": the forward pass becomes fs_env (no pass of its own)."""
+    se = scene_env(ctx)
+    se.dynamic.encode(ctx, se)
+    if ctx.shading_variant is not None:
+        # Shadow-map lookups planned inside the shading pass: write them into their masks now instead.
+        ctx.require_depth()
+        ctx.targets.masks.fill_pending(ctx.encoder)
+    ctx.note_inline_step("environment lookups")
+    ctx.shading_variant = ShadingVariant(0, SHADER, "fs_env", (), (se.layout, se.group))
+
+
+def encode_skybox(ctx):
+    """Pass "skybox": the environment where nothing was drawn (SKYBOX_STATE)."""
+    env = ctx.scene.environment
+    g = env_gpu(ctx.gpu, env)
+    inv = np.linalg.inv(ctx.camera.view_projection(ctx.width, ctx.height))
+    data = np.zeros(20, np.float32)
+    data[:16] = inv.T.reshape(-1)  # column-major
+    data[16:18] = (ctx.width, ctx.height)
+    ctx.gpu.queue.write_buffer(g.sky_buffer, 0, data.tobytes())
+    pipeline = render_pipeline(ctx.gpu, SKY_SHADER, SKYBOX_STATE, (ctx.targets.color_format,), ctx.gpu.depth_stencil_format,
+                               (sky_layout(env),), vertex_layouts=(), vertex_entry="vs_sky", fragment_entry="fs_sky")
+    rp = ctx.begin_render_pass("skybox")
+    rp.set_pipeline(pipeline)
+    rp.set_bind_group(0, g.sky_group)
+    rp.draw(3)
+    rp.end()
+
+
+@register_stage_provider
+def environment_stages(recipe, scene) -> list:
+    env = getattr(scene, "environment", None)
+    if env is None and dynamic_object(scene) is not None:
+        raise InputError("a material with dynamic_environment=True needs scene.environment (the sky its cube map sees beyond the scene)")
+    if env is None or not recipe.environment:
+        return []
+    if not isinstance(env, Environment):
+        raise InputError(f"scene.environment must be a chiaroscuro Environment or None, got {type(env).__name__}")
+    stages = [Stage("skybox", OVERLAY - 5, encode_skybox)]
+    if recipe.shading == "blinn-phong":
+        stages.append(Stage("environment", VISIBILITY + 5, encode_environment))
+    return stages
+
+
+TECHNIQUES["environment"] = ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
+                             "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True})
+TECHNIQUES["no-environment"] = ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False})

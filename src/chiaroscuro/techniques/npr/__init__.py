@@ -1,0 +1,48 @@
+"""Non-photorealistic rendering (the lecture's NPR slides): toon shading (Recipe(shading="toon")),
+Sobel edges on depth and normals (Recipe(npr_edges=True), POST), silhouette contours as screen-space
+quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" for the CLI's -t."""
+
+from ... import math3d
+from ...bench import BENCH_ROWS
+from ...gallery import Card, register_card
+from ...render.recipe import TECHNIQUES
+from ...scene.camera import Camera
+from ...scene.demos import register_demo
+from ...scene.lights import DirectionalLight
+from ...scene.material import Material
+from ...scene.mesh import Mesh
+from ...scene.scene import Scene
+from . import contours, edges, toon  # noqa: F401  (register the stage providers)
+
+TECHNIQUES["toon"] = ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"})
+TECHNIQUES["edges"] = ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True})
+TECHNIQUES["contours"] = ("silhouette contours: front/back-face edges as 2-pixel screen-space quads", {"contours": True})
+
+
+@register_demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun")
+def _npr() -> Scene:
+    scene = Scene(background=(0.95, 0.95, 0.9), ambient=(0.15, 0.15, 0.15))
+    scene.add(Mesh.plane((8, 8), (1, 1), name="ground"), material=Material(diffuse=(0.8, 0.8, 0.75)))
+    scene.add(Mesh.icosphere(3, 1.0, name="sphere"), material=Material(diffuse=(0.9, 0.35, 0.2), specular=(0.6, 0.6, 0.6), shininess=40),
+              transform=math3d.translate((-1.2, 1.0, 0)))
+    scene.add(Mesh.box((1.2, 1.2, 1.2), name="box"), material=Material(diffuse=(0.2, 0.5, 0.9)),
+              transform=math3d.translate((1.3, 0.6, -0.3)))
+    scene.add_light(DirectionalLight(direction=(-0.5, -1.0, -0.4), color=(1, 1, 1), intensity=1.0))
+    scene.camera = Camera.look_at(eye=(0, 2.5, 6), target=(0, 0.7, 0), fov_y=45.0, near=0.1, far=100.0)
+    return scene
+
+
+register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight."))
+register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
+                   "Sobel gradient of linear view depth and normals, thresholded, darkening the image."))
+register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
+                   "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads."))
+register_card(Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
+                   "Toon bands with Sobel edges and silhouette contours."))
+
+BENCH_ROWS.extend([
+    ("npr", ("toon",)),
+    ("npr", ("blinn-phong", "edges")),
+    ("npr", ("blinn-phong", "contours")),
+    ("npr", ("toon", "edges", "contours")),
+])

@@ -1,0 +1,110 @@
+"""Silhouette contours (Recipe(contours=True)): edges between a front- and a back-facing face.
+
+OVERLAY stage, pass "contours": every manifold edge of every drawn mesh (Mesh.edges adjacency, uploaded
+once per mesh as a storage buffer of its endpoints and both faces' third corners) is one instance of a
+six-vertex quad; the vertex stage keeps only silhouette edges and widens them to `Recipe.contour_width`
+pixels in screen space.  Depth test less-equal over the shaded surfaces with a view-space bias of
+CONTOUR_DEPTH_BIAS line widths towards the camera; no depth write.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import wgpu
+
+from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.state import Cull, Depth, PassState
+from ...render.context import OVERLAY, Stage, register_stage_provider
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.uniforms import column_major
+
+SHADER = "techniques/npr/contours.wgsl"
+SS = wgpu.ShaderStage
+CONTOUR_LAYOUT = ((0, SS.VERTEX, "read-only-storage", False), (1, SS.VERTEX | SS.FRAGMENT, "uniform", False))
+#: View-space pull towards the camera, in line widths (see contours.wgsl).
+CONTOUR_DEPTH_BIAS = 8.0
+CONTOUR_COLOR = (0.0, 0.0, 0.0, 1.0)
+#: Quads over the shaded image: drawn where not behind a nearer surface (less-equal, biased in the
+#: vertex stage), no depth write (contours do not hide each other), both windings (a quad has no facing).
+CONTOUR_STATE = PassState(depth=Depth("less-equal", write=False), cull=Cull.NONE)
+
+
+def edge_records(mesh) -> np.ndarray:
+    """E×4×4 float32: per manifold edge a, b (as in face 0), face 0's and face 1's third corners (w = 1)."""
+    adj = mesh.edges
+    keep = adj.faces[:, 1] >= 0
+    faces = np.asarray(mesh.faces)
+    v = np.asarray(mesh.vertices, np.float64)
+    a, b = adj.vertices[keep, 0], adj.vertices[keep, 1]
+    f0, f1 = faces[adj.faces[keep, 0]], faces[adj.faces[keep, 1]]
+    third = lambda f: f.sum(axis=1) - a - b  # noqa: E731  (the corner that is neither a nor b)
+    out = np.ones((int(keep.sum()), 4, 4), np.float32)
+    for k, idx in enumerate((a, b, third(f0), third(f1))):
+        out[:, k, :3] = v[idx]
+    return out
+
+
+def _mesh_edges(gpu, mesh, params_buffer):
+    """(bind group, edge count) of a mesh, built once per mesh and device."""
+    store = mesh.__dict__.setdefault("_npr_contour_edges", {})
+    entry = store.get(id(gpu))
+    if entry is None:
+        records = edge_records(mesh)
+        data = records.tobytes() if len(records) else bytes(64)
+        buffer = gpu.device.create_buffer_with_data(data=data, usage=wgpu.BufferUsage.STORAGE)
+        group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, CONTOUR_LAYOUT), entries=[
+            {"binding": 0, "resource": {"buffer": buffer}}, {"binding": 1, "resource": {"buffer": params_buffer}}])
+        entry = store[id(gpu)] = (group, len(records), buffer)
+    return entry[0], entry[1]
+
+
+def _params_buffer(gpu):
+    cache = gpu.cache("npr_contours")
+    if "params" not in cache:
+        cache["params"] = gpu.device.create_buffer(size=96, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+    return cache["params"]
+
+
+def contour_params(camera, width, height, line_width) -> bytes:
+    """The Contour uniform of contours.wgsl: projection, (width, bias, pixel size per depth, pixel size), colour."""
+    if camera.orthographic:
+        per_depth, const = 0.0, camera.ortho_height / height
+    else:
+        per_depth, const = 2.0 * math.tan(math.radians(camera.fov_y) / 2.0) / height, 0.0
+    proj = column_major(camera.projection(width, height)).ravel()
+    return np.concatenate([proj, [line_width, CONTOUR_DEPTH_BIAS, per_depth, const], CONTOUR_COLOR]).astype(np.float32).tobytes()
+
+
+def encode_contours(ctx):
+    gpu, sg = ctx.gpu, ctx.scene_gpu
+    params = _params_buffer(gpu)
+    gpu.queue.write_buffer(params, 0, contour_params(ctx.camera, ctx.width, ctx.height, ctx.recipe.contour_width))
+    objects = ctx.renderer._forward_objects(ctx)
+    indices = range(len(ctx.scene.objects)) if objects is None else objects
+    key = ("npr contours", tuple(indices), ctx.targets.color_format)
+    bundle = sg.bundles.get(key)
+    if bundle is None:
+        pipeline = render_pipeline(gpu, SHADER, CONTOUR_STATE, (ctx.targets.color_format,), gpu.depth_stencil_format,
+                                   (FRAME_LAYOUT, OBJECT_LAYOUT, CONTOUR_LAYOUT), vertex_layouts=(),
+                                   vertex_entry="vs_contour", fragment_entry="fs_contour")
+        enc = gpu.device.create_render_bundle_encoder(color_formats=[ctx.targets.color_format],
+                                                      depth_stencil_format=gpu.depth_stencil_format)
+        enc.set_pipeline(pipeline)
+        enc.set_bind_group(0, sg.frame_group)
+        for i in indices:
+            group, count = _mesh_edges(gpu, ctx.scene.objects[i].mesh, params)
+            if count:
+                enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
+                enc.set_bind_group(2, group)
+                enc.draw(6, count)
+        bundle = sg.bundles[key] = enc.finish()
+    rp = ctx.begin_render_pass("contours")
+    rp.execute_bundles([bundle])
+    rp.end()
+
+
+@register_stage_provider
+def contour_stages(recipe, scene) -> list:
+    return [Stage("contours", OVERLAY, encode_contours)] if recipe.contours else []

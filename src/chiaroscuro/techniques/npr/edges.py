@@ -1,0 +1,127 @@
+"""Image-space edges: Sobel on linear view depth and normals (Recipe(npr_edges=True); TECHNIQUES.md §11).
+
+POST stage, two passes:
+  "npr input"  every drawn object again over the camera's finished depth (`equal`): world normal and
+               linear view depth into an rgba32float target (Frame.aov("npr_input"));
+  "sobel"      full screen: Gx/Gy of §11 on the input's depth and normals (clamped borders, neighbours
+               `Recipe.edge_width` pixels apart), strength max(|G_depth|/depth, |G_normal|) > edge_threshold
+               darkens the colour (multiply blend); Frame.aov("edges") = (Gx, Gy of depth, |G_normal|, edge).
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import replace
+
+import numpy as np
+import wgpu
+
+from ...errors import InputError
+from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.state import Blend, Cull, Depth, PassState
+from ...gpu.targets import color_texture
+from ...render.context import POST, Stage, register_stage_provider
+from ...render.renderer import object_state
+
+INPUT_SHADER = "techniques/npr/edges.wgsl"
+SOBEL_SHADER = "techniques/npr/sobel.wgsl"
+FORMAT = "rgba32float"
+SS = wgpu.ShaderStage
+SOBEL_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"), (1, SS.FRAGMENT, "uniform", False))
+#: Background of the input: no normal, this view depth where the camera's far plane is infinite.
+FAR_DEPTH = 1.0e4
+
+#: Input pass: only the surfaces already in the finished depth (`equal`, forward.wgsl's @invariant vertex math).
+def input_state(obj) -> PassState:
+    return replace(object_state(obj), depth=Depth("equal", write=False))
+
+
+#: Sobel pass: every pixel once, no depth; colour × (1 − edge) (dst × src), alpha kept.
+SOBEL_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "add", "zero", "one", "add"))
+
+
+class _Targets:
+    def __init__(self, gpu, width, height):
+        self.input = color_texture(gpu, width, height, FORMAT, "npr input", wgpu.TextureUsage.COPY_DST)
+        self.edges = color_texture(gpu, width, height, FORMAT, "npr edges")
+        self.params = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self.group = gpu.device.create_bind_group(
+            layout=bind_group_layout(gpu, SOBEL_LAYOUT),
+            entries=[{"binding": 0, "resource": self.input.create_view()},
+                     {"binding": 1, "resource": {"buffer": self.params}}])
+
+
+_TARGETS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def _targets(ctx) -> _Targets:
+    t = _TARGETS.get(ctx.targets)
+    if t is None:
+        t = _TARGETS[ctx.targets] = _Targets(ctx.gpu, ctx.width, ctx.height)
+    return t
+
+
+def _sobel_pipeline(gpu, color_format):
+    return render_pipeline(gpu, SOBEL_SHADER, SOBEL_STATE, (color_format, FORMAT), None, (SOBEL_LAYOUT,),
+                           vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_sobel")
+
+
+def _params(threshold, spacing) -> bytes:
+    return np.array([threshold, spacing, 0, 0], np.float32).tobytes()
+
+
+def encode_edges(ctx):
+    t = _targets(ctx)
+    far = ctx.camera.far if ctx.camera.far is not None and math.isfinite(ctx.camera.far) else FAR_DEPTH
+    rp = ctx.begin_render_pass("npr input", color_attachments=[
+        {"view": t.input.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, far)}])
+    objects = ctx.renderer._forward_objects(ctx)
+    if objects is None or objects:
+        rp.execute_bundles([ctx.scene_gpu.bundle("npr input", INPUT_SHADER, input_state, (FORMAT,),
+                                                 ctx.gpu.depth_stencil_format, "fs_npr_input", objects=objects)])
+    rp.end()
+    ctx.gpu.queue.write_buffer(t.params, 0, _params(ctx.recipe.edge_threshold, ctx.recipe.edge_width))
+    rp = ctx.begin_render_pass("sobel", depth=False, color_attachments=[
+        ctx.color_attachment(), {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
+    rp.set_pipeline(_sobel_pipeline(ctx.gpu, ctx.targets.color_format))
+    rp.set_bind_group(0, t.group)
+    rp.draw(3)
+    rp.end()
+    read = ctx.renderer._readback.texture
+    ctx.extra_aovs["npr_input"] = lambda: read(t.input).astype(np.float32)
+    ctx.extra_aovs["edges"] = lambda: read(t.edges).astype(np.float32)
+
+
+def sobel(gpu, image, threshold: float = 0.8, spacing: int = 1) -> np.ndarray:
+    """Run the Sobel pass alone on an H×W×4 float image (normal xyz, depth w): H×W×4 (Gx, Gy of w, |G xyz|, edge)."""
+    image = np.asarray(image, np.float32)
+    if image.ndim != 3 or image.shape[2] != 4 or image.shape[0] < 1 or image.shape[1] < 1:
+        raise InputError(f"sobel needs an H×W×4 image (normal xyz, depth w), got shape {image.shape}")
+    if not np.all(np.isfinite(image)):
+        raise InputError("sobel needs finite values in its image; replace NaN/inf (e.g. the background) first")
+    if isinstance(spacing, bool) or not isinstance(spacing, int) or spacing < 1:
+        raise InputError(f"sobel spacing must be a whole number of pixels >= 1, got {spacing!r}")
+    from ...gpu.readback import Readback
+
+    h, w = image.shape[:2]
+    t = _Targets(gpu, w, h)
+    gpu.queue.write_texture({"texture": t.input, "mip_level": 0, "origin": (0, 0, 0)}, image.tobytes(),
+                            {"offset": 0, "bytes_per_row": w * 16, "rows_per_image": h}, (w, h, 1))
+    gpu.queue.write_buffer(t.params, 0, _params(threshold, spacing))
+    darken = color_texture(gpu, w, h, "rgba32float", "sobel darken")
+    enc = gpu.device.create_command_encoder(label="sobel")
+    rp = enc.begin_render_pass(color_attachments=[
+        {"view": darken.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (1, 1, 1, 1)},
+        {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
+    rp.set_pipeline(_sobel_pipeline(gpu, "rgba32float"))
+    rp.set_bind_group(0, t.group)
+    rp.draw(3)
+    rp.end()
+    gpu.queue.submit([enc.finish()])
+    return Readback(gpu).texture(t.edges).astype(np.float32)
+
+
+@register_stage_provider
+def edge_stages(recipe, scene) -> list:
+    return [Stage("npr edges", POST, encode_edges)] if recipe.npr_edges else []

@@ -1,0 +1,116 @@
+"""Silhouette contours (Recipe(contours=True)) vs the CPU silhouette polyline of the mesh.
+
+Oracle: the silhouette edges of the mesh found on the CPU (Mesh.edges adjacency; an edge is on the
+silhouette when its two faces' projected signed areas differ in sign), projected with the camera's
+own matrix to pixels.  Every pixel whose centre lies within 0.5 px of that polyline must be covered by
+the contour colour (≥ 99 %), and pixels farther than width + 1 px from it must not be (≥ 99 %).
+Scene: a white unlit sphere on a white background, so the only dark pixels are contours.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy import ndimage
+
+import chiaroscuro as cs
+from chiaroscuro import math3d
+
+W, H = 128, 112
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+def _pixels(vp, points):
+    p = np.c_[points, np.ones(len(points))] @ vp.T
+    ndc = p[:, :2] / p[:, 3:4]
+    return np.stack([(ndc[:, 0] * 0.5 + 0.5) * W, (0.5 - 0.5 * ndc[:, 1]) * H], -1)
+
+
+def silhouette_segments(mesh, model, camera):
+    vp = camera.view_projection(W, H) @ model
+    v = np.asarray(mesh.vertices, np.float64)
+    faces = np.asarray(mesh.faces)
+    s = _pixels(vp, v)
+    s_up = s * np.array([1.0, -1.0])  # y up for the winding
+    a, b, c = s_up[faces[:, 0]], s_up[faces[:, 1]], s_up[faces[:, 2]]
+    area = (b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0]
+    adj = mesh.edges
+    ok = adj.faces[:, 1] >= 0
+    front = area > 0
+    sil = ok & (front[adj.faces[:, 0]] != front[np.maximum(adj.faces[:, 1], 0)])
+    e = adj.vertices[sil]
+    return s[e[:, 0]], s[e[:, 1]]
+
+
+def distance_to_segments(p0, p1):
+    ys, xs = np.mgrid[0:H, 0:W] + 0.5
+    q = np.stack([xs.ravel(), ys.ravel()], -1)[:, None, :]
+    d = (p1 - p0)[None]
+    t = np.clip(np.einsum("psk,psk->ps", q - p0[None], d) / np.maximum(np.einsum("psk,psk->ps", d, d), 1e-12), 0, 1)
+    closest = p0[None] + t[..., None] * d
+    return np.linalg.norm(q - closest, axis=-1).min(axis=1).reshape(H, W)
+
+
+def _scene(model, extra=None):
+    scene = cs.Scene(background=(1.0, 1.0, 1.0))
+    mesh = cs.Mesh.icosphere(2, 1.0)
+    scene.add(mesh, material=cs.Material(diffuse=(1.0, 1.0, 1.0)), transform=model)
+    if extra is not None:
+        scene.add(*extra[:1], **extra[1])
+    return scene, mesh
+
+
+@pytest.mark.parametrize("width", [2.0, 4.0])
+def test_contours_cover_the_cpu_silhouette(renderer, width):
+    model = math3d.translate((0.3, 0.1, 0.0)) @ np.diag([1.2, 0.9, 1.0, 1.0])
+    scene, mesh = _scene(model)
+    cam = cs.Camera.look_at((0.5, 1.2, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0)
+    frame = renderer.render(scene, cam, cs.Recipe(shading="unlit", contours=True, contour_width=width, color_format="rgba32float"))
+    assert "contours" in frame.passes
+    dark = frame.color[..., :3].max(axis=-1) < 0.5
+    p0, p1 = silhouette_segments(mesh, model, cam)
+    dist = distance_to_segments(p0, p1)
+    on = dist <= 0.5
+    far = dist > width + 1.0
+    covered = dark[on].mean()
+    clean = 1.0 - dark[far].mean()
+    print(f"\n[contours w={width}] {len(p0)} silhouette edges; {int(on.sum())} polyline px covered {covered * 100:.2f} %; "
+          f"{int(far.sum())} px beyond w+1 clean {clean * 100:.3f} %; dark px {int(dark.sum())}, max distance of a dark px "
+          f"{dist[dark].max():.2f}")
+    assert len(p0) > 20 and on.sum() > 100
+    assert covered >= 0.99
+    assert clean >= 0.99
+
+
+def test_contours_hidden_behind_nearer_surface(renderer):
+    model = np.eye(4)
+    # A white box between the camera and the sphere's left half hides its silhouette there.
+    scene, mesh = _scene(model, (cs.Mesh.box((1.2, 3.0, 0.2)), {"material": cs.Material(diffuse=(1.0, 1.0, 1.0)),
+                                                                  "transform": math3d.translate((-0.9, 0.0, 2.0))}))
+    cam = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0)
+    frame = renderer.render(scene, cam, cs.Recipe(shading="unlit", contours=True, color_format="rgba32float"))
+    dark = frame.color[..., :3].max(axis=-1) < 0.5
+    ids = frame.aov("object_id")
+    p0, p1 = silhouette_segments(mesh, model, cam)
+    dist = distance_to_segments(p0, p1)
+    box = ids == 1
+    box_inner = ndimage.binary_erosion(box, iterations=4)
+    on = dist <= 0.5
+    print(f"\n[contours occluded] polyline px behind the box {int((on & box_inner).sum())}, dark there "
+          f"{int((dark & box_inner & on).sum())}; visible polyline covered {dark[on & ~box].mean() * 100:.2f} %")
+    assert (on & box_inner).sum() > 20
+    assert not np.any(dark & box_inner & (dist > 0))  # the box's own silhouette lies on its border, eroded away
+    assert dark[on & ~ndimage.binary_dilation(box, iterations=4)].mean() >= 0.99
+
+
+def test_contour_bad_inputs():
+    with pytest.raises(cs.InputError, match="contour_width"):
+        cs.Recipe(contours=True, contour_width=0.0)
+    with pytest.raises(cs.InputError, match="contour_width"):
+        cs.Recipe(contour_width=float("nan"))
+    with pytest.raises(cs.InputError, match="contours"):
+        cs.Recipe(contours=1)
