@@ -5,6 +5,7 @@
 //  - stencil clears (the same triangle, stencil `zero`, depth untouched);
 //  - fs_merge: the z-test merge of product depth layers into the target depth.
 // instance_index carries the merge's first layer (bits 8+) and layer count (bits 0–7).
+#include "fullscreen.wgsl"
 
 @group(0) @binding(0) var layers: texture_depth_2d_array;
 
@@ -15,9 +16,8 @@ struct ScreenOut {
 
 @vertex
 fn vs_screen(@builtin(vertex_index) i: u32, @builtin(instance_index) range: u32) -> ScreenOut {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
     var out: ScreenOut;
-    out.clip = vec4<f32>(uv * 2.0 - 1.0, 0.5, 1.0);
+    out.clip = vec4<f32>(fullscreen_ndc(i), 0.5, 1.0);
     out.range = range;
     return out;
 }

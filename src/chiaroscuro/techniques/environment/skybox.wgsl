@@ -1,6 +1,8 @@
 // The environment as the background (pass "skybox"): a full-screen triangle at depth 1 tested
 // less-equal against the scene's depth, so it covers only pixels nothing was drawn on; each pixel looks
 // the cube up along its camera ray (world space), computed from the inverse view-projection.
+#include "fullscreen.wgsl"
+
 struct SkyFrame {
     inverse_view_proj: mat4x4<f32>,
     viewport: vec4<f32>,  // x = width, y = height
@@ -12,8 +14,7 @@ struct SkyFrame {
 
 @vertex
 fn vs_sky(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 1.0, 1.0);
+    return vec4<f32>(fullscreen_ndc(i), 1.0, 1.0);  // on the far plane
 }
 
 @fragment

@@ -4,12 +4,7 @@
 
 @group(0) @binding(0) var source: texture_2d<f32>;
 
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    // One triangle that covers the whole viewport.
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
+#include "fullscreen_pass.wgsl"
 
 @fragment
 fn fs_copy(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {

@@ -6,11 +6,7 @@ struct Sobel {
 @group(0) @binding(0) var npr_input: texture_2d<f32>;
 @group(0) @binding(1) var<uniform> sobel: Sobel;
 
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
+#include "fullscreen_pass.wgsl"
 
 struct SobelOut {
     @location(0) darken: vec4<f32>,  // multiplies the colour

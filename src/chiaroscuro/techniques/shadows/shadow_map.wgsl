@@ -7,6 +7,7 @@
 // fs_lookup_2d and fs_shade share map_visibility_2d. One module, entry points with different bind groups:
 // a binding slot used by one entry point may mean something else to another.
 #include "forward_shading.wgsl"
+#include "fullscreen.wgsl"
 
 // PCF: the mean of PCF×PCF bilinear depth comparisons one texel apart (odd kernel sizes).
 override PCF: u32 = 3u;
@@ -112,7 +113,7 @@ struct Ray {
 
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> Ray {
-    let ndc = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u)) * 2.0 - 1.0;
+    let ndc = fullscreen_ndc(i);
     let h = lookup.inverse_projection * vec4<f32>(ndc, 0.0, 1.0);
     let near_point = h.xyz / h.w;  // view space, on the camera's near plane
     var direction = vec3<f32>(0.0, 0.0, -1.0);  // orthographic camera

@@ -129,11 +129,7 @@ fn vs_silhouette(@builtin(vertex_index) vi: u32) -> @invariant @builtin(position
 }
 
 // -- the visibility mask: one full-screen triangle, kept where the stencil count is not 0 -------
-@vertex
-fn vs_fullscreen(@builtin(vertex_index) i: u32) -> @builtin(position) vec4<f32> {
-    let uv = vec2<f32>(f32((i << 1u) & 2u), f32(i & 2u));
-    return vec4<f32>(uv * 2.0 - 1.0, 0.0, 1.0);
-}
+#include "fullscreen_pass.wgsl"
 
 @fragment
 fn fs_shadowed() -> @location(0) vec4<f32> {
