@@ -276,6 +276,17 @@ def scratch_jobs(product):
     return [lambda writer: encode_product(writer, product)]
 
 
+
+def _next_reference(writer, ref: int) -> int:
+    """The next step's stencil reference; past _MAX_REF the stencil is cleared and references restart at 1
+    (OpenCSG does the same), so any number of steps fits in 8 bits."""
+    ref += 1
+    if ref > _MAX_REF:
+        writer.screen(CLEAR_STENCIL)
+        ref = 1
+    writer.ref(ref)
+    return ref
+
 def encode_product(writer, product, queries: bool = False):
     """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0)."""
     writer.scissor(product.rect)
@@ -299,11 +310,7 @@ def encode_product(writer, product, queries: bool = False):
     # 2. subtraction along the sequence
     ref = 0
     for index, step in enumerate(product.detail["sequence"]):
-        ref += 1
-        if ref > _MAX_REF:
-            writer.screen(CLEAR_STENCIL)
-            ref = 1
-        writer.ref(ref)
+        ref = _next_reference(writer, ref)
         writer.use(MARK_FRONT)
         for s in step:
             writer.draw(s, BIAS_TOWARD)
@@ -316,11 +323,7 @@ def encode_product(writer, product, queries: bool = False):
             writer.rp.end_occlusion_query()
     # 3. clipping
     if product.subtracted:
-        ref += 1
-        if ref > _MAX_REF:
-            writer.screen(CLEAR_STENCIL)
-            ref = 1
-        writer.ref(ref)
+        ref = _next_reference(writer, ref)
         writer.use(MARK_CLIP)
         for i in ints:
             writer.draw(i, BIAS_NONE)
