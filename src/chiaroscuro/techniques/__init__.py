@@ -6,3 +6,4 @@ from . import csg  # noqa: F401
 from . import multipass  # noqa: F401
 from . import environment  # noqa: F401
 from . import npr  # noqa: F401
+from . import ambient  # noqa: F401

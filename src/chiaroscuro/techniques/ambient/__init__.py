@@ -1,0 +1,37 @@
+"""Ambient occlusion and bent normals (Pharr & Green, GPU Gems 1 ch. 17; TECHNIQUES.md §5).
+
+The offline half lives in `chiaroscuro.bake.ambient` (per-vertex accessibility and bent normals,
+cosine-weighted, embree rays).  This package registers its demo scene and the bake's rays/s bench figure.
+"""
+
+from ... import math3d
+from ...bake.ambient import bench_bake
+from ...bench import BENCH_FIGURES
+from ...scene.camera import Camera
+from ...scene.demos import register_demo
+from ...scene.lights import DirectionalLight
+from ...scene.material import Material
+from ...scene.mesh import Mesh
+from ...scene.scene import Scene
+
+
+@register_demo("ambient", "a box-room corner (floor and two walls), a sphere on the floor and a torus knot: "
+                          "contact creases for ambient occlusion (chiaroscuro.bake.ambient)")
+def _ambient() -> Scene:
+    scene = Scene(background=(0.3, 0.32, 0.36), ambient=(0.35, 0.35, 0.38))
+    wall = Material(diffuse=(0.8, 0.78, 0.74), ambient=(1, 1, 1), specular=(0.05, 0.05, 0.05))
+    scene.add(Mesh.plane((6, 6), (24, 24), name="floor"), material=wall)
+    scene.add(Mesh.plane((6, 4), (24, 16), name="back wall"), material=wall,
+              transform=math3d.compose(math3d.translate((0, 2, -3)), math3d.rotate((1, 0, 0), 90)))
+    scene.add(Mesh.plane((4, 6), (16, 24), name="side wall"), material=wall,
+              transform=math3d.compose(math3d.translate((-3, 2, 0)), math3d.rotate((0, 0, 1), -90)))
+    scene.add(Mesh.uv_sphere(0.8, 48, 24, name="sphere"), material=Material(diffuse=(0.75, 0.3, 0.25), ambient=(1, 1, 1)),
+              transform=math3d.translate((-1.2, 0.8, -1.2)))
+    scene.add(Mesh.torus_knot(name="knot"), material=Material(diffuse=(0.3, 0.5, 0.8), ambient=(1, 1, 1)),
+              transform=math3d.compose(math3d.translate((1.3, 1.1, 0.6)), math3d.scale(0.7)))
+    scene.add_light(DirectionalLight(direction=(-0.4, -1.0, -0.6), color=(1, 1, 1), intensity=0.6))
+    scene.camera = Camera.look_at(eye=(4.5, 3.5, 5.5), target=(-0.5, 0.8, -0.5), fov_y=45.0, near=0.1, far=50.0)
+    return scene
+
+
+BENCH_FIGURES.append(bench_bake)

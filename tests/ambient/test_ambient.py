@@ -1,0 +1,142 @@
+"""Ambient occlusion bake (TECHNIQUES.md §5) against analytic oracles (cosine weighting)."""
+
+import math
+
+import numpy as np
+import pytest
+
+from chiaroscuro import math3d
+from chiaroscuro.bake.ambient import bake_ambient_occlusion, cosine_directions
+from chiaroscuro.errors import InputError
+from chiaroscuro.scene.mesh import Mesh
+from chiaroscuro.scene.scene import Scene
+
+N = 4096
+E = 1e-3
+
+
+def _receiver():
+    """A tiny upward-facing triangle at the origin: its three vertices are the test points."""
+    return Mesh.from_arrays([(-E, 0, E), (E, 0, E), (0, 0, -E)], [(0, 1, 2)], name="probe")
+
+
+def _disk(radius, segments=256):
+    a = np.linspace(0, 2 * np.pi, segments, endpoint=False)
+    v = np.concatenate([[(0, 0, 0)], np.stack([radius * np.cos(a), np.zeros_like(a), radius * np.sin(a)], 1)])
+    f = [(0, 1 + (k + 1) % segments, 1 + k) for k in range(segments)]
+    return Mesh.from_arrays(v, f, name="disk")
+
+
+def _probe_result(occluder, transform, **kw):
+    scene = Scene()
+    scene.add(_receiver())
+    scene.add(occluder, transform=transform)
+    bake = bake_ambient_occlusion(scene, rays=N, **kw)
+    probe = bake.objects[0]
+    np.testing.assert_allclose(np.asarray(_receiver().render.normals)[:, 1], 1.0, atol=1e-6)
+    return probe
+
+
+def _check_mc(values, expected, what):
+    sigma = math.sqrt(expected * (1 - expected) / N)
+    err = np.abs(values - expected)
+    print(f"{what}: A = {np.round(values, 5)} vs analytic {expected:.5f}, max |dA| = {err.max():.4f} (4 sigma = {4 * sigma:.4f})")
+    assert np.all(err < 4 * sigma)
+
+
+def test_cosine_directions_are_cosine_distributed():
+    d = cosine_directions(np.random.default_rng(1), 1, 200000)[0]
+    np.testing.assert_allclose(np.linalg.norm(d, axis=1), 1.0, atol=1e-12)
+    # E[cos] = 2/3 and E[cos^2] = 1/2 for pdf cos/pi
+    print("E[cos], E[cos^2] =", d[:, 2].mean(), (d[:, 2] ** 2).mean())
+    assert abs(d[:, 2].mean() - 2 / 3) < 4e-3 and abs((d[:, 2] ** 2).mean() - 0.5) < 4e-3
+
+
+def test_disk_oracle():
+    R, h = 1.0, 0.7
+    probe = _probe_result(_disk(R), math3d.translate((0, h, 0)))
+    _check_mc(probe.accessibility, h * h / (h * h + R * R), "disk R=1 h=0.7")
+    # symmetric occluder: the bent normal stays along N
+    assert np.all(probe.bent_normals[:, 1] > math.cos(math.radians(5)))
+
+
+def _F(a, b, c):
+    A, B = a / c, b / c
+    return (A / math.sqrt(1 + A * A) * math.atan(B / math.sqrt(1 + A * A))
+            + B / math.sqrt(1 + B * B) * math.atan(A / math.sqrt(1 + B * B))) / (2 * math.pi)
+
+
+def test_square_oracle():
+    a, h = 0.5, 0.7
+    expected = 1 - 4 * _F(a, a, h)
+    assert abs(expected - 0.61035) < 1e-5
+    probe = _probe_result(Mesh.plane((2 * a, 2 * a)), math3d.translate((0, h, 0)))
+    _check_mc(probe.accessibility, expected, "square a=0.5 h=0.7")
+
+
+def test_max_distance_ignores_far_occluders():
+    probe = _probe_result(Mesh.plane((1, 1)), math3d.translate((0, 0.7, 0)), max_distance=0.5)
+    print("square beyond max_distance: A =", probe.accessibility)
+    assert np.all(probe.accessibility == 1.0)
+
+
+def test_infinite_wall_oracle():
+    wall = Mesh.plane((800, 800))  # a plane in x-z, turned to stand at x = 1 facing -x
+    probe = _probe_result(wall, math3d.compose(math3d.translate((1, 0, 0)), math3d.rotate((0, 0, 1), 90)))
+    _check_mc(probe.accessibility, 0.5, "floor beside an infinite wall")
+    b = probe.bent_normals.astype(np.float64)
+    tilt = np.degrees(np.arctan2(-b[:, 0], b[:, 1]))  # towards -x = away from the wall
+    expected = math.degrees(math.atan(2 / math.pi))
+    print(f"bent-normal tilt away from the wall: {np.round(tilt, 2)} deg vs {expected:.2f}")
+    assert np.all(np.abs(tilt - expected) < 2.0)
+    assert np.all(np.abs(b[:, 2]) < 0.05)
+
+
+def test_closed_box_and_lone_plane():
+    scene = Scene()
+    scene.add(_receiver())
+    scene.add(Mesh.box((2, 2, 2)))
+    bake = bake_ambient_occlusion(scene, rays=512)
+    print("inside a closed box: A =", bake.objects[0].accessibility)
+    assert np.all(bake.objects[0].accessibility == 0.0)
+    np.testing.assert_allclose(bake.objects[0].bent_normals[:, 1], 1.0, atol=1e-6)  # no open ray: keeps N
+
+    lone = Scene()
+    lone.add(Mesh.plane((3, 2), (4, 3)), transform=math3d.rotate((1, 0, 0), 30))
+    bake = bake_ambient_occlusion(lone, rays=512)
+    print("lone plane: A min =", bake.objects[0].accessibility.min())
+    assert np.all(bake.objects[0].accessibility == 1.0)
+    assert bake.rays_cast == 512 * len(bake.objects[0].accessibility) and bake.rays_per_second > 0
+
+
+def test_cached_on_scene_version():
+    scene = Scene()
+    scene.add(_receiver())
+    first = bake_ambient_occlusion(scene, rays=64)
+    assert bake_ambient_occlusion(scene, rays=64) is first
+    assert bake_ambient_occlusion(scene, rays=32) is not first
+    scene.add(Mesh.box((2, 2, 2)))
+    again = bake_ambient_occlusion(scene, rays=64)
+    assert again is not first and np.all(again.objects[0].accessibility == 0.0)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"rays": 0}, "number of ambient-occlusion rays"),
+    ({"rays": -3}, "number of ambient-occlusion rays"),
+    ({"rays": 2.5}, "number of ambient-occlusion rays"),
+    ({"max_distance": -1.0}, "max_distance must be a positive"),
+    ({"max_distance": 0}, "max_distance must be a positive"),
+    ({"seed": -1}, "seed must be"),
+])
+def test_bad_inputs(kw, match):
+    scene = Scene()
+    scene.add(_receiver())
+    with pytest.raises(InputError, match=match):
+        bake_ambient_occlusion(scene, **kw)
+
+
+def test_not_a_scene_or_empty():
+    with pytest.raises(InputError, match="needs a chiaroscuro Scene"):
+        bake_ambient_occlusion("scene")
+    with pytest.raises(InputError, match="no objects"):
+        bake_ambient_occlusion(Scene())
