@@ -139,6 +139,21 @@ class FrameContext:
         shading pass's shadow-map lookups): it has no pass, so no timing, of its own."""
         self.steps.append(name)
 
+    def take_over_shading(self, variant, technique: str):
+        """Make `variant` the frame's shading pass.  Shadow-map lookups another variant planned inside the
+        shading pass are written into their visibility masks first; a variant that replaces the shading
+        itself (toon, environment, ambient occlusion) cannot be stacked with another one."""
+        from ..errors import InputError
+
+        current = self.shading_variant
+        if current is not None:
+            if not current.lights:
+                raise InputError(f"{technique} cannot be combined with the shading of {current.shader} "
+                                 f"({current.fragment}) in one frame yet; choose one of them")
+            self.require_depth()
+            self.targets.masks.fill_pending(self.encoder)
+        self.shading_variant = variant
+
     def require_depth(self):
         """The camera's depth of every drawn object, now, for a stage that learns only while encoding that it
         needs it (the planned pre-pass, Stage.needs_depth, is the usual way)."""

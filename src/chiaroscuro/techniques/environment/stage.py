@@ -162,12 +162,8 @@ def encode_environment(ctx):
     """Stage "environment": the forward pass becomes fs_env (no pass of its own)."""
     se = scene_env(ctx)
     se.dynamic.encode(ctx, se)
-    if ctx.shading_variant is not None:
-        # Shadow-map lookups planned inside the shading pass: write them into their masks now instead.
-        ctx.require_depth()
-        ctx.targets.masks.fill_pending(ctx.encoder)
     ctx.note_inline_step("environment lookups")
-    ctx.shading_variant = ShadingVariant(0, SHADER, "fs_env", (), (se.layout, se.group))
+    ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_env", (), (se.layout, se.group)), "environment mapping")
 
 
 def encode_skybox(ctx):

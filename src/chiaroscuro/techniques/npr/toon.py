@@ -41,13 +41,9 @@ def _group(gpu, bands: int):
 
 def encode_toon(ctx):
     """After the visibility stages: make the shading pass toon-shaded."""
-    variant = ctx.shading_variant
-    if variant is not None and variant.lights:
-        # Lights whose shadow-map lookup would run inside the Blinn-Phong variant: write their masks now.
-        ctx.require_depth()
-        ctx.targets.masks.fill_pending(ctx.encoder)
+    if ctx.shading_variant is not None and ctx.shading_variant.lights:
         ctx.note_inline_step("toon: shadow-map lookups into the masks")
-    ctx.shading_variant = ShadingVariant(0, SHADER, "fs_toon", (), (TOON_LAYOUT, _group(ctx.gpu, ctx.recipe.toon_bands)))
+    ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_toon", (), (TOON_LAYOUT, _group(ctx.gpu, ctx.recipe.toon_bands))), "toon shading")
 
 
 @register_stage_provider
