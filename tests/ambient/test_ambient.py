@@ -5,6 +5,8 @@ import math
 import numpy as np
 import pytest
 
+import chiaroscuro as cs
+
 from chiaroscuro import math3d
 from chiaroscuro.bake.ambient import bake_ambient_occlusion, cosine_directions
 from chiaroscuro.errors import InputError
@@ -140,3 +142,67 @@ def test_not_a_scene_or_empty():
         bake_ambient_occlusion("scene")
     with pytest.raises(InputError, match="no objects"):
         bake_ambient_occlusion(Scene())
+
+
+# -- the run-time half: Recipe(ambient_occlusion=True) ------------------------------------------------------
+
+def _occluded_plane_scene():
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0.5, 0.5, 0.5))
+    scene.add(cs.Mesh.plane((2, 2), (4, 4), name="floor"),
+              material=cs.Material(diffuse=(0, 0, 0), ambient=(0.8, 0.6, 0.4)))
+    # A wall along x = 1 occludes the floor near it.
+    scene.add(cs.Mesh.box((0.2, 2, 2), name="wall"), material=cs.Material(diffuse=(0, 0, 0), ambient=(0, 0, 0)),
+              transform=cs.math3d.translate((1.1, 1, 0)))
+    return scene
+
+
+def test_gpu_ambient_term_is_the_interpolated_baked_accessibility():
+    from chiaroscuro.bake.ambient import bake_ambient_occlusion
+
+    scene = _occluded_plane_scene()
+    w = h = 96
+    cam = cs.Camera.look_at((0, 5, 0), (0, 0, 0), up=(0, 0, -1), orthographic=True, ortho_height=2.0, near=1, far=10)
+    frame = cs.Renderer(w, h).render(scene, cam, cs.Recipe(ambient_occlusion=True, color_format="rgba32float"))
+    bake = bake_ambient_occlusion(scene)
+    floor = scene.objects[0]
+    acc = next(o for o in bake.objects if o.index == 0).accessibility.astype(np.float64)
+    assert acc.min() < 0.8 < acc.max()  # the wall really occludes part of the floor
+    r = floor.mesh.render
+    xz = np.asarray(r.positions, np.float64)[:, [0, 2]]
+    # Pixel centres of the top view: x to the right, z downwards (up = −z).
+    px = (np.arange(w) + 0.5) / w * 2 - 1
+    X, Z = np.meshgrid(px, px)
+    points = np.stack([X.ravel(), Z.ravel()], 1)
+    expected = np.full(len(points), np.nan)
+    for tri in np.asarray(r.indices).reshape(-1, 3):
+        a, b, c = xz[tri]
+        m = np.array([[b[0] - a[0], c[0] - a[0]], [b[1] - a[1], c[1] - a[1]]])
+        uv = np.linalg.solve(m, (points - a).T).T
+        inside = (uv[:, 0] >= 1e-6) & (uv[:, 1] >= 1e-6) & (uv.sum(1) <= 1 - 1e-6)
+        weights = np.stack([1 - uv[:, 0] - uv[:, 1], uv[:, 0], uv[:, 1]], 1)
+        expected[inside] = (weights[inside] * acc[tri]).sum(1)
+    expected = expected.reshape(h, w)
+    ids = frame.aov("object_id")
+    sel = np.isfinite(expected) & (ids == 0)
+    got = frame.color[..., :3]
+    ambient = np.array([0.8, 0.6, 0.4]) * 0.5
+    err = np.abs(got[sel] - expected[sel][:, None] * ambient).max()
+    print(f"AO on the GPU vs the interpolated bake: max |Δ| {err:.2e} over {int(sel.sum())} px")
+    assert sel.sum() > 1000 and err < 1e-4
+
+
+def test_ambient_occlusion_composes_with_shadow_maps_and_refuses_toon():
+    scene = _occluded_plane_scene()
+    scene.add_light(cs.DirectionalLight(direction=(-1, -2, -0.5), intensity=0.5))
+    cam = cs.Camera.look_at((0, 3, 4), (0, 0, 0))
+    r = cs.Renderer(64, 48)
+    plain = r.render(scene, cam, cs.Recipe(shadows="map")).aov("visibility", light=0).copy()
+    both = r.render(scene, cam, cs.Recipe(shadows="map", ambient_occlusion=True))
+    assert "ambient occlusion" in both.steps
+    assert np.array_equal(both.aov("visibility", light=0), plain)
+    with pytest.raises(cs.InputError, match="cannot be combined"):
+        r.render(scene, cam, cs.Recipe(shading="toon", ambient_occlusion=True))
+    with pytest.raises(cs.InputError, match="unlit shading has none"):
+        r.render(scene, cam, cs.Recipe(shading="unlit", ambient_occlusion=True))
+    with pytest.raises(cs.InputError, match="ambient_occlusion must be True or False"):
+        cs.Recipe(ambient_occlusion="yes")

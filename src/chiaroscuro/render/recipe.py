@@ -44,6 +44,10 @@ class Recipe:
     sun_time: float = 0.5
     sun_angular_size: float = 0.02
 
+    # -- ambient occlusion (techniques/ambient, TECHNIQUES.md §5) --
+    #: Scale each object's ambient term by its baked per-vertex accessibility (bake/ambient.py).
+    ambient_occlusion: bool = False
+
     # -- image-space CSG (techniques/csg, TECHNIQUES.md §13) --
     csg: str = "auto"
 
@@ -93,6 +97,8 @@ class Recipe:
             raise InputError(f"sun_time must be in [0, 1] (the sun's place along its path), got {self.sun_time!r}")
         if not (isinstance(self.sun_angular_size, (int, float)) and 0.0 < self.sun_angular_size <= 1.0):
             raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
+        if not isinstance(self.ambient_occlusion, bool):
+            raise InputError(f"ambient_occlusion must be True or False, got {self.ambient_occlusion!r}")
         if self.csg not in CSG_ALGORITHMS:
             raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:

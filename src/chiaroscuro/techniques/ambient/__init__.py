@@ -5,6 +5,10 @@ cosine-weighted, embree rays).  This package registers its demo scene and the ba
 """
 
 from ... import math3d
+from . import shading  # noqa: F401  (registers the "ambient occlusion" stage)
+from ...gallery import Card, register_card
+from ...bench import BENCH_ROWS
+from ...render.recipe import TECHNIQUES
 from ...bake.ambient import bench_bake
 from ...bench import BENCH_FIGURES
 from ...scene.camera import Camera
@@ -35,3 +39,9 @@ def _ambient() -> Scene:
 
 
 BENCH_FIGURES.append(bench_bake)
+TECHNIQUES["ao"] = ("ambient occlusion: the ambient term × baked per-vertex accessibility (embree bake on first use)",
+                    {"ambient_occlusion": True})
+register_card(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),
+                   "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex scales the ambient term: "
+                   "creases, the sphere's contact and the knot's crossings darken."))
+BENCH_ROWS.append(("ambient", ("ao",)))
