@@ -12,11 +12,7 @@ fn vs_main(v: VertexIn) -> VertexOut {
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    var color = unlit_terms();
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        color += light_contribution(i, s) * light_visibility(i, in.clip.xy);
-    }
-    return vec4<f32>(color, 1.0);
+    return vec4<f32>(unlit_terms() + masked_lights(s, in.clip.xy), 1.0);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).

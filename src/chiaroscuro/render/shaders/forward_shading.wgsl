@@ -89,3 +89,12 @@ fn light_contribution(i: u32, s: Surface) -> vec3<f32> {
     let l = sample_light_of_kind(frame.lights[i], s.world, kind_of_light(i));
     return l.radiance * blinn_phong(s.normal, s.to_eye, l.to_light, s.diffuse, object.specular.rgb, object.specular.w);
 }
+
+// Every light's contribution, each times its visibility mask at `pixel` (the shadows the masks hold).
+fn masked_lights(s: Surface, pixel: vec2<f32>) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    for (var i = 0u; i < LIGHT_COUNT; i++) {
+        sum += light_contribution(i, s) * light_visibility(i, pixel);
+    }
+    return sum;
+}

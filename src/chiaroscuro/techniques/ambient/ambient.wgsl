@@ -33,9 +33,6 @@ fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32) -> OccludedVertexOut
 @fragment
 fn fs_occluded(in: OccludedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv), front);
-    var color = object.emissive.rgb + in.accessibility * object.ambient.rgb * frame.ambient.rgb;
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        color += light_contribution(i, s) * light_visibility(i, in.clip.xy);
-    }
-    return vec4<f32>(color, 1.0);
+    let ambient = in.accessibility * object.ambient.rgb * frame.ambient.rgb;
+    return vec4<f32>(object.emissive.rgb + ambient + masked_lights(s, in.clip.xy), 1.0);
 }

@@ -50,10 +50,7 @@ fn refracted(incident: vec3<f32>, n: vec3<f32>, ior: f32, front: bool, mirror: v
 @fragment
 fn fs_env(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let s = surface(in, front);
-    var direct = unlit_terms();
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        direct += light_contribution(i, s) * light_visibility(i, in.clip.xy);
-    }
+    var direct = unlit_terms() + masked_lights(s, in.clip.xy);
     let e = env_objects[object.ids.x];
     use_dynamic = e.flags.x > 0.0;
     let incident = -s.to_eye;
