@@ -522,29 +522,46 @@ def test_jitter_tables_known_values():
 
 def test_halton_jitter():
     points = m3.halton_jitter(4)
-    expected = np.array([[1 / 2, 1 / 3], [1 / 4, 2 / 3], [3 / 4, 1 / 9], [1 / 8, 4 / 9]]) - 0.5
-    assert np.allclose(points, expected, atol=1e-15)
-    many = m3.halton_jitter(1000)
-    assert np.all(np.abs(many) < 0.5)
-    assert np.all(np.abs(many.mean(axis=0)) < 0.01)
-    with pytest.raises(InputError, match="positive whole number"):
-        m3.halton_jitter(0)
+    raw = np.array([[1 / 2, 1 / 3], [1 / 4, 2 / 3], [3 / 4, 1 / 9], [1 / 8, 4 / 9]])
+    assert np.allclose(points, raw - raw.mean(axis=0), atol=1e-15)  # the Halton points, centred
+    for bad in (0, -3, 2.0, True):
+        with pytest.raises(InputError, match="whole number of samples >= 1"):
+            m3.halton_jitter(bad)
 
 
-def test_poisson_disk():
-    samples = m3.poisson_disk(64, seed=7)
-    assert samples.shape == (64, 2)
-    assert np.all(np.linalg.norm(samples, axis=1) <= 1.0 + 1e-12)
-    assert np.allclose(samples.mean(axis=0), 0.0, atol=1e-12)
-    assert np.array_equal(samples, m3.poisson_disk(64, seed=7))
-    # Well spread: the closest pair is far apart compared with random points
-    # (expected nearest-pair distance of 64 uniform points is about 0.02).
-    gaps = np.linalg.norm(samples[:, None] - samples[None], axis=-1) + np.eye(64) * 10
-    assert gaps.min() > 0.12
-    # Area-representative: the second moment is near a uniform disk's 1/2 (no pile-up on the rim).
-    assert 0.4 < np.mean(np.sum(samples**2, axis=1)) < 0.55
-    with pytest.raises(InputError, match="positive whole number"):
-        m3.poisson_disk(0)
+def test_halton_jitter_has_zero_mean_inside_the_pixel_for_every_n():
+    # An uncentred Halton prefix is off by 0.03 px at n = 16 and 0.009 px at n = 128: the image drifts by that much.
+    for n in range(1, 1025):
+        points = m3.halton_jitter(n)
+        assert points.shape == (n, 2)
+        assert np.all(np.abs(points.mean(axis=0)) < 1e-15), n
+        assert np.all(np.abs(points) < 0.5), n
+        assert len(np.unique(points, axis=0)) == n, n
+
+
+def test_lens_samples_have_the_uniform_disks_moments_for_every_n():
+    # A uniform disk of radius 1: mean 0, E[x²] = E[y²] = 1/4, E[xy] = 0 (E[r²] = 1/2) — what the thin lens's
+    # circle of confusion has, so a blurred point's spread matches it in every direction.
+    for n in range(3, 1025):
+        u = m3.lens_samples(n)
+        assert u.shape == (n, 2)
+        assert np.all(np.abs(u.mean(axis=0)) < 1e-15), n
+        second = u.T @ u / n
+        assert np.allclose(second, np.eye(2) / 4, rtol=0, atol=1e-15), (n, second)
+        assert np.all(np.linalg.norm(u, axis=1) < 1.0), n
+        if n <= 128 or n % 128 == 0:  # (all pairs: quadratic, so not for every large n)
+            # Well spread: the closest pair is at least 1.1/sqrt(n) apart (a hexagonal packing of n points in the
+            # disk has about 1.9/sqrt(n); n uniform random points' closest pair is ~ 0.5/n).
+            gaps = np.linalg.norm(u[:, None] - u[None], axis=-1) + np.eye(n) * 10
+            assert gaps.min() * np.sqrt(n) > 1.1, n
+        counts = m3.lens_ring_counts(n)
+        assert counts.sum() == n and counts.min() >= 3, (n, counts)
+
+
+def test_lens_samples_bad_input():
+    for bad in (2, 0, 8.0, True):
+        with pytest.raises(InputError, match="whole number of samples >= 3"):
+            m3.lens_samples(bad)
 
 
 @pytest.mark.parametrize("dx, dy", [(0.25, -0.375), (-0.334818, 0.435331), (3.0, 2.0)])

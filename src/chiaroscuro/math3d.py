@@ -46,7 +46,8 @@ __all__ = [
     "JITTER",
     "jitter_table",
     "halton_jitter",
-    "poisson_disk",
+    "lens_ring_counts",
+    "lens_samples",
     "jitter_projection",
 ]
 
@@ -600,44 +601,60 @@ def _radical_inverse(indices, base):
     return result
 
 
+def _check_count(function, n, least=1):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < least:
+        raise InputError(f"{function} needs a whole number of samples >= {least}, got {n!r}.")
+    return int(n)
+
+
 def halton_jitter(n):
-    """``n`` sub-pixel offsets from the Halton sequence in bases 2 and 3, shifted into (-0.5, 0.5)."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InputError(f"halton_jitter needs a positive whole number of samples, got {n!r}.")
+    """``n`` sub-pixel offsets from the Halton sequence in bases 2 and 3, centred to zero mean, inside (-0.5, 0.5)."""
+    n = _check_count("halton_jitter", n)
     # Start at index 1: index 0 is (0, 0), which would sit on the -0.5 pixel edge.
-    indices = np.arange(1, int(n) + 1)
-    return np.stack([_radical_inverse(indices, 2), _radical_inverse(indices, 3)], axis=-1) - 0.5
+    indices = np.arange(1, n + 1)
+    points = np.stack([_radical_inverse(indices, 2), _radical_inverse(indices, 3)], axis=-1)
+    # A Halton prefix's mean is not the pixel centre (n = 16: 0.03 px off), and a non-zero mean shifts the image.
+    points -= points.mean(axis=0)
+    largest = np.max(np.abs(points))
+    if largest >= 0.5:  # centring can push a point up to 0.0013 px past the pixel edge; shrinking keeps the mean
+        points *= 0.4999 / largest
+    return points
 
 
-def poisson_disk(n, seed=0, candidates=16):
-    """``n`` well-spread lens samples in the unit disk (farthest-point sampling), zero mean, deterministic per seed."""
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise InputError(f"poisson_disk needs a positive whole number of samples, got {n!r}.")
-    if isinstance(candidates, bool) or not isinstance(candidates, (int, np.integer)) or candidates < 1:
-        raise InputError(f"poisson_disk needs a positive whole number of candidates, got {candidates!r}.")
-    n = int(n)
-    rng = np.random.default_rng(seed)
-    # A dense uniform pool in the disk; repeatedly keep the pool point farthest
-    # from those kept so far (Mitchell's best candidate, O(pool * n)).
-    pool_size = max(int(candidates) * n, 256)
-    radius = np.sqrt(rng.random(pool_size))
-    angle = 2.0 * np.pi * rng.random(pool_size)
-    pool = np.stack([radius * np.cos(angle), radius * np.sin(angle)], axis=-1)
-    chosen = np.empty(n, dtype=np.int64)
-    chosen[0] = 0
-    # A point h from the rim counts as 2h from its mirror image outside, so the
-    # rim is not over-sampled (the pattern then represents the lens area).
-    gap = np.minimum(np.sum((pool - pool[0]) ** 2, axis=-1), (2.0 * (1.0 - radius)) ** 2)
-    for i in range(1, n):
-        chosen[i] = np.argmax(gap)
-        np.minimum(gap, np.sum((pool - pool[chosen[i]]) ** 2, axis=-1), out=gap)
-    samples = pool[chosen].copy()
-    # Zero mean so out-of-focus blur does not drift, then back inside the unit disk.
-    samples -= samples.mean(axis=0)
-    largest = np.max(np.linalg.norm(samples, axis=-1))
-    if largest > 1.0:
-        samples /= largest
-    return samples
+_GOLDEN_ANGLE = math.pi * (3.0 - math.sqrt(5.0))
+
+
+def lens_ring_counts(n):
+    """How `lens_samples` splits ``n`` samples into concentric rings: about sqrt(n/π) rings of equal width, counts
+    ∝ their areas (2i + 1), at least 3 per ring (fewer than 3 equally spaced points are not isotropic)."""
+    n = _check_count("lens_samples", n, least=3)
+    rings = min(max(1, int(round(math.sqrt(n / math.pi)))), n // 3)
+    share = n * (2.0 * np.arange(rings) + 1.0) / rings**2
+    counts = np.floor(share).astype(np.int64)
+    counts[np.argsort(counts - share, kind="stable")[: n - counts.sum()]] += 1
+    while counts.min() < 3:  # the inner rings are the small ones: fill them from the largest ring
+        counts[np.argmin(counts)] += 1
+        counts[np.argmax(counts)] -= 1
+    return counts
+
+
+def lens_samples(n):
+    """``n`` lens positions in the unit disk with exactly a uniform disk's low moments: mean 0, E[x²] = E[y²] = 1/4,
+    E[xy] = 0 (so E[r²] = 1/2), for every n >= 3 — the blur of a point off the focus plane then has the thin-lens
+    circle of confusion's second moment in every direction.
+
+    Stratified in polar form: ring i gets m_i equally spaced points (m_i >= 3, so the ring alone has zero mean and
+    an isotropic second moment) at the radius whose square is the middle of its equal-area annulus,
+    r_i² = (c_(i-1) + c_i)/2 with c_i the cumulative fraction of samples; then Σ m_i/n·r_i² = Σ (c_i² − c_(i-1)²)/2
+    = 1/2 exactly.  Successive rings are turned by the golden angle so no spokes line up."""
+    counts = lens_ring_counts(n)
+    edges = np.concatenate([[0], np.cumsum(counts)]) / counts.sum()
+    rings = []
+    for i, m in enumerate(counts):
+        radius = math.sqrt((edges[i] + edges[i + 1]) / 2.0)
+        angle = 2.0 * math.pi * np.arange(m) / m + i * _GOLDEN_ANGLE
+        rings.append(radius * np.stack([np.cos(angle), np.sin(angle)], axis=-1))
+    return np.concatenate(rings)
 
 
 def jitter_projection(projection, dx_px, dy_px, width, height):

@@ -9,15 +9,19 @@ average while Frame.depth and Frame.aov(...) describe the un-jittered centre sam
 
 Sub-frame k (N sub-frames):
   * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
-    N in 2, 3, 4, 8, 15, 24, 66, else Halton) — Camera.with_jitter, a clip-space translation;
+    N in 2, 3, 4, 8, 15, 24, 66, else Halton centred to zero mean; with depth of field the lens pattern turned
+    90° in a disk of diameter 1 px, see sample_offsets) — Camera.with_jitter, a clip-space translation; every
+    pattern has zero mean, so the average image does not drift;
   * depth of field (aperture a > 0, N >= 8): the eye moves by e = a·u_k in its lens plane (u_k from
-    math3d.poisson_disk(N)), the view translated by (−ex, −ey, 0), and the image shifted back so points at the
-    focus distance f stay put.  accFrustum's frustum shift dx = −eyedx·near/f is, in clip space, adding
+    math3d.lens_samples(N): stratified rings with exactly a uniform disk's mean 0 and E[ux²] = E[uy²] = 1/4),
+    the view translated by (−ex, −ey, 0), and the image shifted back so points at the focus distance f stay put.  accFrustum's frustum shift dx = −eyedx·near/f is, in clip space, adding
     P00·ex/f·w to clip x (NDC shift P00·ex/f, i.e. P00·ex/f·W/2 pixels of jitter; likewise y with P11, H).
     A point at view depth d then moves by Δx_ndc = P00·ex·(1/f − 1/d): zero at d = f, a blur disk of
-    W·P00·a·|1/f − 1/d| pixels in diameter elsewhere.  Orthographic cameras have no depth of field.
-  * motion blur (shutter s > 0, N >= 8): time t_k = (k + ½)/N·s (stratified); each object's model matrix is
-    translated by velocity·t_k — only the object table is rewritten, the recorded bundles stay.
+    W·P00·a·|1/f − 1/d| pixels in diameter elsewhere, whose second moment the lens samples reproduce exactly.
+    Orthographic cameras have no depth of field.
+  * motion blur (shutter s > 0, N >= 8): time t_k = (k + ½)/N·s (stratified, symmetric about mid-shutter s/2,
+    so a blurred object sits where it is at s/2); each object's model matrix is translated by velocity·t_k —
+    only the object table is rewritten, the recorded bundles stay.
 
 The per-sample uniforms are queue.write_buffer calls between sub-frames, so a frame is N + 1 submissions
 (techniques such as shadow volumes write their own camera uniforms while encoding, which only per-sub-frame
@@ -66,27 +70,40 @@ def sample_count(recipe) -> int:
 
 
 def pixel_jitter(n: int) -> np.ndarray:
-    """n sub-pixel offsets (pixels): the Red Book table when there is one, else Halton (2, 3)."""
+    """n zero-mean sub-pixel offsets (pixels): the Red Book table when there is one, else centred Halton (2, 3)."""
     return math3d.jitter_table(n) if n in math3d.JITTER else math3d.halton_jitter(n)
 
 
 def shutter_times(n: int, shutter: float) -> np.ndarray:
-    """Stratified shutter times t_k = (k + ½)/N · shutter, seconds."""
+    """Stratified shutter times t_k = (k + ½)/N · shutter, seconds: mean and mirror point shutter/2."""
     return (np.arange(n) + 0.5) / n * shutter
+
+
+def sample_offsets(recipe) -> tuple:
+    """(pixel jitter in pixels, lens positions in the unit disk), N×2 each, both zero-mean; zeros where off."""
+    n = sample_count(recipe)
+    none = np.zeros((n, 2))
+    if recipe.aperture == 0.0:
+        return (pixel_jitter(n) if recipe.samples > 1 else none), none
+    lens = math3d.lens_samples(n)
+    if recipe.samples == 1:
+        return none, lens
+    # With depth of field the pixel jitter is the lens pattern turned 90° and shrunk into the pixel's inscribed
+    # disk: a sub-frame's image offset is then (c·I + ½·R90)·u_k, a scaled rotation, so the pixel filter's
+    # variance (1/16 px²) adds to the circle of confusion's with no cross term (a separate table paired sample by
+    # sample adds 2c·E[j·u], about 1 % of the blur at 64 samples).
+    return 0.5 * np.stack([-lens[:, 1], lens[:, 0]], axis=-1), lens
 
 
 def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
     """The N sub-frame cameras: pixel jitter (samples > 1) and lens offsets with the accFrustum shift."""
     n = sample_count(recipe)
-    jitter = pixel_jitter(n) if recipe.samples > 1 else np.zeros((n, 2))
-    base = camera.with_jitter(0.0, 0.0)
+    jitter, lens = sample_offsets(recipe)
+    lens = recipe.aperture * lens
     if recipe.aperture > 0.0:
         if camera.orthographic:
             raise InputError("depth of field needs a perspective camera; use aperture=0 with an orthographic camera")
-        proj = base.projection(width, height)
-        lens = recipe.aperture * math3d.poisson_disk(n)
-    else:
-        lens = np.zeros((n, 2))
+        proj = camera.with_jitter(0.0, 0.0).projection(width, height)
     cams = []
     for k in range(n):
         ex, ey = lens[k]
@@ -185,7 +202,7 @@ _renderer.ACCUMULATOR[:] = [accumulate_frame]
 TECHNIQUES["aa4"] = ("antialiasing: 4 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 4})
 TECHNIQUES["aa8"] = ("antialiasing: 8 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 8})
 TECHNIQUES["aa16"] = ("antialiasing: 16 jittered sub-frames (Halton) in an rgba32float accumulation buffer", {"samples": 16})
-TECHNIQUES["dof"] = ("depth of field: 16 Poisson-disk lens samples, aperture 0.25, focus at 6 (accFrustum)",
+TECHNIQUES["dof"] = ("depth of field: 16 stratified lens samples, aperture 0.25, focus at 6 (accFrustum)",
                      {"aperture": 0.25, "focus_distance": 6.0, "samples": 16})
 TECHNIQUES["motion-blur"] = ("motion blur: 16 stratified shutter times over 1/4 s, objects moved by their velocity",
                              {"shutter": 0.25, "samples": 16})
@@ -211,7 +228,7 @@ def _multipass_demo() -> Scene:
 register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
                    "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8)."))
 register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
-                   "Sixteen Poisson-disk lens positions, each with the frustum shift that keeps the focus plane (distance 6) still."))
+                   "Sixteen lens positions on two rings with a uniform disk's second moment, each with the frustum shift that keeps the focus plane (distance 6) still."))
 register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),
                    "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp."))
 
