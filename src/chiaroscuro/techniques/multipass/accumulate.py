@@ -14,8 +14,9 @@ Sub-frame k (N sub-frames):
     pattern has zero mean, so the average image does not drift;
   * depth of field (aperture a > 0, N >= 8): the eye moves by e = a·u_k in its lens plane (u_k from
     math3d.lens_samples(N): stratified rings with exactly a uniform disk's mean 0 and E[ux²] = E[uy²] = 1/4),
-    the view translated by (−ex, −ey, 0), and the image shifted back so points at the focus distance f stay put.  accFrustum's frustum shift dx = −eyedx·near/f is, in clip space, adding
-    P00·ex/f·w to clip x (NDC shift P00·ex/f, i.e. P00·ex/f·W/2 pixels of jitter; likewise y with P11, H).
+    the view translated by (−ex, −ey, 0), and the image shifted back so points at the focus distance f stay put.
+    accFrustum's frustum shift dx = −eyedx·near/f is, in clip space, adding P00·ex/f·w to clip x (NDC shift
+    P00·ex/f, i.e. P00·ex/f·W/2 pixels of jitter; likewise y with P11, H).
     A point at view depth d then moves by Δx_ndc = P00·ex·(1/f − 1/d): zero at d = f, a blur disk of
     W·P00·a·|1/f − 1/d| pixels in diameter elsewhere, whose second moment the lens samples reproduce exactly.
     Orthographic cameras have no depth of field.
