@@ -51,6 +51,12 @@ if [ "${CHIAROSCURO_SKIP_OPENSCAD:-}" = "" ] && ! command -v openscad >/dev/null
   apt_install openscad || echo "setup: could not install openscad; the OpenSCAD comparison tests will be skipped" >&2
 fi
 
+# The gallery test opens the page in a real headless browser: install Debian's Chromium when we can
+# (best effort — without it that test skips with a reason).
+if [ "${CHIAROSCURO_SKIP_CHROMIUM:-}" = "" ] && ! command -v chromium >/dev/null 2>&1 && can_apt; then
+  apt_install chromium || echo "setup: could not install chromium; the gallery's browser test will be skipped" >&2
+fi
+
 # A WebGPU adapter: any Vulkan/Metal/D3D12 device, else lavapipe (Mesa's software Vulkan).
 probe='import wgpu,sys; a=[x for x in wgpu.gpu.enumerate_adapters_sync() if x.info.get("backend_type")!="OpenGL"]; sys.exit(0 if a else 3)'
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}

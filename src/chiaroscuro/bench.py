@@ -28,9 +28,22 @@ def _median(xs):
     return float(statistics.median(xs)) if xs else float("nan")
 
 
-def measure_floor(renderer: Renderer, frames: int, warmup: int = 3) -> dict:
+#: Untimed frames before each row's timed ones.
+WARMUP = 3
+
+
+def _tick(bar, label=None):
+    """Advance a progress bar (tqdm-like: update / set_postfix_str) by one frame; None is silent."""
+    if bar is not None:
+        if label is not None:
+            bar.set_postfix_str(label)
+        bar.update(1)
+
+
+def measure_floor(renderer: Renderer, frames: int, warmup: int = WARMUP, bar=None) -> dict:
     walls, gpus = [], []
     for i in range(warmup + frames):
+        _tick(bar, "floor" if i == 0 else None)
         t0 = time.perf_counter()
         renderer.floor_frame()
         wall = (time.perf_counter() - t0) * 1e3
@@ -40,10 +53,11 @@ def measure_floor(renderer: Renderer, frames: int, warmup: int = 3) -> dict:
     return {"scene": "-", "technique": "floor", "gpu_ms": _median(gpus), "cpu_encode_ms": 0.0, "wall_ms": _median(walls), "passes": 1}
 
 
-def measure(renderer: Renderer, scene, camera, recipe: Recipe, frames: int, warmup: int = 3) -> dict:
+def measure(renderer: Renderer, scene, camera, recipe: Recipe, frames: int, warmup: int = WARMUP, bar=None, label=None) -> dict:
     walls, gpus, cpus = [], [], []
     passes = 0
     for i in range(warmup + frames):
+        _tick(bar, label if i == 0 else None)
         t0 = time.perf_counter()
         frame = renderer.render(scene, camera, recipe)
         frame.image_array()
@@ -58,18 +72,25 @@ def measure(renderer: Renderer, scene, camera, recipe: Recipe, frames: int, warm
             "wall_p10": sorted(walls)[len(walls) // 10], "wall_p90": sorted(walls)[(len(walls) * 9) // 10]}
 
 
-def run_bench(width=1024, height=768, frames=20, rows=None, progress=print) -> dict:
+def total_frames(frames: int, rows=None) -> int:
+    """Frames `run_bench` renders (warm-up included): the length of its progress bar."""
+    return (1 + len(rows or BENCH_ROWS)) * (WARMUP + frames)
+
+
+def run_bench(width=1024, height=768, frames=20, rows=None, bar=None) -> dict:
+    """Measure the floor and every row; `bar` (a tqdm bar of `total_frames` frames, or None) shows progress."""
     renderer = Renderer(width, height)
-    floor = measure_floor(renderer, frames)
+    floor = measure_floor(renderer, frames, bar=bar)
     results = [floor]
     for scene_name, techniques in rows or BENCH_ROWS:
+        label = f"{scene_name} / {'+'.join(techniques)}"
+        if bar is not None:
+            bar.set_postfix_str(f"{label} (preparing)")
         scene = demo_scene(scene_name)
         recipe = recipe_from_techniques(techniques)
-        row = measure(renderer, scene, scene.camera, recipe, frames)
+        row = measure(renderer, scene, scene.camera, recipe, frames, bar=bar, label=label)
         row.update(scene=scene_name, technique="+".join(techniques), triangles=scene.triangle_count)
         results.append(row)
-        if progress:
-            progress(f"  measured {scene_name} / {row['technique']}")
     for row in results:
         row["gpu_x_floor"] = row["gpu_ms"] / floor["gpu_ms"] if floor["gpu_ms"] > 0 else float("nan")
         row["wall_x_floor"] = row["wall_ms"] / floor["wall_ms"]

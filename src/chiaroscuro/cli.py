@@ -74,6 +74,8 @@ def _save_atomically(image, out: Path):
 
 
 def cmd_render(args) -> int:
+    from PIL import Image
+
     from .render import Renderer, recipe_from_techniques
     from .scene import Camera
 
@@ -82,6 +84,10 @@ def cmd_render(args) -> int:
         raise InputError(f"output file must end in one of {', '.join(IMAGE_SUFFIXES)}, got {out.name!r}")
     width, height = _size(args.size)
     recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    from .gallery import debug_image, view_names
+
+    if args.view not in view_names():
+        raise InputError(f"unknown --view {args.view!r}; choose one of {', '.join(view_names())}")
     scene = scene_for(args.scene)
     camera = scene.camera
     if args.eye or args.target:
@@ -91,7 +97,7 @@ def cmd_render(args) -> int:
             raise InputError("--eye and --target must be different points")
         camera = Camera.look_at(eye, target, (0, 1, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far)
     frame = Renderer(width, height).render(scene, camera, recipe)
-    image = frame.image()
+    image = frame.image() if args.view == "color" else Image.fromarray(debug_image(frame, args.view))
     if out.suffix.lower() in (".jpg", ".jpeg", ".bmp"):
         image = image.convert("RGB")
     _save_atomically(image, out)
@@ -139,12 +145,15 @@ def cmd_gallery(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import format_table, run_bench, write_json
+    from .bench import format_table, run_bench, total_frames, write_json
 
     width, height = _size(args.size)
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
-    report = run_bench(width, height, args.frames, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    from tqdm import tqdm
+
+    with tqdm(total=total_frames(args.frames), unit="frame", desc="bench", file=sys.stderr, dynamic_ncols=True) as bar:
+        report = run_bench(width, height, args.frames, bar=bar)
     print(format_table(report))
     if args.json:
         write_json(report, args.json)
@@ -184,6 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--eye", help="camera position x,y,z")
     r.add_argument("--target", help="point the camera looks at x,y,z")
     r.add_argument("-o", "--output", default="out.png", help="output image (default out.png)")
+    r.add_argument("--view", default="color", help="what to write: color (default), or a debug view: normal, depth, object_id, "
+                   "or a technique's (e.g. shadow_map0, shadow_volume_count), as the gallery's cards show them")
     r.set_defaults(func=cmd_render)
     v = sub.add_parser("view", help="open a window: orbit (left drag), pan (right drag), zoom (wheel)")
     v.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene or a mesh file")

@@ -1,7 +1,10 @@
 """The HTML gallery: one card per technique (image, passes, GPU ms per frame).
 
 Chapters register their cards with `register_card`; `build_gallery(dir)`
-renders every card and writes `index.html` beside the PNGs.
+renders every card and writes `index.html` beside the PNGs.  A card with a
+`check` (chiaroscuro.reference.checks) shows the oracle it is checked
+against and the agreement measured on its own frame when the gallery was
+built; every card shows the `chiaroscuro render` command that reproduces it.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
+from .reference import checks
+from .errors import InputError
 from .render import Recipe, Renderer, recipe_from_techniques
 from .scene import demo_scene
 
@@ -26,6 +31,16 @@ class Card:
     techniques: tuple = ("blinn-phong",)
     description: str = ""
     view: str = "color"  # "color" or a debug view: "normal", "depth", "object_id"
+    #: The oracle the card's own frame is measured against (chiaroscuro.reference.checks), or None.
+    check: object = None
+
+    def command(self, width: int, height: int) -> str:
+        """The `chiaroscuro render` command line that writes this card's image."""
+        words = ["chiaroscuro", "render", self.scene, *(w for t in self.techniques for w in ("-t", t)),
+                 "--size", f"{width}x{height}"]
+        if self.view != "color":
+            words += ["--view", self.view]
+        return " ".join(words + ["-o", f"{self.name}.png"])
 
 
 CARDS: list[Card] = []
@@ -39,11 +54,20 @@ def register_card(card: Card) -> Card:
 
 
 register_card(Card("blinn-phong", "Forward Blinn-Phong", "demo", ("blinn-phong",),
-                   "Per-pixel Blinn-Phong with a directional, a point and a spot light; diffuse texture on the ground."))
-register_card(Card("unlit", "Albedo (unlit)", "demo", ("unlit",), "Diffuse colour × texture + emissive, no lighting."))
-register_card(Card("aov-normal", "AOV: world normals", "demo", ("blinn-phong",), "Frame.aov('normal') mapped to RGB = (n + 1) / 2.", "normal"))
-register_card(Card("aov-depth", "AOV: eye-space depth", "demo", ("blinn-phong",), "Frame.depth, near = white, far = black, background dark blue.", "depth"))
-register_card(Card("aov-object-id", "AOV: object id", "demo", ("blinn-phong",), "Frame.aov('object_id'), one hue per object.", "object_id"))
+                   "Per-pixel Blinn-Phong with a directional, a point and a spot light; diffuse texture on the ground.",
+                   check=checks.BLINN_PHONG))
+register_card(Card("unlit", "Albedo (unlit)", "demo", ("unlit",), "Diffuse colour × texture + emissive, no lighting.", check=checks.UNLIT))
+register_card(Card("aov-normal", "AOV: world normals", "demo", ("blinn-phong",), "Frame.aov('normal') mapped to RGB = (n + 1) / 2.", "normal",
+                   check=checks.NORMALS))
+register_card(Card("aov-depth", "AOV: eye-space depth", "demo", ("blinn-phong",), "Frame.depth, near = white, far = black, background dark blue.", "depth",
+                   check=checks.GEOMETRY))
+register_card(Card("aov-object-id", "AOV: object id", "demo", ("blinn-phong",), "Frame.aov('object_id'), one hue per object.", "object_id",
+                   check=checks.GEOMETRY))
+
+
+def view_names() -> tuple:
+    """The pictures a card (or `chiaroscuro render --view`) can show: the colour image or a debug view."""
+    return ("color", "normal", "depth", "object_id", *DEBUG_VIEWS)
 
 
 def debug_image(frame, view: str) -> np.ndarray:
@@ -65,46 +89,66 @@ def debug_image(frame, view: str) -> np.ndarray:
     elif view in DEBUG_VIEWS:
         img = DEBUG_VIEWS[view](frame)
     else:
-        raise ValueError(view)
+        raise InputError(f"unknown view {view!r}; choose one of {', '.join(view_names())}")
     return (np.clip(img, 0, 1) * 255 + 0.5).astype(np.uint8)
 
 
-def build_gallery(out_dir, width=640, height=480, frames=5, progress=print) -> Path:
+def card_image(frame, card: Card) -> np.ndarray:
+    """The card's 8-bit RGB picture: the frame's image or its debug view."""
+    return frame.image_array()[..., :3] if card.view == "color" else debug_image(frame, card.view)
+
+
+def _check_html(card: Card, measure) -> str:
+    if card.check is None:
+        return "<p class=check>No oracle is measured on this frame; the test suite checks this technique on its own scenes.</p>"
+    mark = "✓" if measure.ok else "✗"
+    return (f'<p class="check {"ok" if measure.ok else "bad"}">{mark} <b>{html.escape(measure.figure)}</b> — '
+            f"checked against {html.escape(card.check.oracle)}: {html.escape(measure.sentence)}</p>")
+
+
+def build_gallery(out_dir, width=640, height=480, frames=5, progress=print, cards=None) -> Path:
+    """Render every card (or the named `cards`) into `out_dir`, check each against its oracle, write index.html."""
     out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError(f"the gallery's output {out} is a file, not a folder")
     out.mkdir(parents=True, exist_ok=True)
+    chosen = [c for c in CARDS if cards is None or c.name in cards]
     renderer = Renderer(width, height)
     entries = []
     scenes: dict = {}
-    for card in CARDS:
+    for card in chosen:
         scene = scenes.get(card.scene) or scenes.setdefault(card.scene, demo_scene(card.scene))
         recipe = recipe_from_techniques(card.techniques)
         gpu_ms = []
         for _ in range(frames):
             frame = renderer.render(scene, scene.camera, recipe)
             gpu_ms.append(frame.timings["gpu_ms"])
-        if card.view == "color":
-            Image.fromarray(frame.image_array()[..., :3]).save(out / f"{card.name}.png")
-        else:
-            Image.fromarray(debug_image(frame, card.view)).save(out / f"{card.name}.png")
-        entries.append((card, frame.passes, statistics.median(gpu_ms), scene.triangle_count))
+        Image.fromarray(card_image(frame, card)).save(out / f"{card.name}.png")
+        measure = card.check.measure(frame, scene) if card.check is not None else None
+        entries.append((card, frame.passes, statistics.median(gpu_ms), scene.triangle_count, measure))
         if progress:
-            progress(f"  card {card.name}")
+            progress(f"  card {card.name}" + (f": {measure.figure} against the oracle" if measure else ""))
     rows = []
-    for card, passes, ms, tris in entries:
+    for card, passes, ms, tris, measure in entries:
+        name = html.escape(card.name)
         rows.append(
-            f'<div class="card"><img src="{html.escape(card.name)}.png" width="{width // 2}">'
-            f"<h2>{html.escape(card.title)}</h2><p>{html.escape(card.description)}</p>"
-            f"<p class=meta>scene <b>{html.escape(card.scene)}</b> ({tris:,} triangles) · "
-            f"technique <code>{html.escape('+'.join(card.techniques))}</code> · passes: {html.escape(', '.join(passes))} · "
-            f"GPU {ms:.2f} ms per frame at {width}×{height}</p></div>"
+            f'<div class="card" id="{name}"><a href="{name}.png" title="full size ({width}×{height})">'
+            f'<img src="{name}.png" alt="{html.escape(card.title)}"></a>'
+            f"<h2>{html.escape(card.title)}</h2><p>{html.escape(card.description)}</p>{_check_html(card, measure)}"
+            f"<p class=meta>scene <b>{html.escape(card.scene)}</b> ({tris:,} triangles) · passes: {html.escape(', '.join(passes))} · "
+            f"GPU {ms:.2f} ms per frame at {width}×{height}</p>"
+            f"<pre>{html.escape(card.command(width, height))}</pre></div>"
         )
     adapter = html.escape(renderer.gpu.adapter.summary)
     (out / "index.html").write_text(
         "<!doctype html><meta charset=utf-8><title>chiaroscuro gallery</title>"
         "<style>body{font-family:sans-serif;background:#111;color:#ddd;margin:2em}"
         ".card{display:inline-block;vertical-align:top;width:340px;margin:10px;background:#1c1c22;padding:10px;border-radius:6px}"
-        "img{width:100%}h2{font-size:1.05em;margin:.4em 0}.meta{font-size:.8em;color:#999}code{color:#fc8}</style>"
-        f"<h1>chiaroscuro gallery</h1><p>Rendered on {adapter}.</p>" + "\n".join(rows),
+        "img{width:100%}h2{font-size:1.05em;margin:.4em 0}.meta{font-size:.8em;color:#999}code{color:#fc8}"
+        ".check{font-size:.8em}.ok b{color:#8d8}.bad b{color:#f88}"
+        "pre{font-size:.72em;color:#fc8;white-space:pre-wrap;word-break:break-all;margin:.4em 0 0}</style>"
+        f"<h1>chiaroscuro gallery</h1><p>Rendered on {adapter}. Click an image for full size; each card's command reproduces it.</p>"
+        + "\n".join(rows),
         encoding="utf-8",
     )
     return out / "index.html"

@@ -12,6 +12,7 @@ import numpy as np
 from ... import math3d
 from ...bench import BENCH_ROWS
 from ...gallery import DEBUG_VIEWS, Card, register_card
+from ...reference import checks
 from ...render.recipe import TECHNIQUES
 from ...scene.camera import Camera
 from ...scene.demos import register_demo
@@ -103,17 +104,17 @@ TECHNIQUES["csg-goldfeather"] = ("image-space CSG by Goldfeather's algorithm (an
 TECHNIQUES["csg-auto"] = ("image-space CSG: SCS where every primitive is convex, else Goldfeather", {"csg": "auto"})
 
 register_card(Card("csg-auto", "CSG: SCS + Goldfeather (auto)", "csg", ("blinn-phong", "csg-auto"),
-                   "Image-space CSG composited with an ordinary ground plane; SCS for the convex models, Goldfeather for the box minus a torus."))
+                   "Image-space CSG composited with an ordinary ground plane; SCS for the convex models, Goldfeather for the box minus a torus.", check=checks.CSG_DEPTH))
 register_card(Card("csg-goldfeather", "CSG: Goldfeather", "csg-logo", ("blinn-phong", "csg-goldfeather"),
-                   "The CSG logo by Goldfeather's algorithm: candidate faces, signed stencil counts, z-test merge."))
+                   "The CSG logo by Goldfeather's algorithm: candidate faces, signed stencil counts, z-test merge.", check=checks.CSG_DEPTH))
 register_card(Card("csg-scs", "CSG: SCS", "csg-grid", ("blinn-phong", "csg-scs"),
-                   "A cube minus 27 spheres by SCS: linear intersection, a short overlap-graph subtraction sequence, clipping."))
+                   "A cube minus 27 spheres by SCS: linear intersection, a short overlap-graph subtraction sequence, clipping.", check=checks.CSG_DEPTH))
 register_card(Card("csg-shadow-map", "CSG with shadow maps", "csg", ("blinn-phong", "csg-auto", "shadow-map"),
                    "The same CSG models casting shadow-map shadows through their holes: the light pass draws each "
-                   "tree's exact solid (manifold3d, computed once per edit); the camera view still never computes it."))
+                   "tree's exact solid (manifold3d, computed once per edit); the camera view still never computes it.", check=checks.visibility(csg=True)))
 register_card(Card("csg-depth-complexity", "CSG: depth complexity", "csg-grid", ("blinn-phong", "csg-scs"),
                    "Frame.aov('csg_depth_complexity'): primitive faces under each pixel (black 0, white the maximum).",
-                   "csg_depth_complexity"))
+                   "csg_depth_complexity", check=checks.CSG_DEPTH))
 
 def depth_complexity_picture(frame) -> np.ndarray:
     """Frame.aov("csg_depth_complexity") as a heat ramp: black = no face, white = the most faces."""

@@ -96,6 +96,7 @@ def _map_frame_rerendered(frames: int = 10) -> dict:
 def _register():
     from ...bench import BENCH_FIGURES, BENCH_ROWS
     from ...gallery import DEBUG_VIEWS, Card, register_card
+    from ...reference import checks
     from ...render.recipe import TECHNIQUES
 
     TECHNIQUES.setdefault("planar", ("planar projected shadows (Blinn): casters flattened onto the flat objects, "
@@ -112,17 +113,17 @@ def _register():
     register_card(Card("shadows-planar", "Shadows: planar projected (opaque)", "shadows", ("blinn-phong", "planar"),
                        "Blinn's M = (P·L)I − L Pᵀ flattens every caster onto the ground; the ground marks its visible "
                        "pixels in the stencil and each flattened caster darkens a marked pixel once. Casters do not "
-                       "shadow themselves: only flat objects receive."))
+                       "shadow themselves: only flat objects receive.", check=checks.visibility(receivers_only=True)))
     register_card(Card("shadows-planar-translucent", "Shadows: planar projected (semi-transparent)", "shadows",
                        ("blinn-phong", "planar-translucent"),
                        "planar_opacity = 0.6: the stencil is cleared on the first write, so each pixel is darkened "
-                       "exactly once although the flattened triangles of each closed caster overlap at least two deep."))
+                       "exactly once although the flattened triangles of each closed caster overlap at least two deep.", check=checks.visibility(receivers_only=True)))
     register_card(Card("shadows-map", "Shadows: shadow maps, 3×3 PCF", "shadows", ("blinn-phong", "shadow-map"),
                        "A 2048² orthographic map fitted to the scene for the sun, a six-face cube for the point light; "
                        "slope-scaled depth bias, 3×3 PCF from gathered 2×2 comparison blocks weighted in the shader; the sun's map is looked up inside the shading pass. Casters shadow "
-                       "themselves and each other."))
+                       "themselves and each other.", check=checks.visibility()))
     register_card(Card("shadows-map-debug", "Shadow map (debug view)", "shadows", ("blinn-phong", "shadow-map"),
-                       "Frame.aov('shadow_map0'): the sun's depth map (near = white, nothing = blue).", "shadow_map0"))
+                       "Frame.aov('shadow_map0'): the sun's depth map (near = white, nothing = blue).", "shadow_map0", check=checks.visibility()))
     BENCH_ROWS.extend([("shadows", ("planar",)), ("shadows", ("shadow-map",)), ("peer", ("shadow-map",))])
     BENCH_FIGURES.append(_map_frame_rerendered)
 

@@ -87,6 +87,7 @@ from ... import math3d
 from ...bench import BENCH_FIGURES, BENCH_ROWS
 from ...errors import ChiaroscuroError, InputError
 from ...gallery import DEBUG_VIEWS, Card, register_card
+from ...reference import checks
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, compute_pipeline, render_pipeline
 from ...gpu.state import ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...gpu.targets import depth_stencil_texture
@@ -817,19 +818,19 @@ DEBUG_VIEWS[COUNT_AOV] = count_view
 register_card(Card("shadow-volumes", "Shadow volumes: z-fail (Carmack's reverse)", "shadows", ("blinn-phong", "volumes"),
                    "Silhouettes per light from the edge adjacency, extruded to w = 0 through P∞ (ε = 2.4e-7); caps and "
                    "sides in one two-sided stencil pass with wrap ops (decrement front / increment back on depth fail); "
-                   "each light's mask where the count is 0."))
+                   "each light's mask where the count is 0.", check=checks.visibility()))
 register_card(Card("shadow-volumes-zpass", "Shadow volumes: z-pass", "shadows", ("blinn-phong", "volumes-zpass"),
                    "Sides only, counted in front of the surface (increment front / decrement back on depth pass): "
-                   "identical here, where the eye is in no shadow."))
+                   "identical here, where the eye is in no shadow.", check=checks.visibility()))
 register_card(Card("shadow-volume-count", "Shadow volumes: stencil count", "shadows",
                    ("blinn-phong", "volumes", "gpu-silhouettes"),
                    "Frame.aov('shadow_volume_count') for the directional light (GPU silhouettes): volumes containing "
-                   "each visible point, 0 grey, 1 blue, 2 green, 3 yellow, 4+ red.", COUNT_AOV))
+                   "each visible point, 0 grey, 1 blue, 2 green, 3 yellow, 4+ red.", COUNT_AOV, check=checks.visibility()))
 register_card(Card("shadow-volumes-eye-inside", "Shadow volumes: eye in a shadow, z-fail", "volumes-eye-in-shadow",
-                   ("blinn-phong", "volumes"), "The camera stands in the slab's shadow: z-fail is still right."))
+                   ("blinn-phong", "volumes"), "The camera stands in the slab's shadow: z-fail is still right.", check=checks.visibility()))
 register_card(Card("shadow-volumes-eye-inside-zpass", "Shadow volumes: eye in a shadow, z-pass fails",
                    "volumes-eye-in-shadow", ("blinn-phong", "volumes-zpass"),
-                   "The near plane cuts the volume the eye is in, so every z-pass count is one short: lit and shadowed swap."))
+                   "The near plane cuts the volume the eye is in, so every z-pass count is one short: lit and shadowed swap.", check=checks.visibility(expect_wrong=True)))
 BENCH_ROWS.extend([
     ("peer", ("volumes", "gpu-silhouettes")),
     ("peer", ("volumes", "compute-silhouettes")),

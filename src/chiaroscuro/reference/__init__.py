@@ -1,0 +1,13 @@
+"""Independent CPU references: the ground truth the tests and the gallery check the renderer against.
+
+Nothing here imports chiaroscuro's camera, projection, shading, CSG or GPU
+code: rays are generated from (eye, target, up, fov) by hand, intersections
+are analytic or cast with embree, Booleans come from manifold3d, and shading
+re-evaluates the documented formulas in numpy.  Only plain data (meshes,
+transforms, light and material fields) is read from chiaroscuro objects.
+
+- `raycast`: camera rays, analytic intersections, embree mesh casts, silhouette bands;
+- `shading`: numpy Blinn-Phong, sRGB, texture sampling;
+- `shadows`: light visibility of the visible points by embree ray casts;
+- `csg`: the exact Boolean (manifold3d) of a CSG tree, ray cast.
+"""
