@@ -1,11 +1,14 @@
 """Image-space edges: Sobel on linear view depth and normals (Recipe(npr_edges=True); TECHNIQUES.md §11).
 
-POST stage, two passes:
-  "npr input"  every drawn object again over the camera's finished depth (`equal`): world normal and
-               linear view depth into an rgba32float target (Frame.aov("npr_input"));
-  "sobel"      full screen: Gx/Gy of §11 on the input's depth and normals (clamped borders, neighbours
-               `Recipe.edge_width` pixels apart), strength max(|G_depth|/depth, |G_normal|) > edge_threshold
-               darkens the colour (multiply blend); Frame.aov("edges") = (Gx, Gy of depth, |G_normal|, edge).
+POST stage, three passes:
+  "npr input"   every drawn object again over the camera's finished depth (`equal`): world normal and
+                linear view depth into an rgba32float target (Frame.aov("npr_input"));
+  "sobel"       full screen: Gx/Gy of §11 on the input's depth and normals (clamped borders, neighbours
+                1 px apart), edge = max(|G_depth|/depth, |G_normal|) > edge_threshold, at the pixel scale;
+  "edge lines"  full screen: a pixel is on a line when an edge pixel lies within `Recipe.edge_width` − 1 px
+                (Euclidean disk; width 1 = the edge pixels), which darkens the colour (multiply blend);
+                Frame.aov("edges") = (Gx, Gy of depth, |G_normal|, on a line).
+The width only thickens the lines: the strength and the threshold never see it.
 """
 
 from __future__ import annotations
@@ -37,19 +40,25 @@ def input_state(obj) -> PassState:
     return replace(object_state(obj), depth=Depth("equal", write=False))
 
 
-#: Sobel pass: every pixel once, no depth; colour × (1 − edge) (dst × src), alpha kept.
-SOBEL_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "add", "zero", "one", "add"))
+#: Sobel pass: every pixel once, no depth, into its own target (the lines pass reads it).
+SOBEL_STATE = PassState(depth=None, cull=Cull.NONE)
+#: Lines pass: every pixel once, no depth; colour × (1 − line) (dst × src), alpha kept.
+LINES_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "add", "zero", "one", "add"))
 
 
 class _Targets:
     def __init__(self, gpu, width, height):
         self.input = color_texture(gpu, width, height, FORMAT, "npr input", wgpu.TextureUsage.COPY_DST)
+        self.sobel = color_texture(gpu, width, height, FORMAT, "npr sobel")
         self.edges = color_texture(gpu, width, height, FORMAT, "npr edges")
         self.params = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
-        self.group = gpu.device.create_bind_group(
+        self.sobel_group = self._group(gpu, self.input)
+        self.lines_group = self._group(gpu, self.sobel)
+
+    def _group(self, gpu, source):
+        return gpu.device.create_bind_group(
             layout=bind_group_layout(gpu, SOBEL_LAYOUT),
-            entries=[{"binding": 0, "resource": self.input.create_view()},
-                     {"binding": 1, "resource": {"buffer": self.params}}])
+            entries=[{"binding": 0, "resource": source.create_view()}, {"binding": 1, "resource": {"buffer": self.params}}])
 
 
 _TARGETS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -62,13 +71,28 @@ def _targets(ctx) -> _Targets:
     return t
 
 
-def _sobel_pipeline(gpu, color_format):
-    return render_pipeline(gpu, SOBEL_SHADER, SOBEL_STATE, (color_format, FORMAT), None, (SOBEL_LAYOUT,),
-                           vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_sobel")
+def _fullscreen_pipeline(gpu, state, color_formats, fragment_entry):
+    return render_pipeline(gpu, SOBEL_SHADER, state, color_formats, None, (SOBEL_LAYOUT,),
+                           vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry=fragment_entry)
 
 
-def _params(threshold, spacing) -> bytes:
-    return np.array([threshold, spacing, 0, 0], np.float32).tobytes()
+def _params(threshold, width) -> bytes:
+    return np.array([threshold, width, 0, 0], np.float32).tobytes()
+
+
+def encode_sobel_and_lines(begin_pass, gpu, t: _Targets, color_attachment, color_format):
+    """The "sobel" and "edge lines" passes: t.input -> t.sobel -> the colour (darkened) and t.edges."""
+    rp = begin_pass("sobel", [{"view": t.sobel.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
+    rp.set_pipeline(_fullscreen_pipeline(gpu, SOBEL_STATE, (FORMAT,), "fs_sobel"))
+    rp.set_bind_group(0, t.sobel_group)
+    rp.draw(3)
+    rp.end()
+    rp = begin_pass("edge lines", [color_attachment, {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store",
+                                                      "clear_value": (0, 0, 0, 0)}])
+    rp.set_pipeline(_fullscreen_pipeline(gpu, LINES_STATE, (color_format, FORMAT), "fs_edge_lines"))
+    rp.set_bind_group(0, t.lines_group)
+    rp.draw(3)
+    rp.end()
 
 
 def encode_edges(ctx):
@@ -82,42 +106,35 @@ def encode_edges(ctx):
                                                  ctx.gpu.depth_stencil_format, "fs_npr_input", objects=objects)])
     rp.end()
     ctx.gpu.queue.write_buffer(t.params, 0, _params(ctx.recipe.edge_threshold, ctx.recipe.edge_width))
-    rp = ctx.begin_render_pass("sobel", depth=False, color_attachments=[
-        ctx.color_attachment(), {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
-    rp.set_pipeline(_sobel_pipeline(ctx.gpu, ctx.targets.color_format))
-    rp.set_bind_group(0, t.group)
-    rp.draw(3)
-    rp.end()
+    begin = lambda name, attachments: ctx.begin_render_pass(name, depth=False, color_attachments=attachments)  # noqa: E731
+    encode_sobel_and_lines(begin, ctx.gpu, t, ctx.color_attachment(), ctx.targets.color_format)
     read = ctx.renderer._readback.texture
     ctx.extra_aovs["npr_input"] = lambda: read(t.input).astype(np.float32)
     ctx.extra_aovs["edges"] = lambda: read(t.edges).astype(np.float32)
 
 
-def sobel(gpu, image, threshold: float = 0.8, spacing: int = 1) -> np.ndarray:
-    """Run the Sobel pass alone on an H×W×4 float image (normal xyz, depth w): H×W×4 (Gx, Gy of w, |G xyz|, edge)."""
+def sobel(gpu, image, threshold: float = 0.8, width: int = 1) -> np.ndarray:
+    """Run the Sobel and lines passes alone on an H×W×4 float image (normal xyz, depth w):
+    H×W×4 (Gx, Gy of w, |G xyz| at the pixel scale, on a line of `width` px)."""
     image = np.asarray(image, np.float32)
     if image.ndim != 3 or image.shape[2] != 4 or image.shape[0] < 1 or image.shape[1] < 1:
         raise InputError(f"sobel needs an H×W×4 image (normal xyz, depth w), got shape {image.shape}")
     if not np.all(np.isfinite(image)):
         raise InputError("sobel needs finite values in its image; replace NaN/inf (e.g. the background) first")
-    if isinstance(spacing, bool) or not isinstance(spacing, int) or spacing < 1:
-        raise InputError(f"sobel spacing must be a whole number of pixels >= 1, got {spacing!r}")
+    if isinstance(width, bool) or not isinstance(width, int) or not 1 <= width <= 16:
+        raise InputError(f"sobel line width must be a whole number of pixels from 1 to 16, got {width!r}")
     from ...gpu.readback import Readback
 
     h, w = image.shape[:2]
     t = _Targets(gpu, w, h)
     gpu.queue.write_texture({"texture": t.input, "mip_level": 0, "origin": (0, 0, 0)}, image.tobytes(),
                             {"offset": 0, "bytes_per_row": w * 16, "rows_per_image": h}, (w, h, 1))
-    gpu.queue.write_buffer(t.params, 0, _params(threshold, spacing))
+    gpu.queue.write_buffer(t.params, 0, _params(threshold, width))
     darken = color_texture(gpu, w, h, "rgba32float", "sobel darken")
     enc = gpu.device.create_command_encoder(label="sobel")
-    rp = enc.begin_render_pass(color_attachments=[
-        {"view": darken.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (1, 1, 1, 1)},
-        {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
-    rp.set_pipeline(_sobel_pipeline(gpu, "rgba32float"))
-    rp.set_bind_group(0, t.group)
-    rp.draw(3)
-    rp.end()
+    begin = lambda name, attachments: enc.begin_render_pass(color_attachments=attachments)  # noqa: E731
+    encode_sobel_and_lines(begin, gpu, t, {"view": darken.create_view(), "load_op": "clear", "store_op": "store",
+                                           "clear_value": (1, 1, 1, 1)}, "rgba32float")
     gpu.queue.submit([enc.finish()])
     return Readback(gpu).texture(t.edges).astype(np.float32)
 

@@ -2,10 +2,11 @@
 //   vs_main / fs_npr_input   every drawn surface again, depth `equal` on the camera's finished depth:
 //                            its world normal (xyz) and linear view depth (w) -> an rgba32float input
 //   (sobel.wgsl) fs_sobel    Gx = [[-1,0,1],[-2,0,2],[-1,0,1]], Gy = Gxᵀ (row 0 = the top row: y down) on
-//                            the input's depth and on each normal component, neighbours `spacing` pixels
-//                            apart, clamped at the borders; strength = max(|G_depth| / depth, |G_normal|),
-//                            edge = strength > threshold; the colour × (1 − edge) (multiply blend).
-// The Sobel pass is sobel.wgsl (its own group 0).
+//                            the input's depth and on each normal component, neighbours 1 px apart,
+//                            clamped at the borders; strength = max(|G_depth| / depth, |G_normal|),
+//                            edge = strength > threshold
+//   (sobel.wgsl) fs_edge_lines  line = an edge within width − 1 px (disk); the colour × (1 − line)
+// The full-screen passes are sobel.wgsl (their own group 0).
 #include "forward_shading.wgsl"
 
 @vertex

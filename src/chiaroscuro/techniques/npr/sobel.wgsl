@@ -1,23 +1,22 @@
-// The Sobel pass of the image-space edges (edges.wgsl's header; TECHNIQUES.md §11).
+// The two full-screen passes of the image-space edges (edges.wgsl's header; TECHNIQUES.md §11).
+//   fs_sobel        the edge strength at the pixel scale (neighbours 1 px apart), thresholded
+//   fs_edge_lines   the edge pixels widened to `width`: a max filter over the disk of radius width − 1,
+//                   so the width thickens the lines and never changes which pixels are edges at width 1
 
 struct Sobel {
-    params: vec4<f32>,  // x = threshold, y = kernel spacing in pixels
+    params: vec4<f32>,  // x = threshold, y = line width in pixels (1 = the Sobel edge pixels themselves)
 };
-@group(0) @binding(0) var npr_input: texture_2d<f32>;
+// fs_sobel reads the npr input (normal xyz, view depth w); fs_edge_lines reads fs_sobel's output.
+@group(0) @binding(0) var source: texture_2d<f32>;
 @group(0) @binding(1) var<uniform> sobel: Sobel;
 
 #include "fullscreen_pass.wgsl"
 
-struct SobelOut {
-    @location(0) darken: vec4<f32>,  // multiplies the colour
-    @location(1) edges: vec4<f32>,   // x = Gx, y = Gy of depth, z = |G| of the normals, w = edge (0 or 1)
-};
-
+// x = Gx, y = Gy of depth, z = |G| of the normals, w = edge (0 or 1) at the pixel scale
 @fragment
-fn fs_sobel(@builtin(position) frag: vec4<f32>) -> SobelOut {
-    let size = vec2<i32>(textureDimensions(npr_input));
+fn fs_sobel(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let size = vec2<i32>(textureDimensions(source));
     let p = vec2<i32>(frag.xy);
-    let k = i32(sobel.params.y);
     var gx = vec4<f32>(0.0);
     var gy = vec4<f32>(0.0);
     for (var dy = -1; dy <= 1; dy++) {
@@ -27,18 +26,42 @@ fn fs_sobel(@builtin(position) frag: vec4<f32>) -> SobelOut {
             if (wx == 0.0 && wy == 0.0) {
                 continue;
             }
-            let q = clamp(p + vec2<i32>(dx, dy) * k, vec2<i32>(0), size - 1);
-            let v = textureLoad(npr_input, q, 0);
+            let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
+            let v = textureLoad(source, q, 0);
             gx += wx * v;
             gy += wy * v;
         }
     }
-    let depth = textureLoad(npr_input, p, 0).w;
+    let depth = textureLoad(source, p, 0).w;
     let g_depth = sqrt(gx.w * gx.w + gy.w * gy.w);
     let g_normal = sqrt(dot(gx.xyz, gx.xyz) + dot(gy.xyz, gy.xyz));
     let edge = select(0.0, 1.0, max(g_depth / max(depth, 1e-6), g_normal) > sobel.params.x);
-    var out: SobelOut;
-    out.darken = vec4<f32>(vec3<f32>(1.0 - edge), 1.0);
-    out.edges = vec4<f32>(gx.w, gy.w, g_normal, edge);
+    return vec4<f32>(gx.w, gy.w, g_normal, edge);
+}
+
+struct LinesOut {
+    @location(0) darken: vec4<f32>,  // multiplies the colour
+    @location(1) edges: vec4<f32>,   // fs_sobel's x, y, z at this pixel; w = on a line (0 or 1)
+};
+
+@fragment
+fn fs_edge_lines(@builtin(position) frag: vec4<f32>) -> LinesOut {
+    let size = vec2<i32>(textureDimensions(source));
+    let p = vec2<i32>(frag.xy);
+    let radius = i32(sobel.params.y) - 1;
+    var line = 0.0;
+    for (var dy = -radius; dy <= radius; dy++) {
+        for (var dx = -radius; dx <= radius; dx++) {
+            if (dx * dx + dy * dy > radius * radius) {
+                continue;
+            }
+            // Clamping keeps the offset within the disk, so it equals skipping what lies outside the image.
+            let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
+            line = max(line, textureLoad(source, q, 0).w);
+        }
+    }
+    var out: LinesOut;
+    out.darken = vec4<f32>(vec3<f32>(1.0 - line), 1.0);
+    out.edges = vec4<f32>(textureLoad(source, p, 0).xyz, line);
     return out;
 }
