@@ -4,7 +4,9 @@ Oracle: the silhouette edges of the mesh found on the CPU (Mesh.edges adjacency;
 silhouette when its two faces' projected signed areas differ in sign), projected with the camera's
 own matrix to pixels.  Every pixel whose centre lies within 0.5 px of that polyline must be covered by
 the contour colour (≥ 99 %), and pixels farther than width + 1 px from it must not be (≥ 99 %).
-Scene: a white unlit sphere on a white background, so the only dark pixels are contours.
+Scene: a white unlit sphere on a white background, so the only dark pixels are contours.  Occlusion:
+a face nearer than the outline, its coverage an analytic ray/plane hit per pixel centre: no contour
+pixel there at any width, and the whole line where the outline is visible.
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from scipy import ndimage
 
 import chiaroscuro as cs
 from chiaroscuro import math3d
+from chiaroscuro.techniques.npr.contours import INNER_PX
 
 W, H = 128, 112
 
@@ -30,7 +33,8 @@ def _pixels(vp, points):
     return np.stack([(ndc[:, 0] * 0.5 + 0.5) * W, (0.5 - 0.5 * ndc[:, 1]) * H], -1)
 
 
-def silhouette_segments(mesh, model, camera):
+def silhouette_edges(mesh, model, camera):
+    """E×2 vertex indices of the silhouette edges and the mesh's vertices in pixels."""
     vp = camera.view_projection(W, H) @ model
     v = np.asarray(mesh.vertices, np.float64)
     faces = np.asarray(mesh.faces)
@@ -42,7 +46,11 @@ def silhouette_segments(mesh, model, camera):
     ok = adj.faces[:, 1] >= 0
     front = area > 0
     sil = ok & (front[adj.faces[:, 0]] != front[np.maximum(adj.faces[:, 1], 0)])
-    e = adj.vertices[sil]
+    return adj.vertices[sil], s
+
+
+def silhouette_segments(mesh, model, camera):
+    e, s = silhouette_edges(mesh, model, camera)
     return s[e[:, 0]], s[e[:, 1]]
 
 
@@ -105,6 +113,50 @@ def test_contours_hidden_behind_nearer_surface(renderer):
     assert (on & box_inner).sum() > 20
     assert not np.any(dark & box_inner & (dist > 0))  # the box's own silhouette lies on its border, eroded away
     assert dark[on & ~ndimage.binary_dilation(box, iterations=4)].mean() >= 0.99
+
+
+OCCLUDER_Z, OCCLUDER_X = 0.87, (-3.0, -0.7)  # a face over the sphere's left outline, clear of the sphere
+
+
+def _occluder_coverage(camera):
+    """Pixels whose centre ray hits the occluding face (analytic ray/plane, 1e-3 inside its border)."""
+    origins, dirs = camera.pixel_rays(W, H)
+    t = (OCCLUDER_Z - origins[..., 2]) / dirs[..., 2]
+    hit = origins + t[..., None] * dirs
+    x, y = hit[..., 0], hit[..., 1]
+    return (t > 0) & (x > OCCLUDER_X[0] + 1e-3) & (x < OCCLUDER_X[1] - 1e-3) & (np.abs(y) < 3.0 - 1e-3)
+
+
+@pytest.mark.parametrize("width", [1.0, 2.0, 4.0, 8.0, 16.0])
+def test_contours_do_not_leak_through_a_nearer_face(renderer, width):
+    # The issue's case: the sphere's outline behind a face 0.55 nearer than the outline; the face is a
+    # single square (no silhouette of its own), so every dark pixel over it would be a leak.
+    model = np.eye(4)
+    face = (cs.Mesh.plane((OCCLUDER_X[1] - OCCLUDER_X[0], 6.0)),
+            {"material": cs.Material(diffuse=(1.0, 1.0, 1.0)),
+             "transform": math3d.translate((0.5 * sum(OCCLUDER_X), 0.0, OCCLUDER_Z)) @ math3d.rotate((1, 0, 0), 90.0)})
+    scene, mesh = _scene(model, face)
+    cam = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0)
+    frame = renderer.render(scene, cam, cs.Recipe(shading="unlit", contours=True, contour_width=width, color_format="rgba32float"))
+    dark = frame.color[..., :3].max(axis=-1) < 0.5
+    covered = _occluder_coverage(cam)
+    p0, p1 = silhouette_segments(mesh, model, cam)
+    edges, _ = silhouette_edges(mesh, model, cam)
+    outline = np.c_[np.asarray(mesh.vertices, np.float64)[edges.ravel()], np.ones(edges.size)] @ (cam.view @ model).T
+    gap = (-outline[:, 2]).min() - (-(cam.view @ np.array([0.0, 0.0, OCCLUDER_Z, 1.0]))[2])
+    dist = distance_to_segments(p0, p1)
+    near_face = ndimage.binary_dilation(covered, iterations=int(width) + 2)
+    on = dist <= min(0.5, 0.5 * width - 0.05)
+    # Where visible the line is whole: INNER_PX (or half the width) over the sphere, the rest outside it.
+    outside = (frame.aov("object_id") != 0) & (dist <= width - min(INNER_PX, 0.5 * width) - 0.5) & ~near_face
+    print(f"\n[contours behind a face, w={width}] face {gap:.3f} nearer than the outline; outline px under the face "
+          f"{int((on & covered).sum())}; dark px over the face {int((dark & covered).sum())}; visible outline covered "
+          f"{dark[on & ~near_face].mean() * 100:.2f} %, its outer band ({int(outside.sum())} px) "
+          f"{dark[outside].mean() * 100 if outside.any() else 100:.2f} %")
+    assert gap >= 0.55 and (on & covered).sum() > 20
+    assert not np.any(dark & covered)
+    assert dark[on & ~near_face].mean() >= 0.99
+    assert not outside.any() or dark[outside].mean() >= 0.99
 
 
 def test_contour_bad_inputs():

@@ -3,13 +3,13 @@
 OVERLAY stage, pass "contours": every manifold edge of every drawn mesh (Mesh.edges adjacency, uploaded
 once per mesh as a storage buffer of its endpoints and both faces' third corners) is one instance of a
 six-vertex quad; the vertex stage keeps only silhouette edges and widens them to `Recipe.contour_width`
-pixels in screen space.  Depth test less-equal over the shaded surfaces with a view-space bias of
-CONTOUR_DEPTH_BIAS line widths towards the camera; no depth write.
+pixels in screen space: at most INNER_PX over the silhouette's front face, the rest outwards (the
+lecture's thick lines that "stick out" of the silhouette).  The quad's depth is the edge's own on the
+outside and the front face's plane on the inside, so no offset grows with the width; the ordinary depth
+test against the shaded surfaces (CONTOUR_STATE) hides it behind nearer ones; no depth write.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 import wgpu
@@ -18,17 +18,23 @@ from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, Stage, register_stage_provider
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
-from ...render.uniforms import column_major
 
 SHADER = "techniques/npr/contours.wgsl"
 SS = wgpu.ShaderStage
 CONTOUR_LAYOUT = ((0, SS.VERTEX, "read-only-storage", False), (1, SS.VERTEX | SS.FRAGMENT, "uniform", False))
-#: View-space pull towards the camera, in line widths (see contours.wgsl).
-CONTOUR_DEPTH_BIAS = 8.0
+#: How far a contour reaches over the silhouette's own front face, pixels: enough to cover the pixels
+#: the silhouette passes through; the rest of the width lies outside, where nothing of its face is.
+INNER_PX = 1.0
 CONTOUR_COLOR = (0.0, 0.0, 0.0, 1.0)
-#: Quads over the shaded image: drawn where not behind a nearer surface (less-equal, biased in the
-#: vertex stage), no depth write (contours do not hide each other), both windings (a quad has no facing).
-CONTOUR_STATE = PassState(depth=Depth("less-equal", write=False), cull=Cull.NONE)
+#: Quads over the shaded image: drawn where not behind a nearer surface, no depth write (contours do not
+#: hide each other), both windings (a quad has no facing).  The inner corners lie on the front face's
+#: plane, so the quad meets its own face where it reaches INNER_PX in; the bias (8 depth-format units
+#: and one pixel of the quad's own slope, towards the camera: constant in pixels, not in widths) breaks
+#: that tie and covers the next face where the front face is thinner than INNER_PX on screen (without
+#: it 2–3 % of the pixels on the silhouette go missing in tests/npr/test_contours.py).
+#: Depth convention (the one place it matters): standard z (0 = near), so "less-equal" and a negative
+#: bias; with reversed z (1 = near) these become "greater-equal" and a positive bias.
+CONTOUR_STATE = PassState(depth=Depth("less-equal", write=False, bias=-8, bias_slope_scale=-1.0), cull=Cull.NONE)
 
 
 def edge_records(mesh) -> np.ndarray:
@@ -63,24 +69,19 @@ def _mesh_edges(gpu, mesh, params_buffer):
 def _params_buffer(gpu):
     cache = gpu.cache("npr_contours")
     if "params" not in cache:
-        cache["params"] = gpu.device.create_buffer(size=96, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        cache["params"] = gpu.device.create_buffer(size=32, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
     return cache["params"]
 
 
-def contour_params(camera, width, height, line_width) -> bytes:
-    """The Contour uniform of contours.wgsl: projection, (width, bias, pixel size per depth, pixel size), colour."""
-    if camera.orthographic:
-        per_depth, const = 0.0, camera.ortho_height / height
-    else:
-        per_depth, const = 2.0 * math.tan(math.radians(camera.fov_y) / 2.0) / height, 0.0
-    proj = column_major(camera.projection(width, height)).ravel()
-    return np.concatenate([proj, [line_width, CONTOUR_DEPTH_BIAS, per_depth, const], CONTOUR_COLOR]).astype(np.float32).tobytes()
+def contour_params(line_width) -> bytes:
+    """The Contour uniform of contours.wgsl: (width, INNER_PX, 0, 0), colour."""
+    return np.array([line_width, INNER_PX, 0.0, 0.0, *CONTOUR_COLOR], np.float32).tobytes()
 
 
 def encode_contours(ctx):
     gpu, sg = ctx.gpu, ctx.scene_gpu
     params = _params_buffer(gpu)
-    gpu.queue.write_buffer(params, 0, contour_params(ctx.camera, ctx.width, ctx.height, ctx.recipe.contour_width))
+    gpu.queue.write_buffer(params, 0, contour_params(ctx.recipe.contour_width))
     objects = ctx.renderer._forward_objects(ctx)
     indices = range(len(ctx.scene.objects)) if objects is None else objects
     key = ("npr contours", tuple(indices), ctx.targets.color_format)

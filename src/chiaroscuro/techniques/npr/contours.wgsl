@@ -2,11 +2,16 @@
 // face), drawn as screen-space quads `width` pixels wide (WebGPU lines are 1 px).
 // One instance per manifold edge of a mesh (contours.py edge_records), six vertices (two triangles):
 // the vertex stage projects both faces, and where one faces the camera and the other does not it
-// spans the edge with a quad, half a width on either side and half a width past each end (so that
-// consecutive edges join); elsewhere the quad collapses to a point outside the clip volume.
+// spans the edge with a quad; elsewhere the quad collapses to a point outside the clip volume.
 // Facing: the sign of the projected triangle's area, as the rasteriser decides it (frontFace ccw).
-// Depth bias: each quad vertex moves `bias` line widths towards the camera in view space (the surface
-// beside a silhouette turns away steeply, so a constant bias would hide the inner half of the line).
+// Placement (the lecture's thick back-face lines that "stick out"): the quad reaches `inner` px over the
+// front face (half the width, at most INNER_PX) and the rest of the width outwards, over what lies
+// behind the silhouette; it runs `outer` px past each end and the fragment stage rounds it off there
+// (fs_contour), so that consecutive edges join without gaps or spikes.
+// Depth: the outer corners at the edge's own depth; the inner corners on the front face's plane at
+// their distance inside (never past its third corner).  So the quad lies on or in front of its own
+// face and at most one face's depth within `inner` px in front of the silhouette, whatever the width;
+// a nearer surface hides it by the ordinary depth test (contours.py CONTOUR_STATE).
 #include "common.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -20,9 +25,7 @@ struct Edge {
 };
 
 struct Contour {
-    projection: mat4x4<f32>,  // the camera's view -> clip
-    params: vec4<f32>,        // x = width (px), y = depth bias (line widths), z = world size of a pixel per
-                              // unit of view depth (perspective), w = world size of a pixel (orthographic)
+    params: vec4<f32>,  // x = width (px), y = INNER_PX: the most the quad reaches over the front face (px)
     color: vec4<f32>,
 };
 
@@ -40,17 +43,22 @@ fn facing(p0: vec4<f32>, p1: vec4<f32>, p2: vec4<f32>) -> f32 {
     return u.x * v.y - u.y * v.x;
 }
 
+struct ContourVertex {
+    @builtin(position) position: vec4<f32>,
+    // pixels in the edge's frame: x along from a, y across (> 0 outwards, < 0 over the front face);
+    // z = the edge's length.  Screen-linear, as the quad's corners are placed in screen space.
+    @location(0) @interpolate(linear) local: vec3<f32>,
+};
+
 @vertex
-fn vs_contour(@builtin(vertex_index) vi: u32, @builtin(instance_index) ei: u32) -> @builtin(position) vec4<f32> {
+fn vs_contour(@builtin(vertex_index) vi: u32, @builtin(instance_index) ei: u32) -> ContourVertex {
     let e = edges[ei];
     let m = object.model;
-    let wa = m * e.a;
-    let wb = m * e.b;
-    let pa = frame.view_proj * wa;
-    let pb = frame.view_proj * wb;
+    let pa = frame.view_proj * (m * e.a);
+    let pb = frame.view_proj * (m * e.b);
     let p0 = frame.view_proj * (m * e.c0);
     let p1 = frame.view_proj * (m * e.c1);
-    let outside = vec4<f32>(2.0, 2.0, 2.0, 1.0);
+    let outside = ContourVertex(vec4<f32>(2.0, 2.0, 2.0, 1.0), vec3<f32>(0.0));
     if (pa.w <= 0.0 || pb.w <= 0.0 || p0.w <= 0.0 || p1.w <= 0.0) {
         return outside;  // behind the eye: not drawn (clipping a silhouette quad there is not worth it)
     }
@@ -59,7 +67,7 @@ fn vs_contour(@builtin(vertex_index) vi: u32, @builtin(instance_index) ei: u32) 
     if (!((f0 > 0.0 && f1 <= 0.0) || (f0 <= 0.0 && f1 > 0.0))) {
         return outside;
     }
-    // Quad corner: along (0 = a, 1 = b) and across (−1, +1).
+    // Quad corner: along (0 = a, 1 = b) and across (−1 = outwards, +1 = over the front face).
     var alongs = array<f32, 6>(0.0, 1.0, 1.0, 0.0, 1.0, 0.0);
     var acrosses = array<f32, 6>(-1.0, -1.0, 1.0, -1.0, 1.0, 1.0);
     let along = alongs[vi];
@@ -67,23 +75,46 @@ fn vs_contour(@builtin(vertex_index) vi: u32, @builtin(instance_index) ei: u32) 
     let size = vec2<f32>(f32(frame.counts.y), f32(frame.counts.z));
     let sa = ndc(pa) * size * 0.5;  // pixels (y up)
     let sb = ndc(pb) * size * 0.5;
+    let front_corner = select(p1, p0, f0 > 0.0);
+    let sc = ndc(front_corner) * size * 0.5;
     var d = sb - sa;
     let len = length(d);
     d = select(vec2<f32>(1.0, 0.0), d / len, len > 1e-6);
-    let n = vec2<f32>(-d.y, d.x);
-    let half_width = 0.5 * contour.params.x;
-    let world = select(wa, wb, along > 0.5);
-    var view = frame.view * world;
-    let pixel = contour.params.z * max(-view.z, 0.0) + contour.params.w;
-    view.z += contour.params.y * contour.params.x * pixel;
-    let clip = contour.projection * view;
+    var n = vec2<f32>(-d.y, d.x);
+    n = select(-n, n, dot(sc - sa, n) >= 0.0);  // towards the front face
+    let height = dot(sc - sa, n);              // of the front face over the edge, pixels
+    let width = contour.params.x;
+    let inner = min(contour.params.y, 0.5 * width);
+    let outer = width - inner;
+    let za = pa.z / pa.w;
+    let zb = pb.z / pb.w;
+    let end_depth = select(za, zb, along > 0.5);
+    var depth = end_depth;
+    if (across > 0.0) {
+        // NDC depth is affine in screen position on a plane: the face's depth change from the edge to
+        // its third corner, times the fraction of that height the quad reaches (at most all of it).
+        let t = select(0.0, dot(sc - sa, d) / len, len > 1e-6);
+        let rise = front_corner.z / front_corner.w - mix(za, zb, t);
+        depth = end_depth + rise * select(1.0, min(inner / height, 1.0), height > 1e-6);
+    }
     let end = select(sa, sb, along > 0.5);
-    let offset = n * (across * half_width) + d * (select(-half_width, half_width, along > 0.5));
+    let offset = n * select(-outer, inner, across > 0.0) + d * select(-outer, outer, along > 0.5);
     let screen = (end + offset) / (size * 0.5);
-    return vec4<f32>(screen * clip.w, clip.z, clip.w);
+    let w = select(pa.w, pb.w, along > 0.5);
+    let local = vec3<f32>(select(0.0, len, along > 0.5) + select(-outer, outer, along > 0.5), select(outer, -inner, across > 0.0), len);
+    return ContourVertex(vec4<f32>(screen * w, depth * w, w), local);
 }
 
+// Round joins and ends: outwards, only what lies within `outer` px of the edge (the quad's corners past
+// the ends would stick out of a curved outline as spikes); over the front face, within `inner` px.
 @fragment
-fn fs_contour() -> @location(0) vec4<f32> {
+fn fs_contour(in: ContourVertex) -> @location(0) vec4<f32> {
+    let width = contour.params.x;
+    let inner = min(contour.params.y, 0.5 * width);
+    let reach = select(inner, width - inner, in.local.y >= 0.0);
+    let nearest = vec2<f32>(in.local.x - clamp(in.local.x, 0.0, in.local.z), in.local.y);
+    if (length(nearest) > reach) {
+        discard;
+    }
     return contour.color;
 }
