@@ -117,7 +117,7 @@ def test_edge_width_dilates_the_width_1_edges(renderer):
     assert plain.max(axis=-1).min() > 0.0  # nothing is black before the edges: darkening is visible everywhere
     _, thin = _edge_pixels(renderer, scene, scene.camera, 1, plain)
     assert 0.01 * W * H < thin.sum() < 0.5 * W * H
-    for width in (2, 3, 4):
+    for width in (2, 3, 4, 8):
         frame, wide = _edge_pixels(renderer, scene, scene.camera, width, plain)
         expect = ndimage.binary_dilation(thin, structure=_disk(width - 1))
         print(f"\n[edge width {width}] {int(wide.sum())} edge px, dilation of width 1: {int(expect.sum())}, "

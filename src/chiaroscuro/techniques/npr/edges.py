@@ -5,9 +5,10 @@ POST stage, three passes:
                 linear view depth into an rgba32float target (Frame.aov("npr_input"));
   "sobel"       full screen: Gx/Gy of §11 on the input's depth and normals (clamped borders, neighbours
                 1 px apart), edge = max(|G_depth|/depth, |G_normal|) > edge_threshold, at the pixel scale;
-  "edge lines"  full screen: a pixel is on a line when an edge pixel lies within `Recipe.edge_width` − 1 px
-                (Euclidean disk; width 1 = the edge pixels), which darkens the colour (multiply blend);
-                Frame.aov("edges") = (Gx, Gy of depth, |G_normal|, on a line).
+  "edge rows"   full screen: per pixel the distance along its row to the nearest edge pixel;
+  "edge lines"  full screen: from those along its column, a pixel is on a line when an edge pixel lies
+                within `Recipe.edge_width` − 1 px (Euclidean disk; width 1 = the edge pixels), which darkens
+                the colour (multiply blend); Frame.aov("edges") = (Gx, Gy of depth, |G_normal|, on a line).
 The width only thickens the lines: the strength and the threshold never see it.
 """
 
@@ -40,7 +41,7 @@ def input_state(obj) -> PassState:
     return replace(object_state(obj), depth=Depth("equal", write=False))
 
 
-#: Sobel pass: every pixel once, no depth, into its own target (the lines pass reads it).
+#: Sobel and rows passes: every pixel once, no depth, each into its own target (the next pass reads it).
 SOBEL_STATE = PassState(depth=None, cull=Cull.NONE)
 #: Lines pass: every pixel once, no depth; colour × (1 − line) (dst × src), alpha kept.
 LINES_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "add", "zero", "one", "add"))
@@ -50,10 +51,12 @@ class _Targets:
     def __init__(self, gpu, width, height):
         self.input = color_texture(gpu, width, height, FORMAT, "npr input", wgpu.TextureUsage.COPY_DST)
         self.sobel = color_texture(gpu, width, height, FORMAT, "npr sobel")
+        self.rows = color_texture(gpu, width, height, FORMAT, "npr edge rows")
         self.edges = color_texture(gpu, width, height, FORMAT, "npr edges")
         self.params = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
         self.sobel_group = self._group(gpu, self.input)
-        self.lines_group = self._group(gpu, self.sobel)
+        self.rows_group = self._group(gpu, self.sobel)
+        self.lines_group = self._group(gpu, self.rows)
 
     def _group(self, gpu, source):
         return gpu.device.create_bind_group(
@@ -80,19 +83,22 @@ def _params(threshold, width) -> bytes:
     return np.array([threshold, width, 0, 0], np.float32).tobytes()
 
 
+def _target(texture) -> dict:
+    return {"view": texture.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}
+
+
 def encode_sobel_and_lines(begin_pass, gpu, t: _Targets, color_attachment, color_format):
-    """The "sobel" and "edge lines" passes: t.input -> t.sobel -> the colour (darkened) and t.edges."""
-    rp = begin_pass("sobel", [{"view": t.sobel.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, 0)}])
-    rp.set_pipeline(_fullscreen_pipeline(gpu, SOBEL_STATE, (FORMAT,), "fs_sobel"))
-    rp.set_bind_group(0, t.sobel_group)
-    rp.draw(3)
-    rp.end()
-    rp = begin_pass("edge lines", [color_attachment, {"view": t.edges.create_view(), "load_op": "clear", "store_op": "store",
-                                                      "clear_value": (0, 0, 0, 0)}])
-    rp.set_pipeline(_fullscreen_pipeline(gpu, LINES_STATE, (color_format, FORMAT), "fs_edge_lines"))
-    rp.set_bind_group(0, t.lines_group)
-    rp.draw(3)
-    rp.end()
+    """The "sobel", "edge rows" and "edge lines" passes: t.input -> t.sobel -> t.rows -> the colour
+    (darkened) and t.edges."""
+    passes = (("sobel", SOBEL_STATE, [_target(t.sobel)], (FORMAT,), "fs_sobel", t.sobel_group),
+              ("edge rows", SOBEL_STATE, [_target(t.rows)], (FORMAT,), "fs_edge_rows", t.rows_group),
+              ("edge lines", LINES_STATE, [color_attachment, _target(t.edges)], (color_format, FORMAT), "fs_edge_lines", t.lines_group))
+    for name, state, attachments, formats, entry, group in passes:
+        rp = begin_pass(name, attachments)
+        rp.set_pipeline(_fullscreen_pipeline(gpu, state, formats, entry))
+        rp.set_bind_group(0, group)
+        rp.draw(3)
+        rp.end()
 
 
 def encode_edges(ctx):
@@ -114,7 +120,7 @@ def encode_edges(ctx):
 
 
 def sobel(gpu, image, threshold: float = 0.8, width: int = 1) -> np.ndarray:
-    """Run the Sobel and lines passes alone on an H×W×4 float image (normal xyz, depth w):
+    """Run the Sobel, rows and lines passes alone on an H×W×4 float image (normal xyz, depth w):
     H×W×4 (Gx, Gy of w, |G xyz| at the pixel scale, on a line of `width` px)."""
     image = np.asarray(image, np.float32)
     if image.ndim != 3 or image.shape[2] != 4 or image.shape[0] < 1 or image.shape[1] < 1:

@@ -5,7 +5,8 @@
 //                            the input's depth and on each normal component, neighbours 1 px apart,
 //                            clamped at the borders; strength = max(|G_depth| / depth, |G_normal|),
 //                            edge = strength > threshold
-//   (sobel.wgsl) fs_edge_lines  line = an edge within width − 1 px (disk); the colour × (1 − line)
+//   (sobel.wgsl) fs_edge_rows, fs_edge_lines  line = an edge within width − 1 px (disk, row then
+//                            column); the colour × (1 − line)
 // The full-screen passes are sobel.wgsl (their own group 0).
 #include "forward_shading.wgsl"
 

@@ -1,12 +1,16 @@
-// The two full-screen passes of the image-space edges (edges.wgsl's header; TECHNIQUES.md §11).
+// The full-screen passes of the image-space edges (edges.wgsl's header; TECHNIQUES.md §11).
 //   fs_sobel        the edge strength at the pixel scale (neighbours 1 px apart), thresholded
-//   fs_edge_lines   the edge pixels widened to `width`: a max filter over the disk of radius width − 1,
-//                   so the width thickens the lines and never changes which pixels are edges at width 1
+//   fs_edge_rows    per pixel, the distance along its row to the nearest edge pixel (up to width − 1)
+//   fs_edge_lines   on a line where some pixel of its column within width − 1 has dx² + dy² ≤ (width − 1)²:
+//                   the edge pixels dilated by the disk of radius width − 1, in 2·(2·width − 1) loads
+//                   instead of the disk's area; the width thickens the lines and never changes which
+//                   pixels are edges at width 1
 
 struct Sobel {
     params: vec4<f32>,  // x = threshold, y = line width in pixels (1 = the Sobel edge pixels themselves)
 };
-// fs_sobel reads the npr input (normal xyz, view depth w); fs_edge_lines reads fs_sobel's output.
+// Each pass reads the one before: fs_sobel the npr input (normal xyz, view depth w), fs_edge_rows
+// fs_sobel's output, fs_edge_lines fs_edge_rows' output.
 @group(0) @binding(0) var source: texture_2d<f32>;
 @group(0) @binding(1) var<uniform> sobel: Sobel;
 
@@ -39,6 +43,27 @@ fn fs_sobel(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     return vec4<f32>(gx.w, gy.w, g_normal, edge);
 }
 
+fn line_radius() -> i32 {
+    return i32(sobel.params.y) - 1;
+}
+
+// x, y, z = fs_sobel's; w = |dx| of the nearest edge pixel in this row, radius + 1 where none is that near
+@fragment
+fn fs_edge_rows(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
+    let size = vec2<i32>(textureDimensions(source));
+    let p = vec2<i32>(frag.xy);
+    let radius = line_radius();
+    var nearest = radius + 1;
+    for (var dx = -radius; dx <= radius; dx++) {
+        // Clamping keeps |dx| an upper bound of the true offset, so it equals skipping what lies outside.
+        let q = vec2<i32>(clamp(p.x + dx, 0, size.x - 1), p.y);
+        if (textureLoad(source, q, 0).w > 0.5) {
+            nearest = min(nearest, abs(dx));
+        }
+    }
+    return vec4<f32>(textureLoad(source, p, 0).xyz, f32(nearest));
+}
+
 struct LinesOut {
     @location(0) darken: vec4<f32>,  // multiplies the colour
     @location(1) edges: vec4<f32>,   // fs_sobel's x, y, z at this pixel; w = on a line (0 or 1)
@@ -48,16 +73,13 @@ struct LinesOut {
 fn fs_edge_lines(@builtin(position) frag: vec4<f32>) -> LinesOut {
     let size = vec2<i32>(textureDimensions(source));
     let p = vec2<i32>(frag.xy);
-    let radius = i32(sobel.params.y) - 1;
+    let radius = line_radius();
     var line = 0.0;
     for (var dy = -radius; dy <= radius; dy++) {
-        for (var dx = -radius; dx <= radius; dx++) {
-            if (dx * dx + dy * dy > radius * radius) {
-                continue;
-            }
-            // Clamping keeps the offset within the disk, so it equals skipping what lies outside the image.
-            let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
-            line = max(line, textureLoad(source, q, 0).w);
+        let q = vec2<i32>(p.x, clamp(p.y + dy, 0, size.y - 1));
+        let dx = i32(textureLoad(source, q, 0).w);
+        if (dx * dx + dy * dy <= radius * radius) {
+            line = 1.0;
         }
     }
     var out: LinesOut;
