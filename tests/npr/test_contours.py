@@ -127,8 +127,9 @@ def _occluder_coverage(camera):
     return (t > 0) & (x > OCCLUDER_X[0] + 1e-3) & (x < OCCLUDER_X[1] - 1e-3) & (np.abs(y) < 3.0 - 1e-3)
 
 
-@pytest.mark.parametrize("width", [1.0, 2.0, 4.0, 8.0, 16.0])
-def test_contours_do_not_leak_through_a_nearer_face(renderer, width):
+@pytest.mark.parametrize("width, orthographic", [(1.0, False), (2.0, False), (4.0, False), (8.0, False), (16.0, False),
+                                                 (2.0, True), (16.0, True)])
+def test_contours_do_not_leak_through_a_nearer_face(renderer, width, orthographic):
     # The case: the sphere's outline behind a face 0.55 nearer than the outline; the face is a
     # single square (no silhouette of its own), so every dark pixel over it would be a leak.
     model = np.eye(4)
@@ -136,7 +137,8 @@ def test_contours_do_not_leak_through_a_nearer_face(renderer, width):
             {"material": cs.Material(diffuse=(1.0, 1.0, 1.0)),
              "transform": math3d.translate((0.5 * sum(OCCLUDER_X), 0.0, OCCLUDER_Z)) @ math3d.rotate((1, 0, 0), 90.0)})
     scene, mesh = _scene(model, face)
-    cam = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0)
+    cam = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0,
+                            orthographic=orthographic, ortho_height=3.0)
     frame = renderer.render(scene, cam, cs.Recipe(shading="unlit", contours=True, contour_width=width, color_format="rgba32float"))
     dark = frame.color[..., :3].max(axis=-1) < 0.5
     covered = _occluder_coverage(cam)
@@ -149,7 +151,7 @@ def test_contours_do_not_leak_through_a_nearer_face(renderer, width):
     on = dist <= min(0.5, 0.5 * width - 0.05)
     # Where visible the line is whole: INNER_PX (or half the width) over the sphere, the rest outside it.
     outside = (frame.aov("object_id") != 0) & (dist <= width - min(INNER_PX, 0.5 * width) - 0.5) & ~near_face
-    print(f"\n[contours behind a face, w={width}] face {gap:.3f} nearer than the outline; outline px under the face "
+    print(f"\n[contours behind a face, w={width}{', orthographic' if orthographic else ''}] face {gap:.3f} nearer than the outline; outline px under the face "
           f"{int((on & covered).sum())}; dark px over the face {int((dark & covered).sum())}; visible outline covered "
           f"{dark[on & ~near_face].mean() * 100:.2f} %, its outer band ({int(outside.sum())} px) "
           f"{dark[outside].mean() * 100 if outside.any() else 100:.2f} %")
