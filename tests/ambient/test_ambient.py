@@ -107,8 +107,9 @@ def test_closed_box_and_lone_plane():
     lone.add(Mesh.plane((3, 2), (4, 3)), transform=math3d.rotate((1, 0, 0), 30))
     bake = bake_ambient_occlusion(lone, rays=512)
     print("lone plane: A min =", bake.objects[0].accessibility.min())
-    assert np.all(bake.objects[0].accessibility == 1.0)
-    assert bake.rays_cast == 512 * len(bake.objects[0].accessibility) and bake.rays_per_second > 0
+    assert np.all(bake.objects[0].accessibility == 1.0) and np.all(bake.objects[0].back_accessibility == 1.0)
+    # an open plane is seen from both sides: baked about N and about -N
+    assert bake.rays_cast == 2 * 512 * len(bake.objects[0].accessibility) and bake.rays_per_second > 0
 
 
 def test_cached_on_scene_version():

@@ -3,21 +3,38 @@ Occlusion", GPU Gems 1 ch. 17; TECHNIQUES.md §5).
 
 For every render vertex of every object (world space, the object's transform applied) the bake casts
 `rays` cosine-distributed rays (Malley's method: uniform points on the unit disk lifted onto the
-hemisphere about the vertex normal N) from p + ε·N with embree, all of a chunk in one batch.
+hemisphere about the vertex normal N) with embree, all of a chunk in one batch.
 
 Weighting: **cosine**.  Because the rays are cosine-distributed, the fraction of unoccluded rays is a
 Monte Carlo estimate of A(p) = (1/π) ∫_Ω V(p,ω) (N·ω) dω, so A = 1 when fully open and 0 when closed.
 The bent normal is normalize(mean of the unoccluded directions), the cosine-weighted mean; a vertex
-with no unoccluded ray keeps N.  `max_distance` (None: infinite) ignores occluders farther away.
+with no unoccluded ray keeps N.  `max_distance` (None or inf: no limit) ignores occluders farther away.
 
-Results are cached in memory on the scene's identity and `scene.version` (and the bake parameters):
-a second call on an unchanged scene casts no rays.
+Two sides: a surface the renderer draws from both sides (an open mesh, or a two-sided material: the
+rule of render.renderer.object_state) is baked twice, about N and about −N; its back side's values are
+`ObjectAmbient.back_accessibility` / `back_bent_normals` and the render picks the side facing the camera.
+
+Ray origins: a vertex often lies on another surface's plane (a floor's edge at the foot of a wall).  A
+ray starting on that plane hits it at t = 0 or not, depending on embree's version (embree 4: A = 0,
+embree 3: A ≈ 1; the truth is between).  So each origin moves off its own surface along the geometric
+normal (area-weighted face normals) **and** a little into its own triangles (towards their centroids),
+both by ε = OFFSET_FRACTION × the scene's diagonal: it then starts strictly inside the room.
+
+Caching: the latest bake of a scene is kept in memory (on the scene's identity and `scene.version`, with
+the bake parameters), so a render after `bake_ambient_occlusion(scene, rays=1024)` reuses it; and on disk
+under $CHIAROSCURO_CACHE (default ~/.cache/chiaroscuro) in `ambient/`, keyed by a hash of every object's
+geometry, normals, transform and sidedness, the ray count, the maximum distance and the seed.
 """
 
 from __future__ import annotations
 
+import hashlib
+import io
+import json
+import math
 import time
 import weakref
+import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -26,26 +43,36 @@ from ..errors import InputError
 from ..math3d import normal_matrix
 
 DEFAULT_RAYS = 256
+MAX_RAYS = 1 << 16
 #: Rays per embree batch (one progress-bar step).
 RAYS_PER_BATCH = 1 << 20
-#: Ray origins move off the surface by this fraction of the scene's diagonal (times N).
+#: Ray origins move off the surface (and into its triangles) by this fraction of the scene's diagonal.
 OFFSET_FRACTION = 1e-5
+#: Bumped whenever the bake's meaning or file layout changes (part of the disk cache key).
+FORMAT_VERSION = 2
 
-_CACHE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+#: scene -> its latest AmbientBake (weakly: the bake goes with the scene).
+_LATEST: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-@dataclass
+@dataclass(eq=False)
 class ObjectAmbient:
-    """One object's bake: per render vertex (in `obj.mesh.render` order) accessibility A in [0, 1]
-    and the world-space unit bent normal."""
+    """One object's bake: per render vertex (in `obj.mesh.render` order) accessibility A in [0, 1] and the
+    world-space unit bent normal, for the side N points to and, on two-sided surfaces, the other side."""
 
     index: int
     name: str
     accessibility: np.ndarray  # V float32
     bent_normals: np.ndarray  # V×3 float32
+    back_accessibility: np.ndarray | None = None  # V float32, about −N; None: single-sided
+    back_bent_normals: np.ndarray | None = None  # V×3 float32
+
+    @property
+    def two_sided(self) -> bool:
+        return self.back_accessibility is not None
 
 
-@dataclass
+@dataclass(eq=False)
 class AmbientBake:
     """What `bake_ambient_occlusion` returns (cosine weighting, see the module docstring)."""
 
@@ -53,14 +80,38 @@ class AmbientBake:
     rays: int = DEFAULT_RAYS
     max_distance: float | None = None
     seed: int = 0
-    version: int = 0
+    version: int = 0  # the scene.version it was made or loaded for
     rays_cast: int = 0
     seconds: float = 0.0
     weighting: str = "cosine"
+    key: str | None = None  # the disk cache key (scene_key)
+    from_cache: bool = False
 
     @property
     def rays_per_second(self) -> float:
         return self.rays_cast / self.seconds if self.seconds > 0 else float("nan")
+
+    def to_bytes(self) -> bytes:
+        meta = {"format": FORMAT_VERSION, "key": self.key, "rays": self.rays, "max_distance": self.max_distance,
+                "seed": self.seed, "weighting": self.weighting, "rays_cast": self.rays_cast, "seconds": self.seconds,
+                "objects": [[o.index, o.name, o.two_sided] for o in self.objects]}
+        arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), np.uint8)}
+        for k, o in enumerate(self.objects):
+            arrays[f"access{k}"], arrays[f"bent{k}"] = o.accessibility, o.bent_normals
+            if o.two_sided:
+                arrays[f"back_access{k}"], arrays[f"back_bent{k}"] = o.back_accessibility, o.back_bent_normals
+        buf = io.BytesIO()
+        np.savez_compressed(buf, **arrays)
+        return buf.getvalue()
+
+
+def seen_from_both_sides(obj) -> bool:
+    """Whether the renderer draws this object's back faces (render.renderer.object_state culls only
+    closed, single-sided meshes), so its back side needs accessibility of its own."""
+    return not (obj.mesh.is_closed and not obj.material.two_sided)
+
+
+# --------------------------------------------------------------------------- sampling
 
 
 def _frames(normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -81,95 +132,209 @@ def cosine_directions(rng: np.random.Generator, count: int, rays: int) -> np.nda
     return np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u1))], axis=-1)
 
 
+def _unit(v: np.ndarray, fallback: np.ndarray) -> np.ndarray:
+    length = np.linalg.norm(v, axis=1, keepdims=True)
+    return np.where(length > 1e-12, v / np.maximum(length, 1e-300), fallback)
+
+
+@dataclass
+class _Samples:
+    """One object's render vertices in world space, with what their ray origins need."""
+
+    points: np.ndarray  # V×3
+    normals: np.ndarray  # V×3 unit shading normals: the hemisphere's axis
+    geometric: np.ndarray  # V×3 unit area-weighted face normals, on the shading normal's side
+    inward: np.ndarray  # V×3 unit tangent towards the vertex's own triangles (0 where they surround it evenly)
+    reach: np.ndarray  # V: distance to the nearest incident triangle's centroid (how far inward stays inside)
+
+
+def _samples(obj) -> _Samples:
+    r = obj.mesh.render
+    m = obj.transform
+    points = np.asarray(r.positions, np.float64) @ m[:3, :3].T + m[:3, 3]
+    normals = _unit(np.asarray(r.normals, np.float64) @ normal_matrix(m).T, np.array([0.0, 1.0, 0.0]))
+    indices = np.asarray(r.indices, np.int64).reshape(-1, 3)
+    corners = points[indices]  # T×3×3
+    face = np.cross(corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0])  # length = twice the area
+    centroid = corners.mean(axis=1)
+    geometric = np.zeros_like(points)
+    inward = np.zeros_like(points)
+    reach = np.full(len(points), np.inf)
+    for k in range(3):
+        np.add.at(geometric, indices[:, k], face)
+        towards = centroid - corners[:, k]
+        distance = np.linalg.norm(towards, axis=1)
+        np.add.at(inward, indices[:, k], towards / np.maximum(distance, 1e-300)[:, None])
+        np.minimum.at(reach, indices[:, k], distance)
+    geometric *= np.where(np.einsum("vd,vd->v", geometric, normals) < 0, -1.0, 1.0)[:, None]
+    geometric = _unit(geometric, normals)
+    inward -= np.einsum("vd,vd->v", inward, geometric)[:, None] * geometric  # within the surface's plane
+    inward = _unit(inward, np.zeros(3))
+    return _Samples(points, normals, geometric, inward, np.where(np.isfinite(reach), reach, 0.0))
+
+
+def _cast(embree, rng, origins, normals, rays, max_distance, bar) -> tuple[np.ndarray, np.ndarray]:
+    """Accessibility and bent normal per origin from `rays` cosine-distributed rays about its normal."""
+    access = np.empty(len(origins), np.float32)
+    bent = np.empty((len(origins), 3), np.float32)
+    per_batch = max(1, RAYS_PER_BATCH // rays)
+    for s in range(0, len(origins), per_batch):
+        o, n = origins[s:s + per_batch], normals[s:s + per_batch]
+        t, b = _frames(n)
+        local = cosine_directions(rng, len(o), rays)  # C×R×3
+        dirs = local[..., :1] * t[:, None] + local[..., 1:2] * b[:, None] + local[..., 2:] * n[:, None]
+        flat = dirs.reshape(-1, 3).astype(np.float32)
+        dists = None if max_distance is None else np.full(len(flat), max_distance, np.float32)
+        hit = embree.run(np.repeat(o.astype(np.float32), rays, axis=0), flat, dists=dists, query="OCCLUDED")
+        open_ = (np.asarray(hit) == -1).reshape(len(o), rays)
+        access[s:s + per_batch] = open_.mean(axis=1)
+        bent[s:s + per_batch] = _unit(np.einsum("cr,crd->cd", open_.astype(np.float64), dirs), n)
+        bar.update(len(o) * rays)
+    return access, bent
+
+
+# --------------------------------------------------------------------------- parameters, keys, files
+
+
+def check_rays(rays, what: str = "the number of ambient-occlusion rays per vertex") -> int:
+    if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or not 1 <= rays <= MAX_RAYS:
+        raise InputError(f"{what} must be a whole number from 1 to {MAX_RAYS}, got {rays!r}")
+    return int(rays)
+
+
+def check_max_distance(max_distance, what: str = "the ambient-occlusion max_distance") -> float | None:
+    """None or inf: no limit (returned as None); else a positive finite float."""
+    if max_distance is None:
+        return None
+    if isinstance(max_distance, bool) or not isinstance(max_distance, (int, float, np.floating, np.integer)) \
+            or math.isnan(max_distance) or max_distance <= 0:
+        raise InputError(f"{what} must be a positive number (or None / math.inf for no limit), got {max_distance!r}")
+    return None if math.isinf(max_distance) else float(max_distance)
+
+
 def _check(rays, max_distance, seed):
-    if isinstance(rays, bool) or not isinstance(rays, (int, np.integer)) or not 1 <= rays <= 1 << 16:
-        raise InputError(f"the number of ambient-occlusion rays per vertex must be a whole number from 1 to 65536, got {rays!r}")
-    if max_distance is not None:
-        if isinstance(max_distance, bool) or not isinstance(max_distance, (int, float, np.floating, np.integer)) \
-                or not np.isfinite(max_distance) or max_distance <= 0:
-            raise InputError(f"the ambient-occlusion max_distance must be a positive finite number (or None for no limit), got {max_distance!r}")
-        max_distance = float(max_distance)
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"the ambient-occlusion seed must be a whole number >= 0, got {seed!r}")
-    return int(rays), max_distance, int(seed)
+    return check_rays(rays), check_max_distance(max_distance), int(seed)
+
+
+def scene_key(scene, rays: int, max_distance: float | None, seed: int) -> str:
+    """The disk cache key: every object's receiving mesh, occluding solid (a CSG object's exact Boolean
+    mesh), transform and sidedness, and the bake parameters (not materials' colours: they occlude nothing)."""
+    from .intervals import _caster_mesh, _mesh_digest  # positions, triangles and uvs, kept on the mesh
+
+    h = hashlib.sha256()
+    h.update(json.dumps([FORMAT_VERSION, int(rays), max_distance, int(seed)]).encode())
+    for obj in scene.objects:
+        caster = _caster_mesh(obj)
+        h.update(f"{_mesh_digest(obj.mesh)} {'empty' if caster is None else _mesh_digest(caster)} {seen_from_both_sides(obj)}".encode())
+        h.update(np.ascontiguousarray(obj.mesh.render.normals).tobytes())  # the hemispheres' axes
+        h.update(np.ascontiguousarray(obj.transform, np.float64).tobytes())
+    return h.hexdigest()[:32]
+
+
+def _load(path, scene, key: str) -> AmbientBake | None:
+    """A cached bake of exactly this scene content, or None (missing, unreadable or for other content)."""
+    try:
+        with np.load(path) as data:
+            meta = json.loads(bytes(data["meta"]).decode())
+            if meta.get("format") != FORMAT_VERSION or meta.get("key") != key or len(meta["objects"]) != len(scene.objects):
+                return None
+            objects = []
+            for k, (index, name, two_sided) in enumerate(meta["objects"]):
+                back = (data[f"back_access{k}"], data[f"back_bent{k}"]) if two_sided else (None, None)
+                o = ObjectAmbient(int(index), name, data[f"access{k}"], data[f"bent{k}"], *back)
+                if len(o.accessibility) != scene.objects[o.index].mesh.render.vertex_count:
+                    return None
+                objects.append(o)
+    except (OSError, ValueError, KeyError, IndexError, TypeError, zipfile.BadZipFile):
+        return None  # an unreadable cache entry is baked again
+    return AmbientBake(objects, meta["rays"], meta["max_distance"], meta["seed"], scene.version, 0, 0.0,
+                       meta["weighting"], key, True)
+
+
+def _save(bake: AmbientBake, path):
+    from .intervals import _write_atomically
+
+    try:
+        _write_atomically(path, bake.to_bytes())
+    except OSError:
+        pass  # an unwritable cache only costs the next run a bake
+
+
+# --------------------------------------------------------------------------- the bake
 
 
 def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float | None = None, seed: int = 0, *,
-                           progress: bool | None = None) -> AmbientBake:
-    """Bake per-vertex accessibility and bent normals of every object of `scene` (every object occludes).
+                           cache: bool = True, progress: bool | None = None) -> AmbientBake:
+    """Bake per-vertex accessibility and bent normals of every object of `scene` (every object occludes;
+    two-sided surfaces are baked on both sides).
 
-    `rays` cosine-distributed rays per vertex; `max_distance` limits the occluder distance (None: none);
-    `seed` fixes the random directions.  `progress`: a tqdm bar (None: only on a terminal).
-    Cached in memory on (scene, scene.version, rays, max_distance, seed)."""
+    `rays` cosine-distributed rays per vertex; `max_distance` limits the occluder distance (None or
+    math.inf: none); `seed` fixes the random directions.  `progress`: a tqdm bar (None: only on a terminal).
+    The result becomes the scene's bake, which renders with Recipe(ambient_occlusion=True) use; it is kept
+    in memory and (with `cache`) on disk, so an unchanged scene casts no rays again."""
     from ..scene.scene import Scene
-    from .intervals import _embree_scene
+    from .intervals import _embree_scene, cache_dir
 
     if not isinstance(scene, Scene):
         raise InputError(f"bake_ambient_occlusion needs a chiaroscuro Scene, got {type(scene).__name__}")
     rays, max_distance, seed = _check(rays, max_distance, seed)
     if not scene.objects:
         raise InputError("the scene has no objects to bake ambient occlusion onto")
-    key = (scene.version, rays, max_distance, seed)
-    cached = _CACHE.get(scene)
-    if cached is not None and cached[0] == key:
-        return cached[1]
+    latest = _LATEST.get(scene)
+    if latest is not None and (latest.version, latest.rays, latest.max_distance, latest.seed) == (scene.version, rays, max_distance, seed):
+        return latest
 
+    key = scene_key(scene, rays, max_distance, seed)
+    path = cache_dir() / "ambient" / f"{key}.npz"
     t0 = time.perf_counter()
+    bake = _load(path, scene, key) if cache and path.is_file() else None
+    if bake is not None:
+        bake.seconds = time.perf_counter() - t0
+        _LATEST[scene] = bake
+        return bake
+
     lo, hi = scene.bounds()
     centre = (lo + hi) / 2
     offset = OFFSET_FRACTION * max(float(np.linalg.norm(hi - lo)), 1e-6)
     embree = _embree_scene(scene, centre)
     rng = np.random.default_rng(seed)
-    samples = []
-    for i, obj in enumerate(scene.objects):
-        r = obj.mesh.render
-        m = obj.transform
-        points = np.asarray(r.positions, np.float64) @ m[:3, :3].T + m[:3, 3]
-        normals = np.asarray(r.normals, np.float64) @ normal_matrix(m).T
-        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
-        samples.append((i, points, normals))
-    total = sum(len(s[1]) for s in samples) * rays
+    samples = [(i, _samples(obj), seen_from_both_sides(obj)) for i, obj in enumerate(scene.objects)]
+    total = sum(len(s.points) * (2 if both else 1) for _, s, both in samples) * rays
 
     from tqdm import tqdm
 
     bar = tqdm(total=total, unit="ray", unit_scale=True, desc="baking ambient occlusion",
                disable=None if progress is None else not progress)
-    per_batch = max(1, RAYS_PER_BATCH // rays)
     objects = []
     try:
-        for index, points, normals in samples:
-            access = np.empty(len(points), np.float32)
-            bent = np.empty((len(points), 3), np.float32)
-            for s in range(0, len(points), per_batch):
-                p, n = points[s:s + per_batch], normals[s:s + per_batch]
-                t, b = _frames(n)
-                local = cosine_directions(rng, len(p), rays)  # C×R×3
-                dirs = local[..., :1] * t[:, None] + local[..., 1:2] * b[:, None] + local[..., 2:] * n[:, None]
-                origins = np.repeat((p + n * offset - centre).astype(np.float32), rays, axis=0)
-                flat = dirs.reshape(-1, 3).astype(np.float32)
-                dists = None if max_distance is None else np.full(len(flat), max_distance, np.float32)
-                hit = embree.run(origins, flat, dists=dists, query="OCCLUDED")
-                open_ = (np.asarray(hit) == -1).reshape(len(p), rays)
-                access[s:s + per_batch] = open_.mean(axis=1)
-                mean = np.einsum("cr,crd->cd", open_.astype(np.float64), dirs)
-                length = np.linalg.norm(mean, axis=1, keepdims=True)
-                bent[s:s + per_batch] = np.where(length > 1e-12, mean / np.maximum(length, 1e-300), n)
-                bar.update(len(p) * rays)
-            obj = scene.objects[index]
-            objects.append(ObjectAmbient(index, obj.name, access, bent))
+        for index, s, both in samples:
+            # Into the vertex's own triangles, but never past the nearest centroid.
+            along = s.points - centre + np.minimum(offset, 0.5 * s.reach)[:, None] * s.inward
+            front = _cast(embree, rng, along + offset * s.geometric, s.normals, rays, max_distance, bar)
+            back = _cast(embree, rng, along - offset * s.geometric, -s.normals, rays, max_distance, bar) if both else (None, None)
+            objects.append(ObjectAmbient(index, scene.objects[index].name, *front, *back))
     finally:
         bar.close()
-    bake = AmbientBake(objects, rays, max_distance, seed, scene.version, total, time.perf_counter() - t0)
-    _CACHE[scene] = (key, bake)
+    bake = AmbientBake(objects, rays, max_distance, seed, scene.version, total, time.perf_counter() - t0, key=key)
+    if cache:
+        _save(bake, path)
+    _LATEST[scene] = bake
     return bake
 
 
+def latest_bake(scene) -> AmbientBake | None:
+    """The scene's latest bake (made by bake_ambient_occlusion or a render), even if the scene changed since."""
+    return _LATEST.get(scene)
+
+
 def bench_bake(rays: int = DEFAULT_RAYS) -> dict:
-    """A bench figure: the bake's speed on the "ambient" demo scene (not cached: a fresh scene)."""
+    """A bench figure: the bake's speed on the "ambient" demo scene (a fresh scene, the disk cache bypassed)."""
     from ..scene.demos import demo_scene
 
     scene = demo_scene("ambient")
-    bake = bake_ambient_occlusion(scene, rays, progress=False)
+    bake = bake_ambient_occlusion(scene, rays, progress=False, cache=False)
     return {"name": f"ambient-occlusion bake (ambient, {len(scene.objects)} objects, {rays} rays/vertex, "
                     f"{bake.rays_cast / 1e6:.1f} M rays in {bake.seconds:.2f} s)",
             "value": bake.rays_per_second / 1e6, "unit": "M rays/s"}

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from ..bake.ambient import check_max_distance, check_rays
 from ..errors import InputError
 
 SHADING_MODELS = ("blinn-phong", "unlit", "toon")
@@ -47,6 +48,10 @@ class Recipe:
     # -- ambient occlusion (techniques/ambient, TECHNIQUES.md §5) --
     #: Scale each object's ambient term by its baked per-vertex accessibility (bake/ambient.py).
     ambient_occlusion: bool = False
+    #: The bake's rays per vertex and maximum occluder distance (math.inf: no limit); None takes the value
+    #: of the scene's own bake (bake_ambient_occlusion(scene, ...)), else 256 rays and no limit.
+    ambient_occlusion_rays: int | None = None
+    ambient_occlusion_distance: float | None = None
 
     # -- image-space CSG (techniques/csg, TECHNIQUES.md §13) --
     csg: str = "auto"
@@ -99,6 +104,9 @@ class Recipe:
             raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
         if not isinstance(self.ambient_occlusion, bool):
             raise InputError(f"ambient_occlusion must be True or False, got {self.ambient_occlusion!r}")
+        if self.ambient_occlusion_rays is not None:
+            check_rays(self.ambient_occlusion_rays, "ambient_occlusion_rays")
+        check_max_distance(self.ambient_occlusion_distance, "ambient_occlusion_distance")
         if self.csg not in CSG_ALGORITHMS:
             raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:

@@ -39,9 +39,11 @@ def _ambient() -> Scene:
 
 
 BENCH_FIGURES.append(bench_bake)
-TECHNIQUES["ao"] = ("ambient occlusion: the ambient term × baked per-vertex accessibility (embree bake on first use)",
+TECHNIQUES["ao"] = ("ambient occlusion: the ambient term × baked per-vertex accessibility (the scene's own bake, "
+                    "else a 256-ray embree bake on first use)",
                     {"ambient_occlusion": True})
 register_card(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),
-                   "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex scales the ambient term: "
+                   "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex (both sides of open "
+                   "surfaces) scales the ambient term: "
                    "creases, the sphere's contact and the knot's crossings darken."))
 BENCH_ROWS.append(("ambient", ("ao",)))
