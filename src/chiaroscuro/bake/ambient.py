@@ -165,7 +165,7 @@ def _samples(obj) -> _Samples:
         towards = centroid - corners[:, k]
         distance = np.linalg.norm(towards, axis=1)
         np.add.at(inward, indices[:, k], towards / np.maximum(distance, 1e-300)[:, None])
-        np.minimum.at(reach, indices[:, k], distance)
+        np.minimum.at(reach, indices[:, k], np.where(distance > 0, distance, np.inf))  # zero-area faces hold nothing
     geometric *= np.where(np.einsum("vd,vd->v", geometric, normals) < 0, -1.0, 1.0)[:, None]
     geometric = _unit(geometric, normals)
     inward -= np.einsum("vd,vd->v", inward, geometric)[:, None] * geometric  # within the surface's plane
