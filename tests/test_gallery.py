@@ -22,8 +22,7 @@ from chiaroscuro.reference import checks
 W, H = 96, 72
 #: Cards whose frame no reference measures yet (their techniques are checked by the test suite on scenes
 #: of its own). Adding a check to one of them means taking it off this list.
-NOT_MEASURED = {"intervals-morning", "intervals-evening", "aa8", "dof", "motion-blur", "environment", "toon", "edges",
-                "contours", "cartoon", "ambient-occlusion"}
+NOT_MEASURED = {"dof", "motion-blur", "environment", "edges", "contours", "cartoon"}
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +65,22 @@ def test_visibility_check_fails_without_shadows():
     assert checks.visibility().measure(frame, scene).ok
     unshadowed = cs.Renderer(W, H).render(scene, scene.camera)
     assert not checks.visibility().measure(unshadowed, scene).ok
+
+
+def test_the_technique_checks_fail_without_their_technique():
+    renderer = cs.Renderer(W, H)
+    scene = cs.demo_scene("multipass")
+    assert checks.ANTIALIASING.measure(renderer.render(scene, scene.camera, cs.Recipe(samples=8)), scene).ok
+    assert not checks.ANTIALIASING.measure(renderer.render(scene, scene.camera), scene).ok
+    npr = cs.demo_scene("npr")
+    assert checks.TOON.measure(renderer.render(npr, npr.camera, cs.Recipe(shading="toon")), npr).ok
+    assert not checks.TOON.measure(renderer.render(npr, npr.camera), npr).ok
+    room = cs.demo_scene("ambient")
+    assert checks.ACCESSIBILITY.measure(renderer.render(room, room.camera, cs.Recipe(ambient_occlusion=True)), room).ok
+    assert not checks.ACCESSIBILITY.measure(renderer.render(room, room.camera), room).ok
+    sundial = cs.demo_scene("sundial")
+    assert checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera, cs.Recipe(shadows="intervals")), sundial).ok
+    assert not checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera), sundial).ok
 
 
 def test_each_card_command_reproduces_its_image(built, tmp_path, monkeypatch):

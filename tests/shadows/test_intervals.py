@@ -19,6 +19,7 @@ import chiaroscuro as cs
 from chiaroscuro.bake import IntervalBake, SunPath, bake_intervals, load_intervals, use_intervals
 from chiaroscuro.bake import intervals as bake_module
 from chiaroscuro.cli import main
+from shadows.oracle import sun_direction
 from oracles import raycast as rc
 
 
@@ -32,11 +33,7 @@ def cache(tmp_path_factory, monkeypatch):
 
 def oracle_to_sun(elevation, azimuth, t):
     """Unit vectors towards the sun, from the documented path definition (numpy only)."""
-    e, a = np.radians(elevation), np.radians(azimuth)
-    east = np.array([np.cos(a), 0.0, -np.sin(a)])
-    noon = np.array([np.sin(a) * np.cos(e), np.sin(e), np.cos(a) * np.cos(e)])
-    t = np.asarray(t, np.float64)[..., None]
-    return np.cos(np.pi * t) * east + np.sin(np.pi * t) * noon
+    return sun_direction(elevation, azimuth, t)
 
 
 def oracle_visibility(rise, fall, t, dt):

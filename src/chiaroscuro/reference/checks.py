@@ -129,47 +129,133 @@ def _texture_footprint(uv, texture_shape):
     return np.nan_to_num(np.maximum(du.max(-1), dv.max(-1)), nan=np.inf)
 
 
-def _shading(unlit: bool):
-    def measure(frame, scene) -> Measure:
-        from ..scene.material import load_texture
+def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
+    """(linear RGB, object ids, minified-texture mask) of the first hits of rays (…×3) on the scene.
 
-        hit, _, dirs, eye = _primary_hits(frame, scene)
-        ids = hit["object"]
-        normals = _interpolate(scene, hit, "normals")
-        uvs = _interpolate(scene, hit, "uvs")
-        ref = np.broadcast_to(np.asarray(scene.background, np.float64), ids.shape + (3,)).copy()
-        minified = np.zeros(ids.shape, bool)
-        for k, o in enumerate(scene.objects):
-            sel = ids == k
-            if not sel.any():
-                continue
-            mat = o.material
-            tex = None
-            if mat.texture is not None:
-                texels = load_texture(mat.texture)
-                # Trilinear mip filtering takes over where a pixel covers more than a texel; the
-                # reference samples level 0 bilinearly, so those pixels are left out and counted.
+    Blinn-Phong (or albedo) from the documented formula at embree hits with interpolated vertex
+    normals; the mask marks hits on textures seen smaller than a texel, where the GPU's trilinear mip
+    filtering and this level-0 bilinear lookup differ (it is only computed for image-shaped rays)."""
+    from ..scene.material import load_texture
+
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    eye = origins
+    ids = hit["object"]
+    normals = _interpolate(scene, hit, "normals")
+    uvs = _interpolate(scene, hit, "uvs")
+    ref = np.broadcast_to(np.asarray(scene.background, np.float64), ids.shape + (3,)).copy()
+    minified = np.zeros(ids.shape, bool)
+    near_threshold = np.zeros(ids.shape, bool)
+    for k, o in enumerate(scene.objects):
+        sel = ids == k
+        if not sel.any():
+            continue
+        mat = o.material
+        tex = None
+        if mat.texture is not None:
+            texels = load_texture(mat.texture)
+            if uvs.ndim == 3:  # an image of rays: texels per pixel from the uv differences
                 minified |= sel & (_texture_footprint(uvs, texels.shape) > 1.0)
-                tex = sh.sample_bilinear_repeat(texels, uvs[sel])
-            n = normals[sel]
-            if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
-                n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
-            if unlit:
-                kd = np.asarray(mat.diffuse) * (tex if tex is not None else 1.0)
-                ref[sel] = np.asarray(mat.emissive) + kd
-            else:
-                ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient, tex)
+            tex = sh.sample_bilinear_repeat(texels, uvs[sel])
+        n = normals[sel]
+        if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
+            n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
+        if unlit:
+            ref[sel] = np.asarray(mat.emissive) + np.asarray(mat.diffuse) * (tex if tex is not None else 1.0)
+        elif toon_bands is not None:
+            ref[sel], near_threshold[sel] = sh.toon(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, toon_bands)
+            minified |= sel & (mat.texture is not None)  # the toon reference has no texture lookup
+        else:
+            ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, tex)
+    return ref, ids, minified | near_threshold
+
+
+def _shading(unlit: bool = False, toon: bool = False):
+    def measure(frame, scene) -> Measure:
+        origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        ref, ids, minified = shade_rays(scene, origins, dirs, unlit, frame.recipe.toon_bands if toon else None)
         gpu8 = frame.image_array()[..., :3].astype(np.int64)
         ref8 = np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)
         err = np.abs(gpu8 - ref8).max(-1)
         keep = ~rc.silhouette_band(ids, 1) & ~minified
         good = err <= COLOR_TOL_8BIT
         mean = float(err[keep].mean()) if keep.any() else 0.0
+        model = "albedo" if unlit else ("toon bands" if toon else "Blinn-Phong")
+        left_out = "near-threshold" if toon else "minified-texture"
         return Measure(f"{_pct(good, keep):.2f} %",
-                       f"8-bit colour within {COLOR_TOL_8BIT}/255 of numpy {'albedo' if unlit else 'Blinn-Phong'} at embree hits "
+                       f"8-bit colour within {COLOR_TOL_8BIT}/255 of numpy {model} at embree hits "
                        f"on {_pct(good, keep):.2f} % of {int(keep.sum()):,} pixels (mean {mean:.2f}/255; left out: 1-px silhouette "
-                       f"band and {int(minified.sum()):,} minified-texture pixels)", _pct(good, keep) >= 99.0)
+                       f"band and {int(minified.sum()):,} {left_out} pixels)", _pct(good, keep) >= 99.0)
     return measure
+
+
+#: Sub-pixel rays per axis of the antialiasing reference (a stratified grid: 8 × 8 = 64 per pixel).
+AA_GRID = 8
+
+
+def _antialiasing(frame, scene) -> Measure:
+    """At the pixels along silhouettes, the accumulated colour against the box-filtered pixel: the mean of
+    a stratified 8×8 grid of Blinn-Phong ray casts over the pixel's square. A single sample at the centre
+    is the baseline; antialiasing must at least halve its error."""
+    camera, w, h = frame.camera, frame.width, frame.height
+    origins, dirs, forward = rc.camera_rays(camera, w, h)
+    centre, ids, minified = shade_rays(scene, origins, dirs)
+    edge = rc.silhouette_band(ids, 1) & ~scipy_dilate(minified)
+    rows, cols = np.nonzero(edge)
+    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    # The pixel's square in the image plane at distance 1: the centre ray's step to its neighbours.
+    tan_half = np.tan(np.radians(camera.fov_y) / 2.0)
+    right = np.cross(forward, np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 1])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    sx = (cols[:, None] + (np.arange(AA_GRID ** 2)[None, :] % AA_GRID + 0.5) / AA_GRID) / w * 2.0 - 1.0
+    sy = 1.0 - (rows[:, None] + (np.arange(AA_GRID ** 2)[None, :] // AA_GRID + 0.5) / AA_GRID) / h * 2.0
+    d = forward + (sx * tan_half * w / h)[..., None] * right + (sy * tan_half)[..., None] * up
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    box, _, _ = shade_rays(scene, np.broadcast_to(eye, d.shape).copy(), d)
+    box = box.mean(axis=1)
+    gpu = frame.color[rows, cols, :3].astype(np.float64)
+    err = np.abs(gpu - box).max(-1)
+    baseline = np.abs(centre[rows, cols] - box).max(-1)
+    mean, base = float(err.mean()) * 255, float(baseline.mean()) * 255
+    return Measure(f"{mean:.1f}/255", f"mean colour error {mean:.2f}/255 at {len(rows):,} silhouette pixels against a box filter "
+                   f"of {AA_GRID * AA_GRID} ray-cast Blinn-Phong samples per pixel (one sample at the centre: {base:.2f}/255)",
+                   len(rows) > 0 and mean <= 0.5 * base)
+
+
+def scipy_dilate(mask):
+    import scipy.ndimage
+
+    return scipy.ndimage.binary_dilation(mask, iterations=1)
+
+
+#: Sun directions per pixel of the soft-shadow reference, spread over the sun's angular size.
+SUN_SAMPLES = 32
+
+
+def _soft_visibility(frame, scene) -> Measure:
+    """Occlusion intervals: V(t) of the sun's light against the mean of shadow rays to SUN_SAMPLES sun
+    positions spread over [t − dt/2, t + dt/2] of the documented path, from the oracle's own hit points."""
+    path, recipe = scene.sun_path, frame.recipe
+    t, dt = recipe.sun_time, recipe.sun_angular_size
+    items = [(o.mesh.to_trimesh(), o.transform) for o in scene.objects]
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    hit = rc.cast_meshes(items, origins, dirs, require_embree=True)
+    covered = hit["object"] >= 0
+    n = hit["normal"][covered]
+    n = np.where((np.einsum("ij,ij->i", n, dirs[covered]) > 0)[:, None], -n, n)
+    start = hit["point"][covered] + 1e-3 * n
+    ts = t - dt / 2 + (np.arange(SUN_SAMPLES) + 0.5) / SUN_SAMPLES * dt
+    lit = np.zeros(len(start))
+    for direction in sv.sun_direction(path.elevation, path.azimuth, ts):
+        lit += ~np.isfinite(rc.cast_meshes(items, start, np.broadcast_to(direction, start.shape))["t"])
+    reference = np.ones(covered.shape)
+    reference[covered] = lit / SUN_SAMPLES
+    keep = covered & ~rc.silhouette_band(hit["object"], 1)
+    delta = np.abs(frame.aov("visibility", light=path.light) - reference)[keep]
+    penumbra = int(((reference > 0.05) & (reference < 0.95))[keep].sum())
+    return Measure(f"{delta.mean():.3f}", f"mean |V(t) − mean of {SUN_SAMPLES} embree shadow rays over the sun's extent| = "
+                   f"{delta.mean():.4f} on {int(keep.sum()):,} covered pixels ({penumbra:,} in penumbra; 95th percentile "
+                   f"{np.percentile(delta, 95):.3f})", float(delta.mean()) < 0.02)
 
 
 def _is_flat(mesh) -> bool:
@@ -201,6 +287,61 @@ def _visibility(expect_wrong: bool, receivers_only: bool, meshes_of=None):
                            p < 99.0)
         return Measure(f"{p:.2f} %", what, p >= 99.0)
     return measure
+
+
+#: Pixels and cosine-weighted rays per pixel of the accessibility reference.
+AO_PIXELS, AO_RAYS = 600, 1024
+
+
+def _cosine_directions(normals, count, rng):
+    """`count` cosine-weighted unit directions about each of N normals (Malley's method), N×count×3."""
+    u1, u2 = rng.random((2, len(normals), count))
+    r, phi = np.sqrt(u1), 2.0 * np.pi * u2
+    local = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u1))], -1)
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t = np.cross(normals, helper)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    b = np.cross(normals, t)
+    return local[..., :1] * t[:, None] + local[..., 1:2] * b[:, None] + local[..., 2:] * normals[:, None]
+
+
+def _accessibility(frame, scene) -> Measure:
+    """The accessibility A the frame's ambient term carries, (colour − the direct light) / (ka · Ia), against
+    a per-pixel Monte Carlo integral of cosine-weighted embree rays from the oracle's own hit points
+    (the bake is per vertex, so the render interpolates: the bound allows for that)."""
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    full, ids, excluded = shade_rays(scene, origins, dirs)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    normals = _interpolate(scene, hit, "normals")
+    ambient = np.zeros(ids.shape + (3,))
+    for k, o in enumerate(scene.objects):
+        ambient[ids == k] = np.asarray(o.material.ambient) * np.asarray(scene.ambient)
+    channel = ambient.argmax(-1)[..., None]
+    ka = np.take_along_axis(ambient, channel, -1)[..., 0]
+    gpu = frame.color[..., :3].astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a_gpu = 1.0 - np.take_along_axis(full - gpu, channel, -1)[..., 0] / ka  # full has A = 1
+    keep = (ids >= 0) & ~rc.silhouette_band(ids, 1) & ~excluded & (ka > 0.05)
+    rng = np.random.default_rng(7)
+    pick = rng.permutation(np.flatnonzero(keep))[:AO_PIXELS]
+    n = normals.reshape(-1, 3)[pick]
+    view = dirs.reshape(-1, 3)[pick]
+    n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)  # the side facing the camera
+    g = hit["normal"].reshape(-1, 3)[pick]
+    g = np.where((np.einsum("ij,ij->i", g, view) > 0)[:, None], -g, g)
+    scale = float(np.linalg.norm(np.ptp(np.concatenate([o.mesh.bounds for o in scene.objects]), axis=0)))
+    start = hit["point"].reshape(-1, 3)[pick] + 1e-5 * scale * g
+    rays = _cosine_directions(n, AO_RAYS, rng)
+    distance = frame.recipe.ambient_occlusion_distance
+    t = rc.cast_meshes([(o.mesh.to_trimesh(), o.transform) for o in scene.objects],
+                       np.repeat(start, AO_RAYS, axis=0), rays.reshape(-1, 3))["t"].reshape(len(pick), AO_RAYS)
+    blocked = np.isfinite(t) if distance is None or not np.isfinite(distance) else t < distance
+    a_ref = 1.0 - blocked.mean(axis=1)
+    delta = np.abs(a_gpu.reshape(-1)[pick] - a_ref)
+    occluded = int((a_ref < 0.8).sum())
+    return Measure(f"{delta.mean():.3f}", f"mean |A − Monte Carlo A| = {delta.mean():.4f} at {len(pick)} pixels ({occluded} with "
+                   f"A < 0.8; {AO_RAYS} cosine-weighted embree rays each; 90th percentile {np.percentile(delta, 90):.3f})",
+                   float(delta.mean()) < 0.03 and occluded > 0)
 
 
 def _csg_meshes(scene):
@@ -240,8 +381,12 @@ def _csg_depth(frame, scene) -> Measure:
 #: The checks the cards use.
 GEOMETRY = Check("embree ray cast of the scene's triangles (depth and object id per pixel)", _geometry)
 NORMALS = Check("the mesh's vertex normals interpolated at embree hit points", _normals)
-BLINN_PHONG = Check("numpy Blinn-Phong (the documented formula) at embree hit points", _shading(unlit=False))
+BLINN_PHONG = Check("numpy Blinn-Phong (the documented formula) at embree hit points", _shading())
 UNLIT = Check("numpy diffuse × texture + emissive at embree hit points", _shading(unlit=True))
+TOON = Check("numpy toon bands (the documented formula) at embree hit points", _shading(toon=True))
+ANTIALIASING = Check("a box filter of 64 ray-cast Blinn-Phong samples per silhouette pixel", _antialiasing)
+SOFT_SHADOWS = Check("embree shadow rays to the sun's positions along its documented path", _soft_visibility)
+ACCESSIBILITY = Check("a Monte Carlo integral of cosine-weighted embree rays at the oracle's own hit points", _accessibility)
 CSG_DEPTH = Check("manifold3d's exact Boolean of the same tree, ray cast by embree", _csg_depth)
 
 

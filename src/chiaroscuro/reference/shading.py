@@ -79,6 +79,34 @@ def blinn_phong(positions, normals, eye, material, lights, scene_ambient, textur
     return color
 
 
+def toon(positions, normals, eye, material, lights, scene_ambient, bands, highlight=0.5):
+    """(N×3 linear toon colour, N bool "near a threshold") — the documented toon formula:
+
+        color = emissive + ambient · scene_ambient
+              + Σ_lights radiance · att · cone · (kd · q(N·L) + ks · [(N·H)^shininess > highlight]) · [N·L > 0]
+        q(t)  = min(floor(max(t, 0) · B), B − 1) / (B − 1)
+
+    "Near a threshold": N·L within 0.01 of a band boundary, or (N·H)^s within 0.05 of the highlight's,
+    where a normal off by 1e-3 could flip the band."""
+    p = np.asarray(positions, np.float64).reshape(-1, 3)
+    n = _unit(np.asarray(normals, np.float64).reshape(-1, 3))
+    v = _unit(np.asarray(eye, np.float64) - p)
+    color = np.asarray(material.emissive, np.float64) + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
+    color = np.broadcast_to(color, p.shape).copy()
+    near = np.zeros(len(p), bool)
+    for light in lights:
+        l, radiance = light_sample(light, p)
+        n_dot_l = np.einsum("ij,ij->i", n, l)
+        spec = np.maximum(np.einsum("ij,ij->i", n, _unit(l + v)), 0.0) ** float(material.shininess)
+        x = np.maximum(n_dot_l, 0.0) * bands
+        q = np.minimum(np.floor(x), bands - 1) / (bands - 1)
+        term = np.asarray(material.diffuse, np.float64) * q[:, None] + np.asarray(material.specular, np.float64) * (spec > highlight)[:, None]
+        color += np.where((n_dot_l > 0.0)[:, None], radiance * term, 0.0)
+        near |= np.abs(x - np.round(x)) < 0.01 * bands
+        near |= (np.abs(spec - highlight) < 0.05) & bool(np.any(np.asarray(material.specular) > 0))
+    return color, near
+
+
 # --------------------------------------------------------------------------- sRGB and texture sampling
 
 

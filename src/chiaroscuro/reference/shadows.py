@@ -36,6 +36,17 @@ def _items(scene, meshes=None):
     return [(meshes[i] if i in meshes else o.mesh.to_trimesh(), o.transform) for i, o in enumerate(scene.objects)]
 
 
+def sun_direction(elevation, azimuth, t):
+    """Unit vectors towards the sun at path times t (occlusion intervals' SunPath, from its documented
+    definition: at t = 0 due east, at t = 1/2 the noon direction at `elevation`, the path turned by
+    `azimuth` about y), numpy only."""
+    e, a = np.radians(elevation), np.radians(azimuth)
+    east = np.array([np.cos(a), 0.0, -np.sin(a)])
+    noon = np.array([np.sin(a) * np.cos(e), np.sin(e), np.cos(a) * np.cos(e)])
+    t = np.asarray(t, np.float64)[..., None]
+    return np.cos(np.pi * t) * east + np.sin(np.pi * t) * noon
+
+
 def _light_rays(light, points):
     """(directions towards the light — for positional lights unnormalised, reaching it at t = 1 —, positional)."""
     if type(light).__name__ == "DirectionalLight":

@@ -7,6 +7,7 @@ cosine-weighted, embree rays).  This package registers its demo scene and the ba
 from ... import math3d
 from . import shading  # noqa: F401  (registers the "ambient occlusion" stage)
 from ...gallery import Card, register_card
+from ...reference import checks
 from ...bench import BENCH_ROWS
 from ...render.recipe import TECHNIQUES
 from ...bake.ambient import bench_bake
@@ -45,5 +46,5 @@ TECHNIQUES["ao"] = ("ambient occlusion: the ambient term × baked per-vertex acc
 register_card(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),
                    "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex (both sides of open "
                    "surfaces) scales the ambient term: "
-                   "creases, the sphere's contact and the knot's crossings darken."))
+                   "creases, the sphere's contact and the knot's crossings darken.", check=checks.ACCESSIBILITY))
 BENCH_ROWS.append(("ambient", ("ao",)))

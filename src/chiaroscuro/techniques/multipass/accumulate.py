@@ -38,6 +38,7 @@ from ... import math3d
 from ...bench import BENCH_ROWS
 from ...errors import InputError
 from ...gallery import Card, register_card
+from ...reference import checks
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import ACCUMULATE_CONSTANT, FULLSCREEN, PassState
 from ...gpu.targets import color_texture
@@ -227,7 +228,7 @@ def _multipass_demo() -> Scene:
 
 
 register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
-                   "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8)."))
+                   "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8).", check=checks.ANTIALIASING))
 register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
                    "Sixteen lens positions on two rings with a uniform disk's second moment, each with the frustum shift that keeps the focus plane (distance 6) still."))
 register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),

@@ -5,6 +5,7 @@ quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" 
 from ... import math3d
 from ...bench import BENCH_ROWS
 from ...gallery import Card, register_card
+from ...reference import checks
 from ...render.recipe import TECHNIQUES
 from ...scene.camera import Camera
 from ...scene.demos import register_demo
@@ -32,7 +33,7 @@ def _npr() -> Scene:
     return scene
 
 
-register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight."))
+register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight.", check=checks.TOON))
 register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
                    "Sobel gradient of linear view depth and normals, thresholded, darkening the image."))
 register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),

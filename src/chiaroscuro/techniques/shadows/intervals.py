@@ -205,6 +205,7 @@ def _register_extras():
     from ... import math3d
     from ...bench import BENCH_FIGURES, BENCH_ROWS
     from ...gallery import Card, register_card
+    from ...reference import checks
     from ...render.recipe import TECHNIQUES
     from ...scene.camera import Camera
     from ...scene.demos import checker_texture, register_demo
@@ -239,10 +240,10 @@ def _register_extras():
     register_card(Card("intervals-morning", "Soft shadows: occlusion intervals, morning (t = 0.3)", "sundial",
                        ("blinn-phong", "intervals", "sun-morning"),
                        "The sun at t = 0.3 of its arc; each ground texel's baked visible intervals (256 embree rays, "
-                       "≤ 4 intervals) give V(t) = |[t−dt/2, t+dt/2] ∩ intervals| / dt, a soft penumbra, dt = 0.02."))
+                       "≤ 4 intervals) give V(t) = |[t−dt/2, t+dt/2] ∩ intervals| / dt, a soft penumbra, dt = 0.02.", check=checks.SOFT_SHADOWS))
     register_card(Card("intervals-evening", "Soft shadows: occlusion intervals, evening (t = 0.75)", "sundial",
                        ("blinn-phong", "intervals", "sun-evening"),
-                       "The same bake at t = 0.75: the sun has moved along its fixed path; no ray is cast at run time."))
+                       "The same bake at t = 0.75: the sun has moved along its fixed path; no ray is cast at run time.", check=checks.SOFT_SHADOWS))
     BENCH_ROWS.append(("sundial", ("blinn-phong",)))
     BENCH_ROWS.append(("sundial", ("intervals",)))
     BENCH_FIGURES.append(bench_bake)
