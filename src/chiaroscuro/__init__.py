@@ -16,11 +16,12 @@ from .scene import (
 from . import techniques  # registers every technique's stages  # noqa: E402,F401
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
+from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas imported only when a window opens)  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Camera", "ChiaroscuroError", "Environment", "DeviceError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
-    "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "demo_scene", "demo_scene_names",
+    "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
 ]
