@@ -65,6 +65,14 @@ class Frame:
 
         return Image.fromarray(self.image_array(), mode="RGBA")
 
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of image(): Jupyter and IPython show a Frame inline."""
+        import io
+
+        buffer = io.BytesIO()
+        self.image().save(buffer, format="PNG")
+        return buffer.getvalue()
+
     @property
     def depth(self) -> np.ndarray:
         """H×W float32 eye-space distance along the view axis; inf where nothing was drawn."""

@@ -11,10 +11,34 @@ from ..errors import InputError
 
 
 def _rgb(value, what):
-    arr = np.asarray(value, dtype=np.float64).reshape(-1)
-    if arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
-        raise InputError(f"{what} must be three non-negative numbers, got {value!r}")
+    """Three non-negative linear floats from (r, g, b) or a colour string: a CSS name or #rgb / #rrggbb."""
+    if isinstance(value, str):
+        return color_from_string(value, what)
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = None
+    if arr is None or arr.shape != (3,) or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise InputError(f"{what} must be three non-negative numbers or a colour name such as 'red' or '#ff8000', got {value!r}")
     return tuple(float(x) for x in arr)
+
+
+def color_from_string(text: str, what: str = "a colour") -> tuple:
+    """A CSS colour name ('red', 'steelblue') or hex ('#f80', '#ff8800') as linear RGB: the string names
+    an sRGB colour, as on the web, so it is decoded (PIL.ImageColor reads the name)."""
+    from PIL import ImageColor
+
+    try:
+        r, g, b = ImageColor.getrgb(text.strip())[:3]
+    except ValueError:
+        raise InputError(f"{what} {text!r} is not a colour name or #rrggbb hex; use e.g. 'red', '#ff8000' or (1.0, 0.2, 0.0)") from None
+    return tuple(float(srgb_to_linear(c / 255.0)) for c in (r, g, b))
+
+
+def srgb_to_linear(c):
+    """The sRGB transfer function's inverse (IEC 61966-2-1), elementwise."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
 def load_texture(value) -> np.ndarray:
@@ -47,7 +71,10 @@ def load_texture(value) -> np.ndarray:
 
 @dataclass(frozen=True, eq=False)
 class Material:
-    """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess)."""
+    """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess).
+
+    Colours are linear (r, g, b) triples, or strings naming an sRGB colour: CSS names ('red',
+    'steelblue') and hex ('#ff8000', '#f80'), decoded to linear."""
 
     diffuse: tuple = (0.8, 0.8, 0.8)
     ambient: tuple | None = None  # defaults to the diffuse colour
