@@ -46,17 +46,19 @@ class Frame:
 
     @property
     def color(self) -> np.ndarray:
-        """H×W×4 float32 linear colour (alpha 1 where drawn and on the background)."""
+        """H×W×4 float32 linear scene-referred colour (alpha 1 where drawn and on the background), before
+        the recipe's exposure and tone mapping, which only image() applies."""
         if "color" not in self._cache:
             t = self._live_targets()
             self._cache["color"] = self._renderer._readback.texture(t.hdr).astype(np.float32)
         return self._cache["color"]
 
     def image_array(self) -> np.ndarray:
-        """H×W×4 uint8, sRGB-encoded, as written to PNG."""
+        """H×W×4 uint8, sRGB-encoded, as written to PNG: colour × recipe.exposure, tone mapped
+        (recipe.tone_mapping), clipped to [0, 1]."""
         if "image" not in self._cache:
             t = self._live_targets()
-            self._cache["image"] = self._renderer._read_image(t)
+            self._cache["image"] = self._renderer._read_image(t, self.recipe)
         return self._cache["image"]
 
     def image(self):

@@ -17,6 +17,8 @@ COLOR_FORMATS = ("rgba16float", "rgba32float")
 #: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
 SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
 CSG_ALGORITHMS = ("auto", "goldfeather", "scs")
+#: How the linear colour (× exposure) becomes the 8-bit image: clip at 1, Reinhard c/(1+c), ACES filmic fit.
+TONE_MAPPINGS = ("none", "reinhard", "aces")
 
 
 @dataclass(frozen=True)
@@ -25,6 +27,9 @@ class Recipe:
     shading: str = "blinn-phong"
     #: Linear colour target format; rgba32float for exact accumulation and float tests.
     color_format: str = "rgba16float"
+    #: The 8-bit image (image(), PNG, window) shows tone_mapping(exposure × colour); Frame.color stays linear.
+    exposure: float = 1.0
+    tone_mapping: str = "none"
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
     #: None, a technique name for every light, or a tuple (name or None per light).
@@ -79,6 +84,10 @@ class Recipe:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
         if self.color_format not in COLOR_FORMATS:
             raise InputError(f"unknown colour format {self.color_format!r}; choose one of {', '.join(COLOR_FORMATS)}")
+        if isinstance(self.exposure, bool) or not isinstance(self.exposure, (int, float)) or not (math.isfinite(self.exposure) and self.exposure > 0):
+            raise InputError(f"exposure must be a positive number (a factor on the linear colour; 0.5 is one stop darker), got {self.exposure!r}")
+        if self.tone_mapping not in TONE_MAPPINGS:
+            raise InputError(f"unknown tone mapping {self.tone_mapping!r}; choose one of {', '.join(TONE_MAPPINGS)}")
         names = self.shadows if isinstance(self.shadows, tuple) else (self.shadows,)
         for name in names:
             if name is not None and name not in SHADOW_TECHNIQUES:

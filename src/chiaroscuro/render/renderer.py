@@ -29,7 +29,7 @@ from ..scene.lights import PointLight, SpotLight
 from ..scene.scene import Scene
 from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage_providers
 from .frame import Frame
-from .recipe import Recipe
+from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu
 
 SS = wgpu.ShaderStage
@@ -247,10 +247,11 @@ class Renderer:
                 objects=objects, constants=constants, extra_groups=extra, object_constants=material_constants)])
         rp.end()
 
-    def _encode_present(self, encoder, targets, view=None, fmt=LDR_FORMAT):
-        """Pass "present": linear colour -> 8-bit sRGB (our image target, or a window's texture `view`
-        of format `fmt`); FULLSCREEN state (no depth, every pixel once)."""
+    def _encode_present(self, encoder, targets, recipe, view=None, fmt=LDR_FORMAT):
+        """Pass "present": linear colour × recipe.exposure, tone mapped, -> 8-bit sRGB (our image target,
+        or a window's texture `view` of format `fmt`); FULLSCREEN state (no depth, every pixel once)."""
         encode = () if fmt.endswith("-srgb") else (("ENCODE_SRGB", 1),)
+        encode += (("EXPOSURE", float(recipe.exposure)), ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
         pipeline = render_pipeline(
             self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (PRESENT_LAYOUT,),
             vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present", constants=encode,
@@ -268,12 +269,12 @@ class Renderer:
         """Draw a frame's colour into another texture of this size (a window's surface texture)."""
         targets = frame._live_targets()
         encoder = self.gpu.device.create_command_encoder(label="present to window")
-        self._encode_present(encoder, targets, texture.create_view(), texture.format)
+        self._encode_present(encoder, targets, frame.recipe, texture.create_view(), texture.format)
         self.gpu.queue.submit([encoder.finish()])
 
-    def _read_image(self, targets) -> np.ndarray:
+    def _read_image(self, targets, recipe) -> np.ndarray:
         encoder = self.gpu.device.create_command_encoder(label="present + readback")
-        self._encode_present(encoder, targets)
+        self._encode_present(encoder, targets, recipe)
         return self._readback.texture(targets.ldr, encoder=encoder)
 
     def _render_aovs(self, scene, camera, skip_objects=frozenset(), hooks=()) -> dict:
