@@ -28,6 +28,6 @@ fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
 @fragment
 fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
     let o = object;
-    let kd = albedo(o, in.uv);
+    let kd = albedo(o, in.uv, in.color);
     return vec4<f32>(kd + o.emissive.rgb, 1.0);
 }

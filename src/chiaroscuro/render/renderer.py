@@ -51,8 +51,10 @@ def object_state(obj) -> PassState:
 
 
 def material_constants(obj) -> tuple:
-    """Per-object WGSL overrides of forward.wgsl: whether the diffuse texture is sampled at all."""
-    return (("HAS_TEXTURE", 1 if obj.material.texture is not None else 0),)
+    """Per-object WGSL overrides of forward.wgsl: whether the diffuse texture is sampled and the vertex
+    colours read at all (meshes without them pay nothing)."""
+    return (("HAS_TEXTURE", 1 if obj.material.texture is not None else 0),
+            ("HAS_VERTEX_COLORS", 1 if obj.mesh.has_colors else 0))
 
 
 def light_kind_constants(scene) -> tuple:

@@ -19,18 +19,21 @@ BU = wgpu.BufferUsage
 SS = wgpu.ShaderStage
 
 FRAME_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "uniform", False),)
-#: Per object: its ObjectData record (dynamic offset into the object table), diffuse texture, sampler.
+#: Per object: its ObjectData record (dynamic offset into the object table), diffuse texture, sampler,
+#: its mesh's vertex colours (read only by pipelines with HAS_VERTEX_COLORS, see forward_shading.wgsl).
 OBJECT_LAYOUT = (
     (0, SS.VERTEX | SS.FRAGMENT, "uniform", True),
     (1, SS.FRAGMENT, "texture", "float"),
     (2, SS.FRAGMENT, "sampler", "filtering"),
+    (3, SS.VERTEX, "read-only-storage", False),
 )
 #: Records sit at multiples of the minimum uniform-buffer offset alignment.
 OBJECT_STRIDE = 256
 
 
 class GpuMesh:
-    """Interleaved vertex buffer (position, normal, uv, tangent) and index buffer of one Mesh."""
+    """Interleaved vertex buffer (position, normal, uv, tangent) and index buffer of one Mesh, and its
+    vertex colours (vec4 per render vertex) in a storage buffer when it has them (else None)."""
 
     def __init__(self, gpu, mesh):
         r = mesh.render
@@ -44,6 +47,10 @@ class GpuMesh:
         indices = np.ascontiguousarray(r.indices, dtype=np.uint32).reshape(-1)
         self.index_buffer = gpu.device.create_buffer_with_data(data=indices.tobytes(), usage=BU.INDEX | BU.STORAGE)
         self.index_count = int(indices.size)
+        self.color_buffer = None
+        if r.colors is not None:
+            self.color_buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(r.colors, np.float32).tobytes(),
+                                                                   usage=BU.STORAGE)
 
 
 def gpu_mesh(gpu, mesh) -> GpuMesh:
@@ -87,6 +94,7 @@ class SceneGpu:
         self.version = -1
         self.bundles: dict = {}
         self._white = None
+        self._no_colors = None
         self._texture_views: dict = {}
 
     # -- uploads --------------------------------------------------------------
@@ -104,7 +112,7 @@ class SceneGpu:
                 layout=bind_group_layout(self.gpu, FRAME_LAYOUT),
                 entries=[{"binding": 0, "resource": {"buffer": self.frame_buffer, "offset": 0, "size": self.frame_buffer.size}}],
             )
-            self.object_groups = [self._object_group(o.material) for o in scene.objects]
+            self.object_groups = [self._object_group(o.material, m) for o, m in zip(scene.objects, self.meshes)]
             self.bundles.clear()
             self.structure_version = scene.structure_version
         if scene.version != self.version or changed:
@@ -118,7 +126,7 @@ class SceneGpu:
     def write_frame(self, camera, width, height):
         self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
 
-    def _object_group(self, material):
+    def _object_group(self, material, mesh: GpuMesh):
         if material.texture is None:
             if self._white is None:
                 self._white = _texture_view(self.gpu, np.full((1, 1, 4), 255, np.uint8))
@@ -130,9 +138,15 @@ class SceneGpu:
                 view = self._texture_views[key] = _texture_view(self.gpu, material.texture)
         s = sampler(self.gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
         record = {"buffer": self.object_buffer, "offset": 0, "size": uniforms.OBJECT_DTYPE.itemsize}
+        colors = mesh.color_buffer
+        if colors is None:  # never read (HAS_VERTEX_COLORS = 0); the layout still needs a buffer
+            if self._no_colors is None:
+                self._no_colors = self.gpu.device.create_buffer(size=16, usage=BU.STORAGE)
+            colors = self._no_colors
         return self.gpu.device.create_bind_group(
             layout=bind_group_layout(self.gpu, OBJECT_LAYOUT),
-            entries=[{"binding": 0, "resource": record}, {"binding": 1, "resource": view}, {"binding": 2, "resource": s}],
+            entries=[{"binding": 0, "resource": record}, {"binding": 1, "resource": view}, {"binding": 2, "resource": s},
+                     {"binding": 3, "resource": {"buffer": colors, "offset": 0, "size": colors.size}}],
         )
 
     def caster_mesh(self, i):

@@ -66,6 +66,7 @@ class RenderArrays:
     tangents: np.ndarray  # K x 4 float32, xyz unit and orthogonal to the normal, w = handedness
     indices: np.ndarray  # M x 3 uint32
     topology_vertex: np.ndarray  # K int64: the welded vertex each render vertex came from
+    colors: np.ndarray | None = None  # K x 4 float32 linear RGB (alpha 1), None when the mesh has none
 
     @property
     def vertex_count(self) -> int:
@@ -193,23 +194,45 @@ def _as_float_array(value, name: str, what: str, columns: int, rows: int | None)
     return array
 
 
+def _vertex_colors(value, label: str, rows: int) -> np.ndarray:
+    """N x 3 linear RGB in [0, 1] from N x 3 / N x 4 floats (linear) or uint8 (sRGB, as files store them);
+    alpha is dropped (the forward pass is opaque)."""
+    raw = np.asarray(value)
+    if raw.ndim != 2 or raw.shape[1] not in (3, 4):
+        raise InputError(f"mesh {label!r}: colors must be an N x 3 or N x 4 array, got shape {raw.shape}")
+    if raw.shape[0] != rows:
+        raise InputError(f"mesh {label!r}: colors has {raw.shape[0]} rows but the mesh has {rows} vertices; give one per vertex")
+    if raw.dtype == np.uint8:
+        from .material import srgb_to_linear
+
+        return srgb_to_linear(raw[:, :3] / 255.0)
+    rgb = _as_float_array(raw[:, :3], label, "colors", 3, rows)
+    if not np.isfinite(rgb).all() or rgb.min() < 0.0 or rgb.max() > 1.0:
+        raise InputError(f"mesh {label!r}: float colors must be linear RGB in [0, 1] (or give uint8 sRGB)")
+    return rgb
+
+
 class Mesh:
     """An immutable triangle mesh, counter-clockwise seen from outside.
 
-    ``Mesh(vertices, faces, normals=None, uvs=None, *, crease_angle=40.0, name=None)``
+    ``Mesh(vertices, faces, normals=None, uvs=None, *, colors=None, crease_angle=40.0, name=None)``
 
     - ``vertices``: N x 3 finite floats; ``faces``: M x 3 integer indices.
     - ``normals`` (N x 3) and ``uvs`` (N x 2), optional, per input vertex.
       Without normals the render normals are smooth, split where adjacent
       faces meet at more than ``crease_angle`` degrees (180: fully smooth,
-      0: flat) and at uv seams.
+      0: flat) and at uv and colour seams.
+    - ``colors`` (N x 3 or N x 4), optional, per input vertex: linear floats in
+      [0, 1] or uint8 sRGB; interpolated across faces, they multiply the
+      material's diffuse colour (alpha is ignored).
 
     Topology (``vertices``, ``faces``, ``edges``, ``volume``, ...) uses the
     welded vertices: bit-identical positions merged, faces that repeat a
     welded vertex dropped, vertices no face uses left out.
     """
 
-    def __init__(self, vertices, faces, normals=None, uvs=None, *, crease_angle: float = 40.0, name: str | None = None):
+    def __init__(self, vertices, faces, normals=None, uvs=None, *, colors=None, crease_angle: float = 40.0,
+                 name: str | None = None):
         self.name = "mesh" if name is None else str(name)
         label = self.name
 
@@ -250,6 +273,7 @@ class Mesh:
             input_uvs = _as_float_array(uvs, label, "uvs", 2, vertex_count)
             if not np.isfinite(input_uvs).all():
                 raise InputError(f"mesh {label!r}: uvs contain NaN or infinite values")
+        input_colors = None if colors is None else _vertex_colors(colors, label, vertex_count)
 
         crease_angle = float(crease_angle)
         if not math.isfinite(crease_angle) or crease_angle < 0.0:
@@ -279,6 +303,7 @@ class Mesh:
         self._input_faces = _readonly(input_faces[keep])  # surviving faces in input indices
         self._input_normals = None if input_normals is None else _readonly(input_normals)
         self._input_uvs = None if input_uvs is None else _readonly(input_uvs)
+        self._input_colors = None if input_colors is None else _readonly(input_colors)
         # Input vertex -> topology vertex (-1 for vertices no surviving face uses).
         self._topology_of_input = _readonly(np.where(used[inverse], compact[inverse], -1))
         self.vertices = _readonly(topology_vertices)
@@ -293,12 +318,14 @@ class Mesh:
     # ------------------------------------------------------------------ constructors
 
     @classmethod
-    def from_arrays(cls, vertices, faces, normals=None, uvs=None, *, crease_angle: float = 40.0, name: str | None = None) -> "Mesh":
-        return cls(vertices, faces, normals, uvs, crease_angle=crease_angle, name=name)
+    def from_arrays(cls, vertices, faces, normals=None, uvs=None, *, colors=None, crease_angle: float = 40.0,
+                    name: str | None = None) -> "Mesh":
+        return cls(vertices, faces, normals, uvs, colors=colors, crease_angle=crease_angle, name=name)
 
     @classmethod
     def from_trimesh(cls, tm, crease_angle: float = 40.0, name: str | None = None, *, use_file_normals: bool = False) -> "Mesh":
-        """A Mesh from a ``trimesh.Trimesh``: its vertices, faces and ``visual.uv`` when present.
+        """A Mesh from a ``trimesh.Trimesh``: its vertices, faces, ``visual.uv`` and its per-vertex or
+        per-face colours when present (per-face colours give each face its own corners).
 
         Normals are crease-split smooth normals unless ``use_file_normals``, in
         which case ``tm.vertex_normals`` is used (the file's own normals when
@@ -313,7 +340,12 @@ class Mesh:
         if uv is not None and len(uv) == len(tm.vertices):
             uvs = np.asarray(uv, dtype=np.float64)
         normals = np.asarray(tm.vertex_normals, dtype=np.float64) if use_file_normals else None
-        return cls(np.asarray(tm.vertices), np.asarray(tm.faces), normals, uvs, crease_angle=crease_angle, name=name)
+        vertices, faces, colors = colored_geometry(tm)
+        if colors is not None and len(vertices) != len(tm.vertices):  # per-face colours: a corner per face
+            corners = np.asarray(tm.faces).reshape(-1)
+            normals = None if normals is None else normals[corners]
+            uvs = None if uvs is None else uvs[corners]
+        return cls(vertices, faces, normals, uvs, colors=colors, crease_angle=crease_angle, name=name)
 
     def to_trimesh(self):
         """The welded topology as a ``trimesh.Trimesh`` (no processing), for oracles and booleans."""
@@ -353,7 +385,8 @@ class Mesh:
         faces = self._input_faces
         if np.linalg.det(linear) < 0.0:
             faces = faces[:, ::-1]
-        return Mesh(positions, faces, normals, self._input_uvs, crease_angle=self.crease_angle, name=self.name)
+        return Mesh(positions, faces, normals, self._input_uvs, colors=self._input_colors, crease_angle=self.crease_angle,
+                    name=self.name)
 
     # ------------------------------------------------------------------ topology
 
@@ -368,6 +401,10 @@ class Mesh:
     @property
     def has_uvs(self) -> bool:
         return self._input_uvs is not None
+
+    @property
+    def has_colors(self) -> bool:
+        return self._input_colors is not None
 
     @cached_property
     def edges(self) -> EdgeAdjacency:
@@ -539,6 +576,8 @@ class Mesh:
             tangents=_readonly(tangents.astype(np.float32)),
             indices=_readonly(indices.reshape(m, 3).astype(np.uint32)),
             topology_vertex=_readonly(topology_vertex.astype(np.int64)),
+            colors=None if self._input_colors is None else _readonly(
+                np.concatenate([self._input_colors[source], np.ones((len(source), 1))], axis=1).astype(np.float32)),
         )
 
     def _crease_split(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -618,11 +657,12 @@ class Mesh:
         return source, render_of_corner.reshape(m, 3), normals
 
     def _attribute_groups(self) -> np.ndarray:
-        """Per input vertex, a number shared exactly by input vertices with the same position and uv."""
+        """Per input vertex, a number shared exactly by input vertices with the same position, uv and colour."""
         topology = self._topology_of_input.astype(np.float64)
-        if self._input_uvs is None:
+        extra = [a for a in (self._input_uvs, self._input_colors) if a is not None]
+        if not extra:
             return self._topology_of_input
-        keys = np.concatenate([topology[:, None], self._input_uvs], axis=1)
+        keys = np.concatenate([topology[:, None]] + extra, axis=1)
         _, inverse = _weld(keys)
         return inverse
 
@@ -877,6 +917,22 @@ class Mesh:
 
 
 # ---------------------------------------------------------------------- helpers for the shapes
+
+
+def colored_geometry(tm) -> tuple:
+    """(vertices, faces, colours or None) of a trimesh: its per-vertex colours (uint8 sRGB), or for
+    per-face colours a corner per face so each face keeps its own colour (Mesh welds the positions again
+    for topology).  Texture visuals and untouched default colours give None."""
+    visual = getattr(tm, "visual", None)
+    kind = getattr(visual, "kind", None)
+    vertices, faces = np.asarray(tm.vertices), np.asarray(tm.faces)
+    if kind == "vertex":
+        return vertices, faces, np.asarray(visual.vertex_colors, dtype=np.uint8)
+    if kind == "face":
+        corners = faces.reshape(-1)
+        colors = np.repeat(np.asarray(visual.face_colors, dtype=np.uint8), 3, axis=0)
+        return vertices[corners], np.arange(len(corners)).reshape(-1, 3), colors
+    return vertices, faces, None
 
 
 def _grid_faces(rows: int, columns: int) -> np.ndarray:

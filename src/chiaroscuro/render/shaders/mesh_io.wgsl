@@ -9,6 +9,9 @@ struct VertexIn {
     @location(0) position: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    // Indexed draws with base vertex 0: the render vertex's own index, for per-vertex storage records
+    // (vertex colours, baked ambient occlusion).
+    @builtin(vertex_index) index: u32,
 };
 
 struct AovOut {

@@ -14,25 +14,26 @@ struct OccludedVertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) accessibility: f32,
+    @location(3) color: vec3<f32>,
+    @location(4) accessibility: f32,
 };
 
 @vertex
-fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32) -> OccludedVertexOut {
+fn vs_main(v: VertexIn) -> OccludedVertexOut {
     let f = forward_vertex(v);
     var out: OccludedVertexOut;
     out.clip = f.clip;
     out.world = f.world;
     out.normal = f.normal;
     out.uv = f.uv;
-    // Indexed draws with base vertex 0: vertex_index is the render vertex's own index.
-    out.accessibility = occlusion[first_record[object.ids.x] + vertex].x;
+    out.color = f.color;
+    out.accessibility = occlusion[first_record[object.ids.x] + v.index].x;
     return out;
 }
 
 @fragment
 fn fs_occluded(in: OccludedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv), front);
+    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv, in.color), front);
     let ambient = in.accessibility * object.ambient.rgb * frame.ambient.rgb;
     return vec4<f32>(object.emissive.rgb + ambient + masked_lights(s, in.clip.xy), 1.0);
 }

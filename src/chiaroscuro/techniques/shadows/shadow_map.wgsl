@@ -213,11 +213,12 @@ struct MappedVertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
+    @location(3) color: vec3<f32>,
     // The point in the light space of the first … fourth mapped light (MapLookup.world_to_light).
-    @location(3) light_space_0: vec4<f32>,
-    @location(4) light_space_1: vec4<f32>,
-    @location(5) light_space_2: vec4<f32>,
-    @location(6) light_space_3: vec4<f32>,
+    @location(4) light_space_0: vec4<f32>,
+    @location(5) light_space_1: vec4<f32>,
+    @location(6) light_space_2: vec4<f32>,
+    @location(7) light_space_3: vec4<f32>,
 };
 
 fn is_mapped(i: u32) -> bool {
@@ -237,6 +238,7 @@ fn vs_main(v: VertexIn) -> MappedVertexOut {
     out.world = base.world;
     out.normal = base.normal;
     out.uv = base.uv;
+    out.color = base.color;
     let world = object.model * vec4<f32>(v.position, 1.0);
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         if (is_mapped(i)) {
@@ -263,7 +265,7 @@ fn light_space(in: MappedVertexOut, slot: u32) -> vec4<f32> {
 
 @fragment
 fn fs_shade(in: MappedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv), front);
+    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv, in.color), front);
     var color = unlit_terms();
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         let c = light_contribution(i, s);
