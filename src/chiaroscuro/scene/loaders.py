@@ -2,21 +2,38 @@
 
 A file holding a scene of several meshes becomes one Mesh: each piece is
 moved by its scene-graph transform and the pieces are concatenated (they
-stay separate shells in the topology).
+stay separate shells in the topology).  Per-vertex and per-face colours are
+kept (glTF's COLOR_0 is linear, other formats' colours are sRGB).  A texture
+or material library the file names but that is not there is a
+MissingAssetWarning naming it; Windows-style paths (``.\\tex.png``) are read
+as relative paths; glTF files whose meshes need Draco or meshopt decoding
+are an InputError.
 """
 
 from __future__ import annotations
 
+import functools
+import importlib.util
+import json
+import struct
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 from chiaroscuro.errors import InputError
-from chiaroscuro.scene.mesh import Mesh
+from chiaroscuro.scene.mesh import Mesh, colored_geometry
 
-__all__ = ["load_mesh", "load_scene", "MESH_FORMATS"]
+__all__ = ["load_mesh", "load_scene", "MESH_FORMATS", "MissingAssetWarning"]
 
 MESH_FORMATS = (".obj", ".ply", ".stl", ".off", ".glb", ".gltf")
+#: glTF extensions that compress mesh data: without a decoder trimesh reads zeros ("all faces are degenerate");
+#: it decodes Draco when DracoPy is installed, meshopt never.
+COMPRESSION_EXTENSIONS = {"KHR_draco_mesh_compression": "Draco", "EXT_meshopt_compression": "meshopt"}
+
+
+class MissingAssetWarning(UserWarning):
+    """A file that a mesh file refers to (a texture, a material library) was not found; loading went on without it."""
 
 
 def load_mesh(path, crease_angle: float = 40.0, *, use_file_normals: bool = False, name: str | None = None) -> Mesh:
@@ -32,26 +49,32 @@ def load_mesh(path, crease_angle: float = 40.0, *, use_file_normals: bool = Fals
     path = Path(path)
     label = name if name is not None else path.stem
     pieces = _read_pieces(path, label)
-    vertices, faces, normals, uvs = [], [], [], []
+    vertices, faces, normals, uvs, colors = [], [], [], [], []
     all_have_uvs = all(_uv_of(g) is not None for _, g in pieces)
+    any_colors = any(colored_geometry(g)[2] is not None for _, g in pieces)
     offset = 0
     for transform, geometry in pieces:
-        v = np.asarray(geometry.vertices, dtype=np.float64)
+        v, f, c = colored_geometry(geometry)
+        v = np.asarray(v, dtype=np.float64)
         if not np.isfinite(v).all():
             bad = int((~np.isfinite(v).all(axis=1)).sum())
             raise InputError(f"mesh {label!r} has {bad} vertices that are NaN or infinite (in {path})")
         linear = transform[:3, :3]
         vertices.append(v @ linear.T + transform[:3, 3])
-        f = np.asarray(geometry.faces, dtype=np.int64)
+        f = np.asarray(f, dtype=np.int64)
         if np.linalg.det(linear) < 0.0:
             f = f[:, ::-1]  # a mirroring node transform would turn the piece inside out
         faces.append(f + offset)
         offset += len(v)
         if use_file_normals:
             n = np.asarray(geometry.vertex_normals, dtype=np.float64)
+            if len(n) != len(v):  # per-face colours: a corner per face
+                n = n[np.asarray(geometry.faces).reshape(-1)]
             normals.append(n @ np.linalg.inv(linear))  # inverse transpose, applied to row vectors
         if all_have_uvs:
             uvs.append(_uv_of(geometry))
+        if any_colors:  # pieces without colours are white, so they keep their material's colour
+            colors.append(np.ones((len(v), 3)) if c is None else _linear_colors(c, path))
 
     try:
         return Mesh(
@@ -59,6 +82,7 @@ def load_mesh(path, crease_angle: float = 40.0, *, use_file_normals: bool = Fals
             np.concatenate(faces),
             np.concatenate(normals) if use_file_normals else None,
             np.concatenate(uvs) if all_have_uvs else None,
+            colors=np.concatenate(colors) if any_colors else None,
             crease_angle=crease_angle,
             name=label,
         )
@@ -79,14 +103,20 @@ def _read_pieces(path: Path, label: str) -> list:
         raise InputError(
             f"unknown mesh format '{path.suffix}'; chiaroscuro reads {', '.join(MESH_FORMATS)}"
         )
+    if suffix in (".glb", ".gltf"):
+        _check_gltf_compression(path)
+    resolver = _asset_resolver(path)
     try:
         # process=False: keep the file's vertices and normals as written; Mesh welds by itself.
-        loaded = trimesh.load_scene(str(path), file_type=suffix[1:], process=False)
+        loaded = trimesh.load_scene(str(path), file_type=suffix[1:], process=False, resolver=resolver)
     except Exception as exc:  # trimesh raises many kinds; each means "could not parse"
         reason = str(exc).strip()
         if isinstance(exc, KeyError) or not reason:
             reason = f"{type(exc).__name__} {reason}".strip()
         raise InputError(f"could not read mesh from {path}: {reason}") from None
+    for name in dict.fromkeys(resolver.missing):
+        warnings.warn(f"{path} refers to {name!r}, which is not in {path.parent}; it is drawn without that file",
+                      MissingAssetWarning, stacklevel=3)
 
     pieces = []
     for node in loaded.graph.nodes_geometry:
@@ -100,9 +130,67 @@ def _read_pieces(path: Path, label: str) -> list:
     return pieces
 
 
+@functools.cache
+def _asset_resolver_class():
+    """Built on first use: trimesh is imported only when a file is read."""
+    from trimesh.resolvers import FilePathResolver
+
+    class AssetResolver(FilePathResolver):
+        """trimesh's resolver for the files a mesh file names, reading `.\\tex.png` as `./tex.png` and
+        remembering the names it could not find (trimesh drops them silently)."""
+
+        def __init__(self, source):
+            super().__init__(source)
+            self.missing: list = []
+
+        def get(self, name):
+            try:
+                return super().get(name.replace("\\", "/"))
+            except (FileNotFoundError, ValueError):  # ValueError: a path leading out of the file's folder
+                self.missing.append(name)
+                raise
+
+    return AssetResolver
+
+
+def _asset_resolver(path):
+    return _asset_resolver_class()(str(path))
+
+
+def _check_gltf_compression(path: Path):
+    """An InputError when the glTF file requires a mesh-compression extension trimesh cannot decode."""
+    try:
+        data = path.read_bytes()
+        if data[:4] == b"glTF":  # binary glTF: 12-byte header, then the JSON chunk (length, type, bytes)
+            length, kind = struct.unpack_from("<I4s", data, 12)
+            document = json.loads(data[20:20 + length]) if kind == b"JSON" else {}
+        else:
+            document = json.loads(data)
+    except (OSError, ValueError, struct.error):
+        return  # not readable as glTF: trimesh reports what is wrong
+    required = document.get("extensionsRequired", []) if isinstance(document, dict) else []
+    for extension in required:
+        if extension == "KHR_draco_mesh_compression" and importlib.util.find_spec("DracoPy") is not None:
+            continue  # trimesh decodes Draco itself when DracoPy is installed
+        if extension in COMPRESSION_EXTENSIONS:
+            hint = "install DracoPy (pip install DracoPy) or " if extension == "KHR_draco_mesh_compression" else ""
+            raise InputError(
+                f"{path} stores its meshes with {COMPRESSION_EXTENSIONS[extension]} compression ({extension}), which chiaroscuro "
+                f"cannot decode here; {hint}export it again without mesh compression")
+
+
+def _linear_colors(colors, path: Path):
+    """Vertex colours as linear floats: glTF's COLOR_0 is linear already, other formats store sRGB bytes."""
+    if path.suffix.lower() in (".glb", ".gltf"):
+        return np.asarray(colors, dtype=np.float64)[:, :3] / 255.0
+    from .material import srgb_to_linear
+
+    return srgb_to_linear(np.asarray(colors, dtype=np.float64)[:, :3] / 255.0)
+
+
 def _material_of(geometry):
-    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture, OBJ/MTL Kd / map_Kd,
-    or per-face / per-vertex colours (their mean)."""
+    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture, OBJ/MTL Kd / map_Kd;
+    white under per-face / per-vertex colours (which the mesh keeps and multiply the diffuse colour)."""
     from .material import Material
 
     visual = getattr(geometry, "visual", None)
@@ -126,15 +214,16 @@ def _material_of(geometry):
         if gloss is not None and np.isfinite(gloss) and gloss > 0:
             shininess = float(gloss)
     elif visual is not None and getattr(visual, "kind", None) in ("face", "vertex"):
-        c = np.asarray(visual.main_color, dtype=np.float64)[:3] / 255.0
-        diffuse = tuple(c)
+        diffuse = (1.0, 1.0, 1.0)
     return Material(diffuse=diffuse, texture=texture, specular=specular, shininess=shininess)
 
 
-def load_scene(path, crease_angle: float = 40.0):
-    """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform and
-    material (glTF base colour and texture, OBJ/MTL diffuse colour and map), two default lights and a
-    camera framing the whole (``scene.camera``)."""
+def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True):
+    """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform,
+    vertex colours and material (glTF base colour and texture, OBJ/MTL diffuse colour and map), a camera
+    framing the whole (``scene.camera``) and, unless ``lights=False``, two default lights in
+    ``scene.lights`` (framing.add_default_lights: a directional key light of intensity 0.9 and a point
+    light of 0.4; ``scene.lights.clear()`` removes them before adding your own)."""
     from .framing import add_default_lights, framing_camera
     from .scene import Scene
 
@@ -143,19 +232,23 @@ def load_scene(path, crease_angle: float = 40.0):
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
     for i, (transform, geometry) in enumerate(pieces):
         name = getattr(geometry, "metadata", {}).get("name") or f"{path.stem}{i}"
-        v = np.asarray(geometry.vertices, dtype=np.float64)
+        v, faces, colors = colored_geometry(geometry)
+        v = np.asarray(v, dtype=np.float64)
         if not np.isfinite(v).all():
             bad = int((~np.isfinite(v).all(axis=1)).sum())
             raise InputError(f"mesh {name!r} has {bad} vertices that are NaN or infinite (in {path})")
+        colors = None if colors is None else _linear_colors(colors, path)
         try:
-            mesh = Mesh(v, np.asarray(geometry.faces, dtype=np.int64), uvs=_uv_of(geometry), crease_angle=crease_angle, name=name)
+            mesh = Mesh(v, np.asarray(faces, dtype=np.int64), uvs=_uv_of(geometry), colors=colors, crease_angle=crease_angle,
+                        name=name)
         except InputError as exc:
             raise InputError(f"{exc} (in {path})") from None
         material = _material_of(geometry)
         if not mesh.is_closed:
             material = _two_sided(material)  # open surfaces are seen from both sides
         scene.add(mesh, material=material, transform=transform, name=name)
-    add_default_lights(scene)
+    if lights:
+        add_default_lights(scene)
     scene.camera = framing_camera(scene)
     return scene
 
