@@ -50,3 +50,21 @@ def test_tone_mapping_keeps_highlights_below_white():
 def test_bad_exposure_or_tone_mapping(changes, message):
     with pytest.raises(cs.InputError, match=message):
         cs.Recipe(**changes)
+
+
+def test_cli_exposure_and_tone_mapping(tmp_path, capsys):
+    from PIL import Image
+
+    from chiaroscuro.cli import main
+
+    plain, mapped = tmp_path / "plain.png", tmp_path / "mapped.png"
+    assert main(["render", "spheres", "--size", "32x24", "-o", str(plain)]) == 0
+    assert main(["render", "spheres", "--size", "32x24", "--exposure", "4", "--tone-mapping", "reinhard", "-o", str(mapped)]) == 0
+    a, b = (np.asarray(Image.open(p).convert("RGB"), float) for p in (plain, mapped))
+    assert not np.array_equal(a, b)
+    capsys.readouterr()
+    bad = tmp_path / "bad.png"
+    for flags, message in ((["--exposure", "0"], "exposure must be a positive number"), (["--tone-mapping", "filmic"], "filmic")):
+        assert main(["render", "spheres", "--size", "8x8", *flags, "-o", str(bad)]) == 2
+        err = capsys.readouterr().err
+        assert message in err and "Traceback" not in err and not bad.exists()

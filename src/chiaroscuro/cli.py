@@ -73,6 +73,18 @@ def _save_atomically(image, out: Path):
         raise
 
 
+# -- exposure and tone mapping of the 8-bit image (render, view) ------------------------------------
+def _add_exposure_flags(parser):
+    from .render.recipe import TONE_MAPPINGS
+
+    parser.add_argument("--exposure", type=float, default=1.0, help="multiply the linear colour before tone mapping (default 1)")
+    parser.add_argument("--tone-mapping", default="none", choices=TONE_MAPPINGS, help="how colour above 1 becomes 8-bit (default none: clip)")
+
+
+def _with_exposure(recipe, args):
+    return recipe.with_(exposure=args.exposure, tone_mapping=args.tone_mapping)
+
+
 def cmd_render(args) -> int:
     from .render import Renderer, recipe_from_techniques
     from .scene import Camera
@@ -81,7 +93,7 @@ def cmd_render(args) -> int:
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise InputError(f"output file must end in one of {', '.join(IMAGE_SUFFIXES)}, got {out.name!r}")
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    recipe = _with_exposure(recipe_from_techniques(args.technique or ["blinn-phong"]), args)
     scene = scene_for(args.scene)
     camera = scene.camera
     if args.eye or args.target:
@@ -105,7 +117,7 @@ def cmd_view(args) -> int:
     from .viewer import Viewer
 
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    recipe = _with_exposure(recipe_from_techniques(args.technique or ["blinn-phong"]), args)
     Viewer(scene_for(args.scene), recipe, size=(width, height), title=f"chiaroscuro — {args.scene}").run()
     return 0
 
@@ -184,11 +196,13 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--eye", help="camera position x,y,z")
     r.add_argument("--target", help="point the camera looks at x,y,z")
     r.add_argument("-o", "--output", default="out.png", help="output image (default out.png)")
+    _add_exposure_flags(r)
     r.set_defaults(func=cmd_render)
     v = sub.add_parser("view", help="open a window: orbit (left drag), pan (right drag), zoom (wheel)")
     v.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene or a mesh file")
     v.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE", help="as for render (repeatable)")
     v.add_argument("--size", default="960x640", help="window size WIDTHxHEIGHT")
+    _add_exposure_flags(v)
     v.set_defaults(func=cmd_view)
     i = sub.add_parser("info", help="the WebGPU adapter, backend, features and limits")
     i.add_argument("--json", action="store_true", help="print as JSON")
