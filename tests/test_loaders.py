@@ -146,3 +146,23 @@ def test_load_scene_default_lights_can_be_left_out_or_cleared(tmp_path):
     scene.add_light(cs.PointLight(position=(2, 3, 4)))
     frame = cs.Renderer(32, 32).render(scene, scene.camera)
     assert len(scene.lights) == 1 and frame.image_array().shape == (32, 32, 4)
+
+
+def test_gltf_vertex_colours_multiply_the_base_colour(tmp_path):
+    """glTF: COLOR_0 beside a material's baseColorFactor; the colour is their product (glTF 2.0 §3.9.2)."""
+    plain = tmp_path / "plain.glb"
+    vertex_coloured_triangle_pair().export(plain)
+    data = plain.read_bytes()
+    length = struct.unpack_from("<I", data, 12)[0]
+    doc, binary = json.loads(data[20:20 + length]), data[20 + length:]
+    doc["materials"] = [{"pbrMetallicRoughness": {"baseColorFactor": [1.0, 0.5, 0.25, 1.0]}}]
+    doc["meshes"][0]["primitives"][0]["material"] = 0
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    path = tmp_path / "material.glb"
+    path.write_bytes(struct.pack("<4sII", b"glTF", 2, 20 + len(text) + len(binary)) + struct.pack("<I4s", len(text), b"JSON")
+                     + text + binary)
+    (obj,) = cs.load_scene(path, lights=False).objects
+    assert obj.mesh.has_colors and np.allclose(obj.material.diffuse, (1.0, 0.5, 0.25), atol=1 / 255)  # trimesh keeps bytes
+    colour = head_on_unlit(cs.load_scene(path, lights=False))
+    assert colour[15, 15, 1] > 0.4 and colour[15, 15, 0] < 0.1  # the green corner × (1, 0.5, 0.25)

@@ -920,14 +920,20 @@ class Mesh:
 
 
 def colored_geometry(tm) -> tuple:
-    """(vertices, faces, colours or None) of a trimesh: its per-vertex colours (uint8 sRGB), or for
-    per-face colours a corner per face so each face keeps its own colour (Mesh welds the positions again
-    for topology).  Texture visuals and untouched default colours give None."""
+    """(vertices, faces, colours or None) of a trimesh: its per-vertex colours (uint8), also those a
+    material's visual carries (glTF COLOR_0 beside a base colour), or for per-face colours a corner per
+    face so each face keeps its own colour (Mesh welds the positions again for topology).  Untouched
+    default colours give None."""
     visual = getattr(tm, "visual", None)
     kind = getattr(visual, "kind", None)
     vertices, faces = np.asarray(tm.vertices), np.asarray(tm.faces)
     if kind == "vertex":
         return vertices, faces, np.asarray(visual.vertex_colors, dtype=np.uint8)
+    if kind == "texture":
+        colors = getattr(visual, "vertex_attributes", {}).get("color")
+        if colors is not None and len(colors) == len(vertices) and np.asarray(colors).ndim == 2:
+            return vertices, faces, np.asarray(colors, dtype=np.uint8)
+        return vertices, faces, None
     if kind == "face":
         corners = faces.reshape(-1)
         colors = np.repeat(np.asarray(visual.face_colors, dtype=np.uint8), 3, axis=0)
