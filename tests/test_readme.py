@@ -23,6 +23,8 @@ def test_the_readme_has_python_blocks():
 @pytest.mark.parametrize("index", range(len(BLOCKS)))
 def test_readme_python_block_runs(index, tmp_path, monkeypatch):
     code = BLOCKS[index]
+    if "cs.Scene(" in code:  # a snippet that builds a scene also shows it: a light, a camera, a render
+        assert all(part in code for part in ("add_light(", "Camera.", ".render(")), "the snippet builds a scene it never renders"
     monkeypatch.chdir(tmp_path)
     drawn = []
     if "Viewer(" in code:
