@@ -15,26 +15,28 @@ struct OccludedVertexOut {
     @location(0) world: vec3<f32>,
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
-    @location(3) accessibility: vec2<f32>,  // (front, back)
+    @location(3) color: vec3<f32>,
+    @location(4) accessibility: vec2<f32>,  // (front, back)
 };
 
 @vertex
-fn vs_main(v: VertexIn, @builtin(vertex_index) vertex: u32) -> OccludedVertexOut {
+fn vs_main(v: VertexIn) -> OccludedVertexOut {
     let f = forward_vertex(v);
     var out: OccludedVertexOut;
     out.clip = f.clip;
     out.world = f.world;
     out.normal = f.normal;
     out.uv = f.uv;
+    out.color = f.color;
     // Indexed draws with base vertex 0: vertex_index is the render vertex's own index.
-    let record = 2u * (first_record[object.ids.x] + vertex);
+    let record = 2u * (first_record[object.ids.x] + v.index);
     out.accessibility = vec2<f32>(occlusion[record].x, occlusion[record + 1u].x);
     return out;
 }
 
 @fragment
 fn fs_occluded(in: OccludedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv), front);
+    let s = surface(VertexOut(in.clip, in.world, in.normal, in.uv, in.color), front);
     // The side the shading normal is turned to (toward_viewer) is the side whose accessibility counts.
     let accessibility = select(in.accessibility.y, in.accessibility.x, front);
     let ambient = accessibility * object.ambient.rgb * frame.ambient.rgb;
