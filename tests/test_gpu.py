@@ -98,8 +98,11 @@ def test_stencil_and_raw_depth_readback_of_cleared_target():
     assert stencil.shape == (17, 33) and np.all(stencil == 201)
     depth = rb.depth(tex, "raw")
     assert np.allclose(depth, 0.25)
-    # Linearised: z = 0.25 with near 1, far 10 -> d = n f / (f - z (f - n)).
-    assert np.allclose(rb.depth(tex, "perspective", 1.0, 10.0), 10 / (10 - 0.25 * 9), rtol=1e-6)
+    # Linearised (reversed-Z, z = n (f - d) / ((f - n) d)): z = 0.25 with near 1, far 10 -> d = n f / (n + z (f - n)),
+    # and the other modes: d = n / z (infinite far), d = f - z (f - n) (orthographic).
+    assert np.allclose(rb.depth(tex, "perspective", 1.0, 10.0), 10 / (1 + 0.25 * 9), rtol=1e-6)
+    assert np.allclose(rb.depth(tex, "infinite", 1.0, float("inf")), 1 / 0.25, rtol=1e-6)
+    assert np.allclose(rb.depth(tex, "orthographic", 1.0, 10.0), 10 - 0.25 * 9, rtol=1e-6)
 
 
 def test_frame_timings_and_stencil_aov():

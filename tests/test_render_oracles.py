@@ -328,17 +328,18 @@ def test_image_is_srgb_encoding_of_clamped_color(renderer):
 
 
 def test_infinite_far_plane_keeps_far_geometry(renderer):
-    # P-infinity in WebGPU form: z_ndc = 1 − near/d, so directions (w = 0) land exactly on z_ndc = 1
-    # and every finite point in front is drawn, however far.  depth32float resolves 1 − z to
-    # 2^-24, i.e. d to ~6e-8·d/near relative: near = 10 with geometry at 1e5 gives ~6e-4 per ulp,
-    # hence the 1e-3 tolerance (the lecture's example distances; with near 0.1 this would be ~6 %).
+    # P-infinity in reversed-Z WebGPU form: z_ndc = near/d, so directions (w = 0) land exactly on
+    # z_ndc = 0 (the far end) and every finite point in front is drawn, however far.  depth32float
+    # resolves near/d to 2^-24 relative (the old 1 − near/d form: ~6e-8·d/near, 6e-4 at d/near = 1e4),
+    # so the tolerance is 2e-5 relative for the (flat, exact) wall whatever d/near (float32 vertex and
+    # interpolation round-off); the sphere adds its facets' departure from the analytic sphere (< 1e-4).
     near = 10.0
     eye, target = (0.0, 0.0, 0.0), (0.0, 0.0, -1.0)
     cam = cs.Camera.look_at(eye, target, UP, fov_y=40.0, near=near, far=None)
     proj = cam.projection(W, H)
     for direction in ([0.0, 0.0, -1.0, 0.0], [0.3, -0.2, -1.0, 0.0]):
         clip = proj @ np.array(direction)
-        assert clip[3] > 0 and abs(clip[2] / clip[3] - 1.0) < 1e-12
+        assert clip[3] > 0 and clip[2] == 0.0
     clip = proj @ np.array([0.0, 0.0, -1e5, 1.0])
     assert 0.0 < clip[2] / clip[3] < 1.0
 
@@ -357,15 +358,15 @@ def test_infinite_far_plane_keeps_far_geometry(renderer):
     depth = rc.view_depth(o, d, t, fwd, eye)
     outside = ~rc.silhouette_band(ids)
     assert np.array_equal(np.isfinite(gpu[outside]), np.isfinite(depth[outside]))
-    for k, name in ((0, "wall at 1e5"), (1, "sphere at 1e3")):
+    for k, name, tolerance in ((0, "wall at 1e5", 2e-5), (1, "sphere at 1e3", 1e-4)):
         sel = outside & (ids == k)
         rel = np.abs(gpu[sel] - depth[sel]) / depth[sel]
         print(f"\n[infinite far, near={near}] {name}: {int(sel.sum())} px, depth {depth[sel].min():.4g}..{depth[sel].max():.4g}, "
               f"rel err max={rel.max():.2e} p99={np.quantile(rel, 0.99):.2e}")
         assert sel.sum() > 300
         assert np.all(np.isfinite(gpu[sel]))
-        # Tolerance: relative depth error < 1e-3 at every covered pixel outside the silhouette band.
-        assert rel.max() < 1e-3
+        # Tolerance: relative depth error below `tolerance` at every covered pixel outside the silhouette band.
+        assert rel.max() < tolerance
     assert np.any(~np.isfinite(depth) & outside)  # background around the wall stays inf
     # The same wall with a finite far plane (1e4) is clipped away entirely.
     clipped = renderer.render(scene, cam.with_far(1e4)).depth

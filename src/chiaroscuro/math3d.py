@@ -7,6 +7,10 @@ Conventions (DESIGN.md):
 - World: right-handed, y up. View space: the camera sits at the origin and
   looks down **-z**, x right, y up.
 - Clip space is WebGPU's: x, y in [-1, 1] (y up), **z in [0, 1]**.
+  ``perspective``/``frustum``/``orthographic`` put the near plane at 0 (the
+  lecture's convention, kept for its formulas); the renderer draws with
+  ``reverse_depth`` of them — reversed-Z, near at 1, far and infinity at 0 —
+  read back by ``linearize_reversed_depth``.
 - The lecture (``seed/advanced-gpu-techniques.txt``) writes row vectors
   (``v · M``); where a function here implements one of its matrices the
   docstring says so, and the column-vector matrix is the transpose.
@@ -34,6 +38,9 @@ __all__ = [
     "lecture_infinite_projection",
     "linearize_depth",
     "linearize_depth_orthographic",
+    "reverse_depth",
+    "linearize_reversed_depth",
+    "clip_depth_sides",
     "planar_shadow_matrix",
     "normal_matrix",
     "transform_points",
@@ -337,6 +344,46 @@ def linearize_depth_orthographic(z_ndc, near, far):
     z = np.asarray(z_ndc, dtype=np.float64)
     # Same cleared-depth rule as linearize_depth, so Frame.depth is inf where nothing was drawn.
     return np.where(z == 1.0, np.inf, near + z * (far - near))
+
+
+def reverse_depth(projection):
+    """Reversed-Z form of a WebGPU projection: clip z' = w − z, so z_ndc' = 1 − z_ndc (near -> 1, far -> 0).
+
+    Float depth has a roughly constant *relative* precision, largest near 0; putting the far
+    plane (and infinity, where P-infinity sends w = 0 exactly) at 0 spends it on distant
+    surfaces, so depth resolution in distance no longer grows with distance / near.  For
+    P-infinity the z row becomes (0, 0, -epsilon, near (1 - epsilon)): z_ndc' = epsilon +
+    (1 - epsilon) near / d, exact for every d.  Rows x, y and w are unchanged (same pixels).
+    """
+    projection = _matrix("projection", projection)
+    out = projection.copy()
+    out[2] = projection[3] - projection[2]
+    return out
+
+
+def linearize_reversed_depth(z_ndc, near, far, orthographic=False):
+    """View-axis distance from reversed-Z depth (``reverse_depth`` of perspective/orthographic, epsilon=0);
+    far=None/inf allowed for perspective; z_ndc == 0 (the cleared depth) gives inf."""
+    z = np.asarray(z_ndc, dtype=np.float64)
+    if orthographic:
+        near, far = _number("near", near), _number("far", far)
+        if not (far > near) or math.isinf(far) or math.isinf(near):
+            raise InputError(f"orthographic depth needs finite near < far, got near={near}, far={far}.")
+        distance = far - z * (far - near)
+    else:
+        near, far = _check_near_far(near, far)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # Inverse of z = n (f - d) / ((f - n) d), and of z = n / d for f = inf.
+            distance = near / z if math.isinf(far) else far * near / (near + z * (far - near))
+    # 0.0 is the cleared depth: nothing was drawn there (Frame.depth is inf).
+    return np.where(z == 0.0, np.inf, distance)
+
+
+def clip_depth_sides(clip):
+    """For reversed-Z clip points (..., 4): (nearer than the near plane or behind the eye, beyond the far plane)."""
+    clip = np.asarray(clip, dtype=np.float64)
+    z, w = clip[..., 2], clip[..., 3]
+    return z > w, z < 0.0
 
 
 # ---------------------------------------------------------------------------

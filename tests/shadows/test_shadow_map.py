@@ -149,9 +149,10 @@ def test_pcf_equals_a_cpu_filter_of_the_gpus_own_map(renderer, pcf):
     size = 256
     frame = renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=size, shadow_pcf=pcf))
     stored = frame.aov("shadow_map0").astype(np.float64)
-    assert stored.shape == (size, size) and 0 < stored.min() < 1 and stored.max() == 1
+    # Reversed-Z depth (gpu/state.py), light maps and camera alike: 1 at the near plane, 0 far / cleared.
+    assert stored.shape == (size, size) and 0 < stored.max() < 1 and stored.min() == 0
     z = frame.depth_ndc.astype(np.float64)
-    drawn = z < 1
+    drawn = z > 0
     ys, xs = np.nonzero(drawn)
     ndc = np.stack([(xs + 0.5) / W * 2 - 1, 1 - (ys + 0.5) / H * 2, z[drawn], np.ones(len(xs))], axis=1)
     world = ndc @ np.linalg.inv(scene.camera.view_projection(W, H)).T
@@ -169,7 +170,7 @@ def test_pcf_equals_a_cpu_filter_of_the_gpus_own_map(renderer, pcf):
             fx, fy = tx - x0, ty - y0
             for dx, dy, weight in ((0, 0, (1 - fx) * (1 - fy)), (1, 0, fx * (1 - fy)), (0, 1, (1 - fx) * fy), (1, 1, fx * fy)):
                 texel = stored[np.clip(y0 + dy, 0, size - 1), np.clip(x0 + dx, 0, size - 1)]
-                expected += weight * (ref <= texel)
+                expected += weight * (ref >= texel)  # lit: the reference at or in front of the stored depth
                 close |= np.abs(ref - texel) < 1e-5
     expected /= pcf * pcf
     gpu = frame.aov("visibility", light=0)[drawn]
@@ -191,15 +192,16 @@ def test_debug_view_is_the_depth_seen_from_the_light(renderer):
     frame = renderer.render(scene, scene.camera, cs.Recipe(shadows="map", shadow_map_size=size, shadow_bias=0, shadow_slope_bias=0))
     stored = frame.aov("shadow_map0").astype(np.float64)
     cube = frame.aov("shadow_map1")
-    assert cube.shape == (6, size, size) and cube[3].min() < 1  # the −y face sees the ground
+    assert cube.shape == (6, size, size) and cube[3].max() > 0  # the −y face sees the ground (reversed-Z: 0 = nothing)
     proj = shadow_map.light_projection(scene, scene.lights[0], size)
     inv = np.linalg.inv(proj.lookup)
     c = (np.arange(size) + 0.5) / size
     x, y = np.meshgrid(c * 2 - 1, 1 - c * 2)
-    ends = [np.stack([x, y, np.full_like(x, z), np.ones_like(x)], -1) @ inv.T for z in (0.0, 1.0)]
+    # Reversed-Z: the near plane at depth 1, the far plane at 0.
+    ends = [np.stack([x, y, np.full_like(x, z), np.ones_like(x)], -1) @ inv.T for z in (1.0, 0.0)]
     start, end = (e[..., :3] / e[..., 3:] for e in ends)
     hit = rc.cast_meshes([(o.mesh.to_trimesh(), o.transform) for o in scene.objects], start, end - start, require_embree=True)
-    depth = np.where(np.isfinite(hit["t"]), hit["t"], 1.0)  # orthographic: depth is linear along the ray
+    depth = np.where(np.isfinite(hit["t"]), 1.0 - hit["t"], 0.0)  # orthographic: depth is linear along the ray
     keep = ~boundary_band(hit["object"], 1)
     err = np.abs(stored - depth)[keep]
     print(f"shadow map 0 vs ray cast: {keep.sum()} texels, max |Δ| = {err.max():.2e}, {(err > 1e-4).sum()} beyond 1e-4")

@@ -3,7 +3,7 @@
 Each pass declares its GPU state as one frozen `PassState`, written the way
 the lecture draws it, e.g. the z-fail volume pass is::
 
-    PassState(depth=Depth("less", write=False),
+    PassState(depth=Depth("nearer", write=False),
               stencil=Stencil(front=StencilFace(depth_fail="decrement-wrap"),
                               back=StencilFace(depth_fail="increment-wrap")),
               color_mask=ColorMask.NONE, cull=Cull.NONE)
@@ -12,6 +12,17 @@ A PassState is hashable, so it is part of the pipeline cache key, and it
 turns itself into the wgpu descriptor pieces (`primitive`, `depth_stencil`,
 colour `targets`).  Passes never flip global state: every pipeline carries
 its whole state.
+
+Depth is reversed-Z (the one convention of the whole renderer, camera and
+light maps alike): the projections (`math3d.reverse_depth`) put the near
+plane at depth NEAR_DEPTH = 1 and the far plane, or infinity, at
+FAR_DEPTH = 0, depth buffers are cleared to CLEAR_DEPTH = FAR_DEPTH, and a
+float depth buffer then keeps about the same *relative* precision at every
+distance, whatever the near plane.  Passes name depth tests by what they
+mean ("nearer", "farther-or-equal", ...); `depth_compare` is the one table
+turning those into wgpu compares, and wgpu's own names are refused, so no
+pass can keep a test written for the other convention.  WGSL code reads the
+same constants from render/shaders/depth_convention.wgsl.
 """
 
 from __future__ import annotations
@@ -20,6 +31,8 @@ from dataclasses import dataclass, field
 from enum import Enum
 
 import wgpu
+
+from ..errors import ChiaroscuroError
 
 
 class Cull(str, Enum):
@@ -34,15 +47,49 @@ class ColorMask(int, Enum):
     ALL = 0xF
 
 
+#: Depth of the near plane and of the far plane (or infinity) under reversed-Z.
+NEAR_DEPTH = 1.0
+FAR_DEPTH = 0.0
+#: Every depth buffer starts out "nothing drawn": as far as it gets.
+CLEAR_DEPTH = FAR_DEPTH
+
+#: Depth tests by meaning ("the fragment is nearer than what is stored") -> wgpu compares under reversed-Z.
+DEPTH_COMPARES = {
+    "nearer": "greater",
+    "nearer-or-equal": "greater-equal",
+    "farther": "less",
+    "farther-or-equal": "less-equal",
+    "equal": "equal",
+    "not-equal": "not-equal",
+    "always": "always",
+    "never": "never",
+}
+#: wgpu's depth bias adds to the stored depth; under reversed-Z "away from the viewer" is negative.
+_AWAY = -1.0 if FAR_DEPTH < NEAR_DEPTH else 1.0
+
+
+def depth_compare(meaning: str) -> str:
+    """The wgpu compare function for a depth test named by meaning (also for comparison samplers)."""
+    try:
+        return DEPTH_COMPARES[meaning]
+    except KeyError:
+        raise ChiaroscuroError(f"depth test {meaning!r} is not one of {', '.join(DEPTH_COMPARES)}; name depth "
+                               "tests by meaning (\"nearer\", \"farther-or-equal\", ...), gpu/state.py maps them") from None
+
+
 @dataclass(frozen=True)
 class Depth:
-    """Depth test and write; bias in the units of the depth format (slope-scaled too)."""
+    """Depth test (by meaning, see DEPTH_COMPARES) and write; `bias` pushes the stored depth away from the
+    viewer in units of the depth format, `bias_slope_scale` per unit of depth slope, clamped by `bias_clamp`."""
 
-    compare: str = "less"
+    compare: str = "nearer"
     write: bool = True
     bias: int = 0
     bias_slope_scale: float = 0.0
     bias_clamp: float = 0.0
+
+    def __post_init__(self):
+        depth_compare(self.compare)  # a wgpu name ("less") or a typo fails here, when the state is declared
 
 
 @dataclass(frozen=True)
@@ -118,10 +165,10 @@ class PassState:
         desc = {
             "format": depth_format,
             "depth_write_enabled": d.write,
-            "depth_compare": d.compare,
-            "depth_bias": d.bias,
-            "depth_bias_slope_scale": d.bias_slope_scale,
-            "depth_bias_clamp": d.bias_clamp,
+            "depth_compare": depth_compare(d.compare),
+            "depth_bias": int(_AWAY * d.bias),
+            "depth_bias_slope_scale": _AWAY * d.bias_slope_scale,
+            "depth_bias_clamp": _AWAY * d.bias_clamp,
         }
         if self.stencil is not None and "stencil" in depth_format:
             desc.update(
@@ -145,8 +192,8 @@ class PassState:
 # The states shared by many passes, each with the reason it looks the way it does.
 
 #: Ordinary opaque geometry: nearest surface wins, back faces of closed meshes skipped.
-OPAQUE = PassState(depth=Depth("less", write=True), cull=Cull.BACK)
+OPAQUE = PassState(depth=Depth("nearer", write=True), cull=Cull.BACK)
 #: Opaque geometry of meshes that may be open or single-sided (ground planes seen from below).
-OPAQUE_TWO_SIDED = PassState(depth=Depth("less", write=True), cull=Cull.NONE)
+OPAQUE_TWO_SIDED = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE)
 #: Full-screen passes: no depth test, every pixel written once.
 FULLSCREEN = PassState(depth=None, cull=Cull.NONE)

@@ -23,6 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable, NamedTuple
 
+from ..gpu.state import CLEAR_DEPTH
+
 LIGHT_SPACE, DEPTH, VISIBILITY, SHADE, OVERLAY, POST = 10, 20, 30, 50, 60, 80
 
 #: The visibility masks: one layer per light, 1 = fully lit.  r32float so the
@@ -116,7 +118,7 @@ class FrameContext:
         depth_op = self._load("depth")
         stencil_op = "clear" if (clear_stencil or depth_op == "clear") else "load"
         return {"view": self.targets.depth_view,
-                "depth_load_op": depth_op, "depth_store_op": "store", "depth_clear_value": 1.0,
+                "depth_load_op": depth_op, "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH,
                 "stencil_load_op": stencil_op, "stencil_store_op": "store", "stencil_clear_value": 0}
 
     def begin_render_pass(self, name: str, color: bool = True, depth: bool = True, clear_stencil: bool = False,

@@ -76,7 +76,8 @@ class Frame:
 
     @property
     def depth_ndc(self) -> np.ndarray:
-        """H×W float32 raw depth-buffer values (WebGPU z in [0, 1])."""
+        """H×W float32 raw depth-buffer values (reversed-Z: 1 at the near plane, 0 at far/infinity and where
+        nothing was drawn; gpu/state.py)."""
         if "depth_ndc" not in self._cache:
             self._cache["depth_ndc"] = self._renderer._readback.depth(self._live_targets().depth, "raw")
         return self._cache["depth_ndc"]

@@ -32,8 +32,11 @@ class Recipe:
     #: Shadow-map resolution (texels per side) and percentage-closer filter kernel (k×k, 1 = one compare).
     shadow_map_size: int = 2048
     shadow_pcf: int = 3
-    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope).
-    shadow_bias: float = 2.0
+    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope), away from
+    #: the light.  Maps are reversed-Z float depth, where a unit is 2^-23 of the depth itself: 16 units keep
+    #: lit surfaces ~2e-6 of their distance in front of the map, at any distance (float32 round-off of the
+    #: looked-up point is ~1e-7 of the scene's size).
+    shadow_bias: float = 16.0
     shadow_slope_bias: float = 2.0
     #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light), "gpu" (the lecture's
     #: four-vertices-per-edge vertex-shader trick) or "compute" (a compute pass building the index list).

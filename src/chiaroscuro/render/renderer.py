@@ -21,7 +21,7 @@ from ..gpu.pipelines import bind_group_layout, render_pipeline
 from ..gpu.readback import Readback
 from dataclasses import replace
 
-from ..gpu.state import FULLSCREEN, OPAQUE, OPAQUE_TWO_SIDED, ColorMask, Depth, PassState
+from ..gpu.state import CLEAR_DEPTH, FULLSCREEN, OPAQUE, OPAQUE_TWO_SIDED, ColorMask, Depth, PassState
 from ..gpu.targets import LDR_FORMAT, TU, check_size, color_texture, depth_stencil_texture
 from ..gpu.timing import PassTimer
 from ..scene.camera import Camera
@@ -296,7 +296,7 @@ class Renderer:
                 {"view": colors[2].create_view(), "load_op": "clear", "store_op": "store", "clear_value": (-1, 0, 0, 0)},
             ],
             depth_stencil_attachment={
-                "view": depth.create_view(), "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0,
+                "view": depth.create_view(), "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH,
                 "stencil_load_op": "clear", "stencil_store_op": "store", "stencil_clear_value": 0,
             },
         )

@@ -68,7 +68,8 @@ class Camera:
         return replace(self, far=far)
 
     def projection(self, width: int, height: int) -> np.ndarray:
-        """4×4 view -> clip (WebGPU, z in [0, 1]) for a width×height target, jitter included."""
+        """4×4 view -> clip (WebGPU, reversed-Z: near -> 1, far or infinity -> 0) for a width×height target,
+        jitter included."""
         aspect = width / height
         if self.orthographic:
             h = self.ortho_height / 2.0
@@ -77,6 +78,8 @@ class Camera:
         else:
             far = None if self.infinite else self.far
             proj = math3d.perspective(self.fov_y, aspect, self.near, far, epsilon=self.far_epsilon)
+        # The renderer's one depth convention (gpu/state.py): reversed-Z, precision independent of near.
+        proj = math3d.reverse_depth(proj)
         if self.jitter != (0.0, 0.0):
             proj = math3d.jitter_projection(proj, self.jitter[0], self.jitter[1], width, height)
         return proj
@@ -101,7 +104,8 @@ class Camera:
         xs = (np.arange(width) + 0.5) / width * 2 - 1
         ys = 1 - (np.arange(height) + 0.5) / height * 2
         x, y = np.meshgrid(xs, ys)
-        near = np.stack([x, y, np.zeros_like(x), np.ones_like(x)], -1) @ inv.T
+        # Reversed-Z: depth 1 is the near plane (0 would be infinity for an infinite far plane).
+        near = np.stack([x, y, np.ones_like(x), np.ones_like(x)], -1) @ inv.T
         farp = np.stack([x, y, np.full_like(x, 0.5), np.ones_like(x)], -1) @ inv.T
         near = near[..., :3] / near[..., 3:]
         farp = farp[..., :3] / farp[..., 3:]

@@ -1,6 +1,9 @@
 // Reads depth and stencil aspects into storage buffers (copy_texture_to_buffer
 // ignores the aspect on wgpu-py 0.32, so a compute pass does the copy).
-// Depth is linearised to the eye-space distance along the view axis.
+// Depth is linearised to the eye-space distance along the view axis (reversed-Z, see
+// depth_convention.wgsl: z = n(f − d)/((f − n)d), n/d for an infinite far plane, (f − d)/(f − n)
+// orthographic).
+#include "depth_convention.wgsl"
 
 struct Params {
     width: u32,
@@ -25,14 +28,14 @@ fn read_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     let f = params.far;
     if (params.mode == 3u) {
         d = z;
-    } else if (z >= 1.0) {
+    } else if (is_cleared_depth(z)) {
         d = bitcast<f32>(0x7f800000u);  // +inf: nothing drawn here
     } else if (params.mode == 0u) {
-        d = n * f / (f - z * (f - n));
+        d = n * f / (n + z * (f - n));
     } else if (params.mode == 1u) {
-        d = n / (1.0 - z);
+        d = n / z;
     } else {
-        d = n + z * (f - n);
+        d = f - z * (f - n);
     }
     depth_out[id.y * params.width + id.x] = d;
 }

@@ -10,14 +10,15 @@
 // Subtracted solids are drawn slightly enlarged (front faces towards, back
 // faces away), so faces coplanar with an intersected solid are cut cleanly
 // instead of speckling (OpenSCAD's z-fighting); the classification draws of
-// Goldfeather use code 1 for the same reason.  The bias is relative to eye
-// depth (z' = z ∓ (DEPTH_BIAS·(w − z) + DEPTH_BIAS_NDC·w) in clip space), so it
-// is a fixed fraction of the distance whatever the projection's near plane.
+// Goldfeather use code 1 for the same reason.  The bias is relative to the
+// reversed-Z depth (z' = z·(1 ∓ DEPTH_BIAS) in clip space, z = n/d·(…)): about
+// a fixed fraction DEPTH_BIAS of the distance whatever the distance and the
+// near plane, because float depth near 0 resolves relative, not absolute, steps.
 // Coplanar faces of two primitives with the *same* role (a union's shared
 // plane, A ∩ B sharing a face) are split by a smaller tie-break, 3 ulps ·
-// (rank mod 3) (stage.TIE_NDC), so one primitive wins the whole face on
-// every frame instead of speckling.  The offset (record.emissive.w, NDC
-// units) points away from the eye for Goldfeather objects (nearest wins)
+// (rank mod 3) (stage.TIE_RELATIVE), so one primitive wins the whole face on
+// every frame instead of speckling.  The offset (record.emissive.w, relative
+// like the bias, positive = away) points away from the eye for Goldfeather objects (nearest wins)
 // and towards it for SCS objects (SCS keeps the furthest intersected front
 // face), so the lower record always wins and A ∩ A stays bit-identical to A.
 // Shared with the forward pass: the light loop's overrides LIGHT_COUNT / SHADOWED_LIGHTS and the
@@ -28,7 +29,6 @@
 #include "mesh_io.wgsl"
 
 override DEPTH_BIAS: f32 = 2.0e-5;
-override DEPTH_BIAS_NDC: f32 = 7.2e-7;
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<storage, read> primitives: array<ObjectData>;
@@ -52,8 +52,9 @@ fn vs_csg(v: VertexIn, @builtin(instance_index) draw: u32) -> VertexOut {
     let p = primitives[record];
     let world = p.model * vec4<f32>(v.position, 1.0);
     var clip = frame.view_proj * world;
-    let side = f32((draw >> 1u) & 1u) - f32(draw & 1u);
-    clip.z = clip.z + side * (DEPTH_BIAS * (clip.w - clip.z) + DEPTH_BIAS_NDC * clip.w) + p.emissive.w * clip.w;
+    let side = f32((draw >> 1u) & 1u) - f32(draw & 1u);  // +1 away, −1 towards the eye
+    // Reversed-Z (depth_convention.wgsl): away from the eye is a smaller z, by a fraction of z itself.
+    clip.z = clip.z * (1.0 - (side * DEPTH_BIAS + p.emissive.w));
     var out: VertexOut;
     out.clip = clip;
     out.world = world.xyz / world.w;

@@ -8,12 +8,12 @@ intersected primitive and outside every subtracted one.  Per *candidate*
 solid, back faces of a subtracted one), one render pass on a scratch depth
 layer:
 
-1. draw the candidate faces (depth `less`; a non-convex solid is peeled into
+1. draw the candidate faces (depth `nearer`; a non-convex solid is peeled into
    `convexity` layers: layer l keeps, per pixel, the l-th fragment in drawing
    order — stencil `equal` l, `increment-clamp` on pass and fail — so the
    layers together hold every front face, whatever their depth order);
 2. classify: draw every primitive of the product, both faces, depth test
-   `greater` (faces behind X), no depth write, stencil `increment-wrap` on
+   `farther` (faces behind X), no depth write, stencil `increment-wrap` on
    back faces and `decrement-wrap` on front faces (reversed for subtracted
    solids).  Goldfeather's parity bit is this count modulo 2; counting with
    the sign instead (the winding number, 1 inside a closed solid, 0 outside)
@@ -23,7 +23,7 @@ layer:
    followed by its reset.  Counting faces *behind* X keeps the parity right
    when the camera is inside a primitive (faces in front are near-clipped);
 3. reset depth to far where the count is wrong (stencil `not-equal`, depth
-   `always`, viewport depth collapsed to 1).
+   `always`, viewport depth collapsed to the far plane's).
 
 The layers are then merged by the z-test (stage.encode_depth).  Subtracted
 candidates whose screen boxes do not overlap share one pass (OpenCSG's
@@ -42,31 +42,31 @@ __all__ = ["plan_product", "scratch_jobs", "encode_candidate"]
 
 # -- the Goldfeather pass states (one place) ------------------------------------------
 #: Candidate faces of a convex primitive: the nearest one per pixel.
-CANDIDATE_FRONT = PassState(depth=Depth("less", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
-CANDIDATE_BACK = PassState(depth=Depth("less", write=True), cull=Cull.FRONT, color_mask=ColorMask.NONE)
+CANDIDATE_FRONT = PassState(depth=Depth("nearer", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
+CANDIDATE_BACK = PassState(depth=Depth("nearer", write=True), cull=Cull.FRONT, color_mask=ColorMask.NONE)
 #: Layer l of a non-convex primitive: the l-th fragment in drawing order (stencil counts fragments).
 _LAYER = Stencil.both(StencilFace("equal", "increment-clamp", "keep", "increment-clamp"))
 LAYER_FRONT = PassState(depth=Depth("always", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE, stencil=_LAYER)
 LAYER_BACK = PassState(depth=Depth("always", write=True), cull=Cull.FRONT, color_mask=ColorMask.NONE, stencil=_LAYER)
 #: Classification of an intersected primitive: +1 per back face behind X, −1 per front face behind X.
 COUNT_INTERSECTED = PassState(
-    depth=Depth("greater", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
+    depth=Depth("farther", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
     stencil=Stencil(front=StencilFace("always", "keep", "keep", "decrement-wrap"),
                     back=StencilFace("always", "keep", "keep", "increment-wrap")))
 #: Classification of a subtracted primitive: the opposite signs.
 COUNT_SUBTRACTED = PassState(
-    depth=Depth("greater", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
+    depth=Depth("farther", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
     stencil=Stencil(front=StencilFace("always", "keep", "keep", "increment-wrap"),
                     back=StencilFace("always", "keep", "keep", "decrement-wrap")))
 
 #: The same counts taken in front of X, for primitives cut by a finite far plane (their far faces are
 #: clipped; they do not reach the near plane, so the eye is outside them and the count in front is right).
 COUNT_INTERSECTED_IN_FRONT = PassState(
-    depth=Depth("less", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
+    depth=Depth("nearer", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
     stencil=Stencil(front=StencilFace("always", "keep", "keep", "increment-wrap"),
                     back=StencilFace("always", "keep", "keep", "decrement-wrap")))
 COUNT_SUBTRACTED_IN_FRONT = PassState(
-    depth=Depth("less", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
+    depth=Depth("nearer", write=False), cull=Cull.NONE, color_mask=ColorMask.NONE,
     stencil=Stencil(front=StencilFace("always", "keep", "keep", "decrement-wrap"),
                     back=StencilFace("always", "keep", "keep", "increment-wrap")))
 
@@ -173,4 +173,4 @@ def encode_candidate(writer, product, c: Candidate):
             # Shifted towards the eye (both counts): the same winding either way, coplanar faces resolved alike.
             writer.draw(record, BIAS_TOWARD)
         writer.ref(target % 256)
-        writer.screen(RESET_NOT_EQUAL, depth=1.0)
+        writer.screen(RESET_NOT_EQUAL, depth="far")

@@ -4,15 +4,15 @@
 One render pass per product, on one depth-stencil buffer (TECHNIQUES.md §13):
 
 1. Intersect (linear in n, the 2002 paper).  One intersected solid: its
-   front faces, depth `less`.  Several: depth set to 0 (the near plane) in
-   the product's box, the *furthest* front face kept (`greater`, write), the
+   front faces, depth `nearer`.  Several: depth set to the near plane in
+   the product's box, the *furthest* front face kept (`farther`, write), the
    back faces behind it counted in the stencil (`increment-clamp`), and depth
    reset to far where the count is not n — in chunks of 254 solids, so any
    number of intersected solids fits the 8-bit stencil.
 2. Subtract along a sequence of the subtracted solids that embeds every
    order in which they can meet along a ray.  Each step marks the solids'
-   front faces in front of the surface (`less`, stencil `replace` ref) and
-   pushes the surface to their back faces where marked (`greater`, write,
+   front faces in front of the surface (`nearer`, stencil `replace` ref) and
+   pushes the surface to their back faces where marked (`farther`, write,
    stencil `equal` ref).  Every step has its own reference; at 255 the
    stencil is zeroed and references restart at 1 (OpenCSG does the same).
 3. Clip: where an intersected solid's back face lies in front of the
@@ -39,20 +39,20 @@ __all__ = ["plan_product", "scratch_jobs", "encode_product", "classes", "sweeps_
 
 # -- the SCS pass states (one place, as bgfx's s_renderStates) ----------------------------
 #: One intersected solid: its nearest front face is the product's surface.
-NEAREST_FRONT = PassState(depth=Depth("less", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
-#: Several intersected solids: keep the furthest front face (depth starts at 0, the near plane).
-FURTHEST_FRONT = PassState(depth=Depth("greater", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
+NEAREST_FRONT = PassState(depth=Depth("nearer", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
+#: Several intersected solids: keep the furthest front face (depth starts at the near plane).
+FURTHEST_FRONT = PassState(depth=Depth("farther", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
 #: Count the intersected back faces behind that surface; n of them means "inside all".
-COUNT_BACKS = PassState(depth=Depth("greater", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE,
+COUNT_BACKS = PassState(depth=Depth("farther", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE,
                         stencil=Stencil.both(StencilFace("always", "keep", "keep", "increment-clamp")))
 #: A step's front faces in front of the surface mark the pixel with this step's reference.
-MARK_FRONT = PassState(depth=Depth("less", write=False), cull=Cull.BACK, color_mask=ColorMask.NONE,
+MARK_FRONT = PassState(depth=Depth("nearer", write=False), cull=Cull.BACK, color_mask=ColorMask.NONE,
                        stencil=Stencil.both(StencilFace("always", "keep", "keep", "replace")))
 #: Where marked, the step's back faces behind the surface become the surface; the mark is consumed.
-PUSH_BACK = PassState(depth=Depth("greater", write=True), cull=Cull.FRONT, color_mask=ColorMask.NONE,
+PUSH_BACK = PassState(depth=Depth("farther", write=True), cull=Cull.FRONT, color_mask=ColorMask.NONE,
                       stencil=Stencil.both(StencilFace("equal", "zero", "zero", "zero")))
 #: Clipping: intersected back faces in front of the surface mark it as pushed outside the product.
-MARK_CLIP = PassState(depth=Depth("less", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE,
+MARK_CLIP = PassState(depth=Depth("nearer", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE,
                       stencil=Stencil.both(StencilFace("always", "keep", "keep", "replace")))
 
 #: Stencil references 1..254 per step; 0 is "unmarked".
@@ -296,7 +296,7 @@ def encode_product(writer, product, queries: bool = False):
         writer.use(NEAREST_FRONT)
         writer.draw(ints[0], BIAS_NONE)
     else:
-        writer.screen(SET_DEPTH, depth=0.0)
+        writer.screen(SET_DEPTH, depth="near")
         writer.use(FURTHEST_FRONT)
         for i in ints:
             writer.draw(i, BIAS_NONE)
@@ -306,7 +306,7 @@ def encode_product(writer, product, queries: bool = False):
             for i in chunk:
                 writer.draw(i, BIAS_NONE)
             writer.ref(len(chunk))
-            writer.screen(RESET_NOT_EQUAL, depth=1.0)
+            writer.screen(RESET_NOT_EQUAL, depth="far")
     # 2. subtraction along the sequence
     ref = 0
     for index, step in enumerate(product.detail["sequence"]):
@@ -327,6 +327,6 @@ def encode_product(writer, product, queries: bool = False):
         writer.use(MARK_CLIP)
         for i in ints:
             writer.draw(i, BIAS_NONE)
-        writer.screen(RESET_EQUAL, depth=1.0)
+        writer.screen(RESET_EQUAL, depth="far")
     # The last reset (RESET_NOT_EQUAL / RESET_EQUAL) zeroed the stencil inside the scissor box and nothing
     # outside it was touched: the buffer leaves with a clear stencil, as the stage promises.

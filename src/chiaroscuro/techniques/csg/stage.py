@@ -10,7 +10,7 @@ Stages (render/context.py):
 - "csg" (DEPTH): every product of every CSG object is rendered into a
   scratch depth layer (SCS for convex products, Goldfeather otherwise) and
   the layers are merged into the camera depth by a z-test (`fs_merge`,
-  depth `less`).  One SCS product into a fresh depth buffer is rendered
+  depth `nearer`).  One SCS product into a fresh depth buffer is rendered
   straight into it.  Afterwards the camera depth holds the CSG surfaces, so
   ordinary objects drawn later (depth pre-pass, forward shading) composite
   through the shared depth buffer;
@@ -19,7 +19,7 @@ Stages (render/context.py):
   subtracted ones by their back faces (normals turned to the viewer) — with
   its own material, lights and shadow visibility masks.
 
-Buffers: the camera depth gets the CSG depth (merged by `less`); its
+Buffers: the camera depth gets the CSG depth (merged by `nearer`); its
 stencil is left cleared.  Frame.aov("normal" / "position" / "object_id")
 works through an AOV hook that repeats the depth stage into the AOV depth
 and shades with `fs_aov`; Frame.aov("csg_depth_complexity") counts the
@@ -41,7 +41,7 @@ import wgpu
 
 from ...errors import InputError
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
-from ...gpu.state import ADDITIVE, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
+from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
@@ -63,14 +63,15 @@ COUNT_FORMAT = "r32float"
 MERGE_LAYERS = 8
 #: Bias codes (csg.wgsl): none, towards the eye, away from the eye.
 BIAS_NONE, BIAS_TOWARD, BIAS_AWAY = 0, 1, 2
-#: Tie-break between coplanar faces of same-role primitives: (rank mod 3) × this, in NDC units (3 ulps near
-#: z = 1; two rasterisations of one plane differ by up to 2 ulps).  Stays below csg.wgsl's DEPTH_BIAS_NDC.
-TIE_NDC = 1.8e-7
+#: Tie-break between coplanar faces of same-role primitives: (rank mod 3) × this, relative to the (reversed-Z)
+#: depth like csg.wgsl's DEPTH_BIAS: 3 ulps of float32 at worst (2^-23 relative; two rasterisations of one
+#: plane differ by up to 2 ulps), whatever the distance and the near plane.  Stays far below DEPTH_BIAS.
+TIE_RELATIVE = 3.6e-7
 TIE_LEVELS = 3
 
 # -- pass states of the shared passes ------------------------------------------------
 #: z-test merge of product layers into the target depth: nearest wins (Goldfeather's product merge).
-MERGE = PassState(depth=Depth("less", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+MERGE = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: Shading of intersected solids: only the surface the depth stage left (`equal`), front faces.
 SHADE_FRONT = PassState(depth=Depth("equal", write=False), cull=Cull.BACK)
 #: Shading of subtracted solids: their back faces (the inside of the cut), `equal`.
@@ -170,7 +171,7 @@ class SceneTables:
             algo = obj.algorithm if algorithm == "auto" else algorithm
             prims = obj.normalized.primitives
             rank = np.argsort(np.argsort([p.uid for p in prims]))
-            tie[obj.base:obj.base + len(prims)] = (-1.0 if algo == "scs" else 1.0) * (rank % TIE_LEVELS) * TIE_NDC
+            tie[obj.base:obj.base + len(prims)] = (-1.0 if algo == "scs" else 1.0) * (rank % TIE_LEVELS) * TIE_RELATIVE
         records = np.zeros(max(1, n), uniforms.OBJECT_DTYPE)
         models = np.zeros((max(1, n), 4, 4))
         for r, (p, owner) in enumerate(zip(self.prims, self.owners)):
@@ -269,9 +270,10 @@ def screen_boxes(tables: SceneTables, camera, width, height):
     vp = camera.view_projection(width, height)
     corners = np.concatenate([tables.world_corners, np.ones((n, 8, 1))], axis=2)
     clip = corners @ vp.T
-    z, w = clip[..., 2], clip[..., 3]
-    near = (z < 0).any(axis=1)
-    behind = (z < 0).all(axis=1) | (z > w).all(axis=1)
+    w = clip[..., 3]
+    before_near, beyond_far = math3d.clip_depth_sides(clip)
+    near = before_near.any(axis=1)
+    behind = before_near.all(axis=1) | beyond_far.all(axis=1)
     with np.errstate(divide="ignore", invalid="ignore"):
         ndc = clip[..., :2] / w[..., None]
     px = (ndc[..., 0] + 1) * 0.5 * width
@@ -285,7 +287,7 @@ def screen_boxes(tables: SceneTables, camera, width, height):
     rects[:, [0, 2]] = np.clip(rects[:, [0, 2]], 0, width)
     rects[:, [1, 3]] = np.clip(rects[:, [1, 3]], 0, height)
     empty = (rects[:, 0] >= rects[:, 2]) | (rects[:, 1] >= rects[:, 3]) | behind
-    far = (z > w).any(axis=1)
+    far = beyond_far.any(axis=1)
     return rects, near, empty, far
 
 
@@ -396,19 +398,21 @@ class PassWriter:
         x0, y0, x1, y1 = rect
         self.rp.set_scissor_rect(x0, y0, x1 - x0, y1 - y0)
 
-    def screen(self, state: PassState, depth: float | None = None):
-        """One full-screen triangle (clipped by the scissor); `depth` collapses the viewport to that value."""
+    def screen(self, state: PassState, depth: str | None = None):
+        """One full-screen triangle (clipped by the scissor); `depth` "near" or "far" collapses the viewport
+        to that plane's depth (gpu/state.py's NEAR_DEPTH / FAR_DEPTH)."""
         self._set(render_pipeline(self.gpu, SCREEN_SHADER, state, self.color_formats, self.depth_format, self.layouts,
                                   vertex_layouts=(), vertex_entry="vs_screen", fragment_entry=None))
         if depth is not None:
-            self.rp.set_viewport(0, 0, self.width, self.height, depth, depth)
+            value = {"near": NEAR_DEPTH, "far": FAR_DEPTH}[depth]
+            self.rp.set_viewport(0, 0, self.width, self.height, value, value)
         self.rp.draw(3)
         if depth is not None:
             self.rp.set_viewport(0, 0, self.width, self.height, 0.0, 1.0)
 
 
 def _depth_attachment(view, clear: bool, clear_stencil: bool = True) -> dict:
-    return {"view": view, "depth_load_op": "clear" if clear else "load", "depth_store_op": "store", "depth_clear_value": 1.0,
+    return {"view": view, "depth_load_op": "clear" if clear else "load", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH,
             "stencil_load_op": "clear" if (clear or clear_stencil) else "load", "stencil_store_op": "store",
             "stencil_clear_value": 0}
 

@@ -16,6 +16,7 @@ import numpy as np
 import wgpu
 
 from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.state import CLEAR_DEPTH
 from ...render import uniforms
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.camera import Camera
@@ -121,7 +122,7 @@ class DynamicCube:
                 color_attachments=[{"view": self.face_views[k], "load_op": "clear", "store_op": "store",
                                     "clear_value": (bg[0], bg[1], bg[2], 1.0)}],
                 depth_stencil_attachment={"view": self.depth_views[k], "depth_load_op": "clear", "depth_store_op": "store",
-                                          "depth_clear_value": 1.0, "stencil_load_op": "clear", "stencil_store_op": "store",
+                                          "depth_clear_value": CLEAR_DEPTH, "stencil_load_op": "clear", "stencil_store_op": "store",
                                           "stencil_clear_value": 0})
             rp.set_bind_group(0, self.frame_groups[k])
             rp.set_bind_group(2, masks.group)

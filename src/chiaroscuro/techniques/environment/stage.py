@@ -35,8 +35,9 @@ BU = wgpu.BufferUsage
 SHADER = "techniques/environment/environment.wgsl"
 SKY_SHADER = "techniques/environment/skybox.wgsl"
 
-#: Pass "skybox": every pixel once, kept only where nothing was drawn (depth still the cleared 1), no depth write.
-SKYBOX_STATE = PassState(depth=Depth("less-equal", write=False), cull=Cull.NONE)
+#: Pass "skybox": every pixel once, kept only where nothing was drawn (depth still the cleared far plane's), no
+#: depth write.
+SKYBOX_STATE = PassState(depth=Depth("nearer-or-equal", write=False), cull=Cull.NONE)
 
 ENV_OBJECT_DTYPE = np.dtype([("mix", "<f4", 4), ("ior", "<f4", 4), ("flags", "<f4", 4)])
 

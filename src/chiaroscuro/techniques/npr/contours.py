@@ -3,7 +3,7 @@
 OVERLAY stage, pass "contours": every manifold edge of every drawn mesh (Mesh.edges adjacency, uploaded
 once per mesh as a storage buffer of its endpoints and both faces' third corners) is one instance of a
 six-vertex quad; the vertex stage keeps only silhouette edges and widens them to `Recipe.contour_width`
-pixels in screen space.  Depth test less-equal over the shaded surfaces with a view-space bias of
+pixels in screen space.  Depth test nearer-or-equal over the shaded surfaces with a view-space bias of
 CONTOUR_DEPTH_BIAS line widths towards the camera; no depth write.
 """
 
@@ -26,9 +26,9 @@ CONTOUR_LAYOUT = ((0, SS.VERTEX, "read-only-storage", False), (1, SS.VERTEX | SS
 #: View-space pull towards the camera, in line widths (see contours.wgsl).
 CONTOUR_DEPTH_BIAS = 8.0
 CONTOUR_COLOR = (0.0, 0.0, 0.0, 1.0)
-#: Quads over the shaded image: drawn where not behind a nearer surface (less-equal, biased in the
+#: Quads over the shaded image: drawn where not behind a nearer surface (nearer-or-equal, biased in the
 #: vertex stage), no depth write (contours do not hide each other), both windings (a quad has no facing).
-CONTOUR_STATE = PassState(depth=Depth("less-equal", write=False), cull=Cull.NONE)
+CONTOUR_STATE = PassState(depth=Depth("nearer-or-equal", write=False), cull=Cull.NONE)
 
 
 def edge_records(mesh) -> np.ndarray:

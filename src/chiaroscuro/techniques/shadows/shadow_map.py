@@ -6,7 +6,10 @@ Passes:
    seen from light i with the slope-scaled depth bias `Recipe.shadow_bias`
    (constant, in depth-format units, rounded to a whole number) and
    `Recipe.shadow_slope_bias` (per unit of depth slope) — LIGHT_DEPTH — into
-   `Recipe.shadow_map_size`² depth32float texels.  Directional lights: an
+   `Recipe.shadow_map_size`² depth32float texels, reversed-Z like the camera
+   (gpu/state.py: one convention, so one compare table and one bias sign;
+   the light's near plane is far/1000, where reversed float depth keeps
+   ~1e-7 relative precision at every distance instead of 6e-5 at the far end).  Directional lights: an
    orthographic view fitted to the scene's bounds; spot lights: a perspective
    view covering the cone — both one layer of a 2D-array texture shared by
    all such lights, so one binding serves them all; point lights: the six 90°
@@ -18,7 +21,7 @@ Passes:
    its tree), not by its stand-in box.
 2. The lookup: each surface point in light space, compared with the map: PCF
    is the mean of `Recipe.shadow_pcf`² 2×2 bilinear comparisons one texel
-   apart (`less-equal`: ref ≤ stored is lit).  Points outside the light's
+   apart (`nearer-or-equal`: ref at or in front of stored is lit).  Points outside the light's
    frustum are lit.  2D maps read the (k+1)² texels as ((k+1)/2)² gathered
    comparison blocks, weighted in the shader in float precision (exact, not
    the sampler's sub-texel bits); cube maps take k² bilinear taps of a linear
@@ -61,7 +64,7 @@ import wgpu
 from ... import math3d
 from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
-from ...gpu.state import FULLSCREEN, ColorMask, Cull, Depth, PassState
+from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
 from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, ShadingVariant, Stage, register_stage_provider
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
@@ -100,7 +103,7 @@ SHADED_MAPS = 4
 #: The light's depth image: nearest surface wins whichever way it faces (a light inside a closed caster sees
 #: its back faces; open meshes have no outside), no colour, and the recipe's slope-scaled bias added
 #: (light_depth_state) so lit surfaces do not shadow themselves (acne).
-LIGHT_DEPTH = PassState(depth=Depth("less", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+LIGHT_DEPTH = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: The lookup: one full-screen triangle, every camera pixel once, no depth attachment (the depth is read as a texture).
 #: (The lookup inside the shading pass runs under that pass's own states, renderer.object_state.)
 LOOKUP = FULLSCREEN
@@ -110,12 +113,13 @@ LOOKUP_DTYPE = np.dtype([("world_to_light", "<f4", (4, 4)), ("to_light", "<f4", 
                          ("inverse_projection", "<f4", (4, 4)), ("camera", "<f4", 4), ("linearise", "<f4", 4),
                          ("params", "<f4", 4), ("projection", "<f4", 4)])
 #: The comparison sampler of every lookup: bilinear (cube taps), clamp-to-edge (texels beyond the border repeat it).
-COMPARISON_SAMPLER = dict(mag_filter="linear", min_filter="linear", compare="less-equal", address_mode_u="clamp-to-edge",
-                          address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
+COMPARISON_SAMPLER = dict(mag_filter="linear", min_filter="linear", compare=depth_compare("nearer-or-equal"),
+                          address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
 
 
 def depth_linearisation(camera) -> tuple:
-    """(a, b, c) with view distance − near = z·a / (b·(1 − z) + c·z) for the camera's depth z (see the WGSL)."""
+    """(a, b, c) with view distance − near = (1 − z)·a / (b·z + c·(1 − z)) for the camera's reversed-Z depth z
+    (see the WGSL)."""
     n = camera.near
     if camera.orthographic:
         return (camera.linear_far - n, 1.0, 1.0)
@@ -188,7 +192,7 @@ def light_projection(scene, light, size: int) -> LightProjection:
         lo, hi = v.min(axis=0), v.max(axis=0)
         pad = 1e-3 * radius + 2.0 * float(max(hi[0] - lo[0], hi[1] - lo[1])) / size
         near, far = max(-hi[2] - pad, 1e-6), -lo[2] + pad
-        proj = math3d.orthographic(lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad, near, far)
+        proj = math3d.reverse_depth(math3d.orthographic(lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad, near, far))
         vp = proj @ view
         return LightProjection(False, (vp,), vp, near, far, 0.0)
     position = np.asarray(light.position, np.float64)
@@ -198,11 +202,11 @@ def light_projection(scene, light, size: int) -> LightProjection:
         fov = min(2.0 * light.outer_angle + 2.0, 170.0)
         d = np.asarray(light.direction, np.float64)
         view = math3d.look_at(position, position + d, _up_for(d))
-        vp = math3d.perspective(fov, 1.0, near, far) @ view
+        vp = math3d.reverse_depth(math3d.perspective(fov, 1.0, near, far)) @ view
         focal = 1.0 / np.tan(np.radians(fov) / 2)
         return LightProjection(False, (vp,), view, near, far, focal)
     to_light = math3d.translate(-position)
-    faces = tuple(_cube_face_matrix(k, near, far) @ to_light for k in range(6))
+    faces = tuple(math3d.reverse_depth(_cube_face_matrix(k, near, far)) @ to_light for k in range(6))
     return LightProjection(True, faces, to_light, near, far, 0.0)
 
 
@@ -357,7 +361,7 @@ def encode_maps(ctx, lights: tuple):
         for k in range(len(proj.faces)):
             name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
-                "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0})
+                "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH})
             rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)])])
             rp.end()
         m.rendered = key
@@ -372,7 +376,8 @@ def lookup_records(ctx, st: ShadowMapGpu, lights) -> np.ndarray:
     perspective = not camera.orthographic
     records = np.zeros(MAX_LIGHTS, LOOKUP_DTYPE)
     records["inverse_projection"] = np.linalg.inv(camera.projection(ctx.width, ctx.height)).T  # column-major
-    records["camera"] = (camera.near, 0.0, float(perspective), 1.0 / (1.0 - camera.far_epsilon) if perspective else 1.0)
+    epsilon = camera.far_epsilon if perspective else 0.0
+    records["camera"] = (camera.near, epsilon, float(perspective), 1.0 / (1.0 - epsilon))
     records["linearise"] = (*depth_linearisation(camera), 0.0)
     for i in lights:
         proj, m = st.projections[i], st.maps[i]
@@ -460,7 +465,7 @@ def encode_lookup(ctx, lights: tuple):
 
 
 def read_map(gpu, m: LightMap) -> np.ndarray:
-    """The raw depth of a light's map: S×S, or 6×S×S for a cube (1 where nothing was drawn)."""
+    """The raw (reversed-Z) depth of a light's map: S×S, or 6×S×S for a cube (0 where nothing was drawn)."""
     s = m.size
     row = (s * 4 + 255) // 256 * 256
     layers = len(m.layer_views)

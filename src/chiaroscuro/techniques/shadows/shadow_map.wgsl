@@ -8,6 +8,7 @@
 // a binding slot used by one entry point may mean something else to another.
 #include "forward_shading.wgsl"
 #include "fullscreen.wgsl"
+#include "depth_convention.wgsl"
 
 // PCF: the mean of PCF×PCF bilinear depth comparisons one texel apart (odd kernel sizes).
 override PCF: u32 = 3u;
@@ -20,8 +21,8 @@ struct MapLookup {
     // (orthographic maps), its view space (spot lights), or world − light position (cube maps).
     to_light: mat4x4<f32>,
     inverse_projection: mat4x4<f32>,  // the camera's clip -> view space
-    camera: vec4<f32>,      // x = near, z = 1 for a perspective camera (0 orthographic),
-                            // w = 1 / (1 − far-plane epsilon)
+    camera: vec4<f32>,      // x = near, y = far-plane epsilon, z = 1 for a perspective camera
+                            // (0 orthographic), w = 1 / (1 − epsilon)
     linearise: vec4<f32>,   // a, b, c of light_point's depth linearisation
     params: vec4<f32>,      // x = near, y = far of the light's perspective (spot, cube); z = 1 / map size;
                             // w = the light's layer in the array of 2D maps
@@ -47,7 +48,8 @@ fn pcf_axis_weight(m: i32, h: i32, f: f32) -> f32 {
     return select(0.0, 1.0 - f, m <= h) + select(0.0, f, m > -h);
 }
 
-// PCF over layer `layer` of `maps` at `uv` for the depth `reference` (ref ≤ stored: lit; the comparisons,
+// PCF over layer `layer` of `maps` at `uv` for the depth `reference` (ref at or nearer than stored: lit,
+// shadow_map.COMPARISON_SAMPLER; the comparisons,
 // not the depths, are filtered). The k + 1 texels per axis the k×k bilinear comparisons touch are read
 // as ((k+1)/2)² gathered 2×2 comparison blocks (4 for 3×3) and weighted here in float precision rather
 // than with the sampler's sub-texel bits. Clamp-to-edge sampler: texels beyond the border repeat it.
@@ -79,14 +81,14 @@ fn map_visibility_2d(l: MapLookup, q: vec4<f32>, spot: bool, maps: texture_depth
                      comparison: sampler_comparison) -> f32 {
     var p = q.xyz / q.w;
     if (spot) {
-        // q is in the light's view space; project as the light pass did, depth as n, f, distance.
+        // q is in the light's view space; project as the light pass did (reversed-Z), depth from n, f, distance.
         let distance = -p.z;
         let near = l.params.x;
         let far = l.params.y;
         if (distance <= near || distance >= far) {
             return 1.0;  // behind the light or beyond its far plane
         }
-        p = vec3<f32>(l.projection.xy * p.xy / distance, far / (far - near) * (1.0 - near / distance));
+        p = vec3<f32>(l.projection.xy * p.xy / distance, perspective_depth(near, far, distance));
     }
     if (abs(p.x) > 1.0 || abs(p.y) > 1.0 || p.z < 0.0 || p.z > 1.0) {
         return 1.0;
@@ -114,7 +116,7 @@ struct Ray {
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> Ray {
     let ndc = fullscreen_ndc(i);
-    let h = lookup.inverse_projection * vec4<f32>(ndc, 0.0, 1.0);
+    let h = lookup.inverse_projection * vec4<f32>(ndc, NEAR_DEPTH, 1.0);
     let near_point = h.xyz / h.w;  // view space, on the camera's near plane
     var direction = vec3<f32>(0.0, 0.0, -1.0);  // orthographic camera
     if (lookup.camera.z > 0.5) {
@@ -127,18 +129,18 @@ fn vs_fullscreen(@builtin(vertex_index) i: u32) -> Ray {
     return out;
 }
 
-// The light-space point of this pixel's visible surface (w = 0 where nothing was drawn): the camera
-// depth z linearised to the view distance beyond the near plane, e = d − n = z·a / (b·(1 − z) + c·z):
-// perspective a = n·(f − n), b = f, c = n; infinite far a = n, b = 1, c = 0; orthographic a = f − n,
-// b = c = 1. No cancellation: 1 − z is exact in float32 for z near 1.
+// The light-space point of this pixel's visible surface (w = 0 where nothing was drawn): the camera's
+// reversed-Z depth z (less the far-plane epsilon) linearised to the view distance beyond the near plane,
+// e = d − n = (1 − z)·a / (b·z + c·(1 − z)): perspective a = n·(f − n), b = f, c = n; infinite far
+// a = n, b = 1, c = 0; orthographic a = f − n, b = c = 1. No cancellation: z itself carries the distance.
 fn light_point(ray: Ray) -> vec4<f32> {
     let z = textureLoad(camera_depth, vec2<i32>(ray.clip.xy), 0);
-    if (z >= 1.0) {
+    if (is_cleared_depth(z)) {
         return vec4<f32>(0.0);
     }
-    let zs = z * lookup.camera.w;
+    let zs = (z - lookup.camera.y) * lookup.camera.w;
     let k = lookup.linearise;
-    let beyond_near = zs * k.x / (k.y * (1.0 - zs) + k.z * zs);
+    let beyond_near = (1.0 - zs) * k.x / (k.y * zs + k.z * (1.0 - zs));
     return ray.origin + beyond_near * ray.step;
 }
 
@@ -186,8 +188,8 @@ fn fs_lookup_cube(ray: Ray) -> @location(0) vec4<f32> {
     if (a.x >= reach) { distance = min(distance, a.x); }
     if (a.y >= reach) { distance = min(distance, a.y); }
     if (a.z >= reach) { distance = min(distance, a.z); }
-    // The depth the face's perspective projection stored: far/(far − near) · (1 − near/distance).
-    let ref_depth = far / (far - near) * (1.0 - near / distance);
+    // The depth the face's (reversed-Z) perspective projection stored for this distance.
+    let ref_depth = perspective_depth(near, far, distance);
     // k×k bilinear comparisons (linear comparison sampler) one face texel apart.
     var sum = 0.0;
     for (var j = -half_kernel; j <= half_kernel; j++) {

@@ -38,13 +38,13 @@ Depth: the volumes need P∞ — with the camera's finite far plane the caps at 
 clipped away, and depth clamping (`unclipped_depth`) is not available on lavapipe.  Rather
 than changing the frame's camera, this technique renders its own depth pre-pass of every
 drawn object into a private depth-stencil target (one per frame target set) with the
-camera's view and P∞ with the Everitt–Kilgard epsilon in WebGPU form (`Camera(far=None,
-far_epsilon=EPSILON)`: z row scaled by 1 − ε, so w = 0 lands at 1 − ε, not on the clip
+camera's view and P∞ with the Everitt–Kilgard epsilon in reversed-Z WebGPU form (`Camera(far=None,
+far_epsilon=EPSILON)`: z = ε + (1 − ε)·n/d, so w = 0 lands at ε, not on the clip
 plane).  Rows x, y and w of P∞ are the camera's own (jitter included), so the pre-pass
 covers exactly the pixels the forward pass shades and keeps the nearest surface (depth is
 monotone in distance in both); and because every vertex of the depth pass, the caps and the
 sides goes through one WGSL function (`volume_clip`, @invariant), a front-cap fragment has
-bit for bit the depth of the caster's surface: `less` fails on it, so z-fail counts it as
+bit for bit the depth of the caster's surface: `nearer` fails on it, so z-fail counts it as
 behind, and lit caster surfaces get count 0.  The camera's own depth-stencil is not touched
 (the forward pass needs no `equal` pre-pass for this technique).
 
@@ -88,7 +88,7 @@ from ...bench import BENCH_FIGURES, BENCH_ROWS
 from ...errors import ChiaroscuroError, InputError
 from ...gallery import DEBUG_VIEWS, Card, register_card
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, compute_pipeline, render_pipeline
-from ...gpu.state import ColorMask, Cull, Depth, PassState, Stencil, StencilFace
+from ...gpu.state import CLEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...gpu.targets import depth_stencil_texture
 from ...render import uniforms
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
@@ -105,7 +105,8 @@ from ...scene.scene import Scene
 SHADER = "techniques/shadows/volume.wgsl"
 #: The compute pass that builds the volume's index list (volume_silhouettes="compute").
 COMPUTE_SHADER = "techniques/shadows/silhouette.wgsl"
-#: Everitt & Kilgard's round-off nudge: points at infinity land at depth 1 − EPSILON (0.99999976 in fp32).
+#: Everitt & Kilgard's round-off nudge: points at infinity land at depth EPSILON (reversed-Z), inside the depth
+#: range and still behind every finite point (their depth is EPSILON + (1 − EPSILON)·n/d).
 EPSILON = 2.4e-7
 #: A mesh is flat (a sheet caster) when its vertices lie within this fraction of its size of one plane.
 FLATNESS = 1e-5
@@ -133,17 +134,17 @@ NO_FACE = 0xFFFFFFFF
 # -- pass states (bgfx s_renderStates style) ---------------------------------------------------
 #: The technique's own P∞ depth pre-pass: nearest surface, depth only, culled like the forward pass
 #: (closed single-sided meshes cull back faces) so it keeps the surface the forward pass shades.
-VOLUME_DEPTH = PassState(depth=Depth("less", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
-VOLUME_DEPTH_TWO_SIDED = PassState(depth=Depth("less", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+VOLUME_DEPTH = PassState(depth=Depth("nearer", write=True), cull=Cull.BACK, color_mask=ColorMask.NONE)
+VOLUME_DEPTH_TWO_SIDED = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: z-fail ("Carmack's reverse"): count the volume faces BEHIND the visible surface, both windings in one
 #: pass (cull none), front decrement-wrap / back increment-wrap on depth fail; depth tested, never written.
 SHADOW_VOLUME_ZFAIL = PassState(
-    depth=Depth("less", write=False),
+    depth=Depth("nearer", write=False),
     stencil=Stencil(front=StencilFace(depth_fail="decrement-wrap"), back=StencilFace(depth_fail="increment-wrap")),
     cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: z-pass: count the faces IN FRONT of the visible surface, front increment-wrap / back decrement-wrap on pass.
 SHADOW_VOLUME_ZPASS = PassState(
-    depth=Depth("less", write=False),
+    depth=Depth("nearer", write=False),
     stencil=Stencil(front=StencilFace(pass_op="increment-wrap"), back=StencilFace(pass_op="decrement-wrap")),
     cull=Cull.NONE, color_mask=ColorMask.NONE)
 #: Mirrored objects (det < 0): the same volumes with their winding read the other way round.
@@ -655,7 +656,7 @@ def _encode(ctx):
     fmt = gpu.depth_stencil_format
 
     rp = ctx.begin_render_pass("shadow volume depth", color_attachments=[], depth_stencil_attachment={
-        "view": view, "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": 1.0,
+        "view": view, "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH,
         "stencil_load_op": "clear", "stencil_store_op": "store", "stencil_clear_value": 0})
     if objects:
         rp.execute_bundles([_depth_bundle(ctx, state, objects)])

@@ -1,9 +1,9 @@
 // Stencil shadow volumes (Everitt & Kilgard 2002; McGuire, GPU Gems 1 ch. 9; TECHNIQUES.md §3).
 //
 // Every position here goes through the technique's own frame uniforms, whose
-// view_proj is the camera's view × P∞ (infinite far plane, z row scaled by
-// 1 − ε): the same x, y and w rows as the camera, so the same pixels, and
-// points at infinity (w = 0) land at depth 1 − ε, inside the depth range.
+// view_proj is the camera's view × P∞ (infinite far plane, reversed-Z with the
+// Everitt–Kilgard ε: z = ε + (1 − ε)·n/d): the same x, y and w rows as the camera, so
+// the same pixels, and points at infinity (w = 0) land at depth ε, inside the depth range.
 #include "common.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
@@ -19,7 +19,7 @@ struct VolumeLight {
 // One clip-space formula (`place`) for every vertex of every pass (depth, caps, sides,
 // CPU or GPU silhouettes): shared edges get bit-identical positions, so the
 // volume is watertight, and a front-cap fragment reproduces the depth of the
-// caster's own surface exactly (`less` then counts it as behind).
+// caster's own surface exactly (`nearer` then counts it as behind).
 fn place(h: vec4<f32>) -> vec4<f32> {
     return frame.view_proj * (object.model * h);
 }
