@@ -122,3 +122,17 @@ def test_reversed_orthographic_and_clip_sides():
     assert np.allclose(cs.math3d.linearize_reversed_depth(z[:-1], 2.0, 12.0, orthographic=True), d[:-1], rtol=1e-12)
     before, beyond = cs.math3d.clip_depth_sides([[0, 0, 1.5, 1.0], [0, 0, 0.5, 1.0], [0, 0, -0.1, 1.0]])
     assert before.tolist() == [True, False, False] and beyond.tolist() == [False, False, True]
+
+
+def test_every_depth_attachment_clears_to_the_one_clear_value():
+    """No depth buffer is cleared to a literal: each names state.CLEAR_DEPTH (the far end under reversed-Z)."""
+    from pathlib import Path
+
+    root = Path(cs.__file__).parent
+    literal = []
+    for path in root.rglob("*.py"):
+        for n, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
+            for value in re.findall(r'"depth_clear_value":\s*([^,}\s]+)', line):
+                if value != "CLEAR_DEPTH":
+                    literal.append(f"{path.relative_to(root)}:{n}: {value}")
+    assert not literal, literal
