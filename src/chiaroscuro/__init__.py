@@ -6,6 +6,7 @@
     frame.image().save("out.png")
 """
 
+from . import _runtime_dir  # before wgpu is imported: the Vulkan loader's XDG_RUNTIME_DIR warning  # noqa: F401
 from . import math3d
 from .errors import ChiaroscuroError, DeviceError, InputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer
