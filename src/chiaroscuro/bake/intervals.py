@@ -35,7 +35,6 @@ import io
 import json
 import math
 import os
-import tempfile
 import time
 import weakref
 from dataclasses import dataclass, field
@@ -44,6 +43,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from ..files import write_atomically
 from ..math3d import normal_matrix
 
 #: Intervals per texel: one RGBA texture of starts, one of ends (the lecture's R_i / F_i).
@@ -347,15 +347,7 @@ def scene_key(scene, path: SunPath, resolution: int, steps: int, receivers) -> s
 
 def _write_atomically(path: Path, data: bytes):
     """Write beside the target and rename, so an interrupted write leaves no partial file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".chiaroscuro-", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomically(path, lambda tmp: Path(tmp).write_bytes(data))
 
 
 # --------------------------------------------------------------------------- the bake's result
