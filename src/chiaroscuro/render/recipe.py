@@ -53,10 +53,11 @@ class Recipe:
 
     # -- accumulation-buffer effects (techniques/multipass, TECHNIQUES.md §14) --
     #: Jittered sub-frames averaged for antialiasing (1 = off); depth of field: lens radius (world units,
-    #: 0 = pinhole) and the distance that stays sharp; motion blur: shutter time in seconds (0 = off).
+    #: 0 = pinhole) and the distance that stays sharp (None: the camera's target distance, Camera.look_at);
+    #: motion blur: shutter time in seconds (0 = off).
     samples: int = 1
     aperture: float = 0.0
-    focus_distance: float = 5.0
+    focus_distance: float | None = None
     shutter: float = 0.0
 
     # -- environment maps (techniques/environment, TECHNIQUES.md §0.4, §7–9) --
@@ -104,6 +105,8 @@ class Recipe:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:
             raise InputError(f"samples must be a whole number of sub-frames from 1 to 1024, got {self.samples!r}")
         for name, value, low in (("aperture", self.aperture, 0.0), ("focus_distance", self.focus_distance, None), ("shutter", self.shutter, 0.0)):
+            if name == "focus_distance" and value is None:
+                continue  # the camera's target distance
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (value < 0.0 if low is not None else value <= 0.0):
                 raise InputError(f"{name} must be a finite number {'>= 0' if low is not None else '> 0'}, got {value!r}")
         if not isinstance(self.environment, bool):
@@ -136,10 +139,28 @@ TECHNIQUES: dict = {
 }
 
 
+#: What each Recipe field chooses, for the error naming two techniques that choose it differently.
+CHOICES = {
+    "shading": "the shading model", "shadows": "the shadow technique", "planar_opacity": "the planar shadows' opacity",
+    "volume_silhouettes": "where shadow-volume silhouettes are found", "sun_time": "the sun's place along its path",
+    "csg": "the CSG algorithm", "samples": "the number of sub-frames", "aperture": "the lens aperture",
+    "focus_distance": "the focus distance", "shutter": "the shutter time", "environment": "whether the environment map is used",
+}
+
+
 def recipe_from_techniques(names, base: Recipe | None = None) -> Recipe:
+    """`base` (default Recipe()) with the changes of each named technique; two names that set one field to
+    different values (two shadow techniques, two shading models, ...) are an error naming both."""
     recipe = base or Recipe()
+    chosen: dict = {}  # field -> (technique, value)
     for name in names:
         if name not in TECHNIQUES:
             raise InputError(f"unknown technique {name!r}; available: {', '.join(sorted(TECHNIQUES))}")
-        recipe = replace(recipe, **TECHNIQUES[name][1])
+        changes = TECHNIQUES[name][1]
+        for key, value in changes.items():
+            earlier, old = chosen.setdefault(key, (name, value))
+            if old != value:
+                raise InputError(f"-t {earlier} and -t {name} both choose {CHOICES.get(key, key.replace('_', ' '))}; "
+                                 "give only one of them")
+        recipe = replace(recipe, **changes)
     return recipe

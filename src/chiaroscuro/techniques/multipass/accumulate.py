@@ -75,6 +75,16 @@ def shutter_times(n: int, shutter: float) -> np.ndarray:
     return (np.arange(n) + 0.5) / n * shutter
 
 
+def focus_distance(camera: Camera, recipe) -> float:
+    """The distance that stays sharp: recipe.focus_distance, else the camera's look-at target distance."""
+    if recipe.focus_distance is not None:
+        return recipe.focus_distance
+    if camera.target_distance is None:
+        raise InputError("depth of field needs a focus distance: set Recipe(focus_distance=...) or make the camera "
+                         "with Camera.look_at, whose target is in focus")
+    return camera.target_distance
+
+
 def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
     """The N sub-frame cameras: pixel jitter (samples > 1) and lens offsets with the accFrustum shift."""
     n = sample_count(recipe)
@@ -85,6 +95,7 @@ def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
             raise InputError("depth of field needs a perspective camera; use aperture=0 with an orthographic camera")
         proj = base.projection(width, height)
         lens = recipe.aperture * math3d.poisson_disk(n)
+        focus = focus_distance(camera, recipe)
     else:
         lens = np.zeros((n, 2))
     cams = []
@@ -94,8 +105,8 @@ def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
         view = camera.view
         if ex or ey:
             view = math3d.translate((-ex, -ey, 0.0)) @ camera.view
-            jx += proj[0, 0] * ex / recipe.focus_distance * width / 2.0
-            jy += proj[1, 1] * ey / recipe.focus_distance * height / 2.0
+            jx += proj[0, 0] * ex / focus * width / 2.0
+            jy += proj[1, 1] * ey / focus * height / 2.0
         cams.append(Camera(view=view, fov_y=camera.fov_y, near=camera.near, far=camera.far,
                            orthographic=camera.orthographic, ortho_height=camera.ortho_height,
                            jitter=(float(jx), float(jy)), far_epsilon=camera.far_epsilon))
@@ -185,13 +196,13 @@ _renderer.ACCUMULATOR[:] = [accumulate_frame]
 TECHNIQUES["aa4"] = ("antialiasing: 4 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 4})
 TECHNIQUES["aa8"] = ("antialiasing: 8 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 8})
 TECHNIQUES["aa16"] = ("antialiasing: 16 jittered sub-frames (Halton) in an rgba32float accumulation buffer", {"samples": 16})
-TECHNIQUES["dof"] = ("depth of field: 16 Poisson-disk lens samples, aperture 0.25, focus at 6 (accFrustum)",
-                     {"aperture": 0.25, "focus_distance": 6.0, "samples": 16})
+TECHNIQUES["dof"] = ("depth of field: 16 Poisson-disk lens samples, aperture 0.25, focus at the camera's target (accFrustum)",
+                     {"aperture": 0.25, "samples": 16})
 TECHNIQUES["motion-blur"] = ("motion blur: 16 stratified shutter times over 1/4 s, objects moved by their velocity",
                              {"shutter": 0.25, "samples": 16})
 
 
-@register_demo("multipass", "accumulation-buffer effects: five spheres at distances 3.5 to 14 (focus at 6), one moving right, on a ground plane")
+@register_demo("multipass", "accumulation-buffer effects: five spheres at distances 3.5 to 14 (the camera's target, in focus, at 8.2), one moving right, on a ground plane")
 def _multipass_demo() -> Scene:
     scene = Scene(background=(0.04, 0.045, 0.06), ambient=(0.12, 0.12, 0.14))
     scene.add(Mesh.plane((30, 30), (1, 1), name="ground"), material=Material(diffuse=(0.5, 0.5, 0.52)))
@@ -211,7 +222,7 @@ def _multipass_demo() -> Scene:
 register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
                    "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8)."))
 register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
-                   "Sixteen Poisson-disk lens positions, each with the frustum shift that keeps the focus plane (distance 6) still."))
+                   "Sixteen Poisson-disk lens positions, each with the frustum shift that keeps the focus plane (the camera's target, distance 8.2) still."))
 register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),
                    "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp."))
 
