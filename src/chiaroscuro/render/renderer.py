@@ -162,6 +162,7 @@ class Renderer:
         if not isinstance(recipe, Recipe):
             raise InputError(f"recipe must be a chiaroscuro Recipe, got {type(recipe).__name__}")
         t0 = time.perf_counter()
+        camera = camera.fitted_to(scene.bounds(), self.width / self.height)  # framing cameras: near/far around the scene now
         stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
         targets = self._acquire_targets(recipe.color_format)
         sg = self.scene_gpu(scene)

@@ -26,6 +26,11 @@ class Camera:
     ortho_height: float = 2.0  # full vertical extent of an orthographic view
     jitter: tuple = (0.0, 0.0)  # sub-pixel shift of the image in pixels (+x right, +y up)
     far_epsilon: float = 0.0  # Everitt–Kilgard nudge for the infinite far plane
+    #: Distance from the eye to the look-at target (Camera.look_at): where depth of field focuses by default.
+    target_distance: float | None = None
+    #: True: near/far are refitted to the scene's bounds at every render (framing cameras), so objects
+    #: added later are not clipped; False: near/far as given.
+    fit_to_scene: bool = False
 
     def __post_init__(self):
         view = np.asarray(self.view, dtype=np.float64)
@@ -43,10 +48,14 @@ class Camera:
                 raise InputError(f"the far plane ({self.far}) must be farther than the near plane ({self.near})")
         if self.orthographic and not (math.isfinite(self.ortho_height) and self.ortho_height > 0):
             raise InputError(f"an orthographic camera needs a positive ortho_height, got {self.ortho_height}")
+        if self.target_distance is not None and not (math.isfinite(self.target_distance) and self.target_distance > 0):
+            raise InputError(f"a camera's target distance must be a positive number, got {self.target_distance}")
 
     @staticmethod
     def look_at(eye, target, up=(0, 1, 0), fov_y=45.0, near=0.1, far=100.0, **kwargs) -> "Camera":
-        """A camera at `eye` looking at `target`."""
+        """A camera at `eye` looking at `target` (remembered as `target_distance`)."""
+        distance = float(np.linalg.norm(np.asarray(target, np.float64) - np.asarray(eye, np.float64)))
+        kwargs.setdefault("target_distance", distance if distance > 0 and math.isfinite(distance) else None)
         return Camera(view=math3d.look_at(eye, target, up), fov_y=fov_y, near=near, far=far, **kwargs)
 
     @property
@@ -65,7 +74,34 @@ class Camera:
         return replace(self, jitter=(float(dx), float(dy)))
 
     def with_far(self, far) -> "Camera":
-        return replace(self, far=far)
+        """This camera with far plane `far`, kept as given (no longer fitted to the scene)."""
+        return replace(self, far=far, fit_to_scene=False)
+
+    def fitted_to(self, bounds, aspect: float) -> "Camera":
+        """With fit_to_scene: near/far just around the part of the 2×3 world box `bounds` inside this camera's
+        view (aspect = width / height), what the renderer does each frame; unchanged otherwise, or when
+        none of the box is in view."""
+        if not self.fit_to_scene:
+            return self
+        depths = _visible_box_depths(self.view, np.asarray(bounds, np.float64), self._side_planes(aspect))
+        if depths.size == 0 or not depths.max() > 0.0:
+            return self
+        nearest, deepest = float(depths.min()), float(depths.max())
+        margin = 0.02 * (deepest - nearest) + 1e-6 * deepest  # faces on the box (and a pixel of jitter) are kept
+        far = deepest + margin
+        # 1e-3 × far: the closest near plane that still leaves depth precision (eye inside the box).
+        near = max(nearest - margin, far * 1e-3)
+        return replace(self, near=near, far=far)
+
+    def _side_planes(self, aspect: float) -> np.ndarray:
+        """4×4: the view's left/right/bottom/top bounds as rows r with r·(x, y, depth, 1) <= 0 in view space."""
+        if self.orthographic:
+            hy = self.ortho_height / 2.0
+            hx = hy * aspect
+            return np.array([[1, 0, 0, -hx], [-1, 0, 0, -hx], [0, 1, 0, -hy], [0, -1, 0, -hy]], np.float64)
+        ty = math.tan(math.radians(self.fov_y) / 2.0)
+        tx = ty * aspect
+        return np.array([[1, 0, -tx, 0], [-1, 0, -tx, 0], [0, 1, -ty, 0], [0, -1, -ty, 0]], np.float64)
 
     def projection(self, width: int, height: int) -> np.ndarray:
         """4×4 view -> clip (WebGPU, z in [0, 1]) for a width×height target, jitter included."""
@@ -107,3 +143,27 @@ class Camera:
         farp = farp[..., :3] / farp[..., 3:]
         d = farp - near
         return near, d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def _visible_box_depths(view: np.ndarray, bounds: np.ndarray, side_planes: np.ndarray) -> np.ndarray:
+    """View depths of the corners of (box ∩ view's sides ∩ in front of the eye), a convex polytope: every
+    feasible intersection of three of its bounding planes (at most 11 planes, 165 triples)."""
+    to_view = np.array([view[0], view[1], -view[2], [0.0, 0.0, 0.0, 1.0]])  # world -> (x, y, depth, 1)
+    lo, hi = bounds
+    rows = [np.r_[e, -h] for e, h in zip(np.eye(3), hi)] + [np.r_[-e, l] for e, l in zip(np.eye(3), lo)]
+    rows += list(side_planes @ to_view) + [np.array([0, 0, -1.0, 0]) @ to_view]  # depth >= 0
+    planes = np.array(rows)  # r·(p, 1) <= 0 for p in the polytope
+    scale = max(float(np.abs(bounds).max()), float(np.abs(view[:3, 3]).max()), 1.0)
+    points = []
+    for i in range(len(planes)):
+        for j in range(i + 1, len(planes)):
+            for k in range(j + 1, len(planes)):
+                a = planes[[i, j, k], :3]
+                if abs(np.linalg.det(a)) < 1e-12:
+                    continue
+                p = np.linalg.solve(a, -planes[[i, j, k], 3])
+                if np.all(planes[:, :3] @ p + planes[:, 3] <= 1e-9 * scale * np.linalg.norm(planes[:, :3], axis=1)):
+                    points.append(p)
+    if not points:
+        return np.zeros(0)
+    return -(np.c_[np.array(points), np.ones(len(points))] @ view[2])

@@ -11,14 +11,38 @@ from .lights import DirectionalLight, PointLight
 
 
 def framing_camera(scene, fov_y: float = 40.0, direction=(0.45, 0.4, 1.0)) -> Camera:
-    """A camera that sees the scene's whole bounding sphere from `direction` (towards the eye)."""
+    """A camera that sees the scene's whole bounding sphere from `direction` (towards the eye); its near/far
+    follow the scene's bounds at render time (fit_to_scene), so what is added later is not clipped."""
     lo, hi = scene.bounds()
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
     dist = radius / math.sin(math.radians(fov_y / 2)) * 1.05
     d = np.asarray(direction, float) / np.linalg.norm(direction)
     return Camera.look_at(tuple(centre + d * dist), tuple(centre), (0, 1, 0), fov_y=fov_y,
-                          near=max(dist - radius * 1.5, dist * 1e-3), far=dist + radius * 2)
+                          near=max(dist - radius * 1.5, dist * 1e-3), far=dist + radius * 2, fit_to_scene=True)
+
+
+#: The ground's side in units of the model's largest extent: room for shadows of lights down to ~35° elevation.
+GROUND_SCALE = 4.0
+#: How far below the model's lowest point the ground lies, in units of its largest extent: a face resting
+#: on the ground does not fight it for depth.
+GROUND_GAP = 2e-3
+
+
+def add_ground(scene, name: str = "ground"):
+    """Add a square receiver plane (Mesh.plane) under the scene's current bounds: centred under them,
+    GROUND_SCALE × their largest extent wide, GROUND_GAP × it below their lowest point.  Returns the object."""
+    from .. import math3d
+    from .material import Material
+    from .mesh import Mesh
+
+    lo, hi = scene.bounds()
+    extent = max(float(np.max(hi - lo)), 1e-6)
+    centre = (lo + hi) / 2
+    side = GROUND_SCALE * extent
+    return scene.add(Mesh.plane((side, side), (1, 1), name=name),
+                     material=Material(diffuse=(0.6, 0.6, 0.6), specular=(0.05, 0.05, 0.05), shininess=8),
+                     transform=math3d.translate((centre[0], lo[1] - GROUND_GAP * extent, centre[2])), name=name)
 
 
 def add_default_lights(scene):

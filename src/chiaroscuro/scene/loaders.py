@@ -131,13 +131,18 @@ def _material_of(geometry):
     return Material(diffuse=diffuse, texture=texture, specular=specular, shininess=shininess)
 
 
-def load_scene(path, crease_angle: float = 40.0):
+def load_scene(path, crease_angle: float = 40.0, *, ground: bool = False):
     """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform and
     material (glTF base colour and texture, OBJ/MTL diffuse colour and map), two default lights and a
-    camera framing the whole (``scene.camera``)."""
-    from .framing import add_default_lights, framing_camera
+    camera framing the whole (``scene.camera``, its near/far following the scene's bounds).
+
+    ``ground=True`` adds a receiver plane (object "ground", the last) just under the model, four times
+    its size, for shadows to fall on; the camera still frames the model alone."""
+    from .framing import add_default_lights, add_ground, framing_camera
     from .scene import Scene
 
+    if not isinstance(ground, bool):
+        raise InputError(f"ground must be True or False, got {ground!r}")
     path = Path(path)
     pieces = _read_pieces(path, path.stem)
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
@@ -157,6 +162,8 @@ def load_scene(path, crease_angle: float = 40.0):
         scene.add(mesh, material=material, transform=transform, name=name)
     add_default_lights(scene)
     scene.camera = framing_camera(scene)
+    if ground:
+        add_ground(scene)
     return scene
 
 
