@@ -11,12 +11,13 @@ import json
 import math
 import os
 import sys
-import tempfile
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 from .errors import ChiaroscuroError, InputError
+from .files import write_atomically
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
@@ -34,67 +35,132 @@ def _size(text: str) -> tuple[int, int]:
         raise InputError(f"--size must look like WIDTHxHEIGHT (e.g. 640x480), got {text!r}") from None
 
 
-def _vec3(text: str, what: str) -> tuple:
+def _three_numbers(text: str) -> tuple | None:
+    """x,y,z as three finite floats, else None."""
     try:
         v = tuple(float(x) for x in text.split(","))
     except ValueError:
-        v = ()
-    if len(v) != 3 or not all(math.isfinite(x) for x in v):
+        return None
+    return v if len(v) == 3 and all(math.isfinite(x) for x in v) else None
+
+
+def _vec3(text: str, what: str) -> tuple:
+    v = _three_numbers(text)
+    if v is None:
         raise InputError(f"{what} must be three numbers separated by commas (e.g. 0,1,4), got {text!r}")
     return v
 
 
-def scene_for(source: str):
-    """A demo scene by name, or the scene of a mesh file (its materials, default lights, a framing camera)."""
-    from .scene import demo_scene, demo_scene_names, load_scene
+def _number(text: str, what: str, low: float, high: float, whole: bool = False, open_low: bool = True):
+    """A flag's number within (low, high] (or [low, high] when not open_low), else one sentence."""
+    try:
+        value = int(text) if whole else float(text)
+    except ValueError:
+        value = None
+    inside = value is not None and math.isfinite(value) and (value > low if open_low else value >= low) and value <= high
+    if not inside:
+        kind = "a whole number" if whole else "a number"
+        span = f"greater than {low:g} and at most {high:g}" if open_low else f"from {low:g} to {high:g}"
+        raise InputError(f"{what} must be {kind} {span}, got {text!r}")
+    return value
 
-    if source in demo_scene_names():
-        return demo_scene(source)
+
+def _colour(text: str, what: str) -> tuple:
+    v = _three_numbers(text)
+    if v is None or min(v) < 0.0:
+        raise InputError(f"{what} must be three non-negative numbers r,g,b (linear, 1 = white; e.g. 1,0.5,0), got {text!r}")
+    return v
+
+
+def is_demo(source: str) -> bool:
+    """Whether SCENE_OR_MESH_FILE names a built-in scene (a bare word that is no file counts as one)."""
+    from .scene import demo_scene_names
+
     path = Path(source)
-    if not path.suffix and not path.exists():
-        return demo_scene(source)  # raises the unknown-scene error listing the names
-    if path.suffix.lower() in (".csg", ".scad"):  # OpenSCAD models, drawn by image-space CSG
+    return source in demo_scene_names() or (not path.suffix and not path.exists())
+
+
+def scene_for(source: str, ground: bool = False):
+    """A demo scene by name, or the scene of a mesh file (its materials, default lights, a framing camera);
+    `ground`: a receiver plane under it (framing.add_ground)."""
+    from .scene import demo_scene, load_scene
+    from .scene.framing import add_ground
+
+    path = Path(source)
+    if is_demo(source):
+        scene = demo_scene(source)  # an unknown name raises the error listing the names
+    elif path.suffix.lower() in (".csg", ".scad"):  # OpenSCAD models, drawn by image-space CSG
         from .techniques.csg.openscad import scene_from_openscad
 
-        return scene_from_openscad(path)
-    return load_scene(path)
+        scene = scene_from_openscad(path)
+    else:
+        return load_scene(path, ground=ground)
+    if ground:
+        add_ground(scene)
+    return scene
 
 
-def _save_atomically(image, out: Path):
-    """Write to a temporary file beside the target and rename, so a failure leaves nothing behind."""
-    out.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".chiaroscuro-", suffix=out.suffix, dir=out.parent)
-    os.close(fd)
-    try:
-        image.save(tmp)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+def _camera_for(args, scene):
+    """The scene's camera, or one from --eye/--target (near/far then follow the scene), with --fov."""
+    from .scene import Camera
+
+    camera = scene.camera
+    if args.eye or args.target:
+        eye = _vec3(args.eye, "--eye") if args.eye else tuple(camera.eye)
+        target = _vec3(args.target, "--target") if args.target else tuple(camera.eye + camera.forward * (camera.target_distance or 1.0))
+        if np.allclose(eye, target):
+            raise InputError("--eye and --target must be different points")
+        camera = Camera.look_at(eye, target, (0, 1, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far, fit_to_scene=True)
+    if args.fov is not None:
+        camera = replace(camera, fov_y=args.fov)
+    return camera
+
+
+def _recipe_for(args):
+    """The -t techniques (conflicting ones are an error), then --samples and --focus over them."""
+    from .render import recipe_from_techniques
+
+    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    if args.samples is not None:
+        recipe = recipe.with_(samples=args.samples)
+    if args.focus is not None:
+        recipe = recipe.with_(focus_distance=args.focus)
+    return recipe
+
+
+def _check_render_flags(args):
+    """Parse the number flags (so a bad one fails before any loading)."""
+    args.fov = None if args.fov is None else _number(args.fov, "--fov", 0.0, 179.0)
+    args.samples = None if args.samples is None else _number(args.samples, "--samples", 1, 1024, whole=True, open_low=False)
+    args.focus = None if args.focus is None else _number(args.focus, "--focus", 0.0, 1e9)
+    args.background = None if args.background is None else _colour(args.background, "--background")
 
 
 def cmd_render(args) -> int:
-    from .render import Renderer, recipe_from_techniques
-    from .scene import Camera
+    from .render import Renderer
 
     out = Path(args.output)
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise InputError(f"output file must end in one of {', '.join(IMAGE_SUFFIXES)}, got {out.name!r}")
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
-    scene = scene_for(args.scene)
-    camera = scene.camera
-    if args.eye or args.target:
-        eye = _vec3(args.eye, "--eye") if args.eye else tuple(camera.eye)
-        target = _vec3(args.target, "--target") if args.target else tuple(camera.eye + camera.forward)
-        if np.allclose(eye, target):
-            raise InputError("--eye and --target must be different points")
-        camera = Camera.look_at(eye, target, (0, 1, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far)
+    _check_render_flags(args)
+    recipe = _recipe_for(args)
+    # A file's model alone has nothing to cast shadows on: a receiver under it by default with shadows
+    # (built-in scenes have their own ground; --ground adds one anyway).
+    ground = args.ground if args.ground is not None else recipe.shadows is not None and not is_demo(args.scene)
+    scene = scene_for(args.scene, ground=ground)
+    if args.background is not None:
+        scene.background = args.background
+    if "environment" in (args.technique or ()) and scene.environment is None:
+        from .techniques.environment.scenes import sky_environment
+
+        scene.environment = sky_environment()  # asked for an environment, has none: the procedural sky
+    camera = _camera_for(args, scene)
     frame = Renderer(width, height).render(scene, camera, recipe)
     image = frame.image()
     if out.suffix.lower() in (".jpg", ".jpeg", ".bmp"):
         image = image.convert("RGB")
-    _save_atomically(image, out)
+    write_atomically(out, image.save)  # no partial file on failure; the umask's mode
     t = frame.timings
     print(f"wrote {out} ({width}x{height}, {scene.triangle_count:,} triangles, passes: {', '.join(frame.passes)}, GPU {t['gpu_ms']:.2f} ms)")
     return 0
@@ -105,7 +171,7 @@ def cmd_view(args) -> int:
     from .viewer import Viewer
 
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])  # conflicting -t: an error, as for render
     Viewer(scene_for(args.scene), recipe, size=(width, height), title=f"chiaroscuro — {args.scene}").run()
     return 0
 
@@ -175,15 +241,25 @@ def build_parser() -> argparse.ArgumentParser:
     from .scene import demo_scene_names
 
     p = _Parser(prog="chiaroscuro", description="Advanced real-time GPU rendering techniques on WebGPU.")
+    p.add_argument("--version", action="version", version=f"chiaroscuro {_version()}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     r = sub.add_parser("render", help="render a built-in scene or a mesh file to an image")
     r.add_argument("scene", metavar="SCENE_OR_MESH_FILE",
                    help=f"a built-in scene ({', '.join(demo_scene_names())}) or a mesh file (.obj .ply .stl .off .glb .gltf)")
-    r.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE", help=f"one of: {', '.join(sorted(TECHNIQUES))} (repeatable)")
+    r.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE",
+                   help=f"one of: {', '.join(sorted(TECHNIQUES))} (repeatable; two that choose the same thing "
+                        "differently, e.g. two shadow techniques, are an error)")
     r.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480)")
     r.add_argument("--eye", help="camera position x,y,z")
-    r.add_argument("--target", help="point the camera looks at x,y,z")
-    r.add_argument("-o", "--output", default="out.png", help="output image (default out.png)")
+    r.add_argument("--target", help="point the camera looks at x,y,z (and, with -t dof, the distance in focus)")
+    r.add_argument("--fov", metavar="DEGREES", help="vertical field of view in degrees (default: the scene's, 40 for mesh files)")
+    r.add_argument("--samples", metavar="N", help="jittered sub-frames averaged for antialiasing, 1 to 1024 (default: the techniques', 1)")
+    r.add_argument("--focus", metavar="DISTANCE", help="depth of field (-t dof): the distance that stays sharp (default: the camera's target)")
+    r.add_argument("--background", metavar="R,G,B", help="background colour, linear r,g,b (1 = white; default: the scene's)")
+    r.add_argument("--ground", action=argparse.BooleanOptionalAction, default=None,
+                   help="a receiver plane under the model for shadows to fall on (default: on for a mesh or OpenSCAD file "
+                        "with a shadow technique)")
+    r.add_argument("-o", "--output", default="out.png", help="output image (default out.png; missing folders are created)")
     r.set_defaults(func=cmd_render)
     v = sub.add_parser("view", help="open a window: orbit (left drag), pan (right drag), zoom (wheel)")
     v.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene or a mesh file")
@@ -214,8 +290,13 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _version() -> str:
+    from . import __version__  # the running code's own version (an installed copy's metadata may be older)
+
+    return __version__
+
+
 def main(argv=None) -> int:
-    os.environ.setdefault("XDG_RUNTIME_DIR", tempfile.gettempdir())
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
