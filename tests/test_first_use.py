@@ -380,3 +380,10 @@ def test_fitted_near_far_bracket_the_visible_part_of_the_box():
         span = deepest - nearest
         assert cam.far >= deepest and cam.far <= deepest + 0.05 * span
         assert cam.near <= max(nearest, cam.far * 1e-3) + 1e-9 and cam.near >= min(nearest - 0.05 * span, cam.far * 1e-3) - 1e-9
+
+
+def test_bad_ground_and_target_distance_values(ball):
+    with pytest.raises(cs.InputError, match="ground must be True or False"):
+        cs.load_scene(ball, ground="yes")
+    with pytest.raises(cs.InputError, match="target distance must be a positive number"):
+        cs.Camera.look_at((0, 0, 4), (0, 0, 0), target_distance=-1.0)
