@@ -218,15 +218,21 @@ def _material_of(geometry):
     return Material(diffuse=diffuse, texture=texture, specular=specular, shininess=shininess)
 
 
-def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True):
+def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground: bool = False):
     """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform,
     vertex colours and material (glTF base colour and texture, OBJ/MTL diffuse colour and map), a camera
-    framing the whole (``scene.camera``) and, unless ``lights=False``, two default lights in
-    ``scene.lights`` (framing.add_default_lights: a directional key light of intensity 0.9 and a point
-    light of 0.4; ``scene.lights.clear()`` removes them before adding your own)."""
-    from .framing import add_default_lights, framing_camera
+    framing the whole (``scene.camera``, its near/far following the scene's bounds) and, unless
+    ``lights=False``, two default lights in ``scene.lights`` (framing.add_default_lights: a directional
+    key light of intensity 0.9 and a point light of 0.4; ``scene.lights.clear()`` removes them before
+    adding your own).
+
+    ``ground=True`` adds a receiver plane (object "ground", the last) just under the model, four times
+    its size, for shadows to fall on; the camera still frames the model alone."""
+    from .framing import add_default_lights, add_ground, framing_camera
     from .scene import Scene
 
+    if not isinstance(ground, bool):
+        raise InputError(f"ground must be True or False, got {ground!r}")
     path = Path(path)
     pieces = _read_pieces(path, path.stem)
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
@@ -250,6 +256,8 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True):
     if lights:
         add_default_lights(scene)
     scene.camera = framing_camera(scene)
+    if ground:
+        add_ground(scene)
     return scene
 
 
