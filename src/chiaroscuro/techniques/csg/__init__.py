@@ -8,7 +8,9 @@ algorithms, OpenSCAD models.
     frame = cs.Renderer(512, 512).render(scene, camera, cs.Recipe(csg="scs"))
 
 `Recipe(csg=...)`: "goldfeather" (any closed primitives), "scs" (convex
-primitives only) or "auto" (SCS when every primitive is convex).
+primitives only) or "auto" (per product, the bounded plan with fewer draws;
+Goldfeather where a primitive is not convex).  An SCS plan that hits a
+planning cap warns with CsgPlanWarning and takes a longer, still exact sequence.
 
 Shadows: with any `Recipe(shadows=...)` a CSG object casts the shadow of its
 exact solid and receives shadows (planar and interval shadows fall on flat /
@@ -24,11 +26,12 @@ from .tree import (  # noqa: F401
 from .normalize import CsgNormalizationWarning, Normalized, Product, normalize  # noqa: F401
 from . import sequences  # noqa: F401
 from . import stage  # noqa: F401  (registers the stages)
+from .scs import CsgPlanWarning  # noqa: F401
 from .openscad import load_openscad, parse_csg  # noqa: F401
 from . import scenes  # noqa: F401  (registers demo scenes, techniques, cards and bench rows)
 
 __all__ = [
     "CsgNode", "Primitive", "Union", "Intersection", "Difference", "box", "sphere", "cylinder", "polyhedron", "solid",
     "union", "intersection", "difference", "normalize", "Normalized", "Product", "CsgNormalizationWarning",
-    "load_openscad", "parse_csg", "sequences",
+    "CsgPlanWarning", "load_openscad", "parse_csg", "sequences",
 ]

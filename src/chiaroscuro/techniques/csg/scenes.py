@@ -100,7 +100,8 @@ def _grid() -> Scene:
 
 TECHNIQUES["csg-scs"] = ("image-space CSG by SCS (convex primitives; others fall back to Goldfeather per object)", {"csg": "scs"})
 TECHNIQUES["csg-goldfeather"] = ("image-space CSG by Goldfeather's algorithm (any closed primitives)", {"csg": "goldfeather"})
-TECHNIQUES["csg-auto"] = ("image-space CSG: SCS where every primitive is convex, else Goldfeather", {"csg": "auto"})
+TECHNIQUES["csg-auto"] = ("image-space CSG: per product SCS or Goldfeather, whichever bounded plan draws less",
+                          {"csg": "auto"})
 
 register_card(Card("csg-auto", "CSG: SCS + Goldfeather (auto)", "csg", ("blinn-phong", "csg-auto"),
                    "Image-space CSG composited with an ordinary ground plane; SCS for the convex models, Goldfeather for the box minus a torus."))

@@ -25,9 +25,19 @@ the number of sweeps over the classes is bounded by the longest chain of
 solids a ray can meet one after another — which needs the solids to overlap
 in space, so it is at most the size of a connected group of overlapping
 world boxes and at most the number of screen boxes over one point.
+
+Planning is bounded (issue #7: the Menger sponge, example024, spent minutes
+in an exhaustive chain search): that coarse bound is polynomial and always
+taken first; the finer lens search runs only up to LENS_PAIRS overlapping
+pairs and SEARCH_VISITS search nodes, and past either cap the plan keeps a
+coarser bound (still a correct, only longer sequence) and says so with a
+CsgPlanWarning.  csg="auto" compares the draws of the bounded SCS plan with
+Goldfeather's (stage._cheaper_plan).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 
@@ -35,7 +45,8 @@ from ...gpu.state import ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from .sequences import subtraction_sequence
 from .stage import BIAS_AWAY, BIAS_NONE, BIAS_TOWARD, CLEAR_STENCIL, RESET_EQUAL, RESET_NOT_EQUAL, SET_DEPTH
 
-__all__ = ["plan_product", "scratch_jobs", "encode_product", "classes", "sweeps_bound"]
+__all__ = ["plan_product", "scratch_jobs", "encode_product", "classes", "sweeps_bound", "coarse_bound", "draws",
+           "draws_at_least", "CsgPlanWarning"]
 
 # -- the SCS pass states (one place, as bgfx's s_renderStates) ----------------------------
 #: One intersected solid: its nearest front face is the product's surface.
@@ -57,16 +68,14 @@ MARK_CLIP = PassState(depth=Depth("less", write=False), cull=Cull.FRONT, color_m
 
 #: Stencil references 1..254 per step; 0 is "unmarked".
 _MAX_REF = 254
+#: Occlusion queries one query set may hold (WebGPU's limit).
+_MAX_QUERIES = 4096
 #: Intersected solids counted per chunk (the count must stay below the clamp at 255).
 _COUNT_CHUNK = 254
 
 
 def _overlap(a, b) -> bool:
     return a[0] < b[2] and b[0] < a[2] and a[1] < b[3] and b[1] < a[3]
-
-
-def _boxes_overlap(a, b) -> bool:
-    return bool(np.all(a[0] <= b[1]) and np.all(b[0] <= a[1]))
 
 
 def classes(subtracted, rects):
@@ -94,10 +103,34 @@ def _hull_halfplanes(points2d):
         return np.array([[1, 0], [-1, 0], [0, 1], [0, -1]], float), np.array([hi[0], -lo[0], hi[1], -lo[1]])
 
 
-def _longest_path(edges, depth) -> int:
+def _largest_group(edges) -> int:
+    """Solids in the largest connected group of an edge list: a chain never leaves its group, so this bounds
+    its length (polynomial, unlike the chain search)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if not len(edges):
+        return 1
+    e = np.asarray(edges)
+    nodes, flat = np.unique(e, return_inverse=True)
+    flat = flat.reshape(e.shape)
+    graph = coo_matrix((np.ones(len(e)), (flat[:, 0], flat[:, 1])), shape=(len(nodes), len(nodes)))
+    _, label = connected_components(graph, directed=False)
+    return int(np.bincount(label).max())
+
+
+class _Budget:
+    """Nodes the exact chain search may still visit in one plan (the search is exponential in the worst case)."""
+
+    def __init__(self, visits: int):
+        self.left = visits
+        self.spent = False
+
+
+def _longest_path(edges, depth, budget: _Budget) -> int | None:
     """Most solids on a chain S₁ → S₂ → … along edges of the overlap graph whose lenses can be met at
-    non-decreasing depth (`depth[(a, b)]` = the lens's (min, max) view depth).  Exact search up to
-    14 solids, else the number of solids."""
+    non-decreasing depth (`depth[(a, b)]` = the lens's (min, max) view depth), by exhaustive search; None when
+    the search would visit more nodes than the budget has left (the caller then takes a coarser bound)."""
     if not edges:
         return 1
     nbr: dict = {}
@@ -105,12 +138,16 @@ def _longest_path(edges, depth) -> int:
         nbr.setdefault(a, []).append(b)
         nbr.setdefault(b, []).append(a)
     k = len(nbr)
-    if k > 14:
-        return k
     best = 2
+
+    class _Spent(Exception):
+        pass
 
     def walk(node, seen, length, t):
         nonlocal best
+        budget.left -= 1
+        if budget.left < 0:
+            raise _Spent
         best = max(best, length)
         if best == k:
             return
@@ -124,10 +161,14 @@ def _longest_path(edges, depth) -> int:
                 walk(o, seen, length + 1, t2)
                 seen.discard(o)
 
-    for m in nbr:
-        walk(m, {m}, 1, -np.inf)
-        if best == k:
-            break
+    try:
+        for m in nbr:
+            walk(m, {m}, 1, -np.inf)
+            if best == k:
+                break
+    except _Spent:
+        budget.spent = True
+        return None
     return best
 
 
@@ -171,16 +212,70 @@ def _footprint(points, view_projection, width, height, pts, pad):
 _CUBE = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
 
 
-def sweeps_bound(subtracted, tables, view_projection, rect, width, height, cells: int = 64) -> int:
-    """How many sweeps over the classes SCS needs at most: the longest chain of subtracted solids that one
-    pixel can need in order.  A chain S₁ → S₂ → … pushes the surface from the back of Sᵢ into Sᵢ₊₁, so
-    the ray of that pixel passes through Sᵢ ∩ Sᵢ₊₁.  Each pair that can meet (boxes and bounding spheres
-    overlap) is an edge active only on the footprint of a prism holding the two bounding spheres' lens; the
-    bound is the longest simple path over the edges active at a cell whose lenses can be met in order of
-    depth (each push moves the surface deeper), for cells × cells cells of the product's box (footprints
-    are convex hulls of projected points, grown by half a cell and a pixel)."""
+def _overlapping_pairs(subtracted, world_boxes) -> list:
+    """(a, b) records of the subtracted solids whose world boxes overlap, a before b in `subtracted`."""
+    sub = np.asarray(subtracted)
+    b = world_boxes[sub]
+    touch = np.all((b[:, None, 0] <= b[None, :, 1]) & (b[None, :, 0] <= b[:, None, 1]), axis=2)
+    return [(int(sub[i]), int(sub[j])) for i, j in zip(*np.nonzero(np.triu(touch, 1)))]
+
+
+def coarse_bound(subtracted, world_boxes, rects, rect, pairs=None) -> int:
+    """A cheap, correct bound on the longest chain (polynomial: n² box tests and one pass over the pixels).
+    The chain's solids overlap one after another in space, so they lie in one connected group of overlapping
+    world boxes; and one ray passes through all of them, so at most as many as there are screen boxes over
+    one pixel.  The smaller of the two."""
+    n = len(subtracted)
+    if n <= 1:
+        return n
+    pairs = _overlapping_pairs(subtracted, world_boxes) if pairs is None else pairs
+    group = _largest_group(pairs)
+    # Screen boxes over one pixel of the product's box: a 2-D difference array, then prefix sums.
+    x0, y0, x1, y1 = rect
+    r = np.asarray(rects)[list(subtracted)]
+    rx0, rx1 = np.clip(r[:, 0], x0, x1) - x0, np.clip(r[:, 2], x0, x1) - x0
+    ry0, ry1 = np.clip(r[:, 1], y0, y1) - y0, np.clip(r[:, 3], y0, y1) - y0
+    keep = (rx0 < rx1) & (ry0 < ry1)
+    grid = np.zeros((y1 - y0 + 1, x1 - x0 + 1), np.int64)
+    for (u0, v0, u1, v1) in zip(rx0[keep], ry0[keep], rx1[keep], ry1[keep]):
+        grid[v0, u0] += 1
+        grid[v0, u1] -= 1
+        grid[v1, u0] -= 1
+        grid[v1, u1] += 1
+    over_one_pixel = int(grid.cumsum(axis=0).cumsum(axis=1).max()) if keep.any() else 0
+    return max(1, min(group, over_one_pixel))
+
+
+class CsgPlanWarning(UserWarning):
+    """SCS planning hit one of its caps and took a coarser (still correct, longer) subtraction sequence."""
+
+
+#: Overlapping pairs of subtracted solids whose lens footprints one plan may compute (two small convex hulls
+#: each, about a millisecond); past it the plan takes the coarse bound.
+LENS_PAIRS = 600
+#: Nodes the exact chain search may visit in one plan; past it the remaining cells take their largest group.
+SEARCH_VISITS = 50_000
+
+
+def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects, cells: int = 64):
+    """(sweeps, fallback): how many sweeps over the classes SCS needs at most — the longest chain of
+    subtracted solids that one pixel can need in order — and None, or the sentence saying which cap made the
+    plan take a coarser bound.
+
+    A chain S₁ → S₂ → … pushes the surface from the back of Sᵢ into Sᵢ₊₁, so the ray of that pixel passes
+    through Sᵢ ∩ Sᵢ₊₁.  Each pair that can meet (boxes and bounding spheres overlap) is an edge active only on
+    the footprint of a prism holding the two bounding spheres' lens; the bound is the longest simple path
+    over the edges active at a cell whose lenses can be met in order of depth (each push moves the surface
+    deeper), for cells × cells cells of the product's box (footprints are convex hulls of projected points,
+    grown by half a cell and a pixel).  Every step is bounded: `coarse_bound` first; past LENS_PAIRS
+    overlapping pairs the coarse bound is the answer; a cell whose search would pass SEARCH_VISITS takes
+    the size of its largest connected group of active edges (each a correct bound, only longer)."""
     if len(subtracted) <= 1:
-        return len(subtracted)
+        return len(subtracted), None
+    pairs = _overlapping_pairs(subtracted, tables.world_boxes)
+    coarse = coarse_bound(subtracted, tables.world_boxes, rects, rect, pairs)
+    if coarse <= 2:
+        return coarse, None
     x0, y0, x1, y1 = rect
     gx = x0 + (np.arange(cells) + 0.5) * (x1 - x0) / cells
     gy = y0 + (np.arange(cells) + 0.5) * (y1 - y0) / cells
@@ -188,6 +283,9 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, cells
     pts = np.stack([px.ravel(), py.ravel()], axis=1)
     pad = 0.5 * float(np.hypot((x1 - x0) / cells, (y1 - y0) / cells)) + 1.0
     boxes, spheres = tables.world_boxes, tables.spheres
+    if len(pairs) > LENS_PAIRS:
+        return coarse, (f"SCS planning: {len(pairs)} overlapping pairs among {len(subtracted)} subtracted solids "
+                        f"(more than LENS_PAIRS = {LENS_PAIRS}); took the coarse bound of {coarse} sweeps")
     cache = tables.footprints
     if len(cache) > 20000:
         cache.clear()
@@ -195,51 +293,83 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, cells
     edges, masks, depth = [], [], {}
     forward = view_projection[3, :3]  # w = view depth (perspective); orthographic views: w = 1, no ordering
     ordered = np.any(np.abs(forward) > 1e-12)
-    for i, a in enumerate(subtracted):
-        for b in subtracted[i + 1:]:
-            if not _boxes_overlap(boxes[a], boxes[b]):
-                continue
-            key = (view_key, tables.prims[a].uid, tables.prims[b].uid, tables.models[a].tobytes(), tables.models[b].tobytes())
-            hit = cache.get(key)
-            if hit is None:
-                lens = _lens_points(spheres[a], spheres[b])
-                if lens is None:
-                    hit = (None, None)
-                else:
-                    box = np.stack([np.maximum(boxes[a][0], boxes[b][0]), np.minimum(boxes[a][1], boxes[b][1])])
-                    m = _footprint(lens, view_projection, width, height, pts, pad)
-                    m &= _footprint(box[0] + (box[1] - box[0]) * (_CUBE + 1) / 2, view_projection, width, height, pts, pad)
-                    w = lens @ forward + view_projection[3, 3]
-                    hit = (m, (float(w.min()), float(w.max())) if ordered else (-np.inf, np.inf))
-                cache[key] = hit
-            m, span = hit
-            if m is not None and m.any():
-                edges.append((a, b))
-                masks.append(m)
-                depth[(a, b)] = span
+    for a, b in pairs:
+        key = (view_key, tables.prims[a].uid, tables.prims[b].uid, tables.models[a].tobytes(), tables.models[b].tobytes())
+        hit = cache.get(key)
+        if hit is None:
+            lens = _lens_points(spheres[a], spheres[b])
+            if lens is None:
+                hit = (None, None)
+            else:
+                box = np.stack([np.maximum(boxes[a][0], boxes[b][0]), np.minimum(boxes[a][1], boxes[b][1])])
+                m = _footprint(lens, view_projection, width, height, pts, pad)
+                m &= _footprint(box[0] + (box[1] - box[0]) * (_CUBE + 1) / 2, view_projection, width, height, pts, pad)
+                w = lens @ forward + view_projection[3, 3]
+                hit = (m, (float(w.min()), float(w.max())) if ordered else (-np.inf, np.inf))
+            cache[key] = hit
+        m, span = hit
+        if m is not None and m.any():
+            edges.append((a, b))
+            masks.append(m)
+            depth[(a, b)] = span
     if not edges:
-        return 1
+        return 1, None
     best = 2
+    budget = _Budget(SEARCH_VISITS)
     # Distinct sets of active edges over the cells (bits packed so np.unique sorts short rows).
     packed = np.ascontiguousarray(np.packbits(np.array(masks).T, axis=1))
     _, first = np.unique(packed.view(np.dtype((np.void, packed.shape[1]))).ravel(), return_index=True)
     cover = np.array(masks)
     for cell in first:
         active = [edges[e] for e in np.flatnonzero(cover[:, cell])]
-        if len(active) + 1 > best:
-            best = max(best, _longest_path(active, depth))
-    return best
+        if len(active) + 1 <= best:
+            continue
+        group = min(coarse, _largest_group(active))
+        if group <= best:
+            continue
+        if budget.left > 0:
+            found = _longest_path(active, depth, budget)
+        else:
+            found, budget.spent = None, True
+        best = max(best, group if found is None else found)
+        if best >= coarse:
+            break
+    if budget.spent:
+        return best, (f"SCS planning: the chain search over {len(subtracted)} subtracted solids passed "
+                      f"SEARCH_VISITS = {SEARCH_VISITS} nodes; took the size of the largest overlapping group "
+                      f"where it stopped ({best} sweeps)")
+    return best, None
 
 
-def plan_product(product, tables, rects, camera, width, height):
+def plan_product(product, tables, rects, camera, width, height, warn: bool = True):
+    """Classes, sweeps and the subtraction sequence of one SCS product (bounded: see `sweeps_bound`)."""
     if product.subtracted:
         groups = classes(product.subtracted, rects)
-        sweeps = sweeps_bound(product.subtracted, tables, camera.view_projection(width, height), product.rect,
-                              width, height)
+        sweeps, fallback = sweeps_bound(product.subtracted, tables, camera.view_projection(width, height),
+                                        product.rect, width, height, rects)
         sequence = subtraction_sequence(len(groups), sweeps)
+        if fallback and warn:
+            warnings.warn(CsgPlanWarning(fallback), stacklevel=2)
     else:
-        groups, sweeps, sequence = [], 0, []
-    product.detail.update(classes=groups, sweeps=sweeps, sequence=[groups[i] for i in sequence])
+        groups, sweeps, sequence, fallback = [], 0, [], None
+    product.detail.update(classes=groups, sweeps=sweeps, sequence=[groups[i] for i in sequence], fallback=fallback)
+
+
+def _intersect_and_clip_draws(product) -> int:
+    n = len(product.intersected)
+    intersect = 1 if n == 1 else 1 + n + n + 2 * ((n + _COUNT_CHUNK - 1) // _COUNT_CHUNK)
+    return intersect + (n + 1 if product.subtracted else 0)
+
+
+def draws(product) -> int:
+    """Primitive draws and screen quads of the product's SCS passes (encode_product), the cost `auto` compares."""
+    steps = product.detail["sequence"]
+    return _intersect_and_clip_draws(product) + sum(2 * len(step) for step in steps) + len(steps) // _MAX_REF
+
+
+def draws_at_least(product) -> int:
+    """The fewest draws any SCS plan of the product can take (one sweep over the classes), before planning."""
+    return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
 
 
 def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height):
@@ -247,7 +377,8 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     each step's pushes, and cut the sequence after the last step that moved the surface anywhere.
 
     Bit-exact for this view: the shortened sequence is a prefix of the full one and every pixel already
-    holds its final depth when the prefix ends.  (OpenCSG's occlusion-query mode asks the same question
+    holds its final depth when the prefix ends.  Past _MAX_QUERIES steps one query spans several steps (from
+    the first one's pushes to the last one's), so it also counts their marks: the cut can only come later.  (OpenCSG's occlusion-query mode asks the same question
     synchronously in every frame; here it is asked once and the answer kept with the plan.)"""
     from .stage import PassWriter, _depth_attachment
 
@@ -256,18 +387,20 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     steps = len(product.detail["sequence"])
     if steps <= len(product.detail["classes"]):
         return
-    queries = gpu.device.create_query_set(type="occlusion", count=steps)
+    per = -(-steps // _MAX_QUERIES)  # steps per query: a query set holds at most _MAX_QUERIES
+    count = -(-steps // per)
+    queries = gpu.device.create_query_set(type="occlusion", count=count)
     encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
     rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
                                    occlusion_query_set=queries)
-    encode_product(PassWriter(gpu, rp, tables, frame_group, width, height), product, queries=True)
+    encode_product(PassWriter(gpu, rp, tables, frame_group, width, height), product, queries_per=per)
     rp.end()
-    results = gpu.device.create_buffer(size=8 * steps, usage=wgpu.BufferUsage.QUERY_RESOLVE | wgpu.BufferUsage.COPY_SRC)
-    encoder.resolve_query_set(queries, 0, steps, results, 0)
+    results = gpu.device.create_buffer(size=8 * count, usage=wgpu.BufferUsage.QUERY_RESOLVE | wgpu.BufferUsage.COPY_SRC)
+    encoder.resolve_query_set(queries, 0, count, results, 0)
     gpu.queue.submit([encoder.finish()])
     pushed = np.frombuffer(gpu.queue.read_buffer(results), np.uint64)
     moved = np.flatnonzero(pushed)
-    keep = int(moved[-1]) + 1 if len(moved) else 0
+    keep = min(steps, (int(moved[-1]) + 1) * per) if len(moved) else 0
     product.detail["sampled_steps"] = keep
     product.detail["sequence"] = product.detail["sequence"][:keep]
 
@@ -287,8 +420,9 @@ def _next_reference(writer, ref: int) -> int:
     writer.ref(ref)
     return ref
 
-def encode_product(writer, product, queries: bool = False):
-    """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0)."""
+def encode_product(writer, product, queries_per: int = 0):
+    """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0); with
+    `queries_per`, occlusion query i spans the pushes of steps i·queries_per … (i + 1)·queries_per − 1."""
     writer.scissor(product.rect)
     ints = product.intersected
     # 1. intersection
@@ -315,11 +449,11 @@ def encode_product(writer, product, queries: bool = False):
         for s in step:
             writer.draw(s, BIAS_TOWARD)
         writer.use(PUSH_BACK)
-        if queries:
-            writer.rp.begin_occlusion_query(index)  # samples pushed to a back face in this step
+        if queries_per and index % queries_per == 0:
+            writer.rp.begin_occlusion_query(index // queries_per)  # samples pushed to a back face from here
         for s in step:
             writer.draw(s, BIAS_AWAY)
-        if queries:
+        if queries_per and (index % queries_per == queries_per - 1 or index == len(product.detail["sequence"]) - 1):
             writer.rp.end_occlusion_query()
     # 3. clipping
     if product.subtracted:

@@ -327,7 +327,9 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
             use = "goldfeather" if (algo == "goldfeather" or general or clipped_far) else "scs"
             p = ProductPlan(use, ints, subs, rect, general)
             p.detail["far"] = {r for r in ints + subs if far[r] and not near[r]}
-            if use == "scs":
+            if use == "scs" and algorithm == "auto":
+                p = _cheaper_plan(p, tables, rects, camera, width, height)
+            elif use == "scs":
                 scs.plan_product(p, tables, rects, camera, width, height)
             else:
                 goldfeather.plan_product(p, tables, rects)
@@ -347,6 +349,27 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
         tables.plans.clear()
     tables.plans[key] = plan
     return plan
+
+
+def _goldfeather_draws(product) -> int:
+    """Primitive draws and screen quads of a Goldfeather plan (goldfeather.encode_candidate), per candidate."""
+    return sum(len(c.members) + len(c.classify) + 1 for c in product.detail["candidates"])
+
+
+def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
+    """csg="auto" on a convex product: plan both algorithms (each plan is bounded) and keep the one with fewer
+    draws; SCS is not planned at all when even one sweep over its classes costs more than Goldfeather."""
+    from . import goldfeather, scs
+
+    gold = ProductPlan("goldfeather", product.intersected, product.subtracted, product.rect, product.general,
+                       dict(product.detail))
+    goldfeather.plan_product(gold, tables, rects)
+    gold.detail["draws"] = _goldfeather_draws(gold)
+    if scs.draws_at_least(product) >= gold.detail["draws"]:
+        return gold
+    scs.plan_product(product, tables, rects, camera, width, height)
+    product.detail["draws"] = scs.draws(product)
+    return product if product.detail["draws"] <= gold.detail["draws"] else gold
 
 
 # --------------------------------------------------------------------------- encoding helpers

@@ -1,0 +1,200 @@
+"""SCS planning is bounded (issue #7): the sweep bound never undercuts the longest chain a ray really meets,
+its caps fall back to coarser bounds with a CsgPlanWarning and still render the exact solid, and
+csg="auto" keeps the plan with fewer draws.
+
+The chain oracle is independent of the planner: per pixel, the ray's entry/exit interval through every
+subtracted box (slab method), and the longest chain S₁ → S₂ → … with each exit inside the next solid and
+exits increasing (the order SCS pushes the surface), by dynamic programming over the intervals.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import signal
+import warnings
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro.techniques.csg import scs, stage
+from chiaroscuro.techniques.csg.scs import CsgPlanWarning
+
+from oracles import raycast as rc
+
+from .oracle import compare, exact_depth
+from .test_csg_render import EYE, FOV, H, TARGET, W, _camera, _check, _scene
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+@contextlib.contextmanager
+def _time_limit(seconds):
+    """Planning must finish: a hard limit instead of a hang (not a speed assertion)."""
+
+    def expired(*_):
+        raise TimeoutError(f"planning ran past {seconds} s")
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(seconds)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)
+
+
+def _menger(level=3, d=2.0):
+    """OpenSCAD's example024 built directly: a cube minus three rotated copies of the recursive bars."""
+    bars = []
+
+    def negative(side, y, z, depth):
+        third = side / 3
+        bars.append(cs.csg.box((d * 1.1, third, third)).transformed(cs.math3d.translate((0.0, y, z))))
+        if depth > 1:
+            for i in (-1, 0, 1):
+                for j in (-1, 0, 1):
+                    if i or j:
+                        negative(third, y + i * third, z + j * third, depth - 1)
+
+    negative(d, 0.0, 0.0, level)
+    turns = [np.eye(4), cs.math3d.rotate((0, 0, 1), 90.0), cs.math3d.rotate((0, 1, 0), 90.0)]
+    return cs.csg.difference(cs.csg.box(d), *[b.transformed(t) for t in turns for b in bars])
+
+
+def _plan(renderer, node, algorithm, eye=EYE):
+    scene = _scene(node)
+    tables = stage.scene_tables(renderer.gpu, scene, algorithm)
+    return stage.plan_frame(tables, _camera(eye), W, H, algorithm), tables
+
+
+def test_planning_the_menger_sponge_is_bounded(renderer):
+    """Issue #7: example024's 219 bars took > 120 s in the exhaustive chain search; now a cap names the coarse
+    bound it took, and `auto` keeps Goldfeather, whose plan draws less than that bounded SCS plan."""
+    sponge = _menger()
+    with _time_limit(60), pytest.warns(CsgPlanWarning, match="LENS_PAIRS"):
+        plan, _ = _plan(renderer, sponge, "scs", eye=(4.5, 3.5, 6.0))
+    product = plan.products[0]
+    assert product.algorithm == "scs" and len(product.subtracted) == 219
+    assert "coarse bound" in product.detail["fallback"]
+    assert product.detail["sweeps"] >= 1 and len(product.detail["sequence"]) > 0
+    with _time_limit(60), warnings.catch_warnings():
+        warnings.simplefilter("ignore", CsgPlanWarning)
+        auto = _plan(renderer, sponge, "auto", eye=(4.5, 3.5, 6.0))[0].products[0]
+    assert auto.algorithm == "goldfeather" and auto.detail["draws"] < scs.draws(product)
+
+
+def _random_boxes(rng, n):
+    out = []
+    for _ in range(n):
+        size = rng.uniform(0.2, 1.2, 3)
+        out.append(cs.csg.box(tuple(size)).transformed(cs.math3d.translate(rng.uniform(-0.8, 0.8, 3))))
+    return out
+
+
+def _ray_chain(node_boxes, eye, target, width, height):
+    """Longest chain along any pixel's ray (the oracle of the module docstring)."""
+    o, d, _ = rc.perspective_rays(eye, target, (0.0, 1.0, 0.0), FOV, width, height)
+    o, d = o.reshape(-1, 3), d.reshape(-1, 3)
+    enter, leave = [], []
+    for lo, hi in node_boxes:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t0, t1 = (lo - o) / d, (hi - o) / d
+        a = np.minimum(t0, t1).max(axis=1)
+        b = np.maximum(t0, t1).min(axis=1)
+        hit = b > np.maximum(a, 0)
+        enter.append(np.where(hit, a, np.nan))
+        leave.append(np.where(hit, b, np.nan))
+    enter, leave = np.array(enter).T, np.array(leave).T
+    best = 0
+    for a, b in zip(enter, leave):
+        k = np.flatnonzero(np.isfinite(a))
+        if len(k) <= best:
+            continue
+        order = k[np.argsort(b[k])]
+        chain = {}
+        for j in order:
+            chain[j] = 1 + max((chain[i] for i in chain if a[j] < b[i] < b[j]), default=0)
+        best = max(best, max(chain.values()))
+    return best
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_sweep_bounds_cover_the_longest_chain_a_ray_meets(renderer, seed):
+    """The lens bound, the coarse bound and the capped bounds are all ≥ the true longest chain."""
+    rng = np.random.default_rng(seed)
+    cutters = _random_boxes(rng, 9)
+    node = cs.csg.difference(cs.csg.box(2.0), *cutters)
+    truth = _ray_chain([c.world_bounds for c in cutters], EYE, TARGET, W, H)
+    plan, tables = _plan(renderer, node, "scs")
+    product = plan.products[0]
+    vp = _camera().view_projection(W, H)
+    exact, note = scs.sweeps_bound(product.subtracted, tables, vp, product.rect, W, H, plan.rects)
+    coarse = scs.coarse_bound(product.subtracted, tables.world_boxes, plan.rects, product.rect)
+    scs_visits = scs.SEARCH_VISITS
+    try:
+        scs.SEARCH_VISITS = 3
+        capped, capped_note = scs.sweeps_bound(product.subtracted, tables, vp, product.rect, W, H, plan.rects)
+    finally:
+        scs.SEARCH_VISITS = scs_visits
+    print(f"seed {seed}: ray chain {truth}, lens bound {exact}, capped search {capped}, coarse {coarse}")
+    assert note is None and truth <= exact <= coarse
+    assert exact <= capped <= coarse
+    if capped_note is not None:
+        assert "SEARCH_VISITS" in capped_note
+
+
+def _drilled_block(rng, n):
+    cutters = []
+    for _ in range(n):
+        m = cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.6, 0.6, 3)), cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360)))
+        cutters.append((cs.csg.sphere(rng.uniform(0.2, 0.45), 24) if rng.uniform() < 0.5 else
+                        cs.csg.cylinder(2.4, rng.uniform(0.1, 0.25), segments=20)).transformed(m))
+    return cs.csg.difference(cs.csg.box(1.6), *cutters)
+
+
+@pytest.mark.parametrize("cap", ["LENS_PAIRS", "SEARCH_VISITS"])
+def test_a_capped_plan_still_renders_the_exact_solid(renderer, cap, monkeypatch):
+    """Each fallback (the coarse bound past LENS_PAIRS, the group size past SEARCH_VISITS) names itself in a
+    CsgPlanWarning and draws what manifold3d computes."""
+    node = _drilled_block(np.random.default_rng(7), 10)
+    monkeypatch.setattr(scs, cap, 0)
+    with pytest.warns(CsgPlanWarning, match=cap):
+        _check(renderer, node, "scs", f"{cap} capped")
+
+
+def test_sampling_a_sequence_longer_than_a_query_set(renderer):
+    """A sequence of more than 4096 steps (WebGPU's most occlusion queries per set): the second frame of a
+    view samples it (scs.sample_sequence); that used to fail creating the query set."""
+    slabs = [cs.csg.box((1.9, 0.02, 1.9)).transformed(
+        cs.math3d.compose(cs.math3d.translate((0.0, -0.35 + 0.7 * k / 74, 0.0)), cs.math3d.rotate((1, 0, 0), 8.0 * (k % 5 - 2))))
+        for k in range(75)]
+    node = cs.csg.difference(cs.csg.box(1.6), *slabs)
+    scene = _scene(node)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CsgPlanWarning)
+        renderer.render(scene, _camera(), cs.Recipe(csg="scs"))
+        plan = next(iter(stage.scene_tables(renderer.gpu, scene, "scs").plans.values()))
+        steps = len(plan.products[0].detail["sequence"])
+        frame = renderer.render(scene, _camera(), cs.Recipe(csg="scs"))  # the second frame samples
+    assert steps > 4096 and plan.sampled and plan.products[0].detail["sampled_steps"] <= steps
+    ref, band = exact_depth(node, EYE, TARGET, FOV, W, H, near=0.5)
+    rep = compare(frame.depth, ref, band)
+    print(f"75 slabs: {steps} steps, {plan.products[0].detail['sampled_steps']} kept by sampling, {rep}")
+    assert rep["agree"] >= 0.995 and rep["covered"] > 50
+
+
+@pytest.mark.parametrize("count", [1, 3, 30])
+def test_auto_keeps_the_plan_with_fewer_draws(renderer, count):
+    node = _drilled_block(np.random.default_rng(count), count)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CsgPlanWarning)
+        auto = _plan(renderer, node, "auto")[0].products[0]
+        scs_plan = _plan(renderer, node, "scs")[0].products[0]
+        gold = _plan(renderer, node, "goldfeather")[0].products[0]
+    scs_draws, gold_draws = scs.draws(scs_plan), stage._goldfeather_draws(gold)
+    print(f"{count} cutters: auto {auto.algorithm}, scs {scs_draws} draws, goldfeather {gold_draws} draws")
+    assert auto.algorithm == ("scs" if scs_draws <= gold_draws else "goldfeather")
