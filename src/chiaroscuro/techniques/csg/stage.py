@@ -29,6 +29,8 @@ Per frame, screen boxes prune products (Goldfeather's geometric pruning,
 again in screen space) and pick the algorithm per product: a product whose
 primitives might hold the camera (a box crossing the near plane) goes to
 Goldfeather's general form, which classifies both faces of every primitive.
+With csg="auto" a convex product is planned both ways (each plan bounded,
+scs.sweeps_bound) and the plan with fewer draws is kept (`_cheaper_plan`).
 """
 
 from __future__ import annotations
