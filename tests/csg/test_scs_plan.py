@@ -62,7 +62,11 @@ def _menger(level=3, d=2.0):
 
     negative(d, 0.0, 0.0, level)
     turns = [np.eye(4), cs.math3d.rotate((0, 0, 1), 90.0), cs.math3d.rotate((0, 1, 0), 90.0)]
-    return cs.csg.difference(cs.csg.box(d), *[b.transformed(t) for t in turns for b in bars])
+    sponge = cs.csg.difference(cs.csg.box(d), *[b.transformed(t) for t in turns for b in bars])
+    # example024's rotate([45, atan(1/sqrt(2)), 0]): a corner towards the viewer, every world box overlapping.
+    tilt = cs.math3d.compose(cs.math3d.rotate((0, 1, 0), float(np.degrees(np.arctan(1 / np.sqrt(2))))),
+                             cs.math3d.rotate((1, 0, 0), 45.0))
+    return sponge.transformed(tilt)
 
 
 def _plan(renderer, node, algorithm, eye=EYE):
