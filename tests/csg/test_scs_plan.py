@@ -85,8 +85,7 @@ def test_planning_the_menger_sponge_is_bounded(renderer):
     assert product.algorithm == "scs" and len(product.subtracted) == 219
     assert "coarse bound" in product.detail["fallback"]
     assert product.detail["sweeps"] >= 1 and len(product.detail["sequence"]) > 0
-    with _time_limit(60), warnings.catch_warnings():
-        warnings.simplefilter("ignore", CsgPlanWarning)
+    with _time_limit(60), pytest.warns(CsgPlanWarning, match="csg='auto' then kept goldfeather"):
         auto = _plan(renderer, sponge, "auto", eye=(4.5, 3.5, 6.0))[0].products[0]
     assert auto.algorithm == "goldfeather" and auto.detail["draws"] < scs.draws(product)
 

@@ -35,6 +35,7 @@ scs.sweeps_bound) and the plan with fewer draws is kept (`_cheaper_plan`).
 
 from __future__ import annotations
 
+import warnings
 import weakref
 from dataclasses import dataclass, field
 
@@ -369,9 +370,14 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
     gold.detail["draws"] = _goldfeather_draws(gold)
     if scs.draws_at_least(product) >= gold.detail["draws"]:
         return gold
-    scs.plan_product(product, tables, rects, camera, width, height)
+    scs.plan_product(product, tables, rects, camera, width, height, warn=False)
     product.detail["draws"] = scs.draws(product)
-    return product if product.detail["draws"] <= gold.detail["draws"] else gold
+    keep = product if product.detail["draws"] <= gold.detail["draws"] else gold
+    if product.detail["fallback"]:
+        warnings.warn(scs.CsgPlanWarning(
+            f"{product.detail['fallback']}; csg='auto' then kept {keep.algorithm} ({product.detail['draws']} SCS draws "
+            f"against {gold.detail['draws']} Goldfeather draws)"), stacklevel=3)
+    return keep
 
 
 # --------------------------------------------------------------------------- encoding helpers
