@@ -253,6 +253,9 @@ class CsgPlanWarning(UserWarning):
 #: Overlapping pairs of subtracted solids whose lens footprints one plan may compute (two small convex hulls
 #: each, about a millisecond); past it the plan takes the coarse bound.
 LENS_PAIRS = 600
+#: Largest connected group of active edges searched exhaustively for its longest chain; a larger one's bound
+#: is its size (as before issue #7).
+EXACT_SEARCH_SOLIDS = 14
 #: Nodes the exact chain search may visit in one plan; past it the remaining cells take their largest group.
 SEARCH_VISITS = 50_000
 
@@ -268,8 +271,9 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects
     over the edges active at a cell whose lenses can be met in order of depth (each push moves the surface
     deeper), for cells × cells cells of the product's box (footprints are convex hulls of projected points,
     grown by half a cell and a pixel).  Every step is bounded: `coarse_bound` first; past LENS_PAIRS
-    overlapping pairs the coarse bound is the answer; a cell whose search would pass SEARCH_VISITS takes
-    the size of its largest connected group of active edges (each a correct bound, only longer)."""
+    overlapping pairs the coarse bound is the answer; a cell whose largest connected group of active edges
+    has more than EXACT_SEARCH_SOLIDS solids, or whose search would pass SEARCH_VISITS, takes that group's
+    size (each a correct bound, only longer; only the caps warn)."""
     if len(subtracted) <= 1:
         return len(subtracted), None
     pairs = _overlapping_pairs(subtracted, tables.world_boxes)
@@ -327,7 +331,9 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects
         group = min(coarse, _largest_group(active))
         if group <= best:
             continue
-        if budget.left > 0:
+        if group > EXACT_SEARCH_SOLIDS:
+            found = group  # an exhaustive search over this many is hopeless: the group's size is the bound
+        elif budget.left > 0:
             found = _longest_path(active, depth, budget)
         else:
             found, budget.spent = None, True
