@@ -206,7 +206,12 @@ def test_cli_dof_keeps_the_target_sharp(tmp_path, capsys):
     dof, aa = read_rgb(tmp_path / "dof.png"), read_rgb(tmp_path / "aa.png")
     inner = (slice(16, 48), slice(16, 48))
     assert aa[inner].std() > 30  # the checker is there
-    assert np.abs(dof[inner] - aa[inner]).max() <= 3
+    # With depth of field the sub-pixel jitter is the lens pattern in a 1-px disk, not aa16's Halton square
+    # (techniques/multipass sample_offsets), so checker edges differ by the pixel filter only: a small step at
+    # each edge pixel, against 119/255 when the focus stayed at 6.
+    diff = np.abs(dof[inner] - aa[inner])
+    print(f"dof vs aa16 at the target: max {diff.max():.0f}/255, mean {diff.mean():.2f}/255")
+    assert diff.max() <= 24 and diff.mean() <= 2.0
     # --focus moves the focus plane away: the checker blurs.
     assert run(capsys, "render", *args, "-t", "dof", "--focus", "1.5", "-o", str(tmp_path / "near.png"))[0] == 0
     assert np.abs(read_rgb(tmp_path / "near.png")[inner] - aa[inner]).mean() > 10
