@@ -18,11 +18,12 @@ import chiaroscuro as cs
 from chiaroscuro import gallery
 from chiaroscuro.cli import main
 from chiaroscuro.reference import checks
+from chiaroscuro.render import recipe_from_techniques
 
 W, H = 96, 72
 #: Cards whose frame no reference measures yet (their techniques are checked by the test suite on scenes
 #: of its own). Adding a check to one of them means taking it off this list.
-NOT_MEASURED = {"dof", "motion-blur", "environment", "edges", "contours", "cartoon"}
+NOT_MEASURED = {"environment", "contours", "cartoon"}
 
 
 @pytest.fixture(scope="module")
@@ -78,6 +79,17 @@ def test_the_technique_checks_fail_without_their_technique():
     room = cs.demo_scene("ambient")
     assert checks.ACCESSIBILITY.measure(renderer.render(room, room.camera, cs.Recipe(ambient_occlusion=True)), room).ok
     assert not checks.ACCESSIBILITY.measure(renderer.render(room, room.camera), room).ok
+    for techniques in (("dof",), ("motion-blur",)):  # the accumulated frame passes; a plain 16-sample one does not
+        recipe = recipe_from_techniques(techniques)
+        assert checks.LENS_AND_SHUTTER.measure(renderer.render(scene, scene.camera, recipe), scene).ok
+        plain = renderer.render(scene, scene.camera, cs.Recipe(samples=16))
+        plain.recipe = recipe  # measured as if it were the technique's frame
+        assert not checks.LENS_AND_SHUTTER.measure(plain, scene).ok
+    edges = cs.Recipe(npr_edges=True, edge_width=3)
+    assert checks.SOBEL_EDGES.measure(renderer.render(npr, npr.camera, edges), npr).ok
+    too_few = renderer.render(npr, npr.camera, edges.with_(edge_threshold=2.0))
+    too_few.recipe = edges
+    assert not checks.SOBEL_EDGES.measure(too_few, npr).ok
     sundial = cs.demo_scene("sundial")
     assert checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera, cs.Recipe(shadows="intervals")), sundial).ok
     assert not checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera), sundial).ok

@@ -222,6 +222,124 @@ def _antialiasing(frame, scene) -> Measure:
                    len(rows) > 0 and mean <= 0.5 * base)
 
 
+#: Pixels and samples per pixel of the thin-lens and shutter references (lens or time × pixel area).
+LENS_PIXELS, LENS_SAMPLES = 1500, 256
+#: Distinct shutter times of the motion-blur reference (each casts the moved scene once).
+SHUTTER_TIMES = 32
+
+
+def _camera_frame(camera):
+    inv = np.linalg.inv(np.asarray(camera.view, np.float64))
+    eye, up = inv[:3, 3], inv[:3, 1]
+    forward = -inv[:3, 2]
+    right = np.cross(forward, up)
+    right /= np.linalg.norm(right)
+    return eye, forward, right, np.cross(right, forward)
+
+
+def _pixel_directions(camera, w, h, rows, cols, sub):
+    """Unit directions through (row, col) + sub (N×S×2 offsets in pixels from the pixel's corner)."""
+    eye, forward, right, up = _camera_frame(camera)
+    tan_half = np.tan(np.radians(camera.fov_y) / 2.0)
+    sx = (cols[:, None] + sub[..., 0]) / w * 2.0 - 1.0
+    sy = 1.0 - (rows[:, None] + sub[..., 1]) / h * 2.0
+    d = forward + (sx * tan_half * w / h)[..., None] * right + (sy * tan_half)[..., None] * up
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+class _Moved:
+    """The scene with every object's model matrix translated by its velocity × t (motion blur's model)."""
+
+    def __init__(self, scene, t):
+        from types import SimpleNamespace
+
+        self.lights, self.ambient, self.background = scene.lights, scene.ambient, scene.background
+        self.objects = []
+        for o in scene.objects:
+            m = np.array(o.transform, np.float64)
+            m[:3, 3] += np.asarray(o.velocity, np.float64) * t
+            self.objects.append(SimpleNamespace(mesh=o.mesh, material=o.material, transform=m))
+
+
+def _lens_and_shutter(frame, scene) -> Measure:
+    """Depth of field and motion blur against optics: at random covered pixels, the mean of LENS_SAMPLES
+    ray-cast Blinn-Phong samples over the pixel's square, the lens disk of radius `aperture` (rays from a
+    lens point through the point of the focus plane — perpendicular to the view axis at focus_distance —
+    that the pinhole ray meets) and the open shutter (objects at velocity × t, t uniform in [0, shutter]).
+    Independent draws (uniform, not the renderer's patterns). The pinhole sample at the pixel centre is the
+    baseline: the accumulated frame must at least halve its error."""
+    camera, recipe, w, h = frame.camera, frame.recipe, frame.width, frame.height
+    rng = np.random.default_rng(11)
+    ids = rc.cast_meshes(_render_items(scene), *rc.camera_rays(camera, w, h)[:2], require_embree=True)["object"]
+    candidates = np.flatnonzero(ids >= 0)
+    pick = np.sort(rng.permutation(candidates)[:LENS_PIXELS])
+    rows, cols = np.unravel_index(pick, (h, w))
+    n, k = len(pick), LENS_SAMPLES
+    eye, forward, right, up = _camera_frame(camera)
+    dirs = _pixel_directions(camera, w, h, rows, cols, rng.random((n, k, 2)))
+    origins = np.broadcast_to(eye, dirs.shape).copy()
+    if recipe.aperture > 0:
+        from ..techniques.multipass.accumulate import focus_distance
+
+        f = focus_distance(camera, recipe)
+        r, phi = recipe.aperture * np.sqrt(rng.random((n, k))), 2 * np.pi * rng.random((n, k))
+        lens = eye + (r * np.cos(phi))[..., None] * right + (r * np.sin(phi))[..., None] * up
+        focal = eye + dirs * (f / (dirs @ forward))[..., None]
+        origins, dirs = lens, (focal - lens) / np.linalg.norm(focal - lens, axis=-1, keepdims=True)
+    reference = np.zeros((n, k, 3))
+    if recipe.shutter > 0:
+        # SHUTTER_TIMES uniform random times, each the time of k / SHUTTER_TIMES samples of every pixel.
+        times = rng.random(SHUTTER_TIMES) * recipe.shutter
+        for j, t in enumerate(times):
+            share = slice(j, k, SHUTTER_TIMES)
+            o, d = origins[:, share].reshape(-1, 3), dirs[:, share].reshape(-1, 3)
+            reference[:, share] = shade_rays(_Moved(scene, float(t)), o, d)[0].reshape(n, -1, 3)
+    else:
+        reference = shade_rays(scene, origins.reshape(-1, 3), dirs.reshape(-1, 3))[0].reshape(n, k, 3)
+    reference = reference.mean(axis=1)
+    centre = _pixel_directions(camera, w, h, rows, cols, np.full((n, 1, 2), 0.5))[:, 0]
+    pinhole = shade_rays(scene, np.broadcast_to(eye, centre.shape).copy(), centre)[0]
+    gpu = frame.color[rows, cols, :3].astype(np.float64)
+    err = float(np.abs(gpu - reference).max(-1).mean()) * 255
+    base = float(np.abs(pinhole - reference).max(-1).mean()) * 255
+    what = ("a thin lens (aperture %g, focus %g)" % (recipe.aperture, f)) if recipe.aperture > 0 else f"a {recipe.shutter:g} s shutter"
+    return Measure(f"{err:.1f}/255", f"mean colour error {err:.2f}/255 at {n} pixels against {k} ray-cast samples each of {what} "
+                   f"over the pixel (the pinhole image: {base:.2f}/255)", err <= 0.5 * base)
+
+
+def _sobel_edges(frame, scene) -> Measure:
+    """Sobel edges (TECHNIQUES.md §11) from the oracle's own view depth and interpolated normals at embree
+    hits, by scipy's correlate, thresholded (strength = max(|G_depth|/depth, |G_normal|)) and dilated by the
+    disk of radius width − 1, against the frame's line pixels; pixels near the threshold are left out."""
+    import scipy.ndimage
+
+    camera, recipe, w, h = frame.camera, frame.recipe, frame.width, frame.height
+    origins, dirs, forward = rc.camera_rays(camera, w, h)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    far = camera.far if camera.far is not None and np.isfinite(camera.far) else 1e4
+    depth = np.where(hit["object"] >= 0, rc.view_depth(origins, dirs, hit["t"], forward, eye), far)
+    normals = np.nan_to_num(_interpolate(scene, hit, "normals"))
+    normals = np.where((np.einsum("...i,...i", normals, dirs) > 0)[..., None], -normals, normals)
+    gx_kernel = np.array([[-1.0, 0, 1], [-2, 0, 2], [-1, 0, 1]])
+    grad = lambda img, k: scipy.ndimage.correlate(img, k, mode="nearest")  # noqa: E731
+    g_depth = np.hypot(grad(depth, gx_kernel), grad(depth, gx_kernel.T))
+    g_normal = np.sqrt(sum(grad(normals[..., c], gx_kernel) ** 2 + grad(normals[..., c], gx_kernel.T) ** 2 for c in range(3)))
+    strength = np.maximum(g_depth / np.maximum(depth, 1e-6), g_normal)
+    edge = strength > recipe.edge_threshold
+    near = np.abs(strength - recipe.edge_threshold) < 0.1 * recipe.edge_threshold
+    radius = recipe.edge_width - 1
+    yy, xx = np.mgrid[-radius:radius + 1, -radius:radius + 1]
+    disk = xx * xx + yy * yy <= radius * radius
+    line = scipy.ndimage.binary_dilation(edge, disk) if radius > 0 else edge
+    keep = ~scipy.ndimage.binary_dilation(near, np.ones((2 * radius + 3,) * 2, bool))
+    gpu = frame.aov("edges")[..., 3] > 0.5
+    p = _pct(gpu == line, keep)
+    return Measure(f"{p:.2f} %", f"edge lines equal to scipy's Sobel of embree depth and normals (threshold "
+                   f"{recipe.edge_threshold:g}, width {recipe.edge_width}) on {p:.2f} % of {int(keep.sum()):,} pixels away from "
+                   f"the threshold ({int(line[keep].sum()):,} of them on a line)", p >= 99.5 and bool(line[keep].any()))
+
+
 def scipy_dilate(mask):
     import scipy.ndimage
 
@@ -387,6 +505,8 @@ TOON = Check("numpy toon bands (the documented formula) at embree hit points", _
 ANTIALIASING = Check("a box filter of 64 ray-cast Blinn-Phong samples per silhouette pixel", _antialiasing)
 SOFT_SHADOWS = Check("embree shadow rays to the sun's positions along its documented path", _soft_visibility)
 ACCESSIBILITY = Check("a Monte Carlo integral of cosine-weighted embree rays at the oracle's own hit points", _accessibility)
+LENS_AND_SHUTTER = Check("ray-cast Blinn-Phong samples over the thin lens / open shutter and the pixel", _lens_and_shutter)
+SOBEL_EDGES = Check("scipy's Sobel of the embree depth and normals", _sobel_edges)
 CSG_DEPTH = Check("manifold3d's exact Boolean of the same tree, ray cast by embree", _csg_depth)
 
 

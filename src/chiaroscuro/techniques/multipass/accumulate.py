@@ -241,9 +241,9 @@ def _multipass_demo() -> Scene:
 register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
                    "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8).", check=checks.ANTIALIASING))
 register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
-                   "Sixteen lens positions on two rings with a uniform disk's second moment, each with the frustum shift that keeps the focus plane (the camera's target, distance 8.2) still."))
+                   "Sixteen lens positions on two rings with a uniform disk's second moment, each with the frustum shift that keeps the focus plane (the camera's target, distance 8.2) still.", check=checks.LENS_AND_SHUTTER))
 register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),
-                   "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp."))
+                   "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp.", check=checks.LENS_AND_SHUTTER))
 
 BENCH_ROWS.extend([
     ("multipass", ("blinn-phong",)),

@@ -35,7 +35,7 @@ def _npr() -> Scene:
 
 register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight.", check=checks.TOON))
 register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
-                   "Sobel gradient of linear view depth and normals, thresholded, darkening the image."))
+                   "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES))
 register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
                    "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads."))
 register_card(Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
