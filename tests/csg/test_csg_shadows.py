@@ -275,5 +275,20 @@ def test_csg_shading_and_the_forward_pass_share_one_visibility_function():
 
 
 def test_a_solid_manifold3d_cannot_use_is_named():
+    """manifold3d 3.x reports the bad solid by a status, 4.x raises ManifoldError: the same sentence on both."""
+    assert (cs.csg.box(1e38) - cs.csg.sphere(1.0)).exact_mesh() is not None  # control: still within float32
     with pytest.raises(InputError, match=r"manifold3d cannot use primitive 'box' as a solid \(NonFiniteVertex\)"):
         (cs.csg.box(1e39) - cs.csg.sphere(1.0)).exact_mesh()
+
+
+def test_cli_shadows_of_a_solid_manifold3d_cannot_use_give_the_sentence(tmp_path, capsys):
+    """A .csg model beyond float32 with shadows: exit 2, the library's sentence, no traceback, no image."""
+    from chiaroscuro.cli import main
+
+    model = tmp_path / "huge.csg"
+    model.write_text("difference() {\n  cube(size = 1e39, center = true);\n  sphere(r = 1);\n}\n")
+    out = tmp_path / "huge.png"
+    assert main(["render", str(model), "-o", str(out), "--size", "64x48", "-t", "shadow-map"]) == 2
+    err = capsys.readouterr().err
+    assert "manifold3d cannot use primitive 'cube' at huge.csg:2:3 as a solid (NonFiniteVertex)" in err, err
+    assert "Traceback" not in err and not out.exists()

@@ -29,24 +29,54 @@ __all__ = ["manifold_of", "exact_mesh"]
 
 
 def manifold_of(node: CsgNode):
-    """The manifold3d Manifold of a tree: union +, intersection ^, difference − (primitives as placed)."""
+    """The manifold3d Manifold of a tree: union +, intersection ^, difference − (primitives as placed).
+
+    Every failure of manifold3d (3.x: an error status; 4.x: ManifoldError) is an InputError naming the
+    primitive, or the tree when a Boolean itself fails.
+    """
     import manifold3d as m3d
 
+    return _checked(m3d, lambda: _combined(m3d, node),
+                    lambda status: f"manifold3d cannot compute the Boolean of {node.label} ({status}), so its exact "
+                                   f"mesh (for shadows) cannot be computed; simplify the tree or drop the shadows of "
+                                   f"its light")
+
+
+def _combined(m3d, node: CsgNode):
+    """The tree's Manifold, primitives checked one by one (to name the bad one); Booleans left lazy."""
     if isinstance(node, Primitive):
         v = node.mesh.vertices @ node.transform[:3, :3].T + node.transform[:3, 3]
-        with np.errstate(over="ignore"):  # beyond float32's range: reported by the status below
+        with np.errstate(over="ignore"):  # beyond float32's range: reported by manifold3d as NonFiniteVertex
             v = np.ascontiguousarray(v, np.float32)
-        solid = m3d.Manifold(m3d.Mesh(vert_properties=v, tri_verts=np.ascontiguousarray(node.mesh.faces, np.uint32)))
-        if solid.status() != m3d.Error.NoError:  # else it would silently count as empty (no shadow at all)
-            raise InputError(f"manifold3d cannot use {node.label} as a solid ({solid.status().name}), so its exact "
-                             f"Boolean mesh (for shadows) cannot be computed; keep the model's coordinates within "
-                             f"float32 range and its vertices distinct in float32, or drop the shadows of its light")
-        return solid
-    parts = [manifold_of(c) for c in node.children]
+        faces = np.ascontiguousarray(node.mesh.faces, np.uint32)
+        return _checked(m3d, lambda: m3d.Manifold(m3d.Mesh(vert_properties=v, tri_verts=faces)),
+                        lambda status: f"manifold3d cannot use {node.label} as a solid ({status}), so its exact "
+                                       f"Boolean mesh (for shadows) cannot be computed; keep the model's coordinates "
+                                       f"within float32 range and its vertices distinct in float32, or drop the "
+                                       f"shadows of its light")
+    parts = [_combined(m3d, c) for c in node.children]
     acc = parts[0]
     for p in parts[1:]:
         acc = acc + p if isinstance(node, Union) else (acc ^ p if isinstance(node, Intersection) else acc - p)
     return acc
+
+
+def _checked(m3d, make, sentence):
+    """make()'s Manifold, or InputError(sentence(name of the error)) when manifold3d could not make it.
+
+    manifold3d 3.x returns a Manifold whose status() names the error (unchecked, it would count as
+    empty: no shadow at all); 4.x raises ManifoldError with that status as `code`.
+    """
+    raised = (m3d.ManifoldError,) if hasattr(m3d, "ManifoldError") else ()
+    try:
+        solid = make()
+        status = solid.status()
+    except raised as error:
+        status = error.code
+    if status != m3d.Error.NoError:
+        # 3.x/4.x enums have .name; some 2.x builds only print as "manifold3d.Error.NonFiniteVertex"
+        raise InputError(sentence(getattr(status, "name", None) or str(status).rsplit(".", 1)[-1]))
+    return solid
 
 
 def exact_mesh(node: CsgNode) -> Mesh | None:
