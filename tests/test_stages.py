@@ -76,6 +76,12 @@ def test_skipped_objects_are_not_drawn(provider):
     def skip_sphere(ctx):
         ctx.skip_objects.add(1)
 
+    renderer = cs.Renderer(64, 48)
+    drawn = renderer.render(scene, cam).aov("object_id").copy()
+    sphere = drawn == 1
+    assert sphere.sum() > 100  # control: without the stage the sphere covers part of the image
     provider(lambda recipe, scene: [context.Stage("skip", context.LIGHT_SPACE, skip_sphere)])
-    frame = cs.Renderer(64, 48).render(scene, cam)
-    assert 1 not in set(np.unique(frame.aov("object_id")))
+    ids = renderer.render(scene, cam).aov("object_id")
+    assert 1 not in set(np.unique(ids))
+    # Where the sphere was, the plane behind it shows (it is not drawn over), and nothing else changes.
+    assert (ids[sphere] == 0).mean() > 0.5 and np.array_equal(ids[~sphere], drawn[~sphere])

@@ -315,7 +315,11 @@ def test_csg_composites_with_ordinary_objects_through_the_depth_buffer(renderer)
     ids = frame.aov("object_id")
     front = (others < ref) & ~band
     assert np.all(ids[(ref < others) & ~band & np.isfinite(ref)] == 0) and np.all(ids[front] > 0)
-    assert frame.passes.index("csg") < frame.passes.index("scene") if "csg" in frame.passes else True
+    # The CSG depth (written straight by "csg scs" or through scratch layers by "csg merge") must be in the
+    # shared buffer before "scene" draws the plane and the ball against it, and the solid is shaded.
+    depth_writes = [i for i, name in enumerate(frame.passes) if name in ("csg scs", "csg merge")]
+    assert depth_writes and max(depth_writes) < frame.passes.index("scene"), frame.passes
+    assert "csg shade" in frame.passes, frame.passes
 
 
 def test_depth_complexity_debug_view(renderer):
