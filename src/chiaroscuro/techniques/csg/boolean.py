@@ -74,8 +74,7 @@ def _checked(m3d, make, sentence):
     except raised as error:
         status = error.code
     if status != m3d.Error.NoError:
-        # 3.x/4.x enums have .name; some 2.x builds only print as "manifold3d.Error.NonFiniteVertex"
-        raise InputError(sentence(getattr(status, "name", None) or str(status).rsplit(".", 1)[-1]))
+        raise InputError(sentence(status.name))
     return solid
 
 
