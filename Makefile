@@ -1,8 +1,12 @@
 # Quick start:  make demo   (set-up, then the gallery)      make test   (the whole suite)
+# .venv holds the versions in requirements.lock (what CI tests); `make lock` refreshes the lock,
+# `make test-latest` / `make test-min` run the suite at the newest allowed / the declared minimum versions.
 PY := .venv/bin/python
 export XDG_RUNTIME_DIR ?= /tmp
+# Extra pytest arguments, e.g. `make test PYTEST_ARGS="tests/test_mesh.py -x"`.
+PYTEST_ARGS ?=
 
-.PHONY: setup demo test bench bench-peers clean
+.PHONY: setup demo test test-latest test-min lock bench bench-peers clean
 
 setup:
 	@bash tools/setup.sh
@@ -11,7 +15,22 @@ demo: setup
 	@$(PY) -m chiaroscuro.cli gallery -o gallery
 
 test: setup
-	@$(PY) -m pytest -q
+	@$(PY) -m pytest -q $(PYTEST_ARGS)
+
+# The suite at the newest versions pyproject.toml allows (a fresh resolve each run, in .venv-latest):
+# a breaking release shows up here before a user meets it.
+test-latest: setup
+	@bash tools/deps.sh latest
+	@.venv-latest/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+
+# The suite with every direct dependency at its declared floor (in .venv-min): the floors stay true.
+test-min: setup
+	@bash tools/deps.sh min
+	@.venv-min/bin/python -m pytest -q -p no:cacheprovider $(PYTEST_ARGS)
+
+# Rewrite requirements.lock at the newest allowed versions; run `make test` before committing it.
+lock:
+	@bash tools/deps.sh lock
 
 bench: setup
 	@$(PY) -m chiaroscuro.cli bench

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Set-up for `make demo` / `make test`: a .venv with the package and its test
-# extras, and a WebGPU adapter.  Second runs are fast: nothing is reinstalled
-# unless pyproject.toml changed.
+# extras at the versions in requirements.lock (the ones CI tests), and a WebGPU
+# adapter.  Second runs are fast: nothing is reinstalled unless pyproject.toml,
+# the lock or EXTRAS changed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PYTHON=${PYTHON:-python3}
@@ -17,8 +18,8 @@ apt_install() {
   DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq "$@" >/dev/null
 }
 
-if ! "$PYTHON" -c 'import sys; sys.exit(sys.version_info < (3, 10))' 2>/dev/null; then
-  echo "setup: chiaroscuro needs Python 3.10 or newer as \`$PYTHON\` (set PYTHON=... to choose another)" >&2
+if ! "$PYTHON" -c 'import sys; sys.exit(sys.version_info < (3, 11))' 2>/dev/null; then
+  echo "setup: chiaroscuro needs Python 3.11 or newer as \`$PYTHON\` (set PYTHON=... to choose another)" >&2
   exit 1
 fi
 
@@ -37,11 +38,13 @@ if [ ! -x .venv/bin/python ]; then
 fi
 
 stamp=.venv/.chiaroscuro-installed
-want="$(cat pyproject.toml | sha256sum | cut -d' ' -f1) $EXTRAS"
+want="$(cat pyproject.toml requirements.lock | sha256sum | cut -d' ' -f1) $EXTRAS"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want" ]; then
-  echo "setup: installing chiaroscuro[$EXTRAS] into .venv" >&2
+  echo "setup: installing chiaroscuro[$EXTRAS] into .venv at the versions in requirements.lock" >&2
   .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
-  .venv/bin/python -m pip install -q -e ".[$EXTRAS]"
+  # -c: every package the lock names gets exactly that version (extras it does not cover, e.g. peers,
+  # resolve around it).
+  .venv/bin/python -m pip install -q -c requirements.lock -e ".[$EXTRAS]"
   echo "$want" > "$stamp"
 fi
 
