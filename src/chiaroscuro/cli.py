@@ -73,7 +73,21 @@ def _save_atomically(image, out: Path):
         raise
 
 
+# -- exposure and tone mapping of the 8-bit image (render, view) ------------------------------------
+def _add_exposure_flags(parser):
+    from .render.recipe import TONE_MAPPINGS
+
+    parser.add_argument("--exposure", type=float, default=1.0, help="multiply the linear colour before tone mapping (default 1)")
+    parser.add_argument("--tone-mapping", default="none", choices=TONE_MAPPINGS, help="how colour above 1 becomes 8-bit (default none: clip)")
+
+
+def _with_exposure(recipe, args):
+    return recipe.with_(exposure=args.exposure, tone_mapping=args.tone_mapping)
+
+
 def cmd_render(args) -> int:
+    from PIL import Image
+
     from .render import Renderer, recipe_from_techniques
     from .scene import Camera
 
@@ -81,7 +95,11 @@ def cmd_render(args) -> int:
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise InputError(f"output file must end in one of {', '.join(IMAGE_SUFFIXES)}, got {out.name!r}")
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    recipe = _with_exposure(recipe_from_techniques(args.technique or ["blinn-phong"]), args)
+    from .gallery import debug_image, view_names
+
+    if args.view not in view_names():
+        raise InputError(f"unknown --view {args.view!r}; choose one of {', '.join(view_names())}")
     scene = scene_for(args.scene)
     camera = scene.camera
     if args.eye or args.target:
@@ -91,7 +109,7 @@ def cmd_render(args) -> int:
             raise InputError("--eye and --target must be different points")
         camera = Camera.look_at(eye, target, (0, 1, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far)
     frame = Renderer(width, height).render(scene, camera, recipe)
-    image = frame.image()
+    image = frame.image() if args.view == "color" else Image.fromarray(debug_image(frame, args.view))
     if out.suffix.lower() in (".jpg", ".jpeg", ".bmp"):
         image = image.convert("RGB")
     _save_atomically(image, out)
@@ -105,7 +123,7 @@ def cmd_view(args) -> int:
     from .viewer import Viewer
 
     width, height = _size(args.size)
-    recipe = recipe_from_techniques(args.technique or ["blinn-phong"])
+    recipe = _with_exposure(recipe_from_techniques(args.technique or ["blinn-phong"]), args)
     Viewer(scene_for(args.scene), recipe, size=(width, height), title=f"chiaroscuro — {args.scene}").run()
     return 0
 
@@ -139,12 +157,15 @@ def cmd_gallery(args) -> int:
 
 
 def cmd_bench(args) -> int:
-    from .bench import format_table, run_bench, write_json
+    from .bench import format_table, run_bench, total_frames, write_json
 
     width, height = _size(args.size)
     if args.frames < 1:
         raise InputError(f"--frames must be at least 1, got {args.frames}")
-    report = run_bench(width, height, args.frames, progress=lambda s: print(s, file=sys.stderr, flush=True))
+    from tqdm import tqdm
+
+    with tqdm(total=total_frames(args.frames), unit="frame", desc="bench", file=sys.stderr, dynamic_ncols=True) as bar:
+        report = run_bench(width, height, args.frames, bar=bar)
     print(format_table(report))
     if args.json:
         write_json(report, args.json)
@@ -184,11 +205,15 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("--eye", help="camera position x,y,z")
     r.add_argument("--target", help="point the camera looks at x,y,z")
     r.add_argument("-o", "--output", default="out.png", help="output image (default out.png)")
+    r.add_argument("--view", default="color", help="what to write: color (default), or a debug view: normal, depth, object_id, "
+                   "or a technique's (e.g. shadow_map0, shadow_volume_count), as the gallery's cards show them")
+    _add_exposure_flags(r)
     r.set_defaults(func=cmd_render)
     v = sub.add_parser("view", help="open a window: orbit (left drag), pan (right drag), zoom (wheel)")
     v.add_argument("scene", metavar="SCENE_OR_MESH_FILE", help="a built-in scene or a mesh file")
     v.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE", help="as for render (repeatable)")
     v.add_argument("--size", default="960x640", help="window size WIDTHxHEIGHT")
+    _add_exposure_flags(v)
     v.set_defaults(func=cmd_view)
     i = sub.add_parser("info", help="the WebGPU adapter, backend, features and limits")
     i.add_argument("--json", action="store_true", help="print as JSON")

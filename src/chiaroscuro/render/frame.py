@@ -46,17 +46,19 @@ class Frame:
 
     @property
     def color(self) -> np.ndarray:
-        """H×W×4 float32 linear colour (alpha 1 where drawn and on the background)."""
+        """H×W×4 float32 linear scene-referred colour (alpha 1 where drawn and on the background), before
+        the recipe's exposure and tone mapping, which only image() applies."""
         if "color" not in self._cache:
             t = self._live_targets()
             self._cache["color"] = self._renderer._readback.texture(t.hdr).astype(np.float32)
         return self._cache["color"]
 
     def image_array(self) -> np.ndarray:
-        """H×W×4 uint8, sRGB-encoded, as written to PNG."""
+        """H×W×4 uint8, sRGB-encoded, as written to PNG: colour × recipe.exposure, tone mapped
+        (recipe.tone_mapping), clipped to [0, 1]."""
         if "image" not in self._cache:
             t = self._live_targets()
-            self._cache["image"] = self._renderer._read_image(t)
+            self._cache["image"] = self._renderer._read_image(t, self.recipe)
         return self._cache["image"]
 
     def image(self):
@@ -64,6 +66,14 @@ class Frame:
         from PIL import Image
 
         return Image.fromarray(self.image_array(), mode="RGBA")
+
+    def _repr_png_(self) -> bytes:
+        """PNG bytes of image(): Jupyter and IPython show a Frame inline."""
+        import io
+
+        buffer = io.BytesIO()
+        self.image().save(buffer, format="PNG")
+        return buffer.getvalue()
 
     @property
     def depth(self) -> np.ndarray:
@@ -76,7 +86,8 @@ class Frame:
 
     @property
     def depth_ndc(self) -> np.ndarray:
-        """H×W float32 raw depth-buffer values (WebGPU z in [0, 1])."""
+        """H×W float32 raw depth-buffer values (reversed-Z: 1 at the near plane, 0 at far/infinity and where
+        nothing was drawn; gpu/state.py)."""
         if "depth_ndc" not in self._cache:
             self._cache["depth_ndc"] = self._renderer._readback.depth(self._live_targets().depth, "raw")
         return self._cache["depth_ndc"]

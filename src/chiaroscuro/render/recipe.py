@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from ..bake.ambient import check_max_distance, check_rays
 from ..errors import InputError
 
 SHADING_MODELS = ("blinn-phong", "unlit", "toon")
@@ -17,6 +18,8 @@ COLOR_FORMATS = ("rgba16float", "rgba32float")
 #: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
 SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
 CSG_ALGORITHMS = ("auto", "goldfeather", "scs")
+#: How the linear colour (× exposure) becomes the 8-bit image: clip at 1, Reinhard c/(1+c), ACES filmic fit.
+TONE_MAPPINGS = ("none", "reinhard", "aces")
 
 
 @dataclass(frozen=True)
@@ -25,6 +28,9 @@ class Recipe:
     shading: str = "blinn-phong"
     #: Linear colour target format; rgba32float for exact accumulation and float tests.
     color_format: str = "rgba16float"
+    #: The 8-bit image (image(), PNG, window) shows tone_mapping(exposure × colour); Frame.color stays linear.
+    exposure: float = 1.0
+    tone_mapping: str = "none"
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
     #: None, a technique name for every light, or a tuple (name or None per light).
@@ -32,8 +38,11 @@ class Recipe:
     #: Shadow-map resolution (texels per side) and percentage-closer filter kernel (k×k, 1 = one compare).
     shadow_map_size: int = 2048
     shadow_pcf: int = 3
-    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope).
-    shadow_bias: float = 2.0
+    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope), away from
+    #: the light.  Maps are reversed-Z float depth, where a unit is 2^-23 of the depth itself: 16 units keep
+    #: lit surfaces ~2e-6 of their distance in front of the map, at any distance (float32 round-off of the
+    #: looked-up point is ~1e-7 of the scene's size).
+    shadow_bias: float = 16.0
     shadow_slope_bias: float = 2.0
     #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light), "gpu" (the lecture's
     #: four-vertices-per-edge vertex-shader trick) or "compute" (a compute pass building the index list).
@@ -47,6 +56,10 @@ class Recipe:
     # -- ambient occlusion (techniques/ambient, TECHNIQUES.md §5) --
     #: Scale each object's ambient term by its baked per-vertex accessibility (bake/ambient.py).
     ambient_occlusion: bool = False
+    #: The bake's rays per vertex and maximum occluder distance (math.inf: no limit); None takes the value
+    #: of the scene's own bake (bake_ambient_occlusion(scene, ...)), else 256 rays and no limit.
+    ambient_occlusion_rays: int | None = None
+    ambient_occlusion_distance: float | None = None
 
     # -- image-space CSG (techniques/csg, TECHNIQUES.md §13) --
     csg: str = "auto"
@@ -79,6 +92,10 @@ class Recipe:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
         if self.color_format not in COLOR_FORMATS:
             raise InputError(f"unknown colour format {self.color_format!r}; choose one of {', '.join(COLOR_FORMATS)}")
+        if isinstance(self.exposure, bool) or not isinstance(self.exposure, (int, float)) or not (math.isfinite(self.exposure) and self.exposure > 0):
+            raise InputError(f"exposure must be a positive number (a factor on the linear colour; 0.5 is one stop darker), got {self.exposure!r}")
+        if self.tone_mapping not in TONE_MAPPINGS:
+            raise InputError(f"unknown tone mapping {self.tone_mapping!r}; choose one of {', '.join(TONE_MAPPINGS)}")
         names = self.shadows if isinstance(self.shadows, tuple) else (self.shadows,)
         for name in names:
             if name is not None and name not in SHADOW_TECHNIQUES:
@@ -99,6 +116,9 @@ class Recipe:
             raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
         if not isinstance(self.ambient_occlusion, bool):
             raise InputError(f"ambient_occlusion must be True or False, got {self.ambient_occlusion!r}")
+        if self.ambient_occlusion_rays is not None:
+            check_rays(self.ambient_occlusion_rays, "ambient_occlusion_rays")
+        check_max_distance(self.ambient_occlusion_distance, "ambient_occlusion_distance")
         if self.csg not in CSG_ALGORITHMS:
             raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:

@@ -1,0 +1,396 @@
+"""Checks of a rendered frame against the references, for the gallery's cards.
+
+A `Check` names the oracle a card is checked against and measures, on the
+card's own frame, how well the frame agrees with it.  The measures use the
+same reference functions as the tests (`raycast`, `shading`, `shadows`,
+`csg`); the tests assert bounds on the same figures for their own small
+scenes.  Each measure returns a `Measure`: the headline figure, a sentence,
+and whether it meets the bound the tests use.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from . import raycast as rc
+from . import shading as sh
+from . import shadows as sv
+
+#: Depth agreement: relative error allowed outside the silhouette band (as in tests/test_render_oracles.py).
+DEPTH_REL_TOL = 1e-4
+#: Colour agreement in 8-bit sRGB steps (the forward-shading test allows 0.7/255 on float targets).
+COLOR_TOL_8BIT = 2
+
+
+@dataclass(frozen=True)
+class Measure:
+    figure: str      # the headline number, e.g. "99.98 %"
+    sentence: str    # what was measured, in one line
+    ok: bool         # whether it meets the bound the tests use
+
+
+@dataclass(frozen=True)
+class Check:
+    oracle: str                                   # what the card is checked against
+    measure: Callable[[object, object], Measure]  # (frame, scene) -> Measure
+
+
+def _render_items(scene):
+    """(trimesh of each object's render triangles, transform) — triangle k is render index row k."""
+    import trimesh
+
+    items = []
+    for o in scene.objects:
+        r = o.mesh.render
+        items.append((trimesh.Trimesh(r.positions.astype(np.float64), r.indices.astype(np.int64), process=False), o.transform))
+    return items
+
+
+def _primary_hits(frame, scene):
+    camera = frame.camera
+    origins, dirs, forward = rc.camera_rays(camera, frame.width, frame.height)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    depth = rc.view_depth(origins, dirs, hit["t"], forward, eye)
+    return hit, depth, dirs, eye
+
+
+def _pct(good, keep) -> float:
+    return 100.0 * float(good[keep].sum()) / max(int(keep.sum()), 1)
+
+
+def _geometry(frame, scene) -> Measure:
+    hit, ref, _, _ = _primary_hits(frame, scene)
+    ids = hit["object"]
+    keep = ~rc.silhouette_band(ids, 1)
+    gpu = frame.depth
+    both = np.isfinite(gpu) & np.isfinite(ref)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(both, np.abs(gpu - ref) / np.where(both, ref, 1.0), 0.0)
+    depth_ok = (np.isfinite(gpu) == np.isfinite(ref)) & (rel < DEPTH_REL_TOL)
+    id_ok = frame.aov("object_id") == ids
+    p_depth, p_ids = _pct(depth_ok, keep), _pct(id_ok, keep)
+    max_rel = float(rel[keep & both].max()) if (keep & both).any() else 0.0
+    return Measure(f"{min(p_depth, p_ids):.2f} %",
+                   f"depth within {DEPTH_REL_TOL:g} relative on {p_depth:.2f} % and object ids equal on {p_ids:.2f} % "
+                   f"of {int(keep.sum()):,} pixels outside a 1-px silhouette band (max relative depth error {max_rel:.1e})",
+                   p_depth >= 99.9 and p_ids >= 99.9)
+
+
+def _interpolate(scene, hit, attribute):
+    """Per-pixel barycentric interpolation of a render attribute ("normals" or "uvs") at the hits."""
+    out = np.full(hit["object"].shape + (3 if attribute == "normals" else 2,), np.nan)
+    for k, o in enumerate(scene.objects):
+        sel = hit["object"] == k
+        if not sel.any():
+            continue
+        r = o.mesh.render
+        m = np.asarray(o.transform, np.float64)
+        tri = r.indices[hit["triangle"][sel]].astype(np.int64)
+        corners = r.positions[tri].astype(np.float64) @ m[:3, :3].T + m[:3, 3]
+        p = hit["point"][sel]
+        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+        n = np.cross(b - a, c - a)
+        area = np.einsum("ij,ij->i", n, n)
+        w1 = np.einsum("ij,ij->i", np.cross(c - p, a - p), n) / area
+        w2 = np.einsum("ij,ij->i", np.cross(a - p, b - p), n) / area
+        w0 = 1.0 - w1 - w2
+        values = getattr(r, attribute)[tri].astype(np.float64)
+        v = w0[:, None] * values[:, 0] + w1[:, None] * values[:, 1] + w2[:, None] * values[:, 2]
+        if attribute == "normals":
+            v = v @ np.linalg.inv(m[:3, :3])  # normals carried by the inverse transpose
+            v /= np.linalg.norm(v, axis=1, keepdims=True)
+        out[sel] = v
+    return out
+
+
+def _normals(frame, scene) -> Measure:
+    hit, _, _, _ = _primary_hits(frame, scene)
+    ref = _interpolate(scene, hit, "normals")
+    keep = ~rc.silhouette_band(hit["object"], 1) & (hit["object"] >= 0)
+    gpu = frame.aov("normal")
+    cos = np.clip(np.einsum("...i,...i", np.nan_to_num(gpu), np.nan_to_num(ref)), -1.0, 1.0)
+    angle = np.degrees(np.arccos(cos))
+    good = angle < 0.5
+    p99 = float(np.quantile(angle[keep], 0.99)) if keep.any() else 0.0
+    return Measure(f"{_pct(good, keep):.2f} %",
+                   f"normal AOV within 0.5° of the interpolated vertex normal at embree hits on {_pct(good, keep):.2f} % "
+                   f"of {int(keep.sum()):,} covered pixels (99th percentile {p99:.3f}°)", _pct(good, keep) >= 99.0)
+
+
+def _texture_footprint(uv, texture_shape):
+    """Texels per pixel of the oracle's own uv image (max over x and y differences)."""
+    h, w = texture_shape[:2]
+    du = np.abs(np.diff(uv, axis=1, append=uv[:, -1:])) * (w, h)
+    dv = np.abs(np.diff(uv, axis=0, append=uv[-1:])) * (w, h)
+    return np.nan_to_num(np.maximum(du.max(-1), dv.max(-1)), nan=np.inf)
+
+
+def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
+    """(linear RGB, object ids, minified-texture mask) of the first hits of rays (…×3) on the scene.
+
+    Blinn-Phong (or albedo) from the documented formula at embree hits with interpolated vertex
+    normals; the mask marks hits on textures seen smaller than a texel, where the GPU's trilinear mip
+    filtering and this level-0 bilinear lookup differ (it is only computed for image-shaped rays)."""
+    from ..scene.material import load_texture
+
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    eye = origins
+    ids = hit["object"]
+    normals = _interpolate(scene, hit, "normals")
+    uvs = _interpolate(scene, hit, "uvs")
+    ref = np.broadcast_to(np.asarray(scene.background, np.float64), ids.shape + (3,)).copy()
+    minified = np.zeros(ids.shape, bool)
+    near_threshold = np.zeros(ids.shape, bool)
+    for k, o in enumerate(scene.objects):
+        sel = ids == k
+        if not sel.any():
+            continue
+        mat = o.material
+        tex = None
+        if mat.texture is not None:
+            texels = load_texture(mat.texture)
+            if uvs.ndim == 3:  # an image of rays: texels per pixel from the uv differences
+                minified |= sel & (_texture_footprint(uvs, texels.shape) > 1.0)
+            tex = sh.sample_bilinear_repeat(texels, uvs[sel])
+        n = normals[sel]
+        if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
+            n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
+        if unlit:
+            ref[sel] = np.asarray(mat.emissive) + np.asarray(mat.diffuse) * (tex if tex is not None else 1.0)
+        elif toon_bands is not None:
+            ref[sel], near_threshold[sel] = sh.toon(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, toon_bands)
+            minified |= sel & (mat.texture is not None)  # the toon reference has no texture lookup
+        else:
+            ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, tex)
+    return ref, ids, minified | near_threshold
+
+
+def _shading(unlit: bool = False, toon: bool = False):
+    def measure(frame, scene) -> Measure:
+        origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        ref, ids, minified = shade_rays(scene, origins, dirs, unlit, frame.recipe.toon_bands if toon else None)
+        gpu8 = frame.image_array()[..., :3].astype(np.int64)
+        ref8 = np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)
+        err = np.abs(gpu8 - ref8).max(-1)
+        keep = ~rc.silhouette_band(ids, 1) & ~minified
+        good = err <= COLOR_TOL_8BIT
+        mean = float(err[keep].mean()) if keep.any() else 0.0
+        model = "albedo" if unlit else ("toon bands" if toon else "Blinn-Phong")
+        left_out = "near-threshold" if toon else "minified-texture"
+        return Measure(f"{_pct(good, keep):.2f} %",
+                       f"8-bit colour within {COLOR_TOL_8BIT}/255 of numpy {model} at embree hits "
+                       f"on {_pct(good, keep):.2f} % of {int(keep.sum()):,} pixels (mean {mean:.2f}/255; left out: 1-px silhouette "
+                       f"band and {int(minified.sum()):,} {left_out} pixels)", _pct(good, keep) >= 99.0)
+    return measure
+
+
+#: Sub-pixel rays per axis of the antialiasing reference (a stratified grid: 8 × 8 = 64 per pixel).
+AA_GRID = 8
+
+
+def _antialiasing(frame, scene) -> Measure:
+    """At the pixels along silhouettes, the accumulated colour against the box-filtered pixel: the mean of
+    a stratified 8×8 grid of Blinn-Phong ray casts over the pixel's square. A single sample at the centre
+    is the baseline; antialiasing must at least halve its error."""
+    camera, w, h = frame.camera, frame.width, frame.height
+    origins, dirs, forward = rc.camera_rays(camera, w, h)
+    centre, ids, minified = shade_rays(scene, origins, dirs)
+    edge = rc.silhouette_band(ids, 1) & ~scipy_dilate(minified)
+    rows, cols = np.nonzero(edge)
+    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    # The pixel's square in the image plane at distance 1: the centre ray's step to its neighbours.
+    tan_half = np.tan(np.radians(camera.fov_y) / 2.0)
+    right = np.cross(forward, np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 1])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, forward)
+    sx = (cols[:, None] + (np.arange(AA_GRID ** 2)[None, :] % AA_GRID + 0.5) / AA_GRID) / w * 2.0 - 1.0
+    sy = 1.0 - (rows[:, None] + (np.arange(AA_GRID ** 2)[None, :] // AA_GRID + 0.5) / AA_GRID) / h * 2.0
+    d = forward + (sx * tan_half * w / h)[..., None] * right + (sy * tan_half)[..., None] * up
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    box, _, _ = shade_rays(scene, np.broadcast_to(eye, d.shape).copy(), d)
+    box = box.mean(axis=1)
+    gpu = frame.color[rows, cols, :3].astype(np.float64)
+    err = np.abs(gpu - box).max(-1)
+    baseline = np.abs(centre[rows, cols] - box).max(-1)
+    mean, base = float(err.mean()) * 255, float(baseline.mean()) * 255
+    return Measure(f"{mean:.1f}/255", f"mean colour error {mean:.2f}/255 at {len(rows):,} silhouette pixels against a box filter "
+                   f"of {AA_GRID * AA_GRID} ray-cast Blinn-Phong samples per pixel (one sample at the centre: {base:.2f}/255)",
+                   len(rows) > 0 and mean <= 0.5 * base)
+
+
+def scipy_dilate(mask):
+    import scipy.ndimage
+
+    return scipy.ndimage.binary_dilation(mask, iterations=1)
+
+
+#: Sun directions per pixel of the soft-shadow reference, spread over the sun's angular size.
+SUN_SAMPLES = 32
+
+
+def _soft_visibility(frame, scene) -> Measure:
+    """Occlusion intervals: V(t) of the sun's light against the mean of shadow rays to SUN_SAMPLES sun
+    positions spread over [t − dt/2, t + dt/2] of the documented path, from the oracle's own hit points."""
+    path, recipe = scene.sun_path, frame.recipe
+    t, dt = recipe.sun_time, recipe.sun_angular_size
+    items = [(o.mesh.to_trimesh(), o.transform) for o in scene.objects]
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    hit = rc.cast_meshes(items, origins, dirs, require_embree=True)
+    covered = hit["object"] >= 0
+    n = hit["normal"][covered]
+    n = np.where((np.einsum("ij,ij->i", n, dirs[covered]) > 0)[:, None], -n, n)
+    start = hit["point"][covered] + 1e-3 * n
+    ts = t - dt / 2 + (np.arange(SUN_SAMPLES) + 0.5) / SUN_SAMPLES * dt
+    lit = np.zeros(len(start))
+    for direction in sv.sun_direction(path.elevation, path.azimuth, ts):
+        lit += ~np.isfinite(rc.cast_meshes(items, start, np.broadcast_to(direction, start.shape))["t"])
+    reference = np.ones(covered.shape)
+    reference[covered] = lit / SUN_SAMPLES
+    keep = covered & ~rc.silhouette_band(hit["object"], 1)
+    delta = np.abs(frame.aov("visibility", light=path.light) - reference)[keep]
+    penumbra = int(((reference > 0.05) & (reference < 0.95))[keep].sum())
+    return Measure(f"{delta.mean():.3f}", f"mean |V(t) − mean of {SUN_SAMPLES} embree shadow rays over the sun's extent| = "
+                   f"{delta.mean():.4f} on {int(keep.sum()):,} covered pixels ({penumbra:,} in penumbra; 95th percentile "
+                   f"{np.percentile(delta, 95):.3f})", float(delta.mean()) < 0.02)
+
+
+def _is_flat(mesh) -> bool:
+    """All of a mesh's vertices on one plane (the receivers of planar projected shadows)."""
+    v = np.asarray(mesh.vertices, np.float64)
+    spread = np.linalg.svd(v - v.mean(0), compute_uv=False)
+    return bool(spread[-1] <= 1e-9 * max(spread[0], 1e-30))
+
+
+def _visibility(expect_wrong: bool, receivers_only: bool, meshes_of=None):
+    def measure(frame, scene) -> Measure:
+        meshes = meshes_of(scene) if meshes_of else None
+        agree, total = 0, 0
+        for light in range(len(scene.lights)):
+            visible, covered, _, _, ids = sv.visibility_raycast(scene, frame.camera, frame.width, frame.height, light, meshes)
+            gpu = frame.aov("visibility", light=light) > 0.5
+            keep = covered & ~sv.boundary_band(visible, 2) & ~sv.boundary_band(ids, 1)
+            if receivers_only:
+                flat = np.array([_is_flat(o.mesh) for o in scene.objects] + [False])
+                keep &= flat[ids]
+            agree += int((gpu == visible)[keep].sum())
+            total += int(keep.sum())
+        p = 100.0 * agree / max(total, 1)
+        where = "receiving (flat) " if receivers_only else ""
+        what = (f"visibility of each of the {len(scene.lights)} lights equal to an embree shadow-ray cast on {p:.2f} % of "
+                f"{total:,} covered {where}pixel-lights outside 2-px shadow-edge and 1-px silhouette bands")
+        if expect_wrong:
+            return Measure(f"{p:.2f} %", what + " — this card shows the failure the lecture predicts, so it must disagree",
+                           p < 99.0)
+        return Measure(f"{p:.2f} %", what, p >= 99.0)
+    return measure
+
+
+#: Pixels and cosine-weighted rays per pixel of the accessibility reference.
+AO_PIXELS, AO_RAYS = 600, 1024
+
+
+def _cosine_directions(normals, count, rng):
+    """`count` cosine-weighted unit directions about each of N normals (Malley's method), N×count×3."""
+    u1, u2 = rng.random((2, len(normals), count))
+    r, phi = np.sqrt(u1), 2.0 * np.pi * u2
+    local = np.stack([r * np.cos(phi), r * np.sin(phi), np.sqrt(np.maximum(0.0, 1.0 - u1))], -1)
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    t = np.cross(normals, helper)
+    t /= np.linalg.norm(t, axis=1, keepdims=True)
+    b = np.cross(normals, t)
+    return local[..., :1] * t[:, None] + local[..., 1:2] * b[:, None] + local[..., 2:] * normals[:, None]
+
+
+def _accessibility(frame, scene) -> Measure:
+    """The accessibility A the frame's ambient term carries, (colour − the direct light) / (ka · Ia), against
+    a per-pixel Monte Carlo integral of cosine-weighted embree rays from the oracle's own hit points
+    (the bake is per vertex, so the render interpolates: the bound allows for that)."""
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    full, ids, excluded = shade_rays(scene, origins, dirs)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    normals = _interpolate(scene, hit, "normals")
+    ambient = np.zeros(ids.shape + (3,))
+    for k, o in enumerate(scene.objects):
+        ambient[ids == k] = np.asarray(o.material.ambient) * np.asarray(scene.ambient)
+    channel = ambient.argmax(-1)[..., None]
+    ka = np.take_along_axis(ambient, channel, -1)[..., 0]
+    gpu = frame.color[..., :3].astype(np.float64)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        a_gpu = 1.0 - np.take_along_axis(full - gpu, channel, -1)[..., 0] / ka  # full has A = 1
+    keep = (ids >= 0) & ~rc.silhouette_band(ids, 1) & ~excluded & (ka > 0.05)
+    rng = np.random.default_rng(7)
+    pick = rng.permutation(np.flatnonzero(keep))[:AO_PIXELS]
+    n = normals.reshape(-1, 3)[pick]
+    view = dirs.reshape(-1, 3)[pick]
+    n = np.where((np.einsum("ij,ij->i", n, view) > 0)[:, None], -n, n)  # the side facing the camera
+    g = hit["normal"].reshape(-1, 3)[pick]
+    g = np.where((np.einsum("ij,ij->i", g, view) > 0)[:, None], -g, g)
+    scale = float(np.linalg.norm(np.ptp(np.concatenate([o.mesh.bounds for o in scene.objects]), axis=0)))
+    start = hit["point"].reshape(-1, 3)[pick] + 1e-5 * scale * g
+    rays = _cosine_directions(n, AO_RAYS, rng)
+    distance = frame.recipe.ambient_occlusion_distance
+    t = rc.cast_meshes([(o.mesh.to_trimesh(), o.transform) for o in scene.objects],
+                       np.repeat(start, AO_RAYS, axis=0), rays.reshape(-1, 3))["t"].reshape(len(pick), AO_RAYS)
+    blocked = np.isfinite(t) if distance is None or not np.isfinite(distance) else t < distance
+    a_ref = 1.0 - blocked.mean(axis=1)
+    delta = np.abs(a_gpu.reshape(-1)[pick] - a_ref)
+    occluded = int((a_ref < 0.8).sum())
+    return Measure(f"{delta.mean():.3f}", f"mean |A − Monte Carlo A| = {delta.mean():.4f} at {len(pick)} pixels ({occluded} with "
+                   f"A < 0.8; {AO_RAYS} cosine-weighted embree rays each; 90th percentile {np.percentile(delta, 90):.3f})",
+                   float(delta.mean()) < 0.03 and occluded > 0)
+
+
+def _csg_meshes(scene):
+    from .csg import boolean_mesh
+
+    return {i: boolean_mesh(o.csg) for i, o in enumerate(scene.objects) if o.csg is not None}
+
+
+def _csg_depth(frame, scene) -> Measure:
+    from .csg import primitive_band
+
+    meshes = _csg_meshes(scene)
+    if any(m is None for m in meshes.values()):
+        return Measure("—", "manifold3d could not compute this tree's Boolean, so there is nothing to compare with", False)
+    items = [(meshes.get(i) or o.mesh.to_trimesh(), o.transform) for i, o in enumerate(scene.objects)]
+    camera = frame.camera
+    origins, dirs, forward = rc.camera_rays(camera, frame.width, frame.height)
+    hit = rc.cast_meshes(items, origins, dirs, require_embree=True)
+    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    ref = rc.view_depth(origins, dirs, hit["t"], forward, eye)
+    band = rc.silhouette_band(hit["object"], 1) | rc.silhouette_band(np.isfinite(ref), 1)
+    for o in scene.objects:  # every primitive's own outline is an edge of the Boolean's pieces, as in tests/csg
+        if o.csg is not None:  # (primitive_band casts with y up, as the CSG scenes' cameras are)
+            band |= primitive_band(o.csg, eye, eye + forward, camera.fov_y, frame.width, frame.height,
+                                   world=np.asarray(o.transform, np.float64))
+    gpu = frame.depth
+    both = np.isfinite(gpu) & np.isfinite(ref)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        rel = np.where(both, np.abs(gpu - ref) / np.where(both, ref, 1.0), 0.0)
+    good = (np.isfinite(gpu) == np.isfinite(ref)) & (rel < DEPTH_REL_TOL)
+    keep = ~band
+    p = _pct(good, keep)
+    return Measure(f"{p:.2f} %", f"depth equal (within {DEPTH_REL_TOL:g} relative) to an embree ray cast of manifold3d's exact "
+                   f"Boolean on {p:.2f} % of {int(keep.sum()):,} pixels outside every primitive's 1-px outline", p >= 99.5)
+
+
+#: The checks the cards use.
+GEOMETRY = Check("embree ray cast of the scene's triangles (depth and object id per pixel)", _geometry)
+NORMALS = Check("the mesh's vertex normals interpolated at embree hit points", _normals)
+BLINN_PHONG = Check("numpy Blinn-Phong (the documented formula) at embree hit points", _shading())
+UNLIT = Check("numpy diffuse × texture + emissive at embree hit points", _shading(unlit=True))
+TOON = Check("numpy toon bands (the documented formula) at embree hit points", _shading(toon=True))
+ANTIALIASING = Check("a box filter of 64 ray-cast Blinn-Phong samples per silhouette pixel", _antialiasing)
+SOFT_SHADOWS = Check("embree shadow rays to the sun's positions along its documented path", _soft_visibility)
+ACCESSIBILITY = Check("a Monte Carlo integral of cosine-weighted embree rays at the oracle's own hit points", _accessibility)
+CSG_DEPTH = Check("manifold3d's exact Boolean of the same tree, ray cast by embree", _csg_depth)
+
+
+def visibility(*, expect_wrong: bool = False, receivers_only: bool = False, csg: bool = False) -> Check:
+    """Every light's visibility against embree shadow rays from the oracle's own hit points."""
+    oracle = "embree shadow rays from the oracle's own primary hits" + (" (CSG solids as manifold3d Booleans)" if csg else "")
+    return Check(oracle, _visibility(expect_wrong, receivers_only, _csg_meshes if csg else None))
