@@ -164,7 +164,8 @@ class Renderer:
         if not isinstance(recipe, Recipe):
             raise InputError(f"recipe must be a chiaroscuro Recipe, got {type(recipe).__name__}")
         t0 = time.perf_counter()
-        camera = camera.fitted_to(scene.bounds(), self.width / self.height)  # framing cameras: near/far around the scene now
+        if camera.fit_to_scene:  # framing cameras: near/far around the scene now (other cameras pay nothing)
+            camera = camera.fitted_to(scene.bounds(), self.width / self.height)
         stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
         targets = self._acquire_targets(recipe.color_format)
         sg = self.scene_gpu(scene)
