@@ -15,3 +15,11 @@ class InputError(ChiaroscuroError, ValueError):
 
 class DeviceError(ChiaroscuroError, RuntimeError):
     """No usable WebGPU adapter, or the device refused a request."""
+
+
+class ChiaroscuroWarning(UserWarning):
+    """Base class of every warning chiaroscuro issues: something went wrong that it worked around."""
+
+
+class CacheWarning(ChiaroscuroWarning):
+    """A bake cache entry was damaged (and is baked again) or could not be written (the bake is not kept)."""

@@ -8,7 +8,7 @@ import pytest
 
 import chiaroscuro as cs
 from chiaroscuro.bake.ambient import bake_ambient_occlusion
-from chiaroscuro.errors import InputError
+from chiaroscuro.errors import CacheWarning, InputError
 
 from .test_ambient import _occluded_plane_scene as _scene  # a floor, and a wall along x = 1 occluding it
 
@@ -149,6 +149,7 @@ def test_a_corrupt_cache_file_is_baked_again(ambient_cache):
     first = bake_ambient_occlusion(_scene(), rays=16)
     path = next((ambient_cache / "ambient").glob("*.npz"))
     path.write_bytes(b"not an npz file")
-    again = bake_ambient_occlusion(_scene(), rays=16)
+    with pytest.warns(CacheWarning, match="is damaged .it is not an .npz file.; baking it again"):
+        again = bake_ambient_occlusion(_scene(), rays=16)
     assert not again.from_cache and again.rays_cast == first.rays_cast
     np.testing.assert_array_equal(again.objects[0].accessibility, first.objects[0].accessibility)

@@ -23,24 +23,24 @@ both by ε = OFFSET_FRACTION × the scene's diagonal: it then starts strictly in
 Caching: the latest bake of a scene is kept in memory (on the scene's identity and `scene.version`, with
 the bake parameters), so a render after `bake_ambient_occlusion(scene, rays=1024)` reuses it; and on disk
 under $CHIAROSCURO_CACHE (default ~/.cache/chiaroscuro) in `ambient/`, keyed by a hash of every object's
-geometry, normals, transform and sidedness, the ray count, the maximum distance and the seed.
+geometry, normals, transform and sidedness, the ray count, the maximum distance and the seed; entries
+are verified on load and written atomically (bake/cache.py): a damaged one is baked again, with a warning.
 """
 
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import math
 import time
 import weakref
-import zipfile
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ..errors import InputError
 from ..math3d import normal_matrix
+from .cache import load_entry, meta_array, meta_of, store_entry
 
 DEFAULT_RAYS = 256
 MAX_RAYS = 1 << 16
@@ -49,7 +49,9 @@ RAYS_PER_BATCH = 1 << 20
 #: Ray origins move off the surface (and into its triangles) by this fraction of the scene's diagonal.
 OFFSET_FRACTION = 1e-5
 #: Bumped whenever the bake's meaning or file layout changes (part of the disk cache key).
-FORMAT_VERSION = 2
+FORMAT_VERSION = 3
+#: The bake's subfolder of the disk cache (bake/cache.py).
+CACHE_FOLDER = "ambient"
 
 #: scene -> its latest AmbientBake (weakly: the bake goes with the scene).
 _LATEST: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -91,18 +93,17 @@ class AmbientBake:
     def rays_per_second(self) -> float:
         return self.rays_cast / self.seconds if self.seconds > 0 else float("nan")
 
-    def to_bytes(self) -> bytes:
+    def file_arrays(self) -> dict:
+        """The arrays of the bake's disk cache entry (bake/cache.py)."""
         meta = {"format": FORMAT_VERSION, "key": self.key, "rays": self.rays, "max_distance": self.max_distance,
                 "seed": self.seed, "weighting": self.weighting, "rays_cast": self.rays_cast, "seconds": self.seconds,
                 "objects": [[o.index, o.name, o.two_sided] for o in self.objects]}
-        arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), np.uint8)}
+        arrays = {"meta": meta_array(meta)}
         for k, o in enumerate(self.objects):
             arrays[f"access{k}"], arrays[f"bent{k}"] = o.accessibility, o.bent_normals
             if o.two_sided:
                 arrays[f"back_access{k}"], arrays[f"back_bent{k}"] = o.back_accessibility, o.back_bent_normals
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        return buf.getvalue()
+        return arrays
 
 
 def seen_from_both_sides(obj) -> bool:
@@ -233,33 +234,20 @@ def scene_key(scene, rays: int, max_distance: float | None, seed: int) -> str:
     return h.hexdigest()[:32]
 
 
-def _load(path, scene, key: str) -> AmbientBake | None:
-    """A cached bake of exactly this scene content, or None (missing, unreadable or for other content)."""
-    try:
-        with np.load(path) as data:
-            meta = json.loads(bytes(data["meta"]).decode())
-            if meta.get("format") != FORMAT_VERSION or meta.get("key") != key or len(meta["objects"]) != len(scene.objects):
-                return None
-            objects = []
-            for k, (index, name, two_sided) in enumerate(meta["objects"]):
-                back = (data[f"back_access{k}"], data[f"back_bent{k}"]) if two_sided else (None, None)
-                o = ObjectAmbient(int(index), name, data[f"access{k}"], data[f"bent{k}"], *back)
-                if len(o.accessibility) != scene.objects[o.index].mesh.render.vertex_count:
-                    return None
-                objects.append(o)
-    except (OSError, ValueError, KeyError, IndexError, TypeError, zipfile.BadZipFile):
-        return None  # an unreadable cache entry is baked again
+def _from_file_arrays(arrays: dict, scene, key: str) -> AmbientBake:
+    """The cached bake of `scene` that `AmbientBake.file_arrays` describes (ValueError, KeyError, ... if it is not one)."""
+    meta = meta_of(arrays)
+    if meta.get("format") != FORMAT_VERSION or len(meta["objects"]) != len(scene.objects):
+        raise ValueError("it describes another format or scene")
+    objects = []
+    for k, (index, name, two_sided) in enumerate(meta["objects"]):
+        back = (arrays[f"back_access{k}"], arrays[f"back_bent{k}"]) if two_sided else (None, None)
+        o = ObjectAmbient(int(index), name, arrays[f"access{k}"], arrays[f"bent{k}"], *back)
+        if len(o.accessibility) != scene.objects[o.index].mesh.render.vertex_count:
+            raise ValueError(f"object {o.index} has another vertex count")
+        objects.append(o)
     return AmbientBake(objects, meta["rays"], meta["max_distance"], meta["seed"], scene.version, 0, 0.0,
                        meta["weighting"], key, True)
-
-
-def _save(bake: AmbientBake, path):
-    from .intervals import _write_atomically
-
-    try:
-        _write_atomically(path, bake.to_bytes())
-    except OSError:
-        pass  # an unwritable cache only costs the next run a bake
 
 
 # --------------------------------------------------------------------------- the bake
@@ -275,7 +263,7 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
     The result becomes the scene's bake, which renders with Recipe(ambient_occlusion=True) use; it is kept
     in memory and (with `cache`) on disk, so an unchanged scene casts no rays again."""
     from ..scene.scene import Scene
-    from .intervals import _embree_scene, cache_dir
+    from .intervals import _embree_scene
 
     if not isinstance(scene, Scene):
         raise InputError(f"bake_ambient_occlusion needs a chiaroscuro Scene, got {type(scene).__name__}")
@@ -287,9 +275,8 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
         return latest
 
     key = scene_key(scene, rays, max_distance, seed)
-    path = cache_dir() / "ambient" / f"{key}.npz"
     t0 = time.perf_counter()
-    bake = _load(path, scene, key) if cache and path.is_file() else None
+    bake = load_entry(CACHE_FOLDER, key, lambda arrays: _from_file_arrays(arrays, scene, key), "ambient-occlusion") if cache else None
     if bake is not None:
         bake.seconds = time.perf_counter() - t0
         _LATEST[scene] = bake
@@ -319,7 +306,7 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
         bar.close()
     bake = AmbientBake(objects, rays, max_distance, seed, scene.version, total, time.perf_counter() - t0, key=key)
     if cache:
-        _save(bake, path)
+        store_entry(CACHE_FOLDER, key, bake.file_arrays(), "ambient-occlusion")
     _LATEST[scene] = bake
     return bake
 

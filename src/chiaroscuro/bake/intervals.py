@@ -20,7 +20,8 @@ draws with those coordinates (`ObjectIntervals.uvs`).
 
 Bakes are cached on disk under $CHIAROSCURO_CACHE (default ~/.cache/chiaroscuro), in `intervals/`,
 keyed by a hash of the scene content: every object's geometry, uvs and transform, the path, the
-resolution and the number of steps.  A second bake of the same content casts no rays.
+resolution and the number of steps.  A second bake of the same content casts no rays.  Entries are
+verified on load and written atomically (bake/cache.py): a damaged one is baked again, with a warning.
 
 CSG objects (obj.csg; their obj.mesh is a stand-in box) cast by their exact solid
 (`render.scene_gpu.caster_mesh`, the Boolean mesh computed once per edit of the tree), which is
@@ -31,11 +32,8 @@ so their pixels keep visibility 1 under shadows="intervals".
 from __future__ import annotations
 
 import hashlib
-import io
 import json
 import math
-import os
-import tempfile
 import time
 import weakref
 from dataclasses import dataclass, field
@@ -45,6 +43,8 @@ import numpy as np
 
 from ..errors import InputError
 from ..math3d import normal_matrix
+from .cache import DamagedBakeFile, load_entry, meta_array, meta_of, read_bake_file, store_entry, write_bake_file
+from .cache import cache_dir  # noqa: F401  (where bakes are kept; imported from here before bake/cache.py)
 
 #: Intervals per texel: one RGBA texture of starts, one of ends (the lecture's R_i / F_i).
 MAX_INTERVALS = 4
@@ -56,7 +56,9 @@ GUTTER_TEXELS = 2
 #: Rays per embree batch (one progress-bar step).
 RAYS_PER_BATCH = 1 << 20
 #: Bumped whenever the bake's meaning or file layout changes (part of the cache key).
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: The bake's subfolder of the disk cache (bake/cache.py).
+CACHE_FOLDER = "intervals"
 
 
 # --------------------------------------------------------------------------- the sun's path
@@ -315,12 +317,6 @@ def bake_layout(mesh, resolution: int) -> tuple:
 # --------------------------------------------------------------------------- content hash and cache
 
 
-def cache_dir() -> Path:
-    """Where bakes are kept: $CHIAROSCURO_CACHE, else ~/.cache/chiaroscuro."""
-    root = os.environ.get("CHIAROSCURO_CACHE")
-    return Path(root) if root else Path.home() / ".cache" / "chiaroscuro"
-
-
 def _mesh_digest(mesh) -> str:
     digest = mesh.__dict__.get("_interval_digest")
     if digest is None:
@@ -343,19 +339,6 @@ def scene_key(scene, path: SunPath, resolution: int, steps: int, receivers) -> s
         h.update(b"empty" if mesh is None else _mesh_digest(mesh).encode())
         h.update(np.ascontiguousarray(obj.transform, np.float64).tobytes())
     return h.hexdigest()[:32]
-
-
-def _write_atomically(path: Path, data: bytes):
-    """Write beside the target and rename, so an interrupted write leaves no partial file."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=".chiaroscuro-", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 # --------------------------------------------------------------------------- the bake's result
@@ -422,43 +405,45 @@ class IntervalBake:
         return cls(None, path, res, 0, objects)
 
     # -- files ---------------------------------------------------------------
-    def to_bytes(self) -> bytes:
+    def file_arrays(self) -> dict:
+        """The arrays of the bake's .npz file (IntervalBake.save, the disk cache)."""
         meta = {"format": FORMAT_VERSION, "key": self.key, "elevation": self.path.elevation, "azimuth": self.path.azimuth,
                 "light": self.path.light, "resolution": self.resolution, "steps": self.steps,
                 "rays_cast": self.rays_cast, "seconds": self.seconds, "dropped_intervals": self.dropped_intervals,
                 "objects": [[o.object_index, o.name] for o in self.objects]}
-        arrays = {"meta": np.frombuffer(json.dumps(meta).encode(), np.uint8)}
+        arrays = {"meta": meta_array(meta)}
         for k, o in enumerate(self.objects):
             arrays[f"rise{k}"], arrays[f"fall{k}"] = o.rise, o.fall
             arrays[f"uvs{k}"], arrays[f"covered{k}"] = o.uvs, o.covered
-        buf = io.BytesIO()
-        np.savez_compressed(buf, **arrays)
-        return buf.getvalue()
+        return arrays
+
+    @classmethod
+    def from_file_arrays(cls, arrays: dict) -> "IntervalBake":
+        """The bake `file_arrays` describes (KeyError, ValueError, ... when they are not one)."""
+        meta = meta_of(arrays)
+        if meta.get("format") != FORMAT_VERSION:
+            raise InputError("it holds occlusion intervals of another format version")
+        objects = [ObjectIntervals(int(i), name, arrays[f"rise{k}"], arrays[f"fall{k}"], arrays[f"uvs{k}"], arrays[f"covered{k}"])
+                   for k, (i, name) in enumerate(meta["objects"])]
+        path = SunPath(meta["elevation"], meta["azimuth"], meta["light"])
+        return cls(meta["key"], path, meta["resolution"], meta["steps"], objects, meta["rays_cast"],
+                   meta["seconds"], False, meta["dropped_intervals"])
 
     def save(self, path) -> Path:
-        """Write the bake to an .npz file (atomically: a failed write leaves no file)."""
-        path = Path(path)
-        _write_atomically(path, self.to_bytes())
-        return path
+        """Write the bake to an .npz file, with its integrity record, atomically: a failed write leaves
+        the old file (or none) and raises OSError."""
+        return write_bake_file(path, self.key, self.file_arrays())
 
 
 def load_intervals(path) -> IntervalBake:
-    """Read a bake written by IntervalBake.save or `chiaroscuro bake intervals`."""
+    """Read a bake written by IntervalBake.save or `chiaroscuro bake intervals` (its integrity checked)."""
     path = Path(path)
+    if not path.is_file():
+        raise InputError(f"no occlusion-interval bake file at {path}")
     try:
-        with np.load(path) as data:
-            meta = json.loads(bytes(data["meta"]).decode())
-            if meta.get("format") != FORMAT_VERSION:
-                raise InputError(f"{path.name} holds occlusion intervals of another format version; bake again")
-            objects = [ObjectIntervals(int(i), name, data[f"rise{k}"], data[f"fall{k}"], data[f"uvs{k}"], data[f"covered{k}"])
-                       for k, (i, name) in enumerate(meta["objects"])]
-    except (OSError, ValueError, KeyError) as exc:
-        if isinstance(exc, InputError):
-            raise
-        raise InputError(f"cannot read occlusion intervals from {path}: {exc}") from None
-    path_ = SunPath(meta["elevation"], meta["azimuth"], meta["light"])
-    return IntervalBake(meta["key"], path_, meta["resolution"], meta["steps"], objects, meta["rays_cast"],
-                        meta["seconds"], False, meta["dropped_intervals"])
+        return IntervalBake.from_file_arrays(read_bake_file(path)[1])
+    except (DamagedBakeFile, KeyError, IndexError, TypeError, ValueError) as exc:
+        raise InputError(f"cannot read occlusion intervals from {path}: {exc}; bake again") from None
 
 
 # --------------------------------------------------------------------------- the bake
@@ -573,14 +558,10 @@ def bake_intervals(scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEF
                              "give its mesh uvs (Mesh.plane, box, cylinder, torus and uv_sphere have them) or leave it out "
                              "with receivers=[...]")
     key = scene_key(scene, path, resolution, steps, indices)
-    cached = cache_dir() / "intervals" / f"{key}.npz"
-    if cache and cached.is_file():
+    if cache:
         t0 = time.perf_counter()
-        try:
-            bake = load_intervals(cached)
-        except InputError:
-            bake = None  # an unreadable cache entry is baked again
-        if bake is not None and bake.key == key:
+        bake = load_entry(CACHE_FOLDER, key, IntervalBake.from_file_arrays, "occlusion-interval")
+        if bake is not None:
             bake.path, bake.rays_cast, bake.from_cache = path, 0, True
             bake.seconds = time.perf_counter() - t0
             _ATTACHED[scene] = bake
@@ -623,7 +604,7 @@ def bake_intervals(scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEF
         bar.close()
     bake = IntervalBake(key, path, resolution, steps, objects, total, time.perf_counter() - t0, False, dropped)
     if cache:
-        bake.save(cached)
+        store_entry(CACHE_FOLDER, key, bake.file_arrays(), "occlusion-interval")
     _ATTACHED[scene] = bake
     return bake
 
