@@ -27,12 +27,12 @@ from ambient.test_ambient import _occluded_plane_scene
 from shadows.test_intervals import caster_scene
 
 
-def _intervals(cache=True):
-    return bake_intervals(caster_scene(), 16, 32, cache=cache, progress=False)
+def _bake_intervals(scene, cache=True):
+    return bake_intervals(scene, 16, 32, cache=cache, progress=False)
 
 
-def _ambient(cache=True):
-    return bake_ambient_occlusion(_occluded_plane_scene(), rays=16, cache=cache, progress=False)
+def _bake_ambient(scene, cache=True):
+    return bake_ambient_occlusion(scene, rays=16, cache=cache, progress=False)
 
 
 def _interval_values(bake):
@@ -43,16 +43,22 @@ def _ambient_values(bake):
     return [a for o in bake.objects for a in (o.accessibility, o.bent_normals)]
 
 
-#: name: (the bake, its cache subfolder, the arrays that must be right, a payload array to alter)
+#: name: (its scene, its bake of a scene, its cache subfolder, the arrays that must be right, a payload array to alter)
 BAKES = {
-    "intervals": (_intervals, "intervals", _interval_values, "fall0"),
-    "ambient": (_ambient, "ambient", _ambient_values, "access0"),
+    "intervals": (caster_scene, _bake_intervals, "intervals", _interval_values, "fall0"),
+    "ambient": (_occluded_plane_scene, _bake_ambient, "ambient", _ambient_values, "access0"),
 }
 
 
 @pytest.fixture(params=sorted(BAKES))
 def kind(request):
-    return BAKES[request.param]
+    """(a bake of the test scene: bake(cache=True), its cache subfolder, its values, an array to alter)."""
+    make_scene, bake_scene, folder, values, name = BAKES[request.param]
+    return (lambda cache=True: bake_scene(make_scene(), cache)), folder, values, name
+
+
+def _intervals(cache=True):
+    return _bake_intervals(caster_scene(), cache)
 
 
 @pytest.fixture
@@ -118,27 +124,20 @@ def test_an_entry_with_the_right_key_and_altered_content_is_baked_again(kind, ca
     _assert_same(values, third, first)
 
 
-def test_an_entry_for_another_key_under_this_name_is_baked_again(kind, cache):
+@pytest.mark.parametrize("name", sorted(BAKES))
+def test_an_entry_for_another_key_under_this_name_is_baked_again(name, cache):
     """A valid entry of other content renamed to this key's file name is not taken for it."""
-    bake, folder, values, _ = kind
-    bake()
-    entry = _entry(cache, folder)
-    other = entry.with_name("0" * 32 + ".npz")
-    entry.rename(other)
-    if folder == "intervals":
-        scene = caster_scene()
-        scene.objects[1].transform = scene.objects[1].transform @ np.diag([1.0, 0.5, 1.0, 1.0])
-        bake_intervals(scene, 16, 32, progress=False)
-    else:
-        scene = _occluded_plane_scene()
-        scene.objects[1].transform = scene.objects[1].transform @ np.diag([1.0, 0.5, 1.0, 1.0])
-        bake_ambient_occlusion(scene, rays=16, progress=False)
-    (moved,) = [p for p in (cache / folder).iterdir() if p != other]
-    other.unlink()
-    moved.rename(entry)  # the other scene's entry, under this scene's key
-    again, warned = _bake_recording(bake)
-    assert not again.from_cache and len(warned) == 1
-    _assert_same(values, again, bake(cache=False))
+    make_scene, bake_scene, folder, values, _ = BAKES[name]
+    bake_scene(make_scene())
+    (entry,) = (cache / folder).iterdir()
+    other = make_scene()
+    other.objects[1].transform = other.objects[1].transform @ np.diag([1.0, 0.5, 1.0, 1.0])  # a flatter occluder
+    bake_scene(other)
+    (other_entry,) = [p for p in (cache / folder).iterdir() if p != entry]
+    other_entry.replace(entry)  # the other scene's entry, under this scene's key
+    again, warned = _bake_recording(lambda: bake_scene(make_scene()))
+    assert not again.from_cache and len(warned) == 1 and "baked for other content" in str(warned[0].message)
+    _assert_same(values, again, bake_scene(make_scene(), cache=False))
 
 
 def test_cache_folders_are_private_under_umask_000(kind, cache):
