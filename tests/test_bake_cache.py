@@ -261,3 +261,16 @@ def test_loading_a_damaged_bake_file_is_a_clear_error(tmp_path, cache, damage):
     with pytest.raises(InputError, match="bake again") as info:
         load_intervals(out)
     assert str(out) in str(info.value)
+
+
+def test_the_cli_bake_into_an_unwritable_file_is_a_clear_error(cache, tmp_path, capsys):
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    code = main(["bake", "intervals", "sundial", "-o", str(blocker / "out.npz"), "--resolution", "16", "--steps", "16"])
+    _, err = capsys.readouterr()
+    assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
+    assert "cannot write the bake to" in err and "-o" in err
+    assert blocker.read_text() == "not a folder"
+    # the bake was kept, so the next try with a good file casts no rays
+    code = main(["bake", "intervals", "sundial", "-o", str(tmp_path / "out.npz"), "--resolution", "16", "--steps", "16"])
+    assert code == 0 and "from the cache" in capsys.readouterr().out

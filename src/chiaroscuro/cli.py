@@ -173,7 +173,11 @@ def cmd_bake(args) -> int:
         path = SunPath(path.elevation if args.elevation is None else args.elevation,
                        path.azimuth if args.azimuth is None else args.azimuth, path.light)
     bake = bake_intervals(scene, args.resolution, args.steps, path=path)
-    bake.save(out)  # atomic: a temporary file renamed into place
+    try:
+        bake.save(out)  # atomic: a temporary file renamed into place, or nothing
+    except OSError as exc:  # the bake itself is in the disk cache: running again with another -o costs no rays
+        raise InputError(f"cannot write the bake to {out} ({exc.strerror or exc}: {exc.filename or out}); "
+                         "choose a writable -o file") from None
     how = "from the cache" if bake.from_cache else f"{bake.rays_cast:,} rays in {bake.seconds:.2f} s, {bake.rays_per_second / 1e6:.1f} M rays/s"
     print(f"wrote {out} (occlusion intervals of {len(bake.objects)} objects, {args.resolution}² texels, {args.steps} steps; {how})")
     return 0
