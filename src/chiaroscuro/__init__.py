@@ -6,6 +6,7 @@
     frame.image().save("out.png")
 """
 
+from . import _runtime_dir  # before wgpu is imported: the Vulkan loader's XDG_RUNTIME_DIR warning  # noqa: F401
 from . import math3d
 from .errors import ChiaroscuroError, DeviceError, InputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer
@@ -16,11 +17,12 @@ from .scene import (
 from . import techniques  # registers every technique's stages  # noqa: E402,F401
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
+from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas imported only when a window opens)  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Camera", "ChiaroscuroError", "Environment", "DeviceError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
-    "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "demo_scene", "demo_scene_names",
+    "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
 ]

@@ -19,7 +19,6 @@ import contextlib
 import hashlib
 import json
 import os
-import secrets
 import warnings
 import zipfile
 import zlib
@@ -28,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CacheWarning
+from ..files import write_atomically
 
 #: The records every bake file holds beside its payload arrays.
 KEY_RECORD = "cache_key"
@@ -80,41 +80,22 @@ def meta_of(arrays: dict) -> dict:
 
 
 def write_bake_file(path, key: str | None, arrays: dict, *, private: bool = False) -> Path:
-    """Write `arrays` with their key and integrity record to `path` atomically (a temporary file beside
-    it, fsync'ed, renamed over it; a failed write removes it and raises).  `private`: mode 0600 (cache
-    entries), else 0666 less the umask (a user's file)."""
+    """Write `arrays` with their key and integrity record to `path` atomically (files.write_atomically:
+    a failed write leaves the old file or none, and raises).  `private`: mode 0600 (cache entries),
+    else 0666 less the umask (a user's file)."""
     path = Path(path)
     key = key or ""
     if KEY_RECORD in arrays or INTEGRITY_RECORD in arrays:
         raise ValueError(f"a bake's arrays may not be named {KEY_RECORD!r} or {INTEGRITY_RECORD!r}")
     records = {KEY_RECORD: np.frombuffer(key.encode(), np.uint8),
                INTEGRITY_RECORD: np.frombuffer(_digest(key, arrays).encode(), np.uint8)}
-    if not private:
-        path.parent.mkdir(parents=True, exist_ok=True)  # as any writer of an output file; the cache makes its own
-    tmp = path.with_name(f".{path.name}.{secrets.token_hex(6)}.tmp")
-    # O_EXCL: never write through a file (or link) someone else put there; the mode goes through the umask.
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600 if private else 0o666)
-    try:
-        with os.fdopen(fd, "wb") as f:
+
+    def write(tmp):
+        with open(tmp, "wb") as f:
             np.savez_compressed(f, **arrays, **records)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            os.unlink(tmp)
-        raise
-    _fsync_folder(path.parent)  # makes the rename itself survive a power cut
+
+    write_atomically(path, write, private=private)
     return path
-
-
-def _fsync_folder(folder: Path):
-    with contextlib.suppress(OSError):
-        fd = os.open(folder, os.O_RDONLY)
-        try:
-            os.fsync(fd)
-        finally:
-            os.close(fd)
 
 
 def read_bake_file(path, key: str | None = None) -> tuple[str, dict]:

@@ -18,6 +18,8 @@ COLOR_FORMATS = ("rgba16float", "rgba32float")
 #: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
 SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
 CSG_ALGORITHMS = ("auto", "goldfeather", "scs")
+#: How the linear colour (× exposure) becomes the 8-bit image: clip at 1, Reinhard c/(1+c), ACES filmic fit.
+TONE_MAPPINGS = ("none", "reinhard", "aces")
 
 
 @dataclass(frozen=True)
@@ -26,6 +28,9 @@ class Recipe:
     shading: str = "blinn-phong"
     #: Linear colour target format; rgba32float for exact accumulation and float tests.
     color_format: str = "rgba16float"
+    #: The 8-bit image (image(), PNG, window) shows tone_mapping(exposure × colour); Frame.color stays linear.
+    exposure: float = 1.0
+    tone_mapping: str = "none"
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
     #: None, a technique name for every light, or a tuple (name or None per light).
@@ -33,8 +38,11 @@ class Recipe:
     #: Shadow-map resolution (texels per side) and percentage-closer filter kernel (k×k, 1 = one compare).
     shadow_map_size: int = 2048
     shadow_pcf: int = 3
-    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope).
-    shadow_bias: float = 2.0
+    #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope), away from
+    #: the light.  Maps are reversed-Z float depth, where a unit is 2^-23 of the depth itself: 16 units keep
+    #: lit surfaces ~2e-6 of their distance in front of the map, at any distance (float32 round-off of the
+    #: looked-up point is ~1e-7 of the scene's size).
+    shadow_bias: float = 16.0
     shadow_slope_bias: float = 2.0
     #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light), "gpu" (the lecture's
     #: four-vertices-per-edge vertex-shader trick) or "compute" (a compute pass building the index list).
@@ -58,10 +66,11 @@ class Recipe:
 
     # -- accumulation-buffer effects (techniques/multipass, TECHNIQUES.md §14) --
     #: Jittered sub-frames averaged for antialiasing (1 = off); depth of field: lens radius (world units,
-    #: 0 = pinhole) and the distance that stays sharp; motion blur: shutter time in seconds (0 = off).
+    #: 0 = pinhole) and the distance that stays sharp (None: the camera's target distance, Camera.look_at);
+    #: motion blur: shutter time in seconds (0 = off).
     samples: int = 1
     aperture: float = 0.0
-    focus_distance: float = 5.0
+    focus_distance: float | None = None
     shutter: float = 0.0
 
     # -- environment maps (techniques/environment, TECHNIQUES.md §0.4, §7–9) --
@@ -84,6 +93,10 @@ class Recipe:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
         if self.color_format not in COLOR_FORMATS:
             raise InputError(f"unknown colour format {self.color_format!r}; choose one of {', '.join(COLOR_FORMATS)}")
+        if isinstance(self.exposure, bool) or not isinstance(self.exposure, (int, float)) or not (math.isfinite(self.exposure) and self.exposure > 0):
+            raise InputError(f"exposure must be a positive number (a factor on the linear colour; 0.5 is one stop darker), got {self.exposure!r}")
+        if self.tone_mapping not in TONE_MAPPINGS:
+            raise InputError(f"unknown tone mapping {self.tone_mapping!r}; choose one of {', '.join(TONE_MAPPINGS)}")
         names = self.shadows if isinstance(self.shadows, tuple) else (self.shadows,)
         for name in names:
             if name is not None and name not in SHADOW_TECHNIQUES:
@@ -112,6 +125,8 @@ class Recipe:
         if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:
             raise InputError(f"samples must be a whole number of sub-frames from 1 to 1024, got {self.samples!r}")
         for name, value, low in (("aperture", self.aperture, 0.0), ("focus_distance", self.focus_distance, None), ("shutter", self.shutter, 0.0)):
+            if name == "focus_distance" and value is None:
+                continue  # the camera's target distance
             if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (value < 0.0 if low is not None else value <= 0.0):
                 raise InputError(f"{name} must be a finite number {'>= 0' if low is not None else '> 0'}, got {value!r}")
         if not isinstance(self.environment, bool):
@@ -144,10 +159,28 @@ TECHNIQUES: dict = {
 }
 
 
+#: What each Recipe field chooses, for the error naming two techniques that choose it differently.
+CHOICES = {
+    "shading": "the shading model", "shadows": "the shadow technique", "planar_opacity": "the planar shadows' opacity",
+    "volume_silhouettes": "where shadow-volume silhouettes are found", "sun_time": "the sun's place along its path",
+    "csg": "the CSG algorithm", "samples": "the number of sub-frames", "aperture": "the lens aperture",
+    "focus_distance": "the focus distance", "shutter": "the shutter time", "environment": "whether the environment map is used",
+}
+
+
 def recipe_from_techniques(names, base: Recipe | None = None) -> Recipe:
+    """`base` (default Recipe()) with the changes of each named technique; two names that set one field to
+    different values (two shadow techniques, two shading models, ...) are an error naming both."""
     recipe = base or Recipe()
+    chosen: dict = {}  # field -> (technique, value)
     for name in names:
         if name not in TECHNIQUES:
             raise InputError(f"unknown technique {name!r}; available: {', '.join(sorted(TECHNIQUES))}")
-        recipe = replace(recipe, **TECHNIQUES[name][1])
+        changes = TECHNIQUES[name][1]
+        for key, value in changes.items():
+            earlier, old = chosen.setdefault(key, (name, value))
+            if old != value:
+                raise InputError(f"-t {earlier} and -t {name} both choose {CHOICES.get(key, key.replace('_', ' '))}; "
+                                 "give only one of them")
+        recipe = replace(recipe, **changes)
     return recipe

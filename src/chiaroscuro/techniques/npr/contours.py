@@ -32,9 +32,8 @@ CONTOUR_COLOR = (0.0, 0.0, 0.0, 1.0)
 #: and one pixel of the quad's own slope, towards the camera: constant in pixels, not in widths) breaks
 #: that tie and covers the next face where the front face is thinner than INNER_PX on screen (without
 #: it 2–3 % of the pixels on the silhouette go missing in tests/npr/test_contours.py).
-#: Depth convention (the one place it matters): standard z (0 = near), so "less-equal" and a negative
-#: bias; with reversed z (1 = near) these become "greater-equal" and a positive bias.
-CONTOUR_STATE = PassState(depth=Depth("less-equal", write=False, bias=-8, bias_slope_scale=-1.0), cull=Cull.NONE)
+#: (Depth.bias counts away from the viewer, so towards it is negative, in either depth convention.)
+CONTOUR_STATE = PassState(depth=Depth("nearer-or-equal", write=False, bias=-8, bias_slope_scale=-1.0), cull=Cull.NONE)
 
 
 def edge_records(mesh) -> np.ndarray:
