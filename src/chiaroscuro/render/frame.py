@@ -39,6 +39,15 @@ class Frame:
         self._cache: dict = {}
 
     # -- lazily read attributes ----------------------------------------------
+    def _cached(self, key, read):
+        """self._cache[key], computed by read() the first time while holding the renderer's lock: another
+        thread's render must not reuse (or evict) these targets, or map the staging buffers, meanwhile."""
+        if key not in self._cache:
+            with self._renderer.lock:
+                if key not in self._cache:  # evicted (copied to numpy) while this thread waited
+                    self._cache[key] = read()
+        return self._cache[key]
+
     def _live_targets(self):
         if self._targets is None:
             raise ChiaroscuroError("this frame's GPU targets were released; read its data before rendering more frames")
@@ -48,18 +57,12 @@ class Frame:
     def color(self) -> np.ndarray:
         """H×W×4 float32 linear scene-referred colour (alpha 1 where drawn and on the background), before
         the recipe's exposure and tone mapping, which only image() applies."""
-        if "color" not in self._cache:
-            t = self._live_targets()
-            self._cache["color"] = self._renderer._readback.texture(t.hdr).astype(np.float32)
-        return self._cache["color"]
+        return self._cached("color", lambda: self._renderer._readback.texture(self._live_targets().hdr).astype(np.float32))
 
     def image_array(self) -> np.ndarray:
         """H×W×4 uint8, sRGB-encoded, as written to PNG: colour × recipe.exposure, tone mapped
         (recipe.tone_mapping), clipped to [0, 1]."""
-        if "image" not in self._cache:
-            t = self._live_targets()
-            self._cache["image"] = self._renderer._read_image(t, self.recipe)
-        return self._cache["image"]
+        return self._cached("image", lambda: self._renderer._read_image(self._live_targets(), self.recipe))
 
     def image(self):
         """The frame as an 8-bit sRGB PIL image (RGBA)."""
@@ -78,19 +81,15 @@ class Frame:
     @property
     def depth(self) -> np.ndarray:
         """H×W float32 eye-space distance along the view axis; inf where nothing was drawn."""
-        if "depth" not in self._cache:
-            t = self._live_targets()
-            cam = self.camera
-            self._cache["depth"] = self._renderer._readback.depth(t.depth, cam.depth_mode, cam.near, cam.linear_far)
-        return self._cache["depth"]
+        cam = self.camera
+        return self._cached("depth", lambda: self._renderer._readback.depth(
+            self._live_targets().depth, cam.depth_mode, cam.near, cam.linear_far))
 
     @property
     def depth_ndc(self) -> np.ndarray:
         """H×W float32 raw depth-buffer values (reversed-Z: 1 at the near plane, 0 at far/infinity and where
         nothing was drawn; gpu/state.py)."""
-        if "depth_ndc" not in self._cache:
-            self._cache["depth_ndc"] = self._renderer._readback.depth(self._live_targets().depth, "raw")
-        return self._cache["depth_ndc"]
+        return self._cached("depth_ndc", lambda: self._renderer._readback.depth(self._live_targets().depth, "raw"))
 
     @property
     def coverage(self) -> np.ndarray:
@@ -106,54 +105,48 @@ class Frame:
         if name == "depth":
             return self.depth
         if name == "stencil":
-            if "stencil" not in self._cache:
-                self._cache["stencil"] = self._renderer._readback.stencil(self._live_targets().depth)
-            return self._cache["stencil"]
+            return self._cached("stencil", lambda: self._renderer._readback.stencil(self._live_targets().depth))
         if name == "visibility":
             n = len(self._scene.lights)
             if isinstance(light, bool) or not isinstance(light, (int, np.integer)) or not (0 <= light < n):
                 raise InputError(f"visibility needs light=i with 0 <= i < {n} (the scene's number of lights)")
-            key = f"visibility{int(light)}"
-            if key not in self._cache:
-                if self._shadowed_lights & (1 << int(light)):
-                    masks = self._live_targets().masks
-                    mask = self._renderer._readback.texture(masks.texture, layer=int(light))[..., 0]
-                    self._cache[key] = np.where(self.coverage, mask, 1.0).astype(np.float32)
-                else:
-                    # No shadow technique for this light: every drawn point sees it fully.
-                    self._cache[key] = np.ones((self.height, self.width), np.float32)
-            return self._cache[key]
+            return self._cached(f"visibility{int(light)}", lambda: self._visibility(int(light)))
         if name in self._extra_aovs:
-            if name not in self._cache:
-                self._cache[name] = self._extra_aovs[name]()
-            return self._cache[name]
+            return self._cached(name, self._extra_aovs[name])
         if name not in self._cache:
             if self._scene.version != self._scene_version:
                 raise ChiaroscuroError("the scene changed after this frame was rendered; ask for AOVs before changing it")
             self._cache.update(self._renderer._render_aovs(self._scene, self.camera, self._skip_objects, self._aov_hooks))
         return self._cache[name]
 
+    def _visibility(self, light: int) -> np.ndarray:
+        if not self._shadowed_lights & (1 << light):
+            return np.ones((self.height, self.width), np.float32)  # no shadow technique: every point sees it
+        mask = self._renderer._readback.texture(self._live_targets().masks.texture, layer=light)[..., 0]
+        return np.where(self.coverage, mask, 1.0).astype(np.float32)
+
     @property
     def timings(self) -> dict:
         """{"passes": {pass: GPU ms}, "gpu_ms": total, "cpu_encode_ms": Python's ms to plan, upload and
         encode the frame, "submit_ms": the driver's queue.submit call}."""
-        if "timings" not in self._cache:
-            t = self._targets
-            passes = t.timer.read() if t is not None else {}
-            self._cache["timings"] = {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms,
-                                     "submit_ms": self._submit_ms}
-        return self._cache["timings"]
+        return self._cached("timings", self._read_timings)
+
+    def _read_timings(self) -> dict:
+        passes = self._targets.timer.read() if self._targets is not None else {}
+        return {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms,
+                "submit_ms": self._submit_ms}
 
     # -- target recycling -----------------------------------------------------
     def _evict(self):
         """Copy what the GPU targets hold into numpy before the renderer reuses them."""
-        if self._targets is None:
-            return
-        self.color, self.image_array(), self.depth, self.timings
-        for i in range(len(self._scene.lights)):
-            if self._shadowed_lights & (1 << i):
-                self.aov("visibility", light=i)
-        self._targets = None
+        with self._renderer.lock:
+            if self._targets is None:
+                return
+            self.color, self.image_array(), self.depth, self.timings
+            for i in range(len(self._scene.lights)):
+                if self._shadowed_lights & (1 << i):
+                    self.aov("visibility", light=i)
+            self._targets = None
 
     def __repr__(self):
         return f"Frame({self.width}x{self.height}, passes={list(self.passes)})"

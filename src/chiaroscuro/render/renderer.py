@@ -9,6 +9,8 @@ bundles), submit once.  Readback happens later, when the Frame is asked.
 
 from __future__ import annotations
 
+import functools
+import threading
 import time
 import weakref
 
@@ -144,8 +146,28 @@ def _no_masks(gpu) -> VisibilityMasks:
     return cache["no_masks"]
 
 
+def serialised(method):
+    """`method` run holding the renderer's lock: its targets, staging buffers and per-scene GPU state are
+    shared by every frame it makes, so two threads must not encode, submit or map them at once."""
+    @functools.wraps(method)
+    def locked(self, *args, **kwargs):
+        with self.lock:
+            return method(self, *args, **kwargs)
+    return locked
+
+
 class Renderer:
+    """Renders scenes at one image size.
+
+    Threads: a Renderer may be shared between threads.  Its renders, and every read of a Frame it made
+    (image, colour, depth, AOVs, timings), take the renderer's `lock` (a re-entrant lock), so they run one
+    at a time and give the same pixels as in one thread; for renders that overlap in time, use one
+    Renderer per thread.  Scenes are held weakly: a scene the user drops is freed with its GPU objects.
+    """
+
     def __init__(self, width: int = 640, height: int = 480, gpu=None):
+        #: Serialises this renderer's GPU work and Frame readbacks across threads (see the class docstring).
+        self.lock = threading.RLock()
         self.gpu = gpu or get_gpu()
         self.width, self.height = check_size(self.gpu, width, height)
         self._readback = Readback(self.gpu)
@@ -155,6 +177,7 @@ class Renderer:
         self._aov_targets = None
 
     # -- public ---------------------------------------------------------------
+    @serialised
     def render(self, scene: Scene, camera: Camera, recipe: Recipe | None = None) -> Frame:
         if not isinstance(scene, Scene):
             raise InputError(f"render needs a chiaroscuro Scene, got {type(scene).__name__}")
@@ -198,6 +221,7 @@ class Renderer:
         stages.append(Stage("scene", SHADE, self._encode_forward))
         return sorted(stages, key=lambda st: st.order)
 
+    @serialised
     def scene_gpu(self, scene: Scene) -> SceneGpu:
         sg = self._scenes.get(scene)
         if sg is None:
@@ -268,6 +292,7 @@ class Renderer:
         rp.draw(3)
         rp.end()
 
+    @serialised
     def present(self, frame, texture):
         """Draw a frame's colour into another texture of this size (a window's surface texture)."""
         targets = frame._live_targets()
@@ -275,11 +300,13 @@ class Renderer:
         self._encode_present(encoder, targets, frame.recipe, texture.create_view(), texture.format)
         self.gpu.queue.submit([encoder.finish()])
 
+    @serialised
     def _read_image(self, targets, recipe) -> np.ndarray:
         encoder = self.gpu.device.create_command_encoder(label="present + readback")
         self._encode_present(encoder, targets, recipe)
         return self._readback.texture(targets.ldr, encoder=encoder)
 
+    @serialised
     def _render_aovs(self, scene, camera, skip_objects=frozenset(), hooks=()) -> dict:
         """Pass "aov": world normal, world position and object id as three float/int targets."""
         if self._aov_targets is None:
@@ -317,6 +344,7 @@ class Renderer:
         object_id = self._readback.texture(colors[2])[..., 0].astype(np.int32)
         return {"normal": normal, "position": position, "object_id": object_id}
 
+    @serialised
     def floor_frame(self) -> np.ndarray:
         """The bench's floor: one trivial full-screen pass at this size, read back as 8-bit RGBA."""
         targets = self._acquire_targets("rgba16float")

@@ -13,6 +13,7 @@ import numpy as np
 import wgpu
 
 from ..gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline, sampler
+from ..scene.scene import WeakScene
 from . import uniforms
 
 BU = wgpu.BufferUsage
@@ -83,7 +84,9 @@ def _texture_view(gpu, texels: np.ndarray):
 
 
 class SceneGpu:
-    """Everything one scene needs on the GPU for one renderer."""
+    """Everything one scene needs on the GPU for one renderer (Renderer._scenes maps the scene to it weakly)."""
+
+    scene = WeakScene()  # a strong reference here would keep the key of Renderer._scenes alive forever
 
     def __init__(self, gpu, scene):
         self.gpu = gpu

@@ -9,10 +9,12 @@ on (scene identity, version).
 from __future__ import annotations
 
 import itertools
+import weakref
 
 import numpy as np
 
 from ..errors import InputError
+from .frozen import frozen
 from .lights import MAX_LIGHTS, DirectionalLight, Light, PointLight, SpotLight
 from .material import Material
 from .mesh import Mesh
@@ -30,17 +32,43 @@ def _rgb(value, what) -> tuple:
     return tuple(float(x) for x in arr)
 
 
+TRANSFORM_HINT = ("an object's transform is read-only (edits in place would not reach the next render); assign a new "
+                  "matrix instead, e.g. obj.transform = chiaroscuro.math3d.translate((1, 0, 0)) @ obj.transform")
+VELOCITY_HINT = "an object's velocity is read-only; assign a new one instead, e.g. obj.velocity = (1, 0, 0)"
+
+
 def _matrix(value) -> np.ndarray:
-    m = np.eye(4) if value is None else np.asarray(value, dtype=np.float64)
+    try:
+        m = np.eye(4) if value is None else np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        m = np.zeros(0)
     if m.shape != (4, 4) or not np.all(np.isfinite(m)):
         raise InputError("an object's transform must be a finite 4x4 matrix")
     if abs(np.linalg.det(m[:3, :3])) < 1e-12:
         raise InputError("an object's transform must be invertible (its 3x3 part has determinant 0)")
-    return m
+    return frozen(m, TRANSFORM_HINT)
+
+
+class WeakScene:
+    """A class attribute holding its Scene weakly: what a scene (or a cache keyed weakly on it) owns must
+    not keep that scene alive, or a dropped scene and its GPU objects are never freed (issue #8)."""
+
+    def __set_name__(self, owner, name):
+        self.slot = f"_weak_{name}"
+
+    def __get__(self, obj, objtype=None):
+        if obj is None:
+            return self
+        return obj.__dict__[self.slot]()
+
+    def __set__(self, obj, scene):
+        obj.__dict__[self.slot] = weakref.ref(scene)
 
 
 class SceneObject:
     """One drawable: a mesh with a material, placed by a 4×4 model matrix."""
+
+    _scene = WeakScene()  # the scene owns its objects, not the other way round
 
     def __init__(self, scene: "Scene", mesh, material: Material, transform, name: str, object_id: int):
         self._scene = scene
@@ -52,6 +80,11 @@ class SceneObject:
         #: The CSG tree when this object is one (techniques/csg); `mesh` is then a box over its bounds.
         self._csg = None
 
+    def _changed(self, structure: bool = False):
+        scene = self._scene  # None once the scene is gone: nothing left to re-upload
+        if scene is not None:
+            scene._touch(structure=structure)
+
     @property
     def csg(self):
         return self._csg
@@ -62,16 +95,17 @@ class SceneObject:
             raise InputError(f"an object's csg must be a CSG node (chiaroscuro.csg), got {type(node).__name__}")
         self._csg = node
         self.mesh = node.stand_in_mesh()
-        self._scene._touch(structure=True)
+        self._changed(structure=True)
 
     @property
     def transform(self) -> np.ndarray:
+        """4×4 model matrix, read-only: assign a new one (the setter bumps the scene's version)."""
         return self._transform
 
     @transform.setter
     def transform(self, value):
         self._transform = _matrix(value)
-        self._scene._touch()
+        self._changed()
 
     @property
     def material(self) -> Material:
@@ -84,23 +118,30 @@ class SceneObject:
         structural = (value.texture is None) != (self._material.texture is None) or value.texture is not self._material.texture \
             or value.two_sided != self._material.two_sided
         self._material = value
-        self._scene._touch(structure=structural)
+        self._changed(structure=structural)
 
     @property
     def velocity(self) -> np.ndarray:
         """World units per second; motion blur (techniques/multipass, Recipe.shutter) translates the object by
         velocity × t during the shutter.  Zero by default."""
-        return getattr(self, "_velocity", np.zeros(3))
+        return getattr(self, "_velocity", _NO_VELOCITY)
 
     @velocity.setter
     def velocity(self, value):
-        v = np.asarray(value, dtype=np.float64)
+        try:
+            v = np.asarray(value, dtype=np.float64)
+        except (TypeError, ValueError):
+            v = np.zeros(0)
         if v.shape != (3,) or not np.all(np.isfinite(v)):
             raise InputError(f"an object's velocity must be 3 finite numbers (world units per second), got {value!r}")
-        self._velocity = v
+        self._velocity = frozen(v, VELOCITY_HINT)
+        self._changed()
 
     def __repr__(self):
         return f"SceneObject({self.name!r}, {self.mesh!r})"
+
+
+_NO_VELOCITY = frozen(np.zeros(3), VELOCITY_HINT)
 
 
 class Scene:

@@ -46,6 +46,7 @@ from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
 from ...render.scene_gpu import FRAME_LAYOUT, gpu_mesh
+from ...scene.scene import WeakScene
 from ... import math3d
 from .normalize import normalize
 
@@ -106,6 +107,8 @@ class CsgObject:
 
 class SceneTables:
     """Every CSG primitive of a scene as one record table + GPU meshes, rebuilt when the trees change."""
+
+    scene = WeakScene()  # _TABLES is keyed weakly on the scene: its value must not hold the scene
 
     def __init__(self, gpu, scene):
         self.gpu = gpu
