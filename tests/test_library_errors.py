@@ -137,7 +137,7 @@ def test_unknown_shading_model_and_colour_format():
 
 @pytest.mark.parametrize("fov", [0.0, -10.0, 180.0, 200.0])
 def test_camera_bad_fov(fov):
-    with pytest.raises(cs.InputError, match=_m(f"fov_y must be between 0 and 180 degrees, got {fov}")):
+    with pytest.raises(cs.InputError, match=_m(f"fov_y must be between 0.001 and 179.9 degrees (the full vertical field of view), got {fov}")):
         cs.Camera.look_at((0, 0, 5), (0, 0, 0), fov_y=fov)
 
 

@@ -14,6 +14,23 @@ import numpy as np
 
 from .. import math3d
 from ..errors import InputError
+from .frozen import frozen
+
+#: Full vertical field of view, degrees: below 1e-3 or near 180 the projection's scale 1/tan(fov/2)
+#: (or its inverse) leaves 32-bit float range or precision and nothing is drawn.
+MIN_FOV, MAX_FOV = 1e-3, 179.9
+#: Near/far distances, ortho heights, view-matrix entries: GPU uniforms and depth are 32-bit floats, so
+#: products like near·far must stay far inside their ±3.4e38 range (far=1e300 gave NaN depth, issue #8).
+MIN_DISTANCE, MAX_DISTANCE = 1e-15, 1e15
+#: far / near of a finite far plane (reversed-Z float depth: near/d stays a normal float32 down to far).
+MAX_DEPTH_RANGE = 1e12
+VIEW_HINT = ("a camera's view matrix is read-only; make a new camera instead, e.g. Camera.look_at(eye, target) or "
+             "dataclasses.replace(camera, view=new_view)")
+
+
+def _number(value) -> bool:
+    """A finite real number (not a bool, not a string)."""
+    return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) and math.isfinite(value)
 
 
 @dataclass(frozen=True)
@@ -33,23 +50,45 @@ class Camera:
     fit_to_scene: bool = False
 
     def __post_init__(self):
-        view = np.asarray(self.view, dtype=np.float64)
+        try:
+            view = np.asarray(self.view, dtype=np.float64)
+        except (TypeError, ValueError):
+            view = np.zeros(0)
         if view.shape != (4, 4) or not np.all(np.isfinite(view)):
             raise InputError("a camera's view matrix must be a finite 4x4 matrix")
-        object.__setattr__(self, "view", view)
-        if not self.orthographic and not (0.0 < self.fov_y < 180.0):
-            raise InputError(f"fov_y must be between 0 and 180 degrees, got {self.fov_y}")
-        if not self.near > 0.0:
-            raise InputError(f"the near plane must be at a positive distance, got {self.near}")
+        if np.abs(view).max() > MAX_DISTANCE or abs(np.linalg.det(view[:3, :3])) < 1e-12:
+            raise InputError(f"a camera's view matrix must be invertible with entries within ±{MAX_DISTANCE:g}; "
+                             "build it with Camera.look_at(eye, target)")
+        object.__setattr__(self, "view", frozen(view, VIEW_HINT))
+        if not self.orthographic and not (_number(self.fov_y) and MIN_FOV <= self.fov_y <= MAX_FOV):
+            raise InputError(f"fov_y must be between {MIN_FOV:g} and {MAX_FOV:g} degrees (the full vertical field of view), "
+                             f"got {self.fov_y!r}")
+        if not (_number(self.near) and self.near > 0.0):
+            raise InputError(f"the near plane must be at a positive distance, got {self.near!r}")
+        if not MIN_DISTANCE <= self.near <= MAX_DISTANCE:
+            raise InputError(f"the near plane must be at a distance between {MIN_DISTANCE:g} and {MAX_DISTANCE:g}, got {self.near!r}")
         if self.far is not None:
-            if math.isnan(self.far) or self.far == -math.inf:
-                raise InputError(f"the far plane must be a distance or None/inf for an infinite far plane, got {self.far}")
+            if not isinstance(self.far, (int, float, np.floating, np.integer)) or isinstance(self.far, bool) \
+                    or math.isnan(self.far) or self.far == -math.inf:
+                raise InputError(f"the far plane must be a distance or None/inf for an infinite far plane, got {self.far!r}")
             if math.isfinite(self.far) and not self.far > self.near:
                 raise InputError(f"the far plane ({self.far}) must be farther than the near plane ({self.near})")
-        if self.orthographic and not (math.isfinite(self.ortho_height) and self.ortho_height > 0):
-            raise InputError(f"an orthographic camera needs a positive ortho_height, got {self.ortho_height}")
-        if self.target_distance is not None and not (math.isfinite(self.target_distance) and self.target_distance > 0):
-            raise InputError(f"a camera's target distance must be a positive number, got {self.target_distance}")
+            if math.isfinite(self.far) and self.far > MAX_DISTANCE:
+                raise InputError(f"the far plane must be at most {MAX_DISTANCE:g} away (32-bit floats on the GPU), got {self.far!r}; "
+                                 "use far=None for an infinite far plane")
+            if math.isfinite(self.far) and self.far / self.near > MAX_DEPTH_RANGE:
+                raise InputError(f"far / near must be at most {MAX_DEPTH_RANGE:g}, got {self.far / self.near:.3g}; bring the near "
+                                 "plane closer to the scene or use far=None for an infinite far plane")
+        if self.orthographic and not (_number(self.ortho_height) and MIN_DISTANCE <= self.ortho_height <= MAX_DISTANCE):
+            raise InputError(f"an orthographic camera needs a positive ortho_height between {MIN_DISTANCE:g} and "
+                             f"{MAX_DISTANCE:g}, got {self.ortho_height!r}")
+        if self.target_distance is not None and not (_number(self.target_distance) and 0 < self.target_distance <= MAX_DISTANCE):
+            raise InputError(f"a camera's target distance must be a positive number up to {MAX_DISTANCE:g}, got {self.target_distance!r}")
+        jitter = tuple(self.jitter) if isinstance(self.jitter, (tuple, list, np.ndarray)) else ()
+        if len(jitter) != 2 or not all(_number(j) and abs(j) <= MAX_DISTANCE for j in jitter):
+            raise InputError(f"a camera's jitter must be two finite numbers of pixels (dx, dy), got {self.jitter!r}")
+        if not (_number(self.far_epsilon) and 0.0 <= self.far_epsilon < 1.0):
+            raise InputError(f"a camera's far_epsilon must be a number in [0, 1), got {self.far_epsilon!r}")
 
     @staticmethod
     def look_at(eye, target, up=(0, 1, 0), fov_y=45.0, near=0.1, far=100.0, **kwargs) -> "Camera":
