@@ -43,8 +43,14 @@ STENCIL_LAYOUT = (
 DEPTH_MODES = {"perspective": 0, "infinite": 1, "orthographic": 2, "raw": 3}
 
 
+#: Largest staging/storage buffer one readback band uses: bigger images are read in bands of rows, so any
+#: size the device can render can be read back (a 16384² float image is 2–4 GiB, over max-buffer-size, and
+#: the depth pass's storage binding is limited to max-storage-buffer-binding-size) at a bounded memory cost.
+BAND_BYTES = 64 << 20
+
+
 class Readback:
-    """Staging buffers reused from frame to frame, one per (purpose, byte size)."""
+    """Staging buffers reused from frame to frame, one per purpose, at most one band in size."""
 
     def __init__(self, gpu):
         self.gpu = gpu
@@ -59,19 +65,22 @@ class Readback:
             pool[key] = buf
         return buf
 
-    def _map_copy(self, staging, nbytes, row=None, used=None) -> np.ndarray:
-        """The first `nbytes` of a staging buffer as a new uint8 array — one copy out of the mapping;
-        with `row`/`used` the row padding is dropped in that same copy."""
+    def _band_rows(self, row_bytes: int, height: int, storage: bool = False) -> int:
+        """Rows per band: each band's buffer within BAND_BYTES and the device's buffer (and binding) limits."""
+        limit = min(BAND_BYTES, int(self.gpu.limits["max-buffer-size"]))
+        if storage:
+            limit = min(limit, int(self.gpu.limits["max-storage-buffer-binding-size"]))
+        return max(1, min(height, limit // row_bytes))
+
+    def _map_into(self, staging, nbytes, out, row=None, used=None):
+        """Copy the first `nbytes` of a staging buffer into the uint8 array `out` — one copy out of the
+        mapping; with `row`/`used` the row padding is dropped in that same copy."""
         staging.map_sync(wgpu.MapMode.READ, 0, nbytes)
         try:
             mapped = np.frombuffer(staging.read_mapped(0, nbytes, copy=False), dtype=np.uint8)
-            if row is not None and used != row:
-                data = np.ascontiguousarray(mapped.reshape(-1, row)[:, :used])
-            else:
-                data = mapped.copy()
+            out[...] = mapped.reshape(out.shape) if row is None or used == row else mapped.reshape(-1, row)[:, :used]
         finally:
             staging.unmap()
-        return data
 
     def texture(self, texture, encoder=None, layer: int = 0) -> np.ndarray:
         """H×W×C numpy array of a colour texture or one layer of an array texture (row 0 = top)."""
@@ -79,29 +88,30 @@ class Readback:
         w, h = texture.size[0], texture.size[1]
         bpp = _BYTES_PER_TEXEL[fmt]
         row = (w * bpp + 255) // 256 * 256
-        nbytes = row * h
-        staging = self._buffer(self._staging, ("texture", fmt), nbytes, BU.MAP_READ | BU.COPY_DST)
-        # An encoder passed in (e.g. holding the presentation pass) is finished and submitted here.
-        enc = encoder or self.gpu.device.create_command_encoder(label="readback")
-        enc.copy_texture_to_buffer(
-            {"texture": texture, "mip_level": 0, "origin": (0, 0, layer)},
-            {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": h},
-            (w, h, 1),
-        )
-        self.gpu.queue.submit([enc.finish()])
-        raw = self._map_copy(staging, nbytes, row, w * bpp)
+        band = self._band_rows(row, h)
+        staging = self._buffer(self._staging, ("texture", fmt), row * band, BU.MAP_READ | BU.COPY_DST)
+        out = np.empty((h, w * bpp), np.uint8)
+        for y0 in range(0, h, band):
+            rows = min(band, h - y0)
+            # An encoder passed in (e.g. holding the presentation pass) is finished and submitted with band 0.
+            enc = encoder if y0 == 0 and encoder is not None else self.gpu.device.create_command_encoder(label="readback")
+            enc.copy_texture_to_buffer(
+                {"texture": texture, "mip_level": 0, "origin": (0, y0, layer)},
+                {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": rows},
+                (w, rows, 1),
+            )
+            self.gpu.queue.submit([enc.finish()])
+            self._map_into(staging, row * rows, out[y0:y0 + rows], row, w * bpp)
         dtype, channels = _NUMPY[fmt]
-        return raw.view(dtype).reshape(h, w, channels)
+        return out.view(dtype).reshape(h, w, channels)
 
     def _aspect(self, texture, layout, entry, view, mode, near, far):
+        """H×W 32-bit words of a depth or stencil aspect, computed band by band (rows first_row.. of each)."""
         w, h = texture.size[0], texture.size[1]
-        params = np.zeros(8, np.uint32)
-        params[0], params[1], params[2] = w, h, DEPTH_MODES.get(mode, 3)
-        params[4:6] = np.array([near, far], np.float32).view(np.uint32)
-        self.gpu.queue.write_buffer(self._params, 0, params.tobytes())
-        nbytes = w * h * 4
-        storage = self._buffer(self._storage, entry, nbytes, BU.STORAGE | BU.COPY_SRC)
-        staging = self._buffer(self._staging, entry, nbytes, BU.MAP_READ | BU.COPY_DST)
+        band = self._band_rows(w * 4, h, storage=True)
+        size = w * band * 4
+        storage = self._buffer(self._storage, entry, size, BU.STORAGE | BU.COPY_SRC)
+        staging = self._buffer(self._staging, entry, size, BU.MAP_READ | BU.COPY_DST)
         pipeline = compute_pipeline(self.gpu, "gpu/shaders/readback.wgsl", entry, (layout,))
         slots = [b for b, *_ in layout]
         group = self.gpu.device.create_bind_group(
@@ -109,18 +119,27 @@ class Readback:
             entries=[
                 {"binding": slots[0], "resource": {"buffer": self._params, "offset": 0, "size": 32}},
                 {"binding": slots[1], "resource": view},
-                {"binding": slots[2], "resource": {"buffer": storage, "offset": 0, "size": nbytes}},
+                {"binding": slots[2], "resource": {"buffer": storage, "offset": 0, "size": size}},
             ],
         )
-        enc = self.gpu.device.create_command_encoder(label=f"readback {entry}")
-        cp = enc.begin_compute_pass()
-        cp.set_pipeline(pipeline)
-        cp.set_bind_group(0, group)
-        cp.dispatch_workgroups((w + 7) // 8, (h + 7) // 8, 1)
-        cp.end()
-        enc.copy_buffer_to_buffer(storage, 0, staging, 0, nbytes)
-        self.gpu.queue.submit([enc.finish()])
-        return self._map_copy(staging, nbytes), w, h
+        out = np.empty((h, w * 4), np.uint8)
+        for y0 in range(0, h, band):
+            rows = min(band, h - y0)
+            params = np.zeros(8, np.uint32)
+            params[0], params[1], params[2], params[3] = w, rows, DEPTH_MODES.get(mode, 3), y0
+            params[4:6] = np.array([near, far], np.float32).view(np.uint32)
+            self.gpu.queue.write_buffer(self._params, 0, params.tobytes())  # takes effect at the next submit
+            nbytes = w * rows * 4
+            enc = self.gpu.device.create_command_encoder(label=f"readback {entry}")
+            cp = enc.begin_compute_pass()
+            cp.set_pipeline(pipeline)
+            cp.set_bind_group(0, group)
+            cp.dispatch_workgroups((w + 7) // 8, (rows + 7) // 8, 1)
+            cp.end()
+            enc.copy_buffer_to_buffer(storage, 0, staging, 0, nbytes)
+            self.gpu.queue.submit([enc.finish()])
+            self._map_into(staging, nbytes, out[y0:y0 + rows])
+        return out, w, h
 
     def depth(self, texture, mode="raw", near=0.0, far=1.0) -> np.ndarray:
         """H×W float32: raw z (mode "raw") or eye-space distance ("perspective", "infinite", "orthographic")."""

@@ -7,9 +7,9 @@
 
 struct Params {
     width: u32,
-    height: u32,
+    height: u32,    // rows in this band (gpu/readback.py reads large textures in bands of rows)
     mode: u32,      // 0 perspective (finite), 1 perspective (infinite far), 2 orthographic, 3 raw z
-    _pad: u32,
+    first_row: u32, // the band's first texture row; output row 0 is that row
     near: f32,
     far: f32,
     _pad2: vec2<f32>,
@@ -22,7 +22,7 @@ struct Params {
 @compute @workgroup_size(8, 8)
 fn read_depth(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= params.width || id.y >= params.height) { return; }
-    let z = textureLoad(depth_in, vec2<i32>(id.xy), 0);
+    let z = textureLoad(depth_in, vec2<i32>(vec2<u32>(id.x, id.y + params.first_row)), 0);
     var d: f32;
     let n = params.near;
     let f = params.far;
@@ -46,5 +46,5 @@ fn read_depth(@builtin(global_invocation_id) id: vec3<u32>) {
 @compute @workgroup_size(8, 8)
 fn read_stencil(@builtin(global_invocation_id) id: vec3<u32>) {
     if (id.x >= params.width || id.y >= params.height) { return; }
-    stencil_out[id.y * params.width + id.x] = textureLoad(stencil_in, vec2<i32>(id.xy), 0).r;
+    stencil_out[id.y * params.width + id.x] = textureLoad(stencil_in, vec2<i32>(vec2<u32>(id.x, id.y + params.first_row)), 0).r;
 }
