@@ -58,7 +58,7 @@ def test_view_matrix(view, message):
 
 @pytest.mark.parametrize("near, far, scale", [(1e-6, 1e6, 1.0), (1e-3, None, 1.0), (1e-15, 1e-3, 1e-4), (1e3, 1e15, 1e4)])
 def test_the_extremes_allowed_still_render_the_right_depth(near, far, scale):
-    """Positive control at the limits: a plane 5·scale below the eye has depth 5·scale (thin-lens-free optics)."""
+    """Positive control at the limits: a plane 5·scale below the eye: each drawn pixel's depth is where its ray meets y = 0, along the view axis."""
     scene = cs.Scene()
     scene.add(cs.Mesh.plane((4 * scale, 4 * scale)), material=cs.Material(two_sided=True))
     camera = cs.Camera.look_at(tuple(scale * np.array(EYE)), TARGET, near=near, far=far)
