@@ -36,7 +36,8 @@ from ...errors import InputError
 from ...scene.material import Material
 from . import tree as t
 
-__all__ = ["parse_csg", "load_openscad", "scene_from_openscad", "OPENSCAD_SUFFIXES"]
+__all__ = ["parse_csg", "load_openscad", "scene_from_openscad", "OPENSCAD_SUFFIXES", "OpenScadError",
+           "MAX_NESTING", "MAX_TRIANGLES"]
 
 OPENSCAD_SUFFIXES = (".csg", ".scad")
 SUPPORTED = ("multmatrix", "cube", "sphere", "cylinder", "polyhedron", "union", "difference", "intersection", "group",
@@ -46,6 +47,24 @@ _UNSUPPORTED = ("hull", "minkowski", "linear_extrude", "rotate_extrude", "surfac
                 "circle", "square", "polygon", "resize", "roof", "fill")
 _UNSUPPORTED_HINT = ("render the model to a mesh with `openscad -o model.stl --render model.scad` and load that, "
                      "or import() the mesh")
+
+#: Deepest block nesting read.  OpenSCAD's own examples nest at most 27 levels (GEB.scad's recursion); the
+#: CSG trees built from the file are walked recursively downstream, so the bound keeps them within Python's stack.
+MAX_NESTING = 300
+#: Deepest vector nesting read (matrices and polyhedron faces need 2).
+MAX_VECTOR_NESTING = 32
+#: Most triangles a model may tessellate to (all primitives, every instance counted): each triangle is drawn
+#: several times per frame by image-space CSG, so a model past this cannot render in reasonable time or memory.
+MAX_TRIANGLES = 2_000_000
+
+
+class OpenScadError(InputError):
+    """A malformed or unreadable OpenSCAD file; `where`, `line` and `column` locate the offending text."""
+
+    def __init__(self, where: str, line: int, column: int, message: str):
+        super().__init__(f"{where}:{line}:{column}: {message}")
+        self.where, self.line, self.column = where, line, column
+
 
 _TOKEN = re.compile(r"""
     (?P<space>[ \t\r\n]+)
@@ -71,8 +90,10 @@ def _tokens(text: str, where: str):
         m = _TOKEN.match(text, pos)
         if m is None:
             if text.startswith("/*", pos):
-                raise InputError(f"{where}:{line}:{col}: comment /* is never closed")
-            raise InputError(f"{where}:{line}:{col}: unexpected character {text[pos]!r} in OpenSCAD CSG text")
+                raise OpenScadError(where, line, col, "comment /* is never closed")
+            if text[pos] == '"':
+                raise OpenScadError(where, line, col, "string is never closed (a '\"' is missing)")
+            raise OpenScadError(where, line, col, f"unexpected character {text[pos]!r} in OpenSCAD CSG text")
         kind = m.lastgroup
         chunk = m.group()
         if kind not in ("space", "comment"):
@@ -89,9 +110,11 @@ def _tokens(text: str, where: str):
 
 
 class _Parser:
-    def __init__(self, text, where, base_dir):
+    def __init__(self, text, where, base_dir, max_triangles=MAX_TRIANGLES):
         self.where = where
         self.base_dir = base_dir
+        self.max_triangles = max_triangles
+        self.triangles = 0
         self.toks = _tokens(text, where)
         self.i = 0
 
@@ -105,7 +128,7 @@ class _Parser:
         return tok
 
     def error(self, tok, message):
-        return InputError(f"{self.where}:{tok.line}:{tok.col}: {message}")
+        return OpenScadError(self.where, tok.line, tok.col, message)
 
     def expect(self, text, context):
         tok = self.next()
@@ -115,25 +138,57 @@ class _Parser:
         return tok
 
     # -- grammar -----------------------------------------------------------------------
-    def statements(self, closing=None):
-        out = []
+    def statements(self):
+        """The file's top-level nodes.  Iterative (an explicit stack of open nodes), so nesting depth costs
+        no Python stack; MAX_NESTING bounds it for the recursive tree walks downstream."""
+        top, stack = [], []
         while True:
             tok = self.peek()
-            if tok.kind == "end":
-                if closing is not None:
-                    raise self.error(tok, f"missing {closing!r}: the file ends inside a block")
-                return out
-            if closing is not None and tok.text == closing:
+            if not stack or stack[-1].block:  # inside a { … } list (or at the top): ';' and '}' allowed
+                if tok.kind == "end":
+                    if stack:
+                        raise self.error(tok, "missing '}': the file ends inside a block")
+                    return top
+                if tok.kind == "punct" and tok.text == ";":
+                    self.next()
+                    continue
+                if stack and tok.kind == "punct" and tok.text == "}":
+                    self.next()
+                    self.deliver(self.finish(stack.pop()), stack, top)
+                    continue
+            head = self.head(skipping=any(f.skip for f in stack))
+            nxt = self.peek()
+            if nxt.text == ";" and nxt.kind == "punct":
                 self.next()
-                return out
-            if tok.text == ";":
-                self.next()
+                self.deliver(self.finish(head), stack, top)
                 continue
-            node = self.statement()
-            if node is not _SKIP:
-                out.append(node)
+            if nxt.kind == "end" or nxt.text in ("}", ")", ",", "]", "="):
+                found = "the end of the file" if nxt.kind == "end" else repr(nxt.text)
+                raise self.error(nxt, f"expected ';' or '{{' after {head.tok.text}(…), found {found}")
+            if len(stack) >= MAX_NESTING:
+                raise self.error(head.tok, f"{head.tok.text}() is nested deeper than {MAX_NESTING} levels; flatten the "
+                                           f"model (OpenSCAD's own examples nest fewer than 30)")
+            head.block = nxt.text == "{" and nxt.kind == "punct"
+            if head.block:
+                self.next()
+            stack.append(head)  # a block's children follow, or (no brace) exactly one child statement
 
-    def statement(self):
+    def deliver(self, node, stack, top):
+        """Hand a finished node to its parent; a parent without braces is finished by its one child."""
+        while True:
+            if not stack:
+                if node is not _SKIP:
+                    top.append(node)
+                return
+            parent = stack[-1]
+            if node is not _SKIP:
+                parent.children.append(node)
+            if parent.block:
+                return
+            node = self.finish(stack.pop())
+
+    def head(self, skipping):
+        """Modifiers, name and arguments of a node: `#%name(args)`."""
         modifiers = set()
         while self.peek().kind == "punct" and self.peek().text in "#%!*":
             modifiers.add(self.next().text)
@@ -145,23 +200,18 @@ class _Parser:
             raise self.error(tok, f"OpenSCAD's {tok.text}() cannot be drawn by image-space CSG; {_UNSUPPORTED_HINT}")
         self.expect("(", f"after {tok.text}")
         args = self.arguments(tok.text)
-        children = None
-        nxt = self.peek()
-        if nxt.text == ";":
-            self.next()
-            children = []
-        elif nxt.text == "{":
-            self.next()
-            children = self.statements("}")
-        elif nxt.kind == "end" or nxt.text in ("}", ")", ",", "]"):
-            found = "the end of the file" if nxt.kind == "end" else repr(nxt.text)
-            raise self.error(nxt, f"expected ';' or '{{' after {tok.text}(…), found {found}")
-        else:
-            children = [self.statement()]
-            children = [c for c in children if c is not _SKIP]
-        if "%" in modifiers or "*" in modifiers:
-            return _SKIP
-        return self.build(tok, args, children)
+        return _Open(tok, args, skipping or "%" in modifiers or "*" in modifiers)
+
+    def finish(self, node):
+        """The CSG node of a closed `_Open` (or _SKIP for a disabled one); any bad value is named by its node."""
+        if node.skip:
+            return _SKIP  # OpenSCAD's render leaves out % and * subtrees: not even built
+        try:
+            return self.build(node.tok, node.args, node.children)
+        except OpenScadError:
+            raise
+        except InputError as exc:
+            raise self.error(node.tok, f"{node.tok.text}(): {exc}") from None
 
     def arguments(self, name):
         positional, named = [], {}
@@ -183,21 +233,23 @@ class _Parser:
                 found = "the end of the file" if sep.kind == "end" else repr(sep.text)
                 raise self.error(sep, f"expected ',' or ')' in the arguments of {name}(), found {found}")
 
-    def value(self):
+    def value(self, depth=0):
         tok = self.next()
         if tok.kind == "number":
             return float(tok.text)
         if tok.kind == "string":
-            return bytes(tok.text[1:-1], "utf-8").decode("unicode_escape")
+            return self.unescape(tok)
         if tok.kind == "name" and tok.text in ("true", "false", "undef"):
             return {"true": True, "false": False, "undef": None}[tok.text]
         if tok.text == "[":
+            if depth >= MAX_VECTOR_NESTING:
+                raise self.error(tok, f"vectors nested deeper than {MAX_VECTOR_NESTING} levels; a .csg file needs 2")
             items = []
             if self.peek().text == "]":
                 self.next()
                 return items
             while True:
-                items.append(self.value())
+                items.append(self.value(depth + 1))
                 sep = self.next()
                 if sep.text == "]":
                     return items
@@ -208,6 +260,21 @@ class _Parser:
             raise self.error(tok, "expected a number")
         found = "the end of the file" if tok.kind == "end" else repr(tok.text)
         raise self.error(tok, f"expected a value (number, string, true/false or [vector]), found {found}")
+
+    def unescape(self, tok):
+        """A string literal's text with OpenSCAD's escapes (\\n \\t \\r \\" \\\\ \\xHH \\uHHHH \\UHHHHHH) applied."""
+        def one(m):
+            code = m.group()
+            if code[1] in _SIMPLE_ESCAPES:
+                return _SIMPLE_ESCAPES[code[1]]
+            digits = code[2:]
+            value = int(digits, 16) if digits else -1
+            limit = 0x7F if code[1] == "x" else 0x10FFFF
+            if value < 1 or value > limit or 0xD800 <= value <= 0xDFFF:
+                raise self.error(tok, f"bad escape {code!r} in a string (OpenSCAD knows \\n \\t \\r \\\" \\\\ "
+                                      f"\\x01-\\x7f \\uHHHH \\UHHHHHH); write a backslash as \\\\")
+            return chr(value)
+        return _ESCAPE.sub(one, tok.text[1:-1])
 
     # -- nodes -------------------------------------------------------------------------
     def build(self, tok, args, children):
@@ -242,6 +309,7 @@ class _Parser:
                 raise self.error(tok, f"cube(): size must be a number or [x, y, z], got {size!r}") from None
             if np.any(s <= 0):
                 return None  # OpenSCAD draws nothing for an empty cube
+            self.spend(tok, named, 12)
             return t.Primitive(t.cube_mesh(s, bool(arg("center", 1, False))), convex=True, name="cube", source=source)
         if name == "sphere":
             r = number("r", 0)
@@ -250,7 +318,9 @@ class _Parser:
             r = 1.0 if r is None else r
             if r <= 0:
                 return None
-            return t.Primitive(t.sphere_mesh(r, fragments_of(r)), convex=True, name="sphere", source=source)
+            n = fragments_of(r)
+            self.spend(tok, named, t.sphere_triangle_count(n))
+            return t.Primitive(t.sphere_mesh(r, n), convex=True, name="sphere", source=source)
         if name == "cylinder":
             h = number("h", 0, 1.0)
             r = number("r", None)
@@ -264,7 +334,9 @@ class _Parser:
                 r2 = number("d2") / 2 if arg("d2") is not None else base
             if h <= 0 or r1 < 0 or r2 < 0 or (r1 == 0 and r2 == 0):
                 return None
-            mesh = t.cylinder_mesh(h, r1, r2, fragments_of(max(r1, r2)), bool(arg("center", 3, False)))
+            n = fragments_of(max(r1, r2))
+            self.spend(tok, named, t.cylinder_triangle_count(n, cone=min(r1, r2) == 0))
+            mesh = t.cylinder_mesh(h, r1, r2, n, bool(arg("center", 3, False)))
             return t.Primitive(mesh, convex=True, name="cylinder", source=source)
         if name == "polyhedron":
             points = arg("points", 0)
@@ -278,8 +350,9 @@ class _Parser:
             try:
                 pts = np.asarray(points, np.float64)
                 polys = [[int(i) for i in f] for f in faces]
+                self.spend(tok, named, sum(max(len(f) - 2, 0) for f in polys))
                 return t.polyhedron(pts, polys, name="polyhedron", convexity=declared)._named("polyhedron", source)
-            except (InputError, ValueError, TypeError) as exc:
+            except (ValueError, TypeError, OverflowError) as exc:
                 raise self.error(tok, f"polyhedron(): {exc}") from None
         if name == "multmatrix":
             m = arg("m", 0)
@@ -317,10 +390,24 @@ class _Parser:
 
             try:
                 mesh = load_mesh(path)
-                return t.Primitive(mesh, name=path.name, source=source)
-            except InputError as exc:
-                raise self.error(tok, f"import(): {exc}") from None
+            except (OSError, ValueError) as exc:  # a name too long for the OS, a NUL byte in it, …
+                reason = getattr(exc, "strerror", None) or str(exc)
+                raise self.error(tok, f"import(): cannot read {file!r} ({reason}); give the path of a mesh file") from None
+            self.spend(tok, named, mesh.triangle_count)
+            return t.Primitive(mesh, name=path.name, source=source)
         raise self.error(tok, f"unknown OpenSCAD node {name}() (this reader knows {', '.join(SUPPORTED)})")
+
+    def spend(self, tok, named, triangles):
+        """Count a primitive's triangles against MAX_TRIANGLES before its mesh is built (so $fn = 1e9 is refused
+        at once, not after filling the memory)."""
+        self.triangles += triangles
+        if triangles > self.max_triangles:
+            detail = ", ".join(f"{k} = {_number_text(named[k][0])}" for k in ("$fn", "$fa", "$fs") if k in named)
+            raise self.error(tok, f"{tok.text}(){' with ' + detail if detail else ''} would have {triangles:,} triangles; a "
+                                  f"model may have at most {self.max_triangles:,} — lower $fn (or raise $fa / $fs)")
+        if self.triangles > self.max_triangles:
+            raise self.error(tok, f"{tok.text}(): with it the model would have more than {self.max_triangles:,} triangles; "
+                                  f"lower $fn (or raise $fa / $fs) or split the model")
 
     def combine(self, op, children, source):
         kids = list(children)
@@ -359,11 +446,30 @@ class _Parser:
 _SKIP = object()
 
 
-def parse_csg(text: str, name: str = "<csg text>", base_dir=None):
-    """The CSG node of OpenSCAD CSG text (the top level is a union); InputError with line:column on bad input."""
+def _number_text(value):
+    """1e9 as '1000000000', 0.5 as '0.5': how a user wrote the number."""
+    if isinstance(value, float) and value.is_integer() and abs(value) < 1e16:
+        return str(int(value))
+    return repr(value)
+_SIMPLE_ESCAPES = {"n": "\n", "t": "\t", "r": "\r", '"': '"', "\\": "\\"}
+_ESCAPE = re.compile(r"\\(?:x[0-9A-Fa-f]{2}|u[0-9A-Fa-f]{4}|U[0-9A-Fa-f]{6}|.)", re.DOTALL)
+
+
+class _Open:
+    """A node whose children are still being read: its name token, arguments, children so far."""
+
+    __slots__ = ("tok", "args", "skip", "block", "children")
+
+    def __init__(self, tok, args, skip):
+        self.tok, self.args, self.skip, self.block, self.children = tok, args, skip, False, []
+
+
+def parse_csg(text: str, name: str = "<csg text>", base_dir=None, *, max_triangles: int = MAX_TRIANGLES):
+    """The CSG node of OpenSCAD CSG text (the top level is a union); OpenScadError (an InputError) with
+    line:column on bad input, or when the model would tessellate to more than `max_triangles` triangles."""
     if not isinstance(text, str):
         raise InputError(f"parse_csg needs the text of a .csg file, got {type(text).__name__}")
-    parser = _Parser(text, name, Path(base_dir) if base_dir is not None else Path.cwd())
+    parser = _Parser(text, name, Path(base_dir) if base_dir is not None else Path.cwd(), max_triangles)
     body = parser.combine("union", parser.statements(), f"{name}:1:1")
     if body is None:
         raise InputError(f"{name} holds no solid (every node is empty, 2-D or disabled); there is nothing to draw")

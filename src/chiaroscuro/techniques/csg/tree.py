@@ -30,7 +30,7 @@ from ...scene.mesh import Mesh
 __all__ = [
     "CsgNode", "Primitive", "Union", "Intersection", "Difference",
     "box", "sphere", "cylinder", "polyhedron", "solid", "union", "intersection", "difference",
-    "fragments", "sphere_mesh", "cylinder_mesh", "cube_mesh",
+    "fragments", "sphere_mesh", "cylinder_mesh", "cube_mesh", "sphere_triangle_count", "cylinder_triangle_count",
 ]
 
 #: OpenSCAD's GRID_FINE: radii below it get 3 fragments.
@@ -407,7 +407,7 @@ def cube_mesh(size, center: bool = True, name: str = "cube") -> Mesh:
     """OpenSCAD's cube(size, center): 8 corners, 6 quads."""
     s = np.broadcast_to(np.asarray(size, np.float64), (3,))
     if not np.all(np.isfinite(s)) or np.any(s <= 0):
-        raise InputError(f"a cube's size must be three positive numbers, got {size!r}")
+        raise InputError(f"a cube's size must be three positive finite numbers, got {size!r}")
     return _cached("cube", tuple(float(x) for x in s), bool(center), name)
 
 
@@ -425,6 +425,18 @@ def cylinder_mesh(h: float, r1: float, r2: float, n_fragments: int, center: bool
     if not (math.isfinite(r1) and math.isfinite(r2) and r1 >= 0 and r2 >= 0 and (r1 > 0 or r2 > 0)):
         raise InputError(f"a cylinder's radii must be >= 0 and not both 0, got r1={r1!r}, r2={r2!r}")
     return _cached("cylinder", float(h), float(r1), float(r2), max(3, int(n_fragments)), bool(center), name)
+
+
+def sphere_triangle_count(n_fragments: int) -> int:
+    """Triangles of sphere_mesh(r, n) without building it: two n-gon caps and (rings - 1)·n quads."""
+    n = max(3, int(n_fragments))
+    return 2 * (n - 2) + ((n + 1) // 2 - 1) * n * 2
+
+
+def cylinder_triangle_count(n_fragments: int, cone: bool = False) -> int:
+    """Triangles of cylinder_mesh(…, n) without building it: n side quads (triangles for a cone) and its caps."""
+    n = max(3, int(n_fragments))
+    return n + (n - 2) if cone else 2 * n + 2 * (n - 2)
 
 
 def _cube_mesh(s, center, name) -> Mesh:
