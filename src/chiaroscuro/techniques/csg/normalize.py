@@ -133,9 +133,11 @@ class _Normalizer:
                 out.append(p)  # p already implies ¬q
                 continue
             for x in q_pos:
-                t = self.make(pos, neg | {x})
-                if t:
-                    out.append(t)
+                # p ∧ ¬x: p's box is unchanged, so only x needs the box test (not all of p's subtracted
+                # primitives again, which made long chains of subtractions quadratic).
+                if x in pos:
+                    continue  # x ∧ ¬x
+                out.append(p if self.misses(x, box) else (pos, neg | {x}, box))
             for y in q_neg:
                 t = self.make(pos | {y}, neg)
                 if t:

@@ -22,6 +22,7 @@ file raises InputError naming the file, line and column.
 
 from __future__ import annotations
 
+import bisect
 import math
 import os
 import re
@@ -84,27 +85,28 @@ class _Token:
 
 
 def _tokens(text: str, where: str):
+    """The tokens of `text` with their line and column (found by bisection on the line starts, so the
+    scan itself stays in the regex engine)."""
+    line_starts = [0] + [m.end() for m in re.finditer("\n", text)]
     out = []
-    pos, line, col = 0, 1, 1
-    while pos < len(text):
-        m = _TOKEN.match(text, pos)
-        if m is None:
-            if text.startswith("/*", pos):
-                raise OpenScadError(where, line, col, "comment /* is never closed")
-            if text[pos] == '"':
-                raise OpenScadError(where, line, col, "string is never closed (a '\"' is missing)")
-            raise OpenScadError(where, line, col, f"unexpected character {text[pos]!r} in OpenSCAD CSG text")
-        kind = m.lastgroup
-        chunk = m.group()
-        if kind not in ("space", "comment"):
-            out.append(_Token(kind, chunk, line, col))
-        newlines = chunk.count("\n")
-        if newlines:
-            line += newlines
-            col = len(chunk) - chunk.rfind("\n")
-        else:
-            col += len(chunk)
+    pos = 0
+    for m in _TOKEN.finditer(text):
+        start = m.start()
+        if start != pos:
+            break  # a character no token matches
         pos = m.end()
+        kind = m.lastgroup
+        if kind != "space" and kind != "comment":
+            line = bisect.bisect_right(line_starts, start)
+            out.append(_Token(kind, m.group(), line, start - line_starts[line - 1] + 1))
+    line = bisect.bisect_right(line_starts, pos)
+    col = pos - line_starts[line - 1] + 1
+    if pos < len(text):
+        if text.startswith("/*", pos):
+            raise OpenScadError(where, line, col, "comment /* is never closed")
+        if text[pos] == '"':
+            raise OpenScadError(where, line, col, "string is never closed (a '\"' is missing)")
+        raise OpenScadError(where, line, col, f"unexpected character {text[pos]!r} in OpenSCAD CSG text")
     out.append(_Token("end", "", line, col))
     return out
 
@@ -472,7 +474,7 @@ def parse_csg(text: str, name: str = "<csg text>", base_dir=None, *, max_triangl
     parser = _Parser(text, name, Path(base_dir) if base_dir is not None else Path.cwd(), max_triangles)
     body = parser.combine("union", parser.statements(), f"{name}:1:1")
     if body is None:
-        raise InputError(f"{name} holds no solid (every node is empty, 2-D or disabled); there is nothing to draw")
+        raise OpenScadError(name, 1, 1, "the model holds no solid (every node is empty, 2-D or disabled); there is nothing to draw")
     return body
 
 

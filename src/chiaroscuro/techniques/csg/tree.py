@@ -40,11 +40,12 @@ _ids = itertools.count(1)
 
 def _matrix(value, what="a CSG transform") -> np.ndarray:
     m = np.asarray(value, dtype=np.float64)
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+    if m.shape != (4, 4) or not np.isfinite(m).all():
         raise InputError(f"{what} must be a finite 4x4 matrix, got shape {m.shape}")
-    if not np.allclose(m[3], (0, 0, 0, 1)):
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), last = m.tolist()  # plain floats: this runs once per primitive
+    if not all(abs(x - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(last, (0.0, 0.0, 0.0, 1.0))):  # np.allclose
         raise InputError(f"{what} must be affine (last row 0 0 0 1); projective transforms do not keep solids closed")
-    if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+    if abs(a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)) < 1e-300:
         raise InputError(f"{what} is singular (its 3x3 part has determinant 0), so it would flatten the solid")
     return m
 
