@@ -13,6 +13,10 @@ demo: setup
 test: setup
 	@$(PY) -m pytest -q
 
+# The OpenSCAD reader's fuzz test for FUZZ_SECONDS (default 600): every input must give a model or a located error.
+fuzz: setup
+	@CHIAROSCURO_FUZZ_SECONDS=$${FUZZ_SECONDS:-600} $(PY) -m pytest -q -s -p no:cacheprovider tests/csg/test_openscad_fuzz.py -k longer
+
 bench: setup
 	@$(PY) -m chiaroscuro.cli bench
 

@@ -121,3 +121,16 @@ def test_predicted_triangle_counts_match_the_meshes(n):
 ])
 def test_out_of_range_numbers_name_the_node(text, where, what):
     _refused(text, where, what)
+
+
+def test_cli_refuses_an_absurd_facet_count_at_once(tmp_path, capsys):
+    from chiaroscuro.cli import main
+
+    model = tmp_path / "big.csg"
+    model.write_text("cube(1);\nsphere($fn = 1e9, r = 1);\n")
+    out = tmp_path / "big.png"
+    with _quick():
+        assert main(["render", str(model), "-o", str(out), "--size", "32x32"]) == 2
+    err = capsys.readouterr().err
+    assert "big.csg:2:1: sphere() with $fn = 1000000000 would have" in err and "Traceback" not in err
+    assert not out.exists()

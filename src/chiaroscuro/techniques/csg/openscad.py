@@ -17,7 +17,9 @@ the modifiers `#` `!` (drawn), `%` `*` (left out, as OpenSCAD's render
 does).  Curved solids are tessellated exactly as OpenSCAD does from
 `$fn`, `$fa`, `$fs` (tree.fragments).  Colours become each primitive's
 material (innermost colour wins, sRGB converted to linear).  A malformed
-file raises InputError naming the file, line and column.
+file raises OpenScadError (an InputError) naming the file, line and column;
+so do nesting deeper than MAX_NESTING and a model that would tessellate to
+more than MAX_TRIANGLES triangles (counted before any mesh is built).
 """
 
 from __future__ import annotations
@@ -49,7 +51,7 @@ _UNSUPPORTED = ("hull", "minkowski", "linear_extrude", "rotate_extrude", "surfac
 _UNSUPPORTED_HINT = ("render the model to a mesh with `openscad -o model.stl --render model.scad` and load that, "
                      "or import() the mesh")
 
-#: Deepest block nesting read.  OpenSCAD's own examples nest at most 27 levels (GEB.scad's recursion); the
+#: Deepest block nesting read.  OpenSCAD's own examples nest at most 23 levels (module_recursion.scad); the
 #: CSG trees built from the file are walked recursively downstream, so the bound keeps them within Python's stack.
 MAX_NESTING = 300
 #: Deepest vector nesting read (matrices and polyhedron faces need 2).
@@ -158,7 +160,7 @@ class _Parser:
                     self.next()
                     self.deliver(self.finish(stack.pop()), stack, top)
                     continue
-            head = self.head(skipping=any(f.skip for f in stack))
+            head = self.head(skipping=bool(stack) and stack[-1].skip)  # a frame's skip includes its ancestors'
             nxt = self.peek()
             if nxt.text == ";" and nxt.kind == "punct":
                 self.next()
@@ -169,7 +171,7 @@ class _Parser:
                 raise self.error(nxt, f"expected ';' or '{{' after {head.tok.text}(…), found {found}")
             if len(stack) >= MAX_NESTING:
                 raise self.error(head.tok, f"{head.tok.text}() is nested deeper than {MAX_NESTING} levels; flatten the "
-                                           f"model (OpenSCAD's own examples nest fewer than 30)")
+                                           f"model (OpenSCAD's own examples nest 23 levels at most)")
             head.block = nxt.text == "{" and nxt.kind == "punct"
             if head.block:
                 self.next()
