@@ -12,7 +12,8 @@ import warnings
 
 import pytest
 
-from chiaroscuro.techniques.csg import normalize, openscad
+from chiaroscuro.techniques.csg import openscad
+from chiaroscuro.techniques.csg.normalize import CsgNormalizationWarning, normalize
 
 pytestmark = pytest.mark.skipif(os.environ.get("CHIAROSCURO_SLOW") != "1",
                                 reason="timing runs: set CHIAROSCURO_SLOW=1 (minutes; speed is not asserted otherwise)")
@@ -43,8 +44,8 @@ def _seconds(text, limit):
     node = openscad.parse_csg(text, "big.csg")
     t1 = time.perf_counter()
     with warnings.catch_warnings():
-        warnings.simplefilter("ignore", normalize.CsgNormalizationWarning)
-        normalize.normalize(node, limit=limit)
+        warnings.simplefilter("ignore", CsgNormalizationWarning)
+        normalize(node, limit=limit)
     return t1 - t0, time.perf_counter() - t1
 
 

@@ -25,6 +25,7 @@ more than MAX_TRIANGLES triangles (counted before any mesh is built).
 from __future__ import annotations
 
 import bisect
+import gc
 import math
 import os
 import re
@@ -473,8 +474,14 @@ def parse_csg(text: str, name: str = "<csg text>", base_dir=None, *, max_triangl
     line:column on bad input, or when the model would tessellate to more than `max_triangles` triangles."""
     if not isinstance(text, str):
         raise InputError(f"parse_csg needs the text of a .csg file, got {type(text).__name__}")
-    parser = _Parser(text, name, Path(base_dir) if base_dir is not None else Path.cwd(), max_triangles)
-    body = parser.combine("union", parser.statements(), f"{name}:1:1")
+    was_collecting = gc.isenabled()
+    gc.disable()  # millions of small token/node objects and no cycles: the collector's rescans only cost time
+    try:
+        parser = _Parser(text, name, Path(base_dir) if base_dir is not None else Path.cwd(), max_triangles)
+        body = parser.combine("union", parser.statements(), f"{name}:1:1")
+    finally:
+        if was_collecting:
+            gc.enable()
     if body is None:
         raise OpenScadError(name, 1, 1, "the model holds no solid (every node is empty, 2-D or disabled); there is nothing to draw")
     return body
