@@ -30,7 +30,7 @@ from ...scene.mesh import Mesh
 __all__ = [
     "CsgNode", "Primitive", "Union", "Intersection", "Difference",
     "box", "sphere", "cylinder", "polyhedron", "solid", "union", "intersection", "difference",
-    "fragments", "sphere_mesh", "cylinder_mesh", "cube_mesh",
+    "fragments", "sphere_mesh", "cylinder_mesh", "cube_mesh", "sphere_triangle_count", "cylinder_triangle_count",
 ]
 
 #: OpenSCAD's GRID_FINE: radii below it get 3 fragments.
@@ -40,11 +40,12 @@ _ids = itertools.count(1)
 
 def _matrix(value, what="a CSG transform") -> np.ndarray:
     m = np.asarray(value, dtype=np.float64)
-    if m.shape != (4, 4) or not np.all(np.isfinite(m)):
+    if m.shape != (4, 4) or not np.isfinite(m).all():
         raise InputError(f"{what} must be a finite 4x4 matrix, got shape {m.shape}")
-    if not np.allclose(m[3], (0, 0, 0, 1)):
+    (a, b, c, _), (d, e, f, _), (g, h, i, _), last = m.tolist()  # plain floats: this runs once per primitive
+    if not all(abs(x - y) <= 1e-8 + 1e-5 * abs(y) for x, y in zip(last, (0.0, 0.0, 0.0, 1.0))):  # np.allclose
         raise InputError(f"{what} must be affine (last row 0 0 0 1); projective transforms do not keep solids closed")
-    if abs(np.linalg.det(m[:3, :3])) < 1e-300:
+    if abs(a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g)) < 1e-300:
         raise InputError(f"{what} is singular (its 3x3 part has determinant 0), so it would flatten the solid")
     return m
 
@@ -407,7 +408,7 @@ def cube_mesh(size, center: bool = True, name: str = "cube") -> Mesh:
     """OpenSCAD's cube(size, center): 8 corners, 6 quads."""
     s = np.broadcast_to(np.asarray(size, np.float64), (3,))
     if not np.all(np.isfinite(s)) or np.any(s <= 0):
-        raise InputError(f"a cube's size must be three positive numbers, got {size!r}")
+        raise InputError(f"a cube's size must be three positive finite numbers, got {size!r}")
     return _cached("cube", tuple(float(x) for x in s), bool(center), name)
 
 
@@ -425,6 +426,18 @@ def cylinder_mesh(h: float, r1: float, r2: float, n_fragments: int, center: bool
     if not (math.isfinite(r1) and math.isfinite(r2) and r1 >= 0 and r2 >= 0 and (r1 > 0 or r2 > 0)):
         raise InputError(f"a cylinder's radii must be >= 0 and not both 0, got r1={r1!r}, r2={r2!r}")
     return _cached("cylinder", float(h), float(r1), float(r2), max(3, int(n_fragments)), bool(center), name)
+
+
+def sphere_triangle_count(n_fragments: int) -> int:
+    """Triangles of sphere_mesh(r, n) without building it: two n-gon caps and (rings - 1)·n quads."""
+    n = max(3, int(n_fragments))
+    return 2 * (n - 2) + ((n + 1) // 2 - 1) * n * 2
+
+
+def cylinder_triangle_count(n_fragments: int, cone: bool = False) -> int:
+    """Triangles of cylinder_mesh(…, n) without building it: n side quads (triangles for a cone) and its caps."""
+    n = max(3, int(n_fragments))
+    return n + (n - 2) if cone else 2 * n + 2 * (n - 2)
 
 
 def _cube_mesh(s, center, name) -> Mesh:
