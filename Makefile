@@ -6,7 +6,7 @@ export XDG_RUNTIME_DIR ?= /tmp
 # Extra pytest arguments, e.g. `make test PYTEST_ARGS="tests/test_mesh.py -x"`.
 PYTEST_ARGS ?=
 
-.PHONY: setup demo test test-latest test-min lock bench bench-peers clean
+.PHONY: setup demo test test-latest test-min lock fuzz bench bench-peers clean
 
 setup:
 	@bash tools/setup.sh
