@@ -17,9 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from .errors import ChiaroscuroError, InputError
-from .files import write_atomically
+from .files import check_output_file, check_output_folder, write_atomically
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
+#: `bench --frames` at most: more only runs for hours.
+MAX_BENCH_FRAMES = 10_000
 
 
 class _Parser(argparse.ArgumentParser):
@@ -105,9 +107,9 @@ def _camera_for(args, scene):
     from .scene import Camera
 
     camera = scene.camera
-    if args.eye or args.target:
-        eye = _vec3(args.eye, "--eye") if args.eye else tuple(camera.eye)
-        target = _vec3(args.target, "--target") if args.target else tuple(camera.eye + camera.forward * (camera.target_distance or 1.0))
+    if args.eye is not None or args.target is not None:  # an empty --eye "" is an error, not "no --eye"
+        eye = _vec3(args.eye, "--eye") if args.eye is not None else tuple(camera.eye)
+        target = _vec3(args.target, "--target") if args.target is not None else tuple(camera.eye + camera.forward * (camera.target_distance or 1.0))
         if np.allclose(eye, target):
             raise InputError("--eye and --target must be different points")
         camera = Camera.look_at(eye, target, (0, 1, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far, fit_to_scene=True)
@@ -157,6 +159,7 @@ def cmd_render(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() not in IMAGE_SUFFIXES:
         raise InputError(f"output file must end in one of {', '.join(IMAGE_SUFFIXES)}, got {out.name!r}")
+    check_output_file(out)  # a folder in the way fails now, not after the render
     width, height = _size(args.size)
     _check_render_flags(args)
     if args.view not in view_names():
@@ -216,6 +219,7 @@ def cmd_gallery(args) -> int:
     from .gallery import build_gallery
 
     width, height = _size(args.size)
+    check_output_folder(args.output, "gallery's output folder")
     index = build_gallery(args.output, width, height, progress=lambda s: print(s, flush=True))
     print(f"gallery: {index.resolve()}")
     return 0
@@ -225,15 +229,22 @@ def cmd_bench(args) -> int:
     from .bench import format_table, run_bench, total_frames, write_json
 
     width, height = _size(args.size)
-    if args.frames < 1:
-        raise InputError(f"--frames must be at least 1, got {args.frames}")
+    if not 1 <= args.frames <= MAX_BENCH_FRAMES:
+        raise InputError(f"--frames must be at least 1 and at most {MAX_BENCH_FRAMES}, got {args.frames}")
+    if args.json is not None:
+        check_output_file(args.json, "--json file")
     from tqdm import tqdm
+
+    from .gpu import get_gpu
+    from .gpu.targets import check_size
+
+    check_size(get_gpu(), width, height)  # a bad size fails before the progress bar starts
 
     with tqdm(total=total_frames(args.frames), unit="frame", desc="bench", file=sys.stderr, dynamic_ncols=True) as bar:
         report = run_bench(width, height, args.frames, bar=bar)
     print(format_table(report))
     if args.json:
-        write_json(report, args.json)
+        write_atomically(args.json, lambda tmp: write_json(report, tmp))
         print(f"wrote {args.json}")
     return 0
 
@@ -244,6 +255,7 @@ def cmd_bake(args) -> int:
     out = Path(args.output)
     if out.suffix.lower() != ".npz":
         raise InputError(f"the bake's output file must end in .npz, got {out.name!r}")
+    check_output_file(out, "bake's output file")
     scene = scene_for(args.scene)
     path = getattr(scene, "sun_path", None) or SunPath()
     if args.elevation is not None or args.azimuth is not None:
@@ -324,9 +336,8 @@ def main(argv=None) -> int:
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
-        if not getattr(args, "command", None):
-            parser.print_help()
-            return 2
+        if not getattr(args, "command", None):  # usage on stderr, as for any usage error; --help prints it on stdout
+            raise InputError("choose a command: render, view, info, gallery, bench or bake (see `chiaroscuro --help`)")
         return args.func(args)
     except ChiaroscuroError as exc:
         print(f"chiaroscuro: {exc}", file=sys.stderr)

@@ -15,3 +15,7 @@ class InputError(ChiaroscuroError, ValueError):
 
 class DeviceError(ChiaroscuroError, RuntimeError):
     """No usable WebGPU adapter, or the device refused a request."""
+
+
+class OutputError(ChiaroscuroError, OSError):
+    """An output file or folder that cannot be written (an OSError too, so `except OSError` still catches it)."""

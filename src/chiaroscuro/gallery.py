@@ -18,7 +18,8 @@ import numpy as np
 from PIL import Image
 
 from .reference import checks
-from .errors import InputError
+from .errors import InputError, OutputError
+from .files import check_output_folder
 from .render import Recipe, Renderer, recipe_from_techniques
 from .scene import demo_scene
 
@@ -108,12 +109,13 @@ def _check_html(card: Card, measure) -> str:
 
 def build_gallery(out_dir, width=640, height=480, frames=5, progress=print, cards=None) -> Path:
     """Render every card (or the named `cards`) into `out_dir`, check each against its oracle, write index.html."""
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InputError(f"the gallery's output {out} is a file, not a folder")
-    out.mkdir(parents=True, exist_ok=True)
+    out = check_output_folder(out_dir, "gallery's output folder")
+    renderer = Renderer(width, height)  # a bad size fails before the folder is made
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"cannot create the gallery's output folder {out}: {(exc.strerror or str(exc)).lower()}") from None
     chosen = [c for c in CARDS if cards is None or c.name in cards]
-    renderer = Renderer(width, height)
     entries = []
     scenes: dict = {}
     for card in chosen:
