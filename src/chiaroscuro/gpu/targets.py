@@ -16,9 +16,11 @@ LDR_FORMAT = "rgba8unorm-srgb"
 
 
 def check_size(gpu, width, height) -> tuple[int, int]:
+    if any(isinstance(v, (bool, str, bytes)) for v in (width, height)):
+        raise InputError(f"image size must be two integers, got {width!r}x{height!r}")
     try:
         w, h = int(width), int(height)
-    except (TypeError, ValueError):
+    except (TypeError, ValueError, OverflowError):  # OverflowError: an infinite size
         raise InputError(f"image size must be two integers, got {width!r}x{height!r}") from None
     if w != width or h != height or w < 1 or h < 1:
         raise InputError(f"image size must be at least 1x1 pixels, got {width}x{height}")

@@ -8,7 +8,9 @@ renderer asks the technique registry which passes each choice needs.
 from __future__ import annotations
 
 import math
+import functools
 from dataclasses import dataclass, field, replace
+from dataclasses import fields as dataclass_fields
 
 from ..bake.ambient import check_max_distance, check_rays
 from ..errors import InputError
@@ -109,7 +111,7 @@ class Recipe:
             raise InputError(f"shadow_pcf must be an odd kernel size >= 1, got {self.shadow_pcf!r}")
         if not all(isinstance(b, (int, float)) and abs(b) < 1e6 for b in (self.shadow_bias, self.shadow_slope_bias)):
             raise InputError(f"shadow_bias and shadow_slope_bias must be finite numbers, got {self.shadow_bias!r}, {self.shadow_slope_bias!r}")
-        if not 0.0 <= self.planar_opacity <= 1.0:
+        if isinstance(self.planar_opacity, bool) or not isinstance(self.planar_opacity, (int, float)) or not 0.0 <= self.planar_opacity <= 1.0:
             raise InputError(f"planar_opacity must be in [0, 1], got {self.planar_opacity!r}")
         if not (isinstance(self.sun_time, (int, float)) and 0.0 <= self.sun_time <= 1.0):
             raise InputError(f"sun_time must be in [0, 1] (the sun's place along its path), got {self.sun_time!r}")
@@ -152,6 +154,25 @@ class Recipe:
         return replace(self, **changes)
 
 
+def _refuse_unknown_fields(dataclass_init):
+    """Recipe(...)'s generated __init__, with a misspelt field (Recipe(shadow="map")) one sentence naming the
+    fields, not a TypeError; replace() and with_() go through it too."""
+    fields = tuple(f.name for f in dataclass_fields(Recipe))
+
+    @functools.wraps(dataclass_init)
+    def __init__(self, *args, **kwargs):
+        unknown = sorted(set(kwargs) - set(fields))
+        if unknown or len(args) > len(fields):
+            what = f"has no field {unknown[0]!r}" if unknown else f"takes at most {len(fields)} values, got {len(args)}"
+            raise InputError(f"Recipe {what}; its fields are {', '.join(fields)}")
+        dataclass_init(self, *args, **kwargs)
+
+    return __init__
+
+
+Recipe.__init__ = _refuse_unknown_fields(Recipe.__init__)
+
+
 #: Named techniques for the CLI's `-t` and the gallery: name -> (description, recipe changes).
 TECHNIQUES: dict = {
     "blinn-phong": ("forward per-pixel Blinn-Phong shading, up to 16 lights", {"shading": "blinn-phong"}),
@@ -171,10 +192,14 @@ CHOICES = {
 def recipe_from_techniques(names, base: Recipe | None = None) -> Recipe:
     """`base` (default Recipe()) with the changes of each named technique; two names that set one field to
     different values (two shadow techniques, two shading models, ...) are an error naming both."""
+    if base is not None and not isinstance(base, Recipe):
+        raise InputError(f"recipe_from_techniques: base must be a Recipe, got {type(base).__name__}")
+    if isinstance(names, str) or not hasattr(names, "__iter__"):
+        raise InputError(f"techniques must be a list of names such as ['toon', 'shadow-map'], got {names!r}")
     recipe = base or Recipe()
     chosen: dict = {}  # field -> (technique, value)
     for name in names:
-        if name not in TECHNIQUES:
+        if not isinstance(name, str) or name not in TECHNIQUES:
             raise InputError(f"unknown technique {name!r}; available: {', '.join(sorted(TECHNIQUES))}")
         changes = TECHNIQUES[name][1]
         for key, value in changes.items():

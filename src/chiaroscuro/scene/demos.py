@@ -36,7 +36,7 @@ def demo_description(name: str) -> str:
 
 def demo_scene(name: str) -> Scene:
     """A fresh built-in scene by name (see demo_scene_names())."""
-    if name not in _BUILDERS:
+    if not isinstance(name, str) or name not in _BUILDERS:
         raise InputError(f"unknown scene {name!r}; built-in scenes: {', '.join(demo_scene_names())}")
     scene = _BUILDERS[name][1]()
     scene.name = name

@@ -7,10 +7,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from .material import _is_real, _rgb
 
 
 def _vec3(value, what) -> tuple:
-    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    try:
+        arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        arr = np.array([])
     if arr.shape != (3,) or not np.all(np.isfinite(arr)):
         raise InputError(f"{what} must be three finite numbers, got {value!r}")
     return tuple(float(x) for x in arr)
@@ -32,7 +36,7 @@ class Light:
     intensity: float = 1.0
 
     def _check_intensity(self):
-        if not (isinstance(self.intensity, (int, float, np.floating)) and np.isfinite(self.intensity) and self.intensity >= 0):
+        if not (_is_real(self.intensity) and np.isfinite(self.intensity) and self.intensity >= 0):
             raise InputError(f"a light's intensity must be a non-negative number, got {self.intensity!r}")
 
     @property
@@ -48,7 +52,7 @@ class PointLight(Light):
 
     def __post_init__(self):
         object.__setattr__(self, "position", _vec3(self.position, "a point light's position"))
-        object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
+        object.__setattr__(self, "color", _rgb(self.color, "a light's color"))
         object.__setattr__(self, "attenuation", _attenuation(self.attenuation))
         self._check_intensity()
 
@@ -64,7 +68,7 @@ class DirectionalLight(Light):
         if n == 0:
             raise InputError("a directional light's direction must not be the zero vector")
         object.__setattr__(self, "direction", tuple(d / n))
-        object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
+        object.__setattr__(self, "color", _rgb(self.color, "a light's color"))
         self._check_intensity()
 
 
@@ -82,11 +86,11 @@ class SpotLight(Light):
         if np.linalg.norm(d) == 0:
             raise InputError("a spot light's direction must not be the zero vector")
         object.__setattr__(self, "direction", tuple(d / np.linalg.norm(d)))
-        object.__setattr__(self, "color", _vec3(self.color, "a light's color"))
+        object.__setattr__(self, "color", _rgb(self.color, "a light's color"))
         object.__setattr__(self, "attenuation", _attenuation(self.attenuation))
         self._check_intensity()
         # inner < outer strictly: smoothstep(low, high, x) is undefined in WGSL when low >= high.
-        if not 0 <= self.inner_angle < self.outer_angle < 90:
+        if not (_is_real(self.inner_angle) and _is_real(self.outer_angle) and 0 <= self.inner_angle < self.outer_angle < 90):
             raise InputError("a spot light needs 0 <= inner_angle < outer_angle < 90 degrees")
 
 

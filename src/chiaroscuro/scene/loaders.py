@@ -15,6 +15,7 @@ from __future__ import annotations
 import functools
 import importlib.util
 import json
+import os
 import struct
 import warnings
 from pathlib import Path
@@ -46,7 +47,7 @@ def load_mesh(path, crease_angle: float = 40.0, *, use_file_normals: bool = Fals
     format, a file trimesh cannot parse, a file without triangles and
     vertices that are NaN or infinite.
     """
-    path = Path(path)
+    path = _mesh_path(path)
     label = name if name is not None else path.stem
     pieces = _read_pieces(path, label)
     vertices, faces, normals, uvs, colors = [], [], [], [], []
@@ -88,6 +89,15 @@ def load_mesh(path, crease_angle: float = 40.0, *, use_file_normals: bool = Fals
         )
     except InputError as exc:
         raise InputError(f"{exc} (in {path})") from None
+
+
+def _mesh_path(path) -> Path:
+    """`path` (a str or os.PathLike naming a file) as a Path, else one sentence."""
+    if isinstance(path, bytes) or not isinstance(path, (str, os.PathLike)):
+        raise InputError(f"a mesh file's path must be a string or a Path, got {type(path).__name__}")
+    if str(path) == "":
+        raise InputError("a mesh file's path must not be empty")
+    return Path(path)
 
 
 def _read_pieces(path: Path, label: str) -> list:
@@ -233,7 +243,9 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground:
 
     if not isinstance(ground, bool):
         raise InputError(f"ground must be True or False, got {ground!r}")
-    path = Path(path)
+    if not isinstance(lights, bool):
+        raise InputError(f"lights must be True or False, got {lights!r}")
+    path = _mesh_path(path)
     pieces = _read_pieces(path, path.stem)
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
     for i, (transform, geometry) in enumerate(pieces):

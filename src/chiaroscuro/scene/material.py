@@ -23,6 +23,11 @@ def _rgb(value, what):
     return tuple(float(x) for x in arr)
 
 
+def _is_real(value) -> bool:
+    """A real number: int, float or a numpy one; not a bool, a string or an array."""
+    return isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+
+
 def color_from_string(text: str, what: str = "a colour") -> tuple:
     """A CSS colour name ('red', 'steelblue') or hex ('#f80', '#ff8800') as linear RGB: the string names
     an sRGB colour, as on the web, so it is decoded (PIL.ImageColor reads the name)."""
@@ -60,6 +65,8 @@ def load_texture(value) -> np.ndarray:
         arr = np.repeat(arr[..., None], 3, axis=2)
     if arr.ndim != 3 or arr.shape[2] not in (3, 4) or arr.shape[0] < 1 or arr.shape[1] < 1:
         raise InputError(f"a texture must be an H×W×3 or H×W×4 array, got shape {arr.shape}")
+    if arr.dtype.kind not in "biuf":
+        raise InputError(f"a texture must be an array of numbers, got {arr.dtype} values")
     if arr.dtype != np.uint8:
         if not np.all(np.isfinite(arr)):
             raise InputError("a texture must not contain NaN or infinite values")
@@ -94,7 +101,7 @@ class Material:
     def __post_init__(self):
         for name in ("reflectivity", "transmission", "environment_lighting"):
             value = getattr(self, name)
-            if not (isinstance(value, (int, float)) and np.isfinite(value) and 0.0 <= value):
+            if not (_is_real(value) and np.isfinite(value) and 0.0 <= value):
                 raise InputError(f"a material's {name} must be a non-negative number, got {value!r}")
         if not isinstance(self.dynamic_environment, bool):
             raise InputError(f"a material's dynamic_environment must be True or False, got {self.dynamic_environment!r}")
@@ -108,7 +115,9 @@ class Material:
         object.__setattr__(self, "ambient", _rgb(self.diffuse if self.ambient is None else self.ambient, "a material's ambient colour"))
         object.__setattr__(self, "specular", _rgb(self.specular, "a material's specular colour"))
         object.__setattr__(self, "emissive", _rgb(self.emissive, "a material's emissive colour"))
-        if not (np.isfinite(self.shininess) and self.shininess >= 0):
-            raise InputError(f"shininess must be a non-negative number, got {self.shininess!r}")
+        if not (_is_real(self.shininess) and np.isfinite(self.shininess) and self.shininess >= 0):
+            raise InputError(f"a material's shininess must be a non-negative number, got {self.shininess!r}")
+        if not isinstance(self.two_sided, (bool, np.bool_)):
+            raise InputError(f"a material's two_sided must be True or False, got {self.two_sided!r}")
         if self.texture is not None:
             object.__setattr__(self, "texture", load_texture(self.texture))

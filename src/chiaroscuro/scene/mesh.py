@@ -233,7 +233,9 @@ class Mesh:
 
     def __init__(self, vertices, faces, normals=None, uvs=None, *, colors=None, crease_angle: float = 40.0,
                  name: str | None = None):
-        self.name = "mesh" if name is None else str(name)
+        if name is not None and not isinstance(name, str):
+            raise InputError(f"a mesh's name must be a string, got {type(name).__name__}")
+        self.name = "mesh" if name is None else name
         label = self.name
 
         input_vertices = _as_float_array(vertices, label, "vertices", 3, None)
@@ -275,7 +277,7 @@ class Mesh:
                 raise InputError(f"mesh {label!r}: uvs contain NaN or infinite values")
         input_colors = None if colors is None else _vertex_colors(colors, label, vertex_count)
 
-        crease_angle = float(crease_angle)
+        crease_angle = _real(crease_angle, f"mesh {label!r}: crease_angle")
         if not math.isfinite(crease_angle) or crease_angle < 0.0:
             raise InputError(f"mesh {label!r}: crease_angle must be a number of degrees >= 0, got {crease_angle}")
         self.crease_angle = crease_angle
@@ -332,6 +334,10 @@ class Mesh:
         it had them and was loaded with ``process=False``; otherwise trimesh's
         area-weighted average).
         """
+        import trimesh
+
+        if not isinstance(tm, trimesh.Trimesh):
+            raise InputError(f"Mesh.from_trimesh needs a trimesh.Trimesh, got {type(tm).__name__}")
         if name is None:
             name = (getattr(tm, "metadata", None) or {}).get("name") or None
         uvs = None
@@ -360,7 +366,10 @@ class Mesh:
         matrix (negative determinant) reverses the winding so faces stay
         counter-clockwise seen from outside.
         """
-        m = np.asarray(matrix, dtype=np.float64)
+        try:
+            m = np.asarray(matrix, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InputError(f"a transform must be a finite 4 x 4 matrix of numbers, got {matrix!r}") from None
         if m.shape != (4, 4) or not np.isfinite(m).all():
             raise InputError(f"a transform must be a finite 4 x 4 matrix, got shape {m.shape}")
         linear = m[:3, :3]
@@ -710,6 +719,7 @@ class Mesh:
         import trimesh
 
         subdivisions = _count(subdivisions, "icosphere subdivisions", minimum=0)
+        _within_budget(20 * 4**subdivisions, f"icosphere subdivisions {subdivisions}")
         radius = _positive(radius, "icosphere radius")
         tm = trimesh.creation.icosphere(subdivisions=subdivisions, radius=radius)
         vertices = np.asarray(tm.vertices, dtype=np.float64)
@@ -723,6 +733,7 @@ class Mesh:
         radius = _positive(radius, "uv_sphere radius")
         segments = _count(segments, "uv_sphere segments", minimum=3)
         rings = _count(rings, "uv_sphere rings", minimum=2)
+        _within_budget(2 * segments * rings, f"uv_sphere segments {segments} × rings {rings}")
         # Tables indexed modulo the period, so seam duplicates are bit-identical copies.
         phi = 2.0 * np.pi * np.arange(segments) / segments
         sin_phi, cos_phi = np.sin(phi), np.cos(phi)
@@ -764,6 +775,7 @@ class Mesh:
         radius = _positive(radius, "cylinder radius")
         height = _positive(height, "cylinder height")
         sections = _count(sections, "cylinder sections", minimum=3)
+        _within_budget(4 * sections, f"cylinder sections {sections}")
         phi = 2.0 * np.pi * np.arange(sections) / sections
         sin_phi, cos_phi = np.sin(phi), np.cos(phi)
         half = height / 2.0
@@ -807,6 +819,7 @@ class Mesh:
         """
         width, depth = _positive_pair(size, "plane size")
         nx, nz = (_count(s, "plane subdivisions", minimum=1) for s in _pair(subdivisions, "plane subdivisions"))
+        _within_budget(2 * nx * nz, f"plane subdivisions {nx} × {nz}")
         i, j = np.meshgrid(np.arange(nz + 1), np.arange(nx + 1), indexing="ij")  # i along z, j along x
         u = j / nx
         v = i / nz
@@ -838,6 +851,7 @@ class Mesh:
         minor_radius = _positive(minor_radius, "torus minor_radius")
         major_segments = _count(major_segments, "torus major_segments", minimum=3)
         minor_segments = _count(minor_segments, "torus minor_segments", minimum=3)
+        _within_budget(2 * major_segments * minor_segments, f"torus segments {major_segments} × {minor_segments}")
         phi = 2.0 * np.pi * np.arange(major_segments) / major_segments
         theta = 2.0 * np.pi * np.arange(minor_segments) / minor_segments
         i, j = np.meshgrid(np.arange(minor_segments + 1), np.arange(major_segments + 1), indexing="ij")
@@ -878,6 +892,7 @@ class Mesh:
         tube = _positive(tube, "torus_knot tube")
         segments = _count(segments, "torus_knot segments", minimum=3)
         sides = _count(sides, "torus_knot sides", minimum=3)
+        _within_budget(2 * segments * sides, f"torus_knot segments {segments} × sides {sides}")
         t = 2.0 * np.pi * np.arange(segments) / segments
         big, small = radius, radius / 2.0
         cp, sp, cq, sq = np.cos(p * t), np.sin(p * t), np.cos(q * t), np.sin(q * t)
@@ -960,11 +975,24 @@ def _outward(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return faces
 
 
+#: Triangles a built-in primitive may have: more would take minutes and gigabytes, which is never what was meant.
+MAX_PRIMITIVE_TRIANGLES = 1 << 24
+
+
+def _within_budget(triangles: int, what: str) -> None:
+    if triangles > MAX_PRIMITIVE_TRIANGLES:
+        raise InputError(f"{what} would make {triangles:,} triangles; at most {MAX_PRIMITIVE_TRIANGLES:,} are allowed")
+
+
+def _real(value, what: str) -> float:
+    """A real number (an int, float or numpy scalar; not a string or a bool) as a float, else one sentence."""
+    if isinstance(value, (str, bytes, bool)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{what} must be a number, got {value!r}")
+    return float(value)
+
+
 def _positive(value, what: str) -> float:
-    try:
-        number = float(value)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be a number, got {value!r}") from None
+    number = _real(value, what)
     if not math.isfinite(number) or number <= 0.0:
         raise InputError(f"{what} must be a positive number, got {value!r}")
     return number
@@ -979,10 +1007,17 @@ def _count(value, what: str, minimum: int) -> int:
 def _pair(value, what: str) -> tuple:
     if np.isscalar(value):
         return (value, value)
-    value = tuple(value)
+    value = _as_tuple(value, what)
     if len(value) != 2:
         raise InputError(f"{what} must be two numbers, got {value!r}")
     return value
+
+
+def _as_tuple(value, what: str) -> tuple:
+    try:
+        return tuple(value)
+    except TypeError:
+        raise InputError(f"{what} must be numbers, got {value!r}") from None
 
 
 def _positive_pair(value, what: str) -> tuple[float, float]:
@@ -993,7 +1028,7 @@ def _positive_pair(value, what: str) -> tuple[float, float]:
 def _positive_triple(value, what: str) -> tuple[float, float, float]:
     if np.isscalar(value):
         value = (value, value, value)
-    value = tuple(value)
+    value = _as_tuple(value, what)
     if len(value) != 3:
         raise InputError(f"{what} must be three numbers, got {value!r}")
     return tuple(_positive(v, what) for v in value)

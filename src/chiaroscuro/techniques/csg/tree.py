@@ -488,22 +488,41 @@ def _cylinder_mesh(h, r1, r2, n, center, name) -> Mesh:
 # --------------------------------------------------------------------------- the public constructors
 
 
+#: Sides per ring a constructor accepts: a sphere of n has n²/2 faces, so more only exhausts memory.
+MAX_SEGMENTS = 2048
+
+
 def _segments(r, segments, fn, fa, fs):
     if segments is not None:
-        if not (isinstance(segments, (int, np.integer)) and segments >= 3):
-            raise InputError(f"segments must be a whole number >= 3, got {segments!r}")
+        if isinstance(segments, bool) or not (isinstance(segments, (int, np.integer)) and 3 <= segments <= MAX_SEGMENTS):
+            raise InputError(f"segments must be a whole number from 3 to {MAX_SEGMENTS}, got {segments!r}")
         return int(segments)
     return fragments(r, fn, fa, fs)
 
 
+def _number(value, what: str) -> float:
+    """A constructor's number argument as a float (a string or None is one sentence, not a TypeError)."""
+    if isinstance(value, (bool, str, bytes)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InputError(f"{what} must be a number, got {value!r}")
+    return float(value)
+
+
+def _box_size(size):
+    try:
+        return np.broadcast_to(np.asarray(size, np.float64), (3,))
+    except (TypeError, ValueError):
+        raise InputError(f"a box's size must be a number or three numbers (x, y, z), got {size!r}") from None
+
+
 def box(size=1.0, center: bool = True, material: Material | None = None, name: str | None = None) -> Primitive:
     """A box of `size` (a number or (x, y, z)), centred on the origin (or from the origin when center=False)."""
-    return Primitive(cube_mesh(size, center), material=material, convex=True, name=name or "box")
+    return Primitive(cube_mesh(_box_size(size), center), material=material, convex=True, name=name or "box")
 
 
 def sphere(r: float = 1.0, segments: int | None = 48, material: Material | None = None, name: str | None = None,
            *, fn: float = 0.0, fa: float = 12.0, fs: float = 2.0) -> Primitive:
     """A sphere tessellated like OpenSCAD's: `segments` sides per ring (None: from fn/fa/fs as OpenSCAD does)."""
+    r = _number(r, "a sphere's radius")
     n = _segments(r, segments, fn, fa, fs)
     return Primitive(sphere_mesh(r, n), material=material, convex=True, name=name or "sphere")
 
@@ -512,19 +531,28 @@ def cylinder(h: float = 1.0, r1: float = 0.5, r2: float | None = None, center: b
              material: Material | None = None, name: str | None = None, *, fn: float = 0.0, fa: float = 12.0,
              fs: float = 2.0) -> Primitive:
     """A cylinder along z of height h and radii r1 (bottom) and r2 (top; defaults to r1; 0 makes a cone)."""
-    r2 = r1 if r2 is None else r2
+    h, r1 = _number(h, "a cylinder's height"), _number(r1, "a cylinder's radius r1")
+    r2 = r1 if r2 is None else _number(r2, "a cylinder's radius r2")
     n = _segments(max(r1, r2), segments, fn, fa, fs)
     return Primitive(cylinder_mesh(h, r1, r2, n, center), material=material, convex=True, name=name or "cylinder")
 
 
 def polyhedron(points, faces, material: Material | None = None, name: str | None = None, convexity: int | None = None) -> Primitive:
     """A closed polyhedron from points and planar polygon faces (either winding; fixed so faces point out)."""
-    pts = np.asarray(points, dtype=np.float64)
+    try:
+        pts = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"a polyhedron's points must be a list of [x, y, z] numbers, got {points!r}") from None
     if pts.ndim != 2 or pts.shape[1] != 3 or len(pts) < 4:
         raise InputError(f"a polyhedron needs at least 4 points given as [x, y, z], got shape {pts.shape}")
+    if isinstance(faces, (str, bytes)) or not hasattr(faces, "__iter__"):
+        raise InputError(f"a polyhedron's faces must be a list of point-index lists, got {faces!r}")
     polys = []
     for f in faces:
-        f = [int(i) for i in f]
+        try:
+            f = [int(i) for i in f]
+        except (TypeError, ValueError):
+            raise InputError(f"a polyhedron face must be a list of point indices, got {f!r}") from None
         if len(f) < 3:
             raise InputError(f"a polyhedron face needs at least 3 points, got {f}")
         if min(f) < 0 or max(f) >= len(pts):

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import InputError
+from ...scene.material import _rgb
 
 FACE_AXES = (
     lambda s, t: (np.ones_like(s), -t, -s),
@@ -124,7 +125,10 @@ class Environment:
     FORMATS = ("rgba16float", "rgba32float")
 
     def __init__(self, faces, format: str = "rgba16float", name: str = "environment"):
-        faces = np.asarray(faces, dtype=np.float32)
+        try:
+            faces = np.asarray(faces, dtype=np.float32)
+        except (TypeError, ValueError):
+            raise InputError(f"environment faces must be an array 6×N×N×3 of numbers, got {type(faces).__name__}") from None
         if faces.ndim != 4 or faces.shape[0] != 6 or faces.shape[1] != faces.shape[2] or faces.shape[3] not in (3, 4):
             raise InputError(f"environment faces must be an array 6×N×N×3, got shape {faces.shape}")
         if faces.shape[1] < 1 or not np.all(np.isfinite(faces)):
@@ -145,7 +149,13 @@ class Environment:
             raise InputError(f"Environment.from_function needs a callable fn(directions) -> radiance, got {type(fn).__name__}")
         size = _size(size)
         d = face_directions(size)
-        values = np.broadcast_to(np.asarray(fn(d), np.float32), d.shape)
+        values = fn(d)
+        try:
+            values = np.broadcast_to(np.asarray(values, np.float32), d.shape)
+        except (TypeError, ValueError):
+            shape = np.shape(values) if not isinstance(values, str) else "a string"
+            raise InputError(f"Environment.from_function: fn(directions {d.shape}) must return radiance of that shape "
+                             f"(or one that broadcasts to it), got {shape}") from None
         return cls(values, **kwargs)
 
     @classmethod
@@ -155,7 +165,8 @@ class Environment:
 
     @classmethod
     def constant(cls, radiance=(1.0, 1.0, 1.0), size: int = 8) -> "Environment":
-        return cls.from_function(lambda d: np.asarray(radiance, np.float32), size, name="constant")
+        rgb = np.asarray(_rgb(radiance, "a constant environment's radiance"), np.float32)
+        return cls.from_function(lambda d: rgb, size, name="constant")
 
     @classmethod
     def from_equirect(cls, image, size: int | None = None, **kwargs) -> "Environment":
@@ -175,6 +186,8 @@ class Environment:
     @classmethod
     def from_images(cls, images, **kwargs) -> "Environment":
         """Six square images in the order +X −X +Y −Y +Z −Z (arrays of linear floats, or paths/PIL images)."""
+        if isinstance(images, (str, bytes)) or not hasattr(images, "__iter__"):
+            raise InputError(f"Environment.from_images needs a list of six images (+X −X +Y −Y +Z −Z), got {images!r}")
         images = list(images)
         if len(images) != 6:
             raise InputError(f"Environment.from_images needs six images (+X −X +Y −Y +Z −Z), got {len(images)}")
