@@ -249,6 +249,14 @@ CASES = {
     "render-camera-tuple": lambda r, s, f, t: r.render(s, (0, 0, 5)),
     "render-recipe-string": lambda r, s, f, t: r.render(s, s.camera, "toon"),
     "render-recipe-dict": lambda r, s, f, t: r.render(s, s.camera, {"shading": "toon"}),
+    # -- Viewer (each fails before a window would open)
+    "viewer-scene-string": lambda r, s, f, t: cs.Viewer("spheres"),
+    "viewer-scene-none": lambda r, s, f, t: cs.Viewer(None),
+    "viewer-recipe-string": lambda r, s, f, t: cs.Viewer(s, "toon"),
+    "viewer-camera-tuple": lambda r, s, f, t: cs.Viewer(s, camera=(0, 0, 5)),
+    "viewer-size-zero": lambda r, s, f, t: cs.Viewer(s, size=(0, 0)),
+    "viewer-size-string": lambda r, s, f, t: cs.Viewer(s, size="960x640"),
+    "viewer-size-huge": lambda r, s, f, t: cs.Viewer(s, size=(10**6, 10**6)),
     # -- Frame
     "frame-aov-unknown": lambda r, s, f, t: f.aov("nope"),
     "frame-aov-none": lambda r, s, f, t: f.aov(None),

@@ -277,3 +277,16 @@ def test_help_goes_to_stdout_and_exits_0(where):
     assert rc == 0 and "usage: chiaroscuro" in out and err == ""
     rc, out, err = _subprocess(["render", "--help"], where)
     assert rc == 0 and "SCENE_OR_MESH_FILE" in out and err == ""
+
+
+def test_a_message_over_several_lines_is_printed_on_one(where, capsys, monkeypatch):
+    """A parser's message (trimesh, OpenSCAD) may hold newlines; stderr still gets exactly one line."""
+    import chiaroscuro.cli as cli
+
+    def fail(source, ground=False):
+        raise chiaroscuro.InputError("could not read mesh from x.obj: line one\n  line two")
+
+    monkeypatch.setattr(cli, "scene_for", fail)
+    rc, out, err = _in_process(_expand(R + O, where), capsys)
+    _assert_one_sentence(rc, out, err)
+    assert "line one line two" in err

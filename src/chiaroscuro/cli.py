@@ -340,7 +340,7 @@ def main(argv=None) -> int:
             raise InputError("choose a command: render, view, info, gallery, bench or bake (see `chiaroscuro --help`)")
         return args.func(args)
     except ChiaroscuroError as exc:
-        print(f"chiaroscuro: {exc}", file=sys.stderr)
+        print(f"chiaroscuro: {' '.join(str(exc).split())}", file=sys.stderr)  # one line, whatever a parser's message held
         return 2
     except KeyboardInterrupt:
         return 130

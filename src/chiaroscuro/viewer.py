@@ -139,6 +139,7 @@ def window_title(title: str, fps: float | None) -> str:
 class Viewer:
     def __init__(self, scene, recipe: Recipe | None = None, camera: Camera | None = None, canvas=None,
                  size=(960, 640), title="chiaroscuro"):
+        _check_viewer_arguments(scene, recipe, camera, size)
         self.scene = scene
         self.recipe = recipe or Recipe()
         camera = camera or scene.camera
@@ -202,6 +203,22 @@ class Viewer:
         from rendercanvas.auto import loop
 
         loop.run()
+
+
+def _check_viewer_arguments(scene, recipe, camera, size):
+    """Wrong types are one sentence here, not an AttributeError from deep inside the first frame."""
+    from .scene import Scene
+
+    if not isinstance(scene, Scene):
+        raise InputError(f"the viewer needs a chiaroscuro Scene (e.g. cs.demo_scene('demo')), got {type(scene).__name__}")
+    if recipe is not None and not isinstance(recipe, Recipe):
+        raise InputError(f"the viewer's recipe must be a chiaroscuro Recipe, got {type(recipe).__name__}")
+    if camera is not None and not isinstance(camera, Camera):
+        raise InputError(f"the viewer's camera must be a chiaroscuro Camera, got {type(camera).__name__}")
+    ok = isinstance(size, (tuple, list)) and len(size) == 2 and all(
+        isinstance(n, int) and not isinstance(n, bool) and 1 <= n <= 16384 for n in size)
+    if not ok:
+        raise InputError(f"the window size must be two whole numbers of pixels from 1 to 16384, got {size!r}")
 
 
 def _window_canvas(size, title):
