@@ -350,6 +350,7 @@ CASES = {
     "bake-intervals-resolution-huge": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 10**6),
     "bake-intervals-steps-one": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4, 1),
     "bake-intervals-steps-huge": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4, 10**9),
+    "bake-intervals-huge-work": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4096, 2048),
     "bake-intervals-steps-string": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4, "8"),
     "bake-intervals-path-string": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4, 4, path="noon"),
     "bake-intervals-receivers-unknown": lambda r, s, f, t: bake_intervals(cs.demo_scene("sundial"), 4, 4, receivers=["nope"]),

@@ -199,6 +199,7 @@ CASES = {
     "bake-output-folder": ["bake", "intervals", "sundial", "-o", "{out}/dir.npz", "--resolution", "4", "--steps", "4"],
     "bake-output-under-a-file": ["bake", "intervals", "sundial", "-o", "/etc/passwd/b.npz", "--resolution", "4", "--steps", "4"],
     "bake-no-uvs": ["bake", "intervals", "spheres", "-o", "{out}/b.npz", "--resolution", "4", "--steps", "4"],
+    "bake-huge-work": ["bake", "intervals", "sundial", "-o", "{out}/b.npz", "--resolution", "8192", "--steps", "4096"],
     **{f"bake-resolution-{i}": ["bake", "intervals", "sundial", "-o", "{out}/b.npz", "--resolution", s]
        for i, s in enumerate(["", "abc", "0", "-1", "1.5", "nan"])},
     **{f"bake-steps-{i}": ["bake", "intervals", "sundial", "-o", "{out}/b.npz", "--steps", s]

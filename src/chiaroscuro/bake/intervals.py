@@ -462,6 +462,18 @@ def _check_count(value, what: str, lo: int, hi: int) -> int:
     return int(value)
 
 
+#: Rays one bake may cast (texels × steps × receivers, at most): 2^33 is 512 times the default bake of one object
+#: and already minutes of work; each limit alone (8192 texels, 4096 steps) allows bakes that would run for days.
+MAX_BAKE_RAYS = 1 << 33
+
+
+def _check_work(resolution: int, steps: int, receivers: int) -> None:
+    rays = resolution * resolution * steps * receivers
+    if rays > MAX_BAKE_RAYS:
+        raise InputError(f"a bake of {receivers} objects at {resolution}² texels and {steps} steps would cast {rays:.3g} rays, "
+                         f"more than the {MAX_BAKE_RAYS:.3g} one bake may; lower the resolution or the steps")
+
+
 def _caster_mesh(obj):
     from ..render.scene_gpu import caster_mesh
 
@@ -558,6 +570,7 @@ def bake_intervals(scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEF
     if not scene.objects:
         raise InputError("the scene has no objects to bake occlusion intervals onto")
     indices = _receiver_indices(scene, receivers)
+    _check_work(resolution, steps, len(indices))
     for i in indices:
         obj = scene.objects[i]
         if not obj.mesh.has_uvs:
