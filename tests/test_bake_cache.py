@@ -183,12 +183,15 @@ def test_an_unwritable_cache_still_gives_the_bake_with_one_warning(kind, unwrita
 
 def test_the_cli_bake_writes_its_file_when_the_cache_is_unwritable(unwritable_cache, tmp_path, capsys):
     out = tmp_path / "sundial.npz"
-    with warnings.catch_warnings(record=True) as record:
+    with warnings.catch_warnings():
         warnings.simplefilter("always")
         code = main(["bake", "intervals", "sundial", "-o", str(out), "--resolution", "16", "--steps", "16"])
     _, err = capsys.readouterr()
     assert code == 0 and "Traceback" not in err
-    assert len(_cache_warnings(record)) == 1
+    # The CLI shows the library's warnings as one line each: exactly one, about the cache.
+    lines = [line for line in err.splitlines() if line.startswith("chiaroscuro: warning:")]
+    assert len(lines) == 1 and "CHIAROSCURO_CACHE" in lines[0], err
+    assert not any("CacheWarning" in line for line in err.splitlines()), err  # not Python's file:line form
     bake = load_intervals(out)
     assert bake.resolution == 16 and bake.steps == 16 and bake.rays_cast > 0
 

@@ -8,7 +8,7 @@
 
 from . import _runtime_dir  # before wgpu is imported: the Vulkan loader's XDG_RUNTIME_DIR warning  # noqa: F401
 from . import math3d
-from .errors import ChiaroscuroError, DeviceError, InputError
+from .errors import CacheWarning, ChiaroscuroError, ChiaroscuroWarning, DeviceError, InputError, OutputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer
 from .scene import (
     Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh, load_scene,
@@ -22,7 +22,7 @@ from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas i
 __version__ = "0.1.0"
 
 __all__ = [
-    "Camera", "ChiaroscuroError", "Environment", "DeviceError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
+    "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
 ]

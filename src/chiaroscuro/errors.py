@@ -17,6 +17,10 @@ class DeviceError(ChiaroscuroError, RuntimeError):
     """No usable WebGPU adapter, or the device refused a request."""
 
 
+class OutputError(ChiaroscuroError, OSError):
+    """An output file or folder that cannot be written (an OSError too, so `except OSError` still catches it)."""
+
+
 class ChiaroscuroWarning(UserWarning):
     """Base class of every warning chiaroscuro issues: something went wrong that it worked around."""
 

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...errors import InputError
+from ...errors import ChiaroscuroWarning, InputError
 from .tree import CsgNode, Difference, Intersection, Primitive, Union
 
 __all__ = ["Product", "Normalized", "normalize", "CsgNormalizationWarning", "DEFAULT_LIMIT"]
@@ -38,7 +38,7 @@ __all__ = ["Product", "Normalized", "normalize", "CsgNormalizationWarning", "DEF
 DEFAULT_LIMIT = 4096
 
 
-class CsgNormalizationWarning(UserWarning):
+class CsgNormalizationWarning(ChiaroscuroWarning):
     """Normalisation of a subtree had to stop; the warning names the subtree."""
 
 

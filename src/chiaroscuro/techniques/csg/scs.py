@@ -41,6 +41,7 @@ import warnings
 
 import numpy as np
 
+from ...errors import ChiaroscuroWarning
 from ...gpu.state import ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from .sequences import subtraction_sequence
 from .stage import BIAS_AWAY, BIAS_NONE, BIAS_TOWARD, CLEAR_STENCIL, RESET_EQUAL, RESET_NOT_EQUAL, SET_DEPTH
@@ -246,7 +247,7 @@ def coarse_bound(subtracted, world_boxes, rects, rect, pairs=None) -> int:
     return max(1, min(group, over_one_pixel))
 
 
-class CsgPlanWarning(UserWarning):
+class CsgPlanWarning(ChiaroscuroWarning):
     """SCS planning hit one of its caps and took a coarser (still correct, longer) subtraction sequence."""
 
 
