@@ -214,7 +214,7 @@ def test_a_write_failing_midway_leaves_no_entry(kind, cache, monkeypatch):
     bake, folder, values, _ = kind
     _savez_that_fails_midway(monkeypatch, OSError(28, "No space left on device"))
     result, warned = _bake_recording(bake)
-    assert len(warned) == 1 and "No space left" in str(warned[0].message)
+    assert len(warned) == 1 and "no space left" in str(warned[0].message).lower()
     assert not list((cache / folder).iterdir())  # neither an entry nor a temporary file
     monkeypatch.undo()
     _assert_same(values, result, bake(cache=False))
