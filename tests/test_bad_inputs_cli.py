@@ -223,7 +223,12 @@ def test_bad_command_line_one_sentence_exit_2_no_file(where, capsys, argv):
 def rename_refused(monkeypatch):
     """Tests run as root, so an unwritable folder is simulated: the rename into place is refused."""
 
+    real = os.replace
+    cache = os.environ.get("CHIAROSCURO_CACHE")
+
     def refuse(src, dst):
+        if cache and str(dst).startswith(cache):  # the bake cache stays writable: only the -o folder is refused
+            return real(src, dst)
         raise PermissionError(13, "Permission denied", str(dst))
 
     monkeypatch.setattr(os, "replace", refuse)

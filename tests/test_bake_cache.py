@@ -272,8 +272,8 @@ def test_the_cli_bake_into_an_unwritable_file_is_a_clear_error(cache, tmp_path, 
     code = main(["bake", "intervals", "sundial", "-o", str(blocker / "out.npz"), "--resolution", "16", "--steps", "16"])
     _, err = capsys.readouterr()
     assert code == 2 and "Traceback" not in err and len(err.strip().splitlines()) == 1
-    assert "cannot write the bake to" in err and "-o" in err
+    # refused before any ray is cast (cli.check_output_file): nothing baked, nothing cached, the file untouched
+    assert "cannot write the bake's output file" in err and "is a file, not a folder" in err
     assert blocker.read_text() == "not a folder"
-    # the bake was kept, so the next try with a good file casts no rays
     code = main(["bake", "intervals", "sundial", "-o", str(tmp_path / "out.npz"), "--resolution", "16", "--steps", "16"])
-    assert code == 0 and "from the cache" in capsys.readouterr().out
+    assert code == 0 and "rays in" in capsys.readouterr().out  # baked now, not from the cache

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import ChiaroscuroError, InputError
+from .errors import ChiaroscuroError, InputError, OutputError
 from .files import check_output_file, check_output_folder, write_atomically
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
@@ -265,9 +265,8 @@ def cmd_bake(args) -> int:
     bake = bake_intervals(scene, args.resolution, args.steps, path=path)
     try:
         bake.save(out)  # atomic: a temporary file renamed into place, or nothing
-    except OSError as exc:  # the bake itself is in the disk cache: running again with another -o costs no rays
-        raise InputError(f"cannot write the bake to {out} ({exc.strerror or exc}: {exc.filename or out}); "
-                         "choose a writable -o file") from None
+    except OutputError as exc:  # the bake itself is in the disk cache: running again with another -o costs no rays
+        raise OutputError(f"{exc}; choose a writable -o file (the bake is kept in the cache)") from None
     how = "from the cache" if bake.from_cache else f"{bake.rays_cast:,} rays in {bake.seconds:.2f} s, {bake.rays_per_second / 1e6:.1f} M rays/s"
     print(f"wrote {out} (occlusion intervals of {len(bake.objects)} objects, {args.resolution}² texels, {args.steps} steps; {how})")
     return 0
