@@ -413,19 +413,9 @@ class _Hang(Exception):
     pass
 
 
-#: Cases in files another developer owns for issue #8 (scene.py, camera.py, frame.py): reported to them; they
-#: fail today with a bare IndexError/TypeError/ValueError or no error, and pass (XPASS) once that work is merged.
-OWNED_ELSEWHERE = {
-    "scene-set-light-index", "scene-set-light-not-light", "scene-set-light-string-index", "scene-remove-not-object",
-    "camera-look-at-eye-string", "camera-look-at-fov-string", "camera-look-at-near-string", "frame-aov-light-unknown",
-}
-
-
 def _params():
     for name, case in CASES.items():
-        marks = [pytest.mark.xfail(reason="scene.py/camera.py/frame.py validation belongs to another developer")] \
-            if name in OWNED_ELSEWHERE else []
-        yield pytest.param(case, id=name, marks=marks)
+        yield pytest.param(case, id=name)
 
 
 @pytest.mark.parametrize("case", list(_params()))

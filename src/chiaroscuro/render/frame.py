@@ -102,6 +102,8 @@ class Frame:
         for light `light`, 1 on the background); techniques may publish more (e.g. debug views)."""
         if name not in AOV_NAMES and name not in self._extra_aovs:
             raise InputError(f"unknown AOV {name!r}; available: {', '.join(AOV_NAMES)}")
+        if light is not None and name != "visibility":
+            raise InputError(f"light=… goes with the 'visibility' AOV only, not {name!r}")
         if name == "depth":
             return self.depth
         if name == "stencil":

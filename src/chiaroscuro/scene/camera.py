@@ -33,6 +33,17 @@ def _number(value) -> bool:
     return isinstance(value, (int, float, np.floating, np.integer)) and not isinstance(value, bool) and math.isfinite(value)
 
 
+def _point(value, name: str) -> np.ndarray:
+    """Three finite numbers, or one sentence naming the argument."""
+    try:
+        v = np.asarray(value, np.float64).reshape(-1)
+    except (TypeError, ValueError):
+        v = np.zeros(0)
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise InputError(f"a camera's {name} must be three finite numbers, got {value!r}")
+    return v
+
+
 @dataclass(frozen=True)
 class Camera:
     view: np.ndarray  # 4×4 world -> view (view space looks down −z)
@@ -93,7 +104,8 @@ class Camera:
     @staticmethod
     def look_at(eye, target, up=(0, 1, 0), fov_y=45.0, near=0.1, far=100.0, **kwargs) -> "Camera":
         """A camera at `eye` looking at `target` (remembered as `target_distance`)."""
-        distance = float(np.linalg.norm(np.asarray(target, np.float64) - np.asarray(eye, np.float64)))
+        eye, target, up = (_point(v, name) for v, name in ((eye, "eye"), (target, "target"), (up, "up")))
+        distance = float(np.linalg.norm(target - eye))
         kwargs.setdefault("target_distance", distance if distance > 0 and math.isfinite(distance) else None)
         return Camera(view=math3d.look_at(eye, target, up), fov_y=fov_y, near=near, far=far, **kwargs)
 

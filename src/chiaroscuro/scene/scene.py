@@ -204,6 +204,8 @@ class Scene:
         return obj
 
     def remove(self, obj: SceneObject):
+        if not isinstance(obj, SceneObject) or not any(o is obj for o in self.objects):
+            raise InputError(f"remove needs one of this scene's objects (what scene.add returned), got {type(obj).__name__}")
         self.objects.remove(obj)
         for i, o in enumerate(self.objects):
             o.object_id = i
@@ -219,6 +221,10 @@ class Scene:
         return light
 
     def set_light(self, index: int, light: Light):
+        if isinstance(index, bool) or not isinstance(index, (int, np.integer)) or not 0 <= index < len(self.lights):
+            raise InputError(f"set_light needs the index of one of the scene's {len(self.lights)} lights, got {index!r}")
+        if not isinstance(light, (PointLight, DirectionalLight, SpotLight)):
+            raise InputError(f"set_light needs a PointLight, DirectionalLight or SpotLight, got {type(light).__name__}")
         self.lights[index] = light
         self._touch()
 
