@@ -67,3 +67,14 @@ def test_velocity_and_camera_view_are_read_only_too():
     assert scene.version > version and np.array_equal(box.velocity, (1, 0, 0))
     with pytest.raises(cs.InputError, match=re.escape("a camera's view matrix is read-only")):
         CAMERA.view[0, 3] = 2.0
+
+
+def test_a_texture_array_is_copied_and_read_only():
+    """The material keeps its own read-only copy of a texture array: the caller's later edits neither reach
+    the GPU texture made from it nor go stale silently."""
+    texels = np.zeros((4, 4, 4), np.uint8)  # RGBA uint8: the form that used to be kept as given
+    material = cs.Material(texture=texels)
+    texels[...] = 255
+    assert material.texture.max() == 0
+    with pytest.raises(ValueError):
+        material.texture[0, 0, 0] = 1

@@ -73,7 +73,11 @@ def load_texture(value) -> np.ndarray:
         arr = (np.clip(arr, 0, 1) * 255 + 0.5).astype(np.uint8)
     if arr.shape[2] == 3:
         arr = np.concatenate([arr, np.full(arr.shape[:2] + (1,), 255, np.uint8)], axis=2)
-    return np.ascontiguousarray(arr)
+    # A read-only copy: the GPU texture is made once per material, so later edits of the caller's
+    # array must not be able to reach (or silently miss) it.
+    arr = np.array(arr, dtype=np.uint8, order="C", copy=True)
+    arr.flags.writeable = False
+    return arr
 
 
 @dataclass(frozen=True, eq=False)
