@@ -282,7 +282,9 @@ def test_a_solid_manifold3d_cannot_use_is_named():
 
 
 def test_cli_shadows_of_a_solid_manifold3d_cannot_use_give_the_sentence(tmp_path, capsys):
-    """A .csg model beyond float32 with shadows: exit 2, the library's sentence, no traceback, no image."""
+    """A .csg model beyond float32 with shadows: exit 2, one sentence, no traceback, no image.  Such a model
+    is too big for a camera to frame, which is found first; the manifold3d sentence itself (reached when
+    the camera is the user's) is checked by the test above and below."""
     from chiaroscuro.cli import main
 
     model = tmp_path / "huge.csg"
@@ -290,5 +292,20 @@ def test_cli_shadows_of_a_solid_manifold3d_cannot_use_give_the_sentence(tmp_path
     out = tmp_path / "huge.png"
     assert main(["render", str(model), "-o", str(out), "--size", "64x48", "-t", "shadow-map"]) == 2
     err = capsys.readouterr().err
-    assert "manifold3d cannot use primitive 'cube' at huge.csg:2:3 as a solid (NonFiniteVertex)" in err, err
+    assert len(err.strip().splitlines()) == 1 and "more than a camera can frame" in err, err
     assert "Traceback" not in err and not out.exists()
+
+
+def test_shadows_of_a_solid_manifold3d_cannot_use_give_the_sentence():
+    """The same model through the library with a camera of the user's: the manifold3d sentence, naming the
+    primitive and its place in the file."""
+    from chiaroscuro.techniques.csg.openscad import parse_csg
+
+    tree = parse_csg("difference() {\n  cube(size = 1e39, center = true);\n  sphere(r = 1);\n}\n", "huge.csg")
+    scene = cs.Scene()
+    scene.add(tree)
+    scene.add(cs.Mesh.plane((4, 4)), transform=cs.math3d.translate((0, -2, 0)))
+    scene.add_light(cs.DirectionalLight(direction=(0.3, -1, 0.2)))
+    camera = cs.Camera.look_at((0, 1, 6), (0, 0, 0))
+    with pytest.raises(InputError, match=r"manifold3d cannot use primitive 'cube' at huge.csg:2:3 as a solid \(NonFiniteVertex\)"):
+        cs.Renderer(64, 48).render(scene, camera, cs.Recipe(shadows="map"))

@@ -6,7 +6,8 @@ import math
 
 import numpy as np
 
-from .camera import Camera
+from ..errors import InputError
+from .camera import MAX_DISTANCE, Camera
 from .lights import DirectionalLight, PointLight
 
 
@@ -17,6 +18,10 @@ def framing_camera(scene, fov_y: float = 40.0, direction=(0.45, 0.4, 1.0)) -> Ca
     centre = (lo + hi) / 2
     radius = max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
     dist = radius / math.sin(math.radians(fov_y / 2)) * 1.05
+    # The camera's far plane lies past the whole model: it must stay within a camera's range.
+    if not (math.isfinite(dist) and np.all(np.isfinite(centre)) and np.abs(centre).max() + dist + 2 * radius <= MAX_DISTANCE):
+        raise InputError(f"the scene is {2 * radius:.3g} units across (centred at {np.abs(centre).max():.3g}), more than a camera "
+                         f"can frame (distances up to {MAX_DISTANCE:g}); scale the model down")
     d = np.asarray(direction, float) / np.linalg.norm(direction)
     return Camera.look_at(tuple(centre + d * dist), tuple(centre), (0, 1, 0), fov_y=fov_y,
                           near=max(dist - radius * 1.5, dist * 1e-3), far=dist + radius * 2, fit_to_scene=True)

@@ -523,20 +523,18 @@ def load_openscad(path):
 def scene_from_openscad(path):
     """A scene around an OpenSCAD model: z-up turned to y-up, two lights, a camera framing it."""
     from ... import math3d
-    from ...scene import Camera, DirectionalLight, PointLight, Scene
+    from ...scene import DirectionalLight, PointLight, Scene
+    from ...scene.framing import framing_camera
 
     node = load_openscad(path)
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=Path(path).name)
     z_up = math3d.rotate((1, 0, 0), -90.0)
     scene.add(node, material=Material(diffuse=(0.85, 0.7, 0.25), specular=(0.3, 0.3, 0.3), shininess=32), transform=z_up,
               name=Path(path).stem)
+    # The shared framing camera (near/far following the scene, and a sentence for a model too big to frame).
+    scene.camera = framing_camera(scene, fov_y=40.0, direction=(0.55, 0.45, 1.0))
     lo, hi = scene.bounds()
     centre, radius = (lo + hi) / 2, max(float(np.linalg.norm(hi - lo)) / 2, 1e-6)
-    fov = 40.0
-    dist = radius / math.sin(math.radians(fov / 2)) * 1.05
-    direction = np.array([0.55, 0.45, 1.0]) / np.linalg.norm([0.55, 0.45, 1.0])
     scene.add_light(DirectionalLight(direction=(-0.5, -1.0, -0.6), intensity=0.9))
-    scene.add_light(PointLight(position=tuple(centre + direction * dist * 1.5 + np.array([0, radius, 0])), intensity=0.4))
-    scene.camera = Camera.look_at(tuple(centre + direction * dist), tuple(centre), (0, 1, 0), fov_y=fov,
-                                  near=max(dist - radius * 1.5, dist * 1e-3), far=None)
+    scene.add_light(PointLight(position=tuple(centre + (scene.camera.eye - centre) * 1.5 + np.array([0, radius, 0])), intensity=0.4))
     return scene
