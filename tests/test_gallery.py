@@ -21,9 +21,6 @@ from chiaroscuro.reference import checks
 from chiaroscuro.render import recipe_from_techniques
 
 W, H = 96, 72
-#: Cards whose frame no reference measures yet (their techniques are checked by the test suite on scenes
-#: of its own). Adding a check to one of them means taking it off this list.
-NOT_MEASURED = {"environment", "contours", "cartoon"}
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +33,7 @@ def built(tmp_path_factory):
 def test_every_card_with_an_oracle_meets_it(built):
     _, page = built
     checked = [c for c in gallery.CARDS if c.check is not None]
-    assert {c.name for c in gallery.CARDS if c.check is None} == NOT_MEASURED
+    assert not [c.name for c in gallery.CARDS if c.check is None], "every card measures its own frame"
     for card in checked:
         block = page.split(f'id="{card.name}"', 1)[1].split('<div class="card"', 1)[0]
         assert 'class="check ok"' in block, f"card {card.name} does not meet its oracle: {html.unescape(block)[:400]}"
@@ -90,6 +87,21 @@ def test_the_technique_checks_fail_without_their_technique():
     too_few = renderer.render(npr, npr.camera, edges.with_(edge_threshold=2.0))
     too_few.recipe = edges
     assert not checks.SOBEL_EDGES.measure(too_few, npr).ok
+    contours = cs.Recipe(contours=True)
+    assert checks.CONTOURS.measure(renderer.render(npr, npr.camera, contours), npr).ok
+    bare = renderer.render(npr, npr.camera)
+    bare.recipe = contours
+    assert not checks.CONTOURS.measure(bare, npr).ok
+    cartoon = recipe_from_techniques(("toon", "edges", "contours"))
+    assert checks.CARTOON.measure(renderer.render(npr, npr.camera, cartoon), npr).ok
+    phong = renderer.render(npr, npr.camera, cartoon.with_(shading="blinn-phong"))
+    phong.recipe = cartoon
+    assert not checks.CARTOON.measure(phong, npr).ok
+    from chiaroscuro.techniques.environment.scenes import sky
+
+    env = cs.demo_scene("environment")
+    assert checks.environment(sky).measure(renderer.render(env, env.camera), env).ok
+    assert not checks.environment(sky).measure(renderer.render(env, env.camera, cs.Recipe(environment=False)), env).ok
     sundial = cs.demo_scene("sundial")
     assert checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera, cs.Recipe(shadows="intervals")), sundial).ok
     assert not checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera), sundial).ok

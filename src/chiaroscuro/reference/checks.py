@@ -340,6 +340,200 @@ def _sobel_edges(frame, scene) -> Measure:
                    f"the threshold ({int(line[keep].sum()):,} of them on a line)", p >= 99.5 and bool(line[keep].any()))
 
 
+#: Silhouette samples per pixel of screen length, and the 8-bit level below which a pixel is a (black) line.
+CONTOUR_SAMPLES_PER_PX, LINE_LEVEL = 2.0, 40
+
+
+def _silhouette_samples(frame, scene):
+    """Pixel positions (N×2, x right, y down) of points along every mesh's silhouette edges — edges between a
+    face turned to the eye and one turned away (numpy, from the mesh's own topology) — that the eye sees
+    (an embree ray to the point meets nothing clearly nearer)."""
+    camera, w, h = frame.camera, frame.width, frame.height
+    eye, forward, right, up = _camera_frame(camera)
+    tan_half = np.tan(np.radians(camera.fov_y) / 2.0)
+    points = []
+    for o in scene.objects:
+        mesh, m = o.mesh, np.asarray(o.transform, np.float64)
+        v = np.asarray(mesh.vertices, np.float64) @ m[:3, :3].T + m[:3, 3]
+        f = np.asarray(mesh.faces)
+        n = np.cross(v[f[:, 1]] - v[f[:, 0]], v[f[:, 2]] - v[f[:, 0]])
+        facing = np.einsum("ij,ij->i", n, v[f[:, 0]] - eye) < 0
+        adj = mesh.edges
+        inner = adj.faces[:, 1] >= 0
+        sil = inner & (facing[adj.faces[:, 0]] != facing[np.maximum(adj.faces[:, 1], 0)])
+        for a, b in v[adj.vertices[sil]]:
+            pa, pb = _project(a, eye, forward, right, up, tan_half, w, h), _project(b, eye, forward, right, up, tan_half, w, h)
+            count = int(np.ceil(np.linalg.norm(pb - pa) * CONTOUR_SAMPLES_PER_PX)) + 1
+            t = (np.arange(count) + 0.5) / count
+            points.append(a + t[:, None] * (b - a))
+    if not points:
+        return np.zeros((0, 2))
+    p = np.concatenate(points)
+    to = p - eye
+    dist = np.linalg.norm(to, axis=1)
+    hit = rc.cast_meshes([(o.mesh.to_trimesh(), o.transform) for o in scene.objects], np.broadcast_to(eye, p.shape).copy(),
+                         to / dist[:, None], require_embree=True)["t"]
+    seen = hit >= dist * (1.0 - 2e-3)  # the silhouette's own faces meet the ray at the point itself
+    pix = _project(p[seen], eye, forward, right, up, tan_half, w, h)
+    inside = (pix[:, 0] >= 1) & (pix[:, 0] < w - 1) & (pix[:, 1] >= 1) & (pix[:, 1] < h - 1)
+    return pix[inside]
+
+
+def _project(p, eye, forward, right, up, tan_half, w, h):
+    """Pixel coordinates (x right, y down, centres at half-integers) of world points, pinhole camera."""
+    d = np.atleast_2d(p) - eye
+    z = d @ forward
+    x = (d @ right) / (z * tan_half * w / h)
+    y = (d @ up) / (z * tan_half)
+    out = np.stack([(x * 0.5 + 0.5) * w, (0.5 - 0.5 * y) * h], -1)
+    return out[0] if np.ndim(p) == 1 else out
+
+
+def _line_pixels(frame):
+    return frame.image_array()[..., :3].max(-1) < LINE_LEVEL
+
+
+def _contour_measure(frame, scene, other_lines=None) -> Measure:
+    """`other_lines`: pixels other techniques draw as lines too (Sobel edges), not counted as stray contours."""
+    import scipy.ndimage
+
+    samples = _silhouette_samples(frame, scene)
+    dark = _line_pixels(frame)
+    near = scipy.ndimage.binary_dilation(dark, np.ones((3, 3), bool))  # a line pixel within one pixel
+    cols, rows = np.floor(samples[:, 0]).astype(int), np.floor(samples[:, 1]).astype(int)
+    covered = near[rows, cols]
+    mask = np.zeros(dark.shape, bool)
+    mask[rows, cols] = True
+    reach = frame.recipe.contour_width + 2.0
+    far = scipy.ndimage.distance_transform_edt(~mask) > reach
+    if other_lines is not None:
+        far &= ~other_lines
+    stray = int((dark & far).sum())
+    p = 100.0 * float(covered.mean()) if len(covered) else 0.0
+    q = 100.0 * (1.0 - stray / max(int(dark.sum()), 1))
+    return Measure(f"{p:.2f} %", f"{p:.2f} % of {len(samples):,} points on the visible silhouette edges (numpy facing "
+                   f"test, embree visibility) have a line pixel within 1 px, and {q:.2f} % of the {int(dark.sum()):,} line "
+                   f"pixels lie within width + 2 px of them", p >= 99.0 and q >= 99.0)
+
+
+def _cartoon(frame, scene) -> Measure:
+    """Toon bands away from the lines, a line along every visible silhouette (contours or Sobel edges: both
+    draw there), the Sobel lines where scipy puts them."""
+    import scipy.ndimage
+
+    sobel = scipy.ndimage.binary_dilation(frame.aov("edges")[..., 3] > 0.5, np.ones((3, 3), bool))
+    lines = _contour_measure(frame, scene, other_lines=sobel)
+    edges = _sobel_edges(frame, scene)
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    ref, ids, excluded = shade_rays(scene, origins, dirs, toon_bands=frame.recipe.toon_bands)
+    on_a_line = sobel | scipy.ndimage.binary_dilation(_line_pixels(frame), np.ones((3, 3), bool))
+    keep = ~rc.silhouette_band(ids, 1) & ~excluded & ~on_a_line
+    gpu8 = frame.image_array()[..., :3].astype(np.int64)
+    ref8 = np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)
+    toon = _pct(np.abs(gpu8 - ref8).max(-1) <= COLOR_TOL_8BIT, keep)
+    ok = lines.ok and edges.ok and toon >= 99.0
+    return Measure(f"{min(toon, float(lines.figure[:-2]), float(edges.figure[:-2])):.2f} %",
+                   f"toon bands within {COLOR_TOL_8BIT}/255 of numpy on {toon:.2f} % of {int(keep.sum()):,} pixels off the lines; "
+                   f"outlines: {lines.sentence}; Sobel: {edges.sentence}", ok)
+
+
+#: Directions of the environment-lighting quadrature (a Fibonacci sphere) and pixels per chunk of it.
+ENV_QUADRATURE, ENV_CHUNK = 16384, 2048
+
+
+def _fibonacci_sphere(n):
+    k = np.arange(n) + 0.5
+    y = 1.0 - 2.0 * k / n
+    r = np.sqrt(1.0 - y * y)
+    phi = k * np.pi * (3.0 - np.sqrt(5.0))
+    return np.stack([r * np.cos(phi), y, r * np.sin(phi)], -1)
+
+
+def _lobe_integrals(radiance, axes, exponent):
+    """Per axis: (1/π)·∫ L(ω) max(axis·ω, 0) dω for exponent None (irradiance), else the normalised cos^h lobe
+    ∫ L max(axis·ω, 0)^h dω / ∫ max(axis·ω, 0)^h dω, by quadrature over ENV_QUADRATURE directions."""
+    omega = _fibonacci_sphere(ENV_QUADRATURE)
+    light = np.asarray(radiance(omega), np.float64).reshape(-1, 3)
+    out = np.zeros((len(axes), 3))
+    for start in range(0, len(axes), ENV_CHUNK):
+        c = np.maximum(axes[start:start + ENV_CHUNK] @ omega.T, 0.0)
+        if exponent is None:
+            out[start:start + ENV_CHUNK] = (c @ light) * (4.0 / ENV_QUADRATURE)  # (1/π)·Σ L c · 4π/N
+        else:
+            wts = c ** exponent
+            out[start:start + ENV_CHUNK] = (wts @ light) / np.maximum(wts.sum(1, keepdims=True), 1e-300)
+    return out
+
+
+def _refract(incident, n, eta):
+    """GLSL's refract() (eta per ray); the mirror direction where it reflects totally."""
+    eta = np.asarray(eta, np.float64).reshape(-1)
+    cos_i = np.einsum("ij,ij->i", n, incident)
+    k = 1.0 - eta * eta * (1.0 - cos_i * cos_i)
+    t = eta[:, None] * incident - (eta * cos_i + np.sqrt(np.maximum(k, 0.0)))[:, None] * n
+    mirror = incident - 2.0 * cos_i[:, None] * n
+    return np.where((k < 0.0)[:, None], mirror, t)
+
+
+def environment(radiance) -> Check:
+    """Environment maps against the radiance function the cube map was made from: the skybox = L(view ray);
+    colour = (1 − r − t)·(Blinn-Phong + e·(kd·E(N) + ks·G_h(R))) + r·L(R) + t·L(T) per channel (the
+    documented composition, one refraction at the surface), E and G by quadrature. Surfaces that reflect
+    the dynamic cube map of the scene are left out (the reference would need the scene seen from their centre)."""
+    def measure(frame, scene) -> Measure:
+        origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+        ids = hit["object"]
+        normals = _interpolate(scene, hit, "normals")
+        eye = np.linalg.inv(np.asarray(frame.camera.view, np.float64))[:3, 3]
+        ref = np.zeros(ids.shape + (3,))
+        ref[ids < 0] = np.asarray(radiance(dirs[ids < 0]), np.float64)
+        left_out = np.zeros(ids.shape, bool)
+        for k, o in enumerate(scene.objects):
+            sel = ids == k
+            mat = o.material
+            if not sel.any():
+                continue
+            if mat.dynamic_environment:
+                left_out |= sel
+                continue
+            incident = dirs[sel]
+            n = normals[sel]
+            front = np.einsum("ij,ij->i", n, incident) < 0
+            n = np.where(front[:, None], n, -n)
+            mirror = incident - 2.0 * np.einsum("ij,ij->i", n, incident)[:, None] * n
+            direct = sh.blinn_phong(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient)
+            if mat.environment_lighting > 0:
+                lit = np.asarray(mat.diffuse) * _lobe_integrals(radiance, n, None)
+                if np.any(np.asarray(mat.specular) > 0):
+                    lit = lit + np.asarray(mat.specular) * _lobe_integrals(radiance, mirror, float(mat.shininess))
+                direct = direct + mat.environment_lighting * lit
+            colour = (1.0 - mat.reflectivity - mat.transmission) * direct
+            if mat.reflectivity > 0:
+                colour = colour + mat.reflectivity * np.asarray(radiance(mirror), np.float64)
+            if mat.transmission > 0:
+                iors = np.broadcast_to(np.asarray(mat.ior, np.float64), (3,))
+                seen = np.stack([np.asarray(radiance(_refract(incident, n, np.where(front, 1.0 / c, c))),
+                                            np.float64)[:, j] for j, c in enumerate(iors)], -1)
+                colour = colour + mat.transmission * seen
+            ref[sel] = colour
+        gpu8 = frame.image_array()[..., :3].astype(np.int64)
+        ref8 = np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)
+        err = np.abs(gpu8 - ref8).max(-1)
+        keep = ~rc.silhouette_band(ids, 1) & ~left_out
+        good = err <= ENV_TOL_8BIT
+        p = _pct(good, keep)
+        return Measure(f"{p:.2f} %", f"8-bit colour within {ENV_TOL_8BIT}/255 of the sky function composed by numpy (skybox, "
+                       f"refraction per channel, irradiance and glossy lobes by {ENV_QUADRATURE}-direction quadrature) on "
+                       f"{p:.2f} % of {int(keep.sum()):,} pixels (mean {float(err[keep].mean()):.2f}/255; left out: 1-px silhouette "
+                       f"band and {int(left_out.sum()):,} pixels of the dynamic mirror)", p >= 98.0)
+    return Check("the sky's own radiance function, composed by numpy", measure)
+
+
+#: The environment check's colour tolerance: the cube maps hold the sky at 128² (and coarser) texels.
+ENV_TOL_8BIT = 4
+
+
 def scipy_dilate(mask):
     import scipy.ndimage
 
@@ -507,6 +701,8 @@ SOFT_SHADOWS = Check("embree shadow rays to the sun's positions along its docume
 ACCESSIBILITY = Check("a Monte Carlo integral of cosine-weighted embree rays at the oracle's own hit points", _accessibility)
 LENS_AND_SHUTTER = Check("ray-cast Blinn-Phong samples over the thin lens / open shutter and the pixel", _lens_and_shutter)
 SOBEL_EDGES = Check("scipy's Sobel of the embree depth and normals", _sobel_edges)
+CONTOURS = Check("the silhouette edges found in numpy and seen by embree", _contour_measure)
+CARTOON = Check("numpy toon bands, the numpy silhouette and scipy's Sobel, each where it applies", _cartoon)
 CSG_DEPTH = Check("manifold3d's exact Boolean of the same tree, ray cast by embree", _csg_depth)
 
 

@@ -7,6 +7,7 @@ import numpy as np
 from ... import math3d
 from ...bench import BENCH_ROWS
 from ...gallery import Card, register_card
+from ...reference import checks
 from ...scene.camera import Camera
 from ...scene.demos import register_demo
 from ...scene.lights import DirectionalLight
@@ -59,7 +60,7 @@ def _environment_demo() -> Scene:
 
 register_card(Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
                    "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
-                   "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps."))
+                   "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)))
 
 BENCH_ROWS.extend([
     ("environment", ("blinn-phong", "no-environment")),

@@ -37,9 +37,9 @@ register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised int
 register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
                    "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES))
 register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
-                   "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads."))
+                   "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads.", check=checks.CONTOURS))
 register_card(Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
-                   "Toon bands with Sobel edges and silhouette contours."))
+                   "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON))
 
 BENCH_ROWS.extend([
     ("npr", ("toon",)),
