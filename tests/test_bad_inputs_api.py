@@ -5,7 +5,6 @@ Camera numeric ranges belong to tests/test_camera.py; here the camera only gets 
 
 from __future__ import annotations
 
-import signal
 
 import numpy as np
 import pytest
@@ -15,6 +14,7 @@ from chiaroscuro import csg
 from chiaroscuro.bake.ambient import bake_ambient_occlusion
 from chiaroscuro.bake.intervals import SunPath, bake_intervals, load_intervals
 from chiaroscuro.render import recipe_from_techniques
+from time_limit import time_limit
 
 LIMIT_S = 20
 NAN, INF = float("nan"), float("inf")
@@ -409,10 +409,6 @@ def _small_bake():
     return _BAKE[0]
 
 
-class _Hang(Exception):
-    pass
-
-
 def _params():
     for name, case in CASES.items():
         yield pytest.param(case, id=name)
@@ -420,16 +416,7 @@ def _params():
 
 @pytest.mark.parametrize("case", list(_params()))
 def test_bad_argument_raises_a_chiaroscuro_error(renderer, scene, frame, tmp_path, case):
-    def on_alarm(signum, frame_):
-        raise _Hang(f"ran past {LIMIT_S} s")
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.alarm(LIMIT_S)
-    try:
-        with pytest.raises(cs.ChiaroscuroError) as raised:
-            case(renderer, scene, frame, tmp_path)
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+    with time_limit(LIMIT_S, "the call"), pytest.raises(cs.ChiaroscuroError) as raised:
+        case(renderer, scene, frame, tmp_path)
     message = str(raised.value)
     assert len(message) > 10 and "\n" not in message.strip(), message

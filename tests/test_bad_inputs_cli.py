@@ -10,7 +10,6 @@ instead of hanging the suite.
 from __future__ import annotations
 
 import os
-import signal
 import struct
 import subprocess
 import sys
@@ -20,6 +19,7 @@ import pytest
 
 import chiaroscuro
 from chiaroscuro.cli import main
+from time_limit import time_limit
 
 #: Seconds one case may take before it counts as a hang.
 LIMIT_S = 20
@@ -79,23 +79,11 @@ def _files(tmp: Path) -> set:
     return {p.relative_to(tmp) for p in tmp.rglob("*")}
 
 
-class _Hang(Exception):
-    pass
-
-
 def _in_process(argv, capsys):
     """main(argv) under an alarm: (exit status, stdout, stderr)."""
 
-    def on_alarm(signum, frame):
-        raise _Hang(f"{argv} ran past {LIMIT_S} s")
-
-    old = signal.signal(signal.SIGALRM, on_alarm)
-    signal.alarm(LIMIT_S)
-    try:
+    with time_limit(LIMIT_S, str(argv)):
         rc = main(argv)
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
     out, err = capsys.readouterr()
     return rc, out, err
 

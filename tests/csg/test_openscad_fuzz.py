@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import resource
-import signal
 import time
 from pathlib import Path
 
@@ -18,6 +17,7 @@ import pytest
 
 from chiaroscuro.techniques.csg.tree import CsgNode
 from chiaroscuro.techniques.csg import openscad
+from time_limit import time_limit
 
 hypothesis = pytest.importorskip("hypothesis", reason="fuzzing needs hypothesis (pip install hypothesis; the test extra)")
 from hypothesis import HealthCheck, given, settings  # noqa: E402
@@ -67,27 +67,15 @@ def mutated_csg(draw):
     return text
 
 
-class _Hang(Exception):
-    pass
-
-
-def _on_alarm(signum, frame):
-    raise _Hang(f"one input took more than {PER_INPUT_SECONDS} s")
-
-
 def check_one(text, tmp_dir):
     """The property: a CSG model, or OpenScadError carrying the file name, a line and a column."""
-    old = signal.signal(signal.SIGALRM, _on_alarm)
-    signal.alarm(PER_INPUT_SECONDS)
-    try:
-        node = openscad.parse_csg(text, "fuzz.csg", tmp_dir)
-        assert isinstance(node, CsgNode) and node.triangle_count <= openscad.MAX_TRIANGLES
-        node.bounds()
-    except openscad.OpenScadError as exc:
-        assert exc.line >= 1 and exc.column >= 1 and str(exc).startswith(f"fuzz.csg:{exc.line}:{exc.column}: ")
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+    with time_limit(PER_INPUT_SECONDS, "one input"):
+        try:
+            node = openscad.parse_csg(text, "fuzz.csg", tmp_dir)
+            assert isinstance(node, CsgNode) and node.triangle_count <= openscad.MAX_TRIANGLES
+            node.bounds()
+        except openscad.OpenScadError as exc:
+            assert exc.line >= 1 and exc.column >= 1 and str(exc).startswith(f"fuzz.csg:{exc.line}:{exc.column}: ")
 
 
 _COMMON = dict(deadline=None, database=None, suppress_health_check=list(HealthCheck))

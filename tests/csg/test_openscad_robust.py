@@ -7,28 +7,18 @@ Each test here reproduces one reported crash, hang or blow-up; the time bound of
 
 from __future__ import annotations
 
-import signal
-from contextlib import contextmanager
 
 import pytest
 
 import chiaroscuro as cs
 from chiaroscuro.errors import InputError
 from chiaroscuro.techniques.csg import openscad, tree
+from time_limit import time_limit
 
 
-@contextmanager
 def _quick(seconds=20):
     """Fail (rather than hang) when the block runs longer than `seconds`."""
-    def _alarm(signum, frame):
-        raise TimeoutError(f"took more than {seconds} s")
-    old = signal.signal(signal.SIGALRM, _alarm)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+    return time_limit(seconds, "reading the model")
 
 
 def _refused(text, where, what):

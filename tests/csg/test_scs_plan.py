@@ -9,8 +9,6 @@ exits increasing (the order SCS pushes the surface), by dynamic programming over
 
 from __future__ import annotations
 
-import contextlib
-import signal
 import warnings
 
 import numpy as np
@@ -19,6 +17,7 @@ import pytest
 import chiaroscuro as cs
 from chiaroscuro.techniques.csg import scs, stage
 from chiaroscuro.techniques.csg.scs import CsgPlanWarning
+from time_limit import time_limit
 
 from oracles import raycast as rc
 
@@ -31,20 +30,9 @@ def renderer():
     return cs.Renderer(W, H)
 
 
-@contextlib.contextmanager
 def _time_limit(seconds):
     """Planning must finish: a hard limit instead of a hang (not a speed assertion)."""
-
-    def expired(*_):
-        raise TimeoutError(f"planning ran past {seconds} s")
-
-    old = signal.signal(signal.SIGALRM, expired)
-    signal.alarm(seconds)
-    try:
-        yield
-    finally:
-        signal.alarm(0)
-        signal.signal(signal.SIGALRM, old)
+    return time_limit(seconds, "planning")
 
 
 def _menger(level=3, d=2.0):
