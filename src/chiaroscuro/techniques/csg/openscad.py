@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from ...errors import InputError
-from ...scene.material import Material
+from ...scene.material import Material, srgb_to_linear
 from . import tree as t
 
 __all__ = ["parse_csg", "load_openscad", "scene_from_openscad", "OPENSCAD_SUFFIXES", "OpenScadError",
@@ -444,7 +444,7 @@ class _Parser:
             rgb = np.clip(np.array(c[:3], np.float64), 0, 1)
         else:
             raise self.error(tok, f"color(): c must be [r, g, b], [r, g, b, a] or a colour name, got {c!r}")
-        linear = np.where(rgb <= 0.04045, rgb / 12.92, ((rgb + 0.055) / 1.055) ** 2.4)
+        linear = srgb_to_linear(rgb)
         return Material(diffuse=tuple(linear), specular=(0.2, 0.2, 0.2), shininess=32)
 
 

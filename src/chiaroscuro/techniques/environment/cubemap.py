@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import InputError
-from ...scene.material import _rgb
+from ...scene.material import _rgb, srgb_to_linear
 
 FACE_AXES = (
     lambda s, t: (np.ones_like(s), -t, -s),
@@ -230,5 +230,4 @@ def _load_linear(image) -> np.ndarray:
         return image.astype(np.float32)
     from ...scene.material import load_texture
 
-    srgb = np.asarray(load_texture(image), np.float32)[..., :3] / 255.0
-    return np.where(srgb <= 0.04045, srgb / 12.92, ((srgb + 0.055) / 1.055) ** 2.4).astype(np.float32)
+    return srgb_to_linear(np.asarray(load_texture(image), np.float32)[..., :3] / 255.0).astype(np.float32)
