@@ -196,21 +196,17 @@ def _antialiasing(frame, scene) -> Measure:
     """At the pixels along silhouettes, the accumulated colour against the box-filtered pixel: the mean of
     a stratified 8×8 grid of Blinn-Phong ray casts over the pixel's square. A single sample at the centre
     is the baseline; antialiasing must at least halve its error."""
+    import scipy.ndimage
+
     camera, w, h = frame.camera, frame.width, frame.height
-    origins, dirs, forward = rc.camera_rays(camera, w, h)
+    origins, dirs, _ = rc.camera_rays(camera, w, h)
     centre, ids, minified = shade_rays(scene, origins, dirs)
-    edge = rc.silhouette_band(ids, 1) & ~scipy_dilate(minified)
+    edge = rc.silhouette_band(ids, 1) & ~scipy.ndimage.binary_dilation(minified)
     rows, cols = np.nonzero(edge)
-    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
-    # The pixel's square in the image plane at distance 1: the centre ray's step to its neighbours.
-    tan_half = np.tan(np.radians(camera.fov_y) / 2.0)
-    right = np.cross(forward, np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 1])
-    right /= np.linalg.norm(right)
-    up = np.cross(right, forward)
-    sx = (cols[:, None] + (np.arange(AA_GRID ** 2)[None, :] % AA_GRID + 0.5) / AA_GRID) / w * 2.0 - 1.0
-    sy = 1.0 - (rows[:, None] + (np.arange(AA_GRID ** 2)[None, :] // AA_GRID + 0.5) / AA_GRID) / h * 2.0
-    d = forward + (sx * tan_half * w / h)[..., None] * right + (sy * tan_half)[..., None] * up
-    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    eye = _camera_frame(camera)[0]
+    k = np.arange(AA_GRID ** 2)
+    grid = np.stack([(k % AA_GRID + 0.5) / AA_GRID, (k // AA_GRID + 0.5) / AA_GRID], -1)  # stratified sub-pixel offsets
+    d = _pixel_directions(camera, w, h, rows, cols, np.broadcast_to(grid, (len(rows),) + grid.shape))
     box, _, _ = shade_rays(scene, np.broadcast_to(eye, d.shape).copy(), d)
     box = box.mean(axis=1)
     gpu = frame.color[rows, cols, :3].astype(np.float64)
@@ -532,12 +528,6 @@ def environment(radiance) -> Check:
 
 #: The environment check's colour tolerance: the cube maps hold the sky at 128² (and coarser) texels.
 ENV_TOL_8BIT = 4
-
-
-def scipy_dilate(mask):
-    import scipy.ndimage
-
-    return scipy.ndimage.binary_dilation(mask, iterations=1)
 
 
 #: Sun directions per pixel of the soft-shadow reference, spread over the sun's angular size.
