@@ -41,8 +41,9 @@ def test_wgsl_include_expands_shared_files_once():
 def test_pipeline_cache_returns_same_object():
     gpu = get_gpu()
     from chiaroscuro.render.renderer import VISIBILITY_LAYOUT
+    from chiaroscuro.render.shading import DEFAULT_SHADER
 
-    args = (gpu, "render/forward.wgsl", OPAQUE, ("rgba16float",), gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT))
+    args = (gpu, DEFAULT_SHADER, OPAQUE, ("rgba16float",), gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT))
     assert render_pipeline(*args) is render_pipeline(*args)
 
 

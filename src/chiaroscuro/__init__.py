@@ -11,7 +11,7 @@ from . import math3d
 from .errors import CacheWarning, ChiaroscuroError, ChiaroscuroWarning, DeviceError, InputError, OutputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer
 from .scene import (
-    Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh, load_scene,
+    BlinnPhong, Toon, Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh, load_scene,
 )
 
 from . import techniques  # registers every technique's stages  # noqa: E402,F401
@@ -22,7 +22,7 @@ from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas i
 __version__ = "0.1.0"
 
 __all__ = [
-    "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
+    "BlinnPhong", "Toon", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
 ]

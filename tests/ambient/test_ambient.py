@@ -192,7 +192,7 @@ def test_gpu_ambient_term_is_the_interpolated_baked_accessibility():
     assert sel.sum() > 1000 and err < 1e-4
 
 
-def test_ambient_occlusion_composes_with_shadow_maps_and_refuses_toon():
+def test_ambient_occlusion_composes_with_shadow_maps_and_toon():
     scene = _occluded_plane_scene()
     scene.add_light(cs.DirectionalLight(direction=(-1, -2, -0.5), intensity=0.5))
     cam = cs.Camera.look_at((0, 3, 4), (0, 0, 0))
@@ -201,8 +201,14 @@ def test_ambient_occlusion_composes_with_shadow_maps_and_refuses_toon():
     both = r.render(scene, cam, cs.Recipe(shadows="map", ambient_occlusion=True))
     assert "ambient occlusion" in both.steps
     assert np.array_equal(both.aov("visibility", light=0), plain)
-    with pytest.raises(cs.InputError, match="cannot be combined"):
-        r.render(scene, cam, cs.Recipe(shading="toon", ambient_occlusion=True))
+    # Toon is a BRDF, AO the ambient slot: AO takes (1 − A)·ambient off whatever the BRDF (refused before
+    # composable shading). Same change with toon as with Blinn-Phong, and not nothing.
+    f32 = dict(color_format="rgba32float")
+    change = {shading: r.render(scene, cam, cs.Recipe(shading=shading, ambient_occlusion=True, **f32)).color[..., :3]
+              - r.render(scene, cam, cs.Recipe(shading=shading, **f32)).color[..., :3] for shading in ("toon", "blinn-phong")}
+    print(f"AO's change: toon vs Blinn-Phong max |Δ| {np.abs(change['toon'] - change['blinn-phong']).max():.2e}, "
+          f"largest change {np.abs(change['toon']).max():.3f}")
+    assert np.abs(change["toon"] - change["blinn-phong"]).max() < 1e-5 and np.abs(change["toon"]).max() > 0.05
     with pytest.raises(cs.InputError, match="unlit shading has none"):
         r.render(scene, cam, cs.Recipe(shading="unlit", ambient_occlusion=True))
     with pytest.raises(cs.InputError, match="ambient_occlusion must be True or False"):

@@ -47,16 +47,21 @@ def _resolve(path: PurePosixPath, seen: set, stack: tuple) -> str:
 
 
 @lru_cache(maxsize=None)
-def load_wgsl(name: str) -> str:
-    """The full source of a package WGSL file with its includes expanded."""
-    return _resolve(PurePosixPath(name), set(), ())
+def load_wgsl(name) -> str:
+    """The full source of a package WGSL file with its includes expanded; or, for a tuple of files, one
+    module of them all (an assembled shader: the forward pass and its slot files, render/shading.py),
+    each shared include appearing once."""
+    if isinstance(name, str):
+        return _resolve(PurePosixPath(name), set(), ())
+    seen: set = set()
+    return "\n".join(_resolve(PurePosixPath(part), seen, ()) for part in name if PurePosixPath(part) not in seen)
 
 
-def shader_module(gpu, name: str):
-    """A compiled shader module (cached per device)."""
+def shader_module(gpu, name):
+    """A compiled shader module (cached per device) of a file or of an assembled tuple of files."""
     cache = gpu.cache("shader_modules")
     module = cache.get(name)
     if module is None:
-        module = gpu.device.create_shader_module(label=name, code=load_wgsl(name))
+        module = gpu.device.create_shader_module(label=name if isinstance(name, str) else "+".join(name), code=load_wgsl(name))
         cache[name] = module
     return module

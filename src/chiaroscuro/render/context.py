@@ -21,7 +21,7 @@ stage never needs to know which stage ran before it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Callable, NamedTuple
+from typing import Callable
 
 from ..gpu.state import CLEAR_DEPTH
 
@@ -30,18 +30,6 @@ LIGHT_SPACE, DEPTH, VISIBILITY, SHADE, OVERLAY, POST = 10, 20, 30, 50, 60, 80
 #: The visibility masks: one layer per light, 1 = fully lit.  r32float so the
 #: AOV reads back exactly what the shading pass used.
 VISIBILITY_FORMAT = "r32float"
-
-
-class ShadingVariant(NamedTuple):
-    """The forward pass with some lights' visibility computed inside it: `shader`'s vs_main (the vertex
-    input of forward.wgsl) and `fragment` entry, forward.wgsl's groups 0–2 and `group` = (layout entries,
-    bind group) at group 3; `lights` is the bit mask of those lights, `constants` more WGSL overrides."""
-
-    lights: int
-    shader: str
-    fragment: str
-    constants: tuple
-    group: tuple
 
 
 @dataclass
@@ -87,9 +75,9 @@ class FrameContext:
         self.depth_ready = False
         #: Bit i set: light i's visibility is in layer i of the visibility masks.
         self.shadowed_lights = 0
-        #: A ShadingVariant the forward pass draws with instead of forward.wgsl (set by a technique that
-        #: shadows some lights inside the shading pass itself: the shadow-map lookups).
-        self.shading_variant = None
+        #: Slot kind -> (provider(index, obj) -> SlotFill | None, technique): the frame-wide choices techniques
+        #: made for the forward fragment's slots (render/shading.py; fill_slot).
+        self.slot_providers: dict = {}
         #: Objects the built-in forward stage must not draw (drawn by a technique instead, e.g. CSG).
         self.skip_objects: set = set()
         #: Extra debug images a technique publishes for Frame.aov (name -> callable returning numpy).
@@ -141,20 +129,22 @@ class FrameContext:
         shading pass's shadow-map lookups): it has no pass, so no timing, of its own."""
         self.steps.append(name)
 
-    def take_over_shading(self, variant, technique: str):
-        """Make `variant` the frame's shading pass.  Shadow-map lookups another variant planned inside the
-        shading pass are written into their visibility masks first; a variant that replaces the shading
-        itself (toon, environment, ambient occlusion) cannot be stacked with another one."""
+    def fill_slot(self, kind: str, provider, technique: str):
+        """Fill slot `kind` of the forward fragment for this frame: `provider(index, obj)` returns the
+        SlotFill for scene object `index` (None: the object keeps its material's or the default choice).
+        One technique per slot kind and frame; two would each replace the other's term, so that is an
+        error naming both."""
         from ..errors import InputError
 
-        current = self.shading_variant
-        if current is not None:
-            if not current.lights:
-                raise InputError(f"{technique} cannot be combined with the shading of {current.shader} "
-                                 f"({current.fragment}) in one frame yet; choose one of them")
-            self.require_depth()
-            self.targets.masks.fill_pending(self.encoder)
-        self.shading_variant = variant
+        current = self.slot_providers.get(kind)
+        if current is not None and current[1] != technique:
+            raise InputError(f"{technique} and {current[1]} both fill the {kind} slot of the shading; choose one of them")
+        self.slot_providers[kind] = (provider, technique)
+
+    def forward_bundle(self, objects, states, color_format, frame_group=None, slot_providers=None, masks=None):
+        """The renderer's recorded forward shading of `objects` for a pass of a technique's own (see
+        Renderer.forward_bundle: another camera's frame group, slot providers of its own, no masks)."""
+        return self.renderer.forward_bundle(self, objects, states, color_format, frame_group, slot_providers, masks)
 
     def require_depth(self):
         """The camera's depth of every drawn object, now, for a stage that learns only while encoding that it

@@ -1,33 +1,58 @@
-// Forward per-pixel Blinn-Phong (the "scene" pass) and the AOV pass that
-// writes world normal, world position and object id for Frame.aov().
-// Inputs, overrides and shading terms: render/shaders/forward_shading.wgsl, shared with the variant of
-// this pass that looks shadow maps up itself (techniques/shadows/shadow_map.wgsl).
+// The forward pass ("scene") composed from its slots, the depth pre-pass's vertex stage, the AOV pass
+// (world normal, world position, object id for Frame.aov()) and unlit shading.
+// The slot functions come from the slot files render/shading.py assembles with this file, one per kind
+// (slot_interface.wgsl lists them); the composition below is the only place that combines them.
 #include "forward_shading.wgsl"
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
+    var out = forward_vertex(v);
+    let a = ambient_vertex(v);
+    out.ambient_front = a.front;
+    out.ambient_back = a.back;
+    let q = visibility_vertex(object.model * vec4<f32>(v.position, 1.0));
+    out.light_space_0 = q.light_space[0];
+    out.light_space_1 = q.light_space[1];
+    out.light_space_2 = q.light_space[2];
+    out.light_space_3 = q.light_space[3];
+    return out;
+}
+
+// Position only (depth pre-pass, AOV pass): the same forward_vertex, so depth `equal` holds.
+@vertex
+fn vs_position(v: VertexIn) -> VertexOut {
     return forward_vertex(v);
 }
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(in, front);
-    return vec4<f32>(unlit_terms() + masked_lights(s, in.clip.xy), 1.0);
+    let s = surface_sample(in, front);
+    let p = material_params(s, in.color);
+    let a = ambient_term(s, AmbientVarying(in.ambient_front, in.ambient_back), front);
+    let q = VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2, in.light_space_3));
+    let wo = normalize(frame.eye.xyz - s.position);
+    var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb;
+    for (var i = 0u; i < LIGHT_COUNT; i++) {
+        let l = light_at(i, s.position);
+        let c = l.radiance * brdf_cos(s, p, l.to_light, wo);
+        local += c * light_visibility_at(i, in.clip.xy, q, any(c > vec3<f32>(0.0)));
+    }
+    let e = environment_light(s, p, wo, a, front);
+    return vec4<f32>(e.keep * (local + e.light) + e.seen, 1.0);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).
 @fragment
 fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
     var out: AovOut;
-    out.normal = vec4<f32>(shading_normal(in, front), 1.0);
+    out.normal = vec4<f32>(surface_sample(in, front).normal, 1.0);
     out.position = vec4<f32>(in.world, 1.0);
     out.object = i32(object.ids.x);
     return out;
 }
 
 @fragment
-fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
-    let o = object;
-    let kd = albedo(o, in.uv, in.color);
-    return vec4<f32>(kd + o.emissive.rgb, 1.0);
+fn fs_unlit(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let p = material_params(surface_sample(in, front), in.color);
+    return vec4<f32>(p.albedo + p.emissive, 1.0);
 }

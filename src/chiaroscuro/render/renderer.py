@@ -32,7 +32,8 @@ from ..scene.scene import Scene
 from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage_providers
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
-from .scene_gpu import SceneGpu
+from .scene_gpu import SceneGpu, texture_terms
+from .shading import DEFAULT_SHADER, object_fills, shader_of, slot_constants, slot_group
 
 SS = wgpu.ShaderStage
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
@@ -43,7 +44,6 @@ AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 #: techniques/multipass for accumulation-buffer frames (antialiasing, depth of field, motion blur).
 ACCUMULATOR: list = []
 
-FORWARD_SHADER = "render/forward.wgsl"
 PRESENT_SHADER = "render/present.wgsl"
 
 
@@ -53,10 +53,9 @@ def object_state(obj) -> PassState:
 
 
 def material_constants(obj) -> tuple:
-    """Per-object WGSL overrides of forward.wgsl: whether the diffuse texture is sampled and the vertex
-    colours read at all (meshes without them pay nothing)."""
-    return (("HAS_TEXTURE", 1 if obj.material.texture is not None else 0),
-            ("HAS_VERTEX_COLORS", 1 if obj.mesh.has_colors else 0))
+    """Per-object WGSL overrides of forward_shading.wgsl: which per-term textures are sampled and whether
+    the vertex colours are read at all (meshes without them pay nothing)."""
+    return (("TEXTURES", texture_terms(obj.material)), ("HAS_VERTEX_COLORS", 1 if obj.mesh.has_colors else 0))
 
 
 def light_kind_constants(scene) -> tuple:
@@ -236,7 +235,8 @@ class Renderer:
         objects = self._forward_objects(ctx)
         if objects is None or objects:
             rp.execute_bundles([ctx.scene_gpu.bundle(
-                "depth", FORWARD_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects)])
+                "depth", DEFAULT_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects,
+                vertex_entry="vs_position")])
         rp.end()
         ctx.depth_ready = True
 
@@ -248,32 +248,42 @@ class Renderer:
         return tuple(i for i in range(n) if i not in ctx.skip_objects)
 
     def _encode_forward(self, ctx):
-        """Pass "scene": forward shading of every object; state per object from object_state(),
-        depth test `equal` when the depth is already there (pre-pass), each light × its visibility mask
-        (or × its shadow map looked up in this pass: ctx.shading_variant's lights)."""
-        scene, recipe, targets = ctx.scene, ctx.recipe, ctx.targets
+        """Pass "scene": forward shading of every object the built-in passes draw (forward_bundle), depth test
+        `equal` when the depth is already there (pre-pass)."""
         rp = ctx.begin_render_pass("scene")
         objects = self._forward_objects(ctx)
         if objects is None or objects:
-            shader, variant = FORWARD_SHADER, ctx.shading_variant
-            if recipe.shading in ("blinn-phong", "toon"):  # toon: techniques/npr sets ctx.shading_variant
-                fragment = "fs_main"
-                masked = ctx.shadowed_lights & ~(variant.lights if variant else 0)  # the variant's: inside it
-                constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", masked)) + light_kind_constants(scene)
-                masks = targets.masks if masked else _no_masks(self.gpu)
-                extra = ((VISIBILITY_LAYOUT, masks.group),)
-                if variant:
-                    shader, fragment = variant.shader, variant.fragment
-                    constants += variant.constants
-                    extra += (variant.group,)
-            else:
-                fragment, constants, extra, masks, variant = "fs_unlit", (), (), None, None
             states = shade_after_depth_state if ctx.depth_ready else object_state
-            key = ("forward", ctx.depth_ready, id(masks), id(variant.group[1]) if variant else None)
-            rp.execute_bundles([ctx.scene_gpu.bundle(
-                key, shader, states, (targets.color_format,), self.gpu.depth_stencil_format, fragment,
-                objects=objects, constants=constants, extra_groups=extra, object_constants=material_constants)])
+            rp.execute_bundles([self.forward_bundle(ctx, objects, states, ctx.targets.color_format)])
         rp.end()
+
+    def forward_bundle(self, ctx, objects, states, color_format, frame_group=None, slot_providers=None, masks=None):
+        """The recorded forward shading of `objects` (None: all): each object through the fragment assembled
+        from its slot choices this frame (render/shading.py: a technique's frame-wide fill, else its
+        material's own, else the default), lights × their visibility; PassState per object from `states`.
+
+        For passes of the forward shading from elsewhere (a dynamic cube map's faces): `frame_group` the
+        camera's frame uniforms (default: this frame's), `slot_providers` replacing the frame's ({kind:
+        provider} — e.g. the environment without the cube being drawn), `masks` False for no visibility masks
+        (lights unshadowed: the masks are the camera's screen-space ones)."""
+        scene, sg = ctx.scene, ctx.scene_gpu
+        if ctx.recipe.shading == "unlit":
+            return sg.bundle(("unlit", states, frame_group), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
+                             "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group)
+        shadowed = ctx.shadowed_lights if masks is None else 0
+        constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
+        mask_set = ctx.targets.masks if shadowed else _no_masks(self.gpu)
+        providers = dict(ctx.slot_providers)
+        if slot_providers is not None:
+            providers = {kind: (p, "caller") for kind, p in slot_providers.items()}
+        specs = {}
+        for i in (range(len(scene.objects)) if objects is None else objects):
+            fills = object_fills(ctx, i, scene.objects[i], providers)
+            specs[i] = (shader_of(fills), slot_constants(fills), slot_group(self.gpu, fills, sg.slot_groups), tuple(f.cache_key() for f in fills))
+        key = ("forward", states, id(mask_set), frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
+        return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, "fs_main",
+                         objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, mask_set.group),),
+                         object_constants=material_constants, object_shading=lambda i: specs[i][:3], frame_group=frame_group)
 
     def _encode_present(self, encoder, targets, recipe, view=None, fmt=LDR_FORMAT):
         """Pass "present": linear colour × recipe.exposure, tone mapped, -> 8-bit sRGB (our image target,
@@ -334,8 +344,8 @@ class Renderer:
         )
         objects = tuple(i for i in range(len(scene.objects)) if i not in skip_objects) if skip_objects else None
         if objects is None and scene.objects or objects:
-            rp.execute_bundles([sg.bundle("aov", FORWARD_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
-                                          "fs_aov", objects=objects)])
+            rp.execute_bundles([sg.bundle("aov", DEFAULT_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
+                                          "fs_aov", objects=objects, vertex_entry="vs_position")])
         rp.end()
         for hook in hooks:
             hook(self, encoder, [c.create_view() for c in colors], depth.create_view())

@@ -21,13 +21,30 @@ SS = wgpu.ShaderStage
 
 FRAME_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "uniform", False),)
 #: Per object: its ObjectData record (dynamic offset into the object table), diffuse texture, sampler,
-#: its mesh's vertex colours (read only by pipelines with HAS_VERTEX_COLORS, see forward_shading.wgsl).
+#: its mesh's vertex colours (read only by pipelines with HAS_VERTEX_COLORS, see forward_shading.wgsl),
+#: the specular, shininess and emissive textures (read only where TEXTURES has their bit).
 OBJECT_LAYOUT = (
     (0, SS.VERTEX | SS.FRAGMENT, "uniform", True),
     (1, SS.FRAGMENT, "texture", "float"),
     (2, SS.FRAGMENT, "sampler", "filtering"),
     (3, SS.VERTEX, "read-only-storage", False),
+    (4, SS.FRAGMENT, "texture", "float"),
+    (5, SS.FRAGMENT, "texture", "float"),
+    (6, SS.FRAGMENT, "texture", "float"),
 )
+#: The material's per-term textures: (Material field, bit of forward_shading.wgsl's TEXTURES, binding,
+#: texel format: colours are sRGB-encoded images, the shininess scale a linear fraction).
+TEXTURE_TERMS = (
+    ("texture", 1, 1, "rgba8unorm-srgb"),
+    ("specular_texture", 2, 4, "rgba8unorm-srgb"),
+    ("shininess_texture", 4, 5, "rgba8unorm"),
+    ("emissive_texture", 8, 6, "rgba8unorm-srgb"),
+)
+
+
+def texture_terms(material) -> int:
+    """forward_shading.wgsl's TEXTURES bits of the terms this material has a texture for."""
+    return sum(bit for name, bit, _, _ in TEXTURE_TERMS if getattr(material, name, None) is not None)
 #: Records sit at multiples of the minimum uniform-buffer offset alignment.
 OBJECT_STRIDE = 256
 
@@ -73,10 +90,10 @@ def caster_mesh(obj):
     return obj.mesh if node is None else node.exact_mesh()
 
 
-def _texture_view(gpu, texels: np.ndarray):
+def _texture_view(gpu, texels: np.ndarray, fmt: str = "rgba8unorm-srgb"):
     h, w = texels.shape[:2]
     tex = gpu.device.create_texture(
-        size=(w, h, 1), format="rgba8unorm-srgb",
+        size=(w, h, 1), format=fmt,
         usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
     )
     gpu.queue.write_texture({"texture": tex}, np.ascontiguousarray(texels).tobytes(), {"bytes_per_row": 4 * w, "rows_per_image": h}, (w, h, 1))
@@ -96,6 +113,8 @@ class SceneGpu:
         self.structure_version = -1
         self.version = -1
         self.bundles: dict = {}
+        #: Group-3 bind groups of the forward fragment's slot fills (render/shading.slot_group).
+        self.slot_groups: dict = {}
         self._white = None
         self._no_colors = None
         self._texture_views: dict = {}
@@ -117,6 +136,7 @@ class SceneGpu:
             )
             self.object_groups = [self._object_group(o.material, m) for o, m in zip(scene.objects, self.meshes)]
             self.bundles.clear()
+            self.slot_groups.clear()
             self.structure_version = scene.structure_version
         if scene.version != self.version or changed:
             records = uniforms.pack_objects(scene.objects)
@@ -129,16 +149,20 @@ class SceneGpu:
     def write_frame(self, camera, width, height):
         self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
 
-    def _object_group(self, material, mesh: GpuMesh):
-        if material.texture is None:
+    def _term_view(self, texels, fmt):
+        """The view of one per-term texture (a white texel where the material has none: never sampled)."""
+        if texels is None:
             if self._white is None:
                 self._white = _texture_view(self.gpu, np.full((1, 1, 4), 255, np.uint8))
-            view = self._white
-        else:
-            key = id(material.texture)
-            view = self._texture_views.get(key)
-            if view is None:
-                view = self._texture_views[key] = _texture_view(self.gpu, material.texture)
+            return self._white
+        key = (id(texels), fmt)
+        view = self._texture_views.get(key)
+        if view is None:
+            view = self._texture_views[key] = (_texture_view(self.gpu, texels, fmt), texels)
+        return view[0]
+
+    def _object_group(self, material, mesh: GpuMesh):
+        views = {binding: self._term_view(getattr(material, name, None), fmt) for name, _, binding, fmt in TEXTURE_TERMS}
         s = sampler(self.gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
         record = {"buffer": self.object_buffer, "offset": 0, "size": uniforms.OBJECT_DTYPE.itemsize}
         colors = mesh.color_buffer
@@ -148,8 +172,9 @@ class SceneGpu:
             colors = self._no_colors
         return self.gpu.device.create_bind_group(
             layout=bind_group_layout(self.gpu, OBJECT_LAYOUT),
-            entries=[{"binding": 0, "resource": record}, {"binding": 1, "resource": view}, {"binding": 2, "resource": s},
-                     {"binding": 3, "resource": {"buffer": colors, "offset": 0, "size": colors.size}}],
+            entries=[{"binding": 0, "resource": record}, {"binding": 2, "resource": s},
+                     {"binding": 3, "resource": {"buffer": colors, "offset": 0, "size": colors.size}}]
+            + [{"binding": b, "resource": v} for b, v in views.items()],
         )
 
     def caster_mesh(self, i):
@@ -171,31 +196,44 @@ class SceneGpu:
         return (flat or not mesh.is_closed, i)
 
     def bundle(self, key, shader, states, color_formats, depth_format, fragment_entry, objects=None, constants=(),
-               extra_groups=(), object_constants=None):
+               extra_groups=(), object_constants=None, object_shading=None, vertex_entry="vs_main", frame_group=None):
         """A render bundle drawing every object (or the given indices) with one pipeline per PassState.
 
         `states(obj)` returns the PassState of an object (e.g. back-face culling
         only for closed, single-sided meshes).  Recorded once per scene structure.
         """
-        full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants)
+        full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants, vertex_entry)
         # extra_groups: ((layout entries, bind group), ...) bound at groups 2, 3, ... for every draw;
-        # object_constants(obj) -> more WGSL override constants for that object's pipeline.
+        # object_constants(obj) -> more WGSL override constants for that object's pipeline;
+        # object_shading(i) -> (shader, constants, (layout entries, bind group) or None) of object i: its own
+        # assembled shader, more constants and a bind group after the extra groups (render/shading.py).
+        # `key` must then tell apart every object_shading the caller may pass. frame_group: group 0 other than
+        # this scene's frame uniforms (another camera's).
         b = self.bundles.get(full_key)
         if b is not None:
             return b
         enc = self.gpu.device.create_render_bundle_encoder(color_formats=list(color_formats), depth_stencil_format=depth_format)
-        enc.set_bind_group(0, self.frame_group)
+        enc.set_bind_group(0, frame_group or self.frame_group)
         for g, (_, group) in enumerate(extra_groups, start=2):
             enc.set_bind_group(g, group)
         layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(entries for entries, _ in extra_groups)
         current = None
         indices = range(len(self.scene.objects)) if objects is None else objects
+        bound = None  # the object-shading group bound after the extra groups
         for i in sorted(indices, key=self._draw_rank):
             obj = self.scene.objects[i]
+            own_shader, own_constants, own_layouts = shader, (), layouts
+            if object_shading is not None:
+                own_shader, own_constants, own_group = object_shading(i)
+                if own_group is not None:
+                    own_layouts = layouts + (own_group[0],)
+                    if own_group[1] is not bound:
+                        enc.set_bind_group(len(layouts), own_group[1])
+                        bound = own_group[1]
             pipeline = render_pipeline(
-                self.gpu, shader, states(obj), tuple(color_formats), depth_format,
-                layouts, fragment_entry=fragment_entry,
-                constants=constants + (object_constants(obj) if object_constants else ()),
+                self.gpu, own_shader, states(obj), tuple(color_formats), depth_format,
+                own_layouts, vertex_entry=vertex_entry, fragment_entry=fragment_entry,
+                constants=constants + own_constants + (object_constants(obj) if object_constants else ()),
             )
             if pipeline is not current:
                 enc.set_pipeline(pipeline)

@@ -80,6 +80,64 @@ def load_texture(value) -> np.ndarray:
     return arr
 
 
+class Brdf:
+    """A material's BRDF slot choice (render/shading.py): plain data naming the slot that shades it."""
+
+    slot_name = ""
+
+
+@dataclass(frozen=True)
+class BlinnPhong(Brdf):
+    """kd · max(N·L, 0) + ks · max(N·H, 0)^shininess (N·L > 0): the material's own diffuse, specular, shininess."""
+
+    slot_name = "blinn-phong"
+
+
+@dataclass(frozen=True, eq=False)
+class Toon(Brdf):
+    """Toon ("cartoon-style", the lecture's NPR slides) BRDF: diffuse = kd · ramp(max(N·L, 0)), the ramp a
+    1-D texture read with nearest filtering; specular = ks where (N·H)^shininess > highlight, else 0.
+
+    `ramp`: values in [0, 1] (N, or N×3 for a coloured ramp), texel k covering N·L in [k/N, (k+1)/N);
+    None: `bands` flat bands, texel k = k/(bands − 1), today's q(t) = min(floor(t·B), B − 1)/(B − 1)."""
+
+    slot_name = "toon"
+    bands: int = 3
+    ramp: object = None
+    highlight: float = 0.5
+
+    def __post_init__(self):
+        if isinstance(self.bands, bool) or not isinstance(self.bands, (int, np.integer)) or not 2 <= self.bands <= 256:
+            raise InputError(f"a toon BRDF's bands must be a whole number from 2 to 256, got {self.bands!r}")
+        if not (_is_real(self.highlight) and np.isfinite(self.highlight) and 0.0 <= self.highlight <= 1.0):
+            raise InputError(f"a toon BRDF's highlight threshold must be in [0, 1], got {self.highlight!r}")
+        if self.ramp is None:
+            ramp = np.arange(self.bands, dtype=np.float64) / (self.bands - 1)
+        else:
+            try:
+                ramp = np.asarray(self.ramp, dtype=np.float64)
+            except (TypeError, ValueError):
+                ramp = np.zeros((0,))
+            if ramp.ndim == 1:
+                pass
+            elif not (ramp.ndim == 2 and ramp.shape[1] == 3):
+                ramp = np.zeros((0,))
+            if not (1 <= len(ramp) <= 4096 and np.all(np.isfinite(ramp)) and np.all((ramp >= 0) & (ramp <= 1))):
+                raise InputError(f"a toon ramp must be 1 to 4096 values in [0, 1] (or N×3 colours), got {self.ramp!r}")
+        rgb = np.repeat(ramp[:, None], 3, axis=1) if ramp.ndim == 1 else ramp
+        rgb = np.array(rgb, dtype=np.float32, order="C")
+        rgb.flags.writeable = False
+        object.__setattr__(self, "ramp", rgb)
+        object.__setattr__(self, "bands", int(self.bands))
+        object.__setattr__(self, "highlight", float(self.highlight))
+
+    def at(self, n_dot_l):
+        """numpy twin of the ramp lookup: the ramp's RGB at max(N·L, 0) (nearest texel)."""
+        t = np.maximum(np.asarray(n_dot_l, np.float64), 0.0)
+        k = np.minimum(np.floor(t * len(self.ramp)), len(self.ramp) - 1).astype(int)
+        return self.ramp[k]
+
+
 @dataclass(frozen=True, eq=False)
 class Material:
     """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess).
@@ -101,6 +159,15 @@ class Material:
     ior: object = 1.5  # index of refraction, or three (r, g, b) for chromatic dispersion
     environment_lighting: float = 0.0  # weight of the irradiance / prefiltered glossy environment light
     dynamic_environment: bool = False  # reflect/refract a cube map of the scene rendered each frame from its centre
+    # Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))²): the mirror weight becomes (r + t)·F(θ), refraction t·(1 − F)
+    # and the local terms 1 − r·F − t (Material's environment formula then conserves energy at every angle).
+    fresnel: bool = False
+    # The BRDF slot: BlinnPhong() (default) or Toon(...); a frame-wide style (Recipe(shading="toon")) overrides it.
+    brdf: object = None
+    # Per-term textures (spatially varying parameters), each multiplying its term; images, paths or arrays.
+    specular_texture: object = None  # sRGB colour × specular
+    shininess_texture: object = None  # linear, red channel × shininess
+    emissive_texture: object = None  # sRGB colour × emissive
 
     def __post_init__(self):
         for name in ("reflectivity", "transmission", "environment_lighting"):
@@ -123,5 +190,12 @@ class Material:
             raise InputError(f"a material's shininess must be a non-negative number, got {self.shininess!r}")
         if not isinstance(self.two_sided, (bool, np.bool_)):
             raise InputError(f"a material's two_sided must be True or False, got {self.two_sided!r}")
-        if self.texture is not None:
-            object.__setattr__(self, "texture", load_texture(self.texture))
+        for name in ("texture", "specular_texture", "shininess_texture", "emissive_texture"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, load_texture(getattr(self, name)))
+        if not isinstance(self.fresnel, bool):
+            raise InputError(f"a material's fresnel must be True or False, got {self.fresnel!r}")
+        if self.brdf is None:
+            object.__setattr__(self, "brdf", BlinnPhong())
+        elif not isinstance(self.brdf, Brdf):
+            raise InputError(f"a material's brdf must be chiaroscuro.BlinnPhong() or chiaroscuro.Toon(...), got {self.brdf!r}")

@@ -1,19 +1,22 @@
-// The forward pass's inputs and shading terms, shared by render/forward.wgsl (vs_main, fs_main) and
-// its variant with shadow-map lookups inside (techniques/shadows/shadow_map.wgsl, vs_main / fs_shade).
-// Bindings: group 0 the frame, group 1 the object (dynamic offset), its diffuse texture and its
-// mesh's vertex colours, group 2
-// the visibility masks (visibility.wgsl, with LIGHT_COUNT and SHADOWED_LIGHTS; shared with the CSG passes).
+// The forward pass's core: its bindings, vertex stage, per-term material parameters and the slot
+// interface (slot_interface.wgsl). render/forward.wgsl composes the fragment from the slot files the
+// renderer assembles with it (render/shading.py); shadow_map.wgsl's light pass reads `object` from here.
+// Bindings: group 0 the frame, group 1 the object (dynamic offset), its per-term textures and its mesh's
+// vertex colours, group 2 the visibility masks (visibility.wgsl, with LIGHT_COUNT and SHADOWED_LIGHTS;
+// shared with the CSG passes), group 3 the chosen slots' own bindings (a range of 8 per slot kind).
 #include "lighting.wgsl"
 #include "visibility.wgsl"
 #include "mesh_io.wgsl"
+#include "slot_interface.wgsl"
 
 // Bit i set: light i is a point light / a spot light (else directional). Known per pipeline, so the
 // unrolled light loop carries no branch on the kind.
 override POINT_LIGHTS: u32 = 0u;
 override SPOT_LIGHTS: u32 = 0u;
-// 1 when this object's material has a diffuse texture. A per-pipeline constant rather than a
-// uniform flag: software rasterisers run both sides of uniform-but-unknown branches.
-override HAS_TEXTURE: u32 = 0u;
+// Bits of the material's per-term textures (render/shading.py TEXTURE_TERMS): 1 diffuse, 2 specular,
+// 4 shininess, 8 emissive. Per-pipeline constants rather than uniform flags: software rasterisers run
+// both sides of uniform-but-unknown branches.
+override TEXTURES: u32 = 0u;
 // 1 when this object's mesh has per-vertex colours (multiplying the diffuse colour); 0 never reads them.
 override HAS_VERTEX_COLORS: u32 = 0u;
 
@@ -22,9 +25,12 @@ override HAS_VERTEX_COLORS: u32 = 0u;
 // per-fragment storage gather), which software rasterisers load once per draw.
 @group(1) @binding(0) var<uniform> object: ObjectData;
 @group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
-@group(1) @binding(2) var diffuse_sampler: sampler;
+@group(1) @binding(2) var material_sampler: sampler;
 // Linear RGB (alpha 1) per render vertex (render/scene_gpu.GpuMesh.color_buffer); a stand-in without them.
 @group(1) @binding(3) var<storage, read> vertex_colors: array<vec4<f32>>;
+@group(1) @binding(4) var specular_texture: texture_2d<f32>;   // sRGB: × specular colour
+@group(1) @binding(5) var shininess_texture: texture_2d<f32>;  // linear: red × shininess
+@group(1) @binding(6) var emissive_texture: texture_2d<f32>;   // sRGB: × emissive colour
 
 struct VertexOut {
     @invariant @builtin(position) clip: vec4<f32>,
@@ -32,9 +38,18 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) color: vec3<f32>,
+    // The ambient slot's and the visibility slot's per-vertex data (slot_interface.wgsl); a slot that has
+    // none returns zeros, which the pipeline's linker drops with the fragment inputs nobody reads.
+    @location(4) ambient_front: vec4<f32>,
+    @location(5) ambient_back: vec4<f32>,
+    @location(6) light_space_0: vec4<f32>,
+    @location(7) light_space_1: vec4<f32>,
+    @location(8) light_space_2: vec4<f32>,
+    @location(9) light_space_3: vec4<f32>,
 };
 
-// Every variant's vertex stage computes its position here, so depth `equal` holds between them.
+// Every pass drawing the forward pass's objects computes its position here, so depth `equal` holds
+// between them (the depth pre-pass, the shading pass, the AOV pass).
 fn forward_vertex(v: VertexIn) -> VertexOut {
     let o = object;
     let world = o.model * vec4<f32>(v.position, 1.0);
@@ -55,16 +70,42 @@ fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(uv.x, 1.0 - uv.y);
 }
 
+fn has_texture(term: u32) -> bool {
+    return (TEXTURES & term) != 0u;
+}
+
 // Diffuse colour × texture × vertex colour (each factor only where the object has it).
-fn albedo(o: ObjectData, uv: vec2<f32>, vertex_color: vec3<f32>) -> vec3<f32> {
-    var kd = o.diffuse.rgb;
+fn albedo(uv: vec2<f32>, vertex_color: vec3<f32>) -> vec3<f32> {
+    var kd = object.diffuse.rgb;
     if (HAS_VERTEX_COLORS == 1u) {
         kd *= vertex_color;
     }
-    if (HAS_TEXTURE == 1u) {
-        kd *= textureSample(diffuse_texture, diffuse_sampler, texture_uv(uv)).rgb;
+    if (has_texture(1u)) {
+        kd *= textureSample(diffuse_texture, material_sampler, texture_uv(uv)).rgb;
     }
     return kd;
+}
+
+// The material's parameters at the surface point: each term × its texture where it has one
+// (spatially varying parameters).
+fn material_params(s: Surface, vertex_color: vec3<f32>) -> Params {
+    var p: Params;
+    p.albedo = albedo(s.uv, vertex_color);
+    p.ambient = object.ambient.rgb;
+    p.specular = object.specular.rgb;
+    p.exponent = object.specular.w;
+    p.emissive = object.emissive.rgb;
+    let uv = texture_uv(s.uv);
+    if (has_texture(2u)) {
+        p.specular *= textureSample(specular_texture, material_sampler, uv).rgb;
+    }
+    if (has_texture(4u)) {
+        p.exponent *= textureSample(shininess_texture, material_sampler, uv).r;
+    }
+    if (has_texture(8u)) {
+        p.emissive *= textureSample(emissive_texture, material_sampler, uv).rgb;
+    }
+    return p;
 }
 
 fn kind_of_light(i: u32) -> u32 {
@@ -77,39 +118,7 @@ fn kind_of_light(i: u32) -> u32 {
     return 0u;
 }
 
-// The shading normal: interpolated, renormalised, turned towards the viewer on back faces.
-fn shading_normal(in: VertexOut, front: bool) -> vec3<f32> {
-    return toward_viewer(in.normal, front);
-}
-
-// What Blinn-Phong needs at one fragment, whatever the light.
-struct Surface {
-    world: vec3<f32>,
-    normal: vec3<f32>,
-    to_eye: vec3<f32>,
-    diffuse: vec3<f32>,
-};
-
-fn surface(in: VertexOut, front: bool) -> Surface {
-    return Surface(in.world, shading_normal(in, front), normalize(frame.eye.xyz - in.world), albedo(object, in.uv, in.color));
-}
-
-// Emission and ambient light: the colour before any light is added.
-fn unlit_terms() -> vec3<f32> {
-    return object.emissive.rgb + object.ambient.rgb * frame.ambient.rgb;
-}
-
-// Light i's Blinn-Phong contribution at the surface, before its visibility.
-fn light_contribution(i: u32, s: Surface) -> vec3<f32> {
-    let l = sample_light_of_kind(frame.lights[i], s.world, kind_of_light(i));
-    return l.radiance * blinn_phong(s.normal, s.to_eye, l.to_light, s.diffuse, object.specular.rgb, object.specular.w);
-}
-
-// Every light's contribution, each times its visibility mask at `pixel` (the shadows the masks hold).
-fn masked_lights(s: Surface, pixel: vec2<f32>) -> vec3<f32> {
-    var sum = vec3<f32>(0.0);
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        sum += light_contribution(i, s) * light_visibility(i, pixel);
-    }
-    return sum;
+// Light i at the surface point: direction towards it and radiance arriving (attenuation, cone).
+fn light_at(i: u32, position: vec3<f32>) -> LightSample {
+    return sample_light_of_kind(frame.lights[i], position, kind_of_light(i));
 }

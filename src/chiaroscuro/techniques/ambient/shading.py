@@ -7,9 +7,9 @@ render's) unless the Recipe asks for another ray count (`ambient_occlusion_rays`
 (256 rays, no limit).  A bake is reused from memory or the disk cache when one matches; its records are
 uploaded once per bake into one storage buffer.
 
-Stage "ambient occlusion" (after the visibility stages): makes the shading pass the fs_occluded variant of
-ambient.wgsl (no pass of its own; Frame.steps lists it).  Bent normals are baked but not used in shading
-yet (they matter for environment lighting, which cannot be stacked with this variant yet).
+Stage "ambient occlusion" (after the visibility stages) fills the ambient slot of every object's forward
+fragment with ambient.wgsl (render/shading.py; no pass of its own, Frame.steps lists it): the ambient term
+× A, and the bent normal B handed to the environment slot, which looks the irradiance up along B × A.
 """
 
 from __future__ import annotations
@@ -21,16 +21,16 @@ import wgpu
 
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
-from ...gpu.pipelines import bind_group_layout
-from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...render.context import VISIBILITY, Stage, register_stage_provider
+from ...render.shading import Slot, SlotFill
 
-SHADER = "techniques/ambient/ambient.wgsl"
 SS = wgpu.ShaderStage
-OCCLUSION_LAYOUT = (
-    (0, SS.VERTEX, "read-only-storage", False),
-    (1, SS.VERTEX, "read-only-storage", False),
-)
-#: scene -> (GPU id, the bake uploaded, its bind group).
+#: The per-vertex records and the per-object first record, read by the vertex stage (ambient range of group 3).
+ACCESSIBILITY_SLOT = Slot("ambient", "accessibility", "techniques/ambient/ambient.wgsl", layout=(
+    (16, SS.VERTEX, "read-only-storage", False),
+    (17, SS.VERTEX, "read-only-storage", False),
+))
+#: scene -> (GPU id, the bake uploaded, its slot fill).
 _UPLOADS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
@@ -66,7 +66,7 @@ def occlusion_records(scene, bake) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(records) if records else np.ones((2, 4), np.float32), np.asarray(first or [0], np.uint32)
 
 
-def _group(ctx):
+def _fill(ctx) -> SlotFill:
     scene = ctx.scene
     bake = render_bake(scene, ctx.recipe)
     have = _UPLOADS.get(scene)
@@ -77,17 +77,19 @@ def _group(ctx):
     usage = wgpu.BufferUsage.STORAGE
     rec_buf = device.create_buffer_with_data(data=records.tobytes(), usage=usage)
     first_buf = device.create_buffer_with_data(data=np.pad(first, (0, 3)).tobytes(), usage=usage)
-    group = device.create_bind_group(layout=bind_group_layout(ctx.gpu, OCCLUSION_LAYOUT), entries=[
-        {"binding": 0, "resource": {"buffer": rec_buf, "offset": 0, "size": rec_buf.size}},
-        {"binding": 1, "resource": {"buffer": first_buf, "offset": 0, "size": first_buf.size}},
-    ])
-    _UPLOADS[scene] = (id(ctx.gpu), bake, group)
-    return group
+    fill = SlotFill(ACCESSIBILITY_SLOT, (), (
+        (16, {"buffer": rec_buf, "offset": 0, "size": rec_buf.size}),
+        (17, {"buffer": first_buf, "offset": 0, "size": first_buf.size}),
+    ), key=(rec_buf, first_buf))
+    _UPLOADS[scene] = (id(ctx.gpu), bake, fill)
+    return fill
 
 
 def encode_ambient_occlusion(ctx):
+    """Stage "ambient occlusion": every object's ambient slot reads the bake."""
+    fill = _fill(ctx)
     ctx.note_inline_step("ambient occlusion")
-    ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_occluded", (), (OCCLUSION_LAYOUT, _group(ctx))), "ambient occlusion")
+    ctx.fill_slot("ambient", lambda index, obj: fill, "ambient occlusion")
 
 
 @register_stage_provider

@@ -1,7 +1,8 @@
 """Dynamic cube maps: a material with ``dynamic_environment=True`` (one object per scene) reflects and refracts
 the scene itself, rendered every frame into a cube target from the centre of that object's bounds — six passes
-"dynamic cube +x" … "dynamic cube -z" of the environment shading pass (environment.wgsl fs_env: reflections,
-refraction and environment light of scene.environment; direct lights unshadowed) over every other object, then the skybox of scene.environment behind them.  The lookups stay direction-only (the cube is
+"dynamic cube +x" … "dynamic cube -z" of the renderer's own forward shading (Renderer.forward_bundle: every
+slot as in the camera's pass — reflections, refraction and environment light of scene.environment — except
+that direct lights are unshadowed) over every other object, then the skybox of scene.environment behind them.  The lookups stay direction-only (the cube is
 treated as infinitely far: nearby objects show parallax error in proportion to the object's size).
 
 A cube face is left-handed: face f's camera looks along its axis with screen x = +s and y = −t of
@@ -18,7 +19,7 @@ import wgpu
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import CLEAR_DEPTH
 from ...render import uniforms
-from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.scene_gpu import FRAME_LAYOUT
 from ...scene.camera import Camera
 
 TU = wgpu.TextureUsage
@@ -98,18 +99,19 @@ class DynamicCube:
         return (o.transform @ np.append(c, 1.0))[:3]
 
     def encode(self, ctx, scene_env):
-        """Six passes: the other objects (environment.wgsl's fs_env, direct lights unshadowed), then the skybox."""
+        """Six passes: the other objects through the renderer's forward shading (every slot as in the camera's
+        pass, except the environment's dynamic map — a stand-in — and no visibility masks: the masks are the
+        camera's, so direct lights are unshadowed here), then the skybox."""
         if self.index is None:
             return
-        from ...render.renderer import _no_masks, light_kind_constants, material_constants, VISIBILITY_LAYOUT
-        from .stage import SHADER, SKY_SHADER, SKYBOX_STATE, sky_layout
+        from .stage import SKY_SHADER, SKYBOX_STATE, sky_layout
 
-        gpu, scene, sg = ctx.gpu, ctx.scene, ctx.scene_gpu
-        masks = _no_masks(gpu)
-        constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", 0)) + light_kind_constants(scene)
-        layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT, scene_env.layout)
+        gpu, scene = ctx.gpu, ctx.scene
         sky = render_pipeline(gpu, SKY_SHADER, SKYBOX_STATE, (DYNAMIC_FORMAT,), gpu.depth_stencil_format,
                               (sky_layout(self.env_gpu.env),), vertex_layouts=(), vertex_entry="vs_sky", fragment_entry="fs_sky")
+        objects = tuple(i for i in range(len(scene.objects)) if i != self.index and i not in ctx.skip_objects)
+        providers = {kind: provider for kind, (provider, _) in ctx.slot_providers.items() if kind != "visibility"}
+        providers["environment"] = scene_env.provider(scene_env.cube_fill)
         bg = scene.background
         for k, cam in enumerate(face_cameras(self.centre(scene))):
             gpu.queue.write_buffer(self.frame_buffers[k], 0, uniforms.pack_frame(cam, DYNAMIC_SIZE, DYNAMIC_SIZE, scene).tobytes())
@@ -124,19 +126,9 @@ class DynamicCube:
                 depth_stencil_attachment={"view": self.depth_views[k], "depth_load_op": "clear", "depth_store_op": "store",
                                           "depth_clear_value": CLEAR_DEPTH, "stencil_load_op": "clear", "stencil_store_op": "store",
                                           "stencil_clear_value": 0})
-            rp.set_bind_group(0, self.frame_groups[k])
-            rp.set_bind_group(2, masks.group)
-            rp.set_bind_group(3, scene_env.cube_group)
-            for i, obj in enumerate(scene.objects):
-                if i == self.index or i in ctx.skip_objects:
-                    continue
-                rp.set_pipeline(render_pipeline(gpu, SHADER, face_state(obj), (DYNAMIC_FORMAT,), gpu.depth_stencil_format,
-                                                layouts, fragment_entry="fs_env", constants=constants + material_constants(obj)))
-                mesh = sg.meshes[i]
-                rp.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
-                rp.set_vertex_buffer(0, mesh.vertex_buffer)
-                rp.set_index_buffer(mesh.index_buffer, "uint32")
-                rp.draw_indexed(mesh.index_count)
+            if objects:
+                rp.execute_bundles([ctx.forward_bundle(objects, face_state, DYNAMIC_FORMAT, frame_group=self.frame_groups[k],
+                                                       slot_providers=providers, masks=False)])
             rp.set_pipeline(sky)
             rp.set_bind_group(0, self.sky_groups[k])
             rp.draw(3)

@@ -1,32 +1,29 @@
-// Environment mapping (TECHNIQUES.md §0.4 and the lecture's environment-map chapter): the forward pass
-// (render/forward.wgsl's, from forward_shading.wgsl, direct lights × their visibility masks) with
-// world-space cube-map lookups added:
-//   colour = (1 − r − t)·(direct + e·(albedo·irradiance(N) + specular·glossy(R, lod(h))))
-//            + r·env(reflect(I, N)) + t·env(refract(I, N, η))        η = 1/ior entering, ior leaving;
+// Environment slot "environment" (TECHNIQUES.md §0.4 and the lecture's environment-map chapter;
+// render/shading.py): world-space cube-map lookups at the visible surface.
+//   light = e · (albedo · A · irradiance(B) + specular · glossy(R, lod(h)))   A, B: the ambient slot's
+//           accessibility and bent normal (1 and N without ambient occlusion: the lecture's slides)
+//   seen  = w_r · env(reflect(I, N)) + w_t · env(refract(I, N, η))   η = 1/ior entering, ior leaving;
+//   keep  = 1 − w_r − w_t                  (the composition: colour = keep · (local + light) + seen)
+//   w_r = r, w_t = t; with Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))² per channel, cos θ = N·V):
+//   w_r = (r + t) · F, w_t = t · (1 − F).
 //   refract() = 0 (total internal reflection) falls back to env(R); three iors: one refraction per channel.
 // One refraction at the visible surface (the lecture's single-interface approximation).
-// Bindings: groups 0–2 those of forward_shading.wgsl, group 3 below (environment.ENV_LAYOUT).
 #include "forward_shading.wgsl"
 
-// Per object (indexed by object.ids.x); numpy twin: environment.ENV_OBJECT_DTYPE.
+// Per object (indexed by object.ids.x); numpy twin: stage.ENV_OBJECT_DTYPE.
 struct EnvObject {
     mix: vec4<f32>,  // x = reflectivity, y = transmission, z = environment lighting, w = glossy mip level
     ior: vec4<f32>,  // rgb = index of refraction per channel; w = 1 when they differ (dispersion)
-    flags: vec4<f32>,  // x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py) instead
+    flags: vec4<f32>,  // x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); y = 1: Fresnel
 };
 
-@group(3) @binding(0) var<storage, read> env_objects: array<EnvObject>;
-@group(3) @binding(1) var environment: texture_cube<f32>;
-@group(3) @binding(2) var env_sampler: sampler;        // linear (rgba16float) or nearest (rgba32float)
-@group(3) @binding(3) var irradiance_map: texture_cube<f32>;
-@group(3) @binding(4) var glossy_map: texture_cube<f32>;
-@group(3) @binding(5) var map_sampler: sampler;        // linear, trilinear across the glossy levels
-@group(3) @binding(6) var dynamic_map: texture_cube<f32>;  // the scene seen from the dynamic object's centre
-
-@vertex
-fn vs_main(v: VertexIn) -> VertexOut {
-    return forward_vertex(v);
-}
+@group(3) @binding(24) var<storage, read> env_objects: array<EnvObject>;
+@group(3) @binding(25) var environment: texture_cube<f32>;
+@group(3) @binding(26) var env_sampler: sampler;        // linear (rgba16float) or nearest (rgba32float)
+@group(3) @binding(27) var irradiance_map: texture_cube<f32>;
+@group(3) @binding(28) var glossy_map: texture_cube<f32>;
+@group(3) @binding(29) var map_sampler: sampler;        // linear, trilinear across the glossy levels
+@group(3) @binding(30) var dynamic_map: texture_cube<f32>;  // the scene seen from the dynamic object's centre
 
 var<private> use_dynamic: bool;
 
@@ -47,21 +44,33 @@ fn refracted(incident: vec3<f32>, n: vec3<f32>, ior: f32, front: bool, mirror: v
     return t;
 }
 
-@fragment
-fn fs_env(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(in, front);
-    var direct = unlit_terms() + masked_lights(s, in.clip.xy);
+// Schlick's Fresnel reflectance per channel at cos θ between the normal and the viewer.
+fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
+    let r = (ior - 1.0) / (ior + 1.0);
+    let f0 = r * r;
+    return f0 + (1.0 - f0) * pow(1.0 - clamp(cos_theta, 0.0, 1.0), 5.0);
+}
+
+fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight {
     let e = env_objects[object.ids.x];
     use_dynamic = e.flags.x > 0.0;
-    let incident = -s.to_eye;
+    let incident = -wo;
     let r = reflect(incident, s.normal);
+    var out = EnvironmentLight(vec3<f32>(0.0), vec3<f32>(1.0), vec3<f32>(0.0));
     if (e.mix.z > 0.0) {
-        direct += e.mix.z * (s.diffuse * textureSampleLevel(irradiance_map, map_sampler, s.normal, 0.0).rgb
-                             + object.specular.rgb * textureSampleLevel(glossy_map, map_sampler, r, e.mix.w).rgb);
+        out.light = e.mix.z * (p.albedo * a.accessibility * textureSampleLevel(irradiance_map, map_sampler, a.bent_normal, 0.0).rgb
+                               + p.specular * textureSampleLevel(glossy_map, map_sampler, r, e.mix.w).rgb);
     }
-    var color = (1.0 - e.mix.x - e.mix.y) * direct;
-    if (e.mix.x > 0.0) {
-        color += e.mix.x * env(r);
+    var w_r = vec3<f32>(e.mix.x);
+    var w_t = vec3<f32>(e.mix.y);
+    if (e.flags.y > 0.0) {
+        let f = schlick(e.ior.rgb, dot(s.normal, wo));
+        w_r = (e.mix.x + e.mix.y) * f;
+        w_t = e.mix.y * (1.0 - f);
+    }
+    out.keep = 1.0 - w_r - w_t;
+    if (e.mix.x > 0.0 || (e.flags.y > 0.0 && e.mix.y > 0.0)) {
+        out.seen += w_r * env(r);
     }
     if (e.mix.y > 0.0) {
         let tr = refracted(incident, s.normal, e.ior.r, front, r);
@@ -70,7 +79,7 @@ fn fs_env(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec
             seen.g = env(refracted(incident, s.normal, e.ior.g, front, r)).g;
             seen.b = env(refracted(incident, s.normal, e.ior.b, front, r)).b;
         }
-        color += e.mix.y * seen;
+        out.seen += w_t * seen;
     }
-    return vec4<f32>(color, 1.0);
+    return out;
 }

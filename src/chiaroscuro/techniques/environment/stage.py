@@ -1,12 +1,12 @@
 """Environment mapping on WebGPU (TECHNIQUES.md §0.4; the lecture's environment-map chapter).
 
 A scene with ``scene.environment = cs.Environment(...)`` gets two more things in its frame:
-  * the forward pass becomes the ShadingVariant fs_env of environment.wgsl (forward_shading.wgsl's direct
-    Blinn-Phong lights × their visibility masks, plus mirror reflection env(reflect(I, N)), single-interface
-    refraction env(refract(I, N, η)) with per-channel iors for dispersion, and environment lighting from the
-    cosine-convolved irradiance map and the cos^h prefiltered glossy mip chain — cubemap.py) — stage
-    "environment" (order VISIBILITY + 5) sets it; shadow-map lookups the shading pass would have done
-    itself are filled into their visibility masks first so the direct lights stay shadowed;
+  * stage "environment" (order VISIBILITY + 5) fills the environment slot of the forward fragment
+    (render/shading.py) with environment.wgsl for every object whose material uses the environment: mirror
+    reflection env(reflect(I, N)), single-interface refraction env(refract(I, N, η)) with per-channel iors for
+    dispersion, optionally Fresnel-weighted, and environment lighting from the cosine-convolved irradiance
+    map (along the ambient slot's bent normal, × its accessibility) and the cos^h prefiltered glossy mip
+    chain — cubemap.py; every other slot (BRDF, ambient, shadows) composes with it;
   * pass "skybox" (OVERLAY − 5): the environment behind everything, where the depth is still 1.
 
 Cube textures (environment, irradiance 16², glossy 32² with 6 mips) are uploaded once per Environment and
@@ -25,7 +25,8 @@ from ...errors import InputError
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.recipe import TECHNIQUES
-from ...render.context import OVERLAY, VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...render.context import OVERLAY, VISIBILITY, Stage, register_stage_provider
+from ...render.shading import Slot, SlotFill
 from .cubemap import Environment, glossy_lod
 from .dynamic import DynamicCube, dynamic_object
 
@@ -49,11 +50,13 @@ def _env_entry(binding, env):
     return (binding, SS.FRAGMENT, "cube-texture", None), (binding + 1, SS.FRAGMENT, "sampler", None)
 
 
-def env_layout(env) -> tuple:
-    tex, smp = _env_entry(1, env)
-    return ((0, SS.FRAGMENT, "read-only-storage", False), tex, smp,
-            (3, SS.FRAGMENT, "cube-texture", None), (4, SS.FRAGMENT, "cube-texture", None),
-            (5, SS.FRAGMENT, "sampler", None), (6, SS.FRAGMENT, "cube-texture", None))
+def env_slot(env) -> Slot:
+    """The environment slot for this environment's texture format (bindings 24–30 of group 3)."""
+    tex, smp = _env_entry(25, env)
+    return Slot("environment", "environment", SHADER, layout=(
+        (24, SS.FRAGMENT, "read-only-storage", False), tex, smp,
+        (27, SS.FRAGMENT, "cube-texture", None), (28, SS.FRAGMENT, "cube-texture", None),
+        (29, SS.FRAGMENT, "sampler", None), (30, SS.FRAGMENT, "cube-texture", None)))
 
 
 def sky_layout(env) -> tuple:
@@ -109,37 +112,41 @@ def object_table(scene) -> np.ndarray:
         ior = m.ior if isinstance(m.ior, tuple) else (m.ior,) * 3
         table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, glossy_lod(m.shininess))
         table[i]["ior"] = (*ior, 1.0 if len(set(ior)) > 1 else 0.0)
-        table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, 0.0, 0.0, 0.0)
+        table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, 1.0 if m.fresnel else 0.0, 0.0, 0.0)
     return table
 
 
+def uses_environment(material) -> bool:
+    """Whether the environment slot has anything to add for this material."""
+    return material.reflectivity > 0 or material.transmission > 0 or material.environment_lighting > 0
+
+
 class SceneEnv:
-    """The per-object table and the group-3 bind group of one scene under one environment."""
+    """The per-object table and the environment slot's fills of one scene under one environment."""
 
     def __init__(self, gpu, scene, g: EnvGpu, dynamic_index):
         self.env_gpu, self.count, self.version = g, max(1, len(scene.objects)), None
         self.dynamic = DynamicCube(gpu, g, dynamic_index)
         self.buffer = gpu.device.create_buffer(size=self.count * ENV_OBJECT_DTYPE.itemsize, usage=BU.STORAGE | BU.COPY_DST)
-        self.layout = env_layout(g.env)
-        self.group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, self.layout), entries=[
-            {"binding": 0, "resource": {"buffer": self.buffer}},
-            {"binding": 1, "resource": g.view}, {"binding": 2, "resource": g.env_sampler},
-            {"binding": 3, "resource": g.irradiance_view}, {"binding": 4, "resource": g.glossy_view},
-            {"binding": 5, "resource": g.map_sampler}, {"binding": 6, "resource": self.dynamic.view}])
-        # The dynamic cube's own passes shade the other objects with fs_env too, against a stand-in for
-        # binding 6 (a pass cannot sample the cube it renders; only the excluded object looks it up).
-        self.cube_group = self.group if self.dynamic.index is None else gpu.device.create_bind_group(
-            layout=bind_group_layout(gpu, self.layout), entries=[
-                {"binding": 0, "resource": {"buffer": self.buffer}},
-                {"binding": 1, "resource": g.view}, {"binding": 2, "resource": g.env_sampler},
-                {"binding": 3, "resource": g.irradiance_view}, {"binding": 4, "resource": g.glossy_view},
-                {"binding": 5, "resource": g.map_sampler},
-                {"binding": 6, "resource": DynamicCube(gpu, g, None).view}])
+        self.slot = env_slot(g.env)
+        shared = ((24, {"buffer": self.buffer, "offset": 0, "size": self.buffer.size}), (25, g.view), (26, g.env_sampler),
+                  (27, g.irradiance_view), (28, g.glossy_view), (29, g.map_sampler))
+        self.fill = SlotFill(self.slot, (), shared + ((30, self.dynamic.view),), key=(self.buffer, self.dynamic.view))
+        # The dynamic cube's own passes shade the other objects with this slot too, against a stand-in for
+        # binding 30 (a pass cannot sample the cube it renders; only the excluded object looks it up).
+        self.cube_fill = self.fill
+        if self.dynamic.index is not None:
+            stand_in = DynamicCube(gpu, g, None).view
+            self.cube_fill = SlotFill(self.slot, (), shared + ((30, stand_in),), key=(self.buffer, stand_in))
 
     def sync(self, gpu, scene):
         if self.version != scene.version:
             gpu.queue.write_buffer(self.buffer, 0, object_table(scene).tobytes())
             self.version = scene.version
+
+    def provider(self, fill):
+        """The environment slot's provider: `fill` for the objects whose material uses the environment."""
+        return lambda index, obj: fill if uses_environment(obj.material) else None
 
 
 #: SceneGpu -> {(environment id, object count): SceneEnv}, gone with the SceneGpu.
@@ -160,11 +167,11 @@ def scene_env(ctx) -> SceneEnv:
 
 
 def encode_environment(ctx):
-    """Stage "environment": the forward pass becomes fs_env (no pass of its own)."""
+    """Stage "environment": the dynamic cube's passes, then every object's environment slot (no pass)."""
     se = scene_env(ctx)
     se.dynamic.encode(ctx, se)
     ctx.note_inline_step("environment lookups")
-    ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_env", (), (se.layout, se.group)), "environment mapping")
+    ctx.fill_slot("environment", se.provider(se.fill), "environment mapping")
 
 
 def encode_skybox(ctx):
@@ -195,7 +202,7 @@ def environment_stages(recipe, scene) -> list:
     if not isinstance(env, Environment):
         raise InputError(f"scene.environment must be a chiaroscuro Environment or None, got {type(env).__name__}")
     stages = [Stage("skybox", OVERLAY - 5, encode_skybox)]
-    if recipe.shading == "blinn-phong":
+    if recipe.shading != "unlit":
         stages.append(Stage("environment", VISIBILITY + 5, encode_environment))
     return stages
 

@@ -18,5 +18,5 @@ fn vs_main(v: VertexIn) -> VertexOut {
 @fragment
 fn fs_npr_input(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
     let view_depth = -(frame.view * vec4<f32>(in.world, 1.0)).z;
-    return vec4<f32>(shading_normal(in, front), view_depth);
+    return vec4<f32>(toward_viewer(in.normal, front), view_depth);
 }

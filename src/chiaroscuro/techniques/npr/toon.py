@@ -1,10 +1,11 @@
-"""Toon shading (the lecture's "cartoon-style" slide): Recipe(shading="toon").
+"""Toon shading (the lecture's "cartoon-style" slide): the BRDF slot "toon" (toon.wgsl).
 
-The forward "scene" pass draws with toon.wgsl's fs_toon instead of Blinn-Phong (a ShadingVariant, as the
-shadow-map lookups use): each light's N·L is quantised into `Recipe.toon_bands` flat bands,
-q(t) = min(floor(t·B), B−1)/(B−1), plus a hard-edged highlight; light i × its visibility mask, so every
-shadow technique still darkens it.  Shadow maps looked up inside the Blinn-Phong pass are instead
-written to their visibility masks first (their on-demand lookup pass) and multiplied in.
+A material chooses it itself (`Material(brdf=cs.Toon(bands=4))`, or a ramp of its own), or a frame-wide style
+chooses it for every material (`Recipe(shading="toon")`, `-t toon`: stage "toon" fills the BRDF slot with
+each material's own Toon, else `Toon(bands=Recipe.toon_bands)`).  Being a BRDF, it composes with every other
+slot: shadows multiply each light in, ambient occlusion scales the ambient term, environment reflection and
+refraction are added (render/forward.wgsl's composition).  The ramp is a 1-D rgba16float texture read with
+nearest filtering; the specular is ks where (N·H)^shininess exceeds the highlight threshold.
 """
 
 from __future__ import annotations
@@ -12,38 +13,59 @@ from __future__ import annotations
 import numpy as np
 import wgpu
 
-from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...gpu.pipelines import sampler
+from ...render.context import VISIBILITY, Stage, register_stage_provider
+from ...render.shading import Slot, SlotFill, register_material_slot
+from ...scene.material import Toon
 
-SHADER = "techniques/npr/toon.wgsl"
-TOON_LAYOUT = ((0, wgpu.ShaderStage.FRAGMENT, "uniform", False),)
-#: The highlight is drawn where (N·H)^shininess exceeds this.
-HIGHLIGHT = 0.5
+#: Fragment-stage bindings of the ramp texture and its sampler (the BRDF range of group 3).
+TOON_SLOT = Slot("brdf", "toon", "techniques/npr/toon.wgsl",
+                 layout=((8, wgpu.ShaderStage.FRAGMENT, "texture", "float"), (9, wgpu.ShaderStage.FRAGMENT, "sampler", "filtering")))
+#: The highlight threshold of the frame-wide style (Toon's default).
+HIGHLIGHT = Toon().highlight
 
 
 def toon_band(t, bands: int):
-    """numpy twin of toon.wgsl's toon_band: the band of max(N·L, 0) in [0, 1]."""
+    """numpy twin of the default ramp: the band of max(N·L, 0) in [0, 1]."""
     t = np.maximum(np.asarray(t, np.float64), 0.0)
     return np.minimum(np.floor(t * bands), bands - 1) / (bands - 1)
 
 
-def _group(gpu, bands: int):
-    cache = gpu.cache("npr_toon")
-    group = cache.get(bands)
-    if group is None:
-        from ...gpu.pipelines import bind_group_layout
+def _ramp_view(gpu, toon: Toon):
+    """The ramp as a 1-row rgba16float texture, one per distinct ramp (cached per device)."""
+    cache = gpu.cache("npr_toon_ramps")
+    key = toon.ramp.tobytes()
+    view = cache.get(key)
+    if view is None:
+        n = len(toon.ramp)
+        texels = np.concatenate([toon.ramp, np.ones((n, 1), np.float32)], axis=1).astype(np.float16)
+        tex = gpu.device.create_texture(label="toon ramp", size=(n, 1, 1), format="rgba16float",
+                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        gpu.queue.write_texture({"texture": tex}, texels.tobytes(), {"bytes_per_row": 8 * n, "rows_per_image": 1}, (n, 1, 1))
+        view = cache[key] = tex.create_view()
+    return view
 
-        buffer = gpu.device.create_buffer_with_data(
-            data=np.array([bands, HIGHLIGHT, 0, 0], np.float32).tobytes(), usage=wgpu.BufferUsage.UNIFORM)
-        group = cache[bands] = gpu.device.create_bind_group(
-            layout=bind_group_layout(gpu, TOON_LAYOUT), entries=[{"binding": 0, "resource": {"buffer": buffer}}])
-    return group
+
+def toon_fill(gpu, toon: Toon) -> SlotFill:
+    """The BRDF slot filled with `toon`: its ramp (nearest filtering, as the lecture says) and threshold."""
+    nearest = sampler(gpu, mag_filter="nearest", min_filter="nearest", address_mode_u="clamp-to-edge")
+    view = _ramp_view(gpu, toon)
+    return SlotFill(TOON_SLOT, (("TOON_HIGHLIGHT", toon.highlight),), ((8, view), (9, nearest)), key=view)
+
+
+register_material_slot("brdf", "toon", lambda ctx, obj, toon: toon_fill(ctx.gpu, toon))
 
 
 def encode_toon(ctx):
-    """After the visibility stages: make the shading pass toon-shaded."""
-    if ctx.shading_variant is not None and ctx.shading_variant.lights:
-        ctx.note_inline_step("toon: shadow-map lookups into the masks")
-    ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_toon", (), (TOON_LAYOUT, _group(ctx.gpu, ctx.recipe.toon_bands))), "toon shading")
+    """Stage "toon": every material's BRDF becomes toon (its own Toon, else the recipe's bands)."""
+    style = Toon(bands=ctx.recipe.toon_bands)
+
+    def provider(index, obj):
+        brdf = obj.material.brdf
+        return toon_fill(ctx.gpu, brdf if isinstance(brdf, Toon) else style)
+
+    ctx.note_inline_step("toon")
+    ctx.fill_slot("brdf", provider, "toon shading")
 
 
 @register_stage_provider

@@ -1,44 +1,23 @@
-// Toon ("cartoon-style") shading: the forward pass (render/forward.wgsl's vertex stage and terms, from
-// forward_shading.wgsl) with each light's diffuse cos α quantised into flat bands and a hard-edged
-// specular highlight; light i's contribution × its visibility mask, so shadows multiply in as before.
-//   q(t) = min(floor(t · B), B − 1) / (B − 1),  t = max(N·L, 0),  B = bands
-//   colour = emissive + ambient + Σ_i radiance_i · (kd · q(t_i) + ks · [ (N·H)^shininess > highlight ]) · vis_i
-// numpy twin: techniques/npr/toon.py toon_reference (the test oracle does not use it).
+// BRDF slot "toon" (the lecture's "cartoon-style" slide; render/shading.py): the diffuse cos α replaced by
+// a 1-D ramp texture read with nearest filtering, and a hard-edged specular highlight:
+//   brdf_cos = kd · ramp(t) + ks · [ (N·H)^shininess > highlight ],  t = N·L > 0 (0 where N·L ≤ 0)
+// The default ramp (cs.Toon(bands=B)) holds texel k = k/(B − 1): q(t) = min(floor(t · B), B − 1)/(B − 1).
+// numpy twin: scene/material.py Toon.at (the test oracle has its own formula).
 #include "forward_shading.wgsl"
 
-struct Toon {
-    params: vec4<f32>,  // x = number of bands B, y = highlight threshold of (N·H)^shininess
-};
-@group(3) @binding(0) var<uniform> toon: Toon;
+// (N·H)^shininess above which the highlight is drawn (Toon.highlight).
+override TOON_HIGHLIGHT: f32 = 0.5;
 
-@vertex
-fn vs_main(v: VertexIn) -> VertexOut {
-    return forward_vertex(v);
-}
+@group(3) @binding(8) var toon_ramp: texture_2d<f32>;
+@group(3) @binding(9) var toon_sampler: sampler;  // nearest, clamp to edge
 
-fn toon_band(t: f32) -> f32 {
-    let b = toon.params.x;
-    return min(floor(t * b), b - 1.0) / (b - 1.0);
-}
-
-fn toon_contribution(i: u32, s: Surface) -> vec3<f32> {
-    let l = sample_light_of_kind(frame.lights[i], s.world, kind_of_light(i));
-    let n_dot_l = dot(s.normal, l.to_light);
+fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
+    let n_dot_l = dot(s.normal, wi);
     if (n_dot_l <= 0.0) {
         return vec3<f32>(0.0);
     }
-    let h = normalize(l.to_light + s.to_eye);
-    let spec = pow(max(dot(s.normal, h), 0.0), object.specular.w);
-    let highlight = select(0.0, 1.0, spec > toon.params.y);
-    return l.radiance * (s.diffuse * toon_band(n_dot_l) + object.specular.rgb * highlight);
-}
-
-@fragment
-fn fs_toon(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let s = surface(in, front);
-    var color = unlit_terms();
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        color += toon_contribution(i, s) * light_visibility(i, in.clip.xy);
-    }
-    return vec4<f32>(color, 1.0);
+    let h = normalize(wi + wo);
+    let spec = pow(max(dot(s.normal, h), 0.0), p.exponent);
+    let ramp = textureSampleLevel(toon_ramp, toon_sampler, vec2<f32>(n_dot_l, 0.5), 0.0).rgb;
+    return p.albedo * ramp + p.specular * select(0.0, 1.0, spec > TOON_HIGHLIGHT);
 }

@@ -50,7 +50,7 @@ from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
-from ...render.renderer import FORWARD_SHADER
+from ...render.shading import DEFAULT_SHADER
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import DirectionalLight
 
@@ -236,8 +236,9 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
 
         for bit, r in enumerate(batch):
             # The receiver through the forward pass's own vertex shader: @invariant positions, so `equal` holds.
-            enc.set_pipeline(render_pipeline(gpu, FORWARD_SHADER, stencil_bit(RECEIVER, bit), (VISIBILITY_FORMAT,),
-                                             gpu.depth_stencil_format, layouts, fragment_entry="fs_unlit"))
+            enc.set_pipeline(render_pipeline(gpu, DEFAULT_SHADER, stencil_bit(RECEIVER, bit), (VISIBILITY_FORMAT,),
+                                             gpu.depth_stencil_format, layouts, vertex_entry="vs_position",
+                                             fragment_entry="fs_unlit"))
             draw(r, sg.meshes[r])
             if not setup.casters:
                 continue

@@ -27,8 +27,8 @@ Passes:
    the sampler's sub-texel bits); cube maps take k² bilinear taps of a linear
    comparison sampler, one face texel apart.
    - Directional and spot lights (up to SHADED_MAPS of them): inside the
-     shading pass, the ShadingVariant vs_main / fs_shade of shadow_map.wgsl
-     (forward.wgsl's shading from forward_shading.wgsl, plus the lookup): the
+     shading pass, the visibility slot "maps" (visibility_maps.wgsl, filling
+     render/shading.py's visibility slot whatever the other slots are): the
      light-space position is interpolated from the vertices, so no depth
      pre-pass and no full-screen pass are needed.  Frame.steps lists
      "shadow lookup i" for that step inside "scene".  The light's visibility
@@ -66,7 +66,8 @@ from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
-from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, ShadingVariant, Stage, register_stage_provider
+from ...render.shading import Slot, SlotFill
+from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 
@@ -85,12 +86,13 @@ LOOKUP_LAYOUT_2D = (
 )
 LOOKUP_LAYOUT_CUBE = LOOKUP_LAYOUT_2D[:2] + ((3, SS.FRAGMENT, "comparison-sampler", None),
                                              (4, SS.FRAGMENT, "depth-texture", "cube"))
-#: The shading variant's group 3 (vs_main / fs_shade): every light's MapLookup, the 2D maps, the comparison sampler.
-SHADING_LAYOUT = (
-    (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
-    (1, SS.FRAGMENT, "depth-texture", "2d-array"),
-    (2, SS.FRAGMENT, "comparison-sampler", None),
-)
+#: The visibility slot "maps" (inside the shading pass): every light's MapLookup, the 2D maps, the comparison
+#: sampler, at the visibility range of group 3.
+MAPS_SLOT = Slot("visibility", "maps", "techniques/shadows/visibility_maps.wgsl", layout=(
+    (32, SS.VERTEX | SS.FRAGMENT, "uniform", False),
+    (33, SS.FRAGMENT, "depth-texture", "2d-array"),
+    (34, SS.FRAGMENT, "comparison-sampler", None),
+))
 CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 #: Directional and spot lights' maps are looked up by the shading pass itself (no depth pre-pass and no
 #: full-screen lookup pass per frame; the visibility layer is filled when read). False: the lookup pass
@@ -235,9 +237,9 @@ class ShadowMapGpu:
         self.views_buffer = None
         self.views_group = None
         #: Light i's MapLookup at RECORD_STRIDE·i, rewritten every frame (the camera moves): bound one record
-        #: at a time by the lookup pass, whole by the shading pass (shading_group, forward.wgsl group 3).
+        #: at a time by the lookup pass, whole by the shading pass (shading_resources, MAPS_SLOT).
         self.lookup_buffer = gpu.device.create_buffer(size=RECORD_STRIDE * MAX_LIGHTS, usage=BU.UNIFORM | BU.COPY_DST)
-        self.shading_group = None
+        self.shading_resources = None
         self.bundles: dict = {}
         self.structure_version = -1
         self.depth_views: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # TargetSet -> depth view
@@ -295,10 +297,9 @@ def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
                 label="shadow maps (2D)", size=(size, size, len(flat)), format=MAP_FORMAT,
                 usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
             st.flat_view = st.flat_texture.create_view(dimension="2d-array")
-            st.shading_group = device.create_bind_group(layout=bind_group_layout(ctx.gpu, SHADING_LAYOUT), entries=[
-                {"binding": 0, "resource": {"buffer": st.lookup_buffer, "offset": 0, "size": st.lookup_buffer.size}},
-                {"binding": 1, "resource": st.flat_view},
-                {"binding": 2, "resource": sampler(ctx.gpu, **COMPARISON_SAMPLER)}])
+            st.shading_resources = (
+                (32, {"buffer": st.lookup_buffer, "offset": 0, "size": st.lookup_buffer.size}), (33, st.flat_view),
+                (34, sampler(ctx.gpu, **COMPARISON_SAMPLER)))
         for layer, i in enumerate(flat):  # new LightMaps: their layers are drawn again
             st.maps[i] = LightMap(st.flat_texture, layer, size, cube=False, array_view=st.flat_view)
         st.flat_key = (flat, size)
@@ -459,8 +460,9 @@ def encode_lookup(ctx, lights: tuple):
         rp.draw(3)
         rp.end()
     if mapped:
-        ctx.shading_variant = ShadingVariant(mapped, SHADER, "fs_shade", (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf)),
-                                             (SHADING_LAYOUT, st.shading_group))
+        fill = SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf)), st.shading_resources,
+                        key=(st.lookup_buffer, st.flat_view))
+        ctx.fill_slot("visibility", lambda index, obj: fill, "shadow maps")
         st.deferred.add(ctx.targets)
 
 

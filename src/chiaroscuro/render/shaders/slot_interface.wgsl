@@ -1,0 +1,55 @@
+// The slot interface of the forward fragment (DESIGN.md "Shading is composed, never replaced"): what
+// each slot kind computes and hands on. One file per slot choice defines that kind's functions
+// (render/shading.py assembles the chosen files with render/forward.wgsl; none knows another's insides):
+//   surface:     fn surface_sample(in: VertexOut, front: bool) -> Surface
+//   BRDF:        fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32>
+//                (f_r(wi, wo) · cos θi: the light reflected towards wo per unit radiance from wi)
+//   ambient:     fn ambient_vertex(v: VertexIn) -> AmbientVarying
+//                fn ambient_term(s: Surface, per_vertex: AmbientVarying, front: bool) -> Ambient
+//   environment: fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight
+//   visibility:  fn visibility_vertex(world: vec4<f32>) -> VisibilityVarying
+//                fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, lit: bool) -> f32
+// The fixed composition (forward.wgsl fs_main):
+//   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient + Σ_i vis_i · radiance_i · brdf_cos(s, p, l_i, wo)
+//   colour = e.keep · (local + e.light) + e.seen
+
+// Where and how the surface is seen at this fragment.
+struct Surface {
+    position: vec3<f32>,  // world
+    normal: vec3<f32>,    // unit, world, turned towards the viewer
+    uv: vec2<f32>,
+};
+
+// The material's terms at the surface point (per-term textures applied).
+struct Params {
+    albedo: vec3<f32>,
+    ambient: vec3<f32>,
+    specular: vec3<f32>,
+    exponent: f32,
+    emissive: vec3<f32>,
+};
+
+// How open the surface is to the sky: accessibility A in [0, 1] and the bent normal B (unit, world).
+struct Ambient {
+    accessibility: f32,
+    bent_normal: vec3<f32>,
+};
+
+// Light from the environment: `light` joins the local terms, which are then weighted by `keep`;
+// `seen` is what the mirror and refracted directions see (rgb each, for dispersion and Fresnel).
+struct EnvironmentLight {
+    light: vec3<f32>,
+    keep: vec3<f32>,
+    seen: vec3<f32>,
+};
+
+// Per-vertex data of the ambient slot, interpolated: the front side's and the back side's.
+struct AmbientVarying {
+    front: vec4<f32>,
+    back: vec4<f32>,
+};
+
+// Per-vertex data of the visibility slot, interpolated: up to four light-space positions.
+struct VisibilityVarying {
+    light_space: array<vec4<f32>, 4>,
+};

@@ -1,0 +1,162 @@
+"""The forward fragment, assembled from slots (DESIGN.md "Shading is composed, never replaced").
+
+Each object is shaded by render/forward.wgsl's fixed composition (slot_interface.wgsl) of one choice per
+slot kind:
+
+    surface      how the shading normal (uv, position) is found      vertex-normal
+    brdf         light reflected for one light direction             blinn-phong, toon (techniques/npr)
+    ambient      the ambient term's accessibility and bent normal     constant, accessibility (techniques/ambient)
+    environment  light from the environment                          none, environment (techniques/environment)
+    visibility   per-light shadowing                                  masks, in-pass map lookups (techniques/shadows)
+
+A slot choice is a WGSL file defining its kind's functions, the group-3 bindings it declares (in its kind's
+range of 8, FIRST_BINDING, so the choices of one draw never collide) and, per draw, its override constants
+and resources (a `SlotFill`).  The pipeline is built from the chosen files and keyed by them: no text is
+generated, a choice is a file.
+
+Who chooses: a frame-wide provider a technique's stage registers on the FrameContext
+(`ctx.fill_slot(kind, provider, technique)`: the shadow-map lookups, ambient occlusion, the environment, a
+frame-wide toon style), else the material's own choice for that kind (`Material(brdf=cs.Toon(...))`, through
+the binder a technique registers with `register_material_slot`), else the default.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+from ..errors import InputError
+
+SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility")
+#: The bind group of the slots' own resources (groups 0–2: frame, object, visibility masks).
+SLOT_GROUP = 3
+#: First group-3 binding of each kind; a slot's bindings lie in [first, first + 8).
+FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "visibility": 32}
+BINDINGS_PER_KIND = 8
+#: The composition every slot choice is assembled with.
+FORWARD_SHADER = "render/forward.wgsl"
+
+
+@dataclass(frozen=True)
+class Slot:
+    """One choice for one slot kind: its WGSL file and the group-3 layout entries it declares
+    ((binding, visibility, kind, detail), as gpu.pipelines.bind_group_layout takes them)."""
+
+    kind: str
+    name: str
+    wgsl: str
+    layout: tuple = ()
+
+    def __post_init__(self):
+        if self.kind not in SLOT_KINDS:
+            raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
+        first = FIRST_BINDING[self.kind]
+        for entry in self.layout:
+            if not first <= entry[0] < first + BINDINGS_PER_KIND:
+                raise ValueError(f"slot {self.name!r} declares binding {entry[0]}, outside the {self.kind} range "
+                                 f"{first}..{first + BINDINGS_PER_KIND - 1}")
+
+
+@dataclass(frozen=True, eq=False)
+class SlotFill:
+    """A slot choice for one draw: the slot, its override constants and its resources ((binding, resource),
+    one per layout entry).  `key` identifies the resources for the caches (bundles, bind groups): two fills
+    with equal keys bind the same things."""
+
+    slot: Slot
+    constants: tuple = ()
+    resources: tuple = ()
+    key: object = None
+
+    def cache_key(self) -> tuple:
+        return (self.slot, self.constants, self.key)
+
+
+VERTEX_NORMAL = Slot("surface", "vertex-normal", "render/slots/vertex_normal.wgsl")
+BLINN_PHONG = Slot("brdf", "blinn-phong", "render/slots/blinn_phong.wgsl")
+CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wgsl")
+NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
+VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
+DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS)}
+
+#: (kind, name of the material's choice) -> bind(ctx, obj, choice) -> SlotFill: how a material's own choice
+#: (Material.brdf, ...) becomes a slot fill; registered by the technique that implements the choice.
+_MATERIAL_BINDERS: dict = {}
+
+
+def register_material_slot(kind: str, name: str, bind: Callable) -> Callable:
+    """`bind(ctx, obj, choice)` fills slot `kind` for materials whose choice for it is named `name`."""
+    if kind not in SLOT_KINDS:
+        raise ValueError(f"unknown slot kind {kind!r}")
+    _MATERIAL_BINDERS[(kind, name)] = bind
+    return bind
+
+
+def material_choice(material, kind):
+    """The material's own choice for a slot kind (None: it has none for this kind)."""
+    return getattr(material, "brdf", None) if kind == "brdf" else None
+
+
+def _material_fill(ctx, obj, kind):
+    choice = material_choice(obj.material, kind)
+    if choice is None:
+        return None
+    name = getattr(choice, "slot_name", None)
+    if name == DEFAULT_FILLS[kind].slot.name:
+        return None
+    bind = _MATERIAL_BINDERS.get((kind, name))
+    if bind is None:
+        raise InputError(f"no technique implements the {kind} {name!r} of the material of {obj.name!r}")
+    return bind(ctx, obj, choice)
+
+
+def object_fills(ctx, index: int, obj, providers=None) -> tuple:
+    """The slot fill of every kind (SLOT_KINDS order) for scene object `index` in this frame (`providers`:
+    {kind: (provider, technique)}, default the frame's, ctx.slot_providers)."""
+    providers = ctx.slot_providers if providers is None else providers
+    fills = []
+    for kind in SLOT_KINDS:
+        fill = None
+        provider = providers.get(kind)
+        if provider is not None:
+            fill = provider[0](index, obj)
+        if fill is None:
+            fill = _material_fill(ctx, obj, kind)
+        fills.append(fill or DEFAULT_FILLS[kind])
+    return tuple(fills)
+
+
+def shader_of(fills) -> tuple:
+    """The assembled module's files: the composition, then each chosen slot's file."""
+    return (FORWARD_SHADER,) + tuple(f.slot.wgsl for f in fills)
+
+
+#: The forward shader with every default slot (depth pre-pass, AOVs, unlit: no slot resources needed).
+DEFAULT_SHADER = shader_of(tuple(DEFAULT_FILLS[k] for k in SLOT_KINDS))
+
+
+def slot_constants(fills) -> tuple:
+    return tuple(c for f in fills for c in f.constants)
+
+
+def slot_layout(fills) -> tuple:
+    """The group-3 layout entries of these fills, by binding."""
+    return tuple(sorted((e for f in fills for e in f.slot.layout), key=lambda e: e[0]))
+
+
+def slot_group(gpu, fills, cache: dict):
+    """(layout entries, bind group) of group 3 for these fills, or None when they bind nothing.  Cached in
+    `cache` (the scene's SceneGpu.slot_groups: the resources are mostly the scene's own, so they go with it)
+    by the fills' keys; the cache entry keeps the resources alive with their group."""
+    layout = slot_layout(fills)
+    if not layout:
+        return None
+    from ..gpu.pipelines import bind_group_layout
+
+    key = (layout,) + tuple(f.cache_key() for f in fills)
+    hit = cache.get(key)
+    if hit is None:
+        entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
+        group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries)
+        hit = cache[key] = (layout, group, tuple(r for f in fills for _, r in f.resources))
+    return hit[0], hit[1]
