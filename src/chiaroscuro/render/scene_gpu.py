@@ -113,8 +113,8 @@ class SceneGpu:
         self.structure_version = -1
         self.version = -1
         self.bundles: dict = {}
-        #: Group-3 bind groups of the forward fragment's slot fills (render/shading.slot_group).
-        self.slot_groups: dict = {}
+        #: Shader, constants and group-3 bind group per combination of slot fills (render/shading.slot_spec).
+        self.slot_specs: dict = {}
         self._white = None
         self._no_colors = None
         self._texture_views: dict = {}
@@ -136,7 +136,7 @@ class SceneGpu:
             )
             self.object_groups = [self._object_group(o.material, m) for o, m in zip(scene.objects, self.meshes)]
             self.bundles.clear()
-            self.slot_groups.clear()
+            self.slot_specs.clear()
             self.structure_version = scene.structure_version
         if scene.version != self.version or changed:
             records = uniforms.pack_objects(scene.objects)

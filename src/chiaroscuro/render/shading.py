@@ -37,10 +37,11 @@ BINDINGS_PER_KIND = 8
 FORWARD_SHADER = "render/forward.wgsl"
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Slot:
     """One choice for one slot kind: its WGSL file and the group-3 layout entries it declares
-    ((binding, visibility, kind, detail), as gpu.pipelines.bind_group_layout takes them)."""
+    ((binding, visibility, kind, detail), as gpu.pipelines.bind_group_layout takes them).  Compared by
+    identity (a slot is made once, at import or per environment), so cache keys holding it hash fast."""
 
     kind: str
     name: str
@@ -68,8 +69,11 @@ class SlotFill:
     resources: tuple = ()
     key: object = None
 
+    def __post_init__(self):
+        object.__setattr__(self, "_cache_key", (self.slot, self.constants, self.key))
+
     def cache_key(self) -> tuple:
-        return (self.slot, self.constants, self.key)
+        return self._cache_key
 
 
 VERTEX_NORMAL = Slot("surface", "vertex-normal", "render/slots/vertex_normal.wgsl")
@@ -144,19 +148,21 @@ def slot_layout(fills) -> tuple:
     return tuple(sorted((e for f in fills for e in f.slot.layout), key=lambda e: e[0]))
 
 
-def slot_group(gpu, fills, cache: dict):
-    """(layout entries, bind group) of group 3 for these fills, or None when they bind nothing.  Cached in
-    `cache` (the scene's SceneGpu.slot_groups: the resources are mostly the scene's own, so they go with it)
-    by the fills' keys; the cache entry keeps the resources alive with their group."""
-    layout = slot_layout(fills)
-    if not layout:
-        return None
-    from ..gpu.pipelines import bind_group_layout
-
-    key = (layout,) + tuple(f.cache_key() for f in fills)
+def slot_spec(gpu, fills, cache: dict) -> tuple:
+    """(shader files, override constants, (layout entries, bind group) of group 3 or None when the fills bind
+    nothing, cache key) of one draw's fills.  Cached in `cache` (the scene's SceneGpu.slot_specs: the
+    resources are mostly the scene's own, so they go with it) by the fills' keys; the entry keeps the
+    resources alive with their group, so a key's GPU objects are never freed and their ids reused."""
+    key = tuple(f._cache_key for f in fills)
     hit = cache.get(key)
     if hit is None:
-        entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
-        group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries)
-        hit = cache[key] = (layout, group, tuple(r for f in fills for _, r in f.resources))
-    return hit[0], hit[1]
+        layout = slot_layout(fills)
+        group = None
+        if layout:
+            from ..gpu.pipelines import bind_group_layout
+
+            entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
+            group = (layout, gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries))
+        hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key,
+                            tuple(r for f in fills for _, r in f.resources))
+    return hit[:4]

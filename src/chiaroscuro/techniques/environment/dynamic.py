@@ -113,12 +113,16 @@ class DynamicCube:
         providers = {kind: provider for kind, (provider, _) in ctx.slot_providers.items() if kind != "visibility"}
         providers["environment"] = scene_env.provider(scene_env.cube_fill)
         bg = scene.background
-        for k, cam in enumerate(face_cameras(self.centre(scene))):
+        centre = tuple(self.centre(scene))
+        if getattr(self, "_faces_at", None) != centre:  # the face cameras and skybox uniforms move with the centre
+            self._faces_at, self._cameras = centre, face_cameras(centre)
+            for k, cam in enumerate(self._cameras):
+                data = np.zeros(20, np.float32)
+                data[:16] = np.linalg.inv(cam.view_projection(DYNAMIC_SIZE, DYNAMIC_SIZE)).T.reshape(-1)
+                data[16:18] = DYNAMIC_SIZE
+                gpu.queue.write_buffer(self.sky_buffers[k], 0, data.tobytes())
+        for k, cam in enumerate(self._cameras):
             gpu.queue.write_buffer(self.frame_buffers[k], 0, uniforms.pack_frame(cam, DYNAMIC_SIZE, DYNAMIC_SIZE, scene).tobytes())
-            data = np.zeros(20, np.float32)
-            data[:16] = np.linalg.inv(cam.view_projection(DYNAMIC_SIZE, DYNAMIC_SIZE)).T.reshape(-1)
-            data[16:18] = DYNAMIC_SIZE
-            gpu.queue.write_buffer(self.sky_buffers[k], 0, data.tobytes())
             rp = ctx.begin_render_pass(
                 f"dynamic cube {FACE_NAMES[k]}",
                 color_attachments=[{"view": self.face_views[k], "load_op": "clear", "store_op": "store",
