@@ -1,0 +1,203 @@
+"""The material's slot features (issue 9 item 1) against numpy oracles: per-term textures, per-material BRDFs
+(Blinn-Phong beside Toon in one frame, custom ramps, the highlight threshold, the frame-wide toon style) and
+Fresnel-weighted environment reflection and refraction.
+
+Oracle geometry, as in test_render_oracles.py: each pixel's ray hits the analytic plane / ellipsoid / sphere
+(tests/oracles/raycast.py), so positions, normals and uvs never come from the GPU.  The formulas are written
+out here (numpy), the texels read back with this file's own bilinear lookup: sRGB-decoded for the colour
+terms (diffuse, specular, emissive), linear for the shininess (red × shininess).  Compared: covered pixels
+outside the 1-px silhouette band with N·V > 0.3 (tessellation |ΔN| < 7e-4 there, see test_render_oracles.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from oracles import raycast as rc
+from oracles import shading as sh
+
+W, H = 128, 96
+FOV = 50.0
+EYE, TARGET, UP = (0.0, 2.2, 4.2), (0.0, 0.6, 0.0), (0.0, 1.0, 0.0)
+ELLIPSOID = np.array([[1.1, 0, 0, 0.2], [0, 0.8, 0, 1.0], [0, 0, 0.9, 0], [0, 0, 0, 1.0]])
+PLANE = 4.0
+AMBIENT = (0.08, 0.07, 0.06)
+FLOAT = cs.Recipe(color_format="rgba32float")
+#: Linear float colour, every compared pixel (as the Blinn-Phong oracle tests).
+TOL = 2.0 / 255.0
+SPHERE_MAT = cs.Material(diffuse=(0.8, 0.35, 0.2), specular=(0.6, 0.6, 0.6), shininess=32.0, emissive=(0.02, 0.0, 0.03))
+#: A sun, and a point light the eye sees mirrored in the plane (a broad highlight there, for the specular terms).
+LIGHTS = (cs.DirectionalLight(direction=(-0.4, -1.0, -0.6), color=(1.0, 0.95, 0.9), intensity=0.8),
+          cs.PointLight(position=(-2.1, 1.1, -0.3), color=(1.0, 1.0, 1.0), intensity=1.5, attenuation=(1.0, 0.0, 0.15)))
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+def _camera():
+    return cs.Camera.look_at(EYE, TARGET, UP, fov_y=FOV, near=0.1, far=50.0)
+
+
+def _scene(plane_material, sphere_material, lights=LIGHTS):
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=AMBIENT)
+    scene.add(cs.Mesh.plane((PLANE, PLANE), (4, 4)), material=plane_material)  # id 0
+    scene.add(cs.Mesh.icosphere(5, 1.0), material=sphere_material, transform=ELLIPSOID)  # id 1
+    for light in lights:
+        scene.add_light(light)
+    return scene
+
+
+def _hits():
+    """The oracle's geometry: (positions, unit normals, plane uvs, object ids, compare mask), all H×W."""
+    o, d, _ = rc.perspective_rays(EYE, TARGET, UP, FOV, W, H)
+    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(PLANE / 2, PLANE / 2))
+    t_ell, _, n_ell = rc.ray_ellipsoid(o, d, ELLIPSOID)
+    t, ids = rc.nearest(t_plane, t_ell)
+    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
+    n = np.where((ids == 1)[..., None], n_ell, np.array([0.0, 1.0, 0.0]))
+    uv = np.stack([p[..., 0] / PLANE + 0.5, 0.5 - p[..., 2] / PLANE], -1)  # Mesh.plane: u along +x, v along −z
+    mask = ~rc.silhouette_band(ids, width=1) & (ids >= 0) & (np.einsum("...i,...i", n, -d) > 0.3)
+    return p, n, uv, ids, mask
+
+
+def _decode(texels):
+    """uint8 sRGB texels -> linear floats (IEC 61966-2-1, written out here)."""
+    c = np.asarray(texels, np.float64)[..., :3] / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def _bilinear(values, uv):
+    """Bilinear, repeat-wrapped lookup of H×W×C texel values at N×2 mesh uvs (v = 0 the image's bottom row)."""
+    h, w = values.shape[:2]
+    x = uv[:, 0] * w - 0.5
+    y = (1.0 - uv[:, 1]) * h - 0.5
+    x0, y0 = np.floor(x), np.floor(y)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    xa, ya = x0.astype(int) % w, y0.astype(int) % h
+    xb, yb = (xa + 1) % w, (ya + 1) % h
+    top = values[ya, xa] * (1 - fx) + values[ya, xb] * fx
+    bottom = values[yb, xa] * (1 - fx) + values[yb, xb] * fx
+    return top * (1 - fy) + bottom * fy
+
+
+def _blinn_phong(p, n, kd, ka, ks, h, ke, lights=LIGHTS):
+    """ke + ka·ambient + Σ radiance·(kd·max(N·L, 0) + ks·max(N·H, 0)^h)·[N·L > 0], every parameter per point."""
+    v = np.asarray(EYE) - p
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    color = ke + ka * np.asarray(AMBIENT)
+    for light in lights:
+        l, radiance = sh.light_sample(light, p)  # direction and attenuated radiance (reference/shading.py)
+        n_dot_l = np.einsum("ij,ij->i", n, l)
+        half = (l + v) / np.linalg.norm(l + v, axis=-1, keepdims=True)
+        spec = np.maximum(np.einsum("ij,ij->i", n, half), 0.0) ** h
+        term = kd * np.maximum(n_dot_l, 0.0)[:, None] + ks * spec[:, None]
+        color = color + np.where((n_dot_l > 0)[:, None], radiance * term, 0.0)
+    return color
+
+
+def _report(name, gpu, oracle, mask):
+    diff = np.abs(gpu - oracle)[mask]
+    print(f"\n[{name}] compared {int(mask.sum())} px; |Δ| mean={diff.mean():.2e} max={diff.max():.2e} "
+          f"(= {diff.max() * 255:.2f}/255); oracle range {oracle[mask].min():.3f}..{oracle[mask].max():.3f}")
+    assert mask.sum() > 0.3 * W * H
+    return diff.max()
+
+
+# --------------------------------------------------------------------------- per-term textures
+
+N_TEX = 8  # 8×8 texels on the 4×4 plane: every texel covers ≥ ~8 px, so the sampler magnifies level 0
+
+
+def _texels(seed):
+    """An 8×8 RGBA8 texture: a checker in red, a gradient along u in green, along v in blue (catches flips)."""
+    i, j = np.meshgrid(np.arange(N_TEX), np.arange(N_TEX), indexing="ij")
+    t = np.zeros((N_TEX, N_TEX, 4), np.uint8)
+    t[..., 0] = np.where((i + j + seed) % 2 == 0, 230, 70)
+    t[..., 1] = (50 + (25 - 3 * seed) * j).astype(np.uint8)
+    t[..., 2] = (50 + (20 + 3 * seed) * i).astype(np.uint8)
+    t[..., 3] = 255
+    return t
+
+
+def _shininess_texels():
+    """Red = a smooth ramp 0.35..1 over the plane (× shininess 16: exponents 5.6..16); green/blue ignored."""
+    i, j = np.meshgrid(np.arange(N_TEX), np.arange(N_TEX), indexing="ij")
+    t = np.full((N_TEX, N_TEX, 4), 255, np.uint8)
+    t[..., 0] = (90 + 165 * (i + j) / (2 * N_TEX - 2)).astype(np.uint8)
+    t[..., 1] = 0  # a green or blue read instead of red would make the exponents 0 or 16 everywhere
+    t[..., 2] = 255
+    return t
+
+
+TERMS = {
+    "texture": _texels(0),
+    "specular_texture": _texels(1),
+    "shininess_texture": _shininess_texels(),
+    "emissive_texture": _texels(2),
+}
+PLANE_BASE = dict(diffuse=(0.9, 0.85, 0.8), ambient=(0.3, 0.3, 0.3), specular=(0.8, 0.7, 0.9), shininess=16.0,
+                  emissive=(0.25, 0.2, 0.3))
+
+
+def _plane_oracle(terms, p, n, uv):
+    """The plane's parameters at each point: each term × its texel value where the material has its texture."""
+    count = len(p)
+    kd = np.broadcast_to(np.asarray(PLANE_BASE["diffuse"]), (count, 3))
+    ks = np.broadcast_to(np.asarray(PLANE_BASE["specular"]), (count, 3))
+    ke = np.broadcast_to(np.asarray(PLANE_BASE["emissive"]), (count, 3))
+    h = np.full(count, PLANE_BASE["shininess"])
+    if "texture" in terms:
+        kd = kd * _bilinear(_decode(TERMS["texture"]), uv)
+    if "specular_texture" in terms:
+        ks = ks * _bilinear(_decode(TERMS["specular_texture"]), uv)
+    if "shininess_texture" in terms:
+        h = h * _bilinear(TERMS["shininess_texture"][..., :1] / 255.0, uv)[:, 0]  # linear: no sRGB decode
+    if "emissive_texture" in terms:
+        ke = ke * _bilinear(_decode(TERMS["emissive_texture"]), uv)
+    return _blinn_phong(p, n, kd, np.asarray(PLANE_BASE["ambient"]), ks, h, ke)
+
+
+def _sphere_oracle(p, n):
+    m = SPHERE_MAT
+    return _blinn_phong(p, n, np.asarray(m.diffuse), np.asarray(m.ambient), np.asarray(m.specular), m.shininess,
+                        np.asarray(m.emissive))
+
+
+@pytest.mark.parametrize("terms", [("texture",), ("specular_texture",), ("shininess_texture",), ("emissive_texture",),
+                                   tuple(TERMS)], ids=["diffuse", "specular", "shininess", "emissive", "all"])
+def test_per_term_textures_match_numpy_blinn_phong(renderer, terms):
+    plane = cs.Material(**PLANE_BASE, **{t: TERMS[t] for t in terms})
+    gpu = renderer.render(_scene(plane, SPHERE_MAT), _camera(), FLOAT).color[..., :3].astype(np.float64)
+    p, n, uv, ids, mask = _hits()
+    oracle = np.zeros((H, W, 3))
+    on_plane, on_sphere = ids == 0, ids == 1
+    oracle[on_plane] = _plane_oracle(terms, p[on_plane], n[on_plane], uv[on_plane])
+    oracle[on_sphere] = _sphere_oracle(p[on_sphere], n[on_sphere])
+    # The texture really changes the picture: the untextured plane differs from the oracle by far more than TOL.
+    untextured = np.zeros((H, W, 3))
+    untextured[on_plane] = _plane_oracle((), p[on_plane], n[on_plane], uv[on_plane])
+    effect = np.abs(untextured - oracle)[mask & on_plane].max()
+    worst = _report(f"per-term {'+'.join(terms)}", gpu, oracle, mask)
+    print(f"  the texture changes the plane by up to {effect:.3f}")
+    assert effect > 10 * TOL
+    assert worst <= TOL
+
+
+@pytest.mark.parametrize("field", list(TERMS))
+def test_per_term_texture_bad_inputs(field):
+    with pytest.raises(cs.InputError, match="H×W×3 or H×W×4"):
+        cs.Material(**{field: np.zeros((4, 4, 2))})
+    with pytest.raises(cs.InputError, match="H×W×3 or H×W×4"):
+        cs.Material(**{field: np.zeros(16)})
+    bad = np.full((4, 4, 3), 0.5)
+    bad[1, 2, 0] = np.nan
+    with pytest.raises(cs.InputError, match="NaN"):
+        cs.Material(**{field: bad})
+    with pytest.raises(cs.InputError, match="numbers"):
+        cs.Material(**{field: np.full((4, 4, 3), "a")})
+    with pytest.raises(cs.InputError, match="no such texture file"):
+        cs.Material(**{field: "no/such/specular.png"})
