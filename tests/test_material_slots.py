@@ -201,3 +201,142 @@ def test_per_term_texture_bad_inputs(field):
         cs.Material(**{field: np.full((4, 4, 3), "a")})
     with pytest.raises(cs.InputError, match="no such texture file"):
         cs.Material(**{field: "no/such/specular.png"})
+
+
+# --------------------------------------------------------------------------- per-material BRDFs
+
+
+def _toon(p, n, material, ramp, highlight, lights=LIGHTS):
+    """(colour, near-threshold) of the documented toon BRDF with a ramp of N texels (N×3, or N for grey):
+    ke + ka·ambient + Σ radiance·(kd·ramp[min(floor(N·L · N), N − 1)] + ks·[(N·H)^h > highlight])·[N·L > 0].
+    Near a threshold: N·L within 0.01 of a texel boundary (or of 0), or (N·H)^h within 0.05 of the highlight."""
+    ramp = np.asarray(ramp, np.float64)
+    ramp = np.repeat(ramp[:, None], 3, 1) if ramp.ndim == 1 else ramp
+    count = len(ramp)
+    v = np.asarray(EYE) - p
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    color = np.asarray(material.emissive) + np.asarray(material.ambient) * np.asarray(AMBIENT) + np.zeros_like(p)
+    near = np.zeros(len(p), bool)
+    for light in lights:
+        l, radiance = sh.light_sample(light, p)
+        n_dot_l = np.einsum("ij,ij->i", n, l)
+        half = (l + v) / np.linalg.norm(l + v, axis=-1, keepdims=True)
+        spec = np.maximum(np.einsum("ij,ij->i", n, half), 0.0) ** material.shininess
+        x = np.maximum(n_dot_l, 0.0) * count
+        texel = ramp[np.minimum(np.floor(x), count - 1).astype(int)]
+        term = np.asarray(material.diffuse) * texel + np.asarray(material.specular) * (spec > highlight)[:, None]
+        color += np.where((n_dot_l > 0)[:, None], radiance * term, 0.0)
+        near |= np.abs(x - np.round(x)) < 0.01 * count
+        near |= (np.abs(spec - highlight) < 0.05) & bool(np.any(np.asarray(material.specular) > 0))
+    return color, near
+
+
+def _bands(count):
+    """The default ramp of Toon(bands=B): texel k = k/(B − 1)."""
+    return np.arange(count) / (count - 1)
+
+
+PLANE_PLAIN = cs.Material(**PLANE_BASE)
+#: A warm-to-cold five-texel colour ramp (not monotone per channel: a lookup by the wrong texel shows).
+RAMP = np.array([[0.10, 0.05, 0.30], [0.45, 0.20, 0.25], [0.30, 0.60, 0.20], [0.95, 0.70, 0.35], [1.00, 1.00, 0.90]])
+
+
+def _render_and_compare(renderer, name, plane_material, sphere_material, plane_shade, sphere_shade, recipe=FLOAT):
+    """Render the plane + ellipsoid; compare each object with its own oracle ((colour, near) from p, n, uv)."""
+    gpu = renderer.render(_scene(plane_material, sphere_material), _camera(), recipe).color[..., :3].astype(np.float64)
+    p, n, uv, ids, mask = _hits()
+    oracle = np.zeros((H, W, 3))
+    near = np.zeros((H, W), bool)
+    for k, shade in ((0, plane_shade), (1, sphere_shade)):
+        sel = ids == k
+        oracle[sel], near[sel] = shade(p[sel], n[sel], uv[sel])
+    mask &= ~near
+    print(f"\n[{name}] left out {int((near & (ids >= 0)).sum())} px near a toon threshold")
+    worst = _report(name, gpu, oracle, mask)
+    assert worst <= TOL
+    return gpu, oracle, mask, ids
+
+
+def _blinn_phong_of(material):
+    def shade(p, n, uv):
+        m = material
+        color = _blinn_phong(p, n, np.asarray(m.diffuse), np.asarray(m.ambient), np.asarray(m.specular), m.shininess,
+                             np.asarray(m.emissive))
+        return color, np.zeros(len(p), bool)
+    return shade
+
+
+def _toon_of(material, ramp, highlight=0.5):
+    return lambda p, n, uv: _toon(p, n, material, ramp, highlight)
+
+
+def _misses(renderer, gpu, mask, ids, k, shade):
+    """How far another model's oracle is from the rendered object k (at most, over its compared pixels)."""
+    p, n, uv, _, _ = _hits()
+    sel = mask & (ids == k)
+    return np.abs(shade(p[sel], n[sel], uv[sel])[0] - gpu[sel]).max()
+
+
+def test_blinn_phong_and_toon_materials_in_one_frame(renderer):
+    sphere = cs.Material(diffuse=(0.8, 0.35, 0.2), specular=(0.6, 0.6, 0.6), shininess=32.0, emissive=(0.02, 0.0, 0.03),
+                         brdf=cs.Toon(bands=4))
+    gpu, oracle, mask, ids = _render_and_compare(renderer, "blinn-phong plane + toon(4) ellipsoid", PLANE_PLAIN, sphere,
+                                                 _blinn_phong_of(PLANE_PLAIN), _toon_of(sphere, _bands(4)))
+    # Each object's model is the one that matches: the other model misses it by far more than TOL.
+    assert _misses(renderer, gpu, mask, ids, 1, _blinn_phong_of(sphere)) > 0.1
+    assert _misses(renderer, gpu, mask, ids, 0, _toon_of(PLANE_PLAIN, _bands(4))) > 0.1
+
+
+@pytest.mark.parametrize("ramp", [RAMP, np.array([0.0, 0.15, 0.2, 0.7, 0.75, 1.0])], ids=["rgb5", "grey6"])
+def test_custom_ramp_is_a_nearest_lookup(renderer, ramp):
+    sphere = cs.Material(diffuse=(0.9, 0.9, 0.9), specular=(0.0, 0.0, 0.0), brdf=cs.Toon(ramp=ramp))
+    plane = cs.Material(diffuse=(0.7, 0.7, 0.7), brdf=cs.Toon(ramp=ramp))
+    gpu, oracle, mask, ids = _render_and_compare(renderer, f"toon ramp {ramp.shape}", plane, sphere,
+                                                 _toon_of(plane, ramp), _toon_of(sphere, ramp))
+    # The lookup is nearest: a linearly filtered ramp (resampled to 4096 texels, texel centres (k + ½)/N) misses.
+    grey = ramp.ndim == 1
+    rgb = np.repeat(ramp[:, None], 3, 1) if grey else ramp
+    centres, fine = (np.arange(len(rgb)) + 0.5) / len(rgb), (np.arange(4096) + 0.5) / 4096
+    filtered = np.stack([np.interp(fine, centres, rgb[:, c]) for c in range(3)], -1)
+    assert _misses(renderer, gpu, mask, ids, 1, _toon_of(sphere, filtered)) > 0.05
+
+
+@pytest.mark.parametrize("highlight", [0.2, 0.8])
+def test_toon_highlight_threshold(renderer, highlight):
+    sphere = cs.Material(diffuse=(0.3, 0.4, 0.8), specular=(0.7, 0.7, 0.7), shininess=6.0,
+                         brdf=cs.Toon(bands=3, highlight=highlight))
+    gpu, oracle, mask, ids = _render_and_compare(renderer, f"toon highlight {highlight}", PLANE_PLAIN, sphere,
+                                                 _blinn_phong_of(PLANE_PLAIN), _toon_of(sphere, _bands(3), highlight))
+    p, n, uv, _, _ = _hits()
+    other = _toon(p[ids == 1], n[ids == 1], sphere, _bands(3), 1.0 - highlight)[0]
+    changed = np.zeros((H, W), bool)
+    changed[ids == 1] = np.abs(other - oracle[ids == 1]).max(-1) > 0.1
+    print(f"  highlight {highlight} vs {1 - highlight}: {int((changed & mask).sum())} compared px differ")
+    assert (changed & mask).sum() > 30  # the threshold really moves the highlight's edge inside the compared pixels
+
+
+def test_frame_wide_toon_keeps_a_materials_own_ramp(renderer):
+    """Recipe(shading="toon") turns the Blinn-Phong plane into toon_bands flat bands (highlight 0.5), while the
+    ellipsoid keeps its own Toon(ramp=...) (toon.py's documented rule)."""
+    sphere = cs.Material(diffuse=(0.9, 0.9, 0.9), specular=(0.5, 0.5, 0.5), shininess=20.0, brdf=cs.Toon(ramp=RAMP, highlight=0.3))
+    recipe = FLOAT.with_(shading="toon", toon_bands=3)
+    gpu, oracle, mask, ids = _render_and_compare(renderer, "frame-wide toon(3) + own ramp", PLANE_PLAIN, sphere,
+                                                 _toon_of(PLANE_PLAIN, _bands(3)), _toon_of(sphere, RAMP, 0.3), recipe)
+    assert _misses(renderer, gpu, mask, ids, 0, _blinn_phong_of(PLANE_PLAIN)) > 0.1  # the style did reach the plane
+    assert _misses(renderer, gpu, mask, ids, 1, _toon_of(sphere, _bands(3), 0.3)) > 0.1  # and the ramp stayed the sphere's
+
+
+def test_bad_toon_inputs():
+    for bands in (1, 257, 2.5, True, "4", None):
+        with pytest.raises(cs.InputError, match="bands must be a whole number from 2 to 256"):
+            cs.Toon(bands=bands)
+    for ramp in ([], [0.2, 1.2], [0.5, np.nan], [[0.1, 0.2], [0.3, 0.4]], np.zeros((2, 2, 3)), "red", [-0.1, 0.5],
+                 np.zeros((4097,))):
+        with pytest.raises(cs.InputError, match="toon ramp must be 1 to 4096 values in"):
+            cs.Toon(ramp=ramp)
+    for highlight in (-0.1, 1.5, np.nan, "high", None, True):
+        with pytest.raises(cs.InputError, match="highlight threshold must be in"):
+            cs.Toon(highlight=highlight)
+    for brdf in ("toon", cs.Toon, 3):
+        with pytest.raises(cs.InputError, match="brdf must be chiaroscuro.BlinnPhong"):
+            cs.Material(brdf=brdf)
