@@ -84,9 +84,9 @@ def _bilinear(values, uv):
     return top * (1 - fy) + bottom * fy
 
 
-def _blinn_phong(p, n, kd, ka, ks, h, ke, lights=LIGHTS):
+def _blinn_phong(p, n, kd, ka, ks, h, ke, lights=LIGHTS, eye=EYE):
     """ke + ka·ambient + Σ radiance·(kd·max(N·L, 0) + ks·max(N·H, 0)^h)·[N·L > 0], every parameter per point."""
-    v = np.asarray(EYE) - p
+    v = np.asarray(eye) - p
     v /= np.linalg.norm(v, axis=-1, keepdims=True)
     color = ke + ka * np.asarray(AMBIENT)
     for light in lights:
@@ -340,3 +340,95 @@ def test_bad_toon_inputs():
     for brdf in ("toon", cs.Toon, 3):
         with pytest.raises(cs.InputError, match="brdf must be chiaroscuro.BlinnPhong"):
             cs.Material(brdf=brdf)
+
+
+# --------------------------------------------------------------------------- Fresnel under an environment
+
+ENV_EYE = (0.0, 0.0, 4.0)
+ENV_SIZE = 96
+ENV_LIGHTS = (cs.DirectionalLight(direction=(-0.3, -0.5, -1.0), color=(1.0, 1.0, 1.0), intensity=0.7),)
+
+
+def _sky(d):
+    """A smooth coloured sky (linear in the direction): the cube map's bilinear lookup reproduces it closely."""
+    return np.stack([0.6 + 0.4 * d[..., 0], 0.5 + 0.45 * d[..., 1], 0.55 - 0.4 * d[..., 2]], -1)
+
+
+def _refract(d, n, eta):
+    """WGSL refract(I, N, eta); the sphere is seen from outside, so there is no total internal reflection."""
+    c = np.einsum("ij,ij->i", d, n)
+    k = 1.0 - eta * eta * (1.0 - c * c)
+    assert np.all(k >= 0)
+    return eta * d - (eta * c + np.sqrt(k))[:, None] * n
+
+
+def _fresnel_oracle(material, d, p, n, fresnel):
+    """keep·(Blinn-Phong) + w_r·sky(R) + w_t·sky(T) per channel, Schlick F = F0 + (1 − F0)(1 − N·V)^5 with
+    F0 = ((ior − 1)/(ior + 1))²: w_r = (r + t)·F, w_t = t·(1 − F) (without Fresnel w_r = r, w_t = t);
+    keep = 1 − w_r − w_t; T refracted with 1/ior per channel."""
+    r, t = material.reflectivity, material.transmission
+    iors = np.broadcast_to(np.asarray(material.ior, np.float64), (3,))
+    cos_v = np.einsum("ij,ij->i", n, -d)[:, None]
+    f0 = ((iors - 1.0) / (iors + 1.0)) ** 2
+    f = f0 + (1.0 - f0) * (1.0 - cos_v) ** 5
+    w_r, w_t = ((r + t) * f, t * (1.0 - f)) if fresnel else (np.full((len(d), 3), r), np.full((len(d), 3), t))
+    mirror = d - 2.0 * np.einsum("ij,ij->i", d, n)[:, None] * n
+    seen_t = np.stack([_sky(_refract(d, n, 1.0 / iors[c]))[:, c] for c in range(3)], -1)
+    m = material
+    local = _blinn_phong(p, n, np.asarray(m.diffuse), np.asarray(m.ambient), np.asarray(m.specular), m.shininess,
+                         np.asarray(m.emissive), ENV_LIGHTS, ENV_EYE)
+    return (1.0 - w_r - w_t) * local + w_r * _sky(mirror) + w_t * seen_t
+
+
+FRESNEL_MATERIALS = {
+    "glass": dict(reflectivity=0.2, transmission=0.7, ior=1.5),
+    "mirror": dict(reflectivity=0.8, transmission=0.0, ior=2.4),
+    "dispersion": dict(reflectivity=0.05, transmission=0.9, ior=(1.3, 1.5, 1.8)),
+}
+
+
+@pytest.fixture(scope="module")
+def sky():
+    from chiaroscuro.techniques.environment.cubemap import Environment
+
+    return Environment.from_function(_sky, 128)
+
+
+@pytest.mark.parametrize("fresnel", [True, False], ids=["fresnel", "constant-weights"])
+@pytest.mark.parametrize("kind", list(FRESNEL_MATERIALS))
+def test_fresnel_weights_match_schlick(sky, kind, fresnel):
+    material = cs.Material(diffuse=(0.5, 0.3, 0.2), specular=(0.4, 0.4, 0.4), shininess=24.0, fresnel=fresnel,
+                           **FRESNEL_MATERIALS[kind])
+    scene = cs.Scene(background=(0, 0, 0), ambient=AMBIENT)
+    scene.environment = sky
+    scene.add(cs.Mesh.icosphere(5, 1.0), material=material)
+    for light in ENV_LIGHTS:
+        scene.add_light(light)
+    camera = cs.Camera.look_at(ENV_EYE, (0, 0, 0), UP, fov_y=40.0, near=0.5, far=50.0)
+    frame = cs.Renderer(ENV_SIZE, ENV_SIZE).render(scene, camera, FLOAT)
+    gpu = frame.color[..., :3].astype(np.float64)
+
+    o, d, _ = rc.perspective_rays(ENV_EYE, (0, 0, 0), UP, 40.0, ENV_SIZE, ENV_SIZE)
+    t = rc.ray_sphere(o, d, (0, 0, 0), 1.0)
+    hit = np.isfinite(t)
+    p = o + np.where(hit, t, 0)[..., None] * d
+    n = p / np.linalg.norm(p, axis=-1, keepdims=True)
+    ids = np.where(hit, 0, -1)
+    mask = hit & ~rc.silhouette_band(ids, width=1) & (np.einsum("...i,...i", n, -d) > 0.3)
+    oracle = np.zeros_like(gpu)
+    oracle[hit] = _fresnel_oracle(material, d[hit], p[hit], n[hit], fresnel)
+    other = np.zeros_like(gpu)
+    other[hit] = _fresnel_oracle(material, d[hit], p[hit], n[hit], not fresnel)
+    diff = np.abs(gpu - oracle)[mask]
+    apart = np.abs(other - oracle)[mask].max()
+    print(f"\n[{kind} fresnel={fresnel}] compared {int(mask.sum())} px; |Δ| mean={diff.mean():.2e} max={diff.max():.2e} "
+          f"(= {diff.max() * 255:.2f}/255); the other weighting is up to {apart:.3f} away")
+    assert mask.sum() > 2000
+    assert apart > 10 * TOL  # Fresnel on/off really changes the compared pixels
+    assert diff.max() <= TOL
+
+
+def test_bad_fresnel_inputs():
+    for value in ("yes", 1, None):
+        with pytest.raises(cs.InputError, match="fresnel must be True or False"):
+            cs.Material(fresnel=value)
