@@ -432,3 +432,100 @@ def test_bad_fresnel_inputs():
     for value in ("yes", 1, None):
         with pytest.raises(cs.InputError, match="fresnel must be True or False"):
             cs.Material(fresnel=value)
+
+
+# --------------------------------------------------------------------------- per-term textures from files
+
+QUAD_OBJ = ("mtllib quad.mtl\nv 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 0 1\n"
+            "usemtl panel\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n")
+EMISSIVE_TEXEL = (200, 100, 50)
+
+
+def _write_quad(folder, mtl_lines):
+    """quad.obj (a unit square facing +z, uvs 0..1) with quad.mtl; four 2×2 PNGs of distinct solid colours."""
+    from PIL import Image
+
+    colours = {"kd.png": (90, 160, 220), "ks.png": (255, 128, 64), "ns.png": (128, 10, 240), "ke.png": EMISSIVE_TEXEL}
+    for name, rgb in colours.items():
+        Image.fromarray(np.full((2, 2, 3), rgb, np.uint8)).save(folder / name)
+    (folder / "quad.obj").write_text(QUAD_OBJ)
+    (folder / "quad.mtl").write_text("newmtl panel\n" + "".join(line + "\n" for line in mtl_lines))
+    return folder / "quad.obj", colours
+
+
+def _glow_only(scene, size=32):
+    """The frame of the loaded quad with no lights and no ambient: emissive × its texture alone."""
+    scene.lights.clear()
+    scene.ambient = (0.0, 0.0, 0.0)
+    cam = cs.Camera.look_at((0.5, 0.5, 2.0), (0.5, 0.5, 0.0), UP, fov_y=20.0, near=0.5, far=5.0)
+    return cs.Renderer(size, size).render(scene, cam, FLOAT).color[..., :3]
+
+
+def test_obj_mtl_per_term_maps_are_loaded(tmp_path):
+    path, colours = _write_quad(tmp_path, ["Kd 0.8 0.8 0.8", "Ks 0.5 0.25 1.0", "Ns 40", "Ke 2.0 1.0 0.5", "map_Kd kd.png",
+                                           "map_Ks ks.png", "map_Ns -bm 1 ns.png", "map_Ke ke.png"])
+    (obj,) = cs.load_scene(path).objects
+    m = obj.material
+    for field, name in (("texture", "kd.png"), ("specular_texture", "ks.png"), ("shininess_texture", "ns.png"),
+                        ("emissive_texture", "ke.png")):
+        assert getattr(m, field) is not None, field
+        assert np.array_equal(getattr(m, field)[..., :3], np.full((2, 2, 3), colours[name], np.uint8)), field
+    assert np.allclose(m.specular, (0.5, 0.25, 1.0), atol=1 / 255) and m.shininess == 40.0
+    assert m.emissive == (2.0, 1.0, 0.5)
+    # End to end: unlit by lights, the quad glows Ke × the decoded texel of map_Ke.
+    glow = _glow_only(cs.load_scene(path))[16, 16]
+    expect = np.array([2.0, 1.0, 0.5]) * _decode(np.array(EMISSIVE_TEXEL))
+    print(f"\n[map_Ke] centre {np.round(glow, 4)} vs Ke × sRGB-decoded texel {np.round(expect, 4)}")
+    assert np.abs(glow - expect).max() < TOL
+
+
+def test_obj_map_ke_without_ke_glows_at_full_strength(tmp_path):
+    path, _ = _write_quad(tmp_path, ["Kd 0.8 0.8 0.8", "map_Ke ke.png"])
+    scene = cs.load_scene(path)
+    assert scene.objects[0].material.emissive == (1.0, 1.0, 1.0)
+    assert np.abs(_glow_only(scene)[16, 16] - _decode(np.array(EMISSIVE_TEXEL))).max() < TOL
+
+
+def test_obj_missing_per_term_map_is_a_warning(tmp_path):
+    from chiaroscuro.scene.loaders import MissingAssetWarning
+
+    path, _ = _write_quad(tmp_path, ["Kd 0.8 0.8 0.8", "map_Ks gone_specular.png", "map_Ke ke.png"])
+    with pytest.warns(MissingAssetWarning, match="gone_specular.png"):
+        scene = cs.load_scene(path)
+    m = scene.objects[0].material
+    assert m.specular_texture is None and m.emissive_texture is not None
+
+
+def test_obj_broken_per_term_map_is_one_sentence(tmp_path, capsys):
+    from chiaroscuro.cli import main
+
+    path, _ = _write_quad(tmp_path, ["Kd 0.8 0.8 0.8", "map_Ns ns_broken.png"])
+    (tmp_path / "ns_broken.png").write_bytes(b"\x89PNG\r\n\x1a\n not really a png")
+    with pytest.raises(cs.InputError, match="could not read texture 'ns_broken.png'"):
+        cs.load_scene(path)
+    out = tmp_path / "out.png"
+    rc = main(["render", str(path), "--size", "16x16", "-o", str(out)])
+    captured = capsys.readouterr()
+    lines = captured.err.splitlines()
+    assert rc == 2 and len(lines) == 1 and "ns_broken.png" in lines[0] and "Traceback" not in captured.err
+    assert not out.exists()
+
+
+def test_gltf_emissive_factor_and_texture_are_loaded(tmp_path):
+    import trimesh
+    from PIL import Image
+
+    quad = trimesh.Trimesh(vertices=[[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], faces=[[0, 1, 2], [0, 2, 3]], process=False)
+    texels = np.full((2, 2, 3), EMISSIVE_TEXEL, np.uint8)
+    quad.visual = trimesh.visual.TextureVisuals(uv=[[0, 0], [1, 0], [1, 1], [0, 1]], material=trimesh.visual.material.PBRMaterial(
+        baseColorFactor=[255, 255, 255, 255], emissiveFactor=[1.0, 0.5, 0.25], emissiveTexture=Image.fromarray(texels)))
+    path = tmp_path / "glow.glb"
+    quad.export(path)
+    scene = cs.load_scene(path)
+    m = scene.objects[0].material
+    assert m.emissive == (1.0, 0.5, 0.25)
+    assert np.array_equal(m.emissive_texture[..., :3], texels)
+    glow = _glow_only(scene)[16, 16]
+    expect = np.array([1.0, 0.5, 0.25]) * _decode(np.array(EMISSIVE_TEXEL))
+    print(f"\n[glTF emissive] centre {np.round(glow, 4)} vs emissiveFactor × sRGB-decoded texel {np.round(expect, 4)}")
+    assert np.abs(glow - expect).max() < TOL

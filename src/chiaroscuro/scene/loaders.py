@@ -124,9 +124,7 @@ def _read_pieces(path: Path, label: str) -> list:
         if isinstance(exc, KeyError) or not reason:
             reason = f"{type(exc).__name__} {reason}".strip()
         raise InputError(f"could not read mesh from {path}: {reason}") from None
-    for name in dict.fromkeys(resolver.missing):
-        warnings.warn(f"{path} refers to {name!r}, which is not in {path.parent}; it is drawn without that file",
-                      MissingAssetWarning, stacklevel=3)
+    _warn_missing(path, resolver, stacklevel=4)
 
     pieces = []
     for node in loaded.graph.nodes_geometry:
@@ -167,6 +165,13 @@ def _asset_resolver(path):
     return _asset_resolver_class()(str(path))
 
 
+def _warn_missing(path: Path, resolver, stacklevel: int):
+    """One MissingAssetWarning per file the mesh file named and the resolver could not find."""
+    for name in dict.fromkeys(resolver.missing):
+        warnings.warn(f"{path} refers to {name!r}, which is not in {path.parent}; it is drawn without that file",
+                      MissingAssetWarning, stacklevel=stacklevel)
+
+
 def _check_gltf_compression(path: Path):
     """An InputError when the glTF file requires a mesh-compression extension trimesh cannot decode."""
     try:
@@ -198,15 +203,75 @@ def _linear_colors(colors, path: Path):
     return srgb_to_linear(np.asarray(colors, dtype=np.float64)[:, :3] / 255.0)
 
 
-def _material_of(geometry):
-    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture, OBJ/MTL Kd / map_Kd;
-    white under per-face / per-vertex colours (which the mesh keeps and multiply the diffuse colour)."""
+#: OBJ/MTL per-term maps (trimesh keeps them, unread, in the material's kwargs) and the Material field each
+#: fills: map_Ks × Ks, map_Ns's red × Ns, map_Ke × Ke.
+MTL_TERM_MAPS = (("map_ks", "specular_texture"), ("map_ns", "shininess_texture"), ("map_ke", "emissive_texture"))
+
+
+def _mtl_map_file(arguments) -> str:
+    """The file an MTL map statement names: its arguments, or the last one after options such as `-bm 1`."""
+    return arguments[-1] if arguments[0].startswith("-") else " ".join(arguments)
+
+
+def _read_image(name: str, resolver):
+    """The PIL image of a file the mesh file names (None when missing: the resolver remembers it for the warning)."""
+    from io import BytesIO
+
+    from PIL import Image
+
+    try:
+        data = resolver.get(name)
+    except (FileNotFoundError, ValueError):
+        return None
+    try:
+        image = Image.open(BytesIO(data))
+        image.load()  # decode now: a broken file is reported here, naming it, not later on the GPU upload
+        return image
+    except Exception as exc:  # PIL raises several kinds for a file that is not an image it reads
+        raise InputError(f"could not read texture {name!r} named by the mesh file: {exc}") from None
+
+
+def _term_fields(mat, resolver, with_maps: bool) -> dict:
+    """Material fields of the emissive colour and (`with_maps`: the mesh has uvs) the per-term textures: glTF
+    emissiveTexture × emissiveFactor (linear, default 0 as the glTF spec says), OBJ/MTL map_Ks, map_Ns and
+    map_Ke × Ke (Ke = 1 when the MTL gives map_Ke without it)."""
+    fields = {}
+    if hasattr(mat, "emissiveFactor"):  # glTF PBR
+        factor = mat.emissiveFactor
+        if factor is not None:
+            fields["emissive"] = tuple(float(c) for c in np.clip(np.asarray(factor, np.float64).reshape(-1)[:3], 0, None))
+        if with_maps and mat.emissiveTexture is not None:
+            fields["emissive_texture"] = mat.emissiveTexture
+        return fields
+    extra = getattr(mat, "kwargs", None) or {}
+    for key, field in MTL_TERM_MAPS:
+        if with_maps and extra.get(key) and resolver is not None:
+            image = _read_image(_mtl_map_file(extra[key]), resolver)
+            if image is not None:
+                fields[field] = image
+    try:
+        ke = [float(c) for c in extra.get("ke", [])][:3]
+    except ValueError:
+        ke = []
+    if len(ke) == 3:
+        fields["emissive"] = tuple(max(c, 0.0) for c in ke)
+    elif "emissive_texture" in fields:
+        fields["emissive"] = (1.0, 1.0, 1.0)
+    return fields
+
+
+def _material_of(geometry, resolver=None):
+    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture / emissive factor and texture,
+    OBJ/MTL Kd / map_Kd / Ks / Ns / Ke and the per-term maps (map_Ks, map_Ns, map_Ke: `resolver` finds their
+    files); white under per-face / per-vertex colours (which the mesh keeps and multiply the diffuse colour)."""
     from .material import Material
 
     visual = getattr(geometry, "visual", None)
     diffuse, texture, specular, shininess = (0.75, 0.72, 0.68), None, (0.2, 0.2, 0.2), 32.0
+    terms = {}
     if visual is not None and getattr(visual, "kind", None) == "texture" and getattr(visual, "material", None) is not None:
         mat = visual.material
+        terms = _term_fields(mat, resolver, _uv_of(geometry) is not None)
         color = getattr(mat, "baseColorFactor", None)
         if color is None:
             color = getattr(mat, "diffuse", None)
@@ -225,12 +290,13 @@ def _material_of(geometry):
             shininess = float(gloss)
     elif visual is not None and getattr(visual, "kind", None) in ("face", "vertex"):
         diffuse = (1.0, 1.0, 1.0)
-    return Material(diffuse=diffuse, texture=texture, specular=specular, shininess=shininess)
+    return Material(diffuse=diffuse, texture=texture, specular=specular, shininess=shininess, **terms)
 
 
 def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground: bool = False):
     """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform,
-    vertex colours and material (glTF base colour and texture, OBJ/MTL diffuse colour and map), a camera
+    vertex colours and material (glTF base colour and texture, emissive factor and texture; OBJ/MTL Kd, Ks, Ns,
+    Ke and their maps map_Kd, map_Ks, map_Ns, map_Ke: scene/material.py's per-term textures), a camera
     framing the whole (``scene.camera``, its near/far following the scene's bounds) and, unless
     ``lights=False``, two default lights in ``scene.lights`` (framing.add_default_lights: a directional
     key light of intensity 0.9 and a point light of 0.4; ``scene.lights.clear()`` removes them before
@@ -247,6 +313,7 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground:
         raise InputError(f"lights must be True or False, got {lights!r}")
     path = _mesh_path(path)
     pieces = _read_pieces(path, path.stem)
+    resolver = _asset_resolver(path)  # the files of the per-term maps, which trimesh does not read
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
     for i, (transform, geometry) in enumerate(pieces):
         name = getattr(geometry, "metadata", {}).get("name") or f"{path.stem}{i}"
@@ -261,10 +328,11 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground:
                         name=name)
         except InputError as exc:
             raise InputError(f"{exc} (in {path})") from None
-        material = _material_of(geometry)
+        material = _material_of(geometry, resolver)
         if not mesh.is_closed:
             material = _two_sided(material)  # open surfaces are seen from both sides
         scene.add(mesh, material=material, transform=transform, name=name)
+    _warn_missing(path, resolver, stacklevel=3)
     if lights:
         add_default_lights(scene)
     scene.camera = framing_camera(scene)
