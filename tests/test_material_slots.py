@@ -529,3 +529,24 @@ def test_gltf_emissive_factor_and_texture_are_loaded(tmp_path):
     expect = np.array([1.0, 0.5, 0.25]) * _decode(np.array(EMISSIVE_TEXEL))
     print(f"\n[glTF emissive] centre {np.round(glow, 4)} vs emissiveFactor × sRGB-decoded texel {np.round(expect, 4)}")
     assert np.abs(glow - expect).max() < TOL
+
+
+# --------------------------------------------------------------------------- the "materials" gallery card's check
+
+
+def test_materials_check_passes_the_demo_and_fails_plain_materials():
+    """reference/checks.MATERIALS (the card's oracle) passes the "materials" demo and rejects the same scene
+    rendered with every material plain Blinn-Phong without per-term textures (positive control)."""
+    from dataclasses import replace
+
+    from chiaroscuro.reference import checks
+
+    scene = cs.demo_scene("materials")
+    renderer = cs.Renderer(W, H)
+    right = checks.MATERIALS.measure(renderer.render(scene, scene.camera), scene)
+    plain = cs.demo_scene("materials")
+    for o in plain.objects:
+        o.material = replace(o.material, brdf=cs.BlinnPhong(), specular_texture=None, shininess_texture=None, emissive_texture=None)
+    wrong = checks.MATERIALS.measure(renderer.render(plain, plain.camera), scene)
+    print(f"\n[materials card] demo: {right.sentence}\n  plain materials: {wrong.figure}")
+    assert right.ok and not wrong.ok

@@ -129,13 +129,19 @@ def _texture_footprint(uv, texture_shape):
     return np.nan_to_num(np.maximum(du.max(-1), dv.max(-1)), nan=np.inf)
 
 
-def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
-    """(linear RGB, object ids, minified-texture mask) of the first hits of rays (…×3) on the scene.
+#: The per-term texture fields of a Material (each multiplies its term: reference/shading.py material_terms).
+TEXTURE_FIELDS = ("texture", "specular_texture", "shininess_texture", "emissive_texture")
 
-    Blinn-Phong (or albedo) from the documented formula at embree hits with interpolated vertex
-    normals; the mask marks hits on textures seen smaller than a texel, where the GPU's trilinear mip
-    filtering and this level-0 bilinear lookup differ (it is only computed for image-shaped rays)."""
-    from ..scene.material import load_texture
+
+def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
+    """(linear RGB, object ids, left-out mask) of the first hits of rays (…×3) on the scene.
+
+    Each material's own BRDF (Blinn-Phong, or its Toon ramp; `toon_bands`: the frame-wide toon style, which
+    keeps a material's own Toon) or the albedo, from the documented formulas with the per-term textures, at
+    embree hits with interpolated vertex normals; the mask marks hits on textures seen smaller than a texel,
+    where the GPU's trilinear mip filtering and this level-0 bilinear lookup differ (it is only computed for
+    image-shaped rays), and toon pixels near a threshold."""
+    from ..scene.material import Toon
 
     hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
     eye = origins
@@ -150,26 +156,26 @@ def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None
         if not sel.any():
             continue
         mat = o.material
-        tex = None
-        if mat.texture is not None:
-            texels = load_texture(mat.texture)
-            if uvs.ndim == 3:  # an image of rays: texels per pixel from the uv differences
+        for field in TEXTURE_FIELDS:
+            texels = getattr(mat, field, None)
+            if texels is not None and uvs.ndim == 3:  # an image of rays: texels per pixel from the uv differences
                 minified |= sel & (_texture_footprint(uvs, texels.shape) > 1.0)
-            tex = sh.sample_bilinear_repeat(texels, uvs[sel])
+        terms = sh.material_terms(mat, uvs[sel])
         n = normals[sel]
         if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
             n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
+        brdf = mat.brdf if isinstance(mat.brdf, Toon) else (Toon(bands=toon_bands) if toon_bands is not None else None)
         if unlit:
-            ref[sel] = np.asarray(mat.emissive) + np.asarray(mat.diffuse) * (tex if tex is not None else 1.0)
-        elif toon_bands is not None:
-            ref[sel], near_threshold[sel] = sh.toon(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, toon_bands)
-            minified |= sel & (mat.texture is not None)  # the toon reference has no texture lookup
+            ref[sel] = terms.get("emissive", np.asarray(mat.emissive)) + terms.get("diffuse", np.asarray(mat.diffuse))
+        elif brdf is not None:
+            ref[sel], near_threshold[sel] = sh.toon(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient,
+                                                    brdf.bands, brdf.highlight, ramp=brdf.ramp, terms=terms)
         else:
-            ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, tex)
+            ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient, terms=terms)
     return ref, ids, minified | near_threshold
 
 
-def _shading(unlit: bool = False, toon: bool = False):
+def _shading(unlit: bool = False, toon: bool = False, materials: bool = False):
     def measure(frame, scene) -> Measure:
         origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
         ref, ids, minified = shade_rays(scene, origins, dirs, unlit, frame.recipe.toon_bands if toon else None)
@@ -179,8 +185,8 @@ def _shading(unlit: bool = False, toon: bool = False):
         keep = ~rc.silhouette_band(ids, 1) & ~minified
         good = err <= COLOR_TOL_8BIT
         mean = float(err[keep].mean()) if keep.any() else 0.0
-        model = "albedo" if unlit else ("toon bands" if toon else "Blinn-Phong")
-        left_out = "near-threshold" if toon else "minified-texture"
+        model = "albedo" if unlit else ("toon bands" if toon else ("each material's BRDF" if materials else "Blinn-Phong"))
+        left_out = "near-threshold" if toon else ("minified-texture or near-threshold" if materials else "minified-texture")
         return Measure(f"{_pct(good, keep):.2f} %",
                        f"8-bit colour within {COLOR_TOL_8BIT}/255 of numpy {model} at embree hits "
                        f"on {_pct(good, keep):.2f} % of {int(keep.sum()):,} pixels (mean {mean:.2f}/255; left out: 1-px silhouette "
@@ -686,6 +692,8 @@ NORMALS = Check("the mesh's vertex normals interpolated at embree hit points", _
 BLINN_PHONG = Check("numpy Blinn-Phong (the documented formula) at embree hit points", _shading())
 UNLIT = Check("numpy diffuse × texture + emissive at embree hit points", _shading(unlit=True))
 TOON = Check("numpy toon bands (the documented formula) at embree hit points", _shading(toon=True))
+MATERIALS = Check("numpy Blinn-Phong or the material's own toon ramp, with its per-term textures, at embree hit points",
+                  _shading(materials=True))
 ANTIALIASING = Check("a box filter of 64 ray-cast Blinn-Phong samples per silhouette pixel", _antialiasing)
 SOFT_SHADOWS = Check("embree shadow rays to the sun's positions along its documented path", _soft_visibility)
 ACCESSIBILITY = Check("a Monte Carlo integral of cosine-weighted embree rays at the oracle's own hit points", _accessibility)

@@ -10,6 +10,10 @@
     H        = normalize(L + V), V = unit vector from the point to the eye
     kd       = diffuse · texture (linear), ambient is NOT multiplied by the texture
 
+Per-term textures (Material.specular_texture, shininess_texture, emissive_texture) make ks, shininess and
+emissive vary over the surface: `material_terms` gives their per-point values, which blinn_phong and toon
+take as `terms`.
+
 Inputs are plain arrays (N×3 positions and unit normals); lights and the
 material are read only for their documented fields.
 """
@@ -53,57 +57,87 @@ def light_sample(light, positions):
     return to_light, radiance[None, :] * att[:, None]
 
 
-def blinn_phong(positions, normals, eye, material, lights, scene_ambient, texture_rgb=None):
+def _terms(material, count, terms):
+    """(kd, ks, shininess, emissive) per point: `terms`' per-point values (material_terms), else the material's."""
+    terms = terms or {}
+
+    def per_point(name, shape):
+        return np.broadcast_to(np.asarray(terms.get(name, getattr(material, name)), np.float64), shape)
+
+    return per_point("diffuse", (count, 3)), per_point("specular", (count, 3)), per_point("shininess", (count,)), \
+        per_point("emissive", (count, 3))
+
+
+def material_terms(material, uv) -> dict:
+    """The terms the material's per-term textures change, at N×2 mesh uvs: each term × its texture, bilinear
+    (sRGB-decoded for diffuse, specular and emissive; linear red for the shininess). {} without textures."""
+    terms = {}
+    for name, field, srgb in (("diffuse", "texture", True), ("specular", "specular_texture", True),
+                              ("emissive", "emissive_texture", True), ("shininess", "shininess_texture", False)):
+        texels = getattr(material, field, None)
+        if texels is not None:
+            value = sample_bilinear_repeat(texels, uv, srgb=srgb)
+            terms[name] = np.asarray(getattr(material, name), np.float64) * (value if srgb else value[:, 0])
+    return terms
+
+
+def blinn_phong(positions, normals, eye, material, lights, scene_ambient, texture_rgb=None, terms=None):
     """N×3 linear colour at world ``positions`` with unit ``normals`` seen from ``eye``.
 
     ``material`` needs diffuse, ambient, specular, shininess, emissive;
-    ``texture_rgb`` (N×3 linear) multiplies the diffuse colour when given.
+    ``texture_rgb`` (N×3 linear) multiplies the diffuse colour when given;
+    ``terms`` (material_terms) replaces diffuse, specular, shininess, emissive point by point.
     """
     p = np.asarray(positions, np.float64).reshape(-1, 3)
     n = _unit(np.asarray(normals, np.float64).reshape(-1, 3))
     v = _unit(np.asarray(eye, np.float64) - p)
-    kd = np.broadcast_to(np.asarray(material.diffuse, np.float64), p.shape)
+    kd, ks, shininess, emissive = _terms(material, len(p), terms)
     if texture_rgb is not None:
         kd = kd * np.asarray(texture_rgb, np.float64).reshape(-1, 3)
-    ks = np.asarray(material.specular, np.float64)
-    color = np.asarray(material.emissive, np.float64) + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
-    color = np.broadcast_to(color, p.shape).copy()
+    color = emissive + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
     for light in lights:
         l, radiance = light_sample(light, p)
         n_dot_l = np.einsum("ij,ij->i", n, l)
         lit = n_dot_l > 0.0
         h = _unit(l + v)
-        spec = np.maximum(np.einsum("ij,ij->i", n, h), 0.0) ** float(material.shininess)
-        term = kd * np.maximum(n_dot_l, 0.0)[:, None] + ks[None, :] * spec[:, None]
+        spec = np.maximum(np.einsum("ij,ij->i", n, h), 0.0) ** shininess
+        term = kd * np.maximum(n_dot_l, 0.0)[:, None] + ks * spec[:, None]
         color += np.where(lit[:, None], radiance * term, 0.0)
     return color
 
 
-def toon(positions, normals, eye, material, lights, scene_ambient, bands, highlight=0.5):
+def toon(positions, normals, eye, material, lights, scene_ambient, bands, highlight=0.5, ramp=None, terms=None):
     """(N×3 linear toon colour, N bool "near a threshold") — the documented toon formula:
 
         color = emissive + ambient · scene_ambient
               + Σ_lights radiance · att · cone · (kd · q(N·L) + ks · [(N·H)^shininess > highlight]) · [N·L > 0]
         q(t)  = min(floor(max(t, 0) · B), B − 1) / (B − 1)
 
+    or, with a ``ramp`` of K texels (K×3), q(t) = ramp[min(floor(max(t, 0) · K), K − 1)] (nearest lookup);
+    ``terms`` (material_terms): per-point diffuse, specular, shininess, emissive.
     "Near a threshold": N·L within 0.01 of a band boundary, or (N·H)^s within 0.05 of the highlight's,
     where a normal off by 1e-3 could flip the band."""
     p = np.asarray(positions, np.float64).reshape(-1, 3)
     n = _unit(np.asarray(normals, np.float64).reshape(-1, 3))
     v = _unit(np.asarray(eye, np.float64) - p)
-    color = np.asarray(material.emissive, np.float64) + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
-    color = np.broadcast_to(color, p.shape).copy()
+    kd, ks, shininess, emissive = _terms(material, len(p), terms)
+    color = emissive + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
+    if ramp is None:
+        ramp = np.arange(bands, dtype=np.float64) / (bands - 1)
+    ramp = np.asarray(ramp, np.float64)
+    ramp = np.repeat(ramp[:, None], 3, 1) if ramp.ndim == 1 else ramp
+    texels = len(ramp)
     near = np.zeros(len(p), bool)
     for light in lights:
         l, radiance = light_sample(light, p)
         n_dot_l = np.einsum("ij,ij->i", n, l)
-        spec = np.maximum(np.einsum("ij,ij->i", n, _unit(l + v)), 0.0) ** float(material.shininess)
-        x = np.maximum(n_dot_l, 0.0) * bands
-        q = np.minimum(np.floor(x), bands - 1) / (bands - 1)
-        term = np.asarray(material.diffuse, np.float64) * q[:, None] + np.asarray(material.specular, np.float64) * (spec > highlight)[:, None]
+        spec = np.maximum(np.einsum("ij,ij->i", n, _unit(l + v)), 0.0) ** shininess
+        x = np.maximum(n_dot_l, 0.0) * texels
+        q = ramp[np.minimum(np.floor(x), texels - 1).astype(np.int64)]
+        term = kd * q + ks * (spec > highlight)[:, None]
         color += np.where((n_dot_l > 0.0)[:, None], radiance * term, 0.0)
-        near |= np.abs(x - np.round(x)) < 0.01 * bands
-        near |= (np.abs(spec - highlight) < 0.05) & bool(np.any(np.asarray(material.specular) > 0))
+        near |= np.abs(x - np.round(x)) < 0.01 * texels
+        near |= (np.abs(spec - highlight) < 0.05) & np.any(ks > 0, axis=1)
     return color, near
 
 
@@ -120,15 +154,16 @@ def linear_to_srgb(c):
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055)
 
 
-def sample_bilinear_repeat(texels_srgb8, uv, v_up=True):
+def sample_bilinear_repeat(texels_srgb8, uv, v_up=True, srgb=True):
     """Bilinear, repeat-wrapped lookup of an H×W×4 uint8 sRGB texture at N×2 uv.
 
     ``v_up=True``: mesh uvs follow the OpenGL/OBJ convention, v = 0 at the BOTTOM row of the
     image (so a Mesh.plane shows its texture upright seen from above, −z up the screen);
     ``v_up=False``: v = 0 is row 0.  Texels are decoded to linear before filtering, as an
-    ``*-srgb`` texture format does.  Returns N×3 linear RGB.
+    ``*-srgb`` texture format does (``srgb=False``: read as linear values, texel / 255).  Returns N×3 RGB.
     """
-    tex = srgb_to_linear(np.asarray(texels_srgb8)[..., :3] / 255.0)
+    tex = np.asarray(texels_srgb8)[..., :3] / 255.0
+    tex = srgb_to_linear(tex) if srgb else tex
     h, w = tex.shape[:2]
     x = uv[:, 0] * w - 0.5
     v = 1.0 - uv[:, 1] if v_up else uv[:, 1]

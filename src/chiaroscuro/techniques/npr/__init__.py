@@ -13,7 +13,7 @@ from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from . import contours, edges, toon  # noqa: F401  (register the stage providers)
+from . import contours, edges, materials, toon  # noqa: F401  (register the stage providers, the "materials" demo)
 
 TECHNIQUES["toon"] = ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"})
 TECHNIQUES["edges"] = ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True})
@@ -38,6 +38,8 @@ register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phon
                    "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES))
 register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
                    "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads.", check=checks.CONTOURS))
+register_card(Card("materials", "Per-material BRDFs and per-term textures", "materials", ("blinn-phong",),
+                   "Blinn-Phong, toon bands and a custom toon ramp side by side; the ground's specular, shininess and glow from textures.", check=checks.MATERIALS))
 register_card(Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
                    "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON))
 
