@@ -311,7 +311,7 @@ def test_toon_highlight_threshold(renderer, highlight):
     other = _toon(p[ids == 1], n[ids == 1], sphere, _bands(3), 1.0 - highlight)[0]
     changed = np.zeros((H, W), bool)
     changed[ids == 1] = np.abs(other - oracle[ids == 1]).max(-1) > 0.1
-    print(f"  highlight {highlight} vs {1 - highlight}: {int((changed & mask).sum())} compared px differ")
+    print(f"  highlight {highlight} vs {1 - highlight:.1f}: {int((changed & mask).sum())} compared px differ")
     assert (changed & mask).sum() > 30  # the threshold really moves the highlight's edge inside the compared pixels
 
 
