@@ -189,7 +189,7 @@ def test_per_term_textures_match_numpy_blinn_phong(renderer, terms):
 
 @pytest.mark.parametrize("field", list(TERMS))
 def test_per_term_texture_bad_inputs(field):
-    with pytest.raises(cs.InputError, match="H×W×3 or H×W×4"):
+    with pytest.raises(cs.InputError, match=f"^a material's {field}: a texture must be an H×W×3 or H×W×4"):
         cs.Material(**{field: np.zeros((4, 4, 2))})
     with pytest.raises(cs.InputError, match="H×W×3 or H×W×4"):
         cs.Material(**{field: np.zeros(16)})

@@ -1,65 +1,87 @@
-"""Alternate `chiaroscuro bench` between two source trees (A = before a change, B = after) on one machine:
-A B A B … in separate processes (two versions of the package cannot share one), then per row the median
-over rounds of each run's medians, B/A for GPU, CPU-encode and wall ms.  Usage:
-    python tools/bench_ab.py OLD_SRC NEW_SRC [--rounds 3] [--frames 10] [--size 1024x768] [--json out.json]
-OLD_SRC / NEW_SRC: the `src` folders of two checkouts (e.g. a `git worktree` of the commit before)."""
+"""Old against new in one process, frames alternated: the bench rows of two source trees (A = before a change,
+B = after) rendered A, B, A, B, … by two Renderers, so load on a shared machine hits both alike.
+
+The old tree is copied to a temporary folder as the package `chiaroscuro_old` (absolute imports and the
+WGSL package name rewritten), so both versions live in one interpreter.  Per row: median wall ms (render +
+8-bit readback), process CPU ms per frame, GPU ms (timestamps), and B/A.  Usage:
+    python tools/bench_ab.py OLD_SRC [--frames 15] [--size 1024x768] [--rows peer/blinn-phong,...] [--json out.json]
+OLD_SRC: the `src` folder of a checkout of the commit before (e.g. `git worktree add --detach ../pre 85a2d3c`);
+the new tree is the `chiaroscuro` this interpreter imports."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
-import os
+import re
+import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
+import time
+from pathlib import Path
 
 
-def run(src: str, frames: int, size: str) -> dict:
-    with tempfile.NamedTemporaryFile(suffix=".json", delete=False) as f:
-        out = f.name
-    env = dict(os.environ, PYTHONPATH=src)
-    subprocess.run([sys.executable, "-m", "chiaroscuro.cli", "bench", "--frames", str(frames), "--size", size, "--json", out],
-                   env=env, check=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    with open(out, encoding="utf-8") as f:
-        return json.load(f)
+def import_old(src: str):
+    root = Path(tempfile.mkdtemp(prefix="bench_ab_"))
+    shutil.copytree(Path(src) / "chiaroscuro", root / "chiaroscuro_old", ignore=shutil.ignore_patterns("__pycache__"))
+    for path in (root / "chiaroscuro_old").rglob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        new = re.sub(r"\b(from|import) chiaroscuro(\.| )", r"\1 chiaroscuro_old\2", text)
+        new = new.replace('resources.files("chiaroscuro")', 'resources.files("chiaroscuro_old")')
+        if new != text:
+            path.write_text(new, encoding="utf-8")
+    sys.path.insert(0, str(root))
+    return importlib.import_module("chiaroscuro_old")
+
+
+def frame_cost(cs, renderer, scene, recipe):
+    c0, t0 = time.process_time(), time.perf_counter()
+    frame = renderer.render(scene, scene.camera, recipe)
+    frame.image_array()
+    wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
+    return wall, cpu, frame.timings["gpu_ms"]
 
 
 def main() -> int:
     p = argparse.ArgumentParser()
     p.add_argument("old")
-    p.add_argument("new")
-    p.add_argument("--rounds", type=int, default=3)
-    p.add_argument("--frames", type=int, default=10)
+    p.add_argument("--frames", type=int, default=15)
     p.add_argument("--size", default="1024x768")
+    p.add_argument("--rows", help="comma-separated scene/technique+technique rows (default: every bench row of the old tree)")
     p.add_argument("--json")
     a = p.parse_args()
-    runs = {"A": [], "B": []}
-    for k in range(a.rounds):
-        for side, src in (("A", a.old), ("B", a.new)) if k % 2 == 0 else (("B", a.new), ("A", a.old)):
-            runs[side].append(run(src, a.frames, a.size))
-            print(f"round {k + 1}: {side} done", file=sys.stderr)
-    table = {}
-    for side, reports in runs.items():
-        for report in reports:
-            for row in report["rows"]:
-                key = (row["scene"], row["technique"])
-                for m in ("gpu_ms", "cpu_encode_ms", "wall_ms"):
-                    table.setdefault(key, {}).setdefault((side, m), []).append(row[m])
-    print(f"{'scene':<10} {'technique':<28} {'wall A':>8} {'wall B':>8} {'B/A':>6}   {'cpu A':>7} {'cpu B':>7} {'B/A':>6}   {'gpu B/A':>7}")
-    rows = []
-    for (scene, tech), m in table.items():
-        med = {k: statistics.median(v) for k, v in m.items()}
-        if ("A", "wall_ms") not in med or ("B", "wall_ms") not in med:
-            continue
-        ratio = lambda name: med[("B", name)] / med[("A", name)] if med[("A", name)] > 0 else float("nan")
-        rows.append({"scene": scene, "technique": tech, **{f"{s}_{n}": med[(s, n)] for (s, n) in med}})
-        print(f"{scene:<10} {tech:<28} {med[('A', 'wall_ms')]:>8.2f} {med[('B', 'wall_ms')]:>8.2f} {ratio('wall_ms'):>6.3f}   "
-              f"{med[('A', 'cpu_encode_ms')]:>7.2f} {med[('B', 'cpu_encode_ms')]:>7.2f} {ratio('cpu_encode_ms'):>6.3f}   "
-              f"{ratio('gpu_ms'):>7.3f}")
+    import chiaroscuro as new
+    from chiaroscuro import bench as new_bench
+
+    old = import_old(a.old)
+    old_bench = importlib.import_module("chiaroscuro_old.bench")
+    w, h = (int(v) for v in a.size.split("x"))
+    rows = [tuple([r.split("/")[0], tuple(r.split("/")[1].split("+"))]) for r in a.rows.split(",")] if a.rows else list(old_bench.BENCH_ROWS)
+    versions = {"A": (old, old.Renderer(w, h)), "B": (new, new.Renderer(w, h))}
+    print(f"{'scene':<12} {'technique':<30} {'wall A':>8} {'wall B':>8} {'B/A':>6}  {'cpu A':>7} {'cpu B':>7} {'B/A':>6}  {'gpu A':>7} {'gpu B':>7} {'B/A':>6}")
+    out = []
+    for scene_name, techniques in rows:
+        prepared = {}
+        for side, (cs, renderer) in versions.items():
+            scene = cs.demo_scene(scene_name)
+            recipe = cs.render.recipe_from_techniques(list(techniques))
+            for _ in range(3):  # warm-up: pipelines, bakes, caches
+                frame_cost(cs, renderer, scene, recipe)
+            prepared[side] = (cs, renderer, scene, recipe)
+        samples = {"A": [], "B": []}
+        for k in range(a.frames):
+            for side in ("A", "B") if k % 2 == 0 else ("B", "A"):
+                samples[side].append(frame_cost(*prepared[side]))
+        med = {side: [statistics.median(col) for col in zip(*s)] for side, s in samples.items()}
+        ratio = [med["B"][i] / med["A"][i] if med["A"][i] > 0 else float("nan") for i in range(3)]
+        label = "+".join(techniques)
+        print(f"{scene_name:<12} {label:<30} {med['A'][0]:>8.2f} {med['B'][0]:>8.2f} {ratio[0]:>6.3f}  {med['A'][1]:>7.2f} "
+              f"{med['B'][1]:>7.2f} {ratio[1]:>6.3f}  {med['A'][2]:>7.2f} {med['B'][2]:>7.2f} {ratio[2]:>6.3f}", flush=True)
+        out.append({"scene": scene_name, "technique": label, "A": med["A"], "B": med["B"], "B_over_A": ratio})
     if a.json:
         with open(a.json, "w", encoding="utf-8") as f:
-            json.dump({"rounds": a.rounds, "frames": a.frames, "size": a.size, "rows": rows}, f, indent=2)
+            json.dump({"size": [w, h], "frames": a.frames, "columns": ["wall_ms", "cpu_ms", "gpu_ms"], "rows": out}, f, indent=2)
     return 0
 
 

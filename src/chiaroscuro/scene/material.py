@@ -192,7 +192,10 @@ class Material:
             raise InputError(f"a material's two_sided must be True or False, got {self.two_sided!r}")
         for name in ("texture", "specular_texture", "shininess_texture", "emissive_texture"):
             if getattr(self, name) is not None:
-                object.__setattr__(self, name, load_texture(getattr(self, name)))
+                try:
+                    object.__setattr__(self, name, load_texture(getattr(self, name)))
+                except InputError as exc:
+                    raise InputError(f"a material's {name}: {exc}") from None
         if not isinstance(self.fresnel, bool):
             raise InputError(f"a material's fresnel must be True or False, got {self.fresnel!r}")
         if self.brdf is None:
