@@ -10,6 +10,7 @@ from __future__ import annotations
 import os
 import threading
 
+import numpy as np
 import wgpu
 
 from ..errors import DeviceError
@@ -77,6 +78,24 @@ class Gpu:
     def cache(self, name: str):
         """A named per-device cache (dict) shared by the modules that build GPU objects."""
         return self._caches.setdefault(name, {})
+
+    # -- the wgpu call patterns modules outside gpu/ repeat -------------------
+    def buffer(self, data=None, usage=0, size: int | None = None, label: str = ""):
+        """A GPU buffer holding `data` (bytes or a numpy array), or an empty one of `size` bytes."""
+        if data is None:
+            return self.device.create_buffer(label=label, size=int(size), usage=usage)
+        if isinstance(data, np.ndarray):
+            data = np.ascontiguousarray(data).tobytes()
+        return self.device.create_buffer_with_data(label=label, data=data, usage=usage)
+
+    def read_mapped(self, staging, size: int | None = None) -> bytes:
+        """The first `size` bytes (all by default) of a MAP_READ buffer, mapped, copied and unmapped."""
+        size = staging.size if size is None else size
+        staging.map_sync(wgpu.MapMode.READ, 0, size)
+        try:
+            return bytes(staging.read_mapped(0, size, copy=True))
+        finally:
+            staging.unmap()
 
     def describe(self) -> dict:
         return {

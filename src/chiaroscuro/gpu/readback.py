@@ -10,13 +10,10 @@ textures); depth is linearised on the way to eye-space distance.
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
+from .flags import BU, SS, MapMode
 from .pipelines import bind_group_layout, compute_pipeline
 from .targets import depth_view, stencil_view
-
-BU = wgpu.BufferUsage
-SS = wgpu.ShaderStage
 
 _BYTES_PER_TEXEL = {
     "rgba8unorm": 4, "rgba8unorm-srgb": 4, "bgra8unorm": 4, "bgra8unorm-srgb": 4,
@@ -75,7 +72,7 @@ class Readback:
     def _map_into(self, staging, nbytes, out, row=None, used=None):
         """Copy the first `nbytes` of a staging buffer into the uint8 array `out` — one copy out of the
         mapping; with `row`/`used` the row padding is dropped in that same copy."""
-        staging.map_sync(wgpu.MapMode.READ, 0, nbytes)
+        staging.map_sync(MapMode.READ, 0, nbytes)
         try:
             mapped = np.frombuffer(staging.read_mapped(0, nbytes, copy=False), dtype=np.uint8)
             out[...] = mapped.reshape(out.shape) if row is None or used == row else mapped.reshape(-1, row)[:, :used]

@@ -30,8 +30,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import Enum
 
-import wgpu
-
 from ..errors import ChiaroscuroError
 
 

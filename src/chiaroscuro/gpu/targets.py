@@ -2,11 +2,8 @@
 
 from __future__ import annotations
 
-import wgpu
-
 from ..errors import InputError
-
-TU = wgpu.TextureUsage
+from .flags import TU
 
 #: Linear colour the techniques write: half floats are enough for 8-bit output and blend fast;
 #: "rgba32float" is offered for accumulation and exact tests.

@@ -8,9 +8,8 @@ buffer, and `read()` maps it (lazily, when Frame.timings is asked for).
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
-BU = wgpu.BufferUsage
+from .flags import BU
 
 
 class PassTimer:
@@ -50,11 +49,7 @@ class PassTimer:
         if not self._resolved:
             return {}
         n = self._resolved
-        self.staging.map_sync(wgpu.MapMode.READ, 0, 8 * n)
-        try:
-            ticks = np.frombuffer(self.staging.read_mapped(0, 8 * n, copy=True), dtype=np.uint64).astype(np.int64)
-        finally:
-            self.staging.unmap()
+        ticks = np.frombuffer(self.gpu.read_mapped(self.staging, 8 * n), dtype=np.uint64).astype(np.int64)
         out: dict = {}
         for i, name in enumerate(self.names):
             # Timestamps are nanoseconds in WebGPU; clamp reordering noise at zero.

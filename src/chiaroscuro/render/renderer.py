@@ -15,10 +15,10 @@ import time
 import weakref
 
 import numpy as np
-import wgpu
 
 from ..errors import InputError
 from ..gpu import get_gpu
+from ..gpu.flags import SS
 from ..gpu.pipelines import bind_group_layout, render_pipeline
 from ..gpu.readback import Readback
 from dataclasses import replace
@@ -34,7 +34,6 @@ from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu
 
-SS = wgpu.ShaderStage
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")

@@ -10,14 +10,12 @@ version changes.
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
+from ..gpu.flags import BU, SS, TU
 from ..gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline, sampler
 from ..scene.scene import WeakScene
 from . import uniforms
 
-BU = wgpu.BufferUsage
-SS = wgpu.ShaderStage
 
 FRAME_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "uniform", False),)
 #: Per object: its ObjectData record (dynamic offset into the object table), diffuse texture, sampler,
@@ -77,7 +75,7 @@ def _texture_view(gpu, texels: np.ndarray):
     h, w = texels.shape[:2]
     tex = gpu.device.create_texture(
         size=(w, h, 1), format="rgba8unorm-srgb",
-        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST,
+        usage=TU.TEXTURE_BINDING | TU.COPY_DST,
     )
     gpu.queue.write_texture({"texture": tex}, np.ascontiguousarray(texels).tobytes(), {"bytes_per_row": 4 * w, "rows_per_image": h}, (w, h, 1))
     return tex.create_view()

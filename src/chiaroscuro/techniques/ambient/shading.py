@@ -17,15 +17,14 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-import wgpu
 
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
+from ...gpu.flags import BU, SS
 from ...gpu.pipelines import bind_group_layout
 from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
 
 SHADER = "techniques/ambient/ambient.wgsl"
-SS = wgpu.ShaderStage
 OCCLUSION_LAYOUT = (
     (0, SS.VERTEX, "read-only-storage", False),
     (1, SS.VERTEX, "read-only-storage", False),
@@ -74,7 +73,7 @@ def _group(ctx):
         return have[2]
     records, first = occlusion_records(scene, bake)
     device = ctx.gpu.device
-    usage = wgpu.BufferUsage.STORAGE
+    usage = BU.STORAGE
     rec_buf = device.create_buffer_with_data(data=records.tobytes(), usage=usage)
     first_buf = device.create_buffer_with_data(data=np.pad(first, (0, 3)).tobytes(), usage=usage)
     group = device.create_bind_group(layout=bind_group_layout(ctx.gpu, OCCLUSION_LAYOUT), entries=[

@@ -389,7 +389,7 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     synchronously in every frame; here it is asked once and the answer kept with the plan.)"""
     from .stage import PassWriter, _depth_attachment
 
-    import wgpu
+    from ...gpu.flags import BU
 
     steps = len(product.detail["sequence"])
     if steps <= len(product.detail["classes"]):
@@ -402,7 +402,7 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
                                    occlusion_query_set=queries)
     encode_product(PassWriter(gpu, rp, tables, frame_group, width, height), product, queries_per=per)
     rp.end()
-    results = gpu.device.create_buffer(size=8 * count, usage=wgpu.BufferUsage.QUERY_RESOLVE | wgpu.BufferUsage.COPY_SRC)
+    results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
     encoder.resolve_query_set(queries, 0, count, results, 0)
     gpu.queue.submit([encoder.finish()])
     pushed = np.frombuffer(gpu.queue.read_buffer(results), np.uint64)

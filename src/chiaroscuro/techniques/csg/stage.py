@@ -40,9 +40,9 @@ import weakref
 from dataclasses import dataclass, field
 
 import numpy as np
-import wgpu
 
 from ...errors import InputError
+from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
@@ -53,9 +53,6 @@ from ...scene.scene import WeakScene
 from ... import math3d
 from .normalize import normalize
 
-BU = wgpu.BufferUsage
-SS = wgpu.ShaderStage
-TU = wgpu.TextureUsage
 
 SHADER = "techniques/csg/csg.wgsl"
 SCREEN_SHADER = "techniques/csg/screen.wgsl"

@@ -13,16 +13,14 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-import wgpu
 
+from ...gpu.flags import BU, TU
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import CLEAR_DEPTH
 from ...render import uniforms
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.camera import Camera
 
-TU = wgpu.TextureUsage
-BU = wgpu.BufferUsage
 DYNAMIC_SIZE = 128
 DYNAMIC_FORMAT = "rgba16float"
 NEAR = 0.05

@@ -19,9 +19,9 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-import wgpu
 
 from ...errors import InputError
+from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.recipe import TECHNIQUES
@@ -29,9 +29,6 @@ from ...render.context import OVERLAY, VISIBILITY, ShadingVariant, Stage, regist
 from .cubemap import Environment, glossy_lod
 from .dynamic import DynamicCube, dynamic_object
 
-SS = wgpu.ShaderStage
-TU = wgpu.TextureUsage
-BU = wgpu.BufferUsage
 SHADER = "techniques/environment/environment.wgsl"
 SKY_SHADER = "techniques/environment/skybox.wgsl"
 

@@ -12,15 +12,14 @@ test against the shaded surfaces (CONTOUR_STATE) hides it behind nearer ones; no
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
+from ...gpu.flags import BU, SS
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, Stage, register_stage_provider
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 
 SHADER = "techniques/npr/contours.wgsl"
-SS = wgpu.ShaderStage
 CONTOUR_LAYOUT = ((0, SS.VERTEX, "read-only-storage", False), (1, SS.VERTEX | SS.FRAGMENT, "uniform", False))
 #: How far a contour reaches over the silhouette's own front face, pixels: enough to cover the pixels
 #: the silhouette passes through; the rest of the width lies outside, where nothing of its face is.
@@ -58,7 +57,7 @@ def _mesh_edges(gpu, mesh, params_buffer):
     if entry is None:
         records = edge_records(mesh)
         data = records.tobytes() if len(records) else bytes(64)
-        buffer = gpu.device.create_buffer_with_data(data=data, usage=wgpu.BufferUsage.STORAGE)
+        buffer = gpu.buffer(data, BU.STORAGE)
         group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, CONTOUR_LAYOUT), entries=[
             {"binding": 0, "resource": {"buffer": buffer}}, {"binding": 1, "resource": {"buffer": params_buffer}}])
         entry = store[id(gpu)] = (group, len(records), buffer)
@@ -68,7 +67,7 @@ def _mesh_edges(gpu, mesh, params_buffer):
 def _params_buffer(gpu):
     cache = gpu.cache("npr_contours")
     if "params" not in cache:
-        cache["params"] = gpu.device.create_buffer(size=32, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        cache["params"] = gpu.buffer(usage=BU.UNIFORM | BU.COPY_DST, size=32)
     return cache["params"]
 
 

@@ -19,9 +19,9 @@ import weakref
 from dataclasses import replace
 
 import numpy as np
-import wgpu
 
 from ...errors import InputError
+from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Blend, Cull, Depth, PassState
 from ...gpu.targets import color_texture
@@ -31,7 +31,6 @@ from ...render.renderer import object_state
 INPUT_SHADER = "techniques/npr/edges.wgsl"
 SOBEL_SHADER = "techniques/npr/sobel.wgsl"
 FORMAT = "rgba32float"
-SS = wgpu.ShaderStage
 SOBEL_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"), (1, SS.FRAGMENT, "uniform", False))
 #: Background of the input: no normal, this view depth where the camera's far plane is infinite.
 FAR_DEPTH = 1.0e4
@@ -49,11 +48,11 @@ LINES_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "
 
 class _Targets:
     def __init__(self, gpu, width, height):
-        self.input = color_texture(gpu, width, height, FORMAT, "npr input", wgpu.TextureUsage.COPY_DST)
+        self.input = color_texture(gpu, width, height, FORMAT, "npr input", TU.COPY_DST)
         self.sobel = color_texture(gpu, width, height, FORMAT, "npr sobel")
         self.rows = color_texture(gpu, width, height, FORMAT, "npr edge rows")
         self.edges = color_texture(gpu, width, height, FORMAT, "npr edges")
-        self.params = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        self.params = gpu.buffer(usage=BU.UNIFORM | BU.COPY_DST, size=16)
         self.sobel_group = self._group(gpu, self.input)
         self.rows_group = self._group(gpu, self.sobel)
         self.lines_group = self._group(gpu, self.rows)

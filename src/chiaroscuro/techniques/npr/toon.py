@@ -10,12 +10,12 @@ written to their visibility masks first (their on-demand lookup pass) and multip
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
+from ...gpu.flags import BU, SS
 from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
 
 SHADER = "techniques/npr/toon.wgsl"
-TOON_LAYOUT = ((0, wgpu.ShaderStage.FRAGMENT, "uniform", False),)
+TOON_LAYOUT = ((0, SS.FRAGMENT, "uniform", False),)
 #: The highlight is drawn where (N·H)^shininess exceeds this.
 HIGHLIGHT = 0.5
 
@@ -33,7 +33,7 @@ def _group(gpu, bands: int):
         from ...gpu.pipelines import bind_group_layout
 
         buffer = gpu.device.create_buffer_with_data(
-            data=np.array([bands, HIGHLIGHT, 0, 0], np.float32).tobytes(), usage=wgpu.BufferUsage.UNIFORM)
+            data=np.array([bands, HIGHLIGHT, 0, 0], np.float32).tobytes(), usage=BU.UNIFORM)
         group = cache[bands] = gpu.device.create_bind_group(
             layout=bind_group_layout(gpu, TOON_LAYOUT), entries=[{"binding": 0, "resource": {"buffer": buffer}}])
     return group

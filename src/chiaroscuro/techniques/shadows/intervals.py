@@ -29,13 +29,13 @@ import weakref
 from dataclasses import replace
 
 import numpy as np
-import wgpu
 
 from ...bake.intervals import (
     DEFAULT_RESOLUTION, DEFAULT_STEPS, IntervalBake, SunPath, attached_intervals, bake_intervals, interval_window,
     scene_key, scene_sun_path,
 )
 from ...errors import InputError
+from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
@@ -43,9 +43,6 @@ from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.lights import DirectionalLight
 
 SHADER = "techniques/shadows/intervals.wgsl"
-SS = wgpu.ShaderStage
-TU = wgpu.TextureUsage
-BU = wgpu.BufferUsage
 
 #: The baked objects drawn again over the depth pre-pass: only the surface already there (`equal`,
 #: no write), culled as the shading pass culls them, writing the sun's r32float visibility mask.

@@ -43,10 +43,10 @@ import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
-import wgpu
 
 from ... import math3d
 from ...errors import InputError
+from ...gpu.flags import BU, SS
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
@@ -57,7 +57,7 @@ from ...scene.lights import DirectionalLight
 SHADER = "techniques/shadows/planar.wgsl"
 RECORD_STRIDE = 256
 #: One PlanarShadow record per (light, receiver), bound with a dynamic offset.
-RECORD_LAYOUT = ((0, wgpu.ShaderStage.VERTEX | wgpu.ShaderStage.FRAGMENT, "uniform", True),)
+RECORD_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "uniform", True),)
 #: Receivers per render pass: one stencil bit each.
 RECEIVERS_PER_PASS = 8
 #: A mesh is flat when its vertices lie within this fraction of its size from one plane.
@@ -258,7 +258,7 @@ def _upload(ctx, state: PlanarGpu, setup: PlanarSetup):
         state.structure_version = ctx.scene.structure_version
     size = max(1, len(setup.records)) * RECORD_STRIDE
     if state.buffer is None or state.buffer.size < size:
-        state.buffer = ctx.gpu.device.create_buffer(size=size, usage=wgpu.BufferUsage.UNIFORM | wgpu.BufferUsage.COPY_DST)
+        state.buffer = ctx.gpu.buffer(usage=BU.UNIFORM | BU.COPY_DST, size=size)
         state.group = ctx.gpu.device.create_bind_group(
             layout=bind_group_layout(ctx.gpu, RECORD_LAYOUT),
             entries=[{"binding": 0, "resource": {"buffer": state.buffer, "offset": 0, "size": RECORD_DTYPE.itemsize}}])

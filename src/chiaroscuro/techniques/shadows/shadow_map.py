@@ -59,10 +59,10 @@ import weakref
 from dataclasses import dataclass, replace
 
 import numpy as np
-import wgpu
 
 from ... import math3d
 from ...errors import InputError
+from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
@@ -73,9 +73,6 @@ from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 SHADER = "techniques/shadows/shadow_map.wgsl"
 MAP_FORMAT = "depth32float"
 RECORD_STRIDE = 256
-SS = wgpu.ShaderStage
-TU = wgpu.TextureUsage
-BU = wgpu.BufferUsage
 LIGHT_VIEW_LAYOUT = ((0, SS.VERTEX, "uniform", True),)
 LOOKUP_LAYOUT_2D = (
     (0, SS.VERTEX | SS.FRAGMENT, "uniform", False),
@@ -477,11 +474,7 @@ def read_map(gpu, m: LightMap) -> np.ndarray:
                                    {"buffer": staging, "offset": k * row * s, "bytes_per_row": row, "rows_per_image": s},
                                    (s, s, 1))
     gpu.queue.submit([enc.finish()])
-    staging.map_sync(wgpu.MapMode.READ)
-    try:
-        raw = np.frombuffer(staging.read_mapped(copy=True), np.uint8)
-    finally:
-        staging.unmap()
+    raw = np.frombuffer(gpu.read_mapped(staging), np.uint8)
     depth = raw.reshape(layers, s, row)[:, :, : s * 4].copy().view(np.float32).reshape(layers, s, s)
     return depth if m.cube else depth[0]
 

@@ -81,13 +81,13 @@ from dataclasses import dataclass, replace
 from functools import lru_cache
 
 import numpy as np
-import wgpu
 
 from ... import math3d
 from ...bench import BENCH_FIGURES, BENCH_ROWS
 from ...errors import ChiaroscuroError, InputError
 from ...gallery import DEBUG_VIEWS, Card, register_card
 from ...reference import checks
+from ...gpu.flags import BU, SS
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, compute_pipeline, render_pipeline
 from ...gpu.state import CLEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...gpu.targets import depth_stencil_texture
@@ -116,8 +116,6 @@ VARIANTS = {"volumes": "zfail", "volumes-zpass": "zpass"}
 #: Name of the stencil-count debug view in Frame.aov.
 COUNT_AOV = "shadow_volume_count"
 
-SS = wgpu.ShaderStage
-BU = wgpu.BufferUsage
 RECORD_STRIDE = 256
 #: One VolumeLight record per (light, object), bound with a dynamic offset.
 LIGHT_LAYOUT = ((0, SS.VERTEX | SS.COMPUTE, "uniform", True),)
@@ -328,13 +326,13 @@ class _MeshVolumeGpu:
         vertices[:n, :3] = topology.positions
         vertices[:n, 3] = 1.0
         vertices[n:, :3] = topology.positions
-        self.vertex_buffer = device.create_buffer_with_data(data=vertices.tobytes(), usage=BU.VERTEX)
+        self.vertex_buffer = gpu.buffer(vertices, BU.VERTEX)
         faces = np.zeros((len(topology.faces), 4), np.uint32)
         faces[:, :3] = topology.faces
         edges = np.zeros((len(topology.edge_vertices), 4), np.uint32)
         edges[:, :2] = topology.edge_vertices
         edges[:, 2:] = np.where(topology.edge_faces < 0, NO_FACE, topology.edge_faces)
-        buffers = [device.create_buffer_with_data(data=np.ascontiguousarray(a).tobytes(), usage=BU.STORAGE)
+        buffers = [gpu.buffer(a, BU.STORAGE)
                    for a in (vertices[:n], faces, topology.planes, edges)]
         self.storage = buffers
         self.group = device.create_bind_group(
@@ -344,7 +342,7 @@ class _MeshVolumeGpu:
         self.edge_count = len(topology.edge_vertices)
         self.sheet = topology.sheet
         counts = np.array([n, self.face_count, self.edge_count, int(topology.sheet)], np.uint32)
-        self.counts = device.create_buffer_with_data(data=counts.tobytes(), usage=BU.UNIFORM)
+        self.counts = gpu.buffer(counts, BU.UNIFORM)
         self.compute_group = device.create_bind_group(
             layout=bind_group_layout(gpu, COMPUTE_MESH_LAYOUT),
             entries=[{"binding": k, "resource": {"buffer": b, "offset": 0, "size": b.size}}
@@ -370,7 +368,7 @@ def _edge_indices(gpu, edge_count: int, directional: bool):
         count = max(edge_count, 1024, 2 * (have[1] if have else 0))
         pattern = np.array([0, 1, 2] if directional else [0, 1, 2, 0, 2, 3], np.uint32)
         indices = (4 * np.arange(count, dtype=np.uint32)[:, None] + pattern[None, :]).ravel()
-        have = cache[key] = (gpu.device.create_buffer_with_data(data=indices.tobytes(), usage=BU.INDEX), count)
+        have = cache[key] = (gpu.buffer(indices, BU.INDEX), count)
     return have[0]
 
 
@@ -447,8 +445,7 @@ class _SceneVolumes:
             return have
         device = self.gpu.device
         # (index_count, instance_count = 1, first_index, base_vertex, first_instance)
-        args = device.create_buffer_with_data(data=np.array([0, 1, 0, 0, 0], np.uint32).tobytes(),
-                                              usage=BU.STORAGE | BU.INDIRECT | BU.COPY_DST | BU.COPY_SRC)
+        args = self.gpu.buffer(np.array([0, 1, 0, 0, 0], np.uint32), BU.STORAGE | BU.INDIRECT | BU.COPY_DST | BU.COPY_SRC)
         indices = device.create_buffer(size=4 * max(mesh_gpu.index_capacity, 1), usage=BU.STORAGE | BU.INDEX)
         group = device.create_bind_group(layout=bind_group_layout(self.gpu, COMPUTE_OUTPUT_LAYOUT), entries=[
             {"binding": 0, "resource": {"buffer": args, "offset": 0, "size": args.size}},
@@ -785,9 +782,7 @@ def bench_silhouette_extraction(segments: int = 1000, sides: int = 50, repeats: 
         encoder.copy_buffer_to_buffer(args, 0, staging, 0, 4)
         t0 = time.perf_counter()
         gpu.queue.submit([encoder.finish()])
-        staging.map_sync(wgpu.MapMode.READ, 0, 4)
-        index_count = int(np.frombuffer(staging.read_mapped(0, 4, copy=True), np.uint32)[0])
-        staging.unmap()
+        index_count = int(np.frombuffer(gpu.read_mapped(staging, 4), np.uint32)[0])
         compute_ms.append((time.perf_counter() - t0) * 1e3 / repeats)
     expected = shadow_volume_triangles(topology, state.object_lights[(0, 0)]).size
     if index_count != expected:  # the two builds must agree (the tests check it triangle by triangle)
