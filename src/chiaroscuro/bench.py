@@ -11,6 +11,7 @@ import platform
 import statistics
 import time
 
+from .gpu.cache import format_cache_stats
 from .render import Recipe, Renderer, recipe_from_techniques
 from .scene import demo_scene
 
@@ -99,6 +100,7 @@ def run_bench(width=1024, height=768, frames=20, rows=None, bar=None) -> dict:
     return {
         "size": [width, height], "frames": frames, "adapter": gpu.adapter.summary, "backend": gpu.backend,
         "machine": platform.platform(), "timestamps": gpu.has_timestamps, "rows": results, "figures": figures,
+        "caches": gpu.cache_stats(),
     }
 
 
@@ -116,6 +118,8 @@ def format_table(report: dict) -> str:
             f"{r['cpu_encode_ms']:>8.3f} {r['wall_ms']:>8.2f} {r['gpu_x_floor']:>9.1f} {r['wall_x_floor']:>10.1f}"
         )
     lines += [f"{f['name']}: {f['value']:.4g} {f['unit']}" for f in report.get("figures", ())]
+    if "caches" in report:
+        lines.append(format_cache_stats(report["caches"]))
     return "\n".join(lines)
 
 

@@ -14,6 +14,7 @@ import numpy as np
 import wgpu
 
 from ..errors import DeviceError
+from .cache import CACHE_SIZES, DEFAULT_CACHE_SIZE, LruCache
 
 #: Features we use when the adapter offers them, and why.
 OPTIONAL_FEATURES = (
@@ -52,7 +53,7 @@ class Gpu:
         self.depth_stencil_format = (
             "depth32float-stencil8" if "depth32float-stencil8" in self.features else "depth24plus-stencil8"
         )
-        self._caches: dict = {}
+        self._caches: dict[str, LruCache] = {}
 
     # -- facts for `chiaroscuro info` ----------------------------------------
     @property
@@ -75,9 +76,16 @@ class Gpu:
     def has_timestamps(self) -> bool:
         return "timestamp-query" in self.features
 
-    def cache(self, name: str):
-        """A named per-device cache (dict) shared by the modules that build GPU objects."""
-        return self._caches.setdefault(name, {})
+    def cache(self, name: str) -> LruCache:
+        """A named per-device LRU cache shared by the modules that build GPU objects (sizes: gpu/cache.py)."""
+        cache = self._caches.get(name)
+        if cache is None:
+            cache = self._caches[name] = LruCache(name, CACHE_SIZES.get(name, DEFAULT_CACHE_SIZE))
+        return cache
+
+    def cache_stats(self) -> dict:
+        """{cache name: entries, size, hits, misses, evictions} of every named cache used so far."""
+        return {name: cache.stats() for name, cache in self._caches.items()}
 
     # -- the wgpu call patterns modules outside gpu/ repeat -------------------
     def buffer(self, data=None, usage=0, size: int | None = None, label: str = ""):
