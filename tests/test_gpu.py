@@ -7,13 +7,15 @@ import wgpu
 import chiaroscuro as cs
 from chiaroscuro.errors import ChiaroscuroError
 from chiaroscuro.gpu import get_gpu
-from chiaroscuro.gpu.pipelines import bind_group_layout, compute_pipeline, render_pipeline
+from chiaroscuro.gpu.pipelines import render_pipeline
 from chiaroscuro.gpu.readback import Readback
 from chiaroscuro.gpu.shaders import load_wgsl
 from chiaroscuro.gpu.state import OPAQUE
 from chiaroscuro.gpu.targets import depth_stencil_texture
 from chiaroscuro.render import uniforms
 from chiaroscuro.render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+
+from compute_probe import dispatch_once
 
 
 def test_one_shared_device_with_negotiated_features():
@@ -63,22 +65,7 @@ def test_object_table_stride_matches_numpy(tmp_path, monkeypatch):
     buf = gpu.device.create_buffer(size=n * uniforms.OBJECT_DTYPE.itemsize, usage=wgpu.BufferUsage.STORAGE)
     out = gpu.device.create_buffer(size=16, usage=wgpu.BufferUsage.STORAGE | wgpu.BufferUsage.COPY_SRC)
     src = shaders._INCLUDE.sub(lambda m: load_wgsl("render/shaders/" + m.group(1)), STRIDE_PROBE)
-    module = gpu.device.create_shader_module(code=src)
-    layout_entries = ((0, wgpu.ShaderStage.COMPUTE, "read-only-storage", False), (1, wgpu.ShaderStage.COMPUTE, "storage", False))
-    bgl = bind_group_layout(gpu, layout_entries)
-    pipeline = gpu.device.create_compute_pipeline(layout=gpu.device.create_pipeline_layout(bind_group_layouts=[bgl]),
-                                                  compute={"module": module, "entry_point": "main"})
-    group = gpu.device.create_bind_group(layout=bgl, entries=[
-        {"binding": 0, "resource": {"buffer": buf, "offset": 0, "size": buf.size}},
-        {"binding": 1, "resource": {"buffer": out, "offset": 0, "size": 16}},
-    ])
-    enc = gpu.device.create_command_encoder()
-    cp = enc.begin_compute_pass()
-    cp.set_pipeline(pipeline)
-    cp.set_bind_group(0, group)
-    cp.dispatch_workgroups(1)
-    cp.end()
-    gpu.queue.submit([enc.finish()])
+    dispatch_once(gpu, src, [buf, out])
     got = np.frombuffer(gpu.queue.read_buffer(out), np.uint32)[0]
     assert got == n
 

@@ -5,7 +5,8 @@ Includes resolve relative to the including file first, then to the shared
 folder ``render/shaders/``.  Each file is included once per module (a
 second ``#include`` of the same file is dropped), so shared structs can be
 pulled in by several includes.  Switches are WGSL ``override`` constants,
-given per pipeline, never string templates.
+given per pipeline, never string templates.  Struct layouts shared with numpy come
+from generated includes (gpu/layout.py): a path registered there is read like a file.
 """
 
 from __future__ import annotations
@@ -16,12 +17,15 @@ from importlib import resources
 from pathlib import PurePosixPath
 
 from ..errors import ChiaroscuroError
+from .layout import GENERATED
 
 _INCLUDE = re.compile(r'^\s*#include\s+"([^"]+)"\s*$', re.MULTILINE)
 _SHARED = PurePosixPath("render/shaders")
 
 
 def _read(path: PurePosixPath) -> str | None:
+    if str(path) in GENERATED:
+        return GENERATED[str(path)]
     node = resources.files("chiaroscuro").joinpath(*path.parts)
     return node.read_text(encoding="utf-8") if node.is_file() else None
 

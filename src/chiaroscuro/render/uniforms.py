@@ -1,22 +1,43 @@
-"""numpy twins of the WGSL structs in render/shaders/common.wgsl."""
+"""The uniform layouts shared by every pass (Light, FrameUniforms, ObjectData), declared once.
+
+Each struct is one field list; its numpy dtype and its WGSL text (the generated include
+render/shaders/uniforms.wgsl, pulled in by common.wgsl) both come from it (gpu/layout.py).
+"""
 
 from __future__ import annotations
 
 import numpy as np
 
 from .. import math3d
+from ..gpu.layout import Array, Struct, generated_include
 from ..scene.lights import LIGHT_KIND, MAX_LIGHTS, DirectionalLight, SpotLight
 
-LIGHT_DTYPE = np.dtype([("position", "<f4", 4), ("direction", "<f4", 4), ("radiance", "<f4", 4), ("attenuation", "<f4", 4)])
-FRAME_DTYPE = np.dtype([
-    ("view_proj", "<f4", (4, 4)), ("view", "<f4", (4, 4)), ("eye", "<f4", 4), ("ambient", "<f4", 4),
-    ("counts", "<u4", 4), ("lights", LIGHT_DTYPE, MAX_LIGHTS),
-])
-OBJECT_DTYPE = np.dtype([
-    ("model", "<f4", (4, 4)), ("normal_matrix", "<f4", (4, 4)), ("ambient", "<f4", 4), ("diffuse", "<f4", 4),
-    ("specular", "<f4", 4), ("emissive", "<f4", 4), ("ids", "<u4", 4),
-])
-assert FRAME_DTYPE.itemsize == 1200 and OBJECT_DTYPE.itemsize == 208
+LIGHT = Struct("Light", (
+    ("position", "vec4<f32>", "xyz; w = kind: 0 directional, 1 point, 2 spot"),
+    ("direction", "vec4<f32>", "xyz = direction the light travels; w = cos(outer cone angle)"),
+    ("radiance", "vec4<f32>", "rgb = color × intensity; w = cos(inner cone angle)"),
+    ("attenuation", "vec4<f32>", "constant, linear, quadratic, unused"),
+))
+FRAME = Struct("FrameUniforms", (
+    ("view_proj", "mat4x4<f32>"),
+    ("view", "mat4x4<f32>"),
+    ("eye", "vec4<f32>"),
+    ("ambient", "vec4<f32>"),
+    ("counts", "vec4<u32>", "x = number of lights, y = width, z = height"),
+    ("lights", Array(LIGHT, MAX_LIGHTS)),
+))
+OBJECT = Struct("ObjectData", (
+    ("model", "mat4x4<f32>"),
+    ("normal_matrix", "mat4x4<f32>", "inverse-transpose of the model's 3×3 part (in the upper 3×3)"),
+    ("ambient", "vec4<f32>"),
+    ("diffuse", "vec4<f32>", "rgb; w = 1 when the diffuse texture is used"),
+    ("specular", "vec4<f32>", "rgb; w = shininess"),
+    ("emissive", "vec4<f32>"),
+    ("ids", "vec4<u32>", "x = object id"),
+))
+generated_include("render/shaders/uniforms.wgsl", (LIGHT, FRAME, OBJECT), __name__)
+
+LIGHT_DTYPE, FRAME_DTYPE, OBJECT_DTYPE = LIGHT.dtype, FRAME.dtype, OBJECT.dtype
 
 
 def column_major(m: np.ndarray) -> np.ndarray:

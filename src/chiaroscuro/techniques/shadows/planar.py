@@ -47,6 +47,7 @@ import numpy as np
 from ... import math3d
 from ...errors import InputError
 from ...gpu.flags import BU, SS
+from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
@@ -84,8 +85,14 @@ def stencil_bit(state: PassState, bit: int) -> PassState:
     return replace(state, stencil=replace(state.stencil, read_mask=1 << bit, write_mask=1 << bit))
 
 
-#: numpy twin of planar.wgsl's PlanarShadow.
-RECORD_DTYPE = np.dtype([("matrix", "<f4", (4, 4)), ("plane", "<f4", 4), ("params", "<f4", 4)])
+#: planar.wgsl's PlanarShadow (the generated include planar_shadow.wgsl) and its numpy layout, RECORD_DTYPE.
+PLANAR_SHADOW = Struct("PlanarShadow", (
+    ("matrix", "mat4x4<f32>", "M = (P·L)I − L Pᵀ, applied after the model matrix"),
+    ("plane", "vec4<f32>", "P = (n, d), |n| = 1, oriented so that P·L > 0"),
+    ("params", "vec4<f32>", "x = shadow opacity"),
+))
+generated_include("techniques/shadows/planar_shadow.wgsl", (PLANAR_SHADOW,), __name__)
+RECORD_DTYPE = PLANAR_SHADOW.dtype
 _PLANES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> its plane, or None
 
 

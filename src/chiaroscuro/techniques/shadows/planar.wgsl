@@ -6,11 +6,7 @@
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<uniform> object: ObjectData;
 
-struct PlanarShadow {
-    matrix: mat4x4<f32>,   // M = (P·L)I − L Pᵀ, applied after the model matrix
-    plane: vec4<f32>,      // P = (n, d), |n| = 1, oriented so that P·L > 0
-    params: vec4<f32>,     // x = shadow opacity
-};
+#include "planar_shadow.wgsl"
 @group(2) @binding(0) var<uniform> shadow: PlanarShadow;
 
 // Clip z = this × P·X: the z >= 0 clip plane then removes exactly the caster parts below the receiver

@@ -63,6 +63,7 @@ import numpy as np
 from ... import math3d
 from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
+from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
@@ -105,10 +106,21 @@ LIGHT_DEPTH = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE, color
 #: (The lookup inside the shading pass runs under that pass's own states, renderer.object_state.)
 LOOKUP = FULLSCREEN
 
-#: numpy twin of MapLookup (shadow_map.wgsl), matrices column-major; exactly RECORD_STRIDE bytes.
-LOOKUP_DTYPE = np.dtype([("world_to_light", "<f4", (4, 4)), ("to_light", "<f4", (4, 4)),
-                         ("inverse_projection", "<f4", (4, 4)), ("camera", "<f4", 4), ("linearise", "<f4", 4),
-                         ("params", "<f4", 4), ("projection", "<f4", 4)])
+#: shadow_map.wgsl's MapLookup (the generated include map_lookup.wgsl) and its numpy layout LOOKUP_DTYPE,
+#: matrices column-major; exactly RECORD_STRIDE bytes.
+MAP_LOOKUP = Struct("MapLookup", (
+    ("world_to_light", "mat4x4<f32>", "world -> light space (the shading pass's vertices)"),
+    ("to_light", "mat4x4<f32>", "camera view space -> light space (the lookup pass). Light space: the light's clip space\n"
+                                "(orthographic maps), its view space (spot lights), or world − light position (cube maps)"),
+    ("inverse_projection", "mat4x4<f32>", "the camera's clip -> view space"),
+    ("camera", "vec4<f32>", "x = near, y = far-plane epsilon, z = 1 for a perspective camera\n(0 orthographic), w = 1 / (1 − epsilon)"),
+    ("linearise", "vec4<f32>", "a, b, c of light_point's depth linearisation"),
+    ("params", "vec4<f32>", "x = near, y = far of the light's perspective (spot, cube); z = 1 / map size;\n"
+                            "w = the light's layer in the array of 2D maps"),
+    ("projection", "vec4<f32>", "spot lights: x, y = focal lengths, z = 1; orthographic maps: z = 0"),
+))
+generated_include("techniques/shadows/map_lookup.wgsl", (MAP_LOOKUP,), __name__)
+LOOKUP_DTYPE = MAP_LOOKUP.dtype
 #: The comparison sampler of every lookup: bilinear (cube taps), clamp-to-edge (texels beyond the border repeat it).
 COMPARISON_SAMPLER = dict(mag_filter="linear", min_filter="linear", compare=depth_compare("nearer-or-equal"),
                           address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")

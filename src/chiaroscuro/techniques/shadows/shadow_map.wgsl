@@ -13,21 +13,10 @@
 // PCF: the mean of PCF×PCF bilinear depth comparisons one texel apart (odd kernel sizes).
 override PCF: u32 = 3u;
 
-// Everything the lookups need for one light; numpy twin: shadow_map.LOOKUP_DTYPE. 256 bytes, the
-// uniform-offset alignment: the lookup pass binds light i's record alone, the shading pass all of them.
-struct MapLookup {
-    world_to_light: mat4x4<f32>,      // world -> light space (the shading pass's vertices)
-    // Camera view space -> light space (the lookup pass). Light space: the light's clip space
-    // (orthographic maps), its view space (spot lights), or world − light position (cube maps).
-    to_light: mat4x4<f32>,
-    inverse_projection: mat4x4<f32>,  // the camera's clip -> view space
-    camera: vec4<f32>,      // x = near, y = far-plane epsilon, z = 1 for a perspective camera
-                            // (0 orthographic), w = 1 / (1 − epsilon)
-    linearise: vec4<f32>,   // a, b, c of light_point's depth linearisation
-    params: vec4<f32>,      // x = near, y = far of the light's perspective (spot, cube); z = 1 / map size;
-                            // w = the light's layer in the array of 2D maps
-    projection: vec4<f32>,  // spot lights: x, y = focal lengths, z = 1; orthographic maps: z = 0
-};
+// MapLookup: everything the lookups need for one light, declared in shadow_map.py (MAP_LOOKUP) with its
+// numpy layout. 256 bytes, the uniform-offset alignment: the lookup pass binds light i's record alone,
+// the shading pass all of them.
+#include "map_lookup.wgsl"
 
 // -- light pass --------------------------------------------------------------------------
 struct LightView {
