@@ -33,19 +33,24 @@ class LruCache:
         self._entries: OrderedDict = OrderedDict()
         self.hits = self.misses = self.evictions = 0
 
-    def _touch(self, key) -> bool:
-        if key in self._entries:
-            self._entries.move_to_end(key)
-            self.hits += 1
-            return True
-        self.misses += 1
-        return False
-
     def get(self, key, default=None):
-        return self._entries[key] if self._touch(key) else default
+        try:
+            value = self._entries[key]
+        except KeyError:
+            self.misses += 1
+            return default
+        self._entries.move_to_end(key)
+        self.hits += 1
+        return value
 
     def __contains__(self, key) -> bool:
-        return self._touch(key)
+        try:
+            self._entries.move_to_end(key)
+        except KeyError:
+            self.misses += 1
+            return False
+        self.hits += 1
+        return True
 
     def __getitem__(self, key):
         # No count: `[]` follows an `in` that counted already (`if k not in cache: cache[k] = ...`).
