@@ -7,8 +7,6 @@ the next time it is asked for; objects already handed out stay valid (wgpu keeps
 
 from __future__ import annotations
 
-from collections import OrderedDict
-
 #: Entries per named cache, sized well above what one session of every technique uses (so eviction is
 #: the exception that keeps memory bounded, not a cost paid every frame).
 CACHE_SIZES = {
@@ -24,51 +22,60 @@ DEFAULT_CACHE_SIZE = 64
 
 class LruCache:
     """A bounded mapping: a lookup (`get`, `in`, `[]`) makes its entry the most recently used one; storing
-    past `size` entries evicts the least recently used.  `get` and `in` count a hit or a miss."""
+    past `size` entries evicts the least recently used.  `get` and `in` count a hit or a miss.
+
+    Each entry carries the tick of its last use, so a hit costs one hash of the key (pipeline keys are big
+    tuples of frozen dataclasses, and a frame looks up hundreds); the rare eviction scans for the oldest."""
 
     def __init__(self, name: str, size: int):
         if size < 1:
             raise ValueError(f"cache {name!r} needs a size of at least 1, got {size}")
         self.name, self.size = name, int(size)
-        self._entries: OrderedDict = OrderedDict()
+        self._entries: dict = {}  # key -> [value, tick of last use]
+        self._tick = 0
         self.hits = self.misses = self.evictions = 0
 
+    def _use(self, entry: list) -> list:
+        self._tick += 1
+        entry[1] = self._tick
+        return entry
+
     def get(self, key, default=None):
-        try:
-            value = self._entries[key]
-        except KeyError:
+        entry = self._entries.get(key)
+        if entry is None:
             self.misses += 1
             return default
-        self._entries.move_to_end(key)
         self.hits += 1
-        return value
+        return self._use(entry)[0]
 
     def __contains__(self, key) -> bool:
-        try:
-            self._entries.move_to_end(key)
-        except KeyError:
+        entry = self._entries.get(key)
+        if entry is None:
             self.misses += 1
             return False
         self.hits += 1
+        self._use(entry)
         return True
 
     def __getitem__(self, key):
         # No count: `[]` follows an `in` that counted already (`if k not in cache: cache[k] = ...`).
-        value = self._entries[key]
-        self._entries.move_to_end(key)
-        return value
+        return self._use(self._entries[key])[0]
 
     def __setitem__(self, key, value):
-        self._entries[key] = value
-        self._entries.move_to_end(key)
-        self._evict()
+        entry = self._entries.get(key)
+        if entry is None:
+            self._entries[key] = self._use([value, 0])
+            self._evict()
+        else:
+            entry[0] = value
+            self._use(entry)
 
     def __len__(self) -> int:
         return len(self._entries)
 
     def keys(self) -> list:
         """Keys from least to most recently used."""
-        return list(self._entries)
+        return sorted(self._entries, key=lambda k: self._entries[k][1])
 
     def resize(self, size: int):
         """A new size; entries beyond it are evicted now, least recently used first."""
@@ -79,7 +86,8 @@ class LruCache:
 
     def _evict(self):
         while len(self._entries) > self.size:
-            self._entries.popitem(last=False)
+            oldest = min(self._entries.items(), key=lambda item: item[1][1])[0]
+            del self._entries[oldest]
             self.evictions += 1
 
     def stats(self) -> dict:
