@@ -82,3 +82,33 @@ def test_a_render_after_eviction_gives_the_same_pixels(recipe):
         for c, size in zip(caches, sizes):
             c.resize(size)
     np.testing.assert_array_equal(again, reference)
+
+
+def test_threads_storing_into_one_small_cache():
+    """Renderers in several threads share a device's caches: concurrent stores and evictions stay consistent."""
+    import sys
+    import threading
+
+    cache = LruCache("probe", 8)
+    errors = []
+
+    def work(offset):
+        try:
+            for i in range(2000):
+                key = (offset, i % 40)
+                if cache.get(key) is None:
+                    cache[key] = i
+        except Exception as exc:  # a "dictionary changed size during iteration" would land here
+            errors.append(exc)
+
+    interval = sys.getswitchinterval()
+    sys.setswitchinterval(1e-6)  # switch threads as often as possible
+    try:
+        threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+    finally:
+        sys.setswitchinterval(interval)
+    assert not errors and len(cache) == 8  # (the counts are statistics: += from threads may drop one)

@@ -7,6 +7,8 @@ the next time it is asked for; objects already handed out stay valid (wgpu keeps
 
 from __future__ import annotations
 
+import threading
+
 #: Entries per named cache, sized well above what one session of every technique uses (so eviction is
 #: the exception that keeps memory bounded, not a cost paid every frame).
 CACHE_SIZES = {
@@ -33,6 +35,8 @@ class LruCache:
         self.name, self.size = name, int(size)
         self._entries: dict = {}  # key -> [value, tick of last use]
         self._tick = 0
+        # Renderers in several threads share a device's caches: storing and evicting change the dict's size.
+        self._lock = threading.Lock()
         self.hits = self.misses = self.evictions = 0
 
     def _use(self, entry: list) -> list:
@@ -62,27 +66,30 @@ class LruCache:
         return self._use(self._entries[key])[0]
 
     def __setitem__(self, key, value):
-        entry = self._entries.get(key)
-        if entry is None:
-            self._entries[key] = self._use([value, 0])
-            self._evict()
-        else:
-            entry[0] = value
-            self._use(entry)
+        with self._lock:
+            entry = self._entries.get(key)
+            if entry is None:
+                self._entries[key] = self._use([value, 0])
+                self._evict()
+            else:
+                entry[0] = value
+                self._use(entry)
 
     def __len__(self) -> int:
         return len(self._entries)
 
     def keys(self) -> list:
         """Keys from least to most recently used."""
-        return sorted(self._entries, key=lambda k: self._entries[k][1])
+        with self._lock:
+            return [k for k, _ in sorted(self._entries.items(), key=lambda item: item[1][1])]
 
     def resize(self, size: int):
         """A new size; entries beyond it are evicted now, least recently used first."""
         if size < 1:
             raise ValueError(f"cache {self.name!r} needs a size of at least 1, got {size}")
-        self.size = int(size)
-        self._evict()
+        with self._lock:
+            self.size = int(size)
+            self._evict()
 
     def _evict(self):
         while len(self._entries) > self.size:
