@@ -17,14 +17,13 @@ from __future__ import annotations
 import weakref
 
 import numpy as np
-import wgpu
 
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
+from ...gpu.flags import BU, SS
 from ...render.context import VISIBILITY, Stage, register_stage_provider
 from ...render.shading import Slot, SlotFill
 
-SS = wgpu.ShaderStage
 #: The per-vertex records and the per-object first record, read by the vertex stage (ambient range of group 3).
 ACCESSIBILITY_SLOT = Slot("ambient", "accessibility", "techniques/ambient/ambient.wgsl", layout=(
     (16, SS.VERTEX, "read-only-storage", False),
@@ -74,7 +73,7 @@ def _fill(ctx) -> SlotFill:
         return have[2]
     records, first = occlusion_records(scene, bake)
     device = ctx.gpu.device
-    usage = wgpu.BufferUsage.STORAGE
+    usage = BU.STORAGE
     rec_buf = device.create_buffer_with_data(data=records.tobytes(), usage=usage)
     first_buf = device.create_buffer_with_data(data=np.pad(first, (0, 3)).tobytes(), usage=usage)
     fill = SlotFill(ACCESSIBILITY_SLOT, (), (
