@@ -10,12 +10,8 @@
 // One refraction at the visible surface (the lecture's single-interface approximation).
 #include "forward_shading.wgsl"
 
-// Per object (indexed by object.ids.x); numpy twin: stage.ENV_OBJECT_DTYPE.
-struct EnvObject {
-    mix: vec4<f32>,  // x = reflectivity, y = transmission, z = environment lighting, w = glossy mip level
-    ior: vec4<f32>,  // rgb = index of refraction per channel; w = 1 when they differ (dispersion)
-    flags: vec4<f32>,  // x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); y = 1: Fresnel
-};
+// EnvObject: per object (indexed by object.ids.x), declared in stage.py (ENV_OBJECT) with its numpy layout.
+#include "env_object.wgsl"
 
 @group(3) @binding(24) var<storage, read> env_objects: array<EnvObject>;
 @group(3) @binding(25) var environment: texture_cube<f32>;

@@ -22,6 +22,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
+from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.recipe import TECHNIQUES
@@ -37,7 +38,14 @@ SKY_SHADER = "techniques/environment/skybox.wgsl"
 #: depth write.
 SKYBOX_STATE = PassState(depth=Depth("nearer-or-equal", write=False), cull=Cull.NONE)
 
-ENV_OBJECT_DTYPE = np.dtype([("mix", "<f4", 4), ("ior", "<f4", 4), ("flags", "<f4", 4)])
+#: environment.wgsl's per-object record (the generated include env_object.wgsl) and its numpy layout.
+ENV_OBJECT = Struct("EnvObject", (
+    ("mix", "vec4<f32>", "x = reflectivity, y = transmission, z = environment lighting, w = glossy mip level"),
+    ("ior", "vec4<f32>", "rgb = index of refraction per channel; w = 1 when they differ (dispersion)"),
+    ("flags", "vec4<f32>", "x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); y = 1: Fresnel"),
+))
+generated_include("techniques/environment/env_object.wgsl", (ENV_OBJECT,), __name__)
+ENV_OBJECT_DTYPE = ENV_OBJECT.dtype
 
 
 def _env_entry(binding, env):
