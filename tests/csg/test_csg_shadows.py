@@ -259,19 +259,25 @@ def test_occlusion_intervals_bake_the_exact_solid(renderer, tmp_path, monkeypatc
 
 
 def test_csg_shading_and_the_forward_pass_share_one_visibility_function():
-    """light_visibility, the mask binding and the light-loop overrides live in render/shaders/visibility.wgsl only."""
+    """light_visibility, the mask binding and the light-loop overrides live in render/shaders/visibility.wgsl only;
+    CSG shades through the forward module itself (its vertex stage csg_forward.wgsl assembled after it), and
+    the CSG depth passes and that vertex stage share one clip function (csg_clip.wgsl)."""
     import re
 
     from chiaroscuro.gpu.shaders import load_wgsl
+    from chiaroscuro.render.shading import DEFAULT_SHADER
+    from chiaroscuro.techniques.csg.stage import FORWARD_VERTEX
 
-    for name in ("render/forward.wgsl", "techniques/csg/csg.wgsl", "techniques/shadows/shadow_map.wgsl"):
+    csg_shading = DEFAULT_SHADER + (FORWARD_VERTEX,)
+    for name in ("render/forward.wgsl", csg_shading, "techniques/shadows/shadow_map.wgsl"):
         source = load_wgsl(name)
         for declaration in (r"fn light_visibility\(", r"override SHADOWED_LIGHTS\b", r"override LIGHT_COUNT\b",
                             r"var visibility_masks\b", r"struct VertexIn\b"):
             assert len(re.findall(declaration, source)) == 1, (name, declaration)
-    raw = (cs.__path__[0] + "/techniques/csg/csg.wgsl")
-    text = open(raw, encoding="utf-8").read()
-    assert '#include "visibility.wgsl"' in text and "fn light_visibility" not in text and "struct AovOut" not in text
+    for name in ("techniques/csg/csg.wgsl", csg_shading):
+        assert len(re.findall(r"fn csg_clip\(", load_wgsl(name))) == 1, name
+    text = open(cs.__path__[0] + "/techniques/csg/csg.wgsl", encoding="utf-8").read()
+    assert "@fragment\nfn fs_shade" not in text and "light_visibility" not in text and "struct AovOut" not in text
 
 
 def test_a_solid_manifold3d_cannot_use_is_named():

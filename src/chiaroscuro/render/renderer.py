@@ -33,7 +33,7 @@ from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu, texture_terms
-from .shading import DEFAULT_SHADER, object_fills, shader_of, slot_constants, slot_group
+from .shading import DEFAULT_SHADER, shading_spec
 
 SS = wgpu.ShaderStage
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
@@ -276,10 +276,8 @@ class Renderer:
         providers = dict(ctx.slot_providers)
         if slot_providers is not None:
             providers = {kind: (p, "caller") for kind, p in slot_providers.items()}
-        specs = {}
-        for i in (range(len(scene.objects)) if objects is None else objects):
-            fills = object_fills(ctx, i, scene.objects[i], providers)
-            specs[i] = (shader_of(fills), slot_constants(fills), slot_group(self.gpu, fills, sg.slot_groups), tuple(f.cache_key() for f in fills))
+        specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
+                 for i in (range(len(scene.objects)) if objects is None else objects)}
         key = ("forward", states, id(mask_set), frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
         return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, "fs_main",
                          objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, mask_set.group),),

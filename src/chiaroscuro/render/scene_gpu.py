@@ -134,7 +134,7 @@ class SceneGpu:
                 layout=bind_group_layout(self.gpu, FRAME_LAYOUT),
                 entries=[{"binding": 0, "resource": {"buffer": self.frame_buffer, "offset": 0, "size": self.frame_buffer.size}}],
             )
-            self.object_groups = [self._object_group(o.material, m) for o, m in zip(scene.objects, self.meshes)]
+            self.object_groups = [self.object_group(o.material, m) for o, m in zip(scene.objects, self.meshes)]
             self.bundles.clear()
             self.slot_groups.clear()
             self.structure_version = scene.structure_version
@@ -161,10 +161,12 @@ class SceneGpu:
             view = self._texture_views[key] = (_texture_view(self.gpu, texels, fmt), texels)
         return view[0]
 
-    def _object_group(self, material, mesh: GpuMesh):
+    def object_group(self, material, mesh: GpuMesh, records=None):
+        """Group 1 (OBJECT_LAYOUT) of a draw with this material and mesh; `records`: the buffer its ObjectData
+        record lies in (dynamic offset), default the scene's object table (CSG binds its primitives' table)."""
         views = {binding: self._term_view(getattr(material, name, None), fmt) for name, _, binding, fmt in TEXTURE_TERMS}
         s = sampler(self.gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
-        record = {"buffer": self.object_buffer, "offset": 0, "size": uniforms.OBJECT_DTYPE.itemsize}
+        record = {"buffer": records or self.object_buffer, "offset": 0, "size": uniforms.OBJECT_DTYPE.itemsize}
         colors = mesh.color_buffer
         if colors is None:  # never read (HAS_VERTEX_COLORS = 0); the layout still needs a buffer
             if self._no_colors is None:

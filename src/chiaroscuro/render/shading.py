@@ -25,6 +25,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Callable
 
+import numpy as np
+
 from ..errors import InputError
 
 SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility")
@@ -160,3 +162,41 @@ def slot_group(gpu, fills, cache: dict):
         group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries)
         hit = cache[key] = (layout, group, tuple(r for f in fills for _, r in f.resources))
     return hit[0], hit[1]
+
+
+def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
+    """(assembled shader, slot constants, group 3 or None, cache key) of one draw through the forward fragment:
+    scene object `index`, or a part drawn for it by a technique (`obj` then anything with the object's
+    `material` and `name`, e.g. a ShadedPart); the forward pass and CSG's shading pass both use it."""
+    fills = object_fills(ctx, index, obj, providers)
+    return shader_of(fills), slot_constants(fills), slot_group(ctx.gpu, fills, ctx.scene_gpu.slot_groups), \
+        tuple(f.cache_key() for f in fills)
+
+
+@dataclass(frozen=True, eq=False)
+class ShadedPart:
+    """One row of the slots' per-object tables (the environment's EnvObject records, the baked ambient
+    occlusion's first records), the row ObjectData.ids.y names: a scene object (row = its index), or after
+    all of them each primitive a CSG object's shading pass draws (techniques/csg), in its record order."""
+
+    index: int  # the scene object (a CSG primitive's: its CSG object)
+    name: str
+    material: object
+    mesh: object  # the mesh drawn (its render vertices are the ones baked)
+    transform: np.ndarray  # model -> world
+    #: False for a CSG object's own row: its stand-in mesh is never drawn (its primitives are).
+    drawn: bool = True
+    #: Both sides may face the camera (a subtracted primitive shows its inside, so every CSG primitive).
+    two_sided: bool = False
+
+
+def shaded_parts(scene) -> list:
+    """Every row of the slots' per-object tables: the scene's objects, then the CSG primitives."""
+    parts = [ShadedPart(i, o.name, o.material, o.mesh, o.transform, getattr(o, "csg", None) is None)
+             for i, o in enumerate(scene.objects)]
+    for i, o in enumerate(scene.objects):
+        node = getattr(o, "csg", None)  # duck-typed: render does not import the techniques
+        if node is not None:
+            parts += [ShadedPart(i, f"{o.name} primitive {k}", material or o.material, mesh, o.transform @ transform,
+                                 True, True) for k, (mesh, transform, material) in enumerate(node.shaded_parts())]
+    return parts

@@ -67,5 +67,5 @@ def pack_objects(objects) -> np.ndarray:
         arr[i]["diffuse"] = (*m.diffuse, 1.0 if m.texture is not None else 0.0)
         arr[i]["specular"] = (*m.specular, m.shininess)
         arr[i]["emissive"] = (*m.emissive, 0)
-        arr[i]["ids"] = (o.object_id, 0, 0, 0)
+        arr[i]["ids"] = (o.object_id, i, 0, 0)  # y: its row of the slots' tables (render/shading.shaded_parts)
     return arr

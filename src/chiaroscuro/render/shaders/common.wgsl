@@ -23,6 +23,8 @@ struct ObjectData {
     ambient: vec4<f32>,
     diffuse: vec4<f32>,          // rgb; w = 1 when the diffuse texture is used
     specular: vec4<f32>,         // rgb; w = shininess
-    emissive: vec4<f32>,
-    ids: vec4<u32>,              // x = object id
+    emissive: vec4<f32>,         // rgb; w = 0, a CSG primitive's depth tie-break (techniques/csg/csg_clip.wgsl)
+    // x = object id (Frame.aov("object_id"); a CSG primitive's: its CSG object's); y = the row of the slots'
+    // per-object tables (render/shading.shaded_parts: the object's index, or a CSG primitive's row after them)
+    ids: vec4<u32>,
 };

@@ -1,7 +1,7 @@
-// Image-space CSG: every draw of a CSG primitive, in every pass (SCS,
-// Goldfeather, shading, AOVs, depth-complexity view), goes through vs_csg,
-// so depth written by a CSG pass and depth tested `equal` by the shading pass
-// come from the same @invariant vertex math.
+// Image-space CSG: every draw of a CSG primitive goes through csg_clip (csg_clip.wgsl): the depth passes
+// (SCS, Goldfeather) and the depth-complexity view through vs_csg here, the shading and AOV passes through
+// vs_csg_forward (csg_forward.wgsl, assembled with the forward fragment), so depth written by a CSG pass and
+// depth tested `equal` by the shading pass come from the same @invariant vertex math.
 //
 // One storage table holds every primitive's record (model matrix, normal
 // matrix, material, object id); a draw names its record and its depth bias
@@ -21,78 +21,30 @@
 // like the bias, positive = away) points away from the eye for Goldfeather objects (nearest wins)
 // and towards it for SCS objects (SCS keeps the furthest intersected front
 // face), so the lower record always wins and A ∩ A stays bit-identical to A.
-// Shared with the forward pass: the light loop's overrides LIGHT_COUNT / SHADOWED_LIGHTS and the
-// visibility masks at group 2 (render/shaders/visibility.wgsl), VertexIn, AovOut and toward_viewer
-// (render/shaders/mesh_io.wgsl).
-#include "lighting.wgsl"
-#include "visibility.wgsl"
+// Shared with the forward pass: VertexIn (render/shaders/mesh_io.wgsl); the clip position with the
+// shading pass's vs_csg_forward (csg_clip.wgsl).
+#include "common.wgsl"
 #include "mesh_io.wgsl"
-
-override DEPTH_BIAS: f32 = 2.0e-5;
+#include "csg_clip.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
-@group(1) @binding(0) var<storage, read> primitives: array<ObjectData>;
+// One record per 256 bytes (render/scene_gpu.OBJECT_STRIDE): the same table is bound as the forward
+// fragment's `object` uniform (dynamic offset) when the primitives are shaded (csg_forward.wgsl).
+struct PrimitiveRecord {
+    data: ObjectData,
+    padding: array<vec4<f32>, 3>,
+};
+@group(1) @binding(0) var<storage, read> primitives: array<PrimitiveRecord>;
 
 struct VertexOut {
     @invariant @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    // The primitive's material and id, read once per vertex (flat): software rasterisers
-    // pay for a storage read per fragment, not per vertex.
-    @location(2) @interpolate(flat) base: vec3<f32>,     // emissive + ambient × scene ambient
-    @location(3) @interpolate(flat) diffuse: vec3<f32>,
-    @location(4) @interpolate(flat) specular: vec4<f32>, // rgb, shininess
-    @location(5) @interpolate(flat) object: i32,
-    @location(6) @interpolate(flat) emissive: vec3<f32>,
 };
 
 @vertex
 fn vs_csg(v: VertexIn, @builtin(instance_index) draw: u32) -> VertexOut {
-    let record = draw >> 2u;
-    let p = primitives[record];
-    let world = p.model * vec4<f32>(v.position, 1.0);
-    var clip = frame.view_proj * world;
-    let side = f32((draw >> 1u) & 1u) - f32(draw & 1u);  // +1 away, −1 towards the eye
-    // Reversed-Z (depth_convention.wgsl): away from the eye is a smaller z, by a fraction of z itself.
-    clip.z = clip.z * (1.0 - (side * DEPTH_BIAS + p.emissive.w));
+    let p = primitives[draw >> 2u].data;
     var out: VertexOut;
-    out.clip = clip;
-    out.world = world.xyz / world.w;
-    out.normal = (p.normal_matrix * vec4<f32>(v.normal, 0.0)).xyz;
-    out.base = p.emissive.rgb + p.ambient.rgb * frame.ambient.rgb;
-    out.diffuse = p.diffuse.rgb;
-    out.specular = p.specular;
-    out.object = i32(p.ids.x);
-    out.emissive = p.emissive.rgb;
-    return out;
-}
-
-// Blinn-Phong of the primitive's own material, each light × its visibility mask. Front faces keep
-// their normal; back faces (the inside of a subtracted solid, seen through the cut) turn theirs around.
-@fragment
-fn fs_shade(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let n = toward_viewer(in.normal, front);
-    let v = normalize(frame.eye.xyz - in.world);
-    var color = in.base;
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        let s = sample_light(frame.lights[i], in.world);
-        let lit = blinn_phong(n, v, s.to_light, in.diffuse, in.specular.rgb, in.specular.w);
-        color += s.radiance * lit * light_visibility(i, in.clip.xy);
-    }
-    return vec4<f32>(color, 1.0);
-}
-
-@fragment
-fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
-    return vec4<f32>(in.diffuse + in.emissive, 1.0);
-}
-
-@fragment
-fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
-    var out: AovOut;
-    out.normal = vec4<f32>(toward_viewer(in.normal, front), 1.0);
-    out.position = vec4<f32>(in.world, 1.0);
-    out.object = in.object;
+    out.clip = csg_clip(frame.view_proj, p.model * vec4<f32>(v.position, 1.0), draw & 3u, p.emissive.w);
     return out;
 }
 

@@ -16,13 +16,26 @@ Stages (render/context.py):
   through the shared depth buffer;
 - "csg shade" (SHADE, before the forward pass): every primitive is drawn
   again with depth `equal` — intersected solids by their front faces,
-  subtracted ones by their back faces (normals turned to the viewer) — with
-  its own material, lights and shadow visibility masks.
+  subtracted ones by their back faces (normals turned to the viewer) —
+  through the forward fragment assembled from its own slot choices
+  (render/shading.py: the frame's providers, then the primitive's material),
+  so CSG pixels get every BRDF, per-term texture, ambient occlusion,
+  environment term and shadow the forward pass gives other objects.  Its
+  vertex stage is csg_forward.wgsl's vs_csg_forward, whose clip position is
+  csg_clip.wgsl's like the depth passes' (bit-identical, so `equal` holds).
+  Each primitive has its own ObjectData record (its material, model = object
+  × primitive transform, ids.x = the CSG object's id, ids.y = its row of the
+  slots' tables after the scene's objects: render/shading.shaded_parts) in
+  the record table, bound as `object` by a dynamic offset, and its own
+  group-1 bind group (its material's textures), built once per scene version.
+  Shadow maps: with CSG in the frame the shadow-map technique keeps its
+  lookup pass (its in-shading lookups need every receiver in the forward
+  pass), so CSG pixels read the visibility masks like the forward pass does.
 
 Buffers: the camera depth gets the CSG depth (merged by `nearer`); its
 stencil is left cleared.  Frame.aov("normal" / "position" / "object_id")
 works through an AOV hook that repeats the depth stage into the AOV depth
-and shades with `fs_aov`; Frame.aov("csg_depth_complexity") counts the
+and draws the primitives with the forward module's `fs_aov`; Frame.aov("csg_depth_complexity") counts the
 primitive faces under each pixel (the debug view).
 
 Per frame, screen boxes prune products (Goldfeather's geometric pruning,
@@ -48,10 +61,11 @@ from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
-from ...render.scene_gpu import FRAME_LAYOUT, gpu_mesh
+from ...render.renderer import light_kind_constants, material_constants
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, OBJECT_STRIDE, gpu_mesh
+from ...render.shading import DEFAULT_SHADER, ShadedPart, shading_spec
 from ...scene.scene import WeakScene
 from ... import math3d
-from .normalize import normalize
 
 BU = wgpu.BufferUsage
 SS = wgpu.ShaderStage
@@ -59,6 +73,8 @@ TU = wgpu.TextureUsage
 
 SHADER = "techniques/csg/csg.wgsl"
 SCREEN_SHADER = "techniques/csg/screen.wgsl"
+#: The primitives' vertex stage in the forward module, assembled after the forward pass's own files.
+FORWARD_VERTEX = "techniques/csg/csg_forward.wgsl"
 PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),)
 LAYERS_LAYOUT = ((0, SS.FRAGMENT, "depth-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
@@ -124,36 +140,33 @@ class SceneTables:
         self.footprints: dict = {}
         self.buffer = None
         self.objects: list[CsgObject] = []
-        self._normal_forms: dict = {}
+        #: SceneGpu -> its group 1 per record (forward_groups).
+        self._forward_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
         self.plans: dict = {}
 
     def sync(self, algorithm: str = "auto"):
         scene = self.scene
         key = tuple((i, id(o.csg)) for i, o in enumerate(scene.objects) if getattr(o, "csg", None) is not None)
         if key != self.key:
-            forms = {}
             objects, meshes, prims, owners = [], [], [], []
             for i, _ in key:
                 node = scene.objects[i].csg
-                nf = self._normal_forms.get(id(node))
-                if nf is None or nf[0] is not node:
-                    nf = (node, normalize(node))
-                forms[id(node)] = nf
-                normalized = nf[1]
+                normalized = node.normal_form()
                 all_convex = all(p.convex for p in normalized.primitives)
                 objects.append(CsgObject(i, node, normalized, len(prims), "scs" if all_convex else "goldfeather", all_convex))
                 for p in normalized.primitives:
                     prims.append(p)
                     owners.append(i)
                     meshes.append(gpu_mesh(self.gpu, p.mesh))
-            self._normal_forms = forms
             self.objects, self.meshes, self.prims, self.owners = objects, meshes, prims, np.array(owners, np.int64)
             self.convex = np.array([p.convex for p in prims], bool)
             self.convexity = np.array([p.convexity for p in prims], np.int64)
             self.local_corners = np.array([_corners(p.mesh.bounds) for p in prims]).reshape(-1, 8, 3)
-            size = max(1, len(prims)) * uniforms.OBJECT_DTYPE.itemsize
+            size = max(1, len(prims)) * OBJECT_STRIDE
             if self.buffer is None or self.buffer.size < size:
-                self.buffer = self.gpu.device.create_buffer(size=size, usage=BU.STORAGE | BU.COPY_DST, label="csg primitives")
+                # Storage for the CSG passes (csg.wgsl), uniform with a dynamic offset for the shading pass.
+                self.buffer = self.gpu.device.create_buffer(size=size, usage=BU.UNIFORM | BU.STORAGE | BU.COPY_DST,
+                                                            label="csg primitives")
                 self.group = self.gpu.device.create_bind_group(
                     layout=bind_group_layout(self.gpu, PRIMITIVE_LAYOUT),
                     entries=[{"binding": 0, "resource": {"buffer": self.buffer, "offset": 0, "size": self.buffer.size}}])
@@ -180,6 +193,9 @@ class SceneTables:
             tie[obj.base:obj.base + len(prims)] = (-1.0 if algo == "scs" else 1.0) * (rank % TIE_LEVELS) * TIE_RELATIVE
         records = np.zeros(max(1, n), uniforms.OBJECT_DTYPE)
         models = np.zeros((max(1, n), 4, 4))
+        #: Per record: what its shading draw is, for the slots' choices (render/shading.shading_spec).
+        self.parts: list = []
+        base = {o.index: o.base for o in self.objects}
         for r, (p, owner) in enumerate(zip(self.prims, self.owners)):
             obj = scene.objects[owner]
             model = obj.transform @ p.transform
@@ -191,10 +207,11 @@ class SceneTables:
             nm[:3, :3] = math3d.normal_matrix(model)
             rec["normal_matrix"] = uniforms.column_major(nm)
             rec["ambient"] = (*m.ambient, 0)
-            rec["diffuse"] = (*m.diffuse, 0.0)
+            rec["diffuse"] = (*m.diffuse, 1.0 if m.texture is not None else 0.0)
             rec["specular"] = (*m.specular, m.shininess)
             rec["emissive"] = (*m.emissive, tie[r])
-            rec["ids"] = (obj.object_id, r, 0, 0)
+            rec["ids"] = (obj.object_id, len(scene.objects) + r, 0, 0)  # y: render/shading.shaded_parts' row
+            self.parts.append(ShadedPart(owner, f"{obj.name} primitive {r - base[owner]}", m, p.mesh, model, True, True))
         self.models = models[:n]
         world = np.einsum("rij,rkj->rki", self.models[:, :3, :3], self.local_corners) + self.models[:, None, :3, 3] if n else np.zeros((0, 8, 3))
         self.world_corners = world
@@ -206,7 +223,26 @@ class SceneTables:
             self.world_points.append(w)
             c = self.world_boxes[r].mean(axis=0)
             self.spheres[r] = (*c, float(np.sqrt(((w - c) ** 2).sum(axis=1).max())))
-        self.gpu.queue.write_buffer(self.buffer, 0, records.tobytes())
+        table = np.zeros((len(records), OBJECT_STRIDE), np.uint8)
+        table[:, :records.dtype.itemsize] = records.view(np.uint8).reshape(len(records), -1)
+        self.gpu.queue.write_buffer(self.buffer, 0, table.tobytes())
+
+    def forward_groups(self, sg) -> list:
+        """Per record, its group 1 of the forward module (SceneGpu.object_group: its material's textures, its
+        record in this table by dynamic offset), per SceneGpu; checked once per scene version, and rebuilt
+        only for the records whose material, mesh or table changed (moving a primitive rebuilds none)."""
+        per_sg = self._forward_groups.setdefault(sg, {})
+        if per_sg.get("version") != self.version or per_sg.get("records") != len(self.parts):
+            old = per_sg.get("groups", [])
+            groups = []
+            for r, (part, mesh) in enumerate(zip(self.parts, self.meshes)):
+                key = (part.material, mesh, self.buffer)
+                if r < len(old) and all(a is b for a, b in zip(old[r][0], key)):
+                    groups.append(old[r])
+                else:
+                    groups.append((key, sg.object_group(part.material, mesh, self.buffer)))
+            per_sg.update(version=self.version, records=len(self.parts), groups=groups)
+        return [g for _, g in per_sg["groups"]]
 
 
 def _corners(bounds):
@@ -391,19 +427,17 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
 class PassWriter:
     """Draws into one render pass: primitives through vs_csg, full-screen quads through vs_screen."""
 
-    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=(), extra_groups=()):
+    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=()):
         self.gpu, self.rp, self.tables = gpu, rp, tables
         self.width, self.height = width, height
         self.color_formats = tuple(color_formats)
         self.depth_format = gpu.depth_stencil_format
-        self.layouts = (FRAME_LAYOUT, PRIMITIVE_LAYOUT) + tuple(layout for layout, _ in extra_groups)
+        self.layouts = (FRAME_LAYOUT, PRIMITIVE_LAYOUT)
         self._pipeline = None
         self._mesh = None
         self._ref = None
         rp.set_bind_group(0, frame_group)
         rp.set_bind_group(1, tables.group)
-        for g, (_, group) in enumerate(extra_groups, start=2):
-            rp.set_bind_group(g, group)
 
     def _set(self, pipeline):
         if pipeline is not self._pipeline:
@@ -526,12 +560,39 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     merge()
 
 
-def encode_shading(gpu, rp, tables, frame_group, plan: FramePlan, color_formats, fragment, constants=(), extra_groups=()):
-    """Re-draw every primitive with depth `equal`: its own material, the normal facing the viewer."""
-    writer = PassWriter(gpu, rp, tables, frame_group, plan.width, plan.height, color_formats, extra_groups)
+def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment, spec_of=None, constants=(),
+                   extra_groups=()):
+    """Re-draw every primitive with depth `equal` through the forward module (vs_csg_forward + `fragment` of
+    render/forward.wgsl): `spec_of(record)` -> (assembled shader, slot constants, group 3 or None) of its slot
+    choices (None: the default slots); `extra_groups` bound at 2, …; the normal turned to the viewer."""
+    layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(layout for layout, _ in extra_groups)
+    rp.set_bind_group(0, sg.frame_group)
+    for g, (_, group) in enumerate(extra_groups, start=2):
+        rp.set_bind_group(g, group)
+    groups = tables.forward_groups(sg)
+    current = bound = mesh = None
     for record, side, bias in plan.shade_draws:
-        writer.use(SHADE_FRONT if side == "front" else SHADE_BACK, fragment, constants)
-        writer.draw(record, bias)
+        part = tables.parts[record]
+        shader, own_constants, own_group = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None)
+        own_layouts = layouts
+        if own_group is not None:
+            own_layouts = layouts + (own_group[0],)
+            if own_group[1] is not bound:
+                rp.set_bind_group(len(layouts), own_group[1])
+                bound = own_group[1]
+        pipeline = render_pipeline(gpu, shader + (FORWARD_VERTEX,), SHADE_FRONT if side == "front" else SHADE_BACK,
+                                   tuple(color_formats), gpu.depth_stencil_format, own_layouts,
+                                   vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg_forward", fragment_entry=fragment,
+                                   constants=constants + own_constants + material_constants(part))
+        if pipeline is not current:
+            rp.set_pipeline(pipeline)
+            current = pipeline
+        rp.set_bind_group(1, groups[record], [record * OBJECT_STRIDE])
+        if tables.meshes[record] is not mesh:
+            mesh = tables.meshes[record]
+            rp.set_vertex_buffer(0, mesh.vertex_buffer)
+            rp.set_index_buffer(mesh.index_buffer, "uint32")
+        rp.draw_indexed(mesh.index_count, 1, 0, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
 
 
 # --------------------------------------------------------------------------- the stages
@@ -591,12 +652,23 @@ def _stage_shade(ctx, shared):
         return
     tables = scene_tables(ctx.gpu, ctx.scene, ctx.recipe.csg)
     rp = ctx.begin_render_pass("csg shade")
+    formats = (ctx.targets.color_format,)
     if ctx.recipe.shading == "unlit":
-        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu.frame_group, plan, (ctx.targets.color_format,), "fs_unlit")
+        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_unlit")
     else:
-        constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights))
-        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu.frame_group, plan, (ctx.targets.color_format,), "fs_shade",
-                       constants, ((VISIBILITY_LAYOUT, _mask_group(ctx)),))
+        # The same slot choices the forward pass makes for an object with the primitive's material.
+        specs = {}
+
+        def spec_of(record):
+            if record not in specs:
+                part = tables.parts[record]
+                specs[record] = shading_spec(ctx, part.index, part)[:3]
+            return specs[record]
+
+        constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) \
+            + light_kind_constants(ctx.scene)
+        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_main", spec_of, constants,
+                       ((VISIBILITY_LAYOUT, _mask_group(ctx)),))
     rp.end()
 
 
@@ -614,7 +686,7 @@ def _aov_hook(tables, plan, scene, camera, algorithm):
         rp = encoder.begin_render_pass(
             color_attachments=[{"view": v, "load_op": "load", "store_op": "store"} for v in color_views],
             depth_stencil_attachment=_depth_attachment(depth_view, False, clear_stencil=False))
-        encode_shading(gpu, rp, tables, sg.frame_group, plan, AOV_FORMATS, "fs_aov")
+        encode_shading(gpu, rp, tables, sg, plan, AOV_FORMATS, "fs_aov")
         rp.end()
 
     return hook

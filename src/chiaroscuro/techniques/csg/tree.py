@@ -130,6 +130,22 @@ class CsgNode:
             self.__dict__["_stand_in"] = cache
         return cache
 
+    def normal_form(self):
+        """Goldfeather's normal form of the tree (normalize.normalize), computed once per node and kept on it
+        (trees are immutable): the CSG passes' products and the primitives the shading pass draws."""
+        cached = self.__dict__.get("_normal_form")
+        if cached is None:
+            from .normalize import normalize
+
+            cached = self.__dict__["_normal_form"] = normalize(self)
+        return cached
+
+    def shaded_parts(self):
+        """(mesh, transform in the tree's coordinates, material or None) of every primitive the shading pass
+        draws, in the order of the CSG record table (normal_form().primitives): the slots' per-object tables
+        (render/shading.shaded_parts) list them after the scene's objects."""
+        return tuple((p.mesh, p.transform, p.material) for p in self.normal_form().primitives)
+
     def exact_mesh(self) -> Mesh | None:
         """The solid's exact Boolean mesh (manifold3d) in the tree's coordinates, None when empty: what the
         object casts shadows with (render.scene_gpu.caster_mesh).  Computed on first use, kept on the node."""

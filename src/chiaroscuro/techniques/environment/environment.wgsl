@@ -10,7 +10,7 @@
 // One refraction at the visible surface (the lecture's single-interface approximation).
 #include "forward_shading.wgsl"
 
-// Per object (indexed by object.ids.x); numpy twin: stage.ENV_OBJECT_DTYPE.
+// Per object (indexed by object.ids.y, its row: render/shading.shaded_parts); numpy twin: stage.ENV_OBJECT_DTYPE.
 struct EnvObject {
     mix: vec4<f32>,  // x = reflectivity, y = transmission, z = environment lighting, w = glossy mip level
     ior: vec4<f32>,  // rgb = index of refraction per channel; w = 1 when they differ (dispersion)
@@ -52,7 +52,7 @@ fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
 }
 
 fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight {
-    let e = env_objects[object.ids.x];
+    let e = env_objects[object.ids.y];
     use_dynamic = e.flags.x > 0.0;
     let incident = -wo;
     let r = reflect(incident, s.normal);

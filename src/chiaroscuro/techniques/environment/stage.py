@@ -26,7 +26,7 @@ from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.recipe import TECHNIQUES
 from ...render.context import OVERLAY, VISIBILITY, Stage, register_stage_provider
-from ...render.shading import Slot, SlotFill
+from ...render.shading import Slot, SlotFill, shaded_parts
 from .cubemap import Environment, glossy_lod
 from .dynamic import DynamicCube, dynamic_object
 
@@ -105,9 +105,11 @@ def env_gpu(gpu, env) -> EnvGpu:
 
 
 def object_table(scene) -> np.ndarray:
-    """The per-object EnvObject records of environment.wgsl, in scene order (object.ids.x)."""
-    table = np.zeros(max(1, len(scene.objects)), ENV_OBJECT_DTYPE)
-    for i, o in enumerate(scene.objects):
+    """The per-object EnvObject records of environment.wgsl, one per row of render/shading.shaded_parts
+    (object.ids.y: the scene's objects, then the CSG primitives)."""
+    parts = shaded_parts(scene)
+    table = np.zeros(max(1, len(parts)), ENV_OBJECT_DTYPE)
+    for i, o in enumerate(parts):
         m = o.material
         ior = m.ior if isinstance(m.ior, tuple) else (m.ior,) * 3
         table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, glossy_lod(m.shininess))
@@ -125,7 +127,7 @@ class SceneEnv:
     """The per-object table and the environment slot's fills of one scene under one environment."""
 
     def __init__(self, gpu, scene, g: EnvGpu, dynamic_index):
-        self.env_gpu, self.count, self.version = g, max(1, len(scene.objects)), None
+        self.env_gpu, self.count, self.version = g, max(1, len(shaded_parts(scene))), None
         self.dynamic = DynamicCube(gpu, g, dynamic_index)
         self.buffer = gpu.device.create_buffer(size=self.count * ENV_OBJECT_DTYPE.itemsize, usage=BU.STORAGE | BU.COPY_DST)
         self.slot = env_slot(g.env)
@@ -157,7 +159,7 @@ def scene_env(ctx) -> SceneEnv:
     env = ctx.scene.environment
     g = env_gpu(ctx.gpu, env)
     cache = _SCENE_ENVS.setdefault(ctx.scene_gpu, {})
-    key = (id(env), max(1, len(ctx.scene.objects)), dynamic_object(ctx.scene))
+    key = (id(env), max(1, len(shaded_parts(ctx.scene))), dynamic_object(ctx.scene))
     se = cache.get(key)
     if se is None or se.env_gpu is not g:
         cache.clear()
