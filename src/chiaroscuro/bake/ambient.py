@@ -1,7 +1,9 @@
 """Ambient occlusion (accessibility) and bent normals, baked per vertex (Pharr & Green, "Ambient
 Occlusion", GPU Gems 1 ch. 17; TECHNIQUES.md §5).
 
-For every render vertex of every object (world space, the object's transform applied) the bake casts
+For every render vertex of every object (world space, the object's transform applied) — and of a CSG
+object, of every primitive its shading pass draws (render/shading.shaded_parts: the rows after the scene's
+objects; the object's own stand-in box is not baked) — the bake casts
 `rays` cosine-distributed rays (Malley's method: uniform points on the unit disk lifted onto the
 hemisphere about the vertex normal N) with embree, all of a chunk in one batch.
 
@@ -13,6 +15,12 @@ with no unoccluded ray keeps N.  `max_distance` (None or inf: no limit) ignores 
 Two sides: a surface the renderer draws from both sides (an open mesh, or a two-sided material: the
 rule of render.renderer.object_state) is baked twice, about N and about −N; its back side's values are
 `ObjectAmbient.back_accessibility` / `back_bent_normals` and the render picks the side facing the camera.
+Every CSG primitive is baked on both sides (a subtracted one shows its inside through the cut).
+
+Occluders are the scene's solids: every object's mesh, a CSG object's exact Boolean solid (manifold3d).  A
+CSG primitive's vertex outside the Boolean result (a subtracted sphere's vertex in the open air beside the
+box) still gets its ray-cast value there; the shading pass interpolates it across the triangles it shares
+with vertices on the visible surface, so pixels within a triangle of a CSG edge mix the two.
 
 Ray origins: a vertex often lies on another surface's plane (a floor's edge at the foot of a wall).  A
 ray starting on that plane hits it at t = 0 or not, depending on embree's version (embree 4: A = 0,
@@ -49,7 +57,7 @@ RAYS_PER_BATCH = 1 << 20
 #: Ray origins move off the surface (and into its triangles) by this fraction of the scene's diagonal.
 OFFSET_FRACTION = 1e-5
 #: Bumped whenever the bake's meaning or file layout changes (part of the disk cache key).
-FORMAT_VERSION = 3
+FORMAT_VERSION = 4
 #: The bake's subfolder of the disk cache (bake/cache.py).
 CACHE_FOLDER = "ambient"
 
@@ -60,7 +68,8 @@ _LATEST: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 @dataclass(eq=False)
 class ObjectAmbient:
     """One object's bake: per render vertex (in `obj.mesh.render` order) accessibility A in [0, 1] and the
-    world-space unit bent normal, for the side N points to and, on two-sided surfaces, the other side."""
+    world-space unit bent normal, for the side N points to and, on two-sided surfaces, the other side.
+    `index` is its row of render/shading.shaded_parts: the scene object's index, or a CSG primitive's row."""
 
     index: int
     name: str
@@ -149,9 +158,9 @@ class _Samples:
     reach: np.ndarray  # V: distance to the nearest incident triangle's centroid (how far inward stays inside)
 
 
-def _samples(obj) -> _Samples:
-    r = obj.mesh.render
-    m = obj.transform
+def _samples(part) -> _Samples:
+    r = part.mesh.render
+    m = part.transform
     points = np.asarray(r.positions, np.float64) @ m[:3, :3].T + m[:3, 3]
     normals = _unit(np.asarray(r.normals, np.float64) @ normal_matrix(m).T, np.array([0.0, 1.0, 0.0]))
     indices = np.asarray(r.indices, np.int64).reshape(-1, 3)
@@ -231,19 +240,35 @@ def scene_key(scene, rays: int, max_distance: float | None, seed: int) -> str:
         h.update(f"{_mesh_digest(obj.mesh)} {'empty' if caster is None else _mesh_digest(caster)} {seen_from_both_sides(obj)}".encode())
         h.update(np.ascontiguousarray(obj.mesh.render.normals).tobytes())  # the hemispheres' axes
         h.update(np.ascontiguousarray(obj.transform, np.float64).tobytes())
+    for part in _baked_parts(scene)[len(scene.objects):]:  # the CSG primitives' receiving meshes
+        h.update(f"{part.index} {_mesh_digest(part.mesh)}".encode())
+        h.update(np.ascontiguousarray(part.mesh.render.normals).tobytes())
+        h.update(np.ascontiguousarray(part.transform, np.float64).tobytes())
     return h.hexdigest()[:32]
+
+
+def _baked_parts(scene) -> list:
+    """Every row of the slots' per-object tables (render/shading.shaded_parts), in row order."""
+    from ..render.shading import shaded_parts
+
+    return shaded_parts(scene)
+
+
+def _two_sided(scene, part) -> bool:
+    return part.two_sided or seen_from_both_sides(scene.objects[part.index])
 
 
 def _from_file_arrays(arrays: dict, scene, key: str) -> AmbientBake:
     """The cached bake of `scene` that `AmbientBake.file_arrays` describes (ValueError, KeyError, ... if it is not one)."""
     meta = meta_of(arrays)
-    if meta.get("format") != FORMAT_VERSION or len(meta["objects"]) != len(scene.objects):
+    parts = _baked_parts(scene)
+    if meta.get("format") != FORMAT_VERSION or len(meta["objects"]) != sum(p.drawn for p in parts):
         raise ValueError("it describes another format or scene")
     objects = []
     for k, (index, name, two_sided) in enumerate(meta["objects"]):
         back = (arrays[f"back_access{k}"], arrays[f"back_bent{k}"]) if two_sided else (None, None)
         o = ObjectAmbient(int(index), name, arrays[f"access{k}"], arrays[f"bent{k}"], *back)
-        if len(o.accessibility) != scene.objects[o.index].mesh.render.vertex_count:
+        if len(o.accessibility) != parts[o.index].mesh.render.vertex_count:
             raise ValueError(f"object {o.index} has another vertex count")
         objects.append(o)
     return AmbientBake(objects, meta["rays"], meta["max_distance"], meta["seed"], scene.version, 0, 0.0,
@@ -287,7 +312,8 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
     offset = OFFSET_FRACTION * max(float(np.linalg.norm(hi - lo)), 1e-6)
     embree = _embree_scene(scene, centre)
     rng = np.random.default_rng(seed)
-    samples = [(i, _samples(obj), seen_from_both_sides(obj)) for i, obj in enumerate(scene.objects)]
+    parts = _baked_parts(scene)
+    samples = [(row, _samples(part), _two_sided(scene, part)) for row, part in enumerate(parts) if part.drawn]
     total = sum(len(s.points) * (2 if both else 1) for _, s, both in samples) * rays
 
     from tqdm import tqdm
@@ -301,7 +327,7 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
             along = s.points - centre + np.minimum(offset, 0.5 * s.reach)[:, None] * s.inward
             front = _cast(embree, rng, along + offset * s.geometric, s.normals, rays, max_distance, bar)
             back = _cast(embree, rng, along - offset * s.geometric, -s.normals, rays, max_distance, bar) if both else (None, None)
-            objects.append(ObjectAmbient(index, scene.objects[index].name, *front, *back))
+            objects.append(ObjectAmbient(index, parts[index].name, *front, *back))
     finally:
         bar.close()
     bake = AmbientBake(objects, rays, max_distance, seed, scene.version, total, time.perf_counter() - t0, key=key)

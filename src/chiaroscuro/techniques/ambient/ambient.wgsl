@@ -8,12 +8,13 @@
 // Two records per render vertex of every object, in object order: the front side's (A, bent normal xyz),
 // then the back side's (about −N; a copy of the front on single-sided objects, whose back is culled).
 @group(3) @binding(16) var<storage, read> occlusion: array<vec4<f32>>;
-// Per object (by object id): the index of its first vertex record in `occlusion`.
+// Per row of render/shading.shaded_parts (object.ids.y: the scene's objects, then the CSG primitives): the
+// index of its first vertex record in `occlusion`.
 @group(3) @binding(17) var<storage, read> first_record: array<u32>;
 
 fn ambient_vertex(v: VertexIn) -> AmbientVarying {
     // Indexed draws with base vertex 0: vertex_index is the render vertex's own index.
-    let record = 2u * (first_record[object.ids.x] + v.index);
+    let record = 2u * (first_record[object.ids.y] + v.index);
     return AmbientVarying(occlusion[record], occlusion[record + 1u]);
 }
 

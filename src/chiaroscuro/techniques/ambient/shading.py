@@ -22,7 +22,7 @@ import wgpu
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
 from ...render.context import VISIBILITY, Stage, register_stage_provider
-from ...render.shading import Slot, SlotFill
+from ...render.shading import Slot, SlotFill, shaded_parts
 
 SS = wgpu.ShaderStage
 #: The per-vertex records and the per-object first record, read by the vertex stage (ambient range of group 3).
@@ -45,13 +45,14 @@ def render_bake(scene, recipe):
 
 
 def occlusion_records(scene, bake) -> tuple[np.ndarray, np.ndarray]:
-    """(records 2V×4 float32: per render vertex of every object the front's then the back's A and bent
-    normal, the first vertex per object).  A single-sided object's back repeats its front."""
+    """(records 2V×4 float32: per render vertex of every row of render/shading.shaded_parts — the scene's
+    objects, then the CSG primitives — the front's then the back's A and bent normal, the first vertex per
+    row).  A single-sided object's back repeats its front."""
     baked = {o.index: o for o in bake.objects}
     records, first = [], []
     count = 0
-    for i, obj in enumerate(scene.objects):
-        n = len(obj.mesh.render.positions)
+    for i, part in enumerate(shaded_parts(scene)):
+        n = len(part.mesh.render.positions)
         first.append(count)
         o = baked.get(i)
         if o is None or len(o.accessibility) != n:
