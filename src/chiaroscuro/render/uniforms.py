@@ -55,17 +55,22 @@ def pack_frame(camera, width, height, scene) -> np.ndarray:
     return u
 
 
+def pack_object(rec, material, transform, object_id: int, row: int):
+    """One ObjectData record: `row` is its row of the slots' per-object tables (ids.y; render/shading.shaded_parts)."""
+    m = material
+    rec["model"] = column_major(transform)
+    nm = np.eye(4)
+    nm[:3, :3] = math3d.normal_matrix(transform)
+    rec["normal_matrix"] = column_major(nm)
+    rec["ambient"] = (*m.ambient, 0)
+    rec["diffuse"] = (*m.diffuse, 1.0 if m.texture is not None else 0.0)
+    rec["specular"] = (*m.specular, m.shininess)
+    rec["emissive"] = (*m.emissive, 0)
+    rec["ids"] = (object_id, row, 0, 0)
+
+
 def pack_objects(objects) -> np.ndarray:
     arr = np.zeros(max(1, len(objects)), OBJECT_DTYPE)
     for i, o in enumerate(objects):
-        m = o.material
-        arr[i]["model"] = column_major(o.transform)
-        nm = np.eye(4)
-        nm[:3, :3] = math3d.normal_matrix(o.transform)
-        arr[i]["normal_matrix"] = column_major(nm)
-        arr[i]["ambient"] = (*m.ambient, 0)
-        arr[i]["diffuse"] = (*m.diffuse, 1.0 if m.texture is not None else 0.0)
-        arr[i]["specular"] = (*m.specular, m.shininess)
-        arr[i]["emissive"] = (*m.emissive, 0)
-        arr[i]["ids"] = (o.object_id, i, 0, 0)  # y: its row of the slots' tables (render/shading.shaded_parts)
+        pack_object(arr[i], o.material, o.transform, o.object_id, i)
     return arr

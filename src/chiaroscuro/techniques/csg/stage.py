@@ -63,7 +63,7 @@ from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_p
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
 from ...render.renderer import light_kind_constants, material_constants
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, OBJECT_STRIDE, gpu_mesh
-from ...render.shading import DEFAULT_SHADER, ShadedPart, shading_spec
+from ...render.shading import DEFAULT_SHADER, shaded_parts, shading_spec
 from ...scene.scene import WeakScene
 from ... import math3d
 
@@ -193,25 +193,14 @@ class SceneTables:
             tie[obj.base:obj.base + len(prims)] = (-1.0 if algo == "scs" else 1.0) * (rank % TIE_LEVELS) * TIE_RELATIVE
         records = np.zeros(max(1, n), uniforms.OBJECT_DTYPE)
         models = np.zeros((max(1, n), 4, 4))
-        #: Per record: what its shading draw is, for the slots' choices (render/shading.shading_spec).
-        self.parts: list = []
-        base = {o.index: o.base for o in self.objects}
-        for r, (p, owner) in enumerate(zip(self.prims, self.owners)):
-            obj = scene.objects[owner]
-            model = obj.transform @ p.transform
-            models[r] = model
-            m = p.material or obj.material
-            rec = records[r]
-            rec["model"] = uniforms.column_major(model)
-            nm = np.eye(4)
-            nm[:3, :3] = math3d.normal_matrix(model)
-            rec["normal_matrix"] = uniforms.column_major(nm)
-            rec["ambient"] = (*m.ambient, 0)
-            rec["diffuse"] = (*m.diffuse, 1.0 if m.texture is not None else 0.0)
-            rec["specular"] = (*m.specular, m.shininess)
-            rec["emissive"] = (*m.emissive, tie[r])
-            rec["ids"] = (obj.object_id, len(scene.objects) + r, 0, 0)  # y: render/shading.shaded_parts' row
-            self.parts.append(ShadedPart(owner, f"{obj.name} primitive {r - base[owner]}", m, p.mesh, model, True, True))
+        #: Per record: what its shading draw is (the rows of render/shading.shaded_parts after the scene's
+        #: objects, in this table's order), for the slots' choices (render/shading.shading_spec).
+        self.parts = shaded_parts(scene)[len(scene.objects):]
+        for r, part in enumerate(self.parts):
+            models[r] = part.transform
+            uniforms.pack_object(records[r], part.material, part.transform, scene.objects[part.index].object_id,
+                                 len(scene.objects) + r)
+            records[r]["emissive"][3] = tie[r]  # csg_clip.wgsl's tie-break
         self.models = models[:n]
         world = np.einsum("rij,rkj->rki", self.models[:, :3, :3], self.local_corners) + self.models[:, None, :3, 3] if n else np.zeros((0, 8, 3))
         self.world_corners = world
