@@ -212,3 +212,19 @@ def test_ambient_occlusion_on_csg_pixels(renderer, algo):
     assert np.abs(a_gpu[open_faces] - 1.0).max() < 0.02
     assert (1.0 - a_ref).mean() > 0.1  # the dent is occluded: ignoring AO (A = 1) would fail the next line
     assert err.mean() < 0.03 and np.quantile(err, 0.95) < 0.08
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_every_csg_depth_pixel_is_shaded(renderer, algo):
+    """Depth `equal` holds bit-exactly between the CSG depth passes and the shading pass's vs_csg_forward:
+    every pixel whose depth the CSG passes wrote gets the primitive's colour, none keeps the background."""
+    lit = cs.Material(diffuse=(0.0, 0.0, 0.0), emissive=(0.25, 0.5, 1.0))
+    tree = _tree(material=lit, dent_material=lit) - cs.csg.cylinder(3.0, 0.3, segments=24).transformed(
+        cs.math3d.rotate((1, 0, 0), 90))
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+    scene.add(tree, material=lit)
+    frame = renderer.render(scene, _camera(), cs.Recipe(csg=algo, color_format="rgba32float"))
+    covered = np.isfinite(frame.depth)
+    shaded = np.all(frame.color[..., :3] == np.float32([0.25, 0.5, 1.0]), axis=-1)
+    print(f"{algo}: {int(covered.sum())} px with CSG depth, {int((covered & ~shaded).sum())} of them unshaded")
+    assert covered.sum() > 2000 and np.array_equal(covered, shaded)
