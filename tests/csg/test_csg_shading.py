@@ -228,3 +228,25 @@ def test_every_csg_depth_pixel_is_shaded(renderer, algo):
     shaded = np.all(frame.color[..., :3] == np.float32([0.25, 0.5, 1.0]), axis=-1)
     print(f"{algo}: {int(covered.sum())} px with CSG depth, {int((covered & ~shaded).sum())} of them unshaded")
     assert covered.sum() > 2000 and np.array_equal(covered, shaded)
+
+
+def _srgb_decode(byte):
+    c = byte / 255.0
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def test_per_term_textures_on_csg_primitives(renderer):
+    """Each primitive binds its own material's per-term textures (its group 1): a uniform diffuse texture on the
+    box, a uniform emissive texture on the dent; unlit colour = kd·decode(texel) + ke·decode(texel)."""
+    box_texel, dent_texel = np.array([200, 120, 40]), np.array([30, 160, 220])
+    box_m = cs.Material(diffuse=(0.9, 0.8, 0.7), texture=np.broadcast_to(box_texel.astype(np.uint8), (4, 4, 3)))
+    dent_m = cs.Material(diffuse=(0.0, 0.0, 0.0), emissive=(0.5, 0.6, 0.7),
+                         emissive_texture=np.broadcast_to(dent_texel.astype(np.uint8), (4, 4, 3)))
+    tree = _tree(material=box_m, dent_material=dent_m)
+    p, n, v, surface, keep = _geometry(tree)
+    frame = renderer.render(_scene(tree, cs.Material()), _camera(), cs.Recipe(csg="auto", shading="unlit", color_format="rgba32float"))
+    want = np.where((surface == 1)[..., None], np.asarray(dent_m.emissive) * _srgb_decode(dent_texel),
+                    np.asarray(box_m.diffuse) * _srgb_decode(box_texel))
+    err = np.abs(frame.color[..., :3] - want)[keep].max(axis=-1)
+    print(f"per-term textures: {int(keep.sum())} px, max |Δ| {err.max():.2e}, 99.5% {np.quantile(err, 0.995):.2e}")
+    assert (keep & (surface == 1)).sum() > 300 and np.quantile(err, 0.995) < 2e-3
