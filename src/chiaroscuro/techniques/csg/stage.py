@@ -560,19 +560,23 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
         rp.set_bind_group(g, group)
     groups = tables.forward_groups(sg)
     current = bound = mesh = None
+    pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
     for record, side, bias in plan.shade_draws:
         part = tables.parts[record]
-        shader, own_constants, own_group = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None)
-        own_layouts = layouts
-        if own_group is not None:
-            own_layouts = layouts + (own_group[0],)
-            if own_group[1] is not bound:
-                rp.set_bind_group(len(layouts), own_group[1])
-                bound = own_group[1]
-        pipeline = render_pipeline(gpu, shader + (FORWARD_VERTEX,), SHADE_FRONT if side == "front" else SHADE_BACK,
-                                   tuple(color_formats), gpu.depth_stencil_format, own_layouts,
-                                   vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg_forward", fragment_entry=fragment,
-                                   constants=constants + own_constants + material_constants(part))
+        spec = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None)
+        shader, own_constants, own_group = spec
+        if own_group is not None and own_group[1] is not bound:
+            rp.set_bind_group(len(layouts), own_group[1])
+            bound = own_group[1]
+        own = material_constants(part)
+        key = (id(spec), side, own)
+        pipeline = pipelines.get(key)
+        if pipeline is None:
+            own_layouts = layouts if own_group is None else layouts + (own_group[0],)
+            pipeline = pipelines[key] = render_pipeline(
+                gpu, shader + (FORWARD_VERTEX,), SHADE_FRONT if side == "front" else SHADE_BACK, tuple(color_formats),
+                gpu.depth_stencil_format, own_layouts, vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg_forward",
+                fragment_entry=fragment, constants=constants + own_constants + own)
         if pipeline is not current:
             rp.set_pipeline(pipeline)
             current = pipeline
@@ -645,14 +649,16 @@ def _stage_shade(ctx, shared):
     if ctx.recipe.shading == "unlit":
         encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_unlit")
     else:
-        # The same slot choices the forward pass makes for an object with the primitive's material.
+        # The same slot choices the forward pass makes for an object with the primitive's material (providers
+        # see the CSG object's index and the part: primitives of one object and material share the choices).
         specs = {}
 
         def spec_of(record):
-            if record not in specs:
-                part = tables.parts[record]
-                specs[record] = shading_spec(ctx, part.index, part)[:3]
-            return specs[record]
+            part = tables.parts[record]
+            key = (part.index, id(part.material))
+            if key not in specs:
+                specs[key] = shading_spec(ctx, part.index, part)[:3]
+            return specs[key]
 
         constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) \
             + light_kind_constants(ctx.scene)
