@@ -246,3 +246,26 @@ def silhouette_band(mask_or_ids, width: int = 1) -> np.ndarray:
     hi = scipy.ndimage.maximum_filter(labels, size=size, mode="nearest")
     lo = scipy.ndimage.minimum_filter(labels, size=size, mode="nearest")
     return hi != lo
+
+
+def interpolate_at_hits(positions, indices, transform, origins, dirs, values):
+    """Per-vertex `values` (V×k) of one triangle mesh (model-space `positions` V×3, `indices` flat or F×3,
+    placed by `transform`), interpolated barycentrically at the first hit of each ray (N×3 origins and
+    directions) on it, as a rasteriser interpolates vertex attributes; NaN rows where a ray misses."""
+    faces = np.asarray(indices, np.int64).reshape(-1, 3)
+    mesh = trimesh.Trimesh(np.asarray(positions, np.float64), faces, process=False)
+    hit = cast_meshes([(mesh, transform)], origins, dirs)
+    m = np.asarray(transform, np.float64)
+    world = np.asarray(positions, np.float64) @ m[:3, :3].T + m[:3, 3]
+    values = np.asarray(values, np.float64).reshape(len(world), -1)
+    out = np.full((len(origins), values.shape[1]), np.nan)
+    ok = hit["triangle"] >= 0
+    tri = faces[hit["triangle"][ok]]
+    a, b, c = world[tri[:, 0]], world[tri[:, 1]], world[tri[:, 2]]
+    p = hit["point"][ok]
+    n = np.cross(b - a, c - a)
+    area = np.einsum("ij,ij->i", n, n)
+    wa = np.einsum("ij,ij->i", np.cross(c - b, p - b), n) / area
+    wb = np.einsum("ij,ij->i", np.cross(a - c, p - c), n) / area
+    out[ok] = wa[:, None] * values[tri[:, 0]] + wb[:, None] * values[tri[:, 1]] + (1 - wa - wb)[:, None] * values[tri[:, 2]]
+    return out

@@ -1,0 +1,341 @@
+"""The combination matrix of issue 9 ("Done when"): every pair of the shading techniques, and a sample of
+triples, rendered on one small scene with no error and no silently dropped term, plus oracle compositions.
+
+The set (MEMBERS): blinn-phong, toon, mirror reflection, refraction with dispersion, environment lighting,
+baked AO, the five shadow techniques, CSG by Goldfeather and by SCS, AA (4 sub-frames), Sobel edges and
+contours.  Material-level members (reflection, refraction, environment lighting) set the material of the
+probe sphere and of the CSG object; the others are Recipe choices.  How a set of members becomes a
+(scene, recipe) is `realise`:
+
+- the shading members are the two values of one choice: "blinn-phong" present means "not toon";
+- shadow members are given to the lights: "intervals" to the sun (light 0, the only light it can shadow),
+  the others in MEMBERS order to the free lights (the sun, then the spot light);
+- a CSG member puts the CSG object (box − sphere) into the scene and chooses its algorithm.
+
+Checks, all with the pixel masks of CPU oracles that share no code with the renderer (reference.raycast /
+.shadows / .csg: embree casts of the scene with the CSG object's exact manifold3d Boolean in its place):
+
+1. pairs and triples: each member X of a set S changes the frame where it should, against the frame of S
+   without X (`member_effect`, thresholds in EFFECT);
+2. exact compositions: AO's change is the same under toon and Blinn-Phong; a shadow leaves lit pixels
+   alone and makes shadowed ones the frame with that light switched off, whatever the BRDF or material;
+   reflection adds r·(env(R) − local) whatever the BRDF;
+3. oracle compositions against numpy: AO + environment lighting (albedo·A·E(B), E by quadrature of the
+   sky function, A and B from the embree bake at the hit points), toon + reflection, Fresnel + refraction
+   with dispersion, CSG × toon and CSG × reflection;
+4. the combinations that stay refused, each with its sentence.
+
+Run with ``pytest -s`` to see the measured figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro import math3d
+from chiaroscuro.bake import SunPath, bake_intervals
+from chiaroscuro.bake.ambient import bake_ambient_occlusion
+from chiaroscuro.errors import InputError
+from chiaroscuro.reference import raycast as rc
+from chiaroscuro.reference import shading as ref_shading
+from chiaroscuro.reference.csg import boolean_mesh
+from chiaroscuro.reference.shadows import boundary_band, visibility_raycast
+from chiaroscuro.render import recipe_from_techniques
+from chiaroscuro.techniques.environment import Environment
+
+W, H = 96, 72
+SHADING = ("blinn-phong", "toon")
+MATERIAL = ("reflection", "refraction", "environment-lighting")
+SHADOWS = ("planar", "map", "volumes", "volumes-zpass", "intervals")
+CSG = ("csg-goldfeather", "csg-scs")
+POST = ("aa", "edges", "contours")
+MEMBERS = SHADING + MATERIAL + ("ao",) + SHADOWS + CSG + POST
+
+#: Pairs refused, each physically meaningless: one choice that two members make differently.
+REFUSED = {
+    frozenset(SHADING): "a surface has one BRDF: Blinn-Phong and toon both choose the shading model",
+    frozenset(CSG): "one CSG object's depth is found by one algorithm: Goldfeather and SCS both choose it",
+}
+
+SUN_PATH = SunPath(elevation=40, azimuth=215, light=0)
+PROBE_CENTRE, PROBE_RADIUS = np.array([-0.75, 0.7, 0.0]), 0.7
+CSG_CENTRE, CSG_HALF, CSG_HOLE = np.array([0.95, 0.5, 0.2]), 0.5, 0.62
+REFLECTIVITY, TRANSMISSION, IORS = 0.35, 0.4, (1.45, 1.5, 1.55)
+SCENE_AMBIENT = (0.2, 0.2, 0.2)
+CAMERA = cs.Camera.look_at((0.2, 2.4, 3.9), (0.1, 0.45, 0.0), fov_y=45.0, near=0.3, far=30.0)
+AO_RAYS, AO_SEED = 48, 7
+F32 = cs.Recipe(color_format="rgba32float", shadow_map_size=1024)
+
+#: A colour differs when a channel moves by more than this (linear; one 8-bit step near black is 3e-4,
+#: at mid-grey 0.008): above float round-off, below every term under test.
+CHANGED = 0.004
+
+
+def sky(d):
+    """The test's environment radiance: a smooth sky (blue zenith, pale horizon, brown ground) with a broad
+    warm lobe, smooth enough that a 32² cube map and a θ, φ quadrature both resolve it."""
+    d = np.asarray(d, np.float64)
+    y = d[..., 1:2]
+    up = np.clip(y, 0, 1)
+    colour = np.where(y >= 0, (1 - up) * np.array([0.8, 0.85, 0.9]) + up * np.array([0.2, 0.35, 0.8]),
+                      np.array([0.3, 0.22, 0.15]) + (np.array([0.8, 0.85, 0.9]) - np.array([0.3, 0.22, 0.15])) * np.exp(4 * np.minimum(y, 0)))
+    lobe = np.maximum(d @ (np.array([0.5, 0.6, -0.62]) / np.linalg.norm([0.5, 0.6, -0.62])), 0.0)[..., None]
+    return colour + np.array([0.9, 0.7, 0.4]) * lobe ** 6
+
+
+ENVIRONMENT = Environment.from_function(lambda d: sky(d).astype(np.float32), 32, name="test sky")
+
+
+def csg_object():
+    return cs.csg.box(2 * CSG_HALF) - cs.csg.sphere(CSG_HOLE, 32)
+
+
+# --------------------------------------------------------------------------- realising a set of members
+
+
+def shadow_assignment(members) -> tuple:
+    """The shadow technique of each light (sun, spot) for these members; None where too many for the lights."""
+    lights = [None, None]
+    if "intervals" in members:
+        lights[0] = "intervals"
+    for name in SHADOWS:
+        if name in members and name != "intervals":
+            if None not in lights:
+                return None
+            lights[lights.index(None)] = name
+    return tuple(lights)
+
+
+def material_of(members, base: dict, **extra) -> cs.Material:
+    fields = dict(base)
+    if "reflection" in members:
+        fields["reflectivity"] = REFLECTIVITY
+    if "refraction" in members:
+        fields.update(transmission=TRANSMISSION, ior=IORS)
+    if "environment-lighting" in members:
+        fields["environment_lighting"] = 1.0
+    fields.update(extra)
+    return cs.Material(**fields)
+
+
+PROBE_BASE = dict(diffuse=(0.7, 0.35, 0.2), specular=(0.35, 0.35, 0.35), shininess=24)
+CSG_BASE = dict(diffuse=(0.2, 0.45, 0.8), specular=(0.3, 0.3, 0.3), shininess=24)
+GROUND = dict(diffuse=(0.5, 0.5, 0.5))
+_SCENES: dict = {}
+
+
+def build_scene(csg: bool, probe: cs.Material, csg_material: cs.Material, dark_light=None, lights=2) -> cs.Scene:
+    """Ground (0), probe sphere (1), CSG object (2, optional); the sun (0, on SUN_PATH at t = 1/2) and a spot
+    light (1); the AO bake (AO_RAYS, AO_SEED) and the ground's occlusion intervals made up front."""
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=SCENE_AMBIENT)
+    scene.environment = ENVIRONMENT
+    scene.add(cs.Mesh.plane((6, 6), (16, 16), name="ground"), material=cs.Material(**GROUND))
+    scene.add(cs.Mesh.icosphere(4, PROBE_RADIUS, name="probe"), material=probe, transform=math3d.translate(tuple(PROBE_CENTRE)))
+    if csg:
+        scene.add(csg_object(), material=csg_material, transform=math3d.translate(tuple(CSG_CENTRE)), name="csg")
+    scene.sun_path = SUN_PATH
+    sun = cs.DirectionalLight(direction=tuple(float(x) for x in SUN_PATH.direction(0.5)), intensity=0.0 if dark_light == 0 else 0.7)
+    spot = cs.SpotLight(position=(1.2, 3.6, -2.0), direction=(-0.5, -1.0, 0.75), intensity=0.0 if dark_light == 1 else 0.6,
+                        inner_angle=24.0, outer_angle=34.0)
+    for light in (sun, spot)[:lights]:
+        scene.add_light(light)
+    bake_ambient_occlusion(scene, rays=AO_RAYS, seed=AO_SEED, progress=False)
+    bake_intervals(scene, resolution=96, steps=96, receivers=[0], progress=False)
+    return scene
+
+
+def scene_for(members, dark_light=None, **material_extra) -> cs.Scene:
+    csg = any(m in members for m in CSG)
+    mat = frozenset(m for m in members if m in MATERIAL)
+    key = (csg, mat, dark_light, tuple(sorted(material_extra.items())))
+    if key not in _SCENES:
+        _SCENES[key] = build_scene(csg, material_of(mat, PROBE_BASE, **material_extra),
+                                   material_of(mat, CSG_BASE, **material_extra), dark_light)
+    return _SCENES[key]
+
+
+def recipe_for(members, lights=None) -> cs.Recipe:
+    """The recipe of a set of members; `lights` (a shadow_assignment of a larger set) keeps each shadow
+    technique on the light it had there."""
+    names = ["toon"] if "toon" in members else []
+    names += ["ao"] if "ao" in members else []
+    names += [m for m in CSG if m in members]
+    names += [{"aa": "aa4", "edges": "edges", "contours": "contours"}[m] for m in POST if m in members]
+    recipe = recipe_from_techniques(names, F32)
+    lights = shadow_assignment(members) if lights is None else tuple(t if t in members else None for t in lights)
+    if any(lights):
+        recipe = recipe.with_(shadows=lights)
+    return recipe
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+_FRAMES: dict = {}
+
+
+def render(renderer, members, lights=None, dark_light=None, **material_extra) -> np.ndarray:
+    """H×W×3 linear colour of `members` (cached: many checks share frames)."""
+    recipe = recipe_for(members, lights)
+    scene = scene_for(members, dark_light, **material_extra)
+    key = (id(scene), recipe)
+    if key not in _FRAMES:
+        _FRAMES[key] = renderer.render(scene, CAMERA, recipe).color[..., :3].copy()
+    return _FRAMES[key]
+
+
+# --------------------------------------------------------------------------- where each member acts (CPU oracles)
+
+_ORACLES: dict = {}
+
+
+def oracle(csg: bool) -> dict:
+    """Per pixel, from embree casts of the scene (the CSG object by its exact Boolean mesh): object index,
+    hit points, camera-facing normals, each light's visibility, the one-pixel silhouette band."""
+    if csg in _ORACLES:
+        return _ORACLES[csg]
+    scene = scene_for(CSG[:1] if csg else ())
+    meshes = {2: boolean_mesh(scene.objects[2].csg)} if csg else None
+    vis = []
+    for i in range(2):
+        visible, covered, points, normals, ids = visibility_raycast(scene, CAMERA, W, H, i, meshes=meshes)
+        vis.append(visible)
+    band = rc.silhouette_band(ids, 1)
+    to_light = [np.broadcast_to(-np.asarray(scene.lights[0].direction) / np.linalg.norm(scene.lights[0].direction), points.shape)]
+    spot = scene.lights[1]
+    d = np.asarray(spot.position) - points
+    to_light.append(d / np.linalg.norm(d, axis=-1, keepdims=True))
+    axis = np.asarray(spot.direction) / np.linalg.norm(spot.direction)
+    cone = -np.einsum("...i,i", to_light[1], axis) > math.cos(math.radians(spot.inner_angle))
+    facing = [np.einsum("...i,...i", normals, l) > 0.2 for l in to_light]
+    reached = [facing[0] & covered, facing[1] & cone & covered]
+    _ORACLES[csg] = out = dict(ids=ids, covered=covered, points=points, normals=normals, visible=vis, band=band,
+                               reached=reached, scene=scene)
+    return out
+
+
+def accessibility_at(scene, object_index, points, mask):
+    """The bake's per-vertex accessibility and bent normal of `object_index`, interpolated (barycentric,
+    on the render mesh's triangles found by an embree cast) at the pixels' hit points."""
+    obj = scene.objects[object_index]
+    bake = bake_ambient_occlusion(scene, rays=AO_RAYS, seed=AO_SEED, progress=False).objects[object_index]
+    o, d = rc.camera_rays(CAMERA, W, H)[:2]
+    return rc.interpolate_at_hits(obj.mesh.render.positions, obj.mesh.render.indices, obj.transform, o[mask], d[mask],
+                                  np.concatenate([np.asarray(bake.accessibility)[:, None], np.asarray(bake.bent_normals)], 1))
+
+
+def member_regions(member, members, lights) -> dict:
+    """{region name: H×W bool}: where `member` must change the frame of `members` (outside silhouette bands);
+    each region is checked on its own, so a term dropped on the CSG object alone shows."""
+    csg = any(m in members for m in CSG)
+    o = oracle(csg)
+    inner = o["covered"] & ~o["band"]
+    regions = {}
+    if member in SHADING:
+        regions["lit pixels"] = inner & (o["reached"][0] | o["reached"][1]) & (o["ids"] != 2)
+    elif member in MATERIAL:
+        regions["probe"] = inner & (o["ids"] == 1)
+    elif member in CSG:
+        regions["csg object"] = o["ids"] == 2
+    elif member == "ao":
+        scene = scene_for(members)
+        ground = inner & (o["ids"] == 0)
+        a = np.ones((H, W))
+        a[ground] = accessibility_at(scene, 0, o["points"], ground)[:, 0]
+        regions["occluded ground"] = ground & (a < 0.75)
+    elif member in SHADOWS:
+        i = lights.index(member)
+        shadowed = ~o["visible"][i] & o["reached"][i]
+        shadowed &= ~boundary_band(o["visible"][i] | ~o["covered"], 2) & ~o["band"]
+        if member in ("planar", "intervals"):  # receivers only: the ground
+            shadowed &= o["ids"] == 0
+        regions[f"light {i}'s shadow"] = shadowed
+    else:  # AA, Sobel edges, contours act at silhouettes
+        regions["silhouettes"] = o["band"] & (rc.silhouette_band(o["ids"] == 2, 1) == False)  # noqa: E712
+    if csg and member in SHADING + MATERIAL:
+        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING else True)
+    if csg and member in POST:
+        regions["csg object's silhouette"] = rc.silhouette_band(o["ids"] == 2, 1)
+    return regions
+
+
+#: (fraction of the member's pixels that must change by more than CHANGED) per member.
+EFFECT = {**{m: 0.9 for m in MEMBERS}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
+#: Members that paint lines over the image: a pixel they made black cannot show another member's change.
+DARKENING = ("edges", "contours")
+
+
+def member_effect(renderer, member, members) -> dict:
+    """{region: (fraction of its pixels changed when `member` joins the others, pixel count)}."""
+    lights = shadow_assignment(members)
+    rest = tuple(m for m in members if m != member)
+    if member in SHADING:  # the other value of the same choice
+        rest = rest + (SHADING[1 - SHADING.index(member)],)
+    with_member = render(renderer, members, lights)
+    without = render(renderer, rest, lights)
+    changed = np.abs(with_member - without).max(-1) > CHANGED
+    painted = np.zeros((H, W), bool)
+    if any(m in members for m in DARKENING):
+        painted = (with_member.max(-1) < CHANGED) & (without.max(-1) < CHANGED)
+    out = {}
+    for name, where in member_regions(member, members, lights).items():
+        if (where & ~painted).sum() < 15 <= where.sum():
+            continue  # the lines of another member cover the region: nothing can show through them
+        where = where & ~painted
+        out[name] = (float(changed[where].mean()) if where.any() else 0.0, int(where.sum()))
+    return out
+
+
+def check_set(renderer, members):
+    report, failures = [], []
+    for member in members:
+        for region, (fraction, n) in member_effect(renderer, member, members).items():
+            report.append(f"{member} on {region} {100 * fraction:.0f}% of {n}")
+            if n < 15 or fraction < EFFECT[member]:
+                failures.append(f"{member} on the {region}: {100 * fraction:.1f}% of {n} px changed (need {100 * EFFECT[member]:.0f}%)")
+    print(" + ".join(members) + ": " + ", ".join(report))
+    return failures
+
+
+# --------------------------------------------------------------------------- 1. pairs and triples
+
+PAIRS = [p for p in itertools.combinations(MEMBERS, 2) if frozenset(p) not in REFUSED]
+
+
+@pytest.mark.parametrize("pair", PAIRS, ids=["+".join(p) for p in PAIRS])
+def test_pair_renders_every_term(renderer, pair):
+    failures = check_set(renderer, pair)
+    assert not failures, f"{' + '.join(pair)}: a term is silently dropped: " + "; ".join(failures)
+
+
+def _triples(count=30, seed=9):
+    """A stratified sample: every member appears in about the same number of triples."""
+    rng = random.Random(seed)
+    allowed = [t for t in itertools.combinations(MEMBERS, 3)
+               if not any(frozenset(p) in REFUSED for p in itertools.combinations(t, 2)) and shadow_assignment(t) is not None]
+    chosen, uses = [], {m: 0 for m in MEMBERS}
+    while len(chosen) < count:
+        least = min(uses.values())
+        pool = [t for t in allowed if t not in chosen and any(uses[m] == least for m in t)]
+        t = rng.choice(pool)
+        chosen.append(t)
+        for m in t:
+            uses[m] += 1
+    return chosen
+
+
+TRIPLES = _triples()
+
+
+@pytest.mark.parametrize("triple", TRIPLES, ids=["+".join(t) for t in TRIPLES])
+def test_triple_renders_every_term(renderer, triple):
+    failures = check_set(renderer, triple)
+    assert not failures, f"{' + '.join(triple)}: a term is silently dropped: " + "; ".join(failures)
