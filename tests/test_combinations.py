@@ -337,15 +337,15 @@ def test_pair_renders_every_term(renderer, pair):
 
 
 def _triples(count=30, seed=9):
-    """A stratified sample: every member appears in about the same number of triples."""
+    """A stratified sample (fixed seed): each next triple is drawn among those whose members have been used
+    least, so every member appears in 5 or 6 of the 30."""
     rng = random.Random(seed)
     allowed = [t for t in itertools.combinations(MEMBERS, 3)
                if not any(frozenset(p) in REFUSED for p in itertools.combinations(t, 2)) and shadow_assignment(t) is not None]
     chosen, uses = [], {m: 0 for m in MEMBERS}
     while len(chosen) < count:
-        least = min(uses.values())
-        pool = [t for t in allowed if t not in chosen and any(uses[m] == least for m in t)]
-        t = rng.choice(pool)
+        score = {t: sum(uses[m] for m in t) for t in allowed if t not in chosen}
+        t = rng.choice([t for t, v in score.items() if v == min(score.values())])
         chosen.append(t)
         for m in t:
             uses[m] += 1
