@@ -45,7 +45,7 @@ from chiaroscuro.errors import InputError
 from chiaroscuro.reference import raycast as rc
 from chiaroscuro.reference import shading as ref_shading
 from chiaroscuro.reference.csg import boolean_mesh
-from chiaroscuro.reference.shadows import boundary_band, visibility_raycast
+from chiaroscuro.reference.shadows import accessibility_raycast, boundary_band, visibility_raycast
 from chiaroscuro.render import recipe_from_techniques
 from chiaroscuro.techniques.environment import Environment
 
@@ -259,6 +259,8 @@ def member_regions(member, members, lights) -> dict:
         a = np.ones((H, W))
         a[ground] = accessibility_at(scene, 0, o["points"], ground)[:, 0]
         regions["occluded ground"] = ground & (a < 0.75)
+        if csg:  # the bake's A of a CSG object is its primitives' own; the oracle's is the exact solid's
+            regions["csg object"] = occluded_csg_pixels()
     elif member in SHADOWS:
         i = lights.index(member)
         shadowed = ~o["visible"][i] & o["reached"][i]
@@ -267,12 +269,25 @@ def member_regions(member, members, lights) -> dict:
             shadowed &= o["ids"] == 0
         regions[f"light {i}'s shadow"] = shadowed
     else:  # AA, Sobel edges, contours act at silhouettes
-        regions["silhouettes"] = o["band"] & (rc.silhouette_band(o["ids"] == 2, 1) == False)  # noqa: E712
+        regions["silhouettes"] = o["band"] & ~rc.silhouette_band(o["ids"] == 2, 1)
     if csg and member in SHADING + MATERIAL:
         regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING else True)
     if csg and member in POST:
         regions["csg object's silhouette"] = rc.silhouette_band(o["ids"] == 2, 1)
     return regions
+
+
+def occluded_csg_pixels():
+    """CSG pixels (away from every silhouette) whose accessibility, by the oracle's own 256 cosine rays per
+    pixel against the exact Boolean, is below 0.6: the hollow's inside and the sides near the ground."""
+    if "occluded csg" not in _ORACLES:
+        o = oracle(True)
+        mask = csg_hits()[0]
+        a = np.ones((H, W))
+        a[mask] = accessibility_raycast(o["scene"], o["points"][mask], o["normals"][mask], rays=256, seed=AO_SEED,
+                                        meshes={2: boolean_mesh(o["scene"].objects[2].csg)})
+        _ORACLES["occluded csg"] = mask & (a < 0.6)
+    return _ORACLES["occluded csg"]
 
 
 #: (fraction of the member's pixels that must change by more than CHANGED) per member.
@@ -364,14 +379,9 @@ def test_triple_renders_every_term(renderer, triple):
 # --------------------------------------------------------------------------- 2. exact compositions (frame against frame)
 
 
-def _object_pixels(csg=False):
-    o = oracle(csg)
-    return o["covered"]
-
-
 def test_ao_change_is_the_same_under_toon_and_blinn_phong(renderer):
     """AO scales the ambient term only: frame(S + ao) − frame(S) = (A − 1)·ambient ⊙ scene ambient, whatever the BRDF."""
-    where = _object_pixels()
+    where = oracle(False)["covered"]
     delta = {s: render(renderer, (s, "ao")) - render(renderer, (s,)) for s in SHADING}
     err = np.abs(delta["toon"] - delta["blinn-phong"]).max(-1)[where]
     size = np.abs(delta["blinn-phong"]).max(-1)[where]
@@ -562,8 +572,7 @@ def csg_hits():
 
     o = oracle(True)
     origins, dirs = rc.camera_rays(CAMERA, W, H)[:2]
-    forward = rc.camera_basis(EYE, EYE + np.asarray(CAMERA.view)[2, :3] * -1, (0, 1, 0))[0]
-    target = EYE + forward
+    target = EYE - np.asarray(CAMERA.view, np.float64)[2, :3]  # the view matrix's third row: the camera's back axis
     band = primitive_band(scene_for(CSG[:1]).objects[2].csg, EYE, target, CAMERA.fov_y, W, H, world=math3d.translate(tuple(CSG_CENTRE)))
     mask = (o["ids"] == 2) & ~o["band"] & ~band
     points, normals = o["points"].copy(), o["normals"].copy()

@@ -115,3 +115,22 @@ def texel_band(scene, points, normals, visible, covered, light_index, radius, me
     band[covered] = changed
     return band
 
+
+
+def accessibility_raycast(scene, points, normals, rays: int = 64, seed: int = 0, meshes=None) -> np.ndarray:
+    """Accessibility A (cosine-weighted, TECHNIQUES.md §5: 1 when fully open) at N world `points` with unit
+    `normals`, by `rays` cosine-distributed embree rays each (Malley's method, own random numbers), offset
+    SURFACE_OFFSET along the normal; `meshes` as in the module docstring."""
+    points, normals = np.asarray(points, np.float64), np.asarray(normals, np.float64)
+    rng = np.random.default_rng(seed)
+    u1, u2 = rng.random((2, len(points), rays))
+    radius, phi = np.sqrt(u1), 2 * np.pi * u2
+    helper = np.where(np.abs(normals[:, :1]) < 0.9, np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]]))
+    tangent = np.cross(normals, helper)
+    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    bitangent = np.cross(normals, tangent)
+    dirs = ((radius * np.cos(phi))[..., None] * tangent[:, None] + (radius * np.sin(phi))[..., None] * bitangent[:, None]
+            + np.sqrt(1 - u1)[..., None] * normals[:, None])
+    origins = np.broadcast_to((points + SURFACE_OFFSET * normals)[:, None], dirs.shape)
+    t = rc.cast_meshes(_items(scene, meshes), origins.reshape(-1, 3), dirs.reshape(-1, 3), require_embree=True)["t"]
+    return (~np.isfinite(t)).reshape(len(points), rays).mean(axis=1)
