@@ -4,18 +4,24 @@
 // (slot_interface.wgsl lists them); the composition below is the only place that combines them.
 #include "forward_shading.wgsl"
 
-@vertex
-fn vs_main(v: VertexIn) -> VertexOut {
-    var out = forward_vertex(v);
+// `out` with the ambient and visibility slots' per-vertex data of vertex `v` at `world` (every vertex stage of
+// the assembled module: vs_main, and the CSG primitives' vs_csg_forward).
+fn with_slot_varyings(base: VertexOut, v: VertexIn, world: vec4<f32>) -> VertexOut {
+    var out = base;
     let a = ambient_vertex(v);
     out.ambient_front = a.front;
     out.ambient_back = a.back;
-    let q = visibility_vertex(object.model * vec4<f32>(v.position, 1.0));
+    let q = visibility_vertex(world);
     out.light_space_0 = q.light_space[0];
     out.light_space_1 = q.light_space[1];
     out.light_space_2 = q.light_space[2];
     out.light_space_3 = q.light_space[3];
     return out;
+}
+
+@vertex
+fn vs_main(v: VertexIn) -> VertexOut {
+    return with_slot_varyings(forward_vertex(v), v, object.model * vec4<f32>(v.position, 1.0));
 }
 
 // Position only (depth pre-pass, AOV pass): the same forward_vertex, so depth `equal` holds.

@@ -3,7 +3,8 @@
 // render/forward.wgsl and the slot files (stage.py, render/shading.shader_of), so fs_main / fs_aov /
 // fs_unlit and every slot are the forward pass's own. `object` is the primitive's record (the CSG table
 // bound as a uniform with a dynamic offset); the clip position is csg_clip's, as in the CSG depth passes,
-// with the bias code in instance_index (first_instance) and the tie-break in object.emissive.w.
+// with the bias code in instance_index (first_instance) and the tie-break in object.emissive.w; the slots'
+// varyings come from forward.wgsl's with_slot_varyings, as vs_main's do.
 #include "forward_shading.wgsl"
 #include "csg_clip.wgsl"
 
@@ -12,13 +13,5 @@ fn vs_csg_forward(v: VertexIn, @builtin(instance_index) bias_code: u32) -> Verte
     var out = forward_vertex(v);
     let world = object.model * vec4<f32>(v.position, 1.0);
     out.clip = csg_clip(frame.view_proj, world, bias_code, object.emissive.w);
-    let a = ambient_vertex(v);
-    out.ambient_front = a.front;
-    out.ambient_back = a.back;
-    let q = visibility_vertex(world);
-    out.light_space_0 = q.light_space[0];
-    out.light_space_1 = q.light_space[1];
-    out.light_space_2 = q.light_space[2];
-    out.light_space_3 = q.light_space[3];
-    return out;
+    return with_slot_varyings(out, v, world);
 }
