@@ -17,6 +17,7 @@ from scipy import ndimage
 
 import chiaroscuro as cs
 from chiaroscuro import math3d
+from chiaroscuro.reference.csg import boolean_mesh, cast_depth
 from chiaroscuro.techniques.npr.contours import INNER_PX
 
 W, H = 128, 112
@@ -118,13 +119,20 @@ def test_contours_hidden_behind_nearer_surface(renderer):
 OCCLUDER_Z, OCCLUDER_X = 0.87, (-3.0, -0.7)  # a face over the sphere's left outline, clear of the sphere
 
 
-def _occluder_coverage(camera):
+def _occluder(z, xs):
+    """(mesh, add() keywords) of a white square face in the plane z spanning x in xs, y in ±3, facing +z."""
+    return (cs.Mesh.plane((xs[1] - xs[0], 6.0)),
+            {"material": cs.Material(diffuse=(1.0, 1.0, 1.0)),
+             "transform": math3d.translate((0.5 * sum(xs), 0.0, z)) @ math3d.rotate((1, 0, 0), 90.0)})
+
+
+def _occluder_coverage(camera, z=OCCLUDER_Z, xs=OCCLUDER_X):
     """Pixels whose centre ray hits the occluding face (analytic ray/plane, 1e-3 inside its border)."""
     origins, dirs = camera.pixel_rays(W, H)
-    t = (OCCLUDER_Z - origins[..., 2]) / dirs[..., 2]
+    t = (z - origins[..., 2]) / dirs[..., 2]
     hit = origins + t[..., None] * dirs
     x, y = hit[..., 0], hit[..., 1]
-    return (t > 0) & (x > OCCLUDER_X[0] + 1e-3) & (x < OCCLUDER_X[1] - 1e-3) & (np.abs(y) < 3.0 - 1e-3)
+    return (t > 0) & (x > xs[0] + 1e-3) & (x < xs[1] - 1e-3) & (np.abs(y) < 3.0 - 1e-3)
 
 
 @pytest.mark.parametrize("width, orthographic", [(1.0, False), (2.0, False), (4.0, False), (8.0, False), (16.0, False),
@@ -133,10 +141,7 @@ def test_contours_do_not_leak_through_a_nearer_face(renderer, width, orthographi
     # The issue's case: the sphere's outline behind a face 0.55 nearer than the outline; the face is a
     # single square (no silhouette of its own), so every dark pixel over it would be a leak.
     model = np.eye(4)
-    face = (cs.Mesh.plane((OCCLUDER_X[1] - OCCLUDER_X[0], 6.0)),
-            {"material": cs.Material(diffuse=(1.0, 1.0, 1.0)),
-             "transform": math3d.translate((0.5 * sum(OCCLUDER_X), 0.0, OCCLUDER_Z)) @ math3d.rotate((1, 0, 0), 90.0)})
-    scene, mesh = _scene(model, face)
+    scene, mesh = _scene(model, _occluder(OCCLUDER_Z, OCCLUDER_X))
     cam = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=45.0, near=0.1, far=50.0,
                             orthographic=orthographic, ortho_height=3.0)
     frame = renderer.render(scene, cam, cs.Recipe(shading="unlit", contours=True, contour_width=width, color_format="rgba32float"))
@@ -168,3 +173,101 @@ def test_contour_bad_inputs():
         cs.Recipe(contour_width=float("nan"))
     with pytest.raises(cs.InputError, match="contours"):
         cs.Recipe(contours=1)
+
+
+# --------------------------------------------------------------------------- CSG objects
+# Contours of a CSG object come from its exact Boolean solid (render.scene_gpu.caster_mesh), tested
+# against the outline of the oracle's own manifold3d mesh ray cast with embree (chiaroscuro.reference.csg):
+# no chiaroscuro rendering code in the reference.  Pixels of the outline, like the mesh test's within
+# 0.5 px of the silhouette: those whose SUB×SUB sub-pixel rays within 0.5 px of the centre disagree
+# (some hit the solid, some miss), so the outline passes within 0.5 px (± 1/(2 SUB)) of the centre.
+SUB = 4
+
+CSG_EYE, CSG_FOV, CSG_WIDTH = (3.2, 2.4, 4.4), 40.0, 3.0
+CSG_TREES = {
+    "box - sphere": lambda: (cs.csg.box((1.6, 1.2, 1.0)).transformed(math3d.rotate((0.3, 1, 0.2), 25))
+                             - cs.csg.sphere(0.8, 32).transformed(math3d.translate((0.5, 0.3, 0.2)))),
+    "box & sphere": lambda: cs.csg.box(1.4) & cs.csg.sphere(0.9, 32),
+}
+
+
+def _csg_render(renderer, tree, algo, eye=CSG_EYE, extra=None):
+    scene = cs.Scene(background=(1.0, 1.0, 1.0))
+    scene.add(tree, material=cs.Material(diffuse=(1.0, 1.0, 1.0)))
+    if extra is not None:
+        scene.add(*extra[:1], **extra[1])
+    cam = cs.Camera.look_at(eye, (0.0, 0.0, 0.0), fov_y=CSG_FOV, near=0.5, far=None)
+    frame = renderer.render(scene, cam, cs.Recipe(csg=algo, shading="unlit", contours=True, contour_width=CSG_WIDTH,
+                                                  color_format="rgba32float"))
+    return frame, cam, frame.color[..., :3].max(axis=-1) < 0.5
+
+
+def _oracle_depth(tree, eye, sub=1):
+    return cast_depth(boolean_mesh(tree), eye, (0.0, 0.0, 0.0), CSG_FOV, sub * W, sub * H, near=0.5)
+
+
+def _outline_pixels(tree, eye):
+    hits = np.isfinite(_oracle_depth(tree, eye, SUB)).reshape(H, SUB, W, SUB).transpose(0, 2, 1, 3)
+    offsets = (np.arange(SUB) + 0.5) / SUB - 0.5
+    near = np.hypot(*np.meshgrid(offsets, offsets)) <= 0.5
+    inside = hits[..., near]
+    return inside.any(axis=-1) & ~inside.all(axis=-1)
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+@pytest.mark.parametrize("name", list(CSG_TREES))
+def test_contours_of_a_csg_object_cover_its_exact_outline(renderer, name, algo):
+    tree = CSG_TREES[name]()
+    frame, _, dark = _csg_render(renderer, tree, algo)
+    depth = _oracle_depth(tree, CSG_EYE)
+    solid = np.isfinite(depth)
+    outline = _outline_pixels(tree, CSG_EYE)
+    # Every dark pixel lies near the outline or near a visible edge of the solid (a jump of the oracle's
+    # depth): a silhouette edge of the solid hidden behind its own nearer faces must not show through.
+    with np.errstate(invalid="ignore"):
+        jump = np.zeros_like(solid)
+        for axis in (0, 1):
+            d = np.abs(np.diff(depth, axis=axis)) > 0.02 * np.fmin(depth[:-1, :] if axis == 0 else depth[:, :-1],
+                                                                  depth[1:, :] if axis == 0 else depth[:, 1:])
+            pad = [(0, 0), (0, 0)]
+            pad[axis] = (0, 1)
+            jump |= np.pad(d, pad) | np.pad(d, [(p[1], p[0]) for p in pad])
+    near_edges = ndimage.binary_dilation(outline | jump, iterations=int(CSG_WIDTH) + 1)
+    outer = outline & ~solid  # centre ray misses the solid: behind the line only farther things (background)
+    covered, covered_outer = dark[outline].mean(), dark[outer].mean()
+    print(f"\n[contours csg {name}, {algo}] outline {int(outline.sum())} px covered {covered * 100:.2f} %, its outer "
+          f"side ({int(outer.sum())} px) {covered_outer * 100:.2f} %; dark px {int(dark.sum())}, away from every edge "
+          f"{int((dark & ~near_edges).sum())}; passes {frame.passes}")
+    assert outline.sum() > 80 and outer.sum() > 30
+    assert covered_outer >= 0.995
+    # Inside the outline the line's inner INNER_PX lies on the front face's plane, clamped at its third
+    # corner (contours.wgsl): over manifold3d's sliver triangles along the cut curves the surface beyond
+    # the sliver is nearer and hides a few of those pixels (measured 93.6 % for "box & sphere").
+    assert covered >= 0.9
+    assert not np.any(dark & ~near_edges)
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_contours_of_a_csg_object_hidden_behind_a_nearer_face(renderer, algo):
+    # A plain face 0.5 in front of the solid's nearest point covers its left part: no contour pixel over it.
+    z, xs, eye = 1.6, (-3.0, -0.2), (0.0, 0.0, 5.0)
+    tree = CSG_TREES["box - sphere"]()
+    frame, cam, dark = _csg_render(renderer, tree, algo, eye=eye, extra=_occluder(z, xs))
+    covered = _occluder_coverage(cam, z, xs)
+    outline = _outline_pixels(tree, eye)
+    solid = np.isfinite(_oracle_depth(tree, eye))
+    visible = outline & ~solid & ~ndimage.binary_dilation(covered, iterations=int(CSG_WIDTH) + 2)
+    print(f"\n[contours csg behind a face, {algo}] outline px under the face {int((outline & covered).sum())}, dark "
+          f"px over the face {int((dark & covered).sum())}; visible outline's outer side covered {dark[visible].mean() * 100:.2f} %")
+    assert boolean_mesh(tree).bounds[1][2] <= z - 0.5
+    assert (outline & covered).sum() > 20 and visible.sum() > 30
+    assert not np.any(dark & covered)
+    assert dark[visible].mean() >= 0.995
+
+
+@pytest.mark.parametrize("algo", ["scs", "goldfeather"])
+def test_contours_of_an_empty_csg_object_draw_nothing(renderer, algo):
+    box = CSG_TREES["box & sphere"]().children[0]
+    frame, _, dark = _csg_render(renderer, box - cs.csg.Primitive(box.mesh, box.transform), algo)
+    assert "contours" in frame.passes
+    assert not dark.any()

@@ -17,7 +17,7 @@ from ...gpu.flags import BU, SS
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, Stage, register_stage_provider
-from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 
 SHADER = "techniques/npr/contours.wgsl"
 CONTOUR_LAYOUT = ((0, SS.VERTEX, "read-only-storage", False), (1, SS.VERTEX | SS.FRAGMENT, "uniform", False))
@@ -76,13 +76,27 @@ def contour_params(line_width) -> bytes:
     return np.array([line_width, INNER_PX, 0.0, 0.0, *CONTOUR_COLOR], np.float32).tobytes()
 
 
+def contour_meshes(ctx) -> list:
+    """(object index, mesh) of every object in the camera image: the built-in passes' objects by their mesh,
+    CSG objects (drawn by the CSG stages instead, their `mesh` a stand-in box) by their exact Boolean solid
+    (caster_mesh: computed once per edit of the tree), an empty solid not at all."""
+    drawn = ctx.renderer._forward_objects(ctx)
+    out = []
+    for i, obj in enumerate(ctx.scene.objects):
+        if obj.csg is None and drawn is not None and i not in drawn:
+            continue
+        mesh = caster_mesh(obj)
+        if mesh is not None:
+            out.append((i, mesh))
+    return out
+
+
 def encode_contours(ctx):
     gpu, sg = ctx.gpu, ctx.scene_gpu
     params = _params_buffer(gpu)
     gpu.queue.write_buffer(params, 0, contour_params(ctx.recipe.contour_width))
-    objects = ctx.renderer._forward_objects(ctx)
-    indices = range(len(ctx.scene.objects)) if objects is None else objects
-    key = ("npr contours", tuple(indices), ctx.targets.color_format)
+    meshes = contour_meshes(ctx)
+    key = ("npr contours", tuple(i for i, _ in meshes), ctx.targets.color_format)
     bundle = sg.bundles.get(key)
     if bundle is None:
         pipeline = render_pipeline(gpu, SHADER, CONTOUR_STATE, (ctx.targets.color_format,), gpu.depth_stencil_format,
@@ -92,8 +106,8 @@ def encode_contours(ctx):
                                                       depth_stencil_format=gpu.depth_stencil_format)
         enc.set_pipeline(pipeline)
         enc.set_bind_group(0, sg.frame_group)
-        for i in indices:
-            group, count = _mesh_edges(gpu, ctx.scene.objects[i].mesh, params)
+        for i, mesh in meshes:
+            group, count = _mesh_edges(gpu, mesh, params)
             if count:
                 enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
                 enc.set_bind_group(2, group)
