@@ -215,13 +215,15 @@ def _outline_pixels(tree, eye):
 
 
 @pytest.mark.parametrize("algo", ["scs", "goldfeather"])
-@pytest.mark.parametrize("name", list(CSG_TREES))
-def test_contours_of_a_csg_object_cover_its_exact_outline(renderer, name, algo):
+@pytest.mark.parametrize("name, eye", [("box - sphere", CSG_EYE), ("box & sphere", CSG_EYE),
+                                       # the cavity's silhouette edges lie behind the box's faces from here
+                                       ("box - sphere", (-3.2, -2.4, -4.4))])
+def test_contours_of_a_csg_object_cover_its_exact_outline(renderer, name, eye, algo):
     tree = CSG_TREES[name]()
-    frame, _, dark = _csg_render(renderer, tree, algo)
-    depth = _oracle_depth(tree, CSG_EYE)
+    frame, _, dark = _csg_render(renderer, tree, algo, eye=eye)
+    depth = _oracle_depth(tree, eye)
     solid = np.isfinite(depth)
-    outline = _outline_pixels(tree, CSG_EYE)
+    outline = _outline_pixels(tree, eye)
     # Every dark pixel lies near the outline or near a visible edge of the solid (a jump of the oracle's
     # depth): a silhouette edge of the solid hidden behind its own nearer faces must not show through.
     with np.errstate(invalid="ignore"):
@@ -235,7 +237,7 @@ def test_contours_of_a_csg_object_cover_its_exact_outline(renderer, name, algo):
     near_edges = ndimage.binary_dilation(outline | jump, iterations=int(CSG_WIDTH) + 1)
     outer = outline & ~solid  # centre ray misses the solid: behind the line only farther things (background)
     covered, covered_outer = dark[outline].mean(), dark[outer].mean()
-    print(f"\n[contours csg {name}, {algo}] outline {int(outline.sum())} px covered {covered * 100:.2f} %, its outer "
+    print(f"\n[contours csg {name} from {eye}, {algo}] outline {int(outline.sum())} px covered {covered * 100:.2f} %, its outer "
           f"side ({int(outer.sum())} px) {covered_outer * 100:.2f} %; dark px {int(dark.sum())}, away from every edge "
           f"{int((dark & ~near_edges).sum())}; passes {frame.passes}")
     assert outline.sum() > 80 and outer.sum() > 30
