@@ -7,6 +7,7 @@ the contour colour (≥ 99 %), and pixels farther than width + 1 px from it must
 Scene: a white unlit sphere on a white background, so the only dark pixels are contours.  Occlusion:
 a face nearer than the outline, its coverage an analytic ray/plane hit per pixel centre: no contour
 pixel there at any width, and the whole line where the outline is visible.
+CSG objects: against the outline of the exact Boolean solid ray cast with embree (see the CSG section).
 """
 
 from __future__ import annotations

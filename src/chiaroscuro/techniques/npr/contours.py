@@ -7,6 +7,12 @@ pixels in screen space: at most INNER_PX over the silhouette's front face, the r
 lecture's thick lines that "stick out" of the silhouette).  The quad's depth is the edge's own on the
 outside and the front face's plane on the inside, so no offset grows with the width; the ordinary depth
 test against the shaded surfaces (CONTOUR_STATE) hides it behind nearer ones; no depth write.
+
+CSG objects (drawn by the CSG stages, not the forward passes) give the edges of their exact Boolean solid
+(render.scene_gpu.caster_mesh: manifold3d, once per edit of the tree, the solid the shadows cast with),
+tested against the camera depth the CSG depth passes wrote.  That solid's faces are pieces of the very
+triangles the CSG passes draw (the primitives' own tessellation), so its silhouette is the CSG image's up
+to manifold3d's float32 output vertices (~1e-7 relative: far below a pixel).
 """
 
 from __future__ import annotations
