@@ -318,11 +318,7 @@ def member_effect(renderer, member, members) -> dict:
 
 
 #: (member, region) -> why it is dropped today: checked strictly (a gap that closes fails until it is removed here).
-KNOWN_GAPS = {
-    ("contours", "csg object's silhouette"):
-        "contours are drawn from the edges of the forward-drawn meshes (Renderer._forward_objects), which leaves out CSG "
-        "objects: the silhouette of a CSG result is not an edge of any one primitive",
-}
+KNOWN_GAPS: dict = {}
 
 
 def check_set(renderer, members):

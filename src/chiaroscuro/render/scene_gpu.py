@@ -81,9 +81,9 @@ def gpu_mesh(gpu, mesh) -> GpuMesh:
 def caster_mesh(obj):
     """The Mesh `obj` casts shadows with, in its model space: its own mesh, or for a CSG object
     (obj.csg set, obj.mesh a stand-in box) the exact Boolean solid of its tree — computed with
-    manifold3d the first time a shadow technique or the interval bake asks, once per edit of the tree
+    manifold3d the first time a shadow technique, the interval bake or the contours ask, once per edit of the tree
     (kept on the immutable tree node, and the object's transform applies at draw time, so nothing goes
-    stale); the camera view never computes it (image-space CSG).  None when the solid is empty."""
+    stale); the camera's image never needs it (image-space CSG); only its contours do.  None when the solid is empty."""
     node = getattr(obj, "csg", None)
     return obj.mesh if node is None else node.exact_mesh()
 

@@ -1,20 +1,22 @@
 """The exact Boolean mesh of a CSG tree (manifold3d), for the few places that need the solid itself.
 
 Image-space CSG never computes it for the camera: the camera view is drawn from the primitives
-(Goldfeather, SCS).  Two things do need the solid as triangles:
+(Goldfeather, SCS).  Three things do need the solid as triangles:
 
 - normalisation's fallback (`normalize`): a subtree whose normal form is too large is drawn from
   its Boolean mesh as one primitive;
 - shadows: a CSG object casts (and, for shadow volumes, receives) the shadow of its exact solid,
   not of its stand-in box — every shadow technique and the occlusion-interval bake draw or ray cast
-  `render.scene_gpu.caster_mesh(obj)`, which is this mesh for a CSG object.
+  `render.scene_gpu.caster_mesh(obj)`, which is this mesh for a CSG object;
+- contours: Recipe(contours=True) draws a CSG object's silhouette from this mesh's edges
+  (techniques/npr/contours.py).
 
 The trade-off: shadow casting of a CSG object costs one Boolean per edit of its tree (milliseconds
 for the demo models; seconds for trees of thousands of primitives), computed lazily the first time a
 shadow technique or the bake asks for it and cached on the tree node.  Trees are immutable, so an
 edit is a new node and the cache cannot go stale; the mesh is in the tree's own coordinates, so the
 object's transform (applied at draw time like any object's) never invalidates it.  Frames without
-shadows never compute it.
+shadows or contours never compute it.
 """
 
 from __future__ import annotations
