@@ -4,21 +4,20 @@ import numpy as np
 import pytest
 
 import chiaroscuro as cs
-from chiaroscuro.render import context
+from chiaroscuro.render import context, registry
 
 
 @pytest.fixture
 def provider():
-    """Register a temporary stage provider; removed after the test."""
+    """Register a temporary stage provider (in a record of its own); removed after the test."""
     added = []
 
     def register(fn):
-        context._PROVIDERS.append(fn)
-        added.append(fn)
+        added.append(registry.register(registry.Technique(f"test stages {len(added)}", stages=(fn,))))
 
     yield register
-    for fn in added:
-        context._PROVIDERS.remove(fn)
+    for record in added:
+        registry.unregister(record)
 
 
 def scene_two_lights():

@@ -9,12 +9,15 @@
 from . import _runtime_dir  # before wgpu is imported: the Vulkan loader's XDG_RUNTIME_DIR warning  # noqa: F401
 from . import math3d
 from .errors import CacheWarning, ChiaroscuroError, ChiaroscuroWarning, DeviceError, InputError, OutputError
-from .render import TECHNIQUES, Frame, Recipe, Renderer
-from .scene import (
-    Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, demo_scene, demo_scene_names, load_mesh, load_scene,
-)
+from .render import TECHNIQUES, Frame, Recipe, Renderer, demo_scene, demo_scene_names
+from .scene import Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, load_mesh, load_scene
 
-from . import techniques  # registers every technique's stages  # noqa: E402,F401
+from . import techniques  # registers every technique's record (techniques.RECORDS)  # noqa: E402,F401
+from .techniques.ambient import AmbientOcclusion  # noqa: E402  (options objects: Recipe(shadows=cs.ShadowMap(...)))
+from .techniques.csg import Csg  # noqa: E402
+from .techniques.multipass import Accumulation  # noqa: E402
+from .techniques.npr import Contours, Edges, Toon  # noqa: E402
+from .techniques.shadows import OcclusionIntervals, PlanarShadows, ShadowMap, ShadowVolumes  # noqa: E402
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
 from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas imported only when a window opens)  # noqa: E402
@@ -22,6 +25,8 @@ from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas i
 __version__ = "0.1.0"
 
 __all__ = [
+    "Accumulation", "AmbientOcclusion", "Contours", "Csg", "Edges", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
+    "ShadowVolumes", "Toon",
     "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",

@@ -11,17 +11,13 @@ import platform
 import statistics
 import time
 
-from .render import Recipe, Renderer, recipe_from_techniques
-from .scene import demo_scene
+from .render import Recipe, Renderer, recipe_from_techniques, registry
+from .render.registry import demo_scene
 
-#: (scene, technique names) rows; later chapters append theirs.
-BENCH_ROWS: list = [
-    ("peer", ("blinn-phong",)),
-    ("demo", ("blinn-phong",)),
-    ("demo", ("unlit",)),
-]
-#: Figures that are not frames (bake speed, …): functions () -> {"name", "value", "unit"}; chapters append theirs.
-BENCH_FIGURES: list = []
+#: (scene, technique names) rows: every technique record's bench_rows (render/registry.py), always current.
+BENCH_ROWS = registry.Listing(registry.bench_rows)
+#: Figures that are not frames (bake speed, …): functions () -> {"name", "value", "unit"}, from the records.
+BENCH_FIGURES = registry.Listing(registry.bench_figures)
 
 
 def _median(xs):

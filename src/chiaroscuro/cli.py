@@ -1,4 +1,4 @@
-"""`chiaroscuro` command line: render, info, gallery, bench.
+"""`chiaroscuro` command line: render, view, info, techniques, gallery, bench, bake.
 
 Exit status 0 on success, 2 with one sentence on a user error (never a
 traceback), and no partial output file.
@@ -77,7 +77,7 @@ def _colour(text: str, what: str) -> tuple:
 
 def is_demo(source: str) -> bool:
     """Whether SCENE_OR_MESH_FILE names a built-in scene (a bare word that is no file counts as one)."""
-    from .scene import demo_scene_names
+    from .render.registry import demo_scene_names
 
     path = Path(source)
     return source in demo_scene_names() or (not path.suffix and not path.exists())
@@ -86,7 +86,8 @@ def is_demo(source: str) -> bool:
 def scene_for(source: str, ground: bool = False):
     """A demo scene by name, or the scene of a mesh file (its materials, default lights, a framing camera);
     `ground`: a receiver plane under it (framing.add_ground)."""
-    from .scene import demo_scene, load_scene
+    from .render.registry import demo_scene
+    from .scene import load_scene
     from .scene.framing import add_ground
 
     path = Path(source)
@@ -216,6 +217,17 @@ def cmd_info(args) -> int:
     return 0
 
 
+def cmd_techniques(args) -> int:
+    """Every -t name, by the technique record that brings it, with its description."""
+    from .render import registry
+
+    for record in registry.records():
+        print(f"{record.name}:")
+        for name, (description, _) in record.cli_names.items():
+            print(f"  {name:<22} {description}")
+    return 0
+
+
 def cmd_gallery(args) -> int:
     from .gallery import build_gallery
 
@@ -273,8 +285,7 @@ def cmd_bake(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .render import TECHNIQUES
-    from .scene import demo_scene_names
+    from .render.registry import cli_names, demo_scene_names
 
     p = _Parser(prog="chiaroscuro", description="Advanced real-time GPU rendering techniques on WebGPU.")
     p.add_argument("--version", action="version", version=f"chiaroscuro {_version()}")
@@ -283,7 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("scene", metavar="SCENE_OR_MESH_FILE",
                    help=f"a built-in scene ({', '.join(demo_scene_names())}) or a mesh file (.obj .ply .stl .off .glb .gltf)")
     r.add_argument("-t", "--technique", action="append", metavar="TECHNIQUE",
-                   help=f"one of: {', '.join(sorted(TECHNIQUES))} (repeatable; two that choose the same thing "
+                   help=f"one of: {', '.join(sorted(cli_names()))} (repeatable; two that choose the same thing "
                         "differently, e.g. two shadow techniques, are an error)")
     r.add_argument("--size", default="640x480", help="WIDTHxHEIGHT (default 640x480)")
     r.add_argument("--eye", help="camera position x,y,z")
@@ -309,6 +320,8 @@ def build_parser() -> argparse.ArgumentParser:
     i = sub.add_parser("info", help="the WebGPU adapter, backend, features and limits")
     i.add_argument("--json", action="store_true", help="print as JSON")
     i.set_defaults(func=cmd_info)
+    t = sub.add_parser("techniques", help="list the -t names of every technique, with what each does")
+    t.set_defaults(func=cmd_techniques)
     g = sub.add_parser("gallery", help="render one card per technique into an HTML gallery")
     g.add_argument("-o", "--output", default="gallery", help="output folder (default gallery/)")
     g.add_argument("--size", default="640x480", help="card image size WIDTHxHEIGHT")
@@ -362,7 +375,7 @@ def _main(argv) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):  # usage on stderr, as for any usage error; --help prints it on stdout
-            raise InputError("choose a command: render, view, info, gallery, bench or bake (see `chiaroscuro --help`)")
+            raise InputError("choose a command: render, view, info, techniques, gallery, bench or bake (see `chiaroscuro --help`)")
         return args.func(args)
     except ChiaroscuroError as exc:
         print(f"chiaroscuro: {' '.join(str(exc).split())}", file=sys.stderr)  # one line, whatever a parser's message held

@@ -1,7 +1,7 @@
 """The HTML gallery: one card per technique (image, passes, GPU ms per frame).
 
-Chapters register their cards with `register_card`; `build_gallery(dir)`
-renders every card and writes `index.html` beside the PNGs.  A card with a
+The cards are the technique records' (render/registry.py; Card is defined
+there); `build_gallery(dir)` renders every card and writes `index.html` beside the PNGs.  A card with a
 `check` (chiaroscuro.reference.checks) shows the oracle it is checked
 against and the agreement measured on its own frame when the gallery was
 built; every card shows the `chiaroscuro render` command that reproduces it.
@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import html
 import statistics
-from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,50 +19,14 @@ from PIL import Image
 from .reference import checks
 from .errors import InputError, OutputError
 from .files import check_output_folder
-from .render import Recipe, Renderer, recipe_from_techniques
-from .scene import demo_scene
+from .render import Renderer, recipe_from_techniques, registry
+from .render.registry import Card, demo_scene
 
 
-@dataclass(frozen=True)
-class Card:
-    name: str
-    title: str
-    scene: str
-    techniques: tuple = ("blinn-phong",)
-    description: str = ""
-    view: str = "color"  # "color" or a debug view: "normal", "depth", "object_id"
-    #: The oracle the card's own frame is measured against (chiaroscuro.reference.checks), or None.
-    check: object = None
-
-    def command(self, width: int, height: int) -> str:
-        """The `chiaroscuro render` command line that writes this card's image."""
-        words = ["chiaroscuro", "render", self.scene, *(w for t in self.techniques for w in ("-t", t)),
-                 "--size", f"{width}x{height}"]
-        if self.view != "color":
-            words += ["--view", self.view]
-        return " ".join(words + ["-o", f"{self.name}.png"])
-
-
-CARDS: list[Card] = []
-#: Debug views chapters add: name -> fn(frame) -> H×W×3 floats in [0, 1].
-DEBUG_VIEWS: dict = {}
-
-
-def register_card(card: Card) -> Card:
-    CARDS.append(card)
-    return card
-
-
-register_card(Card("blinn-phong", "Forward Blinn-Phong", "demo", ("blinn-phong",),
-                   "Per-pixel Blinn-Phong with a directional, a point and a spot light; diffuse texture on the ground.",
-                   check=checks.BLINN_PHONG))
-register_card(Card("unlit", "Albedo (unlit)", "demo", ("unlit",), "Diffuse colour × texture + emissive, no lighting.", check=checks.UNLIT))
-register_card(Card("aov-normal", "AOV: world normals", "demo", ("blinn-phong",), "Frame.aov('normal') mapped to RGB = (n + 1) / 2.", "normal",
-                   check=checks.NORMALS))
-register_card(Card("aov-depth", "AOV: eye-space depth", "demo", ("blinn-phong",), "Frame.depth, near = white, far = black, background dark blue.", "depth",
-                   check=checks.GEOMETRY))
-register_card(Card("aov-object-id", "AOV: object id", "demo", ("blinn-phong",), "Frame.aov('object_id'), one hue per object.", "object_id",
-                   check=checks.GEOMETRY))
+#: Every record's gallery cards, in registration order (render/registry.py), always current.
+CARDS = registry.Listing(registry.cards)
+#: Debug views the records add: name -> fn(frame) -> H×W×3 floats in [0, 1].
+DEBUG_VIEWS = registry.Table(registry.debug_views)
 
 
 def view_names() -> tuple:

@@ -12,7 +12,7 @@ from chiaroscuro.errors import InputError
 from chiaroscuro.render.recipe import Recipe
 from chiaroscuro.render.renderer import Renderer
 from chiaroscuro.scene.camera import Camera
-from chiaroscuro.scene.demos import demo_scene
+from chiaroscuro import demo_scene
 from chiaroscuro.scene.lights import DirectionalLight
 from chiaroscuro.scene.material import Material
 from chiaroscuro.scene.mesh import Mesh

@@ -16,7 +16,7 @@ from scipy import ndimage
 
 import chiaroscuro as cs
 from chiaroscuro.gpu import get_gpu
-from chiaroscuro.scene.demos import demo_scene
+from chiaroscuro import demo_scene
 from chiaroscuro.techniques.npr.edges import sobel
 
 KX = np.array([[-1.0, 0.0, 1.0], [-2.0, 0.0, 2.0], [-1.0, 0.0, 1.0]])

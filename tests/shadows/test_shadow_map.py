@@ -297,20 +297,17 @@ def test_more_2d_maps_than_the_shading_pass_takes_use_the_lookup_pass(renderer, 
 def test_objects_a_technique_draws_itself_get_the_lookup_pass(renderer):
     """When a stage takes objects out of the forward pass (ctx.skip_objects, as CSG does), they are shaded
     elsewhere from the visibility masks, so every map light gets its lookup pass (after a depth pre-pass)."""
-    from chiaroscuro.render import context
+    from chiaroscuro.render import context, registry
 
     def skip_knot(recipe, scene):
         return [context.Stage("skip knot", context.LIGHT_SPACE - 1, lambda ctx: ctx.skip_objects.add(3))]
 
     scene = cs.demo_scene("shadows")
-    context._PROVIDERS.append(skip_knot)
-    try:
+    with registry.registered(registry.Technique("skip knot", stages=(skip_knot,))):
         frame = renderer.render(scene, scene.camera, cs.Recipe(shadows=("map", None), shadow_map_size=SIZE))
         assert {"depth", "shadow lookup 0"} <= set(frame.timings["passes"])
         assert frame.passes.index("depth") < frame.passes.index("shadow lookup 0")
         assert frame.aov("visibility", light=0).min() == 0.0
-    finally:
-        context._PROVIDERS.remove(skip_knot)
 
 
 def test_visibility_read_late_is_what_the_frame_was_shaded_with(renderer):

@@ -316,11 +316,8 @@ def latest_bake(scene) -> AmbientBake | None:
     return _LATEST.get(scene)
 
 
-def bench_bake(rays: int = DEFAULT_RAYS) -> dict:
-    """A bench figure: the bake's speed on the "ambient" demo scene (a fresh scene, the disk cache bypassed)."""
-    from ..scene.demos import demo_scene
-
-    scene = demo_scene("ambient")
+def bench_bake(scene, rays: int = DEFAULT_RAYS) -> dict:
+    """A bench figure: the bake's speed on a fresh "ambient" demo scene (techniques/ambient), the disk cache bypassed."""
     bake = bake_ambient_occlusion(scene, rays, progress=False, cache=False)
     return {"name": f"ambient-occlusion bake (ambient, {len(scene.objects)} objects, {rays} rays/vertex, "
                     f"{bake.rays_cast / 1e6:.1f} M rays in {bake.seconds:.2f} s)",

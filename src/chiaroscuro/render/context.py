@@ -2,9 +2,9 @@
 
 A frame is a list of stages run in `order`; each stage records passes into
 the frame's one command encoder (one submission per frame).  Techniques
-register a *stage provider* — a function (recipe, scene) -> [Stage] — with
-`register_stage_provider`; the renderer adds its own built-in stages (depth
-pre-pass when a stage asks for it, forward shading).
+list their *stage providers* — functions (recipe, scene) -> [Stage] — in their
+record (render/registry.py, Technique.stages); the renderer adds its own
+built-in stages (depth pre-pass when a stage asks for it, forward shading).
 
 Orders (smaller first):
     LIGHT_SPACE  10  passes from lights or probes: shadow maps, dynamic cube maps
@@ -51,19 +51,6 @@ class Stage:
     encode: Callable  # encode(ctx) -> None
     #: The stage needs the camera's depth before it runs (a depth pre-pass is added).
     needs_depth: bool = False
-
-
-_PROVIDERS: list = []
-
-
-def register_stage_provider(provider: Callable) -> Callable:
-    """provider(recipe, scene) -> list[Stage]; called for every frame (keep it cheap)."""
-    _PROVIDERS.append(provider)
-    return provider
-
-
-def stage_providers() -> list:
-    return list(_PROVIDERS)
 
 
 class FrameContext:
@@ -186,3 +173,21 @@ class FrameContext:
         attachment = {"view": t.layer_views[light_index], "load_op": "clear", "store_op": "store",
                       "clear_value": (1.0, 0.0, 0.0, 0.0)}
         t.on_demand[light_index] = lambda encoder: fill(encoder, attachment)
+
+    # -- what techniques use of the renderer -------------------------------------------------------------------
+    def drawn_objects(self):
+        """Indices of the objects the built-in passes draw this frame (those not in skip_objects): None for all,
+        () for none."""
+        return self.renderer._forward_objects(self)
+
+    def encode_depth_prepass(self):
+        """Record pass "depth" now: the camera's depth of every drawn object, no colour (see require_depth)."""
+        self.renderer._encode_depth_prepass(self)
+
+    def read_texture(self, texture, **options):
+        """A colour texture as numpy, through the renderer's staging buffers (for AOVs read after the frame)."""
+        return self.renderer._readback.texture(texture, **options)
+
+    def read_stencil(self, texture):
+        """The stencil of a depth-stencil texture as numpy (for AOVs read after the frame)."""
+        return self.renderer._readback.stencil(texture)

@@ -1,27 +1,141 @@
 """Recipe: the choices for one frame, plain data.
 
-Later techniques add their fields here (shadows per light, surface detail,
-environment lighting, CSG mode, post effects, accumulation samples); the
-renderer asks the technique registry which passes each choice needs.
+Each technique's choices are an options object (a frozen `Options` dataclass
+in its folder, with its own validation, listed in its registry record):
+`Recipe(shadows=cs.ShadowMap(size=1024, pcf=5))`, `Recipe(cs.Accumulation(samples=8))`.
+An options object stands for flat Recipe fields (ShadowMap.size is
+`shadow_map_size`): it is expanded into them when the Recipe is made, so
+`Recipe(shadows=cs.ShadowMap(size=1024))` equals `Recipe(shadows="map",
+shadow_map_size=1024)`, and the Recipe checks those fields by calling the
+options class.  Options of a technique without flat fields here are kept
+whole in `Recipe.options` (`recipe.option(cls)` reads either kind).
 """
 
 from __future__ import annotations
 
 import math
 import functools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from dataclasses import fields as dataclass_fields
+from typing import ClassVar
 
-from ..bake.ambient import check_max_distance, check_rays
 from ..errors import InputError
+from . import registry
 
 SHADING_MODELS = ("blinn-phong", "unlit", "toon")
 COLOR_FORMATS = ("rgba16float", "rgba32float")
-#: Shadow techniques (techniques/shadows/): one name for every light, or a tuple with one entry per light.
-SHADOW_TECHNIQUES = ("planar", "map", "volumes", "volumes-zpass", "intervals")
-CSG_ALGORITHMS = ("auto", "goldfeather", "scs")
 #: How the linear colour (× exposure) becomes the 8-bit image: clip at 1, Reinhard c/(1+c), ACES filmic fit.
 TONE_MAPPINGS = ("none", "reinhard", "aces")
+
+
+@dataclass(frozen=True)
+class Options:
+    """A technique's choices for a frame, checked when made (one sentence, InputError, for a bad value).
+
+    Subclasses are frozen dataclasses; `check(name)` raises for a bad attribute, calling attribute `a` by
+    `name[a]` (so a Recipe's own fields are named as the user wrote them)."""
+
+    #: attribute -> the flat Recipe field it stands for; empty: the object is kept whole in Recipe.options.
+    FLAT: ClassVar[dict] = {}
+    #: The Recipe field whose value this object may be (Recipe(shadows=ShadowMap())); None: positional only.
+    SWITCH: ClassVar[str | None] = None
+    #: The names of this technique that field takes (ShadowVolumes: "volumes", "volumes-zpass").
+    NAMES: ClassVar[tuple] = ()
+
+    def __post_init__(self):
+        self.check({f.name: f"{type(self).__name__}.{f.name}" for f in dataclass_fields(self)})
+
+    def check(self, name: dict) -> None:
+        """Raise InputError for a bad attribute (subclasses with something to check override this)."""
+
+    def selects(self) -> dict:
+        """The Recipe fields that turn the technique on (ShadowMap: {"shadows": "map"})."""
+        return {}
+
+    def recipe_changes(self) -> dict:
+        """Every flat Recipe field this object stands for, with the fields that turn it on."""
+        return {**self.selects(), **{flat: getattr(self, attr) for attr, flat in self.FLAT.items()}}
+
+    @classmethod
+    def from_recipe(cls, recipe: "Recipe", check: bool = False) -> "Options":
+        """The object a recipe's flat fields make (attributes without a flat field at their defaults); `check`:
+        refuse a bad field by its Recipe name."""
+        values = {attr: getattr(recipe, flat) for attr, flat in cls.FLAT.items()}
+        if check:
+            unchecked = object.__new__(cls)  # the frozen dataclass's fields set without running __post_init__
+            for f in dataclass_fields(cls):
+                unchecked.__dict__[f.name] = values.get(f.name, f.default)
+            unchecked.check({**{f.name: f.name for f in dataclass_fields(cls)}, **cls.FLAT})
+        return cls(**values)
+
+    @classmethod
+    def check_recipe(cls, recipe: "Recipe") -> None:
+        cls.from_recipe(recipe, check=True)
+
+
+def is_real(value) -> bool:
+    """An int or float that is not a bool (True is an int in Python), for options' checks."""
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+def shadow_techniques() -> tuple:
+    """The shadow technique names (techniques/shadows/): Recipe(shadows=...) takes one for every light, or a
+    tuple with one entry (a name, an options object or None) per light."""
+    return tuple(n for o in registry.options_classes() if o.SWITCH == "shadows" for n in o.NAMES)
+
+
+def _expand(positional: tuple, given: dict) -> dict:
+    """Recipe keyword arguments with every options object (positional, as its SWITCH field's value, or in a
+    per-light shadows tuple) replaced by the flat fields it stands for; two that disagree are an error."""
+    out = dict(given)
+    made: dict = {}  # field -> (value, the options object that set it)
+    kept = list(given.get("options", ()) if isinstance(given.get("options", ()), tuple) else ())
+
+    def take(option, where):
+        if not option.FLAT and not option.selects():
+            if any(type(o) is type(option) for o in kept):
+                raise InputError(f"two {type(option).__name__} objects were given; give one")
+            kept.append(option)
+            return
+        for key, value in option.recipe_changes().items():
+            earlier = made.setdefault(key, (value, option))
+            if earlier[0] != value:
+                raise InputError(f"{earlier[1]!r} and {option!r} set {key} to different values; give one of them")
+            if key in given and key != where and not isinstance(given[key], (Options, tuple)) and given[key] != value:
+                raise InputError(f"{option!r} sets {key} to {value!r} but {key}={given[key]!r} was given too; give one")
+
+    for option in positional:
+        take(option, None)
+    for key, value in given.items():
+        if isinstance(value, Options):
+            if value.SWITCH != key:
+                where = f"{value.SWITCH}=" if value.SWITCH else "a positional argument"
+                raise InputError(f"{type(value).__name__} goes in Recipe({where}...), not in {key}=")
+            del out[key]
+            take(value, key)
+    shadows = given.get("shadows")
+    if isinstance(shadows, tuple) and any(isinstance(s, Options) for s in shadows):
+        names = []
+        for light in shadows:
+            if isinstance(light, Options):
+                if light.SWITCH != "shadows":
+                    raise InputError(f"{type(light).__name__} is not a shadow technique; Recipe(shadows=...) takes "
+                                     f"{', '.join(shadow_techniques())}, their options objects or None per light")
+                changes = light.recipe_changes()
+                names.append(changes.pop("shadows"))
+                for key, value in changes.items():
+                    earlier = made.setdefault(key, (value, light))
+                    if earlier[0] != value:
+                        raise InputError(f"two lights' shadow options set {key} to {earlier[0]!r} and {value!r}; "
+                                         "it is one value per frame, give one")
+            else:
+                names.append(light)
+        made.pop("shadows", None)
+        out["shadows"] = tuple(names)
+    out.update({key: value for key, (value, _) in made.items() if not (key == "shadows" and "shadows" in out)})
+    if kept:
+        out["options"] = tuple(kept)
+    return out
 
 
 @dataclass(frozen=True)
@@ -90,6 +204,9 @@ class Recipe:
     contours: bool = False
     contour_width: float = 2.0
 
+    # -- options of techniques that have no flat fields here (Options subclasses with FLAT = {}) --
+    options: tuple = ()
+
     def __post_init__(self):
         if self.shading not in SHADING_MODELS:
             raise InputError(f"unknown shading model {self.shading!r}; choose one of {', '.join(SHADING_MODELS)}")
@@ -100,49 +217,22 @@ class Recipe:
         if self.tone_mapping not in TONE_MAPPINGS:
             raise InputError(f"unknown tone mapping {self.tone_mapping!r}; choose one of {', '.join(TONE_MAPPINGS)}")
         names = self.shadows if isinstance(self.shadows, tuple) else (self.shadows,)
+        known = shadow_techniques()
         for name in names:
-            if name is not None and name not in SHADOW_TECHNIQUES:
-                raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(SHADOW_TECHNIQUES)}")
-        if self.volume_silhouettes not in ("cpu", "gpu", "compute"):
-            raise InputError(f"volume_silhouettes must be 'cpu', 'gpu' or 'compute', got {self.volume_silhouettes!r}")
-        if not (isinstance(self.shadow_map_size, int) and 1 <= self.shadow_map_size <= 16384):
-            raise InputError(f"shadow_map_size must be a whole number of texels from 1 to 16384, got {self.shadow_map_size!r}")
-        if not (isinstance(self.shadow_pcf, int) and self.shadow_pcf >= 1 and self.shadow_pcf % 2 == 1):
-            raise InputError(f"shadow_pcf must be an odd kernel size >= 1, got {self.shadow_pcf!r}")
-        if not all(isinstance(b, (int, float)) and abs(b) < 1e6 for b in (self.shadow_bias, self.shadow_slope_bias)):
-            raise InputError(f"shadow_bias and shadow_slope_bias must be finite numbers, got {self.shadow_bias!r}, {self.shadow_slope_bias!r}")
-        if isinstance(self.planar_opacity, bool) or not isinstance(self.planar_opacity, (int, float)) or not 0.0 <= self.planar_opacity <= 1.0:
-            raise InputError(f"planar_opacity must be in [0, 1], got {self.planar_opacity!r}")
-        if not (isinstance(self.sun_time, (int, float)) and 0.0 <= self.sun_time <= 1.0):
-            raise InputError(f"sun_time must be in [0, 1] (the sun's place along its path), got {self.sun_time!r}")
-        if not (isinstance(self.sun_angular_size, (int, float)) and 0.0 < self.sun_angular_size <= 1.0):
-            raise InputError(f"sun_angular_size must be in (0, 1] (the sun's width dt in units of t), got {self.sun_angular_size!r}")
-        if not isinstance(self.ambient_occlusion, bool):
-            raise InputError(f"ambient_occlusion must be True or False, got {self.ambient_occlusion!r}")
-        if self.ambient_occlusion_rays is not None:
-            check_rays(self.ambient_occlusion_rays, "ambient_occlusion_rays")
-        check_max_distance(self.ambient_occlusion_distance, "ambient_occlusion_distance")
-        if self.csg not in CSG_ALGORITHMS:
-            raise InputError(f"unknown CSG algorithm {self.csg!r}; choose one of {', '.join(CSG_ALGORITHMS)}")
-        if isinstance(self.samples, bool) or not isinstance(self.samples, int) or not 1 <= self.samples <= 1024:
-            raise InputError(f"samples must be a whole number of sub-frames from 1 to 1024, got {self.samples!r}")
-        for name, value, low in (("aperture", self.aperture, 0.0), ("focus_distance", self.focus_distance, None), ("shutter", self.shutter, 0.0)):
-            if name == "focus_distance" and value is None:
-                continue  # the camera's target distance
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or (value < 0.0 if low is not None else value <= 0.0):
-                raise InputError(f"{name} must be a finite number {'>= 0' if low is not None else '> 0'}, got {value!r}")
-        if not isinstance(self.environment, bool):
-            raise InputError(f"environment must be True or False, got {self.environment!r}")
-        if isinstance(self.toon_bands, bool) or not isinstance(self.toon_bands, int) or not 2 <= self.toon_bands <= 16:
-            raise InputError(f"toon_bands must be a whole number of bands from 2 to 16, got {self.toon_bands!r}")
-        if not isinstance(self.npr_edges, bool) or not isinstance(self.contours, bool):
-            raise InputError(f"npr_edges and contours must be True or False, got {self.npr_edges!r}, {self.contours!r}")
-        if isinstance(self.edge_threshold, bool) or not isinstance(self.edge_threshold, (int, float)) or not 0.0 < self.edge_threshold < 1e6:
-            raise InputError(f"edge_threshold must be a positive number (Sobel edge strength), got {self.edge_threshold!r}")
-        if isinstance(self.edge_width, bool) or not isinstance(self.edge_width, int) or not 1 <= self.edge_width <= 16:
-            raise InputError(f"edge_width must be a whole number of pixels from 1 to 16, got {self.edge_width!r}")
-        if isinstance(self.contour_width, bool) or not isinstance(self.contour_width, (int, float)) or not 0.5 <= self.contour_width <= 64:
-            raise InputError(f"contour_width must be a number of pixels from 0.5 to 64, got {self.contour_width!r}")
+            if name is not None and name not in known:
+                raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(known)}")
+        for name in ("ambient_occlusion", "environment", "npr_edges", "contours"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"{name} must be True or False, got {getattr(self, name)!r}")
+        if not isinstance(self.options, tuple) or not all(isinstance(o, Options) and not o.FLAT for o in self.options):
+            raise InputError(f"Recipe options must be a tuple of options objects of techniques without Recipe fields, "
+                             f"got {self.options!r}")
+        kinds = [type(o).__name__ for o in self.options]
+        if len(set(kinds)) < len(kinds):
+            raise InputError(f"Recipe options hold two {sorted(k for k in kinds if kinds.count(k) > 1)[0]} objects; give one")
+        for options in registry.options_classes():  # each technique checks its own flat fields
+            if options.FLAT:
+                options.check_recipe(self)
 
     def shadow_technique(self, light_index: int):
         """The shadow technique of light `light_index` (None: unshadowed)."""
@@ -150,17 +240,30 @@ class Recipe:
             return self.shadows[light_index] if light_index < len(self.shadows) else None
         return self.shadows
 
-    def with_(self, **changes) -> "Recipe":
-        return replace(self, **changes)
+    def with_(self, *options, **changes) -> "Recipe":
+        """This recipe with some fields changed; options objects (positional, or as their field's value) set
+        every flat field they stand for."""
+        return replace(self, **_expand(options, changes))
+
+    def option(self, cls):
+        """The recipe's options object of class `cls`: built from the flat fields it stands for, else the one in
+        `options` (None when the recipe holds none)."""
+        if cls.FLAT:
+            return cls.from_recipe(self)
+        return next((o for o in self.options if type(o) is cls), None)
 
 
 def _refuse_unknown_fields(dataclass_init):
     """Recipe(...)'s generated __init__, with a misspelt field (Recipe(shadow="map")) one sentence naming the
-    fields, not a TypeError; replace() and with_() go through it too."""
+    fields, not a TypeError, and options objects expanded into the fields they stand for (`_expand`);
+    replace() and with_() go through it too."""
     fields = tuple(f.name for f in dataclass_fields(Recipe))
 
     @functools.wraps(dataclass_init)
     def __init__(self, *args, **kwargs):
+        options = tuple(a for a in args if isinstance(a, Options))
+        args = tuple(a for a in args if not isinstance(a, Options))
+        kwargs = _expand(options, kwargs)
         unknown = sorted(set(kwargs) - set(fields))
         if unknown or len(args) > len(fields):
             what = f"has no field {unknown[0]!r}" if unknown else f"takes at most {len(fields)} values, got {len(args)}"
@@ -173,11 +276,9 @@ def _refuse_unknown_fields(dataclass_init):
 Recipe.__init__ = _refuse_unknown_fields(Recipe.__init__)
 
 
-#: Named techniques for the CLI's `-t` and the gallery: name -> (description, recipe changes).
-TECHNIQUES: dict = {
-    "blinn-phong": ("forward per-pixel Blinn-Phong shading, up to 16 lights", {"shading": "blinn-phong"}),
-    "unlit": ("albedo only: diffuse colour × texture + emissive, no lights", {"shading": "unlit"}),
-}
+#: Named techniques for the CLI's `-t` and the gallery: name -> (description, recipe changes), read from every
+#: technique record's cli_names (render/registry.py).
+TECHNIQUES = registry.Table(registry.cli_names)
 
 
 #: What each Recipe field chooses, for the error naming two techniques that choose it differently.
@@ -198,11 +299,21 @@ def recipe_from_techniques(names, base: Recipe | None = None) -> Recipe:
         raise InputError(f"techniques must be a list of names such as ['toon', 'shadow-map'], got {names!r}")
     recipe = base or Recipe()
     chosen: dict = {}  # field -> (technique, value)
+    known = registry.cli_names()
     for name in names:
-        if not isinstance(name, str) or name not in TECHNIQUES:
-            raise InputError(f"unknown technique {name!r}; available: {', '.join(sorted(TECHNIQUES))}")
-        changes = TECHNIQUES[name][1]
+        if not isinstance(name, str) or name not in known:
+            raise InputError(f"unknown technique {name!r}; available: {', '.join(sorted(known))}")
+        changes = _expand((), known[name].changes)  # options objects as the flat fields they stand for
+        kept = changes.pop("options", ())  # options without flat fields: one object per class
+        for option in kept:
+            earlier, old = chosen.setdefault(type(option), (name, option))
+            if old != option:
+                raise InputError(f"-t {earlier} and -t {name} both choose {type(option).__name__}; give only one of them")
+        if kept:
+            changes["options"] = tuple(o for o in recipe.options if type(o) not in {type(k) for k in kept}) + kept
         for key, value in changes.items():
+            if key == "options":
+                continue
             earlier, old = chosen.setdefault(key, (name, value))
             if old != value:
                 raise InputError(f"-t {earlier} and -t {name} both choose {CHOICES.get(key, key.replace('_', ' '))}; "

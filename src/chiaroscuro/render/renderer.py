@@ -13,6 +13,7 @@ import functools
 import threading
 import time
 import weakref
+from typing import NamedTuple
 
 import numpy as np
 import wgpu
@@ -29,7 +30,8 @@ from ..gpu.timing import PassTimer
 from ..scene.camera import Camera
 from ..scene.lights import PointLight, SpotLight
 from ..scene.scene import Scene
-from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage, stage_providers
+from . import registry
+from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu
@@ -39,9 +41,15 @@ PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 
-#: fn(renderer, targets, scene, scene_gpu, camera, recipe, stages, encoder) -> FrameContext | None: set by
-#: techniques/multipass for accumulation-buffer frames (antialiasing, depth of field, motion blur).
-ACCUMULATOR: list = []
+
+class FramePlan(NamedTuple):
+    """What every (sub-)frame of one render shares: its targets, scene and recipe, and the planned stages."""
+
+    targets: object
+    scene: Scene
+    scene_gpu: SceneGpu
+    recipe: Recipe
+    stages: list
 
 FORWARD_SHADER = "render/forward.wgsl"
 PRESENT_SHADER = "render/present.wgsl"
@@ -190,19 +198,17 @@ class Renderer:
         if camera.fit_to_scene:  # framing cameras: near/far around the scene now (other cameras pay nothing)
             camera = camera.fitted_to(scene.bounds(), self.width / self.height)
         stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
+        driver = registry.frame_driver(recipe)
         targets = self._acquire_targets(recipe.color_format)
         sg = self.scene_gpu(scene)
         sg.sync()
         sg.write_frame(camera, self.width, self.height)
         targets.timer.reset()
         encoder = self.gpu.device.create_command_encoder(label="frame")
-        # The accumulation buffer (techniques/multipass) submits its sub-frames itself and hands back the
-        # centre sample's context, recorded in `encoder`; None when the recipe does not ask for it.
-        ctx = ACCUMULATOR[0](self, targets, scene, sg, camera, recipe, stages, encoder) if ACCUMULATOR else None
-        if ctx is None:
-            ctx = FrameContext(self, targets, scene, sg, camera, recipe, encoder)
-            for stage in stages:
-                stage.encode(ctx)
+        plan = FramePlan(targets, scene, sg, recipe, stages)
+        # A frame driver the recipe selects (the accumulation buffer, techniques/multipass) submits its sub-frames
+        # itself and hands back the context of the one it recorded in `encoder`.
+        ctx = driver.run(self, plan, camera, encoder) if driver else self.encode_frame(plan, camera, encoder)
         targets.timer.resolve(encoder)
         commands = encoder.finish()
         t1 = time.perf_counter()
@@ -214,9 +220,17 @@ class Renderer:
         targets.owner = weakref.ref(frame)
         return frame
 
+    def encode_frame(self, plan: FramePlan, camera: Camera, encoder) -> FrameContext:
+        """One frame seen by `camera`: a FrameContext and every planned stage encoded into `encoder` (a frame
+        driver calls this once per sub-frame)."""
+        ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder)
+        for stage in plan.stages:
+            stage.encode(ctx)
+        return ctx
+
     def _plan(self, recipe, scene) -> list[Stage]:
-        """The frame's stages: every provider's, a depth pre-pass if one needs depth, forward shading."""
-        stages = [st for provider in stage_providers() for st in provider(recipe, scene)]
+        """The frame's stages: every record's providers', a depth pre-pass if one needs depth, forward shading."""
+        stages = [st for provider in registry.stage_providers() for st in provider(recipe, scene)]
         if any(st.needs_depth for st in stages):
             stages.append(Stage("depth", DEPTH, self._encode_depth_prepass))
         stages.append(Stage("scene", SHADE, self._encode_forward))

@@ -1,7 +1,7 @@
-"""What is drawn: meshes, cameras, lights, materials, scenes, loaders and demo scenes."""
+"""What is drawn: meshes, cameras, lights, materials, scenes, loaders and the demo scenes' builders
+(looked up by name in render.registry: cs.demo_scene)."""
 
 from .camera import Camera
-from .demos import demo_scene, demo_scene_names
 from .lights import DirectionalLight, PointLight, SpotLight
 from .loaders import load_mesh, load_scene
 from .material import Material
@@ -10,5 +10,5 @@ from .scene import Scene, SceneObject
 
 __all__ = [
     "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight",
-    "demo_scene", "demo_scene_names", "load_mesh", "load_scene",
+    "load_mesh", "load_scene",
 ]

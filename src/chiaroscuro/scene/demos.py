@@ -1,46 +1,32 @@
 """Built-in procedural demo scenes (no downloads), by name.
 
 Each builder returns a Scene whose `camera` attribute is a good default view.
-Later chapters register their own scenes here (`register_demo`).
+A technique's record (render/registry.py) lists its own Demo entries; the
+lookup by name (`demo_scene`, `demo_scene_names`) reads every record.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from typing import Callable
+
 import numpy as np
 
 from .. import math3d
-from ..errors import InputError
 from .camera import Camera
 from .lights import DirectionalLight, PointLight, SpotLight
 from .material import Material
 from .mesh import Mesh
 from .scene import Scene
 
-_BUILDERS: dict = {}
 
+@dataclass(frozen=True)
+class Demo:
+    """A built-in scene a technique record offers: `build()` returns a fresh Scene with a good `camera`."""
 
-def register_demo(name: str, description: str):
-    def decorate(fn):
-        _BUILDERS[name] = (description, fn)
-        return fn
-    return decorate
-
-
-def demo_scene_names() -> list[str]:
-    return sorted(_BUILDERS)
-
-
-def demo_description(name: str) -> str:
-    return _BUILDERS[name][0]
-
-
-def demo_scene(name: str) -> Scene:
-    """A fresh built-in scene by name (see demo_scene_names())."""
-    if not isinstance(name, str) or name not in _BUILDERS:
-        raise InputError(f"unknown scene {name!r}; built-in scenes: {', '.join(demo_scene_names())}")
-    scene = _BUILDERS[name][1]()
-    scene.name = name
-    return scene
+    name: str
+    description: str
+    build: Callable
 
 
 def checker_texture(size=256, squares=8, a=(0.85, 0.85, 0.85), b=(0.35, 0.35, 0.4)) -> np.ndarray:
@@ -50,7 +36,6 @@ def checker_texture(size=256, squares=8, a=(0.85, 0.85, 0.85), b=(0.35, 0.35, 0.
     return np.where(mask[..., None], np.array(a), np.array(b)).astype(np.float32)
 
 
-@register_demo("demo", "a ground plane, a torus knot, spheres, a box and a torus under three lights (100k+ triangles)")
 def _demo() -> Scene:
     scene = Scene(background=(0.02, 0.025, 0.04), ambient=(0.12, 0.12, 0.14))
     scene.add(Mesh.plane((12, 12), (40, 40), name="ground"),
@@ -78,7 +63,6 @@ def _demo() -> Scene:
     return scene
 
 
-@register_demo("peer", "the scene every peer renderer draws in the bench (about 51k triangles, one directional light)")
 def _peer() -> Scene:
     scene = Scene(background=(0.1, 0.1, 0.12), ambient=(0.1, 0.1, 0.1))
     scene.add(Mesh.plane((10, 10), (50, 50), name="ground"), material=Material(diffuse=(0.6, 0.6, 0.6)))
@@ -97,7 +81,6 @@ def _peer() -> Scene:
     return scene
 
 
-@register_demo("spheres", "a sphere over a plane with one point light (small; used by tests and examples)")
 def _spheres() -> Scene:
     scene = Scene(background=(0, 0, 0), ambient=(0.05, 0.05, 0.05))
     scene.add(Mesh.plane((8, 8), (1, 1), name="ground"), material=Material(diffuse=(0.7, 0.7, 0.7)))
@@ -107,3 +90,10 @@ def _spheres() -> Scene:
     scene.add_light(PointLight(position=(2, 4, 3), color=(1, 1, 1), intensity=1.0))
     scene.camera = Camera.look_at(eye=(0, 1.5, 5), target=(0, 0.8, 0), fov_y=45.0, near=0.1, far=100.0)
     return scene
+
+
+CORE_DEMOS = (
+    Demo("demo", "a ground plane, a torus knot, spheres, a box and a torus under three lights (100k+ triangles)", _demo),
+    Demo("peer", "the scene every peer renderer draws in the bench (about 51k triangles, one directional light)", _peer),
+    Demo("spheres", "a sphere over a plane with one point light (small; used by tests and examples)", _spheres),
+)

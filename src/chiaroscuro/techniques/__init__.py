@@ -1,9 +1,12 @@
-"""One subpackage per chapter of the lecture.  Importing this package
-registers every technique's stage provider with the renderer."""
+"""One subpackage per chapter of the lecture; each hands the core one record, its TECHNIQUE
+(render/registry.py).  RECORDS is the one central list: adding a technique is a new folder plus
+its line here.  Importing this package registers them, in this order (stage providers of one
+order run in it)."""
 
-from . import shadows  # noqa: F401
-from . import csg  # noqa: F401
-from . import multipass  # noqa: F401
-from . import environment  # noqa: F401
-from . import npr  # noqa: F401
-from . import ambient  # noqa: F401
+from ..render import registry
+from . import ambient, csg, environment, multipass, npr, shadows
+
+RECORDS = (shadows.TECHNIQUE, csg.TECHNIQUE, multipass.TECHNIQUE, environment.TECHNIQUE, npr.TECHNIQUE, ambient.TECHNIQUE)
+
+for _record in RECORDS:
+    registry.register(_record)

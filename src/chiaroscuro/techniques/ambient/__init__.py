@@ -1,28 +1,25 @@
 """Ambient occlusion and bent normals (Pharr & Green, GPU Gems 1 ch. 17; TECHNIQUES.md §5).
 
 The offline half lives in `chiaroscuro.bake.ambient` (per-vertex accessibility and bent normals,
-cosine-weighted, embree rays).  This package registers its demo scene and the bake's rays/s bench figure.
+cosine-weighted, embree rays).  TECHNIQUE is this folder's record (render/registry.py): its stage, options, demo scene, card, bench row and
+the bake's rays/s bench figure.
 """
 
 from ... import math3d
-from . import shading  # noqa: F401  (registers the "ambient occlusion" stage)
-from ...gallery import Card, register_card
+from . import shading
+from .options import OPTIONS, AmbientOcclusion  # noqa: F401
 from ...reference import checks
-from ...bench import BENCH_ROWS
-from ...render.recipe import TECHNIQUES
+from ...render.registry import Card, Technique
 from ...bake.ambient import bench_bake
-from ...bench import BENCH_FIGURES
 from ...scene.camera import Camera
-from ...scene.demos import register_demo
+from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
 
 
-@register_demo("ambient", "a box-room corner (floor and two walls), a sphere on the floor and a torus knot: "
-                          "contact creases for ambient occlusion (chiaroscuro.bake.ambient)")
-def _ambient() -> Scene:
+def ambient_scene() -> Scene:
     scene = Scene(background=(0.3, 0.32, 0.36), ambient=(0.35, 0.35, 0.38))
     wall = Material(diffuse=(0.8, 0.78, 0.74), ambient=(1, 1, 1), specular=(0.05, 0.05, 0.05))
     scene.add(Mesh.plane((6, 6), (24, 24), name="floor"), material=wall)
@@ -39,12 +36,18 @@ def _ambient() -> Scene:
     return scene
 
 
-BENCH_FIGURES.append(bench_bake)
-TECHNIQUES["ao"] = ("ambient occlusion: the ambient term × baked per-vertex accessibility (the scene's own bake, "
-                    "else a 256-ray embree bake on first use)",
-                    {"ambient_occlusion": True})
-register_card(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),
-                   "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex (both sides of open "
-                   "surfaces) scales the ambient term: "
-                   "creases, the sphere's contact and the knot's crossings darken.", check=checks.ACCESSIBILITY))
-BENCH_ROWS.append(("ambient", ("ao",)))
+TECHNIQUE = Technique(
+    "ambient",
+    options=OPTIONS,
+    stages=(shading.ambient_occlusion_stages,),
+    cli_names={"ao": ("ambient occlusion: the ambient term × baked per-vertex accessibility (the scene's own bake, "
+                      "else a 256-ray embree bake on first use)", {"ambient_occlusion": True})},
+    cards=(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),
+                "Per-vertex cosine-weighted accessibility from 256 embree rays per vertex (both sides of open "
+                "surfaces) scales the ambient term: "
+                "creases, the sphere's contact and the knot's crossings darken.", check=checks.ACCESSIBILITY),),
+    bench_rows=(("ambient", ("ao",)),),
+    bench_figures=(lambda: bench_bake(ambient_scene()),),
+    demos=(Demo("ambient", "a box-room corner (floor and two walls), a sphere on the floor and a torus knot: "
+                           "contact creases for ambient occlusion (chiaroscuro.bake.ambient)", ambient_scene),),
+)

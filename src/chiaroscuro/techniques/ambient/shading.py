@@ -22,7 +22,7 @@ import wgpu
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
 from ...gpu.pipelines import bind_group_layout
-from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...render.context import VISIBILITY, ShadingVariant, Stage
 
 SHADER = "techniques/ambient/ambient.wgsl"
 SS = wgpu.ShaderStage
@@ -90,7 +90,6 @@ def encode_ambient_occlusion(ctx):
     ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_occluded", (), (OCCLUSION_LAYOUT, _group(ctx))), "ambient occlusion")
 
 
-@register_stage_provider
 def ambient_occlusion_stages(recipe, scene) -> list:
     if not recipe.ambient_occlusion:
         return []

@@ -7,7 +7,7 @@ algorithms, OpenSCAD models.
     scene.add(part, material=cs.Material(diffuse=(0.9, 0.7, 0.2)))
     frame = cs.Renderer(512, 512).render(scene, camera, cs.Recipe(csg="scs"))
 
-`Recipe(csg=...)`: "goldfeather" (any closed primitives), "scs" (convex
+`Recipe(csg=...)` (or `Recipe(csg=Csg(algorithm=...))`): "goldfeather" (any closed primitives), "scs" (convex
 primitives only) or "auto" (per product, the bounded plan with fewer draws;
 Goldfeather where a primitive is not convex).  An SCS plan that hits a
 planning cap warns with CsgPlanWarning and takes a longer, still exact sequence.
@@ -25,13 +25,19 @@ from .tree import (  # noqa: F401
 )
 from .normalize import CsgNormalizationWarning, Normalized, Product, normalize  # noqa: F401
 from . import sequences  # noqa: F401
-from . import stage  # noqa: F401  (registers the stages)
+from . import stage
 from .scs import CsgPlanWarning  # noqa: F401
 from .openscad import load_openscad, parse_csg  # noqa: F401
-from . import scenes  # noqa: F401  (registers demo scenes, techniques, cards and bench rows)
+from . import scenes
+from .options import OPTIONS, Csg  # noqa: F401
+from ...render.registry import Technique
+
+#: This folder's record (render/registry.py).
+TECHNIQUE = Technique("csg", options=OPTIONS, stages=(stage.csg_stages,), cli_names=scenes.CLI_NAMES, cards=scenes.CARDS,
+                      bench_rows=scenes.BENCH_ROWS, demos=scenes.DEMOS, debug_views=scenes.DEBUG_VIEWS)
 
 __all__ = [
     "CsgNode", "Primitive", "Union", "Intersection", "Difference", "box", "sphere", "cylinder", "polyhedron", "solid",
     "union", "intersection", "difference", "normalize", "Normalized", "Product", "CsgNormalizationWarning",
-    "CsgPlanWarning", "load_openscad", "parse_csg", "sequences",
+    "CsgPlanWarning", "load_openscad", "parse_csg", "sequences", "Csg",
 ]

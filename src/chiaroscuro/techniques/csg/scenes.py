@@ -10,12 +10,10 @@ from __future__ import annotations
 import numpy as np
 
 from ... import math3d
-from ...bench import BENCH_ROWS
-from ...gallery import DEBUG_VIEWS, Card, register_card
 from ...reference import checks
-from ...render.recipe import TECHNIQUES
+from ...render.registry import Card
 from ...scene.camera import Camera
-from ...scene.demos import register_demo
+from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
@@ -71,7 +69,6 @@ def _single(node) -> Scene:
     return scene
 
 
-@register_demo("csg", "image-space CSG: the CSG logo, a cube minus 8 spheres, a grid of 27 subtractions and a box minus a torus, on a ground plane")
 def _csg_demo() -> Scene:
     scene = Scene(background=(0.03, 0.035, 0.05), ambient=(0.14, 0.14, 0.16))
     scene.add(Mesh.plane((14, 10), (1, 1), name="ground"), material=Material(diffuse=(0.55, 0.55, 0.58)))
@@ -84,38 +81,47 @@ def _csg_demo() -> Scene:
     return scene
 
 
-@register_demo("csg-logo", "the CSG logo alone, (cube ∩ sphere) − 3 cylinders, in the OpenCSG benchmark's view")
 def _logo() -> Scene:
     return _single(csg_logo())
 
 
-@register_demo("csg-spheres", "a cube minus 8 spheres, in the OpenCSG benchmark's view")
 def _spheres() -> Scene:
     return _single(cube_minus_spheres())
 
 
-@register_demo("csg-grid", "a cube minus 27 spheres on a lattice (OpenCSG's 3D grid), in the OpenCSG benchmark's view")
 def _grid() -> Scene:
     return _single(grid_27())
 
 
-TECHNIQUES["csg-scs"] = ("image-space CSG by SCS (convex primitives; others fall back to Goldfeather per object)", {"csg": "scs"})
-TECHNIQUES["csg-goldfeather"] = ("image-space CSG by Goldfeather's algorithm (any closed primitives)", {"csg": "goldfeather"})
-TECHNIQUES["csg-auto"] = ("image-space CSG: per product SCS or Goldfeather, whichever bounded plan draws less",
-                          {"csg": "auto"})
+# What this module adds to the csg record (techniques/csg/__init__.py).
+DEMOS = (
+    Demo("csg", "image-space CSG: the CSG logo, a cube minus 8 spheres, a grid of 27 subtractions and a box minus a torus, "
+                "on a ground plane", _csg_demo),
+    Demo("csg-logo", "the CSG logo alone, (cube ∩ sphere) − 3 cylinders, in the OpenCSG benchmark's view", _logo),
+    Demo("csg-spheres", "a cube minus 8 spheres, in the OpenCSG benchmark's view", _spheres),
+    Demo("csg-grid", "a cube minus 27 spheres on a lattice (OpenCSG's 3D grid), in the OpenCSG benchmark's view", _grid),
+)
+CLI_NAMES = {
+    "csg-scs": ("image-space CSG by SCS (convex primitives; others fall back to Goldfeather per object)", {"csg": "scs"}),
+    "csg-goldfeather": ("image-space CSG by Goldfeather's algorithm (any closed primitives)", {"csg": "goldfeather"}),
+    "csg-auto": ("image-space CSG: per product SCS or Goldfeather, whichever bounded plan draws less", {"csg": "auto"}),
+}
 
-register_card(Card("csg-auto", "CSG: SCS + Goldfeather (auto)", "csg", ("blinn-phong", "csg-auto"),
-                   "Image-space CSG composited with an ordinary ground plane; SCS for the convex models, Goldfeather for the box minus a torus.", check=checks.CSG_DEPTH))
-register_card(Card("csg-goldfeather", "CSG: Goldfeather", "csg-logo", ("blinn-phong", "csg-goldfeather"),
-                   "The CSG logo by Goldfeather's algorithm: candidate faces, signed stencil counts, z-test merge.", check=checks.CSG_DEPTH))
-register_card(Card("csg-scs", "CSG: SCS", "csg-grid", ("blinn-phong", "csg-scs"),
-                   "A cube minus 27 spheres by SCS: linear intersection, a short overlap-graph subtraction sequence, clipping.", check=checks.CSG_DEPTH))
-register_card(Card("csg-shadow-map", "CSG with shadow maps", "csg", ("blinn-phong", "csg-auto", "shadow-map"),
-                   "The same CSG models casting shadow-map shadows through their holes: the light pass draws each "
-                   "tree's exact solid (manifold3d, computed once per edit); the camera view still never computes it.", check=checks.visibility(csg=True)))
-register_card(Card("csg-depth-complexity", "CSG: depth complexity", "csg-grid", ("blinn-phong", "csg-scs"),
-                   "Frame.aov('csg_depth_complexity'): primitive faces under each pixel (black 0, white the maximum).",
-                   "csg_depth_complexity", check=checks.CSG_DEPTH))
+CARDS = (
+    Card("csg-auto", "CSG: SCS + Goldfeather (auto)", "csg", ("blinn-phong", "csg-auto"),
+         "Image-space CSG composited with an ordinary ground plane; SCS for the convex models, Goldfeather for the box minus a torus.", check=checks.CSG_DEPTH),
+    Card("csg-goldfeather", "CSG: Goldfeather", "csg-logo", ("blinn-phong", "csg-goldfeather"),
+         "The CSG logo by Goldfeather's algorithm: candidate faces, signed stencil counts, z-test merge.", check=checks.CSG_DEPTH),
+    Card("csg-scs", "CSG: SCS", "csg-grid", ("blinn-phong", "csg-scs"),
+         "A cube minus 27 spheres by SCS: linear intersection, a short overlap-graph subtraction sequence, clipping.", check=checks.CSG_DEPTH),
+    Card("csg-shadow-map", "CSG with shadow maps", "csg", ("blinn-phong", "csg-auto", "shadow-map"),
+         "The same CSG models casting shadow-map shadows through their holes: the light pass draws each "
+         "tree's exact solid (manifold3d, computed once per edit); the camera view still never computes it.", check=checks.visibility(csg=True)),
+    Card("csg-depth-complexity", "CSG: depth complexity", "csg-grid", ("blinn-phong", "csg-scs"),
+         "Frame.aov('csg_depth_complexity'): primitive faces under each pixel (black 0, white the maximum).",
+         "csg_depth_complexity", check=checks.CSG_DEPTH),
+)
+
 
 def depth_complexity_picture(frame) -> np.ndarray:
     """Frame.aov("csg_depth_complexity") as a heat ramp: black = no face, white = the most faces."""
@@ -124,13 +130,13 @@ def depth_complexity_picture(frame) -> np.ndarray:
     return np.stack([np.clip(2 * t, 0, 1), np.clip(2 * t - 0.5, 0, 1), np.clip(3 * t - 2, 0, 1) + 0.15 * (count == 0)], -1)
 
 
-DEBUG_VIEWS["csg_depth_complexity"] = depth_complexity_picture
+DEBUG_VIEWS = {"csg_depth_complexity": depth_complexity_picture}
 
-BENCH_ROWS.extend([
+BENCH_ROWS = (
     ("csg-spheres", ("csg-scs",)),
     ("csg-spheres", ("csg-goldfeather",)),
     ("csg-logo", ("csg-scs",)),
     ("csg-grid", ("csg-scs",)),
     ("csg", ("csg-auto",)),
     ("csg", ("csg-auto", "shadow-map")),
-])
+)

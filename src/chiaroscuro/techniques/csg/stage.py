@@ -46,7 +46,7 @@ from ...errors import InputError
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
-from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage, register_stage_provider
+from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
 from ...render.scene_gpu import FRAME_LAYOUT, gpu_mesh
 from ...scene.scene import WeakScene
@@ -622,6 +622,7 @@ def _aov_hook(tables, plan, scene, camera, algorithm):
 
 def depth_complexity(renderer, scene, camera, algorithm: str = "auto") -> np.ndarray:
     """H×W float32: how many faces of CSG primitives lie under each pixel (the depth-complexity debug view)."""
+    from ...gpu.readback import Readback
     from ...gpu.targets import color_texture
 
     gpu = renderer.gpu
@@ -640,16 +641,13 @@ def depth_complexity(renderer, scene, camera, algorithm: str = "auto") -> np.nda
         writer.draw(record)
     rp.end()
     gpu.queue.submit([encoder.finish()])
-    return renderer._readback.texture(target)[..., 0].copy()
+    return Readback(gpu).texture(target)[..., 0].copy()
 
 
-def _provider(recipe, scene):
+def csg_stages(recipe, scene):
     if not _csg_indices(scene):
         return []
     check_recipe(recipe, scene)
     shared: dict = {}  # this frame's plan, from the depth stage to the shading stage
     return [Stage("csg skip", LIGHT_SPACE - 1, _stage_skip), Stage("csg", DEPTH, lambda ctx: _stage_depth(ctx, shared)),
             Stage("csg shade", SHADE, lambda ctx: _stage_shade(ctx, shared))]
-
-
-register_stage_provider(_provider)

@@ -5,11 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from ... import math3d
-from ...bench import BENCH_ROWS
-from ...gallery import Card, register_card
 from ...reference import checks
+from ...render.registry import Card
 from ...scene.camera import Camera
-from ...scene.demos import register_demo
+from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
@@ -39,8 +38,7 @@ def sky_environment() -> Environment:
     return _SKY[0]
 
 
-@register_demo("environment", "environment maps: a dynamic-cube-map mirror, a glass (dispersive) and a diffuse + glossy sphere under a procedural sky")
-def _environment_demo() -> Scene:
+def environment_demo() -> Scene:
     scene = Scene(background=(0.5, 0.6, 0.8), ambient=(0.0, 0.0, 0.0))
     scene.environment = sky_environment()
     scene.add(Mesh.plane((12, 12), (1, 1), name="ground"),
@@ -58,11 +56,13 @@ def _environment_demo() -> Scene:
     return scene
 
 
-register_card(Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
-                   "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
-                   "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)))
+CARDS = (Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
+               "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
+               "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)),)
 
-BENCH_ROWS.extend([
+BENCH_ROWS = (
     ("environment", ("blinn-phong", "no-environment")),
     ("environment", ("blinn-phong", "environment")),
-])
+)
+DEMOS = (Demo("environment", "environment maps: a dynamic-cube-map mirror, a glass (dispersive) and a diffuse + glossy sphere "
+                             "under a procedural sky", environment_demo),)

@@ -24,8 +24,7 @@ import wgpu
 from ...errors import InputError
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
-from ...render.recipe import TECHNIQUES
-from ...render.context import OVERLAY, VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...render.context import OVERLAY, VISIBILITY, ShadingVariant, Stage
 from .cubemap import Environment, glossy_lod
 from .dynamic import DynamicCube, dynamic_object
 
@@ -185,7 +184,6 @@ def encode_skybox(ctx):
     rp.end()
 
 
-@register_stage_provider
 def environment_stages(recipe, scene) -> list:
     env = getattr(scene, "environment", None)
     if env is None and dynamic_object(scene) is not None:
@@ -200,6 +198,9 @@ def environment_stages(recipe, scene) -> list:
     return stages
 
 
-TECHNIQUES["environment"] = ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
-                             "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True})
-TECHNIQUES["no-environment"] = ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False})
+#: This module's CLI names in the environment record (techniques/environment/__init__.py).
+CLI_NAMES = {
+    "environment": ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
+                    "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True}),
+    "no-environment": ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False}),
+}

@@ -35,24 +35,14 @@ from __future__ import annotations
 import numpy as np
 
 from ... import math3d
-from ...bench import BENCH_ROWS
 from ...errors import InputError
-from ...gallery import Card, register_card
-from ...reference import checks
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import ACCUMULATE_CONSTANT, FULLSCREEN, PassState
 from ...gpu.targets import color_texture
-from ...render import renderer as _renderer
-from ...render.context import FrameContext
-from ...render.recipe import TECHNIQUES
+from ...render.registry import FrameDriver
 from ...render.renderer import PRESENT_LAYOUT
 from ...render import uniforms
 from ...scene.camera import Camera
-from ...scene.demos import register_demo
-from ...scene.lights import DirectionalLight, PointLight
-from ...scene.material import Material
-from ...scene.mesh import Mesh
-from ...scene.scene import Scene
 
 SHADER = "techniques/multipass/accumulate.wgsl"
 ACCUM_FORMAT = "rgba32float"  # never unorm8: N sub-frames would lose log2(N) bits (§14)
@@ -166,12 +156,12 @@ def _fullscreen(ctx, name, state, fmt, group, attachment, blend_constant=None):
     rp.end()
 
 
-def accumulate_frame(renderer, targets, scene, sg, camera, recipe, stages, encoder):
-    """Renderer hook (render.renderer.ACCUMULATOR): None for an ordinary frame, else submit the N
-    sub-frames and return the centre sample's context recorded in `encoder` (the renderer submits it)."""
+def accumulate_frame(renderer, plan, camera, encoder):
+    """The frame driver (DRIVER): submit the N sub-frames, each the renderer's own frame (Renderer.encode_frame)
+    with its camera and object transforms, and return the centre sample's context recorded in `encoder` (the
+    renderer submits it)."""
+    targets, scene, sg, recipe = plan.targets, plan.scene, plan.scene_gpu, plan.recipe
     n = sample_count(recipe)
-    if n == 1:
-        return None
     gpu = renderer.gpu
     acc = _accumulation_target(renderer, targets)
     cams = sample_cameras(camera, recipe, renderer.width, renderer.height)
@@ -187,9 +177,7 @@ def accumulate_frame(renderer, targets, scene, sg, camera, recipe, stages, encod
                 moved[i]["model"][3, :3] += (o.velocity * times[k]).astype(np.float32)  # column-major: row 3
             gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, moved))
         sub = gpu.device.create_command_encoder(label=f"accumulation sub-frame {k}")
-        ctx = FrameContext(renderer, targets, scene, sg, cams[k], recipe, sub)
-        for stage in stages:
-            stage.encode(ctx)
+        ctx = renderer.encode_frame(plan, cams[k], sub)
         _fullscreen(ctx, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, acc["read_hdr"],
                     {"view": acc["view"], "load_op": "clear" if k == 0 else "load", "store_op": "store",
                      "clear_value": (0.0, 0.0, 0.0, 0.0)}, blend_constant=(1.0 / n,) * 4)
@@ -200,9 +188,7 @@ def accumulate_frame(renderer, targets, scene, sg, camera, recipe, stages, encod
     sg.write_frame(camera, renderer.width, renderer.height)
     if moving:
         gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, records))
-    ctx = FrameContext(renderer, targets, scene, sg, camera, recipe, encoder)
-    for stage in stages:
-        stage.encode(ctx)
+    ctx = renderer.encode_frame(plan, camera, encoder)
     _fullscreen(ctx, "resolve", RESOLVE_STATE, targets.color_format, acc["read_acc"],
                 {"view": targets.hdr_view, "load_op": "load", "store_op": "store"})
     ctx.passes[:0] = passes
@@ -210,44 +196,5 @@ def accumulate_frame(renderer, targets, scene, sg, camera, recipe, stages, encod
     return ctx
 
 
-_renderer.ACCUMULATOR[:] = [accumulate_frame]
-
-TECHNIQUES["aa4"] = ("antialiasing: 4 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 4})
-TECHNIQUES["aa8"] = ("antialiasing: 8 jittered sub-frames (Red Book table) in an rgba32float accumulation buffer", {"samples": 8})
-TECHNIQUES["aa16"] = ("antialiasing: 16 jittered sub-frames (Halton) in an rgba32float accumulation buffer", {"samples": 16})
-TECHNIQUES["dof"] = ("depth of field: 16 stratified lens samples, aperture 0.25, focus at the camera's target (accFrustum)",
-                     {"aperture": 0.25, "samples": 16})
-TECHNIQUES["motion-blur"] = ("motion blur: 16 stratified shutter times over 1/4 s, objects moved by their velocity",
-                             {"shutter": 0.25, "samples": 16})
-
-
-@register_demo("multipass", "accumulation-buffer effects: five spheres at distances 3.5 to 14 (the camera's target, in focus, at 8.2), one moving right, on a ground plane")
-def _multipass_demo() -> Scene:
-    scene = Scene(background=(0.04, 0.045, 0.06), ambient=(0.12, 0.12, 0.14))
-    scene.add(Mesh.plane((30, 30), (1, 1), name="ground"), material=Material(diffuse=(0.5, 0.5, 0.52)))
-    colours = ((0.9, 0.3, 0.25), (0.95, 0.75, 0.2), (0.3, 0.8, 0.35), (0.25, 0.5, 0.95), (0.7, 0.35, 0.85))
-    for i, (x, z) in enumerate(((-1.2, 4.6), (-0.6, 2.0), (0.9, 0.0), (2.2, -2.5), (3.6, -5.0))):
-        scene.add(Mesh.icosphere(3, 0.6), material=Material(diffuse=colours[i], specular=(0.4, 0.4, 0.4), shininess=48),
-                  transform=math3d.translate((x, 0.6, z)), name=f"sphere {i}")
-    mover = scene.add(Mesh.box((0.8, 0.8, 0.8)), material=Material(diffuse=(0.9, 0.9, 0.9), specular=(0.3, 0.3, 0.3)),
-                      transform=math3d.translate((-1.5, 1.9, 0.0)), name="moving box")
-    mover.velocity = (6.0, 0.0, 0.0)
-    scene.add_light(DirectionalLight(direction=(-0.4, -1.0, -0.5), intensity=0.9))
-    scene.add_light(PointLight(position=(-3, 4, 6), intensity=0.4, attenuation=(1, 0.02, 0.01)))
-    scene.camera = Camera.look_at((0.0, 2.2, 8.0), (0.5, 0.6, 0.0), fov_y=45.0, near=0.5, far=60.0)
-    return scene
-
-
-register_card(Card("aa8", "Antialiasing: accumulation buffer, 8 samples", "multipass", ("blinn-phong", "aa8"),
-                   "Eight sub-frames jittered by the Red Book's j8 table, averaged in an rgba32float target (blend constant 1/8).", check=checks.ANTIALIASING))
-register_card(Card("dof", "Depth of field (accFrustum)", "multipass", ("blinn-phong", "dof"),
-                   "Sixteen lens positions on two rings with a uniform disk's second moment, each with the frustum shift that keeps the focus plane (the camera's target, distance 8.2) still.", check=checks.LENS_AND_SHUTTER))
-register_card(Card("motion-blur", "Motion blur (accumulation buffer)", "multipass", ("blinn-phong", "motion-blur"),
-                   "Sixteen stratified shutter times over 1/4 s; the box moving at 6 units/s smears, the rest stays sharp.", check=checks.LENS_AND_SHUTTER))
-
-BENCH_ROWS.extend([
-    ("multipass", ("blinn-phong",)),
-    ("multipass", ("blinn-phong", "aa8")),
-    ("multipass", ("blinn-phong", "dof")),
-    ("multipass", ("blinn-phong", "motion-blur")),
-])
+#: The accumulation record's frame driver: the renderer runs it for a recipe with more than one sub-frame.
+DRIVER = FrameDriver("the accumulation buffer", lambda recipe: sample_count(recipe) > 1, accumulate_frame)

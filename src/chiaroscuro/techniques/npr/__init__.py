@@ -1,27 +1,23 @@
 """Non-photorealistic rendering (the lecture's NPR slides): toon shading (Recipe(shading="toon")),
 Sobel edges on depth and normals (Recipe(npr_edges=True), POST), silhouette contours as screen-space
-quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" for the CLI's -t."""
+quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" for the CLI's -t; options
+objects Toon, Edges, Contours.  TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ... import math3d
-from ...bench import BENCH_ROWS
-from ...gallery import Card, register_card
 from ...reference import checks
-from ...render.recipe import TECHNIQUES
+from ...render.registry import Card, Technique
 from ...scene.camera import Camera
-from ...scene.demos import register_demo
+from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from . import contours, edges, toon  # noqa: F401  (register the stage providers)
-
-TECHNIQUES["toon"] = ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"})
-TECHNIQUES["edges"] = ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True})
-TECHNIQUES["contours"] = ("silhouette contours: front/back-face edges as 2-pixel screen-space quads", {"contours": True})
+from . import contours, edges, toon
+from .options import OPTIONS, Contours, Edges, Toon  # noqa: F401
 
 
-@register_demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun")
-def _npr() -> Scene:
+
+def npr_scene() -> Scene:
     scene = Scene(background=(0.95, 0.95, 0.9), ambient=(0.15, 0.15, 0.15))
     scene.add(Mesh.plane((8, 8), (1, 1), name="ground"), material=Material(diffuse=(0.8, 0.8, 0.75)))
     scene.add(Mesh.icosphere(3, 1.0, name="sphere"), material=Material(diffuse=(0.9, 0.35, 0.2), specular=(0.6, 0.6, 0.6), shininess=40),
@@ -33,17 +29,29 @@ def _npr() -> Scene:
     return scene
 
 
-register_card(Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight.", check=checks.TOON))
-register_card(Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
-                   "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES))
-register_card(Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
-                   "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads.", check=checks.CONTOURS))
-register_card(Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
-                   "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON))
-
-BENCH_ROWS.extend([
-    ("npr", ("toon",)),
-    ("npr", ("blinn-phong", "edges")),
-    ("npr", ("blinn-phong", "contours")),
-    ("npr", ("toon", "edges", "contours")),
-])
+TECHNIQUE = Technique(
+    "npr",
+    options=OPTIONS,
+    stages=(contours.contour_stages, edges.edge_stages, toon.toon_stages),
+    cli_names={
+        "toon": ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"}),
+        "edges": ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True}),
+        "contours": ("silhouette contours: front/back-face edges as 2-pixel screen-space quads", {"contours": True}),
+    },
+    cards=(
+        Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight.", check=checks.TOON),
+        Card("edges", "Sobel edges (depth + normals)", "npr", ("blinn-phong", "edges"),
+             "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES),
+        Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
+             "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads.", check=checks.CONTOURS),
+        Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
+             "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON),
+    ),
+    bench_rows=(
+        ("npr", ("toon",)),
+        ("npr", ("blinn-phong", "edges")),
+        ("npr", ("blinn-phong", "contours")),
+        ("npr", ("toon", "edges", "contours")),
+    ),
+    demos=(Demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun", npr_scene),),
+)

@@ -16,7 +16,7 @@ import wgpu
 
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
-from ...render.context import OVERLAY, Stage, register_stage_provider
+from ...render.context import OVERLAY, Stage
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 
 SHADER = "techniques/npr/contours.wgsl"
@@ -81,7 +81,7 @@ def encode_contours(ctx):
     gpu, sg = ctx.gpu, ctx.scene_gpu
     params = _params_buffer(gpu)
     gpu.queue.write_buffer(params, 0, contour_params(ctx.recipe.contour_width))
-    objects = ctx.renderer._forward_objects(ctx)
+    objects = ctx.drawn_objects()
     indices = range(len(ctx.scene.objects)) if objects is None else objects
     key = ("npr contours", tuple(indices), ctx.targets.color_format)
     bundle = sg.bundles.get(key)
@@ -105,6 +105,5 @@ def encode_contours(ctx):
     rp.end()
 
 
-@register_stage_provider
 def contour_stages(recipe, scene) -> list:
     return [Stage("contours", OVERLAY, encode_contours)] if recipe.contours else []

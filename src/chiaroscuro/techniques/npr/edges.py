@@ -25,7 +25,7 @@ from ...errors import InputError
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Blend, Cull, Depth, PassState
 from ...gpu.targets import color_texture
-from ...render.context import POST, Stage, register_stage_provider
+from ...render.context import POST, Stage
 from ...render.renderer import object_state
 
 INPUT_SHADER = "techniques/npr/edges.wgsl"
@@ -106,7 +106,7 @@ def encode_edges(ctx):
     far = ctx.camera.far if ctx.camera.far is not None and math.isfinite(ctx.camera.far) else FAR_DEPTH
     rp = ctx.begin_render_pass("npr input", color_attachments=[
         {"view": t.input.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, far)}])
-    objects = ctx.renderer._forward_objects(ctx)
+    objects = ctx.drawn_objects()
     if objects is None or objects:
         rp.execute_bundles([ctx.scene_gpu.bundle("npr input", INPUT_SHADER, input_state, (FORMAT,),
                                                  ctx.gpu.depth_stencil_format, "fs_npr_input", objects=objects)])
@@ -114,7 +114,7 @@ def encode_edges(ctx):
     ctx.gpu.queue.write_buffer(t.params, 0, _params(ctx.recipe.edge_threshold, ctx.recipe.edge_width))
     begin = lambda name, attachments: ctx.begin_render_pass(name, depth=False, color_attachments=attachments)  # noqa: E731
     encode_sobel_and_lines(begin, ctx.gpu, t, ctx.color_attachment(), ctx.targets.color_format)
-    read = ctx.renderer._readback.texture
+    read = ctx.read_texture
     ctx.extra_aovs["npr_input"] = lambda: read(t.input).astype(np.float32)
     ctx.extra_aovs["edges"] = lambda: read(t.edges).astype(np.float32)
 
@@ -145,6 +145,5 @@ def sobel(gpu, image, threshold: float = 0.8, width: int = 1) -> np.ndarray:
     return Readback(gpu).texture(t.edges).astype(np.float32)
 
 
-@register_stage_provider
 def edge_stages(recipe, scene) -> list:
     return [Stage("npr edges", POST, encode_edges)] if recipe.npr_edges else []

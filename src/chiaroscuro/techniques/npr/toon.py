@@ -12,7 +12,7 @@ from __future__ import annotations
 import numpy as np
 import wgpu
 
-from ...render.context import VISIBILITY, ShadingVariant, Stage, register_stage_provider
+from ...render.context import VISIBILITY, ShadingVariant, Stage
 
 SHADER = "techniques/npr/toon.wgsl"
 TOON_LAYOUT = ((0, wgpu.ShaderStage.FRAGMENT, "uniform", False),)
@@ -46,7 +46,6 @@ def encode_toon(ctx):
     ctx.take_over_shading(ShadingVariant(0, SHADER, "fs_toon", (), (TOON_LAYOUT, _group(ctx.gpu, ctx.recipe.toon_bands))), "toon shading")
 
 
-@register_stage_provider
 def toon_stages(recipe, scene) -> list:
     if recipe.shading != "toon":
         return []

@@ -38,8 +38,11 @@ from ...bake.intervals import (
 from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
-from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
+from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
+from ...reference import checks
+from ...render.registry import Card
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
 
 SHADER = "techniques/shadows/intervals.wgsl"
@@ -92,7 +95,6 @@ def _current_bake(scene, path: SunPath) -> IntervalBake:
     return bake_intervals(scene, DEFAULT_RESOLUTION, DEFAULT_STEPS, path=path)
 
 
-@register_stage_provider
 def interval_stages(recipe, scene):
     lights = [i for i in range(len(scene.lights)) if recipe.shadow_technique(i) == "intervals"]
     if not lights:
@@ -188,65 +190,60 @@ def _encode(ctx, bake: IntervalBake, light: int):
     rp.end()
 
 
-# --------------------------------------------------------------------------- demo scene, gallery, bench
+# --------------------------------------------------------------------------- demo scene, gallery, bench (the record's parts)
 
 
 def bench_bake(resolution: int = 128, steps: int = DEFAULT_STEPS) -> dict:
     """A bench figure: the bake's speed on the sundial scene without the disk cache (all rays cast)."""
-    from ...scene.demos import demo_scene
-
-    bake = bake_intervals(demo_scene("sundial"), resolution, steps, cache=False, progress=False)
+    bake = bake_intervals(sundial(), resolution, steps, cache=False, progress=False)
     return {"name": f"interval bake (sundial, 6 objects × {resolution}² texels × {steps} rays, "
                     f"{bake.rays_cast / 1e6:.1f} M rays in {bake.seconds:.2f} s)",
             "value": bake.rays_per_second / 1e6, "unit": "M rays/s"}
 
 
-def _register_extras():
+def sundial():
+    """The "sundial" demo scene: a ground plane, a pillar, a dial with its gnomon, a ring and a wall under
+    the sun's arc (scene.sun_path)."""
     from ... import math3d
-    from ...bench import BENCH_FIGURES, BENCH_ROWS
-    from ...gallery import Card, register_card
-    from ...reference import checks
-    from ...render.recipe import TECHNIQUES
     from ...scene.camera import Camera
-    from ...scene.demos import checker_texture, register_demo
+    from ...scene.demos import checker_texture
     from ...scene.material import Material
     from ...scene.mesh import Mesh
     from ...scene.scene import Scene
 
-    TECHNIQUES.setdefault("intervals", ("soft sun shadows from baked occlusion interval maps (needs scene.sun_path)",
-                                        {"shadows": "intervals"}))
-    TECHNIQUES.setdefault("sun-morning", ("the sun at t = 0.3 of its path (occlusion intervals)", {"sun_time": 0.3}))
-    TECHNIQUES.setdefault("sun-evening", ("the sun at t = 0.75 of its path (occlusion intervals)", {"sun_time": 0.75}))
-
-    @register_demo("sundial", "a ground plane, a pillar, a dial with its gnomon, a ring and a wall under the sun's arc "
-                              "(scene.sun_path; for shadows='intervals')")
-    def _sundial() -> Scene:
-        scene = Scene(background=(0.45, 0.6, 0.85), ambient=(0.14, 0.15, 0.2))
-        stone = Material(diffuse=(0.78, 0.74, 0.66), specular=(0.1, 0.1, 0.1), shininess=16)
-        scene.add(Mesh.plane((12, 12), (4, 4), name="ground"),
-                  material=Material(diffuse=(1, 1, 1), texture=checker_texture(256, 12), specular=(0.03, 0.03, 0.03)))
-        scene.add(Mesh.box((0.5, 3.0, 0.5), name="pillar"), material=stone, transform=math3d.translate((-2.0, 1.5, -1.0)))
-        scene.add(Mesh.cylinder(1.3, 0.12, 64, name="dial"), material=stone, transform=math3d.translate((1.4, 0.06, 1.0)))
-        scene.add(Mesh.box((0.06, 1.0, 1.1), name="gnomon"), material=Material(diffuse=(0.55, 0.4, 0.2), specular=(0.5, 0.45, 0.3), shininess=48),
-                  transform=math3d.compose(math3d.translate((1.4, 0.45, 1.0)), math3d.rotate((1, 0, 0), -40)))
-        scene.add(Mesh.torus(0.75, 0.12, 64, 24, name="ring"), material=Material(diffuse=(0.3, 0.45, 0.75), specular=(0.4, 0.4, 0.4), shininess=48),
-                  transform=math3d.compose(math3d.translate((1.6, 0.87, -2.2)), math3d.rotate((1, 0, 0), 90)))
-        scene.add(Mesh.box((3.0, 0.8, 0.25), name="wall"), material=stone, transform=math3d.translate((-1.2, 0.4, 2.8)))
-        scene.sun_path = SunPath(elevation=50.0, azimuth=200.0, light=0)
-        scene.add_light(DirectionalLight(direction=tuple(scene.sun_path.direction(0.5)), color=(1.0, 0.93, 0.8), intensity=1.3))
-        scene.camera = Camera.look_at(eye=(6.5, 6.0, 8.5), target=(0.0, 0.4, 0.0), fov_y=45.0, near=0.1, far=100.0)
-        return scene
-
-    register_card(Card("intervals-morning", "Soft shadows: occlusion intervals, morning (t = 0.3)", "sundial",
-                       ("blinn-phong", "intervals", "sun-morning"),
-                       "The sun at t = 0.3 of its arc; each ground texel's baked visible intervals (256 embree rays, "
-                       "≤ 4 intervals) give V(t) = |[t−dt/2, t+dt/2] ∩ intervals| / dt, a soft penumbra, dt = 0.02.", check=checks.SOFT_SHADOWS))
-    register_card(Card("intervals-evening", "Soft shadows: occlusion intervals, evening (t = 0.75)", "sundial",
-                       ("blinn-phong", "intervals", "sun-evening"),
-                       "The same bake at t = 0.75: the sun has moved along its fixed path; no ray is cast at run time.", check=checks.SOFT_SHADOWS))
-    BENCH_ROWS.append(("sundial", ("blinn-phong",)))
-    BENCH_ROWS.append(("sundial", ("intervals",)))
-    BENCH_FIGURES.append(bench_bake)
+    scene = Scene(background=(0.45, 0.6, 0.85), ambient=(0.14, 0.15, 0.2))
+    stone = Material(diffuse=(0.78, 0.74, 0.66), specular=(0.1, 0.1, 0.1), shininess=16)
+    scene.add(Mesh.plane((12, 12), (4, 4), name="ground"),
+              material=Material(diffuse=(1, 1, 1), texture=checker_texture(256, 12), specular=(0.03, 0.03, 0.03)))
+    scene.add(Mesh.box((0.5, 3.0, 0.5), name="pillar"), material=stone, transform=math3d.translate((-2.0, 1.5, -1.0)))
+    scene.add(Mesh.cylinder(1.3, 0.12, 64, name="dial"), material=stone, transform=math3d.translate((1.4, 0.06, 1.0)))
+    scene.add(Mesh.box((0.06, 1.0, 1.1), name="gnomon"), material=Material(diffuse=(0.55, 0.4, 0.2), specular=(0.5, 0.45, 0.3), shininess=48),
+              transform=math3d.compose(math3d.translate((1.4, 0.45, 1.0)), math3d.rotate((1, 0, 0), -40)))
+    scene.add(Mesh.torus(0.75, 0.12, 64, 24, name="ring"), material=Material(diffuse=(0.3, 0.45, 0.75), specular=(0.4, 0.4, 0.4), shininess=48),
+              transform=math3d.compose(math3d.translate((1.6, 0.87, -2.2)), math3d.rotate((1, 0, 0), 90)))
+    scene.add(Mesh.box((3.0, 0.8, 0.25), name="wall"), material=stone, transform=math3d.translate((-1.2, 0.4, 2.8)))
+    scene.sun_path = SunPath(elevation=50.0, azimuth=200.0, light=0)
+    scene.add_light(DirectionalLight(direction=tuple(scene.sun_path.direction(0.5)), color=(1.0, 0.93, 0.8), intensity=1.3))
+    scene.camera = Camera.look_at(eye=(6.5, 6.0, 8.5), target=(0.0, 0.4, 0.0), fov_y=45.0, near=0.1, far=100.0)
+    return scene
 
 
-_register_extras()
+# What this module adds to the shadows record (techniques/shadows/__init__.py).
+CLI_NAMES = {
+    "intervals": ("soft sun shadows from baked occlusion interval maps (needs scene.sun_path)", {"shadows": "intervals"}),
+    "sun-morning": ("the sun at t = 0.3 of its path (occlusion intervals)", {"sun_time": 0.3}),
+    "sun-evening": ("the sun at t = 0.75 of its path (occlusion intervals)", {"sun_time": 0.75}),
+}
+DEMOS = (Demo("sundial", "a ground plane, a pillar, a dial with its gnomon, a ring and a wall under the sun's arc "
+                         "(scene.sun_path; for shadows='intervals')", sundial),)
+CARDS = (
+    Card("intervals-morning", "Soft shadows: occlusion intervals, morning (t = 0.3)", "sundial",
+         ("blinn-phong", "intervals", "sun-morning"),
+         "The sun at t = 0.3 of its arc; each ground texel's baked visible intervals (256 embree rays, "
+         "≤ 4 intervals) give V(t) = |[t−dt/2, t+dt/2] ∩ intervals| / dt, a soft penumbra, dt = 0.02.", check=checks.SOFT_SHADOWS),
+    Card("intervals-evening", "Soft shadows: occlusion intervals, evening (t = 0.75)", "sundial",
+         ("blinn-phong", "intervals", "sun-evening"),
+         "The same bake at t = 0.75: the sun has moved along its fixed path; no ray is cast at run time.", check=checks.SOFT_SHADOWS),
+)
+BENCH_ROWS = (("sundial", ("blinn-phong",)), ("sundial", ("intervals",)))
+BENCH_FIGURES = (bench_bake,)

@@ -49,7 +49,7 @@ from ... import math3d
 from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
-from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
+from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...render.renderer import FORWARD_SHADER
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import DirectionalLight
@@ -287,7 +287,6 @@ def encode_planar(ctx, setup: PlanarSetup):
             rp.end()
 
 
-@register_stage_provider
 def planar_stages(recipe, scene) -> list:
     lights = tuple(i for i in range(len(scene.lights)) if recipe.shadow_technique(i) == "planar")
     if not lights:

@@ -13,7 +13,9 @@ import numpy as np
 
 from ... import math3d
 from ...scene.camera import Camera
-from ...scene.demos import checker_texture, register_demo
+from ...reference import checks
+from ...render.registry import Card
+from ...scene.demos import Demo, checker_texture
 from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
@@ -37,8 +39,6 @@ def box_frame(size: float = 1.0, bar: float = 0.16, name: str = "box frame") -> 
     return Mesh(vertices, faces, crease_angle=30.0, name=name)
 
 
-@register_demo("shadows", "casters with holes and self-shadowing (torus, box frame, torus knot) over a ground "
-                          "plane, with a directional and a point light")
 def shadows_scene() -> Scene:
     scene = Scene(background=(0.03, 0.035, 0.05), ambient=(0.16, 0.16, 0.18))
     scene.add(Mesh.plane((10, 10), (1, 1), name="ground"),
@@ -79,7 +79,7 @@ def _map_frame_rerendered(frames: int = 10) -> dict:
     import time
 
     from ...render import Recipe, Renderer
-    from ...scene.demos import demo_scene
+    from ...render.registry import demo_scene
 
     renderer, scene = Renderer(1024, 768), demo_scene("peer")
     walls = []
@@ -93,39 +93,35 @@ def _map_frame_rerendered(frames: int = 10) -> dict:
             "value": statistics.median(walls), "unit": "ms wall"}
 
 
-def _register():
-    from ...bench import BENCH_FIGURES, BENCH_ROWS
-    from ...gallery import DEBUG_VIEWS, Card, register_card
-    from ...reference import checks
-    from ...render.recipe import TECHNIQUES
-
-    TECHNIQUES.setdefault("planar", ("planar projected shadows (Blinn): casters flattened onto the flat objects, "
-                                     "stencil-marked, opaque", {"shadows": "planar", "planar_opacity": 1.0}))
-    TECHNIQUES.setdefault("planar-translucent", ("planar projected shadows at opacity 0.6, each pixel darkened once",
-                                                 {"shadows": "planar", "planar_opacity": 0.6}))
-    TECHNIQUES.setdefault("shadow-map", ("shadow maps for every light: 2048², slope-scaled bias, 3x3 PCF",
-                                         {"shadows": "map"}))
-    TECHNIQUES.setdefault("shadow-map-planar", ("light 0 with a shadow map, every other light with planar shadows",
-                                                {"shadows": ("map",) + ("planar",) * 15}))
-    for i in range(16):
-        DEBUG_VIEWS.setdefault(f"shadow_map{i}", lambda frame, name=f"shadow_map{i}": _shadow_map_view(frame, name))
-
-    register_card(Card("shadows-planar", "Shadows: planar projected (opaque)", "shadows", ("blinn-phong", "planar"),
-                       "Blinn's M = (P·L)I − L Pᵀ flattens every caster onto the ground; the ground marks its visible "
-                       "pixels in the stencil and each flattened caster darkens a marked pixel once. Casters do not "
-                       "shadow themselves: only flat objects receive.", check=checks.visibility(receivers_only=True)))
-    register_card(Card("shadows-planar-translucent", "Shadows: planar projected (semi-transparent)", "shadows",
-                       ("blinn-phong", "planar-translucent"),
-                       "planar_opacity = 0.6: the stencil is cleared on the first write, so each pixel is darkened "
-                       "exactly once although the flattened triangles of each closed caster overlap at least two deep.", check=checks.visibility(receivers_only=True)))
-    register_card(Card("shadows-map", "Shadows: shadow maps, 3×3 PCF", "shadows", ("blinn-phong", "shadow-map"),
-                       "A 2048² orthographic map fitted to the scene for the sun, a six-face cube for the point light; "
-                       "slope-scaled depth bias, 3×3 PCF from gathered 2×2 comparison blocks weighted in the shader; the sun's map is looked up inside the shading pass. Casters shadow "
-                       "themselves and each other.", check=checks.visibility()))
-    register_card(Card("shadows-map-debug", "Shadow map (debug view)", "shadows", ("blinn-phong", "shadow-map"),
-                       "Frame.aov('shadow_map0'): the sun's depth map (near = white, nothing = blue).", "shadow_map0", check=checks.visibility()))
-    BENCH_ROWS.extend([("shadows", ("planar",)), ("shadows", ("shadow-map",)), ("peer", ("shadow-map",))])
-    BENCH_FIGURES.append(_map_frame_rerendered)
-
-
-_register()
+# What this module adds to the shadows record (techniques/shadows/__init__.py).
+DEMOS = (Demo("shadows", "casters with holes and self-shadowing (torus, box frame, torus knot) over a ground "
+                         "plane, with a directional and a point light", shadows_scene),)
+CLI_NAMES = {
+    "planar": ("planar projected shadows (Blinn): casters flattened onto the flat objects, stencil-marked, opaque",
+               {"shadows": "planar", "planar_opacity": 1.0}),
+    "planar-translucent": ("planar projected shadows at opacity 0.6, each pixel darkened once",
+                           {"shadows": "planar", "planar_opacity": 0.6}),
+    "shadow-map": ("shadow maps for every light: 2048², slope-scaled bias, 3x3 PCF", {"shadows": "map"}),
+    "shadow-map-planar": ("light 0 with a shadow map, every other light with planar shadows",
+                          {"shadows": ("map",) + ("planar",) * 15}),
+}
+DEBUG_VIEWS = {f"shadow_map{i}": (lambda frame, name=f"shadow_map{i}": _shadow_map_view(frame, name)) for i in range(16)}
+CARDS = (
+    Card("shadows-planar", "Shadows: planar projected (opaque)", "shadows", ("blinn-phong", "planar"),
+         "Blinn's M = (P·L)I − L Pᵀ flattens every caster onto the ground; the ground marks its visible "
+         "pixels in the stencil and each flattened caster darkens a marked pixel once. Casters do not "
+         "shadow themselves: only flat objects receive.", check=checks.visibility(receivers_only=True)),
+    Card("shadows-planar-translucent", "Shadows: planar projected (semi-transparent)", "shadows",
+         ("blinn-phong", "planar-translucent"),
+         "planar_opacity = 0.6: the stencil is cleared on the first write, so each pixel is darkened "
+         "exactly once although the flattened triangles of each closed caster overlap at least two deep.",
+         check=checks.visibility(receivers_only=True)),
+    Card("shadows-map", "Shadows: shadow maps, 3×3 PCF", "shadows", ("blinn-phong", "shadow-map"),
+         "A 2048² orthographic map fitted to the scene for the sun, a six-face cube for the point light; "
+         "slope-scaled depth bias, 3×3 PCF from gathered 2×2 comparison blocks weighted in the shader; the sun's map is looked up inside the shading pass. Casters shadow "
+         "themselves and each other.", check=checks.visibility()),
+    Card("shadows-map-debug", "Shadow map (debug view)", "shadows", ("blinn-phong", "shadow-map"),
+         "Frame.aov('shadow_map0'): the sun's depth map (near = white, nothing = blue).", "shadow_map0", check=checks.visibility()),
+)
+BENCH_ROWS = (("shadows", ("planar",)), ("shadows", ("shadow-map",)), ("peer", ("shadow-map",)))
+BENCH_FIGURES = (_map_frame_rerendered,)

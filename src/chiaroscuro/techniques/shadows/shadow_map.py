@@ -66,7 +66,7 @@ from ...errors import InputError
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
-from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, ShadingVariant, Stage, register_stage_provider
+from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, ShadingVariant, Stage
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 
@@ -486,7 +486,6 @@ def read_map(gpu, m: LightMap) -> np.ndarray:
     return depth if m.cube else depth[0]
 
 
-@register_stage_provider
 def shadow_map_stages(recipe, scene) -> list:
     lights = tuple(i for i in range(len(scene.lights)) if recipe.shadow_technique(i) == "map")
     if not lights:

@@ -84,20 +84,19 @@ import numpy as np
 import wgpu
 
 from ... import math3d
-from ...bench import BENCH_FIGURES, BENCH_ROWS
 from ...errors import ChiaroscuroError, InputError
-from ...gallery import DEBUG_VIEWS, Card, register_card
 from ...reference import checks
 from ...gpu.pipelines import MESH_POSITION_ONLY, VertexLayout, bind_group_layout, compute_pipeline, render_pipeline
 from ...gpu.state import CLEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...gpu.targets import depth_stencil_texture
 from ...render import uniforms
-from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage, register_stage_provider
-from ...render.recipe import TECHNIQUES, Recipe
+from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
+from ...render.recipe import Recipe
+from ...render.registry import Card
 from ...render.renderer import Renderer
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.camera import Camera
-from ...scene.demos import checker_texture, register_demo
+from ...scene.demos import Demo, checker_texture
 from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
@@ -685,20 +684,17 @@ def _encode(ctx):
         rp.draw(3)
         rp.end()
 
-    renderer = ctx.renderer
-
     def stencil_count():
         if entry[2] != generation:
             raise ChiaroscuroError(f"{COUNT_AOV}: a later frame has reused this frame's targets; read the AOV "
                                    f"before rendering two more frames")
-        return renderer._readback.stencil(texture)
+        return ctx.read_stencil(texture)
 
     if lights:
         ctx.extra_aovs[COUNT_AOV] = stencil_count
 
 
-@register_stage_provider
-def _provider(recipe, scene):
+def provider(recipe, scene):
     if not volume_lights(recipe, scene):
         return []
     for j in volume_casters(scene, ()):  # InputError before any GPU work
@@ -718,8 +714,6 @@ def count_view(frame) -> np.ndarray:
     return np.where(frame.coverage[..., None], 0.7 * colour + 0.3 * luma, 0.0)
 
 
-@register_demo("volumes-eye-in-shadow", "the camera inside a slab's shadow volume, looking out over the ground "
-                                        "(z-fail stays right, z-pass inverts)")
 def eye_in_shadow_scene() -> Scene:
     scene = Scene(background=(0.03, 0.035, 0.05), ambient=(0.12, 0.12, 0.14))
     scene.add(Mesh.plane((16, 16), (4, 4), name="ground"),
@@ -807,38 +801,42 @@ def _extraction_figure(which: str) -> dict:
             "value": r[which], "unit": "ms"}
 
 
-TECHNIQUES.setdefault("volumes", ("stencil shadow volumes, z-fail with caps at infinity (P∞), for every light",
-                                  {"shadows": "volumes"}))
-TECHNIQUES.setdefault("volumes-zpass", ("stencil shadow volumes, z-pass (no caps; wrong with the eye in a shadow)",
-                                        {"shadows": "volumes-zpass"}))
-TECHNIQUES.setdefault("gpu-silhouettes", ("shadow-volume silhouettes found in the vertex shader (four vertices per edge)",
-                                          {"volume_silhouettes": "gpu"}))
-TECHNIQUES.setdefault("compute-silhouettes", ("shadow-volume silhouettes built by a compute pass (indirect draw)",
-                                              {"volume_silhouettes": "compute"}))
-DEBUG_VIEWS[COUNT_AOV] = count_view
-register_card(Card("shadow-volumes", "Shadow volumes: z-fail (Carmack's reverse)", "shadows", ("blinn-phong", "volumes"),
-                   "Silhouettes per light from the edge adjacency, extruded to w = 0 through P∞ (ε = 2.4e-7); caps and "
-                   "sides in one two-sided stencil pass with wrap ops (decrement front / increment back on depth fail); "
-                   "each light's mask where the count is 0.", check=checks.visibility()))
-register_card(Card("shadow-volumes-zpass", "Shadow volumes: z-pass", "shadows", ("blinn-phong", "volumes-zpass"),
-                   "Sides only, counted in front of the surface (increment front / decrement back on depth pass): "
-                   "identical here, where the eye is in no shadow.", check=checks.visibility()))
-register_card(Card("shadow-volume-count", "Shadow volumes: stencil count", "shadows",
-                   ("blinn-phong", "volumes", "gpu-silhouettes"),
-                   "Frame.aov('shadow_volume_count') for the directional light (GPU silhouettes): volumes containing "
-                   "each visible point, 0 grey, 1 blue, 2 green, 3 yellow, 4+ red.", COUNT_AOV, check=checks.visibility()))
-register_card(Card("shadow-volumes-eye-inside", "Shadow volumes: eye in a shadow, z-fail", "volumes-eye-in-shadow",
-                   ("blinn-phong", "volumes"), "The camera stands in the slab's shadow: z-fail is still right.", check=checks.visibility()))
-register_card(Card("shadow-volumes-eye-inside-zpass", "Shadow volumes: eye in a shadow, z-pass fails",
-                   "volumes-eye-in-shadow", ("blinn-phong", "volumes-zpass"),
-                   "The near plane cuts the volume the eye is in, so every z-pass count is one short: lit and shadowed swap.", check=checks.visibility(expect_wrong=True)))
-BENCH_ROWS.extend([
+# What this module adds to the shadows record (techniques/shadows/__init__.py).
+CLI_NAMES = {
+    "volumes": ("stencil shadow volumes, z-fail with caps at infinity (P∞), for every light", {"shadows": "volumes"}),
+    "volumes-zpass": ("stencil shadow volumes, z-pass (no caps; wrong with the eye in a shadow)", {"shadows": "volumes-zpass"}),
+    "gpu-silhouettes": ("shadow-volume silhouettes found in the vertex shader (four vertices per edge)",
+                        {"volume_silhouettes": "gpu"}),
+    "compute-silhouettes": ("shadow-volume silhouettes built by a compute pass (indirect draw)", {"volume_silhouettes": "compute"}),
+}
+DEMOS = (Demo("volumes-eye-in-shadow", "the camera inside a slab's shadow volume, looking out over the ground "
+                                       "(z-fail stays right, z-pass inverts)", eye_in_shadow_scene),)
+DEBUG_VIEWS = {COUNT_AOV: count_view}
+CARDS = (
+    Card("shadow-volumes", "Shadow volumes: z-fail (Carmack's reverse)", "shadows", ("blinn-phong", "volumes"),
+         "Silhouettes per light from the edge adjacency, extruded to w = 0 through P∞ (ε = 2.4e-7); caps and "
+         "sides in one two-sided stencil pass with wrap ops (decrement front / increment back on depth fail); "
+         "each light's mask where the count is 0.", check=checks.visibility()),
+    Card("shadow-volumes-zpass", "Shadow volumes: z-pass", "shadows", ("blinn-phong", "volumes-zpass"),
+         "Sides only, counted in front of the surface (increment front / decrement back on depth pass): "
+         "identical here, where the eye is in no shadow.", check=checks.visibility()),
+    Card("shadow-volume-count", "Shadow volumes: stencil count", "shadows",
+         ("blinn-phong", "volumes", "gpu-silhouettes"),
+         "Frame.aov('shadow_volume_count') for the directional light (GPU silhouettes): volumes containing "
+         "each visible point, 0 grey, 1 blue, 2 green, 3 yellow, 4+ red.", COUNT_AOV, check=checks.visibility()),
+    Card("shadow-volumes-eye-inside", "Shadow volumes: eye in a shadow, z-fail", "volumes-eye-in-shadow",
+         ("blinn-phong", "volumes"), "The camera stands in the slab's shadow: z-fail is still right.", check=checks.visibility()),
+    Card("shadow-volumes-eye-inside-zpass", "Shadow volumes: eye in a shadow, z-pass fails",
+         "volumes-eye-in-shadow", ("blinn-phong", "volumes-zpass"),
+         "The near plane cuts the volume the eye is in, so every z-pass count is one short: lit and shadowed swap.", check=checks.visibility(expect_wrong=True)),
+)
+BENCH_ROWS = (
     ("peer", ("volumes", "gpu-silhouettes")),
     ("peer", ("volumes", "compute-silhouettes")),
     ("shadows", ("volumes", "gpu-silhouettes")),
     ("shadows", ("volumes", "compute-silhouettes")),
     ("shadows", ("volumes",)),
     ("shadows", ("volumes-zpass", "compute-silhouettes")),
-])
-BENCH_FIGURES.extend([lambda: _extraction_figure("cpu_ms"), lambda: _extraction_figure("compute_ms"),
-                      lambda: _extraction_figure("gpu_pass_ms")])
+)
+BENCH_FIGURES = (lambda: _extraction_figure("cpu_ms"), lambda: _extraction_figure("compute_ms"),
+                 lambda: _extraction_figure("gpu_pass_ms"))
