@@ -23,8 +23,14 @@ FOLDERS = ("shadows", "csg", "multipass", "environment", "npr", "ambient")
 
 # -- the records ---------------------------------------------------------------------------------------------
 def test_one_record_per_technique_folder_and_all_registered():
-    assert [r.name for r in techniques.RECORDS] == list(FOLDERS)
-    assert {p.name for p in TECHNIQUES_DIR.iterdir() if (p / "__init__.py").is_file()} == set(FOLDERS)
+    import importlib
+
+    folders = sorted(p.name for p in TECHNIQUES_DIR.iterdir() if (p / "__init__.py").is_file())
+    assert set(FOLDERS) <= set(folders)
+    for folder in folders:  # each folder's record, named after it, is in the central list
+        record = importlib.import_module(f"chiaroscuro.techniques.{folder}").TECHNIQUE
+        assert record.name == folder and record in techniques.RECORDS
+    assert len(techniques.RECORDS) == len(folders)
     assert registry.records()[0] is registry.CORE and registry.records()[1:] == techniques.RECORDS
 
 
@@ -87,7 +93,7 @@ def test_a_record_that_takes_a_name_already_taken_is_refused():
         with pytest.raises(cs.InputError, match="is taken"):
             registry.register(clash)
     assert registry.records()[1:] == techniques.RECORDS
-    with pytest.raises(ValueError, match="not callable"):
+    with pytest.raises(cs.InputError, match="not callable"):
         registry.Technique("bad", stages=("not a function",))
 
 

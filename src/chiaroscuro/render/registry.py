@@ -104,13 +104,15 @@ class Technique:
         object.__setattr__(self, "bench_rows", tuple(BenchRow(s, tuple(t)) for s, t in self.bench_rows))
         problems = self.problems()
         if problems:
-            raise ValueError(f"technique record {self.name!r}: {problems[0]}")
+            raise InputError(f"technique record {self.name!r}: {problems[0]}; fix the record")
 
     def problems(self) -> list[str]:
         """What is malformed in this record alone (empty when well-formed)."""
         found = []
         if not (isinstance(self.name, str) and self.name):
             found.append("its name must be a non-empty string")
+        found += [f"options {o!r} is not an Options class (render.recipe)" for o in self.options
+                  if not (isinstance(o, type) and hasattr(o, "FLAT") and hasattr(o, "recipe_changes"))]
         found += [f"stage provider {p!r} is not callable" for p in self.stages if not callable(p)]
         found += [f"bench figure {f!r} is not callable" for f in self.bench_figures if not callable(f)]
         found += [f"card {c!r} is not a Card" for c in self.cards if not isinstance(c, Card)]
