@@ -154,7 +154,6 @@ EQUIVALENT = [
     (dict(npr_edges=cs.Edges(threshold=0.5, width=2)), dict(npr_edges=True, edge_threshold=0.5, edge_width=2)),
     (dict(contours=cs.Contours(width=3.0)), dict(contours=True, contour_width=3.0)),
     (dict(csg=cs.Csg(algorithm="scs")), dict(csg="scs")),
-    (dict(shading=cs.Toon(bands=4)), dict(shading="toon", toon_bands=4)),
 ]
 
 
@@ -201,7 +200,7 @@ BAD_OPTIONS = [
     (lambda: cs.Accumulation(shutter=math.inf), "Accumulation.shutter"),
     (lambda: cs.Edges(threshold=0.0), "Edges.threshold"), (lambda: cs.Edges(width=0), "Edges.width"),
     (lambda: cs.Contours(width=100.0), "Contours.width"),
-    (lambda: cs.Csg(algorithm="fast"), "Csg.algorithm"), (lambda: cs.Toon(bands=1), "Toon.bands"),
+    (lambda: cs.Csg(algorithm="fast"), "Csg.algorithm"),
     # misplaced or contradicting objects
     (lambda: cs.Recipe(csg=cs.ShadowMap()), "ShadowMap goes in Recipe(shadows="),
     (lambda: cs.Recipe(shadows=(cs.Csg(),)), "not a shadow technique"),

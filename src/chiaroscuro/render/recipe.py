@@ -221,6 +221,8 @@ class Recipe:
         for name in names:
             if name is not None and name not in known:
                 raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(known)}")
+        if isinstance(self.toon_bands, bool) or not isinstance(self.toon_bands, int) or not 2 <= self.toon_bands <= 16:
+            raise InputError(f"toon_bands must be a whole number of bands from 2 to 16, got {self.toon_bands!r}")
         for name in ("ambient_occlusion", "environment", "npr_edges", "contours"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name} must be True or False, got {getattr(self, name)!r}")

@@ -1,7 +1,7 @@
 """Non-photorealistic rendering (the lecture's NPR slides): toon shading (Recipe(shading="toon")),
 Sobel edges on depth and normals (Recipe(npr_edges=True), POST), silhouette contours as screen-space
 quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" for the CLI's -t; options
-objects Toon, Edges, Contours.  TECHNIQUE is this folder's record (render/registry.py)."""
+objects Edges, Contours.  TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ... import math3d
 from ...reference import checks
@@ -13,7 +13,7 @@ from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
 from . import contours, edges, toon
-from .options import OPTIONS, Contours, Edges, Toon  # noqa: F401
+from .options import OPTIONS, Contours, Edges  # noqa: F401
 
 
 

@@ -1,5 +1,6 @@
-"""Non-photorealistic rendering's options objects: Recipe(shading=Toon(bands=4)), Recipe(npr_edges=Edges(width=2)),
-Recipe(contours=Contours(width=3)); each turns its effect on and stands for its flat Recipe fields."""
+"""Non-photorealistic rendering's options objects: Recipe(npr_edges=Edges(width=2)), Recipe(contours=Contours(width=3));
+each turns its effect on and stands for its flat Recipe fields.  (Toon is a BRDF of the material, scene.material.Toon;
+the frame-wide style stays Recipe(shading="toon", toon_bands=...), checked by the Recipe.)"""
 
 from __future__ import annotations
 
@@ -11,23 +12,6 @@ from ...render.recipe import Options, is_real
 
 def _whole(value, low, high) -> bool:
     return isinstance(value, int) and not isinstance(value, bool) and low <= value <= high
-
-
-@dataclass(frozen=True)
-class Toon(Options):
-    """Toon shading: N·L quantised into `bands` flat bands."""
-
-    bands: int = 3
-
-    FLAT = {"bands": "toon_bands"}
-    SWITCH = "shading"
-
-    def check(self, name):
-        if not _whole(self.bands, 2, 16):
-            raise InputError(f"{name['bands']} must be a whole number of bands from 2 to 16, got {self.bands!r}")
-
-    def selects(self):
-        return {"shading": "toon"}
 
 
 @dataclass(frozen=True)
@@ -67,4 +51,4 @@ class Contours(Options):
         return {"contours": True}
 
 
-OPTIONS = (Toon, Edges, Contours)
+OPTIONS = (Edges, Contours)
