@@ -43,7 +43,7 @@ class Options:
     NAMES: ClassVar[tuple] = ()
 
     def __post_init__(self):
-        self.check({f.name: f"{type(self).__name__}.{f.name}" for f in dataclass_fields(self)})
+        self.check({name: f"{type(self).__name__}.{name}" for name in self._defaults()})
 
     def check(self, name: dict) -> None:
         """Raise InputError for a bad attribute (subclasses with something to check override this)."""
@@ -57,20 +57,30 @@ class Options:
         return {**self.selects(), **{flat: getattr(self, attr) for attr, flat in self.FLAT.items()}}
 
     @classmethod
-    def from_recipe(cls, recipe: "Recipe", check: bool = False) -> "Options":
-        """The object a recipe's flat fields make (attributes without a flat field at their defaults); `check`:
-        refuse a bad field by its Recipe name."""
-        values = {attr: getattr(recipe, flat) for attr, flat in cls.FLAT.items()}
-        if check:
-            unchecked = object.__new__(cls)  # the frozen dataclass's fields set without running __post_init__
-            for f in dataclass_fields(cls):
-                unchecked.__dict__[f.name] = values.get(f.name, f.default)
-            unchecked.check({**{f.name: f.name for f in dataclass_fields(cls)}, **cls.FLAT})
-        return cls(**values)
+    def _defaults(cls) -> dict:
+        """attribute -> default, computed once per class (Recipe() checks every options class)."""
+        if "_DEFAULTS" not in cls.__dict__:
+            cls._DEFAULTS = {f.name: f.default for f in dataclass_fields(cls)}
+        return cls._DEFAULTS
+
+    @classmethod
+    def from_recipe(cls, recipe: "Recipe") -> "Options":
+        """The object a recipe's flat fields make (attributes without a flat field at their defaults)."""
+        return cls(**{attr: getattr(recipe, flat) for attr, flat in cls.FLAT.items()})
 
     @classmethod
     def check_recipe(cls, recipe: "Recipe") -> None:
-        cls.from_recipe(recipe, check=True)
+        """Refuse a bad flat field of `recipe`, naming it as the Recipe does (shadow_map_size, not ShadowMap.size)."""
+        unchecked = object.__new__(cls)  # the frozen dataclass's fields set without running __post_init__
+        unchecked.__dict__.update(cls._defaults())
+        unchecked.__dict__.update({attr: getattr(recipe, flat) for attr, flat in cls.FLAT.items()})
+        unchecked.check(cls._names())
+
+    @classmethod
+    def _names(cls) -> dict:
+        if "_NAMES" not in cls.__dict__:
+            cls._NAMES = {**{name: name for name in cls._defaults()}, **cls.FLAT}
+        return cls._NAMES
 
 
 def is_real(value) -> bool:
