@@ -12,9 +12,8 @@ from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from . import contours, edges, toon
+from . import contours, edges, materials, toon
 from .options import OPTIONS, Contours, Edges  # noqa: F401
-
 
 
 def npr_scene() -> Scene:
@@ -44,6 +43,9 @@ TECHNIQUE = Technique(
              "Sobel gradient of linear view depth and normals, thresholded, darkening the image.", check=checks.SOBEL_EDGES),
         Card("contours", "Silhouette contours", "npr", ("blinn-phong", "contours"),
              "Edges between front- and back-facing triangles, drawn as 2-pixel screen-space quads.", check=checks.CONTOURS),
+        Card("materials", "Per-material BRDFs and per-term textures", "materials", ("blinn-phong",),
+             "Blinn-Phong, toon bands and a custom toon ramp side by side; the ground's specular, shininess and glow from "
+             "textures.", check=checks.MATERIALS),
         Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
              "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON),
     ),
@@ -53,5 +55,6 @@ TECHNIQUE = Technique(
         ("npr", ("blinn-phong", "contours")),
         ("npr", ("toon", "edges", "contours")),
     ),
-    demos=(Demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun", npr_scene),),
+    demos=(Demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun", npr_scene),
+           materials.DEMO),
 )
