@@ -11,8 +11,8 @@ nearest filtering; the specular is ks where (N·H)^shininess exceeds the highlig
 from __future__ import annotations
 
 import numpy as np
-import wgpu
 
+from ...gpu.flags import SS, TU
 from ...gpu.pipelines import sampler
 from ...render.context import VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, register_material_slot
@@ -20,7 +20,7 @@ from ...scene.material import Toon
 
 #: Fragment-stage bindings of the ramp texture and its sampler (the BRDF range of group 3).
 TOON_SLOT = Slot("brdf", "toon", "techniques/npr/toon.wgsl",
-                 layout=((8, wgpu.ShaderStage.FRAGMENT, "texture", "float"), (9, wgpu.ShaderStage.FRAGMENT, "sampler", "filtering")))
+                 layout=((8, SS.FRAGMENT, "texture", "float"), (9, SS.FRAGMENT, "sampler", "filtering")))
 #: The highlight threshold of the frame-wide style (Toon's default).
 HIGHLIGHT = Toon().highlight
 
@@ -40,7 +40,7 @@ def _ramp_view(gpu, toon: Toon):
         n = len(toon.ramp)
         texels = np.concatenate([toon.ramp, np.ones((n, 1), np.float32)], axis=1).astype(np.float16)
         tex = gpu.device.create_texture(label="toon ramp", size=(n, 1, 1), format="rgba16float",
-                                        usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+                                        usage=TU.TEXTURE_BINDING | TU.COPY_DST)
         gpu.queue.write_texture({"texture": tex}, texels.tobytes(), {"bytes_per_row": 8 * n, "rows_per_image": 1}, (n, 1, 1))
         view = cache[key] = tex.create_view()
     return view
