@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Callable
 
 from ..errors import InputError
+from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
 SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility")
 #: The bind group of the slots' own resources (groups 0–2: frame, object, visibility masks).
@@ -166,3 +167,10 @@ def slot_spec(gpu, fills, cache: dict) -> tuple:
         hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key,
                             tuple(r for f in fills for _, r in f.resources))
     return hit[:4]
+
+
+def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
+    """(assembled shader, slot constants, group 3 or None, cache key) of one draw through the forward fragment:
+    scene object `index`, or a part drawn for it by a technique (`obj` then anything with the object's
+    `material` and `name`, e.g. a ShadedPart); the forward pass and CSG's shading pass both use it."""
+    return slot_spec(ctx.gpu, object_fills(ctx, index, obj, providers), ctx.scene_gpu.slot_specs)

@@ -10,7 +10,7 @@
 // One refraction at the visible surface (the lecture's single-interface approximation).
 #include "forward_shading.wgsl"
 
-// EnvObject: per object (indexed by object.ids.x), declared in stage.py (ENV_OBJECT) with its numpy layout.
+// EnvObject: per object (indexed by object.ids.y, its row: render/shading.shaded_parts), declared in stage.py (ENV_OBJECT) with its numpy layout.
 #include "env_object.wgsl"
 
 @group(3) @binding(24) var<storage, read> env_objects: array<EnvObject>;
@@ -48,7 +48,7 @@ fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
 }
 
 fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight {
-    let e = env_objects[object.ids.x];
+    let e = env_objects[object.ids.y];
     use_dynamic = e.flags.x > 0.0;
     let incident = -wo;
     let r = reflect(incident, s.normal);

@@ -1,0 +1,655 @@
+"""The combination matrix of issue 9 ("Done when"): every pair of the shading techniques, and a sample of
+triples, rendered on one small scene with no error and no silently dropped term, plus oracle compositions.
+
+The set (MEMBERS): blinn-phong, toon, mirror reflection, refraction with dispersion, environment lighting,
+baked AO, the five shadow techniques, CSG by Goldfeather and by SCS, AA (4 sub-frames), Sobel edges and
+contours.  Material-level members (reflection, refraction, environment lighting) set the material of the
+probe sphere and of the CSG object; the others are Recipe choices.  How a set of members becomes a
+(scene, recipe) is `realise`:
+
+- the shading members are the two values of one choice: "blinn-phong" present means "not toon";
+- shadow members are given to the lights: "intervals" to the sun (light 0, the only light it can shadow),
+  the others in MEMBERS order to the free lights (the sun, then the spot light);
+- a CSG member puts the CSG object (box − sphere) into the scene and chooses its algorithm.
+
+Checks, all with the pixel masks of CPU oracles that share no code with the renderer (reference.raycast /
+.shadows / .csg: embree casts of the scene with the CSG object's exact manifold3d Boolean in its place):
+
+1. pairs and triples: each member X of a set S changes the frame where it should, against the frame of S
+   without X (`member_effect`, thresholds in EFFECT);
+2. exact compositions: AO's change is the same under toon and Blinn-Phong; a shadow leaves lit pixels
+   alone and makes shadowed ones the frame with that light switched off, whatever the BRDF or material;
+   reflection adds r·(env(R) − local) whatever the BRDF;
+3. oracle compositions against numpy: AO + environment lighting (albedo·A·E(B), E by quadrature of the
+   sky function, A and B from the embree bake at the hit points), toon + reflection, Fresnel + refraction
+   with dispersion, CSG × toon and CSG × reflection;
+4. the combinations that stay refused, each with its sentence.
+
+Run with ``pytest -s`` to see the measured figures.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import random
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro import math3d
+from chiaroscuro.bake import SunPath, bake_intervals
+from chiaroscuro.bake.ambient import bake_ambient_occlusion
+from chiaroscuro.errors import InputError
+from chiaroscuro.reference import raycast as rc
+from chiaroscuro.reference import shading as ref_shading
+from chiaroscuro.reference.csg import boolean_mesh
+from chiaroscuro.reference.shadows import accessibility_raycast, boundary_band, visibility_raycast
+from chiaroscuro.render import recipe_from_techniques
+from chiaroscuro.techniques.environment import Environment
+
+W, H = 96, 72
+SHADING = ("blinn-phong", "toon")
+MATERIAL = ("reflection", "refraction", "environment-lighting")
+SHADOWS = ("planar", "map", "volumes", "volumes-zpass", "intervals")
+CSG = ("csg-goldfeather", "csg-scs")
+POST = ("aa", "edges", "contours")
+MEMBERS = SHADING + MATERIAL + ("ao",) + SHADOWS + CSG + POST
+
+#: Pairs refused, each physically meaningless: one choice that two members make differently.
+REFUSED = {
+    frozenset(SHADING): "a surface has one BRDF: Blinn-Phong and toon both choose the shading model",
+    frozenset(CSG): "one CSG object's depth is found by one algorithm: Goldfeather and SCS both choose it",
+}
+
+SUN_PATH = SunPath(elevation=40, azimuth=215, light=0)
+PROBE_CENTRE, PROBE_RADIUS = np.array([-0.75, 0.7, 0.0]), 0.7
+CSG_CENTRE, CSG_HALF, CSG_HOLE = np.array([0.95, 0.5, 0.2]), 0.5, 0.62
+REFLECTIVITY, TRANSMISSION, IORS = 0.35, 0.4, (1.45, 1.5, 1.55)
+SCENE_AMBIENT = (0.2, 0.2, 0.2)
+CAMERA = cs.Camera.look_at((0.2, 2.4, 3.9), (0.1, 0.45, 0.0), fov_y=45.0, near=0.3, far=30.0)
+AO_RAYS, AO_SEED = 48, 7
+F32 = cs.Recipe(color_format="rgba32float", shadow_map_size=1024)
+
+#: A colour differs when a channel moves by more than this (linear; one 8-bit step near black is 3e-4,
+#: at mid-grey 0.008): above float round-off, below every term under test.
+CHANGED = 0.004
+
+
+def sky(d):
+    """The test's environment radiance: a smooth sky (blue zenith, pale horizon, brown ground) with a broad
+    warm lobe, smooth enough that a 32² cube map and a θ, φ quadrature both resolve it."""
+    d = np.asarray(d, np.float64)
+    y = d[..., 1:2]
+    up = np.clip(y, 0, 1)
+    colour = np.where(y >= 0, (1 - up) * np.array([0.8, 0.85, 0.9]) + up * np.array([0.2, 0.35, 0.8]),
+                      np.array([0.3, 0.22, 0.15]) + (np.array([0.8, 0.85, 0.9]) - np.array([0.3, 0.22, 0.15])) * np.exp(4 * np.minimum(y, 0)))
+    lobe = np.maximum(d @ (np.array([0.5, 0.6, -0.62]) / np.linalg.norm([0.5, 0.6, -0.62])), 0.0)[..., None]
+    return colour + np.array([0.9, 0.7, 0.4]) * lobe ** 6
+
+
+ENVIRONMENT = Environment.from_function(lambda d: sky(d).astype(np.float32), 32, name="test sky")
+
+
+def csg_object():
+    return cs.csg.box(2 * CSG_HALF) - cs.csg.sphere(CSG_HOLE, 32)
+
+
+# --------------------------------------------------------------------------- realising a set of members
+
+
+def shadow_assignment(members) -> tuple:
+    """The shadow technique of each light (sun, spot) for these members; None where too many for the lights."""
+    lights = [None, None]
+    if "intervals" in members:
+        lights[0] = "intervals"
+    for name in SHADOWS:
+        if name in members and name != "intervals":
+            if None not in lights:
+                return None
+            lights[lights.index(None)] = name
+    return tuple(lights)
+
+
+def material_of(members, base: dict, **extra) -> cs.Material:
+    fields = dict(base)
+    if "reflection" in members:
+        fields["reflectivity"] = REFLECTIVITY
+    if "refraction" in members:
+        fields.update(transmission=TRANSMISSION, ior=IORS)
+    if "environment-lighting" in members:
+        fields["environment_lighting"] = 1.0
+    fields.update(extra)
+    return cs.Material(**fields)
+
+
+PROBE_BASE = dict(diffuse=(0.7, 0.35, 0.2), specular=(0.35, 0.35, 0.35), shininess=24)
+CSG_BASE = dict(diffuse=(0.2, 0.45, 0.8), specular=(0.3, 0.3, 0.3), shininess=24)
+GROUND = dict(diffuse=(0.5, 0.5, 0.5))
+_SCENES: dict = {}
+
+
+def build_scene(csg: bool, probe: cs.Material, csg_material: cs.Material, dark_light=None, lights=2) -> cs.Scene:
+    """Ground (0), probe sphere (1), CSG object (2, optional); the sun (0, on SUN_PATH at t = 1/2) and a spot
+    light (1); the AO bake (AO_RAYS, AO_SEED) and the ground's occlusion intervals made up front."""
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=SCENE_AMBIENT)
+    scene.environment = ENVIRONMENT
+    scene.add(cs.Mesh.plane((6, 6), (16, 16), name="ground"), material=cs.Material(**GROUND))
+    scene.add(cs.Mesh.icosphere(4, PROBE_RADIUS, name="probe"), material=probe, transform=math3d.translate(tuple(PROBE_CENTRE)))
+    if csg:
+        scene.add(csg_object(), material=csg_material, transform=math3d.translate(tuple(CSG_CENTRE)), name="csg")
+    scene.sun_path = SUN_PATH
+    sun = cs.DirectionalLight(direction=tuple(float(x) for x in SUN_PATH.direction(0.5)), intensity=0.0 if dark_light == 0 else 0.7)
+    spot = cs.SpotLight(position=(1.2, 3.6, -2.0), direction=(-0.5, -1.0, 0.75), intensity=0.0 if dark_light == 1 else 0.6,
+                        inner_angle=24.0, outer_angle=34.0)
+    for light in (sun, spot)[:lights]:
+        scene.add_light(light)
+    bake_ambient_occlusion(scene, rays=AO_RAYS, seed=AO_SEED, progress=False)
+    bake_intervals(scene, resolution=96, steps=96, receivers=[0], progress=False)
+    return scene
+
+
+def scene_for(members, dark_light=None, **material_extra) -> cs.Scene:
+    csg = any(m in members for m in CSG)
+    mat = frozenset(m for m in members if m in MATERIAL)
+    key = (csg, mat, dark_light, tuple(sorted(material_extra.items())))
+    if key not in _SCENES:
+        _SCENES[key] = build_scene(csg, material_of(mat, PROBE_BASE, **material_extra),
+                                   material_of(mat, CSG_BASE, **material_extra), dark_light)
+    return _SCENES[key]
+
+
+def recipe_for(members, lights=None) -> cs.Recipe:
+    """The recipe of a set of members; `lights` (a shadow_assignment of a larger set) keeps each shadow
+    technique on the light it had there."""
+    names = ["toon"] if "toon" in members else []
+    names += ["ao"] if "ao" in members else []
+    names += [m for m in CSG if m in members]
+    names += [{"aa": "aa4", "edges": "edges", "contours": "contours"}[m] for m in POST if m in members]
+    recipe = recipe_from_techniques(names, F32)
+    lights = shadow_assignment(members) if lights is None else tuple(t if t in members else None for t in lights)
+    if any(lights):
+        recipe = recipe.with_(shadows=lights)
+    return recipe
+
+
+@pytest.fixture(scope="module", autouse=True)
+def bake_cache(tmp_path_factory):
+    """The AO and interval bakes go to an empty disk cache of this module's own."""
+    with pytest.MonkeyPatch.context() as patch:
+        patch.setenv("CHIAROSCURO_CACHE", str(tmp_path_factory.mktemp("cache")))
+        yield
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+_FRAMES: dict = {}
+
+
+def render(renderer, members, lights=None, dark_light=None, **material_extra) -> np.ndarray:
+    """H×W×3 linear colour of `members` (cached: many checks share frames)."""
+    recipe = recipe_for(members, lights)
+    scene = scene_for(members, dark_light, **material_extra)
+    key = (id(scene), recipe)
+    if key not in _FRAMES:
+        _FRAMES[key] = renderer.render(scene, CAMERA, recipe).color[..., :3].copy()
+    return _FRAMES[key]
+
+
+# --------------------------------------------------------------------------- where each member acts (CPU oracles)
+
+_ORACLES: dict = {}
+
+
+def oracle(csg: bool) -> dict:
+    """Per pixel, from embree casts of the scene (the CSG object by its exact Boolean mesh): object index,
+    hit points, camera-facing normals, each light's visibility, the one-pixel silhouette band."""
+    if csg in _ORACLES:
+        return _ORACLES[csg]
+    scene = scene_for(CSG[:1] if csg else ())
+    meshes = {2: boolean_mesh(scene.objects[2].csg)} if csg else None
+    vis = []
+    for i in range(2):
+        visible, covered, points, normals, ids = visibility_raycast(scene, CAMERA, W, H, i, meshes=meshes)
+        vis.append(visible)
+    band = rc.silhouette_band(ids, 1)
+    to_light = [np.broadcast_to(-np.asarray(scene.lights[0].direction) / np.linalg.norm(scene.lights[0].direction), points.shape)]
+    spot = scene.lights[1]
+    d = np.asarray(spot.position) - points
+    to_light.append(d / np.linalg.norm(d, axis=-1, keepdims=True))
+    axis = np.asarray(spot.direction) / np.linalg.norm(spot.direction)
+    cone = -np.einsum("...i,i", to_light[1], axis) > math.cos(math.radians(spot.inner_angle))
+    facing = [np.einsum("...i,...i", normals, l) > 0.2 for l in to_light]
+    reached = [facing[0] & covered, facing[1] & cone & covered]
+    _ORACLES[csg] = out = dict(ids=ids, covered=covered, points=points, normals=normals, visible=vis, band=band,
+                               reached=reached, scene=scene)
+    return out
+
+
+def accessibility_at(scene, object_index, points, mask):
+    """The bake's per-vertex accessibility and bent normal of `object_index`, interpolated (barycentric,
+    on the render mesh's triangles found by an embree cast) at the pixels' hit points."""
+    obj = scene.objects[object_index]
+    bake = bake_ambient_occlusion(scene, rays=AO_RAYS, seed=AO_SEED, progress=False).objects[object_index]
+    o, d = rc.camera_rays(CAMERA, W, H)[:2]
+    return rc.interpolate_at_hits(obj.mesh.render.positions, obj.mesh.render.indices, obj.transform, o[mask], d[mask],
+                                  np.concatenate([np.asarray(bake.accessibility)[:, None], np.asarray(bake.bent_normals)], 1))
+
+
+def member_regions(member, members, lights) -> dict:
+    """{region name: H×W bool}: where `member` must change the frame of `members` (outside silhouette bands);
+    each region is checked on its own, so a term dropped on the CSG object alone shows."""
+    csg = any(m in members for m in CSG)
+    o = oracle(csg)
+    inner = o["covered"] & ~o["band"]
+    regions = {}
+    if member in SHADING:
+        regions["lit pixels"] = inner & (o["reached"][0] | o["reached"][1]) & (o["ids"] != 2)
+    elif member in MATERIAL:
+        regions["probe"] = inner & (o["ids"] == 1)
+    elif member in CSG:
+        regions["csg object"] = o["ids"] == 2
+    elif member == "ao":
+        scene = scene_for(members)
+        ground = inner & (o["ids"] == 0)
+        a = np.ones((H, W))
+        a[ground] = accessibility_at(scene, 0, o["points"], ground)[:, 0]
+        regions["occluded ground"] = ground & (a < 0.75)
+        if csg:  # the bake's A of a CSG object is its primitives' own; the oracle's is the exact solid's
+            regions["csg object"] = occluded_csg_pixels()
+    elif member in SHADOWS:
+        i = lights.index(member)
+        shadowed = ~o["visible"][i] & o["reached"][i]
+        shadowed &= ~boundary_band(o["visible"][i] | ~o["covered"], 2) & ~o["band"]
+        if member in ("planar", "intervals"):  # receivers only: the ground
+            shadowed &= o["ids"] == 0
+        regions[f"light {i}'s shadow"] = shadowed
+    else:  # AA, Sobel edges, contours act at silhouettes
+        regions["silhouettes"] = o["band"] & ~rc.silhouette_band(o["ids"] == 2, 1)
+    if csg and member in SHADING + MATERIAL:
+        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING else True)
+    if csg and member in POST:
+        regions["csg object's silhouette"] = rc.silhouette_band(o["ids"] == 2, 1)
+    return regions
+
+
+def occluded_csg_pixels():
+    """CSG pixels (away from every silhouette) whose accessibility, by the oracle's own 256 cosine rays per
+    pixel against the exact Boolean, is below 0.6: the hollow's inside and the sides near the ground."""
+    if "occluded csg" not in _ORACLES:
+        o = oracle(True)
+        mask = csg_hits()[0]
+        a = np.ones((H, W))
+        a[mask] = accessibility_raycast(o["scene"], o["points"][mask], o["normals"][mask], rays=256, seed=AO_SEED,
+                                        meshes={2: boolean_mesh(o["scene"].objects[2].csg)})
+        _ORACLES["occluded csg"] = mask & (a < 0.6)
+    return _ORACLES["occluded csg"]
+
+
+#: (fraction of the member's pixels that must change by more than CHANGED) per member.
+EFFECT = {**{m: 0.9 for m in MEMBERS}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
+#: Members that paint lines over the image: a pixel they made black cannot show another member's change.
+DARKENING = ("edges", "contours")
+
+
+def member_effect(renderer, member, members) -> dict:
+    """{region: (fraction of its pixels changed when `member` joins the others, pixel count)}."""
+    lights = shadow_assignment(members)
+    rest = tuple(m for m in members if m != member)
+    if member in SHADING:  # the other value of the same choice
+        rest = rest + (SHADING[1 - SHADING.index(member)],)
+    with_member = render(renderer, members, lights)
+    without = render(renderer, rest, lights)
+    changed = np.abs(with_member - without).max(-1) > CHANGED
+    painted = np.zeros((H, W), bool)
+    if any(m in members for m in DARKENING):
+        painted = (with_member.max(-1) < CHANGED) & (without.max(-1) < CHANGED)
+    out = {}
+    for name, where in member_regions(member, members, lights).items():
+        if (where & ~painted).sum() < 15 <= where.sum():
+            continue  # the lines of another member cover the region: nothing can show through them
+        where = where & ~painted
+        out[name] = (float(changed[where].mean()) if where.any() else 0.0, int(where.sum()))
+    return out
+
+
+#: (member, region) -> why it is dropped today: checked strictly (a gap that closes fails until it is removed here).
+KNOWN_GAPS = {
+    ("contours", "csg object's silhouette"):
+        "contours are drawn from the edges of the forward-drawn meshes (Renderer._forward_objects), which leaves out CSG "
+        "objects: the silhouette of a CSG result is not an edge of any one primitive",
+}
+
+
+def check_set(renderer, members):
+    report, failures = [], []
+    for member in members:
+        for region, (fraction, n) in member_effect(renderer, member, members).items():
+            report.append(f"{member} on {region} {100 * fraction:.0f}% of {n}")
+            dropped = n < 15 or fraction < EFFECT[member]
+            if (member, region) in KNOWN_GAPS:
+                if not dropped:
+                    failures.append(f"{member} on the {region} now works ({100 * fraction:.1f}% of {n} px): remove it from KNOWN_GAPS")
+            elif dropped:
+                failures.append(f"{member} on the {region}: {100 * fraction:.1f}% of {n} px changed (need {100 * EFFECT[member]:.0f}%)")
+    print(" + ".join(members) + ": " + ", ".join(report))
+    return failures
+
+
+# --------------------------------------------------------------------------- 1. pairs and triples
+
+PAIRS = [p for p in itertools.combinations(MEMBERS, 2) if frozenset(p) not in REFUSED]
+
+
+@pytest.mark.parametrize("pair", PAIRS, ids=["+".join(p) for p in PAIRS])
+def test_pair_renders_every_term(renderer, pair):
+    failures = check_set(renderer, pair)
+    assert not failures, f"{' + '.join(pair)}: a term is silently dropped: " + "; ".join(failures)
+
+
+def _triples(count=30, seed=9):
+    """A stratified sample (fixed seed): each next triple is drawn among those whose members have been used
+    least, so every member appears in 5 or 6 of the 30."""
+    rng = random.Random(seed)
+    allowed = [t for t in itertools.combinations(MEMBERS, 3)
+               if not any(frozenset(p) in REFUSED for p in itertools.combinations(t, 2)) and shadow_assignment(t) is not None]
+    chosen, uses = [], {m: 0 for m in MEMBERS}
+    while len(chosen) < count:
+        score = {t: sum(uses[m] for m in t) for t in allowed if t not in chosen}
+        t = rng.choice([t for t, v in score.items() if v == min(score.values())])
+        chosen.append(t)
+        for m in t:
+            uses[m] += 1
+    return chosen
+
+
+TRIPLES = _triples()
+
+
+@pytest.mark.parametrize("triple", TRIPLES, ids=["+".join(t) for t in TRIPLES])
+def test_triple_renders_every_term(renderer, triple):
+    failures = check_set(renderer, triple)
+    assert not failures, f"{' + '.join(triple)}: a term is silently dropped: " + "; ".join(failures)
+
+
+# --------------------------------------------------------------------------- 2. exact compositions (frame against frame)
+
+
+def test_ao_change_is_the_same_under_toon_and_blinn_phong(renderer):
+    """AO scales the ambient term only: frame(S + ao) − frame(S) = (A − 1)·ambient ⊙ scene ambient, whatever the BRDF."""
+    where = oracle(False)["covered"]
+    delta = {s: render(renderer, (s, "ao")) - render(renderer, (s,)) for s in SHADING}
+    err = np.abs(delta["toon"] - delta["blinn-phong"]).max(-1)[where]
+    size = np.abs(delta["blinn-phong"]).max(-1)[where]
+    print(f"AO's change: up to {size.max():.4f}; toon − Blinn-Phong: max {err.max():.2e} over {where.sum()} px")
+    assert size.max() > 0.05 and err.max() < 1e-4
+
+
+def test_reflection_adds_r_times_env_minus_local_whatever_the_brdf(renderer):
+    """colour = (1 − r)·local + r·env(R): frame(S + reflection) − (1 − r)·frame(S) is r·env(R), the same for every BRDF."""
+    o = oracle(False)
+    probe = o["covered"] & (o["ids"] == 1) & ~o["band"]
+    seen = {s: render(renderer, (s, "reflection")) - (1 - REFLECTIVITY) * render(renderer, (s,)) for s in SHADING}
+    err = np.abs(seen["toon"] - seen["blinn-phong"]).max(-1)[probe]
+    local_gap = np.abs(render(renderer, ("toon",)) - render(renderer, ("blinn-phong",))).max(-1)[probe]
+    print(f"r·env(R) from toon vs Blinn-Phong frames: max {err.max():.2e} over {probe.sum()} px (the local terms differ by up to {local_gap.max():.3f})")
+    assert local_gap.max() > 0.05 and err.max() < 1e-4
+
+
+SHADOW_CONTEXTS = (("blinn-phong",), ("toon",), ("reflection", "environment-lighting"), ("toon", "refraction", "ao"))
+#: Pixels of the shadow (resp. lit region) that must match the light-off (resp. unshadowed) frame within
+#: SHADOW_TOLERANCE; occlusion intervals are a box-filtered penumbra over a 96² bake, so their edges are soft.
+SHADOW_AGREE = {"planar": 0.99, "map": 0.99, "volumes": 0.99, "volumes-zpass": 0.99, "intervals": 0.95}
+#: Lit pixels left alone: the shadow map darkens 1.75 % of them (50 px, all on the probe sphere where the sun
+#: grazes it, N·L 0.25–0.55, by up to 0.036: its PCF and slope bias at grazing light), measured here.
+LIT_AGREE = {**SHADOW_AGREE, "map": 0.98}
+SHADOW_TOLERANCE = 2e-3
+
+
+@pytest.mark.parametrize("technique", SHADOWS)
+def test_shadow_removes_exactly_its_lights_term(renderer, technique):
+    """Against the CPU shadow oracle (embree): where the light is blocked the frame is the frame with that light
+    switched off, where it is not the frame is the unshadowed one, under either BRDF and with environment terms."""
+    o = oracle(False)
+    for context in SHADOW_CONTEXTS:
+        members = context + (technique,)
+        lights = shadow_assignment(members)
+        i = lights.index(technique)
+        shadowed = next(iter(member_regions(technique, members, lights).values()))
+        lit = o["visible"][i] & o["covered"] & ~o["band"] & ~boundary_band(o["visible"][i] | ~o["covered"], 2)
+        if technique in ("planar", "intervals"):
+            lit &= o["ids"] == 0
+        frame = render(renderer, members, lights)
+        dark = render(renderer, context, lights, dark_light=i)
+        plain = render(renderer, context, lights)
+        in_shadow = np.abs(frame - dark).max(-1)[shadowed]
+        in_light = np.abs(frame - plain).max(-1)[lit]
+        light_term = np.abs(plain - dark).max(-1)[shadowed]
+        good_shadow, good_lit = np.mean(in_shadow < SHADOW_TOLERANCE), np.mean(in_light < SHADOW_TOLERANCE)
+        print(f"{technique} on light {i} + {'+'.join(context)}: shadow {shadowed.sum()} px, {100 * good_shadow:.2f}% = light-off frame "
+              f"(median |Δ| {np.median(in_shadow):.1e}, the light's term median {np.median(light_term):.3f}); "
+              f"lit {lit.sum()} px, {100 * good_lit:.2f}% unchanged")
+        assert shadowed.sum() > 100 and np.median(light_term) > 0.03
+        assert good_shadow >= SHADOW_AGREE[technique] and good_lit >= LIT_AGREE[technique]
+
+
+# --------------------------------------------------------------------------- 3. oracle compositions (frame against numpy)
+
+EYE = np.linalg.inv(np.asarray(CAMERA.view, np.float64))[:3, 3]
+
+
+def _reflect(d, n):
+    return d - 2 * np.sum(d * n, -1, keepdims=True) * n
+
+
+def _refract(d, n, eta):
+    """numpy refract(I, N, η) (the GLSL/WGSL definition); the mirror direction on total internal reflection."""
+    c = np.sum(d * n, -1, keepdims=True)
+    k = 1.0 - eta * eta * (1.0 - c * c)
+    t = eta * d - (eta * c + np.sqrt(np.maximum(k, 0))) * n
+    return np.where(k < 0, _reflect(d, n), t)
+
+
+def _schlick(ior, cos_theta):
+    f0 = ((ior - 1.0) / (ior + 1.0)) ** 2
+    return f0 + (1.0 - f0) * (1.0 - np.clip(cos_theta, 0.0, 1.0)) ** 5
+
+
+def irradiance_quadrature(normals, steps=90):
+    """(1/π)∫ sky(ω) max(0, n·ω) dω by a θ, φ midpoint rule (the renderer's irradiance map is not used)."""
+    th = (np.arange(steps) + 0.5) / steps * np.pi
+    ph = (np.arange(2 * steps) + 0.5) / (2 * steps) * 2 * np.pi
+    T, P = np.meshgrid(th, ph, indexing="ij")
+    weight = (np.sin(T) * (np.pi / steps) ** 2).reshape(-1)
+    omega = np.stack([np.sin(T) * np.cos(P), np.cos(T), np.sin(T) * np.sin(P)], -1).reshape(-1, 3)
+    radiance = sky(omega) * weight[:, None]
+    return np.maximum(np.asarray(normals) @ omega.T, 0.0) @ radiance / np.pi
+
+
+def probe_hits(min_cos=0.3):
+    """(mask, view directions, points, analytic normals) of the probe sphere's pixels, away from its rim."""
+    o = oracle(False)
+    origins, dirs = rc.camera_rays(CAMERA, W, H)[:2]
+    t = rc.ray_sphere(origins, dirs, PROBE_CENTRE, PROBE_RADIUS)
+    hit = np.isfinite(t)
+    points = origins + np.where(hit, t, 0)[..., None] * dirs
+    normals = (points - PROBE_CENTRE) / PROBE_RADIUS
+    mask = hit & (o["ids"] == 1) & ~o["band"] & (-np.sum(dirs * normals, -1) > min_cos)
+    return mask, dirs, points, normals
+
+
+def toon_near_threshold(points, normals, material, lights, bands):
+    """Pixels where a normal off by ~1° could change the toon ramp's band or the highlight: N·L·B within 0.03
+    of a whole number (N·L > 0), or (N·H)^shininess within 0.05 of the highlight threshold."""
+    near = np.zeros(len(points), bool)
+    v = EYE - points
+    v /= np.linalg.norm(v, axis=-1, keepdims=True)
+    for light in lights:
+        to_light, _ = ref_shading.light_sample(light, points)
+        n_dot_l = np.sum(normals * to_light, -1)
+        x = n_dot_l * bands
+        near |= (n_dot_l > -0.01) & (np.abs(x - np.round(x)) < 0.03)
+        h = to_light + v
+        h /= np.linalg.norm(h, axis=-1, keepdims=True)
+        spec = np.maximum(np.sum(normals * h, -1), 0) ** material.shininess
+        near |= (n_dot_l > 0) & (np.abs(spec - cs.Toon().highlight) < 0.05)
+    return near
+
+
+def _report(what, got, want, tolerance):
+    err = np.abs(got - want).max(-1)
+    print(f"{what}: {len(err)} px, |GPU − numpy| median {np.median(err):.4f}, p99 {np.quantile(err, 0.99):.4f}, max {err.max():.4f} "
+          f"(colour up to {want.max():.3f}); {100 * np.mean(err < tolerance):.2f}% within {tolerance}")
+    return err
+
+
+def test_ao_with_environment_lighting_is_albedo_a_e_of_b(renderer):
+    """colour = Σ direct (Blinn-Phong, numpy) + A·ambient ⊙ scene ambient + albedo·A·E(B): A and B the embree
+    bake's, interpolated at the hit points, E(B) by quadrature of the sky function about the bent normal."""
+    members = ("ao", "environment-lighting")
+    extra = dict(specular=(0.0, 0.0, 0.0))
+    frame = render(renderer, members, **extra)
+    scene = scene_for(members, **extra)
+    mask, dirs, points, normals = probe_hits()
+    probe = scene.objects[1].material
+    ab = accessibility_at(scene, 1, points, mask)
+    a, bent = ab[:, :1], ab[:, 1:] / np.linalg.norm(ab[:, 1:], axis=1, keepdims=True)
+    direct = ref_shading.blinn_phong(points[mask], normals[mask], EYE, probe, scene.lights, (0.0, 0.0, 0.0))
+    albedo = np.asarray(probe.diffuse)
+    want = direct + a * np.asarray(probe.ambient) * np.asarray(SCENE_AMBIENT) + albedo * a * irradiance_quadrature(bent)
+    tolerance = 0.02
+    err = _report("AO + environment lighting", frame[mask], want, tolerance)
+    without_ao = direct + np.asarray(probe.ambient) * np.asarray(SCENE_AMBIENT) + albedo * irradiance_quadrature(normals[mask])
+    gap = np.abs(without_ao - want).max(-1)
+    print(f"  (the same without A and B: off by up to {gap.max():.3f}, median {np.median(gap):.4f}; A from {a.min():.2f} to {a.max():.2f})")
+    assert mask.sum() > 300 and np.quantile(gap, 0.9) > 2 * tolerance
+    assert np.mean(err < tolerance) >= 0.99
+
+
+def test_toon_with_reflection_is_keep_toon_plus_r_env(renderer):
+    """colour = (1 − r)·toon(documented ramp formula, numpy) + r·sky(reflect(I, N)), sky evaluated in numpy."""
+    frame = render(renderer, ("toon", "reflection"))
+    scene = scene_for(("reflection",))
+    mask, dirs, points, normals = probe_hits()
+    toon, _ = ref_shading.toon(points[mask], normals[mask], EYE, scene.objects[1].material, scene.lights, SCENE_AMBIENT,
+                               bands=cs.Recipe().toon_bands, highlight=cs.Toon().highlight)
+    near = toon_near_threshold(points[mask], normals[mask], scene.objects[1].material, scene.lights, cs.Recipe().toon_bands)
+    want = (1 - REFLECTIVITY) * toon + REFLECTIVITY * sky(_reflect(dirs[mask], normals[mask]))
+    tolerance = 0.02
+    err = _report("toon + reflection", frame[mask][~near], want[~near], tolerance)
+    assert (~near).sum() > 300 and np.mean(err < tolerance) >= 0.99
+
+
+def test_fresnel_weights_refraction_with_dispersion(renderer):
+    """Schlick per channel (F0 from each ior): colour_c = t·F_c·sky(R)_c + t·(1 − F_c)·sky(refract(I, N, 1/ior_c))_c
+    (no local term: diffuse and specular 0)."""
+    extra = dict(diffuse=(0.0, 0.0, 0.0), specular=(0.0, 0.0, 0.0), fresnel=True)
+    frame = render(renderer, ("refraction",), **extra)
+    mask, dirs, points, normals = probe_hits(min_cos=0.15)
+    d, n = dirs[mask], normals[mask]
+    iors = np.asarray(IORS)
+    f = _schlick(iors[None, :], np.sum(-d * n, -1, keepdims=True))
+    refracted = np.stack([sky(_refract(d, n, 1 / iors[c]))[:, c] for c in range(3)], -1)
+    want = TRANSMISSION * (f * sky(_reflect(d, n)) + (1 - f) * refracted)
+    tolerance = 0.005
+    err = _report("Fresnel + refraction (dispersion)", frame[mask], want, tolerance)
+    plain = TRANSMISSION * refracted  # what the frame would be without Fresnel
+    gap = np.abs(plain - want).max(-1)
+    print(f"  (without Fresnel: {100 * np.mean(gap > tolerance):.0f}% of the pixels off by more than {tolerance}, up to {gap.max():.3f}; "
+          f"F from {f.min():.3f} to {f.max():.3f})")
+    assert gap.max() > 5 * tolerance and np.mean(gap > tolerance) > 0.25
+    assert np.mean(err < tolerance) >= 0.99
+
+
+def csg_hits():
+    """(mask, view directions, points, normals) of the CSG object's pixels by the exact Boolean (embree), away
+    from every primitive's silhouette; normals analytic on the spherical hollow, the box's faces elsewhere."""
+    from chiaroscuro.reference.csg import primitive_band
+
+    o = oracle(True)
+    origins, dirs = rc.camera_rays(CAMERA, W, H)[:2]
+    target = EYE - np.asarray(CAMERA.view, np.float64)[2, :3]  # the view matrix's third row: the camera's back axis
+    band = primitive_band(scene_for(CSG[:1]).objects[2].csg, EYE, target, CAMERA.fov_y, W, H, world=math3d.translate(tuple(CSG_CENTRE)))
+    mask = (o["ids"] == 2) & ~o["band"] & ~band
+    points, normals = o["points"].copy(), o["normals"].copy()
+    radial = points - CSG_CENTRE
+    inside_box = np.all(np.abs(radial) < CSG_HALF - 1e-3, axis=-1)  # not on a face of the box
+    on_hollow = inside_box & (np.abs(np.linalg.norm(radial, axis=-1) - CSG_HOLE) < 0.03)
+    normals[on_hollow] = -radial[on_hollow] / np.linalg.norm(radial[on_hollow], axis=-1, keepdims=True)
+    return mask, dirs, points, normals
+
+
+def test_csg_blinn_phong_control(renderer):
+    """The CSG oracle's hit points and normals reproduce today's CSG shading (Blinn-Phong), so the two tests
+    below measure the combination, not the oracle."""
+    frame = render(renderer, ("csg-goldfeather",))
+    scene = scene_for(CSG[:1])
+    mask, dirs, points, normals = csg_hits()
+    want = ref_shading.blinn_phong(points[mask], normals[mask], EYE, scene.objects[2].material, scene.lights, SCENE_AMBIENT)
+    tolerance = 0.02
+    err = _report("CSG, Blinn-Phong", frame[mask], want, tolerance)
+    assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98
+
+
+def test_csg_with_toon(renderer):
+    """CSG pixels shaded like every other surface: the documented toon formula at the exact Boolean's hit points."""
+    frame = render(renderer, ("toon", "csg-goldfeather"))
+    scene = scene_for(CSG[:1])
+    mask, dirs, points, normals = csg_hits()
+    toon, _ = ref_shading.toon(points[mask], normals[mask], EYE, scene.objects[2].material, scene.lights, SCENE_AMBIENT,
+                               bands=cs.Recipe().toon_bands, highlight=cs.Toon().highlight)
+    near = toon_near_threshold(points[mask], normals[mask], scene.objects[2].material, scene.lights, cs.Recipe().toon_bands)
+    tolerance = 0.02
+    err = _report("CSG × toon", frame[mask][~near], toon[~near], tolerance)
+    assert (~near).sum() > 200 and np.mean(err < tolerance) >= 0.98
+
+
+def test_csg_with_reflection(renderer):
+    """CSG pixels get the environment slot too: (1 − r)·Blinn-Phong + r·sky(R) at the exact Boolean's hit points."""
+    frame = render(renderer, ("reflection", "csg-scs"))
+    scene = scene_for(("reflection",) + CSG[:1])
+    mask, dirs, points, normals = csg_hits()
+    local = ref_shading.blinn_phong(points[mask], normals[mask], EYE, scene.objects[2].material, scene.lights, SCENE_AMBIENT)
+    want = (1 - REFLECTIVITY) * local + REFLECTIVITY * sky(_reflect(dirs[mask], normals[mask]))
+    tolerance = 0.02
+    err = _report("CSG × reflection", frame[mask], want, tolerance)
+    assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98
+
+
+# --------------------------------------------------------------------------- 4. what stays refused, and why
+
+#: Each refused combination: (how a user asks for it, the sentence's key words, why it is meaningless).
+REFUSALS = [
+    (["blinn-phong", "toon"], "both choose the shading model", REFUSED[frozenset(SHADING)]),
+    (["csg-goldfeather", "csg-scs"], "both choose the CSG algorithm", REFUSED[frozenset(CSG)]),
+    (["shadow-map", "volumes"], "both choose the shadow technique",
+     "one light's visibility is found once: two techniques for every light would be two answers for one "
+     "light (a tuple gives each light its own, shadows=('map', 'volumes'))"),
+]
+
+
+@pytest.mark.parametrize("names, sentence, why", REFUSALS, ids=["+".join(r[0]) for r in REFUSALS])
+def test_refused_with_a_sentence(names, sentence, why, tmp_path, capsys):
+    from chiaroscuro.cli import main
+
+    with pytest.raises(InputError, match=sentence):
+        recipe_from_techniques(names)
+    out = tmp_path / "out.png"
+    argv = ["render", "demo", "--size", "32x24", "-o", str(out)] + [a for n in names for a in ("-t", n)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert sentence in err and "Traceback" not in err and not out.exists()
+
+
+def test_intervals_only_for_the_sun(renderer):
+    """Occlusion intervals are baked along the sun's path: they cannot shadow another light (the spot light),
+    which has no path to bake; the sentence says which light to give another technique."""
+    scene = scene_for(())
+    with pytest.raises(InputError, match="occlusion intervals shadow only the sun path's light 0"):
+        renderer.render(scene, CAMERA, F32.with_(shadows=("map", "intervals")))
+    with pytest.raises(InputError, match="occlusion intervals shadow only the sun path's light 0"):
+        renderer.render(scene, CAMERA, F32.with_(shadows="intervals"))
