@@ -21,7 +21,7 @@ import numpy as np
 from ...bake.ambient import DEFAULT_RAYS, bake_ambient_occlusion, latest_bake
 from ...errors import InputError
 from ...gpu.flags import BU, SS
-from ...render.context import VISIBILITY, Stage, register_stage_provider
+from ...render.context import VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, shaded_parts
 
 #: The per-vertex records and the per-object first record, read by the vertex stage (ambient range of group 3).
@@ -92,7 +92,6 @@ def encode_ambient_occlusion(ctx):
     ctx.fill_slot("ambient", lambda index, obj: fill, "ambient occlusion")
 
 
-@register_stage_provider
 def ambient_occlusion_stages(recipe, scene) -> list:
     if not recipe.ambient_occlusion:
         return []

@@ -25,8 +25,7 @@ from ...gpu.flags import BU, SS, TU
 from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
-from ...render.recipe import TECHNIQUES
-from ...render.context import OVERLAY, VISIBILITY, Stage, register_stage_provider
+from ...render.context import OVERLAY, VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, shaded_parts
 from .cubemap import Environment, glossy_lod
 from .dynamic import DynamicCube, dynamic_object
@@ -199,7 +198,6 @@ def encode_skybox(ctx):
     rp.end()
 
 
-@register_stage_provider
 def environment_stages(recipe, scene) -> list:
     env = getattr(scene, "environment", None)
     if env is None and dynamic_object(scene) is not None:
@@ -214,6 +212,9 @@ def environment_stages(recipe, scene) -> list:
     return stages
 
 
-TECHNIQUES["environment"] = ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
-                             "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True})
-TECHNIQUES["no-environment"] = ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False})
+#: This module's CLI names in the environment record (techniques/environment/__init__.py).
+CLI_NAMES = {
+    "environment": ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
+                    "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True}),
+    "no-environment": ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False}),
+}

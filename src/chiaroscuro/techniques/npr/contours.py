@@ -22,7 +22,7 @@ import numpy as np
 from ...gpu.flags import BU, SS
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
-from ...render.context import OVERLAY, Stage, register_stage_provider
+from ...render.context import OVERLAY, Stage
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 
 SHADER = "techniques/npr/contours.wgsl"
@@ -86,7 +86,7 @@ def contour_meshes(ctx) -> list:
     """(object index, mesh) of every object in the camera image: the built-in passes' objects by their mesh,
     CSG objects (drawn by the CSG stages instead, their `mesh` a stand-in box) by their exact Boolean solid
     (caster_mesh: computed once per edit of the tree), an empty solid not at all."""
-    drawn = ctx.renderer._forward_objects(ctx)
+    drawn = ctx.drawn_objects()
     out = []
     for i, obj in enumerate(ctx.scene.objects):
         if obj.csg is None and drawn is not None and i not in drawn:
@@ -124,6 +124,5 @@ def encode_contours(ctx):
     rp.end()
 
 
-@register_stage_provider
 def contour_stages(recipe, scene) -> list:
     return [Stage("contours", OVERLAY, encode_contours)] if recipe.contours else []

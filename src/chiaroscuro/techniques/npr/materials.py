@@ -10,7 +10,7 @@ import numpy as np
 
 from ... import math3d
 from ...scene.camera import Camera
-from ...scene.demos import checker_texture, register_demo
+from ...scene.demos import Demo, checker_texture
 from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import Material, Toon
 from ...scene.mesh import Mesh
@@ -34,9 +34,7 @@ def ground_textures(size: int = 64) -> dict:
     )
 
 
-@register_demo("materials", "per-material BRDFs (Blinn-Phong, toon bands, a custom toon ramp) on a ground with per-term "
-                            "textures (diffuse, specular, shininess, emissive)")
-def _materials() -> Scene:
+def materials_scene() -> Scene:
     scene = Scene(background=(0.05, 0.05, 0.07), ambient=(0.12, 0.12, 0.14))
     scene.add(Mesh.plane((8, 8), (1, 1), name="ground"),
               material=Material(diffuse=(0.7, 0.7, 0.7), specular=(1.0, 1.0, 1.0), shininess=24, emissive=(1.0, 0.55, 0.15),
@@ -53,3 +51,8 @@ def _materials() -> Scene:
     scene.add_light(PointLight(position=(1.1, 1.6, 0.2), color=(0.9, 0.95, 1.0), intensity=1.2, attenuation=(1.0, 0.0, 0.05)))
     scene.camera = Camera.look_at(eye=(0, 3.2, 6.5), target=(0, 0.5, 0), fov_y=45.0, near=0.1, far=100.0)
     return scene
+
+
+#: The npr record's "materials" demo (techniques/npr/__init__.py).
+DEMO = Demo("materials", "per-material BRDFs (Blinn-Phong, toon bands, a custom toon ramp) on a ground with per-term "
+                         "textures (diffuse, specular, shininess, emissive)", materials_scene)

@@ -14,7 +14,7 @@ import numpy as np
 
 from ...gpu.flags import SS, TU
 from ...gpu.pipelines import sampler
-from ...render.context import VISIBILITY, Stage, register_stage_provider
+from ...render.context import VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, register_material_slot
 from ...scene.material import Toon
 
@@ -68,7 +68,6 @@ def encode_toon(ctx):
     ctx.fill_slot("brdf", provider, "toon shading")
 
 
-@register_stage_provider
 def toon_stages(recipe, scene) -> list:
     if recipe.shading != "toon":
         return []
