@@ -287,3 +287,32 @@ def test_a_new_technique_is_one_record(tmp_path, capsys):
     assert "toy-grey" not in cs.TECHNIQUES and "toy-scene" not in cs.demo_scene_names()
     assert main(["render", "spheres", "-t", "toy-grey", "-o", str(tmp_path / "gone.png")]) == 2
     assert "unknown technique 'toy-grey'" in capsys.readouterr().err and not (tmp_path / "gone.png").exists()
+
+
+def test_every_slot_a_record_brings_compiles_with_the_default_slots():
+    """A slot drops into the forward fragment: each record's Slot, assembled with the defaults of the other
+    kinds, compiles (naga validates the module: its functions match slot_interface.wgsl's)."""
+    from chiaroscuro.gpu import get_gpu
+    from chiaroscuro.gpu.shaders import shader_module
+    from chiaroscuro.render import registry
+    from chiaroscuro.render.shading import DEFAULT_FILLS, SLOT_KINDS, SlotFill, shader_of
+
+    slots = registry.slots()
+    assert {s.kind for s in slots} >= {"brdf", "ambient", "environment", "visibility"}
+    gpu = get_gpu()
+    for slot in slots:
+        fills = tuple(SlotFill(slot) if kind == slot.kind else DEFAULT_FILLS[kind] for kind in SLOT_KINDS)
+        assert shader_module(gpu, shader_of(fills)) is not None, slot.name
+
+
+def test_a_material_choice_no_record_implements_is_one_sentence():
+    from chiaroscuro.scene.material import Brdf
+
+    class Velvet(Brdf):
+        slot_name = "velvet"
+
+    scene = cs.Scene()
+    scene.add(cs.Mesh.uv_sphere(1.0, 16, 8, name="ball"), material=cs.Material(brdf=Velvet()))
+    scene.add_light(cs.DirectionalLight(direction=(0, -1, 0)))
+    with pytest.raises(cs.InputError, match="no technique implements the brdf 'velvet' of the material of 'ball'"):
+        cs.Renderer(32, 32).render(scene, cs.Camera.look_at((0, 0, 4), (0, 0, 0)))

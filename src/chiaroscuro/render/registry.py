@@ -83,7 +83,9 @@ class Technique:
     options: tuple = ()
     #: Stage providers, provider(recipe, scene) -> list[Stage], called for every frame (keep them cheap).
     stages: tuple = ()
-    #: Shading slot implementations this technique brings to the forward fragment.
+    #: What this technique brings to the forward fragment (render/shading.py): its slot files (`Slot`: a
+    #: kind's WGSL functions and bindings) and the binders of a material's own choices (`MaterialSlot`:
+    #: Material.brdf = cs.Toon(...) -> the toon slot's fill).
     slots: tuple = ()
     #: CLI names: name -> CliName(description, recipe changes).
     cli_names: Mapping = field(default_factory=dict)
@@ -114,6 +116,10 @@ class Technique:
         found += [f"options {o!r} is not an Options class (render.recipe)" for o in self.options
                   if not (isinstance(o, type) and hasattr(o, "FLAT") and hasattr(o, "recipe_changes"))]
         found += [f"stage provider {p!r} is not callable" for p in self.stages if not callable(p)]
+        from .shading import MaterialSlot, Slot
+
+        found += [f"slot {s!r} is not a render.shading Slot or MaterialSlot" for s in self.slots
+                  if not isinstance(s, (Slot, MaterialSlot))]
         found += [f"bench figure {f!r} is not callable" for f in self.bench_figures if not callable(f)]
         found += [f"card {c!r} is not a Card" for c in self.cards if not isinstance(c, Card)]
         found += [f"demo {d!r} is not a scene.demos.Demo" for d in self.demos if not isinstance(d, Demo)]
@@ -230,6 +236,24 @@ def debug_views() -> dict:
 
 def demos() -> dict:
     return {d.name: d for r in _RECORDS for d in r.demos}
+
+
+def material_slot(kind: str, name: str):
+    """The MaterialSlot a record brings for a material's choice `name` of slot `kind` (None: no record does)."""
+    from .shading import MaterialSlot
+
+    for r in _RECORDS:
+        for s in r.slots:
+            if isinstance(s, MaterialSlot) and s.kind == kind and s.name == name:
+                return s
+    return None
+
+
+def slots() -> list:
+    """Every Slot the records bring (their WGSL files), for the tests that compile each one."""
+    from .shading import Slot
+
+    return [s for r in _RECORDS for s in r.slots if isinstance(s, Slot)]
 
 
 def frame_driver(recipe) -> FrameDriver | None:

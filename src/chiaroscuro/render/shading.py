@@ -17,7 +17,7 @@ generated, a choice is a file.
 Who chooses: a frame-wide provider a technique's stage registers on the FrameContext
 (`ctx.fill_slot(kind, provider, technique)`: the shadow-map lookups, ambient occlusion, the environment, a
 frame-wide toon style), else the material's own choice for that kind (`Material(brdf=cs.Toon(...))`, through
-the binder a technique registers with `register_material_slot`), else the default.
+the MaterialSlot a technique's record lists), else the default.
 """
 
 from __future__ import annotations
@@ -84,17 +84,19 @@ NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
 VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
 DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS)}
 
-#: (kind, name of the material's choice) -> bind(ctx, obj, choice) -> SlotFill: how a material's own choice
-#: (Material.brdf, ...) becomes a slot fill; registered by the technique that implements the choice.
-_MATERIAL_BINDERS: dict = {}
+@dataclass(frozen=True)
+class MaterialSlot:
+    """How a material's own choice for a slot kind is drawn (Material.brdf = cs.Toon(...), whose `slot_name`
+    is `name`): `bind(ctx, obj, choice)` -> its SlotFill.  The technique implementing the choice lists it in
+    its record's `slots` (render/registry.py)."""
 
+    kind: str
+    name: str
+    bind: Callable
 
-def register_material_slot(kind: str, name: str, bind: Callable) -> Callable:
-    """`bind(ctx, obj, choice)` fills slot `kind` for materials whose choice for it is named `name`."""
-    if kind not in SLOT_KINDS:
-        raise ValueError(f"unknown slot kind {kind!r}")
-    _MATERIAL_BINDERS[(kind, name)] = bind
-    return bind
+    def __post_init__(self):
+        if self.kind not in SLOT_KINDS:
+            raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
 
 
 def material_choice(material, kind):
@@ -109,10 +111,12 @@ def _material_fill(ctx, obj, kind):
     name = getattr(choice, "slot_name", None)
     if name == DEFAULT_FILLS[kind].slot.name:
         return None
-    bind = _MATERIAL_BINDERS.get((kind, name))
-    if bind is None:
+    from .registry import material_slot
+
+    binder = material_slot(kind, name)
+    if binder is None:
         raise InputError(f"no technique implements the {kind} {name!r} of the material of {obj.name!r}")
-    return bind(ctx, obj, choice)
+    return binder.bind(ctx, obj, choice)
 
 
 def object_fills(ctx, index: int, obj, providers=None) -> tuple:

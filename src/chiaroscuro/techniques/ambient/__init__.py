@@ -40,6 +40,7 @@ TECHNIQUE = Technique(
     "ambient",
     options=OPTIONS,
     stages=(shading.ambient_occlusion_stages,),
+    slots=(shading.ACCESSIBILITY_SLOT,),
     cli_names={"ao": ("ambient occlusion: the ambient term × baked per-vertex accessibility (the scene's own bake, "
                       "else a 256-ray embree bake on first use)", {"ambient_occlusion": True})},
     cards=(Card("ambient-occlusion", "Ambient occlusion (baked accessibility)", "ambient", ("blinn-phong", "ao"),

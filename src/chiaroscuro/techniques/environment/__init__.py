@@ -7,5 +7,5 @@ from .cubemap import Environment  # noqa: F401
 from . import stage
 from . import scenes
 
-TECHNIQUE = Technique("environment", stages=(stage.environment_stages,), cli_names=stage.CLI_NAMES, cards=scenes.CARDS,
+TECHNIQUE = Technique("environment", stages=(stage.environment_stages,), slots=tuple(stage.ENV_SLOTS.values()), cli_names=stage.CLI_NAMES, cards=scenes.CARDS,
                       bench_rows=scenes.BENCH_ROWS, demos=scenes.DEMOS)

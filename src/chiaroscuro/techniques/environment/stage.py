@@ -47,24 +47,33 @@ generated_include("techniques/environment/env_object.wgsl", (ENV_OBJECT,), __nam
 ENV_OBJECT_DTYPE = ENV_OBJECT.dtype
 
 
-def _env_entry(binding, env):
+def _env_entry(binding, fmt: str):
     """rgba32float cube maps are not filterable without a device feature: unfilterable, nearest sampler."""
-    if env.format == "rgba32float":
+    if fmt == "rgba32float":
         return (binding, SS.FRAGMENT, "unfilterable-texture", "cube"), (binding + 1, SS.FRAGMENT, "sampler", "non-filtering")
     return (binding, SS.FRAGMENT, "cube-texture", None), (binding + 1, SS.FRAGMENT, "sampler", None)
 
 
-def env_slot(env) -> Slot:
-    """The environment slot for this environment's texture format (bindings 24–30 of group 3)."""
-    tex, smp = _env_entry(25, env)
+def _env_slot(fmt: str) -> Slot:
+    tex, smp = _env_entry(25, fmt)
     return Slot("environment", "environment", SHADER, layout=(
         (24, SS.FRAGMENT, "read-only-storage", False), tex, smp,
         (27, SS.FRAGMENT, "cube-texture", None), (28, SS.FRAGMENT, "cube-texture", None),
         (29, SS.FRAGMENT, "sampler", None), (30, SS.FRAGMENT, "cube-texture", None)))
 
 
+#: The environment slot per cube-map texture format (bindings 24–30 of group 3): rgba32float maps are bound
+#: unfilterable with a nearest sampler (_env_entry).
+ENV_SLOTS = {fmt: _env_slot(fmt) for fmt in ("rgba16float", "rgba32float")}
+
+
+def env_slot(env) -> Slot:
+    """The environment slot for this environment's texture format."""
+    return ENV_SLOTS[env.format]
+
+
 def sky_layout(env) -> tuple:
-    tex, smp = _env_entry(1, env)
+    tex, smp = _env_entry(1, env.format)
     return ((0, SS.FRAGMENT, "uniform", False), tex, smp)
 
 

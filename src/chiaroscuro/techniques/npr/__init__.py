@@ -32,6 +32,7 @@ TECHNIQUE = Technique(
     "npr",
     options=OPTIONS,
     stages=(contours.contour_stages, edges.edge_stages, toon.toon_stages),
+    slots=(toon.TOON_SLOT, toon.TOON_MATERIAL_SLOT),
     cli_names={
         "toon": ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"}),
         "edges": ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True}),

@@ -15,7 +15,7 @@ import numpy as np
 from ...gpu.flags import SS, TU
 from ...gpu.pipelines import sampler
 from ...render.context import VISIBILITY, Stage
-from ...render.shading import Slot, SlotFill, register_material_slot
+from ...render.shading import MaterialSlot, Slot, SlotFill
 from ...scene.material import Toon
 
 #: Fragment-stage bindings of the ramp texture and its sampler (the BRDF range of group 3).
@@ -53,7 +53,8 @@ def toon_fill(gpu, toon: Toon) -> SlotFill:
     return SlotFill(TOON_SLOT, (("TOON_HIGHLIGHT", toon.highlight),), ((8, view), (9, nearest)), key=view)
 
 
-register_material_slot("brdf", "toon", lambda ctx, obj, toon: toon_fill(ctx.gpu, toon))
+#: A material's own Toon (Material(brdf=cs.Toon(...))) is drawn with the toon slot (listed in the npr record).
+TOON_MATERIAL_SLOT = MaterialSlot("brdf", "toon", lambda ctx, obj, toon: toon_fill(ctx.gpu, toon))
 
 
 def encode_toon(ctx):

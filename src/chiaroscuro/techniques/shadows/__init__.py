@@ -16,6 +16,7 @@ TECHNIQUE = Technique(
     "shadows",
     options=OPTIONS,
     stages=(intervals.interval_stages, planar.planar_stages, shadow_map.shadow_map_stages, volume.provider),
+    slots=(shadow_map.MAPS_SLOT,),
     cli_names={**intervals.CLI_NAMES, **scenes.CLI_NAMES, **volume.CLI_NAMES},
     cards=intervals.CARDS + scenes.CARDS + volume.CARDS,
     bench_rows=intervals.BENCH_ROWS + scenes.BENCH_ROWS + volume.BENCH_ROWS,
