@@ -102,6 +102,15 @@ def test_the_technique_checks_fail_without_their_technique():
     env = cs.demo_scene("environment")
     assert checks.environment(sky).measure(renderer.render(env, env.camera), env).ok
     assert not checks.environment(sky).measure(renderer.render(env, env.camera, cs.Recipe(environment=False)), env).ok
+    # Toon + environment: the check follows the toon BRDF; the same frame with toon's bands taken out (measured as if
+    # it were toon) and one without the environment both fail.
+    toon_env = cs.demo_scene("toon-environment")
+    toon = cs.Recipe(shading="toon")
+    assert checks.environment(sky).measure(renderer.render(toon_env, toon_env.camera, toon), toon_env).ok
+    smooth = renderer.render(toon_env, toon_env.camera)
+    smooth.recipe = toon
+    assert not checks.environment(sky).measure(smooth, toon_env).ok
+    assert not checks.environment(sky).measure(renderer.render(toon_env, toon_env.camera, toon.with_(environment=False)), toon_env).ok
     sundial = cs.demo_scene("sundial")
     assert checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera, cs.Recipe(shadows="intervals")), sundial).ok
     assert not checks.SOFT_SHADOWS.measure(renderer.render(sundial, sundial.camera), sundial).ok

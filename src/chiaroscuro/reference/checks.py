@@ -18,6 +18,7 @@ import numpy as np
 from . import raycast as rc
 from . import shading as sh
 from . import shadows as sv
+from ..scene.material import Toon
 
 #: Depth agreement: relative error allowed outside the silhouette band (as in tests/test_render_oracles.py).
 DEPTH_REL_TOL = 1e-4
@@ -141,7 +142,6 @@ def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None
     embree hits with interpolated vertex normals; the mask marks hits on textures seen smaller than a texel,
     where the GPU's trilinear mip filtering and this level-0 bilinear lookup differ (it is only computed for
     image-shaped rays), and toon pixels near a threshold."""
-    from ..scene.material import Toon
 
     hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
     eye = origins
@@ -479,8 +479,10 @@ def _refract(incident, n, eta):
 
 def environment(radiance) -> Check:
     """Environment maps against the radiance function the cube map was made from: the skybox = L(view ray);
-    colour = (1 − r − t)·(Blinn-Phong + e·(kd·E(N) + ks·G_h(R))) + r·L(R) + t·L(T) per channel (the
-    documented composition, one refraction at the surface), E and G by quadrature. Surfaces that reflect
+    colour = keep·(BRDF + e·(kd·E(N) + ks·G_h(R))) + w_r·L(R) + w_t·L(T) per channel (the documented
+    composition, one refraction at the surface; w_r, w_t the material's weights or Fresnel's, keep = 1 − w_r − w_t;
+    the BRDF Blinn-Phong or toon, frame-wide or the material's own, near-threshold toon pixels left out), E and G
+    by quadrature. Surfaces that reflect
     the dynamic cube map of the scene are left out (the reference would need the scene seen from their centre)."""
     def measure(frame, scene) -> Measure:
         origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
@@ -504,20 +506,34 @@ def environment(radiance) -> Check:
             front = np.einsum("ij,ij->i", n, incident) < 0
             n = np.where(front[:, None], n, -n)
             mirror = incident - 2.0 * np.einsum("ij,ij->i", n, incident)[:, None] * n
-            direct = sh.blinn_phong(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient)
+            brdf = mat.brdf if isinstance(mat.brdf, Toon) else (Toon(bands=frame.recipe.toon_bands)
+                                                                if frame.recipe.shading == "toon" else None)
+            if brdf is not None:  # the BRDF slot composes with the environment slot (toon + reflection, ...)
+                direct, near = sh.toon(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient, brdf.bands,
+                                       brdf.highlight, ramp=brdf.ramp)
+                left_out[sel] |= near
+            else:
+                direct = sh.blinn_phong(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient)
             if mat.environment_lighting > 0:
                 lit = np.asarray(mat.diffuse) * _lobe_integrals(radiance, n, None)
                 if np.any(np.asarray(mat.specular) > 0):
                     lit = lit + np.asarray(mat.specular) * _lobe_integrals(radiance, mirror, float(mat.shininess))
                 direct = direct + mat.environment_lighting * lit
-            colour = (1.0 - mat.reflectivity - mat.transmission) * direct
-            if mat.reflectivity > 0:
-                colour = colour + mat.reflectivity * np.asarray(radiance(mirror), np.float64)
+            iors = np.broadcast_to(np.asarray(mat.ior, np.float64), (3,))
+            w_r = np.full((len(n), 3), mat.reflectivity)
+            w_t = np.full((len(n), 3), mat.transmission)
+            if mat.fresnel:  # Schlick per channel at the viewing angle (README's composition)
+                f0 = ((iors - 1.0) / (iors + 1.0)) ** 2
+                cos = np.clip(-np.einsum("ij,ij->i", n, incident), 0.0, 1.0)[:, None]
+                f = f0 + (1.0 - f0) * (1.0 - cos) ** 5
+                w_r, w_t = (mat.reflectivity + mat.transmission) * f, mat.transmission * (1.0 - f)
+            colour = (1.0 - w_r - w_t) * direct
+            if mat.reflectivity > 0 or (mat.fresnel and mat.transmission > 0):
+                colour = colour + w_r * np.asarray(radiance(mirror), np.float64)
             if mat.transmission > 0:
-                iors = np.broadcast_to(np.asarray(mat.ior, np.float64), (3,))
                 seen = np.stack([np.asarray(radiance(_refract(incident, n, np.where(front, 1.0 / c, c))),
                                             np.float64)[:, j] for j, c in enumerate(iors)], -1)
-                colour = colour + mat.transmission * seen
+                colour = colour + w_t * seen
             ref[sel] = colour
         gpu8 = frame.image_array()[..., :3].astype(np.int64)
         ref8 = np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)
@@ -528,7 +544,7 @@ def environment(radiance) -> Check:
         return Measure(f"{p:.2f} %", f"8-bit colour within {ENV_TOL_8BIT}/255 of the sky function composed by numpy (skybox, "
                        f"refraction per channel, irradiance and glossy lobes by {ENV_QUADRATURE}-direction quadrature) on "
                        f"{p:.2f} % of {int(keep.sum()):,} pixels (mean {float(err[keep].mean()):.2f}/255; left out: 1-px silhouette "
-                       f"band and {int(left_out.sum()):,} pixels of the dynamic mirror)", p >= 98.0)
+                       f"band and {int(left_out.sum()):,} pixels of the dynamic mirror or near a toon threshold)", p >= 98.0)
     return Check("the sky's own radiance function, composed by numpy", measure)
 
 

@@ -56,13 +56,37 @@ def environment_demo() -> Scene:
     return scene
 
 
+def toon_environment_demo() -> Scene:
+    """Lit spheres whose banded toon colour shows, each also reflecting or refracting the sky."""
+    scene = Scene(background=(0.5, 0.6, 0.8), ambient=(0.2, 0.2, 0.22))
+    scene.environment = sky_environment()
+    scene.add(Mesh.plane((12, 12), (1, 1), name="ground"), material=Material(diffuse=(0.55, 0.52, 0.48)))
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0.85, 0.25, 0.2), specular=(0.6, 0.6, 0.6), shininess=40,
+                                                         reflectivity=0.3),
+              transform=math3d.translate((-1.1, 0.9, 0)), name="red mirror-coated sphere")
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0.2, 0.45, 0.85), specular=(0.6, 0.6, 0.6), shininess=40,
+                                                         transmission=0.6, ior=1.5, fresnel=True),
+              transform=math3d.translate((1.1, 0.9, 0)), name="blue glass sphere (Fresnel)")
+    scene.add_light(DirectionalLight(direction=(-0.5, -1.0, -0.6), intensity=1.0))
+    scene.camera = Camera.look_at((0.0, 2.2, 5.5), (0.0, 0.7, 0.0), fov_y=45.0, near=0.3, far=50.0)
+    return scene
+
+
 CARDS = (Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
                "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
-               "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)),)
+               "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)),
+         Card("toon-environment", "Toon + environment maps", "toon-environment", ("toon", "environment"),
+              "The toon BRDF (3 bands, hard highlight) composed with the environment slot: the red sphere's bands "
+              "under a 30 % mirror coat, the blue one's under Fresnel-weighted refraction (composable shading).",
+              check=checks.environment(sky)))
 
 BENCH_ROWS = (
     ("environment", ("blinn-phong", "no-environment")),
     ("environment", ("blinn-phong", "environment")),
+    ("toon-environment", ("toon", "environment")),
+    ("environment", ("ao", "environment")),
 )
 DEMOS = (Demo("environment", "environment maps: a dynamic-cube-map mirror, a glass (dispersive) and a diffuse + glossy sphere "
-                             "under a procedural sky", environment_demo),)
+                             "under a procedural sky", environment_demo),
+         Demo("toon-environment", "two lit spheres under the procedural sky, one mirror-coated, one Fresnel glass: "
+                                  "toon bands with reflection and refraction", toon_environment_demo))
