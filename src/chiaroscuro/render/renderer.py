@@ -282,7 +282,8 @@ class Renderer:
         scene, sg = ctx.scene, ctx.scene_gpu
         if ctx.recipe.shading == "unlit":
             return sg.bundle(("unlit", states, frame_group), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
-                             "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group)
+                             "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group,
+                             vertex_entry="vs_position")  # unlit reads no slot varyings
         shadowed = ctx.shadowed_lights if masks is None else 0
         constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
         mask_set = ctx.targets.masks if shadowed else _no_masks(self.gpu)

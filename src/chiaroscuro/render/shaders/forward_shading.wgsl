@@ -13,9 +13,10 @@
 // unrolled light loop carries no branch on the kind.
 override POINT_LIGHTS: u32 = 0u;
 override SPOT_LIGHTS: u32 = 0u;
-// Bits of the material's per-term textures (render/shading.py TEXTURE_TERMS): 1 diffuse, 2 specular,
+// Bits of the material's per-term textures (render/scene_gpu.py TEXTURE_TERMS): 1 diffuse, 2 specular,
 // 4 shininess, 8 emissive. Per-pipeline constants rather than uniform flags: software rasterisers run
-// both sides of uniform-but-unknown branches.
+// both sides of uniform-but-unknown branches. Test the bits inline (`(TEXTURES & 2u) != 0u`): behind a
+// helper function taking the bit, lavapipe kept the texture reads (unlit shading measured 1.17× slower).
 override TEXTURES: u32 = 0u;
 // 1 when this object's mesh has per-vertex colours (multiplying the diffuse colour); 0 never reads them.
 override HAS_VERTEX_COLORS: u32 = 0u;
@@ -70,17 +71,13 @@ fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(uv.x, 1.0 - uv.y);
 }
 
-fn has_texture(term: u32) -> bool {
-    return (TEXTURES & term) != 0u;
-}
-
 // Diffuse colour × texture × vertex colour (each factor only where the object has it).
 fn albedo(uv: vec2<f32>, vertex_color: vec3<f32>) -> vec3<f32> {
     var kd = object.diffuse.rgb;
     if (HAS_VERTEX_COLORS == 1u) {
         kd *= vertex_color;
     }
-    if (has_texture(1u)) {
+    if ((TEXTURES & 1u) != 0u) {
         kd *= textureSample(diffuse_texture, material_sampler, texture_uv(uv)).rgb;
     }
     return kd;
@@ -96,13 +93,13 @@ fn material_params(s: Surface, vertex_color: vec3<f32>) -> Params {
     p.exponent = object.specular.w;
     p.emissive = object.emissive.rgb;
     let uv = texture_uv(s.uv);
-    if (has_texture(2u)) {
+    if ((TEXTURES & 2u) != 0u) {
         p.specular *= textureSample(specular_texture, material_sampler, uv).rgb;
     }
-    if (has_texture(4u)) {
+    if ((TEXTURES & 4u) != 0u) {
         p.exponent *= textureSample(shininess_texture, material_sampler, uv).r;
     }
-    if (has_texture(8u)) {
+    if ((TEXTURES & 8u) != 0u) {
         p.emissive *= textureSample(emissive_texture, material_sampler, uv).rgb;
     }
     return p;
