@@ -42,7 +42,7 @@ FORWARD_SHADER = "render/forward.wgsl"
 class Slot:
     """One choice for one slot kind: its WGSL file and the group-3 layout entries it declares
     ((binding, visibility, kind, detail), as gpu.pipelines.bind_group_layout takes them).  Compared by
-    identity (a slot is made once, at import or per environment), so cache keys holding it hash fast."""
+    identity (a slot is made once, at import), so cache keys holding it hash fast."""
 
     kind: str
     name: str
@@ -63,7 +63,8 @@ class Slot:
 class SlotFill:
     """A slot choice for one draw: the slot, its override constants and its resources ((binding, resource),
     one per layout entry).  `key` identifies the resources for the caches (bundles, bind groups): two fills
-    with equal keys bind the same things."""
+    with equal keys bind the same things; make it the GPU objects themselves (they are held by the caches, so
+    their ids are never reused while a cached entry names them)."""
 
     slot: Slot
     constants: tuple = ()
