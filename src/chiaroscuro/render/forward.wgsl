@@ -4,24 +4,29 @@
 // (slot_interface.wgsl lists them); the composition below is the only place that combines them.
 #include "forward_shading.wgsl"
 
-// `out` with the ambient and visibility slots' per-vertex data of vertex `v` at `world` (every vertex stage of
-// the assembled module: vs_main, and the CSG primitives' vs_csg_forward).
-fn with_slot_varyings(base: VertexOut, v: VertexIn, world: vec4<f32>) -> VertexOut {
+// `out` with the ambient slot's per-vertex data of vertex `v` (every vertex stage of the assembled module:
+// vs_main, vs_mapped, and the CSG primitives' vs_csg_forward).
+fn with_slot_varyings(base: VertexOut, v: VertexIn) -> VertexOut {
     var out = base;
     let a = ambient_vertex(v);
     out.ambient_front = a.front;
     out.ambient_back = a.back;
-    let q = visibility_vertex(world);
-    out.light_space_0 = q.light_space[0];
-    out.light_space_1 = q.light_space[1];
-    out.light_space_2 = q.light_space[2];
-    out.light_space_3 = q.light_space[3];
     return out;
 }
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
-    return with_slot_varyings(forward_vertex(v), v, object.model * vec4<f32>(v.position, 1.0));
+    return with_slot_varyings(forward_vertex(v), v);
+}
+
+// For a visibility slot with per-vertex data (Slot.per_vertex: the in-pass shadow-map lookups).
+@vertex
+fn vs_mapped(v: VertexIn) -> MappedVertexOut {
+    let world = object.model * vec4<f32>(v.position, 1.0);
+    let base = with_slot_varyings(forward_vertex(v), v);
+    let q = visibility_vertex(world);
+    return MappedVertexOut(base.clip, base.world, base.normal, base.uv, base.color, base.ambient_front, base.ambient_back,
+                           q.light_space[0], q.light_space[1], q.light_space[2], q.light_space[3]);
 }
 
 // Position only (depth pre-pass, AOV pass): the same forward_vertex, so depth `equal` holds.
@@ -30,12 +35,11 @@ fn vs_position(v: VertexIn) -> VertexOut {
     return forward_vertex(v);
 }
 
-@fragment
-fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+// The composition (slot_interface.wgsl): the only place that combines the slots.
+fn shade(in: VertexOut, q: VisibilityVarying, front: bool) -> vec4<f32> {
     let s = surface_sample(in, front);
     let p = material_params(s, in.color);
     let a = ambient_term(s, AmbientVarying(in.ambient_front, in.ambient_back), front);
-    let q = VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2, in.light_space_3));
     let wo = normalize(frame.eye.xyz - s.position);
     var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
@@ -45,6 +49,19 @@ fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) ve
     }
     let e = environment_light(s, p, wo, a, front);
     return vec4<f32>(e.keep * (local + e.light) + e.seen, 1.0);
+}
+
+@fragment
+fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let none = vec4<f32>(0.0);
+    return shade(in, VisibilityVarying(array<vec4<f32>, 4>(none, none, none, none)), front);
+}
+
+@fragment
+fn fs_mapped(in: MappedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let core = VertexOut(in.clip, in.world, in.normal, in.uv, in.color, in.ambient_front, in.ambient_back);
+    return shade(core, VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2,
+                                                             in.light_space_3)), front);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).

@@ -295,7 +295,8 @@ class Renderer:
         key = ("forward", states, id(mask_set), frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
         return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, "fs_main",
                          objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, mask_set.group),),
-                         object_constants=material_constants, object_shading=lambda i: specs[i][:3], frame_group=frame_group)
+                         object_constants=material_constants, object_shading=lambda i: specs[i][:3] + specs[i][4:5],
+                         frame_group=frame_group)
 
     def _encode_present(self, encoder, targets, recipe, view=None, fmt=LDR_FORMAT):
         """Pass "present": linear colour × recipe.exposure, tone mapped, -> 8-bit sRGB (our image target,

@@ -205,8 +205,9 @@ class SceneGpu:
         full_key = (key, shader, color_formats, depth_format, fragment_entry, objects, constants, vertex_entry)
         # extra_groups: ((layout entries, bind group), ...) bound at groups 2, 3, ... for every draw;
         # object_constants(obj) -> more WGSL override constants for that object's pipeline;
-        # object_shading(i) -> (shader, constants, (layout entries, bind group) or None) of object i: its own
-        # assembled shader, more constants and a bind group after the extra groups (render/shading.py).
+        # object_shading(i) -> (shader, constants, (layout entries, bind group) or None[, (vertex, fragment entry)])
+        # of object i: its own assembled shader, more constants, a bind group after the extra groups and its
+        # entry points (render/shading.py).
         # `key` must then tell apart every object_shading the caller may pass. frame_group: group 0 other than
         # this scene's frame uniforms (another camera's).
         b = self.bundles.get(full_key)
@@ -222,9 +223,10 @@ class SceneGpu:
         bound = None  # the object-shading group bound after the extra groups
         for i in sorted(indices, key=self._draw_rank):
             obj = self.scene.objects[i]
-            own_shader, own_constants, own_layouts = shader, (), layouts
+            own_shader, own_constants, own_layouts, entries = shader, (), layouts, (vertex_entry, fragment_entry)
             if object_shading is not None:
-                own_shader, own_constants, own_group = object_shading(i)
+                own_shader, own_constants, own_group, *own_entries = object_shading(i)
+                entries = own_entries[0] if own_entries else entries
                 if own_group is not None:
                     own_layouts = layouts + (own_group[0],)
                     if own_group[1] is not bound:
@@ -232,7 +234,7 @@ class SceneGpu:
                         bound = own_group[1]
             pipeline = render_pipeline(
                 self.gpu, own_shader, states(obj), tuple(color_formats), depth_format,
-                own_layouts, vertex_entry=vertex_entry, fragment_entry=fragment_entry,
+                own_layouts, vertex_entry=entries[0], fragment_entry=entries[1],
                 constants=constants + own_constants + (object_constants(obj) if object_constants else ()),
             )
             if pipeline is not current:

@@ -48,10 +48,15 @@ class Slot:
     name: str
     wgsl: str
     layout: tuple = ()
+    #: A visibility slot with per-vertex data (visibility_vertex's light-space positions): drawn with
+    #: forward.wgsl's vs_mapped / fs_mapped, whose vertex output carries it (others are not charged for it).
+    per_vertex: bool = False
 
     def __post_init__(self):
         if self.kind not in SLOT_KINDS:
             raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
+        if self.per_vertex and self.kind != "visibility":
+            raise ValueError(f"slot {self.name!r}: only visibility slots carry per-vertex data of their own")
         first = FIRST_BINDING[self.kind]
         for entry in self.layout:
             if not first <= entry[0] < first + BINDINGS_PER_KIND:
@@ -156,7 +161,7 @@ def slot_layout(fills) -> tuple:
 
 def slot_spec(gpu, fills, cache: dict) -> tuple:
     """(shader files, override constants, (layout entries, bind group) of group 3 or None when the fills bind
-    nothing, cache key) of one draw's fills.  Cached in `cache` (the scene's SceneGpu.slot_specs: the
+    nothing, cache key, (vertex entry, fragment entry) of the forward pass) of one draw's fills.  Cached in `cache` (the scene's SceneGpu.slot_specs: the
     resources are mostly the scene's own, so they go with it) by the fills' keys; the entry keeps the
     resources alive with their group, so a key's GPU objects are never freed and their ids reused."""
     key = tuple(f._cache_key for f in fills)
@@ -169,13 +174,16 @@ def slot_spec(gpu, fills, cache: dict) -> tuple:
 
             entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
             group = (layout, gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries))
+        mapped = any(f.slot.per_vertex for f in fills)
         hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key,
+                            ("vs_mapped", "fs_mapped") if mapped else ("vs_main", "fs_main"),
                             tuple(r for f in fills for _, r in f.resources))
-    return hit[:4]
+    return hit[:5]
 
 
 def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
-    """(assembled shader, slot constants, group 3 or None, cache key) of one draw through the forward fragment:
+    """(assembled shader, slot constants, group 3 or None, cache key, entry points) of one draw through the
+    forward fragment:
     scene object `index`, or a part drawn for it by a technique (`obj` then anything with the object's
     `material` and `name`, e.g. a ShadedPart); the forward pass and CSG's shading pass both use it."""
     return slot_spec(ctx.gpu, object_fills(ctx, index, obj, providers), ctx.scene_gpu.slot_specs)

@@ -39,8 +39,21 @@ struct VertexOut {
     @location(1) normal: vec3<f32>,
     @location(2) uv: vec2<f32>,
     @location(3) color: vec3<f32>,
-    // The ambient slot's and the visibility slot's per-vertex data (slot_interface.wgsl); a slot that has
-    // none returns zeros, which the pipeline's linker drops with the fragment inputs nobody reads.
+    // The ambient slot's per-vertex data (slot_interface.wgsl AmbientVarying; zeros for a slot without any).
+    @location(4) ambient_front: vec4<f32>,
+    @location(5) ambient_back: vec4<f32>,
+};
+
+// VertexOut and the visibility slot's per-vertex data: the light-space positions of up to four lights
+// (slot_interface.wgsl VisibilityVarying), for the visibility slots that have per-vertex data (Slot.per_vertex;
+// forward.wgsl vs_mapped / fs_mapped). A separate struct because lavapipe interpolates every vertex output,
+// read or not: four unused vec4 cost a pixel-bound frame about 6 %.
+struct MappedVertexOut {
+    @invariant @builtin(position) clip: vec4<f32>,
+    @location(0) world: vec3<f32>,
+    @location(1) normal: vec3<f32>,
+    @location(2) uv: vec2<f32>,
+    @location(3) color: vec3<f32>,
     @location(4) ambient_front: vec4<f32>,
     @location(5) ambient_back: vec4<f32>,
     @location(6) light_space_0: vec4<f32>,

@@ -90,7 +90,7 @@ MAPS_SLOT = Slot("visibility", "maps", "techniques/shadows/visibility_maps.wgsl"
     (32, SS.VERTEX | SS.FRAGMENT, "uniform", False),
     (33, SS.FRAGMENT, "depth-texture", "2d-array"),
     (34, SS.FRAGMENT, "comparison-sampler", None),
-))
+), per_vertex=True)
 CUBE_FACES = ("+x", "-x", "+y", "-y", "+z", "-z")
 #: Directional and spot lights' maps are looked up by the shading pass itself (no depth pre-pass and no
 #: full-screen lookup pass per frame; the visibility layer is filled when read). False: the lookup pass
