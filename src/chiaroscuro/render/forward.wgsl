@@ -4,29 +4,51 @@
 // (slot_interface.wgsl lists them); the composition below is the only place that combines them.
 #include "forward_shading.wgsl"
 
-// `out` with the ambient slot's per-vertex data of vertex `v` (every vertex stage of the assembled module:
-// vs_main, vs_mapped, and the CSG primitives' vs_csg_forward).
-fn with_slot_varyings(base: VertexOut, v: VertexIn) -> VertexOut {
-    var out = base;
-    let a = ambient_vertex(v);
-    out.ambient_front = a.front;
-    out.ambient_back = a.back;
-    return out;
+// Four vertex/fragment entry pairs, one per combination of slots with per-vertex data (forward_io.wgsl;
+// render/shading.py ENTRY_POINTS picks one per draw): vs_main/fs_main (none), vs_ambient/fs_ambient (the
+// ambient slot's), vs_mapped/fs_mapped (the visibility slot's), vs_slots/fs_slots (both). Each only carries
+// its data to shade(), the composition.
+
+fn world_of(v: VertexIn) -> vec4<f32> {
+    return object.model * vec4<f32>(v.position, 1.0);
+}
+
+fn no_light_space() -> VisibilityVarying {
+    let none = vec4<f32>(0.0);
+    return VisibilityVarying(array<vec4<f32>, 4>(none, none, none, none));
+}
+
+fn no_ambient_data() -> AmbientVarying {
+    return AmbientVarying(vec4<f32>(0.0), vec4<f32>(0.0));
 }
 
 @vertex
 fn vs_main(v: VertexIn) -> VertexOut {
-    return with_slot_varyings(forward_vertex(v), v);
+    return forward_vertex(v);
 }
 
-// For a visibility slot with per-vertex data (Slot.per_vertex: the in-pass shadow-map lookups).
+@vertex
+fn vs_ambient(v: VertexIn) -> AmbientVertexOut {
+    let b = forward_vertex(v);
+    let a = ambient_vertex(v);
+    return AmbientVertexOut(b.clip, b.world, b.normal, b.uv, b.color, a.front, a.back);
+}
+
 @vertex
 fn vs_mapped(v: VertexIn) -> MappedVertexOut {
-    let world = object.model * vec4<f32>(v.position, 1.0);
-    let base = with_slot_varyings(forward_vertex(v), v);
-    let q = visibility_vertex(world);
-    return MappedVertexOut(base.clip, base.world, base.normal, base.uv, base.color, base.ambient_front, base.ambient_back,
+    let b = forward_vertex(v);
+    let q = visibility_vertex(world_of(v));
+    return MappedVertexOut(b.clip, b.world, b.normal, b.uv, b.color,
                            q.light_space[0], q.light_space[1], q.light_space[2], q.light_space[3]);
+}
+
+@vertex
+fn vs_slots(v: VertexIn) -> SlotVertexOut {
+    let b = forward_vertex(v);
+    let a = ambient_vertex(v);
+    let q = visibility_vertex(world_of(v));
+    return SlotVertexOut(b.clip, b.world, b.normal, b.uv, b.color, a.front, a.back,
+                         q.light_space[0], q.light_space[1], q.light_space[2], q.light_space[3]);
 }
 
 // Position only (depth pre-pass, AOV pass): the same forward_vertex, so depth `equal` holds.
@@ -36,10 +58,10 @@ fn vs_position(v: VertexIn) -> VertexOut {
 }
 
 // The composition (slot_interface.wgsl): the only place that combines the slots.
-fn shade(in: VertexOut, q: VisibilityVarying, front: bool) -> vec4<f32> {
+fn shade(in: VertexOut, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> vec4<f32> {
     let s = surface_sample(in, front);
     let p = material_params(s, in.color);
-    let a = ambient_term(s, AmbientVarying(in.ambient_front, in.ambient_back), front);
+    let a = ambient_term(s, per_vertex, front);
     let wo = normalize(frame.eye.xyz - s.position);
     var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
@@ -53,15 +75,27 @@ fn shade(in: VertexOut, q: VisibilityVarying, front: bool) -> vec4<f32> {
 
 @fragment
 fn fs_main(in: VertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let none = vec4<f32>(0.0);
-    return shade(in, VisibilityVarying(array<vec4<f32>, 4>(none, none, none, none)), front);
+    return shade(in, no_ambient_data(), no_light_space(), front);
+}
+
+@fragment
+fn fs_ambient(in: AmbientVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let core = VertexOut(in.clip, in.world, in.normal, in.uv, in.color);
+    return shade(core, AmbientVarying(in.ambient_front, in.ambient_back), no_light_space(), front);
 }
 
 @fragment
 fn fs_mapped(in: MappedVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let core = VertexOut(in.clip, in.world, in.normal, in.uv, in.color, in.ambient_front, in.ambient_back);
-    return shade(core, VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2,
-                                                             in.light_space_3)), front);
+    let core = VertexOut(in.clip, in.world, in.normal, in.uv, in.color);
+    let q = VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2, in.light_space_3));
+    return shade(core, no_ambient_data(), q, front);
+}
+
+@fragment
+fn fs_slots(in: SlotVertexOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
+    let core = VertexOut(in.clip, in.world, in.normal, in.uv, in.color);
+    let q = VisibilityVarying(array<vec4<f32>, 4>(in.light_space_0, in.light_space_1, in.light_space_2, in.light_space_3));
+    return shade(core, AmbientVarying(in.ambient_front, in.ambient_back), q, front);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).

@@ -36,6 +36,9 @@ FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "vis
 BINDINGS_PER_KIND = 8
 #: The composition every slot choice is assembled with.
 FORWARD_SHADER = "render/forward.wgsl"
+#: (ambient slot has per-vertex data, visibility slot has) -> forward.wgsl's (vertex, fragment) entry points.
+ENTRY_POINTS = {(False, False): ("vs_main", "fs_main"), (True, False): ("vs_ambient", "fs_ambient"),
+                (False, True): ("vs_mapped", "fs_mapped"), (True, True): ("vs_slots", "fs_slots")}
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,15 +51,15 @@ class Slot:
     name: str
     wgsl: str
     layout: tuple = ()
-    #: A visibility slot with per-vertex data (visibility_vertex's light-space positions): drawn with
-    #: forward.wgsl's vs_mapped / fs_mapped, whose vertex output carries it (others are not charged for it).
+    #: The slot has per-vertex data (ambient_vertex's or visibility_vertex's): drawn with the forward.wgsl
+    #: entry points whose vertex output carries it (ENTRY_POINTS); draws without such a slot carry none.
     per_vertex: bool = False
 
     def __post_init__(self):
         if self.kind not in SLOT_KINDS:
             raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
-        if self.per_vertex and self.kind != "visibility":
-            raise ValueError(f"slot {self.name!r}: only visibility slots carry per-vertex data of their own")
+        if self.per_vertex and self.kind not in ("ambient", "visibility"):
+            raise ValueError(f"slot {self.name!r}: only ambient and visibility slots carry per-vertex data")
         first = FIRST_BINDING[self.kind]
         for entry in self.layout:
             if not first <= entry[0] < first + BINDINGS_PER_KIND:
@@ -174,9 +177,8 @@ def slot_spec(gpu, fills, cache: dict) -> tuple:
 
             entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
             group = (layout, gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries))
-        mapped = any(f.slot.per_vertex for f in fills)
-        hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key,
-                            ("vs_mapped", "fs_mapped") if mapped else ("vs_main", "fs_main"),
+        per_vertex = tuple(any(f.slot.per_vertex for f in fills if f.slot.kind == k) for k in ("ambient", "visibility"))
+        hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key, ENTRY_POINTS[per_vertex],
                             tuple(r for f in fills for _, r in f.resources))
     return hit[:5]
 

@@ -33,34 +33,8 @@ override HAS_VERTEX_COLORS: u32 = 0u;
 @group(1) @binding(5) var shininess_texture: texture_2d<f32>;  // linear: red × shininess
 @group(1) @binding(6) var emissive_texture: texture_2d<f32>;   // sRGB: × emissive colour
 
-struct VertexOut {
-    @invariant @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) color: vec3<f32>,
-    // The ambient slot's per-vertex data (slot_interface.wgsl AmbientVarying; zeros for a slot without any).
-    @location(4) ambient_front: vec4<f32>,
-    @location(5) ambient_back: vec4<f32>,
-};
-
-// VertexOut and the visibility slot's per-vertex data: the light-space positions of up to four lights
-// (slot_interface.wgsl VisibilityVarying), for the visibility slots that have per-vertex data (Slot.per_vertex;
-// forward.wgsl vs_mapped / fs_mapped). A separate struct because lavapipe interpolates every vertex output,
-// read or not: four unused vec4 cost a pixel-bound frame about 6 %.
-struct MappedVertexOut {
-    @invariant @builtin(position) clip: vec4<f32>,
-    @location(0) world: vec3<f32>,
-    @location(1) normal: vec3<f32>,
-    @location(2) uv: vec2<f32>,
-    @location(3) color: vec3<f32>,
-    @location(4) ambient_front: vec4<f32>,
-    @location(5) ambient_back: vec4<f32>,
-    @location(6) light_space_0: vec4<f32>,
-    @location(7) light_space_1: vec4<f32>,
-    @location(8) light_space_2: vec4<f32>,
-    @location(9) light_space_3: vec4<f32>,
-};
+// The vertex outputs: VertexOut, and with the slots' per-vertex data (forward_io.wgsl).
+#include "forward_io.wgsl"
 
 // Every pass drawing the forward pass's objects computes its position here, so depth `equal` holds
 // between them (the depth pre-pass, the shading pass, the AOV pass).

@@ -28,7 +28,7 @@ from ...render.shading import Slot, SlotFill, shaded_parts
 ACCESSIBILITY_SLOT = Slot("ambient", "accessibility", "techniques/ambient/ambient.wgsl", layout=(
     (16, SS.VERTEX, "read-only-storage", False),
     (17, SS.VERTEX, "read-only-storage", False),
-))
+), per_vertex=True)
 #: scene -> (GPU id, the bake uploaded, its slot fill).
 _UPLOADS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 

@@ -3,16 +3,27 @@
 // render/forward.wgsl and the slot files (stage.py, render/shading.shader_of), so fs_main / fs_aov /
 // fs_unlit and every slot are the forward pass's own. `object` is the primitive's record (the CSG table
 // bound as a uniform with a dynamic offset); the clip position is csg_clip's, as in the CSG depth passes,
-// with the bias code in instance_index (first_instance) and the tie-break in object.emissive.w; the slots'
-// varyings come from forward.wgsl's with_slot_varyings, as vs_main's do (CSG frames never use a visibility
-// slot with per-vertex data: the shadow-map lookups take the full-screen pass when CSG is drawn).
+// with the bias code in instance_index (first_instance) and the tie-break in object.emissive.w. Two entries,
+// as forward.wgsl's vs_main / vs_ambient (CSG frames never use a visibility slot with per-vertex data: the
+// shadow-map lookups take the full-screen pass when CSG is drawn).
 #include "forward_shading.wgsl"
 #include "csg_clip.wgsl"
 
+fn csg_vertex(v: VertexIn, bias_code: u32) -> VertexOut {
+    var out = forward_vertex(v);
+    out.clip = csg_clip(frame.view_proj, object.model * vec4<f32>(v.position, 1.0), bias_code, object.emissive.w);
+    return out;
+}
+
 @vertex
 fn vs_csg_forward(v: VertexIn, @builtin(instance_index) bias_code: u32) -> VertexOut {
-    var out = forward_vertex(v);
-    let world = object.model * vec4<f32>(v.position, 1.0);
-    out.clip = csg_clip(frame.view_proj, world, bias_code, object.emissive.w);
-    return with_slot_varyings(out, v);
+    return csg_vertex(v, bias_code);
+}
+
+// With the ambient slot's per-vertex data (baked ambient occlusion of the primitives), for fs_ambient.
+@vertex
+fn vs_csg_forward_ambient(v: VertexIn, @builtin(instance_index) bias_code: u32) -> AmbientVertexOut {
+    let b = csg_vertex(v, bias_code);
+    let a = ambient_vertex(v);
+    return AmbientVertexOut(b.clip, b.world, b.normal, b.uv, b.color, a.front, a.back);
 }

@@ -546,11 +546,16 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     merge()
 
 
+#: The forward pass's vertex entry a draw's slots chose (render/shading.ENTRY_POINTS) -> the CSG primitives' own
+#: (csg_forward.wgsl); no visibility slot with per-vertex data is used in CSG frames (stage docstring).
+CSG_VERTEX_ENTRIES = {"vs_main": "vs_csg_forward", "vs_ambient": "vs_csg_forward_ambient"}
+
+
 def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment, spec_of=None, constants=(),
                    extra_groups=()):
     """Re-draw every primitive with depth `equal` through the forward module (vs_csg_forward + `fragment` of
-    render/forward.wgsl): `spec_of(record)` -> (assembled shader, slot constants, group 3 or None) of its slot
-    choices (None: the default slots); `extra_groups` bound at 2, …; the normal turned to the viewer."""
+    render/forward.wgsl): `spec_of(record)` -> (assembled shader, slot constants, group 3 or None, (forward vertex
+    entry, fragment entry)) of its slot choices (None: the default slots with `fragment`); `extra_groups` bound at 2, …; the normal turned to the viewer."""
     layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(layout for layout, _ in extra_groups)
     rp.set_bind_group(0, sg.frame_group)
     for g, (_, group) in enumerate(extra_groups, start=2):
@@ -560,8 +565,8 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
     for record, side, bias in plan.shade_draws:
         part = tables.parts[record]
-        spec = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None)
-        shader, own_constants, own_group = spec
+        spec = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None, ("vs_main", fragment))
+        shader, own_constants, own_group, (forward_vertex, own_fragment) = spec
         if own_group is not None and own_group[1] is not bound:
             rp.set_bind_group(len(layouts), own_group[1])
             bound = own_group[1]
@@ -572,8 +577,9 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
             own_layouts = layouts if own_group is None else layouts + (own_group[0],)
             pipeline = pipelines[key] = render_pipeline(
                 gpu, shader + (FORWARD_VERTEX,), SHADE_FRONT if side == "front" else SHADE_BACK, tuple(color_formats),
-                gpu.depth_stencil_format, own_layouts, vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg_forward",
-                fragment_entry=fragment, constants=constants + own_constants + own)
+                gpu.depth_stencil_format, own_layouts, vertex_layouts=(MESH_VERTEX,),
+                vertex_entry=CSG_VERTEX_ENTRIES[forward_vertex], fragment_entry=own_fragment,
+                constants=constants + own_constants + own)
         if pipeline is not current:
             rp.set_pipeline(pipeline)
             current = pipeline
@@ -654,7 +660,8 @@ def _stage_shade(ctx, shared):
             part = tables.parts[record]
             key = (part.index, id(part.material))
             if key not in specs:
-                specs[key] = shading_spec(ctx, part.index, part)[:3]
+                spec = shading_spec(ctx, part.index, part)
+                specs[key] = spec[:3] + spec[4:5]
             return specs[key]
 
         constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) \
