@@ -134,6 +134,14 @@ def _texture_footprint(uv, texture_shape):
 TEXTURE_FIELDS = ("texture", "specular_texture", "shininess_texture", "emissive_texture")
 
 
+def _toon_of(material, toon_bands):
+    """The Toon a material is shaded with (None: Blinn-Phong): its own, else the frame-wide style's `toon_bands`
+    (None: no frame-wide style) — the documented rule, written here apart from the renderer's."""
+    if isinstance(material.brdf, Toon):
+        return material.brdf
+    return Toon(bands=toon_bands) if toon_bands is not None else None
+
+
 def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
     """(linear RGB, object ids, left-out mask) of the first hits of rays (…×3) on the scene.
 
@@ -164,7 +172,7 @@ def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None
         n = normals[sel]
         if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
             n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
-        brdf = mat.brdf if isinstance(mat.brdf, Toon) else (Toon(bands=toon_bands) if toon_bands is not None else None)
+        brdf = _toon_of(mat, toon_bands)
         if unlit:
             ref[sel] = terms.get("emissive", np.asarray(mat.emissive)) + terms.get("diffuse", np.asarray(mat.diffuse))
         elif brdf is not None:
@@ -506,8 +514,7 @@ def environment(radiance) -> Check:
             front = np.einsum("ij,ij->i", n, incident) < 0
             n = np.where(front[:, None], n, -n)
             mirror = incident - 2.0 * np.einsum("ij,ij->i", n, incident)[:, None] * n
-            brdf = mat.brdf if isinstance(mat.brdf, Toon) else (Toon(bands=frame.recipe.toon_bands)
-                                                                if frame.recipe.shading == "toon" else None)
+            brdf = _toon_of(mat, frame.recipe.toon_bands if frame.recipe.shading == "toon" else None)
             if brdf is not None:  # the BRDF slot composes with the environment slot (toon + reflection, ...)
                 direct, near = sh.toon(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient, brdf.bands,
                                        brdf.highlight, ramp=brdf.ramp)

@@ -133,6 +133,15 @@ class FrameContext:
         Renderer.forward_bundle: another camera's frame group, slot providers of its own, no masks)."""
         return self.renderer.forward_bundle(self, objects, states, color_format, frame_group, slot_providers, masks)
 
+    def masks_group(self):
+        """Group 2 of a pass shading with the visibility masks (render/shaders/visibility.wgsl): this frame's masks
+        when a light is shadowed, else a 1×1 stand-in (SHADOWED_LIGHTS = 0 never reads it)."""
+        if self.shadowed_lights:
+            return self.targets.masks.group
+        from .renderer import _no_masks  # the renderer keeps the stand-in; it imports this module
+
+        return _no_masks(self.gpu).group
+
     def require_depth(self):
         """The camera's depth of every drawn object, now, for a stage that learns only while encoding that it
         needs it (the planned pre-pass, Stage.needs_depth, is the usual way)."""

@@ -286,15 +286,15 @@ class Renderer:
                              vertex_entry="vs_position")  # unlit reads no slot varyings
         shadowed = ctx.shadowed_lights if masks is None else 0
         constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
-        mask_set = ctx.targets.masks if shadowed else _no_masks(self.gpu)
+        masks_group = ctx.masks_group() if shadowed else _no_masks(self.gpu).group
         providers = dict(ctx.slot_providers)
         if slot_providers is not None:
             providers = {kind: (p, "caller") for kind, p in slot_providers.items()}
         specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
                  for i in (range(len(scene.objects)) if objects is None else objects)}
-        key = ("forward", states, id(mask_set), frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
+        key = ("forward", states, masks_group, frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
         return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, "fs_main",
-                         objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, mask_set.group),),
+                         objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, masks_group),),
                          object_constants=material_constants, object_shading=lambda i: specs[i][:3] + specs[i][4:5],
                          frame_group=frame_group)
 

@@ -41,6 +41,11 @@ ENTRY_POINTS = {(False, False): ("vs_main", "fs_main"), (True, False): ("vs_ambi
                 (False, True): ("vs_mapped", "fs_mapped"), (True, True): ("vs_slots", "fs_slots")}
 
 
+def _check_kind(kind):
+    if kind not in SLOT_KINDS:
+        raise ValueError(f"unknown slot kind {kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
+
+
 @dataclass(frozen=True, eq=False)
 class Slot:
     """One choice for one slot kind: its WGSL file and the group-3 layout entries it declares
@@ -56,8 +61,7 @@ class Slot:
     per_vertex: bool = False
 
     def __post_init__(self):
-        if self.kind not in SLOT_KINDS:
-            raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
+        _check_kind(self.kind)
         if self.per_vertex and self.kind not in ("ambient", "visibility"):
             raise ValueError(f"slot {self.name!r}: only ambient and visibility slots carry per-vertex data")
         first = FIRST_BINDING[self.kind]
@@ -80,10 +84,8 @@ class SlotFill:
     key: object = None
 
     def __post_init__(self):
-        object.__setattr__(self, "_cache_key", (self.slot, self.constants, self.key))
-
-    def cache_key(self) -> tuple:
-        return self._cache_key
+        #: What the caches key a fill by (computed once: slot_spec reads it for every object every frame).
+        object.__setattr__(self, "cache_key", (self.slot, self.constants, self.key))
 
 
 VERTEX_NORMAL = Slot("surface", "vertex-normal", "render/slots/vertex_normal.wgsl")
@@ -92,6 +94,7 @@ CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wg
 NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
 VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
 DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS)}
+
 
 @dataclass(frozen=True)
 class MaterialSlot:
@@ -104,8 +107,7 @@ class MaterialSlot:
     bind: Callable
 
     def __post_init__(self):
-        if self.kind not in SLOT_KINDS:
-            raise ValueError(f"unknown slot kind {self.kind!r}; the kinds are {', '.join(SLOT_KINDS)}")
+        _check_kind(self.kind)
 
 
 def material_choice(material, kind):
@@ -164,10 +166,11 @@ def slot_layout(fills) -> tuple:
 
 def slot_spec(gpu, fills, cache: dict) -> tuple:
     """(shader files, override constants, (layout entries, bind group) of group 3 or None when the fills bind
-    nothing, cache key, (vertex entry, fragment entry) of the forward pass) of one draw's fills.  Cached in `cache` (the scene's SceneGpu.slot_specs: the
-    resources are mostly the scene's own, so they go with it) by the fills' keys; the entry keeps the
-    resources alive with their group, so a key's GPU objects are never freed and their ids reused."""
-    key = tuple(f._cache_key for f in fills)
+    nothing, cache key, (vertex entry, fragment entry) of the forward pass) of one draw's fills.  Cached in
+    `cache` (the scene's SceneGpu.slot_specs: the resources are mostly the scene's own, so they go with it) by
+    the fills' keys; the entry keeps the resources alive with their group, so a key's GPU objects are never
+    freed and their ids reused."""
+    key = tuple(f.cache_key for f in fills)
     hit = cache.get(key)
     if hit is None:
         layout = slot_layout(fills)

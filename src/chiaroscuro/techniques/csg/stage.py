@@ -611,14 +611,6 @@ def check_recipe(recipe, scene):
                     f"(convexity {p.convexity}); use csg='goldfeather' or csg='auto'")
 
 
-def _mask_group(ctx):
-    from ...render.renderer import _no_masks
-
-    if ctx.shadowed_lights:
-        return ctx.targets.masks.group
-    return _no_masks(ctx.gpu).group
-
-
 def _stage_skip(ctx):
     ctx.skip_objects.update(_csg_indices(ctx.scene))
 
@@ -667,7 +659,7 @@ def _stage_shade(ctx, shared):
         constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) \
             + light_kind_constants(ctx.scene)
         encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_main", spec_of, constants,
-                       ((VISIBILITY_LAYOUT, _mask_group(ctx)),))
+                       ((VISIBILITY_LAYOUT, ctx.masks_group()),))
     rp.end()
 
 

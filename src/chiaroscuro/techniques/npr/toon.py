@@ -10,6 +10,8 @@ nearest filtering; the specular is ks where (N·H)^shininess exceeds the highlig
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ...gpu.flags import SS, TU
@@ -21,14 +23,6 @@ from ...scene.material import Toon
 #: Fragment-stage bindings of the ramp texture and its sampler (the BRDF range of group 3).
 TOON_SLOT = Slot("brdf", "toon", "techniques/npr/toon.wgsl",
                  layout=((8, SS.FRAGMENT, "texture", "float"), (9, SS.FRAGMENT, "sampler", "filtering")))
-#: The highlight threshold of the frame-wide style (Toon's default).
-HIGHLIGHT = Toon().highlight
-
-
-def toon_band(t, bands: int):
-    """numpy twin of the default ramp: the band of max(N·L, 0) in [0, 1]."""
-    t = np.maximum(np.asarray(t, np.float64), 0.0)
-    return np.minimum(np.floor(t * bands), bands - 1) / (bands - 1)
 
 
 def _ramp_view(gpu, toon: Toon):
@@ -57,9 +51,15 @@ def toon_fill(gpu, toon: Toon) -> SlotFill:
 TOON_MATERIAL_SLOT = MaterialSlot("brdf", "toon", lambda ctx, obj, toon: toon_fill(ctx.gpu, toon))
 
 
+@functools.lru_cache(maxsize=16)
+def frame_style(bands: int) -> Toon:
+    """The frame-wide style's Toon for `bands` (made once, not per frame)."""
+    return Toon(bands=bands)
+
+
 def encode_toon(ctx):
     """Stage "toon": every material's BRDF becomes toon (its own Toon, else the recipe's bands)."""
-    style = Toon(bands=ctx.recipe.toon_bands)
+    style = frame_style(ctx.recipe.toon_bands)
 
     def provider(index, obj):
         brdf = obj.material.brdf
