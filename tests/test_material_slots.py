@@ -16,6 +16,7 @@ import pytest
 
 import chiaroscuro as cs
 from oracles import raycast as rc
+from oracles import plane_ellipsoid as pe
 from oracles import shading as sh
 
 W, H = 128, 96
@@ -43,25 +44,13 @@ def _camera():
 
 
 def _scene(plane_material, sphere_material, lights=LIGHTS):
-    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=AMBIENT)
-    scene.add(cs.Mesh.plane((PLANE, PLANE), (4, 4)), material=plane_material)  # id 0
-    scene.add(cs.Mesh.icosphere(5, 1.0), material=sphere_material, transform=ELLIPSOID)  # id 1
-    for light in lights:
-        scene.add_light(light)
-    return scene
+    return pe.scene(plane_material, sphere_material, ELLIPSOID, lights, AMBIENT, PLANE)
 
 
 def _hits():
     """The oracle's geometry: (positions, unit normals, plane uvs, object ids, compare mask), all H×W."""
-    o, d, _ = rc.perspective_rays(EYE, TARGET, UP, FOV, W, H)
-    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(PLANE / 2, PLANE / 2))
-    t_ell, _, n_ell = rc.ray_ellipsoid(o, d, ELLIPSOID)
-    t, ids = rc.nearest(t_plane, t_ell)
-    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
-    n = np.where((ids == 1)[..., None], n_ell, np.array([0.0, 1.0, 0.0]))
-    uv = np.stack([p[..., 0] / PLANE + 0.5, 0.5 - p[..., 2] / PLANE], -1)  # Mesh.plane: u along +x, v along −z
-    mask = ~rc.silhouette_band(ids, width=1) & (ids >= 0) & (np.einsum("...i,...i", n, -d) > 0.3)
-    return p, n, uv, ids, mask
+    d, p, n, ids, uv = pe.hits(EYE, TARGET, UP, FOV, W, H, ELLIPSOID, PLANE)
+    return p, n, uv, ids, pe.compared(d, n, ids)
 
 
 def _decode(texels):

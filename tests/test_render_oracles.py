@@ -17,6 +17,7 @@ import pytest
 import trimesh
 
 import chiaroscuro as cs
+from oracles import plane_ellipsoid as pe
 from oracles import raycast as rc
 from oracles import shading as sh
 
@@ -179,23 +180,12 @@ TOL = 2.0 / 255.0
 
 
 def _shading_scene(lights, plane_material, sphere_material, ambient=(0.08, 0.07, 0.06)):
-    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=ambient)
-    scene.add(cs.Mesh.plane((PLANE_SIZE, PLANE_SIZE), (4, 4)), material=plane_material)  # id 0
-    scene.add(cs.Mesh.icosphere(5, 1.0), material=sphere_material, transform=ELLIPSOID)  # id 1
-    for light in lights:
-        scene.add_light(light)
-    return scene
+    return pe.scene(plane_material, sphere_material, ELLIPSOID, lights, ambient, PLANE_SIZE)
 
 
 def _shading_oracle(scene, plane_material, sphere_material, texture=None):
     """(colour H×W×3, compare-mask H×W) from the analytic geometry and the numpy formula."""
-    o, d, fwd = rc.perspective_rays(SHADE_EYE, SHADE_TARGET, UP, FOV, W, H)
-    half = PLANE_SIZE / 2
-    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(half, half))
-    t_ell, p_ell, n_ell = rc.ray_ellipsoid(o, d, ELLIPSOID)
-    t, ids = rc.nearest(t_plane, t_ell)
-    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
-    n = np.where((ids == 1)[..., None], n_ell, np.array([0.0, 1.0, 0.0]))
+    d, p, n, ids, _ = pe.hits(SHADE_EYE, SHADE_TARGET, UP, FOV, W, H, ELLIPSOID, PLANE_SIZE)
     color = np.zeros((H, W, 3))
     for k, mat in ((0, plane_material), (1, sphere_material)):
         sel = ids == k
@@ -205,9 +195,7 @@ def _shading_oracle(scene, plane_material, sphere_material, texture=None):
             tex = sh.sample_bilinear_repeat(texture, uv, v_up=True)
         color[sel] = sh.blinn_phong(p[sel], n[sel], SHADE_EYE, mat, scene.lights, scene.ambient, texture_rgb=tex)
     color[ids < 0] = scene.background
-    n_dot_v = np.einsum("...i,...i", n, -d)
-    mask = ~rc.silhouette_band(ids, width=1) & (ids >= 0) & (n_dot_v > 0.3)
-    return color, mask
+    return color, pe.compared(d, n, ids)
 
 
 def _compare_shading(renderer, name, lights, plane_material, sphere_material, texture=None, min_range=0.05):

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import chiaroscuro as cs
+from oracles import plane_ellipsoid as pe
 from oracles import raycast as rc
 
 W, H = 128, 96
@@ -36,11 +37,8 @@ def renderer():
 
 
 def _scene():
-    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=AMBIENT)
-    scene.add(cs.Mesh.plane((PLANE, PLANE), (4, 4)), material=MAT_PLANE)
-    scene.add(cs.Mesh.icosphere(5, 1.0), material=MAT_SPHERE, transform=SPHERE)
-    scene.add_light(cs.DirectionalLight(direction=tuple(LIGHT_DIR), color=(1.0, 0.95, 0.9), intensity=0.9))
-    return scene
+    sun = cs.DirectionalLight(direction=tuple(LIGHT_DIR), color=(1.0, 0.95, 0.9), intensity=0.9)
+    return pe.scene(MAT_PLANE, MAT_SPHERE, SPHERE, (sun,), AMBIENT, PLANE)
 
 
 @pytest.mark.parametrize("bands", [3, 5])
@@ -51,12 +49,7 @@ def test_toon_matches_quantised_formula(renderer, bands):
     gpu = frame.color[..., :3].astype(np.float64)
     assert list(frame.passes) == ["scene"]
 
-    o, d, _ = rc.perspective_rays(EYE, TARGET, UP, FOV, W, H)
-    t_plane = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=((1, 0, 0), (0, 0, 1)), half_extents=(PLANE / 2, PLANE / 2))
-    t_ell, _, n_ell = rc.ray_ellipsoid(o, d, SPHERE)
-    t, ids = rc.nearest(t_plane, t_ell)
-    p = o + np.where(np.isfinite(t), t, 0)[..., None] * d
-    n = np.where((ids == 1)[..., None], n_ell, np.array([0.0, 1.0, 0.0]))
+    d, p, n, ids, _ = pe.hits(EYE, TARGET, UP, FOV, W, H, SPHERE, PLANE)
     l = -LIGHT_DIR / np.linalg.norm(LIGHT_DIR)
     radiance = 0.9 * np.array([1.0, 0.95, 0.9])
     v = np.asarray(EYE) - p
@@ -75,8 +68,7 @@ def test_toon_matches_quantised_formula(renderer, bands):
         oracle[sel] = np.asarray(mat.emissive) + np.asarray(mat.ambient) * AMBIENT + np.where(lit[:, None], radiance * term, 0.0)
         x = tl * bands
         near_threshold[sel] = (np.abs(x - np.round(x)) < 0.01 * bands) | ((np.abs(spec - 0.5) < 0.05) & np.any(np.asarray(mat.specular) > 0))
-    n_dot_v = np.einsum("...i,...i", n, -d)
-    mask = ~rc.silhouette_band(ids, width=1) & (ids >= 0) & (n_dot_v > 0.3) & ~near_threshold
+    mask = pe.compared(d, n, ids) & ~near_threshold
     diff = np.abs(gpu - oracle)[mask]
     sphere_levels = np.unique(np.round(oracle[mask & (ids == 1)], 4), axis=0)
     print(f"\n[toon B={bands}] compared {int(mask.sum())} px (excluded {int((near_threshold & (ids >= 0)).sum())} near thresholds); "
