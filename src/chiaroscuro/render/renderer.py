@@ -287,9 +287,7 @@ class Renderer:
         shadowed = ctx.shadowed_lights if masks is None else 0
         constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
         masks_group = ctx.masks_group() if shadowed else _no_masks(self.gpu).group
-        providers = dict(ctx.slot_providers)
-        if slot_providers is not None:
-            providers = {kind: (p, "caller") for kind, p in slot_providers.items()}
+        providers = ctx.slot_providers if slot_providers is None else {kind: (p, "caller") for kind, p in slot_providers.items()}
         specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
                  for i in (range(len(scene.objects)) if objects is None else objects)}
         key = ("forward", states, masks_group, frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
