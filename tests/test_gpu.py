@@ -43,10 +43,11 @@ def test_wgsl_include_expands_shared_files_once():
 def test_pipeline_cache_returns_same_object():
     gpu = get_gpu()
     from chiaroscuro.render.renderer import VISIBILITY_LAYOUT
-    from chiaroscuro.render.shading import DEFAULT_SHADER
+    from chiaroscuro.render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER
 
     args = (gpu, DEFAULT_SHADER, OPAQUE, ("rgba16float",), gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, VISIBILITY_LAYOUT))
-    assert render_pipeline(*args) is render_pipeline(*args)
+    entries = dict(zip(("vertex_entry", "fragment_entry"), DEFAULT_ENTRIES))
+    assert render_pipeline(*args, **entries) is render_pipeline(*args, **entries)
 
 
 STRIDE_PROBE = """

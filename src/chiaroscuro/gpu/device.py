@@ -96,6 +96,18 @@ class Gpu:
             data = np.ascontiguousarray(data).tobytes()
         return self.device.create_buffer_with_data(label=label, data=data, usage=usage)
 
+    def texture(self, texels: np.ndarray, fmt: str, label: str = ""):
+        """A view of a sampled texture holding `texels`: H×W×C ("2d") or D×H×W×C ("3d", D layers along z),
+        of the numpy dtype `fmt` stores (uint8 for *8unorm, float16 for *16float, float32 for *32float)."""
+        texels = np.ascontiguousarray(texels)
+        volume = texels.ndim == 4
+        depth, h, w = (texels.shape[:3] if volume else (1,) + texels.shape[:2])
+        tex = self.device.create_texture(label=label, size=(w, h, depth), format=fmt, dimension="3d" if volume else "2d",
+                                         usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        row = w * texels.shape[-1] * texels.dtype.itemsize
+        self.queue.write_texture({"texture": tex}, texels.tobytes(), {"bytes_per_row": row, "rows_per_image": h}, (w, h, depth))
+        return tex.create_view()
+
     def read_mapped(self, staging, size: int | None = None) -> bytes:
         """The first `size` bytes (all by default) of a MAP_READ buffer, mapped, copied and unmapped."""
         size = staging.size if size is None else size

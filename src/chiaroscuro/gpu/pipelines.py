@@ -36,7 +36,7 @@ MESH_POSITION_ONLY = VertexLayout(48, ((0, "float32x3", 0),))
 def bind_group_layout(gpu, entries: tuple):
     """entries: tuples (binding, visibility, kind, detail) -> a cached GPUBindGroupLayout.
 
-    kind: "uniform" | "storage" | "read-only-storage" | "texture" | "depth-texture" |
+    kind: "uniform" | "storage" | "read-only-storage" | "texture" | "volume-texture" | "depth-texture" |
     "uint-texture" | "cube-texture" | "sampler" | "comparison-sampler" | "storage-texture".
     """
     cache = gpu.cache("bind_group_layouts")
@@ -53,6 +53,8 @@ def bind_group_layout(gpu, entries: tuple):
                 e["texture"] = {"sample_type": "unfilterable-float", "view_dimension": detail or "2d"}
             elif kind == "cube-texture":
                 e["texture"] = {"sample_type": "float", "view_dimension": "cube"}
+            elif kind == "volume-texture":
+                e["texture"] = {"sample_type": "float", "view_dimension": "3d"}
             elif kind == "depth-texture":
                 e["texture"] = {"sample_type": "depth", "view_dimension": detail or "2d"}
             elif kind == "uint-texture":

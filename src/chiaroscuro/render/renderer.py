@@ -35,7 +35,7 @@ from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu, texture_terms
-from .shading import DEFAULT_SHADER, shading_spec
+from .shading import DEFAULT_ENTRIES, DEFAULT_SHADER, SlotContext, shading_spec, surface_spec, writes_depth
 
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
@@ -80,6 +80,14 @@ def depth_only_state(obj) -> PassState:
 def shade_after_depth_state(obj) -> PassState:
     """Shading over a finished depth buffer: only the surface already there (`equal`, @invariant position)."""
     return replace(object_state(obj), depth=Depth("equal", write=False))
+
+
+def _own_depth_state(own_depth, obj) -> PassState:
+    """shade_after_depth_state, but objects in `own_depth` (ids of objects whose surface writes its depth)
+    test nearer-or-equal: their pre-pass depth is the surface slot's, computed again, not interpolated."""
+    if id(obj) in own_depth:
+        return replace(object_state(obj), depth=Depth("nearer-or-equal", write=False))
+    return shade_after_depth_state(obj)
 
 
 class VisibilityMasks:
@@ -243,15 +251,29 @@ class Renderer:
 
     # -- passes ---------------------------------------------------------------
     def _encode_depth_prepass(self, ctx):
-        """Pass "depth": the camera's depth of every drawn object, no colour (DEPTH_ONLY state)."""
+        """Pass "depth": the camera's depth of every drawn object, no colour (DEPTH_ONLY state): the
+        rasteriser's, or, for a surface slot that writes depth (distance-map displacement), the slot's."""
         rp = ctx.begin_render_pass("depth", color=False)
         objects = self._forward_objects(ctx)
         if objects is None or objects:
+            specs = self._surface_specs(ctx, objects, "depth")
+            key = ("depth",) + tuple((i, spec[3]) for i, spec in sorted(specs.items()) if spec[4][1])
             rp.execute_bundles([ctx.scene_gpu.bundle(
-                "depth", DEFAULT_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects,
-                vertex_entry="vs_position")])
+                key, DEFAULT_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects,
+                vertex_entry="vs_position", object_shading=lambda i: specs[i][:3] + specs[i][4:5],
+                extra_groups=self._unshadowed())])
         rp.end()
         ctx.depth_ready = True
+
+    def _unshadowed(self):
+        """Group 2 of the passes that draw a surface slot's fragment without lights: the stand-in masks (the
+        slots' group 3 comes after it)."""
+        return ((VISIBILITY_LAYOUT, _no_masks(self.gpu).group),)
+
+    def _surface_specs(self, ctx, objects, pass_name):
+        scene = ctx.scene_gpu.scene
+        return {i: surface_spec(ctx, i, scene.objects[i], pass_name)
+                for i in (range(len(scene.objects)) if objects is None else objects)}
 
     def _forward_objects(self, ctx):
         """Indices of the objects the built-in passes draw: None for all, () for none."""
@@ -291,7 +313,12 @@ class Renderer:
         specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
                  for i in (range(len(scene.objects)) if objects is None else objects)}
         key = ("forward", states, masks_group, frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
-        return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, "fs_main",
+        own_depth = {id(scene.objects[i]) for i, spec in specs.items() if writes_depth(spec)}
+        if own_depth and states is shade_after_depth_state:
+            # A surface writing its own depth cannot rely on `equal` (its depth is the slot's arithmetic, not
+            # the rasteriser's invariant one): nearer-or-equal passes its pre-pass depth and nothing behind.
+            states = functools.partial(_own_depth_state, own_depth)
+        return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, DEFAULT_ENTRIES[1],
                          objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, masks_group),),
                          object_constants=material_constants, object_shading=lambda i: specs[i][:3] + specs[i][4:5],
                          frame_group=frame_group)
@@ -355,8 +382,12 @@ class Renderer:
         )
         objects = tuple(i for i in range(len(scene.objects)) if i not in skip_objects) if skip_objects else None
         if objects is None and scene.objects or objects:
-            rp.execute_bundles([sg.bundle("aov", DEFAULT_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
-                                          "fs_aov", objects=objects, vertex_entry="vs_position")])
+            specs = self._surface_specs(SlotContext(self.gpu, sg), objects, "aov")  # the material's surface
+            key = ("aov",) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
+            rp.execute_bundles([sg.bundle(key, DEFAULT_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
+                                          "fs_aov", objects=objects, vertex_entry="vs_position",
+                                          object_shading=lambda i: specs[i][:3] + specs[i][4:5],
+                                          extra_groups=self._unshadowed())])
         rp.end()
         for hook in hooks:
             hook(self, encoder, [c.create_view() for c in colors], depth.create_view())

@@ -23,9 +23,10 @@ the MaterialSlot a technique's record lists), else the default.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
+from typing import Callable, NamedTuple
 
 from ..errors import InputError
+from .varyings import entry_points
 from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
 SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility")
@@ -36,9 +37,8 @@ FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "vis
 BINDINGS_PER_KIND = 8
 #: The composition every slot choice is assembled with.
 FORWARD_SHADER = "render/forward.wgsl"
-#: (ambient slot has per-vertex data, visibility slot has) -> forward.wgsl's (vertex, fragment) entry points.
-ENTRY_POINTS = {(False, False): ("vs_main", "fs_main"), (True, False): ("vs_ambient", "fs_ambient"),
-                (False, True): ("vs_mapped", "fs_mapped"), (True, True): ("vs_slots", "fs_slots")}
+#: The forward pass's entry points with the default slots (no per-vertex data; render/varyings.py).
+DEFAULT_ENTRIES = entry_points(())
 
 
 def _check_kind(kind):
@@ -56,14 +56,19 @@ class Slot:
     name: str
     wgsl: str
     layout: tuple = ()
-    #: The slot has per-vertex data (ambient_vertex's or visibility_vertex's): drawn with the forward.wgsl
-    #: entry points whose vertex output carries it (ENTRY_POINTS); draws without such a slot carry none.
+    #: The slot has per-vertex data (surface_vertex's, ambient_vertex's or visibility_vertex's): drawn with
+    #: the entry points whose vertex output carries it (render/varyings.py); draws without such a slot carry none.
     per_vertex: bool = False
+    #: A surface slot that moves the surface off the mesh (distance-map displacement): its fragments write
+    #: their depth (and may be discarded), so the depth pre-pass and the AOV pass run it too.
+    writes_depth: bool = False
 
     def __post_init__(self):
         _check_kind(self.kind)
-        if self.per_vertex and self.kind not in ("ambient", "visibility"):
-            raise ValueError(f"slot {self.name!r}: only ambient and visibility slots carry per-vertex data")
+        if self.per_vertex and self.kind not in ("surface", "ambient", "visibility"):
+            raise ValueError(f"slot {self.name!r}: only surface, ambient and visibility slots carry per-vertex data")
+        if self.writes_depth and not (self.kind == "surface" and self.per_vertex):
+            raise ValueError(f"slot {self.name!r}: only a surface slot with per-vertex data (its tangent frame) writes depth")
         first = FIRST_BINDING[self.kind]
         for entry in self.layout:
             if not first <= entry[0] < first + BINDINGS_PER_KIND:
@@ -110,9 +115,22 @@ class MaterialSlot:
         _check_kind(self.kind)
 
 
+#: The Material field holding its own choice for a slot kind (scene/material.py).
+MATERIAL_CHOICES = {"brdf": "brdf", "surface": "surface"}
+
+
 def material_choice(material, kind):
     """The material's own choice for a slot kind (None: it has none for this kind)."""
-    return getattr(material, "brdf", None) if kind == "brdf" else None
+    field = MATERIAL_CHOICES.get(kind)
+    return getattr(material, field, None) if field else None
+
+
+class SlotContext(NamedTuple):
+    """What a MaterialSlot's bind sees outside a frame (the AOV pass): the device and the scene's GPU state."""
+
+    gpu: object
+    scene_gpu: object
+    slot_providers: dict = {}
 
 
 def _material_fill(ctx, obj, kind):
@@ -180,8 +198,9 @@ def slot_spec(gpu, fills, cache: dict) -> tuple:
 
             entries = [{"binding": b, "resource": r} for f in fills for b, r in f.resources]
             group = (layout, gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=entries))
-        per_vertex = tuple(any(f.slot.per_vertex for f in fills if f.slot.kind == k) for k in ("ambient", "visibility"))
-        hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key, ENTRY_POINTS[per_vertex],
+        per_vertex = tuple(f.slot.kind for f in fills if f.slot.per_vertex)
+        writes_depth = any(f.slot.writes_depth for f in fills)
+        hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key, entry_points(per_vertex, writes_depth),
                             tuple(r for f in fills for _, r in f.resources))
     return hit[:5]
 
@@ -192,3 +211,29 @@ def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
     scene object `index`, or a part drawn for it by a technique (`obj` then anything with the object's
     `material` and `name`, e.g. a ShadedPart); the forward pass and CSG's shading pass both use it."""
     return slot_spec(ctx.gpu, object_fills(ctx, index, obj, providers), ctx.scene_gpu.slot_specs)
+
+
+#: The surface passes' entries (render/varyings.py): the depth pre-pass (None: the rasteriser's depth, no
+#: fragment stage) and the AOV pass, for a surface slot (without per-vertex data, with, writing depth).
+SURFACE_PASS_ENTRIES = {
+    "depth": {(False, False): ("vs_position", None), (True, False): ("vs_position", None),
+              (True, True): ("vs_forward_surface", "fs_depth_surface")},
+    "aov": {(False, False): ("vs_position", "fs_aov"), (True, False): ("vs_forward_surface", "fs_aov_surface"),
+            (True, True): ("vs_forward_surface", "fs_aov_surface_depth")},
+}
+
+
+def surface_spec(ctx, index: int, obj, pass_name: str, providers=None) -> tuple:
+    """(shader, slot constants, group 3 or None, cache key, (vertex entry, fragment entry)) of scene object
+    `index` in a pass that needs only its surface (pass_name "depth": the depth pre-pass, "aov": the AOV
+    pass): its surface slot's fill, the defaults for the other kinds."""
+    fill = object_fills(ctx, index, obj, providers)[0]
+    fills = (fill,) + tuple(DEFAULT_FILLS[k] for k in SLOT_KINDS[1:])
+    spec = slot_spec(ctx.gpu, fills, ctx.scene_gpu.slot_specs)
+    entries = SURFACE_PASS_ENTRIES[pass_name][(fill.slot.per_vertex, fill.slot.writes_depth)]
+    return spec[:4] + (entries,)
+
+
+def writes_depth(spec) -> bool:
+    """Whether a shading_spec's fragment writes its own depth (a depth-writing surface slot)."""
+    return spec[4][1].startswith("fs_forward_depth")

@@ -4,11 +4,11 @@
 from .camera import Camera
 from .lights import DirectionalLight, PointLight, SpotLight
 from .loaders import load_mesh, load_scene
-from .material import BlinnPhong, Material, Toon
+from .material import BlinnPhong, BumpMap, DistanceMapped, Material, Parallax, Toon
 from .mesh import Mesh
 from .scene import Scene, SceneObject
 
 __all__ = [
-    "BlinnPhong", "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight", "Toon",
+    "BlinnPhong", "BumpMap", "DistanceMapped", "Parallax", "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight", "Toon",
     "load_mesh", "load_scene",
 ]

@@ -46,18 +46,26 @@ def srgb_to_linear(c):
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-def load_texture(value) -> np.ndarray:
-    """H×W×4 uint8 sRGB texels from a path, a PIL image or an array (float in [0,1] or uint8)."""
+def _opened(value, what: str):
+    """A path opened as a PIL image (anything else returned as it is)."""
     from PIL import Image
 
     if isinstance(value, (str, Path)):
         path = Path(value)
         if not path.is_file():
-            raise InputError(f"no such texture file: {path}")
+            raise InputError(f"no such {what} file: {path}")
         try:
-            value = Image.open(path)
+            return Image.open(path)
         except Exception as exc:
-            raise InputError(f"could not read texture {path}: {exc}") from None
+            raise InputError(f"could not read {what} {path}: {exc}") from None
+    return value
+
+
+def load_texture(value) -> np.ndarray:
+    """H×W×4 uint8 sRGB texels from a path, a PIL image or an array (float in [0,1] or uint8)."""
+    from PIL import Image
+
+    value = _opened(value, "texture")
     if isinstance(value, Image.Image):
         return np.asarray(value.convert("RGBA"), dtype=np.uint8).copy()
     arr = np.asarray(value)
@@ -138,6 +146,160 @@ class Toon(Brdf):
         return self.ramp[k]
 
 
+def load_height_field(value, what: str = "a height map") -> np.ndarray:
+    """An H×W float32 height field in [0, 1] (read-only) from an array (H×W or H×W×1), a path or a PIL image
+    (grey level / 255, 16-bit images / 65535).  Row 0 is the top of the image (uv v near 1, OpenGL uvs)."""
+    from PIL import Image
+
+    value = _opened(value, "height map")
+    if isinstance(value, Image.Image):
+        wide = value.mode in ("I", "I;16", "I;16B", "I;16L")
+        value = np.asarray(value if wide else value.convert("L"), dtype=np.float64) / (65535.0 if wide else 255.0)
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InputError(f"{what} must be an H×W array of numbers in [0, 1], a path or an image, got {type(value).__name__}") from None
+    if arr.ndim == 3 and arr.shape[2] == 1:
+        arr = arr[..., 0]
+    if arr.ndim != 2 or min(arr.shape) < 2 or max(arr.shape) > 4096:
+        raise InputError(f"{what} must be a 2-D array (H×W, from 2×2 to 4096×4096), got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"{what} contains NaN or infinite values")
+    if arr.min() < 0.0 or arr.max() > 1.0:
+        raise InputError(f"{what}'s values must lie in [0, 1] (got {arr.min():.3g} … {arr.max():.3g}); scale the depth instead")
+    arr = np.array(arr, dtype=np.float32, order="C")
+    arr.flags.writeable = False
+    return arr
+
+
+def _positive(value, what, upper=None):
+    if not (_is_real(value) and np.isfinite(value) and value > 0 and (upper is None or value <= upper)):
+        bound = f" and at most {upper}" if upper is not None else ""
+        raise InputError(f"{what} must be a positive number{bound}, got {value!r}")
+    return float(value)
+
+
+def _whole(value, what, low, high):
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not low <= value <= high:
+        raise InputError(f"{what} must be a whole number from {low} to {high}, got {value!r}")
+    return int(value)
+
+
+class SurfaceDetail:
+    """A material's surface slot choice (render/shading.py; techniques/surface): plain data naming the slot
+    that finds the shading normal (and uv, position) at each fragment."""
+
+    slot_name = ""
+    #: Whether the choice needs the mesh's uvs (every surface-detail map does).
+    needs_uvs = True
+
+
+@dataclass(frozen=True)
+class VertexNormal(SurfaceDetail):
+    """The interpolated vertex normal (the default)."""
+
+    slot_name = "vertex-normal"
+    needs_uvs = False
+
+
+@dataclass(frozen=True)
+class NormalMapped(SurfaceDetail):
+    """The material's own normal map (Material.normal_map, .normal_scale, .normal_map_space) decoded into the
+    shading normal: chosen by Material itself when it has a normal map and no other surface choice."""
+
+    slot_name = "normal-map"
+
+
+@dataclass(frozen=True, eq=False)
+class BumpMap(SurfaceDetail):
+    """Bump mapping (Blinn 1978; the lecture's "bump-map" slides): the normal tilted by the height field's
+    gradient, N' = normalize(N − scale·(∂h/∂u·T/|∂P/∂u| + ∂h/∂v·B/|∂P/∂v|)), central differences.
+
+    `height`: H×W in [0, 1] (array, path or image); `scale`: the world height of h = 1 (metres).  With an
+    environment map the reflected and refracted directions use the tilted normal (bump + environment)."""
+
+    height: object
+    scale: float = 0.02
+    slot_name = "bump-map"
+
+    def __post_init__(self):
+        object.__setattr__(self, "height", load_height_field(self.height, "a bump map's height"))
+        object.__setattr__(self, "scale", _positive(self.scale, "a bump map's scale"))
+
+
+@dataclass(frozen=True, eq=False)
+class Parallax(SurfaceDetail):
+    """Parallax mapping (Kaneko et al. 2001) with offset limiting (Welsh 2004), or parallax occlusion mapping
+    (Tatarchuk 2006): the surface carved `depth` (world units) into the mesh, h = 1 on the mesh, h = 0 `depth`
+    below; the uv where the view ray meets it is found per fragment, silhouettes stay the mesh's.
+
+    `occlusion` False: offset limiting, uv' = uv − (1 − h(uv))·depth·V.xy (no division by V.z), one lookup.
+    True: a linear search in n = lerp(max_steps, min_steps, |V.z|) steps, refined by intersecting the last two
+    samples' segment; `self_shadow`: a second march towards each light darkens points the height field hides.
+    The shading normal is the material's normal map at the found uv when it has one, else the height field's."""
+
+    height: object
+    depth: float = 0.05
+    occlusion: bool = True
+    min_steps: int = 8
+    max_steps: int = 32
+    self_shadow: bool = False
+    slot_name = "parallax"
+
+    def __post_init__(self):
+        object.__setattr__(self, "height", load_height_field(self.height, "a parallax map's height"))
+        object.__setattr__(self, "depth", _positive(self.depth, "a parallax map's depth"))
+        for name in ("occlusion", "self_shadow"):
+            if not isinstance(getattr(self, name), bool):
+                raise InputError(f"a parallax map's {name} must be True or False, got {getattr(self, name)!r}")
+        object.__setattr__(self, "min_steps", _whole(self.min_steps, "a parallax map's min_steps", 1, 256))
+        object.__setattr__(self, "max_steps", _whole(self.max_steps, "a parallax map's max_steps", self.min_steps, 256))
+
+
+@dataclass(frozen=True, eq=False)
+class DistanceMapped(SurfaceDetail):
+    """Per-pixel displacement with a distance map (Donnelly, GPU Gems 2 ch. 8; the lecture's displacement
+    mapping and distance volume slides): the surface carved `depth` (world units) into the mesh as Parallax,
+    found by sphere tracing a 3-D distance texture (bake/distance_map.py: exact Euclidean distances to the
+    carved solid, one texel = 1 in u and v) for `iterations` steps in tangent space.  Fragments whose ray
+    leaves the volume miss (the fragment is discarded: the mesh is the hull and must enclose the shape); the
+    traced depth is written, so the depth pre-pass, shadows and the AOVs see the carved surface.  `slices`:
+    the distance texture's depth resolution."""
+
+    height: object
+    depth: float = 0.05
+    iterations: int = 16
+    slices: int = 16
+    slot_name = "distance-map"
+
+    def __post_init__(self):
+        object.__setattr__(self, "height", load_height_field(self.height, "a distance map's height"))
+        object.__setattr__(self, "depth", _positive(self.depth, "a distance map's depth"))
+        object.__setattr__(self, "iterations", _whole(self.iterations, "a distance map's iterations", 1, 256))
+        object.__setattr__(self, "slices", _whole(self.slices, "a distance map's slices", 2, 256))
+
+
+NORMAL_MAP_SPACES = ("tangent", "object")
+
+#: How a surface choice is named in messages.
+_SURFACE_NAMES = {NormalMapped: "normal map", BumpMap: "bump map", Parallax: "parallax map", DistanceMapped: "distance map"}
+
+
+def check_surface(mesh, material, name: str):
+    """Refuse a surface choice the mesh cannot carry: maps need the mesh's uvs; a distance map's carved
+    surface must fit inside a closed mesh (the hull it is traced in)."""
+    choice = material.surface
+    what = _SURFACE_NAMES.get(type(choice), "surface detail")
+    if choice.needs_uvs and not mesh.has_uvs:
+        raise InputError(f"object {name!r}: its material's {what} needs texture coordinates, and its mesh has none "
+                         "(give the mesh uvs, or drop the map)")
+    if isinstance(choice, DistanceMapped) and mesh.is_closed:
+        thickness = float(np.min(np.ptp(mesh.vertices, axis=0)))
+        if choice.depth >= thickness:
+            raise InputError(f"object {name!r}: the distance map's depth {choice.depth:g} is bigger than its mesh "
+                             f"({thickness:g} thick): the mesh is the hull the surface is carved into and must enclose it")
+
+
 @dataclass(frozen=True, eq=False)
 class Material:
     """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess).
@@ -168,6 +330,15 @@ class Material:
     specular_texture: object = None  # sRGB colour × specular
     shininess_texture: object = None  # linear, red channel × shininess
     emissive_texture: object = None  # sRGB colour × emissive
+    # Normal map (linear, n = 2·rgb − 1): in the mesh's tangent space (glTF/OpenGL: +x = +u, +y = +v, +z = N;
+    # DirectX maps flip green) or in object space; normal_scale scales the tangent-space x and y (glTF's
+    # normalTexture.scale).  Needs the mesh's uvs (tangent space) — and is read at the parallax/distance-map uv.
+    normal_map: object = None
+    normal_scale: float = 1.0
+    normal_map_space: str = "tangent"
+    # The surface slot: None (the vertex normal, or the normal map when there is one), BumpMap(...),
+    # Parallax(...) or DistanceMapped(...) (techniques/surface).
+    surface: object = None
 
     def __post_init__(self):
         for name in ("reflectivity", "transmission", "environment_lighting"):
@@ -198,6 +369,23 @@ class Material:
                     raise InputError(f"a material's {name}: {exc}") from None
         if not isinstance(self.fresnel, bool):
             raise InputError(f"a material's fresnel must be True or False, got {self.fresnel!r}")
+        if self.normal_map is not None:
+            try:
+                object.__setattr__(self, "normal_map", load_texture(self.normal_map))
+            except InputError as exc:
+                raise InputError(f"a material's normal_map: {exc}") from None
+        if not (_is_real(self.normal_scale) and np.isfinite(self.normal_scale)):
+            raise InputError(f"a material's normal_scale must be a number, got {self.normal_scale!r}")
+        object.__setattr__(self, "normal_scale", float(self.normal_scale))
+        if self.normal_map_space not in NORMAL_MAP_SPACES:
+            raise InputError(f"a material's normal_map_space must be 'tangent' or 'object', got {self.normal_map_space!r}")
+        if self.surface is None:
+            object.__setattr__(self, "surface", NormalMapped() if self.normal_map is not None else VertexNormal())
+        elif not isinstance(self.surface, SurfaceDetail):
+            raise InputError("a material's surface must be chiaroscuro.BumpMap(...), Parallax(...) or DistanceMapped(...), "
+                             f"got {self.surface!r}")
+        elif isinstance(self.surface, BumpMap) and self.normal_map is not None:
+            raise InputError("a material has both a normal map and a bump map: choose one (both set the shading normal)")
         if self.brdf is None:
             object.__setattr__(self, "brdf", BlinnPhong())
         elif not isinstance(self.brdf, Brdf):

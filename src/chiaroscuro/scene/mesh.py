@@ -411,6 +411,29 @@ class Mesh:
     def has_uvs(self) -> bool:
         return self._input_uvs is not None
 
+    @cached_property
+    def uv_scale(self) -> tuple:
+        """World units per unit of u and per unit of v on this mesh (object space): the area-weighted mean of
+        |∂P/∂u| and |∂P/∂v| over its triangles (exact on a uniformly mapped plane); the surface-detail slots
+        turn height fields given in world units into texture units with it.  (1, 1) without uvs."""
+        r = self.render
+        if not self.has_uvs or len(r.indices) == 0:
+            return (1.0, 1.0)
+        p = r.positions.astype(np.float64)[r.indices]
+        t = r.uvs.astype(np.float64)[r.indices]
+        e1, e2 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]
+        d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+        det = d1[:, 0] * d2[:, 1] - d2[:, 0] * d1[:, 1]
+        area = 0.5 * np.linalg.norm(np.cross(e1, e2), axis=1)
+        keep = (np.abs(det) > 1e-12) & (area > 0)
+        if not keep.any():
+            return (1.0, 1.0)
+        inv = 1.0 / det[keep, None]
+        dp_du = (e1[keep] * d2[keep, 1:2] - e2[keep] * d1[keep, 1:2]) * inv
+        dp_dv = (e2[keep] * d1[keep, 0:1] - e1[keep] * d2[keep, 0:1]) * inv
+        w = area[keep] / area[keep].sum()
+        return (float(w @ np.linalg.norm(dp_du, axis=1)), float(w @ np.linalg.norm(dp_dv, axis=1)))
+
     @property
     def has_colors(self) -> bool:
         return self._input_colors is not None

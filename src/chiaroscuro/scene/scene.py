@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 from .frozen import frozen
 from .lights import MAX_LIGHTS, DirectionalLight, Light, PointLight, SpotLight
-from .material import Material
+from .material import Material, check_surface
 from .mesh import Mesh
 
 _scene_ids = itertools.count(1)
@@ -115,6 +115,7 @@ class SceneObject:
     def material(self, value: Material):
         if not isinstance(value, Material):
             raise InputError("an object's material must be a chiaroscuro Material")
+        check_surface(self.mesh, value, self.name)
         structural = (value.texture is None) != (self._material.texture is None) or value.texture is not self._material.texture \
             or value.two_sided != self._material.two_sided
         self._material = value
@@ -197,6 +198,7 @@ class Scene:
         material = material or Material()
         if not isinstance(material, Material):
             raise InputError("material must be a chiaroscuro Material")
+        check_surface(mesh, material, name or getattr(mesh, "name", None) or f"object{len(self.objects)}")
         obj = SceneObject(self, mesh, material, transform, name or getattr(mesh, "name", None) or f"object{len(self.objects)}", len(self.objects))
         obj._csg = csg
         self.objects.append(obj)

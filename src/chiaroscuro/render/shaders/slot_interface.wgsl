@@ -1,7 +1,12 @@
 // The slot interface of the forward fragment (DESIGN.md "Shading is composed, never replaced"): what
 // each slot kind computes and hands on. One file per slot choice defines that kind's functions
 // (render/shading.py assembles the chosen files with render/forward.wgsl; none knows another's insides):
-//   surface:     fn surface_sample(in: VertexOut, front: bool) -> Surface
+//   surface:     fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying
+//                fn surface_sample(in: VertexOut, per_vertex: SurfaceVarying, front: bool) -> Surface
+//                (may discard: a displaced surface the ray misses; a slot with Slot.writes_depth moves
+//                s.position off the mesh and the fragment's depth follows it)
+//                fn surface_light(s: Surface, wi: vec3<f32>) -> f32
+//                (the surface detail's own shadowing of light from wi: 1 = unshadowed)
 //   BRDF:        fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32>
 //                (f_r(wi, wo) · cos θi: the light reflected towards wo per unit radiance from wi)
 //   ambient:     fn ambient_vertex(v: VertexIn) -> AmbientVarying
@@ -10,14 +15,25 @@
 //   visibility:  fn visibility_vertex(world: vec4<f32>) -> VisibilityVarying
 //                fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, lit: bool) -> f32
 // The fixed composition (forward.wgsl fs_main):
-//   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient + Σ_i vis_i · radiance_i · brdf_cos(s, p, l_i, wo)
+//   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient
+//         + Σ_i vis_i · surface_light(s, l_i) · radiance_i · brdf_cos(s, p, l_i, wo)
 //   colour = e.keep · (local + e.light) + e.seen
 
 // Where and how the surface is seen at this fragment.
 struct Surface {
-    position: vec3<f32>,  // world
-    normal: vec3<f32>,    // unit, world, turned towards the viewer
-    uv: vec2<f32>,
+    position: vec3<f32>,     // world (on the displaced surface where the slot displaces)
+    normal: vec3<f32>,       // the shading normal: unit, world, turned towards the viewer
+    uv: vec2<f32>,           // where the material's textures are read (shifted by parallax)
+    tangent: vec3<f32>,      // the mesh's frame at the fragment, world, unit, re-orthogonalised: T (+u),
+    bitangent: vec3<f32>,    // B (+v) and N (turned towards the viewer); T = B = 0 where the slot has none
+    base_normal: vec3<f32>,
+    height: f32,             // the point's height in the slot's height field, in [0, 1] (1: on the mesh)
+};
+
+// Per-vertex data of the surface slot, interpolated: the tangent (world, unnormalised: its length is the
+// model's scale along it; w = handedness × the sign of the model's determinant).
+struct SurfaceVarying {
+    tangent: vec4<f32>,
 };
 
 // The material's terms at the surface point (per-term textures applied).

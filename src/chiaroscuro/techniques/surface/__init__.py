@@ -1,0 +1,15 @@
+"""Surface detail (the lecture's normal map, bump map, parallax and displacement slides): surface slots a
+material chooses (render/shading.py), each finding the shading normal, uv and position per fragment.
+
+    Material(normal_map=..., normal_scale=...)   normal map in tangent or object space   maps.py
+    Material(surface=cs.BumpMap(height, scale))  bump map from a height field            maps.py
+
+TECHNIQUE is this folder's record (render/registry.py)."""
+
+from ...render.registry import Technique
+from . import maps
+
+TECHNIQUE = Technique(
+    "surface",
+    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+)

@@ -1,0 +1,92 @@
+"""What every surface-detail slot shares (techniques/surface): the per-draw uniform, the group-3 bindings of
+the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a material's maps.
+
+    binding 0  SurfaceDetail uniform (this file's struct: texel sizes, scales), one per (material, mesh)
+    binding 1  linear sampler, repeating in u and v (the maps tile)
+    binding 2  the material's normal map (rgba8unorm: linear, n = 2·rgb − 1)
+    binding 3  the height field (r16float, filterable)
+    binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z)
+
+A slot declares (in its Slot.layout) only the bindings it reads; tangent_frame.wgsl declares them all, so
+an unused one costs nothing.  Units: heights and depths are in the mesh's own units (before its transform,
+which scales them with the mesh); Mesh.uv_scale turns them into texture units.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...gpu.flags import BU, SS
+from ...gpu.layout import Struct, generated_include
+from ...gpu.pipelines import sampler
+
+SURFACE_DETAIL = Struct("SurfaceDetail", (
+    ("texel", "vec4<f32>", "xy = the mesh's units per unit of u and of v (Mesh.uv_scale); zw = the height map's\n"
+                           "width and height in texels"),
+    ("scale", "vec4<f32>", "x = normal_scale (tangent-space x, y of the normal map); y = the height of h = 1 in the\n"
+                           "mesh's units (bump: raised; parallax, distance map: the carved depth); z = that depth in\n"
+                           "height-map texels along u (the distance volume's z extent); w = 1 when the material\n"
+                           "has a normal map"),
+))
+generated_include("techniques/surface/surface_detail.wgsl", (SURFACE_DETAIL,), __name__)
+
+UNIFORM = (0, SS.FRAGMENT, "uniform", False)
+MAP_SAMPLER = (1, SS.FRAGMENT, "sampler", "filtering")
+NORMAL_MAP = (2, SS.FRAGMENT, "texture", "float")
+HEIGHT_MAP = (3, SS.FRAGMENT, "texture", "float")
+DISTANCE_VOLUME = (4, SS.FRAGMENT, "volume-texture", None)
+VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
+
+
+def _view(gpu, texels, fmt, label):
+    """One texture per distinct array (cached per device by the array itself, which is read-only)."""
+    cache = gpu.cache("surface_maps")
+    key = (id(texels), fmt)
+    hit = cache.get(key)
+    if hit is None or hit[1] is not texels:
+        hit = cache[key] = (gpu.texture(texels, fmt, label), texels)
+    return hit[0]
+
+
+def normal_map_view(gpu, material):
+    return _view(gpu, material.normal_map, "rgba8unorm", "normal map")
+
+
+def height_view(gpu, height: np.ndarray):
+    return _view(gpu, height.astype(np.float16)[..., None], "r16float", "height field")
+
+
+def map_sampler(gpu):
+    return sampler(gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear",
+                   address_mode_u="repeat", address_mode_v="repeat")
+
+
+def depth_in_texels(height_depth: float, height: np.ndarray, mesh) -> float:
+    """A carved depth in the mesh's units as height-map texels along u (the distance volume's metric)."""
+    return float(height_depth * height.shape[1] / mesh.uv_scale[0])
+
+
+def detail_uniform(gpu, material, mesh, height=None, depth: float = 0.0):
+    """The SurfaceDetail uniform of one (material, mesh) draw (cached per device: both are immutable)."""
+    cache = gpu.cache("surface_uniforms")
+    key = (id(material), id(mesh))
+    hit = cache.get(key)
+    if hit is None or hit[1] is not material or hit[2] is not mesh:
+        rec = np.zeros((), SURFACE_DETAIL.dtype)
+        shape = height.shape if height is not None else (1, 1)
+        rec["texel"] = (*mesh.uv_scale, shape[1], shape[0])
+        rec["scale"] = (material.normal_scale, depth, depth_in_texels(depth, height, mesh) if height is not None else 0.0,
+                        1.0 if material.normal_map is not None else 0.0)
+        buf = gpu.buffer(rec.tobytes(), BU.UNIFORM, label="surface detail")
+        hit = cache[key] = ({"buffer": buf, "offset": 0, "size": buf.size}, material, mesh)
+    return hit[0]
+
+
+def normal_map_resources(gpu, material) -> tuple:
+    """(binding, resource) of the normal map: the material's own, or a flat 1×1 stand-in (never read)."""
+    if material.normal_map is not None:
+        return ((NORMAL_MAP[0], normal_map_view(gpu, material)),)
+    flat = gpu.cache("surface_maps").get("flat")
+    if flat is None:
+        flat = gpu.cache("surface_maps")["flat"] = gpu.texture(np.array([[[128, 128, 255, 255]]], np.uint8), "rgba8unorm", "flat normal map")
+    return ((NORMAL_MAP[0], flat),)

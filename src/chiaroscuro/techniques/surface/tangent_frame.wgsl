@@ -1,0 +1,90 @@
+// What the surface-detail slots share (techniques/surface, detail.py): their group-3 bindings, the mesh's
+// tangent frame carried per vertex and re-orthogonalised per fragment (the lecture's warning: interpolated
+// frames are neither unit nor orthogonal), the normal map's and the height field's decoding.
+// Conventions (TECHNIQUES.md §16): T = +u, B = +v (w = handedness: B = w·N × T), tangent-space normal maps
+// n = 2·rgb − 1 with +y = +v (OpenGL/glTF), heights in [0, 1], lengths in the mesh's own units.
+#include "forward_shading.wgsl"
+#include "surface_detail.wgsl"
+
+// 0 tangent space, 1 object space (Material.normal_map_space).
+override NORMAL_MAP_SPACE: u32 = 0u;
+
+@group(3) @binding(0) var<uniform> detail: SurfaceDetail;
+@group(3) @binding(1) var map_sampler: sampler;  // linear, repeating: the maps tile
+@group(3) @binding(2) var normal_map: texture_2d<f32>;
+@group(3) @binding(3) var height_map: texture_2d<f32>;
+
+// The tangent in world space (the model's 3×3, not the normal matrix: T follows the surface), its w the
+// handedness, flipped by a mirroring model matrix (B = w·N × T must stay +v).
+fn tangent_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
+    let m = mat3x3<f32>(object.model[0].xyz, object.model[1].xyz, object.model[2].xyz);
+    return SurfaceVarying(vec4<f32>(m * tangent.xyz, select(tangent.w, -tangent.w, determinant(m) < 0.0)));
+}
+
+struct TangentFrame {
+    t: vec3<f32>,   // unit, world, ⟂ n
+    b: vec3<f32>,   // unit, world
+    n: vec3<f32>,   // the interpolated normal, unit, world, on the mesh's outer side (not turned to the viewer)
+    scale: f32,     // world length per unit of the mesh's own length along t (the model's scale)
+};
+
+// Gram–Schmidt: T ← normalize(T − N(N·T)), B = w·N × T.
+fn tangent_frame(in: VertexOut, sv: SurfaceVarying) -> TangentFrame {
+    let n = normalize(in.normal);
+    let t = normalize(sv.tangent.xyz - n * dot(n, sv.tangent.xyz));
+    let b = select(-1.0, 1.0, sv.tangent.w >= 0.0) * cross(n, t);
+    return TangentFrame(t, b, n, length(sv.tangent.xyz));
+}
+
+// A tangent-space vector in world space, and back.
+fn from_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
+    return v.x * f.t + v.y * f.b + v.z * f.n;
+}
+
+fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(dot(v, f.t), dot(v, f.b), dot(v, f.n));
+}
+
+// The material's normal map at uv (gradients: the mesh uv's, so shifted lookups filter as the unshifted
+// would): tangent space × normal_scale on x, y (glTF), or object space through the normal matrix.
+fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
+    let texel = textureSampleGrad(normal_map, map_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+    if (NORMAL_MAP_SPACE == 1u) {
+        return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
+    }
+    return normalize(from_tangent(f, vec3<f32>(texel.xy * detail.scale.x, texel.z)));
+}
+
+// The height field at uv (bilinear, tiling; one mip level).
+fn height_at(uv: vec2<f32>) -> f32 {
+    return textureSampleLevel(height_map, map_sampler, texture_uv(uv), 0.0).r;
+}
+
+// (∂h/∂u, ∂h/∂v) per unit of u and v: central differences one texel apart.
+fn height_gradient(uv: vec2<f32>) -> vec2<f32> {
+    let d = 1.0 / detail.texel.zw;
+    let du = height_at(uv + vec2<f32>(d.x, 0.0)) - height_at(uv - vec2<f32>(d.x, 0.0));
+    let dv = height_at(uv + vec2<f32>(0.0, d.y)) - height_at(uv - vec2<f32>(0.0, d.y));
+    return vec2<f32>(du, dv) / (2.0 * d);
+}
+
+// The normal of the surface P + height·h(u, v)·N (raised for height > 0, carved h = 1 at the mesh for the
+// parallax and distance maps, the same slope): N − height·(∂h/∂u·T/|∂P/∂u| + ∂h/∂v·B/|∂P/∂v|).
+fn height_normal(f: TangentFrame, uv: vec2<f32>, height: f32) -> vec3<f32> {
+    let g = height_gradient(uv) * height / detail.texel.xy;
+    return normalize(f.n - g.x * f.t - g.y * f.b);
+}
+
+// The shading normal of a slot that moved the lookup to uv: the normal map's where the material has one,
+// else the height field's.
+fn detail_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
+    if (detail.scale.w > 0.5) {
+        return mapped_normal(f, uv, ddx, ddy);
+    }
+    return height_normal(f, uv, detail.scale.y);
+}
+
+// A Surface from a detail slot's result (normal and base normal turned to the viewer on back faces).
+fn detail_surface(f: TangentFrame, position: vec3<f32>, normal: vec3<f32>, uv: vec2<f32>, h: f32, front: bool) -> Surface {
+    return Surface(position, select(-normal, normal, front), uv, f.t, f.b, select(-f.n, f.n, front), h);
+}
