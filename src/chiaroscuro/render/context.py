@@ -179,6 +179,16 @@ class FrameContext:
         () for none."""
         return self.renderer._forward_objects(self)
 
+    def surface_specs(self, objects, entries, extra_files=()) -> dict:
+        """{object index: render/shading.surface_spec} of `objects` (None: all) for a technique's pass that
+        draws only the objects' surfaces: `entries` its (vertex, fragment) entries by (per-vertex data, writes
+        depth), defined in `extra_files` (assembled after the forward module). Bind unshadowed_groups() at 2."""
+        return self.renderer._surface_specs(self, objects, entries, extra_files)
+
+    def unshadowed_groups(self) -> tuple:
+        """Group 2 of a surface pass without lights (the stand-in masks; the slots' group 3 follows)."""
+        return self.renderer._unshadowed()
+
     def encode_depth_prepass(self):
         """Record pass "depth" now: the camera's depth of every drawn object, no colour (see require_depth)."""
         self.renderer._encode_depth_prepass(self)

@@ -35,7 +35,8 @@ from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu, texture_terms
-from .shading import DEFAULT_ENTRIES, DEFAULT_SHADER, SlotContext, shading_spec, surface_spec, writes_depth
+from .shading import (AOV_PASS_ENTRIES, DEFAULT_ENTRIES, DEFAULT_SHADER, DEPTH_PASS_ENTRIES, SlotContext, shading_spec,
+                      surface_spec, writes_depth)
 
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
@@ -82,12 +83,17 @@ def shade_after_depth_state(obj) -> PassState:
     return replace(object_state(obj), depth=Depth("equal", write=False))
 
 
-def _own_depth_state(own_depth, obj) -> PassState:
-    """shade_after_depth_state, but objects in `own_depth` (ids of objects whose surface writes its depth)
-    test nearer-or-equal: their pre-pass depth is the surface slot's, computed again, not interpolated."""
-    if id(obj) in own_depth:
-        return replace(object_state(obj), depth=Depth("nearer-or-equal", write=False))
-    return shade_after_depth_state(obj)
+def _own_depth_state(own_depth, states, obj) -> PassState:
+    state = states(obj)
+    return replace(state, depth=replace(state.depth, compare="nearer-or-equal")) if id(obj) in own_depth else state
+
+
+def after_depth_states(scene, specs, states):
+    """`states` (an `equal` test over the finished depth) for the draws of `specs` ({index: spec}), but a
+    surface writing its own depth tests nearer-or-equal: its pre-pass depth is the slot's arithmetic run
+    again, not the rasteriser's invariant interpolation, and nearer-or-equal still passes nothing behind it."""
+    own_depth = {id(scene.objects[i]) for i, spec in specs.items() if writes_depth(spec)}
+    return functools.partial(_own_depth_state, own_depth, states) if own_depth else states
 
 
 class VisibilityMasks:
@@ -256,7 +262,7 @@ class Renderer:
         rp = ctx.begin_render_pass("depth", color=False)
         objects = self._forward_objects(ctx)
         if objects is None or objects:
-            specs = self._surface_specs(ctx, objects, "depth")
+            specs = self._surface_specs(ctx, objects, DEPTH_PASS_ENTRIES)
             key = ("depth",) + tuple((i, spec[3]) for i, spec in sorted(specs.items()) if spec[4][1])
             rp.execute_bundles([ctx.scene_gpu.bundle(
                 key, DEFAULT_SHADER, depth_only_state, (), self.gpu.depth_stencil_format, None, objects=objects,
@@ -270,9 +276,10 @@ class Renderer:
         slots' group 3 comes after it)."""
         return ((VISIBILITY_LAYOUT, _no_masks(self.gpu).group),)
 
-    def _surface_specs(self, ctx, objects, pass_name):
+    def _surface_specs(self, ctx, objects, entries, extra_files=()):
+        """{object index: surface_spec} of the objects a surface pass draws (None: all)."""
         scene = ctx.scene_gpu.scene
-        return {i: surface_spec(ctx, i, scene.objects[i], pass_name)
+        return {i: surface_spec(ctx, i, scene.objects[i], entries, extra_files)
                 for i in (range(len(scene.objects)) if objects is None else objects)}
 
     def _forward_objects(self, ctx):
@@ -313,11 +320,8 @@ class Renderer:
         specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
                  for i in (range(len(scene.objects)) if objects is None else objects)}
         key = ("forward", states, masks_group, frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
-        own_depth = {id(scene.objects[i]) for i, spec in specs.items() if writes_depth(spec)}
-        if own_depth and states is shade_after_depth_state:
-            # A surface writing its own depth cannot rely on `equal` (its depth is the slot's arithmetic, not
-            # the rasteriser's invariant one): nearer-or-equal passes its pre-pass depth and nothing behind.
-            states = functools.partial(_own_depth_state, own_depth)
+        if states is shade_after_depth_state:
+            states = after_depth_states(scene, specs, states)
         return sg.bundle(key, DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format, DEFAULT_ENTRIES[1],
                          objects=objects, constants=constants, extra_groups=((VISIBILITY_LAYOUT, masks_group),),
                          object_constants=material_constants, object_shading=lambda i: specs[i][:3] + specs[i][4:5],
@@ -382,7 +386,7 @@ class Renderer:
         )
         objects = tuple(i for i in range(len(scene.objects)) if i not in skip_objects) if skip_objects else None
         if objects is None and scene.objects or objects:
-            specs = self._surface_specs(SlotContext(self.gpu, sg), objects, "aov")  # the material's surface
+            specs = self._surface_specs(SlotContext(self.gpu, sg), objects, AOV_PASS_ENTRIES)  # the material's surface
             key = ("aov",) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
             rp.execute_bundles([sg.bundle(key, DEFAULT_SHADER, object_state, AOV_FORMATS, self.gpu.depth_stencil_format,
                                           "fs_aov", objects=objects, vertex_entry="vs_position",

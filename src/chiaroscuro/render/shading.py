@@ -184,7 +184,8 @@ def slot_layout(fills) -> tuple:
 
 def slot_spec(gpu, fills, cache: dict) -> tuple:
     """(shader files, override constants, (layout entries, bind group) of group 3 or None when the fills bind
-    nothing, cache key, (vertex entry, fragment entry) of the forward pass) of one draw's fills.  Cached in
+    nothing, cache key, (vertex entry, fragment entry) of the forward pass, whether the surface writes its
+    depth) of one draw's fills.  Cached in
     `cache` (the scene's SceneGpu.slot_specs: the resources are mostly the scene's own, so they go with it) by
     the fills' keys; the entry keeps the resources alive with their group, so a key's GPU objects are never
     freed and their ids reused."""
@@ -201,39 +202,39 @@ def slot_spec(gpu, fills, cache: dict) -> tuple:
         per_vertex = tuple(f.slot.kind for f in fills if f.slot.per_vertex)
         writes_depth = any(f.slot.writes_depth for f in fills)
         hit = cache[key] = (shader_of(fills), slot_constants(fills), group, key, entry_points(per_vertex, writes_depth),
-                            tuple(r for f in fills for _, r in f.resources))
-    return hit[:5]
+                            writes_depth, tuple(r for f in fills for _, r in f.resources))
+    return hit[:6]
 
 
 def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
-    """(assembled shader, slot constants, group 3 or None, cache key, entry points) of one draw through the
-    forward fragment:
+    """(assembled shader, slot constants, group 3 or None, cache key, entry points, writes depth) of one draw
+    through the forward fragment:
     scene object `index`, or a part drawn for it by a technique (`obj` then anything with the object's
     `material` and `name`, e.g. a ShadedPart); the forward pass and CSG's shading pass both use it."""
     return slot_spec(ctx.gpu, object_fills(ctx, index, obj, providers), ctx.scene_gpu.slot_specs)
 
 
-#: The surface passes' entries (render/varyings.py): the depth pre-pass (None: the rasteriser's depth, no
-#: fragment stage) and the AOV pass, for a surface slot (without per-vertex data, with, writing depth).
-SURFACE_PASS_ENTRIES = {
-    "depth": {(False, False): ("vs_position", None), (True, False): ("vs_position", None),
-              (True, True): ("vs_forward_surface", "fs_depth_surface")},
-    "aov": {(False, False): ("vs_position", "fs_aov"), (True, False): ("vs_forward_surface", "fs_aov_surface"),
-            (True, True): ("vs_forward_surface", "fs_aov_surface_depth")},
-}
+#: The entries of the passes that need only an object's surface (render/varyings.py), by (the surface slot
+#: has per-vertex data, it writes depth): the depth pre-pass (fragment None: the rasteriser's depth) and
+#: the AOV pass.  A technique's own surface pass (the NPR edges' input) gives its own, with its WGSL file.
+DEPTH_PASS_ENTRIES = {(False, False): ("vs_position", None), (True, False): ("vs_position", None),
+                      (True, True): ("vs_forward_surface", "fs_depth_surface")}
+AOV_PASS_ENTRIES = {(False, False): ("vs_position", "fs_aov"), (True, False): ("vs_forward_surface", "fs_aov_surface"),
+                    (True, True): ("vs_forward_surface", "fs_aov_surface_depth")}
 
 
-def surface_spec(ctx, index: int, obj, pass_name: str, providers=None) -> tuple:
-    """(shader, slot constants, group 3 or None, cache key, (vertex entry, fragment entry)) of scene object
-    `index` in a pass that needs only its surface (pass_name "depth": the depth pre-pass, "aov": the AOV
-    pass): its surface slot's fill, the defaults for the other kinds."""
+def surface_spec(ctx, index: int, obj, entries: dict, extra_files: tuple = (), providers=None) -> tuple:
+    """(shader, slot constants, group 3 or None, cache key, (vertex entry, fragment entry), writes depth) of
+    scene object `index` in a pass that needs only its surface (`entries`: DEPTH_PASS_ENTRIES, AOV_PASS_ENTRIES or a
+    technique's own, whose fragments live in `extra_files`, assembled after the forward module): its
+    surface slot's fill, the defaults for the other kinds."""
     fill = object_fills(ctx, index, obj, providers)[0]
     fills = (fill,) + tuple(DEFAULT_FILLS[k] for k in SLOT_KINDS[1:])
     spec = slot_spec(ctx.gpu, fills, ctx.scene_gpu.slot_specs)
-    entries = SURFACE_PASS_ENTRIES[pass_name][(fill.slot.per_vertex, fill.slot.writes_depth)]
-    return spec[:4] + (entries,)
+    return (spec[0] + tuple(extra_files),) + spec[1:4] + (entries[(fill.slot.per_vertex, fill.slot.writes_depth)], spec[5])
 
 
 def writes_depth(spec) -> bool:
-    """Whether a shading_spec's fragment writes its own depth (a depth-writing surface slot)."""
-    return spec[4][1].startswith("fs_forward_depth")
+    """Whether a shading_spec's or surface_spec's surface writes its own depth (its fragment moves it: tested
+    nearer-or-equal, not `equal`, over a finished depth buffer)."""
+    return spec[5]

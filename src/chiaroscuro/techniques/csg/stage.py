@@ -64,7 +64,7 @@ from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as ren
 from ...render.renderer import light_kind_constants, material_constants
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, OBJECT_STRIDE, gpu_mesh
 from ...gpu.layout import register_generated
-from ...render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER, shaded_parts, shading_spec
+from ...render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER, shaded_parts, shading_spec, writes_depth
 from ...render.varyings import vertex_entries
 from ...scene.scene import WeakScene
 from ... import math3d
@@ -661,7 +661,7 @@ def _stage_shade(ctx, shared):
             key = (part.index, id(part.material))
             if key not in specs:
                 spec = shading_spec(ctx, part.index, part)
-                if spec[4][1].startswith("fs_forward_depth"):
+                if writes_depth(spec):
                     raise InputError(f"CSG object {part.name!r}: a surface that writes its own depth (distance-map "
                                      "displacement) cannot be a CSG primitive; the CSG passes find depth from the meshes")
                 specs[key] = spec[:3] + spec[4:5]

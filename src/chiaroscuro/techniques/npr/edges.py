@@ -1,8 +1,9 @@
 """Image-space edges: Sobel on linear view depth and normals (Recipe(npr_edges=True); TECHNIQUES.md §11).
 
 POST stage, three passes:
-  "npr input"   every drawn object again over the camera's finished depth (`equal`): world normal and
-                linear view depth into an rgba32float target (Frame.aov("npr_input"));
+  "npr input"   every drawn object again over the camera's finished depth (`equal`; nearer-or-equal for a
+                surface writing its depth), through its surface slot: shading normal and linear view depth
+                into an rgba32float target (Frame.aov("npr_input"));
   "sobel"       full screen: Gx/Gy of §11 on the input's depth and normals (clamped borders, neighbours
                 1 px apart), edge = max(|G_depth|/depth, |G_normal|) > edge_threshold, at the pixel scale;
   "edge rows"   full screen: per pixel the distance along its row to the nearest edge pixel;
@@ -26,9 +27,12 @@ from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Blend, Cull, Depth, PassState
 from ...gpu.targets import color_texture
 from ...render.context import POST, Stage
-from ...render.renderer import object_state
+from ...render.renderer import after_depth_states, object_state
 
+#: The input pass's fragments, assembled after the forward module of each object's surface slot.
 INPUT_SHADER = "techniques/npr/edges.wgsl"
+INPUT_ENTRIES = {(False, False): ("vs_position", "fs_npr_input"), (True, False): ("vs_forward_surface", "fs_npr_input_surface"),
+                 (True, True): ("vs_forward_surface", "fs_npr_input_surface_depth")}
 SOBEL_SHADER = "techniques/npr/sobel.wgsl"
 FORMAT = "rgba32float"
 SOBEL_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"), (1, SS.FRAGMENT, "uniform", False))
@@ -107,8 +111,12 @@ def encode_edges(ctx):
         {"view": t.input.create_view(), "load_op": "clear", "store_op": "store", "clear_value": (0, 0, 0, far)}])
     objects = ctx.drawn_objects()
     if objects is None or objects:
-        rp.execute_bundles([ctx.scene_gpu.bundle("npr input", INPUT_SHADER, input_state, (FORMAT,),
-                                                 ctx.gpu.depth_stencil_format, "fs_npr_input", objects=objects)])
+        specs = ctx.surface_specs(objects, INPUT_ENTRIES, (INPUT_SHADER,))
+        key = ("npr input",) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
+        rp.execute_bundles([ctx.scene_gpu.bundle(
+            key, INPUT_SHADER, after_depth_states(ctx.scene, specs, input_state), (FORMAT,), ctx.gpu.depth_stencil_format,
+            "fs_npr_input", objects=objects, object_shading=lambda i: specs[i][:3] + specs[i][4:5],
+            extra_groups=ctx.unshadowed_groups())])
     rp.end()
     ctx.gpu.queue.write_buffer(t.params, 0, _params(ctx.recipe.edge_threshold, ctx.recipe.edge_width))
     begin = lambda name, attachments: ctx.begin_render_pass(name, depth=False, color_attachments=attachments)  # noqa: E731
