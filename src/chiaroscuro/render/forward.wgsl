@@ -33,6 +33,15 @@ fn depth_at(world: vec3<f32>) -> f32 {
     return c.z / c.w;
 }
 
+// World units the depth-only pass of a depth-writing surface (fs_depth_surface) pushes the surface away from
+// its viewer: 0 for the camera (the shading pass then finds the same depth), a few map texels for a light's
+// view (a shadow map's depth bias does not apply to a depth the fragment writes).
+override SURFACE_DEPTH_OFFSET: f32 = 0.0;
+
+fn surface_depth(world: vec3<f32>) -> f32 {
+    return depth_at(world - toward_eye(world) * SURFACE_DEPTH_OFFSET);
+}
+
 // Position only (depth pre-pass, AOV pass): the same forward_vertex, so depth `equal` holds.
 @vertex
 fn vs_position(v: VertexIn) -> VertexOut {
@@ -44,12 +53,12 @@ fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: Visib
     let s = surface_sample(in, sv, front);
     let p = material_params(s, in.color);
     let a = ambient_term(s, per_vertex, front);
-    let wo = normalize(frame.eye.xyz - s.position);
+    let wo = toward_eye(s.position);
     var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb;
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         let l = light_at(i, s.position);
         let c = l.radiance * brdf_cos(s, p, l.to_light, wo) * surface_light(s, l.to_light);
-        local += c * light_visibility_at(i, in.clip.xy, q, any(c > vec3<f32>(0.0)));
+        local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)));
     }
     let e = environment_light(s, p, wo, a, front);
     return Shaded(vec4<f32>(e.keep * (local + e.light) + e.seen, 1.0), s.position);

@@ -21,7 +21,7 @@ LIGHT = Struct("Light", (
 FRAME = Struct("FrameUniforms", (
     ("view_proj", "mat4x4<f32>"),
     ("view", "mat4x4<f32>"),
-    ("eye", "vec4<f32>"),
+    ("eye", "vec4<f32>", "w = 1: the viewer's position xyz; w = 0: xyz the direction towards a viewer at infinity"),
     ("ambient", "vec4<f32>"),
     ("counts", "vec4<u32>", "x = number of lights, y = width, z = height"),
     ("lights", Array(LIGHT, MAX_LIGHTS)),

@@ -147,7 +147,7 @@ def _surface_passes() -> str:
             f"    let aov = aov_of(s);\n"
             f"    return AovDepthOut(aov.normal, aov.position, aov.object, depth_at(s.position));\n}}\n\n"
             f"@fragment\nfn fs_depth_surface(in: {s}, @builtin(front_facing) front: bool) -> @builtin(frag_depth) f32 {{\n"
-            f"    return depth_at({sample}.position);\n}}")
+            f"    return surface_depth({sample}.position);\n}}")
 
 
 def _forward_io() -> str:

@@ -53,6 +53,13 @@ fn forward_vertex(v: VertexIn) -> VertexOut {
     return out;
 }
 
+// Unit direction from a world point towards the viewer: frame.eye is homogeneous, w = 1 the viewer's
+// position, w = 0 the direction towards a viewer at infinity (a directional light's view, whose shadow map
+// draws the surfaces that trace their own depth).
+fn toward_eye(position: vec3<f32>) -> vec3<f32> {
+    return normalize(frame.eye.xyz - position * frame.eye.w);
+}
+
 // Mesh uvs follow OpenGL (v = 0 at the bottom of the image); WebGPU's texture origin is the top-left.
 fn texture_uv(uv: vec2<f32>) -> vec2<f32> {
     return vec2<f32>(uv.x, 1.0 - uv.y);

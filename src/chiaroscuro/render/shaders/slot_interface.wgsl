@@ -13,7 +13,9 @@
 //                fn ambient_term(s: Surface, per_vertex: AmbientVarying, front: bool) -> Ambient
 //   environment: fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight
 //   visibility:  fn visibility_vertex(world: vec4<f32>) -> VisibilityVarying
-//                fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, lit: bool) -> f32
+//                fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, s: Surface, lit: bool) -> f32
+//                (s: where the surface is; a slot interpolating per-vertex positions uses s.position where the
+//                surface slot moved it off the mesh, s.height < 1)
 // The fixed composition (forward.wgsl fs_main):
 //   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient
 //         + Σ_i vis_i · surface_light(s, l_i) · radiance_i · brdf_cos(s, p, l_i, wo)

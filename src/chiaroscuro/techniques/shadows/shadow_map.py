@@ -67,7 +67,8 @@ from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
-from ...render.shading import Slot, SlotFill
+from ...render.shading import DEPTH_PASS_ENTRIES, Slot, SlotFill, writes_depth
+from ...render.uniforms import FRAME_DTYPE
 from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
@@ -250,6 +251,8 @@ class ShadowMapGpu:
         self.lookup_buffer = gpu.device.create_buffer(size=RECORD_STRIDE * MAX_LIGHTS, usage=BU.UNIFORM | BU.COPY_DST)
         self.shading_resources = None
         self.bundles: dict = {}
+        #: Light-pass record -> (FrameUniforms buffer, group 0) for the surfaces tracing their own depth.
+        self.face_frames: dict = {}
         self.structure_version = -1
         self.depth_views: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # TargetSet -> depth view
         self.projections_key = None
@@ -320,9 +323,44 @@ def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
             st.maps[i] = LightMap(texture, 0, size, cube=True)
 
 
-def _face_bundle(ctx, st: ShadowMapGpu, record: int):
+#: How many map texels (at the scene's extent) a surface tracing its own depth is pushed away from the light
+#: in the light pass: the depth bias of LIGHT_DEPTH does not apply to a depth the fragment writes.
+TRACED_OFFSET_TEXELS = 2.0
+
+
+def _face_frame_group(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int):
+    """Group 0 of a light-pass draw through a surface slot: the face's world -> clip and where the light is
+    (eye: position, w = 1; a directional light: the direction towards it, w = 0)."""
+    frames = st.face_frames
+    u = np.zeros((), FRAME_DTYPE)
+    u["view_proj"] = np.asarray(face_matrix, np.float32).T
+    if isinstance(light, DirectionalLight):
+        d = np.asarray(light.direction, np.float64)
+        u["eye"] = (*(-d / np.linalg.norm(d)), 0.0)
+    else:
+        u["eye"] = (*light.position, 1.0)
+    buffer, group = frames.get(record, (None, None))
+    if buffer is None:
+        buffer = ctx.gpu.buffer(size=FRAME_DTYPE.itemsize, usage=BU.UNIFORM | BU.COPY_DST, label="light face frame")
+        group = ctx.gpu.device.create_bind_group(layout=bind_group_layout(ctx.gpu, FRAME_LAYOUT),
+                                                 entries=[{"binding": 0, "resource": {"buffer": buffer}}])
+        frames[record] = (buffer, group)
+    ctx.gpu.queue.write_buffer(buffer, 0, u.tobytes())
+    return group
+
+
+def _traced_offset(ctx, size: int) -> float:
+    bounds = ctx.scene.bounds()
+    return TRACED_OFFSET_TEXELS * float(np.linalg.norm(bounds[1] - bounds[0])) / size
+
+
+def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int):
+    """The light's depth image of one face: every caster's triangles, and the surfaces that trace their own
+    depth (distance maps, render/shading.writes_depth) through their surface slot seen from the light."""
     state = light_depth_state(ctx.recipe)
-    key = ("light", record, state)
+    specs = ctx.surface_specs(None, DEPTH_PASS_ENTRIES)
+    traced = {i: spec for i, spec in specs.items() if writes_depth(spec)}
+    key = ("light", record, state) + tuple((i, spec[3]) for i, spec in sorted(traced.items()))
     bundle = st.bundles.get(key)
     if bundle is None:
         gpu, sg = ctx.gpu, ctx.scene_gpu
@@ -333,13 +371,31 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int):
         enc.set_bind_group(2, st.views_group, [record * RECORD_STRIDE])
         for i in range(len(ctx.scene.objects)):
             mesh = sg.caster_mesh(i)  # a CSG object's exact solid, not its stand-in box
-            if mesh is None:
+            if mesh is None or i in traced:
                 continue
             enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
             enc.set_index_buffer(mesh.index_buffer, "uint32")
             enc.draw_indexed(mesh.index_count)
+        if traced:
+            enc.set_bind_group(0, _face_frame_group(ctx, st, record, light, face_matrix, size))
+            ((masks_layout, masks_group),) = ctx.unshadowed_groups()
+            enc.set_bind_group(2, masks_group)
+            offset = (("SURFACE_DEPTH_OFFSET", _traced_offset(ctx, size)),)
+            for i, (shader, constants, group, _, (vertex, fragment), _) in sorted(traced.items()):
+                enc.set_pipeline(render_pipeline(gpu, shader, state, (), MAP_FORMAT, (FRAME_LAYOUT, OBJECT_LAYOUT, masks_layout, group[0]),
+                                                 vertex_entry=vertex, fragment_entry=fragment, constants=constants + offset))
+                enc.set_bind_group(3, group[1])
+                enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
+                mesh = sg.meshes[i]
+                enc.set_vertex_buffer(0, mesh.vertex_buffer)
+                enc.set_index_buffer(mesh.index_buffer, "uint32")
+                enc.draw_indexed(mesh.index_count)
         bundle = st.bundles[key] = enc.finish()
+    else:
+        for i in traced:  # the light moved: the face's frame uniforms follow (the bundle reads them)
+            _face_frame_group(ctx, st, record, light, face_matrix, size)
+            break
     return bundle
 
 
@@ -372,7 +428,7 @@ def encode_maps(ctx, lights: tuple):
             name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
                 "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH})
-            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)])])
+            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size)])
             rp.end()
         m.rendered = key
     for i in lights:
