@@ -9,5 +9,7 @@ transforms, light and material fields) is read from chiaroscuro objects.
 - `raycast`: camera rays, analytic intersections, embree mesh casts, silhouette bands;
 - `shading`: numpy Blinn-Phong, sRGB, texture sampling;
 - `shadows`: light visibility of the visible points by embree ray casts;
-- `csg`: the exact Boolean (manifold3d) of a CSG tree, ray cast.
+- `csg`: the exact Boolean (manifold3d) of a CSG tree, ray cast;
+- `surface`: height-mapped planes (the real geometry of normal, bump, parallax and distance maps), their
+  exact per-pixel hits and depth-buffer values, sum-of-sines height fields with exact gradients.
 """
