@@ -340,7 +340,7 @@ def cast_height_field(origins, dirs, height, plane_size, depth, mode="carve", tr
     on the base plane), "height" (h there), "normal" (world unit normal of the bilinear surface), "entry_uv"
     (uv where the ray comes down through the hull top z = 1 inside the plane: the base plane when carving,
     y = depth when raising; NaN elsewhere), "refined" (the exact refinement found the crossing; False: the
-    triangle hit is kept).  NaN (or −1, False) where a ray misses.
+    triangle hit is kept).  Where a ray misses: NaN, t = inf, hit and refined False.
 
     ``hull`` (default: True when carving) gives the GPU's semantics for traced detail: a hit counts only when the
     ray first came down through the hull top inside the plane (the base plane's fragments are the only ones
