@@ -383,9 +383,11 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
             enc.set_bind_group(2, masks_group)
             offset = (("SURFACE_DEPTH_OFFSET", _traced_offset(ctx, size)),)
             for i, (shader, constants, group, _, (vertex, fragment), _) in sorted(traced.items()):
-                enc.set_pipeline(render_pipeline(gpu, shader, state, (), MAP_FORMAT, (FRAME_LAYOUT, OBJECT_LAYOUT, masks_layout, group[0]),
-                                                 vertex_entry=vertex, fragment_entry=fragment, constants=constants + offset))
-                enc.set_bind_group(3, group[1])
+                layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, masks_layout) + ((group[0],) if group else ())
+                enc.set_pipeline(render_pipeline(gpu, shader, state, (), MAP_FORMAT, layouts, vertex_entry=vertex,
+                                                 fragment_entry=fragment, constants=constants + offset))
+                if group:
+                    enc.set_bind_group(3, group[1])
                 enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
                 mesh = sg.meshes[i]
                 enc.set_vertex_buffer(0, mesh.vertex_buffer)
