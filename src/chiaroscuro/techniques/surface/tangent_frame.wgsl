@@ -10,7 +10,7 @@
 override NORMAL_MAP_SPACE: u32 = 0u;
 
 @group(3) @binding(0) var<uniform> detail: SurfaceDetail;
-@group(3) @binding(1) var map_sampler: sampler;  // linear, repeating: the maps tile
+@group(3) @binding(1) var detail_sampler: sampler;  // linear, repeating: the maps tile
 @group(3) @binding(2) var normal_map: texture_2d<f32>;
 @group(3) @binding(3) var height_map: texture_2d<f32>;
 
@@ -48,7 +48,7 @@ fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
 // The material's normal map at uv (gradients: the mesh uv's, so shifted lookups filter as the unshifted
 // would): tangent space × normal_scale on x, y (glTF), or object space through the normal matrix.
 fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    let texel = textureSampleGrad(normal_map, map_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+    let texel = textureSampleGrad(normal_map, detail_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
     if (NORMAL_MAP_SPACE == 1u) {
         return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
     }
@@ -57,7 +57,7 @@ fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>)
 
 // The height field at uv (bilinear, tiling; one mip level).
 fn height_at(uv: vec2<f32>) -> f32 {
-    return textureSampleLevel(height_map, map_sampler, texture_uv(uv), 0.0).r;
+    return textureSampleLevel(height_map, detail_sampler, texture_uv(uv), 0.0).r;
 }
 
 // (∂h/∂u, ∂h/∂v) per unit of u and v: central differences one texel apart.
