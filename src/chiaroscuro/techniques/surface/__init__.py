@@ -3,13 +3,16 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 
     Material(normal_map=..., normal_scale=...)   normal map in tangent or object space   maps.py
     Material(surface=cs.BumpMap(height, scale))  bump map from a height field            maps.py
+    render --view tangent-space-lighting         the lecture's tangent-space variant      tangent_space.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import maps
+from . import maps, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
     slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+    stages=(tangent_space.stages,),
+    debug_views=tangent_space.DEBUG_VIEWS,
 )

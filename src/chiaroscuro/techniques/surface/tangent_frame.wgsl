@@ -45,14 +45,25 @@ fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(v, f.t), dot(v, f.b), dot(v, f.n));
 }
 
-// The material's normal map at uv (gradients: the mesh uv's, so shifted lookups filter as the unshifted
-// would): tangent space × normal_scale on x, y (glTF), or object space through the normal matrix.
+// The material's normal map at uv, decoded (n = 2·rgb − 1, not unit); gradients: the mesh uv's, so shifted
+// lookups filter as the unshifted would.
+fn normal_map_texel(uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
+    return textureSampleGrad(normal_map, detail_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+}
+
+// A tangent-space texel as a unit normal, normal_scale on x and y (glTF's normalTexture.scale).
+fn tangent_space_normal(texel: vec3<f32>) -> vec3<f32> {
+    return normalize(vec3<f32>(texel.xy * detail.scale.x, texel.z));
+}
+
+// The material's normal map at uv in world space: through the tangent frame, or object space through the
+// normal matrix.
 fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    let texel = textureSampleGrad(normal_map, detail_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+    let texel = normal_map_texel(uv, ddx, ddy);
     if (NORMAL_MAP_SPACE == 1u) {
         return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
     }
-    return normalize(from_tangent(f, vec3<f32>(texel.xy * detail.scale.x, texel.z)));
+    return normalize(from_tangent(f, tangent_space_normal(texel)));
 }
 
 // The height field at uv (bilinear, tiling; one mip level).
