@@ -172,8 +172,8 @@ def _warn_missing(path: Path, resolver, stacklevel: int):
                       MissingAssetWarning, stacklevel=stacklevel)
 
 
-def _check_gltf_compression(path: Path):
-    """An InputError when the glTF file requires a mesh-compression extension trimesh cannot decode."""
+def _gltf_document(path: Path) -> dict:
+    """The JSON of a .gltf or .glb file ({} when it is not readable as glTF: trimesh reports what is wrong)."""
     try:
         data = path.read_bytes()
         if data[:4] == b"glTF":  # binary glTF: 12-byte header, then the JSON chunk (length, type, bytes)
@@ -182,8 +182,14 @@ def _check_gltf_compression(path: Path):
         else:
             document = json.loads(data)
     except (OSError, ValueError, struct.error):
-        return  # not readable as glTF: trimesh reports what is wrong
-    required = document.get("extensionsRequired", []) if isinstance(document, dict) else []
+        return {}
+    return document if isinstance(document, dict) else {}
+
+
+def _check_gltf_compression(path: Path):
+    """An InputError when the glTF file requires a mesh-compression extension trimesh cannot decode."""
+    document = _gltf_document(path)
+    required = document.get("extensionsRequired", [])
     for extension in required:
         if extension == "KHR_draco_mesh_compression" and importlib.util.find_spec("DracoPy") is not None:
             continue  # trimesh decodes Draco itself when DracoPy is installed
@@ -227,6 +233,9 @@ def _read_image(name: str, resolver):
         image = Image.open(BytesIO(data))
         image.load()  # decode now: a broken file is reported here, naming it, not later on the GPU upload
         return image
+    except Image.UnidentifiedImageError:
+        raise InputError(f"could not read texture {name!r} named by the mesh file: it is not an image file "
+                         "(PNG, JPEG, ...); replace it or remove it from the material") from None
     except Exception as exc:  # PIL raises several kinds for a file that is not an image it reads
         raise InputError(f"could not read texture {name!r} named by the mesh file: {exc}") from None
 
@@ -260,10 +269,79 @@ def _term_fields(mat, resolver, with_maps: bool) -> dict:
     return fields
 
 
-def _material_of(geometry, resolver=None):
-    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture / emissive factor and texture,
-    OBJ/MTL Kd / map_Kd / Ks / Ns / Ke and the per-term maps (map_Ks, map_Ns, map_Ke: `resolver` finds their
-    files); white under per-face / per-vertex colours (which the mesh keeps and multiply the diffuse colour)."""
+#: The height of h = 1 of an MTL bump map (map_Bump / bump holding a height image) per unit of its -bm
+#: multiplier: this fraction of the mesh's size (its bounding-box diagonal), so bumps read the same at any scale.
+MTL_BUMP_HEIGHT = 0.01
+
+
+def _mtl_option(arguments, option: str, default: float) -> float:
+    """The number after `option` (e.g. `-bm 0.5`) in an MTL map statement's arguments, else `default`."""
+    for i, word in enumerate(arguments[:-1]):
+        if word.lower() == option:
+            try:
+                return float(arguments[i + 1])
+            except ValueError:
+                raise InputError(f"the material library's {option} option must be a number, got {arguments[i + 1]!r}") from None
+    return default
+
+
+def _is_grey(image) -> bool:
+    """A one-channel image, or one whose red, green and blue are equal everywhere (a height map, not a normal map)."""
+    if image.mode in ("1", "L", "LA", "I", "I;16", "I;16B", "I;16L"):
+        return True
+    rgb = np.asarray(image.convert("RGB"))
+    return bool(np.all(rgb[..., 0] == rgb[..., 1]) and np.all(rgb[..., 1] == rgb[..., 2]))
+
+
+def _gltf_normal_scales(document: dict) -> dict:
+    """glTF material name -> its normalTexture.scale (trimesh keeps the texture, not the scale)."""
+    scales = {}
+    for mat in document.get("materials", []) if isinstance(document.get("materials"), list) else []:
+        normal = mat.get("normalTexture") if isinstance(mat, dict) else None
+        if isinstance(normal, dict) and isinstance(mat.get("name"), str):
+            scale = normal.get("scale", 1.0)
+            scales[mat["name"]] = float(scale) if isinstance(scale, (int, float)) and np.isfinite(scale) else 1.0
+    return scales
+
+
+def _surface_fields(mat, geometry, resolver, with_maps: bool, normal_scales: dict) -> dict:
+    """Material fields of the surface detail (`with_maps`: the mesh has uvs, which every map needs):
+    glTF normalTexture with its scale (`normal_scales`, by material name); OBJ/MTL `norm` as a normal map
+    (normal_scale = its -bm), `map_Bump` / `bump` as a height field (BumpMap, h = 1 at -bm × MTL_BUMP_HEIGHT of
+    the mesh's size) when the image is grey, else as a normal map (exporters such as Blender write normal maps
+    there).  A `norm` map wins over a `map_Bump` (a material has one shading normal)."""
+    if not with_maps:
+        return {}
+    if hasattr(mat, "normalTexture"):  # glTF PBR
+        if mat.normalTexture is None:
+            return {}
+        return {"normal_map": mat.normalTexture, "normal_scale": normal_scales.get(getattr(mat, "name", None), 1.0)}
+    extra = getattr(mat, "kwargs", None) or {}
+    for key in ("norm", "map_bump", "bump"):
+        arguments = extra.get(key)
+        if not arguments or resolver is None:
+            continue
+        image = _read_image(_mtl_map_file(arguments), resolver)
+        if image is None:
+            continue
+        multiplier = _mtl_option(arguments, "-bm", 1.0)
+        if key == "norm" or not _is_grey(image):
+            return {"normal_map": image, "normal_scale": multiplier}
+        from .material import BumpMap
+
+        height = multiplier * MTL_BUMP_HEIGHT * float(geometry.scale)
+        if not height > 0:
+            raise InputError(f"the material library's {key} map {_mtl_map_file(arguments)!r} has a bump multiplier "
+                             f"-bm {multiplier:g}; a height map needs a positive one")
+        return {"surface": BumpMap(image, scale=height)}
+    return {}
+
+
+def _material_of(geometry, resolver=None, normal_scales=None):
+    """A Blinn-Phong Material from a trimesh visual: glTF PBR base colour / texture / emissive factor and texture /
+    normal texture, OBJ/MTL Kd / map_Kd / Ks / Ns / Ke, the per-term maps (map_Ks, map_Ns, map_Ke: `resolver`
+    finds their files) and the normal or bump map (norm, map_Bump, bump; _surface_fields); white under per-face /
+    per-vertex colours (which the mesh keeps and multiply the diffuse colour)."""
     from .material import Material
 
     visual = getattr(geometry, "visual", None)
@@ -272,6 +350,7 @@ def _material_of(geometry, resolver=None):
     if visual is not None and getattr(visual, "kind", None) == "texture" and getattr(visual, "material", None) is not None:
         mat = visual.material
         terms = _term_fields(mat, resolver, _uv_of(geometry) is not None)
+        terms.update(_surface_fields(mat, geometry, resolver, _uv_of(geometry) is not None, normal_scales or {}))
         color = getattr(mat, "baseColorFactor", None)
         if color is None:
             color = getattr(mat, "diffuse", None)
@@ -295,8 +374,9 @@ def _material_of(geometry, resolver=None):
 
 def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground: bool = False):
     """A Scene from a mesh file: one object per mesh of the file's scene graph, with its transform,
-    vertex colours and material (glTF base colour and texture, emissive factor and texture; OBJ/MTL Kd, Ks, Ns,
-    Ke and their maps map_Kd, map_Ks, map_Ns, map_Ke: scene/material.py's per-term textures), a camera
+    vertex colours and material (glTF base colour and texture, emissive factor and texture, normal texture and
+    its scale; OBJ/MTL Kd, Ks, Ns, Ke and their maps map_Kd, map_Ks, map_Ns, map_Ke: scene/material.py's per-term
+    textures, and norm / map_Bump / bump: a normal map, or a BumpMap for a grey map_Bump), a camera
     framing the whole (``scene.camera``, its near/far following the scene's bounds) and, unless
     ``lights=False``, two default lights in ``scene.lights`` (framing.add_default_lights: a directional
     key light of intensity 0.9 and a point light of 0.4; ``scene.lights.clear()`` removes them before
@@ -314,6 +394,7 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground:
     path = _mesh_path(path)
     pieces = _read_pieces(path, path.stem)
     resolver = _asset_resolver(path)  # the files of the per-term maps, which trimesh does not read
+    normal_scales = _gltf_normal_scales(_gltf_document(path)) if path.suffix.lower() in (".glb", ".gltf") else {}
     scene = Scene(background=(0.05, 0.05, 0.08), ambient=(0.15, 0.15, 0.15), name=path.name)
     for i, (transform, geometry) in enumerate(pieces):
         name = getattr(geometry, "metadata", {}).get("name") or f"{path.stem}{i}"
@@ -328,7 +409,7 @@ def load_scene(path, crease_angle: float = 40.0, *, lights: bool = True, ground:
                         name=name)
         except InputError as exc:
             raise InputError(f"{exc} (in {path})") from None
-        material = _material_of(geometry, resolver)
+        material = _material_of(geometry, resolver, normal_scales)
         if not mesh.is_closed:
             material = _two_sided(material)  # open surfaces are seen from both sides
         scene.add(mesh, material=material, transform=transform, name=name)
