@@ -129,16 +129,9 @@ def _mapped_vs_exact(renderer, material, transform=np.eye(4), axes=dp.PLAIN, cam
     return dp.angles_deg(got, exact), dp.angles_deg(exact, flat), got
 
 
-#: The renderer draws every object with front_face "ccw" (render/renderer.object_state), so a mirroring transform,
-#: which turns the mesh's triangles clockwise on screen, makes `front_facing` false on the visible side: every
-#: normal is turned away from the viewer (and closed meshes are culled inside out).  The fix belongs to the core
-#: (front_face "cw" where det(transform) < 0); until it is in, these cases fail, strictly.
-CORE_MIRROR_BUG = pytest.mark.xfail(strict=True, reason="core: object_state keeps front_face 'ccw' under a mirroring transform")
-MIRROR_CASES = ["rotated", pytest.param("mirrored transform", marks=CORE_MIRROR_BUG), "mirrored uvs",
-                pytest.param("mirrored both", marks=CORE_MIRROR_BUG)]
+MIRROR_CASES = ["rotated", "mirrored transform", "mirrored uvs", "mirrored both"]
 
 
-@CORE_MIRROR_BUG
 def test_mirroring_transform_keeps_the_visible_side(renderer):
     """The plain renderer's part of the mirrored case: a plane and a closed sphere under a mirroring transform
     show their outer side (normal AOV towards the viewer), as without the mirror."""

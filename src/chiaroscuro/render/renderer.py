@@ -56,8 +56,11 @@ PRESENT_SHADER = "render/present.wgsl"
 
 
 def object_state(obj) -> PassState:
-    """Back-face culling only where it cannot remove visible surfaces: closed, single-sided meshes."""
-    return OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED
+    """Back-face culling only where it cannot remove visible surfaces: closed, single-sided meshes; the
+    front face clockwise under a mirroring transform (det < 0 turns counter-clockwise triangles clockwise on
+    screen, and `front_facing` must still mean the mesh's outer side)."""
+    state = OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED
+    return replace(state, front_face="cw") if obj.mirrored else state
 
 
 def material_constants(obj) -> tuple:

@@ -104,8 +104,15 @@ class SceneObject:
 
     @transform.setter
     def transform(self, value):
+        mirrored = self.mirrored
         self._transform = _matrix(value)
-        self._changed()
+        # Mirroring flips which winding faces the viewer: the recorded draws' pipelines change (object_state).
+        self._changed(structure=self.mirrored != mirrored)
+
+    @property
+    def mirrored(self) -> bool:
+        """Whether the transform mirrors (a negative determinant): the mesh's triangles wind the other way."""
+        return bool(np.linalg.det(self._transform[:3, :3]) < 0.0)
 
     @property
     def material(self) -> Material:
