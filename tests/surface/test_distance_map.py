@@ -175,10 +175,11 @@ def test_zero_inside_positive_outside_and_lipschitz():
         assert step.max() <= spacing + 1e-5, (axis, step.max())
 
 
-def test_a_cache_hit_returns_the_same_volume_without_baking(tmp_path, monkeypatch):
+@pytest.fixture
+def counted_edt(monkeypatch):
+    """The EDT calls made (one per tile baked): scipy's own function, counted."""
     import scipy.ndimage
 
-    monkeypatch.setenv("CHIAROSCURO_CACHE", str(tmp_path))
     calls = []
     edt = scipy.ndimage.distance_transform_edt
 
@@ -187,11 +188,16 @@ def test_a_cache_hit_returns_the_same_volume_without_baking(tmp_path, monkeypatc
         return edt(*args, **kw)
 
     monkeypatch.setattr(scipy.ndimage, "distance_transform_edt", counted)
+    return calls
+
+
+def test_a_cache_hit_returns_the_same_volume_without_baking(tmp_path, monkeypatch, counted_edt):
+    monkeypatch.setenv("CHIAROSCURO_CACHE", str(tmp_path))
     height = _random_field(10, 12, seed=5)
     first = distance_volume(height, 3.0, 6, progress=False)
-    assert len(calls) == 1 and len(list((tmp_path / "distance").glob("*.npz"))) == 1
+    assert len(counted_edt) == 1 and len(list((tmp_path / "distance").glob("*.npz"))) == 1
     again = distance_volume(height.copy(), 3.0, 6, progress=False)
-    assert len(calls) == 1
+    assert len(counted_edt) == 1
     np.testing.assert_array_equal(again, first)
     assert again.dtype == np.float32 and again.shape == first.shape
     distance_volume(height, 3.0, 6, cache=False, progress=False)  # cache=False always bakes
@@ -200,7 +206,47 @@ def test_a_cache_hit_returns_the_same_volume_without_baking(tmp_path, monkeypatc
     changed = height.copy()
     changed[2, 2] = 1.0 - changed[2, 2]
     distance_volume(changed, 3.0, 6, progress=False)  # and another height field
-    assert len(calls) == 5 and len(list((tmp_path / "distance").glob("*.npz"))) == 4
+    assert len(counted_edt) == 5 and len(list((tmp_path / "distance").glob("*.npz"))) == 4
+
+
+def _truncate(entry, other_entry):
+    entry.write_bytes(entry.read_bytes()[:200])
+
+
+def _rename_other_over(entry, other_entry):
+    other_entry.replace(entry)  # a valid entry of another height field under this one's name
+
+
+@pytest.mark.parametrize("damage, words", [(_truncate, "damaged"), (_rename_other_over, "baked for other content")])
+def test_a_damaged_entry_is_baked_again_with_one_warning(tmp_path, monkeypatch, counted_edt, damage, words):
+    from chiaroscuro.errors import CacheWarning
+
+    monkeypatch.setenv("CHIAROSCURO_CACHE", str(tmp_path))
+    height = _random_field(10, 12, seed=6)
+    first = distance_volume(height, 3.0, 6, progress=False)
+    (entry,) = (tmp_path / "distance").iterdir()
+    distance_volume(1.0 - height, 3.0, 6, progress=False)
+    (other_entry,) = [p for p in (tmp_path / "distance").iterdir() if p != entry]
+    damage(entry, other_entry)
+    with pytest.warns(CacheWarning, match=words):
+        again = distance_volume(height, 3.0, 6, progress=False)
+    assert len(counted_edt) == 3
+    np.testing.assert_array_equal(again, first)
+    np.testing.assert_array_equal(distance_volume(height, 3.0, 6, progress=False), first)  # the entry was rewritten
+    assert len(counted_edt) == 3
+
+
+def test_an_unwritable_cache_still_gives_the_volume_with_one_warning(tmp_path, monkeypatch):
+    from chiaroscuro.errors import CacheWarning
+
+    blocker = tmp_path / "a-file"
+    blocker.write_text("not a folder")
+    monkeypatch.setenv("CHIAROSCURO_CACHE", str(blocker / "cache"))
+    height = _random_field(10, 12, seed=8)
+    with pytest.warns(CacheWarning, match="CHIAROSCURO_CACHE") as record:
+        volume = distance_volume(height, 3.0, 6, progress=False)
+    assert len(record) == 1
+    np.testing.assert_array_equal(volume, _bake(height, 3.0, 6))
 
 
 def test_the_progress_bar_counts_the_tiles(monkeypatch, capsys):
