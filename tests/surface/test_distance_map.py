@@ -303,3 +303,11 @@ def test_an_unreadable_image_is_one_sentence(tmp_path):
     with pytest.raises(InputError, match=r"^could not read height map .*broken\.png: ") as caught:
         check_height_field(tmp_path / "broken.png")
     assert "\n" not in str(caught.value)
+
+
+def test_the_bench_figure_names_the_volume_and_bakes_without_the_cache(tmp_path, monkeypatch, counted_edt):
+    monkeypatch.setenv("CHIAROSCURO_CACHE", str(tmp_path))
+    figure = distance_map.bench_bake(_random_field(10, 12, seed=9), 3.0, 6)
+    assert figure["name"].startswith("distance-map bake (12×10×6 voxels, depth 3 texels, ") and figure["unit"] == "M voxels/s"
+    assert np.isfinite(figure["value"]) and figure["value"] > 0
+    assert len(counted_edt) == 1 and not (tmp_path / "distance").exists()

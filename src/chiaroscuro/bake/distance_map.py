@@ -31,6 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
 
 import numpy as np
 
@@ -38,7 +39,7 @@ from ..errors import InputError
 from ..scene.height_map import check_height_field
 from .cache import load_entry, meta_array, store_entry
 
-__all__ = ["check_height_field", "distance_volume", "error_bound"]
+__all__ = ["bench_bake", "check_height_field", "distance_volume", "error_bound"]
 
 #: z samples per output slice; even, so that the slices' centres are samples themselves.
 SUBSLICES = 4
@@ -167,3 +168,13 @@ def distance_volume(height, depth_texels: float, slices: int = 16, *, cache: boo
         meta = {"format": FORMAT_VERSION, "depth_texels": depth_texels, "slices": slices, "subslices": SUBSLICES}
         store_entry(CACHE_FOLDER, key, {"meta": meta_array(meta), "distance": volume}, "distance-map")
     return volume
+
+
+def bench_bake(height, depth_texels: float = 16.0, slices: int = 16) -> dict:
+    """A bench figure: the bake's speed on `height` (e.g. the demo's bricks), the disk cache bypassed."""
+    t0 = time.perf_counter()
+    volume = distance_volume(height, depth_texels, slices, cache=False, progress=False)
+    seconds = time.perf_counter() - t0
+    slices, rows, columns = volume.shape
+    return {"name": f"distance-map bake ({columns}×{rows}×{slices} voxels, depth {depth_texels:g} texels, "
+                    f"{seconds:.2f} s)", "value": volume.size / seconds / 1e6, "unit": "M voxels/s"}
