@@ -7,13 +7,16 @@ Units and axes (tangent space, one texel = 1 along u and along v, as the chapter
 is centred at (i + 0.5, j + 0.5, (k + 0.5)·dz) with dz = depth_texels / slices; row j is the height
 map's row j as stored (j = 0 the first, top row of the image, where a mesh's v is near 1), z = 0 is the
 bottom and z = depth_texels the top (h = 1).  The solid is every point with z <= h·depth_texels of the
-texel it lies in (a box per texel: the height field is piecewise constant), tiled in u and v.
+texel it lies in (a box per texel: the height field is piecewise constant), tiled in u and v.  On the GPU
+it is a W×H×slices 3-D texture (texel (i, j, k) = volume[k, j, i]); the point (x, y, z) in texels sits at
+texture coordinate (x/W, y/H, z/depth_texels), where y = (1 − v)·H for a mesh's uv v (rows run down).
 
 How: scipy's exact Euclidean distance transform (`distance_transform_edt`, with the anisotropic voxel
 size as `sampling`) of the solid sampled on a grid that holds every point a nearest point can be at:
 - across u and v, every half texel: texel centres, edges and corners (an edge or corner is solid up to
-  the higher of the texels it touches).  The point of a box nearest to a texel centre has each
-  coordinate either the centre's own or the box's edge, so the horizontal part is exact;
+  the higher of the texels it touches).  The point of a box nearest to a voxel centre has its x and y
+  each either the centre's own or the box's edge, and its z the centre's own or the box's top, so with
+  the z samples below it is a sample point: the horizontal part is exact;
 - along z, SUBSLICES samples per output slice (voxel centres are samples), each column solid up to its
   height rounded to the nearest sample, so the sampled top is within dz / (2·SUBSLICES) of the true one.
 "Exact" therefore means: the exact EDT of that voxelised solid, which differs from the distance to the
