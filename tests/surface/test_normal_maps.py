@@ -224,11 +224,11 @@ def test_maps_need_uvs(surface):
 
 
 @pytest.mark.parametrize("height, message", [
-    (np.zeros(8), r"a bump map's height must be a 2-D array \(H×W, from 2×2 to 4096×4096\), got shape \(8,\)"),
+    (np.zeros(8), r"a bump map's height must be a 2-D array \(H×W\), got shape \(8,\)"),
     (np.zeros((4, 4, 3)), r"a bump map's height must be a 2-D array .*got shape \(4, 4, 3\)"),
-    (np.zeros((1, 8)), r"a bump map's height must be a 2-D array .*got shape \(1, 8\)"),
+    (np.zeros((1, 8)), r"a bump map's height must be from 2×2 to 4096×4096 texels, got 1×8"),
     (np.array([[0.0, np.nan], [0.5, 0.5]]), r"a bump map's height contains NaN or infinite values"),
-    (np.array([[0.0, 1.5], [0.5, 0.5]]), r"a bump map's height's values must lie in \[0, 1\] \(got 0 … 1.5\); scale the depth instead"),
+    (np.array([[0.0, 1.5], [0.5, 0.5]]), r"a bump map's height's values must lie in \[0, 1\] \(got 0 … 1.5\)"),
     ("no/such/height.png", r"no such height map file: no/such/height.png"),
 ])
 def test_bad_height_maps(height, message):

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import InputError
+from .height_map import check_height_field, open_image
 
 
 def _rgb(value, what):
@@ -46,28 +47,11 @@ def srgb_to_linear(c):
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
-def _opened(value, what: str):
-    """A path opened as a PIL image (anything else returned as it is)."""
-    from PIL import Image
-
-    if isinstance(value, (str, Path)):
-        path = Path(value)
-        if not path.is_file():
-            raise InputError(f"no such {what} file: {path}")
-        try:
-            return Image.open(path)
-        except Exception as exc:
-            raise InputError(f"could not read {what} {path}: {exc}") from None
-    return value
-
-
 def load_texture(value) -> np.ndarray:
     """H×W×4 uint8 sRGB texels from a path, a PIL image or an array (float in [0,1] or uint8)."""
-    from PIL import Image
-
-    value = _opened(value, "texture")
-    if isinstance(value, Image.Image):
-        return np.asarray(value.convert("RGBA"), dtype=np.uint8).copy()
+    image = open_image(value, "texture")
+    if image is not None:
+        return np.asarray(image.convert("RGBA"), dtype=np.uint8).copy()
     arr = np.asarray(value)
     if arr.ndim == 2:
         arr = np.repeat(arr[..., None], 3, axis=2)
@@ -147,27 +131,10 @@ class Toon(Brdf):
 
 
 def load_height_field(value, what: str = "a height map") -> np.ndarray:
-    """An H×W float32 height field in [0, 1] (read-only) from an array (H×W or H×W×1), a path or a PIL image
-    (grey level / 255, 16-bit images / 65535).  Row 0 is the top of the image (uv v near 1, OpenGL uvs)."""
-    from PIL import Image
-
-    value = _opened(value, "height map")
-    if isinstance(value, Image.Image):
-        wide = value.mode in ("I", "I;16", "I;16B", "I;16L")
-        value = np.asarray(value if wide else value.convert("L"), dtype=np.float64) / (65535.0 if wide else 255.0)
-    try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InputError(f"{what} must be an H×W array of numbers in [0, 1], a path or an image, got {type(value).__name__}") from None
-    if arr.ndim == 3 and arr.shape[2] == 1:
-        arr = arr[..., 0]
-    if arr.ndim != 2 or min(arr.shape) < 2 or max(arr.shape) > 4096:
-        raise InputError(f"{what} must be a 2-D array (H×W, from 2×2 to 4096×4096), got shape {arr.shape}")
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"{what} contains NaN or infinite values")
-    if arr.min() < 0.0 or arr.max() > 1.0:
-        raise InputError(f"{what}'s values must lie in [0, 1] (got {arr.min():.3g} … {arr.max():.3g}); scale the depth instead")
-    arr = np.array(arr, dtype=np.float32, order="C")
+    """An H×W float32 height field in [0, 1] (scene/height_map.check_height_field), read-only: the GPU copy is
+    made once per array, so later edits of the caller's array must not reach (or silently miss) it."""
+    image = open_image(value, "height map")  # a file is named as a height map, whichever map reads it
+    arr = np.array(check_height_field(value if image is None else image, what), dtype=np.float32, order="C", copy=True)
     arr.flags.writeable = False
     return arr
 
