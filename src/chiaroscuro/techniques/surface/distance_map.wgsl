@@ -1,0 +1,66 @@
+// Surface slot "distance-map" (Donnelly, GPU Gems 2 ch. 8; the lecture's displacement mapping and distance
+// volume slides; TECHNIQUES.md §12): the height field carved `depth` into the mesh (h = 1 on the mesh, h = 0
+// depth below), found per fragment by sphere tracing the baked distance volume (distance_map.py) for
+// ITERATIONS fixed steps p += dir · dist(p) from where the view ray meets the mesh. The traced point is the
+// surface's position (the core writes its depth: fs_forward_depth_*, fs_depth_surface), shaded with the
+// height field's (or the normal map's) normal at its uv. No self-shadowing: surface_light returns 1.
+// The march's space is the volume's: x = u·W, y = v·H, z up from the carved floor, all in texels of the
+// height map along u (one texel = 1, as the distances are stored).
+#include "tangent_frame.wgsl"
+#include "distance_march.wgsl"
+
+override ITERATIONS: u32 = 16u;
+
+@group(3) @binding(4) var distance_volume: texture_3d<f32>;
+@group(3) @binding(5) var volume_sampler: sampler;  // trilinear, repeating in u and v, clamped in z
+@group(3) @binding(6) var<uniform> march: DistanceMarch;
+
+fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
+    return tangent_vertex(v, tangent);
+}
+
+// The distance (texels) from a point of the march's space to the carved solid, trilinear between voxel
+// centres: texel rows run down the image (texture_uv), slices up from the floor.
+fn distance_at(p: vec3<f32>) -> f32 {
+    let uv = p.xy / detail.texel.zw;
+    return textureSampleLevel(distance_volume, volume_sampler, vec3<f32>(texture_uv(uv), p.z / detail.scale.z), 0.0).r;
+}
+
+// World length of one texel along T, along B and along N (= along T: the volume's z unit is a u texel):
+// the mesh's units per texel (Mesh.uv_scale over the map's size) times the model's scale (taken uniform).
+fn texel_lengths(f: TangentFrame) -> vec3<f32> {
+    let along_u = f.scale * detail.texel.x / detail.texel.z;
+    return vec3<f32>(along_u, f.scale * detail.texel.y / detail.texel.w, along_u);
+}
+
+fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
+    // The mesh uv's derivatives, in uniform control flow: the normal map at the traced uv filters as the mesh's.
+    let ddx = dpdx(in.uv);
+    let ddy = dpdy(in.uv);
+    let f = tangent_frame(in, sv);
+    let view = to_tangent(f, normalize(in.world - frame.eye.xyz));
+    if (!front || view.z >= 0.0) {
+        // Seen from behind the carved side: the mesh itself.
+        return detail_surface(f, in.world, detail_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
+    }
+    // The view ray in the volume's metric, unit there (TECHNIQUES.md's pitfall: unit in world or uv space
+    // would make the steps too long or too short for the stored distances).
+    let lengths = texel_lengths(f);
+    let dir = normalize(view / lengths);
+    let start = vec3<f32>(in.uv * detail.texel.zw, detail.scale.z);
+    var p = start;
+    for (var i = 0u; i < ITERATIONS; i++) {
+        p += dir * distance_at(p);
+    }
+    let uv = p.xy / detail.texel.zw;
+    if (any(uv < march.uv_bounds.xy) || any(uv > march.uv_bounds.zw)) {
+        discard;  // the ray left the hull through its open side before it met the carved surface
+    }
+    let position = in.world + from_tangent(f, (p - start) * lengths);
+    let h = clamp(p.z / detail.scale.z, 0.0, 1.0);
+    return detail_surface(f, position, detail_normal(f, uv, ddx, ddy), uv, h, front);
+}
+
+fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {
+    return 1.0;
+}
