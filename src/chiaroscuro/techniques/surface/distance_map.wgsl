@@ -20,10 +20,16 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 }
 
 // The distance (texels) from a point of the march's space to the carved solid, trilinear between voxel
-// centres: texel rows run down the image (texture_uv), slices up from the floor.
+// centres (texel rows run down the image: texture_uv; slices up from the floor). Above the top slice's
+// centre and below the bottom one the sampler clamps to that slice, which overstates the distance (the
+// march would pass through the floor): less the distance to that centre, a bound by the 1-Lipschitz
+// property, exact over a flat floor.
 fn distance_at(p: vec3<f32>) -> f32 {
     let uv = p.xy / detail.texel.zw;
-    return textureSampleLevel(distance_volume, volume_sampler, vec3<f32>(texture_uv(uv), p.z / detail.scale.z), 0.0).r;
+    let half_slice = 0.5 * detail.scale.z / f32(textureDimensions(distance_volume).z);
+    let beyond = abs(p.z - clamp(p.z, half_slice, detail.scale.z - half_slice));
+    let d = textureSampleLevel(distance_volume, volume_sampler, vec3<f32>(texture_uv(uv), p.z / detail.scale.z), 0.0).r;
+    return max(d - beyond, 0.0);
 }
 
 // World length of one texel along T, along B and along N (= along T: the volume's z unit is a u texel):
