@@ -86,3 +86,100 @@ def test_flat_floor_is_hit_where_the_ray_meets_the_plane_depth_below(camera, ite
     assert both.sum() > 0.1 * W * H
     assert err < 2e-3 and d_err < 2e-3
     assert mismatch < 0.01  # only pixels whose centre lies within float error of an edge
+
+
+# --------------------------------------------------------------------------- vs embree on the carved surface
+
+
+def _oracle(camera, height, depth, w=W, h=H):
+    return su.height_field_hits(camera, w, h, SIZE, height, depth, mode="carve")
+
+
+def test_hits_match_embree_on_the_carved_surface():
+    """Per pixel, the traced hit's uv (its foot on the base plane) within 1 texel of embree's first hit on the
+    carved bilinear surface for most pixels, the traced depth close to the ray-cast one."""
+    height, depth = _field(), 0.3
+    frame, position, distance = _render(_scene(height, depth), OBLIQUE)
+    ref = _oracle(OBLIQUE, height, depth)
+    both = ref["hit"] & np.isfinite(distance)
+    err = _texel_error(_uv_of_world(position[both]), ref["uv"][both], height.shape)
+    # The traced depth's error in texels (world length of one texel along u): the march stops within about
+    # a voxel of the surface (trilinear distances over an unsigned field reach 0 up to a voxel inside it).
+    depth_err = np.abs(distance[both] - ref["distance"][both]) / (SIZE[0] / height.shape[1])
+    within = (err <= 1.0).mean()
+    print(f"\nvs embree (oblique, 16 iterations, 32×32 sines, depth {depth} = "
+          f"{depth * height.shape[1] / SIZE[0]:.2f} texels): {both.sum()} px, within 1 texel {within:.4f}, "
+          f"texel error median {np.median(err):.3f} p95 {np.percentile(err, 95):.3f} p99 {np.percentile(err, 99):.3f} "
+          f"max {err.max():.3f}; depth error (texels) median {np.median(depth_err):.3f} p99 {np.percentile(depth_err, 99):.3f} "
+          f"max {depth_err.max():.3f}")
+    assert both.sum() > 0.2 * W * H
+    assert within >= 0.98
+    assert np.median(err) < 0.25
+    assert np.percentile(depth_err, 99) < 1.0
+
+
+def test_grazing_misses_are_discarded_and_hits_kept():
+    """At grazing angles rays entering near the far edge leave through the open side before meeting the
+    carved surface: the oracle's misses inside the hull must be discarded, its hits drawn.  The 16 fixed
+    steps converge slowly along rays grazing a ridge, so the carved silhouette may sit up to 2 px off."""
+    height, depth = _field(), 0.3
+    frame, position, distance = _render(_scene(height, depth, iterations=16), GRAZING)
+    ref = _oracle(GRAZING, height, depth)
+    hull = np.isfinite(ref["entry_uv"][..., 0])
+    drawn = np.isfinite(distance)
+    misses = (hull & ~ref["hit"]).sum()
+    rates = []
+    for band in (0, 1, 2):
+        away = ~rc.silhouette_band(ref["hit"], band) if band else np.ones_like(hull)
+        rates.append(((hull & ~ref["hit"] & drawn & away).sum(), (hull & ref["hit"] & ~drawn & away).sum()))
+    print(f"\ngrazing (78° off the normal, 16 iterations): {hull.sum()} hull px, {misses} oracle misses inside the hull; "
+          + "; ".join(f"{'all px' if b == 0 else f'outside a {b}-px band'}: misses drawn {m} ({m / hull.sum():.4f} of "
+                      f"the hull), hits discarded {k} ({k / hull.sum():.4f})" for b, (m, k) in enumerate(rates)))
+    assert misses > 0.03 * hull.sum()  # the view does reach past the open side
+    assert rates[2] == (0, 0)
+    assert sum(rates[0]) <= 0.08 * hull.sum()
+
+
+# --------------------------------------------------------------------------- the GPU's march, replicated
+
+
+def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape):
+    """The slot's fixed march in numpy: p from (u·W, v·H, depth_texels) along the view ray in the volume's
+    texel metric (Mesh.plane: T = +x, B = −z, N = +y), trilinear samples by map_coordinates(order=1),
+    wrapping in u, v, clamped in z and bounded beyond the outer slice centres by the Lipschitz property."""
+    slices, rows, cols = volume.shape
+    padded = np.pad(volume, ((0, 0), (1, 1), (1, 1)), mode="wrap")
+    view = np.stack([dir_world[:, 0], -dir_world[:, 2], dir_world[:, 1]], -1)
+    lengths = np.array([SIZE[0] / shape[1], SIZE[1] / shape[0], SIZE[0] / shape[1]])
+    d = view / lengths
+    d /= np.linalg.norm(d, axis=-1, keepdims=True)
+    p = np.concatenate([start_uv * np.array([cols, rows]), np.full((len(d), 1), depth_texels)], -1)
+    half = 0.5 * depth_texels / slices
+    for _ in range(iterations):
+        s, t, r = p[:, 0] / cols, 1.0 - p[:, 1] / rows, p[:, 2] / depth_texels
+        k = np.clip(r * slices - 0.5, 0.0, slices - 1)
+        j = np.mod(t * rows - 0.5, rows) + 1.0
+        i = np.mod(s * cols - 0.5, cols) + 1.0
+        dist = map_coordinates(padded, [k, j, i], order=1, mode="nearest")
+        beyond = np.abs(p[:, 2] - np.clip(p[:, 2], half, depth_texels - half))
+        p = p + d * np.maximum(dist - beyond, 0.0)[:, None]
+    return p[:, :2] / np.array([cols, rows])
+
+
+@pytest.mark.parametrize("iterations", [4, 16])
+def test_gpu_march_matches_a_cpu_replica(iterations):
+    height, depth = hf.bricks(32, rows=4, columns=2), 0.3
+    scene = _scene(height, depth, iterations=iterations)
+    frame, position, distance = _render(scene, OBLIQUE)
+    obj = scene.objects[0]
+    volume = volume_texels(material_volume(obj.material.surface, obj.mesh))[..., 0].astype(np.float32)
+    origins, dirs, _ = rc.camera_rays(OBLIQUE, W, H)
+    ref = _oracle(OBLIQUE, height, depth)  # only its entry_uv: where the pixel's ray crosses the base plane
+    drawn = np.isfinite(distance) & np.isfinite(ref["entry_uv"][..., 0])
+    uv = _replica_march(volume, ref["entry_uv"][drawn], dirs[drawn], depth * height.shape[1] / SIZE[0], iterations,
+                        height.shape)
+    delta = np.abs(_uv_of_world(position[drawn]) - uv).max(-1)
+    print(f"\nGPU march vs CPU replica ({iterations} iterations): {drawn.sum()} px, |Δuv| median {np.median(delta):.2e} "
+          f"p99 {np.percentile(delta, 99):.2e} max {delta.max():.2e}")
+    assert drawn.sum() > 0.2 * W * H
+    assert delta.max() < 1e-4
