@@ -26,6 +26,8 @@ W, H = 96, 72      # pixels
 OBLIQUE = cs.Camera.look_at((0.0, 1.9, 1.35), (0.0, -0.1, 0.0), fov_y=50.0, near=0.1, far=20.0)
 #: Grazing: 78° off the normal at the centre; rays entering near the far edge leave through the open side.
 GRAZING = cs.Camera.look_at((0.0, 0.42, 2.2), (0.0, -0.05, 0.0), fov_y=22.0, near=0.1, far=20.0)
+#: Parallel rays (the view ray is the camera's axis, not the line from the eye).
+ORTHOGRAPHIC = cs.Camera.look_at((0.6, 1.6, 1.6), (0.0, -0.1, 0.0), near=0.1, far=20.0, orthographic=True, ortho_height=1.6)
 
 
 def _field():
@@ -60,7 +62,8 @@ def _texel_error(uv_a, uv_b, shape):
 # --------------------------------------------------------------------------- a flat carved floor, analytic
 
 
-@pytest.mark.parametrize("camera, iterations", [(OBLIQUE, 16), (GRAZING, 64)], ids=["oblique", "grazing"])
+@pytest.mark.parametrize("camera, iterations", [(OBLIQUE, 16), (GRAZING, 64), (ORTHOGRAPHIC, 16)],
+                         ids=["oblique", "grazing", "orthographic"])
 def test_flat_floor_is_hit_where_the_ray_meets_the_plane_depth_below(camera, iterations):
     """h ≡ 0: the carved surface is the plane y = −depth; the march must converge onto it, never pass it
     (below the lowest slice's centre the volume's value is clamped, not the floor's distance).  Over a
@@ -79,8 +82,8 @@ def test_flat_floor_is_hit_where_the_ray_meets_the_plane_depth_below(camera, ite
     drawn = np.isfinite(distance)
     both = hit & drawn
     err = np.abs(position[both] - foot[both]).max()
-    eye = np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
-    d_err = np.abs(distance[both] - (foot[both] - eye) @ forward).max()
+    eye = origins if camera.orthographic else np.linalg.inv(np.asarray(camera.view, np.float64))[:3, 3]
+    d_err = np.abs(distance[both] - np.einsum("...i,i", foot - eye, forward)[both]).max()
     mismatch = (hit != drawn).mean()
     print(f"\nflat floor: {both.sum()} px, max |Δposition| {err:.2e}, max |Δdepth| {d_err:.2e}, coverage mismatch {mismatch:.4f}")
     assert both.sum() > 0.1 * W * H

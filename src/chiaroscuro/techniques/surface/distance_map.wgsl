@@ -39,12 +39,22 @@ fn texel_lengths(f: TangentFrame) -> vec3<f32> {
     return vec3<f32>(along_u, f.scale * detail.texel.y / detail.texel.w, along_u);
 }
 
+// The direction of the camera's ray through a world point (unit, away from the camera): from the eye in
+// perspective; the camera's axis for an orthographic camera, whose clip w does not depend on the point.
+fn view_ray(world: vec3<f32>) -> vec3<f32> {
+    let w_row = vec3<f32>(frame.view_proj[0].w, frame.view_proj[1].w, frame.view_proj[2].w);
+    if (dot(w_row, w_row) == 0.0) {
+        return -vec3<f32>(frame.view[0].z, frame.view[1].z, frame.view[2].z);
+    }
+    return normalize(world - frame.eye.xyz);
+}
+
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     // The mesh uv's derivatives, in uniform control flow: the normal map at the traced uv filters as the mesh's.
     let ddx = dpdx(in.uv);
     let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
-    let view = to_tangent(f, normalize(in.world - frame.eye.xyz));
+    let view = to_tangent(f, view_ray(in.world));
     if (!front || view.z >= 0.0) {
         // Seen from behind the carved side: the mesh itself.
         return detail_surface(f, in.world, detail_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
