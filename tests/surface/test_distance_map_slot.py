@@ -186,3 +186,97 @@ def test_gpu_march_matches_a_cpu_replica(iterations):
           f"p99 {np.percentile(delta, 99):.2e} max {delta.max():.2e}")
     assert drawn.sum() > 0.2 * W * H
     assert delta.max() < 1e-4
+
+
+# --------------------------------------------------------------------------- shadows on the traced surface
+
+
+def _shadow_scene():
+    """The carved plane under a low sun and a box floating over it: the box's shadow falls on the carved
+    surface up to depth·cot(elevation) away from where it falls on the hull."""
+    scene = _scene(_field(), 0.3)
+    scene.lights[0] = cs.DirectionalLight(direction=(-1.0, -0.7, -0.3))
+    scene.add(cs.Mesh.box((0.5, 0.1, 0.5)), cs.Material(diffuse=(0.3, 0.6, 0.3)), name="blocker",
+              transform=cs.math3d.translate((0.45, 0.45, 0.1)))
+    return scene
+
+
+def _blocker_shadow(scene, points):
+    """Whether each world point sees the sun past the blocker (embree; the carved relief's own shadowing is
+    not the slot's: surface_light is 1)."""
+    lit = np.ones(points.shape[:-1], bool)
+    ok = np.all(np.isfinite(points), -1)
+    blocker = scene.objects[1]
+    to_sun = -np.asarray(scene.lights[0].direction, np.float64)
+    to_sun = np.broadcast_to(to_sun / np.linalg.norm(to_sun), points[ok].shape)
+    t = rc.cast_meshes([(blocker.mesh.to_trimesh(), blocker.transform)], points[ok], to_sun, require_embree=True)["t"]
+    lit[ok] = ~np.isfinite(t)
+    return lit
+
+
+@pytest.mark.xfail(strict=True, reason="the shadow map's light pass draws the hull, not the traced surface, so the "
+                   "full-screen lookup (which reads the traced camera depth) finds the carved surface behind its own "
+                   "hull: ~87 % of it self-shadowed; the light pass must trace the distance map too")
+def test_full_screen_shadow_map_lookup_shadows_the_traced_surface(monkeypatch):
+    from chiaroscuro.techniques.shadows import shadow_map
+
+    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", False)
+    scene, w, h = _shadow_scene(), 128, 96
+    frame = cs.Renderer(w, h).render(scene, OBLIQUE, cs.Recipe(shadows="map", shadow_map_size=2048))
+    ref = _oracle(OBLIQUE, scene.objects[0].material.surface.height, 0.3, w, h)
+    lit = _blocker_shadow(scene, ref["position"])
+    ids = frame.aov("object_id")
+    keep = (ids == 0) & ref["hit"] & ~rc.silhouette_band(ids, 1) & ~rc.silhouette_band(lit, 2)
+    agree = np.mean((frame.aov("visibility", light=0) > 0.5)[keep] == lit[keep])
+    print(f"\nfull-screen map lookup on the traced surface: agreement {agree:.4f} on {keep.sum()} px")
+    assert "shadow lookup 0" in frame.passes
+    assert agree >= 0.98
+
+
+# --------------------------------------------------------------------------- refusals
+
+
+def test_csg_refuses_a_distance_mapped_primitive():
+    material = cs.Material(surface=cs.DistanceMapped(_field(), depth=0.1))
+    scene = cs.Scene()
+    scene.add(cs.csg.box(1.0, material=material) - cs.csg.sphere(0.6, 24))
+    scene.add_light(cs.DirectionalLight(direction=(0.0, -1.0, -1.0)))
+    with pytest.raises(InputError, match=r"a surface that writes its own depth \(distance-map displacement\) cannot be "
+                                         r"a CSG primitive"):
+        cs.Renderer(32, 32).render(scene, cs.Camera.look_at((2.0, 2.0, 3.0), (0.0, 0.0, 0.0)))
+
+
+def test_depth_bigger_than_the_closed_hull_is_refused():
+    material = cs.Material(surface=cs.DistanceMapped(_field(), depth=0.3))
+    scene = cs.Scene()
+    with pytest.raises(InputError, match=r"object 'slab': the distance map's depth 0.3 is bigger than its mesh \(0.2 thick\)"):
+        scene.add(cs.Mesh.box((1.0, 0.2, 1.0)), material, name="slab")
+    scene.add(cs.Mesh.box((1.0, 0.4, 1.0)), material, name="block")  # thick enough
+    scene.add(cs.Mesh.plane((1.0, 1.0)), material, name="sheet")  # open: nothing to fit inside
+
+
+def test_a_mesh_without_uvs_is_refused():
+    tetra = cs.Mesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float32),
+                    np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]))
+    with pytest.raises(InputError, match=r"object 'tetra': its material's distance map needs texture coordinates"):
+        cs.Scene().add(tetra, cs.Material(surface=cs.DistanceMapped(_field(), depth=0.01)), name="tetra")
+
+
+@pytest.mark.parametrize("height, message", [
+    (np.full((8, 8), np.nan), r"a distance map's height contains NaN or infinite values"),
+    (np.zeros((3, 4, 5)), r"a distance map's height must be a 2-D array \(H×W, from 2×2 to 4096×4096\), got shape \(3, 4, 5\)"),
+    (np.full((8, 8), 1.5), r"a distance map's height's values must lie in \[0, 1\]"),
+])
+def test_bad_height_fields_are_refused(height, message):
+    with pytest.raises(InputError, match=message):
+        cs.DistanceMapped(height, depth=0.1)
+
+
+@pytest.mark.parametrize("field, value, message", [
+    ("depth", -0.1, r"a distance map's depth must be a positive number"),
+    ("iterations", 0, r"a distance map's iterations must be a whole number from 1 to 256"),
+    ("slices", 1, r"a distance map's slices must be a whole number from 2 to 256"),
+])
+def test_bad_march_parameters_are_refused(field, value, message):
+    with pytest.raises(InputError, match=message):
+        cs.DistanceMapped(_field(), **{field: value})
