@@ -22,6 +22,8 @@ from chiaroscuro.techniques.surface.distance_map import material_volume, volume_
 
 SIZE = (2.0, 1.5)  # Mesh.plane: x across sx (+u), z across sz (v along −z)
 W, H = 96, 72      # pixels
+#: The slot's early stop (distance_map.wgsl CONVERGED), which the CPU replica of its march follows.
+CONVERGED = 1.0e-3
 #: Looking down at the plane 35° off its normal (the 1-texel oracle holds for views < 60° off the normal).
 OBLIQUE = cs.Camera.look_at((0.0, 1.9, 1.35), (0.0, -0.1, 0.0), fov_y=50.0, near=0.1, far=20.0)
 #: Grazing: 78° off the normal at the centre; rays entering near the far edge leave through the open side.
@@ -149,7 +151,8 @@ def test_grazing_misses_are_discarded_and_hits_kept():
 def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape):
     """The slot's fixed march in numpy: p from (u·W, v·H, depth_texels) along the view ray in the volume's
     texel metric (Mesh.plane: T = +x, B = −z, N = +y), trilinear samples by map_coordinates(order=1),
-    wrapping in u, v, clamped in z and bounded beyond the outer slice centres by the Lipschitz property."""
+    wrapping in u, v, clamped in z and bounded beyond the outer slice centres by the Lipschitz property;
+    a ray stops where the distance falls below CONVERGED texels."""
     slices, rows, cols = volume.shape
     padded = np.pad(volume, ((0, 0), (1, 1), (1, 1)), mode="wrap")
     view = np.stack([dir_world[:, 0], -dir_world[:, 2], dir_world[:, 1]], -1)
@@ -158,6 +161,7 @@ def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape)
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
     p = np.concatenate([start_uv * np.array([cols, rows]), np.full((len(d), 1), depth_texels)], -1)
     half = 0.5 * depth_texels / slices
+    marching = np.ones(len(d), bool)
     for _ in range(iterations):
         s, t, r = p[:, 0] / cols, 1.0 - p[:, 1] / rows, p[:, 2] / depth_texels
         k = np.clip(r * slices - 0.5, 0.0, slices - 1)
@@ -165,7 +169,9 @@ def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape)
         i = np.mod(s * cols - 0.5, cols) + 1.0
         dist = map_coordinates(padded, [k, j, i], order=1, mode="nearest")
         beyond = np.abs(p[:, 2] - np.clip(p[:, 2], half, depth_texels - half))
-        p = p + d * np.maximum(dist - beyond, 0.0)[:, None]
+        dist = np.maximum(dist - beyond, 0.0)
+        marching &= dist >= CONVERGED  # a ray stops for good once this close
+        p = p + d * np.where(marching, dist, 0.0)[:, None]
     return p[:, :2] / np.array([cols, rows])
 
 
@@ -280,3 +286,44 @@ def test_bad_height_fields_are_refused(height, message):
 def test_bad_march_parameters_are_refused(field, value, message):
     with pytest.raises(InputError, match=message):
         cs.DistanceMapped(_field(), **{field: value})
+
+
+# --------------------------------------------------------------------------- the shading normal at the hit
+
+
+def _angles(a, b):
+    return np.degrees(np.arccos(np.clip(np.einsum("...i,...i", a, b), -1.0, 1.0)))
+
+
+def test_normal_at_the_hit_is_the_carved_surfaces():
+    """Without a normal map: the height field's normal at the traced uv vs the exact normal of the bilinear
+    surface at embree's hit.  The slot's normal is a central difference one texel apart (tangent_frame.wgsl
+    height_normal): on the 32-texel sines it flattens the shortest wave by ~17 % (5° median), so a finer
+    field here."""
+    height, depth = hf.sines(128), 0.3
+    frame, position, distance = _render(_scene(height, depth), OBLIQUE)
+    ref = _oracle(OBLIQUE, height, depth)
+    both = ref["hit"] & np.isfinite(distance)
+    angle = _angles(frame.aov("normal")[both], ref["normal"][both])
+    print(f"\nnormal at the hit vs the bilinear surface's: median {np.median(angle):.2f}° p95 {np.percentile(angle, 95):.2f}° "
+          f"max {angle.max():.2f}°")
+    flat = _angles(np.array([0.0, 1.0, 0.0]), ref["normal"][both])  # what the mesh's own normal would give
+    assert np.median(angle) < 2.0 and np.percentile(angle, 95) < 6.0
+    assert np.median(flat) > 4 * np.median(angle)
+
+
+def test_a_normal_map_shades_the_traced_point():
+    """With a normal map the traced point is shaded with it: a constant tangent-space normal n is
+    n.x·T + n.y·B + n.z·N = (n.x, n.z, −n.y) on Mesh.plane (T = +x, B = −z, N = +y)."""
+    n = np.array([0.3, -0.2, 1.0]) / np.linalg.norm([0.3, -0.2, 1.0])
+    texels = np.broadcast_to(np.round((n * 0.5 + 0.5) * 255) / 255, (4, 4, 3)).astype(np.float32)
+    decoded = texels[0, 0] * 2 - 1
+    expected = np.array([decoded[0], decoded[2], -decoded[1]]) / np.linalg.norm(decoded)
+    scene = cs.Scene()
+    scene.add(cs.Mesh.plane(SIZE), cs.Material(normal_map=texels, surface=cs.DistanceMapped(_field(), depth=0.3)))
+    scene.add_light(cs.DirectionalLight(direction=(-0.3, -1.0, -0.4)))
+    frame = cs.Renderer(W, H).render(scene, OBLIQUE)
+    drawn = np.isfinite(frame.depth)
+    angle = _angles(frame.aov("normal")[drawn], expected)
+    print(f"\nnormal-mapped distance map: normal AOV vs the map's normal: max {angle.max():.3f}°")
+    assert drawn.mean() > 0.2 and angle.max() < 0.5

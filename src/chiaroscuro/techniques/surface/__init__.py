@@ -7,10 +7,12 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import distance_map, maps
+from . import distance_bench, distance_map, maps
 
 TECHNIQUE = Technique(
     "surface",
     slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT,
            distance_map.DISTANCE_MAP_MATERIAL_SLOT),
+    demos=distance_bench.DEMOS,
+    bench_rows=distance_bench.BENCH_ROWS,
 )

@@ -24,6 +24,8 @@ from .detail import (DISTANCE_VOLUME, HEIGHT_MAP, MAP_SAMPLER, NORMAL_MAP, UNIFO
 DISTANCE_MARCH = Struct("DistanceMarch", (
     ("uv_bounds", "vec4<f32>", "the mesh's uv extent (min u, min v, max u, max v): a traced point outside it left\n"
                                "the hull through its open side"),
+    ("slices", "vec4<f32>", "x, y = the lowest and the highest slice centre's z (texels): beyond them the sampler\n"
+                            "clamps; zw unused"),
 ))
 generated_include("techniques/surface/distance_march.wgsl", (DISTANCE_MARCH,), __name__)
 MARCH_UNIFORM = (6, SS.FRAGMENT, "uniform", False)
@@ -55,6 +57,8 @@ def _per_draw(gpu, choice, mesh):
         uvs = np.asarray(mesh.render.uvs, np.float64)
         rec = np.zeros((), DISTANCE_MARCH.dtype)
         rec["uv_bounds"] = (*uvs.min(0), *uvs.max(0))
+        half_slice = 0.5 * depth_in_texels(choice.depth, choice.height, mesh) / choice.slices
+        rec["slices"] = (half_slice, depth_in_texels(choice.depth, choice.height, mesh) - half_slice, 0.0, 0.0)
         buf = gpu.buffer(rec.tobytes(), BU.UNIFORM, label="distance march")
         hit = cache[key] = ((view, {"buffer": buf, "offset": 0, "size": buf.size}), choice, mesh)
     return hit[0]
@@ -74,7 +78,8 @@ def distance_map_fill(ctx, obj, choice) -> SlotFill:
     resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu))) + normal_map_resources(gpu, obj.material) + (
         (HEIGHT_MAP[0], height_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume),
         (VOLUME_SAMPLER[0], volume_sampler(gpu)), (MARCH_UNIFORM[0], march))
-    return SlotFill(DISTANCE_MAP_SLOT, (("ITERATIONS", choice.iterations),), resources,
+    constants = (("ITERATIONS", choice.iterations), ("NORMAL_MAPPED", int(obj.material.normal_map is not None)))
+    return SlotFill(DISTANCE_MAP_SLOT, constants, resources,
                     key=(uniform["buffer"], march["buffer"]) + tuple(r for _, r in resources[1:-1]))
 
 

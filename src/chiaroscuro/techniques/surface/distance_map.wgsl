@@ -10,6 +10,13 @@
 #include "distance_march.wgsl"
 
 override ITERATIONS: u32 = 16u;
+// Whether the material has a normal map (shade with it at the traced uv, else with the height field's
+// normal): per pipeline, not detail_normal's branch on a uniform, whose both sides lavapipe samples.
+override NORMAL_MAPPED: bool = false;
+// A march stops early where the distance is below this (texels; the point is then this close to the
+// surface, CONVERGED / cos θ short of it along the ray): most fragments of a field whose tops touch the
+// mesh stop after one sample.
+const CONVERGED: f32 = 1.0e-3;
 
 @group(3) @binding(4) var distance_volume: texture_3d<f32>;
 @group(3) @binding(5) var volume_sampler: sampler;  // trilinear, repeating in u and v, clamped in z
@@ -26,8 +33,7 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 // property, exact over a flat floor.
 fn distance_at(p: vec3<f32>) -> f32 {
     let uv = p.xy / detail.texel.zw;
-    let half_slice = 0.5 * detail.scale.z / f32(textureDimensions(distance_volume).z);
-    let beyond = abs(p.z - clamp(p.z, half_slice, detail.scale.z - half_slice));
+    let beyond = abs(p.z - clamp(p.z, march.slices.x, march.slices.y));
     let d = textureSampleLevel(distance_volume, volume_sampler, vec3<f32>(texture_uv(uv), p.z / detail.scale.z), 0.0).r;
     return max(d - beyond, 0.0);
 }
@@ -37,6 +43,13 @@ fn distance_at(p: vec3<f32>) -> f32 {
 fn texel_lengths(f: TangentFrame) -> vec3<f32> {
     let along_u = f.scale * detail.texel.x / detail.texel.z;
     return vec3<f32>(along_u, f.scale * detail.texel.y / detail.texel.w, along_u);
+}
+
+fn shading_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
+    if (NORMAL_MAPPED) {
+        return mapped_normal(f, uv, ddx, ddy);
+    }
+    return height_normal(f, uv, detail.scale.y);
 }
 
 // The direction of the camera's ray through a world point (unit, away from the camera): from the eye in
@@ -57,7 +70,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let view = to_tangent(f, view_ray(in.world));
     if (!front || view.z >= 0.0) {
         // Seen from behind the carved side: the mesh itself.
-        return detail_surface(f, in.world, detail_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
+        return detail_surface(f, in.world, shading_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
     }
     // The view ray in the volume's metric, unit there (TECHNIQUES.md's pitfall: unit in world or uv space
     // would make the steps too long or too short for the stored distances).
@@ -66,7 +79,11 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let start = vec3<f32>(in.uv * detail.texel.zw, detail.scale.z);
     var p = start;
     for (var i = 0u; i < ITERATIONS; i++) {
-        p += dir * distance_at(p);
+        let d = distance_at(p);
+        if (d < CONVERGED) {
+            break;
+        }
+        p += dir * d;
     }
     let uv = p.xy / detail.texel.zw;
     if (any(uv < march.uv_bounds.xy) || any(uv > march.uv_bounds.zw)) {
@@ -74,7 +91,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     }
     let position = in.world + from_tangent(f, (p - start) * lengths);
     let h = clamp(p.z / detail.scale.z, 0.0, 1.0);
-    return detail_surface(f, position, detail_normal(f, uv, ddx, ddy), uv, h, front);
+    return detail_surface(f, position, shading_normal(f, uv, ddx, ddy), uv, h, front);
 }
 
 fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {
