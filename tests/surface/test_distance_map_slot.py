@@ -327,3 +327,28 @@ def test_a_normal_map_shades_the_traced_point():
     angle = _angles(frame.aov("normal")[drawn], expected)
     print(f"\nnormal-mapped distance map: normal AOV vs the map's normal: max {angle.max():.3f}°")
     assert drawn.mean() > 0.2 and angle.max() < 0.5
+
+
+# --------------------------------------------------------------------------- the passes agree
+
+
+def test_depth_prepass_and_aov_pass_trace_the_same_surface(monkeypatch):
+    """The depth pre-pass (fs_depth_surface), the forward pass after it (nearer-or-equal) and the AOV pass
+    each trace the surface again: the same depth and coverage as the frame without a pre-pass, and AOV
+    positions at the frame's depth."""
+    from chiaroscuro.techniques.shadows import shadow_map
+
+    scene = _scene(hf.bricks(32, rows=4, columns=2), 0.3)
+    alone = cs.Renderer(W, H).render(scene, GRAZING)
+    depth_alone, color_alone, position = alone.depth.copy(), alone.color.copy(), alone.aov("position").copy()
+    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", False)  # a shadow-map lookup pass needs the pre-pass
+    with_prepass = cs.Renderer(W, H).render(scene, GRAZING, cs.Recipe(shadows="map"))
+    assert "depth" in with_prepass.passes
+    drawn = np.isfinite(depth_alone)
+    assert np.array_equal(np.isfinite(with_prepass.depth), drawn)
+    assert np.array_equal(with_prepass.depth[drawn], depth_alone[drawn])
+    assert np.all(with_prepass.color[drawn][:, :3] <= color_alone[drawn][:, :3] + 1e-3)  # shadowed or not, drawn
+    forward = -np.asarray(GRAZING.view, np.float64)[2, :3]
+    eye = np.linalg.inv(np.asarray(GRAZING.view, np.float64))[:3, 3]
+    aov_distance = (position[drawn] - eye) @ forward
+    assert np.abs(aov_distance - depth_alone[drawn]).max() < 1e-4 * depth_alone[drawn].max()
