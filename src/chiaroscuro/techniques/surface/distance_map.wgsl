@@ -45,6 +45,7 @@ fn texel_lengths(f: TangentFrame) -> vec3<f32> {
     return vec3<f32>(along_u, f.scale * detail.texel.y / detail.texel.w, along_u);
 }
 
+// The normal map's normal at the traced uv, or the height field's (NORMAL_MAPPED).
 fn shading_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
     if (NORMAL_MAPPED) {
         return mapped_normal(f, uv, ddx, ddy);
@@ -85,6 +86,8 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
         }
         p += dir * d;
     }
+    // A ray still short of the surface after ITERATIONS steps (grazing ones) is shaded where it stopped, as
+    // in the chapter: the surface lies further along it, so discarding it would open holes.
     let uv = p.xy / detail.texel.zw;
     if (any(uv < march.uv_bounds.xy) || any(uv > march.uv_bounds.zw)) {
         discard;  // the ray left the hull through its open side before it met the carved surface
