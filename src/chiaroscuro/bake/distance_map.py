@@ -7,13 +7,16 @@ Units and axes (tangent space, one texel = 1 along u and along v, as the chapter
 is centred at (i + 0.5, j + 0.5, (k + 0.5)·dz) with dz = depth_texels / slices; row j is the height
 map's row j as stored (j = 0 the first, top row of the image, where a mesh's v is near 1), z = 0 is the
 bottom and z = depth_texels the top (h = 1).  The solid is every point with z <= h·depth_texels of the
-texel it lies in (a box per texel: the height field is piecewise constant), tiled in u and v.
+texel it lies in (a box per texel: the height field is piecewise constant), tiled in u and v.  On the GPU
+it is a W×H×slices 3-D texture (texel (i, j, k) = volume[k, j, i]); the point (x, y, z) in texels sits at
+texture coordinate (x/W, y/H, z/depth_texels), where y = (1 − v)·H for a mesh's uv v (rows run down).
 
 How: scipy's exact Euclidean distance transform (`distance_transform_edt`, with the anisotropic voxel
 size as `sampling`) of the solid sampled on a grid that holds every point a nearest point can be at:
 - across u and v, every half texel: texel centres, edges and corners (an edge or corner is solid up to
-  the higher of the texels it touches).  The point of a box nearest to a texel centre has each
-  coordinate either the centre's own or the box's edge, so the horizontal part is exact;
+  the higher of the texels it touches).  The point of a box nearest to a voxel centre has its x and y
+  each either the centre's own or the box's edge, and its z the centre's own or the box's top, so with
+  the z samples below it is a sample point: the horizontal part is exact;
 - along z, SUBSLICES samples per output slice (voxel centres are samples), each column solid up to its
   height rounded to the nearest sample, so the sampled top is within dz / (2·SUBSLICES) of the true one.
 "Exact" therefore means: the exact EDT of that voxelised solid, which differs from the distance to the
@@ -31,6 +34,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import time
 
 import numpy as np
 
@@ -38,7 +42,7 @@ from ..errors import InputError
 from ..scene.height_map import check_height_field
 from .cache import load_entry, meta_array, store_entry
 
-__all__ = ["check_height_field", "distance_volume", "error_bound"]
+__all__ = ["bench_bake", "check_height_field", "distance_volume", "error_bound"]
 
 #: z samples per output slice; even, so that the slices' centres are samples themselves.
 SUBSLICES = 4
@@ -167,3 +171,13 @@ def distance_volume(height, depth_texels: float, slices: int = 16, *, cache: boo
         meta = {"format": FORMAT_VERSION, "depth_texels": depth_texels, "slices": slices, "subslices": SUBSLICES}
         store_entry(CACHE_FOLDER, key, {"meta": meta_array(meta), "distance": volume}, "distance-map")
     return volume
+
+
+def bench_bake(height, depth_texels: float = 16.0, slices: int = 16) -> dict:
+    """A bench figure: the bake's speed on `height` (e.g. the demo's bricks), the disk cache bypassed."""
+    t0 = time.perf_counter()
+    volume = distance_volume(height, depth_texels, slices, cache=False, progress=False)
+    seconds = time.perf_counter() - t0
+    slices, rows, columns = volume.shape
+    return {"name": f"distance-map bake ({columns}×{rows}×{slices} voxels, depth {depth_texels:g} texels, "
+                    f"{seconds:.2f} s)", "value": volume.size / seconds / 1e6, "unit": "M voxels/s"}
