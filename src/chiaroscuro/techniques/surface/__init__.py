@@ -8,11 +8,14 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import maps, tangent_space
+from . import distance_bench, distance_map, maps, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
-    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT,
+           distance_map.DISTANCE_MAP_MATERIAL_SLOT),
     stages=(tangent_space.stages,),
     debug_views=tangent_space.DEBUG_VIEWS,
+    demos=distance_bench.DEMOS,
+    bench_rows=distance_bench.BENCH_ROWS,
 )
