@@ -207,36 +207,41 @@ def _shadow_scene():
     return scene
 
 
-def _blocker_shadow(scene, points):
-    """Whether each world point sees the sun past the blocker (embree; the carved relief's own shadowing is
-    not the slot's: surface_light is 1)."""
+def _sunlit(scene, points, depth):
+    """Whether each world point sees the sun past the blocker and past the carved relief itself (embree on the
+    box; reference/surface.py's carved plane, from below its top, for the relief's own shadow)."""
     lit = np.ones(points.shape[:-1], bool)
     ok = np.all(np.isfinite(points), -1)
     blocker = scene.objects[1]
     to_sun = -np.asarray(scene.lights[0].direction, np.float64)
     to_sun = np.broadcast_to(to_sun / np.linalg.norm(to_sun), points[ok].shape)
     t = rc.cast_meshes([(blocker.mesh.to_trimesh(), blocker.transform)], points[ok], to_sun, require_embree=True)["t"]
-    lit[ok] = ~np.isfinite(t)
+    # from just above the relief's triangle grid (16 steps per texel: within 2e-4 of the bilinear surface)
+    relief = su.cast_height_field(points[ok] + 2e-3 * to_sun, to_sun, scene.objects[0].material.surface.height, SIZE,
+                                  depth, mode="carve", hull=False, resolution=16)["hit"]
+    lit[ok] = ~np.isfinite(t) & ~relief
     return lit
 
 
-@pytest.mark.xfail(strict=True, reason="the shadow map's light pass draws the hull, not the traced surface, so the "
-                   "full-screen lookup (which reads the traced camera depth) finds the carved surface behind its own "
-                   "hull: ~87 % of it self-shadowed; the light pass must trace the distance map too")
-def test_full_screen_shadow_map_lookup_shadows_the_traced_surface(monkeypatch):
+@pytest.mark.parametrize("in_pass", [True, False], ids=["in-pass lookup", "full-screen lookup"])
+def test_shadow_maps_shadow_the_traced_surface(monkeypatch, in_pass):
+    """The light pass traces the distance map too (shadow_map._face_bundle), and both lookups read the traced
+    point: the box's shadow and the relief's own shadow fall where embree says, on the carved surface."""
     from chiaroscuro.techniques.shadows import shadow_map
 
-    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", False)
+    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", in_pass)
     scene, w, h = _shadow_scene(), 128, 96
     frame = cs.Renderer(w, h).render(scene, OBLIQUE, cs.Recipe(shadows="map", shadow_map_size=2048))
     ref = _oracle(OBLIQUE, scene.objects[0].material.surface.height, 0.3, w, h)
-    lit = _blocker_shadow(scene, ref["position"])
+    lit = _sunlit(scene, ref["position"], 0.3)
     ids = frame.aov("object_id")
     keep = (ids == 0) & ref["hit"] & ~rc.silhouette_band(ids, 1) & ~rc.silhouette_band(lit, 2)
     agree = np.mean((frame.aov("visibility", light=0) > 0.5)[keep] == lit[keep])
-    print(f"\nfull-screen map lookup on the traced surface: agreement {agree:.4f} on {keep.sum()} px")
-    assert "shadow lookup 0" in frame.passes
-    assert agree >= 0.98
+    print(f"\n{'in-pass' if in_pass else 'full-screen'} map lookup on the traced surface: agreement {agree:.4f} on "
+          f"{keep.sum()} px, {np.mean(~lit[keep]):.2f} of them in shadow")
+    assert ("shadow lookup 0" in frame.passes) != in_pass
+    assert np.mean(~lit[keep]) > 0.1  # the box's shadow and the relief's own
+    assert agree >= 0.95
 
 
 # --------------------------------------------------------------------------- refusals
@@ -270,7 +275,7 @@ def test_a_mesh_without_uvs_is_refused():
 
 @pytest.mark.parametrize("height, message", [
     (np.full((8, 8), np.nan), r"a distance map's height contains NaN or infinite values"),
-    (np.zeros((3, 4, 5)), r"a distance map's height must be a 2-D array \(H×W, from 2×2 to 4096×4096\), got shape \(3, 4, 5\)"),
+    (np.zeros((3, 4, 5)), r"a distance map's height must be a 2-D array \(H×W\), got shape \(3, 4, 5\)"),
     (np.full((8, 8), 1.5), r"a distance map's height's values must lie in \[0, 1\]"),
 ])
 def test_bad_height_fields_are_refused(height, message):

@@ -160,6 +160,12 @@ class SurfaceDetail:
     #: Whether the choice needs the mesh's uvs (every surface-detail map does).
     needs_uvs = True
 
+    def depth_tolerance(self, mesh) -> float:
+        """How far (in the mesh's units) the surface the slot traces may lie from the exact one: a shadow map's
+        light pass pushes a traced surface this far away from the light, so that the camera's trace of the
+        same point is not shadowed by the light's.  0 for surfaces that stay on the mesh."""
+        return 0.0
+
 
 @dataclass(frozen=True)
 class VertexNormal(SurfaceDetail):
@@ -238,6 +244,10 @@ class DistanceMapped(SurfaceDetail):
     iterations: int = 16
     slices: int = 16
     slot_name = "distance-map"
+
+    def depth_tolerance(self, mesh) -> float:
+        """One height-map texel: the march's error bound from two viewpoints (the slot's tests measure p99 0.7)."""
+        return float(mesh.uv_scale[0] / self.height.shape[1])
 
     def __post_init__(self):
         object.__setattr__(self, "height", load_height_field(self.height, "a distance map's height"))

@@ -324,7 +324,8 @@ def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
 
 
 #: How many map texels (at the scene's extent) a surface tracing its own depth is pushed away from the light
-#: in the light pass: the depth bias of LIGHT_DEPTH does not apply to a depth the fragment writes.
+#: in the light pass at least (the depth bias of LIGHT_DEPTH does not apply to a depth the fragment writes);
+#: more where the slot's trace is less exact than that (SurfaceDetail.depth_tolerance).
 TRACED_OFFSET_TEXELS = 2.0
 
 
@@ -381,8 +382,11 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
             enc.set_bind_group(0, _face_frame_group(ctx, st, record, light, face_matrix, size))
             ((masks_layout, masks_group),) = ctx.unshadowed_groups()
             enc.set_bind_group(2, masks_group)
-            offset = (("SURFACE_DEPTH_OFFSET", _traced_offset(ctx, size)),)
             for i, (shader, constants, group, _, (vertex, fragment), _) in sorted(traced.items()):
+                obj = ctx.scene.objects[i]
+                scale = float(np.abs(np.linalg.det(obj.transform[:3, :3]))) ** (1.0 / 3.0)
+                offset = (("SURFACE_DEPTH_OFFSET", max(_traced_offset(ctx, size),
+                                                       scale * obj.material.surface.depth_tolerance(obj.mesh))),)
                 layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, masks_layout) + ((group[0],) if group else ())
                 enc.set_pipeline(render_pipeline(gpu, shader, state, (), MAP_FORMAT, layouts, vertex_entry=vertex,
                                                  fragment_entry=fragment, constants=constants + offset))

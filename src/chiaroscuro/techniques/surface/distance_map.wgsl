@@ -53,14 +53,10 @@ fn shading_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>
     return height_normal(f, uv, detail.scale.y);
 }
 
-// The direction of the camera's ray through a world point (unit, away from the camera): from the eye in
-// perspective; the camera's axis for an orthographic camera, whose clip w does not depend on the point.
+// The direction of the viewer's ray through a world point (unit, away from the viewer): from the eye in
+// perspective, along the view axis for an orthographic camera or a directional light (frame.eye.w = 0).
 fn view_ray(world: vec3<f32>) -> vec3<f32> {
-    let w_row = vec3<f32>(frame.view_proj[0].w, frame.view_proj[1].w, frame.view_proj[2].w);
-    if (dot(w_row, w_row) == 0.0) {
-        return -vec3<f32>(frame.view[0].z, frame.view[1].z, frame.view[2].z);
-    }
-    return normalize(world - frame.eye.xyz);
+    return -toward_eye(world);
 }
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {

@@ -23,7 +23,7 @@ fn vs_tangent_space(v: VertexIn, t: TangentIn) -> TangentSpaceOut {
         let light = frame.lights[0];
         to_light = select(light.position.xyz - b.world, -light.direction.xyz, kind_of_light(0u) == 0u);
     }
-    return TangentSpaceOut(b.clip, b.world, b.uv, b.color, to_tangent(f, to_light), to_tangent(f, frame.eye.xyz - b.world));
+    return TangentSpaceOut(b.clip, b.world, b.uv, b.color, to_tangent(f, to_light), to_tangent(f, frame.eye.xyz - b.world * frame.eye.w));
 }
 
 @fragment
