@@ -3,13 +3,14 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 
     Material(normal_map=..., normal_scale=...)   normal map in tangent or object space   maps.py
     Material(surface=cs.BumpMap(height, scale))  bump map from a height field            maps.py
+    Material(surface=cs.Parallax(height, depth)) parallax / parallax occlusion mapping  parallax.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import maps
+from . import maps, parallax
 
 TECHNIQUE = Technique(
     "surface",
-    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT, parallax.PARALLAX_MATERIAL_SLOT),
 )

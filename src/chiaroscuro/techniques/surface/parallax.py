@@ -1,0 +1,27 @@
+"""Surface slot "parallax" (parallax.wgsl): Material(surface=cs.Parallax(height, depth, occlusion, min_steps,
+max_steps, self_shadow)) — offset limiting or parallax occlusion mapping into the carved height field, with
+optional self-shadowing.  The shading normal is the material's normal map at the found uv where it has one
+(tangent_frame.wgsl detail_normal), else the height field's.  Composes with every BRDF, ambient, environment
+and visibility slot; the depth buffer and silhouettes stay the mesh's (no writes_depth)."""
+
+from __future__ import annotations
+
+from ...render.shading import MaterialSlot, Slot, SlotFill
+from .detail import HEIGHT_MAP, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_view, map_sampler, normal_map_resources
+
+PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
+                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP), per_vertex=True)
+
+
+def parallax_fill(ctx, obj, parallax) -> SlotFill:
+    gpu, material = ctx.gpu, obj.material
+    uniform = detail_uniform(gpu, material, obj.mesh, parallax.height, parallax.depth)
+    resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_MAP[0], height_view(gpu, parallax.height))
+                 ) + normal_map_resources(gpu, material)
+    constants = (("OCCLUSION", parallax.occlusion), ("MIN_STEPS", parallax.min_steps),
+                 ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow))
+    return SlotFill(PARALLAX_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
+
+
+#: Material(surface=cs.Parallax(...)) is drawn with this (the surface record).
+PARALLAX_MATERIAL_SLOT = MaterialSlot("surface", "parallax", parallax_fill)
