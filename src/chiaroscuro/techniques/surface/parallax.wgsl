@@ -16,8 +16,9 @@ override SELF_SHADOW: bool = false;   // surface_light marches towards the light
 // depth/V.z, unbounded at grazing angles.
 const MIN_COS: f32 = 1.0e-3;
 // A point counts as hidden from the light only when the field rises this far (carve fraction) above the
-// shadow ray: the linear search's own error must not shadow the surface it found.
-const SHADOW_BIAS: f32 = 0.02;
+// shadow ray: the linear search's own error must not shadow the surface it found (0.02 visibly shrank
+// shadows: test_self_shadow_darkens_what_the_field_hides).
+const SHADOW_BIAS: f32 = 0.005;
 
 fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
     return tangent_vertex(v, tangent);
