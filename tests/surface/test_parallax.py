@@ -224,7 +224,7 @@ def _shadowed_by_field(height, depth, hits, light_direction):
     dirs = np.broadcast_to(d, o.shape)
     t_exit = (1.0 - o[:, 2]) / d[2]
     t_min = 1e-4 * np.ones(len(o))
-    t = su.exact_height_field_hit(o, dirs, su.height_function(height), t_min, np.maximum(t_exit, 2e-4))
+    t = su.exact_height_field_hit(o, dirs, su.height_function(height), t_min, np.maximum(t_exit, 2e-4), samples=256)
     out = np.zeros(hit.shape, bool)
     out[hit] = np.isfinite(t)
     return out
@@ -257,6 +257,42 @@ def test_self_shadow_darkens_what_the_field_hides():
           f"{frac_kept:.4f} of {(visible & seen).sum()} visible ones unchanged")
     assert frac_dark >= 0.90
     assert frac_kept >= 0.90
+
+
+ACNE_PIXELS = 128
+
+
+def _bevelled_bricks(texels=64):
+    """Bricks with concave (√) bevels down to mortar lines: the chord between two search samples runs below
+    such a field, the case where a shadow march started from the refined point shadows its own surface."""
+    uv = su.texel_centres((texels, texels))
+    bu = (uv[..., 0] * 4 + 0.5 * (np.floor(uv[..., 1] * 8) % 2)) % 1.0
+    bv = (uv[..., 1] * 8) % 1.0
+    return np.sqrt(np.clip(np.minimum(np.minimum(bu, 1 - bu) * 10, np.minimum(bv, 1 - bv) * 5), 0.0, 1.0))
+
+
+def test_self_shadow_does_not_shadow_the_surface_it_found():
+    """Lit from 50° up, the bevels hide almost nothing: where the oracle sees the light, the self-shadowed
+    frame keeps it (a march from below the field would draw dark lines across the bricks)."""
+    height = _bevelled_bricks()
+    depth = 0.06
+    light = cs.DirectionalLight(direction=(-0.5, -0.8, -0.4))
+    camera = cs.Camera.look_at((0.0, 0.55, 0.75), (0.0, 0.0, -0.1), fov_y=50.0, near=0.05, far=10.0)
+
+    def shaded(self_shadow):
+        material = cs.Material(diffuse=(0.8, 0.8, 0.8), ambient=(0, 0, 0), surface=cs.Parallax(height, depth, self_shadow=self_shadow))
+        scene = cs.Scene()
+        scene.add(cs.Mesh.plane(SIZE), material)
+        scene.add_light(light)
+        return cs.Renderer(ACNE_PIXELS, ACNE_PIXELS).render(scene, camera).color[..., 0]
+
+    lit, shadowed = shaded(False), shaded(True)
+    hits = su.height_field_hits(camera, ACNE_PIXELS, ACNE_PIXELS, SIZE, height, depth, "carve")
+    visible = hits["hit"] & ~_shadowed_by_field(height, depth, hits, light.direction) & (lit > 0.02)
+    false_dark = visible & (shadowed < 0.5 * lit)
+    print(f"\nself-shadow acne: {false_dark.sum()} of {visible.sum()} lit pixels darkened")
+    assert visible.sum() > 0.3 * ACNE_PIXELS ** 2
+    assert false_dark.sum() <= 0.002 * visible.sum()
 
 
 # --------------------------------------------------------------------------- bad input

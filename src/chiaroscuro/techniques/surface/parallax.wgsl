@@ -64,19 +64,17 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
     let v = to_tangent(f, toward_eye(in.world));
-    if (!front || v.z <= 0.0) {
-        // Seen from behind the carved side: the mesh itself.
-        return detail_surface(f, in.world, detail_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
-    }
     var uv = in.uv;
-    var c = 0.0;
-    if (OCCLUSION) {
-        c = occlusion_carve(in.uv, v);
-        uv = in.uv - c * uv_per_carve(v);
-    } else {
-        // Offset limiting: the shift (1 − h)·depth·V.xy, without the 1/V.z that explodes at grazing angles.
-        uv = in.uv - (1.0 - height_at(in.uv)) * detail.scale.y * v.xy / detail.texel.xy;
-        c = 1.0 - height_at(uv);
+    var c = 0.0;  // seen from behind the carved side (back faces, rays from below): the mesh itself
+    if (front && v.z > 0.0) {
+        if (OCCLUSION) {
+            c = occlusion_carve(in.uv, v);
+            uv = in.uv - c * uv_per_carve(v);
+        } else {
+            // Offset limiting: the shift (1 − h)·depth·V.xy, without the 1/V.z that explodes at grazing angles.
+            uv = in.uv - (1.0 - height_at(in.uv)) * detail.scale.y * v.xy / detail.texel.xy;
+            c = 1.0 - height_at(uv);
+        }
     }
     // The carved point in world space: (uv − in.uv) along T, B and c·depth down N, all × the model's scale.
     let shift = (uv - in.uv) * detail.texel.xy;
@@ -90,7 +88,9 @@ fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {
     if (!SELF_SHADOW) {
         return 1.0;
     }
-    let c0 = 1.0 - s.height;
+    // From the field itself at the found uv, not the refined point (s.height): the chord between the last
+    // two samples runs below a concave field, and a march from there would shadow its own surface.
+    let c0 = 1.0 - height_at(s.uv);
     if (c0 <= 0.0) {
         return 1.0;  // on the mesh: nothing of the field is above it
     }
