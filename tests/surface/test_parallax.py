@@ -171,6 +171,39 @@ def test_offset_limiting_error_distribution():
         assert np.mean(np.abs(err_position - err) <= 0.25) >= 0.95  # s.position is the point at s.uv
 
 
+def test_pom_reads_the_normal_map_at_the_found_uv():
+    """With a normal map the shading normal is the map's at the hit's uv (not at the mesh's uv, not the height
+    field's): the normal AOV against the map decoded by hand at the oracle's uv."""
+    height = _random_field(11)
+    n = 64
+    uv = su.texel_centres((n, n))
+    tilt = 0.3 * np.sin(2 * np.pi * uv[..., 0]) + 0.2 * np.cos(2 * np.pi * uv[..., 1])
+    mapped = np.stack([tilt, 0.5 * tilt, np.ones_like(tilt)], -1)
+    mapped /= np.linalg.norm(mapped, axis=-1, keepdims=True)
+    texels = np.round((mapped + 1.0) * 127.5).astype(np.uint8)
+    unit = texels.astype(np.float64) / 255.0  # rgba8unorm, linear
+    camera = _camera(45.0)
+    material = cs.Material(normal_map=texels, surface=cs.Parallax(height, DEPTH))
+    frame = _render(material, camera)
+    hits = su.height_field_hits(camera, PIXELS, PIXELS, SIZE, height, DEPTH, "carve")
+    drawn = hits["hit"] & frame.coverage
+
+    def world_normals(at_uv):
+        t = np.stack([su.height_at(unit[..., k], at_uv) for k in range(3)], -1) * 2.0 - 1.0  # bilinear, tiling
+        w = np.stack([t[..., 0], t[..., 2], -t[..., 1]], -1)  # T = +x, B = +v = −z, N = +y (Mesh.plane)
+        return w / np.linalg.norm(w, axis=-1, keepdims=True)
+
+    def angles(at_uv):
+        cos = np.sum(frame.aov("normal")[drawn] * world_normals(np.nan_to_num(at_uv[drawn])), -1)
+        return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+    at_hit, at_mesh_uv = angles(hits["uv"]), angles(hits["entry_uv"])
+    print(f"\nPOM + normal map: angle to the map at the hit's uv p50 {np.median(at_hit):.3f}°, p95 "
+          f"{np.percentile(at_hit, 95):.3f}°; at the mesh's uv p50 {np.median(at_mesh_uv):.3f}°")
+    assert np.mean(at_hit <= 1.0) >= 0.95
+    assert np.median(at_mesh_uv) > 4.0 * np.median(at_hit)
+
+
 # --------------------------------------------------------------------------- flat field, steps
 
 

@@ -230,13 +230,15 @@ class BumpMap(SurfaceDetail):
 @dataclass(frozen=True, eq=False)
 class Parallax(SurfaceDetail):
     """Parallax mapping (Kaneko et al. 2001) with offset limiting (Welsh 2004), or parallax occlusion mapping
-    (Tatarchuk 2006): the surface carved `depth` (world units) into the mesh, h = 1 on the mesh, h = 0 `depth`
-    below; the uv where the view ray meets it is found per fragment, silhouettes stay the mesh's.
+    (Tatarchuk 2006): the surface carved `depth` (the mesh's own units, scaled with its transform) into the
+    mesh, h = 1 on the mesh, h = 0 `depth` below; the uv where the view ray meets it is found per fragment;
+    silhouettes and the depth buffer stay the mesh's (techniques/surface/parallax.wgsl).
 
     `occlusion` False: offset limiting, uv' = uv − (1 − h(uv))·depth·V.xy (no division by V.z), one lookup.
     True: a linear search in n = lerp(max_steps, min_steps, |V.z|) steps, refined by intersecting the last two
-    samples' segment; `self_shadow`: a second march towards each light darkens points the height field hides.
-    The shading normal is the material's normal map at the found uv when it has one, else the height field's."""
+    samples' segment; `self_shadow`: a second march towards each light, a hard shadow (0 or 1) where the
+    height field rises above it.  The shading normal is the material's normal map at the found uv when it has
+    one, else the height field's."""
 
     height: object
     depth: float = 0.05
