@@ -16,9 +16,11 @@ import math
 
 import numpy as np
 import pytest
+import trimesh
 
 import chiaroscuro as cs
 from chiaroscuro.errors import InputError
+from chiaroscuro.reference import raycast as rc
 from chiaroscuro.reference import surface as su
 
 SIZE = (1.0, 1.0)   # the plane (Mesh.plane): 1 mesh unit per unit of u and of v
@@ -101,6 +103,9 @@ def _placed():
 
 def _distance_for(transform):
     return 1.7 * float(np.cbrt(abs(np.linalg.det(transform[:3, :3]))))
+
+
+BOX_AT = np.array([[1, 0, 0, 0.1], [0, 1, 0, 0.25], [0, 0, 1, -0.05], [0, 0, 0, 1]], float)  # a caster above the plane
 
 
 # --------------------------------------------------------------------------- parallax occlusion mapping
@@ -326,6 +331,42 @@ def test_self_shadow_does_not_shadow_the_surface_it_found():
     print(f"\nself-shadow acne: {false_dark.sum()} of {visible.sum()} lit pixels darkened")
     assert visible.sum() > 0.3 * ACNE_PIXELS ** 2
     assert false_dark.sum() <= 0.002 * visible.sum()
+
+
+@pytest.mark.parametrize("occlusion", [True, False])
+def test_shadow_maps_see_other_casters_not_the_mesh_above_the_carved_point(occlusion):
+    """The light's map holds the flat mesh (parallax writes no depth), so a carved point, below it, must be
+    looked up where the mesh is: with nothing else casting, shadows="map" changes nothing; a box above the
+    plane still shadows it where the embree ray towards the light from the mesh point meets the box."""
+    height = _random_field(13)
+    light = cs.DirectionalLight(direction=(-0.3, -1.0, 0.2))
+    camera = _camera(35.0)
+
+    def frame(shadows, box):
+        scene = cs.Scene(ambient=(0.0, 0.0, 0.0))
+        scene.add(cs.Mesh.plane(SIZE), cs.Material(diffuse=(0.8, 0.8, 0.8), ambient=(0, 0, 0),
+                                                   surface=cs.Parallax(height, 0.05, occlusion=occlusion)))
+        if box:
+            scene.add(cs.Mesh.box((0.3, 0.05, 0.3)), cs.Material(diffuse=(0.2, 0.2, 0.2)), transform=BOX_AT)
+        scene.add_light(light)
+        return cs.Renderer(96, 96).render(scene, camera, cs.Recipe(shadows=shadows) if shadows else None)
+
+    plain, mapped = frame(None, False), frame("map", False)
+    drawn = plain.coverage
+    assert np.mean(np.abs(mapped.color[..., 0] - plain.color[..., 0])[drawn] <= 1e-3) >= 0.99
+    shadowed = frame("map", True)
+    origins, dirs, _ = rc.camera_rays(camera, 96, 96)
+    t = rc.ray_plane(origins, dirs, np.zeros(3), np.array([0.0, 1.0, 0.0]))
+    on_plane = origins + np.where(np.isfinite(t), t, 0.0)[..., None] * dirs
+    box = trimesh.creation.box(extents=(0.3, 0.05, 0.3))  # the same box, for embree
+    to_light = -np.asarray(light.direction) / np.linalg.norm(light.direction)
+    blocked = np.isfinite(rc.cast_meshes([(box, BOX_AT)], on_plane + 1e-4 * to_light, np.broadcast_to(to_light, on_plane.shape))["t"])
+    plane_px = drawn & (shadowed.aov("object_id") == plain.aov("object_id")) & (plain.color[..., 0] > 0.02)
+    band = rc.silhouette_band(blocked, 2)
+    dark = shadowed.color[..., 0] < 0.05 * plain.color[..., 0]
+    assert (plane_px & blocked & ~band).sum() > 100
+    assert np.mean(dark[plane_px & blocked & ~band]) >= 0.95
+    assert np.mean(~dark[plane_px & ~blocked & ~band]) >= 0.99
 
 
 # --------------------------------------------------------------------------- bad input

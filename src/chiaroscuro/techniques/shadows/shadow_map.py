@@ -527,9 +527,13 @@ def encode_lookup(ctx, lights: tuple):
         rp.draw(3)
         rp.end()
     if mapped:
-        fill = SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf)), st.shading_resources,
-                        key=(st.lookup_buffer, st.flat_view))
-        ctx.fill_slot("visibility", lambda index, obj: fill, "shadow maps")
+        # Only the surfaces the light pass traced (_face_bundle) are in the maps where their slot moved them;
+        # the others (parallax: the flat mesh in the map, the carved point below it) look up the mesh's point.
+        traced = {i for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+        fills = {in_map: SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf), ("TRACED_SURFACE", in_map)),
+                                  st.shading_resources, key=(st.lookup_buffer, st.flat_view))
+                 for in_map in (False, True)}
+        ctx.fill_slot("visibility", lambda index, obj: fills[index in traced], "shadow maps")
         st.deferred.add(ctx.targets)
 
 

@@ -2,14 +2,17 @@
 // shading pass (no camera-depth pre-pass and no full-screen lookup pass), every other light × its
 // visibility mask (visibility.wgsl). A light's light-space position is interpolated from the vertices
 // (exact: affine in the world position; cheaper on software rasterisers than a per-fragment matrix), or,
-// where the surface slot moved the point off the mesh (parallax, distance maps: s.height < 1), computed
-// from the surface's own position.
+// where a surface that traces its own depth into the maps (distance maps) moved the point off the mesh
+// (s.height < 1), computed from the surface's own position. A parallax map's carved point lies below the
+// flat mesh its map holds: it looks up the mesh's point (its own relief shadows itself: surface_light).
 // At most four such lights (one varying each, shadow_map.SHADED_MAPS).
 #include "forward_shading.wgsl"
 #include "shadow_map_lookup.wgsl"
 
 // Bit i set: light i's 2D map is looked up here.
 override MAPPED_LIGHTS: u32 = 0u;
+// The object's surface slot writes its depth, in the light pass too (shadow_map._face_bundle).
+override TRACED_SURFACE: bool = false;
 @group(3) @binding(32) var<uniform> map_lookups: array<MapLookup, 16>;
 @group(3) @binding(33) var light_maps: texture_depth_2d_array;
 @group(3) @binding(34) var light_map_sampler: sampler_comparison;
@@ -42,7 +45,7 @@ fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, 
     }
     var q = per_vertex.light_space;
     var p = q[mapped_slot(i)];
-    if (s.height < 1.0) {
+    if (TRACED_SURFACE && s.height < 1.0) {
         p = map_lookups[i].world_to_light * vec4<f32>(s.position, 1.0);  // a parallax / displaced point, off the mesh
     }
     return map_visibility_2d(map_lookups[i], p, kind_of_light(i) == 2u, light_maps, light_map_sampler);
