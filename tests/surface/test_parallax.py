@@ -101,8 +101,8 @@ def _placed():
     return m
 
 
-def _distance_for(transform):
-    return 1.7 * float(np.cbrt(abs(np.linalg.det(transform[:3, :3]))))
+def _scale_of(transform):
+    return float(np.cbrt(abs(np.linalg.det(transform[:3, :3]))))
 
 
 BOX_AT = np.array([[1, 0, 0, 0.1], [0, 1, 0, 0.25], [0, 0, 1, -0.05], [0, 0, 0, 1]], float)  # a caster above the plane
@@ -117,7 +117,7 @@ BOX_AT = np.array([[1, 0, 0, 0.1], [0, 1, 0, 0.25], [0, 0, 1, -0.05], [0, 0, 0, 
 def test_pom_finds_the_carved_surface_the_view_ray_hits(theta, orthographic, placed):
     height = _random_field()
     transform = _placed() if placed else np.eye(4)
-    camera = _camera(theta, orthographic=orthographic, distance=_distance_for(transform))
+    camera = _camera(theta, orthographic=orthographic, distance=1.7 * _scale_of(transform))
     frame = _render(_uv_material(cs.Parallax(height, DEPTH)), camera, transform)
     hits = su.height_field_hits(camera, PIXELS, PIXELS, SIZE, height, DEPTH, "carve", transform)
     drawn = hits["hit"] & frame.coverage
@@ -134,8 +134,7 @@ def test_pom_finds_the_carved_surface_the_view_ray_hits(theta, orthographic, pla
     assert np.mean(err_uv <= 1.0) >= 0.95
     assert np.mean(err_position <= 1.0) >= 0.95
     # The carved point lies where the oracle's hit does (world distance, in texels of the placed plane).
-    scale = float(np.cbrt(abs(np.linalg.det(transform[:3, :3]))))
-    err_world = np.linalg.norm(frame.aov("position")[drawn] - hits["position"][drawn], axis=-1) * TEXELS / (SIZE[0] * scale)
+    err_world = np.linalg.norm(frame.aov("position")[drawn] - hits["position"][drawn], axis=-1) * TEXELS / (SIZE[0] * _scale_of(transform))
     assert np.mean(err_world <= 1.0) >= 0.95
 
 
