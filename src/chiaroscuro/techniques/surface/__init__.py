@@ -3,16 +3,18 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 
     Material(normal_map=..., normal_scale=...)   normal map in tangent or object space   maps.py
     Material(surface=cs.BumpMap(height, scale))  bump map from a height field            maps.py
+    Material(surface=cs.Parallax(height, depth)) parallax / parallax occlusion mapping  parallax.py
+    Material(surface=cs.DistanceMapped(h, depth)) distance-map displacement, sphere traced  distance_map.py
     render --view tangent-space-lighting         the lecture's tangent-space variant      tangent_space.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import distance_bench, distance_map, maps, tangent_space
+from . import distance_bench, distance_map, maps, parallax, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
-    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT,
+    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT, parallax.PARALLAX_MATERIAL_SLOT,
            distance_map.DISTANCE_MAP_MATERIAL_SLOT),
     stages=(tangent_space.stages,),
     debug_views=tangent_space.DEBUG_VIEWS,
