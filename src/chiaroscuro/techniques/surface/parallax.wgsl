@@ -63,7 +63,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let ddx = dpdx(in.uv);
     let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
-    let v = to_tangent(f, ray_toward_eye(in.world));
+    let v = to_tangent(f, toward_eye(in.world));
     var uv = in.uv;
     var c = 0.0;  // seen from behind the carved side (back faces, rays from below): the mesh itself
     if (front && v.z > 0.0) {

@@ -36,16 +36,6 @@ fn tangent_frame(in: VertexOut, sv: SurfaceVarying) -> TangentFrame {
     return TangentFrame(t, b, n, length(sv.tangent.xyz));
 }
 
-// toward_eye as the camera's rays run, for the slots that trace them: an orthographic camera (a view_proj
-// without a w row: clip w is 1) looks along its view axis everywhere, while frame.eye holds its position.
-fn ray_toward_eye(world: vec3<f32>) -> vec3<f32> {
-    let w_row = vec3<f32>(frame.view_proj[0].w, frame.view_proj[1].w, frame.view_proj[2].w);
-    if (dot(w_row, w_row) == 0.0) {
-        return normalize(vec3<f32>(frame.view[0].z, frame.view[1].z, frame.view[2].z));
-    }
-    return toward_eye(world);
-}
-
 // A tangent-space vector in world space, and back.
 fn from_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
     return v.x * f.t + v.y * f.b + v.z * f.n;
