@@ -18,7 +18,8 @@ import numpy as np
 from . import raycast as rc
 from . import shading as sh
 from . import shadows as sv
-from ..scene.material import Toon
+from . import surface as sf
+from ..scene.material import BumpMap, DistanceMapped, NormalMapped, Parallax, Toon
 
 #: Depth agreement: relative error allowed outside the silhouette band (as in tests/test_render_oracles.py).
 DEPTH_REL_TOL = 1e-4
@@ -501,14 +502,21 @@ def environment(radiance) -> Check:
         ref = np.zeros(ids.shape + (3,))
         ref[ids < 0] = np.asarray(radiance(dirs[ids < 0]), np.float64)
         left_out = np.zeros(ids.shape, bool)
+        bumped = [k for k, o in enumerate(scene.objects) if isinstance(o.material.surface, BumpMap)]
+        if bumped:  # bump + environment: reflect and refract about the bump map's relief normal
+            uvs = _interpolate(scene, hit, "uvs")
+            grad_u, grad_v = _uv_gradients(scene, hit)
         for k, o in enumerate(scene.objects):
             sel = ids == k
             mat = o.material
             if not sel.any():
                 continue
-            if mat.dynamic_environment:
-                left_out |= sel
+            if mat.dynamic_environment or isinstance(mat.surface, (NormalMapped, Parallax, DistanceMapped)):
+                left_out |= sel  # the scene seen from its centre, or detail whose relief this check does not know
                 continue
+            if k in bumped:
+                normals[sel] = _raised_normals(normals[sel], grad_u[sel], grad_v[sel], mat.surface.height, uvs[sel],
+                                               mat.surface.scale)
             incident = dirs[sel]
             n = normals[sel]
             front = np.einsum("ij,ij->i", n, incident) < 0
@@ -707,6 +715,158 @@ def _csg_depth(frame, scene) -> Measure:
     p = _pct(good, keep)
     return Measure(f"{p:.2f} %", f"depth equal (within {DEPTH_REL_TOL:g} relative) to an embree ray cast of manifold3d's exact "
                    f"Boolean on {p:.2f} % of {int(keep.sum()):,} pixels outside every primitive's 1-px outline", p >= 99.5)
+
+
+def _uv_gradients(scene, hit):
+    """Per pixel, the world gradients ∇u and ∇v (each H×W×3, in the plane of the hit triangle) of the mesh's
+    uv map: the dual basis of ∂P/∂u, ∂P/∂v, so that ∇h = ∂h/∂u·∇u + ∂h/∂v·∇v on the surface."""
+    grad_u, grad_v = (np.full(hit["object"].shape + (3,), np.nan) for _ in range(2))
+    for k, o in enumerate(scene.objects):
+        sel = hit["object"] == k
+        if not sel.any() or not o.mesh.has_uvs:
+            continue
+        r = o.mesh.render
+        m = np.asarray(o.transform, np.float64)
+        tri = r.indices[hit["triangle"][sel]].astype(np.int64)
+        p = r.positions[tri].astype(np.float64) @ m[:3, :3].T
+        t = r.uvs[tri].astype(np.float64)
+        edges = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], 1)           # n×2×3
+        duv = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], 1)             # n×2×2: rows (Δu, Δv) per edge
+        dp_duv = np.linalg.solve(duv, edges)                                  # rows ∂P/∂u, ∂P/∂v
+        gram = np.einsum("nij,nkj->nik", dp_duv, dp_duv)
+        dual = np.linalg.solve(gram, dp_duv)                                  # rows ∇u, ∇v
+        grad_u[sel], grad_v[sel] = dual[:, 0], dual[:, 1]
+    return grad_u, grad_v
+
+
+def _raised_normals(normal, grad_u, grad_v, height, uv, scale):
+    """The normal of the surface P + scale·h(u, v)·N (normal and bump maps describe it; a carved surface has
+    the same slope): N − scale·∇h, with h's exact bilinear gradient (reference/surface.py)."""
+    g = sf.height_gradient(height, uv)
+    n = normal - scale * (g[..., :1] * grad_u + g[..., 1:] * grad_v)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def _relief_turn(normal, grad_u, grad_v, height, uv, scale, reach):
+    """How far (degrees) the relief's normal turns from uv to within `reach` texels (per point) in u or v: the
+    detail a map cannot place more exactly (central differences one texel apart; a mip-filtered normal map
+    averages the normals over the pixel's footprint)."""
+    centre = _raised_normals(normal, grad_u, grad_v, height, uv, scale)
+    rows, cols = height.shape
+    turn = np.zeros(len(uv))
+    for fraction in (0.5, 1.0):
+        for du, dv in ((1.0 / cols, 0.0), (-1.0 / cols, 0.0), (0.0, 1.0 / rows), (0.0, -1.0 / rows)):
+            step = fraction * reach[:, None] * np.array([du, dv])
+            other = _raised_normals(normal, grad_u, grad_v, height, uv + step, scale)
+            turn = np.maximum(turn, np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", centre, other), -1.0, 1.0))))
+    return turn
+
+
+#: Relief checks: a pixel is "sloped" where the relief's normal leans more than RELIEF_SLOPE_DEG from the mesh's;
+#: it agrees where the normal AOV is within RELIEF_TOL_DEG of the oracle's, plus the relief's own turn over one
+#: texel there, or over the pixel's footprint for a mip-filtered normal map (_relief_turn).
+RELIEF_SLOPE_DEG, RELIEF_TOL_DEG = 8.0, 3.0
+#: Fraction of sloped pixels each exact slot must get right; offset limiting (an approximation) is only reported.
+RELIEF_MIN_PCT = 90.0
+#: What each surface choice is called in the check's sentence, in the demo's column order.
+_DETAIL_NAMES = (("vertex-normal", "plain"), ("normal-map", "normal map"), ("bump-map", "bump map"),
+                 ("offset-limiting", "offset limiting"), ("parallax", "POM"), ("distance-map", "distance map"))
+
+
+def _detail_kind(choice) -> str:
+    if isinstance(choice, Parallax) and not choice.occlusion:
+        return "offset-limiting"
+    return choice.slot_name
+
+
+def relief_normals(normal_map_height=None) -> Check:
+    """Surface detail against the relief it stands for: the normal AOV against the exact normal of the height
+    field's surface at the oracle's own hits — raised on the mesh (normal map, bump map: the mesh's hit, uv
+    and ∇u, ∇v) or carved into it (parallax, POM, distance map: reference/surface.py's embree cast of the
+    carved plane with hull semantics; those meshes must be Mesh.plane tiles).  `normal_map_height(obj)` gives
+    (height, raised height) of the relief a normal-mapped object's map was made from (None: not checked).
+    Pixels where the relief's texels are seen smaller than a pixel are left out (mip filtering averages there)."""
+    def measure(frame, scene) -> Measure:
+        hit, _, dirs, _ = _primary_hits(frame, scene)
+        ids = hit["object"]
+        normals = _interpolate(scene, hit, "normals")
+        uvs = _interpolate(scene, hit, "uvs")
+        grad_u, grad_v = _uv_gradients(scene, hit)
+        gpu = frame.aov("normal").astype(np.float64)
+        origins, _, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        keep = ~rc.silhouette_band(ids, 1)
+        stats = {}
+        for k, o in enumerate(scene.objects):
+            sel = (ids == k) & keep
+            choice = o.material.surface
+            kind = _detail_kind(choice)
+            if not sel.any():
+                continue
+            if isinstance(choice, NormalMapped):
+                relief = normal_map_height(o) if normal_map_height else None
+                if relief is None:
+                    continue
+                height, scale = relief
+            elif isinstance(choice, BumpMap):
+                height, scale = choice.height, choice.scale
+            elif isinstance(choice, (Parallax, DistanceMapped)):
+                height, scale = choice.height, choice.depth
+            else:
+                height = None
+            sel_ref = sel
+            if height is None:
+                ref = normals[sel]
+            elif isinstance(choice, (Parallax, DistanceMapped)):
+                size = tuple(np.ptp(np.asarray(o.mesh.vertices, np.float64), axis=0)[[0, 2]])
+                carved = sf.cast_height_field(origins[sel_ref], dirs[sel_ref], height, size, scale, "carve", o.transform)
+                # Compare where both see the carved surface (a distance map discards what the oracle misses).
+                found = carved["hit"] & np.isfinite(gpu[sel_ref]).all(-1)
+                at = np.flatnonzero(sel_ref.ravel())
+                sel_ref = np.zeros_like(sel_ref)
+                sel_ref.ravel()[at[found]] = True
+                ref, ref_uv = carved["normal"][found], carved["uv"][found]
+            else:
+                ref_uv = uvs[sel_ref]
+                ref = _raised_normals(normals[sel_ref], grad_u[sel_ref], grad_v[sel_ref], height, ref_uv, scale)
+            turn = np.zeros(len(ref))
+            if height is not None:  # only the normal map is mip-filtered; the height field is read at level 0
+                reach = _texture_footprint(uvs, height.shape)[sel_ref] if isinstance(choice, NormalMapped) else 1.0
+                reach = np.clip(np.where(np.isfinite(reach), reach, 1.0), 1.0, None) * np.ones(len(ref))
+                turn = _relief_turn(normals[sel_ref], grad_u[sel_ref], grad_v[sel_ref], height, ref_uv, scale, reach)
+            ours = gpu[sel_ref]
+            front = np.einsum("ij,ij->i", normals[sel_ref], dirs[sel_ref]) < 0
+            ref = np.where(front[:, None], ref, -ref)  # the AOV normal faces the viewer, as the oracle's must
+            angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", np.nan_to_num(ours), ref), -1.0, 1.0)))
+            tilt = np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", ref, normals[sel_ref])), -1.0, 1.0)))
+            sloped = tilt > RELIEF_SLOPE_DEG
+            mine = stats.setdefault(kind, [0, 0, 0.0, 0])
+            mine[0] += int((angle[sloped] < (RELIEF_TOL_DEG + turn)[sloped]).sum())
+            mine[1] += int(sloped.sum())
+            mine[2] += float(angle.sum())
+            mine[3] += len(angle)
+        parts, ok, worst = [], True, 100.0
+        for kind, name in _DETAIL_NAMES:
+            if kind not in stats:
+                continue
+            good, sloped, total_angle, count = stats[kind]
+            p = 100.0 * good / max(sloped, 1)
+            parts.append(f"{name} {p:.1f} % of {sloped:,} (mean {total_angle / max(count, 1):.2f}° over {count:,})")
+            if kind not in ("vertex-normal", "offset-limiting"):
+                ok &= sloped > 0 and p >= RELIEF_MIN_PCT
+                worst = min(worst, p)
+        return Measure(f"{worst:.1f} %", f"normal AOV within {RELIEF_TOL_DEG:g}° + the relief's turn over a texel (the normal map: the pixel's footprint) of the exact normal of the raised or "
+                       f"carved height field at embree hits, on the pixels where that relief leans over "
+                       f"{RELIEF_SLOPE_DEG:g}°: " + "; ".join(parts) + f" (bound {RELIEF_MIN_PCT:g} % for each but offset "
+                       "limiting, an approximation; left out: the 1-px silhouette band)", ok)
+    return Check("the exact normal of the height field's raised or carved surface at embree hits", measure)
+
+
+def combined(*parts: Check) -> Check:
+    """Several checks of one frame: every figure, every sentence; met when each is met."""
+    def measure(frame, scene) -> Measure:
+        found = [c.measure(frame, scene) for c in parts]
+        return Measure(" · ".join(m.figure for m in found), "; ".join(m.sentence for m in found), all(m.ok for m in found))
+    return Check(" and ".join(c.oracle for c in parts), measure)
 
 
 #: The checks the cards use.

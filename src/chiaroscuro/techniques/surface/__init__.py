@@ -7,9 +7,11 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import maps
+from . import demos, maps
 
 TECHNIQUE = Technique(
     "surface",
     slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+    cards=demos.CARDS,
+    demos=demos.DEMOS,
 )
