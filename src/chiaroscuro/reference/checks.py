@@ -779,85 +779,85 @@ def _detail_kind(choice) -> str:
     return choice.slot_name
 
 
+def _relief(obj, normal_map_height):
+    """(height field, its height in the mesh's units, carved?) of the relief an object's surface detail stands
+    for; None for the vertex normal, or a normal map whose relief `normal_map_height` does not give."""
+    choice = obj.material.surface
+    if isinstance(choice, NormalMapped):
+        found = normal_map_height(obj) if normal_map_height else None
+        return None if found is None else (found[0], found[1], False)
+    if isinstance(choice, BumpMap):
+        return choice.height, choice.scale, False
+    if isinstance(choice, (Parallax, DistanceMapped)):
+        return choice.height, choice.depth, True
+    return None
+
+
 def relief_normals(normal_map_height=None) -> Check:
     """Surface detail against the relief it stands for: the normal AOV against the exact normal of the height
-    field's surface at the oracle's own hits — raised on the mesh (normal map, bump map: the mesh's hit, uv
-    and ∇u, ∇v) or carved into it (parallax, POM, distance map: reference/surface.py's embree cast of the
-    carved plane with hull semantics; those meshes must be Mesh.plane tiles).  `normal_map_height(obj)` gives
-    (height, raised height) of the relief a normal-mapped object's map was made from (None: not checked).
-    Pixels where the relief's texels are seen smaller than a pixel are left out (mip filtering averages there)."""
+    field's surface at the oracle's own hits — raised on the mesh (normal map, bump map: at the mesh's hit and
+    uv, with its ∇u, ∇v) or carved into it (parallax, POM, distance map: at the hit of reference/surface.py's
+    embree cast of the carved plane with hull semantics; those meshes must be Mesh.plane tiles).
+    `normal_map_height(obj)` gives (height field, raised height) of the relief a normal-mapped object's map
+    was made from (None: that object is not checked)."""
     def measure(frame, scene) -> Measure:
         hit, _, dirs, _ = _primary_hits(frame, scene)
         ids = hit["object"]
-        normals = _interpolate(scene, hit, "normals")
+        origins = rc.camera_rays(frame.camera, frame.width, frame.height)[0].reshape(-1, 3)
+        normals = _interpolate(scene, hit, "normals").reshape(-1, 3)
         uvs = _interpolate(scene, hit, "uvs")
-        grad_u, grad_v = _uv_gradients(scene, hit)
-        gpu = frame.aov("normal").astype(np.float64)
-        origins, _, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        grad_u, grad_v = (g.reshape(-1, 3) for g in _uv_gradients(scene, hit))
+        gpu = frame.aov("normal").astype(np.float64).reshape(-1, 3)
+        dirs = dirs.reshape(-1, 3)
         keep = ~rc.silhouette_band(ids, 1)
         stats = {}
         for k, o in enumerate(scene.objects):
-            sel = (ids == k) & keep
-            choice = o.material.surface
-            kind = _detail_kind(choice)
-            if not sel.any():
+            kind = _detail_kind(o.material.surface)
+            relief = _relief(o, normal_map_height)
+            pixels = np.flatnonzero(((ids == k) & keep).ravel())
+            if len(pixels) == 0 or (relief is None and kind != "vertex-normal"):
                 continue
-            if isinstance(choice, NormalMapped):
-                relief = normal_map_height(o) if normal_map_height else None
-                if relief is None:
-                    continue
-                height, scale = relief
-            elif isinstance(choice, BumpMap):
-                height, scale = choice.height, choice.scale
-            elif isinstance(choice, (Parallax, DistanceMapped)):
-                height, scale = choice.height, choice.depth
+            if relief is None:
+                ref, turn = normals[pixels], np.zeros(len(pixels))
             else:
-                height = None
-            sel_ref = sel
-            if height is None:
-                ref = normals[sel]
-            elif isinstance(choice, (Parallax, DistanceMapped)):
-                size = tuple(np.ptp(np.asarray(o.mesh.vertices, np.float64), axis=0)[[0, 2]])
-                carved = sf.cast_height_field(origins[sel_ref], dirs[sel_ref], height, size, scale, "carve", o.transform)
-                # Compare where both see the carved surface (a distance map discards what the oracle misses).
-                found = carved["hit"] & np.isfinite(gpu[sel_ref]).all(-1)
-                at = np.flatnonzero(sel_ref.ravel())
-                sel_ref = np.zeros_like(sel_ref)
-                sel_ref.ravel()[at[found]] = True
-                ref, ref_uv = carved["normal"][found], carved["uv"][found]
-            else:
-                ref_uv = uvs[sel_ref]
-                ref = _raised_normals(normals[sel_ref], grad_u[sel_ref], grad_v[sel_ref], height, ref_uv, scale)
-            turn = np.zeros(len(ref))
-            if height is not None:  # only the normal map is mip-filtered; the height field is read at level 0
-                reach = _texture_footprint(uvs, height.shape)[sel_ref] if isinstance(choice, NormalMapped) else 1.0
-                reach = np.clip(np.where(np.isfinite(reach), reach, 1.0), 1.0, None) * np.ones(len(ref))
-                turn = _relief_turn(normals[sel_ref], grad_u[sel_ref], grad_v[sel_ref], height, ref_uv, scale, reach)
-            ours = gpu[sel_ref]
-            front = np.einsum("ij,ij->i", normals[sel_ref], dirs[sel_ref]) < 0
+                height, scale, carved = relief
+                uv = uvs.reshape(-1, 2)[pixels]
+                reach = np.ones(len(pixels))
+                if isinstance(o.material.surface, NormalMapped):  # mip-filtered: the normals over the footprint
+                    reach = np.clip(np.nan_to_num(_texture_footprint(uvs, height.shape).ravel()[pixels], posinf=1.0), 1.0, None)
+                if carved:  # where both see the carved surface (a distance map discards what the oracle misses)
+                    size = tuple(np.ptp(np.asarray(o.mesh.vertices, np.float64), axis=0)[[0, 2]])
+                    cast = sf.cast_height_field(origins[pixels], dirs[pixels], height, size, scale, "carve", o.transform)
+                    found = cast["hit"] & np.isfinite(gpu[pixels]).all(-1)
+                    pixels, uv, reach = pixels[found], cast["uv"][found], reach[found]
+                frame_at = (normals[pixels], grad_u[pixels], grad_v[pixels], height, uv, scale)
+                ref, turn = _raised_normals(*frame_at), _relief_turn(*frame_at, reach)
+            front = np.einsum("ij,ij->i", normals[pixels], dirs[pixels]) < 0
             ref = np.where(front[:, None], ref, -ref)  # the AOV normal faces the viewer, as the oracle's must
-            angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", np.nan_to_num(ours), ref), -1.0, 1.0)))
-            tilt = np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", ref, normals[sel_ref])), -1.0, 1.0)))
+            angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", np.nan_to_num(gpu[pixels]), ref), -1.0, 1.0)))
+            tilt = np.degrees(np.arccos(np.clip(np.abs(np.einsum("ij,ij->i", ref, normals[pixels])), -1.0, 1.0)))
             sloped = tilt > RELIEF_SLOPE_DEG
-            mine = stats.setdefault(kind, [0, 0, 0.0, 0])
-            mine[0] += int((angle[sloped] < (RELIEF_TOL_DEG + turn)[sloped]).sum())
-            mine[1] += int(sloped.sum())
-            mine[2] += float(angle.sum())
-            mine[3] += len(angle)
+            mine = stats.setdefault(kind, np.zeros(4))
+            mine += (int((angle < RELIEF_TOL_DEG + turn)[sloped].sum()), int(sloped.sum()), float(angle.sum()), len(angle))
         parts, ok, worst = [], True, 100.0
         for kind, name in _DETAIL_NAMES:
             if kind not in stats:
                 continue
             good, sloped, total_angle, count = stats[kind]
+            mean = f"mean {total_angle / max(count, 1):.2f}° over {int(count):,} pixels"
+            if kind == "vertex-normal":
+                parts.append(f"{name}: {mean}")
+                continue
             p = 100.0 * good / max(sloped, 1)
-            parts.append(f"{name} {p:.1f} % of {sloped:,} (mean {total_angle / max(count, 1):.2f}° over {count:,})")
-            if kind not in ("vertex-normal", "offset-limiting"):
+            parts.append(f"{name}: {p:.1f} % of {int(sloped):,} sloped ({mean})")
+            if kind != "offset-limiting":
                 ok &= sloped > 0 and p >= RELIEF_MIN_PCT
                 worst = min(worst, p)
-        return Measure(f"{worst:.1f} %", f"normal AOV within {RELIEF_TOL_DEG:g}° + the relief's turn over a texel (the normal map: the pixel's footprint) of the exact normal of the raised or "
-                       f"carved height field at embree hits, on the pixels where that relief leans over "
-                       f"{RELIEF_SLOPE_DEG:g}°: " + "; ".join(parts) + f" (bound {RELIEF_MIN_PCT:g} % for each but offset "
-                       "limiting, an approximation; left out: the 1-px silhouette band)", ok)
+        return Measure(f"{worst:.1f} %", f"normal AOV within {RELIEF_TOL_DEG:g}° + the relief's own turn over a texel (over the "
+                       f"pixel's footprint for a mip-filtered normal map) of the exact normal of the raised or carved height "
+                       f"field at embree hits, on the pixels where that relief leans over {RELIEF_SLOPE_DEG:g}°: "
+                       + "; ".join(parts) + f" (bound {RELIEF_MIN_PCT:g} % for each but offset limiting, an approximation; "
+                       "left out: the 1-px silhouette band)", bool(ok))
     return Check("the exact normal of the height field's raised or carved surface at embree hits", measure)
 
 
