@@ -108,3 +108,22 @@ def test_cli_renders_the_demos(tmp_path):
     assert main(["render", "surface-detail", "--size", "96x72", "-o", str(out)]) == 0
     image = np.asarray(Image.open(out))
     assert image.shape[:2] == (72, 96) and image.std() > 5  # tiles on the background, not an empty frame
+
+
+def test_uv_gradients_of_a_placed_plane():
+    """The relief check's ∇u, ∇v on a scaled, turned plane: +x/(2·sx) and −z/(2·sz) turned (u along +x, v along −z)."""
+    from chiaroscuro import math3d
+    from chiaroscuro.reference import checks, raycast as rc
+
+    scene = cs.Scene()
+    turn = math3d.rotate((0, 0, 1), 30)
+    scene.add(cs.Mesh.plane((2.0, 4.0)), transform=math3d.compose(turn, math3d.scale((2.0, 2.0, 2.0))))
+    camera = cs.Camera.look_at(eye=(-2.0, 4.0, 1.0), target=(0, 0, 0), fov_y=60, near=0.1, far=20)
+    origins, dirs, _ = rc.camera_rays(camera, 16, 12)
+    hit = rc.cast_meshes(checks._render_items(scene), origins, dirs, require_embree=True)
+    grad_u, grad_v = checks._uv_gradients(scene, hit)
+    on = hit["object"] == 0
+    assert on.sum() > 50
+    r = np.asarray(turn, np.float64)[:3, :3]
+    assert np.allclose(grad_u[on], r @ np.array([1.0, 0, 0]) / 4.0, atol=1e-9)
+    assert np.allclose(grad_v[on], r @ np.array([0, 0, -1.0]) / 8.0, atol=1e-9)

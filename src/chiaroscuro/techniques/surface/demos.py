@@ -7,7 +7,7 @@ stones, rivets), under a low sun that rakes across the relief.  Every tile has t
 "bump-environment": the lecture's bump + environment map: spheres under the procedural sky, a plain mirror
 beside a bump-mapped mirror and a bump-mapped glass, each reflecting (refracting) about the tilted normal.
 
-A column whose slot no record brings yet (registry.material_slot is None) is left empty.
+A column whose slot no record brings yet (registry.material_slot is None) is left out; the others close up.
 """
 
 from __future__ import annotations
@@ -118,7 +118,8 @@ def surface_detail_scene() -> Scene:
     tile = Mesh.plane((TILE, TILE), (1, 1), name="tile")
     for row, field in enumerate(fields()):
         albedo = field.albedo()
-        shown = [(label, choice) for label, choice in ((label, extra(field)) for label, extra in COLUMNS) if column_available(choice)]
+        choices = [(label, extra(field)) for label, extra in COLUMNS]
+        shown = [(label, choice) for label, choice in choices if column_available(choice)]
         for column, (label, choice) in enumerate(shown):
             material = Material(diffuse=(1, 1, 1), texture=albedo, specular=field.specular, shininess=field.shininess, **choice)
             scene.add(tile, material=material, transform=math3d.translate(tile_centre(column, row, len(shown))),
