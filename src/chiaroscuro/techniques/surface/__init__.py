@@ -10,7 +10,7 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import distance_bench, distance_map, maps, parallax, tangent_space
+from . import demos, distance_bench, distance_map, maps, parallax, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
@@ -18,6 +18,7 @@ TECHNIQUE = Technique(
            distance_map.DISTANCE_MAP_MATERIAL_SLOT),
     stages=(tangent_space.stages,),
     debug_views=tangent_space.DEBUG_VIEWS,
-    demos=distance_bench.DEMOS,
+    cards=demos.CARDS,
+    demos=demos.DEMOS + distance_bench.DEMOS,
     bench_rows=distance_bench.BENCH_ROWS,
 )
