@@ -130,15 +130,16 @@ GROUND = dict(diffuse=(0.5, 0.5, 0.5))
 _SCENES: dict = {}
 
 
-def build_scene(csg: bool, probe: cs.Material, csg_material: cs.Material, dark_light=None, lights=2) -> cs.Scene:
-    """Ground (0), probe sphere (1), CSG object (2, optional); the sun (0, on SUN_PATH at t = 1/2) and a spot
-    light (1); the AO bake (AO_RAYS, AO_SEED) and the ground's occlusion intervals made up front."""
+def build_scene(csg: bool, probe: cs.Material, csg_material: cs.Material, dark_light=None, lights=2, ground=None, tree=None) -> cs.Scene:
+    """Ground (0, `ground` or GROUND), probe sphere (1), CSG object (2, optional: `tree` or csg_object()); the sun
+    (0, on SUN_PATH at t = 1/2) and a spot light (1); the AO bake (AO_RAYS, AO_SEED) and the ground's occlusion
+    intervals made up front."""
     scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=SCENE_AMBIENT)
     scene.environment = ENVIRONMENT
-    scene.add(cs.Mesh.plane((6, 6), (16, 16), name="ground"), material=cs.Material(**GROUND))
+    scene.add(cs.Mesh.plane((6, 6), (16, 16), name="ground"), material=ground or cs.Material(**GROUND))
     scene.add(cs.Mesh.icosphere(4, PROBE_RADIUS, name="probe"), material=probe, transform=math3d.translate(tuple(PROBE_CENTRE)))
     if csg:
-        scene.add(csg_object(), material=csg_material, transform=math3d.translate(tuple(CSG_CENTRE)), name="csg")
+        scene.add(tree or csg_object(), material=csg_material, transform=math3d.translate(tuple(CSG_CENTRE)), name="csg")
     scene.sun_path = SUN_PATH
     sun = cs.DirectionalLight(direction=tuple(float(x) for x in SUN_PATH.direction(0.5)), intensity=0.0 if dark_light == 0 else 0.7)
     spot = cs.SpotLight(position=(1.2, 3.6, -2.0), direction=(-0.5, -1.0, 0.75), intensity=0.0 if dark_light == 1 else 0.6,
@@ -649,3 +650,211 @@ def test_intervals_only_for_the_sun(renderer):
         renderer.render(scene, CAMERA, F32.with_(shadows=("map", "intervals")))
     with pytest.raises(InputError, match="occlusion intervals shadow only the sun path's light 0"):
         renderer.render(scene, CAMERA, F32.with_(shadows="intervals"))
+
+
+# --------------------------------------------------------------------------- 5. surface detail (issue 10)
+# Every surface choice × every BRDF, ambient, environment and visibility choice, on the ground plane (the scene's
+# object with uvs: u = x/6 + 1/2, v = 1/2 − z/6, T = +x, B = −z, N = +y), each against numpy with the normal the
+# map *describes* (computed from the analytic functions the maps are sampled from, never from the GPU): the
+# colour of the row's oracle composition above with that normal.  Plus CSG primitives with a normal map.
+
+GROUND_SIZE = 6.0
+#: The ground of the surface rows: specular, so the highlight moves with the normal too.
+SURFACE_GROUND = dict(diffuse=(0.55, 0.5, 0.45), specular=(0.3, 0.3, 0.3), shininess=24)
+#: Material changes per row (environment rows: the environment slot on the mapped ground).
+SURFACE_CONTEXTS = {
+    "blinn-phong": {}, "toon": {}, "ao": {},
+    "reflection": dict(reflectivity=REFLECTIVITY), "refraction": dict(transmission=TRANSMISSION, ior=1.5),
+    "environment-lighting": dict(environment_lighting=1.0, specular=(0.0, 0.0, 0.0)),
+    "planar": {}, "volumes": {}, "map": {},
+}
+SURFACES = ("normal-map", "bump-map", "parallax", "distance-map")
+#: Slopes of the normal map: n_t ∝ (a·cos 2π·2u, a·sin 2π·3v, 1) (tilts up to 32°), 64² texels; glTF scale 0.8.
+NORMAL_SLOPE, NORMAL_TEXELS, NORMAL_SCALE = 0.62, 64, 0.8
+#: Height fields: h = 1/2 + 0.3·sin 2π·2u·cos 2π·3v (smooth: 32+ texels a period at 128²).
+HEIGHT_TEXELS = 128
+BUMP_SCALE = 0.6  # the world height of h = 1: slopes up to 0.6·0.3·2π·3.6/6 ≈ 0.7
+CARVE_DEPTH = 0.4  # parallax and distance map: h = 0 lies 0.4 m below the ground
+#: (fraction of the ground's pixels that must be within tolerance, tolerance) per surface: the carved surfaces
+#: are found by a search (POM's linear steps + refinement, sphere tracing), the maps are looked up.
+SURFACE_AGREE = {"normal-map": (0.99, 0.02), "bump-map": (0.99, 0.02), "parallax": (0.95, 0.03), "distance-map": (0.95, 0.03)}
+
+
+def texel_uvs(size):
+    """(u, v) of a size² texture's texel centres, row 0 = v near 1 (Material maps are images: top row first)."""
+    c = (np.arange(size) + 0.5) / size
+    return np.meshgrid(c, 1.0 - c)
+
+
+def normal_map_normal(u, v):
+    """The tangent-space unit normal the test's normal map stores at (u, v) (before normal_scale)."""
+    n = np.stack([NORMAL_SLOPE * np.cos(4 * np.pi * u), NORMAL_SLOPE * np.sin(6 * np.pi * v), np.ones_like(u)], -1)
+    return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+
+def height_field(u, v):
+    """(h, ∂h/∂u, ∂h/∂v) of the test's height field."""
+    su, cu, sv, cv = np.sin(4 * np.pi * u), np.cos(4 * np.pi * u), np.sin(6 * np.pi * v), np.cos(6 * np.pi * v)
+    return 0.5 + 0.3 * su * cv, 0.3 * 4 * np.pi * cu * cv, -0.3 * 6 * np.pi * su * sv
+
+
+NORMAL_MAP = ((normal_map_normal(*texel_uvs(NORMAL_TEXELS)) + 1.0) / 2.0).astype(np.float32)
+HEIGHT = height_field(*texel_uvs(HEIGHT_TEXELS))[0].astype(np.float32)
+
+
+def surface_choice(surface) -> dict:
+    """The ground's Material fields for a surface choice."""
+    if surface == "normal-map":
+        return dict(normal_map=NORMAL_MAP, normal_scale=NORMAL_SCALE)
+    if surface == "bump-map":
+        return dict(surface=cs.BumpMap(HEIGHT, BUMP_SCALE))
+    if surface == "parallax":
+        return dict(surface=cs.Parallax(HEIGHT, CARVE_DEPTH, occlusion=True, min_steps=32, max_steps=64))
+    return dict(surface=cs.DistanceMapped(HEIGHT, CARVE_DEPTH, iterations=32, slices=32))
+
+
+def needs_slot(surface):
+    """Skip a row whose slot no technique brings yet (parallax, distance map: written on other branches)."""
+    from chiaroscuro.render import registry
+
+    if registry.material_slot("surface", surface) is None:
+        pytest.skip(f"no surface slot {surface!r} is registered yet (the integrator removes this skip once it is merged)")
+
+
+def ground_hits(carve: float = 0.0, height=None):
+    """(mask, view directions, hit points, uvs) of the ground's pixels by analytic casts at the plane y = 0
+    — or, `carve` > 0, at the surface carved into it, y = −carve·(1 − h(u, v)) (a 512-step march then 30
+    bisections, `height` the analytic h) — away from every silhouette; mask: the embree oracle's ground."""
+    o = oracle(False)
+    origins, dirs = rc.camera_rays(CAMERA, W, H)[:2]
+    t = np.where(dirs[..., 1] < 0, -origins[..., 1] / np.minimum(dirs[..., 1], -1e-12), np.inf)
+    mask = (o["ids"] == 0) & ~o["band"] & np.isfinite(t)
+    t = np.where(mask, t, 0.0)
+    if carve > 0:
+        def below(s):  # the ray point at s is inside the carved solid
+            p = origins + s[..., None] * dirs
+            return p[..., 1] <= -carve * (1.0 - height(p[..., 0] / GROUND_SIZE + 0.5, 0.5 - p[..., 2] / GROUND_SIZE)[0])
+
+        span = carve / np.maximum(-dirs[..., 1], 1e-6)
+        lo, found = t.copy(), np.zeros(t.shape, bool)
+        hi = t + span
+        for k in range(1, 513):
+            s = t + span * k / 512
+            hit_now = below(s) & ~found
+            hi = np.where(hit_now, s, hi)
+            lo = np.where(hit_now, t + span * (k - 1) / 512, lo)
+            found |= hit_now
+        for _ in range(30):
+            mid = 0.5 * (lo + hi)
+            inside = below(mid)
+            hi, lo = np.where(inside, mid, hi), np.where(inside, lo, mid)
+        t = hi
+    points = origins + t[..., None] * dirs
+    uv = np.stack([points[..., 0] / GROUND_SIZE + 0.5, 0.5 - points[..., 2] / GROUND_SIZE], -1)
+    mask &= np.all((uv > 0) & (uv < 1), axis=-1)
+    return mask, dirs, points, uv
+
+
+GROUND_FRAME = (np.array([1.0, 0.0, 0.0]), np.array([0.0, 0.0, -1.0]), np.array([0.0, 1.0, 0.0]))  # T, B, N
+
+
+def from_tangent(n_t, frame):
+    t, b, n = frame
+    world = n_t[..., :1] * t + n_t[..., 1:2] * b + n_t[..., 2:3] * n
+    return world / np.linalg.norm(world, axis=-1, keepdims=True)
+
+
+def mapped_normal(uv, frame=GROUND_FRAME):
+    """The normal map's world normal: its tangent-space x, y × normal_scale (glTF), through T, B, N."""
+    n_t = normal_map_normal(uv[..., 0], uv[..., 1]) * np.array([NORMAL_SCALE, NORMAL_SCALE, 1.0])
+    return from_tangent(n_t, frame)
+
+
+def height_normal(uv, height_of_one, uv_scale=(GROUND_SIZE, GROUND_SIZE), frame=GROUND_FRAME):
+    """The normal of P + height_of_one·h(u, v)·N (the same slope for the carved surfaces, h = 1 on the mesh):
+    N − height_of_one·(∂h/∂u·T/|∂P/∂u| + ∂h/∂v·B/|∂P/∂v|)."""
+    _, hu, hv = height_field(uv[..., 0], uv[..., 1])
+    n_t = np.stack([-height_of_one * hu / uv_scale[0], -height_of_one * hv / uv_scale[1], np.ones_like(hu)], -1)
+    return from_tangent(n_t, frame)
+
+
+def detail_hits(surface):
+    """(mask, view directions, shaded points, the normal the surface choice describes there, the plain normal's
+    points and uvs where the ray meets the mesh): the oracle's per-pixel answer for the ground."""
+    mesh_hit = ground_hits()
+    if surface == "normal-map":
+        return mesh_hit[:3] + (mapped_normal(mesh_hit[3]),)
+    if surface == "bump-map":
+        return mesh_hit[:3] + (height_normal(mesh_hit[3], BUMP_SCALE),)
+    mask, dirs, points, uv = ground_hits(CARVE_DEPTH, height_field)
+    return mask & mesh_hit[0], dirs, points, height_normal(uv, CARVE_DEPTH)
+
+
+def surface_render(renderer, surface, context):
+    """H×W×3 colour of the ground with `surface` in the scene of the matrix, under `context`'s choice."""
+    members = (context,) if context in ("toon", "ao") + SHADOWS else ()
+    recipe = recipe_for(members)
+    key = ("surface", surface, context)
+    if key not in _SCENES:
+        _SCENES[key] = build_scene(False, cs.Material(**PROBE_BASE), cs.Material(**CSG_BASE),
+                                   ground=cs.Material(**{**SURFACE_GROUND, **SURFACE_CONTEXTS[context], **surface_choice(surface)}))
+    scene = _SCENES[key]
+    return scene, renderer.render(scene, CAMERA, recipe).color[..., :3].copy()
+
+
+def surface_oracle(scene, context, mask, dirs, points, normals, shadow_edge=2):
+    """(the expected colour of the ground's pixels in `mask` under `context`, pixels to leave out: `shadow_edge`
+    px about the sun's shadow edges): the row's composition with these normals."""
+    p, n, d = points[mask], normals[mask], dirs[mask]
+    ground = scene.objects[0].material
+    lights = scene.lights
+    skip = np.zeros(len(p), bool)
+    if context == "toon":
+        want, _ = ref_shading.toon(p, n, EYE, ground, lights, SCENE_AMBIENT, bands=cs.Recipe().toon_bands, highlight=cs.Toon().highlight)
+        return want, toon_near_threshold(p, n, ground, lights, cs.Recipe().toon_bands)
+    local = ref_shading.blinn_phong(p, n, EYE, ground, lights, SCENE_AMBIENT)
+    if context == "ao":  # A scales the ambient term only; the bake's A at the hit points
+        a = accessibility_at(scene, 0, points, mask)[:, :1]
+        return local + (a - 1.0) * np.asarray(ground.ambient) * np.asarray(SCENE_AMBIENT), skip
+    if context == "reflection":
+        return (1 - REFLECTIVITY) * local + REFLECTIVITY * sky(_reflect(d, n)), skip
+    if context == "refraction":
+        return (1 - TRANSMISSION) * local + TRANSMISSION * sky(_refract(d, n, 1 / 1.5)), skip
+    if context == "environment-lighting":  # the constant ambient slot's bent normal is the shading normal
+        return local + np.asarray(ground.diffuse) * irradiance_quadrature(n), skip
+    if context in SHADOWS:  # the sun (light 0) blocked by the probe where the embree oracle says so
+        visible = oracle(False)["visible"][0]
+        unlit = ref_shading.blinn_phong(p, n, EYE, ground, lights[1:], SCENE_AMBIENT)
+        edge = boundary_band(visible | ~oracle(False)["covered"], shadow_edge)
+        return np.where(visible[mask][:, None], local, unlit), edge[mask]
+    return local, skip
+
+
+SURFACE_ROWS = [(s, c) for s in SURFACES for c in SURFACE_CONTEXTS]
+
+
+@pytest.mark.parametrize("surface, context", SURFACE_ROWS, ids=[f"{s}+{c}" for s, c in SURFACE_ROWS])
+def test_surface_detail_composes(renderer, surface, context):
+    """The ground's colour with the surface choice under the context's BRDF / ambient / environment / shadow choice
+    is the row's oracle composition at the normal the map describes; without it (the plain normal) it is not."""
+    if surface in ("parallax", "distance-map"):
+        needs_slot(surface)
+    scene, frame = surface_render(renderer, surface, context)
+    mask, dirs, points, normals = detail_hits(surface)
+    # Carved surfaces are shadowed at the carved point, the embree oracle's visibility is the mesh's: 4 px off its edges.
+    edge = 4 if surface in ("parallax", "distance-map") else 2
+    want, skip = surface_oracle(scene, context, mask, dirs, points, normals, edge)
+    plain_mask, _, plain_points, _ = ground_hits()
+    flat = np.broadcast_to(GROUND_FRAME[2], plain_points.shape)
+    unmapped, _ = surface_oracle(scene, context, mask, dirs, plain_points, flat, edge)
+    agree, tolerance = SURFACE_AGREE[surface]
+    err = _report(f"{surface} × {context}", frame[mask][~skip], want[~skip], tolerance)
+    gap = np.abs(unmapped - want).max(-1)[~skip]
+    print(f"  (with the plain normal: {100 * np.mean(gap > tolerance):.0f}% of the pixels off by more than {tolerance}, up to {gap.max():.3f})")
+    assert (~skip).sum() > 800 and np.mean(gap > tolerance) > 0.3
+    if context != "blinn-phong":  # the context's own term shows on enough pixels for a dropped one to fail the row
+        bare, _ = surface_oracle(scene, "blinn-phong", mask, dirs, points, normals)
+        term = (np.abs(bare - want).max(-1) > tolerance)[~skip]
+        print(f"  ({context}'s term: {term.sum()} px moved by more than {tolerance})")
+        assert term.sum() >= 50
+    assert np.mean(err < tolerance) >= agree
