@@ -858,3 +858,70 @@ def test_surface_detail_composes(renderer, surface, context):
         print(f"  ({context}'s term: {term.sum()} px moved by more than {tolerance})")
         assert term.sum() >= 50
     assert np.mean(err < tolerance) >= agree
+
+
+#: Mesh.box's sides: (outward normal, tangent = +u); B = N × T (scene/mesh.py).
+BOX_SIDES = (((1, 0, 0), (0, 0, -1)), ((-1, 0, 0), (0, 0, 1)), ((0, 1, 0), (1, 0, 0)), ((0, -1, 0), (1, 0, 0)),
+             ((0, 0, 1), (1, 0, 0)), ((0, 0, -1), (-1, 0, 0)))
+
+
+def box_face_normals(points, normals):
+    """The normal map's world normal on the faces of a unit Mesh.box at CSG_CENTRE (u, v from 0 to 1 across each
+    face, |∂P/∂u| = 1): the side is the one whose normal the oracle's normal is."""
+    out = normals.copy()
+    local = (points - CSG_CENTRE) / CSG_HALF
+    for n, t in BOX_SIDES:
+        n, t = np.asarray(n, np.float64), np.asarray(t, np.float64)
+        b = np.cross(n, t)
+        on = np.einsum("...i,i", normals, n) > 0.999
+        uv = np.stack([(local[on] @ t + 1) / 2, (local[on] @ b + 1) / 2], -1)
+        out[on] = mapped_normal(uv, (t, b, n))
+    return out
+
+
+@pytest.mark.parametrize("algorithm", CSG)
+def test_csg_primitive_with_a_normal_map(renderer, algorithm):
+    """CSG primitives shade through the surface slot: the box (Mesh.box, with uvs) of box − sphere carries the
+    object's normal map, the hollow (the sphere, its own plain material) does not; Blinn-Phong at the exact
+    Boolean's hit points with the normal the map describes on each face of the box."""
+    key = ("csg normal map",)
+    if key not in _SCENES:
+        tree = cs.csg.solid(cs.Mesh.box((2 * CSG_HALF,) * 3)) - cs.csg.sphere(CSG_HOLE, 32, material=cs.Material(**CSG_BASE))
+        scene = build_scene(True, cs.Material(**PROBE_BASE), cs.Material(**CSG_BASE, normal_map=NORMAL_MAP, normal_scale=NORMAL_SCALE),
+                            tree=tree)
+        scene.add_light(cs.DirectionalLight(direction=(-0.3, -0.4, -1.0), intensity=0.5))  # lights the box's face towards the camera
+        _SCENES[key] = scene
+    scene = _SCENES[key]
+    frame = renderer.render(scene, CAMERA, recipe_for((algorithm,))).color[..., :3]
+    mask, dirs, points, normals = csg_hits()
+    on_box = np.any(np.abs(points - CSG_CENTRE) > CSG_HALF - 1e-3, axis=-1)  # on a face of the box, not in the hollow
+    mapped = np.where(on_box[..., None], box_face_normals(points, normals), normals)
+    material = scene.objects[2].material
+    want = ref_shading.blinn_phong(points[mask], mapped[mask], EYE, material, scene.lights, SCENE_AMBIENT)
+    plain = ref_shading.blinn_phong(points[mask], normals[mask], EYE, material, scene.lights, SCENE_AMBIENT)
+    tolerance = 0.02
+    err = _report(f"CSG ({algorithm}) with a normal map", frame[mask], want, tolerance)
+    gap = np.abs(plain - want).max(-1)[on_box[mask]]
+    print(f"  ({(mask & on_box).sum()} px on the box's faces, {(mask & ~on_box).sum()} on the hollow; with the plain normal "
+          f"{100 * np.mean(gap > tolerance):.0f}% of the box's off by more than {tolerance})")
+    assert (mask & on_box).sum() > 150 and (mask & ~on_box).sum() > 50 and np.mean(gap > tolerance) > 0.3
+    assert np.mean(err < tolerance) >= 0.98
+
+
+def test_csg_primitive_without_uvs_refuses_a_normal_map():
+    """The shading pass draws a CSG object's primitives, not its stand-in box: a normal map reaching a primitive
+    without uvs (csg.box is built without them) is refused as on a plain mesh — when the object is added, when
+    its material is set, and for a primitive's own material."""
+    with_map = cs.Material(**CSG_BASE, normal_map=NORMAL_MAP)
+    scene = cs.Scene()
+    with pytest.raises(InputError, match="needs texture coordinates"):
+        scene.add(cs.csg.box(1.0) - cs.csg.sphere(0.6, 16), material=with_map, name="csg")
+    plain = scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16), name="csg")
+    with pytest.raises(InputError, match="needs texture coordinates"):
+        plain.material = with_map
+    mapped = scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))), material=with_map)
+    with pytest.raises(InputError, match=r"\(primitive 'box'\)\W+ its material's normal map needs texture coordinates"):
+        mapped.csg = cs.csg.box(1.0)
+    with pytest.raises(InputError, match="needs texture coordinates"):
+        scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=with_map))
+    scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=cs.Material()), material=with_map)

@@ -37,6 +37,16 @@ TRANSFORM_HINT = ("an object's transform is read-only (edits in place would not 
 VELOCITY_HINT = "an object's velocity is read-only; assign a new one instead, e.g. obj.velocity = (1, 0, 0)"
 
 
+def check_surfaces(mesh, csg, material, name: str):
+    """check_surface for a mesh, or for every primitive of a CSG tree with the material it is shaded with (its
+    own, else the object's): the shading pass draws the primitives, never the stand-in box."""
+    if csg is None:
+        check_surface(mesh, material, name)
+    else:
+        for primitive in csg.primitives:
+            check_surface(primitive.mesh, primitive.material or material, f"{name} ({primitive.label})")
+
+
 def _matrix(value) -> np.ndarray:
     try:
         m = np.eye(4) if value is None else np.asarray(value, dtype=np.float64)
@@ -93,6 +103,7 @@ class SceneObject:
     def csg(self, node):
         if not getattr(node, "is_csg_node", False):
             raise InputError(f"an object's csg must be a CSG node (chiaroscuro.csg), got {type(node).__name__}")
+        check_surfaces(node.stand_in_mesh(), node, self._material, self.name)
         self._csg = node
         self.mesh = node.stand_in_mesh()
         self._changed(structure=True)
@@ -115,7 +126,7 @@ class SceneObject:
     def material(self, value: Material):
         if not isinstance(value, Material):
             raise InputError("an object's material must be a chiaroscuro Material")
-        check_surface(self.mesh, value, self.name)
+        check_surfaces(self.mesh, self._csg, value, self.name)
         structural = (value.texture is None) != (self._material.texture is None) or value.texture is not self._material.texture \
             or value.two_sided != self._material.two_sided
         self._material = value
@@ -198,7 +209,7 @@ class Scene:
         material = material or Material()
         if not isinstance(material, Material):
             raise InputError("material must be a chiaroscuro Material")
-        check_surface(mesh, material, name or getattr(mesh, "name", None) or f"object{len(self.objects)}")
+        check_surfaces(mesh, csg, material, name or getattr(mesh, "name", None) or f"object{len(self.objects)}")
         obj = SceneObject(self, mesh, material, transform, name or getattr(mesh, "name", None) or f"object{len(self.objects)}", len(self.objects))
         obj._csg = csg
         self.objects.append(obj)
