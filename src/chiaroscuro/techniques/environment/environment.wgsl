@@ -18,14 +18,14 @@
 @group(3) @binding(26) var env_sampler: sampler;        // linear (rgba16float) or nearest (rgba32float)
 @group(3) @binding(27) var irradiance_map: texture_cube<f32>;
 @group(3) @binding(28) var glossy_map: texture_cube<f32>;
-@group(3) @binding(29) var environment_sampler: sampler;        // linear, trilinear across the glossy levels
+@group(3) @binding(29) var cube_sampler: sampler;        // linear, trilinear across the glossy levels
 @group(3) @binding(30) var dynamic_map: texture_cube<f32>;  // the scene seen from the dynamic object's centre
 
 var<private> use_dynamic: bool;
 
 fn env(d: vec3<f32>) -> vec3<f32> {
     if (use_dynamic) {
-        return textureSampleLevel(dynamic_map, environment_sampler, d, 0.0).rgb;
+        return textureSampleLevel(dynamic_map, cube_sampler, d, 0.0).rgb;
     }
     return textureSampleLevel(environment, env_sampler, d, 0.0).rgb;
 }
@@ -54,8 +54,8 @@ fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bo
     let r = reflect(incident, s.normal);
     var out = EnvironmentLight(vec3<f32>(0.0), vec3<f32>(1.0), vec3<f32>(0.0));
     if (e.mix.z > 0.0) {
-        out.light = e.mix.z * (p.albedo * a.accessibility * textureSampleLevel(irradiance_map, environment_sampler, a.bent_normal, 0.0).rgb
-                               + p.specular * textureSampleLevel(glossy_map, environment_sampler, r, e.mix.w).rgb);
+        out.light = e.mix.z * (p.albedo * a.accessibility * textureSampleLevel(irradiance_map, cube_sampler, a.bent_normal, 0.0).rgb
+                               + p.specular * textureSampleLevel(glossy_map, cube_sampler, r, e.mix.w).rgb);
     }
     var w_r = vec3<f32>(e.mix.x);
     var w_t = vec3<f32>(e.mix.y);
