@@ -57,6 +57,26 @@ def test_device_caches_are_named_lru_caches_with_stats():
     assert "\n" not in line and f"render_pipelines {after['hits']}/{after['misses']}/" in line
 
 
+@pytest.mark.parametrize("surface", ["bump-map", "normal-map"])
+def test_a_surface_map_is_uploaded_once(surface):
+    """A material's maps become GPU textures once: the next frame finds them (and the draw's bind group) in the
+    caches instead of uploading the height field again every frame."""
+    gpu = get_gpu()
+    height = np.add.outer(np.linspace(0, 1, 16), np.linspace(0, 1, 16)).astype(np.float32) / 2
+    extra = dict(surface=cs.BumpMap(height, 0.05)) if surface == "bump-map" else dict(normal_map=np.full((8, 8, 3), 0.6))
+    scene = cs.Scene()
+    scene.add(cs.Mesh.plane((2, 2)), material=cs.Material(**extra))
+    scene.add_light(cs.DirectionalLight(direction=(0.3, -1, -0.2)))
+    renderer = cs.Renderer(32, 24)
+    camera = cs.Camera.look_at((0, 2, 1.5), (0, 0, 0))
+    renderer.render(scene, camera).image_array()
+    before = gpu.cache_stats()["surface_maps"]
+    for _ in range(3):
+        renderer.render(scene, camera).image_array()
+    after = gpu.cache_stats()["surface_maps"]
+    assert after["misses"] == before["misses"] and after["hits"] > before["hits"]
+
+
 SHRUNK = ("render_pipelines", "compute_pipelines", "shader_modules", "bind_group_layouts", "samplers")
 
 

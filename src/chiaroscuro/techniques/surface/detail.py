@@ -38,13 +38,14 @@ DISTANCE_VOLUME = (4, SS.FRAGMENT, "volume-texture", None)
 VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
 
 
-def _view(gpu, texels, fmt, label):
-    """One texture per distinct array (cached per device by the array itself, which is read-only)."""
+def _view(gpu, source, fmt, label, texels=lambda a: a):
+    """One texture per distinct array (cached per device by the source array itself, which is read-only;
+    `texels(source)` is what is uploaded, computed on a miss only)."""
     cache = gpu.cache("surface_maps")
-    key = (id(texels), fmt)
+    key = (id(source), fmt)
     hit = cache.get(key)
-    if hit is None or hit[1] is not texels:
-        hit = cache[key] = (gpu.texture(texels, fmt, label), texels)
+    if hit is None or hit[1] is not source:
+        hit = cache[key] = (gpu.texture(texels(source), fmt, label), source)
     return hit[0]
 
 
@@ -53,7 +54,7 @@ def normal_map_view(gpu, material):
 
 
 def height_view(gpu, height: np.ndarray):
-    return _view(gpu, height.astype(np.float16)[..., None], "r16float", "height field")
+    return _view(gpu, height, "r16float", "height field", lambda h: h.astype(np.float16)[..., None])
 
 
 def map_sampler(gpu):
