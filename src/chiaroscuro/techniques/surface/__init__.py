@@ -7,9 +7,12 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import maps
+from . import maps, scenes
 
 TECHNIQUE = Technique(
     "surface",
     slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT),
+    bench_rows=scenes.BENCH_ROWS,
+    bench_figures=scenes.BENCH_FIGURES,
+    demos=scenes.DEMOS,
 )
