@@ -844,7 +844,7 @@ def test_surface_detail_composes(renderer, surface, context):
     # Carved surfaces are shadowed at the carved point, the embree oracle's visibility is the mesh's: 4 px off its edges.
     edge = 4 if surface in ("parallax", "distance-map") else 2
     want, skip = surface_oracle(scene, context, mask, dirs, points, normals, edge)
-    plain_mask, _, plain_points, _ = ground_hits()
+    _, _, plain_points, plain_uv = ground_hits()
     flat = np.broadcast_to(GROUND_FRAME[2], plain_points.shape)
     unmapped, _ = surface_oracle(scene, context, mask, dirs, plain_points, flat, edge)
     agree, tolerance = SURFACE_AGREE[surface]
@@ -852,6 +852,11 @@ def test_surface_detail_composes(renderer, surface, context):
     gap = np.abs(unmapped - want).max(-1)[~skip]
     print(f"  (with the plain normal: {100 * np.mean(gap > tolerance):.0f}% of the pixels off by more than {tolerance}, up to {gap.max():.3f})")
     assert (~skip).sum() > 800 and np.mean(gap > tolerance) > 0.3
+    if surface in ("parallax", "distance-map"):  # and the carved surface is not its slope at the mesh's point (no parallax)
+        unshifted, _ = surface_oracle(scene, context, mask, dirs, plain_points, height_normal(plain_uv, CARVE_DEPTH), edge)
+        shift_gap = np.abs(unshifted - want).max(-1)[~skip]
+        print(f"  (without the parallax shift: {100 * np.mean(shift_gap > tolerance):.0f}% of the pixels off by more than {tolerance})")
+        assert np.mean(shift_gap > tolerance) > 0.3
     if context != "blinn-phong":  # the context's own term shows on enough pixels for a dropped one to fail the row
         bare, _ = surface_oracle(scene, "blinn-phong", mask, dirs, points, normals)
         term = (np.abs(bare - want).max(-1) > tolerance)[~skip]
