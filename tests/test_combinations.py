@@ -821,7 +821,7 @@ def surface_oracle(scene, context, mask, dirs, points, normals, shadow_edge=2):
     if context == "refraction":
         return (1 - TRANSMISSION) * local + TRANSMISSION * sky(_refract(d, n, 1 / 1.5)), skip
     if context == "environment-lighting":  # the constant ambient slot's bent normal is the shading normal
-        return local + np.asarray(ground.diffuse) * irradiance_quadrature(n), skip
+        return local + np.asarray(ground.diffuse) * irradiance_quadrature(n, steps=48), skip
     if context in SHADOWS:  # the sun (light 0) blocked by the probe where the embree oracle says so
         visible = oracle(False)["visible"][0]
         unlit = ref_shading.blinn_phong(p, n, EYE, ground, lights[1:], SCENE_AMBIENT)
