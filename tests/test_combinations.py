@@ -930,3 +930,26 @@ def test_csg_primitive_without_uvs_refuses_a_normal_map():
     with pytest.raises(InputError, match="needs texture coordinates"):
         scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=with_map))
     scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=cs.Material()), material=with_map)
+
+
+@pytest.mark.xfail(strict=True, reason="core: a mirroring transform (det < 0) flips the triangles' winding on screen, so the "
+                                       "visible side is drawn as a back face (front_facing false) and every surface slot turns "
+                                       "its normal away from the viewer; a closed mesh shows its inside (its near faces are culled): "
+                                       "gpu/state.py PassState's fixed front_face 'ccw', render/renderer.object_state")
+@pytest.mark.parametrize("surface", ["vertex-normal", "normal-map"])
+def test_a_mirrored_object_is_shaded_from_its_outer_side(renderer, surface):
+    """The ground mirrored in x (scale −1, 1, 1): its normal AOV is still +y (vertex normal) or the map's normal
+    with T = −x (normal map), as for the unmirrored ground with u running the other way."""
+    extra = dict(normal_map=NORMAL_MAP, normal_scale=NORMAL_SCALE) if surface == "normal-map" else {}
+    scene = cs.Scene(background=(0.0, 0.0, 0.0))
+    scene.add(cs.Mesh.plane((GROUND_SIZE, GROUND_SIZE), (16, 16)), material=cs.Material(**GROUND, **extra),
+              transform=np.diag([-1.0, 1.0, 1.0, 1.0]))
+    scene.add_light(cs.DirectionalLight(direction=(0.2, -1.0, -0.3)))
+    got = renderer.render(scene, CAMERA, F32).aov("normal")[..., :3]
+    mask, _, points, uv = ground_hits()
+    uv = np.stack([1.0 - uv[..., 0], uv[..., 1]], -1)  # u runs along −x now
+    frame = (-GROUND_FRAME[0], GROUND_FRAME[1], GROUND_FRAME[2])
+    want = mapped_normal(uv, frame) if surface == "normal-map" else np.broadcast_to(GROUND_FRAME[2], points.shape)
+    err = np.linalg.norm(got - want, axis=-1)[mask]
+    print(f"mirrored ground, {surface}: normal AOV off by median {np.median(err):.3f}, max {err.max():.3f}")
+    assert mask.sum() > 800 and np.quantile(err, 0.99) < 0.02
