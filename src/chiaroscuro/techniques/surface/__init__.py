@@ -10,7 +10,7 @@ material chooses (render/shading.py), each finding the shading normal, uv and po
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import demos, distance_bench, distance_map, maps, parallax, tangent_space
+from . import demos, distance_map, maps, parallax, scenes, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
@@ -19,6 +19,7 @@ TECHNIQUE = Technique(
     stages=(tangent_space.stages,),
     debug_views=tangent_space.DEBUG_VIEWS,
     cards=demos.CARDS,
-    demos=demos.DEMOS + distance_bench.DEMOS,
-    bench_rows=distance_bench.BENCH_ROWS,
+    demos=demos.DEMOS + scenes.DEMOS,
+    bench_rows=scenes.BENCH_ROWS,
+    bench_figures=scenes.BENCH_FIGURES,
 )
