@@ -51,7 +51,7 @@ from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
-from ...render.shading import DEFAULT_SHADER
+from ...render.shading import DEFAULT_SHADER, DEPTH_PASS_ENTRIES, writes_depth
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import DirectionalLight
 
@@ -69,6 +69,9 @@ FLATNESS = 1e-5
 #: (`invert` of a cleared bit: inside render bundles the reference is 0); no colour.
 RECEIVER = PassState(depth=Depth("equal", write=False), stencil=Stencil.both(StencilFace("always", pass_op="invert")),
                      color_mask=ColorMask.NONE, cull=Cull.NONE)
+#: A receiver whose surface slot writes its depth: its depth is the slot's arithmetic run again, not the
+#: rasteriser's invariant one, so nearer-or-equal (which still passes nothing behind it) instead of `equal`.
+TRACED_RECEIVER = replace(RECEIVER, depth=Depth("nearer-or-equal", write=False))
 #: mask × (1 − alpha): the fragment's alpha is the shadow opacity (darken, never brighten).
 DARKEN = Blend("zero", "one-minus-src-alpha", "add", "zero", "one-minus-src-alpha", "add")
 #: Flattened casters: no depth test (they lie in the receiver's plane), only where the receiver's bit is set
@@ -226,7 +229,9 @@ _GPU_STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: int, caster_base: PassState):
     """Receivers first..first+7 (stencil bits 0..7) for one light, each followed by its flattened casters."""
     batch = setup.receivers[first:first + RECEIVERS_PER_PASS]
-    key = (light_slot, first, caster_base)
+    # A receiver whose surface writes its depth (distance maps) marks its pixels through its surface slot.
+    traced = {i: spec for i, spec in ctx.surface_specs(tuple(batch), DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+    key = (light_slot, first, caster_base) + tuple((i, spec[3]) for i, spec in sorted(traced.items()))
     bundle = state.bundles.get(key)
     if bundle is None:
         gpu, sg = ctx.gpu, ctx.scene_gpu
@@ -242,10 +247,21 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
             enc.draw_indexed(mesh.index_count)
 
         for bit, r in enumerate(batch):
-            # The receiver through the forward pass's own vertex shader: @invariant positions, so `equal` holds.
-            enc.set_pipeline(render_pipeline(gpu, DEFAULT_SHADER, stencil_bit(RECEIVER, bit), (VISIBILITY_FORMAT,),
-                                             gpu.depth_stencil_format, layouts, vertex_entry="vs_position",
-                                             fragment_entry="fs_unlit"))
+            if r in traced:
+                shader, constants, group, _, (vertex, fragment), _ = traced[r]
+                ((masks_layout, masks_group),) = ctx.unshadowed_groups()
+                own = layouts + (masks_layout,) + ((group[0],) if group else ())
+                enc.set_pipeline(render_pipeline(gpu, shader, stencil_bit(TRACED_RECEIVER, bit), (VISIBILITY_FORMAT,),
+                                                 gpu.depth_stencil_format, own, vertex_entry=vertex, fragment_entry=fragment,
+                                                 constants=constants))
+                enc.set_bind_group(2, masks_group)
+                if group:
+                    enc.set_bind_group(3, group[1])
+            else:
+                # The receiver through the forward pass's own vertex shader: @invariant positions, so `equal` holds.
+                enc.set_pipeline(render_pipeline(gpu, DEFAULT_SHADER, stencil_bit(RECEIVER, bit), (VISIBILITY_FORMAT,),
+                                                 gpu.depth_stencil_format, layouts, vertex_entry="vs_position",
+                                                 fragment_entry="fs_unlit"))
             draw(r, sg.meshes[r])
             if not setup.casters:
                 continue
