@@ -713,14 +713,6 @@ def surface_choice(surface) -> dict:
     return dict(surface=cs.DistanceMapped(HEIGHT, CARVE_DEPTH, iterations=32, slices=32))
 
 
-def needs_slot(surface):
-    """Skip a row whose slot no technique brings yet (parallax, distance map: written on other branches)."""
-    from chiaroscuro.render import registry
-
-    if registry.material_slot("surface", surface) is None:
-        pytest.skip(f"no surface slot {surface!r} is registered yet (the integrator removes this skip once it is merged)")
-
-
 def ground_hits(carve: float = 0.0, height=None):
     """(mask, view directions, hit points, uvs) of the ground's pixels by analytic casts at the plane y = 0
     — or, `carve` > 0, at the surface carved into it, y = −carve·(1 − h(u, v)) (a 512-step march then 30
@@ -837,8 +829,6 @@ SURFACE_ROWS = [(s, c) for s in SURFACES for c in SURFACE_CONTEXTS]
 def test_surface_detail_composes(renderer, surface, context):
     """The ground's colour with the surface choice under the context's BRDF / ambient / environment / shadow choice
     is the row's oracle composition at the normal the map describes; without it (the plain normal) it is not."""
-    if surface in ("parallax", "distance-map"):
-        needs_slot(surface)
     scene, frame = surface_render(renderer, surface, context)
     mask, dirs, points, normals = detail_hits(surface)
     # Carved surfaces are shadowed at the carved point, the embree oracle's visibility is the mesh's: 4 px off its edges.

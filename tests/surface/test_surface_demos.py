@@ -23,15 +23,14 @@ def _cards():
     return {c.name: c for c in gallery.CARDS}
 
 
-def test_the_tiles_are_the_available_columns_times_the_fields():
+def test_the_tiles_are_the_columns_times_the_fields():
     scene = cs.demo_scene("surface-detail")
-    available = [label for label, extra in demos.COLUMNS if demos.column_available(extra(demos.fields()[0]))]
-    assert available[:3] == ["plain", "normal map", "bump map"]
+    columns = [label for label, _ in demos.COLUMNS]
+    assert columns == ["plain", "normal map", "bump map", "parallax (offset limiting)", "parallax occlusion", "distance map"]
     names = [o.name for o in scene.objects]
-    assert names == [f"{f.name}, {label}" for f in demos.fields() for label in available]
-    # A parallax or distance-map column is there exactly when a record brings its slot.
+    assert names == [f"{f.name}, {label}" for f in demos.fields() for label in columns]
     for label, kind in (("parallax occlusion", "parallax"), ("distance map", "distance-map")):
-        assert (label in available) == (registry.material_slot("surface", kind) is not None)
+        assert registry.material_slot("surface", kind) is not None, label
 
 
 def test_the_fields_read_as_relief():

@@ -90,12 +90,6 @@ COLUMNS = (
 )
 
 
-def column_available(extra: dict) -> bool:
-    """Whether a record brings the slot of a column's surface choice (parallax and distance maps may be missing)."""
-    surface = extra.get("surface")
-    return surface is None or registry.material_slot("surface", surface.slot_name) is not None
-
-
 def tile_centre(column: int, row: int, columns: int = len(COLUMNS)) -> tuple:
     """Tiles lie in y = 0, `columns` of them centred along +x, rows from the back (row 0) to the front."""
     pitch = TILE + GAP
@@ -118,8 +112,7 @@ def surface_detail_scene() -> Scene:
     tile = Mesh.plane((TILE, TILE), (1, 1), name="tile")
     for row, field in enumerate(fields()):
         albedo = field.albedo()
-        choices = [(label, extra(field)) for label, extra in COLUMNS]
-        shown = [(label, choice) for label, choice in choices if column_available(choice)]
+        shown = [(label, extra(field)) for label, extra in COLUMNS]
         for column, (label, choice) in enumerate(shown):
             material = Material(diffuse=(1, 1, 1), texture=albedo, specular=field.specular, shininess=field.shininess, **choice)
             scene.add(tile, material=material, transform=math3d.translate(tile_centre(column, row, len(shown))),

@@ -8,13 +8,10 @@ one after the other), and BENCH_FIGURES time each detail against plain with thei
 (plain, detail, plain, …) so the shared machine's load hits both alike: that ratio is the fair figure.
 
 The height field is a numpy sum of sines (tileable); the normal map is its tangent-space normal.
-Parallax and distance-map scenes, rows and figures exist only once a technique brings their slot.
 """
 
 from __future__ import annotations
 
-import importlib
-import pkgutil
 import statistics
 import time
 
@@ -26,6 +23,7 @@ from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import BumpMap, DistanceMapped, Material, Parallax
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
+from .height_fields import normal_map_from_height, sines
 
 PLANE_SIZE = 4.0  # metres: the plane's uv_scale, so detail depths below are in the same units
 DETAIL_DEPTH = 0.08  # the height of h = 1 (bump) or the carved depth (parallax, distance map), metres
@@ -37,22 +35,16 @@ DISTANCE_ITERATIONS = 16
 
 
 def height_field(texels: int = HEIGHT_TEXELS) -> np.ndarray:
-    """texels² heights in [0, 1] at the texel centres, row 0 at v near 1 (the image convention)."""
-    c = (np.arange(texels) + 0.5) / texels
-    u, v = np.meshgrid(c, 1.0 - c)
-    h = sum(a * np.sin(2 * np.pi * (ku * u + kv * v) + phase) for ku, kv, a, phase in SINES)
+    """texels² heights in [0, 1] at the texel centres (height_fields.sines of SINES, stretched to fill [0, 1])."""
+    total = sum(abs(a) for _, _, a, _ in SINES)
+    h = sines(texels, tuple((ku, kv, 0.5 * a / total, phase) for ku, kv, a, phase in SINES))
     return ((h - h.min()) / (h.max() - h.min())).astype(np.float32)
 
 
 def normal_map_of(height: np.ndarray, depth: float, uv_scale: float) -> np.ndarray:
-    """The tangent-space normal map (rgb = (n + 1)/2, +y = +v) of the surface raised depth·h on a mesh with
-    `uv_scale` units per unit of u and v: n ∝ (−depth·∂h/∂u, −depth·∂h/∂v, uv_scale), central differences,
-    wrapping; rows run down the image, so +v is towards row 0."""
-    rows, cols = height.shape
-    dh_du = (np.roll(height, -1, 1) - np.roll(height, 1, 1)) * cols / 2
-    dh_dv = (np.roll(height, 1, 0) - np.roll(height, -1, 0)) * rows / 2
-    n = np.stack([-depth * dh_du, -depth * dh_dv, np.full_like(height, uv_scale)], -1)
-    return ((n / np.linalg.norm(n, axis=-1, keepdims=True) + 1.0) / 2.0).astype(np.float32)
+    """The tangent-space normal map of the surface raised depth·h on a mesh with `uv_scale` units per unit of
+    u and v (height_fields.normal_map_from_height, with the depth in texels)."""
+    return normal_map_from_height(height, depth * height.shape[1] / uv_scale)
 
 
 _FIELDS: dict = {}
@@ -90,22 +82,8 @@ def bench_plane(surface: str) -> Scene:
     return scene
 
 
-def available_surface_slots() -> set:
-    """The surface slot names this folder's modules bring (MaterialSlots of kind "surface"): read from the
-    modules themselves, because this record is built before any record is registered."""
-    from ...render.shading import MaterialSlot
-
-    names = set()
-    for info in pkgutil.iter_modules(importlib.import_module(__package__).__path__):
-        if info.name == __name__.rsplit(".", 1)[1]:
-            continue
-        module = importlib.import_module(f"{__package__}.{info.name}")
-        names |= {v.name for v in vars(module).values() if isinstance(v, MaterialSlot) and v.kind == "surface"}
-    return names
-
-
-#: The scenes benchmarked: plain first (the baseline of every comparison), then each detail whose slot exists.
-BENCHED = ("plain",) + tuple(s for s in ("normal-map", "bump-map", "parallax", "distance-map") if s in available_surface_slots())
+#: The scenes benchmarked: plain first (the baseline of every comparison), then each detail.
+BENCHED = ("plain", "normal-map", "bump-map", "parallax", "distance-map")
 #: What each detail costs, in the figures' names.
 SETTINGS = {"normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
             "distance-map": f"distance map, {DISTANCE_ITERATIONS} iterations"}
