@@ -104,16 +104,17 @@ def format_table(report: dict) -> str:
     rows = report["rows"]
     sw = max(5, *(len(r["scene"]) for r in rows))
     tw = max(9, *(len(r["technique"]) for r in rows))
-    lines = [
-        f"chiaroscuro bench  {report['size'][0]}x{report['size'][1]}, {report['frames']} frames (medians), {report['adapter']}",
-        f"{'scene':<{sw}} {'technique':<{tw}} {'tris':>7} {'passes':>6} {'GPU ms':>8} {'CPU enc':>8} {'wall ms':>8} {'GPU/floor':>9} {'wall/floor':>10}",
-    ]
+    lines = [f"chiaroscuro bench  {report['size'][0]}x{report['size'][1]}, {report['frames']} frames (medians), {report['adapter']}"]
+    # The records' figures first: their comparisons interleave the frames they compare in one process (the
+    # fair figures on a shared, noisy machine); the rows below run one after another.
+    lines += [f"{f['name']}: {f['value']:.4g} {f['unit']}" for f in report.get("figures", ())]
+    lines.append(f"{'scene':<{sw}} {'technique':<{tw}} {'tris':>7} {'passes':>6} {'GPU ms':>8} {'CPU enc':>8} {'wall ms':>8} "
+                 f"{'GPU/floor':>9} {'wall/floor':>10}")
     for r in rows:
         lines.append(
             f"{r['scene']:<{sw}} {r['technique']:<{tw}} {r.get('triangles', 0):>7} {r['passes']:>6} {r['gpu_ms']:>8.2f} "
             f"{r['cpu_encode_ms']:>8.3f} {r['wall_ms']:>8.2f} {r['gpu_x_floor']:>9.1f} {r['wall_x_floor']:>10.1f}"
         )
-    lines += [f"{f['name']}: {f['value']:.4g} {f['unit']}" for f in report.get("figures", ())]
     if "caches" in report:
         lines.append(format_cache_stats(report["caches"]))
     return "\n".join(lines)

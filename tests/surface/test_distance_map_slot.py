@@ -250,7 +250,8 @@ def test_shadow_maps_shadow_the_traced_surface(monkeypatch, in_pass):
 def test_csg_refuses_a_distance_mapped_primitive():
     material = cs.Material(surface=cs.DistanceMapped(_field(), depth=0.1))
     scene = cs.Scene()
-    scene.add(cs.csg.box(1.0, material=material) - cs.csg.sphere(0.6, 24))
+    # csg.solid of a Mesh with uvs (csg.box has none: that is refused earlier, for the missing uvs)
+    scene.add(cs.csg.solid(cs.Mesh.box((1.0, 1.0, 1.0)), material=material) - cs.csg.sphere(0.6, 24))
     scene.add_light(cs.DirectionalLight(direction=(0.0, -1.0, -1.0)))
     with pytest.raises(InputError, match=r"a surface that writes its own depth \(distance-map displacement\) cannot be "
                                          r"a CSG primitive"):

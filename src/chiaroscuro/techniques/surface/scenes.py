@@ -23,7 +23,8 @@ from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import BumpMap, DistanceMapped, Material, Parallax
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from .height_fields import normal_map_from_height, sines
+from ...bake.distance_map import bench_bake
+from .height_fields import bricks, normal_map_from_height, sines
 
 PLANE_SIZE = 4.0  # metres: the plane's uv_scale, so detail depths below are in the same units
 DETAIL_DEPTH = 0.08  # the height of h = 1 (bump) or the carved depth (parallax, distance map), metres
@@ -124,4 +125,5 @@ def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames:
 DEMOS = tuple(Demo(scene_name(s), f"bench scene: a 4 m plane filling the frame, {SETTINGS.get(s, 'plain Blinn-Phong')}",
                    lambda s=s: bench_plane(s)) for s in BENCHED)
 BENCH_ROWS = tuple((scene_name(s), ("blinn-phong",)) for s in BENCHED)
-BENCH_FIGURES = tuple((lambda s=s: interleaved_cost(s)) for s in BENCHED[1:])
+BENCH_FIGURES = tuple((lambda s=s: interleaved_cost(s)) for s in BENCHED[1:]) + (
+    lambda: bench_bake(bricks(256)),)  # the distance map's bake, the disk cache bypassed
