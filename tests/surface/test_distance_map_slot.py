@@ -287,7 +287,8 @@ def test_bad_height_fields_are_refused(height, message):
 @pytest.mark.parametrize("field, value, message", [
     ("depth", -0.1, r"a distance map's depth must be a positive number"),
     ("iterations", 0, r"a distance map's iterations must be a whole number from 1 to 256"),
-    ("slices", 1, r"a distance map's slices must be a whole number from 2 to 256"),
+    ("slices", 1, r"a distance map's slices must be a whole number from 2 to 64"),
+    ("slices", 65, r"a distance map's slices must be a whole number from 2 to 64"),  # the bake's limit, checked when made
 ])
 def test_bad_march_parameters_are_refused(field, value, message):
     with pytest.raises(InputError, match=message):

@@ -255,7 +255,7 @@ class DistanceMapped(SurfaceDetail):
         object.__setattr__(self, "height", load_height_field(self.height, "a distance map's height"))
         object.__setattr__(self, "depth", _positive(self.depth, "a distance map's depth"))
         object.__setattr__(self, "iterations", _whole(self.iterations, "a distance map's iterations", 1, 256))
-        object.__setattr__(self, "slices", _whole(self.slices, "a distance map's slices", 2, 256))
+        object.__setattr__(self, "slices", _whole(self.slices, "a distance map's slices", 2, 64))  # the bake's MAX_SLICES
 
 
 NORMAL_MAP_SPACES = ("tangent", "object")

@@ -5,7 +5,8 @@ the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a 
     binding 1  linear sampler, repeating in u and v (the maps tile)
     binding 2  the material's normal map (rgba8unorm: linear, n = 2·rgb − 1)
     binding 3  the height field (r16float, filterable)
-    binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z)
+    binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z),
+    binding 6  the distance map's DistanceMarch uniform (distance_map.py)
 
 A slot declares (in its Slot.layout) only the bindings it reads; tangent_frame.wgsl declares them all, so
 an unused one costs nothing.  Units: heights and depths are in the mesh's own units (before its transform,
