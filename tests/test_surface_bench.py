@@ -15,7 +15,7 @@ def test_every_surface_slot_has_its_bench_row_after_plain():
     assert {"normal-map", "bump-map"} <= slots
     rows = [row.scene for row in registry.bench_rows() if row.scene.startswith("surface-bench-")]
     assert rows[0] == scenes.scene_name("plain") and set(rows[1:]) == {scenes.scene_name(s) for s in slots}
-    assert len(scenes.BENCH_FIGURES) == len(slots)
+    assert len(scenes.COMPARISONS) == len(slots) and set(scenes.COMPARISONS) <= set(scenes.BENCH_FIGURES)
     planes = [registry.demo_scene(name) for name in rows]
     for plane in planes[1:]:  # the same mesh, camera and lights: only the surface choice differs
         assert np.array_equal(plane.objects[0].mesh.vertices, planes[0].objects[0].mesh.vertices)

@@ -313,7 +313,12 @@ class Renderer:
         (lights unshadowed: the masks are the camera's screen-space ones)."""
         scene, sg = ctx.scene, ctx.scene_gpu
         if ctx.recipe.shading == "unlit":
-            return sg.bundle(("unlit", states, frame_group), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
+            own_depth = ()
+            if states is shade_after_depth_state:  # a traced surface's pre-pass depth lies behind its mesh: unlit
+                surfaces = self._surface_specs(ctx, objects, DEPTH_PASS_ENTRIES)  # draws the mesh, nearer-or-equal
+                states = after_depth_states(scene, surfaces, states)
+                own_depth = tuple(i for i, spec in sorted(surfaces.items()) if writes_depth(spec))
+            return sg.bundle(("unlit", states, frame_group, own_depth), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
                              "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group,
                              vertex_entry="vs_position")  # unlit reads no slot varyings
         shadowed = ctx.shadowed_lights if masks is None else 0

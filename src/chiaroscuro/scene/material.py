@@ -47,11 +47,21 @@ def srgb_to_linear(c):
     return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
 
 
+def _loaded(value, dtype, ndim) -> bool:
+    """Whether `value` is already what a loader returns: a read-only C-contiguous array of that dtype and rank."""
+    return (isinstance(value, np.ndarray) and value.dtype == dtype and value.ndim == ndim and not value.flags.writeable
+            and value.flags.c_contiguous)
+
+
 def load_texture(value) -> np.ndarray:
     """H×W×4 uint8 sRGB texels from a path, a PIL image or an array (float in [0,1] or uint8)."""
+    if _loaded(value, np.uint8, 3) and value.shape[2] == 4:
+        return value  # another material's texels (read-only): shared, so their GPU copy is too
     image = open_image(value, "texture")
     if image is not None:
-        return np.asarray(image.convert("RGBA"), dtype=np.uint8).copy()
+        arr = np.asarray(image.convert("RGBA"), dtype=np.uint8).copy()
+        arr.flags.writeable = False
+        return arr
     arr = np.asarray(value)
     if arr.ndim == 2:
         arr = np.repeat(arr[..., None], 3, axis=2)
@@ -133,6 +143,8 @@ class Toon(Brdf):
 def load_height_field(value, what: str = "a height map") -> np.ndarray:
     """An H×W float32 height field in [0, 1] (scene/height_map.check_height_field), read-only: the GPU copy is
     made once per array, so later edits of the caller's array must not reach (or silently miss) it."""
+    if _loaded(value, np.float32, 2):
+        return value  # another choice's heights (read-only): shared, so their GPU copy is too
     image = open_image(value, "height map")  # a file is named as a height map, whichever map reads it
     arr = np.array(check_height_field(value if image is None else image, what), dtype=np.float32, order="C", copy=True)
     arr.flags.writeable = False
@@ -159,6 +171,10 @@ class SurfaceDetail:
     slot_name = ""
     #: Whether the choice needs the mesh's uvs (every surface-detail map does).
     needs_uvs = True
+
+    #: How far (in the mesh's units) below the mesh the surface the slot draws (and writes the depth of) may
+    #: lie: scene bounds include it, so light views and fitted cameras do not clip it.
+    reach = 0.0
 
     def depth_tolerance(self, mesh) -> float:
         """How far (in the mesh's units) the surface the slot traces may lie from the exact one: a shadow map's
@@ -188,7 +204,8 @@ class BumpMap(SurfaceDetail):
     """Bump mapping (Blinn 1978; the lecture's "bump-map" slides): the normal tilted by the height field's
     gradient, N' = normalize(N − scale·(∂h/∂u·T/|∂P/∂u| + ∂h/∂v·B/|∂P/∂v|)), central differences.
 
-    `height`: H×W in [0, 1] (array, path or image); `scale`: the world height of h = 1 (metres).  With an
+    `height`: H×W in [0, 1] (array, path or image); `scale`: the height of h = 1 in the mesh's own units (the
+    object's transform scales it with the mesh).  With an
     environment map the reflected and refracted directions use the tilted normal (bump + environment)."""
 
     height: object
@@ -234,7 +251,7 @@ class Parallax(SurfaceDetail):
 @dataclass(frozen=True, eq=False)
 class DistanceMapped(SurfaceDetail):
     """Per-pixel displacement with a distance map (Donnelly, GPU Gems 2 ch. 8; the lecture's displacement
-    mapping and distance volume slides): the surface carved `depth` (world units) into the mesh as Parallax,
+    mapping and distance volume slides): the surface carved `depth` (in the mesh's own units) into the mesh as Parallax,
     found by sphere tracing a 3-D distance texture (bake/distance_map.py: exact Euclidean distances to the
     carved solid, one texel = 1 in u and v) for `iterations` steps in tangent space.  Fragments whose ray
     leaves the volume miss (the fragment is discarded: the mesh is the hull and must enclose the shape); the
@@ -256,6 +273,10 @@ class DistanceMapped(SurfaceDetail):
         object.__setattr__(self, "depth", _positive(self.depth, "a distance map's depth"))
         object.__setattr__(self, "iterations", _whole(self.iterations, "a distance map's iterations", 1, 256))
         object.__setattr__(self, "slices", _whole(self.slices, "a distance map's slices", 2, 64))  # the bake's MAX_SLICES
+
+    @property
+    def reach(self) -> float:
+        return self.depth
 
 
 NORMAL_MAP_SPACES = ("tangent", "object")

@@ -253,12 +253,15 @@ class Scene:
         return sum(o.csg.triangle_count if o.csg is not None else len(o.mesh.faces) for o in self.objects)
 
     def bounds(self) -> np.ndarray:
-        """2×3 world-space bounding box of every object."""
+        """2×3 world-space bounding box of every object (with the surface a distance map carves below it)."""
         if not self.objects:
             return np.zeros((2, 3))
         lo, hi = [], []
         for o in self.objects:
             b = o.mesh.bounds
+            reach = o.material.surface.reach  # a carved surface lies up to this far inside / below its mesh
+            if reach:
+                b = b + np.array([[-reach] * 3, [reach] * 3])
             corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
             w = corners @ o.transform.T
             w = w[:, :3] / w[:, 3:]

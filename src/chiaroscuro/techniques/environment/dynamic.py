@@ -58,7 +58,8 @@ def face_state(obj):
     """The object's own PassState (culling as in the camera's pass) with the mirrored winding of a cube face."""
     from ...render.renderer import object_state
 
-    return replace(object_state(obj), front_face="cw")
+    state = object_state(obj)  # "cw" already for a mirroring transform: the cube face flips it back
+    return replace(state, front_face="ccw" if state.front_face == "cw" else "cw")
 
 
 class DynamicCube:

@@ -41,6 +41,7 @@ from ...gpu.state import Cull, Depth, PassState
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...reference import checks
 from ...render.registry import Card
+from ...render.shading import DEPTH_PASS_ENTRIES, writes_depth
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
@@ -66,7 +67,8 @@ __all__ = ["SunPath", "IntervalBake", "bake_intervals", "INTERVAL_MASK"]
 
 def _mask_state(obj) -> PassState:
     closed = obj.mesh.is_closed and not obj.material.two_sided
-    return INTERVAL_MASK if closed else INTERVAL_MASK_TWO_SIDED
+    state = INTERVAL_MASK if closed else INTERVAL_MASK_TWO_SIDED
+    return replace(state, front_face="cw") if obj.mirrored else state  # as render.renderer.object_state
 
 
 # --------------------------------------------------------------------------- the frame's stage
@@ -146,7 +148,10 @@ def _gpu_intervals(gpu, bake) -> _GpuIntervals:
 def _bundle(ctx, bake, data: _GpuIntervals):
     """The draws of every baked object, recorded once per scene structure, bake and skipped set."""
     sg, gpu = ctx.scene_gpu, ctx.gpu
-    key = (sg.structure_version, frozenset(ctx.skip_objects))
+    # A distance-mapped receiver's pre-pass depth is its traced surface, behind the mesh drawn here: tested
+    # nearer-or-equal, it receives the intervals at its mesh's points (as shadow volumes see it: the hull).
+    traced = frozenset(i for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec))
+    key = (sg.structure_version, frozenset(ctx.skip_objects), traced)
     recorded = _BUNDLES.get(sg)
     if recorded is not None and recorded[0] == key and recorded[1] is bake:
         return recorded[2]
@@ -158,7 +163,10 @@ def _bundle(ctx, bake, data: _GpuIntervals):
                                                       depth_stencil_format=gpu.depth_stencil_format)
         enc.set_bind_group(0, sg.frame_group)
         for i in drawn:
-            pipeline = render_pipeline(gpu, SHADER, _mask_state(ctx.scene.objects[i]), (VISIBILITY_FORMAT,),
+            state = _mask_state(ctx.scene.objects[i])
+            if i in traced:
+                state = replace(state, depth=replace(state.depth, compare="nearer-or-equal"))
+            pipeline = render_pipeline(gpu, SHADER, state, (VISIBILITY_FORMAT,),
                                        gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, INTERVALS_LAYOUT),
                                        vertex_layouts=(MESH_POSITION_ONLY, BAKE_UV))
             uv_buffer, group = data.objects[i]

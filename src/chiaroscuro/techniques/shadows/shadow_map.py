@@ -355,13 +355,28 @@ def _traced_offset(ctx, size: int) -> float:
     return TRACED_OFFSET_TEXELS * float(np.linalg.norm(bounds[1] - bounds[0])) / size
 
 
-def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int):
+def traced_surfaces(ctx) -> dict:
+    """{object index: surface_spec} of the objects whose surface slot writes its depth (distance maps)."""
+    return {i: spec for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+
+
+def _traced_offsets(ctx, traced, size: int) -> dict:
+    """{object index: SURFACE_DEPTH_OFFSET} of the traced surfaces in a map of `size` texels."""
+    offsets = {}
+    for i in traced:
+        obj = ctx.scene.objects[i]
+        scale = float(np.abs(np.linalg.det(obj.transform[:3, :3]))) ** (1.0 / 3.0)
+        offsets[i] = max(_traced_offset(ctx, size), scale * obj.material.surface.depth_tolerance(obj.mesh))
+    return offsets
+
+
+def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int, traced: dict):
     """The light's depth image of one face: every caster's triangles, and the surfaces that trace their own
-    depth (distance maps, render/shading.writes_depth) through their surface slot seen from the light."""
+    depth (`traced`: distance maps, render/shading.writes_depth) through their surface slot seen from the
+    light, pushed their offset away from it."""
     state = light_depth_state(ctx.recipe)
-    specs = ctx.surface_specs(None, DEPTH_PASS_ENTRIES)
-    traced = {i: spec for i, spec in specs.items() if writes_depth(spec)}
-    key = ("light", record, state) + tuple((i, spec[3]) for i, spec in sorted(traced.items()))
+    offsets = _traced_offsets(ctx, traced, size)
+    key = ("light", record, state) + tuple((i, spec[3], offsets[i]) for i, spec in sorted(traced.items()))
     bundle = st.bundles.get(key)
     if bundle is None:
         gpu, sg = ctx.gpu, ctx.scene_gpu
@@ -383,10 +398,7 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
             ((masks_layout, masks_group),) = ctx.unshadowed_groups()
             enc.set_bind_group(2, masks_group)
             for i, (shader, constants, group, _, (vertex, fragment), _) in sorted(traced.items()):
-                obj = ctx.scene.objects[i]
-                scale = float(np.abs(np.linalg.det(obj.transform[:3, :3]))) ** (1.0 / 3.0)
-                offset = (("SURFACE_DEPTH_OFFSET", max(_traced_offset(ctx, size),
-                                                       scale * obj.material.surface.depth_tolerance(obj.mesh))),)
+                offset = (("SURFACE_DEPTH_OFFSET", offsets[i]),)
                 layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, masks_layout) + ((group[0],) if group else ())
                 enc.set_pipeline(render_pipeline(gpu, shader, state, (), MAP_FORMAT, layouts, vertex_entry=vertex,
                                                  fragment_entry=fragment, constants=constants + offset))
@@ -428,13 +440,14 @@ def encode_maps(ctx, lights: tuple):
             if targets.owner is not None and targets.owner() is not None and targets.masks is not None:
                 targets.masks.fill_pending(ctx.encoder)
         st.deferred = weakref.WeakSet()
+    traced = traced_surfaces(ctx) if stale else {}
     for i in stale:
         proj, m = projections[i], st.maps[i]
         for k in range(len(proj.faces)):
             name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
                 "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH})
-            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size)])
+            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size, traced)])
             rp.end()
         m.rendered = key
     for i in lights:
@@ -533,7 +546,7 @@ def encode_lookup(ctx, lights: tuple):
     if mapped:
         # Only the surfaces the light pass traced (_face_bundle) are in the maps where their slot moved them;
         # the others (parallax: the flat mesh in the map, the carved point below it) look up the mesh's point.
-        traced = {i for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+        traced = set(traced_surfaces(ctx))
         fills = {in_map: SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf), ("TRACED_SURFACE", in_map)),
                                   st.shading_resources, key=(st.lookup_buffer, st.flat_view))
                  for in_map in (False, True)}

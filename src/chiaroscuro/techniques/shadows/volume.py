@@ -501,6 +501,8 @@ def _depth_bundle(ctx, state, objects):
         obj = ctx.scene.objects[j]
         mesh = caster_mesh(obj)
         pass_state = VOLUME_DEPTH if (mesh.is_closed and not obj.material.two_sided) else VOLUME_DEPTH_TWO_SIDED
+        if obj.mirrored:  # a mirroring transform winds the triangles clockwise on screen (render.renderer.object_state)
+            pass_state = replace(pass_state, front_face="cw")
         enc.set_pipeline(render_pipeline(gpu, SHADER, pass_state, (), fmt, (FRAME_LAYOUT, OBJECT_LAYOUT),
                                          vertex_layouts=(MESH_POSITION_ONLY,), vertex_entry="vs_depth", fragment_entry=None))
         mesh = sg.caster_mesh(j)

@@ -69,19 +69,20 @@ def depth_in_texels(height_depth: float, height: np.ndarray, mesh) -> float:
 
 
 def detail_uniform(gpu, material, mesh, height=None, depth: float = 0.0):
-    """The SurfaceDetail uniform of one (material, mesh) draw (cached per device: both are immutable)."""
+    """The SurfaceDetail uniform of one draw, cached per device by its values (a new Material with the same
+    values, or another slot's use of the same material, finds the right one)."""
+    rec = np.zeros((), SURFACE_DETAIL.dtype)
+    shape = height.shape if height is not None else (1, 1)
+    rec["texel"] = (*mesh.uv_scale, shape[1], shape[0])
+    rec["scale"] = (material.normal_scale, depth, depth_in_texels(depth, height, mesh) if height is not None else 0.0,
+                    1.0 if material.normal_map is not None else 0.0)
+    key = rec.tobytes()
     cache = gpu.cache("surface_uniforms")
-    key = (id(material), id(mesh))
     hit = cache.get(key)
-    if hit is None or hit[1] is not material or hit[2] is not mesh:
-        rec = np.zeros((), SURFACE_DETAIL.dtype)
-        shape = height.shape if height is not None else (1, 1)
-        rec["texel"] = (*mesh.uv_scale, shape[1], shape[0])
-        rec["scale"] = (material.normal_scale, depth, depth_in_texels(depth, height, mesh) if height is not None else 0.0,
-                        1.0 if material.normal_map is not None else 0.0)
-        buf = gpu.buffer(rec.tobytes(), BU.UNIFORM, label="surface detail")
-        hit = cache[key] = ({"buffer": buf, "offset": 0, "size": buf.size}, material, mesh)
-    return hit[0]
+    if hit is None:
+        buf = gpu.buffer(key, BU.UNIFORM, label="surface detail")
+        hit = cache[key] = {"buffer": buf, "offset": 0, "size": buf.size}
+    return hit
 
 
 def normal_map_resources(gpu, material) -> tuple:

@@ -65,7 +65,8 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
     let view = to_tangent(f, view_ray(in.world));
-    if (!front || view.z >= 0.0) {
+    // By geometry, not front_facing: a shadow map's cube faces mirror the view (their winding flips).
+    if (view.z >= 0.0) {
         // Seen from behind the carved side: the mesh itself.
         return detail_surface(f, in.world, shading_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
     }

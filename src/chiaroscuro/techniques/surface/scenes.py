@@ -125,5 +125,6 @@ def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames:
 DEMOS = tuple(Demo(scene_name(s), f"bench scene: a 4 m plane filling the frame, {SETTINGS.get(s, 'plain Blinn-Phong')}",
                    lambda s=s: bench_plane(s)) for s in BENCHED)
 BENCH_ROWS = tuple((scene_name(s), ("blinn-phong",)) for s in BENCHED)
-BENCH_FIGURES = tuple((lambda s=s: interleaved_cost(s)) for s in BENCHED[1:]) + (
-    lambda: bench_bake(bricks(256)),)  # the distance map's bake, the disk cache bypassed
+#: One interleaved comparison per surface slot, then the distance map's bake (the disk cache bypassed).
+COMPARISONS = tuple((lambda s=s: interleaved_cost(s)) for s in BENCHED[1:])
+BENCH_FIGURES = COMPARISONS + (lambda: bench_bake(bricks(256)),)
