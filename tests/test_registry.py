@@ -74,6 +74,9 @@ def test_the_techniques_command_lists_every_cli_name(capsys):
         assert f"{record.name}:" in listed
     for name, (description, _) in registry.cli_names().items():
         assert f"  {name} " in listed and description in listed, name
+    # choices a material makes itself have no -t name, but are listed under their record
+    assert "surface 'normal-map', surface 'bump-map', surface 'parallax', surface 'distance-map'" in listed
+    assert "brdf 'toon'" in listed
 
 
 def test_frame_drivers_are_chosen_by_the_recipe():

@@ -221,10 +221,15 @@ def cmd_techniques(args) -> int:
     """Every -t name, by the technique record that brings it, with its description."""
     from .render import registry
 
+    from .render.shading import MaterialSlot
+
     for record in registry.records():
         print(f"{record.name}:")
         for name, (description, _) in record.cli_names.items():
             print(f"  {name:<22} {description}")
+        chosen = [f"{s.kind} {s.name!r}" for s in record.slots if isinstance(s, MaterialSlot)]
+        if chosen:  # a material's own choices (Material(brdf=…), Material(surface=…)): no -t name
+            print(f"  {'(per material)':<22} {', '.join(chosen)}")
     return 0
 
 

@@ -177,7 +177,7 @@ CARDS = (
     Card("surface-detail", "Surface detail: normal, bump, parallax, POM, distance map", "surface-detail", ("blinn-phong",),
          "Columns left to right: plain (albedo only), tangent-space normal map, bump map, parallax with offset limiting, "
          "parallax occlusion (8–32 steps), distance map (16 sphere-tracing steps); rows: procedural bricks, stones, rivets "
-         f"{DEPTH:g} deep on 1×1 tiles, lit by a sun {SUN_ELEVATION:g}° high. A column whose slot is not built is left out.",
+         f"{DEPTH:g} deep on 1×1 tiles, lit by a sun {SUN_ELEVATION:g}° high.",
          check=checks.relief_normals(normal_map_relief)),
     Card("bump-environment", "Bump + environment map", "bump-environment", ("blinn-phong", "environment"),
          "The environment slot reflects (refracts) about the bump map's tilted normal: a plain mirror sphere, a mirror "
