@@ -185,6 +185,14 @@ class FrameContext:
         depth), defined in `extra_files` (assembled after the forward module). Bind unshadowed_groups() at 2."""
         return self.renderer._surface_specs(self, objects, entries, extra_files)
 
+    def traced_surfaces(self, objects=None) -> dict:
+        """{object index: surface_spec of the depth pre-pass} of `objects` (None: all) whose surface slot writes
+        its own depth (distance maps): the passes that draw meshes over the finished depth test them
+        nearer-or-equal (render.renderer.over_traced_depth), the shadow maps' light pass traces them."""
+        from .shading import DEPTH_PASS_ENTRIES, writes_depth
+
+        return {i: spec for i, spec in self.surface_specs(objects, DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+
     def unshadowed_groups(self) -> tuple:
         """Group 2 of a surface pass without lights (the stand-in masks; the slots' group 3 follows)."""
         return self.renderer._unshadowed()

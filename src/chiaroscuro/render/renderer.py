@@ -55,12 +55,16 @@ class FramePlan(NamedTuple):
 PRESENT_SHADER = "render/present.wgsl"
 
 
-def object_state(obj) -> PassState:
-    """Back-face culling only where it cannot remove visible surfaces: closed, single-sided meshes; the
-    front face clockwise under a mirroring transform (det < 0 turns counter-clockwise triangles clockwise on
-    screen, and `front_facing` must still mean the mesh's outer side)."""
-    state = OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED
+def wound(state: PassState, obj) -> PassState:
+    """`state` for `obj`'s winding: the front face clockwise under a mirroring transform (det < 0 turns
+    counter-clockwise triangles clockwise on screen, and culling and `front_facing` must still mean the
+    mesh's outer side).  Every pass drawing an object's triangles with culling or front_facing uses it."""
     return replace(state, front_face="cw") if obj.mirrored else state
+
+
+def object_state(obj) -> PassState:
+    """Back-face culling only where it cannot remove visible surfaces: closed, single-sided meshes."""
+    return wound(OPAQUE if (obj.mesh.is_closed and not obj.material.two_sided) else OPAQUE_TWO_SIDED, obj)
 
 
 def material_constants(obj) -> tuple:
@@ -86,15 +90,19 @@ def shade_after_depth_state(obj) -> PassState:
     return replace(object_state(obj), depth=Depth("equal", write=False))
 
 
+def over_traced_depth(state: PassState) -> PassState:
+    """`state` (an `equal` test over the finished depth) for a surface that writes its own depth: its pre-pass
+    depth is the slot's arithmetic run again, not the rasteriser's invariant interpolation, so nearer-or-equal,
+    which still passes nothing behind it."""
+    return replace(state, depth=replace(state.depth, compare="nearer-or-equal"))
+
+
 def _own_depth_state(own_depth, states, obj) -> PassState:
-    state = states(obj)
-    return replace(state, depth=replace(state.depth, compare="nearer-or-equal")) if id(obj) in own_depth else state
+    return over_traced_depth(states(obj)) if id(obj) in own_depth else states(obj)
 
 
 def after_depth_states(scene, specs, states):
-    """`states` (an `equal` test over the finished depth) for the draws of `specs` ({index: spec}), but a
-    surface writing its own depth tests nearer-or-equal: its pre-pass depth is the slot's arithmetic run
-    again, not the rasteriser's invariant interpolation, and nearer-or-equal still passes nothing behind it."""
+    """`states` for the draws of `specs` ({index: spec}), over_traced_depth for those writing their depth."""
     own_depth = {id(scene.objects[i]) for i, spec in specs.items() if writes_depth(spec)}
     return functools.partial(_own_depth_state, own_depth, states) if own_depth else states
 
@@ -315,9 +323,9 @@ class Renderer:
         if ctx.recipe.shading == "unlit":
             own_depth = ()
             if states is shade_after_depth_state:  # a traced surface's pre-pass depth lies behind its mesh: unlit
-                surfaces = self._surface_specs(ctx, objects, DEPTH_PASS_ENTRIES)  # draws the mesh, nearer-or-equal
-                states = after_depth_states(scene, surfaces, states)
-                own_depth = tuple(i for i, spec in sorted(surfaces.items()) if writes_depth(spec))
+                traced = ctx.traced_surfaces(objects)  # draws the mesh, nearer-or-equal
+                states = after_depth_states(scene, traced, states)
+                own_depth = tuple(sorted(traced))
             return sg.bundle(("unlit", states, frame_group, own_depth), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
                              "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group,
                              vertex_entry="vs_position")  # unlit reads no slot varyings

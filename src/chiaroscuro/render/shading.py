@@ -23,7 +23,8 @@ the MaterialSlot a technique's record lists), else the default.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable, NamedTuple
+from types import MappingProxyType
+from typing import Callable, Mapping, NamedTuple
 
 from ..errors import InputError
 from .varyings import entry_points
@@ -130,7 +131,7 @@ class SlotContext(NamedTuple):
 
     gpu: object
     scene_gpu: object
-    slot_providers: dict = {}
+    slot_providers: Mapping = MappingProxyType({})  # none: only the material's own choices
 
 
 def _material_fill(ctx, obj, kind):

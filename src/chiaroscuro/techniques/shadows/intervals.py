@@ -41,7 +41,7 @@ from ...gpu.state import Cull, Depth, PassState
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...reference import checks
 from ...render.registry import Card
-from ...render.shading import DEPTH_PASS_ENTRIES, writes_depth
+from ...render.renderer import over_traced_depth, wound
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight
@@ -67,8 +67,7 @@ __all__ = ["SunPath", "IntervalBake", "bake_intervals", "INTERVAL_MASK"]
 
 def _mask_state(obj) -> PassState:
     closed = obj.mesh.is_closed and not obj.material.two_sided
-    state = INTERVAL_MASK if closed else INTERVAL_MASK_TWO_SIDED
-    return replace(state, front_face="cw") if obj.mirrored else state  # as render.renderer.object_state
+    return wound(INTERVAL_MASK if closed else INTERVAL_MASK_TWO_SIDED, obj)
 
 
 # --------------------------------------------------------------------------- the frame's stage
@@ -150,7 +149,7 @@ def _bundle(ctx, bake, data: _GpuIntervals):
     sg, gpu = ctx.scene_gpu, ctx.gpu
     # A distance-mapped receiver's pre-pass depth is its traced surface, behind the mesh drawn here: tested
     # nearer-or-equal, it receives the intervals at its mesh's points (as shadow volumes see it: the hull).
-    traced = frozenset(i for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec))
+    traced = frozenset(ctx.traced_surfaces())
     key = (sg.structure_version, frozenset(ctx.skip_objects), traced)
     recorded = _BUNDLES.get(sg)
     if recorded is not None and recorded[0] == key and recorded[1] is bake:
@@ -165,7 +164,7 @@ def _bundle(ctx, bake, data: _GpuIntervals):
         for i in drawn:
             state = _mask_state(ctx.scene.objects[i])
             if i in traced:
-                state = replace(state, depth=replace(state.depth, compare="nearer-or-equal"))
+                state = over_traced_depth(state)
             pipeline = render_pipeline(gpu, SHADER, state, (VISIBILITY_FORMAT,),
                                        gpu.depth_stencil_format, (FRAME_LAYOUT, OBJECT_LAYOUT, INTERVALS_LAYOUT),
                                        vertex_layouts=(MESH_POSITION_ONLY, BAKE_UV))

@@ -51,7 +51,8 @@ from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline
 from ...gpu.state import Blend, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
-from ...render.shading import DEFAULT_SHADER, DEPTH_PASS_ENTRIES, writes_depth
+from ...render.renderer import over_traced_depth
+from ...render.shading import DEFAULT_SHADER
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import DirectionalLight
 
@@ -69,9 +70,8 @@ FLATNESS = 1e-5
 #: (`invert` of a cleared bit: inside render bundles the reference is 0); no colour.
 RECEIVER = PassState(depth=Depth("equal", write=False), stencil=Stencil.both(StencilFace("always", pass_op="invert")),
                      color_mask=ColorMask.NONE, cull=Cull.NONE)
-#: A receiver whose surface slot writes its depth: its depth is the slot's arithmetic run again, not the
-#: rasteriser's invariant one, so nearer-or-equal (which still passes nothing behind it) instead of `equal`.
-TRACED_RECEIVER = replace(RECEIVER, depth=Depth("nearer-or-equal", write=False))
+#: A receiver whose surface slot writes its depth (render.renderer.over_traced_depth).
+TRACED_RECEIVER = over_traced_depth(RECEIVER)
 #: mask × (1 − alpha): the fragment's alpha is the shadow opacity (darken, never brighten).
 DARKEN = Blend("zero", "one-minus-src-alpha", "add", "zero", "one-minus-src-alpha", "add")
 #: Flattened casters: no depth test (they lie in the receiver's plane), only where the receiver's bit is set
@@ -230,7 +230,7 @@ def _bundle(ctx, state: PlanarGpu, setup: PlanarSetup, light_slot: int, first: i
     """Receivers first..first+7 (stencil bits 0..7) for one light, each followed by its flattened casters."""
     batch = setup.receivers[first:first + RECEIVERS_PER_PASS]
     # A receiver whose surface writes its depth (distance maps) marks its pixels through its surface slot.
-    traced = {i: spec for i, spec in ctx.surface_specs(tuple(batch), DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
+    traced = ctx.traced_surfaces(tuple(batch))
     key = (light_slot, first, caster_base) + tuple((i, spec[3]) for i, spec in sorted(traced.items()))
     bundle = state.bundles.get(key)
     if bundle is None:

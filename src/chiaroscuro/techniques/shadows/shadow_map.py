@@ -67,7 +67,7 @@ from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import MESH_POSITION_ONLY, bind_group_layout, render_pipeline, sampler
 from ...gpu.state import CLEAR_DEPTH, FULLSCREEN, ColorMask, Cull, Depth, PassState, depth_compare
 from ...gpu.targets import depth_view
-from ...render.shading import DEPTH_PASS_ENTRIES, Slot, SlotFill, writes_depth
+from ...render.shading import Slot, SlotFill
 from ...render.uniforms import FRAME_DTYPE
 from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
@@ -329,7 +329,7 @@ def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
 TRACED_OFFSET_TEXELS = 2.0
 
 
-def _face_frame_group(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int):
+def _face_frame_group(ctx, st: ShadowMapGpu, record: int, light, face_matrix):
     """Group 0 of a light-pass draw through a surface slot: the face's world -> clip and where the light is
     (eye: position, w = 1; a directional light: the direction towards it, w = 0)."""
     frames = st.face_frames
@@ -353,11 +353,6 @@ def _face_frame_group(ctx, st: ShadowMapGpu, record: int, light, face_matrix, si
 def _traced_offset(ctx, size: int) -> float:
     bounds = ctx.scene.bounds()
     return TRACED_OFFSET_TEXELS * float(np.linalg.norm(bounds[1] - bounds[0])) / size
-
-
-def traced_surfaces(ctx) -> dict:
-    """{object index: surface_spec} of the objects whose surface slot writes its depth (distance maps)."""
-    return {i: spec for i, spec in ctx.surface_specs(None, DEPTH_PASS_ENTRIES).items() if writes_depth(spec)}
 
 
 def _traced_offsets(ctx, traced, size: int) -> dict:
@@ -394,7 +389,7 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
             enc.set_index_buffer(mesh.index_buffer, "uint32")
             enc.draw_indexed(mesh.index_count)
         if traced:
-            enc.set_bind_group(0, _face_frame_group(ctx, st, record, light, face_matrix, size))
+            enc.set_bind_group(0, _face_frame_group(ctx, st, record, light, face_matrix))
             ((masks_layout, masks_group),) = ctx.unshadowed_groups()
             enc.set_bind_group(2, masks_group)
             for i, (shader, constants, group, _, (vertex, fragment), _) in sorted(traced.items()):
@@ -410,10 +405,8 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
                 enc.set_index_buffer(mesh.index_buffer, "uint32")
                 enc.draw_indexed(mesh.index_count)
         bundle = st.bundles[key] = enc.finish()
-    else:
-        for i in traced:  # the light moved: the face's frame uniforms follow (the bundle reads them)
-            _face_frame_group(ctx, st, record, light, face_matrix, size)
-            break
+    elif traced:  # the light may have moved: the face's frame uniforms follow (the bundle reads them)
+        _face_frame_group(ctx, st, record, light, face_matrix)
     return bundle
 
 
@@ -440,7 +433,7 @@ def encode_maps(ctx, lights: tuple):
             if targets.owner is not None and targets.owner() is not None and targets.masks is not None:
                 targets.masks.fill_pending(ctx.encoder)
         st.deferred = weakref.WeakSet()
-    traced = traced_surfaces(ctx) if stale else {}
+    traced = ctx.traced_surfaces() if stale else {}
     for i in stale:
         proj, m = projections[i], st.maps[i]
         for k in range(len(proj.faces)):
@@ -546,7 +539,7 @@ def encode_lookup(ctx, lights: tuple):
     if mapped:
         # Only the surfaces the light pass traced (_face_bundle) are in the maps where their slot moved them;
         # the others (parallax: the flat mesh in the map, the carved point below it) look up the mesh's point.
-        traced = set(traced_surfaces(ctx))
+        traced = set(ctx.traced_surfaces())
         fills = {in_map: SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf), ("TRACED_SURFACE", in_map)),
                                   st.shading_resources, key=(st.lookup_buffer, st.flat_view))
                  for in_map in (False, True)}

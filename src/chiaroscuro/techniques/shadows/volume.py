@@ -93,7 +93,7 @@ from ...render import uniforms
 from ...render.context import VISIBILITY, VISIBILITY_FORMAT, Stage
 from ...render.recipe import Recipe
 from ...render.registry import Card
-from ...render.renderer import Renderer
+from ...render.renderer import Renderer, wound
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.camera import Camera
 from ...scene.demos import Demo, checker_texture
@@ -484,10 +484,6 @@ def volume_casters(scene, skip_objects) -> tuple:
                  if (j not in skip_objects or obj.csg is not None) and caster_mesh(obj) is not None)
 
 
-def _mirrored(transform) -> bool:
-    return bool(np.linalg.det(np.asarray(transform, np.float64)[:3, :3]) < 0.0)
-
-
 def _depth_bundle(ctx, state, objects):
     sg, gpu = ctx.scene_gpu, ctx.gpu
     fmt = gpu.depth_stencil_format
@@ -500,9 +496,7 @@ def _depth_bundle(ctx, state, objects):
     for j in objects:
         obj = ctx.scene.objects[j]
         mesh = caster_mesh(obj)
-        pass_state = VOLUME_DEPTH if (mesh.is_closed and not obj.material.two_sided) else VOLUME_DEPTH_TWO_SIDED
-        if obj.mirrored:  # a mirroring transform winds the triangles clockwise on screen (render.renderer.object_state)
-            pass_state = replace(pass_state, front_face="cw")
+        pass_state = wound(VOLUME_DEPTH if (mesh.is_closed and not obj.material.two_sided) else VOLUME_DEPTH_TWO_SIDED, obj)
         enc.set_pipeline(render_pipeline(gpu, SHADER, pass_state, (), fmt, (FRAME_LAYOUT, OBJECT_LAYOUT),
                                          vertex_layouts=(MESH_POSITION_ONLY,), vertex_entry="vs_depth", fragment_entry=None))
         mesh = sg.caster_mesh(j)
@@ -548,7 +542,7 @@ def _volume_bundle(ctx, state, light_index, variant, objects):
     layouts = (FRAME_LAYOUT, OBJECT_LAYOUT, LIGHT_LAYOUT)
     for j, topology, mesh_gpu, buffer, count in draws:
         obj = scene.objects[j]
-        pass_state = VOLUME_STATES[(variant, _mirrored(obj.transform))]
+        pass_state = VOLUME_STATES[(variant, obj.mirrored)]
         enc.set_bind_group(1, sg.object_groups[j], [j * sg.stride])
         enc.set_bind_group(2, state.light_group, [state.record_offset(light_index, j)])
         if path != "gpu":
