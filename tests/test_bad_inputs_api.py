@@ -114,7 +114,6 @@ CASES = {
     "material-diffuse-negative": lambda r, s, f, t: cs.Material(diffuse=(-1, 0, 0)),
     "material-diffuse-unknown-name": lambda r, s, f, t: cs.Material(diffuse="notacolour"),
     "material-diffuse-empty-string": lambda r, s, f, t: cs.Material(diffuse=""),
-    "material-diffuse-none": lambda r, s, f, t: cs.Material(diffuse=None),
     "material-diffuse-dict": lambda r, s, f, t: cs.Material(diffuse={"r": 1}),
     "material-specular-inf": lambda r, s, f, t: cs.Material(specular=(INF, 0, 0)),
     "material-ambient-short": lambda r, s, f, t: cs.Material(ambient=(1,)),

@@ -11,7 +11,7 @@ from . import math3d
 from .errors import CacheWarning, ChiaroscuroError, ChiaroscuroWarning, DeviceError, InputError, OutputError
 from .render import TECHNIQUES, Frame, Recipe, Renderer, demo_scene, demo_scene_names
 from .scene import (
-    BlinnPhong, BumpMap, DistanceMapped, Parallax, Toon, Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, load_mesh, load_scene,
+    BlinnPhong, BumpMap, DistanceMapped, LAFORTUNE_PRESETS, Lafortune, LafortuneLobe, Parallax, Toon, VertexNormal, Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, load_mesh, load_scene,
 )
 
 from . import techniques  # registers every technique's record (techniques.RECORDS)  # noqa: E402,F401
@@ -29,7 +29,7 @@ __version__ = "0.1.0"
 __all__ = [
     "Accumulation", "AmbientOcclusion", "Contours", "Csg", "Edges", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
     "ShadowVolumes",
-    "BlinnPhong", "BumpMap", "DistanceMapped", "Parallax", "Toon", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
+    "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "Toon", "VertexNormal", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
 ]

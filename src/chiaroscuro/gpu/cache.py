@@ -17,10 +17,12 @@ CACHE_SIZES = {
     "compute_pipelines": 64,
     "bind_group_layouts": 128,
     "samplers": 32,
-    # techniques/surface: one map per material's normal map, height field and distance volume, one uniform per
-    # distinct (mesh, detail values): scenes with many detailed objects must not thrash (re-uploads every frame)
+    # techniques/surface: one map per material's normal map, height field and distance volume: scenes with many
+    # detailed objects must not thrash (re-uploads every frame)
     "surface_maps": 1024,
-    "surface_uniforms": 1024,
+    # Gpu.uniform: one small uniform buffer per distinct value (a slot's per-material parameters: surface detail,
+    # Lafortune lobes), shared by every technique
+    "uniforms": 1024,
 }
 #: A cache not named above (a technique's own: a few fixed keys).
 DEFAULT_CACHE_SIZE = 64

@@ -41,6 +41,10 @@ class Gpu:
             "max-texture-dimension-2d": adapter.limits["max-texture-dimension-2d"],
             "max-buffer-size": adapter.limits["max-buffer-size"],
             "max-storage-buffer-binding-size": adapter.limits["max-storage-buffer-binding-size"],
+            # Slot choices of one draw each bind their own textures (BRDF tables, tonal art maps, surface
+            # maps, environment maps): the adapter's maxima, not WebGPU's default 16.
+            "max-sampled-textures-per-shader-stage": adapter.limits["max-sampled-textures-per-shader-stage"],
+            "max-samplers-per-shader-stage": adapter.limits["max-samplers-per-shader-stage"],
         }
         try:
             self.device = adapter.request_device_sync(
@@ -96,6 +100,16 @@ class Gpu:
             data = np.ascontiguousarray(data).tobytes()
         return self.device.create_buffer_with_data(label=label, data=data, usage=usage)
 
+    def uniform(self, data: bytes, label: str = "") -> dict:
+        """The binding resource of a uniform buffer holding `data`, one per distinct value (cache "uniforms"):
+        equal parameters of different materials, or of one rebuilt, share a buffer."""
+        cache = self.cache("uniforms")
+        hit = cache.get(data)
+        if hit is None:
+            buf = self.buffer(data, wgpu.BufferUsage.UNIFORM, label=label)
+            hit = cache[data] = {"buffer": buf, "offset": 0, "size": buf.size}
+        return hit
+
     def texture(self, texels: np.ndarray, fmt: str, label: str = ""):
         """A view of a sampled texture holding `texels`: H×W×C ("2d") or D×H×W×C ("3d", D layers along z),
         of the numpy dtype `fmt` stores (uint8 for *8unorm, float16 for *16float, float32 for *32float)."""
@@ -107,6 +121,19 @@ class Gpu:
         row = w * texels.shape[-1] * texels.dtype.itemsize
         self.queue.write_texture({"texture": tex}, texels.tobytes(), {"bytes_per_row": row, "rows_per_image": h}, (w, h, depth))
         return tex.create_view()
+
+    def texture_layers(self, texels: np.ndarray, fmt: str, dimension: str = "2d-array", label: str = ""):
+        """A view of a layered texture holding `texels` L×H×W×C: a "2d-array" of L layers, or a "cube-array"
+        of L/6 cubes (layer 6k + f: face f of cube k, WebGPU's face order)."""
+        texels = np.ascontiguousarray(texels)
+        layers, h, w = texels.shape[:3]
+        if dimension == "cube-array" and (layers % 6 or h != w):
+            raise ValueError(f"a cube array needs 6k square layers, got {layers} of {w}×{h}")
+        tex = self.device.create_texture(label=label, size=(w, h, layers), format=fmt, dimension="2d",
+                                         usage=wgpu.TextureUsage.TEXTURE_BINDING | wgpu.TextureUsage.COPY_DST)
+        row = w * texels.shape[-1] * texels.dtype.itemsize
+        self.queue.write_texture({"texture": tex}, texels.tobytes(), {"bytes_per_row": row, "rows_per_image": h}, (w, h, layers))
+        return tex.create_view(dimension=dimension, array_layer_count=layers)
 
     def read_mapped(self, staging, size: int | None = None) -> bytes:
         """The first `size` bytes (all by default) of a MAP_READ buffer, mapped, copied and unmapped."""

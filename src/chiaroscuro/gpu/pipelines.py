@@ -36,8 +36,9 @@ MESH_POSITION_ONLY = VertexLayout(48, ((0, "float32x3", 0),))
 def bind_group_layout(gpu, entries: tuple):
     """entries: tuples (binding, visibility, kind, detail) -> a cached GPUBindGroupLayout.
 
-    kind: "uniform" | "storage" | "read-only-storage" | "texture" | "volume-texture" | "depth-texture" |
-    "uint-texture" | "cube-texture" | "sampler" | "comparison-sampler" | "storage-texture".
+    kind: "uniform" | "storage" | "read-only-storage" | "texture" | "array-texture" | "volume-texture" |
+    "depth-texture" | "uint-texture" | "cube-texture" | "cube-array-texture" | "sampler" | "comparison-sampler" |
+    "storage-texture".
     """
     cache = gpu.cache("bind_group_layouts")
     layout = cache.get(entries)
@@ -51,8 +52,12 @@ def bind_group_layout(gpu, entries: tuple):
                 e["texture"] = {"sample_type": detail or "float", "view_dimension": "2d"}
             elif kind == "unfilterable-texture":
                 e["texture"] = {"sample_type": "unfilterable-float", "view_dimension": detail or "2d"}
+            elif kind == "array-texture":
+                e["texture"] = {"sample_type": "float", "view_dimension": "2d-array"}
             elif kind == "cube-texture":
                 e["texture"] = {"sample_type": "float", "view_dimension": "cube"}
+            elif kind == "cube-array-texture":
+                e["texture"] = {"sample_type": "float", "view_dimension": "cube-array"}
             elif kind == "volume-texture":
                 e["texture"] = {"sample_type": "float", "view_dimension": "3d"}
             elif kind == "depth-texture":

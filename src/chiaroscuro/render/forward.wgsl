@@ -61,7 +61,7 @@ fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: Visib
         local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)));
     }
     let e = environment_light(s, p, wo, a, front);
-    return Shaded(vec4<f32>(e.keep * (local + e.light) + e.seen, 1.0), s.position);
+    return Shaded(vec4<f32>(tone(s, p, in.clip.xy, e.keep * (local + e.light) + e.seen), 1.0), s.position);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).

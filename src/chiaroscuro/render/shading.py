@@ -8,6 +8,7 @@ slot kind:
     ambient      the ambient term's accessibility and bent normal     constant, accessibility (techniques/ambient)
     environment  light from the environment                          none, environment (techniques/environment)
     visibility   per-light shadowing                                  masks, in-pass map lookups (techniques/shadows)
+    tone         the shaded colour as drawn                           none, hatching (techniques/npr)
 
 A slot choice is a WGSL file defining its kind's functions, the group-3 bindings it declares (in its kind's
 range of 8, FIRST_BINDING, so the choices of one draw never collide) and, per draw, its override constants
@@ -30,11 +31,11 @@ from ..errors import InputError
 from .varyings import entry_points
 from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
-SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility")
+SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility", "tone")
 #: The bind group of the slots' own resources (groups 0–2: frame, object, visibility masks).
 SLOT_GROUP = 3
 #: First group-3 binding of each kind; a slot's bindings lie in [first, first + 8).
-FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "visibility": 32}
+FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "visibility": 32, "tone": 40}
 BINDINGS_PER_KIND = 8
 #: The composition every slot choice is assembled with.
 FORWARD_SHADER = "render/forward.wgsl"
@@ -99,7 +100,8 @@ BLINN_PHONG = Slot("brdf", "blinn-phong", "render/slots/blinn_phong.wgsl")
 CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wgsl")
 NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
 VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
-DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS)}
+NO_TONE = Slot("tone", "none", "render/slots/no_tone.wgsl")
+DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS, NO_TONE)}
 
 
 @dataclass(frozen=True)
@@ -117,7 +119,7 @@ class MaterialSlot:
 
 
 #: The Material field holding its own choice for a slot kind (scene/material.py).
-MATERIAL_CHOICES = {"brdf": "brdf", "surface": "surface"}
+MATERIAL_CHOICES = {"brdf": "brdf", "surface": "surface", "tone": "tone"}
 
 
 def material_choice(material, kind):

@@ -4,11 +4,12 @@
 from .camera import Camera
 from .lights import DirectionalLight, PointLight, SpotLight
 from .loaders import load_mesh, load_scene
-from .material import BlinnPhong, BumpMap, DistanceMapped, Material, Parallax, Toon
+from .lafortune import LAFORTUNE_PRESETS, Lafortune, LafortuneLobe
+from .material import BlinnPhong, BumpMap, DistanceMapped, Material, Parallax, Toon, VertexNormal
 from .mesh import Mesh
 from .scene import Scene, SceneObject
 
 __all__ = [
-    "BlinnPhong", "BumpMap", "DistanceMapped", "Parallax", "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight", "Toon",
+    "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "VertexNormal", "Camera", "DirectionalLight", "Material", "Mesh", "PointLight", "Scene", "SceneObject", "SpotLight", "Toon",
     "load_mesh", "load_scene",
 ]

@@ -86,6 +86,9 @@ class Brdf:
     """A material's BRDF slot choice (render/shading.py): plain data naming the slot that shades it."""
 
     slot_name = ""
+    #: The BRDF is defined in the surface's tangent frame (its slot reads Surface.tangent/bitangent): a
+    #: material with the plain vertex normal then carries the mesh's frame (VertexNormal(tangent_frame=True)).
+    needs_tangent_frame = False
 
 
 @dataclass(frozen=True)
@@ -140,6 +143,13 @@ class Toon(Brdf):
         return self.ramp[k]
 
 
+class Tone:
+    """A material's tone slot choice (render/shading.py): plain data naming the slot that turns the shaded
+    colour into what is drawn (None: drawn as it is)."""
+
+    slot_name = ""
+
+
 def load_height_field(value, what: str = "a height map") -> np.ndarray:
     """An H×W float32 height field in [0, 1] (scene/height_map.check_height_field), read-only: the GPU copy is
     made once per array, so later edits of the caller's array must not reach (or silently miss) it."""
@@ -185,10 +195,23 @@ class SurfaceDetail:
 
 @dataclass(frozen=True)
 class VertexNormal(SurfaceDetail):
-    """The interpolated vertex normal (the default)."""
+    """The interpolated vertex normal (the default).  `tangent_frame=True` also carries the mesh's tangent
+    frame (T = +u, B = +v, from its uvs) to the BRDF, for BRDFs defined in it (anisotropic Lafortune lobes,
+    spatial BRDFs); a material whose BRDF needs it gets it (Material.brdf.needs_tangent_frame)."""
 
-    slot_name = "vertex-normal"
-    needs_uvs = False
+    tangent_frame: bool = False
+
+    def __post_init__(self):
+        if not isinstance(self.tangent_frame, (bool, np.bool_)):
+            raise InputError(f"VertexNormal's tangent_frame must be True or False, got {self.tangent_frame!r}")
+
+    @property
+    def slot_name(self):
+        return "vertex-frame" if self.tangent_frame else "vertex-normal"
+
+    @property
+    def needs_uvs(self):
+        return bool(self.tangent_frame)
 
 
 @dataclass(frozen=True)
@@ -290,6 +313,10 @@ def check_surface(mesh, material, name: str):
     surface must fit inside a closed mesh (the hull it is traced in)."""
     choice = material.surface
     what = _SURFACE_NAMES.get(type(choice), "surface detail")
+    if isinstance(choice, VertexNormal) and choice.needs_uvs and not mesh.has_uvs:
+        raise InputError(f"object {name!r}: its material's BRDF is anisotropic and needs the mesh's tangent frame, "
+                         "which comes from texture coordinates, and its mesh has none (give the mesh uvs, or make the "
+                         "lobes isotropic: Ct = Cb)")
     if choice.needs_uvs and not mesh.has_uvs:
         raise InputError(f"object {name!r}: its material's {what} needs texture coordinates, and its mesh has none "
                          "(give the mesh uvs, or drop the map)")
@@ -307,7 +334,7 @@ class Material:
     Colours are linear (r, g, b) triples, or strings naming an sRGB colour: CSS names ('red',
     'steelblue') and hex ('#ff8000', '#f80'), decoded to linear."""
 
-    diffuse: tuple = (0.8, 0.8, 0.8)
+    diffuse: tuple | None = None  # None: the BRDF's own (a Lafortune preset's fitted ρd), else (0.8, 0.8, 0.8)
     ambient: tuple | None = None  # defaults to the diffuse colour
     specular: tuple = (0.0, 0.0, 0.0)
     shininess: float = 32.0
@@ -326,6 +353,8 @@ class Material:
     fresnel: bool = False
     # The BRDF slot: BlinnPhong() (default) or Toon(...); a frame-wide style (Recipe(shading="toon")) overrides it.
     brdf: object = None
+    # The tone slot: None (the shaded colour as it is) or a Tone choice (techniques/npr: Hatching(...)).
+    tone: object = None
     # Per-term textures (spatially varying parameters), each multiplying its term; images, paths or arrays.
     specular_texture: object = None  # sRGB colour × specular
     shininess_texture: object = None  # linear, red channel × shininess
@@ -353,6 +382,9 @@ class Material:
         if len(iors) not in (1, 3) or not all(isinstance(v, (int, float)) and np.isfinite(v) and v > 0 for v in iors):
             raise InputError(f"a material's ior must be a positive number or three (r, g, b), got {self.ior!r}")
         object.__setattr__(self, "ior", float(iors[0]) if len(iors) == 1 else tuple(float(v) for v in iors))
+        if self.diffuse is None:
+            own = getattr(self.brdf, "diffuse", None) if isinstance(self.brdf, Brdf) else None
+            object.__setattr__(self, "diffuse", own if own is not None else (0.8, 0.8, 0.8))
         object.__setattr__(self, "diffuse", _rgb(self.diffuse, "a material's diffuse colour"))
         object.__setattr__(self, "ambient", _rgb(self.diffuse if self.ambient is None else self.ambient, "a material's ambient colour"))
         object.__setattr__(self, "specular", _rgb(self.specular, "a material's specular colour"))
@@ -389,4 +421,9 @@ class Material:
         if self.brdf is None:
             object.__setattr__(self, "brdf", BlinnPhong())
         elif not isinstance(self.brdf, Brdf):
-            raise InputError(f"a material's brdf must be chiaroscuro.BlinnPhong() or chiaroscuro.Toon(...), got {self.brdf!r}")
+            raise InputError("a material's brdf must be chiaroscuro.BlinnPhong(), Toon(...) or Lafortune(...), "
+                             f"got {self.brdf!r}")
+        if self.brdf.needs_tangent_frame and isinstance(self.surface, VertexNormal) and not self.surface.tangent_frame:
+            object.__setattr__(self, "surface", VertexNormal(tangent_frame=True))
+        if self.tone is not None and not isinstance(self.tone, Tone):
+            raise InputError(f"a material's tone must be None or a tone choice such as chiaroscuro.Hatching(...), got {self.tone!r}")

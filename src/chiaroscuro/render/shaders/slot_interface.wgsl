@@ -9,17 +9,28 @@
 //                (the surface detail's own shadowing of light from wi: 1 = unshadowed)
 //   BRDF:        fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32>
 //                (f_r(wi, wo) · cos θi: the light reflected towards wo per unit radiance from wi)
+//                fn brdf_environment(s: Surface, p: Params, wo: vec3<f32>, a: Ambient) -> vec3<f32>
+//                (∫ L_env(wi) f_r(wi, wo) cos θi dwi: the environment's light reflected towards wo, written
+//                with the environment slot's environment_radiance; 0 without an environment)
 //   ambient:     fn ambient_vertex(v: VertexIn) -> AmbientVarying
 //                fn ambient_term(s: Surface, per_vertex: AmbientVarying, front: bool) -> Ambient
 //   environment: fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight
+//                (its `light` is e · brdf_environment(...), e the material's environment_lighting)
+//                fn environment_radiance(direction: vec3<f32>, exponent: f32) -> vec3<f32>
+//                (P_n(d) = ∫ L_env(w) (n + 1)/(2π) max(d·w, 0)^n dw, the environment prefiltered with the
+//                normalised Phong lobe of exponent n ≥ 0 about the unit world direction d; n = 1 is the
+//                irradiance / π; 0 without an environment)
 //   visibility:  fn visibility_vertex(world: vec4<f32>) -> VisibilityVarying
 //                fn light_visibility_at(i: u32, pixel: vec2<f32>, per_vertex: VisibilityVarying, s: Surface, lit: bool) -> f32
 //                (s: where the surface is; a slot interpolating per-vertex positions uses s.position where the
 //                surface slot moved it off the mesh, s.height < 1)
-// The fixed composition (forward.wgsl fs_main):
+//   tone:        fn tone(s: Surface, p: Params, pixel: vec2<f32>, color: vec3<f32>) -> vec3<f32>
+//                (the shaded colour as drawn: identity, or pen-and-ink hatching of its intensity; pixel:
+//                the fragment's framebuffer position)
+// The fixed composition (forward.wgsl shade):
 //   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient
 //         + Σ_i vis_i · surface_light(s, l_i) · radiance_i · brdf_cos(s, p, l_i, wo)
-//   colour = e.keep · (local + e.light) + e.seen
+//   colour = tone(s, p, pixel, e.keep · (local + e.light) + e.seen)
 
 // Where and how the surface is seen at this fragment.
 struct Surface {

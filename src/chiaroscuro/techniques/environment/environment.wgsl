@@ -1,7 +1,9 @@
 // Environment slot "environment" (TECHNIQUES.md §0.4 and the lecture's environment-map chapter;
 // render/shading.py): world-space cube-map lookups at the visible surface.
-//   light = e · (albedo · A · irradiance(B) + specular · glossy(R, lod(h)))   A, B: the ambient slot's
-//           accessibility and bent normal (1 and N without ambient occlusion: the lecture's slides)
+//   light = e · brdf_environment(s, p, wo, a)   the BRDF slot's response to the environment, written with
+//           environment_radiance(d, n) below: the cos^n-prefiltered glossy mip chain (cubemap.py), n = 1
+//           the irradiance map (Blinn-Phong: albedo · A · irradiance(B) + specular · glossy(R, h), A, B: the
+//           ambient slot's accessibility and bent normal, 1 and N without ambient occlusion)
 //   seen  = w_r · env(reflect(I, N)) + w_t · env(refract(I, N, η))   η = 1/ior entering, ior leaving;
 //   keep  = 1 − w_r − w_t                  (the composition: colour = keep · (local + light) + seen)
 //   w_r = r, w_t = t; with Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))² per channel, cos θ = N·V):
@@ -47,6 +49,20 @@ fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
     return f0 + (1.0 - f0) * pow(1.0 - clamp(cos_theta, 0.0, 1.0), 5.0);
 }
 
+// The exponent of the glossy map's level 0 and the ratio between levels (cubemap.GLOSSY_EXPONENTS).
+const GLOSSY_TOP: f32 = 1024.0;
+const GLOSSY_LEVELS: f32 = 6.0;
+
+// P_n(d) (slot_interface.wgsl): n = 1 reads the irradiance map (cosine-convolved, / π); else the glossy
+// chain at level log4(GLOSSY_TOP / n), trilinear between levels, clamped to the chain.
+fn environment_radiance(direction: vec3<f32>, exponent: f32) -> vec3<f32> {
+    if (exponent <= 1.0) {
+        return textureSampleLevel(irradiance_map, map_sampler, direction, 0.0).rgb;
+    }
+    let level = clamp(log2(GLOSSY_TOP / exponent) * 0.5, 0.0, GLOSSY_LEVELS - 1.0);
+    return textureSampleLevel(glossy_map, map_sampler, direction, level).rgb;
+}
+
 fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight {
     let e = env_objects[object.ids.y];
     use_dynamic = e.flags.x > 0.0;
@@ -54,8 +70,7 @@ fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bo
     let r = reflect(incident, s.normal);
     var out = EnvironmentLight(vec3<f32>(0.0), vec3<f32>(1.0), vec3<f32>(0.0));
     if (e.mix.z > 0.0) {
-        out.light = e.mix.z * (p.albedo * a.accessibility * textureSampleLevel(irradiance_map, map_sampler, a.bent_normal, 0.0).rgb
-                               + p.specular * textureSampleLevel(glossy_map, map_sampler, r, e.mix.w).rgb);
+        out.light = e.mix.z * brdf_environment(s, p, wo, a);
     }
     var w_r = vec3<f32>(e.mix.x);
     var w_t = vec3<f32>(e.mix.y);

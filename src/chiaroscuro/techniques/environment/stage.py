@@ -27,7 +27,7 @@ from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, shaded_parts
-from .cubemap import Environment, glossy_lod
+from .cubemap import Environment
 from .dynamic import DynamicCube, dynamic_object
 
 SHADER = "techniques/environment/environment.wgsl"
@@ -39,7 +39,7 @@ SKYBOX_STATE = PassState(depth=Depth("nearer-or-equal", write=False), cull=Cull.
 
 #: environment.wgsl's per-object record (the generated include env_object.wgsl) and its numpy layout.
 ENV_OBJECT = Struct("EnvObject", (
-    ("mix", "vec4<f32>", "x = reflectivity, y = transmission, z = environment lighting, w = glossy mip level"),
+    ("mix", "vec4<f32>", "x = reflectivity, y = transmission, z = environment lighting, w unused"),
     ("ior", "vec4<f32>", "rgb = index of refraction per channel; w = 1 when they differ (dispersion)"),
     ("flags", "vec4<f32>", "x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); y = 1: Fresnel"),
 ))
@@ -125,7 +125,7 @@ def object_table(scene) -> np.ndarray:
     for i, o in enumerate(parts):
         m = o.material
         ior = m.ior if isinstance(m.ior, tuple) else (m.ior,) * 3
-        table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, glossy_lod(m.shininess))
+        table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, 0.0)
         table[i]["ior"] = (*ior, 1.0 if len(set(ior)) > 1 else 0.0)
         table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, 1.0 if m.fresnel else 0.0, 0.0, 0.0)
     return table

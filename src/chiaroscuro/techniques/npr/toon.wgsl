@@ -4,6 +4,7 @@
 // The default ramp (cs.Toon(bands=B)) holds texel k = k/(B − 1): q(t) = min(floor(t · B), B − 1)/(B − 1).
 // numpy twin: scene/material.py Toon.at (the test oracle has its own formula).
 #include "forward_shading.wgsl"
+#include "phong_environment.wgsl"
 
 // (N·H)^shininess above which the highlight is drawn (Toon.highlight).
 override TOON_HIGHLIGHT: f32 = 0.5;
@@ -20,4 +21,8 @@ fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     let spec = pow(max(dot(s.normal, h), 0.0), p.exponent);
     let ramp = textureSampleLevel(toon_ramp, toon_sampler, vec2<f32>(n_dot_l, 0.5), 0.0).rgb;
     return p.albedo * ramp + p.specular * select(0.0, 1.0, spec > TOON_HIGHLIGHT);
+}
+
+fn brdf_environment(s: Surface, p: Params, wo: vec3<f32>, a: Ambient) -> vec3<f32> {
+    return phong_environment(s, p, wo, a);
 }

@@ -1,6 +1,8 @@
 """Surface detail (the lecture's normal map, bump map, parallax and displacement slides): surface slots a
 material chooses (render/shading.py), each finding the shading normal, uv and position per fragment.
 
+    Material(surface=cs.VertexNormal(tangent_frame=True))   the vertex normal with the mesh's tangent frame
+                                                 (BRDFs in the tangent frame: Lafortune)  maps.py
     Material(normal_map=..., normal_scale=...)   normal map in tangent or object space   maps.py
     Material(surface=cs.BumpMap(height, scale))  bump map from a height field            maps.py
     Material(surface=cs.Parallax(height, depth)) parallax / parallax occlusion mapping  parallax.py
@@ -14,7 +16,7 @@ from . import demos, distance_map, maps, parallax, scenes, tangent_space
 
 TECHNIQUE = Technique(
     "surface",
-    slots=(maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT, parallax.PARALLAX_MATERIAL_SLOT,
+    slots=(maps.VERTEX_FRAME_MATERIAL_SLOT, maps.NORMAL_MAP_MATERIAL_SLOT, maps.BUMP_MAP_MATERIAL_SLOT, parallax.PARALLAX_MATERIAL_SLOT,
            distance_map.DISTANCE_MAP_MATERIAL_SLOT),
     stages=(tangent_space.stages,),
     debug_views=tangent_space.DEBUG_VIEWS,

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...gpu.flags import BU, SS
+from ...gpu.flags import SS
 from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import sampler
 
@@ -76,13 +76,7 @@ def detail_uniform(gpu, material, mesh, height=None, depth: float = 0.0):
     rec["texel"] = (*mesh.uv_scale, shape[1], shape[0])
     rec["scale"] = (material.normal_scale, depth, depth_in_texels(depth, height, mesh) if height is not None else 0.0,
                     1.0 if material.normal_map is not None else 0.0)
-    key = rec.tobytes()
-    cache = gpu.cache("surface_uniforms")
-    hit = cache.get(key)
-    if hit is None:
-        buf = gpu.buffer(key, BU.UNIFORM, label="surface detail")
-        hit = cache[key] = {"buffer": buf, "offset": 0, "size": buf.size}
-    return hit
+    return gpu.uniform(rec.tobytes(), "surface detail")
 
 
 def normal_map_resources(gpu, material) -> tuple:

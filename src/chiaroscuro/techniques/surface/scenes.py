@@ -20,7 +20,7 @@ import numpy as np
 from ...scene.camera import Camera
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight, PointLight
-from ...scene.material import BumpMap, DistanceMapped, Material, Parallax
+from ...scene.material import BumpMap, DistanceMapped, Material, Parallax, VertexNormal
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
 from ...bake.distance_map import bench_bake
@@ -64,6 +64,7 @@ def _surfaces() -> dict:
     h, normals = _fields()
     return {
         "plain": {},
+        "vertex-frame": dict(surface=VertexNormal(tangent_frame=True)),
         "normal-map": dict(normal_map=normals),
         "bump-map": dict(surface=BumpMap(h, DETAIL_DEPTH)),
         "parallax": dict(surface=Parallax(h, DETAIL_DEPTH, occlusion=True, min_steps=POM_STEPS, max_steps=POM_STEPS)),
@@ -84,9 +85,9 @@ def bench_plane(surface: str) -> Scene:
 
 
 #: The scenes benchmarked: plain first (the baseline of every comparison), then each detail.
-BENCHED = ("plain", "normal-map", "bump-map", "parallax", "distance-map")
+BENCHED = ("plain", "vertex-frame", "normal-map", "bump-map", "parallax", "distance-map")
 #: What each detail costs, in the figures' names.
-SETTINGS = {"normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
+SETTINGS = {"vertex-frame": "the mesh's tangent frame carried", "normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
             "distance-map": f"distance map, {DISTANCE_ITERATIONS} iterations"}
 
 
