@@ -170,7 +170,8 @@ def test_white_furnace(renderer):
     frame = renderer.render(scene, cam, F32)
     m = frame.aov("object_id") >= 0
     rel = np.abs(frame.color[..., :3][m] / (albedo + 0.25) - 1)
-    print(f"white furnace: max relative error {rel.max():.4f}; cube-sum irradiance of L=1: {env.irradiance().min():.5f}…{env.irradiance().max():.5f}")
+    p1 = env.prefiltered()[4]
+    print(f"white furnace: max relative error {rel.max():.4f}; GPU-prefiltered P_1 of L=1: {p1.min():.5f}…{p1.max():.5f}")
     assert rel.max() < 0.01
 
 
@@ -187,10 +188,10 @@ def _sky_irradiance_quadrature(normals, steps=400):
 
 def test_irradiance_of_analytic_sky(renderer):
     env = Environment.from_function(lambda d: np.repeat(np.maximum(d[..., 1:2], 0.0), 3, -1), 32)
-    probe = cubemap.face_directions(4).reshape(-1, 3)
+    p1 = env.prefiltered()[4]  # level 4: n = 1, the irradiance / π
+    probe = cubemap.face_directions(p1.shape[1]).reshape(-1, 3)
     exact = _sky_irradiance_quadrature(probe)
-    cpu = cubemap.irradiance_map(env.faces, 4).reshape(-1, 3)[:, 0]
-    cpu_err = np.abs(cpu - exact).max()
+    cpu_err = np.abs(p1.reshape(-1, 3)[:, 0] - exact).max()
     cam = _camera(eye=(0.0, 2.5, 3.0))
     frame = renderer.render(_sphere_scene(cs.Material(diffuse=(1, 1, 1), environment_lighting=1.0), env, 4), cam, F32)
     hit, d, n = _sphere_hits(cam)
@@ -199,37 +200,14 @@ def test_irradiance_of_analytic_sky(renderer):
     want = _sky_irradiance_quadrature(n.reshape(-1, 3)[idx], 200)
     got = frame.color[..., 0].reshape(-1)[idx]
     gpu_err = np.abs(got - want).max()
-    print(f"sky L=max(0,y): numpy cube convolution max abs error {cpu_err:.4f}, GPU render max abs error {gpu_err:.4f} "
+    print(f"sky L=max(0,y): prefiltered level 4 (read back) max abs error {cpu_err:.4f}, GPU render max abs error {gpu_err:.4f} "
           f"over {len(idx)} px (irradiance range 0…{exact.max():.3f})")
     assert cpu_err < 0.01 * exact.max()
     assert gpu_err < 0.02 * exact.max()
 
 
-def test_prefiltered_lobe_of_delta_and_direction_encoding():
-    """Delta texel of radiance L at d: prefiltered_h(r) = L dω cos^h(r·d) / ∫cos^h = L dω cos^h (h+1)/(2π).
-    Direction encoding: the lobe's mean direction is r·(h+1)/(h+2)."""
-    n, h = 32, 16.0
-    faces = np.zeros((6, n, n, 3), np.float32)
-    faces[4, 13, 17] = 1000.0
-    d = cubemap.face_directions(n)[4, 13, 17]
-    dw = cubemap.texel_solid_angles(n)[4, 13, 17]
-    out = cubemap.prefiltered_map(faces, h, 16)[..., 0]
-    r = cubemap.face_directions(16)
-    exact = 1000.0 * dw * np.maximum(r @ d, 0) ** h * (h + 1) / (2 * np.pi)
-    delta_err = np.abs(out - exact).max() / exact.max()
-    enc = Environment.direction_encoding(64)
-    worst = 0.0
-    for level, hk in enumerate(cubemap.GLOSSY_EXPONENTS):
-        got = enc.glossy()[level]
-        rk = cubemap.face_directions(got.shape[1])
-        worst = max(worst, np.abs(got - rk * (hk + 1) / (hk + 2)).max())
-    print(f"cos^{h:g} delta lobe: max error {delta_err:.4f} of the peak; direction-encoding glossy levels: max error {worst:.4f}")
-    assert delta_err < 0.01
-    assert worst < 0.01
-
-
 def test_glossy_lookup_on_gpu(renderer):
-    """Specular-only, shininess 64 (an exact glossy level): colour = R·65/66 of the direction encoding."""
+    """Specular-only, shininess 64 (an exact prefiltered level): colour = R·65/66 of the direction encoding."""
     cam = _camera()
     scene = _sphere_scene(cs.Material(diffuse=(0, 0, 0), specular=(1, 1, 1), shininess=64, environment_lighting=1.0),
                           Environment.direction_encoding(ENV_N))
@@ -334,7 +312,9 @@ def test_no_environment_recipe_and_cache(renderer):
     assert "skybox" not in frame.passes
     corner = frame.color[0, 0, :3]
     assert np.allclose(corner, (0.25, 0.5, 0.75), atol=2e-3)
-    assert env.irradiance() is env.irradiance() and env.glossy() is env.glossy()
+    from chiaroscuro.techniques.environment.prefilter import prefiltered_cube
+
+    assert prefiltered_cube(renderer.gpu, env) is prefiltered_cube(renderer.gpu, env)
 
 
 def _ray_box(o, d, lo, hi):

@@ -68,8 +68,9 @@ def bind_group_layout(gpu, entries: tuple):
                 e["sampler"] = {"type": detail or "filtering"}
             elif kind == "comparison-sampler":
                 e["sampler"] = {"type": "comparison"}
-            elif kind == "storage-texture":
-                e["storage_texture"] = {"access": "write-only", "format": detail, "view_dimension": "2d"}
+            elif kind == "storage-texture":  # detail: the format, or (format, view dimension) for layered views
+                fmt, dimension = (detail, "2d") if isinstance(detail, str) else detail
+                e["storage_texture"] = {"access": "write-only", "format": fmt, "view_dimension": dimension}
             else:
                 raise ValueError(f"unknown binding kind {kind!r}")
             desc.append(e)

@@ -79,10 +79,10 @@ class Readback:
         finally:
             staging.unmap()
 
-    def texture(self, texture, encoder=None, layer: int = 0) -> np.ndarray:
-        """H×W×C numpy array of a colour texture or one layer of an array texture (row 0 = top)."""
+    def texture(self, texture, encoder=None, layer: int = 0, mip_level: int = 0) -> np.ndarray:
+        """H×W×C numpy array of a colour texture or one layer of an array texture (row 0 = top), at a mip level."""
         fmt = texture.format
-        w, h = texture.size[0], texture.size[1]
+        w, h = max(1, texture.size[0] >> mip_level), max(1, texture.size[1] >> mip_level)
         bpp = _BYTES_PER_TEXEL[fmt]
         row = (w * bpp + 255) // 256 * 256
         band = self._band_rows(row, h)
@@ -93,7 +93,7 @@ class Readback:
             # An encoder passed in (e.g. holding the presentation pass) is finished and submitted with band 0.
             enc = encoder if y0 == 0 and encoder is not None else self.gpu.device.create_command_encoder(label="readback")
             enc.copy_texture_to_buffer(
-                {"texture": texture, "mip_level": 0, "origin": (0, y0, layer)},
+                {"texture": texture, "mip_level": mip_level, "origin": (0, y0, layer)},
                 {"buffer": staging, "offset": 0, "bytes_per_row": row, "rows_per_image": rows},
                 (w, rows, 1),
             )

@@ -1,15 +1,12 @@
-"""Environment cube maps and their convolutions (TECHNIQUES.md §0.4, environment chapter of the lecture).
+"""Environment cube maps (TECHNIQUES.md §0.4, environment chapter of the lecture).
 
 Faces in WebGPU's order +X, −X, +Y, −Y, +Z, −Z; texel (row y, column x) of face f at face coordinates
 s = 2(x + ½)/N − 1, t = 2(y + ½)/N − 1 looks along (unnormalised) FACE_AXES[f](s, t) — the cube-map
 convention of OpenGL / Vulkan / WebGPU, which the direction-encoding test checks on the GPU.
+dω of a texel ≈ (4/N²) / (1 + s² + t²)^{3/2}.
 
-Convolutions (numpy, small sizes, cached on the Environment's identity):
-  * irradiance(n) = (1/π) Σ_texels L(ω) max(n·ω, 0) dω — so a diffuse surface's radiance is albedo × irradiance;
-    L ≡ 1 gives 1 (white furnace);
-  * prefiltered_h(r) = Σ L(ω) max(r·ω, 0)^h dω / Σ max(r·ω, 0)^h dω — the normalised Phong lobe of exponent h
-    around the reflection vector r, one exponent per mip level of the glossy map (GLOSSY_EXPONENTS).
-  dω of a texel = (4/N²) / (1 + s² + t²)^{3/2}.
+The environment's light on surfaces comes from its cos^n-prefiltered cube (prefilter.py, on the GPU, cached
+per device and size on the Environment; Environment.prefiltered() reads its levels back as numpy arrays).
 """
 
 from __future__ import annotations
@@ -18,6 +15,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...scene.material import _rgb, srgb_to_linear
+from .prefilter import DEFAULT_SIZE, check_size, prefiltered_cube
 
 FACE_AXES = (
     lambda s, t: (np.ones_like(s), -t, -s),
@@ -27,13 +25,6 @@ FACE_AXES = (
     lambda s, t: (s, -t, np.ones_like(s)),
     lambda s, t: (-s, -t, -np.ones_like(s)),
 )
-IRRADIANCE_SIZE = 16
-#: The glossy map: mip level k of a GLOSSY_SIZE cube holds the Phong lobe of exponent GLOSSY_EXPONENTS[k].
-GLOSSY_SIZE = 32
-GLOSSY_EXPONENTS = (1024.0, 256.0, 64.0, 16.0, 4.0, 1.0)
-CONVOLVE_INPUT = 32  # the environment is box-filtered to this size before convolution
-
-
 def face_directions(n: int) -> np.ndarray:
     """6×n×n×3 unit directions of the texel centres."""
     c = (np.arange(n) + 0.5) / n * 2 - 1
@@ -63,56 +54,6 @@ def direction_to_face(d: np.ndarray):
     return face, s / m, t / m
 
 
-def downsample(faces: np.ndarray, n: int) -> np.ndarray:
-    """Box-filter 6×N×N×C faces to n (N a multiple of n), else return them when already small."""
-    size = faces.shape[1]
-    if size <= n:
-        return faces
-    if size % n:
-        raise InputError(f"an environment's face size {size} must be a multiple of {n} or at most {n}")
-    k = size // n
-    return faces.reshape(6, n, k, n, k, -1).mean(axis=(2, 4))
-
-
-def _convolve(faces: np.ndarray, out_dirs: np.ndarray, weight, normalise: bool) -> np.ndarray:
-    src = downsample(faces, CONVOLVE_INPUT)
-    n = src.shape[1]
-    dirs = face_directions(n).reshape(-1, 3)
-    dw = texel_solid_angles(n).reshape(-1)
-    L = src.reshape(-1, src.shape[-1]).astype(np.float64)
-    out = np.empty((len(out_dirs), L.shape[1]))
-    for a in range(0, len(out_dirs), 512):
-        w = weight(np.maximum(out_dirs[a:a + 512] @ dirs.T, 0.0)) * dw
-        out[a:a + 512] = w @ L
-        if normalise:
-            out[a:a + 512] /= w.sum(axis=1, keepdims=True)
-    return out
-
-
-def irradiance_map(faces: np.ndarray, size: int = IRRADIANCE_SIZE) -> np.ndarray:
-    """6×size×size×3 cosine-convolved map divided by π (albedo × it = a diffuse surface's radiance)."""
-    out_dirs = face_directions(size).reshape(-1, 3)
-    return (_convolve(faces, out_dirs, lambda c: c, False) / np.pi).reshape(6, size, size, -1).astype(np.float32)
-
-
-def prefiltered_map(faces: np.ndarray, exponent: float, size: int) -> np.ndarray:
-    """6×size×size×3 normalised cos^exponent lobe around each texel's direction."""
-    if not (np.isfinite(exponent) and exponent >= 0):
-        raise InputError(f"a prefilter exponent must be a non-negative number, got {exponent!r}")
-    out_dirs = face_directions(size).reshape(-1, 3)
-    return _convolve(faces, out_dirs, lambda c: c ** exponent, True).reshape(6, size, size, -1).astype(np.float32)
-
-
-def glossy_levels(faces: np.ndarray) -> list:
-    """The glossy map's mip chain: level k (GLOSSY_SIZE >> k) prefiltered with GLOSSY_EXPONENTS[k]."""
-    return [prefiltered_map(faces, h, GLOSSY_SIZE >> k) for k, h in enumerate(GLOSSY_EXPONENTS)]
-
-
-def glossy_lod(shininess: float) -> float:
-    """The glossy map's (fractional) mip level for a Phong exponent: log4(1024 / h), clamped to the chain."""
-    return float(np.clip(np.log(GLOSSY_EXPONENTS[0] / max(shininess, 1e-6)) / np.log(4.0), 0, len(GLOSSY_EXPONENTS) - 1))
-
-
 class Environment:
     """A linear-radiance cube map: ``scene.environment = cs.Environment(...)``.
 
@@ -120,11 +61,13 @@ class Environment:
     Environment.from_images (six images), .from_equirect (a 2:1 latitude–longitude image, +Y up, u = 0 at −Z
     turning towards +X), .from_function (fn(directions ...×3) -> radiance ...×3) or .direction_encoding(N)
     (every texel holds its own unit direction: the test oracle). `format` is the cube texture's
-    (rgba16float, filterable everywhere, or rgba32float, then sampled without filtering)."""
+    (rgba16float, filterable everywhere, or rgba32float, then sampled without filtering). `prefilter_size`:
+    texels per face of the cos^n-prefiltered cube the environment lights surfaces with (prefilter.py), a
+    power of two from 32 to 2048."""
 
     FORMATS = ("rgba16float", "rgba32float")
 
-    def __init__(self, faces, format: str = "rgba16float", name: str = "environment"):
+    def __init__(self, faces, format: str = "rgba16float", name: str = "environment", prefilter_size: int = DEFAULT_SIZE):
         try:
             faces = np.asarray(faces, dtype=np.float32)
         except (TypeError, ValueError):
@@ -135,6 +78,7 @@ class Environment:
             raise InputError("environment faces must be finite numbers with N >= 1")
         if format not in self.FORMATS:
             raise InputError(f"environment format must be one of {', '.join(self.FORMATS)}, got {format!r}")
+        self.prefilter_size = check_size(prefilter_size)
         self.faces = np.ascontiguousarray(faces[..., :3])
         self.faces.setflags(write=False)
         self.size = faces.shape[1]
@@ -159,14 +103,14 @@ class Environment:
         return cls(values, **kwargs)
 
     @classmethod
-    def direction_encoding(cls, size: int = 64) -> "Environment":
+    def direction_encoding(cls, size: int = 64, **kwargs) -> "Environment":
         """Every texel stores its own unit direction (TECHNIQUES.md §0.4): reads back the lookup vector."""
-        return cls(face_directions(_size(size)), name="direction encoding")
+        return cls(face_directions(_size(size)), **{"name": "direction encoding", **kwargs})
 
     @classmethod
-    def constant(cls, radiance=(1.0, 1.0, 1.0), size: int = 8) -> "Environment":
+    def constant(cls, radiance=(1.0, 1.0, 1.0), size: int = 8, **kwargs) -> "Environment":
         rgb = np.asarray(_rgb(radiance, "a constant environment's radiance"), np.float32)
-        return cls.from_function(lambda d: rgb, size, name="constant")
+        return cls.from_function(lambda d: rgb, size, **{"name": "constant", **kwargs})
 
     @classmethod
     def from_equirect(cls, image, size: int | None = None, **kwargs) -> "Environment":
@@ -196,16 +140,14 @@ class Environment:
             raise InputError(f"the six environment images must share one square size, got {[f.shape[:2] for f in faces]}")
         return cls(np.stack([f[..., :3] for f in faces]), **kwargs)
 
-    # -- derived maps, cached on this object ------------------------------------------------
-    def irradiance(self) -> np.ndarray:
-        if "irradiance" not in self._derived:
-            self._derived["irradiance"] = irradiance_map(self.faces)
-        return self._derived["irradiance"]
+    def prefiltered(self, gpu=None, size: int | None = None, progress: bool | None = None) -> list:
+        """The prefiltered cube's levels as numpy arrays: level k (6×m×m×3 float32, m = size >> k) holds P_n,
+        n = prefilter.GLOSSY_EXPONENTS[k], at the texel centres (face_directions(m)). Built on the GPU (the
+        shared device by default) at `size` (default self.prefilter_size) and cached; `progress`: a tqdm bar
+        (None: on a terminal, for big sizes)."""
+        from ...gpu.device import get_gpu
 
-    def glossy(self) -> list:
-        if "glossy" not in self._derived:
-            self._derived["glossy"] = glossy_levels(self.faces)
-        return self._derived["glossy"]
+        return prefiltered_cube(gpu or get_gpu(), self, size, progress).levels()
 
     def lookup(self, directions) -> np.ndarray:
         """Nearest-texel radiance along unit directions (numpy, for tests and tools)."""

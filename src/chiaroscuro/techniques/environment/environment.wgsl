@@ -1,9 +1,9 @@
 // Environment slot "environment" (TECHNIQUES.md §0.4 and the lecture's environment-map chapter;
 // render/shading.py): world-space cube-map lookups at the visible surface.
 //   light = e · brdf_environment(s, p, wo, a)   the BRDF slot's response to the environment, written with
-//           environment_radiance(d, n) below: the cos^n-prefiltered glossy mip chain (cubemap.py), n = 1
-//           the irradiance map (Blinn-Phong: albedo · A · irradiance(B) + specular · glossy(R, h), A, B: the
-//           ambient slot's accessibility and bent normal, 1 and N without ambient occlusion)
+//           environment_radiance(d, n) below: the cos^n-prefiltered cube (prefilter.py), n = 1 the
+//           irradiance / π (Blinn-Phong: albedo · A · P_1(B) + specular · P_h(R), A, B: the ambient slot's
+//           accessibility and bent normal, 1 and N without ambient occlusion)
 //   seen  = w_r · env(reflect(I, N)) + w_t · env(refract(I, N, η))   η = 1/ior entering, ior leaving;
 //   keep  = 1 − w_r − w_t                  (the composition: colour = keep · (local + light) + seen)
 //   w_r = r, w_t = t; with Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))² per channel, cos θ = N·V):
@@ -18,9 +18,8 @@
 @group(3) @binding(24) var<storage, read> env_objects: array<EnvObject>;
 @group(3) @binding(25) var environment: texture_cube<f32>;
 @group(3) @binding(26) var env_sampler: sampler;        // linear (rgba16float) or nearest (rgba32float)
-@group(3) @binding(27) var irradiance_map: texture_cube<f32>;
-@group(3) @binding(28) var glossy_map: texture_cube<f32>;
-@group(3) @binding(29) var map_sampler: sampler;        // linear, trilinear across the glossy levels
+@group(3) @binding(28) var prefiltered: texture_cube<f32>;  // mip k: P_n, n = 256, 64, 16, 4, 1, 0 (prefilter.py)
+@group(3) @binding(29) var map_sampler: sampler;        // linear, trilinear across the prefiltered levels
 @group(3) @binding(30) var dynamic_map: texture_cube<f32>;  // the scene seen from the dynamic object's centre
 
 var<private> use_dynamic: bool;
@@ -49,18 +48,17 @@ fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
     return f0 + (1.0 - f0) * pow(1.0 - clamp(cos_theta, 0.0, 1.0), 5.0);
 }
 
-// The exponent of the glossy map's level 0 and the ratio between levels (cubemap.GLOSSY_EXPONENTS).
-const GLOSSY_TOP: f32 = 1024.0;
-const GLOSSY_LEVELS: f32 = 6.0;
+// The exponent of the prefiltered cube's level 0 (prefilter.GLOSSY_EXPONENTS: 256 / 4^k, then 0 at level 5).
+const PREFILTER_TOP: f32 = 256.0;
 
-// P_n(d) (slot_interface.wgsl): n = 1 reads the irradiance map (cosine-convolved, / π); else the glossy
-// chain at level log4(GLOSSY_TOP / n), trilinear between levels, clamped to the chain.
+// P_n(d) (slot_interface.wgsl): level log4(256 / n) for n ≥ 1 (clamped to level 0 above n = 256), 5 − n
+// between n = 1 (level 4) and n = 0 (level 5); trilinear between the levels.
 fn environment_radiance(direction: vec3<f32>, exponent: f32) -> vec3<f32> {
-    if (exponent <= 1.0) {
-        return textureSampleLevel(irradiance_map, map_sampler, direction, 0.0).rgb;
+    var level = 5.0 - max(exponent, 0.0);
+    if (exponent >= 1.0) {
+        level = clamp(log2(PREFILTER_TOP / exponent) * 0.5, 0.0, 4.0);
     }
-    let level = clamp(log2(GLOSSY_TOP / exponent) * 0.5, 0.0, GLOSSY_LEVELS - 1.0);
-    return textureSampleLevel(glossy_map, map_sampler, direction, level).rgb;
+    return textureSampleLevel(prefiltered, map_sampler, direction, level).rgb;
 }
 
 fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bool) -> EnvironmentLight {

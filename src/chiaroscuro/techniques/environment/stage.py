@@ -4,13 +4,13 @@ A scene with ``scene.environment = cs.Environment(...)`` gets two more things in
   * stage "environment" (order VISIBILITY + 5) fills the environment slot of the forward fragment
     (render/shading.py) with environment.wgsl for every object whose material uses the environment: mirror
     reflection env(reflect(I, N)), single-interface refraction env(refract(I, N, η)) with per-channel iors for
-    dispersion, optionally Fresnel-weighted, and environment lighting from the cosine-convolved irradiance
-    map (along the ambient slot's bent normal, × its accessibility) and the cos^h prefiltered glossy mip
-    chain — cubemap.py; every other slot (BRDF, ambient, shadows) composes with it;
+    dispersion, optionally Fresnel-weighted, and environment lighting: the BRDF slot's brdf_environment
+    reads the cos^n-prefiltered cube (prefilter.py; n = 1 the irradiance / π, along the ambient slot's bent
+    normal, × its accessibility); every other slot (BRDF, ambient, shadows) composes with it;
   * pass "skybox" (OVERLAY − 5): the environment behind everything, where the depth is still 1.
 
-Cube textures (environment, irradiance 16², glossy 32² with 6 mips) are uploaded once per Environment and
-cached on it (its identity); the per-object table (reflectivity, transmission, …) once per scene version.
+Cube textures (the environment; the prefiltered cube, Environment.prefilter_size with 6 mips, built on the
+GPU) are made once per Environment and device and cached on it (its identity); the per-object table (reflectivity, transmission, …) once per scene version.
 Lookups use textureSampleLevel(…, 0): no mip filtering of the environment itself (it aliases when minified).
 """
 
@@ -29,6 +29,7 @@ from ...render.context import OVERLAY, VISIBILITY, Stage
 from ...render.shading import Slot, SlotFill, shaded_parts
 from .cubemap import Environment
 from .dynamic import DynamicCube, dynamic_object
+from .prefilter import prefiltered_cube
 
 SHADER = "techniques/environment/environment.wgsl"
 SKY_SHADER = "techniques/environment/skybox.wgsl"
@@ -58,11 +59,11 @@ def _env_slot(fmt: str) -> Slot:
     tex, smp = _env_entry(25, fmt)
     return Slot("environment", "environment", SHADER, layout=(
         (24, SS.FRAGMENT, "read-only-storage", False), tex, smp,
-        (27, SS.FRAGMENT, "cube-texture", None), (28, SS.FRAGMENT, "cube-texture", None),
+        (28, SS.FRAGMENT, "cube-texture", None),
         (29, SS.FRAGMENT, "sampler", None), (30, SS.FRAGMENT, "cube-texture", None)))
 
 
-#: The environment slot per cube-map texture format (bindings 24–30 of group 3): rgba32float maps are bound
+#: The environment slot per cube-map texture format (bindings 24–26, 28–30 of group 3): rgba32float maps are bound
 #: unfilterable with a nearest sampler (_env_entry).
 ENV_SLOTS = {fmt: _env_slot(fmt) for fmt in ("rgba16float", "rgba32float")}
 
@@ -97,8 +98,7 @@ class EnvGpu:
     def __init__(self, gpu, env: Environment):
         self.env = env
         self.texture, self.view = _cube_texture(gpu, [env.faces], env.format, f"environment {env.name}")
-        self.irradiance, self.irradiance_view = _cube_texture(gpu, [env.irradiance()], "rgba16float", "irradiance")
-        self.glossy, self.glossy_view = _cube_texture(gpu, env.glossy(), "rgba16float", "glossy prefiltered")
+        self.prefiltered = prefiltered_cube(gpu, env)
         nearest = env.format == "rgba32float"
         self.env_sampler = sampler(gpu, mag_filter="nearest" if nearest else "linear",
                                    min_filter="nearest" if nearest else "linear")
@@ -145,7 +145,7 @@ class SceneEnv:
         self.buffer = gpu.device.create_buffer(size=self.count * ENV_OBJECT_DTYPE.itemsize, usage=BU.STORAGE | BU.COPY_DST)
         self.slot = env_slot(g.env)
         shared = ((24, {"buffer": self.buffer, "offset": 0, "size": self.buffer.size}), (25, g.view), (26, g.env_sampler),
-                  (27, g.irradiance_view), (28, g.glossy_view), (29, g.map_sampler))
+                  (28, g.prefiltered.view), (29, g.map_sampler))
         self.fill = SlotFill(self.slot, (), shared + ((30, self.dynamic.view),), key=(self.buffer, self.dynamic.view))
         # The dynamic cube's own passes shade the other objects with this slot too, against a stand-in for
         # binding 30 (a pass cannot sample the cube it renders; only the excluded object looks it up).
