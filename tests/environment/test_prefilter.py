@@ -181,3 +181,9 @@ def test_blinn_phong_sphere_lit_by_the_sky(sky_environment):
     print(f"Blinn-Phong sphere under the sky: {len(idx)} px, max relative error {100 * max(errors):.2f} %, "
           f"median {100 * np.median(errors):.2f} %")
     assert len(idx) > 40 and max(errors) < 0.02
+
+
+def test_bench_figure_reports_wall_and_cpu():
+    figure = prefilter.bench_prefilter(32, repeats=1)
+    print(figure["name"])
+    assert "32²×6" in figure["name"] and "process CPU" in figure["name"] and figure["value"] > 0 and figure["unit"] == "s"

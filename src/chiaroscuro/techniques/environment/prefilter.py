@@ -10,9 +10,13 @@ width ≈ 1/√n halves from level to level like the texel size, so every level 
 
 Two compute passes (prefilter.wgsl): the faces are uploaded as level 0 of a source cube whose mip chain is
 box-filtered on the GPU ("shrink"), then every output texel is a deterministic filtered-importance-sampling
-quadrature ("prefilter"): SAMPLES[k] directions w distributed exactly as the lobe (u = μ^(n+1) and φ on a
-Fibonacci spiral), each reading the source at the mip level of its footprint, P_n = their mean. One dispatch
-per level and face, so a progress bar (tqdm, as the bakes' in bake/) can advance while a big cube is built.
+quadrature ("prefilter"), QUADRATURE[k] directions about r with weights, each reading the source at the mip
+level of its share of the sphere (LOD_BIAS below it). The narrow lobes (n ≥ 16) use equal-weight directions
+distributed exactly as the lobe (u = μ^(n+1) at midpoints, φ on a Fibonacci spiral: P_n = their mean; no
+rings for a small bright sun to fall between), the wide ones a Gauss–Jacobi × even-φ product rule. The
+direction table of a level is computed once in numpy (the rule, not the integral) and read as a uniform
+array. One dispatch per level and face, so a progress bar (tqdm, as the bakes' in bake/) can advance while
+a big cube is built; the source is held in rgba16float (radiance above 65504 is clamped there).
 
 The result is cached per (Environment, device, size) on the Environment; Environment.prefiltered() hands
 the levels out as numpy arrays.
@@ -20,7 +24,6 @@ the levels out as numpy arrays.
 
 from __future__ import annotations
 
-import math
 import time
 import weakref
 
@@ -247,3 +250,30 @@ def prefiltered_cube(gpu, env, size: int | None = None, progress: bool | None = 
     if cube is None:
         cube = cache[size] = PrefilteredCube(gpu, env, size, progress)
     return cube
+
+
+def bench_prefilter(size: int = DEFAULT_SIZE, repeats: int = 3) -> dict:
+    """A bench figure: the GPU prefilter of a `size`² × 6 procedural sky for all six exponents (upload, mip
+    chain, every level; pipelines compiled beforehand, the cache bypassed), median wall and process CPU time."""
+    import statistics
+
+    from ...gpu.device import get_gpu
+    from .cubemap import Environment
+    from .scenes import sky
+
+    gpu = get_gpu()
+    env = Environment.from_function(sky, size, name="bench sky", prefilter_size=size)
+    PrefilteredCube(gpu, Environment.constant((1.0, 1.0, 1.0), 4), SIZES[0], progress=False)  # compile the pipelines
+    wall, cpu = [], []
+    for _ in range(repeats):
+        c0, t0 = time.process_time(), time.perf_counter()
+        PrefilteredCube(gpu, env, size, progress=False)
+        wall.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+    w, c = statistics.median(wall), statistics.median(cpu)
+    return {"name": f"environment prefilter on the GPU ({size}²×6 sky, n = 256 … 0 into 6 mip levels, "
+                    f"{work(size) / 1e6:.1f} M lookups; wall {w:.2f} s, process CPU {c:.2f} s, median of {repeats})",
+            "value": w, "unit": "s"}
+
+
+BENCH_FIGURES = (bench_prefilter,)

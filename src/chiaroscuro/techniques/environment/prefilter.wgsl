@@ -1,11 +1,10 @@
 // GPU prefiltering of an environment cube map (prefilter.py; TECHNIQUES.md §9).
 //   shrink:    one level of the source's mip chain, each texel the mean of the finer level's texels it covers
-//              (a plain copy at equal sizes: level 0 from the uploaded faces)
+//              (any size ratio: odd sizes included)
 //   prefilter: one face of one output level, P_n(r) = ∫ L(w) (n + 1)/(2π) max(r·w, 0)^n dw at each texel's
-//              direction r, by filtered importance sampling (Colbert & Křivánek, GPU Gems 3 ch. 20): with
-//              u = μ^(n+1) uniform the samples are distributed exactly as the lobe, so P_n is their mean;
-//              u and φ follow a Fibonacci spiral (deterministic, evenly spread over the lobe) and each sample
-//              reads the source's mip level whose texels are as large as the sample's share of the lobe.
+//              direction r, by filtered importance sampling (Colbert & Křivánek, GPU Gems 3 ch. 20): the
+//              level's quadrature (prefilter.quadrature: directions in the frame of r distributed as the lobe,
+//              with weights) read from the source at the mip level of each direction's share of the sphere.
 #include "prefilter_params.wgsl"
 
 @group(0) @binding(0) var<uniform> params: PrefilterParams;

@@ -32,7 +32,7 @@ _SKY: list = []
 
 
 def sky_environment() -> Environment:
-    """The demo's sky, built once per process (its convolutions are cached on it)."""
+    """The demo's sky, built once per process (its prefiltered cube is cached on it)."""
     if not _SKY:
         _SKY.append(Environment.from_function(sky, 128, name="procedural sky"))
     return _SKY[0]
@@ -74,7 +74,7 @@ def toon_environment_demo() -> Scene:
 
 CARDS = (Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
                "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
-               "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)),
+               "diffuse / glossy light from a cube prefiltered on the GPU with cos^n lobes, n = 256 … 0 in its mip levels.", check=checks.environment(sky)),
          Card("toon-environment", "Toon + environment maps", "toon-environment", ("toon", "environment"),
               "The toon BRDF (3 bands, hard highlight) composed with the environment slot: the red sphere's bands "
               "under a 30 % mirror coat, the blue one's under Fresnel-weighted refraction (composable shading).",

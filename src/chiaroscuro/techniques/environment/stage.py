@@ -224,6 +224,6 @@ def environment_stages(recipe, scene) -> list:
 #: This module's CLI names in the environment record (techniques/environment/__init__.py).
 CLI_NAMES = {
     "environment": ("environment map (scene.environment): cube-map skybox, mirror reflection, refraction "
-                    "with dispersion, irradiance + cos^h-prefiltered glossy light", {"environment": True}),
+                    "with dispersion, diffuse + glossy light from a GPU cos^n-prefiltered cube", {"environment": True}),
     "no-environment": ("ignore scene.environment: flat background, Blinn-Phong only", {"environment": False}),
 }
