@@ -8,6 +8,7 @@ transforms, light and material fields) is read from chiaroscuro objects.
 
 - `raycast`: camera rays, analytic intersections, embree mesh casts, silhouette bands;
 - `shading`: numpy Blinn-Phong, sRGB, texture sampling;
+- `fresnel`: the exact dielectric reflectance and transmittance, Schlick's approximation, Material's weights;
 - `shadows`: light visibility of the visible points by embree ray casts;
 - `csg`: the exact Boolean (manifold3d) of a CSG tree, ray cast;
 - `surface`: height-mapped planes (the real geometry of normal, bump, parallax and distance maps), their

@@ -15,6 +15,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import fresnel
 from . import raycast as rc
 from . import shading as sh
 from . import shadows as sv
@@ -535,13 +536,8 @@ def environment(radiance) -> Check:
                     lit = lit + np.asarray(mat.specular) * _lobe_integrals(radiance, mirror, float(mat.shininess))
                 direct = direct + mat.environment_lighting * lit
             iors = np.broadcast_to(np.asarray(mat.ior, np.float64), (3,))
-            w_r = np.full((len(n), 3), mat.reflectivity)
-            w_t = np.full((len(n), 3), mat.transmission)
-            if mat.fresnel:  # Schlick per channel at the viewing angle (README's composition)
-                f0 = ((iors - 1.0) / (iors + 1.0)) ** 2
-                cos = np.clip(-np.einsum("ij,ij->i", n, incident), 0.0, 1.0)[:, None]
-                f = f0 + (1.0 - f0) * (1.0 - cos) ** 5
-                w_r, w_t = (mat.reflectivity + mat.transmission) * f, mat.transmission * (1.0 - f)
+            # Material's weights, or Fresnel's (Schlick or exact) per channel at the viewing angle
+            w_r, w_t = fresnel.weights(mat, -np.einsum("ij,ij->i", n, incident), front)
             colour = (1.0 - w_r - w_t) * direct
             if mat.reflectivity > 0 or (mat.fresnel and mat.transmission > 0):
                 colour = colour + w_r * np.asarray(radiance(mirror), np.float64)

@@ -304,6 +304,10 @@ class DistanceMapped(SurfaceDetail):
 
 NORMAL_MAP_SPACES = ("tangent", "object")
 
+#: Material.fresnel's models (True means "schlick"): Schlick's approximation, or the exact unpolarised
+#: dielectric reflectance ½(r_s² + r_p²) with total internal reflection from inside.
+FRESNEL_MODELS = ("schlick", "exact")
+
 #: How a surface choice is named in messages.
 _SURFACE_NAMES = {NormalMapped: "normal map", BumpMap: "bump map", Parallax: "parallax map", DistanceMapped: "distance map"}
 
@@ -348,9 +352,12 @@ class Material:
     ior: object = 1.5  # index of refraction, or three (r, g, b) for chromatic dispersion
     environment_lighting: float = 0.0  # weight of the irradiance / prefiltered glossy environment light
     dynamic_environment: bool = False  # reflect/refract a cube map of the scene rendered each frame from its centre
-    # Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))²): the mirror weight becomes (r + t)·F(θ), refraction t·(1 − F)
-    # and the local terms 1 − r·F − t (Material's environment formula then conserves energy at every angle).
-    fresnel: bool = False
+    # Fresnel F(θ) per channel: the mirror weight becomes (r + t)·F(θ), refraction t·(1 − F) and the local terms
+    # 1 − r·F − t (Material's environment formula then conserves energy at every angle).  False: none;
+    # "schlick" (or True): F0 + (1 − F0)(1 − cos θ)^5, F0 = ((ior − 1)/(ior + 1))²; "exact": the unpolarised
+    # dielectric ½(r_s² + r_p²) from Snell's law, air → ior on front faces, ior → air on back faces (F = 1 under
+    # total internal reflection).  Stored as False, "schlick" or "exact".
+    fresnel: object = False
     # The BRDF slot: BlinnPhong() (default) or Toon(...); a frame-wide style (Recipe(shading="toon")) overrides it.
     brdf: object = None
     # The tone slot: None (the shaded colour as it is) or a Tone choice (techniques/npr: Hatching(...)).
@@ -399,8 +406,10 @@ class Material:
                     object.__setattr__(self, name, load_texture(getattr(self, name)))
                 except InputError as exc:
                     raise InputError(f"a material's {name}: {exc}") from None
-        if not isinstance(self.fresnel, bool):
-            raise InputError(f"a material's fresnel must be True or False, got {self.fresnel!r}")
+        if isinstance(self.fresnel, (bool, np.bool_)):
+            object.__setattr__(self, "fresnel", "schlick" if self.fresnel else False)
+        elif not (isinstance(self.fresnel, str) and self.fresnel in FRESNEL_MODELS):
+            raise InputError(f"a material's fresnel must be True or False, 'schlick' or 'exact', got {self.fresnel!r}")
         if self.normal_map is not None:
             try:
                 object.__setattr__(self, "normal_map", load_texture(self.normal_map))

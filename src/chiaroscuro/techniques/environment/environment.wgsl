@@ -6,7 +6,7 @@
 //           ambient slot's accessibility and bent normal, 1 and N without ambient occlusion)
 //   seen  = w_r · env(reflect(I, N)) + w_t · env(refract(I, N, η))   η = 1/ior entering, ior leaving;
 //   keep  = 1 − w_r − w_t                  (the composition: colour = keep · (local + light) + seen)
-//   w_r = r, w_t = t; with Fresnel (Schlick, F0 = ((ior − 1)/(ior + 1))² per channel, cos θ = N·V):
+//   w_r = r, w_t = t; with Fresnel F per channel at cos θ = N·V (fresnel() below: Schlick or exact dielectric):
 //   w_r = (r + t) · F, w_t = t · (1 − F).
 //   refract() = 0 (total internal reflection) falls back to env(R); three iors: one refraction per channel.
 // One refraction at the visible surface (the lecture's single-interface approximation).
@@ -49,6 +49,27 @@ fn schlick(ior: vec3<f32>, cos_theta: f32) -> vec3<f32> {
     return f0 + (1.0 - f0) * pow(1.0 - clamp(cos_theta, 0.0, 1.0), 5.0);
 }
 
+// The exact unpolarised dielectric reflectance ½(r_s² + r_p²) per channel, with η = n1/n2 on the side the ray
+// comes from (as refracted(): air → ior in front, ior → air behind); 1 under total internal reflection.
+//   r_s = (η cos θi − cos θt) / (η cos θi + cos θt),  r_p = (cos θi − η cos θt) / (cos θi + η cos θt)
+fn dielectric_fresnel(ior: vec3<f32>, cos_theta: f32, front: bool) -> vec3<f32> {
+    let eta = select(ior, 1.0 / ior, front);
+    let cos_i = clamp(cos_theta, 0.0, 1.0);
+    let sin2_t = eta * eta * (1.0 - cos_i * cos_i);
+    let cos_t = sqrt(max(1.0 - sin2_t, vec3<f32>(0.0)));
+    let r_s = (eta * cos_i - cos_t) / (eta * cos_i + cos_t);
+    let r_p = (cos_i - eta * cos_t) / (cos_i + eta * cos_t);
+    return select(0.5 * (r_s * r_s + r_p * r_p), vec3<f32>(1.0), sin2_t >= vec3<f32>(1.0));
+}
+
+// The Fresnel model EnvObject.flags.y picks (stage.FRESNEL_FLAGS): 1 Schlick, 2 exact dielectric.
+fn fresnel(e: EnvObject, cos_theta: f32, front: bool) -> vec3<f32> {
+    if (e.flags.y > 1.5) {
+        return dielectric_fresnel(e.ior.rgb, cos_theta, front);
+    }
+    return schlick(e.ior.rgb, cos_theta);
+}
+
 // The exponent of the glossy map's level 0 and the ratio between levels (cubemap.GLOSSY_EXPONENTS).
 const GLOSSY_TOP: f32 = 1024.0;
 const GLOSSY_LEVELS: f32 = 6.0;
@@ -75,7 +96,7 @@ fn environment_light(s: Surface, p: Params, wo: vec3<f32>, a: Ambient, front: bo
     var w_r = vec3<f32>(e.mix.x);
     var w_t = vec3<f32>(e.mix.y);
     if (e.flags.y > 0.0) {
-        let f = schlick(e.ior.rgb, dot(s.normal, wo));
+        let f = fresnel(e, dot(s.normal, wo), front);
         w_r = (e.mix.x + e.mix.y) * f;
         w_t = e.mix.y * (1.0 - f);
     }

@@ -41,10 +41,14 @@ SKYBOX_STATE = PassState(depth=Depth("nearer-or-equal", write=False), cull=Cull.
 ENV_OBJECT = Struct("EnvObject", (
     ("mix", "vec4<f32>", "x = reflectivity, y = transmission, z = environment lighting, w unused"),
     ("ior", "vec4<f32>", "rgb = index of refraction per channel; w = 1 when they differ (dispersion)"),
-    ("flags", "vec4<f32>", "x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); y = 1: Fresnel"),
+    ("flags", "vec4<f32>", "x = 1: mirror/refraction lookups in the dynamic cube map (dynamic.py); "
+                           "y: Fresnel (FRESNEL_FLAGS: 0 none, 1 Schlick, 2 exact dielectric)"),
 ))
 generated_include("techniques/environment/env_object.wgsl", (ENV_OBJECT,), __name__)
 ENV_OBJECT_DTYPE = ENV_OBJECT.dtype
+
+#: EnvObject.flags.y per Material.fresnel (environment.wgsl's fresnel() picks the formula by it).
+FRESNEL_FLAGS = {False: 0.0, "schlick": 1.0, "exact": 2.0}
 
 
 def _env_entry(binding, fmt: str):
@@ -127,7 +131,7 @@ def object_table(scene) -> np.ndarray:
         ior = m.ior if isinstance(m.ior, tuple) else (m.ior,) * 3
         table[i]["mix"] = (m.reflectivity, m.transmission, m.environment_lighting, 0.0)
         table[i]["ior"] = (*ior, 1.0 if len(set(ior)) > 1 else 0.0)
-        table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, 1.0 if m.fresnel else 0.0, 0.0, 0.0)
+        table[i]["flags"] = (1.0 if m.dynamic_environment else 0.0, FRESNEL_FLAGS[m.fresnel], 0.0, 0.0)
     return table
 
 
