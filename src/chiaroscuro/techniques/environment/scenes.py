@@ -45,8 +45,9 @@ def environment_demo() -> Scene:
               material=Material(diffuse=(0.45, 0.42, 0.38), environment_lighting=1.0))
     scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0, 0, 0), reflectivity=0.95, dynamic_environment=True),
               transform=math3d.translate((-2.1, 0.9, 0)), name="mirror sphere")
-    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0, 0, 0), transmission=0.9, reflectivity=0.08,
-                                                         ior=(1.50, 1.53, 1.56)),
+    # Glass: the exact dielectric Fresnel splits all the light between the mirror and the refracted view
+    scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0, 0, 0), transmission=1.0, ior=(1.50, 1.53, 1.56),
+                                                         fresnel="exact"),
               transform=math3d.translate((0.0, 0.9, 0)), name="glass sphere")
     scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0.8, 0.3, 0.25), specular=(0.3, 0.3, 0.3), shininess=64,
                                                          environment_lighting=1.0),
@@ -65,7 +66,7 @@ def toon_environment_demo() -> Scene:
                                                          reflectivity=0.3),
               transform=math3d.translate((-1.1, 0.9, 0)), name="red mirror-coated sphere")
     scene.add(Mesh.icosphere(4, 0.9), material=Material(diffuse=(0.2, 0.45, 0.85), specular=(0.6, 0.6, 0.6), shininess=40,
-                                                         transmission=0.6, ior=1.5, fresnel=True),
+                                                         transmission=0.6, ior=1.5, fresnel="exact"),
               transform=math3d.translate((1.1, 0.9, 0)), name="blue glass sphere (Fresnel)")
     scene.add_light(DirectionalLight(direction=(-0.5, -1.0, -0.6), intensity=1.0))
     scene.camera = Camera.look_at((0.0, 2.2, 5.5), (0.0, 0.7, 0.0), fov_y=45.0, near=0.3, far=50.0)
@@ -73,11 +74,11 @@ def toon_environment_demo() -> Scene:
 
 
 CARDS = (Card("environment", "Environment maps: mirror, glass, irradiance", "environment", ("blinn-phong", "environment"),
-               "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion), and "
+               "A cube-map sky as background; mirror reflect() of a cube re-rendered each frame from the sphere's centre, Snell refract() with three iors (dispersion) weighted by the exact dielectric Fresnel, and "
                "diffuse / glossy light from the cosine-convolved and cos^h-prefiltered maps.", check=checks.environment(sky)),
          Card("toon-environment", "Toon + environment maps", "toon-environment", ("toon", "environment"),
               "The toon BRDF (3 bands, hard highlight) composed with the environment slot: the red sphere's bands "
-              "under a 30 % mirror coat, the blue one's under Fresnel-weighted refraction (composable shading).",
+              "under a 30 % mirror coat, the blue one's under refraction weighted by the exact dielectric Fresnel (composable shading).",
               check=checks.environment(sky)))
 
 BENCH_ROWS = (
