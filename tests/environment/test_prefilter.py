@@ -23,8 +23,9 @@ def sky(d):
     return base + np.array([6.0, 5.0, 3.5]) * np.maximum(d @ SUN, 0.0)[..., None] ** 64
 
 
-def lobe_integral(fn, r, n, theta_nodes=256, phi_nodes=512):
-    """(n + 1)/(2π) ∫ fn(w) max(r·w, 0)^n dw about the unit r; for large n θ stops where cos^n < 1e-12."""
+def lobe_integral(fn, r, n, theta_nodes=96, phi_nodes=192):
+    """(n + 1)/(2π) ∫ fn(w) max(r·w, 0)^n dw about the unit r; for large n θ stops where cos^n < 1e-12.
+    On `sky` 96 × 192 nodes agree with 256 × 512 to 1e-12 for every n of the tests."""
     r = np.asarray(r, np.float64) / np.linalg.norm(r)
     helper = np.array([1.0, 0, 0]) if abs(r[0]) < 0.9 else np.array([0, 1.0, 0])
     a = np.cross(helper, r)
@@ -69,16 +70,28 @@ def test_levels_match_quadrature(sky_environment, size):
     assert max(worst) <= 0.01
 
 
-def test_constant_stays_constant():
-    levels = Environment.constant((0.7, 0.5, 0.3), 16).prefiltered(size=32)
+@pytest.mark.parametrize("source_size, fmt", [(16, "rgba16float"), (12, "rgba32float")])
+def test_constant_stays_constant(source_size, fmt):
+    """Every texel of every level, whatever the source's size (12: mips 12, 6, 3, 1) or format."""
+    levels = Environment.constant((0.7, 0.5, 0.3), source_size, format=fmt).prefiltered(size=32)
     worst = max(np.abs(lv / np.array([0.7, 0.5, 0.3]) - 1).max() for lv in levels)
-    print(f"constant environment: max relative deviation over every texel of every level {worst:.2e}")
+    print(f"constant {source_size}² {fmt} environment: max relative deviation over every texel of every level {worst:.2e}")
     assert worst < 1e-3  # rgba16float's rounding
 
 
-def test_linear_environment_funk_hecke():
-    """L(w) = w (the direction encoding: each channel linear in w) gives P_n(r) = (n + 1)/(n + 2) r."""
-    levels = Environment.direction_encoding(128).prefiltered(size=64)
+def test_radiance_beyond_half_float_stays_finite():
+    faces = np.full((6, 16, 16, 3), 0.5, np.float32)
+    faces[4, 8, 8] = 1e6  # a sun brighter than rgba16float holds: clamped to 65504 on upload
+    levels = Environment(faces, format="rgba32float").prefiltered(size=32)
+    assert all(np.all(np.isfinite(lv)) for lv in levels)
+    assert levels[5].max() > 0.5  # the clamped sun still shows in the widest lobe
+
+
+@pytest.mark.parametrize("source_size", [128, 96])
+def test_linear_environment_funk_hecke(source_size):
+    """L(w) = w (the direction encoding: each channel linear in w) gives P_n(r) = (n + 1)/(n + 2) r; a 96²
+    source has odd mip sizes (… 6, 3, 1)."""
+    levels = Environment.direction_encoding(source_size).prefiltered(size=64)
     worst = []
     for k, n in enumerate(EXPONENTS):
         r = face_directions(64 >> k)
@@ -176,7 +189,7 @@ def test_blinn_phong_sphere_lit_by_the_sky(sky_environment):
     for i in idx:
         normal, ray = n.reshape(-1, 3)[i], d.reshape(-1, 3)[i]
         mirror = ray - 2 * np.dot(ray, normal) * normal
-        want = kd * lobe_integral(sky, normal, 1.0, 96, 192) + ks * lobe_integral(sky, mirror, 16.0, 96, 192)
+        want = kd * lobe_integral(sky, normal, 1.0) + ks * lobe_integral(sky, mirror, 16.0)
         errors.append(np.abs(frame.color[..., :3].reshape(-1, 3)[i] / want - 1).max())
     print(f"Blinn-Phong sphere under the sky: {len(idx)} px, max relative error {100 * max(errors):.2f} %, "
           f"median {100 * np.median(errors):.2f} %")
