@@ -38,7 +38,7 @@ fn shrink(@builtin(global_invocation_id) id: vec3<u32>) {
 @group(0) @binding(4) var source_sampler: sampler;  // trilinear: samples read between mip levels
 @group(0) @binding(5) var level_out: texture_storage_2d_array<rgba16float, write>;
 // The quadrature's directions in the frame of r (prefilter.quadrature): z along r, weights summing to 1.
-@group(0) @binding(6) var<uniform> samples: array<PrefilterSample, 1024>;
+@group(0) @binding(6) var<uniform> samples: array<PrefilterSample, 1024>;  // prefilter.MAX_SAMPLES
 
 // The unit direction of texel (x, y) of `face` (cubemap.FACE_AXES: the OpenGL / Vulkan / WebGPU convention).
 fn texel_direction(face: u32, x: u32, y: u32, size: u32) -> vec3<f32> {
