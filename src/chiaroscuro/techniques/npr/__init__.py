@@ -1,7 +1,8 @@
 """Non-photorealistic rendering (the lecture's NPR slides): toon shading (Recipe(shading="toon")),
 Sobel edges on depth and normals (Recipe(npr_edges=True), POST), silhouette contours as screen-space
-quads (Recipe(contours=True), OVERLAY).  Techniques "toon", "edges", "contours" for the CLI's -t; options
-objects Edges, Contours.  TECHNIQUE is this folder's record (render/registry.py)."""
+quads (Recipe(contours=True), OVERLAY), pen-and-ink hatching through tonal art maps (the tone slot:
+Material(tone=Hatching()) or Recipe(Hatching())).  Techniques "toon", "edges", "contours", "hatching",
+"hatching-screen" for the CLI's -t; options objects Edges, Contours, Hatching.  TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ... import math3d
 from ...reference import checks
@@ -12,8 +13,24 @@ from ...scene.lights import DirectionalLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from . import contours, edges, materials, toon
+from . import contours, edges, hatching, materials, toon
+from .hatching import Hatching  # noqa: F401
 from .options import OPTIONS, Contours, Edges  # noqa: F401
+
+
+def hatching_scene() -> Scene:
+    """Objects with uvs (texture-space strokes follow them) on a ground, one low sun casting long shadows."""
+    scene = Scene(background=(1.0, 1.0, 1.0), ambient=(0.12, 0.12, 0.12))
+    scene.add(Mesh.plane((10, 10), (1, 1), name="ground"), material=Material(diffuse=(0.85, 0.85, 0.85)))
+    scene.add(Mesh.uv_sphere(1.0, 48, 24, name="sphere"), material=Material(diffuse=(0.9, 0.9, 0.9)),
+              transform=math3d.translate((-1.3, 1.0, 0.2)))
+    scene.add(Mesh.torus(name="torus"), material=Material(diffuse=(0.9, 0.9, 0.9)),
+              transform=math3d.translate((1.4, 0.45, 0.6)))
+    scene.add(Mesh.box((1.0, 1.6, 1.0), name="box"), material=Material(diffuse=(0.9, 0.9, 0.9)),
+              transform=math3d.translate((0.6, 0.8, -1.6)))
+    scene.add_light(DirectionalLight(direction=(-0.7, -0.8, -0.45), color=(1, 1, 1), intensity=1.0))
+    scene.camera = Camera.look_at(eye=(0.5, 3.2, 6.2), target=(0, 0.6, 0), fov_y=45.0, near=0.1, far=100.0)
+    return scene
 
 
 def npr_scene() -> Scene:
@@ -31,12 +48,16 @@ def npr_scene() -> Scene:
 TECHNIQUE = Technique(
     "npr",
     options=OPTIONS,
-    stages=(contours.contour_stages, edges.edge_stages, toon.toon_stages),
-    slots=(toon.TOON_SLOT, toon.TOON_MATERIAL_SLOT),
+    stages=(contours.contour_stages, edges.edge_stages, toon.toon_stages, hatching.hatching_stages),
+    slots=(toon.TOON_SLOT, toon.TOON_MATERIAL_SLOT, hatching.HATCHING_SLOT, hatching.HATCHING_MATERIAL_SLOT),
     cli_names={
         "toon": ("toon shading: N·L quantised into 3 flat bands and a hard highlight (shadows multiply in)", {"shading": "toon"}),
         "edges": ("Sobel edges on linear depth and normals, darkening the image (post-process)", {"npr_edges": True}),
         "contours": ("silhouette contours: front/back-face edges as 2-pixel screen-space quads", {"contours": True}),
+        "hatching": ("pen-and-ink hatching: 1 − luminance as ink strokes of a tonal art map on the surface (uvs)",
+                     {"options": (Hatching(),)}),
+        "hatching-screen": ("pen-and-ink hatching with the strokes fixed to the screen (any mesh)",
+                            {"options": (Hatching(space="screen"),)}),
     },
     cards=(
         Card("toon", "Toon shading", "npr", ("toon",), "N·L quantised into 3 flat bands plus a hard highlight.", check=checks.TOON),
@@ -49,13 +70,24 @@ TECHNIQUE = Technique(
              "textures.", check=checks.MATERIALS),
         Card("cartoon", "Cartoon: toon + edges + contours", "npr", ("toon", "edges", "contours"),
              "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON),
+        Card("hatching-contours", "Pen and ink: hatching + contours", "hatching", ("shadow-map", "hatching", "contours"),
+             "Ink strokes of a tonal art map on each surface, as dense as the shading is dark (shadows included), "
+             "outlined by silhouette contours."),
+        Card("hatching-edges", "Pen and ink: screen-space hatching + Sobel edges", "hatching",
+             ("shadow-map", "hatching-screen", "edges"),
+             "Strokes fixed to the screen, blended by tone, with Sobel edges on depth and normals."),
     ),
     bench_rows=(
         ("npr", ("toon",)),
         ("npr", ("blinn-phong", "edges")),
         ("npr", ("blinn-phong", "contours")),
         ("npr", ("toon", "edges", "contours")),
+        ("hatching", ("blinn-phong",)),
+        ("hatching", ("blinn-phong", "hatching")),
+        ("hatching", ("blinn-phong", "hatching-screen")),
     ),
-    demos=(Demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun", npr_scene),
+    demos=(Demo("hatching", "pen and ink: a sphere, a torus and a box with uvs on a ground, one low sun",
+                hatching_scene),
+           Demo("npr", "non-photorealistic rendering: a sphere and a box on a ground plane, one sun", npr_scene),
            materials.DEMO),
 )
