@@ -22,9 +22,9 @@ from chiaroscuro.techniques.npr.tonal_art_map import TARGETS, TONES, tonal_art_m
 
 W = H = 128
 FOV = 40.0
-#: The patch: a 64 × 64 plane (uv 0..1) seen from above; with 16 tiles per unit of uv one map tile is 4 × 4.
+#: The patch: a 64 × 64 plane seen from above; at 0.25 map tiles per unit of length one tile is 4 × 4.
 PATCH = 64.0
-TILES = 16.0
+TILES = 0.25
 LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
 TONE_TOL = 0.05
 
@@ -167,7 +167,7 @@ def test_a_materials_own_hatching_and_the_frame_wide_style(renderer):
     """Material(tone=Hatching()) hatches that object only; Recipe(Hatching()) hatches every object but keeps a
     material's own Hatching."""
     scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.1, 0.1, 0.1))
-    own = cs.Hatching(scale=TILES, ink=(0.2, 0.0, 0.0), paper=(1.0, 1.0, 0.8))
+    own = cs.Hatching(scale=4.0, ink=(0.2, 0.0, 0.0), paper=(1.0, 1.0, 0.8))
     left = scene.add(cs.Mesh.plane((2, 2), (1, 1), name="hatched"), material=cs.Material(diffuse=(0.8, 0.8, 0.8), tone=own),
                      transform=cs.math3d.translate((-1.1, 0.0, 0.0)))
     scene.add(cs.Mesh.plane((2, 2), (1, 1), name="plain"), material=cs.Material(diffuse=(0.8, 0.8, 0.8)),
@@ -235,3 +235,21 @@ def test_cli_hatching(tmp_path, capsys):
     assert "Hatching" in capsys.readouterr().err and not out.exists()
     assert main(["render", "npr", "-t", "hatching-screen", "-t", "contours", "--size", "64x48", "-o", str(out)]) == 0
     assert out.exists()
+
+
+def test_the_gallery_check_passes_hatching_and_fails_shading_or_wrong_tones():
+    """The cards' check (reference/checks.py HATCHING): met by the hatching card's frame; not by the plain shaded
+    frame (right tones, but no strokes) nor by hatching with ink and paper swapped (strokes, wrong tones)."""
+    from chiaroscuro.reference import checks
+    from chiaroscuro.render import recipe_from_techniques
+
+    scene = cs.demo_scene("hatching")
+    renderer = cs.Renderer(160, 120)
+    hatched = renderer.render(scene, scene.camera, recipe_from_techniques(["shadow-map", "hatching", "contours"]))
+    measure = checks.HATCHING.measure(hatched, scene)
+    print(f"\n[hatching card check] {measure.sentence}")
+    assert measure.ok
+    plain = renderer.render(scene, scene.camera, recipe_from_techniques(["shadow-map"]))
+    assert not checks.HATCHING.measure(plain, scene).ok
+    swapped = renderer.render(scene, scene.camera, cs.Recipe(cs.Hatching(ink=(1, 1, 1), paper=(0, 0, 0)), shadows="map"))
+    assert not checks.HATCHING.measure(swapped, scene).ok

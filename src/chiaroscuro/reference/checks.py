@@ -318,10 +318,10 @@ def _lens_and_shutter(frame, scene) -> Measure:
                    f"over the pixel (the pinhole image: {base:.2f}/255)", err <= 0.5 * base)
 
 
-def _sobel_edges(frame, scene) -> Measure:
-    """Sobel edges (TECHNIQUES.md §11) from the oracle's own view depth and interpolated normals at embree
-    hits, by scipy's correlate, thresholded (strength = max(|G_depth|/depth, |G_normal|)) and dilated by the
-    disk of radius width − 1, against the frame's line pixels; pixels near the threshold are left out."""
+def _sobel_reference(frame, scene):
+    """(line H×W bool, keep H×W bool) of the Sobel edges (TECHNIQUES.md §11) from the oracle's own view depth and
+    interpolated normals at embree hits, by scipy's correlate, thresholded (strength = max(|G_depth|/depth,
+    |G_normal|)) and dilated by the disk of radius width − 1; keep: pixels away from the threshold."""
     import scipy.ndimage
 
     camera, recipe, w, h = frame.camera, frame.recipe, frame.width, frame.height
@@ -344,6 +344,13 @@ def _sobel_edges(frame, scene) -> Measure:
     disk = xx * xx + yy * yy <= radius * radius
     line = scipy.ndimage.binary_dilation(edge, disk) if radius > 0 else edge
     keep = ~scipy.ndimage.binary_dilation(near, np.ones((2 * radius + 3,) * 2, bool))
+    return line, keep
+
+
+def _sobel_edges(frame, scene) -> Measure:
+    """Sobel edges against _sobel_reference's lines, pixels near the threshold left out."""
+    recipe = frame.recipe
+    line, keep = _sobel_reference(frame, scene)
     gpu = frame.aov("edges")[..., 3] > 0.5
     p = _pct(gpu == line, keep)
     return Measure(f"{p:.2f} %", f"edge lines equal to scipy's Sobel of embree depth and normals (threshold "
@@ -861,6 +868,85 @@ def relief_normals(normal_map_height=None) -> Check:
     return Check("the exact normal of the height field's raised or carved surface at embree hits", measure)
 
 
+#: Rec. 709 luminance of linear RGB: the hatching tone slot's intensity (techniques/npr/hatching.wgsl).
+LUMINANCE = np.array([0.2126, 0.7152, 0.0722])
+#: The hatching check: pixels are grouped by object and target darkness in bins of HATCH_BIN; a bin's mean ink
+#: may lie HATCH_TOL from its mean target (the tests' flat-patch bound), and strokes, not grey, must draw it:
+#: the ink's spread (std) in mid-tone bins at least HATCH_SPREAD (smooth shading's is < 0.03).
+HATCH_BIN, HATCH_TOL, HATCH_SPREAD, HATCH_MIN_PIXELS = 0.1, 0.05, 0.1, 40
+
+
+def _hatching_target(frame, scene):
+    """(target darkness 1 − clamp(luminance) H×W, object ids, pixels left out) of numpy Blinn-Phong at embree
+    hits, each light weighted by an embree shadow ray where the recipe shadows it; left out: 2-px bands at
+    silhouettes, depth steps and creases (where contours and edges draw), the Sobel lines of a recipe with edges
+    and a pixel around them, and 2-px bands at shadow edges."""
+    camera, w, h = frame.camera, frame.width, frame.height
+    origins, dirs, _ = rc.camera_rays(camera, w, h)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    ids = hit["object"]
+    normals, uvs = _interpolate(scene, hit, "normals"), _interpolate(scene, hit, "uvs")
+    visible = [sv.visibility_raycast(scene, camera, w, h, i)[0] if frame.recipe.shadow_technique(i) else None
+               for i in range(len(scene.lights))]
+    target = np.zeros((h, w))
+    for k, o in enumerate(scene.objects):
+        sel = ids == k
+        if not sel.any():
+            continue
+        mat, n, p, eye = o.material, normals[sel], hit["point"][sel], origins[sel]
+        if mat.two_sided:
+            n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
+        terms = sh.material_terms(mat, uvs[sel])
+        unlit = sh.blinn_phong(p, n, eye, mat, [], scene.ambient, terms=terms)
+        color = unlit.copy()
+        for light, lit in zip(scene.lights, visible):
+            term = sh.blinn_phong(p, n, eye, mat, [light], scene.ambient, terms=terms) - unlit
+            color += term if lit is None else term * lit[sel][:, None]
+        target[sel] = 1.0 - np.clip(color @ LUMINANCE, 0.0, 1.0)
+    t = np.where(ids >= 0, hit["t"], 0.0)
+    step = np.zeros((h, w), bool)
+    for axis in (0, 1):  # a depth step: the second difference a sizeable part of the depth; a crease: normals turn
+        curve = np.abs(np.diff(t, 2, axis=axis)) > 0.02 * np.delete(np.delete(t, 0, axis), -1, axis)
+        step |= np.pad(curve, ((1, 1), (0, 0)) if axis == 0 else ((0, 0), (1, 1)))
+        crease = np.linalg.norm(np.diff(np.nan_to_num(normals), axis=axis), axis=-1) > 0.1
+        step |= np.pad(crease, ((0, 1), (0, 0)) if axis == 0 else ((0, 0), (0, 1)))
+    left_out = sv.boundary_band(ids, 2) | sv.boundary_band(step, 2) | step | (ids < 0)
+    if frame.recipe.npr_edges:  # the Sobel lines drawn over the hatching, and a pixel around them
+        line, _ = _sobel_reference(frame, scene)
+        left_out |= line | sv.boundary_band(line, 1)
+    for lit in visible:
+        if lit is not None:
+            left_out |= sv.boundary_band(lit, 2)
+    return target, ids, left_out
+
+
+def _hatching_tone(frame, scene) -> Measure:
+    """Pen-and-ink hatching (TECHNIQUES.md §17): the frame's ink (1 − luminance: the cards' white paper and black
+    ink) averaged over the pixels of one object whose target darkness falls in one bin, against their mean target."""
+    target, ids, left_out = _hatching_target(frame, scene)
+    ink = 1.0 - frame.color[..., :3].astype(np.float64) @ LUMINANCE
+    keep = ~left_out
+    bins = np.minimum((target / HATCH_BIN).astype(np.int64), int(1 / HATCH_BIN) - 1)
+    errors, spreads, counted = [], [], 0
+    for k in np.unique(ids[keep]):
+        for b in np.unique(bins[keep & (ids == k)]):
+            sel = keep & (ids == k) & (bins == b)
+            if sel.sum() < HATCH_MIN_PIXELS:
+                continue
+            counted += int(sel.sum())
+            errors.append(abs(float(ink[sel].mean() - target[sel].mean())))
+            if 0.2 <= (b + 0.5) * HATCH_BIN <= 0.8:
+                spreads.append(float(ink[sel].std()))
+    good = sum(e <= HATCH_TOL for e in errors)
+    p = 100.0 * good / max(len(errors), 1)
+    spread = float(np.mean(spreads)) if spreads else 0.0
+    return Measure(f"{p:.2f} %", f"mean ink within {HATCH_TOL:g} of the mean target darkness (1 − luminance of numpy "
+                   f"Blinn-Phong, embree shadow rays) in {good} of {len(errors)} (object, tone ±{HATCH_BIN / 2:g}) groups of "
+                   f"{counted:,} pixels (worst {max(errors, default=0):.3f}); strokes: the ink's spread in mid tones "
+                   f"{spread:.2f} (≥ {HATCH_SPREAD:g}; left out: 2-px bands at silhouettes, depth steps, creases and "
+                   "shadow edges)", bool(errors) and p >= 90.0 and spread >= HATCH_SPREAD)
+
+
 def combined(*parts: Check) -> Check:
     """Several checks of one frame: every figure, every sentence; met when each is met."""
     def measure(frame, scene) -> Measure:
@@ -884,6 +970,8 @@ LENS_AND_SHUTTER = Check("ray-cast Blinn-Phong samples over the thin lens / open
 SOBEL_EDGES = Check("scipy's Sobel of the embree depth and normals", _sobel_edges)
 CONTOURS = Check("the silhouette edges found in numpy and seen by embree", _contour_measure)
 CARTOON = Check("numpy toon bands, the numpy silhouette and scipy's Sobel, each where it applies", _cartoon)
+HATCHING = Check("numpy Blinn-Phong's darkness (1 − luminance) at embree hits, shadowed by embree shadow rays",
+                 _hatching_tone)
 CSG_DEPTH = Check("manifold3d's exact Boolean of the same tree, ray cast by embree", _csg_depth)
 
 

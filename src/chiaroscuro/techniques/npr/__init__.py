@@ -72,10 +72,10 @@ TECHNIQUE = Technique(
              "Toon bands with Sobel edges and silhouette contours.", check=checks.CARTOON),
         Card("hatching-contours", "Pen and ink: hatching + contours", "hatching", ("shadow-map", "hatching", "contours"),
              "Ink strokes of a tonal art map on each surface, as dense as the shading is dark (shadows included), "
-             "outlined by silhouette contours."),
-        Card("hatching-edges", "Pen and ink: screen-space hatching + Sobel edges", "hatching",
-             ("shadow-map", "hatching-screen", "edges"),
-             "Strokes fixed to the screen, blended by tone, with Sobel edges on depth and normals."),
+             "outlined by silhouette contours.", check=checks.HATCHING),
+        Card("hatching-edges", "Pen and ink: hatching + Sobel edges", "hatching", ("shadow-map", "hatching", "edges"),
+             "The same strokes outlined by Sobel edges on depth and normals (creases too, not only silhouettes).",
+             check=checks.HATCHING),
     ),
     bench_rows=(
         ("npr", ("toon",)),

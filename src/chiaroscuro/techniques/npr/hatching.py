@@ -29,8 +29,8 @@ from ...scene.material import Tone, _rgb
 from .tonal_art_map import COARSEST, tonal_art_map
 
 SPACES = ("texture", "screen")
-#: Hatching.scale when none is given: 4 map tiles per unit of uv on the surface, one texel per pixel on the screen.
-DEFAULT_SCALE = {"texture": 4.0, "screen": 1.0}
+#: Hatching.scale when none is given: half a map tile per unit of length on the surface, one texel per pixel on the screen.
+DEFAULT_SCALE = {"texture": 0.5, "screen": 1.0}
 
 #: The tone range of group 3: parameters, the two RGB textures of three tones each (the paper's packing), sampler.
 HATCHING_SLOT = Slot("tone", "hatching", "techniques/npr/hatching.wgsl",
@@ -42,8 +42,10 @@ HATCHING_SLOT = Slot("tone", "hatching", "techniques/npr/hatching.wgsl",
 class Hatching(Options, Tone):
     """Pen-and-ink hatching of the shaded colour: ink coverage = 1 − luminance, through a tonal art map.
 
-    `space`: "texture" (strokes on the surface: uv × `scale` map tiles; the mesh needs uvs) or "screen" (fixed
-    to the image: `scale` pixels per map texel); scale None: 4 tiles per uv unit, or 1 pixel per texel.  `ink`, `paper`: the colours of full and no coverage.
+    `space`: "texture" (strokes on the surface, read at uv × the mesh's length per unit of uv (Mesh.uv_scale) ×
+    `scale`: `scale` map tiles per unit of length in the mesh's own units, the same stroke density on every
+    object, rounded to whole tiles per unit of uv so that wrapping uvs meet; the mesh needs uvs) or "screen" (fixed to the image: `scale` pixels per map texel); scale None: ½
+    tiles per unit of length, or 1 pixel per texel.  `ink`, `paper`: the colours of full and no coverage.
     `stroke_width`: texels at every mip level (≈ pixels); `stroke_length`: the longest stroke, in map tiles;
     `size`: level 0's texels (a power of two, 32–1024); `seed`: where the strokes fall."""
 
@@ -69,7 +71,7 @@ class Hatching(Options, Tone):
         if self.space not in SPACES:
             raise InputError(f"{name['space']} must be 'texture' (strokes on the surface) or 'screen', got {self.space!r}")
         if not is_real(self.scale) or not 1e-3 <= self.scale <= 1e4:
-            raise InputError(f"{name['scale']} must be a number from 0.001 to 10000 (map tiles per unit of uv, or "
+            raise InputError(f"{name['scale']} must be a number from 0.001 to 10000 (map tiles per unit of length, or "
                              f"pixels per map texel in screen space), got {self.scale!r}")
         if not is_real(self.stroke_width) or not 0.25 <= self.stroke_width <= 8:
             raise InputError(f"{name['stroke_width']} must be a number of texels from 0.25 to 8, got {self.stroke_width!r}")
@@ -127,7 +129,10 @@ def hatching_fill(ctx, obj, hatching: Hatching) -> SlotFill:
     uniform = gpu.uniform(params.tobytes(), label="hatching")
     repeat = sampler(gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear",
                      address_mode_u="repeat", address_mode_v="repeat")
+    # Whole tiles per unit of uv: where a mesh's uvs wrap around (spheres, tori, cylinders) the strokes meet.
+    tiles = [max(1.0, round(hatching.scale * length)) for length in (mesh.uv_scale if mesh is not None else (1.0, 1.0))]
     constants = (("HATCH_IN_SCREEN", int(hatching.space == "screen")), ("HATCH_SCALE", float(hatching.scale)),
+                 ("HATCH_TILES_U", float(tiles[0])), ("HATCH_TILES_V", float(tiles[1])),
                  ("HATCH_SCREEN_LEVEL", float(hatching.screen_level)), ("HATCH_TEXELS", float(tam.size)))
     return SlotFill(HATCHING_SLOT, constants, ((40, uniform), (41, light), (42, dark), (43, repeat)),
                     key=(uniform["buffer"], light, dark))

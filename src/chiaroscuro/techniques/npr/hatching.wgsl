@@ -8,10 +8,13 @@
 // The colour drawn is mix(paper, ink, darkness).
 #include "forward_shading.wgsl"
 
-// 1: strokes fixed to the screen (pixel / (scale · texels), one level); 0: to the surface (uv · scale, mip-mapped).
+// 1: strokes fixed to the screen (pixel / (scale · texels), one level); 0: to the surface (uv · tiles, mip-mapped).
 override HATCH_IN_SCREEN: i32 = 0;
-// Texture space: map tiles per unit of uv; screen space: pixels per texel of level 0.
-override HATCH_SCALE: f32 = 4.0;
+// Screen space: pixels per texel of level 0.
+override HATCH_SCALE: f32 = 1.0;
+// Texture space: map tiles per unit of u and of v (Hatching.scale tiles per unit of length × the mesh's length per uv).
+override HATCH_TILES_U: f32 = 1.0;
+override HATCH_TILES_V: f32 = 1.0;
 // Screen space: the level read (its texels closest to one pixel: strokes keep their pixel width).
 override HATCH_SCREEN_LEVEL: f32 = 0.0;
 // Level 0's size in texels.
@@ -53,7 +56,7 @@ fn tone(s: Surface, p: Params, pixel: vec2<f32>, color: vec3<f32>) -> vec3<f32> 
         light = textureSampleLevel(tam_light, tam_sampler, at, HATCH_SCREEN_LEVEL).rgb;
         dark = textureSampleLevel(tam_dark, tam_sampler, at, HATCH_SCREEN_LEVEL).rgb;
     } else {
-        let at = s.uv * HATCH_SCALE;
+        let at = s.uv * vec2<f32>(HATCH_TILES_U, HATCH_TILES_V);
         light = textureSample(tam_light, tam_sampler, at).rgb;
         dark = textureSample(tam_dark, tam_sampler, at).rgb;
     }
