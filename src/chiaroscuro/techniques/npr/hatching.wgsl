@@ -32,33 +32,47 @@ struct Hatching {
 @group(3) @binding(42) var tam_dark: texture_2d<f32>;   // tones 4–6
 @group(3) @binding(43) var tam_sampler: sampler;        // trilinear, repeating
 
-// Ink coverage at target darkness t from the six tones' coverage here (light, dark): the two tones around t blended.
+// Ink coverage at target darkness t from the six tones' coverage here (light, dark): the piecewise-linear
+// blend of the two tones around t, written as the sum of each segment's clamped share of its step (no
+// arrays indexed at run time: lavapipe spills those to memory), segments paper–1–2–3–4 and 4–5–6–ink.
 fn tam_darkness(t: f32, light: vec3<f32>, dark: vec3<f32>) -> f32 {
-    var stops = array<f32, 8>(0.0, hatching.light_tones.x, hatching.light_tones.y, hatching.light_tones.z,
-                              hatching.dark_tones.x, hatching.dark_tones.y, hatching.dark_tones.z, 1.0);
-    var ink = array<f32, 8>(0.0, light.x, light.y, light.z, dark.x, dark.y, dark.z, 1.0);
-    var k = 0u;
-    for (var i = 1u; i < 7u; i++) {
-        if (t >= stops[i]) {
-            k = i;
-        }
-    }
-    let w = clamp((t - stops[k]) / (stops[k + 1u] - stops[k]), 0.0, 1.0);
-    return mix(ink[k], ink[k + 1u], w);
+    let d_light = hatching.light_tones.xyz;
+    let d_dark = hatching.dark_tones.xyz;
+    let low_start = vec4<f32>(0.0, d_light);
+    let low_end = vec4<f32>(d_light, d_dark.x);
+    let low_step = vec4<f32>(light, dark.x) - vec4<f32>(0.0, light);
+    let high_end = vec3<f32>(d_dark.yz, 1.0);
+    let high_step = vec3<f32>(dark.yz, 1.0) - dark;
+    let low = clamp((vec4<f32>(t) - low_start) / (low_end - low_start), vec4<f32>(0.0), vec4<f32>(1.0));
+    let high = clamp((vec3<f32>(t) - d_dark) / (high_end - d_dark), vec3<f32>(0.0), vec3<f32>(1.0));
+    return dot(low, low_step) + dot(high, high_step);
 }
 
 fn tone(s: Surface, p: Params, pixel: vec2<f32>, color: vec3<f32>) -> vec3<f32> {
     let t = 1.0 - clamp(dot(color, vec3<f32>(0.2126, 0.7152, 0.0722)), 0.0, 1.0);
-    var light: vec3<f32>;
-    var dark: vec3<f32>;
+    // Where the map is read and its footprint per pixel: the surface's (the mip level follows it), or the
+    // screen's with a footprint of one texel of the fixed level.
+    var at: vec2<f32>;
+    var dx: vec2<f32>;
+    var dy: vec2<f32>;
     if (HATCH_IN_SCREEN != 0) {
-        let at = pixel / (HATCH_SCALE * HATCH_TEXELS);
-        light = textureSampleLevel(tam_light, tam_sampler, at, HATCH_SCREEN_LEVEL).rgb;
-        dark = textureSampleLevel(tam_dark, tam_sampler, at, HATCH_SCREEN_LEVEL).rgb;
+        at = pixel / (HATCH_SCALE * HATCH_TEXELS);
+        dx = vec2<f32>(exp2(HATCH_SCREEN_LEVEL) / HATCH_TEXELS, 0.0);
+        dy = dx.yx;
     } else {
-        let at = s.uv * vec2<f32>(HATCH_TILES_U, HATCH_TILES_V);
-        light = textureSample(tam_light, tam_sampler, at).rgb;
-        dark = textureSample(tam_dark, tam_sampler, at).rgb;
+        at = s.uv * vec2<f32>(HATCH_TILES_U, HATCH_TILES_V);
+        dx = dpdx(at);
+        dy = dpdy(at);
+    }
+    // Only the textures whose tones t lies between are read (tam_darkness's other terms cancel): below tone 4
+    // the dark one is not needed, from tone 4 on the light one is not.
+    var light = vec3<f32>(0.0);
+    var dark = vec3<f32>(0.0);
+    if (t < hatching.dark_tones.x) {
+        light = textureSampleGrad(tam_light, tam_sampler, at, dx, dy).rgb;
+    }
+    if (t >= hatching.light_tones.z) {
+        dark = textureSampleGrad(tam_dark, tam_sampler, at, dx, dy).rgb;
     }
     return mix(hatching.paper.rgb, hatching.ink.rgb, tam_darkness(t, light, dark));
 }
