@@ -253,3 +253,14 @@ def test_the_gallery_check_passes_hatching_and_fails_shading_or_wrong_tones():
     assert not checks.HATCHING.measure(plain, scene).ok
     swapped = renderer.render(scene, scene.camera, cs.Recipe(cs.Hatching(ink=(1, 1, 1), paper=(0, 0, 0)), shadows="map"))
     assert not checks.HATCHING.measure(swapped, scene).ok
+
+
+@pytest.mark.parametrize("cos_theta, band", [(0.2, 0.0), (0.45, 0.5), (0.6, 0.5), (0.9, 1.0)])
+def test_hatching_over_toon_bands(renderer, cos_theta, band):
+    """Toon × hatching: the tone hatches the toon band, q(N·L) = min(⌊N·L·3⌋, 2)/2 (TECHNIQUES.md §17), not N·L:
+    two angles in one band hatch alike, like a comic's flat screen tones."""
+    recipe = cs.Recipe(cs.Hatching(scale=TILES), shading="toon", color_format="rgba32float")
+    frame = renderer.render(_patch_scene(cos_theta), _camera(), recipe)
+    mean = float(_darkness(frame).mean())
+    print(f"\n[hatching over toon] N·L {cos_theta}: band {band}, mean darkness {mean:.3f} (target {1 - band:.3f})")
+    assert abs(mean - (1.0 - band)) < TONE_TOL
