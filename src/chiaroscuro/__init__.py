@@ -13,6 +13,8 @@ from .render import TECHNIQUES, Frame, Recipe, Renderer, demo_scene, demo_scene_
 from .scene import (
     BlinnPhong, BumpMap, DistanceMapped, LAFORTUNE_PRESETS, Lafortune, LafortuneLobe, Parallax, Toon, VertexNormal, Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, load_mesh, load_scene,
 )
+# Spatial BRDFs: lobe parameter maps from (and to) image files (scene/lobe_maps.py).
+from .scene.lobe_maps import parameter_image, parameter_images, parameter_map_from_image, parameter_map_from_images
 
 from . import techniques  # registers every technique's record (techniques.RECORDS)  # noqa: E402,F401
 from .techniques.ambient import AmbientOcclusion  # noqa: E402  (options objects: Recipe(shadows=cs.ShadowMap(...)))
@@ -32,4 +34,5 @@ __all__ = [
     "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "Toon", "VertexNormal", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
+    "parameter_image", "parameter_images", "parameter_map_from_image", "parameter_map_from_images",
 ]

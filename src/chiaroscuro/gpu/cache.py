@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import threading
 
+import numpy as np
+
 #: Entries per named cache, sized well above what one session of every technique uses (so eviction is
 #: the exception that keeps memory bounded, not a cost paid every frame).
 CACHE_SIZES = {
@@ -20,6 +22,8 @@ CACHE_SIZES = {
     # techniques/surface: one map per material's normal map, height field and distance volume: scenes with many
     # detailed objects must not thrash (re-uploads every frame)
     "surface_maps": 1024,
+    # techniques/brdf/spatial.py: one layered texture per distinct set of lobe maps (albedo, parameters)
+    "lobe_maps": 256,
     # Gpu.uniform: one small uniform buffer per distinct value (a slot's per-material parameters: surface detail,
     # Lafortune lobes), shared by every technique
     "uniforms": 1024,
@@ -106,6 +110,17 @@ class LruCache:
     def stats(self) -> dict:
         return {"entries": len(self._entries), "size": self.size, "hits": self.hits, "misses": self.misses,
                 "evictions": self.evictions}
+
+
+def by_identity(cache: LruCache, sources: tuple, tag, build):
+    """What `build()` makes of `sources` — read-only arrays, found by their identity, and hashable constants,
+    by value — made once per distinct sources and kept in `cache` (keyed by `tag` and the sources; the hit
+    holds the arrays, so an id reused by a new array after the old one died is not taken for it)."""
+    key = (tag,) + tuple(("array", id(s)) if isinstance(s, np.ndarray) else s for s in sources)
+    hit = cache.get(key)
+    if hit is None or any(a is not b for a, b in zip(hit[1], sources) if isinstance(b, np.ndarray)):
+        hit = cache[key] = (build(), sources)
+    return hit[0]
 
 
 def format_cache_stats(stats: dict) -> str:

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
+from . import lobe_maps
 from .material import Brdf, _rgb
 
 #: How a Lafortune material's environment lighting weights each lobe (techniques/brdf): "analytic" — the
@@ -45,13 +46,19 @@ class LafortuneLobe:
     """One lobe ρs · max(0, Ct·wi.t·wo.t + Cn·wi.n·wo.n + Cb·wi.b·wo.b)^n.  Each of ct, cn, cb, n is a number
     or three (r, g, b); albedo is ρs (r, g, b).  Ct = Cb: isotropic; Ct = Cb = −1, Cn = 1: a Phong lobe about
     the mirror direction; |Cn| < |Ct|: an off-specular maximum nearer the tangent plane; Ct, Cb > 0:
-    back-reflection; sign(Ct) ≠ sign(Cb): anisotropic."""
+    back-reflection; sign(Ct) ≠ sign(Cb): anisotropic.
+
+    Spatially varying (scene/lobe_maps.py): `albedo_texture`, an sRGB colour image multiplying ρs per texel;
+    `parameter_texture`, an H×W×4 array (or RGBA image) of linear (Ct, Cn, Cb, n) per texel replacing ct, cn,
+    cb, n in every channel."""
 
     ct: object = -1.0
     cn: object = 1.0
     cb: object = -1.0
     n: object = 10.0
     albedo: tuple = (1.0, 1.0, 1.0)
+    albedo_texture: object = None
+    parameter_texture: object = None
 
     def __post_init__(self):
         for name in ("ct", "cn", "cb", "n"):
@@ -61,9 +68,16 @@ class LafortuneLobe:
         if np.any(self.n < 0) or np.any(self.n > 10000):
             raise InputError(f"a Lafortune lobe's exponent n must be from 0 to 10000, got {self.n.tolist()!r}")
         object.__setattr__(self, "albedo", _rgb(self.albedo, "a Lafortune lobe's albedo"))
+        if self.albedo_texture is not None:
+            object.__setattr__(self, "albedo_texture", lobe_maps.albedo_map(self.albedo_texture))
+        if self.parameter_texture is not None:
+            object.__setattr__(self, "parameter_texture", lobe_maps.check_parameter_map(self.parameter_texture))
 
     @property
     def isotropic(self) -> bool:
+        """Ct = Cb (everywhere on its parameter map, when it has one)."""
+        if self.parameter_texture is not None:
+            return bool(np.all(self.parameter_texture[..., 0] == self.parameter_texture[..., 2]))
         return bool(np.all(self.ct == self.cb))
 
     @property
@@ -104,6 +118,7 @@ class Lafortune(Brdf):
                              f"got {self.environment_weights!r}")
         if not isinstance(self.name, str):
             raise InputError(f"a Lafortune BRDF's name must be a string, got {self.name!r}")
+        lobe_maps.check_lobe_maps(lobes, self.environment_weights)
 
     @property
     def needs_tangent_frame(self) -> bool:

@@ -2,11 +2,12 @@
 
     Material(brdf=cs.Lafortune(lobes=...))        Lafortune lobes, lit by lights and the environment   lafortune.py
     Material(brdf=cs.Lafortune.preset("clay"))    published fits and the lecture's lobe orientations   scene/lafortune.py
+    LafortuneLobe(albedo_texture=, parameter_texture=)   spatially varying lobes (McAllister's SBRDF)  spatial.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import lafortune
+from . import lafortune, spatial  # spatial fills the slot's map hooks  # noqa: F401
 
 TECHNIQUE = Technique(
     "brdf",

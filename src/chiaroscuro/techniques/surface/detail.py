@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...gpu.cache import by_identity
 from ...gpu.flags import SS
 from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import sampler
@@ -42,12 +43,7 @@ VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
 def _view(gpu, source, fmt, label, texels=lambda a: a):
     """One texture per distinct array (cached per device by the source array itself, which is read-only;
     `texels(source)` is what is uploaded, computed on a miss only)."""
-    cache = gpu.cache("surface_maps")
-    key = (id(source), fmt)
-    hit = cache.get(key)
-    if hit is None or hit[1] is not source:
-        hit = cache[key] = (gpu.texture(texels(source), fmt, label), source)
-    return hit[0]
+    return by_identity(gpu.cache("surface_maps"), (source,), fmt, lambda: gpu.texture(texels(source), fmt, label))
 
 
 def normal_map_view(gpu, material):
