@@ -54,15 +54,20 @@ def albedo_quadrants(size=MAP):
     return colours[rows, cols]
 
 
-def quad_hits(camera=CAMERA):
-    """Per pixel: the hit point on the 2×2 quad, uv, the unit ray direction and whether the ray hits it."""
-    origins, dirs, _ = rc.camera_rays(camera, W, H)
+def quad_hits_of(camera, width, height, half):
+    """Per pixel: the hit point on the quad y = 0 of half-side `half` (Mesh.plane's uvs), uv, the unit ray
+    direction and whether the ray hits it."""
+    origins, dirs, _ = rc.camera_rays(camera, width, height)
     with np.errstate(divide="ignore", invalid="ignore"):
         t = -origins[..., 1] / dirs[..., 1]
     p = origins + np.where(np.isfinite(t), t, 0.0)[..., None] * dirs
-    u, v = 0.5 + p[..., 0] / 2.0, 0.5 - p[..., 2] / 2.0
+    u, v = 0.5 + p[..., 0] / (2 * half), 0.5 - p[..., 2] / (2 * half)
     hit = np.isfinite(t) & (t > 0) & (u > 0) & (u < 1) & (v > 0) & (v < 1)
     return p, u, v, dirs, hit
+
+
+def quad_hits(camera=CAMERA):
+    return quad_hits_of(camera, W, H, 1.0)
 
 
 def away_from_edges(u, v, size=MAP):
@@ -324,3 +329,68 @@ def test_bad_image_files_are_input_errors(tmp_path):
         cs.parameter_map_from_images(tmp_path / "rgb.png", tmp_path / "n.png")
     with pytest.raises(InputError, match="could not read"):
         cs.LafortuneLobe(parameter_texture=tmp_path / "broken.png")
+
+
+# -- the demo ----------------------------------------------------------------------------------------------------
+def test_demo_maps_load_from_its_files(tmp_path):
+    """The spatial-brdf demo's material read from the PNG files it writes holds the procedural maps: parameters to
+    float rounding (they lie on the 8-bit grid of the ranges), colours to the 8-bit level; both regions occur and
+    the brushed one is anisotropic (so the material carries the tangent frame)."""
+    from chiaroscuro.techniques.brdf import spatial_scene as demo
+
+    material = demo.spatial_material(demo.write_map_files(tmp_path))
+    maps = demo.maps()
+    first, second = material.brdf.lobes
+    assert np.abs(first.parameter_texture - maps["lobe1_parameters"]).max() < 1e-5
+    assert np.abs(second.parameter_texture - maps["lobe2_parameters"]).max() < 1e-5
+    assert np.array_equal(first.albedo_texture[..., :3], np.round(maps["lobe1_albedo"] * 255).astype(np.uint8))
+    assert np.array_equal(material.texture[..., :3], np.round(maps["diffuse"] * 255).astype(np.uint8))
+    paint = demo.painted()
+    assert 0.1 < paint.mean() < 0.5
+    assert np.all(first.parameter_texture[paint] == np.float32(demo.PAINT_LOBES[0]))
+    assert material.brdf.needs_tangent_frame and material.surface.tangent_frame
+
+
+def test_demo_highlight_changes_across_the_paint_edge():
+    """The demo's plate near the lamp's mirror point: the brushed side next to the disc's edge is brighter than the
+    paint side by a clear margin (the two regions' lobes, not one blurred material)."""
+    scene = cs.demo_scene("spatial-brdf")
+    frame = cs.Renderer(160, 120).render(scene, scene.camera, FLOAT)
+    color = frame.color[..., :3].astype(np.float64)
+    assert np.all(np.isfinite(color))
+    from chiaroscuro.techniques.brdf import spatial_scene as demo
+
+    p, u, v, dirs, hit = quad_hits_of(scene.camera, 160, 120, half=1.5)
+    plate = hit & (frame.aov("object_id") == 0)
+    paint = texel(demo.painted()[..., None], u, v)[..., 0]
+    near = plate & (np.hypot(p[..., 0] - mirror_point(scene)[0], p[..., 2] - mirror_point(scene)[2]) < 0.35)
+    brushed_peak, paint_peak = color[near & ~paint].max(), color[near & paint].max()
+    print(f"near the mirror point: brushed peak {brushed_peak:.3f}, paint peak {paint_peak:.3f}")
+    assert (near & paint).sum() > 20 and (near & ~paint).sum() > 20
+    assert brushed_peak > 1.5 * paint_peak
+
+
+def mirror_point(scene):
+    """Where on y = 0 the lamp's mirror reflection reaches the eye."""
+    from chiaroscuro.techniques.brdf import spatial_scene as demo
+
+    eye = np.linalg.inv(np.asarray(scene.camera.view, np.float64))[:3, 3]
+    lamp = np.asarray(demo.LAMP.position)
+    return (eye * lamp[1] + lamp * eye[1]) / (eye[1] + lamp[1])
+
+
+def test_demo_card_check_sees_the_maps(monkeypatch):
+    """The card's oracle (reference/spatial_brdf.py, numpy) accepts the demo's frame, and rejects a frame drawn with
+    the parameter maps left out (the slot's uniform lobes everywhere): the check can tell."""
+    from chiaroscuro.techniques.brdf import lafortune, spatial_scene as demo
+
+    check = demo.CARDS[0].check
+    scene = cs.demo_scene("spatial-brdf")
+    good = check.measure(cs.Renderer(160, 120).render(scene, scene.camera), scene)
+    print(good.sentence)
+    assert good.ok
+    monkeypatch.setitem(lafortune.OPTIONAL_PARTS, "parameters", None)
+    scene = cs.demo_scene("spatial-brdf")
+    bad = check.measure(cs.Renderer(160, 120).render(scene, scene.camera), scene)
+    print("without the parameter maps:", bad.sentence)
+    assert not bad.ok

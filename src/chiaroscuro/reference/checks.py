@@ -83,8 +83,10 @@ def _geometry(frame, scene) -> Measure:
 
 
 def _interpolate(scene, hit, attribute):
-    """Per-pixel barycentric interpolation of a render attribute ("normals" or "uvs") at the hits."""
-    out = np.full(hit["object"].shape + (3 if attribute == "normals" else 2,), np.nan)
+    """Per-pixel barycentric interpolation of a render attribute ("normals", "uvs" or "tangents": xyz carried
+    by the transform, w the handedness) at the hits."""
+    width = {"normals": 3, "uvs": 2, "tangents": 4}[attribute]
+    out = np.full(hit["object"].shape + (width,), np.nan)
     for k, o in enumerate(scene.objects):
         sel = hit["object"] == k
         if not sel.any():
@@ -105,6 +107,8 @@ def _interpolate(scene, hit, attribute):
         if attribute == "normals":
             v = v @ np.linalg.inv(m[:3, :3])  # normals carried by the inverse transpose
             v /= np.linalg.norm(v, axis=1, keepdims=True)
+        elif attribute == "tangents":
+            v[:, :3] = v[:, :3] @ m[:3, :3].T  # a direction in the surface: carried by the transform itself
         out[sel] = v
     return out
 

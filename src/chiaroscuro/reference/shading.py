@@ -163,7 +163,12 @@ def sample_bilinear_repeat(texels_srgb8, uv, v_up=True, srgb=True):
     ``*-srgb`` texture format does (``srgb=False``: read as linear values, texel / 255).  Returns N×3 RGB.
     """
     tex = np.asarray(texels_srgb8)[..., :3] / 255.0
-    tex = srgb_to_linear(tex) if srgb else tex
+    return bilinear_repeat(srgb_to_linear(tex) if srgb else tex, uv, v_up)
+
+
+def bilinear_repeat(tex, uv, v_up=True):
+    """Bilinear, repeat-wrapped lookup of an H×W×C float array at N×2 uv (sample_bilinear_repeat's rules)."""
+    tex = np.asarray(tex, np.float64)
     h, w = tex.shape[:2]
     x = uv[:, 0] * w - 0.5
     v = 1.0 - uv[:, 1] if v_up else uv[:, 1]

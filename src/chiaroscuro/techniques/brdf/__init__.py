@@ -3,13 +3,16 @@
     Material(brdf=cs.Lafortune(lobes=...))        Lafortune lobes, lit by lights and the environment   lafortune.py
     Material(brdf=cs.Lafortune.preset("clay"))    published fits and the lecture's lobe orientations   scene/lafortune.py
     LafortuneLobe(albedo_texture=, parameter_texture=)   spatially varying lobes (McAllister's SBRDF)  spatial.py
+    demo "spatial-brdf"                           painted and brushed regions from PNG maps        spatial_scene.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import lafortune, spatial  # spatial fills the slot's map hooks  # noqa: F401
+from . import lafortune, spatial, spatial_scene  # spatial fills the slot's map hooks
 
 TECHNIQUE = Technique(
     "brdf",
     slots=(lafortune.LAFORTUNE_MATERIAL_SLOT,),
+    demos=spatial_scene.DEMOS,
+    cards=spatial_scene.CARDS,
 )

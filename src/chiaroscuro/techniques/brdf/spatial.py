@@ -9,8 +9,9 @@ implementation slide): the lobes' maps (scene/lobe_maps.py) as the Lafortune slo
 Filled through lafortune.OPTIONAL_PARTS at import; each returns None for a BRDF without maps of its kind
 (the slot then leaves that texture out).  One layered texture per distinct set of sources (the lobes' read-only
 arrays by identity, constant layers by value), cached per device: materials sharing maps share the upload.
-Both are single-level and bilinearly filtered (why: scene/lobe_maps.py).  A constant layer matches the maps'
-size; lobes without maps of either kind have no layer read differently from the uniform.
+Both are single-level and bilinearly filtered (why: scene/lobe_maps.py); the slot samples them with implicit
+derivatives inside non-uniform control flow, which is harmless with one level (give them mips and it must
+switch to textureSampleLevel).  A constant layer has the maps' size (an array's layers share one).
 """
 
 from __future__ import annotations
