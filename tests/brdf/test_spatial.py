@@ -213,6 +213,37 @@ def test_albedo_levels_decode_as_srgb(renderer):
     assert err.max() <= 1e-2
 
 
+def test_environment_lighting_reads_the_maps(renderer):
+    """Under a constant environment L (no lights), seen straight down (orthographic: wo = n at every pixel), a
+    pixel reflects L·∫ f(wi, n) wi.n dwi = L·(ρd + Σ_j ρs,j·∫ max(0, Cn,j·wi.n)^n_j wi.n dwi), and with wo = n
+    the lobe's integral is Cn^n·2π/(n + 2) (Ct, Cb drop out): a 1-D numpy quadrature of it, per region of the
+    maps, within 1e-4 relative.  ρd = 0: the diffuse part goes through the environment's irradiance map, which
+    today reads 0.46 % high on a constant environment (the prefilter's figure, not the lobes')."""
+    from chiaroscuro import math3d
+    from chiaroscuro.techniques.environment import Environment
+
+    steep, broad = (-1.0, 0.75, -1.0, 12.0), (-0.5, 1.0, 0.25, 40.0)
+    lobe = cs.LafortuneLobe(albedo=(2.0, 1.5, 1.0), parameter_texture=halves_in_u(steep, broad))
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+    scene.environment = Environment.constant((0.75, 0.75, 0.75))
+    scene.add(cs.Mesh.plane((2.0, 2.0)), cs.Material(diffuse=(0.0, 0.0, 0.0), environment_lighting=1.0,
+                                                     brdf=cs.Lafortune(lobes=(lobe,))))
+    camera = cs.Camera(view=math3d.look_at(np.array([0.0, 3.0, 0.0]), np.zeros(3), np.array([0.0, 0.0, -1.0])),
+                       orthographic=True, ortho_height=2.0, near=1.0, far=5.0)
+    got = renderer.render(scene, camera, FLOAT).color[..., :3].astype(np.float64)
+    _, u, v, _, hit = quad_hits(camera)
+    keep = hit & away_from_edges(u, v)
+    mu = (np.arange(200000) + 0.5) / 200000  # wi.n: dω = 2π dμ over the azimuth
+    for params, region in ((steep, keep & (u < 0.5)), (broad, keep & (u > 0.5))):
+        cn, n = params[1], params[3]
+        integral = 2.0 * np.pi * np.mean(np.maximum(cn * mu, 0.0) ** n * mu)
+        want = 0.75 * np.asarray(lobe.albedo) * integral
+        err = np.abs(got[region] - want) / want
+        print(f"Cn {cn}, n {n}: lobe integral {integral:.5f} (closed form {cn ** n * 2 * np.pi / (n + 2):.5f}); "
+              f"max relative error {err.max():.2e} over {region.sum()} px")
+        assert region.sum() > 1500 and err.max() <= 1e-4
+
+
 def test_maps_load_from_image_files(tmp_path, renderer):
     """Parameter maps written as PNG files (one RGBA image; an RGB C image and a 16-bit n image) read back to the
     same values (on the 8-bit grid of the ranges: exact to float rounding), the albedo map from a PNG equals
