@@ -126,7 +126,8 @@ class Lafortune(Brdf):
 
     def evaluate(self, diffuse, wi, wo) -> np.ndarray:
         """numpy twin of the slot's f(wi, wo) (...×3 local directions (t, n, b), diffuse ρd (r, g, b)) ->
-        ...×3.  Documentation and tools; the tests' oracle has its own (reference/brdf.py)."""
+        ...×3.  Documentation and tools; the tests' oracle has its own (reference/brdf.py).  The lobes' uniform
+        values only: lobe maps are evaluated per uv by reference/spatial_brdf.py."""
         wi, wo = np.asarray(wi, np.float64), np.asarray(wo, np.float64)
         out = np.broadcast_to(np.asarray(diffuse, np.float64) / np.pi, np.broadcast_shapes(wi.shape, wo.shape)).copy()
         for lobe in self.lobes:

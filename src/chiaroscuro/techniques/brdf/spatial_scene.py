@@ -68,22 +68,20 @@ def maps() -> dict:
     }
 
 
-def _folder() -> Path:
-    from ...bake.cache import cache_dir
-
-    try:
-        folder = cache_dir() / "spatial-brdf"
-        folder.mkdir(parents=True, exist_ok=True)
-        return folder
-    except OSError:
-        return Path(tempfile.mkdtemp(prefix="chiaroscuro-spatial-brdf-"))
-
-
 def write_map_files(folder: Path | None = None) -> Path:
-    """The maps as PNG files in `folder` (default: the demo's cache folder); returns the folder."""
+    """The maps as PNG files in `folder` (default: the demo's cache folder, or a temporary one where that cannot
+    be written); returns the folder."""
+    if folder is None:
+        from ...bake.cache import cache_dir
+
+        try:
+            return write_map_files(cache_dir() / "spatial-brdf")
+        except OSError:
+            return write_map_files(Path(tempfile.mkdtemp(prefix="chiaroscuro-spatial-brdf-")))
     from PIL import Image
 
-    folder = _folder() if folder is None else Path(folder)
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
     m = maps()
     for name in ("diffuse", "lobe1_albedo"):
         Image.fromarray(np.round(m[name] * 255.0).astype(np.uint8), "RGB").save(folder / f"{name}.png")
