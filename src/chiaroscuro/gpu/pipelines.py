@@ -38,7 +38,7 @@ def bind_group_layout(gpu, entries: tuple):
 
     kind: "uniform" | "storage" | "read-only-storage" | "texture" | "array-texture" | "volume-texture" |
     "depth-texture" | "uint-texture" | "cube-texture" | "cube-array-texture" | "sampler" | "comparison-sampler" |
-    "storage-texture".
+    "storage-texture" | "array-storage-texture" (detail: the format; write-only, 2-D or 2-D array).
     """
     cache = gpu.cache("bind_group_layouts")
     layout = cache.get(entries)
@@ -70,6 +70,8 @@ def bind_group_layout(gpu, entries: tuple):
                 e["sampler"] = {"type": "comparison"}
             elif kind == "storage-texture":
                 e["storage_texture"] = {"access": "write-only", "format": detail, "view_dimension": "2d"}
+            elif kind == "array-storage-texture":
+                e["storage_texture"] = {"access": "write-only", "format": detail, "view_dimension": "2d-array"}
             else:
                 raise ValueError(f"unknown binding kind {kind!r}")
             desc.append(e)

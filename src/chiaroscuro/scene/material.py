@@ -193,6 +193,9 @@ class SurfaceDetail:
         return 0.0
 
 
+NORMALISE_CHOICES = ("normalize", "cube")
+
+
 @dataclass(frozen=True)
 class VertexNormal(SurfaceDetail):
     """The interpolated vertex normal (the default).  `tangent_frame=True` also carries the mesh's tangent
@@ -200,13 +203,24 @@ class VertexNormal(SurfaceDetail):
     spatial BRDFs); a material whose BRDF needs it gets it (Material.brdf.needs_tangent_frame)."""
 
     tangent_frame: bool = False
+    #: How the interpolated normal is made unit: "normalize" (arithmetic), or "cube": a lookup in the
+    #: normalisation cube map (techniques/function_tables; the lecture's cube map as a function table).
+    normalise: str = "normalize"
 
     def __post_init__(self):
         if not isinstance(self.tangent_frame, (bool, np.bool_)):
             raise InputError(f"VertexNormal's tangent_frame must be True or False, got {self.tangent_frame!r}")
+        if self.normalise not in NORMALISE_CHOICES:
+            raise InputError(f"VertexNormal's normalise must be one of {', '.join(map(repr, NORMALISE_CHOICES))}, "
+                             f"got {self.normalise!r}")
+        if self.tangent_frame and self.normalise == "cube":
+            raise InputError("VertexNormal(normalise='cube') carries no tangent frame: use tangent_frame=True with "
+                             "normalise='normalize', or the cube without the frame (isotropic BRDFs)")
 
     @property
     def slot_name(self):
+        if self.normalise == "cube":
+            return "vertex-normal-cube"
         return "vertex-frame" if self.tangent_frame else "vertex-normal"
 
     @property
@@ -423,6 +437,9 @@ class Material:
         elif not isinstance(self.brdf, Brdf):
             raise InputError("a material's brdf must be chiaroscuro.BlinnPhong(), Toon(...) or Lafortune(...), "
                              f"got {self.brdf!r}")
+        if self.brdf.needs_tangent_frame and isinstance(self.surface, VertexNormal) and self.surface.normalise == "cube":
+            raise InputError("a material's BRDF is anisotropic and needs the mesh's tangent frame, which "
+                             "VertexNormal(normalise='cube') does not carry: drop normalise='cube' or make the lobes isotropic")
         if self.brdf.needs_tangent_frame and isinstance(self.surface, VertexNormal) and not self.surface.tangent_frame:
             object.__setattr__(self, "surface", VertexNormal(tangent_frame=True))
         if self.tone is not None and not isinstance(self.tone, Tone):

@@ -1,0 +1,108 @@
+"""Cube maps as function tables (the lecture's "other utilization" of cube maps: "3D vector normalization;
+storage of any computationally demanding function (up to R³ → R³) for shaders").
+
+A table is a cube (or a cube array: several functions, one cube each) whose texel along direction d holds
+fn(d) (rgb), so a shader replaces the evaluation by one filtered lookup `textureSample(table, s, d)`.
+Two builders, cached per device (cache "function_tables") by the values the function depends on:
+
+    numpy_cube_table(gpu, fn, size, key)     a cheap function, evaluated in numpy at the texel centres
+    compute_cube_table(gpu, shader, ...)     a costly one, evaluated on the GPU by a compute shader (one
+                                             invocation per texel: cube_table.wgsl gives its direction)
+
+Texels are rgba16float: filterable on every adapter, 11 significant bits (relative 2^-11 ≈ 0.05 %, below
+the linear interpolation error of the sizes used), finite below 65504.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...gpu.flags import SS, TU
+from ...gpu.pipelines import bind_group_layout, compute_pipeline
+from ..brdf.lafortune import table_sampler  # noqa: F401  (linear, clamped: how every cube table is read)
+from ..environment.cubemap import face_directions
+
+FORMAT = "rgba16float"
+#: The largest value a table texel holds (rgba16float's largest finite number).
+LARGEST = 65504.0
+#: The compute shader's workgroup (x, y): texels of one face.
+WORKGROUP = 8
+#: The storage binding every table-building shader writes (cube_table.wgsl).
+TABLE_ENTRY = (0, SS.COMPUTE, "array-storage-texture", FORMAT)
+
+
+def _cached(gpu, key, build):
+    cache = gpu.cache("function_tables")
+    view = cache.get(key)
+    if view is None:
+        view = cache[key] = build()
+    return view
+
+
+def numpy_cube_table(gpu, fn, size: int, key, label: str = "cube table"):
+    """A "cube" view whose texel along d is fn(d): fn(unit directions 6×N×N×3) -> rgb of the same shape;
+    cached by `key` (what fn depends on) and the size."""
+    def build():
+        values = np.asarray(fn(face_directions(size)), np.float32)
+        texels = np.concatenate([values, np.ones(values.shape[:-1] + (1,), np.float32)], axis=-1)
+        return gpu.texture_layers(texels.astype(np.float16), FORMAT, "cube", label)
+
+    return _cached(gpu, ("numpy", key, size), build)
+
+
+def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, resources: tuple, key, constants: tuple = (),
+                       label: str = "cube table"):
+    """A "cube-array" view of `cubes` cubes of size² texels per face, written by the compute shader `shader`
+    (its entry `entry` runs once per texel, id = (column, row, layer), and includes cube_table.wgsl);
+    `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's; cached by
+    `key` (the values the function depends on), the shader, the size and `constants` (its overrides)."""
+    def build():
+        texture = gpu.device.create_texture(label=label, size=(size, size, 6 * cubes), format=FORMAT, dimension="2d",
+                                            usage=TU.STORAGE_BINDING | TU.TEXTURE_BINDING)
+        layout = (TABLE_ENTRY,) + tuple(entry_ for entry_, _ in resources)
+        storage = texture.create_view(dimension="2d-array", array_layer_count=6 * cubes)
+        group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=[
+            {"binding": e[0], "resource": r} for e, r in ((TABLE_ENTRY, storage),) + tuple(resources)])
+        pipeline = compute_pipeline(gpu, shader, entry, (layout,), (("CUBE_TABLE_SIZE", size),) + tuple(constants))
+        encoder = gpu.device.create_command_encoder(label=label)
+        cp = encoder.begin_compute_pass(label=label)
+        cp.set_pipeline(pipeline)
+        cp.set_bind_group(0, group)
+        groups = -(-size // WORKGROUP)
+        cp.dispatch_workgroups(groups, groups, 6 * cubes)
+        cp.end()
+        gpu.queue.submit([encoder.finish()])
+        return texture.create_view(dimension="cube-array", array_layer_count=6 * cubes)
+
+    return _cached(gpu, ("compute", shader, entry, key, size, cubes, tuple(constants)), build)
+
+
+SAMPLE_SHADER = "techniques/function_tables/cube_table_sample.wgsl"
+SAMPLE_LAYOUT = ((0, SS.COMPUTE, "read-only-storage", False), (1, SS.COMPUTE, "storage", False),
+                 (2, SS.COMPUTE, "cube-array-texture", None), (3, SS.COMPUTE, "sampler", "filtering"))
+
+
+def sample_cube_table(gpu, view, directions, cube: int = 0, table_sampler_=None) -> np.ndarray:
+    """K×3 rgb that `view` (a cube-array table) gives along K directions (cube `cube`), sampled on the GPU as
+    a slot samples it (`table_sampler_`: default linear, clamped, as the Lafortune slot's)."""
+    from ...gpu.flags import BU
+
+    d = np.asarray(directions, np.float32).reshape(-1, 3)
+    rows = np.concatenate([d, np.full((len(d), 1), cube, np.float32)], axis=1)
+    size = rows.nbytes
+    inputs = gpu.buffer(rows, BU.STORAGE, label="cube table probe directions")
+    outputs = gpu.buffer(size=size, usage=BU.STORAGE | BU.COPY_SRC, label="cube table probe values")
+    staging = gpu.buffer(size=size, usage=BU.MAP_READ | BU.COPY_DST, label="cube table probe staging")
+    group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, SAMPLE_LAYOUT), entries=[
+        {"binding": 0, "resource": {"buffer": inputs, "offset": 0, "size": size}},
+        {"binding": 1, "resource": {"buffer": outputs, "offset": 0, "size": size}},
+        {"binding": 2, "resource": view}, {"binding": 3, "resource": table_sampler_ or table_sampler(gpu)}])
+    encoder = gpu.device.create_command_encoder(label="cube table probe")
+    cp = encoder.begin_compute_pass()
+    cp.set_pipeline(compute_pipeline(gpu, SAMPLE_SHADER, "sample_table", (SAMPLE_LAYOUT,)))
+    cp.set_bind_group(0, group)
+    cp.dispatch_workgroups(-(-len(rows) // 64))
+    cp.end()
+    encoder.copy_buffer_to_buffer(outputs, 0, staging, 0, size)
+    gpu.queue.submit([encoder.finish()])
+    return np.frombuffer(gpu.read_mapped(staging), np.float32).reshape(-1, 4)[:, :3].astype(np.float64)

@@ -1,0 +1,67 @@
+"""The Lafortune lobe table: a cube array tabulating each lobe's environment weight, the exact hemispherical
+integral W(wo) = ∫_{wi.n > 0} max(0, (C ⊙ wo)·wi)^n (wi.n) dwi per channel (lobe_table.wgsl), which
+techniques/brdf/lafortune.wgsl reads for `Lafortune(..., environment_weights="table")` instead of the
+analytic whole-sphere weight (exact only while the lobe stays above the horizon).
+
+Built on the GPU (the integral is a quadrature per texel), once per device and set of lobe values.
+
+Size: 192² texels per face.  W varies as |C ⊙ wo|^n, steeply for the narrow measured lobes (clay's third
+lobe falls by 10^7 from grazing to normal incidence), so linear interpolation between texels is the error
+that matters.  Read on lavapipe at 1500 random directions above the horizon, against numpy quadrature
+(reference/lobe_integral.py), where W ≥ 10 % of its largest value: 128² per face is off by up to 0.9 %
+(felt's retro-reflective lobe), 192² by 0.29 %, 256² by 0.18 % (within a texel of a face's edge, where the
+seamless filter's footprint spans two faces, the error is first-order: 0.3 % at 192²).  The directional
+albedo ρd + Σ ρs·W of the fits errs by less (ρd dominates): ≤ 0.72 % already at 64² (numpy study).  192² is
+1.7 MiB per lobe (rgba16float), 5 MiB for three, built in milliseconds: the smallest size with a 3× margin
+under 1 % for the published fits.  The t rule's 256 midpoints are within 0.1 % of the oracle at the texel
+centres.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...errors import InputError
+from ...gpu.flags import SS
+from ...gpu.layout import generated_include
+from ..brdf import lafortune
+from .cube_table import LARGEST, compute_cube_table
+
+TABLE_SIZE = 192
+SAMPLES = 256
+SHADER = "techniques/function_tables/lobe_table.wgsl"
+UNIFORM_ENTRY = (1, SS.COMPUTE, "uniform", False)
+# The table's shader reads the lobes through the Lafortune slot's own uniform layout.
+generated_include("techniques/function_tables/lafortune_lobes.wgsl", (lafortune.LOBE, lafortune.LOBES), lafortune.__name__)
+
+
+def weight_bound(lobe) -> np.ndarray:
+    """An upper bound of W per channel: |C ⊙ wo| ≤ max |C|, ∫ max(0, û·wi)^n dwi over a hemisphere = 2π/(n + 1)."""
+    c = np.abs(lobe.coefficients()).max(axis=1)
+    with np.errstate(over="ignore"):
+        return c ** lobe.n * 2 * np.pi / (lobe.n + 1)
+
+
+def check_tabulable(brdf) -> None:
+    """Refuse lobes whose weight may exceed what a table texel holds."""
+    for j, lobe in enumerate(brdf.lobes):
+        bound = float(np.max(weight_bound(lobe)))
+        if not bound <= LARGEST:
+            raise InputError(f"Lafortune lobe {j} of {brdf.name!r} may weigh up to {bound:.3g} in the environment, more "
+                             f"than the lobe table holds ({LARGEST:g}): lower its max |C|^n, or use "
+                             "environment_weights='analytic'")
+
+
+def lobe_table(gpu, brdf, size: int = TABLE_SIZE):
+    """The lobe table of a Lafortune BRDF (a cube-array view, cube j = lobe j), or None when it weights its
+    environment analytically."""
+    if brdf.environment_weights != "table":
+        return None
+    check_tabulable(brdf)
+    record = lafortune.lobe_record(brdf)
+    return compute_cube_table(gpu, SHADER, "build_lobe_table", size, len(brdf.lobes),
+                              ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),), key=record.tobytes(),
+                              constants=(("LOBE_TABLE_SAMPLES", SAMPLES),), label="lafortune lobe table")
+
+
+lafortune.OPTIONAL_PARTS["table"] = lobe_table
