@@ -43,18 +43,13 @@ def test_cube_normals_match_normalize():
 def test_the_cube_really_normalises():
     """Not the identity: a lookup along a long, off-axis vector returns its unit direction."""
     from chiaroscuro.gpu.device import get_gpu
-    from chiaroscuro.techniques.function_tables.cube_table import FORMAT
+    from chiaroscuro.techniques.function_tables.cube_table import numpy_cube_table, sample_cube_table
 
     gpu = get_gpu()
     d = np.array([[3.0, -1.0, 0.5], [-0.2, 0.1, -4.0], [0.3, 2.0, 0.2]])
-    from chiaroscuro.techniques.environment.cubemap import face_directions
-
-    # The same function tabulated into a cube array (the probe reads cube arrays): as the slot's cube.
-    texels = normalisation.unit(face_directions(normalisation.CUBE_SIZE))
-    texels = np.concatenate([texels, np.ones(texels.shape[:-1] + (1,))], -1).astype(np.float16)
-    from chiaroscuro.techniques.function_tables.cube_table import sample_cube_table
-
-    got = sample_cube_table(gpu, gpu.texture_layers(texels, FORMAT, "cube-array"), d)
+    # The slot's function tabulated into a one-cube array (what the probe reads), as the slot's cube is.
+    probe = numpy_cube_table(gpu, normalisation.unit, normalisation.CUBE_SIZE, "normalisation", dimension="cube-array")
+    got = sample_cube_table(gpu, probe, d)
     assert np.allclose(got, d / np.linalg.norm(d, axis=1, keepdims=True), atol=2e-3)
 
 

@@ -64,3 +64,56 @@ def directional_albedo(brdf, wo, diffuse=None, **rule) -> np.ndarray:
         for ch in range(3):
             out[..., ch] += lobe.albedo[ch] * lobe_integral(rows[ch], float(lobe.n[ch]), wo, **rule)
     return out
+
+
+#: Pixels per sphere the furnace check integrates (the quadrature costs ~3 ms per direction and channel).
+FURNACE_PIXELS = 24
+#: The furnace check's colour tolerance in 8-bit sRGB steps (1 % of a mid-grey albedo is ~0.6 steps).
+FURNACE_TOL_8BIT = 2
+
+
+def _furnace(frame, scene):
+    """The white-furnace card's measure: objects whose Lafortune lobes are weighted by the lobe table (and
+    isotropic: wo is then known from wo.n alone) show L · a(wo), L the constant environment's radiance, at
+    embree hits with the interpolated normal; the analytic ones are measured and reported, not counted."""
+    from . import raycast as rc
+    from . import shading as sh
+    from .checks import Measure, _interpolate, _pct, _render_items
+
+    faces = scene.environment.faces
+    radiance = faces.reshape(-1, 3)[0].astype(np.float64)
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+    hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+    ids = hit["object"]
+    normals = _interpolate(scene, hit, "normals")
+    keep = ~rc.silhouette_band(ids, 1) & (ids >= 0)
+    gpu8 = frame.image_array()[..., :3].astype(np.int64)
+    rng = np.random.default_rng(0)
+    errors = {"table": [], "analytic": []}
+    for k, o in enumerate(scene.objects):
+        brdf = o.material.brdf
+        rows, cols = np.nonzero(keep & (ids == k))
+        if not len(rows) or brdf.needs_tangent_frame or not hasattr(brdf, "environment_weights"):
+            continue
+        pick = rng.choice(len(rows), size=min(FURNACE_PIXELS, len(rows)), replace=False)
+        rows, cols = rows[pick], cols[pick]
+        cos = np.clip(-np.einsum("ij,ij->i", normals[rows, cols], dirs[rows, cols]), 0.0, 1.0)
+        wo = np.stack([np.sqrt(1 - cos ** 2), cos, np.zeros_like(cos)], -1)
+        ref8 = np.round(sh.linear_to_srgb(radiance * directional_albedo(brdf, wo, o.material.diffuse)) * 255.0).astype(np.int64)
+        errors[brdf.environment_weights].append(np.abs(gpu8[rows, cols] - ref8).max(-1))
+    table = np.concatenate(errors["table"] or [np.zeros(0, np.int64)])
+    analytic = np.concatenate(errors["analytic"] or [np.zeros(0, np.int64)])
+    good = table <= FURNACE_TOL_8BIT
+    p = _pct(good, np.ones_like(good))
+    worst = f"; the analytic weights' spheres: up to {int(analytic.max())}/255" if len(analytic) else ""
+    return Measure(f"{p:.2f} %", f"8-bit colour of the lobe-table spheres within {FURNACE_TOL_8BIT}/255 of numpy directional "
+                   f"albedo (hemisphere quadrature) at embree hits on {p:.2f} % of {len(table)} sampled pixels (mean "
+                   f"{float(table.mean()) if len(table) else 0:.2f}/255; 1-px silhouette band left out){worst}",
+                   len(table) > 0 and p >= 99.0)
+
+
+def furnace_check():
+    """The Check of the white-furnace card (techniques/function_tables)."""
+    from .checks import Check
+
+    return Check("numpy quadrature of each lobe's hemispherical integral (the white furnace)", _furnace)

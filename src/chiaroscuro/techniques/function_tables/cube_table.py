@@ -39,23 +39,26 @@ def _cached(gpu, key, build):
     return view
 
 
-def numpy_cube_table(gpu, fn, size: int, key, label: str = "cube table"):
-    """A "cube" view whose texel along d is fn(d): fn(unit directions 6×N×N×3) -> rgb of the same shape;
-    cached by `key` (what fn depends on) and the size."""
-    def build():
-        values = np.asarray(fn(face_directions(size)), np.float32)
-        texels = np.concatenate([values, np.ones(values.shape[:-1] + (1,), np.float32)], axis=-1)
-        return gpu.texture_layers(texels.astype(np.float16), FORMAT, "cube", label)
+def numpy_cube_texels(fn, size: int) -> np.ndarray:
+    """6×N×N×4 texels (FORMAT's float16, alpha 1) of fn(unit directions 6×N×N×3) -> rgb at the texel centres."""
+    values = np.asarray(fn(face_directions(size)), np.float32)
+    return np.concatenate([values, np.ones(values.shape[:-1] + (1,), np.float32)], axis=-1).astype(np.float16)
 
-    return _cached(gpu, ("numpy", key, size), build)
+
+def numpy_cube_table(gpu, fn, size: int, key, label: str = "cube table", dimension: str = "cube"):
+    """A view ("cube", or a one-cube "cube-array") whose texel along d is fn(d) (numpy_cube_texels); cached by
+    `key` (what fn depends on), the size and the view's dimension."""
+    return _cached(gpu, ("numpy", key, size, dimension),
+                   lambda: gpu.texture_layers(numpy_cube_texels(fn, size), FORMAT, dimension, label))
 
 
 def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, resources: tuple, key, constants: tuple = (),
-                       label: str = "cube table"):
+                       label: str = "cube table", cached: bool = True):
     """A "cube-array" view of `cubes` cubes of size² texels per face, written by the compute shader `shader`
     (its entry `entry` runs once per texel, id = (column, row, layer), and includes cube_table.wgsl);
     `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's; cached by
-    `key` (the values the function depends on), the shader, the size and `constants` (its overrides)."""
+    `key` (the values the function depends on), the shader, the size and `constants` (its overrides), unless
+    `cached` is False (the bench's build timing)."""
     def build():
         texture = gpu.device.create_texture(label=label, size=(size, size, 6 * cubes), format=FORMAT, dimension="2d",
                                             usage=TU.STORAGE_BINDING | TU.TEXTURE_BINDING)
@@ -74,6 +77,8 @@ def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, reso
         gpu.queue.submit([encoder.finish()])
         return texture.create_view(dimension="cube-array", array_layer_count=6 * cubes)
 
+    if not cached:
+        return build()
     return _cached(gpu, ("compute", shader, entry, key, size, cubes, tuple(constants)), build)
 
 

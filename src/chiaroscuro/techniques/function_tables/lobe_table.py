@@ -52,16 +52,17 @@ def check_tabulable(brdf) -> None:
                              "environment_weights='analytic'")
 
 
-def lobe_table(gpu, brdf, size: int = TABLE_SIZE):
+def lobe_table(gpu, brdf, size: int = TABLE_SIZE, cached: bool = True):
     """The lobe table of a Lafortune BRDF (a cube-array view, cube j = lobe j), or None when it weights its
-    environment analytically."""
+    environment analytically; `cached` False builds it anew (the bench's timing)."""
     if brdf.environment_weights != "table":
         return None
     check_tabulable(brdf)
     record = lafortune.lobe_record(brdf)
     return compute_cube_table(gpu, SHADER, "build_lobe_table", size, len(brdf.lobes),
                               ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),), key=record.tobytes(),
-                              constants=(("LOBE_TABLE_SAMPLES", SAMPLES),), label="lafortune lobe table")
+                              constants=(("LOBE_TABLE_SAMPLES", SAMPLES),), label="lafortune lobe table",
+                              cached=cached)
 
 
 lafortune.OPTIONAL_PARTS["table"] = lobe_table

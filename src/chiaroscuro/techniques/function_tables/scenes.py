@@ -52,3 +52,77 @@ def sphere_local_directions(camera: Camera, width: int, height: int):
     bitangent = np.cross(n, t)
     wo = -rays
     return hit, np.stack([np.sum(wo * t, -1), np.sum(wo * n, -1), np.sum(wo * bitangent, -1)], -1)
+
+
+def furnace_errors(brdf: Lafortune, size: int = 96, samples: int = 120, seed: int = 0, renderer=None) -> np.ndarray:
+    """|frame / oracle − 1| per channel at `samples` inner pixels of the furnace sphere (size² frame): the
+    frame's directional albedo against numpy quadrature at each pixel's analytic wo (one-pixel silhouette
+    band left out: the mesh's outline is not the analytic sphere's)."""
+    from scipy import ndimage
+
+    from ...reference.lobe_integral import directional_albedo
+    from ...render import Recipe, Renderer
+
+    scene = furnace_sphere(brdf)
+    renderer = renderer or Renderer(size, size)
+    frame = renderer.render(scene, scene.camera, Recipe(color_format="rgba32float"))
+    hit, wo = sphere_local_directions(scene.camera, size, size)
+    inner = ndimage.binary_erosion(hit & (frame.aov("object_id") >= 0), iterations=1)
+    rows, cols = np.nonzero(inner)
+    pick = np.random.default_rng(seed).choice(len(rows), size=min(samples, len(rows)), replace=False)
+    rows, cols = rows[pick], cols[pick]
+    return np.abs(frame.color[rows, cols, :3] / directional_albedo(brdf, wo[rows, cols]) - 1)
+
+
+# -- the gallery's scenes -----------------------------------------------------------------------------------
+#: The published three-lobe fits, left to right.
+THREE_LOBE_FITS = ("blue-paint", "clay", "primer", "brushed-metal")
+
+
+def _row_of_spheres(scene: Scene, weights: str, y: float, environment_lighting: float = 1.0):
+    from ... import math3d
+
+    for k, name in enumerate(THREE_LOBE_FITS):
+        scene.add(Mesh.icosphere(4, 1.0), material=Material(brdf=Lafortune.preset(name, environment_weights=weights),
+                                                             environment_lighting=environment_lighting),
+                  transform=math3d.translate((2.25 * (k - 1.5), y, 0.0)), name=f"{name} ({weights})")
+
+
+def furnace_rows() -> Scene:
+    """The white furnace (L ≡ 1) of the three-lobe fits: top row weighted analytically, bottom row by the
+    lobe table; each sphere shows its directional albedo."""
+    scene = Scene(background=(1.0, 1.0, 1.0), ambient=(0.0, 0.0, 0.0))
+    scene.environment = Environment.constant((1.0, 1.0, 1.0), 16)
+    _row_of_spheres(scene, "analytic", 1.15)
+    _row_of_spheres(scene, "table", -1.15)
+    scene.camera = Camera.look_at((0.0, 0.0, 13.0), (0.0, 0.0, 0.0), fov_y=32.0, near=1.0, far=50.0)
+    return scene
+
+
+def sky_spheres(weights: str) -> Scene:
+    """The bench scene: the three-lobe fits lit by the procedural sky alone (no lights), `weights` "table" or
+    "analytic"; a row across a 4:3 frame."""
+    from ..environment.scenes import sky_environment
+
+    scene = Scene(background=(0.5, 0.6, 0.8), ambient=(0.0, 0.0, 0.0))
+    scene.environment = sky_environment()
+    _row_of_spheres(scene, weights, 0.0)
+    scene.camera = Camera.look_at((0.0, 1.6, 11.5), (0.0, 0.0, 0.0), fov_y=34.0, near=0.5, far=50.0)
+    return scene
+
+
+def normalisation_spheres(normalise: str) -> Scene:
+    """The normalisation bench scene: Blinn-Phong spheres (coarse: their interpolated normals are far from
+    unit), one directional light, normalised by normalize() or by the cube."""
+    from ... import math3d
+    from ...scene.lights import DirectionalLight
+    from ...scene.material import VertexNormal
+
+    scene = Scene(background=(0.05, 0.05, 0.07), ambient=(0.1, 0.1, 0.12))
+    for k in range(4):
+        scene.add(Mesh.icosphere(2, 1.0), material=Material(diffuse=(0.7, 0.45, 0.3), specular=(0.5, 0.5, 0.5), shininess=60,
+                                                           surface=VertexNormal(normalise=normalise)),
+                  transform=math3d.translate((2.25 * (k - 1.5), 0.0, 0.0)), name=f"sphere {k}")
+    scene.add_light(DirectionalLight(direction=(-0.4, -0.6, -0.7)))
+    scene.camera = Camera.look_at((0.0, 1.6, 11.5), (0.0, 0.0, 0.0), fov_y=34.0, near=0.5, far=50.0)
+    return scene

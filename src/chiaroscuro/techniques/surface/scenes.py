@@ -95,14 +95,13 @@ def scene_name(surface: str) -> str:
     return f"surface-bench-{surface}"
 
 
-def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:
-    """A bench figure: `surface` against plain shading of the same plane, the same frame, frames alternated
-    (plain, detail, detail, plain, …) on one Renderer; value = the detail's median GPU ms over plain's (wall ms
-    where the device has no timestamps), the name carries wall, process CPU and GPU ms of both."""
+def interleaved_medians(scenes: dict, width: int, height: int, frames: int, warmup: int) -> tuple:
+    """Each scene (name -> Scene with its camera) rendered `warmup + frames` times on one Renderer, the frames
+    interleaved (a, b, b, a, …) so the shared machine's load hits all alike: ({name: median [wall ms, process
+    CPU ms, GPU ms]}, the column to compare: 2, GPU ms, where the device has timestamps, else 0, wall ms)."""
     from ...render import Recipe, Renderer
 
     renderer = Renderer(width, height)
-    scenes = {"plain": bench_plane("plain"), surface: bench_plane(surface)}
     samples = {name: [] for name in scenes}
     for k in range(warmup + frames):
         for name in scenes if k % 2 == 0 else reversed(list(scenes)):
@@ -114,7 +113,15 @@ def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames:
             if k >= warmup:
                 samples[name].append((wall, cpu, frame.timings["gpu_ms"]))
     med = {name: [statistics.median(column) for column in zip(*rows)] for name, rows in samples.items()}
-    column = 2 if renderer.gpu.has_timestamps else 0
+    return med, 2 if renderer.gpu.has_timestamps else 0
+
+
+def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:
+    """A bench figure: `surface` against plain shading of the same plane, the same frame, frames alternated
+    (plain, detail, detail, plain, …) on one Renderer; value = the detail's median GPU ms over plain's (wall ms
+    where the device has no timestamps), the name carries wall, process CPU and GPU ms of both."""
+    med, column = interleaved_medians({"plain": bench_plane("plain"), surface: bench_plane(surface)}, width, height,
+                                      frames, warmup)
     (pw, pc, pg), (dw, dc, dg) = med["plain"], med[surface]
     return {"name": f"surface / {SETTINGS[surface]} vs plain Blinn-Phong, same plane {width}x{height}, {frames} frames interleaved "
                     f"(wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms, GPU {dg:.2f} vs {pg:.2f} ms): "
