@@ -5,7 +5,8 @@ storage of any computationally demanding function (up to R³ → R³) for shader
     lobe_table.py      Lafortune(..., environment_weights="table"): each lobe's exact environment weight W(wo)
     normalisation.py   Material(surface=cs.VertexNormal(normalise="cube")): the normalisation cube map
     scenes.py          the white furnace and sky-lit demo scenes (gallery cards, bench rows)
-    figures.py         the bench figures: table vs analytic, cube vs normalize(), speed and error
+    figures.py         the bench figures: table vs analytic (speed, error), the cube's error (its speed: the
+                       surface bench, techniques/surface/scenes.py)
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
@@ -21,10 +22,6 @@ DEMOS = (
          lambda: scenes.sky_spheres("table")),
     Demo("function-tables-sky-analytic", "the three-lobe Lafortune fits lit by the sky, analytic weights",
          lambda: scenes.sky_spheres("analytic")),
-    Demo("function-tables-normalisation-cube", "coarse Blinn-Phong spheres normalised by the normalisation cube map",
-         lambda: scenes.normalisation_spheres("cube")),
-    Demo("function-tables-normalisation-normalize", "coarse Blinn-Phong spheres normalised by normalize()",
-         lambda: scenes.normalisation_spheres("normalize")),
 )
 
 CARDS = (
@@ -39,7 +36,7 @@ CARDS = (
 )
 
 TECHNIQUE = Technique(
-    "function-tables",
+    "function_tables",
     slots=(normalisation.NORMALISATION_SLOT, normalisation.NORMALISATION_MATERIAL_SLOT),
     demos=DEMOS,
     cards=CARDS,

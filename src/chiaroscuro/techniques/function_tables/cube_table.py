@@ -53,10 +53,11 @@ def numpy_cube_table(gpu, fn, size: int, key, label: str = "cube table", dimensi
 
 
 def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, resources: tuple, key, constants: tuple = (),
-                       label: str = "cube table", cached: bool = True):
+                       label: str = "cube table", cached: bool = True, before: tuple = ()):
     """A "cube-array" view of `cubes` cubes of size² texels per face, written by the compute shader `shader`
     (its entry `entry` runs once per texel, id = (column, row, layer), and includes cube_table.wgsl);
-    `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's; cached by
+    `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's; `before`:
+    ((entry, workgroups (x, y, z)), ...) of the same shader dispatched first (what the texels share); cached by
     `key` (the values the function depends on), the shader, the size and `constants` (its overrides), unless
     `cached` is False (the bench's build timing)."""
     def build():
@@ -66,13 +67,14 @@ def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, reso
         storage = texture.create_view(dimension="2d-array", array_layer_count=6 * cubes)
         group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=[
             {"binding": e[0], "resource": r} for e, r in ((TABLE_ENTRY, storage),) + tuple(resources)])
-        pipeline = compute_pipeline(gpu, shader, entry, (layout,), (("CUBE_TABLE_SIZE", size),) + tuple(constants))
+        overrides = (("CUBE_TABLE_SIZE", size),) + tuple(constants)
         encoder = gpu.device.create_command_encoder(label=label)
         cp = encoder.begin_compute_pass(label=label)
-        cp.set_pipeline(pipeline)
         cp.set_bind_group(0, group)
         groups = -(-size // WORKGROUP)
-        cp.dispatch_workgroups(groups, groups, 6 * cubes)
+        for name, workgroups in tuple(before) + ((entry, (groups, groups, 6 * cubes)),):
+            cp.set_pipeline(compute_pipeline(gpu, shader, name, (layout,), overrides))
+            cp.dispatch_workgroups(*workgroups)
         cp.end()
         gpu.queue.submit([encoder.finish()])
         return texture.create_view(dimension="cube-array", array_layer_count=6 * cubes)

@@ -1,7 +1,8 @@
 """The function tables' bench figures (`chiaroscuro bench`): speed and error of each table against the
 evaluation it replaces — the Lafortune lobe table against the analytic weights, the normalisation cube
-against normalize() — speeds from frames interleaved on one Renderer (surface/scenes.py), errors against
-numpy quadrature (reference/lobe_integral.py) or numpy's own normalisation."""
+against normalize() — speeds from frames interleaved on one Renderer (surface/scenes.py, whose surface bench
+also times the normalisation cube against plain normalize()), errors against numpy quadrature
+(reference/lobe_integral.py) or the exact unit direction."""
 
 from __future__ import annotations
 
@@ -30,11 +31,6 @@ def lobe_table_speed() -> dict:
     """The sky-lit three-lobe fits, environment weights from the lobe table vs analytic."""
     return _speed("function tables / Lafortune environment weights: lobe table vs analytic, 4 three-lobe fits sky-lit,",
                   "table", "analytic", {"analytic": scenes.sky_spheres("analytic"), "table": scenes.sky_spheres("table")})
-
-
-def normalisation_speed() -> dict:
-    return _speed("function tables / normalisation cube vs normalize(), 4 Blinn-Phong spheres,", "cube", "normalize",
-                  {"normalize": scenes.normalisation_spheres("normalize"), "cube": scenes.normalisation_spheres("cube")})
 
 
 def analytic_weight(c, n, wo) -> np.ndarray:
@@ -99,8 +95,9 @@ def lobe_table_build() -> dict:
     table = lobe_table.lobe_table(gpu, brdf, cached=False)
     sample_cube_table(gpu, table, np.array([[0.0, 0.0, 1.0]]))  # waits for the build
     ms = (time.perf_counter() - t0) * 1e3
-    return {"name": f"function tables / lobe table build, 3 lobes × 6 × {lobe_table.TABLE_SIZE}² texels × 3 channels × "
-                    f"{lobe_table.SAMPLES}-point rule (GPU compute, then one probe read)", "value": ms, "unit": "ms"}
+    return {"name": f"function tables / lobe table build, 3 lobes × 3 channels: profiles of {lobe_table.PROFILE_SIZE} heights × "
+                    f"{lobe_table.SAMPLES}-point rule, then 6 × {lobe_table.TABLE_SIZE}² texels (GPU compute, until one probe "
+                    "read returns)", "value": ms, "unit": "ms"}
 
 
 def normalisation_angle(count: int = 20000) -> dict:
@@ -120,5 +117,4 @@ def normalisation_angle(count: int = 20000) -> dict:
 
 
 BENCH_FIGURES = (lobe_table_speed, lambda: weight_error("table"), lambda: weight_error("analytic"),
-                 lambda: furnace_error("table"), lambda: furnace_error("analytic"), lobe_table_build, normalisation_speed,
-                 normalisation_angle)
+                 lambda: furnace_error("table"), lambda: furnace_error("analytic"), lobe_table_build, normalisation_angle)

@@ -3,7 +3,10 @@ integral W(wo) = ∫_{wi.n > 0} max(0, (C ⊙ wo)·wi)^n (wi.n) dwi per channel 
 techniques/brdf/lafortune.wgsl reads for `Lafortune(..., environment_weights="table")` instead of the
 analytic whole-sphere weight (exact only while the lobe stays above the horizon).
 
-Built on the GPU (the integral is a quadrature per texel), once per device and set of lobe values.
+Built on the GPU, once per device and set of lobe values: W = |C ⊙ wo|^n · H(û.n), and the costly profile H
+(a quadrature) is tabulated first at PROFILE_SIZE heights per lobe and channel, then each texel is one
+power times an interpolated H (lobe_table.wgsl) — 0.3 s for three lobes on lavapipe (the bench's figure),
+against 12 s for the quadrature per texel.
 
 Size: 192² texels per face.  W varies as |C ⊙ wo|^n, steeply for the narrow measured lobes (clay's third
 lobe falls by 10^7 from grazing to normal incidence), so linear interpolation between texels is the error
@@ -12,9 +15,9 @@ that matters.  Read on lavapipe at 1500 random directions above the horizon, aga
 (felt's retro-reflective lobe), 192² by 0.29 %, 256² by 0.18 % (within a texel of a face's edge, where the
 seamless filter's footprint spans two faces, the error is first-order: 0.3 % at 192²).  The directional
 albedo ρd + Σ ρs·W of the fits errs by less (ρd dominates): ≤ 0.72 % already at 64² (numpy study).  192² is
-1.7 MiB per lobe (rgba16float), 5 MiB for three, built in milliseconds: the smallest size with a 3× margin
-under 1 % for the published fits.  The t rule's 256 midpoints are within 0.1 % of the oracle at the texel
-centres.
+1.7 MiB per lobe (rgba16float), 5 MiB for three: the smallest size with a 3× margin under 1 % for the
+published fits.  The t rule's 256 midpoints and the profile's 4096 heights are within 0.3 % of the oracle
+at the texel centres wherever W ≥ 1e-3 of its largest (tests/function_tables).
 """
 
 from __future__ import annotations
@@ -22,15 +25,17 @@ from __future__ import annotations
 import numpy as np
 
 from ...errors import InputError
-from ...gpu.flags import SS
+from ...gpu.flags import BU, SS
 from ...gpu.layout import generated_include
 from ..brdf import lafortune
 from .cube_table import LARGEST, compute_cube_table
 
 TABLE_SIZE = 192
 SAMPLES = 256
+PROFILE_SIZE = 4096
 SHADER = "techniques/function_tables/lobe_table.wgsl"
 UNIFORM_ENTRY = (1, SS.COMPUTE, "uniform", False)
+PROFILE_ENTRY = (2, SS.COMPUTE, "storage", False)
 # The table's shader reads the lobes through the Lafortune slot's own uniform layout.
 generated_include("techniques/function_tables/lafortune_lobes.wgsl", (lafortune.LOBE, lafortune.LOBES), lafortune.__name__)
 
@@ -59,10 +64,15 @@ def lobe_table(gpu, brdf, size: int = TABLE_SIZE, cached: bool = True):
         return None
     check_tabulable(brdf)
     record = lafortune.lobe_record(brdf)
-    return compute_cube_table(gpu, SHADER, "build_lobe_table", size, len(brdf.lobes),
-                              ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),), key=record.tobytes(),
-                              constants=(("LOBE_TABLE_SAMPLES", SAMPLES),), label="lafortune lobe table",
-                              cached=cached)
+    cubes = len(brdf.lobes)
+    # H per lobe, channel and height: written by the first pass, read by the second (lobe_table.wgsl).
+    profiles = gpu.buffer(size=4 * 3 * cubes * PROFILE_SIZE, usage=BU.STORAGE, label="lafortune lobe profiles")
+    resources = ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),
+                 (PROFILE_ENTRY, {"buffer": profiles, "offset": 0, "size": profiles.size}))
+    return compute_cube_table(gpu, SHADER, "build_lobe_table", size, cubes, resources, key=record.tobytes(),
+                              constants=(("LOBE_TABLE_SAMPLES", SAMPLES), ("LOBE_PROFILE_SIZE", PROFILE_SIZE)),
+                              label="lafortune lobe table", cached=cached,
+                              before=(("build_lobe_profiles", (-(-PROFILE_SIZE // 64), 3, cubes)),))
 
 
 lafortune.OPTIONAL_PARTS["table"] = lobe_table

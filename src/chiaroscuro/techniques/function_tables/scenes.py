@@ -109,20 +109,3 @@ def sky_spheres(weights: str) -> Scene:
     _row_of_spheres(scene, weights, 0.0)
     scene.camera = Camera.look_at((0.0, 1.6, 11.5), (0.0, 0.0, 0.0), fov_y=34.0, near=0.5, far=50.0)
     return scene
-
-
-def normalisation_spheres(normalise: str) -> Scene:
-    """The normalisation bench scene: Blinn-Phong spheres (coarse: their interpolated normals are far from
-    unit), one directional light, normalised by normalize() or by the cube."""
-    from ... import math3d
-    from ...scene.lights import DirectionalLight
-    from ...scene.material import VertexNormal
-
-    scene = Scene(background=(0.05, 0.05, 0.07), ambient=(0.1, 0.1, 0.12))
-    for k in range(4):
-        scene.add(Mesh.icosphere(2, 1.0), material=Material(diffuse=(0.7, 0.45, 0.3), specular=(0.5, 0.5, 0.5), shininess=60,
-                                                           surface=VertexNormal(normalise=normalise)),
-                  transform=math3d.translate((2.25 * (k - 1.5), 0.0, 0.0)), name=f"sphere {k}")
-    scene.add_light(DirectionalLight(direction=(-0.4, -0.6, -0.7)))
-    scene.camera = Camera.look_at((0.0, 1.6, 11.5), (0.0, 0.0, 0.0), fov_y=34.0, near=0.5, far=50.0)
-    return scene

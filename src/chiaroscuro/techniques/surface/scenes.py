@@ -65,6 +65,7 @@ def _surfaces() -> dict:
     return {
         "plain": {},
         "vertex-frame": dict(surface=VertexNormal(tangent_frame=True)),
+        "vertex-normal-cube": dict(surface=VertexNormal(normalise="cube")),
         "normal-map": dict(normal_map=normals),
         "bump-map": dict(surface=BumpMap(h, DETAIL_DEPTH)),
         "parallax": dict(surface=Parallax(h, DETAIL_DEPTH, occlusion=True, min_steps=POM_STEPS, max_steps=POM_STEPS)),
@@ -85,9 +86,10 @@ def bench_plane(surface: str) -> Scene:
 
 
 #: The scenes benchmarked: plain first (the baseline of every comparison), then each detail.
-BENCHED = ("plain", "vertex-frame", "normal-map", "bump-map", "parallax", "distance-map")
+BENCHED = ("plain", "vertex-frame", "vertex-normal-cube", "normal-map", "bump-map", "parallax", "distance-map")
 #: What each detail costs, in the figures' names.
-SETTINGS = {"vertex-frame": "the mesh's tangent frame carried", "normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
+SETTINGS = {"vertex-frame": "the mesh's tangent frame carried",
+            "vertex-normal-cube": "the normal normalised by the normalisation cube map (techniques/function_tables)", "normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
             "distance-map": f"distance map, {DISTANCE_ITERATIONS} iterations"}
 
 
