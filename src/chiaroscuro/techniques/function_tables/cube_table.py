@@ -89,9 +89,9 @@ SAMPLE_LAYOUT = ((0, SS.COMPUTE, "read-only-storage", False), (1, SS.COMPUTE, "s
                  (2, SS.COMPUTE, "cube-array-texture", None), (3, SS.COMPUTE, "sampler", "filtering"))
 
 
-def sample_cube_table(gpu, view, directions, cube: int = 0, table_sampler_=None) -> np.ndarray:
+def sample_cube_table(gpu, view, directions, cube: int = 0, filtering=None) -> np.ndarray:
     """K×3 rgb that `view` (a cube-array table) gives along K directions (cube `cube`), sampled on the GPU as
-    a slot samples it (`table_sampler_`: default linear, clamped, as the Lafortune slot's)."""
+    a slot samples it (`filtering`: the sampler, default linear, clamped, as the Lafortune slot's)."""
     from ...gpu.flags import BU
 
     d = np.asarray(directions, np.float32).reshape(-1, 3)
@@ -103,7 +103,7 @@ def sample_cube_table(gpu, view, directions, cube: int = 0, table_sampler_=None)
     group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, SAMPLE_LAYOUT), entries=[
         {"binding": 0, "resource": {"buffer": inputs, "offset": 0, "size": size}},
         {"binding": 1, "resource": {"buffer": outputs, "offset": 0, "size": size}},
-        {"binding": 2, "resource": view}, {"binding": 3, "resource": table_sampler_ or table_sampler(gpu)}])
+        {"binding": 2, "resource": view}, {"binding": 3, "resource": filtering or table_sampler(gpu)}])
     encoder = gpu.device.create_command_encoder(label="cube table probe")
     cp = encoder.begin_compute_pass()
     cp.set_pipeline(compute_pipeline(gpu, SAMPLE_SHADER, "sample_table", (SAMPLE_LAYOUT,)))
