@@ -38,7 +38,7 @@ def bind_group_layout(gpu, entries: tuple):
 
     kind: "uniform" | "storage" | "read-only-storage" | "texture" | "array-texture" | "volume-texture" |
     "depth-texture" | "uint-texture" | "cube-texture" | "cube-array-texture" | "sampler" | "comparison-sampler" |
-    "storage-texture".
+    "storage-texture" (write-only; detail: the format, or (format, view dimension) for a layered view).
     """
     cache = gpu.cache("bind_group_layouts")
     layout = cache.get(entries)
