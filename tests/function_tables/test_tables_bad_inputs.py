@@ -5,8 +5,8 @@ import pytest
 
 import chiaroscuro as cs
 from chiaroscuro.gpu.device import get_gpu
-from chiaroscuro.techniques.function_tables import lobe_table
-from chiaroscuro.techniques.function_tables.scenes import furnace_sphere
+from chiaroscuro.techniques.brdf import lobe_table
+from chiaroscuro.techniques.brdf.lobe_table_scenes import furnace_sphere
 
 
 def _too_bright():

@@ -4,7 +4,7 @@ fails when the table holds another material's lobes (the check can fail)."""
 import chiaroscuro as cs
 from chiaroscuro.render import recipe_from_techniques
 from chiaroscuro.techniques.brdf import lafortune
-from chiaroscuro.techniques.function_tables import CARDS, lobe_table
+from chiaroscuro.techniques.brdf import LOBE_TABLE_CARDS as CARDS, lobe_table
 
 
 def _measure(monkeypatch=None):

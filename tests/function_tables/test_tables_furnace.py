@@ -6,7 +6,7 @@ over the hemisphere in numpy (reference/lobe_integral.py) at each pixel's analyt
 import pytest
 
 import chiaroscuro as cs
-from chiaroscuro.techniques.function_tables.scenes import furnace_errors
+from chiaroscuro.techniques.brdf.lobe_table_scenes import furnace_errors
 
 SIZE = 96
 #: Pixels the oracle integrates per preset (chosen at random among the sphere's inner pixels).

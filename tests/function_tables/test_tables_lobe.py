@@ -1,4 +1,4 @@
-"""The Lafortune lobe table (techniques/function_tables/lobe_table.py) against numpy quadrature of the lobe's
+"""The Lafortune lobe table (techniques/brdf/lobe_table.py) against numpy quadrature of the lobe's
 hemispherical integral (reference/lobe_integral.py: a 2-D rule over the sphere, the BRDF as written), read
 on the GPU exactly as the Lafortune slot reads it (linear filtering, seamless cube edges), at random
 directions above the horizon."""
@@ -10,7 +10,8 @@ import chiaroscuro as cs
 from chiaroscuro.gpu.device import get_gpu
 from chiaroscuro.reference.lobe_integral import lobe_integral
 from chiaroscuro.techniques.environment.cubemap import direction_to_face
-from chiaroscuro.techniques.function_tables import cube_table, lobe_table
+from chiaroscuro.render import cube_tables as cube_table
+from chiaroscuro.techniques.brdf import lobe_table
 
 #: "Not tiny": W at least this fraction of its largest value over the directions probed.
 NOT_TINY = 0.1

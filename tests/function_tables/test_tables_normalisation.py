@@ -43,7 +43,7 @@ def test_cube_normals_match_normalize():
 def test_the_cube_really_normalises():
     """Not the identity: a lookup along a long, off-axis vector returns its unit direction."""
     from chiaroscuro.gpu.device import get_gpu
-    from chiaroscuro.techniques.function_tables.cube_table import numpy_cube_table, sample_cube_table
+    from chiaroscuro.render.cube_tables import numpy_cube_table, sample_cube_table
 
     gpu = get_gpu()
     d = np.array([[3.0, -1.0, 0.5], [-0.2, 0.1, -4.0], [0.3, 2.0, 0.2]])

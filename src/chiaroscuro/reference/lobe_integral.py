@@ -1,5 +1,5 @@
 """numpy ground truth for the Lafortune lobes' hemispherical integrals (the lobe table's and the white
-furnace's oracle; techniques/function_tables): shares nothing with the GPU's rule but the definition.
+furnace's oracle; techniques/brdf/lobe_table.py): shares nothing with the GPU's rule but the definition.
 
     W(wo) = ∫_{wi.n > 0} max(0, (C ⊙ wo)·wi)^n (wi.n) dwi                      (one channel of one lobe)
     directional albedo a(wo) = ρd + Σ_j ρs,j · W_j(wo)                          (the white furnace, L ≡ 1)
@@ -113,7 +113,7 @@ def _furnace(frame, scene):
 
 
 def furnace_check():
-    """The Check of the white-furnace card (techniques/function_tables)."""
+    """The Check of the white-furnace card (techniques/brdf, the lobe table)."""
     from .checks import Check
 
     return Check("numpy quadrature of each lobe's hemispherical integral (the white furnace)", _furnace)

@@ -7,7 +7,7 @@ Group-3 bindings (the BRDF range, 8–15):
     8   LafortuneLobes uniform (this file's struct), one per distinct set of lobe values
     9   linear sampler, clamped: the lobe table
     10  the lobe table, a cube array (one cube per lobe: W(wo), rgb) — a 1×1 stand-in unless
-        environment_weights="table" (tables.py builds it)
+        environment_weights="table" (lobe_table.py builds it)
     11  linear sampler, repeating: the spatial maps tile
     12  the lobes' albedo textures, a 2-D array (layer j: lobe j's ρs factor, rgb) — 1×1 stand-in without
     13  the lobes' parameter textures, a 2-D array (layer j: Ct, Cn, Cb, n) — 1×1 stand-in without
@@ -20,6 +20,7 @@ import numpy as np
 from ...gpu.flags import SS
 from ...gpu.layout import Array, Struct, generated_include
 from ...gpu.pipelines import sampler
+from ...render.cube_tables import table_sampler
 from ...render.shading import MaterialSlot, Slot, SlotFill
 from ...scene.lafortune import MAX_LOBES, Lafortune
 
@@ -72,17 +73,12 @@ def stand_ins(gpu) -> dict:
     return cache
 
 
-def table_sampler(gpu):
-    return sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",
-                   address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
-
-
 def texture_sampler(gpu):
     return sampler(gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear",
                    address_mode_u="repeat", address_mode_v="repeat")
 
 
-#: Who builds the resources of the optional parts (tables.py: the lobe table; spatial.py: the lobes' maps):
+#: Who builds the resources of the optional parts (lobe_table.py: the lobe table; spatial.py: the lobes' maps):
 #: fn(gpu, brdf) -> a view, or None when the BRDF has none.  Set by those modules at import.
 OPTIONAL_PARTS = {"table": None, "albedo": None, "parameters": None}
 
@@ -92,7 +88,7 @@ def lafortune_fill(gpu, brdf: Lafortune) -> SlotFill:
     spare = stand_ins(gpu)
     build = {k: (fn(gpu, brdf) if fn is not None else None) for k, fn in OPTIONAL_PARTS.items()}
     if brdf.environment_weights == "table" and build["table"] is None:
-        raise RuntimeError("the Lafortune lobe table is not available (techniques/brdf/tables.py not loaded)")
+        raise RuntimeError("the Lafortune lobe table is not available (techniques/brdf/lobe_table.py not loaded)")
     textures = (2 if build["albedo"] is not None else 0) | (4 if build["parameters"] is not None else 0)
     uniform = lobe_uniform(gpu, brdf)
     resources = ((UNIFORM[0], uniform), (TABLE_SAMPLER[0], table_sampler(gpu)),

@@ -15,23 +15,8 @@ import numpy as np
 
 from ...errors import InputError
 from ...scene.material import _rgb, srgb_to_linear
+from ...render.cube_tables import FACE_AXES, face_directions  # noqa: F401  (the cube convention, the core's)
 from .prefilter import DEFAULT_SIZE, check_size, prefiltered_cube
-
-FACE_AXES = (
-    lambda s, t: (np.ones_like(s), -t, -s),
-    lambda s, t: (-np.ones_like(s), -t, s),
-    lambda s, t: (s, np.ones_like(s), t),
-    lambda s, t: (s, -np.ones_like(s), -t),
-    lambda s, t: (s, -t, np.ones_like(s)),
-    lambda s, t: (-s, -t, -np.ones_like(s)),
-)
-def face_directions(n: int) -> np.ndarray:
-    """6×n×n×3 unit directions of the texel centres."""
-    c = (np.arange(n) + 0.5) / n * 2 - 1
-    s, t = np.meshgrid(c, c)  # s along columns, t along rows
-    d = np.stack([np.stack(axes(s, t), -1) for axes in FACE_AXES])
-    return d / np.linalg.norm(d, axis=-1, keepdims=True)
-
 
 def texel_solid_angles(n: int) -> np.ndarray:
     """6×n×n solid angles of the texels (sum 4π up to the midpoint rule's error)."""

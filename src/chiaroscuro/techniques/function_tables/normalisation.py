@@ -16,7 +16,7 @@ import numpy as np
 
 from ...gpu.flags import SS
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .cube_table import numpy_cube_table, table_sampler
+from ...render.cube_tables import numpy_cube_table, sample_cube_table, table_sampler
 
 CUBE_SIZE = 128
 #: The largest angle (degrees) between the cube's normal and normalize()'s the tests allow.
@@ -46,3 +46,22 @@ def normalisation_fill(gpu) -> SlotFill:
 
 #: Material(surface=cs.VertexNormal(normalise="cube")) is drawn with this (the function_tables record).
 NORMALISATION_MATERIAL_SLOT = MaterialSlot("surface", "vertex-normal-cube", lambda ctx, obj, choice: normalisation_fill(ctx.gpu))
+
+
+def normalisation_angle(count: int = 20000) -> dict:
+    """The normalisation cube's angle to the exact direction (max value; mean in the name), sampled on the GPU."""
+    from ...gpu.device import get_gpu
+
+    gpu = get_gpu()
+    d = np.random.default_rng(1).normal(size=(count, 3))
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    probe = numpy_cube_table(gpu, unit, CUBE_SIZE, "normalisation", "normalisation probe", "cube-array")
+    got = sample_cube_table(gpu, probe, d)
+    angle = np.degrees(np.arccos(np.clip(np.sum(got * d, 1) / np.linalg.norm(got, axis=1), -1, 1)))
+    length = np.abs(np.linalg.norm(got, axis=1) - 1)
+    return {"name": f"function tables / normalisation cube {CUBE_SIZE}² vs exact unit directions, {count} "
+                    f"random directions: max angle (mean {angle.mean():.4f}°, max | |n| − 1 | {length.max():.1e})",
+            "value": float(angle.max()), "unit": "°"}
+
+
+BENCH_FIGURES = (normalisation_angle,)

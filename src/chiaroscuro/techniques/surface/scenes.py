@@ -12,14 +12,13 @@ The height field is a numpy sum of sines (tileable); the normal map is its tange
 
 from __future__ import annotations
 
-import statistics
-import time
 
 import numpy as np
 
 from ...scene.camera import Camera
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight, PointLight
+from ...render.interleave import interleaved_medians
 from ...scene.material import BumpMap, DistanceMapped, Material, Parallax, VertexNormal
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
@@ -95,27 +94,6 @@ SETTINGS = {"vertex-frame": "the mesh's tangent frame carried",
 
 def scene_name(surface: str) -> str:
     return f"surface-bench-{surface}"
-
-
-def interleaved_medians(scenes: dict, width: int, height: int, frames: int, warmup: int) -> tuple:
-    """Each scene (name -> Scene with its camera) rendered `warmup + frames` times on one Renderer, the frames
-    interleaved (a, b, b, a, …) so the shared machine's load hits all alike: ({name: median [wall ms, process
-    CPU ms, GPU ms]}, the column to compare: 2, GPU ms, where the device has timestamps, else 0, wall ms)."""
-    from ...render import Recipe, Renderer
-
-    renderer = Renderer(width, height)
-    samples = {name: [] for name in scenes}
-    for k in range(warmup + frames):
-        for name in scenes if k % 2 == 0 else reversed(list(scenes)):
-            scene = scenes[name]
-            c0, t0 = time.process_time(), time.perf_counter()
-            frame = renderer.render(scene, scene.camera, Recipe())
-            frame.image_array()
-            wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
-            if k >= warmup:
-                samples[name].append((wall, cpu, frame.timings["gpu_ms"]))
-    med = {name: [statistics.median(column) for column in zip(*rows)] for name, rows in samples.items()}
-    return med, 2 if renderer.gpu.has_timestamps else 0
 
 
 def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:

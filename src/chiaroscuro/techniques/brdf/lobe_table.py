@@ -26,18 +26,15 @@ import numpy as np
 
 from ...errors import InputError
 from ...gpu.flags import BU, SS
-from ...gpu.layout import generated_include
-from ..brdf import lafortune
-from .cube_table import LARGEST, compute_cube_table
+from ...render.cube_tables import LARGEST, compute_cube_table
+from . import lafortune
 
 TABLE_SIZE = 192
 SAMPLES = 256
 PROFILE_SIZE = 4096
-SHADER = "techniques/function_tables/lobe_table.wgsl"
+SHADER = "techniques/brdf/lobe_table.wgsl"
 UNIFORM_ENTRY = (1, SS.COMPUTE, "uniform", False)
 PROFILE_ENTRY = (2, SS.COMPUTE, "storage", False)
-# The table's shader reads the lobes through the Lafortune slot's own uniform layout.
-generated_include("techniques/function_tables/lafortune_lobes.wgsl", (lafortune.LOBE, lafortune.LOBES), lafortune.__name__)
 
 
 def weight_bound(lobe) -> np.ndarray:

@@ -1,5 +1,11 @@
 """Cube maps as function tables (the lecture's "other utilization" of cube maps: "3D vector normalization;
-storage of any computationally demanding function (up to R³ → R³) for shaders").
+storage of any computationally demanding function (up to R³ → R³) for shaders"), and the cube-map convention
+every technique's cubes follow (FACE_AXES, face_directions): a core service, used by the Lafortune lobe table
+(techniques/brdf/lobe_table.py), the normalisation cube map (techniques/function_tables) and the environment.
+
+Faces in WebGPU's order +X, −X, +Y, −Y, +Z, −Z; texel (row y, column x) of face f at face coordinates
+s = 2(x + ½)/N − 1, t = 2(y + ½)/N − 1 looks along (unnormalised) FACE_AXES[f](s, t) — the cube-map
+convention of OpenGL / Vulkan / WebGPU, which the environment's direction-encoding test checks on the GPU.
 
 A table is a cube (or a cube array: several functions, one cube each) whose texel along direction d holds
 fn(d) (rgb), so a shader replaces the evaluation by one filtered lookup `textureSample(table, s, d)`.
@@ -17,10 +23,31 @@ from __future__ import annotations
 
 import numpy as np
 
-from ...gpu.flags import SS, TU
-from ...gpu.pipelines import bind_group_layout, compute_pipeline
-from ..brdf.lafortune import table_sampler  # noqa: F401  (linear, clamped: how every cube table is read)
-from ..environment.cubemap import face_directions
+from ..gpu.flags import SS, TU
+from ..gpu.pipelines import bind_group_layout, compute_pipeline
+from ..gpu.pipelines import sampler
+
+FACE_AXES = (
+    lambda s, t: (np.ones_like(s), -t, -s),
+    lambda s, t: (-np.ones_like(s), -t, s),
+    lambda s, t: (s, np.ones_like(s), t),
+    lambda s, t: (s, -np.ones_like(s), -t),
+    lambda s, t: (s, -t, np.ones_like(s)),
+    lambda s, t: (-s, -t, -np.ones_like(s)),
+)
+def face_directions(n: int) -> np.ndarray:
+    """6×n×n×3 unit directions of the texel centres."""
+    c = (np.arange(n) + 0.5) / n * 2 - 1
+    s, t = np.meshgrid(c, c)  # s along columns, t along rows
+    d = np.stack([np.stack(axes(s, t), -1) for axes in FACE_AXES])
+    return d / np.linalg.norm(d, axis=-1, keepdims=True)
+
+
+def table_sampler(gpu):
+    """Linear, clamped: how every cube table is read."""
+    return sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",
+                   address_mode_v="clamp-to-edge", address_mode_w="clamp-to-edge")
+
 
 FORMAT = "rgba16float"
 #: The largest value a table texel holds (rgba16float's largest finite number).
@@ -84,7 +111,7 @@ def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, reso
     return _cached(gpu, ("compute", shader, entry, key, size, cubes, tuple(constants)), build)
 
 
-SAMPLE_SHADER = "techniques/function_tables/cube_table_sample.wgsl"
+SAMPLE_SHADER = "render/cube_table_sample.wgsl"
 SAMPLE_LAYOUT = ((0, SS.COMPUTE, "read-only-storage", False), (1, SS.COMPUTE, "storage", False),
                  (2, SS.COMPUTE, "cube-array-texture", None), (3, SS.COMPUTE, "sampler", "filtering"))
 
@@ -92,7 +119,7 @@ SAMPLE_LAYOUT = ((0, SS.COMPUTE, "read-only-storage", False), (1, SS.COMPUTE, "s
 def sample_cube_table(gpu, view, directions, cube: int = 0, filtering=None) -> np.ndarray:
     """K×3 rgb that `view` (a cube-array table) gives along K directions (cube `cube`), sampled on the GPU as
     a slot samples it (`filtering`: the sampler, default linear, clamped, as the Lafortune slot's)."""
-    from ...gpu.flags import BU
+    from ..gpu.flags import BU
 
     d = np.asarray(directions, np.float32).reshape(-1, 3)
     rows = np.concatenate([d, np.full((len(d), 1), cube, np.float32)], axis=1)

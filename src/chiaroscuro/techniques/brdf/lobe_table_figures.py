@@ -1,8 +1,7 @@
-"""The function tables' bench figures (`chiaroscuro bench`): speed and error of each table against the
-evaluation it replaces — the Lafortune lobe table against the analytic weights, the normalisation cube
-against normalize() — speeds from frames interleaved on one Renderer (surface/scenes.py, whose surface bench
-also times the normalisation cube against plain normalize()), errors against numpy quadrature
-(reference/lobe_integral.py) or the exact unit direction."""
+"""The lobe table's bench figures (`chiaroscuro bench`): speed and error of the Lafortune lobe table (a cube map
+as a function table) against the analytic weights it replaces — speeds from frames interleaved on one
+Renderer (render/interleave.py), errors against numpy quadrature (reference/lobe_integral.py) — and its
+build time."""
 
 from __future__ import annotations
 
@@ -11,9 +10,10 @@ import time
 import numpy as np
 
 from ...scene.lafortune import Lafortune
-from ..surface.scenes import interleaved_medians
-from . import lobe_table, normalisation, scenes
-from .cube_table import numpy_cube_table, sample_cube_table
+from ...render.cube_tables import sample_cube_table
+from ...render.interleave import interleaved_medians
+from . import lobe_table
+from . import lobe_table_scenes as scenes
 
 WIDTH, HEIGHT, FRAMES, WARMUP = 1024, 768, 20, 3
 
@@ -29,7 +29,7 @@ def _speed(title: str, subject: str, baseline: str, scenes_: dict) -> dict:
 
 def lobe_table_speed() -> dict:
     """The sky-lit three-lobe fits, environment weights from the lobe table vs analytic."""
-    return _speed("function tables / Lafortune environment weights: lobe table vs analytic, 4 three-lobe fits sky-lit,",
+    return _speed("brdf / Lafortune environment weights: lobe table vs analytic, 4 three-lobe fits sky-lit,",
                   "table", "analytic", {"analytic": scenes.sky_spheres("analytic"), "table": scenes.sky_spheres("table")})
 
 
@@ -70,7 +70,7 @@ def weight_error(weights: str, count: int = 400, not_tiny: float = 0.1) -> dict:
                 big = exact >= not_tiny * exact.max()
                 errors.append(np.abs(got - exact)[big] / exact[big])
     errors = np.concatenate(errors)
-    return {"name": f"function tables / Lafortune W(wo) {weights} vs numpy quadrature, 4 three-lobe fits, {count} directions "
+    return {"name": f"brdf / Lafortune W(wo) {weights} vs numpy quadrature, 4 three-lobe fits, {count} directions "
                     f"above the horizon, W ≥ {not_tiny:g} of its max: max relative error (mean {errors.mean():.5f})",
             "value": float(errors.max()), "unit": "relative"}
 
@@ -79,7 +79,7 @@ def furnace_error(weights: str, size: int = 128, samples: int = 100) -> dict:
     """The white-furnace frame's error (max value, mean in the name) against numpy directional albedo."""
     errors = np.concatenate([scenes.furnace_errors(Lafortune.preset(name, environment_weights=weights), size, samples).ravel()
                              for name in scenes.THREE_LOBE_FITS])
-    return {"name": f"function tables / white furnace, Lafortune {weights} weights vs numpy directional albedo, "
+    return {"name": f"brdf / white furnace, Lafortune {weights} weights vs numpy directional albedo, "
                     f"4 three-lobe fits, {samples} inner px of a {size}² frame each: max relative error (mean {errors.mean():.5f})",
             "value": float(errors.max()), "unit": "relative"}
 
@@ -95,26 +95,10 @@ def lobe_table_build() -> dict:
     table = lobe_table.lobe_table(gpu, brdf, cached=False)
     sample_cube_table(gpu, table, np.array([[0.0, 0.0, 1.0]]))  # waits for the build
     ms = (time.perf_counter() - t0) * 1e3
-    return {"name": f"function tables / lobe table build, 3 lobes × 3 channels: profiles of {lobe_table.PROFILE_SIZE} heights × "
+    return {"name": f"brdf / lobe table build, 3 lobes × 3 channels: profiles of {lobe_table.PROFILE_SIZE} heights × "
                     f"{lobe_table.SAMPLES}-point rule, then 6 × {lobe_table.TABLE_SIZE}² texels (GPU compute, until one probe "
                     "read returns)", "value": ms, "unit": "ms"}
 
 
-def normalisation_angle(count: int = 20000) -> dict:
-    """The normalisation cube's angle to the exact direction (max value; mean in the name), sampled on the GPU."""
-    from ...gpu.device import get_gpu
-
-    gpu = get_gpu()
-    d = np.random.default_rng(1).normal(size=(count, 3))
-    d /= np.linalg.norm(d, axis=1, keepdims=True)
-    probe = numpy_cube_table(gpu, normalisation.unit, normalisation.CUBE_SIZE, "normalisation", "normalisation probe", "cube-array")
-    got = sample_cube_table(gpu, probe, d)
-    angle = np.degrees(np.arccos(np.clip(np.sum(got * d, 1) / np.linalg.norm(got, axis=1), -1, 1)))
-    length = np.abs(np.linalg.norm(got, axis=1) - 1)
-    return {"name": f"function tables / normalisation cube {normalisation.CUBE_SIZE}² vs exact unit directions, {count} "
-                    f"random directions: max angle (mean {angle.mean():.4f}°, max | |n| − 1 | {length.max():.1e})",
-            "value": float(angle.max()), "unit": "°"}
-
-
 BENCH_FIGURES = (lobe_table_speed, lambda: weight_error("table"), lambda: weight_error("analytic"),
-                 lambda: furnace_error("table"), lambda: furnace_error("analytic"), lobe_table_build, normalisation_angle)
+                 lambda: furnace_error("table"), lambda: furnace_error("analytic"), lobe_table_build)
