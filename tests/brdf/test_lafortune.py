@@ -1,0 +1,329 @@
+"""The Lafortune BRDF slot on the GPU against the numpy oracle (chiaroscuro.reference.brdf), issue 11's oracles.
+
+Each pixel's wi and wo come from the analytic geometry: the pixel-centre ray (reference/raycast) hits the plane
+(ray–plane) or the icosphere's triangle (float64 on the triangle embree picks, its radial vertex normals
+interpolated barycentrically as a rasteriser does); the tangent frame of a plane is its mesh's (t = +u = +x,
+b = +v = −z) under the object's rotation.  Never the GPU's AOVs.  The scene has no ambient, emission,
+environment or shadow, so the float colour is Σ E·f(wi, wo)·cos θi exactly.
+
+Tolerance: 1e-5 relative, widened only where fp32 cannot hold it: a lobe's value max(0, b)^n is as sensitive to
+its inputs as n·Σ|C_k·wi_k·wo_k|/b (relative per relative), so directions good to a few fp32 ulps give
+the n ≈ 200 peaks of brushed metal errors of a few 1e-5; there the bound is the fp32 propagation
+(`_fp32_bound`, 16 ulps in each of wi and wo), stated per pixel; the test prints how many values needed it.
+Measured errors print with ``pytest -s``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro.reference import brdf as rb
+from chiaroscuro.reference import raycast as rc
+
+W, H = 64, 48
+FOV = 50.0
+UP = (0.0, 1.0, 0.0)
+FLOAT = cs.Recipe(color_format="rgba32float")
+E = 1.7  # the light's irradiance (colour × intensity) on a surface facing it
+PLANE = (8.0, 8.0)
+REL = 1e-5
+#: 16 fp32 ulps (2^-20): how far the GPU's directions may be off (its interpolated position is good to a few
+#: ulps of the plane's corner coordinates, |4|, not of the shorter eye–point distance it is divided by).
+DIRECTION_ULPS = 2.0 ** -20
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+def _unit(v):
+    v = np.asarray(v, np.float64)
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def _about_normal(degrees):
+    """4×4 rotation about +y (the plane's normal), written out here."""
+    c, s = math.cos(math.radians(degrees)), math.sin(math.radians(degrees))
+    m = np.eye(4)
+    m[:3, :3] = [[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]]
+    return m
+
+
+def _scene(brdf, light, diffuse=None):
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+    scene.add_light(light)
+    return scene, cs.Material(brdf=brdf, diffuse=diffuse, ambient=(0, 0, 0))
+
+
+def _light_to(direction):
+    """A directional light shining from `direction` (towards the light) with irradiance E."""
+    return cs.DirectionalLight(direction=tuple(-_unit(direction)), intensity=E)
+
+
+def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, width=W, height=H, fov=FOV):
+    """(GPU colour H×W×3, oracle inputs) of the plane rotated about its normal, lit from `to_light`."""
+    scene, material = _scene(brdf, _light_to(to_light))
+    transform = _about_normal(rotation)
+    scene.add(cs.Mesh.plane(PLANE), material=material, transform=transform)
+    cam = cs.Camera.look_at(eye, target, UP, fov_y=fov, near=0.05, far=50.0)
+    gpu = renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
+    o, d, _ = rc.perspective_rays(eye, target, UP, fov, width, height)
+    t_axis, b_axis = transform[:3, :3] @ (1.0, 0.0, 0.0), transform[:3, :3] @ (0.0, 0.0, -1.0)
+    t = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=(t_axis, b_axis), half_extents=(PLANE[0] / 2, PLANE[1] / 2))
+    hit = np.isfinite(t)
+    tnb = np.stack([t_axis, (0.0, 1.0, 0.0), b_axis])
+    wi = np.broadcast_to(rb.to_frame(tnb, _unit(to_light)), d.shape)
+    wo = rb.to_frame(tnb, -d)
+    return gpu, wi, wo, hit & ~rc.silhouette_band(hit, 1)
+
+
+def _oracle(brdf, wi, wo, diffuse=None):
+    diffuse = brdf.diffuse if diffuse is None else diffuse
+    return E * rb.lafortune(wi, wo, diffuse, rb.lobes_of(brdf)) * np.maximum(wi[..., 1:2], 0.0)
+
+
+def _fp32_bound(brdf, wi, wo):
+    """Per pixel and channel, |Δ(E·f·cos θi)| that DIRECTION_ULPS of error in each of wi and wo can cause: per
+    lobe ρs·n·b^(n−1)·Σ_k |C_k·wi_k·wo_k|·2·DIRECTION_ULPS (the base's error is relative to the size of its
+    terms, not to the base, which cancels where the lobe falls off)."""
+    bound = np.zeros(np.broadcast_shapes(wi.shape, wo.shape))
+    for ct, cn, cb, n, albedo in rb.lobes_of(brdf):
+        for c in range(3):
+            terms = np.stack([ct[c] * wi[..., 0] * wo[..., 0], cn[c] * wi[..., 1] * wo[..., 1],
+                              cb[c] * wi[..., 2] * wo[..., 2]])
+            base = terms.sum(0)
+            size = np.abs(terms).sum(0)
+            slope = np.where(base > 0, n[c] * np.exp((n[c] - 1) * np.log(np.maximum(base, 1e-300))), 0.0)
+            bound[..., c] += albedo[c] * slope * size * 2.0 * DIRECTION_ULPS
+    return E * bound * np.maximum(wi[..., 1:2], 0.0)
+
+
+def _compare(name, gpu, oracle, mask, bound=None):
+    """Assert every compared pixel within REL relative, or within the fp32 bound where that is larger."""
+    g, o = gpu[mask], oracle[mask]
+    rel = np.abs(g - o) / o
+    allowed = REL * o if bound is None else np.maximum(REL * o, bound[mask])
+    widened = 0 if bound is None else int(np.sum(bound[mask] > REL * o))
+    print(f"\n[{name}] {int(mask.sum())} px, oracle {o.min():.3g}..{o.max():.3g}; rel p50={np.median(rel):.2e} "
+          f"p99={np.quantile(rel, 0.99):.2e} max={rel.max():.2e}; worst |Δ|/allowed={np.max(np.abs(g - o) / allowed):.2f}; "
+          f"fp32-bound values={widened} of {rel.size}, rel where 1e-5 applies: max "
+          f"{np.max(rel[allowed <= REL * o], initial=0):.2e}")
+    assert mask.sum() > 0.3 * mask.size
+    assert np.all(np.abs(g - o) <= allowed), f"{name}: worst rel {rel.max():.2e}"
+
+
+# Per preset: a light and an eye that see its lobes (the mirror for forward lobes, the light's side for the
+# retro-reflective ones, the t–n plane for the anisotropic lobe whose Cb > 0 kills the b–n plane).
+MIRROR = ((0.0, 1.0, 1.0), (0.0, 2.0, -2.6))
+VIEWS = {name: MIRROR for name in cs.LAFORTUNE_PRESETS}
+VIEWS["back-reflection"] = ((0.0, 1.0, 1.0), (0.0, 2.4, 2.2))
+# off-specular: its lobe |C⊙wi|^n is bright only towards grazing light (θi = 70°), peaking near 78°.
+VIEWS["off-specular"] = ((0.0, 1.0, 2.75), (0.0, 0.55, -2.2))
+VIEWS["anisotropic"] = ((1.0, 1.0, 0.0), (-2.2, 2.0, 0.0))
+
+
+@pytest.mark.parametrize("name", list(cs.LAFORTUNE_PRESETS))
+def test_plane_matches_numpy(renderer, name):
+    brdf = cs.Lafortune.preset(name)
+    to_light, eye = VIEWS[name]
+    gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+    oracle = _oracle(brdf, wi, wo)
+    lobes = oracle - E * np.asarray(brdf.diffuse) / math.pi * np.maximum(wi[..., 1:2], 0.0)
+    # The view really sees the lobes (not just the diffuse term): they vary by > 10 % of the value.
+    assert np.ptp(lobes[mask]) > 0.1 * np.max(oracle[mask]), name
+    _compare(name, gpu, oracle, mask, _fp32_bound(brdf, wi, wo))
+
+
+def test_explicit_diffuse_wins_over_the_fit(renderer):
+    brdf = cs.Lafortune.preset("clay")
+    scene, material = _scene(brdf, _light_to((0.3, 1.0, 0.2)), diffuse=(0.9, 0.1, 0.5))
+    assert np.allclose(material.diffuse, (0.9, 0.1, 0.5))
+    scene.add(cs.Mesh.plane(PLANE), material=material)
+    eye = (0.0, 2.0, 2.6)
+    gpu = renderer.render(scene, cs.Camera.look_at(eye, (0, 0, 0), UP, fov_y=FOV, near=0.05, far=50.0), FLOAT).color
+    _, wi, wo, mask = render_plane(renderer, brdf, (0.3, 1.0, 0.2), eye, (0.0, 0.0, 0.0))
+    _compare("clay, diffuse (0.9, 0.1, 0.5)", gpu[..., :3].astype(np.float64),
+             _oracle(brdf, wi, wo, diffuse=(0.9, 0.1, 0.5)), mask)
+
+
+@pytest.mark.parametrize("rotation", [0.0, 30.0, 90.0])
+def test_anisotropic_lobe_follows_the_mesh_tangent_frame(renderer, rotation):
+    """Rotating the plane about its normal turns the lobe with it: each rotation matches the oracle in the
+    rotated frame, and the pictures differ (for the isotropic preset they do not: test_isotropic...)."""
+    brdf = cs.Lafortune.preset("anisotropic")
+    to_light, eye = VIEWS["anisotropic"]
+    gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0), rotation=rotation)
+    _compare(f"anisotropic rotated {rotation:g}°", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+    if rotation:
+        still, *_ = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+        assert np.max(np.abs(gpu - still)[mask]) > 0.2 * np.max(still[mask])
+
+
+def test_isotropic_lobe_ignores_the_frame(renderer):
+    brdf = cs.Lafortune.preset("isotropic")
+    to_light, eye = VIEWS["isotropic"]
+    still, _, _, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+    turned, _, _, turned_mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0), rotation=37.0)
+    mask &= turned_mask  # where both the plane and the turned plane are seen
+    rel = np.abs(turned - still)[mask] / still[mask]
+    print(f"\n[isotropic rotated 37°] max rel change {rel.max():.2e}")
+    assert rel.max() <= REL
+
+
+@pytest.mark.parametrize("name", ["blue-paint", "clay", "isotropic", "phong-lobe"])
+def test_sphere_matches_numpy(renderer, name):
+    """Curved geometry: every pixel its own normal (isotropic lobes: any frame about it)."""
+    brdf = cs.Lafortune.preset(name)
+    mesh = cs.Mesh.icosphere(3, 1.0)
+    scene, material = _scene(brdf, _light_to((0.4, 1.0, 0.7)))
+    scene.add(mesh, material=material)
+    eye = (0.0, 0.5, 3.2)
+    gpu = renderer.render(scene, cs.Camera.look_at(eye, (0, 0, 0), UP, fov_y=FOV, near=0.05, far=50.0), FLOAT).color
+    o, d, _ = rc.perspective_rays(eye, (0, 0, 0), UP, FOV, W, H)
+    radial = _unit(np.asarray(mesh.vertices, np.float64))  # Mesh.icosphere's documented smooth radial normals
+    normal = rc.interpolate_at_hits(mesh.vertices, mesh.faces, np.eye(4), o.reshape(-1, 3), d.reshape(-1, 3),
+                                    radial).reshape(H, W, 3)
+    hit = np.all(np.isfinite(normal), axis=-1)
+    normal = _unit(np.where(hit[..., None], normal, UP))
+    # Each pixel's own frame about its normal (the lobes are isotropic, so its tangent is immaterial).
+    helper = np.where(np.abs(normal[..., :1]) < 0.9, (1.0, 0.0, 0.0), (0.0, 1.0, 0.0))
+    tangent = _unit(helper - normal * np.sum(helper * normal, -1, keepdims=True))
+    tnb = np.stack([tangent, normal, np.cross(normal, tangent)], axis=-2)
+    wi = rb.to_frame(tnb, np.broadcast_to(_unit((0.4, 1.0, 0.7)), d.shape))
+    wo = rb.to_frame(tnb, -d)
+    # Lit, facing the eye well (N·V > 0.3: interpolated normals on grazing facets), off the silhouette.
+    mask = hit & ~rc.silhouette_band(hit, 1) & (wo[..., 1] > 0.3) & (wi[..., 1] > 0.05)
+    oracle = _oracle(brdf, wi, wo)
+    assert mask.sum() > 0.2 * W * H
+    g, o_ = gpu[..., :3].astype(np.float64)[mask], oracle[mask]
+    rel = np.abs(g - o_) / o_
+    print(f"\n[sphere {name}] {int(mask.sum())} px, rel p50={np.median(rel):.2e} p99={np.quantile(rel, 0.99):.2e} "
+          f"max={rel.max():.2e}")
+    assert rel.max() <= REL
+
+
+# --------------------------------------------------------------------------- Helmholtz reciprocity
+
+RECIPROCITY_PAIRS = 6
+
+
+def _ortho_render(renderer, brdf, to_light, to_eye, rotation):
+    """(GPU colour 16×16×3, the plane's mask) of the plane seen along −to_eye by an orthographic camera."""
+    scene, material = _scene(brdf, _light_to(to_light))
+    scene.add(cs.Mesh.plane(PLANE), material=material, transform=_about_normal(rotation))
+    to_eye = _unit(to_eye)
+    helper = (0.0, 1.0, 0.0) if abs(to_eye[1]) < 0.99 else (1.0, 0.0, 0.0)
+    cam = cs.Camera.look_at(tuple(5.0 * to_eye), (0.0, 0.0, 0.0), helper, near=0.05, far=50.0,
+                            orthographic=True, ortho_height=1.0)
+    return renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
+
+
+@pytest.mark.parametrize("name", ["clay", "primer", "felt", "anisotropic", "off-specular", "back-reflection"])
+def test_reciprocity_swapping_light_and_eye(name):
+    """f(l, v) from a render lit from l, seen from v equals f(v, l) from the render with the two swapped
+    (E·f·cos θi / (E·cos θi), the cosines analytic), at random direction pairs and plane rotations."""
+    renderer = cs.Renderer(16, 16)
+    brdf = cs.Lafortune.preset(name)
+    rng = np.random.default_rng(11)
+    worst = 0.0
+    for k in range(RECIPROCITY_PAIRS):
+        a, b = _unit(rng.normal(size=3)), _unit(rng.normal(size=3))
+        a[1], b[1] = 0.25 + abs(a[1]), 0.25 + abs(b[1])
+        a, b = _unit(a), _unit(b)
+        if k == 0:  # one near-mirror pair, where the peaks are
+            b = _unit(a * (-1.0, 1.0, -1.0) + 0.05 * rng.normal(size=3))
+        rotation = float(rng.uniform(0, 360))
+        forward = _ortho_render(renderer, brdf, a, b, rotation) / (E * a[1])
+        swapped = _ortho_render(renderer, brdf, b, a, rotation) / (E * b[1])
+        # The orthographic view 1 high sits inside the 8×8 plane: every pixel is the plane, all alike.
+        assert np.all(np.ptp(forward, (0, 1)) <= 1e-6 * forward.max()) and np.all(np.ptp(swapped, (0, 1)) <= 1e-6 * swapped.max())
+        f_ab, f_ba = forward.mean((0, 1)), swapped.mean((0, 1))
+        assert np.all(f_ab > 0)
+        worst = max(worst, float(np.max(np.abs(f_ab - f_ba) / f_ab)))
+    print(f"\n[reciprocity {name}] {RECIPROCITY_PAIRS} pairs, max rel |f(l,v) − f(v,l)| = {worst:.2e}")
+    assert worst <= REL
+
+
+# --------------------------------------------------------------------------- the lecture's lobe orientations
+
+ARC_W, ARC_H = 801, 3
+#: The arc's row sweeps wo from −80° to +80° off the normal (the camera looks straight down at the plane).
+ARC_FOV_Y = math.degrees(2 * math.atan(math.tan(math.radians(80.0)) * ARC_H / ARC_W))
+
+
+def _arc(renderer, brdf, theta_light, rotation=0.0, azimuth=0.0):
+    """One wide, flat render whose middle row sweeps wo over the plane of incidence: returns (θ of wo
+    signed towards the mirror side, GPU value / cos θi along that row).  Light at θi on the −x side, the camera
+    straight above the plane looking down, so the row's rays meet the plane at every angle of that arc."""
+    th = math.radians(theta_light)
+    az = math.radians(azimuth)
+    to_light = np.array([-math.sin(th) * math.cos(az), math.cos(th), -math.sin(th) * math.sin(az)])
+    scene, material = _scene(brdf, _light_to(to_light))
+    scene.add(cs.Mesh.plane((400.0, 400.0)), material=material, transform=_about_normal(rotation))
+    eye, target = (0.0, 1.0, 0.0), (0.0, 0.0, 0.0)
+    cam_up = (math.sin(az), 0.0, -math.cos(az))  # the image's x runs along the plane of incidence
+    cam = cs.Camera.look_at(eye, target, cam_up, fov_y=ARC_FOV_Y, near=0.01, far=1000.0)
+    gpu = renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
+    o, d, _ = rc.perspective_rays(eye, target, cam_up, ARC_FOV_Y, ARC_W, ARC_H)
+    row = ARC_H // 2
+    wo = -d[row]
+    along = np.array([math.cos(az), 0.0, math.sin(az)])
+    theta = np.degrees(np.arctan2(wo @ along, wo[:, 1]))  # > 0: the mirror side (away from the light)
+    return theta, gpu[row].mean(-1) / (E * to_light[1]), to_light
+
+
+@pytest.fixture(scope="module")
+def arc_renderer():
+    return cs.Renderer(ARC_W, ARC_H)
+
+
+def _peak(theta, value):
+    k = int(np.argmax(value))
+    assert 0 < k < len(value) - 1, "the maximum lies at the edge of the swept arc"
+    return float(theta[k]), float(max(abs(theta[k + 1] - theta[k]), abs(theta[k] - theta[k - 1])))
+
+
+def test_phong_lobe_peaks_at_the_mirror_direction(arc_renderer):
+    theta, value, _ = _arc(arc_renderer, cs.Lafortune.preset("phong-lobe"), 35.0)
+    peak, step = _peak(theta, value)
+    print(f"\n[phong-lobe] light at 35°: peak at {peak:.2f}° (pixel step {step:.2f}°)")
+    assert abs(peak - 35.0) <= step
+
+
+def test_off_specular_peak_lies_nearer_the_tangent(arc_renderer):
+    """Cn = 0.6 < |Ct| = 1: the peak along the lobe axis C⊙wi, at tan θ = tan θi / 0.6 (59.0° for θi = 45°)."""
+    theta, value, _ = _arc(arc_renderer, cs.Lafortune.preset("off-specular"), 45.0)
+    peak, step = _peak(theta, value)
+    expected = math.degrees(math.atan(math.tan(math.radians(45.0)) / 0.6))
+    print(f"\n[off-specular] light at 45°: peak at {peak:.2f}° (lobe axis {expected:.2f}°, pixel step {step:.2f}°)")
+    assert peak > 45.0 + 5 * step
+    assert abs(peak - expected) <= step
+
+
+def test_back_reflection_peaks_towards_the_light(arc_renderer):
+    theta, value, _ = _arc(arc_renderer, cs.Lafortune.preset("back-reflection"), 40.0)
+    peak, step = _peak(theta, value)
+    print(f"\n[back-reflection] light at 40°: peak at {peak:.2f}° (pixel step {step:.2f}°)")
+    assert abs(peak + 40.0) <= step
+
+
+@pytest.mark.parametrize("azimuth", [0.0, 90.0])
+def test_isotropic_and_anisotropic_lobes_under_a_turned_frame(arc_renderer, azimuth):
+    """The plane of incidence along t (azimuth 0) and along b (90): the isotropic lobe's arc is the same for
+    both frames; the anisotropic one (Ct = −1, Cb = +0.3) keeps its mirror peak along t and loses it along b."""
+    iso_still = _arc(arc_renderer, cs.Lafortune.preset("isotropic"), 40.0, azimuth=azimuth)[1]
+    iso_turned = _arc(arc_renderer, cs.Lafortune.preset("isotropic"), 40.0, rotation=90.0, azimuth=azimuth)[1]
+    assert np.max(np.abs(iso_turned - iso_still) / iso_still) <= REL
+    brdf = cs.Lafortune.preset("anisotropic")
+    theta, along_t, _ = _arc(arc_renderer, brdf, 40.0, azimuth=0.0)
+    _, along_b, _ = _arc(arc_renderer, brdf, 40.0, azimuth=90.0)
+    peak, step = _peak(theta, along_t)
+    print(f"\n[anisotropic] along t: peak {peak:.2f}° value {along_t.max():.3g}; along b max {along_b.max():.3g}")
+    assert abs(peak - 40.0) <= step
+    diffuse_only = np.asarray(brdf.diffuse).mean() / math.pi
+    assert along_t.max() > 10 * diffuse_only and along_b.max() < 1.01 * diffuse_only
