@@ -13,6 +13,7 @@ the power, as the model requires.  C and n may differ per colour channel (the pu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import fields as fields_of
 
 import numpy as np
 
@@ -123,8 +124,12 @@ class Lafortune(Brdf):
     def preset(cls, name: str, **changes) -> "Lafortune":
         """A named preset (LAFORTUNE_PRESETS): a published fit of a measured material, or one of the lecture's
         lobe-orientation cases; `changes` replace its fields (e.g. environment_weights="table")."""
-        if name not in LAFORTUNE_PRESETS:
+        if not isinstance(name, str) or name not in LAFORTUNE_PRESETS:
             raise InputError(f"unknown Lafortune preset {name!r}; the presets are {', '.join(LAFORTUNE_PRESETS)}")
+        unknown = sorted(set(changes) - {f.name for f in fields_of(cls)})
+        if unknown:
+            raise InputError(f"Lafortune.preset({name!r}) cannot change {', '.join(unknown)}: a Lafortune BRDF's fields are "
+                             f"{', '.join(f.name for f in fields_of(cls))}")
         diffuse, lobes, _ = LAFORTUNE_PRESETS[name]
         fields = dict(lobes=tuple(LafortuneLobe(*lobe) for lobe in lobes), diffuse=diffuse, name=name)
         fields.update(changes)
