@@ -65,16 +65,19 @@ def _light_to(direction):
     return cs.DirectionalLight(direction=tuple(-_unit(direction)), intensity=E)
 
 
-def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, width=W, height=H, fov=FOV):
-    """(GPU colour H×W×3, oracle inputs) of the plane rotated about its normal, lit from `to_light`."""
+def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, width=W, height=H, fov=FOV, transform=None):
+    """(GPU colour H×W×3, oracle inputs) of the plane rotated about its normal (or placed by a `transform` that
+    keeps it at y = 0 facing +y), lit from `to_light`."""
     scene, material = _scene(brdf, _light_to(to_light))
-    transform = _about_normal(rotation)
+    transform = _about_normal(rotation) if transform is None else transform
     scene.add(cs.Mesh.plane(PLANE), material=material, transform=transform)
     cam = cs.Camera.look_at(eye, target, UP, fov_y=fov, near=0.05, far=50.0)
     gpu = renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
     o, d, _ = rc.perspective_rays(eye, target, UP, fov, width, height)
-    t_axis, b_axis = transform[:3, :3] @ (1.0, 0.0, 0.0), transform[:3, :3] @ (0.0, 0.0, -1.0)
-    t = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=(t_axis, b_axis), half_extents=(PLANE[0] / 2, PLANE[1] / 2))
+    t_axis, b_axis = transform[:3, :3] @ (PLANE[0] / 2, 0.0, 0.0), transform[:3, :3] @ (0.0, 0.0, -PLANE[1] / 2)
+    half = (np.linalg.norm(t_axis), np.linalg.norm(b_axis))
+    t_axis, b_axis = t_axis / half[0], b_axis / half[1]  # the mesh's +u and +v directions in the world
+    t = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=(t_axis, b_axis), half_extents=half)
     hit = np.isfinite(t)
     tnb = np.stack([t_axis, (0.0, 1.0, 0.0), b_axis])
     wi = np.broadcast_to(rb.to_frame(tnb, _unit(to_light)), d.shape)
@@ -162,6 +165,18 @@ def test_anisotropic_lobe_follows_the_mesh_tangent_frame(renderer, rotation):
     if rotation:
         still, *_ = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
         assert np.max(np.abs(gpu - still)[mask]) > 0.2 * np.max(still[mask])
+
+
+def test_anisotropic_lobe_on_a_mirrored_stretched_plane(renderer):
+    """A mirrored, non-uniformly scaled, rotated plane: t still lies along the placed +u (C is diagonal, so the
+    lobe sees the axes of t and b, not their signs)."""
+    brdf = cs.Lafortune.preset("anisotropic")
+    to_light, eye = VIEWS["anisotropic"]
+    placed = _about_normal(20.0) @ np.diag([-1.3, 1.0, 0.7, 1.0])
+    gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0), transform=placed)
+    oracle = _oracle(brdf, wi, wo)
+    assert np.ptp(oracle[mask]) > 0.1  # the lobe is in view
+    _compare("anisotropic, mirrored and stretched", gpu, oracle, mask, _fp32_bound(brdf, wi, wo))
 
 
 def test_isotropic_lobe_ignores_the_frame(renderer):
