@@ -34,6 +34,8 @@ REL = 1e-5
 #: 16 fp32 ulps (2^-20): how far the GPU's directions may be off (its interpolated position is good to a few
 #: ulps of the plane's corner coordinates, |4|, not of the shorter eye–point distance it is divided by).
 DIRECTION_ULPS = 2.0 ** -20
+#: fp32's smallest normal number: a lobe value below it (b^n with b ≪ 1) is flushed to 0 on the GPU.
+FP32_TINY = 2.0 ** -126
 
 
 @pytest.fixture(scope="module")
@@ -106,18 +108,21 @@ def _fp32_bound(brdf, wi, wo):
     return E * bound * np.maximum(wi[..., 1:2], 0.0)
 
 
-def _compare(name, gpu, oracle, mask, bound=None):
-    """Assert every compared pixel within REL relative, or within the fp32 bound where that is larger."""
+def _compare(name, gpu, oracle, mask, bound=None, least=0.3):
+    """Assert every compared pixel within REL relative, or within the fp32 bound where that is larger (where the
+    oracle is below fp32's range, every lobe clamped or underflowing and no diffuse, the GPU must give 0)."""
     g, o = gpu[mask], oracle[mask]
-    rel = np.abs(g - o) / o
-    allowed = REL * o if bound is None else np.maximum(REL * o, bound[mask])
-    widened = 0 if bound is None else int(np.sum(bound[mask] > REL * o))
+    error = np.abs(g - o)
+    allowed = np.maximum(REL * o, FP32_TINY) if bound is None else np.maximum(np.maximum(REL * o, bound[mask]), FP32_TINY)
+    rel = error[o > 0] / o[o > 0]
+    strict = allowed <= REL * o
     print(f"\n[{name}] {int(mask.sum())} px, oracle {o.min():.3g}..{o.max():.3g}; rel p50={np.median(rel):.2e} "
-          f"p99={np.quantile(rel, 0.99):.2e} max={rel.max():.2e}; worst |Δ|/allowed={np.max(np.abs(g - o) / allowed):.2f}; "
-          f"fp32-bound values={widened} of {rel.size}, rel where 1e-5 applies: max "
-          f"{np.max(rel[allowed <= REL * o], initial=0):.2e}")
-    assert mask.sum() > 0.3 * mask.size
-    assert np.all(np.abs(g - o) <= allowed), f"{name}: worst rel {rel.max():.2e}"
+          f"p99={np.quantile(rel, 0.99):.2e} max={rel.max():.2e}; "
+          f"worst |Δ|/allowed={np.max(error / allowed):.2f}; "
+          f"fp32-bound values={int(np.sum(~strict))} of {o.size}, rel where 1e-5 applies: max "
+          f"{np.max(error[strict] / o[strict], initial=0):.2e}")
+    assert mask.sum() > least * mask.size
+    assert np.all(error <= allowed), f"{name}: worst rel {rel.max():.2e}"
 
 
 # Per preset: a light and an eye that see its lobes (the mirror for forward lobes, the light's side for the
@@ -190,7 +195,7 @@ def test_isotropic_lobe_ignores_the_frame(renderer):
     assert rel.max() <= REL
 
 
-@pytest.mark.parametrize("name", ["blue-paint", "clay", "isotropic", "phong-lobe"])
+@pytest.mark.parametrize("name", ["blue-paint", "clay", "brushed-metal", "isotropic", "phong-lobe"])
 def test_sphere_matches_numpy(renderer, name):
     """Curved geometry: every pixel its own normal (isotropic lobes: any frame about it)."""
     brdf = cs.Lafortune.preset(name)
@@ -214,12 +219,8 @@ def test_sphere_matches_numpy(renderer, name):
     # Lit, facing the eye well (N·V > 0.3: interpolated normals on grazing facets), off the silhouette.
     mask = hit & ~rc.silhouette_band(hit, 1) & (wo[..., 1] > 0.3) & (wi[..., 1] > 0.05)
     oracle = _oracle(brdf, wi, wo)
-    assert mask.sum() > 0.2 * W * H
-    g, o_ = gpu[..., :3].astype(np.float64)[mask], oracle[mask]
-    rel = np.abs(g - o_) / o_
-    print(f"\n[sphere {name}] {int(mask.sum())} px, rel p50={np.median(rel):.2e} p99={np.quantile(rel, 0.99):.2e} "
-          f"max={rel.max():.2e}")
-    assert rel.max() <= REL
+    assert np.ptp(oracle[mask]) > 0.2 * oracle[mask].max()
+    _compare(f"sphere {name}", gpu[..., :3].astype(np.float64), oracle, mask, _fp32_bound(brdf, wi, wo), least=0.2)
 
 
 # --------------------------------------------------------------------------- Helmholtz reciprocity

@@ -11,5 +11,7 @@ transforms, light and material fields) is read from chiaroscuro objects.
 - `shadows`: light visibility of the visible points by embree ray casts;
 - `csg`: the exact Boolean (manifold3d) of a CSG tree, ray cast;
 - `surface`: height-mapped planes (the real geometry of normal, bump, parallax and distance maps), their
-  exact per-pixel hits and depth-buffer values, sum-of-sines height fields with exact gradients.
+  exact per-pixel hits and depth-buffer values, sum-of-sines height fields with exact gradients;
+- `brdf`: the Lafortune BRDF in numpy (its own formula code; a Lafortune's lobes are read as plain numbers)
+  and its directional albedo by Gauss–Legendre (cos θ) × midpoint (φ) quadrature.
 """
