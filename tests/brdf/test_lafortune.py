@@ -23,6 +23,7 @@ import pytest
 import chiaroscuro as cs
 from chiaroscuro.reference import brdf as rb
 from chiaroscuro.reference import raycast as rc
+from chiaroscuro.reference import shading as sh
 
 W, H = 64, 48
 FOV = 50.0
@@ -67,14 +68,9 @@ def _light_to(direction):
     return cs.DirectionalLight(direction=tuple(-_unit(direction)), intensity=E)
 
 
-def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, width=W, height=H, fov=FOV, transform=None):
-    """(GPU colour H×W×3, oracle inputs) of the plane rotated about its normal (or placed by a `transform` that
-    keeps it at y = 0 facing +y), lit from `to_light`."""
-    scene, material = _scene(brdf, _light_to(to_light))
-    transform = _about_normal(rotation) if transform is None else transform
-    scene.add(cs.Mesh.plane(PLANE), material=material, transform=transform)
-    cam = cs.Camera.look_at(eye, target, UP, fov_y=fov, near=0.05, far=50.0)
-    gpu = renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
+def plane_hits(eye, target, transform, width=W, height=H, fov=FOV):
+    """The oracle's view of the plane placed by `transform` (kept at y = 0 facing +y): (frame rows t, n, b,
+    hit points H×W×3, wo H×W×3 in the frame, the compared pixels: hits off the silhouette band)."""
     o, d, _ = rc.perspective_rays(eye, target, UP, fov, width, height)
     t_axis, b_axis = transform[:3, :3] @ (PLANE[0] / 2, 0.0, 0.0), transform[:3, :3] @ (0.0, 0.0, -PLANE[1] / 2)
     half = (np.linalg.norm(t_axis), np.linalg.norm(b_axis))
@@ -82,9 +78,25 @@ def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, width=W, h
     t = rc.ray_plane(o, d, (0, 0, 0), (0, 1, 0), axes=(t_axis, b_axis), half_extents=half)
     hit = np.isfinite(t)
     tnb = np.stack([t_axis, (0.0, 1.0, 0.0), b_axis])
-    wi = np.broadcast_to(rb.to_frame(tnb, _unit(to_light)), d.shape)
-    wo = rb.to_frame(tnb, -d)
-    return gpu, wi, wo, hit & ~rc.silhouette_band(hit, 1)
+    points = o + np.where(hit, t, 0.0)[..., None] * d
+    return tnb, points, rb.to_frame(tnb, -d), hit & ~rc.silhouette_band(hit, 1)
+
+
+def _render(renderer, scene, eye, target, fov=FOV):
+    cam = cs.Camera.look_at(eye, target, UP, fov_y=fov, near=0.05, far=50.0)
+    return renderer.render(scene, cam, FLOAT).color[..., :3].astype(np.float64)
+
+
+def render_plane(renderer, brdf, to_light, eye, target, rotation=0.0, transform=None):
+    """(GPU colour H×W×3, wi, wo, compared pixels) of the plane rotated about its normal (or placed by a
+    `transform` that keeps it at y = 0 facing +y), lit from `to_light`."""
+    scene, material = _scene(brdf, _light_to(to_light))
+    transform = _about_normal(rotation) if transform is None else transform
+    scene.add(cs.Mesh.plane(PLANE), material=material, transform=transform)
+    gpu = _render(renderer, scene, eye, target)
+    tnb, _, wo, mask = plane_hits(eye, target, transform)
+    wi = np.broadcast_to(rb.to_frame(tnb, _unit(to_light)), wo.shape)
+    return gpu, wi, wo, mask
 
 
 def _oracle(brdf, wi, wo, diffuse=None):
@@ -147,16 +159,35 @@ def test_plane_matches_numpy(renderer, name):
     _compare(name, gpu, oracle, mask, _fp32_bound(brdf, wi, wo))
 
 
+@pytest.mark.parametrize("name", ["clay", "anisotropic", "back-reflection"])
+def test_plane_under_a_point_light_matches_numpy(renderer, name):
+    """A point light near the plane (with distance attenuation): wi, and the irradiance, change per pixel."""
+    brdf = cs.Lafortune.preset(name)
+    light = cs.PointLight(position=(-1.2, 1.1, 0.4), intensity=3.0, color=(1.0, 0.9, 0.8), attenuation=(0.5, 0.2, 0.3))
+    scene, material = _scene(brdf, light)
+    placed = _about_normal(25.0)
+    scene.add(cs.Mesh.plane(PLANE), material=material, transform=placed)
+    eye = (1.6, 1.4, 0.9) if name != "back-reflection" else (-1.6, 1.9, 0.9)
+    gpu = _render(renderer, scene, eye, (0.0, 0.0, 0.0))
+    tnb, points, wo, mask = plane_hits(eye, (0.0, 0.0, 0.0), placed)
+    to_light, radiance = sh.light_sample(light, points.reshape(-1, 3))
+    wi = rb.to_frame(tnb, to_light.reshape(H, W, 3))
+    radiance = radiance.reshape(H, W, 3)
+    oracle = radiance * rb.lafortune(wi, wo, brdf.diffuse, rb.lobes_of(brdf)) * np.maximum(wi[..., 1:2], 0.0)
+    assert np.ptp(oracle[mask]) > 0.2 * oracle[mask].max()
+    _compare(f"{name} under a point light", gpu, oracle, mask, _fp32_bound(brdf, wi, wo) * radiance / E)
+
+
 def test_explicit_diffuse_wins_over_the_fit(renderer):
     brdf = cs.Lafortune.preset("clay")
     scene, material = _scene(brdf, _light_to((0.3, 1.0, 0.2)), diffuse=(0.9, 0.1, 0.5))
     assert np.allclose(material.diffuse, (0.9, 0.1, 0.5))
     scene.add(cs.Mesh.plane(PLANE), material=material)
     eye = (0.0, 2.0, 2.6)
-    gpu = renderer.render(scene, cs.Camera.look_at(eye, (0, 0, 0), UP, fov_y=FOV, near=0.05, far=50.0), FLOAT).color
-    _, wi, wo, mask = render_plane(renderer, brdf, (0.3, 1.0, 0.2), eye, (0.0, 0.0, 0.0))
-    _compare("clay, diffuse (0.9, 0.1, 0.5)", gpu[..., :3].astype(np.float64),
-             _oracle(brdf, wi, wo, diffuse=(0.9, 0.1, 0.5)), mask)
+    gpu = _render(renderer, scene, eye, (0.0, 0.0, 0.0))
+    tnb, _, wo, mask = plane_hits(eye, (0.0, 0.0, 0.0), np.eye(4))
+    wi = np.broadcast_to(rb.to_frame(tnb, _unit((0.3, 1.0, 0.2))), wo.shape)
+    _compare("clay, diffuse (0.9, 0.1, 0.5)", gpu, _oracle(brdf, wi, wo, diffuse=(0.9, 0.1, 0.5)), mask)
 
 
 @pytest.mark.parametrize("rotation", [0.0, 30.0, 90.0])
@@ -203,7 +234,7 @@ def test_sphere_matches_numpy(renderer, name):
     scene, material = _scene(brdf, _light_to((0.4, 1.0, 0.7)))
     scene.add(mesh, material=material)
     eye = (0.0, 0.5, 3.2)
-    gpu = renderer.render(scene, cs.Camera.look_at(eye, (0, 0, 0), UP, fov_y=FOV, near=0.05, far=50.0), FLOAT).color
+    gpu = _render(renderer, scene, eye, (0.0, 0.0, 0.0))
     o, d, _ = rc.perspective_rays(eye, (0, 0, 0), UP, FOV, W, H)
     radial = _unit(np.asarray(mesh.vertices, np.float64))  # Mesh.icosphere's documented smooth radial normals
     normal = rc.interpolate_at_hits(mesh.vertices, mesh.faces, np.eye(4), o.reshape(-1, 3), d.reshape(-1, 3),
@@ -220,7 +251,7 @@ def test_sphere_matches_numpy(renderer, name):
     mask = hit & ~rc.silhouette_band(hit, 1) & (wo[..., 1] > 0.3) & (wi[..., 1] > 0.05)
     oracle = _oracle(brdf, wi, wo)
     assert np.ptp(oracle[mask]) > 0.2 * oracle[mask].max()
-    _compare(f"sphere {name}", gpu[..., :3].astype(np.float64), oracle, mask, _fp32_bound(brdf, wi, wo), least=0.2)
+    _compare(f"sphere {name}", gpu, oracle, mask, _fp32_bound(brdf, wi, wo), least=0.2)
 
 
 # --------------------------------------------------------------------------- Helmholtz reciprocity
