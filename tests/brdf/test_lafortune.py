@@ -352,6 +352,16 @@ def test_off_specular_peak_lies_nearer_the_tangent(arc_renderer):
     assert abs(peak - expected) <= step
 
 
+def test_isotropic_preset_peak_lies_nearer_the_normal(arc_renderer):
+    """The other way round: |Ct| = 0.8 < Cn = 1 puts the peak at tan θ = 0.8·tan θi (38.7° for θi = 45°)."""
+    theta, value, _ = _arc(arc_renderer, cs.Lafortune.preset("isotropic"), 45.0)
+    peak, step = _peak(theta, value)
+    expected = math.degrees(math.atan(0.8 * math.tan(math.radians(45.0))))
+    print(f"\n[isotropic] light at 45°: peak at {peak:.2f}° (lobe axis {expected:.2f}°, pixel step {step:.2f}°)")
+    assert peak < 45.0 - 5 * step
+    assert abs(peak - expected) <= step
+
+
 def test_back_reflection_peaks_towards_the_light(arc_renderer):
     theta, value, _ = _arc(arc_renderer, cs.Lafortune.preset("back-reflection"), 40.0)
     peak, step = _peak(theta, value)
