@@ -18,7 +18,7 @@ from dataclasses import fields as fields_of
 import numpy as np
 
 from ..errors import InputError
-from .material import Brdf, _rgb
+from .material import Brdf, _is_real, _rgb
 
 #: How a Lafortune material's environment lighting weights each lobe (techniques/brdf): "analytic" — the
 #: lobe's cos^n integral over the whole sphere, 2π/(n + 2)·max(û.n, 0)·|C⊙wo|^n (exact for lobes above the
@@ -29,9 +29,13 @@ MAX_LOBES = 3
 
 
 def _per_channel(value, what) -> np.ndarray:
-    """A number, or three (r, g, b), as three float64s."""
+    """A number, or three (r, g, b), as three float64s (not a bool or a string that numpy would read as one)."""
+    if isinstance(value, np.ndarray):
+        numbers = value.dtype.kind in "iuf"
+    else:
+        numbers = all(_is_real(x) for x in (value if isinstance(value, (tuple, list)) else (value,)))
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        arr = np.asarray(value, dtype=np.float64) if numbers else np.zeros((0,))
     except (TypeError, ValueError):
         arr = np.zeros((0,))
     if arr.ndim == 0:
