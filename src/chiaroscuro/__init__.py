@@ -13,12 +13,14 @@ from .render import TECHNIQUES, Frame, Recipe, Renderer, demo_scene, demo_scene_
 from .scene import (
     BlinnPhong, BumpMap, DistanceMapped, LAFORTUNE_PRESETS, Lafortune, LafortuneLobe, Parallax, Toon, VertexNormal, Camera, DirectionalLight, Material, Mesh, PointLight, Scene, SpotLight, load_mesh, load_scene,
 )
+# Spatial BRDFs: lobe parameter maps from (and to) image files (scene/lobe_maps.py).
+from .scene.lobe_maps import parameter_image, parameter_images, parameter_map_from_image, parameter_map_from_images
 
 from . import techniques  # registers every technique's record (techniques.RECORDS)  # noqa: E402,F401
 from .techniques.ambient import AmbientOcclusion  # noqa: E402  (options objects: Recipe(shadows=cs.ShadowMap(...)))
 from .techniques.csg import Csg  # noqa: E402
 from .techniques.multipass import Accumulation  # noqa: E402
-from .techniques.npr import Contours, Edges  # noqa: E402
+from .techniques.npr import Contours, Edges, Hatching  # noqa: E402
 from .techniques.shadows import OcclusionIntervals, PlanarShadows, ShadowMap, ShadowVolumes  # noqa: E402
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
@@ -27,9 +29,10 @@ from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas i
 __version__ = "0.1.0"
 
 __all__ = [
-    "Accumulation", "AmbientOcclusion", "Contours", "Csg", "Edges", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
+    "Accumulation", "AmbientOcclusion", "Contours", "Csg", "Edges", "Hatching", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
     "ShadowVolumes",
     "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "Toon", "VertexNormal", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
     "load_mesh", "load_scene", "math3d",
+    "parameter_image", "parameter_images", "parameter_map_from_image", "parameter_map_from_images",
 ]
