@@ -13,12 +13,13 @@ the power, as the model requires.  C and n may differ per colour channel (the pu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from dataclasses import fields as fields_of
 
 import numpy as np
 
 from ..errors import InputError
 from . import lobe_maps
-from .material import Brdf, _rgb
+from .material import Brdf, _is_real, _rgb
 
 #: How a Lafortune material's environment lighting weights each lobe (techniques/brdf): "analytic" — the
 #: lobe's cos^n integral over the whole sphere, 2π/(n + 2)·max(û.n, 0)·|C⊙wo|^n (exact for lobes above the
@@ -29,9 +30,13 @@ MAX_LOBES = 3
 
 
 def _per_channel(value, what) -> np.ndarray:
-    """A number, or three (r, g, b), as three float64s."""
+    """A number, or three (r, g, b), as three float64s (not a bool or a string that numpy would read as one)."""
+    if isinstance(value, np.ndarray):
+        numbers = value.dtype.kind in "iuf"
+    else:
+        numbers = all(_is_real(x) for x in (value if isinstance(value, (tuple, list)) else (value,)))
     try:
-        arr = np.asarray(value, dtype=np.float64)
+        arr = np.asarray(value, dtype=np.float64) if numbers else np.zeros((0,))
     except (TypeError, ValueError):
         arr = np.zeros((0,))
     if arr.ndim == 0:
@@ -139,8 +144,12 @@ class Lafortune(Brdf):
     def preset(cls, name: str, **changes) -> "Lafortune":
         """A named preset (LAFORTUNE_PRESETS): a published fit of a measured material, or one of the lecture's
         lobe-orientation cases; `changes` replace its fields (e.g. environment_weights="table")."""
-        if name not in LAFORTUNE_PRESETS:
+        if not isinstance(name, str) or name not in LAFORTUNE_PRESETS:
             raise InputError(f"unknown Lafortune preset {name!r}; the presets are {', '.join(LAFORTUNE_PRESETS)}")
+        unknown = sorted(set(changes) - {f.name for f in fields_of(cls)})
+        if unknown:
+            raise InputError(f"Lafortune.preset({name!r}) cannot change {', '.join(unknown)}: a Lafortune BRDF's fields are "
+                             f"{', '.join(f.name for f in fields_of(cls))}")
         diffuse, lobes, _ = LAFORTUNE_PRESETS[name]
         fields = dict(lobes=tuple(LafortuneLobe(*lobe) for lobe in lobes), diffuse=diffuse, name=name)
         fields.update(changes)
