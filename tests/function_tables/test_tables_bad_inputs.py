@@ -30,5 +30,5 @@ def test_rendering_it_raises_before_drawing(tmp_path):
 
 
 def test_bad_environment_weights():
-    with pytest.raises(cs.InputError, match="environment_weights must be one of analytic, table"):
+    with pytest.raises(cs.InputError, match="environment_weights must be one of auto, analytic, table"):
         cs.Lafortune.preset("clay", environment_weights="tables")

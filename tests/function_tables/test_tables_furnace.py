@@ -35,3 +35,28 @@ def test_analytic_weights_furnace_error_is_reported(renderer):
               f"table max {table.max():.4f} mean {table.mean():.5f}")
         assert analytic.max() < 2.0
         assert table.mean() <= analytic.mean()
+
+
+def test_the_default_weights_are_the_table_where_it_holds_the_lobes(renderer):
+    """environment_weights="auto" (the default) draws an environment-lit preset with its lobe table: the white
+    furnace within 1 % (the analytic weights err by tens of per cent on primer's wide lobes at the rim)."""
+    primer = cs.Lafortune.preset("primer")
+    assert primer.environment_weights == "auto"
+    rel = furnace_errors(primer, SIZE, SAMPLES, renderer=renderer)
+    print(f"primer, default weights: furnace error max {rel.max():.4f}")
+    assert rel.max() <= 0.01
+
+
+def test_no_table_is_built_for_a_material_without_environment_light():
+    from chiaroscuro.gpu.device import get_gpu
+    from chiaroscuro.techniques.brdf import lafortune
+
+    gpu = get_gpu()
+    lobes = (cs.LafortuneLobe(-0.9, 1.0, -0.9, 33.0, (0.7, 0.6, 0.5)),)  # values no other test tabulates
+    before = len(gpu.cache("function_tables"))
+    fill = lafortune.lafortune_fill(gpu, cs.Lafortune(lobes=lobes), environment_lit=False)
+    assert dict(fill.constants)["LAFORTUNE_TABLE"] == 0 and len(gpu.cache("function_tables")) == before
+    lit = lafortune.lafortune_fill(gpu, cs.Lafortune(lobes=lobes), environment_lit=True)
+    assert dict(lit.constants)["LAFORTUNE_TABLE"] == 1
+    analytic = lafortune.lafortune_fill(gpu, cs.Lafortune(lobes=lobes, environment_weights="analytic"), environment_lit=True)
+    assert dict(analytic.constants)["LAFORTUNE_TABLE"] == 0

@@ -83,4 +83,5 @@ def test_tables_are_cached_by_lobe_values():
     c = lobe_table.lobe_table(gpu, cs.Lafortune.preset("felt", environment_weights="table",
                                                        lobes=(cs.LafortuneLobe(-1.0, 1.0, -1.0, 12.0),)))
     assert a is b and c is not a
-    assert lobe_table.lobe_table(gpu, cs.Lafortune.preset("felt")) is None  # analytic: no table
+    assert lobe_table.lobe_table(gpu, cs.Lafortune.preset("felt", environment_weights="analytic")) is None
+    assert lobe_table.lobe_table(gpu, cs.Lafortune.preset("felt")) is a  # "auto": the table, where it holds the lobes

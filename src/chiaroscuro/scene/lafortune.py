@@ -21,11 +21,13 @@ from ..errors import InputError
 from . import lobe_maps
 from .material import Brdf, _is_real, _rgb
 
-#: How a Lafortune material's environment lighting weights each lobe (techniques/brdf): "analytic" — the
+#: How a Lafortune material's environment lighting weights each lobe (techniques/brdf): "auto" (the default) —
+#: the table where it can hold the lobes (uniform lobes, weights below half-float's largest), else analytic;
+#: "analytic" — the
 #: lobe's cos^n integral over the whole sphere, 2π/(n + 2)·max(û.n, 0)·|C⊙wo|^n (exact for lobes above the
 #: horizon); "table" — a cube map tabulating each lobe's exact hemispherical integral per outgoing direction
 #: (the lecture's cube map as a function table).
-ENVIRONMENT_WEIGHTS = ("analytic", "table")
+ENVIRONMENT_WEIGHTS = ("auto", "analytic", "table")
 MAX_LOBES = 3
 
 
@@ -104,7 +106,7 @@ class Lafortune(Brdf):
     slot_name = "lafortune"
     lobes: tuple = ()
     diffuse: object = None
-    environment_weights: str = "analytic"
+    environment_weights: str = "auto"
     name: str = "lafortune"
 
     def __post_init__(self):

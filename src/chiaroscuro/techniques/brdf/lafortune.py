@@ -83,11 +83,14 @@ def texture_sampler(gpu):
 OPTIONAL_PARTS = {"table": None, "albedo": None, "parameters": None}
 
 
-def lafortune_fill(gpu, brdf: Lafortune) -> SlotFill:
-    """The BRDF slot filled with `brdf`: its lobes, its table (environment_weights="table") and its maps."""
+def lafortune_fill(gpu, brdf: Lafortune, environment_lit: bool = True) -> SlotFill:
+    """The BRDF slot filled with `brdf`: its lobes, its table (environment_weights "table", or "auto" where a
+    table holds the lobes; built only for a material lit by the environment: the weights weigh nothing else)
+    and its maps."""
     spare = stand_ins(gpu)
-    build = {k: (fn(gpu, brdf) if fn is not None else None) for k, fn in OPTIONAL_PARTS.items()}
-    if brdf.environment_weights == "table" and build["table"] is None:
+    wanted = {"table": environment_lit, "albedo": True, "parameters": True}
+    build = {k: (fn(gpu, brdf) if fn is not None and wanted[k] else None) for k, fn in OPTIONAL_PARTS.items()}
+    if brdf.environment_weights == "table" and environment_lit and build["table"] is None:
         raise RuntimeError("the Lafortune lobe table is not available (techniques/brdf/lobe_table.py not loaded)")
     textures = (2 if build["albedo"] is not None else 0) | (4 if build["parameters"] is not None else 0)
     uniform = lobe_uniform(gpu, brdf)
@@ -102,4 +105,5 @@ def lafortune_fill(gpu, brdf: Lafortune) -> SlotFill:
 
 
 #: Material(brdf=cs.Lafortune(...)) is drawn with this (the brdf record).
-LAFORTUNE_MATERIAL_SLOT = MaterialSlot("brdf", "lafortune", lambda ctx, obj, brdf: lafortune_fill(ctx.gpu, brdf))
+LAFORTUNE_MATERIAL_SLOT = MaterialSlot("brdf", "lafortune", lambda ctx, obj, brdf: lafortune_fill(
+    ctx.gpu, brdf, environment_lit=obj.material.environment_lighting > 0))

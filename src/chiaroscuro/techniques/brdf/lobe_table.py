@@ -54,10 +54,17 @@ def check_tabulable(brdf) -> None:
                              "environment_weights='analytic'")
 
 
+def tabulable(brdf) -> bool:
+    """Whether a table can hold the BRDF's lobes: uniform across the surface, their weights within a texel's range."""
+    return (all(lobe.parameter_texture is None for lobe in brdf.lobes)
+            and all(float(np.max(weight_bound(lobe))) <= LARGEST for lobe in brdf.lobes))
+
+
 def lobe_table(gpu, brdf, size: int = TABLE_SIZE, cached: bool = True):
     """The lobe table of a Lafortune BRDF (a cube-array view, cube j = lobe j), or None when it weights its
-    environment analytically; `cached` False builds it anew (the bench's timing)."""
-    if brdf.environment_weights != "table":
+    environment analytically ("analytic", or "auto" where a table cannot hold its lobes); `cached` False
+    builds it anew (the bench's timing)."""
+    if brdf.environment_weights == "analytic" or (brdf.environment_weights == "auto" and not tabulable(brdf)):
         return None
     check_tabulable(brdf)
     record = lafortune.lobe_record(brdf)
