@@ -19,6 +19,7 @@ from . import raycast as rc
 from . import shading as sh
 from . import shadows as sv
 from . import surface as sf
+from ..scene.lafortune import Lafortune
 from ..scene.material import BumpMap, DistanceMapped, NormalMapped, Parallax, Toon
 
 #: Depth agreement: relative error allowed outside the silhouette band (as in tests/test_render_oracles.py).
@@ -84,7 +85,7 @@ def _geometry(frame, scene) -> Measure:
 
 def _interpolate(scene, hit, attribute):
     """Per-pixel barycentric interpolation of a render attribute ("normals" or "uvs") at the hits."""
-    out = np.full(hit["object"].shape + (3 if attribute == "normals" else 2,), np.nan)
+    out = np.full(hit["object"].shape + ({"normals": 3, "uvs": 2, "tangents": 4}[attribute],), np.nan)
     for k, o in enumerate(scene.objects):
         sel = hit["object"] == k
         if not sel.any():
@@ -105,6 +106,8 @@ def _interpolate(scene, hit, attribute):
         if attribute == "normals":
             v = v @ np.linalg.inv(m[:3, :3])  # normals carried by the inverse transpose
             v /= np.linalg.norm(v, axis=1, keepdims=True)
+        if attribute == "tangents":  # tangents carried by the model matrix; w, the handedness, as it is
+            v[:, :3] = v[:, :3] @ m[:3, :3].T
         out[sel] = v
     return out
 
@@ -565,6 +568,151 @@ def environment(radiance) -> Check:
 
 #: The environment check's colour tolerance: the cube maps hold the sky at 128² (and coarser) texels.
 ENV_TOL_8BIT = 4
+
+
+def lafortune_value(brdf, diffuse, wi, wo):
+    """numpy Lafortune f(wi, wo) (N×3 directions in the tangent frame, as (t, n, b)): ρd/π + Σ ρs·max(0,
+    Ct·wi.t·wo.t + Cn·wi.n·wo.n + Cb·wi.b·wo.b)^n per channel — the formula of Lafortune et al. 1997."""
+    value = np.broadcast_to(np.asarray(diffuse, np.float64) / np.pi, wi.shape).copy()
+    for lobe in brdf.lobes:
+        for c in range(3):
+            base = lobe.ct[c] * wi[:, 0] * wo[:, 0] + lobe.cn[c] * wi[:, 1] * wo[:, 1] + lobe.cb[c] * wi[:, 2] * wo[:, 2]
+            value[:, c] += lobe.albedo[c] * np.where(base > 0, np.maximum(base, 1e-300) ** lobe.n[c], 0.0)
+    return value
+
+
+def lafortune_frame(normals, tangents):
+    """(t, n, b) per point: the mesh tangent made orthogonal to the shading normal, b = n × t on the tangent's
+    handedness; any frame about n where the mesh has no tangent (isotropic lobes do not see which)."""
+    t = tangents[:, :3] - normals * np.einsum("ij,ij->i", normals, tangents[:, :3])[:, None]
+    length = np.linalg.norm(t, axis=1, keepdims=True)
+    helper = np.where(np.abs(normals[:, :1]) > 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
+    spare = np.cross(helper, normals)
+    t = np.where(length > 1e-6, t / np.maximum(length, 1e-12), spare / np.linalg.norm(spare, axis=1, keepdims=True))
+    b = np.cross(normals, t) * np.where(tangents[:, 3:] < 0, -1.0, 1.0)
+    return t, normals, b
+
+
+#: Samples per axis of lobe_quadrature's grid (LOBE_GRID² directions per lobe).
+LOBE_GRID = 32
+
+
+def lobe_quadrature(radiance, axes, exponent):
+    """P_n(axis) = ∫ L(ω) (n + 1)/(2π) max(axis·ω, 0)^n dω per axis (N×3 unit): the midpoint rule on a LOBE_GRID²
+    grid over the lobe's own variables (cos θ = q^(1/(n+1)), q and φ uniform: the lobe is their density), so a
+    narrow lobe gets as many directions as a wide one."""
+    q = (np.arange(LOBE_GRID) + 0.5) / LOBE_GRID
+    cos_theta = q ** (1.0 / (exponent + 1.0))
+    sin_theta = np.sqrt(np.maximum(1.0 - cos_theta ** 2, 0.0))
+    phi = 2.0 * np.pi * q
+    local = np.stack([np.outer(sin_theta, np.cos(phi)), np.outer(sin_theta, np.sin(phi)),
+                      np.outer(cos_theta, np.ones_like(phi))], -1).reshape(-1, 3)
+    helper = np.where(np.abs(axes[:, :1]) > 0.9, np.array([[0.0, 1.0, 0.0]]), np.array([[1.0, 0.0, 0.0]]))
+    x = np.cross(helper, axes)
+    x /= np.linalg.norm(x, axis=1, keepdims=True)
+    y = np.cross(axes, x)
+    out = np.zeros((len(axes), 3))
+    for start in range(0, len(axes), 256):
+        end = start + 256
+        omega = (local[None, :, :1] * x[start:end, None] + local[None, :, 1:2] * y[start:end, None]
+                 + local[None, :, 2:] * axes[start:end, None])
+        out[start:end] = np.asarray(radiance(omega.reshape(-1, 3)), np.float64).reshape(len(omega), -1, 3).mean(1)
+    return out
+
+
+def lafortune_colour(points, normals, tangents, eye, material, lights, scene_ambient, radiance=None):
+    """(N×3 linear colour, N×3 its environment part) of a Lafortune material, the documented composition:
+    emissive + ambient ⊙ scene ambient + Σ radiance·f·cos θi; with environment light e·(ρd·P_1(N) + Σ_j ρs·W_j·P_n(û_j)),
+    W_j the analytic 2π/(n+2)·|C⊙wo|^n·max(û.n, 0), û = C⊙wo as a world direction, P_n by quadrature of `radiance`."""
+    brdf = material.brdf
+    t, n, b = lafortune_frame(normals, tangents)
+    frame = np.stack([t, n, b], 1)  # N×3×3, rows t, n, b
+
+    def local(w):
+        return np.einsum("ikj,ij->ik", frame, w)
+
+    wo_world = eye - points
+    wo_world /= np.linalg.norm(wo_world, axis=1, keepdims=True)
+    wo = local(wo_world)
+    diffuse = np.asarray(material.diffuse, np.float64)
+    colour = np.asarray(material.emissive, np.float64) + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
+    colour = np.broadcast_to(colour, points.shape).copy()
+    for light in lights:
+        to_light, light_radiance = sh.light_sample(light, points)
+        wi = local(to_light)
+        colour += np.where(wi[:, 1:2] > 0, light_radiance * lafortune_value(brdf, diffuse, wi, wo) * wi[:, 1:2], 0.0)
+    lit = np.zeros(points.shape)
+    if radiance is None or material.environment_lighting <= 0:
+        return colour, lit
+    lit += diffuse * lobe_quadrature(radiance, n, 1.0)
+    for lobe in brdf.lobes:
+        seen = {}  # channels with the same C and n share one lobe integral
+        for c in range(3):
+            key = (lobe.ct[c], lobe.cn[c], lobe.cb[c], lobe.n[c])
+            u = np.stack([lobe.ct[c] * wo[:, 0], lobe.cn[c] * wo[:, 1], lobe.cb[c] * wo[:, 2]], 1)
+            length = np.linalg.norm(u, axis=1)
+            if key not in seen:
+                axis = np.einsum("ik,ikj->ij", u, frame) / np.maximum(length, 1e-30)[:, None]
+                seen[key] = lobe_quadrature(radiance, axis, max(float(lobe.n[c]), 1.0))
+            weight = np.where(length > 0, length ** lobe.n[c] * 2 * np.pi / (lobe.n[c] + 2)
+                              * np.maximum(u[:, 1] / np.maximum(length, 1e-30), 0.0), 0.0)
+            lit[:, c] += lobe.albedo[c] * weight * seen[key][:, c]
+    lit *= material.environment_lighting
+    return colour + lit, lit
+
+
+#: The environment lobes' light may differ from the quadrature by this fraction (of itself): the cube map's
+#: prefiltered cos^n levels (techniques/environment/cubemap.py) are interpolated between the exponents they
+#: hold and are within ~10 % of the quadrature today (measured on a Blinn-Phong sphere, n = 16 to 256).
+LAFORTUNE_ENV_REL = 0.12
+#: Pixels of an environment-lit object the check measures (each costs LOBE_GRID² sky lookups per lobe).
+LAFORTUNE_ENV_PIXELS = 3000
+
+
+def lafortune(radiance) -> Check:
+    """Lafortune materials (and Blinn-Phong ones beside them) against numpy at embree hits, the frame from the
+    mesh's interpolated tangents, the environment's light by quadrature of `radiance` (the sky the cube map
+    was made from); the background is the sky itself."""
+    def measure(frame, scene) -> Measure:
+        origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+        hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
+        ids = hit["object"]
+        normals = _interpolate(scene, hit, "normals")
+        tangents = _interpolate(scene, hit, "tangents")
+        eye = np.linalg.inv(np.asarray(frame.camera.view, np.float64))[:3, 3]
+        ref = np.zeros(ids.shape + (3,))
+        ref[ids < 0] = np.asarray(radiance(dirs[ids < 0]), np.float64)
+        lit = np.zeros(ids.shape + (3,))
+        skipped = np.zeros(ids.shape, bool)
+        for k, o in enumerate(scene.objects):
+            sel = ids == k
+            if not sel.any():
+                continue
+            mat = o.material
+            if mat.environment_lighting > 0 and sel.sum() > LAFORTUNE_ENV_PIXELS:  # a regular sample of its pixels
+                sample = np.zeros(sel.sum(), bool)
+                sample[::int(np.ceil(sel.sum() / LAFORTUNE_ENV_PIXELS))] = True
+                skipped[sel] = ~sample
+                sel = sel & ~skipped
+            n = normals[sel]
+            n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
+            if isinstance(mat.brdf, Lafortune):
+                ref[sel], lit[sel] = lafortune_colour(hit["point"][sel], n, tangents[sel], eye, mat, scene.lights, scene.ambient, radiance)
+            else:
+                ref[sel] = sh.blinn_phong(hit["point"][sel], n, eye, mat, scene.lights, scene.ambient)
+        gpu = frame.image_array()[..., :3].astype(np.float64)
+        err = np.abs(gpu - np.round(sh.linear_to_srgb(ref) * 255.0)).max(-1)
+        # The 8-bit step the environment's allowance moves the reference by.
+        slack = np.abs(sh.linear_to_srgb(ref + LAFORTUNE_ENV_REL * lit) - sh.linear_to_srgb(ref - LAFORTUNE_ENV_REL * lit)).max(-1) * 127.5
+        keep = ~rc.silhouette_band(ids, 1) & ~skipped
+        good = err <= ENV_TOL_8BIT + slack
+        p = _pct(good, keep)
+        return Measure(f"{p:.2f} %", f"8-bit colour within {ENV_TOL_8BIT}/255 (+ {100 * LAFORTUNE_ENV_REL:.0f} % of the environment's "
+                       f"light) of numpy's Lafortune lobes at embree hits (frame from the mesh's tangents; environment lobes P_n by "
+                       f"a {LOBE_GRID}² quadrature of the sky in each lobe's own variables) on {p:.2f} % of {int(keep.sum()):,} pixels "
+                       f"(mean {float(err[keep].mean()):.2f}/255; left out: 1-px silhouette band, and each environment-lit object "
+                       f"measured on at most {LAFORTUNE_ENV_PIXELS:,} of its pixels, evenly spread)", p >= 98.0)
+    return Check("numpy's Lafortune formula at embree hits, the environment by quadrature of the sky", measure)
 
 
 #: Sun directions per pixel of the soft-shadow reference, spread over the sun's angular size.

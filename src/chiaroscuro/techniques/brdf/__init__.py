@@ -2,13 +2,19 @@
 
     Material(brdf=cs.Lafortune(lobes=...))        Lafortune lobes, lit by lights and the environment   lafortune.py
     Material(brdf=cs.Lafortune.preset("clay"))    published fits and the lecture's lobe orientations   scene/lafortune.py
+    render lafortune-<preset>                     a gallery card per preset, lights and sky           demos.py
+    bench: brdf-bench-*                           3-lobe Lafortune vs Blinn-Phong, frames interleaved scenes.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...render.registry import Technique
-from . import lafortune
+from . import demos, lafortune, scenes
 
 TECHNIQUE = Technique(
     "brdf",
     slots=(lafortune.LAFORTUNE_MATERIAL_SLOT,),
+    cards=demos.CARDS,
+    demos=demos.DEMOS + scenes.DEMOS,
+    bench_rows=scenes.BENCH_ROWS,
+    bench_figures=scenes.BENCH_FIGURES,
 )
