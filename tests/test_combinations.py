@@ -120,8 +120,24 @@ def material_of(members, base: dict, **extra) -> cs.Material:
         fields.update(transmission=TRANSMISSION, ior=IORS)
     if "environment-lighting" in members:
         fields["environment_lighting"] = 1.0
+    if LAFORTUNE in members:
+        fields["brdf"] = ISOTROPIC
     fields.update(extra)
     return cs.Material(**fields)
+
+
+#: The Lafortune context (issue 11), not a member of the matrix above: the probe sphere and the CSG object wear
+#: the isotropic preset (their meshes have no uvs: isotropic lobes need no tangent frame), the ground (uvs: T = +x,
+#: B = −z) the anisotropic one, its highlight drawn out along B.
+LAFORTUNE = "lafortune"
+ISOTROPIC, ANISOTROPIC = cs.Lafortune.preset("isotropic"), cs.Lafortune.preset("anisotropic")
+#: The anisotropic ground's diffuse ρd: enough that shadows and ambient occlusion show on it.
+LAFORTUNE_GROUND_DIFFUSE = (0.5, 0.5, 0.5)
+
+
+def lafortune_ground(members) -> cs.Material:
+    return cs.Material(diffuse=LAFORTUNE_GROUND_DIFFUSE, brdf=ANISOTROPIC,
+                       environment_lighting=1.0 if "environment-lighting" in members else 0.0)
 
 
 PROBE_BASE = dict(diffuse=(0.7, 0.35, 0.2), specular=(0.35, 0.35, 0.35), shininess=24)
@@ -153,11 +169,12 @@ def build_scene(csg: bool, probe: cs.Material, csg_material: cs.Material, dark_l
 
 def scene_for(members, dark_light=None, **material_extra) -> cs.Scene:
     csg = any(m in members for m in CSG)
-    mat = frozenset(m for m in members if m in MATERIAL)
+    mat = frozenset(m for m in members if m in MATERIAL + (LAFORTUNE,))
     key = (csg, mat, dark_light, tuple(sorted(material_extra.items())))
     if key not in _SCENES:
         _SCENES[key] = build_scene(csg, material_of(mat, PROBE_BASE, **material_extra),
-                                   material_of(mat, CSG_BASE, **material_extra), dark_light)
+                                   material_of(mat, CSG_BASE, **material_extra), dark_light,
+                                   ground=lafortune_ground(mat) if LAFORTUNE in mat else None)
     return _SCENES[key]
 
 
@@ -248,7 +265,7 @@ def member_regions(member, members, lights) -> dict:
     o = oracle(csg)
     inner = o["covered"] & ~o["band"]
     regions = {}
-    if member in SHADING:
+    if member in SHADING or member == LAFORTUNE:
         regions["lit pixels"] = inner & (o["reached"][0] | o["reached"][1]) & (o["ids"] != 2)
     elif member in MATERIAL:
         regions["probe"] = inner & (o["ids"] == 1)
@@ -271,8 +288,8 @@ def member_regions(member, members, lights) -> dict:
         regions[f"light {i}'s shadow"] = shadowed
     else:  # AA, Sobel edges, contours act at silhouettes
         regions["silhouettes"] = o["band"] & ~rc.silhouette_band(o["ids"] == 2, 1)
-    if csg and member in SHADING + MATERIAL:
-        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING else True)
+    if csg and member in SHADING + MATERIAL + (LAFORTUNE,):
+        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING + (LAFORTUNE,) else True)
     if csg and member in POST:
         regions["csg object's silhouette"] = rc.silhouette_band(o["ids"] == 2, 1)
     return regions
@@ -292,7 +309,7 @@ def occluded_csg_pixels():
 
 
 #: (fraction of the member's pixels that must change by more than CHANGED) per member.
-EFFECT = {**{m: 0.9 for m in MEMBERS}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
+EFFECT = {**{m: 0.9 for m in MEMBERS + (LAFORTUNE,)}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
 #: Members that paint lines over the image: a pixel they made black cannot show another member's change.
 DARKENING = ("edges", "contours")
 
@@ -411,8 +428,13 @@ SHADOW_TOLERANCE = 2e-3
 def test_shadow_removes_exactly_its_lights_term(renderer, technique):
     """Against the CPU shadow oracle (embree): where the light is blocked the frame is the frame with that light
     switched off, where it is not the frame is the unshadowed one, under either BRDF and with environment terms."""
+    shadow_composes(renderer, technique, SHADOW_CONTEXTS)
+
+
+def shadow_composes(renderer, technique, contexts, light_term_at_least=0.03):
+    """Under each context: the shadowed pixels are the light-off frame's, the lit ones the unshadowed frame's."""
     o = oracle(False)
-    for context in SHADOW_CONTEXTS:
+    for context in contexts:
         members = context + (technique,)
         lights = shadow_assignment(members)
         i = lights.index(technique)
@@ -430,7 +452,7 @@ def test_shadow_removes_exactly_its_lights_term(renderer, technique):
         print(f"{technique} on light {i} + {'+'.join(context)}: shadow {shadowed.sum()} px, {100 * good_shadow:.2f}% = light-off frame "
               f"(median |Δ| {np.median(in_shadow):.1e}, the light's term median {np.median(light_term):.3f}); "
               f"lit {lit.sum()} px, {100 * good_lit:.2f}% unchanged")
-        assert shadowed.sum() > 100 and np.median(light_term) > 0.03
+        assert shadowed.sum() > 100 and np.median(light_term) > light_term_at_least
         assert good_shadow >= SHADOW_AGREE[technique] and good_lit >= LIT_AGREE[technique]
 
 
@@ -921,3 +943,151 @@ def test_csg_primitive_without_uvs_refuses_a_normal_map():
         scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=with_map))
     scene.add(cs.csg.solid(cs.Mesh.box((1, 1, 1))) - cs.csg.sphere(0.6, 16, material=cs.Material()), material=with_map)
 
+
+
+# --------------------------------------------------------------------------- 6. Lafortune lobes (issue 11)
+# The Lafortune BRDF slot with every other choice: the probe sphere and the CSG object in the isotropic preset, the
+# ground (a mesh with uvs) in the anisotropic one (LAFORTUNE above).  Pairs with every member but the two shading
+# models (a Lafortune material keeps its own BRDF under either): each term shows where it should; then the
+# exact compositions (shadows, reflection) and the oracle compositions against numpy's Lafortune formula
+# (reference/checks.lafortune_colour: the paper's formula, written apart from the slot) at analytic hit points.
+
+LAFORTUNE_PAIRS = [(LAFORTUNE, m) for m in MEMBERS if m not in SHADING]
+LAFORTUNE_TRIPLES = [(LAFORTUNE, "map", "ao"), (LAFORTUNE, "environment-lighting", "volumes"), (LAFORTUNE, "csg-scs", "intervals"),
+                     (LAFORTUNE, "reflection", "aa"), (LAFORTUNE, "contours", "planar")]
+
+
+@pytest.mark.parametrize("members", LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES, ids=["+".join(p) for p in LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES])
+def test_lafortune_renders_every_term(renderer, members):
+    failures = check_set(renderer, members)
+    assert not failures, f"{' + '.join(members)}: a term is silently dropped: " + "; ".join(failures)
+
+
+@pytest.mark.parametrize("technique", SHADOWS)
+def test_shadow_removes_exactly_its_lights_term_from_lafortune_lobes(renderer, technique):
+    """As test_shadow_removes_exactly_its_lights_term, on the Lafortune materials (the anisotropic ground receives
+    the planar and interval shadows), with and without their environment light and ambient occlusion."""
+    shadow_composes(renderer, technique, ((LAFORTUNE,), (LAFORTUNE, "environment-lighting", "ao")), light_term_at_least=0.02)
+
+
+def test_reflection_adds_r_times_env_minus_local_to_lafortune_lobes(renderer):
+    """colour = (1 − r)·local + r·env(R) with a Lafortune local term too: frame(S + reflection) − (1 − r)·frame(S)
+    on the probe is the same r·env(R) as under Blinn-Phong."""
+    o = oracle(False)
+    probe = o["covered"] & (o["ids"] == 1) & ~o["band"]
+    seen = {c: render(renderer, c + ("reflection",)) - (1 - REFLECTIVITY) * render(renderer, c) for c in (("blinn-phong",), (LAFORTUNE,))}
+    err = np.abs(seen[(LAFORTUNE,)] - seen[("blinn-phong",)]).max(-1)[probe]
+    local_gap = np.abs(render(renderer, (LAFORTUNE,)) - render(renderer, ("blinn-phong",))).max(-1)[probe]
+    print(f"r·env(R) from Lafortune vs Blinn-Phong frames: max {err.max():.2e} over {probe.sum()} px (the local terms differ by up to {local_gap.max():.3f})")
+    assert local_gap.max() > 0.05 and err.max() < 1e-4
+
+
+def ground_frame_tangents(count):
+    """The ground's mesh tangent at every hit: T = +x, handedness +1 (B = N × T = −z)."""
+    return np.broadcast_to(np.array([1.0, 0.0, 0.0, 1.0]), (count, 4))
+
+
+def lafortune_oracle(scene, members, object_index, mask, points, normals, tangents, shadow_edge=2):
+    """(numpy colour of `object_index`'s pixels in `mask` under `members`, pixels to leave out, the environment part):
+    checks.lafortune_colour with the embree oracle's visibility of a shadowed light, the bake's accessibility."""
+    from chiaroscuro.reference.checks import lafortune_colour
+
+    material = scene.objects[object_index].material
+    p, n, t = points[mask], normals[mask], tangents
+    radiance = sky if material.environment_lighting > 0 else None
+    skip = np.zeros(len(p), bool)
+    lights = shadow_assignment(members)
+    colour, env = lafortune_colour(p, n, t, EYE, material, scene.lights, SCENE_AMBIENT, radiance)
+    for i, technique in enumerate(lights):
+        if technique is None:
+            continue
+        visible = oracle(False)["visible"][i]
+        others = [light for k, light in enumerate(scene.lights) if k != i]
+        unlit, _ = lafortune_colour(p, n, t, EYE, material, others, SCENE_AMBIENT, radiance)
+        colour = np.where(visible[mask][:, None], colour, unlit)
+        skip |= boundary_band(visible | ~oracle(False)["covered"], shadow_edge)[mask]
+    if "ao" in members:  # A scales the ambient term (and the diffuse environment light: P_1 about the bent normal)
+        assert radiance is None, "the oracle's AO row has no environment light"
+        a = accessibility_at(scene, object_index, points, mask)[:, :1]
+        colour = colour + (a - 1.0) * np.asarray(material.ambient) * np.asarray(SCENE_AMBIENT)
+    return colour, skip, env
+
+
+#: Environment rows: the lobes' light may be off by this fraction of itself (checks.LAFORTUNE_ENV_REL: the cube
+#: map's prefiltered levels against the quadrature).
+LAFORTUNE_CONTEXTS = {"lights": (), "map": ("map",), "volumes": ("volumes",), "ao": ("ao",), "environment-lighting": ("environment-lighting",)}
+
+
+@pytest.mark.parametrize("context", LAFORTUNE_CONTEXTS)
+def test_lafortune_lobes_match_numpy(renderer, context):
+    """The isotropic probe (analytic sphere hits) and the anisotropic ground (analytic plane hits, T = +x) against
+    numpy's Lafortune formula under each context: shadows by the embree oracle's visibility, ambient occlusion by
+    the bake's A, environment light by quadrature of the sky (±LAFORTUNE_ENV_REL of it)."""
+    from chiaroscuro.reference.checks import LAFORTUNE_ENV_REL
+
+    members = (LAFORTUNE,) + LAFORTUNE_CONTEXTS[context]
+    frame = render(renderer, members)
+    scene = scene_for(members)
+    blinn = render(renderer, LAFORTUNE_CONTEXTS[context] or ("blinn-phong",))
+    tolerance = 0.02
+    for name, index, (mask, dirs, points, normals), tangents in (
+            ("isotropic probe", 1, probe_hits(), np.zeros((0, 4))),
+            ("anisotropic ground", 0, ground_hits()[:3] + (np.broadcast_to(GROUND_FRAME[2], ground_hits()[2].shape),), None)):
+        tangents = ground_frame_tangents(mask.sum()) if tangents is None else np.zeros((mask.sum(), 4))
+        want, skip, env = lafortune_oracle(scene, members, index, mask, points, normals, tangents)
+        got = frame[mask]
+        allowed = tolerance + LAFORTUNE_ENV_REL * np.abs(env).max(-1)
+        err = np.abs(got - want).max(-1)
+        keep = ~skip
+        print(f"Lafortune {name} × {context}: {keep.sum()} px, |GPU − numpy| median {np.median(err[keep]):.4f}, "
+              f"p99 {np.quantile(err[keep], 0.99):.4f}; {100 * np.mean(err[keep] < allowed[keep]):.2f}% within {tolerance}"
+              f"{' + ' + format(LAFORTUNE_ENV_REL, '.0%') + ' of the environment light' if env.any() else ''}")
+        # the numpy formula is not Blinn-Phong's: the frame of the same scene in Blinn-Phong is far from it (where lit)
+        gap = np.abs(blinn[mask] - want).max(-1)[keep]
+        assert keep.sum() > 300 and np.mean(gap > tolerance) > 0.2
+        if context == "environment-lighting" and index == 1:
+            assert np.median(np.abs(env).max(-1)) > 0.05  # the environment's lobes are a real part of the colour
+        if index == 0:  # the ground's lobes are anisotropic: the frame turned 90° about N (T = −z) is another colour
+            turned, _, _ = lafortune_oracle(scene, members, index, mask, points, normals,
+                                            np.broadcast_to(np.array([0.0, 0.0, -1.0, 1.0]), (mask.sum(), 4)))
+            turned_gap = np.abs(turned - want).max(-1)[keep]
+            print(f"  (the frame turned 90°: {100 * np.mean(turned_gap > tolerance):.0f}% of the ground off by more than {tolerance})")
+            assert np.mean(turned_gap > tolerance) > 0.1
+        assert np.mean(err[keep] < allowed[keep]) >= 0.98
+
+
+@pytest.mark.parametrize("surface", SURFACES)
+def test_lafortune_lobes_with_surface_detail(renderer, surface):
+    """The anisotropic ground with each surface choice: numpy's Lafortune formula with the normal the map describes,
+    the frame [t, n, b] the mesh's T = +x made orthogonal to that normal; with the plain normal it is not."""
+    key = ("lafortune surface", surface)
+    if key not in _SCENES:
+        _SCENES[key] = build_scene(False, cs.Material(**PROBE_BASE), cs.Material(**CSG_BASE),
+                                   ground=cs.Material(diffuse=LAFORTUNE_GROUND_DIFFUSE, brdf=ANISOTROPIC, **surface_choice(surface)))
+    scene = _SCENES[key]
+    frame = renderer.render(scene, CAMERA, recipe_for(())).color[..., :3]
+    mask, dirs, points, normals = detail_hits(surface)
+    tangents = ground_frame_tangents(mask.sum())
+    want, _, _ = lafortune_oracle(scene, (), 0, mask, points, normals, tangents)
+    _, _, plain_points, _ = ground_hits()
+    unmapped, _, _ = lafortune_oracle(scene, (), 0, mask, plain_points, np.broadcast_to(GROUND_FRAME[2], plain_points.shape), tangents)
+    agree, tolerance = SURFACE_AGREE[surface]
+    err = _report(f"Lafortune (anisotropic) × {surface}", frame[mask], want, tolerance)
+    gap = np.abs(unmapped - want).max(-1)
+    print(f"  (with the plain normal: {100 * np.mean(gap > tolerance):.0f}% of the pixels off by more than {tolerance})")
+    assert mask.sum() > 800 and np.mean(gap > tolerance) > 0.2
+    assert np.mean(err < tolerance) >= agree
+
+
+@pytest.mark.parametrize("algorithm", CSG)
+def test_csg_with_lafortune_lobes(renderer, algorithm):
+    """CSG pixels shade through the Lafortune slot like any surface: numpy's formula (isotropic preset) at the exact
+    Boolean's hit points and normals."""
+    members = (LAFORTUNE, algorithm)
+    frame = render(renderer, members)
+    scene = scene_for(members)
+    mask, dirs, points, normals = csg_hits()
+    want, _, _ = lafortune_oracle(scene, (), 2, mask, points, normals, np.zeros((mask.sum(), 4)))
+    tolerance = 0.02
+    err = _report(f"CSG ({algorithm}) × Lafortune", frame[mask], want, tolerance)
+    assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98

@@ -12,11 +12,9 @@ The height field is a numpy sum of sines (tileable); the normal map is its tange
 
 from __future__ import annotations
 
-import statistics
-import time
-
 import numpy as np
 
+from ...render.comparison import interleaved_medians
 from ...scene.camera import Camera
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight, PointLight
@@ -99,22 +97,9 @@ def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames:
     """A bench figure: `surface` against plain shading of the same plane, the same frame, frames alternated
     (plain, detail, detail, plain, …) on one Renderer; value = the detail's median GPU ms over plain's (wall ms
     where the device has no timestamps), the name carries wall, process CPU and GPU ms of both."""
-    from ...render import Recipe, Renderer
-
-    renderer = Renderer(width, height)
-    scenes = {"plain": bench_plane("plain"), surface: bench_plane(surface)}
-    samples = {name: [] for name in scenes}
-    for k in range(warmup + frames):
-        for name in scenes if k % 2 == 0 else reversed(list(scenes)):
-            scene = scenes[name]
-            c0, t0 = time.process_time(), time.perf_counter()
-            frame = renderer.render(scene, scene.camera, Recipe())
-            frame.image_array()
-            wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
-            if k >= warmup:
-                samples[name].append((wall, cpu, frame.timings["gpu_ms"]))
-    med = {name: [statistics.median(column) for column in zip(*rows)] for name, rows in samples.items()}
-    column = 2 if renderer.gpu.has_timestamps else 0
+    med, timestamps = interleaved_medians({"plain": bench_plane("plain"), surface: bench_plane(surface)},
+                                          width=width, height=height, frames=frames, warmup=warmup)
+    column = 2 if timestamps else 0
     (pw, pc, pg), (dw, dc, dg) = med["plain"], med[surface]
     return {"name": f"surface / {SETTINGS[surface]} vs plain Blinn-Phong, same plane {width}x{height}, {frames} frames interleaved "
                     f"(wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms, GPU {dg:.2f} vs {pg:.2f} ms): "

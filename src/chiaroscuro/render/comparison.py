@@ -1,0 +1,31 @@
+"""Frames of several scenes timed against each other on one Renderer, their frames interleaved (a, b, b, a, …)
+so a shared machine's load hits each alike: the fair ratio of two techniques' costs (the records' bench figures)."""
+
+from __future__ import annotations
+
+import statistics
+import time
+
+
+def interleaved_medians(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
+                        frames: int = 20, warmup: int = 3) -> tuple:
+    """({name: (wall ms, process CPU ms, GPU ms)} medians over `frames` frames of each scene in `scenes` (name ->
+    Scene with a camera; `recipes`: name -> Recipe, default Recipe()), readback included, after `warmup` untimed
+    rounds; the order alternates every round; and whether the device has timestamps (else GPU ms are 0)."""
+    from .recipe import Recipe
+    from .renderer import Renderer
+
+    renderer = Renderer(width, height)
+    recipes = recipes or {}
+    samples = {name: [] for name in scenes}
+    for k in range(warmup + frames):
+        for name in scenes if k % 2 == 0 else reversed(list(scenes)):
+            scene = scenes[name]
+            c0, t0 = time.process_time(), time.perf_counter()
+            frame = renderer.render(scene, scene.camera, recipes.get(name, Recipe()))
+            frame.image_array()
+            wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
+            if k >= warmup:
+                samples[name].append((wall, cpu, frame.timings["gpu_ms"]))
+    medians = {name: tuple(statistics.median(column) for column in zip(*rows)) for name, rows in samples.items()}
+    return medians, renderer.gpu.has_timestamps
