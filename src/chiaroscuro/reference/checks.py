@@ -672,7 +672,7 @@ LAFORTUNE_ENV_PIXELS = 3000
 def lafortune(radiance) -> Check:
     """Lafortune materials (and Blinn-Phong ones beside them) against numpy at embree hits, the frame from the
     mesh's interpolated tangents, the environment's light by quadrature of `radiance` (the sky the cube map
-    was made from); the background is the sky itself."""
+    was made from); over the objects' pixels (the background is the environment check's)."""
     def measure(frame, scene) -> Measure:
         origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
         hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
@@ -681,7 +681,6 @@ def lafortune(radiance) -> Check:
         tangents = _interpolate(scene, hit, "tangents")
         eye = np.linalg.inv(np.asarray(frame.camera.view, np.float64))[:3, 3]
         ref = np.zeros(ids.shape + (3,))
-        ref[ids < 0] = np.asarray(radiance(dirs[ids < 0]), np.float64)
         lit = np.zeros(ids.shape + (3,))
         skipped = np.zeros(ids.shape, bool)
         for k, o in enumerate(scene.objects):
@@ -704,13 +703,13 @@ def lafortune(radiance) -> Check:
         err = np.abs(gpu - np.round(sh.linear_to_srgb(ref) * 255.0)).max(-1)
         # The 8-bit step the environment's allowance moves the reference by.
         slack = np.abs(sh.linear_to_srgb(ref + LAFORTUNE_ENV_REL * lit) - sh.linear_to_srgb(ref - LAFORTUNE_ENV_REL * lit)).max(-1) * 127.5
-        keep = ~rc.silhouette_band(ids, 1) & ~skipped
+        keep = ~rc.silhouette_band(ids, 1) & ~skipped & (ids >= 0)  # the objects: the sky behind them is the skybox's
         good = err <= ENV_TOL_8BIT + slack
         p = _pct(good, keep)
         return Measure(f"{p:.2f} %", f"8-bit colour within {ENV_TOL_8BIT}/255 (+ {100 * LAFORTUNE_ENV_REL:.0f} % of the environment's "
                        f"light) of numpy's Lafortune lobes at embree hits (frame from the mesh's tangents; environment lobes P_n by "
                        f"a {LOBE_GRID}² quadrature of the sky in each lobe's own variables) on {p:.2f} % of {int(keep.sum()):,} pixels "
-                       f"(mean {float(err[keep].mean()):.2f}/255; left out: 1-px silhouette band, and each environment-lit object "
+                       f"(mean {float(err[keep].mean()):.2f}/255; left out: the background, the 1-px silhouette band, and each environment-lit object "
                        f"measured on at most {LAFORTUNE_ENV_PIXELS:,} of its pixels, evenly spread)", p >= 98.0)
     return Check("numpy's Lafortune formula at embree hits, the environment by quadrature of the sky", measure)
 

@@ -100,10 +100,19 @@ fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     var value = p.albedo / PI;
     let io = i * o;
     for (var j = 0u; j < LAFORTUNE_LOBES; j++) {
-        let lobe = lobe_at(j, s.uv);
-        value += lobe.albedo * clamped_pow(lobe.ct * io.x + lobe.cn * io.y + lobe.cb * io.z, lobe.n);
+        value += lobe_value(lobe_at(j, s.uv), io);
     }
     return value * i.y;
+}
+
+// ρs · max(0, Ct·io.t + Cn·io.n + Cb·io.b)^n of one lobe (io = wi ⊙ wo in the frame); grey lobes take one
+// pow, not three (the same value: every channel's base and exponent are the red one's).
+fn lobe_value(lobe: Lobe, io: vec3<f32>) -> vec3<f32> {
+    if (LAFORTUNE_GREY == 1u) {
+        let x = lobe.ct.r * io.x + lobe.cn.r * io.y + lobe.cb.r * io.z;
+        return lobe.albedo * select(0.0, pow(max(x, 1e-30), lobe.n.r), x > 0.0);
+    }
+    return lobe.albedo * clamped_pow(lobe.ct * io.x + lobe.cn * io.y + lobe.cb * io.z, lobe.n);
 }
 
 // W of one channel of a lobe (the header): C the channel's (Ct, Cn, Cb), o = wo in the frame; and its axis.

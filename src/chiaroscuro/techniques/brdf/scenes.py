@@ -2,9 +2,10 @@
 
 The issue's speed target: "a 3-lobe Lafortune material at 1024×768 ≤ 1.3× Blinn-Phong on the same scene, same
 run".  Each bench scene is the same ground plane and spheres under the same camera and lights, every object
-wearing either the blue-paint fit (3 lobes, C and n per channel: the costliest preset to evaluate) or a
-Blinn-Phong material of the same diffuse colour; lit by the lights only, or by the lights and the sky
-(environment_lighting = 1: one prefiltered lookup per lobe and channel).  BENCH_ROWS time each scene alone;
+wearing either the blue-paint fit (3 lobes, C and n per channel: the costliest preset to evaluate; the
+figures also time felt, a 3-lobe grey fit) or a Blinn-Phong material of blue-paint's diffuse colour; lit by
+the lights only, or by the lights and the sky (environment_lighting = 1: one prefiltered lookup per lobe and
+channel).  BENCH_ROWS time each scene alone;
 BENCH_FIGURES time Lafortune against Blinn-Phong with their frames interleaved (render/comparison.py).
 """
 
@@ -21,27 +22,29 @@ from ...scene.mesh import Mesh
 from ...scene.scene import Scene
 from ..environment.scenes import sky_environment
 
-PRESET = "blue-paint"
+#: The 3-lobe fits benchmarked: blue-paint's C and n differ per channel (three pows per lobe and light), felt's
+#: are grey (one pow per lobe and light).
+PRESET, GREY_PRESET = "blue-paint", "felt"
 MODELS = ("blinn-phong", "lafortune")
 LIGHTING = ("lights", "environment")
 
 
-def material_of(model: str, lighting: str) -> Material:
-    """The bench material: the preset, or Blinn-Phong with the preset's diffuse ρd and a comparable highlight."""
-    brdf = Lafortune.preset(PRESET)
+def material_of(model: str, lighting: str, preset: str = PRESET) -> Material:
+    """The bench material: the preset, or Blinn-Phong with blue-paint's diffuse ρd and a comparable highlight."""
+    brdf = Lafortune.preset(preset if model == "lafortune" else PRESET)
     environment = 1.0 if lighting == "environment" else 0.0
     if model == "lafortune":
         return Material(diffuse=None, brdf=brdf, environment_lighting=environment)
     return Material(diffuse=tuple(brdf.diffuse), specular=(0.3, 0.3, 0.3), shininess=40, environment_lighting=environment)
 
 
-def bench_scene(model: str, lighting: str) -> Scene:
+def bench_scene(model: str, lighting: str, preset: str = PRESET) -> Scene:
     """A 6 m ground plane filling the lower frame and three spheres, all in `model`'s material, a sun and a point
     light (and the sky for `lighting` = "environment")."""
     scene = Scene(background=(0.5, 0.6, 0.8), ambient=(0.05, 0.05, 0.06))
     if lighting == "environment":
         scene.environment = sky_environment()
-    material = material_of(model, lighting)
+    material = material_of(model, lighting, preset)
     scene.add(Mesh.plane((6, 6), (32, 32), name="ground"), material=material)
     for k in range(3):
         scene.add(Mesh.uv_sphere(0.7, 64, 32, name=f"sphere {k}"), material=material,
@@ -56,15 +59,16 @@ def scene_name(model: str, lighting: str) -> str:
     return f"brdf-bench-{model}-{lighting}"
 
 
-def interleaved_cost(lighting: str, width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:
-    """A bench figure: the 3-lobe preset against Blinn-Phong on the same scene, frames interleaved; value = the
+def interleaved_cost(lighting: str, preset: str = PRESET, width: int = 1024, height: int = 768, frames: int = 20,
+                     warmup: int = 3) -> dict:
+    """A bench figure: a 3-lobe preset against Blinn-Phong on the same scene, frames interleaved; value = the
     median GPU ms ratio (wall ms where the device has no timestamps); the name carries wall, CPU and GPU ms."""
-    med, timestamps = interleaved_medians({m: bench_scene(m, lighting) for m in MODELS}, width=width, height=height,
+    med, timestamps = interleaved_medians({m: bench_scene(m, lighting, preset) for m in MODELS}, width=width, height=height,
                                           frames=frames, warmup=warmup)
     column = 2 if timestamps else 0
     (bw, bc, bg), (lw, lc, lg) = med["blinn-phong"], med["lafortune"]
     ratio = med["lafortune"][column] / med["blinn-phong"][column] if med["blinn-phong"][column] > 0 else float("nan")
-    return {"name": f"brdf / 3-lobe Lafortune ({PRESET}) vs Blinn-Phong ({'lights + sky' if lighting == 'environment' else 'lights only'}): "
+    return {"name": f"brdf / 3-lobe Lafortune ({preset}) vs Blinn-Phong ({'lights + sky' if lighting == 'environment' else 'lights only'}): "
                     f"{'GPU' if column == 2 else 'wall'} ratio {ratio:.3f} (target ≤ 1.3; same scene {width}x{height}, {frames} frames "
                     f"interleaved; wall {lw:.1f} vs {bw:.1f} ms, CPU {lc:.1f} vs {bc:.1f} ms, GPU {lg:.2f} vs {bg:.2f} ms)",
             "value": ratio, "unit": "× Blinn-Phong"}
@@ -74,4 +78,5 @@ DEMOS = tuple(Demo(scene_name(m, li), f"bench scene: ground and three spheres in
                                       f"{'lit by the lights and the sky' if li == 'environment' else 'lit by the lights'}",
                    lambda m=m, li=li: bench_scene(m, li)) for li in LIGHTING for m in MODELS)
 BENCH_ROWS = tuple((scene_name(m, li), ("blinn-phong", "environment")) for li in LIGHTING for m in MODELS)
-BENCH_FIGURES = tuple((lambda li=li: interleaved_cost(li)) for li in LIGHTING)
+BENCH_FIGURES = (lambda: interleaved_cost("lights"), lambda: interleaved_cost("lights", GREY_PRESET),
+                 lambda: interleaved_cost("environment"))
