@@ -7,13 +7,15 @@
                                                   tabulating it (a cube map as a function table)   lobe_table.py
     demo "spatial-brdf"                           painted and brushed regions from PNG maps        spatial_scene.py
     demos "function-tables-*"                     the lobe table in a white furnace and under the sky  lobe_table_scenes.py
+    render lafortune-<preset>                     a gallery card per preset, lights and sky           demos.py
+    bench: brdf-bench-*                           3-lobe Lafortune vs Blinn-Phong, frames interleaved scenes.py
 
 TECHNIQUE is this folder's record (render/registry.py)."""
 
 from ...reference.lobe_integral import furnace_check
 from ...render.registry import Card, Technique
 from ...scene.demos import Demo
-from . import lafortune, lobe_table, lobe_table_figures, lobe_table_scenes, spatial, spatial_scene  # noqa: F401  (lobe_table and spatial fill the slot's hooks)
+from . import demos, lafortune, lobe_table, lobe_table_figures, lobe_table_scenes, scenes, spatial, spatial_scene  # noqa: F401  (lobe_table and spatial fill the slot's hooks)
 
 LOBE_TABLE_DEMOS = (
     Demo("function-tables-furnace", "the three-lobe Lafortune fits in a white furnace: analytic weights (top) vs the lobe table",
@@ -38,8 +40,8 @@ LOBE_TABLE_CARDS = (
 TECHNIQUE = Technique(
     "brdf",
     slots=(lafortune.LAFORTUNE_MATERIAL_SLOT,),
-    demos=spatial_scene.DEMOS + LOBE_TABLE_DEMOS,
-    cards=spatial_scene.CARDS + LOBE_TABLE_CARDS,
-    bench_rows=tuple((d.name, ("blinn-phong",)) for d in LOBE_TABLE_DEMOS[1:]),
-    bench_figures=lobe_table_figures.BENCH_FIGURES,
+    demos=spatial_scene.DEMOS + demos.DEMOS + scenes.DEMOS + LOBE_TABLE_DEMOS,
+    cards=spatial_scene.CARDS + demos.CARDS + LOBE_TABLE_CARDS,
+    bench_rows=scenes.BENCH_ROWS + tuple((d.name, ("blinn-phong",)) for d in LOBE_TABLE_DEMOS[1:]),
+    bench_figures=scenes.BENCH_FIGURES + lobe_table_figures.BENCH_FIGURES,
 )

@@ -1,6 +1,6 @@
 """The lobe table's bench figures (`chiaroscuro bench`): speed and error of the Lafortune lobe table (a cube map
 as a function table) against the analytic weights it replaces — speeds from frames interleaved on one
-Renderer (render/interleave.py), errors against numpy quadrature (reference/lobe_integral.py) — and its
+Renderer (render/comparison.py), errors against numpy quadrature (reference/lobe_integral.py) — and its
 build time."""
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import numpy as np
 
 from ...scene.lafortune import Lafortune
 from ...render.cube_tables import sample_cube_table
-from ...render.interleave import interleaved_medians
+from ...render.comparison import interleaved_medians
 from . import lobe_table
 from . import lobe_table_scenes as scenes
 
@@ -19,7 +19,8 @@ WIDTH, HEIGHT, FRAMES, WARMUP = 1024, 768, 20, 3
 
 
 def _speed(title: str, subject: str, baseline: str, scenes_: dict) -> dict:
-    med, column = interleaved_medians(scenes_, WIDTH, HEIGHT, FRAMES, WARMUP)
+    med, timestamps = interleaved_medians(scenes_, width=WIDTH, height=HEIGHT, frames=FRAMES, warmup=WARMUP)
+    column = 2 if timestamps else 0
     (sw, sc, sg), (bw, bc, bg) = med[subject], med[baseline]
     return {"name": f"{title} {WIDTH}x{HEIGHT}, {FRAMES} frames interleaved (wall {sw:.1f} vs {bw:.1f} ms, process CPU "
                     f"{sc:.1f} vs {bc:.1f} ms, GPU {sg:.2f} vs {bg:.2f} ms): {'GPU' if column == 2 else 'wall'} ratio",

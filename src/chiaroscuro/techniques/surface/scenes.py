@@ -12,13 +12,12 @@ The height field is a numpy sum of sines (tileable); the normal map is its tange
 
 from __future__ import annotations
 
-
 import numpy as np
 
+from ...render.comparison import interleaved_medians
 from ...scene.camera import Camera
 from ...scene.demos import Demo
 from ...scene.lights import DirectionalLight, PointLight
-from ...render.interleave import interleaved_medians
 from ...scene.material import BumpMap, DistanceMapped, Material, Parallax, VertexNormal
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
@@ -100,8 +99,9 @@ def interleaved_cost(surface: str, width: int = 1024, height: int = 768, frames:
     """A bench figure: `surface` against plain shading of the same plane, the same frame, frames alternated
     (plain, detail, detail, plain, …) on one Renderer; value = the detail's median GPU ms over plain's (wall ms
     where the device has no timestamps), the name carries wall, process CPU and GPU ms of both."""
-    med, column = interleaved_medians({"plain": bench_plane("plain"), surface: bench_plane(surface)}, width, height,
-                                      frames, warmup)
+    med, timestamps = interleaved_medians({"plain": bench_plane("plain"), surface: bench_plane(surface)},
+                                          width=width, height=height, frames=frames, warmup=warmup)
+    column = 2 if timestamps else 0
     (pw, pc, pg), (dw, dc, dg) = med["plain"], med[surface]
     return {"name": f"surface / {SETTINGS[surface]} vs plain Blinn-Phong, same plane {width}x{height}, {frames} frames interleaved "
                     f"(wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms, GPU {dg:.2f} vs {pg:.2f} ms): "
