@@ -15,7 +15,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import fresnel
+from . import fresnel, lobe_integral
 from . import raycast as rc
 from . import shading as sh
 from . import shadows as sv
@@ -625,10 +625,26 @@ def lobe_quadrature(radiance, axes, exponent):
     return out
 
 
+def uses_lobe_table(brdf) -> bool:
+    """Whether the documented rule (README: environment_weights) weights this BRDF's environment lobes by their
+    exact hemispherical integral (the lobe table): "table", or "auto" for uniform lobes whose weights stay
+    below half float's largest (|C|max^n · 2π/(n + 1) ≤ 65504)."""
+    if brdf.environment_weights != "auto":
+        return brdf.environment_weights == "table"
+    for lobe in brdf.lobes:
+        c = np.abs(np.stack([lobe.ct, lobe.cn, lobe.cb], 1)).max(1)
+        with np.errstate(over="ignore"):
+            if lobe.parameter_texture is not None or np.max(c ** lobe.n * 2 * np.pi / (lobe.n + 1)) > 65504.0:
+                return False
+    return True
+
+
 def lafortune_colour(points, normals, tangents, eye, material, lights, scene_ambient, radiance=None):
     """(N×3 linear colour, N×3 its environment part) of a Lafortune material, the documented composition:
     emissive + ambient ⊙ scene ambient + Σ radiance·f·cos θi; with environment light e·(ρd·P_1(N) + Σ_j ρs·W_j·P_n(û_j)),
-    W_j the analytic 2π/(n+2)·|C⊙wo|^n·max(û.n, 0), û = C⊙wo as a world direction, P_n by quadrature of `radiance`."""
+    W_j the lobe's integral over the upper hemisphere (reference/lobe_integral.py) where the material draws with
+    the lobe table, else the analytic 2π/(n+2)·|C⊙wo|^n·max(û.n, 0); û = C⊙wo as a world direction, P_n by
+    quadrature of `radiance`."""
     brdf = material.brdf
     t, n, b = lafortune_frame(normals, tangents)
     frame = np.stack([t, n, b], 1)  # N×3×3, rows t, n, b
@@ -650,6 +666,7 @@ def lafortune_colour(points, normals, tangents, eye, material, lights, scene_amb
     if radiance is None or material.environment_lighting <= 0:
         return colour, lit
     lit += diffuse * lobe_quadrature(radiance, n, 1.0)
+    exact_weights = uses_lobe_table(brdf)
     for lobe in brdf.lobes:
         seen = {}  # channels with the same C and n share one lobe integral
         for c in range(3):
@@ -659,17 +676,21 @@ def lafortune_colour(points, normals, tangents, eye, material, lights, scene_amb
             if key not in seen:
                 axis = np.einsum("ik,ikj->ij", u, frame) / np.maximum(length, 1e-30)[:, None]
                 seen[key] = lobe_quadrature(radiance, axis, max(float(lobe.n[c]), 1.0))
-            weight = np.where(length > 0, length ** lobe.n[c] * 2 * np.pi / (lobe.n[c] + 2)
-                              * np.maximum(u[:, 1] / np.maximum(length, 1e-30), 0.0), 0.0)
+            if exact_weights:
+                weight = lobe_integral.lobe_integral((lobe.ct[c], lobe.cn[c], lobe.cb[c]), float(lobe.n[c]), wo,
+                                                     nodes=32, angles=96)
+            else:
+                weight = np.where(length > 0, length ** lobe.n[c] * 2 * np.pi / (lobe.n[c] + 2)
+                                  * np.maximum(u[:, 1] / np.maximum(length, 1e-30), 0.0), 0.0)
             lit[:, c] += lobe.albedo[c] * weight * seen[key][:, c]
     lit *= material.environment_lighting
     return colour + lit, lit
 
 
-#: The environment lobes' light may differ from the quadrature by this fraction (of itself): the cube map's
-#: prefiltered cos^n levels (techniques/environment/cubemap.py) are interpolated between the exponents they
-#: hold and are within ~10 % of the quadrature today (measured on a Blinn-Phong sphere, n = 16 to 256).
-LAFORTUNE_ENV_REL = 0.12
+#: The environment lobes' light may differ from the quadrature by this fraction (of itself): the GPU-prefiltered
+#: cos^n levels (techniques/environment/prefilter.py) are within 0.41 % of quadrature at the exponents they hold,
+#: blended trilinearly between them for the fits' exponents (n = 2.4 … 201), and the lobe table is within 0.3 %.
+LAFORTUNE_ENV_REL = 0.03
 #: Pixels of an environment-lit object the check measures (each costs LOBE_GRID² sky lookups per lobe).
 LAFORTUNE_ENV_PIXELS = 3000
 

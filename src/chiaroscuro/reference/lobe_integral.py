@@ -39,17 +39,19 @@ def lobe_integral(c, n: float, wo, nodes: int = 64, angles: int = 256) -> np.nda
     # Where the lobe's axis is below the horizon only x ≤ √(1 − (û.n)²) reaches above it: the rule covers that.
     reach = np.where(axis[:, 1] < 0, np.sqrt(np.maximum(1 - axis[:, 1] ** 2, 0)), 1.0)
     out = np.zeros(len(u))
-    for k in range(len(u)):
-        x = reach[k] * t ** (1.0 / (n + 1.0))
+    chunk = max(1, 2 ** 20 // (nodes * angles))
+    for a in range(0, len(u), chunk):
+        k = slice(a, a + chunk)
+        x = reach[k, None] * t[None, :] ** (1.0 / (n + 1.0))  # K×nodes
         r = np.sqrt(np.maximum(1 - x * x, 0))
-        wi = (x[:, None, None] * axis[k] + r[:, None, None] * (np.cos(phi)[None, :, None] * e1[k]
-                                                               + np.sin(phi)[None, :, None] * e2[k]))
-        base = wi @ u[k]
+        ring = np.cos(phi)[None, None, :, None] * e1[k, None, None] + np.sin(phi)[None, None, :, None] * e2[k, None, None]
+        wi = x[..., None, None] * axis[k, None, None] + r[..., None, None] * ring  # K×nodes×angles×3
+        base = np.einsum("knaj,kj->kna", wi, u[k])
         lobe = np.where(base > 0, np.maximum(base, 1e-300) ** n, 0.0)
         f = lobe * np.maximum(wi[..., 1], 0.0)
         # dwi = dx dφ and dx = reach^(n+1) dt / ((n + 1) x^n): the Jacobian of t = (x / reach)^(n+1).
-        jacobian = reach[k] ** (n + 1.0) / ((n + 1.0) * np.maximum(x, 1e-300) ** n)
-        out[k] = np.sum(f.sum(axis=1) * jacobian * tw) * (2 * np.pi / angles)
+        jacobian = reach[k, None] ** (n + 1.0) / ((n + 1.0) * np.maximum(x, 1e-300) ** n)
+        out[k] = np.sum(f.sum(axis=2) * jacobian * tw[None, :], axis=1) * (2 * np.pi / angles)
     return np.where(length > 0, out, 0.0).reshape(shape)
 
 
