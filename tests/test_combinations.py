@@ -948,7 +948,7 @@ def test_csg_primitive_without_uvs_refuses_a_normal_map():
 # --------------------------------------------------------------------------- 6. Lafortune lobes (issue 11)
 # The Lafortune BRDF slot with every other choice: the probe sphere and the CSG object in the isotropic preset, the
 # ground (a mesh with uvs) in the anisotropic one (LAFORTUNE above).  Pairs with every member but the two shading
-# models (a Lafortune material keeps its own BRDF under either): each term shows where it should; then the
+# models (Blinn-Phong shading leaves its lobes, frame-wide toon replaces them): each term shows where it should; then the
 # exact compositions (shadows, reflection) and the oracle compositions against numpy's Lafortune formula
 # (reference/checks.lafortune_colour: the paper's formula, written apart from the slot) at analytic hit points.
 

@@ -83,17 +83,19 @@ def compute_cube_table(gpu, shader: str, entry: str, size: int, cubes: int, reso
                        label: str = "cube table", cached: bool = True, before: tuple = ()):
     """A "cube-array" view of `cubes` cubes of size² texels per face, written by the compute shader `shader`
     (its entry `entry` runs once per texel, id = (column, row, layer), and includes cube_table.wgsl);
-    `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's; `before`:
+    `resources`: ((layout entry, resource), ...) of its own group-0 bindings after the table's, or a function
+    returning them (called only when the table is built, so a cached table costs no scratch buffers); `before`:
     ((entry, workgroups (x, y, z)), ...) of the same shader dispatched first (what the texels share); cached by
     `key` (the values the function depends on), the shader, the size and `constants` (its overrides), unless
     `cached` is False (the bench's build timing)."""
     def build():
+        bound = resources() if callable(resources) else resources
         texture = gpu.device.create_texture(label=label, size=(size, size, 6 * cubes), format=FORMAT, dimension="2d",
                                             usage=TU.STORAGE_BINDING | TU.TEXTURE_BINDING)
-        layout = (TABLE_ENTRY,) + tuple(entry_ for entry_, _ in resources)
+        layout = (TABLE_ENTRY,) + tuple(entry_ for entry_, _ in bound)
         storage = texture.create_view(dimension="2d-array", array_layer_count=6 * cubes)
         group = gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout), entries=[
-            {"binding": e[0], "resource": r} for e, r in ((TABLE_ENTRY, storage),) + tuple(resources)])
+            {"binding": e[0], "resource": r} for e, r in ((TABLE_ENTRY, storage),) + tuple(bound)])
         overrides = (("CUBE_TABLE_SIZE", size),) + tuple(constants)
         encoder = gpu.device.create_command_encoder(label=label)
         cp = encoder.begin_compute_pass(label=label)

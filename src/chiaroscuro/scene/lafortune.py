@@ -29,6 +29,15 @@ from .material import Brdf, _is_real, _rgb
 #: (the lecture's cube map as a function table).
 ENVIRONMENT_WEIGHTS = ("auto", "analytic", "table")
 MAX_LOBES = 3
+#: The largest value max|C|^n·ρs of one lobe (its base is at most max|C|: Σ|wi_k·wo_k| ≤ 1): beyond it the
+#: shader's fp32 sum over lobes and lights could overflow into inf and NaN pixels.
+LARGEST_LOBE = 1e30
+
+
+def _peak(coefficients, n) -> float:
+    """max over channels of max(|Ct|, |Cn|, |Cb|)^n (coefficients: channels × 3, n per channel)."""
+    with np.errstate(over="ignore"):
+        return float(np.max(np.abs(np.asarray(coefficients, np.float64)).max(axis=-1) ** np.asarray(n, np.float64)))
 
 
 def _per_channel(value, what) -> np.ndarray:
@@ -75,10 +84,19 @@ class LafortuneLobe:
         if np.any(self.n < 0) or np.any(self.n > 10000):
             raise InputError(f"a Lafortune lobe's exponent n must be from 0 to 10000, got {self.n.tolist()!r}")
         object.__setattr__(self, "albedo", _rgb(self.albedo, "a Lafortune lobe's albedo"))
+        peak = _peak(self.coefficients(), self.n) * max(max(self.albedo), 1e-30)
+        if not peak <= LARGEST_LOBE:
+            raise InputError(f"a Lafortune lobe's value reaches max|C|^n·ρs = {peak:.3g}, too large for the GPU's float "
+                             f"(more than {LARGEST_LOBE:.0e}): lower n or the C coefficients")
         if self.albedo_texture is not None:
             object.__setattr__(self, "albedo_texture", lobe_maps.albedo_map(self.albedo_texture))
         if self.parameter_texture is not None:
             object.__setattr__(self, "parameter_texture", lobe_maps.check_parameter_map(self.parameter_texture))
+            texels = self.parameter_texture.reshape(-1, 4)
+            peak = _peak(texels[:, :3], texels[:, 3]) * max(max(self.albedo), 1e-30)
+            if not peak <= LARGEST_LOBE:
+                raise InputError(f"a Lafortune lobe's parameter map reaches max|C|^n·ρs = {peak:.3g}, too large for the "
+                                 f"GPU's float (more than {LARGEST_LOBE:.0e}): lower its n or C")
 
     @property
     def isotropic(self) -> bool:
@@ -126,6 +144,11 @@ class Lafortune(Brdf):
         if not isinstance(self.name, str):
             raise InputError(f"a Lafortune BRDF's name must be a string, got {self.name!r}")
         lobe_maps.check_lobe_maps(lobes, self.environment_weights)
+
+    @property
+    def needs_uvs(self) -> bool:
+        """The lobes read maps at the mesh's uvs."""
+        return any(lobe.albedo_texture is not None or lobe.parameter_texture is not None for lobe in self.lobes)
 
     @property
     def needs_tangent_frame(self) -> bool:

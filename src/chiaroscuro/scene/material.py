@@ -331,10 +331,17 @@ def check_surface(mesh, material, name: str):
     surface must fit inside a closed mesh (the hull it is traced in)."""
     choice = material.surface
     what = _SURFACE_NAMES.get(type(choice), "surface detail")
+    if getattr(material.brdf, "needs_uvs", False) and not mesh.has_uvs:
+        raise InputError(f"object {name!r}: its material's BRDF reads maps at the mesh's texture coordinates, and its "
+                         "mesh has none (give the mesh uvs, or drop the lobe maps)")
     if isinstance(choice, VertexNormal) and choice.needs_uvs and not mesh.has_uvs:
-        raise InputError(f"object {name!r}: its material's BRDF is anisotropic and needs the mesh's tangent frame, "
-                         "which comes from texture coordinates, and its mesh has none (give the mesh uvs, or make the "
-                         "lobes isotropic: Ct = Cb)")
+        if material.brdf.needs_tangent_frame:
+            raise InputError(f"object {name!r}: its material's BRDF is anisotropic and needs the mesh's tangent frame, "
+                             "which comes from texture coordinates, and its mesh has none (give the mesh uvs, or make the "
+                             "lobes isotropic: Ct = Cb)")
+        raise InputError(f"object {name!r}: its material's VertexNormal(tangent_frame=True) needs the mesh's tangent "
+                         "frame, which comes from texture coordinates, and its mesh has none (give the mesh uvs, or drop "
+                         "tangent_frame)")
     if choice.needs_uvs and not mesh.has_uvs:
         raise InputError(f"object {name!r}: its material's {what} needs texture coordinates, and its mesh has none "
                          "(give the mesh uvs, or drop the map)")
@@ -437,10 +444,13 @@ class Material:
         if self.surface is None:
             object.__setattr__(self, "surface", NormalMapped() if self.normal_map is not None else VertexNormal())
         elif not isinstance(self.surface, SurfaceDetail):
-            raise InputError("a material's surface must be chiaroscuro.BumpMap(...), Parallax(...) or DistanceMapped(...), "
+            raise InputError("a material's surface must be chiaroscuro.VertexNormal(...), BumpMap(...), Parallax(...) or DistanceMapped(...), "
                              f"got {self.surface!r}")
         elif isinstance(self.surface, BumpMap) and self.normal_map is not None:
             raise InputError("a material has both a normal map and a bump map: choose one (both set the shading normal)")
+        elif isinstance(self.surface, VertexNormal) and self.normal_map is not None:
+            raise InputError("a material has both a normal map and surface=VertexNormal(...): choose one (both set the "
+                             "shading normal; leave surface unset to use the normal map)")
         if self.brdf is None:
             object.__setattr__(self, "brdf", BlinnPhong())
         elif not isinstance(self.brdf, Brdf):

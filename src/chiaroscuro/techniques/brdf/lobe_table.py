@@ -69,10 +69,14 @@ def lobe_table(gpu, brdf, size: int = TABLE_SIZE, cached: bool = True):
     check_tabulable(brdf)
     record = lafortune.lobe_record(brdf)
     cubes = len(brdf.lobes)
-    # H per lobe, channel and height: written by the first pass, read by the second (lobe_table.wgsl).
-    profiles = gpu.buffer(size=4 * 3 * cubes * PROFILE_SIZE, usage=BU.STORAGE, label="lafortune lobe profiles")
-    resources = ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),
-                 (PROFILE_ENTRY, {"buffer": profiles, "offset": 0, "size": profiles.size}))
+
+    def resources():
+        # H per lobe, channel and height: written by the first pass, read by the second (lobe_table.wgsl); made
+        # only when the table is built, not on the cache's hits.
+        profiles = gpu.buffer(size=4 * 3 * cubes * PROFILE_SIZE, usage=BU.STORAGE, label="lafortune lobe profiles")
+        return ((UNIFORM_ENTRY, lafortune.lobe_uniform(gpu, brdf)),
+                (PROFILE_ENTRY, {"buffer": profiles, "offset": 0, "size": profiles.size}))
+
     return compute_cube_table(gpu, SHADER, "build_lobe_table", size, cubes, resources, key=record.tobytes(),
                               constants=(("LOBE_TABLE_SAMPLES", SAMPLES), ("LOBE_PROFILE_SIZE", PROFILE_SIZE)),
                               label="lafortune lobe table", cached=cached,

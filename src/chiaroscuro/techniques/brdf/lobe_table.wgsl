@@ -80,7 +80,7 @@ fn build_lobe_table(@builtin(global_invocation_id) id: vec3<u32>) {
     if (!in_cube_table(id)) {
         return;
     }
-    let d = cube_texel_direction(id.z % 6u, id.x, id.y);
+    let d = cube_texel_direction(id.z % 6u, id.x, id.y, CUBE_TABLE_SIZE);
     let wo = vec3<f32>(d.x, d.z, d.y);
     let j = id.z / 6u;
     let lobe = lafortune.lobes[j];

@@ -63,13 +63,19 @@ class Environment:
             raise InputError("environment faces must be finite numbers with N >= 1")
         if format not in self.FORMATS:
             raise InputError(f"environment format must be one of {', '.join(self.FORMATS)}, got {format!r}")
-        self.prefilter_size = check_size(prefilter_size)
+        self._prefilter_size = check_size(prefilter_size)
         self.faces = np.ascontiguousarray(faces[..., :3])
         self.faces.setflags(write=False)
         self.size = faces.shape[1]
         self.format = format
         self.name = name
         self._derived: dict = {}
+
+    @property
+    def prefilter_size(self) -> int:
+        """The size of the cube the environment lights surfaces with (read-only: its GPU copies are cached on
+        this object; make a new Environment for another size)."""
+        return self._prefilter_size
 
     @classmethod
     def from_function(cls, fn, size: int = 64, **kwargs) -> "Environment":

@@ -20,6 +20,7 @@ from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import CLEAR_DEPTH
 from ...render import uniforms
 from ...render.scene_gpu import FRAME_LAYOUT
+from ...render.shading import DEFAULT_FILLS
 from ...scene.camera import Camera
 
 DYNAMIC_SIZE = 128
@@ -99,8 +100,8 @@ class DynamicCube:
 
     def encode(self, ctx, scene_env):
         """Six passes: the other objects through the renderer's forward shading (every slot as in the camera's
-        pass, except the environment's dynamic map — a stand-in — and no visibility masks: the masks are the
-        camera's, so direct lights are unshadowed here), then the skybox."""
+        pass, except the environment's dynamic map — a stand-in —, no visibility masks — the masks are the
+        camera's, so direct lights are unshadowed here — and no tone), then the skybox."""
         if self.index is None:
             return
         from .stage import SKY_SHADER, SKYBOX_STATE, sky_layout
@@ -111,6 +112,9 @@ class DynamicCube:
         objects = tuple(i for i in range(len(scene.objects)) if i != self.index and i not in ctx.skip_objects)
         providers = {kind: provider for kind, (provider, _) in ctx.slot_providers.items() if kind != "visibility"}
         providers["environment"] = scene_env.provider(scene_env.cube_fill)
+        # The cube sees the other objects' light, untoned (a material's own tone too): the mirror that reflects
+        # them is toned itself in the camera's pass, once.
+        providers["tone"] = lambda index, obj: DEFAULT_FILLS["tone"]
         bg = scene.background
         centre = tuple(self.centre(scene))
         if getattr(self, "_faces_at", None) != centre:  # the face cameras and skybox uniforms move with the centre

@@ -6,6 +6,7 @@
 //              level's quadrature (prefilter.quadrature: directions in the frame of r distributed as the lobe,
 //              with weights) read from the source at the mip level of each direction's share of the sphere.
 #include "prefilter_params.wgsl"
+#include "cube_faces.wgsl"
 
 @group(0) @binding(0) var<uniform> params: PrefilterParams;
 
@@ -40,29 +41,13 @@ fn shrink(@builtin(global_invocation_id) id: vec3<u32>) {
 // The quadrature's directions in the frame of r (prefilter.quadrature): z along r, weights summing to 1.
 @group(0) @binding(6) var<uniform> samples: array<PrefilterSample, 1024>;  // prefilter.MAX_SAMPLES
 
-// The unit direction of texel (x, y) of `face` (cubemap.FACE_AXES: the OpenGL / Vulkan / WebGPU convention).
-fn texel_direction(face: u32, x: u32, y: u32, size: u32) -> vec3<f32> {
-    let s = 2.0 * (f32(x) + 0.5) / f32(size) - 1.0;
-    let t = 2.0 * (f32(y) + 0.5) / f32(size) - 1.0;
-    var d: vec3<f32>;
-    switch face {
-        case 0u: { d = vec3<f32>(1.0, -t, -s); }
-        case 1u: { d = vec3<f32>(-1.0, -t, s); }
-        case 2u: { d = vec3<f32>(s, 1.0, t); }
-        case 3u: { d = vec3<f32>(s, -1.0, -t); }
-        case 4u: { d = vec3<f32>(s, -t, 1.0); }
-        default: { d = vec3<f32>(-s, -t, -1.0); }
-    }
-    return normalize(d);
-}
-
 @compute @workgroup_size(8, 8, 1)
 fn prefilter(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = params.size;
     if (id.x >= size || id.y >= size) {
         return;
     }
-    let r = texel_direction(params.face, id.x, id.y, size);
+    let r = cube_texel_direction(params.face, id.x, id.y, size);
     let helper = select(vec3<f32>(0.0, 0.0, 1.0), vec3<f32>(1.0, 0.0, 0.0), abs(r.z) > 0.9);
     let across = normalize(cross(helper, r));
     let along = cross(r, across);

@@ -24,7 +24,7 @@ from ...gpu.flags import SS, TU
 from ...gpu.pipelines import sampler
 from ...render.context import VISIBILITY, Stage
 from ...render.recipe import Options, is_real
-from ...render.shading import MaterialSlot, Slot, SlotFill
+from ...render.shading import MaterialSlot, Slot, SlotFill, shaded_parts
 from ...scene.material import Tone, _rgb
 from .tonal_art_map import COARSEST, tonal_art_map
 
@@ -36,6 +36,11 @@ DEFAULT_SCALE = {"texture": 0.5, "screen": 1.0}
 HATCHING_SLOT = Slot("tone", "hatching", "techniques/npr/hatching.wgsl",
                      layout=((40, SS.FRAGMENT, "uniform", False), (41, SS.FRAGMENT, "texture", "float"),
                              (42, SS.FRAGMENT, "texture", "float"), (43, SS.FRAGMENT, "sampler", "filtering")))
+
+
+def _whole(value) -> bool:
+    """A whole number (Python's or numpy's), not a bool."""
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 @dataclass(frozen=True)
@@ -66,6 +71,8 @@ class Hatching(Options, Tone):
         for name in ("ink", "paper"):
             object.__setattr__(self, name, _rgb(getattr(self, name), f"Hatching.{name}"))
         super().__post_init__()
+        object.__setattr__(self, "size", int(self.size))  # numpy integers are accepted, kept as Python ints
+        object.__setattr__(self, "seed", int(self.seed))
 
     def check(self, name):
         if self.space not in SPACES:
@@ -78,10 +85,9 @@ class Hatching(Options, Tone):
         if not is_real(self.stroke_length) or not 0.02 <= self.stroke_length <= 0.5:
             raise InputError(f"{name['stroke_length']} must be a fraction of the map tile from 0.02 to 0.5, "
                              f"got {self.stroke_length!r}")
-        if not (isinstance(self.size, int) and not isinstance(self.size, bool) and 32 <= self.size <= 1024
-                and self.size & (self.size - 1) == 0):
+        if not (_whole(self.size) and 32 <= self.size <= 1024 and int(self.size) & (int(self.size) - 1) == 0):
             raise InputError(f"{name['size']} must be a power of two from 32 to 1024 texels, got {self.size!r}")
-        if not (isinstance(self.seed, int) and not isinstance(self.seed, bool) and self.seed >= 0):
+        if not (_whole(self.seed) and self.seed >= 0):
             raise InputError(f"{name['seed']} must be a whole number ≥ 0, got {self.seed!r}")
 
     def tonal_art_map(self):
@@ -155,6 +161,9 @@ def encode_hatching(ctx):
 
 
 def hatching_stages(recipe, scene) -> list:
+    if recipe.shading == "unlit" and (recipe.option(Hatching) is not None
+                                      or any(isinstance(p.material.tone, Hatching) for p in shaded_parts(scene))):
+        raise InputError("hatching draws the lit intensity as ink; unlit shading has none (drop shading='unlit' or the Hatching)")
     if recipe.option(Hatching) is None:
         return []
     return [Stage("hatching", VISIBILITY + 6, encode_hatching)]
