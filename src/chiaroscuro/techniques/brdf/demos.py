@@ -17,6 +17,8 @@ Every card is checked against numpy's Lafortune formula (reference/checks.lafort
 
 from __future__ import annotations
 
+import numpy as np
+
 from ... import math3d
 from ...reference import checks
 from ...render.registry import Card
@@ -72,7 +74,10 @@ def lafortune_scene(preset: str) -> Scene:
         x = (k - (len(shown) - 1) / 2) * PITCH
         scene.add(lafortune_sphere(label), material=material, transform=math3d.translate((x, 0.0, 0.0)), name=label)
     scene.add_light(LIGHTING.get(preset, KEY_LIGHT)[1]())
-    scene.camera = Camera.look_at(EYE, TARGET, fov_y=26.0 + 8.0 * (len(shown) - 2), near=0.5, far=40.0)
+    # Every sphere in the frame at the gallery's 4:3 with a margin: the half-width the row needs, seen from EYE.
+    half = (len(shown) - 1) / 2 * PITCH + RADIUS + 0.25
+    fov_y = 2.0 * np.degrees(np.arctan(half / np.linalg.norm(np.subtract(EYE, TARGET)) / (4.0 / 3.0)))
+    scene.camera = Camera.look_at(EYE, TARGET, fov_y=float(fov_y), near=0.5, far=40.0)
     return scene
 
 
