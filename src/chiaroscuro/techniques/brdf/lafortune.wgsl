@@ -72,11 +72,13 @@ fn lobe_at(j: u32, uv: vec2<f32>) -> Lobe {
     let u = lafortune.lobes[j];
     var lobe = Lobe(u.ct.rgb, u.cn.rgb, u.cb.rgb, u.exponent.rgb, u.albedo.rgb);
     let tuv = texture_uv(uv);
+    // The maps have one mip level (spatial.py): level 0 explicitly, so reads inside brdf_cos's per-light branch
+    // need no derivatives.
     if ((LAFORTUNE_TEXTURES & 2u) != 0u) {
-        lobe.albedo *= textureSample(lafortune_albedo, lafortune_texture_sampler, tuv, j).rgb;
+        lobe.albedo *= textureSampleLevel(lafortune_albedo, lafortune_texture_sampler, tuv, j, 0.0).rgb;
     }
     if ((LAFORTUNE_TEXTURES & 4u) != 0u) {
-        let q = textureSample(lafortune_parameters, lafortune_texture_sampler, tuv, j);
+        let q = textureSampleLevel(lafortune_parameters, lafortune_texture_sampler, tuv, j, 0.0);
         lobe.ct = vec3<f32>(q.x);
         lobe.cn = vec3<f32>(q.y);
         lobe.cb = vec3<f32>(q.z);
