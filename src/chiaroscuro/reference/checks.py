@@ -15,6 +15,7 @@ from typing import Callable
 
 import numpy as np
 
+from . import brdf as lafortune_oracle
 from . import fresnel, lobe_integral
 from . import raycast as rc
 from . import shading as sh
@@ -578,12 +579,7 @@ ENV_TOL_8BIT = 4
 def lafortune_value(brdf, diffuse, wi, wo):
     """numpy Lafortune f(wi, wo) (N×3 directions in the tangent frame, as (t, n, b)): ρd/π + Σ ρs·max(0,
     Ct·wi.t·wo.t + Cn·wi.n·wo.n + Cb·wi.b·wo.b)^n per channel — the formula of Lafortune et al. 1997."""
-    value = np.broadcast_to(np.asarray(diffuse, np.float64) / np.pi, wi.shape).copy()
-    for lobe in brdf.lobes:
-        for c in range(3):
-            base = lobe.ct[c] * wi[:, 0] * wo[:, 0] + lobe.cn[c] * wi[:, 1] * wo[:, 1] + lobe.cb[c] * wi[:, 2] * wo[:, 2]
-            value[:, c] += lobe.albedo[c] * np.where(base > 0, np.maximum(base, 1e-300) ** lobe.n[c], 0.0)
-    return value
+    return lafortune_oracle.lafortune(wi, wo, np.asarray(diffuse, np.float64), lafortune_oracle.lobes_of(brdf))
 
 
 def lafortune_frame(normals, tangents):

@@ -20,14 +20,6 @@ from . import raycast as rc
 from . import shading as sh
 
 
-def _frame(normals, tangents):
-    n = normals / np.linalg.norm(normals, axis=-1, keepdims=True)
-    t = tangents[:, :3] - n * np.einsum("ij,ij->i", n, tangents[:, :3])[:, None]
-    t /= np.linalg.norm(t, axis=-1, keepdims=True)
-    b = np.cross(n, t) * np.where(tangents[:, 3:] < 0, -1.0, 1.0)
-    return t, n, b
-
-
 def lobes_at(brdf: Lafortune, uv) -> list:
     """Per lobe, (ρs N×3, Ct, Cn, Cb, n each N×3) at N×2 uvs: the maps where the lobe has them."""
     out = []
@@ -46,7 +38,7 @@ def lobes_at(brdf: Lafortune, uv) -> list:
 
 def shade(points, normals, tangents, uvs, eye, material, lights, scene_ambient) -> np.ndarray:
     """N×3 linear colour of a Lafortune material (its maps included) at world points seen from `eye`."""
-    t, n, b = _frame(normals, tangents)
+    t, n, b = checks.lafortune_frame(sh._unit(normals), tangents)
     local = lambda w: np.stack([np.einsum("ij,ij->i", w, a) for a in (t, n, b)], axis=-1)
     wo = local(sh._unit(np.asarray(eye, np.float64) - points))
     rho_d = np.broadcast_to(np.asarray(material.diffuse, np.float64), points.shape)
