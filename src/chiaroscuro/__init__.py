@@ -21,6 +21,7 @@ from .techniques.ambient import AmbientOcclusion  # noqa: E402  (options objects
 from .techniques.csg import Csg  # noqa: E402
 from .techniques.multipass import Accumulation  # noqa: E402
 from .techniques.npr import Contours, Edges, Hatching  # noqa: E402
+from .techniques.subsurface import Absorption, TextureSpaceDiffusion, Wrap  # noqa: E402
 from .techniques.shadows import OcclusionIntervals, PlanarShadows, ShadowMap, ShadowVolumes  # noqa: E402
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
@@ -29,7 +30,7 @@ from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas i
 __version__ = "0.1.0"
 
 __all__ = [
-    "Accumulation", "AmbientOcclusion", "Contours", "Csg", "Edges", "Hatching", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
+    "Accumulation", "AmbientOcclusion", "Absorption", "Contours", "Csg", "Edges", "Hatching", "TextureSpaceDiffusion", "Wrap", "OcclusionIntervals", "PlanarShadows", "ShadowMap",
     "ShadowVolumes",
     "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "Toon", "VertexNormal", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",

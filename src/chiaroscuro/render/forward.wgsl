@@ -51,17 +51,19 @@ fn vs_position(v: VertexIn) -> VertexOut {
 // The composition (slot_interface.wgsl): the only place that combines the slots.
 fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> Shaded {
     let s = surface_sample(in, sv, front);
-    let p = material_params(s, in.color);
+    let material = material_params(s, in.color);
+    let p = subsurface_params(s, material);
     let a = ambient_term(s, per_vertex, front);
     let wo = toward_eye(s.position);
-    var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb;
+    var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb + subsurface_light(s, material);
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         let l = light_at(i, s.position);
         let c = l.radiance * brdf_cos(s, p, l.to_light, wo) * surface_light(s, l.to_light);
-        local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)));
+        local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)))
+               + l.radiance * subsurface_transmitted(i, s, material, l, wo);
     }
-    let e = environment_light(s, p, wo, a, front);
-    return Shaded(vec4<f32>(tone(s, p, in.clip.xy, e.keep * (local + e.light) + e.seen), 1.0), s.position);
+    let e = environment_light(s, material, wo, a, front);
+    return Shaded(vec4<f32>(tone(s, material, in.clip.xy, e.keep * (local + e.light) + e.seen), 1.0), s.position);
 }
 
 // AovOut: render/shaders/mesh_io.wgsl (shared with the CSG passes).

@@ -9,6 +9,7 @@ slot kind:
     environment  light from the environment                          none, environment (techniques/environment)
     visibility   per-light shadowing                                  masks, in-pass map lookups (techniques/shadows)
     tone         the shaded colour as drawn                           none, hatching (techniques/npr)
+    subsurface   light scattered inside the solid                     none, absorption, diffusion (techniques/subsurface)
 
 A slot choice is a WGSL file defining its kind's functions, the group-3 bindings it declares (in its kind's
 range of 8, FIRST_BINDING, so the choices of one draw never collide) and, per draw, its override constants
@@ -31,11 +32,11 @@ from ..errors import InputError
 from .varyings import entry_points
 from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
-SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility", "tone")
+SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility", "tone", "subsurface")
 #: The bind group of the slots' own resources (groups 0–2: frame, object, visibility masks).
 SLOT_GROUP = 3
 #: First group-3 binding of each kind; a slot's bindings lie in [first, first + 8).
-FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "visibility": 32, "tone": 40}
+FIRST_BINDING = {"surface": 0, "brdf": 8, "ambient": 16, "environment": 24, "visibility": 32, "tone": 40, "subsurface": 48}
 BINDINGS_PER_KIND = 8
 #: The composition every slot choice is assembled with.
 FORWARD_SHADER = "render/forward.wgsl"
@@ -101,7 +102,9 @@ CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wg
 NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
 VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
 NO_TONE = Slot("tone", "none", "render/slots/no_tone.wgsl")
-DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS, NO_TONE)}
+NO_SUBSURFACE = Slot("subsurface", "none", "render/slots/no_subsurface.wgsl")
+DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS,
+                                               NO_TONE, NO_SUBSURFACE)}
 
 
 @dataclass(frozen=True)
@@ -119,7 +122,7 @@ class MaterialSlot:
 
 
 #: The Material field holding its own choice for a slot kind (scene/material.py).
-MATERIAL_CHOICES = {"brdf": "brdf", "surface": "surface", "tone": "tone"}
+MATERIAL_CHOICES = {"brdf": "brdf", "surface": "surface", "tone": "tone", "subsurface": "subsurface"}
 
 
 def material_choice(material, kind):

@@ -150,6 +150,17 @@ class Tone:
     slot_name = ""
 
 
+class Subsurface:
+    """A material's subsurface slot choice (render/shading.py; techniques/subsurface): plain data naming the
+    slot that adds light scattered inside the solid (None: an opaque surface).  Depth-map absorption
+    (cs.Absorption) and texture-space diffusion (cs.TextureSpaceDiffusion) are such choices."""
+
+    slot_name = ""
+
+    def check_mesh(self, mesh, name: str):
+        """Refuse a mesh the choice cannot shade (one sentence, InputError); the default accepts every mesh."""
+
+
 def load_height_field(value, what: str = "a height map") -> np.ndarray:
     """An H×W float32 height field in [0, 1] (scene/height_map.check_height_field), read-only: the GPU copy is
     made once per array, so later edits of the caller's array must not reach (or silently miss) it."""
@@ -345,6 +356,8 @@ def check_surface(mesh, material, name: str):
     if choice.needs_uvs and not mesh.has_uvs:
         raise InputError(f"object {name!r}: its material's {what} needs texture coordinates, and its mesh has none "
                          "(give the mesh uvs, or drop the map)")
+    if material.subsurface is not None:
+        material.subsurface.check_mesh(mesh, name)
     if isinstance(choice, DistanceMapped) and mesh.is_closed:
         thickness = float(np.min(np.ptp(mesh.vertices, axis=0)))
         if choice.depth >= thickness:
@@ -396,6 +409,9 @@ class Material:
     # The surface slot: None (the vertex normal, or the normal map when there is one), BumpMap(...),
     # Parallax(...) or DistanceMapped(...) (techniques/surface).
     surface: object = None
+    # The subsurface slot: None (opaque) or a Subsurface choice (techniques/subsurface: Absorption(...),
+    # TextureSpaceDiffusion(...)), light scattered inside the solid joining the surface's own lighting.
+    subsurface: object = None
 
     def __post_init__(self):
         for name in ("reflectivity", "transmission", "environment_lighting"):
@@ -463,3 +479,6 @@ class Material:
             object.__setattr__(self, "surface", VertexNormal(tangent_frame=True))
         if self.tone is not None and not isinstance(self.tone, Tone):
             raise InputError(f"a material's tone must be None or a tone choice such as chiaroscuro.Hatching(...), got {self.tone!r}")
+        if self.subsurface is not None and not isinstance(self.subsurface, Subsurface):
+            raise InputError("a material's subsurface must be None or a subsurface choice such as chiaroscuro.Absorption(...) "
+                             f"or TextureSpaceDiffusion(...), got {self.subsurface!r}")

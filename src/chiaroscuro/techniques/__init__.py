@@ -4,10 +4,10 @@ its line here.  Importing this package registers them, in this order (stage prov
 order run in it)."""
 
 from ..render import registry
-from . import ambient, brdf, csg, environment, function_tables, multipass, npr, shadows, surface
+from . import ambient, brdf, csg, environment, function_tables, multipass, npr, shadows, subsurface, surface
 
 RECORDS = (shadows.TECHNIQUE, csg.TECHNIQUE, multipass.TECHNIQUE, environment.TECHNIQUE, npr.TECHNIQUE, ambient.TECHNIQUE,
-           surface.TECHNIQUE, brdf.TECHNIQUE, function_tables.TECHNIQUE)
+           surface.TECHNIQUE, brdf.TECHNIQUE, function_tables.TECHNIQUE, subsurface.TECHNIQUE)
 
 for _record in RECORDS:
     registry.register(_record)

@@ -1,0 +1,3 @@
+"""The subsurface demo scenes (in construction)."""
+
+PART = {}
