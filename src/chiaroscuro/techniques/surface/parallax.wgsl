@@ -35,24 +35,46 @@ fn march_steps(cos_theta: f32) -> u32 {
     return max(1u, u32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
 }
 
+// gap(c) = (1 − h) − c along the POM ray from uv with uv shift `step` per unit carve: > 0 while the ray is
+// above the field.
+fn gap_at(uv: vec2<f32>, step: vec2<f32>, c: f32) -> f32 {
+    return 1.0 - height_at(uv + c * step) - c;
+}
+
+// Where the segment from carve c − dc (gap_before > 0) to c (gap ≤ 0) crosses the field's chord (gap = 0).
+fn chord_crossing(c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
+    return c - dc + dc * gap_before / (gap_before - gap);
+}
+
 // POM: the carve fraction where the ray from uv down along −v (v: towards the viewer) first meets the
-// field. gap(c) = (1 − h) − c: > 0 while the ray is above the field.
+// field, sampled every 1/n of the carve and refined between the last two samples.
 fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     let n = march_steps(v.z);
     let dc = 1.0 / f32(n);
     let step = -uv_per_carve(v);
-    var gap_before = 1.0 - height_at(uv);
+    var gap_before = gap_at(uv, step, 0.0);
     if (gap_before <= 0.0) {
         return 0.0;
     }
-    for (var i = 1u; i <= n; i++) {
-        let c = f32(i) * dc;
-        let gap = 1.0 - height_at(uv + c * step) - c;
-        if (gap <= 0.0) {
-            // The segment between the last two samples crosses the field's chord where gap = 0.
-            return c - dc + dc * gap_before / (gap_before - gap);
+    // Four samples per pass, all read before any is tested: on lavapipe a pass's own cost (the lanes' exit
+    // masks, the loop test) rivals a sample's. The first crossing among them is the one-at-a-time loop's, so
+    // the result is the same; samples past c = 1 are never used (at c = 1 the gap is −h ≤ 0).
+    for (var i = 1u; i <= n; i += 4u) {
+        let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return chord_crossing(c.x, dc, gap_before, gap.x);
+            }
+            if (gap.y <= 0.0) {
+                return chord_crossing(c.y, dc, gap.x, gap.y);
+            }
+            if (gap.z <= 0.0) {
+                return chord_crossing(c.z, dc, gap.y, gap.z);
+            }
+            return chord_crossing(c.w, dc, gap.z, gap.w);
         }
-        gap_before = gap;
+        gap_before = gap.w;
     }
     return 1.0;  // not reached: at c = 1 the gap is −h ≤ 0
 }
