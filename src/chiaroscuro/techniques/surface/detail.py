@@ -7,6 +7,8 @@ the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a 
     binding 3  the height field (r16float, filterable)
     binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z),
     binding 6  the distance map's DistanceMarch uniform (distance_map.py)
+    binding 7  the height field's slope (rg16float: half the height difference of the texel's two neighbours
+               along u and along +v), so a normal costs one bilinear read instead of four
 
 A slot declares (in its Slot.layout) only the bindings it reads; tangent_frame.wgsl declares them all, so
 an unused one costs nothing.  Units: heights and depths are in the mesh's own units (before its transform,
@@ -38,6 +40,7 @@ NORMAL_MAP = (2, SS.FRAGMENT, "texture", "float")
 HEIGHT_MAP = (3, SS.FRAGMENT, "texture", "float")
 DISTANCE_VOLUME = (4, SS.FRAGMENT, "volume-texture", None)
 VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
+HEIGHT_SLOPE = (7, SS.FRAGMENT, "texture", "float")
 
 
 def _view(gpu, source, fmt, label, texels=lambda a: a):
@@ -52,6 +55,21 @@ def normal_map_view(gpu, material):
 
 def height_view(gpu, height: np.ndarray):
     return _view(gpu, height, "r16float", "height field", lambda h: h.astype(np.float16)[..., None])
+
+
+def height_slope_texels(height: np.ndarray) -> np.ndarray:
+    """H×W×2 float16: per texel (h[u + 1] − h[u − 1]) / 2 and (h[v + 1] − h[v − 1]) / 2 of the field as the GPU
+    holds it (float16), wrapping (the maps tile); rows run down the image, against +v.  Bilinear filtering
+    is linear and commutes with whole-texel shifts, so this map filtered at uv equals the central difference
+    of the filtered heights one texel either side of uv (tangent_frame.wgsl height_gradient)."""
+    h = height.astype(np.float16).astype(np.float64)
+    along_u = 0.5 * (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1))
+    along_v = 0.5 * (np.roll(h, 1, axis=0) - np.roll(h, -1, axis=0))
+    return np.stack([along_u, along_v], -1).astype(np.float16)
+
+
+def height_slope_view(gpu, height: np.ndarray):
+    return _view(gpu, height, "rg16float", "height slope", height_slope_texels)
 
 
 def map_sampler(gpu):

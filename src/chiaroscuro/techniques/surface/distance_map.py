@@ -17,8 +17,8 @@ from ...gpu.flags import BU, SS
 from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import sampler
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .detail import (DISTANCE_VOLUME, HEIGHT_MAP, MAP_SAMPLER, NORMAL_MAP, UNIFORM, VOLUME_SAMPLER, depth_in_texels,
-                     detail_uniform, height_view, map_sampler, normal_map_resources)
+from .detail import (DISTANCE_VOLUME, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, VOLUME_SAMPLER, depth_in_texels,
+                     detail_uniform, height_slope_view, map_sampler, normal_map_resources)
 
 #: The march's own per-(material, mesh) uniform: what the shared SurfaceDetail does not hold.
 DISTANCE_MARCH = Struct("DistanceMarch", (
@@ -31,7 +31,7 @@ generated_include("techniques/surface/distance_march.wgsl", (DISTANCE_MARCH,), _
 MARCH_UNIFORM = (6, SS.FRAGMENT, "uniform", False)
 
 DISTANCE_MAP_SLOT = Slot("surface", "distance-map", "techniques/surface/distance_map.wgsl",
-                         layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, DISTANCE_VOLUME, VOLUME_SAMPLER, MARCH_UNIFORM),
+                         layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, DISTANCE_VOLUME, VOLUME_SAMPLER, MARCH_UNIFORM, HEIGHT_SLOPE),
                          per_vertex=True, writes_depth=True)
 
 
@@ -76,7 +76,7 @@ def distance_map_fill(ctx, obj, choice) -> SlotFill:
     uniform = detail_uniform(gpu, obj.material, mesh, choice.height, choice.depth)
     volume, march = _per_draw(gpu, choice, mesh)
     resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu))) + normal_map_resources(gpu, obj.material) + (
-        (HEIGHT_MAP[0], height_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume),
+        (HEIGHT_SLOPE[0], height_slope_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume),
         (VOLUME_SAMPLER[0], volume_sampler(gpu)), (MARCH_UNIFORM[0], march))
     constants = (("ITERATIONS", choice.iterations), ("NORMAL_MAPPED", int(obj.material.normal_map is not None)))
     return SlotFill(DISTANCE_MAP_SLOT, constants, resources,

@@ -7,14 +7,14 @@ from __future__ import annotations
 
 from ...render.shading import MaterialSlot, Slot, SlotFill
 from ...scene.material import NORMAL_MAP_SPACES
-from .detail import HEIGHT_MAP, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_view, map_sampler, normal_map_resources
+from .detail import HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_slope_view, map_sampler, normal_map_resources
 
 NORMAL_MAP_SLOT = Slot("surface", "normal-map", "techniques/surface/normal_map.wgsl",
                        layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP), per_vertex=True)
 #: No bindings: the frame is the mesh's (its tangents), read per vertex.
 VERTEX_FRAME_SLOT = Slot("surface", "vertex-frame", "techniques/surface/vertex_frame.wgsl", per_vertex=True)
 BUMP_MAP_SLOT = Slot("surface", "bump-map", "techniques/surface/bump_map.wgsl",
-                     layout=(UNIFORM, MAP_SAMPLER, HEIGHT_MAP), per_vertex=True)
+                     layout=(UNIFORM, MAP_SAMPLER, HEIGHT_SLOPE), per_vertex=True)
 
 
 def normal_map_fill(ctx, obj, choice) -> SlotFill:
@@ -29,7 +29,7 @@ def normal_map_fill(ctx, obj, choice) -> SlotFill:
 def bump_map_fill(ctx, obj, bump) -> SlotFill:
     gpu = ctx.gpu
     uniform = detail_uniform(gpu, obj.material, obj.mesh, bump.height, bump.scale)
-    resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_MAP[0], height_view(gpu, bump.height)))
+    resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_SLOPE[0], height_slope_view(gpu, bump.height)))
     return SlotFill(BUMP_MAP_SLOT, (), resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 
 

@@ -7,16 +7,18 @@ and visibility slot; the depth buffer and silhouettes stay the mesh's (no writes
 from __future__ import annotations
 
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .detail import HEIGHT_MAP, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_view, map_sampler, normal_map_resources
+from .detail import (HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_slope_view, height_view,
+                     map_sampler, normal_map_resources)
 
 PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
-                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP), per_vertex=True)
+                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_SLOPE), per_vertex=True)
 
 
 def parallax_fill(ctx, obj, parallax) -> SlotFill:
     gpu, material = ctx.gpu, obj.material
     uniform = detail_uniform(gpu, material, obj.mesh, parallax.height, parallax.depth)
-    resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_MAP[0], height_view(gpu, parallax.height))
+    resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_MAP[0], height_view(gpu, parallax.height)),
+                 (HEIGHT_SLOPE[0], height_slope_view(gpu, parallax.height))
                  ) + normal_map_resources(gpu, material)
     constants = (("OCCLUSION", parallax.occlusion), ("MIN_STEPS", parallax.min_steps),
                  ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow))

@@ -13,6 +13,7 @@ override NORMAL_MAP_SPACE: u32 = 0u;
 @group(3) @binding(1) var detail_sampler: sampler;  // linear, repeating: the maps tile
 @group(3) @binding(2) var normal_map: texture_2d<f32>;
 @group(3) @binding(3) var height_map: texture_2d<f32>;
+@group(3) @binding(7) var height_slope: texture_2d<f32>;  // detail.py height_slope_texels
 
 // The tangent in world space (the model's 3×3, not the normal matrix: T follows the surface), its w the
 // handedness, flipped by a mirroring model matrix (B = w·N × T must stay +v).
@@ -71,12 +72,11 @@ fn height_at(uv: vec2<f32>) -> f32 {
     return textureSampleLevel(height_map, detail_sampler, texture_uv(uv), 0.0).r;
 }
 
-// (∂h/∂u, ∂h/∂v) per unit of u and v: central differences one texel apart.
+// (∂h/∂u, ∂h/∂v) per unit of u and v: central differences of the bilinear field one texel apart, read as
+// the filtered slope map (one lookup where the four heights cost four: a lookup is most of a fragment's
+// cost on lavapipe).
 fn height_gradient(uv: vec2<f32>) -> vec2<f32> {
-    let d = 1.0 / detail.texel.zw;
-    let du = height_at(uv + vec2<f32>(d.x, 0.0)) - height_at(uv - vec2<f32>(d.x, 0.0));
-    let dv = height_at(uv + vec2<f32>(0.0, d.y)) - height_at(uv - vec2<f32>(0.0, d.y));
-    return vec2<f32>(du, dv) / (2.0 * d);
+    return textureSampleLevel(height_slope, detail_sampler, texture_uv(uv), 0.0).rg * detail.texel.zw;
 }
 
 // The normal of the surface P + height·h(u, v)·N (raised for height > 0, carved h = 1 at the mesh for the
