@@ -5,7 +5,7 @@ the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a 
     binding 1  linear sampler, repeating in u and v (the maps tile)
     binding 2  the material's normal map (rgba8unorm: linear, n = 2·rgb − 1)
     binding 3  the height field (r16float, filterable)
-    binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z),
+    binding 4  the distance volume (rg16float slice pairs, a 2-D array; distance_map.py); binding 5 unused
     binding 6  the distance map's DistanceMarch uniform (distance_map.py)
     binding 7  the height field's slope (rg16float: half the height difference of the texel's two neighbours
                along u and along +v), so a normal costs one bilinear read instead of four
@@ -38,8 +38,7 @@ UNIFORM = (0, SS.FRAGMENT, "uniform", False)
 MAP_SAMPLER = (1, SS.FRAGMENT, "sampler", "filtering")
 NORMAL_MAP = (2, SS.FRAGMENT, "texture", "float")
 HEIGHT_MAP = (3, SS.FRAGMENT, "texture", "float")
-DISTANCE_VOLUME = (4, SS.FRAGMENT, "volume-texture", None)
-VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
+DISTANCE_VOLUME = (4, SS.FRAGMENT, "array-texture", None)
 HEIGHT_SLOPE = (7, SS.FRAGMENT, "texture", "float")
 
 

@@ -4,7 +4,9 @@ Material(surface=cs.DistanceMapped(height, depth, iterations, slices)).
 
 The volume is bake/distance_map.distance_volume of the height field at the material's depth in texels
 (detail.depth_in_texels: it depends on the mesh's uv scale, so one volume per (choice, mesh)), uploaded as
-r16float.  The fragment's traced point is the surface's position, so the fragment writes its depth
+float16 as a 2-D array of slice pairs (layer k holds slices k and k + 1: a bilinear read of one layer and a
+lerp between its two channels is the trilinear read, with half the texel fetches of a 3-D texture's, which
+cost lavapipe most of the march).  The fragment's traced point is the surface's position, so the fragment writes its depth
 (Slot.writes_depth) and the depth pre-pass, the AOVs and the shadows reading the camera depth see the carved
 surface; fragments whose ray leaves the mesh's uv extent (the hull's open sides) are discarded."""
 
@@ -15,23 +17,22 @@ import numpy as np
 from ...bake.distance_map import distance_volume
 from ...gpu.flags import BU, SS
 from ...gpu.layout import Struct, generated_include
-from ...gpu.pipelines import sampler
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .detail import (DISTANCE_VOLUME, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, VOLUME_SAMPLER, depth_in_texels,
+from .detail import (DISTANCE_VOLUME, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, depth_in_texels,
                      detail_uniform, height_slope_view, map_sampler, normal_map_resources)
 
 #: The march's own per-(material, mesh) uniform: what the shared SurfaceDetail does not hold.
 DISTANCE_MARCH = Struct("DistanceMarch", (
     ("uv_bounds", "vec4<f32>", "the mesh's uv extent (min u, min v, max u, max v): a traced point outside it left\n"
                                "the hull through its open side"),
-    ("slices", "vec4<f32>", "x, y = the lowest and the highest slice centre's z (texels): beyond them the sampler\n"
-                            "clamps; zw unused"),
+    ("slices", "vec4<f32>", "x, y = the lowest and the highest slice centre's z (texels): beyond them the read\n"
+                            "clamps; z = the number of slices; w unused"),
 ))
 generated_include("techniques/surface/distance_march.wgsl", (DISTANCE_MARCH,), __name__)
 MARCH_UNIFORM = (6, SS.FRAGMENT, "uniform", False)
 
 DISTANCE_MAP_SLOT = Slot("surface", "distance-map", "techniques/surface/distance_map.wgsl",
-                         layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, DISTANCE_VOLUME, VOLUME_SAMPLER, MARCH_UNIFORM, HEIGHT_SLOPE),
+                         layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, DISTANCE_VOLUME, MARCH_UNIFORM, HEIGHT_SLOPE),
                          per_vertex=True, writes_depth=True)
 
 
@@ -39,6 +40,12 @@ def volume_texels(volume: np.ndarray) -> np.ndarray:
     """The (slices, H, W) distances as the GPU holds them (float16, one channel): what the fragment samples,
     and what a CPU replica of its march must sample too."""
     return volume.astype(np.float16)[..., None]
+
+
+def slice_pairs(texels: np.ndarray) -> np.ndarray:
+    """(slices − 1, H, W, 2) of volume_texels' (slices, H, W, 1): layer k = (slice k, slice k + 1), what the
+    fragment reads (distance_map.wgsl distance_at)."""
+    return np.concatenate([texels[:-1], texels[1:]], -1)
 
 
 def material_volume(choice, mesh) -> np.ndarray:
@@ -53,22 +60,15 @@ def _per_draw(gpu, choice, mesh):
     key = ("distance-map", id(choice), id(mesh))
     hit = cache.get(key)
     if hit is None or hit[1] is not choice or hit[2] is not mesh:
-        view = gpu.texture(volume_texels(material_volume(choice, mesh)), "r16float", "distance volume")
+        view = gpu.texture_layers(slice_pairs(volume_texels(material_volume(choice, mesh))), "rg16float", label="distance volume")
         uvs = np.asarray(mesh.render.uvs, np.float64)
         rec = np.zeros((), DISTANCE_MARCH.dtype)
         rec["uv_bounds"] = (*uvs.min(0), *uvs.max(0))
         half_slice = 0.5 * depth_in_texels(choice.depth, choice.height, mesh) / choice.slices
-        rec["slices"] = (half_slice, depth_in_texels(choice.depth, choice.height, mesh) - half_slice, 0.0, 0.0)
+        rec["slices"] = (half_slice, depth_in_texels(choice.depth, choice.height, mesh) - half_slice, choice.slices, 0.0)
         buf = gpu.buffer(rec.tobytes(), BU.UNIFORM, label="distance march")
         hit = cache[key] = ((view, {"buffer": buf, "offset": 0, "size": buf.size}), choice, mesh)
     return hit[0]
-
-
-def volume_sampler(gpu):
-    """Trilinear; the field tiles in u and v, and above the top slice / below the bottom one the nearest slice
-    holds (the march starts half a slice above the top slice's centre)."""
-    return sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="repeat",
-                   address_mode_v="repeat", address_mode_w="clamp-to-edge")
 
 
 def distance_map_fill(ctx, obj, choice) -> SlotFill:
@@ -76,8 +76,7 @@ def distance_map_fill(ctx, obj, choice) -> SlotFill:
     uniform = detail_uniform(gpu, obj.material, mesh, choice.height, choice.depth)
     volume, march = _per_draw(gpu, choice, mesh)
     resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu))) + normal_map_resources(gpu, obj.material) + (
-        (HEIGHT_SLOPE[0], height_slope_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume),
-        (VOLUME_SAMPLER[0], volume_sampler(gpu)), (MARCH_UNIFORM[0], march))
+        (HEIGHT_SLOPE[0], height_slope_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume), (MARCH_UNIFORM[0], march))
     constants = (("ITERATIONS", choice.iterations), ("NORMAL_MAPPED", int(obj.material.normal_map is not None)))
     return SlotFill(DISTANCE_MAP_SLOT, constants, resources,
                     key=(uniform["buffer"], march["buffer"]) + tuple(r for _, r in resources[1:-1]))

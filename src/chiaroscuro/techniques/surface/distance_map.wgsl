@@ -18,8 +18,7 @@ override NORMAL_MAPPED: bool = false;
 // mesh stop after one sample.
 const CONVERGED: f32 = 1.0e-3;
 
-@group(3) @binding(4) var distance_volume: texture_3d<f32>;
-@group(3) @binding(5) var volume_sampler: sampler;  // trilinear, repeating in u and v, clamped in z
+@group(3) @binding(4) var distance_pairs: texture_2d_array<f32>;  // layer k: slices k and k + 1 (r, g)
 @group(3) @binding(6) var<uniform> march: DistanceMarch;
 
 fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
@@ -27,15 +26,18 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 }
 
 // The distance (texels) from a point of the march's space to the carved solid, trilinear between voxel
-// centres (texel rows run down the image: texture_uv; slices up from the floor). Above the top slice's
-// centre and below the bottom one the sampler clamps to that slice, which overstates the distance (the
-// march would pass through the floor): less the distance to that centre, a bound by the 1-Lipschitz
-// property, exact over a flat floor.
+// centres (texel rows run down the image: texture_uv; slices up from the floor): bilinear in the layer
+// holding the two slices either side, then linear between them. Above the top slice's centre and below the
+// bottom one the read clamps to that slice, which overstates the distance (the march would pass through the
+// floor): less the distance to that centre, a bound by the 1-Lipschitz property, exact over a flat floor.
 fn distance_at(p: vec3<f32>) -> f32 {
     let uv = p.xy / detail.texel.zw;
     let beyond = abs(p.z - clamp(p.z, march.slices.x, march.slices.y));
-    let d = textureSampleLevel(distance_volume, volume_sampler, vec3<f32>(texture_uv(uv), p.z / detail.scale.z), 0.0).r;
-    return max(d - beyond, 0.0);
+    let slices = march.slices.z;
+    let s = clamp(p.z / detail.scale.z * slices - 0.5, 0.0, slices - 1.0);  // in slices, 0 = the lowest centre
+    let k = min(floor(s), slices - 2.0);
+    let pair = textureSampleLevel(distance_pairs, detail_sampler, texture_uv(uv), i32(k), 0.0).rg;
+    return max(mix(pair.r, pair.g, s - k) - beyond, 0.0);
 }
 
 // World length of one texel along T, along B and along N (= along T: the volume's z unit is a u texel):
