@@ -81,6 +81,11 @@ def depth_in_texels(height_depth: float, height: np.ndarray, mesh) -> float:
     return float(height_depth * height.shape[1] / mesh.uv_scale[0])
 
 
+def normal_mapped(material) -> tuple:
+    """The override constant of tangent_frame.wgsl detail_normal: whether the material has a normal map."""
+    return (("NORMAL_MAPPED", int(material.normal_map is not None)),)
+
+
 def detail_uniform(gpu, material, mesh, height=None, depth: float = 0.0):
     """The SurfaceDetail uniform of one draw, cached per device by its values (a new Material with the same
     values, or another slot's use of the same material, finds the right one)."""

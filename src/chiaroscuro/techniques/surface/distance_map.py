@@ -19,7 +19,7 @@ from ...gpu.flags import BU, SS
 from ...gpu.layout import Struct, generated_include
 from ...render.shading import MaterialSlot, Slot, SlotFill
 from .detail import (DISTANCE_VOLUME, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, depth_in_texels,
-                     detail_uniform, height_slope_view, map_sampler, normal_map_resources)
+                     detail_uniform, height_slope_view, map_sampler, normal_map_resources, normal_mapped)
 
 #: The march's own per-(material, mesh) uniform: what the shared SurfaceDetail does not hold.
 DISTANCE_MARCH = Struct("DistanceMarch", (
@@ -77,7 +77,7 @@ def distance_map_fill(ctx, obj, choice) -> SlotFill:
     volume, march = _per_draw(gpu, choice, mesh)
     resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu))) + normal_map_resources(gpu, obj.material) + (
         (HEIGHT_SLOPE[0], height_slope_view(gpu, choice.height)), (DISTANCE_VOLUME[0], volume), (MARCH_UNIFORM[0], march))
-    constants = (("ITERATIONS", choice.iterations), ("NORMAL_MAPPED", int(obj.material.normal_map is not None)))
+    constants = (("ITERATIONS", choice.iterations),) + normal_mapped(obj.material)
     return SlotFill(DISTANCE_MAP_SLOT, constants, resources,
                     key=(uniform["buffer"], march["buffer"]) + tuple(r for _, r in resources[1:-1]))
 

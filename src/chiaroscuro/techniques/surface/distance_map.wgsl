@@ -10,9 +10,6 @@
 #include "distance_march.wgsl"
 
 override ITERATIONS: u32 = 16u;
-// Whether the material has a normal map (shade with it at the traced uv, else with the height field's
-// normal): per pipeline, not detail_normal's branch on a uniform, whose both sides lavapipe samples.
-override NORMAL_MAPPED: bool = false;
 // A march stops early where the distance is below this (texels; the point is then this close to the
 // surface, CONVERGED / cos θ short of it along the ray): most fragments of a field whose tops touch the
 // mesh stop after one sample.
@@ -47,14 +44,6 @@ fn texel_lengths(f: TangentFrame) -> vec3<f32> {
     return vec3<f32>(along_u, f.scale * detail.texel.y / detail.texel.w, along_u);
 }
 
-// The normal map's normal at the traced uv, or the height field's (NORMAL_MAPPED).
-fn shading_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    if (NORMAL_MAPPED) {
-        return mapped_normal(f, uv, ddx, ddy);
-    }
-    return height_normal(f, uv, detail.scale.y);
-}
-
 // The direction of the viewer's ray through a world point (unit, away from the viewer): from the eye in
 // perspective, along the view axis for an orthographic camera or a directional light (frame.eye.w = 0).
 fn view_ray(world: vec3<f32>) -> vec3<f32> {
@@ -62,15 +51,12 @@ fn view_ray(world: vec3<f32>) -> vec3<f32> {
 }
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
-    // The mesh uv's derivatives, in uniform control flow: the normal map at the traced uv filters as the mesh's.
-    let ddx = dpdx(in.uv);
-    let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
     let view = to_tangent(f, view_ray(in.world));
     // By geometry, not front_facing: a shadow map's cube faces mirror the view (their winding flips).
     if (view.z >= 0.0) {
         // Seen from behind the carved side: the mesh itself.
-        return detail_surface(f, in.world, shading_normal(f, in.uv, ddx, ddy), in.uv, 1.0, front);
+        return detail_surface(f, in.world, detail_normal(f, in.uv), in.uv, 1.0, front);
     }
     // The view ray in the volume's metric, unit there (TECHNIQUES.md's pitfall: unit in world or uv space
     // would make the steps too long or too short for the stored distances).
@@ -93,7 +79,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     }
     let position = in.world + from_tangent(f, (p - start) * lengths);
     let h = clamp(p.z / detail.scale.z, 0.0, 1.0);
-    return detail_surface(f, position, shading_normal(f, uv, ddx, ddy), uv, h, front);
+    return detail_surface(f, position, detail_normal(f, uv), uv, h, front);
 }
 
 fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {

@@ -10,7 +10,7 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let f = tangent_frame(in, sv);
-    let n = mapped_normal(f, in.uv, dpdx(in.uv), dpdy(in.uv));
+    let n = mapped_normal(f, in.uv);
     return detail_surface(f, in.world, n, in.uv, 1.0, front);
 }
 

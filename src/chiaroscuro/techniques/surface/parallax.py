@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from ...render.shading import MaterialSlot, Slot, SlotFill
 from .detail import (HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_slope_view, height_view,
-                     map_sampler, normal_map_resources)
+                     map_sampler, normal_map_resources, normal_mapped)
 
 PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
                      layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_SLOPE), per_vertex=True)
@@ -21,7 +21,7 @@ def parallax_fill(ctx, obj, parallax) -> SlotFill:
                  (HEIGHT_SLOPE[0], height_slope_view(gpu, parallax.height))
                  ) + normal_map_resources(gpu, material)
     constants = (("OCCLUSION", parallax.occlusion), ("MIN_STEPS", parallax.min_steps),
-                 ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow))
+                 ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow)) + normal_mapped(material)
     return SlotFill(PARALLAX_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 
 

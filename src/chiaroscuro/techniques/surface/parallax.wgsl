@@ -80,10 +80,6 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
 }
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
-    // The mesh uv's derivatives, taken in uniform control flow (the lookups at the shifted uv filter as
-    // the mesh's would).
-    let ddx = dpdx(in.uv);
-    let ddy = dpdy(in.uv);
     let f = tangent_frame(in, sv);
     let v = to_tangent(f, toward_eye(in.world));
     var uv = in.uv;
@@ -101,7 +97,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     // The carved point in world space: (uv − in.uv) along T, B and c·depth down N, all × the model's scale.
     let shift = (uv - in.uv) * detail.texel.xy;
     let position = in.world + f.scale * from_tangent(f, vec3<f32>(shift, -c * detail.scale.y));
-    return detail_surface(f, position, detail_normal(f, uv, ddx, ddy), uv, 1.0 - c, front);
+    return detail_surface(f, position, detail_normal(f, uv), uv, 1.0 - c, front);
 }
 
 // Self-shadowing: march from the found point up towards the light; 0 (hard) where the field rises above

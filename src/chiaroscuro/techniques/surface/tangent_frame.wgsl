@@ -8,6 +8,9 @@
 
 // 0 tangent space, 1 object space (Material.normal_map_space).
 override NORMAL_MAP_SPACE: u32 = 0u;
+// Whether the material has a normal map (a slot that moves the lookup shades with it at the new uv, else with
+// the height field's normal): per pipeline, not a branch on a uniform, whose both sides lavapipe samples.
+override NORMAL_MAPPED: bool = false;
 
 @group(3) @binding(0) var<uniform> detail: SurfaceDetail;
 @group(3) @binding(1) var detail_sampler: sampler;  // linear, repeating: the maps tile
@@ -46,10 +49,10 @@ fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(v, f.t), dot(v, f.b), dot(v, f.n));
 }
 
-// The material's normal map at uv, decoded (n = 2·rgb − 1, not unit); gradients: the mesh uv's, so shifted
-// lookups filter as the unshifted would.
-fn normal_map_texel(uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    return textureSampleGrad(normal_map, detail_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+// The material's normal map at uv, decoded (n = 2·rgb − 1, not unit). Level 0 without derivatives: the maps
+// have one mip level (Gpu.texture), which every gradient picks, and shifted lookups need no mesh-uv gradients.
+fn normal_map_texel(uv: vec2<f32>) -> vec3<f32> {
+    return textureSampleLevel(normal_map, detail_sampler, texture_uv(uv), 0.0).xyz * 2.0 - 1.0;
 }
 
 // A tangent-space texel as a unit normal, normal_scale on x and y (glTF's normalTexture.scale).
@@ -59,12 +62,13 @@ fn tangent_space_normal(texel: vec3<f32>) -> vec3<f32> {
 
 // The material's normal map at uv in world space: through the tangent frame, or object space through the
 // normal matrix.
-fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    let texel = normal_map_texel(uv, ddx, ddy);
+fn mapped_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
+    let texel = normal_map_texel(uv);
     if (NORMAL_MAP_SPACE == 1u) {
         return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
     }
-    return normalize(from_tangent(f, tangent_space_normal(texel)));
+    // from_tangent keeps lengths (t, b, n orthonormal): one normalisation, after it.
+    return normalize(from_tangent(f, vec3<f32>(texel.xy * detail.scale.x, texel.z)));
 }
 
 // The height field at uv (bilinear, tiling; one mip level).
@@ -88,9 +92,9 @@ fn height_normal(f: TangentFrame, uv: vec2<f32>, height: f32) -> vec3<f32> {
 
 // The shading normal of a slot that moved the lookup to uv: the normal map's where the material has one,
 // else the height field's.
-fn detail_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    if (detail.scale.w > 0.5) {
-        return mapped_normal(f, uv, ddx, ddy);
+fn detail_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
+    if (NORMAL_MAPPED) {
+        return mapped_normal(f, uv);
     }
     return height_normal(f, uv, detail.scale.y);
 }

@@ -28,12 +28,10 @@ fn vs_tangent_space(v: VertexIn, t: TangentIn) -> TangentSpaceOut {
 
 @fragment
 fn fs_tangent_space(in: TangentSpaceOut, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {
-    let ddx = dpdx(in.uv);
-    let ddy = dpdy(in.uv);
     // Objects without a tangent-space normal map: the unperturbed normal, +z of their tangent frame.
     var n = vec3<f32>(0.0, 0.0, 1.0);
     if (detail.scale.w > 0.5 && NORMAL_MAP_SPACE == 0u) {
-        n = tangent_space_normal(normal_map_texel(in.uv, ddx, ddy));
+        n = tangent_space_normal(normal_map_texel(in.uv));
     }
     n = select(-n, n, front);
     let none = vec3<f32>(0.0);
