@@ -5,8 +5,10 @@ the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a 
     binding 1  linear sampler, repeating in u and v (the maps tile)
     binding 2  the material's normal map (rgba8unorm: linear, n = 2·rgb − 1)
     binding 3  the height field (r16float, filterable)
-    binding 4  the distance volume (r16float, 3-D; distance_map.py), binding 5 its sampler (clamped in z),
+    binding 4  the distance volume (rg16float slice pairs, a 2-D array; distance_map.py); binding 5 unused
     binding 6  the distance map's DistanceMarch uniform (distance_map.py)
+    binding 7  the height field's slope (rg16float: half the height difference of the texel's two neighbours
+               along u and along +v), so a normal costs one bilinear read instead of four
 
 A slot declares (in its Slot.layout) only the bindings it reads; tangent_frame.wgsl declares them all, so
 an unused one costs nothing.  Units: heights and depths are in the mesh's own units (before its transform,
@@ -36,8 +38,8 @@ UNIFORM = (0, SS.FRAGMENT, "uniform", False)
 MAP_SAMPLER = (1, SS.FRAGMENT, "sampler", "filtering")
 NORMAL_MAP = (2, SS.FRAGMENT, "texture", "float")
 HEIGHT_MAP = (3, SS.FRAGMENT, "texture", "float")
-DISTANCE_VOLUME = (4, SS.FRAGMENT, "volume-texture", None)
-VOLUME_SAMPLER = (5, SS.FRAGMENT, "sampler", "filtering")
+DISTANCE_VOLUME = (4, SS.FRAGMENT, "array-texture", None)
+HEIGHT_SLOPE = (7, SS.FRAGMENT, "texture", "float")
 
 
 def _view(gpu, source, fmt, label, texels=lambda a: a):
@@ -54,6 +56,21 @@ def height_view(gpu, height: np.ndarray):
     return _view(gpu, height, "r16float", "height field", lambda h: h.astype(np.float16)[..., None])
 
 
+def height_slope_texels(height: np.ndarray) -> np.ndarray:
+    """H×W×2 float16: per texel (h[u + 1] − h[u − 1]) / 2 and (h[v + 1] − h[v − 1]) / 2 of the field as the GPU
+    holds it (float16), wrapping (the maps tile); rows run down the image, against +v.  Bilinear filtering
+    is linear and commutes with whole-texel shifts, so this map filtered at uv equals the central difference
+    of the filtered heights one texel either side of uv (tangent_frame.wgsl height_gradient)."""
+    h = height.astype(np.float16).astype(np.float64)
+    along_u = 0.5 * (np.roll(h, -1, axis=1) - np.roll(h, 1, axis=1))
+    along_v = 0.5 * (np.roll(h, 1, axis=0) - np.roll(h, -1, axis=0))
+    return np.stack([along_u, along_v], -1).astype(np.float16)
+
+
+def height_slope_view(gpu, height: np.ndarray):
+    return _view(gpu, height, "rg16float", "height slope", height_slope_texels)
+
+
 def map_sampler(gpu):
     return sampler(gpu, mag_filter="linear", min_filter="linear", mipmap_filter="linear",
                    address_mode_u="repeat", address_mode_v="repeat")
@@ -62,6 +79,11 @@ def map_sampler(gpu):
 def depth_in_texels(height_depth: float, height: np.ndarray, mesh) -> float:
     """A carved depth in the mesh's units as height-map texels along u (the distance volume's metric)."""
     return float(height_depth * height.shape[1] / mesh.uv_scale[0])
+
+
+def normal_mapped(material) -> tuple:
+    """The override constant of tangent_frame.wgsl detail_normal: whether the material has a normal map."""
+    return (("NORMAL_MAPPED", int(material.normal_map is not None)),)
 
 
 def detail_uniform(gpu, material, mesh, height=None, depth: float = 0.0):

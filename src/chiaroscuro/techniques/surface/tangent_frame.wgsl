@@ -8,11 +8,15 @@
 
 // 0 tangent space, 1 object space (Material.normal_map_space).
 override NORMAL_MAP_SPACE: u32 = 0u;
+// Whether the material has a normal map (a slot that moves the lookup shades with it at the new uv, else with
+// the height field's normal): per pipeline, not a branch on a uniform, whose both sides lavapipe samples.
+override NORMAL_MAPPED: bool = false;
 
 @group(3) @binding(0) var<uniform> detail: SurfaceDetail;
 @group(3) @binding(1) var detail_sampler: sampler;  // linear, repeating: the maps tile
 @group(3) @binding(2) var normal_map: texture_2d<f32>;
 @group(3) @binding(3) var height_map: texture_2d<f32>;
+@group(3) @binding(7) var height_slope: texture_2d<f32>;  // detail.py height_slope_texels
 
 // The tangent in world space (the model's 3×3, not the normal matrix: T follows the surface), its w the
 // handedness, flipped by a mirroring model matrix (B = w·N × T must stay +v).
@@ -45,10 +49,10 @@ fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(v, f.t), dot(v, f.b), dot(v, f.n));
 }
 
-// The material's normal map at uv, decoded (n = 2·rgb − 1, not unit); gradients: the mesh uv's, so shifted
-// lookups filter as the unshifted would.
-fn normal_map_texel(uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    return textureSampleGrad(normal_map, detail_sampler, texture_uv(uv), vec2<f32>(ddx.x, -ddx.y), vec2<f32>(ddy.x, -ddy.y)).xyz * 2.0 - 1.0;
+// The material's normal map at uv, decoded (n = 2·rgb − 1, not unit). Level 0 without derivatives: the maps
+// have one mip level (Gpu.texture), which every gradient picks, and shifted lookups need no mesh-uv gradients.
+fn normal_map_texel(uv: vec2<f32>) -> vec3<f32> {
+    return textureSampleLevel(normal_map, detail_sampler, texture_uv(uv), 0.0).xyz * 2.0 - 1.0;
 }
 
 // A tangent-space texel as a unit normal, normal_scale on x and y (glTF's normalTexture.scale).
@@ -58,12 +62,13 @@ fn tangent_space_normal(texel: vec3<f32>) -> vec3<f32> {
 
 // The material's normal map at uv in world space: through the tangent frame, or object space through the
 // normal matrix.
-fn mapped_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    let texel = normal_map_texel(uv, ddx, ddy);
+fn mapped_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
+    let texel = normal_map_texel(uv);
     if (NORMAL_MAP_SPACE == 1u) {
         return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
     }
-    return normalize(from_tangent(f, tangent_space_normal(texel)));
+    // from_tangent keeps lengths (t, b, n orthonormal): one normalisation, after it.
+    return normalize(from_tangent(f, vec3<f32>(texel.xy * detail.scale.x, texel.z)));
 }
 
 // The height field at uv (bilinear, tiling; one mip level).
@@ -71,12 +76,11 @@ fn height_at(uv: vec2<f32>) -> f32 {
     return textureSampleLevel(height_map, detail_sampler, texture_uv(uv), 0.0).r;
 }
 
-// (∂h/∂u, ∂h/∂v) per unit of u and v: central differences one texel apart.
+// (∂h/∂u, ∂h/∂v) per unit of u and v: central differences of the bilinear field one texel apart, read as
+// the filtered slope map (one lookup where the four heights cost four: a lookup is most of a fragment's
+// cost on lavapipe).
 fn height_gradient(uv: vec2<f32>) -> vec2<f32> {
-    let d = 1.0 / detail.texel.zw;
-    let du = height_at(uv + vec2<f32>(d.x, 0.0)) - height_at(uv - vec2<f32>(d.x, 0.0));
-    let dv = height_at(uv + vec2<f32>(0.0, d.y)) - height_at(uv - vec2<f32>(0.0, d.y));
-    return vec2<f32>(du, dv) / (2.0 * d);
+    return textureSampleLevel(height_slope, detail_sampler, texture_uv(uv), 0.0).rg * detail.texel.zw;
 }
 
 // The normal of the surface P + height·h(u, v)·N (raised for height > 0, carved h = 1 at the mesh for the
@@ -88,9 +92,9 @@ fn height_normal(f: TangentFrame, uv: vec2<f32>, height: f32) -> vec3<f32> {
 
 // The shading normal of a slot that moved the lookup to uv: the normal map's where the material has one,
 // else the height field's.
-fn detail_normal(f: TangentFrame, uv: vec2<f32>, ddx: vec2<f32>, ddy: vec2<f32>) -> vec3<f32> {
-    if (detail.scale.w > 0.5) {
-        return mapped_normal(f, uv, ddx, ddy);
+fn detail_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
+    if (NORMAL_MAPPED) {
+        return mapped_normal(f, uv);
     }
     return height_normal(f, uv, detail.scale.y);
 }
