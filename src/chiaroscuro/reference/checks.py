@@ -150,14 +150,15 @@ def _toon_of(material, toon_bands):
     return Toon(bands=toon_bands) if toon_bands is not None else None
 
 
-def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None):
+def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None = None, shade_own=None):
     """(linear RGB, object ids, left-out mask) of the first hits of rays (…×3) on the scene.
 
     Each material's own BRDF (Blinn-Phong, or its Toon ramp; `toon_bands`: the frame-wide toon style, which
     keeps a material's own Toon) or the albedo, from the documented formulas with the per-term textures, at
     embree hits with interpolated vertex normals; the mask marks hits on textures seen smaller than a texel,
     where the GPU's trilinear mip filtering and this level-0 bilinear lookup differ (it is only computed for
-    image-shaped rays), and toon pixels near a threshold."""
+    image-shaped rays), and toon pixels near a threshold.  `shade_own(obj, points, normals, eyes, terms)`: a
+    check's own model for the objects it returns a colour for (None: the documented ones above)."""
 
     hit = rc.cast_meshes(_render_items(scene), origins, dirs, require_embree=True)
     eye = origins
@@ -181,7 +182,10 @@ def shade_rays(scene, origins, dirs, unlit: bool = False, toon_bands: int | None
         if mat.two_sided:  # a two-sided surface is shaded with the normal facing the eye
             n = np.where((np.einsum("ij,ij->i", n, dirs[sel]) > 0)[:, None], -n, n)
         brdf = _toon_of(mat, toon_bands)
-        if unlit:
+        own = None if shade_own is None else shade_own(o, hit["point"][sel], n, eye[sel], terms)
+        if own is not None:
+            ref[sel] = own
+        elif unlit:
             ref[sel] = terms.get("emissive", np.asarray(mat.emissive)) + terms.get("diffuse", np.asarray(mat.diffuse))
         elif brdf is not None:
             ref[sel], near_threshold[sel] = sh.toon(hit["point"][sel], n, eye[sel], mat, scene.lights, scene.ambient,
@@ -1141,3 +1145,38 @@ def visibility(*, expect_wrong: bool = False, receivers_only: bool = False, csg:
     """Every light's visibility against embree shadow rays from the oracle's own hit points."""
     oracle = "embree shadow rays from the oracle's own primary hits" + (" (CSG solids as manifold3d Booleans)" if csg else "")
     return Check(oracle, _visibility(expect_wrong, receivers_only, _csg_meshes if csg else None))
+
+
+# -- wrap (techniques/subsurface/wrap.py: the wrap-light and tinted-wrap cards)
+
+def _wrap_of(material, recipe):
+    """The Wrap a material is shaded with: its own, else the recipe's frame-wide one (None: neither) — the
+    documented rule, read from the slot name so that this module needs nothing of the technique's."""
+    if getattr(material.brdf, "slot_name", None) == "wrap":
+        return material.brdf
+    return next((o for o in recipe.options if getattr(o, "slot_name", None) == "wrap"), None)
+
+
+def _wrap_shading(frame, scene) -> Measure:
+    from . import subsurface
+
+    origins, dirs, _ = rc.camera_rays(frame.camera, frame.width, frame.height)
+
+    def wrapped(obj, points, normals, eyes, terms):
+        wrap = _wrap_of(obj.material, frame.recipe)
+        return None if wrap is None else subsurface.wrap_shading(points, normals, eyes, obj.material, scene.lights,
+                                                                 scene.ambient, wrap, terms=terms)
+
+    ref, ids, minified = shade_rays(scene, origins, dirs, shade_own=wrapped)
+    err = np.abs(frame.image_array()[..., :3].astype(np.int64)
+                 - np.round(sh.linear_to_srgb(ref) * 255.0).astype(np.int64)).max(-1)
+    keep = ~rc.silhouette_band(ids, 1) & ~minified
+    pct = _pct(err <= COLOR_TOL_8BIT, keep)
+    mean = float(err[keep].mean()) if keep.any() else 0.0
+    return Measure(f"{pct:.2f} %", f"8-bit colour within {COLOR_TOL_8BIT}/255 of numpy wrap lighting (Blinn-Phong "
+                   f"where no Wrap applies) at embree hits on {pct:.2f} % of {int(keep.sum()):,} pixels (mean "
+                   f"{mean:.2f}/255; left out: 1-px silhouette band and {int(minified.sum()):,} minified-texture or near-threshold pixels)",
+                   pct >= 99.0)
+
+
+WRAP = Check("numpy wrap lighting (max(0, N·L + w)/(1 + w) and the scatter tint) at embree hit points", _wrap_shading)

@@ -1,22 +1,140 @@
-"""Wrap lighting (the lecture's "wrap lighting" slides; Green, GPU Gems 1 ch. 16.2): the BRDF slot "wrap"."""
+"""Wrap lighting (the lecture's "wrap lighting" slides; Green, GPU Gems 1 ch. 16.2): the BRDF slot "wrap"
+(wrap.wgsl).
+
+The diffuse cosine is wrapped past the terminator, d = max(0, N·L + w)/(1 + w), so light reaches the side
+turned away from it as if it had scattered through the solid; the tinted wrap adds scatter_color around the
+wrapped terminator, s = smoothstep(0, sw, d)·(1 − smoothstep(sw, 2sw, d)) (the chapter's listing).  The
+specular is the material's Blinn-Phong lobe (render/shaders/lighting.wgsl), lit only where N·L > 0.
+
+`cs.Wrap(...)` is both a material's own BRDF (`Material(brdf=cs.Wrap(wrap=0.4))`) and a frame-wide style
+(`Recipe(cs.Wrap())`, `-t wrap`, `-t tinted-wrap`): stage "wrap" fills the BRDF slot of every material with
+the material's own Wrap, else the recipe's.  As the frame-wide toon style does, it replaces every other BRDF
+for that frame (a material's own Toon or Lafortune is drawn wrapped too): the style is a look chosen for
+the whole image.  Being a BRDF it composes with every other slot: shadows multiply each light in (a
+shadow map darkens the wrapped side too, where the light is blocked), ambient occlusion scales the ambient
+term, the environment is added through phong_environment.wgsl, a subsurface slot adds its own light.
+"""
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
+import numpy as np
+
+from ...errors import InputError
+from ...reference import checks
+from ...render.context import VISIBILITY, Stage
 from ...render.recipe import Options
-from ...scene.material import Brdf
+from ...render.registry import Card
+from ...render.shading import MaterialSlot, Slot, SlotFill
+from ...scene.material import Brdf, _rgb
+
+#: The wrap BRDF binds nothing: its parameters are per-pipeline override constants (wrap.wgsl).
+WRAP_SLOT = Slot("brdf", "wrap", "techniques/subsurface/wrap.wgsl")
+
+#: Green's skin tint (GPU Gems 1 ch. 16.2): a little red around the terminator, the tinted wrap's colour.
+SKIN_SCATTER = (0.15, 0.0, 0.0)
+
+
+def _finite(value) -> bool:
+    """A finite real number (Python's or numpy's), not a bool."""
+    return (isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+            and bool(np.isfinite(value)))
 
 
 @dataclass(frozen=True)
 class Wrap(Options, Brdf):
-    """Diff = max(0, (N·L + wrap)/(1 + wrap)) (in construction)."""
+    """Wrap lighting: diffuse = kd · max(0, N·L + wrap)/(1 + wrap), plus scatter_color · s(d) around the terminator.
+
+    `wrap` w: how far past the terminator the light reaches, 0 (Lambert) to 1 (to the far pole);
+    `scatter_width` sw: the tint's width in the wrapped diffuse d, s = smoothstep(0, sw, d)·(1 − smoothstep(sw, 2sw, d))
+    peaking at d = sw (0 < sw ≤ 1); `scatter_color`: the tint per unit radiance ((0, 0, 0): the plain light wrap,
+    (0.15, 0, 0): Green's skin); `normalised`: divide by (1 + w)² instead, so the wrapped lobe's integral over
+    the sphere stays π (Lambert's energy) however wide it wraps."""
 
     wrap: float = 0.2
     scatter_width: float = 0.3
     scatter_color: tuple = (0.0, 0.0, 0.0)
+    normalised: bool = False
 
     slot_name = "wrap"
 
+    def __post_init__(self):
+        object.__setattr__(self, "scatter_color", _rgb(self.scatter_color, "Wrap.scatter_color"))
+        super().__post_init__()
+        object.__setattr__(self, "wrap", float(self.wrap))  # numpy numbers accepted, kept as Python floats
+        object.__setattr__(self, "scatter_width", float(self.scatter_width))
 
-PART = {"options": (Wrap,)}
+    def check(self, name):
+        if not (_finite(self.wrap) and 0.0 <= self.wrap <= 1.0):
+            raise InputError(f"{name['wrap']} must be a number from 0 (Lambert) to 1 (light reaches the far pole), "
+                             f"got {self.wrap!r}")
+        if not (_finite(self.scatter_width) and 0.0 < self.scatter_width <= 1.0):
+            raise InputError(f"{name['scatter_width']} must be a number above 0 and at most 1 (the tint's width in "
+                             f"the wrapped diffuse, which runs from 0 to 1), got {self.scatter_width!r}")
+        if not isinstance(self.normalised, (bool, np.bool_)):
+            raise InputError(f"{name['normalised']} must be True (keep Lambert's energy) or False, got {self.normalised!r}")
+
+
+@functools.lru_cache(maxsize=64)
+def wrap_fill(wrap: Wrap) -> SlotFill:
+    """The BRDF slot filled with `wrap`: its four parameters as the pipeline's override constants (one fill per
+    distinct Wrap, so frames reuse their pipelines and bundles)."""
+    r, g, b = wrap.scatter_color
+    constants = (("WRAP_W", wrap.wrap), ("WRAP_SCATTER_WIDTH", wrap.scatter_width), ("WRAP_SCATTER_R", r),
+                 ("WRAP_SCATTER_G", g), ("WRAP_SCATTER_B", b), ("WRAP_NORMALISED", int(bool(wrap.normalised))))
+    return SlotFill(WRAP_SLOT, constants)
+
+
+#: A material's own Wrap (Material(brdf=cs.Wrap(...))) is drawn with the wrap slot (listed in PART's slots).
+WRAP_MATERIAL_SLOT = MaterialSlot("brdf", "wrap", lambda ctx, obj, wrap: wrap_fill(wrap))
+
+
+def encode_wrap(ctx):
+    """Stage "wrap": every material's BRDF becomes wrap lighting (its own Wrap, else the recipe's)."""
+    style = ctx.recipe.option(Wrap)
+
+    def provider(index, obj):
+        own = obj.material.brdf
+        return wrap_fill(own if isinstance(own, Wrap) else style)
+
+    ctx.note_inline_step("wrap")
+    ctx.fill_slot("brdf", provider, "wrap lighting")
+
+
+def wrap_stages(recipe, scene) -> list:
+    if recipe.option(Wrap) is None:
+        return []
+    if recipe.shading != "blinn-phong":
+        raise InputError(f"frame-wide wrap lighting replaces the BRDF of {recipe.shading!r} shading; drop one of the two "
+                         "(a material may still choose its own: Material(brdf=cs.Wrap()))")
+    return [Stage("wrap", VISIBILITY + 5, encode_wrap)]
+
+
+#: The check of the three cards: numpy wrap lighting (or Blinn-Phong) at embree hits (reference/checks.py).
+_CARDS = (
+    Card("wrap-regular", "Subsurface: regular lighting", "translucent-opaque", ("blinn-phong",),
+         "Wax, marble and jade lit from behind with plain Blinn-Phong: black past the terminator, the baseline of "
+         "the wrap cards.", check=checks.BLINN_PHONG),
+    Card("wrap-light", "Subsurface: light wrap", "translucent-opaque", ("wrap",),
+         "The same objects with wrap lighting, max(0, N·L + 0.2)/1.2: the light reaches past the terminator, "
+         "softening it as light scattered through the solid would.", check=checks.WRAP),
+    Card("wrap-tinted", "Subsurface: tinted wrap", "translucent-opaque", ("tinted-wrap",),
+         "Wrap lighting with Green's skin tint: (0.15, 0, 0) added around the wrapped terminator, "
+         "smoothstep(0, 0.3, d)·(1 − smoothstep(0.3, 0.6, d)).", check=checks.WRAP),
+)
+
+PART = {
+    "options": (Wrap,),
+    "stages": (wrap_stages,),
+    "slots": (WRAP_SLOT, WRAP_MATERIAL_SLOT),
+    "cli_names": {
+        "wrap": ("wrap lighting: max(0, N·L + 0.2)/1.2, light reaching past the terminator (every material's BRDF)",
+                 {"options": (Wrap(),)}),
+        "tinted-wrap": ("tinted wrap lighting: wrap lighting plus Green's skin tint (0.15, 0, 0) around the terminator",
+                        {"options": (Wrap(scatter_color=SKIN_SCATTER),)}),
+    },
+    "cards": _CARDS,
+    "bench_rows": tuple(("translucent-opaque", card.techniques) for card in _CARDS),
+}
