@@ -150,6 +150,22 @@ def test_card_check_tells_wrap_from_blinn_phong():
     assert checks.WRAP.measure(wrapped, scene).ok
     assert not checks.BLINN_PHONG.measure(wrapped, scene).ok
     assert checks.WRAP.measure(plain, scene).ok  # no Wrap in the recipe: Blinn-Phong's oracle
-    fake = plain.__class__.__new__(plain.__class__)
-    fake.__dict__.update(plain.__dict__, recipe=wrapped.recipe)  # the plain image claimed to be wrapped
-    assert not checks.WRAP.measure(fake, scene).ok
+    plain.recipe = wrapped.recipe  # measured as if it were the wrapped frame
+    assert not checks.WRAP.measure(plain, scene).ok
+
+
+def test_environment_light_through_phong_environment():
+    """A white furnace (L ≡ 1, no lights): the wrap BRDF's environment term is phong_environment's, albedo + ks —
+    the same furnace value as Blinn-Phong's (the wrap changes only the response to the lights)."""
+    from chiaroscuro.techniques.environment.cubemap import Environment
+
+    albedo, ks = np.array([0.6, 0.5, 0.4]), 0.25
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+    scene.environment = Environment.constant((1.0, 1.0, 1.0), 16)
+    scene.add(cs.Mesh.icosphere(3, 1.0), material=cs.Material(brdf=cs.Wrap(wrap=0.5, scatter_color=(0.15, 0, 0)),
+                                                              diffuse=tuple(albedo), specular=(ks, ks, ks), shininess=64,
+                                                              environment_lighting=1.0))
+    frame = cs.Renderer(48, 48).render(scene, cs.Camera.look_at((0, 0, 4), (0, 0, 0), fov_y=40.0), FLOAT)
+    seen = frame.aov("object_id") >= 0
+    assert seen.sum() > 300
+    assert np.max(np.abs(frame.color[..., :3][seen] / (albedo + ks) - 1)) < 0.01
