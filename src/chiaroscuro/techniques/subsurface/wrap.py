@@ -10,9 +10,11 @@ specular is the material's Blinn-Phong lobe (render/shaders/lighting.wgsl), lit 
 (`Recipe(cs.Wrap())`, `-t wrap`, `-t tinted-wrap`): stage "wrap" fills the BRDF slot of every material with
 the material's own Wrap, else the recipe's.  As the frame-wide toon style does, it replaces every other BRDF
 for that frame (a material's own Toon or Lafortune is drawn wrapped too): the style is a look chosen for
-the whole image.  Being a BRDF it composes with every other slot: shadows multiply each light in (a
-shadow map darkens the wrapped side too, where the light is blocked), ambient occlusion scales the ambient
-term, the environment is added through phong_environment.wgsl, a subsurface slot adds its own light.
+the whole image.  Being a BRDF it composes with every other slot: shadows multiply each light in, ambient
+occlusion scales the ambient term, the environment is added through phong_environment.wgsl, a subsurface
+slot adds its own light.  Under a shadow map the band past the terminator lies behind the object's own lit
+side as the light sees it, so it is self-shadowed, the map's texels showing along the terminator: wrapped
+objects read best under a light without a shadow map.
 """
 
 from __future__ import annotations
