@@ -74,6 +74,8 @@ from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 
 SHADER = "techniques/shadows/shadow_map.wgsl"
+#: The owner of the shadow technique's maps (map_state): other owners' maps live beside them.
+SHADOWS = "shadows"
 MAP_FORMAT = "depth32float"
 RECORD_STRIDE = 256
 LIGHT_VIEW_LAYOUT = ((0, SS.VERTEX, "uniform", True),)
@@ -141,10 +143,9 @@ def depth_linearisation(camera) -> tuple:
     return (n * (f - n), f, n)
 
 
-def light_depth_state(recipe) -> PassState:
-    """LIGHT_DEPTH with the recipe's bias (constant rounded to whole depth-format units)."""
-    return replace(LIGHT_DEPTH, depth=replace(LIGHT_DEPTH.depth, bias=int(round(recipe.shadow_bias)),
-                                              bias_slope_scale=float(recipe.shadow_slope_bias)))
+def light_depth_state(bias: float, slope: float) -> PassState:
+    """LIGHT_DEPTH with a constant bias (rounded to whole depth-format units) and a slope-scaled one."""
+    return replace(LIGHT_DEPTH, depth=replace(LIGHT_DEPTH.depth, bias=int(round(bias)), bias_slope_scale=float(slope)))
 
 
 # -- light projections -------------------------------------------------------------------------
@@ -231,16 +232,18 @@ class LightMap:
         self.layer_views = [texture.create_view(dimension="2d", base_array_layer=first_layer + k, array_layer_count=1)
                             for k in range(6 if cube else 1)]
         #: What the lookups sample: the cube, or the whole 2D-array (this map is layer first_layer of it).
-        self.sample_view = texture.create_view(dimension="cube") if cube else array_view
+        self.sample_view = (texture.create_view(dimension="cube", base_array_layer=first_layer, array_layer_count=6)
+                            if cube else array_view)
         self.rendered = None  # key of what the layers hold
         #: Lookup-pass bind groups: TargetSet (camera depth) -> bind group.
         self.lookup_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
 class ShadowMapGpu:
-    """Per (renderer, scene): maps, light-view records, lookup records, bundles and bind groups."""
+    """Per (renderer, scene) and owner: maps, light-view records, lookup records, bundles and bind groups."""
 
-    def __init__(self, gpu):
+    def __init__(self, gpu, owner: str = SHADOWS):
+        self.owner = owner
         self.maps: dict = {}
         #: The 2D maps (directional, spot lights) as layers of one texture: (lights, size) it was made for.
         self.flat_texture = self.flat_view = self.flat_key = None
@@ -262,13 +265,19 @@ class ShadowMapGpu:
         self.deferred: "weakref.WeakSet" = weakref.WeakSet()
 
 
+#: SceneGpu -> {owner: ShadowMapGpu}: each owner of light-space depth maps (the shadow technique, depth-map
+#: absorption) keeps maps of its own size, bias and casters, so one never redraws or resizes another's.
 _GPU_STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
 
 
-def _state(ctx) -> ShadowMapGpu:
-    st = _GPU_STATE.get(ctx.scene_gpu)
+def map_state(ctx, owner: str = SHADOWS) -> ShadowMapGpu:
+    """The light-space depth maps of `owner` for this frame's scene."""
+    owners = _GPU_STATE.get(ctx.scene_gpu)
+    if owners is None:
+        owners = _GPU_STATE[ctx.scene_gpu] = {}
+    st = owners.get(owner)
     if st is None:
-        st = _GPU_STATE[ctx.scene_gpu] = ShadowMapGpu(ctx.gpu)
+        st = owners[owner] = ShadowMapGpu(ctx.gpu, owner)
     if st.structure_version != ctx.scene.structure_version:
         st.bundles.clear()
         st.structure_version = ctx.scene.structure_version
@@ -299,22 +308,30 @@ def _projections(ctx, st: ShadowMapGpu, lights, size) -> dict:
     return st.projections
 
 
-def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size):
-    """The lights' map textures: one 2D-array layer per directional/spot light, a cube per point light."""
+def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size, one_texture: bool = False):
+    """The lights' map textures: one 2D-array layer per directional/spot light, a cube per point light (or,
+    `one_texture`, its six faces as layers of the same 2D array: one binding holds every map)."""
     device = ctx.gpu.device
-    flat = tuple(i for i in lights if not projections[i].cube)
-    if flat and st.flat_key != (flat, size):
-        if st.flat_texture is None or st.flat_texture.size != (size, size, len(flat)):
+    in_array = tuple(i for i in lights if one_texture or not projections[i].cube)
+    first = {}
+    for i in in_array:
+        first[i] = sum(6 if projections[j].cube else 1 for j in first)
+    layers = sum(6 if projections[i].cube else 1 for i in in_array)
+    flat_key = (in_array, tuple(projections[i].cube for i in in_array), size)
+    if in_array and st.flat_key != flat_key:
+        if st.flat_texture is None or st.flat_texture.size != (size, size, layers):
             st.flat_texture = device.create_texture(
-                label="shadow maps (2D)", size=(size, size, len(flat)), format=MAP_FORMAT,
+                label=f"{st.owner} light maps (2D)", size=(size, size, layers), format=MAP_FORMAT,
                 usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_SRC)
             st.flat_view = st.flat_texture.create_view(dimension="2d-array")
             st.shading_resources = (
                 (32, {"buffer": st.lookup_buffer, "offset": 0, "size": st.lookup_buffer.size}), (33, st.flat_view),
                 (34, sampler(ctx.gpu, **COMPARISON_SAMPLER)))
-        for layer, i in enumerate(flat):  # new LightMaps: their layers are drawn again
-            st.maps[i] = LightMap(st.flat_texture, layer, size, cube=False, array_view=st.flat_view)
-        st.flat_key = (flat, size)
+        for i in in_array:  # new LightMaps: their layers are drawn again
+            st.maps[i] = LightMap(st.flat_texture, first[i], size, cube=projections[i].cube, array_view=st.flat_view)
+        st.flat_key = flat_key
+    if one_texture:
+        return
     for i in lights:
         m = st.maps.get(i)
         if projections[i].cube and (m is None or not m.cube or m.size != size):
@@ -365,13 +382,13 @@ def _traced_offsets(ctx, traced, size: int) -> dict:
     return offsets
 
 
-def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int, traced: dict):
-    """The light's depth image of one face: every caster's triangles, and the surfaces that trace their own
-    depth (`traced`: distance maps, render/shading.writes_depth) through their surface slot seen from the
-    light, pushed their offset away from it."""
-    state = light_depth_state(ctx.recipe)
+def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int, traced: dict, state: PassState,
+                 casters=None):
+    """The light's depth image of one face: every caster's triangles (`casters`: only these object indices),
+    and the surfaces that trace their own depth (`traced`: distance maps, render/shading.writes_depth)
+    through their surface slot seen from the light, pushed their offset away from it."""
     offsets = _traced_offsets(ctx, traced, size)
-    key = ("light", record, state) + tuple((i, spec[3], offsets[i]) for i, spec in sorted(traced.items()))
+    key = ("light", record, state, casters) + tuple((i, spec[3], offsets[i]) for i, spec in sorted(traced.items()))
     bundle = st.bundles.get(key)
     if bundle is None:
         gpu, sg = ctx.gpu, ctx.scene_gpu
@@ -382,7 +399,7 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
         enc.set_bind_group(2, st.views_group, [record * RECORD_STRIDE])
         for i in range(len(ctx.scene.objects)):
             mesh = sg.caster_mesh(i)  # a CSG object's exact solid, not its stand-in box
-            if mesh is None or i in traced:
+            if mesh is None or i in traced or (casters is not None and i not in casters):
                 continue
             enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
@@ -417,16 +434,21 @@ def check_map_size(gpu, size: int):
                          f"choose Recipe(shadow_map_size=...) of at most {limit}")
 
 
-def encode_maps(ctx, lights: tuple):
-    """LIGHT_SPACE: render the depth maps that are out of date."""
+def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None = None, slope: float | None = None,
+                owner: str = SHADOWS, casters: frozenset | None = None, one_texture: bool = False) -> ShadowMapGpu:
+    """LIGHT_SPACE: render `owner`'s depth maps of `lights` that are out of date (size, constant and slope
+    bias: the recipe's shadow-map settings unless given; `casters`: the object indices drawn, None: every
+    caster; `one_texture`: cube faces as layers of the 2D array too).  Returns the owner's state."""
     recipe = ctx.recipe
-    size = recipe.shadow_map_size
+    size = recipe.shadow_map_size if size is None else size
+    bias = recipe.shadow_bias if bias is None else bias
+    slope = recipe.shadow_slope_bias if slope is None else slope
     check_map_size(ctx.gpu, size)
-    st = _state(ctx)
+    st = map_state(ctx, owner)
     projections = _projections(ctx, st, lights, size)
-    _allocate_maps(ctx, st, lights, projections, size)
-    key = (ctx.scene.version, ctx.scene.structure_version, size, int(round(recipe.shadow_bias)),
-           float(recipe.shadow_slope_bias))
+    _allocate_maps(ctx, st, lights, projections, size, one_texture)
+    state = light_depth_state(bias, slope)
+    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters)
     stale = [i for i in lights if st.maps[i].rendered != key]
     if stale:
         for targets in list(st.deferred):  # live earlier frames' on-demand layers, before their maps change
@@ -434,17 +456,22 @@ def encode_maps(ctx, lights: tuple):
                 targets.masks.fill_pending(ctx.encoder)
         st.deferred = weakref.WeakSet()
     traced = ctx.traced_surfaces() if stale else {}
+    if casters is not None:
+        traced = {i: spec for i, spec in traced.items() if i in casters}
     for i in stale:
         proj, m = projections[i], st.maps[i]
         for k in range(len(proj.faces)):
-            name = f"shadow map {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
+            name = ("shadow map" if owner == SHADOWS else f"{owner} map") + f" {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
                 "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH})
-            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size, traced)])
+            rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size,
+                                             traced, state, casters)])
             rp.end()
         m.rendered = key
+    prefix = "shadow_map" if owner == SHADOWS else f"{owner}_map"
     for i in lights:
-        ctx.extra_aovs[f"shadow_map{i}"] = lambda gpu=ctx.gpu, m=st.maps[i]: read_map(gpu, m)
+        ctx.extra_aovs[f"{prefix}{i}"] = lambda gpu=ctx.gpu, m=st.maps[i]: read_map(gpu, m)
+    return st
 
 
 def lookup_records(ctx, st: ShadowMapGpu, lights) -> np.ndarray:
@@ -513,7 +540,7 @@ def _on_demand_lookup(ctx, st: ShadowMapGpu, i: int, record: bytes):
 
 def encode_lookup(ctx, lights: tuple):
     """VISIBILITY: light i's lookup inside the shading pass (2D maps), or the lookup pass -> its visibility layer."""
-    st = _state(ctx)
+    st = map_state(ctx)
     table = lookup_records(ctx, st, lights)
     ctx.gpu.queue.write_buffer(st.lookup_buffer, 0, table.tobytes())
     # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks.

@@ -1,22 +1,257 @@
-"""Depth-map absorption (the lecture's "absorption using depth-maps" slides; Green, GPU Gems 1 ch. 16.3):
-the subsurface slot "absorption"."""
+"""Depth-map absorption (the lecture's "absorption using depth-maps" and "depth-map attenuation" slides; Green,
+GPU Gems 1 ch. 16.3; TECHNIQUES.md §6b): the subsurface slot "absorption".
+
+Pass 1 (LIGHT_SPACE, stage "absorption maps"): the shadow-map pass (techniques/shadows/shadow_map.encode_maps)
+draws, for every light, the depth of the absorbing objects' first surface seen from it, into maps of this
+technique's own (owner "absorption": its size, no depth bias — the map measures a distance rather than
+deciding a comparison): an orthographic map per directional light, a perspective one per spot light, six
+cube faces per point light, all layers of one 2D-array texture so one binding holds them.  A static scene
+reuses the maps frame to frame, as shadows do.
+
+Pass 2 (inside the shading pass, absorption.wgsl): for each light the point's own distance from the light
+along its ray and the entry point's (the map's depth read bilinearly and linearised: an orthographic depth
+is linear in the distance, a spot map's is perspective along its axis, a cube face's along its major axis;
+both are scaled to the distance along the ray), thickness = max(0, d_point − d_entry), and
+
+    subsurface_transmitted = color · T(thickness),  T(d) = exp(−σ·d) per RGB channel
+
+read from a 1-D lookup texture ("can be cached in 1D texture"): `lut_size` texels from 0 to `max_distance`
+(longer paths read the last texel).  The composition multiplies it by the light's radiance and adds it to
+the surface's own lighting outside the light's shadow (the light reaches the point through the solid).
+
+`cs.Absorption(...)` is a material's own subsurface (`Material(subsurface=cs.Absorption(sigma=...))`) or a
+frame-wide choice (`Recipe(cs.Absorption())`, `-t absorption`): every material without a subsurface of its
+own on a CLOSED mesh (an open mesh has no inside to measure).  Only absorbing objects are drawn into the
+maps, so another object in front of one does not thicken it; two absorbing objects on one light ray count
+the gap between them (the map holds the first entry only: the lecture's concave-object pitfall).
+"""
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
-from ...render.recipe import Options
-from ...scene.material import Subsurface
+import numpy as np
+
+from ...errors import InputError
+from ...gpu.flags import BU, SS
+from ...gpu.layout import Array, Struct, generated_include
+from ...gpu.pipelines import sampler
+from ...render.context import LIGHT_SPACE, Stage
+from ...render.recipe import Options, is_real
+from ...render.shading import MaterialSlot, Slot, SlotContext, SlotFill
+from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
+from ...scene.material import Subsurface, _rgb
+from ..shadows import shadow_map
+
+OWNER = "absorption"
+LUT_FORMAT = "rgba16float"  # filterable, 11-bit mantissa: T to ~5e-4 relative
+
+#: One light's map as the slot reads it; 96 bytes (a multiple of 16, the uniform array stride).
+ABSORPTION_LIGHT = Struct("AbsorptionLight", (
+    ("world_to_light", "mat4x4<f32>", "world -> the light's clip space (orthographic map), its view space (spot\n"
+                                      "light), or world − light position (cube map); column-major"),
+    ("map", "vec4<f32>", "x = near, y = far of the light's map; z = 1 / map size; w = its (first) layer"),
+    ("projection", "vec4<f32>", "x = a spot light's focal length cot(fov / 2)"),
+))
+#: The material's choice: the scatter colour and the lookup table's range.
+ABSORPTION_PARAMS = Struct("AbsorptionParams", (
+    ("color", "vec4<f32>", "the scatter colour multiplying the light (rgb)"),
+    ("table", "vec4<f32>", "x = the largest tabulated distance, y = the table's texels"),
+))
+ABSORPTION_LIGHTS = Struct("AbsorptionLights", (("lights", Array(ABSORPTION_LIGHT, MAX_LIGHTS), "light i's map"),))
+generated_include("techniques/subsurface/absorption_records.wgsl", (ABSORPTION_LIGHT, ABSORPTION_LIGHTS, ABSORPTION_PARAMS),
+                  __name__)
+
+#: The subsurface range of group 3: every light's map record, the maps, the material's parameters, its
+#: 1-D table of exp(−σ·d) and the table's bilinear sampler.
+ABSORPTION_SLOT = Slot("subsurface", "absorption", "techniques/subsurface/absorption.wgsl", layout=(
+    (48, SS.FRAGMENT, "uniform", False),
+    (49, SS.FRAGMENT, "depth-texture", "2d-array"),
+    (50, SS.FRAGMENT, "uniform", False),
+    (51, SS.FRAGMENT, "texture", "float"),
+    (52, SS.FRAGMENT, "sampler", "filtering"),
+))
+
+
+def _whole(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
 
 
 @dataclass(frozen=True)
 class Absorption(Options, Subsurface):
-    """Scatter = C_light · exp(−σ · thickness) (in construction)."""
+    """Light through the solid: color · exp(−σ · thickness) per light, the thickness from a light-space depth map.
+
+    `sigma`: the extinction coefficient per RGB channel, per world unit (≥ 0; one number: all three);
+    `color`: the scatter colour multiplying the light; `map_size`: texels per side of each light's map
+    (16–8192); `lut_size`: texels of the 1-D table of exp(−σ·d) (16–4096); `max_distance`: the longest
+    tabulated thickness in world units (longer paths read its value; None: the object's bounding-box
+    diagonal)."""
 
     sigma: tuple = (1.0, 2.0, 4.0)
     color: tuple = (1.0, 1.0, 1.0)
+    map_size: int = 1024
+    lut_size: int = 256
+    max_distance: float | None = None
 
     slot_name = "absorption"
 
+    def __post_init__(self):
+        sigma = self.sigma
+        if is_real(sigma):
+            sigma = (sigma,) * 3
+        object.__setattr__(self, "sigma", _rgb(sigma, "Absorption.sigma (extinction per world unit, per channel)"))
+        object.__setattr__(self, "color", _rgb(self.color, "Absorption.color"))
+        super().__post_init__()
+        object.__setattr__(self, "map_size", int(self.map_size))
+        object.__setattr__(self, "lut_size", int(self.lut_size))
+        if self.max_distance is not None:
+            object.__setattr__(self, "max_distance", float(self.max_distance))
 
-PART = {"options": (Absorption,)}
+    def check(self, name):
+        if not (_whole(self.map_size) and 16 <= self.map_size <= 8192):
+            raise InputError(f"{name['map_size']} must be a whole number of texels from 16 to 8192, got {self.map_size!r}")
+        if not (_whole(self.lut_size) and 16 <= self.lut_size <= 4096):
+            raise InputError(f"{name['lut_size']} must be a whole number of texels from 16 to 4096, got {self.lut_size!r}")
+        d = self.max_distance
+        if d is not None and not (is_real(d) and 0 < d < 1e6):
+            raise InputError(f"{name['max_distance']} must be None (the object's size) or a distance above 0 and "
+                             f"below 1e6 world units, got {d!r}")
+
+    def check_mesh(self, mesh, name: str):
+        if not mesh.is_closed:
+            raise InputError(f"object {name!r} has an open mesh ({mesh.edges.open_edge_count} open edges), which has no "
+                             "inside for Absorption to measure: close the mesh or give its material no Absorption")
+
+    def transmittance(self, distance) -> np.ndarray:
+        """numpy: exp(−σ·d) per channel (…×3) at distances `distance` (the table's exact values)."""
+        return np.exp(-np.multiply.outer(np.asarray(distance, np.float64), np.asarray(self.sigma)))
+
+
+def object_extent(obj) -> float:
+    """The diagonal of the object's world-space bounding box (the default largest tabulated distance)."""
+    b = np.asarray(obj.mesh.bounds, np.float64)
+    corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]]) @ np.asarray(obj.transform).T
+    return max(float(np.linalg.norm(corners[:, :3].max(0) - corners[:, :3].min(0))), 1e-6)
+
+
+def _table(gpu, absorption: Absorption, max_distance: float):
+    """The 1-D table (N×1 texels): texel k holds exp(−σ · k·D/(N − 1)); cached per device and values."""
+    key = (absorption.sigma, absorption.lut_size, max_distance)
+    cache = gpu.cache("absorption_tables")
+    view = cache.get(key)
+    if view is None:
+        d = np.linspace(0.0, max_distance, absorption.lut_size)
+        rgba = np.concatenate([absorption.transmittance(d), np.ones((len(d), 1))], axis=1)
+        view = cache[key] = gpu.texture(rgba[None].astype(np.float16), LUT_FORMAT, label="absorption table")
+    return view
+
+
+def absorbs(obj, style: Absorption | None):
+    """The Absorption shading scene object (or part) `obj`: its material's own, else the frame-wide `style` for a
+    closed mesh without a subsurface choice of its own (None: it does not absorb)."""
+    own = obj.material.subsurface
+    if own is not None:
+        return own if isinstance(own, Absorption) else None
+    if style is None or getattr(obj, "csg", None) is not None or not obj.mesh.is_closed:
+        return None
+    return style
+
+
+class _Frame:
+    """Per (renderer, scene): the light records' uniform buffer and what was last written to it."""
+
+    def __init__(self, gpu):
+        self.records = gpu.device.create_buffer(size=ABSORPTION_LIGHTS.dtype.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
+        self.written = None
+        self.maps = None  # the owner's ShadowMapGpu after this frame's maps
+        self.encoder = None  # the frame they were drawn for (its command encoder)
+
+
+_FRAMES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def light_records(st, lights) -> np.ndarray:
+    """The AbsorptionLights record of the owner's maps `st` (numpy, the slot's uniform)."""
+    rec = np.zeros((), ABSORPTION_LIGHTS.dtype)
+    for i in lights:
+        proj, m = st.projections[i], st.maps[i]
+        rec["lights"][i]["world_to_light"] = np.asarray(proj.lookup, np.float32).T
+        rec["lights"][i]["map"] = (proj.near, proj.far, 1.0 / m.size, m.first_layer)
+        rec["lights"][i]["projection"] = (proj.focal, 0.0, 0.0, 0.0)
+    return rec
+
+
+def map_size(ctx) -> int:
+    """The frame's light-map size: the largest asked for by the frame-wide choice or a material's own."""
+    style = ctx.recipe.option(Absorption)
+    sizes = [a.map_size for a in (absorbs(o, style) for o in ctx.scene.objects) if a is not None]
+    return max(sizes, default=Absorption.map_size)
+
+
+def encode_absorption_maps(ctx):
+    """Stage "absorption maps": every light's map of the absorbing objects, then (frame-wide) the slot fills."""
+    style = ctx.recipe.option(Absorption)
+    casters = frozenset(i for i, o in enumerate(ctx.scene.objects) if absorbs(o, style) is not None)
+    frame = _FRAMES.get(ctx.scene_gpu)
+    if frame is None:
+        frame = _FRAMES[ctx.scene_gpu] = _Frame(ctx.gpu)
+    lights = tuple(range(len(ctx.scene.lights)))
+    # No bias: the map measures where the light enters, not whether a point is in front of it.
+    st = shadow_map.encode_maps(ctx, lights, size=map_size(ctx), bias=0.0, slope=0.0, owner=OWNER, casters=casters,
+                                one_texture=True)
+    data = light_records(st, lights).tobytes()
+    if frame.written != data:
+        ctx.gpu.queue.write_buffer(frame.records, 0, data)
+        frame.written = data
+    frame.maps, frame.encoder = st, ctx.encoder
+    if style is not None:
+        ctx.fill_slot("subsurface", lambda index, obj: (absorption_fill(ctx, obj, style)
+                                                        if obj.material.subsurface is None and absorbs(obj, style) else None),
+                      "absorption")
+
+
+def absorption_fill(ctx, obj, absorption: Absorption):
+    """The subsurface slot filled with `absorption` for `obj` in this frame (the maps of stage "absorption maps")."""
+    if isinstance(ctx, SlotContext):
+        return None  # outside a frame (the AOV pass): nothing is shaded, so nothing absorbs
+    frame = _FRAMES.get(ctx.scene_gpu)
+    if frame is None or frame.encoder is not ctx.encoder:
+        return None  # no maps this frame (no lights, unlit shading): nothing is transmitted
+    gpu = ctx.gpu
+    distance = absorption.max_distance if absorption.max_distance is not None else object_extent(obj)
+    params = np.array([*absorption.color, 1.0, distance, absorption.lut_size, 0.0, 0.0], np.float32)
+    uniform = gpu.uniform(params.tobytes(), label="absorption")
+    table = _table(gpu, absorption, distance)
+    linear = sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",
+                     address_mode_v="clamp-to-edge")
+    records = {"buffer": frame.records, "offset": 0, "size": frame.records.size}
+    view = frame.maps.flat_view
+    return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear)),
+                    key=(frame.records, view, uniform["buffer"], table))
+
+
+#: A material's own Absorption (Material(subsurface=cs.Absorption(...))) is drawn with the absorption slot.
+ABSORPTION_MATERIAL_SLOT = MaterialSlot("subsurface", "absorption", absorption_fill)
+
+
+def absorption_stages(recipe, scene) -> list:
+    style = recipe.option(Absorption)
+    if not scene.lights or not any(absorbs(o, style) is not None for o in scene.objects):
+        return []
+    if recipe.shading == "unlit":
+        if style is not None:
+            raise InputError("absorption transmits the lights through the solid; unlit shading has none "
+                             "(drop shading='unlit' or the Absorption)")
+        return []  # materials' own Absorption: unlit, like the rest of their lighting
+    return [Stage("absorption maps", LIGHT_SPACE, encode_absorption_maps)]
+
+
+PART = {
+    "options": (Absorption,),
+    "stages": (absorption_stages,),
+    "slots": (ABSORPTION_SLOT, ABSORPTION_MATERIAL_SLOT),
+    "cli_names": {"absorption": ("depth-map absorption: every closed mesh without its own subsurface transmits "
+                                 "color · exp(−σ·thickness) of each light, the thickness from a light-space depth map",
+                                 {"options": (Absorption(),)})},
+}

@@ -1,0 +1,121 @@
+// Subsurface slot "absorption" (absorption.py; Green, GPU Gems 1 ch. 16.3; TECHNIQUES.md §6b): per light,
+// the thickness of the solid between where the light enters it (the light's depth map) and this point,
+// and color · exp(−σ·thickness) from the material's 1-D table.
+#include "forward_shading.wgsl"
+#include "depth_convention.wgsl"
+#include "absorption_records.wgsl"
+
+@group(3) @binding(48) var<uniform> absorption_lights: AbsorptionLights;
+@group(3) @binding(49) var absorption_maps: texture_depth_2d_array;
+@group(3) @binding(50) var<uniform> absorption: AbsorptionParams;
+@group(3) @binding(51) var absorption_table: texture_2d<f32>;
+@group(3) @binding(52) var absorption_table_sampler: sampler;
+
+fn subsurface_params(s: Surface, p: Params) -> Params {
+    return p;
+}
+
+fn subsurface_light(s: Surface, p: Params) -> vec3<f32> {
+    return vec3<f32>(0.0);
+}
+
+// The distance along the map's axis of a stored (reversed-Z) depth z: orthographic maps are linear,
+// far − z·(far − near); perspective ones (spot, cube faces) invert perspective_depth: n·f / (n + z·(f − n)).
+fn axis_distance(l: AbsorptionLight, z: f32, perspective: bool) -> f32 {
+    let n = l.map.x;
+    let f = l.map.y;
+    if (perspective) {
+        return n * f / (n + z * (f - n));
+    }
+    return f - z * (f - n);
+}
+
+// Where the light enters, as a distance along the map's axis: the 2×2 texels around `uv` in `layer`,
+// linearised, then weighted bilinearly over those that hold a surface (a silhouette's empty texels would
+// otherwise pull the entry towards the far plane). Negative: no surface there.
+fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bool) -> f32 {
+    let size = 1.0 / l.map.z;
+    let texel = uv * size - 0.5;
+    let base = floor(texel);
+    let f = texel - base;
+    let last = vec2<i32>(i32(size) - 1);
+    var sum = 0.0;
+    var weight = 0.0;
+    for (var j = 0; j < 2; j++) {
+        for (var i = 0; i < 2; i++) {
+            let at = clamp(vec2<i32>(base) + vec2<i32>(i, j), vec2<i32>(0), last);
+            let z = textureLoad(absorption_maps, at, layer, 0);
+            if (!is_cleared_depth(z)) {
+                let w = select(1.0 - f.x, f.x, i == 1) * select(1.0 - f.y, f.y, j == 1);
+                sum += w * axis_distance(l, z, perspective);
+                weight += w;
+            }
+        }
+    }
+    if (weight < 1e-6) {
+        return -1.0;
+    }
+    return sum / weight;
+}
+
+// The path inside the solid from the light's entry to `position`, along the light's ray: the difference of
+// the two axis distances, scaled to the ray (a perspective map's axis distance is the ray's times
+// axis/length for both points, which lie on one ray). 0 where the light's map holds nothing.
+fn thickness(i: u32, position: vec3<f32>) -> f32 {
+    let l = absorption_lights.lights[i];
+    let q = l.world_to_light * vec4<f32>(position, 1.0);
+    let kind = kind_of_light(i);
+    var axis: f32;
+    var uv: vec2<f32>;
+    var layer = i32(l.map.w);
+    if (kind == 0u) {  // directional: the orthographic map's clip space, depth linear along the ray
+        uv = vec2<f32>(0.5 * q.x + 0.5, 0.5 - 0.5 * q.y);
+        axis = axis_distance(l, q.z, false);
+    } else if (kind == 2u) {  // spot: the light's view space, perspective along its axis (−z)
+        axis = -q.z;
+        uv = vec2<f32>(0.5 + 0.5 * l.projection.x * q.x / axis, 0.5 - 0.5 * l.projection.x * q.y / axis);
+    } else {  // point: the cube face of the major axis (Vulkan's face table, shadow_map._cube_face_matrix)
+        let a = abs(q.xyz);
+        var face = 0;
+        var st = vec2<f32>(0.0);
+        if (a.x >= a.y && a.x >= a.z) {
+            axis = a.x;
+            face = select(1, 0, q.x > 0.0);
+            st = select(vec2<f32>(q.z, -q.y), vec2<f32>(-q.z, -q.y), q.x > 0.0);
+        } else if (a.y >= a.z) {
+            axis = a.y;
+            face = select(3, 2, q.y > 0.0);
+            st = select(vec2<f32>(q.x, -q.z), vec2<f32>(q.x, q.z), q.y > 0.0);
+        } else {
+            axis = a.z;
+            face = select(5, 4, q.z > 0.0);
+            st = select(vec2<f32>(-q.x, -q.y), vec2<f32>(q.x, -q.y), q.z > 0.0);
+        }
+        uv = 0.5 * st / axis + 0.5;
+        layer += face;
+    }
+    let perspective = kind != 0u;
+    if ((perspective && axis <= l.map.x) || any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
+        return 0.0;  // behind the light or outside its map: nothing measured
+    }
+    let entry = entry_distance(l, layer, uv, perspective);
+    if (entry < 0.0) {
+        return 0.0;
+    }
+    var along_ray = 1.0;
+    if (perspective) {
+        along_ray = length(q.xyz) / axis;
+    }
+    return max(0.0, axis - entry) * along_ray;
+}
+
+// exp(−σ·d) per channel from the table: texel k holds d = k·D/(N − 1) (D = table.x, N = table.y).
+fn transmittance(d: f32) -> vec3<f32> {
+    let n = absorption.table.y;
+    let u = (clamp(d / absorption.table.x, 0.0, 1.0) * (n - 1.0) + 0.5) / n;
+    return textureSampleLevel(absorption_table, absorption_table_sampler, vec2<f32>(u, 0.5), 0.0).rgb;
+}
+
+fn subsurface_transmitted(i: u32, s: Surface, p: Params, l: LightSample, wo: vec3<f32>) -> vec3<f32> {
+    return absorption.color.rgb * transmittance(thickness(i, s.position));
+}
