@@ -49,13 +49,13 @@ class Translucent:
 # 0.2–1 unit thicknesses spans "glows through" (wax's red) to "barely" (marble's blue).
 WAX = Translucent(diffuse=(0.85, 0.62, 0.36), specular=(0.12, 0.12, 0.1), shininess=20.0,
                   wrap=Wrap(wrap=0.5, scatter_width=0.35, scatter_color=(0.75, 0.3, 0.08)),
-                  subsurface=Absorption(sigma=(1.2, 2.4, 4.5), color=(1.0, 0.72, 0.4)))
+                  subsurface=Absorption(sigma=(1.6, 3.0, 5.5), color=(0.9, 0.6, 0.3)))
 MARBLE = Translucent(diffuse=(0.8, 0.79, 0.75), specular=(0.35, 0.35, 0.35), shininess=80.0,
                      wrap=Wrap(wrap=0.25, scatter_width=0.2, scatter_color=(0.3, 0.28, 0.25)),
-                     subsurface=Absorption(sigma=(2.6, 3.0, 3.6), color=(0.95, 0.92, 0.86)))
+                     subsurface=Absorption(sigma=(3.0, 3.4, 4.0), color=(0.6, 0.58, 0.54)))
 JADE = Translucent(diffuse=(0.16, 0.48, 0.26), specular=(0.45, 0.45, 0.45), shininess=110.0,
                    wrap=Wrap(wrap=0.4, scatter_width=0.3, scatter_color=(0.08, 0.4, 0.15)),
-                   subsurface=Absorption(sigma=(6.0, 1.4, 4.0), color=(0.35, 1.0, 0.55)))
+                   subsurface=Absorption(sigma=(7.0, 1.8, 4.5), color=(0.25, 0.8, 0.4)))
 #: Skin: the scatter colour is the red of blood under the epidermis (Green's tinted wrap).
 SKIN_SCATTER = (0.6, 0.12, 0.05)
 SKIN = Translucent(diffuse=(0.78, 0.54, 0.44), specular=(0.07, 0.07, 0.07), shininess=24.0,
@@ -109,9 +109,9 @@ def translucent_scene(own: bool) -> Scene:
     scene.add(knot, material=JADE.material(own),
               transform=math3d.compose(math3d.translate((1.35, 0.68, 0.0)), math3d.rotate((1, 0, 0), 80)), name="jade knot")
     # The back light: above and behind the objects, aimed down past them towards the camera.
-    scene.add_light(SpotLight(position=(0.3, 2.4, -3.2), direction=(-0.1, -0.55, 1.0), color=(1.0, 0.9, 0.75), intensity=3.0,
+    scene.add_light(SpotLight(position=(0.3, 2.4, -3.2), direction=(-0.1, -0.55, 1.0), color=(1.0, 0.9, 0.75), intensity=1.3,
                               inner_angle=30, outer_angle=42))
-    scene.add_light(DirectionalLight(direction=(0.4, -0.5, -1.0), color=(0.7, 0.8, 1.0), intensity=0.18))
+    scene.add_light(DirectionalLight(direction=(0.4, -0.5, -1.0), color=(0.7, 0.8, 1.0), intensity=0.2))
     scene.camera = Camera.look_at(eye=(0.0, 1.5, 4.4), target=(0.0, 0.5, 0.0), fov_y=40.0, near=0.1, far=50.0)
     return scene
 
