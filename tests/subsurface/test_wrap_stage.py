@@ -169,3 +169,15 @@ def test_environment_light_through_phong_environment():
     seen = frame.aov("object_id") >= 0
     assert seen.sum() > 300
     assert np.max(np.abs(frame.color[..., :3][seen] / (albedo + ks) - 1)) < 0.01
+
+
+def test_bench_figure_times_the_three_cards():
+    """The bench figure runs the three cards' recipes interleaved (tiny here; the timing itself is the bench's)."""
+    from chiaroscuro.render import registry
+    from chiaroscuro.techniques.subsurface import wrap
+
+    assert wrap.interleaved_cost in registry.bench_figures()
+    assert [row.techniques for row in registry.bench_rows() if row.scene == wrap.CARD_SCENE] == \
+        [("blinn-phong",), ("wrap",), ("tinted-wrap",)]
+    figure = wrap.interleaved_cost(48, 36, frames=1, warmup=0)
+    assert figure["value"] > 0 and np.isfinite(figure["value"]) and "tinted wrap vs Blinn-Phong" in figure["name"]

@@ -26,9 +26,10 @@ import numpy as np
 
 from ...errors import InputError
 from ...reference import checks
+from ...render.comparison import interleaved_medians
 from ...render.context import VISIBILITY, Stage
-from ...render.recipe import Options
-from ...render.registry import Card
+from ...render.recipe import Options, recipe_from_techniques
+from ...render.registry import Card, demo_scene
 from ...render.shading import MaterialSlot, Slot, SlotFill
 from ...scene.material import Brdf, _rgb
 
@@ -114,18 +115,38 @@ def wrap_stages(recipe, scene) -> list:
     return [Stage("wrap", VISIBILITY + 5, encode_wrap)]
 
 
+#: The cards' scene (techniques/subsurface/scenes.py), also the bench rows' and figure's.
+CARD_SCENE = "translucent-opaque"
+
 #: The check of the three cards: numpy wrap lighting (or Blinn-Phong) at embree hits (reference/checks.py).
 _CARDS = (
-    Card("wrap-regular", "Subsurface: regular lighting", "translucent-opaque", ("blinn-phong",),
+    Card("wrap-regular", "Subsurface: regular lighting", CARD_SCENE, ("blinn-phong",),
          "Wax, marble and jade lit from behind with plain Blinn-Phong: black past the terminator, the baseline of "
          "the wrap cards.", check=checks.BLINN_PHONG),
-    Card("wrap-light", "Subsurface: light wrap", "translucent-opaque", ("wrap",),
+    Card("wrap-light", "Subsurface: light wrap", CARD_SCENE, ("wrap",),
          "The same objects with wrap lighting, max(0, N·L + 0.2)/1.2: the light reaches past the terminator, "
          "softening it as light scattered through the solid would.", check=checks.WRAP),
-    Card("wrap-tinted", "Subsurface: tinted wrap", "translucent-opaque", ("tinted-wrap",),
+    Card("wrap-tinted", "Subsurface: tinted wrap", CARD_SCENE, ("tinted-wrap",),
          "Wrap lighting with Green's skin tint: (0.15, 0, 0) added around the wrapped terminator, "
          "smoothstep(0, 0.3, d)·(1 − smoothstep(0.3, 0.6, d)).", check=checks.WRAP),
 )
+
+def interleaved_cost(width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:
+    """A bench figure: -t wrap and -t tinted-wrap against Blinn-Phong on the cards' scene, frames interleaved;
+    value = the tinted wrap's median GPU ms ratio (wall ms where the device has no timestamps)."""
+    rows = {card.techniques[0]: card.techniques for card in _CARDS}
+    med, timestamps = interleaved_medians({name: demo_scene(CARD_SCENE) for name in rows},
+                                          {name: recipe_from_techniques(t) for name, t in rows.items()},
+                                          width, height, frames, warmup)
+    column = 2 if timestamps else 0
+    base = med["blinn-phong"][column]
+    ratio = {name: m[column] / base if base > 0 else float("nan") for name, m in med.items()}
+    unit = "GPU" if column == 2 else "wall"
+    return {"name": f"subsurface / wrap and tinted wrap vs Blinn-Phong ({CARD_SCENE}, {width}x{height}, {frames} frames "
+                    f"interleaved): {unit} ratio {ratio['wrap']:.3f} and {ratio['tinted-wrap']:.3f} ({unit} "
+                    f"{med['wrap'][column]:.1f}, {med['tinted-wrap'][column]:.1f} vs {base:.1f} ms)",
+            "value": ratio["tinted-wrap"], "unit": "× Blinn-Phong"}
+
 
 PART = {
     "options": (Wrap,),
@@ -138,5 +159,6 @@ PART = {
                         {"options": (Wrap(scatter_color=SKIN_SCATTER),)}),
     },
     "cards": _CARDS,
-    "bench_rows": tuple(("translucent-opaque", card.techniques) for card in _CARDS),
+    "bench_rows": tuple((CARD_SCENE, card.techniques) for card in _CARDS),
+    "bench_figures": (interleaved_cost,),
 }
