@@ -246,9 +246,17 @@ def test_repeating_or_combining_compatible_techniques_is_fine():
 def test_every_pair_of_techniques_either_combines_or_names_both():
     from chiaroscuro.render import TECHNIQUES, recipe_from_techniques
 
+    def choices(name):
+        """A technique's changes, its options objects (Recipe.options) one choice per class: -t hatching and
+        -t wrap both give options, which combine; -t wrap and -t tinted-wrap both give a Wrap, which clash."""
+        changes = dict(TECHNIQUES[name][1])
+        options = changes.pop("options", ())
+        return {**changes, **{type(o): o for o in options}}
+
     for a in TECHNIQUES:
         for b in TECHNIQUES:
-            clash = {k for k, v in TECHNIQUES[a][1].items() if k in TECHNIQUES[b][1] and TECHNIQUES[b][1][k] != v}
+            ca, cb = choices(a), choices(b)
+            clash = {k for k, v in ca.items() if k in cb and cb[k] != v}
             if clash:
                 with pytest.raises(cs.InputError, match=f"-t {a} and -t {b}"):
                     recipe_from_techniques([a, b])

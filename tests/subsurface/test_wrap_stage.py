@@ -181,3 +181,11 @@ def test_bench_figure_times_the_three_cards():
         [("blinn-phong",), ("wrap",), ("tinted-wrap",)]
     figure = wrap.interleaved_cost(48, 36, frames=1, warmup=0)
     assert figure["value"] > 0 and np.isfinite(figure["value"]) and "tinted wrap vs Blinn-Phong" in figure["name"]
+
+
+def test_numpy_numbers_are_kept_as_python_values():
+    """numpy scalars (from a parameter sweep) make the same Wrap as Python's: equal, so they share a pipeline."""
+    swept = cs.Wrap(wrap=np.float64(0.25), scatter_width=np.float32(0.5), scatter_color=np.array([0.15, 0.0, 0.0]),
+                    normalised=np.bool_(True))
+    assert swept == cs.Wrap(wrap=0.25, scatter_width=0.5, scatter_color=(0.15, 0.0, 0.0), normalised=True)
+    assert type(swept.normalised) is bool and type(swept.wrap) is float

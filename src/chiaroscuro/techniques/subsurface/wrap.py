@@ -68,6 +68,7 @@ class Wrap(Options, Brdf):
         super().__post_init__()
         object.__setattr__(self, "wrap", float(self.wrap))  # numpy numbers accepted, kept as Python floats
         object.__setattr__(self, "scatter_width", float(self.scatter_width))
+        object.__setattr__(self, "normalised", bool(self.normalised))
 
     def check(self, name):
         if not (_finite(self.wrap) and 0.0 <= self.wrap <= 1.0):
@@ -86,7 +87,7 @@ def wrap_fill(wrap: Wrap) -> SlotFill:
     distinct Wrap, so frames reuse their pipelines and bundles)."""
     r, g, b = wrap.scatter_color
     constants = (("WRAP_W", wrap.wrap), ("WRAP_SCATTER_WIDTH", wrap.scatter_width), ("WRAP_SCATTER_R", r),
-                 ("WRAP_SCATTER_G", g), ("WRAP_SCATTER_B", b), ("WRAP_NORMALISED", int(bool(wrap.normalised))))
+                 ("WRAP_SCATTER_G", g), ("WRAP_SCATTER_B", b), ("WRAP_NORMALISED", int(wrap.normalised)))
     return SlotFill(WRAP_SLOT, constants)
 
 
