@@ -237,7 +237,11 @@ ABSORPTION_MATERIAL_SLOT = MaterialSlot("subsurface", "absorption", absorption_f
 
 def absorption_stages(recipe, scene) -> list:
     style = recipe.option(Absorption)
-    if not scene.lights or not any(absorbs(o, style) is not None for o in scene.objects):
+    absorbing = any(absorbs(o, style) is not None for o in scene.objects)
+    if style is not None and not absorbing and scene.objects:
+        raise InputError("frame-wide absorption measures the inside of closed meshes, and no object of this scene "
+                         "without a subsurface of its own has a closed mesh: close a mesh or drop -t absorption")
+    if not scene.lights or not absorbing:
         return []
     if recipe.shading == "unlit":
         if style is not None:
