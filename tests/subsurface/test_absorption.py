@@ -30,7 +30,7 @@ def renderer():
 
 
 def absorbing(**kw):
-    return cs.Material(**BLACK, subsurface=cs.Absorption(**{"sigma": SIGMA, "lut_size": 1024, **kw}))
+    return cs.Material(**BLACK, subsurface=cs.Absorption(**{"sigma": SIGMA, "color": (1.0, 1.0, 1.0), "lut_size": 1024, **kw}))
 
 
 def float_frame(renderer, scene, *options, **fields):
@@ -214,12 +214,12 @@ def test_own_maps_beside_the_shadow_maps(renderer):
 
 # --------------------------------------------------------------------------- frame-wide
 def test_frame_wide_closed_meshes_only_and_own_choice_kept(renderer):
-    """Recipe(cs.Absorption(...)): the closed solids without a subsurface of their own transmit with its σ; the
-    open ground is unchanged; a material's own Absorption keeps its own σ."""
+    """Recipe(cs.Absorption(...)): the closed solids without a subsurface of their own transmit with its σ and
+    (color None) their own diffuse colour; the open ground is unchanged; a material's own Absorption keeps its own."""
     scene = shadowed_scene(False)
     own = cs.Absorption(sigma=(4.0, 4.0, 4.0), color=(0.0, 1.0, 0.0), lut_size=1024)
     scene.objects[2].material = cs.Material(diffuse=(0.2, 0.4, 0.5), subsurface=own)
-    style = cs.Absorption(sigma=SIGMA, color=(1.0, 0.8, 0.6), lut_size=1024)
+    style = cs.Absorption(sigma=SIGMA, lut_size=1024)
     wide = float_frame(renderer, scene, style)
     ids = wide.aov("object_id")
     base = float_frame(renderer, shadowed_scene(False))

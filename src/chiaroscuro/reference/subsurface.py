@@ -62,7 +62,8 @@ def entry_distance(items, points, light):
 def transmitted_light(scene, points, choices, lights=None):
     """N×3 linear RGB: Σ_i radiance_i(p) · color · exp(−σ · d_i(p)) at each point (N×3, world) of an absorbing
     object, `choices` {object index: (Absorption, N bool: the points on it)}; d_i the embree entry distance
-    through every absorbing object (they are the light maps' casters)."""
+    through every absorbing object (they are the light maps' casters); color the Absorption's, or (None) the
+    object's diffuse colour (untextured materials)."""
     points = np.asarray(points, np.float64).reshape(-1, 3)
     out = np.zeros((len(points), 3))
     items = absorbing_items(scene, sorted(choices))
@@ -70,9 +71,10 @@ def transmitted_light(scene, points, choices, lights=None):
         light = scene.lights[i]
         _, radiance = light_sample(light, points)
         d = entry_distance(items, points, light)
-        for absorption, on in choices.values():
+        for k, (absorption, on) in choices.items():
             t = np.exp(-np.outer(d[on], np.asarray(absorption.sigma, np.float64)))
-            out[on] += np.asarray(radiance, np.float64)[on] * np.asarray(absorption.color, np.float64) * t
+            color = absorption.color if absorption.color is not None else scene.objects[k].material.diffuse
+            out[on] += np.asarray(radiance, np.float64)[on] * np.asarray(color, np.float64) * t
     return out
 
 # -- diffusion

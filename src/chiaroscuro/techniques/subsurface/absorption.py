@@ -13,7 +13,8 @@ along its ray and the entry point's (the map's depth read bilinearly and lineari
 is linear in the distance, a spot map's is perspective along its axis, a cube face's along its major axis;
 both are scaled to the distance along the ray), thickness = max(0, d_point − d_entry), and
 
-    subsurface_transmitted = color · T(thickness),  T(d) = exp(−σ·d) per RGB channel
+    subsurface_transmitted = color · T(thickness),  T(d) = exp(−σ·d) per RGB channel  (color: the
+                                                    Absorption's, or the material's albedo)
 
 read from a 1-D lookup texture ("can be cached in 1D texture"): `lut_size` texels from 0 to `max_distance`
 (longer paths read the last texel).  The composition multiplies it by the light's radiance and adds it to
@@ -56,7 +57,7 @@ ABSORPTION_LIGHT = Struct("AbsorptionLight", (
 ))
 #: The material's choice: the scatter colour and the lookup table's range.
 ABSORPTION_PARAMS = Struct("AbsorptionParams", (
-    ("color", "vec4<f32>", "the scatter colour multiplying the light (rgb)"),
+    ("color", "vec4<f32>", "the scatter colour multiplying the light (rgb); w = 0: the material's albedo instead"),
     ("table", "vec4<f32>", "x = the largest tabulated distance, y = the table's texels"),
 ))
 ABSORPTION_LIGHTS = Struct("AbsorptionLights", (("lights", Array(ABSORPTION_LIGHT, MAX_LIGHTS), "light i's map"),))
@@ -83,13 +84,13 @@ class Absorption(Options, Subsurface):
     """Light through the solid: color · exp(−σ · thickness) per light, the thickness from a light-space depth map.
 
     `sigma`: the extinction coefficient per RGB channel, per world unit (≥ 0; one number: all three);
-    `color`: the scatter colour multiplying the light; `map_size`: texels per side of each light's map
+    `color`: the scatter colour multiplying the light (None: the material's diffuse albedo); `map_size`: texels per side of each light's map
     (16–8192); `lut_size`: texels of the 1-D table of exp(−σ·d) (16–4096); `max_distance`: the longest
     tabulated thickness in world units (longer paths read its value; None: the object's bounding-box
     diagonal)."""
 
     sigma: tuple = (1.0, 2.0, 4.0)
-    color: tuple = (1.0, 1.0, 1.0)
+    color: tuple | None = None
     map_size: int = 1024
     lut_size: int = 256
     max_distance: float | None = None
@@ -101,7 +102,8 @@ class Absorption(Options, Subsurface):
         if is_real(sigma):
             sigma = (sigma,) * 3
         object.__setattr__(self, "sigma", _rgb(sigma, "Absorption.sigma (extinction per world unit, per channel)"))
-        object.__setattr__(self, "color", _rgb(self.color, "Absorption.color"))
+        if self.color is not None:
+            object.__setattr__(self, "color", _rgb(self.color, "Absorption.color"))
         super().__post_init__()
         object.__setattr__(self, "map_size", int(self.map_size))
         object.__setattr__(self, "lut_size", int(self.lut_size))
@@ -220,7 +222,9 @@ def absorption_fill(ctx, obj, absorption: Absorption):
         return None  # no maps this frame (no lights, unlit shading): nothing is transmitted
     gpu = ctx.gpu
     distance = absorption.max_distance if absorption.max_distance is not None else object_extent(obj)
-    params = np.array([*absorption.color, 1.0, distance, absorption.lut_size, 0.0, 0.0], np.float32)
+    # color.w = 0: the shader takes the material's albedo instead.
+    color = (*absorption.color, 1.0) if absorption.color is not None else (0.0, 0.0, 0.0, 0.0)
+    params = np.array([*color, distance, absorption.lut_size, 0.0, 0.0], np.float32)
     uniform = gpu.uniform(params.tobytes(), label="absorption")
     table = _table(gpu, absorption, distance)
     linear = sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",

@@ -117,5 +117,6 @@ fn transmittance(d: f32) -> vec3<f32> {
 }
 
 fn subsurface_transmitted(i: u32, s: Surface, p: Params, l: LightSample, wo: vec3<f32>) -> vec3<f32> {
-    return absorption.color.rgb * transmittance(thickness(i, s.position));
+    let color = select(p.albedo, absorption.color.rgb, absorption.color.w > 0.5);
+    return color * transmittance(thickness(i, s.position));
 }
