@@ -89,19 +89,6 @@ LIGHTS = {
 }
 
 
-def texel_size(scene, light, points, size):
-    """World size of one light-map texel at each point: the orthographic map spans at most the scene's
-    diagonal; a spot map 2·tan(fov/2) per unit of distance along its axis (fov = 2·outer + 2°); a cube face
-    2 per unit of its major axis."""
-    if isinstance(light, cs.DirectionalLight):
-        return np.full(len(points), float(np.linalg.norm(np.subtract(*scene.bounds()))) / size)
-    offset = points - np.asarray(light.position)
-    if isinstance(light, cs.SpotLight):
-        axis = offset @ np.asarray(light.direction)
-        return 2 * np.tan(np.radians(light.outer_angle + 1.0)) * axis / size
-    return 2 * np.abs(offset).max(axis=1) / size
-
-
 @pytest.fixture(scope="module", params=sorted(LIGHTS))
 def lit_solids(request, renderer):
     scene = solids_scene(LIGHTS[request.param])
@@ -126,7 +113,7 @@ def test_thickness_vs_embree_p99_within_two_texels(lit_solids):
     gpu = -np.log(np.clip(frame.color[..., 0][keep] / np.maximum(radiance, 1e-30), 1e-30, None)) / SIGMA[0]
     through = lit & (d > 0.05)  # points the light reaches through a solid
     assert through.sum() > 1000, f"{kind}: only {through.sum()} back-lit pixels"
-    err = np.abs(gpu - d)[lit] / texel_size(scene, light, points, cs.Absorption().map_size)[lit]
+    err = np.abs(gpu - d)[lit] / ref.map_texel(scene, light, points, cs.Absorption().map_size)[lit]
     p99 = float(np.percentile(err, 99))
     assert p99 <= 2.0, f"{kind}: p99 thickness error {p99:.2f} light-map texels"
 
@@ -139,7 +126,7 @@ def test_absorbed_colour_per_channel_vs_numpy(lit_solids):
     gpu = frame.color[..., :3][keep]
     light = scene.lights[0]
     # Where the thickness is within 2 texels (above), exp(−σd) is within σ·2 texels·T of it.
-    slack = 2.0 * texel_size(scene, light, points, cs.Absorption().map_size)[:, None] * np.asarray(SIGMA) * expected
+    slack = 2.0 * ref.map_texel(scene, light, points, cs.Absorption().map_size)[:, None] * np.asarray(SIGMA) * expected
     bad = np.abs(gpu - expected) > slack + 2e-3
     assert bad.mean() < 0.01, f"{kind}: {100 * bad.mean():.2f} % of pixel channels off numpy's exp(−σd)"
 
@@ -180,10 +167,7 @@ def test_with_shadows_on_the_same_frame(renderer, shadows):
     points = absorbed.aov("position")[keep].astype(np.float64)
     # Left out: where a light grazes the surface, the light's silhouette of the solid, where the depth along
     # the map changes faster than 6 texels per texel and a texel's offset is a large thickness (TECHNIQUES §6b).
-    normals = absorbed.aov("normal")[keep].astype(np.float64)
-    grazing = np.zeros(len(points), bool)
-    for light in scene.lights:
-        grazing |= np.abs(np.einsum("ij,ij->i", normals, light_sample(light, points)[0])) < 0.16
+    grazing = ref.grazed(scene.lights, points, absorbed.aov("normal")[keep], 0.16)
     points, ids_kept = points[~grazing], ids[keep][~grazing]
     keep[keep] = ~grazing
     choices = {i: (scene.objects[i].material.subsurface, ids_kept == i) for i in (1, 2)}

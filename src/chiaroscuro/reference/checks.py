@@ -1141,3 +1141,79 @@ def visibility(*, expect_wrong: bool = False, receivers_only: bool = False, csg:
     """Every light's visibility against embree shadow rays from the oracle's own hit points."""
     oracle = "embree shadow rays from the oracle's own primary hits" + (" (CSG solids as manifold3d Booleans)" if csg else "")
     return Check(oracle, _visibility(expect_wrong, receivers_only, _csg_meshes if csg else None))
+
+
+# -- absorption (subsurface: depth-map absorption) ------------------------------------------------------------
+#: Light-map texels of thickness the transmitted colour may be off by (the tests' p99 bound), and the pixels
+#: where a light grazes the surface (|N·L| below this), left out: there the entry depth changes by more than
+#: six texels per texel of the map (TECHNIQUES §6b).
+ABSORPTION_TEXELS, ABSORPTION_GRAZING = 2.0, 0.16
+
+
+def _without_absorption(frame, scene):
+    """A float frame of a copy of the card's scene and recipe without any depth-map absorption (the materials'
+    own and the frame-wide choice), and the same with it: their difference is the transmitted light alone."""
+    from dataclasses import replace
+
+    from ..render.renderer import Renderer
+    from ..scene.scene import Scene
+
+    def absorbs(choice):
+        return getattr(choice, "slot_name", None) == "absorption"
+
+    plain = Scene(scene.background, scene.ambient, name=scene.name)
+    plain.environment = scene.environment
+    for o in scene.objects:
+        material = replace(o.material, subsurface=None) if absorbs(o.material.subsurface) else o.material
+        plain.add(o.csg if o.csg is not None else o.mesh, material=material, transform=o.transform, name=o.name)
+    for light in scene.lights:
+        plain.add_light(light)
+    recipe = replace(frame.recipe, color_format="rgba32float")
+    renderer = Renderer(frame.width, frame.height)
+    both = renderer.render(scene, frame.camera, recipe)
+    without = renderer.render(plain, frame.camera, replace(recipe, options=tuple(o for o in recipe.options if not absorbs(o))))
+    return both, both.color[..., :3] - without.color[..., :3]
+
+
+def _absorption_choices(frame, scene):
+    """{object index: its Absorption} as the frame applies them: a material's own, else the frame-wide choice on a
+    closed mesh without a subsurface choice of its own (absorption.py's rule, restated)."""
+    style = next((o for o in frame.recipe.options if getattr(o, "slot_name", None) == "absorption"), None)
+    out = {}
+    for i, o in enumerate(scene.objects):
+        own = o.material.subsurface
+        if own is not None:
+            if getattr(own, "slot_name", None) == "absorption":
+                out[i] = own
+        elif style is not None and getattr(o, "csg", None) is None and o.mesh.is_closed:
+            out[i] = style
+    return out
+
+
+def _transmitted(frame, scene) -> Measure:
+    from . import subsurface as ss
+
+    both, gpu = _without_absorption(frame, scene)
+    ids = both.aov("object_id")
+    chosen = _absorption_choices(frame, scene)
+    keep = np.isin(ids, list(chosen)) & ~rc.silhouette_band(ids, 1)
+    points = both.aov("position")[keep].astype(np.float64)
+    grazing = ss.grazed(scene.lights, points, both.aov("normal")[keep], ABSORPTION_GRAZING)
+    size = max(a.map_size for a in chosen.values())
+    texel = np.max([ss.map_texel(scene, light, points, size) for light in scene.lights], axis=0)
+    ids_kept = ids[keep]
+    expected = ss.transmitted_light(scene, points, {i: (a, ids_kept == i) for i, a in chosen.items()})
+    sigma = np.array([chosen[i].sigma for i in ids_kept])
+    slack = ABSORPTION_TEXELS * texel[:, None] * sigma * expected + 2e-3
+    good = (np.abs(gpu[keep] - expected) <= slack).all(axis=1)
+    inside = ~grazing
+    pct = _pct(good, inside)
+    return Measure(f"{pct:.2f} %", f"light through the solids (the frame less the same frame without absorption) within "
+                                   f"{ABSORPTION_TEXELS:g} light-map texels of thickness of numpy's Σ radiance · color · "
+                                   f"exp(−σ·d), d by embree, on {pct:.2f} % of {int(inside.sum()):,} pixels of "
+                                   f"{len(chosen)} absorbing objects (left out: 1-px silhouette band and "
+                                   f"{int(grazing.sum()):,} pixels a light grazes)", pct >= 99.0)
+
+
+TRANSMITTED = Check("embree's path from each shaded point back to where the light enters, through numpy's "
+                    "exp(−σ·d) per channel", _transmitted)

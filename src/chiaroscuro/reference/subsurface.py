@@ -59,6 +59,32 @@ def entry_distance(items, points, light):
     return last
 
 
+def map_texel(scene, light, points, size: int):
+    """N: the world size of one light-map texel (`size`² texels) at each point (N×3): an orthographic map spans at
+    most the scene's diagonal; a spot map 2·tan(fov/2) per unit of distance along its axis (fov = 2·outer + 2°,
+    at most 170°); a cube face 2 per unit of its major axis."""
+    points = np.asarray(points, np.float64).reshape(-1, 3)
+    kind = type(light).__name__
+    if kind == "DirectionalLight":
+        return np.full(len(points), float(np.linalg.norm(np.subtract(*scene.bounds()))) / size)
+    offset = points - np.asarray(light.position, np.float64)
+    if kind == "SpotLight":
+        axis = offset @ np.asarray(light.direction, np.float64)
+        return 2.0 * np.tan(np.radians(min(light.outer_angle + 1.0, 85.0))) * np.abs(axis) / size
+    return 2.0 * np.abs(offset).max(axis=1) / size
+
+
+def grazed(lights, points, normals, limit: float):
+    """N bool: the points (N×3, unit normals N×3) where some light meets the surface at |N·L| < `limit`: the
+    light's silhouette of the solid, where the entry depth changes by more than √(1 − limit²)/limit texels per
+    texel of the map, so a texel's offset is a large thickness (TECHNIQUES §6b)."""
+    points, normals = np.asarray(points, np.float64).reshape(-1, 3), np.asarray(normals, np.float64).reshape(-1, 3)
+    out = np.zeros(len(points), bool)
+    for light in lights:
+        out |= np.abs(np.einsum("ij,ij->i", normals, light_sample(light, points)[0])) < limit
+    return out
+
+
 def transmitted_light(scene, points, choices, lights=None):
     """N×3 linear RGB: Σ_i radiance_i(p) · color · exp(−σ · d_i(p)) at each point (N×3, world) of an absorbing
     object, `choices` {object index: (Absorption, N bool: the points on it)}; d_i the embree entry distance

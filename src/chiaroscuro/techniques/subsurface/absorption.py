@@ -38,7 +38,9 @@ from ...errors import InputError
 from ...gpu.flags import BU, SS
 from ...gpu.layout import Array, Struct, generated_include
 from ...gpu.pipelines import sampler
+from ...reference import checks
 from ...render.context import LIGHT_SPACE, Stage
+from ...render.registry import Card
 from ...render.recipe import Options, is_real
 from ...render.shading import MaterialSlot, Slot, SlotContext, SlotFill
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
@@ -255,6 +257,41 @@ def absorption_stages(recipe, scene) -> list:
     return [Stage("absorption maps", LIGHT_SPACE, encode_absorption_maps)]
 
 
+# -- gallery cards and bench ------------------------------------------------------------------------------
+def _absorption_vs_shadow_map(with_shadows: bool, width: int = 1024, height: int = 768, frames: int = 20,
+                              warmup: int = 3) -> dict:
+    """A bench figure: translucent-opaque with -t absorption (+ shadow maps) against the same scene shadow-mapped,
+    frames interleaved (a static scene: both reuse their light maps); value = the median GPU ms ratio (wall
+    where the device has no timestamps)."""
+    from ...render.comparison import interleaved_medians
+    from ...render.recipe import Recipe
+    from ...render.registry import demo_scene
+
+    name = "absorption + shadow-map" if with_shadows else "absorption"
+    recipes = {name: Recipe(Absorption(), shadows="map" if with_shadows else None), "shadow-map": Recipe(shadows="map")}
+    med, timestamps = interleaved_medians({k: demo_scene("translucent-opaque") for k in recipes}, recipes, width, height,
+                                          frames, warmup)
+    column = 2 if timestamps else 0
+    (aw, ac, ag), (sw, sc, sg) = med[name], med["shadow-map"]
+    ratio = med[name][column] / med["shadow-map"][column] if med["shadow-map"][column] > 0 else float("nan")
+    return {"name": f"subsurface / {name} vs shadow-map, translucent-opaque: {'GPU' if column == 2 else 'wall'} ratio "
+                    f"{ratio:.3f} (target ≤ 1.5; {width}x{height}, {frames} frames interleaved, maps reused; wall {aw:.1f} "
+                    f"vs {sw:.1f} ms, CPU {ac:.1f} vs {sc:.1f} ms, GPU {ag:.2f} vs {sg:.2f} ms)",
+            "value": ratio, "unit": "× shadow-map"}
+
+
+CARDS = (
+    Card("absorption", "Subsurface: depth-map absorption (frame-wide)", "translucent-opaque", ("blinn-phong", "absorption"),
+         "-t absorption: each closed solid's thickness towards every light from a light-space depth map of its own (the "
+         "shadow-map pass, no bias), color · exp(−σ·d) per channel from a 1-D table added to the Blinn-Phong lighting; "
+         "the colour is each material's own albedo. The ground (open) does not absorb.", check=checks.TRANSMITTED),
+    Card("translucent", "Subsurface: wax, marble, jade (own wrap + absorption, shadow maps)", "translucent",
+         ("blinn-phong", "shadow-map"),
+         "Each material's own Wrap and Absorption (σ per channel: wax lets red through, jade green), lit from behind "
+         "by a spot light; shadow maps darken the surface lighting while the light through the solids is added outside "
+         "them.", check=checks.combined(checks.visibility(), checks.TRANSMITTED)),
+)
+
 PART = {
     "options": (Absorption,),
     "stages": (absorption_stages,),
@@ -262,4 +299,9 @@ PART = {
     "cli_names": {"absorption": ("depth-map absorption: every closed mesh without its own subsurface transmits "
                                  "color · exp(−σ·thickness) of each light, the thickness from a light-space depth map",
                                  {"options": (Absorption(),)})},
+    "cards": CARDS,
+    "bench_rows": (("translucent-opaque", ("absorption",)), ("translucent-opaque", ("absorption", "shadow-map")),
+                   ("translucent", ("shadow-map",))),
+    # The fair figure first: absorption alone against shadow maps alone, both on the same lights and scene.
+    "bench_figures": (lambda: _absorption_vs_shadow_map(False), lambda: _absorption_vs_shadow_map(True)),
 }
