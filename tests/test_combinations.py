@@ -1091,3 +1091,87 @@ def test_csg_with_lafortune_lobes(renderer, algorithm):
     tolerance = 0.02
     err = _report(f"CSG ({algorithm}) × Lafortune", frame[mask], want, tolerance)
     assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98
+
+
+# --------------------------------------------------------------------------- 7. subsurface scattering (issue 12)
+# Depth-map absorption, frame-wide (`-t absorption`: every closed mesh without its own subsurface, here the probe
+# sphere; the ground is open, the CSG object has no mesh of its own), with every other choice.  The transmitted
+# light is added per light outside its shadow and outside the BRDF: with any context C,
+# frame(C + absorption) − frame(C) = (1 − r)·Σ_i radiance_i · colour · exp(−σ·d_i), d_i the chord of the probe
+# sphere from where light i's ray enters it to the shaded point (analytic: the absorption maps hold the
+# absorbing objects only), r the probe's mirror weight.  So the term shows in the probe's own shadow (its back
+# side, N·L < 0, where the shadow techniques say the light is blocked), is the same under toon and Blinn-Phong,
+# and ambient occlusion and environment light leave it alone (they scale / add other terms).
+
+ABSORPTION = cs.Absorption()
+ABSORPTION_CONTEXTS = {"blinn-phong": (), "toon": ("toon",), "ao": ("ao",), "map": ("map",), "volumes": ("volumes",),
+                       "volumes-zpass": ("volumes-zpass",), "environment-lighting": ("environment-lighting",),
+                       "reflection": ("reflection",)}
+#: |GPU − numpy| of the transmitted term against the exact chord and exp (the 1-D table's fp16 texels, the maps'
+#: depth), on the probe's pixels where no light that reaches them grazes the sphere: within GRAZING of N·L = 0 the
+#: entry point's map depth, read bilinearly, is off by its slope × a texel (up to 0.035 here), which is the
+#: absorption part's own oracle's business (thickness within 2 texels), not the composition's.
+ABSORPTION_TOLERANCE, ABSORPTION_AGREE, GRAZING = 0.01, 0.98, 0.15
+#: Between contexts the term must be the same to this (the maps are the same maps; float round-off of the sums).
+ABSORPTION_SAME = 2e-3
+
+
+def transmitted_oracle(scene, points, absorption=ABSORPTION):
+    """Σ_i radiance_i · colour · exp(−σ·d_i) at points on the probe sphere: d_i = max(0, −2 (p − c)·l_i), the
+    chord from p towards light i (unit l_i) to the sphere's other side."""
+    total = np.zeros_like(points)
+    for light in scene.lights:
+        to_light, radiance = ref_shading.light_sample(light, points)
+        chord = np.maximum(-2.0 * np.einsum("ij,ij->i", points - PROBE_CENTRE, to_light), 0.0)
+        total += radiance * np.asarray(absorption.color) * np.exp(-np.multiply.outer(chord, np.asarray(absorption.sigma)))
+    return total
+
+
+def with_absorption(renderer, members):
+    """(frame of `members` with frame-wide Absorption, frame without it): H×W×3 linear colour."""
+    scene = scene_for(members)
+    recipe = recipe_for(members)
+    key = (id(scene), recipe, "absorption")
+    if key not in _FRAMES:
+        _FRAMES[key] = renderer.render(scene, CAMERA, recipe.with_(ABSORPTION)).color[..., :3].copy()
+    return _FRAMES[key], render(renderer, members)
+
+
+@pytest.mark.parametrize("context", ABSORPTION_CONTEXTS)
+def test_absorption_adds_the_transmitted_light_whatever_the_context(renderer, context):
+    """frame(C + absorption) − frame(C) is (1 − r)·the chord oracle, and (1 − r)·the change under plain Blinn-Phong;
+    the term shows on the probe's back side, in the shadow the shadow techniques cast there."""
+    members = ABSORPTION_CONTEXTS[context]
+    frame, without = with_absorption(renderer, members)
+    scene = scene_for(members)
+    mask, _, points, normals = probe_hits(min_cos=0.2)
+    mirror = REFLECTIVITY if "reflection" in members else 0.0
+    want = (1.0 - mirror) * transmitted_oracle(scene, points[mask])
+    back, grazing = np.zeros(mask.sum(), bool), np.zeros(mask.sum(), bool)
+    for light in scene.lights:
+        to_light, radiance = ref_shading.light_sample(light, points[mask])
+        n_dot_l = np.einsum("ij,ij->i", normals[mask], to_light)
+        back |= (n_dot_l < -GRAZING) & (radiance.max(-1) > 0.1)
+        grazing |= (np.abs(n_dot_l) < GRAZING) & (radiance.max(-1) > 0.0)
+    change = (frame - without)[mask]
+    err = _report(f"absorption × {context}: the frame's change", change[~grazing], want[~grazing], ABSORPTION_TOLERANCE)
+    plain, plain_without = with_absorption(renderer, ())
+    same = np.abs(change - (1.0 - mirror) * (plain - plain_without)[mask]).max(-1)
+    print(f"  ({back.sum()} px face away from a light that reaches them, the term there up to {want[back].max():.3f}; "
+          f"against the change under Blinn-Phong: max {same.max():.1e} over {mask.sum()} px)")
+    # The term is real where the probe shades itself: on its back side towards a light (the spot behind it).
+    assert (back & ~grazing).sum() > 100 and np.median(want[back].max(-1)) > 0.05
+    if context in SHADOWS:  # and those pixels are in the light's shadow by the embree oracle: the term is added there
+        i = shadow_assignment(members).index(context)
+        blocked = ~oracle(False)["visible"][i][mask]
+        assert (blocked & (want.max(-1) > 0.05)).sum() > 100
+    assert np.mean(err < ABSORPTION_TOLERANCE) >= ABSORPTION_AGREE
+    assert same.max() < ABSORPTION_SAME
+
+
+def test_absorption_leaves_the_ground_alone(renderer):
+    """The ground is an open mesh: frame-wide absorption passes it by (no inside to measure)."""
+    frame, without = with_absorption(renderer, ())
+    o = oracle(False)
+    ground = (o["ids"] == 0) & ~o["band"]
+    assert ground.sum() > 2000 and np.abs(frame - without)[ground].max() < 1e-5
