@@ -16,7 +16,9 @@ For each subset K of PER_VERTEX's kinds (in that order), with suffix "_" + "_".j
                                    a surface slot that writes depth, e.g. distance-map displacement)
 and, for the passes that only need the surface (render/renderer.py): fs_aov_surface[_depth] and
 fs_depth_surface (the depth pre-pass of depth-writing surfaces).  `vertex_entries(prefix, core, params)`
-writes the vertex entries of another core vertex function (the CSG primitives', techniques/csg).
+writes the vertex entries of another core vertex function (the CSG primitives', techniques/csg),
+`fragment_entries(prefix, function, returns)` the fragment entries of another pass through the slots (the
+texture-space diffusion's light map, techniques/subsurface).
 """
 
 from __future__ import annotations
@@ -134,6 +136,14 @@ def _fragment_entries(kinds) -> str:
                  f"    let shaded = {call};\n"
                  f"    return ShadedFragment(shaded.color, depth_at(shaded.position));\n}}")
     return text
+
+
+def fragment_entries(prefix: str, function: str, returns: str) -> str:
+    """The fragment entries `prefix` + suffix(K) for every subset K, each returning `function`(VertexOut,
+    SurfaceVarying, AmbientVarying, VisibilityVarying, front) of type `returns`: another pass through the
+    forward varyings and slots (vertex_entries' outputs; techniques/subsurface/diffusion.py's light map)."""
+    return "\n\n".join(f"@fragment\nfn {prefix}{suffix(k)}(in: {_struct_name(k)}, @builtin(front_facing) front: bool) -> {returns} {{\n"
+                       f"    return {function}({_core_of(k)}, {_slot_data(k)}, front);\n}}" for k in subsets())
 
 
 def _surface_passes() -> str:

@@ -1,21 +1,469 @@
 """Texture-space diffusion (the lecture's "texture-space approaches" and "light map" slides; Green, GPU Gems
-1 ch. 16.4; d'Eon & Luebke, GPU Gems 3 ch. 14): the subsurface slot "texture-space-diffusion"."""
+1 ch. 16.4; d'Eon & Luebke, GPU Gems 3 ch. 14): the subsurface slot "texture-space-diffusion".
+
+Stage "diffusion" (VISIBILITY + 8: after the shadow maps and their in-pass lookups, before shading), per object
+whose material has its own TextureSpaceDiffusion, or every object with a non-overlapping uv layout and no
+subsurface of its own where the recipe holds one (`-t diffusion`):
+
+1. light map (diffusion_light_map.wgsl): the mesh drawn with its uvs as positions, NDC = 2·uv − 1, each texel
+   E = Σ_i vis_i · radiance_i · max(N·L_i, 0) at the texel's world point (the object's surface slot applies:
+   normal maps bend N), plus the stretch map, world units per texel along u and v (|∂p/∂x|, |∂p/∂y|).
+   vis_i: the shadow maps' in-pass lookups (light-space positions: valid in uv space); the screen-space
+   visibility masks (shadow volumes, planar shadows, the lookup pass) index camera pixels, so the light map
+   leaves those lights unshadowed (their shadows then miss the diffuse term; the specular keeps them).
+2. gutter (diffusion_blur.wgsl `dilate`): `gutter` passes, each giving the texels outside every chart the mean
+   of their covered neighbours, so bilinear reads at chart borders and the blurs do not pull in black.
+3. blurs (`blur`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
+   incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
+   compose by adding variances), along u then v, and accumulates w_k · G_k.  The blur's standard deviation in
+   texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for
+   the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
+   (exactly a discrete correlation), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse taps).
+4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees, subsurface_light adds
+   albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
+
+Every map is rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
+map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
+(Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
+cache=False (a moving light's cost, the bench's fair figure).
+"""
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
-from ...render.recipe import Options
+import numpy as np
+
+from ...errors import InputError
+from ...gpu.flags import SS, TU
+from ...gpu.layout import register_generated
+from ...gpu.pipelines import bind_group_layout, compute_pipeline
+from ...gpu.state import Cull, PassState
+from ...render.context import VISIBILITY, Stage
+from ...render.recipe import Options, is_real
+from ...render.renderer import light_kind_constants, material_constants
+from ...render.shading import DEFAULT_FILLS, SLOT_KINDS, MaterialSlot, Slot, SlotFill, slot_spec
+from ...render.varyings import KINDS, fragment_entries, suffix, vertex_entries
 from ...scene.material import Subsurface
+
+#: d'Eon & Luebke's skin profile (GPU Gems 3 ch. 14, table 14-1): six Gaussians, variance in mm² and RGB weight
+#: (each channel's weights sum to 1: the profile conserves energy).
+SKIN_PROFILE = ((0.0064, (0.233, 0.455, 0.649)), (0.0484, (0.100, 0.336, 0.344)), (0.187, (0.118, 0.198, 0.0)),
+                (0.567, (0.113, 0.007, 0.007)), (1.99, (0.358, 0.004, 0.0)), (7.41, (0.078, 0.0, 0.0)))
+PROFILES = {"skin": SKIN_PROFILE}
+MAX_GAUSSIANS = 8
+#: Taps each side of a blur pass (override TAPS of diffusion_blur.wgsl): 9 in all.
+TAPS = 4
+#: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
+MAP_FORMAT = "rgba32float"
+#: The overlap check's raster (texels per side of the unit uv square).
+OVERLAP_RASTER = 512
+#: Overlapping uvs: more than this fraction of the charts' texels covered twice (a shared edge covers none).
+OVERLAP_FRACTION = 1e-3
+
+
+def _whole(value) -> bool:
+    return isinstance(value, (int, np.integer)) and not isinstance(value, (bool, np.bool_))
+
+
+def _profile(value):
+    """The profile as ((variance, (r, g, b)), ...) sorted by variance, or None when malformed."""
+    if isinstance(value, str):
+        return PROFILES.get(value)
+    try:
+        rows = [(float(v), tuple(float(c) for c in w)) for v, w in value]
+    except (TypeError, ValueError):
+        return None
+    ok = (1 <= len(rows) <= MAX_GAUSSIANS and all(np.isfinite(v) and v > 0 and len(w) == 3 and all(np.isfinite(w))
+                                                  and min(w) >= 0 for v, w in rows)
+          and sum(sum(w) for _, w in rows) > 0)
+    return tuple(sorted(rows)) if ok else None
 
 
 @dataclass(frozen=True)
 class TextureSpaceDiffusion(Options, Subsurface):
-    """Irradiance in the object's uv layout, blurred by a sum of Gaussians (in construction)."""
+    """Irradiance in the object's uv layout, blurred by a sum of Gaussians, read back by uv (module docstring).
+
+    `size`: the light map's texels per side (16–8192, at most the device's largest texture).  `profile`: "skin"
+    (d'Eon's six Gaussians, variances in mm²) or a list of up to 8 (variance, (r, g, b) weight) pairs in profile
+    units².  `scale`: world units per profile unit (0.01: a mm profile on a model whose unit is 10 cm... or a head
+    about 2 units tall).  `stretch`: scale each texel's blur by the uv layout's local distortion (else one figure
+    for the mesh).  `gutter`: texels the charts are dilated by (0–64).  `cache`: keep the light map while the
+    scene does not change (False: redraw it every frame)."""
 
     size: int = 1024
+    profile: object = "skin"
+    scale: float = 0.01
+    stretch: bool = True
+    gutter: int = 4
+    cache: bool = True
 
     slot_name = "texture-space-diffusion"
 
+    def __post_init__(self):
+        super().__post_init__()
+        object.__setattr__(self, "size", int(self.size))
+        object.__setattr__(self, "gutter", int(self.gutter))
+        object.__setattr__(self, "profile", _profile(self.profile))  # hashable, sorted: the cache keys use it
+        object.__setattr__(self, "scale", float(self.scale))
 
-PART = {"options": (TextureSpaceDiffusion,)}
+    def check(self, name):
+        if not (_whole(self.size) and 16 <= self.size <= 8192):
+            raise InputError(f"{name['size']} must be a whole number of texels from 16 to 8192, got {self.size!r}")
+        if _profile(self.profile) is None:
+            raise InputError(f"{name['profile']} must be 'skin' or a list of 1 to {MAX_GAUSSIANS} (variance > 0, "
+                             f"(r, g, b) weights ≥ 0) pairs, not all weights 0, got {self.profile!r}")
+        if not (is_real(self.scale) and np.isfinite(self.scale) and self.scale > 0):
+            raise InputError(f"{name['scale']} must be a positive number (world units per profile unit), got {self.scale!r}")
+        if not isinstance(self.stretch, (bool, np.bool_)):
+            raise InputError(f"{name['stretch']} must be True or False (stretch correction), got {self.stretch!r}")
+        if not (_whole(self.gutter) and 0 <= self.gutter <= 64):
+            raise InputError(f"{name['gutter']} must be a whole number of texels from 0 to 64, got {self.gutter!r}")
+        if not isinstance(self.cache, (bool, np.bool_)):
+            raise InputError(f"{name['cache']} must be True or False, got {self.cache!r}")
+
+    def check_mesh(self, mesh, name: str):
+        problem = uv_layout_problem(mesh)
+        if problem is not None:
+            raise InputError(f"object {name!r} {problem}, so texture-space diffusion cannot hold its light in one light "
+                             "map: give its mesh a non-overlapping uv layout inside [0, 1]², or choose another subsurface "
+                             "(cs.Absorption) or none")
+
+    def passes(self) -> tuple:
+        """((standard deviation in world units, rgb weight), ...): the incremental blurs of the profile."""
+        out, previous = [], 0.0
+        for variance, weight in self.profile:
+            out.append((float(np.sqrt(variance - previous)) * self.scale, weight))
+            previous = variance
+        return tuple(out)
+
+
+# -- the uv layout ------------------------------------------------------------------------------------------------
+def uv_coverage(uvs: np.ndarray, triangles: np.ndarray, n: int = OVERLAP_RASTER) -> np.ndarray:
+    """n×n counts of the triangles whose uv image strictly contains each texel centre ((i + ½)/n, row 0 at
+    v = 0): 0 outside the charts, 1 inside, 2+ where charts overlap (a centre on a shared edge counts for none)."""
+    t = np.asarray(uvs, np.float64)[np.asarray(triangles, np.int64)] * n - 0.5  # texel-centre coordinates
+    lo = np.clip(np.ceil(t.min(axis=1)), 0, n - 1).astype(np.int64)
+    hi = np.clip(np.floor(t.max(axis=1)), 0, n - 1).astype(np.int64)
+    spans = np.maximum(hi - lo + 1, 0)
+    spans[(t.max(axis=1) < 0).any(axis=1) | (t.min(axis=1) > n - 1).any(axis=1)] = 0
+    counts = spans[:, 0] * spans[:, 1]
+    tri = np.repeat(np.arange(len(t)), counts)
+    local = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+    x = lo[tri, 0] + local % np.maximum(spans[tri, 0], 1)
+    y = lo[tri, 1] + local // np.maximum(spans[tri, 0], 1)
+    a, b, c = t[tri, 0], t[tri, 1], t[tri, 2]
+
+    def edge(p, q):  # twice the signed area of (p, q, texel centre)
+        return (q[:, 0] - p[:, 0]) * (y - p[:, 1]) - (q[:, 1] - p[:, 1]) * (x - p[:, 0])
+
+    area = ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    sign = np.sign(area)
+    eps = 1e-9 * np.abs(area)
+    inside = (sign != 0) & (edge(b, c) * sign > eps) & (edge(c, a) * sign > eps) & (edge(a, b) * sign > eps)
+    cover = np.zeros((n, n), np.int64)
+    np.add.at(cover, (y[inside], x[inside]), 1)
+    return cover
+
+
+def uv_layout_problem(mesh) -> str | None:
+    """Why `mesh`'s uvs cannot hold one light map (a clause: "has no texture coordinates", ...), or None."""
+    if not mesh.has_uvs:
+        return "has no texture coordinates"
+    r = mesh.render
+    uvs = r.uvs.astype(np.float64)
+    if uvs.min() < -1e-6 or uvs.max() > 1 + 1e-6:
+        return f"has uvs outside the unit square (from {uvs.min():.3g} to {uvs.max():.3g})"
+    cover = uv_coverage(uvs, r.indices)
+    covered = int((cover > 0).sum())
+    twice = int((cover > 1).sum())
+    if covered == 0:
+        return "has uvs of no area"
+    if twice > OVERLAP_FRACTION * covered:
+        return f"has overlapping uvs ({100.0 * twice / covered:.1f} % of its charts' texels are covered twice)"
+    return None
+
+
+_LAYOUT_PROBLEMS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def accepts(mesh) -> bool:
+    """Whether a frame-wide TextureSpaceDiffusion takes this mesh (uvs that hold a light map; cached per mesh)."""
+    if mesh not in _LAYOUT_PROBLEMS:
+        _LAYOUT_PROBLEMS[mesh] = uv_layout_problem(mesh)
+    return _LAYOUT_PROBLEMS[mesh] is None
+
+
+def texel_world_size(mesh, size: int) -> float:
+    """World units per light-map texel, one figure for the whole mesh (stretch=False): √(world area / uv area) / size
+    (object space: the object's transform scales it, diffusion.py `_uniform_stretch`)."""
+    r = mesh.render
+    p = r.positions.astype(np.float64)[r.indices.astype(np.int64)]
+    t = r.uvs.astype(np.float64)[r.indices.astype(np.int64)]
+    world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
+    d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+    uv = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]).sum()
+    return float(np.sqrt(world / max(uv, 1e-30)) / size)
+
+
+# -- GPU state ----------------------------------------------------------------------------------------------------
+#: The light-map pass: every triangle lands in the uv square however its uvs wind (mirrored charts), so no culling;
+#: no depth (charts do not overlap: check_mesh) and the map is overwritten, not blended.
+UV_SPACE = PassState(depth=None, cull=Cull.NONE)
+LIGHT_MAP_SHADER = "techniques/subsurface/diffusion_light_map.wgsl"
+BLUR_SHADER = "techniques/subsurface/diffusion_blur.wgsl"
+register_generated("techniques/subsurface/diffusion_entries.wgsl",
+                   "// Generated by techniques/subsurface/diffusion.py (render/varyings.py's entries): edit those.\n\n"
+                   + vertex_entries("vs_light_map", "uv_space_vertex(v)") + "\n\n"
+                   + fragment_entries("fs_light_map", "light_map_texel", "LightMapTexel") + "\n")
+
+_TEX = (SS.COMPUTE, "unfilterable-texture", None)
+_OUT = (SS.COMPUTE, "storage-texture", MAP_FORMAT)
+#: The dilation: irradiance and stretch in, both dilated out.
+DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (4,) + _OUT, (5,) + _OUT)
+#: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map and the new sum out.
+BLUR_LAYOUT = ((0, SS.COMPUTE, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _OUT, (5,) + _OUT)
+#: ACCUMULATE of diffusion_blur.wgsl: the first pass along u (no sum), the pass along v starting / adding to it.
+NO_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
+
+DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
+                      layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
+
+
+def _map_texture(gpu, size: int, label: str, render: bool = False):
+    usage = TU.TEXTURE_BINDING | TU.STORAGE_BINDING | TU.COPY_SRC | TU.COPY_DST | (TU.RENDER_ATTACHMENT if render else 0)
+    return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
+
+
+def blur_params(gpu, axis: int, sigma: float, per_texel, weight) -> dict:
+    """The BlurPass uniform (diffusion_blur.wgsl): axis 0 = u, 1 = v; σ in world units; world units per texel along
+    u and v where no stretch map is read; the Gaussian's rgb weight in the profile."""
+    record = np.array([1.0 - axis, float(axis), 0, 0, sigma, per_texel[0], per_texel[1], 0, *weight, 0], np.float32)
+    return gpu.uniform(record.tobytes(), "diffusion blur pass")
+
+
+def _dispatch(gpu, encoder, pass_name, ctx, pipeline, group, size):
+    cp = ctx.begin_compute_pass(pass_name) if ctx is not None else encoder.begin_compute_pass()
+    cp.set_pipeline(pipeline)
+    cp.set_bind_group(0, group)
+    n = (size + 7) // 8
+    cp.dispatch_workgroups(n, n, 1)
+    cp.end()
+
+
+def _group(gpu, layout, resources):
+    return gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout),
+                                        entries=[{"binding": b, "resource": r} for b, r in resources])
+
+
+def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, ctx=None):
+    """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
+    `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: five size² MAP_FORMAT textures
+    (two for the blurred maps, one between the two axes, two for the sum).  Returns the index in `textures` of the
+    sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    size = textures[0].size[0]
+    views = [t.create_view() for t in textures]
+    constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
+    current, between, sums = source_view, views[2], (3, 4)
+    blurred = (0, 1)
+    total = None
+    for k, (sigma, weight) in enumerate(passes):
+        target = views[blurred[k % 2]]
+        sum_in = views[sums[(k + 1) % 2]]
+        sum_out = views[sums[k % 2]]
+        for axis, (src, dst, mode) in enumerate(((current, between, NO_SUM), (between, target, FIRST_SUM if k == 0 else ADD_SUM))):
+            pipeline = compute_pipeline(gpu, BLUR_SHADER, "blur", (BLUR_LAYOUT,), constants + (("ACCUMULATE", mode),))
+            group = _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, axis, sigma, per_texel, weight)), (1, src),
+                                              (2, stretch_view), (3, sum_in), (4, dst), (5, sum_out)))
+            _dispatch(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, pipeline, group, size)
+        current = target
+        total = sums[k % 2]
+    return total
+
+
+def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: np.ndarray | None = None) -> np.ndarray:
+    """The profile's blurs (`passes`: (σ world units, rgb weight), ...) of an n×n×3 or ×4 float32 image on the GPU,
+    read back as float32 n×n×4: exactly the light map's blur chain, on a given map (the oracles; `stretch`: an
+    n×n×2 map of world units per texel, else `per_texel` everywhere)."""
+    n = texels.shape[0]
+    rgba = np.ones((n, n, 4), np.float32)
+    rgba[..., :texels.shape[2]] = texels[..., :4]
+    source = gpu.texture(rgba, MAP_FORMAT, "diffusion blur input")
+    stretch_view = source
+    if stretch is not None:
+        s = np.zeros((n, n, 4), np.float32)
+        s[..., :2] = stretch
+        stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
+    textures = [_map_texture(gpu, n, "diffusion blur") for _ in range(5)]
+    encoder = gpu.device.create_command_encoder(label="diffusion blur")
+    total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None, textures)
+    gpu.queue.submit([encoder.finish()])
+    from ...gpu.readback import Readback
+
+    return Readback(gpu).texture(textures[total])
+
+
+def encode_dilation(gpu, encoder, light, stretch, spare_light, spare_stretch, passes: int, ctx=None):
+    """Record `passes` gutter dilations of (light, stretch) ping-ponging with the spares; returns the (light,
+    stretch) views holding the result."""
+    size = light.size[0]
+    pipeline = compute_pipeline(gpu, BLUR_SHADER, "dilate", (DILATE_LAYOUT,))
+    pair, spare = (light, stretch), (spare_light, spare_stretch)
+    for k in range(passes):
+        group = _group(gpu, DILATE_LAYOUT, ((1, pair[0].create_view()), (2, pair[1].create_view()),
+                                            (4, spare[0].create_view()), (5, spare[1].create_view())))
+        _dispatch(gpu, encoder, f"diffusion gutter {k}", ctx, pipeline, group, size)
+        pair, spare = spare, pair
+    return pair
+
+
+class ObjectLightMap:
+    """One object's light-map textures at one size: irradiance and stretch (render targets, then the dilation's
+    ping-pong), the blurs' five textures; `diffused`: the view the shading reads; `rendered`: what it holds."""
+
+    def __init__(self, gpu, size: int):
+        self.size = size
+        self.light, self.stretch = _map_texture(gpu, size, "diffusion light map", True), _map_texture(gpu, size, "diffusion stretch", True)
+        self.spare_light, self.spare_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
+        self.blurs = [_map_texture(gpu, size, "diffusion blur") for _ in range(5)]
+        self.rendered = None
+        self.diffused_texture = self.diffused = None
+        self.dilated = None
+
+
+_STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # SceneGpu -> {id(object): ObjectLightMap}
+
+
+def _maps_of(scene_gpu) -> dict:
+    maps = _STATE.get(scene_gpu)
+    if maps is None:
+        maps = _STATE[scene_gpu] = {}
+    return maps
+
+
+def _light_map_fills(ctx, index, obj) -> tuple:
+    """The fills of the light-map pass: the object's surface slot (normal maps) and the frame's visibility
+    (in-pass shadow-map lookups), the defaults elsewhere."""
+    from ...render.shading import object_fills
+
+    frame = object_fills(ctx, index, obj)
+    keep = ("surface", "visibility")
+    return tuple(f if kind in keep else DEFAULT_FILLS[kind] for kind, f in zip(SLOT_KINDS, frame))
+
+
+def _uniform_stretch(obj, size) -> tuple:
+    """World units per texel along u and v for stretch=False: the mesh's figure × the object's mean scale."""
+    m = np.asarray(obj.transform, np.float64)[:3, :3]
+    scale = abs(np.linalg.det(m)) ** (1.0 / 3.0)
+    w = texel_world_size(obj.mesh, size) * scale
+    return (w, w)
+
+
+def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> ObjectLightMap:
+    """Object `index`'s diffused light map for this frame: drawn, dilated and blurred when out of date."""
+    gpu = ctx.gpu
+    if choice.size > gpu.max_texture_size:
+        raise InputError(f"TextureSpaceDiffusion.size {choice.size} exceeds this device's largest texture "
+                         f"({gpu.max_texture_size} texels per side); choose a smaller size")
+    maps = _maps_of(ctx.scene_gpu)
+    lm = maps.get(id(obj))
+    if lm is None or lm.size != choice.size or lm.owner() is not obj:
+        lm = maps[id(obj)] = ObjectLightMap(gpu, choice.size)
+        lm.owner = weakref.ref(obj)
+    fills = _light_map_fills(ctx, index, obj)
+    key = (ctx.scene.version, ctx.scene.structure_version, choice, tuple(f.cache_key for f in fills))
+    if choice.cache and lm.rendered == key:
+        return lm
+    scene, sg = ctx.scene, ctx.scene_gpu
+    shader, constants, group, spec_key, *_ = slot_spec(gpu, fills, sg.slot_specs)
+    kinds = tuple(k for k in KINDS if any(f.slot.kind == k and f.slot.per_vertex for f in fills))
+    entries = (f"vs_light_map{suffix(kinds)}", f"fs_light_map{suffix(kinds)}")
+    frame_constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", 0)) + light_kind_constants(scene)
+    bundle = sg.bundle(("diffusion light map", index, spec_key), shader + (LIGHT_MAP_SHADER,), lambda o: UV_SPACE,
+                       (MAP_FORMAT, MAP_FORMAT), None, entries[1], objects=(index,), constants=frame_constants,
+                       extra_groups=ctx.unshadowed_groups(), object_constants=material_constants,
+                       object_shading=lambda i: (shader + (LIGHT_MAP_SHADER,), constants, group, entries))
+    clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
+    rp = ctx.begin_render_pass(f"diffusion light map {index}", depth=False, color_attachments=[
+        {"view": lm.light.create_view(), **clear}, {"view": lm.stretch.create_view(), **clear}])
+    rp.execute_bundles([bundle])
+    rp.end()
+    light, stretch = encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.spare_light, lm.spare_stretch,
+                                     choice.gutter, ctx)
+    lm.dilated = light
+    total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
+                         _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, ctx)
+    if lm.diffused_texture is not lm.blurs[total]:
+        lm.diffused_texture = lm.blurs[total]
+        lm.diffused = lm.diffused_texture.create_view()
+    lm.rendered = key
+    return lm
+
+
+def diffusion_fill(lm: ObjectLightMap) -> SlotFill:
+    return SlotFill(DIFFUSION_SLOT, (), ((48, lm.diffused),), key=lm.diffused)
+
+
+def _material_bind(ctx, obj, choice):
+    """A material's own TextureSpaceDiffusion: the light map stage "diffusion" drew this frame (none outside a
+    frame, or for a part a technique draws for the object: then it is shaded opaque)."""
+    lm = _maps_of(ctx.scene_gpu).get(id(obj))
+    if lm is None or lm.diffused is None or lm.owner() is not obj:
+        return None
+    return diffusion_fill(lm)
+
+
+DIFFUSION_MATERIAL_SLOT = MaterialSlot("subsurface", "texture-space-diffusion", _material_bind)
+
+
+def diffused_objects(recipe, scene) -> dict:
+    """{object index: its TextureSpaceDiffusion} this frame: the materials' own, and the recipe's for the objects
+    with uvs that hold a light map and no subsurface of their own."""
+    style = recipe.option(TextureSpaceDiffusion)
+    out = {}
+    for i, obj in enumerate(scene.objects):
+        own = obj.material.subsurface
+        if isinstance(own, TextureSpaceDiffusion):
+            out[i] = own
+        elif style is not None and own is None and accepts(obj.mesh):
+            out[i] = style
+    return out
+
+
+def encode_diffusion(ctx):
+    """Stage "diffusion": the light maps of this frame's diffused objects, and (frame-wide) the subsurface slot."""
+    chosen = {i: c for i, c in diffused_objects(ctx.recipe, ctx.scene).items() if i not in ctx.skip_objects}
+    fills = {}
+    for i, choice in chosen.items():
+        lm = draw_light_map(ctx, i, ctx.scene.objects[i], choice)
+        fills[i] = diffusion_fill(lm)
+        ctx.extra_aovs[f"diffusion_light_map{i}"] = lambda gpu=ctx.gpu, t=lm.diffused_texture, c=ctx: c.read_texture(t)
+        ctx.extra_aovs[f"diffusion_irradiance{i}"] = lambda gpu=ctx.gpu, t=lm.dilated, c=ctx: c.read_texture(t)
+    ctx.note_inline_step("diffusion")
+    if ctx.recipe.option(TextureSpaceDiffusion) is not None:
+        ctx.fill_slot("subsurface", lambda index, obj: fills.get(index), "texture-space diffusion")
+
+
+def diffusion_stages(recipe, scene) -> list:
+    if recipe.shading == "unlit":
+        return []
+    style = recipe.option(TextureSpaceDiffusion)
+    if style is None and not any(isinstance(o.material.subsurface, TextureSpaceDiffusion) for o in scene.objects):
+        return []
+    if style is not None and scene.objects and not diffused_objects(recipe, scene):
+        # A frame-wide choice nothing takes would change nothing silently: say why the first object refuses it.
+        first = scene.objects[0]
+        why = "has a subsurface of its own" if first.material.subsurface is not None else uv_layout_problem(first.mesh)
+        raise InputError(f"no object of this scene can take texture-space diffusion (-t diffusion): object {first.name!r} "
+                         f"{why}; give a mesh a non-overlapping uv layout inside [0, 1]²")
+    return [Stage("diffusion", VISIBILITY + 8, encode_diffusion)]
+
+
+PART = {
+    "options": (TextureSpaceDiffusion,),
+    "stages": (diffusion_stages,),
+    "slots": (DIFFUSION_SLOT, DIFFUSION_MATERIAL_SLOT),
+    "cli_names": {"diffusion": ("texture-space diffusion (d'Eon's skin profile, 1024² light map) for every mesh with "
+                                "a non-overlapping uv layout and no subsurface of its own", {"options": (TextureSpaceDiffusion(),)})},
+}

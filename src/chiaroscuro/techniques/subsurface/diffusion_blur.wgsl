@@ -1,0 +1,98 @@
+// Texture-space diffusion's passes over the light map (diffusion.py), one invocation per texel: the gutter
+// dilation and the separable blurs of the sum-of-Gaussians profile.  Every map is rgba32float read with
+// textureLoad (exact texels); reads past the map's edge clamp to it (scipy.ndimage's mode "nearest").
+
+struct BlurPass {
+    axis: vec4<f32>,    // xy: (1, 0) along u (the map's x), (0, 1) along v
+    sigma: vec4<f32>,   // x: the pass's standard deviation in world units; yz: world units per texel along
+                        // u, v where the stretch map is not read (STRETCH false)
+    weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blur)
+};
+
+// Taps each side of a blur pass.
+override TAPS: i32 = 4;
+// The blur's width per texel from the stretch map (binding 2), else the uniform figure.
+override STRETCH: bool = true;
+// 0: only the blurred map (the pass along u); 1: also sum = weight · blurred (the first Gaussian's pass along
+// v); 2: sum = sum so far + weight · blurred.
+override ACCUMULATE: u32 = 0u;
+
+@group(0) @binding(0) var<uniform> blur_pass: BlurPass;
+@group(0) @binding(1) var source: texture_2d<f32>;
+@group(0) @binding(2) var stretch_map: texture_2d<f32>;
+@group(0) @binding(3) var sum_so_far: texture_2d<f32>;
+@group(0) @binding(4) var blurred_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(5) var second_out: texture_storage_2d<rgba32float, write>;
+
+// Dilation: a texel outside every chart (a < ½) takes the mean of its covered 3×3 neighbours, irradiance and
+// stretch alike, and counts as covered; one ring of gutter per pass.
+@compute @workgroup_size(8, 8)
+fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = vec2<i32>(textureDimensions(source));
+    let p = vec2<i32>(id.xy);
+    if (any(p >= size)) {
+        return;
+    }
+    var e = textureLoad(source, p, 0);
+    var s = textureLoad(stretch_map, p, 0);
+    if (e.a < 0.5) {
+        var sum_e = vec4<f32>(0.0);
+        var sum_s = vec4<f32>(0.0);
+        for (var dy = -1; dy <= 1; dy++) {
+            for (var dx = -1; dx <= 1; dx++) {
+                let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
+                let n = textureLoad(source, q, 0);
+                if (n.a >= 0.5) {
+                    sum_e += n;
+                    sum_s += textureLoad(stretch_map, q, 0);
+                }
+            }
+        }
+        if (sum_e.a > 0.0) {
+            e = sum_e / sum_e.a;
+            s = sum_s / sum_e.a;
+        }
+    }
+    textureStore(blurred_out, p, e);
+    textureStore(second_out, p, s);
+}
+
+// The pass's standard deviation at texel p, in texels.
+fn sigma_texels(p: vec2<i32>) -> f32 {
+    var per_texel = blur_pass.sigma.yz;
+    if (STRETCH) {
+        per_texel = textureLoad(stretch_map, p, 0).xy;
+    }
+    let w = select(per_texel.y, per_texel.x, blur_pass.axis.x > 0.5);
+    return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
+}
+
+// One axis of one Gaussian: Σ_k w_k · source(p + k·h·axis) / Σ_k w_k, k = −TAPS…TAPS, w_k = exp(−(k·h)²/(2σ²)),
+// h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: a plain discrete correlation).
+@compute @workgroup_size(8, 8)
+fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = vec2<i32>(textureDimensions(source));
+    let p = vec2<i32>(id.xy);
+    if (any(p >= size)) {
+        return;
+    }
+    let sigma = sigma_texels(p);
+    let step = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
+    let axis = vec2<i32>(blur_pass.axis.xy);
+    var sum = vec3<f32>(0.0);
+    var total = 0.0;
+    for (var k = -TAPS; k <= TAPS; k++) {
+        let x = f32(k) * step;
+        let w = exp(-0.5 * (x / sigma) * (x / sigma));
+        let q = clamp(p + axis * i32(x), vec2<i32>(0), size - 1);
+        sum += w * textureLoad(source, q, 0).rgb;
+        total += w;
+    }
+    let blurred = sum / total;
+    textureStore(blurred_out, p, vec4<f32>(blurred, 1.0));
+    if (ACCUMULATE == 1u) {
+        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred, 1.0));
+    } else if (ACCUMULATE == 2u) {
+        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred, 1.0));
+    }
+}

@@ -1,0 +1,248 @@
+"""Texture-space diffusion (techniques/subsurface/diffusion.py; TECHNIQUES.md §6c; issue 12).
+
+Oracles, numpy (reference/subsurface.py's diffusion section, scipy.ndimage) against float32 maps read back:
+- the blur chain vs scipy.ndimage.correlate1d with the same kernel (< 1e-5), separable ≡ the 2-D correlation with
+  the outer-product kernel (< 1e-6), the sum of Gaussians vs numpy's incremental sum;
+- a delta of irradiance spreads into the configured Gaussian: mass, mean and variance within 2 % (one Gaussian,
+  and the skin profile's red channel, whose variance is Σ w_k v_k);
+- energy: Σ texels before = after within 0.5 % on a patch with a guard band (it is exact to float rounding);
+- a plane lit by a point light: the light map vs I·cos θ / d² at each texel's world point;
+- a uniformly lit plane with diffusion shades exactly as albedo · E (diffusion of a constant is the constant);
+- the frame-wide choice (-t diffusion) and the cache (redrawn only when the scene changes);
+- bad input: no uvs, overlapping uvs, uvs outside [0, 1]², bad parameters, -t diffusion with nothing to take it.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.ndimage import correlate, correlate1d
+
+import chiaroscuro as cs
+from chiaroscuro.cli import main
+from chiaroscuro.errors import InputError
+from chiaroscuro.gpu import get_gpu
+from chiaroscuro.reference import subsurface as ref
+from chiaroscuro.techniques.subsurface import diffusion as tsd
+
+N = 64
+
+
+@pytest.fixture(scope="module")
+def gpu():
+    return get_gpu()
+
+
+def _one(sigma_texels):
+    """A single-pass profile: (σ world units, white weight) with one world unit per texel."""
+    return ((float(sigma_texels), (1.0, 1.0, 1.0)),)
+
+
+# -- the blur against scipy ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("sigma", [0.7, 1.2, 3.0, 7.5])
+def test_blur_matches_correlate1d(gpu, sigma):
+    rng = np.random.default_rng(1)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    got = tsd.blur_texels(gpu, image, _one(sigma))[..., :3]
+    k = ref.dense_kernel(sigma)
+    want = correlate1d(correlate1d(image.astype(np.float64), k, axis=1, mode="nearest"), k, axis=0, mode="nearest")
+    assert np.abs(got - want).max() < 1e-5
+
+
+def test_separable_equals_2d(gpu):
+    rng = np.random.default_rng(2)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    got = tsd.blur_texels(gpu, image, _one(1.2))[..., :3]
+    k = ref.dense_kernel(1.2)
+    want = np.stack([correlate(image[..., c].astype(np.float64), np.outer(k, k), mode="nearest") for c in range(3)], -1)
+    assert np.abs(got - want).max() < 1e-6
+
+
+def test_sum_of_gaussians_matches_numpy(gpu):
+    rng = np.random.default_rng(3)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    profile = ((1.0, (0.5, 0.2, 0.1)), (4.0, (0.3, 0.3, 0.0)), (9.0, (0.2, 0.5, 0.9)))
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    got = tsd.blur_texels(gpu, image, passes)[..., :3]
+    want = ref.sum_of_gaussians(image, [s for s, _ in passes], [w for _, w in passes])
+    assert np.abs(got - want).max() < 1e-5
+
+
+# -- a delta spreads into the profile ---------------------------------------------------------------------------
+def _delta(n=128):
+    image = np.zeros((n, n, 3), np.float32)
+    image[n // 2, n // 2] = 1.0
+    return image
+
+
+def test_delta_spreads_into_the_configured_gaussian(gpu):
+    variance = 9.0  # texels², σ = 3 texels: the taps are spaced 3 texels apart
+    got = tsd.blur_texels(gpu, _delta(), cs.TextureSpaceDiffusion(profile=((variance, (1, 1, 1)),), scale=1.0).passes())
+    mass, mean, var = ref.moments(got[..., 0].astype(np.float64))
+    assert abs(mass - 1.0) < 0.02
+    assert max(abs(mean[0] - 64), abs(mean[1] - 64)) < 0.02 * math.sqrt(variance)
+    assert abs(var[0] / variance - 1) < 0.02 and abs(var[1] / variance - 1) < 0.02
+
+
+def test_delta_spreads_into_the_skin_profile_red_channel(gpu):
+    scale = 2.2  # texels per mm: the widest Gaussian σ = 6 texels
+    choice = cs.TextureSpaceDiffusion(profile="skin", scale=scale)
+    got = tsd.blur_texels(gpu, _delta(), choice.passes())
+    want = ref.profile_variance(tsd.SKIN_PROFILE)[0] * scale ** 2
+    mass, _, var = ref.moments(got[..., 0].astype(np.float64))
+    assert abs(mass - 1.0) < 0.02  # d'Eon's red weights sum to 1
+    assert abs(var[0] / want - 1) < 0.02 and abs(var[1] / want - 1) < 0.02
+
+
+def test_blur_conserves_energy_on_a_guarded_patch(gpu):
+    rng = np.random.default_rng(4)
+    image = np.zeros((128, 128, 3), np.float32)
+    image[32:96, 32:96] = rng.random((64, 64, 3))  # a 32-texel guard band: more than the widest kernel's reach
+    choice = cs.TextureSpaceDiffusion(profile=((4.0, (0.5, 0.5, 0.5)), (25.0, (0.5, 0.5, 0.5))), scale=1.0)
+    got = tsd.blur_texels(gpu, image, choice.passes())[..., :3]
+    before, after = image.sum(axis=(0, 1)).astype(np.float64), got.sum(axis=(0, 1))
+    assert np.all(np.abs(after / before - 1) < 0.005)
+
+
+def test_stretch_map_scales_the_blur_per_texel(gpu):
+    """Left half 1 world unit per texel, right half 0.5: a σ of 1.2 world units is 1.2 and 2.4 texels wide."""
+    rng = np.random.default_rng(5)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    stretch = np.ones((N, N, 2), np.float32)
+    stretch[:, N // 2:] = 0.5
+    got = tsd.blur_texels(gpu, image, _one(1.2), stretch=stretch)[..., :3]
+    for sigma, cols in ((1.2, slice(8, 24)), (2.4, slice(40, 56))):
+        k = ref.dense_kernel(sigma)
+        # Along u each texel uses its own σ; along v the same σ holds down the whole column.
+        want = correlate1d(correlate1d(image.astype(np.float64), k, axis=1, mode="nearest"), k, axis=0, mode="nearest")
+        assert np.abs(got[:, cols] - want[:, cols]).max() < 1e-5
+
+
+# -- the light map of a scene -----------------------------------------------------------------------------------
+def _plane_scene(light, choice, size=(2.0, 2.0), albedo=(0.8, 0.6, 0.4), specular=(0.0, 0.0, 0.0)):
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+    scene.add(cs.Mesh.plane(size, (4, 4), name="patch"),
+              material=cs.Material(diffuse=albedo, specular=specular, subsurface=choice))
+    scene.add_light(light)
+    return scene
+
+
+def _camera():
+    return cs.Camera.look_at((0.0, 3.0, 0.0), (0.0, 0.0, 0.0), up=(0.0, 0.0, -1.0), fov_y=30.0, near=0.1, far=20.0)
+
+
+def test_lit_plane_light_map_is_the_analytic_irradiance():
+    light = cs.PointLight(position=(0.4, 0.8, -0.3), color=(1.0, 1.0, 1.0), intensity=2.0, attenuation=(1.0, 0.0, 1.0))
+    choice = cs.TextureSpaceDiffusion(size=N, profile=((1e-6, (1, 1, 1)),), gutter=0)
+    frame = cs.Renderer(32, 32).render(_plane_scene(light, choice), _camera(), cs.Recipe(color_format="rgba32float"))
+    got = frame.aov("diffusion_irradiance0")
+    # Texel (row t, column j) holds uv ((j + ½)/N, 1 − (t + ½)/N); Mesh.plane puts uv at x = (u − ½)·2, z = (½ − v)·2.
+    j, t = np.meshgrid(np.arange(N) + 0.5, np.arange(N) + 0.5)
+    u, v = j / N, 1.0 - t / N
+    points = np.stack([(u - 0.5) * 2.0, np.zeros_like(u), (0.5 - v) * 2.0], -1).reshape(-1, 3)
+    normals = np.tile((0.0, 1.0, 0.0), (len(points), 1))
+    want = ref.point_irradiance(points, normals, light.position, 2.0, (1.0, 0.0, 1.0)).reshape(N, N)
+    assert np.all(got[..., 3] == 1.0)  # every texel inside the chart
+    assert np.abs(got[..., 0] - want).max() < 1e-4 * want.max()
+
+
+def test_uniformly_lit_plane_shades_as_albedo_times_irradiance():
+    """Diffusion of a constant is the constant: every pixel = albedo · I · cos θ (no specular, no ambient)."""
+    cos_theta = 0.6
+    light = cs.DirectionalLight(direction=(-0.8, -cos_theta, 0.0), color=(1.0, 1.0, 1.0), intensity=1.5)
+    choice = cs.TextureSpaceDiffusion(size=128, profile="skin", scale=0.05)
+    frame = cs.Renderer(48, 48).render(_plane_scene(light, choice, size=(4.0, 4.0)), _camera(),
+                                       cs.Recipe(color_format="rgba32float"))
+    want = np.array([0.8, 0.6, 0.4]) * 1.5 * cos_theta
+    inside = frame.aov("object_id") == 0
+    assert inside.mean() > 0.9
+    assert np.abs(frame.color[..., :3][inside] - want).max() < 2e-4
+
+
+def test_diffusion_spreads_a_spot_of_light_but_keeps_its_energy():
+    """A narrow spot on the plane: diffusion lowers its peak, raises its surroundings, and (a guard band of
+    unlit plane around it) keeps the light map's total irradiance."""
+    light = cs.SpotLight(position=(0.0, 1.0, 0.0), direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0,
+                         inner_angle=4.0, outer_angle=8.0)
+    choice = cs.TextureSpaceDiffusion(size=N, profile=((0.0025, (1, 1, 1)),), scale=1.0, gutter=0)
+    frame = cs.Renderer(32, 32).render(_plane_scene(light, choice), _camera(), cs.Recipe(color_format="rgba32float"))
+    raw, diffused = frame.aov("diffusion_irradiance0")[..., 0], frame.aov("diffusion_light_map0")[..., 0]
+    assert diffused.max() < 0.9 * raw.max()
+    assert abs(diffused.sum() / raw.sum() - 1) < 0.005
+
+
+def test_frame_wide_diffusion_and_the_cache():
+    light = cs.DirectionalLight(direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0)
+    scene = _plane_scene(light, None)
+    renderer = cs.Renderer(32, 32)
+    recipe = cs.Recipe(cs.TextureSpaceDiffusion(size=32), color_format="rgba32float")
+    first = renderer.render(scene, _camera(), recipe)
+    assert "diffusion light map 0" in first.passes
+    again = renderer.render(scene, _camera(), recipe)
+    assert not any(p.startswith("diffusion") for p in again.passes)  # nothing changed: the light map is kept
+    scene.ambient = scene.ambient  # a new scene version
+    assert "diffusion light map 0" in renderer.render(scene, _camera(), recipe).passes
+    uncached = cs.Recipe(cs.TextureSpaceDiffusion(size=32, cache=False), color_format="rgba32float")
+    for _ in range(2):
+        assert "diffusion light map 0" in renderer.render(scene, _camera(), uncached).passes
+    assert np.abs(first.color[..., :3] - np.array([0.8, 0.6, 0.4])).max() < 2e-4
+
+
+# -- bad input ----------------------------------------------------------------------------------------------------
+def _triangles(uvs):
+    vertices = [(0, 0, 0), (1, 0, 0), (0, 0, -1), (1, 0, -1), (2, 0, 0), (2, 0, -1)]
+    faces = [(0, 1, 2), (1, 3, 2), (1, 4, 3), (4, 5, 3)]
+    return cs.Mesh(vertices, faces, uvs=uvs, name="strip")
+
+
+def test_mesh_without_uvs_is_refused():
+    bare = cs.Mesh([(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], name="bare")
+    with pytest.raises(InputError, match="no texture coordinates"):
+        cs.Scene().add(bare, material=cs.Material(subsurface=cs.TextureSpaceDiffusion()))
+
+
+def test_overlapping_uvs_are_refused():
+    # The second quad's uvs land on the first's.
+    uvs = [(0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5), (0.0, 0.0), (0.0, 0.5)]
+    with pytest.raises(InputError, match="overlapping uvs"):
+        cs.Scene().add(_triangles(uvs), material=cs.Material(subsurface=cs.TextureSpaceDiffusion()))
+
+
+def test_uvs_outside_the_unit_square_are_refused():
+    with pytest.raises(InputError, match="outside the unit square"):
+        cs.Scene().add(_triangles([(0, 0), (1, 0), (0, 1), (1, 1), (2, 0), (2, 1)]),
+                       material=cs.Material(subsurface=cs.TextureSpaceDiffusion()))
+
+
+def test_a_seamless_layout_is_accepted():
+    uvs = [(0, 0), (0.5, 0), (0, 0.5), (0.5, 0.5), (1.0, 0.0), (1.0, 0.5)]
+    assert tsd.uv_layout_problem(_triangles(uvs)) is None
+    for mesh in (cs.Mesh.plane((1, 1), (8, 8)), cs.Mesh.uv_sphere(1.0)):
+        assert tsd.uv_layout_problem(mesh) is None
+
+
+@pytest.mark.parametrize("changes, word", [
+    ({"size": 8}, "size"), ({"size": 64.5}, "size"), ({"size": True}, "size"),
+    ({"profile": "bone"}, "profile"), ({"profile": ((-1.0, (1, 1, 1)),)}, "profile"),
+    ({"profile": ((1.0, (1, 1)),)}, "profile"), ({"profile": ((1.0, (0, 0, 0)),)}, "profile"),
+    ({"profile": [(1.0, (1, 1, 1))] * 9}, "profile"), ({"profile": 3}, "profile"),
+    ({"scale": 0}, "scale"), ({"scale": float("nan")}, "scale"), ({"scale": "1"}, "scale"),
+    ({"stretch": "yes"}, "stretch"), ({"gutter": -1}, "gutter"), ({"gutter": 65}, "gutter"), ({"cache": 2}, "cache"),
+])
+def test_bad_parameters_are_one_sentence(changes, word):
+    with pytest.raises(InputError, match=f"TextureSpaceDiffusion.{word}") as e:
+        cs.TextureSpaceDiffusion(**changes)
+    assert str(e.value).count(". ") == 0 and "\n" not in str(e.value)
+
+
+def test_cli_diffusion_on_a_mesh_without_uvs_exits_2(tmp_path, capsys):
+    path = tmp_path / "bare.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    out = tmp_path / "out.png"
+    assert main(["render", str(path), "-t", "diffusion", "--size", "16x16", "-o", str(out)]) == 2
+    captured = capsys.readouterr()
+    lines = captured.err.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("chiaroscuro: ") and "texture-space diffusion" in lines[0]
+    assert "Traceback" not in captured.err and not out.exists()
