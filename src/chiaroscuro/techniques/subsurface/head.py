@@ -31,7 +31,7 @@ CUBE_FACES = (
 )
 ATLAS_COLUMNS, ATLAS_ROWS = 3, 2
 #: The gap between a chart and its atlas cell's edge, as a fraction of the cell (2·gutter between charts).
-GUTTER = 0.03
+GUTTER = 0.06
 
 
 def _grid_triangles(n: int) -> np.ndarray:
