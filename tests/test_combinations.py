@@ -1097,9 +1097,10 @@ def test_csg_with_lafortune_lobes(renderer, algorithm):
 # Depth-map absorption, frame-wide (`-t absorption`: every closed mesh without its own subsurface, here the probe
 # sphere; the ground is open, the CSG object has no mesh of its own), with every other choice.  The transmitted
 # light is added per light outside its shadow and outside the BRDF: with any context C,
-# frame(C + absorption) − frame(C) = (1 − r)·Σ_i radiance_i · colour · exp(−σ·d_i), d_i the chord of the probe
-# sphere from where light i's ray enters it to the shaded point (analytic: the absorption maps hold the
-# absorbing objects only), r the probe's mirror weight.  So the term shows in the probe's own shadow (its back
+# frame(C + absorption) − frame(C) = (1 − r)·Σ_i radiance_i · colour · exp(−σ·d_i), d_i the path inside the
+# probe from where light i's ray enters it to the shaded point (reference/subsurface.transmitted_light, embree;
+# the absorption maps hold the absorbing objects only), colour the probe's diffuse (Absorption's default), r
+# the probe's mirror weight.  So the term shows in the probe's own shadow (its back
 # side, N·L < 0, where the shadow techniques say the light is blocked), is the same under toon and Blinn-Phong,
 # and ambient occlusion and environment light leave it alone (they scale / add other terms).
 
@@ -1116,15 +1117,12 @@ ABSORPTION_TOLERANCE, ABSORPTION_AGREE, GRAZING = 0.01, 0.98, 0.15
 ABSORPTION_SAME = 2e-3
 
 
-def transmitted_oracle(scene, points, absorption=ABSORPTION):
-    """Σ_i radiance_i · colour · exp(−σ·d_i) at points on the probe sphere: d_i = max(0, −2 (p − c)·l_i), the
-    chord from p towards light i (unit l_i) to the sphere's other side."""
-    total = np.zeros_like(points)
-    for light in scene.lights:
-        to_light, radiance = ref_shading.light_sample(light, points)
-        chord = np.maximum(-2.0 * np.einsum("ij,ij->i", points - PROBE_CENTRE, to_light), 0.0)
-        total += radiance * np.asarray(absorption.color) * np.exp(-np.multiply.outer(chord, np.asarray(absorption.sigma)))
-    return total
+def transmitted_oracle(scene, points):
+    """Σ_i radiance_i · colour · exp(−σ·d_i) at points on the probe (reference/subsurface: d_i the embree path
+    from where light i's ray enters the probe to the point; the colour the probe's diffuse, Absorption's default)."""
+    from chiaroscuro.reference.subsurface import transmitted_light
+
+    return transmitted_light(scene, points, {1: (ABSORPTION, np.ones(len(points), bool))})
 
 
 def with_absorption(renderer, members):
