@@ -1,6 +1,6 @@
-"""Subsurface oracles (TECHNIQUES.md §6), numpy and embree only — no chiaroscuro rendering code.
+"""numpy oracles of the subsurface techniques (techniques/subsurface; TECHNIQUES.md §6), one section per part.
 
-One section per part of the subsurface technique: wrap lighting, depth-map absorption, texture-space diffusion.
+Each formula is written here apart from the WGSL it checks, from the chapter (Green, GPU Gems 1 ch. 16).
 """
 
 from __future__ import annotations
@@ -8,9 +8,69 @@ from __future__ import annotations
 import numpy as np
 
 from . import raycast as rc
+from . import shading as sh
 from .shading import light_sample
 
 # -- wrap
+# Wrap lighting (TECHNIQUES.md §6a):
+#   d       = max(0, N·L + w) / (1 + w)        (normalised: / (1 + w)², so ∫_sphere d dω = π)
+#   scatter = smoothstep(0, sw, d) · (1 − smoothstep(sw, 2·sw, d))
+#   f·cos   = kd · d + scatter · scatter_color + ks · max(N·H, 0)^shininess [N·L > 0]
+
+
+def wrap_diffuse(n_dot_l, wrap, normalised=False):
+    """The wrapped diffuse cosine d at N·L = `n_dot_l` (array) for wrap w."""
+    c = np.asarray(n_dot_l, np.float64)
+    w = float(wrap)
+    return np.maximum(0.0, c + w) / ((1.0 + w) ** 2 if normalised else 1.0 + w)
+
+
+def wrap_scatter(d, scatter_width):
+    """The tint's weight at wrapped diffuse `d` (array): 1 at d = sw, 0 outside (0, 2·sw)."""
+    sw = float(scatter_width)
+    return sh.smoothstep(0.0, sw, d) * (1.0 - sh.smoothstep(sw, 2.0 * sw, d))
+
+
+def wrap_sphere_integral(wrap, normalised=False):
+    """∫ over the sphere of directions of wrap_diffuse(N·L) dω, in closed form: 2π ∫_{−w}^{1} (c + w)/(1 + w) dc
+    = π(1 + w) (normalised: π)."""
+    w = float(wrap)
+    return np.pi if normalised else np.pi * (1.0 + w)
+
+
+def wrap_brdf_cos(normals, to_light, to_eye, diffuse, specular, shininess, wrap):
+    """N×3 light reflected per unit radiance (f·cos θi) of the wrap BRDF `wrap` (a cs.Wrap or anything with its
+    fields) at unit `normals`, unit directions `to_light` and `to_eye` (N×3), kd, ks (…×3) and shininess (…)."""
+    n = np.asarray(normals, np.float64)
+    l = np.asarray(to_light, np.float64)
+    v = np.asarray(to_eye, np.float64)
+    n_dot_l = np.einsum("...i,...i->...", n, l)
+    d = wrap_diffuse(n_dot_l, wrap.wrap, wrap.normalised)
+    s = wrap_scatter(d, wrap.scatter_width)
+    h = l + v
+    h = h / np.linalg.norm(h, axis=-1, keepdims=True)
+    spec = np.maximum(np.einsum("...i,...i->...", n, h), 0.0) ** np.asarray(shininess, np.float64)
+    lit = (n_dot_l > 0.0)[..., None]
+    return (np.asarray(diffuse, np.float64) * d[..., None] + s[..., None] * np.asarray(wrap.scatter_color, np.float64)
+            + np.where(lit, np.asarray(specular, np.float64) * spec[..., None], 0.0))
+
+
+def wrap_shading(positions, normals, eye, material, lights, scene_ambient, wrap, terms=None):
+    """N×3 linear colour of wrap lighting (the forward composition without shadows, environment or subsurface
+    slot): emissive + ambient · scene_ambient + Σ_lights radiance · wrap_brdf_cos; `terms` as in
+    reference/shading.py (material_terms: per-point diffuse, specular, shininess, emissive)."""
+    p = np.asarray(positions, np.float64).reshape(-1, 3)
+    n = np.asarray(normals, np.float64).reshape(-1, 3)
+    n = n / np.linalg.norm(n, axis=-1, keepdims=True)
+    v = np.asarray(eye, np.float64) - p
+    v = v / np.linalg.norm(v, axis=-1, keepdims=True)
+    kd, ks, shininess, emissive = sh._terms(material, len(p), terms)
+    color = emissive + np.asarray(material.ambient, np.float64) * np.asarray(scene_ambient, np.float64)
+    for light in lights:
+        l, radiance = sh.light_sample(light, p)
+        color = color + radiance * wrap_brdf_cos(n, l, v, kd, ks, shininess, wrap)
+    return color
+
 
 # -- absorption
 #: Rays towards the light restart this far past each surface they cross (and past the shaded point).
@@ -103,4 +163,63 @@ def transmitted_light(scene, points, choices, lights=None):
             out[on] += np.asarray(radiance, np.float64)[on] * np.asarray(color, np.float64) * t
     return out
 
+
 # -- diffusion
+def gaussian_taps(sigma: float, taps: int = 4) -> tuple:
+    """The light map's blur kernel for one axis (TECHNIQUES.md §6c, diffusion.py): 2·taps + 1 samples of the
+    Gaussian exp(−x²/2σ²) at x = k·h, h = max(1, ⌈3σ/taps⌉) whole texels, normalised to sum 1.
+    Returns (offsets in texels, weights)."""
+    h = max(1.0, float(np.ceil(3.0 * sigma / taps)))
+    x = np.arange(-taps, taps + 1, dtype=np.float64) * h
+    w = np.exp(-0.5 * (x / sigma) ** 2)
+    return x.astype(np.int64), w / w.sum()
+
+
+def dense_kernel(sigma: float, taps: int = 4) -> np.ndarray:
+    """gaussian_taps as a dense 1-D correlation kernel (zeros between sparse taps), for scipy.ndimage."""
+    offsets, weights = gaussian_taps(sigma, taps)
+    kernel = np.zeros(2 * int(offsets[-1]) + 1)
+    kernel[offsets + offsets[-1]] = weights
+    return kernel
+
+
+def separable_blur(image: np.ndarray, sigma: float, taps: int = 4) -> np.ndarray:
+    """image (H×W×C) correlated with the kernel along x (u), then along y (v); edges repeat (mode "nearest")."""
+    from scipy.ndimage import correlate1d
+
+    k = dense_kernel(sigma, taps)
+    out = correlate1d(image.astype(np.float64), k, axis=1, mode="nearest")
+    return correlate1d(out, k, axis=0, mode="nearest")
+
+
+def sum_of_gaussians(image: np.ndarray, sigmas, weights, taps: int = 4) -> np.ndarray:
+    """d'Eon's incremental sum: G_0 = image, G_k = blur(G_{k−1}, σ_k), result Σ_k w_k ⊙ G_k (rgb weights)."""
+    current, total = image.astype(np.float64), np.zeros(image.shape[:2] + (3,))
+    for sigma, w in zip(sigmas, weights):
+        current = separable_blur(current, sigma, taps)
+        total += np.asarray(w, np.float64) * current[..., :3]
+    return total
+
+
+def moments(image: np.ndarray) -> tuple:
+    """(mass, mean (x, y), variance (x, y)) of a non-negative 2-D image, in texels (x: columns, y: rows)."""
+    y, x = np.mgrid[:image.shape[0], :image.shape[1]].astype(np.float64)
+    mass = image.sum()
+    mx, my = (image * x).sum() / mass, (image * y).sum() / mass
+    return mass, (mx, my), ((image * (x - mx) ** 2).sum() / mass, (image * (y - my) ** 2).sum() / mass)
+
+
+def profile_variance(profile) -> np.ndarray:
+    """The rgb variance per axis of a sum-of-Gaussians profile ((variance, rgb weight), ...): Σ w v / Σ w."""
+    v = np.array([p[0] for p in profile], np.float64)
+    w = np.array([p[1] for p in profile], np.float64)
+    return (w * v[:, None]).sum(axis=0) / w.sum(axis=0)
+
+
+def point_irradiance(points, normals, light_position, intensity, attenuation=(1.0, 0.0, 0.0)) -> np.ndarray:
+    """E = I · max(N·L, 0) / (c + l·d + q·d²) of a point light at world points with unit normals (N×3)."""
+    d = np.asarray(light_position, np.float64) - np.asarray(points, np.float64)
+    dist = np.linalg.norm(d, axis=-1)
+    cos = np.maximum((np.asarray(normals, np.float64) * d).sum(-1) / dist, 0.0)
+    c, lin, q = attenuation
+    return intensity * cos / (c + lin * dist + q * dist ** 2)
