@@ -67,13 +67,14 @@ generated_include("techniques/subsurface/absorption_records.wgsl", (ABSORPTION_L
                   __name__)
 
 #: The subsurface range of group 3: every light's map record, the maps, the material's parameters, its
-#: 1-D table of exp(−σ·d) and the table's bilinear sampler.
+#: 1-D table of exp(−σ·d), the table's bilinear sampler, and the maps' nearest one (gathers of raw depths).
 ABSORPTION_SLOT = Slot("subsurface", "absorption", "techniques/subsurface/absorption.wgsl", layout=(
     (48, SS.FRAGMENT, "uniform", False),
     (49, SS.FRAGMENT, "depth-texture", "2d-array"),
     (50, SS.FRAGMENT, "uniform", False),
     (51, SS.FRAGMENT, "texture", "float"),
     (52, SS.FRAGMENT, "sampler", "filtering"),
+    (53, SS.FRAGMENT, "sampler", "non-filtering"),
 ))
 
 
@@ -233,7 +234,9 @@ def absorption_fill(ctx, obj, absorption: Absorption):
                      address_mode_v="clamp-to-edge")
     records = {"buffer": frame.records, "offset": 0, "size": frame.records.size}
     view = frame.maps.flat_view
-    return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear)),
+    nearest = sampler(gpu, address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge")
+    return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear),
+                                          (53, nearest)),
                     key=(frame.records, view, uniform["buffer"], table))
 
 

@@ -10,6 +10,7 @@
 @group(3) @binding(50) var<uniform> absorption: AbsorptionParams;
 @group(3) @binding(51) var absorption_table: texture_2d<f32>;
 @group(3) @binding(52) var absorption_table_sampler: sampler;
+@group(3) @binding(53) var absorption_map_sampler: sampler;
 
 fn subsurface_params(s: Surface, p: Params) -> Params {
     return p;
@@ -30,26 +31,22 @@ fn axis_distance(l: AbsorptionLight, z: f32, perspective: bool) -> f32 {
     return f - z * (f - n);
 }
 
-// Where the light enters, as a distance along the map's axis: the 2×2 texels around `uv` in `layer`,
-// linearised, then weighted bilinearly over those that hold a surface (a silhouette's empty texels would
-// otherwise pull the entry towards the far plane). Negative: no surface there.
+// Where the light enters, as a distance along the map's axis: the 2×2 texels around `uv` in `layer` (one
+// gather), linearised, then weighted bilinearly over those that hold a surface (a silhouette's empty texels
+// would otherwise pull the entry towards the far plane). Negative: no surface there.
 fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bool) -> f32 {
-    let size = 1.0 / l.map.z;
-    let texel = uv * size - 0.5;
+    let texel = uv / l.map.z - 0.5;  // texel-centre coordinates
     let base = floor(texel);
     let f = texel - base;
-    let last = vec2<i32>(i32(size) - 1);
+    // Gathered at the block's shared corner; components x = (column 0, row 1), y = (1, 1), z = (1, 0), w = (0, 0).
+    let z = textureGather(absorption_maps, absorption_map_sampler, (base + 1.0) * l.map.z, layer);
+    let w = vec4<f32>((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
     var sum = 0.0;
     var weight = 0.0;
-    for (var j = 0; j < 2; j++) {
-        for (var i = 0; i < 2; i++) {
-            let at = clamp(vec2<i32>(base) + vec2<i32>(i, j), vec2<i32>(0), last);
-            let z = textureLoad(absorption_maps, at, layer, 0);
-            if (!is_cleared_depth(z)) {
-                let w = select(1.0 - f.x, f.x, i == 1) * select(1.0 - f.y, f.y, j == 1);
-                sum += w * axis_distance(l, z, perspective);
-                weight += w;
-            }
+    for (var k = 0; k < 4; k++) {
+        if (!is_cleared_depth(z[k])) {
+            sum += w[k] * axis_distance(l, z[k], perspective);
+            weight += w[k];
         }
     }
     if (weight < 1e-6) {
