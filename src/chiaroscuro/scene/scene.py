@@ -252,12 +252,14 @@ class Scene:
     def triangle_count(self) -> int:
         return sum(o.csg.triangle_count if o.csg is not None else len(o.mesh.faces) for o in self.objects)
 
-    def bounds(self) -> np.ndarray:
-        """2×3 world-space bounding box of every object (with the surface a distance map carves below it)."""
-        if not self.objects:
+    def bounds(self, objects=None) -> np.ndarray:
+        """2×3 world-space bounding box of every object, or of the objects of the indices `objects` (with the
+        surface a distance map carves below it)."""
+        chosen = self.objects if objects is None else [self.objects[i] for i in objects]
+        if not chosen:
             return np.zeros((2, 3))
         lo, hi = [], []
-        for o in self.objects:
+        for o in chosen:
             b = o.mesh.bounds
             reach = o.material.surface.reach  # a carved surface lies up to this far inside / below its mesh
             if reach:

@@ -192,9 +192,10 @@ def _cube_face_matrix(index: int, near: float, far: float) -> np.ndarray:
     return m
 
 
-def light_projection(scene, light, size: int) -> LightProjection:
-    """The fitted light view of `light` for a map of `size`² texels (see the module docstring)."""
-    bounds = scene.bounds()
+def light_projection(scene, light, size: int, casters=None) -> LightProjection:
+    """The fitted light view of `light` for a map of `size`² texels (see the module docstring), fitted to the
+    objects of the indices `casters` (None: the whole scene)."""
+    bounds = scene.bounds(None if casters is None else sorted(casters))
     corners = _corners(bounds)
     centre = bounds.mean(axis=0)
     radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-6)
@@ -284,12 +285,12 @@ def map_state(ctx, owner: str = SHADOWS) -> ShadowMapGpu:
     return st
 
 
-def _projections(ctx, st: ShadowMapGpu, lights, size) -> dict:
+def _projections(ctx, st: ShadowMapGpu, lights, size, casters=None) -> dict:
     """Fitted light views (cached on the scene version) and their face records on the GPU."""
-    key = (ctx.scene.version, ctx.scene.structure_version, lights, size)
+    key = (ctx.scene.version, ctx.scene.structure_version, lights, size, casters)
     if st.projections_key == key:
         return st.projections
-    st.projections = {i: light_projection(ctx.scene, ctx.scene.lights[i], size) for i in lights}
+    st.projections = {i: light_projection(ctx.scene, ctx.scene.lights[i], size, casters) for i in lights}
     records = [(i, k, m) for i in lights for k, m in enumerate(st.projections[i].faces)]
     nbytes = len(records) * RECORD_STRIDE
     if st.views_buffer is None or st.views_buffer.size < nbytes:
@@ -437,15 +438,16 @@ def check_map_size(gpu, size: int):
 def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None = None, slope: float | None = None,
                 owner: str = SHADOWS, casters: frozenset | None = None, one_texture: bool = False) -> ShadowMapGpu:
     """LIGHT_SPACE: render `owner`'s depth maps of `lights` that are out of date (size, constant and slope
-    bias: the recipe's shadow-map settings unless given; `casters`: the object indices drawn, None: every
-    caster; `one_texture`: cube faces as layers of the 2D array too).  Returns the owner's state."""
+    bias: the recipe's shadow-map settings unless given; `casters`: the object indices drawn, and the views
+    fitted to them, None: every caster and the whole scene; `one_texture`: cube faces as layers of the 2D
+    array too).  Returns the owner's state."""
     recipe = ctx.recipe
     size = recipe.shadow_map_size if size is None else size
     bias = recipe.shadow_bias if bias is None else bias
     slope = recipe.shadow_slope_bias if slope is None else slope
     check_map_size(ctx.gpu, size)
     st = map_state(ctx, owner)
-    projections = _projections(ctx, st, lights, size)
+    projections = _projections(ctx, st, lights, size, casters)
     _allocate_maps(ctx, st, lights, projections, size, one_texture)
     state = light_depth_state(bias, slope)
     key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters)

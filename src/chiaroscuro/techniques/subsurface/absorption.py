@@ -46,6 +46,7 @@ from ...render.shading import MaterialSlot, Slot, SlotContext, SlotFill
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 from ...scene.material import Subsurface, _rgb
 from ..shadows import shadow_map
+from ..shadows.scenes import _shadow_map_view as shadow_map_view
 
 OWNER = "absorption"
 LUT_FORMAT = "rgba16float"  # filterable, 11-bit mantissa: T to ~5e-4 relative
@@ -303,6 +304,9 @@ PART = {
                                  "color · exp(−σ·thickness) of each light, the thickness from a light-space depth map",
                                  {"options": (Absorption(),)})},
     "cards": CARDS,
+    # Frame.aov("absorption_map{i}"): light i's map of the absorbing objects, drawn as the shadow maps are.
+    "debug_views": {f"absorption_map{i}": (lambda frame, name=f"absorption_map{i}": shadow_map_view(frame, name))
+                    for i in range(MAX_LIGHTS)},
     "bench_rows": (("translucent-opaque", ("absorption",)), ("translucent-opaque", ("absorption", "shadow-map")),
                    ("translucent", ("shadow-map",))),
     # The fair figure first: absorption alone against shadow maps alone, both on the same lights and scene.
