@@ -187,8 +187,10 @@ def test_own_maps_beside_the_shadow_maps(renderer):
     assert frame.aov("shadow_map0").shape == (2048, 2048) and frame.aov("shadow_map1").shape == (6, 2048, 2048)
     assert frame.aov("absorption_map0").shape == (1024, 1024) and frame.aov("absorption_map1").shape == (6, 1024, 1024)
     assert {"absorption map 0", "absorption map 1 +x", "shadow map 0", "shadow map 1 -z"} <= set(frame.steps)
-    # The absorption maps hold the solids only: the ground (no Absorption) is not in them.
+    # The absorption maps hold the solids only, the ground (no Absorption) is not in them, and the directional
+    # light's view is fitted to the solids rather than to the 8-unit ground: they cover much of its map.
     assert (frame.aov("absorption_map0") > 0).mean() < (frame.aov("shadow_map0") > 0).mean()
+    assert (frame.aov("absorption_map0") > 0).mean() > 0.25
     again = renderer.render(scene, scene.camera, recipe)
     assert not [s for s in again.steps if s.startswith(("absorption map", "shadow map"))]
     scene.objects[1].transform = math3d.translate((0.0, 0.1, 0.0))
