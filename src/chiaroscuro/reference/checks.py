@@ -1154,31 +1154,6 @@ def visibility(*, expect_wrong: bool = False, receivers_only: bool = False, csg:
 ABSORPTION_TEXELS, ABSORPTION_GRAZING = 2.0, 0.16
 
 
-def _without_absorption(frame, scene):
-    """A float frame of a copy of the card's scene and recipe without any depth-map absorption (the materials'
-    own and the frame-wide choice), and the same with it: their difference is the transmitted light alone."""
-    from dataclasses import replace
-
-    from ..render.renderer import Renderer
-    from ..scene.scene import Scene
-
-    def absorbs(choice):
-        return getattr(choice, "slot_name", None) == "absorption"
-
-    plain = Scene(scene.background, scene.ambient, name=scene.name)
-    plain.environment = scene.environment
-    for o in scene.objects:
-        material = replace(o.material, subsurface=None) if absorbs(o.material.subsurface) else o.material
-        plain.add(o.csg if o.csg is not None else o.mesh, material=material, transform=o.transform, name=o.name)
-    for light in scene.lights:
-        plain.add_light(light)
-    recipe = replace(frame.recipe, color_format="rgba32float")
-    renderer = Renderer(frame.width, frame.height)
-    both = renderer.render(scene, frame.camera, recipe)
-    without = renderer.render(plain, frame.camera, replace(recipe, options=tuple(o for o in recipe.options if not absorbs(o))))
-    return both, both.color[..., :3] - without.color[..., :3]
-
-
 def _absorption_choices(frame, scene):
     """{object index: its Absorption} as the frame applies them: a material's own, else the frame-wide choice on a
     closed mesh without a subsurface choice of its own (absorption.py's rule, restated)."""
@@ -1194,10 +1169,11 @@ def _absorption_choices(frame, scene):
     return out
 
 
-def _transmitted(frame, scene) -> Measure:
+def _transmitted(frame, scene, both, gpu) -> Measure:
+    """`both`: the card's frame rendered again on a float target, `gpu`: it less the same frame without any
+    absorption (the transmitted light alone, H×W×3)."""
     from . import subsurface as ss
 
-    both, gpu = _without_absorption(frame, scene)
     ids = both.aov("object_id")
     chosen = _absorption_choices(frame, scene)
     keep = np.isin(ids, list(chosen)) & ~rc.silhouette_band(ids, 1)
@@ -1219,8 +1195,12 @@ def _transmitted(frame, scene) -> Measure:
                                    f"{int(grazing.sum()):,} pixels a light grazes)", pct >= 99.0)
 
 
-TRANSMITTED = Check("embree's path from each shaded point back to where the light enters, through numpy's "
-                    "exp(−σ·d) per channel", _transmitted)
+def transmitted(difference) -> Check:
+    """The light through the solids against embree and numpy; `difference(frame, scene)` -> (the card's frame
+    again on a float target, it less the same frame without absorption): the technique renders them (this layer
+    does not render)."""
+    return Check("embree's path from each shaded point back to where the light enters, through numpy's "
+                 "exp(−σ·d) per channel", lambda frame, scene: _transmitted(frame, scene, *difference(frame, scene)))
 
 
 # -- wrap (techniques/subsurface/wrap.py: the wrap-light and tinted-wrap cards)

@@ -43,7 +43,7 @@ from ...render.context import LIGHT_SPACE, Stage
 from ...render.registry import Card
 from ...render.recipe import Options, is_real
 from ...render.shading import MaterialSlot, Slot, SlotContext, SlotFill
-from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
+from ...scene.lights import MAX_LIGHTS
 from ...scene.material import Subsurface, _rgb
 from ..shadows import shadow_map
 from ..shadows.scenes import _shadow_map_view as shadow_map_view
@@ -212,9 +212,13 @@ def encode_absorption_maps(ctx):
         frame.written = data
     frame.maps, frame.encoder = st, ctx.encoder
     if style is not None:
-        ctx.fill_slot("subsurface", lambda index, obj: (absorption_fill(ctx, obj, style)
-                                                        if obj.material.subsurface is None and absorbs(obj, style) else None),
-                      "absorption")
+        def provider(index, obj):
+            # A row's scene object (a CSG primitive's: its CSG object, never a caster of the frame-wide choice).
+            if obj.material.subsurface is None and getattr(obj, "index", index) in casters and absorbs(obj, style):
+                return absorption_fill(ctx, obj, style)
+            return None
+
+        ctx.fill_slot("subsurface", provider, "absorption")
 
 
 def absorption_fill(ctx, obj, absorption: Absorption):
@@ -284,16 +288,40 @@ def _absorption_vs_shadow_map(with_shadows: bool, width: int = 1024, height: int
             "value": ratio, "unit": "× shadow-map"}
 
 
+def without_absorption(frame, scene):
+    """(The card's frame rendered again on a float target, it less the same frame of a copy of the scene and
+    recipe without any Absorption): the transmitted light alone, for the card oracle checks.transmitted."""
+    from dataclasses import replace
+
+    from ...render.renderer import Renderer
+    from ...scene.scene import Scene
+
+    plain = Scene(scene.background, scene.ambient, name=scene.name)
+    plain.environment = scene.environment
+    for o in scene.objects:
+        material = replace(o.material, subsurface=None) if isinstance(o.material.subsurface, Absorption) else o.material
+        plain.add(o.csg if o.csg is not None else o.mesh, material=material, transform=o.transform, name=o.name)
+    for light in scene.lights:
+        plain.add_light(light)
+    recipe = replace(frame.recipe, color_format="rgba32float")
+    renderer = Renderer(frame.width, frame.height)
+    both = renderer.render(scene, frame.camera, recipe)
+    without = renderer.render(plain, frame.camera,
+                              replace(recipe, options=tuple(o for o in recipe.options if not isinstance(o, Absorption))))
+    return both, both.color[..., :3] - without.color[..., :3]
+
+
+TRANSMITTED = checks.transmitted(without_absorption)
 CARDS = (
     Card("absorption", "Subsurface: depth-map absorption (frame-wide)", "translucent-opaque", ("blinn-phong", "absorption"),
          "-t absorption: each closed solid's thickness towards every light from a light-space depth map of its own (the "
          "shadow-map pass, no bias), color · exp(−σ·d) per channel from a 1-D table added to the Blinn-Phong lighting; "
-         "the colour is each material's own albedo. The ground (open) does not absorb.", check=checks.TRANSMITTED),
+         "the colour is each material's own albedo. The ground (open) does not absorb.", check=TRANSMITTED),
     Card("translucent", "Subsurface: wax, marble, jade (own wrap + absorption, shadow maps)", "translucent",
          ("blinn-phong", "shadow-map"),
          "Each material's own Wrap and Absorption (σ per channel: wax lets red through, jade green), lit from behind "
          "by a spot light; shadow maps darken the surface lighting while the light through the solids is added outside "
-         "them.", check=checks.combined(checks.visibility(), checks.TRANSMITTED)),
+         "them.", check=checks.combined(checks.visibility(), TRANSMITTED)),
 )
 
 PART = {
