@@ -276,3 +276,22 @@ def test_cli_open_mesh_file_exit_2(capsys, tmp_path):
     out, err = capsys.readouterr()
     assert rc == 2 and out == "" and not out_file.exists()
     assert len(err.splitlines()) == 1 and "closed mesh" in err, err
+
+
+def test_frame_wide_passes_csg_objects_by(renderer):
+    """A CSG object is drawn by its primitives (closed meshes each): frame-wide absorption is for the scene's
+    closed meshes, so the CSG solid's pixels are what they are without it, while the sphere beside it glows."""
+    def scene_with_csg():
+        scene = shadowed_scene(False)
+        scene.add(cs.csg.box((0.9, 0.9, 0.9)) - cs.csg.sphere(0.55, 24), material=cs.Material(diffuse=(0.4, 0.4, 0.4)),
+                  transform=math3d.translate((-1.5, -0.3, 0.2)), name="csg")
+        return scene
+
+    style = cs.Absorption(sigma=SIGMA, lut_size=1024)
+    wide = float_frame(renderer, scene_with_csg(), style)
+    base = float_frame(renderer, scene_with_csg())
+    ids = wide.aov("object_id")
+    change = np.abs(wide.color[..., :3] - base.color[..., :3]).max(-1)
+    assert (ids == 3).sum() > 200
+    assert change[(ids == 3) & ~silhouette_band(ids, 1)].max() < 1e-6
+    assert change[ids == 1].max() > 0.05
