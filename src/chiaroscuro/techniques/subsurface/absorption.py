@@ -335,8 +335,9 @@ PART = {
     # Frame.aov("absorption_map{i}"): light i's map of the absorbing objects, drawn as the shadow maps are.
     "debug_views": {f"absorption_map{i}": (lambda frame, name=f"absorption_map{i}": shadow_map_view(frame, name))
                     for i in range(MAX_LIGHTS)},
-    "bench_rows": (("translucent-opaque", ("absorption",)), ("translucent-opaque", ("absorption", "shadow-map")),
-                   ("translucent", ("shadow-map",))),
+    # translucent-opaque shadow-mapped is the base the issue's ≤ 1.5× compares with (wrap's rows hold it plain).
+    "bench_rows": (("translucent-opaque", ("shadow-map",)), ("translucent-opaque", ("absorption",)),
+                   ("translucent-opaque", ("absorption", "shadow-map")), ("translucent", ("shadow-map",))),
     # The fair figure first: absorption alone against shadow maps alone, both on the same lights and scene.
     "bench_figures": (lambda: _absorption_vs_shadow_map(False), lambda: _absorption_vs_shadow_map(True)),
 }
