@@ -295,3 +295,18 @@ def test_frame_wide_passes_csg_objects_by(renderer):
     assert (ids == 3).sum() > 200
     assert change[(ids == 3) & ~silhouette_band(ids, 1)].max() < 1e-6
     assert change[ids == 1].max() > 0.05
+
+
+def test_map_debug_view_near_white_nothing_blue(renderer):
+    """The absorption_map{i} debug view (the shadow maps' view): reversed-Z depth, so the texel nearest the light
+    is white and the texels where nothing was drawn (depth 0) dark blue."""
+    from chiaroscuro.techniques.subsurface.absorption import PART
+
+    scene = shadowed_scene(True)
+    frame = renderer.render(scene, scene.camera, cs.Recipe())
+    depth = frame.aov("absorption_map0")
+    view = PART["debug_views"]["absorption_map0"](frame)
+    nothing = depth == 0.0
+    assert nothing.any() and np.allclose(view[nothing], (0.05, 0.05, 0.2))
+    nearest = np.unravel_index(np.argmax(depth), depth.shape)
+    assert np.allclose(view[nearest], 1.0)

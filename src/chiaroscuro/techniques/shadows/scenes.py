@@ -67,10 +67,10 @@ def _shadow_map_view(frame, name: str) -> np.ndarray:
     depth = frame.aov(name)
     if depth.ndim == 3:
         depth = np.concatenate(list(depth), axis=1)
-    drawn = depth < 1.0
+    drawn = depth > 0.0  # reversed-Z: 1 at the light's near plane, 0 where nothing was drawn
     lo, hi = np.percentile(depth[drawn], [0.5, 99.5]) if drawn.any() else (0.0, 1.0)
-    t = np.clip((depth - lo) / max(hi - lo, 1e-9), 0.0, 1.0)
-    return np.where(drawn[..., None], (1.0 - t)[..., None].repeat(3, -1), np.array([0.05, 0.05, 0.2]))
+    t = np.clip((depth - lo) / max(hi - lo, 1e-9), 0.0, 1.0)  # 1 = nearest
+    return np.where(drawn[..., None], t[..., None].repeat(3, -1), np.array([0.05, 0.05, 0.2]))
 
 
 def _map_frame_rerendered(frames: int = 10) -> dict:

@@ -47,7 +47,7 @@ Passes:
 Fills: light i's visibility layer (on demand for the lights looked up in the
 shading pass).  Debug view: `Frame.aov("shadow_map{i}")`, the map's raw depth
 (S×S, or 6×S×S for a point light in the order +x, −x, +y, −y, +z, −z;
-1 = nothing), read when asked.
+0 = nothing: reversed-Z), read when asked.
 
 A light inside a closed caster needs no special case here: every direction
 from it meets the caster, so everything outside is correctly in shadow.
