@@ -246,9 +246,15 @@ def test_repeating_or_combining_compatible_techniques_is_fine():
 def test_every_pair_of_techniques_either_combines_or_names_both():
     from chiaroscuro.render import TECHNIQUES, recipe_from_techniques
 
+    def choices(name):
+        """The recipe fields a CLI name sets; its options objects by class (two of one class clash, of two classes combine)."""
+        fields = dict(TECHNIQUES[name][1])
+        fields.update({("options", type(o)): o for o in fields.pop("options", ())})
+        return fields
+
     for a in TECHNIQUES:
         for b in TECHNIQUES:
-            clash = {k for k, v in TECHNIQUES[a][1].items() if k in TECHNIQUES[b][1] and TECHNIQUES[b][1][k] != v}
+            clash = {k for k, v in choices(a).items() if k in choices(b) and choices(b)[k] != v}
             if clash:
                 with pytest.raises(cs.InputError, match=f"-t {a} and -t {b}"):
                     recipe_from_techniques([a, b])
