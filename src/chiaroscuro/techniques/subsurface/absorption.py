@@ -13,7 +13,8 @@ along its ray and the entry point's (the map's depth read bilinearly and lineari
 is linear in the distance, a spot map's is perspective along its axis, a cube face's along its major axis;
 both are scaled to the distance along the ray), thickness = max(0, d_point − d_entry), and
 
-    subsurface_transmitted = color · T(thickness),  T(d) = exp(−σ·d) per RGB channel
+    subsurface_transmitted = color · T(thickness),  T(d) = exp(−σ·d) per RGB channel  (color: the
+                                                    Absorption's, or the material's albedo)
 
 read from a 1-D lookup texture ("can be cached in 1D texture"): `lut_size` texels from 0 to `max_distance`
 (longer paths read the last texel).  The composition multiplies it by the light's radiance and adds it to
@@ -37,12 +38,15 @@ from ...errors import InputError
 from ...gpu.flags import BU, SS
 from ...gpu.layout import Array, Struct, generated_include
 from ...gpu.pipelines import sampler
+from ...reference import checks
 from ...render.context import LIGHT_SPACE, Stage
+from ...render.registry import Card
 from ...render.recipe import Options, is_real
 from ...render.shading import MaterialSlot, Slot, SlotContext, SlotFill
-from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
+from ...scene.lights import MAX_LIGHTS
 from ...scene.material import Subsurface, _rgb
 from ..shadows import shadow_map
+from ..shadows.scenes import _shadow_map_view as shadow_map_view
 
 OWNER = "absorption"
 LUT_FORMAT = "rgba16float"  # filterable, 11-bit mantissa: T to ~5e-4 relative
@@ -56,7 +60,7 @@ ABSORPTION_LIGHT = Struct("AbsorptionLight", (
 ))
 #: The material's choice: the scatter colour and the lookup table's range.
 ABSORPTION_PARAMS = Struct("AbsorptionParams", (
-    ("color", "vec4<f32>", "the scatter colour multiplying the light (rgb)"),
+    ("color", "vec4<f32>", "the scatter colour multiplying the light (rgb); w = 0: the material's albedo instead"),
     ("table", "vec4<f32>", "x = the largest tabulated distance, y = the table's texels"),
 ))
 ABSORPTION_LIGHTS = Struct("AbsorptionLights", (("lights", Array(ABSORPTION_LIGHT, MAX_LIGHTS), "light i's map"),))
@@ -64,13 +68,14 @@ generated_include("techniques/subsurface/absorption_records.wgsl", (ABSORPTION_L
                   __name__)
 
 #: The subsurface range of group 3: every light's map record, the maps, the material's parameters, its
-#: 1-D table of exp(−σ·d) and the table's bilinear sampler.
+#: 1-D table of exp(−σ·d), the table's bilinear sampler, and the maps' nearest one (gathers of raw depths).
 ABSORPTION_SLOT = Slot("subsurface", "absorption", "techniques/subsurface/absorption.wgsl", layout=(
     (48, SS.FRAGMENT, "uniform", False),
     (49, SS.FRAGMENT, "depth-texture", "2d-array"),
     (50, SS.FRAGMENT, "uniform", False),
     (51, SS.FRAGMENT, "texture", "float"),
     (52, SS.FRAGMENT, "sampler", "filtering"),
+    (53, SS.FRAGMENT, "sampler", "non-filtering"),
 ))
 
 
@@ -83,13 +88,13 @@ class Absorption(Options, Subsurface):
     """Light through the solid: color · exp(−σ · thickness) per light, the thickness from a light-space depth map.
 
     `sigma`: the extinction coefficient per RGB channel, per world unit (≥ 0; one number: all three);
-    `color`: the scatter colour multiplying the light; `map_size`: texels per side of each light's map
+    `color`: the scatter colour multiplying the light (None: the material's diffuse albedo); `map_size`: texels per side of each light's map
     (16–8192); `lut_size`: texels of the 1-D table of exp(−σ·d) (16–4096); `max_distance`: the longest
     tabulated thickness in world units (longer paths read its value; None: the object's bounding-box
     diagonal)."""
 
     sigma: tuple = (1.0, 2.0, 4.0)
-    color: tuple = (1.0, 1.0, 1.0)
+    color: tuple | None = None
     map_size: int = 1024
     lut_size: int = 256
     max_distance: float | None = None
@@ -101,7 +106,8 @@ class Absorption(Options, Subsurface):
         if is_real(sigma):
             sigma = (sigma,) * 3
         object.__setattr__(self, "sigma", _rgb(sigma, "Absorption.sigma (extinction per world unit, per channel)"))
-        object.__setattr__(self, "color", _rgb(self.color, "Absorption.color"))
+        if self.color is not None:
+            object.__setattr__(self, "color", _rgb(self.color, "Absorption.color"))
         super().__post_init__()
         object.__setattr__(self, "map_size", int(self.map_size))
         object.__setattr__(self, "lut_size", int(self.lut_size))
@@ -206,9 +212,13 @@ def encode_absorption_maps(ctx):
         frame.written = data
     frame.maps, frame.encoder = st, ctx.encoder
     if style is not None:
-        ctx.fill_slot("subsurface", lambda index, obj: (absorption_fill(ctx, obj, style)
-                                                        if obj.material.subsurface is None and absorbs(obj, style) else None),
-                      "absorption")
+        def provider(index, obj):
+            # A row's scene object (a CSG primitive's: its CSG object, never a caster of the frame-wide choice).
+            if obj.material.subsurface is None and getattr(obj, "index", index) in casters and absorbs(obj, style):
+                return absorption_fill(ctx, obj, style)
+            return None
+
+        ctx.fill_slot("subsurface", provider, "absorption")
 
 
 def absorption_fill(ctx, obj, absorption: Absorption):
@@ -220,14 +230,18 @@ def absorption_fill(ctx, obj, absorption: Absorption):
         return None  # no maps this frame (no lights, unlit shading): nothing is transmitted
     gpu = ctx.gpu
     distance = absorption.max_distance if absorption.max_distance is not None else object_extent(obj)
-    params = np.array([*absorption.color, 1.0, distance, absorption.lut_size, 0.0, 0.0], np.float32)
+    # color.w = 0: the shader takes the material's albedo instead.
+    color = (*absorption.color, 1.0) if absorption.color is not None else (0.0, 0.0, 0.0, 0.0)
+    params = np.array([*color, distance, absorption.lut_size, 0.0, 0.0], np.float32)
     uniform = gpu.uniform(params.tobytes(), label="absorption")
     table = _table(gpu, absorption, distance)
     linear = sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",
                      address_mode_v="clamp-to-edge")
     records = {"buffer": frame.records, "offset": 0, "size": frame.records.size}
     view = frame.maps.flat_view
-    return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear)),
+    nearest = sampler(gpu, address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge")
+    return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear),
+                                          (53, nearest)),
                     key=(frame.records, view, uniform["buffer"], table))
 
 
@@ -237,7 +251,11 @@ ABSORPTION_MATERIAL_SLOT = MaterialSlot("subsurface", "absorption", absorption_f
 
 def absorption_stages(recipe, scene) -> list:
     style = recipe.option(Absorption)
-    if not scene.lights or not any(absorbs(o, style) is not None for o in scene.objects):
+    absorbing = any(absorbs(o, style) is not None for o in scene.objects)
+    if style is not None and not absorbing and scene.objects:
+        raise InputError("frame-wide absorption measures the inside of closed meshes, and no object of this scene "
+                         "without a subsurface of its own has a closed mesh: close a mesh or drop -t absorption")
+    if not scene.lights or not absorbing:
         return []
     if recipe.shading == "unlit":
         if style is not None:
@@ -247,6 +265,65 @@ def absorption_stages(recipe, scene) -> list:
     return [Stage("absorption maps", LIGHT_SPACE, encode_absorption_maps)]
 
 
+# -- gallery cards and bench ------------------------------------------------------------------------------
+def _absorption_vs_shadow_map(with_shadows: bool, width: int = 1024, height: int = 768, frames: int = 20,
+                              warmup: int = 3) -> dict:
+    """A bench figure: translucent-opaque with -t absorption (+ shadow maps) against the same scene shadow-mapped,
+    frames interleaved (a static scene: both reuse their light maps); value = the median GPU ms ratio (wall
+    where the device has no timestamps)."""
+    from ...render.comparison import interleaved_medians
+    from ...render.recipe import Recipe
+    from ...render.registry import demo_scene
+
+    name = "absorption + shadow-map" if with_shadows else "absorption"
+    recipes = {name: Recipe(Absorption(), shadows="map" if with_shadows else None), "shadow-map": Recipe(shadows="map")}
+    med, timestamps = interleaved_medians({k: demo_scene("translucent-opaque") for k in recipes}, recipes, width, height,
+                                          frames, warmup)
+    column = 2 if timestamps else 0
+    (aw, ac, ag), (sw, sc, sg) = med[name], med["shadow-map"]
+    ratio = med[name][column] / med["shadow-map"][column] if med["shadow-map"][column] > 0 else float("nan")
+    return {"name": f"subsurface / {name} vs shadow-map, translucent-opaque: {'GPU' if column == 2 else 'wall'} ratio "
+                    f"{ratio:.3f} (target ≤ 1.5; {width}x{height}, {frames} frames interleaved, maps reused; wall {aw:.1f} "
+                    f"vs {sw:.1f} ms, CPU {ac:.1f} vs {sc:.1f} ms, GPU {ag:.2f} vs {sg:.2f} ms)",
+            "value": ratio, "unit": "× shadow-map"}
+
+
+def without_absorption(frame, scene):
+    """(The card's frame rendered again on a float target, it less the same frame of a copy of the scene and
+    recipe without any Absorption): the transmitted light alone, for the card oracle checks.transmitted."""
+    from dataclasses import replace
+
+    from ...render.renderer import Renderer
+    from ...scene.scene import Scene
+
+    plain = Scene(scene.background, scene.ambient, name=scene.name)
+    plain.environment = scene.environment
+    for o in scene.objects:
+        material = replace(o.material, subsurface=None) if isinstance(o.material.subsurface, Absorption) else o.material
+        plain.add(o.csg if o.csg is not None else o.mesh, material=material, transform=o.transform, name=o.name)
+    for light in scene.lights:
+        plain.add_light(light)
+    recipe = replace(frame.recipe, color_format="rgba32float")
+    renderer = Renderer(frame.width, frame.height)
+    both = renderer.render(scene, frame.camera, recipe)
+    without = renderer.render(plain, frame.camera,
+                              replace(recipe, options=tuple(o for o in recipe.options if not isinstance(o, Absorption))))
+    return both, both.color[..., :3] - without.color[..., :3]
+
+
+TRANSMITTED = checks.transmitted(without_absorption)
+CARDS = (
+    Card("absorption", "Subsurface: depth-map absorption (frame-wide)", "translucent-opaque", ("blinn-phong", "absorption"),
+         "-t absorption: each closed solid's thickness towards every light from a light-space depth map of its own (the "
+         "shadow-map pass, no bias), color · exp(−σ·d) per channel from a 1-D table added to the Blinn-Phong lighting; "
+         "the colour is each material's own albedo. The ground (open) does not absorb.", check=TRANSMITTED),
+    Card("translucent", "Subsurface: wax, marble, jade (own wrap + absorption, shadow maps)", "translucent",
+         ("blinn-phong", "shadow-map"),
+         "Each material's own Wrap and Absorption (σ per channel: wax lets red through, jade green), lit from behind "
+         "by a spot light; shadow maps darken the surface lighting while the light through the solids is added outside "
+         "them.", check=checks.combined(checks.visibility(), TRANSMITTED)),
+)
+
 PART = {
     "options": (Absorption,),
     "stages": (absorption_stages,),
@@ -254,4 +331,13 @@ PART = {
     "cli_names": {"absorption": ("depth-map absorption: every closed mesh without its own subsurface transmits "
                                  "color · exp(−σ·thickness) of each light, the thickness from a light-space depth map",
                                  {"options": (Absorption(),)})},
+    "cards": CARDS,
+    # Frame.aov("absorption_map{i}"): light i's map of the absorbing objects, drawn as the shadow maps are.
+    "debug_views": {f"absorption_map{i}": (lambda frame, name=f"absorption_map{i}": shadow_map_view(frame, name))
+                    for i in range(MAX_LIGHTS)},
+    # translucent-opaque shadow-mapped is the base the issue's ≤ 1.5× compares with (wrap's rows hold it plain).
+    "bench_rows": (("translucent-opaque", ("shadow-map",)), ("translucent-opaque", ("absorption",)),
+                   ("translucent-opaque", ("absorption", "shadow-map")), ("translucent", ("shadow-map",))),
+    # The fair figure first: absorption alone against shadow maps alone, both on the same lights and scene.
+    "bench_figures": (lambda: _absorption_vs_shadow_map(False), lambda: _absorption_vs_shadow_map(True)),
 }
