@@ -246,3 +246,40 @@ def test_cli_diffusion_on_a_mesh_without_uvs_exits_2(tmp_path, capsys):
     lines = captured.err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith("chiaroscuro: ") and "texture-space diffusion" in lines[0]
     assert "Traceback" not in captured.err and not out.exists()
+
+
+def test_gutter_dilates_the_chart_by_its_texels():
+    """A chart covering the middle half of the map, uniformly lit: `gutter` rings of texels outside it take its
+    value (coverage 1), the texels beyond stay empty."""
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
+    mesh = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+    scene.add(mesh, material=cs.Material(diffuse=(1, 1, 1), subsurface=cs.TextureSpaceDiffusion(
+        size=N, profile=((1e-6, (1, 1, 1)),), gutter=3)))
+    scene.add_light(cs.DirectionalLight(direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0))
+    got = cs.Renderer(16, 16).render(scene, _camera(), cs.Recipe(color_format="rgba32float")).aov("diffusion_irradiance0")
+    chart = slice(N // 4, 3 * N // 4)
+    ring = slice(N // 4 - 3, 3 * N // 4 + 3)
+    assert np.all(got[chart, chart, 0] == pytest.approx(1.0, abs=1e-6))
+    assert np.all(got[ring, ring, 3] == 1.0) and np.abs(got[ring, ring, 0] - 1.0).max() < 1e-6
+    outside = np.ones((N, N), bool)
+    outside[N // 4 - 4:3 * N // 4 + 4, N // 4 - 4:3 * N // 4 + 4] = False
+    assert np.all(got[outside, 3] == 0.0) and np.all(got[outside, 0] == 0.0)
+
+
+def test_shadow_maps_shadow_the_light_map():
+    """A unit box 1 above the plane, the sun straight down, shadow maps: the light map is dark under the box's
+    footprint (|x|, |z| < ½, written out here) and lit elsewhere; the screen-space shadows do not reach it."""
+    light = cs.DirectionalLight(direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0)
+    scene = _plane_scene(light, cs.TextureSpaceDiffusion(size=N, profile=((1e-6, (1, 1, 1)),), gutter=0))
+    scene.add(cs.Mesh.box((1.0, 1.0, 1.0), name="caster"), material=cs.Material(diffuse=(1, 1, 1)),
+              transform=cs.math3d.translate((0.0, 1.5, 0.0)))
+    got = cs.Renderer(32, 32).render(scene, _camera(), cs.Recipe(shadows="map", color_format="rgba32float")) \
+        .aov("diffusion_irradiance0")[..., 0]
+    j, t = np.meshgrid(np.arange(N) + 0.5, np.arange(N) + 0.5)
+    x, z = (j / N - 0.5) * 2.0, (0.5 - (1.0 - t / N)) * 2.0
+    margin = 3 * 2.0 / N  # PCF and the map's texels blur the shadow's edge
+    shadowed = (np.abs(x) < 0.5 - margin) & (np.abs(z) < 0.5 - margin)
+    lit = (np.abs(x) > 0.5 + margin) | (np.abs(z) > 0.5 + margin)
+    assert shadowed.sum() > 100 and got[shadowed].max() < 0.02
+    assert np.abs(got[lit] - 1.0).max() < 1e-4
