@@ -249,8 +249,8 @@ def test_cli_diffusion_on_a_mesh_without_uvs_exits_2(tmp_path, capsys):
 
 
 def test_gutter_dilates_the_chart_by_its_texels():
-    """A chart covering the middle half of the map, uniformly lit: `gutter` rings of texels outside it take its
-    value (coverage 1), the texels beyond stay empty."""
+    """A chart covering the middle half of the map, uniformly lit: the texels within `gutter` texels (Euclidean)
+    of it take its value (coverage 1), the texels beyond stay empty."""
     plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
     mesh = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
     scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
@@ -258,13 +258,15 @@ def test_gutter_dilates_the_chart_by_its_texels():
         size=N, profile=((1e-6, (1, 1, 1)),), gutter=3)))
     scene.add_light(cs.DirectionalLight(direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0))
     got = cs.Renderer(16, 16).render(scene, _camera(), cs.Recipe(color_format="rgba32float")).aov("diffusion_irradiance0")
-    chart = slice(N // 4, 3 * N // 4)
-    ring = slice(N // 4 - 3, 3 * N // 4 + 3)
-    assert np.all(got[chart, chart, 0] == pytest.approx(1.0, abs=1e-6))
-    assert np.all(got[ring, ring, 3] == 1.0) and np.abs(got[ring, ring, 0] - 1.0).max() < 1e-6
-    outside = np.ones((N, N), bool)
-    outside[N // 4 - 4:3 * N // 4 + 4, N // 4 - 4:3 * N // 4 + 4] = False
-    assert np.all(got[outside, 3] == 0.0) and np.all(got[outside, 0] == 0.0)
+    # Distance of each texel centre from the chart's texels (rows and columns N/4 … 3N/4 − 1), in texels.
+    lo, hi = N // 4, 3 * N // 4 - 1
+    index = np.arange(N)
+    gap = np.maximum(0, np.maximum(lo - index, index - hi))
+    distance = np.hypot(gap[:, None], gap[None, :])
+    inside = distance <= 3.0
+    assert inside.sum() > (N // 2) ** 2 + 4 * (N // 2) * 2  # the chart and at least two rings
+    assert np.all(got[inside, 3] == 1.0) and np.abs(got[inside, 0] - 1.0).max() < 1e-6
+    assert np.all(got[~inside, 3] == 0.0) and np.all(got[~inside, 0] == 0.0)
 
 
 def test_shadow_maps_shadow_the_light_map():

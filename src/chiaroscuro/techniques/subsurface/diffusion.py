@@ -11,8 +11,9 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    vis_i: the shadow maps' in-pass lookups (light-space positions: valid in uv space); the screen-space
    visibility masks (shadow volumes, planar shadows, the lookup pass) index camera pixels, so the light map
    leaves those lights unshadowed (their shadows then miss the diffuse term; the specular keeps them).
-2. gutter (diffusion_blur.wgsl `dilate`): `gutter` passes, each giving the texels outside every chart the mean
-   of their covered neighbours, so bilinear reads at chart borders and the blurs do not pull in black.
+2. gutter (diffusion_blur.wgsl `dilate`): each texel outside every chart within `gutter` texels of one takes its
+   nearest chart texel's value (one pass: the nearest texel is found once per mesh and size, by scipy's distance
+   transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black.
 3. blurs (`blur`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
    incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
    compose by adding variances), along u then v, and accumulates w_k · G_k.  The blur's standard deviation in
@@ -140,9 +141,10 @@ class TextureSpaceDiffusion(Options, Subsurface):
 
 
 # -- the uv layout ------------------------------------------------------------------------------------------------
-def uv_coverage(uvs: np.ndarray, triangles: np.ndarray, n: int = OVERLAP_RASTER) -> np.ndarray:
-    """n×n counts of the triangles whose uv image strictly contains each texel centre ((i + ½)/n, row 0 at
-    v = 0): 0 outside the charts, 1 inside, 2+ where charts overlap (a centre on a shared edge counts for none)."""
+def uv_coverage(uvs: np.ndarray, triangles: np.ndarray, n: int = OVERLAP_RASTER, edges: bool = False) -> np.ndarray:
+    """n×n counts of the triangles whose uv image contains each texel centre ((i + ½)/n, row 0 at v = 0): 0
+    outside the charts, 1 inside, 2+ where charts overlap.  A centre on an edge counts for none (strictly inside),
+    or, `edges`, for every triangle it touches (no holes along shared edges)."""
     t = np.asarray(uvs, np.float64)[np.asarray(triangles, np.int64)] * n - 0.5  # texel-centre coordinates
     lo = np.clip(np.ceil(t.min(axis=1)), 0, n - 1).astype(np.int64)
     hi = np.clip(np.floor(t.max(axis=1)), 0, n - 1).astype(np.int64)
@@ -160,7 +162,7 @@ def uv_coverage(uvs: np.ndarray, triangles: np.ndarray, n: int = OVERLAP_RASTER)
 
     area = ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
     sign = np.sign(area)
-    eps = 1e-9 * np.abs(area)
+    eps = (-1e-9 if edges else 1e-9) * np.abs(area)
     inside = (sign != 0) & (edge(b, c) * sign > eps) & (edge(c, a) * sign > eps) & (edge(a, b) * sign > eps)
     cover = np.zeros((n, n), np.int64)
     np.add.at(cover, (y[inside], x[inside]), 1)
@@ -195,6 +197,31 @@ def accepts(mesh) -> bool:
     return _LAYOUT_PROBLEMS[mesh] is None
 
 
+_GUTTERS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> {(size, gutter): index texels}
+
+
+def gutter_sources(mesh, size: int, gutter: int) -> np.ndarray:
+    """size×size uint32 (texture rows: row 0 at v = 1): for each texel outside every chart whose nearest chart
+    texel (Euclidean, scipy's distance transform of the uv coverage) lies within `gutter` texels, that texel's
+    index row·size + column; every other texel its own index (cached per mesh, size and gutter)."""
+    from scipy.ndimage import distance_transform_edt
+
+    cached = _GUTTERS.setdefault(mesh, {})
+    key = (size, gutter)
+    if key not in cached:
+        r = mesh.render
+        # Centres on edges count (the rasteriser covers those on shared edges once); a source on a chart's outer
+        # edge the rasteriser left empty gives nothing (the dilation then keeps the texel empty).
+        covered = uv_coverage(r.uvs, r.indices, size, edges=True)[::-1] > 0
+        own = np.arange(size * size, dtype=np.uint32).reshape(size, size)
+        if gutter == 0 or not covered.any():
+            cached[key] = own
+        else:
+            distance, (rows, cols) = distance_transform_edt(~covered, return_indices=True)
+            cached[key] = np.where(distance <= gutter, rows * size + cols, own).astype(np.uint32)
+    return cached[key]
+
+
 def texel_world_size(mesh, size: int) -> float:
     """World units per light-map texel, one figure for the whole mesh (stretch=False): √(world area / uv area) / size
     (object space: the object's transform scales it, diffusion.py `_uniform_stretch`)."""
@@ -220,8 +247,8 @@ register_generated("techniques/subsurface/diffusion_entries.wgsl",
 
 _TEX = (SS.COMPUTE, "unfilterable-texture", None)
 _OUT = (SS.COMPUTE, "storage-texture", MAP_FORMAT)
-#: The dilation: irradiance and stretch in, both dilated out.
-DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (4,) + _OUT, (5,) + _OUT)
+#: The dilation: irradiance and stretch in, each texel's source (r32uint), both dilated out.
+DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (4,) + _OUT, (5,) + _OUT, (6, SS.COMPUTE, "uint-texture", None))
 #: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map and the new sum out.
 BLUR_LAYOUT = ((0, SS.COMPUTE, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _OUT, (5,) + _OUT)
 #: ACCUMULATE of diffusion_blur.wgsl: the first pass along u (no sum), the pass along v starting / adding to it.
@@ -304,18 +331,13 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     return Readback(gpu).texture(textures[total])
 
 
-def encode_dilation(gpu, encoder, light, stretch, spare_light, spare_stretch, passes: int, ctx=None):
-    """Record `passes` gutter dilations of (light, stretch) ping-ponging with the spares; returns the (light,
-    stretch) views holding the result."""
-    size = light.size[0]
+def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, sources, ctx=None):
+    """Record the gutter pass: (light, stretch) -> (out_light, out_stretch) with each gutter texel's value read
+    from its nearest chart texel (`sources`: gutter_sources as an r32uint view)."""
     pipeline = compute_pipeline(gpu, BLUR_SHADER, "dilate", (DILATE_LAYOUT,))
-    pair, spare = (light, stretch), (spare_light, spare_stretch)
-    for k in range(passes):
-        group = _group(gpu, DILATE_LAYOUT, ((1, pair[0].create_view()), (2, pair[1].create_view()),
-                                            (4, spare[0].create_view()), (5, spare[1].create_view())))
-        _dispatch(gpu, encoder, f"diffusion gutter {k}", ctx, pipeline, group, size)
-        pair, spare = spare, pair
-    return pair
+    group = _group(gpu, DILATE_LAYOUT, ((1, light.create_view()), (2, stretch.create_view()), (6, sources),
+                                        (4, out_light.create_view()), (5, out_stretch.create_view())))
+    _dispatch(gpu, encoder, "diffusion gutter", ctx, pipeline, group, light.size[0])
 
 
 class ObjectLightMap:
@@ -325,11 +347,12 @@ class ObjectLightMap:
     def __init__(self, gpu, size: int):
         self.size = size
         self.light, self.stretch = _map_texture(gpu, size, "diffusion light map", True), _map_texture(gpu, size, "diffusion stretch", True)
-        self.spare_light, self.spare_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
+        self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
         self.blurs = [_map_texture(gpu, size, "diffusion blur") for _ in range(5)]
         self.rendered = None
         self.diffused_texture = self.diffused = None
-        self.dilated = None
+        self.dilated = None  # (irradiance, stretch) after the gutter pass, the blurs' input
+        self.gutter_key = self.gutter_view = None
 
 
 _STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # SceneGpu -> {id(object): ObjectLightMap}
@@ -358,6 +381,16 @@ def _uniform_stretch(obj, size) -> tuple:
     scale = abs(np.linalg.det(m)) ** (1.0 / 3.0)
     w = texel_world_size(obj.mesh, size) * scale
     return (w, w)
+
+
+def _gutter_view(gpu, lm, mesh, choice):
+    """The gutter sources of this light map on the GPU (uploaded once per mesh, size and gutter)."""
+    key = (id(mesh), choice.size, choice.gutter)
+    if lm.gutter_key != key:
+        texels = gutter_sources(mesh, choice.size, choice.gutter)
+        lm.gutter_view = gpu.texture(texels[..., None], "r32uint", "diffusion gutter sources")
+        lm.gutter_key = key
+    return lm.gutter_view
 
 
 def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> ObjectLightMap:
@@ -389,9 +422,9 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
         {"view": lm.light.create_view(), **clear}, {"view": lm.stretch.create_view(), **clear}])
     rp.execute_bundles([bundle])
     rp.end()
-    light, stretch = encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.spare_light, lm.spare_stretch,
-                                     choice.gutter, ctx)
-    lm.dilated = light
+    sources = _gutter_view(gpu, lm, obj.mesh, choice)
+    encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.gutter_light, lm.gutter_stretch, sources, ctx)
+    light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
                          _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, ctx)
     if lm.diffused_texture is not lm.blurs[total]:
@@ -439,7 +472,7 @@ def encode_diffusion(ctx):
         lm = draw_light_map(ctx, i, ctx.scene.objects[i], choice)
         fills[i] = diffusion_fill(lm)
         ctx.extra_aovs[f"diffusion_light_map{i}"] = lambda gpu=ctx.gpu, t=lm.diffused_texture, c=ctx: c.read_texture(t)
-        ctx.extra_aovs[f"diffusion_irradiance{i}"] = lambda gpu=ctx.gpu, t=lm.dilated, c=ctx: c.read_texture(t)
+        ctx.extra_aovs[f"diffusion_irradiance{i}"] = lambda gpu=ctx.gpu, t=lm.dilated[0], c=ctx: c.read_texture(t)
     ctx.note_inline_step("diffusion")
     if ctx.recipe.option(TextureSpaceDiffusion) is not None:
         ctx.fill_slot("subsurface", lambda index, obj: fills.get(index), "texture-space diffusion")

@@ -23,38 +23,27 @@ override ACCUMULATE: u32 = 0u;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
 @group(0) @binding(4) var blurred_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(5) var second_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
-// Dilation: a texel outside every chart (a < ½) takes the mean of its covered 3×3 neighbours, irradiance and
-// stretch alike, and counts as covered; one ring of gutter per pass.
+// Gutter dilation: a texel the light-map pass left empty (a < ½) takes the irradiance and stretch of the texel
+// `gutter_source` names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter).
 @compute @workgroup_size(8, 8)
 fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<i32>(textureDimensions(source));
-    let p = vec2<i32>(id.xy);
+    var p = vec2<i32>(id.xy);
     if (any(p >= size)) {
         return;
     }
-    var e = textureLoad(source, p, 0);
-    var s = textureLoad(stretch_map, p, 0);
-    if (e.a < 0.5) {
-        var sum_e = vec4<f32>(0.0);
-        var sum_s = vec4<f32>(0.0);
-        for (var dy = -1; dy <= 1; dy++) {
-            for (var dx = -1; dx <= 1; dx++) {
-                let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
-                let n = textureLoad(source, q, 0);
-                if (n.a >= 0.5) {
-                    sum_e += n;
-                    sum_s += textureLoad(stretch_map, q, 0);
-                }
-            }
-        }
-        if (sum_e.a > 0.0) {
-            e = sum_e / sum_e.a;
-            s = sum_s / sum_e.a;
+    let at = p;
+    if (textureLoad(source, p, 0).a < 0.5) {
+        let i = i32(textureLoad(gutter_source, p, 0).r);
+        let q = vec2<i32>(i % size.x, i / size.x);
+        if (textureLoad(source, q, 0).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
+            p = q;
         }
     }
-    textureStore(blurred_out, p, e);
-    textureStore(second_out, p, s);
+    textureStore(blurred_out, at, textureLoad(source, p, 0));
+    textureStore(second_out, at, textureLoad(stretch_map, p, 0));
 }
 
 // The pass's standard deviation at texel p, in texels.
