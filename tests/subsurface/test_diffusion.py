@@ -285,3 +285,34 @@ def test_shadow_maps_shadow_the_light_map():
     lit = (np.abs(x) > 0.5 + margin) | (np.abs(z) > 0.5 + margin)
     assert shadowed.sum() > 100 and got[shadowed].max() < 0.02
     assert np.abs(got[lit] - 1.0).max() < 1e-4
+
+
+# -- the card check -----------------------------------------------------------------------------------------------
+def _sphere_scene(intensity):
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+    scene.add(cs.Mesh.uv_sphere(1.0, name="ball"), material=cs.Material(
+        diffuse=(0.8, 0.5, 0.4), subsurface=cs.TextureSpaceDiffusion(size=128, scale=0.05)))
+    scene.add_light(cs.PointLight(position=(2.0, 2.0, 3.0), color=(1.0, 0.9, 0.8), intensity=intensity))
+    return scene
+
+
+def test_card_check_passes_the_light_map_and_fails_another_lights():
+    from chiaroscuro.reference import checks
+
+    scene = _sphere_scene(6.0)
+    camera = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=40.0)
+    frame = cs.Renderer(48, 48).render(scene, camera)
+    good = checks.DIFFUSION.measure(frame, scene)
+    assert good.ok and good.figure == "100.00 %"
+    assert not checks.DIFFUSION.measure(frame, _sphere_scene(6.3)).ok  # the oracle sees 5 % more light
+
+
+def test_light_map_debug_view_is_the_frame_size():
+    scene = _sphere_scene(6.0)
+    camera = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=40.0)
+    frame = cs.Renderer(40, 30).render(scene, camera)
+    view = tsd.PART["debug_views"]["diffusion-light-map"](frame)
+    assert view.shape == (30, 40, 3) and 0.0 <= view.min() and view.max() <= 1.0
+    plain = cs.Renderer(40, 30).render(_plane_scene(cs.DirectionalLight(), None), _camera())
+    with pytest.raises(InputError, match="no texture-space diffusion light map"):
+        tsd.PART["debug_views"]["diffusion-light-map"](plain)

@@ -1180,3 +1180,35 @@ def _wrap_shading(frame, scene) -> Measure:
 
 
 WRAP = Check("numpy wrap lighting (max(0, N·L + w)/(1 + w) and the scatter tint) at embree hit points", _wrap_shading)
+
+
+# -- diffusion (techniques/subsurface/diffusion.py: the texture-space diffusion cards)
+
+def _diffusion_light_maps(frame, scene) -> Measure:
+    from ..errors import InputError
+    from . import subsurface
+
+    good = total = 0
+    sums = []
+    for i, obj in enumerate(scene.objects):
+        try:
+            irradiance = frame.aov(f"diffusion_irradiance{i}")
+            diffused = frame.aov(f"diffusion_light_map{i}")
+        except InputError:  # no light map: the object is not diffused in this frame
+            continue
+        mask, points, normals = subsurface.texel_surface(obj.mesh, obj.transform, irradiance.shape[0])
+        want = subsurface.lambert_irradiance(points, normals, scene.lights)
+        err = np.abs(irradiance[..., :3][mask] - want).max(-1)
+        good += int((err <= 1e-3 * max(float(want.max()), 1e-6)).sum())
+        total += int(mask.sum())
+        sums.append(float(diffused[..., :3].sum()) / max(float(irradiance[..., :3][irradiance[..., 3] > 0].sum()), 1e-30))
+    if total == 0:
+        return Measure("n/a", "no object of this frame has a texture-space diffusion light map", False)
+    pct = 100.0 * good / total
+    return Measure(f"{pct:.2f} %", f"light-map irradiance within 0.1 % of numpy Σ radiance·max(N·L, 0) at {total:,} texel "
+                   f"centres inside uv triangles ({pct:.2f} %); diffused / undiffused light-map total "
+                   f"{', '.join(f'{s:.4f}' for s in sums)} (charts' seams and gutters move some light)", pct >= 99.0)
+
+
+DIFFUSION = Check("numpy Lambert irradiance at the mesh's points under each light-map texel (barycentric in uv)",
+                  _diffusion_light_maps)

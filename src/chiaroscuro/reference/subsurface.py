@@ -129,3 +129,54 @@ def point_irradiance(points, normals, light_position, intensity, attenuation=(1.
     cos = np.maximum((np.asarray(normals, np.float64) * d).sum(-1) / dist, 0.0)
     c, lin, q = attenuation
     return intensity * cos / (c + lin * dist + q * dist ** 2)
+
+
+def texel_surface(mesh, transform, size: int) -> tuple:
+    """The surface at the light-map texel centres strictly inside a uv triangle: (mask size×size in texture rows,
+    row 0 at v = 1; world points K×3 and unit world normals K×3 of the masked texels in row-major order), by
+    barycentric interpolation of the mesh's render vertices."""
+    r = mesh.render
+    m = np.asarray(transform, np.float64)
+    tris = r.indices.astype(np.int64)
+    uv = r.uvs.astype(np.float64)[tris]  # T×3×2
+    # Texel (row t, column j) has centre uv ((j + ½)/size, 1 − (t + ½)/size): corners in (column, row) units.
+    c = np.stack([uv[..., 0] * size - 0.5, (1.0 - uv[..., 1]) * size - 0.5], -1)
+    lo = np.clip(np.ceil(c.min(1)), 0, size - 1).astype(np.int64)
+    hi = np.clip(np.floor(c.max(1)), -1, size - 1).astype(np.int64)
+    span = np.maximum(hi - lo + 1, 0)
+    count = span[:, 0] * span[:, 1]
+    k = np.repeat(np.arange(len(tris)), count)
+    local = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)
+    j = lo[k, 0] + local % np.maximum(span[k, 0], 1)
+    t = lo[k, 1] + local // np.maximum(span[k, 0], 1)
+    e1, e2 = c[k, 1] - c[k, 0], c[k, 2] - c[k, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    dx, dy = j - c[k, 0, 0], t - c[k, 0, 1]
+    safe = np.where(det == 0, 1.0, det)
+    b1 = (dx * e2[:, 1] - dy * e2[:, 0]) / safe
+    b2 = (e1[:, 0] * dy - e1[:, 1] * dx) / safe
+    b0 = 1.0 - b1 - b2
+    inside = (det != 0) & (b0 > 1e-7) & (b1 > 1e-7) & (b2 > 1e-7)
+    k, t, j = k[inside], t[inside], j[inside]
+    w = np.stack([b0[inside], b1[inside], b2[inside]], 1)[..., None]
+    p = (w * r.positions.astype(np.float64)[tris[k]]).sum(1)
+    n = (w * r.normals.astype(np.float64)[tris[k]]).sum(1) @ np.linalg.inv(m[:3, :3])  # (M⁻¹)ᵀ applied to rows
+    mask = np.zeros((size, size), bool)
+    mask[t, j] = True
+    order = np.argsort(t * size + j, kind="stable")
+    _, first = np.unique((t * size + j)[order], return_index=True)  # one triangle per texel, row-major
+    pick = order[first]
+    points = p[pick] @ m[:3, :3].T + m[:3, 3]
+    normals = n[pick]
+    return mask, points, normals / np.linalg.norm(normals, axis=1, keepdims=True)
+
+
+def lambert_irradiance(points, normals, lights) -> np.ndarray:
+    """E = Σ_i radiance_i · max(N·L_i, 0) at world points (K×3, rgb): what the light map holds, unshadowed."""
+    from .shading import light_sample
+
+    e = np.zeros((len(points), 3))
+    for light in lights:
+        to_light, radiance = light_sample(light, points)
+        e += radiance * np.maximum((normals * to_light).sum(-1), 0.0)[:, None]
+    return e

@@ -42,7 +42,9 @@ from ...gpu.layout import register_generated
 from ...gpu.pipelines import bind_group_layout, compute_pipeline
 from ...gpu.state import Cull, PassState
 from ...render.context import VISIBILITY, Stage
+from ...reference import checks
 from ...render.recipe import Options, is_real
+from ...render.registry import Card
 from ...render.renderer import light_kind_constants, material_constants
 from ...render.shading import DEFAULT_FILLS, SLOT_KINDS, MaterialSlot, Slot, SlotFill, slot_spec
 from ...render.varyings import KINDS, fragment_entries, suffix, vertex_entries
@@ -493,10 +495,67 @@ def diffusion_stages(recipe, scene) -> list:
     return [Stage("diffusion", VISIBILITY + 8, encode_diffusion)]
 
 
+# -- gallery, bench, debug view ----------------------------------------------------------------------------------
+def _light_map_view(frame) -> np.ndarray:
+    """The first diffused light map of the frame (texture rows: v = 1 at the top), x/(1 + x) per channel,
+    the texels outside every chart and its gutter dark blue, as a square centred in the frame (black around)."""
+    name = next((n for n in frame._extra_aovs if n.startswith("diffusion_light_map")), None)
+    if name is None:
+        raise InputError("this frame has no texture-space diffusion light map: render a scene with "
+                         "TextureSpaceDiffusion (a material's own, or -t diffusion)")
+    diffused = frame.aov(name)
+    covered = frame.aov(name.replace("light_map", "irradiance"))[..., 3] > 0.5
+    rgb = np.where(covered[..., None], diffused[..., :3] / (1.0 + diffused[..., :3]), np.array([0.05, 0.05, 0.2]))
+    # Fitted into the frame as a centred square, nearest texel (the views are the frame's size).
+    h, w = frame.height, frame.width
+    side = min(h, w)
+    index = (np.arange(side) * rgb.shape[0]) // side
+    out = np.zeros((h, w, 3))
+    out[(h - side) // 2:(h - side) // 2 + side, (w - side) // 2:(w - side) // 2 + side] = rgb[index][:, index]
+    return out
+
+
+def diffusion_cost(cache: bool, width: int = 1024, height: int = 768, frames: int = 8, warmup: int = 2) -> dict:
+    """A bench figure: the head with texture-space diffusion at a 1024² light map (frame-wide, d'Eon's profile) vs
+    the same head in plain Blinn-Phong, frames interleaved; the light map redrawn every frame (cache=False: what a
+    moving light costs) or kept (a still scene).  Value: the median wall-time ratio (readback included)."""
+    from ...render.comparison import interleaved_medians
+    from ...render.recipe import Recipe
+    from ...render.registry import demo_scene
+
+    recipes = {"plain": Recipe(), "diffusion": Recipe(TextureSpaceDiffusion(cache=cache))}
+    med, timestamps = interleaved_medians({name: demo_scene("head-opaque") for name in recipes}, recipes,
+                                          width=width, height=height, frames=frames, warmup=warmup)
+    (pw, pc, pg), (dw, dc, dg) = med["plain"], med["diffusion"]
+    ratio = dw / pw if pw > 0 else float("nan")
+    return {"name": f"subsurface / texture-space diffusion, 1024² light map {'kept (still scene)' if cache else 'redrawn every frame (moving light)'} "
+                    f"vs plain Blinn-Phong on head-opaque: wall ratio {ratio:.2f} (issue target ≤ 3; {width}x{height}, {frames} frames "
+                    f"interleaved; wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms"
+                    + (f", GPU timestamps {dg:.1f} vs {pg:.1f} ms)" if timestamps else ")"),
+            "value": ratio, "unit": "× plain"}
+
+
+CARDS = (
+    Card("diffusion", "Subsurface: texture-space diffusion", "head", ("blinn-phong",),
+         "The head's skin material with its own TextureSpaceDiffusion (d'Eon's six-Gaussian skin profile, 1024² light "
+         "map, stretch-corrected) and tinted wrap: irradiance drawn into the uv layout, gutter-dilated, blurred by "
+         "incremental separable Gaussians, read back by uv; the specular stays sharp.", check=checks.DIFFUSION),
+    Card("diffusion-frame-wide", "Subsurface: texture-space diffusion (frame-wide)", "head-opaque", ("diffusion",),
+         "-t diffusion on the plain head: every mesh with a non-overlapping uv layout gets the default "
+         "TextureSpaceDiffusion; the skin's diffuse light softens, red bleeding furthest.", check=checks.DIFFUSION),
+    Card("diffusion-light-map", "Subsurface: the diffused light map", "head", ("blinn-phong",),
+         "The head's diffused light map in its uv layout (v = 1 at the top), x/(1 + x); outside the charts and their "
+         "gutter dark blue.", view="diffusion-light-map", check=checks.DIFFUSION),
+)
+
 PART = {
     "options": (TextureSpaceDiffusion,),
     "stages": (diffusion_stages,),
     "slots": (DIFFUSION_SLOT, DIFFUSION_MATERIAL_SLOT),
     "cli_names": {"diffusion": ("texture-space diffusion (d'Eon's skin profile, 1024² light map) for every mesh with "
                                 "a non-overlapping uv layout and no subsurface of its own", {"options": (TextureSpaceDiffusion(),)})},
+    "cards": CARDS,
+    "bench_rows": (("head-opaque", ("blinn-phong",)), ("head", ("blinn-phong",)), ("head-opaque", ("diffusion",))),
+    "bench_figures": (lambda: diffusion_cost(cache=False), lambda: diffusion_cost(cache=True)),
+    "debug_views": {"diffusion-light-map": _light_map_view},
 }
