@@ -19,7 +19,8 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    compose by adding variances), along u then v, and accumulates w_k · G_k.  The blur's standard deviation in
    texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for
    the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
-   (exactly a discrete correlation), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse taps).
+   (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
+   taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims).
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 

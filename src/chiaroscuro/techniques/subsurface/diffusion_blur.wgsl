@@ -56,8 +56,12 @@ fn sigma_texels(p: vec2<i32>) -> f32 {
     return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
 }
 
-// One axis of one Gaussian: Σ_k w_k · source(p + k·h·axis) / Σ_k w_k, k = −TAPS…TAPS, w_k = exp(−(k·h)²/(2σ²)),
-// h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: a plain discrete correlation).
+// One axis of one Gaussian at a covered texel (a ≥ ½: a chart or its gutter; the others stay empty, a = 0):
+// Σ_k w_k·a_k·source(p + k·h·axis) / Σ_k w_k·a_k over the covered taps, k = −TAPS…TAPS,
+// w_k = exp(−(k·h)²/(2σ²)), h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: where every
+// tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
+// not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
+// rest by the recurrence w_(k+1) = w_k · r^(2k+1).
 @compute @workgroup_size(8, 8)
 fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<i32>(textureDimensions(source));
@@ -65,23 +69,33 @@ fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(p >= size)) {
         return;
     }
-    let sigma = sigma_texels(p);
-    let step = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
-    let axis = vec2<i32>(blur_pass.axis.xy);
-    var sum = vec3<f32>(0.0);
-    var total = 0.0;
-    for (var k = -TAPS; k <= TAPS; k++) {
-        let x = f32(k) * step;
-        let w = exp(-0.5 * (x / sigma) * (x / sigma));
-        let q = clamp(p + axis * i32(x), vec2<i32>(0), size - 1);
-        sum += w * textureLoad(source, q, 0).rgb;
-        total += w;
+    let centre = textureLoad(source, p, 0);
+    var blurred = vec4<f32>(0.0);
+    if (centre.a >= 0.5) {
+        let sigma = sigma_texels(p);
+        let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
+        let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+        let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
+        var sum = centre.rgb;
+        var total = 1.0;
+        var w = 1.0;
+        var ratio = r;  // r^(2k+1) for the next k
+        for (var k = 1; k <= TAPS; k++) {
+            w *= ratio;
+            ratio *= r * r;
+            let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
+            let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
+            let wb = w * step(0.5, before.a);
+            let wa = w * step(0.5, after.a);
+            sum += wb * before.rgb + wa * after.rgb;
+            total += wb + wa;
+        }
+        blurred = vec4<f32>(sum / total, 1.0);
     }
-    let blurred = sum / total;
-    textureStore(blurred_out, p, vec4<f32>(blurred, 1.0));
+    textureStore(blurred_out, p, blurred);
     if (ACCUMULATE == 1u) {
-        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred, 1.0));
+        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred.rgb, blurred.a));
     } else if (ACCUMULATE == 2u) {
-        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred, 1.0));
+        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred.rgb, blurred.a));
     }
 }
