@@ -103,7 +103,7 @@ def test_blur_conserves_energy_on_a_guarded_patch(gpu):
     choice = cs.TextureSpaceDiffusion(profile=((4.0, (0.5, 0.5, 0.5)), (25.0, (0.5, 0.5, 0.5))), scale=1.0)
     got = tsd.blur_texels(gpu, image, choice.passes())[..., :3]
     before, after = image.sum(axis=(0, 1)).astype(np.float64), got.sum(axis=(0, 1))
-    assert np.all(np.abs(after / before - 1) < 0.005)
+    assert np.all(np.abs(after / before - 1) < 1e-4)  # TECHNIQUES.md §6c (the issue asks 0.5 %)
 
 
 def test_stretch_map_scales_the_blur_per_texel(gpu):
