@@ -23,38 +23,27 @@ override ACCUMULATE: u32 = 0u;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
 @group(0) @binding(4) var blurred_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(5) var second_out: texture_storage_2d<rgba32float, write>;
+@group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
-// Dilation: a texel outside every chart (a < ½) takes the mean of its covered 3×3 neighbours, irradiance and
-// stretch alike, and counts as covered; one ring of gutter per pass.
+// Gutter dilation: a texel the light-map pass left empty (a < ½) takes the irradiance and stretch of the texel
+// `gutter_source` names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter).
 @compute @workgroup_size(8, 8)
 fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<i32>(textureDimensions(source));
-    let p = vec2<i32>(id.xy);
+    var p = vec2<i32>(id.xy);
     if (any(p >= size)) {
         return;
     }
-    var e = textureLoad(source, p, 0);
-    var s = textureLoad(stretch_map, p, 0);
-    if (e.a < 0.5) {
-        var sum_e = vec4<f32>(0.0);
-        var sum_s = vec4<f32>(0.0);
-        for (var dy = -1; dy <= 1; dy++) {
-            for (var dx = -1; dx <= 1; dx++) {
-                let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
-                let n = textureLoad(source, q, 0);
-                if (n.a >= 0.5) {
-                    sum_e += n;
-                    sum_s += textureLoad(stretch_map, q, 0);
-                }
-            }
-        }
-        if (sum_e.a > 0.0) {
-            e = sum_e / sum_e.a;
-            s = sum_s / sum_e.a;
+    let at = p;
+    if (textureLoad(source, p, 0).a < 0.5) {
+        let i = i32(textureLoad(gutter_source, p, 0).r);
+        let q = vec2<i32>(i % size.x, i / size.x);
+        if (textureLoad(source, q, 0).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
+            p = q;
         }
     }
-    textureStore(blurred_out, p, e);
-    textureStore(second_out, p, s);
+    textureStore(blurred_out, at, textureLoad(source, p, 0));
+    textureStore(second_out, at, textureLoad(stretch_map, p, 0));
 }
 
 // The pass's standard deviation at texel p, in texels.
@@ -67,8 +56,12 @@ fn sigma_texels(p: vec2<i32>) -> f32 {
     return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
 }
 
-// One axis of one Gaussian: Σ_k w_k · source(p + k·h·axis) / Σ_k w_k, k = −TAPS…TAPS, w_k = exp(−(k·h)²/(2σ²)),
-// h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: a plain discrete correlation).
+// One axis of one Gaussian at a covered texel (a ≥ ½: a chart or its gutter; the others stay empty, a = 0):
+// Σ_k w_k·a_k·source(p + k·h·axis) / Σ_k w_k·a_k over the covered taps, k = −TAPS…TAPS,
+// w_k = exp(−(k·h)²/(2σ²)), h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: where every
+// tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
+// not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
+// rest by the recurrence w_(k+1) = w_k · r^(2k+1).
 @compute @workgroup_size(8, 8)
 fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<i32>(textureDimensions(source));
@@ -76,23 +69,33 @@ fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
     if (any(p >= size)) {
         return;
     }
-    let sigma = sigma_texels(p);
-    let step = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
-    let axis = vec2<i32>(blur_pass.axis.xy);
-    var sum = vec3<f32>(0.0);
-    var total = 0.0;
-    for (var k = -TAPS; k <= TAPS; k++) {
-        let x = f32(k) * step;
-        let w = exp(-0.5 * (x / sigma) * (x / sigma));
-        let q = clamp(p + axis * i32(x), vec2<i32>(0), size - 1);
-        sum += w * textureLoad(source, q, 0).rgb;
-        total += w;
+    let centre = textureLoad(source, p, 0);
+    var blurred = vec4<f32>(0.0);
+    if (centre.a >= 0.5) {
+        let sigma = sigma_texels(p);
+        let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
+        let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+        let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
+        var sum = centre.rgb;
+        var total = 1.0;
+        var w = 1.0;
+        var ratio = r;  // r^(2k+1) for the next k
+        for (var k = 1; k <= TAPS; k++) {
+            w *= ratio;
+            ratio *= r * r;
+            let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
+            let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
+            let wb = w * step(0.5, before.a);
+            let wa = w * step(0.5, after.a);
+            sum += wb * before.rgb + wa * after.rgb;
+            total += wb + wa;
+        }
+        blurred = vec4<f32>(sum / total, 1.0);
     }
-    let blurred = sum / total;
-    textureStore(blurred_out, p, vec4<f32>(blurred, 1.0));
+    textureStore(blurred_out, p, blurred);
     if (ACCUMULATE == 1u) {
-        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred, 1.0));
+        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred.rgb, blurred.a));
     } else if (ACCUMULATE == 2u) {
-        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred, 1.0));
+        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred.rgb, blurred.a));
     }
 }
