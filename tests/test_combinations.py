@@ -44,6 +44,7 @@ from chiaroscuro.bake.ambient import bake_ambient_occlusion
 from chiaroscuro.errors import InputError
 from chiaroscuro.reference import raycast as rc
 from chiaroscuro.reference import shading as ref_shading
+from chiaroscuro.reference import subsurface as subsurface_reference
 from chiaroscuro.reference.csg import boolean_mesh
 from chiaroscuro.reference.shadows import accessibility_raycast, boundary_band, visibility_raycast
 from chiaroscuro.render import recipe_from_techniques
@@ -140,6 +141,11 @@ def lafortune_ground(members) -> cs.Material:
                        environment_lighting=1.0 if "environment-lighting" in members else 0.0)
 
 
+#: The subsurface members (issue 12; section 7), not members of the matrix above: frame-wide wrap lighting (every
+#: material's BRDF; "tinted-wrap" is the same slot), a Recipe choice by its -t name like the others.
+WRAP = "wrap"
+FRAME_WIDE_SUBSURFACE = (WRAP,)
+
 PROBE_BASE = dict(diffuse=(0.7, 0.35, 0.2), specular=(0.35, 0.35, 0.35), shininess=24)
 CSG_BASE = dict(diffuse=(0.2, 0.45, 0.8), specular=(0.3, 0.3, 0.3), shininess=24)
 GROUND = dict(diffuse=(0.5, 0.5, 0.5))
@@ -185,6 +191,7 @@ def recipe_for(members, lights=None) -> cs.Recipe:
     names += ["ao"] if "ao" in members else []
     names += [m for m in CSG if m in members]
     names += [{"aa": "aa4", "edges": "edges", "contours": "contours"}[m] for m in POST if m in members]
+    names += [m for m in FRAME_WIDE_SUBSURFACE if m in members]
     recipe = recipe_from_techniques(names, F32)
     lights = shadow_assignment(members) if lights is None else tuple(t if t in members else None for t in lights)
     if any(lights):
@@ -265,7 +272,7 @@ def member_regions(member, members, lights) -> dict:
     o = oracle(csg)
     inner = o["covered"] & ~o["band"]
     regions = {}
-    if member in SHADING or member == LAFORTUNE:
+    if member in SHADING or member in (LAFORTUNE, WRAP):
         regions["lit pixels"] = inner & (o["reached"][0] | o["reached"][1]) & (o["ids"] != 2)
     elif member in MATERIAL:
         regions["probe"] = inner & (o["ids"] == 1)
@@ -288,8 +295,8 @@ def member_regions(member, members, lights) -> dict:
         regions[f"light {i}'s shadow"] = shadowed
     else:  # AA, Sobel edges, contours act at silhouettes
         regions["silhouettes"] = o["band"] & ~rc.silhouette_band(o["ids"] == 2, 1)
-    if csg and member in SHADING + MATERIAL + (LAFORTUNE,):
-        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING + (LAFORTUNE,) else True)
+    if csg and member in SHADING + MATERIAL + (LAFORTUNE, WRAP):
+        regions["csg object"] = inner & (o["ids"] == 2) & ((o["reached"][0] | o["reached"][1]) if member in SHADING + (LAFORTUNE, WRAP) else True)
     if csg and member in POST:
         regions["csg object's silhouette"] = rc.silhouette_band(o["ids"] == 2, 1)
     return regions
@@ -309,7 +316,7 @@ def occluded_csg_pixels():
 
 
 #: (fraction of the member's pixels that must change by more than CHANGED) per member.
-EFFECT = {**{m: 0.9 for m in MEMBERS + (LAFORTUNE,)}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
+EFFECT = {**{m: 0.9 for m in MEMBERS + (LAFORTUNE, WRAP)}, "aa": 0.25, "edges": 0.15, "contours": 0.25, "ao": 0.8}
 #: Members that paint lines over the image: a pixel they made black cannot show another member's change.
 DARKENING = ("edges", "contours")
 
@@ -689,6 +696,8 @@ SURFACE_CONTEXTS = {
     "reflection": dict(reflectivity=REFLECTIVITY), "refraction": dict(transmission=TRANSMISSION, ior=1.5),
     "environment-lighting": dict(environment_lighting=1.0, specular=(0.0, 0.0, 0.0)),
     "planar": {}, "volumes": {}, "map": {},
+    # The ground's own tinted wrap lighting (issue 12): the wrapped diffuse and the tint follow the mapped normal.
+    WRAP: dict(brdf=cs.Wrap(wrap=0.3, scatter_color=(0.15, 0.0, 0.0))),
 }
 SURFACES = ("normal-map", "bump-map", "parallax", "distance-map")
 #: Slopes of the normal map: n_t ∝ (a·cos 2π·2u, a·sin 2π·3v, 1) (tilts up to 32°), 64² texels; glTF scale 0.8.
@@ -826,6 +835,8 @@ def surface_oracle(scene, context, mask, dirs, points, normals, shadow_edge=2):
     if context == "toon":
         want, _ = ref_shading.toon(p, n, EYE, ground, lights, SCENE_AMBIENT, bands=cs.Recipe().toon_bands, highlight=cs.Toon().highlight)
         return want, toon_near_threshold(p, n, ground, lights, cs.Recipe().toon_bands)
+    if context == WRAP:
+        return subsurface_reference.wrap_shading(p, n, EYE, ground, lights, SCENE_AMBIENT, ground.brdf), skip
     local = ref_shading.blinn_phong(p, n, EYE, ground, lights, SCENE_AMBIENT)
     if context == "ao":  # A scales the ambient term only; the bake's A at the hit points
         a = accessibility_at(scene, 0, points, mask)[:, :1]
@@ -957,10 +968,15 @@ LAFORTUNE_TRIPLES = [(LAFORTUNE, "map", "ao"), (LAFORTUNE, "environment-lighting
                      (LAFORTUNE, "reflection", "aa"), (LAFORTUNE, "contours", "planar")]
 
 
-@pytest.mark.parametrize("members", LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES, ids=["+".join(p) for p in LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES])
-def test_lafortune_renders_every_term(renderer, members):
+def brdf_slot_renders_every_term(renderer, members):
+    """check_set for a BRDF slot's member (Lafortune, wrap) with the others."""
     failures = check_set(renderer, members)
     assert not failures, f"{' + '.join(members)}: a term is silently dropped: " + "; ".join(failures)
+
+
+@pytest.mark.parametrize("members", LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES, ids=["+".join(p) for p in LAFORTUNE_PAIRS + LAFORTUNE_TRIPLES])
+def test_lafortune_renders_every_term(renderer, members):
+    brdf_slot_renders_every_term(renderer, members)
 
 
 @pytest.mark.parametrize("technique", SHADOWS)
@@ -987,6 +1003,27 @@ def ground_frame_tangents(count):
     return np.broadcast_to(np.array([1.0, 0.0, 0.0, 1.0]), (count, 4))
 
 
+def composed_oracle(scene, members, object_index, mask, points, colour_of, shadow_edge=2):
+    """(colour, pixels to leave out) of `object_index`'s pixels in `mask` under `members`: colour_of(lights) the
+    local colour there lit by `lights`; a shadowed light's term removed where the embree oracle says it is
+    blocked (`shadow_edge` px about its edges left out); with AO, (A − 1)·ambient ⊙ scene ambient added (the
+    bake's A at the hit points: AO scales the ambient term only)."""
+    material = scene.objects[object_index].material
+    colour = colour_of(scene.lights)
+    skip = np.zeros(len(colour), bool)
+    for i, technique in enumerate(shadow_assignment(members)):
+        if technique is None:
+            continue
+        visible = oracle(False)["visible"][i]
+        unlit = colour_of([light for k, light in enumerate(scene.lights) if k != i])
+        colour = np.where(visible[mask][:, None], colour, unlit)
+        skip |= boundary_band(visible | ~oracle(False)["covered"], shadow_edge)[mask]
+    if "ao" in members:
+        a = accessibility_at(scene, object_index, points, mask)[:, :1]
+        colour = colour + (a - 1.0) * np.asarray(material.ambient) * np.asarray(SCENE_AMBIENT)
+    return colour, skip
+
+
 def lafortune_oracle(scene, members, object_index, mask, points, normals, tangents, shadow_edge=2):
     """(numpy colour of `object_index`'s pixels in `mask` under `members`, pixels to leave out, the environment part):
     checks.lafortune_colour with the embree oracle's visibility of a shadowed light, the bake's accessibility."""
@@ -995,21 +1032,11 @@ def lafortune_oracle(scene, members, object_index, mask, points, normals, tangen
     material = scene.objects[object_index].material
     p, n, t = points[mask], normals[mask], tangents
     radiance = sky if material.environment_lighting > 0 else None
-    skip = np.zeros(len(p), bool)
-    lights = shadow_assignment(members)
-    colour, env = lafortune_colour(p, n, t, EYE, material, scene.lights, SCENE_AMBIENT, radiance)
-    for i, technique in enumerate(lights):
-        if technique is None:
-            continue
-        visible = oracle(False)["visible"][i]
-        others = [light for k, light in enumerate(scene.lights) if k != i]
-        unlit, _ = lafortune_colour(p, n, t, EYE, material, others, SCENE_AMBIENT, radiance)
-        colour = np.where(visible[mask][:, None], colour, unlit)
-        skip |= boundary_band(visible | ~oracle(False)["covered"], shadow_edge)[mask]
-    if "ao" in members:  # A scales the ambient term (and the diffuse environment light: P_1 about the bent normal)
-        assert radiance is None, "the oracle's AO row has no environment light"
-        a = accessibility_at(scene, object_index, points, mask)[:, :1]
-        colour = colour + (a - 1.0) * np.asarray(material.ambient) * np.asarray(SCENE_AMBIENT)
+    assert radiance is None or "ao" not in members, "the oracle's AO row has no environment light"
+    _, env = lafortune_colour(p, n, t, EYE, material, scene.lights, SCENE_AMBIENT, radiance)
+    colour, skip = composed_oracle(scene, members, object_index, mask, points,
+                                   lambda lights: lafortune_colour(p, n, t, EYE, material, lights, SCENE_AMBIENT, radiance)[0],
+                                   shadow_edge)
     return colour, skip, env
 
 
@@ -1173,3 +1200,97 @@ def test_absorption_leaves_the_ground_alone(renderer):
     o = oracle(False)
     ground = (o["ids"] == 0) & ~o["band"]
     assert ground.sum() > 2000 and np.abs(frame - without)[ground].max() < 1e-5
+
+
+# Wrap lighting, frame-wide (`-t wrap`: every material's BRDF, the ground's, the probe's and the CSG object's), with
+# every member but the two shading models (frame-wide wrap replaces Blinn-Phong and is refused beside toon): each
+# term shows where it should; then against numpy's wrap formula (reference/subsurface.wrap_shading, written apart
+# from the slot) at analytic hit points, under shadows (the embree oracle's visibility: the light wrapped past the
+# terminator is the light's too, so a shadow removes it), AO (the bake's A scales the ambient term only),
+# reflection (r·env(R) the same as under Blinn-Phong) and environment light (added as under Blinn-Phong).
+
+WRAP_OPTIONS = cs.Wrap()
+WRAP_PAIRS = [(WRAP, m) for m in MEMBERS if m not in SHADING]
+WRAP_TRIPLES = [(WRAP, "map", "ao"), (WRAP, "environment-lighting", "volumes"), (WRAP, "csg-goldfeather", "planar"),
+                (WRAP, "reflection", "aa"), (WRAP, "contours", "intervals")]
+
+
+@pytest.mark.parametrize("members", WRAP_PAIRS + WRAP_TRIPLES, ids=["+".join(p) for p in WRAP_PAIRS + WRAP_TRIPLES])
+def test_wrap_renders_every_term(renderer, members):
+    brdf_slot_renders_every_term(renderer, members)
+
+
+def test_wrap_is_refused_beside_toon(tmp_path, capsys):
+    """Frame-wide wrap lighting and toon shading both choose every material's BRDF: one sentence, exit 2, no file."""
+    from chiaroscuro.cli import main
+
+    scene = scene_for(())
+    with pytest.raises(InputError, match="replaces the BRDF"):
+        cs.Renderer(32, 24).render(scene, CAMERA, recipe_from_techniques(["wrap", "toon"]))
+    out = tmp_path / "out.png"
+    assert main(["render", "translucent-opaque", "--size", "32x24", "-o", str(out), "-t", "wrap", "-t", "toon"]) == 2
+    err = capsys.readouterr().err
+    assert "replaces the BRDF" in err and "Traceback" not in err and not out.exists()
+
+
+WRAP_CONTEXTS = {"lights": (), "map": ("map",), "volumes": ("volumes",), "ao": ("ao",)}
+#: Pixels within 0.01 of numpy: the shadow map darkens 6 % of the probe's sunlit pixels (23 of 384, N·L 0.17–0.51,
+#: by up to 0.04: the PCF and slope bias where the sun grazes the sphere, LIT_AGREE's artifact, larger under wrap
+#: because the wrapped light is stronger there), measured here.
+WRAP_AGREE = {"lights": 0.98, "map": 0.93, "volumes": 0.98, "ao": 0.98}
+
+
+def wrap_oracle(scene, members, object_index, mask, points, normals, shadow_edge=2):
+    material = scene.objects[object_index].material
+    p, n = points[mask], normals[mask]
+    return composed_oracle(scene, members, object_index, mask, points,
+                           lambda lights: subsurface_reference.wrap_shading(p, n, EYE, material, lights, SCENE_AMBIENT, WRAP_OPTIONS),
+                           shadow_edge)
+
+
+@pytest.mark.parametrize("context", WRAP_CONTEXTS)
+def test_wrap_matches_numpy(renderer, context):
+    """The probe (analytic sphere hits) and the ground (analytic plane hits) against numpy's wrap lighting under
+    each context; the same frame in Blinn-Phong is far from it (the test can tell the two apart)."""
+    members = (WRAP,) + WRAP_CONTEXTS[context]
+    frame = render(renderer, members)
+    scene = scene_for(members)
+    blinn = render(renderer, WRAP_CONTEXTS[context] or ("blinn-phong",))
+    tolerance = 0.01
+    for name, index, (mask, _, points, normals) in (("probe", 1, probe_hits()),
+                                                    ("ground", 0, ground_hits()[:3] + (np.broadcast_to(GROUND_FRAME[2], ground_hits()[2].shape),))):
+        want, skip = wrap_oracle(scene, members, index, mask, points, normals)
+        keep = ~skip
+        err = _report(f"wrap {name} × {context}", frame[mask][keep], want[keep], tolerance)
+        gap = np.abs(blinn[mask] - want).max(-1)[keep]
+        print(f"  (Blinn-Phong's frame: {100 * np.mean(gap > tolerance):.0f}% of the pixels off by more than {tolerance})")
+        assert keep.sum() > 300 and np.mean(gap > tolerance) > 0.3
+        assert np.mean(err < tolerance) >= WRAP_AGREE[context]
+
+
+@pytest.mark.parametrize("term", ["reflection", "environment-lighting"])
+def test_environment_terms_are_added_to_wrap_as_to_blinn_phong(renderer, term):
+    """colour = (1 − r)·local + r·env(R) (+ albedo·E(N) for environment light), whatever the BRDF: the frame's change
+    when the term joins is the same under wrap lighting as under Blinn-Phong, where the local terms differ."""
+    o = oracle(False)
+    where = o["covered"] & ~o["band"] & (o["ids"] == 1)  # the probe wears the term
+    keep = 1.0 - REFLECTIVITY if term == "reflection" else 1.0
+    seen = {c: render(renderer, c + (term,)) - keep * render(renderer, c) for c in (("blinn-phong",), (WRAP,))}
+    err = np.abs(seen[(WRAP,)] - seen[("blinn-phong",)]).max(-1)[where]
+    local_gap = np.abs(render(renderer, (WRAP,)) - render(renderer, ("blinn-phong",))).max(-1)[where]
+    print(f"{term}'s change under wrap vs Blinn-Phong: max {err.max():.2e} over {where.sum()} px (the local terms differ "
+          f"by up to {local_gap.max():.3f}, the change is up to {np.abs(seen[(WRAP,)]).max():.3f})")
+    assert local_gap.max() > 0.05 and np.abs(seen[(WRAP,)]).max() > 0.05 and err.max() < 1e-4
+
+
+@pytest.mark.parametrize("algorithm", CSG)
+def test_csg_with_wrap(renderer, algorithm):
+    """CSG pixels shade through the wrap slot like any surface: numpy's wrap lighting at the exact Boolean's hits."""
+    members = (WRAP, algorithm)
+    frame = render(renderer, members)
+    scene = scene_for(members)
+    mask, _, points, normals = csg_hits()
+    want, _ = wrap_oracle(scene, (), 2, mask, points, normals)
+    tolerance = 0.02
+    err = _report(f"CSG ({algorithm}) × wrap", frame[mask], want, tolerance)
+    assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98
