@@ -1294,3 +1294,85 @@ def test_csg_with_wrap(renderer, algorithm):
     tolerance = 0.02
     err = _report(f"CSG ({algorithm}) × wrap", frame[mask], want, tolerance)
     assert mask.sum() > 200 and np.mean(err < tolerance) >= 0.98
+
+
+# Texture-space diffusion, frame-wide (`-t diffusion`: every mesh with a non-overlapping uv layout and no subsurface
+# of its own: here the ground, whose uvs span the 6 m plane once; the probe has no uvs), with a profile scale that
+# makes its widest Gaussian 0.27 m (the skin profile's 2.7 mm × 100), so the blur shows at 96 × 72.  The ground's
+# diffuse becomes albedo ⊙ (R ∗ E)(p): E = Σ_i vis_i·radiance_i·max(N·L_i, 0) over the plane, R d'Eon's sum of
+# Gaussians; the numpy oracle computes E on a grid of its own (the sun's shadow by an analytic ray-sphere test),
+# convolves it with each Gaussian (scipy's gaussian_filter, not the slot's sparse taps) and samples it at analytic
+# plane hits.  A shadow map's shadow is blurred with the light (the light map is shadowed), AO scales the ambient
+# term only.
+
+DIFFUSION_SCALE = 0.1
+DIFFUSION = cs.TextureSpaceDiffusion(scale=DIFFUSION_SCALE)
+DIFFUSION_CONTEXTS = {"lights": (), "map": ("map",), "ao": ("ao",)}
+#: |GPU − numpy|: float round-off on smooth light (measured max 5e-5); at the shadow map's shadow edge its PCF and
+#: the slot's sparse taps (d'Eon's, ⌈3σ/4⌉ texels apart) on a sharp step (measured p99 0.009).
+DIFFUSION_TOLERANCE = {"lights": CHANGED, "ao": CHANGED, "map": 0.01, "volumes": 0.01, "planar": 0.01}
+#: The oracle's irradiance grid over the plane (cells per side) and the pixels left out near the plane's edge,
+#: where the light map's gutter, not the plane, lies under the blur.
+DIFFUSION_GRID, DIFFUSION_EDGE = 768, 0.8
+
+
+def diffused_irradiance(scene, members, points):
+    """(R ∗ E) at ground points (N×3): E on the oracle's grid, each light's term zero where the probe blocks it
+    if that light is shadowed in `members`, blurred by each Gaussian of DIFFUSION's profile (variance v·scale²)."""
+    from scipy.ndimage import gaussian_filter, map_coordinates
+
+    cell = GROUND_SIZE / DIFFUSION_GRID
+    centres = (np.arange(DIFFUSION_GRID) + 0.5) * cell - GROUND_SIZE / 2
+    x, z = np.meshgrid(centres, centres, indexing="ij")
+    grid = np.stack([x, np.zeros_like(x), z], -1).reshape(-1, 3)
+    irradiance = np.zeros((len(grid), 3))
+    for i, light in enumerate(scene.lights):
+        to_light, radiance = ref_shading.light_sample(light, grid)
+        lit = np.maximum(to_light[:, 1], 0.0)
+        if shadow_assignment(members)[i] is not None:
+            lit = np.where(np.isfinite(rc.ray_sphere(grid, to_light, PROBE_CENTRE, PROBE_RADIUS)), 0.0, lit)
+        irradiance += radiance * lit[:, None]
+    irradiance = irradiance.reshape(DIFFUSION_GRID, DIFFUSION_GRID, 3)
+    diffused = np.zeros_like(irradiance)
+    for variance, weight in DIFFUSION.profile:
+        sigma = np.sqrt(variance) * DIFFUSION.scale / cell
+        diffused += np.asarray(weight) * np.stack([gaussian_filter(irradiance[..., c], sigma, mode="nearest") for c in range(3)], -1)
+    at = ((points[:, [0, 2]] + GROUND_SIZE / 2) / cell - 0.5).T
+    return np.stack([map_coordinates(diffused[..., c], at, order=1, mode="nearest") for c in range(3)], -1)
+
+
+def with_diffusion(renderer, members):
+    scene = scene_for(members)
+    recipe = recipe_for(members)
+    key = (id(scene), recipe, "diffusion")
+    if key not in _FRAMES:
+        _FRAMES[key] = renderer.render(scene, CAMERA, recipe.with_(DIFFUSION)).color[..., :3].copy()
+    return _FRAMES[key]
+
+
+#: The screen-space shadows (their visibility masks index camera pixels) do not reach the light map: its diffused
+#: light is unshadowed under shadow volumes and planar shadows (diffusion.py says so); strict, so a fix shows.
+SCREEN_SPACE_SHADOW_GAP = pytest.mark.xfail(strict=True, reason="the light map is not shadowed by shadow volumes or planar "
+                                                                "shadows (screen-space visibility): the ground's diffuse keeps the light")
+
+
+@pytest.mark.parametrize("context", list(DIFFUSION_CONTEXTS) + [pytest.param(c, marks=SCREEN_SPACE_SHADOW_GAP) for c in ("volumes", "planar")])
+def test_diffusion_blurs_the_grounds_light(renderer, context):
+    """The ground's colour is ambient (× A with AO) + albedo ⊙ (R ∗ E), the shadow map's shadow blurred into E; the
+    frame without the diffusion differs from it at the shadow's and the spot's edges (the test can tell them apart)."""
+    members = DIFFUSION_CONTEXTS.get(context, (context,))
+    frame = with_diffusion(renderer, members)
+    scene = scene_for(members)
+    mask, _, points, _ = ground_hits()
+    mask &= np.all(np.abs(points[..., [0, 2]]) < GROUND_SIZE / 2 - DIFFUSION_EDGE, axis=-1)
+    ground = scene.objects[0].material
+    want = np.asarray(ground.ambient) * np.asarray(SCENE_AMBIENT) + np.asarray(ground.diffuse) * diffused_irradiance(scene, members, points[mask])
+    if "ao" in members:
+        a = accessibility_at(scene, 0, points, mask)[:, :1]
+        want = want + (a - 1.0) * np.asarray(ground.ambient) * np.asarray(SCENE_AMBIENT)
+    tolerance = DIFFUSION_TOLERANCE[context]
+    err = _report(f"diffusion (ground) × {context}", frame[mask], want, tolerance)
+    sharp = np.abs(render(renderer, members)[mask] - want).max(-1)
+    print(f"  (without the diffusion: {(sharp > tolerance).sum()} px off by more than {tolerance}, up to {sharp.max():.3f})")
+    assert mask.sum() > 1500 and (sharp > tolerance).sum() >= 40
+    assert np.mean(err < tolerance) >= 0.98
