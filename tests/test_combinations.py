@@ -1152,14 +1152,19 @@ def transmitted_oracle(scene, points):
     return transmitted_light(scene, points, {1: (ABSORPTION, np.ones(len(points), bool))})
 
 
-def with_absorption(renderer, members):
-    """(frame of `members` with frame-wide Absorption, frame without it): H×W×3 linear colour."""
+def with_option(renderer, members, option) -> np.ndarray:
+    """H×W×3 linear colour of `members` with a frame-wide options object (Absorption, TextureSpaceDiffusion) added."""
     scene = scene_for(members)
-    recipe = recipe_for(members)
-    key = (id(scene), recipe, "absorption")
+    recipe = recipe_for(members).with_(option)
+    key = (id(scene), recipe)
     if key not in _FRAMES:
-        _FRAMES[key] = renderer.render(scene, CAMERA, recipe.with_(ABSORPTION)).color[..., :3].copy()
-    return _FRAMES[key], render(renderer, members)
+        _FRAMES[key] = renderer.render(scene, CAMERA, recipe).color[..., :3].copy()
+    return _FRAMES[key]
+
+
+def with_absorption(renderer, members):
+    """(frame of `members` with frame-wide Absorption, frame without it)."""
+    return with_option(renderer, members, ABSORPTION), render(renderer, members)
 
 
 @pytest.mark.parametrize("context", ABSORPTION_CONTEXTS)
@@ -1341,15 +1346,6 @@ def diffused_irradiance(scene, members, points):
     return np.stack([map_coordinates(diffused[..., c], at, order=1, mode="nearest") for c in range(3)], -1)
 
 
-def with_diffusion(renderer, members):
-    scene = scene_for(members)
-    recipe = recipe_for(members)
-    key = (id(scene), recipe, "diffusion")
-    if key not in _FRAMES:
-        _FRAMES[key] = renderer.render(scene, CAMERA, recipe.with_(DIFFUSION)).color[..., :3].copy()
-    return _FRAMES[key]
-
-
 #: The screen-space shadows (their visibility masks index camera pixels) do not reach the light map: its diffused
 #: light is unshadowed under shadow volumes and planar shadows (diffusion.py says so); strict, so a fix shows.
 SCREEN_SPACE_SHADOW_GAP = pytest.mark.xfail(strict=True, reason="the light map is not shadowed by shadow volumes or planar "
@@ -1361,7 +1357,7 @@ def test_diffusion_blurs_the_grounds_light(renderer, context):
     """The ground's colour is ambient (× A with AO) + albedo ⊙ (R ∗ E), the shadow map's shadow blurred into E; the
     frame without the diffusion differs from it at the shadow's and the spot's edges (the test can tell them apart)."""
     members = DIFFUSION_CONTEXTS.get(context, (context,))
-    frame = with_diffusion(renderer, members)
+    frame = with_option(renderer, members, DIFFUSION)
     scene = scene_for(members)
     mask, _, points, _ = ground_hits()
     mask &= np.all(np.abs(points[..., [0, 2]]) < GROUND_SIZE / 2 - DIFFUSION_EDGE, axis=-1)
