@@ -171,3 +171,25 @@ def test_each_scene_renders_its_objects_in_view(renderer, name):
         mask = ids == index
         assert mask.sum() > 200, f"{obj.name} covers {int(mask.sum())} pixels"
         assert color[mask].mean() > 0.01, f"{obj.name} is black"
+
+
+def test_the_back_light_shows_through_the_translucent_objects(renderer):
+    """Lit from behind, each translucent object is brighter where the camera sees it than the same object in plain
+    Blinn-Phong (the light the absorption transmits and the wrap carries past the terminator), the ground the same."""
+    frames = {}
+    for name in ("translucent", "translucent-opaque"):
+        scene = cs.demo_scene(name)
+        if not _implemented(scene):
+            pytest.skip(f"a material choice of {name!r} has no slot on this branch yet (its part is not merged)")
+        frame = renderer.render(scene, scene.camera)
+        frames[name] = frame.color[..., :3], frame.aov("object_id"), scene
+    (own, ids, scene), (plain, plain_ids, _) = frames["translucent"], frames["translucent-opaque"]
+    assert (ids == plain_ids).all()
+    for index, obj in enumerate(scene.objects):
+        mask = ids == index
+        gain = own[mask].mean() / max(plain[mask].mean(), 1e-6)
+        print(f"{obj.name}: {gain:.2f}× the opaque object's mean")
+        if obj.name == "ground":
+            assert abs(gain - 1.0) < 1e-3
+        else:
+            assert gain > 1.5

@@ -26,7 +26,7 @@ from ...scene.scene import Scene
 from .absorption import Absorption
 from .diffusion import TextureSpaceDiffusion
 from .head import blob, head
-from .wrap import Wrap
+from .wrap import SKIN_SCATTER, Wrap
 
 
 @dataclass(frozen=True)
@@ -56,11 +56,10 @@ MARBLE = Translucent(diffuse=(0.8, 0.79, 0.75), specular=(0.35, 0.35, 0.35), shi
 JADE = Translucent(diffuse=(0.16, 0.48, 0.26), specular=(0.45, 0.45, 0.45), shininess=110.0,
                    wrap=Wrap(wrap=0.4, scatter_width=0.3, scatter_color=(0.08, 0.4, 0.15)),
                    subsurface=Absorption(sigma=(7.0, 1.8, 4.5), color=(0.25, 0.8, 0.4)))
-#: Skin: the scatter colour is the red of blood under the epidermis (Green's tinted wrap); the head is about 2
+#: Skin: Green's tinted wrap (wrap.SKIN_SCATTER around the terminator); the head is about 2
 #: units tall, so the diffusion's default scale (0.01 units per mm of d'Eon's profile) is a life-size head, whose
 #: widest Gaussian (2.7 mm) reaches about 18 texels of the 1024² light map: the charts are dilated by 16 (head.py
 #: leaves 2 × 20 texels between them).
-SKIN_SCATTER = (0.6, 0.12, 0.05)
 SKIN = Translucent(diffuse=(0.78, 0.54, 0.44), specular=(0.07, 0.07, 0.07), shininess=24.0,
                    wrap=Wrap(wrap=0.3, scatter_width=0.3, scatter_color=SKIN_SCATTER),
                    subsurface=TextureSpaceDiffusion(gutter=16))
