@@ -89,19 +89,6 @@ LIGHTS = {
 }
 
 
-def texel_size(scene, light, points, size):
-    """World size of one light-map texel at each point: the orthographic map spans at most the scene's
-    diagonal; a spot map 2·tan(fov/2) per unit of distance along its axis (fov = 2·outer + 2°); a cube face
-    2 per unit of its major axis."""
-    if isinstance(light, cs.DirectionalLight):
-        return np.full(len(points), float(np.linalg.norm(np.subtract(*scene.bounds()))) / size)
-    offset = points - np.asarray(light.position)
-    if isinstance(light, cs.SpotLight):
-        axis = offset @ np.asarray(light.direction)
-        return 2 * np.tan(np.radians(light.outer_angle + 1.0)) * axis / size
-    return 2 * np.abs(offset).max(axis=1) / size
-
-
 @pytest.fixture(scope="module", params=sorted(LIGHTS))
 def lit_solids(request, renderer):
     scene = solids_scene(LIGHTS[request.param])
@@ -126,7 +113,7 @@ def test_thickness_vs_embree_p99_within_two_texels(lit_solids):
     gpu = -np.log(np.clip(frame.color[..., 0][keep] / np.maximum(radiance, 1e-30), 1e-30, None)) / SIGMA[0]
     through = lit & (d > 0.05)  # points the light reaches through a solid
     assert through.sum() > 1000, f"{kind}: only {through.sum()} back-lit pixels"
-    err = np.abs(gpu - d)[lit] / texel_size(scene, light, points, cs.Absorption().map_size)[lit]
+    err = np.abs(gpu - d)[lit] / ref.map_texel(scene, light, points, cs.Absorption().map_size)[lit]
     p99 = float(np.percentile(err, 99))
     assert p99 <= 2.0, f"{kind}: p99 thickness error {p99:.2f} light-map texels"
 
@@ -139,7 +126,7 @@ def test_absorbed_colour_per_channel_vs_numpy(lit_solids):
     gpu = frame.color[..., :3][keep]
     light = scene.lights[0]
     # Where the thickness is within 2 texels (above), exp(−σd) is within σ·2 texels·T of it.
-    slack = 2.0 * texel_size(scene, light, points, cs.Absorption().map_size)[:, None] * np.asarray(SIGMA) * expected
+    slack = 2.0 * ref.map_texel(scene, light, points, cs.Absorption().map_size)[:, None] * np.asarray(SIGMA) * expected
     bad = np.abs(gpu - expected) > slack + 2e-3
     assert bad.mean() < 0.01, f"{kind}: {100 * bad.mean():.2f} % of pixel channels off numpy's exp(−σd)"
 
@@ -180,10 +167,7 @@ def test_with_shadows_on_the_same_frame(renderer, shadows):
     points = absorbed.aov("position")[keep].astype(np.float64)
     # Left out: where a light grazes the surface, the light's silhouette of the solid, where the depth along
     # the map changes faster than 6 texels per texel and a texel's offset is a large thickness (TECHNIQUES §6b).
-    normals = absorbed.aov("normal")[keep].astype(np.float64)
-    grazing = np.zeros(len(points), bool)
-    for light in scene.lights:
-        grazing |= np.abs(np.einsum("ij,ij->i", normals, light_sample(light, points)[0])) < 0.16
+    grazing = ref.grazed(scene.lights, points, absorbed.aov("normal")[keep], 0.16)
     points, ids_kept = points[~grazing], ids[keep][~grazing]
     keep[keep] = ~grazing
     choices = {i: (scene.objects[i].material.subsurface, ids_kept == i) for i in (1, 2)}
@@ -203,8 +187,10 @@ def test_own_maps_beside_the_shadow_maps(renderer):
     assert frame.aov("shadow_map0").shape == (2048, 2048) and frame.aov("shadow_map1").shape == (6, 2048, 2048)
     assert frame.aov("absorption_map0").shape == (1024, 1024) and frame.aov("absorption_map1").shape == (6, 1024, 1024)
     assert {"absorption map 0", "absorption map 1 +x", "shadow map 0", "shadow map 1 -z"} <= set(frame.steps)
-    # The absorption maps hold the solids only: the ground (no Absorption) is not in them.
+    # The absorption maps hold the solids only, the ground (no Absorption) is not in them, and the directional
+    # light's view is fitted to the solids rather than to the 8-unit ground: they cover much of its map.
     assert (frame.aov("absorption_map0") > 0).mean() < (frame.aov("shadow_map0") > 0).mean()
+    assert (frame.aov("absorption_map0") > 0).mean() > 0.25
     again = renderer.render(scene, scene.camera, recipe)
     assert not [s for s in again.steps if s.startswith(("absorption map", "shadow map"))]
     scene.objects[1].transform = math3d.translate((0.0, 0.1, 0.0))
@@ -290,3 +276,37 @@ def test_cli_open_mesh_file_exit_2(capsys, tmp_path):
     out, err = capsys.readouterr()
     assert rc == 2 and out == "" and not out_file.exists()
     assert len(err.splitlines()) == 1 and "closed mesh" in err, err
+
+
+def test_frame_wide_passes_csg_objects_by(renderer):
+    """A CSG object is drawn by its primitives (closed meshes each): frame-wide absorption is for the scene's
+    closed meshes, so the CSG solid's pixels are what they are without it, while the sphere beside it glows."""
+    def scene_with_csg():
+        scene = shadowed_scene(False)
+        scene.add(cs.csg.box((0.9, 0.9, 0.9)) - cs.csg.sphere(0.55, 24), material=cs.Material(diffuse=(0.4, 0.4, 0.4)),
+                  transform=math3d.translate((-1.5, -0.3, 0.2)), name="csg")
+        return scene
+
+    style = cs.Absorption(sigma=SIGMA, lut_size=1024)
+    wide = float_frame(renderer, scene_with_csg(), style)
+    base = float_frame(renderer, scene_with_csg())
+    ids = wide.aov("object_id")
+    change = np.abs(wide.color[..., :3] - base.color[..., :3]).max(-1)
+    assert (ids == 3).sum() > 200
+    assert change[(ids == 3) & ~silhouette_band(ids, 1)].max() < 1e-6
+    assert change[ids == 1].max() > 0.05
+
+
+def test_map_debug_view_near_white_nothing_blue(renderer):
+    """The absorption_map{i} debug view (the shadow maps' view): reversed-Z depth, so the texel nearest the light
+    is white and the texels where nothing was drawn (depth 0) dark blue."""
+    from chiaroscuro.techniques.subsurface.absorption import PART
+
+    scene = shadowed_scene(True)
+    frame = renderer.render(scene, scene.camera, cs.Recipe())
+    depth = frame.aov("absorption_map0")
+    view = PART["debug_views"]["absorption_map0"](frame)
+    nothing = depth == 0.0
+    assert nothing.any() and np.allclose(view[nothing], (0.05, 0.05, 0.2))
+    nearest = np.unravel_index(np.argmax(depth), depth.shape)
+    assert np.allclose(view[nearest], 1.0)

@@ -1147,6 +1147,62 @@ def visibility(*, expect_wrong: bool = False, receivers_only: bool = False, csg:
     return Check(oracle, _visibility(expect_wrong, receivers_only, _csg_meshes if csg else None))
 
 
+# -- absorption (subsurface: depth-map absorption) ------------------------------------------------------------
+#: Light-map texels of thickness the transmitted colour may be off by (the tests' p99 bound), and the pixels
+#: where a light grazes the surface (|N·L| below this), left out: there the entry depth changes by more than
+#: six texels per texel of the map (TECHNIQUES §6b).
+ABSORPTION_TEXELS, ABSORPTION_GRAZING = 2.0, 0.16
+
+
+def _absorption_choices(frame, scene):
+    """{object index: its Absorption} as the frame applies them: a material's own, else the frame-wide choice on a
+    closed mesh without a subsurface choice of its own (absorption.py's rule, restated)."""
+    style = next((o for o in frame.recipe.options if getattr(o, "slot_name", None) == "absorption"), None)
+    out = {}
+    for i, o in enumerate(scene.objects):
+        own = o.material.subsurface
+        if own is not None:
+            if getattr(own, "slot_name", None) == "absorption":
+                out[i] = own
+        elif style is not None and getattr(o, "csg", None) is None and o.mesh.is_closed:
+            out[i] = style
+    return out
+
+
+def _transmitted(frame, scene, both, gpu) -> Measure:
+    """`both`: the card's frame rendered again on a float target, `gpu`: it less the same frame without any
+    absorption (the transmitted light alone, H×W×3)."""
+    from . import subsurface as ss
+
+    ids = both.aov("object_id")
+    chosen = _absorption_choices(frame, scene)
+    keep = np.isin(ids, list(chosen)) & ~rc.silhouette_band(ids, 1)
+    points = both.aov("position")[keep].astype(np.float64)
+    grazing = ss.grazed(scene.lights, points, both.aov("normal")[keep], ABSORPTION_GRAZING)
+    size = max(a.map_size for a in chosen.values())
+    texel = np.max([ss.map_texel(scene, light, points, size) for light in scene.lights], axis=0)
+    ids_kept = ids[keep]
+    expected = ss.transmitted_light(scene, points, {i: (a, ids_kept == i) for i, a in chosen.items()})
+    sigma = np.array([chosen[i].sigma for i in ids_kept])
+    slack = ABSORPTION_TEXELS * texel[:, None] * sigma * expected + 2e-3
+    good = (np.abs(gpu[keep] - expected) <= slack).all(axis=1)
+    inside = ~grazing
+    pct = _pct(good, inside)
+    return Measure(f"{pct:.2f} %", f"light through the solids (the frame less the same frame without absorption) within "
+                                   f"{ABSORPTION_TEXELS:g} light-map texels of thickness of numpy's Σ radiance · color · "
+                                   f"exp(−σ·d), d by embree, on {pct:.2f} % of {int(inside.sum()):,} pixels of "
+                                   f"{len(chosen)} absorbing objects (left out: 1-px silhouette band and "
+                                   f"{int(grazing.sum()):,} pixels a light grazes)", pct >= 99.0)
+
+
+def transmitted(difference) -> Check:
+    """The light through the solids against embree and numpy; `difference(frame, scene)` -> (the card's frame
+    again on a float target, it less the same frame without absorption): the technique renders them (this layer
+    does not render)."""
+    return Check("embree's path from each shaded point back to where the light enters, through numpy's "
+                 "exp(−σ·d) per channel", lambda frame, scene: _transmitted(frame, scene, *difference(frame, scene)))
+
+
 # -- wrap (techniques/subsurface/wrap.py: the wrap-light and tinted-wrap cards)
 
 def _wrap_of(material, recipe):
