@@ -169,3 +169,23 @@ def test_environment_light_through_phong_environment():
     seen = frame.aov("object_id") >= 0
     assert seen.sum() > 300
     assert np.max(np.abs(frame.color[..., :3][seen] / (albedo + ks) - 1)) < 0.01
+
+
+def test_bench_figure_times_the_three_cards():
+    """The bench figure runs the three cards' recipes interleaved (tiny here; the timing itself is the bench's)."""
+    from chiaroscuro.render import registry
+    from chiaroscuro.techniques.subsurface import wrap
+
+    assert wrap.interleaved_cost in registry.bench_figures()
+    assert [row.techniques for row in registry.bench_rows() if row.scene == wrap.CARD_SCENE] == \
+        [("blinn-phong",), ("wrap",), ("tinted-wrap",)]
+    figure = wrap.interleaved_cost(48, 36, frames=1, warmup=0)
+    assert figure["value"] > 0 and np.isfinite(figure["value"]) and "tinted wrap vs Blinn-Phong" in figure["name"]
+
+
+def test_numpy_numbers_are_kept_as_python_values():
+    """numpy scalars (from a parameter sweep) make the same Wrap as Python's: equal, so they share a pipeline."""
+    swept = cs.Wrap(wrap=np.float64(0.25), scatter_width=np.float32(0.5), scatter_color=np.array([0.15, 0.0, 0.0]),
+                    normalised=np.bool_(True))
+    assert swept == cs.Wrap(wrap=0.25, scatter_width=0.5, scatter_color=(0.15, 0.0, 0.0), normalised=True)
+    assert type(swept.normalised) is bool and type(swept.wrap) is float
