@@ -1321,9 +1321,15 @@ DIFFUSION_TOLERANCE = {"lights": CHANGED, "ao": CHANGED, "map": 0.01, "volumes":
 DIFFUSION_GRID, DIFFUSION_EDGE = 768, 0.8
 
 
+#: Shadow techniques whose visibility is a screen-space mask: the uv-space light map cannot read it, so a light they
+#: shadow is left out of the light map and shaded by the BRDF's own diffuse with its shadow, undiffused.
+SCREEN_SPACE_SHADOWS = ("volumes", "volumes-zpass", "planar")
+
+
 def diffused_irradiance(scene, members, points):
     """(R ∗ E) at ground points (N×3): E on the oracle's grid, each light's term zero where the probe blocks it
-    if that light is shadowed in `members`, blurred by each Gaussian of DIFFUSION's profile (variance v·scale²)."""
+    if that light is shadowed in `members`, blurred by each Gaussian of DIFFUSION's profile (variance v·scale²);
+    plus, unblurred at the points themselves, the lights shadowed in screen space."""
     from scipy.ndimage import gaussian_filter, map_coordinates
 
     cell = GROUND_SIZE / DIFFUSION_GRID
@@ -1331,28 +1337,28 @@ def diffused_irradiance(scene, members, points):
     x, z = np.meshgrid(centres, centres, indexing="ij")
     grid = np.stack([x, np.zeros_like(x), z], -1).reshape(-1, 3)
     irradiance = np.zeros((len(grid), 3))
+    sharp = np.zeros((len(points), 3))
     for i, light in enumerate(scene.lights):
-        to_light, radiance = ref_shading.light_sample(light, grid)
+        technique = shadow_assignment(members)[i]
+        at = points if technique in SCREEN_SPACE_SHADOWS else grid
+        to_light, radiance = ref_shading.light_sample(light, at)
         lit = np.maximum(to_light[:, 1], 0.0)
-        if shadow_assignment(members)[i] is not None:
-            lit = np.where(np.isfinite(rc.ray_sphere(grid, to_light, PROBE_CENTRE, PROBE_RADIUS)), 0.0, lit)
-        irradiance += radiance * lit[:, None]
+        if technique is not None:
+            lit = np.where(np.isfinite(rc.ray_sphere(at, to_light, PROBE_CENTRE, PROBE_RADIUS)), 0.0, lit)
+        if technique in SCREEN_SPACE_SHADOWS:
+            sharp += radiance * lit[:, None]
+        else:
+            irradiance += radiance * lit[:, None]
     irradiance = irradiance.reshape(DIFFUSION_GRID, DIFFUSION_GRID, 3)
     diffused = np.zeros_like(irradiance)
     for variance, weight in DIFFUSION.profile:
         sigma = np.sqrt(variance) * DIFFUSION.scale / cell
         diffused += np.asarray(weight) * np.stack([gaussian_filter(irradiance[..., c], sigma, mode="nearest") for c in range(3)], -1)
     at = ((points[:, [0, 2]] + GROUND_SIZE / 2) / cell - 0.5).T
-    return np.stack([map_coordinates(diffused[..., c], at, order=1, mode="nearest") for c in range(3)], -1)
+    return sharp + np.stack([map_coordinates(diffused[..., c], at, order=1, mode="nearest") for c in range(3)], -1)
 
 
-#: The screen-space shadows (their visibility masks index camera pixels) do not reach the light map: its diffused
-#: light is unshadowed under shadow volumes and planar shadows (diffusion.py says so); strict, so a fix shows.
-SCREEN_SPACE_SHADOW_GAP = pytest.mark.xfail(strict=True, reason="the light map is not shadowed by shadow volumes or planar "
-                                                                "shadows (screen-space visibility): the ground's diffuse keeps the light")
-
-
-@pytest.mark.parametrize("context", list(DIFFUSION_CONTEXTS) + [pytest.param(c, marks=SCREEN_SPACE_SHADOW_GAP) for c in ("volumes", "planar")])
+@pytest.mark.parametrize("context", list(DIFFUSION_CONTEXTS) + ["volumes", "planar"])
 def test_diffusion_blurs_the_grounds_light(renderer, context):
     """The ground's colour is ambient (× A with AO) + albedo ⊙ (R ∗ E), the shadow map's shadow blurred into E; the
     frame without the diffusion differs from it at the shadow's and the spot's edges (the test can tell them apart)."""
@@ -1374,13 +1380,9 @@ def test_diffusion_blurs_the_grounds_light(renderer, context):
     assert np.mean(err < tolerance) >= 0.98
 
 
-#: Depth-map absorption beside hatching crashes the process (lavapipe, a segmentation fault in the queue submit of the
-#: frame, any scene: `chiaroscuro render spheres -t absorption -t hatching-screen`; diffusion or wrap beside hatching,
-#: absorption beside toon render).  The row runs in a child process so the crash fails it instead of the test run.
-ABSORPTION_HATCHING_CRASH = pytest.mark.xfail(strict=True, reason="absorption + hatching: segmentation fault at submit (lavapipe)")
-
-
-@ABSORPTION_HATCHING_CRASH
+#: Depth-map absorption beside hatching once crashed the process (lavapipe, a segmentation fault in the frame's
+#: submit with spot or point lights: an early return before the depth map's read in absorption.wgsl's thickness);
+#: the row runs in a child process so a crash fails it instead of the test run.
 def test_absorption_beside_hatching_renders(tmp_path):
     import subprocess
     import sys

@@ -177,8 +177,8 @@ def test_bench_figure_times_the_three_cards():
     from chiaroscuro.techniques.subsurface import wrap
 
     assert wrap.interleaved_cost in registry.bench_figures()
-    assert [row.techniques for row in registry.bench_rows() if row.scene == wrap.CARD_SCENE] == \
-        [("blinn-phong",), ("wrap",), ("tinted-wrap",)]
+    rows = [tuple(row.techniques) for row in registry.bench_rows() if row.scene == wrap.CARD_SCENE]
+    assert {("blinn-phong",), ("wrap",), ("tinted-wrap",)} <= set(rows)  # other parts bench this scene too
     figure = wrap.interleaved_cost(48, 36, frames=1, warmup=0)
     assert figure["value"] > 0 and np.isfinite(figure["value"]) and "tinted wrap vs Blinn-Phong" in figure["name"]
 

@@ -52,12 +52,12 @@ fn vs_position(v: VertexIn) -> VertexOut {
 fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> Shaded {
     let s = surface_sample(in, sv, front);
     let material = material_params(s, in.color);
-    let p = subsurface_params(s, material);
     let a = ambient_term(s, per_vertex, front);
     let wo = toward_eye(s.position);
-    var local = p.emissive + a.accessibility * p.ambient * frame.ambient.rgb + subsurface_light(s, material);
+    var local = material.emissive + a.accessibility * material.ambient * frame.ambient.rgb + subsurface_light(s, material);
     for (var i = 0u; i < LIGHT_COUNT; i++) {
         let l = light_at(i, s.position);
+        let p = subsurface_params(i, s, material);
         let c = l.radiance * brdf_cos(s, p, l.to_light, wo) * surface_light(s, l.to_light);
         local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)))
                + l.radiance * subsurface_transmitted(i, s, material, l, wo);

@@ -27,17 +27,17 @@
 //   tone:        fn tone(s: Surface, p: Params, pixel: vec2<f32>, color: vec3<f32>) -> vec3<f32>
 //                (the shaded colour as drawn: identity, or pen-and-ink hatching of its intensity; pixel:
 //                the fragment's framebuffer position)
-//   subsurface:  fn subsurface_params(s: Surface, p: Params) -> Params
-//                (the material's terms as the BRDF sees them for each light: unchanged, or without the diffuse
-//                albedo where the slot supplies the diffuse light itself, texture-space diffusion)
+//   subsurface:  fn subsurface_params(i: u32, s: Surface, p: Params) -> Params
+//                (the material's terms as the BRDF sees them for light i: unchanged, or without the diffuse
+//                albedo where the slot supplies that light's diffuse itself, texture-space diffusion)
 //                fn subsurface_light(s: Surface, p: Params) -> vec3<f32>
 //                (light added once: the diffused light map's albedo · irradiance; 0 for an opaque surface)
 //                fn subsurface_transmitted(i: u32, s: Surface, p: Params, l: LightSample, wo: vec3<f32>) -> vec3<f32>
 //                (per unit radiance of light i: what reaches s through the solid, not shadowed by it, e.g.
 //                exp(−σ·thickness) from a light-space depth map; 0 for an opaque surface)
-// The fixed composition (forward.wgsl shade), m the material's terms, p = subsurface_params(s, m):
-//   local = p.emissive + a.accessibility · p.ambient ⊙ scene ambient + subsurface_light(s, m)
-//         + Σ_i [vis_i · surface_light(s, l_i) · radiance_i · brdf_cos(s, p, l_i, wo)
+// The fixed composition (forward.wgsl shade), m the material's terms, p_i = subsurface_params(i, s, m):
+//   local = m.emissive + a.accessibility · m.ambient ⊙ scene ambient + subsurface_light(s, m)
+//         + Σ_i [vis_i · surface_light(s, l_i) · radiance_i · brdf_cos(s, p_i, l_i, wo)
 //                + radiance_i · subsurface_transmitted(i, s, m, l_i, wo)]
 //   colour = tone(s, m, pixel, e.keep · (local + e.light) + e.seen), e = environment_light(s, m, wo, a, front)
 

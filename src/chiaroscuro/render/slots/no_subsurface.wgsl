@@ -1,7 +1,7 @@
 // Subsurface slot "none": an opaque surface (no light scattered inside the solid).
 #include "forward_shading.wgsl"
 
-fn subsurface_params(s: Surface, p: Params) -> Params {
+fn subsurface_params(i: u32, s: Surface, p: Params) -> Params {
     return p;
 }
 

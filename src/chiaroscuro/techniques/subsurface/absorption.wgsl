@@ -12,7 +12,7 @@
 @group(3) @binding(52) var absorption_table_sampler: sampler;
 @group(3) @binding(53) var absorption_map_sampler: sampler;
 
-fn subsurface_params(s: Surface, p: Params) -> Params {
+fn subsurface_params(i: u32, s: Surface, p: Params) -> Params {
     return p;
 }
 
@@ -41,14 +41,14 @@ fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bo
     // Gathered at the block's shared corner; components x = (column 0, row 1), y = (1, 1), z = (1, 0), w = (0, 0).
     let z = textureGather(absorption_maps, absorption_map_sampler, (base + 1.0) * l.map.z, layer);
     let w = vec4<f32>((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
-    var sum = 0.0;
-    var weight = 0.0;
-    for (var k = 0; k < 4; k++) {
-        if (!is_cleared_depth(z[k])) {
-            sum += w[k] * axis_distance(l, z[k], perspective);
-            weight += w[k];
-        }
-    }
+    // Unrolled with vector selects: a loop indexing the gathered vec4 at run time crashes lavapipe's
+    // compiler beside some tone slots (hatching), and costs a spill besides.
+    let held = vec4<f32>(select(vec4<bool>(true), vec4<bool>(false), vec4<bool>(is_cleared_depth(z.x), is_cleared_depth(z.y),
+                                                                                   is_cleared_depth(z.z), is_cleared_depth(z.w))));
+    let d = vec4<f32>(axis_distance(l, z.x, perspective), axis_distance(l, z.y, perspective),
+                      axis_distance(l, z.z, perspective), axis_distance(l, z.w, perspective));
+    let sum = dot(w * held, d);
+    let weight = dot(w, held);
     if (weight < 1e-6) {
         return -1.0;
     }
@@ -92,18 +92,12 @@ fn thickness(i: u32, position: vec3<f32>) -> f32 {
         layer += face;
     }
     let perspective = kind != 0u;
-    if ((perspective && axis <= l.map.x) || any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0))) {
-        return 0.0;  // behind the light or outside its map: nothing measured
-    }
-    let entry = entry_distance(l, layer, uv, perspective);
-    if (entry < 0.0) {
-        return 0.0;
-    }
-    var along_ray = 1.0;
-    if (perspective) {
-        along_ray = length(q.xyz) / axis;
-    }
-    return max(0.0, axis - entry) * along_ray;
+    let outside = (perspective && axis <= l.map.x) || any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0));
+    // Read whatever the point is (clamped into the map), then select: an early return before the read
+    // crashes lavapipe's compiler beside the hatching tone slot.
+    let entry = entry_distance(l, layer, clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0)), perspective);
+    let along_ray = select(1.0, length(q.xyz) / max(axis, 1e-30), perspective);
+    return select(max(0.0, axis - entry) * along_ray, 0.0, outside || entry < 0.0);
 }
 
 // exp(−σ·d) per channel from the table: texel k holds d = k·D/(N − 1) (D = table.x, N = table.y).

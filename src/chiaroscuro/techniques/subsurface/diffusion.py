@@ -8,9 +8,10 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
 1. light map (diffusion_light_map.wgsl): the mesh drawn with its uvs as positions, NDC = 2·uv − 1, each texel
    E = Σ_i vis_i · radiance_i · max(N·L_i, 0) at the texel's world point (the object's surface slot applies:
    normal maps bend N), plus the stretch map, world units per texel along u and v (|∂p/∂x|, |∂p/∂y|).
-   vis_i: the shadow maps' in-pass lookups (light-space positions: valid in uv space); the screen-space
-   visibility masks (shadow volumes, planar shadows, the lookup pass) index camera pixels, so the light map
-   leaves those lights unshadowed (their shadows then miss the diffuse term; the specular keeps them).
+   vis_i: the shadow maps' in-pass lookups (light-space positions: valid in uv space).  The screen-space
+   visibility masks (shadow volumes, planar shadows, the lookup pass) index camera pixels, which the uv-space
+   pass cannot read: lights shadowed that way are left out of the light map (screen_space_lights), and the
+   shading pass gives them the BRDF's own diffuse with their shadows, undiffused.
 2. gutter (diffusion_blur.wgsl `dilate`): each texel outside every chart within `gutter` texels of one takes its
    nearest chart texel's value (one pass: the nearest texel is found once per mesh and size, by scipy's distance
    transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black.
@@ -21,7 +22,7 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
    taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims).
-4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees, subsurface_light adds
+4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
 Every map is rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
@@ -353,6 +354,8 @@ class ObjectLightMap:
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
         self.blurs = [_map_texture(gpu, size, "diffusion blur") for _ in range(5)]
         self.rendered = None
+        #: The lights the map holds (bit i: light i), as DIFFUSED_LIGHTS of the shading pass.
+        self.lights = 0
         self.diffused_texture = self.diffused = None
         self.dilated = None  # (irradiance, stretch) after the gutter pass, the blurs' input
         self.gutter_key = self.gutter_view = None
@@ -396,6 +399,14 @@ def _gutter_view(gpu, lm, mesh, choice):
     return lm.gutter_view
 
 
+def screen_space_lights(ctx, visibility_fill) -> int:
+    """The lights (bit i: light i) whose shadow this frame is a screen-space visibility mask the shading pass
+    reads (shadow volumes, planar shadows, a shadow map's full-screen lookup): every shadowed light but those
+    the visibility slot looks up itself (its MAPPED_LIGHTS: world-space lookups, valid in uv space)."""
+    mapped = dict(visibility_fill.constants).get("MAPPED_LIGHTS", 0)
+    return ctx.shadowed_lights & ~int(mapped)
+
+
 def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> ObjectLightMap:
     """Object `index`'s diffused light map for this frame: drawn, dilated and blurred when out of date."""
     gpu = ctx.gpu
@@ -408,14 +419,16 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
         lm = maps[id(obj)] = ObjectLightMap(gpu, choice.size)
         lm.owner = weakref.ref(obj)
     fills = _light_map_fills(ctx, index, obj)
-    key = (ctx.scene.version, ctx.scene.structure_version, choice, tuple(f.cache_key for f in fills))
+    lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
+    key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills))
     if choice.cache and lm.rendered == key:
         return lm
     scene, sg = ctx.scene, ctx.scene_gpu
     shader, constants, group, spec_key, *_ = slot_spec(gpu, fills, sg.slot_specs)
     kinds = tuple(k for k in KINDS if any(f.slot.kind == k and f.slot.per_vertex for f in fills))
     entries = (f"vs_light_map{suffix(kinds)}", f"fs_light_map{suffix(kinds)}")
-    frame_constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", 0)) + light_kind_constants(scene)
+    frame_constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", 0), ("LIGHT_MAP_LIGHTS", lights)) \
+        + light_kind_constants(scene)
     bundle = sg.bundle(("diffusion light map", index, spec_key), shader + (LIGHT_MAP_SHADER,), lambda o: UV_SPACE,
                        (MAP_FORMAT, MAP_FORMAT), None, entries[1], objects=(index,), constants=frame_constants,
                        extra_groups=ctx.unshadowed_groups(), object_constants=material_constants,
@@ -433,12 +446,12 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     if lm.diffused_texture is not lm.blurs[total]:
         lm.diffused_texture = lm.blurs[total]
         lm.diffused = lm.diffused_texture.create_view()
-    lm.rendered = key
+    lm.rendered, lm.lights = key, lights
     return lm
 
 
 def diffusion_fill(lm: ObjectLightMap) -> SlotFill:
-    return SlotFill(DIFFUSION_SLOT, (), ((48, lm.diffused),), key=lm.diffused)
+    return SlotFill(DIFFUSION_SLOT, (("DIFFUSED_LIGHTS", lm.lights),), ((48, lm.diffused),), key=lm.diffused)
 
 
 def _material_bind(ctx, obj, choice):

@@ -19,9 +19,16 @@ fn diffused_irradiance(uv: vec2<f32>) -> vec3<f32> {
     return mix(top, bottom, f.y);
 }
 
-fn subsurface_params(s: Surface, p: Params) -> Params {
+// The lights the light map holds (diffusion.py: every light but those shadowed by screen-space masks, which
+// the uv-space pass cannot read): their diffuse comes from the map, so the BRDF sees no albedo for them; the
+// others keep the BRDF's own diffuse, with their shadows.
+override DIFFUSED_LIGHTS: u32 = 0xffffu;
+
+fn subsurface_params(i: u32, s: Surface, p: Params) -> Params {
     var q = p;
-    q.albedo = vec3<f32>(0.0);
+    if ((DIFFUSED_LIGHTS & (1u << i)) != 0u) {
+        q.albedo = vec3<f32>(0.0);
+    }
     return q;
 }
 

@@ -20,12 +20,18 @@ struct LightMapTexel {
     @location(1) stretch: vec4<f32>,
 };
 
+// The lights drawn into the light map (diffusion.py): those whose shadows the uv-space pass can see.
+override LIGHT_MAP_LIGHTS: u32 = 0xffffu;
+
 // `front` is not used: a uv-space triangle's winding says nothing of the side the viewer sees, and the
 // light map holds the outer side (the mesh normal, not turned towards a viewer).
 fn light_map_texel(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> LightMapTexel {
     let s = surface_sample(in, sv, true);
     var e = vec3<f32>(0.0);
     for (var i = 0u; i < LIGHT_COUNT; i++) {
+        if ((LIGHT_MAP_LIGHTS & (1u << i)) == 0u) {
+            continue;
+        }
         let l = light_at(i, s.position);
         let c = l.radiance * max(dot(s.normal, l.to_light), 0.0) * surface_light(s, l.to_light);
         e += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)));
