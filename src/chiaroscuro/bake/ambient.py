@@ -274,6 +274,95 @@ def _from_file_arrays(arrays: dict, scene, key: str) -> AmbientBake:
                        meta["weighting"], key, True)
 
 
+# --------------------------------------------------------------------------- the rays, in ranges
+
+
+@dataclass
+class _Side:
+    """One baked side of one row: ray origins (relative to the embree scene's centre) and hemisphere axes."""
+
+    row: int
+    origins: np.ndarray  # V×3
+    normals: np.ndarray  # V×3
+    back: bool
+
+
+class AmbientPlan:
+    """A bake's rays as sides (each row's front, and back where two-sided) whose vertex ranges can be cast
+    apart, in any process, and joined into the bake one process makes (batch/ splits bakes this way).
+
+    The single-process bake draws one random stream through every side in order, `rays` × 2 doubles per
+    vertex; `cast` of a range starts at its place in that stream (PCG64.advance), and ranges start on
+    the embree batches' boundaries (`chunk`), so every ray and every per-batch sum is the one the
+    single-process bake computes: the joined arrays are bit-identical."""
+
+    def __init__(self, scene, rays: int = DEFAULT_RAYS, max_distance: float | None = None, seed: int = 0):
+        self.rays, self.max_distance, self.seed = _check(rays, max_distance, seed)
+        self.scene = scene
+        lo, hi = scene.bounds()
+        self.centre = (lo + hi) / 2
+        offset = OFFSET_FRACTION * max(float(np.linalg.norm(hi - lo)), 1e-6)
+        self.parts = _baked_parts(scene)
+        self.sides = []
+        for row, part in enumerate(self.parts):
+            if not part.drawn:
+                continue
+            s = _samples(part)
+            # Into the vertex's own triangles, but never past the nearest centroid.
+            along = s.points - self.centre + np.minimum(offset, 0.5 * s.reach)[:, None] * s.inward
+            self.sides.append(_Side(row, along + offset * s.geometric, s.normals, False))
+            if _two_sided(scene, part):
+                self.sides.append(_Side(row, along - offset * s.geometric, -s.normals, True))
+        #: Vertices per embree batch: a range must start on a multiple of it.
+        self.chunk = max(1, RAYS_PER_BATCH // self.rays)
+        self.total_rays = sum(len(s.origins) for s in self.sides) * self.rays
+        self._embree = None
+
+    def ranges(self, vertices_per_task: int) -> list[tuple[int, int, int]]:
+        """(side, start, stop) covering every side, each at most about `vertices_per_task` vertices (a
+        whole number of embree batches, at least one)."""
+        step = max(1, round(vertices_per_task / self.chunk)) * self.chunk
+        return [(k, a, min(a + step, len(s.origins))) for k, s in enumerate(self.sides) for a in range(0, len(s.origins), step)]
+
+    def cast(self, side: int, start: int, stop: int, bar=None, rng=None) -> tuple[np.ndarray, np.ndarray]:
+        """Accessibility and bent normals of vertices start..stop of one side; `rng`: the stream already at
+        this range's place (the single-process bake), else a fresh one advanced to it."""
+        if start % self.chunk:
+            raise InputError(f"an ambient-occlusion range must start on a multiple of {self.chunk} vertices, got {start}")
+        if rng is None:
+            before = sum(len(s.origins) for s in self.sides[:side]) + start
+            stream = np.random.PCG64(self.seed)  # what default_rng(seed) draws from
+            stream.advance(2 * self.rays * before)  # u1 and u2: one 64-bit draw per double
+            rng = np.random.Generator(stream)
+        if self._embree is None:
+            from .intervals import _embree_scene
+
+            self._embree = _embree_scene(self.scene, self.centre)
+        s = self.sides[side]
+        return _cast(self._embree, rng, s.origins[start:stop], s.normals[start:stop], self.rays, self.max_distance,
+                     bar if bar is not None else _NoBar())
+
+    def objects(self, results) -> list:
+        """The bake's ObjectAmbient rows from every side's (accessibility, bent normals), in `sides` order."""
+        found = {}
+        for s, (access, bent) in zip(self.sides, results):
+            found.setdefault(s.row, [None, None, None, None])[2 * s.back: 2 * s.back + 2] = access, bent
+        return [ObjectAmbient(row, self.parts[row].name, *values) for row, values in found.items()]
+
+    def bake(self, results, seconds: float = 0.0, key: str | None = None) -> AmbientBake:
+        """The AmbientBake of every side's results (what bake_ambient_occlusion returns), made the scene's bake."""
+        key = key or scene_key(self.scene, self.rays, self.max_distance, self.seed)
+        bake = AmbientBake(self.objects(results), self.rays, self.max_distance, self.seed, self.scene.version,
+                           self.total_rays, seconds, key=key)
+        _LATEST[self.scene] = bake
+        return bake
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+
 # --------------------------------------------------------------------------- the bake
 
 
@@ -287,7 +376,6 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
     The result becomes the scene's bake, which renders with Recipe(ambient_occlusion=True) use; it is kept
     in memory and (with `cache`) on disk, so an unchanged scene casts no rays again."""
     from ..scene.scene import Scene
-    from .intervals import _embree_scene
 
     if not isinstance(scene, Scene):
         raise InputError(f"bake_ambient_occlusion needs a chiaroscuro Scene, got {type(scene).__name__}")
@@ -306,33 +394,20 @@ def bake_ambient_occlusion(scene, rays: int = DEFAULT_RAYS, max_distance: float 
         _LATEST[scene] = bake
         return bake
 
-    lo, hi = scene.bounds()
-    centre = (lo + hi) / 2
-    offset = OFFSET_FRACTION * max(float(np.linalg.norm(hi - lo)), 1e-6)
-    embree = _embree_scene(scene, centre)
-    rng = np.random.default_rng(seed)
-    parts = _baked_parts(scene)
-    samples = [(row, _samples(part), _two_sided(scene, part)) for row, part in enumerate(parts) if part.drawn]
-    total = sum(len(s.points) * (2 if both else 1) for _, s, both in samples) * rays
+    plan = AmbientPlan(scene, rays, max_distance, seed)
+    rng = np.random.default_rng(seed)  # one stream through every side in order (AmbientPlan.cast skips ahead in it)
 
     from tqdm import tqdm
 
-    bar = tqdm(total=total, unit="ray", unit_scale=True, desc="baking ambient occlusion",
+    bar = tqdm(total=plan.total_rays, unit="ray", unit_scale=True, desc="baking ambient occlusion",
                disable=None if progress is None else not progress)
-    objects = []
     try:
-        for index, s, both in samples:
-            # Into the vertex's own triangles, but never past the nearest centroid.
-            along = s.points - centre + np.minimum(offset, 0.5 * s.reach)[:, None] * s.inward
-            front = _cast(embree, rng, along + offset * s.geometric, s.normals, rays, max_distance, bar)
-            back = _cast(embree, rng, along - offset * s.geometric, -s.normals, rays, max_distance, bar) if both else (None, None)
-            objects.append(ObjectAmbient(index, parts[index].name, *front, *back))
+        results = [plan.cast(side, 0, len(s.origins), bar, rng=rng) for side, s in enumerate(plan.sides)]
     finally:
         bar.close()
-    bake = AmbientBake(objects, rays, max_distance, seed, scene.version, total, time.perf_counter() - t0, key=key)
+    bake = plan.bake(results, time.perf_counter() - t0, key)
     if cache:
         store_entry(CACHE_FOLDER, key, bake.file_arrays(), "ambient-occlusion")
-    _LATEST[scene] = bake
     return bake
 
 

@@ -546,6 +546,97 @@ def _embree_scene(scene, centre):
     return embree
 
 
+class IntervalPlan:
+    """A bake's rays as texel ranges of each receiver that can be cast apart, in any process, and joined into
+    the bake one process makes (batch/ splits bakes this way; no randomness: each texel's rays are fixed).
+    Ranges start on the embree batches' boundaries (`chunk`), so every batch is the single-process bake's."""
+
+    def __init__(self, scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEFAULT_STEPS, *, path: SunPath | None = None,
+                 receivers=None):
+        from ..scene.scene import Scene
+
+        if not isinstance(scene, Scene):
+            raise InputError(f"bake_intervals needs a chiaroscuro Scene, got {type(scene).__name__}")
+        self.resolution = _check_count(resolution, "the bake resolution (texels per side)", 1, 8192)
+        self.steps = _check_count(steps, "the number of steps along the sun path (rays per texel)", 2, 4096)
+        self.path = scene_sun_path(scene, path)
+        if not scene.objects:
+            raise InputError("the scene has no objects to bake occlusion intervals onto")
+        self.receivers = _receiver_indices(scene, receivers)
+        _check_work(self.resolution, self.steps, len(self.receivers))
+        for i in self.receivers:
+            obj = scene.objects[i]
+            if not obj.mesh.has_uvs:
+                raise InputError(f"object {obj.name!r} has no texture coordinates, so occlusion intervals cannot be baked onto it; "
+                                 "give its mesh uvs (Mesh.plane, box, cylinder, torus and uv_sphere have them) or leave it out "
+                                 "with receivers=[...]")
+        self.scene = scene
+        self.key = scene_key(scene, self.path, self.resolution, self.steps, self.receivers)
+        #: Texels per embree batch: a range must start on a multiple of it.
+        self.chunk = max(1, RAYS_PER_BATCH // self.steps)
+        self._rays = None
+
+    def _prepare(self):
+        """The embree scene, the sun's directions and every receiver's texels (once, on first use)."""
+        if self._rays is None:
+            lo, hi = self.scene.bounds()
+            centre = (lo + hi) / 2
+            offset = 1e-4 * max(float(np.linalg.norm(hi - lo)), 1e-6)
+            to_sun = self.path.to_sun((np.arange(self.steps) + 0.5) / self.steps).astype(np.float32)  # S×3
+            samples = [_texel_samples(self.scene.objects[i], self.resolution) for i in self.receivers]
+            origins = [(points + normals * offset - centre).astype(np.float32) for points, normals, _ in samples]
+            self._rays = (_embree_scene(self.scene, centre), to_sun, origins, [covered for _, _, covered in samples])
+        return self._rays
+
+    @property
+    def texel_counts(self) -> list[int]:
+        """Covered texels of each receiver (in `receivers` order)."""
+        return [len(o) for o in self._prepare()[2]]
+
+    @property
+    def total_rays(self) -> int:
+        return sum(self.texel_counts) * self.steps
+
+    def ranges(self, texels_per_task: int) -> list[tuple[int, int, int]]:
+        """(receiver position, start, stop) covering every covered texel, each at most about `texels_per_task`
+        texels (a whole number of embree batches, at least one)."""
+        step = max(1, round(texels_per_task / self.chunk)) * self.chunk
+        return [(k, a, min(a + step, n)) for k, n in enumerate(self.texel_counts) for a in range(0, n, step)]
+
+    def cast(self, receiver: int, start: int, stop: int, bar=None) -> np.ndarray:
+        """texels × steps bool: whether the sun is visible from covered texels start..stop of one receiver."""
+        if start % self.chunk:
+            raise InputError(f"an occlusion-interval range must start on a multiple of {self.chunk} texels, got {start}")
+        embree, to_sun, origins, _ = self._prepare()
+        part = origins[receiver][start:stop]
+        visible = np.empty((len(part), self.steps), bool)
+        for s in range(0, len(part), self.chunk):
+            chunk = part[s:s + self.chunk]
+            hit = embree.run(np.repeat(chunk, self.steps, axis=0), np.tile(to_sun, (len(chunk), 1)), query="OCCLUDED")
+            visible[s:s + self.chunk] = (hit == -1).reshape(len(chunk), self.steps)
+            if bar is not None:
+                bar.update(len(chunk) * self.steps)
+        return visible
+
+    def bake(self, visible, seconds: float = 0.0) -> IntervalBake:
+        """The IntervalBake of every receiver's visibility (`cast` over all its texels), attached to the scene."""
+        covered_masks = self._prepare()[3]
+        objects, dropped = [], 0
+        for index, covered, seen in zip(self.receivers, covered_masks, visible):
+            rise_c, fall_c, d = visible_runs(seen)
+            dropped += d
+            rise = np.zeros((self.resolution, self.resolution, MAX_INTERVALS), np.float64)
+            fall = np.zeros_like(rise)
+            rise[covered], fall[covered] = rise_c, fall_c
+            _fill_gutter(covered, rise, fall)
+            obj = self.scene.objects[index]
+            objects.append(ObjectIntervals(index, obj.name, rise.astype(np.float16), fall.astype(np.float16),
+                                           bake_layout(obj.mesh, self.resolution)[0], covered))
+        bake = IntervalBake(self.key, self.path, self.resolution, self.steps, objects, self.total_rays, seconds, False, dropped)
+        _ATTACHED[self.scene] = bake
+        return bake
+
+
 def bake_intervals(scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEFAULT_STEPS, *, path: SunPath | None = None,
                    receivers=None, cache: bool = True, progress: bool | None = None) -> IntervalBake:
     """Bake the occlusion intervals of `receivers` (default: every object) for the scene's sun path
@@ -553,72 +644,28 @@ def bake_intervals(scene, resolution: int = DEFAULT_RESOLUTION, steps: int = DEF
 
     The result is cached on disk (see `cache_dir`) and used by this scene's renders with
     Recipe(shadows="intervals").  `progress`: a tqdm bar (None: only on a terminal)."""
-    from ..scene.scene import Scene
-
-    if not isinstance(scene, Scene):
-        raise InputError(f"bake_intervals needs a chiaroscuro Scene, got {type(scene).__name__}")
-    resolution = _check_count(resolution, "the bake resolution (texels per side)", 1, 8192)
-    steps = _check_count(steps, "the number of steps along the sun path (rays per texel)", 2, 4096)
-    path = scene_sun_path(scene, path)
-    if not scene.objects:
-        raise InputError("the scene has no objects to bake occlusion intervals onto")
-    indices = _receiver_indices(scene, receivers)
-    _check_work(resolution, steps, len(indices))
-    for i in indices:
-        obj = scene.objects[i]
-        if not obj.mesh.has_uvs:
-            raise InputError(f"object {obj.name!r} has no texture coordinates, so occlusion intervals cannot be baked onto it; "
-                             "give its mesh uvs (Mesh.plane, box, cylinder, torus and uv_sphere have them) or leave it out "
-                             "with receivers=[...]")
-    key = scene_key(scene, path, resolution, steps, indices)
+    plan = IntervalPlan(scene, resolution, steps, path=path, receivers=receivers)
     if cache:
         t0 = time.perf_counter()
-        bake = load_entry(CACHE_FOLDER, key, IntervalBake.from_file_arrays, "occlusion-interval")
+        bake = load_entry(CACHE_FOLDER, plan.key, IntervalBake.from_file_arrays, "occlusion-interval")
         if bake is not None:
-            bake.path, bake.rays_cast, bake.from_cache = path, 0, True
+            bake.path, bake.rays_cast, bake.from_cache = plan.path, 0, True
             bake.seconds = time.perf_counter() - t0
             _ATTACHED[scene] = bake
             return bake
 
     t0 = time.perf_counter()
-    lo, hi = scene.bounds()
-    centre = (lo + hi) / 2
-    offset = 1e-4 * max(float(np.linalg.norm(hi - lo)), 1e-6)
-    embree = _embree_scene(scene, centre)
-    to_sun = path.to_sun((np.arange(steps) + 0.5) / steps).astype(np.float32)  # S×3
-    samples = [(i,) + _texel_samples(scene.objects[i], resolution) for i in indices]
-    total = sum(len(s[1]) for s in samples) * steps
-
     from tqdm import tqdm
 
-    bar = tqdm(total=total, unit="ray", unit_scale=True, desc="baking occlusion intervals",
+    bar = tqdm(total=plan.total_rays, unit="ray", unit_scale=True, desc="baking occlusion intervals",
                disable=None if progress is None else not progress)
-    per_batch = max(1, RAYS_PER_BATCH // steps)
-    objects, dropped = [], 0
     try:
-        for index, points, normals, covered in samples:
-            origins = (points + normals * offset - centre).astype(np.float32)
-            visible = np.empty((len(origins), steps), bool)
-            for s in range(0, len(origins), per_batch):
-                chunk = origins[s:s + per_batch]
-                hit = embree.run(np.repeat(chunk, steps, axis=0), np.tile(to_sun, (len(chunk), 1)), query="OCCLUDED")
-                visible[s:s + per_batch] = (hit == -1).reshape(len(chunk), steps)
-                bar.update(len(chunk) * steps)
-            rise_c, fall_c, d = visible_runs(visible)
-            dropped += d
-            rise = np.zeros((resolution, resolution, MAX_INTERVALS), np.float64)
-            fall = np.zeros_like(rise)
-            rise[covered], fall[covered] = rise_c, fall_c
-            _fill_gutter(covered, rise, fall)
-            obj = scene.objects[index]
-            objects.append(ObjectIntervals(index, obj.name, rise.astype(np.float16), fall.astype(np.float16),
-                                           bake_layout(obj.mesh, resolution)[0], covered))
+        visible = [plan.cast(k, 0, n, bar) for k, n in enumerate(plan.texel_counts)]
     finally:
         bar.close()
-    bake = IntervalBake(key, path, resolution, steps, objects, total, time.perf_counter() - t0, False, dropped)
+    bake = plan.bake(visible, time.perf_counter() - t0)
     if cache:
-        store_entry(CACHE_FOLDER, key, bake.file_arrays(), "occlusion-interval")
-    _ATTACHED[scene] = bake
+        store_entry(CACHE_FOLDER, plan.key, bake.file_arrays(), "occlusion-interval")
     return bake
 
 
