@@ -1,4 +1,4 @@
-"""`chiaroscuro` command line: render, view, info, techniques, gallery, bench, bake.
+"""`chiaroscuro` command line: render, view, info, techniques, gallery, bench, bake, batch.
 
 Exit status 0 on success, 2 with one sentence on a user error (never a
 traceback), and no partial output file.
@@ -289,6 +289,24 @@ def cmd_bake(args) -> int:
     return 0
 
 
+def cmd_batch(args) -> int:
+    from .batch import run_batch
+
+    env = {}
+    if args.lp_threads is not None:
+        env["LP_NUM_THREADS"] = str(_number(args.lp_threads, "--lp-threads", 1, 1024, whole=True, open_low=False))
+    workers = _number(args.workers, "--workers", 1, 1024, whole=True, open_low=False)
+    threads = _number(args.threads_per_worker, "--threads-per-worker", 1, 1024, whole=True, open_low=False)
+    if args.scheduler is not None and (env or args.workers != "2"):
+        raise InputError("--workers and --lp-threads start a local cluster; with --scheduler the cluster's own workers run the job")
+    result = run_batch(args.jobfile, output=args.output, scheduler=args.scheduler, workers=workers, threads_per_worker=threads,
+                       worker_env=env, progress=not args.quiet)
+    what = "ranges" if result.bake is not None else "frames"
+    print(f"wrote {result.folder} ({result.done_now} {what} now, {result.skipped} finished before; "
+          f"manifest {result.manifest.name}{''.join(f', video {v.name}' for v in result.video)})")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .render.registry import cli_names, demo_scene_names
 
@@ -345,6 +363,16 @@ def build_parser() -> argparse.ArgumentParser:
     k.add_argument("--elevation", type=float, help="the sun's highest elevation in degrees (default: the scene's sun path, else 60)")
     k.add_argument("--azimuth", type=float, help="turn of the sun's path about y in degrees (default: the scene's, else 0)")
     k.set_defaults(func=cmd_bake)
+    a = sub.add_parser("batch", help="render frame sequences, sweeps and bakes from a job file on Dask distributed (resumable)")
+    a.add_argument("jobfile", metavar="JOBFILE", help="the job: a .json or .toml file (see the README's batch section)")
+    a.add_argument("-o", "--output", help="output folder (default: the job's \"output\")")
+    a.add_argument("--scheduler", metavar="tcp://HOST:8786", help="run on an existing Dask cluster (`dask scheduler`, `dask worker`) "
+                   "instead of a local one")
+    a.add_argument("--workers", default="2", help="worker processes of the local cluster (default 2)")
+    a.add_argument("--threads-per-worker", default="1", help="threads of each local worker (default 1)")
+    a.add_argument("--lp-threads", metavar="N", help="LP_NUM_THREADS of each local worker: lavapipe's rasteriser threads")
+    a.add_argument("-q", "--quiet", action="store_true", help="no progress bar or dashboard link")
+    a.set_defaults(func=cmd_batch)
     return p
 
 
@@ -380,7 +408,7 @@ def _main(argv) -> int:
         parser = build_parser()
         args = parser.parse_args(argv)
         if not getattr(args, "command", None):  # usage on stderr, as for any usage error; --help prints it on stdout
-            raise InputError("choose a command: render, view, info, techniques, gallery, bench or bake (see `chiaroscuro --help`)")
+            raise InputError("choose a command: render, view, info, techniques, gallery, bench, bake or batch (see `chiaroscuro --help`)")
         return args.func(args)
     except ChiaroscuroError as exc:
         print(f"chiaroscuro: {' '.join(str(exc).split())}", file=sys.stderr)  # one line, whatever a parser's message held
