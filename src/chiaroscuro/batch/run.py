@@ -67,13 +67,14 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
     job = load_job(job, output)
     scene = build_scene(job.scene)  # a bad model or factory fails here, before anything is written
     plan = bake_plan(scene, job.bake) if job.bake else None
-    folder = _claim_folder(job)
+    _check_folder(job)
     show = sys.stderr.isatty() if progress is None else progress
     started = time.time()
     owned = None
     if client is None:
         client, owned = _client(scheduler, workers, threads_per_worker, worker_env)
     try:
+        folder = _create_folder(job)  # only now: a scheduler that cannot be reached leaves nothing behind
         if show:
             print(f"chiaroscuro batch: dashboard {client.dashboard_link}", file=sys.stderr, flush=True)
         if plan is not None:
@@ -86,8 +87,8 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
 
 
 # -- the folder and the manifest ------------------------------------------------------------------------------
-def _claim_folder(job: Job) -> Path:
-    """The job's output folder, created; one that holds another job's results, or other files, is refused."""
+def _check_folder(job: Job) -> None:
+    """Refuse an output folder that holds another job's results, or other files."""
     folder = job.output
     manifest = folder / MANIFEST
     if manifest.is_file():
@@ -100,6 +101,10 @@ def _claim_folder(job: Job) -> Path:
                               "(or delete the folder to start again)")
     elif folder.is_dir() and any(folder.iterdir()):
         raise OutputError(f"the output folder {folder} is not empty and holds no batch manifest; choose an empty or new folder")
+
+
+def _create_folder(job: Job) -> Path:
+    folder = job.output
     try:
         (folder / FRAMES).mkdir(parents=True, exist_ok=True)
     except OSError as exc:
