@@ -113,9 +113,9 @@ def _create_folder(job: Job) -> Path:
 
 
 def versions() -> dict:
-    from .. import __version__
-
-    found = {"chiaroscuro": __version__, "python": platform.python_version(), "platform": platform.platform()}
+    # The running package's own version (its parent, always imported before batch; importing it here would
+    # make batch depend on everything the package's __init__ imports).
+    found = {"chiaroscuro": sys.modules[__name__.split(".")[0]].__version__, "python": platform.python_version(), "platform": platform.platform()}
     for name in ("numpy", "wgpu", "dask", "distributed", "embreex"):
         try:
             found[name] = __import__(name).__version__
