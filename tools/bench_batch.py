@@ -21,10 +21,12 @@ import tempfile
 import time
 from pathlib import Path
 
+import numpy as np
+
 
 def job(scene, frames, size, output):
     return {"scene": scene, "camera": {"turntable": {"frames": frames}}, "size": f"{size}x{size}",
-            "outputs": ["color.png"], "output": str(output), "frames_per_task": 2}
+            "outputs": ["color.png"], "output": str(output)}
 
 
 def in_process(scene_name, frames, size, folder):
@@ -42,7 +44,8 @@ def in_process(scene_name, frames, size, folder):
     t0 = time.perf_counter()
     for f in spec.frames:
         write_output(Path(folder) / f"{f.name}.png", renderer.render(scene, f.camera.camera(scene), recipe), "color", "png")
-    return time.perf_counter() - t0
+    seconds = time.perf_counter() - t0
+    return f"{seconds} {seconds}"
 
 
 def on_cluster(scene_name, frames, size, folder, workers):
@@ -59,7 +62,10 @@ def on_cluster(scene_name, frames, size, folder, workers):
         result = run_batch(job(scene_name, frames, size, Path(folder) / "timed"), client=client, progress=False)
         seconds = time.perf_counter() - t0
     assert result.done_now == frames
-    return seconds
+    records = json.loads(result.manifest.read_text())["frames"]
+    # the workers' own seconds per frame (render, readback, files), summed: what the wall time would be with no scheduler
+    own = sum(r["render_ms"] + r["write_ms"] for r in records) / 1e3 / workers
+    return f"{seconds} {own}"
 
 
 def measure(workers, scene, frames, size, lp_threads):
@@ -72,7 +78,8 @@ def measure(workers, scene, frames, size, lp_threads):
             f"d = tempfile.mkdtemp(prefix='bench-batch-'); "
             f"print(b.on_cluster({scene!r}, {frames}, {size}, d, {workers}) if {workers} else b.in_process({scene!r}, {frames}, {size}, d))")
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    return float(out.stdout.strip().splitlines()[-1])
+    words = out.stdout.strip().splitlines()[-1].split()
+    return float(words[0]), float(words[-1])  # wall seconds, and the workers' own (in process: the same)
 
 
 def main():
@@ -80,25 +87,36 @@ def main():
     p.add_argument("--frames", type=int, default=24)
     p.add_argument("--size", type=int, default=512)
     p.add_argument("--scene", default="demo")
+    p.add_argument("--repeats", type=int, default=2, help="runs of each mode, alternated (the median is reported)")
     p.add_argument("--json")
     a = p.parse_args()
-    rows = {}
-    for label, workers, lp in (("1 process, LP_NUM_THREADS=1", 0, 1), ("1 worker, LP_NUM_THREADS=1", 1, 1),
-                               ("2 workers, LP_NUM_THREADS=1", 2, 1), ("1 process, default threads", 0, None),
-                               ("2 workers, default threads", 2, None)):
-        rows[label] = measure(workers, a.scene, a.frames, a.size, lp)
-        print(f"{label:<30} {rows[label]:7.2f} s  {a.frames / rows[label]:6.2f} frames/s", flush=True)
+    modes = (("1 process, LP_NUM_THREADS=1", 0, 1), ("1 worker, LP_NUM_THREADS=1", 1, 1), ("2 workers, LP_NUM_THREADS=1", 2, 1),
+             ("1 process, default threads", 0, None), ("2 workers, default threads", 2, None))
+    runs = {label: [] for label, _, _ in modes}
+    for _ in range(a.repeats):  # the modes alternate, so a busy spell on a shared machine hits all of them
+        for label, workers, lp in modes:
+            runs[label].append(measure(workers, a.scene, a.frames, a.size, lp))
+            print(f"{label:<30} {runs[label][-1][0]:7.2f} s  {a.frames / runs[label][-1][0]:6.2f} frames/s "
+                  f"(workers' own work {runs[label][-1][1]:.2f} s)", flush=True)
+    rows = {label: float(np.median([r[0] for r in v])) for label, v in runs.items()}
+    own = float(np.median([r[1] for r in runs["1 worker, LP_NUM_THREADS=1"]]))
     frame = rows["1 process, LP_NUM_THREADS=1"] / a.frames
     overhead = (rows["1 worker, LP_NUM_THREADS=1"] - rows["1 process, LP_NUM_THREADS=1"]) / a.frames
+    in_run = (rows["1 worker, LP_NUM_THREADS=1"] - own) / a.frames  # the same run's own frame time: no run-to-run noise
     figures = {
         "frame_s": frame, "overhead_per_frame_s": overhead, "overhead_fraction": overhead / frame,
+        "overhead_in_run_per_frame_s": in_run, "overhead_in_run_fraction": in_run / frame,
         "scaling_2_vs_1_worker_lp1": rows["1 worker, LP_NUM_THREADS=1"] / rows["2 workers, LP_NUM_THREADS=1"],
         "two_workers_vs_process_default_threads": rows["1 process, default threads"] / rows["2 workers, default threads"],
-        "seconds": rows, "scene": a.scene, "frames": a.frames, "size": a.size, "cpus": os.cpu_count(),
+        "seconds": rows, "runs": runs, "scene": a.scene, "frames": a.frames, "size": a.size, "cpus": os.cpu_count(),
+        "load_average": os.getloadavg(),
     }
-    print(f"scheduler overhead per frame: {overhead * 1e3:.1f} ms = {100 * overhead / frame:.1f} % of a {a.size}² frame ({frame * 1e3:.0f} ms)")
+    print(f"scheduler overhead per frame: {overhead * 1e3:.1f} ms = {100 * overhead / frame:.1f} % of a {a.size}² frame "
+          f"({frame * 1e3:.0f} ms) against the in-process runs; {in_run * 1e3:.1f} ms = {100 * in_run / frame:.1f} % against "
+          "the worker's own time in the same run")
     print(f"2 workers / 1 worker throughput (LP_NUM_THREADS=1): {figures['scaling_2_vs_1_worker_lp1']:.2f}×")
     print(f"2 workers / 1 process throughput (default threads): {figures['two_workers_vs_process_default_threads']:.2f}×")
+    print(f"load average while measuring: {', '.join(f'{v:.1f}' for v in os.getloadavg())} on {os.cpu_count()} CPUs")
     if a.json:
         Path(a.json).write_text(json.dumps(figures, indent=1))
 

@@ -215,3 +215,30 @@ def test_keyframes_factory_scene_and_video(cluster, tmp_path):
 
     video = iio.imread(result.video[0], index=None)
     assert video.shape[0] == 5 and video.shape[1:3] == (48, 64)
+
+
+def test_cli_on_an_existing_scheduler(cluster, tmp_path, capsys, monkeypatch):
+    from chiaroscuro.cli import main
+
+    job_file = tmp_path / "job.json"
+    job_file.write_text(json.dumps(turntable_job("spin", frames=4)))  # output relative to the working directory
+    monkeypatch.chdir(tmp_path)
+    status = main(["batch", str(job_file), "--scheduler", cluster.scheduler.address, "-q"])
+    out, err = capsys.readouterr()
+    assert status == 0, err
+    assert out.startswith(f"wrote spin (4 frames now, 0 finished before")
+    assert manifest(tmp_path / "spin")["complete"]
+    expected = in_process("spheres", lambda s: turntable_cameras(s, 4))
+    for k in range(4):
+        assert np.array_equal(np.asarray(Image.open(tmp_path / "spin" / "frames" / f"{k:05d}.color.png")), expected[k][0])
+
+
+def test_a_local_cluster_of_its_own(tmp_path):
+    """Without a client, the batch starts a LocalCluster with the workers' environment, and closes it."""
+    result = batch(turntable_job(tmp_path / "own", frames=2), workers=1, worker_env={"LP_NUM_THREADS": "1"}, progress=False)
+    assert result.complete
+    m = manifest(tmp_path / "own")
+    assert [r["lp_threads"] for r in m["frames"]] == ["1", "1"]
+    expected = in_process("spheres", lambda s: turntable_cameras(s, 2))
+    for record in m["frames"]:
+        assert np.array_equal(np.asarray(Image.open(tmp_path / "own" / record["files"]["color.png"])), expected[record["frame"]][0])

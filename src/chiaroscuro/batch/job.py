@@ -31,12 +31,13 @@ import hashlib
 import itertools
 import json
 import math
+import os
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, OutputError
 from ..files import check_output_folder
 
 #: AOV -> the file formats it can be written in.
@@ -228,12 +229,9 @@ def check_job(spec: dict) -> Job:
 
 
 def _output_folder(value) -> Path:
-    if not isinstance(value, str):
+    if not isinstance(value, (str, os.PathLike)):
         raise InputError(f"the job's \"output\" must be a folder name, got {value!r}")
-    folder = check_output_folder(value, "batch output folder")
-    from ..errors import OutputError
-    import os
-
+    folder = check_output_folder(os.fspath(value), "batch output folder")
     nearest = next(p for p in (folder, *folder.parents) if p.exists())
     if not os.access(nearest, os.W_OK | os.X_OK):
         raise OutputError(f"cannot write the batch output folder {folder}: {nearest} is not writable; choose another \"output\"")

@@ -27,7 +27,10 @@ def output_array(frame, aov: str, fmt: str) -> np.ndarray:
 
 
 def write_output(path: Path, frame, aov: str, fmt: str) -> None:
-    data = output_array(frame, aov, fmt)
+    write_array(path, output_array(frame, aov, fmt), fmt)
+
+
+def write_array(path: Path, data: np.ndarray, fmt: str) -> None:
     if fmt == "png":
         from PIL import Image
 

@@ -65,14 +65,19 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
     terminal).  `on_result(records)`: called in this process after each finished task (frame records, or bake
     part records)."""
     job = load_job(job, output)
-    scene = build_scene(job.scene)  # a bad model or factory fails here, before anything is written
-    plan = bake_plan(scene, job.bake) if job.bake else None
+    # A model file or factory is built here once, so a bad one fails before anything is written (a built-in
+    # scene's name is checked already; the workers build it); a bake's plan needs the scene here anyway.
+    plan = None
+    if job.bake or not isinstance(job.scene, str):
+        scene = build_scene(job.scene)
+        plan = bake_plan(scene, job.bake) if job.bake else None
     _check_folder(job)
     show = sys.stderr.isatty() if progress is None else progress
     started = time.time()
     owned = None
     if client is None:
         client, owned = _client(scheduler, workers, threads_per_worker, worker_env)
+    folder = None
     try:
         folder = _create_folder(job)  # only now: a scheduler that cannot be reached leaves nothing behind
         if show:
@@ -80,10 +85,23 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
         if plan is not None:
             return _run_bake(job, plan, folder, client, show, on_result, started)
         return _run_frames(job, folder, client, show, on_result, started)
+    except BaseException:
+        if owned is not None:
+            _close(client, owned)
+            owned = None
+            if folder is not None and not job.bake:  # the workers are gone: the manifest lists every finished frame
+                done = {}
+                _rescan(job, folder, done)
+                write_manifest(job, folder, [done[i] for i in sorted(done)], len(job.frames), started)
+        raise
     finally:
         if owned is not None:
-            client.close()
-            owned.close()
+            _close(client, owned)
+
+
+def _close(client, cluster):
+    client.close()
+    cluster.close()
 
 
 # -- the folder and the manifest ------------------------------------------------------------------------------

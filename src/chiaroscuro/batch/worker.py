@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import InputError
 from ..files import write_atomically
-from .outputs import file_name, write_output
+from .outputs import file_name, output_array, write_array
 
 #: job key -> {"scene": Scene, "renderers": {(w, h): Renderer}, "plan": a bake plan}: what this process reuses.
 _STATE: dict = {}
@@ -139,17 +139,18 @@ def render_frames(job_key: str, scene_spec, frames, outputs, folder: str) -> lis
             renderer = state["renderers"][frame.size] = Renderer(*frame.size)
         camera = frame.camera.camera(scene)
         result = renderer.render(scene, camera, frame.recipe())
+        arrays = {(aov, fmt): output_array(result, aov, fmt) for aov, fmt in outputs}  # waits for the GPU, reads back
         t1 = time.perf_counter()
         files = {}
-        for aov, fmt in outputs:
+        for (aov, fmt), data in arrays.items():
             name = f"{FRAMES}/{file_name(frame.name, aov, fmt)}"
-            write_output(folder / name, result, aov, fmt)
+            write_array(folder / name, data, fmt)
             files[f"{aov}.{fmt}"] = name
         t2 = time.perf_counter()
         record = dict(frame.describe(), job=job_key, files=files, eye=[float(v) for v in camera.eye],
                       forward=[float(v) for v in camera.forward], fov=float(camera.fov_y),
                       render_ms=(t1 - t0) * 1e3, write_ms=(t2 - t1) * 1e3, gpu_ms=float(result.timings["gpu_ms"]),
-                      worker=worker_name(), pid=os.getpid(), finished=time.time())
+                      worker=worker_name(), pid=os.getpid(), lp_threads=os.environ.get("LP_NUM_THREADS"), finished=time.time())
         write_atomically(frame_record_path(folder, frame), lambda tmp: Path(tmp).write_text(json.dumps(record)))
         _log(folder, f"rendered {frame.name}")
         records.append(record)
