@@ -226,7 +226,7 @@ def test_cli_on_an_existing_scheduler(cluster, tmp_path, capsys, monkeypatch):
     status = main(["batch", str(job_file), "--scheduler", cluster.scheduler.address, "-q"])
     out, err = capsys.readouterr()
     assert status == 0, err
-    assert out.startswith(f"wrote spin (4 frames now, 0 finished before")
+    assert out.startswith(f"wrote {tmp_path / 'spin'} (4 frames now, 0 finished before")
     assert manifest(tmp_path / "spin")["complete"]
     expected = in_process("spheres", lambda s: turntable_cameras(s, 4))
     for k in range(4):

@@ -231,7 +231,8 @@ def check_job(spec: dict) -> Job:
 def _output_folder(value) -> Path:
     if not isinstance(value, (str, os.PathLike)):
         raise InputError(f"the job's \"output\" must be a folder name, got {value!r}")
-    folder = check_output_folder(os.fspath(value), "batch output folder")
+    # Absolute: workers on this machine start in other working directories.
+    folder = check_output_folder(os.fspath(value), "batch output folder").absolute()
     nearest = next(p for p in (folder, *folder.parents) if p.exists())
     if not os.access(nearest, os.W_OK | os.X_OK):
         raise OutputError(f"cannot write the batch output folder {folder}: {nearest} is not writable; choose another \"output\"")
