@@ -93,7 +93,7 @@ def test_a_worker_killed_mid_batch_loses_nothing(cluster, tmp_path):
         # wait until it has finished a frame of that task (its record on disk), then kill it mid-task
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
-            mine = [json.loads(p.read_text()) for p in (folder / "frames").glob("*.json")]
+            mine = [json.loads(p.read_text()) for p in (folder / "frames").glob("[0-9]*.json")]
             if any(r["pid"] in busy for r in mine):
                 break
             time.sleep(0.05)
@@ -126,7 +126,7 @@ def test_interrupted_batch_leaves_a_consistent_manifest_and_resumes(cluster, tmp
     with pytest.raises(KeyboardInterrupt):
         batch(job, client=cluster, progress=False, on_result=stop)
     m = manifest(folder)
-    on_disk = sorted(int(p.stem) for p in (folder / "frames").glob("*.json"))
+    on_disk = sorted(int(p.stem) for p in (folder / "frames").glob("[0-9]*.json"))
     assert not m["complete"] and 2 <= m["finished"] < 8
     assert sorted(r["frame"] for r in m["frames"]) == on_disk[:m["finished"]] or \
         {r["frame"] for r in m["frames"]} <= set(on_disk)
