@@ -25,6 +25,7 @@ from .techniques.subsurface import Absorption, TextureSpaceDiffusion, Wrap  # no
 from .techniques.shadows import OcclusionIntervals, PlanarShadows, ShadowMap, ShadowVolumes  # noqa: E402
 from . import csg  # image-space CSG trees: cs.csg.box(...) - cs.csg.sphere(...)  # noqa: E402,F401
 from .techniques.environment import Environment  # cube maps: scene.environment = cs.Environment(...)  # noqa: E402
+from . import batch  # cs.batch(job): frame sequences, sweeps and bakes on Dask distributed  # noqa: E402,F401
 from .viewer import Viewer  # the window: cs.Viewer(scene).run() (rendercanvas imported only when a window opens)  # noqa: E402
 
 __version__ = "0.1.0"
@@ -34,6 +35,6 @@ __all__ = [
     "ShadowVolumes",
     "BlinnPhong", "BumpMap", "DistanceMapped", "LAFORTUNE_PRESETS", "Lafortune", "LafortuneLobe", "Parallax", "Toon", "VertexNormal", "CacheWarning", "Camera", "ChiaroscuroError", "ChiaroscuroWarning", "Environment", "DeviceError", "OutputError", "DirectionalLight", "Frame", "InputError", "Material", "Mesh",
     "PointLight", "Recipe", "Renderer", "Scene", "SpotLight", "TECHNIQUES", "Viewer", "demo_scene", "demo_scene_names",
-    "load_mesh", "load_scene", "math3d",
+    "batch", "load_mesh", "load_scene", "math3d",
     "parameter_image", "parameter_images", "parameter_map_from_image", "parameter_map_from_images",
 ]
