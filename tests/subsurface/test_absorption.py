@@ -310,3 +310,33 @@ def test_map_debug_view_near_white_nothing_blue(renderer):
     assert nothing.any() and np.allclose(view[nothing], (0.05, 0.05, 0.2))
     nearest = np.unravel_index(np.argmax(depth), depth.shape)
     assert np.allclose(view[nearest], 1.0)
+
+
+@pytest.mark.parametrize("light", ["directional", "spot"])
+def test_an_opaque_wall_between_the_light_and_the_solid_blocks_the_transmitted_light(light):
+    """Review finding: the absorbers' own maps do not see an opaque object in front of them, so a candle behind a
+    wall glowed as if the wall were not there (T = 1 on its lit side).  The same views drawn with every caster
+    block it: the sphere gets nothing through the wall, and without the wall it glows."""
+    from chiaroscuro import math3d
+
+    def scene(wall: bool):
+        s = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+        s.add(cs.Mesh.icosphere(3, 1.0), material=cs.Material(diffuse=(0, 0, 0), specular=(0, 0, 0),
+                                                              subsurface=cs.Absorption(sigma=(0.5, 1.3, 3.0), color=(1, 1, 1), map_size=256)))
+        if wall:
+            s.add(cs.Mesh.box((6, 6, 0.2)), material=cs.Material(diffuse=(0.5, 0.5, 0.5)), transform=math3d.translate((0, 0, -3)))
+        if light == "directional":
+            s.add_light(cs.DirectionalLight(direction=(0.0, 0.0, 1.0)))
+        else:
+            s.add_light(cs.SpotLight(position=(0, 0, -6), direction=(0, 0, 1), outer_angle=30.0, inner_angle=25.0))
+        s.camera = cs.Camera.look_at(eye=(4.5, 0, -1.0), target=(0, 0, 0), fov_y=35, near=0.5, far=20)
+        return s
+
+    r = cs.Renderer(64, 64)
+    seen = {}
+    for wall in (False, True):
+        s = scene(wall)
+        c = r.render(s, s.camera, cs.Recipe(color_format="rgba32float")).color[24:40, 24:40, :3]
+        seen[wall] = float(c.mean())
+    assert seen[False] > 0.1, seen
+    assert seen[True] < 1e-6, seen

@@ -194,18 +194,23 @@ def _cube_face_matrix(index: int, near: float, far: float) -> np.ndarray:
 
 def light_projection(scene, light, size: int, casters=None) -> LightProjection:
     """The fitted light view of `light` for a map of `size`² texels (see the module docstring), fitted to the
-    objects of the indices `casters` (None: the whole scene)."""
+    objects of the indices `casters` (None: the whole scene).  A directional light's near plane holds the whole
+    scene whatever the fit, so a map of the same view with every caster sees what lies between the light and
+    the fitted objects (depth-map absorption's occluders)."""
     bounds = scene.bounds(None if casters is None else sorted(casters))
     corners = _corners(bounds)
     centre = bounds.mean(axis=0)
     radius = max(float(np.linalg.norm(bounds[1] - bounds[0])) / 2.0, 1e-6)
     if isinstance(light, DirectionalLight):
         d = np.asarray(light.direction, np.float64)
-        view = math3d.look_at(centre - 2.0 * radius * d, centre, _up_for(d))
+        whole = scene.bounds() if casters is not None else bounds
+        reach = max(float(np.linalg.norm(whole[1] - whole[0])) / 2.0, radius)
+        view = math3d.look_at(centre - 2.0 * reach * d, centre, _up_for(d))
         v = corners @ view[:3, :3].T + view[:3, 3]
         lo, hi = v.min(axis=0), v.max(axis=0)
+        nearest = float((_corners(whole) @ view[:3, :3].T + view[:3, 3])[:, 2].max())
         pad = 1e-3 * radius + 2.0 * float(max(hi[0] - lo[0], hi[1] - lo[1])) / size
-        near, far = max(-hi[2] - pad, 1e-6), -lo[2] + pad
+        near, far = max(-nearest - pad, 1e-6), -lo[2] + pad
         proj = math3d.reverse_depth(math3d.orthographic(lo[0] - pad, hi[0] + pad, lo[1] - pad, hi[1] + pad, near, far))
         vp = proj @ view
         return LightProjection(False, (vp,), vp, near, far, 0.0)
@@ -436,21 +441,23 @@ def check_map_size(gpu, size: int):
 
 
 def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None = None, slope: float | None = None,
-                owner: str = SHADOWS, casters: frozenset | None = None, one_texture: bool = False) -> ShadowMapGpu:
+                owner: str = SHADOWS, casters: frozenset | None = None, one_texture: bool = False,
+                fit: frozenset | None = None) -> ShadowMapGpu:
     """LIGHT_SPACE: render `owner`'s depth maps of `lights` that are out of date (size, constant and slope
     bias: the recipe's shadow-map settings unless given; `casters`: the object indices drawn, and the views
-    fitted to them, None: every caster and the whole scene; `one_texture`: cube faces as layers of the 2D
-    array too).  Returns the owner's state."""
+    fitted to them, None: every caster and the whole scene; `fit`: the objects the views are fitted to when
+    they are not the casters (another owner's maps of the same views); `one_texture`: cube faces as layers of
+    the 2D array too).  Returns the owner's state."""
     recipe = ctx.recipe
     size = recipe.shadow_map_size if size is None else size
     bias = recipe.shadow_bias if bias is None else bias
     slope = recipe.shadow_slope_bias if slope is None else slope
     check_map_size(ctx.gpu, size)
     st = map_state(ctx, owner)
-    projections = _projections(ctx, st, lights, size, casters)
+    projections = _projections(ctx, st, lights, size, casters if fit is None else fit)
     _allocate_maps(ctx, st, lights, projections, size, one_texture)
     state = light_depth_state(bias, slope)
-    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters)
+    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters, fit)
     stale = [i for i in lights if st.maps[i].rendered != key]
     if stale:
         for targets in list(st.deferred):  # live earlier frames' on-demand layers, before their maps change

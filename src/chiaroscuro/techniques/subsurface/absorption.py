@@ -49,6 +49,8 @@ from ..shadows import shadow_map
 from ..shadows.scenes import _shadow_map_view as shadow_map_view
 
 OWNER = "absorption"
+#: The owner of the same views drawn with every caster (what may stand between a light and an absorber).
+OCCLUDERS = "absorption occluders"
 LUT_FORMAT = "rgba16float"  # filterable, 11-bit mantissa: T to ~5e-4 relative
 
 #: One light's map as the slot reads it; 96 bytes (a multiple of 16, the uniform array stride).
@@ -76,6 +78,7 @@ ABSORPTION_SLOT = Slot("subsurface", "absorption", "techniques/subsurface/absorp
     (51, SS.FRAGMENT, "texture", "float"),
     (52, SS.FRAGMENT, "sampler", "filtering"),
     (53, SS.FRAGMENT, "sampler", "non-filtering"),
+    (54, SS.FRAGMENT, "depth-texture", "2d-array"),
 ))
 
 
@@ -171,6 +174,7 @@ class _Frame:
         self.records = gpu.device.create_buffer(size=ABSORPTION_LIGHTS.dtype.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
         self.written = None
         self.maps = None  # the owner's ShadowMapGpu after this frame's maps
+        self.occluders = None  # every caster's maps in the same views
         self.encoder = None  # the frame they were drawn for (its command encoder)
 
 
@@ -204,13 +208,19 @@ def encode_absorption_maps(ctx):
         frame = _FRAMES[ctx.scene_gpu] = _Frame(ctx.gpu)
     lights = tuple(range(len(ctx.scene.lights)))
     # No bias: the map measures where the light enters, not whether a point is in front of it.
-    st = shadow_map.encode_maps(ctx, lights, size=map_size(ctx), bias=0.0, slope=0.0, owner=OWNER, casters=casters,
+    size = map_size(ctx)
+    st = shadow_map.encode_maps(ctx, lights, size=size, bias=0.0, slope=0.0, owner=OWNER, casters=casters,
                                 one_texture=True)
+    # The same views with every caster: where something opaque is nearer the light than the absorber's entry,
+    # the light never reaches the solid (a wall between the light and a candle).
+    occluders = shadow_map.encode_maps(ctx, lights, size=size, bias=0.0, slope=0.0, owner=OCCLUDERS, one_texture=True,
+                                       fit=casters)
+    assert all(occluders.maps[i].first_layer == st.maps[i].first_layer for i in lights)
     data = light_records(st, lights).tobytes()
     if frame.written != data:
         ctx.gpu.queue.write_buffer(frame.records, 0, data)
         frame.written = data
-    frame.maps, frame.encoder = st, ctx.encoder
+    frame.maps, frame.occluders, frame.encoder = st, occluders, ctx.encoder
     if style is not None:
         def provider(index, obj):
             # A row's scene object (a CSG primitive's: its CSG object, never a caster of the frame-wide choice).
@@ -238,11 +248,11 @@ def absorption_fill(ctx, obj, absorption: Absorption):
     linear = sampler(gpu, mag_filter="linear", min_filter="linear", address_mode_u="clamp-to-edge",
                      address_mode_v="clamp-to-edge")
     records = {"buffer": frame.records, "offset": 0, "size": frame.records.size}
-    view = frame.maps.flat_view
+    view, occluders = frame.maps.flat_view, frame.occluders.flat_view
     nearest = sampler(gpu, address_mode_u="clamp-to-edge", address_mode_v="clamp-to-edge")
     return SlotFill(ABSORPTION_SLOT, (), ((48, records), (49, view), (50, uniform), (51, table), (52, linear),
-                                          (53, nearest)),
-                    key=(frame.records, view, uniform["buffer"], table))
+                                          (53, nearest), (54, occluders)),
+                    key=(frame.records, view, uniform["buffer"], table, occluders))
 
 
 #: A material's own Absorption (Material(subsurface=cs.Absorption(...))) is drawn with the absorption slot.

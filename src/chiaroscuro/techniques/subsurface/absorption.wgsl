@@ -11,6 +11,8 @@
 @group(3) @binding(51) var absorption_table: texture_2d<f32>;
 @group(3) @binding(52) var absorption_table_sampler: sampler;
 @group(3) @binding(53) var absorption_map_sampler: sampler;
+// The same views with every caster drawn: nearer than the absorber's entry, an opaque object blocks the light.
+@group(3) @binding(54) var absorption_occluders: texture_depth_2d_array;
 
 fn subsurface_params(i: u32, s: Surface, p: Params) -> Params {
     return p;
@@ -33,13 +35,15 @@ fn axis_distance(l: AbsorptionLight, z: f32, perspective: bool) -> f32 {
 
 // Where the light enters, as a distance along the map's axis: the 2×2 texels around `uv` in `layer` (one
 // gather), linearised, then weighted bilinearly over those that hold a surface (a silhouette's empty texels
-// would otherwise pull the entry towards the far plane). Negative: no surface there.
-fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bool) -> f32 {
+// would otherwise pull the entry towards the far plane); x negative: no surface there. y: the share of those
+// texels where nothing opaque lies nearer the light than the absorber (the occluders' map, the same views).
+fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bool) -> vec2<f32> {
     let texel = uv / l.map.z - 0.5;  // texel-centre coordinates
     let base = floor(texel);
     let f = texel - base;
     // Gathered at the block's shared corner; components x = (column 0, row 1), y = (1, 1), z = (1, 0), w = (0, 0).
     let z = textureGather(absorption_maps, absorption_map_sampler, (base + 1.0) * l.map.z, layer);
+    let nearest = textureGather(absorption_occluders, absorption_map_sampler, (base + 1.0) * l.map.z, layer);
     let w = vec4<f32>((1.0 - f.x) * f.y, f.x * f.y, f.x * (1.0 - f.y), (1.0 - f.x) * (1.0 - f.y));
     // Unrolled with vector selects: a loop indexing the gathered vec4 at run time crashes lavapipe's
     // compiler beside some tone slots (hatching), and costs a spill besides.
@@ -49,16 +53,20 @@ fn entry_distance(l: AbsorptionLight, layer: i32, uv: vec2<f32>, perspective: bo
                       axis_distance(l, z.z, perspective), axis_distance(l, z.w, perspective));
     let sum = dot(w * held, d);
     let weight = dot(w, held);
+    // Reversed Z: nearer the light is larger. The absorber drawn alone and among every caster rasterises to the
+    // same depth, so anything larger is another object in front of it.
+    let open = dot(w * held, select(vec4<f32>(0.0), vec4<f32>(1.0), nearest <= z + vec4<f32>(1e-6)));
     if (weight < 1e-6) {
-        return -1.0;
+        return vec2<f32>(-1.0, 1.0);
     }
-    return sum / weight;
+    return vec2<f32>(sum / weight, open / weight);
 }
 
 // The path inside the solid from the light's entry to `position`, along the light's ray: the difference of
 // the two axis distances, scaled to the ray (a perspective map's axis distance is the ray's times
-// axis/length for both points, which lie on one ray). 0 where the light's map holds nothing.
-fn thickness(i: u32, position: vec3<f32>) -> f32 {
+// axis/length for both points, which lie on one ray); 0 where the light's map holds nothing. y: the share of
+// the light that reaches the entry (entry_distance).
+fn thickness(i: u32, position: vec3<f32>) -> vec2<f32> {
     let l = absorption_lights.lights[i];
     let q = l.world_to_light * vec4<f32>(position, 1.0);
     let kind = kind_of_light(i);
@@ -97,7 +105,8 @@ fn thickness(i: u32, position: vec3<f32>) -> f32 {
     // crashes lavapipe's compiler beside the hatching tone slot.
     let entry = entry_distance(l, layer, clamp(uv, vec2<f32>(0.0), vec2<f32>(1.0)), perspective);
     let along_ray = select(1.0, length(q.xyz) / max(axis, 1e-30), perspective);
-    return select(max(0.0, axis - entry) * along_ray, 0.0, outside || entry < 0.0);
+    let missed = outside || entry.x < 0.0;
+    return vec2<f32>(select(max(0.0, axis - entry.x) * along_ray, 0.0, missed), select(entry.y, 1.0, missed));
 }
 
 // exp(−σ·d) per channel from the table: texel k holds d = k·D/(N − 1) (D = table.x, N = table.y).
@@ -109,5 +118,6 @@ fn transmittance(d: f32) -> vec3<f32> {
 
 fn subsurface_transmitted(i: u32, s: Surface, p: Params, l: LightSample, wo: vec3<f32>) -> vec3<f32> {
     let color = select(p.albedo, absorption.color.rgb, absorption.color.w > 0.5);
-    return color * transmittance(thickness(i, s.position));
+    let t = thickness(i, s.position);
+    return color * transmittance(t.x) * t.y;
 }
