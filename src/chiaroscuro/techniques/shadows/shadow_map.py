@@ -324,7 +324,11 @@ def _allocate_maps(ctx, st: ShadowMapGpu, lights, projections, size, one_texture
         first[i] = sum(6 if projections[j].cube else 1 for j in first)
     layers = sum(6 if projections[i].cube else 1 for i in in_array)
     flat_key = (in_array, tuple(projections[i].cube for i in in_array), size)
-    if in_array and st.flat_key != flat_key:
+    # The key follows the lights even when none is in the array (all point lights), so a light that comes back
+    # into it later gets a LightMap of the array again, not the cube it had meanwhile.
+    if st.flat_key != flat_key and not in_array:
+        st.flat_key = flat_key
+    elif st.flat_key != flat_key:
         if st.flat_texture is None or st.flat_texture.size != (size, size, layers):
             st.flat_texture = device.create_texture(
                 label=f"{st.owner} light maps (2D)", size=(size, size, layers), format=MAP_FORMAT,
