@@ -316,3 +316,26 @@ def test_light_map_debug_view_is_the_frame_size():
     plain = cs.Renderer(40, 30).render(_plane_scene(cs.DirectionalLight(), None), _camera())
     with pytest.raises(InputError, match="no texture-space diffusion light map"):
         tsd.PART["debug_views"]["diffusion-light-map"](plain)
+
+
+def test_light_map_follows_a_shadow_map_redrawn_for_a_new_bias():
+    """Review finding: a shadow map redrawn for a new slope bias keeps its texture, so the light map's key (scene,
+    choice, fills) did not change and the diffused light kept the old shadow (0.05 off a fresh renderer)."""
+    from chiaroscuro import math3d
+
+    def scene():
+        s = cs.Scene(background=(0, 0, 0), ambient=(0.0, 0.0, 0.0))
+        s.add(cs.Mesh.uv_sphere(1.0, 32, 16), material=cs.Material(diffuse=(0.8, 0.6, 0.5), specular=(0, 0, 0)))
+        s.add(cs.Mesh.box((0.5, 3, 0.5)), material=cs.Material(diffuse=(0.3, 0.3, 0.3)), transform=math3d.translate((1.6, 0, 0.8)))
+        s.add_light(cs.DirectionalLight(direction=(-1, 0, -0.5), intensity=1.0))
+        s.camera = cs.Camera.look_at(eye=(3, 0.5, 3), target=(0, 0, 0), fov_y=45, near=0.1, far=30)
+        return s
+
+    tsd = cs.TextureSpaceDiffusion(size=128, scale=0.05, gutter=4)
+    base = dict(color_format="rgba32float", shadows="map", shadow_map_size=64)
+    r, s = cs.Renderer(64, 64), scene()
+    r.render(s, s.camera, cs.Recipe(tsd, **base))
+    got = r.render(s, s.camera, cs.Recipe(tsd, **base, shadow_slope_bias=8.0)).color[..., :3]
+    fresh = scene()
+    want = cs.Renderer(64, 64).render(fresh, fresh.camera, cs.Recipe(tsd, **base, shadow_slope_bias=8.0)).color[..., :3]
+    assert float(np.abs(got - want).max()) < 1e-5

@@ -269,6 +269,9 @@ class ShadowMapGpu:
         #: Targets of earlier frames whose on-demand visibility layers read these maps: filled before a map
         #: is drawn over while their frame lives, so they stay what that frame's shading saw.
         self.deferred: "weakref.WeakSet" = weakref.WeakSet()
+        #: Counts the times any of these maps was drawn: what a cache of something the maps shadow keys by
+        #: (a texture-space diffusion's light map), since a redrawn map keeps its texture and views.
+        self.generation = 0
 
 
 #: SceneGpu -> {owner: ShadowMapGpu}: each owner of light-space depth maps (the shadow technique, depth-map
@@ -288,6 +291,12 @@ def map_state(ctx, owner: str = SHADOWS) -> ShadowMapGpu:
         st.bundles.clear()
         st.structure_version = ctx.scene.structure_version
     return st
+
+
+def generation(ctx, owner: str = SHADOWS) -> int:
+    """How many times `owner`'s maps of this frame's scene have been drawn (0: never)."""
+    st = _GPU_STATE.get(ctx.scene_gpu, {}).get(owner)
+    return 0 if st is None else st.generation
 
 
 def _projections(ctx, st: ShadowMapGpu, lights, size, casters=None) -> dict:
@@ -481,6 +490,7 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
                                              traced, state, casters)])
             rp.end()
         m.rendered = key
+    st.generation += len(stale)
     prefix = "shadow_map" if owner == SHADOWS else f"{owner}_map"
     for i in lights:
         ctx.extra_aovs[f"{prefix}{i}"] = lambda gpu=ctx.gpu, m=st.maps[i]: read_map(gpu, m)

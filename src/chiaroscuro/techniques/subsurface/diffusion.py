@@ -51,6 +51,7 @@ from ...render.renderer import light_kind_constants, material_constants
 from ...render.shading import DEFAULT_FILLS, SLOT_KINDS, MaterialSlot, Slot, SlotFill, slot_spec
 from ...render.varyings import KINDS, fragment_entries, suffix, vertex_entries
 from ...scene.material import Subsurface
+from ..shadows import shadow_map
 
 #: d'Eon & Luebke's skin profile (GPU Gems 3 ch. 14, table 14-1): six Gaussians, variance in mm² and RGB weight
 #: (each channel's weights sum to 1: the profile conserves energy).
@@ -420,7 +421,10 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
         lm.owner = weakref.ref(obj)
     fills = _light_map_fills(ctx, index, obj)
     lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
-    key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills))
+    # The shadow maps' generation: a map redrawn for new settings (its bias) keeps its texture, so the fills
+    # alone would not tell.
+    key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills),
+           shadow_map.generation(ctx))
     if choice.cache and lm.rendered == key:
         return lm
     scene, sg = ctx.scene, ctx.scene_gpu
