@@ -339,3 +339,26 @@ def test_light_map_follows_a_shadow_map_redrawn_for_a_new_bias():
     fresh = scene()
     want = cs.Renderer(64, 64).render(fresh, fresh.camera, cs.Recipe(tsd, **base, shadow_slope_bias=8.0)).color[..., :3]
     assert float(np.abs(got - want).max()) < 1e-5
+
+
+def test_a_removed_objects_light_map_is_freed():
+    """Review finding: light maps were kept per object id for ever (9 size² rgba32float textures each, 144 MiB
+    at 1024²): six add/remove cycles held six maps of dead objects."""
+    import gc
+
+    from chiaroscuro.techniques.subsurface import diffusion as tsd
+
+    s = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+    s.add_light(cs.DirectionalLight(direction=(0, 0, 1), intensity=1.0))
+    cam = cs.Camera.look_at(eye=(0, 0, 4), target=(0, 0, 0), fov_y=45, near=0.1, far=30)
+    r = cs.Renderer(32, 32)
+    mesh = cs.Mesh.uv_sphere(1.0, 16, 8)
+    for _ in range(3):
+        o = s.add(mesh, material=cs.Material(subsurface=cs.TextureSpaceDiffusion(size=64)))
+        r.render(s, cam, cs.Recipe())
+        s.remove(o)
+        del o
+        gc.collect()
+        r.render(s, cam, cs.Recipe())
+    held = [m for d in tsd._STATE.values() for m in d.values() if m.owner() is None]
+    assert held == []

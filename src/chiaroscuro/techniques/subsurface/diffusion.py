@@ -365,6 +365,11 @@ class ObjectLightMap:
 _STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # SceneGpu -> {id(object): ObjectLightMap}
 
 
+def _forget(maps: dict, key: int, lm) -> None:
+    if maps.get(key) is lm:
+        del maps[key]
+
+
 def _maps_of(scene_gpu) -> dict:
     maps = _STATE.get(scene_gpu)
     if maps is None:
@@ -419,6 +424,8 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     if lm is None or lm.size != choice.size or lm.owner() is not obj:
         lm = maps[id(obj)] = ObjectLightMap(gpu, choice.size)
         lm.owner = weakref.ref(obj)
+        # An object removed from its scene and dropped frees its light map's textures (9 size² rgba32float).
+        weakref.finalize(obj, _forget, maps, id(obj), lm)
     fills = _light_map_fills(ctx, index, obj)
     lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
     # The shadow maps' generation: a map redrawn for new settings (its bias) keeps its texture, so the fills
