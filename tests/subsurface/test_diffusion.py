@@ -362,3 +362,10 @@ def test_a_removed_objects_light_map_is_freed():
         r.render(s, cam, cs.Recipe())
     held = [m for d in tsd._STATE.values() for m in d.values() if m.owner() is None]
     assert held == []
+
+
+@pytest.mark.parametrize("fields", [dict(scale=1e40), dict(profile=[(1e300, (1.0, 1.0, 1.0))])])
+def test_a_blur_too_wide_for_float32_is_refused(fields):
+    """Review finding: scale=1e40 passed the checks (positive, finite in float64) and drew an all-NaN light map."""
+    with pytest.raises(cs.InputError, match="widest Gaussian"):
+        cs.TextureSpaceDiffusion(**fields)

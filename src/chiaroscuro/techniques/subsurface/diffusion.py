@@ -59,6 +59,8 @@ SKIN_PROFILE = ((0.0064, (0.233, 0.455, 0.649)), (0.0484, (0.100, 0.336, 0.344))
                 (0.567, (0.113, 0.007, 0.007)), (1.99, (0.358, 0.004, 0.0)), (7.41, (0.078, 0.0, 0.0)))
 PROFILES = {"skin": SKIN_PROFILE}
 MAX_GAUSSIANS = 8
+#: The widest blur, in world units (√variance × scale): beyond it the float32 blur chain overflows to NaN.
+MAX_WIDTH = 1e6
 #: Taps each side of a blur pass (override TAPS of diffusion_blur.wgsl): 9 in all.
 TAPS = 4
 #: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
@@ -122,6 +124,10 @@ class TextureSpaceDiffusion(Options, Subsurface):
                              f"(r, g, b) weights ≥ 0) pairs, not all weights 0, got {self.profile!r}")
         if not (is_real(self.scale) and np.isfinite(self.scale) and self.scale > 0):
             raise InputError(f"{name['scale']} must be a positive number (world units per profile unit), got {self.scale!r}")
+        widest = float(np.sqrt(max(v for v, _ in _profile(self.profile)))) * float(self.scale)
+        if not widest <= MAX_WIDTH:
+            raise InputError(f"{name['profile']}'s widest Gaussian × {name['scale']} is {widest:.3g} world units; it must be "
+                             f"at most {MAX_WIDTH:g} (the blur runs in float32): choose a smaller scale or variance")
         if not isinstance(self.stretch, (bool, np.bool_)):
             raise InputError(f"{name['stretch']} must be True or False (stretch correction), got {self.stretch!r}")
         if not (_whole(self.gutter) and 0 <= self.gutter <= 64):
