@@ -340,3 +340,17 @@ def test_an_opaque_wall_between_the_light_and_the_solid_blocks_the_transmitted_l
         seen[wall] = float(c.mean())
     assert seen[False] > 0.1, seen
     assert seen[True] < 1e-6, seen
+
+
+def test_a_turning_object_keeps_its_table():
+    """Review finding: the default table length was the world bounding box's diagonal, which changes as the object
+    turns, so a turning absorber made a new table, uniform and bind group every frame (10 misses in 10 frames)."""
+    from chiaroscuro.techniques.subsurface.absorption import object_extent
+
+    s = cs.Scene()
+    o = s.add(cs.Mesh.box((1, 0.3, 0.6)), material=cs.Material(subsurface=cs.Absorption(map_size=64)))
+    lengths = set()
+    for k in range(10):
+        o.transform = math3d.rotate((0, 1, 0), 7 * k) @ math3d.scale(2.0)
+        lengths.add(object_extent(o))
+    assert len(lengths) == 1 and lengths.pop() == pytest.approx(2.0 * float(np.linalg.norm((1, 0.3, 0.6))), rel=1e-5)

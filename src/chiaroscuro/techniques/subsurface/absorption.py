@@ -138,10 +138,13 @@ class Absorption(Options, Subsurface):
 
 
 def object_extent(obj) -> float:
-    """The diagonal of the object's world-space bounding box (the default largest tabulated distance)."""
+    """The longest path through the object the default table must hold: its mesh's bounding-box diagonal × the
+    transform's largest stretch (its largest singular value).  The same at every orientation, so a turning
+    object keeps its table, uniform and bundles; never shorter than a chord of the object."""
     b = np.asarray(obj.mesh.bounds, np.float64)
-    corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]]) @ np.asarray(obj.transform).T
-    return max(float(np.linalg.norm(corners[:, :3].max(0) - corners[:, :3].min(0))), 1e-6)
+    stretch = float(np.linalg.svd(np.asarray(obj.transform, np.float64)[:3, :3], compute_uv=False)[0])
+    # Rounded to 6 digits: a rotation's singular values are 1 only to round-off, and the table is keyed by it.
+    return max(float(f"{float(np.linalg.norm(b[1] - b[0])) * stretch:.6g}"), 1e-6)
 
 
 def _table(gpu, absorption: Absorption, max_distance: float):
