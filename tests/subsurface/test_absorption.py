@@ -354,3 +354,15 @@ def test_a_turning_object_keeps_its_table():
         o.transform = math3d.rotate((0, 1, 0), 7 * k) @ math3d.scale(2.0)
         lengths.add(object_extent(o))
     assert len(lengths) == 1 and lengths.pop() == pytest.approx(2.0 * float(np.linalg.norm((1, 0.3, 0.6))), rel=1e-5)
+
+
+def test_a_map_larger_than_the_device_allows_names_absorptions_option(monkeypatch):
+    """Review finding: the size check shared with the shadow maps told the user to change Recipe(shadow_map_size)
+    when it was Absorption.map_size that was too big."""
+    r = cs.Renderer(32, 32)
+    s = cs.Scene()
+    s.add(cs.Mesh.icosphere(2, 1.0), material=cs.Material(subsurface=cs.Absorption(map_size=2048)))
+    s.add_light(cs.DirectionalLight(direction=(0, 0, 1)))
+    monkeypatch.setitem(r.gpu.limits, "max-texture-dimension-2d", 1024)
+    with pytest.raises(cs.InputError, match=r"Absorption.map_size 2048 exceeds this device's largest texture \(1024"):
+        r.render(s, cs.Camera.look_at(eye=(0, 0, -4), target=(0, 0, 0)))

@@ -446,26 +446,28 @@ def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: i
     return bundle
 
 
-def check_map_size(gpu, size: int):
+def check_map_size(gpu, size: int, option: str = "shadow_map_size"):
+    """Refuse a map bigger than the device's textures, naming the `option` the size came from."""
     limit = gpu.max_texture_size
     if size > limit:
-        raise InputError(f"shadow_map_size {size} exceeds this device's largest texture ({limit} texels per side); "
-                         f"choose Recipe(shadow_map_size=...) of at most {limit}")
+        raise InputError(f"{option} {size} exceeds this device's largest texture ({limit} texels per side); "
+                         f"choose a {option} of at most {limit}")
 
 
 def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None = None, slope: float | None = None,
                 owner: str = SHADOWS, casters: frozenset | None = None, one_texture: bool = False,
-                fit: frozenset | None = None) -> ShadowMapGpu:
+                fit: frozenset | None = None, size_option: str = "shadow_map_size") -> ShadowMapGpu:
     """LIGHT_SPACE: render `owner`'s depth maps of `lights` that are out of date (size, constant and slope
     bias: the recipe's shadow-map settings unless given; `casters`: the object indices drawn, and the views
     fitted to them, None: every caster and the whole scene; `fit`: the objects the views are fitted to when
     they are not the casters (another owner's maps of the same views); `one_texture`: cube faces as layers of
-    the 2D array too).  Returns the owner's state."""
+    the 2D array too; `size_option`: what the size is called in the error for one too big).  Returns the
+    owner's state."""
     recipe = ctx.recipe
     size = recipe.shadow_map_size if size is None else size
     bias = recipe.shadow_bias if bias is None else bias
     slope = recipe.shadow_slope_bias if slope is None else slope
-    check_map_size(ctx.gpu, size)
+    check_map_size(ctx.gpu, size, size_option)
     st = map_state(ctx, owner)
     projections = _projections(ctx, st, lights, size, casters if fit is None else fit)
     _allocate_maps(ctx, st, lights, projections, size, one_texture)

@@ -213,11 +213,11 @@ def encode_absorption_maps(ctx):
     # No bias: the map measures where the light enters, not whether a point is in front of it.
     size = map_size(ctx)
     st = shadow_map.encode_maps(ctx, lights, size=size, bias=0.0, slope=0.0, owner=OWNER, casters=casters,
-                                one_texture=True)
+                                one_texture=True, size_option="Absorption.map_size")
     # The same views with every caster: where something opaque is nearer the light than the absorber's entry,
     # the light never reaches the solid (a wall between the light and a candle).
     occluders = shadow_map.encode_maps(ctx, lights, size=size, bias=0.0, slope=0.0, owner=OCCLUDERS, one_texture=True,
-                                       fit=casters)
+                                       fit=casters, size_option="Absorption.map_size")
     assert all(occluders.maps[i].first_layer == st.maps[i].first_layer for i in lights)
     data = light_records(st, lights).tobytes()
     if frame.written != data:
