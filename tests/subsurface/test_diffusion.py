@@ -369,3 +369,16 @@ def test_a_blur_too_wide_for_float32_is_refused(fields):
     """Review finding: scale=1e40 passed the checks (positive, finite in float64) and drew an all-NaN light map."""
     with pytest.raises(cs.InputError, match="widest Gaussian"):
         cs.TextureSpaceDiffusion(**fields)
+
+
+def test_card_check_fails_a_blur_that_loses_light():
+    """Review finding: the card check measured only the undiffused irradiance, so a blur chain that lost half the
+    light (here a profile whose weights sum to ½) passed it."""
+    from chiaroscuro.reference import checks
+
+    scene = _sphere_scene(6.0)
+    half = cs.TextureSpaceDiffusion(size=128, scale=0.05, profile=[(1.0, (0.5, 0.5, 0.5))])
+    scene.objects[0].material = cs.Material(diffuse=(0.8, 0.5, 0.4), subsurface=half)
+    camera = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=40.0)
+    frame = cs.Renderer(48, 48).render(scene, camera)
+    assert not checks.DIFFUSION.measure(frame, scene).ok

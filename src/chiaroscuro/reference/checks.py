@@ -1263,7 +1263,9 @@ def _diffusion_light_maps(frame, scene) -> Measure:
     pct = 100.0 * good / total
     return Measure(f"{pct:.2f} %", f"light-map irradiance within 0.1 % of numpy Σ radiance·max(N·L, 0) at {total:,} texel "
                    f"centres inside uv triangles ({pct:.2f} %); diffused / undiffused light-map total "
-                   f"{', '.join(f'{s:.4f}' for s in sums)} (charts' seams and gutters move some light)", pct >= 99.0)
+                   f"{', '.join(f'{s:.4f}' for s in sums)} (charts' seams and gutters move some light; 0.98–1.01 "
+                   "required: the profile's weights sum to 1, so a blur that loses or adds light fails)",
+                   pct >= 99.0 and all(0.98 <= s <= 1.01 for s in sums))
 
 
 DIFFUSION = Check("numpy Lambert irradiance at the mesh's points under each light-map texel (barycentric in uv)",
