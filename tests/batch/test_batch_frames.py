@@ -107,8 +107,13 @@ def test_a_worker_killed_mid_batch_loses_nothing(cluster, tmp_path):
     m = manifest(folder)
     assert m["complete"] and sorted(r["frame"] for r in m["frames"]) == list(range(24)), "every frame listed once"
     lines = rendered_lines(folder)
-    assert sorted(lines) == sorted(f"rendered {i:05d}" for i in range(24)), "no finished frame rendered twice"
-    assert any(r["pid"] == killed["pid"] for r in m["frames"]), "the killed worker's finished frames were kept"
+    assert len(lines) == len(set(lines)), "no finished frame rendered twice"
+    # A worker writes a frame's log line just after its record (the commit point): the kill may fall between the
+    # two, so the killed worker's last finished frame may have its record (kept, not redone) and no log line.
+    missing = {f"rendered {i:05d}" for i in range(24)} - set(lines)
+    killed_frames = {f"rendered {r['frame']:05d}" for r in m["frames"] if r["pid"] == killed["pid"]}
+    assert len(missing) <= 1 and missing <= killed_frames, f"frames never rendered by a live worker: {missing}"
+    assert killed_frames, "the killed worker's finished frames were kept"
     expected = in_process("spheres", lambda s: turntable_cameras(s, 24))
     for record in m["frames"]:
         assert np.array_equal(np.asarray(Image.open(folder / record["files"]["color.png"])), expected[record["frame"]][0])

@@ -53,6 +53,10 @@ def gpu_objects():
 def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
     renderer = cs.Renderer(32, 32)
     camera = cs.Camera.look_at((0, 2, 4), (0, 0.5, 0))
+    # The renderer's pool holds up to two target sets (a second while an earlier frame is alive: one the collector
+    # has not reached yet, say): fill it first, so a frame that lingers later does not count as a scene's leftovers.
+    held = [renderer.render(fresh_scene("plain"), camera) for _ in range(2)]
+    del held
     dropped, after_first_round = [], None
     for i in range(SCENES):
         kind, recipe = RECIPES[i % len(RECIPES)]
