@@ -568,8 +568,9 @@ def encode_lookup(ctx, lights: tuple):
     st = map_state(ctx)
     table = lookup_records(ctx, st, lights)
     ctx.gpu.queue.write_buffer(st.lookup_buffer, 0, table.tobytes())
-    # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks.
-    in_shading = LOOKUP_IN_SHADING and not ctx.skip_objects
+    # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks; so does a
+    # frame whose shading fragment another technique made heavy (ctx.visibility_in_masks).
+    in_shading = LOOKUP_IN_SHADING and not ctx.skip_objects and not ctx.visibility_in_masks
     mapped = 0
     for i in lights:
         m = st.maps[i]
