@@ -222,15 +222,27 @@ def test_keyframes_factory_scene_and_video(cluster, tmp_path):
     assert video.shape[0] == 5 and video.shape[1:3] == (48, 64)
 
 
+def scheduler_clients(client) -> set:
+    """The ids of the clients connected to the client's scheduler."""
+    return set(client.run_on_scheduler(lambda dask_scheduler: list(dask_scheduler.clients)))
+
+
 def test_cli_on_an_existing_scheduler(cluster, tmp_path, capsys, monkeypatch):
     from chiaroscuro.cli import main
 
     job_file = tmp_path / "job.json"
     job_file.write_text(json.dumps(turntable_job("spin", frames=4)))  # output relative to the working directory
     monkeypatch.chdir(tmp_path)
+    clients_before = scheduler_clients(cluster)
     status = main(["batch", str(job_file), "--scheduler", cluster.scheduler.address, "-q"])
     out, err = capsys.readouterr()
     assert status == 0, err
+    # the client the run opened on someone else's scheduler is closed with the run (it was left connected, and
+    # retried the connection when that scheduler went away)
+    deadline = time.monotonic() + 10
+    while scheduler_clients(cluster) != clients_before and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert scheduler_clients(cluster) == clients_before
     assert out.startswith(f"wrote {tmp_path / 'spin'} (4 frames now, 0 finished before")
     assert manifest(tmp_path / "spin")["complete"]
     expected = in_process("spheres", lambda s: turntable_cameras(s, 4))

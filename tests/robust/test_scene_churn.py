@@ -50,6 +50,12 @@ def gpu_objects():
     return {k: counts[k]["count"] for k in ("Buffer", "Texture", "BindGroup", "RenderBundle")}
 
 
+def live_gpu_objects():
+    """(type, label) of every wgpu buffer, texture and bind group Python still holds: what a failing count names."""
+    kinds = (wgpu.GPUBuffer, wgpu.GPUTexture, wgpu.GPUBindGroup)
+    return {id(o): (type(o).__name__, o.label) for o in gc.get_objects() if isinstance(o, kinds)}
+
+
 def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
     renderer = cs.Renderer(32, 32)
     camera = cs.Camera.look_at((0, 2, 4), (0, 0.5, 0))
@@ -67,6 +73,7 @@ def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
         if i == len(RECIPES) - 1:
             gc.collect()
             after_first_round = gpu_objects()
+            objects_first_round = live_gpu_objects()
     gc.collect()
     alive = sum(ref() is not None for ref in dropped)
     records = sum(isinstance(o, SceneGpu) for o in gc.get_objects())
@@ -74,4 +81,5 @@ def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
           f"{after_first_round}, after {SCENES} scenes {gpu_objects()}")
     assert alive == 0, f"{alive} of {SCENES} dropped scenes are still alive"
     assert len(renderer._scenes) == 0 and records == 0
-    assert gpu_objects() == after_first_round  # flat: nothing per scene is left behind
+    new = sorted(v for k, v in live_gpu_objects().items() if k not in objects_first_round)
+    assert gpu_objects() == after_first_round, f"left behind: {new}"  # flat: nothing per scene is left behind

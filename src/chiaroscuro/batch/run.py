@@ -74,9 +74,10 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
     _check_folder(job)
     show = sys.stderr.isatty() if progress is None else progress
     started = time.time()
-    owned = None
+    owned = False  # (client, cluster or None) when this run opened the client: it closes what it opened
     if client is None:
-        client, owned = _client(scheduler, workers, threads_per_worker, worker_env)
+        owned = _client(scheduler, workers, threads_per_worker, worker_env)
+        client = owned[0]
     folder = None
     try:
         folder = _create_folder(job)  # only now: a scheduler that cannot be reached leaves nothing behind
@@ -86,22 +87,25 @@ def run_batch(job, *, output=None, scheduler: str | None = None, workers: int = 
             return _run_bake(job, plan, folder, client, show, on_result, started)
         return _run_frames(job, folder, client, show, on_result, started)
     except BaseException:
-        if owned is not None:
-            _close(client, owned)
-            owned = None
+        if owned:
+            _close(*owned)
+            owned = False
             if folder is not None and not job.bake:  # the workers are gone: the manifest lists every finished frame
                 done = {}
                 _rescan(job, folder, done)
                 write_manifest(job, folder, [done[i] for i in sorted(done)], len(job.frames), started)
         raise
     finally:
-        if owned is not None:
-            _close(client, owned)
+        if owned:
+            _close(*owned)
 
 
 def _close(client, cluster):
+    """Close the client this run opened, and the LocalCluster it started (None: the cluster is someone else's,
+    at a scheduler address; only the client is this run's to close)."""
     client.close()
-    cluster.close()
+    if cluster is not None:
+        cluster.close()
 
 
 # -- the folder and the manifest ------------------------------------------------------------------------------
