@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from ..gpu.state import CLEAR_DEPTH
+from .display import display_color
 
 LIGHT_SPACE, DEPTH, VISIBILITY, SHADE, OVERLAY, POST = 10, 20, 30, 50, 60, 80
 
@@ -39,6 +40,10 @@ class Stage:
     encode: Callable  # encode(ctx) -> None
     #: The stage needs the camera's depth before it runs (a depth pre-pass is added).
     needs_depth: bool = False
+    #: The stage works on a direct frame, drawn straight into the 8-bit sRGB target (render/display.py): it reads
+    #: and blends with none of the frame's linear colour, and what it draws into the colour target goes through
+    #: the display transform there (display_constants).  One stage without it renders the frame HDR + present.
+    direct: bool = False
 
 
 class FrameContext:
@@ -89,7 +94,9 @@ class FrameContext:
 
     def color_attachment(self) -> dict:
         bg = self.scene.background
-        return {"view": self.targets.hdr_view, "load_op": self._load("color"), "store_op": "store",
+        if self.targets.direct:  # the 8-bit target clears to the background as the present pass shows it
+            bg = display_color(self.recipe, bg[:3]).tolist()
+        return {"view": self.targets.color_view, "load_op": self._load("color"), "store_op": "store",
                 "clear_value": (bg[0], bg[1], bg[2], 1.0)}
 
     def depth_attachment(self, clear_stencil: bool = False) -> dict:

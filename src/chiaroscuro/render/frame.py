@@ -6,9 +6,17 @@ floats on the CPU; staging buffers are reused from frame to frame.  A
 renderer double-buffers its targets: when a third frame needs them, the
 oldest live frame first copies what it holds (colour, 8-bit image, depth,
 timings) into numpy, so old frames stay valid.
+
+A direct frame (render/display.py) was drawn straight into the 8-bit image and
+holds no linear colour: `color` renders the same frame (scene version, camera,
+recipe) again into the linear target when it is first read, and refuses once
+the scene has changed.
 """
 
+
 from __future__ import annotations
+
+from dataclasses import replace
 
 import numpy as np
 
@@ -33,6 +41,8 @@ class Frame:
         self._aov_hooks = list(ctx.aov_hooks)
         self._renderer = renderer
         self._targets = targets
+        #: Drawn straight into the 8-bit target: no linear colour until `color` renders it (render/display.py).
+        self.direct = targets.direct
         self._scene = scene
         self._scene_version = scene.version
         self._cpu_encode_ms, self._submit_ms = cpu_times
@@ -56,8 +66,18 @@ class Frame:
     @property
     def color(self) -> np.ndarray:
         """H×W×4 float32 linear scene-referred colour (alpha 1 where drawn and on the background), before
-        the recipe's exposure and tone mapping, which only image() applies."""
-        return self._cached("color", lambda: self._renderer._readback.texture(self._live_targets().hdr).astype(np.float32))
+        the recipe's exposure and tone mapping, which only image() applies.  A direct frame renders itself
+        again in linear colour for this (the same pixels as Recipe(direct=False) would have given)."""
+        return self._cached("color", self._read_color)
+
+    def _read_color(self) -> np.ndarray:
+        if not self.direct:
+            return self._renderer._readback.texture(self._live_targets().hdr).astype(np.float32)
+        if self._scene.version != self._scene_version:
+            raise ChiaroscuroError("the scene changed after this frame was rendered straight to 8 bits; read Frame.color "
+                                   "before changing the scene, or render with Recipe(direct=False)")
+        linear = self._renderer.render(self._scene, self.camera, replace(self.recipe, direct=False))
+        return linear.color
 
     def image_array(self) -> np.ndarray:
         """H×W×4 uint8, sRGB-encoded, as written to PNG: colour × recipe.exposure, tone mapped
@@ -144,7 +164,9 @@ class Frame:
         with self._renderer.lock:
             if self._targets is None:
                 return
-            self.color, self.image_array(), self.depth, self.timings
+            if not self.direct:  # a direct frame's colour is rendered again when read, not kept
+                self.color
+            self.image_array(), self.depth, self.timings
             for i in range(len(self._scene.lights)):
                 if self._shadowed_lights & (1 << i):
                     self.aov("visibility", light=i)

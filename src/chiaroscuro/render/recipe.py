@@ -157,6 +157,10 @@ class Recipe:
     #: The 8-bit image (image(), PNG, window) shows tone_mapping(exposure × colour); Frame.color stays linear.
     exposure: float = 1.0
     tone_mapping: str = "none"
+    #: A frame no stage reads the linear colour of is drawn straight into the 8-bit sRGB target (render/display.py;
+    #: Frame.color then renders it again in linear colour when read).  False: always the linear target + present
+    #: (for frames whose colour is read anyway).
+    direct: bool = True
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
     #: None, a technique name for every light, or a tuple (name or None per light).
@@ -233,7 +237,7 @@ class Recipe:
                 raise InputError(f"unknown shadow technique {name!r}; choose one of {', '.join(known)}")
         if isinstance(self.toon_bands, bool) or not isinstance(self.toon_bands, int) or not 2 <= self.toon_bands <= 16:
             raise InputError(f"toon_bands must be a whole number of bands from 2 to 16, got {self.toon_bands!r}")
-        for name in ("ambient_occlusion", "environment", "npr_edges", "contours"):
+        for name in ("direct", "ambient_occlusion", "environment", "npr_edges", "contours"):
             if not isinstance(getattr(self, name), bool):
                 raise InputError(f"{name} must be True or False, got {getattr(self, name)!r}")
         if not isinstance(self.options, tuple) or not all(isinstance(o, Options) and not o.FLAT for o in self.options):

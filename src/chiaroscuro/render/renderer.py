@@ -32,6 +32,7 @@ from ..scene.lights import PointLight, SpotLight
 from ..scene.scene import Scene
 from . import registry
 from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage
+from .display import display_constants, renders_direct
 from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu, texture_terms
@@ -144,20 +145,27 @@ class VisibilityMasks:
 
 
 class TargetSet:
-    """Colour (linear), 8-bit sRGB, depth-stencil, visibility masks and a pass timer for one frame in flight."""
+    """Colour (linear), 8-bit sRGB, depth-stencil, visibility masks and a pass timer for one frame in flight.
+
+    `color_format` is what the frame's passes draw colour into: a linear format (then `hdr` holds it and the
+    present pass maps it to `ldr`), or LDR_FORMAT for a direct frame (render/display.py: no `hdr`, the passes
+    draw `ldr` itself through the display transform)."""
 
     def __init__(self, gpu, width, height, color_format):
         self.width, self.height = width, height
         self.color_format = color_format
-        self.hdr = color_texture(gpu, width, height, color_format, "hdr colour")
-        self.hdr_view = self.hdr.create_view()
+        self.direct = color_format == LDR_FORMAT
         self.ldr = color_texture(gpu, width, height, LDR_FORMAT, "srgb image")
         self.ldr_view = self.ldr.create_view()
+        self.hdr = None if self.direct else color_texture(gpu, width, height, color_format, "hdr colour")
+        self.hdr_view = None if self.direct else self.hdr.create_view()
+        #: The view the frame's passes draw colour into (FrameContext.color_attachment).
+        self.color_view = self.ldr_view if self.direct else self.hdr_view
         self.depth = depth_stencil_texture(gpu, width, height)
         self.depth_view = self.depth.create_view()
         self.timer = PassTimer(gpu)
         self.present_group = gpu.device.create_bind_group(
-            layout=bind_group_layout(gpu, PRESENT_LAYOUT), entries=[{"binding": 0, "resource": self.hdr_view}]
+            layout=bind_group_layout(gpu, PRESENT_LAYOUT), entries=[{"binding": 0, "resource": self.color_view}]
         )
         self.masks: VisibilityMasks | None = None
         self.owner = None  # weakref to the Frame using these targets
@@ -222,7 +230,8 @@ class Renderer:
             camera = camera.fitted_to(scene.bounds(), self.width / self.height)
         stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
         driver = registry.frame_driver(recipe)
-        targets = self._acquire_targets(recipe.color_format)
+        # No stage reading the linear colour: the frame draws the 8-bit image directly (render/display.py).
+        targets = self._acquire_targets(LDR_FORMAT if renders_direct(recipe, stages, driver) else recipe.color_format)
         sg = self.scene_gpu(scene)
         sg.sync()
         sg.write_frame(camera, self.width, self.height)
@@ -255,8 +264,8 @@ class Renderer:
         """The frame's stages: every record's providers', a depth pre-pass if one needs depth, forward shading."""
         stages = [st for provider in registry.stage_providers() for st in provider(recipe, scene)]
         if any(st.needs_depth for st in stages):
-            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass))
-        stages.append(Stage("scene", SHADE, self._encode_forward))
+            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass, direct=True))
+        stages.append(Stage("scene", SHADE, self._encode_forward, direct=True))  # forward_bundle: display_constants
         return sorted(stages, key=lambda st: st.order)
 
     @serialised
@@ -320,6 +329,7 @@ class Renderer:
         provider} — e.g. the environment without the cube being drawn), `masks` False for no visibility masks
         (lights unshadowed: the masks are the camera's screen-space ones)."""
         scene, sg = ctx.scene, ctx.scene_gpu
+        display = display_constants(ctx.recipe, color_format)  # a direct frame's display transform, else none
         if ctx.recipe.shading == "unlit":
             own_depth = ()
             if states is shade_after_depth_state:  # a traced surface's pre-pass depth lies behind its mesh: unlit
@@ -327,10 +337,10 @@ class Renderer:
                 states = after_depth_states(scene, traced, states)
                 own_depth = tuple(sorted(traced))
             return sg.bundle(("unlit", states, frame_group, own_depth), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
-                             "fs_unlit", objects=objects, object_constants=material_constants, frame_group=frame_group,
-                             vertex_entry="vs_position")  # unlit reads no slot varyings
+                             "fs_unlit", objects=objects, constants=display, object_constants=material_constants,
+                             frame_group=frame_group, vertex_entry="vs_position")  # unlit reads no slot varyings
         shadowed = ctx.shadowed_lights if masks is None else 0
-        constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
+        constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene) + display
         masks_group = ctx.masks_group() if shadowed else _no_masks(self.gpu).group
         providers = ctx.slot_providers if slot_providers is None else {kind: (p, "caller") for kind, p in slot_providers.items()}
         specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
@@ -345,9 +355,11 @@ class Renderer:
 
     def _encode_present(self, encoder, targets, recipe, view=None, fmt=LDR_FORMAT):
         """Pass "present": linear colour × recipe.exposure, tone mapped, -> 8-bit sRGB (our image target,
-        or a window's texture `view` of format `fmt`); FULLSCREEN state (no depth, every pixel once)."""
+        or a window's texture `view` of format `fmt`); FULLSCREEN state (no depth, every pixel once).  A direct
+        frame's source is its finished 8-bit image: copied as it is (exposure 1, no tone mapping)."""
         encode = () if fmt.endswith("-srgb") else (("ENCODE_SRGB", 1),)
-        encode += (("EXPOSURE", float(recipe.exposure)), ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
+        if not targets.direct:
+            encode += (("EXPOSURE", float(recipe.exposure)), ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
         pipeline = render_pipeline(
             self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (PRESENT_LAYOUT,),
             vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present", constants=encode,
@@ -371,6 +383,8 @@ class Renderer:
 
     @serialised
     def _read_image(self, targets, recipe) -> np.ndarray:
+        if targets.direct:  # the frame drew its 8-bit image itself
+            return self._readback.texture(targets.ldr)
         encoder = self.gpu.device.create_command_encoder(label="present + readback")
         self._encode_present(encoder, targets, recipe)
         return self._readback.texture(targets.ldr, encoder=encoder)

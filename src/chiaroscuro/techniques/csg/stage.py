@@ -60,6 +60,7 @@ from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage
+from ...render.display import display_constants
 from ...render.renderer import VISIBILITY_LAYOUT  # the masks at group 2, as render/shaders/visibility.wgsl declares them
 from ...render.renderer import light_kind_constants, material_constants
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, OBJECT_STRIDE, gpu_mesh
@@ -649,8 +650,9 @@ def _stage_shade(ctx, shared):
     tables = scene_tables(ctx.gpu, ctx.scene, ctx.recipe.csg)
     rp = ctx.begin_render_pass("csg shade")
     formats = (ctx.targets.color_format,)
+    display = display_constants(ctx.recipe, ctx.targets.color_format)  # a direct frame's display transform, else none
     if ctx.recipe.shading == "unlit":
-        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_unlit")
+        encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, "fs_unlit", constants=display)
     else:
         # The same slot choices the forward pass makes for an object with the primitive's material (providers
         # see the CSG object's index and the part: primitives of one object and material share the choices).
@@ -668,7 +670,7 @@ def _stage_shade(ctx, shared):
             return specs[key]
 
         constants = (("LIGHT_COUNT", len(ctx.scene.lights)), ("SHADOWED_LIGHTS", ctx.shadowed_lights)) \
-            + light_kind_constants(ctx.scene)
+            + light_kind_constants(ctx.scene) + display
         encode_shading(ctx.gpu, rp, tables, ctx.scene_gpu, plan, formats, DEFAULT_ENTRIES[1], spec_of, constants,
                        ((VISIBILITY_LAYOUT, ctx.masks_group()),))
     rp.end()
@@ -723,5 +725,6 @@ def csg_stages(recipe, scene):
         return []
     check_recipe(recipe, scene)
     shared: dict = {}  # this frame's plan, from the depth stage to the shading stage
-    return [Stage("csg skip", LIGHT_SPACE - 1, _stage_skip), Stage("csg", DEPTH, lambda ctx: _stage_depth(ctx, shared)),
-            Stage("csg shade", SHADE, lambda ctx: _stage_shade(ctx, shared))]
+    return [Stage("csg skip", LIGHT_SPACE - 1, _stage_skip, direct=True),
+            Stage("csg", DEPTH, lambda ctx: _stage_depth(ctx, shared), direct=True),
+            Stage("csg shade", SHADE, lambda ctx: _stage_shade(ctx, shared), direct=True)]

@@ -26,6 +26,7 @@ from ...gpu.layout import Struct, generated_include
 from ...gpu.pipelines import bind_group_layout, render_pipeline, sampler
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, VISIBILITY, Stage
+from ...render.display import display_constants
 from ...render.shading import Slot, SlotFill, shaded_parts
 from .cubemap import Environment
 from .dynamic import DynamicCube, dynamic_object
@@ -203,7 +204,8 @@ def encode_skybox(ctx):
     data[16:18] = (ctx.width, ctx.height)
     ctx.gpu.queue.write_buffer(g.sky_buffer, 0, data.tobytes())
     pipeline = render_pipeline(ctx.gpu, SKY_SHADER, SKYBOX_STATE, (ctx.targets.color_format,), ctx.gpu.depth_stencil_format,
-                               (sky_layout(env),), vertex_layouts=(), vertex_entry="vs_sky", fragment_entry="fs_sky")
+                               (sky_layout(env),), vertex_layouts=(), vertex_entry="vs_sky", fragment_entry="fs_sky",
+                               constants=display_constants(ctx.recipe, ctx.targets.color_format))
     rp = ctx.begin_render_pass("skybox")
     rp.set_pipeline(pipeline)
     rp.set_bind_group(0, g.sky_group)
@@ -219,9 +221,9 @@ def environment_stages(recipe, scene) -> list:
         return []
     if not isinstance(env, Environment):
         raise InputError(f"scene.environment must be a chiaroscuro Environment or None, got {type(env).__name__}")
-    stages = [Stage("skybox", OVERLAY - 5, encode_skybox)]
+    stages = [Stage("skybox", OVERLAY - 5, encode_skybox, direct=True)]
     if recipe.shading != "unlit":
-        stages.append(Stage("environment", VISIBILITY + 5, encode_environment))
+        stages.append(Stage("environment", VISIBILITY + 5, encode_environment, direct=True))
     return stages
 
 

@@ -23,6 +23,7 @@ from ...gpu.flags import BU, SS
 from ...gpu.pipelines import bind_group_layout, render_pipeline
 from ...gpu.state import Cull, Depth, PassState
 from ...render.context import OVERLAY, Stage
+from ...render.display import display_constants
 from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 
 SHADER = "techniques/npr/contours.wgsl"
@@ -102,12 +103,13 @@ def encode_contours(ctx):
     params = _params_buffer(gpu)
     gpu.queue.write_buffer(params, 0, contour_params(ctx.recipe.contour_width))
     meshes = contour_meshes(ctx)
-    key = ("npr contours", tuple(i for i, _ in meshes), ctx.targets.color_format)
+    display = display_constants(ctx.recipe, ctx.targets.color_format)  # a direct frame's display transform, else none
+    key = ("npr contours", tuple(i for i, _ in meshes), ctx.targets.color_format, display)
     bundle = sg.bundles.get(key)
     if bundle is None:
         pipeline = render_pipeline(gpu, SHADER, CONTOUR_STATE, (ctx.targets.color_format,), gpu.depth_stencil_format,
                                    (FRAME_LAYOUT, OBJECT_LAYOUT, CONTOUR_LAYOUT), vertex_layouts=(),
-                                   vertex_entry="vs_contour", fragment_entry="fs_contour")
+                                   vertex_entry="vs_contour", fragment_entry="fs_contour", constants=display)
         enc = gpu.device.create_render_bundle_encoder(color_formats=[ctx.targets.color_format],
                                                       depth_stencil_format=gpu.depth_stencil_format)
         enc.set_pipeline(pipeline)
@@ -125,4 +127,4 @@ def encode_contours(ctx):
 
 
 def contour_stages(recipe, scene) -> list:
-    return [Stage("contours", OVERLAY, encode_contours)] if recipe.contours else []
+    return [Stage("contours", OVERLAY, encode_contours, direct=True)] if recipe.contours else []

@@ -13,6 +13,7 @@
 // face and at most one face's depth within `inner` px in front of the silhouette, whatever the width;
 // a nearer surface hides it by the ordinary depth test (contours.py CONTOUR_STATE).
 #include "common.wgsl"
+#include "display.wgsl"
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<uniform> object: ObjectData;
@@ -116,5 +117,5 @@ fn fs_contour(in: ContourVertex) -> @location(0) vec4<f32> {
     if (length(nearest) > reach) {
         discard;
     }
-    return contour.color;
+    return vec4<f32>(display_output(contour.color.rgb), contour.color.a);  // a direct frame: display-referred
 }

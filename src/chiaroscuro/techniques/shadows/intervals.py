@@ -106,7 +106,7 @@ def interval_stages(recipe, scene):
                          f"another technique with a tuple, e.g. shadows=('intervals', 'map')")
     _point_the_sun(scene, path, recipe.sun_time)
     bake = _current_bake(scene, path)
-    return [Stage("intervals", VISIBILITY, lambda ctx: _encode(ctx, bake, path.light), needs_depth=True)]
+    return [Stage("intervals", VISIBILITY, lambda ctx: _encode(ctx, bake, path.light), needs_depth=True, direct=True)]
 
 
 class _GpuIntervals:

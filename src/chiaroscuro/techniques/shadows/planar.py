@@ -316,4 +316,4 @@ def planar_stages(recipe, scene) -> list:
     if not lights:
         return []
     setup = planar_setup(scene, lights, recipe.planar_opacity)
-    return [Stage("planar shadows", VISIBILITY, lambda ctx: encode_planar(ctx, setup), needs_depth=True)]
+    return [Stage("planar shadows", VISIBILITY, lambda ctx: encode_planar(ctx, setup), needs_depth=True, direct=True)]

@@ -625,6 +625,6 @@ def shadow_map_stages(recipe, scene) -> list:
     # The camera depth first for the lookup pass: point lights' cubes always, 2D maps unless the shading
     # pass looks them up (encode_lookup asks for it itself if it finds it needs the pass after all).
     cube = any(not isinstance(scene.lights[i], (DirectionalLight, SpotLight)) for i in lights)
-    return [Stage("shadow maps", LIGHT_SPACE, lambda ctx: encode_maps(ctx, lights)),
+    return [Stage("shadow maps", LIGHT_SPACE, lambda ctx: encode_maps(ctx, lights), direct=True),
             Stage("shadow lookup", VISIBILITY, lambda ctx: encode_lookup(ctx, lights),
-                  needs_depth=cube or not LOOKUP_IN_SHADING)]
+                  needs_depth=cube or not LOOKUP_IN_SHADING, direct=True)]

@@ -692,7 +692,7 @@ def provider(recipe, scene):
         return []
     for j in volume_casters(scene, ()):  # InputError before any GPU work
         caster_topology(caster_mesh(scene.objects[j]), scene.objects[j].name)
-    return [Stage("shadow volumes", VISIBILITY, _encode)]
+    return [Stage("shadow volumes", VISIBILITY, _encode, direct=True)]
 
 
 # -- bench, gallery, demo ----------------------------------------------------------------------------

@@ -279,7 +279,7 @@ def absorption_stages(recipe, scene) -> list:
             raise InputError("absorption transmits the lights through the solid; unlit shading has none "
                              "(drop shading='unlit' or the Absorption)")
         return []  # materials' own Absorption: unlit, like the rest of their lighting
-    return [Stage("absorption maps", LIGHT_SPACE, encode_absorption_maps)]
+    return [Stage("absorption maps", LIGHT_SPACE, encode_absorption_maps, direct=True)]
 
 
 # -- gallery cards and bench ------------------------------------------------------------------------------

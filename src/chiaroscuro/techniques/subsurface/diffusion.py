@@ -523,7 +523,7 @@ def diffusion_stages(recipe, scene) -> list:
         why = "has a subsurface of its own" if first.material.subsurface is not None else uv_layout_problem(first.mesh)
         raise InputError(f"no object of this scene can take texture-space diffusion (-t diffusion): object {first.name!r} "
                          f"{why}; give a mesh a non-overlapping uv layout inside [0, 1]²")
-    return [Stage("diffusion", VISIBILITY + 8, encode_diffusion)]
+    return [Stage("diffusion", VISIBILITY + 8, encode_diffusion, direct=True)]
 
 
 # -- gallery, bench, debug view ----------------------------------------------------------------------------------

@@ -86,7 +86,7 @@ def _publish(ctx):
 
 def stages(recipe, scene) -> list:
     """Every frame: publish the AOV (no pass is recorded; it renders when read)."""
-    return [Stage("tangent-space lighting", POST, _publish)]
+    return [Stage("tangent-space lighting", POST, _publish, direct=True)]
 
 
 def picture(frame) -> np.ndarray:

@@ -1,0 +1,44 @@
+"""Direct 8-bit frames: which frames skip the linear colour target, and the display transform they apply.
+
+A frame normally shades into the linear colour target (Recipe.color_format) and a present pass maps it to
+the 8-bit sRGB image (render/present.wgsl).  When no stage of the frame reads or blends with the linear
+colour, the frame is drawn straight into the 8-bit sRGB target instead: each pass that draws colour applies
+the display transform (render/shaders/display.wgsl: exposure, tone mapping, clip) itself, the clear colour is
+the background through the same transform, and the hardware sRGB-encodes on store.  The image equals the
+HDR path's within 1 LSB (the HDR target rounds to half floats first).  Frame.color of such a frame renders
+the same frame again into the linear target when it is read (render/frame.py).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..gpu.targets import LDR_FORMAT
+from .recipe import TONE_MAPPINGS
+
+
+def renders_direct(recipe, stages, driver) -> bool:
+    """Whether a frame goes straight into the 8-bit target: the recipe allows it (Recipe.direct), no frame driver
+    composes sub-frames (they average linear colour), and every stage says it works on a direct frame
+    (Stage.direct: it reads no linear colour and draws its colour through the display transform)."""
+    return recipe.direct and driver is None and all(stage.direct for stage in stages)
+
+
+def display_constants(recipe, color_format) -> tuple:
+    """The display.wgsl override constants of a pipeline drawing the frame's colour into `color_format`: the
+    display transform for the 8-bit sRGB target of a direct frame, none (linear output) for a float target."""
+    if color_format != LDR_FORMAT:
+        return ()
+    return (("DISPLAY_OUTPUT", 1), ("EXPOSURE", float(recipe.exposure)),
+            ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
+
+
+def display_color(recipe, linear) -> np.ndarray:
+    """display.wgsl's display_color on the CPU (float32, as the shader computes it): for a direct frame's clear
+    colour, the background as the present pass would show it."""
+    c = np.maximum(np.asarray(linear, np.float32) * np.float32(recipe.exposure), np.float32(0))
+    if recipe.tone_mapping == "reinhard":
+        c = c / (np.float32(1) + c)
+    elif recipe.tone_mapping == "aces":
+        c = (c * (np.float32(2.51) * c + np.float32(0.03))) / (c * (np.float32(2.43) * c + np.float32(0.59)) + np.float32(0.14))
+    return np.clip(c, 0.0, 1.0).astype(np.float32)

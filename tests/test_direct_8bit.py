@@ -1,0 +1,151 @@
+"""Direct 8-bit frames (render/display.py): a frame no stage reads the linear colour of is drawn straight into
+the 8-bit sRGB target.  Its image must be the HDR path's (linear target + present pass) within one 8-bit step and
+the published tone curves applied in numpy to the linear colour within one step; its Frame.color must be the HDR
+path's exactly; a stage that does not say it works on a direct frame, a frame driver or Recipe(direct=False)
+keeps the HDR path."""
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro.render import registry
+from chiaroscuro.render.recipe import recipe_from_techniques
+
+SIZE = (96, 72)
+
+
+def srgb_encoded(c):
+    """IEC 61966-2-1's sRGB curve."""
+    c = np.clip(c, 0.0, 1.0)
+    return np.where(c <= 0.0031308, 12.92 * c, 1.055 * c ** (1 / 2.4) - 0.055)
+
+
+CURVES = {  # tests/test_tone_mapping.py's: Reinhard et al. 2002 eq. 3, Narkowicz 2015
+    "none": lambda x: x,
+    "reinhard": lambda x: x / (1 + x),
+    "aces": lambda x: x * (2.51 * x + 0.03) / (x * (2.43 * x + 0.59) + 0.14),
+}
+
+
+def _bright_backdrop():
+    """A lit sphere before a background brighter than white: tone mapping and clipping both show."""
+    scene = cs.Scene(background=(2.5, 0.4, 0.02), ambient=(0.1, 0.1, 0.1))
+    scene.add(cs.Mesh.uv_sphere(1.0, 32, 16), material=cs.Material(diffuse=(0.8, 0.7, 0.2), specular=(1, 1, 1), shininess=40))
+    scene.add_light(cs.PointLight((3, 4, 5), intensity=60.0))
+    scene.camera = cs.Camera.look_at((0, 0, 4), (0, 0, 0))
+    return scene
+
+
+#: (scene, techniques): the demo (three lights, a texture), the peer scene, an environment's skybox, shadow maps,
+#: image-space CSG, silhouette contours, and a background beyond white.
+CASES = [("demo", ()), ("peer", ()), ("demo", ("unlit",)), ("environment", ()), ("shadows", ("shadow-map",)),
+         ("csg", ()), ("npr", ("toon", "contours")), ("bright", ())]
+#: (exposure, tone mapping)
+DISPLAYS = [(1.0, "none"), (2.0, "aces"), (0.6, "reinhard")]
+
+
+def _scene(name):
+    return _bright_backdrop() if name == "bright" else cs.demo_scene(name)
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(*SIZE)
+
+
+@pytest.mark.parametrize("name, techniques", CASES, ids=lambda v: "+".join(v) if isinstance(v, tuple) else v)
+def test_direct_image_is_the_hdr_image_and_the_colour_is_exact(renderer, name, techniques):
+    scene = _scene(name)
+    for exposure, tone in DISPLAYS:
+        recipe = recipe_from_techniques(techniques, cs.Recipe(exposure=exposure, tone_mapping=tone))
+        direct = renderer.render(scene, scene.camera, recipe)
+        hdr = renderer.render(scene, scene.camera, recipe.with_(direct=False))
+        assert direct.direct and not hdr.direct, (name, techniques)
+        image = direct.image_array().astype(np.int64)
+        step = np.abs(image - hdr.image_array().astype(np.int64)).max()
+        assert step <= 1, f"{name} {techniques} exposure {exposure} {tone}: {step} steps from the HDR path's image"
+        np.testing.assert_array_equal(direct.color, hdr.color)  # rendered again in linear colour: the same pixels
+        # The published curves in numpy on the linear colour (rgba16float rounds it: one step more at most).
+        expected = srgb_encoded(CURVES[tone](np.maximum(exposure * hdr.color[..., :3].astype(np.float64), 0))) * 255
+        assert np.abs(image[..., :3] - expected).max() <= 1.5, (name, techniques, exposure, tone)
+
+
+def test_a_direct_frame_draws_no_linear_colour_target_and_no_present_pass(renderer):
+    scene = cs.demo_scene("demo")
+    frame = renderer.render(scene, scene.camera)
+    assert frame.direct and frame._targets.hdr is None
+    assert "present" not in frame.steps
+    assert renderer.render(scene, scene.camera, cs.Recipe(direct=False))._targets.hdr is not None
+
+
+@pytest.mark.parametrize("techniques", [("edges",), ("aa4",)])
+def test_frames_reading_the_linear_colour_stay_hdr(renderer, techniques):
+    """The Sobel lines multiply the linear colour (a stage without `direct`); accumulation is a frame driver."""
+    scene = cs.demo_scene("npr")
+    recipe = recipe_from_techniques(techniques)
+    frame = renderer.render(scene, scene.camera, recipe)
+    assert not frame.direct and frame._targets.hdr is not None
+
+
+def test_a_stage_that_does_not_say_direct_keeps_the_hdr_path(renderer):
+    """The renderer asks each stage (Stage.direct), not a list of techniques: a new record's stage that says
+    nothing (test_registry's toy: a grey full-screen pass, linear 0.5) gets the linear target, and its pass shows
+    in the image through the present pass."""
+    from test_registry import GREY, _toy_record
+
+    ToyGrey, toy = _toy_record()
+    scene = cs.demo_scene("demo")
+    with registry.registered(toy):
+        frame = renderer.render(scene, scene.camera, cs.Recipe(options=(ToyGrey(),), exposure=1 / GREY))
+        assert not frame.direct
+        assert (frame.image_array()[..., :3] == 255).all()  # linear 0.5 × exposure 2 = 1: white
+        assert renderer.render(scene, scene.camera).direct
+
+
+def test_colour_of_a_direct_frame_after_the_scene_changed_is_refused(renderer):
+    scene = _bright_backdrop()
+    frame = renderer.render(scene, scene.camera)
+    frame.image_array()
+    scene.add(cs.Mesh.box((0.5, 0.5, 0.5)), material=cs.Material(), transform=cs.math3d.translate((1.5, 0, 0)))
+    with pytest.raises(cs.ChiaroscuroError, match=r"scene changed.*Recipe\(direct=False\)"):
+        frame.color
+    assert frame.image_array().shape == (SIZE[1], SIZE[0], 4)  # the image it drew stays readable
+
+
+def test_direct_frames_stay_valid_when_their_targets_are_reused(renderer):
+    """Three live frames on a two-target pool: the oldest copies its image out; its colour still renders exactly."""
+    scene = cs.demo_scene("demo")
+    first = renderer.render(scene, scene.camera, cs.Recipe(exposure=1.5))
+    later = [renderer.render(scene, scene.camera, cs.Recipe(exposure=e)) for e in (0.5, 0.75, 1.25)]
+    assert first._targets is None  # evicted
+    reference = renderer.render(scene, scene.camera, cs.Recipe(exposure=1.5, direct=False))
+    assert np.abs(first.image_array().astype(int) - reference.image_array().astype(int)).max() <= 1
+    np.testing.assert_array_equal(first.color, reference.color)
+    # Each exposure got its own pipelines (the bundle keys hold the display constants): darker with less exposure.
+    means = [f.image_array()[..., :3].mean() for f in later]
+    assert means[0] < means[1] < means[2]
+
+
+@pytest.mark.parametrize("fmt", ["rgba8unorm-srgb", "bgra8unorm"])
+def test_a_direct_frame_presents_to_a_window_texture_as_its_image(renderer, fmt):
+    """Renderer.present (the window) of a direct frame copies its 8-bit image, with or without an -srgb format."""
+    from chiaroscuro.gpu.flags import TU
+    from chiaroscuro.gpu.readback import Readback
+
+    scene = cs.demo_scene("environment")
+    recipe = cs.Recipe(exposure=1.7, tone_mapping="aces")
+    frame = renderer.render(scene, scene.camera, recipe)
+    hdr = renderer.render(scene, scene.camera, recipe.with_(direct=False))
+    gpu = renderer.gpu
+    window = gpu.device.create_texture(size=(*SIZE, 1), format=fmt, usage=TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.TEXTURE_BINDING)
+    renderer.present(frame, window)
+    shown = Readback(gpu).texture(window).astype(np.int64)
+    if fmt.startswith("bgra"):
+        shown = shown[..., [2, 1, 0, 3]]
+    assert frame.direct
+    assert np.abs(shown[..., :3] - hdr.image_array()[..., :3].astype(np.int64)).max() <= 1
+
+
+def test_direct_must_be_true_or_false():
+    with pytest.raises(cs.InputError, match="direct must be True or False"):
+        cs.Recipe(direct="yes")
