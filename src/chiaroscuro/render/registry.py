@@ -11,6 +11,7 @@ scene/demos.py), so a technique never imports gallery, bench, cli or viewer.
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -131,6 +132,13 @@ class Technique:
         return found
 
 
+def _direct_vs_hdr(scene_name: str) -> dict:
+    """The core's bench figure: a direct 8-bit frame against HDR + present (render/display.py)."""
+    from .display import direct_vs_hdr  # display imports the recipe, which imports this module
+
+    return direct_vs_hdr(scene_name)
+
+
 #: The renderer's own record: the built-in shading models, the core's gallery cards, bench rows and demo scenes.
 CORE = Technique(
     "core",
@@ -151,6 +159,7 @@ CORE = Technique(
              "object_id", check=checks.GEOMETRY),
     ),
     bench_rows=(("peer", ("blinn-phong",)), ("demo", ("blinn-phong",)), ("demo", ("unlit",))),
+    bench_figures=(functools.partial(_direct_vs_hdr, "peer"), functools.partial(_direct_vs_hdr, "demo")),
     demos=CORE_DEMOS,
 )
 
