@@ -149,3 +149,31 @@ def test_a_direct_frame_presents_to_a_window_texture_as_its_image(renderer, fmt)
 def test_direct_must_be_true_or_false():
     with pytest.raises(cs.InputError, match="direct must be True or False"):
         cs.Recipe(direct="yes")
+
+
+@pytest.mark.parametrize("outputs, direct", [(["color.png"], True), (["color.png", "color.npy"], False)])
+def test_a_batch_frame_writing_linear_colour_renders_it_once(tmp_path, monkeypatch, outputs, direct):
+    """A job that writes the float colour renders HDR (one render per frame), one writing only the 8-bit image
+    renders direct; the files are the same either way (the .npy is the HDR path's colour)."""
+    from chiaroscuro.batch import worker
+    from chiaroscuro.batch.job import load_job
+
+    job = load_job({"scene": "spheres", "camera": {"turntable": {"frames": 1}}, "size": "48x32", "outputs": outputs,
+                    "output": str(tmp_path / "job")})
+    seen = []
+    render = cs.Renderer.render
+
+    def counted(self, scene, camera, recipe=None):
+        frame = render(self, scene, camera, recipe)
+        seen.append(frame.direct)
+        return frame
+
+    monkeypatch.setattr(cs.Renderer, "render", counted)
+    (tmp_path / "job" / worker.FRAMES).mkdir(parents=True)
+    records = worker.render_frames(job.key, job.scene, list(job.frames), job.outputs, str(tmp_path / "job"))
+    assert seen == [direct] and len(records) == 1
+    if not direct:
+        scene = cs.demo_scene("spheres")
+        camera = job.frames[0].camera.camera(scene)
+        expected = render(cs.Renderer(48, 32), scene, camera, cs.Recipe(direct=False)).color
+        np.testing.assert_array_equal(np.load(tmp_path / "job" / records[0]["files"]["color.npy"]), expected)

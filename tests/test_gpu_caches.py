@@ -47,9 +47,11 @@ def test_device_caches_are_named_lru_caches_with_stats():
     assert gpu.cache("render_pipelines") is cache
     renderer = cs.Renderer(48, 32)
     scene = cs.demo_scene("spheres")
-    renderer.render(scene, scene.camera).image_array()
+    # HDR + present: the present pass looks its pipeline up every frame (a direct frame replays its bundles only).
+    recipe = cs.Recipe(direct=False)
+    renderer.render(scene, scene.camera, recipe).image_array()
     before = gpu.cache_stats()["render_pipelines"]
-    renderer.render(scene, scene.camera).image_array()
+    renderer.render(scene, scene.camera, recipe).image_array()
     after = gpu.cache_stats()["render_pipelines"]
     # the second frame finds every pipeline the first one built
     assert after["hits"] > before["hits"] and after["misses"] == before["misses"]

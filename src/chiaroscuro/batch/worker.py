@@ -138,7 +138,10 @@ def render_frames(job_key: str, scene_spec, frames, outputs, folder: str) -> lis
         if renderer is None:
             renderer = state["renderers"][frame.size] = Renderer(*frame.size)
         camera = frame.camera.camera(scene)
-        result = renderer.render(scene, camera, frame.recipe())
+        recipe = frame.recipe()
+        if any(aov == "color" and fmt != "png" for aov, fmt in outputs):
+            recipe = recipe.with_(direct=False)  # the linear colour is written: rendered once, not direct and again
+        result = renderer.render(scene, camera, recipe)
         arrays = {(aov, fmt): output_array(result, aov, fmt) for aov, fmt in outputs}  # waits for the GPU, reads back
         t1 = time.perf_counter()
         files = {}
