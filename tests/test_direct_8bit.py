@@ -151,10 +151,11 @@ def test_direct_must_be_true_or_false():
         cs.Recipe(direct="yes")
 
 
-@pytest.mark.parametrize("outputs, direct", [(["color.png"], True), (["color.png", "color.npy"], False)])
-def test_a_batch_frame_writing_linear_colour_renders_it_once(tmp_path, monkeypatch, outputs, direct):
-    """A job that writes the float colour renders HDR (one render per frame), one writing only the 8-bit image
-    renders direct; the files are the same either way (the .npy is the HDR path's colour)."""
+@pytest.mark.parametrize("outputs, directs", [(["color.png"], [True]), (["color.npy", "depth.npy"], [False]),
+                                              (["color.png", "color.npy"], [True, False])])
+def test_a_batch_frame_writing_only_linear_colour_renders_it_once(tmp_path, monkeypatch, outputs, directs):
+    """A job that writes the float colour and no PNG renders HDR, once per frame; one writing the PNG renders
+    direct (its image is `chiaroscuro render`'s), and renders the colour again only if it writes that too."""
     from chiaroscuro.batch import worker
     from chiaroscuro.batch.job import load_job
 
@@ -171,8 +172,8 @@ def test_a_batch_frame_writing_linear_colour_renders_it_once(tmp_path, monkeypat
     monkeypatch.setattr(cs.Renderer, "render", counted)
     (tmp_path / "job" / worker.FRAMES).mkdir(parents=True)
     records = worker.render_frames(job.key, job.scene, list(job.frames), job.outputs, str(tmp_path / "job"))
-    assert seen == [direct] and len(records) == 1
-    if not direct:
+    assert seen == directs and len(records) == 1
+    if "color.npy" in outputs:
         scene = cs.demo_scene("spheres")
         camera = job.frames[0].camera.camera(scene)
         expected = render(cs.Renderer(48, 32), scene, camera, cs.Recipe(direct=False)).color

@@ -139,8 +139,11 @@ def render_frames(job_key: str, scene_spec, frames, outputs, folder: str) -> lis
             renderer = state["renderers"][frame.size] = Renderer(*frame.size)
         camera = frame.camera.camera(scene)
         recipe = frame.recipe()
-        if any(aov == "color" and fmt != "png" for aov, fmt in outputs):
-            recipe = recipe.with_(direct=False)  # the linear colour is written: rendered once, not direct and again
+        colour_formats = {fmt for aov, fmt in outputs if aov == "color"}
+        if colour_formats and "png" not in colour_formats:
+            # Only the float colour is written: render it, not a direct frame and then its colour again.  (With the
+            # PNG the frame stays direct: its image is `chiaroscuro render`'s, whatever else the job writes.)
+            recipe = recipe.with_(direct=False)
         result = renderer.render(scene, camera, recipe)
         arrays = {(aov, fmt): output_array(result, aov, fmt) for aov, fmt in outputs}  # waits for the GPU, reads back
         t1 = time.perf_counter()
