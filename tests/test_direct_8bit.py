@@ -87,6 +87,14 @@ def test_frames_reading_the_linear_colour_stay_hdr(renderer, techniques):
     assert not frame.direct and frame._targets.hdr is not None
 
 
+def test_a_recipe_choosing_a_float_target_or_no_direct_frame_renders_hdr(renderer):
+    """Recipe(color_format="rgba32float") is chosen for the float colour: rendered once, into that target."""
+    scene = cs.demo_scene("demo")
+    for recipe in (cs.Recipe(color_format="rgba32float"), cs.Recipe(direct=False)):
+        frame = renderer.render(scene, scene.camera, recipe)
+        assert not frame.direct and frame._targets.hdr.format == recipe.color_format
+
+
 def test_a_stage_that_does_not_say_direct_keeps_the_hdr_path(renderer):
     """The renderer asks each stage (Stage.direct), not a list of techniques: a new record's stage that says
     nothing (test_registry's toy: a grey full-screen pass, linear 0.5) gets the linear target, and its pass shows

@@ -14,14 +14,19 @@ from __future__ import annotations
 import numpy as np
 
 from ..gpu.targets import LDR_FORMAT
-from .recipe import TONE_MAPPINGS
+from .recipe import TONE_MAPPINGS, Recipe
+
+#: The colour format of a recipe that did not choose one (Recipe.color_format).
+DEFAULT_COLOR_FORMAT = Recipe.color_format
 
 
 def renders_direct(recipe, stages, driver) -> bool:
-    """Whether a frame goes straight into the 8-bit target: the recipe allows it (Recipe.direct), no frame driver
+    """Whether a frame goes straight into the 8-bit target: the recipe allows it (Recipe.direct, and the default
+    colour format: a recipe choosing rgba32float chose it for the float colour it will read), no frame driver
     composes sub-frames (they average linear colour), and every stage says it works on a direct frame
     (Stage.direct: it reads no linear colour and draws its colour through the display transform)."""
-    return recipe.direct and driver is None and all(stage.direct for stage in stages)
+    return (recipe.direct and recipe.color_format == DEFAULT_COLOR_FORMAT and driver is None
+            and all(stage.direct for stage in stages))
 
 
 def display_constants(recipe, color_format) -> tuple:

@@ -159,7 +159,7 @@ class Recipe:
     tone_mapping: str = "none"
     #: A frame no stage reads the linear colour of is drawn straight into the 8-bit sRGB target (render/display.py;
     #: Frame.color then renders it again in linear colour when read).  False: always the linear target + present
-    #: (for frames whose colour is read anyway).
+    #: (for frames whose colour is read anyway), as with color_format="rgba32float" (chosen for its float colour).
     direct: bool = True
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
