@@ -13,7 +13,6 @@ recipe) again into the linear target when it is first read, and refuses once
 the scene has changed.
 """
 
-
 from __future__ import annotations
 
 from dataclasses import replace
