@@ -120,6 +120,21 @@ def test_colour_of_a_direct_frame_after_the_scene_changed_is_refused(renderer):
     assert frame.image_array().shape == (SIZE[1], SIZE[0], 4)  # the image it drew stays readable
 
 
+def test_colour_of_a_direct_frame_after_the_registered_techniques_changed_is_refused(renderer):
+    """Rendering the colour again needs the techniques that made the frame: a record removed since is refused."""
+    from test_registry import _toy_record
+
+    _, toy = _toy_record()
+    scene = cs.demo_scene("demo")
+    with registry.registered(toy):
+        kept = renderer.render(scene, scene.camera)
+        inside = kept.color  # read while the record is there: rendered again now
+        dropped = renderer.render(scene, scene.camera)
+    np.testing.assert_array_equal(kept.color, inside)
+    with pytest.raises(cs.ChiaroscuroError, match=r"registered techniques changed.*Recipe\(direct=False\)"):
+        dropped.color
+
+
 def test_direct_frames_stay_valid_when_their_targets_are_reused(renderer):
     """Three live frames on a two-target pool: the oldest copies its image out; its colour still renders exactly."""
     scene = cs.demo_scene("demo")

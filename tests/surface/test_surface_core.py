@@ -92,6 +92,7 @@ def test_depth_writing_surface_in_depth_shading_and_aov(recipe):
         scene, camera = _scene(), _top_camera()
         frame = cs.Renderer(96, 96).render(scene, camera, recipe)
         depth, position = frame.depth, frame.aov("position")
+        lit = frame.color[..., :3]  # a direct frame renders its colour again: while SUNK is registered
     sx, sy = _pixel_world(camera, 96, 96)
     distance = 3.0 + SINK
     x, z = sx * distance, -sy * distance  # the camera's up is −z seen from above
@@ -104,7 +105,7 @@ def test_depth_writing_surface_in_depth_shading_and_aov(recipe):
     assert np.abs(depth[kept] - 3.0).min() > 0.2
     assert np.allclose(position[kept][:, 1], -SINK, atol=1e-6)
     assert np.all(np.isnan(position[gone]))
-    lit = frame.color[kept][:, :3]
+    lit = lit[kept]
     assert np.allclose(lit, 0.8 * 1.0 + 0.8 * 0.2, atol=2e-3), "shaded over its own pre-pass depth"
 
 
@@ -116,11 +117,12 @@ def test_shadow_map_light_pass_traces_the_surface():
         camera = cs.Camera.look_at(eye=(1.5, 8, 0.001), target=(1.5, -3, 0), fov_y=60.0, near=0.5, far=50.0)
         frame = cs.Renderer(128, 128).render(scene, camera, cs.Recipe(shadows="map"))
         object_id, position = frame.aov("object_id"), frame.aov("position")
+        color = frame.color  # a direct frame renders its colour again: while SUNK is registered
     floor = object_id == 1
     x, z = position[..., 0], position[..., 2]
     under_kept = floor & (x > 2.85) & (x < 3.65) & (np.abs(z) < 0.9)
     under_gone = floor & (x > 1.85) & (x < 2.65) & (np.abs(z) < 0.9)
     ambient, lit = 0.8 * 0.2, 0.8 * 0.2 + 0.8 * np.sqrt(0.5)
     assert under_kept.sum() > 50 and under_gone.sum() > 50
-    assert np.all(np.abs(frame.color[under_kept][:, 0] - ambient) < 0.02), "shadow of the kept half"
-    assert np.all(np.abs(frame.color[under_gone][:, 0] - lit) < 0.02), "no shadow of the discarded half"
+    assert np.all(np.abs(color[under_kept][:, 0] - ambient) < 0.02), "shadow of the kept half"
+    assert np.all(np.abs(color[under_gone][:, 0] - lit) < 0.02), "no shadow of the discarded half"

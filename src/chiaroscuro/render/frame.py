@@ -10,7 +10,7 @@ timings) into numpy, so old frames stay valid.
 A direct frame (render/display.py) was drawn straight into the 8-bit image and
 holds no linear colour: `color` renders the same frame (scene version, camera,
 recipe) again into the linear target when it is first read, and refuses once
-the scene has changed.
+the scene or the registered techniques have changed.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from ..errors import ChiaroscuroError, InputError
+from . import registry
 
 AOV_NAMES = ("normal", "position", "object_id", "depth", "stencil", "visibility")
 
@@ -42,6 +43,7 @@ class Frame:
         self._targets = targets
         #: Drawn straight into the 8-bit target: no linear colour until `color` renders it (render/display.py).
         self.direct = targets.direct
+        self._records = registry.records() if self.direct else ()  # what renders its colour again
         self._scene = scene
         self._scene_version = scene.version
         self._cpu_encode_ms, self._submit_ms = cpu_times
@@ -75,6 +77,9 @@ class Frame:
         if self._scene.version != self._scene_version:
             raise ChiaroscuroError("the scene changed after this frame was rendered straight to 8 bits; read Frame.color "
                                    "before changing the scene, or render with Recipe(direct=False)")
+        if registry.records() != self._records:
+            raise ChiaroscuroError("the registered techniques changed after this frame was rendered straight to 8 bits; "
+                                   "read Frame.color before registering or removing one, or render with Recipe(direct=False)")
         linear = self._renderer.render(self._scene, self.camera, replace(self.recipe, direct=False))
         return linear.color
 
