@@ -39,6 +39,12 @@ class Stage:
     encode: Callable  # encode(ctx) -> None
     #: The stage needs the camera's depth before it runs (a depth pre-pass is added).
     needs_depth: bool = False
+    #: Its commands depend on the camera and the object transforms only through the scene's frame uniforms and
+    #: object table (SceneGpu.frame_buffer, object_buffer): recorded once for the frame's camera, they replay for
+    #: another after those change in the encoder (the accumulation buffer's sub-frames; what the stage leaves on
+    #: the context, e.g. a lazily rendered AOV, stays the frame camera's).  False (the safe default): it reads
+    #: ctx.camera into its commands or writes camera-dependent uniforms while encoding: re-encoded per sub-frame.
+    camera_only: bool = False
 
 
 class FrameContext:

@@ -255,8 +255,8 @@ class Renderer:
         """The frame's stages: every record's providers', a depth pre-pass if one needs depth, forward shading."""
         stages = [st for provider in registry.stage_providers() for st in provider(recipe, scene)]
         if any(st.needs_depth for st in stages):
-            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass))
-        stages.append(Stage("scene", SHADE, self._encode_forward))
+            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass, camera_only=True))
+        stages.append(Stage("scene", SHADE, self._encode_forward, camera_only=True))  # bundles over the frame uniforms
         return sorted(stages, key=lambda st: st.order)
 
     @serialised

@@ -108,6 +108,9 @@ class SceneGpu:
         self.scene = scene
         self.frame_buffer = gpu.device.create_buffer(size=uniforms.FRAME_DTYPE.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
         self.object_buffer = None
+        self.object_records = None  # the object table's records (uniforms.OBJECT_DTYPE) as last uploaded
+        #: write_sub_frames' sources: every sub-frame's FrameUniforms record, and object table, in one buffer.
+        self._sub_frames = self._sub_tables = None
         self.structure_version = -1
         self.version = -1
         self.bundles: dict = {}
@@ -137,7 +140,7 @@ class SceneGpu:
             self.slot_specs.clear()
             self.structure_version = scene.structure_version
         if scene.version != self.version or changed:
-            records = uniforms.pack_objects(scene.objects)
+            records = self.object_records = uniforms.pack_objects(scene.objects)  # kept: sub-frames move copies
             table = np.zeros((len(records), self.stride), np.uint8)
             table[:, : records.dtype.itemsize] = records.view(np.uint8).reshape(len(records), -1)
             self.gpu.queue.write_buffer(self.object_buffer, 0, table.tobytes())
@@ -146,6 +149,30 @@ class SceneGpu:
 
     def write_frame(self, camera, width, height):
         self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
+
+    # -- sub-frames (a frame driver's: techniques/multipass) ------------------
+    def write_sub_frames(self, frames: np.ndarray, tables: np.ndarray | None = None):
+        """Upload a frame's sub-frames at once: `frames` FrameUniforms records, `tables` (or None) as many object
+        tables (sub-frames × object_buffer rows, uint8), each in one buffer; select_sub_frame picks one."""
+        self._sub_frames = self._sub_frame_source("_sub_frames", frames.tobytes())
+        if tables is not None:
+            self._sub_tables = self._sub_frame_source("_sub_tables", tables.tobytes())
+
+    def _sub_frame_source(self, name, data: bytes):
+        buffer = getattr(self, name, None)
+        if buffer is None or buffer.size < len(data):
+            buffer = self.gpu.device.create_buffer(size=len(data), usage=BU.COPY_SRC | BU.COPY_DST)
+        self.gpu.queue.write_buffer(buffer, 0, data)
+        return buffer
+
+    def select_sub_frame(self, encoder, k: int, tables: bool = False):
+        """Copy sub-frame k's record into the frame uniforms (and its object table into the object table when
+        `tables`) in `encoder`'s order: the passes after it, recorded once, draw with sub-frame k's camera."""
+        size = uniforms.FRAME_DTYPE.itemsize
+        encoder.copy_buffer_to_buffer(self._sub_frames, k * size, self.frame_buffer, 0, size)
+        if tables:
+            size = len(self.scene.objects) * self.stride
+            encoder.copy_buffer_to_buffer(self._sub_tables, k * size, self.object_buffer, 0, size)
 
     def _term_view(self, texels, fmt):
         """The view of one per-term texture (a white texel where the material has none: never sampled)."""

@@ -67,12 +67,19 @@ def pack_lights(lights, out: np.ndarray):
         rec["radiance"] = (*light.radiance, cos_inner)
 
 
+def pack_views(u, views, projections, orthographic: bool):
+    """The camera fields of FrameUniforms records `u` (one, or a batch) from their cameras' view and projection
+    matrices (4×4, or batch × 4×4): pack_frame's, and the accumulation buffer's sub-frames', which share the rest."""
+    u["view_proj"] = np.swapaxes(np.matmul(projections, views).astype(np.float32), -1, -2)  # column-major
+    u["view"] = np.swapaxes(np.asarray(views, np.float32), -1, -2)
+    # homogeneous: an orthographic camera's viewer is at infinity, along the view's +z (towards the viewer)
+    eye = views[..., 2, :3] if orthographic else np.linalg.inv(views)[..., :3, 3]
+    u["eye"] = np.concatenate([eye, np.full(eye.shape[:-1] + (1,), 0.0 if orthographic else 1.0)], axis=-1)
+
+
 def pack_frame(camera, width, height, scene) -> np.ndarray:
     u = np.zeros((), FRAME_DTYPE)
-    u["view_proj"] = column_major(camera.view_projection(width, height))
-    u["view"] = column_major(camera.view)
-    # homogeneous: an orthographic camera's viewer is at infinity, along the view's +z (towards the viewer)
-    u["eye"] = (*camera.view[2, :3], 0.0) if camera.orthographic else (*camera.eye, 1.0)
+    pack_views(u, camera.view, camera.projection(width, height), camera.orthographic)
     u["ambient"] = (*scene.ambient, 0.0)
     u["counts"] = (len(scene.lights), width, height, 0)
     pack_lights(scene.lights, u["lights"])

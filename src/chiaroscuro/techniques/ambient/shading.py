@@ -97,4 +97,4 @@ def ambient_occlusion_stages(recipe, scene) -> list:
         return []
     if recipe.shading == "unlit":
         raise InputError("ambient_occlusion scales the ambient term of lit shading; unlit shading has none")
-    return [Stage("ambient occlusion", VISIBILITY + 6, encode_ambient_occlusion)]
+    return [Stage("ambient occlusion", VISIBILITY + 6, encode_ambient_occlusion, camera_only=True)]  # a slot fill

@@ -24,13 +24,23 @@ Sub-frame k (N sub-frames):
     so a blurred object sits where it is at s/2); each object's model matrix is translated by velocity·t_k —
     only the object table is rewritten, the recorded bundles stay.
 
-The per-sample uniforms are queue.write_buffer calls between sub-frames, so a frame is N + 1 submissions
-(techniques such as shadow volumes write their own camera uniforms while encoding, which only per-sub-frame
-submissions keep ordered).  Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes)
-stay at time 0 during motion blur.
+Two ways to run the N + 1 sub-frames (the same pixels, bit for bit: tests/multipass):
+  * replayed (every planned stage is Stage.camera_only): the stage list is encoded once, into a recording
+    (_Recording), for the centre camera; all N + 1 cameras' FrameUniforms (and with motion blur object tables)
+    are packed at once (sub_frame_records) and uploaded in one write each (SceneGpu.write_sub_frames); each
+    sub-frame is then a buffer copy of its record into the frame uniforms (SceneGpu.select_sub_frame) followed
+    by the recorded passes and bundles replayed into the frame's one encoder: one submission, and Python per
+    sub-frame is only the replayed calls;
+  * per sub-frame (a stage is not camera_only: shadow volumes, CSG, shadow-map lookups, … read ctx.camera or
+    write camera-dependent uniforms while encoding): each sub-frame writes its uniforms with queue.write_buffer
+    and is encoded and submitted on its own (N + 1 submissions), which keeps those writes ordered.
+Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes) stay at time 0 during motion
+blur.
 """
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -61,9 +71,21 @@ def sample_count(recipe) -> int:
     return n
 
 
+def _read_only(table: np.ndarray) -> np.ndarray:
+    table.setflags(write=False)
+    return table
+
+
+@functools.lru_cache(maxsize=32)  # a frame's fixed patterns: made once, not per frame
 def pixel_jitter(n: int) -> np.ndarray:
     """n zero-mean sub-pixel offsets (pixels): the Red Book table when there is one, else centred Halton (2, 3)."""
-    return math3d.jitter_table(n) if n in math3d.JITTER else math3d.halton_jitter(n)
+    return _read_only(np.array(math3d.jitter_table(n) if n in math3d.JITTER else math3d.halton_jitter(n), np.float64))
+
+
+@functools.lru_cache(maxsize=32)
+def lens_samples(n: int) -> np.ndarray:
+    """math3d.lens_samples(n), read-only."""
+    return _read_only(np.array(math3d.lens_samples(n), np.float64))
 
 
 def shutter_times(n: int, shutter: float) -> np.ndarray:
@@ -77,7 +99,7 @@ def sample_offsets(recipe) -> tuple:
     none = np.zeros((n, 2))
     if recipe.aperture == 0.0:
         return (pixel_jitter(n) if recipe.samples > 1 else none), none
-    lens = math3d.lens_samples(n)
+    lens = lens_samples(n)
     if recipe.samples == 1:
         return none, lens
     # With depth of field the pixel jitter is the lens pattern turned 90° and shrunk into the pixel's inscribed
@@ -97,35 +119,76 @@ def focus_distance(camera: Camera, recipe) -> float:
     return camera.target_distance
 
 
-def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
-    """The N sub-frame cameras: pixel jitter (samples > 1) and lens offsets with the accFrustum shift."""
+def unjittered_projection(camera: Camera, width: int, height: int) -> np.ndarray:
+    """The camera's projection without its pixel jitter."""
+    return (camera if camera.jitter == (0.0, 0.0) else camera.with_jitter(0.0, 0.0)).projection(width, height)
+
+
+def sample_views(camera: Camera, recipe, width: int, height: int) -> tuple:
+    """The N sub-frames' view matrices (N×4×4) and pixel jitters (N×2, (jx, jy)): pixel jitter (samples > 1) and
+    lens offsets with the accFrustum shift, for all sub-frames at once (numpy)."""
     n = sample_count(recipe)
     jitter, lens = sample_offsets(recipe)
     lens = recipe.aperture * lens
+    jitters = np.asarray(camera.jitter, np.float64) + jitter
+    view = np.asarray(camera.view)  # a plain array: the frozen one's numpy hooks cost more than the maths here
+    views = np.repeat(view[None], n, axis=0)
     if recipe.aperture > 0.0:
         if camera.orthographic:
             raise InputError("depth of field needs a perspective camera; use aperture=0 with an orthographic camera")
-        proj = camera.with_jitter(0.0, 0.0).projection(width, height)
+        proj = unjittered_projection(camera, width, height)
         focus = focus_distance(camera, recipe)
-    cams = []
-    for k in range(n):
-        ex, ey = lens[k]
-        jx, jy = camera.jitter[0] + jitter[k, 0], camera.jitter[1] + jitter[k, 1]
-        view = camera.view
-        if ex or ey:
-            view = math3d.translate((-ex, -ey, 0.0)) @ camera.view
-            jx += proj[0, 0] * ex / focus * width / 2.0
-            jy += proj[1, 1] * ey / focus * height / 2.0
-        cams.append(Camera(view=view, fov_y=camera.fov_y, near=camera.near, far=camera.far,
-                           orthographic=camera.orthographic, ortho_height=camera.ortho_height,
-                           jitter=(float(jx), float(jy)), far_epsilon=camera.far_epsilon))
-    return cams
+        moved = np.any(lens != 0.0, axis=1)  # sub-frames whose eye moves (all but a lens sample at the centre)
+        eye_shift = np.repeat(np.eye(4)[None], n, axis=0)
+        eye_shift[:, 0, 3], eye_shift[:, 1, 3] = -lens[:, 0], -lens[:, 1]
+        views[moved] = np.matmul(eye_shift[moved], view)
+        jitters[moved, 0] += proj[0, 0] * lens[moved, 0] / focus * width / 2.0
+        jitters[moved, 1] += proj[1, 1] * lens[moved, 1] / focus * height / 2.0
+    return views, jitters
 
 
-def _object_table(sg, records) -> bytes:
-    table = np.zeros((len(records), sg.stride), np.uint8)
-    table[:, : records.dtype.itemsize] = records.view(np.uint8).reshape(len(records), -1)
-    return table.tobytes()
+def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
+    """The N sub-frame cameras (sample_views)."""
+    views, jitters = sample_views(camera, recipe, width, height)
+    return [Camera(view=view, fov_y=camera.fov_y, near=camera.near, far=camera.far, orthographic=camera.orthographic,
+                   ortho_height=camera.ortho_height, jitter=(float(jx), float(jy)), far_epsilon=camera.far_epsilon)
+            for view, (jx, jy) in zip(views, jitters)]
+
+
+def sub_frame_records(camera: Camera, recipe, scene, width: int, height: int) -> np.ndarray:
+    """N + 1 FrameUniforms records: sub-frame k's at k (byte for byte pack_frame of sample_cameras' camera k:
+    tests/multipass/test_sub_frames.py), the centre camera's last; only the camera fields differ, so the rest is
+    packed once and the N cameras' matrices are computed as one batch."""
+    views, jitters = sample_views(camera, recipe, width, height)
+    n = len(views)
+    records = np.repeat(uniforms.pack_frame(camera, width, height, scene)[None], n + 1)
+    base = unjittered_projection(camera, width, height)
+    # Camera.projection's jitter (math3d.jitter_projection: a clip-space shift T @ P), where it applies it
+    shift = np.repeat(np.eye(4)[None], n, axis=0)
+    shift[:, 0, 3], shift[:, 1, 3] = 2.0 * jitters[:, 0] / width, 2.0 * jitters[:, 1] / height
+    projections = np.repeat(base[None], n, axis=0)
+    jittered = np.any(jitters != 0.0, axis=1)
+    projections[jittered] = np.matmul(shift[jittered], base)
+    uniforms.pack_views(records[:n], views, projections, camera.orthographic)
+    return records
+
+
+def sub_frame_tables(sg, scene, recipe) -> np.ndarray:
+    """N + 1 object tables for motion blur: table k with each model matrix translated by velocity·t_k (k < N),
+    the last at time 0 (the centre sample)."""
+    n = sample_count(recipe)
+    records = sg.object_records  # the scene's, as sg.sync() packed them
+    moved = np.repeat(records[None], n + 1, axis=0)
+    velocity = np.array([o.velocity for o in scene.objects], np.float64)
+    # column-major: the translation is row 3; float32 += float32(velocity · t), as one record at a time would
+    moved["model"][:n, :, 3, :3] += (velocity[None] * shutter_times(n, recipe.shutter)[:, None, None]).astype(np.float32)
+    tables = np.zeros((n + 1, len(records), sg.stride), np.uint8)
+    tables[..., : records.dtype.itemsize] = moved.view(np.uint8).reshape(n + 1, len(records), -1)
+    return tables
+
+
+def _moving(scene, recipe) -> bool:
+    return recipe.shutter > 0.0 and any(np.any(o.velocity != 0.0) for o in scene.objects)
 
 
 def _accumulation_target(renderer, targets):
@@ -156,44 +219,120 @@ def _fullscreen(ctx, name, state, fmt, group, attachment, blend_constant=None):
     rp.end()
 
 
-def accumulate_frame(renderer, plan, camera, encoder):
-    """The frame driver (DRIVER): submit the N sub-frames, each the renderer's own frame (Renderer.encode_frame)
-    with its camera and object transforms, and return the centre sample's context recorded in `encoder` (the
-    renderer submits it)."""
+def _accumulate(ctx, acc, n, first: bool):
+    """Pass "accumulate": the sub-frame's colour × 1/N added into the accumulation target (cleared by the first)."""
+    _fullscreen(ctx, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, acc["read_hdr"],
+                {"view": acc["view"], "load_op": "clear" if first else "load", "store_op": "store",
+                 "clear_value": (0.0, 0.0, 0.0, 0.0)}, blend_constant=(1.0 / n,) * 4)
+
+
+def _resolve(ctx, acc):
+    """Pass "resolve": the accumulated average replaces the frame's colour."""
+    _fullscreen(ctx, "resolve", RESOLVE_STATE, ctx.targets.color_format, acc["read_acc"],
+                {"view": ctx.targets.hdr_view, "load_op": "load", "store_op": "store"})
+
+
+class _Recording:
+    """Stands in for a command encoder while commands are encoded once: keeps every call, and the calls on the
+    passes it begins, to replay them (replay) into a real encoder as often as needed."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __getattr__(self, method):
+        def record(*args, **kwargs):
+            begun = _Recording() if method.startswith("begin_") else None
+            self.calls.append((method, args, kwargs, begun))
+            return begun
+        return record
+
+    def replay(self, target, timer, names):
+        """The recorded calls on `target`; a pass recorded with timestamps gets the timer's next pair, under the
+        name `names` gave its recorded pair (the timer allocated them while recording)."""
+        for method, args, kwargs, begun in self.calls:
+            if begun is None:
+                getattr(target, method)(*args, **kwargs)
+                continue
+            stamps = kwargs.get("timestamp_writes")
+            if stamps is not None:
+                kwargs = dict(kwargs, timestamp_writes=timer.pass_timestamps(names[stamps["beginning_of_pass_write_index"] // 2]))
+            begun.replay(getattr(target, method)(*args, **kwargs), timer, names)
+
+
+def _record(ctx, encode):
+    """`encode(ctx)` recorded with ctx.encoder a _Recording (the context's encoder is restored after)."""
+    encoder, ctx.encoder = ctx.encoder, _Recording()
+    try:
+        encode(ctx)
+        return ctx.encoder
+    finally:
+        ctx.encoder = encoder
+
+
+def replayed_frame(renderer, plan, camera, encoder):
+    """The N sub-frames and the centre sample from one encoding of the stage list (module docstring)."""
+    targets, scene, sg, recipe = plan.targets, plan.scene, plan.scene_gpu, plan.recipe
+    n = sample_count(recipe)
+    acc = _accumulation_target(renderer, targets)
+    moving = _moving(scene, recipe)
+    sg.write_sub_frames(sub_frame_records(camera, recipe, scene, renderer.width, renderer.height),
+                        sub_frame_tables(sg, scene, recipe) if moving else None)
+    recording = _Recording()
+    ctx = renderer.encode_frame(plan, camera, recording)
+    sub_passes, sub_steps = list(ctx.passes), list(ctx.steps)
+    first, rest = _record(ctx, lambda c: _accumulate(c, acc, n, True)), _record(ctx, lambda c: _accumulate(c, acc, n, False))
+    timer = targets.timer
+    names = list(timer.names)  # the pairs the recordings hold, allocated again on replay in frame order
+    timer.reset()
+    ctx.encoder = encoder
+    for k in range(n):
+        sg.select_sub_frame(encoder, k, moving)
+        recording.replay(encoder, timer, names)
+        (rest if k else first).replay(encoder, timer, names)
+    sg.select_sub_frame(encoder, n, moving)  # the centre sample: the frame's own camera at time 0
+    recording.replay(encoder, timer, names)
+    _resolve(ctx, acc)
+    ctx.passes[:] = (sub_passes + ["accumulate"]) * n + sub_passes + ["resolve"]
+    ctx.steps[:] = (sub_steps + ["accumulate"]) * n + sub_steps + ["resolve"]
+    return ctx
+
+
+def per_sub_frame(renderer, plan, camera, encoder):
+    """The fallback: each sub-frame's uniforms written, its stage list encoded and submitted on its own."""
     targets, scene, sg, recipe = plan.targets, plan.scene, plan.scene_gpu, plan.recipe
     n = sample_count(recipe)
     gpu = renderer.gpu
     acc = _accumulation_target(renderer, targets)
     cams = sample_cameras(camera, recipe, renderer.width, renderer.height)
-    moving = recipe.shutter > 0.0 and any(np.any(o.velocity != 0.0) for o in scene.objects)
-    records = uniforms.pack_objects(scene.objects) if moving else None
-    times = shutter_times(n, recipe.shutter)
+    tables = sub_frame_tables(sg, scene, recipe) if _moving(scene, recipe) else None
     passes, steps = [], []
     for k in range(n):
         sg.write_frame(cams[k], renderer.width, renderer.height)
-        if moving:
-            moved = records.copy()
-            for i, o in enumerate(scene.objects):
-                moved[i]["model"][3, :3] += (o.velocity * times[k]).astype(np.float32)  # column-major: row 3
-            gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, moved))
+        if tables is not None:
+            gpu.queue.write_buffer(sg.object_buffer, 0, tables[k].tobytes())
         sub = gpu.device.create_command_encoder(label=f"accumulation sub-frame {k}")
         ctx = renderer.encode_frame(plan, cams[k], sub)
-        _fullscreen(ctx, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, acc["read_hdr"],
-                    {"view": acc["view"], "load_op": "clear" if k == 0 else "load", "store_op": "store",
-                     "clear_value": (0.0, 0.0, 0.0, 0.0)}, blend_constant=(1.0 / n,) * 4)
+        _accumulate(ctx, acc, n, k == 0)
         gpu.queue.submit([sub.finish()])
         passes += ctx.passes
         steps += ctx.steps
     # The centre sample: the frame's own camera at time 0 gives depth, visibility masks and AOVs.
     sg.write_frame(camera, renderer.width, renderer.height)
-    if moving:
-        gpu.queue.write_buffer(sg.object_buffer, 0, _object_table(sg, records))
+    if tables is not None:
+        gpu.queue.write_buffer(sg.object_buffer, 0, tables[n].tobytes())
     ctx = renderer.encode_frame(plan, camera, encoder)
-    _fullscreen(ctx, "resolve", RESOLVE_STATE, targets.color_format, acc["read_acc"],
-                {"view": targets.hdr_view, "load_op": "load", "store_op": "store"})
+    _resolve(ctx, acc)
     ctx.passes[:0] = passes
     ctx.steps[:0] = steps
     return ctx
+
+
+def accumulate_frame(renderer, plan, camera, encoder):
+    """The frame driver (DRIVER): the N sub-frames and the centre sample, replayed from one encoding when every
+    stage is camera_only, else per sub-frame; returns the centre sample's context, recorded in `encoder` (the
+    renderer submits it)."""
+    replayable = all(stage.camera_only for stage in plan.stages)
+    return (replayed_frame if replayable else per_sub_frame)(renderer, plan, camera, encoder)
 
 
 #: The accumulation record's frame driver: the renderer runs it for a recipe with more than one sub-frame.

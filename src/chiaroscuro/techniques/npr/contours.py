@@ -125,4 +125,5 @@ def encode_contours(ctx):
 
 
 def contour_stages(recipe, scene) -> list:
-    return [Stage("contours", OVERLAY, encode_contours)] if recipe.contours else []
+    # camera_only: the contour quads are built in the vertex shader from the frame uniforms (eye, view_proj)
+    return [Stage("contours", OVERLAY, encode_contours, camera_only=True)] if recipe.contours else []

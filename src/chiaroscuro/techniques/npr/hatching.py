@@ -166,4 +166,4 @@ def hatching_stages(recipe, scene) -> list:
         raise InputError("hatching draws the lit intensity as ink; unlit shading has none (drop shading='unlit' or the Hatching)")
     if recipe.option(Hatching) is None:
         return []
-    return [Stage("hatching", VISIBILITY + 6, encode_hatching)]
+    return [Stage("hatching", VISIBILITY + 6, encode_hatching, camera_only=True)]  # a slot fill, no pass

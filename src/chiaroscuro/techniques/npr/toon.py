@@ -72,4 +72,4 @@ def encode_toon(ctx):
 def toon_stages(recipe, scene) -> list:
     if recipe.shading != "toon":
         return []
-    return [Stage("toon", VISIBILITY + 5, encode_toon)]
+    return [Stage("toon", VISIBILITY + 5, encode_toon, camera_only=True)]  # a slot fill, no pass

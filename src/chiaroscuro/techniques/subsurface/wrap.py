@@ -113,7 +113,7 @@ def wrap_stages(recipe, scene) -> list:
     if recipe.shading != "blinn-phong":
         raise InputError(f"frame-wide wrap lighting replaces the BRDF of {recipe.shading!r} shading; drop one of the two "
                          "(a material may still choose its own: Material(brdf=cs.Wrap()))")
-    return [Stage("wrap", VISIBILITY + 5, encode_wrap)]
+    return [Stage("wrap", VISIBILITY + 5, encode_wrap, camera_only=True)]  # a slot fill, no pass
 
 
 #: The cards' scene (techniques/subsurface/scenes.py), also the bench rows' and figure's.

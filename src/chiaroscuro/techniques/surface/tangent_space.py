@@ -86,7 +86,7 @@ def _publish(ctx):
 
 def stages(recipe, scene) -> list:
     """Every frame: publish the AOV (no pass is recorded; it renders when read)."""
-    return [Stage("tangent-space lighting", POST, _publish)]
+    return [Stage("tangent-space lighting", POST, _publish, camera_only=True)]  # no pass: read, it renders the frame's camera
 
 
 def picture(frame) -> np.ndarray:
