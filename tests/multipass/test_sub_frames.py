@@ -107,3 +107,15 @@ def test_packed_sub_frame_uniforms_are_each_cameras_own(recipe):
             expected.append(uniforms.pack_frame(camera, w, h, scene))
             assert len(records) == accumulate.sample_count(recipe) + 1
             assert records.tobytes() == np.array(expected).tobytes()
+
+
+def test_bench_figures_run_interleaved():
+    """The record's two bench figures run (tiny here; the timing itself is the bench's, never asserted)."""
+    from chiaroscuro.techniques.multipass import figures
+
+    assert set(figures.BENCH_FIGURES) <= set(registry.bench_figures())
+    frame = figures.frame_vs_plain("multipass", 48, 36, frames=2, warmup=0)
+    python = figures.python_per_sub_frame("multipass", 48, 36, frames=2, warmup=0)
+    assert "accumulation N=8: frame vs 8 × plain frame + readback" in frame["name"] and np.isfinite(frame["value"])
+    assert "Python ms per sub-frame" in python["name"] and all(n in python["name"] for n in ("aa8", "dof", "motion-blur"))
+    assert np.isfinite(python["value"])

@@ -7,11 +7,18 @@ import statistics
 import time
 
 
-def interleaved_medians(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
+def quartiles(values) -> tuple:
+    """(median, p25, p75) of `values`: a figure and its spread."""
+    q = statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 else [values[0]] * 3
+    return statistics.median(values), q[0], q[2]
+
+
+def interleaved_samples(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
                         frames: int = 20, warmup: int = 3) -> tuple:
-    """({name: (wall ms, process CPU ms, GPU ms)} medians over `frames` frames of each scene in `scenes` (name ->
-    Scene with a camera; `recipes`: name -> Recipe, default Recipe()), readback included, after `warmup` untimed
-    rounds; the order alternates every round; and whether the device has timestamps (else GPU ms are 0)."""
+    """({name: [(wall ms, process CPU ms, GPU ms, Python encode ms), ...] per frame} of each scene in `scenes`
+    (name -> Scene with a camera; `recipes`: name -> Recipe, default Recipe()), readback included, after `warmup`
+    untimed rounds, the order alternating every round (round k's frames are the k-th of every list); and whether
+    the device has timestamps (else GPU ms are 0).  Python encode ms: Frame.timings["cpu_encode_ms"]."""
     from .recipe import Recipe
     from .renderer import Renderer
 
@@ -26,6 +33,15 @@ def interleaved_medians(scenes: dict, recipes: dict | None = None, width: int = 
             frame.image_array()
             wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
             if k >= warmup:
-                samples[name].append((wall, cpu, frame.timings["gpu_ms"]))
-    medians = {name: tuple(statistics.median(column) for column in zip(*rows)) for name, rows in samples.items()}
-    return medians, renderer.gpu.has_timestamps
+                timings = frame.timings
+                samples[name].append((wall, cpu, timings["gpu_ms"], timings["cpu_encode_ms"]))
+    return samples, renderer.gpu.has_timestamps
+
+
+def interleaved_medians(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
+                        frames: int = 20, warmup: int = 3) -> tuple:
+    """({name: (wall ms, process CPU ms, GPU ms)} medians over `frames` frames of each scene in `scenes`
+    (interleaved_samples), and whether the device has timestamps (else GPU ms are 0)."""
+    samples, timestamps = interleaved_samples(scenes, recipes, width, height, frames, warmup)
+    medians = {name: tuple(statistics.median(column) for column in list(zip(*rows))[:3]) for name, rows in samples.items()}
+    return medians, timestamps

@@ -62,8 +62,9 @@ class Card:
 @dataclass(frozen=True)
 class FrameDriver:
     """A frame made of several sub-frames (the accumulation buffer): `selects(recipe)` says whether the recipe asks
-    for it; `run(renderer, plan, camera, encoder) -> FrameContext` encodes the frame, calling
-    `renderer.encode_frame(plan, camera, encoder)` for each sub-frame, and returns the context recorded in `encoder`."""
+    for it; `run(renderer, plan, camera, encoder) -> FrameContext` encodes the frame with
+    `renderer.encode_frame(plan, camera, encoder)` (once per sub-frame, or once into a recording it replays per
+    sub-frame when every stage is Stage.camera_only), and returns the context of the frame's own camera."""
 
     name: str
     selects: Callable

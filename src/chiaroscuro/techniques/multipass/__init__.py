@@ -11,7 +11,7 @@ from ...scene.lights import DirectionalLight, PointLight
 from ...scene.material import Material
 from ...scene.mesh import Mesh
 from ...scene.scene import Scene
-from . import accumulate  # noqa: F401
+from . import accumulate, figures  # noqa: F401
 from .options import OPTIONS, Accumulation  # noqa: F401
 
 
@@ -63,4 +63,5 @@ TECHNIQUE = Technique(
         ("multipass", ("blinn-phong", "dof")),
         ("multipass", ("blinn-phong", "motion-blur")),
     ),
+    bench_figures=figures.BENCH_FIGURES,
 )

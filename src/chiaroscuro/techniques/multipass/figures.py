@@ -1,0 +1,59 @@
+"""The accumulation buffer's bench figures (issue 13's goals: an N-sub-frame frame ≤ 1.1 × N plain frames +
+readback, Python ≤ 0.2 ms per sub-frame): each measured against the plain frame, frames interleaved in one
+process (render/comparison.py), per-round ratios reported as median and p25–p75."""
+
+from __future__ import annotations
+
+from ...render.comparison import interleaved_samples, quartiles
+from ...render.recipe import recipe_from_techniques
+from ...render.registry import demo_scene
+from .accumulate import sample_count
+
+WALL, CPU, GPU, ENCODE = range(4)  # interleaved_samples' columns
+
+
+def _rows(scene: str, names, width, height, frames, warmup):
+    """Per-frame samples of the plain Blinn-Phong frame and of each CLI name in `names` added to it."""
+    techniques = {"plain": ("blinn-phong",), **{name: ("blinn-phong", name) for name in names}}
+    recipes = {name: recipe_from_techniques(t) for name, t in techniques.items()}
+    samples, timestamps = interleaved_samples({name: demo_scene(scene) for name in recipes}, recipes, width, height,
+                                              frames, warmup)
+    return samples, recipes, timestamps
+
+
+def _spread(values, digits=3) -> str:
+    median, p25, p75 = quartiles(values)
+    return f"{median:.{digits}f} (p25–p75 {p25:.{digits}f}–{p75:.{digits}f})"
+
+
+def frame_vs_plain(scene: str = "peer", width: int = 1024, height: int = 768, frames: int = 10, warmup: int = 2) -> dict:
+    """-t aa8 against 8 plain frames: per interleaved round, aa8's time / (8 × the plain frame's); value the GPU
+    ratio (timestamps: N + 1 scene passes, N accumulate passes and the resolve against N scene passes; readback is
+    outside them), wall and process CPU beside it (each frame with its own readback: 8 readbacks on the right)."""
+    samples, recipes, timestamps = _rows(scene, ("aa8",), width, height, frames, warmup)
+    n = sample_count(recipes["aa8"])
+    ratio = {column: [a[column] / (n * p[column]) for a, p in zip(samples["aa8"], samples["plain"]) if p[column] > 0]
+             for column in (WALL, CPU, GPU)}
+    value = quartiles(ratio[GPU if timestamps else WALL])[0]
+    unit = "GPU" if timestamps else "wall"
+    return {"name": f"multipass / accumulation N={n}: frame vs {n} × plain frame + readback ({scene}, {width}x{height}, "
+                    f"{frames} frames interleaved): {unit} ratio {_spread(ratio[GPU if timestamps else WALL])}; wall "
+                    f"{_spread(ratio[WALL])}, process CPU {_spread(ratio[CPU])}",
+            "value": value, "unit": f"× {n} plain frames"}
+
+
+def python_per_sub_frame(scene: str = "multipass", width: int = 320, height: int = 240, frames: int = 10,
+                         warmup: int = 2) -> dict:
+    """The Python an accumulated frame adds per sub-frame: (its encode ms − the plain frame's) / N per interleaved
+    round (Frame.timings' cpu_encode_ms: planning, uploads, encoding, the driver; no GPU work when the sub-frames
+    are replayed in one submission), for aa8, dof and motion blur; value the largest median."""
+    samples, recipes, _ = _rows(scene, ("aa8", "dof", "motion-blur"), width, height, frames, warmup)
+    per = {name: [(a[ENCODE] - p[ENCODE]) / sample_count(recipes[name]) for a, p in zip(rows, samples["plain"])]
+           for name, rows in samples.items() if name != "plain"}
+    text = ", ".join(f"{name} (N={sample_count(recipes[name])}) {_spread(values)}" for name, values in per.items())
+    return {"name": f"multipass / accumulation: Python ms per sub-frame ({scene}, {width}x{height}, {frames} frames "
+                    f"interleaved with the plain frame): {text}",
+            "value": max(quartiles(values)[0] for values in per.values()), "unit": "ms per sub-frame"}
+
+
+BENCH_FIGURES = (frame_vs_plain, python_per_sub_frame)
