@@ -50,7 +50,7 @@ class Stage:
 class FrameContext:
     """What a stage may use while encoding one frame."""
 
-    def __init__(self, renderer, targets, scene, scene_gpu, camera, recipe, encoder):
+    def __init__(self, renderer, targets, scene, scene_gpu, camera, recipe, encoder, colour_discarded=False):
         self.renderer = renderer
         self.gpu = renderer.gpu
         self.width, self.height = renderer.width, renderer.height
@@ -66,6 +66,9 @@ class FrameContext:
         self.steps: list[str] = []
         #: Depth already holds the visible surfaces (shading then tests `equal`).
         self.depth_ready = False
+        #: Its colour is overwritten afterwards, its depth, stencil and masks kept (the accumulation buffer's centre
+        #: sample): the built-in shading draws only the depth.
+        self.colour_discarded = colour_discarded
         #: Bit i set: light i's visibility is in layer i of the visibility masks.
         self.shadowed_lights = 0
         #: Slot kind -> (provider(index, obj) -> SlotFill | None, technique): the frame-wide choices techniques

@@ -243,10 +243,10 @@ class Renderer:
         targets.owner = weakref.ref(frame)
         return frame
 
-    def encode_frame(self, plan: FramePlan, camera: Camera, encoder) -> FrameContext:
+    def encode_frame(self, plan: FramePlan, camera: Camera, encoder, colour_discarded=False) -> FrameContext:
         """One frame seen by `camera`: a FrameContext and every planned stage encoded into `encoder` (a frame
-        driver calls this once per sub-frame)."""
-        ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder)
+        driver calls this per sub-frame; colour_discarded: see FrameContext)."""
+        ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder, colour_discarded)
         for stage in plan.stages:
             stage.encode(ctx)
         return ctx
@@ -302,7 +302,10 @@ class Renderer:
 
     def _encode_forward(self, ctx):
         """Pass "scene": forward shading of every object the built-in passes draw (forward_bundle), depth test
-        `equal` when the depth is already there (pre-pass)."""
+        `equal` when the depth is already there (pre-pass); only the depth pre-pass when the colour is discarded."""
+        if ctx.colour_discarded:
+            ctx.require_depth()  # the same depth (invariant position), at a depth-only pass's cost
+            return
         rp = ctx.begin_render_pass("scene")
         objects = self._forward_objects(ctx)
         if objects is None or objects:

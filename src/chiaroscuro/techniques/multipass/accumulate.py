@@ -4,7 +4,8 @@ A frame whose recipe asks for it (``samples`` > 1, ``aperture`` > 0 or ``shutter
 the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms,
 each added into an rgba32float accumulation target with blend constant 1/N (pass "accumulate"), then one more
 render of the centre sample — un-jittered pinhole camera at time 0 — whose depth, visibility masks and AOVs are
-the frame's, with its colour replaced by the accumulated one (pass "resolve").  So Frame.color / image() are the
+the frame's, with its colour replaced by the accumulated one (pass "resolve"; so the centre's built-in shading is
+only its depth pass: FrameContext.colour_discarded).  So Frame.color / image() are the
 average while Frame.depth and Frame.aov(...) describe the un-jittered centre sample.
 
 Sub-frame k (N sub-frames):
@@ -277,23 +278,27 @@ def replayed_frame(renderer, plan, camera, encoder):
     moving = _moving(scene, recipe)
     sg.write_sub_frames(sub_frame_records(camera, recipe, scene, renderer.width, renderer.height),
                         sub_frame_tables(sg, scene, recipe) if moving else None)
-    recording = _Recording()
-    ctx = renderer.encode_frame(plan, camera, recording)
-    sub_passes, sub_steps = list(ctx.passes), list(ctx.steps)
-    first, rest = _record(ctx, lambda c: _accumulate(c, acc, n, True)), _record(ctx, lambda c: _accumulate(c, acc, n, False))
+    sub_frame = _Recording()
+    sub = renderer.encode_frame(plan, camera, sub_frame)
+    sub_passes, sub_steps = sub.passes + ["accumulate"], sub.steps + ["accumulate"]
+    first, rest = _record(sub, lambda c: _accumulate(c, acc, n, True)), _record(sub, lambda c: _accumulate(c, acc, n, False))
+    # The centre sample (the frame's own camera at time 0: its depth, masks and AOVs are the frame's) after the
+    # sub-frames' encoding, which would reset what it defers (FrameContext); its colour is the resolve's.
+    centre = _Recording()
+    ctx = renderer.encode_frame(plan, camera, centre, colour_discarded=True)
     timer = targets.timer
     names = list(timer.names)  # the pairs the recordings hold, allocated again on replay in frame order
     timer.reset()
     ctx.encoder = encoder
     for k in range(n):
         sg.select_sub_frame(encoder, k, moving)
-        recording.replay(encoder, timer, names)
+        sub_frame.replay(encoder, timer, names)
         (rest if k else first).replay(encoder, timer, names)
-    sg.select_sub_frame(encoder, n, moving)  # the centre sample: the frame's own camera at time 0
-    recording.replay(encoder, timer, names)
+    sg.select_sub_frame(encoder, n, moving)
+    centre.replay(encoder, timer, names)
     _resolve(ctx, acc)
-    ctx.passes[:] = (sub_passes + ["accumulate"]) * n + sub_passes + ["resolve"]
-    ctx.steps[:] = (sub_steps + ["accumulate"]) * n + sub_steps + ["resolve"]
+    ctx.passes[:0] = sub_passes * n
+    ctx.steps[:0] = sub_steps * n
     return ctx
 
 
@@ -320,7 +325,7 @@ def per_sub_frame(renderer, plan, camera, encoder):
     sg.write_frame(camera, renderer.width, renderer.height)
     if tables is not None:
         gpu.queue.write_buffer(sg.object_buffer, 0, tables[n].tobytes())
-    ctx = renderer.encode_frame(plan, camera, encoder)
+    ctx = renderer.encode_frame(plan, camera, encoder, colour_discarded=True)
     _resolve(ctx, acc)
     ctx.passes[:0] = passes
     ctx.steps[:0] = steps
