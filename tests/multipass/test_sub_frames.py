@@ -102,9 +102,10 @@ def test_packed_sub_frame_uniforms_are_each_cameras_own(recipe):
         if camera.orthographic and recipe.aperture > 0:
             continue
         for w, h in ((320, 240), (97, 61)):
-            records = accumulate.sub_frame_records(camera, recipe, scene, w, h)
+            centre = uniforms.pack_frame(camera, w, h, scene)
+            records = accumulate.sub_frame_records(camera, recipe, centre, w, h)
             expected = [uniforms.pack_frame(c, w, h, scene) for c in accumulate.sample_cameras(camera, recipe, w, h)]
-            expected.append(uniforms.pack_frame(camera, w, h, scene))
+            expected.append(centre)
             assert len(records) == accumulate.sample_count(recipe) + 1
             assert records.tobytes() == np.array(expected).tobytes()
 

@@ -109,6 +109,7 @@ class SceneGpu:
         self.frame_buffer = gpu.device.create_buffer(size=uniforms.FRAME_DTYPE.itemsize, usage=BU.UNIFORM | BU.COPY_DST)
         self.object_buffer = None
         self.object_records = None  # the object table's records (uniforms.OBJECT_DTYPE) as last uploaded
+        self.frame_written = None  # (camera, width, height, FrameUniforms record) last written
         #: write_sub_frames' sources: every sub-frame's FrameUniforms record, and object table, in one buffer.
         self._sub_frames = self._sub_tables = None
         self.structure_version = -1
@@ -148,7 +149,16 @@ class SceneGpu:
         return changed
 
     def write_frame(self, camera, width, height):
-        self.gpu.queue.write_buffer(self.frame_buffer, 0, uniforms.pack_frame(camera, width, height, self.scene).tobytes())
+        record = uniforms.pack_frame(camera, width, height, self.scene)
+        self.gpu.queue.write_buffer(self.frame_buffer, 0, record.tobytes())
+        self.frame_written = (camera, width, height, record)
+
+    def frame_record(self, camera, width, height) -> np.ndarray:
+        """The FrameUniforms record of `camera` at this size: the one last written when it was this camera's."""
+        last = self.frame_written
+        if last is not None and last[0] is camera and last[1:3] == (width, height):
+            return last[3]
+        return uniforms.pack_frame(camera, width, height, self.scene)
 
     # -- sub-frames (a frame driver's: techniques/multipass) ------------------
     def write_sub_frames(self, frames: np.ndarray, tables: np.ndarray | None = None):

@@ -70,6 +70,7 @@ def pack_lights(lights, out: np.ndarray):
 def pack_views(u, views, projections, orthographic: bool):
     """The camera fields of FrameUniforms records `u` (one, or a batch) from their cameras' view and projection
     matrices (4×4, or batch × 4×4): pack_frame's, and the accumulation buffer's sub-frames', which share the rest."""
+    views = np.asarray(views)  # a plain array: a camera's frozen view costs more in numpy's hooks than in the maths
     u["view_proj"] = np.swapaxes(np.matmul(projections, views).astype(np.float32), -1, -2)  # column-major
     u["view"] = np.swapaxes(np.asarray(views, np.float32), -1, -2)
     # homogeneous: an orthographic camera's viewer is at infinity, along the view's +z (towards the viewer)

@@ -156,13 +156,13 @@ def sample_cameras(camera: Camera, recipe, width: int, height: int) -> list:
             for view, (jx, jy) in zip(views, jitters)]
 
 
-def sub_frame_records(camera: Camera, recipe, scene, width: int, height: int) -> np.ndarray:
+def sub_frame_records(camera: Camera, recipe, centre: np.ndarray, width: int, height: int) -> np.ndarray:
     """N + 1 FrameUniforms records: sub-frame k's at k (byte for byte pack_frame of sample_cameras' camera k:
-    tests/multipass/test_sub_frames.py), the centre camera's last; only the camera fields differ, so the rest is
-    packed once and the N cameras' matrices are computed as one batch."""
+    tests/multipass/test_sub_frames.py), `centre` (the centre camera's pack_frame record) last; only the camera
+    fields differ, so the rest is copied from it and the N cameras' matrices are computed as one batch."""
     views, jitters = sample_views(camera, recipe, width, height)
     n = len(views)
-    records = np.repeat(uniforms.pack_frame(camera, width, height, scene)[None], n + 1)
+    records = np.repeat(centre[None], n + 1)
     base = unjittered_projection(camera, width, height)
     # Camera.projection's jitter (math3d.jitter_projection: a clip-space shift T @ P), where it applies it
     shift = np.repeat(np.eye(4)[None], n, axis=0)
@@ -276,7 +276,8 @@ def replayed_frame(renderer, plan, camera, encoder):
     n = sample_count(recipe)
     acc = _accumulation_target(renderer, targets)
     moving = _moving(scene, recipe)
-    sg.write_sub_frames(sub_frame_records(camera, recipe, scene, renderer.width, renderer.height),
+    centre = sg.frame_record(camera, renderer.width, renderer.height)  # the frame's own, already packed
+    sg.write_sub_frames(sub_frame_records(camera, recipe, centre, renderer.width, renderer.height),
                         sub_frame_tables(sg, scene, recipe) if moving else None)
     sub_frame = _Recording()
     sub = renderer.encode_frame(plan, camera, sub_frame)
