@@ -33,8 +33,11 @@ def renderer():
 
 def _frame(renderer, scene, recipe):
     frame = renderer.render(scene, scene.camera, recipe)
-    return {"color": frame.color.copy(), "image": frame.image_array().copy(), "depth": frame.depth.copy(),
-            "passes": [p for p in frame.passes], "timed": sorted(frame.timings["passes"])}
+    out = {"color": frame.color.copy(), "image": frame.image_array().copy(), "depth": frame.depth.copy(),
+           "passes": [p for p in frame.passes], "timed": sorted(frame.timings["passes"])}
+    if recipe.shadows is not None:
+        out["visibility"] = frame.aov("visibility", light=0).copy()
+    return out
 
 
 def _both(renderer, scene, recipe, monkeypatch):
@@ -51,19 +54,22 @@ def _both(renderer, scene, recipe, monkeypatch):
 
 
 @pytest.mark.parametrize("techniques", [("blinn-phong", "aa8"), ("blinn-phong", "dof"), ("blinn-phong", "motion-blur"),
-                                        ("toon", "contours", "aa4"), ("unlit", "aa16")])
+                                        ("toon", "contours", "aa4"), ("unlit", "aa16"), ("planar", "motion-blur")])
 def test_replayed_sub_frames_match_the_per_sub_frame_path(renderer, techniques, monkeypatch):
     scene = demo_scene("multipass")
     recipe = recipe_from_techniques(techniques).with_(color_format="rgba32float")
     replayed, fallback = _both(renderer, scene, recipe, monkeypatch)
     plain = renderer.render(scene, scene.camera, recipe_from_techniques(techniques[:-1]).with_(color_format="rgba32float"))
+    if recipe.shadows is not None:
+        visibility = plain.aov("visibility", light=0)
+        assert (visibility < 0.5).sum() > 50  # the planar shadow is there to be replayed
     n = accumulate.sample_count(recipe)
     changed = float(np.abs(replayed["color"] - plain.color).max())
     print(f"{'+'.join(techniques)}: {n} sub-frames, max |replayed − per-sub-frame| colour "
           f"{float(np.abs(replayed['color'] - fallback['color']).max()):.1e}, max change from the plain frame {changed:.3f}")
     assert changed > 0.05  # the sub-frames differ (jitter, lens, shutter): the comparison below can fail
-    for key in ("color", "image", "depth"):
-        assert np.array_equal(replayed[key], fallback[key]), key
+    for key in ("color", "image", "depth", "visibility"):
+        assert np.array_equal(replayed.get(key), fallback.get(key)), key
     assert replayed["passes"] == fallback["passes"] and replayed["passes"].count("accumulate") == n
     if renderer.gpu.has_timestamps:
         assert replayed["timed"] == fallback["timed"]

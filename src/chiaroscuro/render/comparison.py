@@ -15,10 +15,12 @@ def quartiles(values) -> tuple:
 
 def interleaved_samples(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
                         frames: int = 20, warmup: int = 3) -> tuple:
-    """({name: [(wall ms, process CPU ms, GPU ms, Python encode ms), ...] per frame} of each scene in `scenes`
-    (name -> Scene with a camera; `recipes`: name -> Recipe, default Recipe()), readback included, after `warmup`
-    untimed rounds, the order alternating every round (round k's frames are the k-th of every list); and whether
-    the device has timestamps (else GPU ms are 0).  Python encode ms: Frame.timings["cpu_encode_ms"]."""
+    """({name: [(wall ms, process CPU ms, GPU ms, Python encode ms, render thread CPU ms), ...] per frame} of each
+    scene in `scenes` (name -> Scene with a camera; `recipes`: name -> Recipe, default Recipe()), readback included,
+    after `warmup` untimed rounds, the order alternating every round (round k's frames are the k-th of every list);
+    and whether the device has timestamps (else GPU ms are 0).  Python encode ms: Frame.timings["cpu_encode_ms"]
+    (wall clock); render thread CPU ms: this thread's CPU time in Renderer.render (planning, encoding, submit; not
+    the rasteriser's threads nor the readback), which a loaded machine's preemption does not inflate."""
     from .recipe import Recipe
     from .renderer import Renderer
 
@@ -28,13 +30,14 @@ def interleaved_samples(scenes: dict, recipes: dict | None = None, width: int = 
     for k in range(warmup + frames):
         for name in scenes if k % 2 == 0 else reversed(list(scenes)):
             scene = scenes[name]
-            c0, t0 = time.process_time(), time.perf_counter()
+            c0, t0, r0 = time.process_time(), time.perf_counter(), time.thread_time()
             frame = renderer.render(scene, scene.camera, recipes.get(name, Recipe()))
+            render_ms = (time.thread_time() - r0) * 1e3
             frame.image_array()
             wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
             if k >= warmup:
                 timings = frame.timings
-                samples[name].append((wall, cpu, timings["gpu_ms"], timings["cpu_encode_ms"]))
+                samples[name].append((wall, cpu, timings["gpu_ms"], timings["cpu_encode_ms"], render_ms))
     return samples, renderer.gpu.has_timestamps
 
 

@@ -276,8 +276,8 @@ def replayed_frame(renderer, plan, camera, encoder):
     n = sample_count(recipe)
     acc = _accumulation_target(renderer, targets)
     moving = _moving(scene, recipe)
-    centre = sg.frame_record(camera, renderer.width, renderer.height)  # the frame's own, already packed
-    sg.write_sub_frames(sub_frame_records(camera, recipe, centre, renderer.width, renderer.height),
+    own = sg.frame_record(camera, renderer.width, renderer.height)  # the frame camera's, already packed
+    sg.write_sub_frames(sub_frame_records(camera, recipe, own, renderer.width, renderer.height),
                         sub_frame_tables(sg, scene, recipe) if moving else None)
     sub_frame = _Recording()
     sub = renderer.encode_frame(plan, camera, sub_frame)

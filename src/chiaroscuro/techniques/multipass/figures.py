@@ -9,7 +9,7 @@ from ...render.recipe import recipe_from_techniques
 from ...render.registry import demo_scene
 from .accumulate import sample_count
 
-WALL, CPU, GPU, ENCODE = range(4)  # interleaved_samples' columns
+WALL, CPU, GPU, ENCODE, RENDER_THREAD = range(5)  # interleaved_samples' columns
 
 
 def _rows(scene: str, names, width, height, frames, warmup):
@@ -44,16 +44,22 @@ def frame_vs_plain(scene: str = "peer", width: int = 1024, height: int = 768, fr
 
 def python_per_sub_frame(scene: str = "multipass", width: int = 320, height: int = 240, frames: int = 10,
                          warmup: int = 2) -> dict:
-    """The Python an accumulated frame adds per sub-frame: (its encode ms − the plain frame's) / N per interleaved
-    round (Frame.timings' cpu_encode_ms: planning, uploads, encoding, the driver; no GPU work when the sub-frames
-    are replayed in one submission), for aa8, dof and motion blur; value the largest median."""
+    """The Python an accumulated frame adds per sub-frame, (its time − the plain frame's) / N per interleaved round,
+    for aa8, dof and motion blur: of the render thread's CPU time in Renderer.render (planning, uploads, encoding,
+    the driver, the submit call; the value: the largest median) and, beside it, of Frame.timings' cpu_encode_ms
+    (wall clock, which preemption on a loaded machine inflates)."""
     samples, recipes, _ = _rows(scene, ("aa8", "dof", "motion-blur"), width, height, frames, warmup)
-    per = {name: [(a[ENCODE] - p[ENCODE]) / sample_count(recipes[name]) for a, p in zip(rows, samples["plain"])]
-           for name, rows in samples.items() if name != "plain"}
-    text = ", ".join(f"{name} (N={sample_count(recipes[name])}) {_spread(values)}" for name, values in per.items())
+
+    def per_sub_frame(column):
+        return {name: [(a[column] - p[column]) / sample_count(recipes[name]) for a, p in zip(rows, samples["plain"])]
+                for name, rows in samples.items() if name != "plain"}
+
+    thread, encode = per_sub_frame(RENDER_THREAD), per_sub_frame(ENCODE)
+    text = ", ".join(f"{name} (N={sample_count(recipes[name])}) {_spread(thread[name])} (wall clock "
+                     f"{quartiles(encode[name])[0]:.3f})" for name in thread)
     return {"name": f"multipass / accumulation: Python ms per sub-frame ({scene}, {width}x{height}, {frames} frames "
-                    f"interleaved with the plain frame): {text}",
-            "value": max(quartiles(values)[0] for values in per.values()), "unit": "ms per sub-frame"}
+                    f"interleaved with the plain frame; render thread CPU time): {text}",
+            "value": max(quartiles(values)[0] for values in thread.values()), "unit": "ms per sub-frame"}
 
 
 BENCH_FIGURES = (frame_vs_plain, python_per_sub_frame)

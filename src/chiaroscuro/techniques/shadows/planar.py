@@ -316,4 +316,5 @@ def planar_stages(recipe, scene) -> list:
     if not lights:
         return []
     setup = planar_setup(scene, lights, recipe.planar_opacity)
-    return [Stage("planar shadows", VISIBILITY, lambda ctx: encode_planar(ctx, setup), needs_depth=True)]
+    # camera_only: the flattening records are the lights' and planes', the bundles draw over the frame uniforms
+    return [Stage("planar shadows", VISIBILITY, lambda ctx: encode_planar(ctx, setup), needs_depth=True, camera_only=True)]
