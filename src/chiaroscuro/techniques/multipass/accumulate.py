@@ -26,12 +26,14 @@ Sub-frame k (N sub-frames):
     only the object table is rewritten, the recorded bundles stay.
 
 Two ways to run the N + 1 sub-frames (the same pixels, bit for bit: tests/multipass):
-  * replayed (every planned stage is Stage.camera_only): the stage list is encoded once, into a recording
-    (_Recording), for the centre camera; all N + 1 cameras' FrameUniforms (and with motion blur object tables)
-    are packed at once (sub_frame_records) and uploaded in one write each (SceneGpu.write_sub_frames); each
-    sub-frame is then a buffer copy of its record into the frame uniforms (SceneGpu.select_sub_frame) followed
-    by the recorded passes and bundles replayed into the frame's one encoder: one submission, and Python per
-    sub-frame is only the replayed calls;
+  * replayed (every planned stage is Stage.camera_only): the stage list is encoded once for the sub-frames and
+    once for the centre sample, each into a recording (_Recording); all N + 1 cameras' FrameUniforms (and with
+    motion blur object tables) are packed as one batch (sub_frame_records) and uploaded in one write each
+    (SceneGpu.write_sub_frames); each sub-frame is then a buffer copy of its record into the frame uniforms
+    (SceneGpu.select_sub_frame) followed by the recorded passes and bundles replayed into the frame's one
+    encoder: one submission, and Python per sub-frame is only the replayed wgpu calls.  A copy rather than a
+    dynamic offset on group 0, so every bundle and stage binds the frame uniforms as it did, unchanged (a bundle
+    fixes its offsets when recorded: offsets would need N bundles per draw list);
   * per sub-frame (a stage is not camera_only: shadow volumes, CSG, shadow-map lookups, … read ctx.camera or
     write camera-dependent uniforms while encoding): each sub-frame writes its uniforms with queue.write_buffer
     and is encoded and submitted on its own (N + 1 submissions), which keeps those writes ordered.
