@@ -44,12 +44,18 @@ class Stage:
     #: and blends with none of the frame's linear colour, and what it draws into the colour target goes through
     #: the display transform there (display_constants).  One stage without it renders the frame HDR + present.
     direct: bool = False
+    #: Its commands depend on the camera and the object transforms only through the scene's frame uniforms and
+    #: object table (SceneGpu.frame_buffer, object_buffer): recorded once for the frame's camera, they replay for
+    #: another after those change in the encoder (the accumulation buffer's sub-frames; what the stage leaves on
+    #: the context, e.g. a lazily rendered AOV, stays the frame camera's).  False (the safe default): it reads
+    #: ctx.camera into its commands or writes camera-dependent uniforms while encoding: re-encoded per sub-frame.
+    camera_only: bool = False
 
 
 class FrameContext:
     """What a stage may use while encoding one frame."""
 
-    def __init__(self, renderer, targets, scene, scene_gpu, camera, recipe, encoder):
+    def __init__(self, renderer, targets, scene, scene_gpu, camera, recipe, encoder, colour_discarded=False):
         self.renderer = renderer
         self.gpu = renderer.gpu
         self.width, self.height = renderer.width, renderer.height
@@ -65,6 +71,9 @@ class FrameContext:
         self.steps: list[str] = []
         #: Depth already holds the visible surfaces (shading then tests `equal`).
         self.depth_ready = False
+        #: Its colour is overwritten afterwards, its depth, stencil and masks kept (the accumulation buffer's centre
+        #: sample): the built-in shading draws only the depth.
+        self.colour_discarded = colour_discarded
         #: Bit i set: light i's visibility is in layer i of the visibility masks.
         self.shadowed_lights = 0
         #: Slot kind -> (provider(index, obj) -> SlotFill | None, technique): the frame-wide choices techniques

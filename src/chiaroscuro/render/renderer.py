@@ -252,10 +252,10 @@ class Renderer:
         targets.owner = weakref.ref(frame)
         return frame
 
-    def encode_frame(self, plan: FramePlan, camera: Camera, encoder) -> FrameContext:
+    def encode_frame(self, plan: FramePlan, camera: Camera, encoder, colour_discarded=False) -> FrameContext:
         """One frame seen by `camera`: a FrameContext and every planned stage encoded into `encoder` (a frame
-        driver calls this once per sub-frame)."""
-        ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder)
+        driver calls this per sub-frame; colour_discarded: see FrameContext)."""
+        ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder, colour_discarded)
         for stage in plan.stages:
             stage.encode(ctx)
         return ctx
@@ -264,8 +264,8 @@ class Renderer:
         """The frame's stages: every record's providers', a depth pre-pass if one needs depth, forward shading."""
         stages = [st for provider in registry.stage_providers() for st in provider(recipe, scene)]
         if any(st.needs_depth for st in stages):
-            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass, direct=True))
-        stages.append(Stage("scene", SHADE, self._encode_forward, direct=True))  # forward_bundle: display_constants
+            stages.append(Stage("depth", DEPTH, self._encode_depth_prepass, direct=True, camera_only=True))
+        stages.append(Stage("scene", SHADE, self._encode_forward, direct=True, camera_only=True))  # bundles over the frame uniforms; forward_bundle: display_constants
         return sorted(stages, key=lambda st: st.order)
 
     @serialised
@@ -311,7 +311,10 @@ class Renderer:
 
     def _encode_forward(self, ctx):
         """Pass "scene": forward shading of every object the built-in passes draw (forward_bundle), depth test
-        `equal` when the depth is already there (pre-pass)."""
+        `equal` when the depth is already there (pre-pass); only the depth pre-pass when the colour is discarded."""
+        if ctx.colour_discarded:
+            ctx.require_depth()  # the same depth (invariant position), at a depth-only pass's cost
+            return
         rp = ctx.begin_render_pass("scene")
         objects = self._forward_objects(ctx)
         if objects is None or objects:
