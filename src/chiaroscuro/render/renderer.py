@@ -36,7 +36,7 @@ from .frame import Frame
 from .recipe import TONE_MAPPINGS, Recipe
 from .scene_gpu import SceneGpu, texture_terms
 from .shading import (AOV_PASS_ENTRIES, DEFAULT_ENTRIES, DEFAULT_SHADER, DEPTH_PASS_ENTRIES, SlotContext, shading_spec,
-                      surface_spec, writes_depth)
+                      surface_spec, trimmed_entries, writes_depth)
 
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
@@ -333,7 +333,7 @@ class Renderer:
         constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene)
         masks_group = ctx.masks_group() if shadowed else _no_masks(self.gpu).group
         providers = ctx.slot_providers if slot_providers is None else {kind: (p, "caller") for kind, p in slot_providers.items()}
-        specs = {i: shading_spec(ctx, i, scene.objects[i], providers)
+        specs = {i: trimmed_entries(shading_spec(ctx, i, scene.objects[i], providers), scene.objects[i])
                  for i in (range(len(scene.objects)) if objects is None else objects)}
         key = ("forward", states, masks_group, frame_group) + tuple((i, spec[3]) for i, spec in sorted(specs.items()))
         if states is shade_after_depth_state:

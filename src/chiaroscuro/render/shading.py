@@ -29,7 +29,7 @@ from types import MappingProxyType
 from typing import Callable, Mapping, NamedTuple
 
 from ..errors import InputError
-from .varyings import entry_points
+from .varyings import PLAIN_ENTRIES, entry_points
 from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
 SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility", "tone", "subsurface")
@@ -65,6 +65,10 @@ class Slot:
     #: A surface slot that moves the surface off the mesh (distance-map displacement): its fragments write
     #: their depth (and may be discarded), so the depth pre-pass and the AOV pass run it too.
     writes_depth: bool = False
+    #: The slot's functions may read the surface's uv or the mesh's vertex colour (VertexOut.uv / .color); a
+    #: draw none of whose slots, nor its material's textures, nor its mesh's colours need them is drawn with
+    #: outputs without them (render/varyings.PLAIN_ENTRIES).  True unless the slot's file is known not to.
+    reads_uv: bool = True
 
     def __post_init__(self):
         _check_kind(self.kind)
@@ -96,13 +100,14 @@ class SlotFill:
         object.__setattr__(self, "cache_key", (self.slot, self.constants, self.key))
 
 
-VERTEX_NORMAL = Slot("surface", "vertex-normal", "render/slots/vertex_normal.wgsl")
-BLINN_PHONG = Slot("brdf", "blinn-phong", "render/slots/blinn_phong.wgsl")
-CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wgsl")
-NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl")
-VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl")
-NO_TONE = Slot("tone", "none", "render/slots/no_tone.wgsl")
-NO_SUBSURFACE = Slot("subsurface", "none", "render/slots/no_subsurface.wgsl")
+# The defaults read no uv (vertex_normal.wgsl hands it on in Surface.uv, which only the material's textures read).
+VERTEX_NORMAL = Slot("surface", "vertex-normal", "render/slots/vertex_normal.wgsl", reads_uv=False)
+BLINN_PHONG = Slot("brdf", "blinn-phong", "render/slots/blinn_phong.wgsl", reads_uv=False)
+CONSTANT_AMBIENT = Slot("ambient", "constant", "render/slots/constant_ambient.wgsl", reads_uv=False)
+NO_ENVIRONMENT = Slot("environment", "none", "render/slots/no_environment.wgsl", reads_uv=False)
+VISIBILITY_MASKS = Slot("visibility", "masks", "render/slots/visibility_masks.wgsl", reads_uv=False)
+NO_TONE = Slot("tone", "none", "render/slots/no_tone.wgsl", reads_uv=False)
+NO_SUBSURFACE = Slot("subsurface", "none", "render/slots/no_subsurface.wgsl", reads_uv=False)
 DEFAULT_FILLS = {s.kind: SlotFill(s) for s in (VERTEX_NORMAL, BLINN_PHONG, CONSTANT_AMBIENT, NO_ENVIRONMENT, VISIBILITY_MASKS,
                                                NO_TONE, NO_SUBSURFACE)}
 
@@ -220,9 +225,34 @@ def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
     return slot_spec(ctx.gpu, object_fills(ctx, index, obj, providers), ctx.scene_gpu.slot_specs)
 
 
+#: Whether draws may take the plain outputs (PLAIN_ENTRIES) where nothing reads uv or vertex colour; False
+#: draws every object with the full ones (the reference tests/render/test_trimmed_varyings.py compares with).
+TRIM_VARYINGS = True
+
+
+def _plain(spec, reads_uv: bool) -> tuple:
+    """`spec` (shading_spec's or surface_spec's) with its entries' plain twins where `reads_uv` is False."""
+    entries = spec[4]
+    if reads_uv or not TRIM_VARYINGS or any(e not in PLAIN_ENTRIES for e in entries):
+        return spec
+    return spec[:4] + (tuple(PLAIN_ENTRIES[e] for e in entries),) + spec[5:]
+
+
+def trimmed_entries(spec, obj) -> tuple:
+    """A forward-pass shading_spec of scene object `obj` drawn with the plain outputs when none of its slots,
+    its material's textures or its mesh's vertex colours read uv or colour (the common Blinn-Phong draw).
+    For the forward pass's own draws only: a technique with its own vertex entries (CSG) names them itself."""
+    from .scene_gpu import texture_terms
+
+    reads = (any(fill_key[0].reads_uv for fill_key in spec[3]) or texture_terms(obj.material) != 0
+             or obj.mesh.has_colors)
+    return _plain(spec, reads)
+
+
 #: The entries of the passes that need only an object's surface (render/varyings.py), by (the surface slot
-#: has per-vertex data, it writes depth): the depth pre-pass (fragment None: the rasteriser's depth) and
-#: the AOV pass.  A technique's own surface pass (the NPR edges' input) gives its own, with its WGSL file.
+#: has per-vertex data, it writes depth): the depth pre-pass (fragment None: the rasteriser's depth; its
+#: vertex outputs go nowhere, so the plain ones) and the AOV pass (plain where the surface slot reads no uv:
+#: surface_spec).  A technique's own surface pass (the NPR edges' input) gives its own, with its WGSL file.
 DEPTH_PASS_ENTRIES = {(False, False): ("vs_position", None), (True, False): ("vs_position", None),
                       (True, True): ("vs_forward_surface", "fs_depth_surface")}
 AOV_PASS_ENTRIES = {(False, False): ("vs_position", "fs_aov"), (True, False): ("vs_forward_surface", "fs_aov_surface"),
@@ -237,7 +267,10 @@ def surface_spec(ctx, index: int, obj, entries: dict, extra_files: tuple = (), p
     fill = object_fills(ctx, index, obj, providers)[0]
     fills = (fill,) + tuple(DEFAULT_FILLS[k] for k in SLOT_KINDS[1:])
     spec = slot_spec(ctx.gpu, fills, ctx.scene_gpu.slot_specs)
-    return (spec[0] + tuple(extra_files),) + spec[1:4] + (entries[(fill.slot.per_vertex, fill.slot.writes_depth)], spec[5])
+    own = (spec[0] + tuple(extra_files),) + spec[1:4] + (entries[(fill.slot.per_vertex, fill.slot.writes_depth)], spec[5])
+    if entries is DEPTH_PASS_ENTRIES or entries is AOV_PASS_ENTRIES:  # a technique's own entries have no plain twins
+        return _plain(own, fill.slot.reads_uv and entries is AOV_PASS_ENTRIES)
+    return own
 
 
 def writes_depth(spec) -> bool:
