@@ -20,6 +20,7 @@ from typing import Callable, NamedTuple
 from ..errors import InputError
 from ..reference import checks
 from ..scene.demos import CORE_DEMOS, Demo
+from .scaling import peer_scene_by_triangles
 
 
 class CliName(NamedTuple):
@@ -151,6 +152,7 @@ CORE = Technique(
              "object_id", check=checks.GEOMETRY),
     ),
     bench_rows=(("peer", ("blinn-phong",)), ("demo", ("blinn-phong",)), ("demo", ("unlit",))),
+    bench_figures=(peer_scene_by_triangles,),
     demos=CORE_DEMOS,
 )
 
