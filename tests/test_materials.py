@@ -56,3 +56,28 @@ def test_frame_repr_png_is_the_image():
     assert png[:8] == b"\x89PNG\r\n\x1a\n"
     shown = np.asarray(Image.open(io.BytesIO(png)))
     assert np.array_equal(shown, frame.image_array())
+
+
+
+@pytest.mark.parametrize("term", ["specular_texture", "shininess_texture", "emissive_texture", "texture"])
+def test_a_material_swapped_for_one_with_another_texture_is_drawn_with_it(term):
+    """Replacing an object's material by one with a texture for another term redraws with that texture, as a
+    fresh renderer draws it (the recorded draws and bind groups were kept when only the diffuse texture was
+    compared: the new texture went unseen)."""
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+    terms = dict(diffuse=(0.3, 0.3, 0.3), specular=(0.5, 0.5, 0.5), shininess=64.0, emissive=(0.2, 0.2, 0.2))
+    obj = scene.add(cs.Mesh(quad, [[0, 1, 2], [0, 2, 3]], uvs=quad[:, :2]), material=cs.Material(**terms))
+    scene.add_light(cs.DirectionalLight(direction=(0.2, -0.1, -1.0)))
+    camera = cs.Camera.look_at((0.5, 0.5, 2), (0.5, 0.5, 0), orthographic=True, ortho_height=1.0, near=0.5, far=5)
+    recipe = cs.Recipe(color_format="rgba32float")
+    renderer = cs.Renderer(16, 16)
+    texels = np.zeros((2, 2, 4), np.uint8)
+    texels[..., 3] = 255
+    texels[0, 0, :3] = 255
+    before = renderer.render(scene, camera, recipe).color[..., :3]
+    obj.material = cs.Material(**terms, **{term: texels})
+    after = renderer.render(scene, camera, recipe).color[..., :3]
+    fresh = cs.Renderer(16, 16).render(scene, camera, recipe).color[..., :3]
+    assert np.abs(fresh - before).max() > 0.05  # the texture shows
+    assert np.abs(after - fresh).max() <= 1e-6

@@ -365,6 +365,11 @@ def check_surface(mesh, material, name: str):
                              f"({thickness:g} thick): the mesh is the hull the surface is carved into and must enclose it")
 
 
+#: The Material fields holding a texture (diffuse and the per-term ones): the renderer draws an object
+#: with or without each, so a material swap that changes one is structural (scene.SceneObject.material).
+TEXTURE_FIELDS = ("texture", "specular_texture", "shininess_texture", "emissive_texture")
+
+
 @dataclass(frozen=True, eq=False)
 class Material:
     """color = emissive + ambient·scene.ambient + Σ lights radiance·att·(diffuse·tex·max(N·L,0) + specular·max(N·H,0)^shininess).
@@ -437,7 +442,7 @@ class Material:
             raise InputError(f"a material's shininess must be a non-negative number, got {self.shininess!r}")
         if not isinstance(self.two_sided, (bool, np.bool_)):
             raise InputError(f"a material's two_sided must be True or False, got {self.two_sided!r}")
-        for name in ("texture", "specular_texture", "shininess_texture", "emissive_texture"):
+        for name in TEXTURE_FIELDS:
             if getattr(self, name) is not None:
                 try:
                     object.__setattr__(self, name, load_texture(getattr(self, name)))

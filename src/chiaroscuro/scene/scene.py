@@ -16,7 +16,7 @@ import numpy as np
 from ..errors import InputError
 from .frozen import frozen
 from .lights import MAX_LIGHTS, DirectionalLight, Light, PointLight, SpotLight
-from .material import Material, check_surface
+from .material import TEXTURE_FIELDS, Material, check_surface
 from .mesh import Mesh
 
 _scene_ids = itertools.count(1)
@@ -134,7 +134,7 @@ class SceneObject:
         if not isinstance(value, Material):
             raise InputError("an object's material must be a chiaroscuro Material")
         check_surfaces(self.mesh, self._csg, value, self.name)
-        structural = (value.texture is None) != (self._material.texture is None) or value.texture is not self._material.texture \
+        structural = any(getattr(value, name) is not getattr(self._material, name) for name in TEXTURE_FIELDS) \
             or value.two_sided != self._material.two_sided
         self._material = value
         self._changed(structure=structural)
