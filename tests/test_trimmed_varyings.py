@@ -3,7 +3,8 @@ colours carry only world position and normal.  Trimming must not change a pixel:
 twice, trimmed and with every draw on the full outputs (shading.TRIM_VARYINGS = False), and compared — colour
 (≤ 1 LSB of the 8-bit image, ≤ 1e-6 in linear float), depth and AOVs — on a scene that exercises every slot
 default and every reason not to trim: the demo scene's three light kinds and textured ground, a mesh with vertex
-colours, a material with specular, shininess and emissive textures, and a two-sided sheet seen from behind."""
+colours, a material with specular, shininess and emissive textures, and a two-sided sheet seen from behind; and
+through the depth pre-pass (planar shadows), drawn with the plain outputs whatever the material."""
 
 import numpy as np
 import pytest
@@ -52,7 +53,7 @@ def _frames(monkeypatch, trim, recipe):
     return frame.image_array().astype(int), frame.color, frame.depth, {a: frame.aov(a) for a in ("normal", "position", "object_id")}
 
 
-@pytest.mark.parametrize("techniques", [("blinn-phong",), ("shadow-map",), ("unlit",)])
+@pytest.mark.parametrize("techniques", [("blinn-phong",), ("shadow-map",), ("planar",), ("unlit",)])
 def test_trimmed_outputs_draw_the_same_image(monkeypatch, techniques):
     recipe = recipe_from_techniques(list(techniques)).with_(color_format="rgba32float")
     full = _frames(monkeypatch, False, recipe)
