@@ -226,7 +226,7 @@ def shading_spec(ctx, index: int, obj, providers=None) -> tuple:
 
 
 #: Whether draws may take the plain outputs (PLAIN_ENTRIES) where nothing reads uv or vertex colour; False
-#: draws every object with the full ones (the reference tests/render/test_trimmed_varyings.py compares with).
+#: draws every object with the full ones (the reference tests/test_trimmed_varyings.py compares with).
 TRIM_VARYINGS = True
 
 

@@ -64,7 +64,7 @@ PER_VERTEX = (
               "VisibilityVarying(array<vec4<f32>, 4>(vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0), vec4<f32>(0.0)))"),
 )
 #: The core of the draws that read neither uv nor vertex colours (shading.trimmed_entries decides): lavapipe's
-#: vertex stage pays per output component, declared and unread alike (the five unread of uv and colour cost
+#: vertex stage pays per output component, declared and unread alike (the five of uv and colour cost
 #: a 204k-triangle frame 9-10 % of its geometry time), so these draws' outputs carry only what they read;
 #: the fragment sees uv 0 and colour 1 (a mesh without colours: HAS_VERTEX_COLORS = 0).
 PLAIN = tuple(f for f in CORE if f.name in ("world", "normal"))
