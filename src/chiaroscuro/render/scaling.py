@@ -16,7 +16,8 @@ def marginal_costs(triangles, ms) -> list:
 
 def peer_scene_by_triangles(width: int = 1024, height: int = 768, frames: int = 20, warmup: int = 3) -> dict:
     """A bench figure: "peer scene by triangles", ms per frame (GPU timestamps, wall where the device has none) at
-    each level; value = the steepest step's ms per triangle over the first step's (1 = linear growth)."""
+    each level; value = the steepest step's ms per triangle over the first step's (1 = linear growth).  Process
+    CPU ms beside them: on a software rasteriser sharing its cores, the steadier of the two."""
     from ..scene.demos import peer_scene
 
     scenes = {detail: peer_scene(detail) for detail in DETAILS}
@@ -29,5 +30,6 @@ def peer_scene_by_triangles(width: int = 1024, height: int = 768, frames: int = 
     levels = " / ".join(f"{t / 1000:.1f}k {m:.1f}" for t, m in zip(triangles, ms))
     return {"name": f"peer scene by triangles ({width}x{height}, {frames} frames interleaved): {unit} ms per frame "
                     f"{levels}; ms per 100k triangles per step " + " / ".join(f"{s:.1f}" for s in slopes)
-                    + f"; CPU ms " + " / ".join(f"{med[d][1]:.1f}" for d in DETAILS),
+                    + "; process CPU ms " + " / ".join(f"{med[d][1]:.1f}" for d in DETAILS) + ", per 100k triangles per step "
+                    + " / ".join(f"{s:.1f}" for s in marginal_costs(triangles, [med[d][1] for d in DETAILS])),
             "value": max(slopes) / slopes[0] if slopes[0] > 0 else float("nan"), "unit": "× the first step's ms per triangle"}
