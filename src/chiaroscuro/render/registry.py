@@ -21,6 +21,7 @@ from typing import Callable, NamedTuple
 from ..errors import InputError
 from ..reference import checks
 from ..scene.demos import CORE_DEMOS, Demo
+from .scaling import peer_scene_by_triangles
 
 
 class CliName(NamedTuple):
@@ -160,7 +161,8 @@ CORE = Technique(
              "object_id", check=checks.GEOMETRY),
     ),
     bench_rows=(("peer", ("blinn-phong",)), ("demo", ("blinn-phong",)), ("demo", ("unlit",))),
-    bench_figures=(functools.partial(_direct_vs_hdr, "peer"), functools.partial(_direct_vs_hdr, "demo")),
+    bench_figures=(functools.partial(_direct_vs_hdr, "peer"), functools.partial(_direct_vs_hdr, "demo"),
+                   peer_scene_by_triangles),
     demos=CORE_DEMOS,
 )
 
