@@ -258,8 +258,9 @@ def cmd_bench(args) -> int:
 
     check_size(get_gpu(), width, height)  # a bad size fails before the progress bar starts
 
-    with tqdm(total=total_frames(args.frames), unit="frame", desc="bench", file=sys.stderr, dynamic_ncols=True) as bar:
-        report = run_bench(width, height, args.frames, bar=bar)
+    with tqdm(total=total_frames(args.frames, scaling=args.scaling), unit="round", desc="bench", file=sys.stderr,
+              dynamic_ncols=True) as bar:
+        report = run_bench(width, height, args.frames, bar=bar, scaling=args.scaling)
     print(format_table(report))
     if args.json:
         write_atomically(args.json, lambda tmp: write_json(report, tmp))
@@ -349,10 +350,13 @@ def build_parser() -> argparse.ArgumentParser:
     g.add_argument("-o", "--output", default="gallery", help="output folder (default gallery/)")
     g.add_argument("--size", default="640x480", help="card image size WIDTHxHEIGHT")
     g.set_defaults(func=cmd_gallery)
-    b = sub.add_parser("bench", help="GPU/CPU/wall ms per frame per technique, against the floor")
+    b = sub.add_parser("bench", help="wall/CPU/GPU ms per frame per technique, interleaved with floor frames")
     b.add_argument("--size", default="1024x768", help="WIDTHxHEIGHT (default 1024x768)")
     b.add_argument("--frames", type=int, default=20, help="timed frames per row after warm-up (default 20)")
     b.add_argument("--json", metavar="FILE", help="also write the figures as JSON")
+    b.add_argument("--scaling", action="store_true",
+                   help="also sweep the peer scene over 12.8k-937k triangles and 512²-2048² pixels against the "
+                        "raw Blinn-Phong pipeline (minutes longer)")
     b.set_defaults(func=cmd_bench)
     k = sub.add_parser("bake", help="precompute a technique's textures (occlusion intervals) into an .npz file")
     k.add_argument("kind", choices=["intervals"], help="intervals: the sun's visible intervals per texel (shadows='intervals')")

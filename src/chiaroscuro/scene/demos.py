@@ -63,14 +63,17 @@ def _demo() -> Scene:
     return scene
 
 
-def _peer() -> Scene:
+def peer_scene(sphere_subdivisions: int = 5, ground_divisions: int = 50) -> Scene:
+    """The peer scene (about 51k triangles); the bench's triangle sweep refines or coarsens its spheres (the
+    small one a level below) and its ground: (4, 25) 12.8k, (6, 100) 204k, (7, 316) 937k triangles."""
     scene = Scene(background=(0.1, 0.1, 0.12), ambient=(0.1, 0.1, 0.1))
-    scene.add(Mesh.plane((10, 10), (50, 50), name="ground"), material=Material(diffuse=(0.6, 0.6, 0.6)))
-    sphere = Mesh.icosphere(5, 1.0, name="sphere")
+    scene.add(Mesh.plane((10, 10), (ground_divisions, ground_divisions), name="ground"),
+              material=Material(diffuse=(0.6, 0.6, 0.6)))
+    sphere = Mesh.icosphere(sphere_subdivisions, 1.0, name="sphere")
     for x in (-1.6, 1.6):
         scene.add(sphere, material=Material(diffuse=(0.8, 0.3, 0.2), specular=(0.3, 0.3, 0.3), shininess=32),
                   transform=math3d.translate((x, 1, 0)))
-    scene.add(Mesh.icosphere(4, 0.6, name="small sphere"),
+    scene.add(Mesh.icosphere(sphere_subdivisions - 1, 0.6, name="small sphere"),
               material=Material(diffuse=(0.2, 0.4, 0.8), specular=(0.3, 0.3, 0.3), shininess=32),
               transform=math3d.translate((0, 0.6, 2.2)))
     cube = Mesh.box((0.8, 0.8, 0.8), name="cube")
@@ -94,6 +97,6 @@ def _spheres() -> Scene:
 
 CORE_DEMOS = (
     Demo("demo", "a ground plane, a torus knot, spheres, a box and a torus under three lights (100k+ triangles)", _demo),
-    Demo("peer", "the scene every peer renderer draws in the bench (about 51k triangles, one directional light)", _peer),
+    Demo("peer", "the scene every peer renderer draws in the bench (about 51k triangles, one directional light)", peer_scene),
     Demo("spheres", "a sphere over a plane with one point light (small; used by tests and examples)", _spheres),
 )
