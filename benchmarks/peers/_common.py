@@ -41,6 +41,9 @@ def parse_args(argv=None):
     # (chiaroscuro only). A bare --shadows means "map".
     p.add_argument("--shadows", nargs="?", const="map", default=None, choices=("map", "volumes"),
                    help="the directional light casts shadows (map, or volumes for chiaroscuro)")
+    # chiaroscuro only: redraw the shadow map every frame, as the peers do (it is cached for a still scene).
+    p.add_argument("--map-every-frame", action="store_true",
+                   help="chiaroscuro: the scene changes every frame, so its shadow map is redrawn every frame")
     return p.parse_args(argv)
 
 
@@ -65,22 +68,37 @@ def save_png(img: np.ndarray, path: str) -> None:
     Image.fromarray(np.ascontiguousarray(img)).save(path)
 
 
+def held(render_and_read):
+    """``render_and_read`` whose image is made a numpy array in host memory inside the timed call (some APIs
+    return views / memoryviews); the last image is kept as ``.last``."""
+    def frame():
+        frame.last = np.asarray(render_and_read())
+    frame.last = None
+    return frame
+
+
 def time_frames(render_and_read, frames: int, warmup: int):
     """Call ``render_and_read()`` (must return a numpy image) warmup+frames times.
 
-    Returns (per-frame milliseconds of the timed frames, last image).
+    Returns (wall ms, process CPU ms of the timed frames, last image).
     """
-    img = None
+    frame = held(render_and_read)
     for _ in range(warmup):
-        img = render_and_read()
-    times = []
+        frame()
+    times, cpu = [], []
     for _ in range(frames):
-        t0 = time.perf_counter()
-        img = render_and_read()
-        # make sure we really hold host memory (some APIs return views/memoryviews)
-        img = np.asarray(img)
+        c0, t0 = time.process_time(), time.perf_counter()
+        frame()
         times.append((time.perf_counter() - t0) * 1000.0)
-    return times, img
+        cpu.append((time.process_time() - c0) * 1000.0)
+    return times, cpu, frame.last
+
+
+def spread_ms(prefix: str, xs) -> dict:
+    """{prefix}median_ms, {prefix}p10_ms, {prefix}p25_ms, {prefix}p75_ms, {prefix}p90_ms of ``xs``."""
+    t = np.asarray(xs, dtype=float)
+    return {f"{prefix}median_ms": float(np.median(t)),
+            **{f"{prefix}p{q}_ms": float(np.percentile(t, q)) for q in (10, 25, 75, 90)}}
 
 
 def run_peer(peer: str, setup, args=None) -> None:
@@ -105,7 +123,7 @@ def run_peer(peer: str, setup, args=None) -> None:
               "traceback": traceback.format_exc()})
         sys.exit(1)
     try:
-        times, img = time_frames(render_and_read, args.frames, args.warmup)
+        times, cpu, img = time_frames(render_and_read, args.frames, args.warmup)
     except Exception as exc:  # pragma: no cover
         emit({"peer": peer, "status": "error", "error": f"{type(exc).__name__}: {exc}",
               "traceback": traceback.format_exc()})
@@ -113,7 +131,6 @@ def run_peer(peer: str, setup, args=None) -> None:
     img = np.asarray(img)
     if args.save:
         save_png(img, args.save)
-    t = np.asarray(times)
     emit({
         "peer": peer,
         "status": "ok",
@@ -122,9 +139,9 @@ def run_peer(peer: str, setup, args=None) -> None:
         "frames": len(times),
         "warmup": args.warmup,
         "times_ms": [round(x, 4) for x in times],
-        "median_ms": float(np.median(t)),
-        "p10_ms": float(np.percentile(t, 10)),
-        "p90_ms": float(np.percentile(t, 90)),
+        "cpu_times_ms": [round(x, 4) for x in cpu],
+        **spread_ms("", times),
+        **spread_ms("cpu_", cpu),
         "triangles": int(scene["triangle_count"]),
         "image_shape": list(img.shape),
         "image_dtype": str(img.dtype),

@@ -12,7 +12,8 @@ Each timed frame is ``renderer.render(scene, camera)`` followed by
 ``--shadows`` (= ``--shadows map``): the frame is
 ``renderer.render(scene, camera, cs.Recipe(shadows="map"))`` -- a shadow map of
 the library defaults (2048 x 2048 depth32float, orthographic view fitted to the
-scene bounds, 3 x 3 PCF). ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
+scene bounds, 3 x 3 PCF). ``--shadows map --map-every-frame``: the scene's version moves every frame, so the map is redrawn every frame
+as the peers' are (the fair row; without it the map is cached for the still scene). ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
 -- stencil shadow volumes, z-fail with caps (reported by run.py as
 ``chiaroscuro-volumes``, not counted as a peer).
 
@@ -64,17 +65,15 @@ def setup(scene_desc, args):
                                fov_y=cam["fov_y"], near=cam["near"], far=cam["far"])
     renderer = cs.Renderer(width=scene_desc["width"], height=scene_desc["height"])
     recipe = cs.Recipe(shadows=args.shadows) if args.shadows else None  # None: the library default
-    # chiaroscuro keeps a static scene's shadow map from frame to frame (pygfx and
-    # pyrender re-render theirs every frame). PEERS_CS_MAP_EVERY_FRAME=1 (experiment)
-    # alternates two recipes whose slope bias differs by 1e-9, which is part of the
-    # map's cache key, so the map is re-rendered on every frame with the same result.
-    every_frame = args.shadows == "map" and os.environ.get("PEERS_CS_MAP_EVERY_FRAME", "") in ("1", "true", "yes")
-    recipes = [recipe, recipe.with_(shadow_slope_bias=recipe.shadow_slope_bias + 1e-9)] if every_frame else [recipe]
-    counter = [0]
+    # chiaroscuro keeps a still scene's shadow map from frame to frame (pygfx and pyrender redraw theirs every
+    # frame). --map-every-frame: the scene changes every frame (its version moves; nothing visible changes),
+    # so the map is redrawn for every frame, as the peers' are.
+    every_frame = args.shadows == "map" and args.map_every_frame
 
     def render_and_read():
-        counter[0] += 1
-        frame = renderer.render(scene, camera, recipes[counter[0] % len(recipes)])
+        if every_frame:
+            scene.ambient = scene.ambient  # a new scene version: the shadow map is out of date
+        frame = renderer.render(scene, camera, recipe)
         return frame.image_array()  # (H, W, 4) uint8 sRGB
 
     info = {"version": getattr(cs, "__version__", "?"),
@@ -86,7 +85,7 @@ def setup(scene_desc, args):
         if args.shadows == "map":
             info["shadow_settings"] = (f"Recipe(shadows='map'): {recipe.shadow_map_size}x{recipe.shadow_map_size} map, "
                                        f"{recipe.shadow_pcf}x{recipe.shadow_pcf} PCF, fitted to the scene bounds, "
-                                       + ("re-rendered every frame (PEERS_CS_MAP_EVERY_FRAME)" if every_frame
+                                       + ("redrawn every frame (--map-every-frame)" if every_frame
                                           else "cached while the scene is static"))
         else:
             info["shadow_settings"] = (f"Recipe(shadows='volumes'): stencil shadow volumes, z-fail with caps, "

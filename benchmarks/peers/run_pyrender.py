@@ -138,7 +138,7 @@ def setup(scene_desc, args):
 
     # Time the stock path (colour + depth readback and linearisation) first.
     Renderer._read_main_framebuffer = stock_reader
-    stock_times, _ = time_frames(lambda: r.render(scene, flags=flags)[0], args.frames, args.warmup)
+    stock_times, _, _ = time_frames(lambda: r.render(scene, flags=flags)[0], args.frames, args.warmup)
     Renderer._read_main_framebuffer = color_reader
 
     def render_and_read():
