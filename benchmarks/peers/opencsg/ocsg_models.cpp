@@ -9,7 +9,8 @@
 //   f32[V*3] positions (world, y up), f32[V*3] normals, u32[T*3] indices.
 //
 // usage: ocsg_models SIZE FRAMES MODEL.bin [PREFIX]
-// prints one line per algorithm: "RESULT <name> <render median ms> <render min ms> <frame median ms>"
+// prints one line per algorithm: "RESULT <name> <render median ms> <render min ms> <frame median ms>
+// <frame median process CPU ms>" (std::clock: this process's CPU time, llvmpipe's threads included)
 #include <GL/glew.h>
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -17,6 +18,7 @@
 #include <opencsg.h>
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -101,8 +103,9 @@ int main(int argc, char** argv) {
     for (auto& c : cfgs) {
         OpenCSG::setOption(OpenCSG::AlgorithmSetting, c.algo);
         OpenCSG::setOption(OpenCSG::DepthComplexitySetting, c.dc);
-        std::vector<double> tcsg, tframe;
+        std::vector<double> tcsg, tframe, tcpu;
         for (int f = 0; f < FR + 3; ++f) {
+            std::clock_t c0 = std::clock();
             auto t0 = std::chrono::steady_clock::now();
             glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);
             OpenCSG::render(prims);
@@ -119,10 +122,12 @@ int main(int argc, char** argv) {
             if (f >= 3) {
                 tcsg.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
                 tframe.push_back(std::chrono::duration<double, std::milli>(t2 - t0).count());
+                tcpu.push_back(1000.0 * double(std::clock() - c0) / CLOCKS_PER_SEC);
             }
         }
-        std::sort(tcsg.begin(), tcsg.end()); std::sort(tframe.begin(), tframe.end());
-        printf("RESULT %s %.3f %.3f %.3f\n", c.name, tcsg[tcsg.size() / 2], tcsg[0], tframe[tframe.size() / 2]);
+        std::sort(tcsg.begin(), tcsg.end()); std::sort(tframe.begin(), tframe.end()); std::sort(tcpu.begin(), tcpu.end());
+        printf("RESULT %s %.3f %.3f %.3f %.3f\n", c.name, tcsg[tcsg.size() / 2], tcsg[0], tframe[tframe.size() / 2],
+               tcpu[tcpu.size() / 2]);
         if (prefix) {
             std::vector<unsigned char> px(S * S * 3);
             glPixelStorei(GL_PACK_ALIGNMENT, 1);

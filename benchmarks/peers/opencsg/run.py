@@ -10,10 +10,13 @@
    view (gluPerspective(40, 1, 0.5, 20), gluLookAt(3, 2.5, 4.5)) at SIZE².
 3. Runs every OpenCSG algorithm setting (Goldfeather, SCS; with occlusion queries; with depth-complexity
    sampling) and chiaroscuro's (goldfeather, scs), back to back, medians after 3 warm-up frames:
-   - OpenCSG "csg": OpenCSG::render() + glFinish(); "frame": that + the shading pass (depth `equal`);
-   - chiaroscuro "csg": GPU time of the CSG depth passes (timestamps); "frame": wall time of
-     renderer.render() until the GPU is done (depth, shading, the empty forward pass), no readback.
-   Ratios are chiaroscuro / OpenCSG's *best* setting for that model (target < 1.0).
+   - OpenCSG "frame": OpenCSG::render() + the shading pass (depth `equal`) + glFinish(), wall and process
+     CPU time (std::clock); "csg": OpenCSG::render() + glFinish() alone;
+   - chiaroscuro "frame": renderer.render() until the GPU is done (depth, shading, the empty forward pass),
+     no readback, wall and process CPU time; "csg": GPU time of the CSG depth passes (timestamps).
+   The fair figure is the whole frame against the whole frame: chiaroscuro's best setting ÷ OpenCSG's best
+   setting by whole frame, wall and CPU (issue 13's target ≤ 0.5).  "csg" figures are listed per setting
+   only: GPU timestamps against a wall time including glFinish are not the same measure.
 4. manifold3d: the Boolean computed as a mesh then rendered, against image-space CSG, for a first
    frame of a new model and for an interactive edit (one subtracted primitive moved).
 """
@@ -90,8 +93,9 @@ def run_opencsg(exe, size, frames, model_file, save_prefix=None) -> dict:
     results = {}
     for line in out.stdout.splitlines():
         if line.startswith("RESULT "):
-            _, name, med, best, frame = line.split()
-            results[name] = {"csg_ms": float(med), "csg_min_ms": float(best), "frame_ms": float(frame)}
+            _, name, med, best, frame, *cpu = line.split()  # a harness built before CPU time: 4 fields
+            results[name] = {"csg_ms": float(med), "csg_min_ms": float(best), "frame_ms": float(frame),
+                             "frame_cpu_ms": float(cpu[0]) if cpu else float("nan")}
     return results
 
 
@@ -116,18 +120,20 @@ def run_chiaroscuro(renderer, scene, frames, algorithms=("scs", "goldfeather")) 
         for _ in range(3):
             renderer.render(scene, scene.camera, recipe)
         sync()
-        walls, csg_ms, gpu_ms = [], [], []
+        walls, cpus, csg_ms, gpu_ms = [], [], [], []
         passes = ()
         for _ in range(frames):
-            t0 = time.perf_counter()
+            c0, t0 = time.process_time(), time.perf_counter()
             frame = renderer.render(scene, scene.camera, recipe)
             sync()
             walls.append((time.perf_counter() - t0) * 1e3)
+            cpus.append((time.process_time() - c0) * 1e3)
             t = frame.timings
             csg_ms.append(sum(v for k, v in t["passes"].items() if k.startswith("csg") and k != "csg shade"))
             gpu_ms.append(t["gpu_ms"])
             passes = frame.passes
         out[algo] = {"csg_ms": statistics.median(csg_ms), "frame_ms": statistics.median(walls),
+                     "frame_cpu_ms": statistics.median(cpus),
                      "gpu_ms": statistics.median(gpu_ms), "passes": len(passes)}
     return out
 
@@ -263,21 +269,23 @@ def main(argv=None) -> int:
 
 
 def format_report(report) -> str:
-    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {report['adapter']}"]
-    lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'csg ms':>7} {'frame':>7} | "
-                 f"{'chiaroscuro':<12} {'csg ms':>7} {'frame':>7} | {'csg ratio':>9} {'frame ratio':>11}")
+    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {report['adapter']}",
+             "whole frame against whole frame, each side's best setting by frame wall time; ratio = chiaroscuro ÷ OpenCSG:"]
+    lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'frame':>7} {'CPU':>7} | "
+                 f"{'chiaroscuro':<12} {'frame':>7} {'CPU':>7} | {'ratio wall':>10} {'CPU':>6}")
     for name, e in report["models"].items():
         ours = min(e["chiaroscuro"].items(), key=lambda kv: kv[1]["frame_ms"])
         if "opencsg" in e:
-            best = min(e["opencsg"].items(), key=lambda kv: kv[1]["csg_ms"])
-            ocsg = f"{best[0]:<15} {best[1]['csg_ms']:>7.2f} {best[1]['frame_ms']:>7.2f}"
-            ratio = f"{ours[1]['csg_ms'] / best[1]['csg_ms']:>9.2f} {ours[1]['frame_ms'] / best[1]['frame_ms']:>11.2f}"
+            best = min(e["opencsg"].items(), key=lambda kv: kv[1]["frame_ms"])
+            ocsg = f"{best[0]:<15} {best[1]['frame_ms']:>7.2f} {best[1]['frame_cpu_ms']:>7.2f}"
+            ratio = (f"{ours[1]['frame_ms'] / best[1]['frame_ms']:>10.2f} "
+                     f"{ours[1]['frame_cpu_ms'] / best[1]['frame_cpu_ms']:>6.2f}")
         else:
             ocsg, ratio = f"{'(not built)':<15} {'':>7} {'':>7}", ""
         lines.append(f"{name:<12} {e['primitives']:>5} {e['triangles']:>6} | {ocsg} | "
-                     f"{ours[0]:<12} {ours[1]['csg_ms']:>7.2f} {ours[1]['frame_ms']:>7.2f} | {ratio}")
+                     f"{ours[0]:<12} {ours[1]['frame_ms']:>7.2f} {ours[1]['frame_cpu_ms']:>7.2f} | {ratio}")
     lines.append("")
-    lines.append("every setting (csg ms / frame ms):")
+    lines.append("every setting (csg ms / frame ms; OpenCSG's csg ms is wall time to glFinish, ours GPU timestamps):")
     for name, e in report["models"].items():
         parts = [f"{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e.get("opencsg", {}).items()]
         parts += [f"chiaroscuro-{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e["chiaroscuro"].items()]
