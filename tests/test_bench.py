@@ -220,6 +220,9 @@ def test_cli_bench_prints_the_interleaved_figures_first_and_writes_them_all(smal
                 "wall_p75", "cpu_ms", "cpu_p25", "cpu_p75", "gpu_ms", "cpu_encode_ms", "passes", "floor_wall_ms"):
         assert key in row, key
     assert row["wall_x_floor"] == row["floor_x"] and rows["floor"]["floor_x"] == 1.0
+    frames = row["frames_ms"]
+    assert len(frames["row"]["wall"]) == len(frames["floor"]["cpu"]) == 2
+    assert row["floor_x"] == pytest.approx(np.median(np.divide(frames["row"]["wall"], frames["floor"]["wall"])))
     assert report["raw_blinn_phong"]["size"] == [48, 32] and "cpu_x" in report["raw_blinn_phong"]
 
 

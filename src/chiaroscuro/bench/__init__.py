@@ -20,7 +20,7 @@ from ..gpu.cache import format_cache_stats
 from ..render import Recipe, Renderer, recipe_from_techniques, registry
 from ..render.registry import demo_scene
 from ..scene.demos import peer_scene
-from .interleave import Samples, compare, run_interleaved, summary
+from .interleave import Samples, compare, frames_of, run_interleaved, summary
 from .raw import raw_renderer
 
 #: (scene, technique names) rows: every technique record's bench_rows (render/registry.py), always current.
@@ -85,7 +85,7 @@ def measure_row(renderer: Renderer, scene, camera, recipe: Recipe, frames: int, 
     row = summary(samples["row"])
     row.update(compare(samples["row"], samples["floor"], "floor_"))
     row.update(summary(samples["floor"], "floor_"), passes=ours.passes,
-               cpu_encode_ms=float(np.median(ours.encode_ms[warmup:])))
+               cpu_encode_ms=float(np.median(ours.encode_ms[warmup:])), frames_ms=frames_of(samples))
     return row, samples["floor"]
 
 
@@ -105,7 +105,7 @@ def raw_comparison(renderer: Renderer, scene, frames: int, warmup: int = WARMUP,
     diff = np.abs(ours.image[..., :3].astype(np.int16) - last["image"][..., :3].astype(np.int16))
     out = {"size": [renderer.width, renderer.height], "triangles": scene.triangle_count, "frames": frames}
     out.update(summary(samples["ours"], "ours_"), **summary(samples["raw"], "raw_"))
-    out.update(compare(samples["ours"], samples["raw"]))
+    out.update(compare(samples["ours"], samples["raw"]), frames_ms=frames_of(samples))
     out.update(image_mean_abs_diff=float(diff.mean()), image_p99_abs_diff=float(np.percentile(diff, 99)))
     return out
 

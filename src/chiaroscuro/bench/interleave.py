@@ -63,6 +63,11 @@ def run_interleaved(frames: dict, count: int, warmup: int = 3, on_round=None) ->
     return samples
 
 
+def frames_of(samples: dict) -> dict:
+    """Every timed frame of each kind, for the JSON: {kind: {"wall": […], "cpu": […], "gpu": […]}} (ms, in order)."""
+    return {name: {"wall": s.wall, "cpu": s.cpu, "gpu": s.gpu} for name, s in samples.items()}
+
+
 def summary(s: Samples, prefix: str = "") -> dict:
     """Flat figures of one kind's samples: {prefix}wall_ms, {prefix}wall_p25, … for wall, cpu and gpu."""
     out = {}
