@@ -172,6 +172,8 @@ def test_the_scaling_sweep_measures_each_size_and_its_growth(monkeypatch):
         size_ratio = after["amount"] / before["amount"]
         assert after["growth"] == pytest.approx(after["ours_wall_ms"] / before["ours_wall_ms"] / size_ratio)
         assert after["raw_growth"] == pytest.approx(after["raw_wall_ms"] / before["raw_wall_ms"] / size_ratio)
+        assert after["cpu_growth"] == pytest.approx(after["ours_cpu_ms"] / before["ours_cpu_ms"] / size_ratio)
+        assert after["raw_cpu_growth"] == pytest.approx(after["raw_cpu_ms"] / before["raw_cpu_ms"] / size_ratio)
     lines = bench.format_scaling(sweep)
     assert len(lines) == 2 + len(sweep) and "growth" in lines[1]
 

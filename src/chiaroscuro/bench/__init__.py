@@ -112,8 +112,8 @@ def raw_comparison(renderer: Renderer, scene, frames: int, warmup: int = WARMUP,
 
 def scaling_sweep(width: int, height: int, frames: int, warmup: int = WARMUP, bar=None) -> list:
     """The raw comparison over the triangle sweep (at width×height) and the pixel sweep (51k triangles): one
-    entry per size, with `growth`: (ours' wall ms ÷ the previous size's) ÷ (size ÷ previous size) — above 1,
-    cost grows faster than linearly there."""
+    entry per size, with `growth` / `cpu_growth`: (ours' wall / CPU ms ÷ the previous size's) ÷ (size ÷
+    previous size) — above 1, cost grows faster than linearly there; raw_… the same of the raw pipeline."""
     out = []
     renderer = Renderer(width, height)
     for kind, sizes in (("triangles", SCALING_SCENES), ("pixels", SCALING_SIDES)):
@@ -127,8 +127,10 @@ def scaling_sweep(width: int, height: int, frames: int, warmup: int = WARMUP, ba
             entry = raw_comparison(r, scene, frames, warmup, bar, f"scaling {kind} {amount}")
             entry.update(sweep=kind, amount=amount)
             if previous is not None:
-                entry["growth"] = (entry["ours_wall_ms"] / previous["ours_wall_ms"]) / (amount / previous["amount"])
-                entry["raw_growth"] = (entry["raw_wall_ms"] / previous["raw_wall_ms"]) / (amount / previous["amount"])
+                for side, prefix in (("ours", ""), ("raw", "raw_")):
+                    for clock, name in (("wall", "growth"), ("cpu", "cpu_growth")):
+                        key = f"{side}_{clock}_ms"
+                        entry[prefix + name] = (entry[key] / previous[key]) / (amount / previous["amount"])
             out.append(entry)
             previous = entry
     return out
@@ -190,13 +192,14 @@ def format_raw(raw: dict) -> str:
 
 def format_scaling(sweep: list) -> list:
     lines = ["scaling (peer scene, ours vs raw Blinn-Phong interleaved; growth = cost ratio ÷ size ratio to the "
-             "row above, 1 = linear):",
-             f"{'sweep':<9} {'amount':>9} {'ours wall':>10} {'ours CPU':>9} {'raw wall':>9} {'raw CPU':>8} "
-             f"{'ours/raw':>17} {'growth':>7} {'raw growth':>10}"]
+             "row above, 1 = linear; wall / CPU):",
+             f"{'sweep':<9} {'amount':>9} {'ours ms':>15} {'raw ms':>15} {'ours/raw wall':>17} {'CPU':>17} "
+             f"{'growth':>11} {'raw growth':>11}"]
     for e in sweep:
-        growth = f"{e['growth']:>7.2f} {e['raw_growth']:>10.2f}" if "growth" in e else f"{'-':>7} {'-':>10}"
-        lines.append(f"{e['sweep']:<9} {e['amount']:>9} {e['ours_wall_ms']:>10.2f} {e['ours_cpu_ms']:>9.2f} "
-                     f"{e['raw_wall_ms']:>9.2f} {e['raw_cpu_ms']:>8.2f} {_range(e, 'x'):>17} {growth}")
+        growth = (f"{e['growth']:>5.2f}/{e['cpu_growth']:<5.2f} {e['raw_growth']:>5.2f}/{e['raw_cpu_growth']:<5.2f}"
+                  if "growth" in e else f"{'-':>11} {'-':>11}")
+        lines.append(f"{e['sweep']:<9} {e['amount']:>9} {e['ours_wall_ms']:>7.2f}/{e['ours_cpu_ms']:<7.2f} "
+                     f"{e['raw_wall_ms']:>7.2f}/{e['raw_cpu_ms']:<7.2f} {_range(e, 'x'):>17} {_range(e, 'cpu_x'):>17} {growth}")
     return lines
 
 
