@@ -20,6 +20,9 @@ from ..gpu.flags import BU, SS, TU, MapMode
 SHADER = Path(__file__).with_name("raw_blinn_phong.wgsl")
 COLOR_FORMAT = "rgba8unorm-srgb"
 DEPTH_FORMAT = "depth32float"
+#: This pipeline's own depth convention, the textbook one (0 at the near plane, 1 at the far, test "less"), so
+#: it clears to 1 — not the renderer's reversed-Z gpu.state.CLEAR_DEPTH, which it does not share on purpose.
+CLEAR_DEPTH = 1.0
 #: Per-object uniforms sit at multiples of this (WebGPU's minimum uniform-buffer offset alignment).
 OBJECT_STRIDE = 256
 #: FrameUniforms: view_proj (16 floats), eye, to_light, light, ambient (4 each).
@@ -153,7 +156,7 @@ class RawBlinnPhong:
             color_attachments=[{"view": self.color_view, "load_op": "clear", "store_op": "store",
                                 "clear_value": self.background}],
             depth_stencil_attachment={"view": self.depth_view, "depth_load_op": "clear", "depth_store_op": "discard",
-                                      "depth_clear_value": 1.0})
+                                      "depth_clear_value": CLEAR_DEPTH})
         rp.set_pipeline(self.pipeline)
         rp.set_bind_group(0, self.frame_group)
         for vertices, indices, count, group in self.draws:
