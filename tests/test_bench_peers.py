@@ -164,3 +164,28 @@ def test_run_py_measures_the_in_process_peers_in_pairs_and_the_rest_alone(monkey
     ran.clear()
     assert peers_run.main(["--frames", "2", "--subprocess"]) == 0
     assert ran == ["vispy", "pygfx", "pyrender", "chiaroscuro"]
+
+
+# -- OpenCSG: the whole frame against the whole frame ---------------------------------------------------------
+def _load_opencsg_runner(path=PEERS / "opencsg" / "run.py"):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("opencsg_run", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def test_the_opencsg_figure_is_our_whole_frame_over_opencsgs_best_whole_frame():
+    """OpenCSG's SCS+OQ has the fastest CSG passes but Goldfeather the fastest whole frame: the ratio is ours'
+    best whole frame (wall, and CPU) over Goldfeather's, never our GPU timestamps over their wall time."""
+    report = {"size": 512, "frames": 5, "adapter": "test", "models": {"m": {
+        "primitives": 3, "triangles": 100,
+        "opencsg": {"SCS+OQ": {"csg_ms": 10.0, "frame_ms": 50.0, "frame_cpu_ms": 40.0},
+                    "Goldfeather": {"csg_ms": 30.0, "frame_ms": 40.0, "frame_cpu_ms": 32.0}},
+        "chiaroscuro": {"scs": {"csg_ms": 2.0, "frame_ms": 20.0, "frame_cpu_ms": 8.0, "gpu_ms": 3.0, "passes": 3},
+                        "goldfeather": {"csg_ms": 9.0, "frame_ms": 30.0, "frame_cpu_ms": 6.0, "gpu_ms": 9.0, "passes": 8}}}}}
+    line = next(l for l in _load_opencsg_runner().format_report(report).splitlines() if l.startswith("m "))
+    cells = line.split("|")
+    assert "Goldfeather" in cells[1] and "scs" in cells[2]
+    assert cells[3].split() == ["0.50", "0.25"]  # 20 / 40 wall, 8 / 32 CPU
