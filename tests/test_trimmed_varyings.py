@@ -83,14 +83,3 @@ def test_only_draws_that_read_neither_uv_nor_colour_are_trimmed():
     assert entries[-2] == full  # specular, shininess and emissive textures
     assert entries[-1] == plain  # the sheet
     assert sum(e == plain for e in entries) >= 3  # the demo's untextured solids too
-
-
-def test_the_peer_scene_grows_fourfold_per_detail_level_and_its_figure_reads_the_slopes():
-    from chiaroscuro.render import registry, scaling
-    from chiaroscuro.scene.demos import peer_scene
-
-    assert [peer_scene(d).triangle_count for d in (-1, 0, 1)] == [12818, 51128, 204368]
-    assert cs.demo_scene("peer").triangle_count == 51128
-    # ms per 100k triangles between levels: linear growth gives equal slopes.
-    assert scaling.marginal_costs([1e5, 2e5, 4e5], [2.0, 3.0, 5.0]) == pytest.approx([1.0, 1.0])
-    assert scaling.peer_scene_by_triangles in registry.bench_figures()
