@@ -51,6 +51,19 @@ def test_blur_matches_correlate1d(gpu, sigma):
     assert np.abs(got - want).max() < 1e-5
 
 
+@pytest.mark.parametrize("sigma", [0.19, 0.3, 0.49])
+def test_narrow_blur_leaves_out_only_negligible_taps(gpu, sigma):
+    """Narrow Gaussians (d'Eon's first two at 1024² are 0.19 and 0.49 texels) stop at the first tap whose weight is
+    below 2⁻²⁵ of the centre's: against all 9 taps (scipy), on texels spanning six decades, the result moves by
+    less than 2⁻²³ of the largest texel beside float32 rounding."""
+    rng = np.random.default_rng(6)
+    image = (10.0 ** rng.uniform(-3, 3, (N, N, 3))).astype(np.float32)
+    got = tsd.blur_texels(gpu, image, _one(sigma))[..., :3]
+    k = ref.dense_kernel(sigma)
+    want = correlate1d(correlate1d(image.astype(np.float64), k, axis=1, mode="nearest"), k, axis=0, mode="nearest")
+    assert np.all(np.abs(got - want) <= 2e-6 * want + 2.0 ** -23 * image.max())
+
+
 def test_separable_equals_2d(gpu):
     rng = np.random.default_rng(2)
     image = rng.random((N, N, 3)).astype(np.float32)

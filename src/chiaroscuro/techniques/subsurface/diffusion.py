@@ -22,10 +22,14 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
    taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims).
+   A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
+   the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
-Every map is rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
+The gutter and blur passes are fragment passes of a full-screen triangle over the map (lavapipe writes render
+targets a tile at a time and storage textures a texel at a time: half the cost of compute passes).  Every map is
+rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
 map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
 (Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
 cache=False (a moving light's cost, the bench's fair figure).
@@ -41,8 +45,8 @@ import numpy as np
 from ...errors import InputError
 from ...gpu.flags import SS, TU
 from ...gpu.layout import register_generated
-from ...gpu.pipelines import bind_group_layout, compute_pipeline
-from ...gpu.state import Cull, PassState
+from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.state import FULLSCREEN, Cull, PassState
 from ...render.context import VISIBILITY, Stage
 from ...reference import checks
 from ...render.recipe import Options, is_real
@@ -256,21 +260,22 @@ register_generated("techniques/subsurface/diffusion_entries.wgsl",
                    + vertex_entries("vs_light_map", "uv_space_vertex(v)") + "\n\n"
                    + fragment_entries("fs_light_map", "light_map_texel", "LightMapTexel") + "\n")
 
-_TEX = (SS.COMPUTE, "unfilterable-texture", None)
-_OUT = (SS.COMPUTE, "storage-texture", MAP_FORMAT)
-#: The dilation: irradiance and stretch in, each texel's source (r32uint), both dilated out.
-DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (4,) + _OUT, (5,) + _OUT, (6, SS.COMPUTE, "uint-texture", None))
-#: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map and the new sum out.
-BLUR_LAYOUT = ((0, SS.COMPUTE, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _OUT, (5,) + _OUT)
-#: ACCUMULATE of diffusion_blur.wgsl: the first pass along u (no sum), the pass along v starting / adding to it.
-NO_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
+_TEX = (SS.FRAGMENT, "unfilterable-texture", None)
+#: The dilation: irradiance and stretch in, each texel's source (r32uint); both dilated out as its render targets.
+DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
+#: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map (and the new sum) its targets.
+BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
+#: ACCUMULATE of diffusion_blur.wgsl: the pass along v starting the sum (the first Gaussian) / adding to it.
+FIRST_SUM, ADD_SUM = 1, 2
+#: The gutter and blur passes: a full-screen triangle over the map, every texel written once (no depth, no blend).
+MAP_PASS = FULLSCREEN
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
                       layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
 
 
-def _map_texture(gpu, size: int, label: str, render: bool = False):
-    usage = TU.TEXTURE_BINDING | TU.STORAGE_BINDING | TU.COPY_SRC | TU.COPY_DST | (TU.RENDER_ATTACHMENT if render else 0)
+def _map_texture(gpu, size: int, label: str):
+    usage = TU.TEXTURE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
@@ -281,13 +286,18 @@ def blur_params(gpu, axis: int, sigma: float, per_texel, weight) -> dict:
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
-def _dispatch(gpu, encoder, pass_name, ctx, pipeline, group, size):
-    cp = ctx.begin_compute_pass(pass_name) if ctx is not None else encoder.begin_compute_pass()
-    cp.set_pipeline(pipeline)
-    cp.set_bind_group(0, group)
-    n = (size + 7) // 8
-    cp.dispatch_workgroups(n, n, 1)
-    cp.end()
+def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets):
+    """Record one full-screen pass over the map: fragment `entry` of BLUR_SHADER writing the views `targets`."""
+    pipeline = render_pipeline(gpu, BLUR_SHADER, MAP_PASS, (MAP_FORMAT,) * len(targets), None, (layout,),
+                               vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry=entry, constants=constants)
+    # "load": the triangle writes every texel, so a clear would only add a pass over the memory.
+    attachments = [{"view": view, "load_op": "load", "store_op": "store"} for view in targets]
+    rp = (ctx.begin_render_pass(pass_name, depth=False, color_attachments=attachments) if ctx is not None
+          else encoder.begin_render_pass(color_attachments=attachments))
+    rp.set_pipeline(pipeline)
+    rp.set_bind_group(0, group)
+    rp.draw(3)
+    rp.end()
 
 
 def _group(gpu, layout, resources):
@@ -300,7 +310,6 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: five size² MAP_FORMAT textures
     (two for the blurred maps, one between the two axes, two for the sum).  Returns the index in `textures` of the
     sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
-    size = textures[0].size[0]
     views = [t.create_view() for t in textures]
     constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
     current, between, sums = source_view, views[2], (3, 4)
@@ -310,11 +319,12 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         target = views[blurred[k % 2]]
         sum_in = views[sums[(k + 1) % 2]]
         sum_out = views[sums[k % 2]]
-        for axis, (src, dst, mode) in enumerate(((current, between, NO_SUM), (between, target, FIRST_SUM if k == 0 else ADD_SUM))):
-            pipeline = compute_pipeline(gpu, BLUR_SHADER, "blur", (BLUR_LAYOUT,), constants + (("ACCUMULATE", mode),))
+        along_v = constants + (("ACCUMULATE", FIRST_SUM if k == 0 else ADD_SUM),)
+        for axis, (src, targets, entry, consts) in enumerate(((current, (between,), "fs_blur_u", constants),
+                                                              (between, (target, sum_out), "fs_blur_v", along_v))):
             group = _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, axis, sigma, per_texel, weight)), (1, src),
-                                              (2, stretch_view), (3, sum_in), (4, dst), (5, sum_out)))
-            _dispatch(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, pipeline, group, size)
+                                              (2, stretch_view), (3, sum_in)))
+            _draw(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, entry, consts, BLUR_LAYOUT, group, targets)
         current = target
         total = sums[k % 2]
     return total
@@ -345,10 +355,9 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
 def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, sources, ctx=None):
     """Record the gutter pass: (light, stretch) -> (out_light, out_stretch) with each gutter texel's value read
     from its nearest chart texel (`sources`: gutter_sources as an r32uint view)."""
-    pipeline = compute_pipeline(gpu, BLUR_SHADER, "dilate", (DILATE_LAYOUT,))
-    group = _group(gpu, DILATE_LAYOUT, ((1, light.create_view()), (2, stretch.create_view()), (6, sources),
-                                        (4, out_light.create_view()), (5, out_stretch.create_view())))
-    _dispatch(gpu, encoder, "diffusion gutter", ctx, pipeline, group, light.size[0])
+    group = _group(gpu, DILATE_LAYOUT, ((1, light.create_view()), (2, stretch.create_view()), (6, sources)))
+    _draw(gpu, encoder, "diffusion gutter", ctx, "fs_dilate", (), DILATE_LAYOUT, group,
+          (out_light.create_view(), out_stretch.create_view()))
 
 
 class ObjectLightMap:
@@ -357,7 +366,7 @@ class ObjectLightMap:
 
     def __init__(self, gpu, size: int):
         self.size = size
-        self.light, self.stretch = _map_texture(gpu, size, "diffusion light map", True), _map_texture(gpu, size, "diffusion stretch", True)
+        self.light, self.stretch = _map_texture(gpu, size, "diffusion light map"), _map_texture(gpu, size, "diffusion stretch")
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
         self.blurs = [_map_texture(gpu, size, "diffusion blur") for _ in range(5)]
         self.rendered = None

@@ -1,6 +1,9 @@
-// Texture-space diffusion's passes over the light map (diffusion.py), one invocation per texel: the gutter
-// dilation and the separable blurs of the sum-of-Gaussians profile.  Every map is rgba32float read with
-// textureLoad (exact texels); reads past the map's edge clamp to it (scipy.ndimage's mode "nearest").
+// Texture-space diffusion's passes over the light map (diffusion.py), one fragment per texel of a full-screen
+// triangle drawn over the map: the gutter dilation and the separable blurs of the sum-of-Gaussians profile.
+// Fragment passes, not compute: lavapipe writes render targets a tile at a time, storage textures one texel at
+// a time (a blur pass costs about 40 % less).  Every map is rgba32float read with textureLoad (exact texels);
+// reads past the map's edge clamp to it (scipy.ndimage's mode "nearest").
+#include "fullscreen_pass.wgsl"
 
 struct BlurPass {
     axis: vec4<f32>,    // xy: (1, 0) along u (the map's x), (0, 1) along v
@@ -13,28 +16,31 @@ struct BlurPass {
 override TAPS: i32 = 4;
 // The blur's width per texel from the stretch map (binding 2), else the uniform figure.
 override STRETCH: bool = true;
-// 0: only the blurred map (the pass along u); 1: also sum = weight · blurred (the first Gaussian's pass along
-// v); 2: sum = sum so far + weight · blurred.
-override ACCUMULATE: u32 = 0u;
+// The pass along v: 1: sum = weight · blurred (the first Gaussian); 2: sum = sum so far + weight · blurred.
+override ACCUMULATE: u32 = 1u;
+// A tap whose weight (the centre's is 1) is below 2⁻²⁵ is left out with all beyond it: the weights' total, ≥ 1,
+// is then bit-identical (two such taps add less than half its unit in the last place), and the sum moves by
+// less than 2⁻²⁴ of the largest texel read.  d'Eon's narrowest Gaussian at 1024² (σ 0.19 texels) needs 3 taps.
+const NEGLIGIBLE: f32 = 2.9802322e-8;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
-@group(0) @binding(4) var blurred_out: texture_storage_2d<rgba32float, write>;
-@group(0) @binding(5) var second_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
+
+// Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's blurred map and sum.
+struct TwoMaps {
+    @location(0) first: vec4<f32>,
+    @location(1) second: vec4<f32>,
+};
 
 // Gutter dilation: a texel the light-map pass left empty (a < ½) takes the irradiance and stretch of the texel
 // `gutter_source` names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter).
-@compute @workgroup_size(8, 8)
-fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
+@fragment
+fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let size = vec2<i32>(textureDimensions(source));
-    var p = vec2<i32>(id.xy);
-    if (any(p >= size)) {
-        return;
-    }
-    let at = p;
+    var p = vec2<i32>(at.xy);
     if (textureLoad(source, p, 0).a < 0.5) {
         let i = i32(textureLoad(gutter_source, p, 0).r);
         let q = vec2<i32>(i % size.x, i / size.x);
@@ -42,8 +48,7 @@ fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
             p = q;
         }
     }
-    textureStore(blurred_out, at, textureLoad(source, p, 0));
-    textureStore(second_out, at, textureLoad(stretch_map, p, 0));
+    return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
 }
 
 // The pass's standard deviation at texel p, in texels.
@@ -62,40 +67,50 @@ fn sigma_texels(p: vec2<i32>) -> f32 {
 // tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
 // not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
 // rest by the recurrence w_(k+1) = w_k · r^(2k+1).
-@compute @workgroup_size(8, 8)
-fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
+fn blurred_texel(p: vec2<i32>) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(source));
-    let p = vec2<i32>(id.xy);
-    if (any(p >= size)) {
-        return;
-    }
     let centre = textureLoad(source, p, 0);
-    var blurred = vec4<f32>(0.0);
-    if (centre.a >= 0.5) {
-        let sigma = sigma_texels(p);
-        let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
-        let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
-        let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
-        var sum = centre.rgb;
-        var total = 1.0;
-        var w = 1.0;
-        var ratio = r;  // r^(2k+1) for the next k
-        for (var k = 1; k <= TAPS; k++) {
-            w *= ratio;
-            ratio *= r * r;
-            let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
-            let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
-            let wb = w * step(0.5, before.a);
-            let wa = w * step(0.5, after.a);
-            sum += wb * before.rgb + wa * after.rgb;
-            total += wb + wa;
+    if (centre.a < 0.5) {
+        return vec4<f32>(0.0);
+    }
+    let sigma = sigma_texels(p);
+    let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
+    let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+    let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
+    var sum = centre.rgb;
+    var total = 1.0;
+    var w = 1.0;
+    var ratio = r;  // r^(2k+1) for the next k
+    for (var k = 1; k <= TAPS; k++) {
+        w *= ratio;
+        if (w < NEGLIGIBLE) {
+            break;
         }
-        blurred = vec4<f32>(sum / total, 1.0);
+        ratio *= r * r;
+        let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
+        let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
+        let wb = w * step(0.5, before.a);
+        let wa = w * step(0.5, after.a);
+        sum += wb * before.rgb + wa * after.rgb;
+        total += wb + wa;
     }
-    textureStore(blurred_out, p, blurred);
-    if (ACCUMULATE == 1u) {
-        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred.rgb, blurred.a));
-    } else if (ACCUMULATE == 2u) {
-        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred.rgb, blurred.a));
+    return vec4<f32>(sum / total, 1.0);
+}
+
+// The pass along u: the blurred map only.
+@fragment
+fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    return blurred_texel(vec2<i32>(at.xy));
+}
+
+// The pass along v: the blurred map (the next Gaussian's source) and the profile's sum so far.
+@fragment
+fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    let blurred = blurred_texel(p);
+    var so_far = vec3<f32>(0.0);
+    if (ACCUMULATE == 2u) {
+        so_far = textureLoad(sum_so_far, p, 0).rgb;
     }
+    return TwoMaps(blurred, vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a));
 }
