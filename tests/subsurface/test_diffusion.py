@@ -395,3 +395,46 @@ def test_card_check_fails_a_blur_that_loses_light():
     camera = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=40.0)
     frame = cs.Renderer(48, 48).render(scene, camera)
     assert not checks.DIFFUSION.measure(frame, scene).ok
+
+
+def test_texel_rectangles_cover_exactly_the_mask():
+    """The gutter and blur passes draw only these rectangles: their union must be the mask, each texel once."""
+    rng = np.random.default_rng(7)
+    for shape, fill in (((40, 50), 0.5), ((64, 64), 0.97), ((33, 17), 0.05), ((8, 8), 0.0)):
+        mask = rng.random(shape) < fill
+        painted = np.zeros(shape, np.int64)
+        for x0, y0, x1, y1 in tsd.texel_rectangles(mask):
+            painted[y0:y1, x0:x1] += 1
+        assert np.array_equal(painted, mask.astype(np.int64))
+    # A plane's one chart and its gutter: a handful of rectangles, not one per row.
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
+    inset = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
+    gutter, blurred = tsd.map_regions(inset, 64, 3)
+    assert len(blurred) <= 2 * 6 + 1 and len(gutter) <= 4 * 6 + 2
+
+
+def test_a_light_map_reused_for_a_new_gutter_matches_a_fresh_one():
+    """The blurs write only the charts and their gutter, the rest of each map kept at 0: a light map drawn with a
+    wide gutter, then a narrow one, must not keep the wide gutter's texels (they would read as covered)."""
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
+    inset = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
+
+    def material(gutter):  # σ 1.5 world units = 24 texels: the taps reach well past either gutter
+        return cs.Material(diffuse=(1, 1, 1), subsurface=cs.TextureSpaceDiffusion(
+            size=N, profile=((2.25, (1, 1, 1)),), scale=1.0, gutter=gutter))
+
+    def scene(gutter):
+        s = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+        s.add(inset, material=material(gutter))
+        s.add_light(cs.SpotLight(position=(0.3, 1.0, 0.0), direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0,
+                                 inner_angle=20.0, outer_angle=40.0))
+        return s
+
+    recipe = cs.Recipe(color_format="rgba32float")
+    renderer, s = cs.Renderer(32, 32), scene(12)
+    renderer.render(s, _camera(), recipe)
+    s.objects[0].material = material(1)
+    got = renderer.render(s, _camera(), recipe)
+    want = cs.Renderer(32, 32).render(scene(1), _camera(), recipe)
+    assert np.array_equal(got.aov("diffusion_light_map0"), want.aov("diffusion_light_map0"))
+    assert np.array_equal(got.color, want.color)

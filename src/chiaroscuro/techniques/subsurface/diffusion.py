@@ -12,23 +12,26 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    visibility masks (shadow volumes, planar shadows, the lookup pass) index camera pixels, which the uv-space
    pass cannot read: lights shadowed that way are left out of the light map (screen_space_lights), and the
    shading pass gives them the BRDF's own diffuse with their shadows, undiffused.
-2. gutter (diffusion_blur.wgsl `dilate`): each texel outside every chart within `gutter` texels of one takes its
-   nearest chart texel's value (one pass: the nearest texel is found once per mesh and size, by scipy's distance
-   transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black.
+2. gutter (diffusion_blur.wgsl `fs_dilate`): each texel outside every chart within `gutter` texels of one takes
+   its nearest chart texel's value (the nearest texel is found once per mesh and size, by scipy's distance
+   transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black: the map
+   copied, then one pass drawn over the gutter texels only.
 3. blurs (`blur`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
    incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
    compose by adding variances), along u then v, and accumulates w_k · G_k.  The blur's standard deviation in
    texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for
    the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
-   taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims).
+   taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims),
+   and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
+   0 beyond them.
    A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
    the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
-The gutter and blur passes are fragment passes of a full-screen triangle over the map (lavapipe writes render
-targets a tile at a time and storage textures a texel at a time: half the cost of compute passes).  Every map is
+The gutter and blur passes are fragment passes (lavapipe writes render targets a tile at a time and storage
+textures a texel at a time: half the cost of compute passes).  Every map is
 rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
 map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
 (Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
@@ -43,9 +46,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...errors import InputError
-from ...gpu.flags import SS, TU
+from ...gpu.flags import BU, SS, TU
 from ...gpu.layout import register_generated
-from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.pipelines import VertexLayout, bind_group_layout, render_pipeline
 from ...gpu.state import FULLSCREEN, Cull, PassState
 from ...render.context import VISIBILITY, Stage
 from ...reference import checks
@@ -237,6 +240,52 @@ def gutter_sources(mesh, size: int, gutter: int) -> np.ndarray:
     return cached[key]
 
 
+def texel_rectangles(mask: np.ndarray) -> np.ndarray:
+    """Rectangles (column0, row0, column1, row1, ends exclusive) whose union is the True texels of `mask`: each
+    row's runs, a run of rows with the same runs merged into one rectangle."""
+    padded = np.zeros((mask.shape[0], mask.shape[1] + 2), np.int8)
+    padded[:, 1:-1] = mask
+    out, open_rows = [], {}  # (column0, column1) -> first row, for the runs of the rows so far
+    for row in range(mask.shape[0] + 1):
+        edges = np.flatnonzero(np.diff(padded[row])) if row < mask.shape[0] else np.empty(0, np.int64)
+        runs = set(zip(edges[0::2].tolist(), edges[1::2].tolist()))
+        for run in set(open_rows) - runs:
+            out.append((run[0], open_rows.pop(run), run[1], row))
+        for run in runs - set(open_rows):
+            open_rows[run] = row
+    return np.array(sorted(out, key=lambda r: (r[1], r[0])), np.int64).reshape(-1, 4)
+
+
+def rectangle_triangles(rects: np.ndarray, size: int) -> np.ndarray:
+    """Two triangles per texel rectangle as float32 NDC (x, y) vertices (6 per rectangle) of a size² map, row 0
+    at NDC y = +1: a draw that covers exactly those texels' centres."""
+    x0, y0, x1, y1 = (rects.T.astype(np.float64) / size) * 2.0
+    x0, x1, y0, y1 = x0 - 1.0, x1 - 1.0, 1.0 - y0, 1.0 - y1
+    corners = np.stack([np.stack(c, -1) for c in ((x0, y0), (x1, y0), (x0, y1), (x0, y1), (x1, y0), (x1, y1))], 1)
+    return corners.reshape(-1, 2).astype(np.float32)
+
+
+_REGIONS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> {(size, gutter): rectangles}
+
+
+def map_regions(mesh, size: int, gutter: int) -> tuple:
+    """(gutter texels, blurred texels) of a size² light map as texel rectangles (texel_rectangles): the texels the
+    gutter pass fills, and those the blurs can find covered (the charts as the rasteriser may cover them, their
+    gutter, one texel more for centres within rounding of an edge); outside them every map stays 0.  Cached per
+    mesh, size and gutter."""
+    from scipy.ndimage import binary_dilation
+
+    cached = _REGIONS.setdefault(mesh, {})
+    if (size, gutter) not in cached:
+        sources = gutter_sources(mesh, size, gutter)
+        gutter_texels = sources != np.arange(size * size, dtype=np.uint32).reshape(size, size)
+        r = mesh.render
+        covered = uv_coverage(r.uvs, r.indices, size, edges=True)[::-1] > 0
+        blurred = binary_dilation(covered | gutter_texels, np.ones((3, 3), bool))
+        cached[(size, gutter)] = (texel_rectangles(gutter_texels), texel_rectangles(blurred))
+    return cached[(size, gutter)]
+
+
 def texel_world_size(mesh, size: int) -> float:
     """World units per light-map texel, one figure for the whole mesh (stretch=False): √(world area / uv area) / size
     (object space: the object's transform scales it, diffusion.py `_uniform_stretch`)."""
@@ -267,7 +316,7 @@ DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None
 BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
 #: ACCUMULATE of diffusion_blur.wgsl: the pass along v starting the sum (the first Gaussian) / adding to it.
 FIRST_SUM, ADD_SUM = 1, 2
-#: The gutter and blur passes: a full-screen triangle over the map, every texel written once (no depth, no blend).
+#: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
@@ -286,17 +335,34 @@ def blur_params(gpu, axis: int, sigma: float, per_texel, weight) -> dict:
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
-def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets):
-    """Record one full-screen pass over the map: fragment `entry` of BLUR_SHADER writing the views `targets`."""
+#: The vertices of a map region: NDC (x, y), rectangle_triangles.
+REGION_VERTEX = VertexLayout(8, ((0, "float32x2", 0),))
+
+
+def map_region(gpu, rects: np.ndarray, size: int):
+    """(vertex buffer, vertex count) drawing the texel rectangles `rects` of a size² map (None: no texels)."""
+    if len(rects) == 0:
+        return None
+    vertices = rectangle_triangles(rects, size)
+    return gpu.buffer(vertices, BU.VERTEX, label="diffusion map region"), len(vertices)
+
+
+def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets, region):
+    """Record one pass over `region` (map_region) of the map: fragment `entry` of BLUR_SHADER writing `targets`
+    (no pass where the region has no texels)."""
+    if region is None:
+        return
     pipeline = render_pipeline(gpu, BLUR_SHADER, MAP_PASS, (MAP_FORMAT,) * len(targets), None, (layout,),
-                               vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry=entry, constants=constants)
-    # "load": the triangle writes every texel, so a clear would only add a pass over the memory.
+                               vertex_layouts=(REGION_VERTEX,), vertex_entry="vs_region", fragment_entry=entry,
+                               constants=constants)
+    # "load": the texels outside the region keep their 0 (or, the gutter pass, the light map's copy).
     attachments = [{"view": view, "load_op": "load", "store_op": "store"} for view in targets]
     rp = (ctx.begin_render_pass(pass_name, depth=False, color_attachments=attachments) if ctx is not None
           else encoder.begin_render_pass(color_attachments=attachments))
     rp.set_pipeline(pipeline)
     rp.set_bind_group(0, group)
-    rp.draw(3)
+    rp.set_vertex_buffer(0, region[0])
+    rp.draw(region[1])
     rp.end()
 
 
@@ -305,11 +371,12 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
-def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, ctx=None):
+def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, region, ctx=None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
     `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: five size² MAP_FORMAT textures
-    (two for the blurred maps, one between the two axes, two for the sum).  Returns the index in `textures` of the
-    sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    (two for the blurred maps, one between the two axes, two for the sum), 0 outside `region` (map_region: every
+    covered texel of the source).  Returns the index in `textures` of the sum.  Public for the oracles (a given map
+    blurred exactly as the light map is)."""
     views = [t.create_view() for t in textures]
     constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
     current, between, sums = source_view, views[2], (3, 4)
@@ -324,7 +391,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
                                                               (between, (target, sum_out), "fs_blur_v", along_v))):
             group = _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, axis, sigma, per_texel, weight)), (1, src),
                                               (2, stretch_view), (3, sum_in)))
-            _draw(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, entry, consts, BLUR_LAYOUT, group, targets)
+            _draw(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, entry, consts, BLUR_LAYOUT, group, targets, region)
         current = target
         total = sums[k % 2]
     return total
@@ -345,19 +412,23 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
         stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
     textures = [_map_texture(gpu, n, "diffusion blur") for _ in range(5)]
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
-    total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None, textures)
+    whole = map_region(gpu, np.array([(0, 0, n, n)]), n)
+    total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None, textures, whole)
     gpu.queue.submit([encoder.finish()])
     from ...gpu.readback import Readback
 
     return Readback(gpu).texture(textures[total])
 
 
-def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, sources, ctx=None):
-    """Record the gutter pass: (light, stretch) -> (out_light, out_stretch) with each gutter texel's value read
-    from its nearest chart texel (`sources`: gutter_sources as an r32uint view)."""
+def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, sources, region, ctx=None):
+    """Record the gutter pass: (light, stretch) copied to (out_light, out_stretch), then each gutter texel (`region`,
+    map_region) given the value of its nearest chart texel (`sources`: gutter_sources as an r32uint view): a copy
+    is a memcpy on lavapipe, a pass over the whole map cost as much as the light map."""
+    for a, b in ((light, out_light), (stretch, out_stretch)):
+        encoder.copy_texture_to_texture({"texture": a}, {"texture": b}, a.size)
     group = _group(gpu, DILATE_LAYOUT, ((1, light.create_view()), (2, stretch.create_view()), (6, sources)))
     _draw(gpu, encoder, "diffusion gutter", ctx, "fs_dilate", (), DILATE_LAYOUT, group,
-          (out_light.create_view(), out_stretch.create_view()))
+          (out_light.create_view(), out_stretch.create_view()), region)
 
 
 class ObjectLightMap:
@@ -375,6 +446,12 @@ class ObjectLightMap:
         self.diffused_texture = self.diffused = None
         self.dilated = None  # (irradiance, stretch) after the gutter pass, the blurs' input
         self.gutter_key = self.gutter_view = None
+        #: map_region of the gutter texels and of the blurred ones (None: no gutter texels).
+        self.gutter_region = self.blur_region = None
+
+    def chain(self) -> list:
+        """The textures the gutter and blur passes write: 0 outside their regions."""
+        return [self.gutter_light, self.gutter_stretch, *self.blurs]
 
 
 _STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # SceneGpu -> {id(object): ObjectLightMap}
@@ -410,12 +487,21 @@ def _uniform_stretch(obj, size) -> tuple:
     return (w, w)
 
 
-def _gutter_view(gpu, lm, mesh, choice):
-    """The gutter sources of this light map on the GPU (uploaded once per mesh, size and gutter)."""
+def _gutter_view(ctx, lm, mesh, choice):
+    """The gutter sources of this light map on the GPU and its regions (uploaded once per mesh, size and gutter;
+    a light map that held another mesh's is cleared: its texels outside the new regions must be 0)."""
+    gpu = ctx.gpu
     key = (id(mesh), choice.size, choice.gutter)
     if lm.gutter_key != key:
+        if lm.gutter_key is not None:
+            clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
+            for texture in lm.chain():
+                ctx.begin_render_pass("diffusion clear", depth=False, color_attachments=[
+                    {"view": texture.create_view(), **clear}]).end()
         texels = gutter_sources(mesh, choice.size, choice.gutter)
         lm.gutter_view = gpu.texture(texels[..., None], "r32uint", "diffusion gutter sources")
+        gutter, blurred = map_regions(mesh, choice.size, choice.gutter)
+        lm.gutter_region, lm.blur_region = map_region(gpu, gutter, choice.size), map_region(gpu, blurred, choice.size)
         lm.gutter_key = key
     return lm.gutter_view
 
@@ -464,11 +550,12 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
         {"view": lm.light.create_view(), **clear}, {"view": lm.stretch.create_view(), **clear}])
     rp.execute_bundles([bundle])
     rp.end()
-    sources = _gutter_view(gpu, lm, obj.mesh, choice)
-    encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.gutter_light, lm.gutter_stretch, sources, ctx)
+    sources = _gutter_view(ctx, lm, obj.mesh, choice)
+    encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.gutter_light, lm.gutter_stretch, sources,
+                    lm.gutter_region, ctx)
     light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
-                         _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, ctx)
+                         _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_region, ctx)
     if lm.diffused_texture is not lm.blurs[total]:
         lm.diffused_texture = lm.blurs[total]
         lm.diffused = lm.diffused_texture.create_view()

@@ -1,9 +1,15 @@
-// Texture-space diffusion's passes over the light map (diffusion.py), one fragment per texel of a full-screen
-// triangle drawn over the map: the gutter dilation and the separable blurs of the sum-of-Gaussians profile.
-// Fragment passes, not compute: lavapipe writes render targets a tile at a time, storage textures one texel at
-// a time (a blur pass costs about 40 % less).  Every map is rgba32float read with textureLoad (exact texels);
-// reads past the map's edge clamp to it (scipy.ndimage's mode "nearest").
-#include "fullscreen_pass.wgsl"
+// Texture-space diffusion's passes over the light map (diffusion.py), one fragment per texel they write: the
+// gutter dilation and the separable blurs of the sum-of-Gaussians profile.  Fragment passes, not compute:
+// lavapipe writes render targets a tile at a time, storage textures one texel at a time (a blur pass costs about
+// half).  Every map is rgba32float read with textureLoad (exact texels); reads past the map's edge clamp to it
+// (scipy.ndimage's mode "nearest").
+
+// The texels a pass writes, as rectangles of whole texels, two triangles each (diffusion.map_regions: the gutter,
+// or the charts and their gutter; outside them the maps stay 0), in NDC from the CPU.
+@vertex
+fn vs_region(@location(0) ndc: vec2<f32>) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(ndc, 0.0, 1.0);
+}
 
 struct BlurPass {
     axis: vec4<f32>,    // xy: (1, 0) along u (the map's x), (0, 1) along v
