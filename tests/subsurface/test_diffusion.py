@@ -35,6 +35,16 @@ def gpu():
     return get_gpu()
 
 
+@pytest.fixture(params=["blended", "in the shader"])
+def sum_path(request, monkeypatch, gpu):
+    """The profile's sum both ways: blended into one target (devices with float32-blendable, this one) and added in
+    the shader to the sum so far (the others)."""
+    if request.param == "blended" and not tsd.blended_sum(gpu):
+        pytest.skip("this device does not blend float32 targets")
+    monkeypatch.setattr(tsd, "blended_sum", lambda gpu: request.param == "blended")
+    return request.param
+
+
 def _one(sigma_texels):
     """A single-pass profile: (σ world units, white weight) with one world unit per texel."""
     return ((float(sigma_texels), (1.0, 1.0, 1.0)),)
@@ -73,7 +83,7 @@ def test_separable_equals_2d(gpu):
     assert np.abs(got - want).max() < 1e-6
 
 
-def test_sum_of_gaussians_matches_numpy(gpu):
+def test_sum_of_gaussians_matches_numpy(gpu, sum_path):
     rng = np.random.default_rng(3)
     image = rng.random((N, N, 3)).astype(np.float32)
     profile = ((1.0, (0.5, 0.2, 0.1)), (4.0, (0.3, 0.3, 0.0)), (9.0, (0.2, 0.5, 0.9)))
@@ -99,7 +109,7 @@ def test_delta_spreads_into_the_configured_gaussian(gpu):
     assert abs(var[0] / variance - 1) < 0.02 and abs(var[1] / variance - 1) < 0.02
 
 
-def test_delta_spreads_into_the_skin_profile_red_channel(gpu):
+def test_delta_spreads_into_the_skin_profile_red_channel(gpu, sum_path):
     scale = 2.2  # texels per mm: the widest Gaussian σ = 6 texels
     choice = cs.TextureSpaceDiffusion(profile="skin", scale=scale)
     got = tsd.blur_texels(gpu, _delta(), choice.passes())
@@ -109,7 +119,7 @@ def test_delta_spreads_into_the_skin_profile_red_channel(gpu):
     assert abs(var[0] / want - 1) < 0.02 and abs(var[1] / want - 1) < 0.02
 
 
-def test_blur_conserves_energy_on_a_guarded_patch(gpu):
+def test_blur_conserves_energy_on_a_guarded_patch(gpu, sum_path):
     rng = np.random.default_rng(4)
     image = np.zeros((128, 128, 3), np.float32)
     image[32:96, 32:96] = rng.random((64, 64, 3))  # a 32-texel guard band: more than the widest kernel's reach

@@ -18,7 +18,8 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    copied, then one pass drawn over the gutter texels only.
 3. blurs (`blur`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
    incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
-   compose by adding variances), along u then v, and accumulates w_k · G_k.  The blur's standard deviation in
+   compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target where the
+   device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard deviation in
    texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for
    the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
@@ -49,7 +50,7 @@ from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
 from ...gpu.layout import register_generated
 from ...gpu.pipelines import VertexLayout, bind_group_layout, render_pipeline
-from ...gpu.state import FULLSCREEN, Cull, PassState
+from ...gpu.state import FULLSCREEN, Blend, Cull, PassState
 from ...render.context import VISIBILITY, Stage
 from ...reference import checks
 from ...render.recipe import Options, is_real
@@ -314,10 +315,14 @@ _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
 DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
 #: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map (and the new sum) its targets.
 BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
-#: ACCUMULATE of diffusion_blur.wgsl: the pass along v starting the sum (the first Gaussian) / adding to it.
-FIRST_SUM, ADD_SUM = 1, 2
+#: ACCUMULATE of diffusion_blur.wgsl: the pass along v adding to the sum by blending, or in the shader, starting
+#: the sum (the first Gaussian) / adding the sum so far to it.
+BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
 #: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
+#: A pass along v where float32 blends: target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
+#: blurred and keeps blurred's coverage; the sum is read by no shader, so it needs no second texture to ping-pong.
+SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", "add", "one", "zero", "add"))
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
                       layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
@@ -328,10 +333,10 @@ def _map_texture(gpu, size: int, label: str):
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, axis: int, sigma: float, per_texel, weight) -> dict:
-    """The BlurPass uniform (diffusion_blur.wgsl): axis 0 = u, 1 = v; σ in world units; world units per texel along
-    u and v where no stretch map is read; the Gaussian's rgb weight in the profile."""
-    record = np.array([1.0 - axis, float(axis), 0, 0, sigma, per_texel[0], per_texel[1], 0, *weight, 0], np.float32)
+def blur_params(gpu, sigma: float, per_texel, weight) -> dict:
+    """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
+    stretch map is read; the Gaussian's rgb weight in the profile."""
+    record = np.array([sigma, per_texel[0], per_texel[1], 0, *weight, 0], np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -347,20 +352,24 @@ def map_region(gpu, rects: np.ndarray, size: int):
     return gpu.buffer(vertices, BU.VERTEX, label="diffusion map region"), len(vertices)
 
 
-def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets, region):
+def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets, region, state=MAP_PASS,
+          blend_constant=None, clear_first=False):
     """Record one pass over `region` (map_region) of the map: fragment `entry` of BLUR_SHADER writing `targets`
-    (no pass where the region has no texels)."""
+    (no pass where the region has no texels); `clear_first`: target 0 starts at 0 (a blended sum's first term)."""
     if region is None:
         return
-    pipeline = render_pipeline(gpu, BLUR_SHADER, MAP_PASS, (MAP_FORMAT,) * len(targets), None, (layout,),
+    pipeline = render_pipeline(gpu, BLUR_SHADER, state, (MAP_FORMAT,) * len(targets), None, (layout,),
                                vertex_layouts=(REGION_VERTEX,), vertex_entry="vs_region", fragment_entry=entry,
                                constants=constants)
     # "load": the texels outside the region keep their 0 (or, the gutter pass, the light map's copy).
-    attachments = [{"view": view, "load_op": "load", "store_op": "store"} for view in targets]
+    attachments = [{"view": view, "load_op": "clear" if clear_first and i == 0 else "load", "store_op": "store",
+                    "clear_value": (0.0, 0.0, 0.0, 0.0)} for i, view in enumerate(targets)]
     rp = (ctx.begin_render_pass(pass_name, depth=False, color_attachments=attachments) if ctx is not None
           else encoder.begin_render_pass(color_attachments=attachments))
     rp.set_pipeline(pipeline)
     rp.set_bind_group(0, group)
+    if blend_constant is not None:
+        rp.set_blend_constant(blend_constant)
     rp.set_vertex_buffer(0, region[0])
     rp.draw(region[1])
     rp.end()
@@ -379,22 +388,29 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     blurred exactly as the light map is)."""
     views = [t.create_view() for t in textures]
     constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
+    blended = blended_sum(gpu)
     current, between, sums = source_view, views[2], (3, 4)
     blurred = (0, 1)
     total = None
     for k, (sigma, weight) in enumerate(passes):
         target = views[blurred[k % 2]]
-        sum_in = views[sums[(k + 1) % 2]]
-        sum_out = views[sums[k % 2]]
-        along_v = constants + (("ACCUMULATE", FIRST_SUM if k == 0 else ADD_SUM),)
-        for axis, (src, targets, entry, consts) in enumerate(((current, (between,), "fs_blur_u", constants),
-                                                              (between, (target, sum_out), "fs_blur_v", along_v))):
-            group = _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, axis, sigma, per_texel, weight)), (1, src),
-                                              (2, stretch_view), (3, sum_in)))
-            _draw(gpu, encoder, f"diffusion blur {k} {'uv'[axis]}", ctx, entry, consts, BLUR_LAYOUT, group, targets, region)
+        total = sums[0] if blended else sums[k % 2]
+        sum_in = views[sums[1] if blended else sums[(k + 1) % 2]]  # blended: bound, never read
+        group = {src: _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, sigma, per_texel, weight)), (1, src),
+                                                (2, stretch_view), (3, sum_in))) for src in (current, between)}
+        _draw(gpu, encoder, f"diffusion blur {k} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current],
+              (between,), region)
+        mode = BLENDED_SUM if blended else FIRST_SUM if k == 0 else ADD_SUM
+        _draw(gpu, encoder, f"diffusion blur {k} v", ctx, "fs_blur_v", constants + (("ACCUMULATE", mode),),
+              BLUR_LAYOUT, group[between], (views[total], target), region, SUM_PASS if blended else MAP_PASS,
+              tuple(weight) + (0.0,) if blended else None, clear_first=blended and k == 0)
         current = target
-        total = sums[k % 2]
     return total
+
+
+def blended_sum(gpu) -> bool:
+    """Whether the passes along v add to the sum by blending (the device blends float32 targets)."""
+    return "float32-blendable" in gpu.features
 
 
 def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: np.ndarray | None = None) -> np.ndarray:

@@ -12,18 +12,19 @@ fn vs_region(@location(0) ndc: vec2<f32>) -> @builtin(position) vec4<f32> {
 }
 
 struct BlurPass {
-    axis: vec4<f32>,    // xy: (1, 0) along u (the map's x), (0, 1) along v
     sigma: vec4<f32>,   // x: the pass's standard deviation in world units; yz: world units per texel along
                         // u, v where the stretch map is not read (STRETCH false)
-    weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blur)
+    weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blurred)
 };
 
 // Taps each side of a blur pass.
 override TAPS: i32 = 4;
 // The blur's width per texel from the stretch map (binding 2), else the uniform figure.
 override STRETCH: bool = true;
-// The pass along v: 1: sum = weight · blurred (the first Gaussian); 2: sum = sum so far + weight · blurred.
-override ACCUMULATE: u32 = 1u;
+// The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
+// float32-blendable; cleared for the first Gaussian); 1: sum = weight · blurred (the first Gaussian);
+// 2: sum = sum so far (binding 3) + weight · blurred.
+override ACCUMULATE: u32 = 0u;
 // A tap whose weight (the centre's is 1) is below 2⁻²⁵ is left out with all beyond it: the weights' total, ≥ 1,
 // is then bit-identical (two such taps add less than half its unit in the last place), and the sum moves by
 // less than 2⁻²⁴ of the largest texel read.  d'Eon's narrowest Gaussian at 1024² (σ 0.19 texels) needs 3 taps.
@@ -35,7 +36,7 @@ const NEGLIGIBLE: f32 = 2.9802322e-8;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
-// Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's blurred map and sum.
+// Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
 struct TwoMaps {
     @location(0) first: vec4<f32>,
     @location(1) second: vec4<f32>,
@@ -57,14 +58,22 @@ fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
 }
 
-// The pass's standard deviation at texel p, in texels.
-fn sigma_texels(p: vec2<i32>) -> f32 {
+// The pass's standard deviation at texel p, in texels, along v or u.
+fn sigma_texels(p: vec2<i32>, along_v: bool) -> f32 {
     var per_texel = blur_pass.sigma.yz;
     if (STRETCH) {
         per_texel = textureLoad(stretch_map, p, 0).xy;
     }
-    let w = select(per_texel.y, per_texel.x, blur_pass.axis.x > 0.5);
+    let w = select(per_texel.x, per_texel.y, along_v);
     return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
+}
+
+// Texel p moved by `offset` texels along v or u, clamped to the map.
+fn tap(p: vec2<i32>, offset: i32, along_v: bool, size: vec2<i32>) -> vec2<i32> {
+    if (along_v) {
+        return vec2<i32>(p.x, clamp(p.y + offset, 0, size.y - 1));
+    }
+    return vec2<i32>(clamp(p.x + offset, 0, size.x - 1), p.y);
 }
 
 // One axis of one Gaussian at a covered texel (a ≥ ½: a chart or its gutter; the others stay empty, a = 0):
@@ -72,17 +81,18 @@ fn sigma_texels(p: vec2<i32>) -> f32 {
 // w_k = exp(−(k·h)²/(2σ²)), h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: where every
 // tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
 // not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
-// rest by the recurrence w_(k+1) = w_k · r^(2k+1).
-fn blurred_texel(p: vec2<i32>) -> vec4<f32> {
+// rest by the recurrence w_(k+1) = w_k · r^(2k+1).  `along_v` is a constant of each entry point (inlined: the
+// axis costs nothing per tap).
+fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(source));
     let centre = textureLoad(source, p, 0);
     if (centre.a < 0.5) {
         return vec4<f32>(0.0);
     }
-    let sigma = sigma_texels(p);
+    let sigma = sigma_texels(p, along_v);
     let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
     let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
-    let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
+    let h = i32(spacing);
     var sum = centre.rgb;
     var total = 1.0;
     var w = 1.0;
@@ -93,8 +103,8 @@ fn blurred_texel(p: vec2<i32>) -> vec4<f32> {
             break;
         }
         ratio *= r * r;
-        let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
-        let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
+        let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
+        let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
         let wb = w * step(0.5, before.a);
         let wa = w * step(0.5, after.a);
         sum += wb * before.rgb + wa * after.rgb;
@@ -106,17 +116,21 @@ fn blurred_texel(p: vec2<i32>) -> vec4<f32> {
 // The pass along u: the blurred map only.
 @fragment
 fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
-    return blurred_texel(vec2<i32>(at.xy));
+    return blurred_texel(vec2<i32>(at.xy), false);
 }
 
-// The pass along v: the blurred map (the next Gaussian's source) and the profile's sum so far.
+// The pass along v: the profile's sum so far (target 0: the one a blend can add to) and the blurred map (the
+// next Gaussian's source).
 @fragment
 fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    let blurred = blurred_texel(p);
+    let blurred = blurred_texel(p, true);
+    if (ACCUMULATE == 0u) {
+        return TwoMaps(blurred, blurred);
+    }
     var so_far = vec3<f32>(0.0);
     if (ACCUMULATE == 2u) {
         so_far = textureLoad(sum_so_far, p, 0).rgb;
     }
-    return TwoMaps(blurred, vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a));
+    return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
