@@ -16,7 +16,7 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    its nearest chart texel's value (the nearest texel is found once per mesh and size, by scipy's distance
    transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black: the map
    copied, then one pass drawn over the gutter texels only.
-3. blurs (`blur`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
+3. blurs (`fs_blur_u`, `fs_blur_v`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
    incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
    compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target where the
    device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard deviation in
@@ -27,7 +27,8 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
    0 beyond them.
    A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
-   the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.
+   the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.  The pass along u leaves the world units
+   per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 

@@ -58,14 +58,13 @@ fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
 }
 
-// The pass's standard deviation at texel p, in texels, along v or u.
-fn sigma_texels(p: vec2<i32>, along_v: bool) -> f32 {
+// World units per texel along u and v at texel p, at least 1e-20 (> 0: inside the charts it marks coverage).
+fn per_texel_at(p: vec2<i32>) -> vec2<f32> {
     var per_texel = blur_pass.sigma.yz;
     if (STRETCH) {
         per_texel = textureLoad(stretch_map, p, 0).xy;
     }
-    let w = select(per_texel.x, per_texel.y, along_v);
-    return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
+    return max(per_texel, vec2<f32>(1e-20));
 }
 
 // Texel p moved by `offset` texels along v or u, clamped to the map.
@@ -76,20 +75,28 @@ fn tap(p: vec2<i32>, offset: i32, along_v: bool, size: vec2<i32>) -> vec2<i32> {
     return vec2<i32>(clamp(p.x + offset, 0, size.x - 1), p.y);
 }
 
-// One axis of one Gaussian at a covered texel (a ≥ ½: a chart or its gutter; the others stay empty, a = 0):
+// One axis of one Gaussian at a covered texel (a > 0: a chart or its gutter; the others stay empty, a = 0):
 // Σ_k w_k·a_k·source(p + k·h·axis) / Σ_k w_k·a_k over the covered taps, k = −TAPS…TAPS,
 // w_k = exp(−(k·h)²/(2σ²)), h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: where every
 // tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
 // not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
 // rest by the recurrence w_(k+1) = w_k · r^(2k+1).  `along_v` is a constant of each entry point (inlined: the
-// axis costs nothing per tap).
+// axis costs nothing per tap).  The pass along u writes the world units per texel along v as its coverage
+// (alpha), so the pass along v reads no stretch map; the pass along v writes a = 1.
 fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(source));
     let centre = textureLoad(source, p, 0);
-    if (centre.a < 0.5) {
+    if (centre.a <= 0.0) {
         return vec4<f32>(0.0);
     }
-    let sigma = sigma_texels(p, along_v);
+    var per_texel = centre.a;
+    var coverage_out = 1.0;
+    if (!along_v) {
+        let both = per_texel_at(p);
+        per_texel = both.x;
+        coverage_out = both.y;
+    }
+    let sigma = max(blur_pass.sigma.x / per_texel, 1e-4);
     let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
     let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
     let h = i32(spacing);
@@ -105,12 +112,12 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
         ratio *= r * r;
         let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
         let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
-        let wb = w * step(0.5, before.a);
-        let wa = w * step(0.5, after.a);
+        let wb = select(0.0, w, before.a > 0.0);
+        let wa = select(0.0, w, after.a > 0.0);
         sum += wb * before.rgb + wa * after.rgb;
         total += wb + wa;
     }
-    return vec4<f32>(sum / total, 1.0);
+    return vec4<f32>(sum / total, coverage_out);
 }
 
 // The pass along u: the blurred map only.
