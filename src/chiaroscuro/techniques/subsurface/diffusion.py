@@ -16,12 +16,12 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    its nearest chart texel's value (the nearest texel is found once per mesh and size, by scipy's distance
    transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black: the map
    copied, then one pass drawn over the gutter texels only.
-3. blurs (`fs_blur_u`, `fs_blur_v`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per axis) as d'Eon's
-   incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1} (Gaussians
-   compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target where the
-   device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard deviation in
-   texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for
-   the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
+3. blurs (`fs_blur_u`, `fs_blur_v`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per
+   axis) as d'Eon's incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1}
+   (Gaussians compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target
+   where the device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard
+   deviation in texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one
+   figure for the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
    taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims),
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
@@ -33,8 +33,8 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
 The gutter and blur passes are fragment passes (lavapipe writes render targets a tile at a time and storage
-textures a texel at a time: half the cost of compute passes).  Every map is
-rgba32float read with textureLoad (exact texels: the oracles read them back as float32).  The light
+textures a texel at a time: half the cost of compute passes).  Every map is rgba32float read with textureLoad
+(exact texels: the oracles read them back as float32).  The light
 map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
 (Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
 cache=False (a moving light's cost, the bench's fair figure).
