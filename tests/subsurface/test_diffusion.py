@@ -35,6 +35,16 @@ def gpu():
     return get_gpu()
 
 
+@pytest.fixture(params=["blended", "in the shader"])
+def sum_path(request, monkeypatch, gpu):
+    """The profile's sum both ways: blended into one target (devices with float32-blendable, this one) and added in
+    the shader to the sum so far (the others)."""
+    if request.param == "blended" and not tsd.blended_sum(gpu):
+        pytest.skip("this device does not blend float32 targets")
+    monkeypatch.setattr(tsd, "blended_sum", lambda gpu: request.param == "blended")
+    return request.param
+
+
 def _one(sigma_texels):
     """A single-pass profile: (σ world units, white weight) with one world unit per texel."""
     return ((float(sigma_texels), (1.0, 1.0, 1.0)),)
@@ -51,6 +61,19 @@ def test_blur_matches_correlate1d(gpu, sigma):
     assert np.abs(got - want).max() < 1e-5
 
 
+@pytest.mark.parametrize("sigma", [0.19, 0.3, 0.49])
+def test_narrow_blur_leaves_out_only_negligible_taps(gpu, sigma):
+    """Narrow Gaussians (d'Eon's first two at 1024² are 0.19 and 0.49 texels) stop at the first tap whose weight is
+    below 2⁻²⁵ of the centre's: against all 9 taps (scipy), on texels spanning six decades, the result moves by
+    less than 2⁻²³ of the largest texel beside float32 rounding."""
+    rng = np.random.default_rng(6)
+    image = (10.0 ** rng.uniform(-3, 3, (N, N, 3))).astype(np.float32)
+    got = tsd.blur_texels(gpu, image, _one(sigma))[..., :3]
+    k = ref.dense_kernel(sigma)
+    want = correlate1d(correlate1d(image.astype(np.float64), k, axis=1, mode="nearest"), k, axis=0, mode="nearest")
+    assert np.all(np.abs(got - want) <= 2e-6 * want + 2.0 ** -23 * image.max())
+
+
 def test_separable_equals_2d(gpu):
     rng = np.random.default_rng(2)
     image = rng.random((N, N, 3)).astype(np.float32)
@@ -60,7 +83,7 @@ def test_separable_equals_2d(gpu):
     assert np.abs(got - want).max() < 1e-6
 
 
-def test_sum_of_gaussians_matches_numpy(gpu):
+def test_sum_of_gaussians_matches_numpy(gpu, sum_path):
     rng = np.random.default_rng(3)
     image = rng.random((N, N, 3)).astype(np.float32)
     profile = ((1.0, (0.5, 0.2, 0.1)), (4.0, (0.3, 0.3, 0.0)), (9.0, (0.2, 0.5, 0.9)))
@@ -86,7 +109,7 @@ def test_delta_spreads_into_the_configured_gaussian(gpu):
     assert abs(var[0] / variance - 1) < 0.02 and abs(var[1] / variance - 1) < 0.02
 
 
-def test_delta_spreads_into_the_skin_profile_red_channel(gpu):
+def test_delta_spreads_into_the_skin_profile_red_channel(gpu, sum_path):
     scale = 2.2  # texels per mm: the widest Gaussian σ = 6 texels
     choice = cs.TextureSpaceDiffusion(profile="skin", scale=scale)
     got = tsd.blur_texels(gpu, _delta(), choice.passes())
@@ -96,7 +119,7 @@ def test_delta_spreads_into_the_skin_profile_red_channel(gpu):
     assert abs(var[0] / want - 1) < 0.02 and abs(var[1] / want - 1) < 0.02
 
 
-def test_blur_conserves_energy_on_a_guarded_patch(gpu):
+def test_blur_conserves_energy_on_a_guarded_patch(gpu, sum_path):
     rng = np.random.default_rng(4)
     image = np.zeros((128, 128, 3), np.float32)
     image[32:96, 32:96] = rng.random((64, 64, 3))  # a 32-texel guard band: more than the widest kernel's reach
@@ -382,3 +405,46 @@ def test_card_check_fails_a_blur_that_loses_light():
     camera = cs.Camera.look_at((0.0, 0.0, 4.0), (0.0, 0.0, 0.0), fov_y=40.0)
     frame = cs.Renderer(48, 48).render(scene, camera)
     assert not checks.DIFFUSION.measure(frame, scene).ok
+
+
+def test_texel_rectangles_cover_exactly_the_mask():
+    """The gutter and blur passes draw only these rectangles: their union must be the mask, each texel once."""
+    rng = np.random.default_rng(7)
+    for shape, fill in (((40, 50), 0.5), ((64, 64), 0.97), ((33, 17), 0.05), ((8, 8), 0.0)):
+        mask = rng.random(shape) < fill
+        painted = np.zeros(shape, np.int64)
+        for x0, y0, x1, y1 in tsd.texel_rectangles(mask):
+            painted[y0:y1, x0:x1] += 1
+        assert np.array_equal(painted, mask.astype(np.int64))
+    # A plane's one chart and its gutter: a handful of rectangles, not one per row.
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
+    inset = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
+    gutter, blurred = tsd.map_regions(inset, 64, 3)
+    assert len(blurred) <= 2 * 6 + 1 and len(gutter) <= 4 * 6 + 2
+
+
+def test_a_light_map_reused_for_a_new_gutter_matches_a_fresh_one():
+    """The blurs write only the charts and their gutter, the rest of each map kept at 0: a light map drawn with a
+    wide gutter, then a narrow one, must not keep the wide gutter's texels (they would read as covered)."""
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2)).render
+    inset = cs.Mesh(plane.positions, plane.indices, plane.normals, plane.uvs * 0.5 + 0.25, name="inset")
+
+    def material(gutter):  # σ 1.5 world units = 24 texels: the taps reach well past either gutter
+        return cs.Material(diffuse=(1, 1, 1), subsurface=cs.TextureSpaceDiffusion(
+            size=N, profile=((2.25, (1, 1, 1)),), scale=1.0, gutter=gutter))
+
+    def scene(gutter):
+        s = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+        s.add(inset, material=material(gutter))
+        s.add_light(cs.SpotLight(position=(0.3, 1.0, 0.0), direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0,
+                                 inner_angle=20.0, outer_angle=40.0))
+        return s
+
+    recipe = cs.Recipe(color_format="rgba32float")
+    renderer, s = cs.Renderer(32, 32), scene(12)
+    renderer.render(s, _camera(), recipe)
+    s.objects[0].material = material(1)
+    got = renderer.render(s, _camera(), recipe)
+    want = cs.Renderer(32, 32).render(scene(1), _camera(), recipe)
+    assert np.array_equal(got.aov("diffusion_light_map0"), want.aov("diffusion_light_map0"))
+    assert np.array_equal(got.color, want.color)

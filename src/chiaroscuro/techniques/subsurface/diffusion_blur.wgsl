@@ -1,40 +1,53 @@
-// Texture-space diffusion's passes over the light map (diffusion.py), one invocation per texel: the gutter
-// dilation and the separable blurs of the sum-of-Gaussians profile.  Every map is rgba32float read with
-// textureLoad (exact texels); reads past the map's edge clamp to it (scipy.ndimage's mode "nearest").
+// Texture-space diffusion's passes over the light map (diffusion.py), one fragment per texel they write: the
+// gutter dilation and the separable blurs of the sum-of-Gaussians profile.  Fragment passes, not compute:
+// lavapipe writes render targets a tile at a time, storage textures one texel at a time (a blur pass costs about
+// half).  Every map is rgba32float read with textureLoad (exact texels); reads past the map's edge clamp to it
+// (scipy.ndimage's mode "nearest").
+
+// The texels a pass writes, as rectangles of whole texels, two triangles each (diffusion.map_regions: the gutter,
+// or the charts and their gutter; outside them the maps stay 0), in NDC from the CPU.
+@vertex
+fn vs_region(@location(0) ndc: vec2<f32>) -> @builtin(position) vec4<f32> {
+    return vec4<f32>(ndc, 0.0, 1.0);
+}
 
 struct BlurPass {
-    axis: vec4<f32>,    // xy: (1, 0) along u (the map's x), (0, 1) along v
     sigma: vec4<f32>,   // x: the pass's standard deviation in world units; yz: world units per texel along
                         // u, v where the stretch map is not read (STRETCH false)
-    weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blur)
+    weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blurred)
 };
 
 // Taps each side of a blur pass.
 override TAPS: i32 = 4;
 // The blur's width per texel from the stretch map (binding 2), else the uniform figure.
 override STRETCH: bool = true;
-// 0: only the blurred map (the pass along u); 1: also sum = weight · blurred (the first Gaussian's pass along
-// v); 2: sum = sum so far + weight · blurred.
+// The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
+// float32-blendable; cleared for the first Gaussian); 1: sum = weight · blurred (the first Gaussian);
+// 2: sum = sum so far (binding 3) + weight · blurred.
 override ACCUMULATE: u32 = 0u;
+// A tap whose weight (the centre's is 1) is below 2⁻²⁵ is left out with all beyond it: the weights' total, ≥ 1,
+// is then bit-identical (two such taps add less than half its unit in the last place), and the sum moves by
+// less than 2⁻²⁴ of the largest texel read.  d'Eon's narrowest Gaussian at 1024² (σ 0.19 texels) needs 3 taps.
+const NEGLIGIBLE: f32 = 2.9802322e-8;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
-@group(0) @binding(4) var blurred_out: texture_storage_2d<rgba32float, write>;
-@group(0) @binding(5) var second_out: texture_storage_2d<rgba32float, write>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
+
+// Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
+struct TwoMaps {
+    @location(0) first: vec4<f32>,
+    @location(1) second: vec4<f32>,
+};
 
 // Gutter dilation: a texel the light-map pass left empty (a < ½) takes the irradiance and stretch of the texel
 // `gutter_source` names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter).
-@compute @workgroup_size(8, 8)
-fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
+@fragment
+fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let size = vec2<i32>(textureDimensions(source));
-    var p = vec2<i32>(id.xy);
-    if (any(p >= size)) {
-        return;
-    }
-    let at = p;
+    var p = vec2<i32>(at.xy);
     if (textureLoad(source, p, 0).a < 0.5) {
         let i = i32(textureLoad(gutter_source, p, 0).r);
         let q = vec2<i32>(i % size.x, i / size.x);
@@ -42,60 +55,89 @@ fn dilate(@builtin(global_invocation_id) id: vec3<u32>) {
             p = q;
         }
     }
-    textureStore(blurred_out, at, textureLoad(source, p, 0));
-    textureStore(second_out, at, textureLoad(stretch_map, p, 0));
+    return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
 }
 
-// The pass's standard deviation at texel p, in texels.
-fn sigma_texels(p: vec2<i32>) -> f32 {
+// World units per texel along u and v at texel p, at least 1e-20 (> 0: inside the charts it marks coverage).
+fn per_texel_at(p: vec2<i32>) -> vec2<f32> {
     var per_texel = blur_pass.sigma.yz;
     if (STRETCH) {
         per_texel = textureLoad(stretch_map, p, 0).xy;
     }
-    let w = select(per_texel.y, per_texel.x, blur_pass.axis.x > 0.5);
-    return max(blur_pass.sigma.x / max(w, 1e-20), 1e-4);
+    return max(per_texel, vec2<f32>(1e-20));
 }
 
-// One axis of one Gaussian at a covered texel (a ≥ ½: a chart or its gutter; the others stay empty, a = 0):
+// Texel p moved by `offset` texels along v or u, clamped to the map.
+fn tap(p: vec2<i32>, offset: i32, along_v: bool, size: vec2<i32>) -> vec2<i32> {
+    if (along_v) {
+        return vec2<i32>(p.x, clamp(p.y + offset, 0, size.y - 1));
+    }
+    return vec2<i32>(clamp(p.x + offset, 0, size.x - 1), p.y);
+}
+
+// One axis of one Gaussian at a covered texel (a > 0: a chart or its gutter; the others stay empty, a = 0):
 // Σ_k w_k·a_k·source(p + k·h·axis) / Σ_k w_k·a_k over the covered taps, k = −TAPS…TAPS,
 // w_k = exp(−(k·h)²/(2σ²)), h = max(1, ⌈3σ/TAPS⌉) whole texels (one texel apart while σ ≤ TAPS/3: where every
 // tap is covered, a plain discrete correlation).  Normalised over the covered taps, so a chart's border does
 // not darken with the empty texels beyond it.  w_k = r^(k²), r = exp(−h²/(2σ²)): one exp per texel, the
-// rest by the recurrence w_(k+1) = w_k · r^(2k+1).
-@compute @workgroup_size(8, 8)
-fn blur(@builtin(global_invocation_id) id: vec3<u32>) {
+// rest by the recurrence w_(k+1) = w_k · r^(2k+1).  `along_v` is a constant of each entry point (inlined: the
+// axis costs nothing per tap).  The pass along u writes the world units per texel along v as its coverage
+// (alpha), so the pass along v reads no stretch map; the pass along v writes a = 1.
+fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(source));
-    let p = vec2<i32>(id.xy);
-    if (any(p >= size)) {
-        return;
-    }
     let centre = textureLoad(source, p, 0);
-    var blurred = vec4<f32>(0.0);
-    if (centre.a >= 0.5) {
-        let sigma = sigma_texels(p);
-        let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
-        let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
-        let axis = vec2<i32>(blur_pass.axis.xy) * i32(spacing);
-        var sum = centre.rgb;
-        var total = 1.0;
-        var w = 1.0;
-        var ratio = r;  // r^(2k+1) for the next k
-        for (var k = 1; k <= TAPS; k++) {
-            w *= ratio;
-            ratio *= r * r;
-            let before = textureLoad(source, clamp(p - axis * k, vec2<i32>(0), size - 1), 0);
-            let after = textureLoad(source, clamp(p + axis * k, vec2<i32>(0), size - 1), 0);
-            let wb = w * step(0.5, before.a);
-            let wa = w * step(0.5, after.a);
-            sum += wb * before.rgb + wa * after.rgb;
-            total += wb + wa;
+    if (centre.a <= 0.0) {
+        return vec4<f32>(0.0);
+    }
+    var per_texel = centre.a;
+    var coverage_out = 1.0;
+    if (!along_v) {
+        let both = per_texel_at(p);
+        per_texel = both.x;
+        coverage_out = both.y;
+    }
+    let sigma = max(blur_pass.sigma.x / per_texel, 1e-4);
+    let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
+    let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+    let h = i32(spacing);
+    var sum = centre.rgb;
+    var total = 1.0;
+    var w = 1.0;
+    var ratio = r;  // r^(2k+1) for the next k
+    for (var k = 1; k <= TAPS; k++) {
+        w *= ratio;
+        if (w < NEGLIGIBLE) {
+            break;
         }
-        blurred = vec4<f32>(sum / total, 1.0);
+        ratio *= r * r;
+        let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
+        let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
+        let wb = select(0.0, w, before.a > 0.0);
+        let wa = select(0.0, w, after.a > 0.0);
+        sum += wb * before.rgb + wa * after.rgb;
+        total += wb + wa;
     }
-    textureStore(blurred_out, p, blurred);
-    if (ACCUMULATE == 1u) {
-        textureStore(second_out, p, vec4<f32>(blur_pass.weight.rgb * blurred.rgb, blurred.a));
-    } else if (ACCUMULATE == 2u) {
-        textureStore(second_out, p, vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + blur_pass.weight.rgb * blurred.rgb, blurred.a));
+    return vec4<f32>(sum / total, coverage_out);
+}
+
+// The pass along u: the blurred map only.
+@fragment
+fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    return blurred_texel(vec2<i32>(at.xy), false);
+}
+
+// The pass along v: the profile's sum so far (target 0: the one a blend can add to) and the blurred map (the
+// next Gaussian's source).
+@fragment
+fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    let blurred = blurred_texel(p, true);
+    if (ACCUMULATE == 0u) {
+        return TwoMaps(blurred, blurred);
     }
+    var so_far = vec3<f32>(0.0);
+    if (ACCUMULATE == 2u) {
+        so_far = textureLoad(sum_so_far, p, 0).rgb;
+    }
+    return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
