@@ -120,6 +120,35 @@ def test_colour_of_a_direct_frame_after_the_scene_changed_is_refused(renderer):
     assert frame.image_array().shape == (SIZE[1], SIZE[0], 4)  # the image it drew stays readable
 
 
+def _swap_environment(scene):
+    scene.environment = cs.Environment.constant((4.0, 0.2, 0.2), 16)
+
+
+def _replace_light(scene):
+    scene.lights[0] = cs.DirectionalLight(direction=(0.3, -1.0, 0.4), color=(0.2, 1.0, 0.3))  # the list, not set_light
+
+
+def _bake_again(scene):
+    from chiaroscuro.bake.ambient import bake_ambient_occlusion
+
+    bake_ambient_occlusion(scene, 8, 0.05, 1, cache=False)
+
+
+@pytest.mark.parametrize("scene_name, techniques, change", [("demo", (), _swap_environment), ("spheres", (), _replace_light),
+                                                             ("ambient", ("ao",), _bake_again)],
+                         ids=["environment", "light-list", "ao-bake"])
+def test_colour_of_a_direct_frame_after_a_change_its_version_missed_is_refused(renderer, scene_name, techniques, change):
+    """Review finding: changes that move no Scene.version (an assigned environment, the light list edited in place, a
+    newer AO bake) were rendered again and handed back as the frame's colour, a different picture from its image."""
+    scene = cs.demo_scene(scene_name)
+    frame = renderer.render(scene, scene.camera, recipe_from_techniques(techniques))
+    image = frame.image_array().copy()
+    change(scene)
+    with pytest.raises(cs.ChiaroscuroError, match=r"scene changed.*Recipe\(direct=False\)"):
+        frame.color
+    np.testing.assert_array_equal(frame.image_array(), image)  # the image it drew stays readable
+
+
 def test_colour_of_a_direct_frame_after_the_registered_techniques_changed_is_refused(renderer):
     """Rendering the colour again needs the techniques that made the frame: a record removed since is refused."""
     from test_registry import _toy_record

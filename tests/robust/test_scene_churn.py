@@ -57,6 +57,9 @@ def live_gpu_objects():
 
 
 def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
+    # Records other tests' renderers still hold (a batch worker keeps its job's scene and renderer) are not this test's.
+    gc.collect()
+    records_before = sum(isinstance(o, SceneGpu) for o in gc.get_objects())
     renderer = cs.Renderer(32, 32)
     camera = cs.Camera.look_at((0, 2, 4), (0, 0.5, 0))
     # The renderer's pool holds up to two target sets (a second while an earlier frame is alive: one the collector
@@ -80,6 +83,6 @@ def test_scenes_dropped_by_the_user_are_freed_with_their_gpu_objects():
     print(f"RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024:.0f} MB peak; GPU objects after one round "
           f"{after_first_round}, after {SCENES} scenes {gpu_objects()}")
     assert alive == 0, f"{alive} of {SCENES} dropped scenes are still alive"
-    assert len(renderer._scenes) == 0 and records == 0
+    assert len(renderer._scenes) == 0 and records == records_before
     new = sorted(v for k, v in live_gpu_objects().items() if k not in objects_first_round)
     assert gpu_objects() == after_first_round, f"left behind: {new}"  # flat: nothing per scene is left behind

@@ -55,34 +55,23 @@ def direct_vs_hdr(scene_name: str, width: int = 1024, height: int = 768, frames:
     image.  value = the median over frame pairs of direct / HDR process CPU time (on a software rasteriser the
     GPU's work runs in this process, and the HDR frame's present pass runs at readback, outside its timestamps);
     the name carries wall, CPU and GPU-timestamp medians with their p25–p75."""
-    import time
-
+    from .comparison import interleaved_samples, quartiles
     from .recipe import Recipe
     from .registry import demo_scene
-    from .renderer import Renderer
 
-    renderer = Renderer(width, height)
     scene = demo_scene(scene_name)
-    recipes = {"direct": Recipe(), "hdr": Recipe(direct=False)}
-    samples = {side: [] for side in recipes}
-    for k in range(warmup + frames):
-        for side in recipes if k % 2 == 0 else reversed(list(recipes)):
-            c0, t0 = time.process_time(), time.perf_counter()
-            frame = renderer.render(scene, scene.camera, recipes[side])
-            frame.image_array()
-            wall, cpu = (time.perf_counter() - t0) * 1e3, (time.process_time() - c0) * 1e3
-            if k >= warmup:
-                samples[side].append((wall, cpu, frame.timings["gpu_ms"]))
-    direct, hdr = (np.asarray(samples[side]) for side in ("direct", "hdr"))
-    ratio = np.percentile(direct[:, 1] / hdr[:, 1], [25, 50, 75])
+    samples, _ = interleaved_samples({"direct": scene, "hdr": scene}, {"direct": Recipe(), "hdr": Recipe(direct=False)},
+                                     width, height, frames, warmup)
+    direct, hdr = (np.asarray(samples[side])[:, :3] for side in ("direct", "hdr"))
+    ratio = quartiles(list(direct[:, 1] / hdr[:, 1]))
 
     def spread(column):
-        lo, mid, hi = (np.percentile(column, q) for q in (25, 50, 75))
+        mid, lo, hi = quartiles(list(column))
         return f"{mid:.1f} ({lo:.1f}–{hi:.1f})"
 
     sides = "; ".join(f"{side} wall {spread(a[:, 0])}, CPU {spread(a[:, 1])}, GPU {spread(a[:, 2])} ms"
                       for side, a in (("direct", direct), ("HDR", hdr)))
     return {"name": f"core / direct 8-bit frame vs HDR + present, {scene_name} scene {width}x{height}, {frames} pairs "
                     f"interleaved ({sides}; HDR GPU excludes its present pass): CPU ratio, p25–p75 "
-                    f"{ratio[0]:.3f}–{ratio[2]:.3f}",
-            "value": float(ratio[1]), "unit": "× HDR + present"}
+                    f"{ratio[1]:.3f}–{ratio[2]:.3f}",
+            "value": float(ratio[0]), "unit": "× HDR + present"}

@@ -10,7 +10,10 @@ timings) into numpy, so old frames stay valid.
 A direct frame (render/display.py) was drawn straight into the 8-bit image and
 holds no linear colour: `color` renders the same frame (scene version, camera,
 recipe) again into the linear target when it is first read, and refuses once
-the scene or the registered techniques have changed.
+the scene's version or the registered techniques have changed, or when the
+frame rendered again does not give this frame's 8-bit image within 1 LSB (a
+change no version saw).  A change that leaves every 8-bit pixel as it was
+(e.g. a brighter light where the image clips already) goes unseen.
 """
 
 from __future__ import annotations
@@ -80,7 +83,15 @@ class Frame:
         if registry.records() != self._records:
             raise ChiaroscuroError("the registered techniques changed after this frame was rendered straight to 8 bits; "
                                    "read Frame.color before registering or removing one, or render with Recipe(direct=False)")
+        image = self.image_array()  # before the render again, which may take these targets
         linear = self._renderer.render(self._scene, self.camera, replace(self.recipe, direct=False))
+        # Not every change moves Scene.version (an assigned environment, the light list edited in place, a newer
+        # AO bake): the render again must give this frame's image (the HDR path is within 1 LSB of the direct one),
+        # or it is another picture's colour.
+        if np.abs(linear.image_array().astype(np.int16) - image).max(initial=0) > 1:
+            raise ChiaroscuroError("the scene changed after this frame was rendered straight to 8 bits (rendered again, it "
+                                   "no longer gives this frame's image); read Frame.color before changing the scene, or "
+                                   "render with Recipe(direct=False)")
         return linear.color
 
     def image_array(self) -> np.ndarray:
