@@ -230,3 +230,13 @@ def test_a_batch_frame_writing_only_linear_colour_renders_it_once(tmp_path, monk
         camera = job.frames[0].camera.camera(scene)
         expected = render(cs.Renderer(48, 32), scene, camera, cs.Recipe(direct=False)).color
         np.testing.assert_array_equal(np.load(tmp_path / "job" / records[0]["files"]["color.npy"]), expected)
+
+
+def test_the_direct_field_keeps_the_recipes_earlier_fields_in_their_places():
+    """Review finding: `direct` sat between tone_mapping and shadows, so every field from the fifth on moved by one
+    for a caller giving them by position; it is the last field before `options` now."""
+    import dataclasses
+
+    names = [f.name for f in dataclasses.fields(cs.Recipe)]
+    assert names[:6] == ["shading", "color_format", "exposure", "tone_mapping", "shadows", "shadow_map_size"]
+    assert names[-2:] == ["direct", "options"]

@@ -157,10 +157,6 @@ class Recipe:
     #: The 8-bit image (image(), PNG, window) shows tone_mapping(exposure × colour); Frame.color stays linear.
     exposure: float = 1.0
     tone_mapping: str = "none"
-    #: A frame no stage reads the linear colour of is drawn straight into the 8-bit sRGB target (render/display.py;
-    #: Frame.color then renders it again in linear colour when read).  False: always the linear target + present
-    #: (for frames whose colour is read anyway), as with color_format="rgba32float" (chosen for its float colour).
-    direct: bool = True
 
     # -- shadows (techniques/shadows, TECHNIQUES.md §1–4) --
     #: None, a technique name for every light, or a tuple (name or None per light).
@@ -217,6 +213,12 @@ class Recipe:
     edge_width: int = 1
     contours: bool = False
     contour_width: float = 2.0
+
+    # -- the output path (last among the fields, so the fields before it keep their positions) --
+    #: A frame no stage reads the linear colour of is drawn straight into the 8-bit sRGB target (render/display.py;
+    #: Frame.color then renders it again in linear colour when read).  False: always the linear target + present
+    #: (for frames whose colour is read anyway), as with color_format="rgba32float" (chosen for its float colour).
+    direct: bool = True
 
     # -- options of techniques that have no flat fields here (Options subclasses with FLAT = {}) --
     options: tuple = ()
