@@ -29,13 +29,17 @@ def renders_direct(recipe, stages, driver) -> bool:
             and all(stage.direct for stage in stages))
 
 
+def tone_constants(recipe) -> tuple:
+    """display.wgsl's EXPOSURE and TONE_MAPPING override constants for the recipe (the present pass's too)."""
+    return (("EXPOSURE", float(recipe.exposure)), ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
+
+
 def display_constants(recipe, color_format) -> tuple:
     """The display.wgsl override constants of a pipeline drawing the frame's colour into `color_format`: the
     display transform for the 8-bit sRGB target of a direct frame, none (linear output) for a float target."""
     if color_format != LDR_FORMAT:
         return ()
-    return (("DISPLAY_OUTPUT", 1), ("EXPOSURE", float(recipe.exposure)),
-            ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
+    return (("DISPLAY_OUTPUT", 1),) + tone_constants(recipe)
 
 
 def display_color(recipe, linear) -> np.ndarray:

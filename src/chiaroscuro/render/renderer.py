@@ -32,9 +32,9 @@ from ..scene.lights import PointLight, SpotLight
 from ..scene.scene import Scene
 from . import registry
 from .context import DEPTH, SHADE, VISIBILITY_FORMAT, FrameContext, Stage
-from .display import display_constants, renders_direct
+from .display import display_constants, renders_direct, tone_constants
 from .frame import Frame
-from .recipe import TONE_MAPPINGS, Recipe
+from .recipe import Recipe
 from .scene_gpu import SceneGpu, texture_terms
 from .shading import (AOV_PASS_ENTRIES, DEFAULT_ENTRIES, DEFAULT_SHADER, DEPTH_PASS_ENTRIES, SlotContext, shading_spec,
                       surface_spec, trimmed_entries, writes_depth)
@@ -362,7 +362,7 @@ class Renderer:
         frame's source is its finished 8-bit image: copied as it is (exposure 1, no tone mapping)."""
         encode = () if fmt.endswith("-srgb") else (("ENCODE_SRGB", 1),)
         if not targets.direct:
-            encode += (("EXPOSURE", float(recipe.exposure)), ("TONE_MAPPING", TONE_MAPPINGS.index(recipe.tone_mapping)))
+            encode += tone_constants(recipe)
         pipeline = render_pipeline(
             self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (PRESENT_LAYOUT,),
             vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present", constants=encode,
