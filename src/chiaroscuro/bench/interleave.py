@@ -2,7 +2,7 @@
 hits each kind alike, and the statistics the bench prints: median and p25–p75 of wall and process CPU time,
 and the ratio of two kinds per pair of neighbouring frames.
 
-Pure Python (no GPU): the peers' driver (benchmarks/peers/) uses it for their frames too.
+No GPU (the quantile is render/comparison.py's): the peers' driver (benchmarks/peers/) uses it for their frames too.
 """
 
 from __future__ import annotations
@@ -10,6 +10,8 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+
+from ..render.comparison import quantile
 
 
 @dataclass
@@ -19,17 +21,6 @@ class Samples:
     wall: list = field(default_factory=list)
     cpu: list = field(default_factory=list)
     gpu: list = field(default_factory=list)
-
-
-def quantile(xs, q: float) -> float:
-    """The q-quantile of `xs` by linear interpolation between order statistics (numpy's default); nan if empty."""
-    values = sorted(x for x in xs if not math.isnan(x))
-    if not values:
-        return float("nan")
-    position = q * (len(values) - 1)
-    below = math.floor(position)
-    above = min(below + 1, len(values) - 1)
-    return values[below] + (values[above] - values[below]) * (position - below)
 
 
 def spread(xs) -> dict:

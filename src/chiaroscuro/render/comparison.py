@@ -3,14 +3,26 @@ so a shared machine's load hits each alike: the fair ratio of two techniques' co
 
 from __future__ import annotations
 
+import math
 import statistics
 import time
 
 
+def quantile(xs, q: float) -> float:
+    """The q-quantile of `xs` by linear interpolation between order statistics (numpy's default); nan values
+    are left out, and nan if none is left."""
+    values = sorted(x for x in xs if not math.isnan(x))
+    if not values:
+        return float("nan")
+    position = q * (len(values) - 1)
+    below = math.floor(position)
+    above = min(below + 1, len(values) - 1)
+    return values[below] + (values[above] - values[below]) * (position - below)
+
+
 def quartiles(values) -> tuple:
     """(median, p25, p75) of `values`: a figure and its spread."""
-    q = statistics.quantiles(values, n=4, method="inclusive") if len(values) > 1 else [values[0]] * 3
-    return statistics.median(values), q[0], q[2]
+    return quantile(values, 0.5), quantile(values, 0.25), quantile(values, 0.75)
 
 
 def interleaved_samples(scenes: dict, recipes: dict | None = None, width: int = 1024, height: int = 768,
