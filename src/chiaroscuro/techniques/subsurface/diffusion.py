@@ -383,8 +383,8 @@ def _group(gpu, layout, resources):
 
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, region, ctx=None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
-    `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: five size² MAP_FORMAT textures
-    (two for the blurred maps, one between the two axes, two for the sum), 0 outside `region` (map_region: every
+    `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: blur_textures' size² MAP_FORMAT
+    textures (two for the blurred maps, one between the two axes, one or two for the sum), 0 outside `region` (map_region: every
     covered texel of the source).  Returns the index in `textures` of the sum.  Public for the oracles (a given map
     blurred exactly as the light map is)."""
     views = [t.create_view() for t in textures]
@@ -396,7 +396,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     for k, (sigma, weight) in enumerate(passes):
         target = views[blurred[k % 2]]
         total = sums[0] if blended else sums[k % 2]
-        sum_in = views[sums[1] if blended else sums[(k + 1) % 2]]  # blended: bound, never read
+        sum_in = stretch_view if blended else views[sums[(k + 1) % 2]]  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, sigma, per_texel, weight)), (1, src),
                                                 (2, stretch_view), (3, sum_in))) for src in (current, between)}
         _draw(gpu, encoder, f"diffusion blur {k} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current],
@@ -414,6 +414,12 @@ def blended_sum(gpu) -> bool:
     return "float32-blendable" in gpu.features
 
 
+def blur_textures(gpu, size: int) -> list:
+    """encode_blurs' textures: two blurred maps, one between the axes, and the sum: one target where the sum is
+    blended, else two (the sum so far read, the new one written)."""
+    return [_map_texture(gpu, size, "diffusion blur") for _ in range(4 if blended_sum(gpu) else 5)]
+
+
 def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: np.ndarray | None = None) -> np.ndarray:
     """The profile's blurs (`passes`: (σ world units, rgb weight), ...) of an n×n×3 or ×4 float32 image on the GPU,
     read back as float32 n×n×4: exactly the light map's blur chain, on a given map (the oracles; `stretch`: an
@@ -427,7 +433,7 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
         s = np.zeros((n, n, 4), np.float32)
         s[..., :2] = stretch
         stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
-    textures = [_map_texture(gpu, n, "diffusion blur") for _ in range(5)]
+    textures = blur_textures(gpu, n)
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     whole = map_region(gpu, np.array([(0, 0, n, n)]), n)
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None, textures, whole)
@@ -450,13 +456,13 @@ def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, source
 
 class ObjectLightMap:
     """One object's light-map textures at one size: irradiance and stretch (render targets, then the dilation's
-    ping-pong), the blurs' five textures; `diffused`: the view the shading reads; `rendered`: what it holds."""
+    ping-pong), the blurs' textures (blur_textures); `diffused`: the view the shading reads; `rendered`: what it holds."""
 
     def __init__(self, gpu, size: int):
         self.size = size
         self.light, self.stretch = _map_texture(gpu, size, "diffusion light map"), _map_texture(gpu, size, "diffusion stretch")
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
-        self.blurs = [_map_texture(gpu, size, "diffusion blur") for _ in range(5)]
+        self.blurs = blur_textures(gpu, size)
         self.rendered = None
         #: The lights the map holds (bit i: light i), as DIFFUSED_LIGHTS of the shading pass.
         self.lights = 0
