@@ -280,6 +280,6 @@ def test_composes_with_shadow_maps():
     aa = r.render(scene, scene.camera, Recipe(shadows="map", color_format="rgba32float", samples=4))
     diff = float(np.abs(aa.aov("visibility", light=0) - vis).max())
     print(f"samples=4 + shadow map: visibility AOV max diff {diff:.1e}, shadowed px {int((vis < 0.5).sum())}, "
-          f"mean |colour change| {np.abs(aa.color - col).mean():.4f}, passes {aa.passes.count('accumulate')} accumulate")
+          f"mean |colour change| {np.abs(aa.color - col).mean():.4f}, passes {aa.passes}")
     assert (vis < 0.5).sum() > 50 and diff == 0.0
-    assert aa.passes.count("accumulate") == 4 and 0 < np.abs(aa.color - col).mean() < 0.05
+    assert aa.passes.count("scene") == 4 and aa.passes[-1] == "resolve" and 0 < np.abs(aa.color - col).mean() < 0.05

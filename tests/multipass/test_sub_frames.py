@@ -70,7 +70,9 @@ def test_replayed_sub_frames_match_the_per_sub_frame_path(renderer, techniques, 
     assert changed > 0.05  # the sub-frames differ (jitter, lens, shutter): the comparison below can fail
     for key in ("color", "image", "depth", "visibility"):
         assert np.array_equal(replayed.get(key), fallback.get(key)), key
-    assert replayed["passes"] == fallback["passes"] and replayed["passes"].count("accumulate") == n
+    groups = len(range(0, n, accumulate.group_size(n, W, H, recipe.color_format)))
+    assert replayed["passes"] == fallback["passes"]
+    assert replayed["passes"].count("accumulate") == groups - 1 and replayed["passes"][-1] == "resolve"
     if renderer.gpu.has_timestamps:
         assert replayed["timed"] == fallback["timed"]
 
@@ -87,8 +89,24 @@ def test_a_stage_that_is_not_camera_only_runs_per_sub_frame(monkeypatch):
     original = accumulate.per_sub_frame
     monkeypatch.setattr(accumulate, "per_sub_frame", lambda *a: ran.append(1) or original(*a))
     frame = r.render(scene, scene.camera, recipe)
-    assert ran and frame.passes.count("accumulate") == 4
+    assert ran and frame.passes.count("scene") == 4 and frame.passes[-1] == "resolve"
     assert any(not st.camera_only for st in r._plan(recipe, scene))
+
+
+@pytest.mark.parametrize("budget_layers", [3, 1])
+@pytest.mark.parametrize("techniques", [("blinn-phong", "aa8"), ("blinn-phong", "motion-blur")])
+def test_replay_and_fallback_match_in_groups_smaller_than_the_frame(renderer, techniques, budget_layers, monkeypatch):
+    # A memory budget for `budget_layers` colour layers: groups of 3, 3, 2 (aa8) or 3 × 5 + 1 (16 shutter times),
+    # or one sub-frame per group; both paths the same frame, bit for bit, with one "accumulate" per group but the last.
+    scene = demo_scene("multipass")
+    recipe = recipe_from_techniques(techniques).with_(color_format="rgba32float")
+    monkeypatch.setattr(accumulate, "GROUP_BUDGET", budget_layers * W * H * 16)
+    replayed, fallback = _both(renderer, scene, recipe, monkeypatch)
+    n = accumulate.sample_count(recipe)
+    for key in ("color", "image", "depth"):
+        assert np.array_equal(replayed[key], fallback[key]), key
+    assert replayed["passes"] == fallback["passes"]
+    assert replayed["passes"].count("accumulate") == -(-n // budget_layers) - 1
 
 
 def _cameras():

@@ -137,8 +137,6 @@ class Blend:
 ADDITIVE = Blend("one", "one", "add", "one", "one", "add")
 #: Classic transparency ("over").
 ALPHA_OVER = Blend("src-alpha", "one-minus-src-alpha", "add", "one", "one-minus-src-alpha", "add")
-#: Accumulation-buffer emulation: each sub-frame adds colour × blend constant (1/N).
-ACCUMULATE_CONSTANT = Blend("constant", "one", "add", "constant", "one", "add")
 
 
 @dataclass(frozen=True)

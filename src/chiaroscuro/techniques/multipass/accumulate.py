@@ -1,12 +1,20 @@
 """The accumulation buffer on WebGPU (TECHNIQUES.md §14).
 
 A frame whose recipe asks for it (``samples`` > 1, ``aperture`` > 0 or ``shutter`` > 0) is N sub-frames, each
-the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms,
-each added into an rgba32float accumulation target with blend constant 1/N (pass "accumulate"), then one more
-render of the centre sample — un-jittered pinhole camera at time 0 — whose depth, visibility masks and AOVs are
-the frame's, with its colour replaced by the accumulated one (pass "resolve"; so the centre's built-in shading is
-only its depth pass: FrameContext.colour_discarded).  So Frame.color / image() are the
-average while Frame.depth and Frame.aov(...) describe the un-jittered centre sample.
+the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms, then one
+more render of the centre sample — un-jittered pinhole camera at time 0 — whose depth, visibility masks and AOVs
+are the frame's, with its colour replaced by the average (so the centre's built-in shading is only its depth
+pass: FrameContext.colour_discarded).  So Frame.color / image() are the average while Frame.depth and
+Frame.aov(...) describe the un-jittered centre sample.
+
+The average, a group of K sub-frames at a time (K = group_size: up to MAX_GROUP = 8, fewer where K colour layers
+would take more than GROUP_BUDGET = 64 MiB): sub-frame j of a group draws its colour into layer j of a texture
+array of the frame's colour format; after a group, pass "accumulate" reads its K layers in one fragment and adds
+(Σ_j c_j)/N into an rgba32float sum; the last group's pass is "resolve", after the centre sample: the sum of the
+groups before it plus the last group's share, written into the frame's colour.  One full-screen pass per group
+instead of a read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K (aa8 at
+1024×768 in rgba16float).  Against one add per sub-frame the colour differs only by float32 summation order
+(measured: at most 4e-7 relative in rgba32float; N a power of two in one group is the same bits).
 
 Sub-frame k (N sub-frames):
   * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
@@ -34,9 +42,12 @@ Two ways to run the N + 1 sub-frames (the same pixels, bit for bit: tests/multip
     encoder: one submission, and Python per sub-frame is only the replayed wgpu calls.  A copy rather than a
     dynamic offset on group 0, so every bundle and stage binds the frame uniforms as it did, unchanged (a bundle
     fixes its offsets when recorded: offsets would need N bundles per draw list);
+    The sub-frame's recording draws into the frame's colour; a copy with that attachment moved to layer j
+    (_Recording.retargeted) is replayed for the j-th sub-frame of each group;
   * per sub-frame (a stage is not camera_only: shadow volumes, CSG, shadow-map lookups, … read ctx.camera or
     write camera-dependent uniforms while encoding): each sub-frame writes its uniforms with queue.write_buffer
-    and is encoded and submitted on its own (N + 1 submissions), which keeps those writes ordered.
+    and is encoded and submitted on its own (N + 1 submissions), which keeps those writes ordered; it draws into
+    the frame's colour, copied into its group layer (the same texels the replayed path draws there).
 Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes) stay at time 0 during motion
 blur.
 """
@@ -49,20 +60,29 @@ import numpy as np
 
 from ... import math3d
 from ...errors import InputError
+from ...gpu.flags import SS, TU
 from ...gpu.pipelines import bind_group_layout, render_pipeline
-from ...gpu.state import ACCUMULATE_CONSTANT, FULLSCREEN, PassState
+from ...gpu.state import ADDITIVE, FULLSCREEN, PassState
 from ...gpu.targets import color_texture
 from ...render.registry import FrameDriver
-from ...render.renderer import PRESENT_LAYOUT
 from ...render import uniforms
 from ...scene.camera import Camera
 
 SHADER = "techniques/multipass/accumulate.wgsl"
 ACCUM_FORMAT = "rgba32float"  # never unorm8: N sub-frames would lose log2(N) bits (§14)
+#: Sub-frames summed by one pass at most (K), and the bytes their colour layers may take: in rgba16float 1024×1024
+#: fits 8, 1920×1080 4, 2048×2048 2, 4096×2048 and larger 1 (each sub-frame its own group, as before grouping).
+MAX_GROUP = 8
+GROUP_BUDGET = 64 * 2**20
+TEXEL_BYTES = {"rgba16float": 8, "rgba32float": 16}
+#: Group 0 of pass "accumulate" and of a single group's "resolve": the group's layers; the last group's "resolve"
+#: also reads the sum of the groups before it.
+GROUP_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
+LAST_GROUP_LAYOUT = GROUP_LAYOUT + ((1, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 
-#: Pass "accumulate": every pixel once, sub-frame colour × constant (1/N) added to the accumulation target.
-ACCUMULATE_STATE = PassState(depth=None, cull=FULLSCREEN.cull, blend=ACCUMULATE_CONSTANT)
-#: Pass "resolve": the accumulated average replaces the frame's colour, every pixel once.
+#: Pass "accumulate": every pixel once, a group's share added to the float32 sum (exact adds: 1 × src + 1 × dst).
+ACCUMULATE_STATE = PassState(depth=None, cull=FULLSCREEN.cull, blend=ADDITIVE)
+#: Pass "resolve": the average replaces the frame's colour (the centre sample's), every pixel once.
 RESOLVE_STATE = FULLSCREEN
 
 
@@ -194,45 +214,79 @@ def _moving(scene, recipe) -> bool:
     return recipe.shutter > 0.0 and any(np.any(o.velocity != 0.0) for o in scene.objects)
 
 
-def _accumulation_target(renderer, targets):
-    """The rgba32float accumulation texture of a target set, with the bind groups of both copy passes."""
-    acc = getattr(targets, "_accumulation", None)
-    if acc is None:
-        gpu = renderer.gpu
-        texture = color_texture(gpu, renderer.width, renderer.height, ACCUM_FORMAT, "accumulation buffer")
-        view = texture.create_view()
-        layout = bind_group_layout(gpu, PRESENT_LAYOUT)
-        acc = targets._accumulation = {
-            "view": view,
-            "read_hdr": gpu.device.create_bind_group(layout=layout, entries=[{"binding": 0, "resource": targets.hdr_view}]),
-            "read_acc": gpu.device.create_bind_group(layout=layout, entries=[{"binding": 0, "resource": view}]),
-        }
-    return acc
+def group_size(n: int, width: int, height: int, color_format: str) -> int:
+    """Sub-frames per group (K): all N up to MAX_GROUP, fewer where K colour layers of this size and format would
+    pass GROUP_BUDGET bytes (at least 1: then each sub-frame is its own group, as before grouping)."""
+    layer = width * height * TEXEL_BYTES[color_format]
+    return max(1, min(n, MAX_GROUP, GROUP_BUDGET // layer))
 
 
-def _fullscreen(ctx, name, state, fmt, group, attachment, blend_constant=None):
-    pipeline = render_pipeline(ctx.gpu, SHADER, state, (fmt,), None, (PRESENT_LAYOUT,), vertex_layouts=(),
-                               vertex_entry="vs_fullscreen", fragment_entry="fs_copy")
-    rp = ctx.begin_render_pass(name, depth=False, color_attachments=[attachment])
-    rp.set_pipeline(pipeline)
-    rp.set_bind_group(0, group)
-    if blend_constant is not None:
-        rp.set_blend_constant(blend_constant)
-    rp.draw(3)
-    rp.end()
+def _group_layers(gpu, targets, size: int) -> dict:
+    """`size` colour layers of the target set's format (one texture array), their render views, and the bind
+    group reading them all."""
+    texture = gpu.device.create_texture(label="accumulation group layers", size=(targets.width, targets.height, size),
+                                        format=targets.color_format,
+                                        usage=TU.RENDER_ATTACHMENT | TU.TEXTURE_BINDING | TU.COPY_DST)
+    array = texture.create_view(dimension="2d-array")
+    return {"texture": texture, "array": array,
+            "layers": [texture.create_view(dimension="2d", base_array_layer=j, array_layer_count=1) for j in range(size)],
+            "read_group": gpu.device.create_bind_group(layout=bind_group_layout(gpu, GROUP_LAYOUT),
+                                                       entries=[{"binding": 0, "resource": array}])}
 
 
-def _accumulate(ctx, acc, n, first: bool):
-    """Pass "accumulate": the sub-frame's colour × 1/N added into the accumulation target (cleared by the first)."""
-    _fullscreen(ctx, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, acc["read_hdr"],
-                {"view": acc["view"], "load_op": "clear" if first else "load", "store_op": "store",
-                 "clear_value": (0.0, 0.0, 0.0, 0.0)}, blend_constant=(1.0 / n,) * 4)
+def _group_sum(gpu, targets, layers: dict) -> dict:
+    """The rgba32float sum of the groups before the last, and the bind group reading `layers` and it."""
+    view = color_texture(gpu, targets.width, targets.height, ACCUM_FORMAT, "accumulation sum").create_view()
+    return {"sum": view, "read_group_and_sum": gpu.device.create_bind_group(
+        layout=bind_group_layout(gpu, LAST_GROUP_LAYOUT),
+        entries=[{"binding": 0, "resource": layers["array"]}, {"binding": 1, "resource": view}])}
 
 
-def _resolve(ctx, acc):
-    """Pass "resolve": the accumulated average replaces the frame's colour."""
-    _fullscreen(ctx, "resolve", RESOLVE_STATE, ctx.targets.color_format, acc["read_acc"],
-                {"view": ctx.targets.hdr_view, "load_op": "load", "store_op": "store"})
+class _Groups:
+    """A frame's N sub-frames in groups of K (group_size; module docstring): the group layers, one per sub-frame
+    of a group, and when there is more than one group the rgba32float sum of the groups before the last (both
+    kept with the target set for its later frames)."""
+
+    def __init__(self, renderer, targets, n: int):
+        self.gpu, self.n = renderer.gpu, n
+        self.size = group_size(n, renderer.width, renderer.height, targets.color_format)
+        #: (first sub-frame, sub-frames) of each group, in order.
+        self.spans = [(start, min(self.size, n - start)) for start in range(0, n, self.size)]
+        kept = getattr(targets, "_accumulation", None)
+        if kept is None or len(kept["layers"]) < self.size:
+            kept = targets._accumulation = _group_layers(self.gpu, targets, self.size)
+        if len(self.spans) > 1 and "sum" not in kept:
+            kept.update(_group_sum(self.gpu, targets, kept))
+        self.kept = kept
+        self.texture, self.layers = kept["texture"], kept["layers"]
+
+    def _fullscreen(self, encoder, timer, name, state, fmt, entry, layout, group, count, attachment):
+        pipeline = render_pipeline(self.gpu, SHADER, state, (fmt,), None, (layout,), vertex_layouts=(),
+                                   vertex_entry="vs_fullscreen", fragment_entry=entry,
+                                   constants=(("GROUP_SIZE", count), ("INV_SAMPLES", 1.0 / self.n)))
+        rp = encoder.begin_render_pass(color_attachments=[attachment], timestamp_writes=timer.pass_timestamps(name))
+        rp.set_pipeline(pipeline)
+        rp.set_bind_group(0, group)
+        rp.draw(3)
+        rp.end()
+
+    def accumulate(self, encoder, timer, index: int):
+        """Pass "accumulate" after group `index` (not the last): its share, Σ of its layers × 1/N, added to the sum
+        (which the first group clears)."""
+        self._fullscreen(encoder, timer, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, "fs_group", GROUP_LAYOUT,
+                         self.kept["read_group"], self.spans[index][1],
+                         {"view": self.kept["sum"], "load_op": "clear" if index == 0 else "load", "store_op": "store",
+                          "clear_value": (0.0, 0.0, 0.0, 0.0)})
+
+    def resolve(self, ctx):
+        """Pass "resolve", after the centre sample (whose colour it replaces): the last group's share plus the sum of
+        the groups before it (if any) into the frame's colour."""
+        entry, layout, group = (("fs_group", GROUP_LAYOUT, self.kept["read_group"]) if len(self.spans) == 1
+                                else ("fs_last_group", LAST_GROUP_LAYOUT, self.kept["read_group_and_sum"]))
+        self._fullscreen(ctx.encoder, ctx.timer, "resolve", RESOLVE_STATE, ctx.targets.color_format, entry, layout,
+                         group, self.spans[-1][1], {"view": ctx.targets.hdr_view, "load_op": "load", "store_op": "store"})
+        ctx.passes.append("resolve")
+        ctx.steps.append("resolve")
 
 
 class _Recording:
@@ -249,6 +303,17 @@ class _Recording:
             return begun
         return record
 
+    def retargeted(self, view, into) -> "_Recording":
+        """These calls with the colour attachment `view` of every pass they begin replaced by `into` (the passes'
+        own calls shared, not copied)."""
+        moved = _Recording()
+        for method, args, kwargs, begun in self.calls:
+            if begun is not None and "color_attachments" in kwargs:
+                kwargs = dict(kwargs, color_attachments=[dict(a, view=into) if a["view"] is view else a
+                                                         for a in kwargs["color_attachments"]])
+            moved.calls.append((method, args, kwargs, begun))
+        return moved
+
     def replay(self, target, timer, names):
         """The recorded calls on `target`; a pass recorded with timestamps gets the timer's next pair, under the
         name `names` gave its recorded pair (the timer allocated them while recording)."""
@@ -262,29 +327,18 @@ class _Recording:
             begun.replay(getattr(target, method)(*args, **kwargs), timer, names)
 
 
-def _record(ctx, encode):
-    """`encode(ctx)` recorded with ctx.encoder a _Recording (the context's encoder is restored after)."""
-    encoder, ctx.encoder = ctx.encoder, _Recording()
-    try:
-        encode(ctx)
-        return ctx.encoder
-    finally:
-        ctx.encoder = encoder
-
-
 def replayed_frame(renderer, plan, camera, encoder):
     """The N sub-frames and the centre sample from one encoding of the stage list (module docstring)."""
     targets, scene, sg, recipe = plan.targets, plan.scene, plan.scene_gpu, plan.recipe
     n = sample_count(recipe)
-    acc = _accumulation_target(renderer, targets)
+    groups = _Groups(renderer, targets, n)
     moving = _moving(scene, recipe)
     own = sg.frame_record(camera, renderer.width, renderer.height)  # the frame camera's, already packed
     sg.write_sub_frames(sub_frame_records(camera, recipe, own, renderer.width, renderer.height),
                         sub_frame_tables(sg, scene, recipe) if moving else None)
     sub_frame = _Recording()
     sub = renderer.encode_frame(plan, camera, sub_frame)
-    sub_passes, sub_steps = sub.passes + ["accumulate"], sub.steps + ["accumulate"]
-    first, rest = _record(sub, lambda c: _accumulate(c, acc, n, True)), _record(sub, lambda c: _accumulate(c, acc, n, False))
+    into_layer = [sub_frame.retargeted(targets.hdr_view, layer) for layer in groups.layers]  # sub-frame j of a group
     # The centre sample (the frame's own camera at time 0: its depth, masks and AOVs are the frame's) after the
     # sub-frames' encoding, which would reset what it defers (FrameContext); its colour is the resolve's.
     centre = _Recording()
@@ -293,43 +347,58 @@ def replayed_frame(renderer, plan, camera, encoder):
     names = list(timer.names)  # the pairs the recordings hold, allocated again on replay in frame order
     timer.reset()
     ctx.encoder = encoder
-    for k in range(n):
-        sg.select_sub_frame(encoder, k, moving)
-        sub_frame.replay(encoder, timer, names)
-        (rest if k else first).replay(encoder, timer, names)
+    passes, steps = [], []
+    for index, (start, count) in enumerate(groups.spans):
+        for j in range(count):
+            sg.select_sub_frame(encoder, start + j, moving)
+            into_layer[j].replay(encoder, timer, names)
+        passes += sub.passes * count
+        steps += sub.steps * count
+        if index < len(groups.spans) - 1:
+            groups.accumulate(encoder, timer, index)
+            passes.append("accumulate")
+            steps.append("accumulate")
     sg.select_sub_frame(encoder, n, moving)
     centre.replay(encoder, timer, names)
-    _resolve(ctx, acc)
-    ctx.passes[:0] = sub_passes * n
-    ctx.steps[:0] = sub_steps * n
+    groups.resolve(ctx)
+    ctx.passes[:0] = passes
+    ctx.steps[:0] = steps
     return ctx
 
 
 def per_sub_frame(renderer, plan, camera, encoder):
-    """The fallback: each sub-frame's uniforms written, its stage list encoded and submitted on its own."""
+    """The fallback: each sub-frame's uniforms written, its stage list encoded (drawing into the frame's colour, then
+    copied into its group layer: only a recording can be retargeted) and submitted on its own."""
     targets, scene, sg, recipe = plan.targets, plan.scene, plan.scene_gpu, plan.recipe
     n = sample_count(recipe)
     gpu = renderer.gpu
-    acc = _accumulation_target(renderer, targets)
+    groups = _Groups(renderer, targets, n)
     cams = sample_cameras(camera, recipe, renderer.width, renderer.height)
     tables = sub_frame_tables(sg, scene, recipe) if _moving(scene, recipe) else None
     passes, steps = [], []
-    for k in range(n):
-        sg.write_frame(cams[k], renderer.width, renderer.height)
-        if tables is not None:
-            gpu.queue.write_buffer(sg.object_buffer, 0, tables[k].tobytes())
-        sub = gpu.device.create_command_encoder(label=f"accumulation sub-frame {k}")
-        ctx = renderer.encode_frame(plan, cams[k], sub)
-        _accumulate(ctx, acc, n, k == 0)
-        gpu.queue.submit([sub.finish()])
-        passes += ctx.passes
-        steps += ctx.steps
+    for index, (start, count) in enumerate(groups.spans):
+        for j in range(count):
+            k = start + j
+            sg.write_frame(cams[k], renderer.width, renderer.height)
+            if tables is not None:
+                gpu.queue.write_buffer(sg.object_buffer, 0, tables[k].tobytes())
+            sub = gpu.device.create_command_encoder(label=f"accumulation sub-frame {k}")
+            ctx = renderer.encode_frame(plan, cams[k], sub)
+            sub.copy_texture_to_texture({"texture": targets.hdr}, {"texture": groups.texture, "origin": (0, 0, j)},
+                                        (renderer.width, renderer.height, 1))
+            passes += ctx.passes
+            steps += ctx.steps
+            if j == count - 1 and index < len(groups.spans) - 1:
+                groups.accumulate(sub, targets.timer, index)
+                passes.append("accumulate")
+                steps.append("accumulate")
+            gpu.queue.submit([sub.finish()])
     # The centre sample: the frame's own camera at time 0 gives depth, visibility masks and AOVs.
     sg.write_frame(camera, renderer.width, renderer.height)
     if tables is not None:
         gpu.queue.write_buffer(sg.object_buffer, 0, tables[n].tobytes())
     ctx = renderer.encode_frame(plan, camera, encoder, colour_discarded=True)
-    _resolve(ctx, acc)
+    groups.resolve(ctx)
     ctx.passes[:0] = passes
     ctx.steps[:0] = steps
     return ctx

@@ -1,12 +1,32 @@
-// Accumulation-buffer emulation (TECHNIQUES.md §14): each sub-frame's linear colour is added into an
-// rgba32float target with blend src = constant (1/N), dst = one; "resolve" copies the sum into the frame's
-// colour target at the end.
+// Accumulation-buffer emulation (TECHNIQUES.md §14), a group of sub-frames at a time: GROUP_SIZE sub-frames'
+// linear colours, each in its own layer of `sub_frames`, summed in one fragment and scaled by 1/N (N = all
+// sub-frames of the frame).  "accumulate" adds that share into the rgba32float sum (additive blend); "resolve"
+// writes the last group's share plus the sum of the groups before it (if any) into the frame's colour.
 
-@group(0) @binding(0) var source: texture_2d<f32>;
+@group(0) @binding(0) var sub_frames: texture_2d_array<f32>;
+@group(0) @binding(1) var earlier_groups: texture_2d<f32>;  // bound for fs_last_group only
+
+override GROUP_SIZE: u32 = 1u;
+override INV_SAMPLES: f32 = 1.0;  // 1/N
 
 #include "fullscreen_pass.wgsl"
 
+// Σ_j c_j × (1/N) over this group's layers, summed in layer (= sub-frame) order.
+fn group_share(p: vec4<f32>) -> vec4<f32> {
+    let texel = vec2<i32>(p.xy);
+    var sum = vec4<f32>(0.0);
+    for (var j = 0u; j < GROUP_SIZE; j = j + 1u) {
+        sum = sum + textureLoad(sub_frames, texel, j, 0);
+    }
+    return sum * INV_SAMPLES;
+}
+
 @fragment
-fn fs_copy(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(source, vec2<i32>(p.xy), 0);
+fn fs_group(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    return group_share(p);
+}
+
+@fragment
+fn fs_last_group(@builtin(position) p: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(earlier_groups, vec2<i32>(p.xy), 0) + group_share(p);
 }
