@@ -83,3 +83,31 @@ def test_only_draws_that_read_neither_uv_nor_colour_are_trimmed():
     assert entries[-2] == full  # specular, shininess and emissive textures
     assert entries[-1] == plain  # the sheet
     assert sum(e == plain for e in entries) >= 3  # the demo's untextured solids too
+
+
+def test_unlit_draws_that_read_neither_uv_nor_colour_carry_only_the_position(monkeypatch):
+    # fs_unlit reads uv and vertex colour only: an unlit draw with no texture and no vertex colours takes
+    # UNLIT_PLAIN_ENTRIES (clip position alone), the others the full outputs; the image is the same to the bit.
+    from chiaroscuro.render import scene_gpu
+    from chiaroscuro.render.varyings import UNLIT_ENTRIES, UNLIT_PLAIN_ENTRIES
+
+    drawn = []
+    original = scene_gpu.render_pipeline
+
+    def spy(*args, **kwargs):
+        drawn.append((kwargs.get("vertex_entry"), kwargs.get("fragment_entry")))
+        return original(*args, **kwargs)
+
+    monkeypatch.setattr(scene_gpu, "render_pipeline", spy)
+    recipe = recipe_from_techniques(["unlit"]).with_(color_format="rgba32float")
+    trimmed = _frames(monkeypatch, True, recipe)
+    unlit_draws = [e for e in drawn if e[1] in (UNLIT_ENTRIES[1], UNLIT_PLAIN_ENTRIES[1])]
+    scene = _scene()
+    expected = [shading.unlit_entries(o) for o in scene.objects]
+    assert expected[0] == UNLIT_ENTRIES and expected[-3] == UNLIT_ENTRIES and expected[-2] == UNLIT_ENTRIES
+    assert expected[-1] == UNLIT_PLAIN_ENTRIES and expected.count(UNLIT_PLAIN_ENTRIES) >= 3
+    assert UNLIT_PLAIN_ENTRIES in unlit_draws and UNLIT_ENTRIES in unlit_draws  # the frame drew both kinds
+    drawn.clear()
+    full = _frames(monkeypatch, False, recipe)
+    assert UNLIT_PLAIN_ENTRIES not in drawn
+    assert np.array_equal(full[0], trimmed[0]) and np.array_equal(full[1], trimmed[1])

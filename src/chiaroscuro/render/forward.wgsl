@@ -83,12 +83,24 @@ fn fs_aov(in: VertexOut, @builtin(front_facing) front: bool) -> AovOut {
 }
 
 // Albedo and emission at the mesh's own uv: no front_facing input (reading it costs unlit frames ~15 % on
-// lavapipe) and no surface slot (unlit shading has no normal to perturb).
+// lavapipe) and no surface slot (unlit shading has no normal to perturb); material_params reads only the
+// surface's uv, so no position or normal either.
+fn unlit(uv: vec2<f32>, vertex_color: vec3<f32>) -> vec4<f32> {
+    let none = vec3<f32>(0.0);
+    let p = material_params(Surface(none, none, uv, none, none, none, 1.0), vertex_color);
+    return vec4<f32>(display_output(p.albedo + p.emissive), 1.0);
+}
+
 @fragment
 fn fs_unlit(in: VertexOut) -> @location(0) vec4<f32> {
-    let none = vec3<f32>(0.0);
-    let p = material_params(Surface(in.world, in.normal, in.uv, none, none, in.normal, 1.0), in.color);
-    return vec4<f32>(display_output(p.albedo + p.emissive), 1.0);
+    return unlit(in.uv, in.color);
+}
+
+// A draw with no texture and no vertex colours (render/varyings.py UNLIT_PLAIN_ENTRIES: vs_clip carries only the
+// position): uv and colour as forward_vertex gives such a mesh, neither read (TEXTURES = 0, HAS_VERTEX_COLORS = 0).
+@fragment
+fn fs_unlit_plain() -> @location(0) vec4<f32> {
+    return unlit(vec2<f32>(0.0), vec3<f32>(1.0));
 }
 
 #include "forward_entries.wgsl"

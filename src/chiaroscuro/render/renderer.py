@@ -37,7 +37,7 @@ from .frame import Frame
 from .recipe import Recipe
 from .scene_gpu import SceneGpu, texture_terms
 from .shading import (AOV_PASS_ENTRIES, DEFAULT_ENTRIES, DEFAULT_SHADER, DEPTH_PASS_ENTRIES, SlotContext, shading_spec,
-                      surface_spec, trimmed_entries, writes_depth)
+                      surface_spec, trimmed_entries, unlit_entries, writes_depth)
 
 PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
@@ -339,9 +339,11 @@ class Renderer:
                 traced = ctx.traced_surfaces(objects)  # draws the mesh, nearer-or-equal
                 states = after_depth_states(scene, traced, states)
                 own_depth = tuple(sorted(traced))
-            return sg.bundle(("unlit", states, frame_group, own_depth), DEFAULT_SHADER, states, (color_format,), self.gpu.depth_stencil_format,
-                             "fs_unlit", objects=objects, constants=display, object_constants=material_constants,
-                             frame_group=frame_group, vertex_entry="vs_position")  # unlit reads no slot varyings
+            entries = {i: unlit_entries(scene.objects[i]) for i in (range(len(scene.objects)) if objects is None else objects)}
+            return sg.bundle(("unlit", states, frame_group, own_depth) + tuple(sorted(entries.items())), DEFAULT_SHADER,
+                             states, (color_format,), self.gpu.depth_stencil_format, None, objects=objects,
+                             constants=display, object_constants=material_constants, frame_group=frame_group,
+                             object_shading=lambda i: (DEFAULT_SHADER, (), None, entries[i]))  # unlit reads no slot varyings
         shadowed = ctx.shadowed_lights if masks is None else 0
         constants = (("LIGHT_COUNT", len(scene.lights)), ("SHADOWED_LIGHTS", shadowed)) + light_kind_constants(scene) + display
         masks_group = ctx.masks_group() if shadowed else _no_masks(self.gpu).group

@@ -29,7 +29,7 @@ from types import MappingProxyType
 from typing import Callable, Mapping, NamedTuple
 
 from ..errors import InputError
-from .varyings import PLAIN_ENTRIES, entry_points
+from .varyings import PLAIN_ENTRIES, UNLIT_ENTRIES, UNLIT_PLAIN_ENTRIES, entry_points
 from ..scene.parts import ShadedPart, shaded_parts  # noqa: F401  (the rows slots index: ObjectData.ids.y)
 
 SLOT_KINDS = ("surface", "brdf", "ambient", "environment", "visibility", "tone", "subsurface")
@@ -247,6 +247,16 @@ def trimmed_entries(spec, obj) -> tuple:
     reads = (any(fill_key[0].reads_uv for fill_key in spec[3]) or texture_terms(obj.material) != 0
              or obj.mesh.has_colors)
     return _plain(spec, reads)
+
+
+def unlit_entries(obj) -> tuple:
+    """(vertex entry, fragment entry) of scene object `obj`'s unlit draw: the clip position alone
+    (UNLIT_PLAIN_ENTRIES) when its material has no texture and its mesh no vertex colours, else the full outputs."""
+    from .scene_gpu import texture_terms
+
+    if TRIM_VARYINGS and texture_terms(obj.material) == 0 and not obj.mesh.has_colors:
+        return UNLIT_PLAIN_ENTRIES
+    return UNLIT_ENTRIES
 
 
 #: The entries of the passes that need only an object's surface (render/varyings.py), by (the surface slot

@@ -16,7 +16,8 @@ For each subset K of PER_VERTEX's kinds (in that order), with suffix "_" + "_".j
                                    a surface slot that writes depth, e.g. distance-map displacement)
 and, for the passes that only need the surface (render/renderer.py): fs_aov_surface[_depth] and
 fs_depth_surface (the depth pre-pass of depth-writing surfaces); and for draws that read neither uv nor
-vertex colours, struct VaryingsPlain and PLAIN_ENTRIES' entries (vs_forward_plain, fs_forward_plain, fs_aov_plain).  `vertex_entries(prefix, core, params)`
+vertex colours, struct VaryingsPlain and PLAIN_ENTRIES' entries (vs_forward_plain, fs_forward_plain, fs_aov_plain);
+for unlit draws that read neither, struct VaryingsClip and vs_clip (UNLIT_PLAIN_ENTRIES).  `vertex_entries(prefix, core, params)`
 writes the vertex entries of another core vertex function (the CSG primitives', techniques/csg),
 `fragment_entries(prefix, function, returns)` the fragment entries of another pass through the slots (the
 texture-space diffusion's light map, techniques/subsurface).
@@ -72,6 +73,11 @@ PLAIN_STRUCT = "VaryingsPlain"
 #: Each forward entry without per-vertex data -> its twin with the plain core.
 PLAIN_ENTRIES = {"vs_forward": "vs_forward_plain", "fs_forward": "fs_forward_plain", "vs_position": "vs_forward_plain",
                  "fs_aov": "fs_aov_plain", None: None}
+#: The unlit fragment reads only uv and vertex colour (forward.wgsl's fs_unlit: albedo × texture + emissive), so an
+#: unlit draw with no texture and no vertex colours carries the clip position alone (shading.unlit_entries): the
+#: eleven components of world, normal, uv and colour are all unread there.
+CLIP_STRUCT = "VaryingsClip"
+UNLIT_ENTRIES, UNLIT_PLAIN_ENTRIES = ("vs_position", "fs_unlit"), ("vs_clip", "fs_unlit_plain")
 KINDS = tuple(p.kind for p in PER_VERTEX)
 _BY_KIND = {p.kind: p for p in PER_VERTEX}
 #: The mesh's tangent frame (xyz, w = handedness; gpu/pipelines.MESH_VERTEX location 3), read only by the
@@ -181,6 +187,7 @@ def _forward_io() -> str:
                  + "\n".join(f"    @location({f.location}) {f.name}: {f.wgsl}," for f in PLAIN) + "\n};\n\n"
                  f"// The core as the slots read it: uv 0, colour 1 (what forward_vertex gives a mesh without colours).\n"
                  f"fn vertex_out_plain(in: {PLAIN_STRUCT}) -> VertexOut {{\n    return VertexOut(in.clip, {plain});\n}}")
+    parts.append(f"struct {CLIP_STRUCT} {{\n    @invariant @builtin(position) clip: vec4<f32>,\n}};")
     return "\n\n".join(parts) + "\n"
 
 
@@ -189,14 +196,16 @@ _PLAIN_NONE = ("", "", "vec2<f32>(0.0)", "vec3<f32>(1.0)")
 
 
 def _plain_entries() -> str:
-    """vs_forward_plain (also the depth pre-pass's), fs_forward_plain and fs_aov_plain: PLAIN_ENTRIES."""
+    """vs_forward_plain (also the depth pre-pass's), fs_forward_plain and fs_aov_plain: PLAIN_ENTRIES; vs_clip
+    (UNLIT_PLAIN_ENTRIES; its fragment, fs_unlit_plain, is forward.wgsl's)."""
     s, core = PLAIN_STRUCT, "vertex_out_plain(in)"
     values = ", ".join(["b.clip"] + [f"b.{f.name}" for f in PLAIN])
     return (f"@vertex\nfn vs_forward_plain(v: VertexIn) -> {s} {{\n    let b = forward_vertex(v);\n    return {s}({values});\n}}\n\n"
             f"@fragment\nfn fs_forward_plain(in: {s}, @builtin(front_facing) front: bool) -> @location(0) vec4<f32> {{\n"
             f"    return shade({core}, {_slot_data(())}, front).color;\n}}\n\n"
             f"@fragment\nfn fs_aov_plain(in: {s}, @builtin(front_facing) front: bool) -> AovOut {{\n"
-            f"    return aov_of(surface_sample({core}, SurfaceVarying(vec4<f32>(0.0)), front));\n}}")
+            f"    return aov_of(surface_sample({core}, SurfaceVarying(vec4<f32>(0.0)), front));\n}}\n\n"
+            f"@vertex\nfn {UNLIT_PLAIN_ENTRIES[0]}(v: VertexIn) -> {CLIP_STRUCT} {{\n    return {CLIP_STRUCT}(forward_vertex(v).clip);\n}}")
 
 
 def _forward_entries() -> str:
