@@ -142,5 +142,6 @@ def test_bench_figures_run_interleaved():
     frame = figures.frame_vs_plain("multipass", 48, 36, frames=2, warmup=0)
     python = figures.python_per_sub_frame("multipass", 48, 36, frames=2, warmup=0)
     assert "accumulation N=8: frame vs 8 × plain frame + readback" in frame["name"] and np.isfinite(frame["value"])
+    assert all(f"{name} (N=16)" in frame["name"] for name in ("aa16", "dof", "motion-blur"))
     assert "Python ms per sub-frame" in python["name"] and all(n in python["name"] for n in ("aa8", "dof", "motion-blur"))
     assert np.isfinite(python["value"])

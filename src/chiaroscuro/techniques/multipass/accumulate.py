@@ -305,7 +305,8 @@ class _Recording:
 
     def retargeted(self, view, into) -> "_Recording":
         """These calls with the colour attachment `view` of every pass they begin replaced by `into` (the passes'
-        own calls shared, not copied)."""
+        own calls shared, not copied).  Attachments only: a camera_only stage binds none of the frame's colour
+        as a texture (none reads it today; one that did would read the frame's target, not the layer)."""
         moved = _Recording()
         for method, args, kwargs, begun in self.calls:
             if begun is not None and "color_attachments" in kwargs:

@@ -28,18 +28,26 @@ def _spread(values, digits=3) -> str:
 
 def frame_vs_plain(scene: str = "peer", width: int = 1024, height: int = 768, frames: int = 10, warmup: int = 2) -> dict:
     """-t aa8 against 8 plain frames: per interleaved round, aa8's time / (8 × the plain frame's); value the GPU
-    ratio (timestamps: N + 1 scene passes, N accumulate passes and the resolve against N scene passes; readback is
-    outside them), wall and process CPU beside it (each frame with its own readback: 8 readbacks on the right)."""
-    samples, recipes, timestamps = _rows(scene, ("aa8",), width, height, frames, warmup)
-    n = sample_count(recipes["aa8"])
-    ratio = {column: [a[column] / (n * p[column]) for a, p in zip(samples["aa8"], samples["plain"]) if p[column] > 0]
-             for column in (WALL, CPU, GPU)}
-    value = quartiles(ratio[GPU if timestamps else WALL])[0]
+    ratio (timestamps: N sub-frames' scene passes, the centre's depth pass and one group pass per 8 sub-frames
+    against N scene passes; readback is outside them), wall and process CPU beside it (each frame with its own
+    readback: 8 readbacks on the right); then the same GPU and CPU ratios for aa16 (two groups), dof and motion blur
+    (16 sub-frames each) against 16 plain frames."""
+    names = ("aa8", "aa16", "dof", "motion-blur")
+    samples, recipes, timestamps = _rows(scene, names, width, height, frames, warmup)
     unit = "GPU" if timestamps else "wall"
+
+    def ratio(name, column):
+        n = sample_count(recipes[name])
+        return [a[column] / (n * p[column]) for a, p in zip(samples[name], samples["plain"]) if p[column] > 0]
+
+    first = ratio("aa8", GPU if timestamps else WALL)
+    others = "; ".join(f"{name} (N={sample_count(recipes[name])}) {unit} {_spread(ratio(name, GPU if timestamps else WALL))}, "
+                       f"CPU {_spread(ratio(name, CPU))}" for name in names[1:])
+    n = sample_count(recipes["aa8"])
     return {"name": f"multipass / accumulation N={n}: frame vs {n} × plain frame + readback ({scene}, {width}x{height}, "
-                    f"{frames} frames interleaved): {unit} ratio {_spread(ratio[GPU if timestamps else WALL])}; wall "
-                    f"{_spread(ratio[WALL])}, process CPU {_spread(ratio[CPU])}",
-            "value": value, "unit": f"× {n} plain frames"}
+                    f"{frames} frames interleaved): {unit} ratio {_spread(first)}; wall {_spread(ratio('aa8', WALL))}, "
+                    f"process CPU {_spread(ratio('aa8', CPU))}; against N × plain frame likewise: {others}",
+            "value": quartiles(first)[0], "unit": f"× {n} plain frames"}
 
 
 def python_per_sub_frame(scene: str = "multipass", width: int = 320, height: int = 240, frames: int = 10,
