@@ -121,6 +121,18 @@ def test_a_worker_killed_mid_batch_loses_nothing(cluster, tmp_path):
     cluster.wait_for_workers(2, timeout=120)
 
 
+def wait_until_idle(client, timeout: float = 120.0) -> None:
+    """Until no worker is still executing a task: a cancelled task that was already running goes on to its end
+    (Dask cannot interrupt it), and under load that takes longer than any fixed sleep."""
+    def executing(dask_worker):
+        return len(dask_worker.state.executing) + len(dask_worker.state.long_running)
+
+    deadline = time.monotonic() + timeout
+    while any(client.run(executing).values()):
+        assert time.monotonic() < deadline, "a cancelled task was still running after 2 minutes"
+        time.sleep(0.1)
+
+
 def test_interrupted_batch_leaves_a_consistent_manifest_and_resumes(cluster, tmp_path):
     folder = tmp_path / "stopped"
     job = turntable_job(folder, frames=8, frames_per_task=2)
@@ -137,7 +149,7 @@ def test_interrupted_batch_leaves_a_consistent_manifest_and_resumes(cluster, tmp
         {r["frame"] for r in m["frames"]} <= set(on_disk)
     for record in m["frames"]:  # every frame the manifest lists is whole
         assert all((folder / f).is_file() for f in record["files"].values())
-    time.sleep(1.0)  # a task still running when the batch stopped may finish a frame now: the next run keeps it
+    wait_until_idle(cluster)  # a task still running when the batch stopped may finish a frame now: the next run keeps it
     before = set(rendered_lines(folder))
     result = batch(job, client=cluster, progress=False)
     assert result.complete and result.skipped >= m["finished"]
