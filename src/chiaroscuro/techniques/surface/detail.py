@@ -5,7 +5,9 @@ the surface range (render/shading.FIRST_BINDING: 0–7) and the GPU copies of a 
     binding 1  linear sampler, repeating in u and v (the maps tile)
     binding 2  the material's normal map (rgba8unorm: linear, n = 2·rgb − 1)
     binding 3  the height field (r16float, filterable)
-    binding 4  the distance volume (rg16float slice pairs, a 2-D array; distance_map.py); binding 5 unused
+    binding 4  the distance volume (rg16float slice pairs, a 2-D array; distance_map.py)
+    binding 5  the height field's ceiling pyramid (r32float, its levels side by side in one texture: ceiling_atlas;
+               read with textureLoad): parallax.wgsl's empty-space skipping
     binding 6  the distance map's DistanceMarch uniform (distance_map.py)
     binding 7  the height field's slope (rg16float: half the height difference of the texel's two neighbours
                along u and along +v), so a normal costs one bilinear read instead of four
@@ -39,6 +41,7 @@ MAP_SAMPLER = (1, SS.FRAGMENT, "sampler", "filtering")
 NORMAL_MAP = (2, SS.FRAGMENT, "texture", "float")
 HEIGHT_MAP = (3, SS.FRAGMENT, "texture", "float")
 DISTANCE_VOLUME = (4, SS.FRAGMENT, "array-texture", None)
+HEIGHT_CEILING = (5, SS.FRAGMENT, "unfilterable-texture", None)
 HEIGHT_SLOPE = (7, SS.FRAGMENT, "texture", "float")
 
 
@@ -69,6 +72,80 @@ def height_slope_texels(height: np.ndarray) -> np.ndarray:
 
 def height_slope_view(gpu, height: np.ndarray):
     return _view(gpu, height, "rg16float", "height slope", height_slope_texels)
+
+
+#: Levels of the ceiling pyramid: level l's cells are 2^l texels wide, reaching 2^l texels (1 to 8).
+CEILING_LEVELS = 4
+#: Texels the ceiling's window reaches past the bilinear footprint, either side: the GPU's texel coordinate
+#: of a sample and parallax.wgsl's own may differ by a rounding step.
+CEILING_MARGIN = 1
+#: Added to every ceiling: a bilinear read is a convex blend of its four texels, and this covers the blend's
+#: own float rounding (heights are at most 1, their float32 step 6e-8).
+CEILING_SLACK = 1.0e-6
+
+
+def window_max(h: np.ndarray, below: int, above: int, axis: int) -> np.ndarray:
+    """Per index i along `axis`, the max of h over i − below … i + above, wrapping (the maps tile)."""
+    out = h.copy()
+    for d in range(-below, above + 1):
+        np.maximum(out, np.roll(h, -d, axis=axis), out=out)
+    return out
+
+
+def block_max(h: np.ndarray, size: int, axis: int) -> np.ndarray:
+    """Max over blocks of `size` along `axis`: len // size blocks, the last one taking the remainder too
+    (a mip level is floor(len / 2^l) texels long)."""
+    n = max(1, h.shape[axis] // size)
+    edges = [k * size for k in range(n)]
+    return np.maximum.reduceat(h, edges, axis=axis)
+
+
+def height_ceiling_levels(height: np.ndarray, levels: int = CEILING_LEVELS, margin: int | None = None) -> list:
+    """The ceiling pyramid of a height field as the GPU holds it (float16): level l (cells of s = 2^l texels
+    along u and v, rows down the image as the height map's) holds, per cell, an upper bound of every bilinear
+    read at a point no further than s texels (along u and along v) from a point in the cell.  Such a point
+    lies within [X·s − s, X·s + 2s) along u, whose bilinear footprint is texels X·s − s − 1 … X·s + 2s: so
+    the max over each texel's window i − s − 1 … i + s + 1 (plus `margin`), then over the cell's texels."""
+    margin = CEILING_MARGIN if margin is None else margin
+    h = height.astype(np.float16).astype(np.float32)
+    out = []
+    for level in range(ceiling_level_count(h.shape, levels)):
+        s = 1 << level
+        m = h
+        for axis in (0, 1):
+            m = block_max(window_max(m, s + 1 + margin, s + 1 + margin, axis), s, axis)
+        out.append((m + np.float32(CEILING_SLACK)).astype(np.float32))
+    return out
+
+
+def ceiling_level_count(shape: tuple, levels: int = CEILING_LEVELS) -> int:
+    """How many ceiling levels a height field of `shape` has: CEILING_LEVELS, fewer where level l's cells
+    (2^l texels) would be larger than the map."""
+    return min(levels, max(shape).bit_length())
+
+
+def ceiling_origin(level: int, shape: tuple) -> tuple:
+    """(row, column) where level `level` starts in ceiling_atlas (parallax.wgsl ceiling_origin): level 0 at the
+    origin, each level l ≥ 1 right of it at row H − floor(H / 2^(l − 1)) (no loop in the shader; it clears
+    the level above, floor(H / 2^(l − 1)) − floor(H / 2^l) ≥ floor(H / 2^l) rows)."""
+    h, w = shape
+    return (0, 0) if level == 0 else (h - (h >> (level - 1)), w)
+
+
+def ceiling_atlas(levels: list) -> np.ndarray:
+    """The ceiling levels in one r32float image, each at its ceiling_origin: one texture read by coordinates
+    (lavapipe pays for a mip level that differs between lanes more than for coordinates that do)."""
+    shape = levels[0].shape
+    origins = [ceiling_origin(level, shape) for level in range(len(levels))]
+    atlas = np.zeros((max(y + m.shape[0] for (y, _), m in zip(origins, levels)),
+                      max(x + m.shape[1] for (_, x), m in zip(origins, levels))), np.float32)
+    for (y, x), m in zip(origins, levels):
+        atlas[y:y + m.shape[0], x:x + m.shape[1]] = m
+    return atlas
+
+
+def height_ceiling_view(gpu, height: np.ndarray):
+    return _view(gpu, height, "r32float", "height ceiling", lambda h: ceiling_atlas(height_ceiling_levels(h))[..., None])
 
 
 def map_sampler(gpu):

@@ -7,21 +7,27 @@ and visibility slot; the depth buffer and silhouettes stay the mesh's (no writes
 from __future__ import annotations
 
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .detail import (HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, detail_uniform, height_slope_view, height_view,
-                     map_sampler, normal_map_resources, normal_mapped)
+from .detail import (HEIGHT_CEILING, HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, ceiling_level_count, detail_uniform, height_ceiling_view,
+                     height_slope_view, height_view, map_sampler, normal_map_resources, normal_mapped)
+
+#: parallax.wgsl SKIP_EMPTY: the search skips what the ceiling pyramid proves above the field (False: the
+#: plain linear search, which the skipping must reproduce bit for bit: tests/surface/test_parallax_skip.py).
+SKIP_EMPTY = True
 
 PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
-                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_SLOPE), per_vertex=True)
+                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_CEILING, HEIGHT_SLOPE), per_vertex=True)
 
 
 def parallax_fill(ctx, obj, parallax) -> SlotFill:
     gpu, material = ctx.gpu, obj.material
     uniform = detail_uniform(gpu, material, obj.mesh, parallax.height, parallax.depth)
     resources = ((UNIFORM[0], uniform), (MAP_SAMPLER[0], map_sampler(gpu)), (HEIGHT_MAP[0], height_view(gpu, parallax.height)),
-                 (HEIGHT_SLOPE[0], height_slope_view(gpu, parallax.height))
-                 ) + normal_map_resources(gpu, material)
+                 (HEIGHT_SLOPE[0], height_slope_view(gpu, parallax.height)),
+                 (HEIGHT_CEILING[0], height_ceiling_view(gpu, parallax.height))) + normal_map_resources(gpu, material)
     constants = (("OCCLUSION", parallax.occlusion), ("MIN_STEPS", parallax.min_steps),
-                 ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow)) + normal_mapped(material)
+                 ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow),
+                 ("SKIP_EMPTY", SKIP_EMPTY),
+                 ("CEILING_LEVELS", ceiling_level_count(parallax.height.shape))) + normal_mapped(material)
     return SlotFill(PARALLAX_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 
 

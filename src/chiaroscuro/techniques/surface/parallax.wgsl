@@ -11,6 +11,19 @@ override OCCLUSION: bool = true;      // false: offset limiting
 override MIN_STEPS: u32 = 8u;         // linear-search steps seen head-on ...
 override MAX_STEPS: u32 = 32u;        // ... and at grazing angles
 override SELF_SHADOW: bool = false;   // surface_light marches towards the light
+override SKIP_EMPTY: bool = true;     // false: the plain linear search (the skipping's test reference)
+override CEILING_LEVELS: i32 = 4;     // detail.py ceiling_level_count of the height field
+
+// detail.py height_ceiling_levels: level l's texel bounds every bilinear height read within 2^l texels of
+// a point in its cell (2^l texels square), so one read can prove a stretch of the search above the field.
+// The levels lie side by side (detail.py ceiling_atlas).
+@group(3) @binding(5) var height_ceiling: texture_2d<f32>;
+
+// Where level l starts in the atlas (detail.py ceiling_origin): level 0 at the origin, the others right of
+// it, level l at row H − floor(H / 2^(l − 1)).
+fn ceiling_origin(level: i32, size: vec2<i32>) -> vec2<i32> {
+    return select(vec2<i32>(0), vec2<i32>(size.x, size.y - (size.y >> u32(max(level - 1, 0)))), level > 0);
+}
 
 // Rays closer than this to the tangent plane (|V.z|) are treated as this steep: the search's uv step is
 // depth/V.z, unbounded at grazing angles.
@@ -19,6 +32,9 @@ const MIN_COS: f32 = 1.0e-3;
 // shadow ray: the linear search's own error must not shadow the surface it found (0.02 visibly shrank
 // shadows: test_self_shadow_darkens_what_the_field_hides).
 const SHADOW_BIAS: f32 = 0.005;
+// Ceiling reads before the POM search reads heights (occlusion_carve): on the bench plane 3 cut the
+// heights read per fragment from 19.2 to 8.7; more found little more.
+const SKIP_TESTS: i32 = 3;
 
 fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
     return tangent_vertex(v, tangent);
@@ -35,15 +51,41 @@ fn march_steps(cos_theta: f32) -> u32 {
     return max(1u, u32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
 }
 
-// gap(c) = (1 − h) − c along the POM ray from uv with uv shift `step` per unit carve: > 0 while the ray is
-// above the field.
+// gap(h, c) = (1 − h) − c: > 0 while the ray at carve c is above a field of height h. One expression for
+// the reads and the ceilings' bound: it falls as h and c rise, so a ceiling's gap at the deepest sample of
+// a stretch is below every read gap of that stretch, rounding included.
+fn gap_of(h: f32, c: f32) -> f32 {
+    return 1.0 - h - c;
+}
+
+// The gap along the POM ray from uv with uv shift `step` per unit carve.
 fn gap_at(uv: vec2<f32>, step: vec2<f32>, c: f32) -> f32 {
-    return 1.0 - height_at(uv + c * step) - c;
+    return gap_of(height_at(uv + c * step), c);
 }
 
 // Where the segment from carve c − dc (gap_before > 0) to c (gap ≤ 0) crosses the field's chord (gap = 0).
 fn chord_crossing(c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
     return c - dc + dc * gap_before / (gap_before - gap);
+}
+
+// How many whole passes of four samples, from sample i on (carve i·dc), one level of the ceiling pyramid
+// proves above the field. `per_span`: 1 / the texels (the larger of u, v) between two samples. The level
+// reaches 2^l texels from the first sample's cell, so it covers the passes whose last sample lies within
+// that (4g − 1 samples on); of those, the ones whose last sample's gap at the ceiling is > 0.
+fn empty_passes(uv: vec2<f32>, step: vec2<f32>, i: u32, dc: f32, n: f32, passes_left: u32, per_span: f32, level: i32) -> u32 {
+    let size = vec2<i32>(detail.texel.zw);
+    let texel = vec2<i32>(fract(texture_uv(uv + f32(i) * dc * step)) * detail.texel.zw) >> vec2<u32>(u32(level));
+    let cells = max(size >> vec2<u32>(u32(level)), vec2<i32>(1));  // floor(W / 2^l) × floor(H / 2^l), at least 1
+    let ceiling = textureLoad(height_ceiling, ceiling_origin(level, size) + min(texel, cells - 1), 0).r;
+    let reach = (min(f32(1 << u32(level)) * per_span, 1024.0) + 1.0) * 0.25;
+    // The passes whose last sample is above the ceiling, (1 − ceiling)/dc, then checked with the reads' own
+    // expression.
+    let room = ((1.0 - ceiling) * n - f32(i) + 1.0) * 0.25;
+    let passes = min(u32(max(min(reach, room), 0.0)), passes_left);
+    if (passes > 0u && gap_of(ceiling, f32(i + 4u * passes - 1u) * dc) > 0.0) {
+        return passes;
+    }
+    return 0u;
 }
 
 // POM: the carve fraction where the ray from uv down along −v (v: towards the viewer) first meets the
@@ -56,14 +98,38 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     if (gap_before <= 0.0) {
         return 0.0;
     }
+    let per_span = 1.0 / max(max(abs(step.x) * detail.texel.z, abs(step.y) * detail.texel.w) * dc, 1.0e-6);
+    let passes = (n + 3u) / 4u;
+    var skipped = false;  // the sample before the next pass was skipped: its gap is not in gap_before
     // Four samples per pass, all read before any is tested: on lavapipe a pass's own cost (the lanes' exit
     // masks, the loop test) rivals a sample's. The first crossing among them is the one-at-a-time loop's, so
-    // the result is the same; samples past c = 1 are never used (at c = 1 the gap is −h ≤ 0).
-    for (var i = 1u; i <= n; i += 4u) {
+    // the result is the same; samples past c = 1 are never used (at c = 1 the gap is −h ≤ 0). Passes the
+    // ceilings prove above the field are skipped whole, so the samples read, and the result, are the plain
+    // search's.
+    var done = 0u;  // passes read or skipped
+    if (SKIP_EMPTY) {
+        // From the top, where the ray starts above the field: SKIP_TESTS ceiling reads, from the finest level
+        // that reaches the whole search down, each from where the one before left off. A fixed count, not a
+        // loop until nothing skips, nor a read between passes: on lavapipe a loop's lanes pay for every
+        // branch any of them takes, and those cost more than the reads they saved.
+        let top = clamp(i32(ceil(log2(f32(4u * passes - 1u) / per_span))), 0, CEILING_LEVELS - 1);
+        for (var k = 0; k < SKIP_TESTS; k++) {
+            if (top - k >= 0 && done < passes) {
+                let empty = empty_passes(uv, step, 4u * done + 1u, dc, f32(n), passes - done, per_span, top - k);
+                done += empty;
+                skipped = skipped || empty > 0u;
+            }
+        }
+    }
+    while (done < passes) {
+        let i = 4u * done + 1u;
         let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
         let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
         if (any(gap <= vec4<f32>(0.0))) {
             if (gap.x <= 0.0) {
+                if (skipped) {
+                    gap_before = gap_at(uv, step, f32(i - 1u) * dc);  // the refinement needs its gap
+                }
                 return chord_crossing(c.x, dc, gap_before, gap.x);
             }
             if (gap.y <= 0.0) {
@@ -75,6 +141,8 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
             return chord_crossing(c.w, dc, gap.z, gap.w);
         }
         gap_before = gap.w;
+        skipped = false;
+        done++;
     }
     return 1.0;  // not reached: at c = 1 the gap is −h ≤ 0
 }
