@@ -25,8 +25,8 @@ from .detail import (DISTANCE_VOLUME, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNI
 DISTANCE_MARCH = Struct("DistanceMarch", (
     ("uv_bounds", "vec4<f32>", "the mesh's uv extent (min u, min v, max u, max v): a traced point outside it left\n"
                                "the hull through its open side"),
-    ("slices", "vec4<f32>", "x, y = the lowest and the highest slice centre's z (texels): beyond them the read\n"
-                            "clamps; z = the number of slices; w unused"),
+    ("slices", "vec4<f32>", "x = the number of slices; y = the highest slice centre's index (slices − 1: above it,\n"
+                            "and below 0, the read clamps); z = a slice's thickness (texels); w = its reciprocal"),
 ))
 generated_include("techniques/surface/distance_march.wgsl", (DISTANCE_MARCH,), __name__)
 MARCH_UNIFORM = (6, SS.FRAGMENT, "uniform", False)
@@ -64,8 +64,8 @@ def _per_draw(gpu, choice, mesh):
         uvs = np.asarray(mesh.render.uvs, np.float64)
         rec = np.zeros((), DISTANCE_MARCH.dtype)
         rec["uv_bounds"] = (*uvs.min(0), *uvs.max(0))
-        half_slice = 0.5 * depth_in_texels(choice.depth, choice.height, mesh) / choice.slices
-        rec["slices"] = (half_slice, depth_in_texels(choice.depth, choice.height, mesh) - half_slice, choice.slices, 0.0)
+        thickness = depth_in_texels(choice.depth, choice.height, mesh) / choice.slices
+        rec["slices"] = (choice.slices, choice.slices - 1, thickness, 1.0 / thickness)
         buf = gpu.buffer(rec.tobytes(), BU.UNIFORM, label="distance march")
         hit = cache[key] = ((view, {"buffer": buf, "offset": 0, "size": buf.size}), choice, mesh)
     return hit[0]

@@ -22,19 +22,28 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
     return tangent_vertex(v, tangent);
 }
 
-// The distance (texels) from a point of the march's space to the carved solid, trilinear between voxel
-// centres (texel rows run down the image: texture_uv; slices up from the floor): bilinear in the layer
-// holding the two slices either side, then linear between them. Above the top slice's centre and below the
-// bottom one the read clamps to that slice, which overstates the distance (the march would pass through the
-// floor): less the distance to that centre, a bound by the 1-Lipschitz property, exact over a flat floor.
-fn distance_at(p: vec3<f32>) -> f32 {
-    let uv = p.xy / detail.texel.zw;
-    let beyond = abs(p.z - clamp(p.z, march.slices.x, march.slices.y));
-    let slices = march.slices.z;
-    let s = clamp(p.z / detail.scale.z * slices - 0.5, 0.0, slices - 1.0);  // in slices, 0 = the lowest centre
-    let k = min(floor(s), slices - 2.0);
-    let pair = textureSampleLevel(distance_pairs, detail_sampler, texture_uv(uv), i32(k), 0.0).rg;
-    return max(mix(pair.r, pair.g, s - k) - beyond, 0.0);
+// The distance (texels) from a march point q to the carved solid, trilinear between voxel centres: q.xy are
+// texture coordinates (texture_uv's: rows down the image), q.z slices up from the lowest slice's centre
+// (march_point). Bilinear in the layer holding the two slices either side, then linear between them. Above
+// the top slice's centre and below the bottom one the read clamps to that slice, which overstates the
+// distance (the march would pass through the floor): less the distance to that centre, a bound by the
+// 1-Lipschitz property, exact over a flat floor. In these units an iteration is the read and a few
+// multiply-adds: no division, no coordinate change per step.
+fn distance_at(q: vec3<f32>) -> f32 {
+    let s = clamp(q.z, 0.0, march.slices.y);
+    let k = min(floor(s), march.slices.y - 1.0);
+    let pair = textureSampleLevel(distance_pairs, detail_sampler, q.xy, i32(k), 0.0).rg;
+    return max(mix(pair.r, pair.g, s - k) - abs(q.z - s) * march.slices.z, 0.0);
+}
+
+// A point of the volume's metric (x = u·W, y = v·H, z up from the carved floor, texels) as a march point,
+// and the factors that take a step there (texels) to the march's units.
+fn march_point(p: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(p.x, detail.texel.w - p.y, p.z) * march_units() - vec3<f32>(0.0, 0.0, 0.5);
+}
+
+fn march_units() -> vec3<f32> {
+    return vec3<f32>(1.0 / detail.texel.z, 1.0 / detail.texel.w, march.slices.w);
 }
 
 // World length of one texel along T, along B and along N (= along T: the volume's z unit is a u texel):
@@ -63,14 +72,18 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let lengths = texel_lengths(f);
     let dir = normalize(view / lengths);
     let start = vec3<f32>(in.uv * detail.texel.zw, detail.scale.z);
-    var p = start;
+    let units = march_units();
+    let step = dir * vec3<f32>(units.x, -units.y, units.z);  // a texel along dir, in march units (v runs up)
+    var q = march_point(start);
     for (var i = 0u; i < ITERATIONS; i++) {
-        let d = distance_at(p);
+        let d = distance_at(q);
         if (d < CONVERGED) {
             break;
         }
-        p += dir * d;
+        q += step * d;
     }
+    // Back to the volume's metric for the position, uv and height.
+    let p = vec3<f32>(q.x * detail.texel.z, detail.texel.w - q.y * detail.texel.w, (q.z + 0.5) * march.slices.z);
     // A ray still short of the surface after ITERATIONS steps (grazing ones) is shaded where it stopped, as
     // in the chapter: the surface lies further along it, so discarding it would open holes.
     let uv = p.xy / detail.texel.zw;
