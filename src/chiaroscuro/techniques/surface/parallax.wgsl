@@ -63,27 +63,26 @@ fn gap_at(uv: vec2<f32>, step: vec2<f32>, c: f32) -> f32 {
     return gap_of(height_at(uv + c * step), c);
 }
 
-// Where the segment from carve c − dc (gap_before > 0) to c (gap ≤ 0) crosses the field's chord (gap = 0).
-fn chord_crossing(c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
-    return c - dc + dc * gap_before / (gap_before - gap);
+// Where the segment from carve c − dc (gap_before > 0) to c (gap ≤ 0) crosses the field's chord (gap = 0):
+// sample j's crossing, or 1 (the floor) where j lies past the plain search's last sample, `last`.
+fn chord_crossing(j: u32, last: u32, c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
+    return select(c - dc + dc * gap_before / (gap_before - gap), 1.0, j > last);
 }
 
-// How many whole passes of four samples, from sample i on (carve i·dc), one level of the ceiling pyramid
-// proves above the field. `per_span`: 1 / the texels (the larger of u, v) between two samples. The level
-// reaches 2^l texels from the first sample's cell, so it covers the passes whose last sample lies within
-// that (4g − 1 samples on); of those, the ones whose last sample's gap at the ceiling is > 0.
-fn empty_passes(uv: vec2<f32>, step: vec2<f32>, i: u32, dc: f32, n: f32, passes_left: u32, per_span: f32, level: i32) -> u32 {
+// How many samples from sample i on (carve i·dc) one level of the ceiling pyramid proves above the field.
+// `per_span`: 1 / the texels (the larger of u, v) between two samples. The level reaches 2^l texels from
+// sample i's cell, so it covers the samples within that; of those, the ones before the ray sinks below the
+// ceiling (carve 1 − ceiling), the last one checked with the reads' own expression.
+fn empty_samples(uv: vec2<f32>, step: vec2<f32>, i: u32, dc: f32, n: u32, per_span: f32, level: i32) -> u32 {
     let size = vec2<i32>(detail.texel.zw);
     let texel = vec2<i32>(fract(texture_uv(uv + f32(i) * dc * step)) * detail.texel.zw) >> vec2<u32>(u32(level));
     let cells = max(size >> vec2<u32>(u32(level)), vec2<i32>(1));  // floor(W / 2^l) × floor(H / 2^l), at least 1
     let ceiling = textureLoad(height_ceiling, ceiling_origin(level, size) + min(texel, cells - 1), 0).r;
-    let reach = (min(f32(1 << u32(level)) * per_span, 1024.0) + 1.0) * 0.25;
-    // The passes whose last sample is above the ceiling, (1 − ceiling)/dc, then checked with the reads' own
-    // expression.
-    let room = ((1.0 - ceiling) * n - f32(i) + 1.0) * 0.25;
-    let passes = min(u32(max(min(reach, room), 0.0)), passes_left);
-    if (passes > 0u && gap_of(ceiling, f32(i + 4u * passes - 1u) * dc) > 0.0) {
-        return passes;
+    let reach = min(f32(1 << u32(level)) * per_span, 1024.0) + 1.0;
+    let room = (1.0 - ceiling) * f32(n) - f32(i) + 1.0;
+    let count = min(u32(max(min(reach, room), 0.0)), n + 1u - i);
+    if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {
+        return count;
     }
     return 0u;
 }
@@ -98,51 +97,44 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     if (gap_before <= 0.0) {
         return 0.0;
     }
-    let per_span = 1.0 / max(max(abs(step.x) * detail.texel.z, abs(step.y) * detail.texel.w) * dc, 1.0e-6);
-    let passes = (n + 3u) / 4u;
-    var skipped = false;  // the sample before the next pass was skipped: its gap is not in gap_before
     // Four samples per pass, all read before any is tested: on lavapipe a pass's own cost (the lanes' exit
     // masks, the loop test) rivals a sample's. The first crossing among them is the one-at-a-time loop's, so
-    // the result is the same; samples past c = 1 are never used (at c = 1 the gap is −h ≤ 0). Passes the
-    // ceilings prove above the field are skipped whole, so the samples read, and the result, are the plain
-    // search's.
-    var done = 0u;  // passes read or skipped
+    // the result is the same. The plain search's passes start at 1, 5, 9, … ≤ n, so it reads up to sample
+    // `last` and returns the floor (1) if none crosses there; samples past n always cross (gap −h − ε < 0).
+    let last = 4u * ((n + 3u) / 4u);
+    var i = 1u;  // the first sample of the next pass
     if (SKIP_EMPTY) {
         // From the top, where the ray starts above the field: SKIP_TESTS ceiling reads, from the finest level
-        // that reaches the whole search down, each from where the one before left off. A fixed count, not a
-        // loop until nothing skips, nor a read between passes: on lavapipe a loop's lanes pay for every
-        // branch any of them takes, and those cost more than the reads they saved.
-        let top = clamp(i32(ceil(log2(f32(4u * passes - 1u) / per_span))), 0, CEILING_LEVELS - 1);
+        // that reaches the whole search down, each from where the one before left off, landing on the last
+        // sample proven above the field (the next pass reads it: no crossing there, and the gap before the
+        // next sample is its). A fixed count, not a loop until nothing skips, nor a read between passes: on
+        // lavapipe a loop's lanes pay for every branch any of them takes, and those cost more than the reads
+        // they saved.
+        let per_span = 1.0 / max(max(abs(step.x) * detail.texel.z, abs(step.y) * detail.texel.w) * dc, 1.0e-6);
+        let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, CEILING_LEVELS - 1);
         for (var k = 0; k < SKIP_TESTS; k++) {
-            if (top - k >= 0 && done < passes) {
-                let empty = empty_passes(uv, step, 4u * done + 1u, dc, f32(n), passes - done, per_span, top - k);
-                done += empty;
-                skipped = skipped || empty > 0u;
+            if (top - k >= 0) {
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;
             }
         }
     }
-    while (done < passes) {
-        let i = 4u * done + 1u;
+    while (i <= n) {
         let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
         let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
         if (any(gap <= vec4<f32>(0.0))) {
             if (gap.x <= 0.0) {
-                if (skipped) {
-                    gap_before = gap_at(uv, step, f32(i - 1u) * dc);  // the refinement needs its gap
-                }
-                return chord_crossing(c.x, dc, gap_before, gap.x);
+                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
             }
             if (gap.y <= 0.0) {
-                return chord_crossing(c.y, dc, gap.x, gap.y);
+                return chord_crossing(i + 1u, last, c.y, dc, gap.x, gap.y);
             }
             if (gap.z <= 0.0) {
-                return chord_crossing(c.z, dc, gap.y, gap.z);
+                return chord_crossing(i + 2u, last, c.z, dc, gap.y, gap.z);
             }
-            return chord_crossing(c.w, dc, gap.z, gap.w);
+            return chord_crossing(i + 3u, last, c.w, dc, gap.z, gap.w);
         }
         gap_before = gap.w;
-        skipped = false;
-        done++;
+        i += 4u;
     }
     return 1.0;  // not reached: at c = 1 the gap is −h ≤ 0
 }
