@@ -159,7 +159,7 @@ def test_skipping_keeps_an_odd_sized_field_with_self_shadow_and_a_normal_map():
     assert _differing_pixels(*_plane_scene(field, depth=0.1, theta=50.0, self_shadow=True, normal_map=normals)) == 0
 
 
-def _undilated_levels(height, levels=detail.CEILING_LEVELS, margin=None):
+def _undilated_levels(height, levels=detail.CEILING_LEVELS):
     """A pyramid that is not conservative: each cell's max over its own texels only (no footprint, no reach)."""
     h = height.astype(np.float16).astype(np.float32)
     out = []

@@ -100,20 +100,19 @@ def block_max(h: np.ndarray, size: int, axis: int) -> np.ndarray:
     return np.maximum.reduceat(h, edges, axis=axis)
 
 
-def height_ceiling_levels(height: np.ndarray, levels: int = CEILING_LEVELS, margin: int | None = None) -> list:
+def height_ceiling_levels(height: np.ndarray, levels: int = CEILING_LEVELS) -> list:
     """The ceiling pyramid of a height field as the GPU holds it (float16): level l (cells of s = 2^l texels
     along u and v, rows down the image as the height map's) holds, per cell, an upper bound of every bilinear
     read at a point no further than s texels (along u and along v) from a point in the cell.  Such a point
     lies within [X·s − s, X·s + 2s) along u, whose bilinear footprint is texels X·s − s − 1 … X·s + 2s: so
-    the max over each texel's window i − s − 1 … i + s + 1 (plus `margin`), then over the cell's texels."""
-    margin = CEILING_MARGIN if margin is None else margin
+    the max over each texel's window i − s − 1 … i + s + 1 (plus CEILING_MARGIN), then over the cell's texels."""
     h = height.astype(np.float16).astype(np.float32)
     out = []
     for level in range(ceiling_level_count(h.shape, levels)):
         s = 1 << level
         m = h
         for axis in (0, 1):
-            m = block_max(window_max(m, s + 1 + margin, s + 1 + margin, axis), s, axis)
+            m = block_max(window_max(m, s + 1 + CEILING_MARGIN, s + 1 + CEILING_MARGIN, axis), s, axis)
         out.append((m + np.float32(CEILING_SLACK)).astype(np.float32))
     return out
 

@@ -7,8 +7,9 @@ and visibility slot; the depth buffer and silhouettes stay the mesh's (no writes
 from __future__ import annotations
 
 from ...render.shading import MaterialSlot, Slot, SlotFill
-from .detail import (HEIGHT_CEILING, HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, ceiling_level_count, detail_uniform, height_ceiling_view,
-                     height_slope_view, height_view, map_sampler, normal_map_resources, normal_mapped)
+from .detail import (HEIGHT_CEILING, HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORMAL_MAP, UNIFORM, ceiling_level_count,
+                     detail_uniform, height_ceiling_view, height_slope_view, height_view, map_sampler, normal_map_resources,
+                     normal_mapped)
 
 #: parallax.wgsl SKIP_EMPTY: the search skips what the ceiling pyramid proves above the field (False: the
 #: plain linear search, which the skipping must reproduce bit for bit: tests/surface/test_parallax_skip.py).
