@@ -14,8 +14,10 @@ def test_every_surface_slot_has_its_bench_row_after_plain():
     slots = {s.name for r in registry.records() for s in r.slots if isinstance(s, MaterialSlot) and s.kind == "surface"}
     assert {"normal-map", "bump-map"} <= slots
     rows = [row.scene for row in registry.bench_rows() if row.scene.startswith("surface-bench-")]
-    assert rows[0] == scenes.scene_name("plain") and set(rows[1:]) == {scenes.scene_name(s) for s in slots}
-    assert len(scenes.COMPARISONS) == len(slots) and set(scenes.COMPARISONS) <= set(scenes.BENCH_FIGURES)
+    assert set(scenes.VARIANTS.values()) <= slots  # a variant row runs a real slot with other settings
+    named = slots | set(scenes.VARIANTS)
+    assert rows[0] == scenes.scene_name("plain") and set(rows[1:]) == {scenes.scene_name(s) for s in named}
+    assert len(scenes.COMPARISONS) == len(named) and set(scenes.COMPARISONS) <= set(scenes.BENCH_FIGURES)
     planes = [registry.demo_scene(name) for name in rows]
     for plane in planes[1:]:  # the same mesh, camera and lights: only the surface choice differs
         assert np.array_equal(plane.objects[0].mesh.vertices, planes[0].objects[0].mesh.vertices)

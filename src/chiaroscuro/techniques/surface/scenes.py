@@ -30,6 +30,9 @@ HEIGHT_TEXELS = 256
 #: (cycles along u, cycles along v, amplitude, phase) of the height field's sines (whole cycles: it tiles).
 SINES = ((6, 0, 0.20, 0.0), (0, 5, 0.18, 1.1), (9, 7, 0.10, 2.3), (-13, 11, 0.06, 0.4), (21, -17, 0.03, 1.9))
 POM_STEPS = 32
+#: Tatarchuk's steps by view angle: POM_MIN_STEPS head-on up to POM_STEPS at grazing angles (the technique as
+#: usually run; the "parallax" row keeps 32 at every angle, the issue's strict reading).
+POM_MIN_STEPS = 8
 DISTANCE_ITERATIONS = 16
 
 
@@ -67,6 +70,7 @@ def _surfaces() -> dict:
         "normal-map": dict(normal_map=normals),
         "bump-map": dict(surface=BumpMap(h, DETAIL_DEPTH)),
         "parallax": dict(surface=Parallax(h, DETAIL_DEPTH, occlusion=True, min_steps=POM_STEPS, max_steps=POM_STEPS)),
+        "parallax-by-angle": dict(surface=Parallax(h, DETAIL_DEPTH, occlusion=True, min_steps=POM_MIN_STEPS, max_steps=POM_STEPS)),
         "distance-map": dict(surface=DistanceMapped(h, DETAIL_DEPTH, iterations=DISTANCE_ITERATIONS)),
     }
 
@@ -84,10 +88,13 @@ def bench_plane(surface: str) -> Scene:
 
 
 #: The scenes benchmarked: plain first (the baseline of every comparison), then each detail.
-BENCHED = ("plain", "vertex-frame", "vertex-normal-cube", "normal-map", "bump-map", "parallax", "distance-map")
+BENCHED = ("plain", "vertex-frame", "vertex-normal-cube", "normal-map", "bump-map", "parallax", "parallax-by-angle", "distance-map")
+#: Rows that run a slot with other settings than its own row: name -> the slot.
+VARIANTS = {"parallax-by-angle": "parallax"}
 #: What each detail costs, in the figures' names.
 SETTINGS = {"vertex-frame": "the mesh's tangent frame carried",
             "vertex-normal-cube": "the normal normalised by the normalisation cube map (techniques/function_tables)", "normal-map": "normal map", "bump-map": "bump map", "parallax": f"parallax occlusion, {POM_STEPS} steps",
+            "parallax-by-angle": f"parallax occlusion, {POM_MIN_STEPS}-{POM_STEPS} steps by view angle",
             "distance-map": f"distance map, {DISTANCE_ITERATIONS} iterations"}
 
 
