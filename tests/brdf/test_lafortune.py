@@ -384,3 +384,20 @@ def test_isotropic_and_anisotropic_lobes_under_a_turned_frame(arc_renderer, azim
     assert abs(peak - 40.0) <= step
     diffuse_only = np.asarray(brdf.diffuse).mean() / math.pi
     assert along_t.max() > 10 * diffuse_only and along_b.max() < 1.01 * diffuse_only
+
+
+def test_published_fits_take_the_frame_free_unit_albedo_path(renderer):
+    """The fast paths are chosen where their values are the same (the presets' oracles above check the values):
+    isotropic lobes skip the tangent frame, ρs = 1 skips its product; a frame-dependent lobe or an albedo map
+    keeps them."""
+    from chiaroscuro.techniques.brdf.lafortune import lafortune_fill
+
+    def constants(brdf):
+        return dict(lafortune_fill(renderer.gpu, brdf, environment_lit=False).constants)
+
+    fit = constants(cs.Lafortune.preset("blue-paint"))
+    assert fit["LAFORTUNE_ISOTROPIC"] == 1 and fit["LAFORTUNE_UNIT_ALBEDO"] == 1 and fit["LAFORTUNE_GREY"] == 0
+    brushed = constants(cs.Lafortune.preset("anisotropic"))
+    assert brushed["LAFORTUNE_ISOTROPIC"] == 0 and brushed["LAFORTUNE_UNIT_ALBEDO"] == 0
+    mapped = constants(cs.Lafortune(lobes=(cs.LafortuneLobe(albedo_texture=np.ones((4, 4, 3))),)))
+    assert mapped["LAFORTUNE_ISOTROPIC"] == 1 and mapped["LAFORTUNE_UNIT_ALBEDO"] == 0

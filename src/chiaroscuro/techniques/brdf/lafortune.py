@@ -99,7 +99,9 @@ def lafortune_fill(gpu, brdf: Lafortune, environment_lit: bool = True) -> SlotFi
                  (ALBEDO_TEXTURES[0], build["albedo"] or spare["layers"]),
                  (PARAMETER_TEXTURES[0], build["parameters"] or spare["layers"]))
     grey = all(lobe.grey for lobe in brdf.lobes) or bool(textures & 4)
-    constants = (("LAFORTUNE_LOBES", len(brdf.lobes)), ("LAFORTUNE_GREY", int(grey)),
+    unit_albedo = not (textures & 2) and all(np.all(np.asarray(lobe.albedo) == 1.0) for lobe in brdf.lobes)
+    constants = (("LAFORTUNE_LOBES", len(brdf.lobes)), ("LAFORTUNE_GREY", int(grey)), ("LAFORTUNE_ISOTROPIC", int(not brdf.needs_tangent_frame)),
+                 ("LAFORTUNE_UNIT_ALBEDO", int(unit_albedo)),
                  ("LAFORTUNE_TABLE", int(build["table"] is not None)), ("LAFORTUNE_TEXTURES", textures))
     return SlotFill(LAFORTUNE_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 

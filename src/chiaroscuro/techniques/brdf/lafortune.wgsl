@@ -22,6 +22,11 @@ const PI: f32 = 3.14159265358979;
 override LAFORTUNE_LOBES: u32 = 1u;
 // 1: every lobe has the same C and n in every channel (one environment lookup per lobe, not three).
 override LAFORTUNE_GREY: u32 = 0u;
+// 1: every lobe has Ct = Cb (isotropic, on its parameter map too): brdf_cos needs no tangent frame, since
+// Ct·(wi.t·wo.t + wi.b·wo.b) = Ct·(wi·wo − wi.n·wo.n) (measured 7–9 % of a blue-paint frame on lavapipe).
+override LAFORTUNE_ISOTROPIC: u32 = 0u;
+// 1: every lobe's ρs is 1 and unmapped (the published fits fold it into C): lobe_value leaves the product out.
+override LAFORTUNE_UNIT_ALBEDO: u32 = 0u;
 // 1: the environment weights are read from the lobe table (binding 10), 0: analytic.
 override LAFORTUNE_TABLE: u32 = 0u;
 // Bits: 2 = the lobes' albedo textures (binding 12), 4 = their parameter textures (binding 13).
@@ -93,28 +98,44 @@ fn clamped_pow(x: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
 }
 
 fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
-    let f = lobe_frame(s);
-    let i = to_lobe_frame(f, wi);
-    let o = to_lobe_frame(f, wo);
-    if (i.y <= 0.0) {
+    let cos_i = dot(wi, s.normal);
+    if (cos_i <= 0.0) {
         return vec3<f32>(0.0);
     }
-    var value = p.albedo / PI;
-    let io = i * o;
-    for (var j = 0u; j < LAFORTUNE_LOBES; j++) {
-        value += lobe_value(lobe_at(j, s.uv), io);
+    var io: vec3<f32>;
+    if (LAFORTUNE_ISOTROPIC == 1u) {
+        let nn = cos_i * dot(wo, s.normal);
+        io = vec3<f32>(dot(wi, wo) - nn, nn, 0.0);  // (wi.t·wo.t + wi.b·wo.b, wi.n·wo.n, unused)
+    } else {
+        let f = lobe_frame(s);
+        io = to_lobe_frame(f, wi) * to_lobe_frame(f, wo);
     }
-    return value * i.y;
+    // The lobes summed apart from ρd/π: grey lobes of unit ρs then add one number per lobe, not three.
+    var lobes = vec3<f32>(0.0);
+    for (var j = 0u; j < LAFORTUNE_LOBES; j++) {
+        lobes += lobe_value(lobe_at(j, s.uv), io);
+    }
+    return (p.albedo / PI + lobes) * cos_i;
 }
 
-// ρs · max(0, Ct·io.t + Cn·io.n + Cb·io.b)^n of one lobe (io = wi ⊙ wo in the frame); grey lobes take one
-// pow, not three (the same value: every channel's base and exponent are the red one's).
+// ρs · max(0, Ct·io.t + Cn·io.n + Cb·io.b)^n of one lobe (io = wi ⊙ wo in the frame; isotropic lobes:
+// Ct·io.x + Cn·io.y, brdf_cos's sum); grey lobes take one pow, not three (the same value: every channel's
+// base and exponent are the red one's).
 fn lobe_value(lobe: Lobe, io: vec3<f32>) -> vec3<f32> {
-    if (LAFORTUNE_GREY == 1u) {
-        let x = lobe.ct.r * io.x + lobe.cn.r * io.y + lobe.cb.r * io.z;
-        return lobe.albedo * select(0.0, pow(max(x, 1e-30), lobe.n.r), x > 0.0);
+    var x = lobe.ct * io.x + lobe.cn * io.y;
+    if (LAFORTUNE_ISOTROPIC == 0u) {
+        x += lobe.cb * io.z;
     }
-    return lobe.albedo * clamped_pow(lobe.ct * io.x + lobe.cn * io.y + lobe.cb * io.z, lobe.n);
+    var value: vec3<f32>;
+    if (LAFORTUNE_GREY == 1u) {
+        value = vec3<f32>(select(0.0, pow(max(x.r, 1e-30), lobe.n.r), x.r > 0.0));
+    } else {
+        value = clamped_pow(x, lobe.n);
+    }
+    if (LAFORTUNE_UNIT_ALBEDO == 1u) {
+        return value;
+    }
+    return lobe.albedo * value;
 }
 
 // W of one channel of a lobe (the header): C the channel's (Ct, Cn, Cb), o = wo in the frame; and its axis.
