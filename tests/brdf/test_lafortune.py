@@ -15,6 +15,7 @@ Measured errors print with ``pytest -s``.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -386,18 +387,37 @@ def test_isotropic_and_anisotropic_lobes_under_a_turned_frame(arc_renderer, azim
     assert along_t.max() > 10 * diffuse_only and along_b.max() < 1.01 * diffuse_only
 
 
-def test_published_fits_take_the_frame_free_unit_albedo_path(renderer):
+def test_published_fits_take_the_fast_paths(renderer):
     """The fast paths are chosen where their values are the same (the presets' oracles above check the values):
-    isotropic lobes skip the tangent frame, ρs = 1 skips its product; a frame-dependent lobe or an albedo map
-    keeps them."""
+    the lobes as pipeline constants; isotropic lobes skip the tangent frame, ρs = 1 skips its product; a
+    frame-dependent lobe or an albedo map keeps them."""
     from chiaroscuro.techniques.brdf.lafortune import lafortune_fill
 
     def constants(brdf):
         return dict(lafortune_fill(renderer.gpu, brdf, environment_lit=False).constants)
 
-    fit = constants(cs.Lafortune.preset("blue-paint"))
+    paint = cs.Lafortune.preset("blue-paint")
+    fit = constants(paint)
     assert fit["LAFORTUNE_ISOTROPIC"] == 1 and fit["LAFORTUNE_UNIT_ALBEDO"] == 1 and fit["LAFORTUNE_GREY"] == 0
+    # The lobes' values are pipeline constants: the float32 values of the fit.
+    assert fit["LAFORTUNE_2_N_B"] == float(np.float32(paint.lobes[2].n[2])) and fit["LAFORTUNE_0_CN_G"] == float(np.float32(paint.lobes[0].cn[1]))
     brushed = constants(cs.Lafortune.preset("anisotropic"))
     assert brushed["LAFORTUNE_ISOTROPIC"] == 0 and brushed["LAFORTUNE_UNIT_ALBEDO"] == 0
     mapped = constants(cs.Lafortune(lobes=(cs.LafortuneLobe(albedo_texture=np.ones((4, 4, 3))),)))
     assert mapped["LAFORTUNE_ISOTROPIC"] == 1 and mapped["LAFORTUNE_UNIT_ALBEDO"] == 0
+
+
+@pytest.mark.parametrize("name", ["blue-paint", "anisotropic"])
+def test_lobes_past_the_constant_pipelines_read_the_uniform(renderer, monkeypatch, name):
+    """Past a device's first CONSTANT_LOBE_SETS lobe sets the lobes come from the uniform (one shared pipeline):
+    the same values against numpy (a lobe set of its own, so no earlier draw gave it constants)."""
+    from chiaroscuro.techniques.brdf import lafortune as slot
+
+    monkeypatch.setattr(slot, "CONSTANT_LOBE_SETS", 0)
+    preset = cs.Lafortune.preset(name)
+    lobes = tuple(dataclasses.replace(lobe, n=lobe.n * 1.01) for lobe in preset.lobes)
+    brdf = cs.Lafortune(lobes=lobes, diffuse=preset.diffuse)
+    assert dict(slot.lafortune_fill(renderer.gpu, brdf, environment_lit=False).constants)["LAFORTUNE_CONSTANT_LOBES"] == 0
+    to_light, eye = VIEWS[name]
+    gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+    _compare(f"{name} from the uniform", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
