@@ -180,3 +180,29 @@ def test_an_undilated_pyramid_makes_the_comparison_fail(monkeypatch):
     ground.material = cs.Material(diffuse=(0.75, 0.6, 0.45), surface=cs.Parallax(
         scenes.height_field().copy(), scenes.DETAIL_DEPTH, min_steps=scenes.POM_STEPS, max_steps=scenes.POM_STEPS))
     assert _differing_pixels(scene, scene.camera, (256, 192)) > 100
+
+
+def _spike_field(shape, count, seed):
+    """Heights of exactly 0 with `count` spikes of 1: the floor hits that expose where a search stops."""
+    rng = np.random.default_rng(seed)
+    h = np.zeros(shape, np.float32)
+    h[rng.integers(0, shape[0], count), rng.integers(0, shape[1], count)] = 1.0
+    return h
+
+
+@pytest.mark.parametrize("max_steps", [64, 256])
+def test_skipping_reads_to_the_plain_searchs_last_sample_at_high_step_counts(max_steps):
+    """Review finding: the skipping search stopped at sample n where the plain one reads on to 4·ceil(n/4); for
+    n with f32(n)·(1/n) < 1 (41, 47, 55, …) a floor of exactly 0 is crossed only after sample n, so the two
+    disagreed by an ulp of carve on floor hits (8 pixels here before the fix)."""
+    mesh = cs.Mesh.plane((1.0, 1.0))
+    r = mesh.render
+    tiled = cs.Mesh(r.positions, r.indices.reshape(-1, 3), r.normals, r.uvs * np.array((1.5, 2.5)) + np.array((0.1, -0.2)))
+    scene = cs.Scene(ambient=(0.1, 0.1, 0.1))
+    scene.add(tiled, cs.Material(diffuse=(0.8, 0.7, 0.6), surface=cs.Parallax(
+        _spike_field((40, 24), 3, seed=3), 0.12, min_steps=64, max_steps=max_steps)))
+    scene.add_light(cs.DirectionalLight(direction=(-0.6, -0.5, 0.3)))
+    th, az = math.radians(62.0), math.radians(110.0)
+    eye = (1.9 * math.sin(th) * math.cos(az), 1.9 * math.cos(th), 1.9 * math.sin(th) * math.sin(az))
+    camera = cs.Camera.look_at(eye, (0, 0, 0), up=(0, 0, -1), fov_y=40.0, near=0.1, far=10.0)
+    assert _differing_pixels(scene, camera) == 0

@@ -10,11 +10,12 @@ Frame.aov(...) describe the un-jittered centre sample.
 The average, a group of K sub-frames at a time (K = group_size: up to MAX_GROUP = 8, fewer where K colour layers
 would take more than GROUP_BUDGET = 64 MiB): sub-frame j of a group draws its colour into layer j of a texture
 array of the frame's colour format; after a group, pass "accumulate" reads its K layers in one fragment and adds
-(Σ_j c_j)/N into an rgba32float sum; the last group's pass is "resolve", after the centre sample: the sum of the
-groups before it plus the last group's share, written into the frame's colour.  One full-screen pass per group
-instead of a read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K (aa8 at
-1024×768 in rgba16float).  Against one add per sub-frame the colour differs only by float32 summation order
-(measured: at most 4e-7 relative in rgba32float; N a power of two in one group is the same bits).
+their sum Σ_j c_j into an rgba32float sum; the last group's pass is "resolve", after the centre sample: (the sum
+of the groups before it + the last group's sum) / N, written into the frame's colour.  One full-screen pass per
+group instead of a read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K
+(aa8 at 1024×768 in rgba16float).  Divided by N once, at the end: a pixel that is c in every sub-frame comes out
+c exactly (× fl(1/N) per sub-frame left it an ulp short for some N, a half-float step dark once stored); the
+colour is the float64 mean of the sub-frames within 1e-6 relative (tests/multipass/test_groups.py).
 
 Sub-frame k (N sub-frames):
   * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
@@ -263,7 +264,7 @@ class _Groups:
     def _fullscreen(self, encoder, timer, name, state, fmt, entry, layout, group, count, attachment):
         pipeline = render_pipeline(self.gpu, SHADER, state, (fmt,), None, (layout,), vertex_layouts=(),
                                    vertex_entry="vs_fullscreen", fragment_entry=entry,
-                                   constants=(("GROUP_SIZE", count), ("INV_SAMPLES", 1.0 / self.n)))
+                                   constants=(("GROUP_SIZE", count), ("SAMPLES", float(self.n))))
         rp = encoder.begin_render_pass(color_attachments=[attachment], timestamp_writes=timer.pass_timestamps(name))
         rp.set_pipeline(pipeline)
         rp.set_bind_group(0, group)
@@ -271,9 +272,9 @@ class _Groups:
         rp.end()
 
     def accumulate(self, encoder, timer, index: int):
-        """Pass "accumulate" after group `index` (not the last): its share, Σ of its layers × 1/N, added to the sum
+        """Pass "accumulate" after group `index` (not the last): the Σ of its layers added to the sum
         (which the first group clears)."""
-        self._fullscreen(encoder, timer, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, "fs_group", GROUP_LAYOUT,
+        self._fullscreen(encoder, timer, "accumulate", ACCUMULATE_STATE, ACCUM_FORMAT, "fs_sum", GROUP_LAYOUT,
                          self.kept["read_group"], self.spans[index][1],
                          {"view": self.kept["sum"], "load_op": "clear" if index == 0 else "load", "store_op": "store",
                           "clear_value": (0.0, 0.0, 0.0, 0.0)})

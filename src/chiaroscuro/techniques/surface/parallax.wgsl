@@ -100,7 +100,9 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     // Four samples per pass, all read before any is tested: on lavapipe a pass's own cost (the lanes' exit
     // masks, the loop test) rivals a sample's. The first crossing among them is the one-at-a-time loop's, so
     // the result is the same. The plain search's passes start at 1, 5, 9, … ≤ n, so it reads up to sample
-    // `last` and returns the floor (1) if none crosses there; samples past n always cross (gap −h − ε < 0).
+    // `last` and returns the floor (1) if none crosses there. Samples n … last need not cross: f32(n)·(1/n)
+    // can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the crossing is at
+    // n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
     let last = 4u * ((n + 3u) / 4u);
     var i = 1u;  // the first sample of the next pass
     if (SKIP_EMPTY) {
@@ -118,7 +120,7 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
             }
         }
     }
-    while (i <= n) {
+    while (i <= last) {
         let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
         let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
         if (any(gap <= vec4<f32>(0.0))) {
@@ -136,7 +138,7 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
         gap_before = gap.w;
         i += 4u;
     }
-    return 1.0;  // not reached: at c = 1 the gap is −h ≤ 0
+    return 1.0;  // no crossing by sample `last` (the floor, as the plain search)
 }
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
