@@ -387,17 +387,36 @@ def test_isotropic_and_anisotropic_lobes_under_a_turned_frame(arc_renderer, azim
     assert along_t.max() > 10 * diffuse_only and along_b.max() < 1.01 * diffuse_only
 
 
-def test_published_fits_take_the_fast_paths(renderer):
-    """The fast paths are chosen where their values are the same (the presets' oracles above check the values):
-    the lobes as pipeline constants; isotropic lobes skip the tangent frame, ρs = 1 skips its product; a
-    frame-dependent lobe or an albedo map keeps them."""
+@pytest.fixture
+def fresh_constant_lobes(renderer):
+    """The device's choice of constant lobe sets as a new device has it (one Gpu per process: earlier tests'
+    lobe sets would otherwise count against CONSTANT_LOBE_SETS)."""
+    for name in ("lafortune_constant_lobes", "lafortune_lobe_set_frames"):
+        renderer.gpu._caches.pop(name, None)
+    yield renderer.gpu
+    for name in ("lafortune_constant_lobes", "lafortune_lobe_set_frames"):
+        renderer.gpu._caches.pop(name, None)
+
+
+def _constants(gpu, brdf, frame=None):
     from chiaroscuro.techniques.brdf.lafortune import lafortune_fill
+    return dict(lafortune_fill(gpu, brdf, environment_lit=False, frame=frame).constants)
+
+
+def test_published_fits_take_the_fast_paths(fresh_constant_lobes):
+    """The fast paths are chosen where their values are the same (the presets' oracles above check the values):
+    the lobes as pipeline constants from a lobe set's second frame; isotropic lobes skip the tangent frame,
+    ρs = 1 skips its product; a frame-dependent lobe or an albedo map keeps them."""
+    gpu = fresh_constant_lobes
 
     def constants(brdf):
-        return dict(lafortune_fill(renderer.gpu, brdf, environment_lit=False).constants)
+        _constants(gpu, brdf)
+        return _constants(gpu, brdf)
 
     paint = cs.Lafortune.preset("blue-paint")
-    fit = constants(paint)
+    assert _constants(gpu, paint)["LAFORTUNE_CONSTANT_LOBES"] == 0  # its first frame: the uniform's pipeline
+    fit = _constants(gpu, paint)
+    assert fit["LAFORTUNE_CONSTANT_LOBES"] == 1
     assert fit["LAFORTUNE_ISOTROPIC"] == 1 and fit["LAFORTUNE_UNIT_ALBEDO"] == 1 and fit["LAFORTUNE_GREY"] == 0
     # The lobes' values are pipeline constants: the float32 values of the fit.
     assert fit["LAFORTUNE_2_N_B"] == float(np.float32(paint.lobes[2].n[2])) and fit["LAFORTUNE_0_CN_G"] == float(np.float32(paint.lobes[0].cn[1]))
@@ -421,3 +440,107 @@ def test_lobes_past_the_constant_pipelines_read_the_uniform(renderer, monkeypatc
     to_light, eye = VIEWS[name]
     gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
     _compare(f"{name} from the uniform", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+
+
+def test_a_lobe_set_drawn_in_one_frame_only_gets_no_pipeline_of_its_own(fresh_constant_lobes):
+    """A sweep of lobe values (each set drawn in one frame) never compiles a constant pipeline per set; fills
+    within one frame (several passes) count once."""
+    gpu = fresh_constant_lobes
+
+    class Frame:  # a stand-in for a frame's context (weakly referenced)
+        pass
+
+    frame = Frame()
+    for k in range(10):
+        brdf = cs.Lafortune(lobes=(cs.LafortuneLobe(n=3.0 + k),))
+        assert _constants(gpu, brdf, frame=frame)["LAFORTUNE_CONSTANT_LOBES"] == 0
+        assert _constants(gpu, brdf, frame=frame)["LAFORTUNE_CONSTANT_LOBES"] == 0
+    still = cs.Lafortune(lobes=(cs.LafortuneLobe(n=40.0),))
+    assert [_constants(gpu, still, frame=f)["LAFORTUNE_CONSTANT_LOBES"] for f in (frame, Frame(), Frame())] == [0, 1, 1]
+
+
+def test_the_constant_lobe_cap_holds_when_raised(fresh_constant_lobes, monkeypatch):
+    """Review finding: the cap was enforced through an LruCache of 64 entries, so a cap above 64 never held
+    (150 of 150 sets got constants with the cap at 100)."""
+    from chiaroscuro.techniques.brdf import lafortune as slot
+
+    monkeypatch.setattr(slot, "CONSTANT_LOBE_SETS", 100)
+    gpu = fresh_constant_lobes
+    brdfs = [cs.Lafortune(lobes=(cs.LafortuneLobe(n=1.0 + 0.5 * k),)) for k in range(150)]
+    given = [_constants(gpu, b) and _constants(gpu, b)["LAFORTUNE_CONSTANT_LOBES"] for b in brdfs]
+    assert sum(given) == 100 and given[:100] == [1] * 100
+
+
+def test_frames_do_not_rescan_a_parameter_map(monkeypatch):
+    """Review finding: every frame's fill asked LafortuneLobe.isotropic, which compares two channels of the whole
+    parameter map (8 ms per frame and lobe for a 2048² map); it is computed once per lobe."""
+    p = np.zeros((64, 64, 4), np.float32)
+    p[..., 0] = p[..., 2] = -1.0
+    p[..., 1] = 1.0
+    p[..., 3] = 20.0
+    scans = []
+    real_all = np.all
+
+    def counting_all(a, *args, **kwargs):
+        if getattr(a, "shape", ())[:2] == (64, 64):
+            scans.append(1)
+        return real_all(a, *args, **kwargs)
+
+    brdf = cs.Lafortune(lobes=(cs.LafortuneLobe(parameter_texture=p),), environment_weights="analytic")
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+    scene.add_light(cs.DirectionalLight(direction=(0, -1, 0.5)))
+    scene.add(cs.Mesh.plane((4, 4)), material=cs.Material(brdf=brdf, ambient=(0, 0, 0)))
+    renderer = cs.Renderer(16, 16)
+    camera = cs.Camera.look_at((0, 2, 2), (0, 0, 0), (0, 1, 0))
+    renderer.render(scene, camera).color
+    from chiaroscuro.scene import lafortune as model
+    monkeypatch.setattr(model.np, "all", counting_all)
+    for _ in range(4):
+        renderer.render(scene, camera).color
+    assert scans == [], f"{len(scans)} scans of the parameter map in 4 frames"
+
+
+def test_a_lobe_keeps_its_own_copy_of_the_callers_array():
+    """Review finding: a lobe kept the caller's float64 array (or a view of it), made it read-only, and a later
+    write through the caller's array changed a lobe whose record and constants were already cached."""
+    row = np.array([[20.0, 20.0, 20.0]])
+    lobe = cs.LafortuneLobe(n=row[0])
+    row[0] = 5.0  # the caller's array stays the caller's: writable, and the lobe does not see the write
+    assert np.all(lobe.n == 20.0)
+
+
+def test_cube_normalised_isotropic_lobes_keep_their_accuracy():
+    """Review finding: the isotropic shortcut wi.t·wo.t + wi.b·wo.b = wi·wo − wi.n·wo.n holds for a unit n only;
+    VertexNormal(normalise="cube") hands over a filtered normal a little off unit length, and brushed metal
+    (n ≈ 180) doubled its error against normalize() (p99 1.3 % → 2.6 %)."""
+    renderer = cs.Renderer(160, 160)
+
+    def render(surface):
+        scene = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+        scene.add_light(cs.DirectionalLight(direction=(0.2, -0.3, -1)))
+        scene.add(cs.Mesh.icosphere(4, 1.0), material=cs.Material(brdf=cs.Lafortune.preset("brushed-metal"), ambient=(0, 0, 0),
+                                                                 surface=surface))
+        camera = cs.Camera.look_at((0, 0, 4), (0, 0, 0), (0, 1, 0), fov_y=30)
+        return renderer.render(scene, camera, FLOAT).color[..., :3].astype(np.float64)
+
+    exact, cube = render(cs.VertexNormal()), render(cs.VertexNormal(normalise="cube"))
+    lit = exact > 1e-3
+    rel = np.abs(cube - exact)[lit] / exact[lit]
+    assert np.quantile(rel, 0.99) < 0.02 and rel.max() < 0.05, (np.quantile(rel, 0.99), rel.max())
+
+
+@pytest.mark.parametrize("name", ["blue-paint", "anisotropic"])
+def test_a_lobe_sets_second_frame_draws_with_its_constants(renderer, fresh_constant_lobes, name):
+    """The first frame of a lobe set reads the uniform, the second (a new frame context, often at the freed
+    address of the first) gets the set's constant pipeline; both against numpy, and the same within 1e-6."""
+    brdf = cs.Lafortune.preset(name)
+    key = __import__("chiaroscuro.techniques.brdf.lafortune", fromlist=["x"]).lobe_record_bytes(brdf)
+    to_light, eye = VIEWS[name]
+    frames = []
+    for _ in range(2):
+        gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+        _compare(f"{name}, frame {len(frames) + 1}", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+        frames.append(gpu)
+        chosen = renderer.gpu.cache("lafortune_constant_lobes").get("chosen", {})
+        assert (key in chosen) == (len(frames) == 2)
+    np.testing.assert_allclose(frames[1], frames[0], rtol=1e-6, atol=1e-9)

@@ -27,6 +27,9 @@ CACHE_SIZES = {
     # Gpu.uniform: one small uniform buffer per distinct value (a slot's per-material parameters: surface detail,
     # Lafortune lobes), shared by every technique
     "uniforms": 1024,
+    # techniques/brdf/lafortune.py: how many frames each lobe set was drawn in (a set gets its pipeline constants
+    # from its second); an evicted count only starts again
+    "lafortune_lobe_set_frames": 1024,
 }
 #: A cache not named above (a technique's own: a few fixed keys).
 DEFAULT_CACHE_SIZE = 64

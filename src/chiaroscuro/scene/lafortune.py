@@ -13,6 +13,7 @@ the power, as the model requires.  C and n may differ per colour channel (the pu
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 from dataclasses import fields as fields_of
 
 import numpy as np
@@ -47,7 +48,7 @@ def _per_channel(value, what) -> np.ndarray:
     else:
         numbers = all(_is_real(x) for x in (value if isinstance(value, (tuple, list)) else (value,)))
     try:
-        arr = np.asarray(value, dtype=np.float64) if numbers else np.zeros((0,))
+        arr = np.array(value, dtype=np.float64) if numbers else np.zeros((0,))  # a copy: a lobe never shares the caller's array
     except (TypeError, ValueError):
         arr = np.zeros((0,))
     if arr.ndim == 0:
@@ -98,7 +99,7 @@ class LafortuneLobe:
                 raise InputError(f"a Lafortune lobe's parameter map reaches max|C|^n·ρs = {peak:.3g}, too large for the "
                                  f"GPU's float (more than {LARGEST_LOBE:.0e}): lower its n or C")
 
-    @property
+    @cached_property  # it scans a parameter map, and every frame's fill asks
     def isotropic(self) -> bool:
         """Ct = Cb (everywhere on its parameter map, when it has one)."""
         if self.parameter_texture is not None:
@@ -150,7 +151,7 @@ class Lafortune(Brdf):
         """The lobes read maps at the mesh's uvs."""
         return any(lobe.albedo_texture is not None or lobe.parameter_texture is not None for lobe in self.lobes)
 
-    @property
+    @cached_property
     def needs_tangent_frame(self) -> bool:
         return not all(lobe.isotropic for lobe in self.lobes)
 

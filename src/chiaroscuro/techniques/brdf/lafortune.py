@@ -5,8 +5,9 @@ composes with every surface (normal maps perturb the frame's n), ambient, enviro
 
 The lobes' values are pipeline constants (lobe_constants; lafortune.wgsl's constant_lobe), one pipeline per
 distinct set of lobe values: lavapipe folds them into the code, and a blue-paint frame measured 13–15 % dearer
-reading them from the uniform.  Each such pipeline costs a compile (0.1–0.5 s on lavapipe), so only a device's
-first CONSTANT_LOBE_SETS lobe sets get one; later ones (a sweep of lobe values) share the uniform's pipeline.
+reading them from the uniform.  Each such pipeline costs a compile (0.1–0.6 s on lavapipe), so a lobe set gets
+one only from its second frame (a sweep of lobe values, each drawn once, never compiles one) and only a device's
+first CONSTANT_LOBE_SETS such sets; the others share the uniform's pipeline.
 
 Group-3 bindings (the BRDF range, 8–15):
     8   LafortuneLobes uniform (this file's struct), one per distinct set of lobe values
@@ -77,17 +78,34 @@ register_generated("techniques/brdf/lafortune_constants.wgsl", _constant_lobes_w
 
 #: How many distinct lobe sets a device draws with their values as pipeline constants (a pipeline each).
 CONSTANT_LOBE_SETS = 64
+#: A lobe set gets its constants once drawn in this many frames: a sweep (each set drawn once) never pays a
+#: compile per set, a still or interactive scene does from its second frame on.
+PROMOTE_AFTER_FRAMES = 2
 
 
-def lobe_constants(gpu, brdf: Lafortune) -> tuple:
-    """The overrides of `brdf`'s lobes: LAFORTUNE_CONSTANT_LOBES and their float32 values (the uniform's), or
-    LAFORTUNE_CONSTANT_LOBES = 0 past the device's first CONSTANT_LOBE_SETS lobe sets."""
-    chosen = gpu.cache("lafortune_constant_lobe_sets")
+def lobe_constants(gpu, brdf: Lafortune, frame=None) -> tuple:
+    """The overrides of `brdf`'s lobes: LAFORTUNE_CONSTANT_LOBES and their float32 values (the uniform's) for a
+    lobe set drawn in PROMOTE_AFTER_FRAMES frames (`frame`: the frame's context, None = a frame of its own),
+    among the device's first CONSTANT_LOBE_SETS such sets; else LAFORTUNE_CONSTANT_LOBES = 0 (the uniform)."""
+    cache = gpu.cache("lafortune_constant_lobes")
+    chosen = cache.get("chosen")
+    if chosen is None:
+        chosen = cache["chosen"] = {}  # a plain dict: the cap is CONSTANT_LOBE_SETS, never an LRU's eviction
     key = lobe_record_bytes(brdf)
     if key not in chosen and len(chosen) < CONSTANT_LOBE_SETS:
-        chosen[key] = (("LAFORTUNE_CONSTANT_LOBES", 1),) + tuple(
-            (lobe_constant(j, f, c), float(np.float32(getattr(lobe, f)[c])))
-            for j, lobe in enumerate(brdf.lobes) for f in LOBE_FIELDS for c in range(3))
+        seen = gpu.cache("lafortune_lobe_set_frames")  # key -> (frames drawn in, a weak reference to the last)
+        frames, last = seen.get(key, (0, None))
+        # A weak reference, not id(): the next frame's context often takes the freed address of the last one.
+        try:
+            ref = None if frame is None else weakref.ref(frame)
+        except TypeError:  # a context outside a frame (shading.SlotContext: the AOV pass) is a frame of its own
+            ref = None
+        frames += not (ref is not None and last is not None and last() is frame)
+        seen[key] = (frames, ref)
+        if frames >= PROMOTE_AFTER_FRAMES:
+            chosen[key] = (("LAFORTUNE_CONSTANT_LOBES", 1),) + tuple(
+                (lobe_constant(j, f, c), float(np.float32(getattr(lobe, f)[c])))
+                for j, lobe in enumerate(brdf.lobes) for f in LOBE_FIELDS for c in range(3))
     return chosen.get(key, (("LAFORTUNE_CONSTANT_LOBES", 0),))
 
 
@@ -141,7 +159,7 @@ def texture_sampler(gpu):
 OPTIONAL_PARTS = {"table": None, "albedo": None, "parameters": None}
 
 
-def lafortune_fill(gpu, brdf: Lafortune, environment_lit: bool = True) -> SlotFill:
+def lafortune_fill(gpu, brdf: Lafortune, environment_lit: bool = True, frame=None) -> SlotFill:
     """The BRDF slot filled with `brdf`: its lobes, its table (environment_weights "table", or "auto" where a
     table holds the lobes; built only for a material lit by the environment: the weights weigh nothing else)
     and its maps."""
@@ -160,10 +178,10 @@ def lafortune_fill(gpu, brdf: Lafortune, environment_lit: bool = True) -> SlotFi
     unit_albedo = not (textures & 2) and all(np.all(np.asarray(lobe.albedo) == 1.0) for lobe in brdf.lobes)
     constants = (("LAFORTUNE_LOBES", len(brdf.lobes)), ("LAFORTUNE_GREY", int(grey)), ("LAFORTUNE_ISOTROPIC", int(not brdf.needs_tangent_frame)),
                  ("LAFORTUNE_UNIT_ALBEDO", int(unit_albedo)),
-                 ("LAFORTUNE_TABLE", int(build["table"] is not None)), ("LAFORTUNE_TEXTURES", textures)) + lobe_constants(gpu, brdf)
+                 ("LAFORTUNE_TABLE", int(build["table"] is not None)), ("LAFORTUNE_TEXTURES", textures)) + lobe_constants(gpu, brdf, frame)
     return SlotFill(LAFORTUNE_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 
 
 #: Material(brdf=cs.Lafortune(...)) is drawn with this (the brdf record).
 LAFORTUNE_MATERIAL_SLOT = MaterialSlot("brdf", "lafortune", lambda ctx, obj, brdf: lafortune_fill(
-    ctx.gpu, brdf, environment_lit=obj.material.environment_lighting > 0))
+    ctx.gpu, brdf, environment_lit=obj.material.environment_lighting > 0, frame=ctx))

@@ -116,7 +116,9 @@ fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     var io: vec3<f32>;
     if (LAFORTUNE_ISOTROPIC == 1u) {
         let nn = cos_i * dot(wo, s.normal);
-        io = vec3<f32>(dot(wi, wo) - nn, nn, 0.0);  // (wi.t·wo.t + wi.b·wo.b, wi.n·wo.n, unused)
+        // (wi.t·wo.t + wi.b·wo.b, wi.n·wo.n, unused); the tangential part over |n|²: a cube-normalised
+        // normal is not quite unit, and the frame's path takes t and b unit.
+        io = vec3<f32>(dot(wi, wo) - nn / dot(s.normal, s.normal), nn, 0.0);
     } else {
         let f = lobe_frame(s);
         io = to_lobe_frame(f, wi) * to_lobe_frame(f, wo);
