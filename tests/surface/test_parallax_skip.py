@@ -80,9 +80,11 @@ def test_ceilings_are_the_max_over_the_footprint_window():
                 assert ceiling[cy, cx] == np.float32(max(window) + np.float32(detail.CEILING_SLACK))
 
 
-@pytest.mark.parametrize("shape", [(23, 37), (256, 256), (1, 5), (64, 7)])
-def test_the_atlas_holds_every_level_at_its_origin_without_overlap(shape):
-    levels = detail.height_ceiling_levels(np.random.default_rng(2).random(shape).astype(np.float32))
+@pytest.mark.parametrize("levels", [detail.CEILING_LEVELS, 6])
+@pytest.mark.parametrize("shape", [(23, 37), (256, 256), (1, 5), (64, 7), (2, 64), (3, 100)])
+def test_the_atlas_holds_every_level_at_its_origin_without_overlap(shape, levels):
+    """More levels than the shorter side holds used to overlap (review: a level of floor(H / 2^l) = 0 rows)."""
+    levels = detail.height_ceiling_levels(np.random.default_rng(2).random(shape).astype(np.float32), levels)
     atlas = detail.ceiling_atlas(levels)
     owner = np.zeros(atlas.shape, int)
     for level, ceiling in enumerate(levels):

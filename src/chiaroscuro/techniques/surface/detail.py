@@ -119,8 +119,10 @@ def height_ceiling_levels(height: np.ndarray, levels: int = CEILING_LEVELS) -> l
 
 def ceiling_level_count(shape: tuple, levels: int = CEILING_LEVELS) -> int:
     """How many ceiling levels a height field of `shape` has: CEILING_LEVELS, fewer where level l's cells
-    (2^l texels) would be larger than the map."""
-    return min(levels, max(shape).bit_length())
+    (2^l texels) would be larger than the map along its shorter side: every level keeps a whole cell along
+    u and v, which ceiling_origin's packing needs (a level of floor(H / 2^l) = 0 rows would overlap the one
+    before it)."""
+    return min(levels, min(shape).bit_length())
 
 
 def ceiling_origin(level: int, shape: tuple) -> tuple:
