@@ -15,7 +15,8 @@ from .flags import BU, SS, MapMode
 from .pipelines import bind_group_layout, compute_pipeline
 from .targets import depth_view, stencil_view
 
-_BYTES_PER_TEXEL = {
+#: Bytes per texel of the formats this package reads back or sizes targets by.
+BYTES_PER_TEXEL = {
     "rgba8unorm": 4, "rgba8unorm-srgb": 4, "bgra8unorm": 4, "bgra8unorm-srgb": 4,
     "rgba16float": 8, "rgba32float": 16, "r32float": 4, "r32uint": 4, "rg32float": 8,
     "r32sint": 4, "rgba32uint": 16,
@@ -83,7 +84,7 @@ class Readback:
         """H×W×C numpy array of a colour texture or one layer of an array texture (row 0 = top), at a mip level."""
         fmt = texture.format
         w, h = max(1, texture.size[0] >> mip_level), max(1, texture.size[1] >> mip_level)
-        bpp = _BYTES_PER_TEXEL[fmt]
+        bpp = BYTES_PER_TEXEL[fmt]
         row = (w * bpp + 255) // 256 * 256
         band = self._band_rows(row, h)
         staging = self._buffer(self._staging, ("texture", fmt), row * band, BU.MAP_READ | BU.COPY_DST)

@@ -63,6 +63,7 @@ from ... import math3d
 from ...errors import InputError
 from ...gpu.flags import SS, TU
 from ...gpu.pipelines import bind_group_layout, render_pipeline
+from ...gpu.readback import BYTES_PER_TEXEL
 from ...gpu.state import ADDITIVE, FULLSCREEN, PassState
 from ...gpu.targets import color_texture
 from ...render.registry import FrameDriver
@@ -75,7 +76,6 @@ ACCUM_FORMAT = "rgba32float"  # never unorm8: N sub-frames would lose log2(N) bi
 #: fits 8, 1920×1080 4, 2048×2048 2, 4096×2048 and larger 1 (each sub-frame its own group, as before grouping).
 MAX_GROUP = 8
 GROUP_BUDGET = 64 * 2**20
-TEXEL_BYTES = {"rgba16float": 8, "rgba32float": 16}
 #: Group 0 of pass "accumulate" and of a single group's "resolve": the group's layers; the last group's "resolve"
 #: also reads the sum of the groups before it.
 GROUP_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
@@ -218,7 +218,7 @@ def _moving(scene, recipe) -> bool:
 def group_size(n: int, width: int, height: int, color_format: str) -> int:
     """Sub-frames per group (K): all N up to MAX_GROUP, fewer where K colour layers of this size and format would
     pass GROUP_BUDGET bytes (at least 1: then each sub-frame is its own group, as before grouping)."""
-    layer = width * height * TEXEL_BYTES[color_format]
+    layer = width * height * BYTES_PER_TEXEL[color_format]
     return max(1, min(n, MAX_GROUP, GROUP_BUDGET // layer))
 
 
