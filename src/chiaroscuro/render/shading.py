@@ -242,19 +242,22 @@ def trimmed_entries(spec, obj) -> tuple:
     """A forward-pass shading_spec of scene object `obj` drawn with the plain outputs when none of its slots,
     its material's textures or its mesh's vertex colours read uv or colour (the common Blinn-Phong draw).
     For the forward pass's own draws only: a technique with its own vertex entries (CSG) names them itself."""
+    reads = any(fill_key[0].reads_uv for fill_key in spec[3]) or _reads_texture_or_colour(obj)
+    return _plain(spec, reads)
+
+
+def _reads_texture_or_colour(obj) -> bool:
+    """Whether scene object `obj`'s own draw reads uv or vertex colour: its material has a texture or its mesh
+    vertex colours (the slots' reads aside)."""
     from .scene_gpu import texture_terms
 
-    reads = (any(fill_key[0].reads_uv for fill_key in spec[3]) or texture_terms(obj.material) != 0
-             or obj.mesh.has_colors)
-    return _plain(spec, reads)
+    return texture_terms(obj.material) != 0 or obj.mesh.has_colors
 
 
 def unlit_entries(obj) -> tuple:
     """(vertex entry, fragment entry) of scene object `obj`'s unlit draw: the clip position alone
     (UNLIT_PLAIN_ENTRIES) when its material has no texture and its mesh no vertex colours, else the full outputs."""
-    from .scene_gpu import texture_terms
-
-    if TRIM_VARYINGS and texture_terms(obj.material) == 0 and not obj.mesh.has_colors:
+    if TRIM_VARYINGS and not _reads_texture_or_colour(obj):
         return UNLIT_PLAIN_ENTRIES
     return UNLIT_ENTRIES
 
