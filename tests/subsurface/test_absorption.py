@@ -160,9 +160,9 @@ def test_with_shadows_on_the_same_frame(renderer, shadows):
     for i in range(2):
         np.testing.assert_array_equal(both.aov("visibility", light=i), shadowed.aov("visibility", light=i))
     transmitted = absorbed.color[..., :3] - plain.color[..., :3]
-    # 1e-4: with absorption the shadow maps are looked up by their own pass (ctx.visibility_in_masks), without it
-    # inside the shading pass — the same PCF of the same points up to the float rounding of the positions the
-    # lookup pass rebuilds from the depth (measured: 8 channels of 43,008 off by 2.3e-5 at shadow edges).
+    # 1e-4: with absorption the absorbers' shadow maps are looked up by a pass of their own (ctx.masked_objects),
+    # without it inside the shading pass — the same PCF of the same points up to the float rounding of the
+    # positions that pass rebuilds from the depth (measured: 8 channels of 43,008 off by 2.3e-5 at shadow edges).
     np.testing.assert_allclose(both.color[..., :3] - shadowed.color[..., :3], transmitted, atol=1e-4 if shadows == "map" else 2e-5)
     scene = shadowed_scene(True)
     ids = absorbed.aov("object_id")

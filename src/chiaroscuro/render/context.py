@@ -81,10 +81,11 @@ class FrameContext:
         self.slot_providers: dict = {}
         #: Objects the built-in forward stage must not draw (drawn by a technique instead, e.g. CSG).
         self.skip_objects: set = set()
-        #: A technique whose slot makes the shading fragment heavy asks the shadow techniques for their
-        #: visibility in the screen-space masks rather than looked up inside the shading pass (on lavapipe the
-        #: in-pass shadow-map lookups beside depth-map absorption's reads cost twice the two apart).
-        self.visibility_in_masks = False
+        #: Objects (indices) whose shading fragment a technique's slot made heavy (depth-map absorption's
+        #: absorbers) read their shadow maps' visibility from the screen-space masks rather than looking it up
+        #: inside the shading pass (on lavapipe the in-pass lookups beside absorption's reads cost twice the two
+        #: apart); the shadow maps write those masks over these objects only, the others keep the in-pass lookup.
+        self.masked_objects: frozenset = frozenset()
         #: Extra debug images a technique publishes for Frame.aov (name -> callable returning numpy).
         self.extra_aovs: dict = {}
         #: Techniques that draw skipped objects themselves also draw them into the AOV targets:

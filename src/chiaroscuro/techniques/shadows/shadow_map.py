@@ -43,6 +43,10 @@ Passes:
      rebuilds each pixel's position from the camera's depth (linearised
      without cancellation, so distant points keep their precision) — which
      holds the CSG surfaces too, so CSG pixels receive their shadows.
+   - Objects whose shading another technique made heavy (FrameContext.masked_objects: depth-map
+     absorption's absorbers) read the in-pass lights' visibility from the masks instead: VISIBILITY,
+     "shadow lookup masked objects", one full-screen pass for all those lights (a mask each) over the
+     depth pre-pass, scissored to the screen rectangles of those objects' bounding boxes.
 
 Fills: light i's visibility layer (on demand for the lights looked up in the
 shading pass).  Debug view: `Frame.aov("shadow_map{i}")`, the map's raw depth
@@ -264,6 +268,8 @@ class ShadowMapGpu:
         self.face_frames: dict = {}
         self.structure_version = -1
         self.depth_views: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # TargetSet -> depth view
+        #: TargetSet -> (the 2D maps' view, lookup_masked_objects's bind group over it).
+        self.masked_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
         self.projections_key = None
         self.projections: dict = {}
         #: Targets of earlier frames whose on-demand visibility layers read these maps: filled before a map
@@ -563,14 +569,68 @@ def _on_demand_lookup(ctx, st: ShadowMapGpu, i: int, record: bytes):
     return fill
 
 
+def screen_rects(ctx, objects) -> tuple | None:
+    """(x, y, width, height) pixel rectangles holding the objects of the indices `objects` on this frame's screen
+    (their bounding boxes projected, a pixel of margin; off-screen ones left out), or None where one reaches
+    behind the camera's near plane (the whole screen then)."""
+    view_proj = ctx.camera.view_projection(ctx.width, ctx.height)
+    rects = []
+    for i in objects:
+        corners = np.concatenate([_corners(ctx.scene.bounds([i])), np.ones((8, 1))], axis=1) @ view_proj.T
+        if np.any(corners[:, 3] <= 1e-9 * np.abs(corners[:, :3]).max()):
+            return None
+        ndc = corners[:, :2] / corners[:, 3:]
+        x = (ndc[:, 0] + 1.0) * 0.5 * ctx.width
+        y = (1.0 - ndc[:, 1]) * 0.5 * ctx.height
+        x0, y0 = max(int(np.floor(x.min())) - 1, 0), max(int(np.floor(y.min())) - 1, 0)
+        x1, y1 = min(int(np.ceil(x.max())) + 1, ctx.width), min(int(np.ceil(y.max())) + 1, ctx.height)
+        if x1 > x0 and y1 > y0:
+            rects.append((x0, y0, x1 - x0, y1 - y0))
+    return tuple(rects)
+
+
+def lookup_masked_objects(ctx, st: ShadowMapGpu, mapped: int, objects):
+    """The visibility layers of the lights of `mapped` (bit i: light i, 2D maps looked up in the shading pass)
+    where `objects` (indices) may be seen, for those objects' shading to read from the masks: one lookup pass for
+    all those lights (a mask each), over the screen rectangles holding the objects.  Elsewhere the layers hold 1
+    (lit), read by nobody: the on-demand fill (visibility_on_demand) writes the whole layers for Frame.aov."""
+    lights = [i for i in range(MAX_LIGHTS) if mapped >> i & 1]
+    assert len(lights) <= SHADED_MAPS  # the entry point's four slots
+    ctx.require_depth()
+    camera_depth = _camera_depth(st, ctx.targets)
+    cached = st.masked_groups.get(ctx.targets)
+    if cached is None or cached[0] is not st.flat_view:
+        group = ctx.gpu.device.create_bind_group(layout=bind_group_layout(ctx.gpu, LOOKUP_LAYOUT_2D), entries=[
+            {"binding": 0, "resource": {"buffer": st.lookup_buffer, "offset": 0, "size": st.lookup_buffer.size}},
+            {"binding": 1, "resource": camera_depth},
+            {"binding": 2, "resource": st.flat_view},
+            {"binding": 3, "resource": sampler(ctx.gpu, **COMPARISON_SAMPLER)}])
+        cached = st.masked_groups[ctx.targets] = (st.flat_view, group)
+    slots = tuple((f"LOOKUP_LIGHT_{k}", lights[k] if k < len(lights) else MAX_LIGHTS) for k in range(SHADED_MAPS))
+    pipeline = render_pipeline(ctx.gpu, SHADER, LOOKUP, (VISIBILITY_FORMAT,) * len(lights), None, (LOOKUP_LAYOUT_2D,),
+                               vertex_layouts=(), vertex_entry="vs_fullscreen_lights", fragment_entry="fs_lookup_2d_lights",
+                               constants=(("PCF", ctx.recipe.shadow_pcf),) + slots)
+    rp = ctx.begin_render_pass("shadow lookup masked objects", color_attachments=[ctx.visibility_layer(i) for i in lights],
+                               depth=False)
+    rp.set_pipeline(pipeline)
+    rp.set_bind_group(0, cached[1])
+    rects = screen_rects(ctx, sorted(objects))
+    for rect in ((0, 0, ctx.width, ctx.height),) if rects is None else rects:
+        rp.set_scissor_rect(*rect)
+        rp.draw(3)
+    rp.end()
+
+
 def encode_lookup(ctx, lights: tuple):
     """VISIBILITY: light i's lookup inside the shading pass (2D maps), or the lookup pass -> its visibility layer."""
     st = map_state(ctx)
     table = lookup_records(ctx, st, lights)
     ctx.gpu.queue.write_buffer(st.lookup_buffer, 0, table.tobytes())
-    # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks; so does a
-    # frame whose shading fragment another technique made heavy (ctx.visibility_in_masks).
-    in_shading = LOOKUP_IN_SHADING and not ctx.skip_objects and not ctx.visibility_in_masks
+    # Objects a technique draws itself (CSG) are shaded outside the shading pass: they need the masks.
+    in_shading = LOOKUP_IN_SHADING and not ctx.skip_objects
+    # Objects whose shading fragment another technique made heavy (ctx.masked_objects) read the masks instead,
+    # written for them alone (lookup_masked_objects); every other object keeps the lookup in the shading pass.
+    masked = frozenset(ctx.masked_objects) if in_shading else frozenset()
     mapped = 0
     for i in lights:
         m = st.maps[i]
@@ -589,6 +649,8 @@ def encode_lookup(ctx, lights: tuple):
         rp.set_bind_group(0, group)
         rp.draw(3)
         rp.end()
+    if mapped and masked:
+        lookup_masked_objects(ctx, st, mapped, masked)
     if mapped:
         # Only the surfaces the light pass traced (_face_bundle) are in the maps where their slot moved them;
         # the others (parallax: the flat mesh in the map, the carved point below it) look up the mesh's point.
@@ -596,7 +658,7 @@ def encode_lookup(ctx, lights: tuple):
         fills = {in_map: SlotFill(MAPS_SLOT, (("MAPPED_LIGHTS", mapped), ("PCF", ctx.recipe.shadow_pcf), ("TRACED_SURFACE", in_map)),
                                   st.shading_resources, key=(st.lookup_buffer, st.flat_view))
                  for in_map in (False, True)}
-        ctx.fill_slot("visibility", lambda index, obj: fills[index in traced], "shadow maps")
+        ctx.fill_slot("visibility", lambda index, obj: None if index in masked else fills[index in traced], "shadow maps")
         st.deferred.add(ctx.targets)
 
 

@@ -2,6 +2,7 @@
 //   vs_light                        the light's depth image (one view per face)
 //   fs_lookup_2d / fs_lookup_cube   camera pixel -> world (from the camera's depth) -> light space,
 //                                   PCF of depth comparisons -> the light's visibility mask
+//   fs_lookup_2d_lights             the same for several 2D maps at once, one mask each
 // The lookup inside the shading pass is the visibility slot "maps" (visibility_maps.wgsl); both share
 // map_visibility_2d (shadow_map_lookup.wgsl). One module, entry points with different bind groups:
 // a binding slot used by one entry point may mean something else to another.
@@ -36,35 +37,50 @@ struct Ray {
     @location(1) step: vec4<f32>,
 };
 
+// View space: the camera ray's point on the near plane under NDC `ndc` (w = 1), and its step per unit of view
+// distance beyond the near plane (w = 0). The camera's fields are the same in every light's record.
+struct ViewRay {
+    near_point: vec4<f32>,
+    direction: vec4<f32>,
+};
+
+fn view_ray(l: MapLookup, ndc: vec2<f32>) -> ViewRay {
+    let h = l.inverse_projection * vec4<f32>(ndc, NEAR_DEPTH, 1.0);
+    let near_point = h.xyz / h.w;  // view space, on the camera's near plane
+    var direction = vec3<f32>(0.0, 0.0, -1.0);  // orthographic camera
+    if (l.camera.z > 0.5) {
+        direction = near_point / l.camera.x;  // perspective: view z = −1 per unit of distance
+    }
+    return ViewRay(vec4<f32>(near_point, 1.0), vec4<f32>(direction, 0.0));
+}
+
 @vertex
 fn vs_fullscreen(@builtin(vertex_index) i: u32) -> Ray {
     let ndc = fullscreen_ndc(i);
-    let h = lookup.inverse_projection * vec4<f32>(ndc, NEAR_DEPTH, 1.0);
-    let near_point = h.xyz / h.w;  // view space, on the camera's near plane
-    var direction = vec3<f32>(0.0, 0.0, -1.0);  // orthographic camera
-    if (lookup.camera.z > 0.5) {
-        direction = near_point / lookup.camera.x;  // perspective: view z = −1 per unit of distance
-    }
+    let r = view_ray(lookup, ndc);
     var out: Ray;
     out.clip = vec4<f32>(ndc, 0.0, 1.0);
-    out.origin = lookup.to_light * vec4<f32>(near_point, 1.0);
-    out.step = lookup.to_light * vec4<f32>(direction, 0.0);
+    out.origin = lookup.to_light * r.near_point;
+    out.step = lookup.to_light * r.direction;
     return out;
 }
 
-// The light-space point of this pixel's visible surface (w = 0 where nothing was drawn): the camera's
-// reversed-Z depth z (less the far-plane epsilon) linearised to the view distance beyond the near plane,
+// The view distance beyond the near plane of the camera's reversed-Z depth z (less the far-plane epsilon),
 // e = d − n = (1 − z)·a / (b·z + c·(1 − z)): perspective a = n·(f − n), b = f, c = n; infinite far
 // a = n, b = 1, c = 0; orthographic a = f − n, b = c = 1. No cancellation: z itself carries the distance.
+fn beyond_near(l: MapLookup, z: f32) -> f32 {
+    let zs = (z - l.camera.y) * l.camera.w;
+    let k = l.linearise;
+    return (1.0 - zs) * k.x / (k.y * zs + k.z * (1.0 - zs));
+}
+
+// The light-space point of this pixel's visible surface (w = 0 where nothing was drawn).
 fn light_point(ray: Ray) -> vec4<f32> {
     let z = textureLoad(camera_depth, vec2<i32>(ray.clip.xy), 0);
     if (is_cleared_depth(z)) {
         return vec4<f32>(0.0);
     }
-    let zs = (z - lookup.camera.y) * lookup.camera.w;
-    let k = lookup.linearise;
-    let beyond_near = (1.0 - zs) * k.x / (k.y * zs + k.z * (1.0 - zs));
-    return ray.origin + beyond_near * ray.step;
+    return ray.origin + beyond_near(lookup, z) * ray.step;
 }
 
 fn lit(v: f32) -> vec4<f32> {
@@ -78,6 +94,77 @@ fn fs_lookup_2d(ray: Ray) -> @location(0) vec4<f32> {
         return lit(1.0);
     }
     return lit(map_visibility_2d(lookup, q, lookup.projection.z > 0.5, shadow_maps, shadow_sampler));
+}
+
+// -- several 2D maps in one pass (shadow_map.lookup_masked_objects) ---------------------------------------
+// Light LOOKUP_LIGHT_k's visibility into colour target k (16: no light in slot k): one camera-depth read per
+// pixel for them all, each light's ray interpolated as vs_fullscreen's, so each mask holds what
+// fs_lookup_2d writes. Bound at 0: every light's record (the shading pass's array).
+override LOOKUP_LIGHT_0: u32 = 16u;
+override LOOKUP_LIGHT_1: u32 = 16u;
+override LOOKUP_LIGHT_2: u32 = 16u;
+override LOOKUP_LIGHT_3: u32 = 16u;
+@group(0) @binding(0) var<uniform> lookups: array<MapLookup, 16>;
+
+struct LightRays {
+    @builtin(position) clip: vec4<f32>,
+    @location(0) origin0: vec4<f32>,
+    @location(1) step0: vec4<f32>,
+    @location(2) origin1: vec4<f32>,
+    @location(3) step1: vec4<f32>,
+    @location(4) origin2: vec4<f32>,
+    @location(5) step2: vec4<f32>,
+    @location(6) origin3: vec4<f32>,
+    @location(7) step3: vec4<f32>,
+};
+
+struct LightMasks {
+    @location(0) light0: vec4<f32>,
+    @location(1) light1: vec4<f32>,
+    @location(2) light2: vec4<f32>,
+    @location(3) light3: vec4<f32>,
+};
+
+@vertex
+fn vs_fullscreen_lights(@builtin(vertex_index) i: u32) -> LightRays {
+    let ndc = fullscreen_ndc(i);
+    let r = view_ray(lookups[0], ndc);
+    // An empty slot (16) reads the last record: its rays are never used.
+    let m0 = lookups[min(LOOKUP_LIGHT_0, 15u)].to_light;
+    let m1 = lookups[min(LOOKUP_LIGHT_1, 15u)].to_light;
+    let m2 = lookups[min(LOOKUP_LIGHT_2, 15u)].to_light;
+    let m3 = lookups[min(LOOKUP_LIGHT_3, 15u)].to_light;
+    return LightRays(vec4<f32>(ndc, 0.0, 1.0), m0 * r.near_point, m0 * r.direction, m1 * r.near_point, m1 * r.direction,
+                     m2 * r.near_point, m2 * r.direction, m3 * r.near_point, m3 * r.direction);
+}
+
+fn visibility_2d_of(i: u32, origin: vec4<f32>, step: vec4<f32>, beyond: f32) -> vec4<f32> {
+    let l = lookups[i];
+    return lit(map_visibility_2d(l, origin + beyond * step, l.projection.z > 0.5, shadow_maps, shadow_sampler));
+}
+
+@fragment
+fn fs_lookup_2d_lights(rays: LightRays) -> LightMasks {
+    var out = LightMasks(lit(1.0), lit(1.0), lit(1.0), lit(1.0));
+    let z = textureLoad(camera_depth, vec2<i32>(rays.clip.xy), 0);
+    if (is_cleared_depth(z)) {
+        return out;
+    }
+    let beyond = beyond_near(lookups[0], z);
+    // Explicit slots rather than a loop over the lights: no run-time index into the outputs (lavapipe's compiler).
+    if (LOOKUP_LIGHT_0 < 16u) {
+        out.light0 = visibility_2d_of(LOOKUP_LIGHT_0, rays.origin0, rays.step0, beyond);
+    }
+    if (LOOKUP_LIGHT_1 < 16u) {
+        out.light1 = visibility_2d_of(LOOKUP_LIGHT_1, rays.origin1, rays.step1, beyond);
+    }
+    if (LOOKUP_LIGHT_2 < 16u) {
+        out.light2 = visibility_2d_of(LOOKUP_LIGHT_2, rays.origin2, rays.step2, beyond);
+    }
+    if (LOOKUP_LIGHT_3 < 16u) {
+        out.light3 = visibility_2d_of(LOOKUP_LIGHT_3, rays.origin3, rays.step3, beyond);
+    }
+    return out;
 }
 
 @fragment

@@ -206,10 +206,10 @@ def encode_absorption_maps(ctx):
     """Stage "absorption maps": every light's map of the absorbing objects, then (frame-wide) the slot fills."""
     style = ctx.recipe.option(Absorption)
     casters = frozenset(i for i, o in enumerate(ctx.scene.objects) if absorbs(o, style) is not None)
-    # The shadow maps' lookups in a pass of their own: beside the thickness's depth-map reads in one fragment,
-    # lavapipe ran the in-pass lookups at twice the cost of the two apart (absorption + shadow maps 2.1× a
-    # shadow-mapped frame; with the lookup pass 1.2×).
-    ctx.visibility_in_masks = ctx.visibility_in_masks or bool(casters)
+    # The absorbers' shadow-map lookups in a pass of their own: beside the thickness's depth-map reads in one
+    # fragment, lavapipe ran the in-pass lookups at twice the cost of the two apart (absorption + shadow maps
+    # 2.1× a shadow-mapped frame). Only the absorbers: the other objects keep theirs inside the shading pass.
+    ctx.masked_objects = ctx.masked_objects | casters
     frame = _FRAMES.get(ctx.scene_gpu)
     if frame is None:
         frame = _FRAMES[ctx.scene_gpu] = _Frame(ctx.gpu)
