@@ -28,7 +28,7 @@ def renderer():
     return cs.Renderer(W, H)
 
 
-def scene_of(absorb: bool, eye=(0.3, 1.4, 5.0), target=(0.3, -0.2, 0.0)):
+def scene_of(absorb: bool, eye=(0.3, 1.4, 5.0), target=(0.3, -0.2, 0.0), **camera):
     """Two solids (absorbing or not) over an open ground, lit by a directional, a spot and a point light (the
     point light's cube map always takes the full-screen lookup pass)."""
     scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.05, 0.05, 0.05))
@@ -42,7 +42,7 @@ def scene_of(absorb: bool, eye=(0.3, 1.4, 5.0), target=(0.3, -0.2, 0.0)):
     scene.add_light(cs.SpotLight(position=(-2.0, 3.0, 1.5), direction=(0.6, -1.0, -0.4), color=(0.9, 0.8, 1.0),
                                  intensity=2.0, inner_angle=25, outer_angle=35))
     scene.add_light(cs.PointLight(position=(-1.5, 2.5, 3.0), color=(0.8, 0.9, 1.0), intensity=0.6))
-    scene.camera = cs.Camera.look_at(eye=eye, target=target, fov_y=45.0, near=0.1, far=30.0)
+    scene.camera = cs.Camera.look_at(eye=eye, target=target, fov_y=45.0, near=0.1, far=30.0, **camera)
     return scene
 
 
@@ -50,10 +50,11 @@ def frame_of(renderer, scene):
     return renderer.render(scene, scene.camera, cs.Recipe(shadows="map", color_format="rgba32float"))
 
 
-# The default view; one with the box half off the left edge; one so close that the box's bounding box reaches
-# behind the camera's near plane (the pass then covers the whole screen).
+# The default view; one with the sphere half off the left edge; one so close that the box's bounding box reaches
+# behind the camera's near plane (the pass then covers the whole screen); an orthographic one.
 VIEWS = {"whole": {}, "off the edge": {"eye": (2.6, 0.8, 3.0), "target": (2.2, -0.2, -0.6)},
-         "behind the near plane": {"eye": (1.9, 0.1, 0.1), "target": (0.0, -0.2, 0.0)}}
+         "behind the near plane": {"eye": (1.9, 0.1, 0.1), "target": (0.0, -0.2, 0.0)},
+         "orthographic": {"orthographic": True, "ortho_height": 3.0}}
 
 
 @pytest.mark.parametrize("view", list(VIEWS))
