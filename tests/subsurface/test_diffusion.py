@@ -53,9 +53,10 @@ def _one(sigma_texels):
 # -- the blur against scipy ------------------------------------------------------------------------------------
 @pytest.mark.parametrize("sigma", [0.7, 1.2, 3.0, 7.5])
 def test_blur_matches_correlate1d(gpu, sigma):
+    """The full-resolution blur (coarse=False: σ 3 and 7.5 would otherwise go to coarser levels, tested below)."""
     rng = np.random.default_rng(1)
     image = rng.random((N, N, 3)).astype(np.float32)
-    got = tsd.blur_texels(gpu, image, _one(sigma))[..., :3]
+    got = tsd.blur_texels(gpu, image, _one(sigma), coarse=False)[..., :3]
     k = ref.dense_kernel(sigma)
     want = correlate1d(correlate1d(image.astype(np.float64), k, axis=1, mode="nearest"), k, axis=0, mode="nearest")
     assert np.abs(got - want).max() < 1e-5
@@ -88,7 +89,7 @@ def test_sum_of_gaussians_matches_numpy(gpu, sum_path):
     image = rng.random((N, N, 3)).astype(np.float32)
     profile = ((1.0, (0.5, 0.2, 0.1)), (4.0, (0.3, 0.3, 0.0)), (9.0, (0.2, 0.5, 0.9)))
     passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
-    got = tsd.blur_texels(gpu, image, passes)[..., :3]
+    got = tsd.blur_texels(gpu, image, passes, coarse=False)[..., :3]  # the third (σ 3) would go to level 1
     want = ref.sum_of_gaussians(image, [s for s, _ in passes], [w for _, w in passes])
     assert np.abs(got - want).max() < 1e-5
 
@@ -100,18 +101,31 @@ def _delta(n=128):
     return image
 
 
-def test_delta_spreads_into_the_configured_gaussian(gpu):
-    variance = 9.0  # texels², σ = 3 texels: the taps are spaced 3 texels apart
-    got = tsd.blur_texels(gpu, _delta(), cs.TextureSpaceDiffusion(profile=((variance, (1, 1, 1)),), scale=1.0).passes())
+def _levels(passes, per_texel=1.0):
+    return [level for level, *_ in tsd.blur_plan(passes, per_texel)]
+
+
+@pytest.mark.parametrize("variance, level, coarse", [(9.0, 0, False), (9.0, 1, True), (36.0, 2, True), (56.25, 2, True)])
+@pytest.mark.parametrize("at", [(64, 64), (65, 63), (66, 67), (63, 61)])
+def test_delta_spreads_into_the_configured_gaussian(gpu, variance, level, coarse, at):
+    """σ 3 texels at full resolution (taps 3 texels apart) and on level 1, σ 6 and 7.5 on level 2; the delta on
+    every texel phase of the 4× level (a 2×2 box downsampling would move a delta on an even texel by ½ texel)."""
+    passes = cs.TextureSpaceDiffusion(profile=((variance, (1, 1, 1)),), scale=1.0).passes()
+    assert _levels(passes) == [level] or not coarse
+    image = np.zeros((128, 128, 3), np.float32)
+    image[at] = 1.0
+    got = tsd.blur_texels(gpu, image, passes, coarse=coarse)
     mass, mean, var = ref.moments(got[..., 0].astype(np.float64))
     assert abs(mass - 1.0) < 0.02
-    assert max(abs(mean[0] - 64), abs(mean[1] - 64)) < 0.02 * math.sqrt(variance)
+    assert max(abs(mean[0] - at[1]), abs(mean[1] - at[0])) < 0.02 * math.sqrt(variance)
     assert abs(var[0] / variance - 1) < 0.02 and abs(var[1] / variance - 1) < 0.02
 
 
-def test_delta_spreads_into_the_skin_profile_red_channel(gpu, sum_path):
-    scale = 2.2  # texels per mm: the widest Gaussian σ = 6 texels
+@pytest.mark.parametrize("scale, levels", [(2.2, [0, 0, 0, 0, 1, 1]), (3.0, [0, 0, 0, 0, 1, 2])])
+def test_delta_spreads_into_the_skin_profile_red_channel(gpu, sum_path, scale, levels):
+    """scale: texels per mm (2.2: the widest Gaussian σ = 6 texels); the wide Gaussians on coarser levels."""
     choice = cs.TextureSpaceDiffusion(profile="skin", scale=scale)
+    assert _levels(choice.passes()) == levels
     got = tsd.blur_texels(gpu, _delta(), choice.passes())
     want = ref.profile_variance(tsd.SKIN_PROFILE)[0] * scale ** 2
     mass, _, var = ref.moments(got[..., 0].astype(np.float64))
@@ -119,14 +133,44 @@ def test_delta_spreads_into_the_skin_profile_red_channel(gpu, sum_path):
     assert abs(var[0] / want - 1) < 0.02 and abs(var[1] / want - 1) < 0.02
 
 
-def test_blur_conserves_energy_on_a_guarded_patch(gpu, sum_path):
+@pytest.mark.parametrize("wide, levels", [(25.0, [0, 1]), (64.0, [0, 2])])
+def test_blur_conserves_energy_on_a_guarded_patch(gpu, sum_path, wide, levels):
     rng = np.random.default_rng(4)
     image = np.zeros((128, 128, 3), np.float32)
     image[32:96, 32:96] = rng.random((64, 64, 3))  # a 32-texel guard band: more than the widest kernel's reach
-    choice = cs.TextureSpaceDiffusion(profile=((4.0, (0.5, 0.5, 0.5)), (25.0, (0.5, 0.5, 0.5))), scale=1.0)
+    choice = cs.TextureSpaceDiffusion(profile=((4.0, (0.5, 0.5, 0.5)), (wide, (0.5, 0.5, 0.5))), scale=1.0)
+    assert _levels(choice.passes()) == levels
     got = tsd.blur_texels(gpu, image, choice.passes())[..., :3]
     before, after = image.sum(axis=(0, 1)).astype(np.float64), got.sum(axis=(0, 1))
     assert np.all(np.abs(after / before - 1) < 1e-4)  # TECHNIQUES.md §6c (the issue asks 0.5 %)
+
+
+def test_coarse_levels_keep_a_chart_border_bright(gpu, sum_path):
+    """A constant disk (covered, a = 1) in an empty map: blurred on levels 0–2 it stays the constant up to its
+    border (the downsampling and upsampling normalise over covered texels), and the texels outside stay 0."""
+    n = 128
+    y, x = np.mgrid[:n, :n]
+    disk = (x - 61.5) ** 2 + (y - 66.5) ** 2 < 40 ** 2
+    image = np.zeros((n, n, 4), np.float32)
+    image[disk] = (0.25, 0.5, 1.0, 1.0)
+    choice = cs.TextureSpaceDiffusion(profile="skin", scale=3.0)
+    assert max(_levels(choice.passes())) == 2
+    got = tsd.blur_texels(gpu, image, choice.passes())[..., :3]
+    assert np.abs(got[disk] / np.array([0.25, 0.5, 1.0]) - 1).max() < 1e-5
+    assert np.all(got[~disk] == 0.0)
+
+
+def test_the_blur_plan_moves_only_wide_gaussians():
+    """d'Eon's profile on the head at 1024² (0.0042 world units per texel, 1 cm per profile unit... 0.01): σ 0.19,
+    0.52, 1.03 and 1.79 texels stay at full resolution, 3.4 goes to level 1 and 6.5 to level 2; a Gaussian whose
+    own variance is smaller than the resampling would add stays on the level before."""
+    choice = cs.TextureSpaceDiffusion(profile="skin", scale=0.01)
+    assert _levels(choice.passes(), 0.0042) == [0, 0, 0, 0, 1, 2]
+    plan = tsd.blur_plan(choice.passes(), 0.0042)
+    assert [p[3] for p in plan] == [0.0, 0.0, 0.0, 0.0, 0.375, 0.375]
+    close = ((8.0, (0.5,) * 3), (9.0, (0.5,) * 3))  # σ 2.83 then 3: the second's own variance 1 < 1.5 texels²
+    assert _levels(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes()) == [0, 0]
+    assert _levels(cs.TextureSpaceDiffusion(profile="skin", scale=3.0).passes(), 1.0) == [0, 0, 0, 0, 1, 2]
 
 
 def test_stretch_map_scales_the_blur_per_texel(gpu):

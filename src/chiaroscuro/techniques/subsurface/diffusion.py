@@ -29,6 +29,16 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
    the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.  The pass along u leaves the world units
    per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
+   Wide Gaussians on coarser levels (d'Eon & Luebke discuss computing them at reduced resolution; blur_plan): one
+   whose σ is ≥ COARSE_FROM (3) full-resolution texels is blurred on the map downsampled 2× or 4× (the coarsest
+   level where it stays ≥ 1.5 texels wide: a quarter or a sixteenth of the texels per pass), the incremental chain
+   going on there: the previous Gaussian downsampled (`fs_downsample`), each level its own sum, each coarser sum
+   upsampled into the finer one's (`fs_add_coarser`).  Both resamplings are a tent (linear interpolation and its
+   transpose), which spreads any delta by ¾ of a finer texel² per axis about its own position (a 2×2 box moves a
+   delta on an even texel by ½ texel): the first blur on a level takes both off its variance, in its texels², so
+   the mean and variance of each Gaussian are the configured ones.  Both normalise over covered texels (no dark
+   rims).  On the head at 1024²: d'Eon's σ 0.19–1.79 texels at full resolution (bit-identical to before), 3.4 on
+   level 1, 6.5 on level 2.
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
@@ -74,6 +84,12 @@ MAX_WIDTH = 1e6
 TAPS = 4
 #: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
 MAP_FORMAT = "rgba32float"
+#: A Gaussian at least this wide (σ of the whole Gaussian, in full-resolution texels) is blurred on a coarser level
+#: (the map downsampled 2× or 4×: a quarter or a sixteenth of the texels per pass) ...
+COARSE_FROM = 3.0
+#: ... the coarsest (at most MAX_LEVEL) where it stays at least this wide in that level's texels.
+COARSE_SIGMA = 1.5
+MAX_LEVEL = 2
 #: The overlap check's raster (texels per side of the unit uv square).
 OVERLAP_RASTER = 512
 #: Overlapping uvs: more than this fraction of the charts' texels covered twice (a shared edge covers none).
@@ -267,7 +283,7 @@ def rectangle_triangles(rects: np.ndarray, size: int) -> np.ndarray:
     return corners.reshape(-1, 2).astype(np.float32)
 
 
-_REGIONS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> {(size, gutter): rectangles}
+_REGIONS: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> {(size, gutter): _regions}
 
 
 def map_regions(mesh, size: int, gutter: int) -> tuple:
@@ -275,6 +291,11 @@ def map_regions(mesh, size: int, gutter: int) -> tuple:
     gutter pass fills, and those the blurs can find covered (the charts as the rasteriser may cover them, their
     gutter, one texel more for centres within rounding of an edge); outside them every map stays 0.  Cached per
     mesh, size and gutter."""
+    return _regions(mesh, size, gutter)[:2]
+
+
+def _regions(mesh, size: int, gutter: int) -> tuple:
+    """map_regions' rectangles and the blurred texels' mask (size×size bool, texture rows)."""
     from scipy.ndimage import binary_dilation
 
     cached = _REGIONS.setdefault(mesh, {})
@@ -284,7 +305,7 @@ def map_regions(mesh, size: int, gutter: int) -> tuple:
         r = mesh.render
         covered = uv_coverage(r.uvs, r.indices, size, edges=True)[::-1] > 0
         blurred = binary_dilation(covered | gutter_texels, np.ones((3, 3), bool))
-        cached[(size, gutter)] = (texel_rectangles(gutter_texels), texel_rectangles(blurred))
+        cached[(size, gutter)] = (texel_rectangles(gutter_texels), texel_rectangles(blurred), blurred)
     return cached[(size, gutter)]
 
 
@@ -316,6 +337,11 @@ _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
 DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
 #: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map (and the new sum) its targets.
 BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
+#: The downsampling to a coarser level: the chain's map and its stretch in; both, downsampled, its targets.
+DOWNSAMPLE_LAYOUT = ((1,) + _TEX, (2,) + _TEX)
+#: A level's sum gaining the coarser level's: a map of this level (its coverage), its sum so far (the in-shader
+#: sum) and the coarser sum in.
+ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
 #: ACCUMULATE of diffusion_blur.wgsl: the pass along v adding to the sum by blending, or in the shader, starting
 #: the sum (the first Gaussian) / adding the sum so far to it.
 BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
@@ -329,15 +355,79 @@ DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsu
                       layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
 
 
+def tent_variance(level: int) -> float:
+    """Full-resolution texels² per axis that the tent resampling (diffusion_blur.wgsl) adds going down to `level` or
+    up from it: ¾ of a texel² of each finer level passed, Σ_{l<level} ¾·4^l."""
+    return (4.0 ** level - 1.0) / 4.0
+
+
+def blur_plan(passes, per_texel: float, coarse: bool = True) -> tuple:
+    """((level, σ world units, rgb weight, texels² taken off), ...): where each Gaussian of `passes` (incremental
+    σ, rgb weight) is blurred.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`: world units per
+    full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian before: the chain
+    only goes down) where the Gaussian is ≥ COARSE_SIGMA texels wide.  A Gaussian that moves to a coarser level
+    blurs by less, in that level's texels², than its own variance: the downsampling of its input and the upsampling
+    of its sum both add tent_variance; it stays on the level before where its own variance is smaller than that."""
+    out, level, total = [], 0, 0.0
+    for sigma, weight in passes:
+        total += sigma * sigma
+        wide = np.sqrt(total) / per_texel
+        new, taken_off = level, 0.0
+        if coarse and wide >= COARSE_FROM:
+            new = max([level] + [lv for lv in range(MAX_LEVEL + 1) if wide / 2 ** lv >= COARSE_SIGMA])
+        if new != level:
+            taken_off = 2.0 * (tent_variance(new) - tent_variance(level)) / 4.0 ** new
+            if (sigma / (per_texel * 2 ** new)) ** 2 <= taken_off:
+                new, taken_off = level, 0.0
+        out.append((new, float(sigma), weight, taken_off))
+        level = new
+    return tuple(out)
+
+
+def level_size(size: int, level: int) -> int:
+    """Texels per side of `level` of a size² map (each texel covers 2^level × 2^level finer ones, the last part-covered)."""
+    return -(-size // 2 ** level)
+
+
+def coarser_mask(mask: np.ndarray) -> np.ndarray:
+    """The texels of the next coarser level whose downsampling tent (4×4 texels of `mask`'s level) touches a True
+    texel of `mask`: those that can be covered there."""
+    from scipy.ndimage import binary_dilation
+
+    n, m = mask.shape[0], level_size(mask.shape[0], 1)
+    grown = np.zeros((2 * m, 2 * m), bool)
+    grown[:n, :n] = binary_dilation(mask, np.ones((3, 3), bool))
+    return grown.reshape(m, 2, m, 2).any(axis=(1, 3))
+
+
+class LevelRegions:
+    """map_region of the texels the blurs draw on each level, made when first asked: level 0 `mask` (map_regions'
+    blurred texels), each coarser level coarser_mask of the one above."""
+
+    def __init__(self, gpu, mask: np.ndarray):
+        self.gpu, self.masks, self.regions = gpu, {0: mask}, {}
+
+    def mask(self, level: int) -> np.ndarray:
+        if level not in self.masks:
+            self.masks[level] = coarser_mask(self.mask(level - 1))
+        return self.masks[level]
+
+    def __call__(self, level: int):
+        if level not in self.regions:
+            mask = self.mask(level)
+            self.regions[level] = map_region(self.gpu, texel_rectangles(mask), mask.shape[0])
+        return self.regions[level]
+
+
 def _map_texture(gpu, size: int, label: str):
     usage = TU.TEXTURE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, sigma: float, per_texel, weight) -> dict:
+def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0) -> dict:
     """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
-    stretch map is read; the Gaussian's rgb weight in the profile."""
-    record = np.array([sigma, per_texel[0], per_texel[1], 0, *weight, 0], np.float32)
+    stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile."""
+    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0], np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -381,32 +471,72 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
-def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, region, ctx=None):
+def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
+                 coarse: bool = True):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
-    `passes`, along u then v, the sum of weight · blurred accumulated.  `textures`: blur_textures' size² MAP_FORMAT
-    textures (two for the blurred maps, one between the two axes, one or two for the sum), 0 outside `region` (map_region: every
-    covered texel of the source).  Returns the index in `textures` of the sum.  Public for the oracles (a given map
-    blurred exactly as the light map is)."""
-    views = [t.create_view() for t in textures]
-    constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
+    `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
+    of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
+    `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
+    0).  Returns the texture of the full-resolution sum.  Public for the oracles (a given map blurred exactly as
+    the light map is)."""
+    plan = blur_plan(passes, float(np.mean(per_texel)), coarse)
     blended = blended_sum(gpu)
-    current, between, sums = source_view, views[2], (3, 4)
-    blurred = (0, 1)
-    total = None
-    for k, (sigma, weight) in enumerate(passes):
-        target = views[blurred[k % 2]]
-        total = sums[0] if blended else sums[k % 2]
-        sum_in = stretch_view if blended else views[sums[(k + 1) % 2]]  # blended: bound, never read
-        group = {src: _group(gpu, BLUR_LAYOUT, ((0, blur_params(gpu, sigma, per_texel, weight)), (1, src),
-                                                (2, stretch_view), (3, sum_in))) for src in (current, between)}
-        _draw(gpu, encoder, f"diffusion blur {k} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current],
-              (between,), region)
-        mode = BLENDED_SUM if blended else FIRST_SUM if k == 0 else ADD_SUM
-        _draw(gpu, encoder, f"diffusion blur {k} v", ctx, "fs_blur_v", constants + (("ACCUMULATE", mode),),
-              BLUR_LAYOUT, group[between], (views[total], target), region, SUM_PASS if blended else MAP_PASS,
-              tuple(weight) + (0.0,) if blended else None, clear_first=blended and k == 0)
+    views = {}
+
+    def view(level, i):
+        if level not in views:
+            views[level] = [t.create_view() for t in textures.level(level)]
+        return views[level][i]
+
+    gaussians = {}  # level -> Gaussians (or coarser sums) added to its sum so far
+    sum_index = {}  # level -> index in textures.level(level) of its sum so far
+    level, current, current_stretch, slot = 0, source_view, stretch_view, None
+    covered = {0: source_view}  # level -> a map of the level whose alpha is its coverage (every chain map's is)
+
+    def add_to_sum(lv):
+        """(target index, index read as the sum so far, ACCUMULATE mode, clear first) for one more term of lv's sum."""
+        count = gaussians.get(lv, 0)
+        gaussians[lv] = count + 1
+        if blended:
+            sum_index[lv] = 3
+            return 3, 3, BLENDED_SUM, count == 0
+        previous = sum_index.get(lv, 4)
+        sum_index[lv] = 7 - previous  # 3 and 4 in turn
+        return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM, False
+
+    for k, (target_level, sigma, weight, taken_off) in enumerate(plan):
+        while level < target_level:  # the chain so far downsampled, into slot 0 and the stretch of the level below
+            level += 1
+            group = _group(gpu, DOWNSAMPLE_LAYOUT, ((1, current), (2, current_stretch)))
+            _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample", (), DOWNSAMPLE_LAYOUT, group,
+                  (view(level, 0), view(level, -1)), regions(level))
+            current, current_stretch, slot = view(level, 0), view(level, -1), 0
+            covered[level] = current
+        slot = 1 if slot == 0 else 0
+        target, between = view(level, slot), view(level, 2)
+        total, sum_in, mode, clear = add_to_sum(level)
+        scaled = tuple(float(t) * 2 ** level for t in per_texel)
+        params = blur_params(gpu, sigma, scaled, weight, taken_off)
+        sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
+        group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
+                 for src in (current, between)}
+        constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
+        name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
+        _draw(gpu, encoder, f"{name} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current], (between,),
+              regions(level))
+        _draw(gpu, encoder, f"{name} v", ctx, "fs_blur_v", constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
+              group[between], (view(level, total), target), regions(level), SUM_PASS if blended else MAP_PASS,
+              tuple(weight) + (0.0,) if blended else None, clear_first=clear)
         current = target
-    return total
+    for finer in range(level - 1, -1, -1):  # the coarser sums, upsampled, added to the finer ones
+        coarser_sum = view(finer + 1, sum_index[finer + 1])
+        total, sum_in, mode, clear = add_to_sum(finer)
+        sum_view = coarser_sum if blended else view(finer, sum_in)  # blended: bound, never read
+        group = _group(gpu, ADD_COARSER_LAYOUT, ((1, covered[finer]), (3, sum_view), (4, coarser_sum)))
+        _draw(gpu, encoder, f"diffusion add level {finer + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", mode),),
+              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), SUM_PASS if blended else MAP_PASS,
+              (1.0, 1.0, 1.0, 0.0) if blended else None, clear_first=clear)
+    return textures.level(0)[sum_index[0]]
 
 
 def blended_sum(gpu) -> bool:
@@ -414,16 +544,31 @@ def blended_sum(gpu) -> bool:
     return "float32-blendable" in gpu.features
 
 
-def blur_textures(gpu, size: int) -> list:
-    """encode_blurs' textures: two blurred maps, one between the axes, and the sum: one target where the sum is
-    blended, else two (the sum so far read, the new one written)."""
-    return [_map_texture(gpu, size, "diffusion blur") for _ in range(4 if blended_sum(gpu) else 5)]
+class BlurTextures:
+    """encode_blurs' size² MAP_FORMAT textures per level (level_size texels per side), made when a level is first
+    used: two blurred maps, one between the axes, the sum (one target where it is blended, else two: the sum so far
+    read, the new one written), and on coarser levels the stretch map downsampled (the last)."""
+
+    def __init__(self, gpu, size: int):
+        self.gpu, self.size, self.levels = gpu, size, {}
+
+    def level(self, level: int) -> list:
+        if level not in self.levels:
+            count = (4 if blended_sum(self.gpu) else 5) + (1 if level else 0)
+            n = level_size(self.size, level)
+            self.levels[level] = [_map_texture(self.gpu, n, f"diffusion blur (level {level})") for _ in range(count)]
+        return self.levels[level]
+
+    def all(self) -> list:
+        return [t for level in self.levels.values() for t in level]
 
 
-def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: np.ndarray | None = None) -> np.ndarray:
+def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: np.ndarray | None = None,
+                coarse: bool = True) -> np.ndarray:
     """The profile's blurs (`passes`: (σ world units, rgb weight), ...) of an n×n×3 or ×4 float32 image on the GPU,
     read back as float32 n×n×4: exactly the light map's blur chain, on a given map (the oracles; `stretch`: an
-    n×n×2 map of world units per texel, else `per_texel` everywhere)."""
+    n×n×2 map of world units per texel, else `per_texel` everywhere; `coarse` False: every Gaussian at full
+    resolution)."""
     n = texels.shape[0]
     rgba = np.ones((n, n, 4), np.float32)
     rgba[..., :texels.shape[2]] = texels[..., :4]
@@ -432,15 +577,15 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     if stretch is not None:
         s = np.zeros((n, n, 4), np.float32)
         s[..., :2] = stretch
+        s[..., 3] = 1.0
         stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
-    textures = blur_textures(gpu, n)
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
-    whole = map_region(gpu, np.array([(0, 0, n, n)]), n)
-    total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None, textures, whole)
+    total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
+                         BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse)
     gpu.queue.submit([encoder.finish()])
     from ...gpu.readback import Readback
 
-    return Readback(gpu).texture(textures[total])
+    return Readback(gpu).texture(total)
 
 
 def encode_dilation(gpu, encoder, light, stretch, out_light, out_stretch, sources, region, ctx=None):
@@ -462,19 +607,19 @@ class ObjectLightMap:
         self.size = size
         self.light, self.stretch = _map_texture(gpu, size, "diffusion light map"), _map_texture(gpu, size, "diffusion stretch")
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
-        self.blurs = blur_textures(gpu, size)
+        self.blurs = BlurTextures(gpu, size)
         self.rendered = None
         #: The lights the map holds (bit i: light i), as DIFFUSED_LIGHTS of the shading pass.
         self.lights = 0
         self.diffused_texture = self.diffused = None
         self.dilated = None  # (irradiance, stretch) after the gutter pass, the blurs' input
         self.gutter_key = self.gutter_view = None
-        #: map_region of the gutter texels and of the blurred ones (None: no gutter texels).
-        self.gutter_region = self.blur_region = None
+        #: map_region of the gutter texels (None: no gutter texels) and LevelRegions of the blurred ones.
+        self.gutter_region = self.blur_regions = None
 
     def chain(self) -> list:
         """The textures the gutter and blur passes write: 0 outside their regions."""
-        return [self.gutter_light, self.gutter_stretch, *self.blurs]
+        return [self.gutter_light, self.gutter_stretch, *self.blurs.all()]
 
 
 _STATE: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # SceneGpu -> {id(object): ObjectLightMap}
@@ -523,8 +668,8 @@ def _gutter_view(ctx, lm, mesh, choice):
                     {"view": texture.create_view(), **clear}]).end()
         texels = gutter_sources(mesh, choice.size, choice.gutter)
         lm.gutter_view = gpu.texture(texels[..., None], "r32uint", "diffusion gutter sources")
-        gutter, blurred = map_regions(mesh, choice.size, choice.gutter)
-        lm.gutter_region, lm.blur_region = map_region(gpu, gutter, choice.size), map_region(gpu, blurred, choice.size)
+        gutter, _, blurred = _regions(mesh, choice.size, choice.gutter)
+        lm.gutter_region, lm.blur_regions = map_region(gpu, gutter, choice.size), LevelRegions(gpu, blurred)
         lm.gutter_key = key
     return lm.gutter_view
 
@@ -578,9 +723,9 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
                     lm.gutter_region, ctx)
     light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
-                         _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_region, ctx)
-    if lm.diffused_texture is not lm.blurs[total]:
-        lm.diffused_texture = lm.blurs[total]
+                         _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_regions, ctx)
+    if lm.diffused_texture is not total:
+        lm.diffused_texture = total
         lm.diffused = lm.diffused_texture.create_view()
     lm.rendered, lm.lights = key, lights
     return lm

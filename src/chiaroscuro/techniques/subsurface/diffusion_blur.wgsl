@@ -13,7 +13,9 @@ fn vs_region(@location(0) ndc: vec2<f32>) -> @builtin(position) vec4<f32> {
 
 struct BlurPass {
     sigma: vec4<f32>,   // x: the pass's standard deviation in world units; yz: world units per texel along
-                        // u, v where the stretch map is not read (STRETCH false)
+                        // u, v where the stretch map is not read (STRETCH false); w: texels² of this level
+                        // taken off the variance (what the resampling to and from a coarser level adds, diffusion.py
+                        // blur_plan; 0 at full resolution)
     weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blurred)
 };
 
@@ -34,6 +36,7 @@ const NEGLIGIBLE: f32 = 2.9802322e-8;
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
+@group(0) @binding(4) var coarser_sum: texture_2d<f32>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
 // Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
@@ -96,7 +99,11 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
         per_texel = both.x;
         coverage_out = both.y;
     }
-    let sigma = max(blur_pass.sigma.x / per_texel, 1e-4);
+    var sigma = blur_pass.sigma.x / per_texel;
+    if (blur_pass.sigma.w > 0.0) {  // a coarser level's first Gaussian (kept out of the full-resolution path)
+        sigma = sqrt(max(sigma * sigma - blur_pass.sigma.w, 0.0));
+    }
+    sigma = max(sigma, 1e-4);
     let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
     let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
     let h = i32(spacing);
@@ -140,4 +147,73 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
         so_far = textureLoad(sum_so_far, p, 0).rgb;
     }
     return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
+}
+
+// Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the map downsampled 2× or 4×.  Both
+// resamplings are the same tent (linear interpolation and its transpose), so each spreads any delta by the same
+// variance (3/4 of a fine texel² per axis) about its own position (a 2×2 box would move a delta on an even
+// texel by half a texel): weights 1/8, 3/8, 3/8, 1/8 down, 1/4, 3/4 up.  Both normalise over covered texels
+// (a > 0), so a chart's border does not darken with the empty texels beyond it.
+
+// The chain's map and its stretch (world units per texel, doubled: the texels are twice as wide) at texel p of
+// the level below `source`'s.
+@fragment
+fn fs_downsample(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let size = vec2<i32>(textureDimensions(source));
+    let p = vec2<i32>(at.xy);
+    let tent = array<f32, 4>(0.125, 0.375, 0.375, 0.125);
+    var map = vec3<f32>(0.0);
+    var stretch = vec2<f32>(0.0);
+    var total = 0.0;
+    for (var j = 0; j < 4; j++) {
+        for (var i = 0; i < 4; i++) {
+            let q = clamp(2 * p + vec2<i32>(i - 1, j - 1), vec2<i32>(0), size - 1);
+            let texel = textureLoad(source, q, 0);
+            let w = select(0.0, tent[i] * tent[j], texel.a > 0.0);
+            map += w * texel.rgb;
+            stretch += w * textureLoad(stretch_map, q, 0).xy;
+            total += w;
+        }
+    }
+    if (total <= 0.0) {
+        return TwoMaps(vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    return TwoMaps(vec4<f32>(map / total, 1.0), vec4<f32>(2.0 * stretch / total, 0.0, 1.0));
+}
+
+// The coarser level's sum (binding 4) at texel p of this level: bilinear between the four nearest coarse
+// texel centres (exact centres: p's is a quarter of a coarse texel from them).
+fn coarser_at(p: vec2<i32>) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(coarser_sum));
+    let base = vec2<i32>(floor((vec2<f32>(p) - 1.0) * 0.5));  // the coarse texel centre below and left of p's
+    let f = select(vec2<f32>(0.25), vec2<f32>(0.75), (p % 2) == vec2<i32>(0));  // base + 1's weight
+    var sum = vec3<f32>(0.0);
+    var total = 0.0;
+    for (var j = 0; j < 2; j++) {
+        for (var i = 0; i < 2; i++) {
+            let texel = textureLoad(coarser_sum, clamp(base + vec2<i32>(i, j), vec2<i32>(0), size - 1), 0);
+            let w = select(0.0, select(1.0 - f.x, f.x, i == 1) * select(1.0 - f.y, f.y, j == 1), texel.a > 0.0);
+            sum += w * texel.rgb;
+            total += w;
+        }
+    }
+    if (total <= 0.0) {
+        return vec4<f32>(0.0);
+    }
+    return vec4<f32>(sum / total, 1.0);
+}
+
+// This level's sum gains the coarser level's, upsampled (ACCUMULATE as in fs_blur_v; blended with weight 1), at
+// the texels covered on this level (`source`: a map of it); the others stay 0, as the blurs leave them.
+@fragment
+fn fs_add_coarser(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(at.xy);
+    if (textureLoad(source, p, 0).a <= 0.0) {
+        return vec4<f32>(0.0);
+    }
+    let coarse = coarser_at(p);
+    if (ACCUMULATE == 2u) {
+        return vec4<f32>(textureLoad(sum_so_far, p, 0).rgb + coarse.rgb, coarse.a);
+    }
+    return coarse;
 }
