@@ -492,3 +492,42 @@ def test_a_light_map_reused_for_a_new_gutter_matches_a_fresh_one():
     want = cs.Renderer(32, 32).render(scene(1), _camera(), recipe)
     assert np.array_equal(got.aov("diffusion_light_map0"), want.aov("diffusion_light_map0"))
     assert np.array_equal(got.color, want.color)
+
+
+@pytest.mark.parametrize("change", ["light moved", "object scaled", "profile widened"])
+def test_a_kept_stretch_map_matches_a_fresh_one(change):
+    """The stretch map (and its coarser levels) is drawn only for a new mesh, transform or choice: a light map
+    redrawn after the light moved, the object was scaled (texels of half the world size: the blurs twice as wide in
+    texels) or its profile widened (a Gaussian on a level whose stretch was not drawn before) matches one drawn
+    afresh."""
+    plane = cs.Mesh.plane((2.0, 2.0), (2, 2))
+
+    def choice(widest):
+        return cs.TextureSpaceDiffusion(size=N, profile=((0.001, (0.5,) * 3), (widest, (0.5,) * 3)), scale=1.0, cache=False)
+
+    def scene(position=(0.3, 1.0, 0.2), transform=np.eye(4), widest=0.02):
+        s = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
+        s.add(plane, material=cs.Material(diffuse=(1, 1, 1), subsurface=choice(widest)), transform=transform)
+        s.add_light(cs.SpotLight(position=position, direction=(0.0, -1.0, 0.0), color=(1, 1, 1), intensity=1.0,
+                                 inner_angle=10.0, outer_angle=30.0))
+        return s
+
+    recipe = cs.Recipe(color_format="rgba32float")
+    renderer, s = cs.Renderer(32, 32), scene()
+    renderer.render(s, _camera(), recipe)
+    after = {"light moved": dict(position=(-0.2, 1.0, 0.1)), "object scaled": dict(transform=np.diag([0.5, 1, 0.5, 1])),
+             "profile widened": dict(widest=0.1)}[change]
+    fresh = scene(**after)
+    if change == "light moved":
+        s.set_light(0, fresh.lights[0])
+    elif change == "object scaled":
+        s.objects[0].transform = after["transform"]
+    else:
+        s.objects[0].material = fresh.objects[0].material
+    per_texel = 2.0 / N * (0.5 if change == "object scaled" else 1.0)
+    levels = [level for level, *_ in tsd.blur_plan(fresh.objects[0].material.subsurface.passes(), per_texel)]
+    assert levels[-1] == (1 if change == "light moved" else 2)  # before: level 1 (σ 4.5 texels)
+    got = renderer.render(s, _camera(), recipe)
+    want = cs.Renderer(32, 32).render(fresh, _camera(), recipe)
+    a, b = got.aov("diffusion_light_map0"), want.aov("diffusion_light_map0")
+    assert np.abs(a - b).max() <= 1e-6 * np.abs(b).max()

@@ -45,20 +45,31 @@ struct TwoMaps {
     @location(1) second: vec4<f32>,
 };
 
-// Gutter dilation: a texel the light-map pass left empty (a < ½) takes the irradiance and stretch of the texel
-// `gutter_source` names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter).
-@fragment
-fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
+// Gutter dilation: a texel the light-map pass left empty (a < ½) takes the value of the texel `gutter_source`
+// names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter): the texel read.
+fn dilated_from(p: vec2<i32>) -> vec2<i32> {
     let size = vec2<i32>(textureDimensions(source));
-    var p = vec2<i32>(at.xy);
     if (textureLoad(source, p, 0).a < 0.5) {
         let i = i32(textureLoad(gutter_source, p, 0).r);
         let q = vec2<i32>(i % size.x, i / size.x);
         if (textureLoad(source, q, 0).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
-            p = q;
+            return q;
         }
     }
+    return p;
+}
+
+// The irradiance and the stretch dilated.
+@fragment
+fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = dilated_from(vec2<i32>(at.xy));
     return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
+}
+
+// The irradiance alone (the dilated stretch kept from before).
+@fragment
+fn fs_dilate_light(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(source, dilated_from(vec2<i32>(at.xy)), 0);
 }
 
 // World units per texel along u and v at texel p, at least 1e-20 (> 0: inside the charts it marks coverage).
@@ -155,12 +166,10 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
 // texel by half a texel): weights 1/8, 3/8, 3/8, 1/8 down, 1/4, 3/4 up.  Both normalise over covered texels
 // (a > 0), so a chart's border does not darken with the empty texels beyond it.
 
-// The chain's map and its stretch (world units per texel, doubled: the texels are twice as wide) at texel p of
-// the level below `source`'s.
-@fragment
-fn fs_downsample(@builtin(position) at: vec4<f32>) -> TwoMaps {
+// The chain's map at texel p of the level below `source`'s, and (`with_stretch`) its stretch map's (world units per
+// texel, doubled: the texels are twice as wide).
+fn downsampled(p: vec2<i32>, with_stretch: bool) -> TwoMaps {
     let size = vec2<i32>(textureDimensions(source));
-    let p = vec2<i32>(at.xy);
     let tent = array<f32, 4>(0.125, 0.375, 0.375, 0.125);
     var map = vec3<f32>(0.0);
     var stretch = vec2<f32>(0.0);
@@ -171,7 +180,9 @@ fn fs_downsample(@builtin(position) at: vec4<f32>) -> TwoMaps {
             let texel = textureLoad(source, q, 0);
             let w = select(0.0, tent[i] * tent[j], texel.a > 0.0);
             map += w * texel.rgb;
-            stretch += w * textureLoad(stretch_map, q, 0).xy;
+            if (with_stretch) {
+                stretch += w * textureLoad(stretch_map, q, 0).xy;
+            }
             total += w;
         }
     }
@@ -179,6 +190,18 @@ fn fs_downsample(@builtin(position) at: vec4<f32>) -> TwoMaps {
         return TwoMaps(vec4<f32>(0.0), vec4<f32>(0.0));
     }
     return TwoMaps(vec4<f32>(map / total, 1.0), vec4<f32>(2.0 * stretch / total, 0.0, 1.0));
+}
+
+// The map and the stretch (a new stretch map: diffusion.py encode_blurs).
+@fragment
+fn fs_downsample(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    return downsampled(vec2<i32>(at.xy), true);
+}
+
+// The map alone (the level's stretch kept from before, or not read).
+@fragment
+fn fs_downsample_map(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    return downsampled(vec2<i32>(at.xy), false).first;
 }
 
 // The coarser level's sum (binding 4) at texel p of this level: bilinear between the four nearest coarse

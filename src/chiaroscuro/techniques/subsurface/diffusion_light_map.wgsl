@@ -23,9 +23,9 @@ struct LightMapTexel {
 // The lights drawn into the light map (diffusion.py): those whose shadows the uv-space pass can see.
 override LIGHT_MAP_LIGHTS: u32 = 0xffffu;
 
-// `front` is not used: a uv-space triangle's winding says nothing of the side the viewer sees, and the
-// light map holds the outer side (the mesh normal, not turned towards a viewer).
-fn light_map_texel(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> LightMapTexel {
+// E at a texel.  `front` is not used: a uv-space triangle's winding says nothing of the side the viewer sees,
+// and the light map holds the outer side (the mesh normal, not turned towards a viewer).
+fn irradiance_at(in: VertexOut, sv: SurfaceVarying, q: VisibilityVarying) -> vec4<f32> {
     let s = surface_sample(in, sv, true);
     var e = vec3<f32>(0.0);
     for (var i = 0u; i < LIGHT_COUNT; i++) {
@@ -36,8 +36,18 @@ fn light_map_texel(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying
         let c = l.radiance * max(dot(s.normal, l.to_light), 0.0) * surface_light(s, l.to_light);
         e += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)));
     }
+    return vec4<f32>(e, 1.0);
+}
+
+// The irradiance and the stretch (a new mesh, transform or map: diffusion.py draw_light_map).
+fn light_map_texel(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> LightMapTexel {
     let stretch = vec2<f32>(length(dpdx(in.world)), length(dpdy(in.world)));
-    return LightMapTexel(vec4<f32>(e, 1.0), vec4<f32>(stretch, 0.0, 1.0));
+    return LightMapTexel(irradiance_at(in, sv, q), vec4<f32>(stretch, 0.0, 1.0));
+}
+
+// The irradiance alone: the stretch depends on the geometry only, and the map kept from before still holds it.
+fn light_map_irradiance(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> vec4<f32> {
+    return irradiance_at(in, sv, q);
 }
 
 #include "diffusion_entries.wgsl"
