@@ -703,7 +703,8 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     if lm is None or lm.size != choice.size or lm.owner() is not obj:
         lm = maps[id(obj)] = ObjectLightMap(gpu, choice.size)
         lm.owner = weakref.ref(obj)
-        # An object removed from its scene and dropped frees its light map's textures (9 size² rgba32float).
+        # An object removed from its scene and dropped frees its light map's textures (8–9 size² rgba32float and the
+        # coarser levels' 5–6 of a quarter and a sixteenth of that).
         weakref.finalize(obj, _forget, maps, id(obj), lm)
     fills = _light_map_fills(ctx, index, obj)
     lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
