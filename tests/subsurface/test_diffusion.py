@@ -145,6 +145,22 @@ def test_blur_conserves_energy_on_a_guarded_patch(gpu, sum_path, wide, levels):
     assert np.all(np.abs(after / before - 1) < 1e-4)  # TECHNIQUES.md §6c (the issue asks 0.5 %)
 
 
+def test_coarse_levels_follow_the_stretch_map(gpu):
+    """The stretch map downsampled with the chain: σ 3 world units on level 1 is 3 texels wide where a texel is 1
+    world unit and 6 where it is ½ (columns 64 on), each delta's variance within 2 %."""
+    n = 128
+    stretch = np.ones((n, n, 2), np.float32)
+    stretch[:, n // 2:] = 0.5
+    image = np.zeros((n, n, 3), np.float32)
+    image[64, 32] = image[64, 96] = 1.0
+    assert _levels(_one(3.0)) == [1]
+    got = tsd.blur_texels(gpu, image, _one(3.0), stretch=stretch)[..., 0].astype(np.float64)
+    for cols, texels, x in ((slice(0, 64), 3.0, 32), (slice(64, 128), 6.0, 32)):
+        mass, mean, var = ref.moments(got[:, cols])
+        assert abs(mass - 1.0) < 0.02 and abs(mean[0] - x) < 0.02 * texels and abs(mean[1] - 64) < 0.02 * texels
+        assert abs(var[0] / texels ** 2 - 1) < 0.02 and abs(var[1] / texels ** 2 - 1) < 0.02
+
+
 def test_coarse_levels_keep_a_chart_border_bright(gpu, sum_path):
     """A constant disk (covered, a = 1) in an empty map: blurred on levels 0–2 it stays the constant up to its
     border (the downsampling and upsampling normalise over covered texels), and the texels outside stay 0."""
