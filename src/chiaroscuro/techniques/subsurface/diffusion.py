@@ -482,8 +482,8 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
     `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
     0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
-    stretch map and passes (stretch=False: never read, never drawn).  Returns the texture of the full-resolution sum.  Public for the oracles (a given map blurred exactly as
-    the light map is)."""
+    stretch map and passes (stretch=False: never read, never drawn).  Returns the texture of the full-resolution
+    sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
     plan = blur_plan(passes, float(np.mean(per_texel)), coarse)
     blended = blended_sum(gpu)
     views = {}
@@ -583,7 +583,6 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     if stretch is not None:
         s = np.zeros((n, n, 4), np.float32)
         s[..., :2] = stretch
-        s[..., 3] = 1.0
         stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
