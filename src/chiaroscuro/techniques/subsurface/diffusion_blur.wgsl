@@ -205,10 +205,10 @@ fn fs_downsample_map(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32>
 }
 
 // The coarser level's sum (binding 4) at texel p of this level: bilinear between the four nearest coarse
-// texel centres (exact centres: p's is a quarter of a coarse texel from them).
+// texel centres (p's centre lies ¼ of a coarse texel from the nearer along each axis, ¾ from the other).
 fn coarser_at(p: vec2<i32>) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(coarser_sum));
-    let base = vec2<i32>(floor((vec2<f32>(p) - 1.0) * 0.5));  // the coarse texel centre below and left of p's
+    let base = vec2<i32>(floor((vec2<f32>(p) - 1.0) * 0.5));  // the nearest coarse texel at or before p's centre
     let f = select(vec2<f32>(0.25), vec2<f32>(0.75), (p % 2) == vec2<i32>(0));  // base + 1's weight
     var sum = vec3<f32>(0.0);
     var total = 0.0;
