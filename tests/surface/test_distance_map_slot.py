@@ -22,8 +22,6 @@ from chiaroscuro.techniques.surface.distance_map import material_volume, volume_
 
 SIZE = (2.0, 1.5)  # Mesh.plane: x across sx (+u), z across sz (v along −z)
 W, H = 96, 72      # pixels
-#: The slot's early stop (distance_map.wgsl CONVERGED), which the CPU replica of its march follows.
-CONVERGED = 1.0e-3
 #: Looking down at the plane 35° off its normal (the 1-texel oracle holds for views < 60° off the normal).
 OBLIQUE = cs.Camera.look_at((0.0, 1.9, 1.35), (0.0, -0.1, 0.0), fov_y=50.0, near=0.1, far=20.0)
 #: Grazing: 78° off the normal at the centre; rays entering near the far edge leave through the open side.
@@ -152,7 +150,7 @@ def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape)
     """The slot's fixed march in numpy: p from (u·W, v·H, depth_texels) along the view ray in the volume's
     texel metric (Mesh.plane: T = +x, B = −z, N = +y), trilinear samples by map_coordinates(order=1),
     wrapping in u, v, clamped in z and bounded beyond the outer slice centres by the Lipschitz property;
-    a ray stops where the distance falls below CONVERGED texels."""
+    every ray takes all `iterations` steps (the slot has no early stop)."""
     slices, rows, cols = volume.shape
     padded = np.pad(volume, ((0, 0), (1, 1), (1, 1)), mode="wrap")
     view = np.stack([dir_world[:, 0], -dir_world[:, 2], dir_world[:, 1]], -1)
@@ -161,7 +159,6 @@ def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape)
     d /= np.linalg.norm(d, axis=-1, keepdims=True)
     p = np.concatenate([start_uv * np.array([cols, rows]), np.full((len(d), 1), depth_texels)], -1)
     half = 0.5 * depth_texels / slices
-    marching = np.ones(len(d), bool)
     for _ in range(iterations):
         s, t, r = p[:, 0] / cols, 1.0 - p[:, 1] / rows, p[:, 2] / depth_texels
         k = np.clip(r * slices - 0.5, 0.0, slices - 1)
@@ -170,8 +167,7 @@ def _replica_march(volume, start_uv, dir_world, depth_texels, iterations, shape)
         dist = map_coordinates(padded, [k, j, i], order=1, mode="nearest")
         beyond = np.abs(p[:, 2] - np.clip(p[:, 2], half, depth_texels - half))
         dist = np.maximum(dist - beyond, 0.0)
-        marching &= dist >= CONVERGED  # a ray stops for good once this close
-        p = p + d * np.where(marching, dist, 0.0)[:, None]
+        p = p + d * dist[:, None]
     return p[:, :2] / np.array([cols, rows])
 
 

@@ -9,11 +9,11 @@
 #include "tangent_frame.wgsl"
 #include "distance_march.wgsl"
 
+// Every fragment runs all ITERATIONS steps, with no early stop once converged: on lavapipe the stop's test
+// and lane mask cost every step more than the few blocks whose lanes all stop early save (the bench plane
+// at 16: 0.94x the frame with the stop). A step from a converged point moves it closer still (d never
+// exceeds the distance to the surface), so the result can only gain.
 override ITERATIONS: u32 = 16u;
-// A march stops early where the distance is below this (texels; the point is then this close to the
-// surface, CONVERGED / cos θ short of it along the ray): most fragments of a field whose tops touch the
-// mesh stop after one sample.
-const CONVERGED: f32 = 1.0e-3;
 
 @group(3) @binding(4) var distance_pairs: texture_2d_array<f32>;  // layer k: slices k and k + 1 (r, g)
 @group(3) @binding(6) var<uniform> march: DistanceMarch;
@@ -76,11 +76,7 @@ fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let step = dir * vec3<f32>(units.x, -units.y, units.z);  // a texel along dir, in march units (v runs up)
     var q = march_point(start);
     for (var i = 0u; i < ITERATIONS; i++) {
-        let d = distance_at(q);
-        if (d < CONVERGED) {
-            break;
-        }
-        q += step * d;
+        q += step * distance_at(q);
     }
     // Back to the volume's metric for the position, uv and height.
     let p = vec3<f32>(q.x * detail.texel.z, detail.texel.w - q.y * detail.texel.w, (q.z + 0.5) * march.slices.z);
