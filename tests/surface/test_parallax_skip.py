@@ -208,3 +208,19 @@ def test_skipping_reads_to_the_plain_searchs_last_sample_at_high_step_counts(max
     eye = (1.9 * math.sin(th) * math.cos(az), 1.9 * math.cos(th), 1.9 * math.sin(th) * math.sin(az))
     camera = cs.Camera.look_at(eye, (0, 0, 0), up=(0, 0, -1), fov_y=40.0, near=0.1, far=10.0)
     assert _differing_pixels(scene, camera) == 0
+
+
+def _skip_constant(max_steps):
+    scene, _ = _plane_scene(RANDOM, min_steps=min(8, max_steps), max_steps=max_steps)
+    obj = scene.objects[0]
+    fill = parallax.parallax_fill(cs.render.shading.SlotContext(cs.Renderer(8, 8).gpu, None), obj, obj.material.surface)
+    return dict(fill.constants)["SKIP_EMPTY"]
+
+
+def test_skipping_runs_from_its_step_count_and_matches_the_plain_search_there():
+    """Materials searching fewer than SKIP_FROM_STEPS steps search without skipping (it costs them more than it
+    saves); from there on they skip, and find what the plain search finds at that count too."""
+    assert [_skip_constant(n) for n in (4, parallax.SKIP_FROM_STEPS - 1, parallax.SKIP_FROM_STEPS, 32)] == [False, False, True, True]
+    n = parallax.SKIP_FROM_STEPS
+    for theta in (30.0, 55.0):
+        assert _differing_pixels(*_plane_scene(RANDOM, theta=theta, min_steps=n, max_steps=n)) == 0

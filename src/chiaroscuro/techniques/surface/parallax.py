@@ -14,6 +14,11 @@ from .detail import (HEIGHT_CEILING, HEIGHT_MAP, HEIGHT_SLOPE, MAP_SAMPLER, NORM
 #: parallax.wgsl SKIP_EMPTY: the search skips what the ceiling pyramid proves above the field (False: the
 #: plain linear search, which the skipping must reproduce bit for bit: tests/surface/test_parallax_skip.py).
 SKIP_EMPTY = True
+#: Materials with fewer max_steps search without skipping: its three ceiling reads and their arithmetic pay for
+#: themselves only from about 16 steps on lavapipe (bench plane, against the same search without them, in ×
+#: plain: +0.41 at 4 steps, +0.24 at 8, +0.18 at 12, −0.07 at 16, −0.8 at 32; tools/surface_variants.py).
+#: Per pipeline (max_steps), not per fragment: a per-fragment test cost the 8–32-steps-by-angle row 0.3×.
+SKIP_FROM_STEPS = 16
 
 PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
                      layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_CEILING, HEIGHT_SLOPE), per_vertex=True)
@@ -27,7 +32,7 @@ def parallax_fill(ctx, obj, parallax) -> SlotFill:
                  (HEIGHT_CEILING[0], height_ceiling_view(gpu, parallax.height))) + normal_map_resources(gpu, material)
     constants = (("OCCLUSION", parallax.occlusion), ("MIN_STEPS", parallax.min_steps),
                  ("MAX_STEPS", parallax.max_steps), ("SELF_SHADOW", parallax.self_shadow),
-                 ("SKIP_EMPTY", SKIP_EMPTY),
+                 ("SKIP_EMPTY", SKIP_EMPTY and parallax.max_steps >= SKIP_FROM_STEPS),
                  ("CEILING_LEVELS", ceiling_level_count(parallax.height.shape))) + normal_mapped(material)
     return SlotFill(PARALLAX_SLOT, constants, resources, key=(uniform["buffer"],) + tuple(r for _, r in resources[1:]))
 
