@@ -166,11 +166,12 @@ def offset_set():
 
 
 def occlusion_set():
+    four = _parallax(occlusion=True, min_steps=4, max_steps=4)
     return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
             Variant("POM 32 - skipping", "parallax", PARALLAX, {PX: (NO_SKIP,)}),
             Variant("POM 32, skips nothing", "parallax", PARALLAX, {PX: (SKIP_NOTHING,)}),
-            Variant("POM 4", _parallax(occlusion=True, min_steps=4, max_steps=4), PARALLAX),
-            Variant("POM 4 - skipping", _parallax(occlusion=True, min_steps=4, max_steps=4), PARALLAX, {PX: (NO_SKIP,)}),
+            Variant("POM 4", four, PARALLAX),
+            Variant("POM 4, skipping forced", four, PARALLAX, swaps=((parallax, "SKIP_FROM_STEPS", 1),)),
             Variant("offset limiting", _parallax(occlusion=False), PARALLAX)]
 
 
