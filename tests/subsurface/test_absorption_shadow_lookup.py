@@ -86,13 +86,48 @@ def test_rectangles_hold_every_pixel_of_the_objects(renderer, view):
     ids = renderer.render(scene, scene.camera, cs.Recipe()).aov("object_id")
     ctx = types.SimpleNamespace(camera=scene.camera, width=W, height=H, scene=scene)
     rects = shadow_map.screen_rects(ctx, ABSORBERS)
-    if view == "behind the near plane":
-        assert rects is None
-        return
     inside = np.zeros((H, W), bool)
     for x, y, w, h in rects:
         assert 0 <= x and 0 <= y and x + w <= W and y + h <= H and w > 0 and h > 0
         inside[y:y + h, x:x + w] = True
     held = np.isin(ids, ABSORBERS)
     assert held.any() and inside[held].all()
-    assert inside.mean() < 0.6  # rectangles, not the screen
+    assert inside.mean() <= (1.0 if view == "behind the near plane" else 0.6)  # rectangles, not the screen
+
+
+def roofed_scene(velocity=(0.0, 0.0, 0.0)):
+    """An absorbing box under a roof that shadows it from a directional light overhead: its top face (lit side,
+    N.L > 0) has visibility 0, so a mask wrongly left at 1 shows at once."""
+    scene = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.05, 0.05, 0.05))
+    scene.add(cs.Mesh.plane((8, 8), (1, 1), name="ground"), material=cs.Material(diffuse=(0.6, 0.6, 0.6)),
+              transform=math3d.translate((0.0, -0.75, 0.0)))
+    scene.add(cs.Mesh.plane((8, 8), (1, 1), name="roof"), material=cs.Material(diffuse=(0.6, 0.6, 0.6)),
+              transform=math3d.translate((0.0, 3.0, 0.0)))
+    box = scene.add(cs.Mesh.box((1.0, 1.0, 1.0), name="box"),
+                    material=cs.Material(diffuse=(0.2, 0.4, 0.5), subsurface=cs.Absorption(sigma=(0.5, 1.3, 3.0))))
+    box.velocity = velocity
+    scene.add_light(cs.DirectionalLight(direction=(0.1, -1.0, 0.2), color=(1.0, 1.0, 1.0), intensity=1.0))
+    scene.camera = cs.Camera.look_at(eye=(0.0, 1.6, 4.5), target=(0.3, -0.2, 0.0), fov_y=45.0, near=0.1, far=30.0)
+    return scene
+
+
+def test_motion_blurred_absorber_keeps_its_shadows(renderer, monkeypatch):
+    """Motion blur's sub-frames draw the absorber moved by velocity · t_k: its rectangle must hold the box swept
+    over the shutter (the time-0 box alone left the moved pixels reading the masks' 1: lit under the roof)."""
+    recipe = cs.Recipe(shadows="map", color_format="rgba32float", shutter=0.5, samples=8)
+    both = renderer.render(roofed_scene(velocity=(2.0, 0.0, 0.0)), roofed_scene().camera, recipe)
+    monkeypatch.setattr(shadow_map, "LOOKUP_IN_SHADING", False)  # every light's full-screen lookup
+    apart = renderer.render(roofed_scene(velocity=(2.0, 0.0, 0.0)), roofed_scene().camera, recipe)
+    np.testing.assert_allclose(both.color[..., :3], apart.color[..., :3], atol=1e-3)
+
+
+def test_an_absorber_wholly_behind_the_camera_does_not_widen_the_pass_to_the_screen(renderer):
+    """A box wholly behind the camera draws nothing: it adds no rectangle (it used to turn the pass full-screen
+    for every absorber)."""
+    scene = scene_of(False)
+    scene.add(cs.Mesh.icosphere(2, 0.5, name="behind"), material=cs.Material(diffuse=(0.5, 0.5, 0.5)),
+              transform=math3d.translate((0.3, 1.4, 8.0)))  # 3 units behind the eye (0.3, 1.4, 5.0)
+    ids = renderer.render(scene, scene.camera, cs.Recipe()).aov("object_id")
+    assert not (ids == 3).any()
+    ctx = types.SimpleNamespace(camera=scene.camera, width=W, height=H, scene=scene)
+    assert shadow_map.screen_rects(ctx, (1, 2, 3)) == shadow_map.screen_rects(ctx, (1, 2))

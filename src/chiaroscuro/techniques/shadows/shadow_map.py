@@ -569,19 +569,31 @@ def _on_demand_lookup(ctx, st: ShadowMapGpu, i: int, record: bytes):
     return fill
 
 
-def screen_rects(ctx, objects) -> tuple | None:
-    """(x, y, width, height) pixel rectangles holding the objects of the indices `objects` on this frame's screen
-    (their bounding boxes projected, a pixel of margin; off-screen ones left out), or None where one reaches
-    behind the camera's near plane (the whole screen then)."""
-    view_proj = ctx.camera.view_projection(ctx.width, ctx.height)
+def screen_rects(ctx, objects) -> tuple:
+    """(x, y, width, height) pixel rectangles holding the objects of the indices `objects` on this frame's screen:
+    each bounding box (with motion blur swept over the shutter: the sub-frames draw it moved by velocity * t,
+    0 <= t <= shutter) clipped to the camera's near plane and projected, a pixel of margin; ones wholly
+    behind the near plane or off-screen left out."""
+    camera = ctx.camera
+    view_proj = camera.view_projection(ctx.width, ctx.height)
+    w_min = 0.0 if camera.orthographic else camera.near * (1.0 - 1e-6)  # clip w: the view distance (1 orthographic)
+    shutter = getattr(getattr(ctx, "recipe", None), "shutter", 0.0)
     rects = []
     for i in objects:
-        corners = np.concatenate([_corners(ctx.scene.bounds([i])), np.ones((8, 1))], axis=1) @ view_proj.T
-        if np.any(corners[:, 3] <= 1e-9 * np.abs(corners[:, :3]).max()):
-            return None
-        ndc = corners[:, :2] / corners[:, 3:]
-        x = (ndc[:, 0] + 1.0) * 0.5 * ctx.width
-        y = (1.0 - ndc[:, 1]) * 0.5 * ctx.height
+        box = _corners(ctx.scene.bounds([i]))
+        if shutter > 0.0:
+            box = np.concatenate([box, box + np.asarray(ctx.scene.objects[i].velocity, np.float64) * shutter])
+        c = np.concatenate([box, np.ones((len(box), 1))], axis=1) @ view_proj.T
+        d = c[:, 3] - w_min
+        # The clipped hull's corners: those in front, and where a segment between two corners crosses the plane
+        # (every edge of the hull is such a segment; the others' crossings lie inside it).
+        a, b = np.nonzero((d[:, None] >= 0.0) & (d[None, :] < 0.0))
+        points = np.concatenate([c[d >= 0.0], c[a] + (c[b] - c[a]) * (d[a] / (d[a] - d[b]))[:, None]])
+        if not len(points):
+            continue  # wholly behind the near plane
+        ndc = points[:, :2] / np.maximum(points[:, 3:], 1e-30)
+        x = np.clip((ndc[:, 0] + 1.0) * 0.5 * ctx.width, -1.0, ctx.width + 1.0)
+        y = np.clip((1.0 - ndc[:, 1]) * 0.5 * ctx.height, -1.0, ctx.height + 1.0)
         x0, y0 = max(int(np.floor(x.min())) - 1, 0), max(int(np.floor(y.min())) - 1, 0)
         x1, y1 = min(int(np.ceil(x.max())) + 1, ctx.width), min(int(np.ceil(y.max())) + 1, ctx.height)
         if x1 > x0 and y1 > y0:
@@ -614,8 +626,7 @@ def lookup_masked_objects(ctx, st: ShadowMapGpu, mapped: int, objects):
                                depth=False)
     rp.set_pipeline(pipeline)
     rp.set_bind_group(0, cached[1])
-    rects = screen_rects(ctx, sorted(objects))
-    for rect in ((0, 0, ctx.width, ctx.height),) if rects is None else rects:
+    for rect in screen_rects(ctx, sorted(objects)):
         rp.set_scissor_rect(*rect)
         rp.draw(3)
     rp.end()
