@@ -75,4 +75,5 @@ def test_bench_scenes_differ_only_in_their_materials():
         assert (pair[0].environment is None) == (pair[1].environment is None) == (lighting == "lights")
         assert isinstance(pair[1].objects[0].material.brdf, cs.Lafortune) and len(pair[1].objects[0].material.brdf.lobes) == 3
         assert not isinstance(pair[0].objects[0].material.brdf, cs.Lafortune)
-    assert len(scenes.BENCH_FIGURES) == 3 and set(scenes.BENCH_FIGURES) <= set(registry.bench_figures())
+    assert len(scenes.BENCH_FIGURES) == len(scenes.TIMED_PRESETS) + 1 and set(scenes.BENCH_FIGURES) <= set(registry.bench_figures())
+    assert all(len(cs.Lafortune.preset(p).lobes) == 3 for p in scenes.TIMED_PRESETS)

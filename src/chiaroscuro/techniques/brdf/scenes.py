@@ -3,9 +3,9 @@
 The issue's speed target: "a 3-lobe Lafortune material at 1024×768 ≤ 1.3× Blinn-Phong on the same scene, same
 run".  Each bench scene is the same ground plane and spheres under the same camera and lights, every object
 wearing either the blue-paint fit (3 lobes, C and n per channel: the costliest preset to evaluate; the
-figures also time felt, a 3-lobe grey fit) or a Blinn-Phong material of blue-paint's diffuse colour; lit by
-the lights only, or by the lights and the sky (environment_lighting = 1: one prefiltered lookup per lobe and
-channel).  BENCH_ROWS time each scene alone;
+figures also time clay, per channel too, and felt, a 3-lobe grey fit) or a Blinn-Phong material of
+blue-paint's diffuse colour; lit by the lights only, or by the lights and the sky (environment_lighting = 1:
+one prefiltered lookup per lobe and channel).  BENCH_ROWS time each scene alone;
 BENCH_FIGURES time Lafortune against Blinn-Phong with their frames interleaved (render/comparison.py).
 """
 
@@ -22,9 +22,10 @@ from ...scene.mesh import Mesh
 from ...scene.scene import Scene
 from ..environment.scenes import sky_environment
 
-#: The 3-lobe fits benchmarked: blue-paint's C and n differ per channel (three pows per lobe and light), felt's
-#: are grey (one pow per lobe and light).
+#: The 3-lobe fits benchmarked: blue-paint's and clay's C and n differ per channel (three pows per lobe and light),
+#: felt's are grey (one pow per lobe and light).
 PRESET, GREY_PRESET = "blue-paint", "felt"
+TIMED_PRESETS = (PRESET, "clay", GREY_PRESET)
 MODELS = ("blinn-phong", "lafortune")
 LIGHTING = ("lights", "environment")
 
@@ -78,5 +79,4 @@ DEMOS = tuple(Demo(scene_name(m, li), f"bench scene: ground and three spheres in
                                       f"{'lit by the lights and the sky' if li == 'environment' else 'lit by the lights'}",
                    lambda m=m, li=li: bench_scene(m, li)) for li in LIGHTING for m in MODELS)
 BENCH_ROWS = tuple((scene_name(m, li), ("blinn-phong", "environment")) for li in LIGHTING for m in MODELS)
-BENCH_FIGURES = (lambda: interleaved_cost("lights"), lambda: interleaved_cost("lights", GREY_PRESET),
-                 lambda: interleaved_cost("environment"))
+BENCH_FIGURES = tuple((lambda p=p: interleaved_cost("lights", p)) for p in TIMED_PRESETS) + (lambda: interleaved_cost("environment"),)
