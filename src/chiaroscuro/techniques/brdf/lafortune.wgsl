@@ -104,8 +104,8 @@ fn lobe_at(j: u32, uv: vec2<f32>) -> Lobe {
 }
 
 // max(0, x)^n per channel, 0 where x ≤ 0 (pow of 0 is undefined in WGSL).  The built-in pow on every lobe, on
-// purpose: on lavapipe an if's body runs on all lanes under a mask even where none takes it, a loop that could skip
-// lobes costs more than it saves, and a hand-written log2 grows the light loop past what NIR unrolls (all measured).
+// purpose (measured on lavapipe): an if's body runs on all lanes under a mask even where none takes it, a loop that
+// could skip lobes costs more than it saves, and a hand-written exp2/log2 was no cheaper (with two lights, far dearer).
 fn clamped_pow(x: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return select(vec3<f32>(0.0), pow(max(x, vec3<f32>(1e-30)), n), x > vec3<f32>(0.0));
 }
