@@ -544,3 +544,29 @@ def test_a_lobe_sets_second_frame_draws_with_its_constants(renderer, fresh_const
         chosen = renderer.gpu.cache("lafortune_constant_lobes").get("chosen", {})
         assert (key in chosen) == (len(frames) == 2)
     np.testing.assert_allclose(frames[1], frames[0], rtol=1e-6, atol=1e-9)
+
+
+@pytest.mark.parametrize("count", [2, 5, 16])
+def test_plane_under_many_lights_matches_numpy(renderer, count):
+    """Lights past the fourth (render/forward.wgsl writes the first four out and loops over the rest, up to
+    MAX_LIGHTS) each add their lobes: the sum over `count` directional lights from all round the plane, of
+    which some see each lobe and some none (the lobe loop's every mix of skipped lobes), against numpy."""
+    brdf = cs.Lafortune.preset("blue-paint")
+    directions = [(math.cos(2.4 * k), 0.35 + 0.6 * (k % 3) / 2, math.sin(2.4 * k)) for k in range(count)]
+    scene, material = _scene(brdf, _light_to(directions[0]))
+    for d in directions[1:]:
+        scene.add_light(_light_to(d))
+    scene.add(cs.Mesh.plane(PLANE), material=material)
+    eye = MIRROR[1]
+    gpu = _render(renderer, scene, eye, (0.0, 0.0, 0.0))
+    tnb, _, wo, mask = plane_hits(eye, (0.0, 0.0, 0.0), np.eye(4))
+    oracle, bound, lit = np.zeros_like(gpu), np.zeros_like(gpu), []
+    for d in directions:
+        wi = np.broadcast_to(rb.to_frame(tnb, _unit(d)), wo.shape)
+        oracle += _oracle(brdf, wi, wo)
+        bound += _fp32_bound(brdf, wi, wo)
+        lit.append([np.any(np.stack([ct[c] * wi[..., 0] * wo[..., 0] + cn[c] * wi[..., 1] * wo[..., 1] + cb[c] * wi[..., 2] * wo[..., 2]
+                                     for c in range(3)]) > 0, axis=0)[mask] for ct, cn, cb, _, _ in rb.lobes_of(brdf)])
+    lit = np.array(lit)  # light, lobe, pixel: the lobe's base is positive in some channel
+    assert np.all(lit.any(axis=(0, 2))) and not np.all(lit.all(axis=(0, 2)))  # each lobe seen, and skipped somewhere
+    _compare(f"blue-paint under {count} lights", gpu, oracle, mask, bound)

@@ -49,6 +49,14 @@ fn vs_position(v: VertexIn) -> VertexOut {
     return forward_vertex(v);
 }
 
+// Light i's share of the composition below.
+fn light_term(i: u32, s: Surface, material: Params, wo: vec3<f32>, pixel: vec2<f32>, q: VisibilityVarying) -> vec3<f32> {
+    let l = light_at(i, s.position);
+    let p = subsurface_params(i, s, material);
+    let c = l.radiance * brdf_cos(s, p, l.to_light, wo) * surface_light(s, l.to_light);
+    return c * light_visibility_at(i, pixel, q, s, any(c > vec3<f32>(0.0))) + l.radiance * subsurface_transmitted(i, s, material, l, wo);
+}
+
 // The composition (slot_interface.wgsl): the only place that combines the slots.
 fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: VisibilityVarying, front: bool) -> Shaded {
     let s = surface_sample(in, sv, front);
@@ -56,12 +64,24 @@ fn shade(in: VertexOut, sv: SurfaceVarying, per_vertex: AmbientVarying, q: Visib
     let a = ambient_term(s, per_vertex, front);
     let wo = toward_eye(s.position);
     var local = material.emissive + a.accessibility * material.ambient * frame.ambient.rgb + subsurface_light(s, material);
-    for (var i = 0u; i < LIGHT_COUNT; i++) {
-        let l = light_at(i, s.position);
-        let p = subsurface_params(i, s, material);
-        let c = l.radiance * brdf_cos(s, p, l.to_light, wo) * surface_light(s, l.to_light);
-        local += c * light_visibility_at(i, in.clip.xy, q, s, any(c > vec3<f32>(0.0)))
-               + l.radiance * subsurface_transmitted(i, s, material, l, wo);
+    // The first four lights written out, not looped: lavapipe's compiler leaves a light loop rolled once a slot loops
+    // inside it (the Lafortune lobes), and a rolled loop measured +0.5 of a Blinn-Phong frame.
+    if (LIGHT_COUNT > 0u) {
+        local += light_term(0u, s, material, wo, in.clip.xy, q);
+    }
+    if (LIGHT_COUNT > 1u) {
+        local += light_term(1u, s, material, wo, in.clip.xy, q);
+    }
+    if (LIGHT_COUNT > 2u) {
+        local += light_term(2u, s, material, wo, in.clip.xy, q);
+    }
+    if (LIGHT_COUNT > 3u) {
+        local += light_term(3u, s, material, wo, in.clip.xy, q);
+    }
+    if (LIGHT_COUNT > 4u) {  // not just the loop: a loop's body runs once (masked) even when its count is 0
+        for (var i = 4u; i < LIGHT_COUNT; i++) {
+            local += light_term(i, s, material, wo, in.clip.xy, q);
+        }
     }
     let e = environment_light(s, material, wo, a, front);
     return Shaded(vec4<f32>(display_output(tone(s, material, in.clip.xy, e.keep * (local + e.light) + e.seen)), 1.0), s.position);

@@ -103,9 +103,8 @@ fn lobe_at(j: u32, uv: vec2<f32>) -> Lobe {
     return lobe;
 }
 
-// max(0, x)^n per channel, 0 where x ≤ 0 (pow of 0 is undefined in WGSL).  The built-in pow on every lobe, on
-// purpose (measured on lavapipe): an if's body runs on all lanes under a mask even where none takes it, a loop that
-// could skip lobes costs more than it saves, and a hand-written exp2/log2 was no cheaper (with two lights, far dearer).
+// max(0, x)^n per channel, 0 where x ≤ 0 (pow of 0 is undefined in WGSL).  The built-in pow: a hand-written
+// exp2/log2 measured no cheaper on lavapipe (with two lights, far dearer).
 fn clamped_pow(x: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     return select(vec3<f32>(0.0), pow(max(x, vec3<f32>(1e-30)), n), x > vec3<f32>(0.0));
 }
@@ -127,30 +126,63 @@ fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
     }
     // The lobes summed apart from ρd/π: grey lobes of unit ρs then add one number per lobe, not three.
     var lobes = vec3<f32>(0.0);
-    for (var j = 0u; j < LAFORTUNE_LOBES; j++) {
-        lobes += lobe_value(lobe_at(j, s.uv), io);
+    // Mapped lobes keep the plain sum: the skipping below reads all three lobe slots, so a 1-lobe map's layers 3 times.
+    if (LAFORTUNE_TEXTURES != 0u) {
+        for (var j = 0u; j < LAFORTUNE_LOBES; j++) {
+            let lobe = lobe_at(j, s.uv);
+            lobes += lobe_value(lobe_base(lobe, io), lobe.n, lobe.albedo);
+        }
+        return (p.albedo / PI + lobes) * cos_i;
+    }
+    // Only the lobes with a positive base in some channel (the others are exactly 0), in order: iteration k takes
+    // each fragment's k-th such lobe. A loop, not an if per lobe: lavapipe runs an if's body on every lane under a
+    // mask, but leaves a loop once none of its 8 lanes is still in it (blue-paint: 1.8 lobes a light, not 3).
+    let l0 = lobe_at(0u, s.uv);
+    let l1 = lobe_at(1u, s.uv);
+    let l2 = lobe_at(2u, s.uv);
+    let x0 = lobe_base(l0, io);
+    let x1 = lobe_base(l1, io);
+    let x2 = lobe_base(l2, io);
+    var todo = select(0u, 1u, any(x0 > vec3<f32>(0.0)))
+             | select(0u, 2u, LAFORTUNE_LOBES > 1u && any(x1 > vec3<f32>(0.0)))
+             | select(0u, 4u, LAFORTUNE_LOBES > 2u && any(x2 > vec3<f32>(0.0)));
+    loop {
+        let first = todo & (~todo + 1u);  // the lowest bit; 0 once none is left (x = 0 then: the value is 0)
+        let x = select(select(select(vec3<f32>(0.0), x2, first == 4u), x1, first == 2u), x0, first == 1u);
+        let n = select(select(l2.n, l1.n, first == 2u), l0.n, first == 1u);
+        let albedo = select(select(l2.albedo, l1.albedo, first == 2u), l0.albedo, first == 1u);
+        lobes += lobe_value(x, n, albedo);
+        todo ^= first;
+        if (todo == 0u) {
+            break;
+        }
     }
     return (p.albedo / PI + lobes) * cos_i;
 }
 
-// ρs · max(0, Ct·io.t + Cn·io.n + Cb·io.b)^n of one lobe (io = wi ⊙ wo in the frame; isotropic lobes:
-// Ct·io.x + Cn·io.y, brdf_cos's sum); grey lobes take one pow, not three (the same value: every channel's
-// base and exponent are the red one's).
-fn lobe_value(lobe: Lobe, io: vec3<f32>) -> vec3<f32> {
+// Ct·io.t + Cn·io.n + Cb·io.b per channel (io = wi ⊙ wo in the frame; isotropic lobes: Ct·io.x + Cn·io.y,
+// brdf_cos's sum).
+fn lobe_base(lobe: Lobe, io: vec3<f32>) -> vec3<f32> {
     var x = lobe.ct * io.x + lobe.cn * io.y;
     if (LAFORTUNE_ISOTROPIC == 0u) {
         x += lobe.cb * io.z;
     }
+    return x;
+}
+
+// ρs · max(0, x)^n of a lobe of base x; grey lobes take one pow, not three (the same value: every channel's base
+// and exponent are the red one's).
+fn lobe_value(x: vec3<f32>, n: vec3<f32>, albedo: vec3<f32>) -> vec3<f32> {
     var value: vec3<f32>;
     if (LAFORTUNE_GREY == 1u) {
-        value = vec3<f32>(select(0.0, pow(max(x.r, 1e-30), lobe.n.r), x.r > 0.0));
+        value = vec3<f32>(select(0.0, pow(max(x.r, 1e-30), n.r), x.r > 0.0));
     } else {
-        value = clamped_pow(x, lobe.n);
+        value = clamped_pow(x, n);
     }
     if (LAFORTUNE_UNIT_ALBEDO == 1u) {
         return value;
     }
-    return lobe.albedo * value;
+    return albedo * value;
 }
 
 // W of one channel of a lobe (the header): C the channel's (Ct, Cn, Cb), o = wo in the frame; and its axis.
