@@ -359,3 +359,22 @@ def test_map_larger_than_the_device_allows_is_a_clear_error(renderer, monkeypatc
     monkeypatch.setitem(renderer.gpu.limits, "max-texture-dimension-2d", 1024)
     with pytest.raises(cs.InputError, match=r"shadow_map_size 2048 exceeds this device's largest texture \(1024"):
         renderer.render(scene, scene.camera, cs.Recipe(shadows="map", shadow_map_size=2048))
+
+
+def test_a_redrawn_maps_fit_reads_each_meshs_box_without_rescanning_its_vertices(renderer):
+    """A map redrawn every frame fits its view to every object's box again: the box of a mesh (read-only
+    vertices) is computed once, kept, read-only, and still the vertices' extent."""
+    scene = cs.Scene()
+    sphere = cs.Mesh.icosphere(3, 0.5)
+    scene.add(cs.Mesh.plane((4, 4)))
+    scene.add(sphere, transform=cs.math3d.translate((0.0, 0.5, 0.0)))
+    scene.add_light(cs.DirectionalLight(direction=(-1.0, -2.0, -1.0)))
+    camera = cs.Camera.look_at((0, 3, 4), (0, 0, 0))
+    recipe = cs.Recipe(shadows="map", shadow_map_size=64)
+    boxes = []
+    for _ in range(2):
+        scene.ambient = scene.ambient  # a new scene version: the map is fitted and drawn again
+        assert "shadow map 0" in renderer.render(scene, camera, recipe).passes
+        boxes.append(sphere.bounds)
+    assert boxes[0] is boxes[1] and not boxes[0].flags.writeable
+    np.testing.assert_array_equal(boxes[0], [sphere.vertices.min(axis=0), sphere.vertices.max(axis=0)])

@@ -499,10 +499,11 @@ class Mesh:
         p = self.vertices[self.faces]
         return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
 
-    @property
+    @cached_property
     def bounds(self) -> np.ndarray:
-        """2 x 3: minimum and maximum corner of the axis-aligned bounding box."""
-        return np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)])
+        """2 x 3: minimum and maximum corner of the axis-aligned bounding box (read-only; computed once: the
+        vertices are read-only, and a shadow map's fit asks for every object's box whenever the scene moves)."""
+        return _readonly(np.stack([self.vertices.min(axis=0), self.vertices.max(axis=0)]))
 
     @property
     def scale(self) -> float:
