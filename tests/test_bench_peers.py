@@ -69,9 +69,37 @@ def test_with_shadows_the_pair_puts_the_redrawn_map_first_and_the_cached_one_bes
     argv = ["--peer", "vispy", "--width", "48", "--height", "32", "--frames", "2", "--warmup", "1", "--shadows"]
     assert run_pair.main(argv) == 0
     r = _result(capsys)
-    assert r["order"] == ["vispy", run_pair.REDRAWN, run_pair.CACHED]
-    assert stand_in_vispy == ["vispy", "chiaroscuro", "chiaroscuro"] * 3
-    assert all("over_peer_x" in r["rows"][label] for label in (run_pair.REDRAWN, run_pair.CACHED))
+    ours = [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT, run_pair.CACHED]
+    assert r["order"] == ["vispy"] + ours
+    assert stand_in_vispy == (["vispy"] + ["chiaroscuro"] * len(ours)) * 3
+    assert all("over_peer_x" in r["rows"][label] for label in ours)
+
+
+def test_beside_the_peers_the_shadow_map_has_their_texel_density(monkeypatch):
+    """The rows against pygfx draw a map of PEER_MAP_SIZE² (pygfx's fixed 1024² over its fitted 14.28 units; ours
+    is fitted to 14.21 × 12.77 units of this scene), the informational rows a 5 × 5 PCF and the library default."""
+    from peer_scene import build_peer_scene
+
+    recipes = []
+    render = cs.Renderer.render
+    monkeypatch.setattr(cs.Renderer, "render", lambda self, scene, camera, recipe=None: recipes.append(recipe) or render(self, scene, camera, recipe))
+    scene = build_peer_scene(48, 32)
+    rows = run_pair.chiaroscuro_rows("map")
+    assert [label for label, *_ in rows] == [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT, run_pair.CACHED]
+    drawn = {}
+    for label, every_frame, size, pcf in rows:
+        args = _common.parse_args(["--shadows", "map", "--width", "48", "--height", "32"])
+        args.map_every_frame, args.map_size, args.pcf = every_frame, size, pcf
+        render_and_read, info = run_chiaroscuro.setup(scene, args)
+        render_and_read()
+        drawn[label] = (recipes[-1].shadow_map_size, recipes[-1].shadow_pcf, info["shadow_settings"])
+    default = cs.Recipe()
+    assert _common.PEER_MAP_SIZE == 1024
+    assert drawn[run_pair.REDRAWN][:2] == drawn[run_pair.CACHED][:2] == (1024, default.shadow_pcf)
+    assert drawn[run_pair.REDRAWN_PCF5][:2] == (1024, 5)
+    assert drawn[run_pair.REDRAWN_DEFAULT][:2] == (default.shadow_map_size, default.shadow_pcf)
+    assert "1024x1024 map" in drawn[run_pair.REDRAWN][2] and "5x5 PCF" in drawn[run_pair.REDRAWN_PCF5][2]
+    assert "--map-size" in peers_run.SHADOW_RUNNERS["chiaroscuro-redrawn"][1]
 
 
 @pytest.mark.parametrize("every_frame", [True, False])

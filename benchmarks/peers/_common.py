@@ -27,6 +27,11 @@ if HERE not in sys.path:
 
 RESULT_PREFIX = "PEER_RESULT "
 NOT_INSTALLED_EXIT = 3
+#: chiaroscuro's shadow map in the rows measured against the peers: the peers' texel density. pygfx's map is a
+#: fixed 1024² over the 14.28 units its runner fits the shadow camera to, pyrender's 2048² over 2 × 14.28;
+#: chiaroscuro fits its map to this scene's 14.21 × 12.77 units, so 1024² is the same density (slightly finer),
+#: where the library's default 2048² holds four times the texels.
+PEER_MAP_SIZE = 1024
 
 
 def parse_args(argv=None):
@@ -44,6 +49,10 @@ def parse_args(argv=None):
     # chiaroscuro only: redraw the shadow map every frame, as the peers do (it is cached for a still scene).
     p.add_argument("--map-every-frame", action="store_true",
                    help="chiaroscuro: the scene changes every frame, so its shadow map is redrawn every frame")
+    # chiaroscuro only: the shadow map's size and PCF kernel (default: the library's, Recipe()).
+    p.add_argument("--map-size", type=int, default=None,
+                   help=f"chiaroscuro: shadow_map_size (default: the library's; {PEER_MAP_SIZE} = the peers' texel density)")
+    p.add_argument("--pcf", type=int, default=None, help="chiaroscuro: shadow_pcf, the PCF kernel (default: the library's)")
     return p.parse_args(argv)
 
 

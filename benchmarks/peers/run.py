@@ -54,7 +54,7 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.normpath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, HERE)
 
-from _common import NOT_INSTALLED_EXIT, RESULT_PREFIX  # noqa: E402
+from _common import NOT_INSTALLED_EXIT, PEER_MAP_SIZE, RESULT_PREFIX  # noqa: E402
 
 PEERS = ("vispy", "pygfx", "pyrender")
 ALL = PEERS + ("chiaroscuro",)
@@ -68,8 +68,8 @@ IN_PROCESS = ("vispy", "pygfx")
 # --shadows mode: the rows and each one's runner script and arguments; the fair chiaroscuro row first.
 SHADOW_ROWS = ("vispy", "pygfx", "pyrender", "chiaroscuro-redrawn", "chiaroscuro", "chiaroscuro-volumes")
 SHADOW_RUNNERS = {"pygfx": ("pygfx", ["--shadows", "map"]), "pyrender": ("pyrender", ["--shadows", "map"]),
-                  "chiaroscuro-redrawn": ("chiaroscuro", ["--shadows", "map", "--map-every-frame"]),
-                  "chiaroscuro": ("chiaroscuro", ["--shadows", "map"]),
+                  "chiaroscuro-redrawn": ("chiaroscuro", ["--shadows", "map", "--map-every-frame", "--map-size", str(PEER_MAP_SIZE)]),
+                  "chiaroscuro": ("chiaroscuro", ["--shadows", "map", "--map-size", str(PEER_MAP_SIZE)]),
                   "chiaroscuro-volumes": ("chiaroscuro", ["--shadows", "volumes"])}
 #: The chiaroscuro row the verdict judges: with shadows, the map redrawn every frame as the peers' are.
 FAIR_ROW = {False: "chiaroscuro", True: "chiaroscuro-redrawn"}

@@ -12,7 +12,9 @@ Each timed frame is ``renderer.render(scene, camera)`` followed by
 ``--shadows`` (= ``--shadows map``): the frame is
 ``renderer.render(scene, camera, cs.Recipe(shadows="map"))`` -- a shadow map of
 the library defaults (2048 x 2048 depth32float, orthographic view fitted to the
-scene bounds, 3 x 3 PCF). ``--shadows map --map-every-frame``: the scene's version moves every frame, so the map is redrawn every frame
+scene bounds, 3 x 3 PCF); ``--map-size N`` and ``--pcf K`` set ``shadow_map_size``
+and ``shadow_pcf`` (run.py and run_pair.py measure the rows beside the peers at
+``_common.PEER_MAP_SIZE`` = 1024, the peers' texel density). ``--shadows map --map-every-frame``: the scene's version moves every frame, so the map is redrawn every frame
 as the peers' are (the fair row; without it the map is cached for the still scene). ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
 -- stencil shadow volumes, z-fail with caps (reported by run.py as
 ``chiaroscuro-volumes``, not counted as a peer).
@@ -64,7 +66,10 @@ def setup(scene_desc, args):
     camera = cs.Camera.look_at(eye=cam["eye"], target=cam["target"], up=cam["up"],
                                fov_y=cam["fov_y"], near=cam["near"], far=cam["far"])
     renderer = cs.Renderer(width=scene_desc["width"], height=scene_desc["height"])
-    recipe = cs.Recipe(shadows=args.shadows) if args.shadows else None  # None: the library default
+    # None: the library default; --map-size / --pcf: the shadow map's size and kernel (default: the library's).
+    settings = {k: v for k, v in (("shadow_map_size", getattr(args, "map_size", None)),
+                                  ("shadow_pcf", getattr(args, "pcf", None))) if v is not None}
+    recipe = cs.Recipe(shadows=args.shadows, **settings) if args.shadows else None
     # chiaroscuro keeps a still scene's shadow map from frame to frame (pygfx and pyrender redraw theirs every
     # frame). --map-every-frame: the scene changes every frame (its version moves; nothing visible changes),
     # so the map is redrawn for every frame, as the peers' are.

@@ -3,8 +3,10 @@ frames interleaved (peer, chiaroscuro, peer, chiaroscuro, …), so the load of a
 alike.  Per frame: wall ms and process CPU ms (time.process_time), medians and p25–p75, and chiaroscuro ÷
 peer per pair of neighbouring frames.
 
-``--shadows``: chiaroscuro twice, its map redrawn every frame (``--map-every-frame``, the fair row, first)
-and cached for the still scene beside it.  Usage (run.py runs it)::
+``--shadows``: chiaroscuro's map redrawn every frame (``--map-every-frame``) at the peers' texel density
+(``_common.PEER_MAP_SIZE``, 1024²; ``--map-size`` to change it), the fair row, first; then the same with a 5 × 5
+PCF (pygfx's filter footprint) and at the library's default 2048², for information; and the map cached for the
+still scene beside them.  Usage (run.py runs it)::
 
     python benchmarks/peers/run_pair.py --peer pygfx --width 1024 --height 768 --frames 30 [--shadows]
 
@@ -23,18 +25,24 @@ import traceback
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, HERE)
 
-from _common import emit, held, not_installed, parse_args, save_png, spread_ms  # noqa: E402
+from _common import PEER_MAP_SIZE, emit, held, not_installed, parse_args, save_png, spread_ms  # noqa: E402
 
 #: Peers that render offscreen in the calling process (pyrender patches GL globally: its own process).
 IN_PROCESS = ("vispy", "pygfx")
 REDRAWN, CACHED = "chiaroscuro (map redrawn every frame)", "chiaroscuro (map cached)"
+#: Information beside the fair row: pygfx's filter footprint (its 17 taps sit at offsets up to ±2 texels: a
+#: 5 × 5 PCF covers them all), and the library's default map (2048², four times the peers' texels).
+REDRAWN_PCF5, REDRAWN_DEFAULT = "chiaroscuro (map redrawn, 5x5 PCF)", "chiaroscuro (map redrawn, 2048² default)"
 
 
-def chiaroscuro_rows(shadows: str | None) -> list:
-    """(row label, --map-every-frame) of chiaroscuro's rows beside a peer: the fair (redrawn) row first."""
+def chiaroscuro_rows(shadows: str | None, map_size: int | None = None) -> list:
+    """(row label, --map-every-frame, --map-size, --pcf) of chiaroscuro's rows beside a peer: the fair row
+    (map redrawn every frame at `map_size`, default the peers' texel density PEER_MAP_SIZE) first."""
     if shadows == "map":
-        return [(REDRAWN, True), (CACHED, False)]
-    return [("chiaroscuro", False)]
+        size = map_size or PEER_MAP_SIZE
+        return [(REDRAWN, True, size, None), (REDRAWN_PCF5, True, size, 5), (REDRAWN_DEFAULT, True, None, None),
+                (CACHED, False, size, None)]
+    return [("chiaroscuro", False, None, None)]
 
 
 def slug(label: str) -> str:
@@ -77,8 +85,10 @@ def main(argv=None) -> int:
         return 1
     try:
         run_cs = importlib.import_module("run_chiaroscuro")
-        for label, every_frame in chiaroscuro_rows(args.shadows):
-            render, cs_info = run_cs.setup(scene, argparse.Namespace(**{**vars(args), "map_every_frame": every_frame}))
+        for label, every_frame, size, pcf in chiaroscuro_rows(args.shadows, args.map_size):
+            row_args = {**vars(args), "map_every_frame": every_frame, "map_size": size, "pcf": pcf}
+            render, cs_info = run_cs.setup(scene, argparse.Namespace(**row_args))
+            info.setdefault("chiaroscuro_settings", {})[label] = cs_info.get("shadow_settings")
             frames[label] = held(render)
         from chiaroscuro.bench.interleave import run_interleaved  # importable now: run_chiaroscuro found it
 
