@@ -378,3 +378,20 @@ def test_a_redrawn_maps_fit_reads_each_meshs_box_without_rescanning_its_vertices
         boxes.append(sphere.bounds)
     assert boxes[0] is boxes[1] and not boxes[0].flags.writeable
     np.testing.assert_array_equal(boxes[0], [sphere.vertices.min(axis=0), sphere.vertices.max(axis=0)])
+
+
+@pytest.mark.parametrize("pcf", [3, 5, 7])
+def test_wider_kernels_keep_an_unoccluded_slope_lit_at_the_default_bias(renderer, pcf):
+    """The PCF of a k×k kernel reads texels up to (k + 1)/2 texels from the looked-up point, whose stored depths
+    differ from the point's by that many texels' depth slope: the light pass's slope bias grows with the kernel
+    (light_depth_state), so the plane at 60° to the light (nothing occludes it) stays lit — without, 5×5 and
+    7×7 showed acne rings at the default bias."""
+    scene = cs.Scene(ambient=(0.1, 0.1, 0.1))
+    scene.add(cs.Mesh.plane((4, 4), (8, 8)), name="slope")
+    direction = np.array([0.0, -np.cos(np.radians(60)), -np.sin(np.radians(60))])
+    scene.add_light(cs.DirectionalLight(direction=tuple(direction)))
+    camera = cs.Camera.look_at((0.5, 4, 3), (0, 0, 0))
+    frame = renderer.render(scene, camera, cs.Recipe(shadows="map", shadow_map_size=512, shadow_pcf=pcf))
+    vis = frame.aov("visibility", light=0)[frame.coverage]
+    print(f"{pcf}×{pcf} PCF: {(vis > 0.999).mean():.4f} of the plane fully lit, mean visibility {vis.mean():.5f}")
+    assert (vis > 0.999).mean() >= 0.999

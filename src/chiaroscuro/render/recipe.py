@@ -167,7 +167,8 @@ class Recipe:
     #: Constant and slope-scaled depth bias of the light pass (depth-format units / per unit slope), away from
     #: the light.  Maps are reversed-Z float depth, where a unit is 2^-23 of the depth itself: 16 units keep
     #: lit surfaces ~2e-6 of their distance in front of the map, at any distance (float32 round-off of the
-    #: looked-up point is ~1e-7 of the scene's size).
+    #: looked-up point is ~1e-7 of the scene's size). The slope bias is for the default 3×3 PCF: a k×k kernel
+    #: wider than that adds (k − 3)/2, one unit per texel it reaches further (shadow_map.kernel_slope_bias).
     shadow_bias: float = 16.0
     shadow_slope_bias: float = 2.0
     #: Where shadow-volume silhouettes are found: "cpu" (numpy, cached per light), "gpu" (the lecture's

@@ -5,7 +5,8 @@ Passes:
 1. LIGHT_SPACE, "shadow map i" (one per face): the depth of every object
    seen from light i with the slope-scaled depth bias `Recipe.shadow_bias`
    (constant, in depth-format units, rounded to a whole number) and
-   `Recipe.shadow_slope_bias` (per unit of depth slope) — LIGHT_DEPTH — into
+   `Recipe.shadow_slope_bias` (per unit of depth slope; plus (k − 3)/2 for a
+   k×k PCF wider than 3, kernel_slope_bias) — LIGHT_DEPTH — into
    `Recipe.shadow_map_size`² depth32float texels, reversed-Z like the camera
    (gpu/state.py: one convention, so one compare table and one bias sign;
    the light's near plane is far/1000, where reversed float depth keeps
@@ -141,6 +142,14 @@ def depth_linearisation(camera) -> tuple:
         return (n, 1.0, 0.0)
     f = camera.far
     return (n * (f - n), f, n)
+
+
+def kernel_slope_bias(slope: float, pcf: int) -> float:
+    """The light pass's slope-scaled bias for a `pcf`×`pcf` lookup: `slope` (the recipe's, tuned for the default
+    3×3, whose texels lie within 2 texels of the looked-up point) plus one unit per texel a wider kernel reaches
+    further, (pcf − 3)/2: a lit plane's stored depths differ from the point's by its depth slope per texel of
+    distance, so a 5×5 or 7×7 kernel at the 3×3's bias reads acne rings on every sloped receiver."""
+    return slope + max(0, (pcf - 3) // 2)
 
 
 def light_depth_state(bias: float, slope: float) -> PassState:
@@ -466,7 +475,7 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
     recipe = ctx.recipe
     size = recipe.shadow_map_size if size is None else size
     bias = recipe.shadow_bias if bias is None else bias
-    slope = recipe.shadow_slope_bias if slope is None else slope
+    slope = kernel_slope_bias(recipe.shadow_slope_bias, recipe.shadow_pcf) if slope is None else slope
     check_map_size(ctx.gpu, size, size_option)
     st = map_state(ctx, owner)
     projections = _projections(ctx, st, lights, size, casters if fit is None else fit)
