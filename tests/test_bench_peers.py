@@ -217,3 +217,10 @@ def test_the_opencsg_figure_is_our_whole_frame_over_opencsgs_best_whole_frame():
     cells = line.split("|")
     assert "Goldfeather" in cells[1] and "scs" in cells[2]
     assert cells[3].split() == ["0.50", "0.25"]  # 20 / 40 wall, 8 / 32 CPU
+
+
+def test_saved_frames_are_named_in_plain_ascii():
+    """--save-dir names each row's PNG from its label: no '²', ',' or spaces in the file names."""
+    names = [run_pair.slug(label) for label, *_ in run_pair.chiaroscuro_rows("map")]
+    assert names == ["chiaroscuro-map-redrawn-every-frame", "chiaroscuro-map-redrawn-5x5-PCF",
+                     "chiaroscuro-map-redrawn-2048-default", "chiaroscuro-map-cached"]

@@ -46,8 +46,9 @@ def chiaroscuro_rows(shadows: str | None, map_size: int | None = None) -> list:
 
 
 def slug(label: str) -> str:
-    """A file-name form of a row's label: 'chiaroscuro (map cached)' -> 'chiaroscuro-map-cached'."""
-    return "-".join(label.replace("(", " ").replace(")", " ").split())
+    """A file-name form of a row's label, ASCII letters, digits and dashes: 'chiaroscuro (map cached)' ->
+    'chiaroscuro-map-cached', 'chiaroscuro (map redrawn, 2048² default)' -> 'chiaroscuro-map-redrawn-2048-default'."""
+    return "-".join("".join(c if c.isascii() and c.isalnum() else " " for c in label).split())
 
 
 def pair_result(peer: str, samples: dict) -> dict:
