@@ -87,7 +87,8 @@ def main(argv=None) -> int:
     try:
         run_cs = importlib.import_module("run_chiaroscuro")
         for label, every_frame, size, pcf in chiaroscuro_rows(args.shadows, args.map_size):
-            row_args = {**vars(args), "map_every_frame": every_frame, "map_size": size, "pcf": pcf}
+            row_args = {**vars(args), "map_every_frame": every_frame, "map_size": size,
+                        "pcf": args.pcf if pcf is None else pcf}  # --pcf applies to the rows that name none
             render, cs_info = run_cs.setup(scene, argparse.Namespace(**row_args))
             info.setdefault("chiaroscuro_settings", {})[label] = cs_info.get("shadow_settings")
             frames[label] = held(render)
