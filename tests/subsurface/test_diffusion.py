@@ -547,3 +547,85 @@ def test_a_kept_stretch_map_matches_a_fresh_one(change):
     want = cs.Renderer(32, 32).render(fresh, _camera(), recipe)
     a, b = got.aov("diffusion_light_map0"), want.aov("diffusion_light_map0")
     assert np.abs(a - b).max() <= 1e-6 * np.abs(b).max()
+
+
+# -- review findings on the coarse levels (each failed before its fix) ---------------------------------------------
+@pytest.mark.parametrize("variances", [(9.0, 9.5, 10.0), (36.0, 37.0, 38.0)])
+def test_narrow_increments_on_a_coarse_level_keep_their_variance(gpu, variances):
+    """A Gaussian adding little variance after a wide one stays on the coarse level, where its σ is a fraction of a
+    texel: the sampled kernel there must still have σ² (the plain r^(k²) kernel was up to 7.4 % short)."""
+    profile = tuple((v, w) for v, w in zip(variances, ((1, 0, 0), (0, 1, 0), (0, 0, 1))))  # one channel each
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    assert min(_levels(passes)) >= 1
+    got = tsd.blur_texels(gpu, _delta(), passes).astype(np.float64)
+    for c, v in enumerate(variances):
+        _, _, var = ref.moments(got[..., c])
+        assert abs(var[0] / v - 1) < 0.02 and abs(var[1] / v - 1) < 0.02, (c, var, v)
+
+
+def test_coarse_level_where_texels_are_wider_than_the_plans_figure(gpu):
+    """With a stretch map, a texel 3× the mean must still get its own σ, not the resampling's variance."""
+    n = 128
+    stretch = np.ones((n, n, 2), np.float32)
+    stretch[:, n // 2:] = 3.0
+    image = np.zeros((n, n, 3), np.float32)
+    image[64, 32] = image[64, 96] = 1.0
+    got = tsd.blur_texels(gpu, image, ((6.0, (1.0, 1.0, 1.0)),), stretch=stretch)[..., 0].astype(np.float64)
+    for cols, texels in ((slice(0, 64), 6.0), (slice(64, 128), 2.0)):
+        mass, _, var = ref.moments(got[:, cols])
+        assert abs(mass - 1.0) < 0.02
+        assert abs(var[0] / texels ** 2 - 1) < 0.05 and abs(var[1] / texels ** 2 - 1) < 0.05, (texels, var)
+
+
+def test_a_zero_stretch_gives_no_nan_on_coarse_levels(gpu):
+    n = 64
+    image = np.random.default_rng(0).random((n, n, 3)).astype(np.float32)
+    stretch = np.ones((n, n, 2), np.float32)
+    stretch[16:48, 16:48] = 0.0
+    assert np.isfinite(tsd.blur_texels(gpu, image, ((6.0, (1, 1, 1)),), stretch=stretch, coarse=False)).all()
+    assert np.isfinite(tsd.blur_texels(gpu, image, ((6.0, (1, 1, 1)),), stretch=stretch)).all()
+
+
+def _two_charts():
+    """Two square charts: A's texels 2.7× the mesh's mean figure, B's finer."""
+    a = [(-1, 0, 1), (1, 0, 1), (1, 0, -1), (-1, 0, -1)]
+    b = [(1.2, 0, 0.1), (1.4, 0, 0.1), (1.4, 0, -0.1), (1.2, 0, -0.1)]
+    ua = [(0.02, 0.02), (0.27, 0.02), (0.27, 0.27), (0.02, 0.27)]
+    ub = [(0.35, 0.35), (0.98, 0.35), (0.98, 0.98), (0.35, 0.98)]
+    return cs.Mesh(np.array(a + b, float), [(0, 1, 2), (0, 2, 3), (4, 5, 6), (4, 6, 7)], uvs=np.array(ua + ub, float))
+
+
+def test_a_light_map_on_texels_wider_than_the_mean_spreads_as_configured(monkeypatch):
+    n = 128
+    mesh = _two_charts()
+    sigma = 6.5 * tsd.texel_world_size(mesh, n)
+    assert _levels(((sigma, (1, 1, 1)),), tsd.texel_world_size(mesh, n)) == [2]
+    want = (sigma / (2.0 / (0.25 * n))) ** 2
+
+    def spread():
+        s = cs.Scene(background=(0, 0, 0), ambient=(0, 0, 0))
+        choice = cs.TextureSpaceDiffusion(size=n, profile=((sigma ** 2, (1, 1, 1)),), scale=1.0)
+        s.add(mesh, material=cs.Material(diffuse=(1, 1, 1), specular=(0, 0, 0), subsurface=choice))
+        s.add_light(cs.SpotLight(position=(0.0, 1.0, 0.0), direction=(0.0, -1.0, 0.0), color=(1, 1, 1),
+                                 intensity=1.0, inner_angle=2.0, outer_angle=4.0))
+        f = cs.Renderer(16, 16).render(s, _camera(), cs.Recipe(color_format="rgba32float"))
+        box = (slice(n - 35, n - 2), slice(2, 35))  # chart A (texture rows)
+        raw = ref.moments(f.aov("diffusion_irradiance0")[..., 0][box].astype(np.float64))[2]
+        diffused = ref.moments(f.aov("diffusion_light_map0")[..., 0][box].astype(np.float64))[2]
+        return np.asarray(diffused) - np.asarray(raw)
+
+    monkeypatch.setattr(tsd, "COARSE_FROM", 1e30)
+    assert np.all(np.abs(spread() / want - 1) < 0.05)  # the full-resolution chain
+    monkeypatch.undo()
+    got = spread()
+    assert np.all(np.abs(got / want - 1) < 0.05), (got, want)
+
+
+def test_the_plan_steps_down_only_as_far_as_the_widest_texel_allows():
+    """The skin profile on texels up to 2.79× the mean (the head at 1024²): the widest Gaussian still leaves full
+    resolution, one level down, where its own variance in the widest texel exceeds the resampling's."""
+    passes = cs.TextureSpaceDiffusion().passes()
+    per_texel = passes[-1][0] / 6.5  # σ of the last Gaussian: 6.5 mean texels
+    assert _levels(passes, per_texel)[-1] == 2
+    levels = [level for level, *_ in tsd.blur_plan(passes, per_texel, widest=2.79 * per_texel)]
+    assert levels[-1] == 1

@@ -365,24 +365,28 @@ def tent_variance(level: int) -> float:
     return (4.0 ** level - 1.0) / 4.0
 
 
-def blur_plan(passes, per_texel: float, coarse: bool = True) -> tuple:
+def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | None = None) -> tuple:
     """((level, σ world units, rgb weight, texels² taken off), ...): where each Gaussian of `passes` (incremental
     σ, rgb weight) is blurred.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`: world units per
     full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian before: the chain
     only goes down) where the Gaussian is ≥ COARSE_SIGMA texels wide.  A Gaussian that moves to a coarser level
     blurs by less, in that level's texels², than its own variance: the downsampling of its input and the upsampling
-    of its sum both add tent_variance; it stays on the level before where its own variance is smaller than that."""
+    of its sum both add tent_variance; it goes only as far down as its own variance, in the widest texel's units
+    (`widest`: the stretch map's largest world units per texel, else `per_texel`), exceeds that, else it stays on
+    the level before (where a texel's own variance were smaller, the shader would clamp it to the resampling's)."""
     out, level, total = [], 0, 0.0
+    unit = per_texel if widest is None else max(widest, per_texel)
     for sigma, weight in passes:
         total += sigma * sigma
         wide = np.sqrt(total) / per_texel
         new, taken_off = level, 0.0
         if coarse and wide >= COARSE_FROM:
             new = max([level] + [lv for lv in range(MAX_LEVEL + 1) if wide / 2 ** lv >= COARSE_SIGMA])
-        if new != level:
+        while new != level:
             taken_off = 2.0 * (tent_variance(new) - tent_variance(level)) / 4.0 ** new
-            if (sigma / (per_texel * 2 ** new)) ** 2 <= taken_off:
-                new, taken_off = level, 0.0
+            if (sigma / (unit * 2 ** new)) ** 2 > taken_off:
+                break
+            new, taken_off = new - 1, 0.0
         out.append((new, float(sigma), weight, taken_off))
         level = new
     return tuple(out)
@@ -428,10 +432,10 @@ def _map_texture(gpu, size: int, label: str):
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0) -> dict:
+def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0, level: int = 0) -> dict:
     """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
     stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile."""
-    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0], np.float32)
+    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, level], np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -476,7 +480,7 @@ def _group(gpu, layout, resources):
 
 
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
-                 coarse: bool = True, new_stretch: bool = True):
+                 coarse: bool = True, new_stretch: bool = True, widest: float | None = None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
     `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
     of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
@@ -484,7 +488,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
     stretch map and passes (stretch=False: never read, never drawn).  Returns the texture of the full-resolution
     sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
-    plan = blur_plan(passes, float(np.mean(per_texel)), coarse)
+    plan = blur_plan(passes, float(np.mean(per_texel)), coarse, widest if stretch else None)
     blended = blended_sum(gpu)
     views = {}
 
@@ -522,7 +526,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         target, between = view(level, slot), view(level, 2)
         total, sum_in, mode, clear = add_to_sum(level)
         scaled = tuple(float(t) * 2 ** level for t in per_texel)
-        params = blur_params(gpu, sigma, scaled, weight, taken_off)
+        params = blur_params(gpu, sigma, scaled, weight, taken_off, level)
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
                  for src in (current, between)}
@@ -586,7 +590,8 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
         stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
-                         BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse)
+                         BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse,
+                         widest=None if stretch is None else float(np.max(stretch)))
     gpu.queue.submit([encoder.finish()])
     from ...gpu.readback import Readback
 
@@ -624,6 +629,7 @@ class ObjectLightMap:
         self.gutter_key = self.gutter_view = None
         #: What the stretch map (its gutter and coarser levels) was drawn for (draw_light_map), None: not drawn.
         self.stretch_key = None
+        self.widest = None  # the stretch map's largest world units per texel (with stretch_key)
         #: map_region of the gutter texels (None: no gutter texels) and LevelRegions of the blurred ones.
         self.gutter_region = self.blur_regions = None
 
@@ -663,6 +669,19 @@ def _uniform_stretch(obj, size) -> tuple:
     scale = abs(np.linalg.det(m)) ** (1.0 / 3.0)
     w = texel_world_size(obj.mesh, size) * scale
     return (w, w)
+
+
+def _widest_texel(obj, size) -> float:
+    """The largest world units per texel along u or v over the mesh's triangles (the stretch map's largest)."""
+    r = obj.mesh.render
+    m = np.asarray(obj.transform, np.float64)[:3, :3]
+    p = (r.positions.astype(np.float64) @ m.T)[r.indices.astype(np.int64)]
+    t = r.uvs.astype(np.float64)[r.indices.astype(np.int64)]
+    dp = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], -1)  # T×3×2
+    dt = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], -1)  # T×2×2
+    ok = np.abs(np.linalg.det(dt)) > 1e-20
+    j = dp[ok] @ np.linalg.inv(dt[ok])  # ∂p/∂(u, v)
+    return float(np.linalg.norm(j, axis=1).max() / size) if ok.any() else 0.0
 
 
 def _gutter_view(ctx, lm, mesh, choice):
@@ -722,6 +741,8 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     # blurs do not read it (stretch=False).
     stretch_key = (id(obj.mesh), obj.transform.tobytes(), choice)
     new_stretch = choice.stretch and lm.stretch_key != stretch_key
+    if new_stretch:  # the stretch map's largest texel, for blur_plan (a numpy pass over the triangles: once per stretch map)
+        lm.widest = _widest_texel(obj, choice.size)
     fragment = "fs_light_map" if new_stretch else "fs_light_map_irradiance"
     entries = (f"vs_light_map{suffix(kinds)}", f"{fragment}{suffix(kinds)}")
     targets = (lm.light, lm.stretch)[:2 if new_stretch else 1]
@@ -742,7 +763,7 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
                          _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_regions, ctx,
-                         new_stretch=new_stretch)
+                         new_stretch=new_stretch, widest=lm.widest)
     lm.stretch_key = stretch_key if choice.stretch else None
     if lm.diffused_texture is not total:
         lm.diffused_texture = total

@@ -112,11 +112,25 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     }
     var sigma = blur_pass.sigma.x / per_texel;
     if (blur_pass.sigma.w > 0.0) {  // a coarser level's first Gaussian (kept out of the full-resolution path)
-        sigma = sqrt(max(sigma * sigma - blur_pass.sigma.w, 0.0));
+        // σ·√(1 − w/σ²): no inf − w (σ² overflows where the stretch is ~0: NaN otherwise)
+        sigma = sigma * sqrt(max(1.0 - blur_pass.sigma.w / (sigma * sigma), 0.0));
     }
     sigma = max(sigma, 1e-4);
     let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
-    let r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+    var r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
+    if (blur_pass.weight.w > 0.0 && sigma < 0.8) {
+        // a coarser level: the sampled kernel's variance (taps ±1..±3, r^(k²)) made σ² (Newton on r)
+        let s = sigma * sigma;
+        for (var i = 0; i < 6; i++) {
+            let r4 = r * r * r * r;
+            let r9 = r4 * r4 * r;
+            let n = 2.0 * r + 8.0 * r4 + 18.0 * r9;
+            let d = 1.0 + 2.0 * r + 2.0 * r4 + 2.0 * r9;
+            let dn = 2.0 + 32.0 * r * r * r + 162.0 * r4 * r4;
+            let dd = 2.0 + 8.0 * r * r * r + 18.0 * r4 * r4;
+            r = clamp(r - (n / d - s) / ((dn * d - n * dd) / (d * d)), 0.0, 0.99);
+        }
+    }
     let h = i32(spacing);
     var sum = centre.rgb;
     var total = 1.0;
