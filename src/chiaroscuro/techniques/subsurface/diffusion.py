@@ -359,6 +359,11 @@ DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsu
                       layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
 
 
+#: blur_plan: a Gaussian may go down to a level where, in the widest texel, the resampling adds up to this
+#: fraction more than its own variance (the issue's moment tolerance, 2 %).
+LEVEL_TOLERANCE = 0.02
+
+
 def tent_variance(level: int) -> float:
     """Full-resolution texels² per axis that the tent resampling (diffusion_blur.wgsl) adds going down to `level` or
     up from it: ¾ of a texel² of each finer level passed, Σ_{l<level} ¾·4^l."""
@@ -372,8 +377,9 @@ def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | Non
     only goes down) where the Gaussian is ≥ COARSE_SIGMA texels wide.  A Gaussian that moves to a coarser level
     blurs by less, in that level's texels², than its own variance: the downsampling of its input and the upsampling
     of its sum both add tent_variance; it goes only as far down as its own variance, in the widest texel's units
-    (`widest`: the stretch map's largest world units per texel, else `per_texel`), exceeds that, else it stays on
-    the level before (where a texel's own variance were smaller, the shader would clamp it to the resampling's)."""
+    (`widest`: the stretch map's largest world units per texel, else `per_texel`), is at least that less
+    LEVEL_TOLERANCE (where a texel's own variance is smaller, the shader clamps it to the resampling's: that texel's
+    Gaussian is then wider than configured by the difference), else it stays one level finer."""
     out, level, total = [], 0, 0.0
     unit = per_texel if widest is None else max(widest, per_texel)
     for sigma, weight in passes:
@@ -384,7 +390,7 @@ def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | Non
             new = max([level] + [lv for lv in range(MAX_LEVEL + 1) if wide / 2 ** lv >= COARSE_SIGMA])
         while new != level:
             taken_off = 2.0 * (tent_variance(new) - tent_variance(level)) / 4.0 ** new
-            if (sigma / (unit * 2 ** new)) ** 2 > taken_off:
+            if (sigma / (unit * 2 ** new)) ** 2 * (1.0 + LEVEL_TOLERANCE) >= taken_off:
                 break
             new, taken_off = new - 1, 0.0
         out.append((new, float(sigma), weight, taken_off))
@@ -530,7 +536,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
                  for src in (current, between)}
-        constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)))
+        constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)), ("FIT_KERNEL", level > 0))
         name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
         _draw(gpu, encoder, f"{name} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current], (between,),
               regions(level))

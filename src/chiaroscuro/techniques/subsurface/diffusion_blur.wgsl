@@ -23,6 +23,10 @@ struct BlurPass {
 override TAPS: i32 = 4;
 // The blur's width per texel from the stretch map (binding 2), else the uniform figure.
 override STRETCH: bool = true;
+// A coarser level's pass: below σ = 0.8 texels the kernel's ratio is solved so the sampled taps have variance σ²
+// (a narrow increment there would fall short). A constant, not the uniform's level: lavapipe runs an if's body
+// on every lane, masked, even where no lane takes it, and the full-resolution passes would pay for the loop.
+override FIT_KERNEL: bool = false;
 // The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
 // float32-blendable; cleared for the first Gaussian); 1: sum = weight · blurred (the first Gaussian);
 // 2: sum = sum so far (binding 3) + weight · blurred.
@@ -118,7 +122,7 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     sigma = max(sigma, 1e-4);
     let spacing = max(1.0, ceil(3.0 * sigma / f32(TAPS)));
     var r = exp(-0.5 * (spacing / sigma) * (spacing / sigma));
-    if (blur_pass.weight.w > 0.0 && sigma < 0.8) {
+    if (FIT_KERNEL && sigma < 0.8) {
         // a coarser level: the sampled kernel's variance (taps ±1..±3, r^(k²)) made σ² (Newton on r)
         let s = sigma * sigma;
         for (var i = 0; i < 6; i++) {
