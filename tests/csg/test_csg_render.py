@@ -390,8 +390,8 @@ def _last_plan(renderer, frame):
 
 
 def test_sampled_sequences_are_bit_exact(renderer, monkeypatch):
-    """Sampling cuts the subtraction sequence after the last step that moved any pixel (occlusion queries,
-    once per view): the picture is bit-identical to the full conservative sequence, and shorter."""
+    """Sampling keeps the steps of the subtraction sequence that moved a pixel (occlusion queries, once per
+    view): the picture is bit-identical to the full conservative sequence, and shorter."""
     from chiaroscuro.techniques.csg import scs
 
     ball = cs.csg.sphere(0.58, 20)
@@ -410,3 +410,30 @@ def test_sampled_sequences_are_bit_exact(renderer, monkeypatch):
     assert short < long and np.array_equal(sampled_depth, full.depth_ndc) and np.array_equal(first, sampled_depth)
     ref, band = exact_depth(grid, (3.0, 2.5, 4.5), TARGET, FOV, W, H, near=0.5)
     assert compare(full.depth, ref, band)["agree"] >= 0.995
+
+
+def test_sampled_sequence_runs_no_draw_that_moves_nothing(renderer):
+    """OpenCSG's SCS with occlusion queries runs a batch only while batches still move the surface; the
+    sampled sequence used to keep every step up to the last one that moved a pixel (the grid of 27 at
+    112×96: 64 steps of 113, 31 of them pushing nothing), and every solid of a kept step.  Counted again with
+    the same queries, every kept solid's push moves samples, and the depth is bit-identical to the full
+    sequence's and within the exact surface's band."""
+    from chiaroscuro.techniques.csg import scs, stage
+
+    ball = cs.csg.sphere(0.58, 20)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    cam = _camera(eye=(3.0, 2.5, 4.5))
+    scene = _scene(grid)
+    full = renderer.render(scene, cam, RECIPES["scs"]).depth_ndc.copy()  # a view's first frame: every step
+    sampled = renderer.render(scene, cam, RECIPES["scs"])  # the second: the sampled sequence
+    product = _last_plan(renderer, sampled).products[0]
+    tables = stage.scene_tables(renderer.gpu, scene, "scs")
+    pushed, per = scs.member_pushes(renderer.gpu, tables, renderer.scene_gpu(scene).frame_group,
+                                    stage.scratch_for(renderer).layer_views[0], product, W, H)
+    sizes = [len(step) for step in product.detail["sequence"]]
+    print(f"grid of 27: {len(sizes)} sampled steps of {sum(sizes)} solids, pushes {pushed.tolist()}")
+    assert per == 1 and len(pushed) == sum(sizes) and np.all(pushed > 0)
+    assert np.array_equal(sampled.depth_ndc, full)
+    ref, band = exact_depth(grid, (3.0, 2.5, 4.5), TARGET, FOV, W, H, near=0.5)
+    assert compare(sampled.depth, ref, band)["agree"] >= 0.995

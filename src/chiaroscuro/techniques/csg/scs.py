@@ -47,7 +47,7 @@ from .sequences import subtraction_sequence
 from .stage import BIAS_AWAY, BIAS_NONE, BIAS_TOWARD, CLEAR_STENCIL, RESET_EQUAL, RESET_NOT_EQUAL, SET_DEPTH
 
 __all__ = ["plan_product", "scratch_jobs", "encode_product", "classes", "sweeps_bound", "coarse_bound", "draws",
-           "draws_at_least", "CsgPlanWarning"]
+           "draws_at_least", "sample_sequence", "member_pushes", "CsgPlanWarning"]
 
 # -- the SCS pass states (one place, as bgfx's s_renderStates) ----------------------------
 #: One intersected solid: its nearest front face is the product's surface.
@@ -379,23 +379,17 @@ def draws_at_least(product) -> int:
     return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
 
 
-def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height):
-    """Depth-complexity sampling, once per view: run the product's passes with an occlusion query around
-    each step's pushes, and cut the sequence after the last step that moved the surface anywhere.
-
-    Bit-exact for this view: the shortened sequence is a prefix of the full one and every pixel already
-    holds its final depth when the prefix ends.  Past _MAX_QUERIES steps one query spans several steps (from
-    the first one's pushes to the last one's), so it also counts their marks: the cut can only come later.  (OpenCSG's occlusion-query mode asks the same question
-    synchronously in every frame; here it is asked once and the answer kept with the plan.)"""
+def member_pushes(gpu, tables, frame_group, depth_view, product, width, height):
+    """(pushed, per): the product's passes run once with an occlusion query around every `per` consecutive
+    push draws of the sequence (its steps' members in order); pushed[i] = samples those draws moved to a back
+    face (`per` > 1 only past _MAX_QUERIES draws)."""
     from .stage import PassWriter, _depth_attachment
 
     from ...gpu.flags import BU
 
-    steps = len(product.detail["sequence"])
-    if steps <= len(product.detail["classes"]):
-        return
-    per = -(-steps // _MAX_QUERIES)  # steps per query: a query set holds at most _MAX_QUERIES
-    count = -(-steps // per)
+    draws = sum(len(step) for step in product.detail["sequence"])
+    per = -(-draws // _MAX_QUERIES)  # draws per query: a query set holds at most _MAX_QUERIES
+    count = -(-draws // per)
     queries = gpu.device.create_query_set(type="occlusion", count=count)
     encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
     rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
@@ -405,11 +399,35 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
     encoder.resolve_query_set(queries, 0, count, results, 0)
     gpu.queue.submit([encoder.finish()])
-    pushed = np.frombuffer(gpu.queue.read_buffer(results), np.uint64)
-    moved = np.flatnonzero(pushed)
-    keep = min(steps, (int(moved[-1]) + 1) * per) if len(moved) else 0
-    product.detail["sampled_steps"] = keep
-    product.detail["sequence"] = product.detail["sequence"][:keep]
+    return np.frombuffer(gpu.queue.read_buffer(results), np.uint64).copy(), per
+
+
+def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height):
+    """Depth-complexity sampling, once per view: run the product's passes with an occlusion query around
+    each solid's pushes in each step, and keep only the solids whose pushes moved the surface somewhere (a
+    step left with none is dropped).
+
+    Bit-exact for this view: a solid's pushes are the only depth writes of its step, its marks are consumed
+    by them (a closed convex solid's back faces cover the pixels its front faces do: the stencil is zero
+    after every step), and the solids of one step have disjoint screen boxes; so a solid that pushed no
+    sample leaves depth and stencil as it found them, and everything after it sees the same buffers without
+    it.  (The grid of 27 at 512²: 85 planned steps of 174 solids; the prefix up to the last step that moved
+    anything kept 47 steps of 96 solids, this keeps 33 steps of 54.)  Past _MAX_QUERIES draws one query spans several (from the first one's
+    push to the last one's, marks between them included), and such a span is dropped only when none of it
+    wrote.  (OpenCSG's occlusion-query mode asks a like question synchronously in every frame, cycling over
+    its batches until a whole cycle moved nothing; here it is asked once and the answer kept with the plan.)"""
+    sequence = product.detail["sequence"]
+    if not sequence:
+        return
+    pushed, per = member_pushes(gpu, tables, frame_group, depth_view, product, width, height)
+    keep, first = [], 0
+    for step in sequence:
+        kept = [s for j, s in enumerate(step) if pushed[(first + j) // per]]
+        first += len(step)
+        if kept:
+            keep.append(kept)
+    product.detail["sampled_steps"] = len(keep)
+    product.detail["sequence"] = keep
 
 
 def scratch_jobs(product):
@@ -429,7 +447,8 @@ def _next_reference(writer, ref: int) -> int:
 
 def encode_product(writer, product, queries_per: int = 0):
     """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0); with
-    `queries_per`, occlusion query i spans the pushes of steps i·queries_per … (i + 1)·queries_per − 1."""
+    `queries_per`, occlusion query i spans push draws i·queries_per … (i + 1)·queries_per − 1 of the sequence
+    (its steps' members in order)."""
     writer.scissor(product.rect)
     ints = product.intersected
     # 1. intersection
@@ -450,18 +469,21 @@ def encode_product(writer, product, queries_per: int = 0):
             writer.screen(RESET_NOT_EQUAL, depth="far")
     # 2. subtraction along the sequence
     ref = 0
-    for index, step in enumerate(product.detail["sequence"]):
+    pushes = sum(len(step) for step in product.detail["sequence"]) if queries_per else 0
+    index = 0  # push draws so far, for the queries
+    for step in product.detail["sequence"]:
         ref = _next_reference(writer, ref)
         writer.use(MARK_FRONT)
         for s in step:
             writer.draw(s, BIAS_TOWARD)
         writer.use(PUSH_BACK)
-        if queries_per and index % queries_per == 0:
-            writer.rp.begin_occlusion_query(index // queries_per)  # samples pushed to a back face from here
         for s in step:
+            if queries_per and index % queries_per == 0:
+                writer.rp.begin_occlusion_query(index // queries_per)  # samples pushed to a back face from here
             writer.draw(s, BIAS_AWAY)
-        if queries_per and (index % queries_per == queries_per - 1 or index == len(product.detail["sequence"]) - 1):
-            writer.rp.end_occlusion_query()
+            if queries_per and (index % queries_per == queries_per - 1 or index == pushes - 1):
+                writer.rp.end_occlusion_query()
+            index += 1
     # 3. clipping
     if product.subtracted:
         ref = _next_reference(writer, ref)
