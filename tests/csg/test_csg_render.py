@@ -429,7 +429,7 @@ def test_sampled_sequence_runs_no_draw_that_moves_nothing(renderer):
     sampled = renderer.render(scene, cam, RECIPES["scs"])  # the second: the sampled sequence
     product = _last_plan(renderer, sampled).products[0]
     tables = stage.scene_tables(renderer.gpu, scene, "scs")
-    pushed, per = scs.member_pushes(renderer.gpu, tables, renderer.scene_gpu(scene).frame_group,
+    pushed, per, _ = scs.member_pushes(renderer.gpu, tables, renderer.scene_gpu(scene).frame_group,
                                     stage.scratch_for(renderer).layer_views[0], product, W, H)
     sizes = [len(step) for step in product.detail["sequence"]]
     print(f"grid of 27: {len(sizes)} sampled steps of {sum(sizes)} solids, pushes {pushed.tolist()}")
@@ -437,3 +437,27 @@ def test_sampled_sequence_runs_no_draw_that_moves_nothing(renderer):
     assert np.array_equal(sampled.depth_ndc, full)
     ref, band = exact_depth(grid, (3.0, 2.5, 4.5), TARGET, FOV, W, H, near=0.5)
     assert compare(sampled.depth, ref, band)["agree"] >= 0.995
+
+
+def test_sampled_frame_skips_shading_draws_that_shade_nothing(renderer, monkeypatch):
+    """The shading pass drew every primitive again with depth `equal`, also subtracted spheres whose cut
+    faces nowhere reach the surface (the grid of 27's inner spheres from this view).  The sampling pass
+    counts what each shading draw shades; the sampled frame draws fewer, and its picture and depth are
+    bit-identical to a frame that draws them all."""
+    from chiaroscuro.techniques.csg import scs
+
+    ball = cs.csg.sphere(0.58, 20)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    cam = _camera(eye=(3.0, 2.5, 4.5))
+    scene = _scene(grid)
+    renderer.render(scene, cam, RECIPES["scs"])
+    sampled = renderer.render(scene, cam, RECIPES["scs"])
+    kept = len(_last_plan(renderer, sampled).shade_draws)
+    image, depth = sampled.color.copy(), sampled.depth_ndc.copy()
+    monkeypatch.setattr(scs, "sample_sequence", lambda *args: None)
+    full = renderer.render(_scene(grid), cam, RECIPES["scs"])
+    drawn = len(_last_plan(renderer, full).shade_draws)
+    print(f"grid of 27: {kept} of {drawn} shading draws kept")
+    assert kept < drawn
+    assert np.array_equal(image, full.color) and np.array_equal(depth, full.depth_ndc)

@@ -67,6 +67,11 @@ PUSH_BACK = PassState(depth=Depth("farther", write=True), cull=Cull.FRONT, color
 MARK_CLIP = PassState(depth=Depth("nearer", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE,
                       stencil=Stencil.both(StencilFace("always", "keep", "keep", "replace")))
 
+#: Sampling: the samples a shading draw of an intersected / subtracted solid will shade (stage.SHADE_FRONT /
+#: SHADE_BACK's `equal` test on the product's depth), counted by an occlusion query, nothing written.
+SHADED_FRONT = PassState(depth=Depth("equal", write=False), cull=Cull.BACK, color_mask=ColorMask.NONE)
+SHADED_BACK = PassState(depth=Depth("equal", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE)
+
 #: Stencil references 1..254 per step; 0 is "unmarked".
 _MAX_REF = 254
 #: Occlusion queries one query set may hold (WebGPU's limit).
@@ -379,47 +384,65 @@ def draws_at_least(product) -> int:
     return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
 
 
-def member_pushes(gpu, tables, frame_group, depth_view, product, width, height):
-    """(pushed, per): the product's passes run once with an occlusion query around every `per` consecutive
-    push draws of the sequence (its steps' members in order); pushed[i] = samples those draws moved to a back
-    face (`per` > 1 only past _MAX_QUERIES draws)."""
+def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
+    """(pushed, per, seen): the product's passes run once with an occlusion query around every `per`
+    consecutive push draws of the sequence (its steps' members in order); pushed[i] = samples those draws
+    moved to a back face (`per` > 1 only past _MAX_QUERIES draws).  Then each of the `shaded` draws (record,
+    side, bias: stage.shade_draws) is drawn with the shading pass's `equal` test on the product's final depth:
+    seen[k] = samples draw k would shade (None when there are more than _MAX_QUERIES of them)."""
     from .stage import PassWriter, _depth_attachment
 
     from ...gpu.flags import BU
 
     draws = sum(len(step) for step in product.detail["sequence"])
-    per = -(-draws // _MAX_QUERIES)  # draws per query: a query set holds at most _MAX_QUERIES
+    per = -(-draws // _MAX_QUERIES) if draws else 1  # draws per query: a query set holds at most _MAX_QUERIES
     count = -(-draws // per)
-    queries = gpu.device.create_query_set(type="occlusion", count=count)
+    shaded = list(shaded) if len(shaded) <= _MAX_QUERIES else []
+    queries = gpu.device.create_query_set(type="occlusion", count=max(1, count + len(shaded)))
     encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
     rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
                                    occlusion_query_set=queries)
-    encode_product(PassWriter(gpu, rp, tables, frame_group, width, height), product, queries_per=per)
+    writer = PassWriter(gpu, rp, tables, frame_group, width, height)
+    encode_product(writer, product, queries_per=per)
+    for k, (record, side, bias) in enumerate(shaded):
+        writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
+        rp.begin_occlusion_query(count + k)
+        writer.draw(record, bias)
+        rp.end_occlusion_query()
     rp.end()
-    results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
-    encoder.resolve_query_set(queries, 0, count, results, 0)
+    total = count + len(shaded)
+    if not total:
+        gpu.queue.submit([encoder.finish()])
+        return np.zeros(0, np.uint64), per, None
+    results = gpu.device.create_buffer(size=8 * total, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
+    encoder.resolve_query_set(queries, 0, total, results, 0)
     gpu.queue.submit([encoder.finish()])
-    return np.frombuffer(gpu.queue.read_buffer(results), np.uint64).copy(), per
+    counts = np.frombuffer(gpu.queue.read_buffer(results), np.uint64).copy()
+    return counts[:count], per, (counts[count:] if shaded else None)
 
 
-def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height):
+def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
     """Depth-complexity sampling, once per view: run the product's passes with an occlusion query around
     each solid's pushes in each step, and keep only the solids whose pushes moved the surface somewhere (a
-    step left with none is dropped).
+    step left with none is dropped).  Returns the set of the `shaded` draws (stage.shade_draws of the
+    product) that shade at least one sample of the product's depth, or None when they were not counted.
 
     Bit-exact for this view: a solid's pushes are the only depth writes of its step, its marks are consumed
     by them (a closed convex solid's back faces cover the pixels its front faces do: the stencil is zero
     after every step), and the solids of one step have disjoint screen boxes; so a solid that pushed no
     sample leaves depth and stencil as it found them, and everything after it sees the same buffers without
     it.  (The grid of 27 at 512²: 85 planned steps of 174 solids; the prefix up to the last step that moved
-    anything kept 47 steps of 96 solids, this keeps 33 steps of 54.)  Past _MAX_QUERIES draws one query spans several (from the first one's
-    push to the last one's, marks between them included), and such a span is dropped only when none of it
-    wrote.  (OpenCSG's occlusion-query mode asks a like question synchronously in every frame, cycling over
-    its batches until a whole cycle moved nothing; here it is asked once and the answer kept with the plan.)"""
+    anything kept 47 steps of 96 solids, this keeps 33 steps of 54.)  Past _MAX_QUERIES draws one query spans
+    several (from the first one's push to the last one's, marks between them included), and such a span is
+    dropped only when none of it wrote.  (OpenCSG's occlusion-query mode asks a like question synchronously
+    in every frame, cycling over its batches until a whole cycle moved nothing; here it is asked once and the
+    answer kept with the plan.)  A shading draw that passes `equal` nowhere on the product's depth shades
+    nothing: the caller drops it (the same vertex math as the shading pass, csg_clip.wgsl)."""
     sequence = product.detail["sequence"]
-    if not sequence:
-        return
-    pushed, per = member_pushes(gpu, tables, frame_group, depth_view, product, width, height)
+    shaded = list(shaded)
+    if not sequence and not shaded:
+        return None
+    pushed, per, seen = member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded)
     keep, first = [], 0
     for step in sequence:
         kept = [s for j, s in enumerate(step) if pushed[(first + j) // per]]
@@ -428,6 +451,7 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
             keep.append(kept)
     product.detail["sampled_steps"] = len(keep)
     product.detail["sequence"] = keep
+    return None if seen is None else {d for d, n in zip(shaded, seen) if n}
 
 
 def scratch_jobs(product):

@@ -327,15 +327,20 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
 
     `sampler(product)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
     GPU (scs.sample_sequence) — the second time a plan is used, so frames that are drawn once (an edit, a
-    moving camera) never pay for the sampling and still views get the short sequence from then on."""
+    moving camera) never pay for the sampling and still views get the short sequence from then on; the same
+    sampling pass counts what each shading draw shades, and the draws that shade nothing are dropped."""
     key = (camera.view_projection(width, height).tobytes(), width, height, algorithm)
     plan = tables.plans.get(key)
     if plan is not None:
         if sampler is not None and not plan.sampled:
             plan.sampled = True
+            # Shading draws that shade nothing on any sampled product's depth are dropped (scs.sample_sequence);
+            # a product that was not sampled (Goldfeather) or not counted keeps all of its own.
+            kept = set()
             for p in plan.products:
-                if p.algorithm == "scs":
-                    sampler(p)
+                seen = sampler(p, shade_draws([p])) if p.algorithm == "scs" else None
+                kept |= shade_draws([p]) if seen is None else seen
+            plan.shade_draws = [d for d in plan.shade_draws if d in kept]
         return plan
     from . import goldfeather, scs
 
@@ -367,6 +372,16 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
             else:
                 goldfeather.plan_product(p, tables, rects)
             products.append(p)
+    plan = FramePlan(products, sorted(shade_draws(products), key=lambda d: (d[1], d[0], d[2])), rects, width, height)
+    if len(tables.plans) > 8:
+        tables.plans.clear()
+    tables.plans[key] = plan
+    return plan
+
+
+def shade_draws(products) -> set:
+    """The shading pass's draws (record, side, bias) for these products: intersected solids by their front
+    faces, subtracted ones by their back faces; both faces of every solid in the general (camera-inside) form."""
     shade = set()
     for p in products:
         for i in p.intersected:
@@ -377,11 +392,7 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
             shade.add((s, "back", BIAS_AWAY))
             if p.general:
                 shade.add((s, "front", BIAS_TOWARD))
-    plan = FramePlan(products, sorted(shade, key=lambda d: (d[1], d[0], d[2])), rects, width, height)
-    if len(tables.plans) > 8:
-        tables.plans.clear()
-    tables.plans[key] = plan
-    return plan
+    return shade
 
 
 def _goldfeather_draws(product) -> int:
@@ -629,9 +640,9 @@ def _stage_depth(ctx, shared):
     scratch = scratch_for(ctx.renderer)
     from . import scs
 
-    def sampler(product):
-        scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
-                            ctx.width, ctx.height)
+    def sampler(product, shaded):
+        return scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
+                                   ctx.width, ctx.height, shaded)
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan
