@@ -20,7 +20,9 @@ Stages (render/context.py):
   through the forward fragment assembled from its own slot choices
   (render/shading.py: the frame's providers, then the primitive's material),
   so CSG pixels get every BRDF, per-term texture, ambient occlusion,
-  environment term and shadow the forward pass gives other objects.  Its
+  environment term and shadow the forward pass gives other objects (from a
+  view's second frame without the draws that SCS sampling counted shading
+  nothing: scs.sample_sequence).  Its
   vertex stage is csg_forward.wgsl's vs_csg_forward, whose clip position is
   csg_clip.wgsl's like the depth passes' (bit-identical, so `equal` holds).
   Each primitive has its own ObjectData record (its material, model = object
