@@ -50,19 +50,21 @@ fn pcf_2d(maps: texture_depth_2d_array, comparison: sampler_comparison, layer: i
 fn map_visibility_2d(l: MapLookup, q: vec4<f32>, spot: bool, maps: texture_depth_2d_array,
                      comparison: sampler_comparison) -> f32 {
     var p = q.xyz / q.w;
+    var inside = true;
     if (spot) {
         // q is in the light's view space; project as the light pass did (reversed-Z), depth from n, f, distance.
         let distance = -p.z;
         let near = l.params.x;
         let far = l.params.y;
-        if (distance <= near || distance >= far) {
-            return 1.0;  // behind the light or beyond its far plane
-        }
-        p = vec3<f32>(l.projection.xy * p.xy / distance, perspective_depth(near, far, distance));
+        inside = distance > near && distance < far;  // not behind the light, not beyond its far plane
+        let d = clamp(distance, near, far);  // the same where inside; finite elsewhere
+        p = vec3<f32>(l.projection.xy * p.xy / d, perspective_depth(near, far, d));
     }
-    if (abs(p.x) > 1.0 || abs(p.y) > 1.0 || p.z < 0.0 || p.z > 1.0) {
-        return 1.0;
-    }
+    inside = inside && abs(p.x) <= 1.0 && abs(p.y) <= 1.0 && p.z >= 0.0 && p.z <= 1.0;
+    // The gathers run on every fragment and a select keeps 1 outside, with no early return before them: returns
+    // ahead of the gathers made lavapipe's compiler crash beside a loop in the BRDF (Lafortune's lobes) once the
+    // light index was a constant (forward.wgsl's written-out lights; a lone spot light before them). lavapipe runs
+    // a branch's body on every lane anyway, so the select costs it nothing.
     let uv = vec2<f32>(0.5 * p.x + 0.5, 0.5 - 0.5 * p.y);
-    return pcf_2d(maps, comparison, i32(l.params.w), uv, p.z, l.params.z);
+    return select(1.0, pcf_2d(maps, comparison, i32(l.params.w), uv, p.z, l.params.z), inside);
 }

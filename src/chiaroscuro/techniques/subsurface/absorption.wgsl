@@ -80,22 +80,16 @@ fn thickness(i: u32, position: vec3<f32>) -> vec2<f32> {
         axis = -q.z;
         uv = vec2<f32>(0.5 + 0.5 * l.projection.x * q.x / axis, 0.5 - 0.5 * l.projection.x * q.y / axis);
     } else {  // point: the cube face of the major axis (Vulkan's face table, shadow_map._cube_face_matrix)
+        // Selects, not branches, ahead of the gathers: branches there crashed lavapipe's compiler beside a loop
+        // in the BRDF (Lafortune's lobes) once the light index was a constant (forward.wgsl's written-out lights).
         let a = abs(q.xyz);
-        var face = 0;
-        var st = vec2<f32>(0.0);
-        if (a.x >= a.y && a.x >= a.z) {
-            axis = a.x;
-            face = select(1, 0, q.x > 0.0);
-            st = select(vec2<f32>(q.z, -q.y), vec2<f32>(-q.z, -q.y), q.x > 0.0);
-        } else if (a.y >= a.z) {
-            axis = a.y;
-            face = select(3, 2, q.y > 0.0);
-            st = select(vec2<f32>(q.x, -q.z), vec2<f32>(q.x, q.z), q.y > 0.0);
-        } else {
-            axis = a.z;
-            face = select(5, 4, q.z > 0.0);
-            st = select(vec2<f32>(-q.x, -q.y), vec2<f32>(q.x, -q.y), q.z > 0.0);
-        }
+        let on_x = a.x >= a.y && a.x >= a.z;
+        let on_y = !on_x && a.y >= a.z;
+        axis = select(select(a.z, a.y, on_y), a.x, on_x);
+        let face = select(select(select(5, 4, q.z > 0.0), select(3, 2, q.y > 0.0), on_y), select(1, 0, q.x > 0.0), on_x);
+        let st = select(select(select(vec2<f32>(-q.x, -q.y), vec2<f32>(q.x, -q.y), q.z > 0.0),
+                               select(vec2<f32>(q.x, -q.z), vec2<f32>(q.x, q.z), q.y > 0.0), on_y),
+                        select(vec2<f32>(q.z, -q.y), vec2<f32>(-q.z, -q.y), q.x > 0.0), on_x);
         uv = 0.5 * st / axis + 0.5;
         layer += face;
     }
