@@ -157,24 +157,28 @@ def test_a_capped_plan_still_renders_the_exact_solid(renderer, cap, monkeypatch)
         _check(renderer, node, "scs", f"{cap} capped")
 
 
-def test_sampling_a_sequence_longer_than_a_query_set(renderer):
+@pytest.mark.parametrize("count", [75, 91])
+def test_sampling_a_sequence_longer_than_a_query_set(renderer, count):
     """A sequence of more than 4096 steps (WebGPU's most occlusion queries per set): the second frame of a
-    view samples it (scs.sample_sequence); that used to fail creating the query set."""
+    view samples it (scs.sample_sequence); that used to fail creating the query set. With 91 slabs the push
+    queries (4052) and the shading draws' (92) together passed 4096: one set must hold both."""
     slabs = [cs.csg.box((1.9, 0.02, 1.9)).transformed(
-        cs.math3d.compose(cs.math3d.translate((0.0, -0.35 + 0.7 * k / 74, 0.0)), cs.math3d.rotate((1, 0, 0), 8.0 * (k % 5 - 2))))
-        for k in range(75)]
+        cs.math3d.compose(cs.math3d.translate((0.0, -0.35 + 0.7 * k / (count - 1), 0.0)),
+                          cs.math3d.rotate((1, 0, 0), 8.0 * (k % 5 - 2))))
+        for k in range(count)]
     node = cs.csg.difference(cs.csg.box(1.6), *slabs)
     scene = _scene(node)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CsgPlanWarning)
-        renderer.render(scene, _camera(), cs.Recipe(csg="scs"))
+        first = renderer.render(scene, _camera(), cs.Recipe(csg="scs")).depth.copy()
         plan = next(iter(stage.scene_tables(renderer.gpu, scene, "scs").plans.values()))
         steps = len(plan.products[0].detail["sequence"])
         frame = renderer.render(scene, _camera(), cs.Recipe(csg="scs"))  # the second frame samples
     assert steps > 4096 and plan.sampled and plan.products[0].detail["sampled_steps"] <= steps
+    assert np.array_equal(frame.depth, first)
     ref, band = exact_depth(node, EYE, TARGET, FOV, W, H, near=0.5)
     rep = compare(frame.depth, ref, band)
-    print(f"75 slabs: {steps} steps, {plan.products[0].detail['sampled_steps']} kept by sampling, {rep}")
+    print(f"{count} slabs: {steps} steps, {plan.products[0].detail['sampled_steps']} kept by sampling, {rep}")
     assert rep["agree"] >= 0.995 and rep["covered"] > 50
 
 

@@ -389,15 +389,18 @@ def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, 
     consecutive push draws of the sequence (its steps' members in order); pushed[i] = samples those draws
     moved to a back face (`per` > 1 only past _MAX_QUERIES draws).  Then each of the `shaded` draws (record,
     side, bias: stage.shade_draws) is drawn with the shading pass's `equal` test on the product's final depth:
-    seen[k] = samples draw k would shade (None when there are more than _MAX_QUERIES of them)."""
+    seen[k] = samples draw k would shade (None when there are more than half _MAX_QUERIES of them: one query
+    set holds the push queries and these together, at most _MAX_QUERIES)."""
     from .stage import PassWriter, _depth_attachment
 
     from ...gpu.flags import BU
 
     draws = sum(len(step) for step in product.detail["sequence"])
-    per = -(-draws // _MAX_QUERIES) if draws else 1  # draws per query: a query set holds at most _MAX_QUERIES
+    # One query set holds the push queries and the shading queries together: at most _MAX_QUERIES in all.
+    shaded = list(shaded) if len(shaded) <= _MAX_QUERIES // 2 else []
+    budget = _MAX_QUERIES - len(shaded)
+    per = -(-draws // budget) if draws else 1  # draws per query
     count = -(-draws // per)
-    shaded = list(shaded) if len(shaded) <= _MAX_QUERIES else []
     queries = gpu.device.create_query_set(type="occlusion", count=max(1, count + len(shaded)))
     encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
     rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
