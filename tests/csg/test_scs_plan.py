@@ -193,3 +193,19 @@ def test_auto_keeps_the_plan_with_fewer_draws(renderer, count):
     scs_draws, gold_draws = scs.draws(scs_plan), stage._goldfeather_draws(gold)
     print(f"{count} cutters: auto {auto.algorithm}, scs {scs_draws} draws, goldfeather {gold_draws} draws")
     assert auto.algorithm == ("scs" if scs_draws <= gold_draws else "goldfeather")
+
+
+def test_an_accumulated_frame_keeps_every_sub_frames_plan(renderer):
+    """aa16 plans 17 views (16 jittered sub-frames and the centre): the next frame of the same scene and camera
+    finds each of them (a cache of 8 cleared when full re-planned every sub-frame on every frame), and its
+    pixels are the first frame's."""
+    node = cs.csg.difference(cs.csg.box(1.6), cs.csg.sphere(1.0, 24))
+    scene = _scene(node)
+    recipe = cs.Recipe(csg="scs", samples=16, color_format="rgba32float")
+    first = renderer.render(scene, _camera(), recipe).color.copy()
+    plans = dict(stage.scene_tables(renderer.gpu, scene, "scs").plans)
+    assert len(plans) == 17
+    again = renderer.render(scene, _camera(), recipe).color
+    after = stage.scene_tables(renderer.gpu, scene, "scs").plans
+    assert all(after.get(key) is plan for key, plan in plans.items())
+    assert np.array_equal(again, first)

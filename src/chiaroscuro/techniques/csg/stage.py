@@ -50,6 +50,7 @@ scs.sweeps_bound) and the plan with fewer draws is kept (`_cheaper_plan`).
 
 from __future__ import annotations
 
+import collections
 import warnings
 import weakref
 from dataclasses import dataclass, field
@@ -71,6 +72,11 @@ from ...render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER, shaded_parts, sha
 from ...render.varyings import vertex_entries
 from ...scene.scene import WeakScene
 from ... import math3d
+
+#: Views whose frame plans are kept (least recently used dropped): an accumulated frame plans every sub-frame's
+#: jittered view, so 64 keep the plans (and their sampled sequences) of frames of up to 63 sub-frames; a cache of
+#: 8 that was cleared when full re-planned every sub-frame of aa16 on every frame.
+PLANS_KEPT = 64
 
 
 SHADER = "techniques/csg/csg.wgsl"
@@ -144,7 +150,8 @@ class SceneTables:
         self.objects: list[CsgObject] = []
         #: SceneGpu -> its group 1 per record (forward_groups).
         self._forward_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-        self.plans: dict = {}
+        #: view key -> FramePlan, least recently used first (plan_frame; at most PLANS_KEPT).
+        self.plans: "collections.OrderedDict" = collections.OrderedDict()
 
     def sync(self, algorithm: str = "auto"):
         scene = self.scene
@@ -334,6 +341,7 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     key = (camera.view_projection(width, height).tobytes(), width, height, algorithm)
     plan = tables.plans.get(key)
     if plan is not None:
+        tables.plans.move_to_end(key)
         if sampler is not None and not plan.sampled:
             plan.sampled = True
             # Shading draws that shade nothing on any sampled product's depth are dropped (scs.sample_sequence);
@@ -375,9 +383,9 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 goldfeather.plan_product(p, tables, rects)
             products.append(p)
     plan = FramePlan(products, sorted(shade_draws(products), key=lambda d: (d[1], d[0], d[2])), rects, width, height)
-    if len(tables.plans) > 8:
-        tables.plans.clear()
     tables.plans[key] = plan
+    while len(tables.plans) > PLANS_KEPT:
+        tables.plans.popitem(last=False)  # the least recently used view
     return plan
 
 
