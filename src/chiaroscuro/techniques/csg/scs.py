@@ -38,13 +38,15 @@ Goldfeather's (stage._cheaper_plan).
 from __future__ import annotations
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 
 from ...errors import ChiaroscuroWarning
 from ...gpu.state import ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from .sequences import subtraction_sequence
-from .stage import BIAS_AWAY, BIAS_NONE, BIAS_TOWARD, CLEAR_STENCIL, RESET_EQUAL, RESET_NOT_EQUAL, SET_DEPTH
+from .stage import (BIAS_AWAY, BIAS_NONE, BIAS_TOWARD, CLEAR_STENCIL, RESET_EQUAL, RESET_NOT_EQUAL, SET_DEPTH, SHADE_BACK,
+                    SHADE_FRONT)
 
 __all__ = ["plan_product", "scratch_jobs", "encode_product", "classes", "sweeps_bound", "coarse_bound", "draws",
            "draws_at_least", "sample_sequence", "member_pushes", "CsgPlanWarning"]
@@ -69,8 +71,8 @@ MARK_CLIP = PassState(depth=Depth("nearer", write=False), cull=Cull.FRONT, color
 
 #: Sampling: the samples a shading draw of an intersected / subtracted solid will shade (stage.SHADE_FRONT /
 #: SHADE_BACK's `equal` test on the product's depth), counted by an occlusion query, nothing written.
-SHADED_FRONT = PassState(depth=Depth("equal", write=False), cull=Cull.BACK, color_mask=ColorMask.NONE)
-SHADED_BACK = PassState(depth=Depth("equal", write=False), cull=Cull.FRONT, color_mask=ColorMask.NONE)
+SHADED_FRONT = replace(SHADE_FRONT, color_mask=ColorMask.NONE)
+SHADED_BACK = replace(SHADE_BACK, color_mask=ColorMask.NONE)
 
 #: Stencil references 1..254 per step; 0 is "unmarked".
 _MAX_REF = 254
