@@ -438,10 +438,10 @@ def _map_texture(gpu, size: int, label: str):
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0, level: int = 0) -> dict:
+def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0) -> dict:
     """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
     stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile."""
-    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, level], np.float32)
+    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0], np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -532,7 +532,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         target, between = view(level, slot), view(level, 2)
         total, sum_in, mode, clear = add_to_sum(level)
         scaled = tuple(float(t) * 2 ** level for t in per_texel)
-        params = blur_params(gpu, sigma, scaled, weight, taken_off, level)
+        params = blur_params(gpu, sigma, scaled, weight, taken_off)
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
                  for src in (current, between)}
