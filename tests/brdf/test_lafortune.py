@@ -9,7 +9,7 @@ environment or shadow, so the float colour is Σ E·f(wi, wo)·cos θi exactly.
 Tolerance: 1e-5 relative, widened only where fp32 cannot hold it: a lobe's value max(0, b)^n is as sensitive to
 its inputs as n·Σ|C_k·wi_k·wo_k|/b (relative per relative), so directions good to a few fp32 ulps give
 the n ≈ 200 peaks of brushed metal errors of a few 1e-5; there the bound is the fp32 propagation
-(`_fp32_bound`, 16 ulps in each of wi and wo), stated per pixel; the test prints how many values needed it.
+(`_gpu_bound`, 16 ulps in each of wi and wo), stated per pixel; the test prints how many values needed it.
 Measured errors print with ``pytest -s``.
 """
 
@@ -38,6 +38,9 @@ REL = 1e-5
 DIRECTION_ULPS = 2.0 ** -20
 #: fp32's smallest normal number: a lobe value below it (b^n with b ≪ 1) is flushed to 0 on the GPU.
 FP32_TINY = 2.0 ** -126
+#: The documented lobe value (a BRDF value, sr^-1) the shader may leave out (techniques/brdf/lafortune.py
+#: NEGLIGIBLE_LOBE, issue 11): a lobe at most this in every channel.
+NEGLIGIBLE = 2.0 ** -28
 
 
 @pytest.fixture(scope="module")
@@ -105,10 +108,20 @@ def _oracle(brdf, wi, wo, diffuse=None):
     return E * rb.lafortune(wi, wo, diffuse, rb.lobes_of(brdf)) * np.maximum(wi[..., 1:2], 0.0)
 
 
-def _fp32_bound(brdf, wi, wo):
-    """Per pixel and channel, |Δ(E·f·cos θi)| that DIRECTION_ULPS of error in each of wi and wo can cause: per
-    lobe ρs·n·b^(n−1)·Σ_k |C_k·wi_k·wo_k|·2·DIRECTION_ULPS (the base's error is relative to the size of its
-    terms, not to the base, which cancels where the lobe falls off)."""
+def _gpu_bound(brdf, wi, wo):
+    """Per pixel and channel, |Δ(E·f·cos θi)| the GPU may be off: _direction_bound, plus the value of each lobe
+    the shader may leave out, at most 2·NEGLIGIBLE in every channel (2×: its fp32 base near the cut)."""
+    bound = _direction_bound(brdf, wi, wo)
+    for lobe in rb.lobes_of(brdf):
+        value = rb.lafortune(wi, wo, np.zeros(3), [lobe])
+        bound += np.where(np.all(value <= 2.0 * NEGLIGIBLE, axis=-1, keepdims=True), value, 0.0)
+    return E * bound * np.maximum(wi[..., 1:2], 0.0)
+
+
+def _direction_bound(brdf, wi, wo):
+    """Per pixel and channel, |Δf| that DIRECTION_ULPS of error in each of wi and wo can cause: per lobe
+    ρs·n·b^(n−1)·Σ_k |C_k·wi_k·wo_k|·2·DIRECTION_ULPS (the base's error is relative to the size of its terms,
+    not to the base, which cancels where the lobe falls off)."""
     bound = np.zeros(np.broadcast_shapes(wi.shape, wo.shape))
     for ct, cn, cb, n, albedo in rb.lobes_of(brdf):
         for c in range(3):
@@ -118,7 +131,7 @@ def _fp32_bound(brdf, wi, wo):
             size = np.abs(terms).sum(0)
             slope = np.where(base > 0, n[c] * np.exp((n[c] - 1) * np.log(np.maximum(base, 1e-300))), 0.0)
             bound[..., c] += albedo[c] * slope * size * 2.0 * DIRECTION_ULPS
-    return E * bound * np.maximum(wi[..., 1:2], 0.0)
+    return bound
 
 
 def _compare(name, gpu, oracle, mask, bound=None, least=0.3):
@@ -157,7 +170,7 @@ def test_plane_matches_numpy(renderer, name):
     lobes = oracle - E * np.asarray(brdf.diffuse) / math.pi * np.maximum(wi[..., 1:2], 0.0)
     # The view really sees the lobes (not just the diffuse term): they vary by > 10 % of the value.
     assert np.ptp(lobes[mask]) > 0.1 * np.max(oracle[mask]), name
-    _compare(name, gpu, oracle, mask, _fp32_bound(brdf, wi, wo))
+    _compare(name, gpu, oracle, mask, _gpu_bound(brdf, wi, wo))
 
 
 @pytest.mark.parametrize("name", ["clay", "anisotropic", "back-reflection"])
@@ -176,7 +189,7 @@ def test_plane_under_a_point_light_matches_numpy(renderer, name):
     radiance = radiance.reshape(H, W, 3)
     oracle = radiance * rb.lafortune(wi, wo, brdf.diffuse, rb.lobes_of(brdf)) * np.maximum(wi[..., 1:2], 0.0)
     assert np.ptp(oracle[mask]) > 0.2 * oracle[mask].max()
-    _compare(f"{name} under a point light", gpu, oracle, mask, _fp32_bound(brdf, wi, wo) * radiance / E)
+    _compare(f"{name} under a point light", gpu, oracle, mask, _gpu_bound(brdf, wi, wo) * radiance / E)
 
 
 def test_explicit_diffuse_wins_over_the_fit(renderer):
@@ -198,7 +211,7 @@ def test_anisotropic_lobe_follows_the_mesh_tangent_frame(renderer, rotation):
     brdf = cs.Lafortune.preset("anisotropic")
     to_light, eye = VIEWS["anisotropic"]
     gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0), rotation=rotation)
-    _compare(f"anisotropic rotated {rotation:g}°", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+    _compare(f"anisotropic rotated {rotation:g}°", gpu, _oracle(brdf, wi, wo), mask, _gpu_bound(brdf, wi, wo))
     if rotation:
         still, *_ = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
         assert np.max(np.abs(gpu - still)[mask]) > 0.2 * np.max(still[mask])
@@ -213,7 +226,7 @@ def test_anisotropic_lobe_on_a_mirrored_stretched_plane(renderer):
     gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0), transform=placed)
     oracle = _oracle(brdf, wi, wo)
     assert np.ptp(oracle[mask]) > 0.1  # the lobe is in view
-    _compare("anisotropic, mirrored and stretched", gpu, oracle, mask, _fp32_bound(brdf, wi, wo))
+    _compare("anisotropic, mirrored and stretched", gpu, oracle, mask, _gpu_bound(brdf, wi, wo))
 
 
 def test_isotropic_lobe_ignores_the_frame(renderer):
@@ -252,7 +265,7 @@ def test_sphere_matches_numpy(renderer, name):
     mask = hit & ~rc.silhouette_band(hit, 1) & (wo[..., 1] > 0.3) & (wi[..., 1] > 0.05)
     oracle = _oracle(brdf, wi, wo)
     assert np.ptp(oracle[mask]) > 0.2 * oracle[mask].max()
-    _compare(f"sphere {name}", gpu, oracle, mask, _fp32_bound(brdf, wi, wo), least=0.2)
+    _compare(f"sphere {name}", gpu, oracle, mask, _gpu_bound(brdf, wi, wo), least=0.2)
 
 
 # --------------------------------------------------------------------------- Helmholtz reciprocity
@@ -439,7 +452,7 @@ def test_lobes_past_the_constant_pipelines_read_the_uniform(renderer, monkeypatc
     assert dict(slot.lafortune_fill(renderer.gpu, brdf, environment_lit=False).constants)["LAFORTUNE_CONSTANT_LOBES"] == 0
     to_light, eye = VIEWS[name]
     gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
-    _compare(f"{name} from the uniform", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+    _compare(f"{name} from the uniform", gpu, _oracle(brdf, wi, wo), mask, _gpu_bound(brdf, wi, wo))
 
 
 def test_a_lobe_set_drawn_in_one_frame_only_gets_no_pipeline_of_its_own(fresh_constant_lobes):
@@ -539,7 +552,7 @@ def test_a_lobe_sets_second_frame_draws_with_its_constants(renderer, fresh_const
     frames = []
     for _ in range(2):
         gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
-        _compare(f"{name}, frame {len(frames) + 1}", gpu, _oracle(brdf, wi, wo), mask, _fp32_bound(brdf, wi, wo))
+        _compare(f"{name}, frame {len(frames) + 1}", gpu, _oracle(brdf, wi, wo), mask, _gpu_bound(brdf, wi, wo))
         frames.append(gpu)
         chosen = renderer.gpu.cache("lafortune_constant_lobes").get("chosen", {})
         assert (key in chosen) == (len(frames) == 2)
@@ -564,7 +577,7 @@ def test_plane_under_many_lights_matches_numpy(renderer, count):
     for d in directions:
         wi = np.broadcast_to(rb.to_frame(tnb, _unit(d)), wo.shape)
         oracle += _oracle(brdf, wi, wo)
-        bound += _fp32_bound(brdf, wi, wo)
+        bound += _gpu_bound(brdf, wi, wo)
         lit.append([np.any(np.stack([ct[c] * wi[..., 0] * wo[..., 0] + cn[c] * wi[..., 1] * wo[..., 1] + cb[c] * wi[..., 2] * wo[..., 2]
                                      for c in range(3)]) > 0, axis=0)[mask] for ct, cn, cb, _, _ in rb.lobes_of(brdf)])
     lit = np.array(lit)  # light, lobe, pixel: the lobe's base is positive in some channel

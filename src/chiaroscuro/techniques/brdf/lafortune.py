@@ -38,6 +38,7 @@ LOBE = Struct("LafortuneLobe", (
     ("cb", "vec4<f32>", "rgb = Cb per channel"),
     ("exponent", "vec4<f32>", "rgb = n per channel"),
     ("albedo", "vec4<f32>", "rgb = ρs"),
+    ("threshold", "vec4<f32>", "rgb = the base at or below which the lobe is negligible (lobe_thresholds)"),
 ))
 LOBES = Struct("LafortuneLobes", (("lobes", Array(LOBE, MAX_LOBES), "the first LAFORTUNE_LOBES are the material's"),))
 generated_include("techniques/brdf/lafortune_lobes.wgsl", (LOBE, LOBES), __name__)
@@ -53,7 +54,39 @@ LAFORTUNE_SLOT = Slot("brdf", "lafortune", "techniques/brdf/lafortune.wgsl",
                       layout=(UNIFORM, TABLE_SAMPLER, TABLE, TEXTURE_SAMPLER, ALBEDO_TEXTURES, PARAMETER_TEXTURES))
 
 #: A lobe's fields as lafortune.wgsl's Lobe holds them (rgb each), one f32 override per lobe, field and channel.
-LOBE_FIELDS = ("ct", "cn", "cb", "n", "albedo")
+LOBE_FIELDS = ("ct", "cn", "cb", "n", "albedo", "threshold")
+
+#: The lobe value (a BRDF value, sr^-1, per channel) the shader may leave out: lafortune.wgsl skips a lobe whose
+#: ρs·max(0, x)^n is at most this in every channel.  2^-28 ≈ 3.7e-9: at most 3 lobes × 3.7e-9 = 1.1e-8 of the
+#: irradiance per light, 1.1e-7 relative to the darkest fitted diffuse ρd/π (felt, 0.0082); an 8-bit sRGB step
+#: near black is 3e-4 of white, a half float's 1.0 has 9.8e-4 steps.
+NEGLIGIBLE_LOBE = 2.0 ** -28
+#: A threshold no finite base exceeds: the channel's lobe value is at most NEGLIGIBLE_LOBE for every base.
+NEVER = float(np.finfo(np.float32).max)
+
+
+def lobe_thresholds(lobe, negligible: float = NEGLIGIBLE_LOBE) -> np.ndarray:
+    """Per channel, the largest float32 t with ρs·t^n ≤ `negligible`: the lobe's value at any base x ≤ t is
+    negligible (x ≤ 0: exactly 0).  t = (ε/ρs)^(1/n) in float64, rounded down to float32 so the shader's x > t
+    never drops more; n = 0 (a constant ρs where x > 0): 0, or NEVER when ρs itself is negligible."""
+    out = np.zeros(3, np.float32)
+    for c in range(3):
+        albedo, n = float(lobe.albedo[c]), float(lobe.n[c])
+        if albedo <= negligible:
+            out[c] = NEVER
+        elif n > 0.0:
+            t = np.float32((negligible / albedo) ** (1.0 / n))
+            while t > 0.0 and albedo * float(t) ** n > negligible:
+                t = np.nextafter(t, np.float32(0.0))
+            out[c] = t
+    return out
+
+
+def lobe_fields(lobe) -> dict:
+    """LOBE_FIELDS of a LafortuneLobe: its own (ct, cn, cb, n, albedo) and its thresholds, rgb each."""
+    fields = {f: np.asarray(getattr(lobe, f), np.float64) for f in LOBE_FIELDS[:-1]}
+    fields["threshold"] = lobe_thresholds(lobe)
+    return fields
 
 
 def lobe_constant(j: int, field: str, channel: int) -> str:
@@ -104,8 +137,8 @@ def lobe_constants(gpu, brdf: Lafortune, frame=None) -> tuple:
         seen[key] = (frames, ref)
         if frames >= PROMOTE_AFTER_FRAMES:
             chosen[key] = (("LAFORTUNE_CONSTANT_LOBES", 1),) + tuple(
-                (lobe_constant(j, f, c), float(np.float32(getattr(lobe, f)[c])))
-                for j, lobe in enumerate(brdf.lobes) for f in LOBE_FIELDS for c in range(3))
+                (lobe_constant(j, f, c), float(np.float32(value[c])))
+                for j, lobe in enumerate(brdf.lobes) for f, value in lobe_fields(lobe).items() for c in range(3))
     return chosen.get(key, (("LAFORTUNE_CONSTANT_LOBES", 0),))
 
 
@@ -113,11 +146,8 @@ def lobe_record(brdf: Lafortune) -> np.ndarray:
     """The LafortuneLobes uniform's numpy record of a Lafortune BRDF."""
     rec = np.zeros((), LOBES.dtype)
     for j, lobe in enumerate(brdf.lobes):
-        rec["lobes"][j]["ct"][:3] = lobe.ct
-        rec["lobes"][j]["cn"][:3] = lobe.cn
-        rec["lobes"][j]["cb"][:3] = lobe.cb
-        rec["lobes"][j]["exponent"][:3] = lobe.n
-        rec["lobes"][j]["albedo"][:3] = lobe.albedo
+        for field, value in lobe_fields(lobe).items():
+            rec["lobes"][j]["exponent" if field == "n" else field][:3] = value
     return rec
 
 

@@ -70,13 +70,15 @@ fn to_lobe_frame(f: LobeFrame, w: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(w, f.t), dot(w, f.n), dot(w, f.b));
 }
 
-// One lobe's parameters at the surface point: rows (Ct, Cn, Cb) and n per channel, ρs.
+// One lobe's parameters at the surface point: rows (Ct, Cn, Cb) and n per channel, ρs, and the base at or below
+// which its value is negligible (lafortune.py lobe_thresholds; unmapped lobes only: brdf_cos's skipping).
 struct Lobe {
     ct: vec3<f32>,
     cn: vec3<f32>,
     cb: vec3<f32>,
     n: vec3<f32>,
     albedo: vec3<f32>,
+    threshold: vec3<f32>,
 };
 
 fn lobe_at(j: u32, uv: vec2<f32>) -> Lobe {
@@ -85,7 +87,7 @@ fn lobe_at(j: u32, uv: vec2<f32>) -> Lobe {
         lobe = constant_lobe(j);
     } else {
         let u = lafortune.lobes[j];
-        lobe = Lobe(u.ct.rgb, u.cn.rgb, u.cb.rgb, u.exponent.rgb, u.albedo.rgb);
+        lobe = Lobe(u.ct.rgb, u.cn.rgb, u.cb.rgb, u.exponent.rgb, u.albedo.rgb, u.threshold.rgb);
     }
     let tuv = texture_uv(uv);
     // The maps have one mip level (spatial.py): level 0 explicitly, so reads inside brdf_cos's per-light branch
@@ -134,18 +136,19 @@ fn brdf_cos(s: Surface, p: Params, wi: vec3<f32>, wo: vec3<f32>) -> vec3<f32> {
         }
         return (p.albedo / PI + lobes) * cos_i;
     }
-    // Only the lobes with a positive base in some channel (the others are exactly 0), in order: iteration k takes
-    // each fragment's k-th such lobe. A loop, not an if per lobe: lavapipe runs an if's body on every lane under a
-    // mask, but leaves a loop once none of its 8 lanes is still in it (blue-paint: 1.8 lobes a light, not 3).
+    // Only the lobes whose base passes their threshold in some channel (the others are at most NEGLIGIBLE_LOBE,
+    // 2^-28, in every channel; most exactly 0), in order: iteration k takes each fragment's k-th such lobe. A loop,
+    // not an if per lobe: lavapipe runs an if's body on every lane under a mask, but leaves a loop once none of
+    // its 8 lanes is still in it.
     let l0 = lobe_at(0u, s.uv);
     let l1 = lobe_at(1u, s.uv);
     let l2 = lobe_at(2u, s.uv);
     let x0 = lobe_base(l0, io);
     let x1 = lobe_base(l1, io);
     let x2 = lobe_base(l2, io);
-    var todo = select(0u, 1u, any(x0 > vec3<f32>(0.0)))
-             | select(0u, 2u, LAFORTUNE_LOBES > 1u && any(x1 > vec3<f32>(0.0)))
-             | select(0u, 4u, LAFORTUNE_LOBES > 2u && any(x2 > vec3<f32>(0.0)));
+    var todo = select(0u, 1u, any(x0 > l0.threshold))
+             | select(0u, 2u, LAFORTUNE_LOBES > 1u && any(x1 > l1.threshold))
+             | select(0u, 4u, LAFORTUNE_LOBES > 2u && any(x2 > l2.threshold));
     loop {
         let first = todo & (~todo + 1u);  // the lowest bit; 0 once none is left (x = 0 then: the value is 0)
         let x = select(select(select(vec3<f32>(0.0), x2, first == 4u), x1, first == 2u), x0, first == 1u);
