@@ -12,8 +12,8 @@ import pytest
 import chiaroscuro as cs
 from chiaroscuro.reference import brdf as rb
 
-from .test_lafortune import (E, MIRROR, NEGLIGIBLE, REL, _direction_bound, fresh_constant_lobes,  # noqa: F401 (fixtures)
-                             render_plane, renderer)
+from .test_lafortune import (E, MIRROR, NEGLIGIBLE, REL, _compare, _direction_bound, _gpu_bound, _oracle,
+                             fresh_constant_lobes, render_plane, renderer)  # noqa: F401 (fixtures)
 
 #: How far from the cut a pixel must lie to be judged: the GPU's fp32 base moves a value near it by ~1e-4.
 MARGIN = 0.01
@@ -82,3 +82,20 @@ def test_the_thresholds_are_the_largest_float32_bases_of_negligible_lobes():
     assert np.all(slot.lobe_thresholds(cs.LafortuneLobe(n=0.0, albedo=(0.5, 0.5, 0.5))) == 0.0)
     never = slot.lobe_thresholds(cs.LafortuneLobe(n=10.0, albedo=(NEGLIGIBLE / 2, 0.5, 0.0)))
     assert never[0] == never[2] == np.finfo(np.float32).max and 0 < never[1] < 1
+
+
+def test_constant_and_negligible_albedo_lobes_draw_right(renderer, fresh_constant_lobes):
+    """A lobe of n = 0 (ρs wherever its base is positive: threshold 0) and one whose ρs is negligible or 0 in every
+    channel (its thresholds no finite base exceeds) beside a Phong lobe, on a black diffuse: against numpy in the
+    uniform's frame and the constants' frame."""
+    brdf = cs.Lafortune(lobes=(cs.LafortuneLobe(-1.0, 1.0, -1.0, 20.0, (0.5, 0.5, 0.5)),
+                               cs.LafortuneLobe(-1.0, 1.0, -1.0, 0.0, (0.02, 0.03, 0.04)),
+                               cs.LafortuneLobe(0.3, 1.0, 0.3, 2.0, (NEGLIGIBLE / 2, 0.0, NEGLIGIBLE / 4))),
+                        diffuse=(0.0, 0.0, 0.0))
+    to_light, eye = MIRROR
+    for frame in (1, 2):
+        gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+        _compare(f"n = 0 and negligible lobes, frame {frame}", gpu, _oracle(brdf, wi, wo), mask, _gpu_bound(brdf, wi, wo))
+        constant_lobe = _oracle(cs.Lafortune(lobes=(brdf.lobes[1],), diffuse=(0.0, 0.0, 0.0)), wi, wo)
+        assert np.all(gpu[mask] >= 0.99 * constant_lobe[mask]) and np.any(constant_lobe[mask] > 0)
+    assert len(fresh_constant_lobes.cache("lafortune_constant_lobes").get("chosen", {})) == 1

@@ -3,6 +3,9 @@
 A material chooses it (`Material(brdf=cs.Lafortune.preset("clay"))`, or lobes of its own); being a BRDF it
 composes with every surface (normal maps perturb the frame's n), ambient, environment and shadow slot.
 
+A lobe is evaluated only where its value can exceed NEGLIGIBLE_LOBE (its base above lobe_thresholds's t in some
+channel): the blue-paint fit's 3 lobes cost 1.37× → 1.27–1.31× a Blinn-Phong frame on lavapipe.
+
 The lobes' values are pipeline constants (lobe_constants; lafortune.wgsl's constant_lobe), one pipeline per
 distinct set of lobe values: lavapipe folds them into the code, and a blue-paint frame measured 13–15 % dearer
 reading them from the uniform.  Each such pipeline costs a compile (0.1–0.6 s on lavapipe), so a lobe set gets
@@ -57,9 +60,10 @@ LAFORTUNE_SLOT = Slot("brdf", "lafortune", "techniques/brdf/lafortune.wgsl",
 LOBE_FIELDS = ("ct", "cn", "cb", "n", "albedo", "threshold")
 
 #: The lobe value (a BRDF value, sr^-1, per channel) the shader may leave out: lafortune.wgsl skips a lobe whose
-#: ρs·max(0, x)^n is at most this in every channel.  2^-28 ≈ 3.7e-9: at most 3 lobes × 3.7e-9 = 1.1e-8 of the
-#: irradiance per light, 1.1e-7 relative to the darkest fitted diffuse ρd/π (felt, 0.0082); an 8-bit sRGB step
-#: near black is 3e-4 of white, a half float's 1.0 has 9.8e-4 steps.
+#: ρs·max(0, x)^n is at most this in every channel (unmapped lobes; the maps' path sums every lobe).  2^-28 ≈
+#: 3.7e-9, absolute (ρd is per fragment: textures, vertex colours): 4.5e-7 of the darkest fitted ρd/π (felt,
+#: 0.0082) per lobe, at most 3 × 3.7e-9 = 1.1e-8 of the irradiance per light in all (an 8-bit sRGB step near
+#: black is 3e-4 of white).
 NEGLIGIBLE_LOBE = 2.0 ** -28
 #: A threshold no finite base exceeds: the channel's lobe value is at most NEGLIGIBLE_LOBE for every base.
 NEVER = float(np.finfo(np.float32).max)

@@ -4,6 +4,7 @@
 //   brdf_cos  = f · max(wi.n, 0)
 // in the tangent frame [t, n, b]: the surface slot's (Surface.tangent / bitangent) re-orthogonalised against
 // the shading normal, or any frame about n where the surface has none (isotropic lobes do not see it).
+// brdf_cos leaves out an unmapped lobe at most NEGLIGIBLE_LOBE (2^-28 sr^-1, lafortune.py) in every channel.
 // Spatially varying (McAllister's SBRDF, the implementation slide): ρd is the material's diffuse × its texture;
 // per lobe, ρs × an albedo texture layer and [Ct, Cn, Cb, n] from a parameter texture layer (the same in
 // every channel), where LAFORTUNE_TEXTURES says.
