@@ -9,7 +9,9 @@ environment or shadow, so the float colour is Σ E·f(wi, wo)·cos θi exactly.
 Tolerance: 1e-5 relative, widened only where fp32 cannot hold it: a lobe's value max(0, b)^n is as sensitive to
 its inputs as n·Σ|C_k·wi_k·wo_k|/b (relative per relative), so directions good to a few fp32 ulps give
 the n ≈ 200 peaks of brushed metal errors of a few 1e-5; there the bound is the fp32 propagation
-(`_gpu_bound`, 16 ulps in each of wi and wo), stated per pixel; the test prints how many values needed it.
+(`_direction_bound`, 16 ulps in each of wi and wo), stated per pixel; the test prints how many values needed it.
+Beside it, absolute: the value of each lobe at most 2·NEGLIGIBLE (2^-28 sr^-1) in every channel, which the shader
+leaves out (`_gpu_bound`; test_lafortune_negligible_lobes.py pins that cut).
 Measured errors print with ``pytest -s``.
 """
 

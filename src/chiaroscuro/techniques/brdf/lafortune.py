@@ -4,7 +4,7 @@ A material chooses it (`Material(brdf=cs.Lafortune.preset("clay"))`, or lobes of
 composes with every surface (normal maps perturb the frame's n), ambient, environment and shadow slot.
 
 A lobe is evaluated only where its value can exceed NEGLIGIBLE_LOBE (its base above lobe_thresholds's t in some
-channel): the blue-paint fit's 3 lobes cost 1.37× → 1.27–1.31× a Blinn-Phong frame on lavapipe.
+channel): the blue-paint fit's 3 lobes measured 1.35–1.37× → 1.26–1.31× a Blinn-Phong frame's GPU time on lavapipe.
 
 The lobes' values are pipeline constants (lobe_constants; lafortune.wgsl's constant_lobe), one pipeline per
 distinct set of lobe values: lavapipe folds them into the code, and a blue-paint frame measured 13–15 % dearer
