@@ -68,7 +68,8 @@ def test_a_lobe_is_drawn_just_above_the_cut_and_left_out_just_below(renderer, fr
 
 def test_the_thresholds_are_the_largest_float32_bases_of_negligible_lobes():
     """Per preset lobe and channel, ρs·t^n ≤ ε at the float32 threshold t and > ε at the next float32 up (float64
-    powers of the published fits); a constant lobe (n = 0) is never left out, a negligible ρs always."""
+    powers of the published fits); a constant lobe (n = 0) is never left out, one negligible at its largest base
+    (ρs·max|C|^n ≤ ε) always, one of negligible ρs but |C| > 1 only below its threshold."""
     from chiaroscuro.techniques.brdf import lafortune as slot
 
     assert slot.NEGLIGIBLE_LOBE == NEGLIGIBLE
@@ -82,6 +83,8 @@ def test_the_thresholds_are_the_largest_float32_bases_of_negligible_lobes():
     assert np.all(slot.lobe_thresholds(cs.LafortuneLobe(n=0.0, albedo=(0.5, 0.5, 0.5))) == 0.0)
     never = slot.lobe_thresholds(cs.LafortuneLobe(n=10.0, albedo=(NEGLIGIBLE / 2, 0.5, 0.0)))
     assert never[0] == never[2] == np.finfo(np.float32).max and 0 < never[1] < 1
+    wide = slot.lobe_thresholds(cs.LafortuneLobe(-2.0, 2.0, -2.0, 20.0, (NEGLIGIBLE / 2,) * 3))
+    assert np.all((1.0 < wide) & (wide < 2.0))  # (2^-29 / 2^-28)^(-1/20) = 2^(1/20): drawn where x > 1.035
 
 
 def test_constant_and_negligible_albedo_lobes_draw_right(renderer, fresh_constant_lobes):
@@ -99,3 +102,16 @@ def test_constant_and_negligible_albedo_lobes_draw_right(renderer, fresh_constan
         constant_lobe = _oracle(cs.Lafortune(lobes=(brdf.lobes[1],), diffuse=(0.0, 0.0, 0.0)), wi, wo)
         assert np.all(gpu[mask] >= 0.99 * constant_lobe[mask]) and np.any(constant_lobe[mask] > 0)
     assert len(fresh_constant_lobes.cache("lafortune_constant_lobes").get("chosen", {})) == 1
+
+
+def test_a_lobe_of_negligible_albedo_but_coefficients_above_one_is_still_drawn(renderer, fresh_constant_lobes):
+    """Review: ρs ≤ ε does not make a lobe negligible where |C| > 1 (the published fits fold ρs into C): here
+    ρs·max|C|^n ≈ 2e-3 sr^-1, 5e5 ε, so it must be drawn; against numpy in both frames."""
+    rho = NEGLIGIBLE / 2
+    brdf = cs.Lafortune(lobes=(cs.LafortuneLobe(-2.0, 2.0, -2.0, 20.0, (rho, rho, rho)),), diffuse=(0.0, 0.0, 0.0))
+    to_light, eye = MIRROR
+    for frame in (1, 2):
+        gpu, wi, wo, mask = render_plane(renderer, brdf, to_light, eye, (0.0, 0.0, 0.0))
+        oracle = _oracle(brdf, wi, wo)
+        assert oracle[mask].max() > 1e5 * NEGLIGIBLE
+        _compare(f"negligible ρs, |C| = 2, frame {frame}", gpu, oracle, mask, _gpu_bound(brdf, wi, wo))

@@ -61,22 +61,25 @@ LOBE_FIELDS = ("ct", "cn", "cb", "n", "albedo", "threshold")
 
 #: The lobe value (a BRDF value, sr^-1, per channel) the shader may leave out: lafortune.wgsl skips a lobe whose
 #: ρs·max(0, x)^n is at most this in every channel (unmapped lobes; the maps' path sums every lobe).  2^-28 ≈
-#: 3.7e-9, absolute (ρd is per fragment: textures, vertex colours): 4.5e-7 of the darkest fitted ρd/π (felt,
-#: 0.0082) per lobe, at most 3 × 3.7e-9 = 1.1e-8 of the irradiance per light in all (an 8-bit sRGB step near
-#: black is 3e-4 of white).
+#: 3.7e-9, absolute (ρd is per fragment: textures, vertex colours): 4.5e-7 of the darkest non-zero fitted ρd/π
+#: (felt, 0.0082) per lobe (brushed metal's ρd is 0: there the bound is absolute only), at most 3 × 3.7e-9 =
+#: 1.1e-8 of the irradiance per light in all (an 8-bit sRGB step near black is 3e-4 of white).
 NEGLIGIBLE_LOBE = 2.0 ** -28
-#: A threshold no finite base exceeds: the channel's lobe value is at most NEGLIGIBLE_LOBE for every base.
+#: A threshold no finite base exceeds: the channel's lobe value is at most NEGLIGIBLE_LOBE for every base it can
+#: reach (|x| ≤ max(|Ct|, |Cn|, |Cb|): Σ|wi_k·wo_k| ≤ 1; the fits fold ρs into C, so |C| > 1 is common).
 NEVER = float(np.finfo(np.float32).max)
 
 
 def lobe_thresholds(lobe, negligible: float = NEGLIGIBLE_LOBE) -> np.ndarray:
     """Per channel, the largest float32 t with ρs·t^n ≤ `negligible`: the lobe's value at any base x ≤ t is
     negligible (x ≤ 0: exactly 0).  t = (ε/ρs)^(1/n) in float64, rounded down to float32 so the shader's x > t
-    never drops more; n = 0 (a constant ρs where x > 0): 0, or NEVER when ρs itself is negligible."""
+    never drops more; n = 0 (a constant ρs where x > 0): 0; NEVER where even the largest reachable base
+    max|C| gives a negligible value (ρs·max|C|^n ≤ ε, which also keeps t finite: t < max|C| otherwise)."""
     out = np.zeros(3, np.float32)
     for c in range(3):
         albedo, n = float(lobe.albedo[c]), float(lobe.n[c])
-        if albedo <= negligible:
+        peak = max(abs(float(lobe.ct[c])), abs(float(lobe.cn[c])), abs(float(lobe.cb[c])))  # |base| <= peak
+        if albedo == 0.0 or (albedo <= negligible if n == 0.0 else albedo * peak ** n <= negligible):
             out[c] = NEVER
         elif n > 0.0:
             t = np.float32((negligible / albedo) ** (1.0 / n))
