@@ -629,3 +629,49 @@ def test_the_plan_steps_down_only_as_far_as_the_widest_texel_allows():
     assert _levels(passes, per_texel)[-1] == 2
     levels = [level for level, *_ in tsd.blur_plan(passes, per_texel, widest=2.79 * per_texel)]
     assert levels[-1] == 1
+
+
+# -- the taps each pass reads (taps_read: a loop of constant length) ------------------------------------------------
+_TAPS_READ = tsd.taps_read
+
+
+def _with_taps(monkeypatch, taps):
+    """taps_read replaced: `taps(σ, narrowest, bound)` taps each side for a pass whose bound is `bound`."""
+    monkeypatch.setattr(tsd, "taps_read", lambda sigma, narrowest: taps(sigma, narrowest, _TAPS_READ(sigma, narrowest)))
+
+
+@pytest.mark.parametrize("sigma, bound", [(0.15, 1), (0.3, 3)])
+def test_a_pass_reads_every_tap_that_weighs(gpu, monkeypatch, sigma, bound):
+    """Texels 0.5–1 world units wide (σ 0.15–0.3 or 0.3–0.6 texels), on texels spanning six decades: reading the
+    taps the narrowest texel's σ bounds gives the same bits as reading all TAPS, and one tap fewer does not."""
+    rng = np.random.default_rng(4)
+    image = (10.0 ** rng.uniform(-3, 3, (N, N, 3))).astype(np.float32)
+    stretch = rng.uniform(0.5, 1.0, (N, N, 2)).astype(np.float32)
+    assert tsd.taps_read(sigma, float(stretch.min())) == bound < tsd.TAPS
+    got = tsd.blur_texels(gpu, image, _one(sigma), stretch=stretch)
+    _with_taps(monkeypatch, lambda s, n, b: tsd.TAPS)
+    every = tsd.blur_texels(gpu, image, _one(sigma), stretch=stretch)
+    _with_taps(monkeypatch, lambda s, n, b: b - 1)
+    fewer = tsd.blur_texels(gpu, image, _one(sigma), stretch=stretch)
+    assert np.array_equal(got, every)
+    assert not np.array_equal(fewer, every)
+
+
+def test_the_head_light_map_reads_every_tap_that_weighs(monkeypatch):
+    """The head's stretch map drawn on the GPU: its narrowest texel is the triangles' (numpy), so reading the taps
+    bounded by it gives the light map reading all TAPS gives, bit for bit (one tap fewer does not)."""
+    def light_map():
+        scene = cs.demo_scene("head-opaque")
+        frame = cs.Renderer(32, 24).render(scene, scene.camera, cs.Recipe(cs.TextureSpaceDiffusion(cache=False)))
+        return frame.aov("diffusion_light_map0")
+
+    reads = []
+    _with_taps(monkeypatch, lambda s, n, b: reads.append(b) or b)
+    got = light_map()
+    assert reads == [1, 4, 4, 4, 4]  # d'Eon's first Gaussian reads one tap each side, not four
+    _with_taps(monkeypatch, lambda s, n, b: tsd.TAPS)
+    every = light_map()
+    _with_taps(monkeypatch, lambda s, n, b: max(b - 1, 0))
+    fewer = light_map()
+    assert np.array_equal(got, every)
+    assert not np.array_equal(fewer, every)

@@ -29,7 +29,9 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
    0 beyond them.
    A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
-   the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.  The pass along u leaves the world units
+   the weights' total), as a weight of 0 in a loop of constant length: each pass reads the taps its widest σ
+   (at the stretch map's narrowest texel) can weigh (taps_read; lavapipe paid for a per-tap exit test on every
+   lane): d'Eon's first at 1024² reads 3 taps on the head, the others 9.  The pass along u leaves the world units
    per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
    Wide Gaussians on coarser levels (d'Eon & Luebke discuss computing them at reduced resolution; blur_plan): one
    whose σ is ≥ COARSE_FROM (3) full-resolution texels is blurred on the map downsampled 2× or 4× (the coarsest
@@ -85,6 +87,11 @@ MAX_GAUSSIANS = 8
 MAX_WIDTH = 1e6
 #: Taps each side of a blur pass (override TAPS of diffusion_blur.wgsl): 9 in all.
 TAPS = 4
+#: A tap weighing less than this (the centre weighs 1) is left out, with all beyond it (diffusion_blur.wgsl).
+NEGLIGIBLE = 2.0 ** -25
+#: taps_read's margin on the widest σ in texels: the stretch map's texels are float32 derivatives of float32
+#: positions, within about 1e-4 of the triangles' figures in float64.
+TEXEL_MARGIN = 1.01
 #: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
 MAP_FORMAT = "rgba32float"
 #: A Gaussian at least this wide (σ of the whole Gaussian, in full-resolution texels) is blurred on a coarser level
@@ -398,6 +405,18 @@ def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | Non
     return tuple(out)
 
 
+def taps_read(sigma: float, narrowest: float) -> int:
+    """Taps each side a full-resolution blur pass of σ world units must read (TAPS_READ of diffusion_blur.wgsl) where
+    no texel is narrower than `narrowest` world units: all TAPS where σ may reach TAPS/3 texels (the taps are then
+    spaced and every one can weigh), else those weighing at least NEGLIGIBLE / 2 at the widest σ (the weights
+    r^(k²), r = exp(−1/(2σ²)), grow with σ; the half covers the shader's float32 recurrence)."""
+    widest_sigma = sigma / narrowest * TEXEL_MARGIN if narrowest > 0 else float("inf")
+    if not widest_sigma < TAPS / 3.0:
+        return TAPS
+    r = np.exp(-0.5 / max(widest_sigma, 1e-4) ** 2)
+    return sum(1 for k in range(1, TAPS + 1) if r ** (k * k) >= NEGLIGIBLE / 2)
+
+
 def level_size(size: int, level: int) -> int:
     """Texels per side of `level` of a size² map (each texel covers 2^level × 2^level finer ones, the last part-covered)."""
     return -(-size // 2 ** level)
@@ -486,15 +505,20 @@ def _group(gpu, layout, resources):
 
 
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
-                 coarse: bool = True, new_stretch: bool = True, widest: float | None = None):
+                 coarse: bool = True, new_stretch: bool = True, texel_range: tuple | None = None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
     `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
     of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
     `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
     0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
-    stretch map and passes (stretch=False: never read, never drawn).  Returns the texture of the full-resolution
-    sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
-    plan = blur_plan(passes, float(np.mean(per_texel)), coarse, widest if stretch else None)
+    stretch map and passes (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and
+    largest world units per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of
+    the full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    if stretch:  # an unknown range: every tap read, the plan by the mean texel
+        narrowest, widest = texel_range if texel_range is not None else (0.0, None)
+    else:
+        narrowest, widest = min(per_texel), None
+    plan = blur_plan(passes, float(np.mean(per_texel)), coarse, widest)
     blended = blended_sum(gpu)
     views = {}
 
@@ -536,7 +560,9 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
                  for src in (current, between)}
-        constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)), ("FIT_KERNEL", level > 0))
+        read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
+        constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
+                     ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
         name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
         _draw(gpu, encoder, f"{name} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current], (between,),
               regions(level))
@@ -597,7 +623,7 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
                          BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse,
-                         widest=None if stretch is None else float(np.max(stretch)))
+                         texel_range=None if stretch is None else (float(np.min(stretch)), float(np.max(stretch))))
     gpu.queue.submit([encoder.finish()])
     from ...gpu.readback import Readback
 
@@ -635,7 +661,7 @@ class ObjectLightMap:
         self.gutter_key = self.gutter_view = None
         #: What the stretch map (its gutter and coarser levels) was drawn for (draw_light_map), None: not drawn.
         self.stretch_key = None
-        self.widest = None  # the stretch map's largest world units per texel (with stretch_key)
+        self.texel_range = None  # the stretch map's smallest and largest world units per texel (with stretch_key)
         #: map_region of the gutter texels (None: no gutter texels) and LevelRegions of the blurred ones.
         self.gutter_region = self.blur_regions = None
 
@@ -677,8 +703,9 @@ def _uniform_stretch(obj, size) -> tuple:
     return (w, w)
 
 
-def _widest_texel(obj, size) -> float:
-    """The largest world units per texel along u or v over the mesh's triangles (the stretch map's largest)."""
+def _texel_range(obj, size) -> tuple:
+    """(smallest, largest) world units per texel along u or v over the mesh's triangles: the stretch map's range
+    ((0, 0) for a mesh of no uv area)."""
     r = obj.mesh.render
     m = np.asarray(obj.transform, np.float64)[:3, :3]
     p = (r.positions.astype(np.float64) @ m.T)[r.indices.astype(np.int64)]
@@ -687,7 +714,10 @@ def _widest_texel(obj, size) -> float:
     dt = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], -1)  # T×2×2
     ok = np.abs(np.linalg.det(dt)) > 1e-20
     j = dp[ok] @ np.linalg.inv(dt[ok])  # ∂p/∂(u, v)
-    return float(np.linalg.norm(j, axis=1).max() / size) if ok.any() else 0.0
+    if not ok.any():
+        return (0.0, 0.0)
+    lengths = np.linalg.norm(j, axis=1) / size
+    return (float(lengths.min()), float(lengths.max()))
 
 
 def _gutter_view(ctx, lm, mesh, choice):
@@ -747,8 +777,8 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     # blurs do not read it (stretch=False).
     stretch_key = (id(obj.mesh), obj.transform.tobytes(), choice)
     new_stretch = choice.stretch and lm.stretch_key != stretch_key
-    if new_stretch:  # the stretch map's largest texel, for blur_plan (a numpy pass over the triangles: once per stretch map)
-        lm.widest = _widest_texel(obj, choice.size)
+    if new_stretch:  # the stretch map's range, for blur_plan and taps_read (a numpy pass over the triangles: once per stretch map)
+        lm.texel_range = _texel_range(obj, choice.size)
     fragment = "fs_light_map" if new_stretch else "fs_light_map_irradiance"
     entries = (f"vs_light_map{suffix(kinds)}", f"{fragment}{suffix(kinds)}")
     targets = (lm.light, lm.stretch)[:2 if new_stretch else 1]
@@ -769,7 +799,7 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
                          _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_regions, ctx,
-                         new_stretch=new_stretch, widest=lm.widest)
+                         new_stretch=new_stretch, texel_range=lm.texel_range)
     lm.stretch_key = stretch_key if choice.stretch else None
     if lm.diffused_texture is not total:
         lm.diffused_texture = total

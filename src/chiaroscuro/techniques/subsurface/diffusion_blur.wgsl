@@ -31,10 +31,18 @@ override FIT_KERNEL: bool = false;
 // float32-blendable; cleared for the first Gaussian); 1: sum = weight · blurred (the first Gaussian);
 // 2: sum = sum so far (binding 3) + weight · blurred.
 override ACCUMULATE: u32 = 0u;
-// A tap whose weight (the centre's is 1) is below 2⁻²⁵ is left out with all beyond it: the weights' total, ≥ 1,
-// is then bit-identical (two such taps add less than half its unit in the last place), and the sum moves by
-// less than 2⁻²⁴ of the largest texel read.  d'Eon's narrowest Gaussian at 1024² (σ 0.19 texels) needs 3 taps.
-const NEGLIGIBLE: f32 = 2.9802322e-8;
+// The first Gaussian of a coarser level (blur_pass.sigma.w > 0: the resampling's variance taken off). A constant,
+// as FIT_KERNEL: lavapipe would run the branch's body, masked, in every full-resolution pass.
+override TAKES_OFF: bool = false;
+// A tap whose weight (the centre's is 1) is below NEGLIGIBLE (diffusion.py: 2⁻²⁵) is left out with all beyond it:
+// the weights' total, ≥ 1, is then bit-identical (two such taps add less than half its unit in the last place),
+// and the sum moves by less than 2⁻²⁴ of the largest texel read.  d'Eon's narrowest Gaussian at 1024² (σ 0.19
+// texels) needs 3 taps.
+override NEGLIGIBLE: f32 = 2.9802322e-8;
+// Taps each side the pass reads (diffusion.py taps_read, ≤ TAPS): beyond them every texel it draws weighs its taps
+// under NEGLIGIBLE.  A loop of constant length, a tap weighted 0 from the first negligible one on: the same sum as
+// leaving the loop there (the weights only fall), without the exit test lavapipe runs on every lane and tap.
+override TAPS_READ: i32 = 4;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
 @group(0) @binding(1) var source: texture_2d<f32>;
@@ -115,7 +123,7 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
         coverage_out = both.y;
     }
     var sigma = blur_pass.sigma.x / per_texel;
-    if (blur_pass.sigma.w > 0.0) {  // a coarser level's first Gaussian (kept out of the full-resolution path)
+    if (TAKES_OFF) {  // a coarser level's first Gaussian
         // σ·√(1 − w/σ²): no inf − w (σ² overflows where the stretch is ~0: NaN otherwise)
         sigma = sigma * sqrt(max(1.0 - blur_pass.sigma.w / (sigma * sigma), 0.0));
     }
@@ -140,16 +148,14 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     var total = 1.0;
     var w = 1.0;
     var ratio = r;  // r^(2k+1) for the next k
-    for (var k = 1; k <= TAPS; k++) {
+    for (var k = 1; k <= TAPS_READ; k++) {
         w *= ratio;
-        if (w < NEGLIGIBLE) {
-            break;
-        }
         ratio *= r * r;
         let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
         let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
-        let wb = select(0.0, w, before.a > 0.0);
-        let wa = select(0.0, w, after.a > 0.0);
+        let weighs = w >= NEGLIGIBLE;  // false from the first negligible tap on
+        let wb = select(0.0, w, weighs && before.a > 0.0);
+        let wa = select(0.0, w, weighs && after.a > 0.0);
         sum += wb * before.rgb + wa * after.rgb;
         total += wb + wa;
     }
