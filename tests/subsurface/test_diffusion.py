@@ -675,3 +675,15 @@ def test_the_head_light_map_reads_every_tap_that_weighs(monkeypatch):
     fewer = light_map()
     assert np.array_equal(got, every)
     assert not np.array_equal(fewer, every)
+
+
+def test_the_floor_copies_every_blur_and_keeps_the_rest(gpu, sum_path):
+    """blurs_as_copies (the bench's floor): a delta stays a delta, scaled by the sum of the profile's weights (each
+    blur pass a copy, the sums as before); outside it the blurs spread it."""
+    passes = cs.TextureSpaceDiffusion(profile="skin", scale=1.0).passes()
+    with tsd.blurs_as_copies():
+        copied = tsd.blur_texels(gpu, _delta(64), passes, coarse=False)[..., :3]
+    want = _delta(64) * np.sum([w for _, w in passes], axis=0, dtype=np.float32)
+    assert np.array_equal(copied, want)
+    blurred = tsd.blur_texels(gpu, _delta(64), passes, coarse=False)[..., :3]
+    assert (blurred[..., 0] > 0).sum() > 100

@@ -58,6 +58,7 @@ cache=False (a moving light's cost, the bench's fair figure).
 from __future__ import annotations
 
 import weakref
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -504,6 +505,22 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
+#: The fragment entries of a blur pass along u and along v (blurs_as_copies: the bench's floor).
+_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v")
+
+
+@contextmanager
+def blurs_as_copies():
+    """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
+    resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_floor)."""
+    global _BLUR_ENTRIES
+    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v")
+    try:
+        yield
+    finally:
+        _BLUR_ENTRIES = kept
+
+
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
                  coarse: bool = True, new_stretch: bool = True, texel_range: tuple | None = None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
@@ -564,9 +581,10 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
                      ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
         name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
-        _draw(gpu, encoder, f"{name} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current], (between,),
+        along_u, along_v = _BLUR_ENTRIES
+        _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
               regions(level))
-        _draw(gpu, encoder, f"{name} v", ctx, "fs_blur_v", constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
+        _draw(gpu, encoder, f"{name} v", ctx, along_v, constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
               group[between], (view(level, total), target), regions(level), SUM_PASS if blended else MAP_PASS,
               tuple(weight) + (0.0,) if blended else None, clear_first=clear)
         current = target
@@ -887,20 +905,27 @@ def _light_map_view(frame) -> np.ndarray:
     return out
 
 
-def diffusion_cost(cache: bool, width: int = 1024, height: int = 768, frames: int = 8, warmup: int = 2) -> dict:
+def diffusion_cost(cache: bool, width: int = 1024, height: int = 768, frames: int = 8, warmup: int = 2,
+                   floor: bool = False) -> dict:
     """A bench figure: the head with texture-space diffusion at a 1024² light map (frame-wide, d'Eon's profile) vs
     the same head in plain Blinn-Phong, frames interleaved; the light map redrawn every frame (cache=False: what a
-    moving light costs) or kept (a still scene).  Value: the median wall-time ratio (readback included)."""
+    moving light costs) or kept (a still scene); `floor`: every blur pass a copy (blurs_as_copies: what the frame
+    costs on this device with the same passes and no blur).  Value: the median wall-time ratio (readback included)."""
+    from contextlib import nullcontext
+
     from ...render.comparison import interleaved_medians
     from ...render.recipe import Recipe
     from ...render.registry import demo_scene
 
     recipes = {"plain": Recipe(), "diffusion": Recipe(TextureSpaceDiffusion(cache=cache))}
-    med, timestamps = interleaved_medians({name: demo_scene("head-opaque") for name in recipes}, recipes,
-                                          width=width, height=height, frames=frames, warmup=warmup)
+    with blurs_as_copies() if floor else nullcontext():
+        med, timestamps = interleaved_medians({name: demo_scene("head-opaque") for name in recipes}, recipes,
+                                              width=width, height=height, frames=frames, warmup=warmup)
     (pw, pc, pg), (dw, dc, dg) = med["plain"], med["diffusion"]
     ratio = dw / pw if pw > 0 else float("nan")
-    return {"name": f"subsurface / texture-space diffusion, 1024² light map {'kept (still scene)' if cache else 'redrawn every frame (moving light)'} "
+    kept = "kept (still scene)" if cache else "redrawn every frame (moving light)"
+    return {"name": f"subsurface / texture-space diffusion, 1024² light map {kept}"
+                    + (", every blur pass a copy (the floor of its passes)" if floor else "") + " "
                     f"vs plain Blinn-Phong on head-opaque: wall ratio {ratio:.2f} (issue target ≤ 3; {width}x{height}, {frames} frames "
                     f"interleaved; wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms"
                     + (f", GPU timestamps {dg:.1f} vs {pg:.1f} ms)" if timestamps else ")"),
@@ -928,6 +953,7 @@ PART = {
                                 "a non-overlapping uv layout and no subsurface of its own", {"options": (TextureSpaceDiffusion(),)})},
     "cards": CARDS,
     "bench_rows": (("head-opaque", ("blinn-phong",)), ("head", ("blinn-phong",)), ("head-opaque", ("diffusion",))),
-    "bench_figures": (lambda: diffusion_cost(cache=False), lambda: diffusion_cost(cache=True)),
+    "bench_figures": (lambda: diffusion_cost(cache=False), lambda: diffusion_cost(cache=True),
+                      lambda: diffusion_cost(cache=False, floor=True)),
     "debug_views": {"diffusion-light-map": _light_map_view},
 }

@@ -184,6 +184,19 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
 
+// The bench's floor (diffusion.py diffusion_floor): each blur pass drawn over the same texels into the same
+// targets, its source texel copied (nothing read around it, nothing weighed): what the passes cost without the blur.
+@fragment
+fn fs_copy_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    return textureLoad(source, vec2<i32>(at.xy), 0);
+}
+
+@fragment
+fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let centre = textureLoad(source, vec2<i32>(at.xy), 0);
+    return TwoMaps(centre, centre);
+}
+
 // Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the map downsampled 2× or 4×.  Both
 // resamplings are the same tent (linear interpolation and its transpose), so each spreads any delta by the same
 // variance (3/4 of a fine texel² per axis) about its own position (a 2×2 box would move a delta on an even
