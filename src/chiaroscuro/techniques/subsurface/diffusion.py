@@ -478,17 +478,16 @@ def map_region(gpu, rects: np.ndarray, size: int):
 
 
 def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets, region, state=MAP_PASS,
-          blend_constant=None, clear_first=False):
+          blend_constant=None):
     """Record one pass over `region` (map_region) of the map: fragment `entry` of BLUR_SHADER writing `targets`
-    (no pass where the region has no texels); `clear_first`: target 0 starts at 0 (a blended sum's first term)."""
+    (no pass where the region has no texels)."""
     if region is None:
         return
     pipeline = render_pipeline(gpu, BLUR_SHADER, state, (MAP_FORMAT,) * len(targets), None, (layout,),
                                vertex_layouts=(REGION_VERTEX,), vertex_entry="vs_region", fragment_entry=entry,
                                constants=constants)
     # "load": the texels outside the region keep their 0 (or, the gutter pass, the light map's copy).
-    attachments = [{"view": view, "load_op": "clear" if clear_first and i == 0 else "load", "store_op": "store",
-                    "clear_value": (0.0, 0.0, 0.0, 0.0)} for i, view in enumerate(targets)]
+    attachments = [{"view": view, "load_op": "load", "store_op": "store"} for view in targets]
     rp = (ctx.begin_render_pass(pass_name, depth=False, color_attachments=attachments) if ctx is not None
           else encoder.begin_render_pass(color_attachments=attachments))
     rp.set_pipeline(pipeline)
@@ -498,6 +497,12 @@ def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets
     rp.set_vertex_buffer(0, region[0])
     rp.draw(region[1])
     rp.end()
+
+
+def _sum_state(mode: int, blend_constant: tuple) -> tuple:
+    """(pass state, blend constant) of a pass writing a term of a sum in ACCUMULATE `mode`: blended (SUM_PASS, the
+    term's weight) or written (MAP_PASS)."""
+    return (SUM_PASS, blend_constant) if mode == BLENDED_SUM else (MAP_PASS, None)
 
 
 def _group(gpu, layout, resources):
@@ -550,15 +555,16 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     covered = {0: source_view}  # level -> a map of the level whose alpha is its coverage (every chain map's is)
 
     def add_to_sum(lv):
-        """(target index, index read as the sum so far, ACCUMULATE mode, clear first) for one more term of lv's sum."""
+        """(target index, index read as the sum so far, ACCUMULATE mode) for one more term of lv's sum: the first
+        written (no clear: the texels outside the regions stay 0), the others blended or added in the shader."""
         count = gaussians.get(lv, 0)
         gaussians[lv] = count + 1
         if blended:
             sum_index[lv] = 3
-            return 3, 3, BLENDED_SUM, count == 0
+            return 3, 3, FIRST_SUM if count == 0 else BLENDED_SUM
         previous = sum_index.get(lv, 4)
         sum_index[lv] = 7 - previous  # 3 and 4 in turn
-        return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM, False
+        return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM
 
     for k, (target_level, sigma, weight, taken_off) in enumerate(plan):
         while level < target_level:  # the chain so far downsampled, into slot 0 and the stretch of the level below
@@ -571,7 +577,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
             covered[level] = current
         slot = 1 if slot == 0 else 0
         target, between = view(level, slot), view(level, 2)
-        total, sum_in, mode, clear = add_to_sum(level)
+        total, sum_in, mode = add_to_sum(level)
         scaled = tuple(float(t) * 2 ** level for t in per_texel)
         params = blur_params(gpu, sigma, scaled, weight, taken_off)
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
@@ -585,17 +591,15 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
               regions(level))
         _draw(gpu, encoder, f"{name} v", ctx, along_v, constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
-              group[between], (view(level, total), target), regions(level), SUM_PASS if blended else MAP_PASS,
-              tuple(weight) + (0.0,) if blended else None, clear_first=clear)
+              group[between], (view(level, total), target), regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
         current = target
     for finer in range(level - 1, -1, -1):  # the coarser sums, upsampled, added to the finer ones
         coarser_sum = view(finer + 1, sum_index[finer + 1])
-        total, sum_in, mode, clear = add_to_sum(finer)
+        total, sum_in, mode = add_to_sum(finer)
         sum_view = coarser_sum if blended else view(finer, sum_in)  # blended: bound, never read
         group = _group(gpu, ADD_COARSER_LAYOUT, ((1, covered[finer]), (3, sum_view), (4, coarser_sum)))
         _draw(gpu, encoder, f"diffusion add level {finer + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", mode),),
-              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), SUM_PASS if blended else MAP_PASS,
-              (1.0, 1.0, 1.0, 0.0) if blended else None, clear_first=clear)
+              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), *_sum_state(mode, (1.0, 1.0, 1.0, 0.0)))
     return textures.level(0)[sum_index[0]]
 
 

@@ -28,8 +28,8 @@ override STRETCH: bool = true;
 // on every lane, masked, even where no lane takes it, and the full-resolution passes would pay for the loop.
 override FIT_KERNEL: bool = false;
 // The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
-// float32-blendable; cleared for the first Gaussian); 1: sum = weight · blurred (the first Gaussian);
-// 2: sum = sum so far (binding 3) + weight · blurred.
+// float32-blendable, from the second Gaussian on); 1: sum = weight · blurred (the first Gaussian: written, no clear
+// to blend onto); 2: sum = sum so far (binding 3) + weight · blurred.
 override ACCUMULATE: u32 = 0u;
 // The first Gaussian of a coarser level (blur_pass.sigma.w > 0: the resampling's variance taken off). A constant,
 // as FIT_KERNEL: lavapipe would run the branch's body, masked, in every full-resolution pass.
@@ -173,7 +173,11 @@ fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
 @fragment
 fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    let blurred = blurred_texel(p, true);
+    return with_sum(p, blurred_texel(p, true));
+}
+
+// A pass along v's two maps at texel p from its blurred texel (ACCUMULATE).
+fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     if (ACCUMULATE == 0u) {
         return TwoMaps(blurred, blurred);
     }
@@ -185,7 +189,8 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
 }
 
 // The bench's floor (diffusion.py diffusion_floor): each blur pass drawn over the same texels into the same
-// targets, its source texel copied (nothing read around it, nothing weighed): what the passes cost without the blur.
+// targets, its source texel copied (nothing read around it, nothing weighed; the sums as before): what the passes
+// cost without the blur.
 @fragment
 fn fs_copy_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
     return textureLoad(source, vec2<i32>(at.xy), 0);
@@ -193,8 +198,8 @@ fn fs_copy_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
 
 @fragment
 fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
-    let centre = textureLoad(source, vec2<i32>(at.xy), 0);
-    return TwoMaps(centre, centre);
+    let p = vec2<i32>(at.xy);
+    return with_sum(p, textureLoad(source, p, 0));
 }
 
 // Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the map downsampled 2× or 4×.  Both
