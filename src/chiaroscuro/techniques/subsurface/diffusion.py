@@ -359,7 +359,8 @@ ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
 BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
 #: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
-#: A pass along v where float32 blends: target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
+#: A pass along v where float32 blends, from a level's second term on (the first is written, FIRST_SUM, so no
+#: target is cleared): target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
 #: blurred and keeps blurred's coverage; the sum is read by no shader, so it needs no second texture to ping-pong.
 SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", "add", "one", "zero", "add"))
 
