@@ -518,7 +518,7 @@ _BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v")
 @contextmanager
 def blurs_as_copies():
     """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
-    resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_floor)."""
+    resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_cost(floor=True))."""
     global _BLUR_ENTRIES
     kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v")
     try:

@@ -188,7 +188,7 @@ fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
 
-// The bench's floor (diffusion.py diffusion_floor): each blur pass drawn over the same texels into the same
+// The bench's floor (diffusion.py blurs_as_copies): each blur pass drawn over the same texels into the same
 // targets, its source texel copied (nothing read around it, nothing weighed; the sums as before): what the passes
 // cost without the blur.
 @fragment
