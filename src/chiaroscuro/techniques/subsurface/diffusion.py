@@ -29,7 +29,9 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
    0 beyond them.
    A narrow Gaussian stops at the first tap weighing under 2⁻²⁵ of the centre (below float32's resolution of
-   the weights' total): d'Eon's first two at 1024² read 3 and 5 taps.  The pass along u leaves the world units
+   the weights' total), as a weight of 0 in a loop of constant length: each pass reads the taps its widest σ
+   (at the stretch map's narrowest texel) can weigh (taps_read; lavapipe paid for a per-tap exit test on every
+   lane): d'Eon's first at 1024² reads 3 taps on the head, the others 9.  The pass along u leaves the world units
    per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
    Wide Gaussians on coarser levels (d'Eon & Luebke discuss computing them at reduced resolution; blur_plan): one
    whose σ is ≥ COARSE_FROM (3) full-resolution texels is blurred on the map downsampled 2× or 4× (the coarsest
@@ -56,6 +58,7 @@ cache=False (a moving light's cost, the bench's fair figure).
 from __future__ import annotations
 
 import weakref
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +88,11 @@ MAX_GAUSSIANS = 8
 MAX_WIDTH = 1e6
 #: Taps each side of a blur pass (override TAPS of diffusion_blur.wgsl): 9 in all.
 TAPS = 4
+#: A tap weighing less than this (the centre weighs 1) is left out, with all beyond it (diffusion_blur.wgsl).
+NEGLIGIBLE = 2.0 ** -25
+#: taps_read's margin on the widest σ in texels: the stretch map's texels are float32 derivatives of float32
+#: positions, within about 1e-4 of the triangles' figures in float64.
+TEXEL_MARGIN = 1.01
 #: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
 MAP_FORMAT = "rgba32float"
 #: A Gaussian at least this wide (σ of the whole Gaussian, in full-resolution texels) is blurred on a coarser level
@@ -351,7 +359,8 @@ ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
 BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
 #: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
-#: A pass along v where float32 blends: target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
+#: A pass along v where float32 blends, from a level's second term on (the first is written, FIRST_SUM, so no
+#: target is cleared): target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
 #: blurred and keeps blurred's coverage; the sum is read by no shader, so it needs no second texture to ping-pong.
 SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", "add", "one", "zero", "add"))
 
@@ -396,6 +405,18 @@ def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | Non
         out.append((new, float(sigma), weight, taken_off))
         level = new
     return tuple(out)
+
+
+def taps_read(sigma: float, narrowest: float) -> int:
+    """Taps each side a full-resolution blur pass of σ world units must read (TAPS_READ of diffusion_blur.wgsl) where
+    no texel is narrower than `narrowest` world units: all TAPS where σ may reach TAPS/3 texels (the taps are then
+    spaced and every one can weigh), else those weighing at least NEGLIGIBLE / 2 at the widest σ (the weights
+    r^(k²), r = exp(−1/(2σ²)), grow with σ; the half covers the shader's float32 recurrence)."""
+    widest_sigma = sigma / narrowest * TEXEL_MARGIN if narrowest > 0 else float("inf")
+    if not widest_sigma < TAPS / 3.0:
+        return TAPS
+    r = np.exp(-0.5 / max(widest_sigma, 1e-4) ** 2)
+    return sum(1 for k in range(1, TAPS + 1) if r ** (k * k) >= NEGLIGIBLE / 2)
 
 
 def level_size(size: int, level: int) -> int:
@@ -458,17 +479,16 @@ def map_region(gpu, rects: np.ndarray, size: int):
 
 
 def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets, region, state=MAP_PASS,
-          blend_constant=None, clear_first=False):
+          blend_constant=None):
     """Record one pass over `region` (map_region) of the map: fragment `entry` of BLUR_SHADER writing `targets`
-    (no pass where the region has no texels); `clear_first`: target 0 starts at 0 (a blended sum's first term)."""
+    (no pass where the region has no texels)."""
     if region is None:
         return
     pipeline = render_pipeline(gpu, BLUR_SHADER, state, (MAP_FORMAT,) * len(targets), None, (layout,),
                                vertex_layouts=(REGION_VERTEX,), vertex_entry="vs_region", fragment_entry=entry,
                                constants=constants)
     # "load": the texels outside the region keep their 0 (or, the gutter pass, the light map's copy).
-    attachments = [{"view": view, "load_op": "clear" if clear_first and i == 0 else "load", "store_op": "store",
-                    "clear_value": (0.0, 0.0, 0.0, 0.0)} for i, view in enumerate(targets)]
+    attachments = [{"view": view, "load_op": "load", "store_op": "store"} for view in targets]
     rp = (ctx.begin_render_pass(pass_name, depth=False, color_attachments=attachments) if ctx is not None
           else encoder.begin_render_pass(color_attachments=attachments))
     rp.set_pipeline(pipeline)
@@ -480,21 +500,48 @@ def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets
     rp.end()
 
 
+def _sum_state(mode: int, blend_constant: tuple) -> tuple:
+    """(pass state, blend constant) of a pass writing a term of a sum in ACCUMULATE `mode`: blended (SUM_PASS, the
+    term's weight) or written (MAP_PASS)."""
+    return (SUM_PASS, blend_constant) if mode == BLENDED_SUM else (MAP_PASS, None)
+
+
 def _group(gpu, layout, resources):
     return gpu.device.create_bind_group(layout=bind_group_layout(gpu, layout),
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
+#: The fragment entries of a blur pass along u and along v (blurs_as_copies: the bench's floor).
+_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v")
+
+
+@contextmanager
+def blurs_as_copies():
+    """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
+    resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_cost(floor=True))."""
+    global _BLUR_ENTRIES
+    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v")
+    try:
+        yield
+    finally:
+        _BLUR_ENTRIES = kept
+
+
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
-                 coarse: bool = True, new_stretch: bool = True, widest: float | None = None):
+                 coarse: bool = True, new_stretch: bool = True, texel_range: tuple | None = None):
     """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
     `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
     of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
     `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
     0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
-    stretch map and passes (stretch=False: never read, never drawn).  Returns the texture of the full-resolution
-    sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
-    plan = blur_plan(passes, float(np.mean(per_texel)), coarse, widest if stretch else None)
+    stretch map and passes (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and
+    largest world units per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of
+    the full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    if stretch:  # an unknown range: every tap read, the plan by the mean texel
+        narrowest, widest = texel_range if texel_range is not None else (0.0, None)
+    else:
+        narrowest, widest = min(per_texel), None
+    plan = blur_plan(passes, float(np.mean(per_texel)), coarse, widest)
     blended = blended_sum(gpu)
     views = {}
 
@@ -509,15 +556,16 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
     covered = {0: source_view}  # level -> a map of the level whose alpha is its coverage (every chain map's is)
 
     def add_to_sum(lv):
-        """(target index, index read as the sum so far, ACCUMULATE mode, clear first) for one more term of lv's sum."""
+        """(target index, index read as the sum so far, ACCUMULATE mode) for one more term of lv's sum: the first
+        written (no clear: the texels outside the regions stay 0), the others blended or added in the shader."""
         count = gaussians.get(lv, 0)
         gaussians[lv] = count + 1
         if blended:
             sum_index[lv] = 3
-            return 3, 3, BLENDED_SUM, count == 0
+            return 3, 3, FIRST_SUM if count == 0 else BLENDED_SUM
         previous = sum_index.get(lv, 4)
         sum_index[lv] = 7 - previous  # 3 and 4 in turn
-        return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM, False
+        return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM
 
     for k, (target_level, sigma, weight, taken_off) in enumerate(plan):
         while level < target_level:  # the chain so far downsampled, into slot 0 and the stretch of the level below
@@ -530,28 +578,29 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
             covered[level] = current
         slot = 1 if slot == 0 else 0
         target, between = view(level, slot), view(level, 2)
-        total, sum_in, mode, clear = add_to_sum(level)
+        total, sum_in, mode = add_to_sum(level)
         scaled = tuple(float(t) * 2 ** level for t in per_texel)
         params = blur_params(gpu, sigma, scaled, weight, taken_off)
         sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
         group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
                  for src in (current, between)}
-        constants = (("TAPS", TAPS), ("STRETCH", bool(stretch)), ("FIT_KERNEL", level > 0))
+        read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
+        constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
+                     ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
         name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
-        _draw(gpu, encoder, f"{name} u", ctx, "fs_blur_u", constants, BLUR_LAYOUT, group[current], (between,),
+        along_u, along_v = _BLUR_ENTRIES
+        _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
               regions(level))
-        _draw(gpu, encoder, f"{name} v", ctx, "fs_blur_v", constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
-              group[between], (view(level, total), target), regions(level), SUM_PASS if blended else MAP_PASS,
-              tuple(weight) + (0.0,) if blended else None, clear_first=clear)
+        _draw(gpu, encoder, f"{name} v", ctx, along_v, constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
+              group[between], (view(level, total), target), regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
         current = target
     for finer in range(level - 1, -1, -1):  # the coarser sums, upsampled, added to the finer ones
         coarser_sum = view(finer + 1, sum_index[finer + 1])
-        total, sum_in, mode, clear = add_to_sum(finer)
+        total, sum_in, mode = add_to_sum(finer)
         sum_view = coarser_sum if blended else view(finer, sum_in)  # blended: bound, never read
         group = _group(gpu, ADD_COARSER_LAYOUT, ((1, covered[finer]), (3, sum_view), (4, coarser_sum)))
         _draw(gpu, encoder, f"diffusion add level {finer + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", mode),),
-              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), SUM_PASS if blended else MAP_PASS,
-              (1.0, 1.0, 1.0, 0.0) if blended else None, clear_first=clear)
+              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), *_sum_state(mode, (1.0, 1.0, 1.0, 0.0)))
     return textures.level(0)[sum_index[0]]
 
 
@@ -597,7 +646,7 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
                          BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse,
-                         widest=None if stretch is None else float(np.max(stretch)))
+                         texel_range=None if stretch is None else (float(np.min(stretch)), float(np.max(stretch))))
     gpu.queue.submit([encoder.finish()])
     from ...gpu.readback import Readback
 
@@ -635,7 +684,7 @@ class ObjectLightMap:
         self.gutter_key = self.gutter_view = None
         #: What the stretch map (its gutter and coarser levels) was drawn for (draw_light_map), None: not drawn.
         self.stretch_key = None
-        self.widest = None  # the stretch map's largest world units per texel (with stretch_key)
+        self.texel_range = None  # the stretch map's smallest and largest world units per texel (with stretch_key)
         #: map_region of the gutter texels (None: no gutter texels) and LevelRegions of the blurred ones.
         self.gutter_region = self.blur_regions = None
 
@@ -677,8 +726,9 @@ def _uniform_stretch(obj, size) -> tuple:
     return (w, w)
 
 
-def _widest_texel(obj, size) -> float:
-    """The largest world units per texel along u or v over the mesh's triangles (the stretch map's largest)."""
+def _texel_range(obj, size) -> tuple:
+    """(smallest, largest) world units per texel along u or v over the mesh's triangles: the stretch map's range
+    ((0, 0) for a mesh of no uv area)."""
     r = obj.mesh.render
     m = np.asarray(obj.transform, np.float64)[:3, :3]
     p = (r.positions.astype(np.float64) @ m.T)[r.indices.astype(np.int64)]
@@ -687,7 +737,10 @@ def _widest_texel(obj, size) -> float:
     dt = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], -1)  # T×2×2
     ok = np.abs(np.linalg.det(dt)) > 1e-20
     j = dp[ok] @ np.linalg.inv(dt[ok])  # ∂p/∂(u, v)
-    return float(np.linalg.norm(j, axis=1).max() / size) if ok.any() else 0.0
+    if not ok.any():
+        return (0.0, 0.0)
+    lengths = np.linalg.norm(j, axis=1) / size
+    return (float(lengths.min()), float(lengths.max()))
 
 
 def _gutter_view(ctx, lm, mesh, choice):
@@ -747,8 +800,8 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     # blurs do not read it (stretch=False).
     stretch_key = (id(obj.mesh), obj.transform.tobytes(), choice)
     new_stretch = choice.stretch and lm.stretch_key != stretch_key
-    if new_stretch:  # the stretch map's largest texel, for blur_plan (a numpy pass over the triangles: once per stretch map)
-        lm.widest = _widest_texel(obj, choice.size)
+    if new_stretch:  # the stretch map's range, for blur_plan and taps_read (a numpy pass over the triangles: once per stretch map)
+        lm.texel_range = _texel_range(obj, choice.size)
     fragment = "fs_light_map" if new_stretch else "fs_light_map_irradiance"
     entries = (f"vs_light_map{suffix(kinds)}", f"{fragment}{suffix(kinds)}")
     targets = (lm.light, lm.stretch)[:2 if new_stretch else 1]
@@ -769,7 +822,7 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     light, stretch = lm.dilated = lm.gutter_light, lm.gutter_stretch
     total = encode_blurs(gpu, ctx.encoder, light.create_view(), stretch.create_view(), choice.passes(),
                          _uniform_stretch(obj, choice.size), choice.stretch, lm.blurs, lm.blur_regions, ctx,
-                         new_stretch=new_stretch, widest=lm.widest)
+                         new_stretch=new_stretch, texel_range=lm.texel_range)
     lm.stretch_key = stretch_key if choice.stretch else None
     if lm.diffused_texture is not total:
         lm.diffused_texture = total
@@ -857,20 +910,27 @@ def _light_map_view(frame) -> np.ndarray:
     return out
 
 
-def diffusion_cost(cache: bool, width: int = 1024, height: int = 768, frames: int = 8, warmup: int = 2) -> dict:
+def diffusion_cost(cache: bool, width: int = 1024, height: int = 768, frames: int = 8, warmup: int = 2,
+                   floor: bool = False) -> dict:
     """A bench figure: the head with texture-space diffusion at a 1024² light map (frame-wide, d'Eon's profile) vs
     the same head in plain Blinn-Phong, frames interleaved; the light map redrawn every frame (cache=False: what a
-    moving light costs) or kept (a still scene).  Value: the median wall-time ratio (readback included)."""
+    moving light costs) or kept (a still scene); `floor`: every blur pass a copy (blurs_as_copies: what the frame
+    costs on this device with the same passes and no blur).  Value: the median wall-time ratio (readback included)."""
+    from contextlib import nullcontext
+
     from ...render.comparison import interleaved_medians
     from ...render.recipe import Recipe
     from ...render.registry import demo_scene
 
     recipes = {"plain": Recipe(), "diffusion": Recipe(TextureSpaceDiffusion(cache=cache))}
-    med, timestamps = interleaved_medians({name: demo_scene("head-opaque") for name in recipes}, recipes,
-                                          width=width, height=height, frames=frames, warmup=warmup)
+    with blurs_as_copies() if floor else nullcontext():
+        med, timestamps = interleaved_medians({name: demo_scene("head-opaque") for name in recipes}, recipes,
+                                              width=width, height=height, frames=frames, warmup=warmup)
     (pw, pc, pg), (dw, dc, dg) = med["plain"], med["diffusion"]
     ratio = dw / pw if pw > 0 else float("nan")
-    return {"name": f"subsurface / texture-space diffusion, 1024² light map {'kept (still scene)' if cache else 'redrawn every frame (moving light)'} "
+    kept = "kept (still scene)" if cache else "redrawn every frame (moving light)"
+    return {"name": f"subsurface / texture-space diffusion, 1024² light map {kept}"
+                    + (", every blur pass a copy (the floor of its passes)" if floor else "") + " "
                     f"vs plain Blinn-Phong on head-opaque: wall ratio {ratio:.2f} (issue target ≤ 3; {width}x{height}, {frames} frames "
                     f"interleaved; wall {dw:.1f} vs {pw:.1f} ms, CPU {dc:.1f} vs {pc:.1f} ms"
                     + (f", GPU timestamps {dg:.1f} vs {pg:.1f} ms)" if timestamps else ")"),
@@ -898,6 +958,7 @@ PART = {
                                 "a non-overlapping uv layout and no subsurface of its own", {"options": (TextureSpaceDiffusion(),)})},
     "cards": CARDS,
     "bench_rows": (("head-opaque", ("blinn-phong",)), ("head", ("blinn-phong",)), ("head-opaque", ("diffusion",))),
-    "bench_figures": (lambda: diffusion_cost(cache=False), lambda: diffusion_cost(cache=True)),
+    "bench_figures": (lambda: diffusion_cost(cache=False), lambda: diffusion_cost(cache=True),
+                      lambda: diffusion_cost(cache=False, floor=True)),
     "debug_views": {"diffusion-light-map": _light_map_view},
 }
