@@ -181,6 +181,48 @@ def test_normal_scale_scales_the_slopes(renderer):
     assert error.mean() < 1.0 and np.percentile(error, 99) < 3.0
 
 
+# -- the interpolated frame, exactly ---------------------------------------------------------------------------------
+#: A constant map's texel, far from flat (44° off +z), and the normal_scale it is read with.
+TILTED_TEXEL, TILTED_SCALE = (0.85, 0.25, 0.6), 1.25
+
+
+@pytest.mark.parametrize("transform", [ROTATED, MIRRORED @ np.diag([0.7, 0.7, 0.7, 1.0])], ids=["rotated", "mirrored"])
+def test_tilted_map_on_a_coarse_sphere_follows_the_interpolated_frame(renderer, transform):
+    """On a 12 × 6 sphere the interpolated N is up to 4 % short of unit and the interpolated T leans off the
+    plane ⟂ N: the shading normal must be the texel through exactly the frame §16 defines at the pixel,
+    n = N/|N|, t = normalize(T − n(n·T)), b = w·n × t, normal = normalize(x·s·t + y·s·b + z·n), here with N and
+    T interpolated in float64 at embree's hits (rasteriser barycentrics at the pixel centres) from the mesh's
+    own vertex normals and tangents.  A frame left unnormalised or un-orthogonalised, or a wrong handedness, is
+    off by 0.3° to 90°; float32 arithmetic and the hit's barycentrics are within 0.03°."""
+    mesh = cs.Mesh.uv_sphere(0.9, 12, 6)
+    texel = np.round(np.asarray(TILTED_TEXEL) * 255.0) / 255.0 * 2.0 - 1.0  # what the 8-bit map decodes to
+    frame = renderer.render(_scene(mesh, cs.Material(**MATERIAL, normal_map=np.broadcast_to(TILTED_TEXEL, (4, 4, 3)),
+                                                     normal_scale=TILTED_SCALE), transform), OBLIQUE, FLOAT)
+    arrays = mesh.render
+    m = np.asarray(transform, np.float64)[:3, :3]
+    normals = arrays.normals.astype(np.float64) @ np.linalg.inv(m)  # (M⁻ᵀ n) as rows
+    tangents = arrays.tangents[:, :3].astype(np.float64) @ m.T
+    o, d, _ = rc.camera_rays(OBLIQUE, W, H)
+    at = rc.interpolate_at_hits(arrays.positions, arrays.indices, transform, o.reshape(-1, 3), d.reshape(-1, 3),
+                                np.concatenate([normals, tangents], 1)).reshape(H, W, 6)
+    hit = np.all(np.isfinite(at), -1)
+    at = np.where(hit[..., None], at, 1.0)
+    n = at[..., :3] / np.linalg.norm(at[..., :3], axis=-1, keepdims=True)
+    t = at[..., 3:] - n * np.sum(n * at[..., 3:], -1, keepdims=True)
+    t /= np.linalg.norm(t, axis=-1, keepdims=True)
+    handedness = arrays.tangents[0, 3] * np.sign(np.linalg.det(m))
+    assert np.all(arrays.tangents[:, 3] == arrays.tangents[0, 3])  # one handedness on the whole sphere
+    expected = texel[0] * TILTED_SCALE * t + texel[1] * TILTED_SCALE * handedness * np.cross(n, t) + texel[2] * n
+    facing = np.sum(n * -d, -1) > 0.2
+    keep = hit & facing & (frame.aov("object_id") >= 0) & ~rc.silhouette_band(hit, 2)
+    error = dp.angles_deg(frame.aov("normal")[keep], expected[keep])
+    shortfall = 1.0 - np.linalg.norm(at[..., :3][keep], axis=-1) / np.linalg.norm(normals, axis=-1).max()
+    print(f"coarse sphere: mapped normal vs the exact interpolated frame over {keep.sum()} px: mean/p99/max {_stats(error)}°; "
+          f"|N| up to {shortfall.max():.3f} short of its vertices'")
+    assert keep.sum() > 1500 and shortfall.max() > 0.03
+    assert error.max() < 0.05
+
+
 # -- bump + environment map ------------------------------------------------------------------------------------------
 def test_bump_mapped_mirror_reflects_about_the_perturbed_normal(renderer):
     """The lecture's bump + environment map: a mirror (reflectivity 1) with a BumpMap in a direction-encoding

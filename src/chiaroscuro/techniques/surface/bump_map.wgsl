@@ -9,7 +9,8 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let f = tangent_frame(in, sv);
-    return detail_surface(f, in.world, height_normal(f, in.uv, detail.scale.y), in.uv, 1.0, front);
+    // false: as the normal map (normal_map.wgsl).
+    return detail_surface(f, in.world, height_normal(f, in.uv, detail.scale.y, false), in.uv, 1.0, front);
 }
 
 fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {

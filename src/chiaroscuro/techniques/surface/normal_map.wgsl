@@ -10,7 +10,8 @@ fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
 
 fn surface_sample(in: VertexOut, sv: SurfaceVarying, front: bool) -> Surface {
     let f = tangent_frame(in, sv);
-    let n = mapped_normal(f, in.uv);
+    // false: Blinn-Phong reads no t, b (a BRDF that does, Lafortune, computes both forms).
+    let n = mapped_normal(f, in.uv, false);
     return detail_surface(f, in.world, n, in.uv, 1.0, front);
 }
 

@@ -30,6 +30,9 @@ struct TangentFrame {
     b: vec3<f32>,   // unit, world
     n: vec3<f32>,   // the interpolated normal, unit, world, on the mesh's outer side (not turned to the viewer)
     scale: f32,     // world length per unit of the mesh's own length along t (the model's scale)
+    // N and T as interpolated, before Gram–Schmidt (frame_normal's form for slots that read no t, b, n).
+    interpolated_normal: vec3<f32>,
+    interpolated_tangent: vec4<f32>,
 };
 
 // Gram–Schmidt: T ← normalize(T − N(N·T)), B = w·N × T.
@@ -37,7 +40,7 @@ fn tangent_frame(in: VertexOut, sv: SurfaceVarying) -> TangentFrame {
     let n = normalize(in.normal);
     let t = normalize(sv.tangent.xyz - n * dot(n, sv.tangent.xyz));
     let b = select(-1.0, 1.0, sv.tangent.w >= 0.0) * cross(n, t);
-    return TangentFrame(t, b, n, length(sv.tangent.xyz));
+    return TangentFrame(t, b, n, length(sv.tangent.xyz), in.normal, sv.tangent);
 }
 
 // A tangent-space vector in world space, and back.
@@ -47,6 +50,22 @@ fn from_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
 
 fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
     return vec3<f32>(dot(v, f.t), dot(v, f.b), dot(v, f.n));
+}
+
+// normalize(from_tangent(f, v)) for a tangent-space v that is not unit. `frame_read`: the slot reads t, b and n
+// anyway (they are paid for), so through them; else from the interpolated N and T, skipping the frame's own
+// two normalisations (a square root and a division each: lavapipe's costliest arithmetic): with
+// t' = (N·N)T − N(N·T) = |N|²·(the Gram–Schmidt t before its normalisation), v.x·t + v.y·b + v.z·n is
+// (v.x·|N|·t' + v.y·w·N × t' + v.z·|t'|·N) / (|N|·|t'|), whose scale the result's normalisation drops.
+fn frame_normal(f: TangentFrame, v: vec3<f32>, frame_read: bool) -> vec3<f32> {
+    if (frame_read) {
+        return normalize(from_tangent(f, v));
+    }
+    let big_n = f.interpolated_normal;
+    let m = dot(big_n, big_n);
+    let t = m * f.interpolated_tangent.xyz - big_n * dot(big_n, f.interpolated_tangent.xyz);
+    let by = select(-v.y, v.y, f.interpolated_tangent.w >= 0.0);
+    return normalize((v.x * sqrt(m)) * t + by * cross(big_n, t) + (v.z * sqrt(dot(t, t))) * big_n);
 }
 
 // The material's normal map at uv, decoded (n = 2·rgb − 1, not unit). Level 0 without derivatives: the maps
@@ -60,15 +79,14 @@ fn tangent_space_normal(texel: vec3<f32>) -> vec3<f32> {
     return normalize(vec3<f32>(texel.xy * detail.scale.x, texel.z));
 }
 
-// The material's normal map at uv in world space: through the tangent frame, or object space through the
-// normal matrix.
-fn mapped_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
+// The material's normal map at uv in world space: through the tangent frame (frame_normal's `frame_read`), or
+// object space through the normal matrix.
+fn mapped_normal(f: TangentFrame, uv: vec2<f32>, frame_read: bool) -> vec3<f32> {
     let texel = normal_map_texel(uv);
     if (NORMAL_MAP_SPACE == 1u) {
         return normalize((object.normal_matrix * vec4<f32>(texel, 0.0)).xyz);
     }
-    // from_tangent keeps lengths (t, b, n orthonormal): one normalisation, after it.
-    return normalize(from_tangent(f, vec3<f32>(texel.xy * detail.scale.x, texel.z)));
+    return frame_normal(f, vec3<f32>(texel.xy * detail.scale.x, texel.z), frame_read);
 }
 
 // The height field at uv (bilinear, tiling; one mip level).
@@ -85,18 +103,18 @@ fn height_gradient(uv: vec2<f32>) -> vec2<f32> {
 
 // The normal of the surface P + height·h(u, v)·N (raised for height > 0, carved h = 1 at the mesh for the
 // parallax and distance maps, the same slope): N − height·(∂h/∂u·T/|∂P/∂u| + ∂h/∂v·B/|∂P/∂v|).
-fn height_normal(f: TangentFrame, uv: vec2<f32>, height: f32) -> vec3<f32> {
+fn height_normal(f: TangentFrame, uv: vec2<f32>, height: f32, frame_read: bool) -> vec3<f32> {
     let g = height_gradient(uv) * height / detail.texel.xy;
-    return normalize(f.n - g.x * f.t - g.y * f.b);
+    return frame_normal(f, vec3<f32>(-g, 1.0), frame_read);
 }
 
-// The shading normal of a slot that moved the lookup to uv: the normal map's where the material has one,
-// else the height field's.
+// The shading normal of a slot that moved the lookup to uv (it read the frame to move it): the normal map's
+// where the material has one, else the height field's.
 fn detail_normal(f: TangentFrame, uv: vec2<f32>) -> vec3<f32> {
     if (NORMAL_MAPPED) {
-        return mapped_normal(f, uv);
+        return mapped_normal(f, uv, true);
     }
-    return height_normal(f, uv, detail.scale.y);
+    return height_normal(f, uv, detail.scale.y, true);
 }
 
 // A Surface from a detail slot's result (normal and base normal turned to the viewer on back faces).
