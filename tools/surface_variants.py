@@ -8,7 +8,7 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|normal [--frames 10]"""
+    python tools/surface_variants.py offset|occlusion|distance|normal|frame|sampler [--frames 10]"""
 
 from __future__ import annotations
 
@@ -113,9 +113,9 @@ NO_SLOPE_READ = (SLOPE_READ, "return vec2<f32>(0.01 * uv.x, 0.0);")
 FRAME_REBUILD = """    let n = normalize(in.normal);
     let t = normalize(sv.tangent.xyz - n * dot(n, sv.tangent.xyz));
     let b = select(-1.0, 1.0, sv.tangent.w >= 0.0) * cross(n, t);
-    return TangentFrame(t, b, n, length(sv.tangent.xyz));"""
-NO_FRAME_REBUILD = (FRAME_REBUILD, "    return TangentFrame(sv.tangent.xyz, cross(in.normal, sv.tangent.xyz), in.normal, 1.0);")
-NO_HEIGHT_NORMAL = ("return height_normal(f, uv, detail.scale.y);", "return f.n + 0.0 * uv.x;")
+    return TangentFrame(t, b, n, length(sv.tangent.xyz), in.normal, sv.tangent);"""
+NO_FRAME_REBUILD = (FRAME_REBUILD, "    return TangentFrame(sv.tangent.xyz, cross(in.normal, sv.tangent.xyz), in.normal, 1.0, in.normal, sv.tangent);")
+NO_HEIGHT_NORMAL = ("return height_normal(f, uv, detail.scale.y, true);", "return f.n + 0.0 * uv.x;")
 NO_MOVED_POSITION = ("let position = in.world + f.scale * from_tangent(f, vec3<f32>(shift, -c * detail.scale.y));",
                      "let position = in.world + 0.0 * shift.x;")
 NO_VIEW_IN_TANGENT_SPACE = ("let v = to_tangent(f, toward_eye(in.world));", "let v = vec3<f32>(0.1, 0.2, 0.9);")
@@ -186,13 +186,71 @@ def distance_set():
             Variant("0 steps - slope read", "distance-map", DISTANCE, {DM: (NO_MARCH,), FRAME: (NO_SLOPE_READ,)})]
 
 
+#: The mapped or bumped normal through the normalised frame (frame_normal's form for slots that read t and b:
+#: the code before the interpolated-frame form, two more square roots and divisions).
+MAP_THROUGH_UNIT_FRAME = {"normal_map.wgsl": (("mapped_normal(f, in.uv, false)", "mapped_normal(f, in.uv, true)"),)}
+BUMP_THROUGH_UNIT_FRAME = {"bump_map.wgsl": (("height_normal(f, in.uv, detail.scale.y, false)", "height_normal(f, in.uv, detail.scale.y, true)"),)}
+NO_FINAL_NORMALISE = ("return normalize((v.x * sqrt(m)) * t", "return ((v.x * sqrt(m)) * t")
+#: Two-channel maps, z = sqrt(1 − x² − y²) (half the channels to filter).
+XY_DECODE = "\n    return vec3<f32>(xy, sqrt(max(1.0 - dot(xy, xy), 0.0)));"
+XY_READ = (NORMAL_READ, "let xy = textureSampleLevel(normal_map, detail_sampler, texture_uv(uv), 0.0).xy * 2.0 - 1.0;" + XY_DECODE)
+XY_READ_SNORM = (NORMAL_READ, "let xy = textureSampleLevel(normal_map, detail_sampler, texture_uv(uv), 0.0).xy;" + XY_DECODE)
+
+
+def _two_channel_views(fmt):
+    """detail.normal_map_view swapped for a two-channel copy of the material's map (rg8unorm: its x, y bytes;
+    rg8snorm: 2·rgb − 1 rounded to 127ths)."""
+    from chiaroscuro.techniques.surface import detail
+
+    def texels(n):
+        if fmt == "rg8unorm":
+            return np.ascontiguousarray(n[..., :2])
+        return np.clip(np.round((n[..., :2] * (2.0 / 255.0) - 1.0) * 127.0), -127, 127).astype(np.int8)
+    return ((detail, "normal_map_view", lambda gpu, material: detail._view(gpu, material.normal_map, fmt, "normal map " + fmt, texels)),)
+
+
 def normal_set():
-    return [Variant("plain", "plain"), Variant("normal map", "normal-map", (maps, "NORMAL_MAP_SLOT")),
-            Variant("- its read", "normal-map", (maps, "NORMAL_MAP_SLOT"), {FRAME: (NO_NORMAL_READ,)}),
+    nm = (maps, "NORMAL_MAP_SLOT")
+    return [Variant("plain", "plain"), Variant("normal map", "normal-map", nm),
+            Variant("through the unit frame", "normal-map", nm, MAP_THROUGH_UNIT_FRAME),
+            Variant("- final normalise", "normal-map", nm, {FRAME: (NO_FINAL_NORMALISE,)}),
+            Variant("rgba8, xy read, z rebuilt", "normal-map", nm, {FRAME: (XY_READ,)}),
+            Variant("rg8unorm, z rebuilt", "normal-map", nm, {FRAME: (XY_READ,)}, swaps=_two_channel_views("rg8unorm")),
+            Variant("rg8snorm, z rebuilt", "normal-map", nm, {FRAME: (XY_READ_SNORM,)}, swaps=_two_channel_views("rg8snorm")),
+            Variant("- its read", "normal-map", nm, {FRAME: (NO_NORMAL_READ,)}),
             Variant("vertex-frame (no map)", "vertex-frame")]
 
 
-SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "normal": normal_set}
+def frame_set():
+    """The interpolated-frame form against the normalised frame's, twice over, for the normal and the bump map."""
+    nm, bump = (maps, "NORMAL_MAP_SLOT"), (maps, "BUMP_MAP_SLOT")
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("normal map" + again, "normal-map", nm), Variant("nm, unit frame" + again, "normal-map", nm, MAP_THROUGH_UNIT_FRAME),
+                Variant("bump map" + again, "bump-map", bump), Variant("bump, unit frame" + again, "bump-map", bump, BUMP_THROUGH_UNIT_FRAME)]
+    return out
+
+
+def _sampler_swaps(**desc):
+    """Every surface module's map_sampler replaced by one with `desc` changed."""
+    from chiaroscuro.gpu.pipelines import sampler
+    base = dict(mag_filter="linear", min_filter="linear", mipmap_filter="linear", address_mode_u="repeat", address_mode_v="repeat")
+    return tuple((m, "map_sampler", lambda gpu: sampler(gpu, **{**base, **desc})) for m in (maps, parallax, distance_map))
+
+
+def sampler_set():
+    """The maps' sampler with mipmap_filter "nearest", and with its level clamped to 0..0 (the maps have one level)."""
+    out = [Variant("plain", "plain")]
+    for label, plane, slot in (("normal map", "normal-map", (maps, "NORMAL_MAP_SLOT")), ("bump map", "bump-map", (maps, "BUMP_MAP_SLOT")),
+                               ("POM 32", "parallax", PARALLAX), ("POM by angle", "parallax-by-angle", PARALLAX),
+                               ("distance map", "distance-map", DISTANCE)):
+        out += [Variant(label, plane, slot), Variant(f"{label}, mip nearest", plane, slot, swaps=_sampler_swaps(mipmap_filter="nearest")),
+                Variant(f"{label}, lod 0..0", plane, slot, swaps=_sampler_swaps(mipmap_filter="nearest", lod_min_clamp=0.0, lod_max_clamp=0.0))]
+    return out
+
+
+SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "normal": normal_set, "frame": frame_set,
+        "sampler": sampler_set}
 
 
 def main() -> int:
