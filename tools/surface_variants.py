@@ -209,9 +209,22 @@ def _two_channel_views(fmt):
     return ((detail, "normal_map_view", lambda gpu, material: detail._view(gpu, material.normal_map, fmt, "normal map " + fmt, texels)),)
 
 
+MAPPED = "    let n = mapped_normal(f, in.uv, false);"
+
+
+def _normal_from(expr: str) -> dict:
+    """The normal map slot's normal replaced by `expr` (keeping alive what it reads: varyings, the map)."""
+    return {"normal_map.wgsl": ((MAPPED, f"    let n = toward_viewer({expr}, true);"),)}
+
+
 def normal_set():
     nm = (maps, "NORMAL_MAP_SLOT")
     return [Variant("plain", "plain"), Variant("normal map", "normal-map", nm),
+            Variant("floor: vertex normal only", "normal-map", nm, _normal_from("in.normal")),
+            Variant("floor: + uv varying", "normal-map", nm, _normal_from("in.normal + 1e-6 * vec3<f32>(in.uv, 0.0)")),
+            Variant("floor: + uv, tangent", "normal-map", nm,
+                    _normal_from("in.normal + 1e-6 * (vec3<f32>(in.uv, 0.0) + sv.tangent.xyz * sv.tangent.w)")),
+            Variant("floor: + uv, the read", "normal-map", nm, _normal_from("in.normal + 1e-6 * normal_map_texel(in.uv)")),
             Variant("through the unit frame", "normal-map", nm, MAP_THROUGH_UNIT_FRAME),
             Variant("- final normalise", "normal-map", nm, {FRAME: (NO_FINAL_NORMALISE,)}),
             Variant("rgba8, xy read, z rebuilt", "normal-map", nm, {FRAME: (XY_READ,)}),
