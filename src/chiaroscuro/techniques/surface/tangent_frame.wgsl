@@ -53,19 +53,20 @@ fn to_tangent(f: TangentFrame, v: vec3<f32>) -> vec3<f32> {
 }
 
 // normalize(from_tangent(f, v)) for a tangent-space v that is not unit. `frame_read`: the slot reads t, b and n
-// anyway (they are paid for), so through them; else from the interpolated N and T, skipping the frame's own
-// two normalisations (a square root and a division each: lavapipe's costliest arithmetic): with
-// t' = (N·N)T − N(N·T) = |N|²·(the Gram–Schmidt t before its normalisation), v.x·t + v.y·b + v.z·n is
-// (v.x·|N|·t' + v.y·w·N × t' + v.z·|t'|·N) / (|N|·|t'|), whose scale the result's normalisation drops.
+// anyway (they are paid for), so through them; else from the interpolated N and T, skipping the normalisation of
+// t (a square root and a division: lavapipe's costliest arithmetic): with n = N/|N| (an inverse square root) and
+// t' = T − n(n·T) (the Gram–Schmidt t before its normalisation), v.x·t + v.y·b + v.z·n is
+// (v.x·t' + v.y·w·n × t' + v.z·|t'|·n) / |t'|, whose scale the result's normalisation drops. n is made unit first
+// so the sum grows only as |T| (the model's scale): with N unnormalised it grew as |N|³·|T| and overflowed float32
+// for an axis squashed below ~4e-7.
 fn frame_normal(f: TangentFrame, v: vec3<f32>, frame_read: bool) -> vec3<f32> {
     if (frame_read) {
         return normalize(from_tangent(f, v));
     }
-    let big_n = f.interpolated_normal;
-    let m = dot(big_n, big_n);
-    let t = m * f.interpolated_tangent.xyz - big_n * dot(big_n, f.interpolated_tangent.xyz);
+    let n = f.interpolated_normal * inverseSqrt(dot(f.interpolated_normal, f.interpolated_normal));
+    let t = f.interpolated_tangent.xyz - n * dot(n, f.interpolated_tangent.xyz);
     let by = select(-v.y, v.y, f.interpolated_tangent.w >= 0.0);
-    return normalize((v.x * sqrt(m)) * t + by * cross(big_n, t) + (v.z * sqrt(dot(t, t))) * big_n);
+    return normalize(v.x * t + by * cross(n, t) + (v.z * sqrt(dot(t, t))) * n);
 }
 
 // The material's normal map at uv, decoded (n = 2·rgb − 1, not unit). Level 0 without derivatives: the maps
