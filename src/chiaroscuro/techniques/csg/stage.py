@@ -72,11 +72,15 @@ from ...render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER, shaded_parts, sha
 from ...render.varyings import vertex_entries
 from ...scene.scene import WeakScene
 from ... import math3d
+from .facing import FacingIndices, IndexSource
 
 #: Views whose frame plans are kept (least recently used dropped): an accumulated frame plans every sub-frame's
 #: jittered view, so 64 keep the plans (and their sampled sequences) of frames of up to 63 sub-frames; a cache of
 #: 8 that was cleared when full re-planned every sub-frame of aa16 on every frame.
 PLANS_KEPT = 64
+#: Still views cull back faces on the CPU (facing.py): culled draws submit only the triangles they keep.
+#: Pixels are the same either way (tests/csg/test_facing.py); False is the bench's A/B baseline.
+CULL_ON_CPU = True
 
 
 SHADER = "techniques/csg/csg.wgsl"
@@ -281,6 +285,9 @@ class FramePlan:
     height: int
     #: The SCS sequences were shortened by sampling (scs.sample_sequence).
     sampled: bool = False
+    #: Per primitive, the triangles a draw culling one side keeps in this view (facing.FacingIndices), from the
+    #: plan's second use; None: every draw reads its mesh's whole index buffer.
+    facing: FacingIndices | None = None
 
     @property
     def union_rect(self):
@@ -334,21 +341,25 @@ def screen_boxes(tables: SceneTables, camera, width, height):
 def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampler=None) -> FramePlan:
     """The frame's products, algorithms, candidates and sequences (cached per view and scene version).
 
-    `sampler(product)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
+    `sampler(product, shaded draws, facing)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
     GPU (scs.sample_sequence) — the second time a plan is used, so frames that are drawn once (an edit, a
     moving camera) never pay for the sampling and still views get the short sequence from then on; the same
-    sampling pass counts what each shading draw shades, and the draws that shade nothing are dropped."""
+    sampling pass counts what each shading draw shades, and the draws that shade nothing are dropped.  At
+    that second use the plan also gets its CPU back-face culling (facing.FacingIndices, with CULL_ON_CPU)."""
     key = (camera.view_projection(width, height).tobytes(), width, height, algorithm)
     plan = tables.plans.get(key)
     if plan is not None:
         tables.plans.move_to_end(key)
         if sampler is not None and not plan.sampled:
             plan.sampled = True
+            if CULL_ON_CPU:
+                records = [r for p in plan.products for r in p.intersected + p.subtracted]
+                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), records)
             # Shading draws that shade nothing on any sampled product's depth are dropped (scs.sample_sequence);
             # a product that was not sampled (Goldfeather) or not counted keeps all of its own.
             kept = set()
             for p in plan.products:
-                seen = sampler(p, shade_draws([p])) if p.algorithm == "scs" else None
+                seen = sampler(p, shade_draws([p]), plan.facing) if p.algorithm == "scs" else None
                 kept |= shade_draws([p]) if seen is None else seen
             plan.shade_draws = [d for d in plan.shade_draws if d in kept]
         return plan
@@ -437,7 +448,7 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
 class PassWriter:
     """Draws into one render pass: primitives through vs_csg, full-screen quads through vs_screen."""
 
-    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=()):
+    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=(), facing=None):
         self.gpu, self.rp, self.tables = gpu, rp, tables
         self.width, self.height = width, height
         self.color_formats = tuple(color_formats)
@@ -446,6 +457,8 @@ class PassWriter:
         self._pipeline = None
         self._mesh = None
         self._ref = None
+        self._cull = Cull.NONE  # the cull mode of the last use(): which facing range a draw reads
+        self._indices = IndexSource(rp, facing)
         rp.set_bind_group(0, frame_group)
         rp.set_bind_group(1, tables.group)
 
@@ -455,6 +468,7 @@ class PassWriter:
             self._pipeline = pipeline
 
     def use(self, state: PassState, fragment=None, constants=()):
+        self._cull = state.cull
         self._set(render_pipeline(self.gpu, SHADER, state, self.color_formats, self.depth_format, self.layouts,
                                   vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg", fragment_entry=fragment,
                                   constants=constants))
@@ -463,9 +477,9 @@ class PassWriter:
         mesh = self.tables.meshes[record]
         if mesh is not self._mesh:
             self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
-            self.rp.set_index_buffer(mesh.index_buffer, "uint32")
             self._mesh = mesh
-        self.rp.draw_indexed(mesh.index_count, 1, 0, 0, 4 * record + bias)
+        first, count = self._indices.bind(record, mesh, self._cull)
+        self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
 
     def ref(self, value: int):
         if value != self._ref:
@@ -536,7 +550,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     first = target()
     if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
-        writer = PassWriter(gpu, rp, tables, frame_group, w, h)
+        writer = PassWriter(gpu, rp, tables, frame_group, w, h, facing=plan.facing)
         scs.encode_product(writer, plan.products[0])
         rp.end()
         return
@@ -561,7 +575,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
         module = scs if product.algorithm == "scs" else goldfeather
         for job in module.scratch_jobs(product):
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
-            writer = PassWriter(gpu, rp, tables, frame_group, w, h)
+            writer = PassWriter(gpu, rp, tables, frame_group, w, h, facing=plan.facing)
             job(writer)
             rp.end()
             pending.append(product.rect)
@@ -593,6 +607,7 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
     groups = tables.forward_groups(sg)
     current = bound = mesh = None
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
+    indices = IndexSource(rp, plan.facing)
     for record, side, bias in plan.shade_draws:
         part = tables.parts[record]
         spec = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None, (DEFAULT_ENTRIES[0], fragment))
@@ -617,8 +632,8 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
         if tables.meshes[record] is not mesh:
             mesh = tables.meshes[record]
             rp.set_vertex_buffer(0, mesh.vertex_buffer)
-            rp.set_index_buffer(mesh.index_buffer, "uint32")
-        rp.draw_indexed(mesh.index_count, 1, 0, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
+        first, count = indices.bind(record, mesh, (SHADE_FRONT if side == "front" else SHADE_BACK).cull)
+        rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
 
 
 # --------------------------------------------------------------------------- the stages
@@ -650,9 +665,9 @@ def _stage_depth(ctx, shared):
     scratch = scratch_for(ctx.renderer)
     from . import scs
 
-    def sampler(product, shaded):
+    def sampler(product, shaded, facing):
         return scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
-                                   ctx.width, ctx.height, shaded)
+                                   ctx.width, ctx.height, shaded, facing)
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan

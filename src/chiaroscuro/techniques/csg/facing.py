@@ -1,0 +1,89 @@
+"""Back-face culling on the CPU, once per still view: per primitive, the triangles a culled draw can keep.
+
+On lavapipe every triangle a draw submits costs vertex shading, clipping and setup before the rasteriser
+culls it by its facing, and nearly every CSG draw culls one side (SCS's marks and pushes, Goldfeather's
+candidates, the shading pass).  For a view drawn again (a plan's second use, stage.plan_frame) the
+triangles that face each way are known on the CPU, so each primitive gets two index ranges in one buffer:
+
+- "not back": the triangles that may face the eye (a draw culling back faces keeps only these),
+- "not front": the triangles that may face away (a draw culling front faces),
+
+each in the mesh's own triangle order, so a draw rasterises the same triangles in the same order as before
+and every fragment, depth and stencil op is the same: pixels are bit-identical.  A triangle is dropped only
+when its facing is certain: near edge-on triangles, degenerate ones and those with a vertex on or behind the
+eye plane stay in both ranges, and the GPU still culls them as before.  Draws that cull nothing (Goldfeather's
+classification, the depth-complexity view) keep the mesh's own index buffer.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ...gpu.flags import BU
+from ...gpu.state import Cull
+
+#: A triangle's facing counts as certain when |det| of its clip-space (x, y, w) rows exceeds this fraction of
+#: |r0|·|r1 − r0|·|r2 − r0| (about the sine of the angle between the eye ray and its plane, times the sine of
+#: a corner angle): far above float32's rounding of the GPU's own screen-space area (~1e-6 relative).
+CERTAIN = 1e-4
+#: A vertex with clip w at most this (on or behind the eye plane) makes the facing uncertain (clipping).
+MIN_W = 1e-6
+
+
+def facing_masks(positions, indices, model, view_projection):
+    """(front, back) per triangle: certainly facing the eye / certainly facing away in this view.
+
+    Front-facing (counter-clockwise in NDC, WebGPU's front_face "ccw") is det[[x0,y0,w0],[x1,y1,w1],[x2,y2,w2]]
+    > 0 of the clip-space vertices when every w > 0: that determinant is w0·w1·w2 times twice the triangle's
+    signed area in NDC, for any projection (perspective, orthographic, jittered).  The depth bias of the CSG
+    passes (csg_clip.wgsl) moves clip z only, so it never changes a facing."""
+    m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
+    p = np.asarray(positions, np.float64)
+    clip = p @ m[:, :3].T + m[:, 3]  # K × (x, y, z, w)
+    rows = clip[:, [0, 1, 3]][np.asarray(indices, np.int64).reshape(-1, 3)]  # T × 3 vertices × (x, y, w)
+    r0, e1, e2 = rows[:, 0], rows[:, 1] - rows[:, 0], rows[:, 2] - rows[:, 0]
+    det = np.einsum("ij,ij->i", r0, np.cross(e1, e2))
+    scale = np.linalg.norm(r0, axis=1) * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
+    certain = (np.abs(det) > CERTAIN * scale) & np.all(rows[:, :, 2] > MIN_W, axis=1)
+    return certain & (det > 0), certain & (det < 0)
+
+
+class FacingIndices:
+    """One index buffer holding, per record, its "not back" and "not front" triangles (see the module)."""
+
+    def __init__(self, gpu, tables, view_projection, records):
+        chunks, self.ranges, first = [], {}, 0
+        for r in sorted(set(records)):
+            arrays = tables.prims[r].mesh.render
+            tris = np.asarray(arrays.indices, np.uint32).reshape(-1, 3)
+            front, back = facing_masks(arrays.positions, tris, tables.models[r], view_projection)
+            not_back, not_front = tris[~back].ravel(), tris[~front].ravel()
+            self.ranges[r] = {Cull.BACK: (first, not_back.size), Cull.FRONT: (first + not_back.size, not_front.size)}
+            chunks += [not_back, not_front]
+            first += not_back.size + not_front.size
+        data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
+        self.index_count = int(data.size)
+        self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),
+                                                         usage=BU.INDEX)
+
+    def range(self, record: int, cull: Cull):
+        """(first index, count) of the record's triangles a draw culling `cull` keeps, or None: the mesh's own."""
+        per = self.ranges.get(record)
+        return None if per is None else per.get(cull)
+
+
+class IndexSource:
+    """Binds, in one render pass, the index buffer each draw reads: the plan's facing ranges for a draw that
+    culls a side (when the plan has them), else the mesh's own; a buffer already bound is not bound again."""
+
+    def __init__(self, rp, facing: FacingIndices | None):
+        self.rp, self.facing, self.bound = rp, facing, None
+
+    def bind(self, record: int, mesh, cull: Cull):
+        """(first index, index count) of the draw of `record` (its GpuMesh `mesh`) under `cull`."""
+        r = self.facing.range(record, cull) if self.facing is not None and cull is not Cull.NONE else None
+        buffer, first, count = (mesh.index_buffer, 0, mesh.index_count) if r is None else (self.facing.buffer, *r)
+        if buffer is not self.bound:
+            self.rp.set_index_buffer(buffer, "uint32")
+            self.bound = buffer
+        return first, count

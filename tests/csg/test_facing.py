@@ -1,0 +1,129 @@
+"""CPU back-face culling of still views (techniques/csg/facing.py).
+
+A view's second frame draws each culled CSG draw from the triangles that can face the kept side.  Checked:
+the per-triangle facing against the eye's side of each triangle's plane in world space (a different formula:
+no projection, no clip space); frames culled on the CPU bit-identical to frames that are not (colour, depth
+and an AOV, SCS and Goldfeather, non-convex layers, the camera inside a solid), and still the exact
+Boolean's depth (manifold3d ray cast with embree).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import chiaroscuro as cs
+from chiaroscuro.techniques.csg import facing, stage
+
+from .oracle import compare, exact_depth
+from .test_csg_render import FOV, H, RECIPES, TARGET, W, _camera, _scene
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    return cs.Renderer(W, H)
+
+
+def _world_facing(mesh, model, camera):
+    """+1 / −1 per triangle: the eye on the outer / inner side of its plane (outward = counter-clockwise
+    winding), and the cosine between the plane's normal and the ray to the eye (orthographic: the view axis)."""
+    r = mesh.render
+    p = r.positions.astype(np.float64) @ model[:3, :3].T + model[:3, 3]
+    a, b, c = (p[r.indices.reshape(-1, 3)[:, k]] for k in range(3))
+    n = np.cross(b - a, c - a)
+    to_eye = -camera.forward[None, :] if camera.orthographic else camera.eye[None, :] - a
+    cos = np.einsum("ij,ij->i", n, to_eye) / (np.linalg.norm(n, axis=1) * np.linalg.norm(to_eye, axis=1) + 1e-300)
+    return np.sign(cos), cos
+
+
+CAMERAS = {
+    "perspective": cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), fov_y=40.0, near=0.5, far=None),
+    "orthographic": cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), near=0.5, far=20.0, orthographic=True, ortho_height=4.0),
+    "jittered": cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), fov_y=40.0, near=0.5, far=None).with_jitter(0.37, -0.21),
+    "close": cs.Camera.look_at((0.9, 0.2, 0.3), (0, 0, 0), fov_y=70.0, near=0.05, far=None),
+}
+
+
+@pytest.mark.parametrize("view", sorted(CAMERAS))
+def test_certain_facings_agree_with_the_eye_side_of_each_plane(view):
+    camera = CAMERAS[view]
+    rng = np.random.default_rng(7)
+    meshes = [cs.csg.sphere(0.7, 40).mesh,
+              cs.Mesh.torus(0.6, 0.2, 48, 24, name="torus"), cs.csg.box((1.0, 0.6, 1.4)).mesh]
+    dropped = total = 0
+    for mesh in meshes:
+        for _ in range(4):
+            model = cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.8, 0.8, 3)),
+                                      cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360)))
+            front, back = facing.facing_masks(mesh.render.positions, mesh.render.indices, model,
+                                              camera.view_projection(W, H))
+            sign, cos = _world_facing(mesh, model, camera)
+            assert not (front & back).any()
+            assert np.all(sign[front] > 0) and np.all(sign[back] < 0), "a certain facing contradicts the plane's side"
+            uncertain = ~(front | back)
+            # What stays uncertain is near edge-on (or on / behind the eye plane, only in the close view).
+            if view != "close":
+                assert np.all(np.abs(cos[uncertain]) < 1e-3), np.abs(cos[uncertain]).max()
+            dropped += int((front | back).sum())
+            total += len(cos)
+    print(f"{view}: facing certain for {dropped} of {total} triangles")
+    # The close view's eye sits among the solids: triangles crossing its eye plane stay (clipping decides).
+    assert dropped >= (0.8 if view == "close" else 0.97) * total
+
+
+def test_a_triangle_behind_the_eye_stays_in_both_ranges():
+    camera = CAMERAS["perspective"]
+    eye, fwd = camera.eye, camera.forward
+    behind = eye - 2.0 * fwd  # a triangle behind the eye, and one straddling the eye plane
+    side = np.cross(fwd, (0, 1, 0))
+    side /= np.linalg.norm(side)
+    up = np.cross(side, fwd)
+    pts = np.array([behind, behind + side, behind + up, eye + 0.5 * fwd, eye - 0.5 * fwd + side, eye + up], np.float32)
+    front, back = facing.facing_masks(pts, np.array([[0, 1, 2], [3, 4, 5]], np.uint32), np.eye(4),
+                                      camera.view_projection(W, H))
+    assert not front.any() and not back.any()
+
+
+GRID = cs.csg.Difference(cs.csg.box(2.0), *[cs.csg.sphere(0.58, 20).transformed(cs.math3d.translate((x, y, z)))
+                                            for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+TORUS = cs.csg.solid(cs.Mesh.torus(0.7, 0.25, 40, 20, name="torus"))
+CASES = {
+    "grid of 27, scs": (GRID, "scs", (3.0, 2.5, 4.5)),
+    "grid of 27, goldfeather": (GRID, "goldfeather", (3.0, 2.5, 4.5)),
+    "logo, scs": ((cs.csg.box(1.6) & cs.csg.sphere(1.05, 32)) - cs.csg.cylinder(2.4, 0.4, segments=24)
+                  - cs.csg.cylinder(2.4, 0.4, segments=24).transformed(cs.math3d.rotate((1, 0, 0), 90)), "scs", (3.2, 2.4, 4.4)),
+    "torus layers, goldfeather": ((cs.csg.box(1.8) - TORUS) | (TORUS.transformed(cs.math3d.translate((0.4, 0.9, 0)))
+                                                                & cs.csg.sphere(1.0, 24)), "goldfeather", (3.2, 2.4, 4.4)),
+    "camera inside a subtracted solid": (cs.csg.box(2.0) - cs.csg.sphere(0.9, 24).transformed(cs.math3d.translate((0.6, 0.4, 0.6))),
+                                         "goldfeather", (0.7, 0.5, 0.75)),
+}
+
+
+def _two_frames(renderer, node, algo, eye):
+    """A view's second frame (planned, sampled and, with stage.CULL_ON_CPU, culled on the CPU) and its plan."""
+    scene, cam = _scene(node), _camera(eye)
+    renderer.render(scene, cam, RECIPES[algo])
+    frame = renderer.render(scene, cam, RECIPES[algo])
+    tables = stage.scene_tables(renderer.gpu, scene, algo)
+    return frame, tables.plans[(frame.camera.view_projection(W, H).tobytes(), W, H, algo)]
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkeypatch):
+    node, algo, eye = CASES[case]
+    culled, plan = _two_frames(renderer, node, algo, eye)
+    assert plan.facing is not None
+    full_indices = sum(2 * renderer_mesh.index_count for renderer_mesh in
+                       (stage.scene_tables(renderer.gpu, culled._scene, algo).meshes[r] for r in plan.facing.ranges))
+    picture = (culled.color.copy(), culled.depth_ndc.copy(), culled.aov("normal").copy())
+    monkeypatch.setattr(stage, "CULL_ON_CPU", False)
+    unculled, plan_off = _two_frames(renderer, node, algo, eye)
+    assert plan_off.facing is None
+    print(f"{case}: culled draws read {plan.facing.index_count} of {full_indices} indices")
+    # Each range keeps about half its mesh; from inside a solid, triangles crossing the eye plane keep both.
+    assert plan.facing.index_count < (0.8 if "inside" in case else 0.62) * full_indices
+    assert np.array_equal(picture[0], unculled.color)
+    assert np.array_equal(picture[1], unculled.depth_ndc)
+    assert np.array_equal(picture[2], unculled.aov("normal"), equal_nan=True)  # NaN where nothing is drawn
+    ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
+    assert compare(culled.depth, ref, band)["agree"] >= 0.99
