@@ -224,3 +224,16 @@ def test_saved_frames_are_named_in_plain_ascii():
     names = [run_pair.slug(label) for label, *_ in run_pair.chiaroscuro_rows("map")]
     assert names == ["chiaroscuro-map-redrawn-every-frame", "chiaroscuro-map-redrawn-5x5-PCF",
                      "chiaroscuro-map-redrawn-2048-default", "chiaroscuro-map-cached"]
+
+
+def test_the_still_view_draws_off_row_is_never_our_best():
+    """The A/B baseline (SCS with CPU culling and merged draws off) is listed beside our settings; the ratio to
+    OpenCSG takes our best real setting even when the baseline row happens to be faster, and repeated pairs
+    give the median of the pairs' ratios."""
+    runner = _load_opencsg_runner()
+    theirs = {"SCS+OQ": {"csg_ms": 5.0, "frame_ms": 40.0, "frame_cpu_ms": 40.0}}
+    ours = [{"scs": {"frame_ms": f, "frame_cpu_ms": f}, "goldfeather": {"frame_ms": 90.0, "frame_cpu_ms": 90.0},
+             "scs, still-view draws off": {"frame_ms": 1.0, "frame_cpu_ms": 1.0}} for f in (20.0, 24.0, 36.0)]
+    assert runner.best(ours[0], runner.BASELINES)[0] == "scs"
+    r = runner.pair_ratios([(theirs, o) for o in ours])
+    assert r["wall"] == pytest.approx(0.6) and r["wall_range"] == [0.5, 0.9] and r["pairs"] == 3

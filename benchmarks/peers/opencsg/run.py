@@ -2,7 +2,7 @@
 """chiaroscuro's image-space CSG side by side with OpenCSG (and with manifold3d booleans).
 
     python benchmarks/peers/opencsg/run.py [--size 512] [--frames 20] [--models csg-spheres,csg-logo,csg-grid]
-                                           [--json FILE] [--save-dir DIR] [--no-manifold]
+                                           [--json FILE] [--save-dir DIR] [--no-manifold] [--repeats 3]
 
 1. Builds `ocsg_models` (setup.sh: apt packages + g++) unless it is there.
 2. Writes each model's primitives — the triangles chiaroscuro draws, in world space — to a file the
@@ -13,7 +13,11 @@
    - OpenCSG "frame": OpenCSG::render() + the shading pass (depth `equal`) + glFinish(), wall and process
      CPU time (std::clock); "csg": OpenCSG::render() + glFinish() alone;
    - chiaroscuro "frame": renderer.render() until the GPU is done (depth, shading, the empty forward pass),
-     no readback, wall and process CPU time; "csg": GPU time of the CSG depth passes (timestamps).
+     no readback, wall and process CPU time; "csg": GPU time of the CSG depth passes (timestamps).  Our
+     settings' frames are taken in turns (SETTINGS), one of them SCS with the still-view draws off (CPU
+     back-face culling and merged draws, stage.CULL_ON_CPU / MERGE_DRAWS): the A/B line of the report.
+   With --repeats N the OpenCSG run and ours alternate N times per model: every figure is the median over
+   the runs, the ratio the median of the N pairs' ratios (their range beside it).
    The fair figure is the whole frame against the whole frame: chiaroscuro's best setting ÷ OpenCSG's best
    setting by whole frame, wall and CPU (issue 13's target ≤ 0.5).  "csg" figures are listed per setting
    only: GPU timestamps against a wall time including glFinish are not the same measure.
@@ -112,30 +116,72 @@ class _Sync:
         self.gpu.queue.read_buffer(self.buffer)
 
 
-def run_chiaroscuro(renderer, scene, frames, algorithms=("scs", "goldfeather")) -> dict:
+#: Our settings: name -> (csg algorithm, still-view draws on). "still-view draws" are the plan's CPU back-face
+#: culling and merged draws (stage.CULL_ON_CPU, stage.MERGE_DRAWS); the row without them is the A/B baseline,
+#: listed but never taken as our best.
+SETTINGS = {"scs": ("scs", True), "goldfeather": ("goldfeather", True), "scs, still-view draws off": ("scs", False)}
+BASELINES = {"scs, still-view draws off"}
+
+
+def _still_view_draws(on: bool):
+    stage.CULL_ON_CPU = stage.MERGE_DRAWS = on
+
+
+def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> dict:
+    """Every setting's frames in turns (a, b, c, a, b, c, …), each on its own copy of the scene (plans are kept
+    per scene, and the still-view switches act when a plan is used the second time)."""
     sync = _Sync(renderer.gpu)
-    out = {}
-    for algo in algorithms:
-        recipe = cs.Recipe(csg=algo)
+    runs = {}
+    for name in settings:
+        algo, on = SETTINGS[name]
+        scene, recipe = cs.demo_scene(scene_name), cs.Recipe(csg=algo)
+        _still_view_draws(on)
         for _ in range(3):
             renderer.render(scene, scene.camera, recipe)
-        sync()
-        walls, cpus, csg_ms, gpu_ms = [], [], [], []
-        passes = ()
+        runs[name] = (scene, recipe, on, {"walls": [], "cpus": [], "csg": [], "gpu": [], "passes": 0})
+    sync()
+    try:
         for _ in range(frames):
-            c0, t0 = time.process_time(), time.perf_counter()
-            frame = renderer.render(scene, scene.camera, recipe)
-            sync()
-            walls.append((time.perf_counter() - t0) * 1e3)
-            cpus.append((time.process_time() - c0) * 1e3)
-            t = frame.timings
-            csg_ms.append(sum(v for k, v in t["passes"].items() if k.startswith("csg") and k != "csg shade"))
-            gpu_ms.append(t["gpu_ms"])
-            passes = frame.passes
-        out[algo] = {"csg_ms": statistics.median(csg_ms), "frame_ms": statistics.median(walls),
-                     "frame_cpu_ms": statistics.median(cpus),
-                     "gpu_ms": statistics.median(gpu_ms), "passes": len(passes)}
+            for name, (scene, recipe, on, rows) in runs.items():
+                _still_view_draws(on)
+                c0, t0 = time.process_time(), time.perf_counter()
+                frame = renderer.render(scene, scene.camera, recipe)
+                sync()
+                rows["walls"].append((time.perf_counter() - t0) * 1e3)
+                rows["cpus"].append((time.process_time() - c0) * 1e3)
+                t = frame.timings
+                rows["csg"].append(sum(v for k, v in t["passes"].items() if k.startswith("csg") and k != "csg shade"))
+                rows["gpu"].append(t["gpu_ms"])
+                rows["passes"] = len(frame.passes)
+    finally:
+        _still_view_draws(True)
+    return {name: {"csg_ms": statistics.median(r["csg"]), "frame_ms": statistics.median(r["walls"]),
+                   "frame_cpu_ms": statistics.median(r["cpus"]), "gpu_ms": statistics.median(r["gpu"]),
+                   "frame_ms_p25_p75": [float(v) for v in np.percentile(r["walls"], [25, 75])],
+                   "frame_cpu_ms_p25_p75": [float(v) for v in np.percentile(r["cpus"], [25, 75])],
+                   "passes": r["passes"]} for name, (_, _, _, r) in runs.items()}
+
+
+def _median_of(runs: list) -> dict:
+    """Per setting, the median over repeated runs of each figure (run_opencsg / run_chiaroscuro dicts)."""
+    out = {}
+    for name in runs[0]:
+        out[name] = {k: (statistics.median(r[name][k] for r in runs) if isinstance(v, (int, float)) else v)
+                     for k, v in runs[0][name].items()}
     return out
+
+
+def best(settings: dict, skip=()) -> tuple:
+    """(name, figures) of the setting with the fastest whole frame (wall), leaving out `skip`."""
+    return min(((k, v) for k, v in settings.items() if k not in skip), key=lambda kv: kv[1]["frame_ms"])
+
+
+def pair_ratios(pairs: list) -> dict:
+    """Median and range over repeated (OpenCSG run, our run) pairs of our best ÷ OpenCSG's best, wall and CPU."""
+    wall = [best(ours, BASELINES)[1]["frame_ms"] / best(theirs)[1]["frame_ms"] for theirs, ours in pairs]
+    cpu = [best(ours, BASELINES)[1]["frame_cpu_ms"] / best(theirs)[1]["frame_cpu_ms"] for theirs, ours in pairs]
+    return {"wall": statistics.median(wall), "cpu": statistics.median(cpu), "wall_range": [min(wall), max(wall)],
+            "cpu_range": [min(cpu), max(cpu)], "pairs": len(pairs)}
 
 
 def _manifold_mesh(node, world):
@@ -236,6 +282,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", help="write every figure to this file")
     ap.add_argument("--save-dir", help="write OpenCSG's last frames (PPM) and chiaroscuro's (PNG) here")
     ap.add_argument("--no-manifold", action="store_true", help="skip the manifold3d comparison")
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="(OpenCSG run, our run) pairs per model, in turns; figures are medians over the pairs")
     args = ap.parse_args(argv)
     exe = build_harness()
     renderer = cs.Renderer(args.size, args.size)
@@ -249,10 +297,16 @@ def main(argv=None) -> int:
             model_file = Path(tmp) / f"{name}.bin"
             count, tris = export_model(scene, model_file)
             entry = {"primitives": count, "triangles": tris}
-            if exe is not None:
-                entry["opencsg"] = run_opencsg(exe, args.size, args.frames, model_file,
-                                               str(save / f"opencsg_{name}") if save else None)
-            entry["chiaroscuro"] = run_chiaroscuro(renderer, scene, args.frames)
+            theirs, ours = [], []
+            for k in range(max(1, args.repeats)):
+                if exe is not None:
+                    theirs.append(run_opencsg(exe, args.size, args.frames, model_file,
+                                              str(save / f"opencsg_{name}") if save and k == 0 else None))
+                ours.append(run_chiaroscuro(renderer, name, args.frames))
+            if theirs:
+                entry["opencsg"] = _median_of(theirs)
+                entry["ratio"] = pair_ratios(list(zip(theirs, ours)))
+            entry["chiaroscuro"] = _median_of(ours)
             if save:
                 renderer.render(scene, scene.camera, cs.Recipe()).image().save(save / f"chiaroscuro_{name}.png")
             if not args.no_manifold:
@@ -274,12 +328,16 @@ def format_report(report) -> str:
     lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'frame':>7} {'CPU':>7} | "
                  f"{'chiaroscuro':<12} {'frame':>7} {'CPU':>7} | {'ratio wall':>10} {'CPU':>6}")
     for name, e in report["models"].items():
-        ours = min(e["chiaroscuro"].items(), key=lambda kv: kv[1]["frame_ms"])
+        ours = best(e["chiaroscuro"], BASELINES)
         if "opencsg" in e:
-            best = min(e["opencsg"].items(), key=lambda kv: kv[1]["frame_ms"])
-            ocsg = f"{best[0]:<15} {best[1]['frame_ms']:>7.2f} {best[1]['frame_cpu_ms']:>7.2f}"
-            ratio = (f"{ours[1]['frame_ms'] / best[1]['frame_ms']:>10.2f} "
-                     f"{ours[1]['frame_cpu_ms'] / best[1]['frame_cpu_ms']:>6.2f}")
+            theirs = best(e["opencsg"])
+            ocsg = f"{theirs[0]:<15} {theirs[1]['frame_ms']:>7.2f} {theirs[1]['frame_cpu_ms']:>7.2f}"
+            r = e.get("ratio") or {"wall": ours[1]["frame_ms"] / theirs[1]["frame_ms"],
+                                   "cpu": ours[1]["frame_cpu_ms"] / theirs[1]["frame_cpu_ms"]}
+            ratio = f"{r['wall']:>10.2f} {r['cpu']:>6.2f}"
+            if r.get("pairs", 1) > 1:
+                ratio += (f"  ({r['pairs']} pairs: wall {r['wall_range'][0]:.2f}-{r['wall_range'][1]:.2f}, "
+                          f"CPU {r['cpu_range'][0]:.2f}-{r['cpu_range'][1]:.2f})")
         else:
             ocsg, ratio = f"{'(not built)':<15} {'':>7} {'':>7}", ""
         lines.append(f"{name:<12} {e['primitives']:>5} {e['triangles']:>6} | {ocsg} | "
@@ -290,6 +348,17 @@ def format_report(report) -> str:
         parts = [f"{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e.get("opencsg", {}).items()]
         parts += [f"chiaroscuro-{k} {v['csg_ms']:.1f}/{v['frame_ms']:.1f}" for k, v in e["chiaroscuro"].items()]
         lines.append(f"  {name}: " + ", ".join(parts))
+    ab = [(name, e["chiaroscuro"]) for name, e in report["models"].items()
+          if {"scs", "scs, still-view draws off"} <= set(e["chiaroscuro"])]
+    if ab:
+        lines.append("")
+        lines.append("still-view draws (CPU back-face culling + merged draws), scs frames in turns with them off; "
+                     "wall / CPU ms, off -> on:")
+        for name, c in ab:
+            off, on = c["scs, still-view draws off"], c["scs"]
+            lines.append(f"  {name}: wall {off['frame_ms']:.2f} -> {on['frame_ms']:.2f} ({on['frame_ms'] / off['frame_ms']:.2f}x), "
+                         f"CPU {off['frame_cpu_ms']:.2f} -> {on['frame_cpu_ms']:.2f} ({on['frame_cpu_ms'] / off['frame_cpu_ms']:.2f}x), "
+                         f"CSG passes GPU {off['csg_ms']:.2f} -> {on['csg_ms']:.2f}")
     if any("manifold3d" in e for e in report["models"].values()):
         lines.append("")
         lines.append(f"{'model':<12} {'manifold first':>14} {'CSG first':>10} {'ratio':>6} | {'manifold edit':>13} "

@@ -5,7 +5,8 @@
 //
 // One storage table holds every primitive's record (model matrix, normal
 // matrix, material, object id); a draw names its record and its depth bias
-// through first_instance: instance_index = 4 · record + bias code.
+// through first_instance: instance_index = 4 · record + bias code (or, for a merged draw, its entry in
+// `listed`, which holds those codes).
 //   bias code 0: none; 1: towards the eye; 2: away from the eye.
 // Subtracted solids are drawn slightly enlarged (front faces towards, back
 // faces away), so faces coplanar with an intersected solid are cut cleanly
@@ -35,13 +36,25 @@ struct PrimitiveRecord {
     padding: array<vec4<f32>, 3>,
 };
 @group(1) @binding(0) var<storage, read> primitives: array<PrimitiveRecord>;
+// A merged draw (the solids of one SCS step, one mesh: stage.DrawList) is one draw of k instances whose
+// first instance is LISTED + the entry of its first draw code here; any other draw's instance_index is its code.
+@group(1) @binding(1) var<storage, read> listed: array<u32>;
+const LISTED: u32 = 0x40000000u;  // stage.LISTED
+
+fn draw_code(instance: u32) -> u32 {
+    if instance >= LISTED {
+        return listed[instance - LISTED];
+    }
+    return instance;
+}
 
 struct VertexOut {
     @invariant @builtin(position) clip: vec4<f32>,
 };
 
 @vertex
-fn vs_csg(v: VertexIn, @builtin(instance_index) draw: u32) -> VertexOut {
+fn vs_csg(v: VertexIn, @builtin(instance_index) instance: u32) -> VertexOut {
+    let draw = draw_code(instance);
     let p = primitives[draw >> 2u].data;
     var out: VertexOut;
     out.clip = csg_clip(frame.view_proj, p.model * vec4<f32>(v.position, 1.0), draw & 3u, p.emissive.w);

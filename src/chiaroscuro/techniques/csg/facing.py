@@ -39,26 +39,35 @@ def facing_masks(positions, indices, model, view_projection):
     passes (csg_clip.wgsl) moves clip z only, so it never changes a facing."""
     m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
     p = np.asarray(positions, np.float64)
-    clip = p @ m[:, :3].T + m[:, 3]  # K × (x, y, z, w)
-    rows = clip[:, [0, 1, 3]][np.asarray(indices, np.int64).reshape(-1, 3)]  # T × 3 vertices × (x, y, w)
-    r0, e1, e2 = rows[:, 0], rows[:, 1] - rows[:, 0], rows[:, 2] - rows[:, 0]
-    det = np.einsum("ij,ij->i", r0, np.cross(e1, e2))
-    scale = np.linalg.norm(r0, axis=1) * np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1)
-    certain = (np.abs(det) > CERTAIN * scale) & np.all(rows[:, :, 2] > MIN_W, axis=1)
+    xyw = (p @ m[[0, 1, 3], :3].T + m[[0, 1, 3], 3]).T  # (x, y, w) rows of clip space, per vertex
+    tri = np.asarray(indices, np.int64).reshape(-1, 3).T
+    (x0, y0, w0), (x1, y1, w1), (x2, y2, w2) = (xyw[:, tri[k]] for k in range(3))
+    ax, ay, aw, bx, by, bw = x1 - x0, y1 - y0, w1 - w0, x2 - x0, y2 - y0, w2 - w0  # edges from vertex 0
+    cx, cy, cw = ay * bw - aw * by, aw * bx - ax * bw, ax * by - ay * bx
+    det = x0 * cx + y0 * cy + w0 * cw
+    scale = np.sqrt((x0 * x0 + y0 * y0 + w0 * w0) * (ax * ax + ay * ay + aw * aw) * (bx * bx + by * by + bw * bw))
+    certain = (np.abs(det) > CERTAIN * scale) & (w0 > MIN_W) & (w1 > MIN_W) & (w2 > MIN_W)
     return certain & (det > 0), certain & (det < 0)
 
 
 class FacingIndices:
-    """One index buffer holding, per record, its "not back" and "not front" triangles (see the module)."""
+    """One index buffer holding, per record, its "not back" and "not front" triangles (see the module), and
+    per merged draw (a tuple of records of one mesh, stage.PassWriter.draw_many) the triangles that can face
+    the kept side for any of its records: the GPU culls the rest per instance, as it did per draw."""
 
-    def __init__(self, gpu, tables, view_projection, records):
+    def __init__(self, gpu, tables, view_projection, records, merged=()):
         chunks, self.ranges, first = [], {}, 0
-        for r in sorted(set(records)):
+        masks = {}
+        for r in sorted(set(records) | {r for group in merged for r in group}):
             arrays = tables.prims[r].mesh.render
-            tris = np.asarray(arrays.indices, np.uint32).reshape(-1, 3)
-            front, back = facing_masks(arrays.positions, tris, tables.models[r], view_projection)
+            masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection)
+        for key in sorted(set(records)) + sorted(set(merged)):
+            group = key if isinstance(key, tuple) else (key,)
+            tris = np.asarray(tables.prims[group[0]].mesh.render.indices, np.uint32).reshape(-1, 3)
+            front = np.logical_and.reduce([masks[r][0] for r in group])  # certainly front for every record
+            back = np.logical_and.reduce([masks[r][1] for r in group])
             not_back, not_front = tris[~back].ravel(), tris[~front].ravel()
-            self.ranges[r] = {Cull.BACK: (first, not_back.size), Cull.FRONT: (first + not_back.size, not_front.size)}
+            self.ranges[key] = {Cull.BACK: (first, not_back.size), Cull.FRONT: (first + not_back.size, not_front.size)}
             chunks += [not_back, not_front]
             first += not_back.size + not_front.size
         data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
@@ -66,9 +75,10 @@ class FacingIndices:
         self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),
                                                          usage=BU.INDEX)
 
-    def range(self, record: int, cull: Cull):
-        """(first index, count) of the record's triangles a draw culling `cull` keeps, or None: the mesh's own."""
-        per = self.ranges.get(record)
+    def range(self, key, cull: Cull):
+        """(first index, count) of the triangles a draw of `key` (a record, or a merged draw's tuple of records)
+        culling `cull` keeps, or None: the mesh's own."""
+        per = self.ranges.get(key)
         return None if per is None else per.get(cull)
 
 
@@ -79,9 +89,10 @@ class IndexSource:
     def __init__(self, rp, facing: FacingIndices | None):
         self.rp, self.facing, self.bound = rp, facing, None
 
-    def bind(self, record: int, mesh, cull: Cull):
-        """(first index, index count) of the draw of `record` (its GpuMesh `mesh`) under `cull`."""
-        r = self.facing.range(record, cull) if self.facing is not None and cull is not Cull.NONE else None
+    def bind(self, key, mesh, cull: Cull):
+        """(first index, index count) of the draw of `key` (a record or a merged tuple; `mesh` its GpuMesh)
+        under `cull`."""
+        r = self.facing.range(key, cull) if self.facing is not None and cull is not Cull.NONE else None
         buffer, first, count = (mesh.index_buffer, 0, mesh.index_count) if r is None else (self.facing.buffer, *r)
         if buffer is not self.bound:
             self.rp.set_index_buffer(buffer, "uint32")

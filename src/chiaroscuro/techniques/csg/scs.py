@@ -386,7 +386,7 @@ def draws_at_least(product) -> int:
     return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
 
 
-def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded=(), facing=None):
+def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
     """(pushed, per, seen): the product's passes run once with an occlusion query around every `per`
     consecutive push draws of the sequence (its steps' members in order); pushed[i] = samples those draws
     moved to a back face (`per` > 1 only past _MAX_QUERIES draws).  Then each of the `shaded` draws (record,
@@ -407,7 +407,7 @@ def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, 
     encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
     rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
                                    occlusion_query_set=queries)
-    writer = PassWriter(gpu, rp, tables, frame_group, width, height, facing=facing)
+    writer = PassWriter(gpu, rp, tables, frame_group, width, height)
     encode_product(writer, product, queries_per=per)
     for k, (record, side, bias) in enumerate(shaded):
         writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
@@ -426,7 +426,7 @@ def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, 
     return counts[:count], per, (counts[count:] if shaded else None)
 
 
-def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=(), facing=None):
+def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
     """Depth-complexity sampling, once per view: run the product's passes with an occlusion query around
     each solid's pushes in each step, and keep only the solids whose pushes moved the surface somewhere (a
     step left with none is dropped).  Returns the set of the `shaded` draws (stage.shade_draws of the
@@ -447,7 +447,7 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     shaded = list(shaded)
     if not sequence and not shaded:
         return None
-    pushed, per, seen = member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded, facing)
+    pushed, per, seen = member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded)
     keep, first = [], 0
     for step in sequence:
         kept = [s for j, s in enumerate(step) if pushed[(first + j) // per]]
@@ -503,14 +503,16 @@ def encode_product(writer, product, queries_per: int = 0):
     for step in product.detail["sequence"]:
         ref = _next_reference(writer, ref)
         writer.use(MARK_FRONT)
-        for s in step:
-            writer.draw(s, BIAS_TOWARD)
+        writer.draw_many(step, BIAS_TOWARD)
         writer.use(PUSH_BACK)
-        for s in step:
-            if queries_per and index % queries_per == 0:
+        if not queries_per:
+            writer.draw_many(step, BIAS_AWAY)
+            continue
+        for s in step:  # one draw per solid, for the queries
+            if index % queries_per == 0:
                 writer.rp.begin_occlusion_query(index // queries_per)  # samples pushed to a back face from here
             writer.draw(s, BIAS_AWAY)
-            if queries_per and (index % queries_per == queries_per - 1 or index == pushes - 1):
+            if index % queries_per == queries_per - 1 or index == pushes - 1:
                 writer.rp.end_occlusion_query()
             index += 1
     # 3. clipping

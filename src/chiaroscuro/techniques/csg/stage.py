@@ -46,6 +46,11 @@ primitives might hold the camera (a box crossing the near plane) goes to
 Goldfeather's general form, which classifies both faces of every primitive.
 With csg="auto" a convex product is planned both ways (each plan bounded,
 scs.sweeps_bound) and the plan with fewer draws is kept (`_cheaper_plan`).
+
+A still view (a plan's second use) draws less for the same pixels: its SCS
+sequences sampled (scs.sample_sequence), the solids of one step that share a
+mesh as one instanced draw (DrawList, MERGE_DRAWS), and every culled draw
+from the triangles that can face its kept side (facing.py, CULL_ON_CPU).
 """
 
 from __future__ import annotations
@@ -79,15 +84,22 @@ from .facing import FacingIndices, IndexSource
 #: 8 that was cleared when full re-planned every sub-frame of aa16 on every frame.
 PLANS_KEPT = 64
 #: Still views cull back faces on the CPU (facing.py): culled draws submit only the triangles they keep.
-#: Pixels are the same either way (tests/csg/test_facing.py); False is the bench's A/B baseline.
+#: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
 CULL_ON_CPU = True
+#: Still views draw the solids of one SCS step that share a mesh as one instanced draw (DrawList).
+#: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
+MERGE_DRAWS = True
 
 
 SHADER = "techniques/csg/csg.wgsl"
 SCREEN_SHADER = "techniques/csg/screen.wgsl"
 #: The primitives' vertex stage in the forward module, assembled after the forward pass's own files.
 FORWARD_VERTEX = "techniques/csg/csg_forward.wgsl"
-PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False),)
+#: The primitive table, and the draw codes of a plan's merged draws (csg.wgsl `listed`, DrawList).
+PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False), (1, SS.VERTEX, "read-only-storage", False))
+#: An instance_index at or above this is LISTED + the entry of a merged draw's first code in its DrawList
+#: (csg.wgsl's draw_code); below it, the draw code itself (4 · record + bias).
+LISTED = 1 << 30
 LAYERS_LAYOUT = ((0, SS.FRAGMENT, "depth-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 COUNT_FORMAT = "r32float"
@@ -180,9 +192,8 @@ class SceneTables:
                 # Storage for the CSG passes (csg.wgsl), uniform with a dynamic offset for the shading pass.
                 self.buffer = self.gpu.device.create_buffer(size=size, usage=BU.UNIFORM | BU.STORAGE | BU.COPY_DST,
                                                             label="csg primitives")
-                self.group = self.gpu.device.create_bind_group(
-                    layout=bind_group_layout(self.gpu, PRIMITIVE_LAYOUT),
-                    entries=[{"binding": 0, "resource": {"buffer": self.buffer, "offset": 0, "size": self.buffer.size}}])
+                no_list = self.gpu.device.create_buffer(size=16, usage=BU.STORAGE, label="csg: no merged draws")
+                self.group = primitive_group(self.gpu, self.buffer, no_list)
             self.key = key
             self.version = -1
             self.plans.clear()
@@ -247,6 +258,40 @@ class SceneTables:
         return [g for _, g in per_sg["groups"]]
 
 
+def primitive_group(gpu, table, listed):
+    """Group 1 of the CSG depth passes: the primitive table and a list of merged draws' codes."""
+    return gpu.device.create_bind_group(
+        layout=bind_group_layout(gpu, PRIMITIVE_LAYOUT),
+        entries=[{"binding": 0, "resource": {"buffer": table, "offset": 0, "size": table.size}},
+                 {"binding": 1, "resource": {"buffer": listed, "offset": 0, "size": listed.size}}])
+
+
+class DrawList:
+    """The draw codes (4 · record + bias) of a plan's merged draws in one storage buffer, and the group 1 that
+    binds them beside the primitive table: a merged draw of k records is one draw_indexed of k instances
+    whose first instance is LISTED + the entry of its first code (csg.wgsl's draw_code)."""
+
+    def __init__(self, tables, merged):
+        codes, self.first = [], {}
+        for records, bias in merged:
+            self.first[(records, bias)] = len(codes)
+            codes += [4 * r + bias for r in records]
+        self.buffer = tables.gpu.device.create_buffer_with_data(data=np.array(codes or [0], np.uint32).tobytes(),
+                                                                usage=BU.STORAGE)
+        self.group = primitive_group(tables.gpu, tables.buffer, self.buffer)
+
+
+def _merged_draws(tables, products) -> list:
+    """(records, bias) of every draw that merges the solids of one SCS step (they share one mesh): its marks
+    (towards the eye) and its pushes (away), as scs.encode_product draws them."""
+    merged = set()
+    for p in products:
+        for step in p.detail.get("sequence", ()) if p.algorithm == "scs" else ():
+            if len(step) > 1 and all(tables.meshes[r] is tables.meshes[step[0]] for r in step):
+                merged |= {(tuple(step), BIAS_TOWARD), (tuple(step), BIAS_AWAY)}
+    return sorted(merged)
+
+
 def _corners(bounds):
     lo, hi = bounds
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
@@ -288,6 +333,9 @@ class FramePlan:
     #: Per primitive, the triangles a draw culling one side keeps in this view (facing.FacingIndices), from the
     #: plan's second use; None: every draw reads its mesh's whole index buffer.
     facing: FacingIndices | None = None
+    #: The merged draws of the plan's SCS steps (DrawList), from its second use (with MERGE_DRAWS); None: one
+    #: draw per solid.
+    draws: DrawList | None = None
 
     @property
     def union_rect(self):
@@ -341,27 +389,32 @@ def screen_boxes(tables: SceneTables, camera, width, height):
 def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampler=None) -> FramePlan:
     """The frame's products, algorithms, candidates and sequences (cached per view and scene version).
 
-    `sampler(product, shaded draws, facing)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
+    `sampler(product, shaded draws)`, when given, shortens an SCS product's subtraction sequence by sampling it on the
     GPU (scs.sample_sequence) — the second time a plan is used, so frames that are drawn once (an edit, a
     moving camera) never pay for the sampling and still views get the short sequence from then on; the same
     sampling pass counts what each shading draw shades, and the draws that shade nothing are dropped.  At
-    that second use the plan also gets its CPU back-face culling (facing.FacingIndices, with CULL_ON_CPU)."""
+    that second use the plan also gets its merged draws (DrawList, with MERGE_DRAWS) and its CPU back-face
+    culling (facing.FacingIndices, with CULL_ON_CPU)."""
     key = (camera.view_projection(width, height).tobytes(), width, height, algorithm)
     plan = tables.plans.get(key)
     if plan is not None:
         tables.plans.move_to_end(key)
         if sampler is not None and not plan.sampled:
             plan.sampled = True
-            if CULL_ON_CPU:
-                records = [r for p in plan.products for r in p.intersected + p.subtracted]
-                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), records)
             # Shading draws that shade nothing on any sampled product's depth are dropped (scs.sample_sequence);
             # a product that was not sampled (Goldfeather) or not counted keeps all of its own.
             kept = set()
             for p in plan.products:
-                seen = sampler(p, shade_draws([p]), plan.facing) if p.algorithm == "scs" else None
+                seen = sampler(p, shade_draws([p])) if p.algorithm == "scs" else None
                 kept |= shade_draws([p]) if seen is None else seen
             plan.shade_draws = [d for d in plan.shade_draws if d in kept]
+            merged = _merged_draws(tables, plan.products) if MERGE_DRAWS else []
+            if merged:
+                plan.draws = DrawList(tables, merged)
+            if CULL_ON_CPU:
+                records = [r for p in plan.products for r in p.intersected + p.subtracted]
+                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), records,
+                                            [records for records, _ in merged])
         return plan
     from . import goldfeather, scs
 
@@ -448,7 +501,7 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
 class PassWriter:
     """Draws into one render pass: primitives through vs_csg, full-screen quads through vs_screen."""
 
-    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=(), facing=None):
+    def __init__(self, gpu, rp, tables, frame_group, width, height, color_formats=(), plan=None):
         self.gpu, self.rp, self.tables = gpu, rp, tables
         self.width, self.height = width, height
         self.color_formats = tuple(color_formats)
@@ -458,9 +511,10 @@ class PassWriter:
         self._mesh = None
         self._ref = None
         self._cull = Cull.NONE  # the cull mode of the last use(): which facing range a draw reads
-        self._indices = IndexSource(rp, facing)
+        self._indices = IndexSource(rp, plan.facing if plan is not None else None)
+        self._listed = plan.draws if plan is not None else None
         rp.set_bind_group(0, frame_group)
-        rp.set_bind_group(1, tables.group)
+        rp.set_bind_group(1, tables.group if self._listed is None else self._listed.group)
 
     def _set(self, pipeline):
         if pipeline is not self._pipeline:
@@ -480,6 +534,22 @@ class PassWriter:
             self._mesh = mesh
         first, count = self._indices.bind(record, mesh, self._cull)
         self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+
+    def draw_many(self, records, bias: int = BIAS_NONE):
+        """Draw the records in order (one SCS step's solids), as one instanced draw when the plan merged them
+        (DrawList): instances rasterise in order, so the pixels are those of the separate draws."""
+        key = tuple(records)
+        first = self._listed.first.get((key, bias)) if self._listed is not None else None
+        if first is None:
+            for record in records:
+                self.draw(record, bias)
+            return
+        mesh = self.tables.meshes[key[0]]
+        if mesh is not self._mesh:
+            self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
+            self._mesh = mesh
+        first_index, count = self._indices.bind(key, mesh, self._cull)
+        self.rp.draw_indexed(count, len(key), first_index, 0, LISTED + first)
 
     def ref(self, value: int):
         if value != self._ref:
@@ -550,7 +620,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     first = target()
     if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
-        writer = PassWriter(gpu, rp, tables, frame_group, w, h, facing=plan.facing)
+        writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
         scs.encode_product(writer, plan.products[0])
         rp.end()
         return
@@ -575,7 +645,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
         module = scs if product.algorithm == "scs" else goldfeather
         for job in module.scratch_jobs(product):
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
-            writer = PassWriter(gpu, rp, tables, frame_group, w, h, facing=plan.facing)
+            writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
             job(writer)
             rp.end()
             pending.append(product.rect)
@@ -665,9 +735,9 @@ def _stage_depth(ctx, shared):
     scratch = scratch_for(ctx.renderer)
     from . import scs
 
-    def sampler(product, shaded, facing):
+    def sampler(product, shaded):
         return scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
-                                   ctx.width, ctx.height, shaded, facing)
+                                   ctx.width, ctx.height, shaded)
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan

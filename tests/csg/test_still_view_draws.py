@@ -1,10 +1,10 @@
-"""CPU back-face culling of still views (techniques/csg/facing.py).
+"""What a still view's frames draw differently (its plan's second use, stage.plan_frame): CPU back-face culling
+(techniques/csg/facing.py) and merged draws (stage.DrawList: the solids of one SCS step as one instanced draw).
 
-A view's second frame draws each culled CSG draw from the triangles that can face the kept side.  Checked:
-the per-triangle facing against the eye's side of each triangle's plane in world space (a different formula:
-no projection, no clip space); frames culled on the CPU bit-identical to frames that are not (colour, depth
-and an AOV, SCS and Goldfeather, non-convex layers, the camera inside a solid), and still the exact
-Boolean's depth (manifold3d ray cast with embree).
+Checked: the per-triangle facing against the eye's side of each triangle's plane in world space (a different
+formula: no projection, no clip space); frames with either switched off bit-identical to frames with both on
+(colour, depth and an AOV, SCS and Goldfeather, non-convex layers, the camera inside a solid), and the depth
+still the exact Boolean's (manifold3d ray cast with embree).
 """
 
 from __future__ import annotations
@@ -100,7 +100,7 @@ CASES = {
 
 
 def _two_frames(renderer, node, algo, eye):
-    """A view's second frame (planned, sampled and, with stage.CULL_ON_CPU, culled on the CPU) and its plan."""
+    """A view's second frame (planned, sampled, culled on the CPU and merged, as the switches say) and its plan."""
     scene, cam = _scene(node), _camera(eye)
     renderer.render(scene, cam, RECIPES[algo])
     frame = renderer.render(scene, cam, RECIPES[algo])
@@ -108,22 +108,52 @@ def _two_frames(renderer, node, algo, eye):
     return frame, tables.plans[(frame.camera.view_projection(W, H).tobytes(), W, H, algo)]
 
 
+def _picture(frame):
+    return frame.color.copy(), frame.depth_ndc.copy(), frame.aov("normal").copy()
+
+
+def _assert_same(a, b):
+    assert np.array_equal(a[0], b[0])
+    assert np.array_equal(a[1], b[1])
+    assert np.array_equal(a[2], b[2], equal_nan=True)  # NaN where nothing is drawn
+
+
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkeypatch):
     node, algo, eye = CASES[case]
     culled, plan = _two_frames(renderer, node, algo, eye)
     assert plan.facing is not None
-    full_indices = sum(2 * renderer_mesh.index_count for renderer_mesh in
-                       (stage.scene_tables(renderer.gpu, culled._scene, algo).meshes[r] for r in plan.facing.ranges))
-    picture = (culled.color.copy(), culled.depth_ndc.copy(), culled.aov("normal").copy())
+    tables = stage.scene_tables(renderer.gpu, culled._scene, algo)
+    full_indices = sum(2 * tables.meshes[r[0] if isinstance(r, tuple) else r].index_count for r in plan.facing.ranges)
+    picture = _picture(culled)
     monkeypatch.setattr(stage, "CULL_ON_CPU", False)
     unculled, plan_off = _two_frames(renderer, node, algo, eye)
     assert plan_off.facing is None
     print(f"{case}: culled draws read {plan.facing.index_count} of {full_indices} indices")
     # Each range keeps about half its mesh; from inside a solid, triangles crossing the eye plane keep both.
     assert plan.facing.index_count < (0.8 if "inside" in case else 0.62) * full_indices
-    assert np.array_equal(picture[0], unculled.color)
-    assert np.array_equal(picture[1], unculled.depth_ndc)
-    assert np.array_equal(picture[2], unculled.aov("normal"), equal_nan=True)  # NaN where nothing is drawn
+    _assert_same(picture, _picture(unculled))
     ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
     assert compare(culled.depth, ref, band)["agree"] >= 0.99
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs"])
+@pytest.mark.parametrize("cull", [True, False])
+def test_merged_frames_are_bit_identical_to_unmerged_ones(renderer, case, cull, monkeypatch):
+    """The grid's steps hold several spheres of one mesh (merged, with and without CPU culling: a merged draw's
+    range is the union of its records' triangles); the logo's steps one cylinder each (nothing to merge)."""
+    node, algo, eye = CASES[case]
+    monkeypatch.setattr(stage, "CULL_ON_CPU", cull)
+    merged, plan = _two_frames(renderer, node, algo, eye)
+    sequence = plan.products[0].detail["sequence"]
+    several = sum(1 for step in sequence if len(step) > 1)
+    assert (plan.draws is not None) == (several > 0)
+    assert (several > 0) == case.startswith("grid")
+    picture = _picture(merged)
+    monkeypatch.setattr(stage, "MERGE_DRAWS", False)
+    unmerged, plan_off = _two_frames(renderer, node, algo, eye)
+    assert plan_off.draws is None and plan_off.products[0].detail["sequence"] == sequence
+    print(f"{case}: {len(sequence)} steps of {sum(map(len, sequence))} solids, {several} merged into one draw each way")
+    _assert_same(picture, _picture(unmerged))
+    ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
+    assert compare(merged.depth, ref, band)["agree"] >= 0.99
