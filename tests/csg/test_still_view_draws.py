@@ -1,8 +1,9 @@
 """What a still view's frames draw differently (its plan's second use, stage.plan_frame): CPU back-face culling
-(techniques/csg/facing.py) and merged draws (stage.DrawList: the solids of one SCS step as one instanced draw).
+(techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw) and
+push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth).
 
 Checked: the per-triangle facing against the eye's side of each triangle's plane in world space (a different
-formula: no projection, no clip space); frames with either switched off bit-identical to frames with both on
+formula: no projection, no clip space); frames with each switched off bit-identical to frames with all on
 (colour, depth and an AOV, SCS and Goldfeather, non-convex layers, the camera inside a solid), and the depth
 still the exact Boolean's (manifold3d ray cast with embree).
 """
@@ -94,6 +95,8 @@ CASES = {
                   - cs.csg.cylinder(2.4, 0.4, segments=24).transformed(cs.math3d.rotate((1, 0, 0), 90)), "scs", (3.2, 2.4, 4.4)),
     "torus layers, goldfeather": ((cs.csg.box(1.8) - TORUS) | (TORUS.transformed(cs.math3d.translate((0.4, 0.9, 0)))
                                                                 & cs.csg.sphere(1.0, 24)), "goldfeather", (3.2, 2.4, 4.4)),
+    "union minus a cylinder, scs (two products)": ((cs.csg.box(1.2) | cs.csg.sphere(0.8, 24).transformed(cs.math3d.translate((0.6, 0.3, 0.2))))
+                                                   - cs.csg.cylinder(2.6, 0.3, segments=20), "scs", (3.2, 2.4, 4.4)),
     "camera inside a subtracted solid": (cs.csg.box(2.0) - cs.csg.sphere(0.9, 24).transformed(cs.math3d.translate((0.6, 0.4, 0.6))),
                                          "goldfeather", (0.7, 0.5, 0.75)),
 }
@@ -157,3 +160,36 @@ def test_merged_frames_are_bit_identical_to_unmerged_ones(renderer, case, cull, 
     _assert_same(picture, _picture(unmerged))
     ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
     assert compare(merged.depth, ref, band)["agree"] >= 0.99
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs", "union minus a cylinder, scs (two products)"])
+def test_push_and_shade_boxes_keep_the_frame_bit_identical(renderer, case, monkeypatch):
+    """A still view's marks and pushes are scissored to the box each push moves depth in, and its shading
+    draws to the box each shades (scs.sample_boxes, from occlusion queries over tiles of the solid's box):
+    smaller than the solids' screen boxes, and the frame is the frame without them, bit for bit."""
+    from chiaroscuro.techniques.csg import scs
+
+    node, algo, eye = CASES[case]
+    boxed, plan = _two_frames(renderer, node, algo, eye)
+    boxes, members, area = [], [], {}
+    for product in plan.products:
+        assert product.detail["push_boxes"] is not None
+        boxes += product.detail["push_boxes"]
+        members += [r for step in product.detail["sequence"] for r in step]
+        for r, rect in product.detail["solid_rects"].items():  # a solid's box within its product's
+            area[r] = max(area.get(r, 0), stage._area(stage._intersect(rect, product.rect)))
+    assert len(boxes) == len(members)
+    inside = sum(stage._area(b) for b in boxes if b is not None)
+    shaded = sum(stage._area(plan.shade_boxes[d]) for d in plan.shade_draws)
+    pushed_area, shade_area = sum(area[r] for r in members), sum(area[d[0]] for d in plan.shade_draws)
+    print(f"{case}: {len(members)} pushes scissored to {inside} of {pushed_area} pixels of their boxes, "
+          f"{len(plan.shade_draws)} shading draws to {shaded} of {shade_area}")
+    assert inside < 0.8 * pushed_area
+    assert set(plan.shade_boxes) == set(plan.shade_draws) and shaded < 0.9 * shade_area
+    picture = _picture(boxed)
+    monkeypatch.setattr(scs, "PUSH_BOXES", False)
+    plain, plan_off = _two_frames(renderer, node, algo, eye)
+    assert all(p.detail.get("push_boxes") is None for p in plan_off.products) and not plan_off.shade_boxes
+    _assert_same(picture, _picture(plain))
+    ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
+    assert compare(boxed.depth, ref, band)["agree"] >= 0.99

@@ -15,7 +15,8 @@
    - chiaroscuro "frame": renderer.render() until the GPU is done (depth, shading, the empty forward pass),
      no readback, wall and process CPU time; "csg": GPU time of the CSG depth passes (timestamps).  Our
      settings' frames are taken in turns (SETTINGS), one of them SCS with the still-view draws off (CPU
-     back-face culling and merged draws, stage.CULL_ON_CPU / MERGE_DRAWS): the A/B line of the report.
+     back-face culling, merged draws, push boxes: stage.CULL_ON_CPU / MERGE_DRAWS, scs.PUSH_BOXES): the A/B
+     line of the report.
    With --repeats N the OpenCSG run and ours alternate N times per model: every figure is the median over
    the runs, the ratio the median of the N pairs' ratios (their range beside it).
    The fair figure is the whole frame against the whole frame: chiaroscuro's best setting ÷ OpenCSG's best
@@ -49,7 +50,7 @@ except ImportError:  # run from a checkout without installing
     sys.path.insert(0, str(ROOT / "src"))
     import chiaroscuro as cs
 
-from chiaroscuro.techniques.csg import stage  # noqa: E402
+from chiaroscuro.techniques.csg import scs, stage  # noqa: E402
 
 BUILD = Path(os.environ.get("CHIAROSCURO_OPENCSG_BUILD", Path(tempfile.gettempdir()) / "chiaroscuro-opencsg"))
 
@@ -116,15 +117,15 @@ class _Sync:
         self.gpu.queue.read_buffer(self.buffer)
 
 
-#: Our settings: name -> (csg algorithm, still-view draws on). "still-view draws" are the plan's CPU back-face
-#: culling and merged draws (stage.CULL_ON_CPU, stage.MERGE_DRAWS); the row without them is the A/B baseline,
-#: listed but never taken as our best.
+#: Our settings: name -> (csg algorithm, still-view draws on). "still-view draws" are what a plan's second use
+#: adds beside its sampled sequence: CPU back-face culling, merged draws and push boxes (stage.CULL_ON_CPU,
+#: stage.MERGE_DRAWS, scs.PUSH_BOXES); the row without them is the A/B baseline, listed but never our best.
 SETTINGS = {"scs": ("scs", True), "goldfeather": ("goldfeather", True), "scs, still-view draws off": ("scs", False)}
 BASELINES = {"scs, still-view draws off"}
 
 
 def _still_view_draws(on: bool):
-    stage.CULL_ON_CPU = stage.MERGE_DRAWS = on
+    stage.CULL_ON_CPU = stage.MERGE_DRAWS = scs.PUSH_BOXES = on
 
 
 def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> dict:
@@ -352,7 +353,7 @@ def format_report(report) -> str:
           if {"scs", "scs, still-view draws off"} <= set(e["chiaroscuro"])]
     if ab:
         lines.append("")
-        lines.append("still-view draws (CPU back-face culling + merged draws), scs frames in turns with them off; "
+        lines.append("still-view draws (CPU back-face culling, merged draws, push boxes), scs frames in turns with them off; "
                      "wall / CPU ms, off -> on:")
         for name, c in ab:
             off, on = c["scs, still-view draws off"], c["scs"]

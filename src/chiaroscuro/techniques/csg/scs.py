@@ -80,6 +80,12 @@ _MAX_REF = 254
 _MAX_QUERIES = 4096
 #: Intersected solids counted per chunk (the count must stay below the clamp at 255).
 _COUNT_CHUNK = 254
+#: Tiles per side of a solid's screen box whose pushes a still view counts apart (sample_boxes).
+BOX_TILES = 4
+#: Still views scissor each solid's mark and push to the box it moves depth in, and each shading draw to the box
+#: it shades (sample_boxes); on lavapipe a triangle outside the scissor is dropped before it is rasterised.
+#: False: the bench's A/B baseline.
+PUSH_BOXES = True
 
 
 def _overlap(a, b) -> bool:
@@ -366,7 +372,8 @@ def plan_product(product, tables, rects, camera, width, height, warn: bool = Tru
             warnings.warn(CsgPlanWarning(fallback), stacklevel=2)
     else:
         groups, sweeps, sequence, fallback = [], 0, [], None
-    product.detail.update(classes=groups, sweeps=sweeps, sequence=[groups[i] for i in sequence], fallback=fallback)
+    product.detail.update(classes=groups, sweeps=sweeps, sequence=[groups[i] for i in sequence], fallback=fallback,
+                          solid_rects={r: tuple(int(v) for v in rects[r]) for r in product.intersected + product.subtracted})
 
 
 def _intersect_and_clip_draws(product) -> int:
@@ -386,6 +393,28 @@ def draws_at_least(product) -> int:
     return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
 
 
+def _counted(gpu, tables, frame_group, depth_view, width, height, count, encode):
+    """Samples counted by `count` occlusion queries: encode(writer) records a product's passes (depth cleared,
+    stencil zeroed) with query i around what it counts; one submit, then the resolved counts are read."""
+    from .stage import PassWriter, _depth_attachment
+
+    from ...gpu.flags import BU
+
+    queries = gpu.device.create_query_set(type="occlusion", count=max(1, count))
+    encoder = gpu.device.create_command_encoder(label="csg sampling")
+    rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
+                                   occlusion_query_set=queries)
+    encode(PassWriter(gpu, rp, tables, frame_group, width, height))
+    rp.end()
+    if not count:
+        gpu.queue.submit([encoder.finish()])
+        return np.zeros(0, np.uint64)
+    results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
+    encoder.resolve_query_set(queries, 0, count, results, 0)
+    gpu.queue.submit([encoder.finish()])
+    return np.frombuffer(gpu.queue.read_buffer(results), np.uint64).copy()
+
+
 def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
     """(pushed, per, seen): the product's passes run once with an occlusion query around every `per`
     consecutive push draws of the sequence (its steps' members in order); pushed[i] = samples those draws
@@ -393,37 +422,93 @@ def member_pushes(gpu, tables, frame_group, depth_view, product, width, height, 
     side, bias: stage.shade_draws) is drawn with the shading pass's `equal` test on the product's final depth:
     seen[k] = samples draw k would shade (None when there are more than half _MAX_QUERIES of them: one query
     set holds the push queries and these together, at most _MAX_QUERIES)."""
-    from .stage import PassWriter, _depth_attachment
-
-    from ...gpu.flags import BU
-
     draws = sum(len(step) for step in product.detail["sequence"])
     # One query set holds the push queries and the shading queries together: at most _MAX_QUERIES in all.
     shaded = list(shaded) if len(shaded) <= _MAX_QUERIES // 2 else []
     budget = _MAX_QUERIES - len(shaded)
     per = -(-draws // budget) if draws else 1  # draws per query
     count = -(-draws // per)
-    queries = gpu.device.create_query_set(type="occlusion", count=max(1, count + len(shaded)))
-    encoder = gpu.device.create_command_encoder(label="csg sequence sampling")
-    rp = encoder.begin_render_pass(color_attachments=[], depth_stencil_attachment=_depth_attachment(depth_view, True),
-                                   occlusion_query_set=queries)
-    writer = PassWriter(gpu, rp, tables, frame_group, width, height)
-    encode_product(writer, product, queries_per=per)
-    for k, (record, side, bias) in enumerate(shaded):
-        writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
-        rp.begin_occlusion_query(count + k)
-        writer.draw(record, bias)
-        rp.end_occlusion_query()
-    rp.end()
-    total = count + len(shaded)
-    if not total:
-        gpu.queue.submit([encoder.finish()])
-        return np.zeros(0, np.uint64), per, None
-    results = gpu.device.create_buffer(size=8 * total, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
-    encoder.resolve_query_set(queries, 0, total, results, 0)
-    gpu.queue.submit([encoder.finish()])
-    counts = np.frombuffer(gpu.queue.read_buffer(results), np.uint64).copy()
+
+    def encode(writer):
+        encode_product(writer, product, queries_per=per)
+        for k, (record, side, bias) in enumerate(shaded):
+            writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
+            writer.rp.begin_occlusion_query(count + k)
+            writer.draw(record, bias)
+            writer.rp.end_occlusion_query()
+
+    counts = _counted(gpu, tables, frame_group, depth_view, width, height, count + len(shaded), encode)
     return counts[:count], per, (counts[count:] if shaded else None)
+
+
+def _tiles(rect, n: int) -> list:
+    """The n × n tiles of a pixel rectangle (x0, y0, x1, y1), empty ones left out: a partition of its pixels."""
+    x0, y0, x1, y1 = rect
+    xs = np.linspace(x0, x1, n + 1).round().astype(int)
+    ys = np.linspace(y0, y1, n + 1).round().astype(int)
+    return [(int(xs[i]), int(ys[j]), int(xs[i + 1]), int(ys[j + 1]))
+            for j in range(n) for i in range(n) if xs[i] < xs[i + 1] and ys[j] < ys[j + 1]]
+
+
+def _solid_tiles(product, record, n: int) -> list:
+    """The tiles a solid is drawn in while its box is sought: n × n over its screen box within the product's
+    (its fragments lie in its screen box, and every draw is scissored to the product's)."""
+    a, b = product.detail["solid_rects"][record], product.rect
+    return _tiles((max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])), n)
+
+
+def _draw_per_tile(writer, record, bias, tiles, query: int) -> int:
+    """Draw the record once per tile (scissored), occlusion queries query, query + 1, …; the next query."""
+    for tile in tiles:
+        writer.scissor(tile)
+        writer.rp.begin_occlusion_query(query)
+        writer.draw(record, bias)
+        writer.rp.end_occlusion_query()
+        query += 1
+    return query
+
+
+def _box_of(tiles, counts):
+    """The bounding box of the tiles whose query counted samples, or None."""
+    hit = [t for t, c in zip(tiles, counts) if c]
+    return (min(t[0] for t in hit), min(t[1] for t in hit), max(t[2] for t in hit), max(t[3] for t in hit)) if hit else None
+
+
+def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
+    """(push boxes, shade boxes): per push draw of the product's sequence (its steps' members in order) the
+    pixel box (x0, y0, x1, y1) its push moves depth in, or None where it moves none; per draw of `shaded`
+    (record, side, bias: stage.shade_draws) the box where it passes the shading pass's `equal` test on the
+    product's depth.  (None, {}) when the queries would not fit one query set.  Each push is drawn once per
+    tile of its box (BOX_TILES × BOX_TILES, fewer when there are many draws) with an occlusion query per tile
+    — the tiles partition its pixels, so the passes write what one draw writes — and then each shading draw
+    per tile the same way; a box is the bounding box of the tiles that counted samples.
+
+    Scissoring a solid's mark and its push to its push box leaves depth and stencil as the whole draws do:
+    outside it the push moves no depth, and every mark there would be consumed by the push's back faces (a
+    closed convex solid's back faces cover the pixels its front faces do: sample_sequence), so the stencil
+    stays zero there either way.  A shading draw scissored to its box shades the same pixels."""
+    sequence, shaded = product.detail["sequence"], list(shaded)
+    draws = sum(len(step) for step in sequence) + len(shaded)
+    n = min(BOX_TILES, int(np.sqrt(_MAX_QUERIES / max(1, draws))))
+    if not draws or n < 2:
+        return None, {}
+    tiles = [_solid_tiles(product, record, n) for step in sequence for record in step]
+    shade_tiles = [_solid_tiles(product, record, n) for record, _, _ in shaded]
+    pushes = sum(map(len, tiles))
+
+    def encode(writer):
+        encode_product(writer, product, push_tiles=tiles)
+        query = pushes
+        for (record, side, bias), own in zip(shaded, shade_tiles):
+            writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
+            query = _draw_per_tile(writer, record, bias, own, query)
+
+    counts = _counted(gpu, tables, frame_group, depth_view, width, height, pushes + sum(map(len, shade_tiles)), encode)
+    boxes, first = [], 0
+    for own in tiles + shade_tiles:
+        boxes.append(_box_of(own, counts[first:first + len(own)]))
+        first += len(own)
+    return boxes[:len(tiles)], dict(zip(shaded, boxes[len(tiles):]))
 
 
 def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
@@ -456,7 +541,13 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
             keep.append(kept)
     product.detail["sampled_steps"] = len(keep)
     product.detail["sequence"] = keep
-    return None if seen is None else {d for d, n in zip(shaded, seen) if n}
+    kept = None if seen is None else [d for d, n in zip(shaded, seen) if n]
+    if PUSH_BOXES:
+        push, shade = sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, kept or ())
+        # A counted draw that shades nothing has no pixels (None); draws that were not counted are left out.
+        product.detail["push_boxes"] = push
+        product.detail["shade_boxes"] = {**{d: None for d in shaded if d not in kept}, **shade} if shade else {}
+    return None if kept is None else set(kept)
 
 
 def scratch_jobs(product):
@@ -474,10 +565,12 @@ def _next_reference(writer, ref: int) -> int:
     writer.ref(ref)
     return ref
 
-def encode_product(writer, product, queries_per: int = 0):
+def encode_product(writer, product, queries_per: int = 0, push_tiles=None):
     """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0); with
     `queries_per`, occlusion query i spans push draws i·queries_per … (i + 1)·queries_per − 1 of the sequence
-    (its steps' members in order)."""
+    (its steps' members in order); with `push_tiles` (per push draw, its tiles: sample_boxes) each push is drawn
+    once per tile with a query of its own.  Otherwise a sampled product's marks and pushes are scissored to
+    their push boxes (product.detail["push_boxes"])."""
     writer.scissor(product.rect)
     ints = product.intersected
     # 1. intersection
@@ -499,22 +592,28 @@ def encode_product(writer, product, queries_per: int = 0):
     # 2. subtraction along the sequence
     ref = 0
     pushes = sum(len(step) for step in product.detail["sequence"]) if queries_per else 0
-    index = 0  # push draws so far, for the queries
+    boxes = product.detail.get("push_boxes") if not (queries_per or push_tiles) else None
+    index = query = 0  # push draws and queries so far
     for step in product.detail["sequence"]:
         ref = _next_reference(writer, ref)
+        own_boxes = boxes[index:index + len(step)] if boxes is not None else None
         writer.use(MARK_FRONT)
-        writer.draw_many(step, BIAS_TOWARD)
+        writer.draw_many(step, BIAS_TOWARD, own_boxes)
         writer.use(PUSH_BACK)
-        if not queries_per:
-            writer.draw_many(step, BIAS_AWAY)
-            continue
-        for s in step:  # one draw per solid, for the queries
-            if index % queries_per == 0:
-                writer.rp.begin_occlusion_query(index // queries_per)  # samples pushed to a back face from here
-            writer.draw(s, BIAS_AWAY)
-            if index % queries_per == queries_per - 1 or index == pushes - 1:
-                writer.rp.end_occlusion_query()
-            index += 1
+        if push_tiles is not None:  # each push once per tile, a query each
+            for s, tiles in zip(step, push_tiles[index:index + len(step)]):
+                query = _draw_per_tile(writer, s, BIAS_AWAY, tiles, query)
+        elif queries_per:  # one draw per solid, a query per `queries_per` of them
+            for j, s in enumerate(step):
+                if (index + j) % queries_per == 0:
+                    writer.rp.begin_occlusion_query((index + j) // queries_per)  # samples pushed to a back face from here
+                writer.draw(s, BIAS_AWAY)
+                if (index + j) % queries_per == queries_per - 1 or index + j == pushes - 1:
+                    writer.rp.end_occlusion_query()
+        else:
+            writer.draw_many(step, BIAS_AWAY, own_boxes)
+        index += len(step)
+        writer.scissor(product.rect)  # the product's box again: stencil clears and the next marks
     # 3. clipping
     if product.subtracted:
         ref = _next_reference(writer, ref)

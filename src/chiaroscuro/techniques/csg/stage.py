@@ -48,9 +48,11 @@ With csg="auto" a convex product is planned both ways (each plan bounded,
 scs.sweeps_bound) and the plan with fewer draws is kept (`_cheaper_plan`).
 
 A still view (a plan's second use) draws less for the same pixels: its SCS
-sequences sampled (scs.sample_sequence), the solids of one step that share a
-mesh as one instanced draw (DrawList, MERGE_DRAWS), and every culled draw
-from the triangles that can face its kept side (facing.py, CULL_ON_CPU).
+sequences sampled (scs.sample_sequence), each solid's mark and push
+scissored to the box its push moves depth in (scs.sample_boxes, PUSH_BOXES),
+the solids of one step that share a mesh as one instanced draw (DrawList,
+MERGE_DRAWS), and every culled draw from the triangles that can face its kept
+side (facing.py, CULL_ON_CPU).
 """
 
 from __future__ import annotations
@@ -100,6 +102,10 @@ PRIMITIVE_LAYOUT = ((0, SS.VERTEX | SS.FRAGMENT, "read-only-storage", False), (1
 #: An instance_index at or above this is LISTED + the entry of a merged draw's first code in its DrawList
 #: (csg.wgsl's draw_code); below it, the draw code itself (4 · record + bias).
 LISTED = 1 << 30
+#: A merged draw of scissored solids (scs.sample_boxes) is drawn in their boxes' bounding box when that is at most
+#: this many times their area; else one draw per solid in its own box (lavapipe drops a triangle outside the
+#: scissor before rasterising it, which saves more than a draw's fixed cost).
+MERGED_AREA = 1.5
 LAYERS_LAYOUT = ((0, SS.FRAGMENT, "depth-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 COUNT_FORMAT = "r32float"
@@ -281,6 +287,20 @@ class DrawList:
         self.group = primitive_group(tables.gpu, tables.buffer, self.buffer)
 
 
+def _shade_boxes(products) -> dict:
+    """Per shading draw, the bounding box of its boxes in the products that shade it (scs.sample_boxes: None
+    where a product's draw shades nothing); a draw that some product has no box for (not counted, or
+    Goldfeather) is left out: it is drawn unscissored."""
+    boxes: dict = {}
+    unknown = object()
+    for p in products:
+        own = p.detail.get("shade_boxes") or {}
+        for d in shade_draws([p]):
+            boxes.setdefault(d, []).append(own.get(d, unknown))
+    return {d: _union([b for b in bs if b is not None]) for d, bs in boxes.items()
+            if unknown not in bs and any(b is not None for b in bs)}
+
+
 def _merged_draws(tables, products) -> list:
     """(records, bias) of every draw that merges the solids of one SCS step (they share one mesh): its marks
     (towards the eye) and its pushes (away), as scs.encode_product draws them."""
@@ -336,6 +356,9 @@ class FramePlan:
     #: The merged draws of the plan's SCS steps (DrawList), from its second use (with MERGE_DRAWS); None: one
     #: draw per solid.
     draws: DrawList | None = None
+    #: Per shading draw, the pixel box it shades in (scs.sample_boxes), from the plan's second use: the shading
+    #: pass scissors it there.  A draw missing here is drawn unscissored.
+    shade_boxes: dict = field(default_factory=dict)
 
     @property
     def union_rect(self):
@@ -347,6 +370,10 @@ def _union(rects):
         return None
     r = np.array(rects)
     return (int(r[:, 0].min()), int(r[:, 1].min()), int(r[:, 2].max()), int(r[:, 3].max()))
+
+
+def _area(rect) -> int:
+    return (rect[2] - rect[0]) * (rect[3] - rect[1])
 
 
 def _overlaps(a, b) -> bool:
@@ -408,6 +435,7 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 seen = sampler(p, shade_draws([p])) if p.algorithm == "scs" else None
                 kept |= shade_draws([p]) if seen is None else seen
             plan.shade_draws = [d for d in plan.shade_draws if d in kept]
+            plan.shade_boxes = _shade_boxes(plan.products)
             merged = _merged_draws(tables, plan.products) if MERGE_DRAWS else []
             if merged:
                 plan.draws = DrawList(tables, merged)
@@ -535,13 +563,26 @@ class PassWriter:
         first, count = self._indices.bind(record, mesh, self._cull)
         self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
 
-    def draw_many(self, records, bias: int = BIAS_NONE):
+    def draw_many(self, records, bias: int = BIAS_NONE, boxes=None):
         """Draw the records in order (one SCS step's solids), as one instanced draw when the plan merged them
-        (DrawList): instances rasterise in order, so the pixels are those of the separate draws."""
+        (DrawList): instances rasterise in order, so the pixels are those of the separate draws.  With `boxes`
+        (scs.sample_boxes, one per record, None: the record is not drawn) each draw is scissored to its box, a
+        merged one to the boxes' bounding box when that covers at most MERGED_AREA times their area."""
+        if boxes is not None:
+            kept = [(r, b) for r, b in zip(records, boxes) if b is not None]
+            records, boxes = [r for r, _ in kept], [b for _, b in kept]
         key = tuple(records)
-        first = self._listed.first.get((key, bias)) if self._listed is not None else None
+        first = self._listed.first.get((key, bias)) if self._listed is not None and key else None
+        if first is not None and boxes is not None:
+            union = _union(boxes)
+            if _area(union) > MERGED_AREA * sum(map(_area, boxes)):
+                first = None
+            else:
+                self.scissor(union)
         if first is None:
-            for record in records:
+            for k, record in enumerate(records):
+                if boxes is not None:
+                    self.scissor(boxes[k])
                 self.draw(record, bias)
             return
         mesh = self.tables.meshes[key[0]]
@@ -678,6 +719,8 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
     current = bound = mesh = None
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
     indices = IndexSource(rp, plan.facing)
+    everywhere = (0, 0, plan.width, plan.height)
+    scissor = everywhere
     for record, side, bias in plan.shade_draws:
         part = tables.parts[record]
         spec = spec_of(record) if spec_of else (DEFAULT_SHADER, (), None, (DEFAULT_ENTRIES[0], fragment))
@@ -702,6 +745,10 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
         if tables.meshes[record] is not mesh:
             mesh = tables.meshes[record]
             rp.set_vertex_buffer(0, mesh.vertex_buffer)
+        box = plan.shade_boxes.get((record, side, bias), everywhere)
+        if box != scissor:
+            rp.set_scissor_rect(box[0], box[1], box[2] - box[0], box[3] - box[1])
+            scissor = box
         first, count = indices.bind(record, mesh, (SHADE_FRONT if side == "front" else SHADE_BACK).cull)
         rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
 
