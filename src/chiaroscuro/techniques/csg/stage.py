@@ -88,7 +88,9 @@ PLANS_KEPT = 64
 #: Still views cull back faces on the CPU (facing.py): culled draws submit only the triangles they keep.
 #: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
 CULL_ON_CPU = True
-#: Still views draw the solids of one SCS step that share a mesh as one instanced draw (DrawList).
+#: Still views draw the solids of one SCS step that share a mesh as one instanced draw (DrawList): where their
+#: push boxes lie close together (MERGED_AREA), or where a sequence is too long for push boxes (scs.sample_boxes;
+#: the three OpenCSG models' steps draw per solid, in their own boxes, which is cheaper on lavapipe).
 #: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
 MERGE_DRAWS = True
 
