@@ -144,9 +144,13 @@ def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkey
 @pytest.mark.parametrize("cull", [True, False])
 def test_merged_frames_are_bit_identical_to_unmerged_ones(renderer, case, cull, monkeypatch):
     """The grid's steps hold several spheres of one mesh (merged, with and without CPU culling: a merged draw's
-    range is the union of its records' triangles); the logo's steps one cylinder each (nothing to merge)."""
+    range is the union of its records' triangles); the logo's steps one cylinder each (nothing to merge).
+    Without push boxes, as for a sequence too long for them: the grid's boxes lie too far apart to merge."""
+    from chiaroscuro.techniques.csg import scs
+
     node, algo, eye = CASES[case]
     monkeypatch.setattr(stage, "CULL_ON_CPU", cull)
+    monkeypatch.setattr(scs, "PUSH_BOXES", False)
     merged, plan = _two_frames(renderer, node, algo, eye)
     sequence = plan.products[0].detail["sequence"]
     several = sum(1 for step in sequence if len(step) > 1)
