@@ -21,6 +21,7 @@ import pytest
 from scipy.ndimage import correlate, correlate1d
 
 import chiaroscuro as cs
+from chiaroscuro import math3d
 from chiaroscuro.cli import main
 from chiaroscuro.errors import InputError
 from chiaroscuro.gpu import get_gpu
@@ -687,3 +688,56 @@ def test_the_floor_copies_every_blur_and_keeps_the_rest(gpu, sum_path):
     assert np.array_equal(copied, want)
     blurred = tsd.blur_texels(gpu, _delta(64), passes, coarse=False)[..., :3]
     assert (blurred[..., 0] > 0).sum() > 100
+
+
+# Review finds on the constant tap count and the bench floor (each failed before its fix).
+def _head_light_map_taps(monkeypatch, transform, taps=None, reads=None):
+    """head-opaque's light map with its object's transform changed, counting (or overriding) taps_read."""
+    original = tsd.taps_read
+
+    def counted(sigma, narrowest):
+        n = (original if taps is None else taps)(sigma, narrowest)
+        if reads is not None:
+            reads.append(n)
+        return n
+    monkeypatch.setattr(tsd, "taps_read", counted)
+    scene = cs.demo_scene("head-opaque")
+    obj = scene.objects[0]
+    obj.transform = transform(np.asarray(obj.transform))
+    frame = cs.Renderer(32, 24).render(scene, scene.camera, cs.Recipe(cs.TextureSpaceDiffusion(cache=False)))
+    return frame.aov("diffusion_light_map0")
+
+
+@pytest.mark.parametrize("w", [2.0, 0.5])
+def test_a_homogeneous_transform_reads_every_tap_that_weighs(monkeypatch, w):
+    """transform · diag(w, w, w, w) places the same points (forward_vertex divides by world.w): the taps read must
+    give the light map that reading every tap gives."""
+    homogeneous = lambda m: m @ np.diag([w, w, w, w])
+    got = _head_light_map_taps(monkeypatch, homogeneous)
+    every = _head_light_map_taps(monkeypatch, homogeneous, taps=lambda s, n: tsd.TAPS)
+    assert np.array_equal(got, every), f"max |Δ| {np.abs(got - every).max():.3g}"
+
+
+def test_far_from_the_origin_reads_every_tap_that_weighs(monkeypatch):
+    """The head 3·10⁴ units from the origin: the stretch map's float32 dpdx of world positions is quantised to
+    ulp(3·10⁴) = 2⁻⁹, narrower than the triangles' float64 figure; the taps read must still be all that weigh."""
+    far = lambda m: math3d.translate((3e4, 3e4, 3e4)) @ m
+    got = _head_light_map_taps(monkeypatch, far)
+    every = _head_light_map_taps(monkeypatch, far, taps=lambda s, n: tsd.TAPS)
+    assert np.array_equal(got, every), f"max |Δ| {np.abs(got - every).max():.3g}"
+
+
+def test_the_bench_floor_is_not_kept_as_a_light_map():
+    """blurs_as_copies with cache=True: the next normal frame blurs again (equal to a fresh renderer's), and a
+    floor frame after a normal one does not reuse the blurred map."""
+    recipe = cs.Recipe(cs.TextureSpaceDiffusion(cache=True))
+    scene = cs.demo_scene("head-opaque")
+    renderer = cs.Renderer(32, 24)
+    normal = renderer.render(scene, scene.camera, recipe).aov("diffusion_light_map0")
+    with tsd.blurs_as_copies():
+        floor = renderer.render(scene, scene.camera, recipe).aov("diffusion_light_map0")
+    after = renderer.render(scene, scene.camera, recipe).aov("diffusion_light_map0")
+    fresh_scene = cs.demo_scene("head-opaque")
+    fresh = cs.Renderer(32, 24).render(fresh_scene, fresh_scene.camera, recipe).aov("diffusion_light_map0")
+    assert not np.array_equal(floor, normal)
+    assert np.array_equal(after, fresh) and np.array_equal(normal, fresh)

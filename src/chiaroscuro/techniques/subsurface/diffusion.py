@@ -91,7 +91,8 @@ TAPS = 4
 #: A tap weighing less than this (the centre weighs 1) is left out, with all beyond it (diffusion_blur.wgsl).
 NEGLIGIBLE = 2.0 ** -25
 #: taps_read's margin on the widest σ in texels: the stretch map's texels are float32 derivatives of float32
-#: positions, within about 1e-4 of the triangles' figures in float64.
+#: positions, within about 1e-4 of the triangles' figures in float64 near the origin (_texel_range also takes off
+#: the positions' quantisation, which grows with their distance from it).
 TEXEL_MARGIN = 1.01
 #: The light map's texel format: float32, exact for the oracles; written as a render target and storage.
 MAP_FORMAT = "rgba32float"
@@ -719,8 +720,10 @@ def _light_map_fills(ctx, index, obj) -> tuple:
 
 
 def _uniform_stretch(obj, size) -> tuple:
-    """World units per texel along u and v for stretch=False: the mesh's figure × the object's mean scale."""
-    m = np.asarray(obj.transform, np.float64)[:3, :3]
+    """World units per texel along u and v for stretch=False: the mesh's figure × the object's mean scale (of
+    the affine part over w, as forward_vertex divides by it)."""
+    m4 = np.asarray(obj.transform, np.float64)
+    m = m4[:3, :3] / m4[3, 3] if np.all(m4[3, :3] == 0.0) and m4[3, 3] != 0.0 else m4[:3, :3]
     scale = abs(np.linalg.det(m)) ** (1.0 / 3.0)
     w = texel_world_size(obj.mesh, size) * scale
     return (w, w)
@@ -728,19 +731,25 @@ def _uniform_stretch(obj, size) -> tuple:
 
 def _texel_range(obj, size) -> tuple:
     """(smallest, largest) world units per texel along u or v over the mesh's triangles: the stretch map's range
-    ((0, 0) for a mesh of no uv area)."""
+    ((0, 0) for a mesh of no uv area).  World points as forward_vertex places them (world.xyz / world.w: a
+    homogeneous transform moves nothing).  The smallest less what float32 can take off it: the stretch map is the
+    float32 dpdx of float32 world positions, quantised to their ulp (2⁻⁹ texel-lengths at 3·10⁴ units), so the
+    figure is lowered by two ulps of the largest world coordinate (0 when that leaves nothing: every tap is read)."""
     r = obj.mesh.render
-    m = np.asarray(obj.transform, np.float64)[:3, :3]
-    p = (r.positions.astype(np.float64) @ m.T)[r.indices.astype(np.int64)]
+    m = np.asarray(obj.transform, np.float64)
+    h = np.c_[r.positions.astype(np.float64), np.ones(len(r.positions))] @ m.T
+    world = h[:, :3] / h[:, 3:]
+    p = world[r.indices.astype(np.int64)]
     t = r.uvs.astype(np.float64)[r.indices.astype(np.int64)]
     dp = np.stack([p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]], -1)  # T×3×2
     dt = np.stack([t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]], -1)  # T×2×2
     ok = np.abs(np.linalg.det(dt)) > 1e-20
-    j = dp[ok] @ np.linalg.inv(dt[ok])  # ∂p/∂(u, v)
     if not ok.any():
         return (0.0, 0.0)
+    j = dp[ok] @ np.linalg.inv(dt[ok])  # ∂p/∂(u, v)
     lengths = np.linalg.norm(j, axis=1) / size
-    return (float(lengths.min()), float(lengths.max()))
+    quantum = 2.0 * float(np.spacing(np.float32(np.abs(world).max())))
+    return (max(float(lengths.min()) - quantum, 0.0), float(lengths.max()))
 
 
 def _gutter_view(ctx, lm, mesh, choice):
@@ -789,7 +798,7 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     # The shadow maps' generation: a map redrawn for new settings (its bias) keeps its texture, so the fills
     # alone would not tell.
     key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills),
-           shadow_map.generation(ctx))
+           shadow_map.generation(ctx), _BLUR_ENTRIES)  # _BLUR_ENTRIES: a floor frame's copies are not a kept map
     if choice.cache and lm.rendered == key:
         return lm
     scene, sg = ctx.scene, ctx.scene_gpu
