@@ -14,6 +14,7 @@ import numpy as np
 import pytest
 
 import chiaroscuro as cs
+from chiaroscuro.gpu import get_gpu
 from chiaroscuro.techniques.csg import facing, stage
 
 from .oracle import compare, exact_depth
@@ -37,6 +38,19 @@ def _world_facing(mesh, model, camera):
     return np.sign(cos), cos
 
 
+def _pixel_altitude(mesh, model, camera):
+    """Per triangle, its smallest altitude in pixels on the W×H target (2·area / longest side; inf where a vertex
+    is on or behind the eye plane, left to the w test)."""
+    r = mesh.render
+    p = np.c_[r.positions.astype(np.float64), np.ones(len(r.positions))] @ (np.asarray(camera.view_projection(W, H)) @ model).T
+    w = p[:, 3:]
+    pixels = np.where(w > 0, p[:, :2] / np.where(w > 0, w, 1.0), np.nan) * (0.5 * W, 0.5 * H)
+    a, b, c = (pixels[r.indices.reshape(-1, 3)[:, k]] for k in range(3))
+    area2 = np.abs((b - a)[:, 0] * (c - a)[:, 1] - (b - a)[:, 1] * (c - a)[:, 0])
+    longest = np.sqrt(np.max([np.sum(e * e, axis=1) for e in (b - a, c - a, c - b)], axis=0))
+    return np.nan_to_num(area2 / np.maximum(longest, 1e-300), nan=np.inf)
+
+
 CAMERAS = {
     "perspective": cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), fov_y=40.0, near=0.5, far=None),
     "orthographic": cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), near=0.5, far=20.0, orthographic=True, ortho_height=4.0),
@@ -57,16 +71,19 @@ def test_certain_facings_agree_with_the_eye_side_of_each_plane(view):
             model = cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.8, 0.8, 3)),
                                       cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360)))
             front, back = facing.facing_masks(mesh.render.positions, mesh.render.indices, model,
-                                              camera.view_projection(W, H))
+                                              camera.view_projection(W, H), (W, H))
             sign, cos = _world_facing(mesh, model, camera)
             assert not (front & back).any()
             assert np.all(sign[front] > 0) and np.all(sign[back] < 0), "a certain facing contradicts the plane's side"
             uncertain = ~(front | back)
-            # What stays uncertain is near edge-on (or on / behind the eye plane, only in the close view).
+            thin = _pixel_altitude(mesh, model, camera) <= facing.MIN_ALTITUDE
+            # What stays uncertain is near edge-on, thinner than the snapping margin in pixels (or on / behind the
+            # eye plane, only in the close view); every thin triangle stays.
+            assert not (thin & (front | back)).any()
             if view != "close":
-                assert np.all(np.abs(cos[uncertain]) < 1e-3), np.abs(cos[uncertain]).max()
+                assert np.all(np.abs(cos[uncertain & ~thin]) < 1e-3), np.abs(cos[uncertain & ~thin]).max()
             dropped += int((front | back).sum())
-            total += len(cos)
+            total += int((~thin).sum())
     print(f"{view}: facing certain for {dropped} of {total} triangles")
     # The close view's eye sits among the solids: triangles crossing its eye plane stay (clipping decides).
     assert dropped >= (0.8 if view == "close" else 0.97) * total
@@ -81,7 +98,7 @@ def test_a_triangle_behind_the_eye_stays_in_both_ranges():
     up = np.cross(side, fwd)
     pts = np.array([behind, behind + side, behind + up, eye + 0.5 * fwd, eye - 0.5 * fwd + side, eye + up], np.float32)
     front, back = facing.facing_masks(pts, np.array([[0, 1, 2], [3, 4, 5]], np.uint32), np.eye(4),
-                                      camera.view_projection(W, H))
+                                      camera.view_projection(W, H), (W, H))
     assert not front.any() and not back.any()
 
 
@@ -197,3 +214,61 @@ def test_push_and_shade_boxes_keep_the_frame_bit_identical(renderer, case, monke
     _assert_same(picture, _picture(plain))
     ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
     assert compare(boxed.depth, ref, band)["agree"] >= 0.99
+
+
+def _slivers(seed, width, height, step=1 / 256):
+    """One sliver over each pixel centre: a 2-px long needle whose far end is a few sub-pixel steps wide, at a
+    random angle (NDC, z = 0.5): facings a rasteriser's snapping can flip."""
+    rng = np.random.default_rng(seed)
+    tris = []
+    for j in range(height):
+        for i in range(width):
+            a = rng.uniform(0, 2 * np.pi)
+            d, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+            c = np.array([i + 0.5, j + 0.5]) + n * rng.uniform(-step, step)
+            s1, s2 = rng.uniform(-2 * step, 2 * step, 2)
+            tris.append([c - d, c + d + n * s1, c + d + n * s2])
+    px = np.array(tris)
+    ndc = np.stack([px[..., 0] / width * 2 - 1, 1 - px[..., 1] / height * 2, np.full(px.shape[:2], 0.5)], axis=-1)
+    return ndc.reshape(-1, 3).astype(np.float32)
+
+
+def _drawn_slivers(positions, cull, width, height):
+    """Which slivers (one per pixel, over its centre) the GPU draws under `cull` (front face ccw)."""
+    from chiaroscuro.gpu.flags import BU, TU
+
+    dev = get_gpu().device
+    module = dev.create_shader_module(code="""
+@vertex fn vs(@location(0) p: vec3<f32>) -> @builtin(position) vec4<f32> { return vec4<f32>(p, 1.0); }
+@fragment fn fs() -> @location(0) vec4<f32> { return vec4<f32>(1.0); }""")
+    target = dev.create_texture(size=(width, height, 1), format="rgba8unorm", usage=TU.RENDER_ATTACHMENT | TU.COPY_SRC)
+    pipeline = dev.create_render_pipeline(layout="auto", vertex={"module": module, "entry_point": "vs", "buffers": [
+        {"array_stride": 12, "attributes": [{"format": "float32x3", "offset": 0, "shader_location": 0}]}]},
+        primitive={"topology": "triangle-list", "front_face": "ccw", "cull_mode": cull},
+        fragment={"module": module, "entry_point": "fs", "targets": [{"format": "rgba8unorm"}]})
+    vertices = dev.create_buffer_with_data(data=positions.tobytes(), usage=BU.VERTEX)
+    out = dev.create_buffer(size=width * height * 4, usage=BU.COPY_DST | BU.COPY_SRC)
+    enc = dev.create_command_encoder()
+    rp = enc.begin_render_pass(color_attachments=[{"view": target.create_view(), "load_op": "clear", "store_op": "store",
+                                                   "clear_value": (0, 0, 0, 0)}])
+    rp.set_pipeline(pipeline)
+    rp.set_vertex_buffer(0, vertices)
+    rp.draw(len(positions))
+    rp.end()
+    enc.copy_texture_to_buffer({"texture": target}, {"buffer": out, "bytes_per_row": width * 4}, (width, height, 1))
+    dev.queue.submit([enc.finish()])
+    return (np.frombuffer(dev.queue.read_buffer(out), np.uint8).reshape(height, width, 4)[..., 0] > 0).ravel()
+
+
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_no_certain_facing_is_one_the_rasterisers_snapping_flips(seed):
+    """Review: a facing certain by the relative clip-space test alone flipped on slivers thinner than the
+    sub-pixel grid (7 of 4096 here): a draw culling back (front) faces must never draw a triangle facing_masks
+    calls certainly back (front)."""
+    width = height = 64
+    positions = _slivers(seed, width, height)
+    front, back = facing.facing_masks(positions.astype(np.float64), np.arange(len(positions), dtype=np.uint32),
+                                      np.eye(4), np.eye(4), (width, height))
+    wrong = int((_drawn_slivers(positions, "back", width, height) & back).sum()) \
+        + int((_drawn_slivers(positions, "front", width, height) & front).sum())
+    assert wrong == 0, f"{wrong} of {len(back)} slivers: certain on the CPU, the GPU draws the other side"

@@ -133,15 +133,16 @@ def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> d
     per scene, and the still-view switches act when a plan is used the second time)."""
     sync = _Sync(renderer.gpu)
     runs = {}
-    for name in settings:
-        algo, on = SETTINGS[name]
-        scene, recipe = cs.demo_scene(scene_name), cs.Recipe(csg=algo)
-        _still_view_draws(on)
-        for _ in range(3):
-            renderer.render(scene, scene.camera, recipe)
-        runs[name] = (scene, recipe, on, {"walls": [], "cpus": [], "csg": [], "gpu": [], "passes": 0})
-    sync()
+    before = (stage.CULL_ON_CPU, stage.MERGE_DRAWS, scs.PUSH_BOXES)  # restored as they were, whatever happens
     try:
+        for name in settings:
+            algo, on = SETTINGS[name]
+            scene, recipe = cs.demo_scene(scene_name), cs.Recipe(csg=algo)
+            _still_view_draws(on)
+            for _ in range(3):
+                renderer.render(scene, scene.camera, recipe)
+            runs[name] = (scene, recipe, on, {"walls": [], "cpus": [], "csg": [], "gpu": [], "passes": 0})
+        sync()
         for _ in range(frames):
             for name, (scene, recipe, on, rows) in runs.items():
                 _still_view_draws(on)
@@ -155,7 +156,7 @@ def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> d
                 rows["gpu"].append(t["gpu_ms"])
                 rows["passes"] = len(frame.passes)
     finally:
-        _still_view_draws(True)
+        stage.CULL_ON_CPU, stage.MERGE_DRAWS, scs.PUSH_BOXES = before
     return {name: {"csg_ms": statistics.median(r["csg"]), "frame_ms": statistics.median(r["walls"]),
                    "frame_cpu_ms": statistics.median(r["cpus"]), "gpu_ms": statistics.median(r["gpu"]),
                    "frame_ms_p25_p75": [float(v) for v in np.percentile(r["walls"], [25, 75])],

@@ -28,15 +28,21 @@ from ...gpu.state import Cull
 CERTAIN = 1e-4
 #: A vertex with clip w at most this (on or behind the eye plane) makes the facing uncertain (clipping).
 MIN_W = 1e-6
+#: Pixels every altitude of a triangle must exceed for its facing to be certain: the rasteriser decides the facing
+#: from vertices snapped to its sub-pixel grid, an absolute error (a sliver 0.004 px thin with a corner sine of 1e-3
+#: flipped on lavapipe's 1/256 px grid).  1/8 px covers Vulkan's coarsest allowed grid (4 bits: a vertex moves up
+#: to 1/32 px per axis, an altitude up to 2·√2/32 ≈ 0.09 px).
+MIN_ALTITUDE = 1.0 / 8.0
 
 
-def facing_masks(positions, indices, model, view_projection):
+def facing_masks(positions, indices, model, view_projection, size):
     """(front, back) per triangle: certainly facing the eye / certainly facing away in this view.
 
     Front-facing (counter-clockwise in NDC, WebGPU's front_face "ccw") is det[[x0,y0,w0],[x1,y1,w1],[x2,y2,w2]]
     > 0 of the clip-space vertices when every w > 0: that determinant is w0·w1·w2 times twice the triangle's
     signed area in NDC, for any projection (perspective, orthographic, jittered).  The depth bias of the CSG
-    passes (csg_clip.wgsl) moves clip z only, so it never changes a facing."""
+    passes (csg_clip.wgsl) moves clip z only, so it never changes a facing.  `size`: the target's (width,
+    height) in pixels, for the altitudes that snapping to the sub-pixel grid can flip (MIN_ALTITUDE)."""
     m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
     p = np.asarray(positions, np.float64)
     xyw = (p @ m[[0, 1, 3], :3].T + m[[0, 1, 3], 3]).T  # (x, y, w) rows of clip space, per vertex
@@ -46,7 +52,16 @@ def facing_masks(positions, indices, model, view_projection):
     cx, cy, cw = ay * bw - aw * by, aw * bx - ax * bw, ax * by - ay * bx
     det = x0 * cx + y0 * cy + w0 * cw
     scale = np.sqrt((x0 * x0 + y0 * y0 + w0 * w0) * (ax * ax + ay * ay + aw * aw) * (bx * bx + by * by + bw * bw))
-    certain = (np.abs(det) > CERTAIN * scale) & (w0 > MIN_W) & (w1 > MIN_W) & (w2 > MIN_W)
+    ahead = (w0 > MIN_W) & (w1 > MIN_W) & (w2 > MIN_W)
+    # Pixel positions (where some w ≤ MIN_W the facing is uncertain anyway), each altitude = 2·area / its side.
+    half = np.array([0.5 * size[0], 0.5 * size[1]])[:, None]
+    safe = [np.where(ahead, w, 1.0) for w in (w0, w1, w2)]
+    px = [np.stack([x, y]) / w * half for x, y, w in zip((x0, x1, x2), (y0, y1, y2), safe)]
+    e1, e2, e3 = px[1] - px[0], px[2] - px[0], px[2] - px[1]
+    area2 = np.abs(e1[0] * e2[1] - e1[1] * e2[0])
+    longest = np.sqrt(np.max([np.sum(e * e, axis=0) for e in (e1, e2, e3)], axis=0))
+    thick = area2 > MIN_ALTITUDE * longest
+    certain = (np.abs(det) > CERTAIN * scale) & ahead & thick
     return certain & (det > 0), certain & (det < 0)
 
 
@@ -55,12 +70,12 @@ class FacingIndices:
     per merged draw (a tuple of records of one mesh, stage.PassWriter.draw_many) the triangles that can face
     the kept side for any of its records: the GPU culls the rest per instance, as it did per draw."""
 
-    def __init__(self, gpu, tables, view_projection, records, merged=()):
+    def __init__(self, gpu, tables, view_projection, size, records, merged=()):
         chunks, self.ranges, first = [], {}, 0
         masks = {}
         for r in sorted(set(records) | {r for group in merged for r in group}):
             arrays = tables.prims[r].mesh.render
-            masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection)
+            masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
         for key in sorted(set(records)) + sorted(set(merged)):
             group = key if isinstance(key, tuple) else (key,)
             tris = np.asarray(tables.prims[group[0]].mesh.render.indices, np.uint32).reshape(-1, 3)

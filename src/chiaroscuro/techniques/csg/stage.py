@@ -443,8 +443,8 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 plan.draws = DrawList(tables, merged)
             if CULL_ON_CPU:
                 records = [r for p in plan.products for r in p.intersected + p.subtracted]
-                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), records,
-                                            [records for records, _ in merged])
+                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), (width, height),
+                                            records, [records for records, _ in merged])
         return plan
     from . import goldfeather, scs
 
