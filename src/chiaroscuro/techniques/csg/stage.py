@@ -558,12 +558,16 @@ class PassWriter:
                                   constants=constants))
 
     def draw(self, record: int, bias: int = BIAS_NONE):
-        mesh = self.tables.meshes[record]
+        first, count = self._bind(record, self.tables.meshes[record])
+        self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+
+    def _bind(self, key, mesh):
+        """Bind `mesh`'s vertices (unless bound) and the indices a draw of `key` (a record or a merged tuple)
+        reads under the current cull: (first index, index count)."""
         if mesh is not self._mesh:
             self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
             self._mesh = mesh
-        first, count = self._indices.bind(record, mesh, self._cull)
-        self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+        return self._indices.bind(key, mesh, self._cull)
 
     def draw_many(self, records, bias: int = BIAS_NONE, boxes=None):
         """Draw the records in order (one SCS step's solids), as one instanced draw when the plan merged them
@@ -587,11 +591,7 @@ class PassWriter:
                     self.scissor(boxes[k])
                 self.draw(record, bias)
             return
-        mesh = self.tables.meshes[key[0]]
-        if mesh is not self._mesh:
-            self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
-            self._mesh = mesh
-        first_index, count = self._indices.bind(key, mesh, self._cull)
+        first_index, count = self._bind(key, self.tables.meshes[key[0]])
         self.rp.draw_indexed(count, len(key), first_index, 0, LISTED + first)
 
     def ref(self, value: int):
