@@ -190,7 +190,7 @@ def distance_set():
 #: the code before the interpolated-frame form, two more square roots and divisions).
 MAP_THROUGH_UNIT_FRAME = {"normal_map.wgsl": (("mapped_normal(f, in.uv, false)", "mapped_normal(f, in.uv, true)"),)}
 BUMP_THROUGH_UNIT_FRAME = {"bump_map.wgsl": (("height_normal(f, in.uv, detail.scale.y, false)", "height_normal(f, in.uv, detail.scale.y, true)"),)}
-NO_FINAL_NORMALISE = ("return normalize((v.x * sqrt(m)) * t", "return ((v.x * sqrt(m)) * t")
+NO_FINAL_NORMALISE = ("return normalize(v.x * t + by * cross(n, t)", "return (v.x * t + by * cross(n, t)")
 #: Two-channel maps, z = sqrt(1 − x² − y²) (half the channels to filter).
 XY_DECODE = "\n    return vec3<f32>(xy, sqrt(max(1.0 - dot(xy, xy), 0.0)));"
 XY_READ = (NORMAL_READ, "let xy = textureSampleLevel(normal_map, detail_sampler, texture_uv(uv), 0.0).xy * 2.0 - 1.0;" + XY_DECODE)
