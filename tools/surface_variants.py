@@ -8,7 +8,7 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|normal|frame|sampler [--frames 10]"""
+    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler [--frames 10]"""
 
 from __future__ import annotations
 
@@ -22,6 +22,9 @@ from typing import NamedTuple
 
 import numpy as np
 
+from chiaroscuro.bake.distance_map import distance_volume
+from chiaroscuro.gpu.cache import by_identity
+from chiaroscuro.gpu.flags import SS, TU
 from chiaroscuro.gpu.layout import GENERATED
 from chiaroscuro.render.comparison import quartiles
 from chiaroscuro.render.renderer import Renderer
@@ -165,14 +168,36 @@ def offset_set():
             Variant("vertex-frame (no map)", "vertex-frame")]
 
 
+#: Every height read as an unfiltered load of the texel holding uv, wrapped as the sampler wraps (lead 2 of
+#: issue 10: a coarse search by nearest reads): its cost, not a result.
+NEAREST_HEIGHT_LOAD = (HEIGHT_READ, "return textureLoad(height_map, min(vec2<i32>(fract(texture_uv(uv)) * detail.texel.zw), "
+                                    "vec2<i32>(detail.texel.zw) - 1), 0).r;")
+
+
 def occlusion_set():
     four = _parallax(occlusion=True, min_steps=4, max_steps=4)
     return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
             Variant("POM 32 - skipping", "parallax", PARALLAX, {PX: (NO_SKIP,)}),
             Variant("POM 32, skips nothing", "parallax", PARALLAX, {PX: (SKIP_NOTHING,)}),
+            Variant("POM 32, heights by nearest load", "parallax", PARALLAX, {FRAME: (NEAREST_HEIGHT_LOAD,)}),
             Variant("POM 4", four, PARALLAX),
             Variant("POM 4, skipping forced", four, PARALLAX, swaps=((parallax, "SKIP_FROM_STEPS", 1),)),
             Variant("offset limiting", _parallax(occlusion=False), PARALLAX)]
+
+
+#: The read of the bare-read variant as an unfiltered load of the same layer, with no index arithmetic but a mask
+#: (the bench map is 256²): what one texel fetch costs lavapipe.
+BARE_DISTANCE_LOAD = (DISTANCE_READ, "    return textureLoad(distance_pairs, vec2<i32>(q.xy * detail.texel.zw) & "
+                                     "(vec2<i32>(detail.texel.zw) - 1), 3, 0).r;")
+#: The step's arithmetic with no read at all (a distance that depends on q, so the loop stays).
+NO_DISTANCE_READ = (DISTANCE_READ, "    return 0.02 + 0.001 * q.x;")
+#: The read as an unfiltered load of the voxel holding q, wrapped as the sampler wraps, less a bound (the
+#: form a coarse step over the same texture would take): the index arithmetic costs what the filter saves.
+WRAPPED_DISTANCE_LOAD = (DISTANCE_READ, """    let s = clamp(q.z, 0.0, march.slices.y);
+    let k = min(floor(s), march.slices.y - 1.0);
+    let cell = min(vec2<i32>(fract(q.xy) * detail.texel.zw), vec2<i32>(detail.texel.zw) - 1);
+    let pair = textureLoad(distance_pairs, cell, i32(k), 0).rg;
+    return max(min(pair.r, pair.g) - abs(q.z - s) * march.slices.z - 0.9, 0.0);""")
 
 
 def distance_set():
@@ -182,8 +207,75 @@ def distance_set():
             Variant("- depth written", "distance-map", DISTANCE, fields=dict(writes_depth=False)),
             Variant("- discard", "distance-map", DISTANCE, {DM: (("discard;", ""),)}),
             Variant("- clamp/floor/lerp per step", "distance-map", DISTANCE, {DM: (BARE_DISTANCE_READ,)}),
+            Variant("bare read as a bare load", "distance-map", DISTANCE, {DM: (BARE_DISTANCE_LOAD,)}),
+            Variant("load at the wrapped voxel", "distance-map", DISTANCE, {DM: (WRAPPED_DISTANCE_LOAD,)}),
+            Variant("no read, the step's arithmetic", "distance-map", DISTANCE, {DM: (NO_DISTANCE_READ,)}),
             Variant("0 steps", "distance-map", DISTANCE, {DM: (NO_MARCH,)}),
             Variant("0 steps - slope read", "distance-map", DISTANCE, {DM: (NO_MARCH,), FRAME: (NO_SLOPE_READ,)})]
+
+
+# --------------------------------------------------------------------------- coarse steps by a bounds volume
+
+#: The coarse steps' WGSL: the first COARSE_STEPS step by one unfiltered load of the bounds volume (coarse_bounds)
+#: at the cell holding q, clamped to the volume (its outer ring is 0), the rest by the filtered read.
+COARSE_DECLARATIONS = ("override ITERATIONS: u32 = 16u;", """override ITERATIONS: u32 = 16u;
+override COARSE_STEPS: u32 = 0u;
+override BOUND_MARGIN: f32 = 1.0;
+@group(3) @binding(5) var distance_bounds: texture_3d<f32>;""")
+COARSE_LOOP = (ITERATIONS + "\n        q += step * distance_at(q);\n    }", """let last = vec3<i32>(textureDimensions(distance_bounds)) - 1;
+    let scale = vec3<f32>(detail.texel.zw, 1.0);
+    let base = vec3<f32>(vec2<f32>(BOUND_MARGIN - 0.5) - floor(q.xy) * detail.texel.zw, 1.0);
+    for (var i = 0u; i < COARSE_STEPS; i++) {
+        q += step * textureLoad(distance_bounds, clamp(vec3<i32>(q * scale + base), vec3<i32>(0), last), 0).r;
+    }
+    for (var i = COARSE_STEPS; i < ITERATIONS; i++) {
+        q += step * distance_at(q);
+    }""")
+
+
+def coarse_bounds(texels: np.ndarray, thickness: float, margin: int) -> np.ndarray:
+    """(slices + 1, H + 2·margin, W + 2·margin) float32 lower bounds of distance_map.wgsl distance_at for
+    distance_map.volume_texels' (slices, H, W, 1): layer k + 1, row j + margin, column i + margin hold the least
+    of the 8 voxels at slices k, k + 1, rows j, j + 1, columns i, i + 1 (wrapping; the trilinear read between
+    them is their convex blend); layer 0 (below the lowest centre) 0, the top layer the top slice's 2×2 least
+    less half a slice; repeated out to the margin, the outer ring 0."""
+    v = texels[..., 0].astype(np.float32)
+    v = np.minimum(np.minimum(v, np.roll(v, -1, axis=1)), np.roll(np.minimum(v, np.roll(v, -1, axis=1)), -1, axis=2))
+    layers = np.zeros((v.shape[0] + 1,) + v.shape[1:], np.float32)
+    layers[1:-1] = np.minimum(v[:-1], v[1:])
+    layers[-1] = np.maximum(v[-1] - np.float32(0.5 * thickness), 0.0)
+    cells = np.pad(layers, ((0, 0), (margin, margin), (margin, margin)), mode="wrap")
+    cells[:, [0, -1], :] = 0.0
+    cells[:, :, [0, -1]] = 0.0
+    return cells
+
+
+def _coarse_swaps(coarse: int):
+    """The distance map's fill given the bounds volume (binding 5) and the constants of `coarse` coarse steps.
+    Bench plane only: its uv scale is scenes.PLANE_SIZE."""
+    base_resources, base_constants = distance_map.normal_map_resources, distance_map.normal_mapped
+    choice = scenes._surfaces()["distance-map"]["surface"]
+    depth = choice.depth * choice.height.shape[1] / scenes.PLANE_SIZE
+    margin = int(np.ceil(5.7 * depth)) + 1  # rays to 80° off the normal stay inside it
+
+    def bounds(gpu):
+        return by_identity(gpu.cache("surface_maps"), (choice.height,), "coarse bounds", lambda: gpu.texture(coarse_bounds(
+            distance_map.volume_texels(distance_volume(choice.height, depth, choice.slices)), depth / choice.slices, margin)[..., None],
+            "r32float", "distance bounds"))
+
+    return ((distance_map, "normal_map_resources", lambda gpu, material: base_resources(gpu, material) + ((5, bounds(gpu)),)),
+            (distance_map, "normal_mapped", lambda material: base_constants(material) + (("COARSE_STEPS", coarse), ("BOUND_MARGIN", float(margin)))))
+
+
+def coarse_set():
+    """Lead 1 of issue 10: the first steps by an unfiltered load of a bounds volume (never past the surface the
+    filtered steps converge to), the last ones filtered; ITERATIONS in all."""
+    layout = dict(layout=distance_map.DISTANCE_MAP_SLOT.layout + ((5, SS.FRAGMENT, "unfilterable-texture", "3d"),))
+    out = [Variant("plain", "plain"), Variant("distance map 16", "distance-map", DISTANCE)]
+    for coarse in (8, 10, 12, 16):
+        out.append(Variant(f"{coarse} coarse + {16 - coarse} filtered", "distance-map", DISTANCE, {DM: (COARSE_DECLARATIONS, COARSE_LOOP)},
+                           swaps=_coarse_swaps(coarse), fields=layout))
+    return out
 
 
 #: The mapped or bumped normal through the normalised frame (frame_normal's form for slots that read t and b:
@@ -209,6 +301,34 @@ def _two_channel_views(fmt):
     return ((detail, "normal_map_view", lambda gpu, material: detail._view(gpu, material.normal_map, fmt, "normal map " + fmt, texels)),)
 
 
+#: The normal map read with the LOD from derivatives (textureSample) in place of level 0.
+IMPLICIT_LOD_READ = (NORMAL_READ, "return textureSample(normal_map, detail_sampler, texture_uv(uv)).xyz * 2.0 - 1.0;")
+
+
+def _mip_chain(texels: np.ndarray) -> list:
+    """A map's levels down to 1 texel along its shorter side, each the mean of 2×2 texels of the one above."""
+    levels = [texels.astype(np.float32)]
+    while min(levels[-1].shape[:2]) > 1:
+        a = levels[-1][: levels[-1].shape[0] // 2 * 2, : levels[-1].shape[1] // 2 * 2]
+        levels.append(0.25 * (a[0::2, 0::2] + a[1::2, 0::2] + a[0::2, 1::2] + a[1::2, 1::2]))
+    return [np.ascontiguousarray(np.round(level).astype(np.uint8)) for level in levels]
+
+
+def _mipmapped_maps():
+    """The normal map slot given a mipmapped copy of the material's map (rgba8unorm, box-filtered levels)."""
+    def view(gpu, material):
+        def build():
+            levels = _mip_chain(material.normal_map)
+            tex = gpu.device.create_texture(label="normal map, mipmapped", size=(levels[0].shape[1], levels[0].shape[0], 1),
+                                            format="rgba8unorm", mip_level_count=len(levels), usage=TU.TEXTURE_BINDING | TU.COPY_DST)
+            for i, level in enumerate(levels):
+                gpu.queue.write_texture({"texture": tex, "mip_level": i}, level.tobytes(),
+                                        {"bytes_per_row": level.shape[1] * 4, "rows_per_image": level.shape[0]}, (level.shape[1], level.shape[0], 1))
+            return tex.create_view()
+        return ((2, by_identity(gpu.cache("surface_maps"), (material.normal_map,), "mipmapped normal map", build)),)
+    return ((maps, "normal_map_resources", view),)
+
+
 MAPPED = "    let n = mapped_normal(f, in.uv, false);"
 
 
@@ -230,6 +350,9 @@ def normal_set():
             Variant("rgba8, xy read, z rebuilt", "normal-map", nm, {FRAME: (XY_READ,)}),
             Variant("rg8unorm, z rebuilt", "normal-map", nm, {FRAME: (XY_READ,)}, swaps=_two_channel_views("rg8unorm")),
             Variant("rg8snorm, z rebuilt", "normal-map", nm, {FRAME: (XY_READ_SNORM,)}, swaps=_two_channel_views("rg8snorm")),
+            Variant("1 level, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}),
+            Variant("mipmapped, level 0", "normal-map", nm, swaps=_mipmapped_maps()),
+            Variant("mipmapped, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}, swaps=_mipmapped_maps()),
             Variant("- its read", "normal-map", nm, {FRAME: (NO_NORMAL_READ,)}),
             Variant("vertex-frame (no map)", "vertex-frame")]
 
@@ -262,8 +385,8 @@ def sampler_set():
     return out
 
 
-SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "normal": normal_set, "frame": frame_set,
-        "sampler": sampler_set}
+SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
+        "frame": frame_set, "sampler": sampler_set}
 
 
 def main() -> int:
