@@ -200,6 +200,27 @@ WRAPPED_DISTANCE_LOAD = (DISTANCE_READ, """    let s = clamp(q.z, 0.0, march.sli
     return max(min(pair.r, pair.g) - abs(q.z - s) * march.slices.z - 0.9, 0.0);""")
 
 
+#: The read over pairs with a slice added at either end (_padded_pairs): the outer slice centres' bound is the
+#: lerp itself, so no clamp, min, bound or max per step.
+PADDED_DISTANCE_READ = (DISTANCE_READ, """    let k = floor(q.z);
+    let pair = textureSampleLevel(distance_pairs, detail_sampler, q.xy, i32(k) + 1, 0.0).rg;
+    return mix(pair.r, pair.g, q.z - k);""")
+
+
+def _padded_pairs():
+    """distance_map.slice_pairs with a slice below the lowest (its values less a slice's thickness) and one above
+    the highest (the same): lerping towards them takes off the distance beyond the outer centres, as
+    distance_at's bound does (bench plane only: its uv scale is scenes.PLANE_SIZE)."""
+    choice = scenes._surfaces()["distance-map"]["surface"]
+    thickness = choice.depth * choice.height.shape[1] / scenes.PLANE_SIZE / choice.slices
+    base = distance_map.slice_pairs
+
+    def pairs(texels):
+        v = texels.astype(np.float32)
+        return base(np.concatenate([v[:1] - thickness, v, v[-1:] - thickness]).astype(np.float16))
+    return ((distance_map, "slice_pairs", pairs),)
+
+
 def distance_set():
     return [Variant("plain", "plain"), Variant("distance map 16", "distance-map", DISTANCE),
             Variant("+ early stop", "distance-map", DISTANCE, {DM: (EARLY_STOP,)}),
@@ -207,6 +228,7 @@ def distance_set():
             Variant("- depth written", "distance-map", DISTANCE, fields=dict(writes_depth=False)),
             Variant("- discard", "distance-map", DISTANCE, {DM: (("discard;", ""),)}),
             Variant("- clamp/floor/lerp per step", "distance-map", DISTANCE, {DM: (BARE_DISTANCE_READ,)}),
+            Variant("padded pairs: no clamp, bound, max", "distance-map", DISTANCE, {DM: (PADDED_DISTANCE_READ,)}, swaps=_padded_pairs()),
             Variant("bare read as a bare load", "distance-map", DISTANCE, {DM: (BARE_DISTANCE_LOAD,)}),
             Variant("load at the wrapped voxel", "distance-map", DISTANCE, {DM: (WRAPPED_DISTANCE_LOAD,)}),
             Variant("no read, the step's arithmetic", "distance-map", DISTANCE, {DM: (NO_DISTANCE_READ,)}),
@@ -231,6 +253,13 @@ COARSE_LOOP = (ITERATIONS + "\n        q += step * distance_at(q);\n    }", """l
     for (var i = COARSE_STEPS; i < ITERATIONS; i++) {
         q += step * distance_at(q);
     }""")
+
+
+#: COARSE_LOOP with the coarse steps only for rays within 60° of the normal (cos θ ≥ 0.5 in the volume's metric):
+#: all ITERATIONS filtered beyond, where sphere tracing converges slowest and the bounds' lag shows.
+COARSE_BY_ANGLE = ("for (var i = 0u; i < COARSE_STEPS; i++) {", "let coarse = select(0u, COARSE_STEPS, dir.z <= -0.5);\n"
+                   "    for (var i = 0u; i < coarse; i++) {")
+COARSE_BY_ANGLE_FINE = ("for (var i = COARSE_STEPS; i < ITERATIONS; i++) {", "for (var i = coarse; i < ITERATIONS; i++) {")
 
 
 def coarse_bounds(texels: np.ndarray, thickness: float, margin: int) -> np.ndarray:
@@ -275,6 +304,8 @@ def coarse_set():
     for coarse in (8, 10, 12, 16):
         out.append(Variant(f"{coarse} coarse + {16 - coarse} filtered", "distance-map", DISTANCE, {DM: (COARSE_DECLARATIONS, COARSE_LOOP)},
                            swaps=_coarse_swaps(coarse), fields=layout))
+    out.append(Variant("10 + 6, all filtered past 60°", "distance-map", DISTANCE,
+                       {DM: (COARSE_DECLARATIONS, COARSE_LOOP, COARSE_BY_ANGLE, COARSE_BY_ANGLE_FINE)}, swaps=_coarse_swaps(10), fields=layout))
     return out
 
 
