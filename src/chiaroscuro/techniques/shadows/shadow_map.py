@@ -15,6 +15,11 @@ Passes:
    view covering the cone — both one layer of a 2D-array texture shared by
    all such lights, so one binding serves them all; point lights: the six 90°
    faces of a cube map (Vulkan/WebGPU cube face convention).
+   Closed casters seen from outside (caster_windings: a directional light, or a spot / point light outside the
+   object's world box) are drawn with their back faces culled (LIGHT_DEPTH_OUTSIDE), everything else with
+   none: the nearest surface from outside a closed mesh is a front face, so the depth image is the same except
+   where the slope-scaled bias pushes a grazing front face beside a silhouette further than the cull-none map's
+   back face behind it (a farther depth there, at few texels: tests/shadows/test_shadow_map_culling.py).
    A map is re-rendered only when the scene (its version), the light or the
    map settings change; a static scene reuses it from frame to frame.
    A CSG object (obj.csg) is drawn by its exact solid
@@ -54,8 +59,8 @@ shading pass).  Debug view: `Frame.aov("shadow_map{i}")`, the map's raw depth
 (S×S, or 6×S×S for a point light in the order +x, −x, +y, −y, +z, −z;
 0 = nothing: reversed-Z), read when asked.
 
-A light inside a closed caster needs no special case here: every direction
-from it meets the caster, so everything outside is correctly in shadow.
+A light inside a closed caster needs no special case here beyond drawing that caster unculled: every
+direction from it meets the caster's back faces, so everything outside is correctly in shadow.
 """
 
 from __future__ import annotations
@@ -75,7 +80,7 @@ from ...gpu.targets import depth_view
 from ...render.shading import Slot, SlotFill
 from ...render.uniforms import FRAME_DTYPE
 from ...render.context import LIGHT_SPACE, VISIBILITY, VISIBILITY_FORMAT, Stage
-from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT
+from ...render.scene_gpu import FRAME_LAYOUT, OBJECT_LAYOUT, caster_mesh
 from ...scene.lights import MAX_LIGHTS, DirectionalLight, SpotLight
 
 SHADER = "techniques/shadows/shadow_map.wgsl"
@@ -110,8 +115,14 @@ SHADED_MAPS = 4
 # -- pass states (bgfx s_renderStates style) -------------------------------------------------
 #: The light's depth image: nearest surface wins whichever way it faces (a light inside a closed caster sees
 #: its back faces; open meshes have no outside), no colour, and the recipe's slope-scaled bias added
-#: (light_depth_state) so lit surfaces do not shadow themselves (acne).
+#: (light_depth_state) so lit surfaces do not shadow themselves (acne).  Closed casters from outside: below.
 LIGHT_DEPTH = PassState(depth=Depth("nearer", write=True), cull=Cull.NONE, color_mask=ColorMask.NONE)
+#: A closed, outward-wound caster seen from a light outside its box: the nearest surface along every light ray is
+#: a front face, so its back faces are culled — the same depth image for about half the triangles rasterised.
+LIGHT_DEPTH_OUTSIDE = replace(LIGHT_DEPTH, cull=Cull.BACK)
+#: Cull closed casters' back faces in the light pass (caster_windings); False draws every caster under
+#: LIGHT_DEPTH — switchable so tests compare the maps of both.
+CULL_CLOSED_CASTERS = True
 #: The lookup: one full-screen triangle, every camera pixel once, no depth attachment (the depth is read as a texture).
 #: (The lookup inside the shading pass runs under that pass's own states, renderer.object_state.)
 LOOKUP = FULLSCREEN
@@ -240,6 +251,69 @@ def light_projection(scene, light, size: int, casters=None) -> LightProjection:
     to_light = math3d.translate(-position)
     faces = tuple(math3d.reverse_depth(_cube_face_matrix(k, near, far)) @ to_light for k in range(6))
     return LightProjection(True, faces, to_light, near, far, 0.0)
+
+
+# -- which casters the light pass culls ---------------------------------------------------------
+#: Mesh -> outward_winding(mesh), computed once per mesh (meshes are immutable).
+_OUTWARD: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
+def outward_winding(mesh) -> int:
+    """+1 when `mesh` is closed and every shell of it encloses a positive volume (its outside winds
+    counter-clockwise), −1 when every shell encloses a negative one (inside out: clockwise), 0 otherwise (open,
+    or shells wound both ways).  Self-intersecting shells are taken at their word."""
+    known = _OUTWARD.get(mesh)
+    if known is None:
+        known = _OUTWARD[mesh] = _shell_winding(mesh)
+    return known
+
+
+def _shell_winding(mesh) -> int:
+    if not mesh.is_closed or mesh.triangle_count == 0:
+        return 0
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    edges, m = mesh.edges, mesh.triangle_count
+    graph = coo_matrix((np.ones(edges.count), (edges.faces[:, 0], edges.faces[:, 1])), shape=(m, m))
+    count, shell = connected_components(graph, directed=False)
+    p = mesh.vertices[mesh.faces].astype(np.float64)
+    p -= mesh.vertices.mean(axis=0)  # about the middle: less cancellation than about a far origin
+    volumes = np.bincount(shell, np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])), count)
+    return 1 if np.all(volumes > 0.0) else -1 if np.all(volumes < 0.0) else 0
+
+
+def _nearest_depth_factor(light) -> float:
+    """The least cosine between the light's map axis and a ray inside its frustum (the frustum's corner): a point
+    at distance r from the light lies at least r times this deep, in front of a near plane nearer than that."""
+    if isinstance(light, SpotLight):
+        half = np.radians(min(2.0 * light.outer_angle + 2.0, 170.0)) / 2.0  # light_projection's fov
+        return float(1.0 / np.sqrt(1.0 + 2.0 * np.tan(half) ** 2))
+    return float(1.0 / np.sqrt(3.0))  # a cube face: 90° across
+
+
+def caster_windings(scene, light, projection: LightProjection) -> dict:
+    """{object index: the front face's winding in the light's image} of the casters whose back faces the light
+    pass culls (LIGHT_DEPTH_OUTSIDE): closed, outward- (or wholly inward-) wound meshes seen from outside.
+    A directional light is outside everything (its near plane holds the whole scene); a spot or point light
+    is outside an object when the object's world box lies beyond both the light and its near plane
+    (anything the near plane clipped would show its inside).  Mirrored transforms and cube faces (the
+    face matrices mirror the view, see _cube_face_matrix) turn the winding round."""
+    windings = {}
+    position = None if isinstance(light, DirectionalLight) else np.asarray(light.position, np.float64)
+    for i, obj in enumerate(scene.objects):
+        mesh = caster_mesh(obj)
+        outward = 0 if mesh is None else outward_winding(mesh)
+        if not outward:
+            continue
+        if position is not None:
+            lo, hi = scene.bounds([i])
+            gap = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - position, position - hi))))
+            if gap * _nearest_depth_factor(light) <= projection.near:
+                continue
+        clockwise = (outward < 0) ^ obj.mirrored ^ projection.cube
+        windings[i] = "cw" if clockwise else "ccw"
+    return windings
 
 
 # -- GPU side -------------------------------------------------------------------------------
@@ -417,24 +491,35 @@ def _traced_offsets(ctx, traced, size: int) -> dict:
 
 
 def _face_bundle(ctx, st: ShadowMapGpu, record: int, light, face_matrix, size: int, traced: dict, state: PassState,
-                 casters=None):
-    """The light's depth image of one face: every caster's triangles (`casters`: only these object indices),
-    and the surfaces that trace their own depth (`traced`: distance maps, render/shading.writes_depth)
-    through their surface slot seen from the light, pushed their offset away from it."""
+                 casters=None, windings=None):
+    """The light's depth image of one face: every caster's triangles (`casters`: only these object indices;
+    those in `windings`, {index: front-face winding}, with their back faces culled), and the surfaces that
+    trace their own depth (`traced`: distance maps, render/shading.writes_depth) through their surface slot
+    seen from the light, pushed their offset away from it."""
+    windings = windings or {}
     offsets = _traced_offsets(ctx, traced, size)
-    key = ("light", record, state, casters) + tuple((i, spec[3], offsets[i]) for i, spec in sorted(traced.items()))
+    key = (("light", record, state, casters, tuple(sorted(windings.items())))
+           + tuple((i, spec[3], offsets[i]) for i, spec in sorted(traced.items())))
     bundle = st.bundles.get(key)
     if bundle is None:
         gpu, sg = ctx.gpu, ctx.scene_gpu
         enc = gpu.device.create_render_bundle_encoder(color_formats=[], depth_stencil_format=MAP_FORMAT)
-        enc.set_pipeline(render_pipeline(gpu, SHADER, state, (), MAP_FORMAT, (FRAME_LAYOUT, OBJECT_LAYOUT, LIGHT_VIEW_LAYOUT),
-                                         vertex_layouts=(MESH_POSITION_ONLY,), vertex_entry="vs_light", fragment_entry=None))
         enc.set_bind_group(0, sg.frame_group)
         enc.set_bind_group(2, st.views_group, [record * RECORD_STRIDE])
+        bound = None
         for i in range(len(ctx.scene.objects)):
             mesh = sg.caster_mesh(i)  # a CSG object's exact solid, not its stand-in box
             if mesh is None or i in traced or (casters is not None and i not in casters):
                 continue
+            winding = windings.get(i)
+            object_state = state if winding is None else replace(
+                state, cull=LIGHT_DEPTH_OUTSIDE.cull, front_face=winding)
+            if object_state != bound:
+                enc.set_pipeline(render_pipeline(gpu, SHADER, object_state, (), MAP_FORMAT,
+                                                 (FRAME_LAYOUT, OBJECT_LAYOUT, LIGHT_VIEW_LAYOUT),
+                                                 vertex_layouts=(MESH_POSITION_ONLY,), vertex_entry="vs_light",
+                                                 fragment_entry=None))
+                bound = object_state
             enc.set_bind_group(1, sg.object_groups[i], [i * sg.stride])
             enc.set_vertex_buffer(0, mesh.vertex_buffer)
             enc.set_index_buffer(mesh.index_buffer, "uint32")
@@ -499,12 +584,13 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
         traced = {i: spec for i, spec in traced.items() if i in casters}
     for i in stale:
         proj, m = projections[i], st.maps[i]
+        windings = caster_windings(ctx.scene, ctx.scene.lights[i], proj) if CULL_CLOSED_CASTERS else {}
         for k in range(len(proj.faces)):
             name = ("shadow map" if owner == SHADOWS else f"{owner} map") + f" {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
                 "view": m.layer_views[k], "depth_load_op": "clear", "depth_store_op": "store", "depth_clear_value": CLEAR_DEPTH})
             rp.execute_bundles([_face_bundle(ctx, st, st.record_of[(i, k)], ctx.scene.lights[i], proj.faces[k], size,
-                                             traced, state, casters)])
+                                             traced, state, casters, windings)])
             rp.end()
         m.rendered = key
     st.generation += len(stale)
