@@ -69,7 +69,7 @@ def test_with_shadows_the_pair_puts_the_redrawn_map_first_and_the_cached_one_bes
     argv = ["--peer", "vispy", "--width", "48", "--height", "32", "--frames", "2", "--warmup", "1", "--shadows"]
     assert run_pair.main(argv) == 0
     r = _result(capsys)
-    ours = [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT, run_pair.CACHED]
+    ours = [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT, run_pair.REDRAWN_UNCULLED, run_pair.CACHED]
     assert r["order"] == ["vispy"] + ours
     assert stand_in_vispy == (["vispy"] + ["chiaroscuro"] * len(ours)) * 3
     assert all("over_peer_x" in r["rows"][label] for label in ours)
@@ -82,23 +82,32 @@ def test_beside_the_peers_the_shadow_map_has_their_texel_density(monkeypatch):
 
     recipes = []
     render = cs.Renderer.render
-    monkeypatch.setattr(cs.Renderer, "render", lambda self, scene, camera, recipe=None: recipes.append(recipe) or render(self, scene, camera, recipe))
+    from chiaroscuro.techniques.shadows import shadow_map
+
+    culls = []
+    monkeypatch.setattr(cs.Renderer, "render", lambda self, scene, camera, recipe=None: recipes.append(recipe)
+                        or culls.append(shadow_map.CULL_CLOSED_CASTERS) or render(self, scene, camera, recipe))
+    monkeypatch.setattr(shadow_map, "CULL_CLOSED_CASTERS", shadow_map.CULL_CLOSED_CASTERS)  # restored after
     scene = build_peer_scene(48, 32)
     rows = run_pair.chiaroscuro_rows("map")
-    assert [label for label, *_ in rows] == [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT, run_pair.CACHED]
+    assert [label for label, *_ in rows] == [run_pair.REDRAWN, run_pair.REDRAWN_PCF5, run_pair.REDRAWN_DEFAULT,
+                                             run_pair.REDRAWN_UNCULLED, run_pair.CACHED]
     drawn = {}
-    for label, every_frame, size, pcf in rows:
+    for label, every_frame, size, pcf, cull_none in rows:
         args = _common.parse_args(["--shadows", "map", "--width", "48", "--height", "32"])
-        args.map_every_frame, args.map_size, args.pcf = every_frame, size, pcf
+        args.map_every_frame, args.map_size, args.pcf, args.map_cull_none = every_frame, size, pcf, cull_none
         render_and_read, info = run_chiaroscuro.setup(scene, args)
         render_and_read()
-        drawn[label] = (recipes[-1].shadow_map_size, recipes[-1].shadow_pcf, info["shadow_settings"])
+        drawn[label] = (recipes[-1].shadow_map_size, recipes[-1].shadow_pcf, info["shadow_settings"], culls[-1])
     default = cs.Recipe()
     assert _common.PEER_MAP_SIZE == 1024
     assert drawn[run_pair.REDRAWN][:2] == drawn[run_pair.CACHED][:2] == (1024, default.shadow_pcf)
     assert drawn[run_pair.REDRAWN_PCF5][:2] == (1024, 5)
     assert drawn[run_pair.REDRAWN_DEFAULT][:2] == (default.shadow_map_size, default.shadow_pcf)
     assert "1024x1024 map" in drawn[run_pair.REDRAWN][2] and "5x5 PCF" in drawn[run_pair.REDRAWN_PCF5][2]
+    # Only the unculled row draws closed casters' back faces into the map; the others cull them.
+    assert drawn[run_pair.REDRAWN_UNCULLED][:2] == (1024, default.shadow_pcf)
+    assert [label for label, d in drawn.items() if not d[3]] == [run_pair.REDRAWN_UNCULLED]
     assert "--map-size" in peers_run.SHADOW_RUNNERS["chiaroscuro-redrawn"][1]
 
 
@@ -223,7 +232,8 @@ def test_saved_frames_are_named_in_plain_ascii():
     """--save-dir names each row's PNG from its label: no '²', ',' or spaces in the file names."""
     names = [run_pair.slug(label) for label, *_ in run_pair.chiaroscuro_rows("map")]
     assert names == ["chiaroscuro-map-redrawn-every-frame", "chiaroscuro-map-redrawn-5x5-PCF",
-                     "chiaroscuro-map-redrawn-2048-default", "chiaroscuro-map-cached"]
+                     "chiaroscuro-map-redrawn-2048-default", "chiaroscuro-map-redrawn-nothing-culled",
+                     "chiaroscuro-map-cached"]
 
 
 def test_the_still_view_draws_off_row_is_never_our_best():

@@ -53,6 +53,9 @@ def parse_args(argv=None):
     p.add_argument("--map-size", type=int, default=None,
                    help=f"chiaroscuro: shadow_map_size (default: the library's; {PEER_MAP_SIZE} = the peers' texel density)")
     p.add_argument("--pcf", type=int, default=None, help="chiaroscuro: shadow_pcf, the PCF kernel (default: the library's)")
+    # chiaroscuro only: the light pass as before it culled closed casters' back faces (shadow_map.CULL_CLOSED_CASTERS).
+    p.add_argument("--map-cull-none", action="store_true",
+                   help="chiaroscuro: draw every caster's back faces into the shadow map too (nothing culled)")
     return p.parse_args(argv)
 
 

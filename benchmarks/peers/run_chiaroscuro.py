@@ -15,7 +15,8 @@ the library defaults (2048 x 2048 depth32float, orthographic view fitted to the
 scene bounds, 3 x 3 PCF); ``--map-size N`` and ``--pcf K`` set ``shadow_map_size``
 and ``shadow_pcf`` (run.py and run_pair.py measure the rows beside the peers at
 ``_common.PEER_MAP_SIZE`` = 1024, the peers' texel density). ``--shadows map --map-every-frame``: the scene's version moves every frame, so the map is redrawn every frame
-as the peers' are (the fair row; without it the map is cached for the still scene). ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
+as the peers' are (the fair row; without it the map is cached for the still scene); ``--map-cull-none`` draws
+the back faces of closed casters into the map too, as the light pass did before it culled them. ``--shadows volumes``: ``cs.Recipe(shadows="volumes")``
 -- stencil shadow volumes, z-fail with caps (reported by run.py as
 ``chiaroscuro-volumes``, not counted as a peer).
 
@@ -25,6 +26,7 @@ file (``benchmarks/peers/`` inside the repo), that ``src/`` is used.
 
 from __future__ import annotations
 
+import importlib
 import os
 import sys
 
@@ -74,10 +76,15 @@ def setup(scene_desc, args):
     # frame). --map-every-frame: the scene changes every frame (its version moves; nothing visible changes),
     # so the map is redrawn for every frame, as the peers' are.
     every_frame = args.shadows == "map" and args.map_every_frame
+    # The light pass culls closed casters' back faces; --map-cull-none: as before it did. A module switch, set
+    # before every frame, since the rows of run_pair.py interleave in one process.
+    shadow_map = importlib.import_module(cs.__name__ + ".techniques.shadows.shadow_map")
+    cull = not getattr(args, "map_cull_none", False)
 
     def render_and_read():
         if every_frame:
             scene.ambient = scene.ambient  # a new scene version: the shadow map is out of date
+        shadow_map.CULL_CLOSED_CASTERS = cull
         frame = renderer.render(scene, camera, recipe)
         return frame.image_array()  # (H, W, 4) uint8 sRGB
 
@@ -91,7 +98,9 @@ def setup(scene_desc, args):
             info["shadow_settings"] = (f"Recipe(shadows='map'): {recipe.shadow_map_size}x{recipe.shadow_map_size} map, "
                                        f"{recipe.shadow_pcf}x{recipe.shadow_pcf} PCF, fitted to the scene bounds, "
                                        + ("redrawn every frame (--map-every-frame)" if every_frame
-                                          else "cached while the scene is static"))
+                                          else "cached while the scene is static")
+                                       + ("; every caster's back faces drawn too (--map-cull-none)" if not cull
+                                          else "; closed casters' back faces culled"))
         else:
             info["shadow_settings"] = (f"Recipe(shadows='volumes'): stencil shadow volumes, z-fail with caps, "
                                        f"silhouettes on the {recipe.volume_silhouettes}")

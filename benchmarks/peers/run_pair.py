@@ -5,7 +5,8 @@ peer per pair of neighbouring frames.
 
 ``--shadows``: chiaroscuro's map redrawn every frame (``--map-every-frame``) at the peers' texel density
 (``_common.PEER_MAP_SIZE``, 1024²; ``--map-size`` to change it), the fair row, first; then the same with a 5 × 5
-PCF (pygfx's filter footprint) and at the library's default 2048², for information; and the map cached for the
+PCF (pygfx's filter footprint), at the library's default 2048², and with nothing culled in the light pass (every
+caster's back faces drawn too, as before it culled closed casters'), for information; and the map cached for the
 still scene beside them.  Usage (run.py runs it)::
 
     python benchmarks/peers/run_pair.py --peer pygfx --width 1024 --height 768 --frames 30 [--shadows]
@@ -33,16 +34,19 @@ REDRAWN, CACHED = "chiaroscuro (map redrawn every frame)", "chiaroscuro (map cac
 #: Information beside the fair row: pygfx's filter footprint (its 17 taps sit at offsets up to ±2 texels: a
 #: 5 × 5 PCF covers them all), and the library's default map (2048², four times the peers' texels).
 REDRAWN_PCF5, REDRAWN_DEFAULT = "chiaroscuro (map redrawn, 5x5 PCF)", "chiaroscuro (map redrawn, 2048² default)"
+#: Information too: the fair row with the light pass drawing closed casters' back faces as well (as before it culled).
+REDRAWN_UNCULLED = "chiaroscuro (map redrawn, nothing culled)"
 
 
 def chiaroscuro_rows(shadows: str | None, map_size: int | None = None) -> list:
-    """(row label, --map-every-frame, --map-size, --pcf) of chiaroscuro's rows beside a peer: the fair row
-    (map redrawn every frame at `map_size`, default the peers' texel density PEER_MAP_SIZE) first."""
+    """(row label, --map-every-frame, --map-size, --pcf, --map-cull-none) of chiaroscuro's rows beside a peer: the
+    fair row (map redrawn every frame at `map_size`, default the peers' texel density PEER_MAP_SIZE) first."""
     if shadows == "map":
         size = map_size or PEER_MAP_SIZE
-        return [(REDRAWN, True, size, None), (REDRAWN_PCF5, True, size, 5), (REDRAWN_DEFAULT, True, None, None),
-                (CACHED, False, size, None)]
-    return [("chiaroscuro", False, None, None)]
+        return [(REDRAWN, True, size, None, False), (REDRAWN_PCF5, True, size, 5, False),
+                (REDRAWN_DEFAULT, True, None, None, False), (REDRAWN_UNCULLED, True, size, None, True),
+                (CACHED, False, size, None, False)]
+    return [("chiaroscuro", False, None, None, False)]
 
 
 def slug(label: str) -> str:
@@ -86,8 +90,8 @@ def main(argv=None) -> int:
         return 1
     try:
         run_cs = importlib.import_module("run_chiaroscuro")
-        for label, every_frame, size, pcf in chiaroscuro_rows(args.shadows, args.map_size):
-            row_args = {**vars(args), "map_every_frame": every_frame, "map_size": size,
+        for label, every_frame, size, pcf, cull_none in chiaroscuro_rows(args.shadows, args.map_size):
+            row_args = {**vars(args), "map_every_frame": every_frame, "map_size": size, "map_cull_none": cull_none,
                         "pcf": args.pcf if pcf is None else pcf}  # --pcf applies to the rows that name none
             render, cs_info = run_cs.setup(scene, argparse.Namespace(**row_args))
             info.setdefault("chiaroscuro_settings", {})[label] = cs_info.get("shadow_settings")
