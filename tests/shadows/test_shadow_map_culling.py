@@ -120,6 +120,21 @@ def test_a_light_inside_a_closed_caster_culls_nothing_of_it(renderer, monkeypatc
     assert (wrong != none).mean() > 0.5
 
 
+def test_a_light_moving_into_a_closed_caster_stops_culling_it(renderer, monkeypatch):
+    """The light pass's recorded draws follow the culling: the lantern beside a point light (culled), then moved
+    round it (not culled: a move, not a change of the scene's structure) draws the cull-none map, not the
+    culled draws recorded before."""
+    scene = lantern_scene(cs.PointLight(position=(0.1, 2.2, 0.0)))
+    scene.objects[1].transform = translate((2.5, 2.0, 0.0))
+    recipe = cs.Recipe(shadows="map", shadow_map_size=SIZE)
+    maps(renderer, scene, recipe, True, monkeypatch)
+    scene.objects[1].transform = translate((0.0, 2.0, 0.0))
+    culled = maps(renderer, scene, recipe, True, monkeypatch)
+    assert (culled > 0.0).all()  # every direction from inside meets the lantern
+    fresh = lantern_scene(cs.PointLight(position=(0.1, 2.2, 0.0)))  # no draws recorded before
+    np.testing.assert_array_equal(culled, maps(renderer, fresh, recipe, False, monkeypatch))
+
+
 def test_a_light_just_outside_a_caster_but_inside_its_box_culls_nothing_of_it():
     """Outside the mesh but inside its box (the hole of a torus): not culled, the box decides."""
     scene = cs.Scene()
