@@ -164,3 +164,15 @@ def test_culled_maps_with_the_default_bias_shadow_as_the_ray_casts_do(renderer, 
         assert (culled != none).mean() < 1e-3
         assert results[True][1][light] >= 0.995
         assert results[True][1][light] >= results[False][1][light] - 5e-4
+
+
+def test_turning_the_culling_switch_redraws_the_map(renderer, monkeypatch):
+    """A still scene keeps its map, unless CULL_CLOSED_CASTERS changes: the map drawn the other way is not reused."""
+    scene = mixed_scene(LIGHTS["directional"])
+    recipe = cs.Recipe(shadows="map", shadow_map_size=SIZE)
+    camera = cs.Camera.look_at((0, 5, 7), (0, 0.5, 0))
+    drawn = []
+    for cull in (True, True, False, False, True):
+        monkeypatch.setattr(shadow_map, "CULL_CLOSED_CASTERS", cull)
+        drawn.append("shadow map 0" in renderer.render(scene, camera, recipe).passes)
+    assert drawn == [True, False, True, False, True]

@@ -572,7 +572,7 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
     projections = _projections(ctx, st, lights, size, casters if fit is None else fit)
     _allocate_maps(ctx, st, lights, projections, size, one_texture)
     state = light_depth_state(bias, slope)
-    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters, fit)
+    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters, fit, CULL_CLOSED_CASTERS)
     stale = [i for i in lights if st.maps[i].rendered != key]
     if stale:
         for targets in list(st.deferred):  # live earlier frames' on-demand layers, before their maps change
