@@ -19,7 +19,8 @@ Passes:
    object's world box) are drawn with their back faces culled (LIGHT_DEPTH_OUTSIDE), everything else with
    none: the nearest surface from outside a closed mesh is a front face, so the depth image is the same except
    where the slope-scaled bias pushes a grazing front face beside a silhouette further than the cull-none map's
-   back face behind it (a farther depth there, at few texels: tests/shadows/test_shadow_map_culling.py).
+   back face behind it (a farther depth there, at few texels: tests/shadows/test_shadow_map_culling.py), and
+   float rounding where a front and a back face meet at a silhouette.
    A map is re-rendered only when the scene (its version), the light or the
    map settings change; a static scene reuses it from frame to frame.
    A CSG object (obj.csg) is drawn by its exact solid
