@@ -15,6 +15,7 @@ from chiaroscuro.render import registry
 from chiaroscuro.render.recipe import Recipe, recipe_from_techniques
 from chiaroscuro.render.renderer import Renderer
 from chiaroscuro.scene.camera import Camera
+from chiaroscuro.scene.lights import DirectionalLight
 from chiaroscuro.scene.material import Material
 from chiaroscuro.scene.mesh import Mesh
 from chiaroscuro.scene.scene import Scene
@@ -77,7 +78,6 @@ def test_depth_is_the_centre_samples_whatever_the_sub_frames_saw(renderer, case)
     if case == "motion blur":
         scene.objects[0].velocity = (0.9, 0.4, 0.0)  # 29 × 13 px per second: sub-frames at t > 0 are moved
     if "shadow" in case:
-        from chiaroscuro.scene.lights import DirectionalLight
         scene.add_light(DirectionalLight(direction=(0.0, 0.0, -1.0)))
     frame = renderer.render(scene, camera, recipe)
     frame.image_array()
@@ -113,9 +113,9 @@ def test_depth_and_aovs_are_a_plain_frames_whatever_is_read_first(renderer, tech
     colour_first, image_first = first.color.copy(), first.image_array().copy()
     later = renderer.render(scene, scene.camera, recipe)
     colour_later, image_later = later.color.copy(), later.image_array().copy()
-    held = [renderer.render(scene, scene.camera, recipe) for _ in range(2)]  # the pool's two target sets of this
-    # format taken by other frames: `later` copied what it holds into numpy
-    assert later._targets is None
+    # The pool's two target sets of this format taken by frames still alive: `later` copied what it holds into numpy.
+    held = [renderer.render(scene, scene.camera, recipe) for _ in range(2)]
+    assert later._targets is None and all(frame._targets is not None for frame in held)
     read_later = _reads(later, len(scene.lights))
     unread = renderer.render(scene, scene.camera, recipe)
     assert np.array_equal(unread.color, colour_first) and np.array_equal(unread.image_array(), image_first)
