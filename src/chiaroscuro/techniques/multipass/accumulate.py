@@ -11,11 +11,12 @@ FrameContext.depth_on_demand), so a frame whose image or colour alone is read co
 The average, a group of K sub-frames at a time (K = group_size: up to MAX_GROUP = 8, fewer where K colour layers
 would take more than GROUP_BUDGET = 64 MiB): sub-frame j of a group draws its colour into layer j of a texture
 array of the frame's colour format; after a group, pass "accumulate" reads its K layers in one fragment and adds
-their sum Σ_j c_j into an rgba32float sum; the last group's pass is "resolve": (the sum of the groups before it + the last group's sum) / N, written into the frame's colour.  One full-screen pass per
-group instead of a read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K
-(aa8 at 1024×768 in rgba16float).  Divided by N once, at the end: a pixel that is c in every sub-frame comes out
-c exactly (× fl(1/N) per sub-frame left it an ulp short for some N, a half-float step dark once stored); the
-colour is the float64 mean of the sub-frames within 1e-6 relative (tests/multipass/test_groups.py).
+their sum Σ_j c_j into an rgba32float sum; the last group's pass is "resolve": (the sum of the groups before it +
+the last group's sum) / N, written into the frame's colour.  One full-screen pass per group instead of a
+read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K (aa8 at 1024×768 in
+rgba16float).  Divided by N once, at the end: a pixel that is c in every sub-frame comes out c exactly (× fl(1/N)
+per sub-frame left it an ulp short for some N, a half-float step dark once stored); the colour is the float64 mean
+of the sub-frames within 1e-6 relative (tests/multipass/test_groups.py).
 
 Sub-frame k (N sub-frames):
   * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
@@ -37,8 +38,8 @@ Sub-frame k (N sub-frames):
 Two ways to run the N sub-frames (the same pixels, bit for bit: tests/multipass):
   * replayed (every planned stage is Stage.camera_only): the stage list is encoded once into a recording
     (_Recording); N + 1 FrameUniforms (the sub-frames' and, last, the frame camera's, left selected after them;
-    with motion blur object tables likewise) are packed as one batch (sub_frame_records) and uploaded in one write each
-    (SceneGpu.write_sub_frames); each sub-frame is then a buffer copy of its record into the frame uniforms
+    with motion blur object tables likewise) are packed as one batch (sub_frame_records) and uploaded in one write
+    each (SceneGpu.write_sub_frames); each sub-frame is then a buffer copy of its record into the frame uniforms
     (SceneGpu.select_sub_frame) followed by the recorded passes and bundles replayed into the frame's one
     encoder: one submission, and Python per sub-frame is only the replayed wgpu calls.  A copy rather than a
     dynamic offset on group 0, so every bundle and stage binds the frame uniforms as it did, unchanged (a bundle
@@ -47,8 +48,9 @@ Two ways to run the N sub-frames (the same pixels, bit for bit: tests/multipass)
     (_Recording.retargeted) is replayed for the j-th sub-frame of each group;
   * per sub-frame (a stage is not camera_only: shadow volumes, CSG, shadow-map lookups, … read ctx.camera or
     write camera-dependent uniforms while encoding): each sub-frame writes its uniforms with queue.write_buffer
-    and is encoded and submitted on its own (N submissions before the frame's, which holds the resolve), which keeps those writes ordered; it draws into
-    the frame's colour, copied into its group layer (the same texels the replayed path draws there).
+    and is encoded and submitted on its own (N submissions before the frame's, which holds the resolve), which
+    keeps those writes ordered; it draws into the frame's colour, copied into its group layer (the same texels the
+    replayed path draws there).
 Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes) stay at time 0 during motion
 blur.
 """
@@ -421,6 +423,6 @@ def centre_sample(renderer, plan, camera, encoder):
 #: The accumulation record's frame driver: the renderer runs it for a recipe with more than one sub-frame.
 DRIVER = FrameDriver("the accumulation buffer", lambda recipe: sample_count(recipe) > 1, accumulate_frame)
 #: What an accumulated frame's depth, stencil, visibility masks and AOVs are read from, rendered as a frame of its own
-#: when the user first reads one of them (render/frame.py), so a frame whose only the image or colour is read costs
-#: no centre sample.
+#: when the user first reads one of them (render/frame.py): a frame of which only the image or colour is read costs no
+#: centre sample.
 CENTRE_SAMPLE = FrameDriver("the accumulation buffer's centre sample", DRIVER.selects, centre_sample)
