@@ -179,14 +179,20 @@ def test_coarse_levels_keep_a_chart_border_bright(gpu, sum_path):
 
 def test_the_blur_plan_moves_only_wide_gaussians():
     """d'Eon's profile on the head at 1024² (0.0042 world units per texel, 1 cm per profile unit... 0.01): σ 0.19,
-    0.52, 1.03 and 1.79 texels stay at full resolution, 3.4 goes to level 1 and 6.5 to level 2; a Gaussian whose
-    own variance is smaller than the resampling would add stays on the level before."""
+    0.52, 1.03 and 1.79 texels stay at full resolution, 3.4 goes to level 1 and 6.5 to level 2, each the first on
+    its level: blurred from the irradiance downsampled there by its whole σ, less the resampling's variance
+    (2 · tent_variance in that level's texels²); a Gaussian whose whole variance in the widest texel is smaller
+    than the resampling would add stays on the level before."""
     choice = cs.TextureSpaceDiffusion(profile="skin", scale=0.01)
     assert _levels(choice.passes(), 0.0042) == [0, 0, 0, 0, 1, 2]
     plan = tsd.blur_plan(choice.passes(), 0.0042)
-    assert [p[3] for p in plan] == [0.0, 0.0, 0.0, 0.0, 0.375, 0.375]
-    close = ((8.0, (0.5,) * 3), (9.0, (0.5,) * 3))  # σ 2.83 then 3: the second's own variance 1 < 1.5 texels²
-    assert _levels(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes()) == [0, 0]
+    assert [p[3] for p in plan] == [0.0, 0.0, 0.0, 0.0, 2 * 0.75 / 4, 2 * 3.75 / 16]
+    assert [p[1] for p in plan[4:]] == pytest.approx([math.sqrt(v) * 0.01 for v, _ in tsd.SKIN_PROFILE[4:]], rel=1e-12)
+    close = ((8.0, (0.5,) * 3), (9.0, (0.5,) * 3))  # σ 2.83 then 3: the second's whole variance 9 ≥ 1.5 texels²
+    assert _levels(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes()) == [0, 1]
+    # texels up to 2.5× the mean: σ 3 is 1.2 texels there, 1.44 texels² < 1.5 / 1.02
+    assert [lv for lv, *_ in tsd.blur_plan(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes(), 1.0,
+                                           widest=2.5)] == [0, 0]
     assert _levels(cs.TextureSpaceDiffusion(profile="skin", scale=3.0).passes(), 1.0) == [0, 0, 0, 0, 1, 2]
 
 
@@ -623,13 +629,15 @@ def test_a_light_map_on_texels_wider_than_the_mean_spreads_as_configured(monkeyp
 
 
 def test_the_plan_steps_down_only_as_far_as_the_widest_texel_allows():
-    """The skin profile on texels up to 2.79× the mean (the head at 1024²): the widest Gaussian still leaves full
-    resolution, one level down, where its own variance in the widest texel exceeds the resampling's."""
+    """The skin profile on texels up to 2.79× the mean (the head at 1024²), the widest Gaussian 6.5 mean texels
+    wide: it goes to level 2 by the mean texel, but in the widest texel its variance (5.4 texels²) is below level 2's
+    resampling (2 · 3.75), so it goes to level 1 (1.5); the one before (3.37 mean texels, 1.46 texels² in the widest
+    less 2 % short of 1.5) stays at full resolution."""
     passes = cs.TextureSpaceDiffusion().passes()
-    per_texel = passes[-1][0] / 6.5  # σ of the last Gaussian: 6.5 mean texels
-    assert _levels(passes, per_texel)[-1] == 2
+    per_texel = math.sqrt(tsd.SKIN_PROFILE[-1][0]) * 0.01 / 6.5  # the last Gaussian: 6.5 mean texels
+    assert _levels(passes, per_texel)[-2:] == [1, 2]
     levels = [level for level, *_ in tsd.blur_plan(passes, per_texel, widest=2.79 * per_texel)]
-    assert levels[-1] == 1
+    assert levels[-2:] == [0, 1]
 
 
 # -- the taps each pass reads (taps_read: a loop of constant length) ------------------------------------------------
@@ -669,7 +677,7 @@ def test_the_head_light_map_reads_every_tap_that_weighs(monkeypatch):
     reads = []
     _with_taps(monkeypatch, lambda s, n, b: reads.append(b) or b)
     got = light_map()
-    assert reads == [1, 4, 4, 4, 4]  # d'Eon's first Gaussian reads one tap each side, not four
+    assert reads == [1, 4, 4, 4]  # d'Eon's first Gaussian reads one tap each side, not four (the last two: level 1)
     _with_taps(monkeypatch, lambda s, n, b: tsd.TAPS)
     every = light_map()
     _with_taps(monkeypatch, lambda s, n, b: max(b - 1, 0))

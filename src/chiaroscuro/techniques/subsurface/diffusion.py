@@ -348,22 +348,27 @@ register_generated("techniques/subsurface/diffusion_entries.wgsl",
 _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
 #: The dilation: irradiance and stretch in, each texel's source (r32uint); both dilated out as its render targets.
 DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
-#: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map (and the new sum) its targets.
-BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
+#: A blur pass: its parameters, source, stretch map, the sum so far, the coarser level's sum (a level's last pass
+#: along v adds it); the blurred map (and the new sum) its targets.
+BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _TEX)
 #: The downsampling to a coarser level: the chain's map and its stretch in; both, downsampled, its targets.
 DOWNSAMPLE_LAYOUT = ((1,) + _TEX, (2,) + _TEX)
 #: A level's sum gaining the coarser level's: a map of this level (its coverage), its sum so far (the in-shader
 #: sum) and the coarser sum in.
 ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
 #: ACCUMULATE of diffusion_blur.wgsl: the pass along v adding to the sum by blending, or in the shader, starting
-#: the sum (the first Gaussian) / adding the sum so far to it.
-BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
+#: the sum (the first Gaussian) / adding the sum so far to it / its term (weight · blurred + the coarser sum)
+#: computed in the shader and blended onto the sum.
+BLENDED_SUM, FIRST_SUM, ADD_SUM, BLENDED_TERM = 0, 1, 2, 3
 #: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
 #: A pass along v where float32 blends, from a level's second term on (the first is written, FIRST_SUM, so no
 #: target is cleared): target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
 #: blurred and keeps blurred's coverage; the sum is read by no shader, so it needs no second texture to ping-pong.
 SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", "add", "one", "zero", "add"))
+#: A level's last pass along v where float32 blends and it adds the coarser sum too (BLENDED_TERM): the shader's
+#: term added to the sum as it is (no weight to scale it by: the coarser sum has none), blurred's coverage kept.
+TERM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("one", "one", "add", "one", "zero", "add"))
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
                       layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
@@ -382,28 +387,32 @@ def tent_variance(level: int) -> float:
 
 def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | None = None) -> tuple:
     """((level, σ world units, rgb weight, texels² taken off), ...): where each Gaussian of `passes` (incremental
-    σ, rgb weight) is blurred.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`: world units per
-    full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian before: the chain
-    only goes down) where the Gaussian is ≥ COARSE_SIGMA texels wide.  A Gaussian that moves to a coarser level
-    blurs by less, in that level's texels², than its own variance: the downsampling of its input and the upsampling
-    of its sum both add tent_variance; it goes only as far down as its own variance, in the widest texel's units
-    (`widest`: the stretch map's largest world units per texel, else `per_texel`), is at least that less
-    LEVEL_TOLERANCE (where a texel's own variance is smaller, the shader clamps it to the resampling's: that texel's
-    Gaussian is then wider than configured by the difference), else it stays one level finer."""
+    σ, rgb weight) is blurred, and by how much.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`:
+    world units per full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian
+    before) where the whole Gaussian is ≥ COARSE_SIGMA texels wide.  On level 0 the chain is incremental (σ: the
+    increment).  The first Gaussian on a coarser level is blurred directly from the irradiance downsampled to that
+    level (σ: the whole Gaussian's), by less, in that level's texels², than its whole variance: the downsampling
+    and the upsampling of its level's sum each add tent_variance(level); the Gaussians after it on the same level
+    go on incrementally from it.  A Gaussian goes only as far down as its whole variance, in the widest texel's
+    units (`widest`: the stretch map's largest world units per texel, else `per_texel`), is at least that less
+    LEVEL_TOLERANCE (where a texel's own variance is smaller, the shader clamps it to the resampling's: that
+    texel's Gaussian is then wider than configured by the difference), else it stays one level finer."""
     out, level, total = [], 0, 0.0
     unit = per_texel if widest is None else max(widest, per_texel)
     for sigma, weight in passes:
         total += sigma * sigma
-        wide = np.sqrt(total) / per_texel
-        new, taken_off = level, 0.0
+        whole = float(np.sqrt(total))
+        wide = whole / per_texel
+        new, taken_off, blur = level, 0.0, float(sigma)
         if coarse and wide >= COARSE_FROM:
             new = max([level] + [lv for lv in range(MAX_LEVEL + 1) if wide / 2 ** lv >= COARSE_SIGMA])
         while new != level:
-            taken_off = 2.0 * (tent_variance(new) - tent_variance(level)) / 4.0 ** new
-            if (sigma / (unit * 2 ** new)) ** 2 * (1.0 + LEVEL_TOLERANCE) >= taken_off:
+            taken_off = 2.0 * tent_variance(new) / 4.0 ** new
+            if (whole / (unit * 2 ** new)) ** 2 * (1.0 + LEVEL_TOLERANCE) >= taken_off:
+                blur = whole  # from the irradiance on the new level: the whole Gaussian
                 break
             new, taken_off = new - 1, 0.0
-        out.append((new, float(sigma), weight, taken_off))
+        out.append((new, blur, weight, taken_off))
         level = new
     return tuple(out)
 
@@ -503,8 +512,10 @@ def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets
 
 def _sum_state(mode: int, blend_constant: tuple) -> tuple:
     """(pass state, blend constant) of a pass writing a term of a sum in ACCUMULATE `mode`: blended (SUM_PASS, the
-    term's weight) or written (MAP_PASS)."""
-    return (SUM_PASS, blend_constant) if mode == BLENDED_SUM else (MAP_PASS, None)
+    term's weight; TERM_PASS, weighed in the shader) or written (MAP_PASS)."""
+    if mode == BLENDED_SUM:
+        return SUM_PASS, blend_constant
+    return (TERM_PASS if mode == BLENDED_TERM else MAP_PASS), None
 
 
 def _group(gpu, layout, resources):
@@ -512,8 +523,9 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
-#: The fragment entries of a blur pass along u and along v (blurs_as_copies: the bench's floor).
-_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v")
+#: The fragment entries of a blur pass along u, along v and a level's last along v (its sum alone)
+#: (blurs_as_copies: the bench's floor).
+_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v", "fs_blur_v_sum")
 
 
 @contextmanager
@@ -521,7 +533,7 @@ def blurs_as_copies():
     """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
     resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_cost(floor=True))."""
     global _BLUR_ENTRIES
-    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v")
+    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v", "fs_copy_v_sum")
     try:
         yield
     finally:
@@ -530,14 +542,16 @@ def blurs_as_copies():
 
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
                  coarse: bool = True, new_stretch: bool = True, texel_range: tuple | None = None):
-    """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
-    `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
-    of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
-    `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
-    0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
-    stretch map and passes (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and
-    largest world units per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of
-    the full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    """Record the profile's blurs of `source_view` (rgba32float) on the levels blur_plan gives them (`coarse` False:
+    every one at full resolution): the source (and its stretch map) downsampled to each coarser level first; then,
+    coarsest level first, each level's Gaussians along u then v (incremental on the level, its first one from the
+    level's source), their sum of weight · blurred accumulated, the last pass along v adding the coarser level's
+    sum upsampled (a level without Gaussians: that sum alone, fs_add_coarser).  `textures`: BlurTextures of the
+    map's size; `regions`: LevelRegions (every covered texel of the source at level 0).  `new_stretch` False: the
+    coarser levels' stretch maps in `textures` are kept from a call with the same stretch map and passes
+    (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and largest world units
+    per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of the
+    full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
     if stretch:  # an unknown range: every tap read, the plan by the mean texel
         narrowest, widest = texel_range if texel_range is not None else (0.0, None)
     else:
@@ -553,8 +567,6 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
 
     gaussians = {}  # level -> Gaussians (or coarser sums) added to its sum so far
     sum_index = {}  # level -> index in textures.level(level) of its sum so far
-    level, current, current_stretch, slot = 0, source_view, stretch_view, None
-    covered = {0: source_view}  # level -> a map of the level whose alpha is its coverage (every chain map's is)
 
     def add_to_sum(lv):
         """(target index, index read as the sum so far, ACCUMULATE mode) for one more term of lv's sum: the first
@@ -568,40 +580,51 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         sum_index[lv] = 7 - previous  # 3 and 4 in turn
         return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM
 
-    for k, (target_level, sigma, weight, taken_off) in enumerate(plan):
-        while level < target_level:  # the chain so far downsampled, into slot 0 and the stretch of the level below
-            level += 1
-            group = _group(gpu, DOWNSAMPLE_LAYOUT, ((1, current), (2, current_stretch)))
-            both = stretch and new_stretch
-            _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample" if both else "fs_downsample_map",
-                  (), DOWNSAMPLE_LAYOUT, group, (view(level, 0), view(level, -1))[:2 if both else 1], regions(level))
-            current, current_stretch, slot = view(level, 0), view(level, -1), 0
-            covered[level] = current
-        slot = 1 if slot == 0 else 0
-        target, between = view(level, slot), view(level, 2)
-        total, sum_in, mode = add_to_sum(level)
-        scaled = tuple(float(t) * 2 ** level for t in per_texel)
-        params = blur_params(gpu, sigma, scaled, weight, taken_off)
-        sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
-        group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
-                 for src in (current, between)}
-        read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
-        constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
-                     ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
-        name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
-        along_u, along_v = _BLUR_ENTRIES
-        _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
-              regions(level))
-        _draw(gpu, encoder, f"{name} v", ctx, along_v, constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
-              group[between], (view(level, total), target), regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
-        current = target
-    for finer in range(level - 1, -1, -1):  # the coarser sums, upsampled, added to the finer ones
-        coarser_sum = view(finer + 1, sum_index[finer + 1])
-        total, sum_in, mode = add_to_sum(finer)
-        sum_view = coarser_sum if blended else view(finer, sum_in)  # blended: bound, never read
-        group = _group(gpu, ADD_COARSER_LAYOUT, ((1, covered[finer]), (3, sum_view), (4, coarser_sum)))
-        _draw(gpu, encoder, f"diffusion add level {finer + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", mode),),
-              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), *_sum_state(mode, (1.0, 1.0, 1.0, 0.0)))
+    deepest = max(level for level, *_ in plan)
+    sources = {0: (source_view, stretch_view)}  # level -> (the source on it, its stretch map)
+    for level in range(1, deepest + 1):  # the source downsampled level by level, into slot 0 and the stretch slot
+        group = _group(gpu, DOWNSAMPLE_LAYOUT, ((1, sources[level - 1][0]), (2, sources[level - 1][1])))
+        both = stretch and new_stretch
+        _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample" if both else "fs_downsample_map",
+              (), DOWNSAMPLE_LAYOUT, group, (view(level, 0), view(level, -1))[:2 if both else 1], regions(level))
+        sources[level] = (view(level, 0), view(level, -1))
+    along_u, along_v, along_v_last = _BLUR_ENTRIES
+    for level in range(deepest, -1, -1):
+        coarser_sum = view(level + 1, sum_index[level + 1]) if level < deepest else None
+        mine = [(k, p) for k, p in enumerate(plan) if p[0] == level]
+        if not mine:  # no Gaussian here: the coarser sum, upsampled, is this level's
+            total, sum_in, _ = add_to_sum(level)
+            group = _group(gpu, ADD_COARSER_LAYOUT, ((1, sources[level][0]), (3, coarser_sum), (4, coarser_sum)))
+            _draw(gpu, encoder, f"diffusion add level {level + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", FIRST_SUM),),
+                  ADD_COARSER_LAYOUT, group, (view(level, total),), regions(level))
+            continue
+        (current, current_stretch), slot = sources[level], 0
+        for j, (k, (_, sigma, weight, taken_off)) in enumerate(mine):
+            last = j == len(mine) - 1
+            fold = last and coarser_sum is not None  # this pass adds the coarser sum
+            slot = 1 if slot == 0 else 0  # level 0's slot 0 is free, a coarser level's holds its source (read first)
+            target, between = view(level, slot), view(level, 2)
+            total, sum_in, mode = add_to_sum(level)
+            if fold and mode == BLENDED_SUM:
+                mode = BLENDED_TERM
+            scaled = tuple(float(t) * 2 ** level for t in per_texel)
+            params = blur_params(gpu, sigma, scaled, weight, taken_off)
+            sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
+            extra = coarser_sum if fold else current_stretch  # bound, read only where ADD_COARSER
+            group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view),
+                                                    (4, extra))) for src in (current, between)}
+            read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
+            constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
+                         ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
+            name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
+            _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
+                  regions(level))
+            # The last Gaussian of a level writes the sum alone: no later pass reads its blurred map.
+            targets = (view(level, total),) if last else (view(level, total), target)
+            _draw(gpu, encoder, f"{name} v", ctx, along_v_last if last else along_v,
+                  constants + (("ACCUMULATE", mode), ("ADD_COARSER", fold)), BLUR_LAYOUT, group[between], targets,
+                  regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
+            current = target
     return textures.level(0)[sum_index[0]]
 
 

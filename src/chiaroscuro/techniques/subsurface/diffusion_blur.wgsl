@@ -29,8 +29,12 @@ override STRETCH: bool = true;
 override FIT_KERNEL: bool = false;
 // The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
 // float32-blendable, from the second Gaussian on); 1: sum = weight · blurred (the first Gaussian: written, no clear
-// to blend onto); 2: sum = sum so far (binding 3) + weight · blurred.
+// to blend onto); 2: sum = sum so far (binding 3) + weight · blurred; 3: the term weight · blurred (+ the coarser
+// sum) blended onto the sum as it is (diffusion.TERM_PASS).
 override ACCUMULATE: u32 = 0u;
+// A level's last pass along v: its sum also gains the coarser level's (binding 4), upsampled (coarser_at), at the
+// texels covered here.  A constant, as FIT_KERNEL.
+override ADD_COARSER: bool = false;
 // The first Gaussian of a coarser level (blur_pass.sigma.w > 0: the resampling's variance taken off). A constant,
 // as FIT_KERNEL: lavapipe would run the branch's body, masked, in every full-resolution pass.
 override TAKES_OFF: bool = false;
@@ -176,7 +180,14 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     return with_sum(p, blurred_texel(p, true));
 }
 
-// A pass along v's two maps at texel p from its blurred texel (ACCUMULATE).
+// The pass along v of a level's last Gaussian: the sum alone (no later pass reads its blurred map).
+@fragment
+fn fs_blur_v_sum(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(at.xy);
+    return with_sum(p, blurred_texel(p, true)).first;
+}
+
+// A pass along v's two maps at texel p from its blurred texel (ACCUMULATE, ADD_COARSER).
 fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     if (ACCUMULATE == 0u) {
         return TwoMaps(blurred, blurred);
@@ -184,6 +195,9 @@ fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     var so_far = vec3<f32>(0.0);
     if (ACCUMULATE == 2u) {
         so_far = textureLoad(sum_so_far, p, 0).rgb;
+    }
+    if (ADD_COARSER && blurred.a > 0.0) {
+        so_far += coarser_at(p).rgb;
     }
     return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
@@ -202,13 +216,19 @@ fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     return with_sum(p, textureLoad(source, p, 0));
 }
 
-// Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the map downsampled 2× or 4×.  Both
+@fragment
+fn fs_copy_v_sum(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+    let p = vec2<i32>(at.xy);
+    return with_sum(p, textureLoad(source, p, 0)).first;
+}
+
+// Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the irradiance downsampled 2× or 4×.  Both
 // resamplings are the same tent (linear interpolation and its transpose), so each spreads any delta by the same
 // variance (3/4 of a fine texel² per axis) about its own position (a 2×2 box would move a delta on an even
 // texel by half a texel): weights 1/8, 3/8, 3/8, 1/8 down, 1/4, 3/4 up.  Both normalise over covered texels
 // (a > 0), so a chart's border does not darken with the empty texels beyond it.
 
-// The chain's map at texel p of the level below `source`'s, and (`with_stretch`) its stretch map's (world units per
+// The source at texel p of the level below `source`'s, and (`with_stretch`) its stretch map's (world units per
 // texel, doubled: the texels are twice as wide).
 fn downsampled(p: vec2<i32>, with_stretch: bool) -> TwoMaps {
     let size = vec2<i32>(textureDimensions(source));
