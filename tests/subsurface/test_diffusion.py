@@ -95,6 +95,40 @@ def test_sum_of_gaussians_matches_numpy(gpu, sum_path):
     assert np.abs(got - want).max() < 1e-5
 
 
+@pytest.mark.parametrize("right", [1.0, 0.8])
+def test_a_narrow_pair_is_blurred_directly_from_the_irradiance(gpu, sum_path, right):
+    """The first two Gaussians (σ 0.3 and 0.7 texels: taps one texel apart everywhere) blurred as a pair, each
+    directly from the map by its whole σ, the third (σ 1.5 whole) incrementally from the second: against scipy's
+    correlate1d, w1·G(0.3)∗E + w2·G(0.7)∗E + w3·G(√(1.5² − 0.7²))∗G(0.7)∗E; `right`: the stretch of the right half
+    (σ 0.375, 0.875 and 1.875 texels there)."""
+    rng = np.random.default_rng(7)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    profile = ((0.09, (0.5, 0.2, 0.1)), (0.49, (0.3, 0.3, 0.4)), (2.25, (0.2, 0.5, 0.5)))
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    stretch = np.ones((N, N, 2), np.float32)
+    stretch[:, N // 2:] = right
+    assert tsd.direct_pair(tsd.blur_plan(passes, 1.0), right)
+    got = tsd.blur_texels(gpu, image, passes, stretch=stretch)[..., :3]
+    for scale, cols in ((1.0, slice(0, N // 2 - 8)), (right, slice(N // 2 + 8, N))):
+        e = image.astype(np.float64)
+        second = ref.separable_blur(e, 0.7 / scale)
+        want = (np.array(profile[0][1]) * ref.separable_blur(e, 0.3 / scale)[..., :3]
+                + np.array(profile[1][1]) * second[..., :3]
+                + np.array(profile[2][1]) * ref.separable_blur(second, math.sqrt(2.25 - 0.49) / scale)[..., :3])
+        assert np.abs(got[:, cols] - want[:, cols]).max() < 1e-5
+
+
+def test_no_pair_where_the_second_gaussian_needs_spaced_taps():
+    """The pair needs taps one texel apart for both Gaussians in every texel: σ 1.4 whole (> 4/3 texels), or a
+    narrowest texel that makes σ 0.9 world units 1.5 texels wide, or an unknown narrowest texel, is no pair."""
+    plan = lambda second: tsd.blur_plan(cs.TextureSpaceDiffusion(profile=((0.09, (1, 1, 1)), (second, (1, 1, 1))),
+                                                                 scale=1.0).passes(), 1.0)
+    assert tsd.direct_pair(plan(1.7), 1.0)
+    assert not tsd.direct_pair(plan(1.96), 1.0)
+    assert not tsd.direct_pair(plan(0.81), 0.6)
+    assert not tsd.direct_pair(plan(0.81), 0.0)
+
+
 # -- a delta spreads into the profile ---------------------------------------------------------------------------
 def _delta(n=128):
     image = np.zeros((n, n, 3), np.float32)

@@ -19,11 +19,17 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black: the map
    copied, then one pass drawn over the gutter texels only.
 3. blurs (`fs_blur_u`, `fs_blur_v`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per
-   axis) as d'Eon's incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1}
-   (Gaussians compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target
-   where the device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard
-   deviation in texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one
-   figure for the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
+   axis) as separable blurs, along u then v, each pass along v accumulating w_k · G_k into its level's sum
+   (blended into one target where the device blends float32, SUM_PASS; else added to the sum so far in the
+   shader).  On full resolution the chain is d'Eon's incremental one: pass k blurs the previous Gaussian by
+   variance v_k − v_{k−1} (Gaussians compose by adding variances); its first two Gaussians, where both are narrow
+   enough for taps one texel apart in every texel (direct_pair: d'Eon's first two on the head), are blurred
+   directly from the map as a pair (`fs_blur_u_pair`, `fs_blur_v_pair`): one pass along u reads each tap once for
+   both and writes both (two targets), one along v writes their weighted sum and the second (the chain's next
+   source): two passes instead of four, the taps the first's pass along u read shared (lavapipe pays per tap
+   read and about as much again per pass).  The blur's standard deviation in texels is
+   sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for the whole mesh
+   (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
    taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims),
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
@@ -35,14 +41,18 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
    Wide Gaussians on coarser levels (d'Eon & Luebke discuss computing them at reduced resolution; blur_plan): one
    whose σ is ≥ COARSE_FROM (3) full-resolution texels is blurred on the map downsampled 2× or 4× (the coarsest
-   level where it stays ≥ 1.5 texels wide: a quarter or a sixteenth of the texels per pass), the incremental chain
-   going on there: the previous Gaussian downsampled (`fs_downsample`), each level its own sum, each coarser sum
-   upsampled into the finer one's (`fs_add_coarser`).  Both resamplings are a tent (linear interpolation and its
-   transpose), which spreads any delta by ¾ of a finer texel² per axis about its own position (a 2×2 box moves a
-   delta on an even texel by ½ texel): the first blur on a level takes both off its variance, in its texels², so
-   the mean and variance of each Gaussian are the configured ones.  Both normalise over covered texels (no dark
-   rims).  On the head at 1024²: d'Eon's σ 0.19–1.79 texels at full resolution (bit-identical to before), 3.4 on
-   level 1, 6.5 on level 2.
+   level where it stays ≥ 1.5 texels wide: a quarter or a sixteenth of the texels per pass).  The map is
+   downsampled level by level first (`fs_downsample`); a level's first Gaussian is blurred directly from the map
+   there by its whole variance, the chain going on incrementally from it on that level; levels are blurred
+   coarsest first and each level's last pass along v adds the coarser level's sum, upsampled (no pass of its
+   own; `fs_add_coarser` only for a level without Gaussians).  Both resamplings are a tent (linear interpolation
+   and its transpose), which spreads any delta by ¾ of a finer texel² per axis about its own position (a 2×2 box
+   moves a delta on an even texel by ½ texel): a level's first blur takes both off its variance, in its texels²,
+   so the mean and variance of each Gaussian are the configured ones; it goes down only as far as its whole
+   variance in the widest texel exceeds what the resampling adds.  Both normalise over covered texels (no dark
+   rims).  On the head at 1024²: d'Eon's σ 0.19–1.81 mean texels at full resolution (the first two as a pair),
+   3.4 and 6.6 on level 1 (6.6 is too narrow in the widest texels, 2.79× the mean, for level 2's resampling).
+   A level's last Gaussian writes its sum alone (no later pass reads its blurred map).
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
@@ -349,8 +359,8 @@ _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
 #: The dilation: irradiance and stretch in, each texel's source (r32uint); both dilated out as its render targets.
 DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
 #: A blur pass: its parameters, source, stretch map, the sum so far, the coarser level's sum (a level's last pass
-#: along v adds it); the blurred map (and the new sum) its targets.
-BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _TEX)
+#: along v adds it), a pair's second map along u; the blurred map (and the new sum) its targets.
+BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _TEX, (5,) + _TEX)
 #: The downsampling to a coarser level: the chain's map and its stretch in; both, downsampled, its targets.
 DOWNSAMPLE_LAYOUT = ((1,) + _TEX, (2,) + _TEX)
 #: A level's sum gaining the coarser level's: a map of this level (its coverage), its sum so far (the in-shader
@@ -429,6 +439,17 @@ def taps_read(sigma: float, narrowest: float) -> int:
     return sum(1 for k in range(1, TAPS + 1) if r ** (k * k) >= NEGLIGIBLE / 2)
 
 
+def direct_pair(plan, narrowest: float) -> bool:
+    """Whether encode_blurs blurs the first two Gaussians of `plan` (blur_plan) as a pair, directly from the
+    source, both along u from the same taps (fs_blur_u_pair: one pass along u and one along v for both, instead of
+    two each): both on level 0 and, by their whole σ in the narrowest texel (`narrowest` world units), narrow enough
+    for taps one texel apart everywhere (σ < TAPS/3 texels, the margin of taps_read)."""
+    if len(plan) < 2 or plan[0][0] != 0 or plan[1][0] != 0 or not narrowest > 0:
+        return False
+    whole = float(np.hypot(plan[0][1], plan[1][1]))
+    return whole / narrowest * TEXEL_MARGIN < TAPS / 3.0
+
+
 def level_size(size: int, level: int) -> int:
     """Texels per side of `level` of a size² map (each texel covers 2^level × 2^level finer ones, the last part-covered)."""
     return -(-size // 2 ** level)
@@ -469,10 +490,12 @@ def _map_texture(gpu, size: int, label: str):
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0) -> dict:
+def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0, pair=(0.0, (0.0, 0.0, 0.0))) -> dict:
     """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
-    stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile."""
-    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0], np.float32)
+    stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile; a
+    pair's second Gaussian (whole σ in world units, rgb weight)."""
+    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0, pair[0], 0, 0, 0, *pair[1], 0],
+                      np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -523,9 +546,8 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
-#: The fragment entries of a blur pass along u, along v and a level's last along v (its sum alone)
-#: (blurs_as_copies: the bench's floor).
-_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v", "fs_blur_v_sum")
+#: The fragment entries of a blur pass along u and along v, and of a pair's (blurs_as_copies: the bench's floor).
+_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v", "fs_blur_u_pair", "fs_blur_v_pair")
 
 
 @contextmanager
@@ -533,7 +555,7 @@ def blurs_as_copies():
     """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
     resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_cost(floor=True))."""
     global _BLUR_ENTRIES
-    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v", "fs_copy_v_sum")
+    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v", "fs_copy_u_pair", "fs_copy_v_pair")
     try:
         yield
     finally:
@@ -588,7 +610,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample" if both else "fs_downsample_map",
               (), DOWNSAMPLE_LAYOUT, group, (view(level, 0), view(level, -1))[:2 if both else 1], regions(level))
         sources[level] = (view(level, 0), view(level, -1))
-    along_u, along_v, along_v_last = _BLUR_ENTRIES
+    along_u, along_v, along_u_pair, along_v_pair = _BLUR_ENTRIES
     for level in range(deepest, -1, -1):
         coarser_sum = view(level + 1, sum_index[level + 1]) if level < deepest else None
         mine = [(k, p) for k, p in enumerate(plan) if p[0] == level]
@@ -599,6 +621,27 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
                   ADD_COARSER_LAYOUT, group, (view(level, total),), regions(level))
             continue
         (current, current_stretch), slot = sources[level], 0
+        scaled = tuple(float(t) * 2 ** level for t in per_texel)
+        if level == 0 and direct_pair(plan, narrowest):  # the first two Gaussians in two passes (direct_pair)
+            (_, first, w1, _), (_, second, w2, _) = plan[0], plan[1]
+            whole = float(np.hypot(first, second))
+            last = len(mine) == 2
+            fold = last and coarser_sum is not None
+            total, _, _ = add_to_sum(0)  # the level's sum begun (FIRST_SUM: written)
+            gaussians[0] += 1  # two terms
+            params = blur_params(gpu, first, scaled, w1, pair=(whole, w2))
+            along_u_first, along_u_second, target = view(0, 2), view(0, 0), view(0, 1)
+            groups = [_group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, current_stretch),
+                                                (4, coarser_sum if fold else current_stretch), (5, second_src)))
+                      for src, second_src in ((current, current_stretch), (along_u_first, along_u_second))]
+            reads = taps_read(first, narrowest), taps_read(whole, narrowest)
+            constants = (("TAPS", TAPS), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)))
+            _draw(gpu, encoder, "diffusion blur 0+1 u", ctx, along_u_pair, constants + (("TAPS_READ", max(reads)),),
+                  BLUR_LAYOUT, groups[0], (along_u_first, along_u_second), regions(0))
+            _draw(gpu, encoder, "diffusion blur 0+1 v", ctx, along_v_pair,
+                  constants + (("TAPS_READ", reads[0]), ("TAPS_READ_SECOND", reads[1]), ("ADD_COARSER", fold)),
+                  BLUR_LAYOUT, groups[1], (view(0, total),) if last else (view(0, total), target), regions(0))
+            current, slot, mine = target, 1, mine[2:]
         for j, (k, (_, sigma, weight, taken_off)) in enumerate(mine):
             last = j == len(mine) - 1
             fold = last and coarser_sum is not None  # this pass adds the coarser sum
@@ -607,12 +650,11 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
             total, sum_in, mode = add_to_sum(level)
             if fold and mode == BLENDED_SUM:
                 mode = BLENDED_TERM
-            scaled = tuple(float(t) * 2 ** level for t in per_texel)
             params = blur_params(gpu, sigma, scaled, weight, taken_off)
             sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
             extra = coarser_sum if fold else current_stretch  # bound, read only where ADD_COARSER
             group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view),
-                                                    (4, extra))) for src in (current, between)}
+                                                    (4, extra), (5, current_stretch))) for src in (current, between)}
             read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
             constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
                          ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
@@ -621,7 +663,7 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
                   regions(level))
             # The last Gaussian of a level writes the sum alone: no later pass reads its blurred map.
             targets = (view(level, total),) if last else (view(level, total), target)
-            _draw(gpu, encoder, f"{name} v", ctx, along_v_last if last else along_v,
+            _draw(gpu, encoder, f"{name} v", ctx, along_v,
                   constants + (("ACCUMULATE", mode), ("ADD_COARSER", fold)), BLUR_LAYOUT, group[between], targets,
                   regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
             current = target
@@ -973,7 +1015,7 @@ CARDS = (
     Card("diffusion", "Subsurface: texture-space diffusion", "head", ("blinn-phong",),
          "The head's skin material with its own TextureSpaceDiffusion (d'Eon's six-Gaussian skin profile, 1024² light "
          "map, stretch-corrected) and tinted wrap: irradiance drawn into the uv layout, gutter-dilated, blurred by "
-         "incremental separable Gaussians, read back by uv; the specular stays sharp.", check=checks.DIFFUSION),
+         "separable Gaussians (the wide ones at 2× reduced resolution), read back by uv; the specular stays sharp.", check=checks.DIFFUSION),
     Card("diffusion-frame-wide", "Subsurface: texture-space diffusion (frame-wide)", "head-opaque", ("diffusion",),
          "-t diffusion on the plain head: every mesh with a non-overlapping uv layout gets the default "
          "TextureSpaceDiffusion; the skin's diffuse light softens, red bleeding furthest.", check=checks.DIFFUSION),

@@ -17,6 +17,8 @@ struct BlurPass {
                         // taken off the variance (what the resampling to and from a coarser level adds, diffusion.py
                         // blur_plan; 0 at full resolution)
     weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blurred)
+    pair: vec4<f32>,    // x: a pair's second Gaussian (fs_blur_u_pair): its whole standard deviation in world units
+    pair_weight: vec4<f32>,  // rgb: the pair's second Gaussian's weight in the profile
 };
 
 // Taps each side of a blur pass.
@@ -47,12 +49,15 @@ override NEGLIGIBLE: f32 = 2.9802322e-8;
 // under NEGLIGIBLE.  A loop of constant length, a tap weighted 0 from the first negligible one on: the same sum as
 // leaving the loop there (the weights only fall), without the exit test lavapipe runs on every lane and tap.
 override TAPS_READ: i32 = 4;
+// A pair's pass along v: the taps each side its second Gaussian reads (diffusion.py taps_read; TAPS_READ: the first's).
+override TAPS_READ_SECOND: i32 = 4;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
 @group(0) @binding(1) var source: texture_2d<f32>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
 @group(0) @binding(4) var coarser_sum: texture_2d<f32>;
+@group(0) @binding(5) var second_source: texture_2d<f32>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
 // Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
@@ -114,8 +119,13 @@ fn tap(p: vec2<i32>, offset: i32, along_v: bool, size: vec2<i32>) -> vec2<i32> {
 // axis costs nothing per tap).  The pass along u writes the world units per texel along v as its coverage
 // (alpha), so the pass along v reads no stretch map; the pass along v writes a = 1.
 fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
-    let size = vec2<i32>(textureDimensions(source));
-    let centre = textureLoad(source, p, 0);
+    return blurred_on(source, p, along_v, blur_pass.sigma.x, TAPS_READ);
+}
+
+// blurred_texel of `map` by σ `sigma_world` world units, reading `taps` taps each side (a constant once inlined).
+fn blurred_on(map: texture_2d<f32>, p: vec2<i32>, along_v: bool, sigma_world: f32, taps: i32) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(map));
+    let centre = textureLoad(map, p, 0);
     if (centre.a <= 0.0) {
         return vec4<f32>(0.0);
     }
@@ -126,7 +136,7 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
         per_texel = both.x;
         coverage_out = both.y;
     }
-    var sigma = blur_pass.sigma.x / per_texel;
+    var sigma = sigma_world / per_texel;
     if (TAKES_OFF) {  // a coarser level's first Gaussian
         // σ·√(1 − w/σ²): no inf − w (σ² overflows where the stretch is ~0: NaN otherwise)
         sigma = sigma * sqrt(max(1.0 - blur_pass.sigma.w / (sigma * sigma), 0.0));
@@ -152,11 +162,11 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     var total = 1.0;
     var w = 1.0;
     var ratio = r;  // r^(2k+1) for the next k
-    for (var k = 1; k <= TAPS_READ; k++) {
+    for (var k = 1; k <= taps; k++) {
         w *= ratio;
         ratio *= r * r;
-        let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
-        let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
+        let before = textureLoad(map, tap(p, -h * k, along_v, size), 0);
+        let after = textureLoad(map, tap(p, h * k, along_v, size), 0);
         let weighs = w >= NEGLIGIBLE;  // false from the first negligible tap on
         let wb = select(0.0, w, weighs && before.a > 0.0);
         let wa = select(0.0, w, weighs && after.a > 0.0);
@@ -173,18 +183,64 @@ fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
 }
 
 // The pass along v: the profile's sum so far (target 0: the one a blend can add to) and the blurred map (the
-// next Gaussian's source).
+// next Gaussian's source; a level's last Gaussian has no target 1: no later pass reads it, and the unused output
+// costs nothing).
 @fragment
 fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
     return with_sum(p, blurred_texel(p, true));
 }
 
-// The pass along v of a level's last Gaussian: the sum alone (no later pass reads its blurred map).
+// A pair (diffusion.py encode_blurs: a level's first two Gaussians, both directly from its source, where both are
+// narrow enough for taps one texel apart everywhere): along u, both Gaussians from the same taps, each read once;
+// as blurred_texel with h = 1 (target 0: the first, target 1: the second, by its whole σ).
 @fragment
-fn fs_blur_v_sum(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+fn fs_blur_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    return with_sum(p, blurred_texel(p, true)).first;
+    let size = vec2<i32>(textureDimensions(source));
+    let centre = textureLoad(source, p, 0);
+    if (centre.a <= 0.0) {
+        return TwoMaps(vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    let per_texel = per_texel_at(p);
+    let inverse = vec2<f32>(per_texel.x) / max(vec2<f32>(blur_pass.sigma.x, blur_pass.pair.x), vec2<f32>(1e-4 * per_texel.x));
+    let r = exp(-0.5 * inverse * inverse);
+    var first = centre.rgb;
+    var second = centre.rgb;
+    var total = vec2<f32>(1.0);
+    var w = vec2<f32>(1.0);
+    var ratio = r;  // r^(2k+1) for the next k, per Gaussian
+    for (var k = 1; k <= TAPS_READ; k++) {
+        w *= ratio;
+        ratio *= r * r;
+        let before = textureLoad(source, tap(p, -k, false, size), 0);
+        let after = textureLoad(source, tap(p, k, false, size), 0);
+        let weighs = w >= vec2<f32>(NEGLIGIBLE);
+        let wb = select(vec2<f32>(0.0), w, weighs & vec2<bool>(before.a > 0.0));
+        let wa = select(vec2<f32>(0.0), w, weighs & vec2<bool>(after.a > 0.0));
+        first += wb.x * before.rgb + wa.x * after.rgb;
+        second += wb.y * before.rgb + wa.y * after.rgb;
+        total += wb + wa;
+    }
+    return TwoMaps(vec4<f32>(first / total.x, per_texel.y), vec4<f32>(second / total.y, per_texel.y));
+}
+
+// A pair along v: each Gaussian from its own map along u (binding 1: the first's, 5: the second's), its own taps.
+@fragment
+fn fs_blur_v_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    return pair_sum(p, blurred_on(source, p, true, blur_pass.sigma.x, TAPS_READ),
+                    blurred_on(second_source, p, true, blur_pass.pair.x, TAPS_READ_SECOND));
+}
+
+// A pair's two maps: the level's sum begun, weight · first + pair_weight · second (+ the coarser sum, ADD_COARSER),
+// and the second (the next Gaussian's source; no target where none follows).
+fn pair_sum(p: vec2<i32>, first: vec4<f32>, second: vec4<f32>) -> TwoMaps {
+    var sum = blur_pass.weight.rgb * first.rgb + blur_pass.pair_weight.rgb * second.rgb;
+    if (ADD_COARSER && second.a > 0.0) {
+        sum += coarser_at(p).rgb;
+    }
+    return TwoMaps(vec4<f32>(sum, second.a), second);
 }
 
 // A pass along v's two maps at texel p from its blurred texel (ACCUMULATE, ADD_COARSER).
@@ -217,9 +273,15 @@ fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
 }
 
 @fragment
-fn fs_copy_v_sum(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
+fn fs_copy_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let texel = textureLoad(source, vec2<i32>(at.xy), 0);
+    return TwoMaps(texel, texel);
+}
+
+@fragment
+fn fs_copy_v_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    return with_sum(p, textureLoad(source, p, 0)).first;
+    return pair_sum(p, textureLoad(source, p, 0), textureLoad(second_source, p, 0));
 }
 
 // Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the irradiance downsampled 2× or 4×.  Both
