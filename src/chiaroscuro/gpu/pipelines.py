@@ -38,7 +38,8 @@ def bind_group_layout(gpu, entries: tuple):
 
     kind: "uniform" | "storage" | "read-only-storage" | "texture" | "array-texture" | "volume-texture" |
     "depth-texture" | "uint-texture" | "cube-texture" | "cube-array-texture" | "sampler" | "comparison-sampler" |
-    "storage-texture" (write-only; detail: the format, or (format, view dimension) for a layered view).
+    "storage-texture" (write-only; detail: the format, or (format, view dimension) for a layered view) |
+    "read-only-storage-texture" (detail: the format).
     """
     cache = gpu.cache("bind_group_layouts")
     layout = cache.get(entries)
@@ -71,6 +72,8 @@ def bind_group_layout(gpu, entries: tuple):
             elif kind == "storage-texture":  # detail: the format, or (format, view dimension) for layered views
                 fmt, dimension = (detail, "2d") if isinstance(detail, str) else detail
                 e["storage_texture"] = {"access": "write-only", "format": fmt, "view_dimension": dimension}
+            elif kind == "read-only-storage-texture":
+                e["storage_texture"] = {"access": "read-only", "format": detail, "view_dimension": "2d"}
             else:
                 raise ValueError(f"unknown binding kind {kind!r}")
             desc.append(e)

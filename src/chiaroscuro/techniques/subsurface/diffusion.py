@@ -356,16 +356,19 @@ register_generated("techniques/subsurface/diffusion_entries.wgsl",
                    + fragment_entries("fs_light_map_irradiance", "light_map_irradiance", "@location(0) vec4<f32>") + "\n")
 
 _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
+#: A map read at many texels per fragment: a read-only storage texture (diffusion_blur.wgsl: half the cost per texel
+#: read on lavapipe).
+_MAP = (SS.FRAGMENT, "read-only-storage-texture", MAP_FORMAT)
 #: The dilation: irradiance and stretch in, each texel's source (r32uint); both dilated out as its render targets.
-DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
+DILATE_LAYOUT = ((1,) + _MAP, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
 #: A blur pass: its parameters, source, stretch map, the sum so far, the coarser level's sum (a level's last pass
 #: along v adds it), a pair's second map along u; the blurred map (and the new sum) its targets.
-BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX, (4,) + _TEX, (5,) + _TEX)
+BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _MAP, (2,) + _TEX, (3,) + _TEX, (4,) + _MAP, (5,) + _MAP)
 #: The downsampling to a coarser level: the chain's map and its stretch in; both, downsampled, its targets.
-DOWNSAMPLE_LAYOUT = ((1,) + _TEX, (2,) + _TEX)
+DOWNSAMPLE_LAYOUT = ((1,) + _MAP, (2,) + _TEX)
 #: A level's sum gaining the coarser level's: a map of this level (its coverage), its sum so far (the in-shader
 #: sum) and the coarser sum in.
-ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
+ADD_COARSER_LAYOUT = ((1,) + _MAP, (3,) + _TEX, (4,) + _MAP)
 #: ACCUMULATE of diffusion_blur.wgsl: the pass along v adding to the sum by blending, or in the shader, starting
 #: the sum (the first Gaussian) / adding the sum so far to it / its term (weight · blurred + the coarser sum)
 #: computed in the shader and blended onto the sum.
@@ -381,7 +384,7 @@ SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", 
 TERM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("one", "one", "add", "one", "zero", "add"))
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
-                      layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
+                      layout=((48,) + _MAP,))
 
 
 #: blur_plan: a Gaussian may go down to a level where, in the widest texel, the resampling adds up to this
@@ -486,8 +489,17 @@ class LevelRegions:
 
 
 def _map_texture(gpu, size: int, label: str):
-    usage = TU.TEXTURE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
+    usage = TU.TEXTURE_BINDING | TU.STORAGE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
+
+
+def _map_with(gpu, texels: np.ndarray, label: str):
+    """A view of a map texture (_map_texture: bound as the blur passes bind maps) holding n×n×4 float32 `texels`."""
+    n = texels.shape[0]
+    texture = _map_texture(gpu, n, label)
+    gpu.queue.write_texture({"texture": texture}, np.ascontiguousarray(texels, np.float32).tobytes(),
+                            {"bytes_per_row": n * 16, "rows_per_image": n}, (n, n, 1))
+    return texture.create_view()
 
 
 def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0, pair=(0.0, (0.0, 0.0, 0.0))) -> dict:
@@ -703,12 +715,12 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     n = texels.shape[0]
     rgba = np.ones((n, n, 4), np.float32)
     rgba[..., :texels.shape[2]] = texels[..., :4]
-    source = gpu.texture(rgba, MAP_FORMAT, "diffusion blur input")
+    source = _map_with(gpu, rgba, "diffusion blur input")
     stretch_view = source
     if stretch is not None:
         s = np.zeros((n, n, 4), np.float32)
         s[..., :2] = stretch
-        stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
+        stretch_view = _map_with(gpu, s, "diffusion stretch input")
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
                          BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse,

@@ -2,8 +2,9 @@
 // light map, read at the surface's uv; the BRDF keeps the specular (its albedo zeroed here).
 #include "forward_shading.wgsl"
 
-// The sum-of-Gaussians blurred irradiance, rgba32float (texture row t holds v = 1 − t: texture_uv).
-@group(3) @binding(48) var diffused_light: texture_2d<f32>;
+// The sum-of-Gaussians blurred irradiance, rgba32float (texture row t holds v = 1 − t: texture_uv), a read-only
+// storage texture: lavapipe loads its texels at half a sampled texture's cost (diffusion_blur.wgsl).
+@group(3) @binding(48) var diffused_light: texture_storage_2d<rgba32float, read>;
 
 // Bilinear between the four nearest texel centres, by hand: float32 textures are not filterable on every
 // device, and the map's texels are then read exactly as the oracles read them back.
@@ -14,8 +15,8 @@ fn diffused_irradiance(uv: vec2<f32>) -> vec3<f32> {
     let f = t - base;
     let i0 = clamp(vec2<i32>(base), vec2<i32>(0), size - 1);
     let i1 = clamp(vec2<i32>(base) + 1, vec2<i32>(0), size - 1);
-    let top = mix(textureLoad(diffused_light, i0, 0).rgb, textureLoad(diffused_light, vec2<i32>(i1.x, i0.y), 0).rgb, f.x);
-    let bottom = mix(textureLoad(diffused_light, vec2<i32>(i0.x, i1.y), 0).rgb, textureLoad(diffused_light, i1, 0).rgb, f.x);
+    let top = mix(textureLoad(diffused_light, i0).rgb, textureLoad(diffused_light, vec2<i32>(i1.x, i0.y)).rgb, f.x);
+    let bottom = mix(textureLoad(diffused_light, vec2<i32>(i0.x, i1.y)).rgb, textureLoad(diffused_light, i1).rgb, f.x);
     return mix(top, bottom, f.y);
 }
 

@@ -2,7 +2,9 @@
 // gutter dilation and the separable blurs of the sum-of-Gaussians profile.  Fragment passes, not compute:
 // lavapipe writes render targets a tile at a time, storage textures one texel at a time (a blur pass costs about
 // half).  Every map is rgba32float read with textureLoad (exact texels); reads past the map's edge clamp to it
-// (scipy.ndimage's mode "nearest").
+// (scipy.ndimage's mode "nearest").  The maps read at many texels per fragment (the sources, the coarser sum) are
+// bound as read-only storage textures: lavapipe loads their texels at half the cost of a sampled texture's
+// (9 taps over 1024²: 7.1 vs 15.0 ms a pass); the stretch map and the sum so far, one texel each, stay sampled.
 
 // The texels a pass writes, as rectangles of whole texels, two triangles each (diffusion.map_regions: the gutter,
 // or the charts and their gutter; outside them the maps stay 0), in NDC from the CPU.
@@ -53,11 +55,11 @@ override TAPS_READ: i32 = 4;
 override TAPS_READ_SECOND: i32 = 4;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
-@group(0) @binding(1) var source: texture_2d<f32>;
+@group(0) @binding(1) var source: texture_storage_2d<rgba32float, read>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
-@group(0) @binding(4) var coarser_sum: texture_2d<f32>;
-@group(0) @binding(5) var second_source: texture_2d<f32>;
+@group(0) @binding(4) var coarser_sum: texture_storage_2d<rgba32float, read>;
+@group(0) @binding(5) var second_source: texture_storage_2d<rgba32float, read>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
 // Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
@@ -70,10 +72,10 @@ struct TwoMaps {
 // names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter): the texel read.
 fn dilated_from(p: vec2<i32>) -> vec2<i32> {
     let size = vec2<i32>(textureDimensions(source));
-    if (textureLoad(source, p, 0).a < 0.5) {
+    if (textureLoad(source, p).a < 0.5) {
         let i = i32(textureLoad(gutter_source, p, 0).r);
         let q = vec2<i32>(i % size.x, i / size.x);
-        if (textureLoad(source, q, 0).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
+        if (textureLoad(source, q).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
             return q;
         }
     }
@@ -84,13 +86,13 @@ fn dilated_from(p: vec2<i32>) -> vec2<i32> {
 @fragment
 fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = dilated_from(vec2<i32>(at.xy));
-    return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
+    return TwoMaps(textureLoad(source, p), textureLoad(stretch_map, p, 0));
 }
 
 // The irradiance alone (the dilated stretch kept from before).
 @fragment
 fn fs_dilate_light(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(source, dilated_from(vec2<i32>(at.xy)), 0);
+    return textureLoad(source, dilated_from(vec2<i32>(at.xy)));
 }
 
 // World units per texel along u and v at texel p, at least 1e-20 (> 0: inside the charts it marks coverage).
@@ -123,9 +125,9 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
 }
 
 // blurred_texel of `map` by σ `sigma_world` world units, reading `taps` taps each side (a constant once inlined).
-fn blurred_on(map: texture_2d<f32>, p: vec2<i32>, along_v: bool, sigma_world: f32, taps: i32) -> vec4<f32> {
+fn blurred_on(map: texture_storage_2d<rgba32float, read>, p: vec2<i32>, along_v: bool, sigma_world: f32, taps: i32) -> vec4<f32> {
     let size = vec2<i32>(textureDimensions(map));
-    let centre = textureLoad(map, p, 0);
+    let centre = textureLoad(map, p);
     if (centre.a <= 0.0) {
         return vec4<f32>(0.0);
     }
@@ -165,8 +167,8 @@ fn blurred_on(map: texture_2d<f32>, p: vec2<i32>, along_v: bool, sigma_world: f3
     for (var k = 1; k <= taps; k++) {
         w *= ratio;
         ratio *= r * r;
-        let before = textureLoad(map, tap(p, -h * k, along_v, size), 0);
-        let after = textureLoad(map, tap(p, h * k, along_v, size), 0);
+        let before = textureLoad(map, tap(p, -h * k, along_v, size));
+        let after = textureLoad(map, tap(p, h * k, along_v, size));
         let weighs = w >= NEGLIGIBLE;  // false from the first negligible tap on
         let wb = select(0.0, w, weighs && before.a > 0.0);
         let wa = select(0.0, w, weighs && after.a > 0.0);
@@ -198,7 +200,7 @@ fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
 fn fs_blur_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
     let size = vec2<i32>(textureDimensions(source));
-    let centre = textureLoad(source, p, 0);
+    let centre = textureLoad(source, p);
     if (centre.a <= 0.0) {
         return TwoMaps(vec4<f32>(0.0), vec4<f32>(0.0));
     }
@@ -213,8 +215,8 @@ fn fs_blur_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
     for (var k = 1; k <= TAPS_READ; k++) {
         w *= ratio;
         ratio *= r * r;
-        let before = textureLoad(source, tap(p, -k, false, size), 0);
-        let after = textureLoad(source, tap(p, k, false, size), 0);
+        let before = textureLoad(source, tap(p, -k, false, size));
+        let after = textureLoad(source, tap(p, k, false, size));
         let weighs = w >= vec2<f32>(NEGLIGIBLE);
         let wb = select(vec2<f32>(0.0), w, weighs & vec2<bool>(before.a > 0.0));
         let wa = select(vec2<f32>(0.0), w, weighs & vec2<bool>(after.a > 0.0));
@@ -263,25 +265,25 @@ fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
 // cost without the blur.
 @fragment
 fn fs_copy_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(source, vec2<i32>(at.xy), 0);
+    return textureLoad(source, vec2<i32>(at.xy));
 }
 
 @fragment
 fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    return with_sum(p, textureLoad(source, p, 0));
+    return with_sum(p, textureLoad(source, p));
 }
 
 @fragment
 fn fs_copy_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
-    let texel = textureLoad(source, vec2<i32>(at.xy), 0);
+    let texel = textureLoad(source, vec2<i32>(at.xy));
     return TwoMaps(texel, texel);
 }
 
 @fragment
 fn fs_copy_v_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    return pair_sum(p, textureLoad(source, p, 0), textureLoad(second_source, p, 0));
+    return pair_sum(p, textureLoad(source, p), textureLoad(second_source, p));
 }
 
 // Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the irradiance downsampled 2× or 4×.  Both
@@ -301,7 +303,7 @@ fn downsampled(p: vec2<i32>, with_stretch: bool) -> TwoMaps {
     for (var j = 0; j < 4; j++) {
         for (var i = 0; i < 4; i++) {
             let q = clamp(2 * p + vec2<i32>(i - 1, j - 1), vec2<i32>(0), size - 1);
-            let texel = textureLoad(source, q, 0);
+            let texel = textureLoad(source, q);
             let w = select(0.0, tent[i] * tent[j], texel.a > 0.0);
             map += w * texel.rgb;
             if (with_stretch) {
@@ -338,7 +340,7 @@ fn coarser_at(p: vec2<i32>) -> vec4<f32> {
     var total = 0.0;
     for (var j = 0; j < 2; j++) {
         for (var i = 0; i < 2; i++) {
-            let texel = textureLoad(coarser_sum, clamp(base + vec2<i32>(i, j), vec2<i32>(0), size - 1), 0);
+            let texel = textureLoad(coarser_sum, clamp(base + vec2<i32>(i, j), vec2<i32>(0), size - 1));
             let w = select(0.0, select(1.0 - f.x, f.x, i == 1) * select(1.0 - f.y, f.y, j == 1), texel.a > 0.0);
             sum += w * texel.rgb;
             total += w;
@@ -355,7 +357,7 @@ fn coarser_at(p: vec2<i32>) -> vec4<f32> {
 @fragment
 fn fs_add_coarser(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
     let p = vec2<i32>(at.xy);
-    if (textureLoad(source, p, 0).a <= 0.0) {
+    if (textureLoad(source, p).a <= 0.0) {
         return vec4<f32>(0.0);
     }
     let coarse = coarser_at(p);
