@@ -59,7 +59,10 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
 The gutter and blur passes are fragment passes (lavapipe writes render targets a tile at a time and storage
 textures a texel at a time: half the cost of compute passes).  Every map is rgba32float read with textureLoad
 (exact texels: the oracles read them back as float32; rgba16float maps, half the bytes, measured 1.13× slower
-on lavapipe: a frame's process CPU time, frames interleaved).  The light
+on lavapipe: a frame's process CPU time, frames interleaved).  The maps a pass reads at many texels (the blur
+sources, the coarser sums, the shading pass's diffused map) are bound as read-only storage textures: lavapipe loads
+their texels at half the cost of a sampled texture's (9 taps over a 1024² map: 7.1 vs 15.0 ms a pass); the others
+(the stretch map, the sum so far: one texel each) stay sampled.  The light
 map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
 (Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
 cache=False (a moving light's cost, the bench's fair figure).
