@@ -118,6 +118,24 @@ def test_a_narrow_pair_is_blurred_directly_from_the_irradiance(gpu, sum_path, ri
         assert np.abs(got[:, cols] - want[:, cols]).max() < 1e-5
 
 
+def test_a_pair_that_ends_its_level_adds_the_coarser_sum(gpu, sum_path):
+    """A pair as level 0's only Gaussians, a third (σ 5) on level 1: the pair's pass along v adds level 1's sum.
+    One Gaussian per channel: green and blue (the pair) against scipy's correlate1d away from the delta's reach of
+    the red one, red (level 1) a delta spread to variance 25 within 2 %, every channel's mass kept."""
+    profile = ((0.09, (0.0, 1.0, 0.0)), (0.49, (0.0, 0.0, 1.0)), (25.0, (1.0, 0.0, 0.0)))
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    plan = tsd.blur_plan(passes, 1.0)
+    assert [lv for lv, *_ in plan] == [0, 0, 1] and tsd.direct_pair(plan, 1.0)
+    got = tsd.blur_texels(gpu, _delta(), passes).astype(np.float64)
+    e = _delta().astype(np.float64)
+    for c, sigma in ((1, 0.3), (2, 0.7)):
+        assert np.abs(got[..., c] - ref.separable_blur(e, sigma)[..., c]).max() < 1e-6
+    for c in range(3):
+        assert abs(ref.moments(got[..., c])[0] - 1.0) < 1e-4
+    _, _, var = ref.moments(got[..., 0])
+    assert abs(var[0] / 25 - 1) < 0.02 and abs(var[1] / 25 - 1) < 0.02
+
+
 def test_no_pair_where_the_second_gaussian_needs_spaced_taps():
     """The pair needs taps one texel apart for both Gaussians in every texel: σ 1.4 whole (> 4/3 texels), or a
     narrowest texel that makes σ 0.9 world units 1.5 texels wide, or an unknown narrowest texel, is no pair."""
