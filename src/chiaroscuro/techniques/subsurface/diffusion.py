@@ -334,16 +334,26 @@ def _regions(mesh, size: int, gutter: int) -> tuple:
     return cached[(size, gutter)]
 
 
+_TEXEL_SIZES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> √(world area / uv area)
+
+
 def texel_world_size(mesh, size: int) -> float:
     """World units per light-map texel, one figure for the whole mesh (stretch=False): √(world area / uv area) / size
-    (object space: the object's transform scales it, diffusion.py `_uniform_stretch`)."""
+    (object space: the object's transform scales it, diffusion.py `_uniform_stretch`; the ratio cached per mesh:
+    a numpy pass over its triangles, which cost a moving light's frame 10–40 ms of Python)."""
+    if mesh not in _TEXEL_SIZES:
+        _TEXEL_SIZES[mesh] = _world_per_uv(mesh)
+    return _TEXEL_SIZES[mesh] / size
+
+
+def _world_per_uv(mesh) -> float:
     r = mesh.render
     p = r.positions.astype(np.float64)[r.indices.astype(np.int64)]
     t = r.uvs.astype(np.float64)[r.indices.astype(np.int64)]
     world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
     d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
     uv = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]).sum()
-    return float(np.sqrt(world / max(uv, 1e-30)) / size)
+    return float(np.sqrt(world / max(uv, 1e-30)))
 
 
 # -- GPU state ----------------------------------------------------------------------------------------------------
