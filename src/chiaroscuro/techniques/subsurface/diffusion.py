@@ -765,6 +765,7 @@ class ObjectLightMap:
     def __init__(self, gpu, size: int):
         self.size = size
         self.light, self.stretch = _map_texture(gpu, size, "diffusion light map"), _map_texture(gpu, size, "diffusion stretch")
+        self.drawn_mesh = None  # a weak reference to the mesh whose charts `light` holds (draw_light_map)
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
         self.blurs = BlurTextures(gpu, size)
         self.rendered = None
@@ -911,10 +912,16 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
                        extra_groups=ctx.unshadowed_groups(), object_constants=material_constants,
                        object_shading=lambda i: (shader + (LIGHT_MAP_SHADER,), constants, group, entries))
     clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
+    # The irradiance is loaded, not cleared, where the map last held this mesh's charts: the pass covers the same
+    # texels again (the coverage depends on the uvs alone) and those outside them are still 0 (a clear is a memset
+    # of the whole map: 15 % of the pass on lavapipe).
+    again = lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+    ops = [{"load_op": "load", "store_op": "store"} if again else clear, clear][:len(targets)]
     rp = ctx.begin_render_pass(f"diffusion light map {index}", depth=False, color_attachments=[
-        {"view": t.create_view(), **clear} for t in targets])
+        {"view": t.create_view(), **op} for t, op in zip(targets, ops)])
     rp.execute_bundles([bundle])
     rp.end()
+    lm.drawn_mesh = weakref.ref(obj.mesh)
     sources = _gutter_view(ctx, lm, obj.mesh, choice)
     encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.gutter_light, lm.gutter_stretch, sources,
                     lm.gutter_region, ctx, with_stretch=new_stretch)
