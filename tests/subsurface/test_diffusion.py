@@ -95,6 +95,58 @@ def test_sum_of_gaussians_matches_numpy(gpu, sum_path):
     assert np.abs(got - want).max() < 1e-5
 
 
+@pytest.mark.parametrize("right", [1.0, 0.8])
+def test_a_narrow_pair_is_blurred_directly_from_the_irradiance(gpu, sum_path, right):
+    """The first two Gaussians (σ 0.3 and 0.7 texels: taps one texel apart everywhere) blurred as a pair, each
+    directly from the map by its whole σ, the third (σ 1.5 whole) incrementally from the second: against scipy's
+    correlate1d, w1·G(0.3)∗E + w2·G(0.7)∗E + w3·G(√(1.5² − 0.7²))∗G(0.7)∗E; `right`: the stretch of the right half
+    (σ 0.375, 0.875 and 1.875 texels there)."""
+    rng = np.random.default_rng(7)
+    image = rng.random((N, N, 3)).astype(np.float32)
+    profile = ((0.09, (0.5, 0.2, 0.1)), (0.49, (0.3, 0.3, 0.4)), (2.25, (0.2, 0.5, 0.5)))
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    stretch = np.ones((N, N, 2), np.float32)
+    stretch[:, N // 2:] = right
+    assert tsd.direct_pair(tsd.blur_plan(passes, 1.0), right)
+    got = tsd.blur_texels(gpu, image, passes, stretch=stretch)[..., :3]
+    for scale, cols in ((1.0, slice(0, N // 2 - 8)), (right, slice(N // 2 + 8, N))):
+        e = image.astype(np.float64)
+        second = ref.separable_blur(e, 0.7 / scale)
+        want = (np.array(profile[0][1]) * ref.separable_blur(e, 0.3 / scale)[..., :3]
+                + np.array(profile[1][1]) * second[..., :3]
+                + np.array(profile[2][1]) * ref.separable_blur(second, math.sqrt(2.25 - 0.49) / scale)[..., :3])
+        assert np.abs(got[:, cols] - want[:, cols]).max() < 1e-5
+
+
+def test_a_pair_that_ends_its_level_adds_the_coarser_sum(gpu, sum_path):
+    """A pair as level 0's only Gaussians, a third (σ 5) on level 1: the pair's pass along v adds level 1's sum.
+    One Gaussian per channel: green and blue (the pair) against scipy's correlate1d away from the delta's reach of
+    the red one, red (level 1) a delta spread to variance 25 within 2 %, every channel's mass kept."""
+    profile = ((0.09, (0.0, 1.0, 0.0)), (0.49, (0.0, 0.0, 1.0)), (25.0, (1.0, 0.0, 0.0)))
+    passes = cs.TextureSpaceDiffusion(profile=profile, scale=1.0).passes()
+    plan = tsd.blur_plan(passes, 1.0)
+    assert [lv for lv, *_ in plan] == [0, 0, 1] and tsd.direct_pair(plan, 1.0)
+    got = tsd.blur_texels(gpu, _delta(), passes).astype(np.float64)
+    e = _delta().astype(np.float64)
+    for c, sigma in ((1, 0.3), (2, 0.7)):
+        assert np.abs(got[..., c] - ref.separable_blur(e, sigma)[..., c]).max() < 1e-6
+    for c in range(3):
+        assert abs(ref.moments(got[..., c])[0] - 1.0) < 1e-4
+    _, _, var = ref.moments(got[..., 0])
+    assert abs(var[0] / 25 - 1) < 0.02 and abs(var[1] / 25 - 1) < 0.02
+
+
+def test_no_pair_where_the_second_gaussian_needs_spaced_taps():
+    """The pair needs taps one texel apart for both Gaussians in every texel: σ 1.4 whole (> 4/3 texels), or a
+    narrowest texel that makes σ 0.9 world units 1.5 texels wide, or an unknown narrowest texel, is no pair."""
+    plan = lambda second: tsd.blur_plan(cs.TextureSpaceDiffusion(profile=((0.09, (1, 1, 1)), (second, (1, 1, 1))),
+                                                                 scale=1.0).passes(), 1.0)
+    assert tsd.direct_pair(plan(1.7), 1.0)
+    assert not tsd.direct_pair(plan(1.96), 1.0)
+    assert not tsd.direct_pair(plan(0.81), 0.6)
+    assert not tsd.direct_pair(plan(0.81), 0.0)
+
+
 # -- a delta spreads into the profile ---------------------------------------------------------------------------
 def _delta(n=128):
     image = np.zeros((n, n, 3), np.float32)
@@ -179,14 +231,20 @@ def test_coarse_levels_keep_a_chart_border_bright(gpu, sum_path):
 
 def test_the_blur_plan_moves_only_wide_gaussians():
     """d'Eon's profile on the head at 1024² (0.0042 world units per texel, 1 cm per profile unit... 0.01): σ 0.19,
-    0.52, 1.03 and 1.79 texels stay at full resolution, 3.4 goes to level 1 and 6.5 to level 2; a Gaussian whose
-    own variance is smaller than the resampling would add stays on the level before."""
+    0.52, 1.03 and 1.79 texels stay at full resolution, 3.4 goes to level 1 and 6.5 to level 2, each the first on
+    its level: blurred from the irradiance downsampled there by its whole σ, less the resampling's variance
+    (2 · tent_variance in that level's texels²); a Gaussian whose whole variance in the widest texel is smaller
+    than the resampling would add stays on the level before."""
     choice = cs.TextureSpaceDiffusion(profile="skin", scale=0.01)
     assert _levels(choice.passes(), 0.0042) == [0, 0, 0, 0, 1, 2]
     plan = tsd.blur_plan(choice.passes(), 0.0042)
-    assert [p[3] for p in plan] == [0.0, 0.0, 0.0, 0.0, 0.375, 0.375]
-    close = ((8.0, (0.5,) * 3), (9.0, (0.5,) * 3))  # σ 2.83 then 3: the second's own variance 1 < 1.5 texels²
-    assert _levels(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes()) == [0, 0]
+    assert [p[3] for p in plan] == [0.0, 0.0, 0.0, 0.0, 2 * 0.75 / 4, 2 * 3.75 / 16]
+    assert [p[1] for p in plan[4:]] == pytest.approx([math.sqrt(v) * 0.01 for v, _ in tsd.SKIN_PROFILE[4:]], rel=1e-12)
+    close = ((8.0, (0.5,) * 3), (9.0, (0.5,) * 3))  # σ 2.83 then 3: the second's whole variance 9 ≥ 1.5 texels²
+    assert _levels(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes()) == [0, 1]
+    # texels up to 2.5× the mean: σ 3 is 1.2 texels there, 1.44 texels² < 1.5 / 1.02
+    assert [lv for lv, *_ in tsd.blur_plan(cs.TextureSpaceDiffusion(profile=close, scale=1.0).passes(), 1.0,
+                                           widest=2.5)] == [0, 0]
     assert _levels(cs.TextureSpaceDiffusion(profile="skin", scale=3.0).passes(), 1.0) == [0, 0, 0, 0, 1, 2]
 
 
@@ -623,13 +681,15 @@ def test_a_light_map_on_texels_wider_than_the_mean_spreads_as_configured(monkeyp
 
 
 def test_the_plan_steps_down_only_as_far_as_the_widest_texel_allows():
-    """The skin profile on texels up to 2.79× the mean (the head at 1024²): the widest Gaussian still leaves full
-    resolution, one level down, where its own variance in the widest texel exceeds the resampling's."""
+    """The skin profile on texels up to 2.79× the mean (the head at 1024²), the widest Gaussian 6.5 mean texels
+    wide: it goes to level 2 by the mean texel, but in the widest texel its variance (5.4 texels²) is below level 2's
+    resampling (2 · 3.75), so it goes to level 1 (1.5); the one before (3.37 mean texels, 1.46 texels² in the widest
+    less 2 % short of 1.5) stays at full resolution."""
     passes = cs.TextureSpaceDiffusion().passes()
-    per_texel = passes[-1][0] / 6.5  # σ of the last Gaussian: 6.5 mean texels
-    assert _levels(passes, per_texel)[-1] == 2
+    per_texel = math.sqrt(tsd.SKIN_PROFILE[-1][0]) * 0.01 / 6.5  # the last Gaussian: 6.5 mean texels
+    assert _levels(passes, per_texel)[-2:] == [1, 2]
     levels = [level for level, *_ in tsd.blur_plan(passes, per_texel, widest=2.79 * per_texel)]
-    assert levels[-1] == 1
+    assert levels[-2:] == [0, 1]
 
 
 # -- the taps each pass reads (taps_read: a loop of constant length) ------------------------------------------------
@@ -669,7 +729,7 @@ def test_the_head_light_map_reads_every_tap_that_weighs(monkeypatch):
     reads = []
     _with_taps(monkeypatch, lambda s, n, b: reads.append(b) or b)
     got = light_map()
-    assert reads == [1, 4, 4, 4, 4]  # d'Eon's first Gaussian reads one tap each side, not four
+    assert reads == [1, 4, 4, 4]  # d'Eon's first Gaussian reads one tap each side, not four (the last two: level 1)
     _with_taps(monkeypatch, lambda s, n, b: tsd.TAPS)
     every = light_map()
     _with_taps(monkeypatch, lambda s, n, b: max(b - 1, 0))

@@ -19,11 +19,17 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    transform of the uv coverage), so bilinear reads at chart borders and the blurs do not pull in black: the map
    copied, then one pass drawn over the gutter texels only.
 3. blurs (`fs_blur_u`, `fs_blur_v`): the profile R(r) = Σ_k w_k G(v_k, r) (G a 2-D Gaussian of variance v per
-   axis) as d'Eon's incremental separable blurs: pass k blurs the previous Gaussian by variance v_k − v_{k−1}
-   (Gaussians compose by adding variances), along u then v, and accumulates w_k · G_k (blended into one target
-   where the device blends float32, SUM_PASS; else added to the sum so far in the shader).  The blur's standard
-   deviation in texels is sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one
-   figure for the whole mesh (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
+   axis) as separable blurs, along u then v, each pass along v accumulating w_k · G_k into its level's sum
+   (blended into one target where the device blends float32, SUM_PASS; else added to the sum so far in the
+   shader).  On full resolution the chain is d'Eon's incremental one: pass k blurs the previous Gaussian by
+   variance v_k − v_{k−1} (Gaussians compose by adding variances); its first two Gaussians, where both are narrow
+   enough for taps one texel apart in every texel (direct_pair: d'Eon's first two on the head), are blurred
+   directly from the map as a pair (`fs_blur_u_pair`, `fs_blur_v_pair`): one pass along u reads each tap once for
+   both and writes both (two targets), one along v writes their weighted sum and the second (the chain's next
+   source): two passes instead of four, the taps the first's pass along u read shared (lavapipe pays per tap
+   read and about as much again per pass).  The blur's standard deviation in texels is
+   sqrt(Δv) · scale / (world units per texel): from the stretch map (stretch=True) or one figure for the whole mesh
+   (√(world area / uv area) / size).  2·TAPS + 1 taps, one texel apart up to σ = TAPS/3 texels
    (exactly a discrete correlation where every tap is covered), spaced ⌈3σ/TAPS⌉ texels beyond (d'Eon's sparse
    taps); only the charts and their gutter are blurred, normalised over the covered taps (no dark chart rims),
    and only they are drawn (map_regions: rectangles of whole texels; the head's are 55 % of its map), every map
@@ -35,21 +41,28 @@ subsurface of its own where the recipe holds one (`-t diffusion`):
    per texel along v in its output's alpha (its coverage), so the pass along v reads no stretch map.
    Wide Gaussians on coarser levels (d'Eon & Luebke discuss computing them at reduced resolution; blur_plan): one
    whose σ is ≥ COARSE_FROM (3) full-resolution texels is blurred on the map downsampled 2× or 4× (the coarsest
-   level where it stays ≥ 1.5 texels wide: a quarter or a sixteenth of the texels per pass), the incremental chain
-   going on there: the previous Gaussian downsampled (`fs_downsample`), each level its own sum, each coarser sum
-   upsampled into the finer one's (`fs_add_coarser`).  Both resamplings are a tent (linear interpolation and its
-   transpose), which spreads any delta by ¾ of a finer texel² per axis about its own position (a 2×2 box moves a
-   delta on an even texel by ½ texel): the first blur on a level takes both off its variance, in its texels², so
-   the mean and variance of each Gaussian are the configured ones.  Both normalise over covered texels (no dark
-   rims).  On the head at 1024²: d'Eon's σ 0.19–1.79 texels at full resolution (bit-identical to before), 3.4 on
-   level 1, 6.5 on level 2.
+   level where it stays ≥ 1.5 texels wide: a quarter or a sixteenth of the texels per pass).  The map is
+   downsampled level by level first (`fs_downsample`); a level's first Gaussian is blurred directly from the map
+   there by its whole variance, the chain going on incrementally from it on that level; levels are blurred
+   coarsest first and each level's last pass along v adds the coarser level's sum, upsampled (no pass of its
+   own; `fs_add_coarser` only for a level without Gaussians).  Both resamplings are a tent (linear interpolation
+   and its transpose), which spreads any delta by ¾ of a finer texel² per axis about its own position (a 2×2 box
+   moves a delta on an even texel by ½ texel): a level's first blur takes both off its variance, in its texels²,
+   so the mean and variance of each Gaussian are the configured ones; it goes down only as far as its whole
+   variance in the widest texel exceeds what the resampling adds.  Both normalise over covered texels (no dark
+   rims).  On the head at 1024²: d'Eon's σ 0.19–1.81 mean texels at full resolution (the first two as a pair),
+   3.4 and 6.6 on level 1 (6.6 is too narrow in the widest texels, 2.79× the mean, for level 2's resampling).
+   A level's last Gaussian writes its sum alone (no later pass reads its blurred map).
 4. shading (diffusion.wgsl): subsurface_params zeroes the albedo the BRDF sees for the light map's lights, subsurface_light adds
    albedo · the diffused irradiance read at s.uv; the specular stays the BRDF's, shadowed as usual.
 
 The gutter and blur passes are fragment passes (lavapipe writes render targets a tile at a time and storage
 textures a texel at a time: half the cost of compute passes).  Every map is rgba32float read with textureLoad
 (exact texels: the oracles read them back as float32; rgba16float maps, half the bytes, measured 1.13× slower
-on lavapipe: a frame's process CPU time, frames interleaved).  The light
+on lavapipe: a frame's process CPU time, frames interleaved).  The maps a pass reads at many texels (the blur
+sources, the coarser sums, the shading pass's diffused map) are bound as read-only storage textures: lavapipe loads
+their texels at half the cost of a sampled texture's (9 taps over a 1024² map: 7.1 vs 15.0 ms a pass); the others
+(the stretch map, the sum so far: one texel each) stay sampled.  The light
 map depends on the lights and the geometry, not on the camera: it is redrawn only when the scene changes
 (Scene.version, as the shadow maps are) or the recipe changes its inputs (shadows on or off), unless
 cache=False (a moving light's cost, the bench's fair figure).
@@ -321,16 +334,26 @@ def _regions(mesh, size: int, gutter: int) -> tuple:
     return cached[(size, gutter)]
 
 
+_TEXEL_SIZES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()  # Mesh -> √(world area / uv area)
+
+
 def texel_world_size(mesh, size: int) -> float:
     """World units per light-map texel, one figure for the whole mesh (stretch=False): √(world area / uv area) / size
-    (object space: the object's transform scales it, diffusion.py `_uniform_stretch`)."""
+    (object space: the object's transform scales it, diffusion.py `_uniform_stretch`; the ratio cached per mesh:
+    a numpy pass over its triangles, which cost a moving light's frame 10–40 ms of Python)."""
+    if mesh not in _TEXEL_SIZES:
+        _TEXEL_SIZES[mesh] = _world_per_uv(mesh)
+    return _TEXEL_SIZES[mesh] / size
+
+
+def _world_per_uv(mesh) -> float:
     r = mesh.render
     p = r.positions.astype(np.float64)[r.indices.astype(np.int64)]
     t = r.uvs.astype(np.float64)[r.indices.astype(np.int64)]
     world = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
     d1, d2 = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
     uv = 0.5 * np.abs(d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]).sum()
-    return float(np.sqrt(world / max(uv, 1e-30)) / size)
+    return float(np.sqrt(world / max(uv, 1e-30)))
 
 
 # -- GPU state ----------------------------------------------------------------------------------------------------
@@ -346,27 +369,35 @@ register_generated("techniques/subsurface/diffusion_entries.wgsl",
                    + fragment_entries("fs_light_map_irradiance", "light_map_irradiance", "@location(0) vec4<f32>") + "\n")
 
 _TEX = (SS.FRAGMENT, "unfilterable-texture", None)
+#: A map read at many texels per fragment: a read-only storage texture (diffusion_blur.wgsl: half the cost per texel
+#: read on lavapipe).
+_MAP = (SS.FRAGMENT, "read-only-storage-texture", MAP_FORMAT)
 #: The dilation: irradiance and stretch in, each texel's source (r32uint); both dilated out as its render targets.
-DILATE_LAYOUT = ((1,) + _TEX, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
-#: A blur pass: its parameters, source, stretch map, the sum so far; the blurred map (and the new sum) its targets.
-BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _TEX, (2,) + _TEX, (3,) + _TEX)
+DILATE_LAYOUT = ((1,) + _MAP, (2,) + _TEX, (6, SS.FRAGMENT, "uint-texture", None))
+#: A blur pass: its parameters, source, stretch map, the sum so far, the coarser level's sum (a level's last pass
+#: along v adds it), a pair's second map along u; the blurred map (and the new sum) its targets.
+BLUR_LAYOUT = ((0, SS.FRAGMENT, "uniform", False), (1,) + _MAP, (2,) + _TEX, (3,) + _TEX, (4,) + _MAP, (5,) + _MAP)
 #: The downsampling to a coarser level: the chain's map and its stretch in; both, downsampled, its targets.
-DOWNSAMPLE_LAYOUT = ((1,) + _TEX, (2,) + _TEX)
+DOWNSAMPLE_LAYOUT = ((1,) + _MAP, (2,) + _TEX)
 #: A level's sum gaining the coarser level's: a map of this level (its coverage), its sum so far (the in-shader
 #: sum) and the coarser sum in.
-ADD_COARSER_LAYOUT = ((1,) + _TEX, (3,) + _TEX, (4,) + _TEX)
+ADD_COARSER_LAYOUT = ((1,) + _MAP, (3,) + _TEX, (4,) + _MAP)
 #: ACCUMULATE of diffusion_blur.wgsl: the pass along v adding to the sum by blending, or in the shader, starting
-#: the sum (the first Gaussian) / adding the sum so far to it.
-BLENDED_SUM, FIRST_SUM, ADD_SUM = 0, 1, 2
+#: the sum (the first Gaussian) / adding the sum so far to it / its term (weight · blurred + the coarser sum)
+#: computed in the shader and blended onto the sum.
+BLENDED_SUM, FIRST_SUM, ADD_SUM, BLENDED_TERM = 0, 1, 2, 3
 #: The gutter and blur passes: rectangles of whole texels, each texel written once (no depth, no blend).
 MAP_PASS = FULLSCREEN
 #: A pass along v where float32 blends, from a level's second term on (the first is written, FIRST_SUM, so no
 #: target is cleared): target 0, the sum, gains the blend constant (the Gaussian's rgb weight) ·
 #: blurred and keeps blurred's coverage; the sum is read by no shader, so it needs no second texture to ping-pong.
 SUM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("constant", "one", "add", "one", "zero", "add"))
+#: A level's last pass along v where float32 blends and it adds the coarser sum too (BLENDED_TERM): the shader's
+#: term added to the sum as it is (no weight to scale it by: the coarser sum has none), blurred's coverage kept.
+TERM_PASS = PassState(depth=None, cull=Cull.NONE, blend=Blend("one", "one", "add", "one", "zero", "add"))
 
 DIFFUSION_SLOT = Slot("subsurface", "texture-space-diffusion", "techniques/subsurface/diffusion.wgsl",
-                      layout=((48, SS.FRAGMENT, "unfilterable-texture", None),))
+                      layout=((48,) + _MAP,))
 
 
 #: blur_plan: a Gaussian may go down to a level where, in the widest texel, the resampling adds up to this
@@ -382,28 +413,32 @@ def tent_variance(level: int) -> float:
 
 def blur_plan(passes, per_texel: float, coarse: bool = True, widest: float | None = None) -> tuple:
     """((level, σ world units, rgb weight, texels² taken off), ...): where each Gaussian of `passes` (incremental
-    σ, rgb weight) is blurred.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`: world units per
-    full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian before: the chain
-    only goes down) where the Gaussian is ≥ COARSE_SIGMA texels wide.  A Gaussian that moves to a coarser level
-    blurs by less, in that level's texels², than its own variance: the downsampling of its input and the upsampling
-    of its sum both add tent_variance; it goes only as far down as its own variance, in the widest texel's units
-    (`widest`: the stretch map's largest world units per texel, else `per_texel`), is at least that less
-    LEVEL_TOLERANCE (where a texel's own variance is smaller, the shader clamps it to the resampling's: that texel's
-    Gaussian is then wider than configured by the difference), else it stays one level finer."""
+    σ, rgb weight) is blurred, and by how much.  Level 0 (full resolution) below COARSE_FROM texels (`per_texel`:
+    world units per full-resolution texel), else the coarsest level (≤ MAX_LEVEL, never finer than the Gaussian
+    before) where the whole Gaussian is ≥ COARSE_SIGMA texels wide.  On level 0 the chain is incremental (σ: the
+    increment).  The first Gaussian on a coarser level is blurred directly from the irradiance downsampled to that
+    level (σ: the whole Gaussian's), by less, in that level's texels², than its whole variance: the downsampling
+    and the upsampling of its level's sum each add tent_variance(level); the Gaussians after it on the same level
+    go on incrementally from it.  A Gaussian goes only as far down as its whole variance, in the widest texel's
+    units (`widest`: the stretch map's largest world units per texel, else `per_texel`), is at least that less
+    LEVEL_TOLERANCE (where a texel's own variance is smaller, the shader clamps it to the resampling's: that
+    texel's Gaussian is then wider than configured by the difference), else it stays one level finer."""
     out, level, total = [], 0, 0.0
     unit = per_texel if widest is None else max(widest, per_texel)
     for sigma, weight in passes:
         total += sigma * sigma
-        wide = np.sqrt(total) / per_texel
-        new, taken_off = level, 0.0
+        whole = float(np.sqrt(total))
+        wide = whole / per_texel
+        new, taken_off, blur = level, 0.0, float(sigma)
         if coarse and wide >= COARSE_FROM:
             new = max([level] + [lv for lv in range(MAX_LEVEL + 1) if wide / 2 ** lv >= COARSE_SIGMA])
         while new != level:
-            taken_off = 2.0 * (tent_variance(new) - tent_variance(level)) / 4.0 ** new
-            if (sigma / (unit * 2 ** new)) ** 2 * (1.0 + LEVEL_TOLERANCE) >= taken_off:
+            taken_off = 2.0 * tent_variance(new) / 4.0 ** new
+            if (whole / (unit * 2 ** new)) ** 2 * (1.0 + LEVEL_TOLERANCE) >= taken_off:
+                blur = whole  # from the irradiance on the new level: the whole Gaussian
                 break
             new, taken_off = new - 1, 0.0
-        out.append((new, float(sigma), weight, taken_off))
+        out.append((new, blur, weight, taken_off))
         level = new
     return tuple(out)
 
@@ -418,6 +453,17 @@ def taps_read(sigma: float, narrowest: float) -> int:
         return TAPS
     r = np.exp(-0.5 / max(widest_sigma, 1e-4) ** 2)
     return sum(1 for k in range(1, TAPS + 1) if r ** (k * k) >= NEGLIGIBLE / 2)
+
+
+def direct_pair(plan, narrowest: float) -> bool:
+    """Whether encode_blurs blurs the first two Gaussians of `plan` (blur_plan) as a pair, directly from the
+    source, both along u from the same taps (fs_blur_u_pair: one pass along u and one along v for both, instead of
+    two each): both on level 0 and, by their whole σ in the narrowest texel (`narrowest` world units), narrow enough
+    for taps one texel apart everywhere (σ < TAPS/3 texels, the margin of taps_read)."""
+    if len(plan) < 2 or plan[0][0] != 0 or plan[1][0] != 0 or not narrowest > 0:
+        return False
+    whole = float(np.hypot(plan[0][1], plan[1][1]))
+    return whole / narrowest * TEXEL_MARGIN < TAPS / 3.0
 
 
 def level_size(size: int, level: int) -> int:
@@ -456,14 +502,25 @@ class LevelRegions:
 
 
 def _map_texture(gpu, size: int, label: str):
-    usage = TU.TEXTURE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
+    usage = TU.TEXTURE_BINDING | TU.STORAGE_BINDING | TU.RENDER_ATTACHMENT | TU.COPY_SRC | TU.COPY_DST
     return gpu.device.create_texture(label=label, size=(size, size, 1), format=MAP_FORMAT, usage=usage)
 
 
-def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0) -> dict:
+def _map_with(gpu, texels: np.ndarray, label: str):
+    """A view of a map texture (_map_texture: bound as the blur passes bind maps) holding n×n×4 float32 `texels`."""
+    n = texels.shape[0]
+    texture = _map_texture(gpu, n, label)
+    gpu.queue.write_texture({"texture": texture}, np.ascontiguousarray(texels, np.float32).tobytes(),
+                            {"bytes_per_row": n * 16, "rows_per_image": n}, (n, n, 1))
+    return texture.create_view()
+
+
+def blur_params(gpu, sigma: float, per_texel, weight, taken_off: float = 0.0, pair=(0.0, (0.0, 0.0, 0.0))) -> dict:
     """The BlurPass uniform (diffusion_blur.wgsl): σ in world units; world units per texel along u and v where no
-    stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile."""
-    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0], np.float32)
+    stretch map is read; texels² taken off the variance (blur_plan); the Gaussian's rgb weight in the profile; a
+    pair's second Gaussian (whole σ in world units, rgb weight)."""
+    record = np.array([sigma, per_texel[0], per_texel[1], taken_off, *weight, 0, pair[0], 0, 0, 0, *pair[1], 0],
+                      np.float32)
     return gpu.uniform(record.tobytes(), "diffusion blur pass")
 
 
@@ -503,8 +560,10 @@ def _draw(gpu, encoder, pass_name, ctx, entry, constants, layout, group, targets
 
 def _sum_state(mode: int, blend_constant: tuple) -> tuple:
     """(pass state, blend constant) of a pass writing a term of a sum in ACCUMULATE `mode`: blended (SUM_PASS, the
-    term's weight) or written (MAP_PASS)."""
-    return (SUM_PASS, blend_constant) if mode == BLENDED_SUM else (MAP_PASS, None)
+    term's weight; TERM_PASS, weighed in the shader) or written (MAP_PASS)."""
+    if mode == BLENDED_SUM:
+        return SUM_PASS, blend_constant
+    return (TERM_PASS if mode == BLENDED_TERM else MAP_PASS), None
 
 
 def _group(gpu, layout, resources):
@@ -512,8 +571,8 @@ def _group(gpu, layout, resources):
                                         entries=[{"binding": b, "resource": r} for b, r in resources])
 
 
-#: The fragment entries of a blur pass along u and along v (blurs_as_copies: the bench's floor).
-_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v")
+#: The fragment entries of a blur pass along u and along v, and of a pair's (blurs_as_copies: the bench's floor).
+_BLUR_ENTRIES = ("fs_blur_u", "fs_blur_v", "fs_blur_u_pair", "fs_blur_v_pair")
 
 
 @contextmanager
@@ -521,7 +580,7 @@ def blurs_as_copies():
     """Within it, every blur pass copies its source texel (fs_copy_u, fs_copy_v: the same texels, targets, states,
     resamplings and sums, nothing read around a texel): the floor of the blur chain's cost (diffusion_cost(floor=True))."""
     global _BLUR_ENTRIES
-    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v")
+    kept, _BLUR_ENTRIES = _BLUR_ENTRIES, ("fs_copy_u", "fs_copy_v", "fs_copy_u_pair", "fs_copy_v_pair")
     try:
         yield
     finally:
@@ -530,14 +589,16 @@ def blurs_as_copies():
 
 def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, stretch: bool, textures, regions, ctx=None,
                  coarse: bool = True, new_stretch: bool = True, texel_range: tuple | None = None):
-    """Record the profile's incremental blurs of `source_view` (rgba32float): for each (σ world units, rgb weight) of
-    `passes`, along u then v, on the level blur_plan gives it (`coarse` False: every one at full resolution), the sum
-    of weight · blurred accumulated per level; then each coarser level's sum, upsampled, added to the finer one's.
-    `textures`: BlurTextures of the map's size; `regions`: LevelRegions (every covered texel of the source at level
-    0).  `new_stretch` False: the coarser levels' stretch maps in `textures` are kept from a call with the same
-    stretch map and passes (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and
-    largest world units per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of
-    the full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
+    """Record the profile's blurs of `source_view` (rgba32float) on the levels blur_plan gives them (`coarse` False:
+    every one at full resolution): the source (and its stretch map) downsampled to each coarser level first; then,
+    coarsest level first, each level's Gaussians along u then v (incremental on the level, its first one from the
+    level's source), their sum of weight · blurred accumulated, the last pass along v adding the coarser level's
+    sum upsampled (a level without Gaussians: that sum alone, fs_add_coarser).  `textures`: BlurTextures of the
+    map's size; `regions`: LevelRegions (every covered texel of the source at level 0).  `new_stretch` False: the
+    coarser levels' stretch maps in `textures` are kept from a call with the same stretch map and passes
+    (stretch=False: never read, never drawn); `texel_range`: the stretch map's smallest and largest world units
+    per texel (stretch=True: the levels and the taps read follow them).  Returns the texture of the
+    full-resolution sum.  Public for the oracles (a given map blurred exactly as the light map is)."""
     if stretch:  # an unknown range: every tap read, the plan by the mean texel
         narrowest, widest = texel_range if texel_range is not None else (0.0, None)
     else:
@@ -553,8 +614,6 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
 
     gaussians = {}  # level -> Gaussians (or coarser sums) added to its sum so far
     sum_index = {}  # level -> index in textures.level(level) of its sum so far
-    level, current, current_stretch, slot = 0, source_view, stretch_view, None
-    covered = {0: source_view}  # level -> a map of the level whose alpha is its coverage (every chain map's is)
 
     def add_to_sum(lv):
         """(target index, index read as the sum so far, ACCUMULATE mode) for one more term of lv's sum: the first
@@ -568,40 +627,71 @@ def encode_blurs(gpu, encoder, source_view, stretch_view, passes, per_texel, str
         sum_index[lv] = 7 - previous  # 3 and 4 in turn
         return sum_index[lv], previous, FIRST_SUM if count == 0 else ADD_SUM
 
-    for k, (target_level, sigma, weight, taken_off) in enumerate(plan):
-        while level < target_level:  # the chain so far downsampled, into slot 0 and the stretch of the level below
-            level += 1
-            group = _group(gpu, DOWNSAMPLE_LAYOUT, ((1, current), (2, current_stretch)))
-            both = stretch and new_stretch
-            _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample" if both else "fs_downsample_map",
-                  (), DOWNSAMPLE_LAYOUT, group, (view(level, 0), view(level, -1))[:2 if both else 1], regions(level))
-            current, current_stretch, slot = view(level, 0), view(level, -1), 0
-            covered[level] = current
-        slot = 1 if slot == 0 else 0
-        target, between = view(level, slot), view(level, 2)
-        total, sum_in, mode = add_to_sum(level)
+    deepest = max(level for level, *_ in plan)
+    sources = {0: (source_view, stretch_view)}  # level -> (the source on it, its stretch map)
+    for level in range(1, deepest + 1):  # the source downsampled level by level, into slot 0 and the stretch slot
+        group = _group(gpu, DOWNSAMPLE_LAYOUT, ((1, sources[level - 1][0]), (2, sources[level - 1][1])))
+        both = stretch and new_stretch
+        _draw(gpu, encoder, f"diffusion downsample {level}", ctx, "fs_downsample" if both else "fs_downsample_map",
+              (), DOWNSAMPLE_LAYOUT, group, (view(level, 0), view(level, -1))[:2 if both else 1], regions(level))
+        sources[level] = (view(level, 0), view(level, -1))
+    along_u, along_v, along_u_pair, along_v_pair = _BLUR_ENTRIES
+    for level in range(deepest, -1, -1):
+        coarser_sum = view(level + 1, sum_index[level + 1]) if level < deepest else None
+        mine = [(k, p) for k, p in enumerate(plan) if p[0] == level]
+        if not mine:  # no Gaussian here: the coarser sum, upsampled, is this level's
+            total, sum_in, _ = add_to_sum(level)
+            group = _group(gpu, ADD_COARSER_LAYOUT, ((1, sources[level][0]), (3, coarser_sum), (4, coarser_sum)))
+            _draw(gpu, encoder, f"diffusion add level {level + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", FIRST_SUM),),
+                  ADD_COARSER_LAYOUT, group, (view(level, total),), regions(level))
+            continue
+        (current, current_stretch), slot = sources[level], 0
         scaled = tuple(float(t) * 2 ** level for t in per_texel)
-        params = blur_params(gpu, sigma, scaled, weight, taken_off)
-        sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
-        group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view)))
-                 for src in (current, between)}
-        read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
-        constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
-                     ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
-        name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
-        along_u, along_v = _BLUR_ENTRIES
-        _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
-              regions(level))
-        _draw(gpu, encoder, f"{name} v", ctx, along_v, constants + (("ACCUMULATE", mode),), BLUR_LAYOUT,
-              group[between], (view(level, total), target), regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
-        current = target
-    for finer in range(level - 1, -1, -1):  # the coarser sums, upsampled, added to the finer ones
-        coarser_sum = view(finer + 1, sum_index[finer + 1])
-        total, sum_in, mode = add_to_sum(finer)
-        sum_view = coarser_sum if blended else view(finer, sum_in)  # blended: bound, never read
-        group = _group(gpu, ADD_COARSER_LAYOUT, ((1, covered[finer]), (3, sum_view), (4, coarser_sum)))
-        _draw(gpu, encoder, f"diffusion add level {finer + 1}", ctx, "fs_add_coarser", (("ACCUMULATE", mode),),
-              ADD_COARSER_LAYOUT, group, (view(finer, total),), regions(finer), *_sum_state(mode, (1.0, 1.0, 1.0, 0.0)))
+        if level == 0 and direct_pair(plan, narrowest):  # the first two Gaussians in two passes (direct_pair)
+            (_, first, w1, _), (_, second, w2, _) = plan[0], plan[1]
+            whole = float(np.hypot(first, second))
+            last = len(mine) == 2
+            fold = last and coarser_sum is not None
+            total, _, _ = add_to_sum(0)  # the level's sum begun (FIRST_SUM: written)
+            gaussians[0] += 1  # two terms
+            params = blur_params(gpu, first, scaled, w1, pair=(whole, w2))
+            along_u_first, along_u_second, target = view(0, 2), view(0, 0), view(0, 1)
+            groups = [_group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, current_stretch),
+                                                (4, coarser_sum if fold else current_stretch), (5, second_src)))
+                      for src, second_src in ((current, current_stretch), (along_u_first, along_u_second))]
+            reads = taps_read(first, narrowest), taps_read(whole, narrowest)
+            constants = (("TAPS", TAPS), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)))
+            _draw(gpu, encoder, "diffusion blur 0+1 u", ctx, along_u_pair, constants + (("TAPS_READ", max(reads)),),
+                  BLUR_LAYOUT, groups[0], (along_u_first, along_u_second), regions(0))
+            _draw(gpu, encoder, "diffusion blur 0+1 v", ctx, along_v_pair,
+                  constants + (("TAPS_READ", reads[0]), ("TAPS_READ_SECOND", reads[1]), ("ADD_COARSER", fold)),
+                  BLUR_LAYOUT, groups[1], (view(0, total),) if last else (view(0, total), target), regions(0))
+            current, slot, mine = target, 1, mine[2:]
+        for j, (k, (_, sigma, weight, taken_off)) in enumerate(mine):
+            last = j == len(mine) - 1
+            fold = last and coarser_sum is not None  # this pass adds the coarser sum
+            slot = 1 if slot == 0 else 0  # level 0's slot 0 is free, a coarser level's holds its source (read first)
+            target, between = view(level, slot), view(level, 2)
+            total, sum_in, mode = add_to_sum(level)
+            if fold and mode == BLENDED_SUM:
+                mode = BLENDED_TERM
+            params = blur_params(gpu, sigma, scaled, weight, taken_off)
+            sum_view = current_stretch if blended else view(level, sum_in)  # blended: bound, never read
+            extra = coarser_sum if fold else current_stretch  # bound, read only where ADD_COARSER
+            group = {src: _group(gpu, BLUR_LAYOUT, ((0, params), (1, src), (2, current_stretch), (3, sum_view),
+                                                    (4, extra), (5, current_stretch))) for src in (current, between)}
+            read = taps_read(sigma, narrowest) if level == 0 else TAPS  # coarser levels: FIT_KERNEL widens the kernel
+            constants = (("TAPS", TAPS), ("TAPS_READ", read), ("NEGLIGIBLE", NEGLIGIBLE), ("STRETCH", bool(stretch)),
+                         ("FIT_KERNEL", level > 0), ("TAKES_OFF", taken_off > 0))
+            name = f"diffusion blur {k}" + (f" (level {level})" if level else "")
+            _draw(gpu, encoder, f"{name} u", ctx, along_u, constants, BLUR_LAYOUT, group[current], (between,),
+                  regions(level))
+            # The last Gaussian of a level writes the sum alone: no later pass reads its blurred map.
+            targets = (view(level, total),) if last else (view(level, total), target)
+            _draw(gpu, encoder, f"{name} v", ctx, along_v,
+                  constants + (("ACCUMULATE", mode), ("ADD_COARSER", fold)), BLUR_LAYOUT, group[between], targets,
+                  regions(level), *_sum_state(mode, tuple(weight) + (0.0,)))
+            current = target
     return textures.level(0)[sum_index[0]]
 
 
@@ -638,12 +728,12 @@ def blur_texels(gpu, texels: np.ndarray, passes, per_texel=(1.0, 1.0), stretch: 
     n = texels.shape[0]
     rgba = np.ones((n, n, 4), np.float32)
     rgba[..., :texels.shape[2]] = texels[..., :4]
-    source = gpu.texture(rgba, MAP_FORMAT, "diffusion blur input")
+    source = _map_with(gpu, rgba, "diffusion blur input")
     stretch_view = source
     if stretch is not None:
         s = np.zeros((n, n, 4), np.float32)
         s[..., :2] = stretch
-        stretch_view = gpu.texture(s, MAP_FORMAT, "diffusion stretch input")
+        stretch_view = _map_with(gpu, s, "diffusion stretch input")
     encoder = gpu.device.create_command_encoder(label="diffusion blur")
     total = encode_blurs(gpu, encoder, source, stretch_view, passes, per_texel, stretch is not None,
                          BlurTextures(gpu, n), LevelRegions(gpu, np.ones((n, n), bool)), coarse=coarse,
@@ -675,6 +765,7 @@ class ObjectLightMap:
     def __init__(self, gpu, size: int):
         self.size = size
         self.light, self.stretch = _map_texture(gpu, size, "diffusion light map"), _map_texture(gpu, size, "diffusion stretch")
+        self.drawn_mesh = None  # a weak reference to the mesh whose charts `light` holds (draw_light_map)
         self.gutter_light, self.gutter_stretch = _map_texture(gpu, size, "diffusion gutter"), _map_texture(gpu, size, "diffusion gutter")
         self.blurs = BlurTextures(gpu, size)
         self.rendered = None
@@ -821,10 +912,16 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
                        extra_groups=ctx.unshadowed_groups(), object_constants=material_constants,
                        object_shading=lambda i: (shader + (LIGHT_MAP_SHADER,), constants, group, entries))
     clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
+    # The irradiance is loaded, not cleared, where the map last held this mesh's charts: the pass covers the same
+    # texels again (the coverage depends on the uvs alone) and those outside them are still 0 (a clear is a memset
+    # of the whole map: 15 % of the pass on lavapipe).
+    again = lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+    ops = [{"load_op": "load", "store_op": "store"} if again else clear, clear][:len(targets)]
     rp = ctx.begin_render_pass(f"diffusion light map {index}", depth=False, color_attachments=[
-        {"view": t.create_view(), **clear} for t in targets])
+        {"view": t.create_view(), **op} for t, op in zip(targets, ops)])
     rp.execute_bundles([bundle])
     rp.end()
+    lm.drawn_mesh = weakref.ref(obj.mesh)
     sources = _gutter_view(ctx, lm, obj.mesh, choice)
     encode_dilation(gpu, ctx.encoder, lm.light, lm.stretch, lm.gutter_light, lm.gutter_stretch, sources,
                     lm.gutter_region, ctx, with_stretch=new_stretch)
@@ -950,7 +1047,7 @@ CARDS = (
     Card("diffusion", "Subsurface: texture-space diffusion", "head", ("blinn-phong",),
          "The head's skin material with its own TextureSpaceDiffusion (d'Eon's six-Gaussian skin profile, 1024² light "
          "map, stretch-corrected) and tinted wrap: irradiance drawn into the uv layout, gutter-dilated, blurred by "
-         "incremental separable Gaussians, read back by uv; the specular stays sharp.", check=checks.DIFFUSION),
+         "separable Gaussians (the wide ones at 2× reduced resolution), read back by uv; the specular stays sharp.", check=checks.DIFFUSION),
     Card("diffusion-frame-wide", "Subsurface: texture-space diffusion (frame-wide)", "head-opaque", ("diffusion",),
          "-t diffusion on the plain head: every mesh with a non-overlapping uv layout gets the default "
          "TextureSpaceDiffusion; the skin's diffuse light softens, red bleeding furthest.", check=checks.DIFFUSION),

@@ -2,7 +2,9 @@
 // gutter dilation and the separable blurs of the sum-of-Gaussians profile.  Fragment passes, not compute:
 // lavapipe writes render targets a tile at a time, storage textures one texel at a time (a blur pass costs about
 // half).  Every map is rgba32float read with textureLoad (exact texels); reads past the map's edge clamp to it
-// (scipy.ndimage's mode "nearest").
+// (scipy.ndimage's mode "nearest").  The maps read at many texels per fragment (the sources, the coarser sum) are
+// bound as read-only storage textures: lavapipe loads their texels at half the cost of a sampled texture's
+// (9 taps over 1024²: 7.1 vs 15.0 ms a pass); the stretch map and the sum so far, one texel each, stay sampled.
 
 // The texels a pass writes, as rectangles of whole texels, two triangles each (diffusion.map_regions: the gutter,
 // or the charts and their gutter; outside them the maps stay 0), in NDC from the CPU.
@@ -17,6 +19,8 @@ struct BlurPass {
                         // taken off the variance (what the resampling to and from a coarser level adds, diffusion.py
                         // blur_plan; 0 at full resolution)
     weight: vec4<f32>,  // rgb: this Gaussian's weight in the profile (the pass along v adds weight · blurred)
+    pair: vec4<f32>,    // x: a pair's second Gaussian (fs_blur_u_pair): its whole standard deviation in world units
+    pair_weight: vec4<f32>,  // rgb: the pair's second Gaussian's weight in the profile
 };
 
 // Taps each side of a blur pass.
@@ -29,8 +33,12 @@ override STRETCH: bool = true;
 override FIT_KERNEL: bool = false;
 // The pass along v: 0: its sum target blends weight · blurred into itself (diffusion.SUM_PASS: devices with
 // float32-blendable, from the second Gaussian on); 1: sum = weight · blurred (the first Gaussian: written, no clear
-// to blend onto); 2: sum = sum so far (binding 3) + weight · blurred.
+// to blend onto); 2: sum = sum so far (binding 3) + weight · blurred; 3: the term weight · blurred (+ the coarser
+// sum) blended onto the sum as it is (diffusion.TERM_PASS).
 override ACCUMULATE: u32 = 0u;
+// A level's last pass along v: its sum also gains the coarser level's (binding 4), upsampled (coarser_at), at the
+// texels covered here.  A constant, as FIT_KERNEL.
+override ADD_COARSER: bool = false;
 // The first Gaussian of a coarser level (blur_pass.sigma.w > 0: the resampling's variance taken off). A constant,
 // as FIT_KERNEL: lavapipe would run the branch's body, masked, in every full-resolution pass.
 override TAKES_OFF: bool = false;
@@ -43,12 +51,15 @@ override NEGLIGIBLE: f32 = 2.9802322e-8;
 // under NEGLIGIBLE.  A loop of constant length, a tap weighted 0 from the first negligible one on: the same sum as
 // leaving the loop there (the weights only fall), without the exit test lavapipe runs on every lane and tap.
 override TAPS_READ: i32 = 4;
+// A pair's pass along v: the taps each side its second Gaussian reads (diffusion.py taps_read; TAPS_READ: the first's).
+override TAPS_READ_SECOND: i32 = 4;
 
 @group(0) @binding(0) var<uniform> blur_pass: BlurPass;
-@group(0) @binding(1) var source: texture_2d<f32>;
+@group(0) @binding(1) var source: texture_storage_2d<rgba32float, read>;
 @group(0) @binding(2) var stretch_map: texture_2d<f32>;
 @group(0) @binding(3) var sum_so_far: texture_2d<f32>;
-@group(0) @binding(4) var coarser_sum: texture_2d<f32>;
+@group(0) @binding(4) var coarser_sum: texture_storage_2d<rgba32float, read>;
+@group(0) @binding(5) var second_source: texture_storage_2d<rgba32float, read>;
 @group(0) @binding(6) var gutter_source: texture_2d<u32>;
 
 // Two maps written by one pass: the dilation's irradiance and stretch, a pass along v's sum and blurred map.
@@ -61,10 +72,10 @@ struct TwoMaps {
 // names (its nearest chart texel, diffusion.gutter_sources; itself beyond the gutter): the texel read.
 fn dilated_from(p: vec2<i32>) -> vec2<i32> {
     let size = vec2<i32>(textureDimensions(source));
-    if (textureLoad(source, p, 0).a < 0.5) {
+    if (textureLoad(source, p).a < 0.5) {
         let i = i32(textureLoad(gutter_source, p, 0).r);
         let q = vec2<i32>(i % size.x, i / size.x);
-        if (textureLoad(source, q, 0).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
+        if (textureLoad(source, q).a >= 0.5) {  // not a centre on a chart's edge the rasteriser left out
             return q;
         }
     }
@@ -75,13 +86,13 @@ fn dilated_from(p: vec2<i32>) -> vec2<i32> {
 @fragment
 fn fs_dilate(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = dilated_from(vec2<i32>(at.xy));
-    return TwoMaps(textureLoad(source, p, 0), textureLoad(stretch_map, p, 0));
+    return TwoMaps(textureLoad(source, p), textureLoad(stretch_map, p, 0));
 }
 
 // The irradiance alone (the dilated stretch kept from before).
 @fragment
 fn fs_dilate_light(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(source, dilated_from(vec2<i32>(at.xy)), 0);
+    return textureLoad(source, dilated_from(vec2<i32>(at.xy)));
 }
 
 // World units per texel along u and v at texel p, at least 1e-20 (> 0: inside the charts it marks coverage).
@@ -110,8 +121,13 @@ fn tap(p: vec2<i32>, offset: i32, along_v: bool, size: vec2<i32>) -> vec2<i32> {
 // axis costs nothing per tap).  The pass along u writes the world units per texel along v as its coverage
 // (alpha), so the pass along v reads no stretch map; the pass along v writes a = 1.
 fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
-    let size = vec2<i32>(textureDimensions(source));
-    let centre = textureLoad(source, p, 0);
+    return blurred_on(source, p, along_v, blur_pass.sigma.x, TAPS_READ);
+}
+
+// blurred_texel of `map` by σ `sigma_world` world units, reading `taps` taps each side (a constant once inlined).
+fn blurred_on(map: texture_storage_2d<rgba32float, read>, p: vec2<i32>, along_v: bool, sigma_world: f32, taps: i32) -> vec4<f32> {
+    let size = vec2<i32>(textureDimensions(map));
+    let centre = textureLoad(map, p);
     if (centre.a <= 0.0) {
         return vec4<f32>(0.0);
     }
@@ -122,7 +138,7 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
         per_texel = both.x;
         coverage_out = both.y;
     }
-    var sigma = blur_pass.sigma.x / per_texel;
+    var sigma = sigma_world / per_texel;
     if (TAKES_OFF) {  // a coarser level's first Gaussian
         // σ·√(1 − w/σ²): no inf − w (σ² overflows where the stretch is ~0: NaN otherwise)
         sigma = sigma * sqrt(max(1.0 - blur_pass.sigma.w / (sigma * sigma), 0.0));
@@ -148,11 +164,11 @@ fn blurred_texel(p: vec2<i32>, along_v: bool) -> vec4<f32> {
     var total = 1.0;
     var w = 1.0;
     var ratio = r;  // r^(2k+1) for the next k
-    for (var k = 1; k <= TAPS_READ; k++) {
+    for (var k = 1; k <= taps; k++) {
         w *= ratio;
         ratio *= r * r;
-        let before = textureLoad(source, tap(p, -h * k, along_v, size), 0);
-        let after = textureLoad(source, tap(p, h * k, along_v, size), 0);
+        let before = textureLoad(map, tap(p, -h * k, along_v, size));
+        let after = textureLoad(map, tap(p, h * k, along_v, size));
         let weighs = w >= NEGLIGIBLE;  // false from the first negligible tap on
         let wb = select(0.0, w, weighs && before.a > 0.0);
         let wa = select(0.0, w, weighs && after.a > 0.0);
@@ -169,14 +185,67 @@ fn fs_blur_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
 }
 
 // The pass along v: the profile's sum so far (target 0: the one a blend can add to) and the blurred map (the
-// next Gaussian's source).
+// next Gaussian's source; a level's last Gaussian has no target 1: no later pass reads it, and the unused output
+// costs nothing).
 @fragment
 fn fs_blur_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
     return with_sum(p, blurred_texel(p, true));
 }
 
-// A pass along v's two maps at texel p from its blurred texel (ACCUMULATE).
+// A pair (diffusion.py encode_blurs: a level's first two Gaussians, both directly from its source, where both are
+// narrow enough for taps one texel apart everywhere): along u, both Gaussians from the same taps, each read once;
+// as blurred_texel with h = 1 (target 0: the first, target 1: the second, by its whole σ).
+@fragment
+fn fs_blur_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    let size = vec2<i32>(textureDimensions(source));
+    let centre = textureLoad(source, p);
+    if (centre.a <= 0.0) {
+        return TwoMaps(vec4<f32>(0.0), vec4<f32>(0.0));
+    }
+    let per_texel = per_texel_at(p);
+    let inverse = vec2<f32>(per_texel.x) / max(vec2<f32>(blur_pass.sigma.x, blur_pass.pair.x), vec2<f32>(1e-4 * per_texel.x));
+    let r = exp(-0.5 * inverse * inverse);
+    var first = centre.rgb;
+    var second = centre.rgb;
+    var total = vec2<f32>(1.0);
+    var w = vec2<f32>(1.0);
+    var ratio = r;  // r^(2k+1) for the next k, per Gaussian
+    for (var k = 1; k <= TAPS_READ; k++) {
+        w *= ratio;
+        ratio *= r * r;
+        let before = textureLoad(source, tap(p, -k, false, size));
+        let after = textureLoad(source, tap(p, k, false, size));
+        let weighs = w >= vec2<f32>(NEGLIGIBLE);
+        let wb = select(vec2<f32>(0.0), w, weighs & vec2<bool>(before.a > 0.0));
+        let wa = select(vec2<f32>(0.0), w, weighs & vec2<bool>(after.a > 0.0));
+        first += wb.x * before.rgb + wa.x * after.rgb;
+        second += wb.y * before.rgb + wa.y * after.rgb;
+        total += wb + wa;
+    }
+    return TwoMaps(vec4<f32>(first / total.x, per_texel.y), vec4<f32>(second / total.y, per_texel.y));
+}
+
+// A pair along v: each Gaussian from its own map along u (binding 1: the first's, 5: the second's), its own taps.
+@fragment
+fn fs_blur_v_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    return pair_sum(p, blurred_on(source, p, true, blur_pass.sigma.x, TAPS_READ),
+                    blurred_on(second_source, p, true, blur_pass.pair.x, TAPS_READ_SECOND));
+}
+
+// A pair's two maps: the level's sum begun, weight · first + pair_weight · second (+ the coarser sum, ADD_COARSER),
+// and the second (the next Gaussian's source; no target where none follows).
+fn pair_sum(p: vec2<i32>, first: vec4<f32>, second: vec4<f32>) -> TwoMaps {
+    var sum = blur_pass.weight.rgb * first.rgb + blur_pass.pair_weight.rgb * second.rgb;
+    if (ADD_COARSER && second.a > 0.0) {
+        sum += coarser_at(p).rgb;
+    }
+    return TwoMaps(vec4<f32>(sum, second.a), second);
+}
+
+// A pass along v's two maps at texel p from its blurred texel (ACCUMULATE, ADD_COARSER).
 fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     if (ACCUMULATE == 0u) {
         return TwoMaps(blurred, blurred);
@@ -184,6 +253,9 @@ fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
     var so_far = vec3<f32>(0.0);
     if (ACCUMULATE == 2u) {
         so_far = textureLoad(sum_so_far, p, 0).rgb;
+    }
+    if (ADD_COARSER && blurred.a > 0.0) {
+        so_far += coarser_at(p).rgb;
     }
     return TwoMaps(vec4<f32>(so_far + blur_pass.weight.rgb * blurred.rgb, blurred.a), blurred);
 }
@@ -193,22 +265,34 @@ fn with_sum(p: vec2<i32>, blurred: vec4<f32>) -> TwoMaps {
 // cost without the blur.
 @fragment
 fn fs_copy_u(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
-    return textureLoad(source, vec2<i32>(at.xy), 0);
+    return textureLoad(source, vec2<i32>(at.xy));
 }
 
 @fragment
 fn fs_copy_v(@builtin(position) at: vec4<f32>) -> TwoMaps {
     let p = vec2<i32>(at.xy);
-    return with_sum(p, textureLoad(source, p, 0));
+    return with_sum(p, textureLoad(source, p));
 }
 
-// Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the map downsampled 2× or 4×.  Both
+@fragment
+fn fs_copy_u_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let texel = textureLoad(source, vec2<i32>(at.xy));
+    return TwoMaps(texel, texel);
+}
+
+@fragment
+fn fs_copy_v_pair(@builtin(position) at: vec4<f32>) -> TwoMaps {
+    let p = vec2<i32>(at.xy);
+    return pair_sum(p, textureLoad(source, p), textureLoad(second_source, p));
+}
+
+// Coarser levels (diffusion.py blur_plan): wide Gaussians are blurred on the irradiance downsampled 2× or 4×.  Both
 // resamplings are the same tent (linear interpolation and its transpose), so each spreads any delta by the same
 // variance (3/4 of a fine texel² per axis) about its own position (a 2×2 box would move a delta on an even
 // texel by half a texel): weights 1/8, 3/8, 3/8, 1/8 down, 1/4, 3/4 up.  Both normalise over covered texels
 // (a > 0), so a chart's border does not darken with the empty texels beyond it.
 
-// The chain's map at texel p of the level below `source`'s, and (`with_stretch`) its stretch map's (world units per
+// The source at texel p of the level below `source`'s, and (`with_stretch`) its stretch map's (world units per
 // texel, doubled: the texels are twice as wide).
 fn downsampled(p: vec2<i32>, with_stretch: bool) -> TwoMaps {
     let size = vec2<i32>(textureDimensions(source));
@@ -219,7 +303,7 @@ fn downsampled(p: vec2<i32>, with_stretch: bool) -> TwoMaps {
     for (var j = 0; j < 4; j++) {
         for (var i = 0; i < 4; i++) {
             let q = clamp(2 * p + vec2<i32>(i - 1, j - 1), vec2<i32>(0), size - 1);
-            let texel = textureLoad(source, q, 0);
+            let texel = textureLoad(source, q);
             let w = select(0.0, tent[i] * tent[j], texel.a > 0.0);
             map += w * texel.rgb;
             if (with_stretch) {
@@ -256,7 +340,7 @@ fn coarser_at(p: vec2<i32>) -> vec4<f32> {
     var total = 0.0;
     for (var j = 0; j < 2; j++) {
         for (var i = 0; i < 2; i++) {
-            let texel = textureLoad(coarser_sum, clamp(base + vec2<i32>(i, j), vec2<i32>(0), size - 1), 0);
+            let texel = textureLoad(coarser_sum, clamp(base + vec2<i32>(i, j), vec2<i32>(0), size - 1));
             let w = select(0.0, select(1.0 - f.x, f.x, i == 1) * select(1.0 - f.y, f.y, j == 1), texel.a > 0.0);
             sum += w * texel.rgb;
             total += w;
@@ -273,7 +357,7 @@ fn coarser_at(p: vec2<i32>) -> vec4<f32> {
 @fragment
 fn fs_add_coarser(@builtin(position) at: vec4<f32>) -> @location(0) vec4<f32> {
     let p = vec2<i32>(at.xy);
-    if (textureLoad(source, p, 0).a <= 0.0) {
+    if (textureLoad(source, p).a <= 0.0) {
         return vec4<f32>(0.0);
     }
     let coarse = coarser_at(p);
