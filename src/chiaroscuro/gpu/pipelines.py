@@ -39,7 +39,7 @@ def bind_group_layout(gpu, entries: tuple):
     kind: "uniform" | "storage" | "read-only-storage" | "texture" | "array-texture" | "volume-texture" |
     "depth-texture" | "uint-texture" | "cube-texture" | "cube-array-texture" | "sampler" | "comparison-sampler" |
     "storage-texture" (write-only; detail: the format, or (format, view dimension) for a layered view) |
-    "read-only-storage-texture" (detail: the format).
+    "read-only-storage-texture" (detail as for "storage-texture").
     """
     cache = gpu.cache("bind_group_layouts")
     layout = cache.get(entries)
@@ -69,11 +69,10 @@ def bind_group_layout(gpu, entries: tuple):
                 e["sampler"] = {"type": detail or "filtering"}
             elif kind == "comparison-sampler":
                 e["sampler"] = {"type": "comparison"}
-            elif kind == "storage-texture":  # detail: the format, or (format, view dimension) for layered views
+            elif kind in ("storage-texture", "read-only-storage-texture"):  # detail: format or (format, view dimension)
                 fmt, dimension = (detail, "2d") if isinstance(detail, str) else detail
-                e["storage_texture"] = {"access": "write-only", "format": fmt, "view_dimension": dimension}
-            elif kind == "read-only-storage-texture":
-                e["storage_texture"] = {"access": "read-only", "format": detail, "view_dimension": "2d"}
+                access = "write-only" if kind == "storage-texture" else "read-only"
+                e["storage_texture"] = {"access": access, "format": fmt, "view_dimension": dimension}
             else:
                 raise ValueError(f"unknown binding kind {kind!r}")
             desc.append(e)
