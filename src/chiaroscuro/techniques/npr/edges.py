@@ -35,7 +35,10 @@ INPUT_ENTRIES = {(False, False): ("vs_position", "fs_npr_input"), (True, False):
                  (True, True): ("vs_forward_surface", "fs_npr_input_surface_depth")}
 SOBEL_SHADER = "techniques/npr/sobel.wgsl"
 FORMAT = "rgba32float"
-SOBEL_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"), (1, SS.FRAGMENT, "uniform", False))
+#: Each pass's source as a read-only storage texture: on lavapipe its textureLoad costs about half a sampled one.
+SOBEL_LAYOUT = ((0, SS.FRAGMENT, "read-only-storage-texture", FORMAT), (1, SS.FRAGMENT, "uniform", False))
+#: What the sobel and rows passes read (the input and their own targets): storage-bound (SOBEL_LAYOUT).
+SOURCE_USAGE = TU.STORAGE_BINDING
 #: Background of the input: no normal, this view depth where the camera's far plane is infinite.
 FAR_DEPTH = 1.0e4
 
@@ -52,9 +55,9 @@ LINES_STATE = PassState(depth=None, cull=Cull.NONE, blend=Blend("zero", "src", "
 
 class _Targets:
     def __init__(self, gpu, width, height):
-        self.input = color_texture(gpu, width, height, FORMAT, "npr input", TU.COPY_DST)
-        self.sobel = color_texture(gpu, width, height, FORMAT, "npr sobel")
-        self.rows = color_texture(gpu, width, height, FORMAT, "npr edge rows")
+        self.input = color_texture(gpu, width, height, FORMAT, "npr input", SOURCE_USAGE | TU.COPY_DST)
+        self.sobel = color_texture(gpu, width, height, FORMAT, "npr sobel", SOURCE_USAGE)
+        self.rows = color_texture(gpu, width, height, FORMAT, "npr edge rows", SOURCE_USAGE)
         self.edges = color_texture(gpu, width, height, FORMAT, "npr edges")
         self.params = gpu.buffer(usage=BU.UNIFORM | BU.COPY_DST, size=16)
         self.sobel_group = self._group(gpu, self.input)

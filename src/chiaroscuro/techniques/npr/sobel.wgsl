@@ -10,8 +10,9 @@ struct Sobel {
     params: vec4<f32>,  // x = threshold, y = line width in pixels (1 = the Sobel edge pixels themselves)
 };
 // Each pass reads the one before: fs_sobel the npr input (normal xyz, view depth w), fs_edge_rows
-// fs_sobel's output, fs_edge_lines fs_edge_rows' output.
-@group(0) @binding(0) var source: texture_2d<f32>;
+// fs_sobel's output, fs_edge_lines fs_edge_rows' output; a read-only storage texture, whose textureLoad costs
+// about half a sampled texture's on lavapipe.
+@group(0) @binding(0) var source: texture_storage_2d<rgba32float, read>;
 @group(0) @binding(1) var<uniform> sobel: Sobel;
 
 #include "fullscreen_pass.wgsl"
@@ -31,12 +32,12 @@ fn fs_sobel(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
                 continue;
             }
             let q = clamp(p + vec2<i32>(dx, dy), vec2<i32>(0), size - 1);
-            let v = textureLoad(source, q, 0);
+            let v = textureLoad(source, q);
             gx += wx * v;
             gy += wy * v;
         }
     }
-    let depth = textureLoad(source, p, 0).w;
+    let depth = textureLoad(source, p).w;
     let g_depth = sqrt(gx.w * gx.w + gy.w * gy.w);
     let g_normal = sqrt(dot(gx.xyz, gx.xyz) + dot(gy.xyz, gy.xyz));
     let edge = select(0.0, 1.0, max(g_depth / max(depth, 1e-6), g_normal) > sobel.params.x);
@@ -57,11 +58,11 @@ fn fs_edge_rows(@builtin(position) frag: vec4<f32>) -> @location(0) vec4<f32> {
     for (var dx = -radius; dx <= radius; dx++) {
         // Clamping keeps |dx| an upper bound of the true offset, so it equals skipping what lies outside.
         let q = vec2<i32>(clamp(p.x + dx, 0, size.x - 1), p.y);
-        if (textureLoad(source, q, 0).w > 0.5) {
+        if (textureLoad(source, q).w > 0.5) {
             nearest = min(nearest, abs(dx));
         }
     }
-    return vec4<f32>(textureLoad(source, p, 0).xyz, f32(nearest));
+    return vec4<f32>(textureLoad(source, p).xyz, f32(nearest));
 }
 
 struct LinesOut {
@@ -77,13 +78,13 @@ fn fs_edge_lines(@builtin(position) frag: vec4<f32>) -> LinesOut {
     var line = 0.0;
     for (var dy = -radius; dy <= radius; dy++) {
         let q = vec2<i32>(p.x, clamp(p.y + dy, 0, size.y - 1));
-        let dx = i32(textureLoad(source, q, 0).w);
+        let dx = i32(textureLoad(source, q).w);
         if (dx * dx + dy * dy <= radius * radius) {
             line = 1.0;
         }
     }
     var out: LinesOut;
     out.darken = vec4<f32>(vec3<f32>(1.0 - line), 1.0);
-    out.edges = vec4<f32>(textureLoad(source, p, 0).xyz, line);
+    out.edges = vec4<f32>(textureLoad(source, p).xyz, line);
     return out;
 }
