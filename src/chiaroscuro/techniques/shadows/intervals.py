@@ -53,10 +53,13 @@ SHADER = "techniques/shadows/intervals.wgsl"
 INTERVAL_MASK = PassState(depth=Depth("equal", write=False), cull=Cull.BACK)
 INTERVAL_MASK_TWO_SIDED = replace(INTERVAL_MASK, cull=Cull.NONE)
 
-#: Group 2: rise and fall textures (rgba16float, read with textureLoad) and the window uniforms.
+#: Group 2: rise and fall textures (rgba16float, read with textureLoad) and the window uniforms; the textures
+#: bound as read-only storage, whose textureLoad costs about half a sampled texture's on lavapipe.
+INTERVAL_FORMAT = "rgba16float"
+INTERVAL_USAGE = TU.STORAGE_BINDING | TU.COPY_DST
 INTERVALS_LAYOUT = (
-    (0, SS.FRAGMENT, "unfilterable-texture", "2d"),
-    (1, SS.FRAGMENT, "unfilterable-texture", "2d"),
+    (0, SS.FRAGMENT, "read-only-storage-texture", INTERVAL_FORMAT),
+    (1, SS.FRAGMENT, "read-only-storage-texture", INTERVAL_FORMAT),
     (2, SS.FRAGMENT, "uniform", False),
 )
 #: The bake's own texture coordinates, a second vertex buffer beside the mesh's positions.
@@ -120,8 +123,8 @@ class _GpuIntervals:
             n = o.resolution
             views = []
             for texels in (o.rise, o.fall):
-                tex = gpu.device.create_texture(label=f"intervals {o.name}", size=(n, n, 1), format="rgba16float",
-                                                usage=TU.TEXTURE_BINDING | TU.COPY_DST)
+                tex = gpu.device.create_texture(label=f"intervals {o.name}", size=(n, n, 1), format=INTERVAL_FORMAT,
+                                                usage=INTERVAL_USAGE)
                 gpu.queue.write_texture({"texture": tex}, np.ascontiguousarray(texels, np.float16).tobytes(),
                                         {"bytes_per_row": 8 * n, "rows_per_image": n}, (n, n, 1))
                 views.append(tex.create_view())

@@ -14,8 +14,9 @@ struct SunWindow {
 
 @group(0) @binding(0) var<uniform> frame: FrameUniforms;
 @group(1) @binding(0) var<uniform> object: ObjectData;
-@group(2) @binding(0) var rise_texture: texture_2d<f32>;
-@group(2) @binding(1) var fall_texture: texture_2d<f32>;
+// Read-only storage textures (intervals.py INTERVALS_LAYOUT): their textureLoad costs half a sampled one on lavapipe.
+@group(2) @binding(0) var rise_texture: texture_storage_2d<rgba16float, read>;
+@group(2) @binding(1) var fall_texture: texture_storage_2d<rgba16float, read>;
 @group(2) @binding(2) var<uniform> sun_window: SunWindow;
 
 struct VertexOut {
@@ -40,8 +41,8 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     // Row 0 of the texture is v = 1, as the bake rasterised it.
     let size = vec2<i32>(textureDimensions(rise_texture));
     let texel = clamp(vec2<i32>(floor(vec2<f32>(in.uv.x, 1.0 - in.uv.y) * vec2<f32>(size))), vec2<i32>(0), size - 1);
-    let rise = textureLoad(rise_texture, texel, 0);
-    let fall = textureLoad(fall_texture, texel, 0);
+    let rise = textureLoad(rise_texture, texel);
+    let fall = textureLoad(fall_texture, texel);
     let overlap = max(min(fall, vec4<f32>(sun_window.end)) - max(rise, vec4<f32>(sun_window.start)), vec4<f32>(0.0));
     let visibility = (overlap.x + overlap.y + overlap.z + overlap.w) * sun_window.inv_width;
     return vec4<f32>(min(visibility, 1.0), 0.0, 0.0, 1.0);
