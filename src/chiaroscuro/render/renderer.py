@@ -39,7 +39,15 @@ from .scene_gpu import SceneGpu, texture_terms
 from .shading import (AOV_PASS_ENTRIES, DEFAULT_ENTRIES, DEFAULT_SHADER, DEPTH_PASS_ENTRIES, SlotContext, shading_spec,
                       surface_spec, trimmed_entries, unlit_entries, writes_depth)
 
-PRESENT_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d"),)
+#: The present pass's source by the frame's colour format: (its group 0 layout, its fragment entry).  The linear
+#: colour is read as a read-only storage texture (its textureLoad 0.77-0.82x a sampled one's on lavapipe), so the
+#: HDR target has HDR_USAGE; a direct frame's 8-bit image (-srgb: no storage format) stays sampled.
+PRESENT_SOURCES = {
+    LDR_FORMAT: (((0, SS.FRAGMENT, "unfilterable-texture", "2d"),), "fs_present"),
+    "rgba16float": (((1, SS.FRAGMENT, "read-only-storage-texture", "rgba16float"),), "fs_present_rgba16float"),
+    "rgba32float": (((2, SS.FRAGMENT, "read-only-storage-texture", "rgba32float"),), "fs_present_rgba32float"),
+}
+HDR_USAGE = TU.STORAGE_BINDING
 VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 
@@ -157,15 +165,17 @@ class TargetSet:
         self.direct = color_format == LDR_FORMAT
         self.ldr = color_texture(gpu, width, height, LDR_FORMAT, "srgb image")
         self.ldr_view = self.ldr.create_view()
-        self.hdr = None if self.direct else color_texture(gpu, width, height, color_format, "hdr colour")
+        self.hdr = None if self.direct else color_texture(gpu, width, height, color_format, "hdr colour", HDR_USAGE)
         self.hdr_view = None if self.direct else self.hdr.create_view()
         #: The view the frame's passes draw colour into (FrameContext.color_attachment).
         self.color_view = self.ldr_view if self.direct else self.hdr_view
         self.depth = depth_stencil_texture(gpu, width, height)
         self.depth_view = self.depth.create_view()
         self.timer = PassTimer(gpu)
+        layout, self.present_entry = PRESENT_SOURCES[color_format]
+        self.present_layout = layout
         self.present_group = gpu.device.create_bind_group(
-            layout=bind_group_layout(gpu, PRESENT_LAYOUT), entries=[{"binding": 0, "resource": self.color_view}]
+            layout=bind_group_layout(gpu, layout), entries=[{"binding": layout[0][0], "resource": self.color_view}]
         )
         self.masks: VisibilityMasks | None = None
         self.owner = None  # weakref to the Frame using these targets
@@ -371,8 +381,8 @@ class Renderer:
         if not targets.direct:
             encode += tone_constants(recipe)
         pipeline = render_pipeline(
-            self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (PRESENT_LAYOUT,),
-            vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry="fs_present", constants=encode,
+            self.gpu, PRESENT_SHADER, FULLSCREEN, (fmt,), None, (targets.present_layout,),
+            vertex_layouts=(), vertex_entry="vs_fullscreen", fragment_entry=targets.present_entry, constants=encode,
         )
         rp = encoder.begin_render_pass(
             color_attachments=[{"view": view or targets.ldr_view, "load_op": "clear", "store_op": "store",
