@@ -48,7 +48,8 @@ PRESENT_SOURCES = {
     "rgba32float": (((2, SS.FRAGMENT, "read-only-storage-texture", "rgba32float"),), "fs_present_rgba32float"),
 }
 HDR_USAGE = TU.STORAGE_BINDING
-VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "unfilterable-texture", "2d-array"),)
+#: The masks as a read-only storage texture (VisibilityMasks has STORAGE_BINDING): a cheaper textureLoad on lavapipe.
+VISIBILITY_LAYOUT = ((0, SS.FRAGMENT, "read-only-storage-texture", (VISIBILITY_FORMAT, "2d-array")),)
 AOV_FORMATS = ("rgba32float", "rgba32float", "r32sint")
 
 

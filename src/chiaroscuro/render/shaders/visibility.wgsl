@@ -8,11 +8,12 @@ override LIGHT_COUNT: u32 = 1u;
 // Bit i set: light i is multiplied by layer i of the visibility masks (written by a shadow technique).
 override SHADOWED_LIGHTS: u32 = 0u;
 
-@group(2) @binding(0) var visibility_masks: texture_2d_array<f32>;
+// A read-only storage texture: its textureLoad costs less than a sampled texture's on lavapipe.
+@group(2) @binding(0) var visibility_masks: texture_storage_2d_array<r32float, read>;
 
 fn light_visibility(i: u32, pixel: vec2<f32>) -> f32 {
     if ((SHADOWED_LIGHTS & (1u << i)) == 0u) {
         return 1.0;
     }
-    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i), 0).r;
+    return textureLoad(visibility_masks, vec2<i32>(pixel), i32(i)).r;
 }
