@@ -87,7 +87,7 @@ def test_culled_maps_are_the_cull_none_maps_bit_for_bit_without_slope_bias(rende
     right = shadow_map.caster_windings
     flip = {"ccw": "cw", "cw": "ccw"}
     monkeypatch.setattr(shadow_map, "caster_windings",
-                        lambda *args: {i: flip[w] for i, w in right(*args).items()})
+                        lambda *args, **kw: {i: flip[w] for i, w in right(*args, **kw).items()})
     assert (maps(renderer, scene, recipe, True, monkeypatch) != none).sum() > 100
 
 
@@ -115,7 +115,7 @@ def test_a_light_inside_a_closed_caster_culls_nothing_of_it(renderer, monkeypatc
 
     # What the test guards against: the lantern's back faces culled although the light is inside.
     winding = "cw" if proj.cube else "ccw"
-    monkeypatch.setattr(shadow_map, "caster_windings", lambda scene, light, projection: {1: winding})
+    monkeypatch.setattr(shadow_map, "caster_windings", lambda scene, light, projection, **kw: {1: winding})
     wrong = maps(renderer, scene, recipe, True, monkeypatch)
     assert (wrong != none).mean() > 0.5
 

@@ -255,21 +255,30 @@ class Scene:
     def bounds(self, objects=None) -> np.ndarray:
         """2×3 world-space bounding box of every object, or of the objects of the indices `objects` (with the
         surface a distance map carves below it)."""
+        lo, hi = self.object_boxes(objects)
+        if not len(lo):
+            return np.zeros((2, 3))
+        return np.array([lo.min(0), hi.max(0)])
+
+    def object_boxes(self, objects=None, shutter: float = 0.0) -> tuple:
+        """(lo, hi), N×3 each: the world box of every object (or of the indices `objects`), as `bounds` takes
+        them, all at once (a light's map asks for every caster's at each redraw); with `shutter` > 0 each box is
+        swept over the shutter (motion blur's sub-frames draw an object moved by velocity × t, 0 ≤ t ≤ shutter)."""
         chosen = self.objects if objects is None else [self.objects[i] for i in objects]
         if not chosen:
-            return np.zeros((2, 3))
-        lo, hi = [], []
-        for o in chosen:
-            b = o.mesh.bounds
-            reach = o.material.surface.reach  # a carved surface lies up to this far inside / below its mesh
-            if reach:
-                b = b + np.array([[-reach] * 3, [reach] * 3])
-            corners = np.array([[x, y, z, 1.0] for x in b[:, 0] for y in b[:, 1] for z in b[:, 2]])
-            w = corners @ o.transform.T
-            w = w[:, :3] / w[:, 3:]
-            lo.append(w.min(0))
-            hi.append(w.max(0))
-        return np.array([np.min(lo, 0), np.max(hi, 0)])
+            return np.zeros((0, 3)), np.zeros((0, 3))
+        boxes = np.array([o.mesh.bounds for o in chosen], np.float64)  # N×2×3
+        reach = np.array([o.material.surface.reach or 0.0 for o in chosen], np.float64)  # carved below the mesh
+        boxes = boxes + reach[:, None, None] * np.array([[-1.0], [1.0]])
+        corner = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)])  # 8 corners: which end
+        corners = np.concatenate([boxes[:, corner, np.arange(3)], np.ones((len(chosen), 8, 1))], axis=2)
+        world = np.einsum("nij,nkj->nki", np.array([o.transform for o in chosen], np.float64), corners)
+        world = world[..., :3] / world[..., 3:]
+        lo, hi = world.min(axis=1), world.max(axis=1)
+        if shutter > 0.0:
+            moved = np.array([o.velocity for o in chosen], np.float64) * shutter
+            lo, hi = np.minimum(lo, lo + moved), np.maximum(hi, hi + moved)
+        return lo, hi
 
     def __repr__(self):
         return f"Scene({self.name!r}, {len(self.objects)} objects, {len(self.lights)} lights, {self.triangle_count} triangles)"

@@ -293,27 +293,26 @@ def _nearest_depth_factor(light) -> float:
     return float(1.0 / np.sqrt(3.0))  # a cube face: 90° across
 
 
-def caster_windings(scene, light, projection: LightProjection) -> dict:
+def caster_windings(scene, light, projection: LightProjection, shutter: float = 0.0) -> dict:
     """{object index: the front face's winding in the light's image} of the casters whose back faces the light
     pass culls (LIGHT_DEPTH_OUTSIDE): closed, outward- (or wholly inward-) wound meshes seen from outside.
     A directional light is outside everything (its near plane holds the whole scene); a spot or point light
-    is outside an object when the object's world box lies beyond both the light and its near plane
-    (anything the near plane clipped would show its inside).  Mirrored transforms and cube faces (the
-    face matrices mirror the view, see _cube_face_matrix) turn the winding round."""
+    is outside an object when the object's world box, swept over `shutter` seconds of its velocity (motion
+    blur draws the map with the objects moved), lies beyond both the light and its near plane (anything the
+    near plane clipped would show its inside).  Mirrored transforms and cube faces (the face matrices mirror
+    the view, see _cube_face_matrix) turn the winding round."""
+    outward = [0 if (mesh := caster_mesh(obj)) is None else outward_winding(mesh) for obj in scene.objects]
+    outside = np.ones(len(outward), bool)
+    if not isinstance(light, DirectionalLight) and any(outward):
+        position = np.asarray(light.position, np.float64)
+        lo, hi = scene.object_boxes(shutter=shutter)
+        gap = np.linalg.norm(np.maximum(0.0, np.maximum(lo - position, position - hi)), axis=1)
+        outside = gap * _nearest_depth_factor(light) > projection.near
     windings = {}
-    position = None if isinstance(light, DirectionalLight) else np.asarray(light.position, np.float64)
     for i, obj in enumerate(scene.objects):
-        mesh = caster_mesh(obj)
-        outward = 0 if mesh is None else outward_winding(mesh)
-        if not outward:
-            continue
-        if position is not None:
-            lo, hi = scene.bounds([i])
-            gap = float(np.linalg.norm(np.maximum(0.0, np.maximum(lo - position, position - hi))))
-            if gap * _nearest_depth_factor(light) <= projection.near:
-                continue
-        clockwise = (outward < 0) ^ obj.mirrored ^ projection.cube
-        windings[i] = "cw" if clockwise else "ccw"
+        if outward[i] and outside[i]:
+            clockwise = (outward[i] < 0) ^ obj.mirrored ^ projection.cube
+            windings[i] = "cw" if clockwise else "ccw"
     return windings
 
 
@@ -573,7 +572,11 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
     projections = _projections(ctx, st, lights, size, casters if fit is None else fit)
     _allocate_maps(ctx, st, lights, projections, size, one_texture)
     state = light_depth_state(bias, slope)
-    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters, fit, CULL_CLOSED_CASTERS)
+    # Motion blur draws the maps in the first sub-frame, with the objects moved by velocity × t_0 (t_0 =
+    # shutter / 2N): the same scene version under another shutter is another map.
+    shutter = getattr(recipe, "shutter", 0.0)
+    motion = (shutter, recipe.samples) if shutter > 0.0 else None
+    key = (ctx.scene.version, ctx.scene.structure_version, size, state, casters, fit, CULL_CLOSED_CASTERS, motion)
     stale = [i for i in lights if st.maps[i].rendered != key]
     if stale:
         for targets in list(st.deferred):  # live earlier frames' on-demand layers, before their maps change
@@ -585,7 +588,7 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
         traced = {i: spec for i, spec in traced.items() if i in casters}
     for i in stale:
         proj, m = projections[i], st.maps[i]
-        windings = caster_windings(ctx.scene, ctx.scene.lights[i], proj) if CULL_CLOSED_CASTERS else {}
+        windings = caster_windings(ctx.scene, ctx.scene.lights[i], proj, shutter=shutter) if CULL_CLOSED_CASTERS else {}
         for k in range(len(proj.faces)):
             name = ("shadow map" if owner == SHADOWS else f"{owner} map") + f" {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
