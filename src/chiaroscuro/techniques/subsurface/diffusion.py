@@ -914,8 +914,10 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
     # The irradiance is loaded, not cleared, where the map last held this mesh's charts: the pass covers the same
     # texels again (the coverage depends on the uvs alone) and those outside them are still 0 (a clear is a memset
-    # of the whole map: 15 % of the pass on lavapipe).
-    again = lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+    # of the whole map: 15 % of the pass on lavapipe). Not under a surface slot that may discard (Slot.writes_depth:
+    # a distance map's traced ray that leaves the hull, which depends on the view): it covers fewer texels then.
+    again = (lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+             and not any(f.slot.writes_depth for f in fills))
     ops = [{"load_op": "load", "store_op": "store"} if again else clear, clear][:len(targets)]
     rp = ctx.begin_render_pass(f"diffusion light map {index}", depth=False, color_attachments=[
         {"view": t.create_view(), **op} for t, op in zip(targets, ops)])
