@@ -53,3 +53,21 @@ def test_a_plain_surface_still_loads_and_matches_a_fresh_map():
     renderer, s = cs.Renderer(48, 36), scene()
     _irradiance(renderer, s, TOP)
     assert np.abs(_irradiance(renderer, s, GRAZING) - fresh).max() < 1e-6
+
+
+def test_a_kept_light_map_under_a_parallax_surface_follows_the_camera():
+    """Parallax offsets the uv along the view ray, so the irradiance drawn into the light map depends on the
+    camera: a kept map (cache=True) must be redrawn when only the camera moves (it was keyed on the scene alone;
+    review find, fails before the fix)."""
+    def scene():
+        s = cs.Scene()
+        diffusion = cs.TextureSpaceDiffusion(size=64, profile=((0.0001, (1, 1, 1)),), scale=1.0, gutter=0, cache=True)
+        s.add(cs.Mesh.plane(SIZE), cs.Material(diffuse=(0.7, 0.6, 0.5), subsurface=diffusion,
+                                               surface=cs.Parallax(hf.sines(32), depth=0.2)), name="carved")
+        s.add_light(cs.DirectionalLight(direction=(-0.3, -1.0, -0.4)))
+        return s
+    fresh = _irradiance(cs.Renderer(48, 36), scene(), GRAZING)
+    renderer, s = cs.Renderer(48, 36), scene()
+    top = _irradiance(renderer, s, TOP)
+    assert np.abs(top - fresh).max() > 1e-3  # the two views draw different maps
+    assert np.abs(_irradiance(renderer, s, GRAZING) - fresh).max() < 1e-6

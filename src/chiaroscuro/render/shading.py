@@ -69,6 +69,9 @@ class Slot:
     #: draw none of whose slots, nor its material's textures, nor its mesh's colours need them is drawn with
     #: outputs without them (render/varyings.PLAIN_ENTRIES).  True unless the slot's file is known not to.
     reads_uv: bool = True
+    #: What the slot computes follows the viewer (a parallax offset, a distance map's traced ray): a pass that
+    #: keeps what it drew from frame to frame (the diffusion light map) keys it on the camera too.
+    reads_view: bool = False
 
     def __post_init__(self):
         _check_kind(self.kind)

@@ -888,8 +888,10 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
     # The shadow maps' generation: a map redrawn for new settings (its bias) keeps its texture, so the fills
     # alone would not tell.
+    # A surface slot that follows the viewer (parallax, a distance map) draws another map from another camera.
+    viewer = (ctx.camera.view.tobytes(), ctx.camera.orthographic) if any(f.slot.reads_view for f in fills) else None
     key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills),
-           shadow_map.generation(ctx), _BLUR_ENTRIES)  # _BLUR_ENTRIES: a floor frame's copies are not a kept map
+           shadow_map.generation(ctx), _BLUR_ENTRIES, viewer)  # _BLUR_ENTRIES: a floor frame's copies are not a kept map
     if choice.cache and lm.rendered == key:
         return lm
     scene, sg = ctx.scene, ctx.scene_gpu

@@ -33,7 +33,7 @@ MARCH_UNIFORM = (6, SS.FRAGMENT, "uniform", False)
 
 DISTANCE_MAP_SLOT = Slot("surface", "distance-map", "techniques/surface/distance_map.wgsl",
                          layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, DISTANCE_VOLUME, MARCH_UNIFORM, HEIGHT_SLOPE),
-                         per_vertex=True, writes_depth=True)
+                         per_vertex=True, writes_depth=True, reads_view=True)
 
 
 def volume_texels(volume: np.ndarray) -> np.ndarray:

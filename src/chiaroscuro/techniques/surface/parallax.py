@@ -21,7 +21,8 @@ SKIP_EMPTY = True
 SKIP_FROM_STEPS = 16
 
 PARALLAX_SLOT = Slot("surface", "parallax", "techniques/surface/parallax.wgsl",
-                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_CEILING, HEIGHT_SLOPE), per_vertex=True)
+                     layout=(UNIFORM, MAP_SAMPLER, NORMAL_MAP, HEIGHT_MAP, HEIGHT_CEILING, HEIGHT_SLOPE), per_vertex=True,
+                     reads_view=True)
 
 
 def parallax_fill(ctx, obj, parallax) -> SlotFill:
