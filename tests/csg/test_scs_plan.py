@@ -196,16 +196,13 @@ def test_auto_keeps_the_plan_with_fewer_draws(renderer, count):
 
 
 def test_an_accumulated_frame_keeps_every_sub_frames_plan(renderer):
-    """aa16 plans 17 views (16 jittered sub-frames and the centre, rendered when the depth is read): the next frame
-    of the same scene and camera finds each of them (a cache of 8 cleared when full re-planned every sub-frame on
-    every frame), and its pixels are the first frame's."""
+    """aa16 plans 17 views (16 jittered sub-frames and the centre): the next frame of the same scene and camera
+    finds each of them (a cache of 8 cleared when full re-planned every sub-frame on every frame), and its
+    pixels are the first frame's."""
     node = cs.csg.difference(cs.csg.box(1.6), cs.csg.sphere(1.0, 24))
     scene = _scene(node)
     recipe = cs.Recipe(csg="scs", samples=16, color_format="rgba32float")
-    frame = renderer.render(scene, _camera(), recipe)
-    first = frame.color.copy()
-    assert len(stage.scene_tables(renderer.gpu, scene, "scs").plans) == 16
-    frame.depth
+    first = renderer.render(scene, _camera(), recipe).color.copy()
     plans = dict(stage.scene_tables(renderer.gpu, scene, "scs").plans)
     assert len(plans) == 17
     again = renderer.render(scene, _camera(), recipe).color

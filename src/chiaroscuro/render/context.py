@@ -91,10 +91,6 @@ class FrameContext:
         #: Techniques that draw skipped objects themselves also draw them into the AOV targets:
         #: hook(renderer, encoder, aov_color_views, aov_depth_view) runs after the built-in AOV pass.
         self.aov_hooks: list = []
-        #: A registry.FrameDriver whose frame (same scene, camera and recipe) holds this frame's depth, stencil,
-        #: visibility masks and AOVs, rendered when the Frame first reads one (the accumulation buffer's centre
-        #: sample); None: this frame's own targets hold them.
-        self.depth_on_demand = None
         self._cleared: set = set()
         if targets.masks is not None:
             targets.masks.on_demand.clear()  # a previous frame's deferred layers are not this frame's

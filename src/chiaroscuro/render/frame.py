@@ -14,11 +14,6 @@ the scene's version or the registered techniques have changed, or when the
 frame rendered again does not give this frame's 8-bit image within 1 LSB (a
 change no version saw).  A change that leaves every 8-bit pixel as it was
 (e.g. a brighter light where the image clips already) goes unseen.
-
-An accumulated frame (techniques/multipass) keeps only its average colour: its
-depth, stencil, visibility masks and AOVs are the centre sample's, which the
-same way (_render_again, the same refusals) is rendered as a frame of its own
-when one of them is first read (FrameContext.depth_on_demand).
 """
 
 from __future__ import annotations
@@ -51,10 +46,7 @@ class Frame:
         self._targets = targets
         #: Drawn straight into the 8-bit target: no linear colour until `color` renders it (render/display.py).
         self.direct = targets.direct
-        #: What renders this frame's depth, stencil, masks and AOVs when first read (FrameContext.depth_on_demand).
-        self._depth_on_demand = ctx.depth_on_demand
-        self._colour_discarded = ctx.colour_discarded  # an accumulated frame's centre sample: no picture's colour
-        self._records = registry.records() if self.direct or self._depth_on_demand else ()  # what renders it again
+        self._records = registry.records() if self.direct else ()  # what renders its colour again
         self._scene = scene
         self._scene_version = scene.version
         self._cpu_encode_ms, self._submit_ms = cpu_times
@@ -85,9 +77,14 @@ class Frame:
     def _read_color(self) -> np.ndarray:
         if not self.direct:
             return self._renderer._readback.texture(self._live_targets().hdr).astype(np.float32)
+        if self._scene.version != self._scene_version:
+            raise ChiaroscuroError("the scene changed after this frame was rendered straight to 8 bits; read Frame.color "
+                                   "before changing the scene, or render with Recipe(direct=False)")
+        if registry.records() != self._records:
+            raise ChiaroscuroError("the registered techniques changed after this frame was rendered straight to 8 bits; "
+                                   "read Frame.color before registering or removing one, or render with Recipe(direct=False)")
         image = self.image_array()  # before the render again, which may take these targets
-        recipe = replace(self.recipe, direct=False)
-        linear = self._render_again("straight to 8 bits", "Frame.color", ", or render with Recipe(direct=False)", recipe)
+        linear = self._renderer.render(self._scene, self.camera, replace(self.recipe, direct=False))
         # Not every change moves Scene.version (an assigned environment, the light list edited in place, a newer
         # AO bake): the render again must give this frame's image (the HDR path is within 1 LSB of the direct one),
         # or it is another picture's colour.
@@ -96,28 +93,6 @@ class Frame:
                                    "no longer gives this frame's image); read Frame.color before changing the scene, or "
                                    "render with Recipe(direct=False)")
         return linear.color
-
-    def _render_again(self, how: str, what: str, remedy: str, recipe, driver=None) -> "Frame":
-        """This frame's scene and camera rendered again with `recipe` (by `driver`, a registry.FrameDriver, in place
-        of the recipe's own), for what the frame did not keep (`what`); refused once the scene's version or the
-        registered techniques have changed since it was rendered `how` (it would be another picture's)."""
-        if self._scene.version != self._scene_version:
-            raise ChiaroscuroError(f"the scene changed after this frame was rendered {how}; read {what} before changing "
-                                   f"the scene{remedy}")
-        if registry.records() != self._records:
-            raise ChiaroscuroError(f"the registered techniques changed after this frame was rendered {how}; read {what} "
-                                   f"before registering or removing one{remedy}")
-        if driver is None:
-            return self._renderer.render(self._scene, self.camera, recipe)
-        return self._renderer._render(self._scene, self.camera, recipe, driver)
-
-    def _centre(self) -> "Frame":
-        """The frame whose targets hold this one's depth, stencil, visibility masks and AOVs: this one, or the frame
-        FrameContext.depth_on_demand renders when first asked (an accumulated frame's centre sample)."""
-        if self._depth_on_demand is None:
-            return self
-        return self._cached("centre", lambda: self._render_again(
-            "with accumulation", "Frame.depth and Frame.aov(...)", "", self.recipe, self._depth_on_demand))
 
     def image_array(self) -> np.ndarray:
         """H×W×4 uint8, sRGB-encoded, as written to PNG: colour × recipe.exposure, tone mapped
@@ -141,9 +116,6 @@ class Frame:
     @property
     def depth(self) -> np.ndarray:
         """H×W float32 eye-space distance along the view axis; inf where nothing was drawn."""
-        centre = self._centre()
-        if centre is not self:
-            return centre.depth
         cam = self.camera
         return self._cached("depth", lambda: self._renderer._readback.depth(
             self._live_targets().depth, cam.depth_mode, cam.near, cam.linear_far))
@@ -152,9 +124,6 @@ class Frame:
     def depth_ndc(self) -> np.ndarray:
         """H×W float32 raw depth-buffer values (reversed-Z: 1 at the near plane, 0 at far/infinity and where
         nothing was drawn; gpu/state.py)."""
-        centre = self._centre()
-        if centre is not self:
-            return centre.depth_ndc
         return self._cached("depth_ndc", lambda: self._renderer._readback.depth(self._live_targets().depth, "raw"))
 
     @property
@@ -170,9 +139,6 @@ class Frame:
             raise InputError(f"unknown AOV {name!r}; available: {', '.join(AOV_NAMES)}")
         if light is not None and name != "visibility":
             raise InputError(f"light=… goes with the 'visibility' AOV only, not {name!r}")
-        centre = self._centre()
-        if centre is not self:
-            return centre.aov(name, light)
         if name == "depth":
             return self.depth
         if name == "stencil":
@@ -213,16 +179,12 @@ class Frame:
         with self._renderer.lock:
             if self._targets is None:
                 return
-            if not (self.direct or self._colour_discarded):  # a direct frame's colour is rendered again when read
+            if not self.direct:  # a direct frame's colour is rendered again when read, not kept
                 self.color
-            if not self._colour_discarded:
-                self.image_array()
-            self.timings
-            if self._depth_on_demand is None:  # else the centre sample's frame holds them (rendered when read)
-                self.depth
-                for i in range(len(self._scene.lights)):
-                    if self._shadowed_lights & (1 << i):
-                        self.aov("visibility", light=i)
+            self.image_array(), self.depth, self.timings
+            for i in range(len(self._scene.lights)):
+                if self._shadowed_lights & (1 << i):
+                    self.aov("visibility", light=i)
             self._targets = None
 
     def __repr__(self):

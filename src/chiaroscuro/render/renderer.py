@@ -225,16 +225,11 @@ class Renderer:
         recipe = recipe or Recipe()
         if not isinstance(recipe, Recipe):
             raise InputError(f"recipe must be a chiaroscuro Recipe, got {type(recipe).__name__}")
-        return self._render(scene, camera, recipe, registry.frame_driver(recipe))
-
-    @serialised
-    def _render(self, scene: Scene, camera: Camera, recipe: Recipe, driver) -> Frame:
-        """render()'s frame, run by `driver` (a registry.FrameDriver, None for a plain frame): the recipe's, or the
-        one a Frame asks for to render what it did not keep (the accumulation buffer's centre sample)."""
         t0 = time.perf_counter()
         if camera.fit_to_scene:  # framing cameras: near/far around the scene now (other cameras pay nothing)
             camera = camera.fitted_to(scene.bounds(), self.width / self.height)
         stages = self._plan(recipe, scene)  # may raise on a bad recipe before any GPU work
+        driver = registry.frame_driver(recipe)
         # No stage reading the linear colour: the frame draws the 8-bit image directly (render/display.py).
         targets = self._acquire_targets(LDR_FORMAT if renders_direct(recipe, stages, driver) else recipe.color_format)
         sg = self.scene_gpu(scene)

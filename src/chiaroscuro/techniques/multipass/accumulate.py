@@ -1,22 +1,21 @@
 """The accumulation buffer on WebGPU (TECHNIQUES.md §14).
 
 A frame whose recipe asks for it (``samples`` > 1, ``aperture`` > 0 or ``shutter`` > 0) is N sub-frames, each
-the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms, whose
-average is the frame's colour.  Frame.depth and Frame.aov(...) describe the centre sample — the frame's own
-(un-jittered pinhole) camera at time 0, the stage list rendered once more with its colour discarded (the built-in
-shading is only its depth pass: FrameContext.colour_discarded) — which no pass of the frame reads: it is rendered
-as a frame of its own (CENTRE_SAMPLE, centre_sample) only when the user first reads one of them (render/frame.py,
-FrameContext.depth_on_demand), so a frame whose image or colour alone is read costs N sub-frames and the resolve.
+the frame's whole stage list (shadows, CSG, … compose) rendered with its own camera and object transforms, then one
+more render of the centre sample — un-jittered pinhole camera at time 0 — whose depth, visibility masks and AOVs
+are the frame's, with its colour replaced by the average (so the centre's built-in shading is only its depth
+pass: FrameContext.colour_discarded).  So Frame.color / image() are the average while Frame.depth and
+Frame.aov(...) describe the un-jittered centre sample.
 
 The average, a group of K sub-frames at a time (K = group_size: up to MAX_GROUP = 8, fewer where K colour layers
 would take more than GROUP_BUDGET = 64 MiB): sub-frame j of a group draws its colour into layer j of a texture
 array of the frame's colour format; after a group, pass "accumulate" reads its K layers in one fragment and adds
-their sum Σ_j c_j into an rgba32float sum; the last group's pass is "resolve": (the sum of the groups before it +
-the last group's sum) / N, written into the frame's colour.  One full-screen pass per group instead of a
-read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K (aa8 at 1024×768 in
-rgba16float).  Divided by N once, at the end: a pixel that is c in every sub-frame comes out c exactly (× fl(1/N)
-per sub-frame left it an ulp short for some N, a half-float step dark once stored); the colour is the float64 mean
-of the sub-frames within 1e-6 relative (tests/multipass/test_groups.py).
+their sum Σ_j c_j into an rgba32float sum; the last group's pass is "resolve", after the centre sample: (the sum
+of the groups before it + the last group's sum) / N, written into the frame's colour.  One full-screen pass per
+group instead of a read-modify-write of the sum per sub-frame, and none at all, nor a sum texture, when N <= K
+(aa8 at 1024×768 in rgba16float).  Divided by N once, at the end: a pixel that is c in every sub-frame comes out
+c exactly (× fl(1/N) per sub-frame left it an ulp short for some N, a half-float step dark once stored); the
+colour is the float64 mean of the sub-frames within 1e-6 relative (tests/multipass/test_groups.py).
 
 Sub-frame k (N sub-frames):
   * antialiasing (samples > 1): the image shifts by the jitter table's (jx, jy) pixels (Red Book tables for
@@ -35,11 +34,11 @@ Sub-frame k (N sub-frames):
     so a blurred object sits where it is at s/2); each object's model matrix is translated by velocity·t_k —
     only the object table is rewritten, the recorded bundles stay.
 
-Two ways to run the N sub-frames (the same pixels, bit for bit: tests/multipass):
-  * replayed (every planned stage is Stage.camera_only): the stage list is encoded once into a recording
-    (_Recording); N + 1 FrameUniforms (the sub-frames' and, last, the frame camera's, left selected after them;
-    with motion blur object tables likewise) are packed as one batch (sub_frame_records) and uploaded in one write
-    each (SceneGpu.write_sub_frames); each sub-frame is then a buffer copy of its record into the frame uniforms
+Two ways to run the N + 1 sub-frames (the same pixels, bit for bit: tests/multipass):
+  * replayed (every planned stage is Stage.camera_only): the stage list is encoded once for the sub-frames and
+    once for the centre sample, each into a recording (_Recording); all N + 1 cameras' FrameUniforms (and with
+    motion blur object tables) are packed as one batch (sub_frame_records) and uploaded in one write each
+    (SceneGpu.write_sub_frames); each sub-frame is then a buffer copy of its record into the frame uniforms
     (SceneGpu.select_sub_frame) followed by the recorded passes and bundles replayed into the frame's one
     encoder: one submission, and Python per sub-frame is only the replayed wgpu calls.  A copy rather than a
     dynamic offset on group 0, so every bundle and stage binds the frame uniforms as it did, unchanged (a bundle
@@ -48,9 +47,8 @@ Two ways to run the N sub-frames (the same pixels, bit for bit: tests/multipass)
     (_Recording.retargeted) is replayed for the j-th sub-frame of each group;
   * per sub-frame (a stage is not camera_only: shadow volumes, CSG, shadow-map lookups, … read ctx.camera or
     write camera-dependent uniforms while encoding): each sub-frame writes its uniforms with queue.write_buffer
-    and is encoded and submitted on its own (N submissions before the frame's, which holds the resolve), which
-    keeps those writes ordered; it draws into the frame's colour, copied into its group layer (the same texels the
-    replayed path draws there).
+    and is encoded and submitted on its own (N + 1 submissions), which keeps those writes ordered; it draws into
+    the frame's colour, copied into its group layer (the same texels the replayed path draws there).
 Caches derived on the CPU from object transforms (e.g. shadow-volume silhouettes) stay at time 0 during motion
 blur.
 """
@@ -341,25 +339,33 @@ def replayed_frame(renderer, plan, camera, encoder):
     sg.write_sub_frames(sub_frame_records(camera, recipe, own, renderer.width, renderer.height),
                         sub_frame_tables(sg, scene, recipe) if moving else None)
     sub_frame = _Recording()
-    ctx = renderer.encode_frame(plan, camera, sub_frame)
+    sub = renderer.encode_frame(plan, camera, sub_frame)
     into_layer = [sub_frame.retargeted(targets.hdr_view, layer) for layer in groups.layers]  # sub-frame j of a group
+    # The centre sample (the frame's own camera at time 0: its depth, masks and AOVs are the frame's) after the
+    # sub-frames' encoding, which would reset what it defers (FrameContext); its colour is the resolve's.
+    centre = _Recording()
+    ctx = renderer.encode_frame(plan, camera, centre, colour_discarded=True)
     timer = targets.timer
-    names = list(timer.names)  # the pairs the recording holds, allocated again on replay in frame order
+    names = list(timer.names)  # the pairs the recordings hold, allocated again on replay in frame order
     timer.reset()
-    sub_passes, sub_steps = ctx.passes, ctx.steps
+    ctx.encoder = encoder
     passes, steps = [], []
     for index, (start, count) in enumerate(groups.spans):
         for j in range(count):
             sg.select_sub_frame(encoder, start + j, moving)
             into_layer[j].replay(encoder, timer, names)
-        passes += sub_passes * count
-        steps += sub_steps * count
+        passes += sub.passes * count
+        steps += sub.steps * count
         if index < len(groups.spans) - 1:
             groups.accumulate(encoder, timer, index)
             passes.append("accumulate")
             steps.append("accumulate")
-    sg.select_sub_frame(encoder, n, moving)  # the uniforms (and object table) left at the frame camera's, time 0
-    return _resolved(ctx, groups, encoder, passes, steps)
+    sg.select_sub_frame(encoder, n, moving)
+    centre.replay(encoder, timer, names)
+    groups.resolve(ctx)
+    ctx.passes[:0] = passes
+    ctx.steps[:0] = steps
+    return ctx
 
 
 def per_sub_frame(renderer, plan, camera, encoder):
@@ -371,7 +377,7 @@ def per_sub_frame(renderer, plan, camera, encoder):
     groups = _Groups(renderer, targets, n)
     cams = sample_cameras(camera, recipe, renderer.width, renderer.height)
     tables = sub_frame_tables(sg, scene, recipe) if _moving(scene, recipe) else None
-    passes, steps, ctx = [], [], None
+    passes, steps = [], []
     for index, (start, count) in enumerate(groups.spans):
         for j in range(count):
             k = start + j
@@ -389,40 +395,24 @@ def per_sub_frame(renderer, plan, camera, encoder):
                 passes.append("accumulate")
                 steps.append("accumulate")
             gpu.queue.submit([sub.finish()])
-    # The uniforms (and object table) left at the frame camera's, time 0, as the centre sample's frame finds them.
+    # The centre sample: the frame's own camera at time 0 gives depth, visibility masks and AOVs.
     sg.write_frame(camera, renderer.width, renderer.height)
     if tables is not None:
         gpu.queue.write_buffer(sg.object_buffer, 0, tables[n].tobytes())
-    return _resolved(ctx, groups, encoder, passes, steps)
-
-
-def _resolved(ctx, groups, encoder, passes, steps):
-    """A sub-frame's context made the frame's: pass "resolve" recorded in the frame's `encoder` after the sub-frames'
-    `passes` and `steps`; its depth, masks and AOVs are the centre sample's, rendered when read (CENTRE_SAMPLE)."""
-    ctx.encoder = encoder
-    ctx.passes, ctx.steps = passes, steps
+    ctx = renderer.encode_frame(plan, camera, encoder, colour_discarded=True)
     groups.resolve(ctx)
-    ctx.depth_on_demand = CENTRE_SAMPLE
+    ctx.passes[:0] = passes
+    ctx.steps[:0] = steps
     return ctx
 
 
 def accumulate_frame(renderer, plan, camera, encoder):
-    """The frame driver (DRIVER): the N sub-frames, replayed from one encoding when every stage is camera_only,
-    else per sub-frame, and the resolve; returns the context whose resolve is recorded in `encoder` (the renderer
-    submits it)."""
+    """The frame driver (DRIVER): the N sub-frames and the centre sample, replayed from one encoding when every
+    stage is camera_only, else per sub-frame; returns the centre sample's context, recorded in `encoder` (the
+    renderer submits it)."""
     replayable = all(stage.camera_only for stage in plan.stages)
     return (replayed_frame if replayable else per_sub_frame)(renderer, plan, camera, encoder)
 
 
-def centre_sample(renderer, plan, camera, encoder):
-    """The centre sample alone (CENTRE_SAMPLE): the stage list seen by the frame's own camera at time 0 (the
-    renderer wrote its uniforms and the scene's object table is at time 0), the colour discarded."""
-    return renderer.encode_frame(plan, camera, encoder, colour_discarded=True)
-
-
 #: The accumulation record's frame driver: the renderer runs it for a recipe with more than one sub-frame.
 DRIVER = FrameDriver("the accumulation buffer", lambda recipe: sample_count(recipe) > 1, accumulate_frame)
-#: What an accumulated frame's depth, stencil, visibility masks and AOVs are read from, rendered as a frame of its own
-#: when the user first reads one of them (render/frame.py): a frame of which only the image or colour is read costs no
-#: centre sample.
-CENTRE_SAMPLE = FrameDriver("the accumulation buffer's centre sample", DRIVER.selects, centre_sample)

@@ -28,9 +28,9 @@ def _spread(values, digits=3) -> str:
 
 def frame_vs_plain(scene: str = "peer", width: int = 1024, height: int = 768, frames: int = 10, warmup: int = 2) -> dict:
     """-t aa8 against 8 plain frames: per interleaved round, aa8's time / (8 × the plain frame's); value the GPU
-    ratio (timestamps: N sub-frames' scene passes and one group pass per 8 sub-frames against N scene passes; the
-    centre sample is rendered only when depth or AOVs are read, which the bench does not; readback is outside them),
-    wall and process CPU beside it (each frame with its own readback: 8 readbacks on the right); then the same GPU and CPU ratios for aa16 (two groups), dof and motion blur
+    ratio (timestamps: N sub-frames' scene passes, the centre's depth pass and one group pass per 8 sub-frames
+    against N scene passes; readback is outside them), wall and process CPU beside it (each frame with its own
+    readback: 8 readbacks on the right); then the same GPU and CPU ratios for aa16 (two groups), dof and motion blur
     (16 sub-frames each) against 16 plain frames."""
     names = ("aa8", "aa16", "dof", "motion-blur")
     samples, recipes, timestamps = _rows(scene, names, width, height, frames, warmup)
