@@ -888,8 +888,10 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     lights = ((1 << len(ctx.scene.lights)) - 1) & ~screen_space_lights(ctx, fills[SLOT_KINDS.index("visibility")])
     # The shadow maps' generation: a map redrawn for new settings (its bias) keeps its texture, so the fills
     # alone would not tell.
+    # A surface slot that follows the viewer (parallax, a distance map) draws another map from another camera.
+    viewer = (ctx.camera.view.tobytes(), ctx.camera.orthographic) if any(f.slot.reads_view for f in fills) else None
     key = (ctx.scene.version, ctx.scene.structure_version, choice, lights, tuple(f.cache_key for f in fills),
-           shadow_map.generation(ctx), _BLUR_ENTRIES)  # _BLUR_ENTRIES: a floor frame's copies are not a kept map
+           shadow_map.generation(ctx), _BLUR_ENTRIES, viewer)  # _BLUR_ENTRIES: a floor frame's copies are not a kept map
     if choice.cache and lm.rendered == key:
         return lm
     scene, sg = ctx.scene, ctx.scene_gpu
@@ -914,8 +916,10 @@ def draw_light_map(ctx, index: int, obj, choice: TextureSpaceDiffusion) -> Objec
     clear = {"load_op": "clear", "store_op": "store", "clear_value": (0.0, 0.0, 0.0, 0.0)}
     # The irradiance is loaded, not cleared, where the map last held this mesh's charts: the pass covers the same
     # texels again (the coverage depends on the uvs alone) and those outside them are still 0 (a clear is a memset
-    # of the whole map: 15 % of the pass on lavapipe).
-    again = lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+    # of the whole map: 15 % of the pass on lavapipe). Not under a surface slot that may discard (Slot.writes_depth:
+    # a distance map's traced ray that leaves the hull, which depends on the view): it covers fewer texels then.
+    again = (lm.drawn_mesh is not None and lm.drawn_mesh() is obj.mesh
+             and not any(f.slot.writes_depth for f in fills))
     ops = [{"load_op": "load", "store_op": "store"} if again else clear, clear][:len(targets)]
     rp = ctx.begin_render_pass(f"diffusion light map {index}", depth=False, color_attachments=[
         {"view": t.create_view(), **op} for t, op in zip(targets, ops)])
