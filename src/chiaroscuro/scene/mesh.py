@@ -500,6 +500,23 @@ class Mesh:
         return float(np.einsum("ij,ij->", p[:, 0], np.cross(p[:, 1], p[:, 2])) / 6.0)
 
     @cached_property
+    def shells(self) -> tuple:
+        """(count, shell of each face): the mesh's shells, faces joined across the edges they share."""
+        from scipy.sparse import coo_matrix
+        from scipy.sparse.csgraph import connected_components
+
+        edges, m = self.edges, self.triangle_count
+        graph = coo_matrix((np.ones(edges.count), (edges.faces[:, 0], edges.faces[:, 1])), shape=(m, m))
+        return connected_components(graph, directed=False)
+
+    @cached_property
+    def shell_volumes(self) -> np.ndarray:
+        """Each shell's signed volume (as `volume`, about the mean vertex: less cancellation than about a far origin)."""
+        count, shell = self.shells
+        p = self.vertices[self.faces].astype(np.float64) - self.vertices.mean(axis=0)
+        return _readonly(np.bincount(shell, np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])), count) / 6.0)
+
+    @cached_property
     def bounds(self) -> np.ndarray:
         """2 x 3: minimum and maximum corner of the axis-aligned bounding box (read-only; computed once: the
         vertices are read-only, and a shadow map's fit asks for every object's box whenever the scene moves)."""
@@ -546,13 +563,7 @@ class Mesh:
         scale = self.scale
         tolerance = 1e-6 * scale
 
-        from scipy.sparse import coo_matrix
-        from scipy.sparse.csgraph import connected_components
-
-        m = self.triangle_count
-        graph = coo_matrix((np.ones(edges.count), (edges.faces[:, 0], edges.faces[:, 1])), shape=(m, m))
-        components, _ = connected_components(graph, directed=False)
-        if components != 1:
+        if self.shells[0] != 1:
             return False
 
         f0, f1 = edges.faces[:, 0], edges.faces[:, 1]

@@ -255,32 +255,13 @@ def light_projection(scene, light, size: int, casters=None) -> LightProjection:
 
 
 # -- which casters the light pass culls ---------------------------------------------------------
-#: Mesh -> outward_winding(mesh), computed once per mesh (meshes are immutable).
-_OUTWARD: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
-
-
 def outward_winding(mesh) -> int:
     """+1 when `mesh` is closed and every shell of it encloses a positive volume (its outside winds
     counter-clockwise), −1 when every shell encloses a negative one (inside out: clockwise), 0 otherwise (open,
     or shells wound both ways).  Self-intersecting shells are taken at their word."""
-    known = _OUTWARD.get(mesh)
-    if known is None:
-        known = _OUTWARD[mesh] = _shell_winding(mesh)
-    return known
-
-
-def _shell_winding(mesh) -> int:
     if not mesh.is_closed or mesh.triangle_count == 0:
         return 0
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    edges, m = mesh.edges, mesh.triangle_count
-    graph = coo_matrix((np.ones(edges.count), (edges.faces[:, 0], edges.faces[:, 1])), shape=(m, m))
-    count, shell = connected_components(graph, directed=False)
-    p = mesh.vertices[mesh.faces].astype(np.float64)
-    p -= mesh.vertices.mean(axis=0)  # about the middle: less cancellation than about a far origin
-    volumes = np.bincount(shell, np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])), count)
+    volumes = mesh.shell_volumes  # computed once per mesh (meshes are immutable)
     return 1 if np.all(volumes > 0.0) else -1 if np.all(volumes < 0.0) else 0
 
 
@@ -589,6 +570,8 @@ def encode_maps(ctx, lights: tuple, size: int | None = None, bias: float | None 
     for i in stale:
         proj, m = projections[i], st.maps[i]
         windings = caster_windings(ctx.scene, ctx.scene.lights[i], proj, shutter=shutter) if CULL_CLOSED_CASTERS else {}
+        if casters is not None:  # only the drawn casters' windings key the recorded draws
+            windings = {j: w for j, w in windings.items() if j in casters}
         for k in range(len(proj.faces)):
             name = ("shadow map" if owner == SHADOWS else f"{owner} map") + f" {i}" + (f" {CUBE_FACES[k]}" if proj.cube else "")
             rp = ctx.begin_render_pass(name, color=False, depth_stencil_attachment={
