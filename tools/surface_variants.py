@@ -8,7 +8,7 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler [--frames 10]"""
+    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads [--frames 10]"""
 
 from __future__ import annotations
 
@@ -416,8 +416,70 @@ def sampler_set():
     return out
 
 
+# --------------------------------------------------------------------------- the reads' forms (issue 10, 2026-12-18)
+
+#: The height as textureGather of the four texels + bilinear weights of our own: gathered at the centre of the
+#: 2×2 footprint the weights belong to (half a texel from any texel edge, so the GPU's coordinate rounding
+#: cannot pick another footprint), wrapping by the sampler.
+GATHERED_HEIGHT = (HEIGHT_READ, """let x = texture_uv(uv) * detail.texel.zw - 0.5;
+    let i = floor(x);
+    let f = x - i;
+    let g = textureGather(0, height_map, detail_sampler, (i + 1.0) / detail.texel.zw);
+    return mix(mix(g.w, g.z, f.x), mix(g.x, g.y, f.x), f.y);""")
+
+
+def _float32_views(module_attributes):
+    """(module, attribute) view functions of detail.py swapped for float32 copies of the same float16 texels
+    (r16float → r32float, rg16float → rg32float; filterable: the device has float32-filterable)."""
+    from chiaroscuro.techniques.surface import detail
+    out = []
+    for module, attribute in module_attributes:
+        # Keyed by label, not format: the ceiling atlas is an r32float of the same array.
+        if attribute == "height_view":
+            f = lambda gpu, h: by_identity(gpu.cache("surface_maps"), (h,), "height field 32", lambda: gpu.texture(
+                h.astype(np.float16).astype(np.float32)[..., None], "r32float", "height field 32"))
+        else:
+            f = lambda gpu, h: by_identity(gpu.cache("surface_maps"), (h,), "height slope 32", lambda: gpu.texture(
+                detail.height_slope_texels(h).astype(np.float32), "rg32float", "height slope 32"))
+        out.append((module, attribute, f))
+    return tuple(out)
+
+
+def _float32_pairs():
+    """distance_map's per-draw volume as rg32float slice pairs (the float16 values, widened)."""
+    base = distance_map._per_draw
+
+    def per_draw(gpu, choice, mesh):
+        cache = gpu.cache("surface_maps")
+        key = ("distance-map-32", id(choice), id(mesh))
+        if key not in cache:
+            _, march = base(gpu, choice, mesh)
+            pairs = distance_map.slice_pairs(distance_map.volume_texels(distance_map.material_volume(choice, mesh))).astype(np.float32)
+            cache[key] = (gpu.texture_layers(pairs, "rg32float", label="distance volume 32"), march)
+        return cache[key]
+    return ((distance_map, "_per_draw", per_draw),)
+
+
+def reads_set():
+    """Each map's read in the forms the 2026-12-18 microbenchmark priced: gathered heights, float32 copies."""
+    px_h, px_s = _float32_views(((parallax, "height_view"),)), _float32_views(((parallax, "height_slope_view"),))
+    dm_s = _float32_views(((distance_map, "height_slope_view"),))
+    bump_s = _float32_views(((maps, "height_slope_view"),))
+    bump = (maps, "BUMP_MAP_SLOT")
+    return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
+            Variant("POM 32, r16f gathered", "parallax", PARALLAX, {FRAME: (GATHERED_HEIGHT,)}),
+            Variant("POM 32, r32f heights", "parallax", PARALLAX, swaps=px_h),
+            Variant("POM 32, r32f gathered", "parallax", PARALLAX, {FRAME: (GATHERED_HEIGHT,)}, swaps=px_h),
+            Variant("POM 32, rg32f slope", "parallax", PARALLAX, swaps=px_s),
+            Variant("distance map 16", "distance-map", DISTANCE),
+            Variant("dm, rg32f pairs", "distance-map", DISTANCE, swaps=_float32_pairs()),
+            Variant("dm, rg32f slope", "distance-map", DISTANCE, swaps=dm_s),
+            Variant("bump map", "bump-map", bump),
+            Variant("bump, rg32f slope", "bump-map", bump, swaps=bump_s)]
+
+
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set}
 
 
 def main() -> int:
