@@ -8,7 +8,7 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads [--frames 10]"""
+    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read [--frames 10]"""
 
 from __future__ import annotations
 
@@ -124,7 +124,7 @@ NO_MOVED_POSITION = ("let position = in.world + f.scale * from_tangent(f, vec3<f
 NO_VIEW_IN_TANGENT_SPACE = ("let v = to_tangent(f, toward_eye(in.world));", "let v = vec3<f32>(0.1, 0.2, 0.9);")
 NO_SKIP = ("if (SKIP_EMPTY) {", "if (false) {")
 #: The ceiling reads and their arithmetic done, their result dropped (a runtime test the compiler cannot fold).
-SKIP_NOTHING = ("        return count;\n    }\n    return 0u;", "        return select(count, 0u, detail.texel.z > 0.0);\n    }\n    return 0u;")
+SKIP_NOTHING = ("        return count;\n    }\n    return 0;", "        return select(count, 0, detail.texel.z > 0.0);\n    }\n    return 0;")
 ITERATIONS = "for (var i = 0u; i < ITERATIONS; i++) {"
 NO_MARCH = (ITERATIONS, "for (var i = 0u; i < 0u; i++) {")
 DISTANCE_READ = """    let s = clamp(q.z, 0.0, march.slices.y);
@@ -368,6 +368,14 @@ def _normal_from(expr: str) -> dict:
     return {"normal_map.wgsl": ((MAPPED, f"    let n = toward_viewer({expr}, true);"),)}
 
 
+def _float32_normal_map():
+    """The normal map slot given an rgba32float copy of the material's map (its bytes / 255: the same texels)."""
+    def view(gpu, material):
+        return ((2, by_identity(gpu.cache("surface_maps"), (material.normal_map,), "normal map 32", lambda: gpu.texture(
+            (material.normal_map.astype(np.float32) / np.float32(255.0)), "rgba32float", "normal map 32"))),)
+    return ((maps, "normal_map_resources", view),)
+
+
 def normal_set():
     nm = (maps, "NORMAL_MAP_SLOT")
     return [Variant("plain", "plain"), Variant("normal map", "normal-map", nm),
@@ -384,6 +392,7 @@ def normal_set():
             Variant("1 level, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}),
             Variant("mipmapped, level 0", "normal-map", nm, swaps=_mipmapped_maps()),
             Variant("mipmapped, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}, swaps=_mipmapped_maps()),
+            Variant("rgba32float map", "normal-map", nm, swaps=_float32_normal_map()),
             Variant("- its read", "normal-map", nm, {FRAME: (NO_NORMAL_READ,)}),
             Variant("vertex-frame (no map)", "vertex-frame")]
 
@@ -460,6 +469,124 @@ def _float32_pairs():
     return ((distance_map, "_per_draw", per_draw),)
 
 
+CEILING_READ = "textureLoad(height_ceiling, ceiling_origin(level, size) + min(texel, cells - 1), 0).r"
+#: The ceiling's texel load replaced by arithmetic of its coordinates (with SKIP_NOTHING: its cost alone).
+NO_CEILING_READ = (CEILING_READ, "(0.5 + 1e-6 * f32(dot(ceiling_origin(level, size) + min(texel, cells - 1), vec2<i32>(1))))")
+
+
+#: empty_samples' test without the short-circuit (count = 0 returns 0 either way: i + count − 1 = i − 1 ≥ 0).
+SELECTED_TEST = ("""    if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {
+        return count;
+    }
+    return 0u;""", "    return select(0u, count, gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0);")
+SKIP_LOOP = """        for (var k = 0; k < SKIP_TESTS; k++) {
+            if (top - k >= 0) {
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;
+            }
+        }"""
+#: The three ceiling tests written out, each read on every lane (as the masked if did), its skip selected.
+UNROLLED_SKIP = (SKIP_LOOP, "".join(f"""
+        i += select(0u, max(empty_samples(uv, step, i, dc, n, per_span, max(top - {k}, 0)), 1u) - 1u, top >= {k});""" for k in range(3)))
+
+
+def ceiling_set():
+    """What the skipping's ceiling tests cost: all of them, less their loads, with their results dropped."""
+    return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
+            Variant("POM 32 - skipping", "parallax", PARALLAX, {PX: (NO_SKIP,)}),
+            Variant("POM 32, skips nothing", "parallax", PARALLAX, {PX: (SKIP_NOTHING,)}),
+            Variant("skips nothing, no ceiling load", "parallax", PARALLAX, {PX: (SKIP_NOTHING, NO_CEILING_READ)})]
+
+
+SEARCH_LOOP = """    while (i <= last) {
+        let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+            }
+            if (gap.y <= 0.0) {
+                return chord_crossing(i + 1u, last, c.y, dc, gap.x, gap.y);
+            }
+            if (gap.z <= 0.0) {
+                return chord_crossing(i + 2u, last, c.z, dc, gap.y, gap.z);
+            }
+            return chord_crossing(i + 3u, last, c.w, dc, gap.z, gap.w);
+        }
+        gap_before = gap.w;
+        i += 4u;
+    }
+    return 1.0;  // no crossing by sample `last` (the floor, as the plain search)"""
+#: The pass that finds a crossing only breaks; the crossing's chord (one division) is computed once after the
+#: loop from the pass's gaps: the same expression with the same operands, so the same bits.
+SEARCH_THEN_CHORD = (SEARCH_LOOP, """    var c = vec4<f32>(0.0);
+    var gap = vec4<f32>(1.0);  // no crossing: the floor, where no pass runs
+    while (i <= last) {
+        c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            break;
+        }
+        gap_before = gap.w;
+        i += 4u;
+    }
+    let hit = gap <= vec4<f32>(0.0);
+    // The pass's first crossing: sample i + m, with the gaps either side of it.
+    let m = select(select(select(3u, 2u, hit.z), 1u, hit.y), 0u, hit.x);
+    let before = select(select(select(gap.z, gap.y, hit.z), gap.x, hit.y), gap_before, hit.x);
+    let after = select(select(select(gap.w, gap.z, hit.z), gap.y, hit.y), gap.x, hit.x);
+    let cm = select(select(select(c.w, c.z, hit.z), c.y, hit.y), c.x, hit.x);
+    return select(1.0, chord_crossing(i + m, last, cm, dc, before, after), any(hit));""")
+
+
+#: parallax.wgsl's step counters as they were, u32 (AVX2 has no unsigned compare or u32 <-> f32 conversion, so
+#: lavapipe emulates them; the search's counters are i32 since 2026-12-18): the rewrites measured before that
+#: apply over it.
+U32_COUNTERS = (
+    ('fn march_steps(cos_theta: f32) -> i32 {\n    return max(1, i32(round(', 'fn march_steps(cos_theta: f32) -> u32 {\n    return max(1u, u32(round('),
+    ('fn chord_crossing(j: i32, last: i32,', 'fn chord_crossing(j: u32, last: u32,'),
+    ('i: i32, dc: f32, n: i32, per_span: f32, level: i32) -> i32 {', 'i: u32, dc: f32, n: u32, per_span: f32, level: i32) -> u32 {'),
+    ('let count = min(i32(max(min(reach, room), 0.0)), n + 1 - i);', 'let count = min(u32(max(min(reach, room), 0.0)), n + 1u - i);'),
+    ('if (count > 0 && gap_of(ceiling, f32(i + count - 1) * dc) > 0.0) {', 'if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {'),
+    ('    return 0;\n}', '    return 0u;\n}'),
+    ('let last = (n + 3) & ~3;  // 4·ceil(n / 4)', 'let last = 4u * ((n + 3u) / 4u);'),
+    ('var i = 1;  // the first sample', 'var i = 1u;  // the first sample'),
+    ('i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1) - 1;', 'i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;'),
+    ('let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;', 'let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;'),
+    ('chord_crossing(i + 1,', 'chord_crossing(i + 1u,'),
+    ('chord_crossing(i + 2,', 'chord_crossing(i + 2u,'),
+    ('chord_crossing(i + 3,', 'chord_crossing(i + 3u,'),
+    ('        i += 4;', '        i += 4u;'),
+    ('for (var i = 1; i < n; i++) {', 'for (var i = 1u; i < n; i++) {'),
+)
+
+TOP_BY_LOG2 = ("        let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, CEILING_LEVELS - 1);",
+               "        let whole = f32(n) * max(max(abs(step.x) * detail.texel.z, abs(step.y) * detail.texel.w) * dc, 1.0e-6);\n"
+               "        let top = min(i32(whole > 1.0) + i32(whole > 2.0) + i32(whole > 4.0), CEILING_LEVELS - 1);")
+
+
+def skip_set():
+    """The POM search's rewrites (the same pictures), twice over: the u32 counters it had, and over those the
+    ceiling tests unrolled with their test a select, and the crossing's chord computed once after the loop."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("POM 32" + again, "parallax", PARALLAX),
+                Variant("u32 counters" + again, "parallax", PARALLAX, {PX: U32_COUNTERS}),
+                Variant("u32, unrolled, select" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (UNROLLED_SKIP, SELECTED_TEST)}),
+                Variant("u32, search then one chord" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (SEARCH_THEN_CHORD,)}),
+                Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)})]
+    return out
+
+
+def normal_read_set():
+    """The normal map's read as it is (rgba8unorm), from an rgba32float copy, and xy only with z rebuilt, twice over."""
+    nm = (maps, "NORMAL_MAP_SLOT")
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("normal map" + again, "normal-map", nm), Variant("rgba32float map" + again, "normal-map", nm, swaps=_float32_normal_map()),
+                Variant("rgba8, xy read, z rebuilt" + again, "normal-map", nm, {FRAME: (XY_READ,)})]
+    return out
+
+
 def reads_set():
     """Each map's read in the forms the 2026-12-18 microbenchmark priced: gathered heights, float32 copies."""
     px_h, px_s = _float32_views(((parallax, "height_view"),)), _float32_views(((parallax, "height_slope_view"),))
@@ -479,7 +606,7 @@ def reads_set():
 
 
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set, "reads": reads_set}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set}
 
 
 def main() -> int:

@@ -27,7 +27,7 @@ def variants():
     return module
 
 
-@pytest.mark.parametrize("name", ["offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads"])
+@pytest.mark.parametrize("name", ["offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads", "ceiling", "skip", "normal-read"])
 def test_every_variant_edit_still_applies(variants, name):
     for v in variants.SETS[name]():
         if v.slot:

@@ -47,8 +47,8 @@ fn uv_per_carve(d: vec3<f32>) -> vec2<f32> {
 }
 
 // Steps of a march along a tangent-space ray: many at grazing angles, few head-on.
-fn march_steps(cos_theta: f32) -> u32 {
-    return max(1u, u32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
+fn march_steps(cos_theta: f32) -> i32 {
+    return max(1, i32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
 }
 
 // gap(h, c) = (1 − h) − c: > 0 while the ray at carve c is above a field of height h. One expression for
@@ -65,7 +65,7 @@ fn gap_at(uv: vec2<f32>, step: vec2<f32>, c: f32) -> f32 {
 
 // Where the segment from carve c − dc (gap_before > 0) to c (gap ≤ 0) crosses the field's chord (gap = 0):
 // sample j's crossing, or 1 (the floor) where j lies past the plain search's last sample, `last`.
-fn chord_crossing(j: u32, last: u32, c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
+fn chord_crossing(j: i32, last: i32, c: f32, dc: f32, gap_before: f32, gap: f32) -> f32 {
     return select(c - dc + dc * gap_before / (gap_before - gap), 1.0, j > last);
 }
 
@@ -73,18 +73,18 @@ fn chord_crossing(j: u32, last: u32, c: f32, dc: f32, gap_before: f32, gap: f32)
 // `per_span`: 1 / the texels (the larger of u, v) between two samples. The level reaches 2^l texels from
 // sample i's cell, so it covers the samples within that; of those, the ones before the ray sinks below the
 // ceiling (carve 1 − ceiling), the last one checked with the reads' own expression.
-fn empty_samples(uv: vec2<f32>, step: vec2<f32>, i: u32, dc: f32, n: u32, per_span: f32, level: i32) -> u32 {
+fn empty_samples(uv: vec2<f32>, step: vec2<f32>, i: i32, dc: f32, n: i32, per_span: f32, level: i32) -> i32 {
     let size = vec2<i32>(detail.texel.zw);
     let texel = vec2<i32>(fract(texture_uv(uv + f32(i) * dc * step)) * detail.texel.zw) >> vec2<u32>(u32(level));
     let cells = max(size >> vec2<u32>(u32(level)), vec2<i32>(1));  // floor(W / 2^l) × floor(H / 2^l), at least 1
     let ceiling = textureLoad(height_ceiling, ceiling_origin(level, size) + min(texel, cells - 1), 0).r;
     let reach = min(f32(1 << u32(level)) * per_span, 1024.0) + 1.0;
     let room = (1.0 - ceiling) * f32(n) - f32(i) + 1.0;
-    let count = min(u32(max(min(reach, room), 0.0)), n + 1u - i);
-    if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {
+    let count = min(i32(max(min(reach, room), 0.0)), n + 1 - i);
+    if (count > 0 && gap_of(ceiling, f32(i + count - 1) * dc) > 0.0) {
         return count;
     }
-    return 0u;
+    return 0;
 }
 
 // POM: the carve fraction where the ray from uv down along −v (v: towards the viewer) first meets the
@@ -103,8 +103,8 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     // `last` and returns the floor (1) if none crosses there. Samples n … last need not cross: f32(n)·(1/n)
     // can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the crossing is at
     // n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
-    let last = 4u * ((n + 3u) / 4u);
-    var i = 1u;  // the first sample of the next pass
+    let last = (n + 3) & ~3;  // 4·ceil(n / 4)
+    var i = 1;  // the first sample of the next pass
     if (SKIP_EMPTY) {
         // From the top, where the ray starts above the field: SKIP_TESTS ceiling reads, from the finest level
         // that reaches the whole search down, each from where the one before left off, landing on the last
@@ -116,27 +116,27 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
         let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, CEILING_LEVELS - 1);
         for (var k = 0; k < SKIP_TESTS; k++) {
             if (top - k >= 0) {
-                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1) - 1;
             }
         }
     }
     while (i <= last) {
-        let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;
         let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
         if (any(gap <= vec4<f32>(0.0))) {
             if (gap.x <= 0.0) {
                 return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
             }
             if (gap.y <= 0.0) {
-                return chord_crossing(i + 1u, last, c.y, dc, gap.x, gap.y);
+                return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
             }
             if (gap.z <= 0.0) {
-                return chord_crossing(i + 2u, last, c.z, dc, gap.y, gap.z);
+                return chord_crossing(i + 2, last, c.z, dc, gap.y, gap.z);
             }
-            return chord_crossing(i + 3u, last, c.w, dc, gap.z, gap.w);
+            return chord_crossing(i + 3, last, c.w, dc, gap.z, gap.w);
         }
         gap_before = gap.w;
-        i += 4u;
+        i += 4;
     }
     return 1.0;  // no crossing by sample `last` (the floor, as the plain search)
 }
@@ -181,7 +181,7 @@ fn surface_light(s: Surface, wi: vec3<f32>) -> f32 {
     let n = march_steps(l.z);
     let dc = c0 / f32(n);
     let step = uv_per_carve(l);
-    for (var i = 1u; i < n; i++) {
+    for (var i = 1; i < n; i++) {
         let k = f32(i) * dc;
         if (height_at(s.uv + k * step) > 1.0 - (c0 - k) + SHADOW_BIAS) {
             return 0.0;
