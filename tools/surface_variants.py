@@ -8,7 +8,8 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read [--frames 10]"""
+    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read|march-counter|sample0|t-rsqrt
+        [--frames 10]"""
 
 from __future__ import annotations
 
@@ -564,6 +565,38 @@ TOP_BY_LOG2 = ("        let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, C
                "        let top = min(i32(whole > 1.0) + i32(whole > 2.0) + i32(whole > 4.0), CEILING_LEVELS - 1);")
 
 
+#: The search from sample 0 (the mesh's own uv) in its first pass, not read apart before it: a lane whose
+#: ceilings moved it on never reads it; a crossing there is the mesh itself (carve 0, no chord).
+SAMPLE_0_IN_A_PASS = (("""    var gap_before = gap_at(uv, step, 0.0);
+    if (gap_before <= 0.0) {
+        return 0.0;
+    }""", "    var gap_before = 1.0;"), ("var i = 1;  // the first sample", "var i = 0;  // the first sample"),
+                      ("return chord_crossing(i, last, c.x, dc, gap_before, gap.x);",
+                       "return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);"))
+
+
+def pair_set(edits):
+    """POM 32 against one rewrite of it, three times over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)", " (3rd)"):
+        out += [Variant("POM 32" + again, "parallax", PARALLAX), Variant("rewrite" + again, "parallax", PARALLAX, {PX: edits})]
+    return out
+
+
+#: |t′| as |t′|²·inverseSqrt(|t′|²) (lavapipe: a reciprocal-square-root estimate refined, against a full sqrt).
+T_LENGTH_BY_RSQRT = ("(v.z * sqrt(dot(t, t))) * n", "(v.z * (dot(t, t) * inverseSqrt(dot(t, t)))) * n")
+
+
+def frame_pair_set(edits):
+    """The normal and the bump map against one rewrite of their frame, twice over."""
+    nm, bump = (maps, "NORMAL_MAP_SLOT"), (maps, "BUMP_MAP_SLOT")
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("normal map" + again, "normal-map", nm), Variant("nm, rewrite" + again, "normal-map", nm, {FRAME: edits}),
+                Variant("bump map" + again, "bump-map", bump), Variant("bump, rewrite" + again, "bump-map", bump, {FRAME: edits})]
+    return out
+
+
 def skip_set():
     """The POM search's rewrites (the same pictures), twice over: the u32 counters it had, and over those the
     ceiling tests unrolled with their test a select, and the crossing's chord computed once after the loop."""
@@ -573,7 +606,8 @@ def skip_set():
                 Variant("u32 counters" + again, "parallax", PARALLAX, {PX: U32_COUNTERS}),
                 Variant("u32, unrolled, select" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (UNROLLED_SKIP, SELECTED_TEST)}),
                 Variant("u32, search then one chord" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (SEARCH_THEN_CHORD,)}),
-                Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)})]
+                Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)}),
+                Variant("sample 0 in a pass" + again, "parallax", PARALLAX, {PX: SAMPLE_0_IN_A_PASS})]
     return out
 
 
@@ -584,6 +618,18 @@ def normal_read_set():
     for again in ("", " (again)"):
         out += [Variant("normal map" + again, "normal-map", nm), Variant("rgba32float map" + again, "normal-map", nm, swaps=_float32_normal_map()),
                 Variant("rgba8, xy read, z rebuilt" + again, "normal-map", nm, {FRAME: (XY_READ,)})]
+    return out
+
+
+#: The march's loop counter i32 (the POM search's saving: lavapipe emulates unsigned compares on AVX2).
+I32_MARCH = (ITERATIONS, "for (var i = 0; i < i32(ITERATIONS); i++) {")
+
+
+def march_counter_set():
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("distance map 16" + again, "distance-map", DISTANCE),
+                Variant("i32 counter" + again, "distance-map", DISTANCE, {DM: (I32_MARCH,)})]
     return out
 
 
@@ -606,7 +652,7 @@ def reads_set():
 
 
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS), "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,))}
 
 
 def main() -> int:

@@ -47,6 +47,8 @@ fn uv_per_carve(d: vec3<f32>) -> vec2<f32> {
 }
 
 // Steps of a march along a tangent-space ray: many at grazing angles, few head-on.
+// Step counts and indices are i32, not u32: AVX2 has no unsigned compare nor u32 ↔ f32 conversion, which
+// lavapipe emulates (u32 counters cost POM 32 0.04–0.2× a plain frame more, bench plane).
 fn march_steps(cos_theta: f32) -> i32 {
     return max(1, i32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
 }
