@@ -575,6 +575,19 @@ SAMPLE_0_IN_A_PASS = (("""    var gap_before = gap_at(uv, step, 0.0);
                        "return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);"))
 
 
+#: UNROLLED_SKIP and SELECTED_TEST over the i32 counters.
+UNROLLED_SKIP_I32 = ("""        for (var k = 0; k < SKIP_TESTS; k++) {
+            if (top - k >= 0) {
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1) - 1;
+            }
+        }""", "".join(f"""
+        i += select(0, max(empty_samples(uv, step, i, dc, n, per_span, max(top - {k}, 0)), 1) - 1, top >= {k});""" for k in range(3)))
+SELECTED_TEST_I32 = ("""    if (count > 0 && gap_of(ceiling, f32(i + count - 1) * dc) > 0.0) {
+        return count;
+    }
+    return 0;""", "    return select(0, count, gap_of(ceiling, f32(i + count - 1) * dc) > 0.0);")
+
+
 def pair_set(edits):
     """POM 32 against one rewrite of it, three times over."""
     out = [Variant("plain", "plain")]
@@ -652,7 +665,8 @@ def reads_set():
 
 
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS), "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,))}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS), "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)),
+        "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32))}
 
 
 def main() -> int:
