@@ -8,7 +8,8 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read|march-counter|sample0|t-rsqrt
+    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read|march-counter|sample0|t-rsqrt|
+        unrolled|four-per-pass|four-per-pass-others|four-per-pass-by-angle|before
         [--frames 10]"""
 
 from __future__ import annotations
@@ -588,11 +589,53 @@ SELECTED_TEST_I32 = ("""    if (count > 0 && gap_of(ceiling, f32(i + count - 1) 
     return 0;""", "    return select(0, count, gap_of(ceiling, f32(i + count - 1) * dc) > 0.0);")
 
 
-def pair_set(edits):
-    """POM 32 against one rewrite of it, three times over."""
+FOUR_PASS_I32 = """        let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;
+        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+            }
+            if (gap.y <= 0.0) {
+                return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
+            }
+            if (gap.z <= 0.0) {
+                return chord_crossing(i + 2, last, c.z, dc, gap.y, gap.z);
+            }
+            return chord_crossing(i + 3, last, c.w, dc, gap.z, gap.w);
+        }
+        gap_before = gap.w;
+        i += 4;"""
+TWO_PASS_I32 = """        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
+        let gap = vec2<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y));
+        if (any(gap <= vec2<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+            }
+            return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
+        }
+        gap_before = gap.y;
+        i += 2;"""
+#: Four samples per pass of the search, as it was before 2026-12-18 (the same crossings, the same pictures).
+FOUR_PER_PASS = (TWO_PASS_I32, FOUR_PASS_I32)
+#: The search as it was before 2026-12-18: four samples per pass, u32 counters.
+BEFORE_2026_12_18 = (FOUR_PER_PASS,) + U32_COUNTERS
+
+
+def planes_pair_set(edits):
+    """POM 4 and 12 (no skipping) and Tatarchuk's 8-32 by angle against one rewrite, twice over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        for label, plane in (("POM 4", _parallax(occlusion=True, min_steps=4, max_steps=4)),
+                             ("POM 12", _parallax(occlusion=True, min_steps=12, max_steps=12)), ("POM 8-32", "parallax-by-angle")):
+            out += [Variant(label + again, plane, PARALLAX), Variant(label + ", rewrite" + again, plane, PARALLAX, {PX: edits})]
+    return out
+
+
+def pair_set(edits, plane="parallax", label="POM 32"):
+    """POM 32 (or another bench plane) against one rewrite of it, three times over."""
     out = [Variant("plain", "plain")]
     for again in ("", " (again)", " (3rd)"):
-        out += [Variant("POM 32" + again, "parallax", PARALLAX), Variant("rewrite" + again, "parallax", PARALLAX, {PX: edits})]
+        out += [Variant(label + again, plane, PARALLAX), Variant("rewrite" + again, plane, PARALLAX, {PX: edits})]
     return out
 
 
@@ -616,9 +659,9 @@ def skip_set():
     out = [Variant("plain", "plain")]
     for again in ("", " (again)"):
         out += [Variant("POM 32" + again, "parallax", PARALLAX),
-                Variant("u32 counters" + again, "parallax", PARALLAX, {PX: U32_COUNTERS}),
-                Variant("u32, unrolled, select" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (UNROLLED_SKIP, SELECTED_TEST)}),
-                Variant("u32, search then one chord" + again, "parallax", PARALLAX, {PX: U32_COUNTERS + (SEARCH_THEN_CHORD,)}),
+                Variant("four per pass, u32" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18}),
+                Variant("4/pass, u32, unrolled, select" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (UNROLLED_SKIP, SELECTED_TEST)}),
+                Variant("4/pass, u32, one chord" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (SEARCH_THEN_CHORD,)}),
                 Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)}),
                 Variant("sample 0 in a pass" + again, "parallax", PARALLAX, {PX: SAMPLE_0_IN_A_PASS})]
     return out
@@ -665,8 +708,12 @@ def reads_set():
 
 
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set, "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS), "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)),
-        "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32))}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set,
+        "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS),
+        "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)), "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32)),
+        "four-per-pass": lambda: pair_set((FOUR_PER_PASS,)), "four-per-pass-others": lambda: planes_pair_set((FOUR_PER_PASS,)),
+        "four-per-pass-by-angle": lambda: pair_set((FOUR_PER_PASS,), "parallax-by-angle", "POM 8-32"),
+        "before": lambda: pair_set(BEFORE_2026_12_18)}
 
 
 def main() -> int:

@@ -99,12 +99,15 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     if (gap_before <= 0.0) {
         return 0.0;
     }
-    // Four samples per pass, all read before any is tested: on lavapipe a pass's own cost (the lanes' exit
-    // masks, the loop test) rivals a sample's. The first crossing among them is the one-at-a-time loop's, so
-    // the result is the same. The plain search's passes start at 1, 5, 9, … ≤ n, so it reads up to sample
-    // `last` and returns the floor (1) if none crosses there. Samples n … last need not cross: f32(n)·(1/n)
-    // can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the crossing is at
-    // n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
+    // Two samples per pass, both read before either is tested: on lavapipe a pass's own cost (the lanes' exit
+    // masks, the loop test) rivals a sample's, but most lanes cross within a few samples of where they start
+    // (past the skipping, or head-on), and passes of four read more than they saved (bench plane, four per
+    // pass against two: POM 32 0.02–0.09× plain slower, 4 steps 0.07–0.11, 12 steps 0.03–0.06, 8–32 by angle
+    // the same). The first crossing in a pass is the one-at-a-time loop's, so the result is the same. The
+    // search reads up to sample `last`, 4·ceil(n / 4) (what passes of four read: the same crossings, the
+    // same pictures), and returns the floor (1) if none crosses there. Samples n … last need not cross:
+    // f32(n)·(1/n) can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the
+    // crossing is at n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
     let last = (n + 3) & ~3;  // 4·ceil(n / 4)
     var i = 1;  // the first sample of the next pass
     if (SKIP_EMPTY) {
@@ -123,22 +126,16 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
         }
     }
     while (i <= last) {
-        let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;
-        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
-        if (any(gap <= vec4<f32>(0.0))) {
+        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
+        let gap = vec2<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y));
+        if (any(gap <= vec2<f32>(0.0))) {
             if (gap.x <= 0.0) {
                 return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
             }
-            if (gap.y <= 0.0) {
-                return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
-            }
-            if (gap.z <= 0.0) {
-                return chord_crossing(i + 2, last, c.z, dc, gap.y, gap.z);
-            }
-            return chord_crossing(i + 3, last, c.w, dc, gap.z, gap.w);
+            return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
         }
-        gap_before = gap.w;
-        i += 4;
+        gap_before = gap.y;
+        i += 2;
     }
     return 1.0;  // no crossing by sample `last` (the floor, as the plain search)
 }
