@@ -566,16 +566,6 @@ TOP_BY_LOG2 = ("        let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, C
                "        let top = min(i32(whole > 1.0) + i32(whole > 2.0) + i32(whole > 4.0), CEILING_LEVELS - 1);")
 
 
-#: The search from sample 0 (the mesh's own uv) in its first pass, not read apart before it: a lane whose
-#: ceilings moved it on never reads it; a crossing there is the mesh itself (carve 0, no chord).
-SAMPLE_0_IN_A_PASS = (("""    var gap_before = gap_at(uv, step, 0.0);
-    if (gap_before <= 0.0) {
-        return 0.0;
-    }""", "    var gap_before = 1.0;"), ("var i = 1;  // the first sample", "var i = 0;  // the first sample"),
-                      ("return chord_crossing(i, last, c.x, dc, gap_before, gap.x);",
-                       "return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);"))
-
-
 #: UNROLLED_SKIP and SELECTED_TEST over the i32 counters.
 UNROLLED_SKIP_I32 = ("""        for (var k = 0; k < SKIP_TESTS; k++) {
             if (top - k >= 0) {
@@ -593,7 +583,7 @@ FOUR_PASS_I32 = """        let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc
         let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
         if (any(gap <= vec4<f32>(0.0))) {
             if (gap.x <= 0.0) {
-                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+                return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);
             }
             if (gap.y <= 0.0) {
                 return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
@@ -609,7 +599,7 @@ TWO_PASS_I32 = """        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
         let gap = vec2<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y));
         if (any(gap <= vec2<f32>(0.0))) {
             if (gap.x <= 0.0) {
-                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+                return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);
             }
             return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
         }
@@ -617,8 +607,28 @@ TWO_PASS_I32 = """        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
         i += 2;"""
 #: Four samples per pass of the search, as it was before 2026-12-18 (the same crossings, the same pictures).
 FOUR_PER_PASS = (TWO_PASS_I32, FOUR_PASS_I32)
-#: The search as it was before 2026-12-18: four samples per pass, u32 counters.
-BEFORE_2026_12_18 = (FOUR_PER_PASS,) + U32_COUNTERS
+#: Sample 0 read apart before the passes for a skipping search too, as before 2026-12-18.
+SAMPLE_0_APART = (("""    // Sample 0 is the mesh's own uv: a crossing there is the mesh itself (carve 0, no chord). The plain search
+    // reads it apart, before its passes from sample 1; a skipping one reads it in its first pass, so a lane its
+    // ceilings moved on never reads it (bench plane, against reading it apart: POM 32 a median 0.05× plain
+    // cheaper, 8–32 by angle 0.05–0.11; without skipping, 4 steps 0.02–0.03 dearer).
+    var gap_before = 1.0;  // the gap at the sample before the next pass: read where a crossing can use it
+    var i = 0;  // the first sample of the next pass
+    if (!SKIP_EMPTY) {
+        gap_before = gap_at(uv, step, 0.0);
+        if (gap_before <= 0.0) {
+            return 0.0;
+        }
+        i = 1;
+    }
+""", """    var gap_before = gap_at(uv, step, 0.0);
+    if (gap_before <= 0.0) {
+        return 0.0;
+    }
+    var i = 1;  // the first sample of the next pass
+"""), ('return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);', 'return chord_crossing(i, last, c.x, dc, gap_before, gap.x);'))
+#: The search as it was before 2026-12-18: sample 0 apart, four samples per pass, u32 counters.
+BEFORE_2026_12_18 = (FOUR_PER_PASS,) + SAMPLE_0_APART + U32_COUNTERS
 
 
 def planes_pair_set(edits):
@@ -628,6 +638,15 @@ def planes_pair_set(edits):
         for label, plane in (("POM 4", _parallax(occlusion=True, min_steps=4, max_steps=4)),
                              ("POM 12", _parallax(occlusion=True, min_steps=12, max_steps=12)), ("POM 8-32", "parallax-by-angle")):
             out += [Variant(label + again, plane, PARALLAX), Variant(label + ", rewrite" + again, plane, PARALLAX, {PX: edits})]
+    return out
+
+
+def skip_tests_set():
+    """POM 32 with 2, 3 (as it is) and 4 ceiling tests before the search, twice over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("POM 32, 3 tests" + again, "parallax", PARALLAX)] + [
+            Variant(f"{k} tests" + again, "parallax", PARALLAX, {PX: (("const SKIP_TESTS: i32 = 3;", f"const SKIP_TESTS: i32 = {k};"),)}) for k in (2, 4)]
     return out
 
 
@@ -663,7 +682,7 @@ def skip_set():
                 Variant("4/pass, u32, unrolled, select" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (UNROLLED_SKIP, SELECTED_TEST)}),
                 Variant("4/pass, u32, one chord" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (SEARCH_THEN_CHORD,)}),
                 Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)}),
-                Variant("sample 0 in a pass" + again, "parallax", PARALLAX, {PX: SAMPLE_0_IN_A_PASS})]
+                Variant("sample 0 apart" + again, "parallax", PARALLAX, {PX: SAMPLE_0_APART})]
     return out
 
 
@@ -709,11 +728,12 @@ def reads_set():
 
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
         "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set,
-        "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_IN_A_PASS),
+        "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_APART),
+        "sample0-others": lambda: planes_pair_set(SAMPLE_0_APART),
         "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)), "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32)),
         "four-per-pass": lambda: pair_set((FOUR_PER_PASS,)), "four-per-pass-others": lambda: planes_pair_set((FOUR_PER_PASS,)),
         "four-per-pass-by-angle": lambda: pair_set((FOUR_PER_PASS,), "parallax-by-angle", "POM 8-32"),
-        "before": lambda: pair_set(BEFORE_2026_12_18)}
+        "before": lambda: pair_set(BEFORE_2026_12_18), "skip-tests": skip_tests_set}
 
 
 def main() -> int:

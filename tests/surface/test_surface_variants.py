@@ -27,7 +27,7 @@ def variants():
     return module
 
 
-@pytest.mark.parametrize("name", ["offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads", "ceiling", "skip", "normal-read", "march-counter", "sample0", "t-rsqrt", "unrolled", "four-per-pass",
+@pytest.mark.parametrize("name", ["offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads", "ceiling", "skip", "normal-read", "march-counter", "sample0", "t-rsqrt", "unrolled", "four-per-pass", "sample0-others", "skip-tests",
                                   "four-per-pass-others", "four-per-pass-by-angle", "before"])
 def test_every_variant_edit_still_applies(variants, name):
     for v in variants.SETS[name]():

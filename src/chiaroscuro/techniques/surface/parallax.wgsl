@@ -95,21 +95,29 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     let n = march_steps(v.z);
     let dc = 1.0 / f32(n);
     let step = -uv_per_carve(v);
-    var gap_before = gap_at(uv, step, 0.0);
-    if (gap_before <= 0.0) {
-        return 0.0;
+    // Sample 0 is the mesh's own uv: a crossing there is the mesh itself (carve 0, no chord). The plain search
+    // reads it apart, before its passes from sample 1; a skipping one reads it in its first pass, so a lane its
+    // ceilings moved on never reads it (bench plane, against reading it apart: POM 32 a median 0.05× plain
+    // cheaper, 8–32 by angle 0.05–0.11; without skipping, 4 steps 0.02–0.03 dearer).
+    var gap_before = 1.0;  // the gap at the sample before the next pass: read where a crossing can use it
+    var i = 0;  // the first sample of the next pass
+    if (!SKIP_EMPTY) {
+        gap_before = gap_at(uv, step, 0.0);
+        if (gap_before <= 0.0) {
+            return 0.0;
+        }
+        i = 1;
     }
     // Two samples per pass, both read before either is tested: on lavapipe a pass's own cost (the lanes' exit
     // masks, the loop test) rivals a sample's, but most lanes cross within a few samples of where they start
     // (past the skipping, or head-on), and passes of four read more than they saved (bench plane, four per
-    // pass against two: POM 32 0.02–0.09× plain slower, 4 steps 0.07–0.11, 12 steps 0.03–0.06, 8–32 by angle
-    // the same). The first crossing in a pass is the one-at-a-time loop's, so the result is the same. The
+    // pass against two: POM 32 a median 0.03× plain slower, 4 steps 0.07–0.11, 12 steps 0.03–0.06, 8–32 by
+    // angle a median 0.03 faster). The first crossing in a pass is the one-at-a-time loop's, so the result is the same. The
     // search reads up to sample `last`, 4·ceil(n / 4) (what passes of four read: the same crossings, the
     // same pictures), and returns the floor (1) if none crosses there. Samples n … last need not cross:
     // f32(n)·(1/n) can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the
     // crossing is at n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
     let last = (n + 3) & ~3;  // 4·ceil(n / 4)
-    var i = 1;  // the first sample of the next pass
     if (SKIP_EMPTY) {
         // From the top, where the ray starts above the field: SKIP_TESTS ceiling reads, from the finest level
         // that reaches the whole search down, each from where the one before left off, landing on the last
@@ -130,7 +138,7 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
         let gap = vec2<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y));
         if (any(gap <= vec2<f32>(0.0))) {
             if (gap.x <= 0.0) {
-                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+                return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);
             }
             return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
         }
