@@ -97,7 +97,7 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
     let step = -uv_per_carve(v);
     // Sample 0 is the mesh's own uv: a crossing there is the mesh itself (carve 0, no chord). The plain search
     // reads it apart, before its passes from sample 1; a skipping one reads it in its first pass, so a lane its
-    // ceilings moved on never reads it (bench plane, against reading it apart: POM 32 a median 0.05× plain
+    // ceilings moved on never reads it (bench plane, against reading it apart: POM 32 a median 0.06× plain
     // cheaper, 8–32 by angle 0.05–0.11; without skipping, 4 steps 0.02–0.03 dearer).
     var gap_before = 1.0;  // the gap at the sample before the next pass: read where a crossing can use it
     var i = 0;  // the first sample of the next pass
