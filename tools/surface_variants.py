@@ -8,9 +8,11 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler|reads|ceiling|skip|normal-read|march-counter|sample0|t-rsqrt|
-        unrolled|four-per-pass|four-per-pass-others|four-per-pass-by-angle|before
-        [--frames 10]"""
+    python tools/surface_variants.py SET [--frames 10]
+SET: offset, occlusion, distance, coarse, normal, frame, sampler (the pieces of each slot); reads, normal-read (the
+maps' read forms); ceiling, skip, skip-tests, sample0[-others], four-per-pass[-others, -by-angle], one-per-pass[-others],
+unrolled, before (the POM search's rewrites; before: the search as it was before 2026-12-18); march-counter,
+t-rsqrt (tried on the distance map and the normal and bump maps' frame)."""
 
 from __future__ import annotations
 
@@ -605,6 +607,14 @@ TWO_PASS_I32 = """        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
         }
         gap_before = gap.y;
         i += 2;"""
+#: One sample per pass (the one-at-a-time loop itself).
+ONE_PER_PASS = (TWO_PASS_I32, """        let c = f32(i) * dc;
+        let gap = gap_at(uv, step, c);
+        if (gap <= 0.0) {
+            return select(chord_crossing(i, last, c, dc, gap_before, gap), 0.0, i == 0);
+        }
+        gap_before = gap;
+        i += 1;""")
 #: Four samples per pass of the search, as it was before 2026-12-18 (the same crossings, the same pictures).
 FOUR_PER_PASS = (TWO_PASS_I32, FOUR_PASS_I32)
 #: Sample 0 read apart before the passes for a skipping search too, as before 2026-12-18.
@@ -733,7 +743,8 @@ SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_s
         "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)), "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32)),
         "four-per-pass": lambda: pair_set((FOUR_PER_PASS,)), "four-per-pass-others": lambda: planes_pair_set((FOUR_PER_PASS,)),
         "four-per-pass-by-angle": lambda: pair_set((FOUR_PER_PASS,), "parallax-by-angle", "POM 8-32"),
-        "before": lambda: pair_set(BEFORE_2026_12_18), "skip-tests": skip_tests_set}
+        "before": lambda: pair_set(BEFORE_2026_12_18), "skip-tests": skip_tests_set,
+        "one-per-pass": lambda: pair_set((ONE_PER_PASS,)), "one-per-pass-others": lambda: planes_pair_set((ONE_PER_PASS,))}
 
 
 def main() -> int:

@@ -27,8 +27,16 @@ def variants():
     return module
 
 
-@pytest.mark.parametrize("name", ["offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads", "ceiling", "skip", "normal-read", "march-counter", "sample0", "t-rsqrt", "unrolled", "four-per-pass", "sample0-others", "skip-tests",
-                                  "four-per-pass-others", "four-per-pass-by-angle", "before"])
+SETS = ("offset", "occlusion", "distance", "coarse", "normal", "frame", "sampler", "reads", "ceiling", "skip", "normal-read",
+        "march-counter", "sample0", "sample0-others", "t-rsqrt", "unrolled", "four-per-pass", "four-per-pass-others",
+        "four-per-pass-by-angle", "one-per-pass", "one-per-pass-others", "skip-tests", "before")
+
+
+def test_every_set_is_checked(variants):
+    assert sorted(variants.SETS) == sorted(SETS)
+
+
+@pytest.mark.parametrize("name", SETS)
 def test_every_variant_edit_still_applies(variants, name):
     for v in variants.SETS[name]():
         if v.slot:

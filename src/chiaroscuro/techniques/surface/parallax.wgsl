@@ -48,7 +48,7 @@ fn uv_per_carve(d: vec3<f32>) -> vec2<f32> {
 
 // Steps of a march along a tangent-space ray: many at grazing angles, few head-on.
 // Step counts and indices are i32, not u32: AVX2 has no unsigned compare nor u32 ↔ f32 conversion, which
-// lavapipe emulates (u32 counters cost POM 32 0.04–0.2× a plain frame more, bench plane).
+// lavapipe emulates (u32 counters cost POM 32 a median 0.075× a plain frame more, twelve pairs, bench plane).
 fn march_steps(cos_theta: f32) -> i32 {
     return max(1, i32(round(mix(f32(MAX_STEPS), f32(MIN_STEPS), clamp(cos_theta, 0.0, 1.0)))));
 }
@@ -109,12 +109,13 @@ fn occlusion_carve(uv: vec2<f32>, v: vec3<f32>) -> f32 {
         i = 1;
     }
     // Two samples per pass, both read before either is tested: on lavapipe a pass's own cost (the lanes' exit
-    // masks, the loop test) rivals a sample's, but most lanes cross within a few samples of where they start
-    // (past the skipping, or head-on), and passes of four read more than they saved (bench plane, four per
-    // pass against two: POM 32 a median 0.03× plain slower, 4 steps 0.07–0.11, 12 steps 0.03–0.06, 8–32 by
-    // angle a median 0.03 faster). The first crossing in a pass is the one-at-a-time loop's, so the result is the same. The
-    // search reads up to sample `last`, 4·ceil(n / 4) (what passes of four read: the same crossings, the
-    // same pictures), and returns the floor (1) if none crosses there. Samples n … last need not cross:
+    // masks, the loop test) rivals a sample's (one per pass: POM 32 0.13–0.16× plain slower), but most lanes
+    // cross within a few samples of where they start (past the skipping, or head-on), and passes of four read
+    // more than they saved (bench plane, four per pass against two: POM 32 a median 0.03× plain slower, 4
+    // steps 0.07–0.11, 12 steps 0.03–0.06, 8–32 by angle a median 0.03 faster). The first crossing in a pass
+    // is the one-at-a-time loop's, so the result is the same. The search reads up to sample `last`,
+    // 4·ceil(n / 4) (what passes of four read: the same crossings, the same pictures), and returns the floor
+    // (1) if none crosses there. Samples n … last need not cross:
     // f32(n)·(1/n) can fall an ulp short of 1, so over a height of exactly 0 the gap at n is +ulp and the
     // crossing is at n + 1. A skipping search lands its passes elsewhere, so it too reads up to `last`, not n.
     let last = (n + 3) & ~3;  // 4·ceil(n / 4)
