@@ -8,7 +8,11 @@ so the package's files are untouched) and optionally module attributes swapped w
 (another texture format, another sampler).  Variants change the image: they measure cost, not correctness.
 Per variant: median GPU ms, the median of per-round ratios to plain with p25-p75, the CPU-time ratio, and the
 largest 8-bit difference from the set's first detail variant.  Usage:
-    python tools/surface_variants.py offset|occlusion|distance|coarse|normal|frame|sampler [--frames 10]"""
+    python tools/surface_variants.py SET [--frames 10]
+SET: offset, occlusion, distance, coarse, normal, frame, sampler (the pieces of each slot); reads, normal-read (the
+maps' read forms); ceiling, skip, skip-tests, sample0[-others], four-per-pass[-others, -by-angle], one-per-pass[-others],
+unrolled, before (the POM search's rewrites; before: the search as it was before 2026-12-18); march-counter,
+t-rsqrt (tried on the distance map and the normal and bump maps' frame)."""
 
 from __future__ import annotations
 
@@ -124,7 +128,7 @@ NO_MOVED_POSITION = ("let position = in.world + f.scale * from_tangent(f, vec3<f
 NO_VIEW_IN_TANGENT_SPACE = ("let v = to_tangent(f, toward_eye(in.world));", "let v = vec3<f32>(0.1, 0.2, 0.9);")
 NO_SKIP = ("if (SKIP_EMPTY) {", "if (false) {")
 #: The ceiling reads and their arithmetic done, their result dropped (a runtime test the compiler cannot fold).
-SKIP_NOTHING = ("        return count;\n    }\n    return 0u;", "        return select(count, 0u, detail.texel.z > 0.0);\n    }\n    return 0u;")
+SKIP_NOTHING = ("        return count;\n    }\n    return 0;", "        return select(count, 0, detail.texel.z > 0.0);\n    }\n    return 0;")
 ITERATIONS = "for (var i = 0u; i < ITERATIONS; i++) {"
 NO_MARCH = (ITERATIONS, "for (var i = 0u; i < 0u; i++) {")
 DISTANCE_READ = """    let s = clamp(q.z, 0.0, march.slices.y);
@@ -368,6 +372,14 @@ def _normal_from(expr: str) -> dict:
     return {"normal_map.wgsl": ((MAPPED, f"    let n = toward_viewer({expr}, true);"),)}
 
 
+def _float32_normal_map():
+    """The normal map slot given an rgba32float copy of the material's map (its bytes / 255: the same texels)."""
+    def view(gpu, material):
+        return ((2, by_identity(gpu.cache("surface_maps"), (material.normal_map,), "normal map 32", lambda: gpu.texture(
+            (material.normal_map.astype(np.float32) / np.float32(255.0)), "rgba32float", "normal map 32"))),)
+    return ((maps, "normal_map_resources", view),)
+
+
 def normal_set():
     nm = (maps, "NORMAL_MAP_SLOT")
     return [Variant("plain", "plain"), Variant("normal map", "normal-map", nm),
@@ -384,6 +396,7 @@ def normal_set():
             Variant("1 level, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}),
             Variant("mipmapped, level 0", "normal-map", nm, swaps=_mipmapped_maps()),
             Variant("mipmapped, textureSample", "normal-map", nm, {FRAME: (IMPLICIT_LOD_READ,)}, swaps=_mipmapped_maps()),
+            Variant("rgba32float map", "normal-map", nm, swaps=_float32_normal_map()),
             Variant("- its read", "normal-map", nm, {FRAME: (NO_NORMAL_READ,)}),
             Variant("vertex-frame (no map)", "vertex-frame")]
 
@@ -416,8 +429,322 @@ def sampler_set():
     return out
 
 
+# --------------------------------------------------------------------------- the reads' forms (issue 10, 2026-12-18)
+
+#: The height as textureGather of the four texels + bilinear weights of our own: gathered at the centre of the
+#: 2×2 footprint the weights belong to (half a texel from any texel edge, so the GPU's coordinate rounding
+#: cannot pick another footprint), wrapping by the sampler.
+GATHERED_HEIGHT = (HEIGHT_READ, """let x = texture_uv(uv) * detail.texel.zw - 0.5;
+    let i = floor(x);
+    let f = x - i;
+    let g = textureGather(0, height_map, detail_sampler, (i + 1.0) / detail.texel.zw);
+    return mix(mix(g.w, g.z, f.x), mix(g.x, g.y, f.x), f.y);""")
+
+
+def _float32_views(module_attributes):
+    """(module, attribute) view functions of detail.py swapped for float32 copies of the same float16 texels
+    (r16float → r32float, rg16float → rg32float; filterable: the device has float32-filterable)."""
+    from chiaroscuro.techniques.surface import detail
+    out = []
+    for module, attribute in module_attributes:
+        # Keyed by label, not format: the ceiling atlas is an r32float of the same array.
+        if attribute == "height_view":
+            f = lambda gpu, h: by_identity(gpu.cache("surface_maps"), (h,), "height field 32", lambda: gpu.texture(
+                h.astype(np.float16).astype(np.float32)[..., None], "r32float", "height field 32"))
+        else:
+            f = lambda gpu, h: by_identity(gpu.cache("surface_maps"), (h,), "height slope 32", lambda: gpu.texture(
+                detail.height_slope_texels(h).astype(np.float32), "rg32float", "height slope 32"))
+        out.append((module, attribute, f))
+    return tuple(out)
+
+
+def _float32_pairs():
+    """distance_map's per-draw volume as rg32float slice pairs (the float16 values, widened)."""
+    base = distance_map._per_draw
+
+    def per_draw(gpu, choice, mesh):
+        cache = gpu.cache("surface_maps")
+        key = ("distance-map-32", id(choice), id(mesh))
+        if key not in cache:
+            _, march = base(gpu, choice, mesh)
+            pairs = distance_map.slice_pairs(distance_map.volume_texels(distance_map.material_volume(choice, mesh))).astype(np.float32)
+            cache[key] = (gpu.texture_layers(pairs, "rg32float", label="distance volume 32"), march)
+        return cache[key]
+    return ((distance_map, "_per_draw", per_draw),)
+
+
+CEILING_READ = "textureLoad(height_ceiling, ceiling_origin(level, size) + min(texel, cells - 1), 0).r"
+#: The ceiling's texel load replaced by arithmetic of its coordinates (with SKIP_NOTHING: its cost alone).
+NO_CEILING_READ = (CEILING_READ, "(0.5 + 1e-6 * f32(dot(ceiling_origin(level, size) + min(texel, cells - 1), vec2<i32>(1))))")
+
+
+#: empty_samples' test without the short-circuit (count = 0 returns 0 either way: i + count − 1 = i − 1 ≥ 0).
+SELECTED_TEST = ("""    if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {
+        return count;
+    }
+    return 0u;""", "    return select(0u, count, gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0);")
+SKIP_LOOP = """        for (var k = 0; k < SKIP_TESTS; k++) {
+            if (top - k >= 0) {
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;
+            }
+        }"""
+#: The three ceiling tests written out, each read on every lane (as the masked if did), its skip selected.
+UNROLLED_SKIP = (SKIP_LOOP, "".join(f"""
+        i += select(0u, max(empty_samples(uv, step, i, dc, n, per_span, max(top - {k}, 0)), 1u) - 1u, top >= {k});""" for k in range(3)))
+
+
+def ceiling_set():
+    """What the skipping's ceiling tests cost: all of them, less their loads, with their results dropped."""
+    return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
+            Variant("POM 32 - skipping", "parallax", PARALLAX, {PX: (NO_SKIP,)}),
+            Variant("POM 32, skips nothing", "parallax", PARALLAX, {PX: (SKIP_NOTHING,)}),
+            Variant("skips nothing, no ceiling load", "parallax", PARALLAX, {PX: (SKIP_NOTHING, NO_CEILING_READ)})]
+
+
+SEARCH_LOOP = """    while (i <= last) {
+        let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return chord_crossing(i, last, c.x, dc, gap_before, gap.x);
+            }
+            if (gap.y <= 0.0) {
+                return chord_crossing(i + 1u, last, c.y, dc, gap.x, gap.y);
+            }
+            if (gap.z <= 0.0) {
+                return chord_crossing(i + 2u, last, c.z, dc, gap.y, gap.z);
+            }
+            return chord_crossing(i + 3u, last, c.w, dc, gap.z, gap.w);
+        }
+        gap_before = gap.w;
+        i += 4u;
+    }
+    return 1.0;  // no crossing by sample `last` (the floor, as the plain search)"""
+#: The pass that finds a crossing only breaks; the crossing's chord (one division) is computed once after the
+#: loop from the pass's gaps: the same expression with the same operands, so the same bits.
+SEARCH_THEN_CHORD = (SEARCH_LOOP, """    var c = vec4<f32>(0.0);
+    var gap = vec4<f32>(1.0);  // no crossing: the floor, where no pass runs
+    while (i <= last) {
+        c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;
+        gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            break;
+        }
+        gap_before = gap.w;
+        i += 4u;
+    }
+    let hit = gap <= vec4<f32>(0.0);
+    // The pass's first crossing: sample i + m, with the gaps either side of it.
+    let m = select(select(select(3u, 2u, hit.z), 1u, hit.y), 0u, hit.x);
+    let before = select(select(select(gap.z, gap.y, hit.z), gap.x, hit.y), gap_before, hit.x);
+    let after = select(select(select(gap.w, gap.z, hit.z), gap.y, hit.y), gap.x, hit.x);
+    let cm = select(select(select(c.w, c.z, hit.z), c.y, hit.y), c.x, hit.x);
+    return select(1.0, chord_crossing(i + m, last, cm, dc, before, after), any(hit));""")
+
+
+#: parallax.wgsl's step counters as they were, u32 (AVX2 has no unsigned compare or u32 <-> f32 conversion, so
+#: lavapipe emulates them; the search's counters are i32 since 2026-12-18): the rewrites measured before that
+#: apply over it.
+U32_COUNTERS = (
+    ('fn march_steps(cos_theta: f32) -> i32 {\n    return max(1, i32(round(', 'fn march_steps(cos_theta: f32) -> u32 {\n    return max(1u, u32(round('),
+    ('fn chord_crossing(j: i32, last: i32,', 'fn chord_crossing(j: u32, last: u32,'),
+    ('i: i32, dc: f32, n: i32, per_span: f32, level: i32) -> i32 {', 'i: u32, dc: f32, n: u32, per_span: f32, level: i32) -> u32 {'),
+    ('let count = min(i32(max(min(reach, room), 0.0)), n + 1 - i);', 'let count = min(u32(max(min(reach, room), 0.0)), n + 1u - i);'),
+    ('if (count > 0 && gap_of(ceiling, f32(i + count - 1) * dc) > 0.0) {', 'if (count > 0u && gap_of(ceiling, f32(i + count - 1u) * dc) > 0.0) {'),
+    ('    return 0;\n}', '    return 0u;\n}'),
+    ('let last = (n + 3) & ~3;  // 4·ceil(n / 4)', 'let last = 4u * ((n + 3u) / 4u);'),
+    ('var i = 1;  // the first sample', 'var i = 1u;  // the first sample'),
+    ('i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1) - 1;', 'i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1u) - 1u;'),
+    ('let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;', 'let c = vec4<f32>(f32(i), f32(i + 1u), f32(i + 2u), f32(i + 3u)) * dc;'),
+    ('chord_crossing(i + 1,', 'chord_crossing(i + 1u,'),
+    ('chord_crossing(i + 2,', 'chord_crossing(i + 2u,'),
+    ('chord_crossing(i + 3,', 'chord_crossing(i + 3u,'),
+    ('        i += 4;', '        i += 4u;'),
+    ('for (var i = 1; i < n; i++) {', 'for (var i = 1u; i < n; i++) {'),
+)
+
+TOP_BY_LOG2 = ("        let top = clamp(i32(ceil(log2(f32(n) / per_span))), 0, CEILING_LEVELS - 1);",
+               "        let whole = f32(n) * max(max(abs(step.x) * detail.texel.z, abs(step.y) * detail.texel.w) * dc, 1.0e-6);\n"
+               "        let top = min(i32(whole > 1.0) + i32(whole > 2.0) + i32(whole > 4.0), CEILING_LEVELS - 1);")
+
+
+#: UNROLLED_SKIP and SELECTED_TEST over the i32 counters.
+UNROLLED_SKIP_I32 = ("""        for (var k = 0; k < SKIP_TESTS; k++) {
+            if (top - k >= 0) {
+                i += max(empty_samples(uv, step, i, dc, n, per_span, top - k), 1) - 1;
+            }
+        }""", "".join(f"""
+        i += select(0, max(empty_samples(uv, step, i, dc, n, per_span, max(top - {k}, 0)), 1) - 1, top >= {k});""" for k in range(3)))
+SELECTED_TEST_I32 = ("""    if (count > 0 && gap_of(ceiling, f32(i + count - 1) * dc) > 0.0) {
+        return count;
+    }
+    return 0;""", "    return select(0, count, gap_of(ceiling, f32(i + count - 1) * dc) > 0.0);")
+
+
+FOUR_PASS_I32 = """        let c = (f32(i) + vec4<f32>(0.0, 1.0, 2.0, 3.0)) * dc;
+        let gap = vec4<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y), gap_at(uv, step, c.z), gap_at(uv, step, c.w));
+        if (any(gap <= vec4<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);
+            }
+            if (gap.y <= 0.0) {
+                return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
+            }
+            if (gap.z <= 0.0) {
+                return chord_crossing(i + 2, last, c.z, dc, gap.y, gap.z);
+            }
+            return chord_crossing(i + 3, last, c.w, dc, gap.z, gap.w);
+        }
+        gap_before = gap.w;
+        i += 4;"""
+TWO_PASS_I32 = """        let c = (f32(i) + vec2<f32>(0.0, 1.0)) * dc;
+        let gap = vec2<f32>(gap_at(uv, step, c.x), gap_at(uv, step, c.y));
+        if (any(gap <= vec2<f32>(0.0))) {
+            if (gap.x <= 0.0) {
+                return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);
+            }
+            return chord_crossing(i + 1, last, c.y, dc, gap.x, gap.y);
+        }
+        gap_before = gap.y;
+        i += 2;"""
+#: One sample per pass (the one-at-a-time loop itself).
+ONE_PER_PASS = (TWO_PASS_I32, """        let c = f32(i) * dc;
+        let gap = gap_at(uv, step, c);
+        if (gap <= 0.0) {
+            return select(chord_crossing(i, last, c, dc, gap_before, gap), 0.0, i == 0);
+        }
+        gap_before = gap;
+        i += 1;""")
+#: Four samples per pass of the search, as it was before 2026-12-18 (the same crossings, the same pictures).
+FOUR_PER_PASS = (TWO_PASS_I32, FOUR_PASS_I32)
+#: Sample 0 read apart before the passes for a skipping search too, as before 2026-12-18.
+SAMPLE_0_APART = (("""    // Sample 0 is the mesh's own uv: a crossing there is the mesh itself (carve 0, no chord). The plain search
+    // reads it apart, before its passes from sample 1; a skipping one reads it in its first pass, so a lane its
+    // ceilings moved on never reads it (bench plane, against reading it apart: POM 32 a median 0.06× plain
+    // cheaper, 8–32 by angle 0.05–0.11; without skipping, 4 steps 0.02–0.03 dearer).
+    var gap_before = 1.0;  // the gap at the sample before the next pass: read where a crossing can use it
+    var i = 0;  // the first sample of the next pass
+    if (!SKIP_EMPTY) {
+        gap_before = gap_at(uv, step, 0.0);
+        if (gap_before <= 0.0) {
+            return 0.0;
+        }
+        i = 1;
+    }
+""", """    var gap_before = gap_at(uv, step, 0.0);
+    if (gap_before <= 0.0) {
+        return 0.0;
+    }
+    var i = 1;  // the first sample of the next pass
+"""), ('return select(chord_crossing(i, last, c.x, dc, gap_before, gap.x), 0.0, i == 0);', 'return chord_crossing(i, last, c.x, dc, gap_before, gap.x);'))
+#: The search as it was before 2026-12-18: sample 0 apart, four samples per pass, u32 counters.
+BEFORE_2026_12_18 = (FOUR_PER_PASS,) + SAMPLE_0_APART + U32_COUNTERS
+
+
+def planes_pair_set(edits):
+    """POM 4 and 12 (no skipping) and Tatarchuk's 8-32 by angle against one rewrite, twice over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        for label, plane in (("POM 4", _parallax(occlusion=True, min_steps=4, max_steps=4)),
+                             ("POM 12", _parallax(occlusion=True, min_steps=12, max_steps=12)), ("POM 8-32", "parallax-by-angle")):
+            out += [Variant(label + again, plane, PARALLAX), Variant(label + ", rewrite" + again, plane, PARALLAX, {PX: edits})]
+    return out
+
+
+def skip_tests_set():
+    """POM 32 with 2, 3 (as it is) and 4 ceiling tests before the search, twice over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("POM 32, 3 tests" + again, "parallax", PARALLAX)] + [
+            Variant(f"{k} tests" + again, "parallax", PARALLAX, {PX: (("const SKIP_TESTS: i32 = 3;", f"const SKIP_TESTS: i32 = {k};"),)}) for k in (2, 4)]
+    return out
+
+
+def pair_set(edits, plane="parallax", label="POM 32"):
+    """POM 32 (or another bench plane) against one rewrite of it, three times over."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)", " (3rd)"):
+        out += [Variant(label + again, plane, PARALLAX), Variant("rewrite" + again, plane, PARALLAX, {PX: edits})]
+    return out
+
+
+#: |t′| as |t′|²·inverseSqrt(|t′|²) (lavapipe: a reciprocal-square-root estimate refined, against a full sqrt).
+T_LENGTH_BY_RSQRT = ("(v.z * sqrt(dot(t, t))) * n", "(v.z * (dot(t, t) * inverseSqrt(dot(t, t)))) * n")
+
+
+def frame_pair_set(edits):
+    """The normal and the bump map against one rewrite of their frame, twice over."""
+    nm, bump = (maps, "NORMAL_MAP_SLOT"), (maps, "BUMP_MAP_SLOT")
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("normal map" + again, "normal-map", nm), Variant("nm, rewrite" + again, "normal-map", nm, {FRAME: edits}),
+                Variant("bump map" + again, "bump-map", bump), Variant("bump, rewrite" + again, "bump-map", bump, {FRAME: edits})]
+    return out
+
+
+def skip_set():
+    """The POM search's rewrites (the same pictures), twice over: the u32 counters it had, and over those the
+    ceiling tests unrolled with their test a select, and the crossing's chord computed once after the loop."""
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("POM 32" + again, "parallax", PARALLAX),
+                Variant("four per pass, u32" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18}),
+                Variant("4/pass, u32, unrolled, select" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (UNROLLED_SKIP, SELECTED_TEST)}),
+                Variant("4/pass, u32, one chord" + again, "parallax", PARALLAX, {PX: BEFORE_2026_12_18 + (SEARCH_THEN_CHORD,)}),
+                Variant("top level by comparisons" + again, "parallax", PARALLAX, {PX: (TOP_BY_LOG2,)}),
+                Variant("sample 0 apart" + again, "parallax", PARALLAX, {PX: SAMPLE_0_APART})]
+    return out
+
+
+def normal_read_set():
+    """The normal map's read as it is (rgba8unorm), from an rgba32float copy, and xy only with z rebuilt, twice over."""
+    nm = (maps, "NORMAL_MAP_SLOT")
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("normal map" + again, "normal-map", nm), Variant("rgba32float map" + again, "normal-map", nm, swaps=_float32_normal_map()),
+                Variant("rgba8, xy read, z rebuilt" + again, "normal-map", nm, {FRAME: (XY_READ,)})]
+    return out
+
+
+#: The march's loop counter i32 (the POM search's saving: lavapipe emulates unsigned compares on AVX2).
+I32_MARCH = (ITERATIONS, "for (var i = 0; i < i32(ITERATIONS); i++) {")
+
+
+def march_counter_set():
+    out = [Variant("plain", "plain")]
+    for again in ("", " (again)"):
+        out += [Variant("distance map 16" + again, "distance-map", DISTANCE),
+                Variant("i32 counter" + again, "distance-map", DISTANCE, {DM: (I32_MARCH,)})]
+    return out
+
+
+def reads_set():
+    """Each map's read in the forms the 2026-12-18 microbenchmark priced: gathered heights, float32 copies."""
+    px_h, px_s = _float32_views(((parallax, "height_view"),)), _float32_views(((parallax, "height_slope_view"),))
+    dm_s = _float32_views(((distance_map, "height_slope_view"),))
+    bump_s = _float32_views(((maps, "height_slope_view"),))
+    bump = (maps, "BUMP_MAP_SLOT")
+    return [Variant("plain", "plain"), Variant("POM 32", "parallax", PARALLAX),
+            Variant("POM 32, r16f gathered", "parallax", PARALLAX, {FRAME: (GATHERED_HEIGHT,)}),
+            Variant("POM 32, r32f heights", "parallax", PARALLAX, swaps=px_h),
+            Variant("POM 32, r32f gathered", "parallax", PARALLAX, {FRAME: (GATHERED_HEIGHT,)}, swaps=px_h),
+            Variant("POM 32, rg32f slope", "parallax", PARALLAX, swaps=px_s),
+            Variant("distance map 16", "distance-map", DISTANCE),
+            Variant("dm, rg32f pairs", "distance-map", DISTANCE, swaps=_float32_pairs()),
+            Variant("dm, rg32f slope", "distance-map", DISTANCE, swaps=dm_s),
+            Variant("bump map", "bump-map", bump),
+            Variant("bump, rg32f slope", "bump-map", bump, swaps=bump_s)]
+
+
 SETS = {"offset": offset_set, "occlusion": occlusion_set, "distance": distance_set, "coarse": coarse_set, "normal": normal_set,
-        "frame": frame_set, "sampler": sampler_set}
+        "frame": frame_set, "sampler": sampler_set, "reads": reads_set, "ceiling": ceiling_set, "skip": skip_set,
+        "normal-read": normal_read_set, "march-counter": march_counter_set, "sample0": lambda: pair_set(SAMPLE_0_APART),
+        "sample0-others": lambda: planes_pair_set(SAMPLE_0_APART),
+        "t-rsqrt": lambda: frame_pair_set((T_LENGTH_BY_RSQRT,)), "unrolled": lambda: pair_set((UNROLLED_SKIP_I32, SELECTED_TEST_I32)),
+        "four-per-pass": lambda: pair_set((FOUR_PER_PASS,)), "four-per-pass-others": lambda: planes_pair_set((FOUR_PER_PASS,)),
+        "four-per-pass-by-angle": lambda: pair_set((FOUR_PER_PASS,), "parallax-by-angle", "POM 8-32"),
+        "before": lambda: pair_set(BEFORE_2026_12_18), "skip-tests": skip_tests_set,
+        "one-per-pass": lambda: pair_set((ONE_PER_PASS,)), "one-per-pass-others": lambda: planes_pair_set((ONE_PER_PASS,))}
 
 
 def main() -> int:
