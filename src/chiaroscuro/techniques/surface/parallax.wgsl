@@ -32,8 +32,8 @@ const MIN_COS: f32 = 1.0e-3;
 // shadow ray: the linear search's own error must not shadow the surface it found (0.02 visibly shrank
 // shadows: test_self_shadow_darkens_what_the_field_hides).
 const SHADOW_BIAS: f32 = 0.005;
-// Ceiling reads before the POM search reads heights (occlusion_carve): on the bench plane 3 cut the
-// heights read per fragment from 19.2 to 8.7; more found little more.
+// Ceiling reads before the POM search reads heights (occlusion_carve): on the bench plane at 32 steps 3 cut the
+// heights read per fragment from 18.2 to 6.7 (8–32 steps by angle: 8.3 to 4.2); more found little more.
 const SKIP_TESTS: i32 = 3;
 
 fn surface_vertex(v: VertexIn, tangent: vec4<f32>) -> SurfaceVarying {
