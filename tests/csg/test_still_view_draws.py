@@ -272,3 +272,20 @@ def test_no_certain_facing_is_one_the_rasterisers_snapping_flips(seed):
     wrong = int((_drawn_slivers(positions, "back", width, height) & back).sum()) \
         + int((_drawn_slivers(positions, "front", width, height) & front).sum())
     assert wrong == 0, f"{wrong} of {len(back)} slivers: certain on the CPU, the GPU draws the other side"
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_replayed_depth_passes_keep_the_frame_bit_identical(renderer, case, monkeypatch):
+    """From a sampled plan's first frame its depth passes' commands are kept with the plan (stage._replayed) and
+    later frames of the view repeat them: the third frame is the second, bit for bit, and so is a third frame
+    that encodes every draw again."""
+    node, algo, eye = CASES[case]
+    second, plan = _two_frames(renderer, node, algo, eye)
+    assert plan.sampled and plan.recorded
+    picture = _picture(second)
+    third = renderer.render(second._scene, second.camera, RECIPES[algo])
+    _assert_same(picture, _picture(third))
+    monkeypatch.setattr(stage, "_replayed", lambda plan, key, frame_group, rp, encode: encode(rp))
+    again, _ = _two_frames(renderer, node, algo, eye)
+    fresh = renderer.render(again._scene, again.camera, RECIPES[algo])
+    _assert_same(picture, _picture(fresh))

@@ -361,6 +361,8 @@ class FramePlan:
     #: Per shading draw, the pixel box it shades in (scs.sample_boxes), from the plan's second use: the shading
     #: pass scissors it there.  A draw missing here is drawn unscissored.
     shade_boxes: dict = field(default_factory=dict)
+    #: The depth passes' commands as recorded once the plan is sampled (`_replayed`): pass key -> (frame group, ops).
+    recorded: dict = field(default_factory=dict)
 
     @property
     def union_rect(self):
@@ -663,8 +665,8 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     first = target()
     if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
-        writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
-        scs.encode_product(writer, plan.products[0])
+        _replayed(plan, "scs", frame_group, rp,
+                  lambda rp: scs.encode_product(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan), plan.products[0]))
         rp.end()
         return
     pending: list = []
@@ -684,17 +686,49 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
         rp.end()
         pending.clear()
 
-    for product in plan.products:
+    for p, product in enumerate(plan.products):
         module = scs if product.algorithm == "scs" else goldfeather
-        for job in module.scratch_jobs(product):
+        for j, job in enumerate(module.scratch_jobs(product)):
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
-            writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
-            job(writer)
+            _replayed(plan, (p, j), frame_group, rp, lambda rp: job(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)))
             rp.end()
             pending.append(product.rect)
             if len(pending) == MERGE_LAYERS:
                 merge()
     merge()
+
+
+class _Recorder:
+    """Stands in for a render pass: forwards every call and keeps (method, args) for `_replayed`."""
+
+    def __init__(self, rp):
+        self._rp, self.ops = rp, []
+
+    def __getattr__(self, name):
+        method = getattr(type(self._rp), name)
+
+        def call(*args):
+            self.ops.append((method, args))
+            return method(self._rp, *args)
+        return call
+
+
+def _replayed(plan: FramePlan, key, frame_group, rp, encode):
+    """encode(rp) records a depth pass's draws (pipelines, groups, buffers, scissors, stencil references: all of
+    them the plan's or the scene tables'); once the plan is sampled (its draws final), the calls are kept with the
+    plan and later frames of the view repeat them as they were, without planning a draw again.  A new frame group
+    records afresh."""
+    if not plan.sampled:
+        encode(rp)
+        return
+    kept = plan.recorded.get(key)
+    if kept is not None and kept[0] is frame_group:
+        for method, args in kept[1]:
+            method(rp, *args)
+        return
+    recorder = _Recorder(rp)
+    encode(recorder)
+    plan.recorded[key] = (frame_group, recorder.ops)
 
 
 #: The CSG primitives' vertex entries (csg_forward.wgsl): vs_csg_forward + the suffix of the forward pass's
