@@ -1,6 +1,7 @@
 """What a still view's frames draw differently (its plan's second use, stage.plan_frame): CPU back-face culling
-(techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw) and
-push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth).
+(techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw),
+push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth), shading draws
+of only the triangles that may pass `equal` (facing.may_pass_equal) and the depth passes replayed.
 
 Checked: the per-triangle facing against the eye's side of each triangle's plane in world space (a different
 formula: no projection, no clip space); frames with each switched off bit-identical to frames with all on
@@ -141,6 +142,7 @@ def _assert_same(a, b):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkeypatch):
     node, algo, eye = CASES[case]
+    monkeypatch.setattr(stage, "CULL_SHADING", False)  # the facing ranges alone (shading's own: below)
     culled, plan = _two_frames(renderer, node, algo, eye)
     assert plan.facing is not None
     tables = stage.scene_tables(renderer.gpu, culled._scene, algo)
@@ -289,3 +291,27 @@ def test_replayed_depth_passes_keep_the_frame_bit_identical(renderer, case, monk
     again, _ = _two_frames(renderer, node, algo, eye)
     fresh = renderer.render(again._scene, again.camera, RECIPES[algo])
     _assert_same(picture, _picture(fresh))
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs", "union minus a cylinder, scs (two products)"])
+def test_shading_only_triangles_that_may_pass_keeps_the_frame_bit_identical(renderer, case, monkeypatch):
+    """A still view's shading draws submit only the triangles that may pass `equal` on their product's depth
+    (facing.may_pass_equal on the depth read back after sampling): fewer than CPU culling keeps, and the frame
+    is the frame without it, bit for bit."""
+    node, algo, eye = CASES[case]
+    pruned, plan = _two_frames(renderer, node, algo, eye)
+    culls = {"front": stage.SHADE_FRONT.cull, "back": stage.SHADE_BACK.cull}
+    full = sum(plan.facing.range(r, culls[side])[1] for r, side, _ in plan.shade_draws)
+    kept = sum((plan.facing.range(("shade", r), culls[side]) or plan.facing.range(r, culls[side]))[1]
+               for r, side, _ in plan.shade_draws)
+    print(f"{case}: shading draws submit {kept // 3} of {full // 3} triangles")
+    # Two products shade the cylinder, which then keeps its whole range.
+    assert kept < (0.97 if "two products" in case else 0.8) * full
+    assert all("depth" not in p.detail for p in plan.products)  # read once, not kept with the plan
+    picture = _picture(pruned)
+    monkeypatch.setattr(stage, "CULL_SHADING", False)
+    whole, plan_off = _two_frames(renderer, node, algo, eye)
+    assert not any(isinstance(k, tuple) and k[0] == "shade" for k in plan_off.facing.ranges)
+    _assert_same(picture, _picture(whole))
+    ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
+    assert compare(pruned.depth, ref, band)["agree"] >= 0.99

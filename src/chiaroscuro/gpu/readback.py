@@ -139,9 +139,13 @@ class Readback:
             self._map_into(staging, nbytes, out[y0:y0 + rows])
         return out, w, h
 
-    def depth(self, texture, mode="raw", near=0.0, far=1.0) -> np.ndarray:
-        """H×W float32: raw z (mode "raw") or eye-space distance ("perspective", "infinite", "orthographic")."""
-        raw, w, h = self._aspect(texture, DEPTH_LAYOUT, "read_depth", depth_view(texture), mode, near, far)
+    def depth(self, texture, mode="raw", near=0.0, far=1.0, layer=None) -> np.ndarray:
+        """H×W float32: raw z (mode "raw") or eye-space distance ("perspective", "infinite", "orthographic");
+        `layer`: that layer of an array texture."""
+        view = depth_view(texture) if layer is None else texture.create_view(
+            format="depth32float" if texture.format.startswith("depth32") else "depth24plus", aspect="depth-only",
+            dimension="2d", base_array_layer=layer, array_layer_count=1)
+        raw, w, h = self._aspect(texture, DEPTH_LAYOUT, "read_depth", view, mode, near, far)
         return raw.view(np.float32).reshape(h, w)
 
     def stencil(self, texture) -> np.ndarray:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 
 from ...gpu.flags import BU
-from ...gpu.state import Cull
+from ...gpu.state import FAR_DEPTH, Cull
 
 #: A triangle's facing counts as certain when |det| of its clip-space (x, y, w) rows exceeds this fraction of
 #: |r0|·|r1 − r0|·|r2 − r0| (about the sine of the angle between the eye ray and its plane, times the sine of
@@ -65,12 +65,80 @@ def facing_masks(positions, indices, model, view_projection, size):
     return certain & (det > 0), certain & (det < 0)
 
 
+#: Relative margin around a triangle's depth range when it is tested against the depth it is shaded on
+#: (`may_pass_equal`): above csg_clip.wgsl's DEPTH_BIAS (2e-5) and tie-break (stage.TIE_RELATIVE), which move a
+#: draw's depth by a relative 2.1e-5 at most, and float32's rounding of the rasterised depth.
+EQUAL_MARGIN = 5e-5
+#: `may_pass_equal` tests a triangle's box by the depth range of each EQUAL_TILE × EQUAL_TILE tile it meets; a box
+#: spanning more than EQUAL_SPAN tiles either way is kept untested.
+EQUAL_TILE = 4
+EQUAL_SPAN = 16
+
+
+def depth_tiles(depth):
+    """(min, max) of the depth over each EQUAL_TILE × EQUAL_TILE tile (edge tiles over the pixels they hold),
+    leaving out pixels at the far plane's depth (nothing drawn there; `may_pass_equal` keeps any triangle
+    that reaches that depth): a tile of only such pixels has the empty range (inf, −inf)."""
+    t = EQUAL_TILE
+    h, w = depth.shape
+    padded = np.pad(np.asarray(depth, np.float32), ((0, -h % t), (0, -w % t)), mode="edge")
+    tiles = padded.reshape(padded.shape[0] // t, t, padded.shape[1] // t, t)
+    far = tiles == FAR_DEPTH
+    return np.where(far, np.inf, tiles).min(axis=(1, 3)), np.where(far, -np.inf, tiles).max(axis=(1, 3))
+
+
+def may_pass_equal(positions, indices, model, view_projection, size, tiles):
+    """Per triangle: whether it may pass a depth test `equal` at some pixel of the depth it will be shaded on,
+    given as `tiles` (depth_tiles: its range per tile) — False only when no tile its screen box meets (the box one
+    pixel wider each side) has a depth range meeting the triangle's vertices' depth range (± EQUAL_MARGIN,
+    relative): rasterised depth is an affine interpolation of the vertices' window z, so the triangle passes
+    nowhere.  Triangles with a vertex on or behind the eye plane, and boxes over EQUAL_SPAN tiles wide, are kept."""
+    m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
+    p = np.asarray(positions, np.float64)
+    clip = p @ m[:, :3].T + m[:, 3]
+    tri = np.asarray(indices, np.int64).reshape(-1, 3)
+    w = clip[tri, 3]
+    ahead = (w > MIN_W).all(axis=1)
+    safe = np.where(w > MIN_W, w, 1.0)
+    width, height = size
+    x = (clip[tri, 0] / safe + 1.0) * 0.5 * width
+    y = (1.0 - clip[tri, 1] / safe) * 0.5 * height
+    z = clip[tri, 2] / safe
+    zmin, zmax = z.min(axis=1), z.max(axis=1)
+    lo = zmin - EQUAL_MARGIN * np.abs(zmin) - 1e-30
+    hi = zmax + EQUAL_MARGIN * np.abs(zmax) + 1e-30
+    x0 = np.clip(np.floor(np.where(ahead, x.min(axis=1), 0)) - 1, 0, width).astype(np.int64)
+    x1 = np.clip(np.ceil(np.where(ahead, x.max(axis=1), 0)) + 1, 0, width).astype(np.int64)  # exclusive
+    y0 = np.clip(np.floor(np.where(ahead, y.min(axis=1), 0)) - 1, 0, height).astype(np.int64)
+    y1 = np.clip(np.ceil(np.where(ahead, y.max(axis=1), 0)) + 1, 0, height).astype(np.int64)
+    empty = (x0 >= x1) | (y0 >= y1)  # no pixel of the target
+    tmin, tmax = tiles
+    t = EQUAL_TILE
+    tx0, ty0 = x0 // t, y0 // t
+    tw, th = np.maximum(x1 - 1, x0) // t - tx0 + 1, np.maximum(y1 - 1, y0) // t - ty0 + 1
+    big = (tw > EQUAL_SPAN) | (th > EQUAL_SPAN)
+    hit = np.zeros(len(tri), bool)
+    ids = np.flatnonzero(ahead & ~empty & ~big)
+    if ids.size:  # every (triangle, tile of its box) pair at once
+        counts = tw[ids] * th[ids]
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]])
+        k = np.arange(int(counts.sum())) - np.repeat(starts, counts)
+        span = np.repeat(tw[ids], counts)
+        ty, tx = np.repeat(ty0[ids], counts) + k // span, np.repeat(tx0[ids], counts) + k % span
+        meets = (tmin[ty, tx] <= np.repeat(hi[ids], counts)) & (tmax[ty, tx] >= np.repeat(lo[ids], counts))
+        hit[ids] = np.logical_or.reduceat(meets, starts)
+    reaches_far = (lo <= FAR_DEPTH) & (hi >= FAR_DEPTH)
+    return ~ahead | (~empty & (big | reaches_far)) | hit
+
+
 class FacingIndices:
     """One index buffer holding, per record, its "not back" and "not front" triangles (see the module), and
     per merged draw (a tuple of records of one mesh, stage.PassWriter.draw_many) the triangles that can face
     the kept side for any of its records: the GPU culls the rest per instance, as it did per draw."""
 
-    def __init__(self, gpu, tables, view_projection, size, records, merged=()):
+    def __init__(self, gpu, tables, view_projection, size, records, merged=(), shaded=()):
+        """`shaded`: ((record, cull), keep) per shading draw whose triangles were tested against the depth it
+        is shaded on (may_pass_equal): its range, key ("shade", record), holds only its side's triangles kept."""
         chunks, self.ranges, first = [], {}, 0
         masks = {}
         for r in sorted(set(records) | {r for group in merged for r in group}):
@@ -85,6 +153,16 @@ class FacingIndices:
             self.ranges[key] = {Cull.BACK: (first, not_back.size), Cull.FRONT: (first + not_back.size, not_front.size)}
             chunks += [not_back, not_front]
             first += not_back.size + not_front.size
+        for (r, cull), keep in shaded:
+            if r not in masks:
+                arrays = tables.prims[r].mesh.render
+                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            tris = np.asarray(tables.prims[r].mesh.render.indices, np.uint32).reshape(-1, 3)
+            side = ~masks[r][1] if cull is Cull.BACK else ~masks[r][0]  # not certainly back / front
+            kept = tris[side & keep].ravel()
+            self.ranges.setdefault(("shade", r), {})[cull] = (first, kept.size)
+            chunks.append(kept)
+            first += kept.size
         data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
         self.index_count = int(data.size)
         self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),

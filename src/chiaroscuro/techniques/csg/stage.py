@@ -51,8 +51,10 @@ A still view (a plan's second use) draws less for the same pixels: its SCS
 sequences sampled (scs.sample_sequence), each solid's mark and push
 scissored to the box its push moves depth in (scs.sample_boxes, PUSH_BOXES),
 the solids of one step that share a mesh as one instanced draw (DrawList,
-MERGE_DRAWS), and every culled draw from the triangles that can face its kept
-side (facing.py, CULL_ON_CPU).
+MERGE_DRAWS), every culled draw from the triangles that can face its kept
+side (facing.py, CULL_ON_CPU), each shading draw from those of them that may
+pass `equal` on its product's depth (facing.may_pass_equal, CULL_SHADING),
+and its depth passes' commands replayed as recorded (`_replayed`).
 """
 
 from __future__ import annotations
@@ -67,6 +69,7 @@ import numpy as np
 from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
+from ...gpu.readback import Readback
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage
@@ -93,6 +96,10 @@ CULL_ON_CPU = True
 #: the three OpenCSG models' steps draw per solid, in their own boxes, which is cheaper on lavapipe).
 #: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
 MERGE_DRAWS = True
+#: Still views shade only the triangles that may pass the shading pass's `equal` test on their product's depth
+#: (read back once per view after SCS sampling: facing.may_pass_equal), in CPU culling's index ranges.
+#: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the A/B baseline.
+CULL_SHADING = True
 
 
 SHADER = "techniques/csg/csg.wgsl"
@@ -445,8 +452,9 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 plan.draws = DrawList(tables, merged)
             if CULL_ON_CPU:
                 records = [r for p in plan.products for r in p.intersected + p.subtracted]
-                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), (width, height),
-                                            records, [records for records, _ in merged])
+                vp = camera.view_projection(width, height)
+                plan.facing = FacingIndices(tables.gpu, tables, vp, (width, height), records,
+                                            [records for records, _ in merged], _shaded_triangles(tables, plan, vp))
         return plan
     from . import goldfeather, scs
 
@@ -483,6 +491,33 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     while len(tables.plans) > PLANS_KEPT:
         tables.plans.popitem(last=False)  # the least recently used view
     return plan
+
+
+def _shaded_triangles(tables, plan, view_projection) -> list:
+    """((record, cull), triangles kept) of the plan's shading draws whose product's depth was read back after
+    its sampling (detail["depth"], _stage_depth's sampler): the triangles that may pass `equal` on that depth
+    (facing.may_pass_equal), as the sampling's own shading counts are taken on it.  A record that two products
+    shade, or one shades from both sides, keeps its whole range."""
+    from .facing import depth_tiles, may_pass_equal
+
+    uses: dict = {}
+    for p in plan.products:
+        for draw in shade_draws([p]):
+            uses.setdefault(draw[0], []).append((p, draw))
+    kept = set(plan.shade_draws)
+    out, tiles = [], {}
+    for record, [(p, draw)] in ((r, u) for r, u in uses.items() if len(u) == 1):
+        if p.detail.get("depth") is None or draw not in kept:
+            continue
+        if id(p) not in tiles:
+            tiles[id(p)] = depth_tiles(p.detail["depth"])
+        arrays = tables.prims[record].mesh.render
+        keep = may_pass_equal(arrays.positions, arrays.indices, tables.models[record], view_projection,
+                              (plan.width, plan.height), tiles[id(p)])
+        out.append(((record, (SHADE_FRONT if draw[1] == "front" else SHADE_BACK).cull), keep))
+    for p in plan.products:
+        p.detail.pop("depth", None)  # 4 bytes a pixel: not kept with the plan
+    return out
 
 
 def shade_draws(products) -> set:
@@ -785,8 +820,11 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
         if box != scissor:
             rp.set_scissor_rect(box[0], box[1], box[2] - box[0], box[3] - box[1])
             scissor = box
-        first, count = indices.bind(record, mesh, (SHADE_FRONT if side == "front" else SHADE_BACK).cull)
-        rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
+        cull = (SHADE_FRONT if side == "front" else SHADE_BACK).cull
+        own = ("shade", record) if plan.facing is not None and plan.facing.range(("shade", record), cull) else record
+        first, count = indices.bind(own, mesh, cull)
+        if count:
+            rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
 
 
 # --------------------------------------------------------------------------- the stages
@@ -819,8 +857,13 @@ def _stage_depth(ctx, shared):
     from . import scs
 
     def sampler(product, shaded):
-        return scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
+        seen = scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
                                    ctx.width, ctx.height, shaded)
+        if seen is not None and CULL_SHADING and CULL_ON_CPU:
+            # The product's depth as the sampling passes left it in layer 0 (the depth its shading draws were
+            # counted on): _shaded_triangles keeps the triangles that may pass `equal` there.
+            product.detail["depth"] = Readback(ctx.gpu).depth(scratch.texture, layer=0)
+        return seen
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan
