@@ -1,7 +1,8 @@
 """What a still view's frames draw differently (its plan's second use, stage.plan_frame): CPU back-face culling
 (techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw),
 push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth), shading draws
-of only the triangles that may pass `equal` (facing.may_pass_equal) and the depth passes replayed.
+of only the triangles that may pass `equal` (facing.may_pass_equal), marks and pushes of only the triangles
+meeting their push box, and the depth passes replayed.
 
 Checked: the per-triangle facing against the eye's side of each triangle's plane in world space (a different
 formula: no projection, no clip space); frames with each switched off bit-identical to frames with all on
@@ -142,7 +143,8 @@ def _assert_same(a, b):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkeypatch):
     node, algo, eye = CASES[case]
-    monkeypatch.setattr(stage, "CULL_SHADING", False)  # the facing ranges alone (shading's own: below)
+    monkeypatch.setattr(stage, "CULL_SHADING", False)  # the facing ranges alone (shading's and boxes' own: below)
+    monkeypatch.setattr(stage, "_boxed_draws", lambda products: set())
     culled, plan = _two_frames(renderer, node, algo, eye)
     assert plan.facing is not None
     tables = stage.scene_tables(renderer.gpu, culled._scene, algo)
@@ -315,3 +317,23 @@ def test_shading_only_triangles_that_may_pass_keeps_the_frame_bit_identical(rend
     _assert_same(picture, _picture(whole))
     ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
     assert compare(pruned.depth, ref, band)["agree"] >= 0.99
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs"])
+def test_boxed_draws_submit_only_triangles_meeting_their_box(renderer, case, monkeypatch):
+    """A mark or push scissored to its push box reads an index range of only the triangles whose screen box
+    meets it (FacingIndices `boxed`): the scissor dropped the others' fragments, so the frame is the frame
+    drawing every triangle, bit for bit."""
+    node, algo, eye = CASES[case]
+    boxed, plan = _two_frames(renderer, node, algo, eye)
+    pairs = stage._boxed_draws(plan.products)
+    assert pairs and all(("box", r, b) in plan.facing.ranges for r, b in pairs)
+    culls = (stage.Cull.BACK, stage.Cull.FRONT)
+    own = sum(plan.facing.range(("box", r, b), c)[1] for r, b in pairs for c in culls)
+    whole = sum(plan.facing.range(r, c)[1] for r, _ in pairs for c in culls)
+    print(f"{case}: boxed marks and pushes read {own // 3} of {whole // 3} triangles")
+    assert own < whole
+    picture = _picture(boxed)
+    monkeypatch.setattr(stage, "_boxed_draws", lambda products: set())
+    unboxed, _ = _two_frames(renderer, node, algo, eye)
+    _assert_same(picture, _picture(unboxed))

@@ -75,6 +75,23 @@ EQUAL_TILE = 4
 EQUAL_SPAN = 16
 
 
+def screen_boxes(positions, indices, model, view_projection, size):
+    """(lo, hi): per triangle, its pixel box's corners (x, y), one pixel wider each side; a triangle with a vertex
+    on or behind the eye plane gets the whole plane (-inf, inf)."""
+    m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
+    clip = np.asarray(positions, np.float64) @ m[:, :3].T + m[:, 3]
+    tri = np.asarray(indices, np.int64).reshape(-1, 3)
+    w = clip[tri, 3]
+    ahead = (w > MIN_W).all(axis=1)
+    safe = np.where(w > MIN_W, w, 1.0)
+    x = (clip[tri, 0] / safe + 1.0) * 0.5 * size[0]
+    y = (1.0 - clip[tri, 1] / safe) * 0.5 * size[1]
+    lo = np.stack([x.min(axis=1), y.min(axis=1)], axis=1) - 1.0
+    hi = np.stack([x.max(axis=1), y.max(axis=1)], axis=1) + 1.0
+    lo[~ahead], hi[~ahead] = -np.inf, np.inf
+    return lo, hi
+
+
 def depth_tiles(depth):
     """(min, max) of the depth over each EQUAL_TILE × EQUAL_TILE tile (edge tiles over the pixels they hold),
     leaving out pixels at the far plane's depth (nothing drawn there; `may_pass_equal` keeps any triangle
@@ -136,9 +153,12 @@ class FacingIndices:
     per merged draw (a tuple of records of one mesh, stage.PassWriter.draw_many) the triangles that can face
     the kept side for any of its records: the GPU culls the rest per instance, as it did per draw."""
 
-    def __init__(self, gpu, tables, view_projection, size, records, merged=(), shaded=()):
+    def __init__(self, gpu, tables, view_projection, size, records, merged=(), shaded=(), boxed=()):
         """`shaded`: ((record, cull), keep) per shading draw whose triangles were tested against the depth it
-        is shaded on (may_pass_equal): its range, key ("shade", record), holds only its side's triangles kept."""
+        is shaded on (may_pass_equal): its range, key ("shade", record), holds only its side's triangles kept.
+        `boxed`: (record, box) per draw scissored to a pixel box (x0, y0, x1, y1): its ranges, key ("box", record,
+        box), leave out the triangles whose screen box (one pixel wider) misses it — the scissor drops every
+        fragment of those, so the draw writes the same pixels."""
         chunks, self.ranges, first = [], {}, 0
         masks = {}
         for r in sorted(set(records) | {r for group in merged for r in group}):
@@ -163,6 +183,23 @@ class FacingIndices:
             self.ranges.setdefault(("shade", r), {})[cull] = (first, kept.size)
             chunks.append(kept)
             first += kept.size
+        boxes_of: dict = {}
+        for r, box in sorted(boxed):
+            boxes_of.setdefault(r, []).append(box)
+        for r, boxes in boxes_of.items():
+            arrays = tables.prims[r].mesh.render
+            if r not in masks:
+                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            tris = np.asarray(arrays.indices, np.uint32).reshape(-1, 3)
+            lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            for box in boxes:
+                meets = (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
+                per = self.ranges.setdefault(("box", r, box), {})
+                for cull, side in ((Cull.BACK, ~masks[r][1]), (Cull.FRONT, ~masks[r][0])):
+                    kept = tris[side & meets].ravel()
+                    per[cull] = (first, kept.size)
+                    chunks.append(kept)
+                    first += kept.size
         data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
         self.index_count = int(data.size)
         self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),

@@ -52,7 +52,8 @@ sequences sampled (scs.sample_sequence), each solid's mark and push
 scissored to the box its push moves depth in (scs.sample_boxes, PUSH_BOXES),
 the solids of one step that share a mesh as one instanced draw (DrawList,
 MERGE_DRAWS), every culled draw from the triangles that can face its kept
-side (facing.py, CULL_ON_CPU), each shading draw from those of them that may
+side (facing.py, CULL_ON_CPU; a mark or push in its push box from those that
+meet the box: _boxed_draws), each shading draw from those of them that may
 pass `equal` on its product's depth (facing.may_pass_equal, CULL_SHADING),
 and its depth passes' commands replayed as recorded (`_replayed`).
 """
@@ -454,7 +455,8 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 records = [r for p in plan.products for r in p.intersected + p.subtracted]
                 vp = camera.view_projection(width, height)
                 plan.facing = FacingIndices(tables.gpu, tables, vp, (width, height), records,
-                                            [records for records, _ in merged], _shaded_triangles(tables, plan, vp))
+                                            [records for records, _ in merged], _shaded_triangles(tables, plan, vp),
+                                            _boxed_draws(plan.products))
         return plan
     from . import goldfeather, scs
 
@@ -491,6 +493,18 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     while len(tables.plans) > PLANS_KEPT:
         tables.plans.popitem(last=False)  # the least recently used view
     return plan
+
+
+def _boxed_draws(products) -> set:
+    """(record, box) of every mark and push drawn in a push box of its own (scs.encode_product's draw_many)."""
+    out = set()
+    for p in products:
+        boxes = p.detail.get("push_boxes") if p.algorithm == "scs" else None
+        if boxes is None:
+            continue
+        records = [r for step in p.detail["sequence"] for r in step]
+        out |= {(r, tuple(b)) for r, b in zip(records, boxes) if b is not None}
+    return out
 
 
 def _shaded_triangles(tables, plan, view_projection) -> list:
@@ -594,9 +608,14 @@ class PassWriter:
                                   vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg", fragment_entry=fragment,
                                   constants=constants))
 
-    def draw(self, record: int, bias: int = BIAS_NONE):
-        first, count = self._bind(record, self.tables.meshes[record])
-        self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+    def draw(self, record: int, bias: int = BIAS_NONE, box=None):
+        """One record's draw; `box`: the scissor box it is drawn in (draw_many), whose own index range (the plan's
+        facing ranges, FacingIndices `boxed`) leaves out the triangles outside it."""
+        facing = self._indices.facing
+        key = ("box", record, box) if box is not None and facing is not None and ("box", record, box) in facing.ranges else record
+        first, count = self._bind(key, self.tables.meshes[record])
+        if count:
+            self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
 
     def _bind(self, key, mesh):
         """Bind `mesh`'s vertices (unless bound) and the indices a draw of `key` (a record or a merged tuple)
@@ -626,7 +645,7 @@ class PassWriter:
             for k, record in enumerate(records):
                 if boxes is not None:
                     self.scissor(boxes[k])
-                self.draw(record, bias)
+                self.draw(record, bias, boxes[k] if boxes is not None else None)
             return
         first_index, count = self._bind(key, self.tables.meshes[key[0]])
         self.rp.draw_indexed(count, len(key), first_index, 0, LISTED + first)
