@@ -510,9 +510,10 @@ def _boxed_draws(products) -> set:
 def _shaded_triangles(tables, plan, view_projection) -> list:
     """((record, cull), triangles kept) of the plan's shading draws whose product's depth was read back after
     its sampling (detail["depth"], _stage_depth's sampler): the triangles that may pass `equal` on that depth
-    (facing.may_pass_equal), as the sampling's own shading counts are taken on it.  A record that two products
+    (facing.may_pass_equal), as the sampling's own shading counts are taken on it, within the box the draw is
+    scissored to (plan.shade_boxes).  A record that two products
     shade, or one shades from both sides, keeps its whole range."""
-    from .facing import depth_tiles, may_pass_equal
+    from .facing import depth_tiles, may_pass_equal, screen_boxes
 
     uses: dict = {}
     for p in plan.products:
@@ -528,6 +529,11 @@ def _shaded_triangles(tables, plan, view_projection) -> list:
         arrays = tables.prims[record].mesh.render
         keep = may_pass_equal(arrays.positions, arrays.indices, tables.models[record], view_projection,
                               (plan.width, plan.height), tiles[id(p)])
+        box = plan.shade_boxes.get(draw)
+        if box is not None:  # and meet the box the draw is scissored to
+            lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[record], view_projection,
+                                  (plan.width, plan.height))
+            keep &= (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
         out.append(((record, (SHADE_FRONT if draw[1] == "front" else SHADE_BACK).cull), keep))
     for p in plan.products:
         p.detail.pop("depth", None)  # 4 bytes a pixel: not kept with the plan
