@@ -289,7 +289,7 @@ def test_replayed_depth_passes_keep_the_frame_bit_identical(renderer, case, monk
     picture = _picture(second)
     third = renderer.render(second._scene, second.camera, RECIPES[algo])
     _assert_same(picture, _picture(third))
-    monkeypatch.setattr(stage, "_replayed", lambda plan, key, frame_group, rp, encode: encode(rp))
+    monkeypatch.setattr(stage, "_replayed", lambda plan, key, inputs, rp, encode: encode(rp))
     again, _ = _two_frames(renderer, node, algo, eye)
     fresh = renderer.render(again._scene, again.camera, RECIPES[algo])
     _assert_same(picture, _picture(fresh))
@@ -337,3 +337,20 @@ def test_boxed_draws_submit_only_triangles_meeting_their_box(renderer, case, mon
     monkeypatch.setattr(stage, "_boxed_draws", lambda products: set())
     unboxed, _ = _two_frames(renderer, node, algo, eye)
     _assert_same(picture, _picture(unboxed))
+
+
+def test_replayed_shading_records_again_for_other_slot_choices(renderer):
+    """The shading pass is replayed only for the inputs it was recorded with (frame group, groups, slot choices,
+    constants): the same view drawn unlit between lit frames gets its own recording, and each frame is the one
+    encoded afresh."""
+    node, algo, eye = CASES["logo, scs"]
+    scene, cam = _scene(node), _camera(eye)
+    lit, unlit = RECIPES[algo], cs.Recipe(csg=algo, color_format="rgba32float", shading="unlit")
+    frames = [renderer.render(scene, cam, r).color.copy() for r in (lit, lit, lit, unlit, unlit, lit)]
+    plan = stage.scene_tables(renderer.gpu, scene, algo).plans[(cam.view_projection(W, H).tobytes(), W, H, algo)]
+    assert len([k for k in plan.recorded if k[0] == "shade"]) == 2  # lit and unlit fragments: two recordings
+    assert np.array_equal(frames[1], frames[2]) and np.array_equal(frames[2], frames[5])
+    assert np.array_equal(frames[3], frames[4]) and not np.array_equal(frames[2], frames[3])
+    fresh = _scene(node)
+    renderer.render(fresh, cam, unlit)
+    assert np.array_equal(renderer.render(fresh, cam, unlit).color, frames[4])

@@ -725,7 +725,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     first = target()
     if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
-        _replayed(plan, "scs", frame_group, rp,
+        _replayed(plan, "scs", (frame_group,), rp,
                   lambda rp: scs.encode_product(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan), plan.products[0]))
         rp.end()
         return
@@ -750,7 +750,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
         module = scs if product.algorithm == "scs" else goldfeather
         for j, job in enumerate(module.scratch_jobs(product)):
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
-            _replayed(plan, (p, j), frame_group, rp, lambda rp: job(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)))
+            _replayed(plan, (p, j), (frame_group,), rp, lambda rp: job(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)))
             rp.end()
             pending.append(product.rect)
             if len(pending) == MERGE_LAYERS:
@@ -773,22 +773,22 @@ class _Recorder:
         return call
 
 
-def _replayed(plan: FramePlan, key, frame_group, rp, encode):
-    """encode(rp) records a depth pass's draws (pipelines, groups, buffers, scissors, stencil references: all of
-    them the plan's or the scene tables'); once the plan is sampled (its draws final), the calls are kept with the
-    plan and later frames of the view repeat them as they were, without planning a draw again.  A new frame group
-    records afresh."""
+def _replayed(plan: FramePlan, key, inputs: tuple, rp, encode):
+    """encode(rp) records a pass's draws (pipelines, groups, buffers, scissors, stencil references: the plan's, the
+    scene tables' and `inputs`'); once the plan is sampled (its draws final), the calls are kept with the plan
+    under `key` and later frames of the view repeat them as they were, without planning a draw again.  Other
+    `inputs` (compared by ==: the frame group, the slot choices) record afresh."""
     if not plan.sampled:
         encode(rp)
         return
     kept = plan.recorded.get(key)
-    if kept is not None and kept[0] is frame_group:
+    if kept is not None and kept[0] == inputs:
         for method, args in kept[1]:
             method(rp, *args)
         return
     recorder = _Recorder(rp)
     encode(recorder)
-    plan.recorded[key] = (frame_group, recorder.ops)
+    plan.recorded[key] = (inputs, recorder.ops)
 
 
 #: The CSG primitives' vertex entries (csg_forward.wgsl): vs_csg_forward + the suffix of the forward pass's
@@ -806,12 +806,21 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
                    extra_groups=()):
     """Re-draw every primitive with depth `equal` through the forward module (vs_csg_forward + `fragment` of
     render/forward.wgsl): `spec_of(record)` -> (assembled shader, slot constants, group 3 or None, (forward vertex
-    entry, fragment entry)) of its slot choices (None: the default slots with `fragment`); `extra_groups` bound at 2, …; the normal turned to the viewer."""
+    entry, fragment entry)) of its slot choices (None: the default slots with `fragment`); `extra_groups` bound at 2, …; the normal turned to the viewer.
+    A sampled plan's draws are recorded once per set of inputs and replayed (`_replayed`)."""
+    groups = tables.forward_groups(sg)
+    specs = tuple(spec_of(record) for record, _, _ in plan.shade_draws) if spec_of else None
+    inputs = (sg.frame_group, tuple(groups), specs, tuple(constants), tuple(g for _, g in extra_groups))
+    _replayed(plan, ("shade", tuple(color_formats), fragment), inputs, rp,
+              lambda rp: _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, constants,
+                                        extra_groups, groups))
+
+
+def _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, constants, extra_groups, groups):
     layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(layout for layout, _ in extra_groups)
     rp.set_bind_group(0, sg.frame_group)
     for g, (_, group) in enumerate(extra_groups, start=2):
         rp.set_bind_group(g, group)
-    groups = tables.forward_groups(sg)
     current = bound = mesh = None
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
     indices = IndexSource(rp, plan.facing)
