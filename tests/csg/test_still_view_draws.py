@@ -1,6 +1,8 @@
 """What a still view's frames draw differently (its plan's second use, stage.plan_frame): CPU back-face culling
-(techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw) and
-push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth).
+(techniques/csg/facing.py), merged draws (stage.DrawList: the solids of one SCS step as one instanced draw),
+push boxes (scs.sample_boxes: each mark and push scissored to where the push moves depth), shading draws
+of only the triangles that may pass `equal` (facing.may_pass_equal), marks and pushes of only the triangles
+meeting their push box, and the depth passes replayed.
 
 Checked: the per-triangle facing against the eye's side of each triangle's plane in world space (a different
 formula: no projection, no clip space); frames with each switched off bit-identical to frames with all on
@@ -141,6 +143,8 @@ def _assert_same(a, b):
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_culled_frames_are_bit_identical_to_unculled_ones(renderer, case, monkeypatch):
     node, algo, eye = CASES[case]
+    monkeypatch.setattr(stage, "CULL_SHADING", False)  # the facing ranges alone (shading's and boxes' own: below)
+    monkeypatch.setattr(stage, "_boxed_draws", lambda products: set())
     culled, plan = _two_frames(renderer, node, algo, eye)
     assert plan.facing is not None
     tables = stage.scene_tables(renderer.gpu, culled._scene, algo)
@@ -272,3 +276,81 @@ def test_no_certain_facing_is_one_the_rasterisers_snapping_flips(seed):
     wrong = int((_drawn_slivers(positions, "back", width, height) & back).sum()) \
         + int((_drawn_slivers(positions, "front", width, height) & front).sum())
     assert wrong == 0, f"{wrong} of {len(back)} slivers: certain on the CPU, the GPU draws the other side"
+
+
+@pytest.mark.parametrize("case", sorted(CASES))
+def test_replayed_depth_passes_keep_the_frame_bit_identical(renderer, case, monkeypatch):
+    """From a sampled plan's first frame its depth passes' commands are kept with the plan (stage._replayed) and
+    later frames of the view repeat them: the third frame is the second, bit for bit, and so is a third frame
+    that encodes every draw again."""
+    node, algo, eye = CASES[case]
+    second, plan = _two_frames(renderer, node, algo, eye)
+    assert plan.sampled and plan.recorded
+    picture = _picture(second)
+    third = renderer.render(second._scene, second.camera, RECIPES[algo])
+    _assert_same(picture, _picture(third))
+    monkeypatch.setattr(stage, "_replayed", lambda plan, key, inputs, rp, encode: encode(rp))
+    again, _ = _two_frames(renderer, node, algo, eye)
+    fresh = renderer.render(again._scene, again.camera, RECIPES[algo])
+    _assert_same(picture, _picture(fresh))
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs", "union minus a cylinder, scs (two products)"])
+def test_shading_only_triangles_that_may_pass_keeps_the_frame_bit_identical(renderer, case, monkeypatch):
+    """A still view's shading draws submit only the triangles that may pass `equal` on their product's depth
+    (facing.may_pass_equal on the depth read back after sampling): fewer than CPU culling keeps, and the frame
+    is the frame without it, bit for bit."""
+    node, algo, eye = CASES[case]
+    pruned, plan = _two_frames(renderer, node, algo, eye)
+    culls = {"front": stage.SHADE_FRONT.cull, "back": stage.SHADE_BACK.cull}
+    full = sum(plan.facing.range(r, culls[side])[1] for r, side, _ in plan.shade_draws)
+    kept = sum((plan.facing.range(("shade", r), culls[side]) or plan.facing.range(r, culls[side]))[1]
+               for r, side, _ in plan.shade_draws)
+    print(f"{case}: shading draws submit {kept // 3} of {full // 3} triangles")
+    # Two products shade the cylinder, which then keeps its whole range.
+    assert kept < (0.97 if "two products" in case else 0.8) * full
+    assert all("depth" not in p.detail for p in plan.products)  # read once, not kept with the plan
+    picture = _picture(pruned)
+    monkeypatch.setattr(stage, "CULL_SHADING", False)
+    whole, plan_off = _two_frames(renderer, node, algo, eye)
+    assert not any(isinstance(k, tuple) and k[0] == "shade" for k in plan_off.facing.ranges)
+    _assert_same(picture, _picture(whole))
+    ref, band = exact_depth(node, eye, TARGET, FOV, W, H, near=0.5)
+    assert compare(pruned.depth, ref, band)["agree"] >= 0.99
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs"])
+def test_boxed_draws_submit_only_triangles_meeting_their_box(renderer, case, monkeypatch):
+    """A mark or push scissored to its push box reads an index range of only the triangles whose screen box
+    meets it (FacingIndices `boxed`): the scissor dropped the others' fragments, so the frame is the frame
+    drawing every triangle, bit for bit."""
+    node, algo, eye = CASES[case]
+    boxed, plan = _two_frames(renderer, node, algo, eye)
+    pairs = stage._boxed_draws(plan.products)
+    assert pairs and all(("box", r, b) in plan.facing.ranges for r, b in pairs)
+    culls = (stage.Cull.BACK, stage.Cull.FRONT)
+    own = sum(plan.facing.range(("box", r, b), c)[1] for r, b in pairs for c in culls)
+    whole = sum(plan.facing.range(r, c)[1] for r, _ in pairs for c in culls)
+    print(f"{case}: boxed marks and pushes read {own // 3} of {whole // 3} triangles")
+    assert own < whole
+    picture = _picture(boxed)
+    monkeypatch.setattr(stage, "_boxed_draws", lambda products: set())
+    unboxed, _ = _two_frames(renderer, node, algo, eye)
+    _assert_same(picture, _picture(unboxed))
+
+
+def test_replayed_shading_records_again_for_other_slot_choices(renderer):
+    """The shading pass is replayed only for the inputs it was recorded with (frame group, groups, slot choices,
+    constants): the same view drawn unlit between lit frames gets its own recording, and each frame is the one
+    encoded afresh."""
+    node, algo, eye = CASES["logo, scs"]
+    scene, cam = _scene(node), _camera(eye)
+    lit, unlit = RECIPES[algo], cs.Recipe(csg=algo, color_format="rgba32float", shading="unlit")
+    frames = [renderer.render(scene, cam, r).color.copy() for r in (lit, lit, lit, unlit, unlit, lit)]
+    plan = stage.scene_tables(renderer.gpu, scene, algo).plans[(cam.view_projection(W, H).tobytes(), W, H, algo)]
+    assert len([k for k in plan.recorded if k[0] == "shade"]) == 2  # lit and unlit fragments: two recordings
+    assert np.array_equal(frames[1], frames[2]) and np.array_equal(frames[2], frames[5])
+    assert np.array_equal(frames[3], frames[4]) and not np.array_equal(frames[2], frames[3])
+    fresh = _scene(node)
+    renderer.render(fresh, cam, unlit)
+    assert np.array_equal(renderer.render(fresh, cam, unlit).color, frames[4])

@@ -51,8 +51,11 @@ A still view (a plan's second use) draws less for the same pixels: its SCS
 sequences sampled (scs.sample_sequence), each solid's mark and push
 scissored to the box its push moves depth in (scs.sample_boxes, PUSH_BOXES),
 the solids of one step that share a mesh as one instanced draw (DrawList,
-MERGE_DRAWS), and every culled draw from the triangles that can face its kept
-side (facing.py, CULL_ON_CPU).
+MERGE_DRAWS), every culled draw from the triangles that can face its kept
+side (facing.py, CULL_ON_CPU; a mark or push in its push box from those that
+meet the box: _boxed_draws), each shading draw from those of them that may
+pass `equal` on its product's depth (facing.may_pass_equal, CULL_SHADING),
+and its depth passes' commands replayed as recorded (`_replayed`).
 """
 
 from __future__ import annotations
@@ -67,6 +70,7 @@ import numpy as np
 from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
+from ...gpu.readback import Readback
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
 from ...render import uniforms
 from ...render.context import DEPTH, LIGHT_SPACE, SHADE, Stage
@@ -93,6 +97,10 @@ CULL_ON_CPU = True
 #: the three OpenCSG models' steps draw per solid, in their own boxes, which is cheaper on lavapipe).
 #: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the bench's A/B baseline.
 MERGE_DRAWS = True
+#: Still views shade only the triangles that may pass the shading pass's `equal` test on their product's depth
+#: (read back once per view after SCS sampling: facing.may_pass_equal), in CPU culling's index ranges.
+#: Pixels are the same either way (tests/csg/test_still_view_draws.py); False is the A/B baseline.
+CULL_SHADING = True
 
 
 SHADER = "techniques/csg/csg.wgsl"
@@ -361,6 +369,8 @@ class FramePlan:
     #: Per shading draw, the pixel box it shades in (scs.sample_boxes), from the plan's second use: the shading
     #: pass scissors it there.  A draw missing here is drawn unscissored.
     shade_boxes: dict = field(default_factory=dict)
+    #: The depth passes' commands as recorded once the plan is sampled (`_replayed`): pass key -> (frame group, ops).
+    recorded: dict = field(default_factory=dict)
 
     @property
     def union_rect(self):
@@ -443,8 +453,10 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
                 plan.draws = DrawList(tables, merged)
             if CULL_ON_CPU:
                 records = [r for p in plan.products for r in p.intersected + p.subtracted]
-                plan.facing = FacingIndices(tables.gpu, tables, camera.view_projection(width, height), (width, height),
-                                            records, [records for records, _ in merged])
+                vp = camera.view_projection(width, height)
+                plan.facing = FacingIndices(tables.gpu, tables, vp, (width, height), records,
+                                            [records for records, _ in merged], _shaded_triangles(tables, plan, vp),
+                                            _boxed_draws(plan.products))
         return plan
     from . import goldfeather, scs
 
@@ -481,6 +493,51 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     while len(tables.plans) > PLANS_KEPT:
         tables.plans.popitem(last=False)  # the least recently used view
     return plan
+
+
+def _boxed_draws(products) -> set:
+    """(record, box) of every mark and push drawn in a push box of its own (scs.encode_product's draw_many)."""
+    out = set()
+    for p in products:
+        boxes = p.detail.get("push_boxes") if p.algorithm == "scs" else None
+        if boxes is None:
+            continue
+        records = [r for step in p.detail["sequence"] for r in step]
+        out |= {(r, tuple(b)) for r, b in zip(records, boxes) if b is not None}
+    return out
+
+
+def _shaded_triangles(tables, plan, view_projection) -> list:
+    """((record, cull), triangles kept) of the plan's shading draws whose product's depth was read back after
+    its sampling (detail["depth"], _stage_depth's sampler): the triangles that may pass `equal` on that depth
+    (facing.may_pass_equal), as the sampling's own shading counts are taken on it, within the box the draw is
+    scissored to (plan.shade_boxes).  A record that two products
+    shade, or one shades from both sides, keeps its whole range."""
+    from .facing import depth_tiles, may_pass_equal, screen_boxes
+
+    uses: dict = {}
+    for p in plan.products:
+        for draw in shade_draws([p]):
+            uses.setdefault(draw[0], []).append((p, draw))
+    kept = set(plan.shade_draws)
+    out, tiles = [], {}
+    for record, [(p, draw)] in ((r, u) for r, u in uses.items() if len(u) == 1):
+        if p.detail.get("depth") is None or draw not in kept:
+            continue
+        if id(p) not in tiles:
+            tiles[id(p)] = depth_tiles(p.detail["depth"])
+        arrays = tables.prims[record].mesh.render
+        keep = may_pass_equal(arrays.positions, arrays.indices, tables.models[record], view_projection,
+                              (plan.width, plan.height), tiles[id(p)])
+        box = plan.shade_boxes.get(draw)
+        if box is not None:  # and meet the box the draw is scissored to
+            lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[record], view_projection,
+                                  (plan.width, plan.height))
+            keep &= (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
+        out.append(((record, (SHADE_FRONT if draw[1] == "front" else SHADE_BACK).cull), keep))
+    for p in plan.products:
+        p.detail.pop("depth", None)  # 4 bytes a pixel: not kept with the plan
+    return out
 
 
 def shade_draws(products) -> set:
@@ -557,9 +614,14 @@ class PassWriter:
                                   vertex_layouts=(MESH_VERTEX,), vertex_entry="vs_csg", fragment_entry=fragment,
                                   constants=constants))
 
-    def draw(self, record: int, bias: int = BIAS_NONE):
-        first, count = self._bind(record, self.tables.meshes[record])
-        self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+    def draw(self, record: int, bias: int = BIAS_NONE, box=None):
+        """One record's draw; `box`: the scissor box it is drawn in (draw_many), whose own index range (the plan's
+        facing ranges, FacingIndices `boxed`) leaves out the triangles outside it."""
+        facing = self._indices.facing
+        key = ("box", record, box) if box is not None and facing is not None and ("box", record, box) in facing.ranges else record
+        first, count = self._bind(key, self.tables.meshes[record])
+        if count:
+            self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
 
     def _bind(self, key, mesh):
         """Bind `mesh`'s vertices (unless bound) and the indices a draw of `key` (a record or a merged tuple)
@@ -589,7 +651,7 @@ class PassWriter:
             for k, record in enumerate(records):
                 if boxes is not None:
                     self.scissor(boxes[k])
-                self.draw(record, bias)
+                self.draw(record, bias, boxes[k] if boxes is not None else None)
             return
         first_index, count = self._bind(key, self.tables.meshes[key[0]])
         self.rp.draw_indexed(count, len(key), first_index, 0, LISTED + first)
@@ -663,8 +725,8 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     first = target()
     if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
-        writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
-        scs.encode_product(writer, plan.products[0])
+        _replayed(plan, "scs", (frame_group,), rp,
+                  lambda rp: scs.encode_product(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan), plan.products[0]))
         rp.end()
         return
     pending: list = []
@@ -684,17 +746,49 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
         rp.end()
         pending.clear()
 
-    for product in plan.products:
+    for p, product in enumerate(plan.products):
         module = scs if product.algorithm == "scs" else goldfeather
-        for job in module.scratch_jobs(product):
+        for j, job in enumerate(module.scratch_jobs(product)):
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
-            writer = PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)
-            job(writer)
+            _replayed(plan, (p, j), (frame_group,), rp, lambda rp: job(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)))
             rp.end()
             pending.append(product.rect)
             if len(pending) == MERGE_LAYERS:
                 merge()
     merge()
+
+
+class _Recorder:
+    """Stands in for a render pass: forwards every call and keeps (method, args) for `_replayed`."""
+
+    def __init__(self, rp):
+        self._rp, self.ops = rp, []
+
+    def __getattr__(self, name):
+        method = getattr(type(self._rp), name)
+
+        def call(*args):
+            self.ops.append((method, args))
+            return method(self._rp, *args)
+        return call
+
+
+def _replayed(plan: FramePlan, key, inputs: tuple, rp, encode):
+    """encode(rp) records a pass's draws (pipelines, groups, buffers, scissors, stencil references: the plan's, the
+    scene tables' and `inputs`'); once the plan is sampled (its draws final), the calls are kept with the plan
+    under `key` and later frames of the view repeat them as they were, without planning a draw again.  Other
+    `inputs` (compared by ==: the frame group, the slot choices) record afresh."""
+    if not plan.sampled:
+        encode(rp)
+        return
+    kept = plan.recorded.get(key)
+    if kept is not None and kept[0] == inputs:
+        for method, args in kept[1]:
+            method(rp, *args)
+        return
+    recorder = _Recorder(rp)
+    encode(recorder)
+    plan.recorded[key] = (inputs, recorder.ops)
 
 
 #: The CSG primitives' vertex entries (csg_forward.wgsl): vs_csg_forward + the suffix of the forward pass's
@@ -712,12 +806,21 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
                    extra_groups=()):
     """Re-draw every primitive with depth `equal` through the forward module (vs_csg_forward + `fragment` of
     render/forward.wgsl): `spec_of(record)` -> (assembled shader, slot constants, group 3 or None, (forward vertex
-    entry, fragment entry)) of its slot choices (None: the default slots with `fragment`); `extra_groups` bound at 2, …; the normal turned to the viewer."""
+    entry, fragment entry)) of its slot choices (None: the default slots with `fragment`); `extra_groups` bound at 2, …; the normal turned to the viewer.
+    A sampled plan's draws are recorded once per set of inputs and replayed (`_replayed`)."""
+    groups = tables.forward_groups(sg)
+    specs = tuple(spec_of(record) for record, _, _ in plan.shade_draws) if spec_of else None
+    inputs = (sg.frame_group, tuple(groups), specs, tuple(constants), tuple(g for _, g in extra_groups))
+    _replayed(plan, ("shade", tuple(color_formats), fragment), inputs, rp,
+              lambda rp: _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, constants,
+                                        extra_groups, groups))
+
+
+def _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, constants, extra_groups, groups):
     layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(layout for layout, _ in extra_groups)
     rp.set_bind_group(0, sg.frame_group)
     for g, (_, group) in enumerate(extra_groups, start=2):
         rp.set_bind_group(g, group)
-    groups = tables.forward_groups(sg)
     current = bound = mesh = None
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
     indices = IndexSource(rp, plan.facing)
@@ -751,8 +854,11 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
         if box != scissor:
             rp.set_scissor_rect(box[0], box[1], box[2] - box[0], box[3] - box[1])
             scissor = box
-        first, count = indices.bind(record, mesh, (SHADE_FRONT if side == "front" else SHADE_BACK).cull)
-        rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
+        cull = (SHADE_FRONT if side == "front" else SHADE_BACK).cull
+        own = ("shade", record) if plan.facing is not None and plan.facing.range(("shade", record), cull) else record
+        first, count = indices.bind(own, mesh, cull)
+        if count:
+            rp.draw_indexed(count, 1, first, 0, bias)  # first_instance = the bias code (csg_clip.wgsl)
 
 
 # --------------------------------------------------------------------------- the stages
@@ -785,8 +891,13 @@ def _stage_depth(ctx, shared):
     from . import scs
 
     def sampler(product, shaded):
-        return scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
+        seen = scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
                                    ctx.width, ctx.height, shaded)
+        if seen is not None and CULL_SHADING and CULL_ON_CPU:
+            # The product's depth as the sampling passes left it in layer 0 (the depth its shading draws were
+            # counted on): _shaded_triangles keeps the triangles that may pass `equal` there.
+            product.detail["depth"] = Readback(ctx.gpu).depth(scratch.texture, layer=0)
+        return seen
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan
