@@ -354,3 +354,38 @@ def test_replayed_shading_records_again_for_other_slot_choices(renderer):
     fresh = _scene(node)
     renderer.render(fresh, cam, unlit)
     assert np.array_equal(renderer.render(fresh, cam, unlit).color, frames[4])
+
+
+def _face_on_frames(renderer, camera, recipe, cull_shading):
+    """Three frames of one CSG object on a fresh scene (the third a still view's: sampled, shading culled when
+    `cull_shading`): its colour, depth, object ids and normals."""
+    saved = stage.CULL_SHADING
+    stage.CULL_SHADING = cull_shading
+    try:
+        scene = cs.Scene(background=(0, 0, 0), ambient=(0.2, 0.2, 0.2))
+        scene.add((cs.csg.box(8.0) & cs.csg.sphere(5.2, 32)) - cs.csg.cylinder(12.0, 2.0, segments=24),
+                  material=cs.Material(diffuse=(0.8, 0.6, 0.3)))
+        scene.add_light(cs.DirectionalLight(direction=(-1, -2, -1.5)))
+        for _ in range(3):
+            frame = renderer.render(scene, camera, recipe)
+        return frame.color.copy(), frame.depth_ndc.copy(), frame.aov("object_id").copy(), frame.aov("normal").copy()
+    finally:
+        stage.CULL_SHADING = saved
+
+
+def test_shading_cull_keeps_faces_on_a_24_bit_depth_buffer(monkeypatch):
+    """Review find: on a depth24plus device (gpu/device.py picks it without depth32float-stencil8) the depth the
+    shading pass tests `equal` on is rounded to steps of 1/(2²⁴ − 1); the cull's margin, relative only, fell
+    below that step on far faces (reversed Z: small z) and dropped faces that pass `equal` — a face-on object 70
+    units away lost its shaded front face.  Culling on and off must agree bit for bit there too."""
+    gpu = get_gpu()
+    monkeypatch.setattr(gpu, "depth_stencil_format", "depth24plus-stencil8")
+    r = cs.Renderer(160, 120)
+    recipe = cs.Recipe(csg="scs", color_format="rgba32float")
+    for distance in (30.0, 70.0, 85.0):
+        camera = cs.Camera.look_at((1.0, 0.5, distance), (1.0, 0.5, 0.0))  # near 0.1, far 100 (the defaults)
+        on = _face_on_frames(r, camera, recipe, True)
+        off = _face_on_frames(r, camera, recipe, False)
+        assert (off[2] >= 0).sum() > 50, "the object is on screen"
+        for a, b in zip(on, off):
+            np.testing.assert_array_equal(a, b)

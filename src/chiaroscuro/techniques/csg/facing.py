@@ -104,11 +104,18 @@ def depth_tiles(depth):
     return np.where(far, np.inf, tiles).min(axis=(1, 3)), np.where(far, -np.inf, tiles).max(axis=(1, 3))
 
 
-def may_pass_equal(positions, indices, model, view_projection, size, tiles):
+def depth_quantum(depth_format: str) -> float:
+    """The absolute margin `may_pass_equal` adds for a depth format: a 24-bit unorm buffer holds (and the shading
+    pass compares) depth rounded to steps of 1/(2²⁴ − 1), more than EQUAL_MARGIN of a far face's small z under
+    reversed Z; two steps cover the read-back depth's rounding and the rasterised depth's.  float32: none."""
+    return 0.0 if depth_format.startswith("depth32") else 2.0 / (2 ** 24 - 1)
+
+
+def may_pass_equal(positions, indices, model, view_projection, size, tiles, quantum: float = 0.0):
     """Per triangle: whether it may pass a depth test `equal` at some pixel of the depth it will be shaded on,
     given as `tiles` (depth_tiles: its range per tile) — False only when no tile its screen box meets (the box one
     pixel wider each side) has a depth range meeting the triangle's vertices' depth range (± EQUAL_MARGIN,
-    relative): rasterised depth is an affine interpolation of the vertices' window z, so the triangle passes
+    relative, ± `quantum`, the depth format's: depth_quantum): rasterised depth is an affine interpolation of the vertices' window z, so the triangle passes
     nowhere.  Triangles with a vertex on or behind the eye plane, and boxes over EQUAL_SPAN tiles wide, are kept."""
     m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
     p = np.asarray(positions, np.float64)
@@ -122,8 +129,8 @@ def may_pass_equal(positions, indices, model, view_projection, size, tiles):
     y = (1.0 - clip[tri, 1] / safe) * 0.5 * height
     z = clip[tri, 2] / safe
     zmin, zmax = z.min(axis=1), z.max(axis=1)
-    lo = zmin - EQUAL_MARGIN * np.abs(zmin) - 1e-30
-    hi = zmax + EQUAL_MARGIN * np.abs(zmax) + 1e-30
+    lo = zmin - EQUAL_MARGIN * np.abs(zmin) - quantum - 1e-30
+    hi = zmax + EQUAL_MARGIN * np.abs(zmax) + quantum + 1e-30
     x0 = np.clip(np.floor(np.where(ahead, x.min(axis=1), 0)) - 1, 0, width).astype(np.int64)
     x1 = np.clip(np.ceil(np.where(ahead, x.max(axis=1), 0)) + 1, 0, width).astype(np.int64)  # exclusive
     y0 = np.clip(np.floor(np.where(ahead, y.min(axis=1), 0)) - 1, 0, height).astype(np.int64)

@@ -513,8 +513,9 @@ def _shaded_triangles(tables, plan, view_projection) -> list:
     (facing.may_pass_equal), as the sampling's own shading counts are taken on it, within the box the draw is
     scissored to (plan.shade_boxes).  A record that two products
     shade, or one shades from both sides, keeps its whole range."""
-    from .facing import depth_tiles, may_pass_equal, screen_boxes
+    from .facing import depth_quantum, depth_tiles, may_pass_equal, screen_boxes
 
+    quantum = depth_quantum(tables.gpu.depth_stencil_format)
     uses: dict = {}
     for p in plan.products:
         for draw in shade_draws([p]):
@@ -528,7 +529,7 @@ def _shaded_triangles(tables, plan, view_projection) -> list:
             tiles[id(p)] = depth_tiles(p.detail["depth"])
         arrays = tables.prims[record].mesh.render
         keep = may_pass_equal(arrays.positions, arrays.indices, tables.models[record], view_projection,
-                              (plan.width, plan.height), tiles[id(p)])
+                              (plan.width, plan.height), tiles[id(p)], quantum)
         box = plan.shade_boxes.get(draw)
         if box is not None:  # and meet the box the draw is scissored to
             lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[record], view_projection,
