@@ -75,21 +75,34 @@ EQUAL_TILE = 4
 EQUAL_SPAN = 16
 
 
-def screen_boxes(positions, indices, model, view_projection, size):
-    """(lo, hi): per triangle, its pixel box's corners (x, y), one pixel wider each side; a triangle with a vertex
-    on or behind the eye plane gets the whole plane (-inf, inf)."""
+def window_vertices(positions, indices, model, view_projection, size):
+    """(ahead, x, y, z), T and T×3 arrays: per triangle whether every vertex lies in front of the eye plane (clip
+    w > MIN_W), and its vertices' pixel x, y (row 0 at the top) and window z (those with w ≤ MIN_W divided by 1:
+    meaningless, `ahead` False)."""
     m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
     clip = np.asarray(positions, np.float64) @ m[:, :3].T + m[:, 3]
     tri = np.asarray(indices, np.int64).reshape(-1, 3)
     w = clip[tri, 3]
-    ahead = (w > MIN_W).all(axis=1)
     safe = np.where(w > MIN_W, w, 1.0)
     x = (clip[tri, 0] / safe + 1.0) * 0.5 * size[0]
     y = (1.0 - clip[tri, 1] / safe) * 0.5 * size[1]
+    return (w > MIN_W).all(axis=1), x, y, clip[tri, 2] / safe
+
+
+def screen_boxes(positions, indices, model, view_projection, size):
+    """(lo, hi): per triangle, its pixel box's corners (x, y), one pixel wider each side; a triangle with a vertex
+    on or behind the eye plane gets the whole plane (-inf, inf)."""
+    ahead, x, y, _ = window_vertices(positions, indices, model, view_projection, size)
     lo = np.stack([x.min(axis=1), y.min(axis=1)], axis=1) - 1.0
     hi = np.stack([x.max(axis=1), y.max(axis=1)], axis=1) + 1.0
     lo[~ahead], hi[~ahead] = -np.inf, np.inf
     return lo, hi
+
+
+def meets_box(boxes, box):
+    """Per triangle, whether its screen box (screen_boxes' (lo, hi)) meets the pixel box (x0, y0, x1, y1)."""
+    lo, hi = boxes
+    return (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
 
 
 def depth_tiles(depth):
@@ -115,19 +128,10 @@ def may_pass_equal(positions, indices, model, view_projection, size, tiles, quan
     """Per triangle: whether it may pass a depth test `equal` at some pixel of the depth it will be shaded on,
     given as `tiles` (depth_tiles: its range per tile) — False only when no tile its screen box meets (the box one
     pixel wider each side) has a depth range meeting the triangle's vertices' depth range (± EQUAL_MARGIN,
-    relative, ± `quantum`, the depth format's: depth_quantum): rasterised depth is an affine interpolation of the vertices' window z, so the triangle passes
-    nowhere.  Triangles with a vertex on or behind the eye plane, and boxes over EQUAL_SPAN tiles wide, are kept."""
-    m = np.asarray(view_projection, np.float64) @ np.asarray(model, np.float64)
-    p = np.asarray(positions, np.float64)
-    clip = p @ m[:, :3].T + m[:, 3]
-    tri = np.asarray(indices, np.int64).reshape(-1, 3)
-    w = clip[tri, 3]
-    ahead = (w > MIN_W).all(axis=1)
-    safe = np.where(w > MIN_W, w, 1.0)
+    relative, ± `quantum`, the depth format's: depth_quantum): rasterised depth is an affine interpolation of the
+    vertices' window z, so the triangle passes nowhere.  Triangles with a vertex on or behind the eye plane, and boxes over EQUAL_SPAN tiles wide, are kept."""
+    ahead, x, y, z = window_vertices(positions, indices, model, view_projection, size)
     width, height = size
-    x = (clip[tri, 0] / safe + 1.0) * 0.5 * width
-    y = (1.0 - clip[tri, 1] / safe) * 0.5 * height
-    z = clip[tri, 2] / safe
     zmin, zmax = z.min(axis=1), z.max(axis=1)
     lo = zmin - EQUAL_MARGIN * np.abs(zmin) - quantum - 1e-30
     hi = zmax + EQUAL_MARGIN * np.abs(zmax) + quantum + 1e-30
@@ -141,7 +145,7 @@ def may_pass_equal(positions, indices, model, view_projection, size, tiles, quan
     tx0, ty0 = x0 // t, y0 // t
     tw, th = np.maximum(x1 - 1, x0) // t - tx0 + 1, np.maximum(y1 - 1, y0) // t - ty0 + 1
     big = (tw > EQUAL_SPAN) | (th > EQUAL_SPAN)
-    hit = np.zeros(len(tri), bool)
+    hit = np.zeros(len(ahead), bool)
     ids = np.flatnonzero(ahead & ~empty & ~big)
     if ids.size:  # every (triangle, tile of its box) pair at once
         counts = tw[ids] * th[ids]
@@ -198,9 +202,9 @@ class FacingIndices:
             if r not in masks:
                 masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
             tris = np.asarray(arrays.indices, np.uint32).reshape(-1, 3)
-            lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            screen = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
             for box in boxes:
-                meets = (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
+                meets = meets_box(screen, box)
                 per = self.ranges.setdefault(("box", r, box), {})
                 for cull, side in ((Cull.BACK, ~masks[r][1]), (Cull.FRONT, ~masks[r][0])):
                     kept = tris[side & meets].ravel()

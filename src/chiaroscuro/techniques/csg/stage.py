@@ -513,7 +513,7 @@ def _shaded_triangles(tables, plan, view_projection) -> list:
     (facing.may_pass_equal), as the sampling's own shading counts are taken on it, within the box the draw is
     scissored to (plan.shade_boxes).  A record that two products
     shade, or one shades from both sides, keeps its whole range."""
-    from .facing import depth_quantum, depth_tiles, may_pass_equal, screen_boxes
+    from .facing import depth_quantum, depth_tiles, may_pass_equal, meets_box, screen_boxes
 
     quantum = depth_quantum(tables.gpu.depth_stencil_format)
     uses: dict = {}
@@ -532,9 +532,8 @@ def _shaded_triangles(tables, plan, view_projection) -> list:
                               (plan.width, plan.height), tiles[id(p)], quantum)
         box = plan.shade_boxes.get(draw)
         if box is not None:  # and meet the box the draw is scissored to
-            lo, hi = screen_boxes(arrays.positions, arrays.indices, tables.models[record], view_projection,
-                                  (plan.width, plan.height))
-            keep &= (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
+            keep &= meets_box(screen_boxes(arrays.positions, arrays.indices, tables.models[record], view_projection,
+                                           (plan.width, plan.height)), box)
         out.append(((record, (SHADE_FRONT if draw[1] == "front" else SHADE_BACK).cull), keep))
     for p in plan.products:
         p.detail.pop("depth", None)  # 4 bytes a pixel: not kept with the plan
