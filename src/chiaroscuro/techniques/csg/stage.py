@@ -69,6 +69,7 @@ import numpy as np
 
 from ...errors import InputError
 from ...gpu.flags import BU, SS, TU
+from ...gpu.pass_calls import PassRecording
 from ...gpu.pipelines import MESH_VERTEX, bind_group_layout, render_pipeline
 from ...gpu.readback import Readback
 from ...gpu.state import ADDITIVE, CLEAR_DEPTH, FAR_DEPTH, NEAR_DEPTH, ColorMask, Cull, Depth, PassState, Stencil, StencilFace
@@ -758,37 +759,21 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     merge()
 
 
-class _Recorder:
-    """Stands in for a render pass: forwards every call and keeps (method, args) for `_replayed`."""
-
-    def __init__(self, rp):
-        self._rp, self.ops = rp, []
-
-    def __getattr__(self, name):
-        method = getattr(type(self._rp), name)
-
-        def call(*args):
-            self.ops.append((method, args))
-            return method(self._rp, *args)
-        return call
-
-
 def _replayed(plan: FramePlan, key, inputs: tuple, rp, encode):
     """encode(rp) records a pass's draws (pipelines, groups, buffers, scissors, stencil references: the plan's, the
     scene tables' and `inputs`'); once the plan is sampled (its draws final), the calls are kept with the plan
     under `key` and later frames of the view repeat them as they were, without planning a draw again.  Other
-    `inputs` (compared by ==: the frame group, the slot choices) record afresh."""
+    `inputs` (compared by ==: the frame group, the slot choices) record afresh.  The replay calls wgpu-native directly (gpu/pass_calls.py)."""
     if not plan.sampled:
         encode(rp)
         return
     kept = plan.recorded.get(key)
     if kept is not None and kept[0] == inputs:
-        for method, args in kept[1]:
-            method(rp, *args)
+        kept[1].replay(rp)
         return
-    recorder = _Recorder(rp)
-    encode(recorder)
-    plan.recorded[key] = (inputs, recorder.ops)
+    recording = PassRecording(rp)
+    encode(recording)
+    plan.recorded[key] = (inputs, recording)
 
 
 #: The CSG primitives' vertex entries (csg_forward.wgsl): vs_csg_forward + the suffix of the forward pass's
