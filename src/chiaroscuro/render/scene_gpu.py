@@ -110,6 +110,9 @@ class SceneGpu:
         self.object_buffer = None
         self.object_records = None  # the object table's records (uniforms.OBJECT_DTYPE) as last uploaded
         self.frame_written = None  # (camera, width, height, FrameUniforms record) last written
+        #: (camera, width, height, scene version) whose record the frame buffer holds now, or None once anything
+        #: else was copied into it (select_sub_frame): write_frame skips packing and uploading the same record.
+        self._frame_holds = None
         #: write_sub_frames' sources: every sub-frame's FrameUniforms record, and object table, in one buffer.
         self._sub_frames = self._sub_tables = None
         self.structure_version = -1
@@ -149,9 +152,17 @@ class SceneGpu:
         return changed
 
     def write_frame(self, camera, width, height):
+        """The frame uniforms of `camera` at this size, unless the buffer holds them already: the same camera
+        (cameras are immutable), size and scene version (any change to the scene's ambient or lights moves it).
+        A still view's frame skips the packing (0.3 ms a frame here)."""
+        holds = (camera, width, height, self.scene.version)
+        last = self._frame_holds
+        if last is not None and last[0] is camera and last[1:] == holds[1:]:
+            return
         record = uniforms.pack_frame(camera, width, height, self.scene)
         self.gpu.queue.write_buffer(self.frame_buffer, 0, record.tobytes())
         self.frame_written = (camera, width, height, record)
+        self._frame_holds = holds
 
     def frame_record(self, camera, width, height) -> np.ndarray:
         """The FrameUniforms record of `camera` at this size: the one last written when it was this camera's."""
@@ -180,6 +191,7 @@ class SceneGpu:
         `tables`) in `encoder`'s order: the passes after it, recorded once, draw with sub-frame k's camera."""
         size = uniforms.FRAME_DTYPE.itemsize
         encoder.copy_buffer_to_buffer(self._sub_frames, k * size, self.frame_buffer, 0, size)
+        self._frame_holds = None  # another record: the next write_frame writes
         if tables:
             size = len(self.scene.objects) * self.stride
             encoder.copy_buffer_to_buffer(self._sub_tables, k * size, self.object_buffer, 0, size)
