@@ -389,3 +389,31 @@ def test_shading_cull_keeps_faces_on_a_24_bit_depth_buffer(monkeypatch):
         assert (off[2] >= 0).sum() > 50, "the object is on screen"
         for a, b in zip(on, off):
             np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("case", ["grid of 27, scs", "logo, scs", "union minus a cylinder, scs (two products)"])
+def test_tiled_box_sampling_finds_the_boxes_whole_meshes_find(renderer, case, monkeypatch):
+    """The box sampling's per-tile draws submit only the triangles that can reach each tile (facing.TileIndices):
+    the push and shade boxes are those of the same draws of the whole meshes (every triangle, every tile), and
+    the tiled draws submit fewer triangles."""
+    from chiaroscuro.techniques.csg import scs
+
+    node, algo, eye = CASES[case]
+    submitted = {}
+    tile_indices = facing.TileIndices
+
+    def counting(gpu, tables, view_projection, size, draws):
+        built = tile_indices(gpu, tables, view_projection, size, draws)
+        submitted["tiled"] = submitted.get("tiled", 0) + sum(c for ranges in built.ranges.values() for _, c in ranges)
+        submitted["whole"] = submitted.get("whole", 0) + sum(
+            len(tiles) * tables.prims[r].mesh.render.indices.size for (r, _), tiles in draws.items())
+        return built
+
+    monkeypatch.setattr(facing, "TileIndices", counting)
+    _, tiled = _two_frames(renderer, node, algo, eye)
+    assert 0 < submitted["tiled"] < 0.5 * submitted["whole"]
+    sample_boxes = scs.sample_boxes
+    monkeypatch.setattr(scs, "sample_boxes", lambda *a: sample_boxes(*a[:8]))  # no view: whole meshes per tile
+    _, whole = _two_frames(renderer, node, algo, eye)
+    assert [p.detail["push_boxes"] for p in tiled.products] == [p.detail["push_boxes"] for p in whole.products]
+    assert tiled.shade_boxes == whole.shade_boxes and tiled.shade_boxes

@@ -99,10 +99,17 @@ def screen_boxes(positions, indices, model, view_projection, size):
     return lo, hi
 
 
+def meets_boxes(boxes, rects):
+    """K×T: whether each triangle's screen box (screen_boxes' (lo, hi), T of them) meets each of K pixel boxes
+    (x0, y0, x1, y1)."""
+    lo, hi = boxes
+    r = np.asarray(rects, np.float64).reshape(-1, 4)[:, :, None]
+    return (hi[:, 0] >= r[:, 0]) & (lo[:, 0] <= r[:, 2]) & (hi[:, 1] >= r[:, 1]) & (lo[:, 1] <= r[:, 3])
+
+
 def meets_box(boxes, box):
     """Per triangle, whether its screen box (screen_boxes' (lo, hi)) meets the pixel box (x0, y0, x1, y1)."""
-    lo, hi = boxes
-    return (hi[:, 0] >= box[0]) & (lo[:, 0] <= box[2]) & (hi[:, 1] >= box[1]) & (lo[:, 1] <= box[3])
+    return meets_boxes(boxes, [box])[0]
 
 
 def depth_tiles(depth):
@@ -239,3 +246,30 @@ class IndexSource:
             self.rp.set_index_buffer(buffer, "uint32")
             self.bound = buffer
         return first, count
+
+
+class TileIndices:
+    """The triangles each per-tile draw of a view's box sampling needs (scs.sample_boxes draws a push or a shading
+    draw once per tile, scissored to it, with an occlusion query each): per (record, cull) and tile, in one index
+    buffer, the triangles that may face the drawn side and whose screen box (one pixel wider) meets the tile, in
+    mesh order.  The scissor drops every fragment of the others, and the GPU culls those certainly facing the
+    culled side, so each tile's draw writes and counts the same samples as the whole mesh's; on lavapipe the
+    dropped triangles' vertex work and setup were most of the sampling's cost (each is submitted once per tile)."""
+
+    def __init__(self, gpu, tables, view_projection, size, draws):
+        """`draws`: {(record, cull): [tile, ...]} (Cull.BACK or Cull.FRONT: the draw's pass state's)."""
+        chunks, self.ranges, first, masks = [], {}, 0, {}
+        for (r, cull), tiles in draws.items():
+            arrays = tables.prims[r].mesh.render
+            if r not in masks:
+                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            side = ~masks[r][1] if cull is Cull.BACK else ~masks[r][0]  # not certainly back / front
+            screen = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+            tile, tri = np.nonzero(meets_boxes(screen, tiles) & side)  # tile after tile, mesh order within each
+            counts = 3 * np.bincount(tile, minlength=len(tiles))
+            starts = first + np.concatenate([[0], np.cumsum(counts)[:-1]])
+            self.ranges[(r, cull)] = list(zip(starts.tolist(), counts.tolist()))
+            chunks.append(np.asarray(arrays.indices, np.uint32).reshape(-1, 3)[tri].ravel())
+            first += int(counts.sum())
+        data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
+        self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(), usage=BU.INDEX)

@@ -459,12 +459,17 @@ def _solid_tiles(product, record, n: int) -> list:
     return _tiles((max(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), min(a[3], b[3])), n)
 
 
-def _draw_per_tile(writer, record, bias, tiles, query: int) -> int:
-    """Draw the record once per tile (scissored), occlusion queries query, query + 1, …; the next query."""
-    for tile in tiles:
+def _draw_per_tile(writer, record, bias, tiles, query: int, tiled=None) -> int:
+    """Draw the record once per tile (scissored), occlusion queries query, query + 1, …; the next query.  With
+    `tiled` (facing.TileIndices holding this draw's tiles) each tile's draw submits only its own triangles."""
+    ranges = tiled.ranges.get((record, writer.cull)) if tiled is not None else None
+    for k, tile in enumerate(tiles):
         writer.scissor(tile)
         writer.rp.begin_occlusion_query(query)
-        writer.draw(record, bias)
+        if ranges is None:
+            writer.draw(record, bias)
+        else:
+            writer.draw_range(record, bias, tiled.buffer, *ranges[k])
         writer.rp.end_occlusion_query()
         query += 1
     return query
@@ -476,7 +481,7 @@ def _box_of(tiles, counts):
     return (min(t[0] for t in hit), min(t[1] for t in hit), max(t[2] for t in hit), max(t[3] for t in hit)) if hit else None
 
 
-def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
+def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, shaded=(), view_projection=None):
     """(push boxes, shade boxes): per push draw of the product's sequence (its steps' members in order) the
     pixel box (x0, y0, x1, y1) its push moves depth in, or None where it moves none; per draw of `shaded`
     (record, side, bias: stage.shade_draws) the box where it passes the shading pass's `equal` test on the
@@ -488,7 +493,8 @@ def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, s
     Scissoring a solid's mark and its push to its push box leaves depth and stencil as the whole draws do:
     outside it the push moves no depth, and every mark there would be consumed by the push's back faces (a
     closed convex solid's back faces cover the pixels its front faces do: sample_sequence), so the stencil
-    stays zero there either way.  A shading draw scissored to its box shades the same pixels."""
+    stays zero there either way.  A shading draw scissored to its box shades the same pixels.  With the view's
+    `view_projection` each tile's draw submits only the triangles that can reach the tile (facing.TileIndices)."""
     sequence, shaded = product.detail["sequence"], list(shaded)
     draws = sum(len(step) for step in sequence) + len(shaded)
     n = min(BOX_TILES, int(np.sqrt(_MAX_QUERIES / max(1, draws))))
@@ -497,13 +503,21 @@ def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, s
     tiles = [_solid_tiles(product, record, n) for step in sequence for record in step]
     shade_tiles = [_solid_tiles(product, record, n) for record, _, _ in shaded]
     pushes = sum(map(len, tiles))
+    tiled = None
+    if view_projection is not None:
+        from .facing import TileIndices
+
+        per_draw = {(record, PUSH_BACK.cull): own for record, own in zip((r for step in sequence for r in step), tiles)}
+        per_draw.update({(record, (SHADED_FRONT if side == "front" else SHADED_BACK).cull): own
+                         for (record, side, _), own in zip(shaded, shade_tiles)})
+        tiled = TileIndices(gpu, tables, view_projection, (width, height), per_draw)
 
     def encode(writer):
-        encode_product(writer, product, push_tiles=tiles)
+        encode_product(writer, product, push_tiles=tiles, tiled=tiled)
         query = pushes
         for (record, side, bias), own in zip(shaded, shade_tiles):
             writer.use(SHADED_FRONT if side == "front" else SHADED_BACK)
-            query = _draw_per_tile(writer, record, bias, own, query)
+            query = _draw_per_tile(writer, record, bias, own, query, tiled)
 
     counts = _counted(gpu, tables, frame_group, depth_view, width, height, pushes + sum(map(len, shade_tiles)), encode)
     boxes, first = [], 0
@@ -513,7 +527,7 @@ def sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, s
     return boxes[:len(tiles)], dict(zip(shaded, boxes[len(tiles):]))
 
 
-def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=()):
+def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height, shaded=(), view_projection=None):
     """Depth-complexity sampling, once per view: run the product's passes with an occlusion query around
     each solid's pushes in each step, and keep only the solids whose pushes moved the surface somewhere (a
     step left with none is dropped).  Returns the set of the `shaded` draws (stage.shade_draws of the
@@ -545,7 +559,8 @@ def sample_sequence(gpu, tables, frame_group, depth_view, product, width, height
     product.detail["sequence"] = keep
     kept = None if seen is None else [d for d, n in zip(shaded, seen) if n]
     if PUSH_BOXES:
-        push, shade = sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, kept or ())
+        push, shade = sample_boxes(gpu, tables, frame_group, depth_view, product, width, height, kept or (),
+                                   view_projection)
         # A counted draw that shades nothing has no pixels (None); draws that were not counted are left out.
         product.detail["push_boxes"] = push
         product.detail["shade_boxes"] = {**{d: None for d in shaded if d not in kept}, **shade} if shade else {}
@@ -567,7 +582,7 @@ def _next_reference(writer, ref: int) -> int:
     writer.ref(ref)
     return ref
 
-def encode_product(writer, product, queries_per: int = 0, push_tiles=None):
+def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled=None):
     """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0); with
     `queries_per`, occlusion query i spans push draws i·queries_per … (i + 1)·queries_per − 1 of the sequence
     (its steps' members in order); with `push_tiles` (per push draw, its tiles: sample_boxes) each push is drawn
@@ -604,7 +619,7 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None):
         writer.use(PUSH_BACK)
         if push_tiles is not None:  # each push once per tile, a query each
             for s, tiles in zip(step, push_tiles[index:index + len(step)]):
-                query = _draw_per_tile(writer, s, BIAS_AWAY, tiles, query)
+                query = _draw_per_tile(writer, s, BIAS_AWAY, tiles, query, tiled)
         elif queries_per:  # one draw per solid, a query per `queries_per` of them
             for j, s in enumerate(step):
                 if (index + j) % queries_per == 0:

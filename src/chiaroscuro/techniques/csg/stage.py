@@ -624,6 +624,23 @@ class PassWriter:
         if count:
             self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
 
+    @property
+    def cull(self) -> Cull:
+        """The cull mode of the last use(): which side the next draw keeps."""
+        return self._cull
+
+    def draw_range(self, record: int, bias: int, buffer, first: int, count: int):
+        """One record's draw of `count` indices from `first` in `buffer` (facing.TileIndices), not its own."""
+        mesh = self.tables.meshes[record]
+        if mesh is not self._mesh:
+            self.rp.set_vertex_buffer(0, mesh.vertex_buffer)
+            self._mesh = mesh
+        if buffer is not self._indices.bound:
+            self.rp.set_index_buffer(buffer, "uint32")
+            self._indices.bound = buffer
+        if count:
+            self.rp.draw_indexed(count, 1, first, 0, 4 * record + bias)
+
     def _bind(self, key, mesh):
         """Bind `mesh`'s vertices (unless bound) and the indices a draw of `key` (a record or a merged tuple)
         reads under the current cull: (first index, index count)."""
@@ -877,7 +894,8 @@ def _stage_depth(ctx, shared):
 
     def sampler(product, shaded):
         seen = scs.sample_sequence(ctx.gpu, tables, ctx.scene_gpu.frame_group, scratch.layer_views[0], product,
-                                   ctx.width, ctx.height, shaded)
+                                   ctx.width, ctx.height, shaded,
+                                   ctx.camera.view_projection(ctx.width, ctx.height) if CULL_ON_CPU else None)
         if seen is not None and CULL_SHADING and CULL_ON_CPU:
             # The product's depth as the sampling passes left it in layer 0 (the depth its shading draws were
             # counted on): _shaded_triangles keeps the triangles that may pass `equal` there.
