@@ -24,41 +24,55 @@ def _setup():
     module = dev.create_shader_module(code=SHADER)
     layout = dev.create_bind_group_layout(entries=[{"binding": 0, "visibility": wgpu.ShaderStage.FRAGMENT,
                                                     "buffer": {"type": "uniform", "has_dynamic_offset": True}}])
-    pipeline = dev.create_render_pipeline(
-        layout=dev.create_pipeline_layout(bind_group_layouts=[layout]),
-        vertex={"module": module, "entry_point": "vs",
-                "buffers": [{"array_stride": 8, "attributes": [{"format": "float32x2", "offset": 0, "shader_location": 0}]}]},
-        primitive={"topology": "triangle-list"},
-        depth_stencil={"format": gpu.depth_stencil_format, "depth_write_enabled": False, "depth_compare": "always",
-                       "stencil_front": {"compare": "always", "pass_op": "replace"},
-                       "stencil_back": {"compare": "always", "pass_op": "replace"}},
-        fragment={"module": module, "entry_point": "fs", "targets": [{"format": "rgba8unorm"}]})
-    tints = np.zeros((2, 64), np.float32)  # two tints 256 bytes apart (the dynamic offset's alignment)
-    tints[0, :4], tints[1, :4] = (1, 0, 0, 1), (0, 0.5, 1, 1)
+
+    def pipeline_with(stencil):
+        return dev.create_render_pipeline(
+            layout=dev.create_pipeline_layout(bind_group_layouts=[layout]),
+            vertex={"module": module, "entry_point": "vs",
+                    "buffers": [{"array_stride": 8, "attributes": [{"format": "float32x2", "offset": 0, "shader_location": 0}]}]},
+            primitive={"topology": "triangle-list"},
+            depth_stencil={"format": gpu.depth_stencil_format, "depth_write_enabled": False, "depth_compare": "always",
+                           "stencil_front": stencil, "stencil_back": stencil},
+            fragment={"module": module, "entry_point": "fs", "targets": [{"format": "rgba8unorm"}]})
+
+    pipeline = pipeline_with({"compare": "always", "pass_op": "replace"})
+    stencil_pipeline = pipeline_with({"compare": "equal", "pass_op": "keep"})
+    tints = np.zeros((3, 64), np.float32)  # three tints 256 bytes apart (the dynamic offset's alignment)
+    tints[0, :4], tints[1, :4], tints[2, :4] = (1, 0, 0, 1), (0, 0.5, 1, 1), (0, 1, 0, 1)
     uniform = dev.create_buffer_with_data(data=tints.tobytes(), usage=wgpu.BufferUsage.UNIFORM)
     group = dev.create_bind_group(layout=layout, entries=[{"binding": 0, "resource": {"buffer": uniform, "offset": 0, "size": 16}}])
-    quad = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)
+    spare_quad = [[-1, -1], [-1, -1], [1, -1], [1, 1], [-1, 1]]  # vertex 0 a spare: the quad at 1..4
+    full_screen = [[1, 1], [-1, 1], [-1, -1], [1, 1], [-1, -1], [1, -1]]  # at 5..10
+    quad = np.array(spare_quad + full_screen, np.float32)
     vertices = dev.create_buffer_with_data(data=quad.tobytes(), usage=wgpu.BufferUsage.VERTEX)
     indices = dev.create_buffer_with_data(data=np.array([0, 1, 2, 0, 2, 3], np.uint32).tobytes(), usage=wgpu.BufferUsage.INDEX)
     colour = dev.create_texture(size=(SIZE, SIZE, 1), format="rgba8unorm",
                                 usage=wgpu.TextureUsage.RENDER_ATTACHMENT | wgpu.TextureUsage.COPY_SRC)
     depth = dev.create_texture(size=(SIZE, SIZE, 1), format=gpu.depth_stencil_format, usage=wgpu.TextureUsage.RENDER_ATTACHMENT)
-    return gpu, pipeline, group, vertices, indices, colour, depth
+    return gpu, (pipeline, group, vertices, indices, stencil_pipeline), colour, depth
 
 
-def _draws(rp, pipeline, group, vertices, indices):
-    """Every call pass_calls knows how to replay natively, each with an effect on the pixels."""
+def _draws(rp, pipeline, group, vertices, indices, stencil_pipeline):
+    """Every call pass_calls knows how to replay natively, each with an effect on the pixels: non-zero first and
+    base indices and vertices, an asymmetric viewport, and a draw that passes only where the stencil holds the
+    reference the first draw wrote."""
     rp.set_pipeline(pipeline)
     rp.set_vertex_buffer(0, vertices)
     rp.set_index_buffer(indices, "uint32")
     rp.set_stencil_reference(3)
     rp.set_bind_group(0, group, [0])
     rp.set_scissor_rect(2, 3, 12, 9)
-    rp.draw_indexed(6, 1, 0, 0, 0)
+    rp.draw_indexed(3, 1, 3, 1, 0)  # indices 3..5 (0, 2, 3) + base vertex 1: the quad's upper left half
+    rp.set_stencil_reference(5)
     rp.set_bind_group(0, group, [256])
-    rp.set_viewport(16, 16, 16, 16, 0.0, 1.0)
+    rp.set_viewport(16, 4, 16, 8, 0.0, 1.0)
     rp.set_scissor_rect(0, 0, SIZE, SIZE)
-    rp.draw(3, 1, 0, 0)  # the quad's first triangle, non-indexed, in the viewport's quarter
+    rp.draw(3, 1, 1, 0)  # vertices 1..3: the quad's lower right half, in the viewport, blue
+    rp.set_pipeline(stencil_pipeline)  # green where the stencil holds 3: the first draw's pixels
+    rp.set_viewport(0, 0, SIZE, SIZE, 0.0, 1.0)
+    rp.set_stencil_reference(3)
+    rp.set_bind_group(0, group, [512])
+    rp.draw(6, 1, 5, 0)  # the full-screen pair at vertices 5..10
     rp.begin_occlusion_query(0)
     rp.end_occlusion_query()
 
@@ -78,16 +92,25 @@ def _frame(gpu, colour, depth, encode):
 
 @pytest.mark.parametrize("native", [True, False])
 def test_replay_gives_the_recorded_pixels(native, monkeypatch):
-    gpu, pipeline, group, vertices, indices, colour, depth = _setup()
+    gpu, objects, colour, depth = _setup()
     _frame.queries = gpu.device.create_query_set(type="occlusion", count=1)
-    direct = _frame(gpu, colour, depth, lambda rp: _draws(rp, pipeline, group, vertices, indices))
-    assert (direct[3:12, 2:14, 0] == 255).all() and (direct[16:, 16:, 2] == 255).any()  # both draws landed
+    direct = _frame(gpu, colour, depth, lambda rp: _draws(rp, *objects))
+    green, blue = direct[..., 1] == 255, direct[..., 2] == 255
+    # Where each draw lands, worked out here: the first draw's upper left half of the screen (NDC y > x) inside
+    # its scissor box, turned green by the stencil test; the second's lower right half (y < x) of its viewport.
+    r, c = np.mgrid[0:SIZE, 0:SIZE] + 0.5
+    upper_left = (1 - 2 * r / SIZE > 2 * c / SIZE - 1) & (c >= 2) & (c < 14) & (r >= 3) & (r < 12)
+    u, v = 2 * (c - 16) / 16 - 1, 1 - 2 * (r - 4) / 8
+    lower_right = (v < u) & (c >= 16) & (r >= 4) & (r < 12)
+    tie = np.abs(u - v) < 1e-6  # pixel centres on the diagonal: the rasteriser's tie rule
+    assert np.array_equal(green, upper_left) and upper_left.sum() > 50
+    assert np.array_equal(blue[~tie], lower_right[~tie]) and lower_right.sum() > 40
 
     kept = {}
 
     def record(rp):
         kept["recording"] = pass_calls.PassRecording(rp)
-        _draws(kept["recording"], pipeline, group, vertices, indices)
+        _draws(kept["recording"], *objects)
 
     assert np.array_equal(_frame(gpu, colour, depth, record), direct)
     recording = kept["recording"]
@@ -97,12 +120,12 @@ def test_replay_gives_the_recorded_pixels(native, monkeypatch):
 
 
 def test_a_call_without_a_native_form_replays_through_wgpu_py():
-    gpu, pipeline, group, vertices, indices, colour, depth = _setup()
+    gpu, objects, colour, depth = _setup()
     _frame.queries = gpu.device.create_query_set(type="occlusion", count=1)
 
     def draws(rp):
         rp.push_debug_group("probe")
-        _draws(rp, pipeline, group, vertices, indices)
+        _draws(rp, *objects)
         rp.pop_debug_group()
 
     direct = _frame(gpu, colour, depth, draws)

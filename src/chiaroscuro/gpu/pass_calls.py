@@ -6,9 +6,11 @@ and replays them into each later frame's pass (`replay`).  The replay calls the 
 wgpu-py methods call, with the arguments those methods would pass, prepared once when the recording is
 compiled: on this machine a wgpu-py pass method costs about 1.6 µs a call, the C function behind it about
 0.5 µs (`set_scissor_rect`, 5000 calls).  What the methods add is checking and converting arguments, which
-the recording's first run already did with the same arguments, and capturing errors around each call;
-wgpu-native records a render pass's errors in the pass and reports them when it ends (`end`, itself still
-a wgpu-py call), so nothing is lost.
+the recording's first run already did with the same arguments, and capturing errors around each call.
+wgpu-native keeps a render pass's validation errors (a scissor outside the target, a bad draw range) until
+the pass ends, and `end` and the encoder's `finish` are still wgpu-py calls, so those still raise.  An error
+wgpu-native reports at the call itself, such as a call on a pass that has already ended, is only logged on
+this path; a replay always goes into a pass just begun, where that cannot happen.
 
 The native functions are wgpu-py's private module (`wgpu.backends.wgpu_native._ffi`), so everything here
 falls back to the public methods: when that module or a function is missing, or a call has no native form
@@ -82,6 +84,10 @@ class PassRecording:
             self.ops.append((method, args))
             return method(self._rp, *args)
         return call
+
+    def detach(self):
+        """Drop the pass the calls were made on (ended: kept, it would hold its attachments alive)."""
+        self._rp = None
 
     def native(self):
         """The calls as (C function, arguments after the pass), or None when one has no native form here."""

@@ -81,7 +81,7 @@ _MAX_QUERIES = 4096
 #: Intersected solids counted per chunk (the count must stay below the clamp at 255).
 _COUNT_CHUNK = 254
 #: Tiles per side of a solid's screen box whose pushes a still view counts apart (sample_boxes; fewer when the
-#: draws' tiles would pass _MAX_QUERIES: the grid of 27 gets 8).  16 rather than 4: the boxes are tighter, and a
+#: draws' tiles would pass _MAX_QUERIES: the grid of 27 gets 7 or 8).  16 rather than 4: the boxes are tighter, and a
 #: still frame at 512² costs 0.90× on the grid (CSG passes 12.1 -> 10.6 ms GPU), 0.94× (logo), 0.94× (spheres);
 #: the queries are drawn once per view, tile by tile with only each tile's triangles (facing.TileIndices): second
 #: frames grid 240–355 ms, logo and spheres about 160 (4 × 4 with whole meshes: 194–352, 82, 90).

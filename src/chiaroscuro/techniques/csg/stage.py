@@ -790,6 +790,7 @@ def _replayed(plan: FramePlan, key, inputs: tuple, rp, encode):
         return
     recording = PassRecording(rp)
     encode(recording)
+    recording.detach()
     plan.recorded[key] = (inputs, recording)
 
 
