@@ -54,3 +54,16 @@ def test_accumulated_frames_and_plain_frames_in_turns():
     aa = r.render(scene, camera, cs.Recipe(samples=4)).image_array().copy()
     assert np.array_equal(r.render(scene, camera).image_array(), plain)
     assert np.array_equal(aa, _fresh(scene, camera, cs.Recipe(samples=4)))
+
+
+def test_lights_edited_in_place_reach_the_frame_uniforms():
+    """`scene.lights` is a plain list (the README clears it in place), and an edit of it moves no scene version:
+    the record is compared by its lights too (a review found a replaced light shaded as the old one)."""
+    scene, camera = _scene(), cs.Camera.look_at((0, 1, 4), (0, 0, 0))
+    r = cs.Renderer(48, 48)
+    before = r.render(scene, camera).image_array().copy()
+    scene.lights[0] = cs.DirectionalLight(direction=(0.3, -1.0, 0.4), color=(1.0, 0.0, 0.0))
+    red = r.render(scene, camera).image_array().copy()
+    assert not np.array_equal(red, before) and np.array_equal(red, _fresh(scene, camera))
+    scene.lights.append(cs.PointLight(position=(2, 2, 2), intensity=0.7))
+    assert np.array_equal(r.render(scene, camera).image_array(), _fresh(scene, camera))

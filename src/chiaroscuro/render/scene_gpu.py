@@ -110,7 +110,7 @@ class SceneGpu:
         self.object_buffer = None
         self.object_records = None  # the object table's records (uniforms.OBJECT_DTYPE) as last uploaded
         self.frame_written = None  # (camera, width, height, FrameUniforms record) last written
-        #: (camera, width, height, scene version) whose record the frame buffer holds now, or None once anything
+        #: (camera, width, height, scene version, lights) whose record the frame buffer holds now, or None once anything
         #: else was copied into it (select_sub_frame): write_frame skips packing and uploading the same record.
         self._frame_holds = None
         #: write_sub_frames' sources: every sub-frame's FrameUniforms record, and object table, in one buffer.
@@ -153,9 +153,10 @@ class SceneGpu:
 
     def write_frame(self, camera, width, height):
         """The frame uniforms of `camera` at this size, unless the buffer holds them already: the same camera
-        (cameras are immutable), size and scene version (any change to the scene's ambient or lights moves it).
+        (cameras are immutable), size, scene version (the ambient term moves it) and lights (frozen; compared
+        themselves, since `scene.lights` is a plain list a user may edit in place without moving the version).
         A still view's frame skips the packing (0.3 ms a frame here)."""
-        holds = (camera, width, height, self.scene.version)
+        holds = (camera, width, height, self.scene.version, tuple(self.scene.lights))
         last = self._frame_holds
         if last is not None and last[0] is camera and last[1:] == holds[1:]:
             return
