@@ -223,10 +223,15 @@ def test_camera_inside_an_intersected_solid(renderer, algo):
     _check(renderer, tree, algo, "eye inside the product", eye=(-0.5, 0.3, 0.4), target=(0.8, -0.1, -1.5), near=0.1)
 
 
-def test_more_than_255_primitives_in_one_product(renderer):
-    """SCS: a tunnel of 40 overlapping spheres along the view ray (a chain of 40 subtractions: a
+def test_more_than_255_primitives_in_one_product(renderer, monkeypatch):
+    """SCS: a tunnel of 40 overlapping spheres along the view ray (a chain of 40 subtractions: planned, a
     1 524-step sequence, stencil references wrap at 255 six times) and 260 intersected boxes (counts in
-    chunks); Goldfeather: the same 260 boxes, each candidate classified against 260 primitives (two chunks)."""
+    chunks); Goldfeather: the same 260 boxes, each candidate classified against 260 primitives (two chunks).
+    The planned sequence is drawn with the sequence found on the GPU switched off (scs.DISCOVER), which the
+    test after this one covers."""
+    from chiaroscuro.techniques.csg import scs
+
+    monkeypatch.setattr(scs, "DISCOVER", False)
     eye, target = np.array(EYE), np.array(TARGET)
     axis = (target - eye) / np.linalg.norm(target - eye)
     start = target - 1.9 * axis + np.array([0.15, 0.1, 0.0])
@@ -243,6 +248,31 @@ def test_more_than_255_primitives_in_one_product(renderer):
     for algo in ("scs", "goldfeather"):
         _, ref, r = _check(renderer, rounded, algo, "260 intersected boxes")
         assert r["covered"] > 300
+
+
+@pytest.mark.parametrize("max_ref", [254, 5])
+def test_sequence_found_on_the_gpu_for_a_tunnel(renderer, monkeypatch, max_ref):
+    """The 40-sphere tunnel's first frame finds its sequence on the GPU (scs.discover_sequence): rounds of
+    class steps until none can move the surface; the depth is the exact Boolean's, and bit-identical to the
+    planned 1 524-step sequence's.  With references wrapping every 5 steps the stencil clears inside rounds."""
+    from chiaroscuro.techniques.csg import scs
+
+    eye, target = np.array(EYE), np.array(TARGET)
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    start = target - 1.9 * axis + np.array([0.15, 0.1, 0.0])
+    tunnel = [cs.csg.sphere(0.22, 12).transformed(cs.math3d.translate(start + 0.1 * k * axis)) for k in range(40)][::-1]
+    drilled = cs.csg.Difference(cs.csg.box(1.6), *tunnel)
+    monkeypatch.setattr(scs, "_MAX_REF", max_ref)
+    found, ref, _ = _check(renderer, drilled, "scs", "tunnel, found on the GPU")
+    product = _last_plan(renderer, found).products[0]
+    assert "csg scs rounds" in found.passes and product.detail["bound"] is None
+    steps = sum(map(len, product.detail["sequence"]))
+    monkeypatch.setattr(scs, "DISCOVER", False)
+    planned = _render(renderer, drilled, "scs", EYE, TARGET, 0.5)
+    planned_steps = sum(map(len, _last_plan(renderer, planned).products[0].detail["sequence"]))
+    print(f"tunnel: {steps} pushes found, {planned_steps} planned")
+    assert steps < planned_steps / 10
+    assert np.array_equal(found.depth_ndc, planned.depth_ndc)
 
 
 def test_scs_refuses_a_non_convex_primitive(renderer):
@@ -394,6 +424,7 @@ def test_sampled_sequences_are_bit_exact(renderer, monkeypatch):
     view): the picture is bit-identical to the full conservative sequence, and shorter."""
     from chiaroscuro.techniques.csg import scs
 
+    monkeypatch.setattr(scs, "DISCOVER", False)  # the planned sequence's first frame (else it is found on the GPU)
     ball = cs.csg.sphere(0.58, 20)
     grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
                                                 for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
@@ -461,3 +492,65 @@ def test_sampled_frame_skips_shading_draws_that_shade_nothing(renderer, monkeypa
     print(f"grid of 27: {kept} of {drawn} shading draws kept")
     assert kept < drawn
     assert np.array_equal(image, full.color) and np.array_equal(depth, full.depth_ndc)
+
+
+@pytest.mark.parametrize("algo,recipe", [("scs", {}), ("auto", {}), ("scs", {"samples": 4})])
+def test_a_moving_camera_finds_each_views_sequence(renderer, monkeypatch, algo, recipe):
+    """A camera moving every frame (each frame a view's first): the grid of 27 finds each view's sequence on the
+    GPU, and every frame is bit-identical to the planned sequence's (scs.DISCOVER off); csg="auto" decides from
+    the rounds the last view needed (tables.discovered_rounds), without a bound."""
+    from chiaroscuro.techniques.csg import scs, stage
+
+    ball = cs.csg.sphere(0.58, 20)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    eyes = [(3.0 * np.cos(a) - 4.5 * np.sin(a), 2.5, 3.0 * np.sin(a) + 4.5 * np.cos(a)) for a in np.radians([0, 7, 14])]
+    pictures = {}
+    for discover in (True, False):
+        monkeypatch.setattr(scs, "DISCOVER", discover)
+        scene = _scene(grid)
+        pictures[discover] = []
+        for eye in eyes:
+            frame = renderer.render(scene, _camera(eye), cs.Recipe(csg=algo, **recipe))
+            pictures[discover].append((frame.color.copy(), frame.depth_ndc.copy(), frame.depth.copy()))
+            assert ("csg scs rounds" in frame.passes) == discover
+        if discover:
+            tables = stage.scene_tables(renderer.gpu, scene, algo)
+            assert tables.discovered_rounds and all(p.detail["bound"] is None for p in _last_plan(renderer, frame).products)
+    for (c1, d1, _), (c2, d2, _) in zip(pictures[True], pictures[False]):
+        assert np.array_equal(c1, c2) and np.array_equal(d1, d2)
+    ref, band = exact_depth(grid, eyes[-1], TARGET, FOV, W, H, near=0.5)
+    assert compare(pictures[True][-1][2], ref, band)["agree"] >= 0.995
+
+
+def test_several_products_find_their_sequences_in_one_frame(renderer, monkeypatch):
+    """Two grids (each worth finding on the GPU, each in a scratch layer of its own) and a box minus a sphere
+    (planned) in one scene: every frame of a moving camera is bit-identical to the planned sequences'."""
+    from chiaroscuro.techniques.csg import scs, stage
+
+    ball = cs.csg.sphere(0.3, 12)
+    grid = cs.csg.Difference(cs.csg.box(1.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-0.5, 0, 0.5) for y in (-0.5, 0, 0.5) for z in (-0.5, 0, 0.5)])
+
+    def scene():
+        s = cs.Scene(background=(1, 1, 1))
+        s.add(grid, transform=cs.math3d.translate((-0.8, 0, 0)), name="grid a")
+        s.add(grid, transform=cs.math3d.translate((0.8, 0, 0.3)), name="grid b")
+        s.add(cs.csg.box(0.8) - cs.csg.sphere(0.5, 16), transform=cs.math3d.translate((0, 0.9, -0.5)), name="cube")
+        s.add_light(cs.DirectionalLight(direction=(-0.4, -1.0, -0.6)))
+        return s
+
+    eyes = [(3.2, 2.4, 4.4), (3.6, 2.2, 4.0)]
+    pictures = {}
+    for discover in (True, False):
+        monkeypatch.setattr(scs, "DISCOVER", discover)
+        sc, pictures[discover] = scene(), []
+        for eye in eyes:
+            frame = renderer.render(sc, _camera(eye), cs.Recipe(csg="scs"))
+            pictures[discover].append((frame.color.copy(), frame.depth_ndc.copy()))
+            plan = _last_plan(renderer, frame)
+            found = [p for p in plan.products if p.detail["bound"] is None]
+            assert len(found) == (2 if discover else 0) and len(plan.products) == 3
+            assert frame.passes.count("csg scs rounds") >= (4 if discover else 0)
+    for (c1, d1), (c2, d2) in zip(pictures[True], pictures[False]):
+        assert np.array_equal(c1, c2) and np.array_equal(d1, d2)

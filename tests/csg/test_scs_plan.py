@@ -30,6 +30,14 @@ def renderer():
     return cs.Renderer(W, H)
 
 
+@pytest.fixture(autouse=True)
+def planned_sequences(monkeypatch):
+    """These tests are about the planned bound: a plan's only SCS product would otherwise find its sequence on
+    the GPU in its first frame (scs.DISCOVER; test_the_menger_sponge_found_on_the_gpu below, and
+    tests/csg/test_csg_render.py::test_sequence_found_on_the_gpu_for_a_tunnel)."""
+    monkeypatch.setattr(scs, "DISCOVER", False)
+
+
 def _time_limit(seconds):
     """Planning must finish: a hard limit instead of a hang (not a speed assertion)."""
     return time_limit(seconds, "planning")
@@ -209,3 +217,29 @@ def test_an_accumulated_frame_keeps_every_sub_frames_plan(renderer):
     after = stage.scene_tables(renderer.gpu, scene, "scs").plans
     assert all(after.get(key) is plan for key, plan in plans.items())
     assert np.array_equal(again, first)
+
+
+def test_the_menger_sponge_found_on_the_gpu(renderer, monkeypatch):
+    """example024's 219 bars under csg="scs" with the sequence found on the GPU (scs.DISCOVER): no planning cap
+    and no warning, a sequence of fewer pushes than solids, the depth bit-identical to the capped plan's (the
+    coarse bound's long sequence) and the exact solid's (manifold3d ray cast; at 112×96 the bars' edges leave
+    no pixel outside the primitive band, so every pixel is compared)."""
+    from chiaroscuro.reference.csg import compare
+
+    monkeypatch.setattr(scs, "DISCOVER", True)
+    sponge, eye = _menger(), (4.5, 3.5, 6.0)
+    scene, cam = _scene(sponge), _camera(eye)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", CsgPlanWarning)
+        found = renderer.render(scene, cam, cs.Recipe(csg="scs"))
+    product = stage.scene_tables(renderer.gpu, scene, "scs").plans[(cam.view_projection(W, H).tobytes(), W, H, "scs")].products[0]
+    pushes = sum(map(len, product.detail["sequence"]))
+    monkeypatch.setattr(scs, "DISCOVER", False)
+    with pytest.warns(CsgPlanWarning, match="LENS_PAIRS"):
+        planned = renderer.render(_scene(sponge), cam, cs.Recipe(csg="scs"))
+    ref, band = exact_depth(sponge, eye, TARGET, FOV, W, H, near=0.5)
+    rep = compare(found.depth, ref, np.zeros_like(band))
+    print(f"menger sponge: {product.detail['sweeps']} rounds, {pushes} pushes kept of 219 solids; {rep}")
+    assert product.detail["bound"] is None and "csg scs rounds" in found.passes and pushes < 219
+    assert np.array_equal(found.depth_ndc, planned.depth_ndc)
+    assert rep["agree"] >= 0.97 and rep["covered"] > 1000

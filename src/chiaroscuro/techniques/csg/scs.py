@@ -365,18 +365,24 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects
     return best, None
 
 
-def plan_product(product, tables, rects, camera, width, height, warn: bool = True):
-    """Classes, sweeps and the subtraction sequence of one SCS product (bounded: see `sweeps_bound`)."""
-    if product.subtracted:
-        groups = classes(product.subtracted, rects)
-        sweeps, fallback = sweeps_bound(product.subtracted, tables, camera.view_projection(width, height),
-                                        product.rect, width, height, rects)
-        sequence = subtraction_sequence(len(groups), sweeps)
+def plan_product(product, tables, rects, camera, width, height, warn: bool = True, bound: str | None = "lens"):
+    """Classes, sweeps and the subtraction sequence of one SCS product.  `bound`: "lens" (sweeps_bound: bounded,
+    the tightest), "coarse" (coarse_bound: cheap, longer), or None: classes only, the sequence left to the view's
+    first frame (discover_sequence; detail["sequence"] None)."""
+    sweeps, sequence, fallback = 0, [], None
+    groups = classes(product.subtracted, rects) if product.subtracted else []
+    if product.subtracted and bound is not None:
+        if bound == "coarse":
+            sweeps = coarse_bound(product.subtracted, tables.world_boxes, rects, product.rect)
+        else:
+            sweeps, fallback = sweeps_bound(product.subtracted, tables, camera.view_projection(width, height),
+                                            product.rect, width, height, rects)
+        sequence = [groups[i] for i in subtraction_sequence(len(groups), sweeps)]
         if fallback and warn:
             warnings.warn(CsgPlanWarning(fallback), stacklevel=2)
-    else:
-        groups, sweeps, sequence, fallback = [], 0, [], None
-    product.detail.update(classes=groups, sweeps=sweeps, sequence=[groups[i] for i in sequence], fallback=fallback,
+    elif product.subtracted:
+        sweeps = sequence = None
+    product.detail.update(classes=groups, sweeps=sweeps, sequence=sequence, fallback=fallback, bound=bound,
                           solid_rects={r: tuple(int(v) for v in rects[r]) for r in product.intersected + product.subtracted})
 
 
@@ -584,6 +590,37 @@ def _next_reference(writer, ref: int) -> int:
     writer.ref(ref)
     return ref
 
+def _encode_intersection(writer, product):
+    """Step 1: the product's intersected solids (depth cleared, stencil zero, scissored to its box)."""
+    ints = product.intersected
+    if len(ints) == 1:
+        writer.use(NEAREST_FRONT)
+        writer.draw(ints[0], BIAS_NONE)
+        return
+    writer.screen(SET_DEPTH, depth="near")
+    writer.use(FURTHEST_FRONT)
+    for i in ints:
+        writer.draw(i, BIAS_NONE)
+    for start in range(0, len(ints), _COUNT_CHUNK):
+        chunk = ints[start:start + _COUNT_CHUNK]
+        writer.use(COUNT_BACKS)
+        for i in chunk:
+            writer.draw(i, BIAS_NONE)
+        writer.ref(len(chunk))
+        writer.screen(RESET_NOT_EQUAL, depth="far")
+
+
+def encode_clip(writer, product, ref: int = 0):
+    """Step 3: where an intersected back face lies in front of the surface it was pushed out of the product:
+    reset to far (stencil zero again after it, within the scissor box)."""
+    if product.subtracted:
+        ref = _next_reference(writer, ref)
+        writer.use(MARK_CLIP)
+        for i in product.intersected:
+            writer.draw(i, BIAS_NONE)
+        writer.screen(RESET_EQUAL, depth="far")
+
+
 def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled=None):
     """Record one product's SCS passes into the writer's pass (depth cleared to 1, stencil to 0); with
     `queries_per`, occlusion query i spans push draws i·queries_per … (i + 1)·queries_per − 1 of the sequence
@@ -593,21 +630,7 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled
     writer.scissor(product.rect)
     ints = product.intersected
     # 1. intersection
-    if len(ints) == 1:
-        writer.use(NEAREST_FRONT)
-        writer.draw(ints[0], BIAS_NONE)
-    else:
-        writer.screen(SET_DEPTH, depth="near")
-        writer.use(FURTHEST_FRONT)
-        for i in ints:
-            writer.draw(i, BIAS_NONE)
-        for start in range(0, len(ints), _COUNT_CHUNK):
-            chunk = ints[start:start + _COUNT_CHUNK]
-            writer.use(COUNT_BACKS)
-            for i in chunk:
-                writer.draw(i, BIAS_NONE)
-            writer.ref(len(chunk))
-            writer.screen(RESET_NOT_EQUAL, depth="far")
+    _encode_intersection(writer, product)
     # 2. subtraction along the sequence
     ref = 0
     pushes = sum(len(step) for step in product.detail["sequence"]) if queries_per else 0
@@ -634,11 +657,105 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled
         index += len(step)
         writer.scissor(product.rect)  # the product's box again: stencil clears and the next marks
     # 3. clipping
-    if product.subtracted:
-        ref = _next_reference(writer, ref)
-        writer.use(MARK_CLIP)
-        for i in ints:
-            writer.draw(i, BIAS_NONE)
-        writer.screen(RESET_EQUAL, depth="far")
+    encode_clip(writer, product, ref)
     # The last reset (RESET_NOT_EQUAL / RESET_EQUAL) zeroed the stencil inside the scissor box and nothing
     # outside it was touched: the buffer leaves with a clear stencil, as the stage promises.
+
+
+# -- a view's first frame: the sequence found on the GPU ---------------------------------------------------------
+
+#: A plan of one SCS product leaves its subtraction sequence to its first frame, which finds it on the GPU
+#: (discover_sequence) instead of planning one long enough for the worst pixel (sweeps_bound's lens search, which
+#: can cost more CPU than the frame's GPU work: 61 ms a view for the grid of 27).  False: the planned bound.
+DISCOVER = True
+
+
+#: Overlapping pairs of subtracted solids from which a plan's only SCS product finds its sequence on the GPU
+#: rather than planning it: below it the lens search is cheap and its bound tight (the CSG logo's 3 pairs: a
+#: planned frame 10.3 ms against 11.3 found, at 256²); the grid of 27 has 108 (moving views 90.6 -> 42.4 ms).
+DISCOVER_PAIRS = 16
+
+
+def worth_discovering(product, tables, rects) -> bool:
+    """Whether this product (a plan's only one) should find its sequence on the GPU: DISCOVER, at most as many
+    subtracted solids as a query set holds, at least DISCOVER_PAIRS overlapping pairs, and a connected group of
+    more than 2 (at 2 or fewer the planned bound needs no search)."""
+    subs = product.subtracted
+    if not DISCOVER or not subs or len(subs) > _MAX_QUERIES:
+        return False
+    pairs = _overlapping_pairs(subs, tables.world_boxes)
+    return len(pairs) >= DISCOVER_PAIRS and _largest_group(pairs) > 2
+
+
+def discovery_draws(product, rounds: int) -> int:
+    """At most the draws of a discovery in `rounds` rounds (every class in each)."""
+    return _intersect_and_clip_draws(product) + 2 * len(product.subtracted) * rounds
+
+
+def discover_sequence(gpu, tables, frame_group, depth_view, product, width, height, timestamps=None):
+    """Find the product's subtraction sequence on the GPU, leaving the product's depth before clipping in
+    `depth_view` (then encode_clip): the intersection, then rounds of steps (a step: one class's marks, then its
+    pushes with an occlusion query per solid), one submission a round, until no class can still move the surface.
+
+    Exact, whatever the view: each push moves the surface from inside a subtracted solid to its back face, and
+    only deeper; so the surface stops at the first point of the ray past the intersection's front that no
+    subtracted solid holds (it cannot jump past that point: a solid holding the surface and reaching past the
+    point would hold the point).  A class checked (pushed) after the last push that moved anything holds the
+    surface nowhere: its own push left none of its pixels inside it, nothing moved since, and the solids of one
+    class lie in disjoint screen boxes.  So each round pushes only the classes last checked before the last
+    push that moved, latest first (round 0: every class; the next ones bounce back and forth like the planned
+    sequences), and none left means done.  The solids that moved, step by step, become the plan's sequence
+    (detail["sequence"]), so the view's later frames redraw it without queries, sample it (sample_sequence) and
+    replay it.  OpenCSG's occlusion-query mode asks a like question between its batches.  `timestamps(name)`:
+    the timestamp_writes of each pass, or None."""
+    from .stage import PassWriter, _depth_attachment
+
+    from ...gpu.flags import BU
+
+    groups = [list(c) for c in product.detail["classes"]]
+    count = sum(len(c) for c in groups)
+    queries = gpu.device.create_query_set(type="occlusion", count=max(1, count))
+    results = gpu.device.create_buffer(size=8 * max(1, count), usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
+    checked = [-1] * len(groups)  # the step at which each class was last pushed
+    todo, sequence, clock, last_move, rounds = list(range(len(groups))), [], 0, -1, 0
+    while todo:
+        encoder = gpu.device.create_command_encoder(label="csg scs rounds")
+        rp = encoder.begin_render_pass(color_attachments=[], occlusion_query_set=queries,
+                                       depth_stencil_attachment=_depth_attachment(depth_view, rounds == 0, rounds == 0),
+                                       timestamp_writes=timestamps("csg scs rounds") if timestamps else None)
+        writer = PassWriter(gpu, rp, tables, frame_group, width, height)
+        writer.scissor(product.rect)
+        if rounds == 0:
+            _encode_intersection(writer, product)
+        ref, query = 0, 0
+        for c in todo:
+            ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
+            writer.use(MARK_FRONT)
+            for s in groups[c]:
+                writer.draw(s, BIAS_TOWARD)
+            writer.use(PUSH_BACK)
+            for s in groups[c]:
+                rp.begin_occlusion_query(query)
+                writer.draw(s, BIAS_AWAY)
+                rp.end_occlusion_query()
+                query += 1
+        rp.end()
+        encoder.resolve_query_set(queries, 0, query, results, 0)
+        gpu.queue.submit([encoder.finish()])
+        moved = np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0
+        first = 0
+        for c in todo:
+            solids = groups[c]
+            pushed = [s for s, m in zip(solids, moved[first:first + len(solids)]) if m]
+            first += len(solids)
+            checked[c] = clock
+            if pushed:
+                sequence.append(pushed)
+                last_move = clock
+            clock += 1
+        rounds += 1
+        # Classes pushed before the last move may hold the surface again: the next round, latest first.
+        todo = sorted((c for c in range(len(groups)) if checked[c] < last_move), key=lambda c: -checked[c])
+    product.detail["sequence"] = sequence
+    product.detail["sweeps"] = rounds
+    tables.discovered_rounds[tuple(product.intersected + product.subtracted)] = rounds

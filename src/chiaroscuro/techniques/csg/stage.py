@@ -185,6 +185,9 @@ class SceneTables:
         self._forward_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
         #: view key -> FramePlan, least recently used first (plan_frame; at most PLANS_KEPT).
         self.plans: "collections.OrderedDict" = collections.OrderedDict()
+        #: Rounds that moved the surface when a product (its records) last found its sequence on the GPU
+        #: (scs.discover_sequence): csg="auto" estimates the next view's SCS draws from it.
+        self.discovered_rounds: dict = {}
 
     def sync(self, algorithm: str = "auto"):
         scene = self.scene
@@ -485,10 +488,22 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
             if use == "scs" and algorithm == "auto":
                 p = _cheaper_plan(p, tables, rects, camera, width, height)
             elif use == "scs":
-                scs.plan_product(p, tables, rects, camera, width, height)
+                scs.plan_product(p, tables, rects, camera, width, height, bound=None)
             else:
                 goldfeather.plan_product(p, tables, rects)
             products.append(p)
+    # SCS products worth it (scs.worth_discovering: many overlapping subtracted solids), up to one per scratch
+    # layer, find their sequences in their first frame on the GPU (scs.discover_sequence, in submissions of their
+    # own, one layer each: encode_depth); every other SCS product gets the planned bound now.
+    discovering = 0
+    for p in products:
+        if p.algorithm != "scs" or not p.subtracted:
+            continue
+        if discovering < MERGE_LAYERS and scs.worth_discovering(p, tables, rects):
+            p.detail["sequence"] = None
+            discovering += 1
+        elif p.detail["bound"] != "lens":
+            scs.plan_product(p, tables, rects, camera, width, height)
     plan = FramePlan(products, sorted(shade_draws(products), key=lambda d: (d[1], d[0], d[2])), rects, width, height)
     tables.plans[key] = plan
     while len(tables.plans) > PLANS_KEPT:
@@ -573,6 +588,19 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
     gold.detail["draws"] = _goldfeather_draws(gold)
     if scs.draws_at_least(product) >= gold.detail["draws"]:
         return gold
+    # A product that found its sequence on the GPU in an earlier view: its SCS draws estimated from the rounds
+    # that moved then, without a bound (plan_frame plans one if the product does not find its own again).
+    rounds = tables.discovered_rounds.get(tuple(product.intersected + product.subtracted)) if scs.DISCOVER else None
+    if rounds is not None:
+        scs.plan_product(product, tables, rects, camera, width, height, bound=None)
+        product.detail["draws"] = scs.discovery_draws(product, rounds)
+        return product if product.detail["draws"] <= gold.detail["draws"] else gold
+    # The coarse bound first: when even its plan draws no more than Goldfeather, the tighter one would not either,
+    # and SCS is kept without the lens search (plan_frame plans the lens bound later if the product needs it).
+    scs.plan_product(product, tables, rects, camera, width, height, warn=False, bound="coarse")
+    if scs.draws(product) <= gold.detail["draws"]:
+        product.detail["draws"] = scs.draws(product)
+        return product
     scs.plan_product(product, tables, rects, camera, width, height, warn=False)
     product.detail["draws"] = scs.draws(product)
     keep = product if product.detail["draws"] <= gold.detail["draws"] else gold
@@ -727,13 +755,16 @@ def scratch_for(renderer) -> Scratch:
     return s
 
 
-def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scratch, target):
+def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scratch, target, own_pass=None):
     """Record the CSG depth of `plan` into the target depth.
 
     begin(name, depth_attachment) opens a render pass; `target()` returns the
     target's depth attachment dict (its load op says whether it is still
     fresh this frame).  One SCS product into a fresh target is drawn straight
-    into it; everything else goes through scratch layers and the merge.
+    into it; everything else goes through scratch layers and the merge.  A product
+    whose sequence is still to be found (a view's first frame: scs.discover_sequence)
+    finds it in submissions of its own into scratch layer 0 (`own_pass(name)`: their
+    passes' timestamp_writes), then clips and merges here.
     """
     from . import goldfeather, scs
 
@@ -741,39 +772,56 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     if not plan.products:
         return
     first = target()
-    if first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
+    # Products still to find their sequence (at most MERGE_LAYERS: plan_frame) do so now, in submissions of their
+    # own into layers 0, 1, …, which run before anything this frame's encoder holds; here each is clipped in its
+    # layer, and those layers are the first merge's.
+    finding = [p for p in plan.products if p.algorithm == "scs" and p.detail.get("sequence") is None]
+    for j, product in enumerate(finding):
+        scs.discover_sequence(gpu, tables, frame_group, scratch.layer_views[j], product, w, h, own_pass)
+    for j, product in enumerate(finding):
+        rp = begin("csg scs", _depth_attachment(scratch.layer_views[j], False, False))
+        scs.encode_clip(PassWriter(gpu, rp, tables, frame_group, w, h), product)
+        rp.end()
+    if not finding and first["depth_load_op"] == "clear" and len(plan.products) == 1 and plan.products[0].algorithm == "scs":
         rp = begin("csg scs", first)
         _replayed(plan, "scs", (frame_group,), rp,
                   lambda rp: scs.encode_product(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan), plan.products[0]))
         rp.end()
         return
-    pending: list = []
+    pending: list = [p.rect for p in finding]
     spare = [first]  # the attachment already asked for is used by the first merge
 
     def merge():
         if not pending:
             return
-        rp = begin("csg merge", spare.pop() if spare else target())
-        pipeline = render_pipeline(gpu, SCREEN_SHADER, MERGE, (), gpu.depth_stencil_format, (LAYERS_LAYOUT,),
-                                   vertex_layouts=(), vertex_entry="vs_screen", fragment_entry="fs_merge")
-        rp.set_pipeline(pipeline)
-        rp.set_bind_group(0, scratch.group)
-        x0, y0, x1, y1 = _union(pending)
-        rp.set_scissor_rect(x0, y0, x1 - x0, y1 - y0)
-        rp.draw(3, 1, 0, len(pending))
-        rp.end()
+        _merge_layers(gpu, begin, scratch, spare.pop() if spare else target(), pending)
         pending.clear()
 
     for p, product in enumerate(plan.products):
+        if any(product is f for f in finding):
+            continue
         module = scs if product.algorithm == "scs" else goldfeather
         for j, job in enumerate(module.scratch_jobs(product)):
+            if len(pending) == MERGE_LAYERS:
+                merge()
             rp = begin(f"csg {product.algorithm}", _depth_attachment(scratch.layer_views[len(pending)], True))
             _replayed(plan, (p, j), (frame_group,), rp, lambda rp: job(PassWriter(gpu, rp, tables, frame_group, w, h, plan=plan)))
             rp.end()
             pending.append(product.rect)
-            if len(pending) == MERGE_LAYERS:
-                merge()
     merge()
+
+
+def _merge_layers(gpu, begin, scratch: Scratch, attachment, rects):
+    """Pass "csg merge": scratch layers 0 … len(rects) − 1 z-tested into the target (fs_merge), in their rects' union."""
+    rp = begin("csg merge", attachment)
+    pipeline = render_pipeline(gpu, SCREEN_SHADER, MERGE, (), gpu.depth_stencil_format, (LAYERS_LAYOUT,),
+                               vertex_layouts=(), vertex_entry="vs_screen", fragment_entry="fs_merge")
+    rp.set_pipeline(pipeline)
+    rp.set_bind_group(0, scratch.group)
+    x0, y0, x1, y1 = _union(rects)
+    rp.set_scissor_rect(x0, y0, x1 - x0, y1 - y0)
+    rp.draw(3, 1, 0, len(rects))
+    rp.end()
 
 
 def _replayed(plan: FramePlan, key, inputs: tuple, rp, encode):
@@ -905,8 +953,13 @@ def _stage_depth(ctx, shared):
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan
+    def own_pass(name):  # a pass in a submission of the stage's own (scs.discover_sequence), listed and timed
+        ctx.passes.append(name)
+        ctx.steps.append(name)
+        return ctx.timer.pass_timestamps(name)
+
     encode_depth(ctx.gpu, lambda name, att: ctx.begin_render_pass(name, color=False, depth_stencil_attachment=att),
-                 tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment)
+                 tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment, own_pass)
     renderer, scene, camera = ctx.renderer, ctx.scene, ctx.camera
     algorithm = ctx.recipe.csg
     ctx.aov_hooks.append(_aov_hook(tables, plan, scene, camera, algorithm))
