@@ -11,6 +11,7 @@
 // usage: ocsg_models SIZE FRAMES MODEL.bin [PREFIX]
 // prints one line per algorithm: "RESULT <name> <render median ms> <render min ms> <frame median ms>
 // <frame median process CPU ms>" (std::clock: this process's CPU time, llvmpipe's threads included)
+#include <cmath>
 #include <GL/glew.h>
 #include <EGL/egl.h>
 #include <EGL/eglext.h>
@@ -91,6 +92,10 @@ int main(int argc, char** argv) {
     glMatrixMode(GL_PROJECTION); glLoadIdentity(); gluPerspective(40.0, 1.0, 0.5, 20.0);
     glMatrixMode(GL_MODELVIEW); glLoadIdentity(); gluLookAt(3.0, 2.5, 4.5, 0, 0, 0, 0, 1, 0);
     GLfloat lp[] = {0.5f, 1.0f, 1.0f, 0.0f}; glLightfv(GL_LIGHT0, GL_POSITION, lp); glEnable(GL_LIGHT0);
+    // OCSG_ORBIT_DEG: the eye turns about the y axis by this many degrees a frame (every frame a new view), as
+    // run.py --orbit turns chiaroscuro's; the light stays put in the world.
+    const char* orbitEnv = getenv("OCSG_ORBIT_DEG");
+    double orbit = orbitEnv ? atof(orbitEnv) : 0.0;
     glLightModeli(GL_LIGHT_MODEL_TWO_SIDE, GL_TRUE); glEnable(GL_NORMALIZE); glEnable(GL_DEPTH_TEST);
     glClearColor(1, 1, 1, 1);
     struct Cfg { const char* name; int algo, dc; } cfgs[] = {
@@ -105,6 +110,12 @@ int main(int argc, char** argv) {
         OpenCSG::setOption(OpenCSG::DepthComplexitySetting, c.dc);
         std::vector<double> tcsg, tframe, tcpu;
         for (int f = 0; f < FR + 3; ++f) {
+            if (orbit != 0.0) {
+                double a = orbit * f * 3.14159265358979323846 / 180.0, c = cos(a), sn = sin(a);
+                glMatrixMode(GL_MODELVIEW); glLoadIdentity();
+                gluLookAt(3.0 * c - 4.5 * sn, 2.5, 3.0 * sn + 4.5 * c, 0, 0, 0, 0, 1, 0);
+                glLightfv(GL_LIGHT0, GL_POSITION, lp);
+            }
             std::clock_t c0 = std::clock();
             auto t0 = std::chrono::steady_clock::now();
             glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT | GL_STENCIL_BUFFER_BIT);

@@ -2,7 +2,7 @@
 """chiaroscuro's image-space CSG side by side with OpenCSG (and with manifold3d booleans).
 
     python benchmarks/peers/opencsg/run.py [--size 512] [--frames 20] [--models csg-spheres,csg-logo,csg-grid]
-                                           [--json FILE] [--save-dir DIR] [--no-manifold] [--repeats 3]
+                                           [--json FILE] [--save-dir DIR] [--no-manifold] [--repeats 3] [--orbit 0.7]
 
 1. Builds `ocsg_models` (setup.sh: apt packages + g++) unless it is there.
 2. Writes each model's primitives — the triangles chiaroscuro draws, in world space — to a file the
@@ -89,9 +89,9 @@ def export_model(scene, path: Path):
     return len(items), sum(len(nf.primitives[i].mesh.faces) for i, _ in items)
 
 
-def run_opencsg(exe, size, frames, model_file, save_prefix=None) -> dict:
+def run_opencsg(exe, size, frames, model_file, save_prefix=None, orbit: float = 0.0) -> dict:
     args = [str(exe), str(size), str(frames), str(model_file)] + ([save_prefix] if save_prefix else [])
-    env = {**os.environ, "EGL_PLATFORM": os.environ.get("EGL_PLATFORM", "surfaceless")}
+    env = {**os.environ, "EGL_PLATFORM": os.environ.get("EGL_PLATFORM", "surfaceless"), "OCSG_ORBIT_DEG": str(orbit)}
     out = subprocess.run(args, capture_output=True, text=True, timeout=900, env=env)
     if out.returncode != 0:
         raise RuntimeError(out.stderr.strip())
@@ -128,9 +128,18 @@ def _still_view_draws(on: bool):
     stage.CULL_ON_CPU = stage.MERGE_DRAWS = scs.PUSH_BOXES = on
 
 
-def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> dict:
+def orbit_camera(camera, degrees: float):
+    """The harness's view turned about the y axis (OCSG_ORBIT_DEG in ocsg_models.cpp: the same eyes)."""
+    a = np.radians(degrees)
+    x, y, z = 3.0, 2.5, 4.5
+    eye = (x * np.cos(a) - z * np.sin(a), y, x * np.sin(a) + z * np.cos(a))
+    return cs.Camera.look_at(eye, (0, 0, 0), fov_y=camera.fov_y, near=camera.near, far=camera.far)
+
+
+def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS), orbit: float = 0.0) -> dict:
     """Every setting's frames in turns (a, b, c, a, b, c, …), each on its own copy of the scene (plans are kept
-    per scene, and the still-view switches act when a plan is used the second time)."""
+    per scene, and the still-view switches act when a plan is used the second time).  `orbit`: frame f's eye
+    turned by f·orbit degrees (3 warm-up frames first, as the harness), every frame a new view."""
     sync = _Sync(renderer.gpu)
     runs = {}
     before = (stage.CULL_ON_CPU, stage.MERGE_DRAWS, scs.PUSH_BOXES)  # restored as they were, whatever happens
@@ -139,15 +148,16 @@ def run_chiaroscuro(renderer, scene_name, frames, settings=tuple(SETTINGS)) -> d
             algo, on = SETTINGS[name]
             scene, recipe = cs.demo_scene(scene_name), cs.Recipe(csg=algo)
             _still_view_draws(on)
-            for _ in range(3):
-                renderer.render(scene, scene.camera, recipe)
+            for f in range(3):
+                renderer.render(scene, orbit_camera(scene.camera, f * orbit) if orbit else scene.camera, recipe)
             runs[name] = (scene, recipe, on, {"walls": [], "cpus": [], "csg": [], "gpu": [], "passes": 0})
         sync()
-        for _ in range(frames):
+        for f in range(3, 3 + frames):
             for name, (scene, recipe, on, rows) in runs.items():
                 _still_view_draws(on)
+                camera = orbit_camera(scene.camera, f * orbit) if orbit else scene.camera
                 c0, t0 = time.process_time(), time.perf_counter()
-                frame = renderer.render(scene, scene.camera, recipe)
+                frame = renderer.render(scene, camera, recipe)
                 sync()
                 rows["walls"].append((time.perf_counter() - t0) * 1e3)
                 rows["cpus"].append((time.process_time() - c0) * 1e3)
@@ -286,10 +296,14 @@ def main(argv=None) -> int:
     ap.add_argument("--no-manifold", action="store_true", help="skip the manifold3d comparison")
     ap.add_argument("--repeats", type=int, default=1,
                     help="(OpenCSG run, our run) pairs per model, in turns; figures are medians over the pairs")
+    ap.add_argument("--orbit", type=float, default=0.0,
+                    help="turn both sides' eye about the y axis by this many degrees a frame: every frame a new "
+                         "view (a user orbiting), where the default measures a still view")
     args = ap.parse_args(argv)
     exe = build_harness()
     renderer = cs.Renderer(args.size, args.size)
-    report = {"size": args.size, "frames": args.frames, "adapter": renderer.gpu.adapter.summary, "models": {}}
+    report = {"size": args.size, "frames": args.frames, "adapter": renderer.gpu.adapter.summary, "models": {},
+              "orbit": args.orbit}
     save = Path(args.save_dir) if args.save_dir else None
     if save:
         save.mkdir(parents=True, exist_ok=True)
@@ -303,8 +317,8 @@ def main(argv=None) -> int:
             for k in range(max(1, args.repeats)):
                 if exe is not None:
                     theirs.append(run_opencsg(exe, args.size, args.frames, model_file,
-                                              str(save / f"opencsg_{name}") if save and k == 0 else None))
-                ours.append(run_chiaroscuro(renderer, name, args.frames))
+                                              str(save / f"opencsg_{name}") if save and k == 0 else None, args.orbit))
+                ours.append(run_chiaroscuro(renderer, name, args.frames, orbit=args.orbit))
             if theirs:
                 entry["opencsg"] = _median_of(theirs)
                 entry["ratio"] = pair_ratios(list(zip(theirs, ours)))
@@ -325,7 +339,9 @@ def main(argv=None) -> int:
 
 
 def format_report(report) -> str:
-    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {report['adapter']}",
+    view = (f"camera orbiting {report['orbit']:g}° a frame (every frame a new view)" if report.get("orbit")
+            else "a still view")
+    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {view}, {report['adapter']}",
              "whole frame against whole frame, each side's best setting by frame wall time; ratio = chiaroscuro ÷ OpenCSG:"]
     lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'frame':>7} {'CPU':>7} | "
                  f"{'chiaroscuro':<12} {'frame':>7} {'CPU':>7} | {'ratio wall':>10} {'CPU':>6}")

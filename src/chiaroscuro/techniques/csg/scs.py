@@ -123,18 +123,26 @@ def _hull_halfplanes(points2d):
 
 def _largest_group(edges) -> int:
     """Solids in the largest connected group of an edge list: a chain never leaves its group, so this bounds
-    its length (polynomial, unlike the chain search)."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
+    its length (polynomial, unlike the chain search).  Union-find (a view's planning calls this per cell)."""
     if not len(edges):
         return 1
-    e = np.asarray(edges)
-    nodes, flat = np.unique(e, return_inverse=True)
-    flat = flat.reshape(e.shape)
-    graph = coo_matrix((np.ones(len(e)), (flat[:, 0], flat[:, 1])), shape=(len(nodes), len(nodes)))
-    _, label = connected_components(graph, directed=False)
-    return int(np.bincount(label).max())
+    parent: dict = {}
+
+    def root(a):
+        while parent.setdefault(a, a) != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        return a
+
+    for a, b in edges:
+        ra, rb = root(int(a)), root(int(b))
+        if ra != rb:
+            parent[ra] = rb
+    sizes: dict = {}
+    for a in parent:
+        r = root(a)
+        sizes[r] = sizes.get(r, 0) + 1
+    return max(sizes.values())
 
 
 class _Budget:
@@ -248,20 +256,33 @@ def coarse_bound(subtracted, world_boxes, rects, rect, pairs=None) -> int:
         return n
     pairs = _overlapping_pairs(subtracted, world_boxes) if pairs is None else pairs
     group = _largest_group(pairs)
-    # Screen boxes over one pixel of the product's box: a 2-D difference array, then prefix sums.
+    return max(1, min(group, _most_boxes_over_one_pixel(subtracted, rects, rect)))
+
+
+def _most_boxes_over_one_pixel(subtracted, rects, rect) -> int:
+    """The most screen boxes (half-open pixel boxes, clipped to the product's box) over one pixel.  The most lie
+    over a pixel whose x is some box's left edge and whose y is some box's top: each such pixel is counted (K²
+    pixels × K boxes at once), or for many boxes a 2-D difference array over the product's box and its prefix
+    sums (the same count)."""
     x0, y0, x1, y1 = rect
     r = np.asarray(rects)[list(subtracted)]
-    rx0, rx1 = np.clip(r[:, 0], x0, x1) - x0, np.clip(r[:, 2], x0, x1) - x0
-    ry0, ry1 = np.clip(r[:, 1], y0, y1) - y0, np.clip(r[:, 3], y0, y1) - y0
+    rx0, rx1 = np.clip(r[:, 0], x0, x1), np.clip(r[:, 2], x0, x1)
+    ry0, ry1 = np.clip(r[:, 1], y0, y1), np.clip(r[:, 3], y0, y1)
     keep = (rx0 < rx1) & (ry0 < ry1)
+    if not keep.any():
+        return 0
+    rx0, rx1, ry0, ry1 = rx0[keep], rx1[keep], ry0[keep], ry1[keep]
+    if len(rx0) <= 96:
+        px, py = rx0[None, :, None], ry0[:, None, None]  # candidate pixels (y, x) then boxes
+        inside = (rx0 <= px) & (px < rx1) & (ry0 <= py) & (py < ry1)
+        return int(inside.sum(axis=2).max())
     grid = np.zeros((y1 - y0 + 1, x1 - x0 + 1), np.int64)
-    for (u0, v0, u1, v1) in zip(rx0[keep], ry0[keep], rx1[keep], ry1[keep]):
+    for (u0, v0, u1, v1) in zip(rx0 - x0, ry0 - y0, rx1 - x0, ry1 - y0):
         grid[v0, u0] += 1
         grid[v0, u1] -= 1
         grid[v1, u0] -= 1
         grid[v1, u1] += 1
-    over_one_pixel = int(grid.cumsum(axis=0).cumsum(axis=1).max()) if keep.any() else 0
-    return max(1, min(group, over_one_pixel))
+    return int(grid.cumsum(axis=0).cumsum(axis=1).max())
 
 
 class CsgPlanWarning(ChiaroscuroWarning):
@@ -695,29 +716,37 @@ def discovery_draws(product, rounds: int) -> int:
 def discover_sequence(gpu, tables, frame_group, depth_view, product, width, height, timestamps=None):
     """Find the product's subtraction sequence on the GPU, leaving the product's depth before clipping in
     `depth_view` (then encode_clip): the intersection, then rounds of steps (a step: one class's marks, then its
-    pushes with an occlusion query per solid), one submission a round, until no class can still move the surface.
+    pushes with an occlusion query per solid), one submission a round, until no solid can still move the surface.
 
     Exact, whatever the view: each push moves the surface from inside a subtracted solid to its back face, and
     only deeper; so the surface stops at the first point of the ray past the intersection's front that no
     subtracted solid holds (it cannot jump past that point: a solid holding the surface and reaching past the
-    point would hold the point).  A class checked (pushed) after the last push that moved anything holds the
-    surface nowhere: its own push left none of its pixels inside it, nothing moved since, and the solids of one
-    class lie in disjoint screen boxes.  So each round pushes only the classes last checked before the last
-    push that moved, latest first (round 0: every class; the next ones bounce back and forth like the planned
-    sequences), and none left means done.  The solids that moved, step by step, become the plan's sequence
-    (detail["sequence"]), so the view's later frames redraw it without queries, sample it (sample_sequence) and
-    replay it.  OpenCSG's occlusion-query mode asks a like question between its batches.  `timestamps(name)`:
-    the timestamp_writes of each pass, or None."""
+    point would hold the point).  A solid holds the surface nowhere once it was pushed after every push that
+    moved samples in its screen box: its own push left none of its pixels inside it, and a push changes depth
+    only in its own solid's screen box.  So round 0 pushes every class, and each later round the solids pushed
+    before a later push that moved samples in a box overlapping theirs, class by class, latest class first (so
+    rounds bounce back and forth like the planned sequences); none left means done.  The solids that moved,
+    step by step, become the plan's sequence (detail["sequence"]), so the view's later frames redraw it without
+    queries, sample it (sample_sequence) and replay it.  OpenCSG's occlusion-query mode asks a like question
+    between its batches.  `timestamps(name)`: the timestamp_writes of each pass, or None."""
     from .stage import PassWriter, _depth_attachment
 
     from ...gpu.flags import BU
 
     groups = [list(c) for c in product.detail["classes"]]
-    count = sum(len(c) for c in groups)
-    queries = gpu.device.create_query_set(type="occlusion", count=max(1, count))
-    results = gpu.device.create_buffer(size=8 * max(1, count), usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
-    checked = [-1] * len(groups)  # the step at which each class was last pushed
-    todo, sequence, clock, last_move, rounds = list(range(len(groups))), [], 0, -1, 0
+    solids = [s for c in groups for s in c]
+    index = {s: k for k, s in enumerate(solids)}
+    boxes = np.array([product.detail["solid_rects"][s] for s in solids], np.int64).reshape(-1, 4)
+    overlap = ((boxes[:, None, 0] < boxes[None, :, 2]) & (boxes[None, :, 0] < boxes[:, None, 2])
+               & (boxes[:, None, 1] < boxes[None, :, 3]) & (boxes[None, :, 1] < boxes[:, None, 3]))
+    queries = gpu.device.create_query_set(type="occlusion", count=max(1, len(solids)))
+    results = gpu.device.create_buffer(size=8 * max(1, len(solids)), usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
+    checked = np.full(len(solids), -1)  # the step at which each solid was last pushed
+    moved_at = np.full(len(solids), -1)  # the step of each solid's last push that moved samples
+    todo = [list(c) for c in groups]
+    order = list(range(len(groups)))  # class indices of `todo`'s steps
+    class_checked = np.full(len(groups), -1)
+    sequence, clock, rounds = [], 0, 0
     while todo:
         encoder = gpu.device.create_command_encoder(label="csg scs rounds")
         rp = encoder.begin_render_pass(color_attachments=[], occlusion_query_set=queries,
@@ -728,13 +757,13 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         if rounds == 0:
             _encode_intersection(writer, product)
         ref, query = 0, 0
-        for c in todo:
+        for step in todo:
             ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
             writer.use(MARK_FRONT)
-            for s in groups[c]:
+            for s in step:
                 writer.draw(s, BIAS_TOWARD)
             writer.use(PUSH_BACK)
-            for s in groups[c]:
+            for s in step:
                 rp.begin_occlusion_query(query)
                 writer.draw(s, BIAS_AWAY)
                 rp.end_occlusion_query()
@@ -744,18 +773,23 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         gpu.queue.submit([encoder.finish()])
         moved = np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0
         first = 0
-        for c in todo:
-            solids = groups[c]
-            pushed = [s for s, m in zip(solids, moved[first:first + len(solids)]) if m]
-            first += len(solids)
-            checked[c] = clock
+        for c, step in zip(order, todo):
+            pushed = [s for s, m in zip(step, moved[first:first + len(step)]) if m]
+            first += len(step)
+            for s in step:
+                checked[index[s]] = clock
+                if s in pushed:
+                    moved_at[index[s]] = clock
+            class_checked[c] = clock
             if pushed:
                 sequence.append(pushed)
-                last_move = clock
             clock += 1
         rounds += 1
-        # Classes pushed before the last move may hold the surface again: the next round, latest first.
-        todo = sorted((c for c in range(len(groups)) if checked[c] < last_move), key=lambda c: -checked[c])
+        # A solid pushed before a later move in a box overlapping its own may hold the surface again.
+        again = (overlap & (moved_at[None, :] > checked[:, None])).any(axis=1)
+        pending = [(c, [s for s in groups[c] if again[index[s]]]) for c in range(len(groups))]
+        pending = sorted(((c, step) for c, step in pending if step), key=lambda cs_: -class_checked[cs_[0]])
+        order, todo = [c for c, _ in pending], [step for _, step in pending]
     product.detail["sequence"] = sequence
     product.detail["sweeps"] = rounds
     tables.discovered_rounds[tuple(product.intersected + product.subtracted)] = rounds
