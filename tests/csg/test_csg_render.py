@@ -554,3 +554,18 @@ def test_several_products_find_their_sequences_in_one_frame(renderer, monkeypatc
             assert frame.passes.count("csg scs rounds") >= (4 if discover else 0)
     for (c1, d1), (c2, d2) in zip(pictures[True], pictures[False]):
         assert np.array_equal(c1, c2) and np.array_equal(d1, d2)
+
+
+def test_a_discovery_past_its_round_cap_draws_the_full_sequence(renderer, monkeypatch):
+    """Should the rounds not settle (scs.ROUND_CAP; n + 2 rounds always suffice), the sequence embedding every
+    order is drawn from where they left the surface: still exact, and said with a CsgPlanWarning."""
+    from chiaroscuro.techniques.csg import scs
+
+    ball = cs.csg.sphere(0.58, 16)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    monkeypatch.setattr(scs, "ROUND_CAP", 1)
+    with pytest.warns(scs.CsgPlanWarning, match="still moving after 1 rounds"):
+        capped = _render(renderer, grid, "scs", (3.0, 2.5, 4.5)).depth_ndc.copy()
+    monkeypatch.setattr(scs, "DISCOVER", False)
+    assert np.array_equal(capped, _render(renderer, grid, "scs", (3.0, 2.5, 4.5)).depth_ndc)

@@ -165,13 +165,17 @@ class Frame:
     @property
     def timings(self) -> dict:
         """{"passes": {pass: GPU ms}, "gpu_ms": total, "cpu_encode_ms": Python's ms to plan, upload and
-        encode the frame, "submit_ms": the driver's queue.submit call}."""
+        encode the frame (with the waits of stages that submit work of their own and read it back while encoding:
+        CSG's sequence discovery in a view's first frame, its sampling in the second; that GPU time is in
+        "passes" too), "submit_ms": the driver's queue.submit call, "untimed_passes": passes past the timer's
+        capacity (listed in Frame.passes, not timed)}."""
         return self._cached("timings", self._read_timings)
 
     def _read_timings(self) -> dict:
         passes = self._targets.timer.read() if self._targets is not None else {}
+        untimed = self._targets.timer.untimed if self._targets is not None else 0
         return {"passes": passes, "gpu_ms": float(sum(passes.values())), "cpu_encode_ms": self._cpu_encode_ms,
-                "submit_ms": self._submit_ms}
+                "submit_ms": self._submit_ms, "untimed_passes": untimed}
 
     # -- target recycling -----------------------------------------------------
     def _evict(self):

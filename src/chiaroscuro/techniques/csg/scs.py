@@ -697,8 +697,12 @@ DISCOVER = True
 DISCOVER_PAIRS = 16
 
 
+#: Rounds discover_sequence may run (None: the n + 2 that suffice; tests set fewer to check the fallback).
+ROUND_CAP = None
+
+
 def worth_discovering(product, tables, rects) -> bool:
-    """Whether this product (a plan's only one) should find its sequence on the GPU: DISCOVER, at most as many
+    """Whether this product should find its sequence on the GPU (up to MERGE_LAYERS products a plan: stage.plan_frame): DISCOVER, at most as many
     subtracted solids as a query set holds, at least DISCOVER_PAIRS overlapping pairs, and a connected group of
     more than 2 (at 2 or fewer the planned bound needs no search)."""
     subs = product.subtracted
@@ -747,9 +751,16 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     order = list(range(len(groups)))  # class indices of `todo`'s steps
     class_checked = np.full(len(groups), -1)
     sequence, clock, rounds = [], 0, 0
-    while todo:
+    # Every round but the last moves some pixel's surface deeper, to one of at most n + 1 depths (the front, or a
+    # subtracted solid's back face): n + 1 rounds.  Past that (a driver whose depth test we misread), the planned
+    # sequence that embeds every order is drawn once more from where the rounds left the surface: pushes only
+    # ever move it towards the answer, so the frame is still exact.
+    cap = len(solids) + 2 if ROUND_CAP is None else ROUND_CAP
+
+    def submit(steps, queried: bool):
+        """One pass over `steps` (the intersection first in round 0), submitted; with `queried`, which pushes moved."""
         encoder = gpu.device.create_command_encoder(label="csg scs rounds")
-        rp = encoder.begin_render_pass(color_attachments=[], occlusion_query_set=queries,
+        rp = encoder.begin_render_pass(color_attachments=[], occlusion_query_set=queries if queried else None,
                                        depth_stencil_attachment=_depth_attachment(depth_view, rounds == 0, rounds == 0),
                                        timestamp_writes=timestamps("csg scs rounds") if timestamps else None)
         writer = PassWriter(gpu, rp, tables, frame_group, width, height)
@@ -757,21 +768,27 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         if rounds == 0:
             _encode_intersection(writer, product)
         ref, query = 0, 0
-        for step in todo:
+        for step in steps:
             ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
             writer.use(MARK_FRONT)
             for s in step:
                 writer.draw(s, BIAS_TOWARD)
             writer.use(PUSH_BACK)
             for s in step:
-                rp.begin_occlusion_query(query)
+                if queried:
+                    rp.begin_occlusion_query(query)
                 writer.draw(s, BIAS_AWAY)
-                rp.end_occlusion_query()
-                query += 1
+                if queried:
+                    rp.end_occlusion_query()
+                    query += 1
         rp.end()
-        encoder.resolve_query_set(queries, 0, query, results, 0)
+        if queried:
+            encoder.resolve_query_set(queries, 0, query, results, 0)
         gpu.queue.submit([encoder.finish()])
-        moved = np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0
+        return np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0 if queried else None
+
+    while todo and rounds < cap:
+        moved = submit(todo, True)
         first = 0
         for c, step in zip(order, todo):
             pushed = [s for s, m in zip(step, moved[first:first + len(step)]) if m]
@@ -790,6 +807,12 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         pending = [(c, [s for s in groups[c] if again[index[s]]]) for c in range(len(groups))]
         pending = sorted(((c, step) for c, step in pending if step), key=lambda cs_: -class_checked[cs_[0]])
         order, todo = [c for c, _ in pending], [step for _, step in pending]
+    if todo:  # the cap: see above
+        warnings.warn(CsgPlanWarning(f"SCS: the sequence was still moving after {cap} rounds on the GPU; drew the "
+                                     f"sequence that embeds every order of the {len(groups)} classes"), stacklevel=3)
+        full = [groups[i] for i in subtraction_sequence(len(groups))]
+        submit(full, False)
+        sequence += full
     product.detail["sequence"] = sequence
     product.detail["sweeps"] = rounds
     tables.discovered_rounds[tuple(product.intersected + product.subtracted)] = rounds

@@ -185,8 +185,9 @@ class SceneTables:
         self._forward_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
         #: view key -> FramePlan, least recently used first (plan_frame; at most PLANS_KEPT).
         self.plans: "collections.OrderedDict" = collections.OrderedDict()
-        #: Rounds that moved the surface when a product (its records) last found its sequence on the GPU
-        #: (scs.discover_sequence): csg="auto" estimates the next view's SCS draws from it.
+        #: Rounds a product (its records) ran when it last found its sequence on the GPU (scs.discover_sequence):
+        #: csg="auto" estimates the next view's SCS draws from it (an estimate: it may choose otherwise than the
+        #: planned bound would).
         self.discovered_rounds: dict = {}
 
     def sync(self, algorithm: str = "auto"):
@@ -217,6 +218,7 @@ class SceneTables:
             self.key = key
             self.version = -1
             self.plans.clear()
+            self.discovered_rounds.clear()  # keyed by record indices: another set of primitives now
         if scene.version != self.version or algorithm != self.recipe_algorithm:
             self._write_records(algorithm)
             self.version = scene.version
@@ -761,10 +763,10 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     begin(name, depth_attachment) opens a render pass; `target()` returns the
     target's depth attachment dict (its load op says whether it is still
     fresh this frame).  One SCS product into a fresh target is drawn straight
-    into it; everything else goes through scratch layers and the merge.  A product
+    into it; everything else goes through scratch layers and the merge.  Products
     whose sequence is still to be found (a view's first frame: scs.discover_sequence)
-    finds it in submissions of its own into scratch layer 0 (`own_pass(name)`: their
-    passes' timestamp_writes), then clips and merges here.
+    find it in submissions of their own into scratch layers 0, 1, … (`own_pass(name)`:
+    their passes' timestamp_writes), then are clipped and merged here.
     """
     from . import goldfeather, scs
 

@@ -349,7 +349,7 @@ class _Recording:
                 continue
             stamps = kwargs.get("timestamp_writes")
             if stamps is not None:
-                kwargs = dict(kwargs, timestamp_writes=timer.pass_timestamps(names[stamps["beginning_of_pass_write_index"] // 2]))
+                kwargs = dict(kwargs, timestamp_writes=timer.pass_timestamps(names[timer.pass_index(stamps)]))
             begun.replay(getattr(target, method)(*args, **kwargs), timer, names)
 
 
