@@ -70,14 +70,14 @@ def test_lights_edited_in_place_reach_the_frame_uniforms():
 
 
 def test_a_frame_of_more_passes_than_one_query_set_times_them_all():
-    """A moving CSG view accumulated over 8 sub-frames runs more passes than a timestamp query set holds (64): the
+    """A moving CSG view accumulated over 16 sub-frames runs more passes than a timestamp query set holds (64): the
     timer takes more sets, and every listed pass is timed (a review found the tail of such frames untimed)."""
     import math
 
     scene = cs.demo_scene("csg-grid")
     eye = (3.0 * math.cos(0.1) - 4.5 * math.sin(0.1), 2.5, 3.0 * math.sin(0.1) + 4.5 * math.cos(0.1))
     frame = cs.Renderer(64, 64).render(scene, cs.Camera.look_at(eye, (0, 0, 0), fov_y=40.0, near=0.5, far=20.0),
-                                       cs.Recipe(csg="scs", samples=8))
+                                       cs.Recipe(csg="scs", samples=16))
     timings = frame.timings
     assert len(frame.passes) > 64
     assert set(timings["passes"]) == set(frame.passes) and "resolve" in timings["passes"]

@@ -569,3 +569,25 @@ def test_a_discovery_past_its_round_cap_draws_the_full_sequence(renderer, monkey
         capped = _render(renderer, grid, "scs", (3.0, 2.5, 4.5)).depth_ndc.copy()
     monkeypatch.setattr(scs, "DISCOVER", False)
     assert np.array_equal(capped, _render(renderer, grid, "scs", (3.0, 2.5, 4.5)).depth_ndc)
+
+
+def test_a_moving_view_starts_from_the_last_views_steps(renderer, monkeypatch):
+    """Round 0 of a view's discovery draws the steps the last view kept (scs.WARM_START), then pushes every solid
+    it did not: fewer rounds for a camera moving a little, and the same pixels as rounds from scratch."""
+    from chiaroscuro.techniques.csg import scs
+
+    ball = cs.csg.sphere(0.58, 20)
+    grid = cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+    eyes = [(3.0 * np.cos(a) - 4.5 * np.sin(a), 2.5, 3.0 * np.sin(a) + 4.5 * np.cos(a)) for a in np.radians([0, 1, 2, 3])]
+    runs = {}
+    for warm in (True, False):
+        monkeypatch.setattr(scs, "WARM_START", warm)
+        scene, runs[warm] = _scene(grid), []
+        for eye in eyes:
+            frame = renderer.render(scene, _camera(eye), RECIPES["scs"])
+            runs[warm].append((frame.depth_ndc.copy(), frame.color.copy(), frame.passes.count("csg scs rounds")))
+    print("rounds per view, warm:", [r[2] for r in runs[True]], "cold:", [r[2] for r in runs[False]])
+    assert sum(r[2] for r in runs[True][1:]) < sum(r[2] for r in runs[False][1:])
+    for a, b in zip(runs[True], runs[False]):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

@@ -697,6 +697,8 @@ DISCOVER = True
 DISCOVER_PAIRS = 16
 
 
+#: Round 0 of discover_sequence draws the steps the last view kept (SceneTables.discovered_steps).
+WARM_START = True
 #: Rounds discover_sequence may run (None: the n + 2 that suffice; tests set fewer to check the fallback).
 ROUND_CAP = None
 
@@ -743,12 +745,22 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     boxes = np.array([product.detail["solid_rects"][s] for s in solids], np.int64).reshape(-1, 4)
     overlap = ((boxes[:, None, 0] < boxes[None, :, 2]) & (boxes[None, :, 0] < boxes[:, None, 2])
                & (boxes[:, None, 1] < boxes[None, :, 3]) & (boxes[None, :, 1] < boxes[:, None, 3]))
-    queries = gpu.device.create_query_set(type="occlusion", count=max(1, len(solids)))
-    results = gpu.device.create_buffer(size=8 * max(1, len(solids)), usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
+
     checked = np.full(len(solids), -1)  # the step at which each solid was last pushed
     moved_at = np.full(len(solids), -1)  # the step of each solid's last push that moved samples
-    todo = [list(c) for c in groups]
-    order = list(range(len(groups)))  # class indices of `todo`'s steps
+    class_of = {s: c for c, group in enumerate(groups) for s in group}
+    # Round 0: the steps the last view that found this product's sequence kept (a camera moving a little needs
+    # about the same), else every class; a solid that round 0 does not push is pushed in the next.
+    warm = [list(step) for step in tables.discovered_steps.get(tuple(product.intersected + product.subtracted), ())
+            if step and all(s in class_of for s in step) and len({class_of[s] for s in step}) == 1] if WARM_START else []
+    if sum(map(len, warm)) > _MAX_QUERIES:
+        warm = []
+    todo = warm or [list(c) for c in groups]
+    order = [class_of[step[0]] for step in todo]  # class indices of `todo`'s steps
+    # A query per push: a later round pushes each solid at most once, round 0 from the last view's steps maybe more.
+    count = max(1, len(solids), sum(map(len, todo)))
+    queries = gpu.device.create_query_set(type="occlusion", count=count)
+    results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
     class_checked = np.full(len(groups), -1)
     sequence, clock, rounds = [], 0, 0
     # Every round but the last moves some pixel's surface deeper, to one of at most n + 1 depths (the front, or a
@@ -802,8 +814,9 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
                 sequence.append(pushed)
             clock += 1
         rounds += 1
-        # A solid pushed before a later move in a box overlapping its own may hold the surface again.
-        again = (overlap & (moved_at[None, :] > checked[:, None])).any(axis=1)
+        # A solid pushed before a later move in a box overlapping its own may hold the surface again; one never
+        # pushed yet (round 0 from the last view's steps) may hold it anywhere.
+        again = (overlap & (moved_at[None, :] > checked[:, None])).any(axis=1) | (checked < 0)
         pending = [(c, [s for s in groups[c] if again[index[s]]]) for c in range(len(groups))]
         pending = sorted(((c, step) for c, step in pending if step), key=lambda cs_: -class_checked[cs_[0]])
         order, todo = [c for c, _ in pending], [step for _, step in pending]
@@ -816,3 +829,4 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     product.detail["sequence"] = sequence
     product.detail["sweeps"] = rounds
     tables.discovered_rounds[tuple(product.intersected + product.subtracted)] = rounds
+    tables.discovered_steps[tuple(product.intersected + product.subtracted)] = sequence

@@ -189,6 +189,8 @@ class SceneTables:
         #: csg="auto" estimates the next view's SCS draws from it (an estimate: it may choose otherwise than the
         #: planned bound would).
         self.discovered_rounds: dict = {}
+        #: The steps (solids that moved) the last view that found a product's sequence kept: the next view's round 0.
+        self.discovered_steps: dict = {}
 
     def sync(self, algorithm: str = "auto"):
         scene = self.scene
@@ -219,6 +221,7 @@ class SceneTables:
             self.version = -1
             self.plans.clear()
             self.discovered_rounds.clear()  # keyed by record indices: another set of primitives now
+            self.discovered_steps.clear()
         if scene.version != self.version or algorithm != self.recipe_algorithm:
             self._write_records(algorithm)
             self.version = scene.version
