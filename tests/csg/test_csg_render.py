@@ -498,7 +498,7 @@ def test_sampled_frame_skips_shading_draws_that_shade_nothing(renderer, monkeypa
 def test_a_moving_camera_finds_each_views_sequence(renderer, monkeypatch, algo, recipe):
     """A camera moving every frame (each frame a view's first): the grid of 27 finds each view's sequence on the
     GPU, and every frame is bit-identical to the planned sequence's (scs.DISCOVER off); csg="auto" decides from
-    the rounds the last view needed (tables.discovered_rounds), without a bound."""
+    the draws the last view's discovery made (tables.discovered_draws), without a bound."""
     from chiaroscuro.techniques.csg import scs, stage
 
     ball = cs.csg.sphere(0.58, 20)
@@ -516,7 +516,7 @@ def test_a_moving_camera_finds_each_views_sequence(renderer, monkeypatch, algo, 
             assert ("csg scs rounds" in frame.passes) == discover
         if discover:
             tables = stage.scene_tables(renderer.gpu, scene, algo)
-            assert tables.discovered_rounds and all(p.detail["bound"] is None for p in _last_plan(renderer, frame).products)
+            assert tables.discovered_draws and all(p.detail["bound"] is None for p in _last_plan(renderer, frame).products)
     for (c1, d1, _), (c2, d2, _) in zip(pictures[True], pictures[False]):
         assert np.array_equal(c1, c2) and np.array_equal(d1, d2)
     ref, band = exact_depth(grid, eyes[-1], TARGET, FOV, W, H, near=0.5)

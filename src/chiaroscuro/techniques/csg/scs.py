@@ -714,11 +714,6 @@ def worth_discovering(product, tables, rects) -> bool:
     return len(pairs) >= DISCOVER_PAIRS and _largest_group(pairs) > 2
 
 
-def discovery_draws(product, rounds: int) -> int:
-    """At most the draws of a discovery in `rounds` rounds (every class in each)."""
-    return _intersect_and_clip_draws(product) + 2 * len(product.subtracted) * rounds
-
-
 def discover_sequence(gpu, tables, frame_group, depth_view, product, width, height, timestamps=None):
     """Find the product's subtraction sequence on the GPU, leaving the product's depth before clipping in
     `depth_view` (then encode_clip): the intersection, then rounds of steps (a step: one class's marks, then its
@@ -751,8 +746,13 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     class_of = {s: c for c, group in enumerate(groups) for s in group}
     # Round 0: the steps the last view that found this product's sequence kept (a camera moving a little needs
     # about the same), else every class; a solid that round 0 does not push is pushed in the next.
-    warm = [list(step) for step in tables.discovered_steps.get(tuple(product.intersected + product.subtracted), ())
-            if step and all(s in class_of for s in step) and len({class_of[s] for s in step}) == 1] if WARM_START else []
+    warm = []
+    for step in tables.discovered_steps.get(tuple(product.intersected + product.subtracted), ()) if WARM_START else ():
+        by_class: dict = {}  # a step's solids split by this view's classes (disjoint screen boxes in this view)
+        for s in step:
+            if s in class_of:
+                by_class.setdefault(class_of[s], []).append(s)
+        warm += list(by_class.values())
     if sum(map(len, warm)) > _MAX_QUERIES:
         warm = []
     todo = warm or [list(c) for c in groups]
@@ -763,11 +763,13 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
     class_checked = np.full(len(groups), -1)
     sequence, clock, rounds = [], 0, 0
-    # Every round but the last moves some pixel's surface deeper, to one of at most n + 1 depths (the front, or a
-    # subtracted solid's back face): n + 1 rounds.  Past that (a driver whose depth test we misread), the planned
+    # Every round after round 0 but the last moves some unfinished pixel's surface deeper, to one of at most n + 1
+    # depths (the front, or a subtracted solid's back face; round 0 from the last view's steps may move none):
+    # n + 2 rounds.  Past that (a driver whose depth test we misread), the planned
     # sequence that embeds every order is drawn once more from where the rounds left the surface: pushes only
     # ever move it towards the answer, so the frame is still exact.
     cap = len(solids) + 2 if ROUND_CAP is None else ROUND_CAP
+    drawn = [_intersect_and_clip_draws(product)]  # primitive draws and screen quads, as scs.draws counts them
 
     def submit(steps, queried: bool):
         """One pass over `steps` (the intersection first in round 0), submitted; with `queried`, which pushes moved."""
@@ -780,6 +782,7 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         if rounds == 0:
             _encode_intersection(writer, product)
         ref, query = 0, 0
+        drawn[0] += 2 * sum(map(len, steps))
         for step in steps:
             ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
             writer.use(MARK_FRONT)
@@ -828,5 +831,5 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         sequence += full
     product.detail["sequence"] = sequence
     product.detail["sweeps"] = rounds
-    tables.discovered_rounds[tuple(product.intersected + product.subtracted)] = rounds
+    tables.discovered_draws[tuple(product.intersected + product.subtracted)] = drawn[0]
     tables.discovered_steps[tuple(product.intersected + product.subtracted)] = sequence

@@ -185,10 +185,10 @@ class SceneTables:
         self._forward_groups: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
         #: view key -> FramePlan, least recently used first (plan_frame; at most PLANS_KEPT).
         self.plans: "collections.OrderedDict" = collections.OrderedDict()
-        #: Rounds a product (its records) ran when it last found its sequence on the GPU (scs.discover_sequence):
-        #: csg="auto" estimates the next view's SCS draws from it (an estimate: it may choose otherwise than the
+        #: The draws a product (its records) made when it last found its sequence on the GPU (scs.discover_sequence):
+        #: csg="auto" takes them as the next view's SCS draws (an estimate: it may choose otherwise than the
         #: planned bound would).
-        self.discovered_rounds: dict = {}
+        self.discovered_draws: dict = {}
         #: The steps (solids that moved) the last view that found a product's sequence kept: the next view's round 0.
         self.discovered_steps: dict = {}
 
@@ -220,7 +220,7 @@ class SceneTables:
             self.key = key
             self.version = -1
             self.plans.clear()
-            self.discovered_rounds.clear()  # keyed by record indices: another set of primitives now
+            self.discovered_draws.clear()  # keyed by record indices: another set of primitives now
             self.discovered_steps.clear()
         if scene.version != self.version or algorithm != self.recipe_algorithm:
             self._write_records(algorithm)
@@ -593,13 +593,13 @@ def _cheaper_plan(product, tables, rects, camera, width, height) -> ProductPlan:
     gold.detail["draws"] = _goldfeather_draws(gold)
     if scs.draws_at_least(product) >= gold.detail["draws"]:
         return gold
-    # A product that found its sequence on the GPU in an earlier view: its SCS draws estimated from the rounds
-    # that moved then, without a bound (plan_frame plans one if the product does not find its own again).
-    rounds = tables.discovered_rounds.get(tuple(product.intersected + product.subtracted)) if scs.DISCOVER else None
-    if rounds is not None:
+    # A product that found its sequence on the GPU in an earlier view: its SCS draws estimated by the draws that
+    # took, without a bound (plan_frame plans one if the product does not find its own again).
+    drawn = tables.discovered_draws.get(tuple(product.intersected + product.subtracted)) if scs.DISCOVER else None
+    if drawn is not None:
         scs.plan_product(product, tables, rects, camera, width, height, bound=None)
-        product.detail["draws"] = scs.discovery_draws(product, rounds)
-        return product if product.detail["draws"] <= gold.detail["draws"] else gold
+        product.detail["draws"] = drawn
+        return product if drawn <= gold.detail["draws"] else gold
     # The coarse bound first: when even its plan draws no more than Goldfeather, the tighter one would not either,
     # and SCS is kept without the lens search (plan_frame plans the lens bound later if the product needs it).
     scs.plan_product(product, tables, rects, camera, width, height, warn=False, bound="coarse")
