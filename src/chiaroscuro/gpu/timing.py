@@ -40,10 +40,6 @@ class PassTimer:
             self.resolve_buffer = self.gpu.device.create_buffer(size=size, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
             self.staging = self.gpu.device.create_buffer(size=size, usage=BU.MAP_READ | BU.COPY_DST)
 
-    @property
-    def query_set(self):
-        return self.query_sets[0]
-
     def reset(self):
         self.names = []
         self.untimed = 0

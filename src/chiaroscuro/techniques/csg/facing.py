@@ -166,6 +166,58 @@ def may_pass_equal(positions, indices, model, view_projection, size, tiles, quan
     return ~ahead | (~empty & (big | reaches_far)) | hit
 
 
+class _Masks(dict):
+    """Per record, facing_masks in this view, computed when first asked for."""
+
+    def __init__(self, tables, view_projection, size):
+        super().__init__()
+        self.tables, self.view_projection, self.size = tables, view_projection, size
+
+    def __missing__(self, r):
+        arrays = self.tables.prims[r].mesh.render
+        self[r] = facing_masks(arrays.positions, arrays.indices, self.tables.models[r], self.view_projection, self.size)
+        return self[r]
+
+    def side(self, r, cull: Cull):
+        """Per triangle, whether it may face the side a draw culling `cull` keeps (not certainly back / front)."""
+        return ~self[r][1] if cull is Cull.BACK else ~self[r][0]
+
+    def screen(self, r):
+        arrays = self.tables.prims[r].mesh.render
+        return screen_boxes(arrays.positions, arrays.indices, self.tables.models[r], self.view_projection, self.size)
+
+
+class _Chunks:
+    """Index ranges gathered into one index buffer."""
+
+    def __init__(self):
+        self.parts, self.first = [], 0
+
+    def add(self, data) -> tuple:
+        """(first index, count) of `data` in the buffer."""
+        first = self.first
+        self.parts.append(data)
+        self.first += data.size
+        return first, data.size
+
+    def add_per_box(self, tris, screen, side, boxes) -> list:
+        """Per box, (first, count) of the triangles among `side` (mesh order) whose screen box meets it."""
+        box, tri = np.nonzero(meets_boxes(screen, boxes) & side)  # box after box, mesh order within each
+        counts = 3 * np.bincount(box, minlength=len(boxes))
+        first, _ = self.add(tris[tri].ravel())
+        starts = first + np.concatenate([[0], np.cumsum(counts)[:-1]])
+        return list(zip(starts.tolist(), counts.tolist()))
+
+    def buffer(self, gpu):
+        data = np.concatenate(self.parts) if self.parts else np.zeros(3, np.uint32)
+        return int(data.size), gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),
+                                                                   usage=BU.INDEX)
+
+
+def _triangles(tables, r):
+    return np.asarray(tables.prims[r].mesh.render.indices, np.uint32).reshape(-1, 3)
+
+
 class FacingIndices:
     """One index buffer holding, per record, its "not back" and "not front" triangles (see the module), and
     per merged draw (a tuple of records of one mesh, stage.PassWriter.draw_many) the triangles that can face
@@ -177,51 +229,24 @@ class FacingIndices:
         `boxed`: (record, box) per draw scissored to a pixel box (x0, y0, x1, y1): its ranges, key ("box", record,
         box), leave out the triangles whose screen box (one pixel wider) misses it — the scissor drops every
         fragment of those, so the draw writes the same pixels."""
-        chunks, self.ranges, first = [], {}, 0
-        masks = {}
-        for r in sorted(set(records) | {r for group in merged for r in group}):
-            arrays = tables.prims[r].mesh.render
-            masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
+        chunks, self.ranges, masks = _Chunks(), {}, _Masks(tables, view_projection, size)
         for key in sorted(set(records)) + sorted(set(merged)):
             group = key if isinstance(key, tuple) else (key,)
-            tris = np.asarray(tables.prims[group[0]].mesh.render.indices, np.uint32).reshape(-1, 3)
+            tris = _triangles(tables, group[0])
             front = np.logical_and.reduce([masks[r][0] for r in group])  # certainly front for every record
             back = np.logical_and.reduce([masks[r][1] for r in group])
-            not_back, not_front = tris[~back].ravel(), tris[~front].ravel()
-            self.ranges[key] = {Cull.BACK: (first, not_back.size), Cull.FRONT: (first + not_back.size, not_front.size)}
-            chunks += [not_back, not_front]
-            first += not_back.size + not_front.size
+            self.ranges[key] = {Cull.BACK: chunks.add(tris[~back].ravel()), Cull.FRONT: chunks.add(tris[~front].ravel())}
         for (r, cull), keep in shaded:
-            if r not in masks:
-                arrays = tables.prims[r].mesh.render
-                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
-            tris = np.asarray(tables.prims[r].mesh.render.indices, np.uint32).reshape(-1, 3)
-            side = ~masks[r][1] if cull is Cull.BACK else ~masks[r][0]  # not certainly back / front
-            kept = tris[side & keep].ravel()
-            self.ranges.setdefault(("shade", r), {})[cull] = (first, kept.size)
-            chunks.append(kept)
-            first += kept.size
+            self.ranges.setdefault(("shade", r), {})[cull] = chunks.add(_triangles(tables, r)[masks.side(r, cull) & keep].ravel())
         boxes_of: dict = {}
         for r, box in sorted(boxed):
             boxes_of.setdefault(r, []).append(box)
         for r, boxes in boxes_of.items():
-            arrays = tables.prims[r].mesh.render
-            if r not in masks:
-                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
-            tris = np.asarray(arrays.indices, np.uint32).reshape(-1, 3)
-            screen = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
-            for box in boxes:
-                meets = meets_box(screen, box)
-                per = self.ranges.setdefault(("box", r, box), {})
-                for cull, side in ((Cull.BACK, ~masks[r][1]), (Cull.FRONT, ~masks[r][0])):
-                    kept = tris[side & meets].ravel()
-                    per[cull] = (first, kept.size)
-                    chunks.append(kept)
-                    first += kept.size
-        data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
-        self.index_count = int(data.size)
-        self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),
-                                                         usage=BU.INDEX)
+            tris, screen = _triangles(tables, r), masks.screen(r)
+            for cull in (Cull.BACK, Cull.FRONT):
+                for box, span in zip(boxes, chunks.add_per_box(tris, screen, masks.side(r, cull), boxes)):
+                    self.ranges.setdefault(("box", r, box), {})[cull] = span
+        self.index_count, self.buffer = chunks.buffer(gpu)
 
     def range(self, key, cull: Cull):
         """(first index, count) of the triangles a draw of `key` (a record, or a merged draw's tuple of records)
@@ -258,18 +283,7 @@ class TileIndices:
 
     def __init__(self, gpu, tables, view_projection, size, draws):
         """`draws`: {(record, cull): [tile, ...]} (Cull.BACK or Cull.FRONT: the draw's pass state's)."""
-        chunks, self.ranges, first, masks = [], {}, 0, {}
-        for (r, cull), tiles in draws.items():
-            arrays = tables.prims[r].mesh.render
-            if r not in masks:
-                masks[r] = facing_masks(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
-            side = ~masks[r][1] if cull is Cull.BACK else ~masks[r][0]  # not certainly back / front
-            screen = screen_boxes(arrays.positions, arrays.indices, tables.models[r], view_projection, size)
-            tile, tri = np.nonzero(meets_boxes(screen, tiles) & side)  # tile after tile, mesh order within each
-            counts = 3 * np.bincount(tile, minlength=len(tiles))
-            starts = first + np.concatenate([[0], np.cumsum(counts)[:-1]])
-            self.ranges[(r, cull)] = list(zip(starts.tolist(), counts.tolist()))
-            chunks.append(np.asarray(arrays.indices, np.uint32).reshape(-1, 3)[tri].ravel())
-            first += int(counts.sum())
-        data = np.concatenate(chunks) if chunks else np.zeros(3, np.uint32)
-        self.buffer = gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(), usage=BU.INDEX)
+        chunks, masks = _Chunks(), _Masks(tables, view_projection, size)
+        self.ranges = {(r, cull): chunks.add_per_box(_triangles(tables, r), masks.screen(r), masks.side(r, cull), tiles)
+                       for (r, cull), tiles in draws.items()}
+        _, self.buffer = chunks.buffer(gpu)

@@ -649,7 +649,6 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled
     once per tile with a query of its own.  Otherwise a sampled product's marks and pushes are scissored to
     their push boxes (product.detail["push_boxes"])."""
     writer.scissor(product.rect)
-    ints = product.intersected
     # 1. intersection
     _encode_intersection(writer, product)
     # 2. subtraction along the sequence
