@@ -243,3 +243,50 @@ def test_the_menger_sponge_found_on_the_gpu(renderer, monkeypatch):
     assert product.detail["bound"] is None and "csg scs rounds" in found.passes and pushes < 219
     assert np.array_equal(found.depth_ndc, planned.depth_ndc)
     assert rep["agree"] >= 0.97 and rep["covered"] > 1000
+
+
+def _cutters_through_a_point(rng, n, spread):
+    """Spheres and rotated cylinders near the origin: with a small spread most hold one common point (the CSG
+    logo's three cylinders all hold its centre); with a large one few do."""
+    out = []
+    for _ in range(n):
+        m = cs.math3d.compose(cs.math3d.translate(rng.uniform(-spread, spread, 3)),
+                              cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360)))
+        out.append((cs.csg.sphere(rng.uniform(0.3, 0.6), 16) if rng.uniform() < 0.4 else
+                    cs.csg.cylinder(rng.uniform(1.0, 2.6), rng.uniform(0.15, 0.5), segments=16)).transformed(m))
+    return out
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_the_shared_point_shortcut_gives_the_lens_searchs_bound(renderer, seed, monkeypatch):
+    """scs.SHARED_POINT stops the lens search when as many subtracted solids as the coarse bound hold one point
+    on screen; the bound must be what the full search finds (the shortcut only skips work), for views where it
+    applies and where it does not."""
+    rng = np.random.default_rng(100 + seed)
+    node = cs.csg.difference(cs.csg.box(1.8), *_cutters_through_a_point(rng, int(rng.integers(3, 7)), (0.05, 0.4, 0.9)[seed % 3]))
+    eye = tuple(rng.uniform(-1, 1, 3) * 0.8 + np.array(EYE))
+    plan, tables = _plan(renderer, node, "scs", eye=eye)
+    product = plan.products[0]
+    vp = _camera(eye).view_projection(W, H)
+    args = (product.subtracted, tables, vp, product.rect, W, H, plan.rects)
+    calls = []
+    footprint = scs._footprint
+    monkeypatch.setattr(scs, "_footprint", lambda *a: calls.append(1) or footprint(*a))
+    tables.footprints.clear()
+    fast = scs.sweeps_bound(*args)
+    took_shortcut = not calls
+    monkeypatch.setattr(scs, "SHARED_POINT", False)
+    tables.footprints.clear()
+    full = scs.sweeps_bound(*args)
+    coarse = scs.coarse_bound(product.subtracted, tables.world_boxes, plan.rects, product.rect)
+    print(f"seed {seed}: shortcut {took_shortcut}, bound {fast[0]} (full search {full[0]}, coarse {coarse})")
+    assert fast == full
+
+
+def test_the_csg_logo_skips_its_lens_search(renderer, monkeypatch):
+    """The logo's three cylinders all hold its centre: its plan takes the coarse bound (3) without footprints."""
+    logo = cs.demo_scene("csg-logo")
+    tables = stage.scene_tables(renderer.gpu, logo, "scs")
+    monkeypatch.setattr(scs, "_footprint", lambda *a: pytest.fail("the lens search ran"))
+    plan = stage.plan_frame(tables, logo.camera, W, H, "scs")
+    assert plan.products[0].detail["sweeps"] == 3

@@ -299,6 +299,39 @@ EXACT_SEARCH_SOLIDS = 14
 SEARCH_VISITS = 50_000
 
 
+#: sweeps_bound's shortcut (the switch is for A/B runs and tests): when `coarse` subtracted solids share a
+#: point on screen, the lens search can only confirm the coarse bound.  The CSG logo's three cylinders all hold
+#: its centre: its lens search cost 2.6 ms of a moving view's 4.6 ms of Python, for the coarse bound every time.
+SHARED_POINT = True
+
+
+def _solids_through_one_visible_point(subtracted, tables, view_projection, rect, width, height) -> int:
+    """The most subtracted solids whose bounding ball and world box both hold one candidate point (each such
+    solid's ball centre) that projects, in front of the eye, inside the product's screen box.
+
+    Why sweeps_bound may then stop at the coarse bound when this count reaches it: every two of those solids
+    overlap at the point P, so P lies in each pair's lens (the hull of `_lens_points` holds it) and in their
+    boxes' intersection; P's projection is then inside each pair's footprint, and the cell whose centre is
+    nearest it is within the half-cell pad, so at that cell all their pair edges are active.  Each lens's depth
+    span holds P's depth (depth is affine and P is in the hull), so the chain through them in any order meets
+    the lenses at P's depth: the search's longest path there is their count, and no bound exceeds `coarse`."""
+    sub = np.asarray(subtracted)
+    balls, boxes = tables.spheres[sub], tables.world_boxes[sub]
+    points = balls[:, :3]
+    clip = points @ view_projection[:, :3].T + view_projection[:, 3]
+    x0, y0, x1, y1 = rect
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sx = (clip[:, 0] / clip[:, 3] + 1) * 0.5 * width
+        sy = (1 - clip[:, 1] / clip[:, 3]) * 0.5 * height
+    seen = (clip[:, 3] > 1e-9) & (sx >= x0) & (sx <= x1) & (sy >= y0) & (sy <= y1)
+    if not seen.any():
+        return 0
+    points = points[seen]
+    in_ball = ((points[:, None, :] - balls[None, :, :3]) ** 2).sum(axis=2) <= balls[None, :, 3] ** 2
+    in_box = np.all((boxes[None, :, 0] <= points[:, None]) & (points[:, None] <= boxes[None, :, 1]), axis=2)
+    return int((in_ball & in_box).sum(axis=1).max())
+
+
 def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects, cells: int = 64):
     """(sweeps, fallback): how many sweeps over the classes SCS needs at most — the longest chain of
     subtracted solids that one pixel can need in order — and None, or the sentence saying which cap made the
@@ -329,6 +362,8 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects
     if len(pairs) > LENS_PAIRS:
         return coarse, (f"SCS planning: {len(pairs)} overlapping pairs among {len(subtracted)} subtracted solids "
                         f"(more than LENS_PAIRS = {LENS_PAIRS}); took the coarse bound of {coarse} sweeps")
+    if SHARED_POINT and _solids_through_one_visible_point(subtracted, tables, view_projection, rect, width, height) >= coarse:
+        return coarse, None  # the lens search would find a chain of `coarse` there: see the function
     cache = tables.footprints
     if len(cache) > 20000:
         cache.clear()
