@@ -228,6 +228,28 @@ def test_the_opencsg_figure_is_our_whole_frame_over_opencsgs_best_whole_frame():
     assert cells[3].split() == ["0.50", "0.25"]  # 20 / 40 wall, 8 / 32 CPU
 
 
+def test_the_like_for_like_opencsg_table_takes_its_per_pixel_shading_rows_first():
+    """The harness shades each OpenCSG setting twice: per pixel like ours ("/pixel") and by the fixed-function
+    pipeline. The first table compares with the best per-pixel row, the second with the best fixed-function row,
+    and repeated pairs give each its own ratio."""
+    runner = _load_opencsg_runner()
+    theirs = {"SCS": {"csg_ms": 8.0, "frame_ms": 10.0, "frame_cpu_ms": 20.0},
+              "SCS/pixel": {"csg_ms": 8.0, "frame_ms": 16.0, "frame_cpu_ms": 25.0},
+              "SCS+OQ/pixel": {"csg_ms": 9.0, "frame_ms": 12.0, "frame_cpu_ms": 24.0}}
+    ours = {"scs": {"csg_ms": 2.0, "frame_ms": 6.0, "frame_cpu_ms": 12.0, "gpu_ms": 3.0, "passes": 3}}
+    assert runner.opencsg_best(theirs, "pixel")[0] == "SCS+OQ/pixel" and runner.opencsg_best(theirs, "fixed")[0] == "SCS"
+    assert runner.pair_ratios([(theirs, ours)], "pixel")["wall"] == pytest.approx(0.5)
+    assert runner.pair_ratios([(theirs, ours)], "fixed")["wall"] == pytest.approx(0.6)
+    report = {"size": 512, "frames": 5, "adapter": "test", "models": {"m": {
+        "primitives": 3, "triangles": 100, "opencsg": theirs, "chiaroscuro": ours,
+        "ratio": {s: runner.pair_ratios([(theirs, ours)], s) for s in runner.SHADINGS}}}}
+    text = runner.format_report(report)
+    rows = [l.split("|") for l in text.splitlines() if l.startswith("m ")]
+    assert text.index("like for like") < text.index("fixed-function pipeline (per-vertex")
+    assert "SCS+OQ/pixel" in rows[0][1] and rows[0][3].split() == ["0.50", "0.50"]  # 6 / 12, 12 / 24
+    assert rows[1][1].split()[0] == "SCS" and rows[1][3].split() == ["0.60", "0.60"]  # 6 / 10, 12 / 20
+
+
 def test_saved_frames_are_named_in_plain_ascii():
     """--save-dir names each row's PNG from its label: no '²', ',' or spaces in the file names."""
     names = [run_pair.slug(label) for label, *_ in run_pair.chiaroscuro_rows("map")]

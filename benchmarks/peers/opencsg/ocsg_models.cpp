@@ -9,8 +9,10 @@
 //   f32[V*3] positions (world, y up), f32[V*3] normals, u32[T*3] indices.
 //
 // usage: ocsg_models SIZE FRAMES MODEL.bin [PREFIX]
-// prints one line per algorithm: "RESULT <name> <render median ms> <render min ms> <frame median ms>
-// <frame median process CPU ms>" (std::clock: this process's CPU time, llvmpipe's threads included)
+// prints one line per algorithm and shading: "RESULT <name> <render median ms> <render min ms> <frame median ms>
+// <frame median process CPU ms>" (std::clock: this process's CPU time, llvmpipe's threads included); <name> is
+// the algorithm setting, with "/pixel" when the shading pass lights per pixel (perPixelProgram) rather than
+// by the fixed-function pipeline.
 #include <cmath>
 #include <GL/glew.h>
 #include <EGL/egl.h>
@@ -23,6 +25,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <string>
 #include <vector>
 
 struct ListPrimitive : public OpenCSG::Primitive {
@@ -58,6 +61,37 @@ static std::vector<OpenCSG::Primitive*> loadModel(const char* path) {
     }
     fclose(f);
     return prims;
+}
+
+// The shading pass's second setting ("<algorithm>/pixel" rows): Blinn-Phong per pixel, as chiaroscuro shades, in
+// place of the fixed-function pipeline's per-vertex (Gouraud) lighting with no specular term.  ftransform()
+// keeps the position invariant with OpenCSG's fixed-function depth passes, so depth `equal` still holds.
+static GLuint compile(GLenum kind, const char* text) {
+    GLuint sh = glCreateShader(kind);
+    glShaderSource(sh, 1, &text, nullptr); glCompileShader(sh);
+    GLint ok = 0; glGetShaderiv(sh, GL_COMPILE_STATUS, &ok);
+    if (!ok) { char log[2048]; glGetShaderInfoLog(sh, sizeof log, nullptr, log); fprintf(stderr, "GLSL: %s\n", log); exit(1); }
+    return sh;
+}
+
+static GLuint perPixelProgram() {
+    const char* vs = "#version 120\n"
+        "varying vec3 n; varying vec3 v; varying vec4 col;\n"
+        "void main() { n = gl_NormalMatrix * gl_Normal; v = vec3(gl_ModelViewMatrix * gl_Vertex); col = gl_Color;\n"
+        "  gl_Position = ftransform(); }\n";
+    const char* fs = "#version 120\n"
+        "varying vec3 n; varying vec3 v; varying vec4 col;\n"
+        "void main() { vec3 N = normalize(gl_FrontFacing ? n : -n); vec3 L = normalize(gl_LightSource[0].position.xyz);\n"
+        "  vec3 H = normalize(L + normalize(-v)); float d = max(dot(N, L), 0.0);\n"
+        "  float s = d > 0.0 ? pow(max(dot(N, H), 0.0), 48.0) : 0.0;\n"
+        "  vec3 c = col.rgb * (0.15 + d) + vec3(0.5, 0.5, 0.4) * s;\n"
+        "  gl_FragColor = vec4(pow(clamp(c, 0.0, 1.0), vec3(1.0 / 2.2)), 1.0); }\n";
+    GLuint p = glCreateProgram();
+    glAttachShader(p, compile(GL_VERTEX_SHADER, vs)); glAttachShader(p, compile(GL_FRAGMENT_SHADER, fs));
+    glLinkProgram(p);
+    GLint ok = 0; glGetProgramiv(p, GL_LINK_STATUS, &ok);
+    if (!ok) { fprintf(stderr, "GLSL link failed\n"); exit(1); }
+    return p;
 }
 
 int main(int argc, char** argv) {
@@ -105,9 +139,12 @@ int main(int argc, char** argv) {
         {"SCS", OpenCSG::SCS, OpenCSG::NoDepthComplexitySampling},
         {"SCS+OQ", OpenCSG::SCS, OpenCSG::OcclusionQuery},
         {"SCS+DC", OpenCSG::SCS, OpenCSG::DepthComplexitySampling}};
+    GLuint perPixel = perPixelProgram();
+    for (int shading = 0; shading < 2; ++shading)
     for (auto& c : cfgs) {
         OpenCSG::setOption(OpenCSG::AlgorithmSetting, c.algo);
         OpenCSG::setOption(OpenCSG::DepthComplexitySetting, c.dc);
+        char name[64]; snprintf(name, sizeof name, "%s%s", c.name, shading ? "/pixel" : "");
         std::vector<double> tcsg, tframe, tcpu;
         for (int f = 0; f < FR + 3; ++f) {
             if (orbit != 0.0) {
@@ -123,10 +160,12 @@ int main(int argc, char** argv) {
             glFinish();
             auto t1 = std::chrono::steady_clock::now();
             glDepthFunc(GL_EQUAL); glEnable(GL_LIGHTING); glEnable(GL_COLOR_MATERIAL);
+            if (shading) glUseProgram(perPixel);
             for (auto p : prims) {
                 if (p->getOperation() == OpenCSG::Intersection) glColor3f(1.0f, 0.85f, 0.2f); else glColor3f(0.6f, 0.85f, 0.3f);
                 p->render();
             }
+            if (shading) glUseProgram(0);
             glDisable(GL_LIGHTING); glDepthFunc(GL_LESS);
             glFinish();
             auto t2 = std::chrono::steady_clock::now();
@@ -137,13 +176,13 @@ int main(int argc, char** argv) {
             }
         }
         std::sort(tcsg.begin(), tcsg.end()); std::sort(tframe.begin(), tframe.end()); std::sort(tcpu.begin(), tcpu.end());
-        printf("RESULT %s %.3f %.3f %.3f %.3f\n", c.name, tcsg[tcsg.size() / 2], tcsg[0], tframe[tframe.size() / 2],
+        printf("RESULT %s %.3f %.3f %.3f %.3f\n", name, tcsg[tcsg.size() / 2], tcsg[0], tframe[tframe.size() / 2],
                tcpu[tcpu.size() / 2]);
         if (prefix) {
             std::vector<unsigned char> px(S * S * 3);
             glPixelStorei(GL_PACK_ALIGNMENT, 1);
             glReadPixels(0, 0, S, S, GL_RGB, GL_UNSIGNED_BYTE, px.data());
-            char fn[512]; snprintf(fn, sizeof fn, "%s_%s.ppm", prefix, c.name);
+            char fn[512]; snprintf(fn, sizeof fn, "%s_%s.ppm", prefix, shading ? (std::string(c.name) + "-pixel").c_str() : c.name);
             FILE* out = fopen(fn, "wb"); fprintf(out, "P6\n%d %d\n255\n", S, S);
             for (int y = S - 1; y >= 0; --y) fwrite(&px[y * S * 3], 1, S * 3, out);
             fclose(out);

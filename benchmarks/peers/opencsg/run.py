@@ -20,7 +20,9 @@
    With --repeats N the OpenCSG run and ours alternate N times per model: every figure is the median over
    the runs, the ratio the median of the N pairs' ratios (their range beside it).
    The fair figure is the whole frame against the whole frame: chiaroscuro's best setting ÷ OpenCSG's best
-   setting by whole frame, wall and CPU (issue 13's target ≤ 0.5).  "csg" figures are listed per setting
+   setting by whole frame, wall and CPU (issue 13's target ≤ 0.5).  OpenCSG only finds depth; the harness's
+   shading pass runs twice per setting: lit per pixel like ours ("<setting>/pixel", Blinn-Phong: the
+   like-for-like table, printed first) and by the fixed-function pipeline (per-vertex, no specular: cheaper).  "csg" figures are listed per setting
    only: GPU timestamps against a wall time including glFinish are not the same measure.
 4. manifold3d: the Boolean computed as a mesh then rendered, against image-space CSG, for a first
    frame of a new model and for an interactive edit (one subtracted primitive moved).
@@ -188,10 +190,26 @@ def best(settings: dict, skip=()) -> tuple:
     return min(((k, v) for k, v in settings.items() if k not in skip), key=lambda kv: kv[1]["frame_ms"])
 
 
-def pair_ratios(pairs: list) -> dict:
-    """Median and range over repeated (OpenCSG run, our run) pairs of our best ÷ OpenCSG's best, wall and CPU."""
-    wall = [best(ours, BASELINES)[1]["frame_ms"] / best(theirs)[1]["frame_ms"] for theirs, ours in pairs]
-    cpu = [best(ours, BASELINES)[1]["frame_cpu_ms"] / best(theirs)[1]["frame_cpu_ms"] for theirs, ours in pairs]
+#: OpenCSG's shading passes (ocsg_models.cpp): "pixel", its rows named "<algorithm>/pixel", lights per pixel
+#: (Blinn-Phong, as chiaroscuro shades: the like-for-like figure, reported first); "fixed", the fixed-function
+#: pipeline's per-vertex lighting with no specular term (cheaper; OpenCSG's own examples shade this way).
+SHADINGS = ("pixel", "fixed")
+
+
+def opencsg_best(settings: dict, shading: str) -> tuple:
+    """OpenCSG's best whole frame among its rows with that shading pass (all rows for a harness built before
+    the per-pixel rows)."""
+    pixel = {k for k in settings if k.endswith("/pixel")}
+    if not pixel:
+        return best(settings)
+    return best(settings, pixel if shading == "fixed" else set(settings) - pixel)
+
+
+def pair_ratios(pairs: list, shading: str = "pixel") -> dict:
+    """Median and range over repeated (OpenCSG run, our run) pairs of our best ÷ OpenCSG's best with that
+    shading pass, wall and CPU."""
+    wall = [best(ours, BASELINES)[1]["frame_ms"] / opencsg_best(theirs, shading)[1]["frame_ms"] for theirs, ours in pairs]
+    cpu = [best(ours, BASELINES)[1]["frame_cpu_ms"] / opencsg_best(theirs, shading)[1]["frame_cpu_ms"] for theirs, ours in pairs]
     return {"wall": statistics.median(wall), "cpu": statistics.median(cpu), "wall_range": [min(wall), max(wall)],
             "cpu_range": [min(cpu), max(cpu)], "pairs": len(pairs)}
 
@@ -321,7 +339,7 @@ def main(argv=None) -> int:
                 ours.append(run_chiaroscuro(renderer, name, args.frames, orbit=args.orbit))
             if theirs:
                 entry["opencsg"] = _median_of(theirs)
-                entry["ratio"] = pair_ratios(list(zip(theirs, ours)))
+                entry["ratio"] = {shading: pair_ratios(list(zip(theirs, ours)), shading) for shading in SHADINGS}
             entry["chiaroscuro"] = _median_of(ours)
             if save:
                 renderer.render(scene, scene.camera, cs.Recipe()).image().save(save / f"chiaroscuro_{name}.png")
@@ -341,25 +359,31 @@ def main(argv=None) -> int:
 def format_report(report) -> str:
     view = (f"camera orbiting {report['orbit']:g}° a frame (every frame a new view)" if report.get("orbit")
             else "a still view")
-    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {view}, {report['adapter']}",
-             "whole frame against whole frame, each side's best setting by frame wall time; ratio = chiaroscuro ÷ OpenCSG:"]
-    lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<15} {'frame':>7} {'CPU':>7} | "
-                 f"{'chiaroscuro':<12} {'frame':>7} {'CPU':>7} | {'ratio wall':>10} {'CPU':>6}")
-    for name, e in report["models"].items():
-        ours = best(e["chiaroscuro"], BASELINES)
-        if "opencsg" in e:
-            theirs = best(e["opencsg"])
-            ocsg = f"{theirs[0]:<15} {theirs[1]['frame_ms']:>7.2f} {theirs[1]['frame_cpu_ms']:>7.2f}"
-            r = e.get("ratio") or {"wall": ours[1]["frame_ms"] / theirs[1]["frame_ms"],
-                                   "cpu": ours[1]["frame_cpu_ms"] / theirs[1]["frame_cpu_ms"]}
-            ratio = f"{r['wall']:>10.2f} {r['cpu']:>6.2f}"
-            if r.get("pairs", 1) > 1:
-                ratio += (f"  ({r['pairs']} pairs: wall {r['wall_range'][0]:.2f}-{r['wall_range'][1]:.2f}, "
-                          f"CPU {r['cpu_range'][0]:.2f}-{r['cpu_range'][1]:.2f})")
-        else:
-            ocsg, ratio = f"{'(not built)':<15} {'':>7} {'':>7}", ""
-        lines.append(f"{name:<12} {e['primitives']:>5} {e['triangles']:>6} | {ocsg} | "
-                     f"{ours[0]:<12} {ours[1]['frame_ms']:>7.2f} {ours[1]['frame_cpu_ms']:>7.2f} | {ratio}")
+    lines = [f"image-space CSG at {report['size']}x{report['size']}, {report['frames']} frames (medians), {view}, {report['adapter']}"]
+    shadings = SHADINGS if any(k.endswith("/pixel") for e in report["models"].values() for k in e.get("opencsg", {})) else ("all",)
+    headings = {"pixel": "OpenCSG's shading pass lit per pixel (Blinn-Phong, as ours: like for like)",
+                "fixed": "OpenCSG's shading pass by the fixed-function pipeline (per-vertex lighting, no specular: cheaper)",
+                "all": "OpenCSG's shading pass by the fixed-function pipeline"}
+    for shading in shadings:
+        lines.append(f"whole frame against whole frame, each side's best setting by frame wall time; ratio = chiaroscuro ÷ "
+                     f"OpenCSG; {headings[shading]}:")
+        lines.append(f"{'model':<12} {'prims':>5} {'tris':>6} | {'OpenCSG best':<20} {'frame':>7} {'CPU':>7} | "
+                     f"{'chiaroscuro':<12} {'frame':>7} {'CPU':>7} | {'ratio wall':>10} {'CPU':>6}")
+        for name, e in report["models"].items():
+            ours = best(e["chiaroscuro"], BASELINES)
+            if "opencsg" in e:
+                theirs = opencsg_best(e["opencsg"], "fixed" if shading == "all" else shading)
+                ocsg = f"{theirs[0]:<20} {theirs[1]['frame_ms']:>7.2f} {theirs[1]['frame_cpu_ms']:>7.2f}"
+                r = (e.get("ratio") or {}).get("fixed" if shading == "all" else shading) or {
+                    "wall": ours[1]["frame_ms"] / theirs[1]["frame_ms"], "cpu": ours[1]["frame_cpu_ms"] / theirs[1]["frame_cpu_ms"]}
+                ratio = f"{r['wall']:>10.2f} {r['cpu']:>6.2f}"
+                if r.get("pairs", 1) > 1:
+                    ratio += (f"  ({r['pairs']} pairs: wall {r['wall_range'][0]:.2f}-{r['wall_range'][1]:.2f}, "
+                              f"CPU {r['cpu_range'][0]:.2f}-{r['cpu_range'][1]:.2f})")
+            else:
+                ocsg, ratio = f"{'(not built)':<20} {'':>7} {'':>7}", ""
+            lines.append(f"{name:<12} {e['primitives']:>5} {e['triangles']:>6} | {ocsg} | "
+                         f"{ours[0]:<12} {ours[1]['frame_ms']:>7.2f} {ours[1]['frame_cpu_ms']:>7.2f} | {ratio}")
     lines.append("")
     lines.append("every setting (csg ms / frame ms; OpenCSG's csg ms is wall time to glFinish, ours GPU timestamps):")
     for name, e in report["models"].items():
