@@ -591,3 +591,84 @@ def test_a_moving_view_starts_from_the_last_views_steps(renderer, monkeypatch):
     assert sum(r[2] for r in runs[True][1:]) < sum(r[2] for r in runs[False][1:])
     for a, b in zip(runs[True], runs[False]):
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def _grid_of_27(fn=20):
+    ball = cs.csg.sphere(0.58, fn)
+    return cs.csg.Difference(cs.csg.box(2.0), *[ball.transformed(cs.math3d.translate((x, y, z)))
+                                                for x in (-1, 0, 1) for y in (-1, 0, 1) for z in (-1, 0, 1)])
+
+
+def test_round_one_drawn_with_round_zero_changes_no_pixel(renderer, monkeypatch):
+    """A warm-started discovery draws round 1 in round 0's submission (scs.SPECULATE): one submission for a camera
+    moving a little, and the same pixels as one round a submission — also after a jump, where the speculated round
+    is not the last and the rounds after it go on from there — and the same depth as manifold3d's Boolean."""
+    from chiaroscuro.techniques.csg import scs
+
+    eyes = [(3.0 * np.cos(a) - 4.5 * np.sin(a), 2.5, 3.0 * np.sin(a) + 4.5 * np.cos(a)) for a in np.radians([0, 1, 2, 70, 71])]
+    runs = {}
+    for speculate in (True, False):
+        monkeypatch.setattr(scs, "SPECULATE", speculate)
+        scene, runs[speculate] = _scene(_grid_of_27()), []
+        for eye in eyes:
+            frame = renderer.render(scene, _camera(eye), RECIPES["scs"])
+            runs[speculate].append((frame.depth_ndc.copy(), frame.color.copy(), frame.passes.count("csg scs rounds"),
+                                    _last_plan(renderer, frame).products[0].detail["sweeps"], frame.depth.copy()))
+            again = renderer.render(scene, _camera(eye), RECIPES["scs"])  # the view's sequence, drawn without queries
+            assert "csg scs rounds" not in again.passes and np.array_equal(again.depth_ndc, frame.depth_ndc)
+    print("submissions per view, speculated:", [r[2] for r in runs[True]], "one round each:", [r[2] for r in runs[False]])
+    assert [r[2] for r in runs[True]][1:3] == [1, 1] and all(r[2] >= 2 for r in runs[False][1:3])
+    assert runs[True][3][3] > 2  # the jump: rounds past the speculated one
+    for a, b in zip(runs[True], runs[False]):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    ref, band = exact_depth(_grid_of_27(), eyes[3], TARGET, FOV, W, H, near=0.5)
+    r = compare(runs[True][3][4], ref, band)
+    assert r["agree"] >= 0.995, r
+
+
+def test_a_discovery_waits_for_its_queries_only_before_the_frame_is_submitted(renderer, monkeypatch):
+    """render() lets the other stages encode while the discovery's rounds run (FrameContext.before_submit), and
+    submits the CSG depth before its shading is encoded (submit_so_far): the same pixels as a frame encoded and
+    submitted in one piece, and every pass timed."""
+    from chiaroscuro.render import renderer as renderer_module
+
+    whole = renderer_module.Renderer.encode_frame
+
+    def in_one_piece(self, plan, camera, encoder, colour_discarded=False, finish_later=False):
+        return whole(self, plan, camera, encoder, colour_discarded, False)
+
+    eyes = [(3.0 * np.cos(a) - 4.5 * np.sin(a), 2.5, 3.0 * np.sin(a) + 4.5 * np.cos(a)) for a in np.radians([0, 1, 40])]
+    runs, waits = {}, []
+    for deferred in (True, False):
+        if not deferred:
+            monkeypatch.setattr(renderer_module.Renderer, "encode_frame", in_one_piece)
+        scene, runs[deferred] = _scene(_grid_of_27(), cs.csg.box(0.5).transformed(cs.math3d.translate((0, 1.6, 0)))), []
+        for eye in eyes:
+            frame = renderer.render(scene, _camera(eye), RECIPES["auto"])
+            assert frame.timings["untimed_passes"] == 0 and "csg scs rounds" in frame.timings["passes"]
+            runs[deferred].append((frame.depth_ndc.copy(), frame.color.copy()))
+    for a, b in zip(runs[True], runs[False]):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+def test_the_frame_is_not_split_while_a_stage_has_work_in_flight(renderer):
+    """submit_so_far submits nothing while a finish() is pending (its rounds must run before what follows) or when
+    the caller submits the frame itself (before_submit None: a frame driver's sub-frame)."""
+    from chiaroscuro.render.context import FrameContext
+
+    submitted = []
+
+    class Queue:
+        def submit(self, buffers):
+            submitted.append(buffers)
+
+    class Gpu:
+        queue = Queue()
+        device = renderer.gpu.device
+
+    ctx = FrameContext.__new__(FrameContext)
+    ctx.gpu, ctx.encoder = Gpu(), renderer.gpu.device.create_command_encoder()
+    for pending, expect in ((None, 0), ([lambda: None], 0), ([], 1)):
+        ctx.before_submit = pending
+        ctx.submit_so_far()
+        assert len(submitted) == expect

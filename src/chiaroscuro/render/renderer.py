@@ -251,7 +251,11 @@ class Renderer:
         plan = FramePlan(targets, scene, sg, recipe, stages)
         # A frame driver the recipe selects (the accumulation buffer, techniques/multipass) submits its sub-frames
         # itself and hands back the context of the one it recorded in `encoder`.
-        ctx = driver.run(self, plan, camera, encoder) if driver else self.encode_frame(plan, camera, encoder)
+        ctx = driver.run(self, plan, camera, encoder) if driver else self.encode_frame(plan, camera, encoder, finish_later=True)
+        for finish in ctx.before_submit or ():
+            finish()
+        if not driver:
+            encoder = ctx.encoder  # a stage may have submitted the frame's first passes already (submit_so_far)
         targets.timer.resolve(encoder)
         commands = encoder.finish()
         t1 = time.perf_counter()
@@ -263,10 +267,13 @@ class Renderer:
         targets.owner = weakref.ref(frame)
         return frame
 
-    def encode_frame(self, plan: FramePlan, camera: Camera, encoder, colour_discarded=False) -> FrameContext:
+    def encode_frame(self, plan: FramePlan, camera: Camera, encoder, colour_discarded=False, finish_later=False) -> FrameContext:
         """One frame seen by `camera`: a FrameContext and every planned stage encoded into `encoder` (a frame
-        driver calls this per sub-frame; colour_discarded: see FrameContext)."""
+        driver calls this per sub-frame; colour_discarded: see FrameContext).  finish_later: the caller runs
+        ctx.before_submit before it submits `encoder` (render does); otherwise stages finish what they start."""
         ctx = FrameContext(self, plan.targets, plan.scene, plan.scene_gpu, camera, plan.recipe, encoder, colour_discarded)
+        if finish_later:
+            ctx.before_submit = []
         for stage in plan.stages:
             stage.encode(ctx)
         return ctx

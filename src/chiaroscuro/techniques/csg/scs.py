@@ -735,6 +735,9 @@ DISCOVER_PAIRS = 16
 WARM_START = True
 #: Rounds discover_sequence may run (None: the n + 2 that suffice; tests set fewer to check the fallback).
 ROUND_CAP = None
+#: A warm-started discovery draws round 1 in round 0's submission, before round 0's queries are read
+#: (discover_sequence).  The moving grid of 27: one wait and one round's encode fewer a view.
+SPECULATE = True
 
 
 def worth_discovering(product, tables, rects) -> bool:
@@ -748,10 +751,11 @@ def worth_discovering(product, tables, rects) -> bool:
     return len(pairs) >= DISCOVER_PAIRS and _largest_group(pairs) > 2
 
 
-def discover_sequence(gpu, tables, frame_group, depth_view, product, width, height, timestamps=None):
+def discover_sequence(gpu, tables, frame_group, depth_view, product, width, height, timestamps=None, defer=None):
     """Find the product's subtraction sequence on the GPU, leaving the product's depth before clipping in
     `depth_view` (then encode_clip): the intersection, then rounds of steps (a step: one class's marks, then its
-    pushes with an occlusion query per solid), one submission a round, until no solid can still move the surface.
+    pushes with an occlusion query per solid), one submission a round (rounds 0 and 1 in one when warm-started:
+    SPECULATE), until no solid can still move the surface.
 
     Exact, whatever the view: each push moves the surface from inside a subtracted solid to its back face, and
     only deeper; so the surface stops at the first point of the ray past the intersection's front that no
@@ -763,7 +767,10 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     rounds bounce back and forth like the planned sequences); none left means done.  The solids that moved,
     step by step, become the plan's sequence (detail["sequence"]), so the view's later frames redraw it without
     queries, sample it (sample_sequence) and replay it.  OpenCSG's occlusion-query mode asks a like question
-    between its batches.  `timestamps(name)`: the timestamp_writes of each pass, or None."""
+    between its batches.  `timestamps(name)`: the timestamp_writes of each pass, or None.  `defer`: None to
+    wait for the first submission's queries here, or a list this appends that wait to (with the rounds after it
+    and keeping the sequence), for the caller to run before it submits what reads the depth: the frame's other
+    passes are then encoded while the GPU runs the rounds."""
     from .stage import PassWriter, _depth_attachment
 
     from ...gpu.flags import BU
@@ -791,11 +798,24 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         warm = []
     todo = warm or [list(c) for c in groups]
     order = [class_of[step[0]] for step in todo]  # class indices of `todo`'s steps
-    # A query per push: a later round pushes each solid at most once, round 0 from the last view's steps maybe more.
-    count = max(1, len(solids), sum(map(len, todo)))
+    class_checked = np.full(len(groups), -1)
+    # Round 1 drawn with round 0, before its queries are read (SPECULATE, from the last view's steps only): every
+    # class, the latest round 0 checked first, as the rule below would pick it were every solid due again — a
+    # moving camera's round 1 is that check nearly whole (the grid of 27: 26 of 27 solids) and moves nothing.
+    # Pushing a solid the rule would skip changes no pixel (a push only moves the surface out of its own solid),
+    # and the rounds after go on from what both moved, so the frame stays exact; it saves a wait and an encode.
+    rounds_drawn = [(todo, order)]
+    if warm and SPECULATE and sum(map(len, todo)) + len(solids) <= _MAX_QUERIES:
+        last = {}
+        for k, c in enumerate(order):
+            last[c] = k
+        spec_order = sorted(range(len(groups)), key=lambda c: -last.get(c, -1))
+        rounds_drawn.append(([list(groups[c]) for c in spec_order], spec_order))
+    # A query per push: a later round pushes each solid at most once, the first submission (round 0 from the last
+    # view's steps, and round 1 with it) maybe more.
+    count = max(1, len(solids), sum(sum(map(len, steps)) for steps, _ in rounds_drawn))
     queries = gpu.device.create_query_set(type="occlusion", count=count)
     results = gpu.device.create_buffer(size=8 * count, usage=BU.QUERY_RESOLVE | BU.COPY_SRC)
-    class_checked = np.full(len(groups), -1)
     sequence, clock, rounds = [], 0, 0
     # Every round after round 0 but the last moves some unfinished pixel's surface deeper, to one of at most n + 1
     # depths (the front, or a subtracted solid's back face; round 0 from the last view's steps may move none):
@@ -805,8 +825,9 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     cap = len(solids) + 2 if ROUND_CAP is None else ROUND_CAP
     drawn = [_intersect_and_clip_draws(product)]  # primitive draws and screen quads, as scs.draws counts them
 
-    def submit(steps, queried: bool):
-        """One pass over `steps` (the intersection first in round 0), submitted; with `queried`, which pushes moved."""
+    def submit(batches, queried: bool):
+        """One pass over each round of steps in `batches` in turn (the intersection first in round 0), submitted
+        as one; with `queried`, a function that waits for which pushes moved (one array per round)."""
         encoder = gpu.device.create_command_encoder(label="csg scs rounds")
         rp = encoder.begin_render_pass(color_attachments=[], occlusion_query_set=queries if queried else None,
                                        depth_stencil_attachment=_depth_attachment(depth_view, rounds == 0, rounds == 0),
@@ -815,29 +836,38 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         writer.scissor(product.rect)
         if rounds == 0:
             _encode_intersection(writer, product)
-        ref, query = 0, 0
-        drawn[0] += 2 * sum(map(len, steps))
-        for step in steps:
-            ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
-            writer.use(MARK_FRONT)
-            for s in step:
-                writer.draw(s, BIAS_TOWARD)
-            writer.use(PUSH_BACK)
-            for s in step:
-                if queried:
-                    rp.begin_occlusion_query(query)
-                writer.draw(s, BIAS_AWAY)
-                if queried:
-                    rp.end_occlusion_query()
-                    query += 1
+        ref, query, sizes = 0, 0, []
+        for steps in batches:
+            drawn[0] += 2 * sum(map(len, steps))
+            sizes.append(sum(map(len, steps)))
+            for step in steps:
+                ref = _next_reference(writer, ref)  # every step's marks are consumed by its pushes: zero between passes
+                writer.use(MARK_FRONT)
+                for s in step:
+                    writer.draw(s, BIAS_TOWARD)
+                writer.use(PUSH_BACK)
+                for s in step:
+                    if queried:
+                        rp.begin_occlusion_query(query)
+                    writer.draw(s, BIAS_AWAY)
+                    if queried:
+                        rp.end_occlusion_query()
+                        query += 1
         rp.end()
         if queried:
             encoder.resolve_query_set(queries, 0, query, results, 0)
         gpu.queue.submit([encoder.finish()])
-        return np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0 if queried else None
+        if not queried:
+            return None
 
-    while todo and rounds < cap:
-        moved = submit(todo, True)
+        def read():
+            moved = np.frombuffer(gpu.queue.read_buffer(results, 0, 8 * query), np.uint64) > 0
+            return np.split(moved, np.cumsum(sizes)[:-1])
+        return read
+
+    def take(todo, order, moved):
+        """A round's queries: which solids moved, when; then the solids due again, class by class."""
+        nonlocal clock, rounds
         first = 0
         for c, step in zip(order, todo):
             pushed = [s for s, m in zip(step, moved[first:first + len(step)]) if m]
@@ -856,14 +886,30 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
         again = (overlap & (moved_at[None, :] > checked[:, None])).any(axis=1) | (checked < 0)
         pending = [(c, [s for s in groups[c] if again[index[s]]]) for c in range(len(groups))]
         pending = sorted(((c, step) for c, step in pending if step), key=lambda cs_: -class_checked[cs_[0]])
-        order, todo = [c for c, _ in pending], [step for _, step in pending]
-    if todo:  # the cap: see above
-        warnings.warn(CsgPlanWarning(f"SCS: the sequence was still moving after {cap} rounds on the GPU; drew the "
-                                     f"sequence that embeds every order of the {len(groups)} classes"), stacklevel=3)
-        full = [groups[i] for i in subtraction_sequence(len(groups))]
-        submit(full, False)
-        sequence += full
-    product.detail["sequence"] = sequence
-    product.detail["sweeps"] = rounds
-    tables.discovered_draws[tuple(product.intersected + product.subtracted)] = drawn[0]
-    tables.discovered_steps[tuple(product.intersected + product.subtracted)] = sequence
+        return [step for _, step in pending], [c for c, _ in pending]
+
+    reading = submit([t for t, _ in rounds_drawn], True)
+
+    def finish():
+        """Wait for the first submission's queries, run the rounds still due, and keep the sequence found."""
+        todo, order = [], []
+        for (steps, classes_), moved in zip(rounds_drawn, reading()):
+            todo, order = take(steps, classes_, moved)
+        while todo and rounds < cap:
+            moved = submit([todo], True)()[0]
+            todo, order = take(todo, order, moved)
+        if todo:  # the cap: see above
+            warnings.warn(CsgPlanWarning(f"SCS: the sequence was still moving after {cap} rounds on the GPU; drew the "
+                                         f"sequence that embeds every order of the {len(groups)} classes"), stacklevel=2)
+            full = [groups[i] for i in subtraction_sequence(len(groups))]
+            submit([full], False)
+            sequence.extend(full)
+        product.detail["sequence"] = sequence
+        product.detail["sweeps"] = rounds
+        tables.discovered_draws[tuple(product.intersected + product.subtracted)] = drawn[0]
+        tables.discovered_steps[tuple(product.intersected + product.subtracted)] = sequence
+
+    if defer is None:
+        finish()
+    else:
+        defer.append(finish)

@@ -760,7 +760,7 @@ def scratch_for(renderer) -> Scratch:
     return s
 
 
-def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scratch, target, own_pass=None):
+def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scratch, target, own_pass=None, defer=None):
     """Record the CSG depth of `plan` into the target depth.
 
     begin(name, depth_attachment) opens a render pass; `target()` returns the
@@ -769,7 +769,8 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     into it; everything else goes through scratch layers and the merge.  Products
     whose sequence is still to be found (a view's first frame: scs.discover_sequence)
     find it in submissions of their own into scratch layers 0, 1, … (`own_pass(name)`:
-    their passes' timestamp_writes), then are clipped and merged here.
+    their passes' timestamp_writes), then are clipped and merged here; `defer`: a list their waits for the
+    queries are appended to, to run before the encoder is submitted (scs.discover_sequence), or None.
     """
     from . import goldfeather, scs
 
@@ -782,7 +783,7 @@ def encode_depth(gpu, begin, tables, frame_group, plan: FramePlan, scratch: Scra
     # layer, and those layers are the first merge's.
     finding = [p for p in plan.products if p.algorithm == "scs" and p.detail.get("sequence") is None]
     for j, product in enumerate(finding):
-        scs.discover_sequence(gpu, tables, frame_group, scratch.layer_views[j], product, w, h, own_pass)
+        scs.discover_sequence(gpu, tables, frame_group, scratch.layer_views[j], product, w, h, own_pass, defer)
     for j, product in enumerate(finding):
         rp = begin("csg scs", _depth_attachment(scratch.layer_views[j], False, False))
         scs.encode_clip(PassWriter(gpu, rp, tables, frame_group, w, h), product)
@@ -964,7 +965,8 @@ def _stage_depth(ctx, shared):
         return ctx.timer.pass_timestamps(name)
 
     encode_depth(ctx.gpu, lambda name, att: ctx.begin_render_pass(name, color=False, depth_stencil_attachment=att),
-                 tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment, own_pass)
+                 tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment, own_pass, ctx.before_submit)
+    ctx.submit_so_far()  # the GPU draws the CSG depth while its shading and the rest of the frame encode
     renderer, scene, camera = ctx.renderer, ctx.scene, ctx.camera
     algorithm = ctx.recipe.csg
     ctx.aov_hooks.append(_aov_hook(tables, plan, scene, camera, algorithm))
