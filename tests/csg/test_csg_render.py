@@ -646,6 +646,8 @@ def test_a_discovery_waits_for_its_queries_only_before_the_frame_is_submitted(re
         for eye in eyes:
             frame = renderer.render(scene, _camera(eye), RECIPES["auto"])
             assert frame.timings["untimed_passes"] == 0 and "csg scs rounds" in frame.timings["passes"]
+            rounds = [k for k, name in enumerate(frame.passes) if name == "csg scs rounds"]
+            assert rounds == list(range(rounds[0], rounds[0] + len(rounds))) and rounds[-1] < frame.passes.index("csg shade")
             runs[deferred].append((frame.depth_ndc.copy(), frame.color.copy()))
     for a, b in zip(runs[True], runs[False]):
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
@@ -672,3 +674,27 @@ def test_the_frame_is_not_split_while_a_stage_has_work_in_flight(renderer):
         ctx.before_submit = pending
         ctx.submit_so_far()
         assert len(submitted) == expect
+
+
+def test_a_stage_raising_after_a_discovery_leaves_no_stale_sequence(monkeypatch):
+    """A discovery's wait runs just before the frame is submitted (before_submit); a later stage raising before that
+    left the cached plan without a sequence, and the view's next frame sampled it as its second use: TypeError
+    (review of b6cb525). Now the next frame finds the sequence again: the depth of a renderer that never failed."""
+    from chiaroscuro.techniques.csg import stage
+
+    recipe = cs.Recipe(color_format="rgba32float")
+    other = cs.demo_scene("csg-grid")
+    want = cs.Renderer(96, 96).render(other, other.camera, recipe).depth.copy()
+    scene, r = cs.demo_scene("csg-grid"), cs.Renderer(96, 96)
+    real = stage._stage_shade
+
+    def boom(ctx, shared):
+        raise RuntimeError("a later stage fails (an InputError at encode time, say)")
+
+    monkeypatch.setattr(stage, "_stage_shade", boom)
+    with pytest.raises(RuntimeError):
+        r.render(scene, scene.camera, recipe)
+    monkeypatch.setattr(stage, "_stage_shade", real)
+    for _ in range(2):  # the rediscovering frame, then the sampled one
+        got = r.render(scene, scene.camera, recipe).depth
+        assert np.array_equal(np.nan_to_num(got, nan=-1), np.nan_to_num(want, nan=-1))

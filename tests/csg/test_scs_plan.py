@@ -290,3 +290,39 @@ def test_the_csg_logo_skips_its_lens_search(renderer, monkeypatch):
     monkeypatch.setattr(scs, "_footprint", lambda *a: pytest.fail("the lens search ran"))
     plan = stage.plan_frame(tables, logo.camera, W, H, "scs")
     assert plan.products[0].detail["sweeps"] == 3
+
+
+def test_the_lens_hull_holds_the_lens():
+    """scs._lens_points' hull must hold the whole lens of two balls (the lens search and the SHARED_POINT shortcut
+    rely on it). A small ball whose centre lies beyond the circle's plane (a < 0: near the rim inside a large
+    ball) makes the lens as wide as that ball, not the circle (review of 4044bee)."""
+    from scipy.spatial import Delaunay
+
+    s1, s2 = np.array([0, 0, 0, 1.0]), np.array([2.05, 0, 0, 3.0])
+    p = np.array([0.0, 0.9, 0.0])
+    assert np.linalg.norm(p - s1[:3]) <= s1[3] and np.linalg.norm(p - s2[:3]) <= s2[3]  # in both balls
+    for a, b in ((s1, s2), (s2, s1)):
+        assert Delaunay(scs._lens_points(a, b)).find_simplex(p) >= 0
+
+
+def test_a_chain_through_a_lens_rim_is_not_undercut():
+    """Along the ray at y = 0.65 the base's front is inside the small sphere A (not in box B), A's back inside B
+    (whose bounding ball, radius 3 about (2.05, 0, 0), puts A's centre beyond the lens plane), B's back inside the
+    small sphere C: the chain A -> B -> C, which the class order B, A, C needs 3 sweeps for. The lens hull missed
+    that rim and planned 2: 95.9 % of pixels agreed with the exact Boolean (review of 4044bee)."""
+    w, h = 112, 96
+    eye, target = (-30.0, 0.65, 0.0), (0.0, 0.65, 0.0)
+    fov = float(np.degrees(2 * np.arctan(0.35 / 30.5)))
+    t = cs.math3d.translate
+    hyz = float(np.sqrt((9 - 1.5 ** 2) / 2))
+    b = cs.csg.box((3.0, 2 * hyz, 2 * hyz)).transformed(t((2.05, 0, 0)))
+    node = cs.csg.difference(cs.csg.box((4.5, 0.4, 0.4)).transformed(t((2.25, 0.65, 0))), b,
+                             cs.csg.sphere(1.0, 48), cs.csg.sphere(0.1, 24).transformed(t((3.55, 0.65, 0))))
+    scene = _scene(node)
+    camera = cs.Camera.look_at(eye, target, fov_y=fov, near=0.5, far=None)
+    r = cs.Renderer(w, h)
+    plan = stage.plan_frame(stage.scene_tables(r.gpu, scene, "scs"), camera, w, h, "scs")
+    frame = r.render(scene, camera, cs.Recipe(csg="scs", color_format="rgba32float"))
+    ref, band = exact_depth(node, eye, target, fov, w, h, near=0.5)
+    rep = compare(frame.depth, ref, band)
+    assert plan.products[0].detail["sweeps"] == 3 and rep["agree"] >= 0.995, rep

@@ -64,7 +64,8 @@ static std::vector<OpenCSG::Primitive*> loadModel(const char* path) {
 }
 
 // The shading pass's second setting ("<algorithm>/pixel" rows): Blinn-Phong per pixel, as chiaroscuro shades, in
-// place of the fixed-function pipeline's per-vertex (Gouraud) lighting with no specular term.  ftransform()
+// place of the fixed-function pipeline's per-vertex (Gouraud) lighting with no specular term; its output is
+// gamma-encoded as chiaroscuro's 8-bit frame is (so its pictures look lighter than the fixed-function ones).  ftransform()
 // keeps the position invariant with OpenCSG's fixed-function depth passes, so depth `equal` still holds.
 static GLuint compile(GLenum kind, const char* text) {
     GLuint sh = glCreateShader(kind);
@@ -140,8 +141,8 @@ int main(int argc, char** argv) {
         {"SCS+OQ", OpenCSG::SCS, OpenCSG::OcclusionQuery},
         {"SCS+DC", OpenCSG::SCS, OpenCSG::DepthComplexitySampling}};
     GLuint perPixel = perPixelProgram();
-    for (int shading = 0; shading < 2; ++shading)
-    for (auto& c : cfgs) {
+    for (auto& c : cfgs)
+    for (int shading = 0; shading < 2; ++shading) {  // each setting's two shadings back to back (no run-order bias)
         OpenCSG::setOption(OpenCSG::AlgorithmSetting, c.algo);
         OpenCSG::setOption(OpenCSG::DepthComplexitySetting, c.dc);
         char name[64]; snprintf(name, sizeof name, "%s%s", c.name, shading ? "/pixel" : "");

@@ -339,7 +339,8 @@ def main(argv=None) -> int:
                 ours.append(run_chiaroscuro(renderer, name, args.frames, orbit=args.orbit))
             if theirs:
                 entry["opencsg"] = _median_of(theirs)
-                entry["ratio"] = {shading: pair_ratios(list(zip(theirs, ours)), shading) for shading in SHADINGS}
+                present = SHADINGS if any(k.endswith("/pixel") for k in theirs[0]) else ("fixed",)  # an older harness: fixed only
+                entry["ratio"] = {shading: pair_ratios(list(zip(theirs, ours)), shading) for shading in present}
             entry["chiaroscuro"] = _median_of(ours)
             if save:
                 renderer.render(scene, scene.camera, cs.Recipe()).image().save(save / f"chiaroscuro_{name}.png")

@@ -202,7 +202,8 @@ def _lens_points(s1, s2):
     """Points whose convex hull holds the lens where two balls (x, y, z, r) meet, or None when they do not.
 
     The lens is the intersection circle's disc thickened by the two caps: an octagon circumscribing the
-    circle, moved along the axis by each cap's height (16 points)."""
+    circle (or, when a ball's centre lies beyond the circle's plane, that ball's great circle, the lens's widest
+    section then), moved along the axis by each cap's height (16 points)."""
     c1, r1, c2, r2 = s1[:3], float(s1[3]), s2[:3], float(s2[3])
     d = float(np.linalg.norm(c2 - c1))
     if d > r1 + r2:
@@ -217,7 +218,10 @@ def _lens_points(s1, s2):
     e1 /= np.linalg.norm(e1)
     e2 = np.cross(u, e1)
     ang = np.arange(8) * (np.pi / 4)
-    ring = (h / np.cos(np.pi / 8)) * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
+    # The lens's widest cross-section: the circle's, unless a ball's centre lies beyond the circle's plane
+    # (a < 0 or a > d), where that ball's great circle is inside the lens.
+    wide = r1 if a < 0 else (r2 if a > d else h)
+    ring = (wide / np.cos(np.pi / 8)) * (np.cos(ang)[:, None] * e1 + np.sin(ang)[:, None] * e2)
     centre = c1 + a * u
     toward2, toward1 = max(r1 - a, 0.0), max(r2 - (d - a), 0.0)  # cap heights on either side of the plane
     return np.concatenate([centre + ring + toward2 * u, centre + ring - toward1 * u])
@@ -414,6 +418,7 @@ def sweeps_bound(subtracted, tables, view_projection, rect, width, height, rects
         best = max(best, group if found is None else found)
         if best >= coarse:
             break
+    best = min(best, coarse)  # a cell's longest path may pass solids whose boxes share no one pixel: both bound it
     if budget.spent:
         return best, (f"SCS planning: the chain search over {len(subtracted)} subtracted solids passed "
                       f"SEARCH_VISITS = {SEARCH_VISITS} nodes; took the size of the largest overlapping group "

@@ -447,7 +447,10 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     plan = tables.plans.get(key)
     if plan is not None:
         tables.plans.move_to_end(key)
-        if sampler is not None and not plan.sampled:
+        # A product whose first frame's discovery did not finish (a later stage raised before Renderer.render
+        # ran before_submit) has no sequence yet: encode_depth finds it again; sample at the next use.
+        if sampler is not None and not plan.sampled and all(
+                p.detail.get("sequence") is not None for p in plan.products if p.algorithm == "scs"):
             plan.sampled = True
             # Shading draws that shade nothing on any sampled product's depth are dropped (scs.sample_sequence);
             # a product that was not sampled (Goldfeather) or not counted keeps all of its own.
@@ -959,9 +962,13 @@ def _stage_depth(ctx, shared):
 
     plan = plan_frame(tables, ctx.camera, ctx.width, ctx.height, ctx.recipe.csg, sampler)
     shared["plan"] = plan
+    at = {}  # where the stage's own passes go in each list: after the last one, also for those a deferred wait adds
+
     def own_pass(name):  # a pass in a submission of the stage's own (scs.discover_sequence), listed and timed
-        ctx.passes.append(name)
-        ctx.steps.append(name)
+        for names in (ctx.passes, ctx.steps):
+            k = at.get(id(names), len(names))
+            names.insert(k, name)
+            at[id(names)] = k + 1
         return ctx.timer.pass_timestamps(name)
 
     encode_depth(ctx.gpu, lambda name, att: ctx.begin_render_pass(name, color=False, depth_stencil_attachment=att),
