@@ -627,9 +627,8 @@ def test_round_one_drawn_with_round_zero_changes_no_pixel(renderer, monkeypatch)
 
 
 def test_a_discovery_waits_for_its_queries_only_before_the_frame_is_submitted(renderer, monkeypatch):
-    """render() lets the other stages encode while the discovery's rounds run (FrameContext.before_submit), and
-    submits the CSG depth before its shading is encoded (submit_so_far): the same pixels as a frame encoded and
-    submitted in one piece, and every pass timed."""
+    """render() lets the other stages encode while the discovery's rounds run (FrameContext.before_submit): the
+    same pixels as a frame whose discovery waits at once, every pass timed, the rounds listed before the clip."""
     from chiaroscuro.render import renderer as renderer_module
 
     whole = renderer_module.Renderer.encode_frame
@@ -651,29 +650,6 @@ def test_a_discovery_waits_for_its_queries_only_before_the_frame_is_submitted(re
             runs[deferred].append((frame.depth_ndc.copy(), frame.color.copy()))
     for a, b in zip(runs[True], runs[False]):
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
-
-
-def test_the_frame_is_not_split_while_a_stage_has_work_in_flight(renderer):
-    """submit_so_far submits nothing while a finish() is pending (its rounds must run before what follows) or when
-    the caller submits the frame itself (before_submit None: a frame driver's sub-frame)."""
-    from chiaroscuro.render.context import FrameContext
-
-    submitted = []
-
-    class Queue:
-        def submit(self, buffers):
-            submitted.append(buffers)
-
-    class Gpu:
-        queue = Queue()
-        device = renderer.gpu.device
-
-    ctx = FrameContext.__new__(FrameContext)
-    ctx.gpu, ctx.encoder = Gpu(), renderer.gpu.device.create_command_encoder()
-    for pending, expect in ((None, 0), ([lambda: None], 0), ([], 1)):
-        ctx.before_submit = pending
-        ctx.submit_so_far()
-        assert len(submitted) == expect
 
 
 def test_a_stage_raising_after_a_discovery_leaves_no_stale_sequence(monkeypatch):

@@ -370,23 +370,3 @@ def test_a_map_larger_than_the_device_allows_names_absorptions_option(monkeypatc
     with pytest.raises(cs.InputError, match=r"Absorption.map_size 2048 exceeds this device's largest texture \(1024"):
         r.render(s, cs.Camera.look_at(eye=(0, 0, -4), target=(0, 0, 0)))
 
-
-def test_absorption_survives_the_frame_split_after_the_csg_depth(renderer, monkeypatch):
-    """The CSG depth stage submits what the frame has encoded so far (FrameContext.submit_so_far) and goes on in a
-    new encoder; absorption's maps, drawn before it, matched their frame by its encoder and so went unused in any
-    frame with a CSG object (review of b6cb525). The same picture as a frame kept in one encoder."""
-    from chiaroscuro.render.context import FrameContext
-
-    s = cs.Scene(background=(0.0, 0.0, 0.0), ambient=(0.0, 0.0, 0.0))
-    s.add(cs.Mesh.icosphere(4, 1.0, name="sphere"),
-          material=cs.Material(diffuse=(0, 0, 0), specular=(0, 0, 0),
-                               subsurface=cs.Absorption(sigma=(0.5, 1.3, 3.0), color=(1.0, 1.0, 1.0), lut_size=256)))
-    s.add(cs.csg.box((0.9, 0.9, 0.9)) - cs.csg.sphere(0.55, 24), material=cs.Material(diffuse=(0.4, 0.4, 0.4)),
-          transform=math3d.translate((-1.8, -0.3, 0.2)), name="csg")
-    s.add_light(cs.DirectionalLight(direction=(0.0, 0.0, 1.0), color=(1.0, 1.0, 1.0), intensity=1.0))
-    s.camera = cs.Camera.look_at(eye=(0.0, 0.0, 6.0), target=(0.0, 0.0, 0.0), fov_y=40.0, near=0.5, far=20.0)
-    split = float_frame(renderer, s).color[..., :3].copy()
-    monkeypatch.setattr(FrameContext, "submit_so_far", lambda self: None)
-    whole = float_frame(renderer, s).color[..., :3].copy()
-    assert whole.max() > 0.05  # the sphere transmits light
-    assert np.array_equal(split, whole), f"max difference {np.abs(split - whole).max()}"

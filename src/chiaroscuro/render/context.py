@@ -100,16 +100,6 @@ class FrameContext:
         if targets.masks is not None:
             targets.masks.on_demand.clear()  # a previous frame's deferred layers are not this frame's
 
-    def submit_so_far(self):
-        """Submit what this frame has encoded so far and go on in a new encoder, so the GPU starts on it while
-        the later stages encode (the CSG depth passes, before their shading).  Only where the renderer submits
-        the frame itself (before_submit a list) and no stage left work in flight: a pending finish() may still
-        submit passes that must run before what is encoded here."""
-        if self.before_submit is None or self.before_submit:
-            return
-        self.gpu.queue.submit([self.encoder.finish()])
-        self.encoder = self.gpu.device.create_command_encoder(label="frame")
-
     # -- attachments -----------------------------------------------------------
     def _load(self, key) -> str:
         if key in self._cleared:

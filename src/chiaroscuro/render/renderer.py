@@ -254,8 +254,6 @@ class Renderer:
         ctx = driver.run(self, plan, camera, encoder) if driver else self.encode_frame(plan, camera, encoder, finish_later=True)
         for finish in ctx.before_submit or ():
             finish()
-        if not driver:
-            encoder = ctx.encoder  # a stage may have submitted the frame's first passes already (submit_so_far)
         targets.timer.resolve(encoder)
         commands = encoder.finish()
         t1 = time.perf_counter()

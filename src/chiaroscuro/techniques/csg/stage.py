@@ -973,7 +973,6 @@ def _stage_depth(ctx, shared):
 
     encode_depth(ctx.gpu, lambda name, att: ctx.begin_render_pass(name, color=False, depth_stencil_attachment=att),
                  tables, ctx.scene_gpu.frame_group, plan, scratch, ctx.depth_attachment, own_pass, ctx.before_submit)
-    ctx.submit_so_far()  # the GPU draws the CSG depth while its shading and the rest of the frame encode
     renderer, scene, camera = ctx.renderer, ctx.scene, ctx.camera
     algorithm = ctx.recipe.csg
     ctx.aov_hooks.append(_aov_hook(tables, plan, scene, camera, algorithm))

@@ -178,8 +178,7 @@ class _Frame:
         self.written = None
         self.maps = None  # the owner's ShadowMapGpu after this frame's maps
         self.occluders = None  # every caster's maps in the same views
-        self.context = None  # the frame they were drawn for (a weak reference to its FrameContext: its encoder
-        # changes within a frame, FrameContext.submit_so_far)
+        self.encoder = None  # the frame they were drawn for (its command encoder)
 
 
 _FRAMES: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
@@ -228,7 +227,7 @@ def encode_absorption_maps(ctx):
     if frame.written != data:
         ctx.gpu.queue.write_buffer(frame.records, 0, data)
         frame.written = data
-    frame.maps, frame.occluders, frame.context = st, occluders, weakref.ref(ctx)
+    frame.maps, frame.occluders, frame.encoder = st, occluders, ctx.encoder
     if style is not None:
         def provider(index, obj):
             # A row's scene object (a CSG primitive's: its CSG object, never a caster of the frame-wide choice).
@@ -244,7 +243,7 @@ def absorption_fill(ctx, obj, absorption: Absorption):
     if isinstance(ctx, SlotContext):
         return None  # outside a frame (the AOV pass): nothing is shaded, so nothing absorbs
     frame = _FRAMES.get(ctx.scene_gpu)
-    if frame is None or frame.context is None or frame.context() is not ctx:
+    if frame is None or frame.encoder is not ctx.encoder:
         return None  # no maps this frame (no lights, unlit shading): nothing is transmitted
     gpu = ctx.gpu
     distance = absorption.max_distance if absorption.max_distance is not None else object_extent(obj)
