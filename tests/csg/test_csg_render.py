@@ -674,3 +674,37 @@ def test_a_stage_raising_after_a_discovery_leaves_no_stale_sequence(monkeypatch)
     for _ in range(2):  # the rediscovering frame, then the sampled one
         got = r.render(scene, scene.camera, recipe).depth
         assert np.array_equal(np.nan_to_num(got, nan=-1), np.nan_to_num(want, nan=-1))
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_counting_the_intersection_once_at_the_end_changes_no_pixel(renderer, monkeypatch, seed):
+    """encode_product counts the samples inside every intersected solid once, after the pushes (scs.COUNT_LAST),
+    instead of also after the intersection: the same depth and colour in a view's planned, sampled and replayed
+    frames, for 2-4 intersected and 1-4 subtracted solids, with the eye outside and inside the intersection, and
+    the exact Boolean's depth."""
+    from chiaroscuro.techniques.csg import scs
+
+    rng = np.random.default_rng(300 + seed)
+    kept = [cs.csg.sphere(rng.uniform(0.7, 1.0), 32).transformed(cs.math3d.translate(rng.uniform(-0.25, 0.25, 3)))
+            for _ in range(int(rng.integers(1, 3)))]
+    body = cs.csg.intersection(cs.csg.box(tuple(rng.uniform(1.2, 1.6, 3))), *kept,
+                               *([cs.csg.cylinder(3.0, 0.75, segments=24)] if seed % 2 else []))
+    cutters = [cs.csg.cylinder(3.0, rng.uniform(0.15, 0.35), segments=20).transformed(
+        cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.3, 0.3, 3)), cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360))))
+        for _ in range(int(rng.integers(1, 5)))]
+    node = cs.csg.difference(body, *cutters)
+    eyes = [EYE, (0.05, 0.1, 0.25)]  # the second inside the intersection: the near plane cuts every solid
+    out = {}
+    for last in (True, False):
+        monkeypatch.setattr(scs, "COUNT_LAST", last)
+        scene, out[last] = _scene(node), []
+        for eye in eyes:
+            camera = _camera(eye, TARGET if eye == EYE else (1.0, 0.3, -0.8), near=0.05)
+            for _ in range(3):  # planned, sampled, replayed
+                frame = renderer.render(scene, camera, RECIPES["scs"])
+                out[last].append((frame.depth_ndc.copy(), frame.color.copy(), frame.depth.copy()))
+    for a, b in zip(out[True], out[False]):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    ref, band = exact_depth(node, EYE, TARGET, FOV, W, H, near=0.05)
+    r = compare(out[True][0][2], ref, band)
+    assert r["agree"] >= 0.995, r

@@ -447,21 +447,26 @@ def plan_product(product, tables, rects, camera, width, height, warn: bool = Tru
                           solid_rects={r: tuple(int(v) for v in rects[r]) for r in product.intersected + product.subtracted})
 
 
-def _intersect_and_clip_draws(product) -> int:
+def _intersect_and_clip_draws(product, counted_first: bool = False) -> int:
+    """Draws and screen quads of the intersection and the clipping (counted_first: _encode_intersection's `clip`)."""
     n = len(product.intersected)
-    intersect = 1 if n == 1 else 1 + n + n + 2 * ((n + _COUNT_CHUNK - 1) // _COUNT_CHUNK)
-    return intersect + (n + 1 if product.subtracted else 0)
+    count = n + 2 * ((n + _COUNT_CHUNK - 1) // _COUNT_CHUNK)
+    if n == 1:
+        return 1 + (2 if product.subtracted else 0)
+    if not product.subtracted:
+        return 1 + n + count
+    return 1 + n + count + (n + 1 if counted_first else 0)
 
 
 def draws(product) -> int:
     """Primitive draws and screen quads of the product's SCS passes (encode_product), the cost `auto` compares."""
     steps = product.detail["sequence"]
-    return _intersect_and_clip_draws(product) + sum(2 * len(step) for step in steps) + len(steps) // _MAX_REF
+    return _intersect_and_clip_draws(product, not COUNT_LAST) + sum(2 * len(step) for step in steps) + len(steps) // _MAX_REF
 
 
 def draws_at_least(product) -> int:
     """The fewest draws any SCS plan of the product can take (one sweep over the classes), before planning."""
-    return _intersect_and_clip_draws(product) + 2 * len(product.subtracted)
+    return _intersect_and_clip_draws(product, not COUNT_LAST) + 2 * len(product.subtracted)
 
 
 def _counted(gpu, tables, frame_group, depth_view, width, height, count, encode):
@@ -651,8 +656,17 @@ def _next_reference(writer, ref: int) -> int:
     writer.ref(ref)
     return ref
 
-def _encode_intersection(writer, product):
-    """Step 1: the product's intersected solids (depth cleared, stencil zero, scissored to its box)."""
+def _encode_intersection(writer, product, clip: bool = True):
+    """Step 1: the product's intersected solids (depth cleared, stencil zero, scissored to its box): the furthest
+    front face, then (several solids) only the samples inside them all kept (_count_inside).
+
+    With `clip` False and solids to subtract, that count waits for the end (encode_clip(counted=False)), once
+    instead of twice: a sample inside every intersected solid has its surface behind each one's front face, and
+    pushes only move it deeper, so it is inside them all at the end exactly when it is then in front of each one's
+    back face — and a sample outside any of them at the start stays outside.  The same depth, a draw per
+    intersected solid and a quad fewer (the CSG logo's 2300-triangle sphere once).  Passes whose occlusion queries
+    count the samples a push moves (sampling, discovery) clip first, so samples outside the product move nothing
+    and the sequence they keep is as short."""
     ints = product.intersected
     if len(ints) == 1:
         writer.use(NEAREST_FRONT)
@@ -662,6 +676,13 @@ def _encode_intersection(writer, product):
     writer.use(FURTHEST_FRONT)
     for i in ints:
         writer.draw(i, BIAS_NONE)
+    if clip or not product.subtracted:
+        _count_inside(writer, ints)
+
+
+def _count_inside(writer, ints):
+    """Count the intersected back faces behind the surface (in chunks the 8-bit stencil holds): where fewer than
+    the chunk's solids, reset to far; the stencil zero again after each."""
     for start in range(0, len(ints), _COUNT_CHUNK):
         chunk = ints[start:start + _COUNT_CHUNK]
         writer.use(COUNT_BACKS)
@@ -671,10 +692,14 @@ def _encode_intersection(writer, product):
         writer.screen(RESET_NOT_EQUAL, depth="far")
 
 
-def encode_clip(writer, product, ref: int = 0):
+def encode_clip(writer, product, ref: int = 0, counted: bool = True):
     """Step 3: where an intersected back face lies in front of the surface it was pushed out of the product:
-    reset to far (stencil zero again after it, within the scissor box)."""
+    reset to far (stencil zero again after it, within the scissor box).  `counted` False: step 1 left its count
+    of several intersected solids to now (_encode_intersection's `clip`), which is then this step."""
     if product.subtracted:
+        if not counted and len(product.intersected) > 1:
+            _count_inside(writer, product.intersected)
+            return
         ref = _next_reference(writer, ref)
         writer.use(MARK_CLIP)
         for i in product.intersected:
@@ -689,8 +714,9 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled
     once per tile with a query of its own.  Otherwise a sampled product's marks and pushes are scissored to
     their push boxes (product.detail["push_boxes"])."""
     writer.scissor(product.rect)
-    # 1. intersection
-    _encode_intersection(writer, product)
+    # 1. intersection (clipped at the end unless queries count the pushes' samples: _encode_intersection)
+    counted = bool(queries_per or push_tiles is not None) or not COUNT_LAST
+    _encode_intersection(writer, product, clip=counted)
     # 2. subtraction along the sequence
     ref = 0
     pushes = sum(len(step) for step in product.detail["sequence"]) if queries_per else 0
@@ -717,12 +743,16 @@ def encode_product(writer, product, queries_per: int = 0, push_tiles=None, tiled
         index += len(step)
         writer.scissor(product.rect)  # the product's box again: stencil clears and the next marks
     # 3. clipping
-    encode_clip(writer, product, ref)
+    encode_clip(writer, product, ref, counted)
     # The last reset (RESET_NOT_EQUAL / RESET_EQUAL) zeroed the stencil inside the scissor box and nothing
     # outside it was touched: the buffer leaves with a clear stencil, as the stage promises.
 
 
 # -- a view's first frame: the sequence found on the GPU ---------------------------------------------------------
+
+#: encode_product counts the samples inside every intersected solid once, at the end, where no occlusion query
+#: counts the pushes (_encode_intersection's `clip`).  False for A/B runs: the count after the intersection too.
+COUNT_LAST = True
 
 #: A plan of one SCS product leaves its subtraction sequence to its first frame, which finds it on the GPU
 #: (discover_sequence) instead of planning one long enough for the worst pixel (sweeps_bound's lens search, which
@@ -828,7 +858,7 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     # sequence that embeds every order is drawn once more from where the rounds left the surface: pushes only
     # ever move it towards the answer, so the frame is still exact.
     cap = len(solids) + 2 if ROUND_CAP is None else ROUND_CAP
-    drawn = [_intersect_and_clip_draws(product)]  # primitive draws and screen quads, as scs.draws counts them
+    drawn = [_intersect_and_clip_draws(product, True)]  # primitive draws and screen quads, as scs.draws counts them
 
     def submit(batches, queried: bool):
         """One pass over each round of steps in `batches` in turn (the intersection first in round 0), submitted
