@@ -676,15 +676,18 @@ def test_a_stage_raising_after_a_discovery_leaves_no_stale_sequence(monkeypatch)
         assert np.array_equal(np.nan_to_num(got, nan=-1), np.nan_to_num(want, nan=-1))
 
 
-@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("seed", range(6))
 def test_counting_the_intersection_once_at_the_end_changes_no_pixel(renderer, monkeypatch, seed):
     """encode_product counts the samples inside every intersected solid once, after the pushes (scs.COUNT_LAST),
     instead of also after the intersection: the same depth and colour in a view's planned, sampled and replayed
-    frames, for 2-4 intersected and 1-4 subtracted solids, with the eye outside and inside the intersection, and
-    the exact Boolean's depth."""
-    from chiaroscuro.techniques.csg import scs
+    frames, for 2-4 intersected and 1-4 subtracted solids, perspective and orthographic, with counts in chunks and
+    stencil references wrapping (seeds 3-5), and the exact Boolean's depth."""
+    from chiaroscuro.techniques.csg import scs, stage
 
     rng = np.random.default_rng(300 + seed)
+    if seed >= 3:
+        monkeypatch.setattr(scs, "_COUNT_CHUNK", 2)
+        monkeypatch.setattr(scs, "_MAX_REF", 2)
     kept = [cs.csg.sphere(rng.uniform(0.7, 1.0), 32).transformed(cs.math3d.translate(rng.uniform(-0.25, 0.25, 3)))
             for _ in range(int(rng.integers(1, 3)))]
     body = cs.csg.intersection(cs.csg.box(tuple(rng.uniform(1.2, 1.6, 3))), *kept,
@@ -693,18 +696,64 @@ def test_counting_the_intersection_once_at_the_end_changes_no_pixel(renderer, mo
         cs.math3d.compose(cs.math3d.translate(rng.uniform(-0.3, 0.3, 3)), cs.math3d.rotate(rng.normal(size=3), rng.uniform(0, 360))))
         for _ in range(int(rng.integers(1, 5)))]
     node = cs.csg.difference(body, *cutters)
-    eyes = [EYE, (0.05, 0.1, 0.25)]  # the second inside the intersection: the near plane cuts every solid
+    cameras = [_camera(EYE, TARGET, near=0.5),
+               cs.Camera.look_at(EYE, TARGET, fov_y=FOV, near=0.5, far=20.0, orthographic=True, ortho_height=3.0)]
     out = {}
     for last in (True, False):
         monkeypatch.setattr(scs, "COUNT_LAST", last)
         scene, out[last] = _scene(node), []
-        for eye in eyes:
-            camera = _camera(eye, TARGET if eye == EYE else (1.0, 0.3, -0.8), near=0.05)
+        for camera in cameras:
             for _ in range(3):  # planned, sampled, replayed
                 frame = renderer.render(scene, camera, RECIPES["scs"])
                 out[last].append((frame.depth_ndc.copy(), frame.color.copy(), frame.depth.copy()))
+        plans = stage.scene_tables(renderer.gpu, scene, "scs").plans.values()
+        assert {p.algorithm for plan in plans for p in plan.products} == {"scs"}
     for a, b in zip(out[True], out[False]):
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
-    ref, band = exact_depth(node, EYE, TARGET, FOV, W, H, near=0.05)
+    ref, band = exact_depth(node, EYE, TARGET, FOV, W, H, near=0.5)
     r = compare(out[True][0][2], ref, band)
     assert r["agree"] >= 0.995, r
+
+
+class _CountingWriter:
+    """A PassWriter stand-in counting what encode_product submits (primitive draws and screen quads)."""
+
+    def __init__(self):
+        self.n, self.rp = 0, None
+
+    def scissor(self, rect):
+        pass
+
+    def use(self, state):
+        pass
+
+    def ref(self, value):
+        pass
+
+    def draw(self, record, bias=0, box=None):
+        self.n += 1
+
+    def draw_many(self, records, bias=0, boxes=None):
+        self.n += len(records)
+
+    def screen(self, state, depth=None):
+        self.n += 1
+
+
+@pytest.mark.parametrize("count_last", [True, False])
+@pytest.mark.parametrize("intersected", [1, 2, 3])
+def test_the_draw_estimate_is_what_encode_product_draws(monkeypatch, count_last, intersected):
+    """scs.draws (what csg="auto" compares) against the draws and quads encode_product submits, with stencil
+    references wrapping every 2 steps and counts in chunks of 2 (review of 6605823: a clear the count at the end no
+    longer takes was counted, and each count chunk was counted twice)."""
+    from chiaroscuro.techniques.csg import scs, stage
+
+    monkeypatch.setattr(scs, "_MAX_REF", 2)
+    monkeypatch.setattr(scs, "_COUNT_CHUNK", 2)
+    monkeypatch.setattr(scs, "COUNT_LAST", count_last)
+    for steps in range(0, 7):
+        product = stage.ProductPlan("scs", list(range(intersected)), [10, 11] if steps else [], (0, 0, 8, 8),
+                                    detail={"sequence": [[10 + k % 2] for k in range(steps)]})
+        writer = _CountingWriter()
+        scs.encode_product(writer, product)
+        assert scs.draws(product) == writer.n, (steps, scs.draws(product), writer.n)

@@ -450,7 +450,7 @@ def plan_product(product, tables, rects, camera, width, height, warn: bool = Tru
 def _intersect_and_clip_draws(product, counted_first: bool = False) -> int:
     """Draws and screen quads of the intersection and the clipping (counted_first: _encode_intersection's `clip`)."""
     n = len(product.intersected)
-    count = n + 2 * ((n + _COUNT_CHUNK - 1) // _COUNT_CHUNK)
+    count = n + (n + _COUNT_CHUNK - 1) // _COUNT_CHUNK  # _count_inside: the back faces, a reset quad per chunk
     if n == 1:
         return 1 + (2 if product.subtracted else 0)
     if not product.subtracted:
@@ -461,7 +461,11 @@ def _intersect_and_clip_draws(product, counted_first: bool = False) -> int:
 def draws(product) -> int:
     """Primitive draws and screen quads of the product's SCS passes (encode_product), the cost `auto` compares."""
     steps = product.detail["sequence"]
-    return _intersect_and_clip_draws(product, not COUNT_LAST) + sum(2 * len(step) for step in steps) + len(steps) // _MAX_REF
+    counted_first = not COUNT_LAST
+    # Stencil references: one a step, and one for a clip by marks (encode_clip); past _MAX_REF a clearing quad each.
+    refs = len(steps) + (1 if product.subtracted and (len(product.intersected) == 1 or counted_first) else 0)
+    return (_intersect_and_clip_draws(product, counted_first) + sum(2 * len(step) for step in steps)
+            + max(0, refs - 1) // _MAX_REF)
 
 
 def draws_at_least(product) -> int:
@@ -664,7 +668,9 @@ def _encode_intersection(writer, product, clip: bool = True):
     instead of twice: a sample inside every intersected solid has its surface behind each one's front face, and
     pushes only move it deeper, so it is inside them all at the end exactly when it is then in front of each one's
     back face — and a sample outside any of them at the start stays outside.  The same depth, a draw per
-    intersected solid and a quad fewer (the CSG logo's 2300-triangle sphere once).  Passes whose occlusion queries
+    intersected solid and a quad fewer (the CSG logo's 2300-triangle sphere once), but for one tie: a pushed face
+    at the very depth of an intersected back face (a sliver of no thickness) was kept by the marks' strict test
+    and is now left empty by the count's, as the exact Boolean leaves it.  Passes whose occlusion queries
     count the samples a push moves (sampling, discovery) clip first, so samples outside the product move nothing
     and the sequence they keep is as short."""
     ints = product.intersected
