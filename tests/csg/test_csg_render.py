@@ -757,3 +757,33 @@ def test_the_draw_estimate_is_what_encode_product_draws(monkeypatch, count_last,
         writer = _CountingWriter()
         scs.encode_product(writer, product)
         assert scs.draws(product) == writer.n, (steps, scs.draws(product), writer.n)
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_shading_only_the_triangles_inside_the_products_boxes_changes_no_pixel(renderer, monkeypatch, seed):
+    """A view's shading draws before any depth is read back submit only the triangles that meet their products'
+    intersection boxes (stage.INSIDE_BOXES, facing.InsideIndices): the same colour and depth as whole meshes, for
+    unions split into products that share a subtracted solid, several objects, an orthographic view, a distant
+    eye (the margin grows with the depth bias's reach) and an eye inside a product (its whole meshes)."""
+    from chiaroscuro.techniques.csg import stage
+
+    rng = np.random.default_rng(500 + seed)
+    holes = [cs.csg.sphere(rng.uniform(0.25, 0.5), 24).transformed(cs.math3d.translate(rng.uniform(-0.9, 0.9, 3)))
+             for _ in range(4)]
+    body = cs.csg.union(cs.csg.box(1.2) & cs.csg.sphere(0.8, 32), cs.csg.box((0.5, 1.8, 0.5)).transformed(cs.math3d.translate((0.6, 0, 0))))
+    node = cs.csg.difference(body, *holes)  # (A ∩ B) ∪ C − holes: two products sharing every hole
+    cameras = [_camera(EYE), _camera(tuple(60 * np.asarray(EYE)), near=5.0),
+               cs.Camera.look_at(EYE, TARGET, fov_y=FOV, near=0.5, far=20.0, orthographic=True, ortho_height=3.0),
+               _camera((0.05, 0.05, 0.05), (1.0, 0.2, -0.5), near=0.02)]
+    out = {}
+    for inside in (True, False):
+        monkeypatch.setattr(stage, "INSIDE_BOXES", inside)
+        scene, out[inside] = _scene(node), []
+        scene.add(cs.csg.cylinder(1.0, 0.4, segments=24) - cs.csg.box(0.5), transform=cs.math3d.translate((1.6, 0.3, -0.4)))
+        for camera in cameras:
+            frame = renderer.render(scene, camera, cs.Recipe(csg="scs" if seed % 2 else "auto", color_format="rgba32float"))
+            out[inside].append((frame.depth_ndc.copy(), frame.color.copy()))
+        if inside:
+            assert stage.scene_tables(renderer.gpu, scene, "scs" if seed % 2 else "auto").inside  # the cull ran
+    for a, b in zip(out[True], out[False]):
+        assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])

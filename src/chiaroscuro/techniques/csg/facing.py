@@ -255,18 +255,63 @@ class FacingIndices:
         return None if per is None else per.get(cull)
 
 
+class InsideIndices:
+    """Per shaded record, the triangles whose world box meets the intersection box of a product it is shaded in
+    (the meeting of that product's intersected solids' world boxes, grown by `margin`), in mesh order, in one
+    index buffer: a view's shading draws before any depth was read back (stage._shading_draws, a moving camera's
+    every frame).  The product's surface lies inside every intersected solid, so a triangle outside that box
+    shades none of it; `margin` covers the depth bias, which moves a subtracted solid's pushed face along its
+    pixel's ray (csg_clip.wgsl).  Only for SCS products seen from outside (not `general`): a record also shaded
+    in another product keeps its whole mesh."""
+
+    def __init__(self, gpu, tables, products, margin: float):
+        chunks, self.ranges = _Chunks(), {}
+        boxes: dict = {}  # record -> its products' intersection boxes; None: keep the whole mesh
+        for p in products:
+            lo = tables.world_boxes[p.intersected, 0].max(axis=0) - margin
+            hi = tables.world_boxes[p.intersected, 1].min(axis=0) + margin
+            for r in list(p.intersected) + list(p.subtracted):
+                if p.algorithm != "scs" or p.general or boxes.get(r, []) is None:
+                    boxes[r] = None
+                else:
+                    boxes.setdefault(r, []).append((lo, hi))
+        for r, around in boxes.items():
+            if around is None:
+                continue
+            tris = _triangles(tables, r)
+            m = tables.models[r]
+            corners = (np.asarray(tables.prims[r].mesh.render.positions) @ m[:3, :3].T + m[:3, 3])[tris]  # (triangles, 3, 3)
+            t_lo, t_hi = corners.min(axis=1), corners.max(axis=1)
+            keep = np.zeros(len(tris), bool)
+            for lo, hi in around:
+                keep |= np.all((t_lo <= hi) & (lo <= t_hi), axis=1)
+            if not keep.all():
+                self.ranges[r] = chunks.add(tris[keep].ravel())
+        self.count, self.buffer = chunks.buffer(gpu)
+
+    def range(self, key):
+        """(first index, count) of the triangles record `key`'s shading draw keeps, or None: the mesh's own."""
+        return self.ranges.get(key)
+
+
 class IndexSource:
     """Binds, in one render pass, the index buffer each draw reads: the plan's facing ranges for a draw that
-    culls a side (when the plan has them), else the mesh's own; a buffer already bound is not bound again."""
+    culls a side (when the plan has them), else the `inside` ranges (InsideIndices) where given, else the mesh's
+    own; a buffer already bound is not bound again."""
 
-    def __init__(self, rp, facing: FacingIndices | None):
-        self.rp, self.facing, self.bound = rp, facing, None
+    def __init__(self, rp, facing: FacingIndices | None, inside: InsideIndices | None = None):
+        self.rp, self.facing, self.inside, self.bound = rp, facing, inside, None
 
     def bind(self, key, mesh, cull: Cull):
         """(first index, index count) of the draw of `key` (a record or a merged tuple; `mesh` its GpuMesh)
         under `cull`."""
         r = self.facing.range(key, cull) if self.facing is not None and cull is not Cull.NONE else None
-        buffer, first, count = (mesh.index_buffer, 0, mesh.index_count) if r is None else (self.facing.buffer, *r)
+        if r is not None:
+            buffer, first, count = self.facing.buffer, *r
+        elif self.inside is not None and self.inside.range(key) is not None:
+            buffer, first, count = self.inside.buffer, *self.inside.range(key)
+        else:
+            buffer, first, count = mesh.index_buffer, 0, mesh.index_count
         if buffer is not self.bound:
             self.rp.set_index_buffer(buffer, "uint32")
             self.bound = buffer

@@ -84,7 +84,7 @@ from ...render.shading import DEFAULT_ENTRIES, DEFAULT_SHADER, shaded_parts, sha
 from ...render.varyings import vertex_entries
 from ...scene.scene import WeakScene
 from ... import math3d
-from .facing import FacingIndices, IndexSource
+from .facing import FacingIndices, IndexSource, InsideIndices
 
 #: Views whose frame plans are kept (least recently used dropped): an accumulated frame plans every sub-frame's
 #: jittered view, so 64 keep the plans (and their sampled sequences) of frames of up to 63 sub-frames; a cache of
@@ -191,6 +191,8 @@ class SceneTables:
         self.discovered_draws: dict = {}
         #: The steps (solids that moved) the last view that found a product's sequence kept: the next view's round 0.
         self.discovered_steps: dict = {}
+        #: facing.InsideIndices by products and margin step (inside_indices), for this scene version's placements.
+        self.inside: dict = {}
 
     def sync(self, algorithm: str = "auto"):
         scene = self.scene
@@ -227,6 +229,7 @@ class SceneTables:
             self.version = scene.version
             self.recipe_algorithm = algorithm
             self.plans.clear()
+            self.inside.clear()
         return self
 
     def _write_records(self, algorithm):
@@ -380,6 +383,9 @@ class FramePlan:
     shade_boxes: dict = field(default_factory=dict)
     #: The depth passes' commands as recorded once the plan is sampled (`_replayed`): pass key -> (frame group, ops).
     recorded: dict = field(default_factory=dict)
+    #: The farthest primitive corner's distance from the eye (or an orthographic view's depth range, if larger):
+    #: the scale of the depth bias's move in world units (inside_indices).
+    reach: float = 0.0
 
     @property
     def union_rect(self):
@@ -513,6 +519,10 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
         elif p.detail["bound"] != "lens":
             scs.plan_product(p, tables, rects, camera, width, height)
     plan = FramePlan(products, sorted(shade_draws(products), key=lambda d: (d[1], d[0], d[2])), rects, width, height)
+    if len(tables.prims):
+        plan.reach = float(np.linalg.norm(tables.world_corners.reshape(-1, 3) - camera.eye, axis=1).max())
+        if camera.orthographic and camera.far is not None:
+            plan.reach = max(plan.reach, float(camera.far - camera.near))
     tables.plans[key] = plan
     while len(tables.plans) > PLANS_KEPT:
         tables.plans.popitem(last=False)  # the least recently used view
@@ -876,6 +886,28 @@ def encode_shading(gpu, rp, tables, sg, plan: FramePlan, color_formats, fragment
                                         extra_groups, groups))
 
 
+#: A view's shading draws before its depth is read back submit only the triangles that meet their products'
+#: intersection boxes (facing.InsideIndices).  False for A/B runs.
+INSIDE_BOXES = True
+
+
+def inside_indices(gpu, tables, plan):
+    """The plan's facing.InsideIndices, kept with the tables per set of products and margin step: the margin is
+    4e-5 of the farthest primitive corner's distance from the eye (twice csg_clip.wgsl's DEPTH_BIAS), or
+    orthographic depth range, rounded up to a power of two, so a moving camera reuses one buffer."""
+    if not INSIDE_BOXES or not plan.products:
+        return None
+    reach = plan.reach
+    step = int(np.ceil(np.log2(max(4e-5 * reach, 1e-30))))
+    key = (tuple((p.algorithm, p.general, tuple(p.intersected), tuple(p.subtracted)) for p in plan.products), step)
+    found = tables.inside.get(key)
+    if found is None:
+        if len(tables.inside) > 16:
+            tables.inside.clear()
+        found = tables.inside[key] = InsideIndices(gpu, tables, plan.products, 2.0 ** step)
+    return found
+
+
 def _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, constants, extra_groups, groups):
     layouts = (FRAME_LAYOUT, OBJECT_LAYOUT) + tuple(layout for layout, _ in extra_groups)
     rp.set_bind_group(0, sg.frame_group)
@@ -883,7 +915,7 @@ def _shading_draws(gpu, rp, tables, sg, plan, color_formats, fragment, spec_of, 
         rp.set_bind_group(g, group)
     current = bound = mesh = None
     pipelines: dict = {}  # this pass's pipelines by (spec, side, material constants): most draws share one
-    indices = IndexSource(rp, plan.facing)
+    indices = IndexSource(rp, plan.facing, inside_indices(gpu, tables, plan) if plan.facing is None else None)
     everywhere = (0, 0, plan.width, plan.height)
     scissor = everywhere
     for record, side, bias in plan.shade_draws:
