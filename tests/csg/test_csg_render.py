@@ -787,3 +787,86 @@ def test_shading_only_the_triangles_inside_the_products_boxes_changes_no_pixel(r
             assert stage.scene_tables(renderer.gpu, scene, "scs" if seed % 2 else "auto").inside  # the cull ran
     for a, b in zip(out[True], out[False]):
         assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+
+
+# Review of a0e0c0c (stage.INSIDE_BOXES): each of these failed before its fix (an empty index buffer; the margin
+# of orthographic views without a far plane, whose projection still spans 1e4; the margin under far_epsilon).
+_SMALL = {}
+
+
+def _small_renderer():
+    if "r" not in _SMALL:
+        _SMALL["r"] = cs.Renderer(96, 72)
+    return _SMALL["r"]
+
+
+def _hovering_cut(gap):
+    # A unit box minus a pancake tilted 10 degrees about y: over the box's +z face its underside hovers `gap` and
+    # more above the face (it never touches the box), beyond x = 0.5 it dips below z = 0.5, so its world box meets
+    # the box's (the normal form keeps it) while none of its finely cut underside's triangles come near the box.
+    t = np.radians(10.0)
+    zc = 0.5 + gap + 0.1 / np.cos(t) + 0.5 * np.tan(t)
+    m = cs.math3d.translate((0.0, 0.0, zc)) @ cs.math3d.rotate((0, 1, 0), 10.0) @ cs.math3d.scale((1.0, 1.0, 0.1))
+    # (a hole at a corner too, so some range is not empty: see test_a_record_with_no_triangle_left_renders)
+    corner = cs.csg.sphere(0.3, 24).transformed(cs.math3d.translate((-0.5, -0.5, 0.5)))
+    node = cs.csg.difference(cs.csg.box(1.0), cs.csg.sphere(1.0, 64).transformed(m), corner)
+    scene = cs.Scene(background=(0, 0, 0), ambient=(0.2, 0.2, 0.2))
+    scene.add(node, material=cs.Material(diffuse=(0.8, 0.6, 0.3)))
+    scene.add_light(cs.DirectionalLight(direction=(-1, -2, -1.5)))
+    return scene
+
+
+def _inside_on_and_off(monkeypatch, camera, gap):
+    renderer = _small_renderer()
+    from chiaroscuro.techniques.csg import stage
+    out = {}
+    for inside in (True, False):
+        monkeypatch.setattr(stage, "INSIDE_BOXES", inside)
+        frame = renderer.render(_hovering_cut(gap), camera, cs.Recipe(csg="scs", color_format="rgba32float"))
+        out[inside] = (frame.depth_ndc.copy(), frame.color.copy())
+    return out
+
+
+def _differing(out):
+    (d1, c1), (d0, c0) = out[True], out[False]
+    return int(np.sum(d1 != d0)), int(np.sum(np.any(c1 != c0, axis=-1)))
+
+
+def test_inside_boxes_orthographic_infinite_far_renders(monkeypatch):
+    # far=inf is a valid orthographic camera (projection uses 1e4); plan.reach = inf -> int(inf) in inside_indices.
+    camera = cs.Camera.look_at((0, 0, 5), (0, 0, 0), near=0.5, far=float("inf"), orthographic=True, ortho_height=3.0)
+    out = _inside_on_and_off(monkeypatch, camera, 0.05)
+    assert _differing(out) == (0, 0)
+
+
+def test_inside_boxes_orthographic_far_none_same_pixels(monkeypatch):
+    # far=None: the projection's far plane is 1e4 (Camera.projection), so the bias moves depth by about
+    # 2e-5 * 1e4 = 0.2 world units; plan.reach only counts the corners' distance (~6): margin 2^-12.
+    camera = cs.Camera.look_at((0, 0, 5), (0, 0, 0), near=0.5, far=None, orthographic=True, ortho_height=3.0)
+    out = _inside_on_and_off(monkeypatch, camera, 0.05)
+    assert _differing(out) == (0, 0), _differing(out)
+
+
+def test_inside_boxes_far_epsilon_same_pixels(monkeypatch):
+    # far_epsilon: reversed depth eps + (1-eps) n/d, so a relative change δ of it moves d by δ d (1 + eps d/((1-eps) n)).
+    camera = cs.Camera.look_at((0, 0, 5), (0, 0, 0), fov_y=40.0, near=0.01, far=None, far_epsilon=0.9)
+    out = _inside_on_and_off(monkeypatch, camera, 0.02)
+    assert _differing(out) == (0, 0), _differing(out)
+
+
+def test_inside_boxes_a_record_with_no_triangle_left_renders(monkeypatch):
+    # A box ∩ a small sphere well inside it: the box's twelve triangles all miss the sphere's box, the sphere
+    # keeps all of its own (no range): the only chunk is empty, create_buffer_with_data(b"") raises.
+    from chiaroscuro.techniques.csg import stage
+    renderer = _small_renderer()
+    node = cs.csg.box(2.0) & cs.csg.sphere(0.3, 24)
+    out = {}
+    for inside in (True, False):
+        monkeypatch.setattr(stage, "INSIDE_BOXES", inside)
+        scene = cs.Scene(background=(0, 0, 0), ambient=(0.2, 0.2, 0.2))
+        scene.add(node, material=cs.Material(diffuse=(0.8, 0.6, 0.3)))
+        scene.add_light(cs.DirectionalLight(direction=(-1, -2, -1.5)))
+        camera = cs.Camera.look_at((3.2, 2.4, 4.4), (0, 0, 0), fov_y=40.0, near=0.5, far=None)
+        frame = renderer.render(scene, camera, cs.Recipe(csg="scs", color_format="rgba32float"))
+        out[inside] = (frame.depth_ndc.copy(), frame.color.copy())
+    assert _differing(out) == (0, 0)

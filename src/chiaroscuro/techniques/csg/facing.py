@@ -209,7 +209,9 @@ class _Chunks:
         return list(zip(starts.tolist(), counts.tolist()))
 
     def buffer(self, gpu):
-        data = np.concatenate(self.parts) if self.parts else np.zeros(3, np.uint32)
+        data = np.concatenate(self.parts) if self.parts else np.zeros(0, np.uint32)
+        if not data.size:  # no range, or only empty ones: a buffer can't be empty
+            data = np.zeros(3, np.uint32)
         return int(data.size), gpu.device.create_buffer_with_data(data=np.ascontiguousarray(data, np.uint32).tobytes(),
                                                                    usage=BU.INDEX)
 

@@ -383,8 +383,8 @@ class FramePlan:
     shade_boxes: dict = field(default_factory=dict)
     #: The depth passes' commands as recorded once the plan is sampled (`_replayed`): pass key -> (frame group, ops).
     recorded: dict = field(default_factory=dict)
-    #: The farthest primitive corner's distance from the eye (or an orthographic view's depth range, if larger):
-    #: the scale of the depth bias's move in world units (inside_indices).
+    #: The farthest primitive corner's distance from the eye (an orthographic view's projection depth range if
+    #: larger; grown under far_epsilon): the scale of the depth bias's move in world units (inside_indices).
     reach: float = 0.0
 
     @property
@@ -521,8 +521,11 @@ def plan_frame(tables: SceneTables, camera, width, height, algorithm: str, sampl
     plan = FramePlan(products, sorted(shade_draws(products), key=lambda d: (d[1], d[0], d[2])), rects, width, height)
     if len(tables.prims):
         plan.reach = float(np.linalg.norm(tables.world_corners.reshape(-1, 3) - camera.eye, axis=1).max())
-        if camera.orthographic and camera.far is not None:
-            plan.reach = max(plan.reach, float(camera.far - camera.near))
+        if camera.orthographic:  # the projection's depth range (far None / inf: Camera.linear_far's 1e4)
+            plan.reach = max(plan.reach, float(camera.linear_far - camera.near))
+        elif camera.far_epsilon:  # depth eps + (1 - eps) n/d...: a relative step moves d by δd(1 + eps d/((1-eps) n))
+            eps = camera.far_epsilon
+            plan.reach *= 1.0 + eps * plan.reach / ((1.0 - eps) * camera.near)
     tables.plans[key] = plan
     while len(tables.plans) > PLANS_KEPT:
         tables.plans.popitem(last=False)  # the least recently used view
@@ -893,8 +896,8 @@ INSIDE_BOXES = True
 
 def inside_indices(gpu, tables, plan):
     """The plan's facing.InsideIndices, kept with the tables per set of products and margin step: the margin is
-    4e-5 of the farthest primitive corner's distance from the eye (twice csg_clip.wgsl's DEPTH_BIAS), or
-    orthographic depth range, rounded up to a power of two, so a moving camera reuses one buffer."""
+    4e-5 of plan.reach (twice csg_clip.wgsl's DEPTH_BIAS of the distance the bias can move a face), rounded up
+    to a power of two, so a moving camera reuses one buffer."""
     if not INSIDE_BOXES or not plan.products:
         return None
     reach = plan.reach
