@@ -289,7 +289,7 @@ class InsideIndices:
                 keep |= np.all((t_lo <= hi) & (lo <= t_hi), axis=1)
             if not keep.all():
                 self.ranges[r] = chunks.add(tris[keep].ravel())
-        self.count, self.buffer = chunks.buffer(gpu)
+        _, self.buffer = chunks.buffer(gpu)
 
     def range(self, key):
         """(first index, count) of the triangles record `key`'s shading draw keeps, or None: the mesh's own."""
@@ -308,10 +308,11 @@ class IndexSource:
         """(first index, index count) of the draw of `key` (a record or a merged tuple; `mesh` its GpuMesh)
         under `cull`."""
         r = self.facing.range(key, cull) if self.facing is not None and cull is not Cull.NONE else None
+        inside = self.inside.range(key) if r is None and self.inside is not None else None
         if r is not None:
             buffer, first, count = self.facing.buffer, *r
-        elif self.inside is not None and self.inside.range(key) is not None:
-            buffer, first, count = self.inside.buffer, *self.inside.range(key)
+        elif inside is not None:
+            buffer, first, count = self.inside.buffer, *inside
         else:
             buffer, first, count = mesh.index_buffer, 0, mesh.index_count
         if buffer is not self.bound:

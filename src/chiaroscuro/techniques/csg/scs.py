@@ -227,14 +227,18 @@ def _lens_points(s1, s2):
     return np.concatenate([centre + ring + toward2 * u, centre + ring - toward1 * u])
 
 
+def _project(points, view_projection, width, height):
+    """(x, y, w): the world points' pixel coordinates and clip w (w <= 0: behind the eye, x and y meaningless)."""
+    clip = points @ view_projection[:, :3].T + view_projection[:, 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (clip[:, 0] / clip[:, 3] + 1) * 0.5 * width, (1 - clip[:, 1] / clip[:, 3]) * 0.5 * height, clip[:, 3]
+
+
 def _footprint(points, view_projection, width, height, pts, pad):
     """Cells inside the grown convex hull of the projected points (all cells if a point is behind the eye)."""
-    w = points @ view_projection[:3, :3].T + view_projection[:3, 3]
-    wh = points @ view_projection[3, :3] + view_projection[3, 3]
+    sx, sy, wh = _project(points, view_projection, width, height)
     if np.any(wh <= 1e-9):
         return np.ones(len(pts), bool)
-    sx = (w[:, 0] / wh + 1) * 0.5 * width
-    sy = (1 - w[:, 1] / wh) * 0.5 * height
     normals, offsets = _hull_halfplanes(np.stack([sx, sy], axis=1))
     return np.all(pts @ normals.T <= offsets + pad, axis=1)
 
@@ -322,12 +326,9 @@ def _solids_through_one_visible_point(subtracted, tables, view_projection, rect,
     sub = np.asarray(subtracted)
     balls, boxes = tables.spheres[sub], tables.world_boxes[sub]
     points = balls[:, :3]
-    clip = points @ view_projection[:, :3].T + view_projection[:, 3]
     x0, y0, x1, y1 = rect
-    with np.errstate(divide="ignore", invalid="ignore"):
-        sx = (clip[:, 0] / clip[:, 3] + 1) * 0.5 * width
-        sy = (1 - clip[:, 1] / clip[:, 3]) * 0.5 * height
-    seen = (clip[:, 3] > 1e-9) & (sx >= x0) & (sx <= x1) & (sy >= y0) & (sy <= y1)
+    sx, sy, w = _project(points, view_projection, width, height)
+    seen = (w > 1e-9) & (sx >= x0) & (sx <= x1) & (sy >= y0) & (sy <= y1)
     if not seen.any():
         return 0
     points = points[seen]
@@ -847,9 +848,7 @@ def discover_sequence(gpu, tables, frame_group, depth_view, product, width, heig
     # and the rounds after go on from what both moved, so the frame stays exact; it saves a wait and an encode.
     rounds_drawn = [(todo, order)]
     if warm and SPECULATE and sum(map(len, todo)) + len(solids) <= _MAX_QUERIES:
-        last = {}
-        for k, c in enumerate(order):
-            last[c] = k
+        last = {c: k for k, c in enumerate(order)}  # each class's last step in round 0
         spec_order = sorted(range(len(groups)), key=lambda c: -last.get(c, -1))
         rounds_drawn.append(([list(groups[c]) for c in spec_order], spec_order))
     # A query per push: a later round pushes each solid at most once, the first submission (round 0 from the last
